@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.25)
+project(hoikit VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(HOI_BUILD_TESTS "Build the tests" ON)
+option(HOI_BUILD_BENCH "Build the benchmarks" ON)
+option(HOI_BUILD_GUI "Build the Qt/VTK apps and libs/render, libs/gui" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(HoiHelpers)
+include(HoiDependencies)
+
+# Where the shared test data lives (tests skip with a message when it is absent).
+set(HOI_SHARED_TESTDATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/testdata" CACHE PATH
+    "Folder with shared test data (smplx/, open3dhoi/)")
+set(HOI_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+if(HOI_BUILD_TESTS)
+  enable_testing()
+endif()
+
+# Modules in dependency order; GUI modules only when requested.
+set(HOI_LIBS core geometry mesh image camera body store metrics splat synth coarse)
+set(HOI_GUI_LIBS render gui)
+foreach(m IN LISTS HOI_LIBS)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/libs/${m}/CMakeLists.txt")
+    add_subdirectory(libs/${m})
+  endif()
+endforeach()
+if(HOI_BUILD_GUI)
+  foreach(m IN LISTS HOI_GUI_LIBS)
+    if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/libs/${m}/CMakeLists.txt")
+      add_subdirectory(libs/${m})
+    endif()
+  endforeach()
+endif()
+
+file(GLOB HOI_APP_DIRS LIST_DIRECTORIES true "${CMAKE_CURRENT_SOURCE_DIR}/apps/*")
+foreach(dir IN LISTS HOI_APP_DIRS)
+  if(EXISTS "${dir}/CMakeLists.txt")
+    get_filename_component(app "${dir}" NAME)
+    if(app MATCHES "^hoi-(filter|align)$" AND NOT HOI_BUILD_GUI)
+      continue()
+    endif()
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+if(HOI_BUILD_TESTS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt")
+  add_subdirectory(tests)
+endif()
+if(HOI_BUILD_BENCH AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()

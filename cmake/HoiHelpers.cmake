@@ -1,0 +1,59 @@
+# hoi_add_library(<module> DEPS <targets...>)
+#   Builds libs/<module>/src/*.cc into target hoi_<module> (alias hoi::<module>), with the
+#   public include dir libs/<module>/include, and adds libs/<module>/tests/*_test.cc as one
+#   GoogleTest executable hoi_<module>_tests registered with CTest.
+function(hoi_add_library module)
+  cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
+  add_library(hoi_${module} ${srcs})
+  add_library(hoi::${module} ALIAS hoi_${module})
+  target_include_directories(hoi_${module} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+  target_link_libraries(hoi_${module} PUBLIC ${ARG_DEPS})
+  hoi_set_warnings(hoi_${module})
+  if(HOI_BUILD_TESTS)
+    file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc")
+    if(tests)
+      hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS})
+    endif()
+  endif()
+endfunction()
+
+# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>])
+#   A GoogleTest executable; every test case becomes one CTest test. Tests get the
+#   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR.
+function(hoi_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}" HOI_SOURCE_DIR="${HOI_SOURCE_DIR}"
+    HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  hoi_set_warnings(${name})
+  include(GoogleTest)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${ARG_LABELS}"
+    ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+# hoi_add_app(<name> SOURCES <files...> DEPS <targets...>)
+#   An executable installed to bin/.
+function(hoi_add_app name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  hoi_set_warnings(${name})
+  install(TARGETS ${name} RUNTIME DESTINATION bin)
+endfunction()
+
+# hoi_add_bench(<name> SOURCES <files...> DEPS <targets...>)
+#   A Google Benchmark executable under bench/ (not run by the tests).
+function(hoi_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}")
+endfunction()
+
+function(hoi_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+endfunction()

@@ -1,0 +1,31 @@
+#pragma once
+// File utilities: whole-file reads that name the file in their errors, and atomic writes
+// (temporary file in the same folder, fsync, rename) so a crash never leaves half a file.
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hoi {
+
+// Reads the whole file; throws hoi::Error naming the path when it is missing or unreadable.
+std::string ReadFileToString(const std::filesystem::path& path);
+std::vector<std::uint8_t> ReadFileToBytes(const std::filesystem::path& path);
+
+// Writes `data` to `path` atomically (creating parent folders). Throws hoi::Error on failure;
+// on failure the previous content of `path`, if any, is untouched.
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view data);
+
+// Parses a JSON file; errors name the file and the parser's position.
+nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+// Writes JSON (indented by `indent`, -1 for compact) atomically with a trailing newline.
+void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value, int indent = 2);
+
+// Path of `path` relative to `root` in generic ('/') form; throws when it is not under root.
+std::string RelativePath(const std::filesystem::path& path, const std::filesystem::path& root);
+
+}  // namespace hoi

@@ -1,0 +1,98 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/core/ids.h"
+#include "hoi/core/thread_pool.h"
+
+namespace fs = std::filesystem;
+
+namespace hoi {
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("hoi_core_test_" + name + "_" + NewId());
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(Error, CheckThrowsWithMessageAndLocation) {
+  try {
+    HOI_CHECK(1 + 1 == 3, "arithmetic is broken: {}", 42);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("arithmetic is broken: 42"), std::string::npos) << what;
+    EXPECT_NE(what.find("core_test.cc"), std::string::npos) << what;
+  }
+}
+
+TEST(File, AtomicWriteReplacesAndLeavesNoTemporaries) {
+  const fs::path dir = TempDir("atomic");
+  const fs::path file = dir / "sub" / "a.txt";
+  WriteFileAtomic(file, "first");
+  WriteFileAtomic(file, "second");
+  EXPECT_EQ(ReadFileToString(file), "second");
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(file.parent_path())) { (void)e; ++entries; }
+  EXPECT_EQ(entries, 1);
+  fs::remove_all(dir);
+}
+
+TEST(File, MissingFileErrorNamesThePath) {
+  try {
+    ReadFileToString("/nonexistent/hoi/file.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/hoi/file.json: file not found"), std::string::npos);
+  }
+}
+
+TEST(File, MalformedJsonNamesFileAndPosition) {
+  const fs::path dir = TempDir("json");
+  WriteFileAtomic(dir / "bad.json", "{\"a\": [1, 2,}");
+  try {
+    ReadJsonFile(dir / "bad.json");
+    FAIL();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bad.json: malformed JSON"), std::string::npos) << what;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(File, RelativePathRejectsOutsideRoot) {
+  EXPECT_EQ(RelativePath("/a/b/c/d.obj", "/a/b"), "c/d.obj");
+  EXPECT_THROW(RelativePath("/a/x/d.obj", "/a/b"), Error);
+}
+
+TEST(ThreadPool, ParallelForVisitsEveryIndexOnce) {
+  ThreadPool pool(3);
+  std::vector<std::atomic<int>> hits(1000);
+  pool.ParallelFor(0, hits.size(), [&](std::size_t i) { hits[i]++; });
+  for (const auto& h : hits) EXPECT_EQ(h.load(), 1);
+}
+
+TEST(ThreadPool, ExceptionsPropagate) {
+  ThreadPool pool(2);
+  EXPECT_THROW(pool.ParallelFor(0, 100, [](std::size_t i) { if (i == 57) HOI_THROW("boom {}", i); }), Error);
+  // The pool is still usable afterwards.
+  std::atomic<int> n{0};
+  pool.ParallelFor(0, 10, [&](std::size_t) { n++; });
+  EXPECT_EQ(n.load(), 10);
+}
+
+TEST(Ids, UniqueAndFormatted) {
+  const std::string a = NewId(), b = NewId();
+  EXPECT_EQ(a.size(), 32u);
+  EXPECT_NE(a, b);
+  const std::string t = NowIso8601();
+  EXPECT_EQ(t.size(), 24u);
+  EXPECT_EQ(t.back(), 'Z');
+}
+
+}  // namespace
+}  // namespace hoi
