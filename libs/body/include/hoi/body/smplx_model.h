@@ -1,0 +1,94 @@
+#pragma once
+// SMPL-X body model: .npz loading, linear blend skinning forward pass, Open3DHOI parameter
+// files. Frames: the model's own (+x = body's left, +y up, +z forward), metres.
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hoi/geometry/sim3.h"
+#include "hoi/mesh/triangle_mesh.h"
+
+namespace hoi::body {
+
+using geometry::Faces;
+using geometry::Points;
+
+constexpr int kNumJoints = 55;       // root, 21 body, jaw, 2 eyes, 2 × 15 hand joints
+constexpr int kNumBodyJoints = 21;
+constexpr int kNumHandJoints = 15;
+
+// Inputs of one forward pass. Sizes: body_pose 63, hands 45 (full axis-angle) or the number
+// of PCA components; betas / expression any length up to the model's columns.
+struct SmplxParams {
+  Eigen::Vector3d root_pose = Eigen::Vector3d::Zero();           // axis-angle, radians
+  Eigen::VectorXd body_pose = Eigen::VectorXd::Zero(63);        // joints 1..21
+  Eigen::Vector3d jaw_pose = Eigen::Vector3d::Zero();
+  Eigen::Vector3d leye_pose = Eigen::Vector3d::Zero();
+  Eigen::Vector3d reye_pose = Eigen::Vector3d::Zero();
+  Eigen::VectorXd lhand_pose = Eigen::VectorXd::Zero(45);
+  Eigen::VectorXd rhand_pose = Eigen::VectorXd::Zero(45);
+  Eigen::VectorXd betas = Eigen::VectorXd::Zero(10);
+  Eigen::VectorXd expression = Eigen::VectorXd::Zero(10);
+  Eigen::Vector3d transl = Eigen::Vector3d::Zero();              // metres, added after LBS
+};
+
+struct ForwardOptions {
+  bool use_pca = false;          // hands given as PCA coefficients
+  bool flat_hand_mean = false;   // false: add hands_mean (Open3DHOI's setting)
+  bool pose_blend_shapes = true; // apply posedirs
+};
+
+struct SmplxOutput {
+  Points vertices;                                      // #V×3, metres
+  Points joints;                                        // 55×3 posed joints, metres
+  Points landmarks;                                     // #L×3 barycentric landmarks (may be 0 rows)
+  Eigen::Matrix<double, kNumJoints, 3, Eigen::RowMajor> full_pose;  // final axis-angles
+  std::vector<Eigen::Matrix4d> joint_transforms;        // 55 world-from-rest transforms A_j (+transl)
+};
+
+class SmplxModel {
+ public:
+  // Loads an SMPL-X .npz (stored or deflate entries). Throws hoi::Error naming the file and
+  // the key on a missing key, a wrong shape, a truncated archive or a non-zip file.
+  static SmplxModel Load(const std::filesystem::path& npz_path);
+
+  int NumVertices() const;
+  int NumShapeColumns() const;       // betas available (300 in the real file)
+  int NumExpressionColumns() const;  // 100 in the real file
+  const Faces& FaceIndices() const;
+  const Points& Template() const;                 // v_template, #V×3
+  const std::vector<int>& Parents() const;        // 55 entries, parents[0] = -1
+  const Eigen::MatrixXd& SkinningWeights() const; // #V×55
+  const Eigen::MatrixXd& JointRegressor() const;  // 55×#V
+
+  // The forward pass (see ../shared/testdata/smplx/README.md); throws on NaN/Inf inputs or
+  // wrong sizes, naming the parameter.
+  SmplxOutput Forward(const SmplxParams& params, const ForwardOptions& options = {}) const;
+  // The posed mesh of a forward pass (faces of the model, no colours).
+  mesh::TriangleMesh PosedMesh(const SmplxParams& params, const ForwardOptions& options = {}) const;
+
+  struct Data;  // model arrays; defined in the implementation
+ private:
+  std::shared_ptr<const Data> data_;
+};
+
+// Open3DHOI smplx_parameters.json (DESIGN.md keys; values may be wrapped in a list, `exp` is
+// accepted for `expr`, `transl` or `cam_trans`). `cam_trans` is NOT put into transl: the
+// dataset's h_mesh.obj is in the body frame; add CamTranslation() for the camera frame.
+SmplxParams ParamsFromJson(const nlohmann::json& j, const std::string& what = "smplx_parameters.json");
+nlohmann::json ParamsToJson(const SmplxParams& p, const Eigen::Vector3d& cam_trans);
+// `cam_trans` of the file (metres), zero when absent.
+Eigen::Vector3d CamTranslation(const nlohmann::json& j, const std::string& what = "smplx_parameters.json");
+
+// Vertices facing away from a viewer at `eye` (same frame as the mesh): the area-weighted
+// vertex normal n satisfies n·(eye − v) < 0. Used for the back-face opacity init.
+std::vector<bool> BackFacingVertices(const mesh::TriangleMesh& mesh, const Eigen::Vector3d& eye);
+
+// Path of the model: the explicit flag when non-empty, else $HOI_SMPLX_MODEL; throws with a
+// message naming both when neither is set.
+std::filesystem::path ResolveModelPath(const std::string& flag_value);
+
+}  // namespace hoi::body

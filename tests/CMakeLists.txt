@@ -1,0 +1,11 @@
+# Cross-module and end-to-end tests: each tests/<topic>/CMakeLists.txt adds its own.
+file(GLOB HOI_TEST_DIRS LIST_DIRECTORIES true "${CMAKE_CURRENT_SOURCE_DIR}/*")
+foreach(dir IN LISTS HOI_TEST_DIRS)
+  if(IS_DIRECTORY "${dir}" AND EXISTS "${dir}/CMakeLists.txt")
+    get_filename_component(topic "${dir}" NAME)
+    if(topic MATCHES "^gui" AND NOT HOI_BUILD_GUI)
+      continue()
+    endif()
+    add_subdirectory(${dir})
+  endif()
+endforeach()
