@@ -1,0 +1,346 @@
+#pragma once
+// The SQLite annotation store (one .hoidb file per dataset): samples and their assets, object
+// poses per stage, filter decisions, edited masks, contact parts, HOI triplets, annotators,
+// work leases, runs with per-sample metrics, and an audit log of every change.
+//
+// Concurrency: one sqlite3 connection per AnnotationStore object; an object is not shared
+// across threads (each thread or process opens its own). The database is in WAL mode with
+// foreign keys on. Every write is one transaction (BEGIN IMMEDIATE … COMMIT, rolled back on
+// exception) that also writes its audit_log row. A write that waits longer than
+// OpenOptions::busy_timeout_ms for another writer throws hoi::Error naming the store file and
+// "database is locked"; the store is then unchanged.
+//
+// Poses: `object_from_canonical` maps the sample's canonical object mesh (SampleAssets::
+// object_mesh, vertices in metres) to the posed object in the dataset's body frame
+// (the frame of h_mesh.obj; camera frame = body frame + smplx cam_trans):
+// posed = s·R·canonical + t.
+//
+// Samples are addressed by name "<category>/<sample_id>"; an unknown name throws hoi::Error.
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoi/geometry/sim3.h"
+
+struct sqlite3;
+
+namespace hoi::store {
+
+// Highest schema version (PRAGMA user_version) this build knows; migrations 1..kSchemaVersion
+// are embedded from schemas/NNNN_*.sql at build time.
+int SchemaVersion();
+
+// Known stages (stages are free strings; these are the ones the tools write).
+inline constexpr const char* kStageCoarse = "coarse";
+inline constexpr const char* kStageBlender = "blender";
+inline constexpr const char* kStageFine = "fine";
+inline constexpr const char* kStageOptimized = "optimized";
+inline constexpr const char* kStageGroundTruth = "ground_truth";
+
+enum class DecisionTarget { kHuman, kObject };
+enum class Decision { kPass, kDelete, kNeedsReconstruction };
+// "human"/"object" and "pass"/"delete"/"needs_reconstruction"; parsing throws on other text.
+std::string ToString(DecisionTarget target);
+std::string ToString(Decision decision);
+DecisionTarget ParseDecisionTarget(const std::string& text);
+Decision ParseDecision(const std::string& text);
+
+struct OpenOptions {
+  bool create = false;        // create the file (and apply all migrations) when absent
+  bool readonly = false;      // open read-only (no migration; refuses an outdated schema)
+  int busy_timeout_ms = 5000; // how long a write waits for another writer
+};
+
+// Who made a change: an annotator name, or a run id (from BeginRun), or both.
+struct Author {
+  std::string annotator;
+  std::string run_id;
+  static Author Annotator(std::string name) { return {std::move(name), {}}; }
+  static Author Run(std::string id) { return {{}, std::move(id)}; }
+  // "annotator", "run:<id>" or "annotator (run:<id>)" — what the audit log records.
+  std::string ToString() const;
+};
+
+struct Sample {
+  std::int64_t id = 0;
+  std::string name;       // "<category>/<sample_id>", unique
+  std::string category;
+  std::string sample_id;  // folder name of the sample
+  std::string created_at; // ISO 8601 UTC
+};
+
+// Files of a sample, as paths relative to the store's dataset_root (generic '/' form);
+// empty when absent. Camera and parameters are stored as JSON.
+struct SampleAssets {
+  std::string image;               // image.jpg
+  std::string person_mask;
+  std::string object_mask;
+  std::string object_mask_refine;  // optional
+  std::string depth;               // optional depth.png
+  std::string human_mesh;          // h_mesh.obj (body frame)
+  std::string object_mesh;         // the canonical object mesh (poses map it to body frame)
+  std::string smplx_parameters_file;  // smplx_parameters.json (kept for export)
+  int image_width = 0, image_height = 0;  // pixels
+  nlohmann::json camera;           // hoi::camera::CameraToJson
+  nlohmann::json smplx_params;     // the parameter file's content as read
+  std::optional<std::array<double, 4>> object_box;  // [x1, y1, x2, y2] pixels
+  std::optional<std::array<double, 4>> human_box;   // [x1, y1, x2, y2] pixels
+  std::string content_hash;        // hash of the imported files (re-import detection)
+};
+
+struct SampleFilter {
+  std::optional<std::string> category;
+  std::optional<std::string> stage_present;     // has at least one pose of this stage
+  std::optional<std::string> stage_absent;      // has no pose of this stage
+  std::optional<DecisionTarget> decision_target; // with `decision`: latest decision of target
+  std::optional<Decision> decision;             // without target: either target
+  bool undecided = false;                       // no decision at all for decision_target
+                                                // (or for both targets when unset)
+  std::string name_prefix;                      // name starts with this
+  int limit = -1;                               // -1: all
+};
+
+struct ObjectPose {
+  std::int64_t id = 0;
+  std::string stage;
+  geometry::Sim3 object_from_canonical;  // posed = s·R·canonical + t, metres, body frame
+  Author author;
+  std::string created_at;                // ISO 8601 UTC
+};
+
+struct DecisionRecord {
+  std::int64_t id = 0;
+  DecisionTarget target = DecisionTarget::kHuman;
+  Decision decision = Decision::kPass;
+  std::string annotator;
+  std::string created_at;
+};
+
+struct TemplateAssignment {  // template mesh for re-reconstruction of the object
+  std::int64_t id = 0;
+  std::string template_path;  // relative to dataset_root (or absolute when outside it)
+  std::string annotator;
+  std::string created_at;
+};
+
+// An edited mask. `kind` is "object" or "person". The PNG lives in the store (png) or as a
+// file (path relative to dataset_root); exactly one of the two is set.
+struct MaskVersion {
+  std::int64_t id = 0;
+  std::string kind;
+  int version = 0;                 // 1, 2, … per sample and kind
+  std::vector<std::uint8_t> png;   // encoded image bytes (any format OpenCV reads)
+  std::string path;
+  std::string annotator;
+  std::string created_at;
+};
+
+struct ContactParts {
+  std::int64_t id = 0;
+  std::vector<int> part_ids;       // 34-part ids (see hoi/body/part_map.h), sorted, unique
+  std::string part_map_version;
+  Author author;
+  std::string created_at;
+};
+
+struct HoiTriplet {  // (sample's human, verb, object)
+  std::string verb;
+  std::string object;
+  std::string annotator;
+  std::string created_at;
+};
+
+struct Lease {
+  std::string sample;      // sample name
+  std::string task;        // e.g. "filter", "align"
+  std::string annotator;
+  std::string expires_at;  // ISO 8601 UTC
+};
+
+struct Run {
+  std::string id;
+  std::string tool;
+  nlohmann::json config;
+  std::string version;
+  std::string started_at, finished_at;  // finished_at empty while running
+  std::string status;                   // "running", "ok", "failed", or what FinishRun got
+};
+
+struct MetricValue {
+  std::string run_id;
+  std::string sample;   // sample name
+  std::string method;   // e.g. "coarse", "optimized", "gs+depth"
+  std::string metric;   // e.g. "co2", "chamfer_cm"
+  double value = 0;
+};
+
+struct AuditEntry {
+  std::int64_t id = 0;
+  std::string time;
+  std::string actor;
+  std::string action;   // e.g. "add_pose", "set_decision", "import_sample"
+  std::string sample;   // empty when not about one sample
+  nlohmann::json details;
+};
+
+struct StoreStatus {
+  std::int64_t samples = 0;
+  std::map<std::string, std::int64_t> samples_per_stage;  // stage → samples with a pose of it
+  std::map<std::string, std::int64_t> poses_per_stage;    // stage → pose rows
+  // "human:pass", "object:delete", … → samples whose LATEST decision is that; plus
+  // "human:undecided" / "object:undecided".
+  std::map<std::string, std::int64_t> decisions;
+  std::map<std::string, std::int64_t> samples_per_category;
+  std::int64_t samples_with_contacts = 0;
+  std::int64_t active_leases = 0;
+  std::int64_t runs = 0;
+  std::int64_t annotators = 0;
+};
+
+class AnnotationStore {
+ public:
+  // Opens (OpenOptions::create: creates) the store and migrates it to SchemaVersion() in one
+  // transaction. Throws hoi::Error naming the file when it is missing (without create), not a
+  // SQLite database, or of a newer schema version than this build knows.
+  static AnnotationStore Open(const std::filesystem::path& path, const OpenOptions& options = {});
+
+  AnnotationStore(AnnotationStore&&) noexcept;
+  AnnotationStore& operator=(AnnotationStore&&) noexcept;
+  AnnotationStore(const AnnotationStore&) = delete;
+  AnnotationStore& operator=(const AnnotationStore&) = delete;
+  ~AnnotationStore();
+
+  const std::filesystem::path& path() const { return path_; }
+  int schema_version() const;  // PRAGMA user_version of the open file
+
+  // Absolute folder that asset paths are relative to; empty until set (first import/init).
+  std::string dataset_root() const;
+  void SetDatasetRoot(const std::filesystem::path& root, const std::string& actor = "system");
+  // dataset_root / relative (relative returned unchanged when already absolute).
+  std::filesystem::path Resolve(const std::string& relative) const;
+
+  // Runs `body` in one write transaction (BEGIN IMMEDIATE … COMMIT; ROLLBACK and rethrow on
+  // exception). Calls of the methods below inside `body` join it (savepoints), so several
+  // changes commit together or not at all.
+  void WriteTransaction(const std::function<void()>& body);
+
+  // --- annotators ---
+  // Creates the annotator when new; returns its id. Throws on an empty name.
+  std::int64_t EnsureAnnotator(const std::string& name);
+  std::vector<std::string> Annotators() const;
+
+  // --- samples and assets ---
+  // Adds a sample with its assets; throws when the name exists or category/sample_id is empty.
+  Sample AddSample(const std::string& category, const std::string& sample_id,
+                   const SampleAssets& assets, const std::string& actor = "import");
+  std::optional<Sample> FindSample(const std::string& name) const;
+  Sample GetSample(const std::string& name) const;  // throws when unknown
+  SampleAssets GetAssets(const std::string& name) const;
+  std::vector<Sample> ListSamples(const SampleFilter& filter = {}) const;  // by name
+  std::int64_t CountSamples() const;
+
+  // --- object poses (append-only) ---
+  // Appends a pose; throws when the Sim3 is not valid (Sim3::IsValid) or the stage is empty.
+  std::int64_t AddPose(const std::string& sample, const std::string& stage,
+                       const geometry::Sim3& object_from_canonical, const Author& author);
+  std::optional<ObjectPose> LatestPose(const std::string& sample, const std::string& stage) const;
+  std::vector<ObjectPose> PoseHistory(const std::string& sample, const std::string& stage) const;  // oldest first
+  std::map<std::string, ObjectPose> LatestPoses(const std::string& sample) const;  // per stage
+  std::vector<std::string> Stages(const std::string& sample) const;                 // sorted
+
+  // --- filter decisions (append-only; undo revokes the latest one) ---
+  std::int64_t SetDecision(const std::string& sample, DecisionTarget target, Decision decision,
+                           const std::string& annotator);
+  std::optional<DecisionRecord> LatestDecision(const std::string& sample, DecisionTarget target) const;
+  std::vector<DecisionRecord> DecisionHistory(const std::string& sample, DecisionTarget target) const;  // unrevoked, oldest first
+  // Marks the latest unrevoked decision of `target` revoked (undo); false when there is none.
+  bool RevokeLastDecision(const std::string& sample, DecisionTarget target, const std::string& annotator);
+  std::int64_t AssignTemplate(const std::string& sample, const std::string& template_path,
+                              const std::string& annotator);
+  std::optional<TemplateAssignment> LatestTemplate(const std::string& sample) const;
+
+  // --- edited masks (versioned) ---
+  // Stores encoded image bytes; returns the new version number (1, 2, …). The bytes must
+  // decode (checked) to the sample's image size.
+  int AddMaskVersion(const std::string& sample, const std::string& kind,
+                     const std::vector<std::uint8_t>& png, const std::string& annotator);
+  // Records a mask file (relative to dataset_root or absolute); same checks.
+  int AddMaskVersionFile(const std::string& sample, const std::string& kind,
+                         const std::string& path, const std::string& annotator);
+  std::optional<MaskVersion> LatestMask(const std::string& sample, const std::string& kind) const;
+  std::vector<MaskVersion> MaskHistory(const std::string& sample, const std::string& kind) const;
+
+  // --- contacts ---
+  std::int64_t SetContactParts(const std::string& sample, std::vector<int> part_ids,
+                               const std::string& part_map_version, const Author& author);
+  std::optional<ContactParts> LatestContactParts(const std::string& sample) const;
+  std::vector<ContactParts> ContactHistory(const std::string& sample) const;
+
+  // --- HOI triplets (set semantics per sample) ---
+  bool AddTriplet(const std::string& sample, const std::string& verb, const std::string& object,
+                  const std::string& annotator);  // false when already present
+  bool RemoveTriplet(const std::string& sample, const std::string& verb, const std::string& object,
+                     const std::string& annotator);
+  std::vector<HoiTriplet> Triplets(const std::string& sample) const;
+
+  // --- work leases ---
+  // Claims (sample, task) for `annotator` until now + duration. False when another annotator
+  // holds an unexpired lease; an expired lease is taken over; the holder re-claiming renews.
+  bool TryClaim(const std::string& sample, const std::string& task, const std::string& annotator,
+                std::chrono::milliseconds duration);
+  // Extends the annotator's own unexpired lease; false when it does not hold one.
+  bool Renew(const std::string& sample, const std::string& task, const std::string& annotator,
+             std::chrono::milliseconds duration);
+  // Drops the annotator's lease; false when it held none.
+  bool Release(const std::string& sample, const std::string& task, const std::string& annotator);
+  std::optional<Lease> ActiveLease(const std::string& sample, const std::string& task) const;
+  // Claims the first sample (by name) matching `filter` that nobody else holds for `task`.
+  std::optional<Sample> ClaimNext(const std::string& task, const std::string& annotator,
+                                  std::chrono::milliseconds duration, const SampleFilter& filter = {});
+
+  // --- runs and metrics ---
+  std::string BeginRun(const std::string& tool, const nlohmann::json& config, const std::string& version);
+  void FinishRun(const std::string& run_id, const std::string& status = "ok");
+  std::optional<Run> GetRun(const std::string& run_id) const;
+  std::vector<Run> Runs() const;
+  // Adds or replaces the value of (run, sample, method, metric). Throws on NaN.
+  void AddMetric(const std::string& run_id, const std::string& sample, const std::string& method,
+                 const std::string& metric, double value);
+  std::vector<MetricValue> Metrics(const std::string& run_id) const;
+
+  // --- audit and overview ---
+  // Newest last; sample empty: all; limit -1: all.
+  std::vector<AuditEntry> AuditLog(const std::string& sample = {}, int limit = -1) const;
+  StoreStatus Status() const;
+  // Deterministic text dump of every table (all columns, ordered by primary key) — for
+  // tests and diffs ("did this failed operation change anything?").
+  std::string ContentDump() const;
+
+  sqlite3* raw_handle() const { return db_; }  // for tests; do not use in tools
+
+ private:
+  AnnotationStore(std::filesystem::path path, sqlite3* db, int busy_timeout_ms);
+  struct Impl;
+  std::filesystem::path path_;
+  sqlite3* db_ = nullptr;
+  int busy_timeout_ms_ = 5000;
+  int transaction_depth_ = 0;
+  friend struct StoreAccess;
+};
+
+// JSON of a Sim3: {"R": 3×3 rows, "t": [x,y,z] metres, "s": scale}; and back (throws naming
+// `what` on missing keys, wrong shapes, non-finite values or an invalid similarity).
+nlohmann::json Sim3ToJson(const geometry::Sim3& sim3);
+geometry::Sim3 Sim3FromJson(const nlohmann::json& j, const std::string& what);
+
+}  // namespace hoi::store

@@ -1,0 +1,74 @@
+#pragma once
+// Import and export of dataset folders (DESIGN.md "The dataset layout").
+//
+// Import finds sample folders (a folder holding image.jpg/image.png) under dataset_dir:
+//   <category>/<sample_id>/…   released or optimizer layout → name "<category>/<sample_id>";
+//   <sample_id>/…  or dataset_dir itself a sample → category ImportOptions::default_category.
+// An object is stored once: a canonical mesh file plus one Sim3 pose per stage. The canonical
+// mesh is (in order) the file a manifest.json names, obj_pcd_h_align.obj (coarse pose =
+// identity), or object_mesh.obj / obj_annot1.obj (ground_truth pose = identity). When both a
+// coarse and an annotated copy exist (vertex order may differ), the annotated one becomes the
+// `ground_truth` pose recovered with geometry::RegisterSimilarity.
+// Every sample is validated completely first (meshes readable and finite, masks readable and
+// of the image's size, JSON well-formed, no NaN/Inf) and then written in one transaction:
+// it imports whole or not at all. A bad sample is reported (file + reason) and the others go
+// on. Re-import is idempotent: a sample already present with the same content hash is skipped.
+//
+// Export writes the same layout (<category>/<sample_id>/…) with the meshes posed per stage
+// (object_mesh.obj ← latest ground_truth, else fine; obj_pcd_h_align.obj ← latest coarse;
+// object_canonical.obj ← the canonical mesh), the other files copied, and manifest.json
+// (schemas/manifest.schema.json) with decisions, contacts, triplets, templates, mask versions
+// and every pose per stage (R, t, s, author, time). Importing an export restores the store.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hoi/core/progress.h"
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::store {
+
+struct ImportOptions {
+  std::string default_category = "unknown";  // for samples not inside a category folder
+  std::string actor = "import";              // audit-log actor and author of imported poses
+  double depth_metres_per_unit = 0.001;      // depth.png encoding (checked readable only)
+  CancelToken cancel;                        // stops between samples
+};
+
+struct ImportFailure {
+  std::string sample;  // "<category>/<sample_id>" (or the folder when no name could be made)
+  std::string file;    // the offending file (absolute), or the sample folder
+  std::string reason;
+};
+
+struct ImportReport {
+  int imported = 0;
+  int skipped = 0;     // already present with the same content
+  std::vector<ImportFailure> failed;
+  std::vector<std::string> imported_names;
+};
+
+// Sets the store's dataset_root when unset (to dataset_dir, or its parent when dataset_dir is
+// itself a sample folder). Throws hoi::Error when dataset_dir is missing or lies outside an
+// existing dataset_root; per-sample problems go into the report instead.
+ImportReport ImportDataset(AnnotationStore& store, const std::filesystem::path& dataset_dir,
+                           const ImportOptions& options = {}, const ProgressCallback& progress = {});
+
+struct ExportReport {
+  int exported = 0;
+  std::filesystem::path manifest;  // out_dir/manifest.json
+};
+
+// Writes every sample (or those matching `filter`) under out_dir (created; files written
+// atomically). Throws hoi::Error naming the file on a missing source asset.
+ExportReport ExportDataset(const AnnotationStore& store, const std::filesystem::path& out_dir,
+                           const SampleFilter& filter = {}, const ProgressCallback& progress = {});
+
+// Everything about one sample as JSON (schemas/store_show.schema.json): assets, camera,
+// boxes, latest pose per stage and its history (R, t, s), decisions, template, masks,
+// contacts, triplets, leases, metrics.
+nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& sample);
+nlohmann::json StatusToJson(const StoreStatus& status);
+
+}  // namespace hoi::store
