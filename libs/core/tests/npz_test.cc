@@ -1,0 +1,146 @@
+#include "hoi/core/npz.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/core/ids.h"
+
+namespace fs = std::filesystem;
+
+namespace hoi {
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("hoi_npz_test_" + name + "_" + NewId());
+  fs::create_directories(d);
+  return d;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+fs::path SmplxDir() { return fs::path(HOI_TESTDATA_DIR) / "smplx"; }
+
+TEST(Npy, RoundTripKeepsTypeShapeAndValues) {
+  const std::vector<double> v = {1.5, -2.25, 3.0, 1e-300, 7.0, 8.0};
+  const NpyArray a = NpyArray::FromDoubles({2, 3}, v);
+  const std::string bytes = SerializeNpy(a);
+  const NpyParseResult r = ParseNpy(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), "mem");
+  ASSERT_FALSE(r.is_object);
+  EXPECT_EQ(r.array.type, NpyType::kFloat64);
+  EXPECT_EQ(r.array.shape, (std::vector<std::int64_t>{2, 3}));
+  EXPECT_EQ(r.array.ToDoubles(), v);
+  EXPECT_EQ((bytes.size() - 48) % 64, 0u);
+}
+
+TEST(Npy, HeaderIsNumpyCompatible) {
+  const NpyArray a = NpyArray::FromBools({3}, {true, false, true});
+  const std::string bytes = SerializeNpy(a);
+  ASSERT_GE(bytes.size(), 64u + 3);
+  EXPECT_EQ(bytes.substr(10, 57), "{'descr': '|b1', 'fortran_order': False, 'shape': (3,), }");
+  ASSERT_EQ(bytes.size(), 128u + 3);  // header padded to a multiple of 64, as numpy does
+  EXPECT_EQ(bytes[127], '\n');
+  EXPECT_EQ(bytes.substr(128), std::string("\x01\x00\x01", 3));
+}
+
+TEST(Npy, ParsesVersion2BigEndianAndFortranOrder) {
+  // Version 2.0 header, big-endian int32, shape (2, 3) in Fortran order.
+  std::string dict = "{'descr': '>i4', 'fortran_order': True, 'shape': (2, 3), }\n";
+  std::string s("\x93NUMPY\x02\x00", 8);
+  const std::uint32_t len = static_cast<std::uint32_t>(dict.size());
+  s.append(reinterpret_cast<const char*>(&len), 4);
+  s += dict;
+  // Fortran order of [[1,2,3],[4,5,6]] is 1,4,2,5,3,6.
+  for (int v : {1, 4, 2, 5, 3, 6}) {
+    s.push_back(0);
+    s.push_back(0);
+    s.push_back(0);
+    s.push_back(static_cast<char>(v));
+  }
+  const NpyParseResult r = ParseNpy(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), "mem");
+  EXPECT_EQ(r.array.type, NpyType::kInt32);
+  EXPECT_EQ(r.array.ToInt64s(), (std::vector<std::int64_t>{1, 2, 3, 4, 5, 6}));
+}
+
+TEST(Npy, TruncatedDataNamesSource) {
+  std::string bytes = SerializeNpy(NpyArray::FromDoubles({4}, std::vector<double>{1, 2, 3, 4}));
+  bytes.resize(bytes.size() - 5);
+  const std::string e = ErrorOf([&] {
+    ParseNpy(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), "x.npz: key 'k'");
+  });
+  EXPECT_NE(e.find("x.npz: key 'k'"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+}
+
+TEST(Npz, WriteReadRoundTripIsDeterministic) {
+  const fs::path dir = TempDir("rt");
+  std::vector<std::pair<std::string, NpyArray>> arrays;
+  arrays.emplace_back("a", NpyArray::FromFloats({2, 2}, std::vector<float>{1, 2, 3, 4}));
+  arrays.emplace_back("idx", NpyArray::FromUInt32s({3}, std::vector<std::uint32_t>{7, 8, 4294967295u}));
+  arrays.emplace_back("flags", NpyArray::FromBools({2}, {false, true}));
+  WriteNpz(dir / "one.npz", arrays);
+  WriteNpz(dir / "two.npz", arrays);
+  EXPECT_EQ(ReadFileToString(dir / "one.npz"), ReadFileToString(dir / "two.npz"));
+  const NpzFile f = NpzFile::Read(dir / "one.npz");
+  EXPECT_EQ(f.Keys(), (std::vector<std::string>{"a", "flags", "idx"}));
+  EXPECT_EQ(f.Get("a", {2, 2}).ToDoubles(), (std::vector<double>{1, 2, 3, 4}));
+  EXPECT_EQ(f.Get("idx").ToInt64s()[2], 4294967295LL);
+  EXPECT_EQ(f.Get("flags").type, NpyType::kBool);
+  fs::remove_all(dir);
+}
+
+TEST(Npz, ErrorsNameFileAndKey) {
+  const fs::path dir = TempDir("err");
+  WriteNpz(dir / "m.npz", {{"w", NpyArray::FromDoubles({3}, std::vector<double>{1, 2, 3})}});
+  const NpzFile f = NpzFile::Read(dir / "m.npz");
+  std::string e = ErrorOf([&] { f.Get("missing"); });
+  EXPECT_NE(e.find("m.npz"), std::string::npos) << e;
+  EXPECT_NE(e.find("missing key 'missing'"), std::string::npos) << e;
+  e = ErrorOf([&] { f.Get("w", {3, 2}); });
+  EXPECT_NE(e.find("key 'w' has shape (3,), expected (3, 2)"), std::string::npos) << e;
+
+  WriteFileAtomic(dir / "text.npz", "hello, this is not a zip file at all");
+  e = ErrorOf([&] { NpzFile::Read(dir / "text.npz"); });
+  EXPECT_NE(e.find("text.npz: not a zip archive"), std::string::npos) << e;
+
+  std::string bytes = ReadFileToString(dir / "m.npz");
+  WriteFileAtomic(dir / "cut.npz", bytes.substr(0, bytes.size() / 2));
+  e = ErrorOf([&] { NpzFile::Read(dir / "cut.npz"); });
+  EXPECT_NE(e.find("cut.npz: truncated or corrupt"), std::string::npos) << e;
+  fs::remove_all(dir);
+}
+
+TEST(Npz, ReadsNumpyStoredAndDeflateArchives) {
+  if (!fs::exists(SmplxDir() / "model_stored.npz")) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
+  const NpzFile stored = NpzFile::Read(SmplxDir() / "model_stored.npz");
+  const NpzFile deflate = NpzFile::Read(SmplxDir() / "model_deflate.npz");
+  EXPECT_EQ(stored.Keys().size(), 20u);  // 22 entries, 2 pickled object arrays skipped
+  EXPECT_EQ(stored.SkippedObjectKeys().size(), 2u);
+  EXPECT_EQ(stored.Keys(), deflate.Keys());
+  for (const std::string& k : stored.Keys()) {
+    EXPECT_EQ(stored.Get(k).data, deflate.Get(k).data) << k;
+    EXPECT_EQ(stored.Get(k).shape, deflate.Get(k).shape) << k;
+  }
+  const NpyArray& kt = stored.Get("kintree_table", {2, 55});
+  EXPECT_EQ(kt.type, NpyType::kInt64);
+  EXPECT_EQ(kt.ToInt64s()[0], 4294967295LL);
+  EXPECT_EQ(stored.Get("f").type, NpyType::kUInt32);
+  EXPECT_EQ(stored.Get("allow_pickle").type, NpyType::kBool);
+  EXPECT_EQ(stored.Get("shapedirs", {280, 3, 400}).NumElements(), 280 * 3 * 400);
+  const std::string e = ErrorOf([&] { stored.Get("joint2num"); });
+  EXPECT_NE(e.find("pickled"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace hoi
