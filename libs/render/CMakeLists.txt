@@ -1,0 +1,25 @@
+# VTK offscreen renders (six views, novel views) into RGB images. Needs an X server at run
+# time (Debian's VTK renders through GLX): tests run under xvfb-run.
+if(NOT TARGET hoi::camera OR NOT TARGET hoi::mesh)
+  message(STATUS "libs/render: hoi::camera or hoi::mesh not defined yet; skipping")
+  return()
+endif()
+file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
+add_library(hoi_render ${srcs})
+add_library(hoi::render ALIAS hoi_render)
+target_include_directories(hoi_render PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(hoi_render PUBLIC hoi::core hoi::geometry hoi::mesh hoi::camera ${OpenCV_LIBS}
+                      PRIVATE ${VTK_LIBRARIES})
+vtk_module_autoinit(TARGETS hoi_render MODULES ${VTK_LIBRARIES})
+hoi_set_warnings(hoi_render)
+if(HOI_BUILD_TESTS)
+  # GoogleTest binary run under xvfb-run (VTK needs an X server even for offscreen renders).
+  add_executable(hoi_render_tests tests/render_test.cc)
+  target_link_libraries(hoi_render_tests PRIVATE hoi_render GTest::gtest GTest::gtest_main)
+  target_compile_definitions(hoi_render_tests PRIVATE HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}"
+                             HOI_SOURCE_DIR="${HOI_SOURCE_DIR}" HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  hoi_set_warnings(hoi_render_tests)
+  add_test(NAME hoi_render_tests
+           COMMAND xvfb-run -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:hoi_render_tests>)
+  set_tests_properties(hoi_render_tests PROPERTIES TIMEOUT 300)
+endif()
