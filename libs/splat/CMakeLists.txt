@@ -1,0 +1,1 @@
+hoi_add_library(splat DEPS hoi::core hoi::geometry hoi::camera ${OpenCV_LIBS})
