@@ -1,0 +1,1 @@
+hoi_add_library(image DEPS hoi::core ${OpenCV_LIBS})
