@@ -1,0 +1,119 @@
+#include "hoi/metrics/object_pose.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "hoi/core/error.h"
+
+namespace hoi::metrics {
+
+namespace {
+
+std::uint64_t EdgeKey(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+         static_cast<std::uint32_t>(b);
+}
+
+void CheckSim3(const geometry::Sim3& t, const char* what) {
+  HOI_CHECK(t.IsValid(), "{} pose is not a valid similarity transform (scale {}, det R {})", what,
+            t.scale, t.rotation.determinant());
+}
+
+}  // namespace
+
+int CountBoundaryEdges(const mesh::TriangleMesh& mesh, int* non_manifold) {
+  std::unordered_map<std::uint64_t, int> count;
+  count.reserve(static_cast<std::size_t>(mesh.NumFaces()) * 2);
+  for (int f = 0; f < mesh.NumFaces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.faces(f, k), b = mesh.faces(f, (k + 1) % 3);
+      if (a == b) continue;  // degenerate edge
+      ++count[EdgeKey(a, b)];
+    }
+  }
+  int boundary = 0, over = 0;
+  for (const auto& [key, n] : count) {
+    if (n == 1) ++boundary;
+    if (n > 2) ++over;
+  }
+  if (non_manifold) *non_manifold = over;
+  return boundary;
+}
+
+double ObjectSize(const mesh::TriangleMesh& mesh, const std::string& what) {
+  HOI_CHECK(mesh.NumVertices() > 0 && mesh.NumFaces() > 0, "{}: empty mesh ({} vertices, {} faces); Size needs a closed mesh",
+            what, mesh.NumVertices(), mesh.NumFaces());
+  mesh.Validate(what);
+  const int boundary = CountBoundaryEdges(mesh);
+  HOI_CHECK(boundary == 0,
+            "{}: open mesh ({} boundary edges); Size = cbrt(|volume|) needs a closed mesh", what,
+            boundary);
+  const double volume = mesh::SignedVolume(mesh);
+  HOI_CHECK(std::isfinite(volume) && std::abs(volume) > 0, "{}: encloses no volume ({} m^3)",
+            what, volume);
+  return std::cbrt(std::abs(volume));
+}
+
+double MeanNearestDistance(const geometry::Points& from, const geometry::KdTree& to_tree) {
+  HOI_CHECK(from.rows() > 0 && to_tree.Size() > 0, "MeanNearestDistance: empty point set");
+  double sum = 0;
+  for (Eigen::Index i = 0; i < from.rows(); ++i) {
+    sum += std::sqrt(to_tree.Nearest(from.row(i).transpose()).second);
+  }
+  return sum / static_cast<double>(from.rows());
+}
+
+double ChamferDistance(const geometry::Points& a, const geometry::Points& b) {
+  HOI_CHECK(a.rows() > 0 && b.rows() > 0, "ChamferDistance: empty point set ({} and {} points)",
+            a.rows(), b.rows());
+  const geometry::KdTree tree_a(a), tree_b(b);
+  return MeanNearestDistance(a, tree_b) + MeanNearestDistance(b, tree_a);
+}
+
+ObjectPoseEvaluator::ObjectPoseEvaluator(const mesh::TriangleMesh& canonical,
+                                         const PoseErrorOptions& options, const std::string& what) {
+  HOI_CHECK(canonical.NumVertices() > 0 && canonical.NumFaces() > 0,
+            "{}: empty mesh ({} vertices, {} faces); pose errors need a surface", what,
+            canonical.NumVertices(), canonical.NumFaces());
+  canonical.Validate(what);
+  HOI_CHECK(options.chamfer_samples > 0, "chamfer_samples must be positive, got {}",
+            options.chamfer_samples);
+  HOI_CHECK(mesh::SurfaceArea(canonical) > 0, "{}: zero surface area", what);
+  surface_samples_ = mesh::SampleSurface(canonical, options.chamfer_samples, options.seed);
+  samples_ = surface_samples_.points;
+  centroid_ = canonical.VertexCentroid();
+}
+
+PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geometry::Sim3& gt) const {
+  CheckSim3(pred, "predicted");
+  CheckSim3(gt, "reference");
+  PoseErrors e;
+  e.scale = std::abs(pred.scale / gt.scale - 1.0);
+  e.translation_cm = 100.0 * ((pred * centroid_) - (gt * centroid_)).norm();
+  const Eigen::Matrix3d relative = pred.rotation * gt.rotation.transpose();
+  e.rotation_frobenius = (relative - Eigen::Matrix3d::Identity()).norm();
+  e.rotation_deg = geometry::RotationAngle(pred.rotation, gt.rotation) * 180.0 / M_PI;
+  // Identical poses move the samples to bit-identical sets: every NN distance is exactly 0.
+  e.chamfer_cm = 100.0 * ChamferDistance(pred.Apply(samples_), gt.Apply(samples_));
+  return e;
+}
+
+PoseErrors MeshPoseErrors(const mesh::TriangleMesh& pred, const mesh::TriangleMesh& gt,
+                          const PoseErrorOptions& options) {
+  PoseErrors e;
+  const double size_pred = ObjectSize(pred, "predicted object mesh");
+  const double size_gt = ObjectSize(gt, "reference object mesh");
+  e.scale = std::abs(size_pred / size_gt - 1.0);
+  e.translation_cm = 100.0 * (pred.VertexCentroid() - gt.VertexCentroid()).norm();
+  e.rotation_frobenius = std::numeric_limits<double>::quiet_NaN();
+  e.rotation_deg = std::numeric_limits<double>::quiet_NaN();
+  const auto a = mesh::SampleSurface(pred, options.chamfer_samples, options.seed);
+  const auto b = mesh::SampleSurface(gt, options.chamfer_samples, options.seed + 1);
+  e.chamfer_cm = 100.0 * ChamferDistance(a.points, b.points);
+  return e;
+}
+
+}  // namespace hoi::metrics
