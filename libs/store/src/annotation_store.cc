@@ -1,0 +1,1170 @@
+#include "hoi/store/annotation_store.h"
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <set>
+
+#include "hoi/core/error.h"
+#include "hoi/core/ids.h"
+#include "hoi/image/image.h"
+#include "hoi/store/embedded_migrations.h"
+#include "sqlite_util.h"
+
+namespace hoi::store {
+
+using internal::Stmt;
+
+namespace {
+
+std::int64_t NowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string IsoFromMs(std::int64_t ms) {
+  const std::time_t t = static_cast<std::time_t>(ms / 1000);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  return fmt::format("{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:03}Z", tm.tm_year + 1900, tm.tm_mon + 1,
+                     tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms % 1000));
+}
+
+std::string BoxToJson(const std::optional<std::array<double, 4>>& box) {
+  if (!box) return {};
+  return nlohmann::json(*box).dump();
+}
+
+std::optional<std::array<double, 4>> BoxFromJson(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  const auto j = nlohmann::json::parse(text);
+  return j.get<std::array<double, 4>>();
+}
+
+std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= p[i];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+constexpr const char* kPoseColumns =
+    "p.id, p.stage, p.r00, p.r01, p.r02, p.r10, p.r11, p.r12, p.r20, p.r21, p.r22, p.tx, p.ty, p.tz, "
+    "p.scale, a.name, p.run_id, p.created_at";
+
+ObjectPose PoseFromRow(const Stmt& s) {
+  ObjectPose pose;
+  pose.id = s.Int(0);
+  pose.stage = s.Text(1);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) pose.object_from_canonical.rotation(r, c) = s.Double(2 + 3 * r + c);
+  }
+  pose.object_from_canonical.translation = {s.Double(11), s.Double(12), s.Double(13)};
+  pose.object_from_canonical.scale = s.Double(14);
+  pose.author.annotator = s.Text(15);
+  pose.author.run_id = s.Text(16);
+  pose.created_at = s.Text(17);
+  return pose;
+}
+
+std::vector<int> PartsFromJson(const std::string& text) {
+  return nlohmann::json::parse(text).get<std::vector<int>>();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Opening and migrations
+
+AnnotationStore::AnnotationStore(std::filesystem::path path, sqlite3* db, int busy_timeout_ms)
+    : path_(std::move(path)), db_(db), busy_timeout_ms_(busy_timeout_ms) {}
+
+AnnotationStore::AnnotationStore(AnnotationStore&& other) noexcept
+    : path_(std::move(other.path_)),
+      db_(std::exchange(other.db_, nullptr)),
+      busy_timeout_ms_(other.busy_timeout_ms_),
+      transaction_depth_(std::exchange(other.transaction_depth_, 0)) {}
+
+AnnotationStore& AnnotationStore::operator=(AnnotationStore&& other) noexcept {
+  if (this != &other) {
+    if (db_) sqlite3_close_v2(db_);
+    path_ = std::move(other.path_);
+    db_ = std::exchange(other.db_, nullptr);
+    busy_timeout_ms_ = other.busy_timeout_ms_;
+    transaction_depth_ = std::exchange(other.transaction_depth_, 0);
+  }
+  return *this;
+}
+
+AnnotationStore::~AnnotationStore() {
+  if (db_) sqlite3_close_v2(db_);
+}
+
+AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const OpenOptions& options) {
+  HOI_CHECK(!path.empty(), "store path is empty");
+  const bool exists = std::filesystem::exists(path);
+  if (!exists && !options.create) {
+    HOI_THROW("store {}: no such file (create it with `hoi-store init {}`)", path.string(), path.string());
+  }
+  HOI_CHECK(!(options.readonly && options.create), "store {}: cannot create a read-only store", path.string());
+  if (!exists && path.has_parent_path()) {
+    std::error_code ec;
+    std::filesystem::create_directories(path.parent_path(), ec);
+  }
+  const std::string p = path.string();
+  sqlite3* db = nullptr;
+  int flags = options.readonly ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  flags |= SQLITE_OPEN_NOMUTEX;
+  int rc = sqlite3_open_v2(p.c_str(), &db, flags, nullptr);
+  if (rc != SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    if (db) sqlite3_close_v2(db);
+    HOI_THROW("store {}: cannot open: {}", p, msg);
+  }
+  AnnotationStore store(std::filesystem::absolute(path), db, options.busy_timeout_ms);
+  sqlite3_busy_timeout(db, std::max(0, options.busy_timeout_ms));
+  sqlite3_extended_result_codes(db, 0);
+
+  int version = 0;
+  try {
+    Stmt s(db, p, "PRAGMA user_version");
+    s.Step();
+    version = static_cast<int>(s.Int(0));
+  } catch (const Error& e) {
+    HOI_THROW("store {}: not an annotation store (SQLite says: {})", p, e.what());
+  }
+  const int known = SchemaVersion();
+  if (version > known) {
+    HOI_THROW("store {}: schema version {} is newer than this build of hoikit knows ({}); "
+              "use a newer hoi-store", p, version, known);
+  }
+  internal::Exec(db, p, "PRAGMA foreign_keys = ON");
+  if (options.readonly) {
+    HOI_CHECK(version == known, "store {}: schema version {} needs migrating to {}; open it writable once",
+              p, version, known);
+    return store;
+  }
+  {
+    Stmt s(db, p, "PRAGMA journal_mode = WAL");
+    s.Step();
+  }
+  internal::Exec(db, p, "PRAGMA synchronous = NORMAL");
+  if (version < known) {
+    store.WriteTransaction([&] {
+      // Re-read inside the write lock: another process may have migrated meanwhile.
+      Stmt s(db, p, "PRAGMA user_version");
+      s.Step();
+      const int current = static_cast<int>(s.Int(0));
+      HOI_CHECK(current <= known, "store {}: schema version {} is newer than this build knows ({})", p,
+                current, known);
+      if (current == known) return;
+      const std::string now = NowIso8601();
+      for (const auto& m : internal::kEmbeddedMigrations) {
+        if (m.version <= current) continue;
+        try {
+          internal::Exec(db, p, m.sql);
+        } catch (const Error& e) {
+          HOI_THROW("store {}: migration {} failed: {}", p, m.name, e.what());
+        }
+        internal::Exec(db, p, fmt::format("PRAGMA user_version = {}", m.version));
+      }
+      Stmt meta(db, p, "INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)");
+      if (current == 0) {
+        meta.Bind(1, "created_at").Bind(2, now).Run();
+        meta.Reset();
+      }
+      meta.Bind(1, "hoikit_version").Bind(2, Version()).Run();
+      Stmt audit(db, p,
+                 "INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, 'system', "
+                 "'migrate', NULL, ?)");
+      audit.Bind(1, now).Bind(2, nlohmann::json{{"from", current}, {"to", known}}.dump()).Run();
+    });
+  }
+  return store;
+}
+
+int AnnotationStore::schema_version() const {
+  Stmt s(db_, path_.string(), "PRAGMA user_version");
+  s.Step();
+  return static_cast<int>(s.Int(0));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Internal helpers with access to the connection.
+
+struct StoreAccess {
+  const AnnotationStore& store;
+  std::string path;
+  explicit StoreAccess(const AnnotationStore& s) : store(s), path(s.path_.string()) {}
+  sqlite3* db() const { return store.db_; }
+  Stmt Prepare(const std::string& sql) const { return Stmt(store.db_, path, sql); }
+
+  std::int64_t SampleId(const std::string& name) const {
+    Stmt s = Prepare("SELECT id FROM samples WHERE name = ?");
+    s.Bind(1, name);
+    if (!s.Step()) HOI_THROW("store {}: unknown sample '{}'", path, name);
+    return s.Int(0);
+  }
+
+  void Audit(const std::string& actor, const std::string& action, std::optional<std::int64_t> sample_id,
+             const nlohmann::json& details) const {
+    Stmt s = Prepare("INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, ?, ?, ?, ?)");
+    s.Bind(1, NowIso8601()).Bind(2, actor.empty() ? std::string("unknown") : actor).Bind(3, action);
+    s.BindOptional(4, sample_id).Bind(5, details.dump());
+    s.Run();
+  }
+
+  std::int64_t AnnotatorIdInTxn(const std::string& name, const std::string& actor) const {
+    HOI_CHECK(!name.empty(), "store {}: annotator name is empty", path);
+    {
+      Stmt s = Prepare("SELECT id FROM annotators WHERE name = ?");
+      s.Bind(1, name);
+      if (s.Step()) return s.Int(0);
+    }
+    Stmt ins = Prepare("INSERT INTO annotators(name, created_at) VALUES (?, ?)");
+    ins.Bind(1, name).Bind(2, NowIso8601()).Run();
+    const std::int64_t id = sqlite3_last_insert_rowid(store.db_);
+    Audit(actor.empty() ? name : actor, "add_annotator", std::nullopt, {{"name", name}});
+    return id;
+  }
+
+  // annotator id (or NULL) and run id (or NULL) of an author; at least one must be set.
+  std::pair<std::optional<std::int64_t>, std::string> AuthorIds(const Author& author) const {
+    HOI_CHECK(!author.annotator.empty() || !author.run_id.empty(),
+              "store {}: a change needs an author (annotator or run id)", path);
+    std::optional<std::int64_t> annotator;
+    if (!author.annotator.empty()) annotator = AnnotatorIdInTxn(author.annotator, author.ToString());
+    if (!author.run_id.empty()) {
+      Stmt s = Prepare("SELECT 1 FROM runs WHERE id = ?");
+      s.Bind(1, author.run_id);
+      HOI_CHECK(s.Step(), "store {}: unknown run id '{}'", path, author.run_id);
+    }
+    return {annotator, author.run_id};
+  }
+
+  std::pair<int, int> ImageSize(std::int64_t sample_id) const {
+    Stmt s = Prepare("SELECT image_width, image_height FROM sample_assets WHERE sample_id = ?");
+    s.Bind(1, sample_id);
+    if (!s.Step()) return {0, 0};
+    return {static_cast<int>(s.Int(0)), static_cast<int>(s.Int(1))};
+  }
+};
+
+void AnnotationStore::WriteTransaction(const std::function<void()>& body) {
+  const std::string p = path_.string();
+  HOI_CHECK(db_ != nullptr, "store: use of a moved-from AnnotationStore");
+  if (transaction_depth_ == 0) {
+    internal::Exec(db_, p, "BEGIN IMMEDIATE");
+    ++transaction_depth_;
+    try {
+      body();
+      internal::Exec(db_, p, "COMMIT");
+      --transaction_depth_;
+    } catch (...) {
+      --transaction_depth_;
+      if (!sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+      throw;
+    }
+  } else {
+    const std::string sp = fmt::format("hoi_sp{}", transaction_depth_);
+    internal::Exec(db_, p, "SAVEPOINT " + sp);
+    ++transaction_depth_;
+    try {
+      body();
+      internal::Exec(db_, p, "RELEASE " + sp);
+      --transaction_depth_;
+    } catch (...) {
+      --transaction_depth_;
+      sqlite3_exec(db_, ("ROLLBACK TO " + sp + "; RELEASE " + sp).c_str(), nullptr, nullptr, nullptr);
+      throw;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Meta
+
+std::string AnnotationStore::dataset_root() const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare("SELECT value FROM meta WHERE key = 'dataset_root'");
+  return s.Step() ? s.Text(0) : std::string();
+}
+
+void AnnotationStore::SetDatasetRoot(const std::filesystem::path& root, const std::string& actor) {
+  const std::string abs = std::filesystem::absolute(root).lexically_normal().generic_string();
+  std::string normalized = abs;
+  while (normalized.size() > 1 && normalized.back() == '/') normalized.pop_back();
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::string old = dataset_root();
+    if (old == normalized) return;
+    a.Prepare("INSERT OR REPLACE INTO meta(key, value) VALUES ('dataset_root', ?)").Bind(1, normalized).Run();
+    a.Audit(actor, "set_dataset_root", std::nullopt, {{"from", old}, {"to", normalized}});
+  });
+}
+
+std::filesystem::path AnnotationStore::Resolve(const std::string& relative) const {
+  if (relative.empty()) return {};
+  std::filesystem::path rel(relative);
+  if (rel.is_absolute()) return rel;
+  const std::string root = dataset_root();
+  HOI_CHECK(!root.empty(), "store {}: no dataset root set; cannot resolve '{}'", path_.string(), relative);
+  return std::filesystem::path(root) / rel;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Annotators
+
+std::int64_t AnnotationStore::EnsureAnnotator(const std::string& name) {
+  std::int64_t id = 0;
+  WriteTransaction([&] { id = StoreAccess(*this).AnnotatorIdInTxn(name, name); });
+  return id;
+}
+
+std::vector<std::string> AnnotationStore::Annotators() const {
+  Stmt s = StoreAccess(*this).Prepare("SELECT name FROM annotators ORDER BY name");
+  std::vector<std::string> out;
+  while (s.Step()) out.push_back(s.Text(0));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Samples
+
+Sample AnnotationStore::AddSample(const std::string& category, const std::string& sample_id,
+                                  const SampleAssets& assets, const std::string& actor) {
+  const std::string p = path_.string();
+  HOI_CHECK(!category.empty() && !sample_id.empty(), "store {}: sample needs a category and an id", p);
+  HOI_CHECK(category.find('/') == std::string::npos && sample_id.find('/') == std::string::npos,
+            "store {}: category '{}' and sample id '{}' must not contain '/'", p, category, sample_id);
+  Sample sample;
+  sample.name = category + "/" + sample_id;
+  sample.category = category;
+  sample.sample_id = sample_id;
+  sample.created_at = NowIso8601();
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    {
+      Stmt s = a.Prepare("SELECT 1 FROM samples WHERE name = ?");
+      s.Bind(1, sample.name);
+      HOI_CHECK(!s.Step(), "store {}: sample '{}' already exists", p, sample.name);
+    }
+    a.Prepare("INSERT INTO samples(name, category, sample_id, created_at) VALUES (?, ?, ?, ?)")
+        .Bind(1, sample.name).Bind(2, category).Bind(3, sample_id).Bind(4, sample.created_at).Run();
+    sample.id = sqlite3_last_insert_rowid(db_);
+    Stmt s = a.Prepare(
+        "INSERT INTO sample_assets(sample_id, image, person_mask, object_mask, object_mask_refine, depth, "
+        "human_mesh, object_mesh, smplx_parameters_file, image_width, image_height, camera_json, smplx_json, "
+        "object_box_json, human_box_json, content_hash) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    s.Bind(1, sample.id).BindTextOrNull(2, assets.image).BindTextOrNull(3, assets.person_mask);
+    s.BindTextOrNull(4, assets.object_mask).BindTextOrNull(5, assets.object_mask_refine);
+    s.BindTextOrNull(6, assets.depth).BindTextOrNull(7, assets.human_mesh).BindTextOrNull(8, assets.object_mesh);
+    s.BindTextOrNull(9, assets.smplx_parameters_file).Bind(10, assets.image_width).Bind(11, assets.image_height);
+    s.BindTextOrNull(12, assets.camera.is_null() ? std::string() : assets.camera.dump());
+    s.BindTextOrNull(13, assets.smplx_params.is_null() ? std::string() : assets.smplx_params.dump());
+    s.BindTextOrNull(14, BoxToJson(assets.object_box)).BindTextOrNull(15, BoxToJson(assets.human_box));
+    s.Bind(16, assets.content_hash);
+    s.Run();
+    a.Audit(actor, "add_sample", sample.id,
+            {{"name", sample.name}, {"object_mesh", assets.object_mesh}, {"content_hash", assets.content_hash}});
+  });
+  return sample;
+}
+
+std::optional<Sample> AnnotationStore::FindSample(const std::string& name) const {
+  Stmt s = StoreAccess(*this).Prepare("SELECT id, name, category, sample_id, created_at FROM samples WHERE name = ?");
+  s.Bind(1, name);
+  if (!s.Step()) return std::nullopt;
+  return Sample{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4)};
+}
+
+Sample AnnotationStore::GetSample(const std::string& name) const {
+  auto s = FindSample(name);
+  HOI_CHECK(s.has_value(), "store {}: unknown sample '{}'", path_.string(), name);
+  return *s;
+}
+
+SampleAssets AnnotationStore::GetAssets(const std::string& name) const {
+  StoreAccess a(*this);
+  const std::int64_t id = a.SampleId(name);
+  Stmt s = a.Prepare(
+      "SELECT image, person_mask, object_mask, object_mask_refine, depth, human_mesh, object_mesh, "
+      "smplx_parameters_file, image_width, image_height, camera_json, smplx_json, object_box_json, "
+      "human_box_json, content_hash FROM sample_assets WHERE sample_id = ?");
+  s.Bind(1, id);
+  SampleAssets out;
+  if (!s.Step()) return out;
+  out.image = s.Text(0);
+  out.person_mask = s.Text(1);
+  out.object_mask = s.Text(2);
+  out.object_mask_refine = s.Text(3);
+  out.depth = s.Text(4);
+  out.human_mesh = s.Text(5);
+  out.object_mesh = s.Text(6);
+  out.smplx_parameters_file = s.Text(7);
+  out.image_width = static_cast<int>(s.Int(8));
+  out.image_height = static_cast<int>(s.Int(9));
+  if (!s.IsNull(10)) out.camera = nlohmann::json::parse(s.Text(10));
+  if (!s.IsNull(11)) out.smplx_params = nlohmann::json::parse(s.Text(11));
+  out.object_box = BoxFromJson(s.Text(12));
+  out.human_box = BoxFromJson(s.Text(13));
+  out.content_hash = s.Text(14);
+  return out;
+}
+
+std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) const {
+  std::string sql = "SELECT s.id, s.name, s.category, s.sample_id, s.created_at FROM samples s WHERE 1";
+  // Latest unrevoked decision of a target for s.
+  auto latest = [](const char* target) {
+    return fmt::format(
+        "(SELECT d.decision FROM decisions d WHERE d.sample_id = s.id AND d.target = '{}' AND "
+        "d.revoked_at IS NULL ORDER BY d.id DESC LIMIT 1)",
+        target);
+  };
+  std::vector<std::string> binds;
+  if (filter.category) {
+    sql += " AND s.category = ?";
+    binds.push_back(*filter.category);
+  }
+  if (!filter.name_prefix.empty()) {
+    sql += " AND substr(s.name, 1, ?) = ?";
+    binds.push_back(std::to_string(filter.name_prefix.size()));
+    binds.push_back(filter.name_prefix);
+  }
+  if (filter.stage_present) {
+    sql += " AND EXISTS (SELECT 1 FROM object_poses p WHERE p.sample_id = s.id AND p.stage = ?)";
+    binds.push_back(*filter.stage_present);
+  }
+  if (filter.stage_absent) {
+    sql += " AND NOT EXISTS (SELECT 1 FROM object_poses p WHERE p.sample_id = s.id AND p.stage = ?)";
+    binds.push_back(*filter.stage_absent);
+  }
+  if (filter.decision) {
+    const std::string d = ToString(*filter.decision);
+    if (filter.decision_target) {
+      sql += " AND " + latest(ToString(*filter.decision_target).c_str()) + " = ?";
+      binds.push_back(d);
+    } else {
+      sql += " AND (" + latest("human") + " = ? OR " + latest("object") + " = ?)";
+      binds.push_back(d);
+      binds.push_back(d);
+    }
+  }
+  if (filter.undecided) {
+    if (filter.decision_target) {
+      sql += " AND " + latest(ToString(*filter.decision_target).c_str()) + " IS NULL";
+    } else {
+      sql += " AND " + latest("human") + " IS NULL AND " + latest("object") + " IS NULL";
+    }
+  }
+  sql += " ORDER BY s.name";
+  if (filter.limit >= 0) sql += fmt::format(" LIMIT {}", filter.limit);
+  Stmt s = StoreAccess(*this).Prepare(sql);
+  for (std::size_t i = 0; i < binds.size(); ++i) s.Bind(static_cast<int>(i + 1), binds[i]);
+  std::vector<Sample> out;
+  while (s.Step()) out.push_back(Sample{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4)});
+  return out;
+}
+
+std::int64_t AnnotationStore::CountSamples() const {
+  Stmt s = StoreAccess(*this).Prepare("SELECT count(*) FROM samples");
+  s.Step();
+  return s.Int(0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Poses
+
+std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::string& stage,
+                                      const geometry::Sim3& pose, const Author& author) {
+  const std::string p = path_.string();
+  HOI_CHECK(!stage.empty(), "store {}: pose stage is empty (sample '{}')", p, sample);
+  HOI_CHECK(pose.IsValid(), "store {}: invalid similarity for sample '{}' stage '{}' (non-finite, scale <= 0 "
+            "or rotation not orthonormal)", p, sample, stage);
+  std::int64_t id = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    auto [annotator, run] = a.AuthorIds(author);
+    Stmt s = a.Prepare(
+        "INSERT INTO object_poses(sample_id, stage, r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz, "
+        "scale, annotator_id, run_id, created_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    s.Bind(1, sid).Bind(2, stage);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) s.Bind(3 + 3 * r + c, pose.rotation(r, c));
+    }
+    s.Bind(12, pose.translation.x()).Bind(13, pose.translation.y()).Bind(14, pose.translation.z());
+    s.Bind(15, pose.scale).BindOptional(16, annotator).BindTextOrNull(17, run).Bind(18, NowIso8601());
+    s.Run();
+    id = sqlite3_last_insert_rowid(db_);
+    nlohmann::json details = Sim3ToJson(pose);
+    details["stage"] = stage;
+    details["pose_id"] = id;
+    a.Audit(author.ToString(), "add_pose", sid, details);
+  });
+  return id;
+}
+
+std::optional<ObjectPose> AnnotationStore::LatestPose(const std::string& sample, const std::string& stage) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(fmt::format(
+      "SELECT {} FROM object_poses p JOIN samples sm ON sm.id = p.sample_id "
+      "LEFT JOIN annotators a ON a.id = p.annotator_id WHERE sm.name = ? AND p.stage = ? "
+      "ORDER BY p.id DESC LIMIT 1",
+      kPoseColumns));
+  s.Bind(1, sample).Bind(2, stage);
+  if (s.Step()) return PoseFromRow(s);
+  a.SampleId(sample);  // throws for an unknown sample
+  return std::nullopt;
+}
+
+std::vector<ObjectPose> AnnotationStore::PoseHistory(const std::string& sample, const std::string& stage) const {
+  StoreAccess a(*this);
+  const std::int64_t sid = a.SampleId(sample);
+  Stmt s = a.Prepare(fmt::format(
+      "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
+      "WHERE p.sample_id = ? AND p.stage = ? ORDER BY p.id",
+      kPoseColumns));
+  s.Bind(1, sid).Bind(2, stage);
+  std::vector<ObjectPose> out;
+  while (s.Step()) out.push_back(PoseFromRow(s));
+  return out;
+}
+
+std::map<std::string, ObjectPose> AnnotationStore::LatestPoses(const std::string& sample) const {
+  StoreAccess a(*this);
+  const std::int64_t sid = a.SampleId(sample);
+  Stmt s = a.Prepare(fmt::format(
+      "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
+      "WHERE p.sample_id = ? ORDER BY p.id",
+      kPoseColumns));
+  s.Bind(1, sid);
+  std::map<std::string, ObjectPose> out;
+  while (s.Step()) {
+    ObjectPose pose = PoseFromRow(s);
+    out[pose.stage] = pose;
+  }
+  return out;
+}
+
+std::vector<std::string> AnnotationStore::Stages(const std::string& sample) const {
+  StoreAccess a(*this);
+  const std::int64_t sid = a.SampleId(sample);
+  Stmt s = a.Prepare("SELECT DISTINCT stage FROM object_poses WHERE sample_id = ? ORDER BY stage");
+  s.Bind(1, sid);
+  std::vector<std::string> out;
+  while (s.Step()) out.push_back(s.Text(0));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decisions and templates
+
+std::int64_t AnnotationStore::SetDecision(const std::string& sample, DecisionTarget target, Decision decision,
+                                          const std::string& annotator) {
+  std::int64_t id = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at) VALUES (?,?,?,?,?)")
+        .Bind(1, sid).Bind(2, ToString(target)).Bind(3, ToString(decision)).Bind(4, aid).Bind(5, NowIso8601())
+        .Run();
+    id = sqlite3_last_insert_rowid(db_);
+    a.Audit(annotator, "set_decision", sid,
+            {{"target", ToString(target)}, {"decision", ToString(decision)}, {"decision_id", id}});
+  });
+  return id;
+}
+
+namespace {
+DecisionRecord DecisionFromRow(const Stmt& s) {
+  return DecisionRecord{s.Int(0), ParseDecisionTarget(s.Text(1)), ParseDecision(s.Text(2)), s.Text(3), s.Text(4)};
+}
+constexpr const char* kDecisionSelect =
+    "SELECT d.id, d.target, d.decision, a.name, d.created_at FROM decisions d JOIN annotators a ON "
+    "a.id = d.annotator_id WHERE d.sample_id = ? AND d.target = ? AND d.revoked_at IS NULL ";
+}  // namespace
+
+std::optional<DecisionRecord> AnnotationStore::LatestDecision(const std::string& sample, DecisionTarget target) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kDecisionSelect) + "ORDER BY d.id DESC LIMIT 1");
+  s.Bind(1, a.SampleId(sample)).Bind(2, ToString(target));
+  if (!s.Step()) return std::nullopt;
+  return DecisionFromRow(s);
+}
+
+std::vector<DecisionRecord> AnnotationStore::DecisionHistory(const std::string& sample, DecisionTarget target) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kDecisionSelect) + "ORDER BY d.id");
+  s.Bind(1, a.SampleId(sample)).Bind(2, ToString(target));
+  std::vector<DecisionRecord> out;
+  while (s.Step()) out.push_back(DecisionFromRow(s));
+  return out;
+}
+
+bool AnnotationStore::RevokeLastDecision(const std::string& sample, DecisionTarget target,
+                                         const std::string& annotator) {
+  bool revoked = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    Stmt s = a.Prepare(
+        "SELECT id FROM decisions WHERE sample_id = ? AND target = ? AND revoked_at IS NULL ORDER BY id DESC LIMIT 1");
+    s.Bind(1, sid).Bind(2, ToString(target));
+    if (!s.Step()) return;
+    const std::int64_t did = s.Int(0);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ? WHERE id = ?")
+        .Bind(1, NowIso8601()).Bind(2, aid).Bind(3, did).Run();
+    a.Audit(annotator, "revoke_decision", sid, {{"target", ToString(target)}, {"decision_id", did}});
+    revoked = true;
+  });
+  return revoked;
+}
+
+std::int64_t AnnotationStore::AssignTemplate(const std::string& sample, const std::string& template_path,
+                                             const std::string& annotator) {
+  HOI_CHECK(!template_path.empty(), "store {}: template path is empty (sample '{}')", path_.string(), sample);
+  std::int64_t id = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) VALUES (?,?,?,?)")
+        .Bind(1, sid).Bind(2, template_path).Bind(3, aid).Bind(4, NowIso8601()).Run();
+    id = sqlite3_last_insert_rowid(db_);
+    a.Audit(annotator, "assign_template", sid, {{"template_path", template_path}});
+  });
+  return id;
+}
+
+std::optional<TemplateAssignment> AnnotationStore::LatestTemplate(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT t.id, t.template_path, a.name, t.created_at FROM template_assignments t JOIN annotators a ON "
+      "a.id = t.annotator_id WHERE t.sample_id = ? ORDER BY t.id DESC LIMIT 1");
+  s.Bind(1, a.SampleId(sample));
+  if (!s.Step()) return std::nullopt;
+  return TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3)};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Masks
+
+namespace {
+void CheckMaskKind(const std::string& p, const std::string& kind) {
+  HOI_CHECK(kind == "object" || kind == "person", "store {}: mask kind '{}' is not 'object' or 'person'", p, kind);
+}
+
+int AddMaskRow(AnnotationStore& store, const std::string& sample, const std::string& kind,
+               const std::vector<std::uint8_t>* png, const std::string* file, const std::string& annotator) {
+  int version = 0;
+  store.WriteTransaction([&] {
+    StoreAccess a(store);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    Stmt m = a.Prepare("SELECT coalesce(max(version), 0) FROM mask_versions WHERE sample_id = ? AND kind = ?");
+    m.Bind(1, sid).Bind(2, kind);
+    m.Step();
+    version = static_cast<int>(m.Int(0)) + 1;
+    Stmt s = a.Prepare(
+        "INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at) VALUES (?,?,?,?,?,?,?)");
+    s.Bind(1, sid).Bind(2, kind).Bind(3, version);
+    if (png) {
+      s.Bind(4, *png).BindNull(5);
+    } else {
+      s.BindNull(4).Bind(5, *file);
+    }
+    s.Bind(6, aid).Bind(7, NowIso8601());
+    s.Run();
+    nlohmann::json details{{"kind", kind}, {"version", version}};
+    if (png) details["bytes"] = png->size();
+    if (file) details["path"] = *file;
+    a.Audit(annotator, "add_mask_version", sid, details);
+  });
+  return version;
+}
+}  // namespace
+
+int AnnotationStore::AddMaskVersion(const std::string& sample, const std::string& kind,
+                                    const std::vector<std::uint8_t>& png, const std::string& annotator) {
+  const std::string p = path_.string();
+  CheckMaskKind(p, kind);
+  HOI_CHECK(!png.empty(), "store {}: empty mask image for sample '{}'", p, sample);
+  cv::Mat decoded = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
+  HOI_CHECK(!decoded.empty(), "store {}: {} mask for sample '{}' does not decode as an image", p, kind, sample);
+  const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
+  if (w > 0 && h > 0) image::CheckSameSize(decoded, w, h, fmt::format("{} mask of sample '{}'", kind, sample));
+  return AddMaskRow(*this, sample, kind, &png, nullptr, annotator);
+}
+
+int AnnotationStore::AddMaskVersionFile(const std::string& sample, const std::string& kind,
+                                        const std::string& file, const std::string& annotator) {
+  const std::string p = path_.string();
+  CheckMaskKind(p, kind);
+  const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
+  if (w > 0 && h > 0) {
+    image::ReadMask(Resolve(file), w, h);
+  } else {
+    image::ReadMask(Resolve(file));
+  }
+  return AddMaskRow(*this, sample, kind, nullptr, &file, annotator);
+}
+
+namespace {
+constexpr const char* kMaskSelect =
+    "SELECT m.id, m.kind, m.version, m.png, m.path, a.name, m.created_at FROM mask_versions m JOIN annotators a "
+    "ON a.id = m.annotator_id WHERE m.sample_id = ? AND m.kind = ? ";
+MaskVersion MaskFromRow(const Stmt& s) {
+  MaskVersion m;
+  m.id = s.Int(0);
+  m.kind = s.Text(1);
+  m.version = static_cast<int>(s.Int(2));
+  m.png = s.Blob(3);
+  m.path = s.Text(4);
+  m.annotator = s.Text(5);
+  m.created_at = s.Text(6);
+  return m;
+}
+}  // namespace
+
+std::optional<MaskVersion> AnnotationStore::LatestMask(const std::string& sample, const std::string& kind) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kMaskSelect) + "ORDER BY m.version DESC LIMIT 1");
+  s.Bind(1, a.SampleId(sample)).Bind(2, kind);
+  if (!s.Step()) return std::nullopt;
+  return MaskFromRow(s);
+}
+
+std::vector<MaskVersion> AnnotationStore::MaskHistory(const std::string& sample, const std::string& kind) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kMaskSelect) + "ORDER BY m.version");
+  s.Bind(1, a.SampleId(sample)).Bind(2, kind);
+  std::vector<MaskVersion> out;
+  while (s.Step()) out.push_back(MaskFromRow(s));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Contacts
+
+std::int64_t AnnotationStore::SetContactParts(const std::string& sample, std::vector<int> part_ids,
+                                              const std::string& part_map_version, const Author& author) {
+  const std::string p = path_.string();
+  std::sort(part_ids.begin(), part_ids.end());
+  part_ids.erase(std::unique(part_ids.begin(), part_ids.end()), part_ids.end());
+  for (int id : part_ids) {
+    HOI_CHECK(id >= 0 && id < 34, "store {}: contact part id {} of sample '{}' is outside [0, 34)", p, id, sample);
+  }
+  HOI_CHECK(!part_map_version.empty(), "store {}: contact parts of sample '{}' need a part-map version", p, sample);
+  std::int64_t row = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    auto [annotator, run] = a.AuthorIds(author);
+    a.Prepare("INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
+              "VALUES (?,?,?,?,?,?)")
+        .Bind(1, sid).Bind(2, nlohmann::json(part_ids).dump()).Bind(3, part_map_version).BindOptional(4, annotator)
+        .BindTextOrNull(5, run).Bind(6, NowIso8601()).Run();
+    row = sqlite3_last_insert_rowid(db_);
+    a.Audit(author.ToString(), "set_contact_parts", sid, {{"parts", part_ids}, {"part_map_version", part_map_version}});
+  });
+  return row;
+}
+
+namespace {
+constexpr const char* kContactSelect =
+    "SELECT c.id, c.parts_json, c.part_map_version, a.name, c.run_id, c.created_at FROM contact_parts c LEFT JOIN "
+    "annotators a ON a.id = c.annotator_id WHERE c.sample_id = ? ";
+ContactParts ContactFromRow(const Stmt& s) {
+  ContactParts c;
+  c.id = s.Int(0);
+  c.part_ids = PartsFromJson(s.Text(1));
+  c.part_map_version = s.Text(2);
+  c.author.annotator = s.Text(3);
+  c.author.run_id = s.Text(4);
+  c.created_at = s.Text(5);
+  return c;
+}
+}  // namespace
+
+std::optional<ContactParts> AnnotationStore::LatestContactParts(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kContactSelect) + "ORDER BY c.id DESC LIMIT 1");
+  s.Bind(1, a.SampleId(sample));
+  if (!s.Step()) return std::nullopt;
+  return ContactFromRow(s);
+}
+
+std::vector<ContactParts> AnnotationStore::ContactHistory(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kContactSelect) + "ORDER BY c.id");
+  s.Bind(1, a.SampleId(sample));
+  std::vector<ContactParts> out;
+  while (s.Step()) out.push_back(ContactFromRow(s));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Triplets
+
+bool AnnotationStore::AddTriplet(const std::string& sample, const std::string& verb, const std::string& object,
+                                 const std::string& annotator) {
+  HOI_CHECK(!verb.empty() && !object.empty(), "store {}: HOI triplet of sample '{}' needs a verb and an object",
+            path_.string(), sample);
+  bool added = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    Stmt s = a.Prepare("SELECT 1 FROM hoi_triplets WHERE sample_id = ? AND verb = ? AND object = ?");
+    s.Bind(1, sid).Bind(2, verb).Bind(3, object);
+    if (s.Step()) return;
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    a.Prepare("INSERT INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?)")
+        .Bind(1, sid).Bind(2, verb).Bind(3, object).Bind(4, aid).Bind(5, NowIso8601()).Run();
+    a.Audit(annotator, "add_triplet", sid, {{"verb", verb}, {"object", object}});
+    added = true;
+  });
+  return added;
+}
+
+bool AnnotationStore::RemoveTriplet(const std::string& sample, const std::string& verb, const std::string& object,
+                                    const std::string& annotator) {
+  bool removed = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    a.Prepare("DELETE FROM hoi_triplets WHERE sample_id = ? AND verb = ? AND object = ?")
+        .Bind(1, sid).Bind(2, verb).Bind(3, object).Run();
+    if (sqlite3_changes(db_) == 0) return;
+    a.Audit(annotator, "remove_triplet", sid, {{"verb", verb}, {"object", object}});
+    removed = true;
+  });
+  return removed;
+}
+
+std::vector<HoiTriplet> AnnotationStore::Triplets(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT t.verb, t.object, a.name, t.created_at FROM hoi_triplets t JOIN annotators a ON a.id = t.annotator_id "
+      "WHERE t.sample_id = ? ORDER BY t.verb, t.object");
+  s.Bind(1, a.SampleId(sample));
+  std::vector<HoiTriplet> out;
+  while (s.Step()) out.push_back(HoiTriplet{s.Text(0), s.Text(1), s.Text(2), s.Text(3)});
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Leases
+
+bool AnnotationStore::TryClaim(const std::string& sample, const std::string& task, const std::string& annotator,
+                               std::chrono::milliseconds duration) {
+  HOI_CHECK(!task.empty(), "store {}: lease task is empty", path_.string());
+  HOI_CHECK(duration.count() > 0, "store {}: lease duration must be positive", path_.string());
+  bool claimed = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t now = NowMs();
+    Stmt s = a.Prepare(
+        "SELECT l.expires_at_ms, a.name FROM leases l JOIN annotators a ON a.id = l.annotator_id "
+        "WHERE l.sample_id = ? AND l.task = ?");
+    s.Bind(1, sid).Bind(2, task);
+    std::string previous;
+    if (s.Step()) {
+      if (s.Int(0) > now && s.Text(1) != annotator) return;  // held by someone else
+      previous = s.Text(1);
+    }
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    const std::int64_t expires = now + duration.count();
+    a.Prepare("INSERT OR REPLACE INTO leases(sample_id, task, annotator_id, claimed_at, expires_at, expires_at_ms) "
+              "VALUES (?,?,?,?,?,?)")
+        .Bind(1, sid).Bind(2, task).Bind(3, aid).Bind(4, IsoFromMs(now)).Bind(5, IsoFromMs(expires)).Bind(6, expires)
+        .Run();
+    nlohmann::json details{{"task", task}, {"expires_at", IsoFromMs(expires)}};
+    if (!previous.empty() && previous != annotator) details["took_over_expired_from"] = previous;
+    a.Audit(annotator, "claim_lease", sid, details);
+    claimed = true;
+  });
+  return claimed;
+}
+
+bool AnnotationStore::Renew(const std::string& sample, const std::string& task, const std::string& annotator,
+                            std::chrono::milliseconds duration) {
+  bool renewed = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t now = NowMs();
+    const std::int64_t expires = now + duration.count();
+    a.Prepare("UPDATE leases SET expires_at = ?, expires_at_ms = ? WHERE sample_id = ? AND task = ? AND "
+              "expires_at_ms > ? AND annotator_id = (SELECT id FROM annotators WHERE name = ?)")
+        .Bind(1, IsoFromMs(expires)).Bind(2, expires).Bind(3, sid).Bind(4, task).Bind(5, now).Bind(6, annotator)
+        .Run();
+    if (sqlite3_changes(db_) == 0) return;
+    a.Audit(annotator, "renew_lease", sid, {{"task", task}, {"expires_at", IsoFromMs(expires)}});
+    renewed = true;
+  });
+  return renewed;
+}
+
+bool AnnotationStore::Release(const std::string& sample, const std::string& task, const std::string& annotator) {
+  bool released = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    a.Prepare("DELETE FROM leases WHERE sample_id = ? AND task = ? AND annotator_id = "
+              "(SELECT id FROM annotators WHERE name = ?)")
+        .Bind(1, sid).Bind(2, task).Bind(3, annotator).Run();
+    if (sqlite3_changes(db_) == 0) return;
+    a.Audit(annotator, "release_lease", sid, {{"task", task}});
+    released = true;
+  });
+  return released;
+}
+
+std::optional<Lease> AnnotationStore::ActiveLease(const std::string& sample, const std::string& task) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT a.name, l.expires_at FROM leases l JOIN annotators a ON a.id = l.annotator_id "
+      "WHERE l.sample_id = ? AND l.task = ? AND l.expires_at_ms > ?");
+  s.Bind(1, a.SampleId(sample)).Bind(2, task).Bind(3, NowMs());
+  if (!s.Step()) return std::nullopt;
+  return Lease{sample, task, s.Text(0), s.Text(1)};
+}
+
+std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const std::string& annotator,
+                                                 std::chrono::milliseconds duration, const SampleFilter& filter) {
+  std::optional<Sample> out;
+  WriteTransaction([&] {
+    SampleFilter f = filter;
+    f.limit = -1;
+    for (const Sample& s : ListSamples(f)) {
+      if (TryClaim(s.name, task, annotator, duration)) {
+        out = s;
+        return;
+      }
+    }
+  });
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Runs and metrics
+
+std::string AnnotationStore::BeginRun(const std::string& tool, const nlohmann::json& config,
+                                      const std::string& version) {
+  HOI_CHECK(!tool.empty(), "store {}: run tool name is empty", path_.string());
+  const std::string id = NewId();
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    a.Prepare("INSERT INTO runs(id, tool, config_json, version, started_at, status) VALUES (?,?,?,?,?, 'running')")
+        .Bind(1, id).Bind(2, tool).Bind(3, config.dump()).Bind(4, version).Bind(5, NowIso8601()).Run();
+    a.Audit("run:" + id, "begin_run", std::nullopt, {{"tool", tool}, {"version", version}});
+  });
+  return id;
+}
+
+void AnnotationStore::FinishRun(const std::string& run_id, const std::string& status) {
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    a.Prepare("UPDATE runs SET finished_at = ?, status = ? WHERE id = ?")
+        .Bind(1, NowIso8601()).Bind(2, status).Bind(3, run_id).Run();
+    HOI_CHECK(sqlite3_changes(db_) == 1, "store {}: unknown run id '{}'", path_.string(), run_id);
+    a.Audit("run:" + run_id, "finish_run", std::nullopt, {{"status", status}});
+  });
+}
+
+namespace {
+Run RunFromRow(const Stmt& s) {
+  Run r;
+  r.id = s.Text(0);
+  r.tool = s.Text(1);
+  r.config = nlohmann::json::parse(s.Text(2));
+  r.version = s.Text(3);
+  r.started_at = s.Text(4);
+  r.finished_at = s.Text(5);
+  r.status = s.Text(6);
+  return r;
+}
+}  // namespace
+
+std::optional<Run> AnnotationStore::GetRun(const std::string& run_id) const {
+  Stmt s = StoreAccess(*this).Prepare(
+      "SELECT id, tool, config_json, version, started_at, finished_at, status FROM runs WHERE id = ?");
+  s.Bind(1, run_id);
+  if (!s.Step()) return std::nullopt;
+  return RunFromRow(s);
+}
+
+std::vector<Run> AnnotationStore::Runs() const {
+  Stmt s = StoreAccess(*this).Prepare(
+      "SELECT id, tool, config_json, version, started_at, finished_at, status FROM runs ORDER BY started_at, id");
+  std::vector<Run> out;
+  while (s.Step()) out.push_back(RunFromRow(s));
+  return out;
+}
+
+void AnnotationStore::AddMetric(const std::string& run_id, const std::string& sample, const std::string& method,
+                                const std::string& metric, double value) {
+  HOI_CHECK(std::isfinite(value), "store {}: metric '{}' of sample '{}' (run {}) is not finite", path_.string(),
+            metric, sample, run_id);
+  HOI_CHECK(!metric.empty(), "store {}: metric name is empty", path_.string());
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    Stmt r = a.Prepare("SELECT 1 FROM runs WHERE id = ?");
+    r.Bind(1, run_id);
+    HOI_CHECK(r.Step(), "store {}: unknown run id '{}'", path_.string(), run_id);
+    a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)")
+        .Bind(1, run_id).Bind(2, sid).Bind(3, method).Bind(4, metric).Bind(5, value).Run();
+    a.Audit("run:" + run_id, "add_metric", sid, {{"method", method}, {"metric", metric}, {"value", value}});
+  });
+}
+
+std::vector<MetricValue> AnnotationStore::Metrics(const std::string& run_id) const {
+  Stmt s = StoreAccess(*this).Prepare(
+      "SELECT m.run_id, s.name, m.method, m.metric, m.value FROM metrics m JOIN samples s ON s.id = m.sample_id "
+      "WHERE m.run_id = ? ORDER BY s.name, m.method, m.metric");
+  s.Bind(1, run_id);
+  std::vector<MetricValue> out;
+  while (s.Step()) out.push_back(MetricValue{s.Text(0), s.Text(1), s.Text(2), s.Text(3), s.Double(4)});
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Audit, status, dump
+
+std::vector<AuditEntry> AnnotationStore::AuditLog(const std::string& sample, int limit) const {
+  StoreAccess a(*this);
+  std::string sql =
+      "SELECT l.id, l.time, l.actor, l.action, coalesce(s.name, ''), l.details_json FROM audit_log l "
+      "LEFT JOIN samples s ON s.id = l.sample_id";
+  if (!sample.empty()) sql += " WHERE l.sample_id = ?";
+  sql += " ORDER BY l.id DESC";
+  if (limit >= 0) sql += fmt::format(" LIMIT {}", limit);
+  Stmt s = a.Prepare(sql);
+  if (!sample.empty()) s.Bind(1, a.SampleId(sample));
+  std::vector<AuditEntry> out;
+  while (s.Step()) {
+    out.push_back(AuditEntry{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4), nlohmann::json::parse(s.Text(5))});
+  }
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+
+StoreStatus AnnotationStore::Status() const {
+  StoreAccess a(*this);
+  StoreStatus st;
+  auto scalar = [&](const char* sql) {
+    Stmt s = a.Prepare(sql);
+    s.Step();
+    return s.Int(0);
+  };
+  st.samples = scalar("SELECT count(*) FROM samples");
+  {
+    Stmt s = a.Prepare("SELECT stage, count(DISTINCT sample_id), count(*) FROM object_poses GROUP BY stage");
+    while (s.Step()) {
+      st.samples_per_stage[s.Text(0)] = s.Int(1);
+      st.poses_per_stage[s.Text(0)] = s.Int(2);
+    }
+  }
+  {
+    Stmt s = a.Prepare("SELECT category, count(*) FROM samples GROUP BY category");
+    while (s.Step()) st.samples_per_category[s.Text(0)] = s.Int(1);
+  }
+  for (const char* target : {"human", "object"}) {
+    Stmt s = a.Prepare(fmt::format(
+        "SELECT coalesce((SELECT d.decision FROM decisions d WHERE d.sample_id = s.id AND d.target = '{}' AND "
+        "d.revoked_at IS NULL ORDER BY d.id DESC LIMIT 1), 'undecided') AS latest, count(*) FROM samples s "
+        "GROUP BY latest",
+        target));
+    while (s.Step()) st.decisions[std::string(target) + ":" + s.Text(0)] = s.Int(1);
+  }
+  st.samples_with_contacts = scalar("SELECT count(DISTINCT sample_id) FROM contact_parts");
+  {
+    Stmt s = a.Prepare("SELECT count(*) FROM leases WHERE expires_at_ms > ?");
+    s.Bind(1, NowMs());
+    s.Step();
+    st.active_leases = s.Int(0);
+  }
+  st.runs = scalar("SELECT count(*) FROM runs");
+  st.annotators = scalar("SELECT count(*) FROM annotators");
+  return st;
+}
+
+std::string AnnotationStore::ContentDump() const {
+  StoreAccess a(*this);
+  std::string out = fmt::format("user_version {}\n", schema_version());
+  std::vector<std::string> tables;
+  {
+    Stmt s = a.Prepare("SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name");
+    while (s.Step()) tables.push_back(s.Text(0));
+  }
+  for (const auto& table : tables) {
+    out += "== " + table + "\n";
+    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\" ORDER BY rowid");
+    while (s.Step()) {
+      for (int c = 0; c < s.ColumnCount(); ++c) {
+        if (c) out += " | ";
+        out += s.ColumnName(c) + "=";
+        switch (s.ColumnType(c)) {
+          case SQLITE_NULL: out += "NULL"; break;
+          case SQLITE_INTEGER: out += std::to_string(s.Int(c)); break;
+          case SQLITE_FLOAT: out += fmt::format("{:.17g}", s.Double(c)); break;
+          case SQLITE_BLOB: {
+            const auto b = s.Blob(c);
+            out += fmt::format("blob[{}:{:016x}]", b.size(), Fnv1a(b.data(), b.size()));
+            break;
+          }
+          default: out += s.Text(c);
+        }
+      }
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+nlohmann::json Sim3ToJson(const geometry::Sim3& sim3) {
+  nlohmann::json r = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) r.push_back({sim3.rotation(i, 0), sim3.rotation(i, 1), sim3.rotation(i, 2)});
+  return {{"R", r}, {"t", {sim3.translation.x(), sim3.translation.y(), sim3.translation.z()}}, {"s", sim3.scale}};
+}
+
+geometry::Sim3 Sim3FromJson(const nlohmann::json& j, const std::string& what) {
+  HOI_CHECK(j.is_object() && j.contains("R") && j.contains("t") && j.contains("s"),
+            "{}: a pose needs keys R (3×3), t (3) and s", what);
+  geometry::Sim3 out;
+  const auto& r = j.at("R");
+  HOI_CHECK(r.is_array() && r.size() == 3, "{}: R must be 3×3", what);
+  for (int i = 0; i < 3; ++i) {
+    HOI_CHECK(r[i].is_array() && r[i].size() == 3, "{}: R must be 3×3", what);
+    for (int k = 0; k < 3; ++k) {
+      HOI_CHECK(r[i][k].is_number(), "{}: R[{}][{}] is not a number", what, i, k);
+      out.rotation(i, k) = r[i][k].get<double>();
+    }
+  }
+  const auto& t = j.at("t");
+  HOI_CHECK(t.is_array() && t.size() == 3, "{}: t must have 3 entries", what);
+  for (int k = 0; k < 3; ++k) {
+    HOI_CHECK(t[k].is_number(), "{}: t[{}] is not a number", what, k);
+    out.translation[k] = t[k].get<double>();
+  }
+  HOI_CHECK(j.at("s").is_number(), "{}: s is not a number", what);
+  out.scale = j.at("s").get<double>();
+  HOI_CHECK(out.IsValid(), "{}: not a valid similarity (non-finite, s <= 0 or R not a rotation)", what);
+  return out;
+}
+
+}  // namespace hoi::store

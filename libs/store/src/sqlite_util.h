@@ -1,0 +1,61 @@
+#pragma once
+// Thin RAII helpers over the SQLite C API used by the store (internal).
+
+#include <sqlite3.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoi/core/error.h"
+
+namespace hoi::store::internal {
+
+// Throws hoi::Error "<store file>: <sqlite message> (<what>)".
+[[noreturn]] void ThrowSqlite(sqlite3* db, const std::string& store_path, int rc, const std::string& what);
+
+// Executes one or more statements without results.
+void Exec(sqlite3* db, const std::string& store_path, const std::string& sql);
+
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const std::string& store_path, const std::string& sql);
+  ~Stmt();
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+
+  Stmt& Bind(int index, std::int64_t value);
+  Stmt& Bind(int index, int value) { return Bind(index, static_cast<std::int64_t>(value)); }
+  Stmt& Bind(int index, double value);
+  Stmt& Bind(int index, const std::string& value);
+  Stmt& Bind(int index, const char* value) { return Bind(index, std::string(value)); }
+  Stmt& Bind(int index, const std::vector<std::uint8_t>& blob);
+  Stmt& BindNull(int index);
+  Stmt& BindOptional(int index, const std::optional<std::int64_t>& value);
+  // Binds NULL for an empty string.
+  Stmt& BindTextOrNull(int index, const std::string& value);
+
+  // Steps once; true when a row is available, false when done. Throws on error.
+  bool Step();
+  // Steps to completion (for statements without results).
+  void Run();
+  void Reset();
+
+  bool IsNull(int col) const;
+  std::int64_t Int(int col) const;
+  double Double(int col) const;
+  std::string Text(int col) const;  // "" for NULL
+  std::vector<std::uint8_t> Blob(int col) const;
+  int ColumnCount() const;
+  int ColumnType(int col) const;
+  std::string ColumnName(int col) const;
+
+ private:
+  sqlite3* db_;
+  std::string path_;
+  std::string sql_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+}  // namespace hoi::store::internal
