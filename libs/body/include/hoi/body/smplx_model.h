@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,11 @@ using geometry::Points;
 constexpr int kNumJoints = 55;       // root, 21 body, jaw, 2 eyes, 2 × 15 hand joints
 constexpr int kNumBodyJoints = 21;
 constexpr int kNumHandJoints = 15;
+
+// The 55 SMPL-X joint names in index order ("pelvis", "left_hip", ..., "right_thumb3").
+const std::vector<std::string>& JointNames();
+// Parent of each of the 55 joints in the real SMPL-X tree (-1 for the pelvis).
+const std::vector<int>& SmplxParents();
 
 // Inputs of one forward pass. Sizes: body_pose 63, hands 45 (full axis-angle) or the number
 // of PCA components; betas / expression any length up to the model's columns.
@@ -63,9 +69,18 @@ class SmplxModel {
   const std::vector<int>& Parents() const;        // 55 entries, parents[0] = -1
   const Eigen::MatrixXd& SkinningWeights() const; // #V×55
   const Eigen::MatrixXd& JointRegressor() const;  // 55×#V
+  int NumLandmarks() const;                       // static landmarks (51 in the real file), may be 0
+  // Rest joints J_regressor · v_template (zero shape), 55×3, metres.
+  Points RestJoints() const;
+  // File the model was read from.
+  const std::filesystem::path& SourcePath() const;
+  // Short content hash (hex) of the template, faces and weights; identifies the topology.
+  std::string Fingerprint() const;
 
   // The forward pass (see ../shared/testdata/smplx/README.md); throws on NaN/Inf inputs or
-  // wrong sizes, naming the parameter.
+  // wrong sizes, naming the parameter. Like the official implementation, the model arrays
+  // (v_template, shapedirs, posedirs, J_regressor, weights) are used rounded to float32.
+  // With use_pca the hand vectors hold the PCA coefficients (1..45, both hands the same count).
   SmplxOutput Forward(const SmplxParams& params, const ForwardOptions& options = {}) const;
   // The posed mesh of a forward pass (faces of the model, no colours).
   mesh::TriangleMesh PosedMesh(const SmplxParams& params, const ForwardOptions& options = {}) const;

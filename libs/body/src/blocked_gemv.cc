@@ -1,0 +1,129 @@
+#include "blocked_gemv.h"
+
+#include <algorithm>
+#include <cstring>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define HOI_BODY_X86 1
+#endif
+
+namespace hoi::body::internal {
+
+BlockedMatrix::BlockedMatrix(const double* row_major, int rows, int cols)
+    : rows_(rows), cols_(cols), num_blocks_((rows + kBlockRows - 1) / kBlockRows) {
+  size_ = static_cast<std::size_t>(num_blocks_) * cols_ * kBlockRows;
+  data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
+  std::fill(data_.get(), data_.get() + size_, 0.0f);
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t b = r / kBlockRows, i = r % kBlockRows;
+    const double* src = row_major + static_cast<std::size_t>(r) * cols;
+    for (int k = 0; k < cols; ++k) data_[(b * cols_ + k) * kBlockRows + i] = static_cast<float>(src[k]);
+  }
+}
+
+BlockedMatrix& BlockedMatrix::operator=(const BlockedMatrix& other) {
+  if (this == &other) return *this;
+  rows_ = other.rows_;
+  cols_ = other.cols_;
+  num_blocks_ = other.num_blocks_;
+  size_ = other.size_;
+  data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
+  if (size_) std::memcpy(data_.get(), other.data_.get(), size_ * sizeof(float));
+  return *this;
+}
+
+namespace {
+
+constexpr int kChunk = 8;
+
+void KernelGeneric(const float* blocks, int cols, int num_blocks, int k_begin, int k_end, const float* c, double* out) {
+  for (int b = 0; b < num_blocks; ++b) {
+    const float* base = blocks + static_cast<std::size_t>(b) * cols * kBlockRows;
+    double* o = out + static_cast<std::size_t>(b) * kBlockRows;
+    for (int k0 = k_begin; k0 < k_end; k0 += kChunk) {
+      const int k1 = std::min(k0 + kChunk, k_end);
+      float acc[kBlockRows] = {};
+      for (int k = k0; k < k1; ++k) {
+        const float ck = c[k - k_begin];
+        const float* p = base + static_cast<std::size_t>(k) * kBlockRows;
+        for (int i = 0; i < kBlockRows; ++i) acc[i] += p[i] * ck;
+      }
+      for (int i = 0; i < kBlockRows; ++i) o[i] += acc[i];
+    }
+  }
+}
+
+#ifdef HOI_BODY_X86
+__attribute__((target("avx2,fma"))) void KernelAvx2(const float* blocks, int cols, int num_blocks, int k_begin,
+                                                     int k_end, const float* c, double* out) {
+  for (int b = 0; b < num_blocks; ++b) {
+    const float* p = blocks + (static_cast<std::size_t>(b) * cols + k_begin) * kBlockRows;
+    double* o = out + static_cast<std::size_t>(b) * kBlockRows;
+    __m256d d[8];
+    for (int j = 0; j < 8; ++j) d[j] = _mm256_loadu_pd(o + 4 * j);
+    int k = k_begin;
+    while (k < k_end) {
+      const int kend = std::min(k + kChunk, k_end);
+      __m256 a0 = _mm256_setzero_ps(), a1 = a0, a2 = a0, a3 = a0, b0 = a0, b1 = a0, b2 = a0, b3 = a0;
+      for (; k + 1 < kend; k += 2) {
+        const __m256 c0 = _mm256_broadcast_ss(c + (k - k_begin));
+        const __m256 c1 = _mm256_broadcast_ss(c + (k + 1 - k_begin));
+        a0 = _mm256_fmadd_ps(_mm256_load_ps(p), c0, a0);
+        a1 = _mm256_fmadd_ps(_mm256_load_ps(p + 8), c0, a1);
+        a2 = _mm256_fmadd_ps(_mm256_load_ps(p + 16), c0, a2);
+        a3 = _mm256_fmadd_ps(_mm256_load_ps(p + 24), c0, a3);
+        b0 = _mm256_fmadd_ps(_mm256_load_ps(p + 32), c1, b0);
+        b1 = _mm256_fmadd_ps(_mm256_load_ps(p + 40), c1, b1);
+        b2 = _mm256_fmadd_ps(_mm256_load_ps(p + 48), c1, b2);
+        b3 = _mm256_fmadd_ps(_mm256_load_ps(p + 56), c1, b3);
+        p += 64;
+      }
+      if (k < kend) {
+        const __m256 c0 = _mm256_broadcast_ss(c + (k - k_begin));
+        a0 = _mm256_fmadd_ps(_mm256_load_ps(p), c0, a0);
+        a1 = _mm256_fmadd_ps(_mm256_load_ps(p + 8), c0, a1);
+        a2 = _mm256_fmadd_ps(_mm256_load_ps(p + 16), c0, a2);
+        a3 = _mm256_fmadd_ps(_mm256_load_ps(p + 24), c0, a3);
+        p += 32;
+        ++k;
+      }
+      a0 = _mm256_add_ps(a0, b0);
+      a1 = _mm256_add_ps(a1, b1);
+      a2 = _mm256_add_ps(a2, b2);
+      a3 = _mm256_add_ps(a3, b3);
+      d[0] = _mm256_add_pd(d[0], _mm256_cvtps_pd(_mm256_castps256_ps128(a0)));
+      d[1] = _mm256_add_pd(d[1], _mm256_cvtps_pd(_mm256_extractf128_ps(a0, 1)));
+      d[2] = _mm256_add_pd(d[2], _mm256_cvtps_pd(_mm256_castps256_ps128(a1)));
+      d[3] = _mm256_add_pd(d[3], _mm256_cvtps_pd(_mm256_extractf128_ps(a1, 1)));
+      d[4] = _mm256_add_pd(d[4], _mm256_cvtps_pd(_mm256_castps256_ps128(a2)));
+      d[5] = _mm256_add_pd(d[5], _mm256_cvtps_pd(_mm256_extractf128_ps(a2, 1)));
+      d[6] = _mm256_add_pd(d[6], _mm256_cvtps_pd(_mm256_castps256_ps128(a3)));
+      d[7] = _mm256_add_pd(d[7], _mm256_cvtps_pd(_mm256_extractf128_ps(a3, 1)));
+    }
+    for (int j = 0; j < 8; ++j) _mm256_storeu_pd(o + 4 * j, d[j]);
+  }
+}
+
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#endif
+
+}  // namespace
+
+void BlockedMatrix::MultiplyAdd(int k_begin, int k_end, const float* coeffs, double* out) const {
+  k_begin = std::max(k_begin, 0);
+  k_end = std::min(k_end, cols_);
+  if (k_end <= k_begin || num_blocks_ == 0) return;
+#ifdef HOI_BODY_X86
+  if (HasAvx2()) {
+    KernelAvx2(data_.get(), cols_, num_blocks_, k_begin, k_end, coeffs, out);
+    return;
+  }
+#endif
+  KernelGeneric(data_.get(), cols_, num_blocks_, k_begin, k_end, coeffs, out);
+}
+
+}  // namespace hoi::body::internal
