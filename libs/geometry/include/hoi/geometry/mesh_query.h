@@ -33,12 +33,20 @@ class MeshQuery {
   // Unsigned distances of every row of `points`; multi-threaded.
   Eigen::VectorXd Distances(const Points& points) const;
   // Generalised winding number at p (≈1 inside a closed, outward-oriented mesh, ≈0 outside).
-  // Uses a hierarchical (Barnes–Hut style) approximation with accuracy parameter beta (2 default).
+  // Hierarchical (Barnes–Hut style) approximation: clusters of triangles farther than
+  // beta × their radius use a second-moment Taylor expansion (area-weighted normal dipole plus
+  // two correction terms); nearer ones are summed exactly. Default beta 3 keeps the error
+  // below 1e-3 (tested against WindingNumberExact).
   double WindingNumber(const Eigen::Vector3d& p) const;
   // Winding numbers of every row; multi-threaded.
   Eigen::VectorXd WindingNumbers(const Points& points) const;
   // Exact winding number, O(#F) per point; for testing.
   double WindingNumberExact(const Eigen::Vector3d& p) const;
+
+  // Accuracy of WindingNumber(s): larger is slower and more exact (>= 1; default 3).
+  // Not thread-safe against concurrent queries.
+  void SetWindingBeta(double beta);
+  double WindingBeta() const;
 
   const Points& Vertices() const;
   const Faces& FaceIndices() const;

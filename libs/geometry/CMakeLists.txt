@@ -1,0 +1,1 @@
+hoi_add_library(geometry DEPS hoi::core Eigen3::Eigen nanoflann::nanoflann)

@@ -1,0 +1,358 @@
+#include "hoi/geometry/mesh_query.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include "hoi/core/error.h"
+#include "hoi/geometry/parallel.h"
+
+namespace hoi::geometry {
+
+ClosestPoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  // Voronoi-region walk (after Ericson, Real-Time Collision Detection §5.1.5).
+  ClosestPoint r;
+  auto finish = [&](double u, double v, double w) {
+    r.barycentric = Eigen::Vector3d(u, v, w);
+    r.point = u * a + v * b + w * c;
+    r.distance = (p - r.point).norm();
+    return r;
+  };
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return finish(1, 0, 0);
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return finish(0, 1, 0);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    return finish(1 - v, v, 0);
+  }
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return finish(0, 0, 1);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double w = d2 / (d2 - d6);
+    return finish(1 - w, 0, w);
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return finish(0, 1 - w, w);
+  }
+  const double denom = va + vb + vc;
+  if (!(std::abs(denom) > 0)) {
+    // Degenerate (zero-area) triangle: nearest of the three edges.
+    ClosestPoint best;
+    best.distance = std::numeric_limits<double>::infinity();
+    const Eigen::Vector3d corners[3] = {a, b, c};
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::Vector3d& s = corners[e];
+      const Eigen::Vector3d& t = corners[(e + 1) % 3];
+      const Eigen::Vector3d st = t - s;
+      const double len2 = st.squaredNorm();
+      const double u = len2 > 0 ? std::clamp((p - s).dot(st) / len2, 0.0, 1.0) : 0.0;
+      const Eigen::Vector3d q = s + u * st;
+      const double d = (p - q).norm();
+      if (d < best.distance) {
+        Eigen::Vector3d bc = Eigen::Vector3d::Zero();
+        bc(e) = 1 - u;
+        bc((e + 1) % 3) += u;
+        best.point = q;
+        best.distance = d;
+        best.barycentric = bc;
+      }
+    }
+    return best;
+  }
+  const double v = vb / denom, w = vc / denom;
+  return finish(1 - v - w, v, w);
+}
+
+namespace {
+
+constexpr int kLeafSize = 4;
+constexpr double kInv4Pi = 1.0 / (4.0 * std::numbers::pi);
+
+struct Node {
+  Eigen::Vector3d lo, hi;  // bounding box
+  int first = 0;           // first triangle (BVH order) when leaf; left child otherwise
+  int count = 0;           // > 0: leaf with `count` triangles
+  int right = -1;          // right child (internal nodes)
+  // Far-field winding-number data (Taylor expansion of the Gauss integrand about `center`):
+  // area-weighted centroid, Σ area·normal, radius of the sphere around `center` holding every
+  // vertex, first moments Σ ∫(x − center)·nᵀ dA and second moments
+  // second[i] = Σ n_i ∫(x − center)(x − center)ᵀ dA.
+  Eigen::Vector3d center, normal_sum;
+  double radius = 0;
+  Eigen::Matrix3d moment;
+  Eigen::Matrix3d second[3];
+};
+
+struct Tri {
+  Eigen::Vector3d a, b, c;
+};
+
+inline double BoxDistance2(const Node& n, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d d = (n.lo - p).cwiseMax(p - n.hi).cwiseMax(0.0);
+  return d.squaredNorm();
+}
+
+inline double TriangleSolidAngle(const Tri& t, const Eigen::Vector3d& q) {
+  const Eigen::Vector3d a = t.a - q, b = t.b - q, c = t.c - q;
+  const double la = a.norm(), lb = b.norm(), lc = c.norm();
+  const double num = a.dot(b.cross(c));
+  const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+  return 2.0 * std::atan2(num, den);
+}
+
+}  // namespace
+
+struct MeshQuery::Impl {
+  Points vertices;
+  Faces faces;
+  std::vector<Tri> tris;      // triangles in BVH order
+  std::vector<int> order;     // BVH position -> original face index
+  std::vector<Node> nodes;
+
+  int Build(int begin, int end, std::vector<Eigen::Vector3d>& centroids) {
+    const int id = static_cast<int>(nodes.size());
+    nodes.emplace_back();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo, clo = lo, chi = hi;
+    for (int i = begin; i < end; ++i) {
+      const Tri& t = tris[order[i]];
+      lo = lo.cwiseMin(t.a).cwiseMin(t.b).cwiseMin(t.c);
+      hi = hi.cwiseMax(t.a).cwiseMax(t.b).cwiseMax(t.c);
+      clo = clo.cwiseMin(centroids[order[i]]);
+      chi = chi.cwiseMax(centroids[order[i]]);
+    }
+    nodes[id].lo = lo;
+    nodes[id].hi = hi;
+    if (end - begin <= kLeafSize) {
+      nodes[id].first = begin;
+      nodes[id].count = end - begin;
+      return id;
+    }
+    int axis = 0;
+    (chi - clo).maxCoeff(&axis);
+    const int mid = (begin + end) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
+                     [&](int x, int y) { return centroids[x](axis) < centroids[y](axis); });
+    const int left = Build(begin, mid, centroids);
+    const int right = Build(mid, end, centroids);
+    nodes[id].first = left;
+    nodes[id].right = right;
+    return id;
+  }
+
+  // Fills the far-field data of nodes (triangles already in BVH order).
+  void ComputeWindingData() {
+    for (auto& n : nodes) {
+      int b = 0, e = 0;
+      Range(n, &b, &e);
+      double area = 0;
+      Eigen::Vector3d weighted = Eigen::Vector3d::Zero(), nsum = Eigen::Vector3d::Zero();
+      for (int i = b; i < e; ++i) {
+        const Tri& t = tris[i];
+        const Eigen::Vector3d an = 0.5 * (t.b - t.a).cross(t.c - t.a);
+        const double ar = an.norm();
+        area += ar;
+        weighted += ar * (t.a + t.b + t.c) / 3.0;
+        nsum += an;
+      }
+      Eigen::Vector3d center = area > 0 ? Eigen::Vector3d(weighted / area) : Eigen::Vector3d(0.5 * (n.lo + n.hi));
+      double r2 = 0;
+      Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+      for (auto& s2 : n.second) s2.setZero();
+      for (int i = b; i < e; ++i) {
+        const Tri& t = tris[i];
+        r2 = std::max({r2, (t.a - center).squaredNorm(), (t.b - center).squaredNorm(), (t.c - center).squaredNorm()});
+        const Eigen::Vector3d an = 0.5 * (t.b - t.a).cross(t.c - t.a);
+        m += ((t.a + t.b + t.c) / 3.0 - center) * an.transpose();
+        // ∫_t d·dᵀ dA = area/12 · (Σ d_v·d_vᵀ + S·Sᵀ), d_v = corner − center, S = Σ d_v.
+        const Eigen::Vector3d d0 = t.a - center, d1 = t.b - center, d2 = t.c - center, sum = d0 + d1 + d2;
+        const Eigen::Matrix3d q = (d0 * d0.transpose() + d1 * d1.transpose() + d2 * d2.transpose() +
+                                   sum * sum.transpose()) / 12.0;  // times area; area·n̂ = an
+        for (int k = 0; k < 3; ++k) n.second[k] += an(k) * q;
+      }
+      n.center = center;
+      n.normal_sum = nsum;
+      n.radius = std::sqrt(r2);
+      n.moment = m;
+    }
+  }
+
+  // Triangle range [b, e) under a node (BVH order is contiguous per subtree).
+  void Range(const Node& n, int* b, int* e) const {
+    const Node* lo = &n;
+    while (lo->count == 0) lo = &nodes[lo->first];
+    const Node* hi = &n;
+    while (hi->count == 0) hi = &nodes[hi->right];
+    *b = lo->first;
+    *e = hi->first + hi->count;
+  }
+
+  ClosestPoint Closest(const Eigen::Vector3d& p) const {
+    ClosestPoint best;
+    best.distance = std::numeric_limits<double>::infinity();
+    double best2 = std::numeric_limits<double>::infinity();
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes[stack[--top]];
+      if (BoxDistance2(n, p) >= best2) continue;
+      if (n.count > 0) {
+        for (int i = n.first; i < n.first + n.count; ++i) {
+          const Tri& t = tris[i];
+          ClosestPoint c = ClosestPointOnTriangle(p, t.a, t.b, t.c);
+          const double d2 = c.distance * c.distance;
+          if (d2 < best2) {
+            best2 = d2;
+            best = c;
+            best.face = order[i];
+          }
+        }
+        continue;
+      }
+      const int l = n.first, r = n.right;
+      const double dl = BoxDistance2(nodes[l], p), dr = BoxDistance2(nodes[r], p);
+      // Push the farther child first so the nearer one is visited next.
+      if (dl < dr) {
+        if (dr < best2) stack[top++] = r;
+        if (dl < best2) stack[top++] = l;
+      } else {
+        if (dl < best2) stack[top++] = l;
+        if (dr < best2) stack[top++] = r;
+      }
+    }
+    return best;
+  }
+
+  double beta = 3.0;
+
+  double Winding(const Eigen::Vector3d& q) const {
+    const double beta2 = beta * beta;
+    double omega = 0;  // solid angle sum (exact part) in steradians
+    double w_far = 0;  // far-field contributions already divided by 4π
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes[stack[--top]];
+      const Eigen::Vector3d r = n.center - q;
+      const double d2 = r.squaredNorm();
+      if (n.count == 0 && d2 > beta2 * n.radius * n.radius) {
+        const double d = std::sqrt(d2);
+        const double inv3 = 1.0 / (d2 * d);
+        const double inv5 = inv3 / d2;
+        const double inv7 = inv5 / d2;
+        // Zeroth, first and second moments of the expansion about n.center (field r/|r|³,
+        // its gradient and Hessian); the truncation error is O((radius/d)³) relative.
+        const double t1 = r.dot(n.normal_sum) * inv3;
+        const double t2 = n.moment.trace() * inv3 - 3.0 * r.dot(n.moment * r) * inv5;
+        double s1 = 0, s2 = 0, s3 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3d tr = n.second[k] * r;
+          s1 += tr(k);
+          s2 += r(k) * n.second[k].trace();
+          s3 += r(k) * r.dot(tr);
+        }
+        const double t3 = 0.5 * (-3.0 * (2.0 * s1 + s2) * inv5 + 15.0 * s3 * inv7);
+        w_far += (t1 + t2 + t3) * kInv4Pi;
+        continue;
+      }
+      if (n.count > 0) {
+        for (int i = n.first; i < n.first + n.count; ++i) omega += TriangleSolidAngle(tris[i], q);
+        continue;
+      }
+      stack[top++] = n.right;
+      stack[top++] = n.first;
+    }
+    return omega * kInv4Pi + w_far;
+  }
+};
+
+MeshQuery::MeshQuery(const Points& vertices, const Faces& faces) : impl_(std::make_unique<Impl>()) {
+  HOI_CHECK(faces.rows() > 0, "MeshQuery: mesh has no faces");
+  HOI_CHECK(vertices.allFinite(), "MeshQuery: vertices contain non-finite values");
+  const int nv = static_cast<int>(vertices.rows());
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      HOI_CHECK(faces(f, k) >= 0 && faces(f, k) < nv, "MeshQuery: face {} has vertex index {} out of range [0, {})",
+                f, faces(f, k), nv);
+    }
+  }
+  Impl& m = *impl_;
+  m.vertices = vertices;
+  m.faces = faces;
+  const int nf = static_cast<int>(faces.rows());
+  std::vector<Tri> tris(nf);
+  std::vector<Eigen::Vector3d> centroids(nf);
+  for (int f = 0; f < nf; ++f) {
+    tris[f] = {vertices.row(faces(f, 0)).transpose(), vertices.row(faces(f, 1)).transpose(),
+               vertices.row(faces(f, 2)).transpose()};
+    centroids[f] = (tris[f].a + tris[f].b + tris[f].c) / 3.0;
+  }
+  m.tris = tris;  // original order during the build
+  m.order.resize(nf);
+  for (int f = 0; f < nf; ++f) m.order[f] = f;
+  m.nodes.reserve(static_cast<std::size_t>(2 * nf / kLeafSize + 8));
+  m.Build(0, nf, centroids);
+  for (int i = 0; i < nf; ++i) m.tris[i] = tris[m.order[i]];
+  m.ComputeWindingData();
+}
+
+MeshQuery::~MeshQuery() = default;
+MeshQuery::MeshQuery(MeshQuery&&) noexcept = default;
+MeshQuery& MeshQuery::operator=(MeshQuery&&) noexcept = default;
+
+ClosestPoint MeshQuery::Closest(const Eigen::Vector3d& p) const { return impl_->Closest(p); }
+
+Eigen::VectorXd MeshQuery::Distances(const Points& points) const {
+  Eigen::VectorXd d(points.rows());
+  ParallelChunks(static_cast<std::size_t>(points.rows()), 256, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Eigen::Index r = static_cast<Eigen::Index>(i);
+      d(r) = impl_->Closest(points.row(r).transpose()).distance;
+    }
+  });
+  return d;
+}
+
+double MeshQuery::WindingNumber(const Eigen::Vector3d& p) const { return impl_->Winding(p); }
+
+Eigen::VectorXd MeshQuery::WindingNumbers(const Points& points) const {
+  Eigen::VectorXd w(points.rows());
+  ParallelChunks(static_cast<std::size_t>(points.rows()), 256, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Eigen::Index r = static_cast<Eigen::Index>(i);
+      w(r) = impl_->Winding(points.row(r).transpose());
+    }
+  });
+  return w;
+}
+
+double MeshQuery::WindingNumberExact(const Eigen::Vector3d& p) const {
+  double omega = 0;
+  for (const Tri& t : impl_->tris) omega += TriangleSolidAngle(t, p);
+  return omega * kInv4Pi;
+}
+
+void MeshQuery::SetWindingBeta(double beta) {
+  HOI_CHECK(beta >= 1.0 && std::isfinite(beta), "MeshQuery::SetWindingBeta: beta must be >= 1, got {}", beta);
+  impl_->beta = beta;
+}
+
+double MeshQuery::WindingBeta() const { return impl_->beta; }
+
+const Points& MeshQuery::Vertices() const { return impl_->vertices; }
+const Faces& MeshQuery::FaceIndices() const { return impl_->faces; }
+
+}  // namespace hoi::geometry
