@@ -1,0 +1,37 @@
+#pragma once
+// A seeded, platform-independent random number generator (xoshiro256** seeded through
+// SplitMix64). Doubles are made from the top 53 bits; no std::*_distribution is used, so the
+// same seed gives the same numbers with every standard library.
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace hoi::synth {
+
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed);
+  // Next raw 64-bit value.
+  std::uint64_t Next();
+  // Uniform double in [0, 1).
+  double Uniform();
+  // Uniform double in [lo, hi).
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+  // Uniform integer in [0, n) (n > 0), without modulo bias.
+  int UniformInt(int n);
+  // Standard normal (Box–Muller, one value per call).
+  double Normal();
+  // Uniformly distributed unit vector in 3-D.
+  Eigen::Vector3d UnitVector();
+  // A child generator with an independent stream (for per-sample seeds).
+  Rng Fork(std::uint64_t salt);
+
+ private:
+  std::uint64_t s_[4];
+};
+
+// SplitMix64 step: mixes `x` into a well-distributed 64-bit value.
+std::uint64_t SplitMix64(std::uint64_t x);
+
+}  // namespace hoi::synth

@@ -1,0 +1,61 @@
+#pragma once
+// Synthetic HOI scenes in the Open3DHOI dataset layout (DESIGN.md), with ground truth.
+//
+// Each sample: the procedural mannequin (or a given SMPL-X model) in a random pose within
+// human joint limits, touching, holding, carrying or sitting on a procedural object placed in
+// contact (penetration <= 1 cm, checked with winding numbers both ways); a long-focal
+// (OSX-like) or ordinary pinhole camera; a shaded photo over a textured background; person
+// and object masks with mutual occlusion; a monocular-style depth map (unknown global scale,
+// per-object bias, noise); the ground-truth object pose and a perturbed coarse pose.
+// Deterministic: the same options give byte-identical files (own integer RNG).
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hoi/core/progress.h"
+
+namespace hoi::synth {
+
+enum class CameraKind {
+  kOsx,       // long focal as OSX predicts it; human 20–30 m away; principal point at the
+              // centre of the human box (not the image centre)
+  kOrdinary,  // f ≈ image size, human 2.5–4.5 m away, principal point at the image centre
+};
+
+struct SynthOptions {
+  int count = 20;
+  std::uint64_t seed = 1;
+  CameraKind camera = CameraKind::kOsx;
+  int width = 640, height = 480;  // image size, pixels
+  // SMPL-X .npz to pose; empty: write the mannequin to <out>/models/mannequin.npz and use it.
+  std::filesystem::path model_path;
+  int jobs = 0;                   // samples generated in parallel; <= 0: all cores
+  int max_attempts = 40;          // retries per sample for a valid scene
+};
+
+struct SampleSummary {
+  std::string category;   // object shape name ("box", "chair", …)
+  std::string sample_id;  // folder name, "synth_0000", …
+  std::string interaction;  // "hold", "carry", "sit_on", "touch"
+  std::string verb, object;
+  std::vector<std::string> contact_parts;
+  double max_penetration_m = 0;        // final placement, metres
+  double perturb_translation_m = 0;    // coarse vs ground truth centroid shift, metres
+  double perturb_rotation_deg = 0;
+  double perturb_scale = 1;            // coarse size / true size
+  double human_distance_m = 0;         // camera z of the human box centre
+  double focal_px = 0;
+};
+
+// Writes options.count samples to out_dir/<category>/<sample_id>/ plus out_dir/models/ (the
+// mannequin, the part map) and out_dir/synth_manifest.json. Throws hoi::Error on I/O errors
+// or when a sample cannot be placed within max_attempts.
+std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
+                                           const SynthOptions& options,
+                                           const ProgressCallback& progress = {});
+
+CameraKind ParseCameraKind(const std::string& text);  // "osx" | "ordinary"; throws otherwise
+
+}  // namespace hoi::synth
