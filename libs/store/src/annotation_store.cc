@@ -14,6 +14,7 @@
 #include "hoi/image/image.h"
 #include "hoi/store/embedded_migrations.h"
 #include "sqlite_util.h"
+#include "store_internal.h"
 
 namespace hoi::store {
 
@@ -1166,5 +1167,158 @@ geometry::Sim3 Sim3FromJson(const nlohmann::json& j, const std::string& what) {
   HOI_CHECK(out.IsValid(), "{}: not a valid similarity (non-finite, s <= 0 or R not a rotation)", what);
   return out;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Internal restore / history functions (manifest import and export).
+
+namespace internal {
+
+std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t seed) { return Fnv1a(data, n, seed); }
+
+void RestorePose(AnnotationStore& store, const std::string& sample, const ObjectPose& pose, const std::string& actor) {
+  StoreAccess a(store);
+  HOI_CHECK(!pose.stage.empty() && pose.object_from_canonical.IsValid(),
+            "store {}: invalid restored pose of sample '{}'", a.path, sample);
+  const std::int64_t sid = a.SampleId(sample);
+  auto [annotator, run] = a.AuthorIds(pose.author);
+  Stmt s = a.Prepare(
+      "INSERT INTO object_poses(sample_id, stage, r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz, "
+      "scale, annotator_id, run_id, created_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+  const auto& p = pose.object_from_canonical;
+  s.Bind(1, sid).Bind(2, pose.stage);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) s.Bind(3 + 3 * r + c, p.rotation(r, c));
+  }
+  s.Bind(12, p.translation.x()).Bind(13, p.translation.y()).Bind(14, p.translation.z()).Bind(15, p.scale);
+  s.BindOptional(16, annotator).BindTextOrNull(17, run);
+  s.Bind(18, pose.created_at.empty() ? NowIso8601() : pose.created_at);
+  s.Run();
+  nlohmann::json details = Sim3ToJson(p);
+  details["stage"] = pose.stage;
+  details["author"] = pose.author.ToString();
+  a.Audit(actor, "restore_pose", sid, details);
+}
+
+void RestoreDecision(AnnotationStore& store, const std::string& sample, const DecisionRow& row, const std::string& actor) {
+  StoreAccess a(store);
+  const std::int64_t sid = a.SampleId(sample);
+  const std::int64_t aid = a.AnnotatorIdInTxn(row.annotator, actor);
+  std::optional<std::int64_t> revoked_by;
+  if (!row.revoked_by.empty()) revoked_by = a.AnnotatorIdInTxn(row.revoked_by, actor);
+  a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at, revoked_at, revoked_by) "
+            "VALUES (?,?,?,?,?,?,?)")
+      .Bind(1, sid).Bind(2, ToString(row.target)).Bind(3, ToString(row.decision)).Bind(4, aid)
+      .Bind(5, row.created_at.empty() ? NowIso8601() : row.created_at).BindTextOrNull(6, row.revoked_at)
+      .BindOptional(7, revoked_by).Run();
+  a.Audit(actor, "restore_decision", sid,
+          {{"target", ToString(row.target)}, {"decision", ToString(row.decision)}, {"annotator", row.annotator}});
+}
+
+void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t, const std::string& actor) {
+  StoreAccess a(store);
+  const std::int64_t sid = a.SampleId(sample);
+  const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
+  a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) VALUES (?,?,?,?)")
+      .Bind(1, sid).Bind(2, t.template_path).Bind(3, aid).Bind(4, t.created_at.empty() ? NowIso8601() : t.created_at)
+      .Run();
+  a.Audit(actor, "restore_template", sid, {{"template_path", t.template_path}});
+}
+
+void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVersion& m, const std::string& actor) {
+  StoreAccess a(store);
+  CheckMaskKind(a.path, m.kind);
+  HOI_CHECK(!m.png.empty(), "store {}: restored {} mask v{} of '{}' has no bytes", a.path, m.kind, m.version, sample);
+  const std::int64_t sid = a.SampleId(sample);
+  const std::int64_t aid = a.AnnotatorIdInTxn(m.annotator, actor);
+  a.Prepare("INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at) "
+            "VALUES (?,?,?,?,NULL,?,?)")
+      .Bind(1, sid).Bind(2, m.kind).Bind(3, m.version).Bind(4, m.png).Bind(5, aid)
+      .Bind(6, m.created_at.empty() ? NowIso8601() : m.created_at).Run();
+  a.Audit(actor, "restore_mask_version", sid, {{"kind", m.kind}, {"version", m.version}});
+}
+
+void RestoreContact(AnnotationStore& store, const std::string& sample, const ContactParts& c, const std::string& actor) {
+  StoreAccess a(store);
+  const std::int64_t sid = a.SampleId(sample);
+  for (int id : c.part_ids) {
+    HOI_CHECK(id >= 0 && id < 34, "store {}: contact part id {} of sample '{}' is outside [0, 34)", a.path, id, sample);
+  }
+  auto [annotator, run] = a.AuthorIds(c.author);
+  a.Prepare("INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
+            "VALUES (?,?,?,?,?,?)")
+      .Bind(1, sid).Bind(2, nlohmann::json(c.part_ids).dump()).Bind(3, c.part_map_version).BindOptional(4, annotator)
+      .BindTextOrNull(5, run).Bind(6, c.created_at.empty() ? NowIso8601() : c.created_at).Run();
+  a.Audit(actor, "restore_contact_parts", sid, {{"parts", c.part_ids}});
+}
+
+void RestoreTriplet(AnnotationStore& store, const std::string& sample, const HoiTriplet& t, const std::string& actor) {
+  StoreAccess a(store);
+  const std::int64_t sid = a.SampleId(sample);
+  const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
+  a.Prepare("INSERT OR IGNORE INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?)")
+      .Bind(1, sid).Bind(2, t.verb).Bind(3, t.object).Bind(4, aid)
+      .Bind(5, t.created_at.empty() ? NowIso8601() : t.created_at).Run();
+  a.Audit(actor, "restore_triplet", sid, {{"verb", t.verb}, {"object", t.object}});
+}
+
+bool RestoreRun(AnnotationStore& store, const Run& run, const std::string& actor) {
+  StoreAccess a(store);
+  Stmt s = a.Prepare("SELECT 1 FROM runs WHERE id = ?");
+  s.Bind(1, run.id);
+  if (s.Step()) return false;
+  a.Prepare("INSERT INTO runs(id, tool, config_json, version, started_at, finished_at, status) VALUES (?,?,?,?,?,?,?)")
+      .Bind(1, run.id).Bind(2, run.tool).Bind(3, run.config.dump()).Bind(4, run.version).Bind(5, run.started_at)
+      .BindTextOrNull(6, run.finished_at).Bind(7, run.status).Run();
+  a.Audit(actor, "restore_run", std::nullopt, {{"run_id", run.id}, {"tool", run.tool}});
+  return true;
+}
+
+void RestoreMetric(AnnotationStore& store, const MetricValue& m) {
+  StoreAccess a(store);
+  HOI_CHECK(std::isfinite(m.value), "store {}: restored metric '{}' is not finite", a.path, m.metric);
+  const std::int64_t sid = a.SampleId(m.sample);
+  a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)")
+      .Bind(1, m.run_id).Bind(2, sid).Bind(3, m.method).Bind(4, m.metric).Bind(5, m.value).Run();
+}
+
+std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::string& sample) {
+  StoreAccess a(store);
+  Stmt s = a.Prepare(
+      "SELECT d.target, d.decision, a.name, d.created_at, d.revoked_at, coalesce(r.name, '') FROM decisions d "
+      "JOIN annotators a ON a.id = d.annotator_id LEFT JOIN annotators r ON r.id = d.revoked_by "
+      "WHERE d.sample_id = ? ORDER BY d.id");
+  s.Bind(1, a.SampleId(sample));
+  std::vector<DecisionRow> out;
+  while (s.Step()) {
+    out.push_back(DecisionRow{ParseDecisionTarget(s.Text(0)), ParseDecision(s.Text(1)), s.Text(2), s.Text(3),
+                              s.Text(4), s.Text(5)});
+  }
+  return out;
+}
+
+std::vector<TemplateAssignment> AllTemplates(const AnnotationStore& store, const std::string& sample) {
+  StoreAccess a(store);
+  Stmt s = a.Prepare(
+      "SELECT t.id, t.template_path, a.name, t.created_at FROM template_assignments t JOIN annotators a ON "
+      "a.id = t.annotator_id WHERE t.sample_id = ? ORDER BY t.id");
+  s.Bind(1, a.SampleId(sample));
+  std::vector<TemplateAssignment> out;
+  while (s.Step()) out.push_back(TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3)});
+  return out;
+}
+
+std::vector<ObjectPose> AllPoses(const AnnotationStore& store, const std::string& sample) {
+  StoreAccess a(store);
+  Stmt s = a.Prepare(fmt::format(
+      "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id WHERE p.sample_id = ? "
+      "ORDER BY p.id",
+      kPoseColumns));
+  s.Bind(1, a.SampleId(sample));
+  std::vector<ObjectPose> out;
+  while (s.Step()) out.push_back(PoseFromRow(s));
+  return out;
+}
+
+}  // namespace internal
 
 }  // namespace hoi::store
