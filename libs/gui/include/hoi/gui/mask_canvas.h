@@ -1,0 +1,115 @@
+#pragma once
+// Mask editing: a Qt-free edit model (brush/eraser strokes with per-stroke undo/redo on a
+// canvas that extends `margin` pixels beyond every border of the photo) and the widget that
+// paints it over the photo.
+//
+// Coordinates: image pixels (x right, y down, centres at integers); the padded canvas pixel
+// of image pixel (x, y) is (x + margin, y + margin). Masks are CV_8UC1 0/255.
+
+#include <QWidget>
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace hoi::gui {
+
+class MaskEditModel {
+ public:
+  // Starts over with `mask_in_image` (the photo's size) padded by `margin` pixels of 0.
+  void Reset(const cv::Mat& mask_in_image, int margin);
+  // Replaces the padded canvas (e.g. a restored draft); must be (W+2m)×(H+2m). Undoable.
+  void SetPadded(const cv::Mat& padded);
+  const cv::Mat& padded() const { return padded_; }
+  // The part of the canvas over the photo (W×H copy).
+  cv::Mat MaskInImage() const;
+  int margin() const { return margin_; }
+  cv::Size image_size() const { return {padded_.cols - 2 * margin_, padded_.rows - 2 * margin_}; }
+
+  // A stroke paints (255) or erases (0) every canvas pixel whose centre lies within
+  // `radius` pixels of the polyline through the stroke's points (image coordinates).
+  void BeginStroke(const cv::Point2d& p, double radius, bool erase);
+  void ContinueStroke(const cv::Point2d& p);
+  void EndStroke();  // one undo step
+  bool in_stroke() const { return in_stroke_; }
+  // Canvas rectangle changed by the last BeginStroke/ContinueStroke/Undo/Redo call.
+  cv::Rect last_dirty() const { return last_dirty_; }
+
+  bool CanUndo() const { return !undo_.empty(); }
+  bool CanRedo() const { return !redo_.empty(); }
+  bool Undo();
+  bool Redo();
+  // Back to the mask given to Reset (one undo step).
+  void ResetToInitial();
+  bool modified() const;  // differs from the mask given to Reset
+
+ private:
+  struct Edit {
+    cv::Rect roi;  // canvas pixels
+    cv::Mat before, after;
+  };
+  void PaintSegment(const cv::Point2d& a, const cv::Point2d& b);
+  void PushEdit(const cv::Mat& before_full, const cv::Rect& roi);
+
+  cv::Mat padded_, initial_, stroke_before_;
+  int margin_ = 0;
+  bool in_stroke_ = false, erase_ = false;
+  double radius_ = 1;
+  cv::Point2d last_point_;
+  cv::Rect stroke_roi_, last_dirty_;
+  std::vector<Edit> undo_, redo_;
+};
+
+// The photo (grey border of `margin` pixels around it) with the mask as a coloured overlay,
+// a round brush cursor, brush (left button) and eraser (right button, or the eraser mode),
+// size by `[` `]` and the wheel.
+class MaskCanvas : public QWidget {
+  Q_OBJECT
+ public:
+  explicit MaskCanvas(QWidget* parent = nullptr);
+  // Photo RGB CV_8UC3 and its mask (same size, 0/255); margin pixels on each side.
+  void SetPhotoAndMask(const cv::Mat& photo_rgb, const cv::Mat& mask, int margin);
+  MaskEditModel& model() { return model_; }
+  const MaskEditModel& model() const { return model_; }
+
+  double brush_radius() const { return radius_; }  // image pixels
+  void SetBrushRadius(double radius);               // clamped to [1, 200]
+  bool eraser() const { return eraser_; }
+  void SetEraser(bool on);
+  double overlay_opacity() const { return opacity_; }
+  void SetOverlayOpacity(double opacity);  // [0, 1]
+  void Undo();
+  void Redo();
+  void ResetMask();
+  // Canvas mapping (pixel centres at integers), for tests and for the cursor.
+  QPointF ImageToWidget(const cv::Point2d& p) const;
+  cv::Point2d WidgetToImage(const QPointF& w) const;
+  QSize sizeHint() const override { return {640, 480}; }
+
+ signals:
+  void strokeFinished();  // after every stroke, undo, redo or reset
+  void brushRadiusChanged(double radius);
+
+ protected:
+  void paintEvent(QPaintEvent*) override;
+  void mousePressEvent(QMouseEvent*) override;
+  void mouseMoveEvent(QMouseEvent*) override;
+  void mouseReleaseEvent(QMouseEvent*) override;
+  void wheelEvent(QWheelEvent*) override;
+  void keyPressEvent(QKeyEvent*) override;
+  void leaveEvent(QEvent*) override;
+
+ private:
+  void RecompositeAll();
+  void Recomposite(const cv::Rect& canvas_roi);
+  double Scale() const;
+  QPointF Offset() const;
+
+  MaskEditModel model_;
+  cv::Mat photo_padded_;  // RGB, grey outside the photo
+  QImage composite_;      // padded canvas size, RGB888
+  double radius_ = 12, opacity_ = 0.5;
+  bool eraser_ = false, cursor_inside_ = false;
+  QPointF cursor_;
+};
+
+}  // namespace hoi::gui

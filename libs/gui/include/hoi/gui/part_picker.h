@@ -1,0 +1,70 @@
+#pragma once
+// The 34-part contact picker: the posed human coloured by part in an orbit view (hover names
+// and highlights a part, a click toggles it) and a synced list of checkboxes. Picking reads
+// the face-id buffer of hoi::camera::Rasterize for the view's exact camera.
+
+#include <QLabel>
+#include <QListWidget>
+#include <QWidget>
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <vector>
+
+#include "hoi/gui/orbit_view.h"
+#include "hoi/mesh/triangle_mesh.h"
+
+namespace hoi::gui {
+
+// Display colours of the 34 parts (RGB): resources/body_parts.json when readable, else a
+// deterministic palette.
+std::vector<cv::Vec3b> PartColors();
+
+class PartPicker : public QWidget {
+  Q_OBJECT
+ public:
+  explicit PartPicker(QWidget* parent = nullptr);
+  ~PartPicker() override;
+  // The posed human (world/camera frame, metres) and the part id (0..33) of every vertex.
+  void SetBody(const mesh::TriangleMesh& human, const Eigen::VectorXi& part_of_vertex);
+  bool has_body() const { return part_of_face_.size() > 0; }
+  // Sets the checked parts without emitting selectionChanged.
+  void SetSelected(const std::vector<int>& parts);
+  std::vector<int> Selected() const;  // sorted
+  void Toggle(int part);              // emits selectionChanged
+  int hovered_part() const { return hovered_; }
+  // Part under a view pixel (-1: background); uses the face-id buffer of the last render.
+  int PartAtPixel(const QPoint& pixel) const;
+  // Face under a view pixel (-1: background).
+  int FaceAtPixel(const QPoint& pixel) const;
+  OrbitView* view() const { return view_; }
+  QListWidget* list() const { return list_; }
+  // Milliseconds of the last hover update and of the last click (pick + recolour + render).
+  double last_hover_ms() const { return last_hover_ms_; }
+  double last_click_ms() const { return last_click_ms_; }
+
+ signals:
+  void selectionChanged(const std::vector<int>& parts);
+  void partHovered(int part);
+
+ private:
+  cv::Mat RenderBody(const camera::PinholeCamera& camera);
+  void UpdateColors();
+  void OnHover(const QPoint& pixel);
+  void OnClick(const QPoint& pixel);
+
+  OrbitView* view_;
+  QListWidget* list_;
+  QLabel* hover_label_;
+  std::unique_ptr<render::OffscreenRenderer> renderer_;
+  mesh::TriangleMesh human_;
+  Eigen::VectorXi part_of_vertex_, part_of_face_;
+  std::vector<cv::Vec3b> colors_;
+  std::vector<bool> selected_;
+  int hovered_ = -1;
+  cv::Mat face_id_;  // CV_32SC1 of the last render
+  bool updating_list_ = false;
+  double last_hover_ms_ = 0, last_click_ms_ = 0;
+};
+
+}  // namespace hoi::gui

@@ -1,0 +1,98 @@
+#pragma once
+// The sample queue shared by the apps: samples of a store for one task ("filter", "align"),
+// each opened under a work lease (claimed on open, renewed by a timer while open, released
+// when another sample opens or the queue is destroyed; a sample another annotator holds is
+// skipped). Filters by category and status, progress (done / total and per annotator),
+// jump by name, previous / next / next unfinished.
+
+#include <QComboBox>
+#include <QLabel>
+#include <QLineEdit>
+#include <QListWidget>
+#include <QTimer>
+#include <QWidget>
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::gui {
+
+// What the app says about one sample.
+struct SampleState {
+  bool done = false;
+  QString status;     // short text, e.g. "human pass · object —"
+  QString annotator;  // who finished it (for per-annotator progress); empty when not done
+};
+
+class SampleQueue : public QWidget {
+  Q_OBJECT
+ public:
+  // `store` must outlive the queue.
+  SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
+              QWidget* parent = nullptr);
+  ~SampleQueue() override;
+
+  void SetStateFunction(std::function<SampleState(const store::Sample&)> fn);
+  // Which samples belong to the task at all (e.g. passed filtering), before the UI filters.
+  void SetBaseFilter(const store::SampleFilter& filter);
+  // Optional ordering of the listed samples (default: by name).
+  void SetOrder(std::function<void(std::vector<store::Sample>&)> order);
+  // Lease length; the renew timer fires at a third of it.
+  void SetLeaseDuration(std::chrono::milliseconds duration);
+
+  // Re-reads samples and states from the store (keeps the current sample).
+  void Reload();
+  // Claims and opens a sample; false (and a message) when another annotator holds it or it
+  // is unknown. Releases the previous lease.
+  bool Open(const QString& name);
+  // Releases the current lease and closes the sample.
+  void Close();
+  bool Next();            // the next listed sample that can be claimed
+  bool Previous();
+  bool NextUnfinished();  // the next listed sample not done
+  // Renews the current lease now (also done by the timer); false when it was lost.
+  bool RenewLease();
+  // Re-reads the state of the current sample (after a decision) and the progress.
+  void RefreshCurrent();
+
+  QString current() const { return current_; }
+  QStringList listed() const;  // names in list order after the UI filters
+  QComboBox* category_filter() const { return category_; }
+  QComboBox* status_filter() const { return status_; }
+  QLabel* progress_label() const { return progress_; }
+  QString progress_text() const;
+
+ signals:
+  void sampleOpened(const QString& name);
+  void sampleClosed();
+  void message(const QString& text);
+
+ private:
+  void Rebuild();
+  bool StepFrom(int direction, bool unfinished_only);
+  int RowOf(const QString& name) const;
+
+  store::AnnotationStore* store_;
+  std::string task_, annotator_;
+  std::function<SampleState(const store::Sample&)> state_fn_;
+  std::function<void(std::vector<store::Sample>&)> order_;
+  store::SampleFilter base_filter_;
+  std::chrono::milliseconds lease_{std::chrono::minutes(10)};
+  std::vector<store::Sample> all_;
+  std::vector<SampleState> states_;
+  std::vector<int> shown_;  // indices into all_
+  QString current_;
+  QComboBox* category_;
+  QComboBox* status_;
+  QLineEdit* jump_;
+  QListWidget* list_;
+  QLabel* progress_;
+  QTimer renew_timer_;
+  bool rebuilding_ = false;
+};
+
+}  // namespace hoi::gui

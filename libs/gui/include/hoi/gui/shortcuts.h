@@ -1,0 +1,66 @@
+#pragma once
+// Keyboard shortcuts that users can remap: each action has an id, a description and a
+// default key; overrides persist in QSettings under "shortcuts/<id>". F1 toggles a help
+// overlay listing them; a settings dialog edits them.
+
+#include <QAction>
+#include <QKeySequence>
+#include <QString>
+#include <QWidget>
+
+#include <functional>
+#include <vector>
+
+namespace hoi::gui {
+
+class HelpOverlay;
+
+class ShortcutManager : public QObject {
+  Q_OBJECT
+ public:
+  // Actions are added to `window` (window-wide shortcuts).
+  explicit ShortcutManager(QWidget* window);
+  struct Entry {
+    QString id, description;
+    QKeySequence default_key;
+    QAction* action = nullptr;
+  };
+  // Adds an action; the key is the QSettings override when present, else `default_key`.
+  QAction* Add(const QString& id, const QString& description, const QKeySequence& default_key,
+               std::function<void()> fn);
+  QKeySequence Key(const QString& id) const;
+  // Remaps an action and stores the override (an empty sequence unbinds it).
+  void SetKey(const QString& id, const QKeySequence& key);
+  // Drops every override.
+  void ResetAll();
+  const std::vector<Entry>& entries() const { return entries_; }
+  // Multi-line "key — description" text of every action (the help overlay shows it).
+  QString HelpText() const;
+  void ToggleHelp();
+  bool help_visible() const;
+  // Modal dialog with one key editor per action.
+  void ShowSettingsDialog();
+
+ private:
+  QWidget* window_;
+  std::vector<Entry> entries_;
+  HelpOverlay* overlay_ = nullptr;
+};
+
+// A translucent panel over its parent listing the shortcuts.
+class HelpOverlay : public QWidget {
+  Q_OBJECT
+ public:
+  explicit HelpOverlay(QWidget* parent);
+  void SetText(const QString& text);
+
+ protected:
+  void paintEvent(QPaintEvent*) override;
+  void mousePressEvent(QMouseEvent*) override;
+  bool eventFilter(QObject* watched, QEvent* event) override;
+
+ private:
+  QString text_;
+};
+
+}  // namespace hoi::gui

@@ -1,0 +1,322 @@
+#include "hoi/gui/mask_canvas.h"
+
+#include <QKeyEvent>
+#include <QMouseEvent>
+#include <QPainter>
+#include <QWheelEvent>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "hoi/core/error.h"
+
+namespace hoi::gui {
+
+// ---------------------------------------------------------------- MaskEditModel
+
+void MaskEditModel::Reset(const cv::Mat& mask, int margin) {
+  HOI_CHECK(mask.type() == CV_8UC1 && !mask.empty(), "MaskEditModel: mask must be CV_8UC1, got type {}",
+            mask.type());
+  HOI_CHECK(margin >= 0, "MaskEditModel: negative margin {}", margin);
+  margin_ = margin;
+  padded_ = cv::Mat(mask.rows + 2 * margin, mask.cols + 2 * margin, CV_8UC1, cv::Scalar(0));
+  cv::Mat binary = mask > 127;
+  binary.copyTo(padded_(cv::Rect(margin, margin, mask.cols, mask.rows)));
+  initial_ = padded_.clone();
+  undo_.clear();
+  redo_.clear();
+  in_stroke_ = false;
+  last_dirty_ = cv::Rect(0, 0, padded_.cols, padded_.rows);
+}
+
+void MaskEditModel::SetPadded(const cv::Mat& padded) {
+  HOI_CHECK(padded.type() == CV_8UC1 && padded.size() == padded_.size(),
+            "MaskEditModel: padded canvas must be {}x{} CV_8UC1, got {}x{}", padded_.cols, padded_.rows,
+            padded.cols, padded.rows);
+  const cv::Mat before = padded_.clone();
+  padded_ = padded > 127;
+  PushEdit(before, cv::Rect(0, 0, padded_.cols, padded_.rows));
+  last_dirty_ = cv::Rect(0, 0, padded_.cols, padded_.rows);
+}
+
+cv::Mat MaskEditModel::MaskInImage() const {
+  const cv::Size s = image_size();
+  return padded_(cv::Rect(margin_, margin_, s.width, s.height)).clone();
+}
+
+void MaskEditModel::BeginStroke(const cv::Point2d& p, double radius, bool erase) {
+  HOI_CHECK(!padded_.empty(), "MaskEditModel: no mask loaded");
+  if (in_stroke_) EndStroke();
+  in_stroke_ = true;
+  erase_ = erase;
+  radius_ = std::max(radius, 0.5);
+  stroke_before_ = padded_.clone();
+  stroke_roi_ = cv::Rect();
+  last_point_ = p;
+  PaintSegment(p, p);
+}
+
+void MaskEditModel::ContinueStroke(const cv::Point2d& p) {
+  if (!in_stroke_) return;
+  PaintSegment(last_point_, p);
+  last_point_ = p;
+}
+
+void MaskEditModel::EndStroke() {
+  if (!in_stroke_) return;
+  in_stroke_ = false;
+  if (stroke_roi_.area() > 0) PushEdit(stroke_before_, stroke_roi_);
+  stroke_before_.release();
+}
+
+void MaskEditModel::PaintSegment(const cv::Point2d& a_img, const cv::Point2d& b_img) {
+  const cv::Point2d a = a_img + cv::Point2d(margin_, margin_), b = b_img + cv::Point2d(margin_, margin_);
+  const int x0 = std::max(0, static_cast<int>(std::floor(std::min(a.x, b.x) - radius_)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(std::min(a.y, b.y) - radius_)));
+  const int x1 = std::min(padded_.cols - 1, static_cast<int>(std::ceil(std::max(a.x, b.x) + radius_)));
+  const int y1 = std::min(padded_.rows - 1, static_cast<int>(std::ceil(std::max(a.y, b.y) + radius_)));
+  if (x1 < x0 || y1 < y0) {
+    last_dirty_ = cv::Rect();
+    return;
+  }
+  const cv::Point2d ab = b - a;
+  const double len2 = ab.dot(ab), r2 = radius_ * radius_;
+  const uchar value = erase_ ? 0 : 255;
+  for (int y = y0; y <= y1; ++y) {
+    uchar* row = padded_.ptr<uchar>(y);
+    for (int x = x0; x <= x1; ++x) {
+      const cv::Point2d p(x, y);
+      double t = len2 > 0 ? (p - a).dot(ab) / len2 : 0.0;
+      t = std::clamp(t, 0.0, 1.0);
+      const cv::Point2d d = p - (a + t * ab);
+      if (d.dot(d) <= r2) row[x] = value;
+    }
+  }
+  last_dirty_ = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+  stroke_roi_ = stroke_roi_.area() > 0 ? (stroke_roi_ | last_dirty_) : last_dirty_;
+}
+
+void MaskEditModel::PushEdit(const cv::Mat& before_full, const cv::Rect& roi) {
+  Edit e;
+  e.roi = roi;
+  e.before = before_full(roi).clone();
+  e.after = padded_(roi).clone();
+  undo_.push_back(std::move(e));
+  redo_.clear();
+}
+
+bool MaskEditModel::Undo() {
+  if (in_stroke_) EndStroke();
+  if (undo_.empty()) return false;
+  Edit e = std::move(undo_.back());
+  undo_.pop_back();
+  e.before.copyTo(padded_(e.roi));
+  last_dirty_ = e.roi;
+  redo_.push_back(std::move(e));
+  return true;
+}
+
+bool MaskEditModel::Redo() {
+  if (redo_.empty()) return false;
+  Edit e = std::move(redo_.back());
+  redo_.pop_back();
+  e.after.copyTo(padded_(e.roi));
+  last_dirty_ = e.roi;
+  undo_.push_back(std::move(e));
+  return true;
+}
+
+void MaskEditModel::ResetToInitial() {
+  if (in_stroke_) EndStroke();
+  const cv::Mat before = padded_.clone();
+  initial_.copyTo(padded_);
+  PushEdit(before, cv::Rect(0, 0, padded_.cols, padded_.rows));
+  last_dirty_ = cv::Rect(0, 0, padded_.cols, padded_.rows);
+}
+
+bool MaskEditModel::modified() const {
+  return !padded_.empty() && cv::countNonZero(padded_ != initial_) > 0;
+}
+
+// ---------------------------------------------------------------- MaskCanvas
+
+MaskCanvas::MaskCanvas(QWidget* parent) : QWidget(parent) {
+  setMouseTracking(true);
+  setFocusPolicy(Qt::StrongFocus);
+  setAttribute(Qt::WA_OpaquePaintEvent);
+  setCursor(Qt::BlankCursor);
+  setMinimumSize(200, 150);
+}
+
+void MaskCanvas::SetPhotoAndMask(const cv::Mat& photo, const cv::Mat& mask, int margin) {
+  HOI_CHECK(photo.type() == CV_8UC3, "MaskCanvas: photo must be RGB CV_8UC3");
+  HOI_CHECK(photo.size() == mask.size(), "MaskCanvas: mask {}x{} does not match the photo {}x{}", mask.cols,
+            mask.rows, photo.cols, photo.rows);
+  model_.Reset(mask, margin);
+  photo_padded_ = cv::Mat(photo.rows + 2 * margin, photo.cols + 2 * margin, CV_8UC3, cv::Scalar(90, 90, 90));
+  // A checker in the margin shows where the photo ends.
+  for (int y = 0; y < photo_padded_.rows; ++y)
+    for (int x = 0; x < photo_padded_.cols; ++x)
+      if (((x / 16) + (y / 16)) % 2) photo_padded_.at<cv::Vec3b>(y, x) = cv::Vec3b(70, 70, 70);
+  photo.copyTo(photo_padded_(cv::Rect(margin, margin, photo.cols, photo.rows)));
+  RecompositeAll();
+}
+
+void MaskCanvas::SetBrushRadius(double radius) {
+  radius_ = std::clamp(radius, 1.0, 200.0);
+  emit brushRadiusChanged(radius_);
+  update();
+}
+
+void MaskCanvas::SetEraser(bool on) {
+  eraser_ = on;
+  update();
+}
+
+void MaskCanvas::SetOverlayOpacity(double opacity) {
+  opacity_ = std::clamp(opacity, 0.0, 1.0);
+  RecompositeAll();
+}
+
+void MaskCanvas::Undo() {
+  if (model_.Undo()) {
+    Recomposite(model_.last_dirty());
+    emit strokeFinished();
+  }
+}
+
+void MaskCanvas::Redo() {
+  if (model_.Redo()) {
+    Recomposite(model_.last_dirty());
+    emit strokeFinished();
+  }
+}
+
+void MaskCanvas::ResetMask() {
+  if (model_.padded().empty()) return;
+  model_.ResetToInitial();
+  RecompositeAll();
+  emit strokeFinished();
+}
+
+void MaskCanvas::RecompositeAll() {
+  if (model_.padded().empty()) return;
+  composite_ = QImage(model_.padded().cols, model_.padded().rows, QImage::Format_RGB888);
+  Recomposite(cv::Rect(0, 0, model_.padded().cols, model_.padded().rows));
+}
+
+void MaskCanvas::Recomposite(const cv::Rect& roi_in) {
+  if (composite_.isNull()) return;
+  const cv::Rect roi = roi_in & cv::Rect(0, 0, composite_.width(), composite_.height());
+  const int a = static_cast<int>(std::lround(opacity_ * 256));
+  const cv::Vec3b tint(255, 40, 160);
+  for (int y = roi.y; y < roi.y + roi.height; ++y) {
+    const uchar* m = model_.padded().ptr<uchar>(y);
+    const cv::Vec3b* src = photo_padded_.ptr<cv::Vec3b>(y);
+    uchar* dst = composite_.scanLine(y);
+    for (int x = roi.x; x < roi.x + roi.width; ++x) {
+      cv::Vec3b c = src[x];
+      if (m[x]) {
+        for (int k = 0; k < 3; ++k) c[k] = static_cast<uchar>((c[k] * (256 - a) + tint[k] * a) >> 8);
+      }
+      std::memcpy(dst + 3 * x, &c[0], 3);
+    }
+  }
+  update();
+}
+
+double MaskCanvas::Scale() const {
+  if (composite_.isNull()) return 1;
+  return std::min(width() / static_cast<double>(composite_.width()),
+                  height() / static_cast<double>(composite_.height()));
+}
+
+QPointF MaskCanvas::Offset() const {
+  const double s = Scale();
+  return {(width() - composite_.width() * s) / 2, (height() - composite_.height() * s) / 2};
+}
+
+QPointF MaskCanvas::ImageToWidget(const cv::Point2d& p) const {
+  const double s = Scale();
+  const QPointF o = Offset();
+  const int m = model_.margin();
+  return {o.x() + (p.x + m + 0.5) * s, o.y() + (p.y + m + 0.5) * s};
+}
+
+cv::Point2d MaskCanvas::WidgetToImage(const QPointF& w) const {
+  const double s = Scale();
+  const QPointF o = Offset();
+  const int m = model_.margin();
+  return {(w.x() - o.x()) / s - 0.5 - m, (w.y() - o.y()) / s - 0.5 - m};
+}
+
+void MaskCanvas::paintEvent(QPaintEvent*) {
+  QPainter p(this);
+  p.fillRect(rect(), QColor(30, 30, 30));
+  if (composite_.isNull()) return;
+  const double s = Scale();
+  const QPointF o = Offset();
+  p.drawImage(QRectF(o.x(), o.y(), composite_.width() * s, composite_.height() * s), composite_);
+  // Photo border.
+  const int m = model_.margin();
+  p.setPen(QPen(QColor(255, 255, 0, 160), 1, Qt::DashLine));
+  p.drawRect(QRectF(o.x() + m * s, o.y() + m * s, model_.image_size().width * s, model_.image_size().height * s));
+  if (cursor_inside_) {
+    p.setRenderHint(QPainter::Antialiasing, true);
+    p.setPen(QPen(eraser_ ? QColor(80, 200, 255) : QColor(255, 255, 255), 1.5));
+    p.setBrush(Qt::NoBrush);
+    p.drawEllipse(cursor_, radius_ * s, radius_ * s);
+  }
+}
+
+void MaskCanvas::mousePressEvent(QMouseEvent* e) {
+  if (model_.padded().empty()) return;
+  if (e->button() != Qt::LeftButton && e->button() != Qt::RightButton) return;
+  const bool erase = eraser_ || e->button() == Qt::RightButton;
+  model_.BeginStroke(WidgetToImage(e->position()), radius_, erase);
+  Recomposite(model_.last_dirty());
+}
+
+void MaskCanvas::mouseMoveEvent(QMouseEvent* e) {
+  const QPointF old = cursor_;
+  cursor_ = e->position();
+  cursor_inside_ = true;
+  if (model_.in_stroke()) {
+    model_.ContinueStroke(WidgetToImage(e->position()));
+    Recomposite(model_.last_dirty());
+  } else {
+    const double r = radius_ * Scale() + 3;
+    update(QRectF(old.x() - r, old.y() - r, 2 * r, 2 * r).toAlignedRect());
+    update(QRectF(cursor_.x() - r, cursor_.y() - r, 2 * r, 2 * r).toAlignedRect());
+  }
+}
+
+void MaskCanvas::mouseReleaseEvent(QMouseEvent*) {
+  if (!model_.in_stroke()) return;
+  model_.EndStroke();
+  emit strokeFinished();
+}
+
+void MaskCanvas::wheelEvent(QWheelEvent* e) {
+  const double steps = e->angleDelta().y() / 120.0;
+  SetBrushRadius(radius_ * std::pow(1.15, steps));
+}
+
+void MaskCanvas::keyPressEvent(QKeyEvent* e) {
+  if (e->key() == Qt::Key_BracketLeft) {
+    SetBrushRadius(radius_ / 1.25);
+  } else if (e->key() == Qt::Key_BracketRight) {
+    SetBrushRadius(radius_ * 1.25);
+  } else {
+    QWidget::keyPressEvent(e);
+  }
+}
+
+void MaskCanvas::leaveEvent(QEvent*) {
+  cursor_inside_ = false;
+  update();
+}
+
+}  // namespace hoi::gui
