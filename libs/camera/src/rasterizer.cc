@@ -226,26 +226,38 @@ void RasterTile(const Setup& st, const std::vector<Chunk>& chunks, int tx, int t
       }
     }
   }
+  // Every pixel of the tile is written (empty ones with the empty values), so the output
+  // buffers need no separate initialisation pass.
+  const bool with_mesh = !out->mesh_id.empty(), with_bary = !out->barycentric.empty();
   for (int y = by0; y <= by1; ++y) {
     float* depth = out->depth.ptr<float>(y);
     int* face = out->face_id.ptr<int>(y);
-    int* mesh = out->mesh_id.ptr<int>(y);
+    int* mesh = with_mesh ? out->mesh_id.ptr<int>(y) : nullptr;
     std::uint8_t* sil = out->silhouette.ptr<std::uint8_t>(y);
-    cv::Vec3f* bary = out->barycentric.ptr<cv::Vec3f>(y);
+    cv::Vec3f* bary = with_bary ? out->barycentric.ptr<cv::Vec3f>(y) : nullptr;
     for (int x = bx0; x <= bx1; ++x) {
       const std::size_t k = static_cast<std::size_t>(y - by0) * tw + (x - bx0);
       const Triangle* t = owner[k];
-      if (t == nullptr) continue;
+      if (t == nullptr) {
+        depth[x] = 0.0f;
+        face[x] = -1;
+        if (with_mesh) mesh[x] = -1;
+        sil[x] = 0;
+        if (with_bary) bary[x] = cv::Vec3f(0, 0, 0);
+        continue;
+      }
       const double z = zbuf[k];
       depth[x] = static_cast<float>(z);
       face[x] = t->face;
-      mesh[x] = t->mesh;
+      if (with_mesh) mesh[x] = t->mesh;
       sil[x] = 255;
-      // Perspective-correct barycentrics: b_i = λ_i·z / z_i.
-      Eigen::Vector3d b(lambda[k][0] * t->inv_z[0] * z, lambda[k][1] * t->inv_z[1] * z,
-                        lambda[k][2] * t->inv_z[2] * z);
-      if (t->clip >= 0) b = owner_chunk[k]->clip_bary[t->clip].transpose() * b;
-      bary[x] = cv::Vec3f(static_cast<float>(b[0]), static_cast<float>(b[1]), static_cast<float>(b[2]));
+      if (with_bary) {
+        // Perspective-correct barycentrics: b_i = λ_i·z / z_i.
+        Eigen::Vector3d b(lambda[k][0] * t->inv_z[0] * z, lambda[k][1] * t->inv_z[1] * z,
+                          lambda[k][2] * t->inv_z[2] * z);
+        if (t->clip >= 0) b = owner_chunk[k]->clip_bary[t->clip].transpose() * b;
+        bary[x] = cv::Vec3f(static_cast<float>(b[0]), static_cast<float>(b[1]), static_cast<float>(b[2]));
+      }
     }
   }
 }
@@ -262,11 +274,9 @@ void CheckMesh(const mesh::TriangleMesh& m, int index) {
   HOI_CHECK(m.vertices.allFinite(), "Rasterize: mesh {} has non-finite vertex coordinates", index);
 }
 
-}  // namespace
-
-MultiRasterBuffers RasterizeMany(const PinholeCamera& camera,
+MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera,
                                  const std::vector<const mesh::TriangleMesh*>& meshes,
-                                 const RasterOptions& options) {
+                                 const RasterOptions& options, bool with_mesh_id) {
   camera.Validate("Rasterize");
   for (std::size_t m = 0; m < meshes.size(); ++m) {
     HOI_CHECK(meshes[m] != nullptr, "Rasterize: mesh {} is null", m);
@@ -284,11 +294,12 @@ MultiRasterBuffers RasterizeMany(const PinholeCamera& camera,
   const int num_tiles = st.tiles_x * st.tiles_y;
 
   MultiRasterBuffers out;
-  out.depth = cv::Mat(st.height, st.width, CV_32FC1, cv::Scalar(0));
-  out.face_id = cv::Mat(st.height, st.width, CV_32SC1, cv::Scalar(-1));
-  out.mesh_id = cv::Mat(st.height, st.width, CV_32SC1, cv::Scalar(-1));
-  out.silhouette = cv::Mat(st.height, st.width, CV_8UC1, cv::Scalar(0));
-  out.barycentric = cv::Mat(st.height, st.width, CV_32FC3, cv::Scalar(0, 0, 0));
+  // Uninitialised: RasterTile writes every pixel of every tile.
+  out.depth = cv::Mat(st.height, st.width, CV_32FC1);
+  out.face_id = cv::Mat(st.height, st.width, CV_32SC1);
+  if (with_mesh_id) out.mesh_id = cv::Mat(st.height, st.width, CV_32SC1);
+  out.silhouette = cv::Mat(st.height, st.width, CV_8UC1);
+  if (options.compute_barycentric) out.barycentric = cv::Mat(st.height, st.width, CV_32FC3);
 
   const int threads = ResolveThreadCount(options.num_threads);
   std::unique_ptr<ThreadPool> pool;
@@ -340,25 +351,24 @@ MultiRasterBuffers RasterizeMany(const PinholeCamera& camera,
     }
   });
 
-  // 3. Tiles in parallel; each owns its pixels.
-  std::vector<int> busy;
-  for (int tile = 0; tile < num_tiles; ++tile) {
-    for (const Chunk& c : chunks) {
-      if (!c.bins[tile].empty()) {
-        busy.push_back(tile);
-        break;
-      }
-    }
-  }
-  parallel_for(busy.size(), [&](std::size_t i) {
-    RasterTile(st, chunks, busy[i] % st.tiles_x, busy[i] / st.tiles_x, &out);
+  // 3. Tiles in parallel; each owns (and writes all of) its pixels.
+  parallel_for(static_cast<std::size_t>(num_tiles), [&](std::size_t i) {
+    RasterTile(st, chunks, static_cast<int>(i) % st.tiles_x, static_cast<int>(i) / st.tiles_x, &out);
   });
   return out;
 }
 
+}  // namespace
+
+MultiRasterBuffers RasterizeMany(const PinholeCamera& camera,
+                                 const std::vector<const mesh::TriangleMesh*>& meshes,
+                                 const RasterOptions& options) {
+  return RasterizeImpl(camera, meshes, options, /*with_mesh_id=*/true);
+}
+
 RasterBuffers Rasterize(const PinholeCamera& camera, const mesh::TriangleMesh& mesh_in_world,
                         const RasterOptions& options) {
-  MultiRasterBuffers many = RasterizeMany(camera, {&mesh_in_world}, options);
+  MultiRasterBuffers many = RasterizeImpl(camera, {&mesh_in_world}, options, /*with_mesh_id=*/false);
   return static_cast<RasterBuffers>(many);
 }
 

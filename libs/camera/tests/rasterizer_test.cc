@@ -347,6 +347,12 @@ TEST(RasterizerTest, ThreadCountDoesNotChangeResults) {
   EXPECT_EQ(cv::norm(one.face_id, four.face_id, cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(one.barycentric, four.barycentric, cv::NORM_INF), 0.0);
   EXPECT_GT(cv::countNonZero(one.silhouette), 10000);
+  // Without barycentrics: the other buffers are unchanged.
+  const RasterBuffers no_bary = Rasterize(cam, m, {.num_threads = 2, .compute_barycentric = false});
+  EXPECT_TRUE(no_bary.barycentric.empty());
+  EXPECT_EQ(cv::norm(one.depth, no_bary.depth, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.face_id, no_bary.face_id, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.silhouette, no_bary.silhouette, cv::NORM_INF), 0.0);
   // Nearest wins: each covered pixel holds the minimum depth over the faces covering it.
   cv::Mat min_depth(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
   for (int g = 0; g < nf; ++g) {

@@ -43,6 +43,7 @@ struct RasterOptions {
   bool cull_backfaces = false;  // skip triangles facing away from the camera (faces are CCW
                                 // seen from outside: back = normal·(vertex − camera) >= 0)
   int num_threads = 0;          // 0 = all cores
+  bool compute_barycentric = true;  // false: RasterBuffers::barycentric stays empty (faster)
 };
 
 // Rasterizes a mesh given in world coordinates. Depth test in double precision
