@@ -1,0 +1,508 @@
+#include "hoi/store/annotation_store.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <thread>
+
+#include "fake_dataset.h"
+#include "hoi/core/error.h"
+#include "hoi/store/embedded_migrations.h"
+
+namespace hoi::store {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::TempDir;
+namespace fs = std::filesystem;
+
+SampleAssets TinyAssets() {
+  SampleAssets a;
+  a.image = "cat/s1/image.jpg";
+  a.object_mesh = "cat/s1/obj_pcd_h_align.obj";
+  a.image_width = 48;
+  a.image_height = 32;
+  a.camera = nlohmann::json{{"fx", 1.0}};
+  a.object_box = std::array<double, 4>{1, 2, 3, 4};
+  a.content_hash = "h1";
+  return a;
+}
+
+geometry::Sim3 SomePose(double x) {
+  geometry::Sim3 s;
+  s.rotation = geometry::RotationFromAxisAngle(Eigen::Vector3d(0.1, 0.2, x));
+  s.translation = Eigen::Vector3d(x, 2 * x, 3);
+  s.scale = 1.0 + x;
+  return s;
+}
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = dir_.path() / "test.hoidb";
+    store_.emplace(AnnotationStore::Open(path_, {.create = true}));
+    store_->AddSample("cat", "s1", TinyAssets());
+    store_->AddSample("cat", "s2", TinyAssets());
+    store_->AddSample("dog", "d1", TinyAssets());
+  }
+  AnnotationStore& store() { return *store_; }
+  TempDir dir_;
+  fs::path path_;
+  std::optional<AnnotationStore> store_;
+};
+
+std::string QueryText(sqlite3* db, const char* sql) {
+  sqlite3_stmt* s = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK) << sql;
+  std::string out;
+  if (sqlite3_step(s) == SQLITE_ROW && sqlite3_column_text(s, 0)) {
+    out = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+  }
+  sqlite3_finalize(s);
+  return out;
+}
+
+TEST(StoreOpenTest, CreatesWithCurrentSchemaWalAndForeignKeys) {
+  TempDir dir;
+  auto store = AnnotationStore::Open(dir.path() / "a.hoidb", {.create = true});
+  EXPECT_EQ(store.schema_version(), SchemaVersion());
+  EXPECT_GE(SchemaVersion(), 2);
+  EXPECT_EQ(QueryText(store.raw_handle(), "PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(QueryText(store.raw_handle(), "PRAGMA foreign_keys"), "1");
+  EXPECT_EQ(store.CountSamples(), 0);
+  EXPECT_EQ(store.dataset_root(), "");
+}
+
+TEST(StoreOpenTest, MissingFileWithoutCreateNamesTheFile) {
+  TempDir dir;
+  const fs::path p = dir.path() / "nope.hoidb";
+  try {
+    AnnotationStore::Open(p);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(p.string()));
+    EXPECT_THAT(e.what(), HasSubstr("no such file"));
+  }
+  EXPECT_FALSE(fs::exists(p));
+}
+
+TEST(StoreOpenTest, NotADatabaseIsRefused) {
+  TempDir dir;
+  const fs::path p = dir.path() / "garbage.hoidb";
+  WriteFileAtomic(p, std::string(4096, 'x'));
+  try {
+    AnnotationStore::Open(p);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(p.string()));
+    EXPECT_THAT(e.what(), HasSubstr("not an annotation store"));
+  }
+}
+
+TEST(StoreOpenTest, NewerSchemaIsRefused) {
+  TempDir dir;
+  const fs::path p = dir.path() / "new.hoidb";
+  { AnnotationStore::Open(p, {.create = true}); }
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  try {
+    AnnotationStore::Open(p);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("schema version 99 is newer"));
+  }
+}
+
+TEST(StoreOpenTest, OldVersionIsMigratedKeepingData) {
+  TempDir dir;
+  const fs::path p = dir.path() / "old.hoidb";
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(std::string(internal::kEmbeddedMigrations[0].name), "0001_init.sql");
+  ASSERT_EQ(sqlite3_exec(db, internal::kEmbeddedMigrations[0].sql, nullptr, nullptr, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db,
+                         "PRAGMA user_version = 1;"
+                         "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('c/x', 'c', 'x', 't');"
+                         "INSERT INTO sample_assets(sample_id, image_width, image_height, content_hash) "
+                         "VALUES (1, 10, 20, 'h');",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+
+  auto store = AnnotationStore::Open(p);
+  EXPECT_EQ(store.schema_version(), SchemaVersion());
+  EXPECT_EQ(store.CountSamples(), 1);
+  EXPECT_EQ(store.GetAssets("c/x").image_height, 20);
+  // Migration 2 added the index and the view.
+  EXPECT_EQ(QueryText(store.raw_handle(), "SELECT name FROM sqlite_master WHERE name = 'decisions_sample_target'"),
+            "decisions_sample_target");
+  store.AddPose("c/x", "coarse", SomePose(0.1), Author::Annotator("ann"));
+  store.AddPose("c/x", "coarse", SomePose(0.2), Author::Annotator("ann"));
+  EXPECT_EQ(QueryText(store.raw_handle(), "SELECT count(*) FROM latest_poses"), "1");
+  const auto log = store.AuditLog();
+  ASSERT_FALSE(log.empty());
+  EXPECT_EQ(log.front().action, "migrate");
+  EXPECT_EQ(log.front().details["from"], 1);
+}
+
+TEST(StoreOpenTest, ReadonlyRefusesWrites) {
+  TempDir dir;
+  const fs::path p = dir.path() / "ro.hoidb";
+  { AnnotationStore::Open(p, {.create = true}).AddSample("c", "a", TinyAssets()); }
+  auto ro = AnnotationStore::Open(p, {.readonly = true});
+  EXPECT_EQ(ro.CountSamples(), 1);
+  EXPECT_THROW(ro.AddSample("c", "b", TinyAssets()), Error);
+}
+
+TEST_F(StoreTest, SamplesAndFilters) {
+  EXPECT_EQ(store().CountSamples(), 3);
+  EXPECT_THROW(store().AddSample("cat", "s1", TinyAssets()), Error);
+  EXPECT_THROW(store().AddSample("c/a", "s1", TinyAssets()), Error);
+  const auto s = store().GetSample("cat/s2");
+  EXPECT_EQ(s.category, "cat");
+  EXPECT_EQ(s.sample_id, "s2");
+  EXPECT_THROW(store().GetSample("cat/zz"), Error);
+  const auto a = store().GetAssets("cat/s1");
+  EXPECT_EQ(a.image, "cat/s1/image.jpg");
+  EXPECT_EQ(a.camera["fx"], 1.0);
+  ASSERT_TRUE(a.object_box.has_value());
+  EXPECT_EQ((*a.object_box)[3], 4);
+  EXPECT_FALSE(a.human_box.has_value());
+
+  SampleFilter by_cat;
+  by_cat.category = "cat";
+  EXPECT_EQ(store().ListSamples(by_cat).size(), 2u);
+  store().AddPose("dog/d1", kStageFine, SomePose(0.1), Author::Annotator("ann"));
+  SampleFilter fine;
+  fine.stage_present = kStageFine;
+  const auto with_fine = store().ListSamples(fine);
+  ASSERT_EQ(with_fine.size(), 1u);
+  EXPECT_EQ(with_fine[0].name, "dog/d1");
+  SampleFilter no_fine;
+  no_fine.stage_absent = kStageFine;
+  EXPECT_EQ(store().ListSamples(no_fine).size(), 2u);
+  SampleFilter prefix;
+  prefix.name_prefix = "cat/s";
+  prefix.limit = 1;
+  ASSERT_EQ(store().ListSamples(prefix).size(), 1u);
+  EXPECT_EQ(store().ListSamples(prefix)[0].name, "cat/s1");
+}
+
+TEST_F(StoreTest, PosesAreAppendOnlyWithLatestPerStage) {
+  EXPECT_FALSE(store().LatestPose("cat/s1", kStageCoarse).has_value());
+  const std::string run = store().BeginRun("hoi-optimize", {{"iters", 160}}, "0.1.0");
+  store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("alice"));
+  store().AddPose("cat/s1", kStageFine, SomePose(0.2), Author::Annotator("bob"));
+  store().AddPose("cat/s1", kStageCoarse, SomePose(0.3), Author::Run(run));
+  const auto latest = store().LatestPose("cat/s1", kStageCoarse);
+  ASSERT_TRUE(latest.has_value());
+  EXPECT_TRUE(latest->object_from_canonical.rotation.isApprox(SomePose(0.3).rotation, 1e-15));
+  EXPECT_DOUBLE_EQ(latest->object_from_canonical.scale, 1.3);
+  EXPECT_DOUBLE_EQ(latest->object_from_canonical.translation.y(), 0.6);
+  EXPECT_EQ(latest->author.run_id, run);
+  EXPECT_EQ(latest->author.annotator, "");
+  const auto history = store().PoseHistory("cat/s1", kStageCoarse);
+  ASSERT_EQ(history.size(), 2u);
+  EXPECT_EQ(history[0].author.annotator, "alice");
+  EXPECT_LT(history[0].id, history[1].id);
+  EXPECT_EQ(store().Stages("cat/s1"), (std::vector<std::string>{"coarse", "fine"}));
+  EXPECT_EQ(store().LatestPoses("cat/s1").at("fine").author.annotator, "bob");
+  EXPECT_THROW(store().LatestPose("cat/none", kStageCoarse), Error);
+}
+
+TEST_F(StoreTest, InvalidWritesLeaveTheStoreUnchanged) {
+  const std::string before = store().ContentDump();
+  geometry::Sim3 bad = SomePose(0.1);
+  bad.scale = -1;
+  EXPECT_THROW(store().AddPose("cat/s1", kStageCoarse, bad, Author::Annotator("a")), Error);
+  bad = SomePose(0.1);
+  bad.translation.x() = std::nan("");
+  EXPECT_THROW(store().AddPose("cat/s1", kStageCoarse, bad, Author::Annotator("a")), Error);
+  EXPECT_THROW(store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author{}), Error);
+  EXPECT_THROW(store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Run("no-such-run")), Error);
+  EXPECT_THROW(store().AddPose("nope/x", kStageCoarse, SomePose(0.1), Author::Annotator("a")), Error);
+  EXPECT_THROW(store().SetContactParts("cat/s1", {3, 40}, "v1", Author::Annotator("a")), Error);
+  EXPECT_THROW(store().AddMetric("r", "cat/s1", "m", "x", 1.0), Error);
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
+TEST_F(StoreTest, WriteTransactionCommitsAllOrNothing) {
+  const std::string before = store().ContentDump();
+  EXPECT_THROW(store().WriteTransaction([&] {
+    store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+    store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "a");
+    throw Error("stop");
+  }),
+               Error);
+  EXPECT_EQ(store().ContentDump(), before);
+  store().WriteTransaction([&] {
+    store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+    // A failing nested write rolls back only itself.
+    EXPECT_THROW(store().AddPose("cat/s1", "", SomePose(0.1), Author::Annotator("a")), Error);
+    store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "a");
+  });
+  EXPECT_EQ(store().PoseHistory("cat/s1", kStageCoarse).size(), 1u);
+  EXPECT_TRUE(store().LatestDecision("cat/s1", DecisionTarget::kHuman).has_value());
+}
+
+TEST_F(StoreTest, AuditLogRecordsEveryChange) {
+  const auto n0 = store().AuditLog().size();
+  store().AddPose("cat/s1", kStageFine, SomePose(0.1), Author::Annotator("alice"));
+  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kDelete, "alice");
+  const auto log = store().AuditLog("cat/s1");
+  ASSERT_GE(log.size(), 3u);
+  EXPECT_EQ(log[log.size() - 2].action, "add_pose");
+  EXPECT_EQ(log[log.size() - 2].details["stage"], "fine");
+  EXPECT_EQ(log.back().action, "set_decision");
+  EXPECT_EQ(log.back().actor, "alice");
+  EXPECT_EQ(log.back().sample, "cat/s1");
+  EXPECT_EQ(log.back().details["decision"], "delete");
+  // add_annotator (alice) + add_pose + set_decision.
+  EXPECT_EQ(store().AuditLog().size(), n0 + 3);
+}
+
+TEST_F(StoreTest, DecisionsUndoAndStatus) {
+  store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "alice");
+  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kNeedsReconstruction, "alice");
+  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kDelete, "bob");
+  store().SetDecision("cat/s2", DecisionTarget::kObject, Decision::kPass, "bob");
+  EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->decision, Decision::kDelete);
+  EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->annotator, "bob");
+  EXPECT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "bob"));
+  EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->decision, Decision::kNeedsReconstruction);
+  EXPECT_EQ(store().DecisionHistory("cat/s1", DecisionTarget::kObject).size(), 1u);
+  EXPECT_FALSE(store().RevokeLastDecision("dog/d1", DecisionTarget::kHuman, "bob"));
+
+  SampleFilter f;
+  f.decision_target = DecisionTarget::kObject;
+  f.decision = Decision::kNeedsReconstruction;
+  ASSERT_EQ(store().ListSamples(f).size(), 1u);
+  SampleFilter undecided;
+  undecided.undecided = true;
+  ASSERT_EQ(store().ListSamples(undecided).size(), 1u);
+  EXPECT_EQ(store().ListSamples(undecided)[0].name, "dog/d1");
+  SampleFilter any_pass;
+  any_pass.decision = Decision::kPass;
+  EXPECT_EQ(store().ListSamples(any_pass).size(), 2u);
+
+  store().AssignTemplate("cat/s1", "templates/chair.obj", "alice");
+  EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/chair.obj");
+  EXPECT_FALSE(store().LatestTemplate("cat/s2").has_value());
+
+  store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+  store().AddPose("cat/s1", kStageCoarse, SomePose(0.2), Author::Annotator("a"));
+  store().AddPose("cat/s2", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+  const StoreStatus st = store().Status();
+  EXPECT_EQ(st.samples, 3);
+  EXPECT_EQ(st.samples_per_stage.at("coarse"), 2);
+  EXPECT_EQ(st.poses_per_stage.at("coarse"), 3);
+  EXPECT_EQ(st.decisions.at("human:pass"), 1);
+  EXPECT_EQ(st.decisions.at("human:undecided"), 2);
+  EXPECT_EQ(st.decisions.at("object:needs_reconstruction"), 1);
+  EXPECT_EQ(st.decisions.at("object:pass"), 1);
+  EXPECT_EQ(st.decisions.at("object:undecided"), 1);
+  EXPECT_EQ(st.decisions.count("object:delete"), 0u);
+  EXPECT_EQ(st.samples_per_category.at("cat"), 2);
+  EXPECT_EQ(st.annotators, 3);
+}
+
+TEST_F(StoreTest, MaskVersionsAreNumberedAndSizeChecked) {
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 1, 1, 10, 10), png));
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", png, "alice"), 1);
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", png, "bob"), 2);
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "person", png, "bob"), 1);
+  const auto latest = store().LatestMask("cat/s1", "object");
+  ASSERT_TRUE(latest.has_value());
+  EXPECT_EQ(latest->version, 2);
+  EXPECT_EQ(latest->annotator, "bob");
+  EXPECT_EQ(latest->png, png);
+  EXPECT_EQ(store().MaskHistory("cat/s1", "object").size(), 2u);
+
+  const std::string before = store().ContentDump();
+  std::vector<std::uint8_t> wrong;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(40, 32, 1, 1, 10, 10), wrong));
+  try {
+    store().AddMaskVersion("cat/s1", "object", wrong, "alice");
+    FAIL() << "expected a size error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("40x32"));
+    EXPECT_THAT(e.what(), HasSubstr("48x32"));
+  }
+  EXPECT_THROW(store().AddMaskVersion("cat/s1", "object", {1, 2, 3}, "alice"), Error);
+  EXPECT_THROW(store().AddMaskVersion("cat/s1", "hand", png, "alice"), Error);
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
+TEST_F(StoreTest, ContactsAndTriplets) {
+  store().SetContactParts("cat/s1", {12, 3, 3, 7}, "hoikit-partmap/1:test", Author::Annotator("alice"));
+  auto c = store().LatestContactParts("cat/s1");
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->part_ids, (std::vector<int>{3, 7, 12}));
+  EXPECT_EQ(c->part_map_version, "hoikit-partmap/1:test");
+  store().SetContactParts("cat/s1", {}, "hoikit-partmap/1:test", Author::Annotator("bob"));
+  EXPECT_TRUE(store().LatestContactParts("cat/s1")->part_ids.empty());
+  EXPECT_EQ(store().ContactHistory("cat/s1").size(), 2u);
+  EXPECT_FALSE(store().LatestContactParts("cat/s2").has_value());
+
+  EXPECT_TRUE(store().AddTriplet("cat/s1", "ride", "bicycle", "alice"));
+  EXPECT_FALSE(store().AddTriplet("cat/s1", "ride", "bicycle", "bob"));
+  EXPECT_TRUE(store().AddTriplet("cat/s1", "hold", "bicycle", "bob"));
+  const auto t = store().Triplets("cat/s1");
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[0].verb, "hold");
+  EXPECT_TRUE(store().RemoveTriplet("cat/s1", "hold", "bicycle", "bob"));
+  EXPECT_FALSE(store().RemoveTriplet("cat/s1", "hold", "bicycle", "bob"));
+  EXPECT_EQ(store().Triplets("cat/s1").size(), 1u);
+}
+
+TEST_F(StoreTest, LeasesKeepOthersOffUntilExpiry) {
+  using std::chrono::milliseconds;
+  EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "alice", milliseconds(60000)));
+  EXPECT_FALSE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));
+  EXPECT_TRUE(store().TryClaim("cat/s1", "align", "bob", milliseconds(60000)));  // other task
+  EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "alice", milliseconds(60000)));  // holder re-claims
+  EXPECT_EQ(store().ActiveLease("cat/s1", "filter")->annotator, "alice");
+  EXPECT_FALSE(store().Renew("cat/s1", "filter", "bob", milliseconds(1000)));
+  EXPECT_TRUE(store().Renew("cat/s1", "filter", "alice", milliseconds(30)));
+  std::this_thread::sleep_for(milliseconds(60));
+  EXPECT_FALSE(store().ActiveLease("cat/s1", "filter").has_value());
+  EXPECT_FALSE(store().Renew("cat/s1", "filter", "alice", milliseconds(1000)));  // expired
+  EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));  // reclaim expired
+  EXPECT_EQ(store().ActiveLease("cat/s1", "filter")->annotator, "bob");
+  EXPECT_FALSE(store().Release("cat/s1", "filter", "alice"));
+  EXPECT_TRUE(store().Release("cat/s1", "filter", "bob"));
+  EXPECT_FALSE(store().ActiveLease("cat/s1", "filter").has_value());
+
+  // Queue: each annotator gets a different sample.
+  const auto a = store().ClaimNext("filter", "alice", milliseconds(60000));
+  const auto b = store().ClaimNext("filter", "bob", milliseconds(60000));
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->name, "cat/s1");
+  EXPECT_EQ(b->name, "cat/s2");
+  EXPECT_EQ(store().Status().active_leases, 3);  // + bob's align lease
+  EXPECT_THROW(store().TryClaim("cat/s1", "filter", "x", milliseconds(0)), Error);
+}
+
+TEST_F(StoreTest, RunsAndMetrics) {
+  const std::string run = store().BeginRun("hoi-eval", {{"squash", "sigmoid"}}, "0.1.0");
+  EXPECT_EQ(store().GetRun(run)->status, "running");
+  store().AddMetric(run, "cat/s1", "coarse", "co2", 0.25);
+  store().AddMetric(run, "cat/s1", "coarse", "co2", 0.5);  // replaces
+  store().AddMetric(run, "cat/s2", "optimized", "chamfer_cm", 1.5);
+  EXPECT_THROW(store().AddMetric(run, "cat/s2", "optimized", "chamfer_cm", std::nan("")), Error);
+  store().FinishRun(run, "ok");
+  const auto r = store().GetRun(run);
+  EXPECT_EQ(r->status, "ok");
+  EXPECT_FALSE(r->finished_at.empty());
+  EXPECT_EQ(r->config["squash"], "sigmoid");
+  const auto m = store().Metrics(run);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m[0].sample, "cat/s1");
+  EXPECT_DOUBLE_EQ(m[0].value, 0.5);
+  EXPECT_THROW(store().FinishRun("nope"), Error);
+  EXPECT_EQ(store().Runs().size(), 1u);
+}
+
+TEST_F(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
+  auto other = AnnotationStore::Open(path_, {.busy_timeout_ms = 50});
+  const std::string before = store().ContentDump();
+  // The second connection holds a write transaction.
+  ASSERT_EQ(sqlite3_exec(store().raw_handle(), "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    other.AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+    FAIL() << "expected a lock error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("database is locked"));
+    EXPECT_THAT(e.what(), HasSubstr(path_.filename().string()));
+  }
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(40));  // waited for the timeout
+  ASSERT_EQ(sqlite3_exec(store().raw_handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_EQ(store().ContentDump(), before);
+  EXPECT_EQ(other.ContentDump(), before);
+  // Once released, the write goes through.
+  other.AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+  EXPECT_EQ(store().PoseHistory("cat/s1", kStageCoarse).size(), 1u);
+}
+
+TEST_F(StoreTest, TwoProcessesWritingAtOnceLoseNothing) {
+  constexpr int kPerChild = 150;
+  store_.reset();  // no connection across fork()
+  std::vector<pid_t> children;
+  for (int c = 0; c < 2; ++c) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      int code = 0;
+      try {
+        auto s = AnnotationStore::Open(path_, {.busy_timeout_ms = 20000});
+        for (int i = 0; i < kPerChild; ++i) {
+          s.AddPose(c == 0 ? "cat/s1" : "cat/s2", kStageOptimized, SomePose(0.001 * i),
+                    Author::Annotator(fmt::format("worker{}", c)));
+          if (i % 10 == 0) s.SetDecision("dog/d1", DecisionTarget::kHuman, Decision::kPass, fmt::format("worker{}", c));
+        }
+      } catch (const std::exception& e) {
+        fprintf(stderr, "child %d: %s\n", c, e.what());
+        code = 1;
+      }
+      _exit(code);
+    }
+    children.push_back(pid);
+  }
+  for (pid_t pid : children) {
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+  }
+  auto s = AnnotationStore::Open(path_);
+  EXPECT_EQ(s.PoseHistory("cat/s1", kStageOptimized).size(), static_cast<size_t>(kPerChild));
+  EXPECT_EQ(s.PoseHistory("cat/s2", kStageOptimized).size(), static_cast<size_t>(kPerChild));
+  EXPECT_EQ(s.DecisionHistory("dog/d1", DecisionTarget::kHuman).size(), 2u * (kPerChild / 10));
+  EXPECT_EQ(s.Status().poses_per_stage.at("optimized"), 2 * kPerChild);
+}
+
+TEST_F(StoreTest, TwoThreadsWithOwnConnections) {
+  auto work = [&](int c) {
+    auto s = AnnotationStore::Open(path_, {.busy_timeout_ms = 20000});
+    for (int i = 0; i < 100; ++i) s.AddPose("cat/s1", kStageBlender, SomePose(0.001 * i), Author::Annotator("t"));
+  };
+  std::thread a(work, 0), b(work, 1);
+  a.join();
+  b.join();
+  EXPECT_EQ(store().PoseHistory("cat/s1", kStageBlender).size(), 200u);
+}
+
+TEST(StoreSim3JsonTest, RoundTripAndErrors) {
+  const geometry::Sim3 p = SomePose(0.3);
+  const auto j = Sim3ToJson(p);
+  const auto q = Sim3FromJson(j, "x");
+  EXPECT_TRUE(q.rotation.isApprox(p.rotation, 1e-15));
+  EXPECT_DOUBLE_EQ(q.scale, p.scale);
+  EXPECT_DOUBLE_EQ(q.translation.z(), 3.0);
+  auto bad = j;
+  bad["s"] = -2.0;
+  EXPECT_THROW(Sim3FromJson(bad, "x"), Error);
+  bad = j;
+  bad["R"][0] = {1, 0};
+  EXPECT_THAT([&] { Sim3FromJson(bad, "pose.json"); }, ::testing::ThrowsMessage<Error>(HasSubstr("pose.json")));
+}
+
+TEST(StoreEnumsTest, ParseAndPrint) {
+  EXPECT_EQ(ParseDecision("needs_reconstruction"), Decision::kNeedsReconstruction);
+  EXPECT_EQ(ToString(Decision::kDelete), "delete");
+  EXPECT_EQ(ParseDecisionTarget("object"), DecisionTarget::kObject);
+  EXPECT_THROW(ParseDecision("maybe"), Error);
+  EXPECT_EQ(Author::Annotator("a").ToString(), "a");
+  EXPECT_EQ((Author{"a", "r1"}.ToString()), "a (run:r1)");
+}
+
+}  // namespace
+}  // namespace hoi::store
