@@ -1,6 +1,7 @@
 #include "hoi/splat/rasterizer.h"
 
 #include <algorithm>
+#include <bit>
 #include <atomic>
 #include <cmath>
 #include <numeric>
@@ -21,7 +22,9 @@ struct Proj {
   T qa, qb, qc;  // conic Σ2D⁻¹ = [[qa, qb], [qb, qc]]
   T opacity;
   T r, g, b;
-  T z;  // camera-space depth, metres
+  T z;          // camera-space depth, metres
+  T power_min;  // alpha < alpha_min exactly when power < power_min = ln(alpha_min / opacity)
+  int x0, x1, y0, y1;  // pixel box outside which alpha < alpha_min
 };
 
 // Per visible Gaussian gradient accumulators: du dv dqa dqb dqc dopacity dr dg db dz.
@@ -85,6 +88,22 @@ cv::Mat MakeMat(int h, int w, int ch) {
   return cv::Mat(h, w, CV_MAKETYPE(depth, ch), cv::Scalar::all(0));
 }
 
+// exp(x) for x in [-80, 0]: 2^round(x·log2 e) times a degree-6 polynomial on [-½, ½]·ln 2
+// (relative error < 3e-7). Branch-free so the per-lane loops vectorise; the forward and the
+// backward use the same function, so both see identical alphas.
+inline float LaneExp(float x) {
+  x = std::max(x, -80.0f);
+  const float t = x * 1.44269504f;
+  const int i = static_cast<int>(t - 0.5f);  // t ≤ 0: truncation gives round-half-down
+  const float f = (t - static_cast<float>(i)) * 0.693147181f;  // in [-½, ½]·ln 2
+  const float p =
+      1.0f + f * (1.0f + f * (0.5f + f * (0.166666672f + f * (0.0416666679f + f * (0.00833333377f + f * 0.00138888892f)))));
+  return p * std::bit_cast<float>((i + 127) << 23);
+}
+inline double LaneExp(double x) { return std::exp(x); }
+
+// One tile row is processed as 16 pixel lanes, Gaussian by Gaussian (front to back in the
+// forward, back to front in the backward), so the lane loops vectorise.
 template <typename T>
 void ForwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, RenderImages& out) {
   PixelData<T>& pd = s.Data<T>();
@@ -101,35 +120,67 @@ void ForwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, Ren
     const std::uint32_t* list = s.tile_list.data() + s.tile_start[tile];
     const int count = static_cast<int>(s.tile_start[tile + 1] - s.tile_start[tile]);
     if (count == 0) return;
-    const int x1 = std::min(s.width, (tx + 1) * kTile), y1 = std::min(s.height, (ty + 1) * kTile);
+    const int x0 = tx * kTile;
+    const int lanes = std::min(s.width, x0 + kTile) - x0;
+    const int y1 = std::min(s.height, (ty + 1) * kTile);
+    std::vector<int> row;
+    row.reserve(count);
     for (int py = ty * kTile; py < y1; ++py) {
+      row.clear();
+      for (int k = 0; k < count; ++k) {
+        const Proj<T>& p = proj[list[k]];
+        if (p.y0 <= py && py <= p.y1) row.push_back(k);
+      }
+      alignas(64) T t[kTile], cr[kTile], cg[kTile], cb[kTile], dz[kTile], lx[kTile];
+      alignas(64) int last[kTile], done[kTile];
+      for (int l = 0; l < kTile; ++l) {
+        t[l] = 1; cr[l] = cg[l] = cb[l] = dz[l] = 0;
+        lx[l] = static_cast<T>(x0 + l);
+        last[l] = 0;
+        done[l] = l < lanes ? 0 : 1;
+      }
+      const T fy = static_cast<T>(py);
+      int steps = 0;
+      for (const int k : row) {
+        const Proj<T>& p = proj[list[k]];
+        const T u = p.u, dy = p.v - fy, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity,
+                pmin = p.power_min, r = p.r, g = p.g, b = p.b, z = p.z;
+        const T bx0 = static_cast<T>(p.x0), bx1 = static_cast<T>(p.x1);
+        const T cy = T(-0.5) * qc * dy * dy;
+        const int kk = k + 1;
+#pragma GCC ivdep
+        for (int l = 0; l < kTile; ++l) {
+          const T dx = u - lx[l];
+          const T power = T(-0.5) * qa * dx * dx + cy - qb * dx * dy;
+          const T alpha = std::min(amax, op * LaneExp(power));
+          const bool ok0 = (done[l] == 0) & (lx[l] >= bx0) & (lx[l] <= bx1) & (power <= T(0)) &
+                           (power >= pmin) & (alpha >= amin);
+          const T test_t = t[l] * (T(1) - alpha);
+          const bool term = ok0 & (test_t < tmin);
+          const bool ok = ok0 & !term;
+          done[l] = done[l] | static_cast<int>(term);
+          const T w = ok ? alpha * t[l] : T(0);
+          cr[l] += r * w; cg[l] += g * w; cb[l] += b * w; dz[l] += z * w;
+          t[l] = ok ? test_t : t[l];
+          last[l] = ok ? kk : last[l];
+        }
+        if ((++steps & 7) == 0) {
+          int all = 1;
+          for (int l = 0; l < kTile; ++l) all &= done[l];
+          if (all) break;
+        }
+      }
       T* crow = out.color.ptr<T>(py);
       T* arow = out.alpha.ptr<T>(py);
       T* drow = out.depth.ptr<T>(py);
-      for (int px = tx * kTile; px < x1; ++px) {
-        T t = 1, cr = 0, cg = 0, cb = 0, dz = 0;
-        std::uint32_t last = 0;
-        const T fx = static_cast<T>(px), fy = static_cast<T>(py);
-        for (int k = 0; k < count; ++k) {
-          const Proj<T>& p = proj[list[k]];
-          const T dx = p.u - fx, dy = p.v - fy;
-          const T power = T(-0.5) * (p.qa * dx * dx + p.qc * dy * dy) - p.qb * dx * dy;
-          if (power > 0) continue;
-          const T alpha = std::min(amax, p.opacity * std::exp(power));
-          if (alpha < amin) continue;
-          const T test_t = t * (T(1) - alpha);
-          if (test_t < tmin) break;
-          const T w = alpha * t;
-          cr += p.r * w; cg += p.g * w; cb += p.b * w; dz += p.z * w;
-          t = test_t;
-          last = static_cast<std::uint32_t>(k + 1);
-        }
-        const std::size_t pix = static_cast<std::size_t>(py) * s.width + px;
-        pd.final_t[pix] = t;
-        s.n_contrib[pix] = last;
-        crow[3 * px] = cr; crow[3 * px + 1] = cg; crow[3 * px + 2] = cb;
-        arow[px] = T(1) - t;
-        drow[px] = dz;
+      const std::size_t pix0 = static_cast<std::size_t>(py) * s.width + x0;
+      for (int l = 0; l < lanes; ++l) {
+        const int px = x0 + l;
+        pd.final_t[pix0 + l] = t[l];
+        s.n_contrib[pix0 + l] = static_cast<std::uint32_t>(last[l]);
+        crow[3 * px] = cr[l]; crow[3 * px + 1] = cg[l]; crow[3 * px + 2] = cb[l];
+        arow[px] = T(1) - t[l];
+        drow[px] = dz[l];
       }
     }
   });
@@ -153,56 +204,102 @@ void BackwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, co
   ForTiles(pool, s.tiles_x * s.tiles_y, [&](int worker, int tile) {
     const int tx = tile % s.tiles_x, ty = tile / s.tiles_x;
     const std::uint32_t* list = s.tile_list.data() + s.tile_start[tile];
-    if (s.tile_start[tile + 1] == s.tile_start[tile]) return;
+    const int count = static_cast<int>(s.tile_start[tile + 1] - s.tile_start[tile]);
+    if (count == 0) return;
     T* grad = pd.grad_buffers[worker].data();
-    const int x1 = std::min(s.width, (tx + 1) * kTile), y1 = std::min(s.height, (ty + 1) * kTile);
+    const int x0 = tx * kTile;
+    const int lanes = std::min(s.width, x0 + kTile) - x0;
+    const int y1 = std::min(s.height, (ty + 1) * kTile);
+    std::vector<int> row;
+    row.reserve(count);
     for (int py = ty * kTile; py < y1; ++py) {
       const T* gc_row = RowOrNull<T>(d_color, py);
       const T* ga_row = RowOrNull<T>(d_alpha, py);
       const T* gd_row = RowOrNull<T>(d_depth, py);
-      for (int px = tx * kTile; px < x1; ++px) {
-        const std::size_t pix = static_cast<std::size_t>(py) * s.width + px;
-        const int last = static_cast<int>(s.n_contrib[pix]);
-        if (last == 0) continue;
-        const T gr = gc_row ? gc_row[3 * px] : T(0), gg = gc_row ? gc_row[3 * px + 1] : T(0),
-                gb = gc_row ? gc_row[3 * px + 2] : T(0);
-        const T ga = ga_row ? ga_row[px] : T(0), gd = gd_row ? gd_row[px] : T(0);
-        if (gr == 0 && gg == 0 && gb == 0 && ga == 0 && gd == 0) continue;
-        const T t_final = pd.final_t[pix];
-        T t = t_final;
-        T sr = 0, sg = 0, sb = 0, sz = 0;  // what lies behind, normalised to T after i
-        const T fx = static_cast<T>(px), fy = static_cast<T>(py);
-        for (int k = last - 1; k >= 0; --k) {
-          const std::uint32_t rank = list[k];
-          const Proj<T>& p = proj[rank];
-          const T dx = p.u - fx, dy = p.v - fy;
-          const T power = T(-0.5) * (p.qa * dx * dx + p.qc * dy * dy) - p.qb * dx * dy;
-          if (power > 0) continue;
-          const T gauss = std::exp(power);
-          const T raw = p.opacity * gauss;
-          const T alpha = std::min(amax, raw);
-          if (alpha < amin) continue;
-          const T one_minus = T(1) - alpha;
-          t = t / one_minus;  // transmittance in front of this Gaussian
-          const T w = alpha * t;
-          T* g = grad + static_cast<std::size_t>(rank) * kGradStride;
-          g[6] += w * gr; g[7] += w * gg; g[8] += w * gb; g[9] += w * gd;
-          const T dl_dalpha = t * ((p.r - sr) * gr + (p.g - sg) * gg + (p.b - sb) * gb + (p.z - sz) * gd) +
-                              ga * t_final / one_minus;
-          sr = alpha * p.r + one_minus * sr;
-          sg = alpha * p.g + one_minus * sg;
-          sb = alpha * p.b + one_minus * sb;
-          sz = alpha * p.z + one_minus * sz;
-          if (raw > amax) continue;  // clamped: no gradient through opacity or shape
-          g[5] += gauss * dl_dalpha;
-          const T dl_dpower = alpha * dl_dalpha;
-          // power = -½(qa dx² + qc dy²) − qb dx dy, dx = u − px.
-          g[0] += dl_dpower * (-(p.qa * dx + p.qb * dy));
-          g[1] += dl_dpower * (-(p.qc * dy + p.qb * dx));
-          g[2] += dl_dpower * (T(-0.5) * dx * dx);
-          g[3] += dl_dpower * (-dx * dy);
-          g[4] += dl_dpower * (T(-0.5) * dy * dy);
+      const std::size_t pix0 = static_cast<std::size_t>(py) * s.width + x0;
+      alignas(64) T t[kTile], t_final[kTile], sr[kTile], sg[kTile], sb[kTile], sz[kTile], lx[kTile];
+      alignas(64) T gr[kTile], gg[kTile], gb[kTile], ga[kTile], gd[kTile];
+      alignas(64) int last[kTile];
+      int max_last = 0;
+      for (int l = 0; l < kTile; ++l) {
+        lx[l] = static_cast<T>(x0 + l);
+        sr[l] = sg[l] = sb[l] = sz[l] = 0;
+        if (l < lanes) {
+          const int px = x0 + l;
+          t[l] = t_final[l] = pd.final_t[pix0 + l];
+          last[l] = static_cast<int>(s.n_contrib[pix0 + l]);
+          gr[l] = gc_row ? gc_row[3 * px] : T(0);
+          gg[l] = gc_row ? gc_row[3 * px + 1] : T(0);
+          gb[l] = gc_row ? gc_row[3 * px + 2] : T(0);
+          ga[l] = ga_row ? ga_row[px] : T(0);
+          gd[l] = gd_row ? gd_row[px] : T(0);
+        } else {
+          t[l] = t_final[l] = 1;
+          last[l] = 0;
+          gr[l] = gg[l] = gb[l] = ga[l] = gd[l] = 0;
         }
+        max_last = std::max(max_last, last[l]);
+      }
+      if (max_last == 0) continue;
+      row.clear();
+      for (int k = 0; k < max_last; ++k) {
+        const Proj<T>& p = proj[list[k]];
+        if (p.y0 <= py && py <= p.y1) row.push_back(k);
+      }
+      const T fy = static_cast<T>(py);
+      for (int j = static_cast<int>(row.size()) - 1; j >= 0; --j) {
+        const int k = row[j];
+        const std::uint32_t rank = list[k];
+        const Proj<T>& p = proj[rank];
+        const T u = p.u, dy = p.v - fy, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity,
+                pmin = p.power_min, r = p.r, g = p.g, b = p.b, z = p.z;
+        const T bx0 = static_cast<T>(p.x0), bx1 = static_cast<T>(p.x1);
+        const T cy = T(-0.5) * qc * dy * dy;
+        // Per-lane contributions: dcolour (3), dz, dopacity, dpower·(dpower/d{u, v, qa, qb, qc}).
+        alignas(64) T acc[kGradStride * kTile];
+#pragma GCC ivdep
+        for (int l = 0; l < kTile; ++l) {
+          const T dx = u - lx[l];
+          const T power = T(-0.5) * qa * dx * dx + cy - qb * dx * dy;
+          const T gauss = LaneExp(power);
+          const T raw = op * gauss;
+          const T alpha = std::min(amax, raw);
+          // An int mask (a bool one defeats GCC's vectoriser here).
+          const int ok = static_cast<int>((k < last[l]) & (lx[l] >= bx0) & (lx[l] <= bx1) &
+                                          (power <= T(0)) & (power >= pmin) & (alpha >= amin));
+          const T one_minus = T(1) - alpha;
+          const T m = static_cast<T>(ok);
+          const T t_front = t[l] + m * (t[l] / one_minus - t[l]);
+          const T w = m * alpha * t_front;
+          acc[6 * kTile + l] = w * gr[l];
+          acc[7 * kTile + l] = w * gg[l];
+          acc[8 * kTile + l] = w * gb[l];
+          acc[9 * kTile + l] = w * gd[l];
+          const T dl_dalpha = t_front * ((r - sr[l]) * gr[l] + (g - sg[l]) * gg[l] + (b - sb[l]) * gb[l] +
+                                         (z - sz[l]) * gd[l]) +
+                              ga[l] * t_final[l] / one_minus;
+          sr[l] += m * (alpha * r - alpha * sr[l]);
+          sg[l] += m * (alpha * g - alpha * sg[l]);
+          sb[l] += m * (alpha * b - alpha * sb[l]);
+          sz[l] += m * (alpha * z - alpha * sz[l]);
+          t[l] = t_front;
+          const T ms = static_cast<T>(ok & static_cast<int>(raw <= amax));  // clamped: no shape/opacity gradient
+          const T dop = ms * gauss * dl_dalpha;
+          const T dpow = ms * alpha * dl_dalpha;
+          acc[5 * kTile + l] = dop;
+          acc[0 * kTile + l] = dpow * (-(qa * dx + qb * dy));
+          acc[1 * kTile + l] = dpow * (-(qc * dy + qb * dx));
+          acc[2 * kTile + l] = dpow * (T(-0.5) * dx * dx);
+          acc[3 * kTile + l] = dpow * (-dx * dy);
+          acc[4 * kTile + l] = dpow * (T(-0.5) * dy * dy);
+        }
+        // Pairwise lane sums (explicit, so they vectorise without re-association).
+        for (int q = 0; q < kGradStride; ++q)
+          for (int l = 0; l < 8; ++l) acc[q * kTile + l] += acc[q * kTile + l + 8];
+        for (int q = 0; q < kGradStride; ++q)
+          for (int l = 0; l < 4; ++l) acc[q * kTile + l] += acc[q * kTile + l + 4];
+        T* gout = grad + static_cast<std::size_t>(rank) * kGradStride;
+        for (int q = 0; q < kGradStride; ++q) gout[q] += (acc[q * kTile + 0] + acc[q * kTile + 2]) + (acc[q * kTile + 1] + acc[q * kTile + 3]);
       }
     }
   });
@@ -309,18 +406,21 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
     s.conic[r] = p.conic;
     s.opacity[r] = p.opacity;
     const int c = visible[r];
-    if (dbl) {
-      s.d.proj[r] = {p.u, p.v, p.conic(0, 0), p.conic(0, 1), p.conic(1, 1), p.opacity,
-                     (*in.colors)(c, 0), (*in.colors)(c, 1), (*in.colors)(c, 2), p.t.z()};
-    } else {
-      s.f.proj[r] = {float(p.u), float(p.v), float(p.conic(0, 0)), float(p.conic(0, 1)),
-                     float(p.conic(1, 1)), float(p.opacity), float((*in.colors)(c, 0)),
-                     float((*in.colors)(c, 1)), float((*in.colors)(c, 2)), float(p.t.z())};
-    }
     const int px0 = std::max(0, static_cast<int>(std::ceil(p.u - p.hx)));
     const int px1 = std::min(s.width - 1, static_cast<int>(std::floor(p.u + p.hx)));
     const int py0 = std::max(0, static_cast<int>(std::ceil(p.v - p.hy)));
     const int py1 = std::min(s.height - 1, static_cast<int>(std::floor(p.v + p.hy)));
+    const double power_min = std::log(settings_.alpha_min / p.opacity);
+    if (dbl) {
+      s.d.proj[r] = {p.u, p.v, p.conic(0, 0), p.conic(0, 1), p.conic(1, 1), p.opacity,
+                     (*in.colors)(c, 0), (*in.colors)(c, 1), (*in.colors)(c, 2), p.t.z(), power_min,
+                     px0, px1, py0, py1};
+    } else {
+      s.f.proj[r] = {float(p.u), float(p.v), float(p.conic(0, 0)), float(p.conic(0, 1)),
+                     float(p.conic(1, 1)), float(p.opacity), float((*in.colors)(c, 0)),
+                     float((*in.colors)(c, 1)), float((*in.colors)(c, 2)), float(p.t.z()),
+                     float(power_min), px0, px1, py0, py1};
+    }
     auto& rc = rect[r];
     if (px0 > px1 || py0 > py1) {
       rc = {0, -1, 0, -1};
