@@ -76,7 +76,7 @@ ClosestPoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vecto
 
 namespace {
 
-constexpr int kLeafSize = 4;
+constexpr int kLeafSize = 8;
 constexpr double kInv4Pi = 1.0 / (4.0 * std::numbers::pi);
 
 struct Node {
@@ -84,18 +84,27 @@ struct Node {
   int first = 0;           // first triangle (BVH order) when leaf; left child otherwise
   int count = 0;           // > 0: leaf with `count` triangles
   int right = -1;          // right child (internal nodes)
-  // Far-field winding-number data (Taylor expansion of the Gauss integrand about `center`):
-  // area-weighted centroid, Σ area·normal, radius of the sphere around `center` holding every
-  // vertex, first moments Σ ∫(x − center)·nᵀ dA and second moments
-  // second[i] = Σ n_i ∫(x − center)(x − center)ᵀ dA.
-  Eigen::Vector3d center, normal_sum;
-  double radius = 0;
-  Eigen::Matrix3d moment;
-  Eigen::Matrix3d second[3];
 };
 
 struct Tri {
   Eigen::Vector3d a, b, c;
+};
+
+// Far-field data of one BVH node for the winding number, compact (the traversal touches
+// hundreds of nodes per query). The Gauss integrand (x − q)·n / (4π|x − q|³) is expanded about
+// `center` (area-weighted centroid) up to second moments of the surface:
+//   w ≈ [N·r + tr M] / d³ − 3 rᵀMr / d⁵ − 1.5 (g·r) / d⁵ + 7.5 C(r) / d⁷,   r = center − q,
+// with N = Σ area·n, M = Σ ∫(x − c)·nᵀ, T_ijk = Σ n_i ∫(x − c)_j (x − c)_k, g_k = 2 Σ_i T_iik +
+// Σ_j T_kjj, C(r) = Σ T_ijk r_i r_j r_k; all coefficients pre-divided by 4π.
+struct WNode {
+  double center[3];
+  float radius2;   // squared radius of the sphere about center holding every vertex
+  float n[3];      // N
+  float trace_m;   // tr M
+  float m[6];      // symmetric part of M as monomials xx yy zz xy xz yz
+  float g[3];
+  float c[10];     // cubic monomials xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz
+  int first = 0, count = 0, right = -1;  // as Node
 };
 
 inline double BoxDistance2(const Node& n, const Eigen::Vector3d& p) {
@@ -119,6 +128,7 @@ struct MeshQuery::Impl {
   std::vector<Tri> tris;      // triangles in BVH order
   std::vector<int> order;     // BVH position -> original face index
   std::vector<Node> nodes;
+  std::vector<WNode> wnodes;  // same indexing as nodes
 
   int Build(int begin, int end, std::vector<Eigen::Vector3d>& centroids) {
     const int id = static_cast<int>(nodes.size());
@@ -151,9 +161,15 @@ struct MeshQuery::Impl {
     return id;
   }
 
-  // Fills the far-field data of nodes (triangles already in BVH order).
+  // Fills wnodes from nodes (triangles already in BVH order).
   void ComputeWindingData() {
-    for (auto& n : nodes) {
+    wnodes.resize(nodes.size());
+    for (std::size_t id = 0; id < nodes.size(); ++id) {
+      const Node& n = nodes[id];
+      WNode& w = wnodes[id];
+      w.first = n.first;
+      w.count = n.count;
+      w.right = n.right;
       int b = 0, e = 0;
       Range(n, &b, &e);
       double area = 0;
@@ -166,10 +182,10 @@ struct MeshQuery::Impl {
         weighted += ar * (t.a + t.b + t.c) / 3.0;
         nsum += an;
       }
-      Eigen::Vector3d center = area > 0 ? Eigen::Vector3d(weighted / area) : Eigen::Vector3d(0.5 * (n.lo + n.hi));
+      const Eigen::Vector3d center = area > 0 ? Eigen::Vector3d(weighted / area) : Eigen::Vector3d(0.5 * (n.lo + n.hi));
       double r2 = 0;
       Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-      for (auto& s2 : n.second) s2.setZero();
+      double t3[3][3][3] = {};
       for (int i = b; i < e; ++i) {
         const Tri& t = tris[i];
         r2 = std::max({r2, (t.a - center).squaredNorm(), (t.b - center).squaredNorm(), (t.c - center).squaredNorm()});
@@ -179,12 +195,39 @@ struct MeshQuery::Impl {
         const Eigen::Vector3d d0 = t.a - center, d1 = t.b - center, d2 = t.c - center, sum = d0 + d1 + d2;
         const Eigen::Matrix3d q = (d0 * d0.transpose() + d1 * d1.transpose() + d2 * d2.transpose() +
                                    sum * sum.transpose()) / 12.0;  // times area; area·n̂ = an
-        for (int k = 0; k < 3; ++k) n.second[k] += an(k) * q;
+        for (int a = 0; a < 3; ++a)
+          for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) t3[a][j][k] += an(a) * q(j, k);
       }
-      n.center = center;
-      n.normal_sum = nsum;
-      n.radius = std::sqrt(r2);
-      n.moment = m;
+      const double s = kInv4Pi;
+      for (int k = 0; k < 3; ++k) w.center[k] = center(k);
+      w.radius2 = static_cast<float>(r2);
+      for (int k = 0; k < 3; ++k) w.n[k] = static_cast<float>(s * nsum(k));
+      w.trace_m = static_cast<float>(s * m.trace());
+      const double msym[6] = {m(0, 0), m(1, 1), m(2, 2), m(0, 1) + m(1, 0), m(0, 2) + m(2, 0), m(1, 2) + m(2, 1)};
+      for (int k = 0; k < 6; ++k) w.m[k] = static_cast<float>(s * msym[k]);
+      for (int k = 0; k < 3; ++k) {
+        double g = 0;
+        for (int i = 0; i < 3; ++i) g += 2.0 * t3[i][i][k] + t3[k][i][i];
+        w.g[k] = static_cast<float>(s * g);
+      }
+      // Monomial index of r_i r_j r_k.
+      auto mono = [](int i, int j, int k) {
+        int cnt[3] = {0, 0, 0};
+        ++cnt[i], ++cnt[j], ++cnt[k];
+        if (cnt[0] == 3) return 0;
+        if (cnt[1] == 3) return 1;
+        if (cnt[2] == 3) return 2;
+        if (cnt[0] == 2) return cnt[1] == 1 ? 3 : 4;
+        if (cnt[1] == 2) return cnt[0] == 1 ? 5 : 6;
+        if (cnt[2] == 2) return cnt[0] == 1 ? 7 : 8;
+        return 9;
+      };
+      double c[10] = {};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          for (int k = 0; k < 3; ++k) c[mono(i, j, k)] += t3[i][j][k];
+      for (int k = 0; k < 10; ++k) w.c[k] = static_cast<float>(s * c[k]);
     }
   }
 
@@ -240,32 +283,27 @@ struct MeshQuery::Impl {
   double Winding(const Eigen::Vector3d& q) const {
     const double beta2 = beta * beta;
     double omega = 0;  // solid angle sum (exact part) in steradians
-    double w_far = 0;  // far-field contributions already divided by 4π
+    double w_far = 0;  // far-field contributions (already divided by 4π)
     int stack[128];
     int top = 0;
     stack[top++] = 0;
+    const WNode* const base = wnodes.data();
     while (top > 0) {
-      const Node& n = nodes[stack[--top]];
-      const Eigen::Vector3d r = n.center - q;
-      const double d2 = r.squaredNorm();
-      if (n.count == 0 && d2 > beta2 * n.radius * n.radius) {
-        const double d = std::sqrt(d2);
-        const double inv3 = 1.0 / (d2 * d);
-        const double inv5 = inv3 / d2;
-        const double inv7 = inv5 / d2;
-        // Zeroth, first and second moments of the expansion about n.center (field r/|r|³,
-        // its gradient and Hessian); the truncation error is O((radius/d)³) relative.
-        const double t1 = r.dot(n.normal_sum) * inv3;
-        const double t2 = n.moment.trace() * inv3 - 3.0 * r.dot(n.moment * r) * inv5;
-        double s1 = 0, s2 = 0, s3 = 0;
-        for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector3d tr = n.second[k] * r;
-          s1 += tr(k);
-          s2 += r(k) * n.second[k].trace();
-          s3 += r(k) * r.dot(tr);
-        }
-        const double t3 = 0.5 * (-3.0 * (2.0 * s1 + s2) * inv5 + 15.0 * s3 * inv7);
-        w_far += (t1 + t2 + t3) * kInv4Pi;
+      const WNode& n = base[stack[--top]];
+      const double x = n.center[0] - q.x(), y = n.center[1] - q.y(), z = n.center[2] - q.z();
+      const double d2 = x * x + y * y + z * z;
+      if (d2 > beta2 * n.radius2) {
+        const double inv2 = 1.0 / d2;
+        const double inv3 = inv2 / std::sqrt(d2);
+        const double inv5 = inv3 * inv2;
+        const double inv7 = inv5 * inv2;
+        const double nr = n.n[0] * x + n.n[1] * y + n.n[2] * z;
+        const double xx = x * x, yy = y * y, zz = z * z;
+        const double q2 = n.m[0] * xx + n.m[1] * yy + n.m[2] * zz + n.m[3] * x * y + n.m[4] * x * z + n.m[5] * y * z;
+        const double gr = n.g[0] * x + n.g[1] * y + n.g[2] * z;
+        const double c3 = n.c[0] * xx * x + n.c[1] * yy * y + n.c[2] * zz * z + n.c[3] * xx * y + n.c[4] * xx * z +
+                          n.c[5] * x * yy + n.c[6] * yy * z + n.c[7] * x * zz + n.c[8] * y * zz + n.c[9] * x * y * z;
+        w_far += (nr + n.trace_m) * inv3 - (3.0 * q2 + 1.5 * gr) * inv5 + 7.5 * c3 * inv7;
         continue;
       }
       if (n.count > 0) {

@@ -1,0 +1,1 @@
+hoi_add_bench(bench_geomesh SOURCES geomesh_bench.cc DEPS hoi::mesh hoi::geometry)
