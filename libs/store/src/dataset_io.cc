@@ -100,7 +100,9 @@ json ReadCheckedJson(const fs::path& file) {
     if (std::regex_search(text, kNonFinite)) Problem(file, "non-finite value (NaN/Infinity) in parameters");
     try {
       (void)json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::out_of_range& e) {
+      Problem(file, fmt::format("non-finite value (number overflow) in parameters: {}", e.what()));
+    } catch (const json::exception& e) {
       Problem(file, fmt::format("malformed JSON: {}", e.what()));
     }
     Problem(file, "malformed JSON");
@@ -579,11 +581,12 @@ void WriteBytes(const fs::path& to, const std::vector<std::uint8_t>& bytes) {
   WriteFileAtomic(to, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
-json PoseToJson(const ObjectPose& p) {
+// `order`: position of the pose among all poses of its sample (restores "latest" on import).
+json PoseToJson(const ObjectPose& p, int order) {
   json j = Sim3ToJson(p.object_from_canonical);
   j["author"] = AuthorToJson(p.author);
   j["created_at"] = p.created_at;
-  j["order"] = p.id;
+  j["order"] = order;
   return j;
 }
 
@@ -672,7 +675,8 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
     json entry{{"name", s.name}, {"category", s.category}, {"sample_id", s.sample_id},
                {"folder", s.category + "/" + s.sample_id}, {"canonical_mesh", kCanonicalName}};
     json poses = json::object();
-    for (const auto& p : internal::AllPoses(store, s.name)) poses[p.stage].push_back(PoseToJson(p));
+    int order = 0;
+    for (const auto& p : internal::AllPoses(store, s.name)) poses[p.stage].push_back(PoseToJson(p, order++));
     entry["poses"] = poses;
     json decisions = json::array();
     for (const auto& d : internal::AllDecisions(store, s.name)) {

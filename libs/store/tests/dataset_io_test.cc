@@ -1,0 +1,344 @@
+#include "hoi/store/dataset_io.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <sqlite3.h>
+
+#include "fake_dataset.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/mesh/triangle_mesh.h"
+
+namespace hoi::store {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::TempDir;
+namespace fs = std::filesystem;
+
+double MaxVertexDistance(const mesh::TriangleMesh& a, const mesh::TriangleMesh& b) {
+  EXPECT_EQ(a.NumVertices(), b.NumVertices());
+  if (a.NumVertices() != b.NumVertices()) return 1e9;
+  return (a.vertices - b.vertices).rowwise().norm().maxCoeff();
+}
+
+class DatasetIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    data_ = dir_.path() / "data";
+    testing::WriteDataset(data_, "chair", 2);
+    store_path_ = dir_.path() / "s.hoidb";
+    store_.emplace(AnnotationStore::Open(store_path_, {.create = true, .busy_timeout_ms = 100}));
+  }
+  AnnotationStore& store() { return *store_; }
+
+  // Imports the good data, then adds one more sample to the dataset and lets `spoil` break it.
+  // Expects the bad sample to be reported for `file` and the store content to stay the same.
+  void ExpectBadSampleRejected(const std::function<void(const fs::path&)>& spoil, const std::string& file,
+                               const std::string& reason) {
+    ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+    const fs::path bad = testing::WriteSample(data_ / "chair" / "zz_bad", 5);
+    spoil(bad);
+    const std::string before = store().ContentDump();
+    const ImportReport r = ImportDataset(store(), data_);
+    EXPECT_EQ(r.imported, 0);
+    EXPECT_EQ(r.skipped, 2);
+    ASSERT_EQ(r.failed.size(), 1u);
+    EXPECT_EQ(r.failed[0].sample, "chair/zz_bad");
+    EXPECT_EQ(r.failed[0].file, (bad / file).string());
+    EXPECT_THAT(r.failed[0].reason, HasSubstr(reason));
+    EXPECT_EQ(store().ContentDump(), before);
+    EXPECT_FALSE(store().FindSample("chair/zz_bad").has_value());
+  }
+
+  TempDir dir_;
+  fs::path data_, store_path_;
+  std::optional<AnnotationStore> store_;
+};
+
+TEST_F(DatasetIoTest, ImportsCanonicalMeshWithCoarseAndRecoveredGroundTruth) {
+  std::vector<std::string> seen;
+  const ImportReport r = ImportDataset(store(), data_, {}, [&](size_t, size_t, const std::string& what) {
+    if (!what.empty()) seen.push_back(what);
+  });
+  EXPECT_EQ(r.imported, 2);
+  EXPECT_TRUE(r.failed.empty());
+  EXPECT_EQ(seen, (std::vector<std::string>{"chair/s00", "chair/s01"}));
+  EXPECT_EQ(store().dataset_root(), fs::absolute(data_).lexically_normal().generic_string());
+  const SampleAssets a = store().GetAssets("chair/s01");
+  EXPECT_EQ(a.object_mesh, "chair/s01/obj_pcd_h_align.obj");
+  EXPECT_EQ(a.image, "chair/s01/image.jpg");
+  EXPECT_EQ(a.human_mesh, "chair/s01/h_mesh.obj");
+  EXPECT_EQ(a.image_width, testing::kWidth);
+  EXPECT_EQ(a.image_height, testing::kHeight);
+  EXPECT_DOUBLE_EQ(a.camera["fx"].get<double>(), 5000.0);
+  EXPECT_EQ((*a.human_box)[2], 20);
+  EXPECT_EQ(a.smplx_params["cam_trans"][2], 28.5);
+  EXPECT_TRUE(fs::exists(store().Resolve(a.person_mask)));
+
+  const auto coarse = store().LatestPose("chair/s01", kStageCoarse);
+  ASSERT_TRUE(coarse.has_value());
+  EXPECT_TRUE(coarse->object_from_canonical.ToMatrix().isIdentity(0));
+  const auto gt = store().LatestPose("chair/s01", kStageGroundTruth);
+  ASSERT_TRUE(gt.has_value());
+  const geometry::Sim3 truth = testing::TruePose(1);
+  EXPECT_NEAR(gt->object_from_canonical.scale, truth.scale, 1e-9);
+  EXPECT_LT(geometry::RotationAngle(gt->object_from_canonical.rotation, truth.rotation), 1e-8);
+  EXPECT_LT((gt->object_from_canonical.translation - truth.translation).norm(), 1e-8);
+}
+
+TEST_F(DatasetIoTest, ReimportIsIdempotent) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  const std::string before = store().ContentDump();
+  const ImportReport r = ImportDataset(store(), data_);
+  EXPECT_EQ(r.imported, 0);
+  EXPECT_EQ(r.skipped, 2);
+  EXPECT_TRUE(r.failed.empty());
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
+TEST_F(DatasetIoTest, ChangedFilesOfAnImportedSampleAreReportedNotApplied) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  const std::string before = store().ContentDump();
+  WriteJsonFile(data_ / "chair" / "s00" / "box_annotation.json", nlohmann::json{{"obj", {1, 1, 2, 2}}});
+  const ImportReport r = ImportDataset(store(), data_);
+  ASSERT_EQ(r.failed.size(), 1u);
+  EXPECT_EQ(r.failed[0].sample, "chair/s00");
+  EXPECT_THAT(r.failed[0].reason, HasSubstr("different file content"));
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
+TEST_F(DatasetIoTest, MissingFileIsReportedAndLeavesStoreUnchanged) {
+  ExpectBadSampleRejected([](const fs::path& d) { fs::remove(d / "object_mask.png"); }, "object_mask.png",
+                          "missing file");
+}
+
+TEST_F(DatasetIoTest, MalformedJsonIsReportedAndLeavesStoreUnchanged) {
+  ExpectBadSampleRejected(
+      [](const fs::path& d) { WriteFileAtomic(d / "smplx_parameters.json", "{\"root_pose\": [[1, 2, 3]], "); },
+      "smplx_parameters.json", "malformed JSON");
+}
+
+TEST_F(DatasetIoTest, MaskOfWrongSizeIsReportedAndLeavesStoreUnchanged) {
+  ExpectBadSampleRejected(
+      [](const fs::path& d) {
+        image::WriteImage(d / "person_mask.png", testing::RectMask(testing::kWidth + 2, testing::kHeight, 1, 1, 5, 5));
+      },
+      "person_mask.png", fmt::format("{}x{}", testing::kWidth + 2, testing::kHeight));
+}
+
+TEST_F(DatasetIoTest, NanInParametersIsReportedAndLeavesStoreUnchanged) {
+  ExpectBadSampleRejected(
+      [](const fs::path& d) {
+        std::string text = ReadFileToString(d / "smplx_parameters.json");
+        const auto pos = text.find("28.5");
+        ASSERT_NE(pos, std::string::npos);
+        text.replace(pos, 4, "NaN");
+        WriteFileAtomic(d / "smplx_parameters.json", text);
+      },
+      "smplx_parameters.json", "NaN");
+}
+
+TEST_F(DatasetIoTest, OverflowingNumberInCalibrationIsReported) {
+  ExpectBadSampleRejected(
+      [](const fs::path& d) {
+        WriteFileAtomic(d / "calibration.json", R"({"K": [[1e999, 0, 24], [0, 5000, 15.5], [0, 0, 1]]})");
+      },
+      "calibration.json", "non-finite");
+}
+
+TEST_F(DatasetIoTest, TruncatedMeshIsReportedAndLeavesStoreUnchanged) {
+  ExpectBadSampleRejected(
+      [](const fs::path& d) {
+        const std::string text = ReadFileToString(d / "obj_annot1.obj");
+        WriteFileAtomic(d / "obj_annot1.obj", text.substr(0, text.size() * 2 / 3));
+      },
+      "obj_annot1.obj", "");
+}
+
+TEST_F(DatasetIoTest, LockedDatabaseAbortsImportWithClearError) {
+  auto holder = AnnotationStore::Open(store_path_);
+  store().SetDatasetRoot(data_);
+  const std::string before = holder.ContentDump();
+  ASSERT_EQ(sqlite3_exec(holder.raw_handle(), "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  try {
+    ImportDataset(store(), data_);
+    FAIL() << "expected a lock error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("database is locked"));
+    EXPECT_THAT(e.what(), HasSubstr(store_path_.string()));
+  }
+  ASSERT_EQ(sqlite3_exec(holder.raw_handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_EQ(holder.ContentDump(), before);
+  EXPECT_EQ(ImportDataset(store(), data_).imported, 2);
+}
+
+TEST_F(DatasetIoTest, DatasetOutsideTheStoreRootIsRefused) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  const fs::path other = dir_.path() / "other";
+  testing::WriteDataset(other, "cup", 1);
+  EXPECT_THAT([&] { ImportDataset(store(), other); }, ::testing::ThrowsMessage<Error>(HasSubstr("outside the dataset root")));
+}
+
+TEST_F(DatasetIoTest, SampleFolderGivenDirectlyGetsDefaultCategory) {
+  const fs::path single = dir_.path() / "solo" / "bear";
+  testing::WriteSample(single, 0);
+  const ImportReport r = ImportDataset(store(), single);
+  ASSERT_EQ(r.imported, 1);
+  EXPECT_EQ(r.imported_names[0], "unknown/bear");
+  EXPECT_EQ(store().GetAssets("unknown/bear").image, "bear/image.jpg");
+}
+
+TEST_F(DatasetIoTest, OnlyAnnotatedMeshGivesIdentityGroundTruth) {
+  const fs::path d = data_ / "chair" / "s00";
+  fs::rename(d / "obj_annot1.obj", d / "object_mesh.obj");
+  fs::remove(d / "obj_pcd_h_align.obj");
+  fs::remove_all(data_ / "chair" / "s01");
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 1);
+  EXPECT_EQ(store().GetAssets("chair/s00").object_mesh, "chair/s00/object_mesh.obj");
+  EXPECT_EQ(store().Stages("chair/s00"), (std::vector<std::string>{"ground_truth"}));
+}
+
+TEST_F(DatasetIoTest, MismatchedObjectCopiesAreReported) {
+  const fs::path d = data_ / "chair" / "s01";
+  mesh::WriteMesh(d / "obj_annot1.obj", testing::MakeObjectMesh(9, 12, 0.2, 8));
+  const ImportReport r = ImportDataset(store(), data_);
+  EXPECT_EQ(r.imported, 1);
+  ASSERT_EQ(r.failed.size(), 1u);
+  EXPECT_EQ(r.failed[0].file, (d / "obj_annot1.obj").string());
+  EXPECT_THAT(r.failed[0].reason, HasSubstr("not two poses of one mesh"));
+}
+
+// Compares two manifests after dropping what legitimately differs (export time, store path).
+nlohmann::json Comparable(nlohmann::json m) {
+  m.erase("exported_at");
+  m.erase("store");
+  return m;
+}
+
+TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  // Annotations of every kind.
+  const std::string run = store().BeginRun("hoi-optimize", {{"preset", "full"}}, "0.1.0");
+  geometry::Sim3 opt = testing::TruePose(0);
+  opt.translation.z() += 0.01;
+  store().AddPose("chair/s00", kStageOptimized, opt, Author::Run(run));
+  store().AddPose("chair/s00", kStageFine, testing::TruePose(3), Author::Annotator("alice"));
+  store().AddMetric(run, "chair/s00", "optimized", "co2", 0.125);
+  store().FinishRun(run);
+  store().SetDecision("chair/s00", DecisionTarget::kHuman, Decision::kPass, "alice");
+  store().SetDecision("chair/s00", DecisionTarget::kObject, Decision::kDelete, "alice");
+  store().RevokeLastDecision("chair/s00", DecisionTarget::kObject, "alice");
+  store().SetDecision("chair/s00", DecisionTarget::kObject, Decision::kNeedsReconstruction, "bob");
+  store().AssignTemplate("chair/s00", "templates/chair.obj", "bob");
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, 2, 3, 9, 9), png));
+  store().AddMaskVersion("chair/s00", "object", png, "alice");
+  store().SetContactParts("chair/s01", {4, 9}, "hoikit-partmap/1:x", Author::Annotator("carol"));
+  store().AddTriplet("chair/s01", "sit_on", "chair", "carol");
+
+  const fs::path out1 = dir_.path() / "export1";
+  const ExportReport e1 = ExportDataset(store(), out1);
+  EXPECT_EQ(e1.exported, 2);
+  for (const char* f : {"image.jpg", "person_mask.png", "object_mask.png", "smplx_parameters.json",
+                        "box_annotation.json", "calibration.json", "extrinsic.json", "h_mesh.obj",
+                        "object_canonical.obj", "obj_pcd_h_align.obj", "object_mesh.obj", "object_mask_refine.png",
+                        "masks/object_mask_v1.png"}) {
+    EXPECT_TRUE(fs::is_regular_file(out1 / "chair" / "s00" / f)) << f;
+  }
+  // Posed exports match the store's poses applied to the canonical mesh.
+  const mesh::TriangleMesh canonical = mesh::ReadMesh(store().Resolve(store().GetAssets("chair/s00").object_mesh));
+  EXPECT_LT(MaxVertexDistance(mesh::ReadMesh(out1 / "chair" / "s00" / "object_mesh.obj"),
+                              canonical.Transformed(store().LatestPose("chair/s00", kStageGroundTruth)->object_from_canonical)),
+            1e-12);
+  const nlohmann::json m1 = ReadJsonFile(e1.manifest);
+  EXPECT_EQ(m1["samples"][0]["latest_decisions"]["object"], "needs_reconstruction");
+
+  auto store2 = AnnotationStore::Open(dir_.path() / "s2.hoidb", {.create = true});
+  const ImportReport r2 = ImportDataset(store2, out1);
+  EXPECT_EQ(r2.imported, 2);
+  EXPECT_TRUE(r2.failed.empty()) << r2.failed[0].file << ": " << r2.failed[0].reason;
+  EXPECT_EQ(store2.LatestDecision("chair/s00", DecisionTarget::kObject)->annotator, "bob");
+  EXPECT_EQ(store2.LatestPose("chair/s00", kStageOptimized)->author.run_id, run);
+  EXPECT_EQ(store2.Metrics(run).size(), 1u);
+  EXPECT_EQ(store2.LatestMask("chair/s00", "object")->png, png);
+  EXPECT_EQ(store2.LatestContactParts("chair/s01")->part_ids, (std::vector<int>{4, 9}));
+  EXPECT_EQ(store2.LatestTemplate("chair/s00")->template_path, "templates/chair.obj");
+  EXPECT_TRUE(store2.GetAssets("chair/s00").object_mask_refine.empty());  // came from the edit, not a file
+
+  const fs::path out2 = dir_.path() / "export2";
+  const ExportReport e2 = ExportDataset(store2, out2);
+  EXPECT_EQ(Comparable(ReadJsonFile(e2.manifest)), Comparable(m1));
+  // Geometry per stage agrees to 1e-6 m.
+  for (const char* name : {"chair/s00", "chair/s01"}) {
+    const mesh::TriangleMesh c1 = mesh::ReadMesh(store().Resolve(store().GetAssets(name).object_mesh));
+    const mesh::TriangleMesh c2 = mesh::ReadMesh(store2.Resolve(store2.GetAssets(name).object_mesh));
+    for (const auto& [stage, pose] : store().LatestPoses(name)) {
+      const auto pose2 = store2.LatestPose(name, stage);
+      ASSERT_TRUE(pose2.has_value()) << name << " " << stage;
+      EXPECT_LT(MaxVertexDistance(c1.Transformed(pose.object_from_canonical), c2.Transformed(pose2->object_from_canonical)),
+                1e-6)
+          << name << " " << stage;
+    }
+    EXPECT_EQ(store().Stages(name), store2.Stages(name));
+  }
+  // And importing the export again is a no-op.
+  const std::string dump2 = store2.ContentDump();
+  EXPECT_EQ(ImportDataset(store2, out1).skipped, 2);
+  EXPECT_EQ(store2.ContentDump(), dump2);
+}
+
+TEST_F(DatasetIoTest, ShowJsonHasPosesAsRts) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  const nlohmann::json j = SampleToJson(store(), "chair/s00");
+  EXPECT_EQ(j["name"], "chair/s00");
+  const auto& gt = j["poses"]["ground_truth"]["latest"];
+  EXPECT_NEAR(gt["s"].get<double>(), 1.02, 1e-9);
+  EXPECT_EQ(gt["R"].size(), 3u);
+  EXPECT_NEAR(gt["t"][2].get<double>(), 0.2, 1e-8);
+  EXPECT_EQ(j["decisions"]["human"]["latest"], nullptr);
+  EXPECT_EQ(j["files"]["object_mesh"]["path"], "chair/s00/obj_pcd_h_align.obj");
+  const nlohmann::json st = StatusToJson(store().Status());
+  EXPECT_EQ(st["samples"], 2);
+  EXPECT_EQ(st["samples_per_stage"]["coarse"], 2);
+}
+
+// The real sample: figures of ../shared/testdata/open3dhoi/README.md.
+TEST(SheepImportTest, RecoversTheAnnotatedSimilarity) {
+  const fs::path sheep = fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep";
+  if (!fs::is_directory(sheep)) GTEST_SKIP() << "shared test data absent: " << sheep;
+  TempDir dir;
+  auto store = AnnotationStore::Open(dir.path() / "sheep.hoidb", {.create = true});
+  const ImportReport r = ImportDataset(store, sheep);
+  ASSERT_EQ(r.imported, 1) << (r.failed.empty() ? "" : r.failed[0].file + ": " + r.failed[0].reason);
+  EXPECT_EQ(r.imported_names[0], "unknown/sheep");
+  const SampleAssets a = store.GetAssets("unknown/sheep");
+  EXPECT_EQ(a.image_width, 800);
+  EXPECT_EQ(a.image_height, 426);
+  EXPECT_NEAR(a.camera["fx"].get<double>(), 9838.867, 1e-3);
+  EXPECT_EQ(a.object_mesh, "sheep/obj_pcd_h_align.obj");
+  const auto gt = store.LatestPose("unknown/sheep", kStageGroundTruth);
+  ASSERT_TRUE(gt.has_value());
+  const geometry::Sim3& s = gt->object_from_canonical;
+  EXPECT_NEAR(s.scale, 1.000188, 1e-6);
+  const double angle_deg = geometry::RotationAngle(s.rotation, Eigen::Matrix3d::Identity()) * 180.0 / M_PI;
+  EXPECT_NEAR(angle_deg, 0.0294, 0.0005);
+  EXPECT_NEAR((s.rotation - Eigen::Matrix3d::Identity()).norm(), 7.26e-4, 0.01e-4);
+  const mesh::TriangleMesh coarse = mesh::ReadMesh(store.Resolve(a.object_mesh));
+  const Eigen::Vector3d c = coarse.VertexCentroid();
+  const Eigen::Vector3d shift = s * c - c;
+  EXPECT_NEAR(shift.norm() * 100, 23.553, 0.001);
+  // The README lists the shift as (0.1752, 0.1178, 0.1044); the files give annotated − coarse
+  // centroids = −(0.1752, 0.1178, 0.1044) (checked independently), so compare magnitudes.
+  EXPECT_NEAR(std::abs(shift.x()), 0.1752, 1e-4);
+  EXPECT_NEAR(std::abs(shift.y()), 0.1178, 1e-4);
+  EXPECT_NEAR(std::abs(shift.z()), 0.1044, 1e-4);
+  // Idempotent on the real sample too.
+  const std::string dump = store.ContentDump();
+  EXPECT_EQ(ImportDataset(store, sheep).skipped, 1);
+  EXPECT_EQ(store.ContentDump(), dump);
+}
+
+}  // namespace
+}  // namespace hoi::store
