@@ -109,6 +109,18 @@ Eigen::Vector2d PinholeCamera::Project(const Eigen::Vector3d& x_in_world, double
   return {fx * x.x() / x.z() + cx, fy * x.y() / x.z() + cy};
 }
 
+Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> PinholeCamera::ProjectPoints(
+    const geometry::Points& x_in_world, Eigen::VectorXd* depth) const {
+  const geometry::Points x = ToCamera(x_in_world);
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> px(x.rows(), 2);
+  if (depth != nullptr) *depth = x.col(2);
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    px(i, 0) = fx * x(i, 0) / x(i, 2) + cx;
+    px(i, 1) = fy * x(i, 1) / x(i, 2) + cy;
+  }
+  return px;
+}
+
 Eigen::Vector3d PinholeCamera::Unproject(const Eigen::Vector2d& px, double depth) const {
   const Eigen::Vector3d x_in_cam((px.x() - cx) / fx * depth, (px.y() - cy) / fy * depth, depth);
   return cam_from_world_rotation.transpose() * (x_in_cam - cam_from_world_translation);

@@ -405,7 +405,8 @@ cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::
       normals[m].row(f) = (len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero()).transpose();
     }
   }
-  for (int y = 0; y < camera.height; ++y) {
+  const auto shade_row = [&](std::size_t row) {
+    const int y = static_cast<int>(row);
     const int* mesh_id = rb.mesh_id.ptr<int>(y);
     const int* face_id = rb.face_id.ptr<int>(y);
     const float* depth = rb.depth.ptr<float>(y);
@@ -438,7 +439,9 @@ cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::
         px[x][c] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
       }
     }
-  }
+  };
+  ThreadPool pool(0);
+  pool.ParallelFor(0, static_cast<std::size_t>(camera.height), shade_row);
   return image;
 }
 

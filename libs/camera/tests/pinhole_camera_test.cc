@@ -78,6 +78,12 @@ TEST(PinholeCameraTest, ProjectUnprojectRoundTrip) {
   pts.row(1) << -1, 2, 30;
   const geometry::Points pc = cam.ToCamera(pts);
   EXPECT_LT((pc.row(1).transpose() - cam.ToCamera(Eigen::Vector3d(-1, 2, 30))).norm(), 1e-12);
+  Eigen::VectorXd z;
+  const auto many = cam.ProjectPoints(pts, &z);
+  ASSERT_EQ(many.rows(), 2);
+  EXPECT_LT((many.row(0).transpose() - px).norm(), 1e-9);
+  EXPECT_LT((many.row(1).transpose() - cam.Project(Eigen::Vector3d(-1, 2, 30))).norm(), 1e-9);
+  EXPECT_DOUBLE_EQ(z[0], depth);
 }
 
 TEST(PinholeCameraTest, RescaledUsesIntegerCentreConvention) {

@@ -80,6 +80,16 @@ TEST_F(SheepTest, ObjectSilhouetteIoU) {
               0.5433, kTol);
 }
 
+TEST_F(SheepTest, PixelCentreConventionIsDistinguishable) {
+  // Pixel centres at +0.5 (shifting the principal point by half a pixel) would move the
+  // object IoU by ≈ 0.0045, outside the tolerance of the reference figure.
+  PinholeCamera shifted = data_->camera;
+  shifted.cx -= 0.5;
+  shifted.cy -= 0.5;
+  const double iou = image::MaskIoU(Rasterize(shifted, data_->annotated).silhouette, data_->object_mask);
+  EXPECT_GT(std::abs(iou - 0.4546), 0.003);
+}
+
 TEST_F(SheepTest, HumanPlusObjectIoU) {
   const MultiRasterBuffers annotated = RasterizeMany(data_->camera, {&data_->human, &data_->annotated});
   EXPECT_NEAR(image::MaskIoU(annotated.silhouette, data_->union_mask), 0.6134, kTol);

@@ -23,6 +23,9 @@ struct PinholeCamera {
   geometry::Points ToCamera(const geometry::Points& x_in_world) const;
   // Projects a world point; the camera-frame depth z (metres) is returned through `depth`.
   Eigen::Vector2d Project(const Eigen::Vector3d& x_in_world, double* depth = nullptr) const;
+  // Projects N world points (N×3) to N×2 pixel coordinates; camera-frame z (N) through `depth`.
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> ProjectPoints(
+      const geometry::Points& x_in_world, Eigen::VectorXd* depth = nullptr) const;
   // World point at pixel `px` with camera-frame depth z (metres).
   Eigen::Vector3d Unproject(const Eigen::Vector2d& px, double depth) const;
   // The same camera for an image resized so its longer side is `long_side` pixels

@@ -71,7 +71,7 @@ inline constexpr double kShadeAmbient = 0.25;
 // default_rgb[mesh index], or grey 200 when the list is shorter), times the intensity
 // above with n the face normal and l the unit ray from the surface point to the camera
 // (two-sided); out = opacity·shaded + (1 − opacity)·background on covered pixels,
-// background elsewhere. opacity in [0, 1].
+// background elsewhere. opacity in [0, 1]. Rasterizes and shades with all cores.
 cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::TriangleMesh*>& meshes,
                      const cv::Mat& background = cv::Mat(),
                      const std::vector<cv::Vec3b>& default_rgb = {}, double opacity = 1.0);
@@ -80,7 +80,8 @@ cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::
 // Visibility through the mesh's own depth buffer: a point of face f's edge is drawn at pixel p
 // when p is empty, p shows f, or f's plane at p's centre is not behind the surface there
 // (relative tolerance 1e-5). Lines are sampled at ≤ 1/2-pixel steps; `thickness` pixels wide
-// (square brush). `image` must have the camera's size.
+// (square brush). Faces with a vertex at z <= kNearPlaneZ are skipped. `image` must have the
+// camera's size.
 void DrawWireframe(cv::Mat& image, const PinholeCamera& camera,
                    const mesh::TriangleMesh& mesh_in_world, const cv::Vec3b& rgb, int thickness = 1);
 
