@@ -41,8 +41,8 @@ ContactResult ContactDistance(const geometry::Points& human_vertices_in_query,
   double total = 0;
   for (int p : unique) {
     HOI_CHECK(p >= 0 && p < body::kNumParts, "contact: part id {} is outside [0, {})", p, body::kNumParts);
-    HOI_CHECK(!members[p].empty(), "contact: part {} ({}) has no vertices in part map '{}'", p,
-              body::PartNames()[p], part_map.version);
+    HOI_CHECK(!members[p].empty(), "contact: part {} has no vertices in part map '{}'", p,
+              part_map.version);
     PartDistance d;
     d.part = p;
     d.vertices = static_cast<int>(members[p].size());

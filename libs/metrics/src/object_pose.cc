@@ -93,9 +93,11 @@ PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geome
   PoseErrors e;
   e.scale = std::abs(pred.scale / gt.scale - 1.0);
   e.translation_cm = 100.0 * ((pred * centroid_) - (gt * centroid_)).norm();
-  const Eigen::Matrix3d relative = pred.rotation * gt.rotation.transpose();
-  e.rotation_frobenius = (relative - Eigen::Matrix3d::Identity()).norm();
-  e.rotation_deg = geometry::RotationAngle(pred.rotation, gt.rotation) * 180.0 / M_PI;
+  // ‖R_p·R_gᵀ − I‖_F = ‖R_p − R_g‖_F (Frobenius is invariant under rotations); the right
+  // side is exactly 0 for equal rotations. Angle: ‖·‖_F = 2√2·sin(θ/2), well conditioned at 0.
+  e.rotation_frobenius = (pred.rotation - gt.rotation).norm();
+  e.rotation_deg =
+      2.0 * std::asin(std::min(1.0, e.rotation_frobenius / (2.0 * std::sqrt(2.0)))) * 180.0 / M_PI;
   // Identical poses move the samples to bit-identical sets: every NN distance is exactly 0.
   e.chamfer_cm = 100.0 * ChamferDistance(pred.Apply(samples_), gt.Apply(samples_));
   return e;

@@ -1,0 +1,353 @@
+// hoi-eval: evaluates object poses (stages/methods) of an annotation store against a
+// reference stage and writes per-sample JSON/CSV, summary.json, a Markdown report in the form
+// of the paper's Tables 1 and 2, a per-category breakdown and an SVG of the error
+// distributions; records the run and its values in the store. Metric definitions:
+// schemas/metrics.md. Runs with no display.
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+
+#include "hoi/body/part_map.h"
+#include "hoi/body/smplx_model.h"
+#include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/core/ids.h"
+#include "hoi/core/log.h"
+#include "hoi/core/progress.h"
+#include "hoi/core/thread_pool.h"
+#include "hoi/image/image.h"
+#include "hoi/mesh/triangle_mesh.h"
+#include "hoi/metrics/report.h"
+#include "hoi/metrics/sample_evaluator.h"
+#include "hoi/store/annotation_store.h"
+
+namespace fs = std::filesystem;
+using namespace hoi;
+
+namespace {
+
+struct Args {
+  std::string store;
+  std::string methods = "coarse,optimized";
+  std::string reference = store::kStageGroundTruth;
+  std::string out;
+  int jobs = 1;
+  std::string samples;
+  std::string category;
+  std::string squash = "2sigmoid-1";
+  std::string part_map;
+  bool contact_sum = false;
+  bool no_precheck = false;
+  bool no_record = false;
+  int chamfer_samples = 10000;
+  int human_samples = 10000;
+  std::uint64_t seed = 20250601;
+  std::string log_level = "warn";
+};
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+std::string FileSafe(const std::string& s) {
+  std::string out;
+  for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
+  return out;
+}
+
+// Part map: --part-map, else $HOI_PART_MAP, else <dataset_root>/models/part_map.json.
+std::shared_ptr<const body::PartMap> LoadPartMap(const Args& args, const store::AnnotationStore& st,
+                                                 std::string* where) {
+  fs::path path = args.part_map;
+  if (path.empty()) {
+    if (const char* env = std::getenv("HOI_PART_MAP"); env && *env) path = env;
+  }
+  if (path.empty() && !st.dataset_root().empty()) {
+    const fs::path candidate = fs::path(st.dataset_root()) / "models" / "part_map.json";
+    if (fs::exists(candidate)) path = candidate;
+  }
+  if (path.empty()) return nullptr;
+  *where = path.string();
+  return std::make_shared<const body::PartMap>(body::ReadPartMap(path));
+}
+
+cv::Mat LoadMask(const store::AnnotationStore& st, const std::string& sample, const std::string& kind,
+                 const std::string& asset, const std::string& refine, int w, int h) {
+  if (auto edited = st.LatestMask(sample, kind)) {
+    if (!edited->png.empty()) {
+      cv::Mat raw = cv::imdecode(edited->png, cv::IMREAD_GRAYSCALE);
+      HOI_CHECK(!raw.empty(), "sample {}: edited {} mask version {} does not decode", sample, kind,
+                edited->version);
+      cv::Mat m = image::BinarizeMask(raw);
+      image::CheckSameSize(m, w, h, fmt::format("sample {}: edited {} mask v{}", sample, kind, edited->version));
+      return m;
+    }
+    return image::ReadMask(st.Resolve(edited->path), w, h);
+  }
+  if (!refine.empty()) return image::ReadMask(st.Resolve(refine), w, h);
+  if (asset.empty()) return {};
+  return image::ReadMask(st.Resolve(asset), w, h);
+}
+
+struct SampleJob {
+  store::Sample sample;
+  std::vector<metrics::EvalRecord> records;
+};
+
+void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args& args,
+                    const std::vector<std::string>& methods, const metrics::MetricOptions& options,
+                    const std::shared_ptr<const body::PartMap>& part_map) {
+  const std::string& name = job.sample.name;
+  auto fail_all = [&](const std::string& message) {
+    for (const auto& m : methods) {
+      metrics::EvalRecord r{name, job.sample.category, m, {}, {message}};
+      job.records.push_back(r);
+    }
+  };
+  try {
+    const store::SampleAssets assets = st.GetAssets(name);
+    metrics::SampleData data;
+    data.name = name;
+    data.category = job.sample.category;
+    HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
+    HOI_CHECK(!assets.object_mesh.empty(), "sample {}: no object mesh recorded", name);
+    data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
+    data.object_canonical = mesh::ReadMesh(st.Resolve(assets.object_mesh));
+    data.part_map = part_map;
+    if (auto c = st.LatestContactParts(name)) {
+      data.contact_parts = c->part_ids;
+      if (part_map && !c->part_map_version.empty() && c->part_map_version != part_map->version) {
+        spdlog::warn("sample {}: contacts were annotated with part map '{}', evaluating with '{}'",
+                     name, c->part_map_version, part_map->version);
+      }
+    }
+    std::string mask_error;
+    if (!assets.camera.is_null() && assets.image_width > 0) {
+      camera::PinholeCamera cam = camera::CameraFromJson(assets.camera);
+      // Poses and meshes are in the body frame: camera = extrinsic(body + cam_trans).
+      const Eigen::Vector3d cam_trans = assets.smplx_params.is_null()
+                                            ? Eigen::Vector3d::Zero()
+                                            : body::CamTranslation(assets.smplx_params, name);
+      cam.cam_from_world_translation += cam.cam_from_world_rotation * cam_trans;
+      data.camera = cam;
+      try {
+        data.human_mask = LoadMask(st, name, "person", assets.person_mask, {}, cam.width, cam.height);
+        data.object_mask = LoadMask(st, name, "object", assets.object_mask, assets.object_mask_refine,
+                                    cam.width, cam.height);
+      } catch (const Error& e) {
+        mask_error = e.what();
+        data.human_mask.release();
+        data.object_mask.release();
+      }
+    }
+    const metrics::SampleEvaluator evaluator(std::move(data), options);
+    const auto reference = st.LatestPose(name, args.reference);
+    for (const auto& method : methods) {
+      metrics::EvalRecord r{name, job.sample.category, method, {}, {}};
+      const auto pose = st.LatestPose(name, method);
+      if (!pose) {
+        r.errors.push_back(fmt::format("pose: sample {} has no pose of stage '{}'", name, method));
+        job.records.push_back(std::move(r));
+        continue;
+      }
+      std::optional<geometry::Sim3> ref;
+      if (reference) {
+        ref = reference->object_from_canonical;
+      } else {
+        r.errors.push_back(fmt::format("pose: sample {} has no pose of the reference stage '{}'", name,
+                                       args.reference));
+      }
+      metrics::SampleMetrics m = evaluator.Evaluate(pose->object_from_canonical, ref);
+      r.values = std::move(m.values);
+      for (auto& e : m.errors) {
+        if (!mask_error.empty() && e.rfind("iou:", 0) == 0) e = "iou: " + mask_error;
+        r.errors.push_back(std::move(e));
+      }
+      job.records.push_back(std::move(r));
+    }
+  } catch (const std::exception& e) {
+    fail_all(fmt::format("sample: {}", e.what()));
+  }
+}
+
+int Run(const Args& args) {
+  const std::vector<std::string> methods = SplitComma(args.methods);
+  HOI_CHECK(!methods.empty(), "--methods: no method given");
+  metrics::MetricOptions options;
+  options.squash = metrics::ParseSquash(args.squash);
+  options.contact.sum_over_parts = args.contact_sum;
+  options.collision.precheck = !args.no_precheck;
+  options.collision.human_samples = args.human_samples;
+  options.collision.human_seed = args.seed + 1;
+  options.pose.chamfer_samples = args.chamfer_samples;
+  options.pose.seed = args.seed;
+
+  HOI_CHECK(fs::exists(args.store), "store {} does not exist", args.store);
+  store::AnnotationStore st = store::AnnotationStore::Open(args.store);
+  std::string part_map_path;
+  const auto part_map = LoadPartMap(args, st, &part_map_path);
+  if (!part_map) spdlog::warn("no part map (--part-map, $HOI_PART_MAP): contact and Co² are not computed");
+
+  std::vector<store::Sample> samples;
+  if (!args.samples.empty()) {
+    for (const auto& n : SplitComma(args.samples)) samples.push_back(st.GetSample(n));
+  } else {
+    store::SampleFilter filter;
+    if (!args.category.empty()) filter.category = args.category;
+    samples = st.ListSamples(filter);
+  }
+  HOI_CHECK(!samples.empty(), "store {}: no samples match", args.store);
+
+  nlohmann::json config = {{"methods", methods},         {"reference", args.reference},
+                           {"squash", args.squash},      {"contact_sum", args.contact_sum},
+                           {"precheck", !args.no_precheck}, {"chamfer_samples", args.chamfer_samples},
+                           {"human_samples", args.human_samples}, {"seed", args.seed},
+                           {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
+                           {"samples", samples.size()},   {"jobs", args.jobs}};
+  std::string run_id;
+  if (!args.no_record) run_id = st.BeginRun("hoi-eval", config, Version());
+
+  std::vector<SampleJob> jobs(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) jobs[i].sample = samples[i];
+  const auto progress = StderrProgress("hoi-eval", true);
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  const int threads = ResolveThreadCount(args.jobs);
+  {
+    // One read connection per worker thread (a connection is never shared across threads).
+    std::mutex conn_mutex;
+    std::map<std::thread::id, std::unique_ptr<store::AnnotationStore>> conns;
+    auto body = [&](std::size_t i) {
+      store::AnnotationStore* conn;
+      {
+        std::lock_guard lock(conn_mutex);
+        auto& slot = conns[std::this_thread::get_id()];
+        if (!slot) {
+          store::OpenOptions ro;
+          ro.readonly = true;
+          slot = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(args.store, ro));
+        }
+        conn = slot.get();
+      }
+      EvaluateSample(*conn, jobs[i], args, methods, options, part_map);
+      const std::size_t n = ++done;
+      std::lock_guard lock(progress_mutex);
+      progress(n, jobs.size(), jobs[i].sample.name);
+    };
+    if (threads <= 1) {
+      for (std::size_t i = 0; i < jobs.size(); ++i) body(i);
+    } else {
+      ThreadPool pool(threads);  // threads − 1 workers plus the calling thread
+      pool.ParallelFor(0, jobs.size(), body);
+    }
+  }
+  std::vector<metrics::EvalRecord> records;
+  for (auto& j : jobs) {
+    for (auto& r : j.records) records.push_back(std::move(r));
+  }
+  int failed_groups = 0;
+  for (const auto& r : records) {
+    for (const auto& e : r.errors) {
+      ++failed_groups;
+      spdlog::warn("{} / {}: {}", r.sample, r.method, e);
+    }
+  }
+
+  const fs::path out = args.out;
+  fs::create_directories(out / "samples");
+  nlohmann::json all = nlohmann::json::array();
+  std::map<std::string, nlohmann::json> per_sample;
+  for (const auto& r : records) {
+    all.push_back(metrics::RecordToJson(r));
+    per_sample[r.sample].push_back(metrics::RecordToJson(r));
+  }
+  for (const auto& [name, j] : per_sample) {
+    WriteJsonFile(out / "samples" / (FileSafe(name) + ".json"), {{"sample", name}, {"records", j}});
+  }
+  WriteJsonFile(out / "samples.json", all);
+  WriteFileAtomic(out / "samples.csv", metrics::RecordsToCsv(records));
+  const nlohmann::json summary = metrics::SummaryToJson(
+      records, {{"tool", "hoi-eval"}, {"version", Version()}, {"run_id", run_id},
+                {"store", fs::absolute(args.store).string()}, {"config", config},
+                {"definitions", "schemas/metrics.md"}});
+  WriteJsonFile(out / "summary.json", summary);
+  const std::string note = fmt::format(
+      "Store `{}`, reference stage `{}`, {} samples, squash {}; Rotation = ‖R_pred·R_refᵀ − I‖_F; "
+      "definitions in schemas/metrics.md.",
+      fs::path(args.store).filename().string(), args.reference, samples.size(), args.squash);
+  WriteFileAtomic(out / "report.md", metrics::MarkdownReport(records, methods, note));
+  WriteFileAtomic(out / "errors.svg",
+                  metrics::ErrorDistributionSvg(records, methods,
+                                                {"translation_cm", "rotation_deg", "chamfer_cm", "scale",
+                                                 "co2", "collision", "contact", "iou_object"}));
+
+  if (!args.no_record) {
+    st.WriteTransaction([&] {
+      for (const auto& r : records) {
+        for (const auto& [metric, value] : r.values) {
+          if (std::isfinite(value)) st.AddMetric(run_id, r.sample, r.method, metric, value);
+        }
+      }
+    });
+    st.FinishRun(run_id, failed_groups == 0 ? "ok" : "ok_with_errors");
+  }
+  std::cout << fmt::format("{} samples, {} methods, {} metric groups not computed; wrote {}{}\n",
+                           samples.size(), methods.size(), failed_groups, out.string(),
+                           run_id.empty() ? "" : "; run " + run_id);
+  return failed_groups == 0 ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hoi-eval: evaluate object poses of an annotation store against a reference stage.\n"
+      "Writes OUT/samples/<sample>.json, OUT/samples.json, OUT/samples.csv, OUT/summary.json\n"
+      "(per method and per category: mean and median of every metric), OUT/report.md (paper\n"
+      "Table 1 / Table 2 form, IoUs, medians, per category) and OUT/errors.svg; records the run\n"
+      "and every value in the store. Metrics that cannot be computed for a sample are listed\n"
+      "and the batch goes on. Exit status: 0 all computed, 2 some not computed, 1 fatal error.\n"
+      "Definitions: schemas/metrics.md."};
+  Args args;
+  app.add_option("store", args.store, "annotation store (.hoidb)")->required();
+  app.add_option("--methods", args.methods, "comma-separated stages to evaluate")->capture_default_str();
+  app.add_option("--reference", args.reference, "reference stage")->capture_default_str();
+  app.add_option("--out", args.out, "output folder")->required();
+  app.add_option("--jobs", args.jobs, "samples evaluated in parallel (<= 0: all cores)")->capture_default_str();
+  app.add_option("--samples", args.samples, "comma-separated sample names <category>/<id> (default: all)");
+  app.add_option("--category", args.category, "only samples of this category");
+  app.add_option("--squash", args.squash, "Co² squash: none | sigmoid | 2sigmoid-1")->capture_default_str();
+  app.add_option("--part-map", args.part_map,
+                 "34-part map JSON (default $HOI_PART_MAP, else <dataset_root>/models/part_map.json)");
+  app.add_flag("--contact-sum", args.contact_sum, "contact: sum over annotated parts instead of the mean");
+  app.add_flag("--no-precheck", args.no_precheck,
+               "collision: one winding number per sample (reference path) instead of the FCL pre-check");
+  app.add_flag("--no-record", args.no_record, "do not record the run and values in the store");
+  app.add_option("--chamfer-samples", args.chamfer_samples, "surface samples on the object")->capture_default_str();
+  app.add_option("--human-samples", args.human_samples, "surface samples on the human (collision)")->capture_default_str();
+  app.add_option("--seed", args.seed, "sampling seed (object: seed, human: seed + 1)")->capture_default_str();
+  app.add_option("--log-level", args.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  InitLogging(args.log_level);
+  try {
+    return Run(args);
+  } catch (const std::exception& e) {
+    std::cerr << "hoi-eval: error: " << e.what() << "\n";
+    return 1;
+  }
+}

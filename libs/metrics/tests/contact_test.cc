@@ -1,0 +1,215 @@
+// Contact distance, Co², contact classification, body-pose errors, projection IoU and the
+// per-sample evaluator (schemas/metrics.md §4–8).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+#include "hoi/core/error.h"
+#include "hoi/mesh/primitives.h"
+#include "hoi/metrics/body_pose.h"
+#include "hoi/metrics/contact.h"
+#include "hoi/metrics/object_pose.h"
+#include "hoi/metrics/projection.h"
+#include "hoi/metrics/sample_evaluator.h"
+
+namespace hoi::metrics {
+namespace {
+
+using geometry::Points;
+using geometry::Sim3;
+using ::testing::HasSubstr;
+
+// A "human" of two flat quads over the top face (z = 0.5) of the unit cube at the origin:
+// quad A (part 10) at height h_a above it, quad B (part 20) at h_b, inside the face's footprint.
+struct TwoPatches {
+  mesh::TriangleMesh human;
+  std::shared_ptr<body::PartMap> map = std::make_shared<body::PartMap>();
+  TwoPatches(double h_a, double h_b) {
+    human.vertices.resize(8, 3);
+    const double z_a = 0.5 + h_a, z_b = 0.5 + h_b;
+    human.vertices << -0.4, -0.4, z_a, -0.1, -0.4, z_a, -0.1, -0.1, z_a, -0.4, -0.1, z_a,  //
+        0.1, 0.1, z_b, 0.4, 0.1, z_b, 0.4, 0.4, z_b, 0.1, 0.4, z_b;
+    human.faces.resize(4, 3);
+    human.faces << 0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7;
+    map->version = "test-map";
+    map->part_of_vertex.resize(8);
+    map->part_of_vertex << 10, 10, 10, 10, 20, 20, 20, 20;
+  }
+};
+
+TEST(ContactDistance, PartsAtKnownDistances) {
+  const auto cube = mesh::MakeBox({0.5, 0.5, 0.5});
+  const geometry::MeshQuery query(cube.vertices, cube.faces);
+  const TwoPatches p(0.03, 0.07);
+  const ContactResult mean = ContactDistance(p.human.vertices, *p.map, {10, 20}, query, 1.0, 1.0);
+  EXPECT_NEAR(mean.raw_m, 0.05, 1e-12);
+  ASSERT_EQ(mean.parts.size(), 2u);
+  EXPECT_NEAR(mean.parts[0].mean_m, 0.03, 1e-12);
+  EXPECT_NEAR(mean.parts[1].mean_m, 0.07, 1e-12);
+  ContactOptions sum;
+  sum.sum_over_parts = true;
+  EXPECT_NEAR(ContactDistance(p.human.vertices, *p.map, {20, 10, 10}, query, 1.0, 2.0, sum).value,
+              0.10 / 2.0, 1e-12);
+  // Query in a frame scaled by 1/2: distances scale back by 2.
+  const Points half = p.human.vertices * 0.5;
+  const auto small = mesh::MakeBox({0.25, 0.25, 0.25});
+  const geometry::MeshQuery small_query(small.vertices, small.faces);
+  EXPECT_NEAR(ContactDistance(half, *p.map, {10}, small_query, 2.0, 1.0).value, 0.03, 1e-12);
+  EXPECT_EQ(ContactDistance(p.human.vertices, *p.map, {}, query, 1.0, 1.0).value, 0.0);
+}
+
+TEST(ContactDistance, BadInputs) {
+  const auto cube = mesh::MakeBox({0.5, 0.5, 0.5});
+  const geometry::MeshQuery query(cube.vertices, cube.faces);
+  const TwoPatches p(0.03, 0.07);
+  EXPECT_THROW(ContactDistance(p.human.vertices, *p.map, {34}, query, 1, 1), Error);
+  EXPECT_THROW(ContactDistance(p.human.vertices, *p.map, {5}, query, 1, 1), Error);  // no vertices
+  EXPECT_THROW(ContactDistance(p.human.vertices.topRows(4), *p.map, {10}, query, 1, 1), Error);
+  EXPECT_THROW(ContactDistance(p.human.vertices, *p.map, {10}, query, 1, 0), Error);
+}
+
+TEST(Co2, Squashes) {
+  EXPECT_EQ(Co2(0, 0), 0.0);
+  EXPECT_EQ(Co2(0, 0, Squash::kSigmoid), 1.0);
+  EXPECT_EQ(Co2(0.083, 0.165, Squash::kNone), 0.083 + 0.165);
+  const double s = 1 / (1 + std::exp(-0.3));
+  EXPECT_NEAR(ApplySquash(0.3, Squash::kTwoSigmoidMinusOne), 2 * s - 1, 1e-15);
+  EXPECT_NEAR(ApplySquash(0.3, Squash::kSigmoid), s, 1e-15);
+  EXPECT_EQ(ParseSquash("2sigmoid-1"), Squash::kTwoSigmoidMinusOne);
+  EXPECT_EQ(SquashName(ParseSquash("sigmoid")), "sigmoid");
+  EXPECT_THROW(ParseSquash("tanh"), Error);
+}
+
+TEST(ContactClassification, KnownCounts) {
+  // Sample 0: P = {1,2,3}, G = {2,3,4}: TP 2, FP 1, FN 1. Sample 1: P = G = {}: all negative.
+  // Sample 2: P = {5}, G = {6}: TP 0, FP 1, FN 1.
+  const ContactClassification c = ClassifyContacts({{1, 2, 3}, {}, {5}}, {{4, 3, 2, 2}, {}, {6}});
+  EXPECT_EQ(c.true_positives, 2);
+  EXPECT_EQ(c.false_positives, 2);
+  EXPECT_EQ(c.false_negatives, 2);
+  EXPECT_EQ(c.true_negatives, 3 * 34 - 6);
+  EXPECT_NEAR(c.micro_f1, 4.0 / 8.0, 1e-15);
+  EXPECT_NEAR(c.hamming_loss, 4.0 / (3 * 34), 1e-15);
+  EXPECT_NEAR(c.jaccard, (0.5 + 1.0 + 0.0) / 3, 1e-15);
+  EXPECT_THROW(ClassifyContacts({{40}}, {{1}}), Error);
+  EXPECT_THROW(ClassifyContacts({{1}}, {{1}, {2}}), Error);
+}
+
+TEST(BodyPose, RootAlignedErrors) {
+  Points joints(3, 3), verts(2, 3);
+  joints << 0, 0, 0, 0, 1, 0, 1, 0, 0;
+  verts << 0, 2, 0, 2, 0, 0;
+  Points pj = joints, pv = verts;
+  pj.rowwise() += Eigen::RowVector3d(5, 5, 5);  // a global shift is removed by root alignment
+  pv.rowwise() += Eigen::RowVector3d(5, 5, 5);
+  BodyPoseErrors e = ComputeBodyPoseErrors(pj, pv, joints, verts);
+  EXPECT_NEAR(e.mpjpe_mm, 0, 1e-9);
+  EXPECT_NEAR(e.mpvpe_mm, 0, 1e-9);
+  pj(2, 2) += 0.03;  // one of three joints 30 mm off
+  pv(0, 0) += 0.004;
+  e = ComputeBodyPoseErrors(pj, pv, joints, verts);
+  EXPECT_NEAR(e.mpjpe_mm, 10.0, 1e-9);
+  EXPECT_NEAR(e.mpvpe_mm, 2.0, 1e-9);
+  EXPECT_THROW(ComputeBodyPoseErrors(pj.topRows(2), pv, joints, verts), Error);
+}
+
+TEST(ProjectionIoU, FromSilhouettesKnownAreas) {
+  cv::Mat hs = cv::Mat::zeros(10, 20, CV_8UC1), os = hs.clone(), hm = hs.clone(), om = hs.clone();
+  hs(cv::Rect(0, 0, 10, 10)) = 255;  // 100 px
+  hm(cv::Rect(5, 0, 10, 10)) = 255;  // overlap 50, union 150
+  os(cv::Rect(15, 0, 5, 10)) = 255;  // 50 px
+  om(cv::Rect(15, 0, 5, 10)) = 200;  // > 127 counts as foreground
+  const ProjectionIoU r = ProjectionIoUFromSilhouettes(hs, os, hm, om);
+  EXPECT_NEAR(r.human, 50.0 / 150.0, 1e-15);
+  EXPECT_NEAR(r.object, 1.0, 1e-15);
+  EXPECT_NEAR(r.human_object, 100.0 / 200.0, 1e-15);  // sil 150 px, masks 150 px, overlap 100
+  EXPECT_THROW(ProjectionIoUFromSilhouettes(hs, os, hm, cv::Mat::zeros(9, 20, CV_8UC1)), Error);
+}
+
+// A sample where the object (unit cube) is touched by two parts exactly at two of its corners
+// (one vertex each, every other human vertex outside and in an unannotated part): collision 0,
+// contact 0 and Co² 0 under 2σ−1.
+SampleData TouchingSample() {
+  SampleData d;
+  d.name = "test/touching";
+  d.category = "test";
+  d.human.vertices.resize(6, 3);
+  d.human.vertices << 0.5, 0.5, 0.5, 0.9, 0.6, 0.8, 0.6, 0.9, 0.9,  //
+      -0.5, -0.5, 0.5, -0.9, -0.6, 0.8, -0.6, -0.9, 0.9;
+  d.human.faces.resize(2, 3);
+  d.human.faces << 0, 1, 2, 3, 5, 4;
+  auto map = std::make_shared<body::PartMap>();
+  map->version = "test-map";
+  map->part_of_vertex.resize(6);
+  map->part_of_vertex << 10, 0, 0, 20, 0, 0;
+  d.part_map = map;
+  d.object_canonical = mesh::MakeBox({0.5, 0.5, 0.5});
+  d.contact_parts = std::vector<int>{10, 20};
+  return d;
+}
+
+TEST(SampleEvaluator, TouchingPoseAgainstItselfIsExactlyZero) {
+  const SampleEvaluator eval(TouchingSample());
+  Sim3 pose;  // a non-trivial pose of both the object and (below) the human
+  const SampleMetrics m = eval.Evaluate(pose, pose);
+  for (const char* k : {"scale", "translation_cm", "rotation_frobenius", "rotation_deg", "chamfer_cm",
+                        "collision", "contact", "co2"}) {
+    ASSERT_TRUE(m.values.count(k)) << k;
+    EXPECT_EQ(m.values.at(k), 0.0) << k;
+  }
+  EXPECT_EQ(m.values.at("size_m"), 1.0);
+  ASSERT_EQ(m.errors.size(), 1u);  // no camera: IoU reported as not computed
+  EXPECT_THAT(m.errors[0], HasSubstr("iou: sample test/touching has no camera"));
+}
+
+TEST(SampleEvaluator, MovedPoseAndSquashes) {
+  MetricOptions options;
+  options.squash = Squash::kSigmoid;
+  const SampleEvaluator eval(TouchingSample(), options);
+  Sim3 lowered;
+  lowered.translation = {0, 0, -0.1};
+  const SampleMetrics m = eval.Evaluate(lowered, Sim3::Identity());
+  EXPECT_NEAR(m.values.at("contact"), 0.1, 1e-12);  // both corners 0.1 m above the top face
+  EXPECT_NEAR(m.values.at("translation_cm"), 10.0, 1e-12);
+  EXPECT_EQ(m.values.at("collision"), 0.0);
+  EXPECT_NEAR(m.values.at("co2"), 0.5 + 1 / (1 + std::exp(-0.1)), 1e-12);
+}
+
+TEST(SampleEvaluator, MissingMasksPartMapAndReferenceAreReportedAndTheRestGoesOn) {
+  SampleData d = TouchingSample();
+  d.part_map = nullptr;
+  camera::PinholeCamera cam;
+  cam.width = 64;
+  cam.height = 48;
+  cam.fx = cam.fy = 50;
+  cam.cx = 32;
+  cam.cy = 24;
+  cam.cam_from_world_translation = {0, 0, 5};
+  d.camera = cam;  // but no masks
+  const SampleEvaluator eval(std::move(d));
+  const SampleMetrics m = eval.Evaluate(Sim3::Identity(), std::nullopt);
+  EXPECT_FALSE(m.values.count("chamfer_cm"));  // no reference: no pose errors
+  EXPECT_TRUE(m.values.count("collision"));
+  EXPECT_FALSE(m.values.count("co2"));
+  ASSERT_EQ(m.errors.size(), 2u);
+  EXPECT_THAT(m.errors[0], HasSubstr("contact: sample test/touching: no body part map"));
+  EXPECT_THAT(m.errors[1], HasSubstr("has no human (person) mask"));
+}
+
+TEST(SampleEvaluator, OpenObjectMeshKeepsPoseErrors) {
+  SampleData d = TouchingSample();
+  d.object_canonical.faces.conservativeResize(11, 3);
+  const SampleEvaluator eval(std::move(d));
+  Sim3 moved;
+  moved.translation = {0.02, 0, 0};
+  const SampleMetrics m = eval.Evaluate(moved, Sim3::Identity());
+  EXPECT_NEAR(m.values.at("translation_cm"), 2.0, 1e-12);
+  EXPECT_FALSE(m.values.count("collision"));
+  EXPECT_THAT(m.errors.at(0), HasSubstr("open mesh"));
+}
+
+}  // namespace
+}  // namespace hoi::metrics
