@@ -99,6 +99,35 @@ void BM_RegisterSheep(benchmark::State& state) {
 }
 BENCHMARK(BM_RegisterSheep)->Unit(benchmark::kMillisecond);
 
+void BM_DecimateObjectTo4000(benchmark::State& state) {
+  if (!HaveData(state)) return;
+  const auto m = hoi::mesh::ReadMesh(Sheep("obj_annot1.obj"));
+  for (auto _ : state) benchmark::DoNotOptimize(hoi::mesh::Decimate(m, 4000));
+}
+BENCHMARK(BM_DecimateObjectTo4000)->Unit(benchmark::kMillisecond);
+
+void BM_SampleSurface10k(benchmark::State& state) {
+  if (!HaveData(state)) return;
+  const auto m = hoi::mesh::ReadMesh(Sheep("obj_annot1.obj"));
+  for (auto _ : state) benchmark::DoNotOptimize(hoi::mesh::SampleSurface(m, 10000, 1));
+}
+BENCHMARK(BM_SampleSurface10k)->Unit(benchmark::kMillisecond);
+
+// The Collision metric's pattern: 10,000 object surface samples against the human and 10,000
+// human samples against the object, winding numbers both ways (BVH builds included).
+void BM_CollisionPatternBothWays(benchmark::State& state) {
+  if (!HaveData(state)) return;
+  const auto obj = hoi::mesh::ReadMesh(Sheep("obj_annot1.obj"));
+  const auto hum = hoi::mesh::ReadMesh(Sheep("h_mesh.obj"));
+  const Points po = hoi::mesh::SampleSurface(obj, 10000, 1).points, ph = hoi::mesh::SampleSurface(hum, 10000, 1).points;
+  for (auto _ : state) {
+    const hoi::geometry::MeshQuery qo(obj.vertices, obj.faces), qh(hum.vertices, hum.faces);
+    benchmark::DoNotOptimize(qh.WindingNumbers(po));
+    benchmark::DoNotOptimize(qo.WindingNumbers(ph));
+  }
+}
+BENCHMARK(BM_CollisionPatternBothWays)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -1,0 +1,82 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+
+#include "hoi/core/error.h"
+#include "hoi/geometry/mesh_query.h"
+#include "hoi/mesh/primitives.h"
+#include "hoi/mesh/triangle_mesh.h"
+
+namespace hoi::mesh {
+namespace {
+
+// Every edge shared by exactly two faces, with opposite directions (closed, oriented manifold).
+bool IsClosedManifold(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (int f = 0; f < m.NumFaces(); ++f)
+    for (int k = 0; k < 3; ++k) ++directed[{m.faces(f, k), m.faces(f, (k + 1) % 3)}];
+  for (const auto& [e, n] : directed) {
+    if (n != 1) return false;
+    const auto it = directed.find({e.second, e.first});
+    if (it == directed.end() || it->second != 1) return false;
+  }
+  return true;
+}
+
+TEST(DecimateTest, SphereKeepsVolumeShapeAndManifold) {
+  TriangleMesh s = MakeIcosphere(5, 0.5);  // 10,242 vertices
+  s.colors.resize(s.NumVertices(), 3);
+  for (int i = 0; i < s.NumVertices(); ++i) s.colors.row(i) << 1.0f, static_cast<float>(s.vertices(i, 2) + 0.5), 0.0f;
+  const TriangleMesh d = Decimate(s, 1000);
+  EXPECT_NEAR(d.NumVertices(), 1000, 10);
+  EXPECT_EQ(d.NumFaces(), 2 * d.NumVertices() - 4);  // Euler: closed genus-0 surface
+  EXPECT_TRUE(IsClosedManifold(d));
+  EXPECT_NEAR(SignedVolume(d) / SignedVolume(s), 1.0, 0.01);
+  // Vertices stay on the sphere (within 1 % of the radius).
+  for (int i = 0; i < d.NumVertices(); ++i) ASSERT_NEAR(d.vertices.row(i).norm(), 0.5, 0.005) << i;
+  // Colours interpolated along collapsed edges: green still tracks height.
+  ASSERT_TRUE(d.HasColors());
+  for (int i = 0; i < d.NumVertices(); ++i) ASSERT_NEAR(d.colors(i, 1), d.vertices(i, 2) + 0.5, 0.03) << i;
+}
+
+TEST(DecimateTest, BoxCornersSurviveHeavyDecimation) {
+  // A subdivided box: flat faces cost nothing to collapse, the 8 corners must remain.
+  const TriangleMesh ico = MakeIcosphere(4, 1.0);
+  TriangleMesh box = ico;
+  for (int i = 0; i < box.NumVertices(); ++i) {
+    const Eigen::Vector3d v = box.vertices.row(i).transpose();
+    box.vertices.row(i) = (v / v.cwiseAbs().maxCoeff()).transpose();  // project onto the cube
+  }
+  const TriangleMesh d = Decimate(box, 50);
+  EXPECT_LE(d.NumVertices(), 50);
+  EXPECT_NEAR(SignedVolume(d), SignedVolume(box), 0.02 * SignedVolume(box));
+  EXPECT_TRUE(IsClosedManifold(d));
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::RowVector3d corner((c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
+    EXPECT_LT((d.vertices.rowwise() - corner).rowwise().norm().minCoeff(), 1e-6) << corner;
+  }
+}
+
+TEST(DecimateTest, SheepObjectTo4000Vertices) {
+  const auto path = std::filesystem::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep" / "obj_annot1.obj";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared test data absent: " << path;
+  const TriangleMesh m = ReadMesh(path);
+  const TriangleMesh d = Decimate(m, 4000);
+  EXPECT_NEAR(d.NumVertices(), 4000, 40);
+  EXPECT_TRUE(d.HasColors());
+  d.Validate("decimated sheep");
+  EXPECT_NEAR(SignedVolume(d) / SignedVolume(m), 1.0, 0.02);
+  // Decimated vertices stay close to the original surface (≤ 1 % of the object size 0.36 m).
+  const geometry::MeshQuery q(m.vertices, m.faces);
+  EXPECT_LT(q.Distances(d.vertices).maxCoeff(), 0.0036);
+}
+
+TEST(DecimateTest, NoOpAndBadTarget) {
+  const TriangleMesh s = MakeIcosphere(1);
+  EXPECT_EQ(Decimate(s, 1000).NumVertices(), s.NumVertices());
+  EXPECT_THROW(Decimate(s, 2), hoi::Error);
+}
+
+}  // namespace
+}  // namespace hoi::mesh
