@@ -1,6 +1,7 @@
 #include "blocked_gemv.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -20,6 +21,37 @@ BlockedMatrix::BlockedMatrix(const double* row_major, int rows, int cols)
     const double* src = row_major + static_cast<std::size_t>(r) * cols;
     for (int k = 0; k < cols; ++k) data_[(b * cols_ + k) * kBlockRows + i] = static_cast<float>(src[k]);
   }
+}
+
+bool BlockedMatrix::FromColumns(const std::uint8_t* bytes, bool is_float32, int rows, int total_cols, int col_start,
+                                int count, BlockedMatrix* out) {
+  BlockedMatrix& m = *out;
+  m.rows_ = rows;
+  m.cols_ = count;
+  m.num_blocks_ = (rows + kBlockRows - 1) / kBlockRows;
+  m.size_ = static_cast<std::size_t>(m.num_blocks_) * count * kBlockRows;
+  m.data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(m.size_, 1) * sizeof(float), std::align_val_t(64))));
+  std::fill(m.data_.get(), m.data_.get() + m.size_, 0.0f);
+  bool finite = true;
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t b = r / kBlockRows, i = r % kBlockRows;
+    float* dst = m.data_.get() + b * count * kBlockRows + i;
+    const std::size_t src0 = static_cast<std::size_t>(r) * total_cols + col_start;
+    for (int k = 0; k < count; ++k) {
+      float x;
+      if (is_float32) {
+        std::memcpy(&x, bytes + (src0 + k) * 4, 4);
+      } else {
+        double dv;
+        std::memcpy(&dv, bytes + (src0 + k) * 8, 8);
+        x = static_cast<float>(dv);
+        finite = finite && std::isfinite(dv);
+      }
+      finite = finite && std::isfinite(x);
+      dst[static_cast<std::size_t>(k) * kBlockRows] = x;
+    }
+  }
+  return finite;
 }
 
 BlockedMatrix& BlockedMatrix::operator=(const BlockedMatrix& other) {

@@ -19,6 +19,10 @@ class BlockedMatrix {
   BlockedMatrix() = default;
   // `row_major` holds rows×cols values, element (r, k) at r·cols + k; rounded to float.
   BlockedMatrix(const double* row_major, int rows, int cols);
+  // Columns [col_start, col_start + count) of a row-major rows × total_cols float32 or
+  // float64 buffer (`bytes`, little-endian). Returns false if a value is not finite.
+  static bool FromColumns(const std::uint8_t* bytes, bool is_float32, int rows, int total_cols, int col_start,
+                          int count, BlockedMatrix* out);
   BlockedMatrix(const BlockedMatrix& other) : BlockedMatrix() { *this = other; }
   BlockedMatrix& operator=(const BlockedMatrix& other);
 

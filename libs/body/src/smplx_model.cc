@@ -203,23 +203,17 @@ SmplxModel SmplxModel::Load(const fs::path& npz_path) {
     d->num_expr = std::clamp(total_cols - 10, 0, 10);
   }
   {
-    const std::vector<double> sd = Doubles(npz, "shapedirs", {nv, 3, total_cols});
-    const int rows = 3 * nv;
-    std::vector<double> part(static_cast<std::size_t>(rows) * std::max(d->num_shape, d->num_expr));
-    auto extract = [&](int start, int count) {
-      for (int r = 0; r < rows; ++r) {
-        for (int k = 0; k < count; ++k) {
-          part[static_cast<std::size_t>(r) * count + k] = sd[static_cast<std::size_t>(r) * total_cols + start + k];
-        }
+    auto blocked = [&](const std::string& key, const NpyArray& a, int total, int start, int count, BlockedMatrix* out) {
+      HOI_CHECK(a.IsFloat(), "{}: key '{}' has dtype {}, expected float32 or float64", file, key, NpyDescr(a.type));
+      if (!BlockedMatrix::FromColumns(a.data.data(), a.type == NpyType::kFloat32, 3 * nv, total, start, count, out)) {
+        HOI_THROW("{}: key '{}' holds a non-finite value", file, key);
       }
-      return BlockedMatrix(part.data(), rows, count);
     };
-    d->shape_dirs = extract(0, d->num_shape);
-    d->expr_dirs = extract(d->expr_start, d->num_expr);
-  }
-  {
-    const std::vector<double> pd = Doubles(npz, "posedirs", {nv, 3, (kNumJoints - 1) * 9});
-    d->pose_dirs = BlockedMatrix(pd.data(), 3 * nv, (kNumJoints - 1) * 9);
+    blocked("shapedirs", sd_array, total_cols, 0, d->num_shape, &d->shape_dirs);
+    blocked("shapedirs", sd_array, total_cols, d->expr_start, d->num_expr, &d->expr_dirs);
+    const int pose_cols = (kNumJoints - 1) * 9;
+    const NpyArray& pd = npz.Get("posedirs", {nv, 3, pose_cols});
+    blocked("posedirs", pd, pose_cols, 0, pose_cols, &d->pose_dirs);
   }
   // Joint regression of the template and of each blend-shape column (float-rounded data).
   {

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -353,7 +355,17 @@ void WriteNpy(const fs::path& path, const NpyArray& array) { WriteFileAtomic(pat
 
 NpzFile NpzFile::Read(const fs::path& path) {
   const std::string file = path.string();
-  const std::vector<std::uint8_t> bytes = ReadFileToBytes(path);
+  std::vector<std::uint8_t> bytes;
+  {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) HOI_THROW("{}: file not found (or not a regular file)", file);
+    std::FILE* fp = std::fopen(file.c_str(), "rb");
+    if (fp == nullptr) HOI_THROW("{}: cannot open for reading: {}", file, std::strerror(errno));
+    bytes.resize(fs::file_size(path, ec));
+    const std::size_t got = bytes.empty() ? 0 : std::fread(bytes.data(), 1, bytes.size(), fp);
+    std::fclose(fp);
+    if (got != bytes.size()) HOI_THROW("{}: read error", file);
+  }
   const bool looks_like_zip = bytes.size() >= 4 && bytes[0] == 'P' && bytes[1] == 'K' && bytes[2] == 3 && bytes[3] == 4;
   if (bytes.size() < 4 || (bytes[0] != 'P' || bytes[1] != 'K')) {
     HOI_THROW("{}: not a zip archive (an .npz file is a zip of .npy entries)", file);
@@ -490,7 +502,63 @@ void Put32(std::string& s, std::uint32_t v) {
 
 }  // namespace
 
-std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& arrays) {
+namespace {
+
+std::string SerializeNpzDeflate(const std::vector<std::pair<std::string, NpyArray>>& arrays) {
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* src = zip_source_buffer_create(nullptr, 0, 0, &error);
+  HOI_CHECK(src != nullptr, "WriteNpz: cannot create a buffer: {}", zip_error_strerror(&error));
+  zip_source_keep(src);
+  std::unique_ptr<zip_source_t, void (*)(zip_source_t*)> src_guard(src, [](zip_source_t* s) { zip_source_free(s); });
+  zip_t* za = zip_open_from_source(src, ZIP_TRUNCATE, &error);
+  if (za == nullptr) {
+    const std::string msg = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    HOI_THROW("WriteNpz: cannot start an archive: {}", msg);
+  }
+  zip_error_fini(&error);
+  std::vector<std::string> payloads;
+  payloads.reserve(arrays.size());
+  for (const auto& [key, array] : arrays) {
+    payloads.push_back(SerializeNpy(array));
+    const std::string name = key + ".npy";
+    zip_source_t* s = zip_source_buffer(za, payloads.back().data(), payloads.back().size(), 0);
+    zip_int64_t idx = s ? zip_file_add(za, name.c_str(), s, ZIP_FL_OVERWRITE) : -1;
+    if (idx < 0) {
+      if (s) zip_source_free(s);
+      const std::string msg = zip_strerror(za);
+      zip_discard(za);
+      HOI_THROW("WriteNpz: cannot add key '{}': {}", key, msg);
+    }
+    if (zip_set_file_compression(za, static_cast<zip_uint64_t>(idx), ZIP_CM_DEFLATE, 6) != 0 ||
+        zip_file_set_dostime(za, static_cast<zip_uint64_t>(idx), 0, (1 << 5) | 1, 0) != 0) {
+      const std::string msg = zip_strerror(za);
+      zip_discard(za);
+      HOI_THROW("WriteNpz: cannot set up key '{}': {}", key, msg);
+    }
+  }
+  if (zip_close(za) != 0) {
+    const std::string msg = zip_strerror(za);
+    zip_discard(za);
+    HOI_THROW("WriteNpz: cannot finish the archive: {}", msg);
+  }
+  std::string out;
+  if (zip_source_open(src) != 0) HOI_THROW("WriteNpz: cannot read back the archive");
+  zip_source_seek(src, 0, SEEK_END);
+  const zip_int64_t size = zip_source_tell(src);
+  zip_source_seek(src, 0, SEEK_SET);
+  out.resize(static_cast<std::size_t>(std::max<zip_int64_t>(size, 0)));
+  const zip_int64_t got = zip_source_read(src, out.data(), out.size());
+  zip_source_close(src);
+  HOI_CHECK(got == size, "WriteNpz: read back {} of {} bytes", got, size);
+  return out;
+}
+
+}  // namespace
+
+std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& arrays, NpzCompression compression) {
+  if (compression == NpzCompression::kDeflate) return SerializeNpzDeflate(arrays);
   constexpr std::uint32_t kDosTime = 0;                   // 00:00:00
   constexpr std::uint32_t kDosDate = (0 << 9) | (1 << 5) | 1;  // 1980-01-01
   std::string out, central;
@@ -549,8 +617,9 @@ std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& ar
   return out;
 }
 
-void WriteNpz(const fs::path& path, const std::vector<std::pair<std::string, NpyArray>>& arrays) {
-  WriteFileAtomic(path, SerializeNpz(arrays));
+void WriteNpz(const fs::path& path, const std::vector<std::pair<std::string, NpyArray>>& arrays,
+              NpzCompression compression) {
+  WriteFileAtomic(path, SerializeNpz(arrays, compression));
 }
 
 }  // namespace hoi

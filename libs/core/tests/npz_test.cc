@@ -100,6 +100,22 @@ TEST(Npz, WriteReadRoundTripIsDeterministic) {
   fs::remove_all(dir);
 }
 
+TEST(Npz, DeflateArchivesRoundTripAndAreSmaller) {
+  const fs::path dir = TempDir("deflate");
+  std::vector<std::pair<std::string, NpyArray>> arrays;
+  arrays.emplace_back("zeros", NpyArray::FromFloats({1000, 3}, std::vector<float>(3000, 0.0f)));
+  arrays.emplace_back("ramp", NpyArray::FromInt64s({5}, std::vector<std::int64_t>{1, 2, 3, 4, -5}));
+  WriteNpz(dir / "c.npz", arrays, NpzCompression::kDeflate);
+  WriteNpz(dir / "c2.npz", arrays, NpzCompression::kDeflate);
+  WriteNpz(dir / "s.npz", arrays);
+  EXPECT_EQ(ReadFileToString(dir / "c.npz"), ReadFileToString(dir / "c2.npz"));
+  EXPECT_LT(fs::file_size(dir / "c.npz") * 4, fs::file_size(dir / "s.npz"));
+  const NpzFile f = NpzFile::Read(dir / "c.npz");
+  EXPECT_EQ(f.Get("zeros", {1000, 3}).data, arrays[0].second.data);
+  EXPECT_EQ(f.Get("ramp").ToInt64s(), (std::vector<std::int64_t>{1, 2, 3, 4, -5}));
+  fs::remove_all(dir);
+}
+
 TEST(Npz, ErrorsNameFileAndKey) {
   const fs::path dir = TempDir("err");
   WriteNpz(dir / "m.npz", {{"w", NpyArray::FromDoubles({3}, std::vector<double>{1, 2, 3})}});

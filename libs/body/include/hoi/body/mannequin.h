@@ -12,7 +12,8 @@ struct MannequinOptions {
   int num_betas = 10;         // shape columns with content (written in a 300 + 100 layout)
 };
 
-// Writes the model file (np.savez layout, stored entries) atomically.
+// Writes the model file atomically, in the np.savez_compressed layout (deflate entries; the
+// blend-shape arrays are float32 and mostly zero, so the file stays small).
 void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinOptions& options = {});
 
 }  // namespace hoi::body

@@ -84,10 +84,16 @@ class NpzFile {
   std::vector<std::string> skipped_;
 };
 
-// Writes an .npz archive like np.savez: entries "<key>.npy", stored (no compression),
-// timestamps 1980-01-01 00:00, in the given order; atomically. Deterministic bytes.
-void WriteNpz(const std::filesystem::path& path, const std::vector<std::pair<std::string, NpyArray>>& arrays);
+enum class NpzCompression {
+  kStored,   // np.savez: zip method 0 (hand-written, no extra fields)
+  kDeflate,  // np.savez_compressed: zip method 8 (written with libzip)
+};
+// Writes an .npz archive like np.savez / np.savez_compressed: entries "<key>.npy" in the
+// given order, timestamps 1980-01-01 00:00; atomically. Deterministic bytes.
+void WriteNpz(const std::filesystem::path& path, const std::vector<std::pair<std::string, NpyArray>>& arrays,
+              NpzCompression compression = NpzCompression::kStored);
 // The archive bytes WriteNpz would write.
-std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& arrays);
+std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& arrays,
+                         NpzCompression compression = NpzCompression::kStored);
 
 }  // namespace hoi
