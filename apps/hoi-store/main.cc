@@ -1,0 +1,226 @@
+// hoi-store: create, fill, inspect and export a hoikit annotation store (.hoidb).
+// Exit codes: 0 ok, 1 error, 2 usage error, 3 import finished but some samples failed.
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+
+#include "hoi/core/error.h"
+#include "hoi/core/log.h"
+#include "hoi/core/progress.h"
+#include "hoi/store/annotation_store.h"
+#include "hoi/store/dataset_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using hoi::store::AnnotationStore;
+
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitPartial = 3;
+
+struct FilterFlags {
+  std::string category, stage, no_stage, decision, target, prefix;
+  bool undecided = false;
+  int limit = -1;
+
+  void Add(CLI::App* cmd) {
+    cmd->add_option("--category", category, "Only samples of this category");
+    cmd->add_option("--stage", stage, "Only samples with a pose of this stage (coarse, blender, fine, optimized, "
+                                      "ground_truth, ...)");
+    cmd->add_option("--no-stage", no_stage, "Only samples without a pose of this stage");
+    cmd->add_option("--decision", decision, "Only samples whose latest decision is this")
+        ->check(CLI::IsMember({"pass", "delete", "needs_reconstruction"}));
+    cmd->add_option("--target", target, "Decision target for --decision/--undecided (default: either/both)")
+        ->check(CLI::IsMember({"human", "object"}));
+    cmd->add_flag("--undecided", undecided, "Only samples without a decision (for --target, or for both targets)");
+    cmd->add_option("--prefix", prefix, "Only samples whose name starts with this");
+    cmd->add_option("--limit", limit, "At most this many samples (-1: all)");
+  }
+  hoi::store::SampleFilter Filter() const {
+    hoi::store::SampleFilter f;
+    if (!category.empty()) f.category = category;
+    if (!stage.empty()) f.stage_present = stage;
+    if (!no_stage.empty()) f.stage_absent = no_stage;
+    if (!decision.empty()) f.decision = hoi::store::ParseDecision(decision);
+    if (!target.empty()) f.decision_target = hoi::store::ParseDecisionTarget(target);
+    f.undecided = undecided;
+    f.name_prefix = prefix;
+    f.limit = limit;
+    return f;
+  }
+};
+
+void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& store) {
+  fmt::print("store        {}\n", store.path().string());
+  fmt::print("dataset root {}\n", store.dataset_root().empty() ? "(unset)" : store.dataset_root());
+  fmt::print("schema       {}\n", store.schema_version());
+  fmt::print("samples      {}\n", st.samples);
+  for (const auto& [c, n] : st.samples_per_category) fmt::print("  category {:<20} {}\n", c, n);
+  fmt::print("poses per stage (samples / poses)\n");
+  for (const auto& [stage, n] : st.samples_per_stage) {
+    fmt::print("  {:<20} {} / {}\n", stage, n, st.poses_per_stage.at(stage));
+  }
+  fmt::print("latest decisions (samples)\n");
+  for (const auto& [d, n] : st.decisions) fmt::print("  {:<28} {}\n", d, n);
+  fmt::print("samples with contacts {}\nactive leases {}\nruns {}\nannotators {}\n", st.samples_with_contacts,
+             st.active_leases, st.runs, st.annotators);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hoi-store: the hoikit annotation store (SQLite .hoidb): create it, import and export dataset "
+               "folders (Open3DHOI layout), list and inspect samples.\n"
+               "Exit codes: 0 ok, 1 error, 2 usage error, 3 import done but some samples failed."};
+  app.require_subcommand(1);
+  std::string log_level = "warn";
+  int busy_timeout_ms = 5000;
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
+  app.add_option("--busy-timeout-ms", busy_timeout_ms,
+                 "How long a write waits for another writer before failing with 'database is locked'")
+      ->capture_default_str();
+
+  std::string store_path, dataset_dir, out_dir, sample, default_category = "unknown", actor = "import", dataset_root;
+  bool json_output = false, progress = false;
+  FilterFlags filter;
+
+  auto* init = app.add_subcommand("init", "Create a store (no-op when it exists and is valid; migrates an old one)");
+  init->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  init->add_option("--dataset-root", dataset_root, "Folder that asset paths are relative to (else set on first import)");
+
+  auto* import = app.add_subcommand(
+      "import",
+      "Import sample folders (<category>/<sample>/..., <sample>/..., or DATASET_DIR itself a sample). Each sample "
+      "imports whole or not at all; failures are listed as FILE: REASON on stderr (exit code 3); re-import skips "
+      "samples already present with the same files. Prints a JSON report on stdout.");
+  import->add_option("STORE", store_path, "Store file (.hoidb); must exist (hoi-store init)")->required();
+  import->add_option("DATASET_DIR", dataset_dir, "Dataset folder")->required()->check(CLI::ExistingDirectory);
+  import->add_option("--default-category", default_category, "Category of samples outside a category folder")
+      ->capture_default_str();
+  import->add_option("--actor", actor, "Name recorded as author of imported poses and in the audit log")
+      ->capture_default_str();
+  import->add_flag("--progress", progress, "Print progress on stderr");
+
+  auto* exp = app.add_subcommand(
+      "export",
+      "Write the samples back in the dataset layout (meshes posed per stage: object_canonical.obj, "
+      "obj_pcd_h_align.obj = latest coarse, object_mesh.obj = latest ground_truth else fine) plus manifest.json "
+      "with decisions, contacts, triplets, mask versions and every pose (R, t, s).");
+  exp->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  exp->add_option("OUT_DIR", out_dir, "Output folder (created)")->required();
+  filter.Add(exp);
+
+  auto* list = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
+  list->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  list->add_flag("--json", json_output, "Print a JSON array of {name, category, sample_id}");
+  filter.Add(list);
+
+  auto* status = app.add_subcommand("status", "Counts of samples per category, per pose stage and per latest decision");
+  status->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  status->add_flag("--json", json_output, "Print JSON instead of text");
+
+  auto* show = app.add_subcommand("show", "Everything about one sample as JSON (poses per stage as R, t, s)");
+  show->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  show->add_option("SAMPLE", sample, "Sample name <category>/<sample_id>")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+
+  try {
+    hoi::InitLogging(log_level);
+    hoi::store::OpenOptions open;
+    open.busy_timeout_ms = busy_timeout_ms;
+    if (*init) {
+      open.create = true;
+      const bool existed = fs::exists(store_path);
+      auto store = AnnotationStore::Open(store_path, open);
+      if (!dataset_root.empty()) {
+        HOI_CHECK(fs::is_directory(dataset_root), "--dataset-root {}: not a folder", dataset_root);
+        store.SetDatasetRoot(dataset_root, "hoi-store init");
+      }
+      fmt::print("{}\n", nlohmann::json{{"store", store.path().string()},
+                                        {"created", !existed},
+                                        {"schema_version", store.schema_version()},
+                                        {"dataset_root", store.dataset_root()}}
+                             .dump(2));
+      return kExitOk;
+    }
+    if (*import) {
+      auto store = AnnotationStore::Open(store_path, open);
+      hoi::store::ImportOptions options;
+      options.default_category = default_category;
+      options.actor = actor;
+      const auto report = hoi::store::ImportDataset(store, dataset_dir, options,
+                                                    progress ? hoi::StderrProgress("import", true) : hoi::ProgressCallback{});
+      nlohmann::json failed = nlohmann::json::array();
+      for (const auto& f : report.failed) {
+        std::cerr << f.file << ": " << f.reason << " (sample " << f.sample << ")\n";
+        failed.push_back({{"sample", f.sample}, {"file", f.file}, {"reason", f.reason}});
+      }
+      fmt::print("{}\n", nlohmann::json{{"imported", report.imported},
+                                        {"skipped", report.skipped},
+                                        {"failed", failed},
+                                        {"imported_samples", report.imported_names}}
+                             .dump(2));
+      return report.failed.empty() ? kExitOk : kExitPartial;
+    }
+    open.readonly = false;
+    if (*exp) {
+      auto store = AnnotationStore::Open(store_path, open);
+      const auto report = hoi::store::ExportDataset(store, out_dir, filter.Filter());
+      fmt::print("{}\n", nlohmann::json{{"exported", report.exported}, {"manifest", report.manifest.string()}}.dump(2));
+      return kExitOk;
+    }
+    if (*list) {
+      auto store = AnnotationStore::Open(store_path, open);
+      const auto samples = store.ListSamples(filter.Filter());
+      if (json_output) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const auto& s : samples) j.push_back({{"name", s.name}, {"category", s.category}, {"sample_id", s.sample_id}});
+        fmt::print("{}\n", j.dump(2));
+      } else {
+        for (const auto& s : samples) fmt::print("{}\n", s.name);
+      }
+      return kExitOk;
+    }
+    if (*status) {
+      auto store = AnnotationStore::Open(store_path, open);
+      const auto st = store.Status();
+      if (json_output) {
+        nlohmann::json j = hoi::store::StatusToJson(st);
+        j["store"] = store.path().string();
+        j["dataset_root"] = store.dataset_root();
+        j["schema_version"] = store.schema_version();
+        fmt::print("{}\n", j.dump(2));
+      } else {
+        PrintStatusText(st, store);
+      }
+      return kExitOk;
+    }
+    if (*show) {
+      auto store = AnnotationStore::Open(store_path, open);
+      fmt::print("{}\n", hoi::store::SampleToJson(store, sample).dump(2));
+      return kExitOk;
+    }
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    std::cerr << "hoi-store: error: " << e.what() << "\n";
+    return kExitError;
+  }
+  return kExitUsage;
+}
