@@ -24,6 +24,33 @@ bool IsClosedManifold(const TriangleMesh& m) {
   return true;
 }
 
+// Midpoint 1-to-4 subdivision (flat: new vertices stay on the old faces).
+TriangleMesh Subdivide(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> mid;
+  std::vector<Eigen::RowVector3d> v;
+  for (int i = 0; i < m.NumVertices(); ++i) v.push_back(m.vertices.row(i));
+  auto midpoint = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    const auto it = mid.find(key);
+    if (it != mid.end()) return it->second;
+    v.push_back(0.5 * (v[a] + v[b]));
+    return mid[key] = static_cast<int>(v.size()) - 1;
+  };
+  TriangleMesh out;
+  out.faces.resize(4 * m.NumFaces(), 3);
+  for (int f = 0; f < m.NumFaces(); ++f) {
+    const int a = m.faces(f, 0), b = m.faces(f, 1), c = m.faces(f, 2);
+    const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+    out.faces.row(4 * f) << a, ab, ca;
+    out.faces.row(4 * f + 1) << b, bc, ab;
+    out.faces.row(4 * f + 2) << c, ca, bc;
+    out.faces.row(4 * f + 3) << ab, bc, ca;
+  }
+  out.vertices.resize(static_cast<Eigen::Index>(v.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) out.vertices.row(static_cast<Eigen::Index>(i)) = v[i];
+  return out;
+}
+
 TEST(DecimateTest, SphereKeepsVolumeShapeAndManifold) {
   TriangleMesh s = MakeIcosphere(5, 0.5);  // 10,242 vertices
   s.colors.resize(s.NumVertices(), 3);
@@ -42,15 +69,12 @@ TEST(DecimateTest, SphereKeepsVolumeShapeAndManifold) {
 
 TEST(DecimateTest, BoxCornersSurviveHeavyDecimation) {
   // A subdivided box: flat faces cost nothing to collapse, the 8 corners must remain.
-  const TriangleMesh ico = MakeIcosphere(4, 1.0);
-  TriangleMesh box = ico;
-  for (int i = 0; i < box.NumVertices(); ++i) {
-    const Eigen::Vector3d v = box.vertices.row(i).transpose();
-    box.vertices.row(i) = (v / v.cwiseAbs().maxCoeff()).transpose();  // project onto the cube
-  }
+  TriangleMesh box = MakeBox({1, 1, 1});
+  for (int level = 0; level < 4; ++level) box = Subdivide(box);
+  ASSERT_EQ(box.NumFaces(), 12 * 256);
   const TriangleMesh d = Decimate(box, 50);
   EXPECT_LE(d.NumVertices(), 50);
-  EXPECT_NEAR(SignedVolume(d), SignedVolume(box), 0.02 * SignedVolume(box));
+  EXPECT_NEAR(SignedVolume(d), 8.0, 1e-9);  // flat faces and kept corners: exact
   EXPECT_TRUE(IsClosedManifold(d));
   for (int c = 0; c < 8; ++c) {
     const Eigen::RowVector3d corner((c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
