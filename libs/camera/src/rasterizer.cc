@@ -39,7 +39,6 @@ struct Edge {
 struct Triangle {
   std::array<Edge, 3> edge;  // edge[i] is opposite vertex i
   std::array<double, 3> inv_z;
-  int x0, x1, y0, y1;        // inclusive pixel bounding box, clipped to the image
   int mesh, face;
   int clip = -1;             // index into the chunk's clip_bary, or -1 when not clipped
 };
@@ -74,10 +73,20 @@ struct MeshCam {
   std::vector<ScreenVertex> s;  // projections (valid where z > near)
 };
 
+// Bin entries: face − first_face for whole faces (rebuilt from the projected vertices in the
+// tile pass, which keeps the working set small), or kClipped | index into `clipped`.
+constexpr std::uint32_t kClipped = 0x80000000u;
+
+struct BinEntry {
+  std::uint32_t item;
+  std::int32_t x0, x1, y0, y1;  // inclusive pixel bounding box in the image
+};
+
 struct Chunk {
-  std::vector<Triangle> tris;
-  std::vector<ClipBary> clip_bary;
-  std::vector<std::vector<std::uint32_t>> bins;  // per tile: indices into tris, increasing
+  int mesh = 0, first_face = 0;
+  std::vector<Triangle> clipped;       // sub-triangles of faces cut by the near plane
+  std::vector<ClipBary> clip_bary;     // per clipped sub-triangle
+  std::vector<std::vector<BinEntry>> bins;  // per tile, in face order
 };
 
 struct Setup {
@@ -93,35 +102,44 @@ ScreenVertex ProjectCam(const Setup& st, const Eigen::Vector3d& x) {
   return s;
 }
 
-// Builds the triangle from three screen vertices; returns false when it covers no pixel
-// centre's bounding box or has zero area.
-bool BuildTriangle(const Setup& st, const std::array<ScreenVertex, 3>& s, Triangle* t) {
-  const double umin = std::min({s[0].u, s[1].u, s[2].u}), umax = std::max({s[0].u, s[1].u, s[2].u});
-  const double vmin = std::min({s[0].v, s[1].v, s[2].v}), vmax = std::max({s[0].v, s[1].v, s[2].v});
+// floor / ceil of a value already clamped to [0, 2^31) (no libm call on baseline x86-64).
+int FloorNonNeg(double v) { return static_cast<int>(v); }
+int CeilNonNeg(double v) {
+  const int i = static_cast<int>(v);
+  return static_cast<double>(i) < v ? i + 1 : i;
+}
+
+// Inclusive bounding box of the pixel centres a triangle may cover, clipped to the image;
+// false when it holds no pixel centre or the triangle has zero (or non-finite) area.
+bool Bounds(const Setup& st, const std::array<ScreenVertex, 3>& s, int* x0, int* x1, int* y0, int* y1) {
+  const double umin = std::min(s[0].u, std::min(s[1].u, s[2].u));
+  const double umax = std::max(s[0].u, std::max(s[1].u, s[2].u));
+  const double vmin = std::min(s[0].v, std::min(s[1].v, s[2].v));
+  const double vmax = std::max(s[0].v, std::max(s[1].v, s[2].v));
   if (!(umax >= 0 && vmax >= 0 && umin <= st.width - 1 && vmin <= st.height - 1)) return false;
-  const double x0 = std::ceil(std::max(umin, 0.0)), x1 = std::floor(std::min(umax, st.width - 1.0));
-  const double y0 = std::ceil(std::max(vmin, 0.0)), y1 = std::floor(std::min(vmax, st.height - 1.0));
-  if (x0 > x1 || y0 > y1) return false;
-  // Twice the signed area, from canonical edge functions (consistent with the edge tests).
+  *x0 = CeilNonNeg(std::max(umin, 0.0));
+  *x1 = FloorNonNeg(std::min(umax, st.width - 1.0));
+  *y0 = CeilNonNeg(std::max(vmin, 0.0));
+  *y1 = FloorNonNeg(std::min(vmax, st.height - 1.0));
+  if (*x0 > *x1 || *y0 > *y1) return false;
   const double area = (s[1].u - s[0].u) * (s[2].v - s[0].v) - (s[1].v - s[0].v) * (s[2].u - s[0].u);
-  if (!(area != 0) || !std::isfinite(area)) return false;
+  return area != 0 && std::isfinite(area);
+}
+
+// Edge functions and 1/z of a triangle that passed Bounds().
+void BuildEdges(const std::array<ScreenVertex, 3>& s, Triangle* t) {
+  const double area = (s[1].u - s[0].u) * (s[2].v - s[0].v) - (s[1].v - s[0].v) * (s[2].u - s[0].u);
   const double orient = area > 0 ? 1.0 : -1.0;
   t->edge[0] = MakeEdge(s[1], s[2], orient);
   t->edge[1] = MakeEdge(s[2], s[0], orient);
   t->edge[2] = MakeEdge(s[0], s[1], orient);
   t->inv_z = {s[0].inv_z, s[1].inv_z, s[2].inv_z};
-  t->x0 = static_cast<int>(x0);
-  t->x1 = static_cast<int>(x1);
-  t->y0 = static_cast<int>(y0);
-  t->y1 = static_cast<int>(y1);
-  return true;
 }
 
-void Bin(const Setup& st, Chunk* chunk, std::uint32_t index) {
-  const Triangle& t = chunk->tris[index];
-  for (int ty = t.y0 / kTileSize; ty <= t.y1 / kTileSize; ++ty) {
-    for (int tx = t.x0 / kTileSize; tx <= t.x1 / kTileSize; ++tx) {
-      chunk->bins[static_cast<std::size_t>(ty) * st.tiles_x + tx].push_back(index);
+void Bin(const Setup& st, Chunk* chunk, const BinEntry& e) {
+  for (int ty = e.y0 / kTileSize; ty <= e.y1 / kTileSize; ++ty) {
+    for (int tx = e.x0 / kTileSize; tx <= e.x1 / kTileSize; ++tx) {
+      chunk->bins[static_cast<std::size_t>(ty) * st.tiles_x + tx].push_back(e);
     }
   }
 }
@@ -140,9 +158,10 @@ void SetupFace(const Setup& st, const RasterOptions& options, const MeshCam& mc,
   t.mesh = m;
   t.face = f;
   if (in0 && in1 && in2) {
-    if (BuildTriangle(st, {mc.s[idx[0]], mc.s[idx[1]], mc.s[idx[2]]}, &t)) {
-      chunk->tris.push_back(t);
-      Bin(st, chunk, static_cast<std::uint32_t>(chunk->tris.size() - 1));
+    BinEntry e;
+    if (Bounds(st, {mc.s[idx[0]], mc.s[idx[1]], mc.s[idx[2]]}, &e.x0, &e.x1, &e.y0, &e.y1)) {
+      e.item = static_cast<std::uint32_t>(f - chunk->first_face);
+      Bin(st, chunk, e);
     }
     return;
   }
@@ -170,35 +189,62 @@ void SetupFace(const Setup& st, const RasterOptions& options, const MeshCam& mc,
   std::array<ScreenVertex, 4> s;
   for (int i = 0; i < n; ++i) s[i] = ProjectCam(st, q[i]);
   for (int k = 1; k + 1 < n; ++k) {
-    if (BuildTriangle(st, {s[0], s[k], s[k + 1]}, &t)) {
+    BinEntry e;
+    if (Bounds(st, {s[0], s[k], s[k + 1]}, &e.x0, &e.x1, &e.y0, &e.y1)) {
+      BuildEdges({s[0], s[k], s[k + 1]}, &t);
       ClipBary cb;
       cb.row(0) = qb[0].transpose();
       cb.row(1) = qb[k].transpose();
       cb.row(2) = qb[k + 1].transpose();
       t.clip = static_cast<int>(chunk->clip_bary.size());
       chunk->clip_bary.push_back(cb);
-      chunk->tris.push_back(t);
-      Bin(st, chunk, static_cast<std::uint32_t>(chunk->tris.size() - 1));
+      chunk->clipped.push_back(t);
+      e.item = kClipped | static_cast<std::uint32_t>(chunk->clipped.size() - 1);
+      Bin(st, chunk, e);
     }
   }
 }
 
 // Rasterizes the triangles binned to tile (tx, ty) into the output buffers.
-void RasterTile(const Setup& st, const std::vector<Chunk>& chunks, int tx, int ty,
+void RasterTile(const Setup& st, const std::vector<const mesh::TriangleMesh*>& meshes,
+                const std::vector<MeshCam>& cams, const std::vector<Chunk>& chunks, int tx, int ty,
                 MultiRasterBuffers* out) {
   const int bx0 = tx * kTileSize, by0 = ty * kTileSize;
   const int bx1 = std::min(bx0 + kTileSize, st.width) - 1, by1 = std::min(by0 + kTileSize, st.height) - 1;
-  const int tw = bx1 - bx0 + 1, th = by1 - by0 + 1;
-  std::vector<double> zbuf(static_cast<std::size_t>(tw) * th, std::numeric_limits<double>::infinity());
-  std::vector<const Triangle*> owner(zbuf.size(), nullptr);
-  std::vector<const Chunk*> owner_chunk(zbuf.size(), nullptr);
-  std::vector<std::array<double, 3>> lambda(zbuf.size());
+  const int tw = bx1 - bx0 + 1;
+  constexpr int kPixels = kTileSize * kTileSize;
+  std::array<double, kPixels> zbuf;
+  std::array<int, kPixels> face_of;
+  std::array<int, kPixels> mesh_of;
+  std::array<std::array<double, 3>, kPixels> bary_of;
+  std::array<const ClipBary*, kPixels> clip_of;
+  zbuf.fill(std::numeric_limits<double>::infinity());
+  face_of.fill(-1);
+  const bool with_bary = !out->barycentric.empty();
   const std::size_t tile = static_cast<std::size_t>(ty) * st.tiles_x + tx;
+  Triangle rebuilt;
   for (const Chunk& chunk : chunks) {
-    for (const std::uint32_t ti : chunk.bins[tile]) {
-      const Triangle& t = chunk.tris[ti];
-      const int x0 = std::max(t.x0, bx0), x1 = std::min(t.x1, bx1);
-      const int y0 = std::max(t.y0, by0), y1 = std::min(t.y1, by1);
+    const auto& bin = chunk.bins[tile];
+    if (bin.empty()) continue;
+    const MeshCam& mc = cams[chunk.mesh];
+    const mesh::Faces& faces = meshes[chunk.mesh]->faces;
+    for (const BinEntry& entry : bin) {
+      const std::uint32_t item = entry.item;
+      const Triangle* tp;
+      if (item & kClipped) {
+        tp = &chunk.clipped[item & ~kClipped];
+      } else {
+        const int f = chunk.first_face + static_cast<int>(item);
+        BuildEdges({mc.s[faces(f, 0)], mc.s[faces(f, 1)], mc.s[faces(f, 2)]}, &rebuilt);
+        rebuilt.mesh = chunk.mesh;
+        rebuilt.face = f;
+        rebuilt.clip = -1;
+        tp = &rebuilt;
+      }
+      const Triangle& t = *tp;
+      const ClipBary* clip = t.clip >= 0 ? &chunk.clip_bary[t.clip] : nullptr;
+      const int x0 = std::max(entry.x0, bx0), x1 = std::min(entry.x1, bx1);
+      const int y0 = std::max(entry.y0, by0), y1 = std::min(entry.y1, by1);
       for (int y = y0; y <= y1; ++y) {
         const double py = y;
         const double r0 = t.edge[0].RowTerm(py), r1 = t.edge[1].RowTerm(py), r2 = t.edge[2].RowTerm(py);
@@ -212,15 +258,18 @@ void RasterTile(const Setup& st, const std::vector<Chunk>& chunks, int tx, int t
           if (!t.edge[2].Inside(w2)) continue;
           const double sum = w0 + w1 + w2;
           if (!(sum > 0)) continue;
-          const double l0 = w0 / sum, l1 = w1 / sum, l2 = w2 / sum;
-          const double inv_z = l0 * t.inv_z[0] + l1 * t.inv_z[1] + l2 * t.inv_z[2];
-          const double z = 1.0 / inv_z;
+          // Screen-space weights λ_i = w_i / Σw; 1/z is linear in them.
+          const double a0 = w0 * t.inv_z[0], a1 = w1 * t.inv_z[1], a2 = w2 * t.inv_z[2];
+          const double inv_z_sum = a0 + a1 + a2;  // = Σw / z
+          const double z = sum / inv_z_sum;
           const std::size_t k = static_cast<std::size_t>(y - by0) * tw + (x - bx0);
           if (z < zbuf[k]) {
             zbuf[k] = z;
-            owner[k] = &t;
-            owner_chunk[k] = &chunk;
-            lambda[k] = {l0, l1, l2};
+            face_of[k] = t.face;
+            mesh_of[k] = t.mesh;
+            // Perspective-correct barycentrics: b_i = λ_i·z / z_i = a_i / Σa.
+            bary_of[k] = {a0 / inv_z_sum, a1 / inv_z_sum, a2 / inv_z_sum};
+            clip_of[k] = clip;
           }
         }
       }
@@ -228,7 +277,7 @@ void RasterTile(const Setup& st, const std::vector<Chunk>& chunks, int tx, int t
   }
   // Every pixel of the tile is written (empty ones with the empty values), so the output
   // buffers need no separate initialisation pass.
-  const bool with_mesh = !out->mesh_id.empty(), with_bary = !out->barycentric.empty();
+  const bool with_mesh = !out->mesh_id.empty();
   for (int y = by0; y <= by1; ++y) {
     float* depth = out->depth.ptr<float>(y);
     int* face = out->face_id.ptr<int>(y);
@@ -237,8 +286,7 @@ void RasterTile(const Setup& st, const std::vector<Chunk>& chunks, int tx, int t
     cv::Vec3f* bary = with_bary ? out->barycentric.ptr<cv::Vec3f>(y) : nullptr;
     for (int x = bx0; x <= bx1; ++x) {
       const std::size_t k = static_cast<std::size_t>(y - by0) * tw + (x - bx0);
-      const Triangle* t = owner[k];
-      if (t == nullptr) {
+      if (face_of[k] < 0) {
         depth[x] = 0.0f;
         face[x] = -1;
         if (with_mesh) mesh[x] = -1;
@@ -246,16 +294,13 @@ void RasterTile(const Setup& st, const std::vector<Chunk>& chunks, int tx, int t
         if (with_bary) bary[x] = cv::Vec3f(0, 0, 0);
         continue;
       }
-      const double z = zbuf[k];
-      depth[x] = static_cast<float>(z);
-      face[x] = t->face;
-      if (with_mesh) mesh[x] = t->mesh;
+      depth[x] = static_cast<float>(zbuf[k]);
+      face[x] = face_of[k];
+      if (with_mesh) mesh[x] = mesh_of[k];
       sil[x] = 255;
       if (with_bary) {
-        // Perspective-correct barycentrics: b_i = λ_i·z / z_i.
-        Eigen::Vector3d b(lambda[k][0] * t->inv_z[0] * z, lambda[k][1] * t->inv_z[1] * z,
-                          lambda[k][2] * t->inv_z[2] * z);
-        if (t->clip >= 0) b = owner_chunk[k]->clip_bary[t->clip].transpose() * b;
+        Eigen::Vector3d b(bary_of[k][0], bary_of[k][1], bary_of[k][2]);
+        if (clip_of[k] != nullptr) b = clip_of[k]->transpose() * b;
         bary[x] = cv::Vec3f(static_cast<float>(b[0]), static_cast<float>(b[1]), static_cast<float>(b[2]));
       }
     }
@@ -343,9 +388,10 @@ MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera,
     const int m = face_ranges[c].first;
     const mesh::TriangleMesh& mesh = *meshes[m];
     Chunk& chunk = chunks[c];
+    chunk.mesh = m;
+    chunk.first_face = face_ranges[c].second;
     chunk.bins.resize(num_tiles);
     const int end = std::min(face_ranges[c].second + kFaceChunk, mesh.NumFaces());
-    chunk.tris.reserve(end - face_ranges[c].second);
     for (int f = face_ranges[c].second; f < end; ++f) {
       SetupFace(st, options, cams[m], mesh.faces.row(f).transpose(), m, f, &chunk);
     }
@@ -353,7 +399,7 @@ MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera,
 
   // 3. Tiles in parallel; each owns (and writes all of) its pixels.
   parallel_for(static_cast<std::size_t>(num_tiles), [&](std::size_t i) {
-    RasterTile(st, chunks, static_cast<int>(i) % st.tiles_x, static_cast<int>(i) / st.tiles_x, &out);
+    RasterTile(st, meshes, cams, chunks, static_cast<int>(i) % st.tiles_x, static_cast<int>(i) / st.tiles_x, &out);
   });
   return out;
 }
