@@ -109,7 +109,7 @@ body::SmplxParams RandomPose(Interaction kind, bool left, double yaw, Rng& rng) 
       SetArm(p, left, rng.Uniform(0.1, 0.8), rng.Uniform(0.4, 1.3), rng.Uniform(0.0, 0.5));
       break;
     case Interaction::kCarry:
-      SetArm(p, left, rng.Uniform(1.2, 1.4), rng.Uniform(0.0, 0.25), rng.Uniform(0.0, 0.2));
+      SetArm(p, left, rng.Uniform(0.95, 1.2), rng.Uniform(0.0, 0.25), rng.Uniform(0.0, 0.2));
       break;
     case Interaction::kSitOn:
       break;
@@ -287,7 +287,7 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
     }
     case Interaction::kCarry:
       shape = ShapeKind::kBag;
-      size = rng.Uniform(0.25, 0.6);
+      size = rng.Uniform(0.25, 0.45);
       break;
     case Interaction::kSitOn: {
       const ShapeKind k[] = {ShapeKind::kChair, ShapeKind::kBox, ShapeKind::kCylinder};
@@ -322,20 +322,24 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   Vector3d dir, body_anchor;
   Matrix3d object_rot = Rx(M_PI) * Ry(yaw + rng.Uniform(-M_PI, M_PI));
   const std::string hand = left ? "left_" : "right_";
+  // The parts that must touch for the interaction to be what it claims.
+  const std::vector<std::string> anchor_parts =
+      kind == Interaction::kSitOn ? std::vector<std::string>{"bottom"}
+                                  : std::vector<std::string>{hand + "palm", hand + "fingers"};
   if (kind == Interaction::kSitOn) {
     dir = down;
-    body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, {"bottom"}), dir);
+    body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, anchor_parts), dir);
     object_rot = body_rot * Ry(rng.Uniform(-0.15, 0.15));  // chair back behind the back
     if (shape != ShapeKind::kChair) object_anchor = Vector3d(0, object.vertices.col(1).maxCoeff(), 0);
   } else if (kind == Interaction::kCarry) {
     dir = Vector3d(0, 1, 0);
-    body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, {hand + "palm", hand + "fingers"}), dir);
+    body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, anchor_parts), dir);
     object_rot = body_rot * Ry(rng.Uniform(-0.4, 0.4) + M_PI / 2);
   } else {
     const Vector3d elbow = fwd.joints.row(left ? kLElbow : kRElbow).transpose();
     const Vector3d wrist = fwd.joints.row(left ? kLWrist : kRWrist).transpose();
     dir = (wrist - elbow).normalized();
-    body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, {hand + "palm", hand + "fingers"}), dir);
+    body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, anchor_parts), dir);
   }
   const geometry::MeshQuery object_query(object.vertices, object.faces);
   const auto placement = PlaceInContact(human, human_query, object, object_query, object_rot, object_anchor,
@@ -357,6 +361,10 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
     contact_ids.push_back(part);
   }
   if (contact_parts.empty()) return std::nullopt;
+  bool anchor_touches = false;
+  for (const auto& n : anchor_parts)
+    if (touching.count(body::PartId(n))) anchor_touches = true;
+  if (!anchor_touches) return std::nullopt;  // slid off the hand / seat: not this interaction
 
   // 5. Camera and framing: the human box centre lands at the principal point (OSX) or at a
   // random point near the image centre (ordinary).
@@ -461,6 +469,8 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   s.verb = kind == Interaction::kTouch ? (rng.Uniform() < 0.5 ? "touch" : "push") : s.interaction;
   s.object = s.category;
   s.contact_parts = contact_parts;
+  s.contact_part_ids = contact_ids;
+  s.ground_truth_from_coarse = perturb.Inverse();
   s.max_penetration_m = placement->penetration;
   s.perturb_translation_m = tlen;
   s.perturb_rotation_deg = angle * 180.0 / M_PI;
@@ -551,8 +561,26 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
 
   std::vector<SampleSummary> out;
   nlohmann::json samples = nlohmann::json::array();
+  nlohmann::json store_samples = nlohmann::json::array();
+  auto pose_json = [](const Sim3& t, int order) {
+    nlohmann::json r = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) r.push_back({t.rotation(i, 0), t.rotation(i, 1), t.rotation(i, 2)});
+    return nlohmann::json{{"R", r},
+                          {"t", {t.translation.x(), t.translation.y(), t.translation.z()}},
+                          {"s", t.scale},
+                          {"order", order},
+                          {"author", {{"annotator", "hoi-synth"}}}};
+  };
   for (auto& r : results) {
     out.push_back(*r);
+    store_samples.push_back(
+        {{"name", r->category + "/" + r->sample_id},
+         {"canonical_mesh", "obj_pcd_h_align.obj"},
+         {"poses",
+          {{"coarse", {pose_json(Sim3::Identity(), 1)}}, {"ground_truth", {pose_json(r->ground_truth_from_coarse, 2)}}}},
+         {"contacts",
+          {{{"parts", r->contact_part_ids}, {"part_map_version", part_map.version}, {"author", {{"annotator", "hoi-synth"}}}}}},
+         {"triplets", {{{"verb", r->verb}, {"object", r->object}, {"annotator", "hoi-synth"}}}}});
     samples.push_back({{"name", r->category + "/" + r->sample_id},
                        {"interaction", r->interaction},
                        {"hoi", {{"verb", r->verb}, {"object", r->object}}},
@@ -574,6 +602,9 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                  {"model", model_ref},
                  {"part_map_version", part_map.version},
                  {"samples", samples}});
+  WriteJsonFile(out_dir / "manifest.json", {{"format", "hoikit-manifest/1"},
+                                            {"generator", "hoi-synth " + Version()},
+                                            {"samples", store_samples}});
   return out;
 }
 

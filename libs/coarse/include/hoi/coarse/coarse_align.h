@@ -6,9 +6,10 @@
 //     pairs (depth point S_h[i], mesh vertex H[i]);
 //  2. scale s = spread(H) / spread(S_h) (spread = mean pairwise distance) and translation
 //     t = mean(H) − s·mean(S_h): metric = s·depth_point + t (one trimming pass);
-//  3. map the object-mask depth points with (s, t) and move the object (rotation kept; scale
-//     kept or estimated) so that its rendered visible surface matches them: x/y from the
-//     mask vs the rendered silhouette centroid, z from the per-pixel depth difference.
+//  3. map the object-mask depth points with (s, t) and move the object (rotation kept; size
+//     estimated from the depth points, or kept) so that its rendered visible surface matches
+//     them: x/y from the mask vs the rendered silhouette centroid, z from the per-pixel depth
+//     difference.
 // Frames: all meshes and results in the world frame of `camera` (dataset: world = body frame
 // + cam_trans, extrinsic usually identity). Units metres and pixels.
 
@@ -27,8 +28,9 @@ enum class HumanPoints {
   kFrontHalf,  // the paper's "half of the points by depth": the nearer half of the vertices
 };
 enum class ObjectScale {
-  kKeep,   // keep the input object's size (the paper's object mesh is already metric here)
-  kDepth,  // rescale about the centroid by spread(object depth points)/spread(rendered points)
+  kDepth,  // rescale about the centroid by spread(object depth points)/spread(rendered visible
+           // object points) — the paper's "Scale · Obj_init" made explicit (default)
+  kKeep,   // keep the input object's size
 };
 enum class ScaleStatistic {
   kMeanPairwise,  // (1/N²) ΣΣ ‖p_i − p_j‖ as printed (on ≤ max_pairwise_points points)
@@ -37,7 +39,7 @@ enum class ScaleStatistic {
 
 struct CoarseOptions {
   HumanPoints human_points = HumanPoints::kVisible;
-  ObjectScale object_scale = ObjectScale::kKeep;
+  ObjectScale object_scale = ObjectScale::kDepth;
   ScaleStatistic statistic = ScaleStatistic::kMeanPairwise;
   int max_pairwise_points = 1500;   // deterministic stride subsample for the O(N²) statistic
   double visibility_tolerance_m = 0.02;  // vertex z vs z-buffer

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "hoi/core/progress.h"
+#include "hoi/geometry/sim3.h"
 
 namespace hoi::synth {
 
@@ -41,6 +42,9 @@ struct SampleSummary {
   std::string interaction;  // "hold", "carry", "sit_on", "touch"
   std::string verb, object;
   std::vector<std::string> contact_parts;
+  std::vector<int> contact_part_ids;   // 34-part ids (hoi/body/part_map.h)
+  // Exact ground-truth pose of the canonical (= coarse, obj_pcd_h_align.obj) mesh, body frame.
+  geometry::Sim3 ground_truth_from_coarse;
   double max_penetration_m = 0;        // final placement, metres
   double perturb_translation_m = 0;    // coarse vs ground truth centroid shift, metres
   double perturb_rotation_deg = 0;
@@ -50,7 +54,11 @@ struct SampleSummary {
 };
 
 // Writes options.count samples to out_dir/<category>/<sample_id>/ plus out_dir/models/ (the
-// mannequin, the part map) and out_dir/synth_manifest.json. Throws hoi::Error on I/O errors
+// mannequin, the part map), out_dir/synth_manifest.json (generation summary) and
+// out_dir/manifest.json (hoikit-manifest/1, read by hoi-store import: canonical mesh =
+// obj_pcd_h_align.obj with poses coarse = identity and the exact ground_truth, the true
+// contact parts and the HOI triplet). Each sample also gets annotation.json (contacts by
+// name, triplet, generation truth). Throws hoi::Error on I/O errors
 // or when a sample cannot be placed within max_attempts.
 std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                                            const SynthOptions& options,

@@ -1,0 +1,122 @@
+// hoi-synth output imports cleanly into a store, hoi-coarse writes its stage with a run, and
+// the CLI is deterministic.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+
+#include "hoi/core/file.h"
+#include "hoi/mesh/triangle_mesh.h"
+#include "hoi/store/annotation_store.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path Root() { return fs::temp_directory_path() / ("hoi_synth_e2e_" + std::to_string(::getpid())); }
+
+fs::path Tmp(const std::string& name) {
+  const fs::path p = Root() / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+int Run(const std::string& cmd) {
+  fs::create_directories(Root());
+  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
+
+std::map<std::string, std::string> Files(const fs::path& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).generic_string()] = hoi::ReadFileToString(e.path());
+  return out;
+}
+
+double CentroidError(const hoi::mesh::TriangleMesh& canonical, const hoi::geometry::Sim3& a,
+                     const hoi::geometry::Sim3& b) {
+  const Eigen::Vector3d c = canonical.VertexCentroid();
+  return (a * c - b * c).norm();
+}
+
+}  // namespace
+
+TEST(SynthE2E, GenerateImportCoarse) {
+  const fs::path ds = Tmp("dataset"), db = Tmp("store.hoidb");
+  ASSERT_EQ(Run(fmt::format("{} --out {} --count 3 --seed 9", HOI_SYNTH_EXE, ds.string())), 0) << Log();
+  ASSERT_EQ(Run(fmt::format("{} init {}", HOI_STORE_EXE, db.string())), 0) << Log();
+  ASSERT_EQ(Run(fmt::format("{} import {} {}", HOI_STORE_EXE, db.string(), ds.string())), 0) << Log();
+  {
+    auto store = hoi::store::AnnotationStore::Open(db);
+    EXPECT_EQ(store.CountSamples(), 3);
+    const auto status = store.Status();
+    EXPECT_EQ(status.samples_per_stage.at("coarse"), 3);
+    EXPECT_EQ(status.samples_per_stage.at("ground_truth"), 3);
+    EXPECT_EQ(status.samples_with_contacts, 3);
+    for (const auto& s : store.ListSamples()) {
+      SCOPED_TRACE(s.name);
+      const auto a = store.GetAssets(s.name);
+      EXPECT_FALSE(a.depth.empty());
+      EXPECT_FALSE(a.human_mesh.empty());
+      EXPECT_EQ(a.image_width, 640);
+      ASSERT_TRUE(store.LatestContactParts(s.name).has_value());
+      EXPECT_FALSE(store.LatestContactParts(s.name)->part_ids.empty());
+      ASSERT_EQ(store.Triplets(s.name).size(), 1u);
+      EXPECT_EQ(store.Triplets(s.name)[0].object, s.category);
+    }
+  }
+  // Re-import is idempotent.
+  ASSERT_EQ(Run(fmt::format("{} import {} {}", HOI_STORE_EXE, db.string(), ds.string())), 0) << Log();
+  EXPECT_EQ(hoi::store::AnnotationStore::Open(db).CountSamples(), 3);
+
+  ASSERT_EQ(Run(fmt::format("{} {} --jobs 2", HOI_COARSE_EXE, db.string())), 0) << Log();
+  auto store = hoi::store::AnnotationStore::Open(db);
+  int improved = 0;
+  for (const auto& s : store.ListSamples()) {
+    SCOPED_TRACE(s.name);
+    const auto history = store.PoseHistory(s.name, "coarse");
+    ASSERT_EQ(history.size(), 2u);
+    EXPECT_FALSE(history.back().author.run_id.empty());
+    const auto input = store.LatestPose(s.name, "input");
+    ASSERT_TRUE(input.has_value());
+    EXPECT_TRUE(input->object_from_canonical.ToMatrix().isApprox(history.front().object_from_canonical.ToMatrix()));
+    const auto run = store.GetRun(history.back().author.run_id);
+    ASSERT_TRUE(run.has_value());
+    EXPECT_EQ(run->tool, "hoi-coarse");
+    EXPECT_EQ(run->status, "ok");
+    const auto canonical = hoi::mesh::ReadMesh(store.Resolve(store.GetAssets(s.name).object_mesh));
+    const auto gt = store.LatestPose(s.name, "ground_truth")->object_from_canonical;
+    if (CentroidError(canonical, history.back().object_from_canonical, gt) <
+        CentroidError(canonical, input->object_from_canonical, gt))
+      ++improved;
+  }
+  EXPECT_GE(improved, 2);
+
+  // A sample whose depth map vanished fails alone, named, with exit code 3; the others go on.
+  const auto first = store.ListSamples().front().name;
+  fs::remove(store.Resolve(store.GetAssets(first).depth));
+  EXPECT_EQ(Run(fmt::format("{} {}", HOI_COARSE_EXE, db.string())), 3) << Log();
+  EXPECT_NE(Log().find(first), std::string::npos) << Log();
+  fs::remove_all(Root());
+}
+
+TEST(SynthE2E, CliIsDeterministic) {
+  const fs::path a = Tmp("a"), b = Tmp("b"), c = Tmp("c");
+  const std::string args = " --count 2 --seed 4 --width 256 --height 192";
+  ASSERT_EQ(Run(fmt::format("{} --out {}{} --jobs 2", HOI_SYNTH_EXE, a.string(), args)), 0) << Log();
+  ASSERT_EQ(Run(fmt::format("{} --out {}{} --jobs 1", HOI_SYNTH_EXE, b.string(), args)), 0) << Log();
+  ASSERT_EQ(Run(fmt::format("{} --out {} --count 2 --seed 5 --width 256 --height 192", HOI_SYNTH_EXE, c.string())), 0)
+      << Log();
+  const auto fa = Files(a), fb = Files(b), fc = Files(c);
+  EXPECT_EQ(fa.size(), fb.size());
+  for (const auto& [name, bytes] : fa) EXPECT_TRUE(fb.count(name) && fb.at(name) == bytes) << name;
+  EXPECT_NE(fa.at("manifest.json"), fc.at("manifest.json"));
+  fs::remove_all(Root());
+}
