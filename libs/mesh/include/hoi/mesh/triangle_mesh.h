@@ -30,11 +30,17 @@ struct TriangleMesh {
   void Validate(const std::string& what) const;
 };
 
-// Reads .obj (v x y z [r g b], f with any of v, v/vt, v//vn, v/vt/vn; polygons fanned) or
-// .ply (ascii / binary little-endian, vertex colours as uchar or float). Vertex order kept.
-// Throws hoi::Error naming the file and line/element on malformed or truncated input.
+// Reads .obj (v x y z [r g b], f with any of v, v/vt, v//vn, v/vt/vn, negative indices;
+// polygons fanned) or .ply (ascii / binary little- or big-endian, vertex colours as uchar or
+// float). Vertex i of the file is vertex i of the mesh. Both formats are read directly, not
+// through assimp: assimp's OBJ importer keeps colours but splits/reorders vertices
+// (libs/mesh/tests/assimp_obj_test.cc). Throws hoi::Error naming the file and line
+// ("obj_annot1.obj:123: face index 99999 out of range ...") or PLY element on malformed input;
+// an Open3D "# number of vertices: N" header that disagrees with the file reports truncation.
 TriangleMesh ReadMesh(const std::filesystem::path& path);
-// Writes .obj (with "v x y z r g b" when coloured) or .ply (binary), atomically.
+// Writes .obj (with "v x y z r g b" when coloured; shortest round-trip decimal digits, so
+// reading back is bit-exact) or .ply (binary little-endian, double x y z, float colours),
+// atomically (hoi::WriteFileAtomic). Validates the mesh first.
 void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh);
 
 // Signed volume (divergence theorem), m³; positive for outward-oriented closed meshes.
@@ -42,7 +48,8 @@ double SignedVolume(const TriangleMesh& mesh);
 // Total surface area, m².
 double SurfaceArea(const TriangleMesh& mesh);
 
-// Area-uniform surface samples: point = Σ barycentric·corner of face. Same seed, same samples.
+// Area-uniform surface samples: point = Σ barycentric·corner of face. Same seed, same samples
+// on every platform (raw std::mt19937_64 output turned into doubles by hand).
 struct SurfaceSamples {
   Points points;                 // N×3
   Eigen::VectorXi faces;         // N face indices
@@ -50,7 +57,10 @@ struct SurfaceSamples {
 };
 SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, std::uint64_t seed);
 
-// Simplifies to about `target_vertices` vertices (quadric edge collapse); keeps colours.
+// Simplifies to about `target_vertices` (>= 4) vertices by quadric-error edge collapse; boundary
+// edges are preserved by extra quadrics, collapses that would flip faces or break manifoldness are
+// skipped (so the result can stay above the target), colours interpolated along each collapsed
+// edge. Unreferenced vertices are dropped; remaining vertices keep their relative order.
 TriangleMesh Decimate(const TriangleMesh& mesh, int target_vertices);
 
 }  // namespace hoi::mesh
