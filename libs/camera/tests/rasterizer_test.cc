@@ -436,6 +436,22 @@ TEST(RasterizerTest, NearPlaneClipping) {
   EXPECT_EQ(cv::countNonZero(Rasterize(cam, behind).silhouette), 0);
 }
 
+TEST(RasterizerTest, NoMeshesGivesEmptyBuffersOfCameraSize) {
+  const PinholeCamera cam = UnitCamera(37, 29);  // sizes not multiples of the tile size
+  const MultiRasterBuffers rb = RasterizeMany(cam, {});
+  ASSERT_EQ(rb.depth.cols, 37);
+  ASSERT_EQ(rb.depth.rows, 29);
+  EXPECT_EQ(cv::countNonZero(rb.silhouette), 0);
+  EXPECT_EQ(cv::countNonZero(rb.depth), 0);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(rb.face_id, &lo, &hi);
+  EXPECT_EQ(lo, -1);
+  EXPECT_EQ(hi, -1);
+  cv::minMaxLoc(rb.mesh_id, &lo, &hi);
+  EXPECT_EQ(hi, -1);
+  EXPECT_EQ(cv::norm(rb.barycentric, cv::NORM_INF), 0.0);
+}
+
 TEST(RasterizerTest, RejectsBadMeshes) {
   const PinholeCamera cam = UnitCamera(10, 10);
   TriangleMesh m = MeshFromPixels({{1, 1}, {8, 1}, {1, 8}}, {{0, 1, 3}});
