@@ -196,6 +196,8 @@ RegistrationResult RegisterSimilarityDetailed(const Points& src, const Colors* s
                             options.num_threads);
     // The identity start (first) wins ties: symmetric shapes keep the small-motion answer.
     if (st.feature_rms < best.feature_rms * (1 - 1e-3)) best = st;
+    // A start that already matches to 1e-4 of the object's radius cannot be beaten meaningfully.
+    if (best.converged && best.feature_rms < 1e-4 * rs) break;
   }
   const Stage fin = RunIcp(src, src_colors, dst, matcher, lambda, all_rows, best.t, options.max_iterations,
                            options.with_scale, options.num_threads);
