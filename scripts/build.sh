@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 preset="${1:-release}"
 bash scripts/setup.sh
+# ccache: hash paths relative to the checkout so clones in other folders share the cache.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 jobs="${HOI_JOBS:-$(nproc)}"
 [ "$jobs" -gt 2 ] 2>/dev/null && [ -z "${HOI_JOBS:-}" ] && jobs=2
 cmake --preset "$preset" >/dev/null
