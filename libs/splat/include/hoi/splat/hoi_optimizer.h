@@ -1,0 +1,78 @@
+#pragma once
+// The HOI-Gaussian optimizer (Open3DHOI §4; DESIGN.md "The HOI-Gaussian optimizer"), Qt-free,
+// with progress and cancel. Human Gaussians: one per human vertex (fixed means and
+// covariances); object Gaussians: area-uniform surface samples of the posed object mesh,
+// moved by a learnable similarity about the object's initial vertex centroid c:
+//   x = s·R·(x₀ − c) + c + t,  Σ = s²·R·Σ₀·Rᵀ  (R = Exp(ω), s = exp(log_scale)),
+// plus learnable opacities and colours of all Gaussians. Stage 1 fits three renders (all,
+// human only, object only) to the image and masks; stage 2 adds the HOI losses (ordinal depth,
+// collision, contact). Body-pose corrections (SMPL-X) are not implemented: the human is fixed.
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoi/body/part_map.h"
+#include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/progress.h"
+#include "hoi/geometry/sim3.h"
+#include "hoi/mesh/triangle_mesh.h"
+#include "hoi/splat/gaussians.h"
+
+namespace hoi::splat {
+
+// The built-in defaults (identical to resources/optimizer/default.json; a test checks it).
+nlohmann::json DefaultOptimizerConfig();
+// Names of the presets: gs-only, gs+depth, gs+colli, gs+depth+colli, full, silhouette.
+std::vector<std::string> OptimizerPresetNames();
+// The overlay of a preset (identical to resources/optimizer/presets/<name>.json); throws
+// hoi::Error listing the known names for an unknown one.
+nlohmann::json OptimizerPreset(const std::string& name);
+// Recursively merges `overlay` into `base` (objects merge, other values replace). Throws
+// hoi::Error naming `what` and the key when a key is not in `base` (typos never pass silently).
+void MergeConfig(nlohmann::json& base, const nlohmann::json& overlay, const std::string& what);
+// Applies "dotted.key=value" (value parsed as JSON, else taken as a string); the key must exist
+// and the value must have the same JSON type (numbers interchange). Throws naming the setting.
+void ApplyConfigSetting(nlohmann::json& config, const std::string& setting);
+
+struct OptimizerInput {
+  cv::Mat image;                 // RGB CV_8UC3, full resolution
+  cv::Mat human_mask;            // CV_8UC1 0/255, image size
+  cv::Mat object_mask;           // CV_8UC1 0/255, image size
+  camera::PinholeCamera camera;  // full resolution; cam_from_world maps the working frame
+  mesh::TriangleMesh human;      // posed human (10,475 vertices for SMPL-X), working frame
+  mesh::TriangleMesh object;     // the object in its INITIAL pose, working frame (vertex colours optional)
+  const body::PartMap* part_map = nullptr;  // optional: contact parts (must match human vertices)
+};
+
+struct IterationLosses {
+  int iteration = 0;
+  int stage = 1;
+  std::map<std::string, double> terms;  // weighted terms, e.g. "l1_all", "depth", "total"
+};
+
+struct OptimizerResult {
+  // Similarity from the initial object pose to the optimised one (working frame):
+  // optimised = delta · initial.
+  geometry::Sim3 delta;
+  std::vector<IterationLosses> losses;
+  Eigen::VectorXd contact_score;       // per human vertex, c = w_α·Norm(α) + w_d·Norm(d_nn)
+  std::vector<int> contact_vertices;   // c < τ
+  std::vector<int> contact_parts;      // 34-part ids with enough contact vertices (needs part_map)
+  cv::Mat render_initial, render_final;  // RGB CV_8UC3 "all" renders at the working size
+  cv::Mat render_side_initial, render_side_final;  // the same from a side view (90° about the scene's vertical)
+  camera::PinholeCamera working_camera;  // the rescaled camera the renders use
+  bool cancelled = false;
+  double seconds = 0;
+};
+
+// Runs the optimizer with a full config (DefaultOptimizerConfig() merged with overrides).
+// Throws hoi::Error on invalid inputs (sizes, empty masks, bad config values).
+OptimizerResult OptimizeHoi(const OptimizerInput& input, const nlohmann::json& config,
+                            const ProgressCallback& progress = {}, const CancelToken& cancel = {});
+
+}  // namespace hoi::splat

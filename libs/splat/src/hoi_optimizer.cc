@@ -1,0 +1,648 @@
+#include "hoi/splat/hoi_optimizer.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "hoi/body/smplx_model.h"
+#include "hoi/core/error.h"
+#include "hoi/core/thread_pool.h"
+#include "hoi/geometry/kdtree.h"
+#include "hoi/geometry/mesh_query.h"
+#include "hoi/splat/losses.h"
+#include "hoi/splat/rasterizer.h"
+
+namespace hoi::splat {
+
+using nlohmann::json;
+
+json DefaultOptimizerConfig() {
+  return json::parse(R"({
+  "image_long_side": 256,
+  "threads": 0,
+  "seed": 1,
+  "iterations": {"stage1": 100, "stage2": 60},
+  "init": {
+    "object_gaussians": 4000,
+    "object_source": "samples",
+    "knn": 3,
+    "human_sigma2_factor": 0.1,
+    "object_sigma2_factor": 1.0,
+    "opacity": 0.1,
+    "backface_opacity": 1e-5
+  },
+  "learning_rates": {"rotation": 0.01, "translation": 0.01, "scale": 0.05, "opacity": 0.05, "color": 0.0005},
+  "learn": {"rotation": true, "translation": true, "scale": true, "opacity": true, "color": true},
+  "render_loss": {
+    "l1":   {"all": 0.3,   "human": 1.0,  "object": 1.0},
+    "mask": {"all": 0.05,  "human": 0.1,  "object": 0.1},
+    "ssim": {"all": 0.005, "human": 0.01, "object": 0.01},
+    "centroid": 1.0,
+    "area": 1.0
+  },
+  "hoi_loss": {
+    "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
+    "collision": {"enabled": true, "weight": 1.0},
+    "contact": {"enabled": true, "weight": 1.0}
+  },
+  "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20}
+})");
+}
+
+std::vector<std::string> OptimizerPresetNames() {
+  return {"gs-only", "gs+depth", "gs+colli", "gs+depth+colli", "full", "silhouette"};
+}
+
+json OptimizerPreset(const std::string& name) {
+  auto hoi = [](bool depth, bool colli, bool contact) {
+    return json{{"hoi_loss",
+                 {{"depth", {{"enabled", depth}}},
+                  {"collision", {{"enabled", colli}}},
+                  {"contact", {{"enabled", contact}}}}}};
+  };
+  if (name == "gs-only") return hoi(false, false, false);
+  if (name == "gs+depth") return hoi(true, false, false);
+  if (name == "gs+colli") return hoi(false, true, false);
+  if (name == "gs+depth+colli") return hoi(true, true, false);
+  if (name == "full") return hoi(true, true, true);
+  if (name == "silhouette") {
+    // PHOSA-like: silhouettes (mask L2, centroid, area) and ordinal depth + collision; no
+    // colour terms, no learned appearance, no Gaussian contact.
+    json j = hoi(true, true, false);
+    j["render_loss"] = {{"l1", {{"all", 0.0}, {"human", 0.0}, {"object", 0.0}}},
+                        {"ssim", {{"all", 0.0}, {"human", 0.0}, {"object", 0.0}}}};
+    j["learn"] = {{"opacity", false}, {"color", false}};
+    return j;
+  }
+  std::string known;
+  for (const auto& n : OptimizerPresetNames()) known += (known.empty() ? "" : ", ") + n;
+  HOI_THROW("unknown optimizer preset '{}' (known: {})", name, known);
+}
+
+void MergeConfig(json& base, const json& overlay, const std::string& what) {
+  HOI_CHECK(overlay.is_object(), "{}: the configuration must be a JSON object", what);
+  for (auto it = overlay.begin(); it != overlay.end(); ++it) {
+    HOI_CHECK(base.contains(it.key()), "{}: unknown configuration key '{}'", what, it.key());
+    json& b = base[it.key()];
+    if (b.is_object()) {
+      HOI_CHECK(it->is_object(), "{}: '{}' must be an object", what, it.key());
+      MergeConfig(b, *it, what + "." + it.key());
+    } else {
+      const bool num_ok = b.is_number() && it->is_number();
+      HOI_CHECK(num_ok || b.type() == it->type(), "{}: '{}' must be of type {} (got {})", what, it.key(),
+                b.type_name(), it->type_name());
+      b = *it;
+    }
+  }
+}
+
+void ApplyConfigSetting(json& config, const std::string& setting) {
+  const auto eq = setting.find('=');
+  HOI_CHECK(eq != std::string::npos && eq > 0, "--set '{}': expected key=value", setting);
+  const std::string key = setting.substr(0, eq), text = setting.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::exception&) {
+    value = text;
+  }
+  // Build the nested overlay for the dotted key and merge it (same checks as a file).
+  json overlay = value;
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    const auto dot = key.find('.', start);
+    parts.push_back(key.substr(start, dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  for (auto it = parts.rbegin(); it != parts.rend(); ++it) overlay = json{{*it, overlay}};
+  MergeConfig(config, overlay, "--set " + key);
+}
+
+namespace {
+
+struct Config {
+  int long_side, threads, iters1, iters2, object_gaussians, knn, min_part_vertices;
+  std::uint64_t seed;
+  std::string object_source;
+  double human_sigma2, object_sigma2, opacity, backface_opacity;
+  double lr_rot, lr_trans, lr_scale, lr_opacity, lr_color;
+  bool learn_rot, learn_trans, learn_scale, learn_opacity, learn_color;
+  double l1[3], mask[3], ssim[3], centroid, area;
+  bool use_depth, use_colli, use_contact;
+  double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
+  double w_alpha, w_d, tau;
+};
+
+Config ParseConfig(const json& j) {
+  try {
+    Config c;
+    c.long_side = j.at("image_long_side").get<int>();
+    c.threads = j.at("threads").get<int>();
+    c.seed = j.at("seed").get<std::uint64_t>();
+    c.iters1 = j.at("iterations").at("stage1").get<int>();
+    c.iters2 = j.at("iterations").at("stage2").get<int>();
+    const json& in = j.at("init");
+    c.object_gaussians = in.at("object_gaussians").get<int>();
+    c.object_source = in.at("object_source").get<std::string>();
+    c.knn = in.at("knn").get<int>();
+    c.human_sigma2 = in.at("human_sigma2_factor").get<double>();
+    c.object_sigma2 = in.at("object_sigma2_factor").get<double>();
+    c.opacity = in.at("opacity").get<double>();
+    c.backface_opacity = in.at("backface_opacity").get<double>();
+    const json& lr = j.at("learning_rates");
+    c.lr_rot = lr.at("rotation").get<double>();
+    c.lr_trans = lr.at("translation").get<double>();
+    c.lr_scale = lr.at("scale").get<double>();
+    c.lr_opacity = lr.at("opacity").get<double>();
+    c.lr_color = lr.at("color").get<double>();
+    const json& le = j.at("learn");
+    c.learn_rot = le.at("rotation").get<bool>();
+    c.learn_trans = le.at("translation").get<bool>();
+    c.learn_scale = le.at("scale").get<bool>();
+    c.learn_opacity = le.at("opacity").get<bool>();
+    c.learn_color = le.at("color").get<bool>();
+    const json& r = j.at("render_loss");
+    const char* which[3] = {"all", "human", "object"};
+    for (int k = 0; k < 3; ++k) {
+      c.l1[k] = r.at("l1").at(which[k]).get<double>();
+      c.mask[k] = r.at("mask").at(which[k]).get<double>();
+      c.ssim[k] = r.at("ssim").at(which[k]).get<double>();
+    }
+    c.centroid = r.at("centroid").get<double>();
+    c.area = r.at("area").get<double>();
+    const json& h = j.at("hoi_loss");
+    c.use_depth = h.at("depth").at("enabled").get<bool>();
+    c.w_depth = h.at("depth").at("weight").get<double>();
+    c.depth_coverage = h.at("depth").at("coverage").get<double>();
+    c.depth_clamp = h.at("depth").at("clamp_m").get<double>();
+    c.use_colli = h.at("collision").at("enabled").get<bool>();
+    c.w_colli = h.at("collision").at("weight").get<double>();
+    c.use_contact = h.at("contact").at("enabled").get<bool>();
+    c.w_contact = h.at("contact").at("weight").get<double>();
+    const json& ct = j.at("contact");
+    c.w_alpha = ct.at("w_alpha").get<double>();
+    c.w_d = ct.at("w_d").get<double>();
+    c.tau = ct.at("tau").get<double>();
+    c.min_part_vertices = ct.at("min_part_vertices").get<int>();
+    HOI_CHECK(c.long_side >= 16, "optimizer config: image_long_side must be >= 16 (got {})", c.long_side);
+    HOI_CHECK(c.iters1 >= 0 && c.iters2 >= 0, "optimizer config: iterations must be >= 0");
+    HOI_CHECK(c.object_gaussians >= 16, "optimizer config: init.object_gaussians must be >= 16");
+    HOI_CHECK(c.object_source == "samples" || c.object_source == "vertices",
+              "optimizer config: init.object_source must be 'samples' or 'vertices' (got '{}')",
+              c.object_source);
+    HOI_CHECK(c.knn >= 1, "optimizer config: init.knn must be >= 1");
+    HOI_CHECK(c.opacity > 0 && c.opacity < 1 && c.backface_opacity > 0 && c.backface_opacity < 1,
+              "optimizer config: init opacities must lie in (0, 1)");
+    return c;
+  } catch (const json::exception& e) {
+    HOI_THROW("optimizer config: {}", e.what());
+  }
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d k;
+  k << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return k;
+}
+
+// Left Jacobian of SO(3): Exp(ω + dω) ≈ Exp(J_l(ω)·dω)·Exp(ω).
+Eigen::Matrix3d LeftJacobian(const Eigen::Vector3d& w) {
+  const double th = w.norm();
+  const Eigen::Matrix3d k = Skew(w);
+  if (th < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * k + k * k / 6.0;
+  return Eigen::Matrix3d::Identity() + (1 - std::cos(th)) / (th * th) * k +
+         (th - std::sin(th)) / (th * th * th) * k * k;
+}
+
+cv::Mat ToFloatRgb(const cv::Mat& rgb8, const cv::Size& size) {
+  cv::Mat resized, f;
+  if (rgb8.size() == size) resized = rgb8;
+  else cv::resize(rgb8, resized, size, 0, 0, cv::INTER_AREA);
+  resized.convertTo(f, CV_32FC3, 1.0 / 255.0);
+  return f;
+}
+
+cv::Mat ToFloatMask(const cv::Mat& mask8, const cv::Size& size) {
+  cv::Mat resized, f;
+  if (mask8.size() == size) resized = mask8;
+  else cv::resize(mask8, resized, size, 0, 0, cv::INTER_AREA);
+  cv::Mat bin = resized > 127;
+  bin.convertTo(f, CV_32FC1, 1.0 / 255.0);
+  return f;
+}
+
+cv::Mat ToRgb8(const cv::Mat& color) {
+  cv::Mat out;
+  color.convertTo(out, CV_8UC3, 255.0);
+  return out;
+}
+
+// Mean distance to the k nearest other points.
+Eigen::VectorXd MeanKnnDistance(const geometry::Points& pts, int k) {
+  const geometry::KdTree tree(pts);
+  Eigen::VectorXd d(pts.rows());
+  std::vector<int> idx;
+  std::vector<double> sq;
+  for (Eigen::Index i = 0; i < pts.rows(); ++i) {
+    tree.KNearest(pts.row(i).transpose(), k + 1, &idx, &sq);
+    double s = 0;
+    int n = 0;
+    for (std::size_t j = 0; j < idx.size(); ++j) {
+      if (idx[j] == i) continue;
+      if (n == k) break;
+      s += std::sqrt(sq[j]);
+      ++n;
+    }
+    d(i) = n ? s / n : 0.0;
+  }
+  return d;
+}
+
+Eigen::Vector3f SampleImage(const cv::Mat& rgbf, const camera::PinholeCamera& cam, const Eigen::Vector3d& x) {
+  const Eigen::Vector3d c = cam.cam_from_world_rotation * x + cam.cam_from_world_translation;
+  if (c.z() <= 0) return Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+  const int u = std::clamp(static_cast<int>(std::lround(cam.fx * c.x() / c.z() + cam.cx)), 0, rgbf.cols - 1);
+  const int v = std::clamp(static_cast<int>(std::lround(cam.fy * c.y() / c.z() + cam.cy)), 0, rgbf.rows - 1);
+  const cv::Vec3f p = rgbf.at<cv::Vec3f>(v, u);
+  return Eigen::Vector3f(p[0], p[1], p[2]);
+}
+
+// The camera orbited by `angle` radians about the vertical (camera y) axis through `centre`.
+camera::PinholeCamera OrbitCamera(const camera::PinholeCamera& cam, const Eigen::Vector3d& centre_world,
+                                  double angle) {
+  camera::PinholeCamera out = cam;
+  const Eigen::Matrix3d r = cam.cam_from_world_rotation;
+  const Eigen::Vector3d c_cam = r * centre_world + cam.cam_from_world_translation;
+  const Eigen::Matrix3d ry = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  // New camera frame: x' = Ryᵀ·(x_cam − c_cam) + c_cam; compose with world → camera.
+  out.cam_from_world_rotation = ry.transpose() * r;
+  out.cam_from_world_translation = ry.transpose() * (cam.cam_from_world_translation - c_cam) + c_cam;
+  return out;
+}
+
+}  // namespace
+
+OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json,
+                            const ProgressCallback& progress, const CancelToken& cancel) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const Config cfg = ParseConfig(config_json);
+  HOI_CHECK(!input.image.empty() && input.image.type() == CV_8UC3, "OptimizeHoi: the image must be RGB CV_8UC3");
+  for (const cv::Mat* m : {&input.human_mask, &input.object_mask}) {
+    HOI_CHECK(m->type() == CV_8UC1 && m->size() == input.image.size(),
+              "OptimizeHoi: masks must be CV_8UC1 of the image size {}x{}", input.image.cols, input.image.rows);
+  }
+  HOI_CHECK(cv::countNonZero(input.object_mask) > 0, "OptimizeHoi: the object mask is empty");
+  HOI_CHECK(input.human.NumVertices() > 0 && input.object.NumVertices() > 0 && input.object.NumFaces() > 0,
+            "OptimizeHoi: empty human or object mesh");
+  HOI_CHECK(!input.part_map || input.part_map->part_of_vertex.size() == input.human.NumVertices(),
+            "OptimizeHoi: the part map has {} vertices, the human mesh {}",
+            input.part_map ? input.part_map->part_of_vertex.size() : 0, input.human.NumVertices());
+
+  ThreadPool pool(ResolveThreadCount(cfg.threads));
+  const camera::PinholeCamera cam = input.camera.Rescaled(cfg.long_side);
+  const cv::Size size(cam.width, cam.height);
+  const cv::Mat img = ToFloatRgb(input.image, size);
+  const cv::Mat mask_h = ToFloatMask(input.human_mask, size), mask_o = ToFloatMask(input.object_mask, size);
+  cv::Mat mask_all = cv::max(mask_h, mask_o);
+  HOI_CHECK(cv::countNonZero(mask_o) > 0, "OptimizeHoi: the object mask is empty at {}x{}", cam.width, cam.height);
+  cv::Mat target[3];
+  const cv::Mat* target_mask[3] = {&mask_all, &mask_h, &mask_o};
+  for (int k = 0; k < 3; ++k) {
+    cv::Mat m3;
+    cv::cvtColor(*target_mask[k], m3, cv::COLOR_GRAY2RGB);
+    target[k] = img.mul(m3);
+  }
+
+  // --- Gaussians ---
+  const int nh = input.human.NumVertices();
+  geometry::Points obj_pts;
+  Colors3 obj_col;
+  if (cfg.object_source == "samples") {
+    const mesh::SurfaceSamples s = mesh::SampleSurface(input.object, cfg.object_gaussians, cfg.seed);
+    obj_pts = s.points;
+    obj_col.resize(obj_pts.rows(), 3);
+    for (Eigen::Index i = 0; i < obj_pts.rows(); ++i) {
+      if (input.object.HasColors()) {
+        Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 3; ++k)
+          c += s.barycentric(i, k) * input.object.colors.row(input.object.faces(s.faces(i), k)).cast<double>().transpose();
+        obj_col.row(i) = c.transpose();
+      } else {
+        obj_col.row(i) = SampleImage(img, cam, obj_pts.row(i).transpose()).cast<double>().transpose();
+      }
+    }
+  } else {
+    const mesh::TriangleMesh dec = input.object.NumVertices() > cfg.object_gaussians
+                                       ? mesh::Decimate(input.object, cfg.object_gaussians)
+                                       : input.object;
+    obj_pts = dec.vertices;
+    obj_col.resize(obj_pts.rows(), 3);
+    for (Eigen::Index i = 0; i < obj_pts.rows(); ++i) {
+      if (dec.HasColors()) obj_col.row(i) = dec.colors.row(i).cast<double>();
+      else obj_col.row(i) = SampleImage(img, cam, obj_pts.row(i).transpose()).cast<double>().transpose();
+    }
+  }
+  const int no = static_cast<int>(obj_pts.rows());
+  const int n = nh + no;
+  Points means(n, 3);
+  Covariances cov(n, 6);
+  Eigen::VectorXd logits(n);
+  Colors3 colors(n, 3);
+  means.topRows(nh) = input.human.vertices;
+  means.bottomRows(no) = obj_pts;
+  const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
+  const std::vector<bool> back = body::BackFacingVertices(input.human, eye);
+  const Eigen::VectorXd dh = MeanKnnDistance(input.human.vertices, cfg.knn);
+  const Eigen::VectorXd dob = MeanKnnDistance(obj_pts, cfg.knn);
+  for (int i = 0; i < n; ++i) {
+    const double d = i < nh ? dh(i) : dob(i - nh);
+    double s2 = (i < nh ? cfg.human_sigma2 : cfg.object_sigma2) * d * d;
+    s2 = std::max(s2, 1e-10);
+    cov.row(i) << s2, 0, 0, s2, 0, s2;
+    logits(i) = Logit(i < nh && back[i] ? cfg.backface_opacity : cfg.opacity);
+    if (i < nh) colors.row(i) = SampleImage(img, cam, means.row(i).transpose()).cast<double>().transpose();
+  }
+  colors.bottomRows(no) = obj_col;
+  const Points obj_means0 = obj_pts;
+  const Covariances obj_cov0 = cov.bottomRows(no);
+  const Eigen::Vector3d centre = input.object.VertexCentroid();
+  std::vector<std::uint8_t> inc_h(n, 0), inc_o(n, 0);
+  for (int i = 0; i < n; ++i) (i < nh ? inc_h : inc_o)[i] = 1;
+
+  // Object size (for normalising the HOI terms) and mesh queries.
+  const double volume = std::abs(mesh::SignedVolume(input.object));
+  const Eigen::Vector3d ext = input.object.vertices.colwise().maxCoeff() - input.object.vertices.colwise().minCoeff();
+  const double size_m = volume > 0 ? std::cbrt(volume) : ext.maxCoeff();
+  const geometry::MeshQuery human_query(input.human.vertices, input.human.faces);
+  const geometry::MeshQuery object_query(input.object.vertices, input.object.faces);  // initial pose
+
+  // --- parameters: ω(3) t(3) log_s(1) logits(n) colours(3n) ---
+  const int np = 7 + n + 3 * n;
+  Eigen::VectorXd params = Eigen::VectorXd::Zero(np);
+  params.segment(7, n) = logits;
+  for (int i = 0; i < n; ++i) params.segment(7 + n + 3 * i, 3) = colors.row(i).transpose();
+  Eigen::VectorXd lr(np);
+  lr.segment(0, 3).setConstant(cfg.learn_rot ? cfg.lr_rot : 0.0);
+  lr.segment(3, 3).setConstant(cfg.learn_trans ? cfg.lr_trans : 0.0);
+  lr(6) = cfg.learn_scale ? cfg.lr_scale : 0.0;
+  lr.segment(7, n).setConstant(cfg.learn_opacity ? cfg.lr_opacity : 0.0);
+  lr.segment(7 + n, 3 * n).setConstant(cfg.learn_color ? cfg.lr_color : 0.0);
+  Adam adam(lr);
+
+  GaussianRasterizer rast[3] = {GaussianRasterizer(&pool), GaussianRasterizer(&pool), GaussianRasterizer(&pool)};
+  const std::vector<std::uint8_t>* include[3] = {nullptr, &inc_h, &inc_o};
+  const char* names[3] = {"all", "human", "object"};
+
+  auto unpack = [&](const Eigen::VectorXd& p, Eigen::Matrix3d* r, double* s, Eigen::Vector3d* t) {
+    *r = geometry::RotationFromAxisAngle(p.segment<3>(0));
+    *t = p.segment<3>(3);
+    *s = std::exp(p(6));
+  };
+  auto apply_pose = [&](const Eigen::VectorXd& p) {
+    Eigen::Matrix3d r;
+    double s;
+    Eigen::Vector3d t;
+    unpack(p, &r, &s, &t);
+    for (int i = 0; i < no; ++i) {
+      const Eigen::Vector3d x0 = obj_means0.row(i).transpose();
+      means.row(nh + i) = (s * r * (x0 - centre) + centre + t).transpose();
+      SetCovariance(cov, nh + i, s * s * r * CovarianceMatrix(obj_cov0, i) * r.transpose());
+    }
+    logits = p.segment(7, n);
+    for (int i = 0; i < n; ++i) colors.row(i) = p.segment(7 + n + 3 * i, 3).transpose();
+  };
+  auto render_all = [&](const camera::PinholeCamera& c) {
+    GaussianRasterizer r(&pool);
+    return ToRgb8(r.Forward(c, {&means, &cov, &logits, &colors}).color);
+  };
+  const Eigen::Vector3d scene_centre = 0.5 * (centre + input.human.VertexCentroid());
+  const camera::PinholeCamera side_cam = OrbitCamera(cam, scene_centre, M_PI / 2);
+
+  OptimizerResult result;
+  result.working_camera = cam;
+  apply_pose(params);
+  result.render_initial = render_all(cam);
+  result.render_side_initial = render_all(side_cam);
+
+  const int total = cfg.iters1 + cfg.iters2;
+  Eigen::VectorXd contact_score = Eigen::VectorXd::Zero(nh);
+  std::vector<int> contact_vertices;
+  auto update_contact = [&]() {
+    // c = w_α·Norm(α) + w_d·Norm(d_nn) over human Gaussians; region c < τ.
+    const geometry::Points op = means.bottomRows(no);
+    const geometry::KdTree tree(op);
+    Eigen::VectorXi idx;
+    Eigen::VectorXd dist;
+    tree.NearestAll(input.human.vertices, &idx, &dist);
+    Eigen::VectorXd alpha(nh);
+    for (int i = 0; i < nh; ++i) alpha(i) = Sigmoid(logits(i));
+    auto norm01 = [](const Eigen::VectorXd& v) {
+      const double lo = v.minCoeff(), hi = v.maxCoeff();
+      return hi > lo ? Eigen::VectorXd((v.array() - lo) / (hi - lo)) : Eigen::VectorXd(Eigen::VectorXd::Zero(v.size()));
+    };
+    contact_score = cfg.w_alpha * norm01(alpha) + cfg.w_d * norm01(dist);
+    contact_vertices.clear();
+    for (int i = 0; i < nh; ++i)
+      if (contact_score(i) < cfg.tau) contact_vertices.push_back(i);
+  };
+
+  for (int it = 0; it < total; ++it) {
+    if (cancel.Cancelled()) {
+      result.cancelled = true;
+      break;
+    }
+    const int stage = it < cfg.iters1 ? 1 : 2;
+    apply_pose(params);
+    IterationLosses rec;
+    rec.iteration = it;
+    rec.stage = stage;
+    double total_loss = 0;
+    auto add = [&](const std::string& key, double v) {
+      rec.terms[key] = v;
+      total_loss += v;
+    };
+    RenderImages out[3];
+    cv::Mat g_color[3], g_alpha[3], g_depth[3];
+    for (int k = 0; k < 3; ++k) {
+      out[k] = rast[k].Forward(cam, {&means, &cov, &logits, &colors, include[k]});
+      g_color[k] = cv::Mat::zeros(size, CV_32FC3);
+      g_alpha[k] = cv::Mat::zeros(size, CV_32FC1);
+      cv::Mat g;
+      if (cfg.l1[k] > 0) {
+        add(std::string("l1_") + names[k], cfg.l1[k] * L1Loss(out[k].color, target[k], &g));
+        g_color[k] += cfg.l1[k] * g;
+      }
+      if (cfg.ssim[k] > 0) {
+        add(std::string("ssim_") + names[k], cfg.ssim[k] * DssimLoss(out[k].color, target[k], &g));
+        g_color[k] += cfg.ssim[k] * g;
+      }
+      if (cfg.mask[k] > 0) {
+        add(std::string("mask_") + names[k], cfg.mask[k] * MaskL2Loss(out[k].alpha, *target_mask[k], &g));
+        g_alpha[k] += cfg.mask[k] * g;
+      }
+    }
+    if (cfg.centroid > 0) {
+      cv::Mat g;
+      add("centroid", cfg.centroid * CentroidLoss(out[2].alpha, mask_o, &g));
+      g_alpha[2] += cfg.centroid * g;
+    }
+    if (cfg.area > 0) {
+      cv::Mat g;
+      add("area", cfg.area * AreaLoss(out[2].alpha, mask_o, &g));
+      g_alpha[2] += cfg.area * g;
+    }
+    geometry::Points g_obj_points = geometry::Points::Zero(no, 3);  // extra dL/d(object means)
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> g_extra;  // (object point, dL/dpoint)
+    if (stage == 2) {
+      if (cfg.use_depth && cfg.w_depth > 0) {
+        OrdinalDepthOptions o{cfg.depth_coverage, cfg.depth_clamp};
+        cv::Mat gdh, gah, gdo, gao;
+        const double l = OrdinalDepthLoss(out[1].depth, out[1].alpha, out[2].depth, out[2].alpha, mask_h, mask_o,
+                                          o, &gdh, &gah, &gdo, &gao);
+        add("depth", cfg.w_depth * l);
+        g_depth[1] = cfg.w_depth * gdh;
+        g_alpha[1] += cfg.w_depth * gah;
+        g_depth[2] = cfg.w_depth * gdo;
+        g_alpha[2] += cfg.w_depth * gao;
+      }
+      if (cfg.use_colli && cfg.w_colli > 0) {
+        // Object Gaussians inside the human.
+        const geometry::Points op = means.bottomRows(no);
+        geometry::Points g;
+        const double l1 = InsideDepthLoss(human_query, op, &g);
+        g_obj_points += (cfg.w_colli / size_m) * g;
+        // Human vertices inside the object: tested in the initial object frame, where the
+        // object mesh query lives; near the object's box only.
+        Eigen::Matrix3d r;
+        double s;
+        Eigen::Vector3d t;
+        unpack(params, &r, &s, &t);
+        const Eigen::Vector3d lo = input.object.vertices.colwise().minCoeff().transpose();
+        const Eigen::Vector3d hi = input.object.vertices.colwise().maxCoeff().transpose();
+        std::vector<int> near;
+        geometry::Points hin(nh, 3);
+        for (int i = 0; i < nh; ++i) {
+          const Eigen::Vector3d h = input.human.vertices.row(i).transpose();
+          const Eigen::Vector3d m = r.transpose() * (h - centre - t) / s + centre;
+          if ((m.array() >= lo.array()).all() && (m.array() <= hi.array()).all()) {
+            hin.row(static_cast<Eigen::Index>(near.size())) = m.transpose();
+            near.push_back(i);
+          }
+        }
+        hin.conservativeResize(static_cast<Eigen::Index>(near.size()), 3);
+        geometry::Points closest;
+        std::vector<int> inside;
+        double l2 = 0;
+        if (!near.empty()) {
+          InsideDepthLoss(object_query, hin, nullptr, &closest, &inside);
+          for (const int j : inside) {
+            const Eigen::Vector3d h = input.human.vertices.row(near[j]).transpose();
+            const Eigen::Vector3d q = s * r * (closest.row(j).transpose() - centre) + centre + t;
+            const double d = (h - q).norm();
+            l2 += d;
+            if (d > 1e-12) g_extra.push_back({q, -(cfg.w_colli / size_m) * (h - q) / (d * nh)});
+          }
+          l2 /= nh;
+        }
+        add("collision", cfg.w_colli * (l1 + l2) / size_m);
+      }
+      if (cfg.use_contact && cfg.w_contact > 0) {
+        update_contact();
+        if (!contact_vertices.empty()) {
+          geometry::Points from(static_cast<Eigen::Index>(contact_vertices.size()), 3);
+          for (std::size_t j = 0; j < contact_vertices.size(); ++j)
+            from.row(static_cast<Eigen::Index>(j)) = input.human.vertices.row(contact_vertices[j]);
+          const geometry::Points op = means.bottomRows(no);
+          const geometry::KdTree tree(op);
+          geometry::Points g_to;
+          const double l = ChamferToLoss(from, tree, op, nullptr, &g_to);
+          add("contact", cfg.w_contact * l / (size_m * size_m));
+          g_obj_points += (cfg.w_contact / (size_m * size_m)) * g_to;
+        }
+      }
+    }
+    rec.terms["total"] = total_loss;
+    result.losses.push_back(rec);
+
+    // --- backward ---
+    Points g_means = Points::Zero(n, 3);
+    Covariances g_cov = Covariances::Zero(n, 6);
+    Eigen::VectorXd g_logits = Eigen::VectorXd::Zero(n);
+    Colors3 g_colors = Colors3::Zero(n, 3);
+    for (int k = 0; k < 3; ++k) {
+      const RasterGradients rg = rast[k].Backward(g_color[k], g_alpha[k], g_depth[k]);
+      g_means += rg.means;
+      g_cov += rg.covariances;
+      g_logits += rg.opacity_logits;
+      g_colors += rg.colors;
+    }
+    g_means.bottomRows(no) += g_obj_points;
+    // Chain the object's point/covariance gradients to (ω, t, log s).
+    Eigen::Matrix3d r;
+    double s;
+    Eigen::Vector3d t;
+    unpack(params, &r, &s, &t);
+    Eigen::Vector3d g_t = Eigen::Vector3d::Zero(), g_delta = Eigen::Vector3d::Zero();
+    double g_logs = 0;
+    auto point_grad = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& g) {
+      const Eigen::Vector3d y = x - centre - t;
+      g_t += g;
+      g_logs += g.dot(y);
+      g_delta += y.cross(g);
+    };
+    for (int i = 0; i < no; ++i) {
+      point_grad(means.row(nh + i).transpose(), g_means.row(nh + i).transpose());
+      const Eigen::Matrix3d gs = CovarianceGradientMatrix(g_cov, nh + i);
+      const Eigen::Matrix3d sg = CovarianceMatrix(cov, nh + i);
+      g_logs += 2.0 * (gs.cwiseProduct(sg)).sum();
+      const Eigen::Matrix3d m = sg * gs - gs * sg;
+      g_delta += Eigen::Vector3d(m(1, 2) - m(2, 1), m(2, 0) - m(0, 2), m(0, 1) - m(1, 0));
+    }
+    for (const auto& [x, g] : g_extra) point_grad(x, g);
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
+    grad.segment<3>(0) = LeftJacobian(params.segment<3>(0)).transpose() * g_delta;
+    grad.segment<3>(3) = g_t;
+    grad(6) = g_logs;
+    grad.segment(7, n) = g_logits;
+    for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
+    adam.Step(params, grad);
+    // Keep opacities away from exact 0/1 and colours in range.
+    for (int i = 0; i < n; ++i) {
+      params(7 + i) = std::clamp(params(7 + i), -15.0, 15.0);
+      for (int c = 0; c < 3; ++c) params(7 + n + 3 * i + c) = std::clamp(params(7 + n + 3 * i + c), 0.0, 1.0);
+    }
+    if (progress) progress(static_cast<std::size_t>(it + 1), static_cast<std::size_t>(total), stage == 1 ? "stage 1" : "stage 2");
+  }
+
+  apply_pose(params);
+  Eigen::Matrix3d r;
+  double s;
+  Eigen::Vector3d t;
+  unpack(params, &r, &s, &t);
+  // x' = s·R·(x − c) + c + t  ⇒  rotation R, scale s, translation c + t − s·R·c.
+  result.delta.rotation = r;
+  result.delta.scale = s;
+  result.delta.translation = centre + t - s * r * centre;
+  update_contact();
+  result.contact_score = contact_score;
+  result.contact_vertices = contact_vertices;
+  if (input.part_map) {
+    std::vector<int> count(body::kNumParts, 0);
+    for (const int v : contact_vertices) {
+      const int p = input.part_map->part_of_vertex(v);
+      if (p >= 0 && p < body::kNumParts) ++count[p];
+    }
+    for (int p = 0; p < body::kNumParts; ++p)
+      if (count[p] >= cfg.min_part_vertices) result.contact_parts.push_back(p);
+  }
+  result.render_final = render_all(cam);
+  result.render_side_final = render_all(side_cam);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return result;
+}
+
+}  // namespace hoi::splat

@@ -1,0 +1,150 @@
+#include "hoi/splat/hoi_optimizer.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "hoi/camera/rasterizer.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/mesh/primitives.h"
+
+namespace hoi::splat {
+namespace {
+
+// A far, narrow-field scene like the dataset's: a box "human" and a coloured sphere "object"
+// touching it, 28 m away, f = 3150 px at 160 px width.
+struct Scene {
+  camera::PinholeCamera camera;
+  mesh::TriangleMesh human, object_true;
+  cv::Mat image, human_mask, object_mask;
+};
+
+Scene MakeScene() {
+  Scene s;
+  s.camera.width = 160;
+  s.camera.height = 120;
+  s.camera.fx = s.camera.fy = 3150 * 160.0 / 256.0;
+  s.camera.cx = 79.5;
+  s.camera.cy = 59.5;
+  s.human = mesh::MakeBox(Eigen::Vector3d(0.2, 0.6, 0.15));
+  s.human = s.human.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.25, 0, 28.0), 1.0});
+  s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
+  mesh::TriangleMesh ball = mesh::MakeIcosphere(3, 0.25);
+  ball.colors.resize(ball.NumVertices(), 3);
+  for (int i = 0; i < ball.NumVertices(); ++i) {
+    const double y = ball.vertices(i, 1);
+    ball.colors.row(i) << 0.9f, static_cast<float>(0.5 + y), 0.1f;  // vertical gradient
+  }
+  s.object_true = ball.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.2, 0.1, 28.0), 1.0});
+  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
+  s.human_mask = cv::Mat::zeros(s.camera.height, s.camera.width, CV_8UC1);
+  s.object_mask = cv::Mat::zeros(s.camera.height, s.camera.width, CV_8UC1);
+  s.human_mask.setTo(255, buf.mesh_id == 0);
+  s.object_mask.setTo(255, buf.mesh_id == 1);
+  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  return s;
+}
+
+nlohmann::json SmallConfig() {
+  nlohmann::json c = DefaultOptimizerConfig();
+  c["image_long_side"] = 160;
+  c["init"]["object_gaussians"] = 1500;
+  c["iterations"]["stage1"] = 60;
+  c["iterations"]["stage2"] = 0;
+  c["threads"] = 2;
+  return c;
+}
+
+TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
+  const Scene s = MakeScene();
+  OptimizerInput in;
+  in.image = s.image;
+  in.human_mask = s.human_mask;
+  in.object_mask = s.object_mask;
+  in.camera = s.camera;
+  in.human = s.human;
+  // Start 6 cm right and 4 cm down of the truth (≈ 4.4 and 2.9 px).
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
+  int calls = 0;
+  const OptimizerResult r = OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; });
+  EXPECT_EQ(calls, 60);
+  ASSERT_EQ(r.losses.size(), 60u);
+  const Eigen::Vector3d c0 = in.object.VertexCentroid();
+  const Eigen::Vector3d c_final = r.delta * c0;
+  const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
+  const double err0 = (c0 - c_true).head<2>().norm(), err1 = (c_final - c_true).head<2>().norm();
+  EXPECT_LT(err1, 0.4 * err0) << "image-plane error " << err0 << " -> " << err1;
+  EXPECT_LT(r.losses.back().terms.at("total"), r.losses.front().terms.at("total"));
+  EXPECT_EQ(r.render_final.size(), cv::Size(160, 120));
+  EXPECT_EQ(r.render_side_final.type(), CV_8UC3);
+}
+
+TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
+  const Scene s = MakeScene();
+  OptimizerInput in;
+  in.image = s.image;
+  in.human_mask = s.human_mask;
+  in.object_mask = s.object_mask;
+  in.camera = s.camera;
+  in.human = s.human;
+  // Push the ball 12 cm left into the box: its left part is then inside the human.
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.12, 0, 0), 1.0});
+  nlohmann::json cfg = SmallConfig();
+  cfg["iterations"]["stage1"] = 0;
+  cfg["iterations"]["stage2"] = 40;
+  MergeConfig(cfg, OptimizerPreset("gs+colli"), "test");
+  const OptimizerResult r = OptimizeHoi(in, cfg);
+  ASSERT_FALSE(r.losses.empty());
+  ASSERT_TRUE(r.losses.front().terms.count("collision"));
+  EXPECT_GT(r.losses.front().terms.at("collision"), 0.0);
+  EXPECT_LT(r.losses.back().terms.at("collision"), 0.5 * r.losses.front().terms.at("collision"));
+}
+
+TEST(HoiOptimizer, ConfigMergeSettingsAndPresets) {
+  nlohmann::json c = DefaultOptimizerConfig();
+  ApplyConfigSetting(c, "iterations.stage1=5");
+  EXPECT_EQ(c["iterations"]["stage1"], 5);
+  ApplyConfigSetting(c, "hoi_loss.contact.enabled=false");
+  EXPECT_FALSE(c["hoi_loss"]["contact"]["enabled"].get<bool>());
+  ApplyConfigSetting(c, "learning_rates.rotation=0.02");
+  EXPECT_DOUBLE_EQ(c["learning_rates"]["rotation"].get<double>(), 0.02);
+  EXPECT_THROW(ApplyConfigSetting(c, "iterations.stage3=5"), hoi::Error);
+  EXPECT_THROW(ApplyConfigSetting(c, "iterations.stage1=abc"), hoi::Error);
+  EXPECT_THROW(ApplyConfigSetting(c, "iterations"), hoi::Error);
+  for (const auto& name : OptimizerPresetNames()) {
+    nlohmann::json d = DefaultOptimizerConfig();
+    EXPECT_NO_THROW(MergeConfig(d, OptimizerPreset(name), name));
+  }
+  EXPECT_THROW(OptimizerPreset("gs+magic"), hoi::Error);
+  nlohmann::json full = DefaultOptimizerConfig();
+  MergeConfig(full, OptimizerPreset("gs-only"), "gs-only");
+  EXPECT_FALSE(full["hoi_loss"]["depth"]["enabled"].get<bool>());
+}
+
+// The shipped JSON files are the built-in defaults and presets (they cannot drift apart).
+TEST(HoiOptimizer, ResourceFilesEqualBuiltIns) {
+  const std::filesystem::path dir = std::filesystem::path(HOI_SOURCE_DIR) / "resources" / "optimizer";
+  EXPECT_EQ(ReadJsonFile(dir / "default.json"), DefaultOptimizerConfig());
+  for (const auto& name : OptimizerPresetNames())
+    EXPECT_EQ(ReadJsonFile(dir / "presets" / (name + ".json")), OptimizerPreset(name)) << name;
+}
+
+TEST(HoiOptimizer, RejectsBadInputs) {
+  const Scene s = MakeScene();
+  OptimizerInput in;
+  in.image = s.image;
+  in.human_mask = s.human_mask;
+  in.object_mask = cv::Mat::zeros(s.object_mask.size(), CV_8UC1);
+  in.camera = s.camera;
+  in.human = s.human;
+  in.object = s.object_true;
+  EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
+  in.object_mask = s.object_mask;
+  nlohmann::json bad = SmallConfig();
+  bad["init"]["object_source"] = "voxels";
+  EXPECT_THROW(OptimizeHoi(in, bad), hoi::Error);
+}
+
+}  // namespace
+}  // namespace hoi::splat
