@@ -545,7 +545,15 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
     }
     // Write phase: one transaction per sample. Database errors (e.g. "database is locked")
     // abort the import; the current sample is rolled back, earlier ones stay.
+    enum class Outcome { kImported, kSkipped, kConflict } outcome = Outcome::kImported;
+    std::string existing_hash;
     store.WriteTransaction([&] {
+      // Re-check under the write lock: another process may have imported it meanwhile.
+      if (store.FindSample(name)) {
+        existing_hash = store.GetAssets(name).content_hash;
+        outcome = existing_hash == prepared.assets.content_hash ? Outcome::kSkipped : Outcome::kConflict;
+        return;
+      }
       store.AddSample(folder.category, folder.sample_id, prepared.assets, options.actor);
       for (const auto& pose : prepared.poses) store.AddPose(name, pose.stage, pose.object_from_canonical, pose.author);
       if (prepared.manifest) WriteManifestRecords(store, name, prepared, options.actor);
@@ -560,6 +568,16 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
         }
       }
     });
+    if (outcome == Outcome::kSkipped) {
+      ++report.skipped;
+      continue;
+    }
+    if (outcome == Outcome::kConflict) {
+      report.failed.push_back({name, folder.dir.string(),
+                               fmt::format("already in the store with different file content ({} vs {}); left unchanged",
+                                           existing_hash, prepared.assets.content_hash)});
+      continue;
+    }
     ++report.imported;
     report.imported_names.push_back(name);
   }

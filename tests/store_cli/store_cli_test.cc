@@ -1,0 +1,178 @@
+// Runs the hoi-store binary as a user would: exit codes, stdout JSON, errors naming files.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+
+#include "fake_dataset.h"
+#include "hoi/core/file.h"
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::store {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+Result RunCli(const std::vector<std::string>& args, const fs::path& tmp) {
+  std::string cmd = Quote(HOI_STORE_EXE);
+  for (const auto& a : args) cmd += " " + Quote(a);
+  const fs::path out = tmp / "stdout.txt", err = tmp / "stderr.txt";
+  cmd += " >" + Quote(out.string()) + " 2>" + Quote(err.string());
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFileToString(out);
+  r.err = ReadFileToString(err);
+  return r;
+}
+
+class StoreCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    data_ = dir_.path() / "data";
+    testing::WriteDataset(data_, "bike", 2);
+    store_ = (dir_.path() / "x.hoidb").string();
+  }
+  Result Cli(const std::vector<std::string>& args) { return RunCli(args, dir_.path()); }
+  testing::TempDir dir_;
+  fs::path data_;
+  std::string store_;
+};
+
+TEST_F(StoreCliTest, HelpAndUsageErrors) {
+  const Result help = Cli({"--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_THAT(help.out, HasSubstr("import"));
+  for (const char* sub : {"init", "import", "export", "list", "status", "show"}) {
+    const Result r = Cli({sub, "--help"});
+    EXPECT_EQ(r.code, 0) << sub;
+    EXPECT_THAT(r.out, HasSubstr("STORE")) << sub;
+  }
+  EXPECT_EQ(Cli({}).code, 2);
+  EXPECT_EQ(Cli({"frobnicate"}).code, 2);
+  EXPECT_EQ(Cli({"import", store_}).code, 2);  // DATASET_DIR missing
+  EXPECT_EQ(Cli({"list", store_, "--decision", "maybe"}).code, 2);
+}
+
+TEST_F(StoreCliTest, InitImportListStatusShowExport) {
+  const Result init = Cli({"init", store_});
+  ASSERT_EQ(init.code, 0) << init.err;
+  EXPECT_EQ(nlohmann::json::parse(init.out)["schema_version"], SchemaVersion());
+
+  const Result imp = Cli({"import", store_, data_.string()});
+  ASSERT_EQ(imp.code, 0) << imp.err;
+  const auto report = nlohmann::json::parse(imp.out);
+  EXPECT_EQ(report["imported"], 2);
+  EXPECT_EQ(Cli({"import", store_, data_.string()}).code, 0);
+  EXPECT_EQ(nlohmann::json::parse(Cli({"import", store_, data_.string()}).out)["skipped"], 2);
+
+  {
+    auto store = AnnotationStore::Open(store_);
+    store.SetDecision("bike/s01", DecisionTarget::kObject, Decision::kDelete, "alice");
+  }
+  EXPECT_EQ(Cli({"list", store_}).out, "bike/s00\nbike/s01\n");
+  EXPECT_EQ(Cli({"list", store_, "--decision", "delete"}).out, "bike/s01\n");
+  EXPECT_EQ(Cli({"list", store_, "--undecided", "--target", "object"}).out, "bike/s00\n");
+  EXPECT_EQ(Cli({"list", store_, "--stage", "optimized"}).out, "");
+  EXPECT_EQ(Cli({"list", store_, "--category", "bike", "--limit", "1"}).out, "bike/s00\n");
+
+  const Result st = Cli({"status", store_, "--json"});
+  ASSERT_EQ(st.code, 0) << st.err;
+  const auto status = nlohmann::json::parse(st.out);
+  EXPECT_EQ(status["samples"], 2);
+  EXPECT_EQ(status["samples_per_stage"]["ground_truth"], 2);
+  EXPECT_EQ(status["decisions"]["object:delete"], 1);
+  EXPECT_EQ(status["decisions"]["object:undecided"], 1);
+  EXPECT_THAT(Cli({"status", store_}).out, HasSubstr("ground_truth"));
+
+  const Result show = Cli({"show", store_, "bike/s01"});
+  ASSERT_EQ(show.code, 0) << show.err;
+  const auto j = nlohmann::json::parse(show.out);
+  const auto& gt = j["poses"]["ground_truth"]["latest"];
+  EXPECT_NEAR(gt["s"].get<double>(), testing::TruePose(1).scale, 1e-9);
+  EXPECT_NEAR(gt["t"][0].get<double>(), testing::TruePose(1).translation.x(), 1e-8);
+  EXPECT_EQ(j["decisions"]["object"]["latest"], "delete");
+
+  const fs::path out = dir_.path() / "out";
+  const Result exp = Cli({"export", store_, out.string()});
+  ASSERT_EQ(exp.code, 0) << exp.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "manifest.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "bike" / "s01" / "object_mesh.obj"));
+  const auto manifest = ReadJsonFile(out / "manifest.json");
+  EXPECT_EQ(manifest["samples"][1]["latest_decisions"]["object"], "delete");
+}
+
+TEST_F(StoreCliTest, ErrorsNameTheFileAndUseExitCodes) {
+  const Result missing = Cli({"status", store_});
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_THAT(missing.err, HasSubstr(store_));
+  EXPECT_THAT(missing.err, HasSubstr("no such file"));
+
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  fs::remove(data_ / "bike" / "s01" / "person_mask.png");
+  const Result imp = Cli({"import", store_, data_.string()});
+  EXPECT_EQ(imp.code, 3);
+  EXPECT_THAT(imp.err, HasSubstr((data_ / "bike" / "s01" / "person_mask.png").string() + ": missing file"));
+  EXPECT_EQ(nlohmann::json::parse(imp.out)["imported"], 1);
+
+  const Result show = Cli({"show", store_, "bike/nope"});
+  EXPECT_EQ(show.code, 1);
+  EXPECT_THAT(show.err, HasSubstr("unknown sample 'bike/nope'"));
+
+  const fs::path garbage = dir_.path() / "garbage.hoidb";
+  WriteFileAtomic(garbage, std::string(2048, 'g'));
+  const Result bad = Cli({"list", garbage.string()});
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_THAT(bad.err, HasSubstr(garbage.string()));
+}
+
+TEST_F(StoreCliTest, LockedStoreFailsAfterTheBusyTimeout) {
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  auto holder = AnnotationStore::Open(store_);
+  holder.SetDatasetRoot(data_);
+  const std::string before = holder.ContentDump();
+  ASSERT_EQ(sqlite3_exec(holder.raw_handle(), "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), 0);
+  const Result imp = Cli({"--busy-timeout-ms", "100", "import", store_, data_.string()});
+  EXPECT_EQ(imp.code, 1);
+  EXPECT_THAT(imp.err, HasSubstr("database is locked"));
+  EXPECT_THAT(imp.err, HasSubstr(store_));
+  ASSERT_EQ(sqlite3_exec(holder.raw_handle(), "ROLLBACK", nullptr, nullptr, nullptr), 0);
+  EXPECT_EQ(holder.ContentDump(), before);
+}
+
+TEST_F(StoreCliTest, TwoImportProcessesAtOnceImportEverySampleOnce) {
+  testing::WriteDataset(data_, "lamp", 3);
+  ASSERT_EQ(Cli({"init", store_, "--dataset-root", data_.string()}).code, 0);
+  const std::string cmd = Quote(HOI_STORE_EXE) + " import " + Quote(store_) + " " + Quote(data_.string());
+  const std::string both = "(" + cmd + " >" + Quote((dir_.path() / "a.txt").string()) + " & " + cmd + " >" +
+                           Quote((dir_.path() / "b.txt").string()) + " & wait)";
+  ASSERT_EQ(std::system(both.c_str()), 0);
+  const auto a = nlohmann::json::parse(ReadFileToString(dir_.path() / "a.txt"));
+  const auto b = nlohmann::json::parse(ReadFileToString(dir_.path() / "b.txt"));
+  // Each sample is imported by exactly one process; the other sees it present (or fails the
+  // duplicate insert inside its own transaction, losing nothing).
+  EXPECT_EQ(a["imported"].get<int>() + b["imported"].get<int>(), 5);
+  auto store = AnnotationStore::Open(store_);
+  EXPECT_EQ(store.CountSamples(), 5);
+  EXPECT_EQ(store.Status().poses_per_stage.at("coarse"), 5);
+  EXPECT_EQ(store.Status().poses_per_stage.at("ground_truth"), 5);
+}
+
+}  // namespace
+}  // namespace hoi::store
