@@ -163,46 +163,76 @@ struct MeshQuery::Impl {
 
   // Fills wnodes from nodes (triangles already in BVH order).
   void ComputeWindingData() {
+    // Moments in double, bottom-up: a leaf sums its triangles, an internal node shifts its
+    // children's moments to its own centre (children have larger ids than their parent).
+    struct Moments {
+      double area = 0;
+      Eigen::Vector3d center = Eigen::Vector3d::Zero(), nsum = Eigen::Vector3d::Zero();
+      Eigen::Matrix3d m = Eigen::Matrix3d::Zero();  // m(a, b) = Σ ∫ (x − center)_a n_b dA
+      double t3[3][3][3] = {};                      // t3[i][j][k] = Σ ∫ n_i (x − center)_j (x − center)_k dA
+    };
+    std::vector<Moments> mom(nodes.size());
     wnodes.resize(nodes.size());
-    for (std::size_t id = 0; id < nodes.size(); ++id) {
+    for (std::size_t id = nodes.size(); id-- > 0;) {
       const Node& n = nodes[id];
+      Moments& mo = mom[id];
+      if (n.count > 0) {
+        Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+        for (int i = n.first; i < n.first + n.count; ++i) {
+          const Tri& t = tris[i];
+          const Eigen::Vector3d an = 0.5 * (t.b - t.a).cross(t.c - t.a);
+          const double ar = an.norm();
+          mo.area += ar;
+          weighted += ar * (t.a + t.b + t.c) / 3.0;
+          mo.nsum += an;
+        }
+        mo.center = mo.area > 0 ? Eigen::Vector3d(weighted / mo.area) : Eigen::Vector3d(0.5 * (n.lo + n.hi));
+        for (int i = n.first; i < n.first + n.count; ++i) {
+          const Tri& t = tris[i];
+          const Eigen::Vector3d an = 0.5 * (t.b - t.a).cross(t.c - t.a);
+          mo.m += ((t.a + t.b + t.c) / 3.0 - mo.center) * an.transpose();
+          // ∫_t d·dᵀ dA = area/12 · (Σ d_v·d_vᵀ + S·Sᵀ), d_v = corner − center, S = Σ d_v.
+          const Eigen::Vector3d d0 = t.a - mo.center, d1 = t.b - mo.center, d2 = t.c - mo.center, sum = d0 + d1 + d2;
+          const Eigen::Matrix3d q = (d0 * d0.transpose() + d1 * d1.transpose() + d2 * d2.transpose() +
+                                     sum * sum.transpose()) / 12.0;  // times area; area·n̂ = an
+          for (int a = 0; a < 3; ++a)
+            for (int j = 0; j < 3; ++j)
+              for (int k = 0; k < 3; ++k) mo.t3[a][j][k] += an(a) * q(j, k);
+        }
+      } else {
+        const Moments& l = mom[static_cast<std::size_t>(n.first)];
+        const Moments& r = mom[static_cast<std::size_t>(n.right)];
+        mo.area = l.area + r.area;
+        mo.center = mo.area > 0 ? Eigen::Vector3d((l.area * l.center + r.area * r.center) / mo.area)
+                                : Eigen::Vector3d(0.5 * (n.lo + n.hi));
+        for (const Moments* ch : {&l, &r}) {
+          const Eigen::Vector3d d = ch->center - mo.center;
+          mo.nsum += ch->nsum;
+          mo.m += ch->m + d * ch->nsum.transpose();
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              for (int k = 0; k < 3; ++k) {
+                mo.t3[i][j][k] += ch->t3[i][j][k] + d(k) * ch->m(j, i) + d(j) * ch->m(k, i) + d(j) * d(k) * ch->nsum(i);
+              }
+        }
+      }
+      int b = 0, e = 0;
+      Range(n, &b, &e);
+      double r2 = 0;
+      for (int i = b; i < e; ++i) {
+        const Tri& t = tris[i];
+        r2 = std::max({r2, (t.a - mo.center).squaredNorm(), (t.b - mo.center).squaredNorm(), (t.c - mo.center).squaredNorm()});
+      }
       WNode& w = wnodes[id];
       w.first = n.first;
       w.count = n.count;
       w.right = n.right;
-      int b = 0, e = 0;
-      Range(n, &b, &e);
-      double area = 0;
-      Eigen::Vector3d weighted = Eigen::Vector3d::Zero(), nsum = Eigen::Vector3d::Zero();
-      for (int i = b; i < e; ++i) {
-        const Tri& t = tris[i];
-        const Eigen::Vector3d an = 0.5 * (t.b - t.a).cross(t.c - t.a);
-        const double ar = an.norm();
-        area += ar;
-        weighted += ar * (t.a + t.b + t.c) / 3.0;
-        nsum += an;
-      }
-      const Eigen::Vector3d center = area > 0 ? Eigen::Vector3d(weighted / area) : Eigen::Vector3d(0.5 * (n.lo + n.hi));
-      double r2 = 0;
-      Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-      double t3[3][3][3] = {};
-      for (int i = b; i < e; ++i) {
-        const Tri& t = tris[i];
-        r2 = std::max({r2, (t.a - center).squaredNorm(), (t.b - center).squaredNorm(), (t.c - center).squaredNorm()});
-        const Eigen::Vector3d an = 0.5 * (t.b - t.a).cross(t.c - t.a);
-        m += ((t.a + t.b + t.c) / 3.0 - center) * an.transpose();
-        // ∫_t d·dᵀ dA = area/12 · (Σ d_v·d_vᵀ + S·Sᵀ), d_v = corner − center, S = Σ d_v.
-        const Eigen::Vector3d d0 = t.a - center, d1 = t.b - center, d2 = t.c - center, sum = d0 + d1 + d2;
-        const Eigen::Matrix3d q = (d0 * d0.transpose() + d1 * d1.transpose() + d2 * d2.transpose() +
-                                   sum * sum.transpose()) / 12.0;  // times area; area·n̂ = an
-        for (int a = 0; a < 3; ++a)
-          for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) t3[a][j][k] += an(a) * q(j, k);
-      }
       const double s = kInv4Pi;
-      for (int k = 0; k < 3; ++k) w.center[k] = center(k);
+      const Eigen::Matrix3d& m = mo.m;
+      const auto& t3 = mo.t3;
+      for (int k = 0; k < 3; ++k) w.center[k] = mo.center(k);
       w.radius2 = static_cast<float>(r2);
-      for (int k = 0; k < 3; ++k) w.n[k] = static_cast<float>(s * nsum(k));
+      for (int k = 0; k < 3; ++k) w.n[k] = static_cast<float>(s * mo.nsum(k));
       w.trace_m = static_cast<float>(s * m.trace());
       const double msym[6] = {m(0, 0), m(1, 1), m(2, 2), m(0, 1) + m(1, 0), m(0, 2) + m(2, 0), m(1, 2) + m(2, 1)};
       for (int k = 0; k < 6; ++k) w.m[k] = static_cast<float>(s * msym[k]);

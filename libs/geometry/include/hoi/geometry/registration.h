@@ -27,8 +27,8 @@ struct RegistrationResult {
   int iterations = 0;       // ICP iterations used by the final stage
   bool converged = false;   // correspondences reached a fixed point before max_iterations
   Eigen::VectorXi dst_index;  // for each src row, the index of its matched dst row
-  // True when dst_index is a permutation (equal sizes, mutual nearest neighbours): the two
-  // inputs are the same point set and the similarity was fitted on exact pairs.
+  // True when dst_index is a permutation (equal sizes, every dst row matched exactly once):
+  // with a small rms this means the inputs are one point set and the fit used exact pairs.
   bool one_to_one = false;
 };
 
