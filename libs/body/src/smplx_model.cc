@@ -131,11 +131,12 @@ void CheckFinite(const Eigen::Ref<const Eigen::VectorXd>& v, const char* name) {
 
 }  // namespace
 
-SmplxModel SmplxModel::Load(const fs::path& npz_path) {
-  const NpzFile npz = NpzFile::Read(npz_path);
-  const std::string file = npz_path.string();
+SmplxModel SmplxModel::Load(const fs::path& npz_path) { return FromNpz(NpzFile::Read(npz_path)); }
+
+SmplxModel SmplxModel::FromNpz(const NpzFile& npz) {
+  const std::string file = npz.Path().string();
   auto d = std::make_shared<Data>();
-  d->path = npz_path;
+  d->path = npz.Path();
 
   const NpyArray& vt = npz.Get("v_template", {-1, 3});
   const int nv = static_cast<int>(vt.shape[0]);

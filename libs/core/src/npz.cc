@@ -437,6 +437,13 @@ NpzFile NpzFile::Read(const fs::path& path) {
   return out;
 }
 
+NpzFile NpzFile::FromArrays(std::map<std::string, NpyArray> arrays, const fs::path& label) {
+  NpzFile out;
+  out.path_ = label;
+  out.arrays_ = std::move(arrays);
+  return out;
+}
+
 const NpyArray& NpzFile::Get(const std::string& key) const {
   auto it = arrays_.find(key);
   if (it == arrays_.end()) {
@@ -531,7 +538,7 @@ std::string SerializeNpzDeflate(const std::vector<std::pair<std::string, NpyArra
       zip_discard(za);
       HOI_THROW("WriteNpz: cannot add key '{}': {}", key, msg);
     }
-    if (zip_set_file_compression(za, static_cast<zip_uint64_t>(idx), ZIP_CM_DEFLATE, 6) != 0 ||
+    if (zip_set_file_compression(za, static_cast<zip_uint64_t>(idx), ZIP_CM_DEFLATE, 1) != 0 ||
         zip_file_set_dostime(za, static_cast<zip_uint64_t>(idx), 0, (1 << 5) | 1, 0) != 0) {
       const std::string msg = zip_strerror(za);
       zip_discard(za);

@@ -12,6 +12,10 @@
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
 
+namespace hoi {
+class NpzFile;
+}
+
 namespace hoi::body {
 
 using geometry::Faces;
@@ -60,6 +64,8 @@ class SmplxModel {
   // Loads an SMPL-X .npz (stored or deflate entries). Throws hoi::Error naming the file and
   // the key on a missing key, a wrong shape, a truncated archive or a non-zip file.
   static SmplxModel Load(const std::filesystem::path& npz_path);
+  // The same from arrays already read (keys as in the file); errors name npz.Path().
+  static SmplxModel FromNpz(const NpzFile& npz);
 
   int NumVertices() const;
   int NumShapeColumns() const;       // betas available (300 in the real file)

@@ -66,6 +66,8 @@ class NpzFile {
   // Reads every entry. Throws hoi::Error naming the file for a missing file, a file that is
   // not a zip archive, a truncated or corrupt archive, or a malformed .npy entry (naming the key).
   static NpzFile Read(const std::filesystem::path& path);
+  // An archive held in memory (e.g. generated); `label` stands for the file name in messages.
+  static NpzFile FromArrays(std::map<std::string, NpyArray> arrays, const std::filesystem::path& label);
 
   bool Has(const std::string& key) const { return arrays_.count(key) > 0; }
   // Throws hoi::Error "<file>: missing key '<key>'" when absent (also for skipped object keys,
