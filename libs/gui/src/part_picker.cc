@@ -102,6 +102,7 @@ PartPicker::PartPicker(QWidget* parent) : QWidget(parent) {
     if (selected_[part] == on) return;
     selected_[part] = on;
     UpdateColors();
+    view_->Refresh();
     emit selectionChanged(Selected());
   });
   connect(view_, &OrbitView::hovered, this, &PartPicker::OnHover);

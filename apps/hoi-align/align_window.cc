@@ -1,0 +1,663 @@
+#include "align_window.h"
+
+#include <QDockWidget>
+#include <QElapsedTimer>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QInputDialog>
+#include <QMenuBar>
+#include <QMouseEvent>
+#include <QPushButton>
+#include <QStatusBar>
+#include <QVBoxLayout>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "hoi/camera/rasterizer.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/geometry/mesh_query.h"
+#include "hoi/metrics/collision.h"
+#include "hoi/metrics/contact.h"
+#include "hoi/metrics/object_pose.h"
+#include "hoi/metrics/projection.h"
+
+namespace hoi::align {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kTask = "align";
+QString Q(const std::string& s) { return QString::fromStdString(s); }
+
+// Forwards mouse drags on a novel view to a callback (from, to in widget pixels).
+class DragFilter : public QObject {
+ public:
+  DragFilter(QObject* parent, std::function<void(const QPointF&, const QPointF&)> fn)
+      : QObject(parent), fn_(std::move(fn)) {}
+  bool eventFilter(QObject*, QEvent* e) override {
+    if (e->type() == QEvent::MouseButtonPress) {
+      last_ = static_cast<QMouseEvent*>(e)->position();
+      down_ = true;
+      return true;
+    }
+    if (e->type() == QEvent::MouseMove && down_) {
+      const QPointF p = static_cast<QMouseEvent*>(e)->position();
+      fn_(last_, p);
+      last_ = p;
+      return true;
+    }
+    if (e->type() == QEvent::MouseButtonRelease) down_ = false;
+    return false;
+  }
+
+ private:
+  std::function<void(const QPointF&, const QPointF&)> fn_;
+  QPointF last_;
+  bool down_ = false;
+};
+
+Eigen::Vector3d Axis(int i) { return Eigen::Vector3d::Unit(i); }
+
+}  // namespace
+
+AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWindow(parent), options_(options) {
+  HOI_CHECK(!options_.annotator.empty(), "hoi-align: --annotator is required");
+  store_ = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(options_.store));
+  store_->EnsureAnnotator(options_.annotator);
+  if (!options_.part_map.empty()) part_map_ = body::ReadPartMap(options_.part_map);
+  renderer_ = std::make_unique<render::OffscreenRenderer>();
+  renderer_->SetBackground({45, 45, 50});
+  BuildUi();
+  BindShortcuts();
+  setWindowTitle(QStringLiteral("hoi-align — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
+  queue_->Reload();
+}
+
+AlignWindow::~AlignWindow() = default;
+
+void AlignWindow::BuildUi() {
+  queue_ = new gui::SampleQueue(store_.get(), kTask, Q(options_.annotator), this);
+  queue_->SetLeaseDuration(options_.lease);
+  queue_->SetStateFunction([this](const store::Sample& s) { return StateOf(s); });
+  if (!options_.all_samples) {
+    store::SampleFilter f;
+    f.decision_target = store::DecisionTarget::kObject;
+    f.decision = store::Decision::kPass;
+    queue_->SetBaseFilter(f);
+  }
+  queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
+  auto* dock = new QDockWidget(tr("Samples (lowest human+object IoU first)"), this);
+  dock->setWidget(queue_);
+  dock->setFeatures(QDockWidget::DockWidgetMovable);
+  addDockWidget(Qt::LeftDockWidgetArea, dock);
+  connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
+  connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
+
+  auto* central = new QWidget(this);
+  setCentralWidget(central);
+  main_view_ = new gui::ImageView(central);
+  main_view_->SetCaption(tr("photo: human (orange) and object (cyan)"));
+  auto* novel_row = new QHBoxLayout;
+  const char* captions[] = {"side", "top", "back"};
+  for (int i = 0; i < 3; ++i) {
+    novel_[i] = new gui::ImageView(central);
+    novel_[i]->SetCaption(tr("%1 view (drag to move the object)").arg(captions[i]));
+    novel_[i]->installEventFilter(new DragFilter(novel_[i], [this, i](const QPointF& a, const QPointF& b) {
+      DragInView(i, a, b);
+    }));
+    novel_row->addWidget(novel_[i]);
+  }
+  auto* left = new QVBoxLayout;
+  left->addWidget(main_view_, 3);
+  left->addLayout(novel_row, 2);
+
+  // Controls.
+  auto* controls = new QVBoxLayout;
+  auto* display = new QGroupBox(tr("Display"), central);
+  auto* dl = new QGridLayout(display);
+  show_wire_ = new QCheckBox(tr("wireframe (G)"), display);
+  show_silhouette_ = new QCheckBox(tr("silhouette (T)"), display);
+  show_human_ = new QCheckBox(tr("human"), display);
+  show_object_ = new QCheckBox(tr("object"), display);
+  for (QCheckBox* c : {show_wire_, show_silhouette_, show_human_, show_object_}) {
+    c->setChecked(true);
+    connect(c, &QCheckBox::toggled, this, [this] { Update(); });
+  }
+  dl->addWidget(show_wire_, 0, 0);
+  dl->addWidget(show_silhouette_, 0, 1);
+  dl->addWidget(show_human_, 1, 0);
+  dl->addWidget(show_object_, 1, 1);
+  controls->addWidget(display);
+
+  auto* steps = new QGroupBox(tr("Steps"), central);
+  auto* sl = new QGridLayout(steps);
+  axes_ = new QComboBox(steps);
+  axes_->addItems({tr("camera axes"), tr("object axes")});
+  coarse_ = new QRadioButton(tr("coarse (Shift)"), steps);
+  auto* fine = new QRadioButton(tr("fine"), steps);
+  fine->setChecked(true);
+  sl->addWidget(axes_, 0, 0, 1, 3);
+  sl->addWidget(fine, 1, 0);
+  sl->addWidget(coarse_, 1, 1);
+  const char* op_names[] = {"translate cm", "rotate °", "scale %"};
+  const double fine_defaults[] = {1, 1, 1}, coarse_defaults[] = {10, 15, 10};
+  for (int i = 0; i < 3; ++i) {
+    fine_steps_[i] = new QDoubleSpinBox(steps);
+    coarse_steps_[i] = new QDoubleSpinBox(steps);
+    for (QDoubleSpinBox* b : {fine_steps_[i], coarse_steps_[i]}) {
+      b->setRange(0.01, 1000);
+      b->setDecimals(2);
+    }
+    fine_steps_[i]->setValue(fine_defaults[i]);
+    coarse_steps_[i]->setValue(coarse_defaults[i]);
+    sl->addWidget(new QLabel(tr(op_names[i]), steps), 2 + i, 0);
+    sl->addWidget(fine_steps_[i], 2 + i, 1);
+    sl->addWidget(coarse_steps_[i], 2 + i, 2);
+  }
+  controls->addWidget(steps);
+
+  auto* moves = new QGroupBox(tr("Move"), central);
+  auto* ml = new QGridLayout(moves);
+  const char* axis_names[] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    for (int s = 0; s < 2; ++s) {
+      const int sign = s ? +1 : -1;
+      auto* t = new QPushButton(QStringLiteral("T %1%2").arg(sign > 0 ? "+" : "−", axis_names[a]), moves);
+      auto* r = new QPushButton(QStringLiteral("R %1%2").arg(sign > 0 ? "+" : "−", axis_names[a]), moves);
+      t->setObjectName(QStringLiteral("translate_%1%2").arg(sign > 0 ? "plus" : "minus", axis_names[a]));
+      r->setObjectName(QStringLiteral("rotate_%1%2").arg(sign > 0 ? "plus" : "minus", axis_names[a]));
+      connect(t, &QPushButton::clicked, this, [this, a, sign] { Step(Op::kTranslate, a, sign, coarse_->isChecked()); });
+      connect(r, &QPushButton::clicked, this, [this, a, sign] { Step(Op::kRotate, a, sign, coarse_->isChecked()); });
+      ml->addWidget(t, a, s);
+      ml->addWidget(r, a, 2 + s);
+    }
+  }
+  auto* sdown = new QPushButton(tr("scale −"), moves);
+  auto* sup = new QPushButton(tr("scale +"), moves);
+  connect(sdown, &QPushButton::clicked, this, [this] { Step(Op::kScale, 0, -1, coarse_->isChecked()); });
+  connect(sup, &QPushButton::clicked, this, [this] { Step(Op::kScale, 0, +1, coarse_->isChecked()); });
+  ml->addWidget(sdown, 3, 0, 1, 2);
+  ml->addWidget(sup, 3, 2, 1, 2);
+  controls->addWidget(moves);
+
+  auto* numbers = new QGroupBox(tr("Pose (body frame)"), central);
+  auto* nl = new QFormLayout(numbers);
+  const char* field_names[] = {"t x (m)", "t y (m)", "t z (m)", "axis-angle x (°)", "axis-angle y (°)",
+                               "axis-angle z (°)", "scale"};
+  for (int i = 0; i < 7; ++i) {
+    fields_[i] = new QDoubleSpinBox(numbers);
+    fields_[i]->setRange(i < 3 ? -1000 : (i < 6 ? -360 : 0.001), i < 3 ? 1000 : (i < 6 ? 360 : 1000));
+    fields_[i]->setDecimals(i < 3 ? 4 : (i < 6 ? 3 : 5));
+    fields_[i]->setKeyboardTracking(false);
+    connect(fields_[i], &QDoubleSpinBox::valueChanged, this, [this] { if (!updating_fields_) ApplyFields(); });
+    nl->addRow(tr(field_names[i]), fields_[i]);
+  }
+  controls->addWidget(numbers);
+
+  auto* actions = new QHBoxLayout;
+  auto* undo = new QPushButton(tr("Undo"), central);
+  auto* redo = new QPushButton(tr("Redo"), central);
+  auto* reset = new QPushButton(tr("Reset"), central);
+  auto* save = new QPushButton(tr("Save (Enter)"), central);
+  auto* cannot = new QPushButton(tr("Cannot annotate…"), central);
+  connect(undo, &QPushButton::clicked, this, [this] { Undo(); });
+  connect(redo, &QPushButton::clicked, this, [this] { Redo(); });
+  connect(reset, &QPushButton::clicked, this, [this] { ResetPose(); });
+  connect(save, &QPushButton::clicked, this, [this] { Save(); });
+  connect(cannot, &QPushButton::clicked, this, [this] {
+    bool ok = false;
+    const QString reason = QInputDialog::getText(this, tr("Cannot annotate"), tr("Reason:"), QLineEdit::Normal, {}, &ok);
+    if (ok) MarkCannotAnnotate(reason);
+  });
+  for (QPushButton* b : {undo, redo, reset, save, cannot}) actions->addWidget(b);
+  controls->addLayout(actions);
+  readout_label_ = new QLabel(central);
+  readout_label_->setWordWrap(true);
+  readout_label_->setStyleSheet("font-family: monospace; font-size: 12pt;");
+  pose_label_ = new QLabel(central);
+  pose_label_->setWordWrap(true);
+  controls->addWidget(readout_label_);
+  controls->addWidget(pose_label_);
+  controls->addStretch(1);
+
+  auto* layout = new QHBoxLayout(central);
+  layout->addLayout(left, 3);
+  layout->addLayout(controls, 1);
+
+  auto* settings = menuBar()->addMenu(tr("&Settings"));
+  settings->addAction(tr("Keyboard shortcuts…"), this, [this] { shortcuts_->ShowSettingsDialog(); });
+  statusBar()->showMessage(tr("F1: keyboard shortcuts"));
+  resize(1500, 950);
+}
+
+void AlignWindow::BindShortcuts() {
+  shortcuts_ = new gui::ShortcutManager(this);
+  auto* s = shortcuts_;
+  struct Key {
+    const char* id;
+    const char* text;
+    Qt::Key key;
+    Op op;
+    int axis, sign;
+  };
+  const Key keys[] = {
+      {"translate_minus_x", "Translate −x (left)", Qt::Key_A, Op::kTranslate, 0, -1},
+      {"translate_plus_x", "Translate +x (right)", Qt::Key_D, Op::kTranslate, 0, +1},
+      {"translate_minus_y", "Translate −y (up)", Qt::Key_W, Op::kTranslate, 1, -1},
+      {"translate_plus_y", "Translate +y (down)", Qt::Key_S, Op::kTranslate, 1, +1},
+      {"translate_minus_z", "Translate −z (toward the camera)", Qt::Key_Q, Op::kTranslate, 2, -1},
+      {"translate_plus_z", "Translate +z (away from the camera)", Qt::Key_E, Op::kTranslate, 2, +1},
+      {"rotate_minus_x", "Rotate −x", Qt::Key_I, Op::kRotate, 0, -1},
+      {"rotate_plus_x", "Rotate +x", Qt::Key_K, Op::kRotate, 0, +1},
+      {"rotate_minus_y", "Rotate −y", Qt::Key_J, Op::kRotate, 1, -1},
+      {"rotate_plus_y", "Rotate +y", Qt::Key_L, Op::kRotate, 1, +1},
+      {"rotate_minus_z", "Rotate −z", Qt::Key_U, Op::kRotate, 2, -1},
+      {"rotate_plus_z", "Rotate +z", Qt::Key_O, Op::kRotate, 2, +1},
+      {"scale_down", "Scale down", Qt::Key_Minus, Op::kScale, 0, -1},
+      {"scale_up", "Scale up", Qt::Key_Equal, Op::kScale, 0, +1},
+  };
+  for (const Key& k : keys) {
+    s->Add(k.id, tr(k.text) + tr(" (fine)"), QKeySequence(k.key), [this, k] { Step(k.op, k.axis, k.sign, false); });
+    s->Add(QString(k.id) + "_coarse", tr(k.text) + tr(" (coarse)"), QKeySequence(Qt::SHIFT | k.key),
+           [this, k] { Step(k.op, k.axis, k.sign, true); });
+  }
+  s->Add("undo", tr("Undo step"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { Undo(); });
+  s->Add("redo", tr("Redo step"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z), [this] { Redo(); });
+  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_R), [this] { ResetPose(); });
+  s->Add("save", tr("Save the fine pose"), QKeySequence(Qt::Key_Return), [this] { Save(); });
+  s->Add("save_enter", tr("Save the fine pose (keypad)"), QKeySequence(Qt::Key_Enter), [this] { Save(); });
+  s->Add("toggle_axes", tr("Camera / object axes"), QKeySequence(Qt::Key_X),
+         [this] { axes_->setCurrentIndex(1 - axes_->currentIndex()); });
+  s->Add("toggle_wire", tr("Show/hide wireframes"), QKeySequence(Qt::Key_G), [this] { show_wire_->toggle(); });
+  s->Add("toggle_silhouette", tr("Show/hide silhouettes"), QKeySequence(Qt::Key_T), [this] { show_silhouette_->toggle(); });
+  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Next(); });
+  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Previous(); });
+  s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->NextUnfinished(); });
+  s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
+         [this] { shortcuts_->ShowSettingsDialog(); });
+}
+
+double AlignWindow::step(Op op, bool coarse) const {
+  const int i = static_cast<int>(op);
+  const double v = (coarse ? coarse_steps_[i] : fine_steps_[i])->value();
+  switch (op) {
+    case Op::kTranslate: return v / 100.0;        // cm → m
+    case Op::kRotate: return v * M_PI / 180.0;    // ° → rad
+    case Op::kScale: return v / 100.0;            // % → fraction
+  }
+  return v;
+}
+
+gui::SampleState AlignWindow::StateOf(const store::Sample& s) const {
+  gui::SampleState st;
+  const auto fine = store_->LatestPose(s.name, store::kStageFine);
+  const auto it = iou_cache_.find(s.name);
+  const QString iou = it == iou_cache_.end() ? QString() : QStringLiteral("IoU %1").arg(it->second, 0, 'f', 3);
+  if (fine) {
+    st.done = true;
+    st.annotator = Q(fine->author.annotator);
+    st.status = iou + tr(" · fine by %1").arg(Q(fine->author.annotator));
+  } else {
+    st.status = iou;
+  }
+  // A "cannot annotate" flag counts as done.
+  const auto metrics_flag = store_->Triplets(s.name);
+  for (const auto& t : metrics_flag) {
+    if (t.verb == "cannot_annotate") {
+      st.done = true;
+      st.annotator = Q(t.annotator);
+      st.status = iou + tr(" · cannot annotate: %1").arg(Q(t.object));
+    }
+  }
+  return st;
+}
+
+void AlignWindow::OrderQueue(std::vector<store::Sample>& samples) {
+  // Only samples whose human passed too (the base filter asks for the object), then lowest
+  // human+object IoU of the starting pose first.
+  std::vector<store::Sample> kept;
+  for (const store::Sample& s : samples) {
+    if (!options_.all_samples) {
+      const auto h = store_->LatestDecision(s.name, store::DecisionTarget::kHuman);
+      if (!h || h->decision != store::Decision::kPass) continue;
+    }
+    if (!iou_cache_.count(s.name)) {
+      try {
+        const gui::SampleScene sc = gui::LoadSampleScene(*store_, s.name,
+                                                         {store::kStageFine, store::kStageOptimized, store::kStageCoarse});
+        const camera::PinholeCamera small = sc.camera.Rescaled(256);
+        cv::Mat hm, om;
+        cv::resize(sc.person_mask, hm, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
+        cv::resize(sc.object_mask, om, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
+        iou_cache_[s.name] = metrics::ComputeProjectionIoU(small, sc.human, sc.ObjectInWorld(sc.ObjectPose()), hm, om)
+                                 .human_object;
+      } catch (const std::exception& e) {
+        iou_cache_[s.name] = -1;  // unreadable samples first, so they get looked at
+      }
+    }
+    kept.push_back(s);
+  }
+  std::stable_sort(kept.begin(), kept.end(), [this](const store::Sample& a, const store::Sample& b) {
+    return iou_cache_[a.name] < iou_cache_[b.name];
+  });
+  samples = std::move(kept);
+}
+
+bool AlignWindow::OpenFirst() {
+  if (queue_->NextUnfinished()) return true;
+  return queue_->Next();
+}
+
+fs::path AlignWindow::DraftPath(const QString& sample) const {
+  QString flat = sample;
+  flat.replace('/', "__");
+  fs::path dir = options_.store;
+  dir += ".drafts";
+  return dir / (flat.toStdString() + "." + options_.annotator + ".align_pose.json");
+}
+
+void AlignWindow::LoadSample(const QString& name) {
+  try {
+    scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
+                                  {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageBlender});
+  } catch (const std::exception& e) {
+    scene_.reset();
+    Status(tr("cannot load %1: %2").arg(name, e.what()));
+    return;
+  }
+  const gui::SampleScene& sc = *scene_;
+  start_pose_ = sc.ObjectPose();
+  pose_ = start_pose_;
+  undo_.clear();
+  redo_.clear();
+  QString note = sc.pose_stage.empty() ? tr("no pose yet: identity") : tr("starting from stage %1").arg(Q(sc.pose_stage));
+  // Crash recovery: the autosaved pose in progress.
+  const fs::path draft = DraftPath(name);
+  if (fs::exists(draft)) {
+    try {
+      pose_ = store::Sim3FromJson(ReadJsonFile(draft).at("object_from_canonical"), draft.string());
+      undo_.push_back(start_pose_);
+      note += tr(" · restored the autosaved pose");
+    } catch (const std::exception& e) {
+      note += tr(" · autosave unreadable: %1").arg(e.what());
+    }
+  }
+  // Caches: human silhouette and wireframe layer, union mask, metrics helpers.
+  human_silhouette_ = sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
+                                             : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
+  human_wire_ = cv::Mat::zeros(sc.photo.size(), CV_8UC3);
+  if (sc.human.NumVertices()) camera::DrawWireframe(human_wire_, sc.camera, sc.human, cv::Vec3b(255, 170, 60));
+  union_mask_ = sc.person_mask | sc.object_mask;
+  canonical_size_ = metrics::ObjectSize(sc.object_canonical, name.toStdString() + " object mesh");
+  canonical_centroid_ = sc.object_canonical.VertexCentroid();
+  const mesh::SurfaceSamples object_samples =
+      mesh::SampleSurface(sc.object_canonical, options_.collision_samples, 20250602);
+  metrics::CollisionOptions co;
+  co.human_samples = options_.collision_samples;
+  collision_.reset();
+  if (sc.human.NumVertices()) {
+    collision_ = std::make_unique<metrics::CollisionEvaluator>(sc.human, sc.object_canonical, object_samples, co);
+  }
+  object_query_ = std::make_unique<geometry::MeshQuery>(sc.object_canonical.vertices, sc.object_canonical.faces);
+  contact_parts_.clear();
+  if (auto c = store_->LatestContactParts(name.toStdString())) contact_parts_ = c->part_ids;
+  // Novel views of human + object about their common centre.
+  renderer_->Clear();
+  renderer_->AddMesh(sc.human, {225, 170, 120});
+  renderer_->AddMesh(sc.object_canonical, {90, 200, 230});
+  const mesh::TriangleMesh obj_start = sc.ObjectInWorld(pose_);
+  const render::Bounds b = render::MeshBounds({&sc.human, &obj_start});
+  for (int i = 0; i < 3; ++i) {
+    novel_cameras_[i] = render::NovelViewCamera(static_cast<render::NovelView>(i), b, options_.novel_view_size,
+                                                options_.novel_view_size);
+  }
+  pose_label_->setText(note);
+  Update();
+  Status(tr("opened %1 (%2)").arg(name, note));
+}
+
+Readout AlignWindow::ComputeReadout(const geometry::Sim3& pose) {
+  QElapsedTimer timer;
+  timer.start();
+  Readout r;
+  const gui::SampleScene& sc = *scene_;
+  const mesh::TriangleMesh obj = sc.ObjectInWorld(pose);
+  camera::RasterOptions ro;
+  ro.num_threads = 0;
+  const cv::Mat obj_sil = camera::Rasterize(sc.camera, obj, ro).silhouette;
+  const metrics::ProjectionIoU iou =
+      metrics::ProjectionIoUFromSilhouettes(human_silhouette_, obj_sil, sc.person_mask, sc.object_mask);
+  r.object_iou = iou.object;
+  r.human_object_iou = iou.human_object;
+  const double size = canonical_size_ * pose.scale;
+  const geometry::Sim3 cam_from_object = sc.world_from_body * pose;
+  if (collision_) r.collision = collision_->Evaluate(cam_from_object, size).value;
+  if (part_map_ && !contact_parts_.empty() && part_map_->part_of_vertex.size() == sc.human.NumVertices()) {
+    // Human vertices in the canonical object frame; distances there scale by the pose scale.
+    const geometry::Points in_canonical = cam_from_object.Inverse().Apply(sc.human.vertices);
+    r.contact = metrics::ContactDistance(in_canonical, *part_map_, contact_parts_, *object_query_, pose.scale, size)
+                    .value;
+  }
+  r.ms = timer.nsecsElapsed() / 1e6;
+  return r;
+}
+
+void AlignWindow::Update() {
+  if (!scene_) return;
+  QElapsedTimer timer;
+  timer.start();
+  const gui::SampleScene& sc = *scene_;
+  readout_ = ComputeReadout(pose_);
+  // Photo overlay.
+  const mesh::TriangleMesh obj = sc.ObjectInWorld(pose_);
+  cv::Mat img = sc.photo.clone();
+  if (show_silhouette_->isChecked()) {
+    const cv::Mat obj_sil = camera::Rasterize(sc.camera, obj).silhouette;
+    cv::Mat tinted = img.clone();
+    if (show_human_->isChecked()) tinted.setTo(cv::Scalar(255, 150, 40), human_silhouette_);
+    if (show_object_->isChecked()) tinted.setTo(cv::Scalar(40, 220, 255), obj_sil);
+    cv::addWeighted(tinted, 0.45, img, 0.55, 0, img);
+  }
+  if (show_wire_->isChecked()) {
+    if (show_human_->isChecked()) {
+      cv::Mat wire_mask;
+      cv::cvtColor(human_wire_, wire_mask, cv::COLOR_RGB2GRAY);
+      human_wire_.copyTo(img, wire_mask > 0);
+    }
+    if (show_object_->isChecked()) camera::DrawWireframe(img, sc.camera, obj, cv::Vec3b(40, 230, 255));
+  }
+  main_view_->SetImage(img);
+  // Novel views: the object moves by its actor transform only.
+  QElapsedTimer vt;
+  vt.start();
+  renderer_->SetTransform(1, sc.world_from_body * pose_);
+  renderer_->SetVisible(0, show_human_->isChecked());
+  renderer_->SetVisible(1, show_object_->isChecked());
+  for (int i = 0; i < 3; ++i) novel_[i]->SetImage(renderer_->Render(novel_cameras_[i]));
+  last_views_ms_ = vt.nsecsElapsed() / 1e6;
+  readout_label_->setText(readout_text());
+  UpdateFields();
+  WriteDraft();
+  last_update_ms_ = timer.nsecsElapsed() / 1e6;
+}
+
+QString AlignWindow::readout_text() const {
+  return QStringLiteral("object IoU        %1\nhuman+object IoU  %2\ncollision         %3\ncontact           %4\n"
+                        "(readout %5 ms, views %6 ms)")
+      .arg(readout_.object_iou, 0, 'f', 4)
+      .arg(readout_.human_object_iou, 0, 'f', 4)
+      .arg(readout_.collision, 0, 'f', 4)
+      .arg(readout_.contact < 0 ? QStringLiteral("— (no contact parts)") : QString::number(readout_.contact, 'f', 4))
+      .arg(readout_.ms, 0, 'f', 1)
+      .arg(last_views_ms_, 0, 'f', 1);
+}
+
+void AlignWindow::UpdateFields() {
+  updating_fields_ = true;
+  const Eigen::Vector3d aa = geometry::AxisAngleFromRotation(pose_.rotation) * 180.0 / M_PI;
+  for (int i = 0; i < 3; ++i) fields_[i]->setValue(pose_.translation(i));
+  for (int i = 0; i < 3; ++i) fields_[3 + i]->setValue(aa(i));
+  fields_[6]->setValue(pose_.scale);
+  updating_fields_ = false;
+}
+
+void AlignWindow::ApplyFields() {
+  if (!scene_) return;
+  geometry::Sim3 p;
+  for (int i = 0; i < 3; ++i) p.translation(i) = fields_[i]->value();
+  p.rotation = geometry::RotationFromAxisAngle(
+      Eigen::Vector3d(fields_[3]->value(), fields_[4]->value(), fields_[5]->value()) * M_PI / 180.0);
+  p.scale = fields_[6]->value();
+  SetPose(p);
+}
+
+void AlignWindow::WriteDraft() {
+  if (!scene_) return;
+  const fs::path draft = DraftPath(queue_->current());
+  try {
+    if (pose_.translation == start_pose_.translation && pose_.rotation == start_pose_.rotation &&
+        pose_.scale == start_pose_.scale) {
+      std::error_code ec;
+      fs::remove(draft, ec);
+      return;
+    }
+    fs::create_directories(draft.parent_path());
+    WriteJsonFile(draft, {{"sample", scene_->sample.name},
+                          {"annotator", options_.annotator},
+                          {"object_from_canonical", store::Sim3ToJson(pose_)}});
+  } catch (const std::exception& e) {
+    Status(tr("autosave failed: %1").arg(e.what()));
+  }
+}
+
+void AlignWindow::SetPose(const geometry::Sim3& p) {
+  if (!scene_) return;
+  if (!p.IsValid()) {
+    Status(tr("invalid pose ignored"));
+    UpdateFields();
+    return;
+  }
+  undo_.push_back(pose_);
+  redo_.clear();
+  pose_ = p;
+  Update();
+}
+
+void AlignWindow::ApplyDelta(const geometry::Sim3& delta) {
+  // delta acts about the object's current vertex centroid (body frame).
+  const Eigen::Vector3d c = pose_ * canonical_centroid_;
+  geometry::Sim3 to_origin, back;
+  to_origin.translation = -c;
+  back.translation = c;
+  SetPose(back * delta * to_origin * pose_);
+}
+
+void AlignWindow::Step(Op op, int axis, int sign, bool coarse) {
+  if (!scene_) return;
+  const double amount = sign * step(op, coarse);
+  const bool object_axes = axes_->currentIndex() == 1;
+  const Eigen::Vector3d dir = object_axes ? Eigen::Vector3d(pose_.rotation * Axis(axis)) : Axis(axis);
+  geometry::Sim3 d;
+  switch (op) {
+    case Op::kTranslate:
+      d.translation = amount * dir;
+      break;
+    case Op::kRotate:
+      d.rotation = geometry::RotationFromAxisAngle(amount * dir);
+      break;
+    case Op::kScale:
+      d.scale = 1.0 + amount;
+      break;
+  }
+  ApplyDelta(d);
+}
+
+void AlignWindow::Translate(const Eigen::Vector3d& delta) {
+  geometry::Sim3 d;
+  d.translation = delta;
+  ApplyDelta(d);
+}
+
+void AlignWindow::DragInView(int view, const QPointF& from, const QPointF& to) {
+  if (!scene_) return;
+  const QPointF a = novel_[view]->WidgetToImage(from), b = novel_[view]->WidgetToImage(to);
+  const camera::PinholeCamera& cam = novel_cameras_[view];
+  const Eigen::Vector3d c_world = scene_->world_from_body * (pose_ * canonical_centroid_);
+  const double depth = (cam.cam_from_world_rotation * c_world + cam.cam_from_world_translation).z();
+  // Pixel motion at the object's depth → metres along the view's image axes.
+  const Eigen::Vector3d in_cam((b.x() - a.x()) * depth / cam.fx, (b.y() - a.y()) * depth / cam.fy, 0);
+  Translate(cam.cam_from_world_rotation.transpose() * in_cam);
+}
+
+void AlignWindow::Undo() {
+  if (undo_.empty()) return;
+  redo_.push_back(pose_);
+  pose_ = undo_.back();
+  undo_.pop_back();
+  Update();
+  Status(tr("undo"));
+}
+
+void AlignWindow::Redo() {
+  if (redo_.empty()) return;
+  undo_.push_back(pose_);
+  pose_ = redo_.back();
+  redo_.pop_back();
+  Update();
+  Status(tr("redo"));
+}
+
+void AlignWindow::ResetPose() {
+  SetPose(start_pose_);
+  Status(tr("reset to the starting pose (%1)").arg(Q(scene_ ? scene_->pose_stage : std::string())));
+}
+
+void AlignWindow::Save() {
+  if (!scene_) return;
+  const std::string n = scene_->sample.name;
+  try {
+    if (!queue_->RenewLease()) {
+      Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
+      return;
+    }
+    store_->AddPose(n, store::kStageFine, pose_, store::Author::Annotator(options_.annotator));
+    start_pose_ = pose_;
+    scene_->pose = store_->LatestPose(n, store::kStageFine);
+    scene_->pose_stage = store::kStageFine;
+    std::error_code ec;
+    fs::remove(DraftPath(queue_->current()), ec);
+    Status(tr("saved %1 fine pose (%2, %3): object IoU %4")
+               .arg(Q(n), Q(options_.annotator), Q(scene_->pose ? scene_->pose->created_at : std::string()))
+               .arg(readout_.object_iou, 0, 'f', 4));
+    queue_->RefreshCurrent();
+  } catch (const std::exception& e) {
+    Status(tr("not saved: %1").arg(e.what()));
+  }
+}
+
+void AlignWindow::MarkCannotAnnotate(const QString& reason) {
+  if (!scene_) return;
+  // Recorded as the triplet ("cannot_annotate", <reason>) with annotator and time.
+  const QString r = reason.trimmed().isEmpty() ? tr("no reason given") : reason.trimmed();
+  try {
+    store_->AddTriplet(scene_->sample.name, "cannot_annotate", r.toStdString(), options_.annotator);
+    Status(tr("marked %1 as cannot annotate: %2 (%3)").arg(Q(scene_->sample.name), r, Q(options_.annotator)));
+    queue_->RefreshCurrent();
+  } catch (const std::exception& e) {
+    Status(tr("flag not saved: %1").arg(e.what()));
+  }
+}
+
+void AlignWindow::Status(const QString& text) {
+  last_status_ = text;
+  statusBar()->showMessage(text);
+}
+
+}  // namespace hoi::align

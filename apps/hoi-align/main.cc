@@ -1,0 +1,48 @@
+// hoi-align STORE --annotator NAME [--part-map FILE] [--all]
+// The alignment app (Qt). Needs a display (or xvfb-run).
+#include <CLI/CLI.hpp>
+#include <QApplication>
+#include <QStatusBar>
+
+#include <iostream>
+
+#include "align_window.h"
+#include "hoi/core/log.h"
+
+int main(int argc, char** argv) {
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("hoikit");
+  QApplication::setApplicationName("hoi-align");
+  CLI::App cli{"hoi-align: align the object mesh to the photo next to the fixed human; saves `fine` stage "
+               "poses with your name. The pose in progress is autosaved."};
+  hoi::align::AlignOptions options;
+  std::string store, part_map;
+  int lease_minutes = 10;
+  cli.add_option("store", store, "annotation store (.hoidb)")->required();
+  cli.add_option("--annotator", options.annotator, "your name (recorded with every saved pose)")->required();
+  cli.add_option("--part-map", part_map, "34-part map JSON, for the contact readout");
+  cli.add_flag("--all", options.all_samples, "queue every sample, not only those that passed filtering");
+  cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
+      ->capture_default_str();
+  cli.add_option("--collision-samples", options.collision_samples,
+                 "surface samples per mesh for the live collision readout")
+      ->capture_default_str();
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  }
+  hoi::InitLogging("info");
+  options.store = store;
+  options.part_map = part_map;
+  options.lease = std::chrono::minutes(lease_minutes);
+  try {
+    hoi::align::AlignWindow window(options);
+    window.show();
+    if (!window.OpenFirst()) window.statusBar()->showMessage("no sample could be claimed");
+    return app.exec();
+  } catch (const std::exception& e) {
+    std::cerr << "hoi-align: " << e.what() << "\n";
+    return 1;
+  }
+}

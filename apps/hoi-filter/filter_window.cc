@@ -1,0 +1,601 @@
+#include "filter_window.h"
+
+#include <QDateTime>
+#include <QDockWidget>
+#include <QElapsedTimer>
+#include <QGridLayout>
+#include <QHBoxLayout>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QStatusBar>
+#include <QVBoxLayout>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <fstream>
+
+#include "hoi/camera/rasterizer.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/gui/qt_image.h"
+#include "hoi/image/image.h"
+
+namespace hoi::filter {
+
+namespace fs = std::filesystem;
+using store::Decision;
+using store::DecisionTarget;
+
+namespace {
+
+constexpr const char* kTask = "filter";
+
+QString Q(const std::string& s) { return QString::fromStdString(s); }
+
+QString DecisionText(const std::optional<store::DecisionRecord>& d) {
+  if (!d) return QStringLiteral("—");
+  return Q(store::ToString(d->decision));
+}
+
+QPushButton* Button(const QString& text, QWidget* parent, const QString& tip = {}) {
+  auto* b = new QPushButton(text, parent);
+  b->setToolTip(tip);
+  b->setMinimumHeight(30);
+  return b;
+}
+
+}  // namespace
+
+FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
+    : QMainWindow(parent), options_(options) {
+  HOI_CHECK(!options_.annotator.empty(), "hoi-filter: --annotator is required");
+  store_ = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(options_.store));
+  store_->EnsureAnnotator(options_.annotator);
+  if (!options_.part_map.empty()) part_map_ = body::ReadPartMap(options_.part_map);
+  renderer_ = std::make_unique<render::OffscreenRenderer>();
+  renderer_->SetBackground({40, 40, 40});
+  BuildUi();
+  BindShortcuts();
+  setWindowTitle(QStringLiteral("hoi-filter — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
+  queue_->Reload();
+}
+
+FilterWindow::~FilterWindow() = default;
+
+void FilterWindow::BuildUi() {
+  queue_ = new gui::SampleQueue(store_.get(), kTask, Q(options_.annotator), this);
+  queue_->SetLeaseDuration(options_.lease);
+  queue_->SetStateFunction([this](const store::Sample& s) { return StateOf(s); });
+  auto* dock = new QDockWidget(tr("Samples"), this);
+  dock->setWidget(queue_);
+  dock->setFeatures(QDockWidget::DockWidgetMovable);
+  addDockWidget(Qt::LeftDockWidgetArea, dock);
+  connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
+  connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
+
+  tabs_ = new QTabWidget(this);
+  setCentralWidget(tabs_);
+
+  // --- human check
+  {
+    auto* page = new QWidget(tabs_);
+    human_view_ = new gui::ImageView(page);
+    human_opacity_ = new QSlider(Qt::Horizontal, page);
+    human_opacity_->setRange(0, 100);
+    human_opacity_->setValue(60);
+    human_toggle_ = new QCheckBox(tr("show human (H)"), page);
+    human_toggle_->setChecked(true);
+    human_decision_ = new QLabel(page);
+    auto* pass = Button(tr("Pass (P)"), page);
+    auto* del = Button(tr("Delete (D)"), page);
+    auto* controls = new QHBoxLayout;
+    controls->addWidget(human_toggle_);
+    controls->addWidget(new QLabel(tr("opacity"), page));
+    controls->addWidget(human_opacity_, 1);
+    controls->addWidget(human_decision_);
+    controls->addWidget(pass);
+    controls->addWidget(del);
+    auto* layout = new QVBoxLayout(page);
+    layout->addWidget(human_view_, 1);
+    layout->addLayout(controls);
+    connect(human_opacity_, &QSlider::valueChanged, this, [this] { UpdateHumanView(); });
+    connect(human_toggle_, &QCheckBox::toggled, this, [this] { UpdateHumanView(); });
+    connect(pass, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kHuman, Decision::kPass); });
+    connect(del, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kHuman, Decision::kDelete); });
+    tabs_->addTab(page, tr("1 Human"));
+  }
+  // --- object check
+  {
+    auto* page = new QWidget(tabs_);
+    six_views_ = new gui::ImageView(page);
+    six_views_->SetCaption(tr("front · back · left / right · top · bottom"));
+    object_crop_ = new gui::ImageView(page);
+    object_crop_->SetCaption(tr("object in the photo"));
+    object_mask_crop_ = new gui::ImageView(page);
+    object_mask_crop_->SetCaption(tr("object mask"));
+    object_decision_ = new QLabel(page);
+    auto* pass = Button(tr("Pass (P)"), page);
+    auto* del = Button(tr("Delete (D)"), page);
+    auto* recon = Button(tr("Needs reconstruction (R)"), page);
+    auto* right = new QVBoxLayout;
+    right->addWidget(object_crop_, 1);
+    right->addWidget(object_mask_crop_, 1);
+    auto* views = new QHBoxLayout;
+    views->addWidget(six_views_, 3);
+    views->addLayout(right, 1);
+    auto* controls = new QHBoxLayout;
+    controls->addWidget(object_decision_, 1);
+    controls->addWidget(pass);
+    controls->addWidget(del);
+    controls->addWidget(recon);
+    auto* layout = new QVBoxLayout(page);
+    layout->addLayout(views, 1);
+    layout->addLayout(controls);
+    connect(pass, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kObject, Decision::kPass); });
+    connect(del, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kObject, Decision::kDelete); });
+    connect(recon, &QPushButton::clicked, this,
+            [this] { Decide(DecisionTarget::kObject, Decision::kNeedsReconstruction); });
+    tabs_->addTab(page, tr("2 Object"));
+  }
+  // --- mask editor
+  {
+    auto* page = new QWidget(tabs_);
+    mask_canvas_ = new gui::MaskCanvas(page);
+    brush_size_ = new QSlider(Qt::Horizontal, page);
+    brush_size_->setRange(1, 200);
+    brush_size_->setValue(static_cast<int>(mask_canvas_->brush_radius()));
+    mask_opacity_ = new QSlider(Qt::Horizontal, page);
+    mask_opacity_->setRange(0, 100);
+    mask_opacity_->setValue(50);
+    auto* brush = Button(tr("Brush (B)"), page);
+    eraser_button_ = Button(tr("Eraser (E)"), page);
+    eraser_button_->setCheckable(true);
+    auto* undo = Button(tr("Undo (Ctrl+Z)"), page);
+    auto* redo = Button(tr("Redo (Ctrl+Shift+Z)"), page);
+    auto* reset = Button(tr("Reset"), page);
+    auto* save = Button(tr("Save mask version (Ctrl+S)"), page);
+    mask_label_ = new QLabel(page);
+    auto* controls = new QHBoxLayout;
+    controls->addWidget(brush);
+    controls->addWidget(eraser_button_);
+    controls->addWidget(new QLabel(tr("size [ ]"), page));
+    controls->addWidget(brush_size_, 1);
+    controls->addWidget(new QLabel(tr("overlay"), page));
+    controls->addWidget(mask_opacity_, 1);
+    controls->addWidget(undo);
+    controls->addWidget(redo);
+    controls->addWidget(reset);
+    controls->addWidget(save);
+    auto* layout = new QVBoxLayout(page);
+    layout->addWidget(mask_canvas_, 1);
+    layout->addLayout(controls);
+    layout->addWidget(mask_label_);
+    connect(brush_size_, &QSlider::valueChanged, this, [this](int v) {
+      if (std::lround(mask_canvas_->brush_radius()) != v) mask_canvas_->SetBrushRadius(v);
+    });
+    connect(mask_canvas_, &gui::MaskCanvas::brushRadiusChanged, this, [this](double r) {
+      brush_size_->blockSignals(true);
+      brush_size_->setValue(static_cast<int>(std::lround(r)));
+      brush_size_->blockSignals(false);
+    });
+    connect(mask_opacity_, &QSlider::valueChanged, this, [this](int v) { mask_canvas_->SetOverlayOpacity(v / 100.0); });
+    connect(brush, &QPushButton::clicked, this, [this] {
+      mask_canvas_->SetEraser(false);
+      eraser_button_->setChecked(false);
+    });
+    connect(eraser_button_, &QPushButton::toggled, this, [this](bool on) { mask_canvas_->SetEraser(on); });
+    connect(undo, &QPushButton::clicked, mask_canvas_, &gui::MaskCanvas::Undo);
+    connect(redo, &QPushButton::clicked, mask_canvas_, &gui::MaskCanvas::Redo);
+    connect(reset, &QPushButton::clicked, mask_canvas_, &gui::MaskCanvas::ResetMask);
+    connect(save, &QPushButton::clicked, this, [this] { SaveMask(); });
+    connect(mask_canvas_, &gui::MaskCanvas::strokeFinished, this, [this] { OnStroke(); });
+    tabs_->addTab(page, tr("3 Mask"));
+  }
+  // --- templates
+  {
+    auto* page = new QWidget(tabs_);
+    templates_ = new QListWidget(page);
+    templates_->setViewMode(QListView::IconMode);
+    templates_->setIconSize(QSize(128, 128));
+    templates_->setResizeMode(QListView::Adjust);
+    templates_->setSpacing(8);
+    template_label_ = new QLabel(page);
+    auto* assign = Button(tr("Assign template (A)"), page);
+    auto* controls = new QHBoxLayout;
+    controls->addWidget(template_label_, 1);
+    controls->addWidget(assign);
+    auto* layout = new QVBoxLayout(page);
+    layout->addWidget(templates_, 1);
+    layout->addLayout(controls);
+    connect(assign, &QPushButton::clicked, this, [this] { AssignSelectedTemplate(); });
+    connect(templates_, &QListWidget::itemActivated, this, [this] { AssignSelectedTemplate(); });
+    tabs_->addTab(page, tr("4 Template"));
+  }
+  // --- contacts
+  {
+    auto* page = new QWidget(tabs_);
+    picker_ = new gui::PartPicker(page);
+    contact_photo_ = new gui::ImageView(page);
+    contact_label_ = new QLabel(page);
+    contact_label_->setWordWrap(true);
+    auto* right = new QVBoxLayout;
+    right->addWidget(contact_photo_, 1);
+    right->addWidget(contact_label_);
+    auto* layout = new QHBoxLayout(page);
+    layout->addWidget(picker_, 3);
+    layout->addLayout(right, 2);
+    connect(picker_, &gui::PartPicker::selectionChanged, this,
+            [this](const std::vector<int>& parts) { OnContactsChanged(parts); });
+    tabs_->addTab(page, tr("5 Contacts"));
+  }
+  auto* settings = menuBar()->addMenu(tr("&Settings"));
+  settings->addAction(tr("Keyboard shortcuts…"), this, [this] { shortcuts_->ShowSettingsDialog(); });
+  statusBar()->showMessage(tr("F1: keyboard shortcuts"));
+  resize(1400, 900);
+}
+
+void FilterWindow::BindShortcuts() {
+  shortcuts_ = new gui::ShortcutManager(this);
+  auto* s = shortcuts_;
+  s->Add("pass", tr("Pass (human or object, by screen)"), QKeySequence(Qt::Key_P), [this] { Pass(); });
+  s->Add("delete", tr("Delete (human or object, by screen)"), QKeySequence(Qt::Key_D), [this] { Delete(); });
+  s->Add("needs_reconstruction", tr("Object needs reconstruction"), QKeySequence(Qt::Key_R),
+         [this] { NeedsReconstruction(); });
+  s->Add("undo_decision", tr("Undo the last decision"), QKeySequence(Qt::Key_U), [this] { UndoLastDecision(); });
+  s->Add("toggle_human", tr("Show/hide the human overlay"), QKeySequence(Qt::Key_H),
+         [this] { human_toggle_->toggle(); });
+  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Next(); });
+  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Previous(); });
+  s->Add("next_unfinished", tr("Next unfinished sample"), QKeySequence(Qt::Key_N), [this] { queue_->NextUnfinished(); });
+  for (int i = 0; i < 5; ++i) {
+    s->Add(QStringLiteral("screen%1").arg(i + 1), tr("Screen %1").arg(tabs_->tabText(i)),
+           QKeySequence(Qt::Key_1 + i), [this, i] { tabs_->setCurrentIndex(i); });
+  }
+  s->Add("brush", tr("Mask: brush"), QKeySequence(Qt::Key_B), [this] {
+    mask_canvas_->SetEraser(false);
+    eraser_button_->setChecked(false);
+  });
+  s->Add("eraser", tr("Mask: eraser"), QKeySequence(Qt::Key_E), [this] { eraser_button_->setChecked(true); });
+  s->Add("brush_smaller", tr("Mask: smaller brush"), QKeySequence(Qt::Key_BracketLeft),
+         [this] { mask_canvas_->SetBrushRadius(mask_canvas_->brush_radius() / 1.25); });
+  s->Add("brush_larger", tr("Mask: larger brush"), QKeySequence(Qt::Key_BracketRight),
+         [this] { mask_canvas_->SetBrushRadius(mask_canvas_->brush_radius() * 1.25); });
+  s->Add("mask_undo", tr("Mask: undo stroke"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { mask_canvas_->Undo(); });
+  s->Add("mask_redo", tr("Mask: redo stroke"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z),
+         [this] { mask_canvas_->Redo(); });
+  s->Add("mask_save", tr("Mask: save as a new version"), QKeySequence(Qt::CTRL | Qt::Key_S), [this] { SaveMask(); });
+  s->Add("assign_template", tr("Assign the selected template"), QKeySequence(Qt::Key_A),
+         [this] { AssignSelectedTemplate(); });
+  s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
+         [this] { shortcuts_->ShowSettingsDialog(); });
+}
+
+bool FilterWindow::OpenFirst() {
+  if (queue_->NextUnfinished()) return true;
+  return queue_->Next();
+}
+
+void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
+
+gui::SampleState FilterWindow::StateOf(const store::Sample& s) const {
+  const auto h = store_->LatestDecision(s.name, DecisionTarget::kHuman);
+  const auto o = store_->LatestDecision(s.name, DecisionTarget::kObject);
+  gui::SampleState st;
+  // Finished: both checked, or one of them deleted (nothing more to check).
+  const bool deleted = (h && h->decision == Decision::kDelete) || (o && o->decision == Decision::kDelete);
+  st.done = (h && o) || deleted;
+  st.status = QStringLiteral("H:%1 O:%2").arg(DecisionText(h), DecisionText(o));
+  if (st.done) st.annotator = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
+  return st;
+}
+
+fs::path FilterWindow::DraftPath(const QString& sample) const {
+  QString flat = sample;
+  flat.replace('/', "__");
+  fs::path dir = options_.store;
+  dir += ".drafts";
+  return dir / (flat.toStdString() + "." + options_.annotator + ".object_mask.png");
+}
+
+void FilterWindow::LoadSample(const QString& name) {
+  try {
+    scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
+                                  {store::kStageCoarse, store::kStageFine, store::kStageGroundTruth,
+                                   store::kStageOptimized, store::kStageBlender});
+  } catch (const std::exception& e) {
+    scene_.reset();
+    Status(tr("cannot load %1: %2").arg(name, e.what()));
+    return;
+  }
+  const gui::SampleScene& sc = *scene_;
+  // Human overlay: shaded render and its silhouette, blended on opacity changes.
+  if (sc.human.NumVertices() > 0) {
+    human_shaded_ = camera::RenderShaded(sc.camera, {&sc.human}, sc.photo, {cv::Vec3b(230, 190, 150)}, 1.0);
+    human_silhouette_ = camera::Rasterize(sc.camera, sc.human).silhouette;
+  } else {
+    human_shaded_.release();
+    human_silhouette_.release();
+  }
+  UpdateHumanView();
+  UpdateObjectViews();
+  // Mask editor, with the crash draft of this annotator when one exists.
+  mask_canvas_->SetPhotoAndMask(sc.photo, sc.object_mask, options_.mask_margin);
+  const fs::path draft = DraftPath(name);
+  QString mask_text = sc.object_mask_version > 0 ? tr("editing mask version %1").arg(sc.object_mask_version)
+                                                 : tr("editing the imported mask");
+  if (fs::exists(draft)) {
+    try {
+      const cv::Mat d = image::ReadMask(draft);
+      if (d.size() == mask_canvas_->model().padded().size()) {
+        mask_canvas_->model().SetPadded(d);
+        mask_canvas_->SetOverlayOpacity(mask_canvas_->overlay_opacity());
+        mask_text += tr(" · restored the unsaved draft");
+      }
+    } catch (const std::exception& e) {
+      mask_text += tr(" · draft unreadable: %1").arg(e.what());
+    }
+  }
+  mask_label_->setText(mask_text);
+  // Contacts.
+  if (part_map_ && sc.human.NumVertices() == part_map_->part_of_vertex.size()) {
+    picker_->setEnabled(true);
+    picker_->SetBody(sc.human, part_map_->part_of_vertex);
+    const auto c = store_->LatestContactParts(name.toStdString());
+    picker_->SetSelected(c ? c->part_ids : std::vector<int>{});
+    contact_label_->setText(c ? tr("contacts saved by %1 at %2 (part map %3)")
+                                    .arg(Q(c->author.ToString()), Q(c->created_at), Q(c->part_map_version))
+                              : tr("no contacts yet: click the parts that touch the object"));
+  } else {
+    picker_->setEnabled(false);
+    contact_label_->setText(part_map_ ? tr("the part map has %1 vertices, the human mesh %2")
+                                            .arg(part_map_->part_of_vertex.size())
+                                            .arg(sc.human.NumVertices())
+                                      : tr("no part map: start with --part-map FILE"));
+  }
+  contact_photo_->SetImage(sc.photo);
+  LoadTemplates();
+  UpdateDecisionLabels();
+  Status(tr("opened %1 (lease for %2)").arg(name, Q(options_.annotator)));
+}
+
+void FilterWindow::UpdateHumanView() {
+  if (!scene_) return;
+  if (human_shaded_.empty() || !human_toggle_->isChecked()) {
+    human_view_->SetImage(scene_->photo);
+    return;
+  }
+  const double a = human_opacity_->value() / 100.0;
+  cv::Mat blended;
+  cv::addWeighted(human_shaded_, a, scene_->photo, 1.0 - a, 0.0, blended);
+  cv::Mat out = scene_->photo.clone();
+  blended.copyTo(out, human_silhouette_);
+  human_view_->SetImage(out);
+}
+
+void FilterWindow::UpdateObjectViews() {
+  const gui::SampleScene& sc = *scene_;
+  QElapsedTimer timer;
+  timer.start();
+  const mesh::TriangleMesh object = sc.ObjectInWorld(sc.ObjectPose());
+  const std::vector<cv::Mat> views = render::RenderSixViews(*renderer_, object, options_.six_view_size);
+  six_views_->SetImage(render::TileImages(views, 3));
+  last_six_view_ms_ = timer.nsecsElapsed() / 1e6;
+  const cv::Rect crop = gui::CropRect(sc.object_mask, sc.assets.object_box, 0.15);
+  object_crop_->SetImage(sc.photo(crop).clone());
+  object_mask_crop_->SetImage(sc.object_mask(crop).clone());
+}
+
+void FilterWindow::UpdateDecisionLabels() {
+  if (!scene_) return;
+  const std::string n = scene_->sample.name;
+  auto text = [&](DecisionTarget t) {
+    const auto d = store_->LatestDecision(n, t);
+    return d ? tr("%1 by %2 at %3").arg(Q(store::ToString(d->decision)), Q(d->annotator), Q(d->created_at))
+             : tr("not decided");
+  };
+  human_decision_->setText(tr("human: %1").arg(text(DecisionTarget::kHuman)));
+  object_decision_->setText(tr("object: %1").arg(text(DecisionTarget::kObject)));
+}
+
+void FilterWindow::Status(const QString& text) {
+  last_status_ = text;
+  statusBar()->showMessage(text);
+}
+
+void FilterWindow::Decide(DecisionTarget target, Decision decision) {
+  if (!scene_) return;
+  const std::string n = scene_->sample.name;
+  try {
+    if (!queue_->RenewLease()) {
+      Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
+      return;
+    }
+    store_->SetDecision(n, target, decision, options_.annotator);
+  } catch (const std::exception& e) {
+    Status(tr("not saved: %1").arg(e.what()));
+    return;
+  }
+  UndoEntry u{UndoEntry::kDecision, n};
+  u.target = target;
+  undo_.push_back(u);
+  const auto d = store_->LatestDecision(n, target);
+  Status(tr("saved %1 %2: %3 (%4, %5)")
+             .arg(Q(n), Q(store::ToString(target)), Q(store::ToString(decision)), Q(options_.annotator),
+                  d ? Q(d->created_at) : QString()));
+  UpdateDecisionLabels();
+  queue_->RefreshCurrent();
+}
+
+void FilterWindow::Pass() {
+  Decide(tabs_->currentIndex() == kHuman ? DecisionTarget::kHuman : DecisionTarget::kObject, Decision::kPass);
+}
+
+void FilterWindow::Delete() {
+  Decide(tabs_->currentIndex() == kHuman ? DecisionTarget::kHuman : DecisionTarget::kObject, Decision::kDelete);
+}
+
+void FilterWindow::NeedsReconstruction() { Decide(DecisionTarget::kObject, Decision::kNeedsReconstruction); }
+
+void FilterWindow::UndoLastDecision() {
+  if (undo_.empty()) {
+    Status(tr("nothing to undo"));
+    return;
+  }
+  const UndoEntry u = undo_.back();
+  undo_.pop_back();
+  try {
+    switch (u.kind) {
+      case UndoEntry::kDecision:
+        store_->RevokeLastDecision(u.sample, u.target, options_.annotator);
+        Status(tr("undone: %1 %2 decision").arg(Q(u.sample), Q(store::ToString(u.target))));
+        break;
+      case UndoEntry::kContacts:
+        store_->SetContactParts(u.sample, u.previous_parts, part_map_ ? part_map_->version : std::string(),
+                                store::Author::Annotator(options_.annotator));
+        if (scene_ && scene_->sample.name == u.sample) picker_->SetSelected(u.previous_parts);
+        Status(tr("undone: %1 contacts (back to %2 parts)").arg(Q(u.sample)).arg(u.previous_parts.size()));
+        break;
+      case UndoEntry::kTemplate:
+        if (u.previous_template.empty()) {
+          Status(tr("cannot undo the first template assignment of %1; assign another one").arg(Q(u.sample)));
+        } else {
+          store_->AssignTemplate(u.sample, u.previous_template, options_.annotator);
+          Status(tr("undone: %1 template back to %2").arg(Q(u.sample), Q(u.previous_template)));
+        }
+        break;
+    }
+  } catch (const std::exception& e) {
+    Status(tr("undo failed: %1").arg(e.what()));
+  }
+  UpdateDecisionLabels();
+  queue_->RefreshCurrent();
+}
+
+void FilterWindow::OnStroke() {
+  if (!scene_) return;
+  QElapsedTimer timer;
+  timer.start();
+  // The draft keeps the whole canvas (also outside the photo) so a crash loses at most the
+  // stroke in progress.
+  const fs::path draft = DraftPath(queue_->current());
+  try {
+    fs::create_directories(draft.parent_path());
+    image::WriteImage(draft, mask_canvas_->model().padded());
+    Status(tr("mask draft saved (%1 pixels in the photo); Ctrl+S saves a version")
+               .arg(cv::countNonZero(mask_canvas_->model().MaskInImage())));
+  } catch (const std::exception& e) {
+    Status(tr("draft not saved: %1").arg(e.what()));
+  }
+  last_stroke_ms_ = timer.nsecsElapsed() / 1e6;
+}
+
+void FilterWindow::SaveMask() {
+  if (!scene_) return;
+  const std::string n = scene_->sample.name;
+  try {
+    const int v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(mask_canvas_->model().MaskInImage()),
+                                         options_.annotator);
+    std::error_code ec;
+    fs::remove(DraftPath(queue_->current()), ec);
+    mask_label_->setText(tr("saved as mask version %1").arg(v));
+    Status(tr("saved %1 object mask version %2 (%3)").arg(Q(n)).arg(v).arg(Q(options_.annotator)));
+  } catch (const std::exception& e) {
+    Status(tr("mask not saved: %1").arg(e.what()));
+  }
+}
+
+void FilterWindow::LoadTemplates() {
+  templates_->clear();
+  if (!scene_) return;
+  const auto current = store_->LatestTemplate(scene_->sample.name);
+  template_label_->setText(current ? tr("assigned: %1 (%2)").arg(Q(current->template_path), Q(current->annotator))
+                                   : tr("no template assigned"));
+  if (options_.templates.empty()) {
+    template_label_->setText(template_label_->text() + tr(" · no template library (--templates DIR)"));
+    return;
+  }
+  const fs::path dir = options_.templates / scene_->sample.category;
+  if (!fs::is_directory(dir)) {
+    template_label_->setText(template_label_->text() + tr(" · no folder %1").arg(Q(dir.string())));
+    return;
+  }
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".ply" || ext == ".obj" || ext == ".PLY" || ext == ".OBJ")) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  render::OffscreenRenderer thumbs;
+  thumbs.SetBackground({60, 60, 60});
+  for (const fs::path& f : files) {
+    QIcon icon;
+    try {
+      const mesh::TriangleMesh m = mesh::ReadMesh(f);
+      thumbs.Clear();
+      thumbs.AddMesh(m, {190, 190, 200});
+      // A three-quarter view from the front, above.
+      const render::Bounds b = render::MeshBounds({&m});
+      const Eigen::Vector3d eye = b.center + 3.2 * b.radius * Eigen::Vector3d(0.6, -0.5, -0.8).normalized();
+      const cv::Mat img = thumbs.Render(render::LookAtCamera(eye, b.center, {0, -1, 0}, 128, 128, 30));
+      icon = QIcon(QPixmap::fromImage(gui::ToQImage(img)));
+    } catch (const std::exception& e) {
+      Status(tr("template %1 unreadable: %2").arg(Q(f.string()), e.what()));
+      continue;
+    }
+    auto* item = new QListWidgetItem(icon, Q(f.filename().string()), templates_);
+    item->setData(Qt::UserRole, Q(f.string()));
+  }
+}
+
+void FilterWindow::AssignSelectedTemplate() {
+  if (!scene_) return;
+  QListWidgetItem* item = templates_->currentItem();
+  if (!item) {
+    Status(tr("select a template first"));
+    return;
+  }
+  const std::string n = scene_->sample.name;
+  fs::path path = item->data(Qt::UserRole).toString().toStdString();
+  const std::string root = store_->dataset_root();
+  std::string stored = path.string();
+  if (!root.empty()) {
+    const fs::path rel = fs::relative(path, root);
+    if (!rel.empty() && rel.native().rfind("..", 0) != 0) stored = rel.generic_string();
+  }
+  try {
+    const auto previous = store_->LatestTemplate(n);
+    store_->AssignTemplate(n, stored, options_.annotator);
+    UndoEntry u{UndoEntry::kTemplate, n};
+    u.previous_template = previous ? previous->template_path : std::string();
+    undo_.push_back(u);
+    template_label_->setText(tr("assigned: %1 (%2)").arg(Q(stored), Q(options_.annotator)));
+    Status(tr("saved %1 template %2 for re-reconstruction (%3)").arg(Q(n), Q(stored), Q(options_.annotator)));
+  } catch (const std::exception& e) {
+    Status(tr("template not saved: %1").arg(e.what()));
+  }
+}
+
+void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
+  if (!scene_ || !part_map_) return;
+  const std::string n = scene_->sample.name;
+  try {
+    const auto previous = store_->LatestContactParts(n);
+    store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
+    UndoEntry u{UndoEntry::kContacts, n};
+    u.had_contacts = previous.has_value();
+    if (previous) u.previous_parts = previous->part_ids;
+    undo_.push_back(u);
+    QStringList names;
+    for (int p : parts) names << Q(body::PartNames()[p]);
+    contact_label_->setText(tr("contacts: %1").arg(names.isEmpty() ? tr("none") : names.join(", ")));
+    Status(tr("saved %1 contacts: %2 parts (part map %3, %4)")
+               .arg(Q(n))
+               .arg(parts.size())
+               .arg(Q(part_map_->version), Q(options_.annotator)));
+  } catch (const std::exception& e) {
+    Status(tr("contacts not saved: %1").arg(e.what()));
+  }
+}
+
+}  // namespace hoi::filter

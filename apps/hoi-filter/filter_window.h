@@ -1,0 +1,139 @@
+#pragma once
+// The filtering app's main window: a sample queue (task "filter", leased) and five screens —
+// human check, object check (six views), object mask editor, template assignment, contact
+// picker. Every decision is written to the store at once; the last one can be undone.
+
+#include <QCheckBox>
+#include <QLabel>
+#include <QListWidget>
+#include <QMainWindow>
+#include <QPushButton>
+#include <QSlider>
+#include <QTabWidget>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoi/body/part_map.h"
+#include "hoi/gui/image_view.h"
+#include "hoi/gui/mask_canvas.h"
+#include "hoi/gui/part_picker.h"
+#include "hoi/gui/sample_queue.h"
+#include "hoi/gui/sample_scene.h"
+#include "hoi/gui/shortcuts.h"
+#include "hoi/render/offscreen_renderer.h"
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::filter {
+
+struct FilterOptions {
+  std::filesystem::path store;      // .hoidb (must exist)
+  std::string annotator;            // who decides
+  std::filesystem::path templates;  // template library <category>/*.ply|obj (optional)
+  std::filesystem::path part_map;   // part-map JSON (hoi/body/part_map.h) for the contact picker
+  std::chrono::milliseconds lease{std::chrono::minutes(10)};
+  int mask_margin = 64;             // canvas pixels beyond each photo border
+  int six_view_size = 200;          // pixels per object view
+};
+
+class FilterWindow : public QMainWindow {
+  Q_OBJECT
+ public:
+  enum Screen { kHuman = 0, kObject, kMask, kTemplate, kContacts };
+  explicit FilterWindow(const FilterOptions& options, QWidget* parent = nullptr);
+  ~FilterWindow() override;
+
+  // Opens the first unfinished sample (or the first one); false when none can be claimed.
+  bool OpenFirst();
+  QString current_sample() const { return queue_->current(); }
+  void ShowScreen(Screen screen);
+
+  // Actions (also bound to buttons and shortcuts).
+  void Pass();                // decision for the current screen's target (human or object)
+  void Delete();
+  void NeedsReconstruction(); // object only
+  void UndoLastDecision();
+  void SaveMask();            // new object mask version
+  void AssignSelectedTemplate();
+
+  // For tests and screenshots.
+  store::AnnotationStore& store() { return *store_; }
+  gui::SampleQueue* queue() const { return queue_; }
+  gui::MaskCanvas* mask_canvas() const { return mask_canvas_; }
+  gui::PartPicker* picker() const { return picker_; }
+  QTabWidget* tabs() const { return tabs_; }
+  QListWidget* templates() const { return templates_; }
+  gui::ShortcutManager* shortcuts() const { return shortcuts_; }
+  QSlider* human_opacity() const { return human_opacity_; }
+  QString last_status() const { return last_status_; }
+  double last_six_view_ms() const { return last_six_view_ms_; }
+  double last_stroke_ms() const { return last_stroke_ms_; }
+  std::filesystem::path DraftPath(const QString& sample) const;
+
+ private:
+  struct UndoEntry {
+    enum Kind { kDecision, kContacts, kTemplate } kind;
+    std::string sample;
+    store::DecisionTarget target = store::DecisionTarget::kHuman;
+    std::vector<int> previous_parts;
+    bool had_contacts = false;
+    std::string previous_template;
+  };
+  void BuildUi();
+  void BindShortcuts();
+  void LoadSample(const QString& name);
+  void Decide(store::DecisionTarget target, store::Decision decision);
+  void UpdateHumanView();
+  void UpdateObjectViews();
+  void UpdateDecisionLabels();
+  void LoadTemplates();
+  void OnContactsChanged(const std::vector<int>& parts);
+  void OnStroke();
+  void Status(const QString& text);
+  gui::SampleState StateOf(const store::Sample& s) const;
+
+  FilterOptions options_;
+  std::unique_ptr<store::AnnotationStore> store_;
+  std::optional<body::PartMap> part_map_;
+  std::optional<gui::SampleScene> scene_;
+  std::unique_ptr<render::OffscreenRenderer> renderer_;
+  cv::Mat human_shaded_, human_silhouette_;
+  std::vector<UndoEntry> undo_;
+
+  gui::SampleQueue* queue_ = nullptr;
+  QTabWidget* tabs_ = nullptr;
+  gui::ShortcutManager* shortcuts_ = nullptr;
+  // human
+  gui::ImageView* human_view_ = nullptr;
+  QSlider* human_opacity_ = nullptr;
+  QCheckBox* human_toggle_ = nullptr;
+  QLabel* human_decision_ = nullptr;
+  // object
+  gui::ImageView* six_views_ = nullptr;
+  gui::ImageView* object_crop_ = nullptr;
+  gui::ImageView* object_mask_crop_ = nullptr;
+  QLabel* object_decision_ = nullptr;
+  // mask
+  gui::MaskCanvas* mask_canvas_ = nullptr;
+  QSlider* brush_size_ = nullptr;
+  QSlider* mask_opacity_ = nullptr;
+  QPushButton* eraser_button_ = nullptr;
+  QLabel* mask_label_ = nullptr;
+  // template
+  QListWidget* templates_ = nullptr;
+  QLabel* template_label_ = nullptr;
+  // contacts
+  gui::PartPicker* picker_ = nullptr;
+  gui::ImageView* contact_photo_ = nullptr;
+  QLabel* contact_label_ = nullptr;
+
+  QString last_status_;
+  double last_six_view_ms_ = 0, last_stroke_ms_ = 0;
+};
+
+}  // namespace hoi::filter

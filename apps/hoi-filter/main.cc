@@ -1,0 +1,48 @@
+// hoi-filter STORE --annotator NAME [--templates DIR] [--part-map FILE]
+// The filtering app (Qt). Needs a display (or xvfb-run).
+#include <CLI/CLI.hpp>
+#include <QApplication>
+#include <QStatusBar>
+
+#include <iostream>
+
+#include "filter_window.h"
+#include "hoi/core/log.h"
+
+int main(int argc, char** argv) {
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("hoikit");
+  QApplication::setApplicationName("hoi-filter");
+  CLI::App cli{"hoi-filter: check coarse reconstructions (human, object), edit the object mask, assign "
+               "templates and pick the body parts in contact. Every decision is saved to the store at once."};
+  hoi::filter::FilterOptions options;
+  std::string store, templates, part_map;
+  int lease_minutes = 10;
+  cli.add_option("store", store, "annotation store (.hoidb)")->required();
+  cli.add_option("--annotator", options.annotator, "your name (recorded with every decision)")->required();
+  cli.add_option("--templates", templates, "template library folder <category>/*.ply|obj");
+  cli.add_option("--part-map", part_map, "34-part map JSON for the contact picker (hoi-body writes one)");
+  cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
+      ->capture_default_str();
+  cli.add_option("--mask-margin", options.mask_margin, "mask canvas pixels beyond each photo border")
+      ->capture_default_str();
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  }
+  hoi::InitLogging("info");
+  options.store = store;
+  options.templates = templates;
+  options.part_map = part_map;
+  options.lease = std::chrono::minutes(lease_minutes);
+  try {
+    hoi::filter::FilterWindow window(options);
+    window.show();
+    if (!window.OpenFirst()) window.statusBar()->showMessage("no sample could be claimed");
+    return app.exec();
+  } catch (const std::exception& e) {
+    std::cerr << "hoi-filter: " << e.what() << "\n";
+    return 1;
+  }
+}

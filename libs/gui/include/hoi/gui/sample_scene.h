@@ -1,0 +1,52 @@
+#pragma once
+// Everything the apps show about one sample, loaded from a store: the photo, its camera,
+// the human and the object meshes in the camera's world frame (dataset body frame +
+// smplx cam_trans), the object pose of a chosen stage, and the masks.
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoi/camera/pinhole_camera.h"
+#include "hoi/mesh/triangle_mesh.h"
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::gui {
+
+struct SampleScene {
+  store::Sample sample;
+  store::SampleAssets assets;
+  cv::Mat photo;                      // RGB CV_8UC3
+  camera::PinholeCamera camera;       // world → camera (world = body frame + cam_trans)
+  geometry::Sim3 world_from_body;     // translation = cam_trans (metres)
+  mesh::TriangleMesh human;           // world frame; 0 vertices when the sample has none
+  mesh::TriangleMesh object_canonical;  // canonical object mesh (store poses map it)
+  std::optional<store::ObjectPose> pose;  // the loaded stage's latest pose
+  std::string pose_stage;             // which stage `pose` is ("" when none: identity)
+  cv::Mat person_mask;                // 0/255, photo size
+  cv::Mat object_mask;                // latest edited version, else refine, else original
+  int object_mask_version = 0;        // 0: not an edited version
+
+  // object_from_canonical of the loaded pose (identity when none), body frame.
+  geometry::Sim3 ObjectPose() const;
+  // The object in the world frame for a body-frame pose object_from_canonical.
+  mesh::TriangleMesh ObjectInWorld(const geometry::Sim3& object_from_canonical) const;
+};
+
+// Loads a sample; the object pose is the latest of the first stage in `stage_preference`
+// that has one. Throws hoi::Error naming the sample and file on missing or broken assets.
+SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& sample,
+                            const std::vector<std::string>& stage_preference);
+
+// Decodes encoded image bytes (PNG, JPEG, …) into a 0/255 mask; throws naming `what`.
+cv::Mat DecodeMask(const std::vector<std::uint8_t>& bytes, const std::string& what);
+// Encodes a 0/255 mask as PNG bytes.
+std::vector<std::uint8_t> EncodeMaskPng(const cv::Mat& mask);
+
+// Pixel rectangle around a mask's foreground (or `box` when given) grown by `grow` (fraction
+// of its size) and clipped to the image; the whole image when both are empty.
+cv::Rect CropRect(const cv::Mat& mask, const std::optional<std::array<double, 4>>& box, double grow);
+
+}  // namespace hoi::gui

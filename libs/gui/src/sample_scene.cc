@@ -1,0 +1,87 @@
+#include "hoi/gui/sample_scene.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "hoi/body/smplx_model.h"
+#include "hoi/core/error.h"
+#include "hoi/image/image.h"
+
+namespace hoi::gui {
+
+geometry::Sim3 SampleScene::ObjectPose() const {
+  return pose ? pose->object_from_canonical : geometry::Sim3::Identity();
+}
+
+mesh::TriangleMesh SampleScene::ObjectInWorld(const geometry::Sim3& object_from_canonical) const {
+  return object_canonical.Transformed(world_from_body * object_from_canonical);
+}
+
+cv::Mat DecodeMask(const std::vector<std::uint8_t>& bytes, const std::string& what) {
+  HOI_CHECK(!bytes.empty(), "{}: empty mask data", what);
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data()));
+  const cv::Mat grey = cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
+  HOI_CHECK(!grey.empty(), "{}: mask data does not decode as an image", what);
+  return image::BinarizeMask(grey);
+}
+
+std::vector<std::uint8_t> EncodeMaskPng(const cv::Mat& mask) {
+  std::vector<std::uint8_t> out;
+  HOI_CHECK(cv::imencode(".png", mask, out), "EncodeMaskPng: PNG encoding failed");
+  return out;
+}
+
+cv::Rect CropRect(const cv::Mat& mask, const std::optional<std::array<double, 4>>& box, double grow) {
+  const cv::Rect full(0, 0, mask.cols, mask.rows);
+  cv::Rect r;
+  if (box) {
+    r = cv::Rect(cv::Point(static_cast<int>((*box)[0]), static_cast<int>((*box)[1])),
+                 cv::Point(static_cast<int>((*box)[2]) + 1, static_cast<int>((*box)[3]) + 1));
+  } else if (!mask.empty() && cv::countNonZero(mask) > 0) {
+    r = cv::boundingRect(mask);
+  } else {
+    return full;
+  }
+  const int gx = static_cast<int>(r.width * grow), gy = static_cast<int>(r.height * grow);
+  r = cv::Rect(r.x - gx, r.y - gy, r.width + 2 * gx, r.height + 2 * gy) & full;
+  return r.area() > 0 ? r : full;
+}
+
+SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& name,
+                            const std::vector<std::string>& stage_preference) {
+  SampleScene s;
+  s.sample = store.GetSample(name);
+  s.assets = store.GetAssets(name);
+  const store::SampleAssets& a = s.assets;
+  HOI_CHECK(!a.image.empty(), "{}: the sample has no image", name);
+  s.photo = image::ReadRgb(store.Resolve(a.image));
+  HOI_CHECK(!a.camera.is_null(), "{}: the sample has no camera", name);
+  s.camera = camera::CameraFromJson(a.camera);
+  s.world_from_body.translation =
+      a.smplx_params.is_null() ? Eigen::Vector3d::Zero() : body::CamTranslation(a.smplx_params, name);
+  if (!a.human_mesh.empty()) s.human = mesh::ReadMesh(store.Resolve(a.human_mesh)).Transformed(s.world_from_body);
+  HOI_CHECK(!a.object_mesh.empty(), "{}: the sample has no object mesh", name);
+  s.object_canonical = mesh::ReadMesh(store.Resolve(a.object_mesh));
+  for (const std::string& stage : stage_preference) {
+    if (auto p = store.LatestPose(name, stage)) {
+      s.pose = *p;
+      s.pose_stage = stage;
+      break;
+    }
+  }
+  if (!a.person_mask.empty()) s.person_mask = image::ReadMask(store.Resolve(a.person_mask), s.photo.cols, s.photo.rows);
+  if (auto m = store.LatestMask(name, "object")) {
+    s.object_mask = m->png.empty() ? image::ReadMask(store.Resolve(m->path), s.photo.cols, s.photo.rows)
+                                   : DecodeMask(m->png, name + " object mask version " + std::to_string(m->version));
+    s.object_mask_version = m->version;
+  } else if (!a.object_mask_refine.empty()) {
+    s.object_mask = image::ReadMask(store.Resolve(a.object_mask_refine), s.photo.cols, s.photo.rows);
+  } else if (!a.object_mask.empty()) {
+    s.object_mask = image::ReadMask(store.Resolve(a.object_mask), s.photo.cols, s.photo.rows);
+  }
+  if (s.person_mask.empty()) s.person_mask = cv::Mat::zeros(s.photo.size(), CV_8UC1);
+  if (s.object_mask.empty()) s.object_mask = cv::Mat::zeros(s.photo.size(), CV_8UC1);
+  return s;
+}
+
+}  // namespace hoi::gui

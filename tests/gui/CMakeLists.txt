@@ -1,0 +1,27 @@
+# GUI tests (QtTest) driving the real hoi-filter / hoi-align windows on stores made in code.
+# They run under xvfb-run (Qt xcb + VTK offscreen through GLX need an X server).
+if(NOT TARGET hoi_filter_app)
+  message(STATUS "tests/gui: hoi-filter not built; skipping")
+  return()
+endif()
+
+function(hoi_add_gui_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES} gui_fixture.cc gui_fixture.h)
+  set_target_properties(${name} PROPERTIES AUTOMOC ON)
+  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hoi::store hoi::camera hoi::body hoi::image Qt6::Test
+                        Qt6::Widgets ${VTK_LIBRARIES})
+  target_compile_definitions(${name} PRIVATE HOI_BINARY_DIR="${CMAKE_BINARY_DIR}"
+                             HOI_SOURCE_DIR="${HOI_SOURCE_DIR}" HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}")
+  vtk_module_autoinit(TARGETS ${name} MODULES ${VTK_LIBRARIES})
+  hoi_set_warnings(${name})
+  add_test(NAME ${name} COMMAND xvfb-run -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:${name}>)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 600 LABELS gui
+                       ENVIRONMENT "QT_QPA_PLATFORM=xcb;HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+hoi_add_gui_test(hoi_gui_filter_tests SOURCES filter_app_test.cc DEPS hoi_filter_app)
+if(TARGET hoi_align_app)
+  hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_app)
+endif()

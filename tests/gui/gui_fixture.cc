@@ -1,0 +1,186 @@
+#include "gui_fixture.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include "hoi/body/part_map.h"
+#include "hoi/camera/rasterizer.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/image/image.h"
+#include "hoi/store/annotation_store.h"
+#include "hoi/store/dataset_io.h"
+
+namespace hoi::gui_test {
+
+namespace fs = std::filesystem;
+
+mesh::TriangleMesh MakeBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int n) {
+  mesh::TriangleMesh m;
+  std::vector<Eigen::Vector3d> verts;
+  std::vector<Eigen::Vector3i> faces;
+  // Six sides: fixed axis, sign; a grid of (n+1)² vertices each (shared edges duplicated).
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int side = 0; side < 2; ++side) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      const int base = static_cast<int>(verts.size());
+      for (int j = 0; j <= n; ++j) {
+        for (int i = 0; i <= n; ++i) {
+          Eigen::Vector3d p;
+          p[axis] = side ? hi[axis] : lo[axis];
+          p[u] = lo[u] + (hi[u] - lo[u]) * i / n;
+          p[v] = lo[v] + (hi[v] - lo[v]) * j / n;
+          verts.push_back(p);
+        }
+      }
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          const int a = base + j * (n + 1) + i, b = a + 1, c = a + (n + 1), d = c + 1;
+          // u × v points along +axis: counter-clockwise seen from +axis for side 1.
+          if (side) {
+            faces.push_back({a, b, d});
+            faces.push_back({a, d, c});
+          } else {
+            faces.push_back({a, d, b});
+            faces.push_back({a, c, d});
+          }
+        }
+      }
+    }
+  }
+  m.vertices.resize(static_cast<Eigen::Index>(verts.size()), 3);
+  for (size_t i = 0; i < verts.size(); ++i) m.vertices.row(static_cast<Eigen::Index>(i)) = verts[i].transpose();
+  m.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t i = 0; i < faces.size(); ++i) m.faces.row(static_cast<Eigen::Index>(i)) = faces[i].transpose();
+  return m;
+}
+
+namespace {
+
+void Append(mesh::TriangleMesh& into, std::vector<int>& parts, const mesh::TriangleMesh& box, int part) {
+  const int off = into.NumVertices();
+  mesh::TriangleMesh out;
+  out.vertices.resize(off + box.NumVertices(), 3);
+  if (off) out.vertices.topRows(off) = into.vertices;
+  out.vertices.bottomRows(box.NumVertices()) = box.vertices;
+  out.faces.resize(into.NumFaces() + box.NumFaces(), 3);
+  if (into.NumFaces()) out.faces.topRows(into.NumFaces()) = into.faces;
+  out.faces.bottomRows(box.NumFaces()) = box.faces.array() + off;
+  into = out;
+  parts.insert(parts.end(), box.NumVertices(), part);
+}
+
+void WriteJson(const fs::path& p, const nlohmann::json& j) { WriteJsonFile(p, j); }
+
+}  // namespace
+
+GuiFixture MakeGuiFixture(const fs::path& root, int num_samples) {
+  GuiFixture fx;
+  fx.root = root;
+  fs::remove_all(root);
+  fs::create_directories(root / "dataset" / "box");
+  fx.store = root / "store.hoidb";
+  fx.part_map = root / "part_map.json";
+  fx.templates = root / "templates";
+  fx.cam_trans = Eigen::Vector3d(0.0, 0.05, 4.0);
+
+  // Humanoid in the body frame (metres, y down as in the camera).
+  std::vector<int> parts;
+  mesh::TriangleMesh& h = fx.human_body;
+  Append(h, parts, MakeBox({-0.1, -0.86, -0.1}, {0.1, -0.64, 0.1}, 4), body::PartId("head"));
+  Append(h, parts, MakeBox({-0.2, -0.62, -0.12}, {0.2, 0.0, 0.12}, 6), body::PartId("torso"));
+  Append(h, parts, MakeBox({0.22, -0.6, -0.05}, {0.31, -0.02, 0.05}, 4), body::PartId("left_upper_arm"));
+  Append(h, parts, MakeBox({-0.31, -0.6, -0.05}, {-0.22, -0.02, 0.05}, 4), body::PartId("right_upper_arm"));
+  Append(h, parts, MakeBox({0.03, 0.02, -0.08}, {0.18, 0.86, 0.08}, 5), body::PartId("left_upper_leg"));
+  Append(h, parts, MakeBox({-0.18, 0.02, -0.08}, {-0.03, 0.86, 0.08}, 5), body::PartId("right_upper_leg"));
+  fx.part_of_vertex = Eigen::Map<Eigen::VectorXi>(parts.data(), static_cast<Eigen::Index>(parts.size()));
+  for (int p : parts) HOI_CHECK(p >= 0, "fixture: unknown part name");
+
+  nlohmann::json pm;
+  pm["format"] = "hoikit-partmap/1";
+  pm["version"] = "hoikit-partmap/1:gui-test-humanoid";
+  pm["parts"] = nlohmann::json::array();
+  for (int id = 0; id < body::kNumParts; ++id) {
+    std::vector<int> vs;
+    for (size_t v = 0; v < parts.size(); ++v)
+      if (parts[v] == id) vs.push_back(static_cast<int>(v));
+    pm["parts"].push_back({{"id", id}, {"name", body::PartNames()[id]}, {"vertices", vs}});
+  }
+  WriteJson(fx.part_map, pm);
+
+  const int width = 640, height = 480;
+  const double f = 1000, cx = 320, cy = 240;
+  camera::PinholeCamera cam;
+  cam.width = width, cam.height = height, cam.fx = cam.fy = f, cam.cx = cx, cam.cy = cy;
+  geometry::Sim3 world_from_body;
+  world_from_body.translation = fx.cam_trans;
+  const mesh::TriangleMesh human_world = h.Transformed(world_from_body);
+
+  for (int s = 0; s < num_samples; ++s) {
+    const std::string id = "s" + std::string(s < 10 ? "00" : "0") + std::to_string(s);
+    const fs::path dir = root / "dataset" / "box" / id;
+    fs::create_directories(dir);
+    // Coarse (= canonical) object: a 30 cm box right of the human; the truth is shifted.
+    mesh::TriangleMesh obj = MakeBox({0.42, -0.45, -0.15}, {0.72, -0.15, 0.15}, 4);
+    obj.colors.resize(obj.NumVertices(), 3);
+    for (int v = 0; v < obj.NumVertices(); ++v) {
+      obj.colors.row(v) << 0.2f + 0.6f * static_cast<float>(v % 7) / 6.0f, 0.5f, 0.9f - 0.1f * (v % 3);
+    }
+    geometry::Sim3 truth;
+    truth.translation = Eigen::Vector3d(0.06 + 0.01 * s, 0.03, 0.0);
+    fx.truth.push_back(truth);
+    const mesh::TriangleMesh obj_truth_world = obj.Transformed(world_from_body * truth);
+
+    // Photo: a textured background with the shaded scene; masks from the z-buffer.
+    cv::Mat bg(height, width, CV_8UC3);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+        bg.at<cv::Vec3b>(y, x) = cv::Vec3b(90 + (x * 7 + y * 3) % 40, 110 + (y / 8) % 30, 80 + s * 20);
+    const cv::Mat photo = camera::RenderShaded(cam, {&human_world, &obj_truth_world}, bg,
+                                               {cv::Vec3b(220, 180, 150), cv::Vec3b(80, 140, 220)});
+    const camera::MultiRasterBuffers rb = camera::RasterizeMany(cam, {&human_world, &obj_truth_world});
+    cv::Mat person = rb.mesh_id == 0, object = rb.mesh_id == 1;
+    image::WriteImage(dir / "image.jpg", photo);
+    image::WriteImage(dir / "person_mask.png", person);
+    image::WriteImage(dir / "object_mask.png", object);
+    mesh::WriteMesh(dir / "h_mesh.obj", h);
+    mesh::WriteMesh(dir / "obj_pcd_h_align.obj", obj);
+    nlohmann::json params;
+    params["root_pose"] = std::vector<double>(3, 0.0);
+    params["body_pose"] = std::vector<double>(63, 0.0);
+    params["lhand_pose"] = std::vector<double>(45, 0.0);
+    params["rhand_pose"] = std::vector<double>(45, 0.0);
+    params["jaw_pose"] = std::vector<double>(3, 0.0);
+    params["shape"] = std::vector<double>(10, 0.0);
+    params["expr"] = std::vector<double>(10, 0.0);
+    params["cam_trans"] = {fx.cam_trans.x(), fx.cam_trans.y(), fx.cam_trans.z()};
+    params["focal"] = {f, f};
+    params["princpt"] = {cx, cy};
+    WriteJson(dir / "smplx_parameters.json", params);
+    WriteJson(dir / "calibration.json", {{"K", {{f, 0, cx}, {0, f, cy}, {0, 0, 1}}}});
+    const cv::Rect ob = cv::boundingRect(object), hb = cv::boundingRect(person);
+    WriteJson(dir / "box_annotation.json",
+              {{"obj", {ob.x, ob.y, ob.x + ob.width - 1, ob.y + ob.height - 1}},
+               {"human", {hb.x, hb.y, hb.x + hb.width - 1, hb.y + hb.height - 1}}});
+    fx.samples.push_back("box/" + id);
+  }
+
+  store::OpenOptions create;
+  create.create = true;
+  store::AnnotationStore st = store::AnnotationStore::Open(fx.store, create);
+  const store::ImportReport report = store::ImportDataset(st, root / "dataset");
+  std::string failures;
+  for (const auto& fl : report.failed) failures += fl.file + ": " + fl.reason + "; ";
+  HOI_CHECK(report.imported == num_samples, "fixture: imported {} of {} samples: {}", report.imported, num_samples,
+            failures);
+  for (int s = 0; s < num_samples; ++s) {
+    st.AddPose(fx.samples[s], store::kStageGroundTruth, fx.truth[s], store::Author::Annotator("fixture"));
+  }
+
+  // Template library: two boxes for category "box".
+  fs::create_directories(fx.templates / "box");
+  mesh::WriteMesh(fx.templates / "box" / "cube.obj", MakeBox({-0.15, -0.15, -0.15}, {0.15, 0.15, 0.15}, 2));
+  mesh::WriteMesh(fx.templates / "box" / "tall.obj", MakeBox({-0.1, -0.3, -0.1}, {0.1, 0.3, 0.1}, 2));
+  return fx;
+}
+
+}  // namespace hoi::gui_test

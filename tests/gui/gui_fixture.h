@@ -1,0 +1,34 @@
+#pragma once
+// A small dataset made in code for the GUI tests: a box-built humanoid (with a part map that
+// names its head, torso, arms and legs), a coloured box object beside it, a shaded photo,
+// masks, calibration and SMPL-X parameter files, imported into a fresh store; plus a
+// template library. The ground-truth object pose is added as stage `ground_truth`.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hoi/geometry/sim3.h"
+#include "hoi/mesh/triangle_mesh.h"
+
+namespace hoi::gui_test {
+
+struct GuiFixture {
+  std::filesystem::path root;       // everything lives here
+  std::filesystem::path store;      // root/store.hoidb
+  std::filesystem::path part_map;   // root/part_map.json
+  std::filesystem::path templates;  // root/templates (<category>/*.obj)
+  std::vector<std::string> samples; // sample names, "box/s000", …
+  std::vector<geometry::Sim3> truth;  // ground-truth object_from_canonical per sample (body frame)
+  mesh::TriangleMesh human_body;    // the humanoid in the body frame
+  Eigen::VectorXi part_of_vertex;   // its part ids
+  Eigen::Vector3d cam_trans;        // body → camera translation, metres
+};
+
+// Builds the fixture under `root` (emptied first). Throws hoi::Error on failure.
+GuiFixture MakeGuiFixture(const std::filesystem::path& root, int num_samples = 3);
+
+// An axis-aligned box [lo, hi] subdivided n×n per side (outward faces), optional colour.
+mesh::TriangleMesh MakeBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int n);
+
+}  // namespace hoi::gui_test
