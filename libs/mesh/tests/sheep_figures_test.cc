@@ -49,7 +49,7 @@ TEST_F(SheepFiguresTest, ChamferOnVertices) {
 TEST_F(SheepFiguresTest, ChamferOnSurfaceSamples) {
   // README: 19.83 ± 0.06 cm over seeds with 10,000 independent samples per mesh.
   const Points a = SampleSurface(annot_, 10000, 11).points, c = SampleSurface(coarse_, 10000, 12).points;
-  EXPECT_NEAR(geometry::ChamferDistance(a, c), 0.1983, 0.0025);
+  EXPECT_NEAR(geometry::ChamferDistance(a, c), 0.1983, 0.002);
 }
 
 TEST_F(SheepFiguresTest, CoarseObjectClearsTheHuman) {
