@@ -1,6 +1,7 @@
 #include "hoi/geometry/mesh_query.h"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -130,13 +131,13 @@ struct MeshQuery::Impl {
   std::vector<Node> nodes;
   std::vector<WNode> wnodes;  // same indexing as nodes
 
-  int Build(int begin, int end, std::vector<Eigen::Vector3d>& centroids) {
+  int Build(int begin, int end, const std::vector<Eigen::Vector3d>& centroids, const std::vector<Tri>& src) {
     const int id = static_cast<int>(nodes.size());
     nodes.emplace_back();
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
     Eigen::Vector3d hi = -lo, clo = lo, chi = hi;
     for (int i = begin; i < end; ++i) {
-      const Tri& t = tris[order[i]];
+      const Tri& t = src[order[i]];
       lo = lo.cwiseMin(t.a).cwiseMin(t.b).cwiseMin(t.c);
       hi = hi.cwiseMax(t.a).cwiseMax(t.b).cwiseMax(t.c);
       clo = clo.cwiseMin(centroids[order[i]]);
@@ -154,8 +155,8 @@ struct MeshQuery::Impl {
     const int mid = (begin + end) / 2;
     std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
                      [&](int x, int y) { return centroids[x](axis) < centroids[y](axis); });
-    const int left = Build(begin, mid, centroids);
-    const int right = Build(mid, end, centroids);
+    const int left = Build(begin, mid, centroids, src);
+    const int right = Build(mid, end, centroids, src);
     nodes[id].first = left;
     nodes[id].right = right;
     return id;
@@ -171,11 +172,11 @@ struct MeshQuery::Impl {
       Eigen::Matrix3d m = Eigen::Matrix3d::Zero();  // m(a, b) = Σ ∫ (x − center)_a n_b dA
       double t3[3][3][3] = {};                      // t3[i][j][k] = Σ ∫ n_i (x − center)_j (x − center)_k dA
     };
-    std::vector<Moments> mom(nodes.size());
     wnodes.resize(nodes.size());
-    for (std::size_t id = nodes.size(); id-- > 0;) {
-      const Node& n = nodes[id];
-      Moments& mo = mom[id];
+    // Post-order recursion (depth ~ log2 #F) keeps only one path of moments alive.
+    std::function<Moments(int)> visit = [&](int id) -> Moments {
+      const Node& n = nodes[static_cast<std::size_t>(id)];
+      Moments mo;
       if (n.count > 0) {
         Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
         for (int i = n.first; i < n.first + n.count; ++i) {
@@ -200,8 +201,8 @@ struct MeshQuery::Impl {
               for (int k = 0; k < 3; ++k) mo.t3[a][j][k] += an(a) * q(j, k);
         }
       } else {
-        const Moments& l = mom[static_cast<std::size_t>(n.first)];
-        const Moments& r = mom[static_cast<std::size_t>(n.right)];
+        const Moments l = visit(n.first);
+        const Moments r = visit(n.right);
         mo.area = l.area + r.area;
         mo.center = mo.area > 0 ? Eigen::Vector3d((l.area * l.center + r.area * r.center) / mo.area)
                                 : Eigen::Vector3d(0.5 * (n.lo + n.hi));
@@ -223,7 +224,7 @@ struct MeshQuery::Impl {
         const Tri& t = tris[i];
         r2 = std::max({r2, (t.a - mo.center).squaredNorm(), (t.b - mo.center).squaredNorm(), (t.c - mo.center).squaredNorm()});
       }
-      WNode& w = wnodes[id];
+      WNode& w = wnodes[static_cast<std::size_t>(id)];
       w.first = n.first;
       w.count = n.count;
       w.right = n.right;
@@ -258,7 +259,9 @@ struct MeshQuery::Impl {
         for (int j = 0; j < 3; ++j)
           for (int k = 0; k < 3; ++k) c[mono(i, j, k)] += t3[i][j][k];
       for (int k = 0; k < 10; ++k) w.c[k] = static_cast<float>(s * c[k]);
-    }
+      return mo;
+    };
+    visit(0);
   }
 
   // Triangle range [b, e) under a node (BVH order is contiguous per subtree).
@@ -368,12 +371,28 @@ MeshQuery::MeshQuery(const Points& vertices, const Faces& faces) : impl_(std::ma
                vertices.row(faces(f, 2)).transpose()};
     centroids[f] = (tris[f].a + tris[f].b + tris[f].c) / 3.0;
   }
-  m.tris = tris;  // original order during the build
   m.order.resize(nf);
   for (int f = 0; f < nf; ++f) m.order[f] = f;
-  m.nodes.reserve(static_cast<std::size_t>(2 * nf / kLeafSize + 8));
-  m.Build(0, nf, centroids);
-  for (int i = 0; i < nf; ++i) m.tris[i] = tris[m.order[i]];
+  m.nodes.reserve(static_cast<std::size_t>(4 * nf / kLeafSize + 8));
+  m.Build(0, nf, centroids, tris);
+  // Reorder in place (tris[i] = old tris[order[i]]) by following permutation cycles.
+  std::vector<char> done(static_cast<std::size_t>(nf), 0);
+  for (int i = 0; i < nf; ++i) {
+    if (done[i]) continue;
+    const Tri first = tris[i];
+    int j = i;
+    for (;;) {
+      done[j] = 1;
+      const int k = m.order[j];
+      if (k == i) {
+        tris[j] = first;
+        break;
+      }
+      tris[j] = tris[k];
+      j = k;
+    }
+  }
+  m.tris = std::move(tris);
   m.ComputeWindingData();
 }
 
