@@ -35,8 +35,9 @@ class MeshQuery {
   // Generalised winding number at p (≈1 inside a closed, outward-oriented mesh, ≈0 outside).
   // Hierarchical (Barnes–Hut style) approximation: clusters of triangles farther than
   // beta × their radius use a second-moment Taylor expansion (area-weighted normal dipole plus
-  // two correction terms); nearer ones are summed exactly. Default beta 3 keeps the error
-  // below 1e-3 (tested against WindingNumberExact).
+  // two correction terms); nearer ones are summed exactly. Default beta 3: absolute error
+  // below 1e-3 on random points around a sphere (tested) and at most 1.3e-3 for points within
+  // 2 cm of the sheep object's surface; beta 2 is ~2x faster with errors up to ~5e-3.
   double WindingNumber(const Eigen::Vector3d& p) const;
   // Winding numbers of every row; multi-threaded.
   Eigen::VectorXd WindingNumbers(const Points& points) const;
