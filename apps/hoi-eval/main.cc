@@ -48,6 +48,7 @@ struct Args {
   bool contact_sum = false;
   bool no_precheck = false;
   bool no_record = false;
+  bool grid_collision = false;
   int chamfer_samples = 10000;
   int human_samples = 10000;
   std::uint64_t seed = 20250601;
@@ -192,6 +193,7 @@ int Run(const Args& args) {
   options.squash = metrics::ParseSquash(args.squash);
   options.contact.sum_over_parts = args.contact_sum;
   options.collision.precheck = !args.no_precheck;
+  options.collision.grid = args.grid_collision;
   options.collision.human_samples = args.human_samples;
   options.collision.human_seed = args.seed + 1;
   options.pose.chamfer_samples = args.chamfer_samples;
@@ -215,7 +217,7 @@ int Run(const Args& args) {
 
   nlohmann::json config = {{"methods", methods},         {"reference", args.reference},
                            {"squash", args.squash},      {"contact_sum", args.contact_sum},
-                           {"precheck", !args.no_precheck}, {"chamfer_samples", args.chamfer_samples},
+                           {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
                            {"human_samples", args.human_samples}, {"seed", args.seed},
                            {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
                            {"samples", samples.size()},   {"jobs", args.jobs}};
@@ -337,6 +339,8 @@ int main(int argc, char** argv) {
   app.add_flag("--contact-sum", args.contact_sum, "contact: sum over annotated parts instead of the mean");
   app.add_flag("--no-precheck", args.no_precheck,
                "collision: one winding number per sample (reference path) instead of the FCL pre-check");
+  app.add_flag("--grid-collision", args.grid_collision,
+               "also report collision_grid_m (paper-compatible 32³ inside-distance grids)");
   app.add_flag("--no-record", args.no_record, "do not record the run and values in the store");
   app.add_option("--chamfer-samples", args.chamfer_samples, "surface samples on the object")->capture_default_str();
   app.add_option("--human-samples", args.human_samples, "surface samples on the human (collision)")->capture_default_str();

@@ -5,6 +5,7 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <unordered_map>
@@ -135,12 +136,54 @@ SideResult InsideSide(const geometry::Points& verts, const geometry::Faces& face
 
 }  // namespace
 
+namespace {
+
+// The faces of `m` whose bounding box meets `box` (a triangle pair can only intersect inside
+// the overlap of the two meshes' bounding boxes), as a sub-mesh with the original face ids.
+mesh::TriangleMesh FacesMeeting(const mesh::TriangleMesh& m, const Box& box, std::vector<int>* ids) {
+  ids->clear();
+  for (int f = 0; f < m.NumFaces(); ++f) {
+    Box fb;
+    for (int k = 0; k < 3; ++k) fb.extend(m.vertices.row(m.faces(f, k)).transpose());
+    if (fb.intersects(box)) ids->push_back(f);
+  }
+  mesh::TriangleMesh sub;
+  sub.vertices = m.vertices;  // unreferenced vertices cost FCL nothing but a copy
+  sub.faces.resize(static_cast<Eigen::Index>(ids->size()), 3);
+  for (std::size_t i = 0; i < ids->size(); ++i) sub.faces.row(static_cast<Eigen::Index>(i)) = m.faces.row((*ids)[i]);
+  return sub;
+}
+
+Box FacesBox(const mesh::TriangleMesh& m) {
+  Box box;
+  for (int f = 0; f < m.NumFaces(); ++f) {
+    for (int k = 0; k < 3; ++k) box.extend(m.vertices.row(m.faces(f, k)).transpose());
+  }
+  return box;
+}
+
+}  // namespace
+
 IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::TriangleMesh& b,
                                   int max_pairs) {
   IntersectionCheck out;
   if (a.NumFaces() == 0 || b.NumFaces() == 0) return out;
-  fcl::CollisionObjectd oa(BuildFclModel(a), fcl::Transform3d::Identity());
-  fcl::CollisionObjectd ob(BuildFclModel(b), fcl::Transform3d::Identity());
+  // Cull to the faces that meet the overlap of the bounding boxes, twice (the second pass
+  // uses the boxes of the faces kept); no overlap: no pair, and FCL is not needed at all.
+  std::vector<int> ids_a, ids_b;
+  Box overlap = FacesBox(a).intersection(FacesBox(b));
+  if (overlap.isEmpty()) return out;
+  mesh::TriangleMesh sub_a = FacesMeeting(a, overlap, &ids_a);
+  mesh::TriangleMesh sub_b = FacesMeeting(b, overlap, &ids_b);
+  if (ids_a.empty() || ids_b.empty()) return out;
+  overlap = FacesBox(sub_a).intersection(FacesBox(sub_b));
+  if (overlap.isEmpty()) return out;
+  std::vector<int> keep_a, keep_b;
+  sub_a = FacesMeeting(sub_a, overlap, &keep_a);
+  sub_b = FacesMeeting(sub_b, overlap, &keep_b);
+  if (keep_a.empty() || keep_b.empty()) return out;
+  fcl::CollisionObjectd oa(BuildFclModel(sub_a), fcl::Transform3d::Identity());
+  fcl::CollisionObjectd ob(BuildFclModel(sub_b), fcl::Transform3d::Identity());
   fcl::CollisionRequestd request(static_cast<std::size_t>(max_pairs), /*enable_contact=*/false);
   fcl::CollisionResultd result;
   fcl::collide(&oa, &ob, request, result);
@@ -149,28 +192,35 @@ IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::Trian
   out.pairs.reserve(result.numContacts());
   for (std::size_t i = 0; i < result.numContacts(); ++i) {
     const auto& c = result.getContact(i);
-    out.pairs.emplace_back(c.b1, c.b2);
+    out.pairs.emplace_back(ids_a[keep_a[c.b1]], ids_b[keep_b[c.b2]]);
   }
   return out;
 }
 
 std::vector<HoleSphere> FindHoles(const mesh::TriangleMesh& m) {
-  std::unordered_map<std::uint64_t, int> count;
-  auto key = [](int a, int b) {
-    if (a > b) std::swap(a, b);
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-           static_cast<std::uint32_t>(b);
-  };
+  std::vector<std::uint64_t> keys;
+  keys.reserve(static_cast<std::size_t>(m.NumFaces()) * 3);
   for (int f = 0; f < m.NumFaces(); ++f) {
-    for (int k = 0; k < 3; ++k) ++count[key(m.faces(f, k), m.faces(f, (k + 1) % 3))];
+    for (int k = 0; k < 3; ++k) {
+      int a = m.faces(f, k), b = m.faces(f, (k + 1) % 3);
+      if (a == b) continue;
+      if (a > b) std::swap(a, b);
+      keys.push_back((static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+                     static_cast<std::uint32_t>(b));
+    }
   }
+  std::sort(keys.begin(), keys.end());
   UnionFind uf(m.NumVertices());
   std::vector<char> on_boundary(static_cast<std::size_t>(m.NumVertices()), 0);
-  for (const auto& [k, n] : count) {
-    if (n != 1) continue;
-    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
-    on_boundary[a] = on_boundary[b] = 1;
-    uf.Union(a, b);
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    if (j - i == 1) {
+      const int a = static_cast<int>(keys[i] >> 32), b = static_cast<int>(keys[i] & 0xffffffffu);
+      on_boundary[a] = on_boundary[b] = 1;
+      uf.Union(a, b);
+    }
+    i = j;
   }
   std::unordered_map<int, std::vector<int>> loops;
   for (int v = 0; v < m.NumVertices(); ++v) {
@@ -210,6 +260,12 @@ CollisionEvaluator::CollisionEvaluator(const mesh::TriangleMesh& human,
   object_query_ = std::make_unique<geometry::MeshQuery>(object_canonical.vertices, object_canonical.faces);
   human_holes_ = FindHoles(human);
   object_holes_ = FindHoles(object_canonical);
+  if (options.grid) {
+    human_grid_ = std::make_unique<geometry::InsideDistanceGrid>(*human_query_, options.grid_resolution,
+                                                                  options.grid_padding);
+    object_grid_ = std::make_unique<geometry::InsideDistanceGrid>(*object_query_, options.grid_resolution,
+                                                                   options.grid_padding);
+  }
 }
 
 CollisionEvaluator::~CollisionEvaluator() = default;
@@ -262,6 +318,19 @@ CollisionResult CollisionEvaluator::Evaluate(const geometry::Sim3& cam_from_obje
   // Distances measured in the canonical object frame scale by s into the camera frame.
   r.human_in_object_m = ho.depth_sum * cam_from_object.scale / r.human_samples;
   r.value = (r.object_in_human_m + r.human_in_object_m) / size;
+  if (human_grid_ && object_grid_) {
+    // Object vertices in the human's grid (camera frame); human vertices in the object's grid
+    // (canonical frame, distances × s).
+    double sum = 0;
+    for (Eigen::Index i = 0; i < object_in_cam.vertices.rows(); ++i) {
+      sum += human_grid_->Sample(object_in_cam.vertices.row(i).transpose());
+    }
+    double sum_h = 0;
+    for (Eigen::Index i = 0; i < human_in_object.rows(); ++i) {
+      sum_h += object_grid_->Sample(human_in_object.row(i).transpose());
+    }
+    r.grid_sum_m = sum + cam_from_object.scale * sum_h;
+  }
   return r;
 }
 

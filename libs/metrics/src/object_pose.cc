@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
+#include <vector>
 
 #include "hoi/core/error.h"
 
@@ -25,19 +25,22 @@ void CheckSim3(const geometry::Sim3& t, const char* what) {
 }  // namespace
 
 int CountBoundaryEdges(const mesh::TriangleMesh& mesh, int* non_manifold) {
-  std::unordered_map<std::uint64_t, int> count;
-  count.reserve(static_cast<std::size_t>(mesh.NumFaces()) * 2);
+  std::vector<std::uint64_t> keys;
+  keys.reserve(static_cast<std::size_t>(mesh.NumFaces()) * 3);
   for (int f = 0; f < mesh.NumFaces(); ++f) {
     for (int k = 0; k < 3; ++k) {
       const int a = mesh.faces(f, k), b = mesh.faces(f, (k + 1) % 3);
-      if (a == b) continue;  // degenerate edge
-      ++count[EdgeKey(a, b)];
+      if (a != b) keys.push_back(EdgeKey(a, b));  // skip degenerate edges
     }
   }
+  std::sort(keys.begin(), keys.end());
   int boundary = 0, over = 0;
-  for (const auto& [key, n] : count) {
-    if (n == 1) ++boundary;
-    if (n > 2) ++over;
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    if (j - i == 1) ++boundary;
+    if (j - i > 2) ++over;
+    i = j;
   }
   if (non_manifold) *non_manifold = over;
   return boundary;
@@ -84,8 +87,11 @@ ObjectPoseEvaluator::ObjectPoseEvaluator(const mesh::TriangleMesh& canonical,
   HOI_CHECK(mesh::SurfaceArea(canonical) > 0, "{}: zero surface area", what);
   surface_samples_ = mesh::SampleSurface(canonical, options.chamfer_samples, options.seed);
   samples_ = surface_samples_.points;
+  tree_ = std::make_unique<geometry::KdTree>(samples_);
   centroid_ = canonical.VertexCentroid();
 }
+
+ObjectPoseEvaluator::~ObjectPoseEvaluator() = default;
 
 PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geometry::Sim3& gt) const {
   CheckSim3(pred, "predicted");
@@ -98,8 +104,17 @@ PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geome
   e.rotation_frobenius = (pred.rotation - gt.rotation).norm();
   e.rotation_deg =
       2.0 * std::asin(std::min(1.0, e.rotation_frobenius / (2.0 * std::sqrt(2.0)))) * 180.0 / M_PI;
-  // Identical poses move the samples to bit-identical sets: every NN distance is exactly 0.
-  e.chamfer_cm = 100.0 * ChamferDistance(pred.Apply(samples_), gt.Apply(samples_));
+  // Both sets are the canonical samples S moved by a pose, so the nearest neighbour of
+  // pred(x) in gt(S) is gt(nearest of gt⁻¹·pred(x) in S), at s_gt times the distance: one
+  // KD-tree over S serves every pose. Identical poses give bit-identical sets, Chamfer 0.
+  if (pred.scale == gt.scale && pred.rotation == gt.rotation && pred.translation == gt.translation) {
+    e.chamfer_cm = 0;
+  } else {
+    const geometry::Points pred_in_gt = (gt.Inverse() * pred).Apply(samples_);
+    const geometry::Points gt_in_pred = (pred.Inverse() * gt).Apply(samples_);
+    e.chamfer_cm = 100.0 * (gt.scale * MeanNearestDistance(pred_in_gt, *tree_) +
+                            pred.scale * MeanNearestDistance(gt_in_pred, *tree_));
+  }
   return e;
 }
 

@@ -18,6 +18,7 @@ const std::vector<std::string>& MetricNames() {
       "contact",         "collision_object_in_human_m",
       "collision_human_in_object_m", "contact_m",
       "contact_parts",   "intersecting_pairs",
+      "collision_grid_m",
       "iou_human",       "iou_object",
       "iou_human_object"};
   return names;
@@ -102,6 +103,7 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
     m.values["collision_object_in_human_m"] = c.object_in_human_m;
     m.values["collision_human_in_object_m"] = c.human_in_object_m;
     if (c.intersecting_pairs >= 0) m.values["intersecting_pairs"] = c.intersecting_pairs;
+    if (std::isfinite(c.grid_sum_m)) m.values["collision_grid_m"] = c.grid_sum_m;
   });
   guarded("contact", [&] {
     HOI_CHECK(size.has_value(), "sample {}: needs the object Size", data_.name);

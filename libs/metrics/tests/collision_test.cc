@@ -145,3 +145,29 @@ TEST(Collision, BadInputs) {
 
 }  // namespace
 }  // namespace hoi::metrics
+
+namespace hoi::metrics {
+namespace {
+
+TEST(Collision, PaperCompatibleGridMode) {
+  // A small sphere (radius 0.25) centred inside a unit sphere: every object vertex lies
+  // 0.75 m deep (grid interpolation error aside); no human vertex is inside the object.
+  const auto human = mesh::MakeIcosphere(4, 1.0);
+  const auto obj = mesh::MakeIcosphere(2, 0.25);
+  const ObjectPoseEvaluator pose(obj);
+  CollisionOptions options;
+  options.grid = true;
+  const CollisionEvaluator eval(human, obj, pose.Samples(), options);
+  const CollisionResult c = eval.Evaluate(geometry::Sim3::Identity(), ObjectSize(obj));
+  EXPECT_NEAR(c.grid_sum_m / obj.NumVertices(), 0.75, 0.03);
+  // Without the option the grid value is absent.
+  const CollisionEvaluator plain(human, obj, pose.Samples());
+  EXPECT_TRUE(std::isnan(plain.Evaluate(geometry::Sim3::Identity(), 1.0).grid_sum_m));
+  // Disjoint: exactly 0 (grid nodes outside the human hold 0).
+  geometry::Sim3 far;
+  far.translation = {3, 0, 0};
+  EXPECT_EQ(eval.Evaluate(far, 1.0).grid_sum_m, 0.0);
+}
+
+}  // namespace
+}  // namespace hoi::metrics

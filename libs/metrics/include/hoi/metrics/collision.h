@@ -3,10 +3,12 @@
 // sample-based inside-depth, both directions, divided by the object Size.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/geometry/sdf_grid.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
 
@@ -36,6 +38,11 @@ struct CollisionOptions {
   // false: one winding number per sample inside the other mesh's bounding box (reference).
   bool precheck = true;
   double hole_margin = 3.0;             // faces within margin × hole radius are tested singly
+  // Also compute the paper-compatible grid value (32³ inside-only distance grids over the
+  // 1.2× bounding boxes, built once per sample; costs two grids of winding numbers).
+  bool grid = false;
+  int grid_resolution = 32;
+  double grid_padding = 1.2;
 };
 
 struct CollisionResult {
@@ -47,6 +54,9 @@ struct CollisionResult {
   int intersecting_pairs = -1;      // FCL pre-check (-1: not run)
   bool pairs_truncated = false;
   int winding_queries = 0;          // winding numbers evaluated (cost indicator)
+  // Grid mode (options.grid): Σ over object vertices of φ_human + Σ over human vertices of
+  // φ_object, metres (summed, not normalised, as the paper's loss); NaN when not computed.
+  double grid_sum_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Collision of one human (fixed, camera frame) with one canonical object moved by poses.
@@ -68,6 +78,7 @@ class CollisionEvaluator {
   mesh::TriangleMesh human_, object_;
   mesh::SurfaceSamples human_samples_, object_samples_;
   std::unique_ptr<geometry::MeshQuery> human_query_, object_query_;
+  std::unique_ptr<geometry::InsideDistanceGrid> human_grid_, object_grid_;  // grid mode
   std::vector<HoleSphere> human_holes_, object_holes_;  // human: camera frame; object: canonical
   CollisionOptions options_;
 };

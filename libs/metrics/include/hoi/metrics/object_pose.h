@@ -3,6 +3,7 @@
 // transforms frame_from_canonical of one canonical object mesh (metres, radians).
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "hoi/geometry/kdtree.h"
@@ -48,6 +49,8 @@ class ObjectPoseEvaluator {
   // Throws hoi::Error naming `what` for an empty mesh or no positive-area face.
   ObjectPoseEvaluator(const mesh::TriangleMesh& canonical, const PoseErrorOptions& options = {},
                       const std::string& what = "object mesh");
+  ~ObjectPoseEvaluator();
+  ObjectPoseEvaluator(ObjectPoseEvaluator&&) noexcept = default;
 
   // Errors of `pred` (frame_from_canonical) against `gt` (same frame). Throws on invalid Sim3.
   PoseErrors Evaluate(const geometry::Sim3& pred, const geometry::Sim3& gt) const;
@@ -59,6 +62,7 @@ class ObjectPoseEvaluator {
  private:
   mesh::SurfaceSamples surface_samples_;
   geometry::Points samples_;
+  std::unique_ptr<geometry::KdTree> tree_;  // over samples_ (canonical frame)
   Eigen::Vector3d centroid_;
 };
 

@@ -1,0 +1,3 @@
+if(TARGET hoi::metrics)
+  hoi_add_bench(bench_metrics SOURCES metrics_bench.cc DEPS hoi::metrics)
+endif()
