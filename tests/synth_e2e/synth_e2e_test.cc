@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <map>
 
+#include <fmt/format.h>
+
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
@@ -25,7 +27,7 @@ fs::path Tmp(const std::string& name) {
   return p;
 }
 
-int Run(const std::string& cmd) {
+int Shell(const std::string& cmd) {
   fs::create_directories(Root());
   const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -50,9 +52,9 @@ double CentroidError(const hoi::mesh::TriangleMesh& canonical, const hoi::geomet
 
 TEST(SynthE2E, GenerateImportCoarse) {
   const fs::path ds = Tmp("dataset"), db = Tmp("store.hoidb");
-  ASSERT_EQ(Run(fmt::format("{} --out {} --count 3 --seed 9", HOI_SYNTH_EXE, ds.string())), 0) << Log();
-  ASSERT_EQ(Run(fmt::format("{} init {}", HOI_STORE_EXE, db.string())), 0) << Log();
-  ASSERT_EQ(Run(fmt::format("{} import {} {}", HOI_STORE_EXE, db.string(), ds.string())), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} --out {} --count 3 --seed 9", HOI_SYNTH_EXE, ds.string())), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} init {}", HOI_STORE_EXE, db.string())), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} import {} {}", HOI_STORE_EXE, db.string(), ds.string())), 0) << Log();
   {
     auto store = hoi::store::AnnotationStore::Open(db);
     EXPECT_EQ(store.CountSamples(), 3);
@@ -73,10 +75,10 @@ TEST(SynthE2E, GenerateImportCoarse) {
     }
   }
   // Re-import is idempotent.
-  ASSERT_EQ(Run(fmt::format("{} import {} {}", HOI_STORE_EXE, db.string(), ds.string())), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} import {} {}", HOI_STORE_EXE, db.string(), ds.string())), 0) << Log();
   EXPECT_EQ(hoi::store::AnnotationStore::Open(db).CountSamples(), 3);
 
-  ASSERT_EQ(Run(fmt::format("{} {} --jobs 2", HOI_COARSE_EXE, db.string())), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} {} --jobs 2", HOI_COARSE_EXE, db.string())), 0) << Log();
   auto store = hoi::store::AnnotationStore::Open(db);
   int improved = 0;
   for (const auto& s : store.ListSamples()) {
@@ -102,7 +104,7 @@ TEST(SynthE2E, GenerateImportCoarse) {
   // A sample whose depth map vanished fails alone, named, with exit code 3; the others go on.
   const auto first = store.ListSamples().front().name;
   fs::remove(store.Resolve(store.GetAssets(first).depth));
-  EXPECT_EQ(Run(fmt::format("{} {}", HOI_COARSE_EXE, db.string())), 3) << Log();
+  EXPECT_EQ(Shell(fmt::format("{} {}", HOI_COARSE_EXE, db.string())), 3) << Log();
   EXPECT_NE(Log().find(first), std::string::npos) << Log();
   fs::remove_all(Root());
 }
@@ -110,9 +112,9 @@ TEST(SynthE2E, GenerateImportCoarse) {
 TEST(SynthE2E, CliIsDeterministic) {
   const fs::path a = Tmp("a"), b = Tmp("b"), c = Tmp("c");
   const std::string args = " --count 2 --seed 4 --width 256 --height 192";
-  ASSERT_EQ(Run(fmt::format("{} --out {}{} --jobs 2", HOI_SYNTH_EXE, a.string(), args)), 0) << Log();
-  ASSERT_EQ(Run(fmt::format("{} --out {}{} --jobs 1", HOI_SYNTH_EXE, b.string(), args)), 0) << Log();
-  ASSERT_EQ(Run(fmt::format("{} --out {} --count 2 --seed 5 --width 256 --height 192", HOI_SYNTH_EXE, c.string())), 0)
+  ASSERT_EQ(Shell(fmt::format("{} --out {}{} --jobs 2", HOI_SYNTH_EXE, a.string(), args)), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} --out {}{} --jobs 1", HOI_SYNTH_EXE, b.string(), args)), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} --out {} --count 2 --seed 5 --width 256 --height 192", HOI_SYNTH_EXE, c.string())), 0)
       << Log();
   const auto fa = Files(a), fb = Files(b), fc = Files(c);
   EXPECT_EQ(fa.size(), fb.size());

@@ -263,6 +263,10 @@ TriangleMesh MakeShape(ShapeKind kind, double size, Rng& rng, Eigen::Vector3d* a
   const Eigen::Vector3d c = (lo + hi) / 2;
   m.vertices.rowwise() -= c.transpose();
   if (kind == ShapeKind::kChair || kind == ShapeKind::kBag) anchor_point -= c;
+  // Exact size: the largest extent equals `size`.
+  const double extent = (hi - lo).maxCoeff();
+  m.vertices *= size / extent;
+  anchor_point *= size / extent;
   if (anchor) *anchor = anchor_point;
   return m;
 }

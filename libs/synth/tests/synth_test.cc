@@ -99,7 +99,7 @@ TEST(Shapes, EveryKindHasColoursSizeAndCentre) {
     EXPECT_TRUE(m.HasColors());
     m.Validate(ShapeName(k));
     const Eigen::Vector3d lo = m.vertices.colwise().minCoeff(), hi = m.vertices.colwise().maxCoeff();
-    EXPECT_NEAR((hi - lo).maxCoeff(), 0.8, 0.8 * 0.02);
+    EXPECT_NEAR((hi - lo).maxCoeff(), 0.8, 1e-9);
     EXPECT_NEAR(((lo + hi) / 2).norm(), 0.0, 1e-9);
     EXPECT_GT(hoi::mesh::SignedVolume(m), 0.0);
     EXPECT_LE(anchor.y(), hi.y() + 1e-9);
@@ -179,7 +179,9 @@ TEST(Synth, SamplesAreConsistent) {
     const hoi::geometry::MeshQuery hq(human.vertices, human.faces);
     const Eigen::VectorXd w = hq.WindingNumbers(gt.vertices);
     for (int i = 0; i < w.size(); ++i)
-      if (w[i] > 0.5) EXPECT_LE(hq.Closest(gt.vertices.row(i).transpose()).distance, 0.0101);
+      if (w[i] > 0.5) {
+        EXPECT_LE(hq.Closest(gt.vertices.row(i).transpose()).distance, 0.0101);
+      }
     const auto params = hoi::ReadJsonFile(dir / "smplx_parameters.json");
     for (const char* k : {"root_pose", "body_pose", "lhand_pose", "rhand_pose", "jaw_pose", "shape", "expr",
                           "cam_trans", "focal", "princpt"})
