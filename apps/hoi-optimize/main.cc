@@ -1,0 +1,256 @@
+// hoi-optimize: the HOI-Gaussian optimizer (libs/splat) over samples of an annotation store.
+// Writes the `optimized` stage (authored by a run that records the full config), and per
+// sample under --out: renders, a losses CSV, the predicted contact parts and the posed mesh.
+#include <CLI/CLI.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <atomic>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+
+#include "hoi/body/part_map.h"
+#include "hoi/body/smplx_model.h"
+#include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/error.h"
+#include "hoi/core/file.h"
+#include "hoi/core/ids.h"
+#include "hoi/core/log.h"
+#include "hoi/core/progress.h"
+#include "hoi/core/thread_pool.h"
+#include "hoi/image/image.h"
+#include "hoi/mesh/triangle_mesh.h"
+#include "hoi/splat/hoi_optimizer.h"
+#include "hoi/store/annotation_store.h"
+
+namespace {
+
+using nlohmann::json;
+
+cv::Mat LoadMask(const hoi::store::AnnotationStore& store, const std::string& name,
+                 const hoi::store::SampleAssets& a, const std::string& kind) {
+  const int w = a.image_width, h = a.image_height;
+  if (const auto edited = store.LatestMask(name, kind)) {
+    if (!edited->png.empty()) {
+      const cv::Mat raw = cv::imdecode(edited->png, cv::IMREAD_GRAYSCALE);
+      HOI_CHECK(!raw.empty(), "{}: edited {} mask version {} does not decode", name, kind, edited->version);
+      cv::Mat m = hoi::image::BinarizeMask(raw);
+      hoi::image::CheckSameSize(m, w, h, name + " edited " + kind + " mask");
+      return m;
+    }
+    return hoi::image::ReadMask(store.Resolve(edited->path), w, h);
+  }
+  if (kind == "object" && !a.object_mask_refine.empty())
+    return hoi::image::ReadMask(store.Resolve(a.object_mask_refine), w, h);
+  const std::string& file = kind == "object" ? a.object_mask : a.person_mask;
+  HOI_CHECK(!file.empty(), "{}: no {} mask", name, kind);
+  return hoi::image::ReadMask(store.Resolve(file), w, h);
+}
+
+std::string LossesCsv(const std::vector<hoi::splat::IterationLosses>& losses) {
+  std::vector<std::string> keys;
+  for (const auto& l : losses)
+    for (const auto& [k, v] : l.terms)
+      if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+  std::ostringstream out;
+  out << "iteration,stage";
+  for (const auto& k : keys) out << "," << k;
+  out << "\n";
+  for (const auto& l : losses) {
+    out << l.iteration << "," << l.stage;
+    for (const auto& k : keys) {
+      const auto it = l.terms.find(k);
+      out << ",";
+      if (it != l.terms.end()) out << fmt::format("{:.9g}", it->second);
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+// True when the sample already has a pose of `stage` written by `run_id`.
+bool DoneByRun(const hoi::store::AnnotationStore& store, const std::string& name, const std::string& stage,
+               const std::string& run_id) {
+  for (const auto& p : store.PoseHistory(name, stage))
+    if (p.author.run_id == run_id) return true;
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hoi-optimize: runs the HOI-Gaussian optimizer (Open3DHOI §4, DESIGN.md) on samples of an annotation "
+      "store. Each sample starts from its latest pose of --from-stage; the result is appended as a pose of "
+      "--stage (default optimized) authored by a run recording the full configuration. Per sample, --out gets "
+      "<category>/<sample_id>/{render_initial,render_final,render_side_initial,render_side_final}.png, "
+      "losses.csv, contact_parts.json, object_optimized.obj (body frame) and result.json. Resumable: a run "
+      "with the same configuration is continued and samples it already finished are skipped. Runs headless."};
+  std::string store_path, out_dir, preset = "full", config_file, from_stage = hoi::store::kStageCoarse,
+                          stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,
+                          log_level = "info";
+  std::vector<std::string> samples, settings;
+  int jobs = 1;
+  bool print_config = false, fresh = false;
+  app.add_option("store", store_path, "annotation store (.hoidb)")->required()->check(CLI::ExistingFile);
+  app.add_option("--sample", samples, "sample name(s) <category>/<sample_id> (default: all with a --from-stage pose)");
+  app.add_option("--from-stage", from_stage, "stage of the start pose (default coarse)");
+  app.add_option("--stage", stage, "stage to write (default optimized)");
+  app.add_option("--preset", preset, "gs-only, gs+depth, gs+colli, gs+depth+colli, full (default), silhouette");
+  app.add_option("--config", config_file, "JSON file merged over the defaults and the preset");
+  app.add_option("--set", settings, "override one value, e.g. --set iterations.stage2=80 (repeatable)");
+  app.add_option("--jobs", jobs, "samples optimised in parallel (default 1; each uses cores/jobs threads)");
+  app.add_option("--shard", shard, "i/N: process only samples whose index modulo N is i (default 0/1)");
+  app.add_option("--part-map", part_map_path, "34-part map JSON (hoikit-partmap/1) for the contact parts");
+  app.add_option("--model", model_path, "SMPL-X .npz to derive the part map from (else $HOI_SMPLX_MODEL, if set)");
+  app.add_option("--out", out_dir, "output folder")->required();
+  app.add_flag("--fresh", fresh, "start a new run even when one with the same configuration exists");
+  app.add_flag("--print-config", print_config, "print the effective configuration and exit");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    hoi::InitLogging(log_level);
+    json config = hoi::splat::DefaultOptimizerConfig();
+    hoi::splat::MergeConfig(config, hoi::splat::OptimizerPreset(preset), "preset " + preset);
+    if (!config_file.empty()) hoi::splat::MergeConfig(config, hoi::ReadJsonFile(config_file), config_file);
+    for (const auto& s : settings) hoi::splat::ApplyConfigSetting(config, s);
+    if (print_config) {
+      std::cout << config.dump(2) << "\n";
+      return 0;
+    }
+    int shard_i = 0, shard_n = 1;
+    {
+      const auto slash = shard.find('/');
+      HOI_CHECK(slash != std::string::npos, "--shard '{}': expected i/N", shard);
+      try {
+        shard_i = std::stoi(shard.substr(0, slash));
+        shard_n = std::stoi(shard.substr(slash + 1));
+      } catch (const std::exception&) {
+        HOI_THROW("--shard '{}': expected i/N with integers", shard);
+      }
+      HOI_CHECK(shard_n >= 1 && shard_i >= 0 && shard_i < shard_n, "--shard '{}': need 0 <= i < N", shard);
+    }
+    HOI_CHECK(jobs >= 1, "--jobs must be >= 1");
+    if (config["threads"].get<int>() == 0)
+      config["threads"] = std::max(1, hoi::ResolveThreadCount(0) / jobs);
+
+    // Part map (optional).
+    std::optional<hoi::body::PartMap> part_map;
+    if (!part_map_path.empty()) {
+      part_map = hoi::body::ReadPartMap(part_map_path);
+    } else if (!model_path.empty() || std::getenv("HOI_SMPLX_MODEL")) {
+      part_map = hoi::body::BuildPartMap(hoi::body::SmplxModel::Load(hoi::body::ResolveModelPath(model_path)));
+    } else {
+      spdlog::warn("hoi-optimize: no --part-map or --model: contact parts are not predicted");
+    }
+
+    auto store = hoi::store::AnnotationStore::Open(store_path);
+    if (samples.empty()) {
+      hoi::store::SampleFilter f;
+      f.stage_present = from_stage;
+      for (const auto& s : store.ListSamples(f)) samples.push_back(s.name);
+    }
+    std::vector<std::string> mine;
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (static_cast<int>(i % shard_n) == shard_i) mine.push_back(samples[i]);
+
+    // The run: same tool + configuration (+ stages, preset) continues an unfinished or finished run.
+    const json run_config = {{"optimizer", config}, {"preset", preset}, {"from_stage", from_stage},
+                             {"stage", stage}, {"part_map", part_map ? part_map->version : ""}};
+    std::string run_id;
+    if (!fresh) {
+      for (const auto& r : store.Runs())
+        if (r.tool == "hoi-optimize" && r.config == run_config) run_id = r.id;
+    }
+    if (run_id.empty()) run_id = store.BeginRun("hoi-optimize", run_config, hoi::Version());
+    else spdlog::info("hoi-optimize: continuing run {}", run_id);
+
+    std::vector<std::string> todo;
+    for (const auto& name : mine) {
+      if (DoneByRun(store, name, stage, run_id)) {
+        spdlog::info("hoi-optimize: {} already done by run {}, skipped", name, run_id);
+        continue;
+      }
+      todo.push_back(name);
+    }
+
+    hoi::ThreadPool pool(jobs);
+    auto progress = hoi::StderrProgress("hoi-optimize", true);
+    std::mutex mutex;
+    std::size_t done = 0;
+    std::atomic<int> failures{0};
+    pool.ParallelFor(0, todo.size(), [&](std::size_t i) {
+      const std::string& name = todo[i];
+      try {
+        // Each worker has its own store connection.
+        auto st = hoi::store::AnnotationStore::Open(store_path);
+        const hoi::store::SampleAssets a = st.GetAssets(name);
+        const auto start = st.LatestPose(name, from_stage);
+        HOI_CHECK(start.has_value(), "{}: no pose of stage '{}'", name, from_stage);
+        HOI_CHECK(!a.human_mesh.empty() && !a.object_mesh.empty(), "{}: human or object mesh missing", name);
+        const Eigen::Vector3d cam_trans = hoi::body::CamTranslation(a.smplx_params, name + " smplx parameters");
+        const hoi::geometry::Sim3 world_from_body{Eigen::Matrix3d::Identity(), cam_trans, 1.0};
+        const hoi::mesh::TriangleMesh canonical = hoi::mesh::ReadMesh(st.Resolve(a.object_mesh));
+        hoi::splat::OptimizerInput in;
+        in.camera = hoi::camera::CameraFromJson(a.camera);
+        in.image = hoi::image::ReadRgb(st.Resolve(a.image));
+        hoi::image::CheckSameSize(in.image, a.image_width, a.image_height, st.Resolve(a.image).string());
+        in.human_mask = LoadMask(st, name, a, "person");
+        in.object_mask = LoadMask(st, name, a, "object");
+        in.human = hoi::mesh::ReadMesh(st.Resolve(a.human_mesh)).Transformed(world_from_body);
+        in.object = canonical.Transformed(world_from_body * start->object_from_canonical);
+        if (part_map && part_map->part_of_vertex.size() == in.human.NumVertices()) in.part_map = &*part_map;
+        hoi::ProgressCallback iter_progress;
+        if (jobs == 1) iter_progress = hoi::StderrProgress("hoi-optimize " + name);
+        const hoi::splat::OptimizerResult r = hoi::splat::OptimizeHoi(in, config, iter_progress);
+        const hoi::geometry::Sim3 body_from_world{Eigen::Matrix3d::Identity(), -cam_trans, 1.0};
+        const hoi::geometry::Sim3 pose = body_from_world * r.delta * world_from_body * start->object_from_canonical;
+        // Files first, then the store (the store marks the sample done).
+        const std::filesystem::path dir = std::filesystem::path(out_dir) / name;
+        std::filesystem::create_directories(dir);
+        hoi::image::WriteImage(dir / "render_initial.png", r.render_initial);
+        hoi::image::WriteImage(dir / "render_final.png", r.render_final);
+        hoi::image::WriteImage(dir / "render_side_initial.png", r.render_side_initial);
+        hoi::image::WriteImage(dir / "render_side_final.png", r.render_side_final);
+        hoi::WriteFileAtomic(dir / "losses.csv", LossesCsv(r.losses));
+        json parts = json::array();
+        for (const int p : r.contact_parts) parts.push_back(hoi::body::PartNames()[p]);
+        hoi::WriteJsonFile(dir / "contact_parts.json",
+                           {{"sample", name}, {"run_id", run_id}, {"parts", parts}, {"part_ids", r.contact_parts},
+                            {"part_map_version", in.part_map ? part_map->version : ""},
+                            {"contact_vertices", r.contact_vertices.size()}});
+        hoi::mesh::WriteMesh(dir / "object_optimized.obj", canonical.Transformed(pose));
+        hoi::WriteJsonFile(dir / "result.json",
+                           {{"sample", name}, {"run_id", run_id}, {"from_stage", from_stage}, {"stage", stage},
+                            {"object_from_canonical", hoi::store::Sim3ToJson(pose)},
+                            {"start_object_from_canonical", hoi::store::Sim3ToJson(start->object_from_canonical)},
+                            {"seconds", r.seconds}, {"cancelled", r.cancelled}});
+        const hoi::store::Author author = hoi::store::Author::Run(run_id);
+        st.WriteTransaction([&] {
+          st.AddPose(name, stage, pose, author);
+          if (in.part_map) st.SetContactParts(name, r.contact_parts, part_map->version, author);
+          st.AddMetric(run_id, name, stage, "seconds", r.seconds);
+          if (!r.losses.empty()) st.AddMetric(run_id, name, stage, "final_loss", r.losses.back().terms.at("total"));
+        });
+      } catch (const std::exception& e) {
+        ++failures;
+        std::lock_guard<std::mutex> lock(mutex);
+        std::cerr << "hoi-optimize: " << name << ": " << e.what() << "\n";
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      progress(++done, todo.size(), name);
+    });
+    const int f = failures.load();
+    store.FinishRun(run_id, f == 0 ? "ok" : (f == static_cast<int>(todo.size()) ? "failed" : "partial"));
+    spdlog::info("hoi-optimize: run {}: {} optimised, {} failed, {} skipped", run_id, todo.size() - f, f,
+                 mine.size() - todo.size());
+    std::cout << run_id << "\n";
+    return f == 0 ? 0 : (f == static_cast<int>(todo.size()) ? 1 : 3);
+  } catch (const std::exception& e) {
+    std::cerr << "hoi-optimize: error: " << e.what() << "\n";
+    return 1;
+  }
+}
