@@ -6,9 +6,6 @@
 
 namespace hoi::geometry {
 
-// #N×3 per-point RGB in [0, 1] (same layout as hoi::mesh::Colors).
-using Colors = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
 struct RegistrationOptions {
   bool with_scale = true;    // fit s (else s = 1)
   int max_iterations = 100;  // ICP iterations of the final stage

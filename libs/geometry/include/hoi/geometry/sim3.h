@@ -8,6 +8,8 @@ namespace hoi::geometry {
 
 // Row-major N×3 point array, the layout used for all point sets in hoikit.
 using Points = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+// Row-major N×3 per-point RGB in [0, 1] (hoi::mesh::Colors is the same type).
+using Colors = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 // A similarity transform target_from_source: x_target = scale · rotation · x_source + translation.
 struct Sim3 {

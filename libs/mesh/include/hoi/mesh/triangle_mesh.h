@@ -11,8 +11,8 @@ namespace hoi::mesh {
 
 using geometry::Faces;
 using geometry::Points;
-// #V×3 per-vertex RGB in [0, 1].
-using Colors = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+// #V×3 per-vertex RGB in [0, 1] (float, row-major; defined in hoi/geometry/sim3.h).
+using geometry::Colors;
 
 struct TriangleMesh {
   Points vertices;  // #V×3 positions, metres (frame given by the owner)
