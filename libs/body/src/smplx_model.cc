@@ -383,16 +383,17 @@ SmplxOutput SmplxModel::Forward(const SmplxParams& p, const ForwardOptions& opti
   // --- blend shapes: v = template + S·betas + E·expr (+ P·pose_feature)
   const int nv = d.num_vertices;
   thread_local std::vector<double> v;
-  v.assign(static_cast<std::size_t>(d.pose_dirs.PaddedRows() > 0 ? d.pose_dirs.PaddedRows() : 3 * nv + 32), 0.0);
+  v.assign(static_cast<std::size_t>(d.pose_dirs.PaddedRows()), 0.0);  // 3·#V rounded up to 32
   std::copy(d.v_template.data(), d.v_template.data() + 3 * nv, v.begin());
-  float coeffs[512];
+  thread_local std::vector<float> coeffs;
+  coeffs.resize(static_cast<std::size_t>(std::max(nb, ne)) + 1);
   if (nb > 0) {
     for (int k = 0; k < nb; ++k) coeffs[k] = static_cast<float>(p.betas[k]);
-    d.shape_dirs.MultiplyAdd(0, nb, coeffs, v.data());
+    d.shape_dirs.MultiplyAdd(0, nb, coeffs.data(), v.data());
   }
   if (ne > 0) {
     for (int k = 0; k < ne; ++k) coeffs[k] = static_cast<float>(p.expression[k]);
-    d.expr_dirs.MultiplyAdd(0, ne, coeffs, v.data());
+    d.expr_dirs.MultiplyAdd(0, ne, coeffs.data(), v.data());
   }
   if (options.pose_blend_shapes) d.pose_dirs.MultiplyAdd(0, (kNumJoints - 1) * 9, pose_feature, v.data());
 

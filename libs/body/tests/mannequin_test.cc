@@ -11,20 +11,15 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/npz.h"
+#include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
 
 namespace hoi::body {
 namespace {
 
-// One mannequin file for the whole test binary.
 const fs::path& MannequinPath() {
-  static const fs::path p = [] {
-    const fs::path dir = fs::temp_directory_path() / ("hoi_mannequin_test_" + NewId());
-    fs::create_directories(dir);
-    WriteMannequinModel(dir / "mannequin.npz");
-    return dir / "mannequin.npz";
-  }();
+  static const fs::path p = testing::CachedMannequinPath();
   return p;
 }
 
@@ -34,7 +29,7 @@ const SmplxModel& Mannequin() {
 }
 
 TEST(Mannequin, IsDeterministic) {
-  const fs::path other = MannequinPath().parent_path() / "again.npz";
+  const fs::path other = fs::temp_directory_path() / ("hoi_mannequin_again_" + NewId() + ".npz");
   WriteMannequinModel(other);
   EXPECT_EQ(ReadFileToString(MannequinPath()), ReadFileToString(other));
   fs::remove(other);

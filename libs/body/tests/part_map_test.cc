@@ -11,6 +11,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
+#include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
 
@@ -27,10 +28,7 @@ fs::path TempDir() {
 }
 
 const SmplxModel& MannequinModel() {
-  static const SmplxModel m = [] {
-    WriteMannequinModel(TempDir() / "mannequin.npz");
-    return SmplxModel::Load(TempDir() / "mannequin.npz");
-  }();
+  static const SmplxModel m = SmplxModel::Load(testing::CachedMannequinPath());
   return m;
 }
 
