@@ -45,4 +45,28 @@ class BlockedMatrix {
   std::unique_ptr<float[], Free> data_;
 };
 
+// The same product with all-zero groups of `group_size` consecutive columns skipped per row
+// block (pose correctives: 9 columns per joint, often zero away from the joint). The packed
+// data holds only the non-zero groups; a dense matrix costs the same as BlockedMatrix.
+class GroupSparseBlocked {
+ public:
+  GroupSparseBlocked() = default;
+  GroupSparseBlocked(const BlockedMatrix& dense, int group_size);
+  // out[0..PaddedRows) += M · coeffs[0..cols) (coeffs padded to whole groups).
+  void MultiplyAdd(const float* coeffs, double* out) const;
+  int Cols() const { return cols_; }
+  std::size_t StoredFloats() const { return size_; }
+
+ private:
+  struct Free {
+    void operator()(float* p) const { ::operator delete[](p, std::align_val_t(64)); }
+  };
+  int rows_ = 0, cols_ = 0, group_size_ = 1, num_blocks_ = 0;
+  std::size_t size_ = 0;
+  std::vector<std::size_t> block_offset_;  // per block, first float in data_
+  std::vector<int> group_begin_;           // per block, first entry in groups_ (num_blocks + 1)
+  std::vector<int> groups_;                // non-zero group ids
+  std::unique_ptr<float[], Free> data_;
+};
+
 }  // namespace hoi::body::internal

@@ -59,7 +59,8 @@ struct SmplxModel::Data {
   int num_shape = 0, num_expr = 0, expr_start = 0;
   BlockedMatrix shape_dirs;   // 3V × num_shape
   BlockedMatrix expr_dirs;    // 3V × num_expr
-  BlockedMatrix pose_dirs;    // 3V × 486
+  internal::GroupSparseBlocked pose_dirs;  // 3V × 486, zero 9-column joint groups skipped
+  int padded_rows = 0;
   // Joints without the mesh: J = j_template + j_shape·betas + j_expr·expr.
   Eigen::Matrix<double, kNumJoints * 3, 1> j_template;
   Eigen::MatrixXd j_shape;    // 165 × num_shape
@@ -214,7 +215,10 @@ SmplxModel SmplxModel::FromNpz(const NpzFile& npz) {
     blocked("shapedirs", sd_array, total_cols, d->expr_start, d->num_expr, &d->expr_dirs);
     const int pose_cols = (kNumJoints - 1) * 9;
     const NpyArray& pd = npz.Get("posedirs", {nv, 3, pose_cols});
-    blocked("posedirs", pd, pose_cols, 0, pose_cols, &d->pose_dirs);
+    BlockedMatrix dense;
+    blocked("posedirs", pd, pose_cols, 0, pose_cols, &dense);
+    d->padded_rows = dense.PaddedRows();
+    d->pose_dirs = internal::GroupSparseBlocked(dense, 9);
   }
   // Joint regression of the template and of each blend-shape column (float-rounded data).
   {
@@ -383,7 +387,7 @@ SmplxOutput SmplxModel::Forward(const SmplxParams& p, const ForwardOptions& opti
   // --- blend shapes: v = template + S·betas + E·expr (+ P·pose_feature)
   const int nv = d.num_vertices;
   thread_local std::vector<double> v;
-  v.assign(static_cast<std::size_t>(d.pose_dirs.PaddedRows()), 0.0);  // 3·#V rounded up to 32
+  v.assign(static_cast<std::size_t>(d.padded_rows), 0.0);  // 3·#V rounded up to 32
   std::copy(d.v_template.data(), d.v_template.data() + 3 * nv, v.begin());
   thread_local std::vector<float> coeffs;
   coeffs.resize(static_cast<std::size_t>(std::max(nb, ne)) + 1);
@@ -395,7 +399,7 @@ SmplxOutput SmplxModel::Forward(const SmplxParams& p, const ForwardOptions& opti
     for (int k = 0; k < ne; ++k) coeffs[k] = static_cast<float>(p.expression[k]);
     d.expr_dirs.MultiplyAdd(0, ne, coeffs.data(), v.data());
   }
-  if (options.pose_blend_shapes) d.pose_dirs.MultiplyAdd(0, (kNumJoints - 1) * 9, pose_feature, v.data());
+  if (options.pose_blend_shapes) d.pose_dirs.MultiplyAdd(pose_feature, v.data());
 
   // --- skinning
   out.vertices.resize(nv, 3);
