@@ -84,18 +84,25 @@ std::vector<int> PartsFromJson(const std::string& text) {
 // ---------------------------------------------------------------------------------------------
 // Opening and migrations
 
+struct AnnotationStore::Impl {
+  internal::StmtCache statements;
+};
+
 AnnotationStore::AnnotationStore(std::filesystem::path path, sqlite3* db, int busy_timeout_ms)
-    : path_(std::move(path)), db_(db), busy_timeout_ms_(busy_timeout_ms) {}
+    : impl_(std::make_unique<Impl>()), path_(std::move(path)), db_(db), busy_timeout_ms_(busy_timeout_ms) {}
 
 AnnotationStore::AnnotationStore(AnnotationStore&& other) noexcept
-    : path_(std::move(other.path_)),
+    : impl_(std::move(other.impl_)),
+      path_(std::move(other.path_)),
       db_(std::exchange(other.db_, nullptr)),
       busy_timeout_ms_(other.busy_timeout_ms_),
       transaction_depth_(std::exchange(other.transaction_depth_, 0)) {}
 
 AnnotationStore& AnnotationStore::operator=(AnnotationStore&& other) noexcept {
   if (this != &other) {
+    impl_.reset();
     if (db_) sqlite3_close_v2(db_);
+    impl_ = std::move(other.impl_);
     path_ = std::move(other.path_);
     db_ = std::exchange(other.db_, nullptr);
     busy_timeout_ms_ = other.busy_timeout_ms_;
@@ -105,6 +112,7 @@ AnnotationStore& AnnotationStore::operator=(AnnotationStore&& other) noexcept {
 }
 
 AnnotationStore::~AnnotationStore() {
+  impl_.reset();  // finalizes cached statements
   if (db_) sqlite3_close_v2(db_);
 }
 
@@ -205,7 +213,9 @@ struct StoreAccess {
   std::string path;
   explicit StoreAccess(const AnnotationStore& s) : store(s), path(s.path_.string()) {}
   sqlite3* db() const { return store.db_; }
-  Stmt Prepare(const std::string& sql) const { return Stmt(store.db_, path, sql); }
+  Stmt Prepare(const std::string& sql) const {
+    return Stmt(store.db_, path, sql, store.impl_ ? &store.impl_->statements : nullptr);
+  }
 
   std::int64_t SampleId(const std::string& name) const {
     Stmt s = Prepare("SELECT id FROM samples WHERE name = ?");

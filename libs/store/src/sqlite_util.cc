@@ -20,13 +20,42 @@ void Exec(sqlite3* db, const std::string& store_path, const std::string& sql) {
   }
 }
 
-Stmt::Stmt(sqlite3* db, const std::string& store_path, const std::string& sql)
-    : db_(db), path_(store_path), sql_(sql) {
-  const int rc = sqlite3_prepare_v2(db_, sql.c_str(), static_cast<int>(sql.size()), &stmt_, nullptr);
-  if (rc != SQLITE_OK) ThrowSqlite(db_, path_, rc, "prepare: " + sql_);
+StmtCache::~StmtCache() {
+  for (auto& [sql, e] : entries) sqlite3_finalize(e.stmt);
 }
 
-Stmt::~Stmt() { sqlite3_finalize(stmt_); }
+Stmt::Stmt(sqlite3* db, const std::string& store_path, const std::string& sql, StmtCache* cache)
+    : db_(db), path_(store_path), sql_(sql) {
+  if (cache) {
+    auto it = cache->entries.find(sql);
+    if (it != cache->entries.end() && !it->second.in_use) {
+      entry_ = &it->second;
+      entry_->in_use = true;
+      stmt_ = entry_->stmt;
+      return;
+    }
+  }
+  const int rc = sqlite3_prepare_v2(db_, sql.c_str(), static_cast<int>(sql.size()), &stmt_, nullptr);
+  if (rc != SQLITE_OK) {
+    sqlite3_finalize(stmt_);
+    ThrowSqlite(db_, path_, rc, "prepare: " + sql_);
+  }
+  if (cache && cache->entries.size() < 256 && cache->entries.find(sql) == cache->entries.end()) {
+    entry_ = &cache->entries[sql];
+    entry_->stmt = stmt_;
+    entry_->in_use = true;
+  }
+}
+
+Stmt::~Stmt() {
+  if (entry_) {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+    entry_->in_use = false;
+  } else {
+    sqlite3_finalize(stmt_);
+  }
+}
 
 Stmt& Stmt::Bind(int index, std::int64_t value) {
   sqlite3_bind_int64(stmt_, index, value);

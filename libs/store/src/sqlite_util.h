@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "hoi/core/error.h"
@@ -18,9 +19,23 @@ namespace hoi::store::internal {
 // Executes one or more statements without results.
 void Exec(sqlite3* db, const std::string& store_path, const std::string& sql);
 
+// Prepared statements of one connection, reused by SQL text (a statement in use is not handed
+// out twice; a second user gets a fresh one).
+struct StmtCache {
+  struct Entry {
+    sqlite3_stmt* stmt = nullptr;
+    bool in_use = false;
+  };
+  std::unordered_map<std::string, Entry> entries;
+  StmtCache() = default;
+  StmtCache(const StmtCache&) = delete;
+  StmtCache& operator=(const StmtCache&) = delete;
+  ~StmtCache();
+};
+
 class Stmt {
  public:
-  Stmt(sqlite3* db, const std::string& store_path, const std::string& sql);
+  Stmt(sqlite3* db, const std::string& store_path, const std::string& sql, StmtCache* cache = nullptr);
   ~Stmt();
   Stmt(const Stmt&) = delete;
   Stmt& operator=(const Stmt&) = delete;
@@ -56,6 +71,7 @@ class Stmt {
   std::string path_;
   std::string sql_;
   sqlite3_stmt* stmt_ = nullptr;
+  StmtCache::Entry* entry_ = nullptr;  // set when borrowed from a cache
 };
 
 }  // namespace hoi::store::internal

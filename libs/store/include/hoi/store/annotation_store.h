@@ -330,7 +330,8 @@ class AnnotationStore {
 
  private:
   AnnotationStore(std::filesystem::path path, sqlite3* db, int busy_timeout_ms);
-  struct Impl;
+  struct Impl;  // prepared-statement cache of this connection
+  std::unique_ptr<Impl> impl_;
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;
   int busy_timeout_ms_ = 5000;
