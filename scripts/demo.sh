@@ -6,7 +6,8 @@
 #   table and overlay PNGs (photo with projected meshes, before and after).
 #
 # Usage: bash scripts/demo.sh [--count N] [--seed S] [--camera osx|ordinary] [--out DIR]
-#                             [--jobs N] [--no-build] [--full-build]
+#                             [--jobs N] [--optimize-count K] [--no-build] [--full-build]
+#   --optimize-count K  run hoi-optimize on the first K samples only (default: all)
 #   --out DIR     where everything goes (default: demo_out; emptied first)
 #   --no-build    use the binaries already in build/release
 #   --full-build  build everything with scripts/build.sh release (default: only the demo's
@@ -15,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
 
-count=20 seed=1 camera=osx out=demo_out build=targets jobs="${HOI_JOBS:-2}"
+count=20 seed=1 camera=osx out=demo_out build=targets jobs="${HOI_JOBS:-2}" optimize_count=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --count) count="$2"; shift 2 ;;
@@ -23,9 +24,10 @@ while [ $# -gt 0 ]; do
     --camera) camera="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
+    --optimize-count) optimize_count="$2"; shift 2 ;;
     --no-build) build=none; shift ;;
     --full-build) build=full; shift ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "demo: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -90,13 +92,20 @@ run "$bin/hoi-coarse/hoi-coarse" "$out/store.hoidb" --jobs "$jobs" --mesh-out "$
 t_coarse=$(( $(date +%s) - t0 ))
 
 # 5. Optimizer (when it exists).
-methods="input,coarse"
+methods="ground_truth,input,coarse"
 optimize_note=""
 if have hoi-optimize; then
   stamp "hoi-optimize: HOI-Gaussian optimizer"
   t0=$(date +%s)
-  if run "$bin/hoi-optimize/hoi-optimize" "$out/store.hoidb" --jobs "$jobs" --out "$out/optimize" > "$out/optimize.txt"; then
-    methods="input,coarse,optimized"
+  opt_args=()
+  if [ -n "$optimize_count" ]; then
+    for name in $("$bin/hoi-store/hoi-store" list "$out/store.hoidb" | head -n "$optimize_count"); do
+      opt_args+=(--sample "$name")
+    done
+  fi
+  if run "$bin/hoi-optimize/hoi-optimize" "$out/store.hoidb" --jobs 1 --out "$out/optimize" \
+       --part-map "$out/dataset/models/part_map.json" "${opt_args[@]}" > "$out/optimize.txt"; then
+    methods="ground_truth,input,coarse,optimized"
     optimize_note="hoi-optimize ran in $(( $(date +%s) - t0 )) s (outputs in optimize/)."
   else
     optimize_note="hoi-optimize exists but failed (see demo.log); the optimized stage is not evaluated."
@@ -141,8 +150,8 @@ for dir in $(find "$out/dataset" -mindepth 2 -maxdepth 2 -type d -name 'synth_*'
   if [ -f "$out/meshes/$name/obj_coarse.obj" ]; then
     after+=("$out/meshes/$name/obj_coarse.obj"); colors+=("#ffd000"); labels+=(coarse)
   fi
-  opt_mesh="$(find "$out/optimize" -path "*${name}*" -name '*.obj' 2>/dev/null | grep -i optim | head -n 1 || true)"
-  if [ -n "$opt_mesh" ]; then after+=("$opt_mesh"); colors+=("#30a0ff"); labels+=(optimized); fi
+  opt_mesh="$out/optimize/$name/object_optimized.obj"
+  if [ -f "$opt_mesh" ]; then after+=("$opt_mesh"); colors+=("#30a0ff"); labels+=(optimized); fi
   run "$bin/hoi-synth/hoi-synth" overlay "$dir" "$report/overlays/${safe}_after.png" \
       --mesh "${after[@]}" --color "${colors[@]}" --label "${labels[@]}" > /dev/null
   overlay_md+="| \`$name\` | ![before](overlays/${safe}_before.png) | ![after](overlays/${safe}_after.png) |"$'\n'
@@ -163,7 +172,7 @@ t_total=$(( $(date +%s) - t_start ))
   echo "| hoi-eval | $t_eval |"
   echo "| total | $t_total |"
   echo
-  echo "Stages: \`input\` = the perturbed coarse pose hoi-synth wrote (obj_pcd_h_align.obj: translation 5–30 cm,"
+  echo "Stages: \`ground_truth\` against itself (must be all zeros), \`input\` = the perturbed coarse pose hoi-synth wrote (obj_pcd_h_align.obj: translation 5–30 cm,"
   echo "rotation ≤ 25°, scale ±25 %), \`coarse\` = hoi-coarse (Algorithm 1, schemas/coarse.md),"
   echo "\`optimized\` = hoi-optimize, all against \`ground_truth\` (object_mesh.obj)."
   echo
