@@ -217,7 +217,7 @@ std::string FirstExisting(const fs::path& dir, std::initializer_list<const char*
 }
 
 PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const json* manifest,
-                       const std::string& actor) {
+                       const std::string& actor, double depth_metres_per_unit) {
   PreparedSample out;
   out.folder = folder;
   out.manifest = manifest;
@@ -256,7 +256,7 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   if (fs::is_regular_file(dir / "depth.png")) {
     const fs::path p = dir / "depth.png";
     OnFile(p, [&] {
-      const cv::Mat d = image::ReadDepth(p);
+      const cv::Mat d = image::ReadDepth(p, image::DepthEncoding{depth_metres_per_unit});
       image::CheckSameSize(d, a.image_width, a.image_height, p.string());
       return 0;
     });
@@ -533,7 +533,7 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
         }
         continue;
       }
-      prepared = Prepare(folder, store_root, entry, options.actor);
+      prepared = Prepare(folder, store_root, entry, options.actor, options.depth_metres_per_unit);
       prepared.assets.content_hash = hash;
     } catch (const SampleProblem& p) {
       report.failed.push_back({name, p.file, p.reason});
