@@ -23,7 +23,11 @@ struct PartMap {
   std::vector<std::vector<int>> VerticesOfParts() const;  // 34 lists
 };
 
-// Derives the map from the model's skinning weights and rest geometry.
+// Derives the map from the model's skinning weights and rest geometry: dominant joint per
+// vertex, then elbow/knee bands, trunk front/back (torso/back), bottom vs hips, and face
+// regions (eyes, nose, mouth, ears) placed from the eye joints, in the model's own body
+// frame (left = right hip -> left hip). Each part is then made one connected piece over
+// mesh edges; on very coarse meshes an empty face region takes the nearest head vertex.
 PartMap BuildPartMap(const SmplxModel& model);
 // Versioned JSON: {"format":"hoikit-partmap/1","version":...,"parts":[{"id","name","vertices"}]}.
 void WritePartMap(const std::filesystem::path& path, const PartMap& map);
