@@ -80,7 +80,14 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWi
   queue_->Reload();
 }
 
-AlignWindow::~AlignWindow() = default;
+AlignWindow::~AlignWindow() {
+  // Release the lease while the store is still open (children die after the members).
+  try {
+    if (queue_) queue_->Close();
+  } catch (const std::exception&) {
+    // The lease expires on its own.
+  }
+}
 
 void AlignWindow::BuildUi() {
   queue_ = new gui::SampleQueue(store_.get(), kTask, Q(options_.annotator), this);

@@ -61,7 +61,14 @@ FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
   queue_->Reload();
 }
 
-FilterWindow::~FilterWindow() = default;
+FilterWindow::~FilterWindow() {
+  // Release the lease while the store is still open (children die after the members).
+  try {
+    if (queue_) queue_->Close();
+  } catch (const std::exception&) {
+    // The lease expires on its own.
+  }
+}
 
 void FilterWindow::BuildUi() {
   queue_ = new gui::SampleQueue(store_.get(), kTask, Q(options_.annotator), this);

@@ -46,6 +46,9 @@ AlignOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& ann
 void ShowAndWait(QWidget& w) {
   w.show();
   QVERIFY(QTest::qWaitForWindowExposed(&w));
+  // Window shortcuts need the active window (no window manager under xvfb).
+  w.activateWindow();
+  QVERIFY(QTest::qWaitForWindowActive(&w));
   QCoreApplication::processEvents();
 }
 

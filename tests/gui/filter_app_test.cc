@@ -47,6 +47,9 @@ double SecondsAgo(const std::string& iso) {
 void ShowAndWait(QWidget& w) {
   w.show();
   QVERIFY(QTest::qWaitForWindowExposed(&w));
+  // Window shortcuts need the active window (no window manager under xvfb).
+  w.activateWindow();
+  QVERIFY(QTest::qWaitForWindowActive(&w));
   QCoreApplication::processEvents();
 }
 

@@ -95,17 +95,10 @@ GuiFixture MakeGuiFixture(const fs::path& root, int num_samples) {
   fx.part_of_vertex = Eigen::Map<Eigen::VectorXi>(parts.data(), static_cast<Eigen::Index>(parts.size()));
   for (int p : parts) HOI_CHECK(p >= 0, "fixture: unknown part name");
 
-  nlohmann::json pm;
-  pm["format"] = "hoikit-partmap/1";
-  pm["version"] = "hoikit-partmap/1:gui-test-humanoid";
-  pm["parts"] = nlohmann::json::array();
-  for (int id = 0; id < body::kNumParts; ++id) {
-    std::vector<int> vs;
-    for (size_t v = 0; v < parts.size(); ++v)
-      if (parts[v] == id) vs.push_back(static_cast<int>(v));
-    pm["parts"].push_back({{"id", id}, {"name", body::PartNames()[id]}, {"vertices", vs}});
-  }
-  WriteJson(fx.part_map, pm);
+  body::PartMap pm;
+  pm.version = "hoikit-partmap/1:gui-test-humanoid";
+  pm.part_of_vertex = fx.part_of_vertex;
+  body::WritePartMap(fx.part_map, pm);
 
   const int width = 640, height = 480;
   const double f = 1000, cx = 320, cy = 240;
