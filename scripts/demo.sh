@@ -9,7 +9,7 @@
 #                             [--jobs N] [--optimize-count K] [--no-build] [--full-build]
 #   --optimize-count K  run hoi-optimize on the first K samples only (default: all)
 #   --out DIR     where everything goes (default: demo_out; emptied first)
-#   --no-build    use the binaries already in build/release
+#   --no-build    use the binaries already built (in build/release, or $HOI_BUILD_DIR)
 #   --full-build  build everything with scripts/build.sh release (default: only the demo's
 #                 CLIs, which keeps a clean build on 2 cores well under 10 minutes)
 set -euo pipefail
@@ -36,7 +36,7 @@ t_start=$(date +%s)
 stamp() { echo "[demo $(( $(date +%s) - t_start ))s] $*"; }
 
 # 1. Setup and build.
-bin="$root/build/release/apps"
+bin="${HOI_BUILD_DIR:-$root/build/release}/apps"
 case "$build" in
   full)
     stamp "setup + full build (scripts/build.sh release)"
@@ -138,7 +138,10 @@ fi
 stamp "overlays"
 n=0
 overlay_md=""
-for dir in $(find "$out/dataset" -mindepth 2 -maxdepth 2 -type d -name 'synth_*' | sort | head -n 4); do
+# The first sample of each category (up to six).
+for dir in $(for c in $(find "$out/dataset" -mindepth 1 -maxdepth 1 -type d ! -name models | sort); do
+               find "$c" -mindepth 1 -maxdepth 1 -type d -name 'synth_*' | sort | head -n 1
+             done | head -n 6); do
   name="$(basename "$(dirname "$dir")")/$(basename "$dir")"
   safe="${name//\//_}"
   run "$bin/hoi-synth/hoi-synth" overlay "$dir" "$report/overlays/${safe}_before.png" \

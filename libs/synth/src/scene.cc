@@ -538,7 +538,7 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
   }
   const body::SmplxModel model = body::SmplxModel::Load(model_path);
   const body::PartMap part_map = body::BuildPartMap(model);
-  if (options.model_path.empty()) body::WritePartMap(out_dir / "models" / "part_map.json", part_map);
+  body::WritePartMap(out_dir / "models" / "part_map.json", part_map);
 
   Context ctx{&model, &part_map, part_map.version, &options, out_dir};
   std::vector<std::optional<SampleSummary>> results(options.count);
