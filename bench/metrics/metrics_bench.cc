@@ -75,7 +75,7 @@ void BM_SampleSetup(benchmark::State& state) {
     benchmark::DoNotOptimize(eval.CanonicalSize());
   }
 }
-BENCHMARK(BM_SampleSetup)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SampleSetup)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 // Every metric of one pose (pose errors, collision with FCL pre-check, contact, Co², IoUs).
 void BM_EvaluatePose(benchmark::State& state) {
@@ -95,7 +95,7 @@ void BM_EvaluatePose(benchmark::State& state) {
     }
   }
 }
-BENCHMARK(BM_EvaluatePose)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EvaluatePose)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 // Setup plus one pose: the cost of "all metrics of one sample".
 void BM_AllMetricsOneSample(benchmark::State& state) {
@@ -105,14 +105,14 @@ void BM_AllMetricsOneSample(benchmark::State& state) {
     benchmark::DoNotOptimize(eval.Evaluate(geometry::Sim3::Identity(), geometry::Sim3::Identity()).values.size());
   }
 }
-BENCHMARK(BM_AllMetricsOneSample)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AllMetricsOneSample)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_PoseErrors(benchmark::State& state) {
   REQUIRE_SHEEP(state);
   static const metrics::ObjectPoseEvaluator eval(Sheep().data.object_canonical);
   for (auto _ : state) benchmark::DoNotOptimize(eval.Evaluate(Sheep().coarse, geometry::Sim3::Identity()).chamfer_cm);
 }
-BENCHMARK(BM_PoseErrors)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PoseErrors)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_Collision(benchmark::State& state) {
   REQUIRE_SHEEP(state);
@@ -122,7 +122,7 @@ void BM_Collision(benchmark::State& state) {
   const metrics::CollisionEvaluator eval(Sheep().data.human, Sheep().data.object_canonical, pose.Samples(), options);
   for (auto _ : state) benchmark::DoNotOptimize(eval.Evaluate(geometry::Sim3::Identity(), 0.3556).value);
 }
-BENCHMARK(BM_Collision)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Collision)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_IntersectMeshes(benchmark::State& state) {
   REQUIRE_SHEEP(state);
@@ -130,14 +130,14 @@ void BM_IntersectMeshes(benchmark::State& state) {
     benchmark::DoNotOptimize(metrics::IntersectMeshes(Sheep().data.object_canonical, Sheep().data.human).intersecting_pairs);
   }
 }
-BENCHMARK(BM_IntersectMeshes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IntersectMeshes)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_ObjectSilhouette(benchmark::State& state) {
   REQUIRE_SHEEP(state);
   const auto object = Sheep().data.object_canonical.Transformed(geometry::Sim3::Identity());
   for (auto _ : state) benchmark::DoNotOptimize(metrics::Silhouette(*Sheep().data.camera, object, 1).data);
 }
-BENCHMARK(BM_ObjectSilhouette)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ObjectSilhouette)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 
 // Pieces of the per-sample setup.
@@ -159,7 +159,7 @@ void BM_SetupPieces(benchmark::State& state) {
                                  "FindHolesHuman", "HumanSilhouette", "ObjectPoseEvaluator"};
   state.SetLabel(kNames[state.range(0)]);
 }
-BENCHMARK(BM_SetupPieces)->DenseRange(0, 6)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SetupPieces)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
 
