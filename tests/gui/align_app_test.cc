@@ -1,5 +1,6 @@
 // QtTest tests of hoi-align driving the real window on a store made by gui_fixture.
 // Run under xvfb-run (see CMakeLists.txt).
+#include <QPushButton>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
