@@ -30,11 +30,12 @@ double L1Loss(const cv::Mat& pred, const cv::Mat& target, cv::Mat* grad) {
   const double n = static_cast<double>(pred.total() * pred.channels());
   const double loss = cv::norm(diff, cv::NORM_L1) / n;
   if (grad) {
-    cv::Mat pos = diff > 0, neg = diff < 0;  // 8U masks, per channel
+    const cv::Mat d1 = diff.reshape(1);  // single channel: comparisons per entry
+    cv::Mat pos = d1 > 0, neg = d1 < 0;  // 8U masks
     cv::Mat posf, negf;
     pos.convertTo(posf, pred.depth(), 1.0 / (255.0 * n));
     neg.convertTo(negf, pred.depth(), 1.0 / (255.0 * n));
-    *grad = posf - negf;
+    *grad = (posf - negf).reshape(pred.channels());
   }
   return loss;
 }

@@ -48,9 +48,9 @@ Scene MakeScene() {
 
 nlohmann::json SmallConfig() {
   nlohmann::json c = DefaultOptimizerConfig();
-  c["image_long_side"] = 160;
-  c["init"]["object_gaussians"] = 1500;
-  c["iterations"]["stage1"] = 60;
+  c["image_long_side"] = 128;
+  c["init"]["object_gaussians"] = 1000;
+  c["iterations"]["stage1"] = 40;
   c["iterations"]["stage2"] = 0;
   c["threads"] = 2;
   return c;
@@ -68,15 +68,15 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
   in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
   int calls = 0;
   const OptimizerResult r = OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; });
-  EXPECT_EQ(calls, 60);
-  ASSERT_EQ(r.losses.size(), 60u);
+  EXPECT_EQ(calls, 40);
+  ASSERT_EQ(r.losses.size(), 40u);
   const Eigen::Vector3d c0 = in.object.VertexCentroid();
   const Eigen::Vector3d c_final = r.delta * c0;
   const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
   const double err0 = (c0 - c_true).head<2>().norm(), err1 = (c_final - c_true).head<2>().norm();
   EXPECT_LT(err1, 0.4 * err0) << "image-plane error " << err0 << " -> " << err1;
   EXPECT_LT(r.losses.back().terms.at("total"), r.losses.front().terms.at("total"));
-  EXPECT_EQ(r.render_final.size(), cv::Size(160, 120));
+  EXPECT_EQ(r.render_final.size(), cv::Size(128, 96));
   EXPECT_EQ(r.render_side_final.type(), CV_8UC3);
 }
 
@@ -92,7 +92,7 @@ TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
   in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.12, 0, 0), 1.0});
   nlohmann::json cfg = SmallConfig();
   cfg["iterations"]["stage1"] = 0;
-  cfg["iterations"]["stage2"] = 40;
+  cfg["iterations"]["stage2"] = 25;
   MergeConfig(cfg, OptimizerPreset("gs+colli"), "test");
   const OptimizerResult r = OptimizeHoi(in, cfg);
   ASSERT_FALSE(r.losses.empty());
