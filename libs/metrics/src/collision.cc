@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "hoi/core/error.h"
+#include "hoi/metrics/object_pose.h"
 
 namespace hoi::metrics {
 
@@ -65,6 +66,7 @@ struct SideResult {
 // of `other`) with respect to the mesh of `other`. `flagged` marks faces that the other
 // surface crosses; nullptr disables propagation.
 SideResult InsideSide(const geometry::Points& verts, const geometry::Faces& faces,
+                      const std::vector<int>& welded,
                       const geometry::Points& samples, const Eigen::VectorXi& sample_faces,
                       const geometry::MeshQuery& other, const Box& other_box,
                       const std::vector<HoleSphere>& other_holes, const std::vector<char>* flagged,
@@ -95,7 +97,7 @@ SideResult InsideSide(const geometry::Points& verts, const geometry::Faces& face
     for (int f = 0; f < num_faces; ++f) {
       if (single[f]) continue;
       for (int k = 0; k < 3; ++k) {
-        int& o = owner[faces(f, k)];
+        int& o = owner[welded[faces(f, k)]];
         if (o < 0) {
           o = f;
         } else {
@@ -198,11 +200,12 @@ IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::Trian
 }
 
 std::vector<HoleSphere> FindHoles(const mesh::TriangleMesh& m) {
+  const std::vector<int> rep = WeldedVertexIds(m);
   std::vector<std::uint64_t> keys;
   keys.reserve(static_cast<std::size_t>(m.NumFaces()) * 3);
   for (int f = 0; f < m.NumFaces(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      int a = m.faces(f, k), b = m.faces(f, (k + 1) % 3);
+      int a = rep[m.faces(f, k)], b = rep[m.faces(f, (k + 1) % 3)];
       if (a == b) continue;
       if (a > b) std::swap(a, b);
       keys.push_back((static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
@@ -258,6 +261,8 @@ CollisionEvaluator::CollisionEvaluator(const mesh::TriangleMesh& human,
   human_samples_ = mesh::SampleSurface(human, options.human_samples, options.human_seed);
   human_query_ = std::make_unique<geometry::MeshQuery>(human.vertices, human.faces);
   object_query_ = std::make_unique<geometry::MeshQuery>(object_canonical.vertices, object_canonical.faces);
+  human_welded_ = WeldedVertexIds(human);
+  object_welded_ = WeldedVertexIds(object_canonical);
   human_holes_ = FindHoles(human);
   object_holes_ = FindHoles(object_canonical);
   if (options.grid) {
@@ -304,11 +309,13 @@ CollisionResult CollisionEvaluator::Evaluate(const geometry::Sim3& cam_from_obje
   }
   // Holes of the object in the frame of its query (canonical) are object_holes_ as stored.
   const SideResult oh =
-      InsideSide(object_in_cam.vertices, object_.faces, object_samples_in_cam, object_samples_.faces,
+      InsideSide(object_in_cam.vertices, object_.faces, object_welded_, object_samples_in_cam,
+                 object_samples_.faces,
                  *human_query_, BoxOf(human_.vertices), human_holes_, object_flag_ptr,
                  options_.hole_margin);
   const SideResult ho =
-      InsideSide(human_in_object, human_.faces, human_samples_in_object, human_samples_.faces,
+      InsideSide(human_in_object, human_.faces, human_welded_, human_samples_in_object,
+                 human_samples_.faces,
                  *object_query_, BoxOf(object_.vertices), object_holes_, human_flag_ptr,
                  options_.hole_margin);
   r.object_samples_inside = oh.inside;

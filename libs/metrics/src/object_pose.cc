@@ -1,6 +1,7 @@
 #include "hoi/metrics/object_pose.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -24,12 +25,31 @@ void CheckSim3(const geometry::Sim3& t, const char* what) {
 
 }  // namespace
 
+std::vector<int> WeldedVertexIds(const mesh::TriangleMesh& mesh) {
+  const int n = mesh.NumVertices();
+  std::vector<std::array<long long, 3>> key(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) {
+    for (int k = 0; k < 3; ++k) key[v][k] = std::llround(mesh.vertices(v, k) * 1e9);
+  }
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) order[v] = v;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return key[a] != key[b] ? key[a] < key[b] : a < b; });
+  std::vector<int> rep(static_cast<std::size_t>(n));
+  for (int i = 0; i < n;) {
+    int j = i;
+    while (j < n && key[order[j]] == key[order[i]]) rep[order[j++]] = order[i];
+    i = j;
+  }
+  return rep;
+}
+
 int CountBoundaryEdges(const mesh::TriangleMesh& mesh, int* non_manifold) {
+  const std::vector<int> rep = WeldedVertexIds(mesh);
   std::vector<std::uint64_t> keys;
   keys.reserve(static_cast<std::size_t>(mesh.NumFaces()) * 3);
   for (int f = 0; f < mesh.NumFaces(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      const int a = mesh.faces(f, k), b = mesh.faces(f, (k + 1) % 3);
+      const int a = rep[mesh.faces(f, k)], b = rep[mesh.faces(f, (k + 1) % 3)];
       if (a != b) keys.push_back(EdgeKey(a, b));  // skip degenerate edges
     }
   }

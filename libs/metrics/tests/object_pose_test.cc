@@ -54,6 +54,23 @@ TEST(ObjectSize, EmptyAndOpenMeshesAreClearErrors) {
   EXPECT_EQ(CountBoundaryEdges(mesh::MakeIcosphere(2)), 0);
 }
 
+TEST(ObjectSize, DuplicatedSeamVerticesStillCountAsClosed) {
+  // Generators write seams with duplicated vertices (same position, new index): the mesh is
+  // still closed. Give face 0 its own copies of its three corners.
+  auto box = mesh::MakeBox({0.5, 0.5, 0.5});
+  const int n = box.NumVertices();
+  box.vertices.conservativeResize(n + 3, 3);
+  for (int k = 0; k < 3; ++k) {
+    box.vertices.row(n + k) = box.vertices.row(box.faces(0, k));
+    box.faces(0, k) = n + k;
+  }
+  EXPECT_EQ(CountBoundaryEdges(box), 0);
+  EXPECT_NEAR(ObjectSize(box), 1.0, 1e-12);
+  const auto rep = WeldedVertexIds(box);
+  EXPECT_LT(rep[n], n);  // welded to an original vertex
+  EXPECT_EQ(box.vertices.row(rep[n]), box.vertices.row(n));
+}
+
 TEST(ChamferDistance, CubeCornersAtKnownOffset) {
   const auto box = mesh::MakeBox({0.5, 0.5, 0.5});
   Points moved = box.vertices;

@@ -79,6 +79,7 @@ class CollisionEvaluator {
   mesh::SurfaceSamples human_samples_, object_samples_;
   std::unique_ptr<geometry::MeshQuery> human_query_, object_query_;
   std::unique_ptr<geometry::InsideDistanceGrid> human_grid_, object_grid_;  // grid mode
+  std::vector<int> human_welded_, object_welded_;        // WeldedVertexIds
   std::vector<HoleSphere> human_holes_, object_holes_;  // human: camera frame; object: canonical
   CollisionOptions options_;
 };

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "hoi/geometry/kdtree.h"
 #include "hoi/geometry/sim3.h"
@@ -12,8 +13,12 @@
 
 namespace hoi::metrics {
 
-// Edges used by exactly one face (0 for a closed mesh). Edges used by more than two faces
-// are counted in `non_manifold` when given.
+// For every vertex, the smallest index of a vertex at the same position (coordinates equal
+// after rounding to 1 nm): seams written with duplicated vertices are welded.
+std::vector<int> WeldedVertexIds(const mesh::TriangleMesh& mesh);
+
+// Edges used by exactly one face after welding (0 for a closed mesh, also when its seams
+// duplicate vertices). Edges used by more than two faces go to `non_manifold` when given.
 int CountBoundaryEdges(const mesh::TriangleMesh& mesh, int* non_manifold = nullptr);
 
 // Size(O) = cbrt(|signed volume|), metres. Throws hoi::Error naming `what` when the mesh is
