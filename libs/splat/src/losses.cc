@@ -35,7 +35,8 @@ double L1Loss(const cv::Mat& pred, const cv::Mat& target, cv::Mat* grad) {
     cv::Mat posf, negf;
     pos.convertTo(posf, pred.depth(), 1.0 / (255.0 * n));
     neg.convertTo(negf, pred.depth(), 1.0 / (255.0 * n));
-    *grad = (posf - negf).reshape(pred.channels());
+    const cv::Mat g = posf - negf;
+    *grad = g.reshape(pred.channels());
   }
   return loss;
 }
