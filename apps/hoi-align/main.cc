@@ -10,9 +10,6 @@
 #include "hoi/core/log.h"
 
 int main(int argc, char** argv) {
-  QApplication app(argc, argv);
-  QApplication::setOrganizationName("hoikit");
-  QApplication::setApplicationName("hoi-align");
   CLI::App cli{"hoi-align: align the object mesh to the photo next to the fixed human; saves `fine` stage "
                "poses with your name. The pose in progress is autosaved."};
   hoi::align::AlignOptions options;
@@ -27,11 +24,15 @@ int main(int argc, char** argv) {
   cli.add_option("--collision-samples", options.collision_samples,
                  "surface samples per mesh for the live collision readout")
       ->capture_default_str();
+  cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   }
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("hoikit");
+  QApplication::setApplicationName("hoi-align");
   hoi::InitLogging("info");
   options.store = store;
   options.part_map = part_map;

@@ -10,9 +10,6 @@
 #include "hoi/core/log.h"
 
 int main(int argc, char** argv) {
-  QApplication app(argc, argv);
-  QApplication::setOrganizationName("hoikit");
-  QApplication::setApplicationName("hoi-filter");
   CLI::App cli{"hoi-filter: check coarse reconstructions (human, object), edit the object mask, assign "
                "templates and pick the body parts in contact. Every decision is saved to the store at once."};
   hoi::filter::FilterOptions options;
@@ -26,11 +23,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_option("--mask-margin", options.mask_margin, "mask canvas pixels beyond each photo border")
       ->capture_default_str();
+  cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   }
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("hoikit");
+  QApplication::setApplicationName("hoi-filter");
   hoi::InitLogging("info");
   options.store = store;
   options.templates = templates;

@@ -136,6 +136,12 @@ TEST(SixViews, WarmSixViewTimeOfALargerMesh) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::printf("six views of %d faces at 200 px (upload + 6 renders + read-back): %.1f ms\n", big.NumFaces(), ms);
   ASSERT_EQ(views.size(), 6u);
+  // One more frame of the already uploaded mesh (what an orbit or a pose step costs).
+  const auto t1 = std::chrono::steady_clock::now();
+  const cv::Mat again = r.Render(SixViewCamera(SixView::kLeft, MeshBounds({&big}), 200));
+  const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+  std::printf("one more 200 px frame of the uploaded mesh: %.1f ms\n", frame_ms);
+  EXPECT_EQ(cv::countNonZero(again.reshape(1) != views[2].reshape(1)), 0);
 }
 
 TEST(LookAtCamera, LooksAtTarget) {
