@@ -27,9 +27,12 @@ void CheckSim3(const geometry::Sim3& t, const char* what) {
 
 std::vector<int> WeldedVertexIds(const mesh::TriangleMesh& mesh) {
   const int n = mesh.NumVertices();
+  double diagonal = 0;
+  if (n > 0) diagonal = (mesh.vertices.colwise().maxCoeff() - mesh.vertices.colwise().minCoeff()).norm();
+  const double quantum = std::max(1e-12, 1e-6 * diagonal);
   std::vector<std::array<long long, 3>> key(static_cast<std::size_t>(n));
   for (int v = 0; v < n; ++v) {
-    for (int k = 0; k < 3; ++k) key[v][k] = std::llround(mesh.vertices(v, k) * 1e9);
+    for (int k = 0; k < 3; ++k) key[v][k] = std::llround(mesh.vertices(v, k) / quantum);
   }
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int v = 0; v < n; ++v) order[v] = v;

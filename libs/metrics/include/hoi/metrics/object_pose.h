@@ -14,7 +14,8 @@
 namespace hoi::metrics {
 
 // For every vertex, the smallest index of a vertex at the same position (coordinates equal
-// after rounding to 1 nm): seams written with duplicated vertices are welded.
+// after rounding to 1e-6 of the bounding-box diagonal): seams written with duplicated
+// vertices (and their float noise) are welded.
 std::vector<int> WeldedVertexIds(const mesh::TriangleMesh& mesh);
 
 // Edges used by exactly one face after welding (0 for a closed mesh, also when its seams
