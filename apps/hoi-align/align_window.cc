@@ -439,6 +439,7 @@ Readout AlignWindow::ComputeReadout(const geometry::Sim3& pose) {
   camera::RasterOptions ro;
   ro.num_threads = 0;
   const cv::Mat obj_sil = camera::Rasterize(sc.camera, obj, ro).silhouette;
+  object_silhouette_ = obj_sil;  // reused by the photo overlay
   const metrics::ProjectionIoU iou =
       metrics::ProjectionIoUFromSilhouettes(human_silhouette_, obj_sil, sc.person_mask, sc.object_mask);
   r.object_iou = iou.object;
@@ -466,7 +467,7 @@ void AlignWindow::Update() {
   const mesh::TriangleMesh obj = sc.ObjectInWorld(pose_);
   cv::Mat img = sc.photo.clone();
   if (show_silhouette_->isChecked()) {
-    const cv::Mat obj_sil = camera::Rasterize(sc.camera, obj).silhouette;
+    const cv::Mat& obj_sil = object_silhouette_;
     cv::Mat tinted = img.clone();
     if (show_human_->isChecked()) tinted.setTo(cv::Scalar(255, 150, 40), human_silhouette_);
     if (show_object_->isChecked()) tinted.setTo(cv::Scalar(40, 220, 255), obj_sil);

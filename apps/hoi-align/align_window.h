@@ -117,7 +117,7 @@ class AlignWindow : public QMainWindow {
   std::vector<geometry::Sim3> undo_, redo_;
   Readout readout_;
   // Per sample caches.
-  cv::Mat human_silhouette_, human_wire_, union_mask_;
+  cv::Mat human_silhouette_, human_wire_, union_mask_, object_silhouette_;
   double canonical_size_ = 1;
   Eigen::Vector3d canonical_centroid_ = Eigen::Vector3d::Zero();
   std::unique_ptr<metrics::CollisionEvaluator> collision_;

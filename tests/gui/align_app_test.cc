@@ -9,6 +9,7 @@
 
 #include "align_window.h"
 #include "gui_fixture.h"
+#include "hoi/store/dataset_io.h"
 
 namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
@@ -180,6 +181,47 @@ class AlignAppTest : public QObject {
     w.MarkCannotAnnotate("object hidden");
     QVERIFY(w.last_status().contains("cannot annotate"));
     QCOMPARE(w.store().Triplets("box/s000").size(), size_t(1));
+  }
+
+  // The real sheep sample (shared test data): the readout of the coarse pose matches the
+  // README's independently measured IoUs, and the per-step latency is printed.
+  void sheepReadoutMatchesReferenceAndIsTimed() {
+    const fs::path data = fs::path(HOI_TESTDATA_DIR) / "open3dhoi";
+    if (!fs::exists(data / "sheep")) QSKIP("shared test data ../shared/testdata/open3dhoi/sheep is absent");
+    const fs::path root = TestRoot("align_sheep");
+    fs::remove_all(root);
+    fs::create_directories(root);
+    hoi::store::OpenOptions create;
+    create.create = true;
+    {
+      auto st = hoi::store::AnnotationStore::Open(root / "store.hoidb", create);
+      const auto report = hoi::store::ImportDataset(st, data);
+      QCOMPARE(report.imported, 1);
+    }
+    AlignOptions o;
+    o.store = root / "store.hoidb";
+    o.annotator = "alice";
+    o.all_samples = true;
+    AlignWindow w(o);
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    // Coarse pose against the masks (README: object 0.5433, human+object 0.6361).
+    QVERIFY2(std::abs(w.readout().object_iou - 0.5433) < 0.005, qPrintable(QString::number(w.readout().object_iou)));
+    QVERIFY2(std::abs(w.readout().human_object_iou - 0.6361) < 0.005,
+             qPrintable(QString::number(w.readout().human_object_iou)));
+    double sum = 0, worst = 0, views = 0, update = 0;
+    const int kSteps = 6;
+    for (int i = 0; i < kSteps; ++i) {
+      QTest::keyClick(&w, i % 2 ? Qt::Key_A : Qt::Key_D);
+      sum += w.readout().ms, worst = std::max(worst, w.readout().ms);
+      views += w.last_views_ms(), update += w.last_update_ms();
+    }
+    qInfo("sheep (20,848 object + 10,475 human vertices, 800x426): readout mean %.1f ms, worst %.1f ms; "
+          "3 novel views %.1f ms; whole update %.1f ms",
+          sum / kSteps, worst, views / kSteps, update / kSteps);
+    const fs::path out = fs::path(HOI_BINARY_DIR) / "screenshots";
+    fs::create_directories(out);
+    QVERIFY(w.grab().toImage().save(QString::fromStdString((out / "align_3_sheep.png").string())));
   }
 
   void screenshots() {
