@@ -230,7 +230,8 @@ void AlignWindow::BuildUi() {
   readout_label_->setStyleSheet("font-family: monospace; font-size: 12pt;");
   pose_label_ = new QLabel(central);
   pose_label_->setWordWrap(true);
-  controls->addWidget(readout_label_);
+  readout_label_->setMinimumHeight(3 * readout_label_->fontMetrics().height() + 8);
+  left->addWidget(readout_label_);  // under the novel views, where there is room
   controls->addWidget(pose_label_);
   controls->addStretch(1);
 
@@ -497,12 +498,12 @@ void AlignWindow::Update() {
 }
 
 QString AlignWindow::readout_text() const {
-  return QStringLiteral("object IoU        %1\nhuman+object IoU  %2\ncollision         %3\ncontact           %4\n"
+  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3   contact %4\n"
                         "(readout %5 ms, views %6 ms)")
       .arg(readout_.object_iou, 0, 'f', 4)
       .arg(readout_.human_object_iou, 0, 'f', 4)
       .arg(readout_.collision, 0, 'f', 4)
-      .arg(readout_.contact < 0 ? QStringLiteral("— (no contact parts)") : QString::number(readout_.contact, 'f', 4))
+      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)") : QString::number(readout_.contact, 'f', 4))
       .arg(readout_.ms, 0, 'f', 1)
       .arg(last_views_ms_, 0, 'f', 1);
 }
