@@ -1,6 +1,8 @@
 #include "hoi/synth/shapes.h"
 
+#include <array>
 #include <cmath>
+#include <map>
 
 #include "hoi/core/error.h"
 
@@ -30,6 +32,34 @@ TriangleMesh Grid(int nu, int nv, bool wrap_u, F&& position) {
       m.faces.row(f++) << a, c, d;
     }
   return m;
+}
+
+// Merges vertices that coincide (to 1e-7 m) and drops the faces that become degenerate, so
+// grids sewn along seams (box faces, caps, poles, the torus seam) form one closed,
+// edge-manifold surface. Uncoloured meshes only (colours are added afterwards).
+void Weld(TriangleMesh& m) {
+  std::map<std::array<long long, 3>, int> index;
+  std::vector<int> remap(m.NumVertices());
+  std::vector<Eigen::Vector3d> kept;
+  for (int i = 0; i < m.NumVertices(); ++i) {
+    std::array<long long, 3> key;
+    for (int k = 0; k < 3; ++k) key[k] = std::llround(m.vertices(i, k) * 1e7);
+    auto it = index.find(key);
+    if (it == index.end()) {
+      it = index.emplace(key, static_cast<int>(kept.size())).first;
+      kept.push_back(m.vertices.row(i).transpose());
+    }
+    remap[i] = it->second;
+  }
+  std::vector<Eigen::Vector3i> faces;
+  for (int f = 0; f < m.NumFaces(); ++f) {
+    const Eigen::Vector3i t(remap[m.faces(f, 0)], remap[m.faces(f, 1)], remap[m.faces(f, 2)]);
+    if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) faces.push_back(t);
+  }
+  m.vertices.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (size_t i = 0; i < kept.size(); ++i) m.vertices.row(static_cast<Eigen::Index>(i)) = kept[i].transpose();
+  m.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f) m.faces.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
 }
 
 void FlipFaces(TriangleMesh& m) {
@@ -141,7 +171,9 @@ TriangleMesh MakeBox(const Eigen::Vector3d& extents, int n) {
       faces.push_back(std::move(g));
     }
   }
-  return Concatenate(faces);
+  TriangleMesh m = Concatenate(faces);
+  Weld(m);
+  return m;
 }
 
 TriangleMesh MakeCylinder(double radius, double height, int segments, int rings) {
@@ -166,6 +198,7 @@ TriangleMesh MakeCylinder(double radius, double height, int segments, int rings)
     return c;
   };
   TriangleMesh m = Concatenate({side, cap(h, true), cap(-h, false)});
+  Weld(m);
   OrientOutward(m);
   return m;
 }
@@ -177,6 +210,7 @@ TriangleMesh MakeSphere(double radius, int segments, int stacks) {
     return Eigen::Vector3d(radius * std::sin(b) * std::cos(a), -radius * std::cos(b),
                            -radius * std::sin(b) * std::sin(a));
   });
+  Weld(m);
   OrientOutward(m);
   return m;
 }
@@ -189,6 +223,7 @@ TriangleMesh MakeTorus(double major, double minor, int segments, int sides) {
     const double r = major + minor * std::cos(b);
     return Eigen::Vector3d(r * std::cos(a), minor * std::sin(b), -r * std::sin(a));
   });
+  Weld(m);
   OrientOutward(m);
   return m;
 }

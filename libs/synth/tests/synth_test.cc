@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include <unistd.h>
@@ -103,6 +104,16 @@ TEST(Shapes, EveryKindHasColoursSizeAndCentre) {
     EXPECT_NEAR(((lo + hi) / 2).norm(), 0.0, 1e-9);
     EXPECT_GT(hoi::mesh::SignedVolume(m), 0.0);
     EXPECT_LE(anchor.y(), hi.y() + 1e-9);
+    // Closed: every edge is shared by two faces (Size = cbrt(volume) needs it).
+    std::map<std::pair<int, int>, int> edges;
+    for (int f = 0; f < m.NumFaces(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const int a = m.faces(f, k), b = m.faces(f, (k + 1) % 3);
+        ++edges[{std::min(a, b), std::max(a, b)}];
+      }
+    int boundary = 0;
+    for (const auto& [e, n] : edges) boundary += n == 1;
+    EXPECT_EQ(boundary, 0);
   }
 }
 
