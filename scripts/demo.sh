@@ -46,11 +46,10 @@ case "$build" in
     bash scripts/setup.sh
     cmake --preset release >/dev/null
     targets=()
+    known="$(ninja -C build/release -t targets all 2>/dev/null || true)"
     for t in hoi-synth hoi-store hoi-coarse hoi-optimize hoi-eval; do
       # Only targets this checkout defines (modules still being written are skipped).
-      if [ -f "apps/$t/CMakeLists.txt" ] && ninja -C build/release -t targets all 2>/dev/null | grep -q "^$t:"; then
-        targets+=("$t")
-      fi
+      if grep -q "^$t: phony" <<< "$known"; then targets+=("$t"); fi
     done
     cmake --build --preset release -j "$jobs" --target "${targets[@]}" ;;
   none) stamp "no build (--no-build)" ;;
