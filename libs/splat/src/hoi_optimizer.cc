@@ -45,8 +45,9 @@ json DefaultOptimizerConfig() {
   "hoi_loss": {
     "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
     "collision": {"enabled": true, "weight": 1.0},
-    "contact": {"enabled": true, "weight": 1.0}
+    "contact": {"enabled": true, "weight": 0.01}
   },
+  "limits": {"scale_ratio": 1.25},
   "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20}
 })");
 }
@@ -135,6 +136,7 @@ struct Config {
   bool use_depth, use_colli, use_contact;
   double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
   double w_alpha, w_d, tau;
+  double scale_ratio;
 };
 
 Config ParseConfig(const json& j) {
@@ -188,6 +190,8 @@ Config ParseConfig(const json& j) {
     c.w_d = ct.at("w_d").get<double>();
     c.tau = ct.at("tau").get<double>();
     c.min_part_vertices = ct.at("min_part_vertices").get<int>();
+    c.scale_ratio = j.at("limits").at("scale_ratio").get<double>();
+    HOI_CHECK(c.scale_ratio >= 1.0, "optimizer config: limits.scale_ratio must be >= 1 (got {})", c.scale_ratio);
     HOI_CHECK(c.long_side >= 16, "optimizer config: image_long_side must be >= 16 (got {})", c.long_side);
     HOI_CHECK(c.iters1 >= 0 && c.iters2 >= 0, "optimizer config: iterations must be >= 0");
     HOI_CHECK(c.object_gaussians >= 16, "optimizer config: init.object_gaussians must be >= 16");
@@ -496,6 +500,10 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       g_alpha[2] += cfg.area * g;
     }
     geometry::Points g_obj_points = geometry::Points::Zero(no, 3);  // extra dL/d(object means)
+    // Contact pulls on the object's placement (rotation, translation) only: a one-way Chamfer
+    // from a body region that surrounds the object is lowered by inflating the object, so its
+    // gradient never reaches the scale, which the silhouette terms set.
+    geometry::Points g_contact_points;
     std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> g_extra;  // (object point, dL/dpoint)
     if (stage == 2) {
       if (cfg.use_depth && cfg.w_depth > 0) {
@@ -561,7 +569,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
           geometry::Points g_to;
           const double l = ChamferToLoss(from, tree, op, nullptr, &g_to);
           add("contact", cfg.w_contact * l / (size_m * size_m));
-          g_obj_points += (cfg.w_contact / (size_m * size_m)) * g_to;
+          g_contact_points = (cfg.w_contact / (size_m * size_m)) * g_to;
         }
       }
     }
@@ -588,10 +596,10 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     unpack(params, &r, &s, &t);
     Eigen::Vector3d g_t = Eigen::Vector3d::Zero(), g_delta = Eigen::Vector3d::Zero();
     double g_logs = 0;
-    auto point_grad = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& g) {
+    auto point_grad = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& g, bool to_scale = true) {
       const Eigen::Vector3d y = x - centre - t;
       g_t += g;
-      g_logs += g.dot(y);
+      if (to_scale) g_logs += g.dot(y);
       g_delta += y.cross(g);
     };
     for (int i = 0; i < no; ++i) {
@@ -603,6 +611,9 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       g_delta += Eigen::Vector3d(m(1, 2) - m(2, 1), m(2, 0) - m(0, 2), m(0, 1) - m(1, 0));
     }
     for (const auto& [x, g] : g_extra) point_grad(x, g);
+    if (g_contact_points.rows() == no)
+      for (int i = 0; i < no; ++i)
+        point_grad(means.row(nh + i).transpose(), g_contact_points.row(i).transpose(), false);
     Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
     grad.segment<3>(0) = LeftJacobian(params.segment<3>(0)).transpose() * g_delta;
     grad.segment<3>(3) = g_t;
@@ -610,6 +621,10 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     grad.segment(7, n) = g_logits;
     for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
     adam.Step(params, grad);
+    // The scale stays within [1/scale_ratio, scale_ratio] of the input: one view cannot tell a
+    // smaller object nearer the camera from a larger one farther away.
+    const double max_log_s = std::log(cfg.scale_ratio);
+    params(6) = std::clamp(params(6), -max_log_s, max_log_s);
     // Keep opacities away from exact 0/1 and colours in range.
     for (int i = 0; i < n; ++i) {
       params(7 + i) = std::clamp(params(7 + i), -15.0, 15.0);

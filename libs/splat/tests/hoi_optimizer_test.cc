@@ -101,6 +101,56 @@ TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
   EXPECT_LT(r.losses.back().terms.at("collision"), 0.5 * r.losses.front().terms.at("collision"));
 }
 
+TEST(HoiOptimizer, ContactMovesTheObjectTowardTheHumanWithoutResizingIt) {
+  const Scene s = MakeScene();
+  OptimizerInput in;
+  in.image = s.image;
+  in.human_mask = s.human_mask;
+  in.object_mask = s.object_mask;
+  in.camera = s.camera;
+  in.human = s.human;
+  // The ball 15 cm right of its touching position: only the contact term acts.
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0, 0), 1.0});
+  nlohmann::json cfg = SmallConfig();
+  cfg["iterations"]["stage1"] = 0;
+  cfg["iterations"]["stage2"] = 20;
+  cfg["hoi_loss"]["contact"]["weight"] = 1.0;
+  MergeConfig(cfg, OptimizerPreset("full"), "test");
+  cfg["hoi_loss"]["depth"]["enabled"] = false;
+  cfg["hoi_loss"]["collision"]["enabled"] = false;
+  for (const char* k : {"l1", "mask", "ssim"})
+    for (const char* w : {"all", "human", "object"}) cfg["render_loss"][k][w] = 0.0;
+  cfg["render_loss"]["centroid"] = 0.0;
+  cfg["render_loss"]["area"] = 0.0;
+  const OptimizerResult r = OptimizeHoi(in, cfg);
+  ASSERT_TRUE(r.losses.front().terms.count("contact"));
+  EXPECT_LT(r.losses.back().terms.at("contact"), 0.7 * r.losses.front().terms.at("contact"));
+  const Eigen::Vector3d c0 = in.object.VertexCentroid();
+  EXPECT_LT((r.delta * c0).x(), c0.x() - 0.01);  // moved toward the human (at −x)
+  EXPECT_DOUBLE_EQ(r.delta.scale, 1.0);           // a one-way Chamfer never inflates the object
+}
+
+TEST(HoiOptimizer, ScaleStaysWithinTheConfiguredRatioOfTheInput) {
+  const Scene s = MakeScene();
+  OptimizerInput in;
+  in.image = s.image;
+  in.human_mask = s.human_mask;
+  in.object_mask = s.object_mask;
+  in.camera = s.camera;
+  in.human = s.human;
+  // Start at 60 % of the true size about the true centre: the silhouette asks for 1/0.6.
+  const Eigen::Vector3d c = s.object_true.VertexCentroid();
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), 0.4 * c, 0.6});
+  nlohmann::json cfg = SmallConfig();
+  cfg["limits"]["scale_ratio"] = 1.1;
+  const OptimizerResult r = OptimizeHoi(in, cfg);
+  EXPECT_LE(r.delta.scale, 1.1 + 1e-12);
+  EXPECT_GT(r.delta.scale, 1.05);  // it grew, up to the limit
+  nlohmann::json bad = DefaultOptimizerConfig();
+  bad["limits"]["scale_ratio"] = 0.9;
+  EXPECT_THROW(OptimizeHoi(in, bad), Error);
+}
+
 TEST(HoiOptimizer, ConfigMergeSettingsAndPresets) {
   nlohmann::json c = DefaultOptimizerConfig();
   ApplyConfigSetting(c, "iterations.stage1=5");
