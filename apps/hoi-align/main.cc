@@ -1,13 +1,8 @@
 // hoi-align STORE --annotator NAME [--part-map FILE] [--all]
 // The alignment app (Qt). Needs a display (or xvfb-run).
 #include <CLI/CLI.hpp>
-#include <QApplication>
-#include <QStatusBar>
-
-#include <iostream>
-
 #include "align_window.h"
-#include "hoi/core/log.h"
+#include "hoi/gui/app_main.h"
 
 int main(int argc, char** argv) {
   CLI::App cli{"hoi-align: align the object mesh to the photo next to the fixed human; saves `fine` stage "
@@ -30,20 +25,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   }
-  QApplication app(argc, argv);
-  QApplication::setOrganizationName("hoikit");
-  QApplication::setApplicationName("hoi-align");
-  hoi::InitLogging("info");
   options.store = store;
   options.part_map = part_map;
   options.lease = std::chrono::minutes(lease_minutes);
-  try {
-    hoi::align::AlignWindow window(options);
-    window.show();
-    if (!window.OpenFirst()) window.statusBar()->showMessage("no sample could be claimed");
-    return app.exec();
-  } catch (const std::exception& e) {
-    std::cerr << "hoi-align: " << e.what() << "\n";
-    return 1;
-  }
+  return hoi::gui::RunWindowApp<hoi::align::AlignWindow>(argc, argv, "hoi-align", options);
 }

@@ -1,13 +1,8 @@
 // hoi-filter STORE --annotator NAME [--templates DIR] [--part-map FILE]
 // The filtering app (Qt). Needs a display (or xvfb-run).
 #include <CLI/CLI.hpp>
-#include <QApplication>
-#include <QStatusBar>
-
-#include <iostream>
-
 #include "filter_window.h"
-#include "hoi/core/log.h"
+#include "hoi/gui/app_main.h"
 
 int main(int argc, char** argv) {
   CLI::App cli{"hoi-filter: check coarse reconstructions (human, object), edit the object mask, assign "
@@ -29,21 +24,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   }
-  QApplication app(argc, argv);
-  QApplication::setOrganizationName("hoikit");
-  QApplication::setApplicationName("hoi-filter");
-  hoi::InitLogging("info");
   options.store = store;
   options.templates = templates;
   options.part_map = part_map;
   options.lease = std::chrono::minutes(lease_minutes);
-  try {
-    hoi::filter::FilterWindow window(options);
-    window.show();
-    if (!window.OpenFirst()) window.statusBar()->showMessage("no sample could be claimed");
-    return app.exec();
-  } catch (const std::exception& e) {
-    std::cerr << "hoi-filter: " << e.what() << "\n";
-    return 1;
-  }
+  return hoi::gui::RunWindowApp<hoi::filter::FilterWindow>(argc, argv, "hoi-filter", options);
 }
