@@ -7,6 +7,9 @@
 // plus learnable opacities and colours of all Gaussians. Stage 1 fits three renders (all,
 // human only, object only) to the image and masks; stage 2 adds the HOI losses (ordinal depth,
 // collision, contact). Body-pose corrections (SMPL-X) are not implemented: the human is fixed.
+// The contact term (one-way Chamfer, contact vertices → object Gaussians) acts on R and t only,
+// never on s (a body region around the object would otherwise be matched by inflating it);
+// s is kept within [1/limits.scale_ratio, limits.scale_ratio] of the input (default 1.25).
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
