@@ -1,6 +1,5 @@
 #include "align_window.h"
 
-#include <QDockWidget>
 #include <QElapsedTimer>
 #include <QFormLayout>
 #include <QGridLayout>
@@ -21,6 +20,7 @@
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/gui/annotation_window.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/contact.h"
@@ -68,10 +68,8 @@ Eigen::Vector3d Axis(int i) { return Eigen::Vector3d::Unit(i); }
 }  // namespace
 
 AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWindow(parent), options_(options) {
-  HOI_CHECK(!options_.annotator.empty(), "hoi-align: --annotator is required");
-  store_ = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(options_.store));
-  store_->EnsureAnnotator(options_.annotator);
-  if (!options_.part_map.empty()) part_map_ = body::ReadPartMap(options_.part_map);
+  store_ = gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-align");
+  part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({45, 45, 50});
   BuildUi();
@@ -82,17 +80,13 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWi
 
 AlignWindow::~AlignWindow() {
   // Release the lease while the store is still open (children die after the members).
-  try {
-    if (queue_) queue_->Close();
-  } catch (const std::exception&) {
-    // The lease expires on its own.
-  }
+  gui::CloseQueueQuietly(queue_);
 }
 
 void AlignWindow::BuildUi() {
-  queue_ = new gui::SampleQueue(store_.get(), kTask, Q(options_.annotator), this);
-  queue_->SetLeaseDuration(options_.lease);
-  queue_->SetStateFunction([this](const store::Sample& s) { return StateOf(s); });
+  queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
+                               [this](const store::Sample& s) { return StateOf(s); },
+                               tr("Samples (lowest human+object IoU first)"));
   if (!options_.all_samples) {
     store::SampleFilter f;
     f.decision_target = store::DecisionTarget::kObject;
@@ -100,10 +94,6 @@ void AlignWindow::BuildUi() {
     queue_->SetBaseFilter(f);
   }
   queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
-  auto* dock = new QDockWidget(tr("Samples (lowest human+object IoU first)"), this);
-  dock->setWidget(queue_);
-  dock->setFeatures(QDockWidget::DockWidgetMovable);
-  addDockWidget(Qt::LeftDockWidgetArea, dock);
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
 
@@ -358,10 +348,7 @@ void AlignWindow::OrderQueue(std::vector<store::Sample>& samples) {
   samples = std::move(kept);
 }
 
-bool AlignWindow::OpenFirst() {
-  if (queue_->NextUnfinished()) return true;
-  return queue_->Next();
-}
+bool AlignWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
 
 fs::path AlignWindow::DraftPath(const QString& sample) const {
   QString flat = sample;

@@ -1,7 +1,6 @@
 #include "filter_window.h"
 
 #include <QDateTime>
-#include <QDockWidget>
 #include <QElapsedTimer>
 #include <QGridLayout>
 #include <QHBoxLayout>
@@ -18,6 +17,7 @@
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/gui/annotation_window.h"
 #include "hoi/gui/qt_image.h"
 #include "hoi/image/image.h"
 
@@ -49,10 +49,8 @@ QPushButton* Button(const QString& text, QWidget* parent, const QString& tip = {
 
 FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
     : QMainWindow(parent), options_(options) {
-  HOI_CHECK(!options_.annotator.empty(), "hoi-filter: --annotator is required");
-  store_ = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(options_.store));
-  store_->EnsureAnnotator(options_.annotator);
-  if (!options_.part_map.empty()) part_map_ = body::ReadPartMap(options_.part_map);
+  store_ = gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-filter");
+  part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({40, 40, 40});
   BuildUi();
@@ -63,21 +61,13 @@ FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
 
 FilterWindow::~FilterWindow() {
   // Release the lease while the store is still open (children die after the members).
-  try {
-    if (queue_) queue_->Close();
-  } catch (const std::exception&) {
-    // The lease expires on its own.
-  }
+  gui::CloseQueueQuietly(queue_);
 }
 
 void FilterWindow::BuildUi() {
-  queue_ = new gui::SampleQueue(store_.get(), kTask, Q(options_.annotator), this);
-  queue_->SetLeaseDuration(options_.lease);
-  queue_->SetStateFunction([this](const store::Sample& s) { return StateOf(s); });
-  auto* dock = new QDockWidget(tr("Samples"), this);
-  dock->setWidget(queue_);
-  dock->setFeatures(QDockWidget::DockWidgetMovable);
-  addDockWidget(Qt::LeftDockWidgetArea, dock);
+  queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
+                               [this](const store::Sample& s) { return StateOf(s); },
+                               tr("Samples"));
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
 
@@ -278,10 +268,7 @@ void FilterWindow::BindShortcuts() {
          [this] { shortcuts_->ShowSettingsDialog(); });
 }
 
-bool FilterWindow::OpenFirst() {
-  if (queue_->NextUnfinished()) return true;
-  return queue_->Next();
-}
+bool FilterWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
 
 void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
 

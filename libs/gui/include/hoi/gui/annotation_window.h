@@ -1,0 +1,43 @@
+#pragma once
+// Set-up shared by the annotation apps' main windows (hoi-filter, hoi-align): the store opened for
+// one annotator, the optional part map, the leased sample queue docked on the left, and its lease
+// released when the window goes.
+#include <QMainWindow>
+#include <QString>
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "hoi/body/part_map.h"
+#include "hoi/gui/sample_queue.h"
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::gui {
+
+// Opens the store at `path` (it must exist) and registers `annotator` in it. Throws hoi::Error
+// "<app>: --annotator is required" when `annotator` is empty, or the store's own error.
+std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesystem::path& path,
+                                                              const std::string& annotator,
+                                                              const std::string& app);
+
+// The part map read from `path` (hoi/body/part_map.h), or nothing when `path` is empty.
+std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path);
+
+// A queue of `task` for `annotator` (a child of `window`; `store` must outlive it) whose leases
+// last `lease` and whose rows show `state`, docked movable on the window's left under `title`.
+SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
+                             const QString& annotator, std::chrono::milliseconds lease,
+                             std::function<SampleState(const store::Sample&)> state, const QString& title);
+
+// Releases the queue's lease (for a window's destructor, while the store is still open); null is
+// fine and a failure is swallowed: the lease then expires on its own.
+void CloseQueueQuietly(SampleQueue* queue) noexcept;
+
+// Opens the first unfinished sample, else the first sample; false when none could be claimed.
+bool OpenFirstSample(SampleQueue& queue);
+
+}  // namespace hoi::gui
