@@ -9,17 +9,19 @@
 
 #include "align_window.h"
 #include "gui_fixture.h"
+#include "gui_test_util.h"
 #include "hoi/store/dataset_io.h"
 
 namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
 using hoi::align::AlignWindow;
+using hoi::gui_test::GreyStdDev;
+using hoi::gui_test::ShowAndWait;
+using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
 using hoi::store::DecisionTarget;
 
 namespace {
-
-fs::path TestRoot(const char* name) { return fs::path(HOI_BINARY_DIR) / "gui_test_data" / name; }
 
 // The fixture with every sample passed by filtering (except those in `rejected`).
 hoi::gui_test::GuiFixture PassedFixture(const char* name, const std::vector<std::string>& rejected = {}) {
@@ -43,27 +45,6 @@ AlignOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& ann
   o.part_map = fx.part_map;
   o.novel_view_size = 220;
   return o;
-}
-
-void ShowAndWait(QWidget& w) {
-  w.show();
-  QVERIFY(QTest::qWaitForWindowExposed(&w));
-  // Window shortcuts need the active window (no window manager under xvfb).
-  w.activateWindow();
-  QVERIFY(QTest::qWaitForWindowActive(&w));
-  QCoreApplication::processEvents();
-}
-
-double GreyStdDev(const QImage& image) {
-  const QImage g = image.convertToFormat(QImage::Format_Grayscale8);
-  double sum = 0, sum2 = 0;
-  const double n = static_cast<double>(g.width()) * g.height();
-  for (int y = 0; y < g.height(); ++y) {
-    const uchar* row = g.constScanLine(y);
-    for (int x = 0; x < g.width(); ++x) sum += row[x], sum2 += double(row[x]) * row[x];
-  }
-  const double mean = sum / n;
-  return std::sqrt(std::max(0.0, sum2 / n - mean * mean));
 }
 
 bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-9) {

@@ -12,6 +12,7 @@
 
 #include "filter_window.h"
 #include "gui_fixture.h"
+#include "gui_test_util.h"
 #include "hoi/body/part_map.h"
 #include "hoi/gui/sample_scene.h"
 #include "hoi/image/image.h"
@@ -19,12 +20,13 @@
 namespace fs = std::filesystem;
 using hoi::filter::FilterOptions;
 using hoi::filter::FilterWindow;
+using hoi::gui_test::GreyStdDev;
+using hoi::gui_test::ShowAndWait;
+using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
 using hoi::store::DecisionTarget;
 
 namespace {
-
-fs::path TestRoot(const char* name) { return fs::path(HOI_BINARY_DIR) / "gui_test_data" / name; }
 
 FilterOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
   FilterOptions o;
@@ -42,28 +44,6 @@ double SecondsAgo(const std::string& iso) {
   if (!t.isValid()) t = QDateTime::fromString(QString::fromStdString(iso), Qt::ISODate);
   if (!t.isValid()) return 1e9;
   return std::abs(t.secsTo(QDateTime::currentDateTimeUtc()));
-}
-
-void ShowAndWait(QWidget& w) {
-  w.show();
-  QVERIFY(QTest::qWaitForWindowExposed(&w));
-  // Window shortcuts need the active window (no window manager under xvfb).
-  w.activateWindow();
-  QVERIFY(QTest::qWaitForWindowActive(&w));
-  QCoreApplication::processEvents();
-}
-
-// Standard deviation of the grey values of a widget grab: a blank screen has ≈ 0.
-double GreyStdDev(const QImage& image) {
-  const QImage g = image.convertToFormat(QImage::Format_Grayscale8);
-  double sum = 0, sum2 = 0;
-  const double n = static_cast<double>(g.width()) * g.height();
-  for (int y = 0; y < g.height(); ++y) {
-    const uchar* row = g.constScanLine(y);
-    for (int x = 0; x < g.width(); ++x) sum += row[x], sum2 += double(row[x]) * row[x];
-  }
-  const double mean = sum / n;
-  return std::sqrt(std::max(0.0, sum2 / n - mean * mean));
 }
 
 }  // namespace
