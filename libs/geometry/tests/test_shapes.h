@@ -1,10 +1,11 @@
 #pragma once
-// Small closed meshes generated in code for the geometry tests (outward, counter-clockwise).
+// Small closed meshes for the geometry tests (outward, counter-clockwise): the hoi::mesh
+// primitives as plain vertex and face arrays.
 
-#include <map>
 #include <utility>
 
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/mesh/primitives.h"
 
 namespace hoi::geometry::testing {
 
@@ -15,54 +16,14 @@ struct Shape {
 
 // Axis-aligned cube [-h, h]³, 8 vertices, 12 triangles.
 inline Shape Cube(double h = 0.5) {
-  Shape s;
-  s.vertices.resize(8, 3);
-  for (int i = 0; i < 8; ++i) s.vertices.row(i) << ((i & 1) ? h : -h), ((i & 2) ? h : -h), ((i & 4) ? h : -h);
-  s.faces.resize(12, 3);
-  s.faces << 0, 2, 1, 1, 2, 3,  // z = -h
-      4, 5, 6, 5, 7, 6,         // z = +h
-      0, 1, 4, 1, 5, 4,         // y = -h
-      2, 6, 3, 3, 6, 7,         // y = +h
-      0, 4, 2, 2, 4, 6,         // x = -h
-      1, 3, 5, 3, 7, 5;         // x = +h
-  return s;
+  mesh::TriangleMesh m = mesh::MakeBox(Eigen::Vector3d::Constant(h));
+  return {std::move(m.vertices), std::move(m.faces)};
 }
 
-// Unit icosphere (radius r) with `level` subdivisions: 20·4^level triangles.
+// Icosphere of radius r with `level` subdivisions: 20·4^level triangles.
 inline Shape Icosphere(int level, double r = 1.0) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : v) p.normalize();
-  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < level; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[a] + v[b]).normalized());
-      return mid[key] = static_cast<int>(v.size()) - 1;
-    };
-    std::vector<Eigen::Vector3i> g;
-    for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
-      g.push_back({tri[0], a, c});
-      g.push_back({tri[1], b, a});
-      g.push_back({tri[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f = g;
-  }
-  Shape s;
-  s.vertices.resize(static_cast<Eigen::Index>(v.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) s.vertices.row(static_cast<Eigen::Index>(i)) = r * v[i].transpose();
-  s.faces.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < f.size(); ++i) s.faces.row(static_cast<Eigen::Index>(i)) = f[i].transpose();
-  return s;
+  mesh::TriangleMesh m = mesh::MakeIcosphere(level, r);
+  return {std::move(m.vertices), std::move(m.faces)};
 }
 
 }  // namespace hoi::geometry::testing
