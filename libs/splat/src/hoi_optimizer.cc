@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
@@ -48,7 +49,7 @@ json DefaultOptimizerConfig() {
     "contact": {"enabled": true, "weight": 0.01}
   },
   "limits": {"scale_ratio": 1.25},
-  "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20}
+  "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20, "max_distance_factor": 0.0}
 })");
 }
 
@@ -135,7 +136,7 @@ struct Config {
   double l1[3], mask[3], ssim[3], centroid, area;
   bool use_depth, use_colli, use_contact;
   double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
-  double w_alpha, w_d, tau;
+  double w_alpha, w_d, tau, max_distance_factor;
   double scale_ratio;
 };
 
@@ -190,6 +191,8 @@ Config ParseConfig(const json& j) {
     c.w_d = ct.at("w_d").get<double>();
     c.tau = ct.at("tau").get<double>();
     c.min_part_vertices = ct.at("min_part_vertices").get<int>();
+    c.max_distance_factor = ct.at("max_distance_factor").get<double>();
+    HOI_CHECK(c.max_distance_factor >= 0, "optimizer config: contact.max_distance_factor must be >= 0");
     c.scale_ratio = j.at("limits").at("scale_ratio").get<double>();
     HOI_CHECK(c.scale_ratio >= 1.0, "optimizer config: limits.scale_ratio must be >= 1 (got {})", c.scale_ratio);
     HOI_CHECK(c.long_side >= 16, "optimizer config: image_long_side must be >= 16 (got {})", c.long_side);
@@ -450,8 +453,11 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     };
     contact_score = cfg.w_alpha * norm01(alpha) + cfg.w_d * norm01(dist);
     contact_vertices.clear();
+    // Optionally only vertices within max_distance_factor·Size of the object (0: no bound).
+    const double max_d = cfg.max_distance_factor > 0 ? cfg.max_distance_factor * size_m
+                                                     : std::numeric_limits<double>::infinity();
     for (int i = 0; i < nh; ++i)
-      if (contact_score(i) < cfg.tau) contact_vertices.push_back(i);
+      if (contact_score(i) < cfg.tau && dist(i) <= max_d) contact_vertices.push_back(i);
   };
 
   for (int it = 0; it < total; ++it) {
