@@ -402,7 +402,7 @@ void AlignWindow::LoadSample(const QString& name) {
   }
   object_query_ = std::make_unique<geometry::MeshQuery>(sc.object_canonical.vertices, sc.object_canonical.faces);
   contact_parts_.clear();
-  if (auto c = store_->LatestContactParts(name.toStdString())) contact_parts_ = c->part_ids;
+  if (auto c = store_->LatestAnnotatedContactParts(name.toStdString())) contact_parts_ = c->part_ids;
   // Novel views of human + object about their common centre.
   renderer_->Clear();
   renderer_->AddMesh(sc.human, {225, 170, 120});

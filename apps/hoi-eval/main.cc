@@ -130,7 +130,7 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
     data.object_canonical = mesh::ReadMesh(st.Resolve(assets.object_mesh));
     data.part_map = part_map;
-    if (auto c = st.LatestContactParts(name)) {
+    if (auto c = st.LatestAnnotatedContactParts(name)) {  // never a run's prediction
       data.contact_parts = c->part_ids;
       if (part_map && !c->part_map_version.empty() && c->part_map_version != part_map->version) {
         spdlog::warn("sample {}: contacts were annotated with part map '{}', evaluating with '{}'",

@@ -815,6 +815,14 @@ std::optional<ContactParts> AnnotationStore::LatestContactParts(const std::strin
   return ContactFromRow(s);
 }
 
+std::optional<ContactParts> AnnotationStore::LatestAnnotatedContactParts(const std::string& sample) const {
+  std::vector<ContactParts> history = ContactHistory(sample);
+  for (auto it = history.rbegin(); it != history.rend(); ++it) {
+    if (it->author.run_id.empty()) return std::move(*it);
+  }
+  return std::nullopt;
+}
+
 std::vector<ContactParts> AnnotationStore::ContactHistory(const std::string& sample) const {
   StoreAccess a(*this);
   Stmt s = a.Prepare(std::string(kContactSelect) + "ORDER BY c.id");

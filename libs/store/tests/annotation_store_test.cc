@@ -350,6 +350,15 @@ TEST_F(StoreTest, ContactsAndTriplets) {
   EXPECT_TRUE(store().LatestContactParts("cat/s1")->part_ids.empty());
   EXPECT_EQ(store().ContactHistory("cat/s1").size(), 2u);
   EXPECT_FALSE(store().LatestContactParts("cat/s2").has_value());
+  // A run's predicted parts become the latest, but never the annotated reference.
+  store().SetContactParts("cat/s1", {5, 6}, "hoikit-partmap/1:test", Author::Annotator("carol"));
+  const std::string run = store().BeginRun("hoi-optimize", {{"preset", "full"}}, "0.1.0");
+  store().SetContactParts("cat/s1", {20}, "hoikit-partmap/1:test", Author::Run(run));
+  EXPECT_EQ(store().LatestContactParts("cat/s1")->part_ids, (std::vector<int>{20}));
+  ASSERT_TRUE(store().LatestAnnotatedContactParts("cat/s1").has_value());
+  EXPECT_EQ(store().LatestAnnotatedContactParts("cat/s1")->part_ids, (std::vector<int>{5, 6}));
+  EXPECT_EQ(store().LatestAnnotatedContactParts("cat/s1")->author.annotator, "carol");
+  EXPECT_FALSE(store().LatestAnnotatedContactParts("cat/s2").has_value());
 
   EXPECT_TRUE(store().AddTriplet("cat/s1", "ride", "bicycle", "alice"));
   EXPECT_FALSE(store().AddTriplet("cat/s1", "ride", "bicycle", "bob"));

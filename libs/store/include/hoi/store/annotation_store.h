@@ -284,6 +284,9 @@ class AnnotationStore {
   std::int64_t SetContactParts(const std::string& sample, std::vector<int> part_ids,
                                const std::string& part_map_version, const Author& author);
   std::optional<ContactParts> LatestContactParts(const std::string& sample) const;
+  // The latest contact parts written by an annotator (author without a run id): the
+  // reference for evaluation, never the parts an optimizer run predicted.
+  std::optional<ContactParts> LatestAnnotatedContactParts(const std::string& sample) const;
   std::vector<ContactParts> ContactHistory(const std::string& sample) const;
 
   // --- HOI triplets (set semantics per sample) ---
