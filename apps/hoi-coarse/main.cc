@@ -18,6 +18,7 @@
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/sample_masks.h"
 
 namespace {
 
@@ -34,25 +35,6 @@ struct Job {
   std::optional<hoi::coarse::CoarseResult> result;
   std::string error;
 };
-
-cv::Mat LoadMask(const hoi::store::AnnotationStore& store, const std::string& name, const hoi::store::SampleAssets& a,
-                 const std::string& kind) {
-  const int w = a.image_width, h = a.image_height;
-  if (const auto edited = store.LatestMask(name, kind)) {
-    if (!edited->png.empty()) {
-      const cv::Mat raw = cv::imdecode(edited->png, cv::IMREAD_GRAYSCALE);
-      HOI_CHECK(!raw.empty(), "{}: edited {} mask version {} does not decode", name, kind, edited->version);
-      cv::Mat m = hoi::image::BinarizeMask(raw);
-      hoi::image::CheckSameSize(m, w, h, name + " edited " + kind + " mask");
-      return m;
-    }
-    return hoi::image::ReadMask(store.Resolve(edited->path), w, h);
-  }
-  if (kind == "object" && !a.object_mask_refine.empty()) return hoi::image::ReadMask(store.Resolve(a.object_mask_refine), w, h);
-  const std::string& file = kind == "object" ? a.object_mask : a.person_mask;
-  HOI_CHECK(!file.empty(), "{}: no {} mask", name, kind);
-  return hoi::image::ReadMask(store.Resolve(file), w, h);
-}
 
 }  // namespace
 
@@ -127,8 +109,8 @@ int main(int argc, char** argv) {
         job.input.object = job.canonical.Transformed(world_from_body * job.start_pose);
         job.input.depth = hoi::image::ReadDepth(store.Resolve(a.depth), {depth_unit});
         hoi::image::CheckSameSize(job.input.depth, a.image_width, a.image_height, store.Resolve(a.depth).string());
-        job.input.person_mask = LoadMask(store, name, a, "person");
-        job.input.object_mask = LoadMask(store, name, a, "object");
+        job.input.person_mask = hoi::store::RequireCurrentMask(store, name, a, "person");
+        job.input.object_mask = hoi::store::RequireCurrentMask(store, name, a, "object");
       } catch (const hoi::Error& e) {
         job.error = e.what();
       }

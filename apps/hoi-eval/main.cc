@@ -29,6 +29,7 @@
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/sample_masks.h"
 
 namespace fs = std::filesystem;
 using namespace hoi;
@@ -87,24 +88,6 @@ std::shared_ptr<const body::PartMap> LoadPartMap(const Args& args, const store::
   return std::make_shared<const body::PartMap>(body::ReadPartMap(path));
 }
 
-cv::Mat LoadMask(const store::AnnotationStore& st, const std::string& sample, const std::string& kind,
-                 const std::string& asset, const std::string& refine, int w, int h) {
-  if (auto edited = st.LatestMask(sample, kind)) {
-    if (!edited->png.empty()) {
-      cv::Mat raw = cv::imdecode(edited->png, cv::IMREAD_GRAYSCALE);
-      HOI_CHECK(!raw.empty(), "sample {}: edited {} mask version {} does not decode", sample, kind,
-                edited->version);
-      cv::Mat m = image::BinarizeMask(raw);
-      image::CheckSameSize(m, w, h, fmt::format("sample {}: edited {} mask v{}", sample, kind, edited->version));
-      return m;
-    }
-    return image::ReadMask(st.Resolve(edited->path), w, h);
-  }
-  if (!refine.empty()) return image::ReadMask(st.Resolve(refine), w, h);
-  if (asset.empty()) return {};
-  return image::ReadMask(st.Resolve(asset), w, h);
-}
-
 struct SampleJob {
   store::Sample sample;
   std::vector<metrics::EvalRecord> records;
@@ -147,9 +130,8 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
       cam.cam_from_world_translation += cam.cam_from_world_rotation * cam_trans;
       data.camera = cam;
       try {
-        data.human_mask = LoadMask(st, name, "person", assets.person_mask, {}, cam.width, cam.height);
-        data.object_mask = LoadMask(st, name, "object", assets.object_mask, assets.object_mask_refine,
-                                    cam.width, cam.height);
+        data.human_mask = store::LoadCurrentMask(st, name, assets, "person");
+        data.object_mask = store::LoadCurrentMask(st, name, assets, "object");
       } catch (const Error& e) {
         mask_error = e.what();
         data.human_mask.release();

@@ -24,30 +24,11 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/splat/hoi_optimizer.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/sample_masks.h"
 
 namespace {
 
 using nlohmann::json;
-
-cv::Mat LoadMask(const hoi::store::AnnotationStore& store, const std::string& name,
-                 const hoi::store::SampleAssets& a, const std::string& kind) {
-  const int w = a.image_width, h = a.image_height;
-  if (const auto edited = store.LatestMask(name, kind)) {
-    if (!edited->png.empty()) {
-      const cv::Mat raw = cv::imdecode(edited->png, cv::IMREAD_GRAYSCALE);
-      HOI_CHECK(!raw.empty(), "{}: edited {} mask version {} does not decode", name, kind, edited->version);
-      cv::Mat m = hoi::image::BinarizeMask(raw);
-      hoi::image::CheckSameSize(m, w, h, name + " edited " + kind + " mask");
-      return m;
-    }
-    return hoi::image::ReadMask(store.Resolve(edited->path), w, h);
-  }
-  if (kind == "object" && !a.object_mask_refine.empty())
-    return hoi::image::ReadMask(store.Resolve(a.object_mask_refine), w, h);
-  const std::string& file = kind == "object" ? a.object_mask : a.person_mask;
-  HOI_CHECK(!file.empty(), "{}: no {} mask", name, kind);
-  return hoi::image::ReadMask(store.Resolve(file), w, h);
-}
 
 std::string LossesCsv(const std::vector<hoi::splat::IterationLosses>& losses) {
   std::vector<std::string> keys;
@@ -198,8 +179,8 @@ int main(int argc, char** argv) {
         in.camera = hoi::camera::CameraFromJson(a.camera);
         in.image = hoi::image::ReadRgb(st.Resolve(a.image));
         hoi::image::CheckSameSize(in.image, a.image_width, a.image_height, st.Resolve(a.image).string());
-        in.human_mask = LoadMask(st, name, a, "person");
-        in.object_mask = LoadMask(st, name, a, "object");
+        in.human_mask = hoi::store::RequireCurrentMask(st, name, a, "person");
+        in.object_mask = hoi::store::RequireCurrentMask(st, name, a, "object");
         in.human = hoi::mesh::ReadMesh(st.Resolve(a.human_mesh)).Transformed(world_from_body);
         in.object = canonical.Transformed(world_from_body * start->object_from_canonical);
         if (part_map && part_map->part_of_vertex.size() == in.human.NumVertices()) in.part_map = &*part_map;

@@ -1,0 +1,24 @@
+#pragma once
+// The mask a tool should use for a sample: the one place that decides between edited mask
+// versions, the dataset's refined object mask and the original masks.
+
+#include <opencv2/core.hpp>
+
+#include <string>
+
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::store {
+
+// The current `kind` ("person" or "object") mask of `sample`: its latest edited version in the
+// store, else (object only) the dataset's object_mask_refine.png, else the dataset's mask file.
+// CV_8UC1 0/255 of the image size (assets.image_width × image_height), or an empty Mat when the
+// sample has no such mask. Throws hoi::Error naming the sample, version or file on an
+// undecodable mask or one of the wrong size.
+cv::Mat LoadCurrentMask(const AnnotationStore& store, const std::string& sample,
+                        const SampleAssets& assets, const std::string& kind);
+// The same, but a sample without such a mask is an error ("sample S: no object mask").
+cv::Mat RequireCurrentMask(const AnnotationStore& store, const std::string& sample,
+                           const SampleAssets& assets, const std::string& kind);
+
+}  // namespace hoi::store
