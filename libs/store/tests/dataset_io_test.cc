@@ -8,7 +8,9 @@
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/store/sample_masks.h"
 
 namespace hoi::store {
 namespace {
@@ -338,6 +340,36 @@ TEST(SheepImportTest, RecoversTheAnnotatedSimilarity) {
   const std::string dump = store.ContentDump();
   EXPECT_EQ(ImportDataset(store, sheep).skipped, 1);
   EXPECT_EQ(store.ContentDump(), dump);
+}
+
+TEST_F(DatasetIoTest, CurrentMaskPrefersTheLatestEditedVersionOverTheDatasetFile) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  const SampleAssets a = store().GetAssets("chair/s00");
+  // Before any edit: the dataset's object_mask.png (rectangle x 18..39, y 10..27).
+  cv::Mat m = LoadCurrentMask(store(), "chair/s00", a, "object");
+  ASSERT_EQ(m.size(), cv::Size(testing::kWidth, testing::kHeight));
+  EXPECT_EQ(image::CountForeground(m), 22 * 18);
+  // An edited version wins, and the latest of several.
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, 0, 0, 4, 4), png);
+  store().AddMaskVersion("chair/s00", "object", png, "alice");
+  cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, 0, 0, 6, 5), png);
+  store().AddMaskVersion("chair/s00", "object", png, "bob");
+  EXPECT_EQ(image::CountForeground(LoadCurrentMask(store(), "chair/s00", a, "object")), 30);
+  // The person mask is untouched by object edits; another sample keeps its file.
+  EXPECT_EQ(image::CountForeground(LoadCurrentMask(store(), "chair/s00", a, "person")), 15 * 28);
+  EXPECT_EQ(image::CountForeground(LoadCurrentMask(store(), "chair/s01", store().GetAssets("chair/s01"), "object")),
+            22 * 18);
+  // No mask at all: empty for LoadCurrentMask, an error naming the sample for RequireCurrentMask.
+  SampleAssets none = a;
+  none.person_mask.clear();
+  EXPECT_TRUE(LoadCurrentMask(store(), "chair/s00", none, "person").empty());
+  try {
+    RequireCurrentMask(store(), "chair/s00", none, "person");
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("sample chair/s00: no person mask"));
+  }
 }
 
 }  // namespace
