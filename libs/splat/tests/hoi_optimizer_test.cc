@@ -56,14 +56,20 @@ nlohmann::json SmallConfig() {
   return c;
 }
 
-TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
-  const Scene s = MakeScene();
+// The optimizer input of a scene: its photo, masks, camera and human (the object is set per test).
+OptimizerInput InputFor(const Scene& s) {
   OptimizerInput in;
   in.image = s.image;
   in.human_mask = s.human_mask;
   in.object_mask = s.object_mask;
   in.camera = s.camera;
   in.human = s.human;
+  return in;
+}
+
+TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
+  const Scene s = MakeScene();
+  OptimizerInput in = InputFor(s);
   // Start 6 cm right and 4 cm down of the truth (≈ 4.4 and 2.9 px).
   in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
   int calls = 0;
@@ -82,12 +88,7 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
 
 TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
   const Scene s = MakeScene();
-  OptimizerInput in;
-  in.image = s.image;
-  in.human_mask = s.human_mask;
-  in.object_mask = s.object_mask;
-  in.camera = s.camera;
-  in.human = s.human;
+  OptimizerInput in = InputFor(s);
   // Push the ball 12 cm left into the box: its left part is then inside the human.
   in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.12, 0, 0), 1.0});
   nlohmann::json cfg = SmallConfig();
@@ -103,12 +104,7 @@ TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
 
 TEST(HoiOptimizer, ContactMovesTheObjectTowardTheHumanWithoutResizingIt) {
   const Scene s = MakeScene();
-  OptimizerInput in;
-  in.image = s.image;
-  in.human_mask = s.human_mask;
-  in.object_mask = s.object_mask;
-  in.camera = s.camera;
-  in.human = s.human;
+  OptimizerInput in = InputFor(s);
   // The ball 15 cm right of its touching position: only the contact term acts.
   in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0, 0), 1.0});
   nlohmann::json cfg = SmallConfig();
@@ -132,12 +128,7 @@ TEST(HoiOptimizer, ContactMovesTheObjectTowardTheHumanWithoutResizingIt) {
 
 TEST(HoiOptimizer, ScaleStaysWithinTheConfiguredRatioOfTheInput) {
   const Scene s = MakeScene();
-  OptimizerInput in;
-  in.image = s.image;
-  in.human_mask = s.human_mask;
-  in.object_mask = s.object_mask;
-  in.camera = s.camera;
-  in.human = s.human;
+  OptimizerInput in = InputFor(s);
   // Start at 60 % of the true size about the true centre: the silhouette asks for 1/0.6.
   const Eigen::Vector3d c = s.object_true.VertexCentroid();
   in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), 0.4 * c, 0.6});
@@ -182,12 +173,8 @@ TEST(HoiOptimizer, ResourceFilesEqualBuiltIns) {
 
 TEST(HoiOptimizer, RejectsBadInputs) {
   const Scene s = MakeScene();
-  OptimizerInput in;
-  in.image = s.image;
-  in.human_mask = s.human_mask;
+  OptimizerInput in = InputFor(s);
   in.object_mask = cv::Mat::zeros(s.object_mask.size(), CV_8UC1);
-  in.camera = s.camera;
-  in.human = s.human;
   in.object = s.object_true;
   EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
   in.object_mask = s.object_mask;
