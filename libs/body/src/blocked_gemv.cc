@@ -234,4 +234,19 @@ void GroupSparseBlocked::MultiplyAdd(const float* coeffs, double* out) const {
   }
 }
 
+void GroupSparseBlocked::TransposeMultiplyAdd(const double* in, double* out) const {
+  for (int b = 0; b < num_blocks_; ++b) {
+    const float* p = data_.get() + block_offset_[b];
+    const double* x = in + static_cast<std::size_t>(b) * kBlockRows;
+    for (int e = group_begin_[b]; e < group_begin_[b + 1]; ++e) {
+      double* o = out + static_cast<std::size_t>(groups_[e]) * group_size_;
+      for (int k = 0; k < group_size_; ++k, p += kBlockRows) {
+        double acc = 0;
+        for (int i = 0; i < kBlockRows; ++i) acc += static_cast<double>(p[i]) * x[i];
+        o[k] += acc;
+      }
+    }
+  }
+}
+
 }  // namespace hoi::body::internal

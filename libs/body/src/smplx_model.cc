@@ -400,6 +400,12 @@ SmplxOutput SmplxModel::Forward(const SmplxParams& p, const ForwardOptions& opti
     d.expr_dirs.MultiplyAdd(0, ne, coeffs.data(), v.data());
   }
   if (options.pose_blend_shapes) d.pose_dirs.MultiplyAdd(pose_feature, v.data());
+  if (options.keep_rest) {
+    out.rest_vertices.resize(nv, 3);
+    std::copy(v.begin(), v.begin() + 3 * nv, out.rest_vertices.data());
+    out.rest_joints.resize(kNumJoints, 3);
+    for (int j = 0; j < kNumJoints; ++j) out.rest_joints.row(j) = jflat.segment<3>(3 * j).transpose();
+  }
 
   // --- skinning
   out.vertices.resize(nv, 3);
@@ -433,6 +439,17 @@ mesh::TriangleMesh SmplxModel::PosedMesh(const SmplxParams& params, const Forwar
   m.vertices = Forward(params, options).vertices;
   m.faces = data_->faces;
   return m;
+}
+
+Eigen::VectorXd SmplxModel::PoseBlendTranspose(const Points& g_rest) const {
+  const Data& d = *data_;
+  HOI_CHECK(g_rest.rows() == d.num_vertices && g_rest.cols() == 3,
+            "PoseBlendTranspose: gradient has {} rows, the model {} vertices", g_rest.rows(), d.num_vertices);
+  std::vector<double> in(static_cast<std::size_t>(d.padded_rows), 0.0);
+  std::copy(g_rest.data(), g_rest.data() + 3 * d.num_vertices, in.begin());
+  Eigen::VectorXd out = Eigen::VectorXd::Zero((kNumJoints - 1) * 9);
+  d.pose_dirs.TransposeMultiplyAdd(in.data(), out.data());
+  return out;
 }
 
 }  // namespace hoi::body

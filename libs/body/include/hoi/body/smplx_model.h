@@ -49,6 +49,7 @@ struct ForwardOptions {
   bool use_pca = false;          // hands given as PCA coefficients
   bool flat_hand_mean = false;   // false: add hands_mean (Open3DHOI's setting)
   bool pose_blend_shapes = true; // apply posedirs
+  bool keep_rest = false;        // also fill SmplxOutput::rest_vertices / rest_joints (for gradients)
 };
 
 struct SmplxOutput {
@@ -57,6 +58,11 @@ struct SmplxOutput {
   Points landmarks;                                     // #L×3 barycentric landmarks (may be 0 rows)
   Eigen::Matrix<double, kNumJoints, 3, Eigen::RowMajor> full_pose;  // final axis-angles
   std::vector<Eigen::Matrix4d> joint_transforms;        // 55 world-from-rest transforms A_j (+transl)
+  // Only with ForwardOptions::keep_rest (else 0 rows): the blend-shaped rest vertices before
+  // skinning (template + shape + expression + pose blend shapes, #V×3) and the shaped rest
+  // joints J (55×3), metres; vertices = Σ_j w_ij·A_j·[rest_i; 1].
+  Points rest_vertices;
+  Points rest_joints;
 };
 
 class SmplxModel {
@@ -90,6 +96,10 @@ class SmplxModel {
   SmplxOutput Forward(const SmplxParams& params, const ForwardOptions& options = {}) const;
   // The posed mesh of a forward pass (faces of the model, no colours).
   mesh::TriangleMesh PosedMesh(const SmplxParams& params, const ForwardOptions& options = {}) const;
+  // Transposed pose blend shapes: dL/d(pose feature) = Pᵀ·g for g = dL/d(rest vertices)
+  // (#V×3, row-major). Returns 486 values, joint j >= 1 at 9(j−1) + 3r + c, i.e. the entries
+  // (r, c) of R_j − I in the forward pass (P as the forward pass uses it, float32-rounded).
+  Eigen::VectorXd PoseBlendTranspose(const Points& g_rest) const;
 
   struct Data;  // model arrays; defined in the implementation
  private:
