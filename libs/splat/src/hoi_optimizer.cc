@@ -12,6 +12,7 @@
 #include "hoi/core/thread_pool.h"
 #include "hoi/geometry/kdtree.h"
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/splat/body_pose_correction.h"
 #include "hoi/splat/losses.h"
 #include "hoi/splat/rasterizer.h"
 
@@ -34,8 +35,8 @@ json DefaultOptimizerConfig() {
     "opacity": 0.1,
     "backface_opacity": 1e-5
   },
-  "learning_rates": {"rotation": 0.01, "translation": 0.01, "scale": 0.05, "opacity": 0.05, "color": 0.0005},
-  "learn": {"rotation": true, "translation": true, "scale": true, "opacity": true, "color": true},
+  "learning_rates": {"rotation": 0.01, "translation": 0.01, "scale": 0.05, "opacity": 0.05, "color": 0.0005, "body_pose": 0.01},
+  "learn": {"rotation": true, "translation": true, "scale": true, "opacity": true, "color": true, "body_pose": true},
   "render_loss": {
     "l1":   {"all": 0.3,   "human": 1.0,  "object": 1.0},
     "mask": {"all": 0.05,  "human": 0.1,  "object": 0.1},
@@ -46,7 +47,8 @@ json DefaultOptimizerConfig() {
   "hoi_loss": {
     "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
     "collision": {"enabled": true, "weight": 1.0},
-    "contact": {"enabled": true, "weight": 0.01}
+    "contact": {"enabled": true, "weight": 0.01},
+    "pose_prior": {"weight": 0.001}
   },
   "limits": {"scale_ratio": 1.25},
   "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20, "max_distance_factor": 0.0}
@@ -384,7 +386,19 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   const double volume = std::abs(mesh::SignedVolume(input.object));
   const Eigen::Vector3d ext = input.object.vertices.colwise().maxCoeff() - input.object.vertices.colwise().minCoeff();
   const double size_m = volume > 0 ? std::cbrt(volume) : ext.maxCoeff();
-  const geometry::MeshQuery human_query(input.human.vertices, input.human.faces);
+  geometry::MeshQuery human_query(input.human.vertices, input.human.faces);  // rebuilt when the body moves
+  // Optional SMPL-X body-pose corrections: the human Gaussians' means follow the corrected body.
+  std::optional<BodyPoseCorrection> body_pose;
+  const BodyPoseCorrectionOptions body_pose_options = BodyPoseOptionsFromConfig(config_json);
+  if (input.smplx_model) {
+    const mesh::TriangleMesh posed = PosedHumanMesh(*input.smplx_model, input.smplx_params, input.world_from_body);
+    HOI_CHECK(posed.NumVertices() == nh && (posed.vertices - input.human.vertices).cwiseAbs().maxCoeff() < 1e-6,
+              "OptimizeHoi: the human mesh ({} vertices) is not the SMPL-X model ({} vertices) posed by the given "
+              "parameters", nh, posed.NumVertices());
+    if (body_pose_options.enabled) body_pose.emplace(*input.smplx_model, input.smplx_params, input.world_from_body, body_pose_options);
+  }
+  geometry::Points human_v = input.human.vertices;  // current human vertices (working frame)
+  const Covariances human_cov0 = cov.topRows(nh);
   const geometry::MeshQuery object_query(input.object.vertices, input.object.faces);  // initial pose
 
   // --- parameters: ω(3) t(3) log_s(1) logits(n) colours(3n) ---
@@ -444,7 +458,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     const geometry::KdTree tree(op);
     Eigen::VectorXi idx;
     Eigen::VectorXd dist;
-    tree.NearestAll(input.human.vertices, &idx, &dist);
+    tree.NearestAll(human_v, &idx, &dist);
     Eigen::VectorXd alpha(nh);
     for (int i = 0; i < nh; ++i) alpha(i) = Sigmoid(logits(i));
     auto norm01 = [](const Eigen::VectorXd& v) {
@@ -467,6 +481,12 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     }
     const int stage = it < cfg.iters1 ? 1 : 2;
     apply_pose(params);
+    if (body_pose) {
+      human_v = body_pose->Vertices();
+      means.topRows(nh) = human_v;
+      body_pose->UpdateCovariances(human_cov0, &cov, 0);
+      if (stage == 2 && cfg.use_colli && cfg.w_colli > 0) human_query = geometry::MeshQuery(human_v, input.human.faces);
+    }
     IterationLosses rec;
     rec.iteration = it;
     rec.stage = stage;
@@ -506,6 +526,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       g_alpha[2] += cfg.area * g;
     }
     geometry::Points g_obj_points = geometry::Points::Zero(no, 3);  // extra dL/d(object means)
+    geometry::Points g_human_points;  // extra dL/d(human vertices), with body-pose corrections only
+    if (body_pose) g_human_points.setZero(nh, 3);
     // Contact pulls on the object's placement (rotation, translation) only: a one-way Chamfer
     // from a body region that surrounds the object is lowered by inflating the object, so its
     // gradient never reaches the scale, which the silhouette terms set.
@@ -540,7 +562,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
         std::vector<int> near;
         geometry::Points hin(nh, 3);
         for (int i = 0; i < nh; ++i) {
-          const Eigen::Vector3d h = input.human.vertices.row(i).transpose();
+          const Eigen::Vector3d h = human_v.row(i).transpose();
           const Eigen::Vector3d m = r.transpose() * (h - centre - t) / s + centre;
           if ((m.array() >= lo.array()).all() && (m.array() <= hi.array()).all()) {
             hin.row(static_cast<Eigen::Index>(near.size())) = m.transpose();
@@ -554,11 +576,12 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
         if (!near.empty()) {
           InsideDepthLoss(object_query, hin, nullptr, &closest, &inside);
           for (const int j : inside) {
-            const Eigen::Vector3d h = input.human.vertices.row(near[j]).transpose();
+            const Eigen::Vector3d h = human_v.row(near[j]).transpose();
             const Eigen::Vector3d q = s * r * (closest.row(j).transpose() - centre) + centre + t;
             const double d = (h - q).norm();
             l2 += d;
             if (d > 1e-12) g_extra.push_back({q, -(cfg.w_colli / size_m) * (h - q) / (d * nh)});
+            if (d > 1e-12 && body_pose) g_human_points.row(near[j]) += ((cfg.w_colli / size_m) * (h - q) / (d * nh)).transpose();
           }
           l2 /= nh;
         }
@@ -569,16 +592,20 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
         if (!contact_vertices.empty()) {
           geometry::Points from(static_cast<Eigen::Index>(contact_vertices.size()), 3);
           for (std::size_t j = 0; j < contact_vertices.size(); ++j)
-            from.row(static_cast<Eigen::Index>(j)) = input.human.vertices.row(contact_vertices[j]);
+            from.row(static_cast<Eigen::Index>(j)) = human_v.row(contact_vertices[j]);
           const geometry::Points op = means.bottomRows(no);
           const geometry::KdTree tree(op);
-          geometry::Points g_to;
-          const double l = ChamferToLoss(from, tree, op, nullptr, &g_to);
+          geometry::Points g_to, g_from;
+          const double l = ChamferToLoss(from, tree, op, body_pose ? &g_from : nullptr, &g_to);
           add("contact", cfg.w_contact * l / (size_m * size_m));
           g_contact_points = (cfg.w_contact / (size_m * size_m)) * g_to;
+          if (body_pose)
+            for (std::size_t j = 0; j < contact_vertices.size(); ++j)
+              g_human_points.row(contact_vertices[j]) += (cfg.w_contact / (size_m * size_m)) * g_from.row(static_cast<Eigen::Index>(j));
         }
       }
     }
+    if (body_pose && body_pose_options.prior_weight > 0) add("pose_prior", body_pose->PriorLoss());
     rec.terms["total"] = total_loss;
     result.losses.push_back(rec);
 
@@ -627,6 +654,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     grad.segment(7, n) = g_logits;
     for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
     adam.Step(params, grad);
+    // Body-pose corrections from the human means' gradient (renders, depth) and the HOI terms.
+    if (body_pose) body_pose->Step(geometry::Points(g_means.topRows(nh) + g_human_points));
     // The scale stays within [1/scale_ratio, scale_ratio] of the input: one view cannot tell a
     // smaller object nearer the camera from a larger one farther away.
     const double max_log_s = std::log(cfg.scale_ratio);
@@ -640,6 +669,14 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   }
 
   apply_pose(params);
+  if (body_pose) {
+    human_v = body_pose->Vertices();
+    means.topRows(nh) = human_v;
+    body_pose->UpdateCovariances(human_cov0, &cov, 0);
+    result.body_params = body_pose->CorrectedParams();
+    result.body_pose_correction = body_pose->Correction();
+  }
+  result.human_vertices = human_v;
   Eigen::Matrix3d r;
   double s;
   Eigen::Vector3d t;

@@ -6,7 +6,11 @@
 //   x = s·R·(x₀ − c) + c + t,  Σ = s²·R·Σ₀·Rᵀ  (R = Exp(ω), s = exp(log_scale)),
 // plus learnable opacities and colours of all Gaussians. Stage 1 fits three renders (all,
 // human only, object only) to the image and masks; stage 2 adds the HOI losses (ordinal depth,
-// collision, contact). Body-pose corrections (SMPL-X) are not implemented: the human is fixed.
+// collision, contact). The human is fixed, unless OptimizerInput::smplx_model is set and
+// learn.body_pose is true: then per-joint body-pose corrections (21 body joints, axis-angle
+// increments, BodyPoseCorrection) are learned in both stages from the gradients reaching the
+// human Gaussians' means (all and human renders, depth; in stage 2 also collision of human
+// vertices inside the object and contact), with the prior hoi_loss.pose_prior.weight·Σ|δ|².
 // The contact term (one-way Chamfer, contact vertices → object Gaussians) acts on R and t only,
 // never on s (a body region around the object would otherwise be matched by inflating it);
 // s is kept within [1/limits.scale_ratio, limits.scale_ratio] of the input (default 1.25).
@@ -20,6 +24,7 @@
 #include <vector>
 
 #include "hoi/body/part_map.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/progress.h"
 #include "hoi/geometry/sim3.h"
@@ -50,6 +55,11 @@ struct OptimizerInput {
   mesh::TriangleMesh human;      // posed human (10,475 vertices for SMPL-X), working frame
   mesh::TriangleMesh object;     // the object in its INITIAL pose, working frame (vertex colours optional)
   const body::PartMap* part_map = nullptr;  // optional: contact parts (must match human vertices)
+  // Optional SMPL-X model (not owned): the human is then model.Forward(smplx_params) mapped by
+  // world_from_body, and `human` must be that mesh (PosedHumanMesh; checked to 1e-6 m).
+  const body::SmplxModel* smplx_model = nullptr;
+  body::SmplxParams smplx_params;
+  geometry::Sim3 world_from_body;
 };
 
 struct IterationLosses {
@@ -69,6 +79,11 @@ struct OptimizerResult {
   cv::Mat render_initial, render_final;  // RGB CV_8UC3 "all" renders at the working size
   cv::Mat render_side_initial, render_side_final;  // the same from a side view (90° about the scene's vertical)
   camera::PinholeCamera working_camera;  // the rescaled camera the renders use
+  // With body-pose corrections: the corrected parameters, the corrections δ (22×3, row 0 root,
+  // rows 1..21 body joints, radians) and the final human vertices (working frame).
+  std::optional<body::SmplxParams> body_params;
+  Eigen::MatrixXd body_pose_correction;
+  geometry::Points human_vertices;
   bool cancelled = false;
   double seconds = 0;
 };
