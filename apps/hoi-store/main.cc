@@ -69,8 +69,8 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
   }
   fmt::print("latest decisions (samples)\n");
   for (const auto& [d, n] : st.decisions) fmt::print("  {:<28} {}\n", d, n);
-  fmt::print("samples with contacts {}\nactive leases {}\nruns {}\nannotators {}\n", st.samples_with_contacts,
-             st.active_leases, st.runs, st.annotators);
+  fmt::print("samples with contacts {}\nsamples flagged cannot-annotate {}\nactive leases {}\nruns {}\nannotators {}\n",
+             st.samples_with_contacts, st.samples_cannot_annotate, st.active_leases, st.runs, st.annotators);
 }
 
 }  // namespace

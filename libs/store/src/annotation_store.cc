@@ -468,6 +468,10 @@ std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) con
       binds.push_back(d);
     }
   }
+  if (filter.cannot_annotate) {
+    sql += std::string(*filter.cannot_annotate ? " AND EXISTS" : " AND NOT EXISTS") +
+           " (SELECT 1 FROM cannot_annotate c WHERE c.sample_id = s.id AND c.revoked_at IS NULL)";
+  }
   if (filter.undecided) {
     if (filter.decision_target) {
       sql += " AND " + latest(ToString(*filter.decision_target).c_str()) + " IS NULL";
@@ -578,6 +582,24 @@ std::vector<std::string> AnnotationStore::Stages(const std::string& sample) cons
 // ---------------------------------------------------------------------------------------------
 // Decisions and templates
 
+namespace {
+// Revokes the newest unrevoked row of `table` for the sample (and `where`, bound from
+// `binds` after the sample id); returns its id, or 0 when there is none.
+std::int64_t RevokeLatestRow(StoreAccess& a, const std::string& table, std::int64_t sid,
+                             const std::string& where, const std::vector<std::string>& binds,
+                             std::int64_t annotator_id) {
+  Stmt s = a.Prepare(fmt::format("SELECT id FROM {} WHERE sample_id = ? AND revoked_at IS NULL{} ORDER BY id DESC LIMIT 1",
+                                 table, where));
+  s.Bind(1, sid);
+  for (std::size_t i = 0; i < binds.size(); ++i) s.Bind(static_cast<int>(i + 2), binds[i]);
+  if (!s.Step()) return 0;
+  const std::int64_t id = s.Int(0);
+  a.Prepare(fmt::format("UPDATE {} SET revoked_at = ?, revoked_by = ? WHERE id = ?", table))
+      .Bind(1, NowIso8601()).Bind(2, annotator_id).Bind(3, id).Run();
+  return id;
+}
+}  // namespace
+
 std::int64_t AnnotationStore::SetDecision(const std::string& sample, DecisionTarget target, Decision decision,
                                           const std::string& annotator) {
   std::int64_t id = 0;
@@ -627,14 +649,9 @@ bool AnnotationStore::RevokeLastDecision(const std::string& sample, DecisionTarg
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
-    Stmt s = a.Prepare(
-        "SELECT id FROM decisions WHERE sample_id = ? AND target = ? AND revoked_at IS NULL ORDER BY id DESC LIMIT 1");
-    s.Bind(1, sid).Bind(2, ToString(target));
-    if (!s.Step()) return;
-    const std::int64_t did = s.Int(0);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ? WHERE id = ?")
-        .Bind(1, NowIso8601()).Bind(2, aid).Bind(3, did).Run();
+    const std::int64_t did = RevokeLatestRow(a, "decisions", sid, " AND target = ?", {ToString(target)}, aid);
+    if (did == 0) return;
     a.Audit(annotator, "revoke_decision", sid, {{"target", ToString(target)}, {"decision_id", did}});
     revoked = true;
   });
@@ -657,14 +674,37 @@ std::int64_t AnnotationStore::AssignTemplate(const std::string& sample, const st
   return id;
 }
 
+namespace {
+constexpr const char* kTemplateSelect =
+    "SELECT t.id, t.template_path, a.name, t.created_at, coalesce(t.revoked_at, ''), coalesce(r.name, '') "
+    "FROM template_assignments t JOIN annotators a ON a.id = t.annotator_id "
+    "LEFT JOIN annotators r ON r.id = t.revoked_by WHERE t.sample_id = ? ";
+TemplateAssignment TemplateFromRow(const Stmt& s) {
+  return TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4), s.Text(5)};
+}
+
+}  // namespace
+
 std::optional<TemplateAssignment> AnnotationStore::LatestTemplate(const std::string& sample) const {
   StoreAccess a(*this);
-  Stmt s = a.Prepare(
-      "SELECT t.id, t.template_path, a.name, t.created_at FROM template_assignments t JOIN annotators a ON "
-      "a.id = t.annotator_id WHERE t.sample_id = ? ORDER BY t.id DESC LIMIT 1");
+  Stmt s = a.Prepare(std::string(kTemplateSelect) + "AND t.revoked_at IS NULL ORDER BY t.id DESC LIMIT 1");
   s.Bind(1, a.SampleId(sample));
   if (!s.Step()) return std::nullopt;
-  return TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3)};
+  return TemplateFromRow(s);
+}
+
+bool AnnotationStore::RevokeLastTemplate(const std::string& sample, const std::string& annotator) {
+  bool revoked = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    const std::int64_t id = RevokeLatestRow(a, "template_assignments", sid, "", {}, aid);
+    if (id == 0) return;
+    a.Audit(annotator, "revoke_template", sid, {{"template_id", id}});
+    revoked = true;
+  });
+  return revoked;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -675,8 +715,26 @@ void CheckMaskKind(const std::string& p, const std::string& kind) {
   HOI_CHECK(kind == "object" || kind == "person", "store {}: mask kind '{}' is not 'object' or 'person'", p, kind);
 }
 
+// Checks that a w×h canvas at image pixel (ox, oy) covers the sample's image and extends at
+// most one image width/height beyond each side (nothing to check without an image size).
+void CheckMaskCanvas(const std::string& p, const std::string& sample, const std::string& kind, int w, int h,
+                     int ox, int oy, int image_w, int image_h) {
+  if (image_w <= 0 || image_h <= 0) return;
+  if (ox == 0 && oy == 0 && (w != image_w || h != image_h)) {
+    image::CheckSameSize(cv::Mat(h, w, CV_8UC1), image_w, image_h, fmt::format("{} mask of sample '{}'", kind, sample));
+  }
+  HOI_CHECK(ox <= 0 && oy <= 0 && ox + w >= image_w && oy + h >= image_h,
+            "store {}: {} mask of sample '{}': a {}x{} canvas at offset ({}, {}) does not cover the {}x{} image", p,
+            kind, sample, w, h, ox, oy, image_w, image_h);
+  HOI_CHECK(-ox <= image_w && -oy <= image_h && ox + w <= 2 * image_w && oy + h <= 2 * image_h,
+            "store {}: {} mask of sample '{}': a {}x{} canvas at offset ({}, {}) extends more than the image's "
+            "own size ({}x{}) beyond its border",
+            p, kind, sample, w, h, ox, oy, image_w, image_h);
+}
+
 int AddMaskRow(AnnotationStore& store, const std::string& sample, const std::string& kind,
-               const std::vector<std::uint8_t>* png, const std::string* file, const std::string& annotator) {
+               const std::vector<std::uint8_t>* png, const std::string* file, const std::string& annotator,
+               int offset_x, int offset_y) {
   int version = 0;
   store.WriteTransaction([&] {
     StoreAccess a(store);
@@ -687,16 +745,19 @@ int AddMaskRow(AnnotationStore& store, const std::string& sample, const std::str
     m.Step();
     version = static_cast<int>(m.Int(0)) + 1;
     Stmt s = a.Prepare(
-        "INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at) VALUES (?,?,?,?,?,?,?)");
+        "INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at, offset_x, offset_y) "
+        "VALUES (?,?,?,?,?,?,?,?,?)");
     s.Bind(1, sid).Bind(2, kind).Bind(3, version);
     if (png) {
       s.Bind(4, *png).BindNull(5);
     } else {
       s.BindNull(4).Bind(5, *file);
     }
-    s.Bind(6, aid).Bind(7, NowIso8601());
+    s.Bind(6, aid).Bind(7, NowIso8601()).Bind(8, static_cast<std::int64_t>(offset_x))
+        .Bind(9, static_cast<std::int64_t>(offset_y));
     s.Run();
     nlohmann::json details{{"kind", kind}, {"version", version}};
+    if (offset_x != 0 || offset_y != 0) details["offset"] = {offset_x, offset_y};
     if (png) details["bytes"] = png->size();
     if (file) details["path"] = *file;
     a.Audit(annotator, "add_mask_version", sid, details);
@@ -706,34 +767,34 @@ int AddMaskRow(AnnotationStore& store, const std::string& sample, const std::str
 }  // namespace
 
 int AnnotationStore::AddMaskVersion(const std::string& sample, const std::string& kind,
-                                    const std::vector<std::uint8_t>& png, const std::string& annotator) {
+                                    const std::vector<std::uint8_t>& png, const std::string& annotator,
+                                    int offset_x, int offset_y) {
   const std::string p = path_.string();
   CheckMaskKind(p, kind);
   HOI_CHECK(!png.empty(), "store {}: empty mask image for sample '{}'", p, sample);
   cv::Mat decoded = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
   HOI_CHECK(!decoded.empty(), "store {}: {} mask for sample '{}' does not decode as an image", p, kind, sample);
   const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
-  if (w > 0 && h > 0) image::CheckSameSize(decoded, w, h, fmt::format("{} mask of sample '{}'", kind, sample));
-  return AddMaskRow(*this, sample, kind, &png, nullptr, annotator);
+  CheckMaskCanvas(p, sample, kind, decoded.cols, decoded.rows, offset_x, offset_y, w, h);
+  return AddMaskRow(*this, sample, kind, &png, nullptr, annotator, offset_x, offset_y);
 }
 
 int AnnotationStore::AddMaskVersionFile(const std::string& sample, const std::string& kind,
-                                        const std::string& file, const std::string& annotator) {
+                                        const std::string& file, const std::string& annotator,
+                                        int offset_x, int offset_y) {
   const std::string p = path_.string();
   CheckMaskKind(p, kind);
   const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
-  if (w > 0 && h > 0) {
-    image::ReadMask(Resolve(file), w, h);
-  } else {
-    image::ReadMask(Resolve(file));
-  }
-  return AddMaskRow(*this, sample, kind, nullptr, &file, annotator);
+  const cv::Mat mask = image::ReadMask(Resolve(file));
+  CheckMaskCanvas(Resolve(file).string(), sample, kind, mask.cols, mask.rows, offset_x, offset_y, w, h);
+  return AddMaskRow(*this, sample, kind, nullptr, &file, annotator, offset_x, offset_y);
 }
 
 namespace {
 constexpr const char* kMaskSelect =
-    "SELECT m.id, m.kind, m.version, m.png, m.path, a.name, m.created_at FROM mask_versions m JOIN annotators a "
-    "ON a.id = m.annotator_id WHERE m.sample_id = ? AND m.kind = ? ";
+    "SELECT m.id, m.kind, m.version, m.png, m.path, a.name, m.created_at, m.offset_x, m.offset_y, "
+    "coalesce(m.revoked_at, ''), coalesce(r.name, '') FROM mask_versions m JOIN annotators a "
+    "ON a.id = m.annotator_id LEFT JOIN annotators r ON r.id = m.revoked_by WHERE m.sample_id = ? AND m.kind = ? ";
 MaskVersion MaskFromRow(const Stmt& s) {
   MaskVersion m;
   m.id = s.Int(0);
@@ -743,13 +804,17 @@ MaskVersion MaskFromRow(const Stmt& s) {
   m.path = s.Text(4);
   m.annotator = s.Text(5);
   m.created_at = s.Text(6);
+  m.offset_x = static_cast<int>(s.Int(7));
+  m.offset_y = static_cast<int>(s.Int(8));
+  m.revoked_at = s.Text(9);
+  m.revoked_by = s.Text(10);
   return m;
 }
 }  // namespace
 
 std::optional<MaskVersion> AnnotationStore::LatestMask(const std::string& sample, const std::string& kind) const {
   StoreAccess a(*this);
-  Stmt s = a.Prepare(std::string(kMaskSelect) + "ORDER BY m.version DESC LIMIT 1");
+  Stmt s = a.Prepare(std::string(kMaskSelect) + "AND m.revoked_at IS NULL ORDER BY m.version DESC LIMIT 1");
   s.Bind(1, a.SampleId(sample)).Bind(2, kind);
   if (!s.Step()) return std::nullopt;
   return MaskFromRow(s);
@@ -757,11 +822,80 @@ std::optional<MaskVersion> AnnotationStore::LatestMask(const std::string& sample
 
 std::vector<MaskVersion> AnnotationStore::MaskHistory(const std::string& sample, const std::string& kind) const {
   StoreAccess a(*this);
-  Stmt s = a.Prepare(std::string(kMaskSelect) + "ORDER BY m.version");
+  Stmt s = a.Prepare(std::string(kMaskSelect) + "AND m.revoked_at IS NULL ORDER BY m.version");
   s.Bind(1, a.SampleId(sample)).Bind(2, kind);
   std::vector<MaskVersion> out;
   while (s.Step()) out.push_back(MaskFromRow(s));
   return out;
+}
+
+bool AnnotationStore::RevokeLastMaskVersion(const std::string& sample, const std::string& kind,
+                                            const std::string& annotator) {
+  CheckMaskKind(path_.string(), kind);
+  bool revoked = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    const std::int64_t id = RevokeLatestRow(a, "mask_versions", sid, " AND kind = ?", {kind}, aid);
+    if (id == 0) return;
+    a.Audit(annotator, "revoke_mask_version", sid, {{"kind", kind}, {"mask_id", id}});
+    revoked = true;
+  });
+  return revoked;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Alignment: cannot annotate
+
+std::int64_t AnnotationStore::SetCannotAnnotate(const std::string& sample, const std::string& reason,
+                                                const std::string& annotator) {
+  HOI_CHECK(reason.find_first_not_of(" \t\r\n") != std::string::npos,
+            "store {}: a 'cannot annotate' flag needs a reason (sample '{}')", path_.string(), sample);
+  std::int64_t id = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    RevokeLatestRow(a, "cannot_annotate", sid, "", {}, aid);
+    a.Prepare("INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at) VALUES (?,?,?,?)")
+        .Bind(1, sid).Bind(2, reason).Bind(3, aid).Bind(4, NowIso8601()).Run();
+    id = sqlite3_last_insert_rowid(db_);
+    a.Audit(annotator, "set_cannot_annotate", sid, {{"reason", reason}, {"flag_id", id}});
+  });
+  return id;
+}
+
+bool AnnotationStore::ClearCannotAnnotate(const std::string& sample, const std::string& annotator) {
+  bool cleared = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    const std::int64_t id = RevokeLatestRow(a, "cannot_annotate", sid, "", {}, aid);
+    if (id == 0) return;
+    a.Audit(annotator, "clear_cannot_annotate", sid, {{"flag_id", id}});
+    cleared = true;
+  });
+  return cleared;
+}
+
+namespace {
+constexpr const char* kFlagSelect =
+    "SELECT c.id, c.reason, a.name, c.created_at, coalesce(c.revoked_at, ''), coalesce(r.name, '') "
+    "FROM cannot_annotate c JOIN annotators a ON a.id = c.annotator_id "
+    "LEFT JOIN annotators r ON r.id = c.revoked_by WHERE c.sample_id = ? ";
+CannotAnnotateFlag FlagFromRow(const Stmt& s) {
+  return CannotAnnotateFlag{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4), s.Text(5)};
+}
+}  // namespace
+
+std::optional<CannotAnnotateFlag> AnnotationStore::CannotAnnotate(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kFlagSelect) + "AND c.revoked_at IS NULL ORDER BY c.id DESC LIMIT 1");
+  s.Bind(1, a.SampleId(sample));
+  if (!s.Step()) return std::nullopt;
+  return FlagFromRow(s);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1109,6 +1243,8 @@ StoreStatus AnnotationStore::Status() const {
     while (s.Step()) st.decisions[std::string(target) + ":" + s.Text(0)] = s.Int(1);
   }
   st.samples_with_contacts = scalar("SELECT count(DISTINCT sample_id) FROM contact_parts");
+  st.samples_cannot_annotate =
+      scalar("SELECT count(DISTINCT sample_id) FROM cannot_annotate WHERE revoked_at IS NULL");
   {
     Stmt s = a.Prepare("SELECT count(*) FROM leases WHERE expires_at_ms > ?");
     s.Bind(1, NowMs());
@@ -1232,12 +1368,22 @@ void RestoreDecision(AnnotationStore& store, const std::string& sample, const De
           {{"target", ToString(row.target)}, {"decision", ToString(row.decision)}, {"annotator", row.annotator}});
 }
 
+namespace {
+std::optional<std::int64_t> RevokerId(StoreAccess& a, const std::string& revoked_at, const std::string& revoked_by,
+                                      const std::string& actor) {
+  if (revoked_at.empty()) return std::nullopt;
+  return a.AnnotatorIdInTxn(revoked_by.empty() ? actor : revoked_by, actor);
+}
+}  // namespace
+
 void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t, const std::string& actor) {
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
-  a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) VALUES (?,?,?,?)")
+  a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at, revoked_at, "
+            "revoked_by) VALUES (?,?,?,?,?,?)")
       .Bind(1, sid).Bind(2, t.template_path).Bind(3, aid).Bind(4, t.created_at.empty() ? NowIso8601() : t.created_at)
+      .BindTextOrNull(5, t.revoked_at).BindOptional(6, RevokerId(a, t.revoked_at, t.revoked_by, actor))
       .Run();
   a.Audit(actor, "restore_template", sid, {{"template_path", t.template_path}});
 }
@@ -1248,10 +1394,12 @@ void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVe
   HOI_CHECK(!m.png.empty(), "store {}: restored {} mask v{} of '{}' has no bytes", a.path, m.kind, m.version, sample);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(m.annotator, actor);
-  a.Prepare("INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at) "
-            "VALUES (?,?,?,?,NULL,?,?)")
+  a.Prepare("INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at, offset_x, "
+            "offset_y, revoked_at, revoked_by) VALUES (?,?,?,?,NULL,?,?,?,?,?,?)")
       .Bind(1, sid).Bind(2, m.kind).Bind(3, m.version).Bind(4, m.png).Bind(5, aid)
-      .Bind(6, m.created_at.empty() ? NowIso8601() : m.created_at).Run();
+      .Bind(6, m.created_at.empty() ? NowIso8601() : m.created_at).Bind(7, static_cast<std::int64_t>(m.offset_x))
+      .Bind(8, static_cast<std::int64_t>(m.offset_y)).BindTextOrNull(9, m.revoked_at)
+      .BindOptional(10, RevokerId(a, m.revoked_at, m.revoked_by, actor)).Run();
   a.Audit(actor, "restore_mask_version", sid, {{"kind", m.kind}, {"version", m.version}});
 }
 
@@ -1316,13 +1464,42 @@ std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::s
 
 std::vector<TemplateAssignment> AllTemplates(const AnnotationStore& store, const std::string& sample) {
   StoreAccess a(store);
-  Stmt s = a.Prepare(
-      "SELECT t.id, t.template_path, a.name, t.created_at FROM template_assignments t JOIN annotators a ON "
-      "a.id = t.annotator_id WHERE t.sample_id = ? ORDER BY t.id");
+  Stmt s = a.Prepare(std::string(kTemplateSelect) + "ORDER BY t.id");
   s.Bind(1, a.SampleId(sample));
   std::vector<TemplateAssignment> out;
-  while (s.Step()) out.push_back(TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3)});
+  while (s.Step()) out.push_back(TemplateFromRow(s));
   return out;
+}
+
+std::vector<MaskVersion> AllMasks(const AnnotationStore& store, const std::string& sample, const std::string& kind) {
+  StoreAccess a(store);
+  Stmt s = a.Prepare(std::string(kMaskSelect) + "ORDER BY m.version");
+  s.Bind(1, a.SampleId(sample)).Bind(2, kind);
+  std::vector<MaskVersion> out;
+  while (s.Step()) out.push_back(MaskFromRow(s));
+  return out;
+}
+
+std::vector<CannotAnnotateFlag> AllCannotAnnotate(const AnnotationStore& store, const std::string& sample) {
+  StoreAccess a(store);
+  Stmt s = a.Prepare(std::string(kFlagSelect) + "ORDER BY c.id");
+  s.Bind(1, a.SampleId(sample));
+  std::vector<CannotAnnotateFlag> out;
+  while (s.Step()) out.push_back(FlagFromRow(s));
+  return out;
+}
+
+void RestoreCannotAnnotate(AnnotationStore& store, const std::string& sample, const CannotAnnotateFlag& f,
+                           const std::string& actor) {
+  StoreAccess a(store);
+  HOI_CHECK(!f.reason.empty(), "store {}: restored 'cannot annotate' flag of '{}' has no reason", a.path, sample);
+  const std::int64_t sid = a.SampleId(sample);
+  const std::int64_t aid = a.AnnotatorIdInTxn(f.annotator.empty() ? actor : f.annotator, actor);
+  a.Prepare("INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at, revoked_at, revoked_by) "
+            "VALUES (?,?,?,?,?,?)")
+      .Bind(1, sid).Bind(2, f.reason).Bind(3, aid).Bind(4, f.created_at.empty() ? NowIso8601() : f.created_at)
+      .BindTextOrNull(5, f.revoked_at).BindOptional(6, RevokerId(a, f.revoked_at, f.revoked_by, actor)).Run();
+  a.Audit(actor, "restore_cannot_annotate", sid, {{"reason", f.reason}});
 }
 
 std::vector<ObjectPose> AllPoses(const AnnotationStore& store, const std::string& sample) {

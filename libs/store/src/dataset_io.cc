@@ -17,6 +17,7 @@
 #include "hoi/geometry/registration.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/store/sample_masks.h"
 #include "store_internal.h"
 
 namespace hoi::store {
@@ -347,9 +348,21 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
       mv.version = m.value("version", 0);
       mv.annotator = m.value("annotator", "");
       mv.created_at = m.value("created_at", "");
+      mv.offset_x = m.value("offset_x", 0);
+      mv.offset_y = m.value("offset_y", 0);
+      mv.revoked_at = m.value("revoked_at", "");
+      mv.revoked_by = m.value("revoked_by", "");
       const fs::path file = dir / m.value("file", "");
       if (!fs::is_regular_file(file)) Problem(file, "missing file (mask version listed in manifest.json)");
-      OnFile(file, [&] { return image::ReadMask(file, a.image_width, a.image_height); });
+      OnFile(file, [&] {
+        const cv::Mat canvas = image::ReadMask(file);
+        if (mv.offset_x == 0 && mv.offset_y == 0) {
+          image::CheckSameSize(canvas, a.image_width, a.image_height, file.string());
+        } else {
+          CropMaskCanvas(canvas, mv.offset_x, mv.offset_y, a.image_width, a.image_height);
+        }
+        return canvas;
+      });
       const auto bytes = OnFile(file, [&] { return ReadFileToBytes(file); });
       mv.png.assign(bytes.begin(), bytes.end());
       out.masks.push_back(std::move(mv));
@@ -406,9 +419,20 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
   }
   if (m.contains("templates")) {
     for (const auto& t : m["templates"]) {
-      internal::RestoreTemplate(store, name, TemplateAssignment{0, t.value("template_path", ""), t.value("annotator", actor),
-                                                                t.value("created_at", "")},
+      internal::RestoreTemplate(store, name,
+                                TemplateAssignment{0, t.value("template_path", ""), t.value("annotator", actor),
+                                                   t.value("created_at", ""), t.value("revoked_at", ""),
+                                                   t.value("revoked_by", "")},
                                 actor);
+    }
+  }
+  if (m.contains("cannot_annotate")) {
+    for (const auto& f : m["cannot_annotate"]) {
+      internal::RestoreCannotAnnotate(store, name,
+                                      CannotAnnotateFlag{0, f.value("reason", ""), f.value("annotator", actor),
+                                                         f.value("created_at", ""), f.value("revoked_at", ""),
+                                                         f.value("revoked_by", "")},
+                                      actor);
     }
   }
   for (const auto& mask : p.masks) internal::RestoreMask(store, name, mask, actor);
@@ -714,27 +738,50 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
     }
     entry["latest_decisions"] = latest_decisions;
     json templates = json::array();
+    auto revocation = [](json& j, const std::string& revoked_at, const std::string& revoked_by) {
+      if (revoked_at.empty()) return;
+      j["revoked_at"] = revoked_at;
+      j["revoked_by"] = revoked_by;
+    };
     for (const auto& t : internal::AllTemplates(store, s.name)) {
-      templates.push_back({{"template_path", t.template_path}, {"annotator", t.annotator}, {"created_at", t.created_at}});
+      json tj{{"template_path", t.template_path}, {"annotator", t.annotator}, {"created_at", t.created_at}};
+      revocation(tj, t.revoked_at, t.revoked_by);
+      templates.push_back(tj);
     }
     entry["templates"] = templates;
+    json flags = json::array();
+    for (const auto& f : internal::AllCannotAnnotate(store, s.name)) {
+      json fj{{"reason", f.reason}, {"annotator", f.annotator}, {"created_at", f.created_at}};
+      revocation(fj, f.revoked_at, f.revoked_by);
+      flags.push_back(fj);
+    }
+    if (!flags.empty()) entry["cannot_annotate"] = flags;
     json masks = json::array();
-    int refine_version = 0;
     for (const char* kind : {"object", "person"}) {
-      for (const auto& m : store.MaskHistory(s.name, kind)) {
+      for (const auto& m : internal::AllMasks(store, s.name, kind)) {
         std::vector<std::uint8_t> bytes = m.png;
         if (bytes.empty()) bytes = ReadFileToBytes(store.Resolve(m.path));
         const std::string file = fmt::format("masks/{}_mask_v{}.png", kind, m.version);
         WriteBytes(dir / file, bytes);
-        masks.push_back({{"kind", kind}, {"version", m.version}, {"file", file}, {"annotator", m.annotator},
-                         {"created_at", m.created_at}});
-        if (std::string(kind) == "object") {
-          refine_version = m.version;
-          WriteBytes(dir / "object_mask_refine.png", bytes);
+        json mj{{"kind", kind}, {"version", m.version}, {"file", file}, {"annotator", m.annotator},
+                {"created_at", m.created_at}};
+        if (m.offset_x != 0 || m.offset_y != 0) {
+          mj["offset_x"] = m.offset_x;
+          mj["offset_y"] = m.offset_y;
         }
+        revocation(mj, m.revoked_at, m.revoked_by);
+        masks.push_back(mj);
       }
     }
-    if (refine_version == 0) copy(a.object_mask_refine, "object_mask_refine.png");
+    // The dataset's refined object mask: the current edited version, cropped to the photo.
+    const auto current_object = store.LatestMask(s.name, "object");
+    const int refine_version = current_object ? current_object->version : 0;
+    if (current_object) {
+      const cv::Mat refined = LoadCurrentMask(store, s.name, a, "object");
+      image::WriteImage(dir / "object_mask_refine.png", refined);
+    } else {
+      copy(a.object_mask_refine, "object_mask_refine.png");
+    }
     entry["masks"] = masks;
     if (refine_version > 0) entry["object_mask_refine_from_version"] = refine_version;
     json contacts = json::array();
@@ -815,13 +862,18 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
   json masks = json::array();
   for (const char* kind : {"object", "person"}) {
     for (const auto& m : store.MaskHistory(name, kind)) {
-      json mj{{"kind", kind}, {"version", m.version}, {"annotator", m.annotator}, {"created_at", m.created_at}};
+      json mj{{"kind", kind}, {"version", m.version}, {"annotator", m.annotator}, {"created_at", m.created_at},
+              {"offset", {m.offset_x, m.offset_y}}};
       if (!m.path.empty()) mj["path"] = m.path;
       else mj["bytes"] = m.png.size();
       masks.push_back(mj);
     }
   }
   j["masks"] = masks;
+  const auto flag = store.CannotAnnotate(name);
+  j["cannot_annotate"] = flag ? json{{"reason", flag->reason}, {"annotator", flag->annotator},
+                                     {"created_at", flag->created_at}}
+                              : json(nullptr);
   const auto contacts = store.LatestContactParts(name);
   j["contacts"] = contacts ? json{{"parts", contacts->part_ids}, {"part_map_version", contacts->part_map_version},
                                   {"author", AuthorToJson(contacts->author)}, {"created_at", contacts->created_at}}
@@ -850,6 +902,7 @@ nlohmann::json StatusToJson(const StoreStatus& st) {
               {"poses_per_stage", st.poses_per_stage},
               {"decisions", st.decisions},
               {"samples_with_contacts", st.samples_with_contacts},
+              {"samples_cannot_annotate", st.samples_cannot_annotate},
               {"active_leases", st.active_leases},
               {"runs", st.runs},
               {"annotators", st.annotators}};

@@ -22,13 +22,17 @@ void RestoreDecision(AnnotationStore& store, const std::string& sample, const De
 void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t, const std::string& actor);
 void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVersion& mask, const std::string& actor);
 void RestoreContact(AnnotationStore& store, const std::string& sample, const ContactParts& c, const std::string& actor);
+void RestoreCannotAnnotate(AnnotationStore& store, const std::string& sample, const CannotAnnotateFlag& f,
+                           const std::string& actor);
 void RestoreTriplet(AnnotationStore& store, const std::string& sample, const HoiTriplet& t, const std::string& actor);
 // Inserts the run when its id is new; true when inserted.
 bool RestoreRun(AnnotationStore& store, const Run& run, const std::string& actor);
 void RestoreMetric(AnnotationStore& store, const MetricValue& m);
 
 std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::string& sample);  // incl. revoked
-std::vector<TemplateAssignment> AllTemplates(const AnnotationStore& store, const std::string& sample);
+std::vector<TemplateAssignment> AllTemplates(const AnnotationStore& store, const std::string& sample);  // incl. revoked
+std::vector<MaskVersion> AllMasks(const AnnotationStore& store, const std::string& sample, const std::string& kind);  // incl. revoked, by version
+std::vector<CannotAnnotateFlag> AllCannotAnnotate(const AnnotationStore& store, const std::string& sample);  // incl. revoked
 std::vector<ObjectPose> AllPoses(const AnnotationStore& store, const std::string& sample);  // by id
 
 // FNV-1a 64-bit, continuing from `seed`.

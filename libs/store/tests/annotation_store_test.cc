@@ -340,6 +340,98 @@ TEST_F(StoreTest, MaskVersionsAreNumberedAndSizeChecked) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
+TEST_F(StoreTest, MaskCanvasBeyondThePhotoIsStoredWithItsOffsetAndChecked) {
+  // A 48x32 photo; the canvas extends 6 px left, 4 px up and 10 px right of it.
+  cv::Mat canvas = testing::RectMask(64, 36, 0, 0, 8, 8);  // a stroke entirely left/up of the photo
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", canvas, png));
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", png, "alice", -6, -4), 1);
+  const auto latest = store().LatestMask("cat/s1", "object");
+  ASSERT_TRUE(latest.has_value());
+  EXPECT_EQ(latest->offset_x, -6);
+  EXPECT_EQ(latest->offset_y, -4);
+
+  const std::string before = store().ContentDump();
+  // Does not cover the photo on the right (−6 + 50 < 48 is false: 44 < 48).
+  std::vector<std::uint8_t> narrow;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(50, 36, 1, 1, 4, 4), narrow));
+  try {
+    store().AddMaskVersion("cat/s1", "object", narrow, "alice", -6, -4);
+    FAIL() << "expected a coverage error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("does not cover the 48x32 image"));
+    EXPECT_THAT(e.what(), HasSubstr("offset (-6, -4)"));
+  }
+  EXPECT_THROW(store().AddMaskVersion("cat/s1", "object", png, "alice", 2, 0), Error);  // positive offset
+  std::vector<std::uint8_t> huge;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(32 * 3 + 2, 48, CV_8UC1, cv::Scalar(0)), huge));
+  EXPECT_THROW(store().AddMaskVersion("cat/s1", "object", huge, "alice", 0, -40), Error);  // > one image beyond
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
+TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
+  std::vector<std::uint8_t> v1, v2;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 1, 1, 10, 10), v1));
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 5, 5, 20, 20), v2));
+  EXPECT_FALSE(store().RevokeLastMaskVersion("cat/s1", "object", "alice"));
+  store().AddMaskVersion("cat/s1", "object", v1, "alice");
+  store().AddMaskVersion("cat/s1", "object", v2, "alice");
+  store().AddMaskVersion("cat/s1", "person", v2, "alice");
+  EXPECT_TRUE(store().RevokeLastMaskVersion("cat/s1", "object", "bob"));
+  EXPECT_EQ(store().LatestMask("cat/s1", "object")->png, v1);
+  EXPECT_EQ(store().LatestMask("cat/s1", "person")->png, v2);  // other kind untouched
+  EXPECT_EQ(store().MaskHistory("cat/s1", "object").size(), 1u);
+  // Version numbers are never reused.
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", v2, "alice"), 3);
+  EXPECT_TRUE(store().RevokeLastMaskVersion("cat/s1", "object", "bob"));
+  EXPECT_TRUE(store().RevokeLastMaskVersion("cat/s1", "object", "bob"));
+  EXPECT_FALSE(store().LatestMask("cat/s1", "object").has_value());
+  EXPECT_FALSE(store().RevokeLastMaskVersion("cat/s1", "object", "bob"));
+  EXPECT_THROW(store().RevokeLastMaskVersion("cat/s1", "hand", "bob"), Error);
+
+  EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice"));
+  store().AssignTemplate("cat/s1", "templates/cat/a.obj", "alice");
+  store().AssignTemplate("cat/s1", "templates/cat/b.obj", "alice");
+  EXPECT_TRUE(store().RevokeLastTemplate("cat/s1", "alice"));
+  EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/cat/a.obj");
+  EXPECT_TRUE(store().RevokeLastTemplate("cat/s1", "alice"));
+  EXPECT_FALSE(store().LatestTemplate("cat/s1").has_value());
+  int revokes = 0;
+  for (const auto& e : store().AuditLog("cat/s1")) {
+    revokes += e.action == "revoke_mask_version" || e.action == "revoke_template";
+  }
+  EXPECT_EQ(revokes, 5);
+}
+
+TEST_F(StoreTest, CannotAnnotateFlagNeedsAReasonAndFiltersTheQueue) {
+  EXPECT_FALSE(store().CannotAnnotate("cat/s1").has_value());
+  const std::string before = store().ContentDump();
+  EXPECT_THROW(store().SetCannotAnnotate("cat/s1", "  ", "alice"), Error);
+  EXPECT_EQ(store().ContentDump(), before);
+
+  store().SetCannotAnnotate("cat/s1", "object mesh unusable", "alice");
+  store().SetCannotAnnotate("cat/s1", "object is occluded everywhere", "bob");  // replaces
+  const auto flag = store().CannotAnnotate("cat/s1");
+  ASSERT_TRUE(flag.has_value());
+  EXPECT_EQ(flag->reason, "object is occluded everywhere");
+  EXPECT_EQ(flag->annotator, "bob");
+  EXPECT_EQ(store().Status().samples_cannot_annotate, 1);
+
+  SampleFilter flagged;
+  flagged.cannot_annotate = true;
+  SampleFilter unflagged;
+  unflagged.cannot_annotate = false;
+  ASSERT_EQ(store().ListSamples(flagged).size(), 1u);
+  EXPECT_EQ(store().ListSamples(flagged)[0].name, "cat/s1");
+  EXPECT_EQ(store().ListSamples(unflagged).size(), 2u);
+
+  EXPECT_TRUE(store().ClearCannotAnnotate("cat/s1", "carol"));
+  EXPECT_FALSE(store().CannotAnnotate("cat/s1").has_value());
+  EXPECT_FALSE(store().ClearCannotAnnotate("cat/s1", "carol"));
+  EXPECT_EQ(store().ListSamples(unflagged).size(), 3u);
+  EXPECT_EQ(store().Status().samples_cannot_annotate, 0);
+}
+
 TEST_F(StoreTest, ContactsAndTriplets) {
   store().SetContactParts("cat/s1", {12, 3, 3, 7}, "hoikit-partmap/1:test", Author::Annotator("alice"));
   auto c = store().LatestContactParts("cat/s1");

@@ -237,6 +237,15 @@ TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   std::vector<std::uint8_t> png;
   ASSERT_TRUE(cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, 2, 3, 9, 9), png));
   store().AddMaskVersion("chair/s00", "object", png, "alice");
+  // A canvas 3 px beyond the photo on the left and top, then an undone version and template.
+  std::vector<std::uint8_t> canvas_png;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(testing::kWidth + 3, testing::kHeight + 3, 0, 0, 6, 6), canvas_png));
+  store().AddMaskVersion("chair/s00", "object", canvas_png, "alice", -3, -3);
+  store().AddMaskVersion("chair/s00", "object", png, "alice");
+  store().RevokeLastMaskVersion("chair/s00", "object", "bob");
+  store().AssignTemplate("chair/s00", "templates/chair2.obj", "bob");
+  store().RevokeLastTemplate("chair/s00", "bob");
+  store().SetCannotAnnotate("chair/s01", "object unrecognisable", "carol");
   store().SetContactParts("chair/s01", {4, 9}, "hoikit-partmap/1:x", Author::Annotator("carol"));
   store().AddTriplet("chair/s01", "sit_on", "chair", "carol");
 
@@ -264,7 +273,19 @@ TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   EXPECT_EQ(store2.LatestDecision("chair/s00", DecisionTarget::kObject)->annotator, "bob");
   EXPECT_EQ(store2.LatestPose("chair/s00", kStageOptimized)->author.run_id, run);
   EXPECT_EQ(store2.Metrics(run).size(), 1u);
-  EXPECT_EQ(store2.LatestMask("chair/s00", "object")->png, png);
+  const auto mask2 = store2.LatestMask("chair/s00", "object");
+  ASSERT_TRUE(mask2.has_value());
+  EXPECT_EQ(mask2->png, canvas_png);
+  EXPECT_EQ(mask2->version, 2);
+  EXPECT_EQ(mask2->offset_x, -3);
+  EXPECT_EQ(mask2->offset_y, -3);
+  EXPECT_EQ(store2.MaskHistory("chair/s00", "object").size(), 2u);  // v3 stays revoked
+  // The exported refined mask is the current canvas cropped to the photo.
+  const cv::Mat refine = image::ReadMask(out1 / "chair" / "s00" / "object_mask_refine.png");
+  ASSERT_EQ(refine.cols, testing::kWidth);
+  EXPECT_EQ(cv::countNonZero(refine), 9);  // the 6x6 square at (0,0) of the canvas → 3x3 in the photo
+  EXPECT_EQ(store2.CannotAnnotate("chair/s01")->reason, "object unrecognisable");
+  EXPECT_EQ(store2.CannotAnnotate("chair/s01")->annotator, "carol");
   EXPECT_EQ(store2.LatestContactParts("chair/s01")->part_ids, (std::vector<int>{4, 9}));
   EXPECT_EQ(store2.LatestTemplate("chair/s00")->template_path, "templates/chair.obj");
   EXPECT_TRUE(store2.GetAssets("chair/s00").object_mask_refine.empty());  // came from the edit, not a file
@@ -360,6 +381,24 @@ TEST_F(DatasetIoTest, CurrentMaskPrefersTheLatestEditedVersionOverTheDatasetFile
   EXPECT_EQ(image::CountForeground(LoadCurrentMask(store(), "chair/s00", a, "person")), 15 * 28);
   EXPECT_EQ(image::CountForeground(LoadCurrentMask(store(), "chair/s01", store().GetAssets("chair/s01"), "object")),
             22 * 18);
+  // A canvas beyond the photo: the tools get the photo's part, the editor the whole canvas.
+  cv::Mat canvas = testing::RectMask(testing::kWidth + 10, testing::kHeight + 2, 0, 0, 12, 4);  // x −8..3, y −2..1
+  cv::imencode(".png", canvas, png);
+  store().AddMaskVersion("chair/s00", "object", png, "carol", -8, -2);
+  const MaskCanvas full = LoadCurrentMaskCanvas(store(), "chair/s00", a, "object");
+  EXPECT_EQ(full.version, 3);
+  EXPECT_EQ(full.offset_x, -8);
+  EXPECT_EQ(full.mask.size(), canvas.size());
+  EXPECT_EQ(image::CountForeground(full.mask), 48);
+  const cv::Mat cropped = LoadCurrentMask(store(), "chair/s00", a, "object");
+  ASSERT_EQ(cropped.size(), cv::Size(testing::kWidth, testing::kHeight));
+  EXPECT_EQ(image::CountForeground(cropped), 4 * 2);  // x 0..3, y 0..1
+  EXPECT_EQ(cropped.at<std::uint8_t>(1, 3), 255);
+  EXPECT_EQ(cropped.at<std::uint8_t>(2, 3), 0);
+  // Undo brings the previous version back.
+  ASSERT_TRUE(store().RevokeLastMaskVersion("chair/s00", "object", "carol"));
+  EXPECT_EQ(image::CountForeground(LoadCurrentMask(store(), "chair/s00", a, "object")), 30);
+  EXPECT_EQ(LoadCurrentMaskCanvas(store(), "chair/s00", a, "object").version, 2);
   // No mask at all: empty for LoadCurrentMask, an error naming the sample for RequireCurrentMask.
   SampleAssets none = a;
   none.person_mask.clear();

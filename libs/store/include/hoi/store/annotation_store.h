@@ -107,6 +107,8 @@ struct SampleFilter {
   bool undecided = false;                       // no decision at all for decision_target
                                                 // (or for both targets when unset)
   std::string name_prefix;                      // name starts with this
+  // true: only samples flagged "cannot annotate" (current flag); false: only unflagged ones.
+  std::optional<bool> cannot_annotate;
   int limit = -1;                               // -1: all
 };
 
@@ -131,18 +133,38 @@ struct TemplateAssignment {  // template mesh for re-reconstruction of the objec
   std::string template_path;  // relative to dataset_root (or absolute when outside it)
   std::string annotator;
   std::string created_at;
+  std::string revoked_at;     // set when undone (RevokeLastTemplate); empty otherwise
+  std::string revoked_by;
 };
 
 // An edited mask. `kind` is "object" or "person". The PNG lives in the store (png) or as a
 // file (path relative to dataset_root); exactly one of the two is set.
+// The mask's canvas may be larger than the photo (an object cut by the photo's border can be
+// painted beyond it): its pixel (0, 0) lies at image pixel (offset_x, offset_y), offsets ≤ 0,
+// and the canvas covers the whole photo. A canvas of the image's size has offsets 0.
+// LoadCurrentMask (sample_masks.h) crops the canvas to the photo for the tools.
 struct MaskVersion {
   std::int64_t id = 0;
   std::string kind;
-  int version = 0;                 // 1, 2, … per sample and kind
+  int version = 0;                 // 1, 2, … per sample and kind (never reused, also after undo)
   std::vector<std::uint8_t> png;   // encoded image bytes (any format OpenCV reads)
   std::string path;
   std::string annotator;
   std::string created_at;
+  int offset_x = 0, offset_y = 0;  // image pixel of the canvas's (0, 0); ≤ 0
+  std::string revoked_at;          // set when undone (RevokeLastMaskVersion); empty otherwise
+  std::string revoked_by;
+};
+
+// The alignment annotator's "cannot annotate" flag (object unrecognisable, reconstruction
+// unusable, …) with the reason given.
+struct CannotAnnotateFlag {
+  std::int64_t id = 0;
+  std::string reason;
+  std::string annotator;
+  std::string created_at;
+  std::string revoked_at;  // set when cleared; empty otherwise
+  std::string revoked_by;
 };
 
 struct ContactParts {
@@ -202,6 +224,7 @@ struct StoreStatus {
   std::map<std::string, std::int64_t> decisions;
   std::map<std::string, std::int64_t> samples_per_category;
   std::int64_t samples_with_contacts = 0;
+  std::int64_t samples_cannot_annotate = 0;  // with a current "cannot annotate" flag
   std::int64_t active_leases = 0;
   std::int64_t runs = 0;
   std::int64_t annotators = 0;
@@ -267,18 +290,38 @@ class AnnotationStore {
   bool RevokeLastDecision(const std::string& sample, DecisionTarget target, const std::string& annotator);
   std::int64_t AssignTemplate(const std::string& sample, const std::string& template_path,
                               const std::string& annotator);
+  // The latest unrevoked assignment.
   std::optional<TemplateAssignment> LatestTemplate(const std::string& sample) const;
+  // Marks the latest unrevoked assignment revoked (undo); false when there is none.
+  bool RevokeLastTemplate(const std::string& sample, const std::string& annotator);
 
-  // --- edited masks (versioned) ---
+  // --- edited masks (versioned; undo revokes the latest version) ---
   // Stores encoded image bytes; returns the new version number (1, 2, …). The bytes must
-  // decode (checked) to the sample's image size.
+  // decode (checked) to a canvas that, placed at image pixel (offset_x, offset_y), covers the
+  // sample's image: offsets ≤ 0, offset + canvas size ≥ image size, and each side extends at
+  // most one image width/height beyond the photo. Offsets 0 and the image's size: a plain mask.
   int AddMaskVersion(const std::string& sample, const std::string& kind,
-                     const std::vector<std::uint8_t>& png, const std::string& annotator);
+                     const std::vector<std::uint8_t>& png, const std::string& annotator,
+                     int offset_x = 0, int offset_y = 0);
   // Records a mask file (relative to dataset_root or absolute); same checks.
   int AddMaskVersionFile(const std::string& sample, const std::string& kind,
-                         const std::string& path, const std::string& annotator);
+                         const std::string& path, const std::string& annotator,
+                         int offset_x = 0, int offset_y = 0);
+  // The latest unrevoked version.
   std::optional<MaskVersion> LatestMask(const std::string& sample, const std::string& kind) const;
+  // Unrevoked versions, oldest first.
   std::vector<MaskVersion> MaskHistory(const std::string& sample, const std::string& kind) const;
+  // Marks the latest unrevoked version of `kind` revoked (undo: the one before, or the
+  // imported mask, is current again); false when there is none.
+  bool RevokeLastMaskVersion(const std::string& sample, const std::string& kind, const std::string& annotator);
+
+  // --- alignment: "cannot annotate" (one current flag per sample) ---
+  // Flags the sample with a non-empty reason (throws on an empty one); a previous flag is
+  // revoked in the same transaction. Returns the flag's id.
+  std::int64_t SetCannotAnnotate(const std::string& sample, const std::string& reason, const std::string& annotator);
+  // Revokes the current flag; false when there is none.
+  bool ClearCannotAnnotate(const std::string& sample, const std::string& annotator);
+  std::optional<CannotAnnotateFlag> CannotAnnotate(const std::string& sample) const;
 
   // --- contacts ---
   std::int64_t SetContactParts(const std::string& sample, std::vector<int> part_ids,
