@@ -1,21 +1,103 @@
 #include "hoi/splat/rasterizer.h"
 
 #include <algorithm>
-#include <bit>
+#include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
-#include <numeric>
+#include <cstring>
 #include <type_traits>
 
 #include "hoi/core/error.h"
 #include "hoi/core/thread_pool.h"
 
+// Layout of the work (why it is fast):
+// - Per Gaussian (in parallel, double): camera-space mean and covariance, the 2D conic, and the
+//   opacity-aware pixel box outside which alpha < alpha_min (not a fixed 3σ).
+// - One stable LSD radix sort of the camera-space z (the IEEE bits of a positive double order
+//   as the double; bytes shared by all keys are skipped), ties by index.
+// - Tile lists filled in depth order (counting sort by tile, stable).
+// - Per tile, Gaussian-major: each Gaussian of the tile list (front to back in the forward,
+//   back to front in the backward) updates only the pixels of its box rows, in 8-pixel lane
+//   vectors (GCC vector extensions) placed at the box's left edge; wide Gaussians use the
+//   ellipse's exact span of each row. The per-pixel state of the tile lives in small arrays.
+// - The backward reads the per-pixel final transmittance and last contributor, walks back to
+//   front, and writes one gradient record per tile-list entry; the per-Gaussian sums run in a
+//   fixed order afterwards (deterministic, independent of the thread count: no atomics).
+// - The lane kernels are compiled twice, baseline x86-64 and AVX2 (chosen at run time). No FMA
+//   is enabled, so both give bit-identical results, and the forward and the backward evaluate
+//   the very same float expression for every alpha.
+
+// The 8-lane vector types are wider than the baseline ABI's registers; they never cross a
+// non-inlined call (every helper is always_inline), so the ABI note does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace hoi::splat {
 namespace {
 
 constexpr int kTile = 16;
+constexpr int kLanes = 8;    // pixels per lane vector
+constexpr int kStride = 24;  // tile-state row stride: columns 0..15 plus room for an 8-lane overhang
+constexpr int kTileCells = kTile * kStride;
 
-// Projected Gaussian as the per-pixel loops read it.
+#define HOI_INLINE inline __attribute__((always_inline))
+
+// Vector types: 8 lanes of T and the matching integer mask type.
+template <typename T>
+struct Simd;
+template <>
+struct Simd<float> {
+  typedef float V __attribute__((vector_size(32)));
+  typedef std::int32_t M __attribute__((vector_size(32)));
+  using I = std::int32_t;
+};
+template <>
+struct Simd<double> {
+  typedef double V __attribute__((vector_size(64)));
+  typedef std::int64_t M __attribute__((vector_size(64)));
+  using I = std::int64_t;
+};
+
+template <typename V, typename S>
+HOI_INLINE V Load(const S* p) {
+  V v;
+  std::memcpy(&v, p, sizeof(V));
+  return v;
+}
+template <typename V, typename S>
+HOI_INLINE void Store(S* p, const V& v) {
+  std::memcpy(p, &v, sizeof(V));
+}
+template <typename V, typename S>
+HOI_INLINE V Splat(S s) {
+  return V{} + s;
+}
+
+// exp(x) for x ≤ 0, branch-free: 2^round(x·log2 e) times a degree-6 polynomial on [-½, ½]·ln 2
+// (relative error < 3e-7), x clamped at -80. Forward and backward use this same function.
+HOI_INLINE Simd<float>::V VecExp(Simd<float>::V x) {
+  using V = Simd<float>::V;
+  using M = Simd<float>::M;
+  x = x < -80.0f ? Splat<V>(-80.0f) : x;
+  const V t = x * 1.44269504f;
+  const M i = __builtin_convertvector(t - 0.5f, M);  // t ≤ 0: truncation gives round-half-down
+  const V f = (t - __builtin_convertvector(i, V)) * 0.693147181f;
+  const V p = 1.0f + f * (1.0f + f * (0.5f + f * (0.166666672f + f * (0.0416666679f +
+                                                                   f * (0.00833333377f + f * 0.00138888892f)))));
+  return p * reinterpret_cast<V>((i + 127) << 23);
+}
+HOI_INLINE Simd<double>::V VecExp(Simd<double>::V x) {
+  Simd<double>::V r;
+  for (int l = 0; l < kLanes; ++l) r[l] = std::exp(x[l]);
+  return r;
+}
+
+template <typename V>
+HOI_INLINE double HorizontalSum(const V& a) {
+  return static_cast<double>(((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7])));
+}
+
+// Projected Gaussian as the tile loops read it (in depth order, index = rank).
 template <typename T>
 struct Proj {
   T u, v;        // pixel position of the mean
@@ -24,17 +106,28 @@ struct Proj {
   T r, g, b;
   T z;          // camera-space depth, metres
   T power_min;  // alpha < alpha_min exactly when power < power_min = ln(alpha_min / opacity)
+  // Row spans of the ellipse power ≥ power_min: centre u + span_c·(v − y), half-width
+  // √(span_a − span_b·(v − y)²).
+  T span_c, span_a, span_b;
   int x0, x1, y0, y1;  // pixel box outside which alpha < alpha_min
 };
 
-// Per visible Gaussian gradient accumulators: du dv dqa dqb dqc dopacity dr dg db dz.
+// Per tile-list entry gradient record: du dv dqa dqb dqc dopacity dr dg db dz.
 constexpr int kGradStride = 10;
 
 template <typename T>
 struct PixelData {
-  std::vector<Proj<T>> proj;                 // in depth order (index = rank)
-  std::vector<T> final_t;                    // per pixel
-  std::vector<std::vector<T>> grad_buffers;  // per worker
+  std::vector<Proj<T>> proj;
+  std::vector<T> final_t;     // per pixel
+  std::vector<T> entry_grad;  // per tile-list entry, kGradStride values
+};
+
+// Per Gaussian projection (double), by source index.
+struct Projected {
+  Eigen::Vector3d t;
+  Eigen::Matrix3d sigma;
+  Eigen::Matrix2d conic;
+  double u, v, opacity, hx, hy, s00, s01, s11;
 };
 
 struct StateImpl {
@@ -43,16 +136,21 @@ struct StateImpl {
   Eigen::Matrix3d w_rot = Eigen::Matrix3d::Identity();
   int num_gaussians = 0;
   bool valid = false;
-  // Per visible Gaussian (depth order): source index and what the backward needs, double.
+  // Buffers reused between calls.
+  std::vector<Projected> projected;
+  std::vector<std::uint8_t> visible_flag;
+  std::vector<std::uint64_t> keys, keys_tmp;
+  std::vector<std::uint32_t> order, order_tmp;
+  std::vector<std::array<int, 4>> rect;
+  // Per visible Gaussian (depth order): its source index.
   std::vector<int> source;
-  std::vector<Eigen::Vector3d> t_cam;
-  std::vector<Eigen::Matrix3d> sigma_cam;
-  std::vector<Eigen::Matrix2d> conic;
-  std::vector<double> opacity;
   // Tile lists.
   std::vector<std::uint32_t> tile_start;  // num_tiles + 1 offsets into tile_list
   std::vector<std::uint32_t> tile_list;   // visible ranks, front to back
-  std::vector<std::uint32_t> n_contrib;   // per pixel: list entries up to the last contributor
+  std::vector<std::uint32_t> fill;
+  // Per rank: its tile-list entries (CSR), in tile order.
+  std::vector<std::uint32_t> gauss_entry_start, gauss_entries;
+  std::vector<std::int32_t> n_contrib;  // per pixel: list entries up to the last contributor
   PixelData<float> f;
   PixelData<double> d;
 
@@ -64,15 +162,15 @@ struct StateImpl {
 
 int NumWorkers(ThreadPool* pool) { return pool ? pool->NumThreads() + 1 : 1; }
 
-// Runs work(worker, tile) over all tiles, dynamically balanced over the pool.
+// Runs work(tile) over all tiles, dynamically balanced over the pool.
 template <typename F>
 void ForTiles(ThreadPool* pool, int num_tiles, F&& work) {
   std::atomic<int> next{0};
-  auto body = [&](std::size_t worker) {
+  auto body = [&](std::size_t) {
     for (;;) {
       const int tile = next.fetch_add(1, std::memory_order_relaxed);
       if (tile >= num_tiles) break;
-      work(static_cast<int>(worker), tile);
+      work(tile);
     }
   };
   if (!pool || pool->NumThreads() == 0) {
@@ -82,227 +180,403 @@ void ForTiles(ThreadPool* pool, int num_tiles, F&& work) {
   }
 }
 
+// Runs work(begin, end) over [0, n) in contiguous chunks (on the pool where it pays).
+template <typename F>
+void ForRange(ThreadPool* pool, int n, F&& work) {
+  if (!pool || pool->NumThreads() == 0 || n < 2048) {
+    work(0, n);
+    return;
+  }
+  const int chunks = 4 * NumWorkers(pool);
+  pool->ParallelFor(0, static_cast<std::size_t>(chunks), [&](std::size_t c) {
+    work(static_cast<int>(c * n / chunks), static_cast<int>((c + 1) * n / chunks));
+  });
+}
+
 template <typename T>
 cv::Mat MakeMat(int h, int w, int ch) {
   constexpr int depth = std::is_same_v<T, float> ? CV_32F : CV_64F;
-  return cv::Mat(h, w, CV_MAKETYPE(depth, ch), cv::Scalar::all(0));
+  return cv::Mat(h, w, CV_MAKETYPE(depth, ch));
 }
 
-// exp(x) for x in [-80, 0]: 2^round(x·log2 e) times a degree-6 polynomial on [-½, ½]·ln 2
-// (relative error < 3e-7). Branch-free so the per-lane loops vectorise; the forward and the
-// backward use the same function, so both see identical alphas.
-inline float LaneExp(float x) {
-  x = std::max(x, -80.0f);
-  const float t = x * 1.44269504f;
-  const int i = static_cast<int>(t - 0.5f);  // t ≤ 0: truncation gives round-half-down
-  const float f = (t - static_cast<float>(i)) * 0.693147181f;  // in [-½, ½]·ln 2
-  const float p =
-      1.0f + f * (1.0f + f * (0.5f + f * (0.166666672f + f * (0.0416666679f + f * (0.00833333377f + f * 0.00138888892f)))));
-  return p * std::bit_cast<float>((i + 127) << 23);
-}
-inline double LaneExp(double x) { return std::exp(x); }
+// What the tile kernels read.
+template <typename T>
+struct TileJob {
+  int width, height, tiles_x;
+  const std::uint32_t* tile_start;
+  const std::uint32_t* tile_list;
+  const Proj<T>* proj;
+  T amax, amin, tmin;
+  // Forward outputs / backward inputs.
+  T* final_t;
+  std::int32_t* n_contrib;
+  cv::Mat* color;
+  cv::Mat* alpha;
+  cv::Mat* depth;
+  // Backward.
+  const cv::Mat* d_color;
+  const cv::Mat* d_alpha;
+  const cv::Mat* d_depth;
+  T* entry_grad;
+};
 
-// One tile row is processed as 16 pixel lanes, Gaussian by Gaussian (front to back in the
-// forward, back to front in the backward), so the lane loops vectorise.
+// The columns [a, b] of row `py` that Gaussian p may touch inside the clipped box [bx0, bx1]
+// (false when none). Narrow boxes use the box; wide ones the ellipse's span with 1 px slack.
+template <typename T>
+HOI_INLINE bool RowSpan(const Proj<T>& p, int py, int bx0, int bx1, int* a, int* b) {
+  if (bx1 - bx0 < kLanes) {
+    *a = bx0;
+    *b = bx1;
+    return true;
+  }
+  const T dy = p.v - static_cast<T>(py);
+  const T h2 = p.span_a - p.span_b * dy * dy;
+  const T hw = std::sqrt(std::max(h2, T(0))) + T(1);
+  const T c = p.u + p.span_c * dy;
+  *a = static_cast<int>(std::max(static_cast<T>(bx0), std::floor(c - hw)));
+  *b = static_cast<int>(std::min(static_cast<T>(bx1), std::ceil(c + hw)));
+  return *a <= *b;
+}
+
+// The Gaussian's exponent at 8 pixels; shared by the forward and the backward (same bits).
+template <typename V, typename T>
+HOI_INLINE V PowerAt(const V& dx, T dy, T qa, T qb, T cy) {
+  return T(-0.5) * qa * dx * dx + cy - qb * dx * dy;
+}
+
+template <typename T>
+HOI_INLINE void ForwardTile(const TileJob<T>& job, int tile) {
+  using V = typename Simd<T>::V;
+  using M = typename Simd<T>::M;
+  using I = typename Simd<T>::I;
+  const int tx = tile % job.tiles_x, ty = tile / job.tiles_x;
+  const std::uint32_t* list = job.tile_list + job.tile_start[tile];
+  const int count = static_cast<int>(job.tile_start[tile + 1] - job.tile_start[tile]);
+  const int x0 = tx * kTile, y0 = ty * kTile;
+  const int lanes = std::min(job.width, x0 + kTile) - x0;
+  const int rows = std::min(job.height, y0 + kTile) - y0;
+  alignas(64) T t[kTileCells], cr[kTileCells], cg[kTileCells], cb[kTileCells], dz[kTileCells];
+  alignas(64) I last[kTileCells], done[kTileCells];
+  for (int c = 0; c < kTileCells; ++c) {
+    t[c] = 1;
+    cr[c] = cg[c] = cb[c] = dz[c] = 0;
+    last[c] = 0;
+    done[c] = ((c % kStride) < lanes && (c / kStride) < rows) ? 0 : -1;
+  }
+  V iota;
+  for (int l = 0; l < kLanes; ++l) iota[l] = static_cast<T>(l);
+  const T amax = job.amax, amin = job.amin, tmin = job.tmin;
+  for (int k = 0; k < count; ++k) {
+    const Proj<T>& p = job.proj[list[k]];
+    const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y0 + rows - 1);
+    const int bx0 = std::max(p.x0, x0), bx1 = std::min(p.x1, x0 + lanes - 1);
+    if (ya > yb || bx0 > bx1) continue;
+    const T u = p.u, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity, pmin = p.power_min;
+    const T r = p.r, g = p.g, b = p.b, z = p.z;
+    const V vbx0 = Splat<V>(static_cast<T>(bx0)), vbx1 = Splat<V>(static_cast<T>(bx1));
+    const M kk = Splat<M>(static_cast<I>(k + 1));
+    M any_term = Splat<M>(0);
+    for (int py = ya; py <= yb; ++py) {
+      int a, e;
+      if (!RowSpan(p, py, bx0, bx1, &a, &e)) continue;
+      const T dy = p.v - static_cast<T>(py);
+      const T cy = T(-0.5) * qc * dy * dy;
+      const int row = (py - y0) * kStride;
+      for (int xs = a; xs <= e; xs += kLanes) {
+        const int c = row + (xs - x0);
+        const V lx = static_cast<T>(xs) + iota;
+        const V dx = u - lx;
+        const V power = PowerAt(dx, dy, qa, qb, cy);
+        const V raw = op * VecExp(power);
+        const V alpha = raw < amax ? raw : Splat<V>(amax);
+        const M dn = Load<M>(done + c);
+        const M ok0 = (dn == 0) & (lx >= vbx0) & (lx <= vbx1) & (power <= T(0)) & (power >= pmin) &
+                      (alpha >= amin);
+        const V tv = Load<V>(t + c);
+        const V test_t = tv * (T(1) - alpha);
+        const M term = ok0 & (test_t < tmin);
+        const M ok = ok0 & ~term;
+        any_term |= term;
+        Store(done + c, dn | term);
+        const V w = ok ? alpha * tv : Splat<V>(T(0));
+        Store(cr + c, Load<V>(cr + c) + r * w);
+        Store(cg + c, Load<V>(cg + c) + g * w);
+        Store(cb + c, Load<V>(cb + c) + b * w);
+        Store(dz + c, Load<V>(dz + c) + z * w);
+        Store(t + c, ok ? test_t : tv);
+        Store(last + c, ok ? kk : Load<M>(last + c));
+      }
+    }
+    bool any = false;
+    for (int l = 0; l < kLanes; ++l) any |= any_term[l] != 0;
+    if (any) {
+      int all = 1;
+      for (int c = 0; c < kTileCells; ++c)
+        if ((c % kStride) < kTile) all &= static_cast<int>(done[c] != 0);
+      if (all) break;
+    }
+  }
+  for (int ry = 0; ry < rows; ++ry) {
+    const int py = y0 + ry;
+    T* crow = job.color->template ptr<T>(py);
+    T* arow = job.alpha->template ptr<T>(py);
+    T* drow = job.depth->template ptr<T>(py);
+    const std::size_t pix0 = static_cast<std::size_t>(py) * job.width + x0;
+    for (int l = 0; l < lanes; ++l) {
+      const int c = ry * kStride + l;
+      const int px = x0 + l;
+      job.final_t[pix0 + l] = t[c];
+      job.n_contrib[pix0 + l] = static_cast<std::int32_t>(last[c]);
+      crow[3 * px] = cr[c];
+      crow[3 * px + 1] = cg[c];
+      crow[3 * px + 2] = cb[c];
+      arow[px] = T(1) - t[c];
+      drow[px] = dz[c];
+    }
+  }
+}
+
+template <typename T>
+const T* RowOrNull(const cv::Mat* m, int y) {
+  return m->empty() ? nullptr : m->ptr<T>(y);
+}
+
+template <typename T, bool kDepth>
+HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
+  using V = typename Simd<T>::V;
+  using M = typename Simd<T>::M;
+  using I = typename Simd<T>::I;
+  const int tx = tile % job.tiles_x, ty = tile / job.tiles_x;
+  const std::uint32_t* list = job.tile_list + job.tile_start[tile];
+  const int count = static_cast<int>(job.tile_start[tile + 1] - job.tile_start[tile]);
+  T* grad_out = job.entry_grad + static_cast<std::size_t>(job.tile_start[tile]) * kGradStride;
+  const int x0 = tx * kTile, y0 = ty * kTile;
+  const int lanes = std::min(job.width, x0 + kTile) - x0;
+  const int rows = std::min(job.height, y0 + kTile) - y0;
+  alignas(64) T t[kTileCells], tf[kTileCells], sr[kTileCells], sg[kTileCells], sb[kTileCells], sz[kTileCells];
+  alignas(64) T gr[kTileCells], gg[kTileCells], gb[kTileCells], ga[kTileCells], gd[kTileCells];
+  alignas(64) I last[kTileCells];
+  I max_last = 0;
+  for (int c = 0; c < kTileCells; ++c) {
+    t[c] = tf[c] = 1;
+    sr[c] = sg[c] = sb[c] = sz[c] = 0;
+    gr[c] = gg[c] = gb[c] = ga[c] = gd[c] = 0;
+    last[c] = 0;
+  }
+  for (int ry = 0; ry < rows; ++ry) {
+    const int py = y0 + ry;
+    const T* gc_row = RowOrNull<T>(job.d_color, py);
+    const T* ga_row = RowOrNull<T>(job.d_alpha, py);
+    const T* gd_row = RowOrNull<T>(job.d_depth, py);
+    const std::size_t pix0 = static_cast<std::size_t>(py) * job.width + x0;
+    for (int l = 0; l < lanes; ++l) {
+      const int c = ry * kStride + l;
+      const int px = x0 + l;
+      t[c] = tf[c] = job.final_t[pix0 + l];
+      last[c] = job.n_contrib[pix0 + l];
+      max_last = std::max(max_last, last[c]);
+      if (gc_row) {
+        gr[c] = gc_row[3 * px];
+        gg[c] = gc_row[3 * px + 1];
+        gb[c] = gc_row[3 * px + 2];
+      }
+      if (ga_row) ga[c] = ga_row[px];
+      if (gd_row) gd[c] = gd_row[px];
+    }
+  }
+  std::fill(grad_out + static_cast<std::size_t>(max_last) * kGradStride,
+            grad_out + static_cast<std::size_t>(count) * kGradStride, T(0));
+  V iota;
+  for (int l = 0; l < kLanes; ++l) iota[l] = static_cast<T>(l);
+  const T amax = job.amax, amin = job.amin;
+  for (int k = static_cast<int>(max_last) - 1; k >= 0; --k) {
+    const Proj<T>& p = job.proj[list[k]];
+    T* gout = grad_out + static_cast<std::size_t>(k) * kGradStride;
+    const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y0 + rows - 1);
+    const int bx0 = std::max(p.x0, x0), bx1 = std::min(p.x1, x0 + lanes - 1);
+    if (ya > yb || bx0 > bx1) {
+      std::fill(gout, gout + kGradStride, T(0));
+      continue;
+    }
+    const T u = p.u, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity, pmin = p.power_min;
+    const T r = p.r, g = p.g, b = p.b, z = p.z;
+    const V vbx0 = Splat<V>(static_cast<T>(bx0)), vbx1 = Splat<V>(static_cast<T>(bx1));
+    const M kv = Splat<M>(static_cast<I>(k));
+    const V zero = Splat<V>(T(0));
+    V a_u = zero, a_v = zero, a_qa = zero, a_qb = zero, a_qc = zero, a_op = zero, a_r = zero, a_g = zero,
+      a_b = zero, a_z = zero;
+    for (int py = ya; py <= yb; ++py) {
+      int a, e;
+      if (!RowSpan(p, py, bx0, bx1, &a, &e)) continue;
+      const T dy = p.v - static_cast<T>(py);
+      const T cy = T(-0.5) * qc * dy * dy;
+      const int row = (py - y0) * kStride;
+      for (int xs = a; xs <= e; xs += kLanes) {
+        const int c = row + (xs - x0);
+        const V lx = static_cast<T>(xs) + iota;
+        const V dx = u - lx;
+        const V power = PowerAt(dx, dy, qa, qb, cy);
+        const V gauss = VecExp(power);
+        const V raw = op * gauss;
+        const V alpha = raw < amax ? raw : Splat<V>(amax);
+        const M ok = (kv < Load<M>(last + c)) & (lx >= vbx0) & (lx <= vbx1) & (power <= T(0)) &
+                     (power >= pmin) & (alpha >= amin);
+        const V one_minus = T(1) - alpha;
+        const V tv = Load<V>(t + c);
+        const V t_front = ok ? tv / one_minus : tv;
+        const V w = ok ? alpha * t_front : zero;
+        const V vgr = Load<V>(gr + c), vgg = Load<V>(gg + c), vgb = Load<V>(gb + c);
+        const V vsr = Load<V>(sr + c), vsg = Load<V>(sg + c), vsb = Load<V>(sb + c);
+        a_r += w * vgr;
+        a_g += w * vgg;
+        a_b += w * vgb;
+        V dl = (r - vsr) * vgr + (g - vsg) * vgg + (b - vsb) * vgb;
+        if constexpr (kDepth) {
+          const V vgd = Load<V>(gd + c), vsz = Load<V>(sz + c);
+          a_z += w * vgd;
+          dl += (z - vsz) * vgd;
+          Store(sz + c, ok ? vsz + alpha * (z - vsz) : vsz);
+        }
+        dl = t_front * dl + Load<V>(ga + c) * Load<V>(tf + c) / one_minus;
+        Store(sr + c, ok ? vsr + alpha * (r - vsr) : vsr);
+        Store(sg + c, ok ? vsg + alpha * (g - vsg) : vsg);
+        Store(sb + c, ok ? vsb + alpha * (b - vsb) : vsb);
+        Store(t + c, t_front);
+        const M ms = ok & (raw <= amax);  // clamped: no shape/opacity gradient
+        const V dop = ms ? gauss * dl : zero;
+        const V dpow = ms ? alpha * dl : zero;
+        a_op += dop;
+        a_u += dpow * (-(qa * dx + qb * dy));
+        a_v += dpow * (-(qc * dy + qb * dx));
+        a_qa += dpow * (T(-0.5) * dx * dx);
+        a_qb += dpow * (-dx * dy);
+        a_qc += dpow * (T(-0.5) * dy * dy);
+      }
+    }
+    gout[0] = static_cast<T>(HorizontalSum(a_u));
+    gout[1] = static_cast<T>(HorizontalSum(a_v));
+    gout[2] = static_cast<T>(HorizontalSum(a_qa));
+    gout[3] = static_cast<T>(HorizontalSum(a_qb));
+    gout[4] = static_cast<T>(HorizontalSum(a_qc));
+    gout[5] = static_cast<T>(HorizontalSum(a_op));
+    gout[6] = static_cast<T>(HorizontalSum(a_r));
+    gout[7] = static_cast<T>(HorizontalSum(a_g));
+    gout[8] = static_cast<T>(HorizontalSum(a_b));
+    gout[9] = kDepth ? static_cast<T>(HorizontalSum(a_z)) : T(0);
+  }
+}
+
+// Two builds of each kernel: baseline and AVX2 (x86-64 only), picked at run time.
+template <typename T>
+void ForwardTileBase(const TileJob<T>& job, int tile) { ForwardTile<T>(job, tile); }
+template <typename T, bool kDepth>
+void BackwardTileBase(const TileJob<T>& job, int tile) { BackwardTile<T, kDepth>(job, tile); }
+#if defined(__x86_64__) && defined(__GNUC__)
+#define HOI_HAVE_AVX2_KERNELS 1
+template <typename T>
+__attribute__((target("avx2"))) void ForwardTileAvx2(const TileJob<T>& job, int tile) {
+  ForwardTile<T>(job, tile);
+}
+template <typename T, bool kDepth>
+__attribute__((target("avx2"))) void BackwardTileAvx2(const TileJob<T>& job, int tile) {
+  BackwardTile<T, kDepth>(job, tile);
+}
+bool CpuHasAvx2() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return has;
+}
+#else
+bool CpuHasAvx2() { return false; }
+#endif
+
+template <typename T>
+TileJob<T> MakeJob(StateImpl& s, const RasterSettings& rs) {
+  PixelData<T>& pd = s.Data<T>();
+  TileJob<T> job{};
+  job.width = s.width;
+  job.height = s.height;
+  job.tiles_x = s.tiles_x;
+  job.tile_start = s.tile_start.data();
+  job.tile_list = s.tile_list.data();
+  job.proj = pd.proj.data();
+  job.amax = static_cast<T>(rs.alpha_max);
+  job.amin = static_cast<T>(rs.alpha_min);
+  job.tmin = static_cast<T>(rs.transmittance_min);
+  job.final_t = pd.final_t.data();
+  job.n_contrib = s.n_contrib.data();
+  return job;
+}
+
 template <typename T>
 void ForwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, RenderImages& out) {
   PixelData<T>& pd = s.Data<T>();
   out.color = MakeMat<T>(s.height, s.width, 3);
   out.alpha = MakeMat<T>(s.height, s.width, 1);
   out.depth = MakeMat<T>(s.height, s.width, 1);
-  pd.final_t.assign(static_cast<std::size_t>(s.width) * s.height, T(1));
-  s.n_contrib.assign(static_cast<std::size_t>(s.width) * s.height, 0);
-  const T amax = static_cast<T>(rs.alpha_max), amin = static_cast<T>(rs.alpha_min),
-          tmin = static_cast<T>(rs.transmittance_min);
-  const Proj<T>* proj = pd.proj.data();
-  ForTiles(pool, s.tiles_x * s.tiles_y, [&](int, int tile) {
-    const int tx = tile % s.tiles_x, ty = tile / s.tiles_x;
-    const std::uint32_t* list = s.tile_list.data() + s.tile_start[tile];
-    const int count = static_cast<int>(s.tile_start[tile + 1] - s.tile_start[tile]);
-    if (count == 0) return;
-    const int x0 = tx * kTile;
-    const int lanes = std::min(s.width, x0 + kTile) - x0;
-    const int y1 = std::min(s.height, (ty + 1) * kTile);
-    std::vector<int> row;
-    row.reserve(count);
-    for (int py = ty * kTile; py < y1; ++py) {
-      row.clear();
-      for (int k = 0; k < count; ++k) {
-        const Proj<T>& p = proj[list[k]];
-        if (p.y0 <= py && py <= p.y1) row.push_back(k);
-      }
-      alignas(64) T t[kTile], cr[kTile], cg[kTile], cb[kTile], dz[kTile], lx[kTile];
-      alignas(64) int last[kTile], done[kTile];
-      for (int l = 0; l < kTile; ++l) {
-        t[l] = 1; cr[l] = cg[l] = cb[l] = dz[l] = 0;
-        lx[l] = static_cast<T>(x0 + l);
-        last[l] = 0;
-        done[l] = l < lanes ? 0 : 1;
-      }
-      const T fy = static_cast<T>(py);
-      int steps = 0;
-      for (const int k : row) {
-        const Proj<T>& p = proj[list[k]];
-        const T u = p.u, dy = p.v - fy, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity,
-                pmin = p.power_min, r = p.r, g = p.g, b = p.b, z = p.z;
-        const T bx0 = static_cast<T>(p.x0), bx1 = static_cast<T>(p.x1);
-        const T cy = T(-0.5) * qc * dy * dy;
-        const int kk = k + 1;
-#pragma GCC ivdep
-        for (int l = 0; l < kTile; ++l) {
-          const T dx = u - lx[l];
-          const T power = T(-0.5) * qa * dx * dx + cy - qb * dx * dy;
-          const T alpha = std::min(amax, op * LaneExp(power));
-          const bool ok0 = (done[l] == 0) & (lx[l] >= bx0) & (lx[l] <= bx1) & (power <= T(0)) &
-                           (power >= pmin) & (alpha >= amin);
-          const T test_t = t[l] * (T(1) - alpha);
-          const bool term = ok0 & (test_t < tmin);
-          const bool ok = ok0 & !term;
-          done[l] = done[l] | static_cast<int>(term);
-          const T w = ok ? alpha * t[l] : T(0);
-          cr[l] += r * w; cg[l] += g * w; cb[l] += b * w; dz[l] += z * w;
-          t[l] = ok ? test_t : t[l];
-          last[l] = ok ? kk : last[l];
-        }
-        if ((++steps & 7) == 0) {
-          int all = 1;
-          for (int l = 0; l < kTile; ++l) all &= done[l];
-          if (all) break;
-        }
-      }
-      T* crow = out.color.ptr<T>(py);
-      T* arow = out.alpha.ptr<T>(py);
-      T* drow = out.depth.ptr<T>(py);
-      const std::size_t pix0 = static_cast<std::size_t>(py) * s.width + x0;
-      for (int l = 0; l < lanes; ++l) {
-        const int px = x0 + l;
-        pd.final_t[pix0 + l] = t[l];
-        s.n_contrib[pix0 + l] = static_cast<std::uint32_t>(last[l]);
-        crow[3 * px] = cr[l]; crow[3 * px + 1] = cg[l]; crow[3 * px + 2] = cb[l];
-        arow[px] = T(1) - t[l];
-        drow[px] = dz[l];
-      }
-    }
+  pd.final_t.resize(static_cast<std::size_t>(s.width) * s.height);
+  s.n_contrib.resize(static_cast<std::size_t>(s.width) * s.height);
+  TileJob<T> job = MakeJob<T>(s, rs);
+  job.color = &out.color;
+  job.alpha = &out.alpha;
+  job.depth = &out.depth;
+  const bool avx2 = rs.use_avx2 && CpuHasAvx2();
+  ForTiles(pool, s.tiles_x * s.tiles_y, [&](int tile) {
+#ifdef HOI_HAVE_AVX2_KERNELS
+    if (avx2) return ForwardTileAvx2<T>(job, tile);
+#endif
+    ForwardTileBase<T>(job, tile);
   });
-}
-
-template <typename T>
-const T* RowOrNull(const cv::Mat& m, int y) {
-  return m.empty() ? nullptr : m.ptr<T>(y);
 }
 
 template <typename T>
 void BackwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, const cv::Mat& d_color,
                     const cv::Mat& d_alpha, const cv::Mat& d_depth) {
   PixelData<T>& pd = s.Data<T>();
-  const int workers = NumWorkers(pool);
-  const std::size_t nvis = s.source.size();
-  pd.grad_buffers.resize(workers);
-  for (auto& b : pd.grad_buffers) b.assign(nvis * kGradStride, T(0));
-  const T amax = static_cast<T>(rs.alpha_max), amin = static_cast<T>(rs.alpha_min);
-  const Proj<T>* proj = pd.proj.data();
-  ForTiles(pool, s.tiles_x * s.tiles_y, [&](int worker, int tile) {
-    const int tx = tile % s.tiles_x, ty = tile / s.tiles_x;
-    const std::uint32_t* list = s.tile_list.data() + s.tile_start[tile];
-    const int count = static_cast<int>(s.tile_start[tile + 1] - s.tile_start[tile]);
-    if (count == 0) return;
-    T* grad = pd.grad_buffers[worker].data();
-    const int x0 = tx * kTile;
-    const int lanes = std::min(s.width, x0 + kTile) - x0;
-    const int y1 = std::min(s.height, (ty + 1) * kTile);
-    std::vector<int> row;
-    row.reserve(count);
-    for (int py = ty * kTile; py < y1; ++py) {
-      const T* gc_row = RowOrNull<T>(d_color, py);
-      const T* ga_row = RowOrNull<T>(d_alpha, py);
-      const T* gd_row = RowOrNull<T>(d_depth, py);
-      const std::size_t pix0 = static_cast<std::size_t>(py) * s.width + x0;
-      alignas(64) T t[kTile], t_final[kTile], sr[kTile], sg[kTile], sb[kTile], sz[kTile], lx[kTile];
-      alignas(64) T gr[kTile], gg[kTile], gb[kTile], ga[kTile], gd[kTile];
-      alignas(64) int last[kTile];
-      int max_last = 0;
-      for (int l = 0; l < kTile; ++l) {
-        lx[l] = static_cast<T>(x0 + l);
-        sr[l] = sg[l] = sb[l] = sz[l] = 0;
-        if (l < lanes) {
-          const int px = x0 + l;
-          t[l] = t_final[l] = pd.final_t[pix0 + l];
-          last[l] = static_cast<int>(s.n_contrib[pix0 + l]);
-          gr[l] = gc_row ? gc_row[3 * px] : T(0);
-          gg[l] = gc_row ? gc_row[3 * px + 1] : T(0);
-          gb[l] = gc_row ? gc_row[3 * px + 2] : T(0);
-          ga[l] = ga_row ? ga_row[px] : T(0);
-          gd[l] = gd_row ? gd_row[px] : T(0);
-        } else {
-          t[l] = t_final[l] = 1;
-          last[l] = 0;
-          gr[l] = gg[l] = gb[l] = ga[l] = gd[l] = 0;
-        }
-        max_last = std::max(max_last, last[l]);
-      }
-      if (max_last == 0) continue;
-      row.clear();
-      for (int k = 0; k < max_last; ++k) {
-        const Proj<T>& p = proj[list[k]];
-        if (p.y0 <= py && py <= p.y1) row.push_back(k);
-      }
-      const T fy = static_cast<T>(py);
-      for (int j = static_cast<int>(row.size()) - 1; j >= 0; --j) {
-        const int k = row[j];
-        const std::uint32_t rank = list[k];
-        const Proj<T>& p = proj[rank];
-        const T u = p.u, dy = p.v - fy, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity,
-                pmin = p.power_min, r = p.r, g = p.g, b = p.b, z = p.z;
-        const T bx0 = static_cast<T>(p.x0), bx1 = static_cast<T>(p.x1);
-        const T cy = T(-0.5) * qc * dy * dy;
-        // Per-lane contributions: dcolour (3), dz, dopacity, dpower·(dpower/d{u, v, qa, qb, qc}).
-        alignas(64) T acc[kGradStride * kTile];
-#pragma GCC ivdep
-        for (int l = 0; l < kTile; ++l) {
-          const T dx = u - lx[l];
-          const T power = T(-0.5) * qa * dx * dx + cy - qb * dx * dy;
-          const T gauss = LaneExp(power);
-          const T raw = op * gauss;
-          const T alpha = std::min(amax, raw);
-          // An int mask (a bool one defeats GCC's vectoriser here).
-          const int ok = static_cast<int>((k < last[l]) & (lx[l] >= bx0) & (lx[l] <= bx1) &
-                                          (power <= T(0)) & (power >= pmin) & (alpha >= amin));
-          const T one_minus = T(1) - alpha;
-          const T m = static_cast<T>(ok);
-          const T t_front = t[l] + m * (t[l] / one_minus - t[l]);
-          const T w = m * alpha * t_front;
-          acc[6 * kTile + l] = w * gr[l];
-          acc[7 * kTile + l] = w * gg[l];
-          acc[8 * kTile + l] = w * gb[l];
-          acc[9 * kTile + l] = w * gd[l];
-          const T dl_dalpha = t_front * ((r - sr[l]) * gr[l] + (g - sg[l]) * gg[l] + (b - sb[l]) * gb[l] +
-                                         (z - sz[l]) * gd[l]) +
-                              ga[l] * t_final[l] / one_minus;
-          sr[l] += m * (alpha * r - alpha * sr[l]);
-          sg[l] += m * (alpha * g - alpha * sg[l]);
-          sb[l] += m * (alpha * b - alpha * sb[l]);
-          sz[l] += m * (alpha * z - alpha * sz[l]);
-          t[l] = t_front;
-          const T ms = static_cast<T>(ok & static_cast<int>(raw <= amax));  // clamped: no shape/opacity gradient
-          const T dop = ms * gauss * dl_dalpha;
-          const T dpow = ms * alpha * dl_dalpha;
-          acc[5 * kTile + l] = dop;
-          acc[0 * kTile + l] = dpow * (-(qa * dx + qb * dy));
-          acc[1 * kTile + l] = dpow * (-(qc * dy + qb * dx));
-          acc[2 * kTile + l] = dpow * (T(-0.5) * dx * dx);
-          acc[3 * kTile + l] = dpow * (-dx * dy);
-          acc[4 * kTile + l] = dpow * (T(-0.5) * dy * dy);
-        }
-        // Pairwise lane sums (explicit, so they vectorise without re-association).
-        for (int q = 0; q < kGradStride; ++q)
-          for (int l = 0; l < 8; ++l) acc[q * kTile + l] += acc[q * kTile + l + 8];
-        for (int q = 0; q < kGradStride; ++q)
-          for (int l = 0; l < 4; ++l) acc[q * kTile + l] += acc[q * kTile + l + 4];
-        T* gout = grad + static_cast<std::size_t>(rank) * kGradStride;
-        for (int q = 0; q < kGradStride; ++q) gout[q] += (acc[q * kTile + 0] + acc[q * kTile + 2]) + (acc[q * kTile + 1] + acc[q * kTile + 3]);
-      }
-    }
+  pd.entry_grad.resize(s.tile_list.size() * kGradStride);
+  TileJob<T> job = MakeJob<T>(s, rs);
+  job.d_color = &d_color;
+  job.d_alpha = &d_alpha;
+  job.d_depth = &d_depth;
+  job.entry_grad = pd.entry_grad.data();
+  const bool avx2 = rs.use_avx2 && CpuHasAvx2();
+  const bool depth = !d_depth.empty();
+  ForTiles(pool, s.tiles_x * s.tiles_y, [&](int tile) {
+#ifdef HOI_HAVE_AVX2_KERNELS
+    if (avx2) return depth ? BackwardTileAvx2<T, true>(job, tile) : BackwardTileAvx2<T, false>(job, tile);
+#endif
+    return depth ? BackwardTileBase<T, true>(job, tile) : BackwardTileBase<T, false>(job, tile);
   });
+}
+
+// Stable LSD radix sort of `order` by `keys` (8-bit digits; digits equal in all keys skipped).
+void RadixSort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& order,
+               std::vector<std::uint64_t>& keys_tmp, std::vector<std::uint32_t>& order_tmp) {
+  const std::size_t n = keys.size();
+  if (n < 2) return;
+  std::uint64_t all_and = ~std::uint64_t{0}, all_or = 0;
+  for (const std::uint64_t k : keys) {
+    all_and &= k;
+    all_or |= k;
+  }
+  const std::uint64_t varying = all_and ^ all_or;
+  keys_tmp.resize(n);
+  order_tmp.resize(n);
+  for (int shift = 0; shift < 64; shift += 8) {
+    if (((varying >> shift) & 0xff) == 0) continue;
+    std::size_t count[257] = {0};
+    for (const std::uint64_t k : keys) ++count[((k >> shift) & 0xff) + 1];
+    for (int i = 0; i < 256; ++i) count[i + 1] += count[i];
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t dst = count[(keys[i] >> shift) & 0xff]++;
+      keys_tmp[dst] = keys[i];
+      order_tmp[dst] = order[i];
+    }
+    keys.swap(keys_tmp);
+    order.swap(order_tmp);
+  }
 }
 
 }  // namespace
@@ -341,108 +615,112 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
   s.w_rot = camera.cam_from_world_rotation;
   s.num_gaussians = n;
   const Eigen::Vector3d w_t = camera.cam_from_world_translation;
+  const RasterSettings& rs = settings_;
 
-  // 1. Project every Gaussian (double precision).
-  struct Projected {
-    Eigen::Vector3d t;
-    Eigen::Matrix3d sigma;
-    Eigen::Matrix2d conic;
-    double u, v, opacity, hx, hy;
-  };
-  std::vector<Projected> projected(n);
-  std::vector<int> visible;
-  visible.reserve(n);
-  const double k2_base = settings_.alpha_min;
-  for (int i = 0; i < n; ++i) {
-    if (in.include && !(*in.include)[i]) continue;
-    Projected& p = projected[i];
-    p.t = s.w_rot * in.means->row(i).transpose() + w_t;
-    const double z = p.t.z();
-    if (!(z > settings_.near_plane)) continue;
-    p.opacity = Sigmoid((*in.opacity_logits)(i));
-    if (!(p.opacity > k2_base)) continue;  // can never reach alpha_min
-    p.sigma = s.w_rot * CovarianceMatrix(*in.covariances, i) * s.w_rot.transpose();
-    Eigen::Matrix<double, 2, 3> j;
-    j << s.fx / z, 0, -s.fx * p.t.x() / (z * z), 0, s.fy / z, -s.fy * p.t.y() / (z * z);
-    Eigen::Matrix2d s2 = j * p.sigma * j.transpose();
-    s2(0, 0) += settings_.low_pass;
-    s2(1, 1) += settings_.low_pass;
-    const double det = s2.determinant();
-    if (!(det > 0) || !std::isfinite(det)) continue;
-    p.conic << s2(1, 1) / det, -s2(0, 1) / det, -s2(1, 0) / det, s2(0, 0) / det;
-    p.u = s.fx * p.t.x() / z + s.cx;
-    p.v = s.fy * p.t.y() / z + s.cy;
-    // alpha ≥ alpha_min needs dᵀΣ⁻¹d ≤ k² = 2 ln(opacity / alpha_min): the ellipse's box.
-    const double k2 = 2.0 * std::log(p.opacity / settings_.alpha_min);
-    p.hx = std::sqrt(k2 * s2(0, 0));
-    p.hy = std::sqrt(k2 * s2(1, 1));
-    if (!std::isfinite(p.u) || !std::isfinite(p.v)) continue;
-    if (p.u + p.hx < -0.5 || p.u - p.hx > s.width - 0.5 || p.v + p.hy < -0.5 ||
-        p.v - p.hy > s.height - 0.5)
-      continue;
-    visible.push_back(i);
-  }
-  // 2. Depth order by camera z in double (ties by index, deterministic).
-  std::sort(visible.begin(), visible.end(), [&](int a, int b) {
-    const double za = projected[a].t.z(), zb = projected[b].t.z();
-    return za < zb || (za == zb && a < b);
+  // 1. Project every Gaussian (double precision, in parallel).
+  s.projected.resize(n);
+  s.visible_flag.resize(n);
+  ForRange(pool_, n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      std::uint8_t& vis = s.visible_flag[i];
+      vis = 0;
+      if (in.include && !(*in.include)[i]) continue;
+      Projected& p = s.projected[i];
+      p.t = s.w_rot * in.means->row(i).transpose() + w_t;
+      const double z = p.t.z();
+      if (!(z > rs.near_plane)) continue;
+      p.opacity = Sigmoid((*in.opacity_logits)(i));
+      if (!(p.opacity > rs.alpha_min)) continue;  // can never reach alpha_min
+      p.sigma = s.w_rot * CovarianceMatrix(*in.covariances, i) * s.w_rot.transpose();
+      Eigen::Matrix<double, 2, 3> j;
+      j << s.fx / z, 0, -s.fx * p.t.x() / (z * z), 0, s.fy / z, -s.fy * p.t.y() / (z * z);
+      Eigen::Matrix2d s2 = j * p.sigma * j.transpose();
+      s2(0, 0) += rs.low_pass;
+      s2(1, 1) += rs.low_pass;
+      const double det = s2.determinant();
+      if (!(det > 0) || !std::isfinite(det)) continue;
+      p.conic << s2(1, 1) / det, -s2(0, 1) / det, -s2(1, 0) / det, s2(0, 0) / det;
+      p.u = s.fx * p.t.x() / z + s.cx;
+      p.v = s.fy * p.t.y() / z + s.cy;
+      // alpha ≥ alpha_min needs dᵀΣ⁻¹d ≤ k² = 2 ln(opacity / alpha_min): the ellipse's box.
+      const double k2 = 2.0 * std::log(p.opacity / rs.alpha_min);
+      p.hx = std::sqrt(k2 * s2(0, 0));
+      p.hy = std::sqrt(k2 * s2(1, 1));
+      if (!std::isfinite(p.u) || !std::isfinite(p.v)) continue;
+      if (p.u + p.hx < -0.5 || p.u - p.hx > s.width - 0.5 || p.v + p.hy < -0.5 || p.v - p.hy > s.height - 0.5)
+        continue;
+      vis = 1;
+    }
   });
-  const int nvis = static_cast<int>(visible.size());
-  s.source = visible;
-  s.t_cam.resize(nvis);
-  s.sigma_cam.resize(nvis);
-  s.conic.resize(nvis);
-  s.opacity.resize(nvis);
-  const bool dbl = settings_.double_precision;
+  // 2. Depth order by camera z in double (ties by index, deterministic): the bits of a
+  //    positive double order as the double.
+  s.keys.clear();
+  s.order.clear();
+  for (int i = 0; i < n; ++i) {
+    if (!s.visible_flag[i]) continue;
+    s.keys.push_back(std::bit_cast<std::uint64_t>(s.projected[i].t.z()));
+    s.order.push_back(static_cast<std::uint32_t>(i));
+  }
+  RadixSort(s.keys, s.order, s.keys_tmp, s.order_tmp);
+  const int nvis = static_cast<int>(s.order.size());
+  s.source.assign(s.order.begin(), s.order.end());
+  const bool dbl = rs.double_precision;
   if (dbl) s.d.proj.resize(nvis); else s.f.proj.resize(nvis);
-  // 3. Tile ranges per Gaussian, counts, then lists filled in depth order (already sorted).
+  s.rect.resize(nvis);
+  // 3. Per rank: what the tile loops read, and the tile range.
+  ForRange(pool_, nvis, [&](int begin, int end) {
+    for (int r = begin; r < end; ++r) {
+      const int c = s.source[r];
+      const Projected& p = s.projected[c];
+      const int px0 = std::max(0, static_cast<int>(std::ceil(p.u - p.hx)));
+      const int px1 = std::min(s.width - 1, static_cast<int>(std::floor(p.u + p.hx)));
+      const int py0 = std::max(0, static_cast<int>(std::ceil(p.v - p.hy)));
+      const int py1 = std::min(s.height - 1, static_cast<int>(std::floor(p.v + p.hy)));
+      const double power_min = std::log(rs.alpha_min / p.opacity);
+      const double qa = p.conic(0, 0), qb = p.conic(0, 1), qc = p.conic(1, 1);
+      // Row span of qa·dx² + 2qb·dx·dy + qc·dy² ≤ −2·power_min (dx = u − x, dy = v − y).
+      const double span_c = qb / qa, span_a = -2.0 * power_min / qa, span_b = (qa * qc - qb * qb) / (qa * qa);
+      auto fill_proj = [&](auto& dst) {
+        using T = std::remove_reference_t<decltype(dst.u)>;
+        dst = {T(p.u), T(p.v), T(qa), T(qb), T(qc), T(p.opacity), T((*in.colors)(c, 0)), T((*in.colors)(c, 1)),
+               T((*in.colors)(c, 2)), T(p.t.z()), T(power_min), T(span_c), T(span_a), T(span_b), px0, px1, py0, py1};
+      };
+      if (dbl) fill_proj(s.d.proj[r]); else fill_proj(s.f.proj[r]);
+      auto& rc = s.rect[r];
+      if (px0 > px1 || py0 > py1) rc = {0, -1, 0, -1};
+      else rc = {px0 / kTile, px1 / kTile, py0 / kTile, py1 / kTile};
+    }
+  });
+  // 4. Tile lists in depth order (counting sort by tile), and each rank's entries.
   const int num_tiles = s.tiles_x * s.tiles_y;
-  std::vector<std::array<int, 4>> rect(nvis);
-  std::vector<std::uint32_t> counts(num_tiles + 1, 0);
-  for (int r = 0; r < nvis; ++r) {
-    const Projected& p = projected[visible[r]];
-    s.t_cam[r] = p.t;
-    s.sigma_cam[r] = p.sigma;
-    s.conic[r] = p.conic;
-    s.opacity[r] = p.opacity;
-    const int c = visible[r];
-    const int px0 = std::max(0, static_cast<int>(std::ceil(p.u - p.hx)));
-    const int px1 = std::min(s.width - 1, static_cast<int>(std::floor(p.u + p.hx)));
-    const int py0 = std::max(0, static_cast<int>(std::ceil(p.v - p.hy)));
-    const int py1 = std::min(s.height - 1, static_cast<int>(std::floor(p.v + p.hy)));
-    const double power_min = std::log(settings_.alpha_min / p.opacity);
-    if (dbl) {
-      s.d.proj[r] = {p.u, p.v, p.conic(0, 0), p.conic(0, 1), p.conic(1, 1), p.opacity,
-                     (*in.colors)(c, 0), (*in.colors)(c, 1), (*in.colors)(c, 2), p.t.z(), power_min,
-                     px0, px1, py0, py1};
-    } else {
-      s.f.proj[r] = {float(p.u), float(p.v), float(p.conic(0, 0)), float(p.conic(0, 1)),
-                     float(p.conic(1, 1)), float(p.opacity), float((*in.colors)(c, 0)),
-                     float((*in.colors)(c, 1)), float((*in.colors)(c, 2)), float(p.t.z()),
-                     float(power_min), px0, px1, py0, py1};
-    }
-    auto& rc = rect[r];
-    if (px0 > px1 || py0 > py1) {
-      rc = {0, -1, 0, -1};
-      continue;
-    }
-    rc = {px0 / kTile, px1 / kTile, py0 / kTile, py1 / kTile};
-    for (int ty = rc[2]; ty <= rc[3]; ++ty)
-      for (int tx = rc[0]; tx <= rc[1]; ++tx) ++counts[ty * s.tiles_x + tx];
-  }
   s.tile_start.assign(num_tiles + 1, 0);
-  for (int t = 0; t < num_tiles; ++t) s.tile_start[t + 1] = s.tile_start[t] + counts[t];
-  s.tile_list.resize(s.tile_start[num_tiles]);
-  std::vector<std::uint32_t> fill(s.tile_start.begin(), s.tile_start.end() - 1);
+  s.gauss_entry_start.resize(nvis + 1);
+  s.gauss_entry_start[0] = 0;
   for (int r = 0; r < nvis; ++r) {
-    const auto& rc = rect[r];
+    const auto& rc = s.rect[r];
     for (int ty = rc[2]; ty <= rc[3]; ++ty)
-      for (int tx = rc[0]; tx <= rc[1]; ++tx) s.tile_list[fill[ty * s.tiles_x + tx]++] = r;
+      for (int tx = rc[0]; tx <= rc[1]; ++tx) ++s.tile_start[ty * s.tiles_x + tx + 1];
+    s.gauss_entry_start[r + 1] =
+        s.gauss_entry_start[r] + static_cast<std::uint32_t>(std::max(0, rc[1] - rc[0] + 1) * std::max(0, rc[3] - rc[2] + 1));
   }
-  // 4. Per-pixel compositing.
+  for (int t = 0; t < num_tiles; ++t) s.tile_start[t + 1] += s.tile_start[t];
+  s.tile_list.resize(s.tile_start[num_tiles]);
+  s.gauss_entries.resize(s.tile_start[num_tiles]);
+  s.fill.assign(s.tile_start.begin(), s.tile_start.end() - 1);
+  for (int r = 0; r < nvis; ++r) {
+    const auto& rc = s.rect[r];
+    std::uint32_t* ge = s.gauss_entries.data() + s.gauss_entry_start[r];
+    for (int ty = rc[2]; ty <= rc[3]; ++ty)
+      for (int tx = rc[0]; tx <= rc[1]; ++tx) {
+        const std::uint32_t e = s.fill[ty * s.tiles_x + tx]++;
+        s.tile_list[e] = static_cast<std::uint32_t>(r);
+        *ge++ = e;
+      }
+  }
+  // 5. Per-pixel compositing.
   RenderImages out;
-  if (dbl) ForwardPixels<double>(s, settings_, pool_, out);
-  else ForwardPixels<float>(s, settings_, pool_, out);
+  if (dbl) ForwardPixels<double>(s, rs, pool_, out);
+  else ForwardPixels<float>(s, rs, pool_, out);
   return out;
 }
 
@@ -472,29 +750,29 @@ RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::M
   g.opacity_logits = Eigen::VectorXd::Zero(n);
   g.colors = Colors3::Zero(n, 3);
   const int nvis = static_cast<int>(s.source.size());
-  const int workers = NumWorkers(pool_);
   auto per_gaussian = [&](int r) {
+    // Sum of the rank's tile-entry records, in tile order.
     double a[kGradStride] = {0};
-    for (int w = 0; w < workers; ++w) {
-      for (int k = 0; k < kGradStride; ++k) {
-        a[k] += dbl ? s.d.grad_buffers[w][static_cast<std::size_t>(r) * kGradStride + k]
-                    : static_cast<double>(s.f.grad_buffers[w][static_cast<std::size_t>(r) * kGradStride + k]);
-      }
+    for (std::uint32_t j = s.gauss_entry_start[r]; j < s.gauss_entry_start[r + 1]; ++j) {
+      const std::size_t e = static_cast<std::size_t>(s.gauss_entries[j]) * kGradStride;
+      for (int k = 0; k < kGradStride; ++k)
+        a[k] += dbl ? s.d.entry_grad[e + k] : static_cast<double>(s.f.entry_grad[e + k]);
     }
     const int i = s.source[r];
+    const Projected& p = s.projected[i];
     g.colors.row(i) << a[6], a[7], a[8];
-    const double op = s.opacity[r];
+    const double op = p.opacity;
     g.opacity_logits(i) = a[5] * op * (1.0 - op);
-    const Eigen::Vector3d& t = s.t_cam[r];
+    const Eigen::Vector3d& t = p.t;
     const double x = t.x(), y = t.y(), z = t.z();
     const double fx = s.fx, fy = s.fy;
     Eigen::Matrix<double, 2, 3> j;
     j << fx / z, 0, -fx * x / (z * z), 0, fy / z, -fy * y / (z * z);
-    const Eigen::Matrix2d& q = s.conic[r];
+    const Eigen::Matrix2d& q = p.conic;
     Eigen::Matrix2d gq;
     gq << a[2], 0.5 * a[3], 0.5 * a[3], a[4];
     const Eigen::Matrix2d g2 = -q * gq * q;  // dL/dΣ2D (symmetric)
-    const Eigen::Matrix3d& sc = s.sigma_cam[r];
+    const Eigen::Matrix3d& sc = p.sigma;
     const Eigen::Matrix3d gsc = j.transpose() * g2 * j;
     const Eigen::Matrix<double, 2, 3> gj = 2.0 * g2 * j * sc;
     Eigen::Vector3d gt;
@@ -506,15 +784,9 @@ RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::M
     g.means.row(i) = (s.w_rot.transpose() * gt).transpose();
     SetCovarianceGradient(g.covariances, i, s.w_rot.transpose() * gsc * s.w_rot);
   };
-  if (pool_ && nvis > 2048) {
-    const int chunks = 4 * workers;
-    pool_->ParallelFor(0, chunks, [&](std::size_t c) {
-      const int b = static_cast<int>(c * nvis / chunks), e = static_cast<int>((c + 1) * nvis / chunks);
-      for (int r = b; r < e; ++r) per_gaussian(r);
-    });
-  } else {
-    for (int r = 0; r < nvis; ++r) per_gaussian(r);
-  }
+  ForRange(pool_, nvis, [&](int begin, int end) {
+    for (int r = begin; r < end; ++r) per_gaussian(r);
+  });
   return g;
 }
 
