@@ -1,7 +1,6 @@
 #include "filter_window.h"
 
 #include <QDateTime>
-#include <QElapsedTimer>
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QMenuBar>
@@ -20,6 +19,7 @@
 #include "hoi/gui/annotation_window.h"
 #include "hoi/gui/qt_image.h"
 #include "hoi/image/image.h"
+#include "hoi/store/sample_masks.h"
 
 namespace hoi::filter {
 
@@ -239,7 +239,8 @@ void FilterWindow::BindShortcuts() {
   s->Add("delete", tr("Delete (human or object, by screen)"), QKeySequence(Qt::Key_D), [this] { Delete(); });
   s->Add("needs_reconstruction", tr("Object needs reconstruction"), QKeySequence(Qt::Key_R),
          [this] { NeedsReconstruction(); });
-  s->Add("undo_decision", tr("Undo the last decision"), QKeySequence(Qt::Key_U), [this] { UndoLastDecision(); });
+  s->Add("undo_decision", tr("Undo the last decision (pass/delete, mask version, template, contacts)"),
+         QKeySequence(Qt::Key_U), [this] { UndoLastDecision(); });
   s->Add("toggle_human", tr("Show/hide the human overlay"), QKeySequence(Qt::Key_H),
          [this] { human_toggle_->toggle(); });
   s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Next(); });
@@ -313,24 +314,7 @@ void FilterWindow::LoadSample(const QString& name) {
   }
   UpdateHumanView();
   UpdateObjectViews();
-  // Mask editor, with the crash draft of this annotator when one exists.
-  mask_canvas_->SetPhotoAndMask(sc.photo, sc.object_mask, options_.mask_margin);
-  const fs::path draft = DraftPath(name);
-  QString mask_text = sc.object_mask_version > 0 ? tr("editing mask version %1").arg(sc.object_mask_version)
-                                                 : tr("editing the imported mask");
-  if (fs::exists(draft)) {
-    try {
-      const cv::Mat d = image::ReadMask(draft);
-      if (d.size() == mask_canvas_->model().padded().size()) {
-        mask_canvas_->model().SetPadded(d);
-        mask_canvas_->SetOverlayOpacity(mask_canvas_->overlay_opacity());
-        mask_text += tr(" · restored the unsaved draft");
-      }
-    } catch (const std::exception& e) {
-      mask_text += tr(" · draft unreadable: %1").arg(e.what());
-    }
-  }
-  mask_label_->setText(mask_text);
+  LoadMaskEditor(name, /*restore_draft=*/true);
   // Contacts.
   if (part_map_ && sc.human.NumVertices() == part_map_->part_of_vertex.size()) {
     picker_->setEnabled(true);
@@ -353,6 +337,36 @@ void FilterWindow::LoadSample(const QString& name) {
   Status(tr("opened %1 (lease for %2)").arg(name, Q(options_.annotator)));
 }
 
+// The mask editor shows the sample's current object mask on its whole canvas (an edited
+// version keeps what was painted beyond the photo), with this annotator's crash draft on top
+// when one exists.
+void FilterWindow::LoadMaskEditor(const QString& name, bool restore_draft) {
+  const gui::SampleScene& sc = *scene_;
+  mask_canvas_->SetPhotoAndCanvas(sc.photo, sc.object_canvas, options_.mask_margin);
+  QString mask_text = sc.object_mask_version > 0 ? tr("editing mask version %1").arg(sc.object_mask_version)
+                                                 : tr("editing the imported mask");
+  const fs::path draft = DraftPath(name);
+  if (restore_draft && fs::exists(draft)) {
+    try {
+      const cv::Mat d = image::ReadMask(draft);
+      if (d.size() == mask_canvas_->model().padded().size()) {
+        mask_canvas_->RestorePadded(d);
+        mask_text += tr(" · restored the unsaved draft");
+      } else {
+        mask_text += tr(" · draft %1 ignored: %2x%3, the canvas is %4x%5")
+                         .arg(Q(draft.string()))
+                         .arg(d.cols)
+                         .arg(d.rows)
+                         .arg(mask_canvas_->model().padded().cols)
+                         .arg(mask_canvas_->model().padded().rows);
+      }
+    } catch (const std::exception& e) {
+      mask_text += tr(" · draft unreadable: %1").arg(e.what());
+    }
+  }
+  mask_label_->setText(mask_text);
+}
+
 void FilterWindow::UpdateHumanView() {
   if (!scene_) return;
   if (human_shaded_.empty() || !human_toggle_->isChecked()) {
@@ -369,12 +383,14 @@ void FilterWindow::UpdateHumanView() {
 
 void FilterWindow::UpdateObjectViews() {
   const gui::SampleScene& sc = *scene_;
-  QElapsedTimer timer;
-  timer.start();
   const mesh::TriangleMesh object = sc.ObjectInWorld(sc.ObjectPose());
   const std::vector<cv::Mat> views = render::RenderSixViews(*renderer_, object, options_.six_view_size);
   six_views_->SetImage(render::TileImages(views, 3));
-  last_six_view_ms_ = timer.nsecsElapsed() / 1e6;
+  UpdateObjectCrops();
+}
+
+void FilterWindow::UpdateObjectCrops() {
+  const gui::SampleScene& sc = *scene_;
   const cv::Rect crop = gui::CropRect(sc.object_mask, sc.assets.object_box, 0.15);
   object_crop_->SetImage(sc.photo(crop).clone());
   object_mask_crop_->SetImage(sc.object_mask(crop).clone());
@@ -450,14 +466,51 @@ void FilterWindow::UndoLastDecision() {
         if (scene_ && scene_->sample.name == u.sample) picker_->SetSelected(u.previous_parts);
         Status(tr("undone: %1 contacts (back to %2 parts)").arg(Q(u.sample)).arg(u.previous_parts.size()));
         break;
-      case UndoEntry::kTemplate:
-        if (u.previous_template.empty()) {
-          Status(tr("cannot undo the first template assignment of %1; assign another one").arg(Q(u.sample)));
-        } else {
-          store_->AssignTemplate(u.sample, u.previous_template, options_.annotator);
-          Status(tr("undone: %1 template back to %2").arg(Q(u.sample), Q(u.previous_template)));
+      case UndoEntry::kTemplate: {
+        // Only the assignment this window made: another annotator's later one stays.
+        const auto latest = store_->LatestTemplate(u.sample);
+        if (!latest || latest->id != u.template_id) {
+          Status(tr("cannot undo the template %1 of %2: it is no longer the current assignment")
+                     .arg(Q(u.template_path), Q(u.sample)));
+          break;
         }
+        store_->RevokeLastTemplate(u.sample, options_.annotator);
+        const auto now = store_->LatestTemplate(u.sample);
+        if (scene_ && scene_->sample.name == u.sample) {
+          template_label_->setText(now ? tr("assigned: %1 (%2)").arg(Q(now->template_path), Q(now->annotator))
+                                       : tr("no template assigned"));
+        }
+        Status(tr("undone: %1 template %2 (now %3)")
+                   .arg(Q(u.sample), Q(u.template_path), now ? Q(now->template_path) : tr("none")));
         break;
+      }
+      case UndoEntry::kMask: {
+        const auto latest = store_->LatestMask(u.sample, "object");
+        if (!latest || latest->version != u.mask_version) {
+          Status(tr("cannot undo object mask version %1 of %2: it is no longer the current version")
+                     .arg(u.mask_version)
+                     .arg(Q(u.sample)));
+          break;
+        }
+        store_->RevokeLastMaskVersion(u.sample, "object", options_.annotator);
+        const auto now = store_->LatestMask(u.sample, "object");
+        if (scene_ && scene_->sample.name == u.sample) {
+          // The editor and the object check show the mask that is current again.
+          scene_->object_canvas = store::LoadCurrentMaskCanvas(*store_, u.sample, scene_->assets, "object");
+          scene_->object_mask = store::LoadCurrentMask(*store_, u.sample, scene_->assets, "object");
+          if (scene_->object_mask.empty()) scene_->object_mask = cv::Mat::zeros(scene_->photo.size(), CV_8UC1);
+          scene_->object_mask_version = scene_->object_canvas.version;
+          std::error_code ec;
+          fs::remove(DraftPath(Q(u.sample)), ec);
+          LoadMaskEditor(Q(u.sample), /*restore_draft=*/false);
+          UpdateObjectCrops();
+        }
+        Status(tr("undone: %1 object mask version %2 (now %3)")
+                   .arg(Q(u.sample))
+                   .arg(u.mask_version)
+                   .arg(now ? tr("version %1").arg(now->version) : tr("the imported mask")));
+        break;
+      }
     }
   } catch (const std::exception& e) {
     Status(tr("undo failed: %1").arg(e.what()));
@@ -468,8 +521,6 @@ void FilterWindow::UndoLastDecision() {
 
 void FilterWindow::OnStroke() {
   if (!scene_) return;
-  QElapsedTimer timer;
-  timer.start();
   // The draft keeps the whole canvas (also outside the photo) so a crash loses at most the
   // stroke in progress.
   const fs::path draft = DraftPath(queue_->current());
@@ -481,19 +532,39 @@ void FilterWindow::OnStroke() {
   } catch (const std::exception& e) {
     Status(tr("draft not saved: %1").arg(e.what()));
   }
-  last_stroke_ms_ = timer.nsecsElapsed() / 1e6;
 }
 
 void FilterWindow::SaveMask() {
   if (!scene_) return;
   const std::string n = scene_->sample.name;
   try {
-    const int v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(mask_canvas_->model().MaskInImage()),
-                                         options_.annotator);
+    if (!queue_->RenewLease()) {
+      Status(tr("mask not saved: the lease on %1 is lost").arg(Q(n)));
+      return;
+    }
+    // The whole canvas, also what lies beyond the photo's border, with its offset.
+    const store::MaskCanvas canvas = mask_canvas_->model().Canvas();
+    const int v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator,
+                                         canvas.offset_x, canvas.offset_y);
+    UndoEntry u{UndoEntry::kMask, n};
+    u.mask_version = v;
+    undo_.push_back(u);
+    scene_->object_canvas = canvas;
+    scene_->object_canvas.version = v;
+    scene_->object_mask = mask_canvas_->model().MaskInImage();
+    scene_->object_mask_version = v;
+    UpdateObjectCrops();
     std::error_code ec;
     fs::remove(DraftPath(queue_->current()), ec);
     mask_label_->setText(tr("saved as mask version %1").arg(v));
-    Status(tr("saved %1 object mask version %2 (%3)").arg(Q(n)).arg(v).arg(Q(options_.annotator)));
+    Status(tr("saved %1 object mask version %2 (%3x%4 canvas at %5, %6; %7)")
+               .arg(Q(n))
+               .arg(v)
+               .arg(canvas.mask.cols)
+               .arg(canvas.mask.rows)
+               .arg(canvas.offset_x)
+               .arg(canvas.offset_y)
+               .arg(Q(options_.annotator)));
   } catch (const std::exception& e) {
     Status(tr("mask not saved: %1").arg(e.what()));
   }
@@ -558,10 +629,9 @@ void FilterWindow::AssignSelectedTemplate() {
     if (!rel.empty() && rel.native().rfind("..", 0) != 0) stored = rel.generic_string();
   }
   try {
-    const auto previous = store_->LatestTemplate(n);
-    store_->AssignTemplate(n, stored, options_.annotator);
     UndoEntry u{UndoEntry::kTemplate, n};
-    u.previous_template = previous ? previous->template_path : std::string();
+    u.template_id = store_->AssignTemplate(n, stored, options_.annotator);
+    u.template_path = stored;
     undo_.push_back(u);
     template_label_->setText(tr("assigned: %1 (%2)").arg(Q(stored), Q(options_.annotator)));
     Status(tr("saved %1 template %2 for re-reconstruction (%3)").arg(Q(n), Q(stored), Q(options_.annotator)));

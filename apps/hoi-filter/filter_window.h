@@ -28,6 +28,7 @@
 #include "hoi/gui/shortcuts.h"
 #include "hoi/render/offscreen_renderer.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/sample_masks.h"
 
 namespace hoi::filter {
 
@@ -57,8 +58,11 @@ class FilterWindow : public QMainWindow {
   void Pass();                // decision for the current screen's target (human or object)
   void Delete();
   void NeedsReconstruction(); // object only
+  // Undoes the last decision of this window, whatever it was (pass/delete/needs
+  // reconstruction, a mask version, a template assignment, a contact set), in the order they
+  // were made; the status bar says what was undone.
   void UndoLastDecision();
-  void SaveMask();            // new object mask version
+  void SaveMask();            // new object mask version: the whole canvas with its offset
   void AssignSelectedTemplate();
 
   // For tests and screenshots.
@@ -71,18 +75,18 @@ class FilterWindow : public QMainWindow {
   gui::ShortcutManager* shortcuts() const { return shortcuts_; }
   QSlider* human_opacity() const { return human_opacity_; }
   QString last_status() const { return last_status_; }
-  double last_six_view_ms() const { return last_six_view_ms_; }
-  double last_stroke_ms() const { return last_stroke_ms_; }
   std::filesystem::path DraftPath(const QString& sample) const;
 
  private:
   struct UndoEntry {
-    enum Kind { kDecision, kContacts, kTemplate } kind;
+    enum Kind { kDecision, kContacts, kTemplate, kMask } kind;
     std::string sample;
     store::DecisionTarget target = store::DecisionTarget::kHuman;
     std::vector<int> previous_parts;
     bool had_contacts = false;
-    std::string previous_template;
+    std::int64_t template_id = 0;  // kTemplate: the assignment made
+    std::string template_path;
+    int mask_version = 0;          // kMask: the version saved
   };
   void BuildUi();
   void BindShortcuts();
@@ -90,10 +94,12 @@ class FilterWindow : public QMainWindow {
   void Decide(store::DecisionTarget target, store::Decision decision);
   void UpdateHumanView();
   void UpdateObjectViews();
+  void UpdateObjectCrops();  // the object crop and its mask (after a mask save or undo)
   void UpdateDecisionLabels();
   void LoadTemplates();
   void OnContactsChanged(const std::vector<int>& parts);
   void OnStroke();
+  void LoadMaskEditor(const QString& sample, bool restore_draft);
   void Status(const QString& text);
   gui::SampleState StateOf(const store::Sample& s) const;
 
@@ -133,7 +139,6 @@ class FilterWindow : public QMainWindow {
   QLabel* contact_label_ = nullptr;
 
   QString last_status_;
-  double last_six_view_ms_ = 0, last_stroke_ms_ = 0;
 };
 
 }  // namespace hoi::filter

@@ -14,8 +14,10 @@
 #include "gui_fixture.h"
 #include "gui_test_util.h"
 #include "hoi/body/part_map.h"
+#include "hoi/gui/image_view.h"
 #include "hoi/gui/sample_scene.h"
 #include "hoi/image/image.h"
+#include "hoi/store/sample_masks.h"
 
 namespace fs = std::filesystem;
 using hoi::filter::FilterOptions;
@@ -36,6 +38,23 @@ FilterOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& an
   o.part_map = fx.part_map;
   o.six_view_size = 160;
   return o;
+}
+
+// A brush stroke through the mask canvas's mouse events, image coordinates a → b.
+void Stroke(hoi::gui::MaskCanvas* canvas, const cv::Point2d& a, const cv::Point2d& b, int moves = 8) {
+  QTest::mousePress(canvas, Qt::LeftButton, {}, canvas->ImageToWidget(a).toPoint());
+  for (int i = 1; i <= moves; ++i)
+    QTest::mouseMove(canvas, canvas->ImageToWidget(a + (b - a) * (static_cast<double>(i) / moves)).toPoint());
+  QTest::mouseRelease(canvas, Qt::LeftButton, {}, canvas->ImageToWidget(b).toPoint());
+}
+
+cv::Mat DecodeStored(const hoi::store::MaskVersion& v) {
+  const cv::Mat grey = cv::imdecode(v.png, cv::IMREAD_GRAYSCALE);
+  return grey.empty() ? grey : cv::Mat(grey > 127);
+}
+
+cv::Mat CurrentMask(hoi::store::AnnotationStore& st, const std::string& sample) {
+  return hoi::store::LoadCurrentMask(st, sample, st.GetAssets(sample), "object");
 }
 
 // Seconds between an ISO 8601 UTC time and now.
@@ -91,7 +110,6 @@ class FilterAppTest : public QObject {
     for (const auto& e : w.store().AuditLog("box/s000"))
       if (e.actor.find("alice") != std::string::npos) audited = true;
     QVERIFY(audited);
-    qInfo("six-view render (6 x 160 px, VTK offscreen incl. upload): %.1f ms", w.last_six_view_ms());
   }
 
   void brushStrokeChangesTheMaskPixelsItCovers() {
@@ -107,17 +125,7 @@ class FilterAppTest : public QObject {
     // A horizontal stroke in the background (top-left, away from human and object).
     const cv::Point2d a(60, 60), b(140, 60);
     QCOMPARE(cv::countNonZero(before(cv::Rect(40, 40, 130, 40))), 0);
-    QElapsedTimer timer;
-    timer.start();
-    QTest::mousePress(canvas, Qt::LeftButton, {}, canvas->ImageToWidget(a).toPoint());
-    const int kMoves = 20;
-    for (int i = 1; i <= kMoves; ++i) {
-      const cv::Point2d p = a + (b - a) * (static_cast<double>(i) / kMoves);
-      QTest::mouseMove(canvas, canvas->ImageToWidget(p).toPoint());
-      canvas->repaint();  // include the paint in the measured latency
-    }
-    QTest::mouseRelease(canvas, Qt::LeftButton, {}, canvas->ImageToWidget(b).toPoint());
-    const double stroke_ms = timer.nsecsElapsed() / 1e6;
+    Stroke(canvas, a, b, 20);
     const cv::Mat after = canvas->model().MaskInImage();
     // Covered: within 8 px of the segment (radius 10, less the widget-pixel rounding).
     for (int y = 54; y <= 66; ++y)
@@ -126,8 +134,6 @@ class FilterAppTest : public QObject {
     QCOMPARE(cv::countNonZero(after(cv::Rect(0, 0, 640, 47))), 0);
     QCOMPARE(cv::countNonZero(after(cv::Rect(0, 73, 640, 480 - 73)) != before(cv::Rect(0, 73, 640, 480 - 73))), 0);
     QVERIFY(fs::exists(w.DraftPath(w.current_sample())));  // autosaved draft after the stroke
-    qInfo("brush stroke: %d moves painted and repainted in %.1f ms (%.2f ms per move); draft write %.1f ms",
-          kMoves, stroke_ms, stroke_ms / kMoves, w.last_stroke_ms());
 
     // Per-stroke undo / redo.
     QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
@@ -152,7 +158,7 @@ class FilterAppTest : public QObject {
     QVERIFY(v.has_value());
     QCOMPARE(v->version, 1);
     QCOMPARE(v->annotator, std::string("alice"));
-    const cv::Mat saved = hoi::gui::DecodeMask(v->png, "saved");
+    const cv::Mat saved = CurrentMask(w.store(), "box/s000");
     QCOMPARE(saved.cols, 640);
     QCOMPARE(int(saved.at<uchar>(60, 100)), 255);
     QCOMPARE(int(saved.at<uchar>(20, 100)), 0);
@@ -182,9 +188,7 @@ class FilterAppTest : public QObject {
 
     QTest::mouseMove(picker->view(), px);
     QCOMPARE(picker->hovered_part(), head);
-    const double hover_ms = picker->last_hover_ms();
     QTest::mouseClick(picker->view(), Qt::LeftButton, {}, px);
-    const double click_ms = picker->last_click_ms();
     auto c1 = w.store().LatestContactParts("box/s000");
     QVERIFY(c1.has_value());
     QCOMPARE(c1->part_ids, std::vector<int>{head});
@@ -202,8 +206,180 @@ class FilterAppTest : public QObject {
     // Undo of the last decision restores the previous contact set.
     QTest::keyClick(&w, Qt::Key_U);
     QCOMPARE(w.store().LatestContactParts("box/s000")->part_ids, c2->part_ids);
-    qInfo("picker: hover %.1f ms, click (pick, save, recolour, VTK render + face-id raster) %.1f ms; view render %.1f ms",
-          hover_ms, click_ms, picker->view()->last_render_ms());
+  }
+
+  void paintBeyondTheBorderSurvivesSaveAndReopen() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("canvas"));
+    const std::string s0 = "box/s000";
+    cv::Mat saved_padded, in_photo;
+    {
+      FilterWindow w(Options(fx, "alice"));
+      ShowAndWait(w);
+      QVERIFY(w.OpenFirst());
+      QCOMPARE(w.current_sample(), QString::fromStdString(s0));
+      w.ShowScreen(FilterWindow::kMask);
+      QCoreApplication::processEvents();
+      hoi::gui::MaskCanvas* canvas = w.mask_canvas();
+      canvas->SetBrushRadius(8);
+      const int m = canvas->model().margin();
+      QCOMPARE(m, 64);
+      // A stroke from inside the photo across its right border, and one beyond the left border.
+      Stroke(canvas, {600, 200}, {675, 200});
+      Stroke(canvas, {-40, 300}, {-20, 300});
+      QCOMPARE(int(canvas->model().padded().at<uchar>(200 + m, 665 + m)), 255);
+      QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+      const auto v = w.store().LatestMask(s0, "object");
+      QVERIFY(v.has_value());
+      QCOMPARE(v->version, 1);
+      QCOMPARE(v->annotator, std::string("alice"));
+      // The stored version is the whole canvas with its offset.
+      QCOMPARE(v->offset_x, -m);
+      QCOMPARE(v->offset_y, -m);
+      const cv::Mat stored = DecodeStored(*v);
+      QCOMPARE(stored.cols, 640 + 2 * m);
+      QCOMPARE(stored.rows, 480 + 2 * m);
+      const int ox = -v->offset_x, oy = -v->offset_y;  // canvas pixel of image pixel (0, 0)
+      QCOMPARE(int(stored.at<uchar>(200 + oy, 665 + ox)), 255);  // beyond the right border
+      QCOMPARE(int(stored.at<uchar>(200 + oy, 645 + ox)), 255);
+      QCOMPARE(int(stored.at<uchar>(300 + oy, -30 + ox)), 255);  // beyond the left border
+      QCOMPARE(int(stored.at<uchar>(100 + oy, -30 + ox)), 0);    // margin nobody painted
+      QCOMPARE(int(stored.at<uchar>(200 + oy, 695 + ox)), 0);    // past the stroke's end
+      // LoadCurrentMask (what the CLIs use) is exactly the in-photo part of the canvas.
+      const cv::Mat cropped = CurrentMask(w.store(), s0);
+      QCOMPARE(cropped.cols, 640);
+      QCOMPARE(cropped.rows, 480);
+      QCOMPARE(cv::countNonZero(cropped != stored(cv::Rect(ox, oy, 640, 480))), 0);
+      QCOMPARE(cv::countNonZero(cropped != canvas->model().MaskInImage()), 0);
+      QCOMPARE(int(cropped.at<uchar>(200, 630)), 255);  // the stroke's in-photo part
+      const auto full = hoi::store::LoadCurrentMaskCanvas(w.store(), s0, w.store().GetAssets(s0), "object");
+      QCOMPARE(full.version, 1);
+      QCOMPARE(cv::countNonZero(full.mask != stored), 0);
+      QVERIFY(!fs::exists(w.DraftPath(w.current_sample())));
+      saved_padded = canvas->model().padded().clone();
+      in_photo = cropped.clone();
+    }
+    // Reopening the sample shows the saved canvas, also beyond the border.
+    {
+      FilterWindow w(Options(fx, "alice"));
+      ShowAndWait(w);
+      QVERIFY(w.OpenFirst());
+      QCOMPARE(w.current_sample(), QString::fromStdString(s0));
+      const hoi::gui::MaskEditModel& model = w.mask_canvas()->model();
+      QCOMPARE(model.margin(), 64);
+      QCOMPARE(cv::countNonZero(model.padded() != saved_padded), 0);
+      QCOMPARE(int(model.padded().at<uchar>(200 + 64, 665 + 64)), 255);
+      QCOMPARE(int(model.padded().at<uchar>(300 + 64, -30 + 64)), 255);
+      QCOMPARE(cv::countNonZero(model.MaskInImage() != in_photo), 0);
+      QVERIFY(!model.modified());
+    }
+    // A window with a smaller margin grows it to hold the saved canvas.
+    {
+      FilterOptions o = Options(fx, "alice");
+      o.mask_margin = 16;
+      FilterWindow w(o);
+      ShowAndWait(w);
+      QVERIFY(w.OpenFirst());
+      const hoi::gui::MaskEditModel& model = w.mask_canvas()->model();
+      QCOMPARE(model.margin(), 64);
+      QCOMPARE(int(model.padded().at<uchar>(200 + 64, 665 + 64)), 255);
+      // A sample without an edited version gets the requested margin.
+      QVERIFY(w.queue()->Open("box/s001"));
+      QCOMPARE(w.mask_canvas()->model().margin(), 16);
+    }
+  }
+
+  void undoCoversMaskSavesAndTemplatesInOrder() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("undo"));
+    const std::string s0 = "box/s000";
+    FilterWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    QCOMPARE(w.current_sample(), QString::fromStdString(s0));
+    const cv::Mat imported = CurrentMask(w.store(), s0);
+    QCOMPARE(int(imported.at<uchar>(60, 100)), 0);
+    // In this order: a decision, mask versions 1 and 2, two template assignments.
+    w.ShowScreen(FilterWindow::kHuman);
+    QTest::keyClick(&w, Qt::Key_P);
+    QVERIFY(w.store().LatestDecision(s0, DecisionTarget::kHuman).has_value());
+    w.ShowScreen(FilterWindow::kMask);
+    QCoreApplication::processEvents();
+    hoi::gui::MaskCanvas* canvas = w.mask_canvas();
+    canvas->SetBrushRadius(8);
+    Stroke(canvas, {60, 60}, {140, 60});
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
+    Stroke(canvas, {60, 120}, {140, 120});
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QCOMPARE(w.store().LatestMask(s0, "object")->version, 2);
+    QCOMPARE(int(CurrentMask(w.store(), s0).at<uchar>(120, 100)), 255);
+    w.ShowScreen(FilterWindow::kTemplate);
+    QCOMPARE(w.templates()->count(), 2);
+    w.templates()->setCurrentRow(0);
+    QTest::keyClick(&w, Qt::Key_A);
+    w.templates()->setCurrentRow(1);
+    QTest::keyClick(&w, Qt::Key_A);
+    QVERIFY(QString::fromStdString(w.store().LatestTemplate(s0)->template_path).endsWith("tall.obj"));
+
+    // Undo, newest first: the second template → the first one is current again.
+    QTest::keyClick(&w, Qt::Key_U);
+    QVERIFY(QString::fromStdString(w.store().LatestTemplate(s0)->template_path).endsWith("cube.obj"));
+    QVERIFY2(w.last_status().contains("undone") && w.last_status().contains("tall.obj") &&
+                 w.last_status().contains("now") && w.last_status().contains("cube.obj"),
+             qPrintable(w.last_status()));
+    // The first template → none.
+    QTest::keyClick(&w, Qt::Key_U);
+    QVERIFY(!w.store().LatestTemplate(s0).has_value());
+    QVERIFY2(w.last_status().contains("template") && w.last_status().contains("none"), qPrintable(w.last_status()));
+    // Mask version 2 → version 1 is current again, in the store and in the editor.
+    QTest::keyClick(&w, Qt::Key_U);
+    QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
+    QCOMPARE(w.store().MaskHistory(s0, "object").size(), size_t{1});
+    QVERIFY2(w.last_status().contains("mask version 2") && w.last_status().contains("now version 1"),
+             qPrintable(w.last_status()));
+    QCOMPARE(int(CurrentMask(w.store(), s0).at<uchar>(120, 100)), 0);
+    QCOMPARE(int(CurrentMask(w.store(), s0).at<uchar>(60, 100)), 255);
+    QCOMPARE(int(canvas->model().MaskInImage().at<uchar>(120, 100)), 0);
+    QCOMPARE(int(canvas->model().MaskInImage().at<uchar>(60, 100)), 255);
+    // Mask version 1 → no edited version: the imported mask is current.
+    QTest::keyClick(&w, Qt::Key_U);
+    QVERIFY(!w.store().LatestMask(s0, "object").has_value());
+    QVERIFY2(w.last_status().contains("mask version 1") && w.last_status().contains("imported"),
+             qPrintable(w.last_status()));
+    QCOMPARE(cv::countNonZero(CurrentMask(w.store(), s0) != imported), 0);
+    QCOMPARE(cv::countNonZero(canvas->model().MaskInImage() != imported), 0);
+    // Then the decision, and nothing more.
+    QTest::keyClick(&w, Qt::Key_U);
+    QVERIFY(!w.store().LatestDecision(s0, DecisionTarget::kHuman).has_value());
+    QVERIFY(w.last_status().contains("human"));
+    QTest::keyClick(&w, Qt::Key_U);
+    QCOMPARE(w.last_status(), QString("nothing to undo"));
+    // Version numbers are never reused: the next save is version 3.
+    Stroke(canvas, {60, 60}, {140, 60});
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QCOMPARE(w.store().LatestMask(s0, "object")->version, 3);
+  }
+
+  void undoLeavesAnotherAnnotatorsLaterMask() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("undo_other"));
+    const std::string s0 = "box/s000";
+    FilterWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    w.ShowScreen(FilterWindow::kMask);
+    QCoreApplication::processEvents();
+    Stroke(w.mask_canvas(), {60, 60}, {140, 60});
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
+    // Another tool writes version 2 (e.g. after alice's lease ended).
+    {
+      auto other = hoi::store::AnnotationStore::Open(fx.store);
+      const auto v1 = other.LatestMask(s0, "object");
+      other.AddMaskVersion(s0, "object", v1->png, "bob", v1->offset_x, v1->offset_y);
+    }
+    QTest::keyClick(&w, Qt::Key_U);
+    QCOMPARE(w.store().LatestMask(s0, "object")->version, 2);
+    QCOMPARE(w.store().LatestMask(s0, "object")->annotator, std::string("bob"));
+    QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
   }
 
   void leaseKeepsASecondAnnotatorOff() {
@@ -277,8 +453,16 @@ class FilterAppTest : public QObject {
     w.resize(1400, 900);
     ShowAndWait(w);
     QVERIFY(w.OpenFirst());
-    // Some content on the screens: a contact and a mask stroke.
+    // Some content on the screens: a contact, a template, and a mask stroke across the photo's
+    // right border (the canvas beyond the border shows in the mask screenshot).
     w.picker()->Toggle(hoi::body::PartId("left_upper_arm"));
+    w.ShowScreen(FilterWindow::kMask);
+    QTest::qWait(50);
+    w.mask_canvas()->SetBrushRadius(14);
+    Stroke(w.mask_canvas(), {560, 80}, {690, 120});
+    w.ShowScreen(FilterWindow::kTemplate);
+    w.templates()->setCurrentRow(0);
+    QTest::keyClick(&w, Qt::Key_A);
     const char* names[] = {"filter_1_human", "filter_2_object", "filter_3_mask", "filter_4_template",
                            "filter_5_contacts"};
     for (int i = 0; i < 5; ++i) {
@@ -288,11 +472,26 @@ class FilterAppTest : public QObject {
       const fs::path file = out / (std::string(names[i]) + ".png");
       QVERIFY(shot.save(QString::fromStdString(file.string())));
       QVERIFY2(GreyStdDev(shot) > 10, names[i]);
+      // Every picture on the screen itself shows content, not only the window around it.
+      QWidget* page = w.tabs()->currentWidget();
+      QList<QWidget*> pictures;
+      for (auto* v : page->findChildren<hoi::gui::ImageView*>()) pictures << v;
+      for (auto* v : page->findChildren<hoi::gui::MaskCanvas*>()) pictures << v;
+      for (auto* v : page->findChildren<hoi::gui::OrbitView*>()) pictures << v;
+      if (i == FilterWindow::kTemplate) pictures << w.templates()->viewport();
+      QVERIFY2(!pictures.isEmpty(), names[i]);
+      for (QWidget* p : pictures) {
+        const double sd = GreyStdDev(p->grab().toImage());
+        QVERIFY2(sd > 8, qPrintable(QString("%1: %2 grey std dev %3").arg(names[i], p->metaObject()->className()).arg(sd)));
+      }
     }
     w.ShowScreen(FilterWindow::kHuman);
     QTest::keyClick(&w, Qt::Key_F1);
     QTest::qWait(50);
-    QVERIFY(w.grab().toImage().save(QString::fromStdString((out / "filter_6_help.png").string())));
+    QVERIFY(w.shortcuts()->help_visible());
+    const QImage help = w.grab().toImage();
+    QVERIFY(help.save(QString::fromStdString((out / "filter_6_help.png").string())));
+    QVERIFY(GreyStdDev(help) > 10);
     qInfo("screenshots in %s", out.string().c_str());
   }
 };

@@ -16,19 +16,63 @@ namespace hoi::gui {
 
 // ---------------------------------------------------------------- MaskEditModel
 
+namespace {
+
+// The margin that holds `c` and is at least `margin`.
+int MarginFor(const store::MaskCanvas& c, cv::Size image, int margin) {
+  int m = std::max(margin, 0);
+  if (c.mask.empty()) return m;
+  m = std::max({m, -c.offset_x, -c.offset_y, c.offset_x + c.mask.cols - image.width,
+                c.offset_y + c.mask.rows - image.height});
+  return m;
+}
+
+}  // namespace
+
 void MaskEditModel::Reset(const cv::Mat& mask, int margin) {
   HOI_CHECK(mask.type() == CV_8UC1 && !mask.empty(), "MaskEditModel: mask must be CV_8UC1, got type {}",
             mask.type());
   HOI_CHECK(margin >= 0, "MaskEditModel: negative margin {}", margin);
-  margin_ = margin;
-  padded_ = cv::Mat(mask.rows + 2 * margin, mask.cols + 2 * margin, CV_8UC1, cv::Scalar(0));
-  cv::Mat binary = mask > 127;
-  binary.copyTo(padded_(cv::Rect(margin, margin, mask.cols, mask.rows)));
+  store::MaskCanvas c;
+  c.mask = mask;
+  Reset(c, mask.size(), margin);
+}
+
+void MaskEditModel::Reset(const store::MaskCanvas& c, cv::Size image, int margin) {
+  HOI_CHECK(image.width > 0 && image.height > 0, "MaskEditModel: empty image size");
+  if (c.mask.empty()) {
+    Reset(cv::Mat::zeros(image, CV_8UC1), std::max(margin, 0));
+    return;
+  }
+  HOI_CHECK(margin >= 0, "MaskEditModel: negative margin {}", margin);
+  HOI_CHECK(c.mask.type() == CV_8UC1, "MaskEditModel: mask canvas must be CV_8UC1, got type {}", c.mask.type());
+  HOI_CHECK(c.offset_x <= 0 && c.offset_y <= 0 && c.offset_x + c.mask.cols >= image.width &&
+                c.offset_y + c.mask.rows >= image.height,
+            "MaskEditModel: a {}x{} canvas at ({}, {}) does not cover the {}x{} photo", c.mask.cols, c.mask.rows,
+            c.offset_x, c.offset_y, image.width, image.height);
+  const int m = MarginFor(c, image, margin);
+  margin_ = m;
+  padded_ = cv::Mat(image.height + 2 * m, image.width + 2 * m, CV_8UC1, cv::Scalar(0));
+  cv::Mat binary = c.mask > 127;
+  binary.copyTo(padded_(cv::Rect(c.offset_x + m, c.offset_y + m, c.mask.cols, c.mask.rows)));
   initial_ = padded_.clone();
   undo_.clear();
   redo_.clear();
   in_stroke_ = false;
   last_dirty_ = cv::Rect(0, 0, padded_.cols, padded_.rows);
+}
+
+store::MaskCanvas MaskEditModel::Canvas() const {
+  store::MaskCanvas c;
+  if (padded_.empty()) return c;
+  const cv::Size s = image_size();
+  // The store's limit, in padded pixels: one image size beyond each border.
+  const cv::Rect allowed(margin_ - s.width, margin_ - s.height, 3 * s.width, 3 * s.height);
+  const cv::Rect r = allowed & cv::Rect(0, 0, padded_.cols, padded_.rows);
+  c.mask = padded_(r).clone();
+  c.offset_x = r.x - margin_;
+  c.offset_y = r.y - margin_;
+  return c;
 }
 
 void MaskEditModel::SetPadded(const cv::Mat& padded) {
@@ -155,13 +199,30 @@ void MaskCanvas::SetPhotoAndMask(const cv::Mat& photo, const cv::Mat& mask, int 
   HOI_CHECK(photo.size() == mask.size(), "MaskCanvas: mask {}x{} does not match the photo {}x{}", mask.cols,
             mask.rows, photo.cols, photo.rows);
   model_.Reset(mask, margin);
+  PadPhoto(photo);
+  RecompositeAll();
+}
+
+void MaskCanvas::SetPhotoAndCanvas(const cv::Mat& photo, const store::MaskCanvas& canvas, int margin) {
+  HOI_CHECK(photo.type() == CV_8UC3, "MaskCanvas: photo must be RGB CV_8UC3");
+  model_.Reset(canvas, photo.size(), margin);
+  PadPhoto(photo);
+  RecompositeAll();
+}
+
+void MaskCanvas::PadPhoto(const cv::Mat& photo) {
+  const int margin = model_.margin();
   photo_padded_ = cv::Mat(photo.rows + 2 * margin, photo.cols + 2 * margin, CV_8UC3, cv::Scalar(90, 90, 90));
   // A checker in the margin shows where the photo ends.
   for (int y = 0; y < photo_padded_.rows; ++y)
     for (int x = 0; x < photo_padded_.cols; ++x)
       if (((x / 16) + (y / 16)) % 2) photo_padded_.at<cv::Vec3b>(y, x) = cv::Vec3b(70, 70, 70);
   photo.copyTo(photo_padded_(cv::Rect(margin, margin, photo.cols, photo.rows)));
-  RecompositeAll();
+}
+
+void MaskCanvas::RestorePadded(const cv::Mat& padded) {
+  model_.SetPadded(padded);
+  Recomposite(model_.last_dirty());
 }
 
 void MaskCanvas::SetBrushRadius(double radius) {

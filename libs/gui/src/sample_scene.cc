@@ -17,14 +17,6 @@ mesh::TriangleMesh SampleScene::ObjectInWorld(const geometry::Sim3& object_from_
   return object_canonical.Transformed(world_from_body * object_from_canonical);
 }
 
-cv::Mat DecodeMask(const std::vector<std::uint8_t>& bytes, const std::string& what) {
-  HOI_CHECK(!bytes.empty(), "{}: empty mask data", what);
-  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data()));
-  const cv::Mat grey = cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
-  HOI_CHECK(!grey.empty(), "{}: mask data does not decode as an image", what);
-  return image::BinarizeMask(grey);
-}
-
 std::vector<std::uint8_t> EncodeMaskPng(const cv::Mat& mask) {
   std::vector<std::uint8_t> out;
   HOI_CHECK(cv::imencode(".png", mask, out), "EncodeMaskPng: PNG encoding failed");
@@ -55,6 +47,9 @@ SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::stri
   const store::SampleAssets& a = s.assets;
   HOI_CHECK(!a.image.empty(), "{}: the sample has no image", name);
   s.photo = image::ReadRgb(store.Resolve(a.image));
+  HOI_CHECK(s.photo.cols == a.image_width && s.photo.rows == a.image_height,
+            "{}: {} is {}x{}, the store recorded {}x{}", name, a.image, s.photo.cols, s.photo.rows, a.image_width,
+            a.image_height);
   HOI_CHECK(!a.camera.is_null(), "{}: the sample has no camera", name);
   s.camera = camera::CameraFromJson(a.camera);
   s.world_from_body.translation =
@@ -69,16 +64,11 @@ SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::stri
       break;
     }
   }
-  if (!a.person_mask.empty()) s.person_mask = image::ReadMask(store.Resolve(a.person_mask), s.photo.cols, s.photo.rows);
-  if (auto m = store.LatestMask(name, "object")) {
-    s.object_mask = m->png.empty() ? image::ReadMask(store.Resolve(m->path), s.photo.cols, s.photo.rows)
-                                   : DecodeMask(m->png, name + " object mask version " + std::to_string(m->version));
-    s.object_mask_version = m->version;
-  } else if (!a.object_mask_refine.empty()) {
-    s.object_mask = image::ReadMask(store.Resolve(a.object_mask_refine), s.photo.cols, s.photo.rows);
-  } else if (!a.object_mask.empty()) {
-    s.object_mask = image::ReadMask(store.Resolve(a.object_mask), s.photo.cols, s.photo.rows);
-  }
+  // The one way to pick a sample's masks (edited version, refine, original): hoi/store/sample_masks.h.
+  s.person_mask = store::LoadCurrentMask(store, name, a, "person");
+  s.object_mask = store::LoadCurrentMask(store, name, a, "object");
+  s.object_canvas = store::LoadCurrentMaskCanvas(store, name, a, "object");
+  s.object_mask_version = s.object_canvas.version;
   if (s.person_mask.empty()) s.person_mask = cv::Mat::zeros(s.photo.size(), CV_8UC1);
   if (s.object_mask.empty()) s.object_mask = cv::Mat::zeros(s.photo.size(), CV_8UC1);
   return s;

@@ -4,12 +4,16 @@
 // paints it over the photo.
 //
 // Coordinates: image pixels (x right, y down, centres at integers); the padded canvas pixel
-// of image pixel (x, y) is (x + margin, y + margin). Masks are CV_8UC1 0/255.
+// of image pixel (x, y) is (x + margin, y + margin). Masks are CV_8UC1 0/255. A saved mask
+// version is the whole canvas with its offset (store::MaskCanvas), so paint beyond the
+// photo's border survives saving and reopening.
 
 #include <QWidget>
 #include <opencv2/core.hpp>
 
 #include <vector>
+
+#include "hoi/store/sample_masks.h"
 
 namespace hoi::gui {
 
@@ -17,11 +21,19 @@ class MaskEditModel {
  public:
   // Starts over with `mask_in_image` (the photo's size) padded by `margin` pixels of 0.
   void Reset(const cv::Mat& mask_in_image, int margin);
+  // Starts over with a stored canvas (its pixel (0, 0) at image pixel (offset_x, offset_y) ≤ 0,
+  // covering the photo of `image_size`); the margin is `margin`, grown where the canvas
+  // reaches further beyond the photo.
+  void Reset(const store::MaskCanvas& canvas, cv::Size image_size, int margin);
   // Replaces the padded canvas (e.g. a restored draft); must be (W+2m)×(H+2m). Undoable.
   void SetPadded(const cv::Mat& padded);
   const cv::Mat& padded() const { return padded_; }
   // The part of the canvas over the photo (W×H copy).
   cv::Mat MaskInImage() const;
+  // The whole canvas for saving (AnnotationStore::AddMaskVersion with its offset): the padded
+  // canvas, clipped to at most one image width/height beyond each photo border (the most a
+  // store accepts); offsets = −margin unless clipped.
+  store::MaskCanvas Canvas() const;
   int margin() const { return margin_; }
   cv::Size image_size() const { return {padded_.cols - 2 * margin_, padded_.rows - 2 * margin_}; }
 
@@ -68,6 +80,11 @@ class MaskCanvas : public QWidget {
   explicit MaskCanvas(QWidget* parent = nullptr);
   // Photo RGB CV_8UC3 and its mask (same size, 0/255); margin pixels on each side.
   void SetPhotoAndMask(const cv::Mat& photo_rgb, const cv::Mat& mask, int margin);
+  // Photo and a stored mask canvas (see MaskEditModel::Reset); an empty canvas mask is an
+  // empty mask of the photo's size.
+  void SetPhotoAndCanvas(const cv::Mat& photo_rgb, const store::MaskCanvas& canvas, int margin);
+  // Replaces the padded canvas (a restored draft; MaskEditModel::SetPadded) and repaints.
+  void RestorePadded(const cv::Mat& padded);
   MaskEditModel& model() { return model_; }
   const MaskEditModel& model() const { return model_; }
 
@@ -99,6 +116,7 @@ class MaskCanvas : public QWidget {
   void leaveEvent(QEvent*) override;
 
  private:
+  void PadPhoto(const cv::Mat& photo_rgb);  // photo_padded_ for the model's margin
   void RecompositeAll();
   void Recomposite(const cv::Rect& canvas_roi);
   double Scale() const;

@@ -12,6 +12,7 @@
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/sample_masks.h"
 
 namespace hoi::gui {
 
@@ -25,8 +26,12 @@ struct SampleScene {
   mesh::TriangleMesh object_canonical;  // canonical object mesh (store poses map it)
   std::optional<store::ObjectPose> pose;  // the loaded stage's latest pose
   std::string pose_stage;             // which stage `pose` is ("" when none: identity)
-  cv::Mat person_mask;                // 0/255, photo size
-  cv::Mat object_mask;                // latest edited version, else refine, else original
+  cv::Mat person_mask;                // 0/255, photo size (store::LoadCurrentMask; zeros when none)
+  cv::Mat object_mask;                // 0/255, photo size: the current mask cropped to the photo
+                                      // (store::LoadCurrentMask; zeros when none)
+  store::MaskCanvas object_canvas;    // the current object mask on its whole canvas, which may
+                                      // extend beyond the photo (store::LoadCurrentMaskCanvas;
+                                      // empty mask when none)
   int object_mask_version = 0;        // 0: not an edited version
 
   // object_from_canonical of the loaded pose (identity when none), body frame.
@@ -40,8 +45,6 @@ struct SampleScene {
 SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& sample,
                             const std::vector<std::string>& stage_preference);
 
-// Decodes encoded image bytes (PNG, JPEG, …) into a 0/255 mask; throws naming `what`.
-cv::Mat DecodeMask(const std::vector<std::uint8_t>& bytes, const std::string& what);
 // Encodes a 0/255 mask as PNG bytes.
 std::vector<std::uint8_t> EncodeMaskPng(const cv::Mat& mask);
 
