@@ -1,5 +1,6 @@
 #include "align_window.h"
 
+#include <QCloseEvent>
 #include <QElapsedTimer>
 #include <QFormLayout>
 #include <QGridLayout>
@@ -36,29 +37,39 @@ namespace {
 constexpr const char* kTask = "align";
 QString Q(const std::string& s) { return QString::fromStdString(s); }
 
-// Forwards mouse drags on a novel view to a callback (from, to in widget pixels).
+// Forwards left-button drags on a novel view: begin, each move (from, to in widget pixels),
+// end.
 class DragFilter : public QObject {
  public:
-  DragFilter(QObject* parent, std::function<void(const QPointF&, const QPointF&)> fn)
-      : QObject(parent), fn_(std::move(fn)) {}
+  DragFilter(QObject* parent, std::function<void()> begin, std::function<void(const QPointF&, const QPointF&)> move,
+             std::function<void()> end)
+      : QObject(parent), begin_(std::move(begin)), move_(std::move(move)), end_(std::move(end)) {}
   bool eventFilter(QObject*, QEvent* e) override {
-    if (e->type() == QEvent::MouseButtonPress) {
+    if (e->type() == QEvent::MouseButtonPress && static_cast<QMouseEvent*>(e)->button() == Qt::LeftButton) {
       last_ = static_cast<QMouseEvent*>(e)->position();
       down_ = true;
+      begin_();
       return true;
     }
     if (e->type() == QEvent::MouseMove && down_) {
       const QPointF p = static_cast<QMouseEvent*>(e)->position();
-      fn_(last_, p);
+      move_(last_, p);
       last_ = p;
       return true;
     }
-    if (e->type() == QEvent::MouseButtonRelease) down_ = false;
+    if (e->type() == QEvent::MouseButtonRelease && down_ &&
+        static_cast<QMouseEvent*>(e)->button() == Qt::LeftButton) {
+      down_ = false;
+      end_();
+      return true;
+    }
     return false;
   }
 
  private:
-  std::function<void(const QPointF&, const QPointF&)> fn_;
+  std::function<void()> begin_;
+  std::function<void(const QPointF&, const QPointF&)> move_;
+  std::function<void()> end_;
   QPointF last_;
   bool down_ = false;
 };
@@ -72,6 +83,11 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWi
   part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({45, 45, 50});
+  deferred_timer_.setSingleShot(true);
+  deferred_timer_.setInterval(0);
+  connect(&deferred_timer_, &QTimer::timeout, this, [this] { DeferredUpdate(); });
+  autosave_timer_.setSingleShot(true);
+  connect(&autosave_timer_, &QTimer::timeout, this, [this] { WriteDraft(); });
   BuildUi();
   BindShortcuts();
   setWindowTitle(QStringLiteral("hoi-align — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
@@ -79,8 +95,15 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWi
 }
 
 AlignWindow::~AlignWindow() {
+  // The pose in progress goes to the draft before anything closes.
+  if (draft_dirty_) WriteDraft();
   // Release the lease while the store is still open (children die after the members).
   gui::CloseQueueQuietly(queue_);
+}
+
+void AlignWindow::closeEvent(QCloseEvent* event) {
+  FlushUpdates();
+  QMainWindow::closeEvent(event);
 }
 
 void AlignWindow::BuildUi() {
@@ -95,6 +118,7 @@ void AlignWindow::BuildUi() {
   }
   queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
+  connect(queue_, &gui::SampleQueue::sampleClosed, this, [this] { FlushUpdates(); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
 
   auto* central = new QWidget(this);
@@ -106,9 +130,10 @@ void AlignWindow::BuildUi() {
   for (int i = 0; i < 3; ++i) {
     novel_[i] = new gui::ImageView(central);
     novel_[i]->SetCaption(tr("%1 view (drag to move the object)").arg(captions[i]));
-    novel_[i]->installEventFilter(new DragFilter(novel_[i], [this, i](const QPointF& a, const QPointF& b) {
-      DragInView(i, a, b);
-    }));
+    novel_[i]->setObjectName(QStringLiteral("novel_%1").arg(captions[i]));
+    novel_[i]->installEventFilter(new DragFilter(
+        novel_[i], [this, i] { BeginDrag(i); }, [this, i](const QPointF& a, const QPointF& b) { DragInView(i, a, b); },
+        [this, i] { EndDrag(i); }));
     novel_row->addWidget(novel_[i]);
   }
   auto* left = new QVBoxLayout;
@@ -203,18 +228,38 @@ void AlignWindow::BuildUi() {
   auto* redo = new QPushButton(tr("Redo"), central);
   auto* reset = new QPushButton(tr("Reset"), central);
   auto* save = new QPushButton(tr("Save (Enter)"), central);
-  auto* cannot = new QPushButton(tr("Cannot annotate…"), central);
   connect(undo, &QPushButton::clicked, this, [this] { Undo(); });
   connect(redo, &QPushButton::clicked, this, [this] { Redo(); });
   connect(reset, &QPushButton::clicked, this, [this] { ResetPose(); });
   connect(save, &QPushButton::clicked, this, [this] { Save(); });
+  for (QPushButton* b : {undo, redo, reset, save}) actions->addWidget(b);
+  controls->addLayout(actions);
+  // "Cannot annotate": a flag with a reason, shown while set, cleared by its button.
+  auto* flag_row = new QHBoxLayout;
+  auto* cannot = new QPushButton(tr("Cannot annotate…"), central);
+  cannot->setObjectName("cannot_annotate");
+  clear_flag_ = new QPushButton(tr("Clear flag"), central);
+  clear_flag_->setObjectName("clear_cannot_annotate");
+  clear_flag_->setEnabled(false);
   connect(cannot, &QPushButton::clicked, this, [this] {
+    if (!scene_) return;
+    const auto current = cannot_annotate();
     bool ok = false;
-    const QString reason = QInputDialog::getText(this, tr("Cannot annotate"), tr("Reason:"), QLineEdit::Normal, {}, &ok);
+    const QString reason = QInputDialog::getText(this, tr("Cannot annotate"),
+                                                 tr("Why can this sample not be aligned? (required)"),
+                                                 QLineEdit::Normal, current ? Q(current->reason) : QString(), &ok);
     if (ok) MarkCannotAnnotate(reason);
   });
-  for (QPushButton* b : {undo, redo, reset, save, cannot}) actions->addWidget(b);
-  controls->addLayout(actions);
+  connect(clear_flag_, &QPushButton::clicked, this, [this] { ClearCannotAnnotate(); });
+  flag_row->addWidget(cannot);
+  flag_row->addWidget(clear_flag_);
+  controls->addLayout(flag_row);
+  flag_label_ = new QLabel(central);
+  flag_label_->setObjectName("flag_label");
+  flag_label_->setWordWrap(true);
+  flag_label_->setStyleSheet("color: #e04040; font-weight: bold;");
+  flag_label_->hide();
+  controls->addWidget(flag_label_);
   readout_label_ = new QLabel(central);
   readout_label_->setWordWrap(true);
   readout_label_->setStyleSheet("font-family: monospace; font-size: 12pt;");
@@ -305,14 +350,11 @@ gui::SampleState AlignWindow::StateOf(const store::Sample& s) const {
   } else {
     st.status = iou;
   }
-  // A "cannot annotate" flag counts as done.
-  const auto metrics_flag = store_->Triplets(s.name);
-  for (const auto& t : metrics_flag) {
-    if (t.verb == "cannot_annotate") {
-      st.done = true;
-      st.annotator = Q(t.annotator);
-      st.status = iou + tr(" · cannot annotate: %1").arg(Q(t.object));
-    }
+  // A "cannot annotate" flag counts as done (next unannotated skips it).
+  if (const auto flag = store_->CannotAnnotate(s.name)) {
+    st.done = true;
+    st.annotator = Q(flag->annotator);
+    st.status = iou + tr(" · cannot annotate: %1").arg(Q(flag->reason));
   }
   return st;
 }
@@ -359,6 +401,7 @@ fs::path AlignWindow::DraftPath(const QString& sample) const {
 }
 
 void AlignWindow::LoadSample(const QString& name) {
+  FlushUpdates();  // the previous sample's pose in progress goes to its draft first
   try {
     scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
                                   {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageBlender});
@@ -372,24 +415,26 @@ void AlignWindow::LoadSample(const QString& name) {
   pose_ = start_pose_;
   undo_.clear();
   redo_.clear();
+  drag_start_.reset();
   QString note = sc.pose_stage.empty() ? tr("no pose yet: identity") : tr("starting from stage %1").arg(Q(sc.pose_stage));
   // Crash recovery: the autosaved pose in progress.
   const fs::path draft = DraftPath(name);
   if (fs::exists(draft)) {
     try {
       pose_ = store::Sim3FromJson(ReadJsonFile(draft).at("object_from_canonical"), draft.string());
-      undo_.push_back(start_pose_);
+      undo_.push_back(Edit{false, start_pose_, {}});
       note += tr(" · restored the autosaved pose");
     } catch (const std::exception& e) {
       note += tr(" · autosave unreadable: %1").arg(e.what());
     }
   }
-  // Caches: human silhouette and wireframe layer, union mask, metrics helpers.
+  // Caches: human silhouette, its tint and wireframe layers, metrics helpers.
   human_silhouette_ = sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
                                              : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
   human_wire_ = cv::Mat::zeros(sc.photo.size(), CV_8UC3);
   if (sc.human.NumVertices()) camera::DrawWireframe(human_wire_, sc.camera, sc.human, cv::Vec3b(255, 170, 60));
-  union_mask_ = sc.person_mask | sc.object_mask;
+  cv::cvtColor(human_wire_, human_wire_mask_, cv::COLOR_RGB2GRAY);
+  human_wire_mask_ = human_wire_mask_ > 0;
   canonical_size_ = metrics::ObjectSize(sc.object_canonical, name.toStdString() + " object mesh");
   canonical_centroid_ = sc.object_canonical.VertexCentroid();
   const mesh::SurfaceSamples object_samples =
@@ -403,7 +448,8 @@ void AlignWindow::LoadSample(const QString& name) {
   object_query_ = std::make_unique<geometry::MeshQuery>(sc.object_canonical.vertices, sc.object_canonical.faces);
   contact_parts_.clear();
   if (auto c = store_->LatestAnnotatedContactParts(name.toStdString())) contact_parts_ = c->part_ids;
-  // Novel views of human + object about their common centre.
+  // Novel views of human + object about their common centre; the actors are built once per
+  // sample and the object then moves by its user transform only.
   renderer_->Clear();
   renderer_->AddMesh(sc.human, {225, 170, 120});
   renderer_->AddMesh(sc.object_canonical, {90, 200, 230});
@@ -414,85 +460,131 @@ void AlignWindow::LoadSample(const QString& name) {
                                                 options_.novel_view_size);
   }
   pose_label_->setText(note);
+  UpdateFlagUi();
   Update();
+  FlushUpdates();  // a freshly opened sample shows everything at once
+  draft_dirty_ = false;  // nothing changed yet (a restored draft is already on disk)
+  autosave_timer_.stop();
   Status(tr("opened %1 (%2)").arg(name, note));
 }
 
-Readout AlignWindow::ComputeReadout(const geometry::Sim3& pose) {
+void AlignWindow::ComputeIoU(const geometry::Sim3& pose) {
   QElapsedTimer timer;
   timer.start();
-  Readout r;
   const gui::SampleScene& sc = *scene_;
   const mesh::TriangleMesh obj = sc.ObjectInWorld(pose);
   camera::RasterOptions ro;
   ro.num_threads = 0;
-  const cv::Mat obj_sil = camera::Rasterize(sc.camera, obj, ro).silhouette;
-  object_silhouette_ = obj_sil;  // reused by the photo overlay
+  ro.compute_barycentric = false;  // the silhouette is all the IoU needs
+  object_silhouette_ = camera::Rasterize(sc.camera, obj, ro).silhouette;  // reused by the overlay
   const metrics::ProjectionIoU iou =
-      metrics::ProjectionIoUFromSilhouettes(human_silhouette_, obj_sil, sc.person_mask, sc.object_mask);
-  r.object_iou = iou.object;
-  r.human_object_iou = iou.human_object;
+      metrics::ProjectionIoUFromSilhouettes(human_silhouette_, object_silhouette_, sc.person_mask, sc.object_mask);
+  readout_.object_iou = iou.object;
+  readout_.human_object_iou = iou.human_object;
+  readout_.iou_ms = timer.nsecsElapsed() / 1e6;
+  readout_.ms = readout_.iou_ms + readout_.metrics_ms;
+}
+
+void AlignWindow::ComputeMetrics(const geometry::Sim3& pose) {
+  QElapsedTimer timer;
+  timer.start();
+  const gui::SampleScene& sc = *scene_;
   const double size = canonical_size_ * pose.scale;
   const geometry::Sim3 cam_from_object = sc.world_from_body * pose;
-  if (collision_) r.collision = collision_->Evaluate(cam_from_object, size).value;
+  readout_.collision = collision_ ? collision_->Evaluate(cam_from_object, size).value : 0.0;
+  readout_.contact = -1;
   if (part_map_ && !contact_parts_.empty() && part_map_->part_of_vertex.size() == sc.human.NumVertices()) {
     // Human vertices in the canonical object frame; distances there scale by the pose scale.
     const geometry::Points in_canonical = cam_from_object.Inverse().Apply(sc.human.vertices);
-    r.contact = metrics::ContactDistance(in_canonical, *part_map_, contact_parts_, *object_query_, pose.scale, size)
-                    .value;
+    readout_.contact =
+        metrics::ContactDistance(in_canonical, *part_map_, contact_parts_, *object_query_, pose.scale, size).value;
   }
-  r.ms = timer.nsecsElapsed() / 1e6;
-  return r;
+  readout_.metrics_pending = false;
+  readout_.metrics_ms = timer.nsecsElapsed() / 1e6;
+  readout_.ms = readout_.iou_ms + readout_.metrics_ms;
+}
+
+void AlignWindow::DrawOverlay() {
+  const gui::SampleScene& sc = *scene_;
+  cv::Mat img = sc.photo.clone();
+  if (show_silhouette_->isChecked()) {
+    cv::Mat tinted = img.clone();
+    if (show_human_->isChecked()) tinted.setTo(cv::Scalar(255, 150, 40), human_silhouette_);
+    if (show_object_->isChecked()) tinted.setTo(cv::Scalar(40, 220, 255), object_silhouette_);
+    cv::addWeighted(tinted, 0.45, img, 0.55, 0, img);
+  }
+  if (show_wire_->isChecked()) {
+    if (show_human_->isChecked()) human_wire_.copyTo(img, human_wire_mask_);
+    if (show_object_->isChecked()) {
+      camera::DrawWireframe(img, sc.camera, sc.ObjectInWorld(pose_), cv::Vec3b(40, 230, 255));
+    }
+  }
+  main_view_->SetImage(img);
+}
+
+void AlignWindow::RenderNovelViews() {
+  const gui::SampleScene& sc = *scene_;
+  renderer_->SetTransform(1, sc.world_from_body * pose_);
+  renderer_->SetVisible(0, show_human_->isChecked());
+  renderer_->SetVisible(1, show_object_->isChecked());
+  for (int i = 0; i < 3; ++i) novel_[i]->SetImage(renderer_->Render(novel_cameras_[i]));
 }
 
 void AlignWindow::Update() {
   if (!scene_) return;
   QElapsedTimer timer;
   timer.start();
-  const gui::SampleScene& sc = *scene_;
-  readout_ = ComputeReadout(pose_);
-  // Photo overlay.
-  const mesh::TriangleMesh obj = sc.ObjectInWorld(pose_);
-  cv::Mat img = sc.photo.clone();
-  if (show_silhouette_->isChecked()) {
-    const cv::Mat& obj_sil = object_silhouette_;
-    cv::Mat tinted = img.clone();
-    if (show_human_->isChecked()) tinted.setTo(cv::Scalar(255, 150, 40), human_silhouette_);
-    if (show_object_->isChecked()) tinted.setTo(cv::Scalar(40, 220, 255), obj_sil);
-    cv::addWeighted(tinted, 0.45, img, 0.55, 0, img);
-  }
-  if (show_wire_->isChecked()) {
-    if (show_human_->isChecked()) {
-      cv::Mat wire_mask;
-      cv::cvtColor(human_wire_, wire_mask, cv::COLOR_RGB2GRAY);
-      human_wire_.copyTo(img, wire_mask > 0);
-    }
-    if (show_object_->isChecked()) camera::DrawWireframe(img, sc.camera, obj, cv::Vec3b(40, 230, 255));
-  }
-  main_view_->SetImage(img);
-  // Novel views: the object moves by its actor transform only.
-  QElapsedTimer vt;
-  vt.start();
-  renderer_->SetTransform(1, sc.world_from_body * pose_);
-  renderer_->SetVisible(0, show_human_->isChecked());
-  renderer_->SetVisible(1, show_object_->isChecked());
-  for (int i = 0; i < 3; ++i) novel_[i]->SetImage(renderer_->Render(novel_cameras_[i]));
-  last_views_ms_ = vt.nsecsElapsed() / 1e6;
-  readout_label_->setText(readout_text());
+  ComputeIoU(pose_);
+  readout_.metrics_pending = true;
+  QElapsedTimer ot;
+  ot.start();
+  DrawOverlay();
+  pending_overlay_ms_ = ot.nsecsElapsed() / 1e6;
   UpdateFields();
-  WriteDraft();
-  last_update_ms_ = timer.nsecsElapsed() / 1e6;
+  UpdateReadoutLabel();
+  ++changes_since_deferred_;
+  deferred_timer_.start();  // one pending deferred update, whatever the number of changes
+  ScheduleAutosave();
+  pending_immediate_ms_ = timer.nsecsElapsed() / 1e6;
 }
 
+void AlignWindow::DeferredUpdate() {
+  deferred_timer_.stop();
+  if (!scene_) return;
+  QElapsedTimer timer;
+  timer.start();
+  ComputeMetrics(pose_);
+  QElapsedTimer vt;
+  vt.start();
+  RenderNovelViews();
+  timings_.views_ms = vt.nsecsElapsed() / 1e6;
+  UpdateReadoutLabel();
+  timings_.deferred_ms = timer.nsecsElapsed() / 1e6;
+  timings_.immediate_ms = pending_immediate_ms_;
+  timings_.overlay_ms = pending_overlay_ms_;
+  timings_.coalesced = changes_since_deferred_;
+  changes_since_deferred_ = 0;
+}
+
+void AlignWindow::FlushUpdates() {
+  if (deferred_timer_.isActive()) DeferredUpdate();
+  if (draft_dirty_) WriteDraft();
+}
+
+void AlignWindow::UpdateReadoutLabel() { readout_label_->setText(readout_text()); }
+
 QString AlignWindow::readout_text() const {
-  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3   contact %4\n"
-                        "(readout %5 ms, views %6 ms)")
+  const QString pending = readout_.metrics_pending ? QStringLiteral(" …") : QString();
+  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3%5   contact %4%5\n"
+                        "(IoU %6 ms, collision+contact %7 ms, views %8 ms)")
       .arg(readout_.object_iou, 0, 'f', 4)
       .arg(readout_.human_object_iou, 0, 'f', 4)
       .arg(readout_.collision, 0, 'f', 4)
       .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)") : QString::number(readout_.contact, 'f', 4))
-      .arg(readout_.ms, 0, 'f', 1)
-      .arg(last_views_ms_, 0, 'f', 1);
+      .arg(pending)
+      .arg(readout_.iou_ms, 0, 'f', 1)
+      .arg(readout_.metrics_ms, 0, 'f', 1)
+      .arg(timings_.views_ms, 0, 'f', 1);
 }
 
 void AlignWindow::UpdateFields() {
@@ -514,23 +606,36 @@ void AlignWindow::ApplyFields() {
   SetPose(p);
 }
 
+void AlignWindow::ScheduleAutosave() {
+  draft_dirty_ = true;
+  if (autosave_timer_.isActive()) return;
+  const qint64 since = since_draft_.isValid() ? since_draft_.elapsed() : kAutosaveIntervalMs;
+  autosave_timer_.start(static_cast<int>(std::max<qint64>(0, kAutosaveIntervalMs - since)));
+}
+
 void AlignWindow::WriteDraft() {
+  autosave_timer_.stop();
+  draft_dirty_ = false;
   if (!scene_) return;
-  const fs::path draft = DraftPath(queue_->current());
+  QElapsedTimer timer;
+  timer.start();
+  const fs::path draft = DraftPath(Q(scene_->sample.name));
   try {
     if (pose_.translation == start_pose_.translation && pose_.rotation == start_pose_.rotation &&
         pose_.scale == start_pose_.scale) {
       std::error_code ec;
       fs::remove(draft, ec);
-      return;
+    } else {
+      fs::create_directories(draft.parent_path());
+      WriteJsonFile(draft, {{"sample", scene_->sample.name},
+                            {"annotator", options_.annotator},
+                            {"object_from_canonical", store::Sim3ToJson(pose_)}});
     }
-    fs::create_directories(draft.parent_path());
-    WriteJsonFile(draft, {{"sample", scene_->sample.name},
-                          {"annotator", options_.annotator},
-                          {"object_from_canonical", store::Sim3ToJson(pose_)}});
   } catch (const std::exception& e) {
     Status(tr("autosave failed: %1").arg(e.what()));
   }
+  since_draft_.start();
+  timings_.autosave_ms = timer.nsecsElapsed() / 1e6;
 }
 
 void AlignWindow::SetPose(const geometry::Sim3& p) {
@@ -540,19 +645,32 @@ void AlignWindow::SetPose(const geometry::Sim3& p) {
     UpdateFields();
     return;
   }
-  undo_.push_back(pose_);
+  undo_.push_back(Edit{false, pose_, {}});
   redo_.clear();
   pose_ = p;
   Update();
 }
 
-void AlignWindow::ApplyDelta(const geometry::Sim3& delta) {
-  // delta acts about the object's current vertex centroid (body frame).
-  const Eigen::Vector3d c = pose_ * canonical_centroid_;
+namespace {
+// delta acts about the point c (body frame): back · delta · to_origin.
+geometry::Sim3 AboutPoint(const geometry::Sim3& delta, const Eigen::Vector3d& c) {
   geometry::Sim3 to_origin, back;
   to_origin.translation = -c;
   back.translation = c;
-  SetPose(back * delta * to_origin * pose_);
+  return back * delta * to_origin;
+}
+}  // namespace
+
+void AlignWindow::ApplyDelta(const geometry::Sim3& delta) {
+  // delta acts about the object's current vertex centroid (body frame).
+  SetPose(AboutPoint(delta, pose_ * canonical_centroid_) * pose_);
+}
+
+void AlignWindow::ApplyDeltaNoUndo(const geometry::Sim3& delta) {
+  const geometry::Sim3 p = AboutPoint(delta, pose_ * canonical_centroid_) * pose_;
+  if (!p.IsValid()) return;
+  pose_ = p;
+  Update();
 }
 
 void AlignWindow::Step(Op op, int axis, int sign, bool coarse) {
@@ -581,33 +699,65 @@ void AlignWindow::Translate(const Eigen::Vector3d& delta) {
   ApplyDelta(d);
 }
 
+void AlignWindow::BeginDrag(int) {
+  if (scene_) drag_start_ = pose_;
+}
+
 void AlignWindow::DragInView(int view, const QPointF& from, const QPointF& to) {
-  if (!scene_) return;
+  if (!scene_ || !drag_start_) return;
   const QPointF a = novel_[view]->WidgetToImage(from), b = novel_[view]->WidgetToImage(to);
   const camera::PinholeCamera& cam = novel_cameras_[view];
+  // World = camera frame of the photo; the body frame differs by a translation only, so a
+  // world-frame direction is the same body-frame direction.
   const Eigen::Vector3d c_world = scene_->world_from_body * (pose_ * canonical_centroid_);
   const double depth = (cam.cam_from_world_rotation * c_world + cam.cam_from_world_translation).z();
-  // Pixel motion at the object's depth → metres along the view's image axes.
+  if (!(depth > 0)) return;
+  // Pixel motion at the object's depth → metres along the view's image axes (x right, y down).
   const Eigen::Vector3d in_cam((b.x() - a.x()) * depth / cam.fx, (b.y() - a.y()) * depth / cam.fy, 0);
-  Translate(cam.cam_from_world_rotation.transpose() * in_cam);
+  geometry::Sim3 d;
+  d.translation = cam.cam_from_world_rotation.transpose() * in_cam;
+  ApplyDeltaNoUndo(d);
+}
+
+void AlignWindow::EndDrag(int) {
+  if (!drag_start_) return;
+  const geometry::Sim3 before = *drag_start_;
+  drag_start_.reset();
+  if (before.translation == pose_.translation && before.rotation == pose_.rotation && before.scale == pose_.scale) {
+    return;
+  }
+  undo_.push_back(Edit{false, before, {}});  // the whole drag is one step
+  redo_.clear();
+  Status(tr("moved in the view plane"));
+}
+
+void AlignWindow::ApplyEdit(const Edit& e, std::vector<Edit>& inverse_to) {
+  if (e.is_flag) {
+    const auto current = cannot_annotate();
+    const Edit inverse{true, {}, current ? std::optional<std::string>(current->reason) : std::nullopt};
+    if (!WriteFlag(e.flag)) return;
+    inverse_to.push_back(inverse);
+  } else {
+    inverse_to.push_back(Edit{false, pose_, {}});
+    pose_ = e.pose;
+    Update();
+  }
 }
 
 void AlignWindow::Undo() {
   if (undo_.empty()) return;
-  redo_.push_back(pose_);
-  pose_ = undo_.back();
+  const Edit e = undo_.back();
   undo_.pop_back();
-  Update();
-  Status(tr("undo"));
+  ApplyEdit(e, redo_);
+  Status(e.is_flag ? tr("undo (cannot annotate flag)") : tr("undo"));
 }
 
 void AlignWindow::Redo() {
   if (redo_.empty()) return;
-  undo_.push_back(pose_);
-  pose_ = redo_.back();
+  const Edit e = redo_.back();
   redo_.pop_back();
-  Update();
-  Status(tr("redo"));
+  ApplyEdit(e, undo_);
+  Status(e.is_flag ? tr("redo (cannot annotate flag)") : tr("redo"));
 }
 
 void AlignWindow::ResetPose() {
@@ -617,6 +767,7 @@ void AlignWindow::ResetPose() {
 
 void AlignWindow::Save() {
   if (!scene_) return;
+  FlushUpdates();  // the readout in the message is the saved pose's
   const std::string n = scene_->sample.name;
   try {
     if (!queue_->RenewLease()) {
@@ -628,7 +779,7 @@ void AlignWindow::Save() {
     scene_->pose = store_->LatestPose(n, store::kStageFine);
     scene_->pose_stage = store::kStageFine;
     std::error_code ec;
-    fs::remove(DraftPath(queue_->current()), ec);
+    fs::remove(DraftPath(Q(n)), ec);
     Status(tr("saved %1 fine pose (%2, %3): object IoU %4")
                .arg(Q(n), Q(options_.annotator), Q(scene_->pose ? scene_->pose->created_at : std::string()))
                .arg(readout_.object_iou, 0, 'f', 4));
@@ -638,16 +789,66 @@ void AlignWindow::Save() {
   }
 }
 
-void AlignWindow::MarkCannotAnnotate(const QString& reason) {
-  if (!scene_) return;
-  // Recorded as the triplet ("cannot_annotate", <reason>) with annotator and time.
-  const QString r = reason.trimmed().isEmpty() ? tr("no reason given") : reason.trimmed();
+std::optional<store::CannotAnnotateFlag> AlignWindow::cannot_annotate() const {
+  if (!scene_) return std::nullopt;
+  return store_->CannotAnnotate(scene_->sample.name);
+}
+
+bool AlignWindow::WriteFlag(const std::optional<std::string>& reason) {
+  const std::string& n = scene_->sample.name;
   try {
-    store_->AddTriplet(scene_->sample.name, "cannot_annotate", r.toStdString(), options_.annotator);
-    Status(tr("marked %1 as cannot annotate: %2 (%3)").arg(Q(scene_->sample.name), r, Q(options_.annotator)));
-    queue_->RefreshCurrent();
+    if (reason) {
+      store_->SetCannotAnnotate(n, *reason, options_.annotator);
+    } else {
+      store_->ClearCannotAnnotate(n, options_.annotator);
+    }
   } catch (const std::exception& e) {
     Status(tr("flag not saved: %1").arg(e.what()));
+    return false;
+  }
+  UpdateFlagUi();
+  queue_->RefreshCurrent();
+  return true;
+}
+
+bool AlignWindow::MarkCannotAnnotate(const QString& reason) {
+  if (!scene_) return false;
+  const QString r = reason.trimmed();
+  if (r.isEmpty()) {
+    Status(tr("not flagged: \"cannot annotate\" needs a reason"));
+    return false;
+  }
+  const auto before = cannot_annotate();
+  if (!WriteFlag(r.toStdString())) return false;
+  undo_.push_back(Edit{true, {}, before ? std::optional<std::string>(before->reason) : std::nullopt});
+  redo_.clear();
+  Status(tr("marked %1 as cannot annotate: %2 (%3)").arg(Q(scene_->sample.name), r, Q(options_.annotator)));
+  return true;
+}
+
+bool AlignWindow::ClearCannotAnnotate() {
+  if (!scene_) return false;
+  const auto before = cannot_annotate();
+  if (!before) {
+    Status(tr("%1 has no \"cannot annotate\" flag").arg(Q(scene_->sample.name)));
+    return false;
+  }
+  if (!WriteFlag(std::nullopt)) return false;
+  undo_.push_back(Edit{true, {}, before->reason});
+  redo_.clear();
+  Status(tr("cleared the \"cannot annotate\" flag of %1").arg(Q(scene_->sample.name)));
+  return true;
+}
+
+void AlignWindow::UpdateFlagUi() {
+  const auto flag = cannot_annotate();
+  clear_flag_->setEnabled(flag.has_value());
+  if (flag) {
+    flag_label_->setText(tr("⚠ cannot annotate: %1 (%2, %3)").arg(Q(flag->reason), Q(flag->annotator), Q(flag->created_at)));
+    flag_label_->show();
+  } else {
+    flag_label_->clear();
+    flag_label_->hide();
   }
 }
 

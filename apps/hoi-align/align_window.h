@@ -4,18 +4,30 @@
 // wireframes / translucent silhouettes, three novel views (side, top, back) of human + object,
 // translate / rotate / scale steps (fine and coarse), numeric fields, camera or object axes,
 // undo / redo / reset, a live readout (object IoU, human+object IoU, collision, contact) and
-// Save (Enter) of a `fine` stage pose. The pose in progress is autosaved to a draft file.
+// Save (Enter) of a `fine` stage pose, a "cannot annotate" flag with a reason (stored in the
+// store, undoable). The pose in progress is autosaved to a draft file at most every
+// kAutosaveInterval (and when the sample changes or the window closes): a crash loses at most
+// the last half second of edits.
+//
+// Update latency: a pose change immediately recomputes the object silhouette, both IoUs and
+// the photo overlay (Update); collision, contact and the three novel views follow in one
+// deferred update (a zero-timer), so a burst of key-repeat events collapses to the latest
+// pose — the final pose is always fully updated. FlushUpdates() runs the deferred work now.
 
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleSpinBox>
+#include <QElapsedTimer>
 #include <QLabel>
 #include <QMainWindow>
+#include <QPushButton>
 #include <QRadioButton>
+#include <QTimer>
 
 #include <array>
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -49,12 +61,30 @@ struct AlignOptions {
   int collision_samples = 2000;    // surface samples per mesh for the live collision readout
 };
 
+// Autosave throttle: the draft is written at most this often while the pose changes.
+inline constexpr int kAutosaveIntervalMs = 500;
+
 // Live readout of one pose.
 struct Readout {
-  double object_iou = 0, human_object_iou = 0;
+  double object_iou = 0, human_object_iou = 0;  // for the current pose, always
   double collision = 0;   // metrics::CollisionEvaluator value (/ Size)
   double contact = -1;    // metrics::ContactDistance value (/ Size); -1: no contact parts
-  double ms = 0;          // time to compute it
+  // true: collision and contact still belong to an earlier pose (the deferred update has not
+  // run yet; FlushUpdates() runs it).
+  bool metrics_pending = false;
+  double iou_ms = 0;      // object silhouette + both IoUs, milliseconds
+  double metrics_ms = 0;  // collision + contact, milliseconds
+  double ms = 0;          // iou_ms + metrics_ms
+};
+
+// Where the time of the latest pose change went (milliseconds, wall clock).
+struct UpdateTimings {
+  double immediate_ms = 0;  // silhouette + IoU + photo overlay + fields (on the key press)
+  double overlay_ms = 0;    //   of which the photo overlay
+  double deferred_ms = 0;   // collision + contact + three novel views (coalesced)
+  double views_ms = 0;      //   of which the three novel views
+  double autosave_ms = 0;   // the latest draft write (throttled, not per update)
+  int coalesced = 0;        // pose changes folded into the latest deferred update
 };
 
 class AlignWindow : public QMainWindow {
@@ -76,17 +106,33 @@ class AlignWindow : public QMainWindow {
   void Redo();
   void ResetPose();   // back to the pose the sample opened with (undoable)
   void Save();        // writes a `fine` pose
-  void MarkCannotAnnotate(const QString& reason);
+  // Flags the current sample "cannot annotate" with a non-empty reason (replacing an earlier
+  // flag); undoable. False (and a status message) when the reason is empty or the write fails.
+  bool MarkCannotAnnotate(const QString& reason);
+  // Clears the current sample's flag; undoable. False when there is none.
+  bool ClearCannotAnnotate();
+  // The current sample's flag in the store.
+  std::optional<store::CannotAnnotateFlag> cannot_annotate() const;
+  // Runs the pending deferred update (collision, contact, novel views) and the pending
+  // autosave now. Called on sample change, Save and close.
+  void FlushUpdates();
+  bool updates_pending() const { return deferred_timer_.isActive(); }
+  bool autosave_pending() const { return draft_dirty_; }
 
   const geometry::Sim3& pose() const { return pose_; }
   const Readout& readout() const { return readout_; }
-  double last_update_ms() const { return last_update_ms_; }
-  double last_views_ms() const { return last_views_ms_; }
+  // Immediate + deferred time of the latest fully updated pose, and the novel views' share.
+  double last_update_ms() const { return timings_.immediate_ms + timings_.deferred_ms; }
+  double last_views_ms() const { return timings_.views_ms; }
+  const UpdateTimings& timings() const { return timings_; }
   store::AnnotationStore& store() { return *store_; }
   gui::SampleQueue* queue() const { return queue_; }
   gui::ShortcutManager* shortcuts() const { return shortcuts_; }
   gui::ImageView* main_view() const { return main_view_; }
   gui::ImageView* novel_view(int i) const { return novel_[i]; }
+  // The camera of novel view i (0 side, 1 top, 2 back), world frame, view-image pixels.
+  const camera::PinholeCamera& novel_camera(int i) const { return novel_cameras_[i]; }
+  QLabel* flag_label() const { return flag_label_; }
   QComboBox* axes() const { return axes_; }
   QString last_status() const { return last_status_; }
   QString readout_text() const;
@@ -99,25 +145,55 @@ class AlignWindow : public QMainWindow {
   void BindShortcuts();
   void LoadSample(const QString& name);
   void ApplyDelta(const geometry::Sim3& delta_about_centroid);
-  void Update();  // readout, photo overlay, novel views, fields, autosave
+  void ApplyDeltaNoUndo(const geometry::Sim3& delta_about_centroid);
+  void Update();          // immediate: silhouette, IoUs, photo overlay, fields; schedules the rest
+  void DeferredUpdate();  // collision, contact, novel views (zero-timer; coalesces key repeat)
+  void DrawOverlay();
   void UpdateFields();
+  void UpdateReadoutLabel();
+  void UpdateFlagUi();
   void ApplyFields();
+  void ScheduleAutosave();
   void WriteDraft();
+  void closeEvent(QCloseEvent* event) override;
   void Status(const QString& text);
   gui::SampleState StateOf(const store::Sample& s) const;
   void OrderQueue(std::vector<store::Sample>& samples);
-  Readout ComputeReadout(const geometry::Sim3& pose);
+  void ComputeIoU(const geometry::Sim3& pose);      // readout_ IoUs + object_silhouette_
+  void ComputeMetrics(const geometry::Sim3& pose);  // readout_ collision + contact
+  void RenderNovelViews();
+  // A drag in a novel view: the object follows the pointer in the view's image plane at the
+  // object's depth; the whole drag is one undo step.
+  void BeginDrag(int view);
   void DragInView(int view, const QPointF& from, const QPointF& to);
+  void EndDrag(int view);
+  // Writes a flag state (reason; nullopt: unflagged) to the store; false on failure.
+  bool WriteFlag(const std::optional<std::string>& reason);
 
   AlignOptions options_;
   std::unique_ptr<store::AnnotationStore> store_;
   std::optional<body::PartMap> part_map_;
   std::optional<gui::SampleScene> scene_;
   geometry::Sim3 pose_, start_pose_;
-  std::vector<geometry::Sim3> undo_, redo_;
+  // One undoable edit: the state to go back to (a pose, or the flag's reason; nullopt:
+  // unflagged).
+  struct Edit {
+    bool is_flag = false;
+    geometry::Sim3 pose;
+    std::optional<std::string> flag;
+  };
+  void ApplyEdit(const Edit& edit, std::vector<Edit>& inverse_to);
+  std::vector<Edit> undo_, redo_;
+  std::optional<geometry::Sim3> drag_start_;
   Readout readout_;
+  UpdateTimings timings_;
+  int changes_since_deferred_ = 0;
+  double pending_immediate_ms_ = 0, pending_overlay_ms_ = 0;
+  QTimer deferred_timer_, autosave_timer_;
+  QElapsedTimer since_draft_;
+  bool draft_dirty_ = false;
   // Per sample caches.
-  cv::Mat human_silhouette_, human_wire_, union_mask_, object_silhouette_;
+  cv::Mat human_silhouette_, human_wire_, human_wire_mask_, object_silhouette_;
   double canonical_size_ = 1;
   Eigen::Vector3d canonical_centroid_ = Eigen::Vector3d::Zero();
   std::unique_ptr<metrics::CollisionEvaluator> collision_;
@@ -141,8 +217,9 @@ class AlignWindow : public QMainWindow {
   std::array<QDoubleSpinBox*, 7> fields_{};  // tx ty tz (m), rx ry rz (axis-angle, deg), s
   QLabel* readout_label_ = nullptr;
   QLabel* pose_label_ = nullptr;
+  QLabel* flag_label_ = nullptr;
+  QPushButton* clear_flag_ = nullptr;
   QString last_status_;
-  double last_update_ms_ = 0, last_views_ms_ = 0;
   bool updating_fields_ = false;
 };
 

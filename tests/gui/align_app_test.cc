@@ -1,5 +1,7 @@
 // QtTest tests of hoi-align driving the real window on a store made by gui_fixture.
 // Run under xvfb-run (see CMakeLists.txt).
+#include <QApplication>
+#include <QInputDialog>
 #include <QPushButton>
 #include <QSettings>
 #include <QStandardPaths>
@@ -10,6 +12,13 @@
 #include "align_window.h"
 #include "gui_fixture.h"
 #include "gui_test_util.h"
+#include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/file.h"
+#include "hoi/gui/sample_scene.h"
+#include "hoi/metrics/collision.h"
+#include "hoi/metrics/contact.h"
+#include "hoi/metrics/object_pose.h"
+#include "hoi/metrics/projection.h"
 #include "hoi/store/dataset_io.h"
 
 namespace fs = std::filesystem;
@@ -45,6 +54,27 @@ AlignOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& ann
   o.part_map = fx.part_map;
   o.novel_view_size = 220;
   return o;
+}
+
+// Answers the next modal QInputDialog with `text` (accepted), polling until one is shown.
+void AnswerNextInputDialog(const QString& text) {
+  auto* timer = new QTimer(qApp);
+  timer->setInterval(20);
+  QObject::connect(timer, &QTimer::timeout, timer, [timer, text] {
+    if (auto* d = qobject_cast<QInputDialog*>(QApplication::activeModalWidget())) {
+      d->setTextValue(text);
+      d->accept();
+      timer->stop();
+      timer->deleteLater();
+    }
+  });
+  timer->start();
+}
+
+// The draft's pose, or nothing when the draft file is absent.
+std::optional<hoi::geometry::Sim3> DraftPose(const fs::path& draft) {
+  if (!fs::exists(draft)) return std::nullopt;
+  return hoi::store::Sim3FromJson(hoi::ReadJsonFile(draft).at("object_from_canonical"), draft.string());
 }
 
 bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-9) {
@@ -108,26 +138,47 @@ class AlignAppTest : public QObject {
     const hoi::geometry::Sim3 start = w.pose();
     double iou = w.readout().object_iou;
     const double iou0 = iou;
-    double worst_ms = 0, sum_ms = 0;
-    int n = 0;
     for (int i = 0; i < 6; ++i) {
       QTest::keyClick(&w, Qt::Key_D);
       QVERIFY2(w.readout().object_iou > iou, qPrintable(QString("step %1: %2 <= %3").arg(i).arg(w.readout().object_iou).arg(iou)));
       iou = w.readout().object_iou;
-      worst_ms = std::max(worst_ms, w.readout().ms);
-      sum_ms += w.readout().ms, ++n;
     }
     for (int i = 0; i < 3; ++i) {
       QTest::keyClick(&w, Qt::Key_S);
       QVERIFY(w.readout().object_iou > iou);
       iou = w.readout().object_iou;
-      sum_ms += w.readout().ms, ++n;
     }
     QVERIFY(iou > 0.95);  // at the truth
     QVERIFY(w.readout().human_object_iou > 0.9);
+    // Collision and contact were deferred (key presses coalesce); once run they belong to
+    // the final pose and equal libs/metrics computed here from scratch.
+    QVERIFY(w.readout().metrics_pending);
+    w.FlushUpdates();
+    QVERIFY(!w.readout().metrics_pending);
     QVERIFY(w.readout().contact >= 0);  // contact parts are set on s000
-    qInfo("readout (IoU + collision + contact) mean %.1f ms, worst %.1f ms; novel views %.1f ms; whole update %.1f ms",
-          sum_ms / n, worst_ms, w.last_views_ms(), w.last_update_ms());
+    {
+      const hoi::gui::SampleScene sc = hoi::gui::LoadSampleScene(w.store(), "box/s000", {hoi::store::kStageCoarse});
+      const hoi::geometry::Sim3 cam_from_object = sc.world_from_body * w.pose();
+      const auto ref_iou = hoi::metrics::ComputeProjectionIoU(sc.camera, sc.human, sc.ObjectInWorld(w.pose()),
+                                                              sc.person_mask, sc.object_mask);
+      QCOMPARE(w.readout().object_iou, ref_iou.object);
+      QCOMPARE(w.readout().human_object_iou, ref_iou.human_object);
+      const double size = hoi::metrics::ObjectSize(sc.object_canonical, "object") * w.pose().scale;
+      hoi::metrics::CollisionOptions co;
+      co.human_samples = AlignOptions{}.collision_samples;
+      const hoi::metrics::CollisionEvaluator collision(
+          sc.human, sc.object_canonical,
+          hoi::mesh::SampleSurface(sc.object_canonical, AlignOptions{}.collision_samples, 20250602), co);
+      QVERIFY(std::abs(w.readout().collision - collision.Evaluate(cam_from_object, size).value) < 1e-12);
+      const hoi::body::PartMap map = hoi::body::ReadPartMap(fx.part_map);
+      const hoi::geometry::MeshQuery query(sc.object_canonical.vertices, sc.object_canonical.faces);
+      const double contact =
+          hoi::metrics::ContactDistance(cam_from_object.Inverse().Apply(sc.human.vertices), map,
+                                        {hoi::body::PartId("left_upper_arm")}, query, w.pose().scale, size)
+              .value;
+      QVERIFY2(std::abs(w.readout().contact - contact) < 1e-12,
+               qPrintable(QString("%1 vs %2").arg(w.readout().contact).arg(contact)));
+    }
     // A step away lowers it again.
     QTest::keyClick(&w, Qt::Key_W, Qt::ShiftModifier);
     QVERIFY(w.readout().object_iou < iou);
@@ -149,24 +200,157 @@ class AlignAppTest : public QObject {
     {
       AlignWindow w(Options(fx, "alice"));
       QVERIFY(w.queue()->Open("box/s000"));
+      const fs::path draft = w.DraftPath("box/s000");
+      QVERIFY(!fs::exists(draft));
       w.Step(AlignWindow::Op::kTranslate, 2, +1, true);
+      const hoi::geometry::Sim3 first = w.pose();
+      // The event loop writes the draft by itself (throttled, no Save, no flush).
+      QTRY_VERIFY_WITH_TIMEOUT(DraftPose(draft).has_value(), 5000);
+      QVERIFY(SamePose(*DraftPose(draft), first, 1e-12));
       w.Step(AlignWindow::Op::kScale, 0, +1, false);
       in_progress = w.pose();
-      QVERIFY(fs::exists(w.DraftPath("box/s000")));
+      QVERIFY(w.autosave_pending());
+      QTRY_VERIFY_WITH_TIMEOUT(SamePose(*DraftPose(draft), in_progress, 1e-12), 5000);
+      QVERIFY(!w.autosave_pending());
       // No Save: the window goes away as after a crash (the draft stays).
     }
+    {
+      AlignWindow w(Options(fx, "alice"));
+      QVERIFY(w.queue()->Open("box/s000"));
+      QVERIFY(SamePose(w.pose(), in_progress, 1e-12));
+      QVERIFY(!w.store().LatestPose("box/s000", hoi::store::kStageFine).has_value());
+      // A change still pending when the window closes normally is written on the way out.
+      w.Step(AlignWindow::Op::kTranslate, 0, +1, false);
+      in_progress = w.pose();
+    }
+    QVERIFY(SamePose(*DraftPose(AlignWindow(Options(fx, "alice")).DraftPath("box/s000")), in_progress, 1e-12));
+  }
+
+  void cannotAnnotateFlagIsStoredSkippedByNextUnannotatedAndCleared() {
+    const auto fx = PassedFixture("align_flag");
     AlignWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    const QStringList listed = w.queue()->listed();
+    QCOMPARE(listed.size(), 3);
+    QVERIFY(w.queue()->Open(listed[0]));
+    const std::string flagged = listed[0].toStdString();
+    QVERIFY(w.flag_label()->isHidden());
+    // The button asks for a reason; an empty one flags nothing.
+    QVERIFY(!w.MarkCannotAnnotate("   "));
+    QVERIFY(!w.store().CannotAnnotate(flagged).has_value());
+    AnswerNextInputDialog("object cut off by the photo border");
+    QTest::mouseClick(w.findChild<QPushButton*>("cannot_annotate"), Qt::LeftButton);
+    // Without a window manager the window does not get the focus back from the dialog.
+    w.activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(&w));
+    auto flag = w.store().CannotAnnotate(flagged);
+    QVERIFY(flag.has_value());
+    QCOMPARE(flag->reason, std::string("object cut off by the photo border"));
+    QCOMPARE(flag->annotator, std::string("alice"));
+    QVERIFY(!flag->created_at.empty());
+    QVERIFY(!w.flag_label()->isHidden());
+    QVERIFY(w.flag_label()->text().contains("object cut off by the photo border"));
+    QCOMPARE(w.store().Status().samples_cannot_annotate, std::int64_t(1));
+    // No triplet is written for it any more.
+    QVERIFY(w.store().Triplets(flagged).empty());
+    // Undo / redo cover the flag.
+    QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
+    QVERIFY(!w.store().CannotAnnotate(flagged).has_value());
+    QVERIFY(w.flag_label()->isHidden());
+    QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+    flag = w.store().CannotAnnotate(flagged);
+    QVERIFY(flag.has_value());
+    QCOMPARE(flag->reason, std::string("object cut off by the photo border"));
+    // A second flag replaces the first.
+    QVERIFY(w.MarkCannotAnnotate("object unrecognisable"));
+    QCOMPARE(w.store().CannotAnnotate(flagged)->reason, std::string("object unrecognisable"));
+    QCOMPARE(w.store().Status().samples_cannot_annotate, std::int64_t(1));
+    // Next unannotated skips the flagged sample: from the last one it wraps past it.
+    QVERIFY(w.queue()->Open(listed[2]));
+    QTest::keyClick(&w, Qt::Key_N);
+    QCOMPARE(w.current_sample(), listed[1]);
+    hoi::store::SampleFilter only_flagged;
+    only_flagged.cannot_annotate = true;
+    QCOMPARE(w.store().ListSamples(only_flagged).size(), size_t(1));
+    QCOMPARE(w.store().ListSamples(only_flagged)[0].name, flagged);
+    // Clearing (the button) makes it unannotated again; undo brings the flag back.
+    QVERIFY(w.queue()->Open(listed[0]));
+    QVERIFY(!w.flag_label()->isHidden());
+    QTest::mouseClick(w.findChild<QPushButton*>("clear_cannot_annotate"), Qt::LeftButton);
+    QVERIFY(!w.store().CannotAnnotate(flagged).has_value());
+    QVERIFY(w.flag_label()->isHidden());
+    QCOMPARE(w.store().Status().samples_cannot_annotate, std::int64_t(0));
+    QVERIFY(!w.ClearCannotAnnotate());  // nothing left to clear
+    QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(w.store().CannotAnnotate(flagged)->reason, std::string("object unrecognisable"));
+    QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+    QVERIFY(!w.store().CannotAnnotate(flagged).has_value());
+    QVERIFY(w.queue()->Open(listed[2]));
+    QTest::keyClick(&w, Qt::Key_N);
+    QCOMPARE(w.current_sample(), listed[0]);  // unflagged: next unannotated again
+  }
+
+  // Dragging in each novel view moves the object in that view's image plane: the object's
+  // centroid follows the pointer in that view (by exactly the dragged pixels), its depth in
+  // that view is unchanged, and the world axes are the view's (side: z right, y down; top: x
+  // right, −z down; back: −x right, y down). The whole drag is one undo step; Save stores it.
+  void dragInANovelViewMovesTheObjectInThatViewsPlane() {
+    const auto fx = PassedFixture("align_drag");
+    AlignWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
     QVERIFY(w.queue()->Open("box/s000"));
-    QVERIFY(SamePose(w.pose(), in_progress, 1e-12));
-    QVERIFY(!w.store().LatestPose("box/s000", hoi::store::kStageFine).has_value());
-    w.MarkCannotAnnotate("object hidden");
-    QVERIFY(w.last_status().contains("cannot annotate"));
-    QCOMPARE(w.store().Triplets("box/s000").size(), size_t(1));
+    const hoi::gui::SampleScene sc = hoi::gui::LoadSampleScene(w.store(), "box/s000", {hoi::store::kStageCoarse});
+    const Eigen::Vector3d centroid = sc.object_canonical.VertexCentroid();
+    // Expected world direction of a rightward and a downward drag, and the unchanged axis.
+    const Eigen::Vector3d right[3] = {{0, 0, 1}, {1, 0, 0}, {-1, 0, 0}};
+    const Eigen::Vector3d down[3] = {{0, 1, 0}, {0, 0, -1}, {0, 1, 0}};
+    const int fixed_axis[3] = {0, 1, 2};
+    for (int view = 0; view < 3; ++view) {
+      hoi::gui::ImageView* v = w.novel_view(view);
+      const hoi::geometry::Sim3 before = w.pose();
+      const hoi::camera::PinholeCamera cam = w.novel_camera(view);
+      const Eigen::Vector3d c0 = sc.world_from_body * (before * centroid);
+      const QPoint from = v->rect().center();
+      const QPoint to = from + QPoint(36, -24);  // right and up
+      QTest::mousePress(v, Qt::LeftButton, {}, from);
+      for (int k = 1; k <= 4; ++k) QTest::mouseMove(v, from + (to - from) * k / 4);
+      QTest::mouseRelease(v, Qt::LeftButton, {}, to);
+      w.FlushUpdates();
+      const Eigen::Vector3d c1 = sc.world_from_body * (w.pose() * centroid);
+      const Eigen::Vector3d moved = c1 - c0;
+      // The centroid's projection follows the pointer; its depth in the view stays.
+      const QPointF px = v->WidgetToImage(to) - v->WidgetToImage(from);
+      const Eigen::Vector3d x0 = cam.cam_from_world_rotation * c0 + cam.cam_from_world_translation;
+      const Eigen::Vector3d x1 = cam.cam_from_world_rotation * c1 + cam.cam_from_world_translation;
+      QVERIFY(std::abs(x1.z() - x0.z()) < 1e-9);
+      QVERIFY2(std::abs(cam.fx * (x1.x() / x1.z() - x0.x() / x0.z()) - px.x()) < 1e-6 &&
+                   std::abs(cam.fy * (x1.y() / x1.z() - x0.y() / x0.z()) - px.y()) < 1e-6,
+               qPrintable(QString("view %1: moved %2 %3 %4").arg(view).arg(moved.x()).arg(moved.y()).arg(moved.z())));
+      QVERIFY(px.x() > 10 && px.y() < -5);  // the image is scaled, but the drag is right and up
+      // Axes and signs: right → +right[view], up → −down[view], nothing out of the plane.
+      QVERIFY2(moved.dot(right[view]) > 0 && moved.dot(down[view]) < 0 && std::abs(moved(fixed_axis[view])) < 1e-12,
+               qPrintable(QString("view %1: moved %2 %3 %4").arg(view).arg(moved.x()).arg(moved.y()).arg(moved.z())));
+      QVERIFY(std::abs(moved.dot(right[view]) - px.x() * x0.z() / cam.fx) < 1e-9);
+      QVERIFY(std::abs(moved.dot(down[view]) - px.y() * x0.z() / cam.fy) < 1e-9);
+      QVERIFY((w.pose().rotation - before.rotation).norm() < 1e-12 && w.pose().scale == before.scale);
+      // One undo step for the whole drag.
+      QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
+      QVERIFY(SamePose(w.pose(), before, 1e-12));
+      QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+      QVERIFY((sc.world_from_body * (w.pose() * centroid) - c1).norm() < 1e-12);
+    }
+    // The saved pose holds all three drags.
+    const hoi::geometry::Sim3 dragged = w.pose();
+    QTest::keyClick(&w, Qt::Key_Return);
+    const auto saved = w.store().LatestPose("box/s000", hoi::store::kStageFine);
+    QVERIFY(saved.has_value());
+    QVERIFY(SamePose(saved->object_from_canonical, dragged, 1e-12));
+    QVERIFY((saved->object_from_canonical.translation - hoi::geometry::Sim3::Identity().translation).norm() > 0.01);
   }
 
   // The real sheep sample (shared test data): the readout of the coarse pose matches the
-  // README's independently measured IoUs, and the per-step latency is printed.
-  void sheepReadoutMatchesReferenceAndIsTimed() {
+  // README's independently measured IoUs (latency: bench/gui/align_bench.cc).
+  void sheepReadoutMatchesReference() {
     const fs::path data = fs::path(HOI_TESTDATA_DIR) / "open3dhoi";
     if (!fs::exists(data / "sheep")) QSKIP("shared test data ../shared/testdata/open3dhoi/sheep is absent");
     const fs::path root = TestRoot("align_sheep");
@@ -190,16 +374,6 @@ class AlignAppTest : public QObject {
     QVERIFY2(std::abs(w.readout().object_iou - 0.5433) < 0.005, qPrintable(QString::number(w.readout().object_iou)));
     QVERIFY2(std::abs(w.readout().human_object_iou - 0.6361) < 0.005,
              qPrintable(QString::number(w.readout().human_object_iou)));
-    double sum = 0, worst = 0, views = 0, update = 0;
-    const int kSteps = 6;
-    for (int i = 0; i < kSteps; ++i) {
-      QTest::keyClick(&w, i % 2 ? Qt::Key_A : Qt::Key_D);
-      sum += w.readout().ms, worst = std::max(worst, w.readout().ms);
-      views += w.last_views_ms(), update += w.last_update_ms();
-    }
-    qInfo("sheep (20,848 object + 10,475 human vertices, 800x426): readout mean %.1f ms, worst %.1f ms; "
-          "3 novel views %.1f ms; whole update %.1f ms",
-          sum / kSteps, worst, views / kSteps, update / kSteps);
     const fs::path out = fs::path(HOI_BINARY_DIR) / "screenshots";
     fs::create_directories(out);
     QVERIFY(w.grab().toImage().save(QString::fromStdString((out / "align_3_sheep.png").string())));
