@@ -1,6 +1,7 @@
 // QtTest tests of hoi-filter driving the real window on a store made by gui_fixture.
 // Run under xvfb-run (see CMakeLists.txt).
 #include <QDateTime>
+#include <QScreen>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
@@ -125,7 +126,21 @@ class FilterAppTest : public QObject {
     // A horizontal stroke in the background (top-left, away from human and object).
     const cv::Point2d a(60, 60), b(140, 60);
     QCOMPARE(cv::countNonZero(before(cv::Rect(40, 40, 130, 40))), 0);
+    // What the screen shows (the X server's pixels, so only the repainted dirty rectangles
+    // count), at the stroke's middle and well away from it.
+    auto on_screen = [&](const cv::Point2d& image_px) {
+      QCoreApplication::processEvents();
+      const QPoint wp = canvas->ImageToWidget(image_px).toPoint();
+      const QImage shot = canvas->screen()->grabWindow(canvas->winId(), wp.x(), wp.y(), 1, 1).toImage();
+      return shot.pixelColor(0, 0);
+    };
+    const QColor mid_before = on_screen({100, 60}), away_before = on_screen({100, 200});
     Stroke(canvas, a, b, 20);
+    const QColor mid_after = on_screen({100, 60}), away_after = on_screen({100, 200});
+    // The overlay tint (255, 40, 160) at 50 %: red up, green down.
+    QVERIFY2(mid_after.red() > mid_before.red() + 40 && mid_after.green() < mid_before.green() - 20,
+             qPrintable(QString("screen pixel %1 -> %2").arg(mid_before.name(), mid_after.name())));
+    QCOMPARE(away_after, away_before);
     const cv::Mat after = canvas->model().MaskInImage();
     // Covered: within 8 px of the segment (radius 10, less the widget-pixel rounding).
     for (int y = 54; y <= 66; ++y)

@@ -266,6 +266,7 @@ void MaskCanvas::RecompositeAll() {
   if (model_.padded().empty()) return;
   composite_ = QImage(model_.padded().cols, model_.padded().rows, QImage::Format_RGB888);
   Recomposite(cv::Rect(0, 0, model_.padded().cols, model_.padded().rows));
+  update();  // also around the canvas (its size may have changed)
 }
 
 void MaskCanvas::Recomposite(const cv::Rect& roi_in) {
@@ -285,7 +286,13 @@ void MaskCanvas::Recomposite(const cv::Rect& roi_in) {
       std::memcpy(dst + 3 * x, &c[0], 3);
     }
   }
-  update();
+  update(CanvasToWidget(roi));  // only what changed: a brush segment repaints a few pixels
+}
+
+QRect MaskCanvas::CanvasToWidget(const cv::Rect& r) const {
+  const double s = Scale();
+  const QPointF o = Offset();
+  return QRectF(o.x() + r.x * s, o.y() + r.y * s, r.width * s, r.height * s).toAlignedRect().adjusted(-2, -2, 2, 2);
 }
 
 double MaskCanvas::Scale() const {
@@ -347,11 +354,11 @@ void MaskCanvas::mouseMoveEvent(QMouseEvent* e) {
   if (model_.in_stroke()) {
     model_.ContinueStroke(WidgetToImage(e->position()));
     Recomposite(model_.last_dirty());
-  } else {
-    const double r = radius_ * Scale() + 3;
-    update(QRectF(old.x() - r, old.y() - r, 2 * r, 2 * r).toAlignedRect());
-    update(QRectF(cursor_.x() - r, cursor_.y() - r, 2 * r, 2 * r).toAlignedRect());
   }
+  // The round cursor at its old and new place.
+  const double r = radius_ * Scale() + 3;
+  update(QRectF(old.x() - r, old.y() - r, 2 * r, 2 * r).toAlignedRect());
+  update(QRectF(cursor_.x() - r, cursor_.y() - r, 2 * r, 2 * r).toAlignedRect());
 }
 
 void MaskCanvas::mouseReleaseEvent(QMouseEvent*) {

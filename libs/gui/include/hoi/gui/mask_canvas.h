@@ -121,6 +121,7 @@ class MaskCanvas : public QWidget {
   void Recomposite(const cv::Rect& canvas_roi);
   double Scale() const;
   QPointF Offset() const;
+  QRect CanvasToWidget(const cv::Rect& canvas_roi) const;  // widget pixels covering it
 
   MaskEditModel model_;
   cv::Mat photo_padded_;  // RGB, grey outside the photo
