@@ -19,6 +19,7 @@
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/core/temp_dir.h"
 
 namespace {
 
@@ -44,21 +45,14 @@ RunResult RunCommand(const std::string& cmd) {
 
 std::string Eval() { return HOI_EVAL_BINARY; }
 
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("hoi_eval_cli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 // A toy dataset: human = sphere r 0.3 at the origin (body frame), object = 0.2 m box.
 // ground_truth overlaps the sphere a little, coarse is off, optimized = ground_truth.
 struct ToyStore {
-  fs::path root, db;
+  ScopedTempDir tmp{"hoi_eval_cli_toy"};
+  fs::path root = tmp.path(), db;
   body::PartMap map;
 
-  explicit ToyStore(const std::string& name) {
-    root = TempDir(name);
+  explicit ToyStore(const std::string& name) : tmp("hoi_eval_cli_" + name) {
     db = root / "toy.hoidb";
     const auto human = mesh::MakeIcosphere(3, 0.3);
     const auto box = mesh::MakeBox({0.1, 0.1, 0.1});
@@ -255,7 +249,8 @@ TEST(HoiEval, LinksNeitherQtNorVtk) {
 TEST(HoiEval, SheepImportedCoarseAgainstAnnotated) {
   const fs::path sheep = fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep";
   if (!fs::exists(sheep / "obj_annot1.obj")) GTEST_SKIP() << "shared test data absent: " << sheep;
-  const fs::path dir = TempDir("sheep");
+  const ScopedTempDir dir_tmp("hoi_eval_cli_sheep");
+  const fs::path& dir = dir_tmp.path();
   {
     store::AnnotationStore st = store::AnnotationStore::Open(dir / "sheep.hoidb", {.create = true});
     store::ImportOptions options;

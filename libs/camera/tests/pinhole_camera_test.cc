@@ -8,6 +8,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/temp_dir.h"
 
 namespace hoi::camera {
 namespace {
@@ -39,19 +40,12 @@ PinholeCamera TestCamera() {
 
 class CameraFileTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("hoi_camera_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   fs::path Write(const std::string& name, const std::string& text) {
     WriteFileAtomic(dir_ / name, text);
     return dir_ / name;
   }
-  fs::path dir_;
+  ScopedTempDir tmp_{"hoi_camera_test"};
+  const fs::path dir_ = tmp_.path();
 };
 
 TEST(PinholeCameraTest, ProjectUnprojectRoundTrip) {

@@ -7,17 +7,12 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/thread_pool.h"
+#include "hoi/core/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace hoi {
 namespace {
-
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("hoi_core_test_" + name + "_" + NewId());
-  fs::create_directories(d);
-  return d;
-}
 
 TEST(Error, CheckThrowsWithMessageAndLocation) {
   try {
@@ -31,7 +26,8 @@ TEST(Error, CheckThrowsWithMessageAndLocation) {
 }
 
 TEST(File, AtomicWriteReplacesAndLeavesNoTemporaries) {
-  const fs::path dir = TempDir("atomic");
+  const ScopedTempDir dir_tmp("hoi_core_test_atomic");
+  const fs::path& dir = dir_tmp.path();
   const fs::path file = dir / "sub" / "a.txt";
   WriteFileAtomic(file, "first");
   WriteFileAtomic(file, "second");
@@ -52,7 +48,8 @@ TEST(File, MissingFileErrorNamesThePath) {
 }
 
 TEST(File, MalformedJsonNamesFileAndPosition) {
-  const fs::path dir = TempDir("json");
+  const ScopedTempDir dir_tmp("hoi_core_test_json");
+  const fs::path& dir = dir_tmp.path();
   WriteFileAtomic(dir / "bad.json", "{\"a\": [1, 2,}");
   try {
     ReadJsonFile(dir / "bad.json");

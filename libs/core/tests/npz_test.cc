@@ -9,17 +9,12 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
+#include "hoi/core/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace hoi {
 namespace {
-
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("hoi_npz_test_" + name + "_" + NewId());
-  fs::create_directories(d);
-  return d;
-}
 
 std::string ErrorOf(const std::function<void()>& f) {
   try {
@@ -84,7 +79,8 @@ TEST(Npy, TruncatedDataNamesSource) {
 }
 
 TEST(Npz, WriteReadRoundTripIsDeterministic) {
-  const fs::path dir = TempDir("rt");
+  const ScopedTempDir dir_tmp("hoi_npz_test_rt");
+  const fs::path& dir = dir_tmp.path();
   std::vector<std::pair<std::string, NpyArray>> arrays;
   arrays.emplace_back("a", NpyArray::FromFloats({2, 2}, std::vector<float>{1, 2, 3, 4}));
   arrays.emplace_back("idx", NpyArray::FromUInt32s({3}, std::vector<std::uint32_t>{7, 8, 4294967295u}));
@@ -101,7 +97,8 @@ TEST(Npz, WriteReadRoundTripIsDeterministic) {
 }
 
 TEST(Npz, DeflateArchivesRoundTripAndAreSmaller) {
-  const fs::path dir = TempDir("deflate");
+  const ScopedTempDir dir_tmp("hoi_npz_test_deflate");
+  const fs::path& dir = dir_tmp.path();
   std::vector<std::pair<std::string, NpyArray>> arrays;
   arrays.emplace_back("zeros", NpyArray::FromFloats({1000, 3}, std::vector<float>(3000, 0.0f)));
   arrays.emplace_back("ramp", NpyArray::FromInt64s({5}, std::vector<std::int64_t>{1, 2, 3, 4, -5}));
@@ -117,7 +114,8 @@ TEST(Npz, DeflateArchivesRoundTripAndAreSmaller) {
 }
 
 TEST(Npz, ErrorsNameFileAndKey) {
-  const fs::path dir = TempDir("err");
+  const ScopedTempDir dir_tmp("hoi_npz_test_err");
+  const fs::path& dir = dir_tmp.path();
   WriteNpz(dir / "m.npz", {{"w", NpyArray::FromDoubles({3}, std::vector<double>{1, 2, 3})}});
   const NpzFile f = NpzFile::Read(dir / "m.npz");
   std::string e = ErrorOf([&] { f.Get("missing"); });

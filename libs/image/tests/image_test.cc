@@ -11,6 +11,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/temp_dir.h"
 
 namespace hoi::image {
 namespace {
@@ -20,15 +21,8 @@ using ::testing::HasSubstr;
 
 class ImageTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("hoi_image_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  ScopedTempDir tmp_{"hoi_image_test"};
+  const fs::path dir_ = tmp_.path();
 };
 
 // A grey disc with soft (noisy) edges, as masks come out of JPEG compression.

@@ -6,7 +6,6 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -19,6 +18,7 @@
 #include <string>
 
 #include "hoi/core/file.h"
+#include "hoi/core/temp_dir.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
@@ -31,25 +31,9 @@ inline constexpr int kWidth = 48;
 inline constexpr int kHeight = 32;
 
 // A fresh empty folder under the system temp dir, removed on destruction.
-class TempDir {
+class TempDir : public ScopedTempDir {
  public:
-  TempDir() {
-    static int counter = 0;
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = info ? std::string(info->test_suite_name()) + "_" + info->name() : "hoi_store";
-    std::replace(name.begin(), name.end(), '/', '_');
-    path_ = fs::temp_directory_path() / fmt::format("hoi_store_{}_{}_{}", ::getpid(), counter++, name);
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : ScopedTempDir("hoi_store_test") {}
 };
 
 // A closed UV sphere (radius r, metres) with distinct per-vertex colours.

@@ -17,18 +17,12 @@
 #include "hoi/synth/random.h"
 #include "hoi/synth/scene.h"
 #include "hoi/synth/shapes.h"
+#include "hoi/core/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace hoi::synth;
 
 namespace {
-
-fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("hoi_synth_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
 
 std::map<std::string, std::string> AllFiles(const fs::path& root) {
   std::map<std::string, std::string> out;
@@ -118,7 +112,8 @@ TEST(Shapes, EveryKindHasColoursSizeAndCentre) {
 }
 
 TEST(Synth, SameSeedSameBytesDifferentSeedDifferent) {
-  const fs::path a = TempDir("a"), b = TempDir("b"), c = TempDir("c");
+  const hoi::ScopedTempDir a_tmp("hoi_synth_test_a"), b_tmp("hoi_synth_test_b"), c_tmp("hoi_synth_test_c");
+  const fs::path &a = a_tmp.path(), &b = b_tmp.path(), &c = c_tmp.path();
   SynthOptions o;
   o.count = 2;
   o.seed = 11;
@@ -143,7 +138,8 @@ TEST(Synth, SameSeedSameBytesDifferentSeedDifferent) {
 }
 
 TEST(Synth, SamplesAreConsistent) {
-  const fs::path out = TempDir("consistent");
+  const hoi::ScopedTempDir out_tmp("hoi_synth_test_consistent");
+  const fs::path& out = out_tmp.path();
   SynthOptions o;
   o.count = 4;
   o.seed = 5;
@@ -216,7 +212,8 @@ TEST(Synth, SamplesAreConsistent) {
 TEST(Synth, BadOptionsAreRejected) {
   SynthOptions o;
   o.count = -1;
-  EXPECT_THROW(GenerateDataset(TempDir("bad"), o), hoi::Error);
+  const hoi::ScopedTempDir bad("hoi_synth_test_bad");
+  EXPECT_THROW(GenerateDataset(bad.path(), o), hoi::Error);
   EXPECT_THROW(ParseCameraKind("fisheye"), hoi::Error);
   EXPECT_THROW(ParseColor("#12345"), hoi::Error);
   EXPECT_EQ(ParseColor("#ff8000"), cv::Vec3b(255, 128, 0));
