@@ -73,22 +73,25 @@ HOI_INLINE V Splat(S s) {
   return V{} + s;
 }
 
-// exp(x) for x ≤ 0, branch-free: 2^round(x·log2 e) times a degree-6 polynomial on [-½, ½]·ln 2
-// (relative error < 3e-7), x clamped at -80. Forward and backward use this same function.
-HOI_INLINE Simd<float>::V VecExp(Simd<float>::V x) {
+// 2^x, branch-free: 2^round(x) (rounding by the 1.5·2²³ shift) times a degree-5 polynomial
+// of the remainder in [-½, ½] (relative error < 4e-6); x clamped at -125. Forward and backward
+// use this same function, so both see identical alphas.
+HOI_INLINE Simd<float>::V VecExp2(Simd<float>::V x) {
   using V = Simd<float>::V;
   using M = Simd<float>::M;
-  x = x < -80.0f ? Splat<V>(-80.0f) : x;
-  const V t = x * 1.44269504f;
-  const M i = __builtin_convertvector(t - 0.5f, M);  // t ≤ 0: truncation gives round-half-down
-  const V f = (t - __builtin_convertvector(i, V)) * 0.693147181f;
-  const V p = 1.0f + f * (1.0f + f * (0.5f + f * (0.166666672f + f * (0.0416666679f +
-                                                                   f * (0.00833333377f + f * 0.00138888892f)))));
-  return p * reinterpret_cast<V>((i + 127) << 23);
+  constexpr float kShift = 12582912.0f;  // 1.5·2²³: adding it rounds to an integer
+  x = x < -125.0f ? Splat<V>(-125.0f) : x;
+  const V shifted = x + kShift;
+  const V f = x - (shifted - kShift);
+  const V p = 1.0f + f * (0.693147181f + f * (0.240226507f + f * (0.0555041087f + f * (0.00961812911f +
+                                                                                     f * 0.00133335581f))));
+  // The low mantissa bits of `shifted` hold round(x): subtract the shift's bits, add the bias.
+  const M scale = (reinterpret_cast<M>(shifted) - (0x4B400000 - 127)) << 23;
+  return p * reinterpret_cast<V>(scale);
 }
-HOI_INLINE Simd<double>::V VecExp(Simd<double>::V x) {
+HOI_INLINE Simd<double>::V VecExp2(Simd<double>::V x) {
   Simd<double>::V r;
-  for (int l = 0; l < kLanes; ++l) r[l] = std::exp(x[l]);
+  for (int l = 0; l < kLanes; ++l) r[l] = std::exp2(x[l]);
   return r;
 }
 
@@ -97,37 +100,42 @@ HOI_INLINE double HorizontalSum(const V& a) {
   return static_cast<double>(((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7])));
 }
 
-// Projected Gaussian as the tile loops read it (in depth order, index = rank).
+constexpr double kLog2e = 1.4426950408889634;
+
+// Projected Gaussian as the tile loops read it (by source index).
 template <typename T>
 struct Proj {
   T u, v;        // pixel position of the mean
-  T qa, qb, qc;  // conic Σ2D⁻¹ = [[qa, qb], [qb, qc]]
+  T pa, pb, pc;  // the exponent in base 2: log2(e)·power = pa·dx² + pb·dx·dy + pc·dy², d = mean − pixel
   T opacity;
   T r, g, b;
-  T z;          // camera-space depth, metres
-  T power_min;  // alpha < alpha_min exactly when power < power_min = ln(alpha_min / opacity)
-  // Row spans of the ellipse power ≥ power_min: centre u + span_c·(v − y), half-width
+  T z;  // camera-space depth, metres
+  // Row spans of the ellipse alpha ≥ alpha_min: centre u + span_c·(v − y), half-width
   // √(span_a − span_b·(v − y)²).
   T span_c, span_a, span_b;
   int x0, x1, y0, y1;  // pixel box outside which alpha < alpha_min
 };
 
-// Per tile-list entry gradient record: du dv dqa dqb dqc dopacity dr dg db dz.
+// Per tile-list entry gradient record (sums over the entry's pixels, d = mean − pixel,
+// dop = dL/dopacity of the pixel): Σdop, Σdop·dx, Σdop·dy, Σdop·dx², Σdop·dx·dy, Σdop·dy²,
+// dL/dr, dL/dg, dL/db, dL/dz. dL/dpower = opacity·dop where alpha is not clamped, so the
+// shape gradients follow from these sums per Gaussian.
 constexpr int kGradStride = 10;
 
 template <typename T>
 struct PixelData {
   std::vector<Proj<T>> proj;
   std::vector<T> final_t;     // per pixel
-  std::vector<T> entry_grad;  // per tile-list entry, kGradStride values
+  std::vector<T> entry_grad;  // per tile-list entry (at its Gaussian-major slot), kGradStride values
 };
 
-// Per Gaussian projection (double), by source index.
-struct Projected {
-  Eigen::Vector3d t;
-  Eigen::Matrix3d sigma;
-  Eigen::Matrix2d conic;
-  double u, v, opacity, hx, hy, s00, s01, s11;
+// What the backward's chain rule needs per Gaussian (double): camera-space mean, covariance
+// (xx, xy, xz, yy, yz, zz) and conic (a, b, c), opacity.
+struct ChainData {
+  double t[3];
+  double sigma[6];
+  double conic[3];
+  double opacity;
 };
 
 struct StateImpl {
@@ -136,20 +144,20 @@ struct StateImpl {
   Eigen::Matrix3d w_rot = Eigen::Matrix3d::Identity();
   int num_gaussians = 0;
   bool valid = false;
-  // Buffers reused between calls.
-  std::vector<Projected> projected;
-  std::vector<std::uint8_t> visible_flag;
+  // Per source index (buffers reused between calls).
+  std::vector<ChainData> chain;
+  std::vector<std::array<int, 4>> rect;  // tile range tx0, tx1, ty0, ty1 (empty: not drawn)
+  std::vector<std::uint32_t> gauss_entry_start;  // n + 1 offsets of each Gaussian's entry slots
+  // Depth sort.
   std::vector<std::uint64_t> keys, keys_tmp;
   std::vector<std::uint32_t> order, order_tmp;
-  std::vector<std::array<int, 4>> rect;
-  // Per visible Gaussian (depth order): its source index.
-  std::vector<int> source;
+  std::vector<int> source;  // drawn Gaussians, front to back
+  int num_visible = 0;
   // Tile lists.
   std::vector<std::uint32_t> tile_start;  // num_tiles + 1 offsets into tile_list
-  std::vector<std::uint32_t> tile_list;   // visible ranks, front to back
+  std::vector<std::uint32_t> tile_list;   // source indices, front to back
+  std::vector<std::uint32_t> entry_slot;  // per tile_list entry: its Gaussian-major slot
   std::vector<std::uint32_t> fill;
-  // Per rank: its tile-list entries (CSR), in tile order.
-  std::vector<std::uint32_t> gauss_entry_start, gauss_entries;
   std::vector<std::int32_t> n_contrib;  // per pixel: list entries up to the last contributor
   PixelData<float> f;
   PixelData<double> d;
@@ -205,6 +213,7 @@ struct TileJob {
   int width, height, tiles_x;
   const std::uint32_t* tile_start;
   const std::uint32_t* tile_list;
+  const std::uint32_t* entry_slot;
   const Proj<T>* proj;
   T amax, amin, tmin;
   // Forward outputs / backward inputs.
@@ -221,7 +230,7 @@ struct TileJob {
 };
 
 // The columns [a, b] of row `py` that Gaussian p may touch inside the clipped box [bx0, bx1]
-// (false when none). Narrow boxes use the box; wide ones the ellipse's span with 1 px slack.
+// (false when none). Narrow boxes use the box; wide ones the ellipse's span (+0.05 px).
 template <typename T>
 HOI_INLINE bool RowSpan(const Proj<T>& p, int py, int bx0, int bx1, int* a, int* b) {
   if (bx1 - bx0 < kLanes) {
@@ -231,17 +240,18 @@ HOI_INLINE bool RowSpan(const Proj<T>& p, int py, int bx0, int bx1, int* a, int*
   }
   const T dy = p.v - static_cast<T>(py);
   const T h2 = p.span_a - p.span_b * dy * dy;
-  const T hw = std::sqrt(std::max(h2, T(0))) + T(1);
+  const T hw = std::sqrt(std::max(h2, T(0))) + T(0.05);
   const T c = p.u + p.span_c * dy;
-  *a = static_cast<int>(std::max(static_cast<T>(bx0), std::floor(c - hw)));
-  *b = static_cast<int>(std::min(static_cast<T>(bx1), std::ceil(c + hw)));
+  *a = static_cast<int>(std::max(static_cast<T>(bx0), std::ceil(c - hw)));
+  *b = static_cast<int>(std::min(static_cast<T>(bx1), std::floor(c + hw)));
   return *a <= *b;
 }
 
-// The Gaussian's exponent at 8 pixels; shared by the forward and the backward (same bits).
+// log2(e)·power at 8 pixels of a row: dx·(pa·dx + pb·dy) + pc·dy², with the row's scalars
+// rb = pb·dy and rc = pc·dy·dy. Shared by the forward and the backward (same bits).
 template <typename V, typename T>
-HOI_INLINE V PowerAt(const V& dx, T dy, T qa, T qb, T cy) {
-  return T(-0.5) * qa * dx * dx + cy - qb * dx * dy;
+HOI_INLINE V Power2At(const V& dx, T pa, T rb, T rc) {
+  return dx * (pa * dx + rb) + rc;
 }
 
 template <typename T>
@@ -271,31 +281,28 @@ HOI_INLINE void ForwardTile(const TileJob<T>& job, int tile) {
     const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y0 + rows - 1);
     const int bx0 = std::max(p.x0, x0), bx1 = std::min(p.x1, x0 + lanes - 1);
     if (ya > yb || bx0 > bx1) continue;
-    const T u = p.u, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity, pmin = p.power_min;
+    const T u = p.u, pa = p.pa, op = p.opacity;
     const T r = p.r, g = p.g, b = p.b, z = p.z;
-    const V vbx0 = Splat<V>(static_cast<T>(bx0)), vbx1 = Splat<V>(static_cast<T>(bx1));
     const M kk = Splat<M>(static_cast<I>(k + 1));
     M any_term = Splat<M>(0);
     for (int py = ya; py <= yb; ++py) {
       int a, e;
       if (!RowSpan(p, py, bx0, bx1, &a, &e)) continue;
       const T dy = p.v - static_cast<T>(py);
-      const T cy = T(-0.5) * qc * dy * dy;
+      const T rb = p.pb * dy, rc = p.pc * dy * dy;
       const int row = (py - y0) * kStride;
       for (int xs = a; xs <= e; xs += kLanes) {
         const int c = row + (xs - x0);
-        const V lx = static_cast<T>(xs) + iota;
-        const V dx = u - lx;
-        const V power = PowerAt(dx, dy, qa, qb, cy);
-        const V raw = op * VecExp(power);
+        const V dx = (u - static_cast<T>(xs)) - iota;
+        const V raw = op * VecExp2(Power2At(dx, pa, rb, rc));
         const V alpha = raw < amax ? raw : Splat<V>(amax);
         const M dn = Load<M>(done + c);
-        const M ok0 = (dn == 0) & (lx >= vbx0) & (lx <= vbx1) & (power <= T(0)) & (power >= pmin) &
-                      (alpha >= amin);
+        const M ok0 = (dn == 0) & (iota <= static_cast<T>(e - xs)) & (alpha >= amin);
         const V tv = Load<V>(t + c);
         const V test_t = tv * (T(1) - alpha);
-        const M term = ok0 & (test_t < tmin);
-        const M ok = ok0 & ~term;
+        const M keep = test_t >= tmin;
+        const M ok = ok0 & keep;
+        const M term = ok0 & ~keep;
         any_term |= term;
         Store(done + c, dn | term);
         const V w = ok ? alpha * tv : Splat<V>(T(0));
@@ -341,6 +348,9 @@ const T* RowOrNull(const cv::Mat* m, int y) {
   return m->empty() ? nullptr : m->ptr<T>(y);
 }
 
+// Back to front over the tile list. Per pixel: t is the transmittance in front of the current
+// Gaussian, sd = Σ_behind (c·g)·α·T / T_current with c·g = colour·dL/dcolour + z·dL/ddepth
+// (the colour "behind", already dotted with the pixel's gradient), gatf = dL/dalpha·T_final.
 template <typename T, bool kDepth>
 HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
   using V = typename Simd<T>::V;
@@ -348,19 +358,19 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
   using I = typename Simd<T>::I;
   const int tx = tile % job.tiles_x, ty = tile / job.tiles_x;
   const std::uint32_t* list = job.tile_list + job.tile_start[tile];
+  const std::uint32_t* slots = job.entry_slot + job.tile_start[tile];
   const int count = static_cast<int>(job.tile_start[tile + 1] - job.tile_start[tile]);
-  T* grad_out = job.entry_grad + static_cast<std::size_t>(job.tile_start[tile]) * kGradStride;
   const int x0 = tx * kTile, y0 = ty * kTile;
   const int lanes = std::min(job.width, x0 + kTile) - x0;
   const int rows = std::min(job.height, y0 + kTile) - y0;
-  alignas(64) T t[kTileCells], tf[kTileCells], sr[kTileCells], sg[kTileCells], sb[kTileCells], sz[kTileCells];
-  alignas(64) T gr[kTileCells], gg[kTileCells], gb[kTileCells], ga[kTileCells], gd[kTileCells];
+  alignas(64) T t[kTileCells], sd[kTileCells], gatf[kTileCells];
+  alignas(64) T gr[kTileCells], gg[kTileCells], gb[kTileCells], gd[kTileCells];
   alignas(64) I last[kTileCells];
   I max_last = 0;
   for (int c = 0; c < kTileCells; ++c) {
-    t[c] = tf[c] = 1;
-    sr[c] = sg[c] = sb[c] = sz[c] = 0;
-    gr[c] = gg[c] = gb[c] = ga[c] = gd[c] = 0;
+    t[c] = 1;
+    sd[c] = gatf[c] = 0;
+    gr[c] = gg[c] = gb[c] = gd[c] = 0;
     last[c] = 0;
   }
   for (int ry = 0; ry < rows; ++ry) {
@@ -372,7 +382,7 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
     for (int l = 0; l < lanes; ++l) {
       const int c = ry * kStride + l;
       const int px = x0 + l;
-      t[c] = tf[c] = job.final_t[pix0 + l];
+      t[c] = job.final_t[pix0 + l];
       last[c] = job.n_contrib[pix0 + l];
       max_last = std::max(max_last, last[c]);
       if (gc_row) {
@@ -380,85 +390,79 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
         gg[c] = gc_row[3 * px + 1];
         gb[c] = gc_row[3 * px + 2];
       }
-      if (ga_row) ga[c] = ga_row[px];
+      if (ga_row) gatf[c] = ga_row[px] * t[c];
       if (gd_row) gd[c] = gd_row[px];
     }
   }
-  std::fill(grad_out + static_cast<std::size_t>(max_last) * kGradStride,
-            grad_out + static_cast<std::size_t>(count) * kGradStride, T(0));
+  for (int k = static_cast<int>(max_last); k < count; ++k)
+    std::fill_n(job.entry_grad + static_cast<std::size_t>(slots[k]) * kGradStride, kGradStride, T(0));
   V iota;
   for (int l = 0; l < kLanes; ++l) iota[l] = static_cast<T>(l);
   const T amax = job.amax, amin = job.amin;
   for (int k = static_cast<int>(max_last) - 1; k >= 0; --k) {
     const Proj<T>& p = job.proj[list[k]];
-    T* gout = grad_out + static_cast<std::size_t>(k) * kGradStride;
+    T* gout = job.entry_grad + static_cast<std::size_t>(slots[k]) * kGradStride;
     const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y0 + rows - 1);
     const int bx0 = std::max(p.x0, x0), bx1 = std::min(p.x1, x0 + lanes - 1);
     if (ya > yb || bx0 > bx1) {
-      std::fill(gout, gout + kGradStride, T(0));
+      std::fill_n(gout, kGradStride, T(0));
       continue;
     }
-    const T u = p.u, qa = p.qa, qb = p.qb, qc = p.qc, op = p.opacity, pmin = p.power_min;
+    const T u = p.u, pa = p.pa, op = p.opacity;
     const T r = p.r, g = p.g, b = p.b, z = p.z;
-    const V vbx0 = Splat<V>(static_cast<T>(bx0)), vbx1 = Splat<V>(static_cast<T>(bx1));
     const M kv = Splat<M>(static_cast<I>(k));
     const V zero = Splat<V>(T(0));
-    V a_u = zero, a_v = zero, a_qa = zero, a_qb = zero, a_qc = zero, a_op = zero, a_r = zero, a_g = zero,
+    V s_op = zero, s_x = zero, s_y = zero, s_xx = zero, s_xy = zero, s_yy = zero, a_r = zero, a_g = zero,
       a_b = zero, a_z = zero;
     for (int py = ya; py <= yb; ++py) {
       int a, e;
       if (!RowSpan(p, py, bx0, bx1, &a, &e)) continue;
       const T dy = p.v - static_cast<T>(py);
-      const T cy = T(-0.5) * qc * dy * dy;
+      const T rb = p.pb * dy, rc = p.pc * dy * dy;
       const int row = (py - y0) * kStride;
       for (int xs = a; xs <= e; xs += kLanes) {
         const int c = row + (xs - x0);
-        const V lx = static_cast<T>(xs) + iota;
-        const V dx = u - lx;
-        const V power = PowerAt(dx, dy, qa, qb, cy);
-        const V gauss = VecExp(power);
+        const V dx = (u - static_cast<T>(xs)) - iota;
+        const V gauss = VecExp2(Power2At(dx, pa, rb, rc));
         const V raw = op * gauss;
         const V alpha = raw < amax ? raw : Splat<V>(amax);
-        const M ok = (kv < Load<M>(last + c)) & (lx >= vbx0) & (lx <= vbx1) & (power <= T(0)) &
-                     (power >= pmin) & (alpha >= amin);
-        const V one_minus = T(1) - alpha;
+        const M ok = (kv < Load<M>(last + c)) & (iota <= static_cast<T>(e - xs)) & (alpha >= amin);
+        const V inv = T(1) / (T(1) - alpha);
         const V tv = Load<V>(t + c);
-        const V t_front = ok ? tv / one_minus : tv;
+        const V t_front = ok ? tv * inv : tv;
+        Store(t + c, t_front);
         const V w = ok ? alpha * t_front : zero;
         const V vgr = Load<V>(gr + c), vgg = Load<V>(gg + c), vgb = Load<V>(gb + c);
-        const V vsr = Load<V>(sr + c), vsg = Load<V>(sg + c), vsb = Load<V>(sb + c);
         a_r += w * vgr;
         a_g += w * vgg;
         a_b += w * vgb;
-        V dl = (r - vsr) * vgr + (g - vsg) * vgg + (b - vsb) * vgb;
+        V q = r * vgr + g * vgg + b * vgb;
         if constexpr (kDepth) {
-          const V vgd = Load<V>(gd + c), vsz = Load<V>(sz + c);
+          const V vgd = Load<V>(gd + c);
           a_z += w * vgd;
-          dl += (z - vsz) * vgd;
-          Store(sz + c, ok ? vsz + alpha * (z - vsz) : vsz);
+          q += z * vgd;
         }
-        dl = t_front * dl + Load<V>(ga + c) * Load<V>(tf + c) / one_minus;
-        Store(sr + c, ok ? vsr + alpha * (r - vsr) : vsr);
-        Store(sg + c, ok ? vsg + alpha * (g - vsg) : vsg);
-        Store(sb + c, ok ? vsb + alpha * (b - vsb) : vsb);
-        Store(t + c, t_front);
+        const V vsd = Load<V>(sd + c);
+        const V diff = q - vsd;
+        const V dl = t_front * diff + Load<V>(gatf + c) * inv;  // dL/dalpha
+        Store(sd + c, ok ? vsd + alpha * diff : vsd);
         const M ms = ok & (raw <= amax);  // clamped: no shape/opacity gradient
         const V dop = ms ? gauss * dl : zero;
-        const V dpow = ms ? alpha * dl : zero;
-        a_op += dop;
-        a_u += dpow * (-(qa * dx + qb * dy));
-        a_v += dpow * (-(qc * dy + qb * dx));
-        a_qa += dpow * (T(-0.5) * dx * dx);
-        a_qb += dpow * (-dx * dy);
-        a_qc += dpow * (T(-0.5) * dy * dy);
+        const V dop_dx = dop * dx;
+        s_op += dop;
+        s_x += dop_dx;
+        s_xx += dop_dx * dx;
+        s_y += dop * dy;
+        s_xy += dop_dx * dy;
+        s_yy += dop * (dy * dy);
       }
     }
-    gout[0] = static_cast<T>(HorizontalSum(a_u));
-    gout[1] = static_cast<T>(HorizontalSum(a_v));
-    gout[2] = static_cast<T>(HorizontalSum(a_qa));
-    gout[3] = static_cast<T>(HorizontalSum(a_qb));
-    gout[4] = static_cast<T>(HorizontalSum(a_qc));
-    gout[5] = static_cast<T>(HorizontalSum(a_op));
+    gout[0] = static_cast<T>(HorizontalSum(s_op));
+    gout[1] = static_cast<T>(HorizontalSum(s_x));
+    gout[2] = static_cast<T>(HorizontalSum(s_y));
+    gout[3] = static_cast<T>(HorizontalSum(s_xx));
+    gout[4] = static_cast<T>(HorizontalSum(s_xy));
+    gout[5] = static_cast<T>(HorizontalSum(s_yy));
     gout[6] = static_cast<T>(HorizontalSum(a_r));
     gout[7] = static_cast<T>(HorizontalSum(a_g));
     gout[8] = static_cast<T>(HorizontalSum(a_b));
@@ -501,6 +505,7 @@ TileJob<T> MakeJob(StateImpl& s, const RasterSettings& rs) {
   job.tiles_x = s.tiles_x;
   job.tile_start = s.tile_start.data();
   job.tile_list = s.tile_list.data();
+  job.entry_slot = s.entry_slot.data();
   job.proj = pd.proj.data();
   job.amax = static_cast<T>(rs.alpha_max);
   job.amin = static_cast<T>(rs.alpha_min);
@@ -535,7 +540,7 @@ template <typename T>
 void BackwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, const cv::Mat& d_color,
                     const cv::Mat& d_alpha, const cv::Mat& d_depth) {
   PixelData<T>& pd = s.Data<T>();
-  pd.entry_grad.resize(s.tile_list.size() * kGradStride);
+  pd.entry_grad.resize(s.tile_list.size() * kGradStride);  // every slot is written
   TileJob<T> job = MakeJob<T>(s, rs);
   job.d_color = &d_color;
   job.d_alpha = &d_alpha;
@@ -589,7 +594,7 @@ GaussianRasterizer::~GaussianRasterizer() = default;
 GaussianRasterizer::GaussianRasterizer(GaussianRasterizer&&) noexcept = default;
 GaussianRasterizer& GaussianRasterizer::operator=(GaussianRasterizer&&) noexcept = default;
 
-int GaussianRasterizer::NumVisible() const { return static_cast<int>(state_->source.size()); }
+int GaussianRasterizer::NumVisible() const { return state_->num_visible; }
 std::size_t GaussianRasterizer::NumTileEntries() const { return state_->tile_list.size(); }
 
 RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, const RasterInput& in) {
@@ -617,104 +622,103 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
   const Eigen::Vector3d w_t = camera.cam_from_world_translation;
   const RasterSettings& rs = settings_;
 
-  // 1. Project every Gaussian (double precision, in parallel).
-  s.projected.resize(n);
-  s.visible_flag.resize(n);
+  // 1. Per Gaussian (in parallel, double, in source order): projection, conic, the
+  //    opacity-aware box, what the tile loops read, the tile range and the sort key.
+  const bool dbl = rs.double_precision;
+  if (dbl) s.d.proj.resize(n); else s.f.proj.resize(n);
+  s.rect.resize(n);
+  s.chain.resize(n);
+  s.keys_tmp.resize(n);  // the sort key of drawn Gaussians (camera z's bits), by source index
+  const double logit_min = Logit(rs.alpha_min);
   ForRange(pool_, n, [&](int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      std::uint8_t& vis = s.visible_flag[i];
-      vis = 0;
-      if (in.include && !(*in.include)[i]) continue;
-      Projected& p = s.projected[i];
-      p.t = s.w_rot * in.means->row(i).transpose() + w_t;
-      const double z = p.t.z();
+    for (int c = begin; c < end; ++c) {
+      auto& rc = s.rect[c];
+      rc = {0, -1, 0, -1};
+      if (in.include && !(*in.include)[c]) continue;
+      const Eigen::Vector3d t = s.w_rot * in.means->row(c).transpose() + w_t;
+      const double z = t.z();
       if (!(z > rs.near_plane)) continue;
-      p.opacity = Sigmoid((*in.opacity_logits)(i));
-      if (!(p.opacity > rs.alpha_min)) continue;  // can never reach alpha_min
-      p.sigma = s.w_rot * CovarianceMatrix(*in.covariances, i) * s.w_rot.transpose();
+      const double logit = (*in.opacity_logits)(c);
+      if (!(logit > logit_min - 1e-9)) continue;  // cheap test first: can never reach alpha_min
+      const double opacity = Sigmoid(logit);
+      if (!(opacity > rs.alpha_min)) continue;
+      const Eigen::Matrix3d sigma = s.w_rot * CovarianceMatrix(*in.covariances, c) * s.w_rot.transpose();
       Eigen::Matrix<double, 2, 3> j;
-      j << s.fx / z, 0, -s.fx * p.t.x() / (z * z), 0, s.fy / z, -s.fy * p.t.y() / (z * z);
-      Eigen::Matrix2d s2 = j * p.sigma * j.transpose();
+      j << s.fx / z, 0, -s.fx * t.x() / (z * z), 0, s.fy / z, -s.fy * t.y() / (z * z);
+      Eigen::Matrix2d s2 = j * sigma * j.transpose();
       s2(0, 0) += rs.low_pass;
       s2(1, 1) += rs.low_pass;
       const double det = s2.determinant();
       if (!(det > 0) || !std::isfinite(det)) continue;
-      p.conic << s2(1, 1) / det, -s2(0, 1) / det, -s2(1, 0) / det, s2(0, 0) / det;
-      p.u = s.fx * p.t.x() / z + s.cx;
-      p.v = s.fy * p.t.y() / z + s.cy;
+      const double qa = s2(1, 1) / det, qb = -s2(0, 1) / det, qc = s2(0, 0) / det;
+      const double u = s.fx * t.x() / z + s.cx;
+      const double v = s.fy * t.y() / z + s.cy;
       // alpha ≥ alpha_min needs dᵀΣ⁻¹d ≤ k² = 2 ln(opacity / alpha_min): the ellipse's box.
-      const double k2 = 2.0 * std::log(p.opacity / rs.alpha_min);
-      p.hx = std::sqrt(k2 * s2(0, 0));
-      p.hy = std::sqrt(k2 * s2(1, 1));
-      if (!std::isfinite(p.u) || !std::isfinite(p.v)) continue;
-      if (p.u + p.hx < -0.5 || p.u - p.hx > s.width - 0.5 || p.v + p.hy < -0.5 || p.v - p.hy > s.height - 0.5)
-        continue;
-      vis = 1;
+      const double k2 = 2.0 * std::log(opacity / rs.alpha_min);
+      const double hx = std::sqrt(k2 * s2(0, 0)), hy = std::sqrt(k2 * s2(1, 1));
+      if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(hx) || !std::isfinite(hy)) continue;
+      if (u + hx < -0.5 || u - hx > s.width - 0.5 || v + hy < -0.5 || v - hy > s.height - 0.5) continue;
+      const int px0 = std::max(0, static_cast<int>(std::ceil(u - hx)));
+      const int px1 = std::min(s.width - 1, static_cast<int>(std::floor(u + hx)));
+      const int py0 = std::max(0, static_cast<int>(std::ceil(v - hy)));
+      const int py1 = std::min(s.height - 1, static_cast<int>(std::floor(v + hy)));
+      if (px0 > px1 || py0 > py1) continue;
+      rc = {px0 / kTile, px1 / kTile, py0 / kTile, py1 / kTile};
+      s.chain[c] = {{t.x(), t.y(), t.z()},
+                    {sigma(0, 0), sigma(0, 1), sigma(0, 2), sigma(1, 1), sigma(1, 2), sigma(2, 2)},
+                    {qa, qb, qc},
+                    opacity};
+      s.keys_tmp[c] = std::bit_cast<std::uint64_t>(z);  // a positive double's bits order as it
+      // Row span of qa·dx² + 2qb·dx·dy + qc·dy² ≤ k² (dx = u − x, dy = v − y).
+      const double span_c = qb / qa, span_a = k2 / qa, span_b = (qa * qc - qb * qb) / (qa * qa);
+      auto fill_proj = [&](auto& dst) {
+        using T = std::remove_reference_t<decltype(dst.u)>;
+        dst = {T(u), T(v), T(-0.5 * kLog2e * qa), T(-kLog2e * qb), T(-0.5 * kLog2e * qc), T(opacity),
+               T((*in.colors)(c, 0)), T((*in.colors)(c, 1)), T((*in.colors)(c, 2)), T(z), T(span_c), T(span_a),
+               T(span_b), px0, px1, py0, py1};
+      };
+      if (dbl) fill_proj(s.d.proj[c]); else fill_proj(s.f.proj[c]);
     }
   });
-  // 2. Depth order by camera z in double (ties by index, deterministic): the bits of a
-  //    positive double order as the double.
+  // 2. Depth order by camera z in double (stable radix sort of the drawn Gaussians in index
+  //    order: ties by index, deterministic). Each Gaussian's entry slots (Gaussian-major).
   s.keys.clear();
   s.order.clear();
-  for (int i = 0; i < n; ++i) {
-    if (!s.visible_flag[i]) continue;
-    s.keys.push_back(std::bit_cast<std::uint64_t>(s.projected[i].t.z()));
-    s.order.push_back(static_cast<std::uint32_t>(i));
+  s.gauss_entry_start.resize(n + 1);
+  s.gauss_entry_start[0] = 0;
+  for (int c = 0; c < n; ++c) {
+    const auto& rc = s.rect[c];
+    const int tiles = rc[0] <= rc[1] ? (rc[1] - rc[0] + 1) * (rc[3] - rc[2] + 1) : 0;
+    s.gauss_entry_start[c + 1] = s.gauss_entry_start[c] + static_cast<std::uint32_t>(tiles);
+    if (tiles == 0) continue;
+    s.keys.push_back(s.keys_tmp[c]);
+    s.order.push_back(static_cast<std::uint32_t>(c));
   }
   RadixSort(s.keys, s.order, s.keys_tmp, s.order_tmp);
   const int nvis = static_cast<int>(s.order.size());
+  s.num_visible = nvis;
   s.source.assign(s.order.begin(), s.order.end());
-  const bool dbl = rs.double_precision;
-  if (dbl) s.d.proj.resize(nvis); else s.f.proj.resize(nvis);
-  s.rect.resize(nvis);
-  // 3. Per rank: what the tile loops read, and the tile range.
-  ForRange(pool_, nvis, [&](int begin, int end) {
-    for (int r = begin; r < end; ++r) {
-      const int c = s.source[r];
-      const Projected& p = s.projected[c];
-      const int px0 = std::max(0, static_cast<int>(std::ceil(p.u - p.hx)));
-      const int px1 = std::min(s.width - 1, static_cast<int>(std::floor(p.u + p.hx)));
-      const int py0 = std::max(0, static_cast<int>(std::ceil(p.v - p.hy)));
-      const int py1 = std::min(s.height - 1, static_cast<int>(std::floor(p.v + p.hy)));
-      const double power_min = std::log(rs.alpha_min / p.opacity);
-      const double qa = p.conic(0, 0), qb = p.conic(0, 1), qc = p.conic(1, 1);
-      // Row span of qa·dx² + 2qb·dx·dy + qc·dy² ≤ −2·power_min (dx = u − x, dy = v − y).
-      const double span_c = qb / qa, span_a = -2.0 * power_min / qa, span_b = (qa * qc - qb * qb) / (qa * qa);
-      auto fill_proj = [&](auto& dst) {
-        using T = std::remove_reference_t<decltype(dst.u)>;
-        dst = {T(p.u), T(p.v), T(qa), T(qb), T(qc), T(p.opacity), T((*in.colors)(c, 0)), T((*in.colors)(c, 1)),
-               T((*in.colors)(c, 2)), T(p.t.z()), T(power_min), T(span_c), T(span_a), T(span_b), px0, px1, py0, py1};
-      };
-      if (dbl) fill_proj(s.d.proj[r]); else fill_proj(s.f.proj[r]);
-      auto& rc = s.rect[r];
-      if (px0 > px1 || py0 > py1) rc = {0, -1, 0, -1};
-      else rc = {px0 / kTile, px1 / kTile, py0 / kTile, py1 / kTile};
-    }
-  });
-  // 4. Tile lists in depth order (counting sort by tile), and each rank's entries.
+  // 3. Tile lists in depth order (counting sort by tile).
   const int num_tiles = s.tiles_x * s.tiles_y;
   s.tile_start.assign(num_tiles + 1, 0);
-  s.gauss_entry_start.resize(nvis + 1);
-  s.gauss_entry_start[0] = 0;
   for (int r = 0; r < nvis; ++r) {
-    const auto& rc = s.rect[r];
+    const auto& rc = s.rect[s.source[r]];
     for (int ty = rc[2]; ty <= rc[3]; ++ty)
       for (int tx = rc[0]; tx <= rc[1]; ++tx) ++s.tile_start[ty * s.tiles_x + tx + 1];
-    s.gauss_entry_start[r + 1] =
-        s.gauss_entry_start[r] + static_cast<std::uint32_t>(std::max(0, rc[1] - rc[0] + 1) * std::max(0, rc[3] - rc[2] + 1));
   }
   for (int t = 0; t < num_tiles; ++t) s.tile_start[t + 1] += s.tile_start[t];
   s.tile_list.resize(s.tile_start[num_tiles]);
-  s.gauss_entries.resize(s.tile_start[num_tiles]);
+  s.entry_slot.resize(s.tile_start[num_tiles]);
   s.fill.assign(s.tile_start.begin(), s.tile_start.end() - 1);
   for (int r = 0; r < nvis; ++r) {
-    const auto& rc = s.rect[r];
-    std::uint32_t* ge = s.gauss_entries.data() + s.gauss_entry_start[r];
+    const int c = s.source[r];
+    const auto& rc = s.rect[c];
+    std::uint32_t slot = s.gauss_entry_start[c];
     for (int ty = rc[2]; ty <= rc[3]; ++ty)
       for (int tx = rc[0]; tx <= rc[1]; ++tx) {
         const std::uint32_t e = s.fill[ty * s.tiles_x + tx]++;
-        s.tile_list[e] = static_cast<std::uint32_t>(r);
-        *ge++ = e;
+        s.tile_list[e] = static_cast<std::uint32_t>(c);
+        s.entry_slot[e] = slot++;
       }
   }
   // 5. Per-pixel compositing.
@@ -749,43 +753,48 @@ RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::M
   g.covariances = Covariances::Zero(n, 6);
   g.opacity_logits = Eigen::VectorXd::Zero(n);
   g.colors = Colors3::Zero(n, 3);
-  const int nvis = static_cast<int>(s.source.size());
-  auto per_gaussian = [&](int r) {
-    // Sum of the rank's tile-entry records, in tile order.
+  auto per_gaussian = [&](int i) {
+    const std::uint32_t e0 = s.gauss_entry_start[i], e1 = s.gauss_entry_start[i + 1];
+    if (e0 == e1) return;  // not drawn
+    // Sum of the Gaussian's tile records (contiguous, in tile order).
     double a[kGradStride] = {0};
-    for (std::uint32_t j = s.gauss_entry_start[r]; j < s.gauss_entry_start[r + 1]; ++j) {
-      const std::size_t e = static_cast<std::size_t>(s.gauss_entries[j]) * kGradStride;
+    for (std::uint32_t e = e0; e < e1; ++e)
       for (int k = 0; k < kGradStride; ++k)
-        a[k] += dbl ? s.d.entry_grad[e + k] : static_cast<double>(s.f.entry_grad[e + k]);
-    }
-    const int i = s.source[r];
-    const Projected& p = s.projected[i];
+        a[k] += dbl ? s.d.entry_grad[e * kGradStride + k] : static_cast<double>(s.f.entry_grad[e * kGradStride + k]);
+    const ChainData& ch = s.chain[i];
+    const double op = ch.opacity;
+    const double qa = ch.conic[0], qb = ch.conic[1], qc = ch.conic[2];
+    // dL/dpower = opacity·dop per pixel (see kGradStride): shape gradients from the sums.
+    const double d_u = -op * (qa * a[1] + qb * a[2]);
+    const double d_v = -op * (qc * a[2] + qb * a[1]);
+    const double d_qa = -0.5 * op * a[3], d_qb = -op * a[4], d_qc = -0.5 * op * a[5];
     g.colors.row(i) << a[6], a[7], a[8];
-    const double op = p.opacity;
-    g.opacity_logits(i) = a[5] * op * (1.0 - op);
-    const Eigen::Vector3d& t = p.t;
-    const double x = t.x(), y = t.y(), z = t.z();
+    g.opacity_logits(i) = a[0] * op * (1.0 - op);
+    const double x = ch.t[0], y = ch.t[1], z = ch.t[2];
     const double fx = s.fx, fy = s.fy;
     Eigen::Matrix<double, 2, 3> j;
     j << fx / z, 0, -fx * x / (z * z), 0, fy / z, -fy * y / (z * z);
-    const Eigen::Matrix2d& q = p.conic;
+    Eigen::Matrix2d q;
+    q << qa, qb, qb, qc;
     Eigen::Matrix2d gq;
-    gq << a[2], 0.5 * a[3], 0.5 * a[3], a[4];
+    gq << d_qa, 0.5 * d_qb, 0.5 * d_qb, d_qc;
     const Eigen::Matrix2d g2 = -q * gq * q;  // dL/dΣ2D (symmetric)
-    const Eigen::Matrix3d& sc = p.sigma;
+    Eigen::Matrix3d sc;
+    sc << ch.sigma[0], ch.sigma[1], ch.sigma[2], ch.sigma[1], ch.sigma[3], ch.sigma[4], ch.sigma[2], ch.sigma[4],
+        ch.sigma[5];
     const Eigen::Matrix3d gsc = j.transpose() * g2 * j;
     const Eigen::Matrix<double, 2, 3> gj = 2.0 * g2 * j * sc;
     Eigen::Vector3d gt;
-    gt.x() = a[0] * fx / z + gj(0, 2) * (-fx / (z * z));
-    gt.y() = a[1] * fy / z + gj(1, 2) * (-fy / (z * z));
-    gt.z() = -a[0] * fx * x / (z * z) - a[1] * fy * y / (z * z) + gj(0, 0) * (-fx / (z * z)) +
+    gt.x() = d_u * fx / z + gj(0, 2) * (-fx / (z * z));
+    gt.y() = d_v * fy / z + gj(1, 2) * (-fy / (z * z));
+    gt.z() = -d_u * fx * x / (z * z) - d_v * fy * y / (z * z) + gj(0, 0) * (-fx / (z * z)) +
              gj(0, 2) * (2.0 * fx * x / (z * z * z)) + gj(1, 1) * (-fy / (z * z)) +
              gj(1, 2) * (2.0 * fy * y / (z * z * z)) + a[9];
     g.means.row(i) = (s.w_rot.transpose() * gt).transpose();
     SetCovarianceGradient(g.covariances, i, s.w_rot.transpose() * gsc * s.w_rot);
   };
-  ForRange(pool_, nvis, [&](int begin, int end) {
-    for (int r = begin; r < end; ++r) per_gaussian(r);
+  ForRange(pool_, n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) per_gaussian(i);
   });
   return g;
 }
