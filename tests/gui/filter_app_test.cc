@@ -221,6 +221,14 @@ class FilterAppTest : public QObject {
     // Undo of the last decision restores the previous contact set.
     QTest::keyClick(&w, Qt::Key_U);
     QCOMPARE(w.store().LatestContactParts("box/s000")->part_ids, c2->part_ids);
+    // Orbiting to the back picks the head's back side at that pixel (face ids follow the camera).
+    hoi::gui::Orbit back = picker->view()->orbit();
+    back.yaw += M_PI;
+    picker->view()->SetOrbit(back);
+    const int back_face = picker->FaceAtPixel(px);
+    QVERIFY2(back_face >= 0 && back_face < 192 && back_face != face,
+             qPrintable(QString("front face %1, back face %2").arg(face).arg(back_face)));
+    QCOMPARE(picker->PartAtPixel(px), head);
   }
 
   void paintBeyondTheBorderSurvivesSaveAndReopen() {

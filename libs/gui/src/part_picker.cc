@@ -1,6 +1,5 @@
 #include "hoi/gui/part_picker.h"
 
-#include <QElapsedTimer>
 #include <QHBoxLayout>
 #include <QVBoxLayout>
 
@@ -128,18 +127,34 @@ void PartPicker::SetBody(const mesh::TriangleMesh& human, const Eigen::VectorXi&
   renderer_->Clear();
   renderer_->SetBackground({45, 45, 50});
   renderer_->AddMesh(human_);
+  face_id_.release();  // a new body: new face ids
+  face_id_camera_.reset();
   hovered_ = -1;
   UpdateColors();
   view_->SetRenderFunction([this](const camera::PinholeCamera& cam) { return RenderBody(cam); });
   view_->Frame(render::MeshBounds({&human_}));
 }
 
+namespace {
+
+bool SameCamera(const camera::PinholeCamera& a, const camera::PinholeCamera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.cam_from_world_rotation == b.cam_from_world_rotation &&
+         a.cam_from_world_translation == b.cam_from_world_translation;
+}
+
+}  // namespace
+
 cv::Mat PartPicker::RenderBody(const camera::PinholeCamera& cam) {
   cv::Mat image = renderer_->Render(cam);
-  // Face ids for picking, for exactly this camera.
-  camera::RasterOptions options;
-  options.num_threads = 1;
-  face_id_ = camera::Rasterize(cam, human_, options).face_id;
+  // Face ids for picking, for exactly this camera; a hover or click only recolours, so the
+  // ids of the same camera are kept.
+  if (face_id_.empty() || !face_id_camera_ || !SameCamera(*face_id_camera_, cam)) {
+    camera::RasterOptions options;
+    options.num_threads = 1;
+    face_id_ = camera::Rasterize(cam, human_, options).face_id;
+    face_id_camera_ = cam;
+  }
   return image;
 }
 
@@ -167,8 +182,6 @@ int PartPicker::PartAtPixel(const QPoint& px) const {
 }
 
 void PartPicker::OnHover(const QPoint& px) {
-  QElapsedTimer timer;
-  timer.start();
   const int part = PartAtPixel(px);
   if (part != hovered_) {
     hovered_ = part;
@@ -179,15 +192,11 @@ void PartPicker::OnHover(const QPoint& px) {
     view_->Refresh();
     emit partHovered(part);
   }
-  last_hover_ms_ = timer.nsecsElapsed() / 1e6;
 }
 
 void PartPicker::OnClick(const QPoint& px) {
-  QElapsedTimer timer;
-  timer.start();
   const int part = PartAtPixel(px);
   if (part >= 0) Toggle(part);
-  last_click_ms_ = timer.nsecsElapsed() / 1e6;
 }
 
 void PartPicker::Toggle(int part) {

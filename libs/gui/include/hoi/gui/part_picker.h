@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "hoi/gui/orbit_view.h"
@@ -39,9 +40,6 @@ class PartPicker : public QWidget {
   int FaceAtPixel(const QPoint& pixel) const;
   OrbitView* view() const { return view_; }
   QListWidget* list() const { return list_; }
-  // Milliseconds of the last hover update and of the last click (pick + recolour + render).
-  double last_hover_ms() const { return last_hover_ms_; }
-  double last_click_ms() const { return last_click_ms_; }
 
  signals:
   void selectionChanged(const std::vector<int>& parts);
@@ -62,9 +60,9 @@ class PartPicker : public QWidget {
   std::vector<cv::Vec3b> colors_;
   std::vector<bool> selected_;
   int hovered_ = -1;
-  cv::Mat face_id_;  // CV_32SC1 of the last render
+  cv::Mat face_id_;  // CV_32SC1 for face_id_camera_ (the last render's camera)
+  std::optional<camera::PinholeCamera> face_id_camera_;
   bool updating_list_ = false;
-  double last_hover_ms_ = 0, last_click_ms_ = 0;
 };
 
 }  // namespace hoi::gui
