@@ -24,9 +24,9 @@
 // - The backward reads the per-pixel final transmittance and last contributor, walks back to
 //   front, and writes one gradient record per tile-list entry; the per-Gaussian sums run in a
 //   fixed order afterwards (deterministic, independent of the thread count: no atomics).
-// - The lane kernels are compiled twice, baseline x86-64 and AVX2 (chosen at run time). No FMA
-//   is enabled, so both give bit-identical results, and the forward and the backward evaluate
-//   the very same float expression for every alpha.
+// - The lane kernels are compiled for baseline x86-64, AVX2 and AVX-512VL (chosen at run time).
+//   No FMA is enabled, so all give bit-identical results, and the forward and the backward
+//   evaluate the very same float expression for every alpha.
 
 // The 8-lane vector types are wider than the baseline ABI's registers; they never cross a
 // non-inlined call (every helper is always_inline), so the ABI note does not apply.
@@ -276,7 +276,10 @@ HOI_INLINE void ForwardTile(const TileJob<T>& job, int tile) {
   V iota;
   for (int l = 0; l < kLanes; ++l) iota[l] = static_cast<T>(l);
   const T amax = job.amax, amin = job.amin, tmin = job.tmin;
+  constexpr int kAhead = 8;  // the list is in depth order, the records by index: prefetch
+  for (int k = 0; k < std::min(count, kAhead); ++k) __builtin_prefetch(job.proj + list[k]);
   for (int k = 0; k < count; ++k) {
+    if (k + kAhead < count) __builtin_prefetch(job.proj + list[k + kAhead]);
     const Proj<T>& p = job.proj[list[k]];
     const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y0 + rows - 1);
     const int bx0 = std::max(p.x0, x0), bx1 = std::min(p.x1, x0 + lanes - 1);
@@ -399,7 +402,11 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
   V iota;
   for (int l = 0; l < kLanes; ++l) iota[l] = static_cast<T>(l);
   const T amax = job.amax, amin = job.amin;
+  constexpr int kAhead = 8;  // the list is in depth order, the records by index: prefetch
+  for (int k = static_cast<int>(max_last) - 1; k >= std::max(0, static_cast<int>(max_last) - kAhead); --k)
+    __builtin_prefetch(job.proj + list[k]);
   for (int k = static_cast<int>(max_last) - 1; k >= 0; --k) {
+    if (k >= kAhead) __builtin_prefetch(job.proj + list[k - kAhead]);
     const Proj<T>& p = job.proj[list[k]];
     T* gout = job.entry_grad + static_cast<std::size_t>(slots[k]) * kGradStride;
     const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y0 + rows - 1);
@@ -470,13 +477,15 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
   }
 }
 
-// Two builds of each kernel: baseline and AVX2 (x86-64 only), picked at run time.
+// Three builds of each kernel: baseline, AVX2, and AVX-512VL (the same 8-lane code with 32
+// vector registers and mask registers), picked at run time (x86-64). None enables FMA (and the
+// build is ISO C++, so no contraction): all three give bit-identical results.
 template <typename T>
 void ForwardTileBase(const TileJob<T>& job, int tile) { ForwardTile<T>(job, tile); }
 template <typename T, bool kDepth>
 void BackwardTileBase(const TileJob<T>& job, int tile) { BackwardTile<T, kDepth>(job, tile); }
 #if defined(__x86_64__) && defined(__GNUC__)
-#define HOI_HAVE_AVX2_KERNELS 1
+#define HOI_HAVE_X86_KERNELS 1
 template <typename T>
 __attribute__((target("avx2"))) void ForwardTileAvx2(const TileJob<T>& job, int tile) {
   ForwardTile<T>(job, tile);
@@ -485,15 +494,25 @@ template <typename T, bool kDepth>
 __attribute__((target("avx2"))) void BackwardTileAvx2(const TileJob<T>& job, int tile) {
   BackwardTile<T, kDepth>(job, tile);
 }
-bool CpuHasAvx2() {
-  static const bool has = [] {
+template <typename T>
+__attribute__((target("avx512f,avx512vl"))) void ForwardTileAvx512(const TileJob<T>& job, int tile) {
+  ForwardTile<T>(job, tile);
+}
+template <typename T, bool kDepth>
+__attribute__((target("avx512f,avx512vl"))) void BackwardTileAvx512(const TileJob<T>& job, int tile) {
+  BackwardTile<T, kDepth>(job, tile);
+}
+// 0 baseline, 1 AVX2, 2 AVX-512VL.
+int CpuLevel() {
+  static const int level = [] {
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl")) return 2;
+    return __builtin_cpu_supports("avx2") ? 1 : 0;
   }();
-  return has;
+  return level;
 }
 #else
-bool CpuHasAvx2() { return false; }
+int CpuLevel() { return 0; }
 #endif
 
 template <typename T>
@@ -527,10 +546,11 @@ void ForwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, Ren
   job.color = &out.color;
   job.alpha = &out.alpha;
   job.depth = &out.depth;
-  const bool avx2 = rs.use_avx2 && CpuHasAvx2();
+  const int level = rs.use_simd ? CpuLevel() : 0;
   ForTiles(pool, s.tiles_x * s.tiles_y, [&](int tile) {
-#ifdef HOI_HAVE_AVX2_KERNELS
-    if (avx2) return ForwardTileAvx2<T>(job, tile);
+#ifdef HOI_HAVE_X86_KERNELS
+    if (level == 2) return ForwardTileAvx512<T>(job, tile);
+    if (level == 1) return ForwardTileAvx2<T>(job, tile);
 #endif
     ForwardTileBase<T>(job, tile);
   });
@@ -546,11 +566,12 @@ void BackwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, co
   job.d_alpha = &d_alpha;
   job.d_depth = &d_depth;
   job.entry_grad = pd.entry_grad.data();
-  const bool avx2 = rs.use_avx2 && CpuHasAvx2();
+  const int level = rs.use_simd ? CpuLevel() : 0;
   const bool depth = !d_depth.empty();
   ForTiles(pool, s.tiles_x * s.tiles_y, [&](int tile) {
-#ifdef HOI_HAVE_AVX2_KERNELS
-    if (avx2) return depth ? BackwardTileAvx2<T, true>(job, tile) : BackwardTileAvx2<T, false>(job, tile);
+#ifdef HOI_HAVE_X86_KERNELS
+    if (level == 2) return depth ? BackwardTileAvx512<T, true>(job, tile) : BackwardTileAvx512<T, false>(job, tile);
+    if (level == 1) return depth ? BackwardTileAvx2<T, true>(job, tile) : BackwardTileAvx2<T, false>(job, tile);
 #endif
     return depth ? BackwardTileBase<T, true>(job, tile) : BackwardTileBase<T, false>(job, tile);
   });

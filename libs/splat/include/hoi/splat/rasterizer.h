@@ -29,9 +29,10 @@ struct RasterSettings {
   double alpha_max = 0.99;
   double alpha_min = 1.0 / 255.0;
   double transmittance_min = 1e-4;
-  // Use the AVX2 build of the per-pixel kernels where the CPU has AVX2 (x86-64). Both builds
-  // give bit-identical images and gradients (no FMA contraction); false forces the baseline.
-  bool use_avx2 = true;
+  // Use the AVX2 / AVX-512VL builds of the per-pixel kernels where the CPU has them (x86-64).
+  // All builds give bit-identical images and gradients (no FMA contraction); false forces the
+  // baseline build.
+  bool use_simd = true;
 };
 
 // Inputs of one render: N Gaussians with means in the WORLD frame of `camera`.
