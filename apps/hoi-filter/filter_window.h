@@ -38,7 +38,8 @@ struct FilterOptions {
   std::filesystem::path templates;  // template library <category>/*.ply|obj (optional)
   std::filesystem::path part_map;   // part-map JSON (hoi/body/part_map.h) for the contact picker
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
-  int mask_margin = 64;             // canvas pixels beyond each photo border
+  int mask_margin = 64;             // canvas pixels beyond each photo border (at least: grown
+                                    // to hold a saved canvas that reaches further)
   int six_view_size = 200;          // pixels per object view
 };
 

@@ -16,7 +16,9 @@ int main(int argc, char** argv) {
   cli.add_option("--part-map", part_map, "34-part map JSON for the contact picker (hoi-body writes one)");
   cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
       ->capture_default_str();
-  cli.add_option("--mask-margin", options.mask_margin, "mask canvas pixels beyond each photo border")
+  cli.add_option("--mask-margin", options.mask_margin,
+                 "mask canvas pixels beyond each photo border (more where a saved mask version reaches "
+                 "further; the whole canvas is saved with each version)")
       ->capture_default_str();
   cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {
