@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
@@ -35,6 +36,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kTask = "align";
+constexpr double kTintAlpha = 0.45;  // silhouette tint opacity over the photo
 QString Q(const std::string& s) { return QString::fromStdString(s); }
 
 // Forwards left-button drags on a novel view: begin, each move (from, to in widget pixels),
@@ -75,6 +77,38 @@ class DragFilter : public QObject {
 };
 
 Eigen::Vector3d Axis(int i) { return Eigen::Vector3d::Unit(i); }
+
+// The pixel rectangle (clipped to the image) that holds every pixel centre the projection of
+// `vertices_in_world` can cover, grown by `margin` pixels; nothing when a vertex lies at or
+// behind the rasterizer's near plane (clipped triangles are not bounded by their vertices).
+std::optional<cv::Rect> ProjectedBounds(const camera::PinholeCamera& cam, const geometry::Points& vertices_in_world,
+                                        int margin) {
+  const geometry::Points x = cam.ToCamera(vertices_in_world);
+  if (x.rows() == 0) return cv::Rect();
+  double u0 = std::numeric_limits<double>::infinity(), v0 = u0, u1 = -u0, v1 = -u0;
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    if (!(x(i, 2) > camera::kNearPlaneZ)) return std::nullopt;
+    const double u = cam.fx * x(i, 0) / x(i, 2) + cam.cx, v = cam.fy * x(i, 1) / x(i, 2) + cam.cy;
+    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  if (!std::isfinite(u0) || !std::isfinite(u1) || !std::isfinite(v0) || !std::isfinite(v1)) return std::nullopt;
+  const double kMax = 1e7;  // far outside any image: clamp before converting to int
+  const int x0 = static_cast<int>(std::floor(std::clamp(u0, -kMax, kMax))) - margin;
+  const int y0 = static_cast<int>(std::floor(std::clamp(v0, -kMax, kMax))) - margin;
+  const int x1 = static_cast<int>(std::ceil(std::clamp(u1, -kMax, kMax))) + margin;
+  const int y1 = static_cast<int>(std::ceil(std::clamp(v1, -kMax, kMax))) + margin;
+  return cv::Rect(cv::Point(x0, y0), cv::Point(x1 + 1, y1 + 1)) & cv::Rect(0, 0, cam.width, cam.height);
+}
+
+// `cam` restricted to the pixel rectangle `roi` (same projection, shifted by whole pixels).
+camera::PinholeCamera Cropped(const camera::PinholeCamera& cam, const cv::Rect& roi) {
+  camera::PinholeCamera c = cam;
+  c.cx -= roi.x;
+  c.cy -= roi.y;
+  c.width = roi.width;
+  c.height = roi.height;
+  return c;
+}
 
 }  // namespace
 
@@ -435,6 +469,16 @@ void AlignWindow::LoadSample(const QString& name) {
   if (sc.human.NumVertices()) camera::DrawWireframe(human_wire_, sc.camera, sc.human, cv::Vec3b(255, 170, 60));
   cv::cvtColor(human_wire_, human_wire_mask_, cv::COLOR_RGB2GRAY);
   human_wire_mask_ = human_wire_mask_ > 0;
+  overlay_base_key_ = -1;
+  {
+    cv::Mat tinted(sc.photo.size(), CV_8UC3, cv::Scalar(40, 220, 255));
+    cv::addWeighted(tinted, kTintAlpha, sc.photo, 1 - kTintAlpha, 0, object_tint_);
+  }
+  // Drawing aids: decimated copies of big meshes for the object wireframe and novel views.
+  const auto decimated = [](const mesh::TriangleMesh& m, int max_vertices) {
+    return max_vertices > 0 && m.NumVertices() > max_vertices ? mesh::Decimate(m, max_vertices) : m;
+  };
+  object_wire_canonical_ = decimated(sc.object_canonical, options_.wireframe_max_vertices);
   canonical_size_ = metrics::ObjectSize(sc.object_canonical, name.toStdString() + " object mesh");
   canonical_centroid_ = sc.object_canonical.VertexCentroid();
   const mesh::SurfaceSamples object_samples =
@@ -451,8 +495,9 @@ void AlignWindow::LoadSample(const QString& name) {
   // Novel views of human + object about their common centre; the actors are built once per
   // sample and the object then moves by its user transform only.
   renderer_->Clear();
-  renderer_->AddMesh(sc.human, {225, 170, 120});
-  renderer_->AddMesh(sc.object_canonical, {90, 200, 230});
+  renderer_->AddMesh(sc.human.NumVertices() ? decimated(sc.human, options_.novel_view_max_vertices) : sc.human,
+                     {225, 170, 120});
+  renderer_->AddMesh(decimated(sc.object_canonical, options_.novel_view_max_vertices), {90, 200, 230});
   const mesh::TriangleMesh obj_start = sc.ObjectInWorld(pose_);
   const render::Bounds b = render::MeshBounds({&sc.human, &obj_start});
   for (int i = 0; i < 3; ++i) {
@@ -476,7 +521,16 @@ void AlignWindow::ComputeIoU(const geometry::Sim3& pose) {
   camera::RasterOptions ro;
   ro.num_threads = 0;
   ro.compute_barycentric = false;  // the silhouette is all the IoU needs
-  object_silhouette_ = camera::Rasterize(sc.camera, obj, ro).silhouette;  // reused by the overlay
+  // Rasterized only over the object's projected bounding box (the same pixel centres, the
+  // principal point shifted by whole pixels; only a centre lying within rounding error, about
+  // 1e-12 px, of an edge could be decided differently), then placed in a photo-sized mask.
+  const std::optional<cv::Rect> roi = ProjectedBounds(sc.camera, obj.vertices, 1);
+  if (!roi) {
+    object_silhouette_ = camera::Rasterize(sc.camera, obj, ro).silhouette;
+  } else {
+    object_silhouette_ = cv::Mat::zeros(sc.camera.height, sc.camera.width, CV_8UC1);
+    if (roi->area() > 0) camera::Rasterize(Cropped(sc.camera, *roi), obj, ro).silhouette.copyTo(object_silhouette_(*roi));
+  }
   const metrics::ProjectionIoU iou =
       metrics::ProjectionIoUFromSilhouettes(human_silhouette_, object_silhouette_, sc.person_mask, sc.object_mask);
   readout_.object_iou = iou.object;
@@ -504,19 +558,44 @@ void AlignWindow::ComputeMetrics(const geometry::Sim3& pose) {
   readout_.ms = readout_.iou_ms + readout_.metrics_ms;
 }
 
-void AlignWindow::DrawOverlay() {
+void AlignWindow::RebuildOverlayBase(int key) {
   const gui::SampleScene& sc = *scene_;
-  cv::Mat img = sc.photo.clone();
-  if (show_silhouette_->isChecked()) {
-    cv::Mat tinted = img.clone();
-    if (show_human_->isChecked()) tinted.setTo(cv::Scalar(255, 150, 40), human_silhouette_);
-    if (show_object_->isChecked()) tinted.setTo(cv::Scalar(40, 220, 255), object_silhouette_);
-    cv::addWeighted(tinted, 0.45, img, 0.55, 0, img);
+  overlay_base_ = sc.photo.clone();
+  if (show_silhouette_->isChecked() && show_human_->isChecked()) {
+    cv::Mat tinted = sc.photo.clone();
+    tinted.setTo(cv::Scalar(255, 150, 40), human_silhouette_);
+    cv::addWeighted(tinted, kTintAlpha, sc.photo, 1 - kTintAlpha, 0, overlay_base_);
   }
-  if (show_wire_->isChecked()) {
-    if (show_human_->isChecked()) human_wire_.copyTo(img, human_wire_mask_);
-    if (show_object_->isChecked()) {
-      camera::DrawWireframe(img, sc.camera, sc.ObjectInWorld(pose_), cv::Vec3b(40, 230, 255));
+  if (show_wire_->isChecked() && show_human_->isChecked()) human_wire_.copyTo(overlay_base_, human_wire_mask_);
+  overlay_base_key_ = key;
+}
+
+void AlignWindow::DrawOverlay() {
+  // Layers, bottom to top: photo, human tint, object tint (over the human's), human
+  // wireframe, object wireframe. Only the object's layers change with the pose.
+  const gui::SampleScene& sc = *scene_;
+  const int key = (show_silhouette_->isChecked() ? 1 : 0) | (show_wire_->isChecked() ? 2 : 0) |
+                  (show_human_->isChecked() ? 4 : 0);
+  if (key != overlay_base_key_ || overlay_base_.empty()) RebuildOverlayBase(key);
+  cv::Mat img = overlay_base_.clone();
+  if (show_object_->isChecked() && show_silhouette_->isChecked()) {
+    const cv::Rect roi = cv::boundingRect(object_silhouette_);
+    if (roi.area() > 0) {
+      cv::Mat mask = object_silhouette_(roi).clone();
+      if (show_wire_->isChecked() && show_human_->isChecked()) mask.setTo(0, human_wire_mask_(roi));
+      object_tint_(roi).copyTo(img(roi), mask);
+    }
+  }
+  if (show_object_->isChecked() && show_wire_->isChecked()) {
+    // Drawn into the wireframe mesh's projected bounding box only (DrawWireframe rasterizes
+    // its own depth buffer over the image it is given).
+    const mesh::TriangleMesh wire = object_wire_canonical_.Transformed(sc.world_from_body * pose_);
+    const std::optional<cv::Rect> roi = ProjectedBounds(sc.camera, wire.vertices, 1);
+    if (!roi) {
+      camera::DrawWireframe(img, sc.camera, wire, cv::Vec3b(40, 230, 255));
+    } else if (roi->area() > 0) {
+      cv::Mat sub = img(*roi);
+      camera::DrawWireframe(sub, Cropped(sc.camera, *roi), wire, cv::Vec3b(40, 230, 255));
     }
   }
   main_view_->SetImage(img);

@@ -59,6 +59,11 @@ struct AlignOptions {
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
   int novel_view_size = 300;       // pixels (square)
   int collision_samples = 2000;    // surface samples per mesh for the live collision readout
+  // Drawing aids only (the readout always uses the full meshes): meshes above these vertex
+  // counts are decimated (mesh::Decimate, once per sample) for the photo's object wireframe
+  // and for the novel views. 0: never decimate.
+  int wireframe_max_vertices = 1500;
+  int novel_view_max_vertices = 6000;
 };
 
 // Autosave throttle: the draft is written at most this often while the pose changes.
@@ -149,6 +154,7 @@ class AlignWindow : public QMainWindow {
   void Update();          // immediate: silhouette, IoUs, photo overlay, fields; schedules the rest
   void DeferredUpdate();  // collision, contact, novel views (zero-timer; coalesces key repeat)
   void DrawOverlay();
+  void RebuildOverlayBase(int key);
   void UpdateFields();
   void UpdateReadoutLabel();
   void UpdateFlagUi();
@@ -194,6 +200,11 @@ class AlignWindow : public QMainWindow {
   bool draft_dirty_ = false;
   // Per sample caches.
   cv::Mat human_silhouette_, human_wire_, human_wire_mask_, object_silhouette_;
+  // Photo overlay caches: the photo with the human layers (rebuilt when a display toggle
+  // changes), the photo blended with the object tint, and the object's wireframe mesh.
+  cv::Mat overlay_base_, object_tint_;
+  int overlay_base_key_ = -1;
+  mesh::TriangleMesh object_wire_canonical_;
   double canonical_size_ = 1;
   Eigen::Vector3d canonical_centroid_ = Eigen::Vector3d::Zero();
   std::unique_ptr<metrics::CollisionEvaluator> collision_;

@@ -6,7 +6,9 @@
 
 int main(int argc, char** argv) {
   CLI::App cli{"hoi-align: align the object mesh to the photo next to the fixed human; saves `fine` stage "
-               "poses with your name. The pose in progress is autosaved."};
+               "poses with your name, or flags a sample \"cannot annotate\" with a reason. The pose in progress is "
+               "autosaved at most every 0.5 s and on sample change or close (a crash loses at most the last "
+               "half second)."};
   hoi::align::AlignOptions options;
   std::string store, part_map;
   int lease_minutes = 10;

@@ -3,7 +3,9 @@
 // 800×426 photo) and on one synthetic sample (hoi-synth, seed 1, OSX camera, 640×480).
 // Needs an X server (Qt xcb; VTK renders through GLX, in software under Xvfb):
 //   xvfb-run -a -s "-screen 0 1600x1000x24" build/bench/gui/bench_align
-// Benchmarks (wall time per iteration; counters are means per iteration, milliseconds):
+// Benchmarks (Time: wall time per iteration; CPU: CPU time of the whole process, all threads —
+// the rasterizer's pool and Mesa's llvmpipe threads included —, which varies less than the wall
+// time on a loaded machine; counters are means per iteration, milliseconds, wall clock):
 //   AlignKeyStep       one isolated key press, fully updated: the immediate part (silhouette,
 //                      IoUs, photo overlay, fields) + the deferred part (collision, contact,
 //                      three novel views). The throttled autosave is not in it (see autosave_ms).
@@ -13,7 +15,8 @@
 //                      handled) processed by the event loop until the final pose is fully
 //                      updated; time per iteration is for all ten.
 //   NovelViews         the three novel views alone (VTK, actors reused, object moved by its
-//                      user transform), as the app renders them (300×300 each).
+//                      user transform), as the app renders them (300×300 each); second
+//                      argument 1: meshes decimated as the app does, 0: full meshes.
 //   AutosaveWrite      one draft write (atomic JSON write with fsync), as the throttled
 //                      autosave does at most every 500 ms.
 // Benchmarks on the sheep are skipped with a message when the shared test data is absent.
@@ -225,11 +228,19 @@ void NovelViews(benchmark::State& state) {
   const hoi::gui::SampleScene sc = hoi::gui::LoadSampleScene(
       w->store(), w->current_sample().toStdString(), {hoi::store::kStageCoarse});
   // The same meshes, cameras and renderer calls as the app.
+  // range(1) = 1: the meshes decimated as the app does (AlignOptions::novel_view_max_vertices);
+  // 0: the full meshes (as before the decimation).
+  const int max_vertices = state.range(1) ? AlignOptions{}.novel_view_max_vertices : 0;
+  const auto decimated = [max_vertices](const hoi::mesh::TriangleMesh& m) {
+    return max_vertices > 0 && m.NumVertices() > max_vertices ? hoi::mesh::Decimate(m, max_vertices) : m;
+  };
   hoi::render::OffscreenRenderer r;
   r.SetBackground({45, 45, 50});
-  r.AddMesh(sc.human, {225, 170, 120});
-  r.AddMesh(sc.object_canonical, {90, 200, 230});
-  state.SetLabel(Label(static_cast<int>(state.range(0))));
+  const hoi::mesh::TriangleMesh human = decimated(sc.human), object = decimated(sc.object_canonical);
+  r.AddMesh(human, {225, 170, 120});
+  r.AddMesh(object, {90, 200, 230});
+  state.SetLabel(std::string(Label(static_cast<int>(state.range(0)))) + (max_vertices ? " decimated" : " full") +
+                 " (" + std::to_string(human.NumFaces() + object.NumFaces()) + " faces)");
   hoi::geometry::Sim3 pose = w->pose();
   int i = 0;
   for (auto _ : state) {
@@ -252,11 +263,11 @@ void AutosaveWrite(benchmark::State& state) {
   }
 }
 
-BENCHMARK(AlignKeyStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK(AlignImmediateStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK(AlignKeyRepeat10)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK(NovelViews)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK(AutosaveWrite)->Unit(benchmark::kMillisecond)->MinTime(1.0)->UseRealTime();
+BENCHMARK(AlignKeyStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(AlignImmediateStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(AlignKeyRepeat10)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(NovelViews)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(AutosaveWrite)->Unit(benchmark::kMillisecond)->MinTime(1.0)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 

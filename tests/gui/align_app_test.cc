@@ -374,6 +374,19 @@ class AlignAppTest : public QObject {
     QVERIFY2(std::abs(w.readout().object_iou - 0.5433) < 0.005, qPrintable(QString::number(w.readout().object_iou)));
     QVERIFY2(std::abs(w.readout().human_object_iou - 0.6361) < 0.005,
              qPrintable(QString::number(w.readout().human_object_iou)));
+    // After steps the IoUs (rasterized over the object's box only) equal libs/metrics' full
+    // rasterization exactly.
+    QTest::keyClick(&w, Qt::Key_D, Qt::ShiftModifier);
+    QTest::keyClick(&w, Qt::Key_E);
+    QTest::keyClick(&w, Qt::Key_O, Qt::ShiftModifier);
+    {
+      const hoi::gui::SampleScene sc =
+          hoi::gui::LoadSampleScene(w.store(), w.current_sample().toStdString(), {hoi::store::kStageCoarse});
+      const auto ref = hoi::metrics::ComputeProjectionIoU(sc.camera, sc.human, sc.ObjectInWorld(w.pose()),
+                                                          sc.person_mask, sc.object_mask);
+      QCOMPARE(w.readout().object_iou, ref.object);
+      QCOMPARE(w.readout().human_object_iou, ref.human_object);
+    }
     const fs::path out = fs::path(HOI_BINARY_DIR) / "screenshots";
     fs::create_directories(out);
     QVERIFY(w.grab().toImage().save(QString::fromStdString((out / "align_3_sheep.png").string())));
