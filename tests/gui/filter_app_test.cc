@@ -311,6 +311,36 @@ class FilterAppTest : public QObject {
     }
   }
 
+  void aWideCanvasIsSavedWithinWhatTheStoreAccepts() {
+    // A margin wider than the photo: the saved canvas stops one photo width/height beyond each
+    // border (the store's limit); paint further out is not part of the version.
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("wide_canvas"), 1);
+    FilterOptions o = Options(fx, "alice");
+    o.mask_margin = 700;
+    FilterWindow w(o);
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    w.ShowScreen(FilterWindow::kMask);
+    QCoreApplication::processEvents();
+    hoi::gui::MaskCanvas* canvas = w.mask_canvas();
+    QCOMPARE(canvas->model().margin(), 700);
+    canvas->SetBrushRadius(12);
+    Stroke(canvas, {-600, 100}, {-600, 100});  // within one width of the border
+    Stroke(canvas, {-690, 700}, {-690, 700});  // x −702…−678: all beyond one width (−640)
+    QCOMPARE(int(canvas->model().padded().at<uchar>(700 + 700, -690 + 700)), 255);
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    const auto v = w.store().LatestMask("box/s000", "object");
+    QVERIFY2(v.has_value(), qPrintable(w.last_status()));
+    QCOMPARE(v->offset_x, -640);
+    QCOMPARE(v->offset_y, -480);
+    const cv::Mat stored = DecodeStored(*v);
+    QCOMPARE(stored.cols, 3 * 640);
+    QCOMPARE(stored.rows, 3 * 480);
+    QCOMPARE(int(stored.at<uchar>(100 + 480, -600 + 640)), 255);
+    QCOMPARE(cv::countNonZero(stored.col(0)), 0);  // nothing of the far dab
+    QVERIFY(w.last_status().contains("saved"));
+  }
+
   void undoCoversMaskSavesAndTemplatesInOrder() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("undo"));
     const std::string s0 = "box/s000";
