@@ -2,7 +2,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "hoi/core/error.h"
 
@@ -16,69 +19,182 @@ void CheckPair(const cv::Mat& a, const cv::Mat& b, const char* what) {
   HOI_CHECK(a.depth() == CV_32F || a.depth() == CV_64F, "{}: images must be CV_32F or CV_64F", what);
 }
 
-cv::Mat Blur(const cv::Mat& m, const cv::Mat& kernel) {
-  cv::Mat out;
-  cv::sepFilter2D(m, out, -1, kernel, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-  return out;
+// The 11-tap Gaussian window (σ = 1.5), normalised like cv::getGaussianKernel(11, 1.5).
+template <typename T>
+const std::array<T, 11>& SsimWindow() {
+  static const std::array<T, 11> k = [] {
+    std::array<T, 11> w{};
+    const cv::Mat g = cv::getGaussianKernel(11, 1.5, CV_64F);
+    for (int i = 0; i < 11; ++i) w[i] = static_cast<T>(g.at<double>(i));
+    return w;
+  }();
+  return k;
+}
+
+// Separable blur with the SSIM window and zero padding (as sepFilter2D with BORDER_CONSTANT:
+// rows first, then columns) of an H×L interleaved image with C channels (L = W·C). `tmp` has
+// H·L entries. Every loop runs along a contiguous row, so the compiler vectorises it.
+template <typename T>
+void BlurInterleaved(const T* in, T* out, T* tmp, int h, int l, int c) {
+  const std::array<T, 11>& k = SsimWindow<T>();
+  for (int y = 0; y < h; ++y) {
+    const T* src = in + static_cast<std::size_t>(y) * l;
+    T* dst = tmp + static_cast<std::size_t>(y) * l;
+    std::fill(dst, dst + l, T(0));
+    for (int j = 0; j < 11; ++j) {
+      const int off = (j - 5) * c;
+      const int lo = std::max(0, -off), hi = std::min(l, l - off);
+      const T kj = k[j];
+      for (int i = lo; i < hi; ++i) dst[i] += kj * src[i + off];
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    T* dst = out + static_cast<std::size_t>(y) * l;
+    std::fill(dst, dst + l, T(0));
+    for (int j = 0; j < 11; ++j) {
+      const int yy = y + j - 5;
+      if (yy < 0 || yy >= h) continue;
+      const T* src = tmp + static_cast<std::size_t>(yy) * l;
+      const T kj = k[j];
+      for (int i = 0; i < l; ++i) dst[i] += kj * src[i];
+    }
+  }
+}
+
+// Scratch buffers reused between calls (per thread), so a loss allocates nothing but its
+// gradient image.
+template <typename T>
+T* Scratch(int slot, std::size_t n) {
+  thread_local std::vector<T> buffers[8];
+  std::vector<T>& b = buffers[slot];
+  if (b.size() < n) b.resize(n);
+  return b.data();
+}
+
+template <typename T>
+double DssimImpl(const cv::Mat& xm, const cv::Mat& ym, cv::Mat* grad) {
+  constexpr T c1 = T(0.01 * 0.01), c2 = T(0.03 * 0.03);
+  const int h = xm.rows, c = xm.channels(), l = xm.cols * c;
+  const std::size_t n = static_cast<std::size_t>(h) * l;
+  const cv::Mat xc = xm.isContinuous() ? xm : xm.clone(), yc = ym.isContinuous() ? ym : ym.clone();
+  const T* x = xc.ptr<T>();
+  const T* y = yc.ptr<T>();
+  T* tmp = Scratch<T>(0, n);
+  T* mx = Scratch<T>(1, n);
+  T* my = Scratch<T>(2, n);
+  T* exx = Scratch<T>(3, n);
+  T* eyy = Scratch<T>(4, n);
+  T* exy = Scratch<T>(5, n);
+  T* prod = Scratch<T>(6, n);
+  BlurInterleaved(x, mx, tmp, h, l, c);
+  BlurInterleaved(y, my, tmp, h, l, c);
+  for (std::size_t i = 0; i < n; ++i) prod[i] = x[i] * x[i];
+  BlurInterleaved(prod, exx, tmp, h, l, c);
+  for (std::size_t i = 0; i < n; ++i) prod[i] = y[i] * y[i];
+  BlurInterleaved(prod, eyy, tmp, h, l, c);
+  for (std::size_t i = 0; i < n; ++i) prod[i] = x[i] * y[i];
+  BlurInterleaved(prod, exy, tmp, h, l, c);
+  // Per entry: S = A1·A2/(B1·B2) with A1 = 2μxμy + C1, A2 = 2σxy + C2, B1 = μx² + μy² + C1,
+  // B2 = σx² + σy² + C2. For the gradient, dL/dS = −1/n and S depends on μx, σx², σxy:
+  //   ∂S/∂μx = 2μy·A2/(B1B2) − 2μx·S/B1, ∂S/∂σx² = −S/B2, ∂S/∂σxy = 2A1/(B1B2);
+  // σx² = G∗x² − μx², σxy = G∗(xy) − μxμy, μx = G∗x; G is self-adjoint (zero padding), so
+  // dL/dx = −(G∗a + 2x·G∗(∂S/∂σx²) + y·G∗(∂S/∂σxy))/n with a = ∂S/∂μx − 2μx·∂S/∂σx² − μy·∂S/∂σxy.
+  T* ga = exx;  // each entry is overwritten after it was read
+  T* gsx = eyy;
+  T* gsxy = exy;
+  double sum_s = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const T mxi = mx[i], myi = my[i];
+    const T mx2 = mxi * mxi, my2 = myi * myi, mxy = mxi * myi;
+    const T sx = exx[i] - mx2, sy = eyy[i] - my2, sxy = exy[i] - mxy;
+    const T a1 = 2 * mxy + c1, a2 = 2 * sxy + c2, b1 = mx2 + my2 + c1, b2 = sx + sy + c2;
+    const T b1b2 = b1 * b2;
+    const T s = (a1 * a2) / b1b2;
+    sum_s += s;
+    if (grad) {
+      const T ds_dmx = (2 * myi * a2) / b1b2 - (2 * mxi * s) / b1;
+      const T ds_dsx = -s / b2;
+      const T ds_dsxy = (2 * a1) / b1b2;
+      ga[i] = ds_dmx - 2 * mxi * ds_dsx - myi * ds_dsxy;
+      gsx[i] = ds_dsx;
+      gsxy[i] = ds_dsxy;
+    }
+  }
+  const double count = static_cast<double>(n);
+  if (grad) {
+    T* bga = mx;  // μ is no longer needed
+    T* bgsx = my;
+    T* bgsxy = prod;
+    BlurInterleaved(ga, bga, tmp, h, l, c);
+    BlurInterleaved(gsx, bgsx, tmp, h, l, c);
+    BlurInterleaved(gsxy, bgsxy, tmp, h, l, c);
+    grad->create(xm.size(), xm.type());
+    T* g = grad->ptr<T>();
+    const T scale = static_cast<T>(-1.0 / count);
+    for (std::size_t i = 0; i < n; ++i) g[i] = (bga[i] + 2 * x[i] * bgsx[i] + y[i] * bgsxy[i]) * scale;
+  }
+  return 1.0 - sum_s / count;
+}
+
+template <typename T>
+double L1Impl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad) {
+  const int rows = pm.rows, l = pm.cols * pm.channels();
+  const double n = static_cast<double>(pm.total() * pm.channels());
+  const T step = static_cast<T>(1.0 / n);
+  if (grad) grad->create(pm.size(), pm.type());
+  double sum = 0;
+  for (int y = 0; y < rows; ++y) {
+    const T* p = pm.ptr<T>(y);
+    const T* t = tm.ptr<T>(y);
+    T* g = grad ? grad->ptr<T>(y) : nullptr;
+    for (int i = 0; i < l; ++i) {
+      const T d = p[i] - t[i];
+      sum += std::abs(d);
+      if (g) g[i] = d > 0 ? step : (d < 0 ? -step : T(0));
+    }
+  }
+  return sum / n;
+}
+
+template <typename T>
+double MaskL2Impl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad) {
+  const int rows = pm.rows, l = pm.cols * pm.channels();
+  const double n = static_cast<double>(pm.total() * pm.channels());
+  const T scale = static_cast<T>(2.0 / n);
+  if (grad) grad->create(pm.size(), pm.type());
+  double sum = 0;
+  for (int y = 0; y < rows; ++y) {
+    const T* p = pm.ptr<T>(y);
+    const T* t = tm.ptr<T>(y);
+    T* g = grad ? grad->ptr<T>(y) : nullptr;
+    for (int i = 0; i < l; ++i) {
+      const T d = p[i] - t[i];
+      sum += static_cast<double>(d) * d;
+      if (g) g[i] = d * scale;
+    }
+  }
+  return sum / n;
 }
 
 }  // namespace
 
+// Mean absolute difference; the gradient is sign(pred − target)/n per entry (0 where equal).
 double L1Loss(const cv::Mat& pred, const cv::Mat& target, cv::Mat* grad) {
   CheckPair(pred, target, "L1Loss");
-  cv::Mat diff = pred - target;
-  const double n = static_cast<double>(pred.total() * pred.channels());
-  const double loss = cv::norm(diff, cv::NORM_L1) / n;
-  if (grad) {
-    const cv::Mat d1 = diff.reshape(1);  // single channel: comparisons per entry
-    cv::Mat pos = d1 > 0, neg = d1 < 0;  // 8U masks
-    cv::Mat posf, negf;
-    pos.convertTo(posf, pred.depth(), 1.0 / (255.0 * n));
-    neg.convertTo(negf, pred.depth(), 1.0 / (255.0 * n));
-    const cv::Mat g = posf - negf;
-    *grad = g.reshape(pred.channels());
-  }
-  return loss;
+  return pred.depth() == CV_32F ? L1Impl<float>(pred, target, grad) : L1Impl<double>(pred, target, grad);
 }
 
 double MaskL2Loss(const cv::Mat& pred_alpha, const cv::Mat& target_mask, cv::Mat* grad) {
   CheckPair(pred_alpha, target_mask, "MaskL2Loss");
-  cv::Mat diff = pred_alpha - target_mask;
-  const double n = static_cast<double>(pred_alpha.total() * pred_alpha.channels());
-  const double loss = diff.dot(diff) / n;
-  if (grad) *grad = diff * (2.0 / n);
-  return loss;
+  return pred_alpha.depth() == CV_32F ? MaskL2Impl<float>(pred_alpha, target_mask, grad)
+                                      : MaskL2Impl<double>(pred_alpha, target_mask, grad);
 }
 
+// Fused: five blurs for the value, three more for the gradient, no temporaries (the D-SSIM
+// of every render of every iteration goes through here).
 double DssimLoss(const cv::Mat& x, const cv::Mat& y, cv::Mat* grad) {
   CheckPair(x, y, "DssimLoss");
-  const cv::Mat k = cv::getGaussianKernel(11, 1.5, x.depth());
-  constexpr double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
-  const cv::Mat mx = Blur(x, k), my = Blur(y, k);
-  const cv::Mat mx2 = mx.mul(mx), my2 = my.mul(my), mxy = mx.mul(my);
-  const cv::Mat sx = Blur(x.mul(x), k) - mx2, sy = Blur(y.mul(y), k) - my2, sxy = Blur(x.mul(y), k) - mxy;
-  const cv::Mat a1 = 2 * mxy + c1, a2 = 2 * sxy + c2, b1 = mx2 + my2 + c1, b2 = sx + sy + c2;
-  cv::Mat b1b2 = b1.mul(b2);
-  cv::Mat s;
-  cv::divide(a1.mul(a2), b1b2, s);
-  const double n = static_cast<double>(x.total() * x.channels());
-  const double loss = 1.0 - cv::sum(s).dot(cv::Scalar::all(1)) / n;
-  if (grad) {
-    // dL/dS = −1/n; S depends on μx, σx², σxy per pixel:
-    //   ∂S/∂μx = 2μy·A2/(B1B2) − 2μx·S/B1, ∂S/∂σx² = −S/B2, ∂S/∂σxy = 2A1/(B1B2);
-    // σx² = G∗x² − μx², σxy = G∗(xy) − μxμy, μx = G∗x; G is self-adjoint (zero padding).
-    cv::Mat ds_dmx, ds_dsx, ds_dsxy, tmp;
-    cv::divide(2 * my.mul(a2), b1b2, ds_dmx);
-    cv::divide(2 * mx.mul(s), b1, tmp);
-    ds_dmx -= tmp;
-    cv::divide(-s, b2, ds_dsx);
-    cv::divide(2 * a1, b1b2, ds_dsxy);
-    // Collect the μx dependence of the σ terms into the μ term.
-    const cv::Mat a = ds_dmx - 2 * mx.mul(ds_dsx) - my.mul(ds_dsxy);
-    cv::Mat g = Blur(a, k) + 2 * x.mul(Blur(ds_dsx, k)) + y.mul(Blur(ds_dsxy, k));
-    *grad = g * (-1.0 / n);
-  }
-  return loss;
+  return x.depth() == CV_32F ? DssimImpl<float>(x, y, grad) : DssimImpl<double>(x, y, grad);
 }
 
 namespace {
