@@ -416,18 +416,20 @@ void FilterWindow::Status(const QString& text) {
 void FilterWindow::Decide(DecisionTarget target, Decision decision) {
   if (!scene_) return;
   const std::string n = scene_->sample.name;
+  std::int64_t decision_id = 0;
   try {
     if (!queue_->RenewLease()) {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    store_->SetDecision(n, target, decision, options_.annotator);
+    decision_id = store_->SetDecision(n, target, decision, options_.annotator);
   } catch (const std::exception& e) {
     Status(tr("not saved: %1").arg(e.what()));
     return;
   }
   UndoEntry u{UndoEntry::kDecision, n};
   u.target = target;
+  u.decision_id = decision_id;
   undo_.push_back(u);
   const auto d = store_->LatestDecision(n, target);
   Status(tr("saved %1 %2: %3 (%4, %5)")
@@ -456,10 +458,21 @@ void FilterWindow::UndoLastDecision() {
   undo_.pop_back();
   try {
     switch (u.kind) {
-      case UndoEntry::kDecision:
+      case UndoEntry::kDecision: {
+        // Only the decision this window made: another annotator's later one stays.
+        const auto latest = store_->LatestDecision(u.sample, u.target);
+        if (!latest || latest->id != u.decision_id) {
+          Status(tr("cannot undo the %1 %2 decision: it is no longer the current one")
+                     .arg(Q(u.sample), Q(store::ToString(u.target))));
+          break;
+        }
         store_->RevokeLastDecision(u.sample, u.target, options_.annotator);
-        Status(tr("undone: %1 %2 decision").arg(Q(u.sample), Q(store::ToString(u.target))));
+        const auto now = store_->LatestDecision(u.sample, u.target);
+        Status(tr("undone: %1 %2 decision %3 (now %4)")
+                   .arg(Q(u.sample), Q(store::ToString(u.target)), Q(store::ToString(latest->decision)),
+                        now ? Q(store::ToString(now->decision)) : tr("undecided")));
         break;
+      }
       case UndoEntry::kContacts:
         store_->SetContactParts(u.sample, u.previous_parts, part_map_ ? part_map_->version : std::string(),
                                 store::Author::Annotator(options_.annotator));

@@ -83,6 +83,7 @@ class FilterWindow : public QMainWindow {
     enum Kind { kDecision, kContacts, kTemplate, kMask } kind;
     std::string sample;
     store::DecisionTarget target = store::DecisionTarget::kHuman;
+    std::int64_t decision_id = 0;  // kDecision: the decision made
     std::vector<int> previous_parts;
     bool had_contacts = false;
     std::int64_t template_id = 0;  // kTemplate: the assignment made

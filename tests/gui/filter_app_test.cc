@@ -403,7 +403,8 @@ class FilterAppTest : public QObject {
     // Then the decision, and nothing more.
     QTest::keyClick(&w, Qt::Key_U);
     QVERIFY(!w.store().LatestDecision(s0, DecisionTarget::kHuman).has_value());
-    QVERIFY(w.last_status().contains("human"));
+    QVERIFY2(w.last_status().contains("human decision pass") && w.last_status().contains("now undecided"),
+             qPrintable(w.last_status()));
     QTest::keyClick(&w, Qt::Key_U);
     QCOMPARE(w.last_status(), QString("nothing to undo"));
     // Version numbers are never reused: the next save is version 3.
@@ -412,26 +413,34 @@ class FilterAppTest : public QObject {
     QCOMPARE(w.store().LatestMask(s0, "object")->version, 3);
   }
 
-  void undoLeavesAnotherAnnotatorsLaterMask() {
+  void undoLeavesAnotherAnnotatorsLaterDecisions() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("undo_other"));
     const std::string s0 = "box/s000";
     FilterWindow w(Options(fx, "alice"));
     ShowAndWait(w);
     QVERIFY(w.OpenFirst());
+    w.ShowScreen(FilterWindow::kHuman);
+    QTest::keyClick(&w, Qt::Key_P);
     w.ShowScreen(FilterWindow::kMask);
     QCoreApplication::processEvents();
     Stroke(w.mask_canvas(), {60, 60}, {140, 60});
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
     QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
-    // Another tool writes version 2 (e.g. after alice's lease ended).
+    // Another tool writes mask version 2 and a human decision (e.g. after alice's lease ended).
     {
       auto other = hoi::store::AnnotationStore::Open(fx.store);
       const auto v1 = other.LatestMask(s0, "object");
       other.AddMaskVersion(s0, "object", v1->png, "bob", v1->offset_x, v1->offset_y);
+      other.SetDecision(s0, DecisionTarget::kHuman, Decision::kDelete, "bob");
     }
+    // Alice's undo leaves bob's later records alone and says so.
     QTest::keyClick(&w, Qt::Key_U);
     QCOMPARE(w.store().LatestMask(s0, "object")->version, 2);
     QCOMPARE(w.store().LatestMask(s0, "object")->annotator, std::string("bob"));
+    QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
+    QTest::keyClick(&w, Qt::Key_U);
+    QCOMPARE(w.store().LatestDecision(s0, DecisionTarget::kHuman)->annotator, std::string("bob"));
+    QCOMPARE(w.store().LatestDecision(s0, DecisionTarget::kHuman)->decision, Decision::kDelete);
     QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
   }
 
