@@ -5,8 +5,9 @@ if(TARGET hoi_align_app AND TARGET hoi::synth)
   vtk_module_autoinit(TARGETS bench_align MODULES ${VTK_LIBRARIES})
 endif()
 # hoi-filter: brush-stroke paint, six-view render, picker hover and click (bench/gui/filter_bench.cc).
-if(TARGET hoi::gui)
+if(TARGET hoi_filter_app)
   hoi_add_bench(bench_filter SOURCES filter_bench.cc
-                DEPS hoi::gui hoi::render hoi::mesh hoi::image Qt6::Widgets Qt6::Test ${VTK_LIBRARIES})
+                DEPS hoi_filter_app hoi::gui hoi::render hoi::store hoi::body hoi::mesh hoi::image Qt6::Widgets
+                     Qt6::Test ${VTK_LIBRARIES})
   vtk_module_autoinit(TARGETS bench_filter MODULES ${VTK_LIBRARIES})
 endif()

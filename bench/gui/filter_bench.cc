@@ -14,10 +14,15 @@
 // - PickerHover*, PickerClick: the contact picker's face-id picking: a hover over the part
 //   already highlighted (a face-id lookup), a hover onto another part (recolour, VTK render,
 //   CPU face-id raster, repaint), a click (toggle, recolour, render, list update, repaint).
-//   The store write of a click is in bench_store.
+// - App*: the real hoi-filter window on a store holding the sheep sample (skipped without
+//   the test data), so the store writes count: a contact click (pick, toggle, recolour,
+//   render, SetContactParts, repaint) and a mask save (the whole 928×554 canvas as PNG, lease
+//   renewal, AddMaskVersion) and its undo (revoke + reload of the editor).
 #include <benchmark/benchmark.h>
 
 #include <QApplication>
+#include <QStandardPaths>
+#include <unistd.h>
 #include <QMouseEvent>
 #include <QtTest/QtTest>
 
@@ -28,7 +33,10 @@
 #include <memory>
 #include <string>
 
+#include "filter_window.h"
 #include "hoi/body/part_map.h"
+#include "hoi/core/log.h"
+#include "hoi/store/dataset_io.h"
 #include "hoi/gui/mask_canvas.h"
 #include "hoi/gui/part_picker.h"
 #include "hoi/image/image.h"
@@ -160,6 +168,41 @@ void SixViews(benchmark::State& state) {
 // 200 px is hoi-filter's default (FilterOptions::six_view_size).
 BENCHMARK(SixViews)->Arg(160)->Arg(200)->Arg(320)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Two pixels on the picker view's centre column, each in the middle of a run of ≥ 8 pixels
+// of one part, over different parts; false when there are none.
+bool TwoPartPixels(const hoi::gui::PartPicker& picker, QPoint* a, QPoint* b) {
+  const int cx = picker.view()->width() / 2, h = picker.view()->height();
+  int run_start = 0, run_part = -2, first = -1;
+  for (int y = 0; y <= h; ++y) {
+    const int part = y < h ? picker.PartAtPixel({cx, y}) : -3;
+    if (part == run_part) continue;
+    if (run_part >= 0 && y - run_start >= 8) {
+      const QPoint mid(cx, (run_start + y) / 2);
+      if (first < 0) {
+        first = run_part;
+        *a = mid;
+      } else if (run_part != first) {
+        *b = mid;
+        return true;
+      }
+    }
+    run_part = part;
+    run_start = y;
+  }
+  return false;
+}
+
+// 34 parts as bands of the vertices' height (picking costs the same whichever part a face has).
+Eigen::VectorXi HeightBands(const hoi::mesh::TriangleMesh& human) {
+  Eigen::VectorXi parts(human.NumVertices());
+  const double lo = human.vertices.col(1).minCoeff(), hi = human.vertices.col(1).maxCoeff();
+  for (int v = 0; v < human.NumVertices(); ++v) {
+    const int p = static_cast<int>((human.vertices(v, 1) - lo) / (hi - lo + 1e-12) * hoi::body::kNumParts);
+    parts(v) = std::clamp(p, 0, hoi::body::kNumParts - 1);
+  }
+  return parts;
+}
+
 // The picker with the human mesh and 34 height bands as parts (picking cost does not depend
 // on which part a face has), shown at the contact screen's size.
 struct PickerScene {
@@ -172,39 +215,14 @@ struct PickerScene {
 PickerScene MakePicker() {
   PickerScene s;
   const hoi::mesh::TriangleMesh human = ReadOr("h_mesh.obj", 5, 0.9);
-  Eigen::VectorXi parts(human.NumVertices());
-  const double lo = human.vertices.col(1).minCoeff(), hi = human.vertices.col(1).maxCoeff();
-  for (int v = 0; v < human.NumVertices(); ++v) {
-    const int p = static_cast<int>((human.vertices(v, 1) - lo) / (hi - lo + 1e-12) * hoi::body::kNumParts);
-    parts(v) = std::clamp(p, 0, hoi::body::kNumParts - 1);
-  }
+  const Eigen::VectorXi parts = HeightBands(human);
   s.picker = std::make_unique<hoi::gui::PartPicker>();
   s.picker->resize(820, 760);  // the contact screen's picker in the app's 1400×900 window
   if (!ShowAndWait(*s.picker)) return s;
   s.picker->SetBody(human, parts);
   QCoreApplication::processEvents();
   s.picker->view()->Refresh();
-  // Two pixels on the view's centre column, each in the middle of a run of ≥ 8 pixels of one
-  // part, over different parts.
-  const int cx = s.picker->view()->width() / 2;
-  int run_start = 0, run_part = -2, first = -1;
-  for (int y = 0; y <= s.picker->view()->height(); ++y) {
-    const int part = y < s.picker->view()->height() ? s.picker->PartAtPixel({cx, y}) : -3;
-    if (part == run_part) continue;
-    if (run_part >= 0 && y - run_start >= 8) {
-      const QPoint mid(cx, (run_start + y) / 2);
-      if (first < 0) {
-        first = run_part;
-        s.a = mid;
-      } else if (run_part != first) {
-        s.b = mid;
-        s.ok = true;
-        break;
-      }
-    }
-    run_part = part;
-    run_start = y;
-  }
+  s.ok = TwoPartPixels(*s.picker, &s.a, &s.b);
   s.label = std::string(HaveSheep() ? "sheep h_mesh" : "icosphere") + ", " + std::to_string(human.NumFaces()) +
             " faces, view " + std::to_string(s.picker->view()->width()) + "x" +
             std::to_string(s.picker->view()->height());
@@ -261,10 +279,117 @@ void PickerClick(benchmark::State& state) {
 }
 BENCHMARK(PickerClick)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The hoi-filter window on a fresh store with the sheep sample and a banded part map.
+struct App {
+  fs::path dir;
+  std::unique_ptr<hoi::filter::FilterWindow> window;
+  bool ok = false;
+  std::string error;
+  ~App() {
+    window.reset();
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
+std::unique_ptr<App> MakeApp() {
+  auto app = std::make_unique<App>();
+  if (!HaveSheep()) {
+    app->error = "shared test data absent (../shared/testdata/open3dhoi/sheep)";
+    return app;
+  }
+  static int counter = 0;
+  app->dir = fs::temp_directory_path() / ("hoi_filter_bench_" + std::to_string(getpid()) + "_" +
+                                          std::to_string(counter++));
+  fs::remove_all(app->dir);
+  fs::create_directories(app->dir);
+  const fs::path store = app->dir / "bench.hoidb";
+  {
+    auto st = hoi::store::AnnotationStore::Open(store, {.create = true});
+    if (hoi::store::ImportDataset(st, SheepDir()).imported != 1) {
+      app->error = "importing the sheep sample failed";
+      return app;
+    }
+  }
+  hoi::body::PartMap pm;
+  pm.version = "hoikit-partmap/1:bench-height-bands";
+  pm.part_of_vertex = HeightBands(hoi::mesh::ReadMesh(SheepDir() / "h_mesh.obj"));
+  hoi::body::WritePartMap(app->dir / "part_map.json", pm);
+  hoi::filter::FilterOptions o;
+  o.store = store;
+  o.annotator = "bench";
+  o.part_map = app->dir / "part_map.json";
+  app->window = std::make_unique<hoi::filter::FilterWindow>(o);
+  app->window->resize(1400, 900);
+  if (!ShowAndWait(*app->window) || !app->window->OpenFirst()) {
+    app->error = "the window was not shown or the sample not opened (no X server? run under xvfb-run)";
+    return app;
+  }
+  app->ok = true;
+  return app;
+}
+
+void AppContactClick(benchmark::State& state) {
+  auto app = MakeApp();
+  if (!app->ok) {
+    state.SkipWithError(app->error.c_str());
+    return;
+  }
+  hoi::filter::FilterWindow& w = *app->window;
+  w.ShowScreen(hoi::filter::FilterWindow::kContacts);
+  QCoreApplication::processEvents();
+  QPoint a, b;
+  if (!TwoPartPixels(*w.picker(), &a, &b)) {
+    state.SkipWithError("no body part under the picker's centre column");
+    return;
+  }
+  QWidget* view = w.picker()->view();
+  SendMouse(view, QEvent::MouseMove, a, Qt::NoButton, Qt::NoButton);
+  QCoreApplication::processEvents();
+  for (auto _ : state) {
+    SendMouse(view, QEvent::MouseButtonPress, a, Qt::LeftButton, Qt::LeftButton);
+    SendMouse(view, QEvent::MouseButtonRelease, a, Qt::LeftButton, Qt::NoButton);
+    QCoreApplication::processEvents();
+  }
+  state.SetLabel("sheep sample, " + std::to_string(w.store().ContactHistory(w.current_sample().toStdString()).size()) +
+                 " contact records");
+}
+BENCHMARK(AppContactClick)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void AppMaskSaveAndUndo(benchmark::State& state) {
+  auto app = MakeApp();
+  if (!app->ok) {
+    state.SkipWithError(app->error.c_str());
+    return;
+  }
+  hoi::filter::FilterWindow& w = *app->window;
+  w.ShowScreen(hoi::filter::FilterWindow::kMask);
+  QCoreApplication::processEvents();
+  const bool save = state.range(0) == 0;
+  for (auto _ : state) {
+    if (save) {
+      w.SaveMask();
+    } else {
+      state.PauseTiming();
+      w.SaveMask();
+      state.ResumeTiming();
+      w.UndoLastDecision();
+    }
+    QCoreApplication::processEvents();
+  }
+  const cv::Size c = w.mask_canvas()->model().padded().size();
+  state.SetLabel(std::string(save ? "save" : "undo of a save") + ", canvas " + std::to_string(c.width) + "x" +
+                 std::to_string(c.height) + "; " + w.last_status().toStdString());
+}
+// Arg 0: save a mask version; 1: undo a save (revoke + reload of the editor).
+BENCHMARK(AppMaskSaveAndUndo)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);  // takes Qt's own options (-platform …)
+  QStandardPaths::setTestModeEnabled(true);  // the app windows' settings stay out of the user's
+  hoi::InitLogging("error");
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
