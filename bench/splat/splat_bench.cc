@@ -7,6 +7,7 @@
 #include <random>
 
 #include "hoi/core/thread_pool.h"
+#include "hoi/splat/losses.h"
 #include "hoi/splat/rasterizer.h"
 
 namespace {
@@ -106,6 +107,19 @@ void BM_Forward(benchmark::State& state) {
   }
 }
 
+// D-SSIM with its gradient on a 256×136 colour image (one of three per optimizer iteration).
+void BM_DssimLoss(benchmark::State& state) {
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(std::lround(w * 426.0 / 800.0));
+  cv::Mat a(h, w, CV_32FC3), b(h, w, CV_32FC3), g;
+  cv::RNG rng(3);
+  rng.fill(a, cv::RNG::UNIFORM, 0.0, 1.0);
+  rng.fill(b, cv::RNG::UNIFORM, 0.0, 1.0);
+  for (auto _ : state) {
+    const double l = DssimLoss(a, b, &g);
+    benchmark::DoNotOptimize(l);
+  }
+}
+
 }  // namespace
 
 // {long side px, Gaussian count %, threads}
@@ -114,6 +128,7 @@ BENCHMARK(BM_ForwardBackward)
     ->Args({512, 100, 2})->Args({1024, 100, 2})
     ->Args({256, 50, 2})->Args({256, 200, 2})->Args({256, 400, 2})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DssimLoss)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Forward)->Args({256, 100, 2})->Args({1024, 100, 2})->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -31,34 +31,85 @@ const std::array<T, 11>& SsimWindow() {
   return k;
 }
 
+#define HOI_LOSS_INLINE inline __attribute__((always_inline))
+
+// One row of the horizontal pass: d[i] = Σ_j k_j·s[i + (j − 5)·c], s padded with 5·c zeros on
+// both sides; the symmetric window is used as k5·s[i] + Σ_o k_{5+o}·(s[i − o·c] + s[i + o·c]).
+template <typename T>
+HOI_LOSS_INLINE void BlurRowH(const T* __restrict s, T* __restrict d, int l, int c, const std::array<T, 11>& k) {
+  const T k5 = k[5], k6 = k[6], k7 = k[7], k8 = k[8], k9 = k[9], k10 = k[10];
+  const int c2 = 2 * c, c3 = 3 * c, c4 = 4 * c, c5 = 5 * c;
+  for (int i = 0; i < l; ++i)
+    d[i] = k5 * s[i] + k6 * (s[i - c] + s[i + c]) + k7 * (s[i - c2] + s[i + c2]) + k8 * (s[i - c3] + s[i + c3]) +
+           k9 * (s[i - c4] + s[i + c4]) + k10 * (s[i - c5] + s[i + c5]);
+}
+
+// One row of the vertical pass from the 11 source rows r[0..10] (zero rows outside).
+template <typename T>
+HOI_LOSS_INLINE void BlurRowV(const T* const* r, T* __restrict d, int l, const std::array<T, 11>& k) {
+  const T k5 = k[5], k6 = k[6], k7 = k[7], k8 = k[8], k9 = k[9], k10 = k[10];
+  const T* __restrict r0 = r[0];
+  const T* __restrict r1 = r[1];
+  const T* __restrict r2 = r[2];
+  const T* __restrict r3 = r[3];
+  const T* __restrict r4 = r[4];
+  const T* __restrict r5 = r[5];
+  const T* __restrict r6 = r[6];
+  const T* __restrict r7 = r[7];
+  const T* __restrict r8 = r[8];
+  const T* __restrict r9 = r[9];
+  const T* __restrict r10 = r[10];
+  for (int i = 0; i < l; ++i)
+    d[i] = k5 * r5[i] + k6 * (r4[i] + r6[i]) + k7 * (r3[i] + r7[i]) + k8 * (r2[i] + r8[i]) + k9 * (r1[i] + r9[i]) +
+           k10 * (r0[i] + r10[i]);
+}
+
 // Separable blur with the SSIM window and zero padding (as sepFilter2D with BORDER_CONSTANT:
 // rows first, then columns) of an H×L interleaved image with C channels (L = W·C). `tmp` has
-// H·L entries. Every loop runs along a contiguous row, so the compiler vectorises it.
+// H·L entries, `pad` L + 10·C (zeroed here). The row loops vectorise.
 template <typename T>
-void BlurInterleaved(const T* in, T* out, T* tmp, int h, int l, int c) {
+HOI_LOSS_INLINE void BlurImpl(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) {
   const std::array<T, 11>& k = SsimWindow<T>();
+  std::fill(pad, pad + l + 10 * c, T(0));
+  T* padded = pad + 5 * c;
   for (int y = 0; y < h; ++y) {
-    const T* src = in + static_cast<std::size_t>(y) * l;
-    T* dst = tmp + static_cast<std::size_t>(y) * l;
-    std::fill(dst, dst + l, T(0));
-    for (int j = 0; j < 11; ++j) {
-      const int off = (j - 5) * c;
-      const int lo = std::max(0, -off), hi = std::min(l, l - off);
-      const T kj = k[j];
-      for (int i = lo; i < hi; ++i) dst[i] += kj * src[i + off];
-    }
+    std::copy(in + static_cast<std::size_t>(y) * l, in + static_cast<std::size_t>(y + 1) * l, padded);
+    BlurRowH(padded, tmp + static_cast<std::size_t>(y) * l, l, c, k);
   }
+  std::fill(padded, padded + l, T(0));  // now a zero row
   for (int y = 0; y < h; ++y) {
-    T* dst = out + static_cast<std::size_t>(y) * l;
-    std::fill(dst, dst + l, T(0));
+    const T* r[11];
     for (int j = 0; j < 11; ++j) {
       const int yy = y + j - 5;
-      if (yy < 0 || yy >= h) continue;
-      const T* src = tmp + static_cast<std::size_t>(yy) * l;
-      const T kj = k[j];
-      for (int i = 0; i < l; ++i) dst[i] += kj * src[i];
+      r[j] = (yy < 0 || yy >= h) ? padded : tmp + static_cast<std::size_t>(yy) * l;
     }
+    BlurRowV(r, out + static_cast<std::size_t>(y) * l, l, k);
   }
+}
+
+template <typename T>
+void BlurBase(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) { BlurImpl(in, out, tmp, pad, h, l, c); }
+#if defined(__x86_64__) && defined(__GNUC__)
+// The same loops for AVX2 where the CPU has it (no FMA: results equal the baseline's).
+template <typename T>
+__attribute__((target("avx2"))) void BlurAvx2(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) {
+  BlurImpl(in, out, tmp, pad, h, l, c);
+}
+bool HasAvx2() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return has;
+}
+#endif
+
+template <typename T>
+void BlurInterleaved(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (HasAvx2()) return BlurAvx2(in, out, tmp, pad, h, l, c);
+#endif
+  BlurBase(in, out, tmp, pad, h, l, c);
 }
 
 // Scratch buffers reused between calls (per thread), so a loss allocates nothing but its
@@ -86,14 +137,15 @@ double DssimImpl(const cv::Mat& xm, const cv::Mat& ym, cv::Mat* grad) {
   T* eyy = Scratch<T>(4, n);
   T* exy = Scratch<T>(5, n);
   T* prod = Scratch<T>(6, n);
-  BlurInterleaved(x, mx, tmp, h, l, c);
-  BlurInterleaved(y, my, tmp, h, l, c);
+  T* pad = Scratch<T>(7, static_cast<std::size_t>(l) + 10 * c);
+  BlurInterleaved(x, mx, tmp, pad, h, l, c);
+  BlurInterleaved(y, my, tmp, pad, h, l, c);
   for (std::size_t i = 0; i < n; ++i) prod[i] = x[i] * x[i];
-  BlurInterleaved(prod, exx, tmp, h, l, c);
+  BlurInterleaved(prod, exx, tmp, pad, h, l, c);
   for (std::size_t i = 0; i < n; ++i) prod[i] = y[i] * y[i];
-  BlurInterleaved(prod, eyy, tmp, h, l, c);
+  BlurInterleaved(prod, eyy, tmp, pad, h, l, c);
   for (std::size_t i = 0; i < n; ++i) prod[i] = x[i] * y[i];
-  BlurInterleaved(prod, exy, tmp, h, l, c);
+  BlurInterleaved(prod, exy, tmp, pad, h, l, c);
   // Per entry: S = A1·A2/(B1·B2) with A1 = 2μxμy + C1, A2 = 2σxy + C2, B1 = μx² + μy² + C1,
   // B2 = σx² + σy² + C2. For the gradient, dL/dS = −1/n and S depends on μx, σx², σxy:
   //   ∂S/∂μx = 2μy·A2/(B1B2) − 2μx·S/B1, ∂S/∂σx² = −S/B2, ∂S/∂σxy = 2A1/(B1B2);
@@ -125,9 +177,9 @@ double DssimImpl(const cv::Mat& xm, const cv::Mat& ym, cv::Mat* grad) {
     T* bga = mx;  // μ is no longer needed
     T* bgsx = my;
     T* bgsxy = prod;
-    BlurInterleaved(ga, bga, tmp, h, l, c);
-    BlurInterleaved(gsx, bgsx, tmp, h, l, c);
-    BlurInterleaved(gsxy, bgsxy, tmp, h, l, c);
+    BlurInterleaved(ga, bga, tmp, pad, h, l, c);
+    BlurInterleaved(gsx, bgsx, tmp, pad, h, l, c);
+    BlurInterleaved(gsxy, bgsxy, tmp, pad, h, l, c);
     grad->create(xm.size(), xm.type());
     T* g = grad->ptr<T>();
     const T scale = static_cast<T>(-1.0 / count);
