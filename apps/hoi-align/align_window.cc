@@ -654,12 +654,12 @@ void AlignWindow::UpdateReadoutLabel() { readout_label_->setText(readout_text())
 
 QString AlignWindow::readout_text() const {
   const QString pending = readout_.metrics_pending ? QStringLiteral(" …") : QString();
-  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3%5   contact %4%5\n"
+  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3%5   contact %4\n"
                         "(IoU %6 ms, collision+contact %7 ms, views %8 ms)")
       .arg(readout_.object_iou, 0, 'f', 4)
       .arg(readout_.human_object_iou, 0, 'f', 4)
       .arg(readout_.collision, 0, 'f', 4)
-      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)") : QString::number(readout_.contact, 'f', 4))
+      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)") : QString::number(readout_.contact, 'f', 4) + pending)
       .arg(pending)
       .arg(readout_.iou_ms, 0, 'f', 1)
       .arg(readout_.metrics_ms, 0, 'f', 1)

@@ -63,7 +63,7 @@ struct AlignOptions {
   // counts are decimated (mesh::Decimate, once per sample) for the photo's object wireframe
   // and for the novel views. 0: never decimate.
   int wireframe_max_vertices = 1500;
-  int novel_view_max_vertices = 6000;
+  int novel_view_max_vertices = 3000;
 };
 
 // Autosave throttle: the draft is written at most this often while the pose changes.

@@ -77,6 +77,31 @@ std::optional<hoi::geometry::Sim3> DraftPose(const fs::path& draft) {
   return hoi::store::Sim3FromJson(hoi::ReadJsonFile(draft).at("object_from_canonical"), draft.string());
 }
 
+// The readout of the window's current pose on box/s000, computed here from scratch with
+// libs/metrics (the app's options: 2,000 collision samples per mesh, seed 20250602).
+struct Reference {
+  double object_iou, human_object_iou, collision, contact;
+};
+Reference ReferenceReadout(AlignWindow& w, const hoi::gui_test::GuiFixture& fx) {
+  const hoi::gui::SampleScene sc = hoi::gui::LoadSampleScene(w.store(), "box/s000", {hoi::store::kStageCoarse});
+  const hoi::geometry::Sim3 cam_from_object = sc.world_from_body * w.pose();
+  const auto iou = hoi::metrics::ComputeProjectionIoU(sc.camera, sc.human, sc.ObjectInWorld(w.pose()), sc.person_mask,
+                                                      sc.object_mask);
+  const double size = hoi::metrics::ObjectSize(sc.object_canonical, "object") * w.pose().scale;
+  hoi::metrics::CollisionOptions co;
+  co.human_samples = AlignOptions{}.collision_samples;
+  const hoi::metrics::CollisionEvaluator collision(
+      sc.human, sc.object_canonical,
+      hoi::mesh::SampleSurface(sc.object_canonical, AlignOptions{}.collision_samples, 20250602), co);
+  const hoi::body::PartMap map = hoi::body::ReadPartMap(fx.part_map);
+  const hoi::geometry::MeshQuery query(sc.object_canonical.vertices, sc.object_canonical.faces);
+  const double contact = hoi::metrics::ContactDistance(cam_from_object.Inverse().Apply(sc.human.vertices), map,
+                                                       {hoi::body::PartId("left_upper_arm")}, query, w.pose().scale,
+                                                       size)
+                             .value;
+  return {iou.object, iou.human_object, collision.Evaluate(cam_from_object, size).value, contact};
+}
+
 bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-9) {
   return (a.translation - b.translation).norm() < tol && (a.rotation - b.rotation).norm() < tol &&
          std::abs(a.scale - b.scale) < tol;
@@ -156,29 +181,12 @@ class AlignAppTest : public QObject {
     w.FlushUpdates();
     QVERIFY(!w.readout().metrics_pending);
     QVERIFY(w.readout().contact >= 0);  // contact parts are set on s000
-    {
-      const hoi::gui::SampleScene sc = hoi::gui::LoadSampleScene(w.store(), "box/s000", {hoi::store::kStageCoarse});
-      const hoi::geometry::Sim3 cam_from_object = sc.world_from_body * w.pose();
-      const auto ref_iou = hoi::metrics::ComputeProjectionIoU(sc.camera, sc.human, sc.ObjectInWorld(w.pose()),
-                                                              sc.person_mask, sc.object_mask);
-      QCOMPARE(w.readout().object_iou, ref_iou.object);
-      QCOMPARE(w.readout().human_object_iou, ref_iou.human_object);
-      const double size = hoi::metrics::ObjectSize(sc.object_canonical, "object") * w.pose().scale;
-      hoi::metrics::CollisionOptions co;
-      co.human_samples = AlignOptions{}.collision_samples;
-      const hoi::metrics::CollisionEvaluator collision(
-          sc.human, sc.object_canonical,
-          hoi::mesh::SampleSurface(sc.object_canonical, AlignOptions{}.collision_samples, 20250602), co);
-      QVERIFY(std::abs(w.readout().collision - collision.Evaluate(cam_from_object, size).value) < 1e-12);
-      const hoi::body::PartMap map = hoi::body::ReadPartMap(fx.part_map);
-      const hoi::geometry::MeshQuery query(sc.object_canonical.vertices, sc.object_canonical.faces);
-      const double contact =
-          hoi::metrics::ContactDistance(cam_from_object.Inverse().Apply(sc.human.vertices), map,
-                                        {hoi::body::PartId("left_upper_arm")}, query, w.pose().scale, size)
-              .value;
-      QVERIFY2(std::abs(w.readout().contact - contact) < 1e-12,
-               qPrintable(QString("%1 vs %2").arg(w.readout().contact).arg(contact)));
-    }
+    const Reference ref = ReferenceReadout(w, fx);
+    QCOMPARE(w.readout().object_iou, ref.object_iou);
+    QCOMPARE(w.readout().human_object_iou, ref.human_object_iou);
+    QVERIFY(std::abs(w.readout().collision - ref.collision) < 1e-12);
+    QVERIFY2(std::abs(w.readout().contact - ref.contact) < 1e-12,
+             qPrintable(QString("%1 vs %2").arg(w.readout().contact).arg(ref.contact)));
     // A step away lowers it again.
     QTest::keyClick(&w, Qt::Key_W, Qt::ShiftModifier);
     QVERIFY(w.readout().object_iou < iou);
@@ -192,6 +200,31 @@ class AlignAppTest : public QObject {
     QVERIFY(std::abs(w.pose().translation.x() - start.translation.x() - 0.01) < 1e-9);
     QTest::keyClick(&w, Qt::Key_R, Qt::ControlModifier);  // reset
     QVERIFY(SamePose(w.pose(), start));
+  }
+
+  // Key-repeat events that arrive faster than they are handled: each moves the pose and its
+  // IoUs at once; collision, contact and the novel views run once, for the final pose.
+  void heldKeyCoalescesTheDeferredUpdateToTheFinalPose() {
+    const auto fx = PassedFixture("align_repeat");
+    AlignWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.queue()->Open("box/s000"));
+    const QImage side_before = w.novel_view(0)->image();
+    const hoi::geometry::Sim3 start = w.pose();
+    constexpr int kEvents = 5;
+    for (int k = 0; k < kEvents; ++k) {
+      QMetaObject::invokeMethod(&w, [&w] { w.Step(AlignWindow::Op::kTranslate, 2, +1, true); }, Qt::QueuedConnection);
+    }
+    QTRY_VERIFY_WITH_TIMEOUT(!w.updates_pending() && !w.readout().metrics_pending &&
+                                 std::abs(w.pose().translation.z() - start.translation.z() - 0.5) < 1e-9,
+                             5000);
+    QVERIFY2(w.timings().coalesced > 1, qPrintable(QString::number(w.timings().coalesced)));
+    const Reference ref = ReferenceReadout(w, fx);
+    QCOMPARE(w.readout().object_iou, ref.object_iou);
+    QVERIFY(std::abs(w.readout().collision - ref.collision) < 1e-12);
+    QVERIFY(std::abs(w.readout().contact - ref.contact) < 1e-12);
+    QVERIFY(w.novel_view(0)->image() != side_before);  // 50 cm along z: the side view shows it
+    QVERIFY(!w.readout_text().contains(QStringLiteral("…")));
   }
 
   void thePoseInProgressIsAutosaved() {
@@ -387,6 +420,7 @@ class AlignAppTest : public QObject {
       QCOMPARE(w.readout().object_iou, ref.object);
       QCOMPARE(w.readout().human_object_iou, ref.human_object);
     }
+    w.FlushUpdates();
     const fs::path out = fs::path(HOI_BINARY_DIR) / "screenshots";
     fs::create_directories(out);
     QVERIFY(w.grab().toImage().save(QString::fromStdString((out / "align_3_sheep.png").string())));
