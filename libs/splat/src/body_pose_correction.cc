@@ -50,27 +50,73 @@ void BodyPoseCorrection::Pose() {
 
 double BodyPoseCorrection::PriorLoss() const { return options_.prior_weight * delta_.squaredNorm(); }
 
-body::PoseGradientMatrix BodyPoseCorrection::Gradient(const Points& g_vertices) const {
+body::PoseGradientMatrix BodyPoseCorrection::DataGradient(const Points& g_vertices) const {
   HOI_CHECK(g_vertices.rows() == vertices_.rows() && g_vertices.cols() == 3,
             "BodyPoseCorrection: the vertex gradient has {} rows, the body {} vertices", g_vertices.rows(),
             vertices_.rows());
   // x_w = s·R·x_b + t  ⇒  dL/dx_b = s·Rᵀ·dL/dx_w (rows: g_b = s·g_w·R).
   const Points g_body = world_from_body_.scale * (g_vertices * world_from_body_.rotation);
   body::PoseGradientMatrix g = gradient_.Compute(CorrectedParams(), forward_, g_body, options_.forward);
-  g += 2.0 * options_.prior_weight * delta_;
   if (!options_.learn_root) g.row(0).setZero();
   return g;
 }
 
-void BodyPoseCorrection::Step(const Points& g_vertices) {
-  const body::PoseGradientMatrix g = Gradient(g_vertices);
-  // Adam (β1 0.9, β2 0.999, ε 1e-8), as hoi::splat::Adam.
-  constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+namespace {
+
+// SO(3) left Jacobian: Exp(θ + dθ) ≈ Exp(J_l(θ)·dθ)·Exp(θ).
+Eigen::Matrix3d LeftJacobianSo3(const Eigen::Vector3d& w) {
+  const double th = w.norm();
+  Eigen::Matrix3d k;
+  k << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  if (th < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * k + k * k / 6.0;
+  return Eigen::Matrix3d::Identity() + (1 - std::cos(th)) / (th * th) * k + (th - std::sin(th)) / (th * th * th) * k * k;
+}
+
+}  // namespace
+
+body::PoseGradientMatrix BodyPoseCorrection::ImagePlaneGradient(const Points& g_vertices,
+                                                                const Eigen::Vector3d& eye) const {
+  body::PoseGradientMatrix g = DataGradient(g_vertices);
+  const body::SmplxParams p = CorrectedParams();
+  const std::vector<int>& parents = model_.Parents();
+  const geometry::Points joints_world = world_from_body_.Apply(forward_.joints);
+  for (int j = 0; j < body::kNumPoseGradientJoints; ++j) {
+    // Ray through the joint, in the body frame; the joint's rotation increment dθ turns the
+    // limb about the body-frame axis G_parent·J_l(θ)·dθ.
+    const Eigen::Vector3d ray_world = (joints_world.row(j).transpose() - eye).normalized();
+    const Eigen::Vector3d ray_body = world_from_body_.rotation.transpose() * ray_world;
+    const Eigen::Matrix3d parent =
+        j == 0 ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(forward_.joint_transforms[parents[j]].topLeftCorner<3, 3>());
+    const Eigen::Vector3d theta = j == 0 ? p.root_pose : Eigen::Vector3d(p.body_pose.segment<3>(3 * (j - 1)));
+    const Eigen::Vector3d u = (parent * LeftJacobianSo3(theta)).inverse() * ray_body;
+    const Eigen::Vector3d gj = g.row(j).transpose();
+    g.row(j) = (gj.dot(u) / u.squaredNorm() * u).transpose();
+  }
+  return g;
+}
+
+body::PoseGradientMatrix BodyPoseCorrection::Gradient(const Points& g_vertices) const {
+  body::PoseGradientMatrix g = DataGradient(g_vertices) + 2.0 * options_.prior_weight * delta_;
+  if (!options_.learn_root) g.row(0).setZero();
+  return g;
+}
+
+void BodyPoseCorrection::Step(const body::PoseGradientMatrix& g_data) {
+  body::PoseGradientMatrix g = g_data + 2.0 * options_.prior_weight * delta_;
+  if (!options_.learn_root) g.row(0).setZero();
+  // Adam (β1 0.9, β2 0.999, ε 1e-8) with ONE second-moment estimate shared by all learned
+  // coordinates (the mean of g²): every coordinate is in radians, and a per-coordinate
+  // normalisation would move weakly determined joints (twists, out-of-view motion) as fast
+  // as the ones the image constrains. Each step has a norm of about learning_rate (radians,
+  // over all coordinates together) in the gradient's direction (momentum-averaged).
+  constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-12;
   ++adam_t_;
+  const int rows = options_.learn_root ? body::kNumPoseGradientJoints : body::kNumPoseGradientJoints - 1;
   adam_m_ = b1 * adam_m_ + (1 - b1) * g;
-  adam_v_ = b2 * adam_v_ + (1 - b2) * g.cwiseAbs2();
+  adam_v_shared_ = b2 * adam_v_shared_ + (1 - b2) * g.squaredNorm() / (3.0 * rows);
   const double c1 = 1 - std::pow(b1, adam_t_), c2 = 1 - std::pow(b2, adam_t_);
-  delta_.array() -= options_.learning_rate * (adam_m_.array() / c1) / ((adam_v_.array() / c2).sqrt() + eps);
+  const double scale = std::sqrt(adam_v_shared_ / c2) * std::sqrt(3.0 * rows);
+  delta_ -= (options_.learning_rate / (c1 * (scale + eps))) * adam_m_;
   if (!options_.learn_root) delta_.row(0).setZero();
   Pose();
 }

@@ -654,8 +654,14 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     grad.segment(7, n) = g_logits;
     for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
     adam.Step(params, grad);
-    // Body-pose corrections from the human means' gradient (renders, depth) and the HOI terms.
-    if (body_pose) body_pose->Step(geometry::Points(g_means.topRows(nh) + g_human_points));
+    // Body-pose corrections: the human means' rendering gradient drives joint rotations in the
+    // image plane only (BodyPoseCorrection::ImagePlaneGradient); collision and contact drive
+    // all three axes.
+    if (body_pose) {
+      body::PoseGradientMatrix g_pose = body_pose->ImagePlaneGradient(g_means.topRows(nh), eye);
+      if (g_human_points.rows() == nh && !g_human_points.isZero(0.0)) g_pose += body_pose->DataGradient(g_human_points);
+      body_pose->Step(g_pose);
+    }
     // The scale stays within [1/scale_ratio, scale_ratio] of the input: one view cannot tell a
     // smaller object nearer the camera from a larger one farther away.
     const double max_log_s = std::log(cfg.scale_ratio);

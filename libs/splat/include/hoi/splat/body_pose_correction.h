@@ -54,11 +54,20 @@ class BodyPoseCorrection {
   body::SmplxParams CorrectedParams() const;
   // The prior w·Σ|δ|² at the current δ.
   double PriorLoss() const;
-  // dL/dδ of the caller's loss (g = dL/d(Vertices()), working frame, #V×3) plus the prior;
-  // rows of joints that are not learned are zero.
+  // dL/dδ of the caller's loss (g = dL/d(Vertices()), working frame, #V×3), without the
+  // prior; rows of joints that are not learned are zero.
+  body::PoseGradientMatrix DataGradient(const Points& g_vertices) const;
+  // The same restricted, per joint, to the rotation about the viewing ray through the joint
+  // (camera centre `eye`, working frame): the direction u_j with G_parent·J_l(θ_j)·u_j ∥ ray
+  // (J_l the SO(3) left Jacobian), g_j ← (g_j·u_j / u_j·u_j)·u_j. One view fixes a limb's
+  // angle in the image plane; its out-of-plane rotation mostly foreshortens it, which a
+  // Gaussian render rewards for its own reasons (blur beyond the silhouette), not the body's.
+  body::PoseGradientMatrix ImagePlaneGradient(const Points& g_vertices, const Eigen::Vector3d& eye) const;
+  // DataGradient plus the prior's gradient 2w·δ.
   body::PoseGradientMatrix Gradient(const Points& g_vertices) const;
-  // One Adam step on δ with Gradient(g_vertices), then re-poses (Vertices() changes).
-  void Step(const Points& g_vertices);
+  // One Adam step on δ with `g_data` + the prior's gradient, then re-poses (Vertices() changes).
+  void Step(const body::PoseGradientMatrix& g_data);
+  void Step(const Points& g_vertices) { Step(DataGradient(g_vertices)); }
   // Rotates covariances rows [offset, offset + #V) of `cov` from `cov0` (#V×6, the covariances
   // at δ = 0) by the per-vertex rotation; returns false (and leaves them) when every row of
   // cov0 is isotropic, where the rotation changes nothing.
@@ -73,7 +82,8 @@ class BodyPoseCorrection {
   BodyPoseCorrectionOptions options_;
   body::SmplxPoseGradient gradient_;
   body::PoseGradientMatrix delta_ = body::PoseGradientMatrix::Zero();
-  body::PoseGradientMatrix adam_m_ = body::PoseGradientMatrix::Zero(), adam_v_ = body::PoseGradientMatrix::Zero();
+  body::PoseGradientMatrix adam_m_ = body::PoseGradientMatrix::Zero();
+  double adam_v_shared_ = 0;
   int adam_t_ = 0;
   body::SmplxOutput forward_;
   mutable std::vector<Eigen::Matrix3d> blend0_inv_;  // M_i(0)⁻¹, filled on first use
