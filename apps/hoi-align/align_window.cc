@@ -435,7 +435,10 @@ fs::path AlignWindow::DraftPath(const QString& sample) const {
 }
 
 void AlignWindow::LoadSample(const QString& name) {
-  FlushUpdates();  // the previous sample's pose in progress goes to its draft first
+  // The previous sample's pose in progress goes to its draft first; its deferred views and
+  // metrics are moot now.
+  deferred_timer_.stop();
+  if (draft_dirty_) WriteDraft();
   try {
     scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
                                   {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageBlender});

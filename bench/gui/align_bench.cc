@@ -8,7 +8,8 @@
 // time on a loaded machine; counters are means per iteration, milliseconds, wall clock):
 //   AlignKeyStep       one isolated key press, fully updated: the immediate part (silhouette,
 //                      IoUs, photo overlay, fields) + the deferred part (collision, contact,
-//                      three novel views). The throttled autosave is not in it (see autosave_ms).
+//                      three novel views) + the draft write (flushed every step here; the app
+//                      writes it at most every 500 ms) + the repaint (paint_ms).
 //   AlignImmediateStep what each event of a held key costs before the app returns to the event
 //                      loop (the deferred part is coalesced and runs once after the burst).
 //   AlignKeyRepeat10   ten queued steps (a held key whose events arrive faster than they are
@@ -24,6 +25,7 @@
 
 #include <QApplication>
 #include <QCoreApplication>
+#include <QElapsedTimer>
 #include <QMetaObject>
 
 #include <unistd.h>
@@ -165,13 +167,19 @@ void AlignKeyStep(benchmark::State& state) {
   if (!w) return state.SkipWithError("could not open the sample");
   state.SetLabel(Label(static_cast<int>(state.range(0))));
   Sums sums;
+  double paint_ms = 0;
   int i = 0;
   for (auto _ : state) {
     w->Step(AlignWindow::Op::kTranslate, 0, (i++ % 2) ? -1 : +1, false);  // ±1 cm in x
-    w->FlushUpdates();  // deferred part and (when due) the draft write
+    w->FlushUpdates();  // deferred part and the pending draft write
     sums.Add(*w);
+    QElapsedTimer paint;
+    paint.start();
+    QCoreApplication::processEvents();  // the window repaints the photo and the views
+    paint_ms += paint.nsecsElapsed() / 1e6;
   }
   sums.Report(state);
+  state.counters["paint_ms"] = benchmark::Counter(paint_ms, benchmark::Counter::kAvgIterations);
   state.counters["autosave_ms"] = w->timings().autosave_ms;
 }
 
