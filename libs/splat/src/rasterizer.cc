@@ -31,6 +31,10 @@
 // The 8-lane vector types are wider than the baseline ABI's registers; they never cross a
 // non-inlined call (every helper is always_inline), so the ABI note does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
+// No contraction into FMA (the AVX-512 builds have FMA; GNU C++ contracts by default): every
+// build must evaluate the same float expressions, and the forward and the backward must get
+// bit-identical alphas.
+#pragma GCC optimize("fp-contract=off")
 
 namespace hoi::splat {
 namespace {
