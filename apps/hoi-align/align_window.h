@@ -6,8 +6,9 @@
 // undo / redo / reset, a live readout (object IoU, human+object IoU, collision, contact) and
 // Save (Enter) of a `fine` stage pose, a "cannot annotate" flag with a reason (stored in the
 // store, undoable). The pose in progress is autosaved to a draft file at most every
-// kAutosaveInterval (and when the sample changes or the window closes): a crash loses at most
-// the last half second of edits.
+// kAutosaveIntervalMs (500 ms; and when the sample changes or the window closes): a crash loses
+// about the last half second of edits at most (plus an update still running). The wireframe on
+// the photo and the novel views draw decimated copies of big meshes; the readout never does.
 //
 // Update latency: a pose change immediately recomputes the object silhouette, both IoUs and
 // the photo overlay (Update); collision, contact and the three novel views follow in one
