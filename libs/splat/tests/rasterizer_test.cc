@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 
 #include "hoi/core/error.h"
@@ -228,6 +229,118 @@ TEST(GaussianRasterizer, IncludeMaskAndCulling) {
   EXPECT_EQ(grad.means.row(0).norm(), 0.0);
   EXPECT_EQ(grad.means.row(3).norm(), 0.0);
   EXPECT_THROW(r.Backward({}, cv::Mat(3, 3, CV_32FC1), {}), hoi::Error);
+}
+
+
+// A denser scene than the gradient checks: many overlapping Gaussians of very different sizes
+// (narrow and wider than a tile), so every code path of the tile kernels runs.
+GaussianCloud DenseScene(int n, std::uint32_t seed) {
+  GaussianCloud g = RandomScene(n, seed);
+  std::mt19937 rng(seed + 1);
+  std::uniform_real_distribution<double> u01(0, 1);
+  for (int i = 0; i < n; ++i) {
+    const double s = (i % 3 == 0) ? 0.004 : (i % 3 == 1 ? 0.03 : 0.25);  // ≈ 0.1, 1 and 7 px σ
+    g.scales.row(i) << s * (0.5 + u01(rng)), s * (0.5 + u01(rng)), s * (0.5 + u01(rng));
+  }
+  return g;
+}
+
+struct RenderAndGrad {
+  RenderImages img;
+  RasterGradients grad;
+};
+
+RenderAndGrad RenderWith(const GaussianCloud& g, const camera::PinholeCamera& cam, int threads,
+                         RasterSettings settings, bool with_depth_grad) {
+  const Covariances cov = CovariancesFromScaleRotation(g.scales, g.rotations);
+  ThreadPool pool(threads);
+  GaussianRasterizer r(threads > 1 ? &pool : nullptr, settings);
+  RenderAndGrad out;
+  out.img = r.Forward(cam, {&g.means, &cov, &g.opacity_logits, &g.colors});
+  const int type = settings.double_precision ? CV_64F : CV_32F;
+  cv::Mat gc(cam.height, cam.width, CV_MAKETYPE(type, 3)), ga(cam.height, cam.width, type),
+      gd(cam.height, cam.width, type);
+  cv::RNG rng(9);
+  rng.fill(gc, cv::RNG::UNIFORM, -1, 1);
+  rng.fill(ga, cv::RNG::UNIFORM, -1, 1);
+  rng.fill(gd, cv::RNG::UNIFORM, -1, 1);
+  out.grad = r.Backward(gc, ga, with_depth_grad ? gd : cv::Mat());
+  return out;
+}
+
+bool SameBits(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() &&
+         std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+}
+
+void ExpectIdentical(const RenderAndGrad& a, const RenderAndGrad& b, const std::string& what) {
+  EXPECT_TRUE(SameBits(a.img.color, b.img.color)) << what;
+  EXPECT_TRUE(SameBits(a.img.alpha, b.img.alpha)) << what;
+  EXPECT_TRUE(SameBits(a.img.depth, b.img.depth)) << what;
+  EXPECT_TRUE(a.grad.means == b.grad.means) << what;
+  EXPECT_TRUE(a.grad.covariances == b.grad.covariances) << what;
+  EXPECT_TRUE(a.grad.opacity_logits == b.grad.opacity_logits) << what;
+  EXPECT_TRUE(a.grad.colors == b.grad.colors) << what;
+}
+
+camera::PinholeCamera WideCamera() {
+  camera::PinholeCamera cam = SmallCamera();
+  cam.width = 83;  // partial tiles on the right and at the bottom
+  cam.height = 61;
+  cam.fx = cam.fy = 120;
+  cam.cx = 41;
+  cam.cy = 30.5;
+  return cam;
+}
+
+// Per-tile gradient records are summed per Gaussian in a fixed order: the images and the
+// gradients do not depend on the number of threads, bit for bit.
+TEST(GaussianRasterizer, ForwardAndBackwardIndependentOfThreadCount) {
+  const camera::PinholeCamera cam = WideCamera();
+  const GaussianCloud g = DenseScene(300, 21);
+  const RenderAndGrad one = RenderWith(g, cam, 1, {}, true);
+  EXPECT_GT(cv::norm(one.img.alpha, cv::NORM_INF), 0.5);
+  EXPECT_GT(one.grad.means.norm(), 0.0);
+  for (const int threads : {2, 3, 5}) {
+    ExpectIdentical(one, RenderWith(g, cam, threads, {}, true), "threads " + std::to_string(threads));
+  }
+  // Without a depth gradient the depth term drops out of the backward and nothing else changes.
+  const RenderAndGrad no_depth = RenderWith(g, cam, 2, {}, false);
+  EXPECT_TRUE(no_depth.grad.colors == one.grad.colors);
+  EXPECT_FALSE(no_depth.grad.means == one.grad.means);
+}
+
+// The AVX2 / AVX-512 builds of the kernels (where the CPU has them) evaluate the same float
+// expressions as the baseline build: bit-identical results, in float and in double.
+TEST(GaussianRasterizer, SimdBuildsMatchBaselineExactly) {
+  const camera::PinholeCamera cam = WideCamera();
+  const GaussianCloud g = DenseScene(200, 23);
+  for (const bool dbl : {false, true}) {
+    RasterSettings simd, base;
+    simd.double_precision = base.double_precision = dbl;
+    base.use_simd = false;
+    ExpectIdentical(RenderWith(g, cam, 2, simd, true), RenderWith(g, cam, 2, base, true),
+                    dbl ? "double" : "float");
+  }
+}
+
+// The float kernels against the double ones on the dense scene (images and gradients), so a
+// float-only mistake in a code path the small gradient scenes miss would show.
+TEST(GaussianRasterizer, FloatMatchesDoubleOnDenseScene) {
+  const camera::PinholeCamera cam = WideCamera();
+  const GaussianCloud g = DenseScene(300, 25);
+  RasterSettings sd;
+  sd.double_precision = true;
+  const RenderAndGrad f = RenderWith(g, cam, 2, {}, true), d = RenderWith(g, cam, 2, sd, true);
+  cv::Mat fc, fa;
+  f.img.color.convertTo(fc, CV_64F);
+  f.img.alpha.convertTo(fa, CV_64F);
+  EXPECT_LT(cv::norm(fc, d.img.color, cv::NORM_INF), 1e-4);
+  EXPECT_LT(cv::norm(fa, d.img.alpha, cv::NORM_INF), 1e-4);
+  EXPECT_LT((f.grad.colors - d.grad.colors).norm(), 1e-4 * d.grad.colors.norm());
+  EXPECT_LT((f.grad.opacity_logits - d.grad.opacity_logits).norm(), 1e-3 * d.grad.opacity_logits.norm());
+  EXPECT_LT((f.grad.means - d.grad.means).norm(), 1e-3 * d.grad.means.norm());
+  EXPECT_LT((f.grad.covariances - d.grad.covariances).norm(), 1e-3 * d.grad.covariances.norm());
 }
 
 }  // namespace
