@@ -669,15 +669,17 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
       if (!(opacity > rs.alpha_min)) continue;
       const Eigen::Matrix3d sigma = s.w_rot * CovarianceMatrix(*in.covariances, c) * s.w_rot.transpose();
       Eigen::Matrix<double, 2, 3> j;
-      j << s.fx / z, 0, -s.fx * t.x() / (z * z), 0, s.fy / z, -s.fy * t.y() / (z * z);
+      const double iz = 1.0 / z;
+      j << s.fx * iz, 0, -s.fx * t.x() * iz * iz, 0, s.fy * iz, -s.fy * t.y() * iz * iz;
       Eigen::Matrix2d s2 = j * sigma * j.transpose();
       s2(0, 0) += rs.low_pass;
       s2(1, 1) += rs.low_pass;
       const double det = s2.determinant();
       if (!(det > 0) || !std::isfinite(det)) continue;
-      const double qa = s2(1, 1) / det, qb = -s2(0, 1) / det, qc = s2(0, 0) / det;
-      const double u = s.fx * t.x() / z + s.cx;
-      const double v = s.fy * t.y() / z + s.cy;
+      const double idet = 1.0 / det;
+      const double qa = s2(1, 1) * idet, qb = -s2(0, 1) * idet, qc = s2(0, 0) * idet;
+      const double u = s.fx * t.x() * iz + s.cx;
+      const double v = s.fy * t.y() * iz + s.cy;
       // alpha ≥ alpha_min needs dᵀΣ⁻¹d ≤ k² = 2 ln(opacity / alpha_min): the ellipse's box.
       const double k2 = 2.0 * std::log(opacity / rs.alpha_min);
       const double hx = std::sqrt(k2 * s2(0, 0)), hy = std::sqrt(k2 * s2(1, 1));
@@ -694,8 +696,9 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
                     {qa, qb, qc},
                     opacity};
       s.keys_tmp[c] = std::bit_cast<std::uint64_t>(z);  // a positive double's bits order as it
-      // Row span of qa·dx² + 2qb·dx·dy + qc·dy² ≤ k² (dx = u − x, dy = v − y).
-      const double span_c = qb / qa, span_a = k2 / qa, span_b = (qa * qc - qb * qb) / (qa * qa);
+      // Row span of qa·dx² + 2qb·dx·dy + qc·dy² ≤ k² (dx = u − x, dy = v − y); qa·qc − qb² = 1/det.
+      const double iqa = 1.0 / qa;
+      const double span_c = qb * iqa, span_a = k2 * iqa, span_b = idet * iqa * iqa;
       auto fill_proj = [&](auto& dst) {
         using T = std::remove_reference_t<decltype(dst.u)>;
         dst = {T(u), T(v), T(-0.5 * kLog2e * qa), T(-kLog2e * qb), T(-0.5 * kLog2e * qc), T(opacity),
@@ -798,7 +801,8 @@ RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::M
     const double x = ch.t[0], y = ch.t[1], z = ch.t[2];
     const double fx = s.fx, fy = s.fy;
     Eigen::Matrix<double, 2, 3> j;
-    j << fx / z, 0, -fx * x / (z * z), 0, fy / z, -fy * y / (z * z);
+    const double iz = 1.0 / z, iz2 = iz * iz;
+    j << fx * iz, 0, -fx * x * iz2, 0, fy * iz, -fy * y * iz2;
     Eigen::Matrix2d q;
     q << qa, qb, qb, qc;
     Eigen::Matrix2d gq;
@@ -810,11 +814,10 @@ RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::M
     const Eigen::Matrix3d gsc = j.transpose() * g2 * j;
     const Eigen::Matrix<double, 2, 3> gj = 2.0 * g2 * j * sc;
     Eigen::Vector3d gt;
-    gt.x() = d_u * fx / z + gj(0, 2) * (-fx / (z * z));
-    gt.y() = d_v * fy / z + gj(1, 2) * (-fy / (z * z));
-    gt.z() = -d_u * fx * x / (z * z) - d_v * fy * y / (z * z) + gj(0, 0) * (-fx / (z * z)) +
-             gj(0, 2) * (2.0 * fx * x / (z * z * z)) + gj(1, 1) * (-fy / (z * z)) +
-             gj(1, 2) * (2.0 * fy * y / (z * z * z)) + a[9];
+    gt.x() = d_u * fx * iz + gj(0, 2) * (-fx * iz2);
+    gt.y() = d_v * fy * iz + gj(1, 2) * (-fy * iz2);
+    gt.z() = -d_u * fx * x * iz2 - d_v * fy * y * iz2 + gj(0, 0) * (-fx * iz2) + gj(0, 2) * (2.0 * fx * x * iz2 * iz) +
+             gj(1, 1) * (-fy * iz2) + gj(1, 2) * (2.0 * fy * y * iz2 * iz) + a[9];
     g.means.row(i) = (s.w_rot.transpose() * gt).transpose();
     SetCovarianceGradient(g.covariances, i, s.w_rot.transpose() * gsc * s.w_rot);
   };
