@@ -25,7 +25,7 @@ json DefaultOptimizerConfig() {
   "image_long_side": 256,
   "threads": 0,
   "seed": 1,
-  "iterations": {"stage1": 100, "stage2": 60},
+  "iterations": {"stage1": 100, "stage2": 60, "pose_warmup": 0},
   "init": {
     "object_gaussians": 4000,
     "object_source": "samples",
@@ -35,14 +35,17 @@ json DefaultOptimizerConfig() {
     "opacity": 0.1,
     "backface_opacity": 1e-5
   },
-  "learning_rates": {"rotation": 0.01, "translation": 0.01, "scale": 0.05, "opacity": 0.05, "color": 0.0005, "body_pose": 0.01},
-  "learn": {"rotation": true, "translation": true, "scale": true, "opacity": true, "color": true, "body_pose": true},
+  "learning_rates": {"rotation": 0.01, "translation": 0.01, "translation_ray": 0.01, "scale": 0.05, "opacity": 0.05, "color": 0.0005, "body_pose": 0.01},
+  "learn": {"rotation": true, "translation": true, "scale": true, "opacity": true, "color": true, "body_pose": true, "body_pose_from_hoi": false},
   "render_loss": {
     "l1":   {"all": 0.3,   "human": 1.0,  "object": 1.0},
     "mask": {"all": 0.05,  "human": 0.1,  "object": 0.1},
     "ssim": {"all": 0.005, "human": 0.01, "object": 0.01},
     "centroid": 1.0,
-    "area": 1.0
+    "area": 1.0,
+    "occlusion": {"object": true, "human": false, "dilate_px": 1},
+    "along_ray": false,
+    "soft_masks": true
   },
   "hoi_loss": {
     "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
@@ -129,13 +132,15 @@ void ApplyConfigSetting(json& config, const std::string& setting) {
 namespace {
 
 struct Config {
-  int long_side, threads, iters1, iters2, object_gaussians, knn, min_part_vertices;
+  int long_side, threads, iters1, iters2, pose_warmup, object_gaussians, knn, min_part_vertices;
   std::uint64_t seed;
   std::string object_source;
   double human_sigma2, object_sigma2, opacity, backface_opacity;
-  double lr_rot, lr_trans, lr_scale, lr_opacity, lr_color;
+  double lr_rot, lr_trans, lr_trans_ray, lr_scale, lr_opacity, lr_color;
   bool learn_rot, learn_trans, learn_scale, learn_opacity, learn_color;
   double l1[3], mask[3], ssim[3], centroid, area;
+  bool occlusion_object, occlusion_human, render_along_ray, soft_masks;
+  int occlusion_dilate;
   bool use_depth, use_colli, use_contact;
   double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
   double w_alpha, w_d, tau, max_distance_factor;
@@ -150,6 +155,7 @@ Config ParseConfig(const json& j) {
     c.seed = j.at("seed").get<std::uint64_t>();
     c.iters1 = j.at("iterations").at("stage1").get<int>();
     c.iters2 = j.at("iterations").at("stage2").get<int>();
+    c.pose_warmup = j.at("iterations").at("pose_warmup").get<int>();
     const json& in = j.at("init");
     c.object_gaussians = in.at("object_gaussians").get<int>();
     c.object_source = in.at("object_source").get<std::string>();
@@ -161,6 +167,7 @@ Config ParseConfig(const json& j) {
     const json& lr = j.at("learning_rates");
     c.lr_rot = lr.at("rotation").get<double>();
     c.lr_trans = lr.at("translation").get<double>();
+    c.lr_trans_ray = lr.at("translation_ray").get<double>();
     c.lr_scale = lr.at("scale").get<double>();
     c.lr_opacity = lr.at("opacity").get<double>();
     c.lr_color = lr.at("color").get<double>();
@@ -179,6 +186,12 @@ Config ParseConfig(const json& j) {
     }
     c.centroid = r.at("centroid").get<double>();
     c.area = r.at("area").get<double>();
+    c.occlusion_object = r.at("occlusion").at("object").get<bool>();
+    c.occlusion_human = r.at("occlusion").at("human").get<bool>();
+    c.occlusion_dilate = r.at("occlusion").at("dilate_px").get<int>();
+    HOI_CHECK(c.occlusion_dilate >= 0, "optimizer config: render_loss.occlusion.dilate_px must be >= 0");
+    c.render_along_ray = r.at("along_ray").get<bool>();
+    c.soft_masks = r.at("soft_masks").get<bool>();
     const json& h = j.at("hoi_loss");
     c.use_depth = h.at("depth").at("enabled").get<bool>();
     c.w_depth = h.at("depth").at("weight").get<double>();
@@ -235,12 +248,14 @@ cv::Mat ToFloatRgb(const cv::Mat& rgb8, const cv::Size& size) {
   return f;
 }
 
-cv::Mat ToFloatMask(const cv::Mat& mask8, const cv::Size& size) {
-  cv::Mat resized, f;
-  if (mask8.size() == size) resized = mask8;
-  else cv::resize(mask8, resized, size, 0, 0, cv::INTER_AREA);
-  cv::Mat bin = resized > 127;
-  bin.convertTo(f, CV_32FC1, 1.0 / 255.0);
+// The mask at the working size: foreground = value > 127 at full resolution; `soft`: each
+// working pixel gets the fraction of its area that is foreground (else that fraction > 0.5).
+cv::Mat ToFloatMask(const cv::Mat& mask8, const cv::Size& size, bool soft) {
+  cv::Mat bin = mask8 > 127, resized, f;
+  if (bin.size() == size) resized = bin;
+  else cv::resize(bin, resized, size, 0, 0, cv::INTER_AREA);
+  if (!soft) resized = resized > 127;
+  resized.convertTo(f, CV_32FC1, 1.0 / 255.0);
   return f;
 }
 
@@ -315,14 +330,39 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   const camera::PinholeCamera cam = input.camera.Rescaled(cfg.long_side);
   const cv::Size size(cam.width, cam.height);
   const cv::Mat img = ToFloatRgb(input.image, size);
-  const cv::Mat mask_h = ToFloatMask(input.human_mask, size), mask_o = ToFloatMask(input.object_mask, size);
+  // Soft masks (render_loss.soft_masks): a boundary pixel's target is its foreground fraction,
+  // not 0 or 1. Binarised targets bias every silhouette term at the working resolution: the
+  // Gaussians' alpha falls off over about a pixel at the rim, so a hard edge pulls small
+  // objects inward (tens of per cent of scale for an object 10–15 px wide) and pushes an
+  // occluded object into the hidden region, where nothing holds it back.
+  const cv::Mat mask_h = ToFloatMask(input.human_mask, size, cfg.soft_masks),
+                mask_o = ToFloatMask(input.object_mask, size, cfg.soft_masks);
   cv::Mat mask_all = cv::max(mask_h, mask_o);
   HOI_CHECK(cv::countNonZero(mask_o) > 0, "OptimizeHoi: the object mask is empty at {}x{}", cam.width, cam.height);
-  cv::Mat target[3];
+  // Occlusion: the masks are the VISIBLE parts (the human hides part of the object and vice
+  // versa), so a single-body render is compared to its mask only where the OTHER body's mask
+  // (dilated by dilate_px for the resampled mask borders) does not cover the pixel; there the
+  // body may or may not continue behind the occluder, which one view cannot tell. Implemented
+  // as the render and the target both multiplied by the visibility weight w (0 on the other
+  // body's mask), so every render term (L1, mask L2, D-SSIM, centroid, area) sees w·render.
+  // Without it the object render is pulled off the occluded region: shifted and shrunk.
+  auto visibility = [&](const cv::Mat& other) {
+    cv::Mat m = other.clone();
+    if (cfg.occlusion_dilate > 0) {
+      const int k = 2 * cfg.occlusion_dilate + 1;
+      cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+    }
+    return cv::Mat(1.0 - m);
+  };
+  cv::Mat visible[3];  // empty: every pixel counts
+  if (cfg.occlusion_human) visible[1] = visibility(mask_o);
+  if (cfg.occlusion_object) visible[2] = visibility(mask_h);
+  cv::Mat target[3], loss_mask[3];
   const cv::Mat* target_mask[3] = {&mask_all, &mask_h, &mask_o};
   for (int k = 0; k < 3; ++k) {
+    loss_mask[k] = visible[k].empty() ? *target_mask[k] : target_mask[k]->mul(visible[k]);
     cv::Mat m3;
-    cv::cvtColor(*target_mask[k], m3, cv::COLOR_GRAY2RGB);
+    cv::cvtColor(loss_mask[k], m3, cv::COLOR_GRAY2RGB);
     target[k] = img.mul(m3);
   }
 
@@ -401,14 +441,35 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   const Covariances human_cov0 = cov.topRows(nh);
   const geometry::MeshQuery object_query(input.object.vertices, input.object.faces);  // initial pose
 
-  // --- parameters: ω(3) t(3) log_s(1) logits(n) colours(3n) ---
+  // The translation is learned in a camera-aligned basis (columns: image x, image y, viewing
+  // ray through the initial object centre, all in the working frame): t = ray_basis·τ, with
+  // its own learning rate along the ray (learning_rates.translation_ray).
+  Eigen::Matrix3d ray_basis;
+  {
+    const Eigen::Vector3d ray0 = (centre - eye).normalized();
+    Eigen::Vector3d ex = cam.cam_from_world_rotation.row(0).transpose();
+    ex = (ex - ray0 * ray0.dot(ex)).normalized();
+    ray_basis.col(0) = ex;
+    ray_basis.col(1) = ray0.cross(ex);
+    ray_basis.col(2) = ray0;
+  }
+  const Eigen::Vector3d ray = ray_basis.col(2);
+
+  // --- parameters: ω(3) τ(3) log_s(1) logits(n) colours(3n) ---
   const int np = 7 + n + 3 * n;
   Eigen::VectorXd params = Eigen::VectorXd::Zero(np);
   params.segment(7, n) = logits;
   for (int i = 0; i < n; ++i) params.segment(7 + n + 3 * i, 3) = colors.row(i).transpose();
   Eigen::VectorXd lr(np);
   lr.segment(0, 3).setConstant(cfg.learn_rot ? cfg.lr_rot : 0.0);
-  lr.segment(3, 3).setConstant(cfg.learn_trans ? cfg.lr_trans : 0.0);
+  // The translation has its own Adam with ONE second moment for the whole vector (see the
+  // update below); the per-entry Adam leaves it alone.
+  lr.segment(3, 3).setZero();
+  const Eigen::Vector3d lr_tau = cfg.learn_trans ? Eigen::Vector3d(cfg.lr_trans, cfg.lr_trans, cfg.lr_trans_ray)
+                                                 : Eigen::Vector3d::Zero();
+  Eigen::Vector3d tau_m = Eigen::Vector3d::Zero();
+  double tau_v = 0;
+  int tau_steps = 0;
   lr(6) = cfg.learn_scale ? cfg.lr_scale : 0.0;
   lr.segment(7, n).setConstant(cfg.learn_opacity ? cfg.lr_opacity : 0.0);
   lr.segment(7 + n, 3 * n).setConstant(cfg.learn_color ? cfg.lr_color : 0.0);
@@ -420,7 +481,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
 
   auto unpack = [&](const Eigen::VectorXd& p, Eigen::Matrix3d* r, double* s, Eigen::Vector3d* t) {
     *r = geometry::RotationFromAxisAngle(p.segment<3>(0));
-    *t = p.segment<3>(3);
+    *t = ray_basis * p.segment<3>(3);
     *s = std::exp(p(6));
   };
   auto apply_pose = [&](const Eigen::VectorXd& p) {
@@ -497,34 +558,52 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     };
     RenderImages out[3];
     cv::Mat g_color[3], g_alpha[3], g_depth[3];
+    cv::Mat pred_color[3], pred_alpha[3];  // the renders as the render terms see them (w·render)
     for (int k = 0; k < 3; ++k) {
       out[k] = rast[k].Forward(cam, {&means, &cov, &logits, &colors, include[k]});
+      pred_color[k] = out[k].color;
+      pred_alpha[k] = out[k].alpha;
+      if (!visible[k].empty()) {
+        cv::Mat w3;
+        cv::cvtColor(visible[k], w3, cv::COLOR_GRAY2RGB);
+        pred_color[k] = out[k].color.mul(w3);
+        pred_alpha[k] = out[k].alpha.mul(visible[k]);
+      }
       g_color[k] = cv::Mat::zeros(size, CV_32FC3);
       g_alpha[k] = cv::Mat::zeros(size, CV_32FC1);
       cv::Mat g;
       if (cfg.l1[k] > 0) {
-        add(std::string("l1_") + names[k], cfg.l1[k] * L1Loss(out[k].color, target[k], &g));
+        add(std::string("l1_") + names[k], cfg.l1[k] * L1Loss(pred_color[k], target[k], &g));
         g_color[k] += cfg.l1[k] * g;
       }
       if (cfg.ssim[k] > 0) {
-        add(std::string("ssim_") + names[k], cfg.ssim[k] * DssimLoss(out[k].color, target[k], &g));
+        add(std::string("ssim_") + names[k], cfg.ssim[k] * DssimLoss(pred_color[k], target[k], &g));
         g_color[k] += cfg.ssim[k] * g;
       }
       if (cfg.mask[k] > 0) {
-        add(std::string("mask_") + names[k], cfg.mask[k] * MaskL2Loss(out[k].alpha, *target_mask[k], &g));
+        add(std::string("mask_") + names[k], cfg.mask[k] * MaskL2Loss(pred_alpha[k], loss_mask[k], &g));
         g_alpha[k] += cfg.mask[k] * g;
       }
     }
     if (cfg.centroid > 0) {
       cv::Mat g;
-      add("centroid", cfg.centroid * CentroidLoss(out[2].alpha, mask_o, &g));
+      add("centroid", cfg.centroid * CentroidLoss(pred_alpha[2], loss_mask[2], &g));
       g_alpha[2] += cfg.centroid * g;
     }
     if (cfg.area > 0) {
       cv::Mat g;
-      add("area", cfg.area * AreaLoss(out[2].alpha, mask_o, &g));
+      add("area", cfg.area * AreaLoss(pred_alpha[2], loss_mask[2], &g));
       g_alpha[2] += cfg.area * g;
     }
+    // Chain through w·render: the gradients of the occluded pixels vanish.
+    for (int k = 0; k < 3; ++k) {
+      if (visible[k].empty()) continue;
+      cv::Mat w3;
+      cv::cvtColor(visible[k], w3, cv::COLOR_GRAY2RGB);
+      g_color[k] = g_color[k].mul(w3);
+      g_alpha[k] = g_alpha[k].mul(visible[k]);
+    }
+    cv::Mat hoi_alpha_object;  // the ordinal depth's dL/d(object alpha), kept apart (see along_ray)
     geometry::Points g_obj_points = geometry::Points::Zero(no, 3);  // extra dL/d(object means)
     geometry::Points g_human_points;  // extra dL/d(human vertices), with body-pose corrections only
     if (body_pose) g_human_points.setZero(nh, 3);
@@ -543,7 +622,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
         g_depth[1] = cfg.w_depth * gdh;
         g_alpha[1] += cfg.w_depth * gah;
         g_depth[2] = cfg.w_depth * gdo;
-        g_alpha[2] += cfg.w_depth * gao;
+        hoi_alpha_object = cfg.w_depth * gao;
       }
       if (cfg.use_colli && cfg.w_colli > 0) {
         // Object Gaussians inside the human.
@@ -614,13 +693,21 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     Covariances g_cov = Covariances::Zero(n, 6);
     Eigen::VectorXd g_logits = Eigen::VectorXd::Zero(n);
     Colors3 g_colors = Colors3::Zero(n, 3);
-    for (int k = 0; k < 3; ++k) {
-      const RasterGradients rg = rast[k].Backward(g_color[k], g_alpha[k], g_depth[k]);
+    auto accumulate = [&](const RasterGradients& rg) {
       g_means += rg.means;
       g_cov += rg.covariances;
       g_logits += rg.opacity_logits;
       g_colors += rg.colors;
+    };
+    // dL/dt of the render terms alone (object Gaussians in the all and object renders).
+    Eigen::Vector3d g_t_render = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      const RasterGradients rg = rast[k].Backward(g_color[k], g_alpha[k], k == 2 ? cv::Mat() : g_depth[k]);
+      accumulate(rg);
+      if (k != 1) g_t_render += rg.means.bottomRows(no).colwise().sum().transpose();
     }
+    if (!g_depth[2].empty() || !hoi_alpha_object.empty())
+      accumulate(rast[2].Backward(cv::Mat(), hoi_alpha_object, g_depth[2]));  // ordinal depth
     g_means.bottomRows(no) += g_obj_points;
     // Chain the object's point/covariance gradients to (ω, t, log s).
     Eigen::Matrix3d r;
@@ -647,19 +734,42 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     if (g_contact_points.rows() == no)
       for (int i = 0; i < no; ++i)
         point_grad(means.row(nh + i).transpose(), g_contact_points.row(i).transpose(), false);
+    // The render terms cannot tell depth from size at these distances (moving along the ray by
+    // dz changes the projected size by dz/z only, which the scale explains at once); unless
+    // render_loss.along_ray, their pull along the viewing ray is dropped: the depth comes from
+    // the input (the coarse stage's depth map) and the 3D terms (ordinal depth, collision, contact).
+    if (!cfg.render_along_ray) g_t -= ray * ray.dot(g_t_render);
     Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
     grad.segment<3>(0) = LeftJacobian(params.segment<3>(0)).transpose() * g_delta;
-    grad.segment<3>(3) = g_t;
+    grad.segment<3>(3) = ray_basis.transpose() * g_t;  // translation in (image x, image y, ray)
     grad(6) = g_logs;
     grad.segment(7, n) = g_logits;
     for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
+    // Pose warm-up: the first iterations fit only the Gaussians' opacities and colours to the
+    // input pose (the initial opacity 0.1 renders a soft, wrong-sized silhouette).
+    if (it < cfg.pose_warmup) grad.head<7>().setZero();
     adam.Step(params, grad);
+    // Translation: Adam with a shared second moment (the mean square over the 3 entries), so the
+    // step follows the gradient's DIRECTION. A per-entry Adam walks a direction with tiny but
+    // steady gradients (along the ray, where only the weak 3D terms act) at the full rate.
+    if (it >= cfg.pose_warmup) {
+      constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+      const Eigen::Vector3d g = grad.segment<3>(3);
+      ++tau_steps;
+      tau_m = b1 * tau_m + (1 - b1) * g;
+      tau_v = b2 * tau_v + (1 - b2) * g.squaredNorm() / 3.0;
+      const Eigen::Vector3d m_hat = tau_m / (1 - std::pow(b1, tau_steps));
+      const double v_hat = tau_v / (1 - std::pow(b2, tau_steps));
+      params.segment<3>(3) -= lr_tau.cwiseProduct(m_hat) / (std::sqrt(v_hat) + eps);
+    }
     // Body-pose corrections: the human means' rendering gradient drives joint rotations in the
-    // image plane only (BodyPoseCorrection::ImagePlaneGradient); collision and contact drive
-    // all three axes.
+    // image plane only (BodyPoseCorrection::ImagePlaneGradient); with learn.body_pose_from_hoi
+    // collision and contact drive all three axes too (off by default: early in stage 2 they
+    // mostly reflect the object's error, and bent the synthetic bodies by 10-25 mm MPVPE).
     if (body_pose) {
       body::PoseGradientMatrix g_pose = body_pose->ImagePlaneGradient(g_means.topRows(nh), eye);
-      if (g_human_points.rows() == nh && !g_human_points.isZero(0.0)) g_pose += body_pose->DataGradient(g_human_points);
+      if (body_pose_options.from_hoi && g_human_points.rows() == nh && !g_human_points.isZero(0.0))
+        g_pose += body_pose->DataGradient(g_human_points);
       body_pose->Step(g_pose);
     }
     // The scale stays within [1/scale_ratio, scale_ratio] of the input: one view cannot tell a

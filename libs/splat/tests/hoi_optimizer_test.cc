@@ -86,6 +86,58 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
   EXPECT_EQ(r.render_side_final.type(), CV_8UC3);
 }
 
+// The ball partly BEHIND the "human" (a dense ellipsoid, one Gaussian per vertex like the
+// SMPL-X body): the object mask is the ball's visible part only.
+Scene MakeOccludedScene() {
+  Scene s = MakeScene();
+  mesh::TriangleMesh e = mesh::MakeIcosphere(4, 1.0);
+  for (int i = 0; i < e.NumVertices(); ++i) e.vertices.row(i) = e.vertices.row(i).cwiseProduct(Eigen::RowVector3d(0.2, 0.6, 0.15));
+  s.human = e.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.25, 0, 28.0), 1.0});
+  s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
+  // Ball centre (0.05, 0.1, 28.5): its left part is hidden behind the ellipsoid (x ≤ −0.05).
+  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.15, 0.0, 0.5), 1.0});
+  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
+  s.human_mask.setTo(0);
+  s.object_mask.setTo(0);
+  s.human_mask.setTo(255, buf.mesh_id == 0);
+  s.object_mask.setTo(255, buf.mesh_id == 1);
+  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  return s;
+}
+
+// Started at the true pose, the render terms must keep the object where it is although the
+// human hides part of it: the object render is compared to the visible mask only where the
+// human's mask does not cover. Without that (occlusion.object = false) the centroid, area and
+// mask terms pull the object off the hidden part (to +x) and shrink it.
+TEST(HoiOptimizer, OccludedObjectStaysAtItsTruePose) {
+  const Scene s = MakeOccludedScene();
+  // A fair part of the ball is hidden: its visible mask is well below its full silhouette.
+  const camera::MultiRasterBuffers alone = camera::RasterizeMany(s.camera, {&s.object_true});
+  const int visible = cv::countNonZero(s.object_mask), full = cv::countNonZero(alone.mesh_id == 0);
+  ASSERT_GT(visible, 100);
+  ASSERT_LT(visible, 0.85 * full);
+  OptimizerInput in = InputFor(s);
+  in.object = s.object_true;
+  const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
+  auto run = [&](bool handle_occlusion, Eigen::Vector3d* shift, double* scale) {
+    nlohmann::json cfg = SmallConfig();
+    cfg["init"]["object_gaussians"] = 4000;
+    cfg["render_loss"]["occlusion"]["object"] = handle_occlusion;
+    const OptimizerResult r = OptimizeHoi(in, cfg);
+    *shift = r.delta * c_true - c_true;
+    *scale = r.delta.scale;
+  };
+  Eigen::Vector3d shift_fixed, shift_naive;
+  double scale_fixed, scale_naive;
+  run(true, &shift_fixed, &scale_fixed);
+  run(false, &shift_naive, &scale_naive);
+  // 1 px of the 128-px working image is ≈ 1.8 cm at 28.5 m.
+  EXPECT_LT(shift_fixed.norm(), 0.02) << "with occlusion handling: " << shift_fixed.transpose();
+  EXPECT_NEAR(scale_fixed, 1.0, 0.05);
+  EXPECT_GT(shift_naive.x(), 0.035) << "without it: " << shift_naive.transpose() << ", scale " << scale_naive;
+  EXPECT_LT(scale_naive, 0.9);
+}
+
 TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);

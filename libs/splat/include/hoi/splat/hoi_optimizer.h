@@ -14,6 +14,20 @@
 // The contact term (one-way Chamfer, contact vertices → object Gaussians) acts on R and t only,
 // never on s (a body region around the object would otherwise be matched by inflating it);
 // s is kept within [1/limits.scale_ratio, limits.scale_ratio] of the input (default 1.25).
+//
+// What makes the pose improve on a good start (measured on hoi-synth, where the paper's
+// reference code left the coarse pose worse; see schemas/optimizer.md for the numbers):
+// - Occlusion (render_loss.occlusion): the masks are VISIBLE parts. The object-only render (and,
+//   with occlusion.human, the human-only one) is compared to its mask only where the other
+//   body's mask, dilated by dilate_px, does not cover: render and target are both multiplied
+//   by that visibility weight for L1, mask L2, D-SSIM, centroid and area.
+// - Depth (render_loss.along_ray = false): t = B·τ, B = (image x, image y, viewing ray through
+//   c). The render terms' pull along the ray is dropped (at 20–30 m they cannot tell depth
+//   from size; s does that); depth changes only through the 3D terms. τ has its own Adam with
+//   one second moment for the vector (learning_rates.translation, translation_ray), so weak,
+//   steady 3D gradients along the ray never walk it at the full rate.
+// - Soft masks (render_loss.soft_masks): a working pixel's target is its foreground fraction.
+// - iterations.pose_warmup: iterations that fit only opacities and colours (default 0).
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>

@@ -1,0 +1,120 @@
+#!/usr/bin/env bash
+# The optimizer's ablation tables (Open3DHOI Tables 1 and 2 in form) on synthetic data:
+#   hoi-synth (N samples) → hoi-store init/import → hoi-coarse → hoi-optimize once per preset
+#   (each into its own stage opt_<preset>, so one store holds all of them) → hoi-eval of coarse
+#   and every opt_<preset> against ground_truth → a Markdown table of medians (object scale,
+#   translation, rotation, Co², collision, contact, object IoU) and, per preset, on how many
+#   samples it improves on its input (coarse) in translation and in Co².
+#
+# Usage: bash scripts/preset_tables.sh [--count N] [--seed S] [--camera osx|ordinary]
+#            [--presets "gs-only full ..."] [--jobs J] [--out DIR] [--set key=value]...
+#   --count N     samples (default 20)          --seed S   hoi-synth seed (default 1)
+#   --presets     default: gs-only gs+depth gs+colli gs+depth+colli full silhouette
+#   --jobs J      samples optimised in parallel (default 1; hoi-optimize splits the cores)
+#   --out DIR     default preset_tables_out (kept: re-running resumes finished presets/samples)
+#   --set k=v     passed to every hoi-optimize (e.g. --set iterations.stage1=50)
+# Binaries: $HOI_BUILD_DIR/apps (default build/release/apps); build them first, e.g.
+#   cmake --build --preset release --target hoi-synth hoi-store hoi-coarse hoi-optimize hoi-eval
+# Writes DIR/tables.md (also printed) and DIR/eval/ (hoi-eval's per-sample CSV/JSON).
+# Cost: one hoi-optimize per sample and preset (160 iterations, three renders each).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root="$(pwd)"
+
+count=20 seed=1 camera=osx out=preset_tables_out jobs=1
+presets="gs-only gs+depth gs+colli gs+depth+colli full silhouette"
+sets=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --count) count="$2"; shift 2 ;;
+    --seed) seed="$2"; shift 2 ;;
+    --camera) camera="$2"; shift 2 ;;
+    --presets) presets="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    *) echo "preset_tables: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+
+bin="${HOI_BUILD_DIR:-$root/build/release}/apps"
+for t in hoi-synth hoi-store hoi-coarse hoi-optimize hoi-eval; do
+  [ -x "$bin/$t/$t" ] || { echo "preset_tables: $bin/$t/$t is missing (build it first)" >&2; exit 1; }
+done
+mkdir -p "$out"
+out="$(cd "$out" && pwd)"
+store="$out/store.hoidb"
+log="$out/preset_tables.log"
+t_start=$(date +%s)
+stamp() { echo "[preset_tables $(( $(date +%s) - t_start ))s] $*" >&2; }
+run() { echo "+ $*" >> "$log"; "$@" 2>> "$log"; }
+
+if [ ! -f "$store" ]; then
+  stamp "hoi-synth: $count samples, seed $seed, camera $camera"
+  rm -rf "$out/dataset"
+  run "$bin/hoi-synth/hoi-synth" --out "$out/dataset" --count "$count" --seed "$seed" --camera "$camera" > /dev/null
+  run "$bin/hoi-store/hoi-store" init "$store" > /dev/null
+  run "$bin/hoi-store/hoi-store" import "$store" "$out/dataset" > /dev/null
+  stamp "hoi-coarse"
+  run "$bin/hoi-coarse/hoi-coarse" "$store" > /dev/null
+fi
+
+methods="coarse"
+: > "$out/seconds.txt"
+for p in $presets; do
+  stamp "hoi-optimize --preset $p (stage opt_$p)"
+  t0=$(date +%s)
+  # Same configuration → the same run continues; finished samples are skipped.
+  run "$bin/hoi-optimize/hoi-optimize" "$store" --preset "$p" --stage "opt_$p" --jobs "$jobs" \
+      --part-map "$out/dataset/models/part_map.json" --out "$out/optimize/$p" --log-level warn \
+      "${sets[@]}" > /dev/null || echo "preset_tables: hoi-optimize --preset $p reported failures (see $log)" >&2
+  echo "$p $(( $(date +%s) - t0 ))" >> "$out/seconds.txt"
+  methods="$methods,opt_$p"
+done
+
+stamp "hoi-eval: $methods"
+run "$bin/hoi-eval/hoi-eval" "$store" --methods "$methods" --reference ground_truth --out "$out/eval" \
+    --no-record > /dev/null
+
+# Medians per method and per-sample comparisons with coarse, from eval/samples.csv
+# (columns: sample,category,method,size_m,scale,translation_cm,rotation_frobenius,rotation_deg,
+#  chamfer_cm,co2,collision,contact,...,iou_object = 20).
+awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" '
+  function median(arr, n,   i, j, t) {
+    if (n == 0) return "";
+    for (i = 2; i <= n; ++i) { t = arr[i]; j = i - 1; while (j >= 1 && arr[j] > t) { arr[j + 1] = arr[j]; --j } arr[j + 1] = t }
+    return (n % 2) ? arr[(n + 1) / 2] : 0.5 * (arr[n / 2] + arr[n / 2 + 1]);
+  }
+  NR == 1 { next }
+  $6 != "" {
+    key = $3; s = $1; ++n[key];
+    sc[key, n[key]] = $5; tr[key, n[key]] = $6; rf[key, n[key]] = $7; rd[key, n[key]] = $8;
+    co[key, n[key]] = $10; cl[key, n[key]] = $11; ct[key, n[key]] = $12; io[key, n[key]] = $20;
+    sum_co[key] += $10;
+    T[key, s] = $6; C[key, s] = $10; samples[s] = 1;
+  }
+  END {
+    split(methods, m, ",");
+    printf "Synthetic set: hoi-synth --count %d --seed %d; medians over the samples (N); \"better\" = samples where the method beats its input (coarse).\n\n", count, seed;
+    printf "| Method | N | Scale↓ | Translation (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better Co² |\n";
+    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (i = 1; i in m; ++i) {
+      k = m[i]; N = n[k] + 0;
+      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | |\n", k; continue; }
+      for (j = 1; j <= N; ++j) { a1[j] = sc[k, j]; a2[j] = tr[k, j]; a3[j] = rf[k, j]; a4[j] = rd[k, j]; a5[j] = co[k, j]; a6[j] = cl[k, j]; a7[j] = ct[k, j]; a8[j] = io[k, j] }
+      bt = bc = nb = 0;
+      for (s in samples) if ((k, s) in T && ("coarse", s) in T) { ++nb; if (T[k, s] < T["coarse", s]) ++bt; if (C[k, s] < C["coarse", s]) ++bc }
+      name = (k == "coarse") ? "coarse (input)" : substr(k, 5);
+      printf "| %s | %d | %.3f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", name, N,
+             median(a1, N), median(a2, N), median(a3, N), median(a4, N), median(a5, N), sum_co[k] / N,
+             median(a6, N), median(a7, N), median(a8, N),
+             (k == "coarse") ? "–" : bt "/" nb, (k == "coarse") ? "–" : bc "/" nb;
+    }
+  }' "$out/eval/samples.csv" > "$out/tables.md"
+{
+  echo
+  echo "Seconds per preset (all samples): $(tr '\n' ';' < "$out/seconds.txt")"
+} >> "$out/tables.md"
+cat "$out/tables.md"
+stamp "done; tables in $out/tables.md"
