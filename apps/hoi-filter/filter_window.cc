@@ -466,7 +466,11 @@ void FilterWindow::UndoLastDecision() {
                      .arg(Q(u.sample), Q(store::ToString(u.target))));
           break;
         }
-        store_->RevokeLastDecision(u.sample, u.target, options_.annotator);
+        if (!store_->RevokeLastDecision(u.sample, u.target, options_.annotator, u.decision_id)) {
+          Status(tr("cannot undo the %1 %2 decision: another change came first")
+                     .arg(Q(u.sample), Q(store::ToString(u.target))));
+          break;
+        }
         const auto now = store_->LatestDecision(u.sample, u.target);
         Status(tr("undone: %1 %2 decision %3 (now %4)")
                    .arg(Q(u.sample), Q(store::ToString(u.target)), Q(store::ToString(latest->decision)),
@@ -487,7 +491,10 @@ void FilterWindow::UndoLastDecision() {
                      .arg(Q(u.template_path), Q(u.sample)));
           break;
         }
-        store_->RevokeLastTemplate(u.sample, options_.annotator);
+        if (!store_->RevokeLastTemplate(u.sample, options_.annotator, u.template_id)) {
+          Status(tr("cannot undo the template %1 of %2: another change came first").arg(Q(u.template_path), Q(u.sample)));
+          break;
+        }
         const auto now = store_->LatestTemplate(u.sample);
         if (scene_ && scene_->sample.name == u.sample) {
           template_label_->setText(now ? tr("assigned: %1 (%2)").arg(Q(now->template_path), Q(now->annotator))
@@ -505,7 +512,12 @@ void FilterWindow::UndoLastDecision() {
                      .arg(Q(u.sample)));
           break;
         }
-        store_->RevokeLastMaskVersion(u.sample, "object", options_.annotator);
+        if (!store_->RevokeLastMaskVersion(u.sample, "object", options_.annotator, u.mask_version)) {
+          Status(tr("cannot undo object mask version %1 of %2: another change came first")
+                     .arg(u.mask_version)
+                     .arg(Q(u.sample)));
+          break;
+        }
         const auto now = store_->LatestMask(u.sample, "object");
         if (scene_ && scene_->sample.name == u.sample) {
           // The editor and the object check show the mask that is current again.

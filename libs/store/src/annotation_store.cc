@@ -584,15 +584,19 @@ std::vector<std::string> AnnotationStore::Stages(const std::string& sample) cons
 
 namespace {
 // Revokes the newest unrevoked row of `table` for the sample (and `where`, bound from
-// `binds` after the sample id); returns its id, or 0 when there is none.
+// `binds` after the sample id); returns its id, or 0 when there is none — or when `expected`
+// is nonzero and the row's `expected_column` differs (the caller's row is no longer the latest).
 std::int64_t RevokeLatestRow(StoreAccess& a, const std::string& table, std::int64_t sid,
                              const std::string& where, const std::vector<std::string>& binds,
-                             std::int64_t annotator_id) {
-  Stmt s = a.Prepare(fmt::format("SELECT id FROM {} WHERE sample_id = ? AND revoked_at IS NULL{} ORDER BY id DESC LIMIT 1",
-                                 table, where));
+                             std::int64_t annotator_id, const char* expected_column = "id",
+                             std::int64_t expected = 0) {
+  Stmt s = a.Prepare(fmt::format(
+      "SELECT id, {} FROM {} WHERE sample_id = ? AND revoked_at IS NULL{} ORDER BY id DESC LIMIT 1",
+      expected_column, table, where));
   s.Bind(1, sid);
   for (std::size_t i = 0; i < binds.size(); ++i) s.Bind(static_cast<int>(i + 2), binds[i]);
   if (!s.Step()) return 0;
+  if (expected != 0 && s.Int(1) != expected) return 0;
   const std::int64_t id = s.Int(0);
   a.Prepare(fmt::format("UPDATE {} SET revoked_at = ?, revoked_by = ? WHERE id = ?", table))
       .Bind(1, NowIso8601()).Bind(2, annotator_id).Bind(3, id).Run();
@@ -644,13 +648,13 @@ std::vector<DecisionRecord> AnnotationStore::DecisionHistory(const std::string& 
 }
 
 bool AnnotationStore::RevokeLastDecision(const std::string& sample, DecisionTarget target,
-                                         const std::string& annotator) {
+                                         const std::string& annotator, std::int64_t only_id) {
   bool revoked = false;
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    const std::int64_t did = RevokeLatestRow(a, "decisions", sid, " AND target = ?", {ToString(target)}, aid);
+    const std::int64_t did = RevokeLatestRow(a, "decisions", sid, " AND target = ?", {ToString(target)}, aid, "id", only_id);
     if (did == 0) return;
     a.Audit(annotator, "revoke_decision", sid, {{"target", ToString(target)}, {"decision_id", did}});
     revoked = true;
@@ -693,13 +697,14 @@ std::optional<TemplateAssignment> AnnotationStore::LatestTemplate(const std::str
   return TemplateFromRow(s);
 }
 
-bool AnnotationStore::RevokeLastTemplate(const std::string& sample, const std::string& annotator) {
+bool AnnotationStore::RevokeLastTemplate(const std::string& sample, const std::string& annotator,
+                                         std::int64_t only_id) {
   bool revoked = false;
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    const std::int64_t id = RevokeLatestRow(a, "template_assignments", sid, "", {}, aid);
+    const std::int64_t id = RevokeLatestRow(a, "template_assignments", sid, "", {}, aid, "id", only_id);
     if (id == 0) return;
     a.Audit(annotator, "revoke_template", sid, {{"template_id", id}});
     revoked = true;
@@ -830,14 +835,14 @@ std::vector<MaskVersion> AnnotationStore::MaskHistory(const std::string& sample,
 }
 
 bool AnnotationStore::RevokeLastMaskVersion(const std::string& sample, const std::string& kind,
-                                            const std::string& annotator) {
+                                            const std::string& annotator, int only_version) {
   CheckMaskKind(path_.string(), kind);
   bool revoked = false;
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    const std::int64_t id = RevokeLatestRow(a, "mask_versions", sid, " AND kind = ?", {kind}, aid);
+    const std::int64_t id = RevokeLatestRow(a, "mask_versions", sid, " AND kind = ?", {kind}, aid, "version", only_version);
     if (id == 0) return;
     a.Audit(annotator, "revoke_mask_version", sid, {{"kind", kind}, {"mask_id", id}});
     revoked = true;

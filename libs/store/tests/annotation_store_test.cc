@@ -269,9 +269,12 @@ TEST_F(StoreTest, AuditLogRecordsEveryChange) {
 
 TEST_F(StoreTest, DecisionsUndoAndStatus) {
   store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "alice");
-  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kNeedsReconstruction, "alice");
+  const std::int64_t alices =
+      store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kNeedsReconstruction, "alice");
   store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kDelete, "bob");
   store().SetDecision("cat/s2", DecisionTarget::kObject, Decision::kPass, "bob");
+  // alice's undo of her decision must not take back bob's later one.
+  EXPECT_FALSE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "alice", alices));
   EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->decision, Decision::kDelete);
   EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->annotator, "bob");
   EXPECT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "bob"));
@@ -389,9 +392,19 @@ TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   EXPECT_FALSE(store().RevokeLastMaskVersion("cat/s1", "object", "bob"));
   EXPECT_THROW(store().RevokeLastMaskVersion("cat/s1", "hand", "bob"), Error);
 
+  // An undo of version 4 while bob's version 5 is the latest does nothing.
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", v1, "alice"), 4);
+  EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", v2, "bob"), 5);
+  EXPECT_FALSE(store().RevokeLastMaskVersion("cat/s1", "object", "alice", 4));
+  EXPECT_EQ(store().LatestMask("cat/s1", "object")->version, 5);
+  EXPECT_TRUE(store().RevokeLastMaskVersion("cat/s1", "object", "bob", 5));
+  EXPECT_EQ(store().LatestMask("cat/s1", "object")->version, 4);
+
   EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice"));
-  store().AssignTemplate("cat/s1", "templates/cat/a.obj", "alice");
+  const std::int64_t ta = store().AssignTemplate("cat/s1", "templates/cat/a.obj", "alice");
   store().AssignTemplate("cat/s1", "templates/cat/b.obj", "alice");
+  EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice", ta));  // b is the latest
+  EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/cat/b.obj");
   EXPECT_TRUE(store().RevokeLastTemplate("cat/s1", "alice"));
   EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/cat/a.obj");
   EXPECT_TRUE(store().RevokeLastTemplate("cat/s1", "alice"));
@@ -400,7 +413,7 @@ TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   for (const auto& e : store().AuditLog("cat/s1")) {
     revokes += e.action == "revoke_mask_version" || e.action == "revoke_template";
   }
-  EXPECT_EQ(revokes, 5);
+  EXPECT_EQ(revokes, 6);
 }
 
 TEST_F(StoreTest, CannotAnnotateFlagNeedsAReasonAndFiltersTheQueue) {

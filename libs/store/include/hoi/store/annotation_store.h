@@ -287,13 +287,17 @@ class AnnotationStore {
   std::optional<DecisionRecord> LatestDecision(const std::string& sample, DecisionTarget target) const;
   std::vector<DecisionRecord> DecisionHistory(const std::string& sample, DecisionTarget target) const;  // unrevoked, oldest first
   // Marks the latest unrevoked decision of `target` revoked (undo); false when there is none.
-  bool RevokeLastDecision(const std::string& sample, DecisionTarget target, const std::string& annotator);
+  // only_id ≠ 0: only when the latest is that decision (checked in the same transaction, so an
+  // undo never takes back another annotator's later change); false otherwise.
+  bool RevokeLastDecision(const std::string& sample, DecisionTarget target, const std::string& annotator,
+                          std::int64_t only_id = 0);
   std::int64_t AssignTemplate(const std::string& sample, const std::string& template_path,
                               const std::string& annotator);
   // The latest unrevoked assignment.
   std::optional<TemplateAssignment> LatestTemplate(const std::string& sample) const;
-  // Marks the latest unrevoked assignment revoked (undo); false when there is none.
-  bool RevokeLastTemplate(const std::string& sample, const std::string& annotator);
+  // Marks the latest unrevoked assignment revoked (undo); false when there is none, or when
+  // only_id ≠ 0 and the latest is another assignment.
+  bool RevokeLastTemplate(const std::string& sample, const std::string& annotator, std::int64_t only_id = 0);
 
   // --- edited masks (versioned; undo revokes the latest version) ---
   // Stores encoded image bytes; returns the new version number (1, 2, …). The bytes must
@@ -312,8 +316,10 @@ class AnnotationStore {
   // Unrevoked versions, oldest first.
   std::vector<MaskVersion> MaskHistory(const std::string& sample, const std::string& kind) const;
   // Marks the latest unrevoked version of `kind` revoked (undo: the one before, or the
-  // imported mask, is current again); false when there is none.
-  bool RevokeLastMaskVersion(const std::string& sample, const std::string& kind, const std::string& annotator);
+  // imported mask, is current again); false when there is none, or when only_version ≠ 0 and
+  // the latest is another version.
+  bool RevokeLastMaskVersion(const std::string& sample, const std::string& kind, const std::string& annotator,
+                             int only_version = 0);
 
   // --- alignment: "cannot annotate" (one current flag per sample) ---
   // Flags the sample with a non-empty reason (throws on an empty one); a previous flag is
