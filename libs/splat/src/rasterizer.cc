@@ -19,13 +19,13 @@
 // - Tile lists filled in depth order (counting sort by tile, stable).
 // - Per tile, Gaussian-major: each Gaussian of the tile list (front to back in the forward,
 //   back to front in the backward) updates only the pixels of its box rows, in 8-pixel lane
-//   vectors (GCC vector extensions) placed at the box's left edge; wide Gaussians use the
-//   ellipse's exact span of each row. The per-pixel state of the tile lives in small arrays.
+//   vectors (GCC vector extensions) placed at the box's left edge, the same count on every
+//   row (predictable branches). The per-pixel state of the tile lives in small arrays.
 // - The backward reads the per-pixel final transmittance and last contributor, walks back to
 //   front, and writes one gradient record per tile-list entry; the per-Gaussian sums run in a
 //   fixed order afterwards (deterministic, independent of the thread count: no atomics).
 // - The lane kernels are compiled for baseline x86-64, AVX2 and AVX-512VL (chosen at run time).
-//   No FMA is enabled, so all give bit-identical results, and the forward and the backward
+//   No FMA contraction anywhere, so all give bit-identical results, and the forward and the backward
 //   evaluate the very same float expression for every alpha.
 
 // The 8-lane vector types are wider than the baseline ABI's registers; they never cross a
@@ -87,8 +87,10 @@ HOI_INLINE Simd<float>::V VecExp2(Simd<float>::V x) {
   x = x < -125.0f ? Splat<V>(-125.0f) : x;
   const V shifted = x + kShift;
   const V f = x - (shifted - kShift);
-  const V p = 1.0f + f * (0.693147181f + f * (0.240226507f + f * (0.0555041087f + f * (0.00961812911f +
-                                                                                     f * 0.00133335581f))));
+  // Estrin's scheme (short dependency chains): (1 + c1·f) + f²·(c2 + c3·f) + f⁴·(c4 + c5·f).
+  const V f2 = f * f;
+  const V p = (1.0f + 0.693147181f * f) + f2 * (0.240226507f + 0.0555041087f * f) +
+              (f2 * f2) * (0.00961812911f + 0.00133335581f * f);
   // The low mantissa bits of `shifted` hold round(x): subtract the shift's bits, add the bias.
   const M scale = (reinterpret_cast<M>(shifted) - (0x4B400000 - 127)) << 23;
   return p * reinterpret_cast<V>(scale);
@@ -114,9 +116,6 @@ struct Proj {
   T opacity;
   T r, g, b;
   T z;  // camera-space depth, metres
-  // Row spans of the ellipse alpha ≥ alpha_min: centre u + span_c·(v − y), half-width
-  // √(span_a − span_b·(v − y)²).
-  T span_c, span_a, span_b;
   int x0, x1, y0, y1;  // pixel box outside which alpha < alpha_min
 };
 
@@ -233,24 +232,6 @@ struct TileJob {
   T* entry_grad;
 };
 
-// The columns [a, b] of row `py` that Gaussian p may touch inside the clipped box [bx0, bx1]
-// (false when none). Narrow boxes use the box; wide ones the ellipse's span (+0.05 px).
-template <typename T>
-HOI_INLINE bool RowSpan(const Proj<T>& p, int py, int bx0, int bx1, int* a, int* b) {
-  if (bx1 - bx0 < kLanes) {
-    *a = bx0;
-    *b = bx1;
-    return true;
-  }
-  const T dy = p.v - static_cast<T>(py);
-  const T h2 = p.span_a - p.span_b * dy * dy;
-  const T hw = std::sqrt(std::max(h2, T(0))) + T(0.05);
-  const T c = p.u + p.span_c * dy;
-  *a = static_cast<int>(std::max(static_cast<T>(bx0), std::ceil(c - hw)));
-  *b = static_cast<int>(std::min(static_cast<T>(bx1), std::floor(c + hw)));
-  return *a <= *b;
-}
-
 // log2(e)·power at 8 pixels of a row: dx·(pa·dx + pb·dy) + pc·dy², with the row's scalars
 // rb = pb·dy and rc = pc·dy·dy. Shared by the forward and the backward (same bits).
 template <typename V, typename T>
@@ -292,19 +273,19 @@ HOI_INLINE void ForwardTile(const TileJob<T>& job, int tile) {
     const T r = p.r, g = p.g, b = p.b, z = p.z;
     const M kk = Splat<M>(static_cast<I>(k + 1));
     M any_term = Splat<M>(0);
+    // Every row of the entry covers the clipped box [bx0, bx1] with the same number of lane
+    // vectors (one or two): a predictable loop beats exact ellipse spans here.
     for (int py = ya; py <= yb; ++py) {
-      int a, e;
-      if (!RowSpan(p, py, bx0, bx1, &a, &e)) continue;
       const T dy = p.v - static_cast<T>(py);
       const T rb = p.pb * dy, rc = p.pc * dy * dy;
       const int row = (py - y0) * kStride;
-      for (int xs = a; xs <= e; xs += kLanes) {
+      for (int xs = bx0; xs <= bx1; xs += kLanes) {
         const int c = row + (xs - x0);
         const V dx = (u - static_cast<T>(xs)) - iota;
         const V raw = op * VecExp2(Power2At(dx, pa, rb, rc));
         const V alpha = raw < amax ? raw : Splat<V>(amax);
         const M dn = Load<M>(done + c);
-        const M ok0 = (dn == 0) & (iota <= static_cast<T>(e - xs)) & (alpha >= amin);
+        const M ok0 = (dn == 0) & (iota <= static_cast<T>(bx1 - xs)) & (alpha >= amin);
         const V tv = Load<V>(t + c);
         const V test_t = tv * (T(1) - alpha);
         const M keep = test_t >= tmin;
@@ -426,18 +407,16 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
     V s_op = zero, s_x = zero, s_y = zero, s_xx = zero, s_xy = zero, s_yy = zero, a_r = zero, a_g = zero,
       a_b = zero, a_z = zero;
     for (int py = ya; py <= yb; ++py) {
-      int a, e;
-      if (!RowSpan(p, py, bx0, bx1, &a, &e)) continue;
       const T dy = p.v - static_cast<T>(py);
       const T rb = p.pb * dy, rc = p.pc * dy * dy;
       const int row = (py - y0) * kStride;
-      for (int xs = a; xs <= e; xs += kLanes) {
+      for (int xs = bx0; xs <= bx1; xs += kLanes) {
         const int c = row + (xs - x0);
         const V dx = (u - static_cast<T>(xs)) - iota;
         const V gauss = VecExp2(Power2At(dx, pa, rb, rc));
         const V raw = op * gauss;
         const V alpha = raw < amax ? raw : Splat<V>(amax);
-        const M ok = (kv < Load<M>(last + c)) & (iota <= static_cast<T>(e - xs)) & (alpha >= amin);
+        const M ok = (kv < Load<M>(last + c)) & (iota <= static_cast<T>(bx1 - xs)) & (alpha >= amin);
         const V inv = T(1) / (T(1) - alpha);
         const V tv = Load<V>(t + c);
         const V t_front = ok ? tv * inv : tv;
@@ -696,14 +675,10 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
                     {qa, qb, qc},
                     opacity};
       s.keys_tmp[c] = std::bit_cast<std::uint64_t>(z);  // a positive double's bits order as it
-      // Row span of qa·dx² + 2qb·dx·dy + qc·dy² ≤ k² (dx = u − x, dy = v − y); qa·qc − qb² = 1/det.
-      const double iqa = 1.0 / qa;
-      const double span_c = qb * iqa, span_a = k2 * iqa, span_b = idet * iqa * iqa;
       auto fill_proj = [&](auto& dst) {
         using T = std::remove_reference_t<decltype(dst.u)>;
         dst = {T(u), T(v), T(-0.5 * kLog2e * qa), T(-kLog2e * qb), T(-0.5 * kLog2e * qc), T(opacity),
-               T((*in.colors)(c, 0)), T((*in.colors)(c, 1)), T((*in.colors)(c, 2)), T(z), T(span_c), T(span_a),
-               T(span_b), px0, px1, py0, py1};
+               T((*in.colors)(c, 0)), T((*in.colors)(c, 1)), T((*in.colors)(c, 2)), T(z), px0, px1, py0, py1};
       };
       if (dbl) fill_proj(s.d.proj[c]); else fill_proj(s.f.proj[c]);
     }
