@@ -22,6 +22,7 @@
 #include "hoi/core/thread_pool.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/splat/body_pose_correction.h"
 #include "hoi/splat/hoi_optimizer.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/sample_masks.h"
@@ -67,11 +68,15 @@ int main(int argc, char** argv) {
       "store. Each sample starts from its latest pose of --from-stage; the result is appended as a pose of "
       "--stage (default optimized) authored by a run recording the full configuration. Per sample, --out gets "
       "<category>/<sample_id>/{render_initial,render_final,render_side_initial,render_side_final}.png, "
-      "losses.csv, contact_parts.json, object_optimized.obj (body frame) and result.json. Resumable: a run "
+      "losses.csv, contact_parts.json, object_optimized.obj (body frame) and result.json. With --smplx-model (or "
+      "$HOI_SMPLX_MODEL) the human is posed from that SMPL-X .npz and the sample's smplx parameters instead of "
+      "h_mesh.obj, per-joint body-pose corrections are learned (learn.body_pose, learning_rates.body_pose, "
+      "hoi_loss.pose_prior.weight), and each sample also gets body_pose.json (corrected parameters in the "
+      "dataset's key layout and the corrections) and human_optimized.obj (body frame). Resumable: a run "
       "with the same configuration is continued and samples it already finished are skipped. Runs headless."};
   std::string store_path, out_dir, preset = "full", config_file, from_stage = hoi::store::kStageCoarse,
                           stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,
-                          log_level = "info";
+                          smplx_model_path, log_level = "info";
   std::vector<std::string> samples, settings;
   int jobs = 1;
   bool print_config = false, fresh = false;
@@ -86,6 +91,10 @@ int main(int argc, char** argv) {
   app.add_option("--shard", shard, "i/N: process only samples whose index modulo N is i (default 0/1)");
   app.add_option("--part-map", part_map_path, "34-part map JSON (hoikit-partmap/1) for the contact parts");
   app.add_option("--model", model_path, "SMPL-X .npz to derive the part map from (else $HOI_SMPLX_MODEL, if set)");
+  app.add_option("--smplx-model", smplx_model_path,
+                 "SMPL-X .npz (else $HOI_SMPLX_MODEL, if set): pose the human from it and the sample's smplx "
+                 "parameters and learn body-pose corrections (writes body_pose.json, human_optimized.obj); "
+                 "also the part map's source when neither --part-map nor --model is given");
   app.add_option("--out", out_dir, "output folder")->required();
   app.add_flag("--fresh", fresh, "start a new run even when one with the same configuration exists");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
@@ -118,10 +127,16 @@ int main(int argc, char** argv) {
     if (config["threads"].get<int>() == 0)
       config["threads"] = std::max(1, hoi::ResolveThreadCount(0) / jobs);
 
+    // SMPL-X model for the human (optional): --smplx-model, else $HOI_SMPLX_MODEL.
+    std::optional<hoi::body::SmplxModel> smplx_model;
+    if (!smplx_model_path.empty() || std::getenv("HOI_SMPLX_MODEL"))
+      smplx_model = hoi::body::SmplxModel::Load(hoi::body::ResolveModelPath(smplx_model_path));
     // Part map (optional).
     std::optional<hoi::body::PartMap> part_map;
     if (!part_map_path.empty()) {
       part_map = hoi::body::ReadPartMap(part_map_path);
+    } else if (model_path.empty() && smplx_model) {
+      part_map = hoi::body::BuildPartMap(*smplx_model);
     } else if (!model_path.empty() || std::getenv("HOI_SMPLX_MODEL")) {
       part_map = hoi::body::BuildPartMap(hoi::body::SmplxModel::Load(hoi::body::ResolveModelPath(model_path)));
     } else {
@@ -139,8 +154,9 @@ int main(int argc, char** argv) {
       if (static_cast<int>(i % shard_n) == shard_i) mine.push_back(samples[i]);
 
     // The run: same tool + configuration (+ stages, preset) continues an unfinished or finished run.
-    const json run_config = {{"optimizer", config}, {"preset", preset}, {"from_stage", from_stage},
-                             {"stage", stage}, {"part_map", part_map ? part_map->version : ""}};
+    json run_config = {{"optimizer", config}, {"preset", preset}, {"from_stage", from_stage},
+                       {"stage", stage}, {"part_map", part_map ? part_map->version : ""}};
+    if (smplx_model) run_config["smplx_model"] = smplx_model->Fingerprint();  // absent: the h_mesh.obj path
     std::string run_id;
     if (!fresh) {
       for (const auto& r : store.Runs())
@@ -181,7 +197,16 @@ int main(int argc, char** argv) {
         hoi::image::CheckSameSize(in.image, a.image_width, a.image_height, st.Resolve(a.image).string());
         in.human_mask = hoi::store::RequireCurrentMask(st, name, a, "person");
         in.object_mask = hoi::store::RequireCurrentMask(st, name, a, "object");
-        in.human = hoi::mesh::ReadMesh(st.Resolve(a.human_mesh)).Transformed(world_from_body);
+        hoi::body::SmplxParams body_params;
+        if (smplx_model) {
+          body_params = hoi::body::ParamsFromJson(a.smplx_params, name + " smplx parameters");
+          in.smplx_model = &*smplx_model;
+          in.smplx_params = body_params;
+          in.world_from_body = world_from_body;
+          in.human = hoi::splat::PosedHumanMesh(*smplx_model, body_params, world_from_body);
+        } else {
+          in.human = hoi::mesh::ReadMesh(st.Resolve(a.human_mesh)).Transformed(world_from_body);
+        }
         in.object = canonical.Transformed(world_from_body * start->object_from_canonical);
         if (part_map && part_map->part_of_vertex.size() == in.human.NumVertices()) in.part_map = &*part_map;
         hoi::ProgressCallback iter_progress;
@@ -204,6 +229,21 @@ int main(int argc, char** argv) {
                             {"part_map_version", in.part_map ? part_map->version : ""},
                             {"contact_vertices", r.contact_vertices.size()}});
         hoi::mesh::WriteMesh(dir / "object_optimized.obj", canonical.Transformed(pose));
+        if (smplx_model) {
+          // The corrected body (body frame) and its parameters; the input ones when not learned.
+          const hoi::body::SmplxParams corrected = r.body_params.value_or(body_params);
+          hoi::mesh::WriteMesh(dir / "human_optimized.obj", smplx_model->PosedMesh(corrected));
+          json correction = json::array();
+          for (Eigen::Index j = 0; j < r.body_pose_correction.rows(); ++j)
+            correction.push_back({r.body_pose_correction(j, 0), r.body_pose_correction(j, 1), r.body_pose_correction(j, 2)});
+          hoi::WriteJsonFile(dir / "body_pose.json",
+                             {{"sample", name}, {"run_id", run_id}, {"model_fingerprint", smplx_model->Fingerprint()},
+                              {"learned", r.body_params.has_value()},
+                              {"parameters", hoi::body::ParamsToJson(corrected, cam_trans)},
+                              {"initial_parameters", hoi::body::ParamsToJson(body_params, cam_trans)},
+                              {"correction_axis_angle", correction},
+                              {"correction_rows", "0 root_pose, 1..21 body_pose joints (radians, added)"}});
+        }
         hoi::WriteJsonFile(dir / "result.json",
                            {{"sample", name}, {"run_id", run_id}, {"from_stage", from_stage}, {"stage", stage},
                             {"object_from_canonical", hoi::store::Sim3ToJson(pose)},

@@ -10,6 +10,7 @@ BodyPoseCorrectionOptions BodyPoseOptionsFromConfig(const nlohmann::json& config
   try {
     BodyPoseCorrectionOptions o;
     o.enabled = config.at("learn").at("body_pose").get<bool>();
+    o.from_hoi = config.at("learn").at("body_pose_from_hoi").get<bool>();
     o.learning_rate = config.at("learning_rates").at("body_pose").get<double>();
     o.prior_weight = config.at("hoi_loss").at("pose_prior").at("weight").get<double>();
     HOI_CHECK(o.learning_rate >= 0, "optimizer config: learning_rates.body_pose must be >= 0 (got {})", o.learning_rate);

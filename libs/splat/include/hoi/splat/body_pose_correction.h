@@ -27,13 +27,14 @@ namespace hoi::splat {
 
 struct BodyPoseCorrectionOptions {
   bool enabled = true;          // learn.body_pose: learn corrections when a model is given
+  bool from_hoi = false;        // learn.body_pose_from_hoi: collision/contact gradients reach δ too
   double learning_rate = 0.01;  // Adam step size, radians
   double prior_weight = 0.0;    // w of w·Σ|δ_j|²
   bool learn_root = false;      // also correct root_pose (global orient)
   body::ForwardOptions forward;  // how the model is posed (keep_rest is set internally)
 };
 
-// Reads the optimizer config keys learn.body_pose, learning_rates.body_pose and
+// Reads the optimizer config keys learn.body_pose, learn.body_pose_from_hoi, learning_rates.body_pose and
 // hoi_loss.pose_prior.weight; throws hoi::Error naming a missing or invalid key.
 BodyPoseCorrectionOptions BodyPoseOptionsFromConfig(const nlohmann::json& config);
 

@@ -9,8 +9,12 @@
 // collision, contact). The human is fixed, unless OptimizerInput::smplx_model is set and
 // learn.body_pose is true: then per-joint body-pose corrections (21 body joints, axis-angle
 // increments, BodyPoseCorrection) are learned in both stages from the gradients reaching the
-// human Gaussians' means (all and human renders, depth; in stage 2 also collision of human
-// vertices inside the object and contact), with the prior hoi_loss.pose_prior.weight·Σ|δ|².
+// human Gaussians' means from the renders (all, human; ordinal depth in stage 2), restricted
+// per joint to rotations in the image plane (BodyPoseCorrection::ImagePlaneGradient), with the
+// prior hoi_loss.pose_prior.weight·Σ|δ|² and step learning_rates.body_pose. With
+// learn.body_pose_from_hoi (default false) the stage-2 collision (human vertices inside the
+// object) and contact gradients reach the corrections too, unrestricted; the object-inside-
+// human collision term never does. The human Gaussians' covariances stay isotropic.
 // The contact term (one-way Chamfer, contact vertices → object Gaussians) acts on R and t only,
 // never on s (a body region around the object would otherwise be matched by inflating it);
 // s is kept within [1/limits.scale_ratio, limits.scale_ratio] of the input (default 1.25).
