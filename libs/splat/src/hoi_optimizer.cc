@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "hoi/body/smplx_model.h"
+#include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/thread_pool.h"
 #include "hoi/geometry/kdtree.h"
@@ -45,7 +46,8 @@ json DefaultOptimizerConfig() {
     "area": 1.0,
     "occlusion": {"object": true, "human": false, "dilate_px": 1},
     "along_ray": false,
-    "soft_masks": true
+    "soft_masks": true,
+    "calibrate_spill": true
   },
   "hoi_loss": {
     "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
@@ -139,7 +141,7 @@ struct Config {
   double lr_rot, lr_trans, lr_trans_ray, lr_scale, lr_opacity, lr_color;
   bool learn_rot, learn_trans, learn_scale, learn_opacity, learn_color;
   double l1[3], mask[3], ssim[3], centroid, area;
-  bool occlusion_object, occlusion_human, render_along_ray, soft_masks;
+  bool occlusion_object, occlusion_human, render_along_ray, soft_masks, calibrate_spill;
   int occlusion_dilate;
   bool use_depth, use_colli, use_contact;
   double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
@@ -192,6 +194,7 @@ Config ParseConfig(const json& j) {
     HOI_CHECK(c.occlusion_dilate >= 0, "optimizer config: render_loss.occlusion.dilate_px must be >= 0");
     c.render_along_ray = r.at("along_ray").get<bool>();
     c.soft_masks = r.at("soft_masks").get<bool>();
+    c.calibrate_spill = r.at("calibrate_spill").get<bool>();
     const json& h = j.at("hoi_loss");
     c.use_depth = h.at("depth").at("enabled").get<bool>();
     c.w_depth = h.at("depth").at("weight").get<double>();
@@ -509,6 +512,33 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   apply_pose(params);
   result.render_initial = render_all(cam);
   result.render_side_initial = render_all(side_cam);
+
+  // Spill calibration (render_loss.calibrate_spill): the Gaussians' alpha reaches beyond the
+  // mesh silhouette (each Gaussian is ~1 px wide, the composite saturates inside), so a render
+  // of the CORRECT pose does not equal its mask, and every silhouette term shrinks the object
+  // (by 2 px on its outline: −10 to −20 % in scale for the 10–30 px wide objects of a 256 px
+  // image). The targets get the start render's own discrepancy from the start pose's hard
+  // silhouette S₀ (rasterized mesh, same soft resampling as the masks):
+  //   mask  M′ = clamp(M + w·(A₀ − S₀), 0, 1),  colour  T′ = T + w·C₀·(1 − S₀),
+  // so at the start pose the render terms are balanced, and the pose moves only for the
+  // mask's and image's differences from that pose.
+  if (cfg.calibrate_spill) {
+    const camera::MultiRasterBuffers sil = camera::RasterizeMany(input.camera, {&input.human, &input.object});
+    cv::Mat s8[3] = {cv::Mat(sil.mesh_id >= 0), cv::Mat(sil.mesh_id == 0), cv::Mat(sil.mesh_id == 1)};
+    for (int k = 0; k < 3; ++k) {
+      const RenderImages r0 = rast[k].Forward(cam, {&means, &cov, &logits, &colors, include[k]});
+      const cv::Mat s0 = ToFloatMask(s8[k], size, cfg.soft_masks);
+      cv::Mat da = r0.alpha - s0, outside = 1.0 - s0;
+      if (!visible[k].empty()) {
+        da = da.mul(visible[k]);
+        outside = outside.mul(visible[k]);
+      }
+      loss_mask[k] = cv::min(cv::max(loss_mask[k] + da, 0.0), 1.0);
+      cv::Mat o3;
+      cv::cvtColor(outside, o3, cv::COLOR_GRAY2RGB);
+      target[k] = target[k] + r0.color.mul(o3);
+    }
+  }
 
   const int total = cfg.iters1 + cfg.iters2;
   Eigen::VectorXd contact_score = Eigen::VectorXd::Zero(nh);

@@ -123,6 +123,7 @@ TEST(HoiOptimizer, OccludedObjectStaysAtItsTruePose) {
     nlohmann::json cfg = SmallConfig();
     cfg["init"]["object_gaussians"] = 4000;
     cfg["render_loss"]["occlusion"]["object"] = handle_occlusion;
+    cfg["render_loss"]["calibrate_spill"] = false;  // (it would balance the start pose by itself)
     const OptimizerResult r = OptimizeHoi(in, cfg);
     *shift = r.delta * c_true - c_true;
     *scale = r.delta.scale;
@@ -136,6 +137,35 @@ TEST(HoiOptimizer, OccludedObjectStaysAtItsTruePose) {
   EXPECT_NEAR(scale_fixed, 1.0, 0.05);
   EXPECT_GT(shift_naive.x(), 0.035) << "without it: " << shift_naive.transpose() << ", scale " << scale_naive;
   EXPECT_LT(scale_naive, 0.9);
+}
+
+// A small object (the ball ≈ 14 px across at 128 px): from the true pose, the silhouette terms
+// against a hard mask shrink it (the Gaussians' alpha spills ≈ 1 px past the outline); with the
+// start render's spill calibrated into the targets it keeps its size and place.
+TEST(HoiOptimizer, SpillCalibrationKeepsASmallObjectsScale) {
+  Scene s = MakeScene();
+  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.1, 0, 0), 1.0});
+  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
+  s.human_mask.setTo(0);
+  s.object_mask.setTo(0);
+  s.human_mask.setTo(255, buf.mesh_id == 0);
+  s.object_mask.setTo(255, buf.mesh_id == 1);
+  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  OptimizerInput in = InputFor(s);
+  in.object = s.object_true;
+  const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
+  double scale[2], shift[2];
+  for (int calibrate = 0; calibrate < 2; ++calibrate) {
+    nlohmann::json cfg = SmallConfig();
+    cfg["init"]["object_gaussians"] = 4000;
+    cfg["render_loss"]["calibrate_spill"] = calibrate == 1;
+    const OptimizerResult r = OptimizeHoi(in, cfg);
+    scale[calibrate] = r.delta.scale;
+    shift[calibrate] = (r.delta * c_true - c_true).norm();
+  }
+  EXPECT_NEAR(scale[1], 1.0, 0.03) << "calibrated";
+  EXPECT_LT(shift[1], 0.01) << "calibrated";
+  EXPECT_LT(scale[0], 0.95) << "hard targets";
 }
 
 TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
