@@ -116,15 +116,74 @@ void BlurInterleaved(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) {
 // gradient image.
 template <typename T>
 T* Scratch(int slot, std::size_t n) {
-  thread_local std::vector<T> buffers[8];
+  thread_local std::vector<T> buffers[12];
   std::vector<T>& b = buffers[slot];
   if (b.size() < n) b.resize(n);
   return b.data();
 }
 
+// Per entry: S = A1·A2/(B1·B2) with A1 = 2μxμy + C1, A2 = 2σxy + C2, B1 = μx² + μy² + C1,
+// B2 = σx² + σy² + C2. For the gradient (ga non-null), dL/dS = −1/n and S depends on μx, σx²,
+// σxy: ∂S/∂μx = 2μy·A2/(B1B2) − 2μx·S/B1, ∂S/∂σx² = −S/B2, ∂S/∂σxy = 2A1/(B1B2); with
+// σx² = G∗x² − μx², σxy = G∗(xy) − μxμy, μx = G∗x and G self-adjoint (zero padding),
+// dL/dx = −(G∗a + 2x·G∗(∂S/∂σx²) + y·G∗(∂S/∂σxy))/n, a = ∂S/∂μx − 2μx·∂S/∂σx² − μy·∂S/∂σxy.
+// Branch-free loops over separate arrays, so they vectorise (one division per entry).
+template <typename T>
+HOI_LOSS_INLINE void SsimTermsImpl(const T* __restrict mx, const T* __restrict my, const T* __restrict exx,
+                                   const T* __restrict eyy, const T* __restrict exy, T* __restrict sv,
+                                   T* __restrict ga, T* __restrict gsx, T* __restrict gsxy, std::size_t n) {
+  constexpr T c1 = T(0.01 * 0.01), c2 = T(0.03 * 0.03);
+  if (!ga) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const T mxi = mx[i], myi = my[i];
+      const T mx2 = mxi * mxi, my2 = myi * myi, mxy = mxi * myi;
+      const T a1 = 2 * mxy + c1, a2 = 2 * (exy[i] - mxy) + c2, b1 = mx2 + my2 + c1,
+              b2 = (exx[i] - mx2) + (eyy[i] - my2) + c2;
+      sv[i] = (a1 * a2) / (b1 * b2);
+    }
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const T mxi = mx[i], myi = my[i];
+    const T mx2 = mxi * mxi, my2 = myi * myi, mxy = mxi * myi;
+    const T a1 = 2 * mxy + c1, a2 = 2 * (exy[i] - mxy) + c2, b1 = mx2 + my2 + c1,
+            b2 = (exx[i] - mx2) + (eyy[i] - my2) + c2;
+    const T inv = T(1) / (b1 * b2);  // 1/(B1B2); 1/B1 = B2/(B1B2), 1/B2 = B1/(B1B2)
+    const T s = a1 * a2 * inv;
+    sv[i] = s;
+    const T ds_dmx = 2 * myi * a2 * inv - 2 * mxi * s * b2 * inv;
+    const T ds_dsx = -s * b1 * inv;
+    const T ds_dsxy = 2 * a1 * inv;
+    ga[i] = ds_dmx - 2 * mxi * ds_dsx - myi * ds_dsxy;
+    gsx[i] = ds_dsx;
+    gsxy[i] = ds_dsxy;
+  }
+}
+
+template <typename T>
+void SsimTermsBase(const T* mx, const T* my, const T* exx, const T* eyy, const T* exy, T* sv, T* ga, T* gsx,
+                   T* gsxy, std::size_t n) {
+  SsimTermsImpl(mx, my, exx, eyy, exy, sv, ga, gsx, gsxy, n);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+template <typename T>
+__attribute__((target("avx2"))) void SsimTermsAvx2(const T* mx, const T* my, const T* exx, const T* eyy,
+                                                   const T* exy, T* sv, T* ga, T* gsx, T* gsxy, std::size_t n) {
+  SsimTermsImpl(mx, my, exx, eyy, exy, sv, ga, gsx, gsxy, n);
+}
+#endif
+
+template <typename T>
+void SsimTerms(const T* mx, const T* my, const T* exx, const T* eyy, const T* exy, T* sv, T* ga, T* gsx, T* gsxy,
+               std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (HasAvx2()) return SsimTermsAvx2(mx, my, exx, eyy, exy, sv, ga, gsx, gsxy, n);
+#endif
+  SsimTermsBase(mx, my, exx, eyy, exy, sv, ga, gsx, gsxy, n);
+}
+
 template <typename T>
 double DssimImpl(const cv::Mat& xm, const cv::Mat& ym, cv::Mat* grad) {
-  constexpr T c1 = T(0.01 * 0.01), c2 = T(0.03 * 0.03);
   const int h = xm.rows, c = xm.channels(), l = xm.cols * c;
   const std::size_t n = static_cast<std::size_t>(h) * l;
   const cv::Mat xc = xm.isContinuous() ? xm : xm.clone(), yc = ym.isContinuous() ? ym : ym.clone();
@@ -146,32 +205,17 @@ double DssimImpl(const cv::Mat& xm, const cv::Mat& ym, cv::Mat* grad) {
   BlurInterleaved(prod, eyy, tmp, pad, h, l, c);
   for (std::size_t i = 0; i < n; ++i) prod[i] = x[i] * y[i];
   BlurInterleaved(prod, exy, tmp, pad, h, l, c);
-  // Per entry: S = A1·A2/(B1·B2) with A1 = 2μxμy + C1, A2 = 2σxy + C2, B1 = μx² + μy² + C1,
-  // B2 = σx² + σy² + C2. For the gradient, dL/dS = −1/n and S depends on μx, σx², σxy:
-  //   ∂S/∂μx = 2μy·A2/(B1B2) − 2μx·S/B1, ∂S/∂σx² = −S/B2, ∂S/∂σxy = 2A1/(B1B2);
-  // σx² = G∗x² − μx², σxy = G∗(xy) − μxμy, μx = G∗x; G is self-adjoint (zero padding), so
-  // dL/dx = −(G∗a + 2x·G∗(∂S/∂σx²) + y·G∗(∂S/∂σxy))/n with a = ∂S/∂μx − 2μx·∂S/∂σx² − μy·∂S/∂σxy.
-  T* ga = exx;  // each entry is overwritten after it was read
-  T* gsx = eyy;
-  T* gsxy = exy;
-  double sum_s = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const T mxi = mx[i], myi = my[i];
-    const T mx2 = mxi * mxi, my2 = myi * myi, mxy = mxi * myi;
-    const T sx = exx[i] - mx2, sy = eyy[i] - my2, sxy = exy[i] - mxy;
-    const T a1 = 2 * mxy + c1, a2 = 2 * sxy + c2, b1 = mx2 + my2 + c1, b2 = sx + sy + c2;
-    const T b1b2 = b1 * b2;
-    const T s = (a1 * a2) / b1b2;
-    sum_s += s;
-    if (grad) {
-      const T ds_dmx = (2 * myi * a2) / b1b2 - (2 * mxi * s) / b1;
-      const T ds_dsx = -s / b2;
-      const T ds_dsxy = (2 * a1) / b1b2;
-      ga[i] = ds_dmx - 2 * mxi * ds_dsx - myi * ds_dsxy;
-      gsx[i] = ds_dsx;
-      gsxy[i] = ds_dsxy;
-    }
-  }
+  T* sv = Scratch<T>(8, n);
+  T* ga = Scratch<T>(9, n);
+  T* gsx = Scratch<T>(10, n);
+  T* gsxy = Scratch<T>(11, n);
+  SsimTerms(mx, my, exx, eyy, exy, sv, grad ? ga : nullptr, gsx, gsxy, n);
+  double part[4] = {0, 0, 0, 0};  // four partial sums: a short dependency chain
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int j = 0; j < 4; ++j) part[j] += sv[i + j];
+  for (; i < n; ++i) part[0] += sv[i];
+  const double sum_s = (part[0] + part[1]) + (part[2] + part[3]);
   const double count = static_cast<double>(n);
   if (grad) {
     T* bga = mx;  // μ is no longer needed
