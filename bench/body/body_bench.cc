@@ -1,6 +1,7 @@
 // SMPL-X forward-pass benchmarks: a random model of the real size (10,475 vertices, 55
 // joints, shapedirs 300 + 100 columns, posedirs 486), with and without pose blend shapes,
-// and the procedural mannequin. Single-threaded.
+// and the procedural mannequin; the body-pose gradient (one iteration of the optimizer's
+// corrections: Forward with keep_rest + SmplxPoseGradient::Compute). Single-threaded.
 //   build/bench/body/bench_body --benchmark_min_time=1
 
 #include <benchmark/benchmark.h>
@@ -10,6 +11,7 @@
 #include <random>
 
 #include "hoi/body/mannequin.h"
+#include "hoi/body/pose_gradient.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/npz.h"
 
@@ -103,7 +105,7 @@ void BM_ForwardRealSize(benchmark::State& state) {
 }
 BENCHMARK(BM_ForwardRealSize)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
-void BM_ForwardMannequin(benchmark::State& state) {
+const hoi::body::SmplxModel& Mannequin() {
   static const hoi::body::SmplxModel m = [] {
     const auto path = std::filesystem::temp_directory_path() / "hoi_bench_mannequin.npz";
     hoi::body::WriteMannequinModel(path);
@@ -111,6 +113,11 @@ void BM_ForwardMannequin(benchmark::State& state) {
     std::filesystem::remove(path);
     return model;
   }();
+  return m;
+}
+
+void BM_ForwardMannequin(benchmark::State& state) {
+  const hoi::body::SmplxModel& m = Mannequin();
   const auto params = RandomParams();
   for (auto _ : state) {
     auto out = m.Forward(params);
@@ -119,6 +126,30 @@ void BM_ForwardMannequin(benchmark::State& state) {
   state.SetLabel(std::to_string(m.NumVertices()) + " vertices");
 }
 BENCHMARK(BM_ForwardMannequin)->Unit(benchmark::kMicrosecond);
+
+// One iteration of body-pose corrections: the forward pass that keeps the rest data, then the
+// reverse pass from a dense dL/d(vertices). Arg 0: model (1 real size, 0 mannequin); Arg 1:
+// pose blend shapes on/off (the reverse pass then also runs the transposed posedirs product).
+void BM_ForwardAndPoseGradient(benchmark::State& state) {
+  const hoi::body::SmplxModel& m = state.range(0) ? Model() : Mannequin();
+  const auto params = RandomParams();
+  hoi::body::ForwardOptions opt;
+  opt.pose_blend_shapes = state.range(1) != 0;
+  opt.keep_rest = true;
+  const hoi::body::SmplxPoseGradient grad(m);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01(0, 1);
+  hoi::body::Points g(m.NumVertices(), 3);
+  for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = n01(rng);
+  for (auto _ : state) {
+    const auto out = m.Forward(params, opt);
+    const auto d = grad.Compute(params, out, g, opt);
+    benchmark::DoNotOptimize(d.data());
+  }
+  state.SetLabel(std::to_string(m.NumVertices()) + " vertices, " +
+                 (opt.pose_blend_shapes ? "with" : "without") + " pose blend shapes");
+}
+BENCHMARK(BM_ForwardAndPoseGradient)->Args({1, 1})->Args({1, 0})->Args({0, 1})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

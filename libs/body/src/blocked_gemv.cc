@@ -234,16 +234,25 @@ void GroupSparseBlocked::MultiplyAdd(const float* coeffs, double* out) const {
   }
 }
 
-void GroupSparseBlocked::TransposeMultiplyAdd(const double* in, double* out) const {
+void GroupSparseBlocked::TransposeMultiplyAdd(const double* in, double* out, int group_end) const {
+  // Per row block: float dot products of 32 rows in 8 lanes (vectorisable), added in double.
+  std::vector<float> xf(static_cast<std::size_t>(num_blocks_) * kBlockRows);
+  for (std::size_t i = 0; i < xf.size(); ++i) xf[i] = static_cast<float>(in[i]);
   for (int b = 0; b < num_blocks_; ++b) {
     const float* p = data_.get() + block_offset_[b];
-    const double* x = in + static_cast<std::size_t>(b) * kBlockRows;
+    const float* x = xf.data() + static_cast<std::size_t>(b) * kBlockRows;
     for (int e = group_begin_[b]; e < group_begin_[b + 1]; ++e) {
+      if (groups_[e] >= group_end) {
+        p += static_cast<std::size_t>(group_size_) * kBlockRows;
+        continue;
+      }
       double* o = out + static_cast<std::size_t>(groups_[e]) * group_size_;
       for (int k = 0; k < group_size_; ++k, p += kBlockRows) {
-        double acc = 0;
-        for (int i = 0; i < kBlockRows; ++i) acc += static_cast<double>(p[i]) * x[i];
-        o[k] += acc;
+        float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+        for (int i = 0; i < kBlockRows; i += 8)
+          for (int l = 0; l < 8; ++l) lane[l] += p[i + l] * x[i + l];
+        o[k] += static_cast<double>((lane[0] + lane[4]) + (lane[1] + lane[5])) +
+                static_cast<double>((lane[2] + lane[6]) + (lane[3] + lane[7]));
       }
     }
   }

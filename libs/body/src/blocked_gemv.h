@@ -54,8 +54,10 @@ class GroupSparseBlocked {
   GroupSparseBlocked(const BlockedMatrix& dense, int group_size);
   // out[0..PaddedRows) += M · coeffs[0..cols) (coeffs padded to whole groups).
   void MultiplyAdd(const float* coeffs, double* out) const;
-  // out[0..cols) += Mᵀ · in[0..PaddedRows) (double accumulation; `out` padded to whole groups).
-  void TransposeMultiplyAdd(const double* in, double* out) const;
+  // out[0..cols) += Mᵀ · in[0..PaddedRows) (`in` rounded to float, float sums over each block of
+  // 32 rows, added in double; `out` padded to whole groups).
+  // Groups >= group_end are skipped (their outputs untouched).
+  void TransposeMultiplyAdd(const double* in, double* out, int group_end = 1 << 30) const;
   int Cols() const { return cols_; }
   std::size_t StoredFloats() const { return size_; }
 

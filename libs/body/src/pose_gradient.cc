@@ -129,7 +129,7 @@ PoseGradientMatrix SmplxPoseGradient::Compute(const SmplxParams& params, const S
 
   // Pose blend shapes: feature entries (R_j − I)(r, c) for j >= 1.
   if (blend) {
-    const Eigen::VectorXd g_feature = model_.PoseBlendTranspose(g_rest);
+    const Eigen::VectorXd g_feature = model_.PoseBlendTranspose(g_rest, kNumPoseGradientJoints);
     for (int j = 1; j < kNumPoseGradientJoints; ++j)
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) g_local[j](r, c) += g_feature[9 * (j - 1) + 3 * r + c];

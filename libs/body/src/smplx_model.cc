@@ -441,14 +441,14 @@ mesh::TriangleMesh SmplxModel::PosedMesh(const SmplxParams& params, const Forwar
   return m;
 }
 
-Eigen::VectorXd SmplxModel::PoseBlendTranspose(const Points& g_rest) const {
+Eigen::VectorXd SmplxModel::PoseBlendTranspose(const Points& g_rest, int joints_below) const {
   const Data& d = *data_;
   HOI_CHECK(g_rest.rows() == d.num_vertices && g_rest.cols() == 3,
             "PoseBlendTranspose: gradient has {} rows, the model {} vertices", g_rest.rows(), d.num_vertices);
   std::vector<double> in(static_cast<std::size_t>(d.padded_rows), 0.0);
   std::copy(g_rest.data(), g_rest.data() + 3 * d.num_vertices, in.begin());
   Eigen::VectorXd out = Eigen::VectorXd::Zero((kNumJoints - 1) * 9);
-  d.pose_dirs.TransposeMultiplyAdd(in.data(), out.data());
+  d.pose_dirs.TransposeMultiplyAdd(in.data(), out.data(), std::max(0, joints_below - 1));
   return out;
 }
 

@@ -99,7 +99,8 @@ class SmplxModel {
   // Transposed pose blend shapes: dL/d(pose feature) = Pᵀ·g for g = dL/d(rest vertices)
   // (#V×3, row-major). Returns 486 values, joint j >= 1 at 9(j−1) + 3r + c, i.e. the entries
   // (r, c) of R_j − I in the forward pass (P as the forward pass uses it, float32-rounded).
-  Eigen::VectorXd PoseBlendTranspose(const Points& g_rest) const;
+  // Only joints 1..joints_below−1 are computed; the other entries are zero.
+  Eigen::VectorXd PoseBlendTranspose(const Points& g_rest, int joints_below = kNumJoints) const;
 
   struct Data;  // model arrays; defined in the implementation
  private:
