@@ -1,7 +1,11 @@
 // Forward + backward of the Gaussian rasterizer on a scene like the Open3DHOI sheep sample:
 // a 1.7 m person (10,475 Gaussians on a body-sized surface) and a 0.6 m object (4,000) at
 // ≈28 m, focal ≈3,150 px at 256 px long side (the 800×426 image rescaled), colour + alpha +
-// depth losses. Args: long side in px, Gaussian count multiplier (percent).
+// depth losses. Args: long side in px, Gaussian count multiplier (percent), threads. "Time" is
+// wall time; "CPU" is the calling thread's CPU time (with 2 threads about the wall time of an
+// otherwise idle 2-core machine, as the pool's worker runs alongside). Also D-SSIM with its
+// gradient (three per optimizer iteration).
+// Compare within one run, e.g. taskset -c 1 bench_splat --benchmark_filter=ForwardBackward
 #include <benchmark/benchmark.h>
 
 #include <random>
