@@ -70,6 +70,12 @@ TEST_F(BodyPoseCli, PerturbedArmWithAndWithoutCorrections) {
                               without.string())),
             0)
       << Log();
+  // A missing model file is an error naming it, before any sample is touched.
+  EXPECT_EQ(Shell(fmt::format("{} --smplx-model {} --out {}", common, (Root() / "missing.npz").string(),
+                              (Root() / "bad").string())),
+            1);
+  EXPECT_NE(Log().find("missing.npz"), std::string::npos) << Log();
+  EXPECT_FALSE(fs::exists(Root() / "bad"));
   // Without a model: the h_mesh.obj path, no body outputs.
   ASSERT_EQ(Shell(fmt::format("{} --out {}", common, plain.string())), 0) << Log();
 
