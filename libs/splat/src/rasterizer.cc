@@ -161,6 +161,7 @@ struct StateImpl {
   std::vector<std::uint32_t> tile_list;   // source indices, front to back
   std::vector<std::uint32_t> entry_slot;  // per tile_list entry: its Gaussian-major slot
   std::vector<std::uint32_t> fill;
+  std::vector<std::uint32_t> tile_order;  // tiles by list length, longest first (load balance)
   std::vector<std::int32_t> n_contrib;  // per pixel: list entries up to the last contributor
   PixelData<float> f;
   PixelData<double> d;
@@ -173,15 +174,17 @@ struct StateImpl {
 
 int NumWorkers(ThreadPool* pool) { return pool ? pool->NumThreads() + 1 : 1; }
 
-// Runs work(tile) over all tiles, dynamically balanced over the pool.
+// Runs work(tile) over all tiles in `order` (longest lists first), dynamically balanced over
+// the pool. Every tile's results are its own, so the order changes no result.
 template <typename F>
-void ForTiles(ThreadPool* pool, int num_tiles, F&& work) {
+void ForTiles(ThreadPool* pool, const std::vector<std::uint32_t>& order, F&& work) {
+  const int num_tiles = static_cast<int>(order.size());
   std::atomic<int> next{0};
   auto body = [&](std::size_t) {
     for (;;) {
-      const int tile = next.fetch_add(1, std::memory_order_relaxed);
-      if (tile >= num_tiles) break;
-      work(tile);
+      const int i = next.fetch_add(1, std::memory_order_relaxed);
+      if (i >= num_tiles) break;
+      work(static_cast<int>(order[i]));
     }
   };
   if (!pool || pool->NumThreads() == 0) {
@@ -530,7 +533,7 @@ void ForwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, Ren
   job.alpha = &out.alpha;
   job.depth = &out.depth;
   const int level = rs.use_simd ? CpuLevel() : 0;
-  ForTiles(pool, s.tiles_x * s.tiles_y, [&](int tile) {
+  ForTiles(pool, s.tile_order, [&](int tile) {
 #ifdef HOI_HAVE_X86_KERNELS
     if (level == 2) return ForwardTileAvx512<T>(job, tile);
     if (level == 1) return ForwardTileAvx2<T>(job, tile);
@@ -551,7 +554,7 @@ void BackwardPixels(StateImpl& s, const RasterSettings& rs, ThreadPool* pool, co
   job.entry_grad = pd.entry_grad.data();
   const int level = rs.use_simd ? CpuLevel() : 0;
   const bool depth = !d_depth.empty();
-  ForTiles(pool, s.tiles_x * s.tiles_y, [&](int tile) {
+  ForTiles(pool, s.tile_order, [&](int tile) {
 #ifdef HOI_HAVE_X86_KERNELS
     if (level == 2) return depth ? BackwardTileAvx512<T, true>(job, tile) : BackwardTileAvx512<T, false>(job, tile);
     if (level == 1) return depth ? BackwardTileAvx2<T, true>(job, tile) : BackwardTileAvx2<T, false>(job, tile);
@@ -713,6 +716,11 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
   s.tile_list.resize(s.tile_start[num_tiles]);
   s.entry_slot.resize(s.tile_start[num_tiles]);
   s.fill.assign(s.tile_start.begin(), s.tile_start.end() - 1);
+  s.tile_order.resize(num_tiles);
+  for (int t = 0; t < num_tiles; ++t) s.tile_order[t] = static_cast<std::uint32_t>(t);
+  std::stable_sort(s.tile_order.begin(), s.tile_order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return s.tile_start[a + 1] - s.tile_start[a] > s.tile_start[b + 1] - s.tile_start[b];
+  });
   for (int r = 0; r < nvis; ++r) {
     const int c = s.source[r];
     const auto& rc = s.rect[c];
