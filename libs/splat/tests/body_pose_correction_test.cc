@@ -250,6 +250,8 @@ ArmRun RunArm(const BodyScene& s, const body::SmplxParams& start) {
   cfg["learn"]["body_pose"] = false;
   const OptimizerResult without = OptimizeHoi(in, cfg);
   auto error = [&](const Points& v) { return (v - s.human_true.vertices).rowwise().norm().mean(); };
+  std::printf("optimizer wall time: %.3f s with corrections, %.3f s without (%zu iterations)\n", r.result_with.seconds,
+              without.seconds, without.losses.size());
   r.without = error(without.human_vertices);
   r.with = error(r.result_with.human_vertices);
   EXPECT_NEAR(r.without, error(in.human.vertices), 1e-12) << "the human must stay fixed without corrections";
