@@ -132,6 +132,12 @@ BENCHMARK(BM_ForwardBackward)
     ->Args({512, 100, 2})->Args({1024, 100, 2})
     ->Args({256, 50, 2})->Args({256, 200, 2})->Args({256, 400, 2})
     ->Unit(benchmark::kMillisecond);
+// The same with the CPU time of all threads (the work, not the wait, under a loaded machine).
+BENCHMARK(BM_ForwardBackward)
+    ->Name("BM_ForwardBackwardAllThreadsCpu")
+    ->Args({256, 100, 2})
+    ->MeasureProcessCPUTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DssimLoss)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Forward)->Args({256, 100, 2})->Args({1024, 100, 2})->Unit(benchmark::kMillisecond);
 
