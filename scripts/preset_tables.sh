@@ -96,20 +96,22 @@ awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" '
   }
   END {
     split(methods, m, ",");
-    printf "Synthetic set: hoi-synth --count %d --seed %d; medians over the samples (N); \"better\" = samples where the method beats its input (coarse).\n\n", count, seed;
-    printf "| Method | N | Scale↓ | Translation (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better Co² |\n";
-    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    printf "Synthetic set: hoi-synth --count %d --seed %d; medians over the samples (N), Co² also as the mean; \"better\" = samples where the preset beats its input (coarse); \"Co² < gs-only\" = samples where it beats gs-only.\n\n", count, seed;
+    printf "| Method | N | Scale↓ | Translation (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better Co² | Co² < gs-only |\n";
+    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (i = 1; i in m; ++i) {
       k = m[i]; N = n[k] + 0;
-      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | |\n", k; continue; }
+      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | | |\n", k; continue; }
       for (j = 1; j <= N; ++j) { a1[j] = sc[k, j]; a2[j] = tr[k, j]; a3[j] = rf[k, j]; a4[j] = rd[k, j]; a5[j] = co[k, j]; a6[j] = cl[k, j]; a7[j] = ct[k, j]; a8[j] = io[k, j] }
-      bt = bc = nb = 0;
+      bt = bc = nb = bg = ng = 0;
       for (s in samples) if ((k, s) in T && ("coarse", s) in T) { ++nb; if (T[k, s] < T["coarse", s]) ++bt; if (C[k, s] < C["coarse", s]) ++bc }
+      for (s in samples) if ((k, s) in C && ("opt_gs-only", s) in C) { ++ng; if (C[k, s] < C["opt_gs-only", s]) ++bg }
       name = (k == "coarse") ? "coarse (input)" : substr(k, 5);
-      printf "| %s | %d | %.3f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", name, N,
+      printf "| %s | %d | %.3f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s | %s |\n", name, N,
              median(a1, N), median(a2, N), median(a3, N), median(a4, N), median(a5, N), sum_co[k] / N,
              median(a6, N), median(a7, N), median(a8, N),
-             (k == "coarse") ? "–" : bt "/" nb, (k == "coarse") ? "–" : bc "/" nb;
+             (k == "coarse") ? "–" : bt "/" nb, (k == "coarse") ? "–" : bc "/" nb,
+             (k == "coarse" || k == "opt_gs-only" || ng == 0) ? "–" : bg "/" ng;
     }
   }' "$out/eval/samples.csv" > "$out/tables.md"
 {
