@@ -363,7 +363,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   cv::Mat target[3], loss_mask[3];
   const cv::Mat* target_mask[3] = {&mask_all, &mask_h, &mask_o};
   for (int k = 0; k < 3; ++k) {
-    loss_mask[k] = visible[k].empty() ? *target_mask[k] : target_mask[k]->mul(visible[k]);
+    // Own buffers: the spill calibration below writes into loss_mask, never into the masks.
+    loss_mask[k] = visible[k].empty() ? target_mask[k]->clone() : cv::Mat(target_mask[k]->mul(visible[k]));
     cv::Mat m3;
     cv::cvtColor(loss_mask[k], m3, cv::COLOR_GRAY2RGB);
     target[k] = img.mul(m3);
