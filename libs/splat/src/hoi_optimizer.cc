@@ -597,8 +597,9 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       if (!visible[k].empty()) {
         cv::Mat w3;
         cv::cvtColor(visible[k], w3, cv::COLOR_GRAY2RGB);
-        pred_color[k] = out[k].color.mul(w3);
-        pred_alpha[k] = out[k].alpha.mul(visible[k]);
+        // New buffers (assigning the product to a Mat that shares out[k] would overwrite the render).
+        pred_color[k] = cv::Mat(out[k].color.mul(w3));
+        pred_alpha[k] = cv::Mat(out[k].alpha.mul(visible[k]));
       }
       g_color[k] = cv::Mat::zeros(size, CV_32FC3);
       g_alpha[k] = cv::Mat::zeros(size, CV_32FC1);

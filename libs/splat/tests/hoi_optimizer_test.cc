@@ -168,6 +168,27 @@ TEST(HoiOptimizer, SpillCalibrationKeepsASmallObjectsScale) {
   EXPECT_LT(scale[0], 0.95) << "hard targets";
 }
 
+// The ordinal depth is the only term that may move the object along the viewing ray: the
+// ball moved 0.6 m toward the camera is in front of the "human" where the human's mask claims
+// the pixels, so it must go back (+z), although the render terms' pull along the ray is dropped.
+TEST(HoiOptimizer, OrdinalDepthMovesTheObjectAlongTheRay) {
+  const Scene s = MakeOccludedScene();
+  OptimizerInput in = InputFor(s);
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.6), 1.0});
+  nlohmann::json cfg = SmallConfig();
+  cfg["iterations"]["stage1"] = 0;
+  cfg["iterations"]["stage2"] = 60;
+  cfg["hoi_loss"]["depth"]["coverage"] = 0.1;  // the human render's opacities start at 0.1
+  cfg["learning_rates"]["translation_ray"] = 0.02;
+  MergeConfig(cfg, OptimizerPreset("gs+depth"), "test");
+  const OptimizerResult r = OptimizeHoi(in, cfg);
+  ASSERT_TRUE(r.losses.front().terms.count("depth"));
+  EXPECT_GT(r.losses.front().terms.at("depth"), 0.0);
+  const Eigen::Vector3d c0 = in.object.VertexCentroid();
+  EXPECT_GT((r.delta * c0).z(), c0.z() + 0.01) << "moved to " << (r.delta * c0).transpose();
+  EXPECT_LT(r.losses.back().terms.at("depth"), r.losses.front().terms.at("depth"));
+}
+
 TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
