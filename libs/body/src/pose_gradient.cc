@@ -4,18 +4,11 @@
 #include <cmath>
 
 #include "hoi/core/error.h"
+#include "hoi/geometry/sim3.h"
 
 namespace hoi::body {
 
-namespace {
-
-Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d k;
-  k << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return k;
-}
-
-}  // namespace
+using geometry::Hat;
 
 void RodriguesWithDerivatives(const Eigen::Vector3d& v, Eigen::Matrix3d* r, Eigen::Matrix3d d_r[3]) {
   // R = I + a(s)·K + b(s)·K², K = [v]×, s = |v|², a = sin t / t, b = (1 − cos t) / t².

@@ -65,13 +65,11 @@ bool Sim3::IsValid() const {
   return std::abs(rotation.determinant() - 1.0) < 1e-6;
 }
 
-namespace {
 Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
   Eigen::Matrix3d h;
   h << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return h;
 }
-}  // namespace
 
 Eigen::Matrix3d RotationFromAxisAngle(const Eigen::Vector3d& axis_angle) {
   const double theta2 = axis_angle.squaredNorm();

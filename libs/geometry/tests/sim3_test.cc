@@ -150,3 +150,13 @@ TEST(UmeyamaTest, HandlesReflectionCaseAndRejectsDegenerate) {
 
 }  // namespace
 }  // namespace hoi::geometry
+
+namespace hoi::geometry {
+namespace {
+TEST(HatTest, IsTheCrossProductMatrix) {
+  const Eigen::Vector3d v(0.3, -1.2, 2.5), x(-0.7, 0.4, 1.1);
+  EXPECT_LT((Hat(v) * x - v.cross(x)).norm(), 1e-15);
+  EXPECT_LT((Hat(v) + Hat(v).transpose()).norm(), 1e-15);  // skew-symmetric
+}
+}  // namespace
+}  // namespace hoi::geometry

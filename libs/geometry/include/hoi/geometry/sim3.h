@@ -32,6 +32,9 @@ struct Sim3 {
   bool IsValid() const;
 };
 
+// The cross-product matrix [v]×: Hat(v)·x = v × x.
+Eigen::Matrix3d Hat(const Eigen::Vector3d& v);
+
 // Rotation from axis-angle (radians, |v| = angle); exact near 0 and π.
 Eigen::Matrix3d RotationFromAxisAngle(const Eigen::Vector3d& axis_angle);
 // Axis-angle of a rotation matrix, angle in [0, π].
