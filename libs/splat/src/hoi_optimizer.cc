@@ -51,7 +51,7 @@ json DefaultOptimizerConfig() {
   },
   "hoi_loss": {
     "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
-    "collision": {"enabled": true, "weight": 1.0},
+    "collision": {"enabled": true, "weight": 0.3},
     "contact": {"enabled": true, "weight": 0.003},
     "pose_prior": {"weight": 0.001}
   },
