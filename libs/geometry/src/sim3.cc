@@ -71,6 +71,14 @@ Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
   return h;
 }
 
+Eigen::Matrix3d So3LeftJacobian(const Eigen::Vector3d& w) {
+  const double th = w.norm();
+  const Eigen::Matrix3d k = Hat(w);
+  if (th < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * k + k * k / 6.0;
+  return Eigen::Matrix3d::Identity() + (1 - std::cos(th)) / (th * th) * k +
+         (th - std::sin(th)) / (th * th * th) * k * k;
+}
+
 Eigen::Matrix3d RotationFromAxisAngle(const Eigen::Vector3d& axis_angle) {
   const double theta2 = axis_angle.squaredNorm();
   const Eigen::Matrix3d k = Hat(axis_angle);

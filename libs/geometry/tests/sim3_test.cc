@@ -158,5 +158,23 @@ TEST(HatTest, IsTheCrossProductMatrix) {
   EXPECT_LT((Hat(v) * x - v.cross(x)).norm(), 1e-15);
   EXPECT_LT((Hat(v) + Hat(v).transpose()).norm(), 1e-15);  // skew-symmetric
 }
+
+// Exp(ω + h·e_i) ≈ Exp(h·J_l(ω)·e_i)·Exp(ω): the column i of J_l is the rotation increment, read
+// off by central differences, at a generic angle and near zero.
+TEST(So3LeftJacobianTest, MatchesFiniteDifferences) {
+  for (const Eigen::Vector3d w : {Eigen::Vector3d(0.4, -1.1, 0.7), Eigen::Vector3d(2e-7, -1e-7, 3e-7)}) {
+    const Eigen::Matrix3d j = So3LeftJacobian(w);
+    const Eigen::Matrix3d r0 = RotationFromAxisAngle(w);
+    const double h = 1e-6;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d e = Eigen::Vector3d::Unit(i) * h;
+      const Eigen::Matrix3d dr = RotationFromAxisAngle(w + e) * r0.transpose();
+      const Eigen::Matrix3d dl = RotationFromAxisAngle(w - e) * r0.transpose();
+      const Eigen::Vector3d col = (AxisAngleFromRotation(dr) - AxisAngleFromRotation(dl)) / (2 * h);
+      EXPECT_LT((col - j.col(i)).norm(), 1e-6) << "column " << i << " at |w| = " << w.norm();
+    }
+  }
+  EXPECT_GT((So3LeftJacobian(Eigen::Vector3d(0.4, -1.1, 0.7)) - Eigen::Matrix3d::Identity()).norm(), 0.1);
+}
 }  // namespace
 }  // namespace hoi::geometry

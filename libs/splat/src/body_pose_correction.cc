@@ -62,19 +62,6 @@ body::PoseGradientMatrix BodyPoseCorrection::DataGradient(const Points& g_vertic
   return g;
 }
 
-namespace {
-
-// SO(3) left Jacobian: Exp(θ + dθ) ≈ Exp(J_l(θ)·dθ)·Exp(θ).
-Eigen::Matrix3d LeftJacobianSo3(const Eigen::Vector3d& w) {
-  const double th = w.norm();
-  Eigen::Matrix3d k;
-  k << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
-  if (th < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * k + k * k / 6.0;
-  return Eigen::Matrix3d::Identity() + (1 - std::cos(th)) / (th * th) * k + (th - std::sin(th)) / (th * th * th) * k * k;
-}
-
-}  // namespace
-
 body::PoseGradientMatrix BodyPoseCorrection::ImagePlaneGradient(const Points& g_vertices,
                                                                 const Eigen::Vector3d& eye) const {
   body::PoseGradientMatrix g = DataGradient(g_vertices);
@@ -89,7 +76,7 @@ body::PoseGradientMatrix BodyPoseCorrection::ImagePlaneGradient(const Points& g_
     const Eigen::Matrix3d parent =
         j == 0 ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(forward_.joint_transforms[parents[j]].topLeftCorner<3, 3>());
     const Eigen::Vector3d theta = j == 0 ? p.root_pose : Eigen::Vector3d(p.body_pose.segment<3>(3 * (j - 1)));
-    const Eigen::Vector3d u = (parent * LeftJacobianSo3(theta)).inverse() * ray_body;
+    const Eigen::Vector3d u = (parent * geometry::So3LeftJacobian(theta)).inverse() * ray_body;
     const Eigen::Vector3d gj = g.row(j).transpose();
     g.row(j) = (gj.dot(u) / u.squaredNorm() * u).transpose();
   }

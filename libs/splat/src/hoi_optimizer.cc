@@ -13,6 +13,7 @@
 #include "hoi/core/thread_pool.h"
 #include "hoi/geometry/kdtree.h"
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/geometry/sim3.h"
 #include "hoi/splat/body_pose_correction.h"
 #include "hoi/splat/losses.h"
 #include "hoi/splat/rasterizer.h"
@@ -226,21 +227,6 @@ Config ParseConfig(const json& j) {
   } catch (const json::exception& e) {
     HOI_THROW("optimizer config: {}", e.what());
   }
-}
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d k;
-  k << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return k;
-}
-
-// Left Jacobian of SO(3): Exp(ω + dω) ≈ Exp(J_l(ω)·dω)·Exp(ω).
-Eigen::Matrix3d LeftJacobian(const Eigen::Vector3d& w) {
-  const double th = w.norm();
-  const Eigen::Matrix3d k = Skew(w);
-  if (th < 1e-6) return Eigen::Matrix3d::Identity() + 0.5 * k + k * k / 6.0;
-  return Eigen::Matrix3d::Identity() + (1 - std::cos(th)) / (th * th) * k +
-         (th - std::sin(th)) / (th * th * th) * k * k;
 }
 
 cv::Mat ToFloatRgb(const cv::Mat& rgb8, const cv::Size& size) {
@@ -772,7 +758,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     // the input (the coarse stage's depth map) and the 3D terms (ordinal depth, collision, contact).
     if (!cfg.render_along_ray) g_t -= ray * ray.dot(g_t_render);
     Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
-    grad.segment<3>(0) = LeftJacobian(params.segment<3>(0)).transpose() * g_delta;
+    grad.segment<3>(0) = geometry::So3LeftJacobian(params.segment<3>(0)).transpose() * g_delta;
     grad.segment<3>(3) = ray_basis.transpose() * g_t;  // translation in (image x, image y, ray)
     grad(6) = g_logs;
     grad.segment(7, n) = g_logits;

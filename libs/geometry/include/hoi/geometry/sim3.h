@@ -34,6 +34,8 @@ struct Sim3 {
 
 // The cross-product matrix [v]×: Hat(v)·x = v × x.
 Eigen::Matrix3d Hat(const Eigen::Vector3d& v);
+// Left Jacobian of SO(3) at axis-angle ω: Exp(ω + dω) ≈ Exp(J_l(ω)·dω)·Exp(ω) to first order.
+Eigen::Matrix3d So3LeftJacobian(const Eigen::Vector3d& axis_angle);
 
 // Rotation from axis-angle (radians, |v| = angle); exact near 0 and π.
 Eigen::Matrix3d RotationFromAxisAngle(const Eigen::Vector3d& axis_angle);
