@@ -80,7 +80,7 @@ class FilterWindow : public QMainWindow {
 
  private:
   struct UndoEntry {
-    enum Kind { kDecision, kContacts, kTemplate, kMask } kind;
+    enum Kind { kDecision, kContacts, kTemplate, kMask } kind = kDecision;
     std::string sample;
     store::DecisionTarget target = store::DecisionTarget::kHuman;
     std::int64_t decision_id = 0;  // kDecision: the decision made

@@ -97,8 +97,12 @@ void CheckMap(const SmplxModel& model, const PartMap& map, const std::set<std::s
     c /= static_cast<double>(lists[p].size());
     EXPECT_LT((c - Anchor(p, joints)).norm(), near_m) << name;
     // Sides follow the model's +x = left.
-    if (name.rfind("left_", 0) == 0) EXPECT_GT(c.x(), 0.0) << name;
-    if (name.rfind("right_", 0) == 0) EXPECT_LT(c.x(), 0.0) << name;
+    if (name.rfind("left_", 0) == 0) {
+      EXPECT_GT(c.x(), 0.0) << name;
+    }
+    if (name.rfind("right_", 0) == 0) {
+      EXPECT_LT(c.x(), 0.0) << name;
+    }
   }
 }
 

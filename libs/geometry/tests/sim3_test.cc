@@ -162,7 +162,7 @@ TEST(HatTest, IsTheCrossProductMatrix) {
 // Exp(ω + h·e_i) ≈ Exp(h·J_l(ω)·e_i)·Exp(ω): the column i of J_l is the rotation increment, read
 // off by central differences, at a generic angle and near zero.
 TEST(So3LeftJacobianTest, MatchesFiniteDifferences) {
-  for (const Eigen::Vector3d w : {Eigen::Vector3d(0.4, -1.1, 0.7), Eigen::Vector3d(2e-7, -1e-7, 3e-7)}) {
+  for (const Eigen::Vector3d& w : {Eigen::Vector3d(0.4, -1.1, 0.7), Eigen::Vector3d(2e-7, -1e-7, 3e-7)}) {
     const Eigen::Matrix3d j = So3LeftJacobian(w);
     const Eigen::Matrix3d r0 = RotationFromAxisAngle(w);
     const double h = 1e-6;

@@ -100,7 +100,7 @@ json ReadCheckedJson(const fs::path& file) {
     static const std::regex kNonFinite(R"((^|[^A-Za-z"])-?(NaN|Infinity|nan|inf)([^A-Za-z"]|$))");
     if (std::regex_search(text, kNonFinite)) Problem(file, "non-finite value (NaN/Infinity) in parameters");
     try {
-      (void)json::parse(text);
+      [[maybe_unused]] const json parsed = json::parse(text);
     } catch (const json::out_of_range& e) {
       Problem(file, fmt::format("non-finite value (number overflow) in parameters: {}", e.what()));
     } catch (const json::exception& e) {
