@@ -232,11 +232,14 @@ double DssimImpl(const cv::Mat& xm, const cv::Mat& ym, cv::Mat* grad) {
   return 1.0 - sum_s / count;
 }
 
-template <typename T>
-double L1Impl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad) {
+// Mean over every entry of term(pred − target); entry i of the gradient is
+// term's derivative factor × grad_scale / n. term(d, &g) returns the entry's loss (double) and
+// writes g.
+template <typename T, typename Term>
+double PixelwiseMeanImpl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad, double grad_scale, Term term) {
   const int rows = pm.rows, l = pm.cols * pm.channels();
   const double n = static_cast<double>(pm.total() * pm.channels());
-  const T step = static_cast<T>(1.0 / n);
+  const T k = static_cast<T>(grad_scale / n);
   if (grad) grad->create(pm.size(), pm.type());
   double sum = 0;
   for (int y = 0; y < rows; ++y) {
@@ -244,32 +247,28 @@ double L1Impl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad) {
     const T* t = tm.ptr<T>(y);
     T* g = grad ? grad->ptr<T>(y) : nullptr;
     for (int i = 0; i < l; ++i) {
-      const T d = p[i] - t[i];
-      sum += std::abs(d);
-      if (g) g[i] = d > 0 ? step : (d < 0 ? -step : T(0));
+      T gi;
+      sum += term(static_cast<T>(p[i] - t[i]), &gi);
+      if (g) g[i] = gi * k;
     }
   }
   return sum / n;
 }
 
 template <typename T>
+double L1Impl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad) {
+  return PixelwiseMeanImpl<T>(pm, tm, grad, 1.0, [](T d, T* g) {
+    *g = d > 0 ? T(1) : (d < 0 ? T(-1) : T(0));
+    return static_cast<double>(std::abs(d));
+  });
+}
+
+template <typename T>
 double MaskL2Impl(const cv::Mat& pm, const cv::Mat& tm, cv::Mat* grad) {
-  const int rows = pm.rows, l = pm.cols * pm.channels();
-  const double n = static_cast<double>(pm.total() * pm.channels());
-  const T scale = static_cast<T>(2.0 / n);
-  if (grad) grad->create(pm.size(), pm.type());
-  double sum = 0;
-  for (int y = 0; y < rows; ++y) {
-    const T* p = pm.ptr<T>(y);
-    const T* t = tm.ptr<T>(y);
-    T* g = grad ? grad->ptr<T>(y) : nullptr;
-    for (int i = 0; i < l; ++i) {
-      const T d = p[i] - t[i];
-      sum += static_cast<double>(d) * d;
-      if (g) g[i] = d * scale;
-    }
-  }
-  return sum / n;
+  return PixelwiseMeanImpl<T>(pm, tm, grad, 2.0, [](T d, T* g) {
+    *g = d;
+    return static_cast<double>(d) * d;
+  });
 }
 
 }  // namespace
