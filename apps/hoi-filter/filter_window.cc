@@ -427,9 +427,7 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
     Status(tr("not saved: %1").arg(e.what()));
     return;
   }
-  UndoEntry u;
-  u.kind = UndoEntry::kDecision;
-  u.sample = n;
+  UndoEntry u{UndoEntry::kDecision, n};
   u.target = target;
   u.decision_id = decision_id;
   undo_.push_back(u);
@@ -573,9 +571,7 @@ void FilterWindow::SaveMask() {
     const store::MaskCanvas canvas = mask_canvas_->model().Canvas();
     const int v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator,
                                          canvas.offset_x, canvas.offset_y);
-    UndoEntry u;
-    u.kind = UndoEntry::kMask;
-    u.sample = n;
+    UndoEntry u{UndoEntry::kMask, n};
     u.mask_version = v;
     undo_.push_back(u);
     scene_->object_canvas = canvas;
@@ -658,9 +654,7 @@ void FilterWindow::AssignSelectedTemplate() {
     if (!rel.empty() && rel.native().rfind("..", 0) != 0) stored = rel.generic_string();
   }
   try {
-    UndoEntry u;
-    u.kind = UndoEntry::kTemplate;
-    u.sample = n;
+    UndoEntry u{UndoEntry::kTemplate, n};
     u.template_id = store_->AssignTemplate(n, stored, options_.annotator);
     u.template_path = stored;
     undo_.push_back(u);
@@ -677,9 +671,7 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
   try {
     const auto previous = store_->LatestContactParts(n);
     store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
-    UndoEntry u;
-    u.kind = UndoEntry::kContacts;
-    u.sample = n;
+    UndoEntry u{UndoEntry::kContacts, n};
     u.had_contacts = previous.has_value();
     if (previous) u.previous_parts = previous->part_ids;
     undo_.push_back(u);

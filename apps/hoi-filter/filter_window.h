@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hoi/body/part_map.h"
@@ -80,7 +81,9 @@ class FilterWindow : public QMainWindow {
 
  private:
   struct UndoEntry {
-    enum Kind { kDecision, kContacts, kTemplate, kMask } kind = kDecision;
+    enum Kind { kDecision, kContacts, kTemplate, kMask };
+    UndoEntry(Kind k, std::string s) : kind(k), sample(std::move(s)) {}
+    Kind kind;
     std::string sample;
     store::DecisionTarget target = store::DecisionTarget::kHuman;
     std::int64_t decision_id = 0;  // kDecision: the decision made
