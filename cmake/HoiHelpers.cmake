@@ -35,6 +35,33 @@ function(hoi_add_test name)
     ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
+# hoi_add_xvfb_test(<target> [TIMEOUT <s>] [LABELS <labels...>] [ENVIRONMENT <k=v...>])
+#   One CTest test that runs the executable <target> under its own xvfb-run (GUI and VTK code
+#   needs an X server). -noreset: without it Xvfb resets when the last client disconnects, and a
+#   window opened during the reset gets "bad X server connection" (22 of 40 runs of
+#   hoi_render_tests failed that way on a loaded 2-core machine, 0 of 40 with it). Each test
+#   starts its search for a free display at its own number, so tests run at once do not race for
+#   the same one.
+set_property(GLOBAL PROPERTY HOI_XVFB_NEXT_DISPLAY 100)
+function(hoi_add_xvfb_test target)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "LABELS;ENVIRONMENT" ${ARGN})
+  get_property(display GLOBAL PROPERTY HOI_XVFB_NEXT_DISPLAY)
+  math(EXPR next "${display} + 10")
+  set_property(GLOBAL PROPERTY HOI_XVFB_NEXT_DISPLAY ${next})
+  add_test(NAME ${target}
+           COMMAND xvfb-run -a -n ${display} -s "-screen 0 1600x1000x24 -noreset" $<TARGET_FILE:${target}>)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set_tests_properties(${target} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    set_tests_properties(${target} PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
+  if(ARG_ENVIRONMENT)
+    set_tests_properties(${target} PROPERTIES ENVIRONMENT "${ARG_ENVIRONMENT}")
+  endif()
+endfunction()
+
 # hoi_add_app(<name> SOURCES <files...> DEPS <targets...>)
 #   An executable installed to bin/.
 function(hoi_add_app name)

@@ -19,7 +19,5 @@ if(HOI_BUILD_TESTS)
   target_compile_definitions(hoi_render_tests PRIVATE HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}"
                              HOI_SOURCE_DIR="${HOI_SOURCE_DIR}" HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")
   hoi_set_warnings(hoi_render_tests)
-  add_test(NAME hoi_render_tests
-           COMMAND xvfb-run -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:hoi_render_tests>)
-  set_tests_properties(hoi_render_tests PROPERTIES TIMEOUT 300)
+  hoi_add_xvfb_test(hoi_render_tests TIMEOUT 300)
 endif()

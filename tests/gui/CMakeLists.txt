@@ -16,9 +16,8 @@ function(hoi_add_gui_test name)
                              HOI_SOURCE_DIR="${HOI_SOURCE_DIR}" HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}")
   vtk_module_autoinit(TARGETS ${name} MODULES ${VTK_LIBRARIES})
   hoi_set_warnings(${name})
-  add_test(NAME ${name} COMMAND xvfb-run -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:${name}>)
-  set_tests_properties(${name} PROPERTIES TIMEOUT 600 LABELS gui
-                       ENVIRONMENT "QT_QPA_PLATFORM=xcb;HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  hoi_add_xvfb_test(${name} TIMEOUT 600 LABELS gui
+                    ENVIRONMENT "QT_QPA_PLATFORM=xcb;HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
 hoi_add_gui_test(hoi_gui_filter_tests SOURCES filter_app_test.cc DEPS hoi_filter_app)
