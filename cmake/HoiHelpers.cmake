@@ -20,11 +20,13 @@ endfunction()
 
 # hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>])
 #   A GoogleTest executable; every test case becomes one CTest test. Tests get the
-#   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR.
+#   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR, and the
+#   header-only test support of libs/testing/include (hoi/testing/*.h).
 function(hoi_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
   target_compile_definitions(${name} PRIVATE
     HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}" HOI_SOURCE_DIR="${HOI_SOURCE_DIR}"
     HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -25,6 +25,7 @@ namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
 using hoi::align::AlignWindow;
 using hoi::gui_test::GreyStdDev;
+using hoi::gui_test::Present;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
@@ -296,7 +297,7 @@ class AlignAppTest : public QObject {
     QCOMPARE(flag->reason, std::string("object cut off by the photo border"));
     // A second flag replaces the first.
     QVERIFY(w.MarkCannotAnnotate("object unrecognisable"));
-    QCOMPARE(w.store().CannotAnnotate(flagged)->reason, std::string("object unrecognisable"));
+    QCOMPARE(Present(w.store().CannotAnnotate(flagged)).reason, std::string("object unrecognisable"));
     QCOMPARE(w.store().Status().samples_cannot_annotate, std::int64_t(1));
     // Next unannotated skips the flagged sample: from the last one it wraps past it.
     QVERIFY(w.queue()->Open(listed[2]));
@@ -315,7 +316,7 @@ class AlignAppTest : public QObject {
     QCOMPARE(w.store().Status().samples_cannot_annotate, std::int64_t(0));
     QVERIFY(!w.ClearCannotAnnotate());  // nothing left to clear
     QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
-    QCOMPARE(w.store().CannotAnnotate(flagged)->reason, std::string("object unrecognisable"));
+    QCOMPARE(Present(w.store().CannotAnnotate(flagged)).reason, std::string("object unrecognisable"));
     QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
     QVERIFY(!w.store().CannotAnnotate(flagged).has_value());
     QVERIFY(w.queue()->Open(listed[2]));

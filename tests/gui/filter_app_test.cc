@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 using hoi::filter::FilterOptions;
 using hoi::filter::FilterWindow;
 using hoi::gui_test::GreyStdDev;
+using hoi::gui_test::Present;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
@@ -214,13 +215,14 @@ class FilterAppTest : public QObject {
     const int torso = hoi::body::PartId("torso");
     picker->list()->item(torso)->setCheckState(Qt::Checked);
     auto c2 = w.store().LatestContactParts("box/s000");
+    QVERIFY(c2.has_value());
     QCOMPARE(c2->part_ids, (std::vector<int>{std::min(head, torso), std::max(head, torso)}));
     // A second click on the head toggles it off.
     QTest::mouseClick(picker->view(), Qt::LeftButton, {}, px);
-    QCOMPARE(w.store().LatestContactParts("box/s000")->part_ids, std::vector<int>{torso});
+    QCOMPARE(Present(w.store().LatestContactParts("box/s000")).part_ids, std::vector<int>{torso});
     // Undo of the last decision restores the previous contact set.
     QTest::keyClick(&w, Qt::Key_U);
-    QCOMPARE(w.store().LatestContactParts("box/s000")->part_ids, c2->part_ids);
+    QCOMPARE(Present(w.store().LatestContactParts("box/s000")).part_ids, c2->part_ids);
     // Orbiting to the back picks the head's back side at that pixel (face ids follow the camera).
     hoi::gui::Orbit back = picker->view()->orbit();
     back.yaw += M_PI;
@@ -360,10 +362,10 @@ class FilterAppTest : public QObject {
     canvas->SetBrushRadius(8);
     Stroke(canvas, {60, 60}, {140, 60});
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
-    QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 1);
     Stroke(canvas, {60, 120}, {140, 120});
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
-    QCOMPARE(w.store().LatestMask(s0, "object")->version, 2);
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 2);
     QCOMPARE(int(CurrentMask(w.store(), s0).at<uchar>(120, 100)), 255);
     w.ShowScreen(FilterWindow::kTemplate);
     QCOMPARE(w.templates()->count(), 2);
@@ -371,11 +373,11 @@ class FilterAppTest : public QObject {
     QTest::keyClick(&w, Qt::Key_A);
     w.templates()->setCurrentRow(1);
     QTest::keyClick(&w, Qt::Key_A);
-    QVERIFY(QString::fromStdString(w.store().LatestTemplate(s0)->template_path).endsWith("tall.obj"));
+    QVERIFY(QString::fromStdString(Present(w.store().LatestTemplate(s0)).template_path).endsWith("tall.obj"));
 
     // Undo, newest first: the second template → the first one is current again.
     QTest::keyClick(&w, Qt::Key_U);
-    QVERIFY(QString::fromStdString(w.store().LatestTemplate(s0)->template_path).endsWith("cube.obj"));
+    QVERIFY(QString::fromStdString(Present(w.store().LatestTemplate(s0)).template_path).endsWith("cube.obj"));
     QVERIFY2(w.last_status().contains("undone") && w.last_status().contains("tall.obj") &&
                  w.last_status().contains("now") && w.last_status().contains("cube.obj"),
              qPrintable(w.last_status()));
@@ -385,7 +387,7 @@ class FilterAppTest : public QObject {
     QVERIFY2(w.last_status().contains("template") && w.last_status().contains("none"), qPrintable(w.last_status()));
     // Mask version 2 → version 1 is current again, in the store and in the editor.
     QTest::keyClick(&w, Qt::Key_U);
-    QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 1);
     QCOMPARE(w.store().MaskHistory(s0, "object").size(), size_t{1});
     QVERIFY2(w.last_status().contains("mask version 2") && w.last_status().contains("now version 1"),
              qPrintable(w.last_status()));
@@ -410,7 +412,7 @@ class FilterAppTest : public QObject {
     // Version numbers are never reused: the next save is version 3.
     Stroke(canvas, {60, 60}, {140, 60});
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
-    QCOMPARE(w.store().LatestMask(s0, "object")->version, 3);
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 3);
   }
 
   void undoLeavesAnotherAnnotatorsLaterDecisions() {
@@ -425,22 +427,23 @@ class FilterAppTest : public QObject {
     QCoreApplication::processEvents();
     Stroke(w.mask_canvas(), {60, 60}, {140, 60});
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
-    QCOMPARE(w.store().LatestMask(s0, "object")->version, 1);
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 1);
     // Another tool writes mask version 2 and a human decision (e.g. after alice's lease ended).
     {
       auto other = hoi::store::AnnotationStore::Open(fx.store);
       const auto v1 = other.LatestMask(s0, "object");
+      QVERIFY(v1.has_value());
       other.AddMaskVersion(s0, "object", v1->png, "bob", v1->offset_x, v1->offset_y);
       other.SetDecision(s0, DecisionTarget::kHuman, Decision::kDelete, "bob");
     }
     // Alice's undo leaves bob's later records alone and says so.
     QTest::keyClick(&w, Qt::Key_U);
-    QCOMPARE(w.store().LatestMask(s0, "object")->version, 2);
-    QCOMPARE(w.store().LatestMask(s0, "object")->annotator, std::string("bob"));
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 2);
+    QCOMPARE(Present(w.store().LatestMask(s0, "object")).annotator, std::string("bob"));
     QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
     QTest::keyClick(&w, Qt::Key_U);
-    QCOMPARE(w.store().LatestDecision(s0, DecisionTarget::kHuman)->annotator, std::string("bob"));
-    QCOMPARE(w.store().LatestDecision(s0, DecisionTarget::kHuman)->decision, Decision::kDelete);
+    QCOMPARE(Present(w.store().LatestDecision(s0, DecisionTarget::kHuman)).annotator, std::string("bob"));
+    QCOMPARE(Present(w.store().LatestDecision(s0, DecisionTarget::kHuman)).decision, Decision::kDelete);
     QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
   }
 
@@ -499,7 +502,7 @@ class FilterAppTest : public QObject {
       QTest::keyClick(&w, Qt::Key_P);  // unbound now
       QVERIFY(!w.store().LatestDecision("box/s000", DecisionTarget::kHuman).has_value());
       QTest::keyClick(&w, Qt::Key_F5);
-      QCOMPARE(w.store().LatestDecision("box/s000", DecisionTarget::kHuman)->decision, Decision::kPass);
+      QCOMPARE(Present(w.store().LatestDecision("box/s000", DecisionTarget::kHuman)).decision, Decision::kPass);
       QTest::keyClick(&w, Qt::Key_F1);
       QVERIFY(w.shortcuts()->help_visible());
       QVERIFY(w.shortcuts()->HelpText().contains("F5"));

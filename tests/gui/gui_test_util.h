@@ -9,12 +9,25 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
+#include <source_location>
 
 namespace hoi::gui_test {
 
 // <build>/gui_test_data/<name>: the folder for one test's fixture.
 inline std::filesystem::path TestRoot(const char* name) {
   return std::filesystem::path(HOI_BINARY_DIR) / "gui_test_data" / name;
+}
+
+// The value of an optional the test is about to use; an empty one fails the test at the
+// caller's line (QTest::qFail) and yields a default value instead of dereferencing std::nullopt.
+template <typename T>
+T Present(std::optional<T> value, std::source_location where = std::source_location::current()) {
+  if (!value.has_value()) {
+    QTest::qFail("expected a value, got std::nullopt", where.file_name(), static_cast<int>(where.line()));
+    return T{};
+  }
+  return *std::move(value);
 }
 
 // Shows `w` and waits until it is exposed and active (QVERIFY fails the test otherwise).

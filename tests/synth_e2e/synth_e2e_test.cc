@@ -13,10 +13,13 @@
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/present.h"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using hoi::testing::Present;
 
 fs::path Root() { return fs::temp_directory_path() / ("hoi_synth_e2e_" + std::to_string(::getpid())); }
 
@@ -69,7 +72,7 @@ TEST(SynthE2E, GenerateImportCoarse) {
       EXPECT_FALSE(a.human_mesh.empty());
       EXPECT_EQ(a.image_width, 640);
       ASSERT_TRUE(store.LatestContactParts(s.name).has_value());
-      EXPECT_FALSE(store.LatestContactParts(s.name)->part_ids.empty());
+      EXPECT_FALSE(Present(store.LatestContactParts(s.name)).part_ids.empty());
       ASSERT_EQ(store.Triplets(s.name).size(), 1u);
       EXPECT_EQ(store.Triplets(s.name)[0].object, s.category);
     }
@@ -94,7 +97,7 @@ TEST(SynthE2E, GenerateImportCoarse) {
     EXPECT_EQ(run->tool, "hoi-coarse");
     EXPECT_EQ(run->status, "ok");
     const auto canonical = hoi::mesh::ReadMesh(store.Resolve(store.GetAssets(s.name).object_mesh));
-    const auto gt = store.LatestPose(s.name, "ground_truth")->object_from_canonical;
+    const auto gt = Present(store.LatestPose(s.name, "ground_truth")).object_from_canonical;
     if (CentroidError(canonical, history.back().object_from_canonical, gt) <
         CentroidError(canonical, input->object_from_canonical, gt))
       ++improved;

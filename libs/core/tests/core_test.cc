@@ -87,7 +87,7 @@ TEST(Ids, UniqueAndFormatted) {
   EXPECT_EQ(a.size(), 32u);
   EXPECT_NE(a, b);
   const std::string t = NowIso8601();
-  EXPECT_EQ(t.size(), 24u);
+  ASSERT_EQ(t.size(), 24u);
   EXPECT_EQ(t.back(), 'Z');
 }
 

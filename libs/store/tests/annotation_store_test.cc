@@ -12,11 +12,13 @@
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/store/embedded_migrations.h"
+#include "hoi/testing/present.h"
 
 namespace hoi::store {
 namespace {
 
 using ::testing::HasSubstr;
+using hoi::testing::Present;
 using testing::TempDir;
 namespace fs = std::filesystem;
 
@@ -275,10 +277,10 @@ TEST_F(StoreTest, DecisionsUndoAndStatus) {
   store().SetDecision("cat/s2", DecisionTarget::kObject, Decision::kPass, "bob");
   // alice's undo of her decision must not take back bob's later one.
   EXPECT_FALSE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "alice", alices));
-  EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->decision, Decision::kDelete);
-  EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->annotator, "bob");
+  EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).decision, Decision::kDelete);
+  EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).annotator, "bob");
   EXPECT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "bob"));
-  EXPECT_EQ(store().LatestDecision("cat/s1", DecisionTarget::kObject)->decision, Decision::kNeedsReconstruction);
+  EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).decision, Decision::kNeedsReconstruction);
   EXPECT_EQ(store().DecisionHistory("cat/s1", DecisionTarget::kObject).size(), 1u);
   EXPECT_FALSE(store().RevokeLastDecision("dog/d1", DecisionTarget::kHuman, "bob"));
 
@@ -295,7 +297,7 @@ TEST_F(StoreTest, DecisionsUndoAndStatus) {
   EXPECT_EQ(store().ListSamples(any_pass).size(), 2u);
 
   store().AssignTemplate("cat/s1", "templates/chair.obj", "alice");
-  EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/chair.obj");
+  EXPECT_EQ(Present(store().LatestTemplate("cat/s1")).template_path, "templates/chair.obj");
   EXPECT_FALSE(store().LatestTemplate("cat/s2").has_value());
 
   store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
@@ -381,8 +383,8 @@ TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   store().AddMaskVersion("cat/s1", "object", v2, "alice");
   store().AddMaskVersion("cat/s1", "person", v2, "alice");
   EXPECT_TRUE(store().RevokeLastMaskVersion("cat/s1", "object", "bob"));
-  EXPECT_EQ(store().LatestMask("cat/s1", "object")->png, v1);
-  EXPECT_EQ(store().LatestMask("cat/s1", "person")->png, v2);  // other kind untouched
+  EXPECT_EQ(Present(store().LatestMask("cat/s1", "object")).png, v1);
+  EXPECT_EQ(Present(store().LatestMask("cat/s1", "person")).png, v2);  // other kind untouched
   EXPECT_EQ(store().MaskHistory("cat/s1", "object").size(), 1u);
   // Version numbers are never reused.
   EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", v2, "alice"), 3);
@@ -396,17 +398,17 @@ TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", v1, "alice"), 4);
   EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", v2, "bob"), 5);
   EXPECT_FALSE(store().RevokeLastMaskVersion("cat/s1", "object", "alice", 4));
-  EXPECT_EQ(store().LatestMask("cat/s1", "object")->version, 5);
+  EXPECT_EQ(Present(store().LatestMask("cat/s1", "object")).version, 5);
   EXPECT_TRUE(store().RevokeLastMaskVersion("cat/s1", "object", "bob", 5));
-  EXPECT_EQ(store().LatestMask("cat/s1", "object")->version, 4);
+  EXPECT_EQ(Present(store().LatestMask("cat/s1", "object")).version, 4);
 
   EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice"));
   const std::int64_t ta = store().AssignTemplate("cat/s1", "templates/cat/a.obj", "alice");
   store().AssignTemplate("cat/s1", "templates/cat/b.obj", "alice");
   EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice", ta));  // b is the latest
-  EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/cat/b.obj");
+  EXPECT_EQ(Present(store().LatestTemplate("cat/s1")).template_path, "templates/cat/b.obj");
   EXPECT_TRUE(store().RevokeLastTemplate("cat/s1", "alice"));
-  EXPECT_EQ(store().LatestTemplate("cat/s1")->template_path, "templates/cat/a.obj");
+  EXPECT_EQ(Present(store().LatestTemplate("cat/s1")).template_path, "templates/cat/a.obj");
   EXPECT_TRUE(store().RevokeLastTemplate("cat/s1", "alice"));
   EXPECT_FALSE(store().LatestTemplate("cat/s1").has_value());
   int revokes = 0;
@@ -452,17 +454,17 @@ TEST_F(StoreTest, ContactsAndTriplets) {
   EXPECT_EQ(c->part_ids, (std::vector<int>{3, 7, 12}));
   EXPECT_EQ(c->part_map_version, "hoikit-partmap/1:test");
   store().SetContactParts("cat/s1", {}, "hoikit-partmap/1:test", Author::Annotator("bob"));
-  EXPECT_TRUE(store().LatestContactParts("cat/s1")->part_ids.empty());
+  EXPECT_TRUE(Present(store().LatestContactParts("cat/s1")).part_ids.empty());
   EXPECT_EQ(store().ContactHistory("cat/s1").size(), 2u);
   EXPECT_FALSE(store().LatestContactParts("cat/s2").has_value());
   // A run's predicted parts become the latest, but never the annotated reference.
   store().SetContactParts("cat/s1", {5, 6}, "hoikit-partmap/1:test", Author::Annotator("carol"));
   const std::string run = store().BeginRun("hoi-optimize", {{"preset", "full"}}, "0.1.0");
   store().SetContactParts("cat/s1", {20}, "hoikit-partmap/1:test", Author::Run(run));
-  EXPECT_EQ(store().LatestContactParts("cat/s1")->part_ids, (std::vector<int>{20}));
+  EXPECT_EQ(Present(store().LatestContactParts("cat/s1")).part_ids, (std::vector<int>{20}));
   ASSERT_TRUE(store().LatestAnnotatedContactParts("cat/s1").has_value());
-  EXPECT_EQ(store().LatestAnnotatedContactParts("cat/s1")->part_ids, (std::vector<int>{5, 6}));
-  EXPECT_EQ(store().LatestAnnotatedContactParts("cat/s1")->author.annotator, "carol");
+  EXPECT_EQ(Present(store().LatestAnnotatedContactParts("cat/s1")).part_ids, (std::vector<int>{5, 6}));
+  EXPECT_EQ(Present(store().LatestAnnotatedContactParts("cat/s1")).author.annotator, "carol");
   EXPECT_FALSE(store().LatestAnnotatedContactParts("cat/s2").has_value());
 
   EXPECT_TRUE(store().AddTriplet("cat/s1", "ride", "bicycle", "alice"));
@@ -482,14 +484,14 @@ TEST_F(StoreTest, LeasesKeepOthersOffUntilExpiry) {
   EXPECT_FALSE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));
   EXPECT_TRUE(store().TryClaim("cat/s1", "align", "bob", milliseconds(60000)));  // other task
   EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "alice", milliseconds(60000)));  // holder re-claims
-  EXPECT_EQ(store().ActiveLease("cat/s1", "filter")->annotator, "alice");
+  EXPECT_EQ(Present(store().ActiveLease("cat/s1", "filter")).annotator, "alice");
   EXPECT_FALSE(store().Renew("cat/s1", "filter", "bob", milliseconds(1000)));
   EXPECT_TRUE(store().Renew("cat/s1", "filter", "alice", milliseconds(30)));
   std::this_thread::sleep_for(milliseconds(60));
   EXPECT_FALSE(store().ActiveLease("cat/s1", "filter").has_value());
   EXPECT_FALSE(store().Renew("cat/s1", "filter", "alice", milliseconds(1000)));  // expired
   EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));  // reclaim expired
-  EXPECT_EQ(store().ActiveLease("cat/s1", "filter")->annotator, "bob");
+  EXPECT_EQ(Present(store().ActiveLease("cat/s1", "filter")).annotator, "bob");
   EXPECT_FALSE(store().Release("cat/s1", "filter", "alice"));
   EXPECT_TRUE(store().Release("cat/s1", "filter", "bob"));
   EXPECT_FALSE(store().ActiveLease("cat/s1", "filter").has_value());
@@ -506,13 +508,14 @@ TEST_F(StoreTest, LeasesKeepOthersOffUntilExpiry) {
 
 TEST_F(StoreTest, RunsAndMetrics) {
   const std::string run = store().BeginRun("hoi-eval", {{"squash", "sigmoid"}}, "0.1.0");
-  EXPECT_EQ(store().GetRun(run)->status, "running");
+  EXPECT_EQ(Present(store().GetRun(run)).status, "running");
   store().AddMetric(run, "cat/s1", "coarse", "co2", 0.25);
   store().AddMetric(run, "cat/s1", "coarse", "co2", 0.5);  // replaces
   store().AddMetric(run, "cat/s2", "optimized", "chamfer_cm", 1.5);
   EXPECT_THROW(store().AddMetric(run, "cat/s2", "optimized", "chamfer_cm", std::nan("")), Error);
   store().FinishRun(run, "ok");
   const auto r = store().GetRun(run);
+  ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->status, "ok");
   EXPECT_FALSE(r->finished_at.empty());
   EXPECT_EQ(r->config["squash"], "sigmoid");

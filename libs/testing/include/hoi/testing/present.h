@@ -1,0 +1,29 @@
+#pragma once
+// Test support (header-only; every test target built by hoi_add_test sees libs/testing/include).
+//
+// Present(opt): the value of an optional a test is about to use. An empty optional is a test
+// failure at the caller's line plus an exception that ends the test, never a dereference of
+// std::nullopt (undefined behaviour: a wrong result must fail with a message, not crash).
+//
+//   EXPECT_EQ(Present(store.LatestMask(name, "object")).version, 5);
+
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <source_location>
+#include <stdexcept>
+#include <utility>
+
+namespace hoi::testing {
+
+template <typename T>
+T Present(std::optional<T> value, std::source_location where = std::source_location::current()) {
+  if (!value.has_value()) {
+    ADD_FAILURE_AT(where.file_name(), static_cast<int>(where.line()))
+        << "expected a value, got std::nullopt";
+    throw std::runtime_error("Present(): std::nullopt where a value was expected");
+  }
+  return *std::move(value);
+}
+
+}  // namespace hoi::testing
