@@ -11,11 +11,13 @@
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/testing/present.h"
 
 namespace hoi::store {
 namespace {
 
 using ::testing::HasSubstr;
+using hoi::testing::Present;
 using testing::TempDir;
 namespace fs = std::filesystem;
 
@@ -151,12 +153,24 @@ TEST_F(DatasetIoTest, OverflowingNumberInCalibrationIsReported) {
 }
 
 TEST_F(DatasetIoTest, TruncatedMeshIsReportedAndLeavesStoreUnchanged) {
+  // Cut inside the 40th vertex line, after its z coordinate (before its colour): the error
+  // names the file and that line (43: the writer's 3 header lines come first).
   ExpectBadSampleRejected(
       [](const fs::path& d) {
         const std::string text = ReadFileToString(d / "obj_annot1.obj");
-        WriteFileAtomic(d / "obj_annot1.obj", text.substr(0, text.size() * 2 / 3));
+        std::size_t pos = 0;
+        int line = 1, vertices = 0;
+        for (; pos < text.size(); pos = text.find('\n', pos) + 1, ++line) {
+          if (text.compare(pos, 2, "v ") == 0 && ++vertices == 40) break;
+        }
+        ASSERT_EQ(vertices, 40);
+        std::size_t end = pos;
+        for (int field = 0; field < 4; ++field) end = text.find_first_of(" \n", end + 1);
+        ASSERT_NE(end, std::string::npos);
+        ASSERT_EQ(line, 43);
+        WriteFileAtomic(d / "obj_annot1.obj", text.substr(0, end));
       },
-      "obj_annot1.obj", "");
+      "obj_annot1.obj", "obj_annot1.obj:43: vertex without colour");
 }
 
 TEST_F(DatasetIoTest, LockedDatabaseAbortsImportWithClearError) {
@@ -212,6 +226,48 @@ TEST_F(DatasetIoTest, MismatchedObjectCopiesAreReported) {
   EXPECT_THAT(r.failed[0].reason, HasSubstr("not two poses of one mesh"));
 }
 
+// The annotated copy of sample s01 replaced by `edit` applied to the true posed copy (before
+// the vertex permutation). Returns the import report.
+ImportReport ImportWithEditedAnnotatedCopy(AnnotationStore& store, const fs::path& data,
+                                           const std::function<void(mesh::TriangleMesh&)>& edit) {
+  const fs::path d = data / "chair" / "s01";
+  mesh::TriangleMesh posed = testing::MakeObjectMesh(8, 12, 0.2, 7 + 1).Transformed(testing::TruePose(1));
+  edit(posed);
+  mesh::WriteMesh(d / "obj_annot1.obj", testing::Permuted(posed, 12));
+  return ImportDataset(store, data);
+}
+
+TEST_F(DatasetIoTest, NonRigidlyDeformedCopyWithTheSameVertexCountIsRefused) {
+  // Stretched by 4 % along x about its centroid: same vertices, same colours, not a
+  // similarity copy (mean residual ≈ 2 mm; the bound is 1e-3 of the 0.78 m box diagonal).
+  const ImportReport r = ImportWithEditedAnnotatedCopy(store(), data_, [](mesh::TriangleMesh& m) {
+    const double cx = m.vertices.col(0).mean();
+    m.vertices.col(0) = ((m.vertices.col(0).array() - cx) * 1.04 + cx).matrix();
+  });
+  EXPECT_EQ(r.imported, 1);
+  ASSERT_EQ(r.failed.size(), 1u);
+  EXPECT_EQ(r.failed[0].sample, "chair/s01");
+  EXPECT_EQ(r.failed[0].file, (data_ / "chair" / "s01" / "obj_annot1.obj").string());
+  EXPECT_THAT(r.failed[0].reason, HasSubstr("is not a similarity copy of obj_pcd_h_align.obj"));
+  EXPECT_FALSE(store().FindSample("chair/s01").has_value());
+}
+
+TEST_F(DatasetIoTest, CopyWithinTheResidualBoundIsImportedWithItsPose) {
+  // 0.1 mm of vertex noise (OBJ writers round, tools re-save) stays far below the bound.
+  const ImportReport r = ImportWithEditedAnnotatedCopy(store(), data_, [](mesh::TriangleMesh& m) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1e-4, 1e-4);
+    for (Eigen::Index i = 0; i < m.vertices.size(); ++i) m.vertices.data()[i] += u(rng);
+  });
+  EXPECT_EQ(r.imported, 2);
+  EXPECT_TRUE(r.failed.empty()) << (r.failed.empty() ? "" : r.failed[0].reason);
+  const auto gt = store().LatestPose("chair/s01", kStageGroundTruth);
+  ASSERT_TRUE(gt.has_value());
+  const geometry::Sim3 truth = testing::TruePose(1);
+  EXPECT_NEAR(gt->object_from_canonical.scale, truth.scale, 1e-3);
+  EXPECT_LT((gt->object_from_canonical.translation - truth.translation).norm(), 1e-3);
+}
+
 // Compares two manifests after dropping what legitimately differs (export time, store path).
 nlohmann::json Comparable(nlohmann::json m) {
   m.erase("exported_at");
@@ -261,7 +317,7 @@ TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   // Posed exports match the store's poses applied to the canonical mesh.
   const mesh::TriangleMesh canonical = mesh::ReadMesh(store().Resolve(store().GetAssets("chair/s00").object_mesh));
   EXPECT_LT(MaxVertexDistance(mesh::ReadMesh(out1 / "chair" / "s00" / "object_mesh.obj"),
-                              canonical.Transformed(store().LatestPose("chair/s00", kStageGroundTruth)->object_from_canonical)),
+                              canonical.Transformed(Present(store().LatestPose("chair/s00", kStageGroundTruth)).object_from_canonical)),
             1e-12);
   const nlohmann::json m1 = ReadJsonFile(e1.manifest);
   EXPECT_EQ(m1["samples"][0]["latest_decisions"]["object"], "needs_reconstruction");
@@ -270,8 +326,8 @@ TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   const ImportReport r2 = ImportDataset(store2, out1);
   EXPECT_EQ(r2.imported, 2);
   EXPECT_TRUE(r2.failed.empty()) << r2.failed[0].file << ": " << r2.failed[0].reason;
-  EXPECT_EQ(store2.LatestDecision("chair/s00", DecisionTarget::kObject)->annotator, "bob");
-  EXPECT_EQ(store2.LatestPose("chair/s00", kStageOptimized)->author.run_id, run);
+  EXPECT_EQ(Present(store2.LatestDecision("chair/s00", DecisionTarget::kObject)).annotator, "bob");
+  EXPECT_EQ(Present(store2.LatestPose("chair/s00", kStageOptimized)).author.run_id, run);
   EXPECT_EQ(store2.Metrics(run).size(), 1u);
   const auto mask2 = store2.LatestMask("chair/s00", "object");
   ASSERT_TRUE(mask2.has_value());
@@ -284,10 +340,10 @@ TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   const cv::Mat refine = image::ReadMask(out1 / "chair" / "s00" / "object_mask_refine.png");
   ASSERT_EQ(refine.cols, testing::kWidth);
   EXPECT_EQ(cv::countNonZero(refine), 9);  // the 6x6 square at (0,0) of the canvas → 3x3 in the photo
-  EXPECT_EQ(store2.CannotAnnotate("chair/s01")->reason, "object unrecognisable");
-  EXPECT_EQ(store2.CannotAnnotate("chair/s01")->annotator, "carol");
-  EXPECT_EQ(store2.LatestContactParts("chair/s01")->part_ids, (std::vector<int>{4, 9}));
-  EXPECT_EQ(store2.LatestTemplate("chair/s00")->template_path, "templates/chair.obj");
+  EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).reason, "object unrecognisable");
+  EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).annotator, "carol");
+  EXPECT_EQ(Present(store2.LatestContactParts("chair/s01")).part_ids, (std::vector<int>{4, 9}));
+  EXPECT_EQ(Present(store2.LatestTemplate("chair/s00")).template_path, "templates/chair.obj");
   EXPECT_TRUE(store2.GetAssets("chair/s00").object_mask_refine.empty());  // came from the edit, not a file
 
   const fs::path out2 = dir_.path() / "export2";
