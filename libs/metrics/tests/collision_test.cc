@@ -48,6 +48,43 @@ TEST(Collision, TwoSpheresWithKnownOverlap) {
   EXPECT_NEAR(static_cast<double>(c.object_samples_inside) / c.object_samples, frac, 0.015);
 }
 
+TEST(Collision, ObjectScaleEntersBothDepthsLikeAPreScaledMesh) {
+  // The object posed at s = 0.6 (radius 0.5 → 0.3) 1.1 m from the human sphere's centre:
+  // both depths are those of the sphere of radius 0.3, analytically and against a copy of the
+  // mesh pre-scaled by s and posed at s = 1.
+  Spheres s;
+  const double scale = 0.6;
+  const ObjectPoseEvaluator pose(s.object);
+  const CollisionEvaluator eval(s.human, s.object, pose.Samples());
+  Sim3 at;
+  at.scale = scale;
+  at.translation = {1.1, 0, 0};
+  const double size = scale * ObjectSize(s.object);
+  const CollisionResult c = eval.Evaluate(at, size);
+  const double obj_in_human = MeanDepthOnSphere(0.3, 1.1, 1.0);
+  const double human_in_obj = MeanDepthOnSphere(1.0, 1.1, 0.3);
+  EXPECT_NEAR(c.object_in_human_m, obj_in_human, 0.03 * obj_in_human);
+  // Only ≈ 2 % of the human samples are inside, and the facets of the human icosphere lie up to
+  // ≈ 0.15 mm inside its sphere (10 % of this mean depth): 15 %. Dropping the factor s would be
+  // 67 % off.
+  EXPECT_NEAR(c.human_in_object_m, human_in_obj, 0.15 * human_in_obj);
+  EXPECT_NEAR(c.value, (c.object_in_human_m + c.human_in_object_m) / size, 1e-15);
+
+  mesh::TriangleMesh pre_scaled = s.object;
+  pre_scaled.vertices *= scale;
+  const ObjectPoseEvaluator pose_pre(pre_scaled);
+  const CollisionEvaluator eval_pre(s.human, pre_scaled, pose_pre.Samples());
+  Sim3 at_unit;
+  at_unit.translation = at.translation;
+  const CollisionResult p = eval_pre.Evaluate(at_unit, ObjectSize(pre_scaled));
+  EXPECT_NEAR(ObjectSize(pre_scaled), size, 1e-12);
+  EXPECT_EQ(c.object_samples_inside, p.object_samples_inside);
+  EXPECT_EQ(c.human_samples_inside, p.human_samples_inside);
+  EXPECT_NEAR(c.object_in_human_m, p.object_in_human_m, 1e-9);
+  EXPECT_NEAR(c.human_in_object_m, p.human_in_object_m, 1e-9);
+  EXPECT_NEAR(c.value, p.value, 1e-9);
+}
+
 TEST(Collision, PrecheckPropagationEqualsPerSampleWindingNumbers) {
   Spheres s;
   const ObjectPoseEvaluator pose(s.object);
@@ -148,6 +185,24 @@ TEST(Collision, BadInputs) {
 
 namespace hoi::metrics {
 namespace {
+
+TEST(Collision, GridModeScalesTheObjectGridByThePose) {
+  // A small "human" sphere (radius 0.25) inside the object, a sphere of canonical radius 0.5
+  // posed at s = 2 (radius 1): every human vertex lies 0.75 m deep in the posed object, i.e.
+  // 0.375 in the canonical grid times s. No object vertex is inside the human.
+  const auto human = mesh::MakeIcosphere(2, 0.25);
+  const auto obj = mesh::MakeIcosphere(4, 0.5);
+  const ObjectPoseEvaluator pose(obj);
+  CollisionOptions options;
+  options.grid = true;
+  const CollisionEvaluator eval(human, obj, pose.Samples(), options);
+  Sim3 doubled;
+  doubled.scale = 2.0;
+  const CollisionResult c = eval.Evaluate(doubled, 2.0 * ObjectSize(obj));
+  EXPECT_NEAR(c.grid_sum_m / human.NumVertices(), 0.75, 0.05);
+  EXPECT_NEAR(c.human_in_object_m, 0.75, 0.015);  // the sample-based depth agrees
+  EXPECT_EQ(c.object_in_human_m, 0.0);
+}
 
 TEST(Collision, PaperCompatibleGridMode) {
   // A small sphere (radius 0.25) centred inside a unit sphere: every object vertex lies

@@ -98,6 +98,26 @@ TEST(ContactClassification, KnownCounts) {
   EXPECT_THROW(ClassifyContacts({{1}}, {{1}, {2}}), Error);
 }
 
+TEST(ContactClassification, AsymmetricCountsKeepFalsePositivesAndNegativesApart) {
+  // Sample 0: P = {1,2,3,4} ⊃ G = {2,3}: TP 2, FP 2, FN 0, TN 30.
+  // Sample 1: P = {} , G = {5,6,7}: TP 0, FP 0, FN 3, TN 31.
+  const ContactClassification c = ClassifyContacts({{1, 2, 3, 4}, {}}, {{2, 3}, {7, 6, 5}});
+  EXPECT_EQ(c.samples, 2);
+  EXPECT_EQ(c.true_positives, 2);
+  EXPECT_EQ(c.false_positives, 2);
+  EXPECT_EQ(c.false_negatives, 3);
+  EXPECT_EQ(c.true_negatives, 30 + 31);
+  EXPECT_NEAR(c.micro_f1, 4.0 / (4 + 2 + 3), 1e-15);
+  EXPECT_NEAR(c.hamming_loss, 5.0 / 68.0, 1e-15);
+  EXPECT_NEAR(c.jaccard, (2.0 / 4.0 + 0.0) / 2, 1e-15);
+  // Nothing predicted and nothing true anywhere: F1 1, Hamming 0, Jaccard 1.
+  const ContactClassification empty = ClassifyContacts({{}, {}}, {{}, {}});
+  EXPECT_EQ(empty.true_negatives, 68);
+  EXPECT_EQ(empty.micro_f1, 1.0);
+  EXPECT_EQ(empty.hamming_loss, 0.0);
+  EXPECT_EQ(empty.jaccard, 1.0);
+}
+
 TEST(BodyPose, RootAlignedErrors) {
   Points joints(3, 3), verts(2, 3);
   joints << 0, 0, 0, 0, 1, 0, 1, 0, 0;
@@ -127,6 +147,25 @@ TEST(ProjectionIoU, FromSilhouettesKnownAreas) {
   EXPECT_NEAR(r.object, 1.0, 1e-15);
   EXPECT_NEAR(r.human_object, 100.0 / 200.0, 1e-15);  // sil 150 px, masks 150 px, overlap 100
   EXPECT_THROW(ProjectionIoUFromSilhouettes(hs, os, hm, cv::Mat::zeros(9, 20, CV_8UC1)), Error);
+}
+
+TEST(ProjectionIoU, ForegroundIsStrictlyAbove127) {
+  // Columns 0–9 of the human silhouette hold 128 (foreground), 10–19 hold 127 (background);
+  // the human mask is 128 on columns 5–14, 127 elsewhere. Object: silhouette 128 on 15–19,
+  // mask 200 on 15–19 and 127 on 0–4.
+  cv::Mat hs(10, 20, CV_8UC1, cv::Scalar(127)), hm = hs.clone(), os = cv::Mat::zeros(10, 20, CV_8UC1);
+  cv::Mat om = os.clone();
+  hs(cv::Rect(0, 0, 10, 10)) = 128;
+  hm(cv::Rect(5, 0, 10, 10)) = 128;
+  os(cv::Rect(15, 0, 5, 10)) = 128;
+  om(cv::Rect(15, 0, 5, 10)) = 200;
+  om(cv::Rect(0, 0, 5, 10)) = 127;
+  const ProjectionIoU r = ProjectionIoUFromSilhouettes(hs, os, hm, om);
+  EXPECT_NEAR(r.human, 5.0 / 15.0, 1e-15);        // columns 5–9 of 0–14
+  EXPECT_NEAR(r.object, 1.0, 1e-15);              // the 127 columns of the mask do not count
+  EXPECT_NEAR(r.human_object, 10.0 / 20.0, 1e-15);  // {5–9, 15–19} of 0–19
+  const cv::Mat all127(10, 20, CV_8UC1, cv::Scalar(127));
+  EXPECT_EQ(ProjectionIoUFromSilhouettes(all127, all127, all127, all127).human, 0.0);  // both empty
 }
 
 // A sample where the object (unit cube) is touched by two parts exactly at two of its corners
@@ -176,6 +215,24 @@ TEST(SampleEvaluator, MovedPoseAndSquashes) {
   EXPECT_NEAR(m.values.at("translation_cm"), 10.0, 1e-12);
   EXPECT_EQ(m.values.at("collision"), 0.0);
   EXPECT_NEAR(m.values.at("co2"), 0.5 + 1 / (1 + std::exp(-0.1)), 1e-12);
+}
+
+TEST(SampleEvaluator, ScaledPoseDividesByThePosedSize) {
+  // The unit cube posed at s = 0.5 (side 0.5, Size 0.5): each annotated corner vertex
+  // (±0.5, ±0.5, 0.5) lies 0.25·√3 from the cube [−0.25, 0.25]³.
+  const SampleEvaluator eval(TouchingSample());
+  Sim3 half;
+  half.scale = 0.5;
+  const SampleMetrics m = eval.Evaluate(half, Sim3::Identity());
+  ASSERT_TRUE(m.values.count("size_m") && m.values.count("contact") && m.values.count("co2"));
+  EXPECT_NEAR(m.values.at("size_m"), 0.5, 1e-12);
+  EXPECT_NEAR(m.values.at("contact_m"), 0.25 * std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(m.values.at("contact"), 0.25 * std::sqrt(3.0) / 0.5, 1e-12);
+  EXPECT_EQ(m.values.at("collision"), 0.0);
+  const double x = 0.5 * std::sqrt(3.0);
+  EXPECT_NEAR(m.values.at("co2"), 2 / (1 + std::exp(-x)) - 1, 1e-12);  // 2σ(x) − 1
+  EXPECT_NEAR(m.values.at("scale"), 0.5, 1e-12);
+  EXPECT_EQ(m.values.at("translation_cm"), 0.0);  // the centroid is at the origin
 }
 
 TEST(SampleEvaluator, MissingMasksPartMapAndReferenceAreReportedAndTheRestGoesOn) {

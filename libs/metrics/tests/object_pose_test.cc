@@ -126,6 +126,55 @@ TEST(ObjectPoseEvaluator, ScaleAndCentroidTranslation) {
   EXPECT_GT(e.chamfer_cm, 0);
 }
 
+TEST(ObjectPoseEvaluator, ScaleTranslationRotationAtAGeneralPose) {
+  // Box with its vertex centroid at c = (1, 0.5, -0.2); P = (1.25, Rz(90°), (0.1, 0, 0)),
+  // G = (0.8, I, (0, 0, 0.05)). By hand: P(c) = 1.25·(−0.5, 1, −0.2) + (0.1, 0, 0)
+  // = (−0.525, 1.25, −0.25); G(c) = (0.8, 0.4, −0.11); difference (−1.325, 0.85, −0.14).
+  auto m = mesh::MakeBox({0.1, 0.2, 0.3});
+  m.vertices.rowwise() += Eigen::RowVector3d(1.0, 0.5, -0.2);
+  const ObjectPoseEvaluator eval(m);
+  Sim3 pred, gt;
+  pred.scale = 1.25;
+  pred.rotation = geometry::RotationFromAxisAngle(Eigen::Vector3d(0, 0, M_PI / 2));
+  pred.translation = {0.1, 0, 0};
+  gt.scale = 0.8;
+  gt.translation = {0, 0, 0.05};
+  const PoseErrors e = eval.Evaluate(pred, gt);
+  EXPECT_NEAR(e.scale, 1.25 / 0.8 - 1, 1e-12);  // 0.5625, not |1.25 − 0.8| nor |0.8/1.25 − 1|
+  EXPECT_NEAR(e.translation_cm, 100 * std::sqrt(1.325 * 1.325 + 0.85 * 0.85 + 0.14 * 0.14), 1e-9);
+  EXPECT_NEAR(e.rotation_frobenius, 2.0, 1e-12);  // ‖Rz(90°) − I‖_F² = 2·(3 − tr) = 4
+  EXPECT_NEAR(e.rotation_deg, 90.0, 1e-9);
+}
+
+TEST(ObjectPoseEvaluator, ChamferAtDifferentScalesEqualsChamferOfTheMovedSamples) {
+  // With s_pred ≠ s_gt the single-KD-tree shortcut must scale each direction by its own
+  // pose's scale: compare with a direct Chamfer of P(S) and G(S) (two KD-trees).
+  auto m = mesh::MakeBox({0.1, 0.2, 0.3});
+  m.vertices.col(0).array() += 0.4;
+  PoseErrorOptions options;
+  options.chamfer_samples = 3000;
+  const ObjectPoseEvaluator eval(m, options);
+  Sim3 pred, gt;
+  pred.scale = 1.3;
+  pred.rotation = geometry::RotationFromAxisAngle(Eigen::Vector3d(0.2, -0.4, 0.1));
+  pred.translation = {0.05, -0.02, 0.1};
+  gt.scale = 0.7;
+  gt.rotation = geometry::RotationFromAxisAngle(Eigen::Vector3d(-0.1, 0.3, 0.2));
+  gt.translation = {0, 0.01, 0};
+  const Points& s = eval.CanonicalSamples();
+  const Points a = pred.Apply(s), b = gt.Apply(s);
+  const double direct = 100 * ChamferDistance(a, b);
+  EXPECT_NEAR(eval.Evaluate(pred, gt).chamfer_cm, direct, 1e-9 * direct);
+  EXPECT_NEAR(eval.Evaluate(gt, pred).chamfer_cm, direct, 1e-9 * direct);  // symmetric
+  // And the direct Chamfer itself against brute-force nearest neighbours.
+  double ab = 0, ba = 0;
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    ab += std::sqrt((b.rowwise() - a.row(i)).rowwise().squaredNorm().minCoeff());
+    ba += std::sqrt((a.rowwise() - b.row(i)).rowwise().squaredNorm().minCoeff());
+  }
+  EXPECT_NEAR(direct, 100 * (ab + ba) / static_cast<double>(a.rows()), 1e-9 * direct);
+}
+
 TEST(ObjectPoseEvaluator, PoseAgainstItselfIsExactlyZero) {
   const ObjectPoseEvaluator eval(mesh::MakeIcosphere(3, 0.35));
   Sim3 pose;
