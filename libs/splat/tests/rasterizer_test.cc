@@ -313,6 +313,13 @@ TEST(GaussianRasterizer, ForwardAndBackwardIndependentOfThreadCount) {
 // The AVX2 / AVX-512 builds of the kernels (where the CPU has them) evaluate the same float
 // expressions as the baseline build: bit-identical results, in float and in double.
 TEST(GaussianRasterizer, SimdBuildsMatchBaselineExactly) {
+#if defined(__x86_64__) || defined(__i386__)
+  // Without AVX2 both renders would take the baseline kernel and the comparison would be of the
+  // baseline with itself.
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2: no SIMD kernel to compare";
+#else
+  GTEST_SKIP() << "SIMD kernels exist only on x86-64";
+#endif
   const camera::PinholeCamera cam = WideCamera();
   const GaussianCloud g = DenseScene(200, 23);
   for (const bool dbl : {false, true}) {
