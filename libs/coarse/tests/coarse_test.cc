@@ -147,6 +147,37 @@ TEST_F(CoarseOnSynth, ExactDepthGivesNearExactPlacement) {
   EXPECT_LT((placed.VertexCentroid() - l.truth.VertexCentroid()).norm(), 0.02);
 }
 
+TEST_F(CoarseOnSynth, TrimmingDropsDepthOutliersOnThePerson) {
+  // Exact depth × 1.07 as above, then one person pixel in 13 bleeds to 1.5× its depth (as at a
+  // mask edge onto the background): the trimming pass drops those pairs and keeps the scale.
+  const Loaded l = Load(SampleDir(0));
+  CoarseInput in = l.input;
+  const hoi::camera::MultiRasterBuffers buf = hoi::camera::RasterizeMany(in.camera, {&in.human, &l.truth});
+  in.depth = buf.depth.clone();
+  in.depth.setTo(40.0f, buf.depth == 0);
+  in.depth *= 1.07;
+  int corrupted = 0;
+  for (int v = 0; v < in.depth.rows; ++v) {
+    for (int u = 0; u < in.depth.cols; ++u) {
+      if (in.person_mask.at<uchar>(v, u) > 127 && (u + v) % 13 == 0) {
+        in.depth.at<float>(v, u) *= 1.5f;
+        ++corrupted;
+      }
+    }
+  }
+  ASSERT_GT(corrupted, 20);
+  in.object = l.truth.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, -0.04, 0.2), 1.0});
+  CoarseOptions trimmed;
+  trimmed.object_scale = ObjectScale::kKeep;
+  CoarseOptions untrimmed = trimmed;
+  untrimmed.trim_factor = 0;
+  const CoarseResult t = CoarseAlign(in, trimmed), raw = CoarseAlign(in, untrimmed);
+  EXPECT_NEAR(t.depth_scale, 1.0 / 1.07, 0.003);
+  EXPECT_GT(std::abs(raw.depth_scale - 1.0 / 1.07), 0.01);  // what the trimming prevents
+  EXPECT_LT(t.human_pairs, raw.human_pairs);
+  EXPECT_GT(t.human_pairs, raw.human_pairs * 8 / 10);  // only the outliers went
+}
+
 TEST_F(CoarseOnSynth, BadInputsNameTheProblem) {
   const Loaded l = Load(SampleDir(1));
   CoarseInput in = l.input;

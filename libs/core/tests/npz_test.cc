@@ -96,6 +96,45 @@ TEST(Npz, WriteReadRoundTripIsDeterministic) {
   fs::remove_all(dir);
 }
 
+// CRC-32 (IEEE, reflected, polynomial 0xEDB88320) one bit at a time: an independent check of
+// the table-driven CRC the stored-archive writer puts into the zip headers.
+std::uint32_t BitwiseCrc32(std::string_view data) {
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (unsigned char ch : data) {
+    crc ^= ch;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+std::uint32_t Get32(const std::string& b, std::size_t at) {
+  return static_cast<std::uint32_t>(static_cast<unsigned char>(b[at])) |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 1])) << 8 |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 2])) << 16 |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 3])) << 24;
+}
+
+TEST(Npz, StoredEntriesCarryTheCrc32OfTheirData) {
+  ASSERT_EQ(BitwiseCrc32("123456789"), 0xCBF43926u);  // the standard check value
+  std::vector<std::pair<std::string, NpyArray>> arrays;
+  arrays.emplace_back("w", NpyArray::FromDoubles({3}, std::vector<double>{0.25, -1.5, 1e10}));
+  arrays.emplace_back("f", NpyArray::FromUInt32s({2}, std::vector<std::uint32_t>{1, 0xFFFFFFFFu}));
+  const std::string zip = SerializeNpz(arrays);
+  std::size_t at = 0;
+  for (const auto& [key, array] : arrays) {
+    ASSERT_LE(at + 30, zip.size());
+    ASSERT_EQ(Get32(zip, at), 0x04034b50u) << "local header of " << key;
+    const std::uint32_t crc = Get32(zip, at + 14), size = Get32(zip, at + 22);
+    const std::size_t name_len = static_cast<unsigned char>(zip[at + 26]) | static_cast<unsigned char>(zip[at + 27]) << 8;
+    const std::size_t data_at = at + 30 + name_len;
+    ASSERT_LE(data_at + size, zip.size());
+    const std::string payload = zip.substr(data_at, size);
+    EXPECT_EQ(payload, SerializeNpy(array));
+    EXPECT_EQ(crc, BitwiseCrc32(payload)) << key;
+    at = data_at + size;
+  }
+}
+
 TEST(Npz, DeflateArchivesRoundTripAndAreSmaller) {
   const ScopedTempDir dir_tmp("hoi_npz_test_deflate");
   const fs::path& dir = dir_tmp.path();

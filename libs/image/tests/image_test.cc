@@ -200,6 +200,14 @@ TEST_F(ImageTest, MaskIoUAndCount) {
   EXPECT_DOUBLE_EQ(MaskIoU(a, a), 1.0);
   cv::Mat c(10, 11, CV_8UC1, cv::Scalar(0));
   EXPECT_THAT(Message([&] { MaskIoU(a, c); }), HasSubstr("11x10"));
+  // Foreground is value > 127: columns of exactly 127 are background, of 128 foreground.
+  cv::Mat edge(10, 10, CV_8UC1, cv::Scalar(0));
+  edge(cv::Rect(0, 0, 3, 10)).setTo(127);
+  edge(cv::Rect(3, 0, 2, 10)).setTo(128);
+  EXPECT_EQ(CountForeground(edge), 20);
+  cv::Mat only128(10, 10, CV_8UC1, cv::Scalar(0));
+  only128(cv::Rect(3, 0, 2, 10)).setTo(255);
+  EXPECT_DOUBLE_EQ(MaskIoU(edge, only128), 1.0);
 }
 
 TEST_F(ImageTest, SsimIdentityAndDegradation) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 
 #include "hoi/core/error.h"
@@ -49,6 +50,19 @@ TEST(Losses, L1ValueAndGradient) {
   CheckImageGradient([&](const cv::Mat& x, cv::Mat* g) { return L1Loss(x, t, g); }, p.clone());
 }
 
+TEST(Losses, L1GradientIsZeroWhereEqual) {
+  // Entries equal to the target pay nothing and get no gradient (not −1/n).
+  cv::Mat t(2, 2, CV_64FC1, cv::Scalar(0.5)), p = t.clone();
+  p.at<double>(0, 0) = 0.75;
+  p.at<double>(1, 1) = 0.25;
+  cv::Mat grad;
+  EXPECT_NEAR(L1Loss(p, t, &grad), 0.5 / 4, 1e-15);
+  EXPECT_EQ(grad.at<double>(0, 0), 1.0 / 4);
+  EXPECT_EQ(grad.at<double>(1, 1), -1.0 / 4);
+  EXPECT_EQ(grad.at<double>(0, 1), 0.0);
+  EXPECT_EQ(grad.at<double>(1, 0), 0.0);
+}
+
 TEST(Losses, MaskL2ValueAndGradient) {
   const cv::Mat t = RandomImage(8, 10, 1, 3) > 0.5;
   cv::Mat tf;
@@ -67,6 +81,23 @@ TEST(Losses, DssimIsZeroForIdenticalAndGradientMatches) {
   EXPECT_LT(l, 1.2);
   CheckImageGradient([&](const cv::Mat& x, cv::Mat* g) { return DssimLoss(x, t, g); }, p.clone(), 1e-6,
                      1e-5);
+}
+
+TEST(Losses, DssimOfA1x1ImageHasTheClosedForm) {
+  // x = 0.2, y = 0.6 on a 1×1 image: with zero padding every statistic is the window's centre
+  // weight w0 (11×11 Gaussian, σ 1.5, normalised to 1) times the pixel's: μx = 0.2·w0,
+  // σx² = 0.04·w0 − μx², σxy = 0.12·w0 − μx·μy. Then SSIM by its formula with C1 = 0.01²,
+  // C2 = 0.03² (other constants move the value by > 1e-4).
+  double norm = 0;
+  for (int dy = -5; dy <= 5; ++dy) {
+    for (int dx = -5; dx <= 5; ++dx) norm += std::exp(-(dx * dx + dy * dy) / (2 * 1.5 * 1.5));
+  }
+  const double w0 = 1.0 / norm, c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
+  const double mx = 0.2 * w0, my = 0.6 * w0;
+  const double sxx = w0 * 0.04 - mx * mx, syy = w0 * 0.36 - my * my, sxy = w0 * 0.12 - mx * my;
+  const double ssim = (2 * mx * my + c1) * (2 * sxy + c2) / ((mx * mx + my * my + c1) * (sxx + syy + c2));
+  const cv::Mat x(1, 1, CV_64FC1, cv::Scalar(0.2)), y(1, 1, CV_64FC1, cv::Scalar(0.6));
+  EXPECT_NEAR(DssimLoss(x, y, nullptr), 1 - ssim, 1e-9);
 }
 
 TEST(Losses, CentroidAndAreaGradients) {
