@@ -28,6 +28,18 @@ set(HOI_SHARED_TESTDATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/testdata" CACHE P
     "Folder with shared test data (smplx/, open3dhoi/)")
 set(HOI_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
+# Shared resources as the tools read them (hoi::ResourcePath): resources/ and the schemas'
+# .sql/.json, staged at every build into <build>/share/hoikit (found from
+# build/<preset>/<dir>/<tool> as ../../share/hoikit).
+file(GLOB HOI_SCHEMA_FILES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/schemas/*.sql"
+     "${CMAKE_CURRENT_SOURCE_DIR}/schemas/*.json")
+add_custom_target(hoi_resources
+  COMMAND "${CMAKE_COMMAND}" -E make_directory "${CMAKE_BINARY_DIR}/share/hoikit/schemas"
+  COMMAND "${CMAKE_COMMAND}" -E copy_directory "${CMAKE_CURRENT_SOURCE_DIR}/resources"
+          "${CMAKE_BINARY_DIR}/share/hoikit"
+  COMMAND "${CMAKE_COMMAND}" -E copy_if_different ${HOI_SCHEMA_FILES} "${CMAKE_BINARY_DIR}/share/hoikit/schemas/"
+  COMMENT "staging share/hoikit" VERBATIM)
+
 if(HOI_BUILD_TESTS)
   enable_testing()
 endif()

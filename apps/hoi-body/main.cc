@@ -18,6 +18,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/log.h"
 #include "hoi/core/npz.h"
+#include "hoi/core/version.h"
 #include "hoi/mesh/triangle_mesh.h"
 
 namespace fs = std::filesystem;
@@ -104,6 +105,7 @@ int main(int argc, char** argv) {
   bf->add_option("--params", params, "smplx_parameters.json (its cam_trans places the camera)")->required();
   bf->add_option("--out", out, "bool .npy of shape (#V,), true = facing away")->required();
 
+  app.set_version_flag("--version", hoi::VersionText("hoi-body"));
   CLI11_PARSE(app, argc, argv);
   InitLogging(log_level);
   try {

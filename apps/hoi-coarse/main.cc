@@ -15,6 +15,7 @@
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
 #include "hoi/core/thread_pool.h"
+#include "hoi/core/version.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
   app.add_option("--depth-unit", depth_unit, "metres per unit of depth.png (default 0.001)");
   app.add_option("--mesh-out", mesh_out, "also write <dir>/<category>/<sample_id>/obj_coarse.obj (body frame)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
+  app.set_version_flag("--version", hoi::VersionText("hoi-coarse"));
   CLI11_PARSE(app, argc, argv);
 
   try {

@@ -24,6 +24,7 @@
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
 #include "hoi/core/thread_pool.h"
+#include "hoi/core/version.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/report.h"
@@ -266,14 +267,16 @@ int Run(const Args& args) {
   WriteJsonFile(out / "samples.json", all);
   WriteFileAtomic(out / "samples.csv", metrics::RecordsToCsv(records));
   const nlohmann::json summary = metrics::SummaryToJson(
-      records, {{"tool", "hoi-eval"}, {"version", Version()}, {"run_id", run_id},
+      records, {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
+                {"run_id", run_id},
                 {"store", fs::absolute(args.store).string()}, {"config", config},
                 {"definitions", "schemas/metrics.md"}});
   WriteJsonFile(out / "summary.json", summary);
   const std::string note = fmt::format(
-      "Store `{}`, reference stage `{}`, {} samples, squash {}; Rotation = ‖R_pred·R_refᵀ − I‖_F; "
-      "definitions in schemas/metrics.md.",
-      fs::path(args.store).filename().string(), args.reference, samples.size(), args.squash);
+      "hoikit {}, store schema version {}. Store `{}`, reference stage `{}`, {} samples, squash {}; "
+      "Rotation = ‖R_pred·R_refᵀ − I‖_F; definitions in schemas/metrics.md.",
+      Version(), st.schema_version(), fs::path(args.store).filename().string(), args.reference, samples.size(),
+      args.squash);
   WriteFileAtomic(out / "report.md", metrics::MarkdownReport(records, methods, note));
   WriteFileAtomic(out / "errors.svg",
                   metrics::ErrorDistributionSvg(records, methods,
@@ -328,6 +331,7 @@ int main(int argc, char** argv) {
   app.add_option("--human-samples", args.human_samples, "surface samples on the human (collision)")->capture_default_str();
   app.add_option("--seed", args.seed, "sampling seed (object: seed, human: seed + 1)")->capture_default_str();
   app.add_option("--log-level", args.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  app.set_version_flag("--version", hoi::VersionText("hoi-eval"));
   CLI11_PARSE(app, argc, argv);
   InitLogging(args.log_level);
   try {

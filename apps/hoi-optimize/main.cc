@@ -20,6 +20,7 @@
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
 #include "hoi/core/thread_pool.h"
+#include "hoi/core/version.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/splat/body_pose_correction.h"
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   app.add_flag("--fresh", fresh, "start a new run even when one with the same configuration exists");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
+  app.set_version_flag("--version", hoi::VersionText("hoi-optimize"));
   CLI11_PARSE(app, argc, argv);
 
   try {

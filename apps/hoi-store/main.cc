@@ -12,6 +12,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
+#include "hoi/core/version.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
 
@@ -58,6 +59,7 @@ struct FilterFlags {
 };
 
 void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& store) {
+  fmt::print("hoi-store    {}\n", hoi::Version());
   fmt::print("store        {}\n", store.path().string());
   fmt::print("dataset root {}\n", store.dataset_root().empty() ? "(unset)" : store.dataset_root());
   fmt::print("schema       {}\n", store.schema_version());
@@ -69,8 +71,12 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
   }
   fmt::print("latest decisions (samples)\n");
   for (const auto& [d, n] : st.decisions) fmt::print("  {:<28} {}\n", d, n);
-  fmt::print("samples with contacts {}\nsamples flagged cannot-annotate {}\nactive leases {}\nruns {}\nannotators {}\n",
-             st.samples_with_contacts, st.samples_cannot_annotate, st.active_leases, st.runs, st.annotators);
+  fmt::print("samples with contacts {}\nsamples flagged cannot-annotate {}\nactive leases {}\nannotators {}\n",
+             st.samples_with_contacts, st.samples_cannot_annotate, st.active_leases, st.annotators);
+  fmt::print("runs {} (per tool and hoikit version: runs, latest start)\n", st.runs);
+  for (const auto& r : st.runs_per_version) {
+    fmt::print("  {:<14} {:<28} {} {}\n", r.tool, r.version, r.runs, r.last_started_at);
+  }
 }
 
 }  // namespace
@@ -80,6 +86,7 @@ int main(int argc, char** argv) {
                "folders (Open3DHOI layout), list and inspect samples.\n"
                "Exit codes: 0 ok, 1 error, 2 usage error, 3 import done but some samples failed."};
   app.require_subcommand(1);
+  app.set_version_flag("--version", hoi::VersionText("hoi-store"));
   std::string log_level = "warn";
   int busy_timeout_ms = 5000;
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
@@ -122,7 +129,8 @@ int main(int argc, char** argv) {
   list->add_flag("--json", json_output, "Print a JSON array of {name, category, sample_id}");
   filter.Add(list);
 
-  auto* status = app.add_subcommand("status", "Counts of samples per category, per pose stage and per latest decision");
+  auto* status = app.add_subcommand(
+      "status", "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version");
   status->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   status->add_flag("--json", json_output, "Print JSON instead of text");
 
@@ -135,6 +143,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
@@ -206,6 +216,7 @@ int main(int argc, char** argv) {
         j["store"] = store.path().string();
         j["dataset_root"] = store.dataset_root();
         j["schema_version"] = store.schema_version();
+        j["hoikit_version"] = hoi::Version();
         fmt::print("{}\n", j.dump(2));
       } else {
         PrintStatusText(st, store);

@@ -9,6 +9,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
+#include "hoi/core/version.h"
 #include "hoi/synth/overlay.h"
 #include "hoi/synth/scene.h"
 
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   overlay->add_option("--color", colors, "#rrggbb per mesh (default red)");
   overlay->add_option("--label", labels, "legend text per mesh (default: file name)");
 
+  app.set_version_flag("--version", hoi::VersionText("hoi-synth"));
   CLI11_PARSE(app, argc, argv);
   try {
     hoi::InitLogging(log_level);

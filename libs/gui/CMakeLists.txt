@@ -13,6 +13,5 @@ target_include_directories(hoi_gui PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(hoi_gui PUBLIC hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera
                       hoi::body hoi::store hoi::render Qt6::Widgets ${OpenCV_LIBS}
                       PRIVATE ${VTK_LIBRARIES})
-target_compile_definitions(hoi_gui PRIVATE HOI_RESOURCE_DIR="${HOI_SOURCE_DIR}/resources")
 vtk_module_autoinit(TARGETS hoi_gui MODULES ${VTK_LIBRARIES})
 hoi_set_warnings(hoi_gui)

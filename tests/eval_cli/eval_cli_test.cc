@@ -2,6 +2,7 @@
 // open object mesh, an empty object mesh), the outputs, the values recorded in the store,
 // --jobs determinism, no Qt/VTK in the binary, and the sheep sample imported for real.
 #include <gmock/gmock.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +14,7 @@
 #include "hoi/body/part_map.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
+#include "hoi/core/ids.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
@@ -182,11 +184,15 @@ TEST(HoiEval, ToyStoreOutputsErrorsAndRecordedRun) {
   EXPECT_EQ(summary["methods"]["optimized"]["chamfer_cm"]["mean"], 0.0);
   EXPECT_EQ(summary["methods"]["coarse"]["scale"]["median"].get<double>(), co["values"]["scale"].get<double>());
   EXPECT_TRUE(summary["categories"].contains("toys"));
+  EXPECT_EQ(summary["version"], Version());
+  EXPECT_EQ(summary["schema_version"], store::SchemaVersion());
 
   const std::string csv = ReadFileToString(out / "samples.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 5 * 2);
   EXPECT_THAT(csv, HasSubstr("sample,category,method,size_m,scale,translation_cm"));
   const std::string md = ReadFileToString(out / "report.md");
+  EXPECT_EQ(md.substr(0, md.find(". Store `")),
+            fmt::format("# hoi-eval report\n\nhoikit {}, store schema version {}", Version(), store::SchemaVersion()));
   EXPECT_THAT(md, HasSubstr("| Method | N | Scale↓ | Translation (cm)↓ | Rotation↓ | Rotation (°)↓ | Cf Distance (cm)↓ |"));
   EXPECT_THAT(md, HasSubstr("| Method | N | Co²↓ | Collision↓ | Contact↓ |"));
   EXPECT_THAT(md, HasSubstr("### toys"));

@@ -10,6 +10,7 @@
 
 #include "fake_dataset.h"
 #include "hoi/core/file.h"
+#include "hoi/core/ids.h"
 #include "hoi/store/annotation_store.h"
 
 namespace hoi::store {
@@ -68,6 +69,31 @@ TEST_F(StoreCliTest, HelpAndUsageErrors) {
   EXPECT_EQ(Cli({"frobnicate"}).code, 2);
   EXPECT_EQ(Cli({"import", store_}).code, 2);  // DATASET_DIR missing
   EXPECT_EQ(Cli({"list", store_, "--decision", "maybe"}).code, 2);
+}
+
+TEST_F(StoreCliTest, VersionAndRunsInStatus) {
+  const Result v = Cli({"--version"});
+  EXPECT_EQ(v.code, 0) << v.err;
+  EXPECT_EQ(v.out.substr(0, v.out.find('\n')), "hoi-store " + Version());
+  // The build tree's staged resources, found from the executable (never the source tree).
+  EXPECT_THAT(v.out, HasSubstr("\nresources: " + (fs::path(HOI_BINARY_DIR) / "share" / "hoikit").string() + "\n"));
+
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  {
+    auto store = AnnotationStore::Open(store_);
+    store.BeginRun("hoi-eval", {{"x", 1}}, "0.0.9 (git 1234567)");
+    store.BeginRun("hoi-eval", {{"x", 2}}, "0.0.9 (git 1234567)");
+  }
+  const Result text = Cli({"status", store_});
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("hoi-store    " + Version() + "\n"));
+  EXPECT_THAT(text.out, HasSubstr("runs 2 (per tool and hoikit version"));
+  EXPECT_THAT(text.out, ::testing::ContainsRegex("\n  hoi-eval +0\\.0\\.9 \\(git 1234567\\) +2 "));
+  const auto j = nlohmann::json::parse(Cli({"status", store_, "--json"}).out);
+  EXPECT_EQ(j["hoikit_version"], Version());
+  ASSERT_EQ(j["runs_per_version"].size(), 1u);
+  EXPECT_EQ(j["runs_per_version"][0]["version"], "0.0.9 (git 1234567)");
+  EXPECT_EQ(j["runs_per_version"][0]["runs"], 2);
 }
 
 TEST_F(StoreCliTest, InitImportListStatusShowExport) {

@@ -24,6 +24,4 @@ std::string NowIso8601() {
                      tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
 }
 
-std::string Version() { return "0.1.0"; }
-
 }  // namespace hoi

@@ -12,6 +12,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/log.h"
+#include "hoi/core/version.h"
 
 namespace hoi::gui {
 
@@ -66,7 +67,11 @@ std::vector<cv::Vec3b> PartColors() {
   for (int i = 0; i < body::kNumParts; ++i) {
     colors[i] = HsvToRgb(std::fmod(i * 137.508, 360.0), 0.55 + 0.3 * (i % 2), 0.95 - 0.15 * (i % 3));
   }
-  ReadPartColors(std::filesystem::path(HOI_RESOURCE_DIR) / "body_parts.json", colors);
+  try {
+    ReadPartColors(ResourcePath("body_parts.json"), colors);
+  } catch (const Error& e) {
+    spdlog::warn("part colours: {}; using the built-in palette", e.what());
+  }
   return colors;
 }
 

@@ -1257,6 +1257,11 @@ StoreStatus AnnotationStore::Status() const {
     st.active_leases = s.Int(0);
   }
   st.runs = scalar("SELECT count(*) FROM runs");
+  {
+    Stmt s = a.Prepare("SELECT tool, version, count(*), max(started_at) FROM runs GROUP BY tool, version "
+                       "ORDER BY tool, version");
+    while (s.Step()) st.runs_per_version.push_back({s.Text(0), s.Text(1), s.Text(3), s.Int(2)});
+  }
   st.annotators = scalar("SELECT count(*) FROM annotators");
   return st;
 }

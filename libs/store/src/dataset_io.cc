@@ -895,6 +895,18 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
   return j;
 }
 
+namespace {
+
+json RunVersionsToJson(const StoreStatus& st) {
+  json out = json::array();
+  for (const auto& r : st.runs_per_version) {
+    out.push_back({{"tool", r.tool}, {"version", r.version}, {"runs", r.runs}, {"last_started_at", r.last_started_at}});
+  }
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json StatusToJson(const StoreStatus& st) {
   return json{{"samples", st.samples},
               {"samples_per_category", st.samples_per_category},
@@ -905,6 +917,7 @@ nlohmann::json StatusToJson(const StoreStatus& st) {
               {"samples_cannot_annotate", st.samples_cannot_annotate},
               {"active_leases", st.active_leases},
               {"runs", st.runs},
+              {"runs_per_version", RunVersionsToJson(st)},
               {"annotators", st.annotators}};
 }
 

@@ -11,6 +11,8 @@
 
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
+#include "hoi/core/ids.h"
+#include "hoi/store/dataset_io.h"
 #include "hoi/store/embedded_migrations.h"
 
 namespace hoi::store {
@@ -502,6 +504,28 @@ TEST_F(StoreTest, LeasesKeepOthersOffUntilExpiry) {
   EXPECT_EQ(b->name, "cat/s2");
   EXPECT_EQ(store().Status().active_leases, 3);  // + bob's align lease
   EXPECT_THROW(store().TryClaim("cat/s1", "filter", "x", milliseconds(0)), Error);
+}
+
+TEST_F(StoreTest, StatusCountsRunsPerToolAndVersion) {
+  EXPECT_TRUE(store().Status().runs_per_version.empty());
+  store().BeginRun("hoi-eval", {{"a", 1}}, "0.1.0 (git abc1234)");
+  store().BeginRun("hoi-eval", {{"a", 2}}, "0.1.0 (git abc1234)");
+  const std::string last = store().BeginRun("hoi-eval", {{"a", 3}}, "0.2.0");
+  store().BeginRun("hoi-coarse", {{"a", 4}}, Version());
+  const StoreStatus st = store().Status();
+  EXPECT_EQ(st.runs, 4);
+  ASSERT_EQ(st.runs_per_version.size(), 3u);  // sorted by tool, then version
+  EXPECT_EQ(st.runs_per_version[0].tool, "hoi-coarse");
+  EXPECT_EQ(st.runs_per_version[0].version, Version());
+  EXPECT_EQ(st.runs_per_version[1].tool, "hoi-eval");
+  EXPECT_EQ(st.runs_per_version[1].version, "0.1.0 (git abc1234)");
+  EXPECT_EQ(st.runs_per_version[1].runs, 2);
+  EXPECT_EQ(st.runs_per_version[2].version, "0.2.0");
+  EXPECT_EQ(st.runs_per_version[2].runs, 1);
+  EXPECT_EQ(st.runs_per_version[2].last_started_at, store().GetRun(last)->started_at);
+  const nlohmann::json j = StatusToJson(st);
+  EXPECT_EQ(j["runs_per_version"][1]["runs"], 2);
+  EXPECT_EQ(j["runs_per_version"][0]["version"], Version());
 }
 
 TEST_F(StoreTest, RunsAndMetrics) {

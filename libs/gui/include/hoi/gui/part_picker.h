@@ -17,8 +17,9 @@
 
 namespace hoi::gui {
 
-// Display colours of the 34 parts (RGB): resources/body_parts.json when readable, else a
-// deterministic palette.
+// Display colours of the 34 parts (RGB): body_parts.json of the resource folder
+// (hoi::ResourcePath: <prefix>/share/hoikit when installed) when readable, else a deterministic
+// palette (with a warning naming the folders searched).
 std::vector<cv::Vec3b> PartColors();
 
 class PartPicker : public QWidget {

@@ -227,6 +227,13 @@ struct StoreStatus {
   std::int64_t samples_cannot_annotate = 0;  // with a current "cannot annotate" flag
   std::int64_t active_leases = 0;
   std::int64_t runs = 0;
+  // Runs per tool and hoikit version (runs.version: hoi::Version() of the tool that ran),
+  // sorted by tool then version; last_started_at = the latest run's start (ISO 8601 UTC).
+  struct RunVersion {
+    std::string tool, version, last_started_at;
+    std::int64_t runs = 0;
+  };
+  std::vector<RunVersion> runs_per_version;
   std::int64_t annotators = 0;
 };
 
