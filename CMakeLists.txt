@@ -20,6 +20,10 @@ if(CCACHE_PROGRAM)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+# Install components: tools (executables, share/hoikit, desktop entries, man pages: the
+# `hoikit` package) and dev (libraries, headers, CMake package: `hoikit-dev`).
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME tools)
 include(HoiHelpers)
 include(HoiDependencies)
 
@@ -30,7 +34,8 @@ set(HOI_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Shared resources as the tools read them (hoi::ResourcePath): resources/ and the schemas'
 # .sql/.json, staged at every build into <build>/share/hoikit (found from
-# build/<preset>/<dir>/<tool> as ../../share/hoikit).
+# build/<preset>/<dir>/<tool> as ../../share/hoikit) and installed to <prefix>/share/hoikit.
+set(HOI_INSTALL_RESOURCE_DIR "${CMAKE_INSTALL_DATADIR}/hoikit")
 file(GLOB HOI_SCHEMA_FILES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/schemas/*.sql"
      "${CMAKE_CURRENT_SOURCE_DIR}/schemas/*.json")
 add_custom_target(hoi_resources
@@ -39,6 +44,10 @@ add_custom_target(hoi_resources
           "${CMAKE_BINARY_DIR}/share/hoikit"
   COMMAND "${CMAKE_COMMAND}" -E copy_if_different ${HOI_SCHEMA_FILES} "${CMAKE_BINARY_DIR}/share/hoikit/schemas/"
   COMMENT "staging share/hoikit" VERBATIM)
+install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/resources/" DESTINATION "${HOI_INSTALL_RESOURCE_DIR}")
+install(FILES ${HOI_SCHEMA_FILES} DESTINATION "${HOI_INSTALL_RESOURCE_DIR}/schemas")
+file(GLOB HOI_SCHEMA_DOCS "${CMAKE_CURRENT_SOURCE_DIR}/schemas/*.md")
+install(FILES README.md ${HOI_SCHEMA_DOCS} DESTINATION "${CMAKE_INSTALL_DOCDIR}")
 
 if(HOI_BUILD_TESTS)
   enable_testing()
@@ -77,3 +86,5 @@ endif()
 if(HOI_BUILD_BENCH AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
   add_subdirectory(bench)
 endif()
+
+include(HoiPackaging)

@@ -1,15 +1,22 @@
 # hoi_add_library(<module> DEPS <targets...>)
 #   Builds libs/<module>/src/*.cc into target hoi_<module> (alias hoi::<module>), with the
-#   public include dir libs/<module>/include, and adds libs/<module>/tests/*_test.cc as one
+#   public include dir libs/<module>/include, installs both (component dev, export set
+#   hoikitTargets: hoi::<module> for find_package(hoikit)), and adds libs/<module>/tests/*_test.cc as one
 #   GoogleTest executable hoi_<module>_tests registered with CTest.
 function(hoi_add_library module)
   cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
   add_library(hoi_${module} ${srcs})
   add_library(hoi::${module} ALIAS hoi_${module})
-  target_include_directories(hoi_${module} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+  target_include_directories(hoi_${module} PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>"
+                                                  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
   target_link_libraries(hoi_${module} PUBLIC ${ARG_DEPS})
   hoi_set_warnings(hoi_${module})
+  # Exported as hoi::<module> by find_package(hoikit CONFIG) (cmake/HoiPackaging.cmake).
+  set_target_properties(hoi_${module} PROPERTIES EXPORT_NAME ${module})
+  install(TARGETS hoi_${module} EXPORT hoikitTargets COMPONENT dev
+          ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}" LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/include/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}" COMPONENT dev)
   if(HOI_BUILD_TESTS)
     file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc")
     if(tests)
@@ -62,14 +69,35 @@ function(hoi_add_xvfb_test target)
   endif()
 endfunction()
 
-# hoi_add_app(<name> SOURCES <files...> DEPS <targets...>)
-#   An executable installed to bin/.
+# hoi_add_app(<name> SUMMARY <one line> SOURCES <files...> DEPS <targets...>)
+#   An executable installed to bin/, with a man page share/man/man1/<name>.1 made from its
+#   --help by help2man (NAME section: "<name> - <summary>"; skipped with a message when
+#   help2man is missing: scripts/setup.sh installs it).
+find_program(HOI_HELP2MAN help2man)
 function(hoi_add_app name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "SUMMARY" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
   hoi_set_warnings(${name})
-  install(TARGETS ${name} RUNTIME DESTINATION bin)
+  install(TARGETS ${name} RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+  if(NOT HOI_HELP2MAN)
+    message(STATUS "${name}: help2man not found; no man page")
+    return()
+  endif()
+  if(NOT ARG_SUMMARY)
+    set(ARG_SUMMARY "a hoikit tool")
+  endif()
+  set(man "${CMAKE_BINARY_DIR}/man/${name}.1")
+  # --version-string: the page carries the release, not the build tree's git state or paths.
+  # gzip -n: no name or time stamp, so the same --help gives the same bytes.
+  add_custom_command(OUTPUT "${man}.gz"
+    COMMAND "${CMAKE_COMMAND}" -E make_directory "${CMAKE_BINARY_DIR}/man"
+    COMMAND "${HOI_HELP2MAN}" --no-info --section 1 --source hoikit --manual "hoikit manual"
+            --version-string "${PROJECT_VERSION}" --name "${ARG_SUMMARY}" --output "${man}" $<TARGET_FILE:${name}>
+    COMMAND gzip -n -9 -f "${man}"
+    DEPENDS ${name} COMMENT "man page ${name}.1 (help2man)" VERBATIM)
+  add_custom_target(${name}_man ALL DEPENDS "${man}.gz")
+  install(FILES "${man}.gz" DESTINATION "${CMAKE_INSTALL_MANDIR}/man1")
 endfunction()
 
 # hoi_add_bench(<name> SOURCES <files...> DEPS <targets...>)

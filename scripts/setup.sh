@@ -12,6 +12,7 @@ PACKAGES=(
   libopencv-dev
   qt6-base-dev libgl-dev libvtk9-dev
   xvfb xauth
+  help2man dpkg-dev file desktop-file-utils
 )
 
 missing=()

@@ -1,7 +1,9 @@
-// hoi-align STORE --annotator NAME [--part-map FILE] [--all]
-// The alignment app (Qt). Needs a display (or xvfb-run).
+// hoi-align [STORE] [--annotator NAME] [--part-map FILE] [--all]
+// The alignment app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
+// from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
 #include "align_window.h"
+#include "hoi/core/version.h"
 #include "hoi/gui/app_main.h"
 
 int main(int argc, char** argv) {
@@ -12,8 +14,10 @@ int main(int argc, char** argv) {
   hoi::align::AlignOptions options;
   std::string store, part_map;
   int lease_minutes = 10;
-  cli.add_option("store", store, "annotation store (.hoidb)")->required();
-  cli.add_option("--annotator", options.annotator, "your name (recorded with every saved pose)")->required();
+  cli.add_option("store", store, "annotation store (.hoidb); without it a file dialog asks for one");
+  cli.add_option("--annotator", options.annotator,
+                 "your name (recorded with every saved pose); without it a dialog asks, pre-filled with your login "
+                 "name");
   cli.add_option("--part-map", part_map, "34-part map JSON, for the contact readout");
   cli.add_flag("--all", options.all_samples, "queue every sample, not only those that passed filtering");
   cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
@@ -21,6 +25,7 @@ int main(int argc, char** argv) {
   cli.add_option("--collision-samples", options.collision_samples,
                  "surface samples per mesh for the live collision readout")
       ->capture_default_str();
+  cli.set_version_flag("--version", hoi::VersionText("hoi-align"));
   cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {
     cli.parse(argc, argv);

@@ -1,7 +1,9 @@
-// hoi-filter STORE --annotator NAME [--templates DIR] [--part-map FILE]
-// The filtering app (Qt). Needs a display (or xvfb-run).
+// hoi-filter [STORE] [--annotator NAME] [--templates DIR] [--part-map FILE]
+// The filtering app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
+// from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
 #include "filter_window.h"
+#include "hoi/core/version.h"
 #include "hoi/gui/app_main.h"
 
 int main(int argc, char** argv) {
@@ -10,8 +12,9 @@ int main(int argc, char** argv) {
   hoi::filter::FilterOptions options;
   std::string store, templates, part_map;
   int lease_minutes = 10;
-  cli.add_option("store", store, "annotation store (.hoidb)")->required();
-  cli.add_option("--annotator", options.annotator, "your name (recorded with every decision)")->required();
+  cli.add_option("store", store, "annotation store (.hoidb); without it a file dialog asks for one");
+  cli.add_option("--annotator", options.annotator,
+                 "your name (recorded with every decision); without it a dialog asks, pre-filled with your login name");
   cli.add_option("--templates", templates, "template library folder <category>/*.ply|obj");
   cli.add_option("--part-map", part_map, "34-part map JSON for the contact picker (hoi-body writes one)");
   cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
@@ -20,6 +23,7 @@ int main(int argc, char** argv) {
                  "mask canvas pixels beyond each photo border (more where a saved mask version reaches "
                  "further; the whole canvas is saved with each version)")
       ->capture_default_str();
+  cli.set_version_flag("--version", hoi::VersionText("hoi-filter"));
   cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {
     cli.parse(argc, argv);

@@ -1,20 +1,28 @@
 // QtTest tests of hoi-filter driving the real window on a store made by gui_fixture.
 // Run under xvfb-run (see CMakeLists.txt).
 #include <QDateTime>
+#include <QFileDialog>
+#include <QInputDialog>
 #include <QScreen>
 #include <QSettings>
 #include <QStandardPaths>
+#include <QTimer>
 #include <QtTest/QtTest>
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <pwd.h>
+#include <unistd.h>
+
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "filter_window.h"
 #include "gui_fixture.h"
 #include "gui_test_util.h"
 #include "hoi/body/part_map.h"
+#include "hoi/gui/app_main.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/gui/sample_scene.h"
 #include "hoi/image/image.h"
@@ -71,6 +79,71 @@ double SecondsAgo(const std::string& iso) {
 class FilterAppTest : public QObject {
   Q_OBJECT
  private slots:
+  // A start from the desktop menu (no arguments): a file dialog asks for the store, then a
+  // dialog for the name, pre-filled with the login name; cancelling either gives false.
+  void startDialogsAskForStoreAndName() {
+    const fs::path dir = TestRoot("start_dialogs");
+    fs::create_directories(dir);
+    const fs::path picked = dir / "picked.hoidb";
+    std::ofstream(picked) << "";
+    enum class Answer { kAccept, kCancelFile, kCancelName } answer = Answer::kAccept;
+    QString prefilled;
+    int file_dialogs = 0, name_dialogs = 0;
+    QTimer answer_dialogs;
+    answer_dialogs.setInterval(20);
+    connect(&answer_dialogs, &QTimer::timeout, [&] {
+      QWidget* modal = QApplication::activeModalWidget();
+      if (auto* fd = qobject_cast<QFileDialog*>(modal)) {
+        ++file_dialogs;
+        QVERIFY(fd->nameFilters().join(";").contains("*.hoidb"));
+        if (answer == Answer::kCancelFile) {
+          fd->reject();
+        } else {
+          fd->selectFile(QString::fromStdString(picked.string()));
+          static_cast<QDialog*>(fd)->accept();  // QFileDialog::accept is protected; virtual
+        }
+      } else if (auto* in = qobject_cast<QInputDialog*>(modal)) {
+        ++name_dialogs;
+        prefilled = in->textValue();
+        if (answer == Answer::kCancelName) {
+          in->reject();
+        } else {
+          in->setTextValue("  carol ");
+          in->accept();
+        }
+      }
+    });
+    answer_dialogs.start();
+
+    fs::path store;
+    std::string annotator;
+    QVERIFY(hoi::gui::AskForStartOptions("hoi-filter", store, annotator));
+    QCOMPARE(fs::canonical(store), fs::canonical(picked));
+    QCOMPARE(annotator, std::string("carol"));
+    QCOMPARE(file_dialogs, 1);
+    QCOMPARE(name_dialogs, 1);
+    const passwd* pw = getpwuid(getuid());
+    QVERIFY(pw != nullptr);
+    QCOMPARE(prefilled, QString(pw->pw_name));
+
+    // Given on the command line: no dialog at all.
+    QVERIFY(hoi::gui::AskForStartOptions("hoi-filter", store, annotator));
+    QCOMPARE(file_dialogs, 1);
+    QCOMPARE(name_dialogs, 1);
+
+    answer = Answer::kCancelFile;
+    fs::path no_store;
+    std::string no_name;
+    QVERIFY(!hoi::gui::AskForStartOptions("hoi-filter", no_store, no_name));
+    QVERIFY(no_store.empty());
+    QCOMPARE(name_dialogs, 1);  // not asked after the store was cancelled
+
+    answer = Answer::kCancelName;
+    QVERIFY(!hoi::gui::AskForStartOptions("hoi-filter", store, no_name));
+    QCOMPARE(name_dialogs, 2);
+    QVERIFY(no_name.empty());
+  }
+
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);
     QSettings().clear();
