@@ -66,8 +66,7 @@ TEST(Version, GitDescriptionIsTheCheckoutsDescribe) {
   if (git.size() > dirty.size() && git.compare(git.size() - dirty.size(), dirty.size(), dirty) == 0) {
     git.resize(git.size() - dirty.size());
   }
-  // Equal unless a commit was made after the last build (rebuild: the build refreshes it).
-  EXPECT_EQ(git, describe);
+  EXPECT_EQ(git, describe) << "a commit made after the last build? The build refreshes the description: rebuild";
 }
 
 TEST(Resources, BuildTreeFolderIsFoundFromTheExecutable) {
