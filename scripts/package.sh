@@ -56,5 +56,7 @@ if [ "$chroot_test" = 1 ]; then
     hoi-store init t.hoidb > /dev/null && hoi-store status t.hoidb | head -3
     for t in hoi-eval hoi-filter hoi-align; do "$t" --help > /dev/null; echo "$t --help ok"; done'
   t2=$(date +%s)
-  echo "chroot test OK: debootstrap $((t1 - t0)) s, apt-get install + runs $((t2 - t1)) s, root $(du -sh "$root" | cut -f1)"
+  umount "$root/proc"
+  echo "chroot test OK: debootstrap $((t1 - t0)) s, apt-get install + runs $((t2 - t1)) s," \
+       "root $(du -sh "$root" | cut -f1) ($(du -sh "$root/var/cache/apt/archives" | cut -f1) of it downloaded packages)"
 fi
