@@ -13,6 +13,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/mesh/obj_text.h"
 #include "mesh_io_internal.h"
 
 namespace hoi::mesh::internal {
@@ -49,8 +50,10 @@ bool ParseDouble(std::string_view tok, double* out) {
 }  // namespace
 
 TriangleMesh ReadObj(const std::filesystem::path& path) {
-  const std::string text = ReadFileToString(path);
-  const std::string name = path.filename().string();
+  return ParseObj(ReadFileToString(path), path.filename().string());
+}
+
+TriangleMesh ParseObj(std::string_view text, const std::string& name) {
   std::vector<double> pos;
   std::vector<float> col;
   std::vector<int> tri;
@@ -165,6 +168,10 @@ TriangleMesh ReadObj(const std::filesystem::path& path) {
 }
 
 void WriteObj(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  WriteFileAtomic(path, FormatObj(mesh));
+}
+
+std::string FormatObj(const TriangleMesh& mesh) {
   fmt::memory_buffer out;
   out.reserve(static_cast<std::size_t>(mesh.NumVertices()) * 80 + static_cast<std::size_t>(mesh.NumFaces()) * 24);
   fmt::format_to(std::back_inserter(out), "# written by hoikit\n# number of vertices: {}\n# number of triangles: {}\n",
@@ -182,7 +189,18 @@ void WriteObj(const std::filesystem::path& path, const TriangleMesh& mesh) {
   for (int f = 0; f < mesh.NumFaces(); ++f) {
     fmt::format_to(std::back_inserter(out), "f {} {} {}\n", mesh.faces(f, 0) + 1, mesh.faces(f, 1) + 1, mesh.faces(f, 2) + 1);
   }
-  WriteFileAtomic(path, std::string_view(out.data(), out.size()));
+  return std::string(out.data(), out.size());
 }
 
 }  // namespace hoi::mesh::internal
+
+namespace hoi::mesh {
+
+TriangleMesh ParseObjText(std::string_view text, const std::string& name) { return internal::ParseObj(text, name); }
+
+std::string FormatObjText(const TriangleMesh& mesh) {
+  mesh.Validate("mesh");
+  return internal::FormatObj(mesh);
+}
+
+}  // namespace hoi::mesh
