@@ -8,10 +8,14 @@
 #include <cmath>
 #include <ctime>
 #include <set>
+#include <tuple>
 
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
+#include "hoi/core/file.h"
 #include "hoi/image/image.h"
+#include "hoi/mesh/obj_text.h"
+#include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/embedded_migrations.h"
 #include "sqlite_util.h"
 #include "store_internal.h"
@@ -58,7 +62,7 @@ std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h = 146959810
 
 constexpr const char* kPoseColumns =
     "p.id, p.stage, p.r00, p.r01, p.r02, p.r10, p.r11, p.r12, p.r20, p.r21, p.r22, p.tx, p.ty, p.tz, "
-    "p.scale, a.name, p.run_id, p.created_at";
+    "p.scale, a.name, p.run_id, p.created_at, p.mesh_version";
 
 ObjectPose PoseFromRow(const Stmt& s) {
   ObjectPose pose;
@@ -72,6 +76,7 @@ ObjectPose PoseFromRow(const Stmt& s) {
   pose.author.annotator = s.Text(15);
   pose.author.run_id = s.Text(16);
   pose.created_at = s.Text(17);
+  pose.mesh_version = static_cast<int>(s.Int(18));
   return pose;
 }
 
@@ -194,6 +199,7 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
                  "INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, 'system', "
                  "'migrate', NULL, ?)");
       audit.Bind(1, now).Bind(2, nlohmann::json{{"from", current}, {"to", known}}.dump()).Run();
+      if (current < 4 && known >= 4) internal::FillMeshVersionHashes(store);
     });
   }
   return store;
@@ -258,6 +264,27 @@ struct StoreAccess {
       HOI_CHECK(s.Step(), "store {}: unknown run id '{}'", path, author.run_id);
     }
     return {annotator, author.run_id};
+  }
+
+  // The sample's latest object mesh version (1 when none is recorded).
+  int LatestMeshVersion(std::int64_t sample_id) const {
+    Stmt s = Prepare("SELECT coalesce(max(version), 1) FROM object_mesh_versions WHERE sample_id = ?");
+    s.Bind(1, sample_id);
+    s.Step();
+    return static_cast<int>(s.Int(0));
+  }
+  // `version` (0: the latest) after checking that the sample has it.
+  int CheckedMeshVersion(std::int64_t sample_id, const std::string& sample, int version) const {
+    if (version == 0) return LatestMeshVersion(sample_id);
+    HOI_CHECK(version >= 1, "store {}: object mesh version {} of sample '{}' is not >= 1", path, version, sample);
+    Stmt s = Prepare("SELECT count(*), coalesce(max(version), 0) FROM object_mesh_versions WHERE sample_id = ?");
+    s.Bind(1, sample_id);
+    s.Step();
+    const bool has_rows = s.Int(0) > 0;
+    HOI_CHECK(has_rows ? version <= s.Int(1) : version == 1,
+              "store {}: sample '{}' has no object mesh version {} (latest: {})", path, sample, version,
+              has_rows ? s.Int(1) : 1);
+    return version;
   }
 
   std::pair<int, int> ImageSize(std::int64_t sample_id) const {
@@ -385,6 +412,20 @@ Sample AnnotationStore::AddSample(const std::string& category, const std::string
     s.Run();
     a.Audit(actor, "add_sample", sample.id,
             {{"name", sample.name}, {"object_mesh", assets.object_mesh}, {"content_hash", assets.content_hash}});
+    if (!assets.object_mesh.empty()) {
+      // Version 1 of the object mesh: the imported file.
+      std::string hash;
+      const std::string root = dataset_root();
+      const std::filesystem::path file = std::filesystem::path(assets.object_mesh).is_absolute() || root.empty()
+                                             ? std::filesystem::path(assets.object_mesh)
+                                             : std::filesystem::path(root) / assets.object_mesh;
+      if (std::filesystem::is_regular_file(file)) hash = internal::HashBytes(ReadFileToString(file));
+      // No author row: the add_sample audit entry names who imported it.
+      a.Prepare("INSERT INTO object_mesh_versions(sample_id, version, source, path, content_hash, source_file, "
+                "created_at) VALUES (?, 1, ?, ?, ?, ?, ?)")
+          .Bind(1, sample.id).Bind(2, kMeshSourceImport).Bind(3, assets.object_mesh).Bind(4, hash)
+          .Bind(5, assets.object_mesh).Bind(6, sample.created_at).Run();
+    }
   });
   return sample;
 }
@@ -472,6 +513,17 @@ std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) con
     sql += std::string(*filter.cannot_annotate ? " AND EXISTS" : " AND NOT EXISTS") +
            " (SELECT 1 FROM cannot_annotate c WHERE c.sample_id = s.id AND c.revoked_at IS NULL)";
   }
+  // The sample's latest object mesh version (1 when it has none recorded).
+  const std::string latest_mesh =
+      "coalesce((SELECT max(v.version) FROM object_mesh_versions v WHERE v.sample_id = s.id), 1)";
+  if (filter.stage_absent_for_latest_mesh) {
+    sql += " AND NOT EXISTS (SELECT 1 FROM object_poses p WHERE p.sample_id = s.id AND p.stage = ? AND "
+           "p.mesh_version = " + latest_mesh + ")";
+    binds.push_back(*filter.stage_absent_for_latest_mesh);
+  }
+  if (filter.new_reconstruction) {
+    sql += " AND " + latest_mesh + " >= 2 AND " + latest("object") + " IS NULL";
+  }
   if (filter.undecided) {
     if (filter.decision_target) {
       sql += " AND " + latest(ToString(*filter.decision_target).c_str()) + " IS NULL";
@@ -498,7 +550,7 @@ std::int64_t AnnotationStore::CountSamples() const {
 // Poses
 
 std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::string& stage,
-                                      const geometry::Sim3& pose, const Author& author) {
+                                      const geometry::Sim3& pose, const Author& author, int mesh_version) {
   const std::string p = path_.string();
   HOI_CHECK(!stage.empty(), "store {}: pose stage is empty (sample '{}')", p, sample);
   HOI_CHECK(pose.IsValid(), "store {}: invalid similarity for sample '{}' stage '{}' (non-finite, scale <= 0 "
@@ -507,47 +559,52 @@ std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::stri
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
+    const int version = a.CheckedMeshVersion(sid, sample, mesh_version);
     auto [annotator, run] = a.AuthorIds(author);
     Stmt s = a.Prepare(
         "INSERT INTO object_poses(sample_id, stage, r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz, "
-        "scale, annotator_id, run_id, created_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+        "scale, annotator_id, run_id, created_at, mesh_version) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     s.Bind(1, sid).Bind(2, stage);
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) s.Bind(3 + 3 * r + c, pose.rotation(r, c));
     }
     s.Bind(12, pose.translation.x()).Bind(13, pose.translation.y()).Bind(14, pose.translation.z());
     s.Bind(15, pose.scale).BindOptional(16, annotator).BindTextOrNull(17, run).Bind(18, NowIso8601());
+    s.Bind(19, version);
     s.Run();
     id = sqlite3_last_insert_rowid(db_);
     nlohmann::json details = Sim3ToJson(pose);
     details["stage"] = stage;
     details["pose_id"] = id;
+    details["mesh_version"] = version;
     a.Audit(author.ToString(), "add_pose", sid, details);
   });
   return id;
 }
 
-std::optional<ObjectPose> AnnotationStore::LatestPose(const std::string& sample, const std::string& stage) const {
+std::optional<ObjectPose> AnnotationStore::LatestPose(const std::string& sample, const std::string& stage,
+                                                     int mesh_version) const {
   StoreAccess a(*this);
   Stmt s = a.Prepare(fmt::format(
       "SELECT {} FROM object_poses p JOIN samples sm ON sm.id = p.sample_id "
       "LEFT JOIN annotators a ON a.id = p.annotator_id WHERE sm.name = ? AND p.stage = ? "
-      "ORDER BY p.id DESC LIMIT 1",
+      "AND (? = 0 OR p.mesh_version = ?) ORDER BY p.id DESC LIMIT 1",
       kPoseColumns));
-  s.Bind(1, sample).Bind(2, stage);
+  s.Bind(1, sample).Bind(2, stage).Bind(3, mesh_version).Bind(4, mesh_version);
   if (s.Step()) return PoseFromRow(s);
   a.SampleId(sample);  // throws for an unknown sample
   return std::nullopt;
 }
 
-std::vector<ObjectPose> AnnotationStore::PoseHistory(const std::string& sample, const std::string& stage) const {
+std::vector<ObjectPose> AnnotationStore::PoseHistory(const std::string& sample, const std::string& stage,
+                                                    int mesh_version) const {
   StoreAccess a(*this);
   const std::int64_t sid = a.SampleId(sample);
   Stmt s = a.Prepare(fmt::format(
       "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
-      "WHERE p.sample_id = ? AND p.stage = ? ORDER BY p.id",
+      "WHERE p.sample_id = ? AND p.stage = ? AND (? = 0 OR p.mesh_version = ?) ORDER BY p.id",
       kPoseColumns));
-  s.Bind(1, sid).Bind(2, stage);
+  s.Bind(1, sid).Bind(2, stage).Bind(3, mesh_version).Bind(4, mesh_version);
   std::vector<ObjectPose> out;
   while (s.Step()) out.push_back(PoseFromRow(s));
   return out;
@@ -577,6 +634,104 @@ std::vector<std::string> AnnotationStore::Stages(const std::string& sample) cons
   std::vector<std::string> out;
   while (s.Step()) out.push_back(s.Text(0));
   return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Object mesh versions
+
+namespace {
+constexpr const char* kMeshVersionSelect =
+    "SELECT v.id, v.version, v.source, coalesce(v.path, ''), v.content_hash, coalesce(v.source_file, ''), "
+    "coalesce(a.name, ''), coalesce(v.run_id, ''), v.created_at FROM object_mesh_versions v "
+    "LEFT JOIN annotators a ON a.id = v.annotator_id WHERE v.sample_id = ? ";
+ObjectMeshVersion MeshVersionFromRow(const Stmt& s) {
+  ObjectMeshVersion v;
+  v.id = s.Int(0);
+  v.version = static_cast<int>(s.Int(1));
+  v.source = s.Text(2);
+  v.path = s.Text(3);
+  v.content_hash = s.Text(4);
+  v.source_file = s.Text(5);
+  v.author.annotator = s.Text(6);
+  v.author.run_id = s.Text(7);
+  v.created_at = s.Text(8);
+  return v;
+}
+
+// Checks that OBJ text parses into a usable mesh; throws naming `what`.
+void CheckObjText(const std::string& obj_text, const std::string& what) {
+  const mesh::TriangleMesh m = mesh::ParseObjText(obj_text, what);
+  m.Validate(what);
+  HOI_CHECK(m.NumVertices() >= 3 && m.NumFaces() >= 1, "{}: mesh has {} vertices and {} faces", what,
+            m.NumVertices(), m.NumFaces());
+}
+
+void InsertMeshVersion(StoreAccess& a, std::int64_t sid, int version, const ObjectMeshVersion& v,
+                       const std::string& obj_text, const std::string& created_at) {
+  auto [annotator, run] = a.AuthorIds(v.author);
+  Stmt s = a.Prepare(
+      "INSERT INTO object_mesh_versions(sample_id, version, source, path, mesh, content_hash, source_file, "
+      "annotator_id, run_id, created_at) VALUES (?,?,?,NULL,?,?,?,?,?,?)");
+  s.Bind(1, sid).Bind(2, version).Bind(3, v.source);
+  s.Bind(4, std::vector<std::uint8_t>(obj_text.begin(), obj_text.end()));
+  s.Bind(5, v.content_hash.empty() ? internal::HashBytes(obj_text) : v.content_hash);
+  s.BindTextOrNull(6, v.source_file).BindOptional(7, annotator).BindTextOrNull(8, run).Bind(9, created_at);
+  s.Run();
+}
+}  // namespace
+
+int AnnotationStore::AddObjectMeshVersion(const std::string& sample, const std::string& obj_text,
+                                          const std::string& source, const std::string& source_file,
+                                          const std::string& content_hash, const Author& author) {
+  const std::string p = path_.string();
+  HOI_CHECK(!source.empty(), "store {}: object mesh version of sample '{}' needs a source", p, sample);
+  CheckObjText(obj_text, fmt::format("new object mesh of sample '{}'{}", sample,
+                                     source_file.empty() ? "" : " (" + source_file + ")"));
+  int version = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    Stmt m = a.Prepare("SELECT coalesce(max(version), 0) FROM object_mesh_versions WHERE sample_id = ?");
+    m.Bind(1, sid);
+    m.Step();
+    version = static_cast<int>(m.Int(0)) + 1;
+    ObjectMeshVersion v;
+    v.source = source;
+    v.source_file = source_file;
+    v.content_hash = content_hash;
+    v.author = author;
+    InsertMeshVersion(a, sid, version, v, obj_text, NowIso8601());
+    a.Audit(author.ToString(), "add_object_mesh_version", sid,
+            {{"version", version}, {"source", source}, {"source_file", source_file}, {"bytes", obj_text.size()},
+             {"content_hash", content_hash.empty() ? internal::HashBytes(obj_text) : content_hash}});
+  });
+  return version;
+}
+
+std::vector<ObjectMeshVersion> AnnotationStore::ObjectMeshVersions(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kMeshVersionSelect) + "ORDER BY v.version");
+  s.Bind(1, a.SampleId(sample));
+  std::vector<ObjectMeshVersion> out;
+  while (s.Step()) out.push_back(MeshVersionFromRow(s));
+  return out;
+}
+
+std::optional<ObjectMeshVersion> AnnotationStore::LatestObjectMeshVersion(const std::string& sample) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(std::string(kMeshVersionSelect) + "ORDER BY v.version DESC LIMIT 1");
+  s.Bind(1, a.SampleId(sample));
+  if (!s.Step()) return std::nullopt;
+  return MeshVersionFromRow(s);
+}
+
+std::string AnnotationStore::ObjectMeshText(const std::string& sample, int version) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare("SELECT mesh FROM object_mesh_versions WHERE sample_id = ? AND version = ?");
+  s.Bind(1, a.SampleId(sample)).Bind(2, version);
+  HOI_CHECK(s.Step(), "store {}: sample '{}' has no object mesh version {}", path_.string(), sample, version);
+  const std::vector<std::uint8_t> bytes = s.Blob(0);
+  return std::string(bytes.begin(), bytes.end());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -660,6 +815,23 @@ bool AnnotationStore::RevokeLastDecision(const std::string& sample, DecisionTarg
     revoked = true;
   });
   return revoked;
+}
+
+int AnnotationStore::RevokeDecisions(const std::string& sample, DecisionTarget target, const std::string& reason,
+                                     const std::string& annotator) {
+  HOI_CHECK(!reason.empty(), "store {}: revoking decisions of sample '{}' needs a reason", path_.string(), sample);
+  int count = 0;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sid = a.SampleId(sample);
+    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+    a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ?, revoke_reason = ? WHERE sample_id = ? AND "
+              "target = ? AND revoked_at IS NULL")
+        .Bind(1, NowIso8601()).Bind(2, aid).Bind(3, reason).Bind(4, sid).Bind(5, ToString(target)).Run();
+    count = sqlite3_changes(db_);
+    a.Audit(annotator, "revoke_decisions", sid, {{"target", ToString(target)}, {"reason", reason}, {"count", count}});
+  });
+  return count;
 }
 
 std::int64_t AnnotationStore::AssignTemplate(const std::string& sample, const std::string& template_path,
@@ -1334,15 +1506,66 @@ namespace internal {
 
 std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t seed) { return Fnv1a(data, n, seed); }
 
+std::string HashBytes(std::string_view bytes) {
+  return fmt::format("fnv1a64:{:016x}", Fnv1a(bytes.data(), bytes.size()));
+}
+
+void FillMeshVersionHashes(AnnotationStore& store) {
+  StoreAccess a(store);
+  const std::string root = store.dataset_root();
+  std::vector<std::pair<std::int64_t, std::string>> rows;
+  {
+    Stmt s = a.Prepare("SELECT id, path FROM object_mesh_versions WHERE content_hash = '' AND path IS NOT NULL");
+    while (s.Step()) rows.emplace_back(s.Int(0), s.Text(1));
+  }
+  for (const auto& [id, rel] : rows) {
+    const std::filesystem::path file = std::filesystem::path(rel).is_absolute() || root.empty()
+                                           ? std::filesystem::path(rel)
+                                           : std::filesystem::path(root) / rel;
+    if (!std::filesystem::is_regular_file(file)) continue;  // stays '' (unknown)
+    a.Prepare("UPDATE object_mesh_versions SET content_hash = ? WHERE id = ?")
+        .Bind(1, HashBytes(ReadFileToString(file))).Bind(2, id).Run();
+  }
+}
+
+void RestoreObjectMeshVersion(AnnotationStore& store, const std::string& sample, const ObjectMeshVersion& v,
+                              const std::string& obj_text, const std::string& actor) {
+  StoreAccess a(store);
+  const std::int64_t sid = a.SampleId(sample);
+  if (v.version == 1) {
+    // Version 1 is the re-imported file (AddSample); keep the original's record of it.
+    const bool no_author = v.author.annotator.empty() && v.author.run_id.empty();
+    std::optional<std::int64_t> annotator;
+    std::string run;
+    if (!no_author) std::tie(annotator, run) = a.AuthorIds(v.author);
+    a.Prepare("UPDATE object_mesh_versions SET source = ?, content_hash = ?, source_file = ?, annotator_id = ?, "
+              "run_id = ?, created_at = ? WHERE sample_id = ? AND version = 1")
+        .Bind(1, v.source.empty() ? std::string(kMeshSourceImport) : v.source).Bind(2, v.content_hash)
+        .BindTextOrNull(3, v.source_file).BindOptional(4, annotator).BindTextOrNull(5, run)
+        .Bind(6, v.created_at.empty() ? NowIso8601() : v.created_at).Bind(7, sid).Run();
+    a.Audit(actor, "restore_object_mesh_version", sid, {{"version", 1}});
+    return;
+  }
+  HOI_CHECK(v.version == a.LatestMeshVersion(sid) + 1, "store {}: restored object mesh version {} of '{}' does not "
+            "follow version {}", a.path, v.version, sample, a.LatestMeshVersion(sid));
+  CheckObjText(obj_text, fmt::format("restored object mesh v{} of sample '{}'", v.version, sample));
+  ObjectMeshVersion row = v;
+  if (row.author.annotator.empty() && row.author.run_id.empty()) row.author.annotator = actor;
+  if (row.source.empty()) row.source = kMeshSourceReconstruction;
+  InsertMeshVersion(a, sid, v.version, row, obj_text, v.created_at.empty() ? NowIso8601() : v.created_at);
+  a.Audit(actor, "restore_object_mesh_version", sid, {{"version", v.version}, {"source", row.source}});
+}
+
 void RestorePose(AnnotationStore& store, const std::string& sample, const ObjectPose& pose, const std::string& actor) {
   StoreAccess a(store);
   HOI_CHECK(!pose.stage.empty() && pose.object_from_canonical.IsValid(),
             "store {}: invalid restored pose of sample '{}'", a.path, sample);
   const std::int64_t sid = a.SampleId(sample);
   auto [annotator, run] = a.AuthorIds(pose.author);
+  const int version = a.CheckedMeshVersion(sid, sample, pose.mesh_version);
   Stmt s = a.Prepare(
       "INSERT INTO object_poses(sample_id, stage, r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz, "
-      "scale, annotator_id, run_id, created_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+      "scale, annotator_id, run_id, created_at, mesh_version) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
   const auto& p = pose.object_from_canonical;
   s.Bind(1, sid).Bind(2, pose.stage);
   for (int r = 0; r < 3; ++r) {
@@ -1350,7 +1573,7 @@ void RestorePose(AnnotationStore& store, const std::string& sample, const Object
   }
   s.Bind(12, p.translation.x()).Bind(13, p.translation.y()).Bind(14, p.translation.z()).Bind(15, p.scale);
   s.BindOptional(16, annotator).BindTextOrNull(17, run);
-  s.Bind(18, pose.created_at.empty() ? NowIso8601() : pose.created_at);
+  s.Bind(18, pose.created_at.empty() ? NowIso8601() : pose.created_at).Bind(19, version);
   s.Run();
   nlohmann::json details = Sim3ToJson(p);
   details["stage"] = pose.stage;
@@ -1364,11 +1587,11 @@ void RestoreDecision(AnnotationStore& store, const std::string& sample, const De
   const std::int64_t aid = a.AnnotatorIdInTxn(row.annotator, actor);
   std::optional<std::int64_t> revoked_by;
   if (!row.revoked_by.empty()) revoked_by = a.AnnotatorIdInTxn(row.revoked_by, actor);
-  a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at, revoked_at, revoked_by) "
-            "VALUES (?,?,?,?,?,?,?)")
+  a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at, revoked_at, revoked_by, "
+            "revoke_reason) VALUES (?,?,?,?,?,?,?,?)")
       .Bind(1, sid).Bind(2, ToString(row.target)).Bind(3, ToString(row.decision)).Bind(4, aid)
       .Bind(5, row.created_at.empty() ? NowIso8601() : row.created_at).BindTextOrNull(6, row.revoked_at)
-      .BindOptional(7, revoked_by).Run();
+      .BindOptional(7, revoked_by).BindTextOrNull(8, row.revoke_reason).Run();
   a.Audit(actor, "restore_decision", sid,
           {{"target", ToString(row.target)}, {"decision", ToString(row.decision)}, {"annotator", row.annotator}});
 }
@@ -1455,14 +1678,15 @@ void RestoreMetric(AnnotationStore& store, const MetricValue& m) {
 std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::string& sample) {
   StoreAccess a(store);
   Stmt s = a.Prepare(
-      "SELECT d.target, d.decision, a.name, d.created_at, d.revoked_at, coalesce(r.name, '') FROM decisions d "
+      "SELECT d.target, d.decision, a.name, d.created_at, d.revoked_at, coalesce(r.name, ''), "
+      "coalesce(d.revoke_reason, '') FROM decisions d "
       "JOIN annotators a ON a.id = d.annotator_id LEFT JOIN annotators r ON r.id = d.revoked_by "
       "WHERE d.sample_id = ? ORDER BY d.id");
   s.Bind(1, a.SampleId(sample));
   std::vector<DecisionRow> out;
   while (s.Step()) {
     out.push_back(DecisionRow{ParseDecisionTarget(s.Text(0)), ParseDecision(s.Text(1)), s.Text(2), s.Text(3),
-                              s.Text(4), s.Text(5)});
+                              s.Text(4), s.Text(5), s.Text(6)});
   }
   return out;
 }

@@ -17,6 +17,7 @@
 #include "hoi/geometry/registration.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
 #include "store_internal.h"
 
@@ -305,6 +306,12 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
     if (canonical.empty()) Problem(dir / "manifest.json", "sample entry has no canonical_mesh");
     ReadCheckedMesh(dir / canonical);
     a.object_mesh = rel(dir / canonical);
+    // With object mesh versions (schema 4), version 1's file is the sample's imported mesh.
+    for (const auto& v : manifest->value("mesh_versions", json::array())) {
+      const fs::path file = dir / v.value("file", "");
+      ReadCheckedMesh(file);
+      if (v.value("version", 0) == 1) a.object_mesh = rel(file);
+    }
     // The posed copies are validated too (they are part of the sample).
     if (!coarse_name.empty()) ReadCheckedMesh(dir / coarse_name);
     if (!annotated_name.empty()) ReadCheckedMesh(dir / annotated_name);
@@ -391,6 +398,7 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
                           const std::string& actor) {
   const json& m = *p.manifest;
   const std::string what = "manifest.json sample " + name;
+  internal::RestoreMeshVersions(store, name, m, p.folder.dir, actor);
   if (m.contains("poses")) {
     std::vector<ObjectPose> poses;
     for (auto it = m["poses"].begin(); it != m["poses"].end(); ++it) {
@@ -402,6 +410,7 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
         if (pose.author.annotator.empty() && pose.author.run_id.empty()) pose.author.annotator = actor;
         pose.created_at = entry.value("created_at", "");
         pose.id = entry.value("order", 0);
+        pose.mesh_version = entry.value("mesh_version", 1);
         poses.push_back(pose);
       }
     }
@@ -413,7 +422,7 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
     for (const auto& d : m["decisions"]) {
       internal::DecisionRow row{ParseDecisionTarget(d.value("target", "")), ParseDecision(d.value("decision", "")),
                                 d.value("annotator", actor), d.value("created_at", ""), d.value("revoked_at", ""),
-                                d.value("revoked_by", "")};
+                                d.value("revoked_by", ""), d.value("revoke_reason", "")};
       internal::RestoreDecision(store, name, row, actor);
     }
   }
@@ -629,6 +638,7 @@ json PoseToJson(const ObjectPose& p, int order) {
   j["author"] = AuthorToJson(p.author);
   j["created_at"] = p.created_at;
   j["order"] = order;
+  j["mesh_version"] = p.mesh_version;
   return j;
 }
 
@@ -696,13 +706,16 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
       WriteJsonFile(dir / "extrinsic.json", json{{"rotation", rot}, {"translation", {t.x(), t.y(), t.z()}}}, -1);
     }
 
-    // Object meshes.
-    const fs::path canonical_src = store.Resolve(a.object_mesh);
-    HOI_CHECK(fs::is_regular_file(canonical_src), "export: canonical object mesh {} of sample '{}' is missing",
-              canonical_src.string(), s.name);
-    const mesh::TriangleMesh canonical = mesh::ReadMesh(canonical_src);
+    // Object meshes: the latest mesh version and its poses (every version is in object_meshes/).
+    const int mesh_version = LatestMeshVersion(store, s.name);
+    if (mesh_version == 1 && !a.object_mesh.empty()) {
+      const fs::path canonical_src = store.Resolve(a.object_mesh);
+      HOI_CHECK(fs::is_regular_file(canonical_src), "export: canonical object mesh {} of sample '{}' is missing",
+                canonical_src.string(), s.name);
+    }
+    const mesh::TriangleMesh canonical = LoadObjectMesh(store, s.name, mesh_version);
     mesh::WriteMesh(dir / kCanonicalName, canonical);
-    const auto latest = store.LatestPoses(s.name);
+    const auto latest = internal::LatestPosesOfVersion(store, s.name, mesh_version);
     if (auto it = latest.find(kStageCoarse); it != latest.end()) {
       mesh::WriteMesh(dir / kCoarseName, canonical.Transformed(it->second.object_from_canonical));
     }
@@ -720,6 +733,7 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
     int order = 0;
     for (const auto& p : internal::AllPoses(store, s.name)) poses[p.stage].push_back(PoseToJson(p, order++));
     entry["poses"] = poses;
+    entry["mesh_versions"] = internal::ExportMeshVersions(store, s.name, dir);
     json decisions = json::array();
     for (const auto& d : internal::AllDecisions(store, s.name)) {
       json dj{{"target", ToString(d.target)}, {"decision", ToString(d.decision)}, {"annotator", d.annotator},
@@ -728,6 +742,7 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
         dj["revoked_at"] = d.revoked_at;
         dj["revoked_by"] = d.revoked_by;
       }
+      if (!d.revoke_reason.empty()) dj["revoke_reason"] = d.revoke_reason;
       decisions.push_back(dj);
     }
     entry["decisions"] = decisions;
@@ -840,11 +855,19 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
       pj["author"] = AuthorToJson(p.author);
       pj["created_at"] = p.created_at;
       pj["id"] = p.id;
+      pj["mesh_version"] = p.mesh_version;
       h.push_back(pj);
     }
     poses[stage] = {{"latest", h.back()}, {"history", h}};
   }
   j["poses"] = poses;
+  json versions = json::array();
+  for (const auto& v : store.ObjectMeshVersions(name)) {
+    versions.push_back({{"version", v.version}, {"source", v.source}, {"author", AuthorToJson(v.author)},
+                        {"created_at", v.created_at}, {"content_hash", v.content_hash},
+                        {"stored", v.path.empty() ? "in the store" : v.path}});
+  }
+  j["mesh_versions"] = versions;
   json decisions = json::object();
   for (auto target : {DecisionTarget::kHuman, DecisionTarget::kObject}) {
     json h = json::array();

@@ -2,7 +2,10 @@
 // Internal: record-level inserts with given times (used by import of a manifest, so that an
 // export → import round trip restores authors and times) and full histories for export.
 
+#include <filesystem>
+#include <map>
 #include <optional>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -14,6 +17,7 @@ struct DecisionRow {
   DecisionTarget target;
   Decision decision;
   std::string annotator, created_at, revoked_at, revoked_by;
+  std::string revoke_reason;  // empty for an undo
 };
 
 // All calls must run inside store.WriteTransaction; each writes an audit row "restore_*".
@@ -33,7 +37,27 @@ std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::s
 std::vector<TemplateAssignment> AllTemplates(const AnnotationStore& store, const std::string& sample);  // incl. revoked
 std::vector<MaskVersion> AllMasks(const AnnotationStore& store, const std::string& sample, const std::string& kind);  // incl. revoked, by version
 std::vector<CannotAnnotateFlag> AllCannotAnnotate(const AnnotationStore& store, const std::string& sample);  // incl. revoked
+// Restores a mesh version with its number, author and time (version >= 2: obj_text required;
+// version 1: only its record — source, hash, provenance, author, time — the file is AddSample's).
+void RestoreObjectMeshVersion(AnnotationStore& store, const std::string& sample, const ObjectMeshVersion& v,
+                              const std::string& obj_text, const std::string& actor);
+// Manifest support for object mesh versions (dataset_io.cc): writes every version's mesh to
+// <dir>/object_meshes/object_mesh_v<N>.obj and returns the manifest's "mesh_versions" array;
+// restores the versions of a manifest entry (files relative to `dir`), inside a transaction.
+nlohmann::json ExportMeshVersions(const AnnotationStore& store, const std::string& sample,
+                                  const std::filesystem::path& dir);
+void RestoreMeshVersions(AnnotationStore& store, const std::string& sample, const nlohmann::json& entry,
+                         const std::filesystem::path& dir, const std::string& actor);
+// Latest pose per stage among the poses of one mesh version.
+std::map<std::string, ObjectPose> LatestPosesOfVersion(const AnnotationStore& store, const std::string& sample,
+                                                       int mesh_version);
 std::vector<ObjectPose> AllPoses(const AnnotationStore& store, const std::string& sample);  // by id
+
+// "fnv1a64:<16 hex digits>" of the bytes (the content hashes of files and mesh versions).
+std::string HashBytes(std::string_view bytes);
+// Fills the empty content hashes of file-based mesh versions whose file is readable (after the
+// migration to schema 4). Inside a write transaction.
+void FillMeshVersionHashes(AnnotationStore& store);
 
 // FNV-1a 64-bit, continuing from `seed`.
 std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t seed = 1469598103934665603ULL);

@@ -10,10 +10,11 @@
 // OpenOptions::busy_timeout_ms for another writer throws hoi::Error naming the store file and
 // "database is locked"; the store is then unchanged.
 //
-// Poses: `object_from_canonical` maps the sample's canonical object mesh (SampleAssets::
-// object_mesh, vertices in metres) to the posed object in the dataset's body frame
-// (the frame of h_mesh.obj; camera frame = body frame + smplx cam_trans):
-// posed = s·R·canonical + t.
+// Poses: `object_from_canonical` maps one version of the sample's canonical object mesh
+// (ObjectPose::mesh_version; version 1 is SampleAssets::object_mesh, later versions come from
+// re-reconstruction, see ObjectMeshVersion; vertices in metres) to the posed object in the
+// dataset's body frame (the frame of h_mesh.obj; camera frame = body frame + smplx cam_trans):
+// posed = s·R·canonical + t. Load a version's mesh with LoadObjectMesh (object_meshes.h).
 //
 // Samples are addressed by name "<category>/<sample_id>"; an unknown name throws hoi::Error.
 
@@ -46,6 +47,7 @@ inline constexpr const char* kStageBlender = "blender";
 inline constexpr const char* kStageFine = "fine";
 inline constexpr const char* kStageOptimized = "optimized";
 inline constexpr const char* kStageGroundTruth = "ground_truth";
+inline constexpr const char* kStageInput = "input";  // hoi-coarse's start pose (schemas/coarse.md)
 
 enum class DecisionTarget { kHuman, kObject };
 enum class Decision { kPass, kDelete, kNeedsReconstruction };
@@ -109,6 +111,12 @@ struct SampleFilter {
   std::string name_prefix;                      // name starts with this
   // true: only samples flagged "cannot annotate" (current flag); false: only unflagged ones.
   std::optional<bool> cannot_annotate;
+  // Only samples whose latest object mesh version has no pose of this stage (e.g. "coarse":
+  // a new reconstruction that hoi-coarse has not placed yet).
+  std::optional<std::string> stage_absent_for_latest_mesh;
+  // Only samples back in the filter queue for a new reconstruction: latest object mesh
+  // version >= 2 and no current object decision.
+  bool new_reconstruction = false;
   int limit = -1;                               // -1: all
 };
 
@@ -118,7 +126,27 @@ struct ObjectPose {
   geometry::Sim3 object_from_canonical;  // posed = s·R·canonical + t, metres, body frame
   Author author;
   std::string created_at;                // ISO 8601 UTC
+  int mesh_version = 1;                  // the object mesh version this pose places
 };
+
+// One version of a sample's canonical object mesh. Version 1 is the imported mesh (a file,
+// `path`); later versions are new reconstructions kept in the store as OBJ text. Meshes of
+// different versions need not share a frame, scale or vertex count: every pose names its own.
+inline constexpr const char* kMeshSourceImport = "import";
+inline constexpr const char* kMeshSourceReconstruction = "reconstruction";
+struct ObjectMeshVersion {
+  std::int64_t id = 0;
+  int version = 0;           // 1, 2, … per sample
+  std::string source;        // kMeshSourceImport, kMeshSourceReconstruction, …
+  std::string path;          // relative to dataset_root; empty when the mesh is in the store
+  std::string content_hash;  // "fnv1a64:…" of the mesh file as read; empty when unknown
+  std::string source_file;   // the file it was read from (provenance); may be empty
+  Author author;             // empty for an imported version 1 (the audit log's add_sample names the importer)
+  std::string created_at;    // ISO 8601 UTC
+};
+
+// The reason recorded when a new object mesh version sends a sample back to the filter queue.
+inline constexpr const char* kReasonNewReconstruction = "new reconstruction";
 
 struct DecisionRecord {
   std::int64_t id = 0;
@@ -273,13 +301,30 @@ class AnnotationStore {
   std::int64_t CountSamples() const;
 
   // --- object poses (append-only) ---
-  // Appends a pose; throws when the Sim3 is not valid (Sim3::IsValid) or the stage is empty.
+  // Appends a pose of object mesh version `mesh_version` (0: the sample's latest version);
+  // throws when the Sim3 is not valid (Sim3::IsValid), the stage is empty or the sample has
+  // no such mesh version.
   std::int64_t AddPose(const std::string& sample, const std::string& stage,
-                       const geometry::Sim3& object_from_canonical, const Author& author);
-  std::optional<ObjectPose> LatestPose(const std::string& sample, const std::string& stage) const;
-  std::vector<ObjectPose> PoseHistory(const std::string& sample, const std::string& stage) const;  // oldest first
+                       const geometry::Sim3& object_from_canonical, const Author& author, int mesh_version = 0);
+  // mesh_version 0: poses of any version; else only poses placing that version.
+  std::optional<ObjectPose> LatestPose(const std::string& sample, const std::string& stage,
+                                       int mesh_version = 0) const;
+  std::vector<ObjectPose> PoseHistory(const std::string& sample, const std::string& stage,
+                                      int mesh_version = 0) const;  // oldest first
   std::map<std::string, ObjectPose> LatestPoses(const std::string& sample) const;  // per stage
   std::vector<std::string> Stages(const std::string& sample) const;                 // sorted
+
+  // --- object mesh versions (append-only) ---
+  // Adds the next version (2, 3, …; 1 when the sample has none) with the mesh as OBJ text
+  // (hoi::mesh::FormatObjText), checked to parse with >= 3 finite vertices and >= 1 face.
+  // content_hash: of the file it was read from (empty: hash of obj_text). Returns the version.
+  int AddObjectMeshVersion(const std::string& sample, const std::string& obj_text, const std::string& source,
+                           const std::string& source_file, const std::string& content_hash, const Author& author);
+  std::vector<ObjectMeshVersion> ObjectMeshVersions(const std::string& sample) const;  // oldest first
+  std::optional<ObjectMeshVersion> LatestObjectMeshVersion(const std::string& sample) const;
+  // The OBJ text of a version kept in the store; empty for a version stored as a file (path).
+  // Throws when the sample has no such version.
+  std::string ObjectMeshText(const std::string& sample, int version) const;
 
   // --- filter decisions (append-only; undo revokes the latest one) ---
   std::int64_t SetDecision(const std::string& sample, DecisionTarget target, Decision decision,
@@ -291,6 +336,10 @@ class AnnotationStore {
   // undo never takes back another annotator's later change); false otherwise.
   bool RevokeLastDecision(const std::string& sample, DecisionTarget target, const std::string& annotator,
                           std::int64_t only_id = 0);
+  // Revokes every current decision of `target` (not an undo: `reason` is recorded with each,
+  // e.g. kReasonNewReconstruction), so the sample is undecided for it again. Returns how many.
+  int RevokeDecisions(const std::string& sample, DecisionTarget target, const std::string& reason,
+                      const std::string& annotator);
   std::int64_t AssignTemplate(const std::string& sample, const std::string& template_path,
                               const std::string& annotator);
   // The latest unrevoked assignment.

@@ -14,11 +14,14 @@
 // it imports whole or not at all. A bad sample is reported (file + reason) and the others go
 // on. Re-import is idempotent: a sample already present with the same content hash is skipped.
 //
-// Export writes the same layout (<category>/<sample_id>/…) with the meshes posed per stage
-// (object_mesh.obj ← latest ground_truth, else fine; obj_pcd_h_align.obj ← latest coarse;
-// object_canonical.obj ← the canonical mesh), the other files copied, and manifest.json
-// (schemas/manifest.schema.json) with decisions, contacts, triplets, templates, mask versions
-// and every pose per stage (R, t, s, author, time). Importing an export restores the store.
+// Export writes the same layout (<category>/<sample_id>/…) with the latest object mesh
+// version's meshes posed per stage (object_mesh.obj ← its latest ground_truth, else fine;
+// obj_pcd_h_align.obj ← its latest coarse; object_canonical.obj ← its canonical mesh), every
+// mesh version as object_meshes/object_mesh_v<N>.obj, the other files copied, and
+// manifest.json (schemas/manifest.schema.json) with decisions, contacts, triplets, templates,
+// mask versions, mesh versions and every pose per stage (R, t, s, mesh version, author, time).
+// Importing an export restores the store (mesh version 1 is the re-imported file, authored by
+// the importer; versions >= 2 keep their authors and times).
 
 #include <filesystem>
 #include <string>
