@@ -8,6 +8,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/mesh/obj_text.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
 
@@ -132,6 +133,24 @@ TEST_F(MeshIoTest, ObjFaceVariantsNegativeIndicesAndPolygons) {
   EXPECT_EQ(m.faces.row(2), Eigen::RowVector3i(0, 1, 2));  // quad fanned from its first corner
   EXPECT_EQ(m.faces.row(3), Eigen::RowVector3i(0, 2, 3));
   EXPECT_FALSE(m.HasColors());
+}
+
+TEST_F(MeshIoTest, ObjTextIsTheFileFormatInMemory) {
+  const TriangleMesh m = RandomColoredMesh();
+  const fs::path p = dir_ / "text.obj";
+  WriteMesh(p, m);
+  const std::string text = FormatObjText(m);
+  EXPECT_EQ(text, ReadFileToString(p));  // the same bytes as the file
+  const TriangleMesh r = ParseObjText(text, "in-memory");
+  EXPECT_EQ((r.vertices - m.vertices).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((r.colors - m.colors).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_TRUE((r.faces.array() == m.faces.array()).all());
+  try {
+    ParseObjText("v 0 0 0\nv 1 0 x\n", "store mesh v2");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("store mesh v2:2: malformed vertex line"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(MeshIoTest, ObjErrorsNameFileAndLine) {
