@@ -856,9 +856,9 @@ void AlignWindow::Save() {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    store_->AddPose(n, store::kStageFine, pose_, store::Author::Annotator(options_.annotator));
+    store_->AddPose(n, store::kStageFine, pose_, store::Author::Annotator(options_.annotator), scene_->mesh_version);
     start_pose_ = pose_;
-    scene_->pose = store_->LatestPose(n, store::kStageFine);
+    scene_->pose = store_->LatestPose(n, store::kStageFine, scene_->mesh_version);
     scene_->pose_stage = store::kStageFine;
     std::error_code ec;
     fs::remove(DraftPath(Q(n)), ec);

@@ -6,6 +6,7 @@
 
 #include <iostream>
 #include <optional>
+#include <set>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
@@ -18,17 +19,19 @@
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
 
 namespace {
 
-constexpr const char* kInputStage = "input";
+constexpr const char* kInputStage = hoi::store::kStageInput;
 
 struct Job {
   std::string name;
   hoi::coarse::CoarseInput input;
   hoi::geometry::Sim3 start_pose;   // object_from_canonical of the input
   std::string start_stage;
+  int mesh_version = 1;             // the sample's latest object mesh version, which is placed
   bool write_input_stage = false;
   hoi::mesh::TriangleMesh canonical;
   Eigen::Vector3d cam_trans;
@@ -44,14 +47,19 @@ int main(int argc, char** argv) {
       "as resolved in schemas/coarse.md) and appends the result as a pose of stage --stage (default coarse), "
       "authored by a new run. The start pose is the sample's `input` stage when present, else its oldest "
       "`coarse` pose (the imported one); when the sample has no `input` stage, that start pose is also "
-      "recorded as `input` so evaluations can compare before and after."};
+      "recorded as `input` so evaluations can compare before and after. Only the sample's latest object mesh "
+      "version is placed (start poses and the written pose are of that version); --stale processes only samples "
+      "whose latest version has no pose of --stage yet (new reconstructions from `hoi-store import-object`)."};
   std::string store_path, stage = hoi::store::kStageCoarse, from, human_points = "visible", object_scale = "depth",
                           statistic = "mean_pairwise", mesh_out, log_level = "info";
   std::vector<std::string> samples;
   int jobs = 0;
+  bool stale = false;
   double depth_unit = 0.001;
   app.add_option("store", store_path, "annotation store (.hoidb)")->required()->check(CLI::ExistingFile);
   app.add_option("samples", samples, "sample names <category>/<sample_id> (default: all with depth.png)");
+  app.add_flag("--stale", stale,
+               "only samples whose latest object mesh version has no pose of --stage (of the given samples, or of all)");
   app.add_option("--jobs", jobs, "samples processed in parallel (0 = all cores)");
   app.add_option("--stage", stage, "stage to write");
   app.add_option("--from", from, "stage of the start pose (default: input, else the oldest coarse pose)");
@@ -74,8 +82,19 @@ int main(int argc, char** argv) {
     options.statistic = hoi::coarse::ParseScaleStatistic(statistic);
 
     auto store = hoi::store::AnnotationStore::Open(store_path);
-    if (samples.empty()) {
-      for (const auto& s : store.ListSamples()) samples.push_back(s.name);
+    if (samples.empty() || stale) {
+      hoi::store::SampleFilter filter;
+      if (stale) filter.stage_absent_for_latest_mesh = stage;
+      const std::set<std::string> given(samples.begin(), samples.end());
+      for (const auto& name : given) store.GetSample(name);  // an unknown name is an error
+      samples.clear();
+      for (const auto& s : store.ListSamples(filter)) {
+        if (given.empty() || given.count(s.name)) samples.push_back(s.name);
+      }
+      if (samples.empty()) {
+        spdlog::info("hoi-coarse: no sample to place{}", stale ? " (none stale)" : "");
+        return 0;
+      }
     }
     // Read everything first (the store is not shared across threads).
     std::vector<Job> work;
@@ -88,24 +107,25 @@ int main(int argc, char** argv) {
         HOI_CHECK(!a.depth.empty(), "{}: no depth.png", name);
         HOI_CHECK(!a.human_mesh.empty(), "{}: no h_mesh.obj", name);
         std::optional<hoi::store::ObjectPose> start;
+        const int v = job.mesh_version = hoi::store::LatestMeshVersion(store, name);
         if (!from.empty()) {
-          start = store.LatestPose(name, from);
+          start = store.LatestPose(name, from, v);
           job.start_stage = from;
-        } else if ((start = store.LatestPose(name, kInputStage))) {
+        } else if ((start = store.LatestPose(name, kInputStage, v))) {
           job.start_stage = kInputStage;
         } else {
-          const auto history = store.PoseHistory(name, hoi::store::kStageCoarse);
+          const auto history = store.PoseHistory(name, hoi::store::kStageCoarse, v);
           if (!history.empty()) start = history.front();
           job.start_stage = hoi::store::kStageCoarse;
           job.write_input_stage = true;
         }
-        HOI_CHECK(start.has_value(), "{}: no start pose (stage {})", name, job.start_stage);
+        HOI_CHECK(start.has_value(), "{}: no start pose (stage {}) of object mesh version {}", name, job.start_stage, v);
         job.start_pose = start->object_from_canonical;
         job.input.camera = hoi::camera::CameraFromJson(a.camera);
         job.cam_trans = hoi::body::CamTranslation(a.smplx_params, name + " smplx parameters");
         const hoi::geometry::Sim3 world_from_body{Eigen::Matrix3d::Identity(), job.cam_trans, 1.0};
         job.input.human = hoi::mesh::ReadMesh(store.Resolve(a.human_mesh)).Transformed(world_from_body);
-        job.canonical = hoi::mesh::ReadMesh(store.Resolve(a.object_mesh));
+        job.canonical = hoi::store::LoadObjectMesh(store, name, v);
         job.input.object = job.canonical.Transformed(world_from_body * job.start_pose);
         job.input.depth = hoi::image::ReadDepth(store.Resolve(a.depth), {depth_unit});
         hoi::image::CheckSameSize(job.input.depth, a.image_width, a.image_height, store.Resolve(a.depth).string());
@@ -154,8 +174,8 @@ int main(int argc, char** argv) {
       // Pose of the canonical mesh: body ← world ← delta ← world ← body ← start pose.
       const hoi::geometry::Sim3 pose = body_from_world * job.result->object_delta * world_from_body * job.start_pose;
       store.WriteTransaction([&] {
-        if (job.write_input_stage) store.AddPose(job.name, kInputStage, job.start_pose, author);
-        store.AddPose(job.name, stage, pose, author);
+        if (job.write_input_stage) store.AddPose(job.name, kInputStage, job.start_pose, author, job.mesh_version);
+        store.AddPose(job.name, stage, pose, author, job.mesh_version);
         store.AddMetric(run_id, job.name, stage, "depth_scale", job.result->depth_scale);
         store.AddMetric(run_id, job.name, stage, "human_pairs", job.result->human_pairs);
         store.AddMetric(run_id, job.name, stage, "object_points", job.result->object_points);

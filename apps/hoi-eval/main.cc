@@ -29,6 +29,7 @@
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
 
 namespace fs = std::filesystem;
@@ -42,6 +43,7 @@ struct Args {
   std::string reference = store::kStageGroundTruth;
   std::string out;
   int jobs = 1;
+  int mesh_version = 0;  // 0: each method's latest pose, whatever object mesh version it places
   std::string samples;
   std::string category;
   std::string squash = "2sigmoid-1";
@@ -109,9 +111,7 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     data.name = name;
     data.category = job.sample.category;
     HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
-    HOI_CHECK(!assets.object_mesh.empty(), "sample {}: no object mesh recorded", name);
     data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
-    data.object_canonical = mesh::ReadMesh(st.Resolve(assets.object_mesh));
     data.part_map = part_map;
     if (auto c = st.LatestAnnotatedContactParts(name)) {  // never a run's prediction
       data.contact_parts = c->part_ids;
@@ -138,24 +138,58 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
         data.object_mask.release();
       }
     }
-    const metrics::SampleEvaluator evaluator(std::move(data), options);
+    // A pose is evaluated with the object mesh version it places: one evaluator per version.
+    std::map<int, std::unique_ptr<metrics::SampleEvaluator>> evaluators;
+    auto evaluator = [&](int version) -> const metrics::SampleEvaluator& {
+      auto& e = evaluators[version];
+      if (!e) {
+        metrics::SampleData d = data;
+        d.object_canonical = store::LoadObjectMesh(st, name, version);
+        e = std::make_unique<metrics::SampleEvaluator>(std::move(d), options);
+      }
+      return *e;
+    };
     const auto reference = st.LatestPose(name, args.reference);
+    // Build every evaluator needed before the first record, so an unusable mesh fails the sample once.
+    if (reference) evaluator(reference->mesh_version);
+    for (const auto& method : methods) {
+      if (const auto pose = st.LatestPose(name, method, args.mesh_version)) evaluator(pose->mesh_version);
+    }
+    if (evaluators.empty()) evaluator(store::LatestMeshVersion(st, name));
     for (const auto& method : methods) {
       metrics::EvalRecord r{name, job.sample.category, method, {}, {}};
-      const auto pose = st.LatestPose(name, method);
+      const auto pose = st.LatestPose(name, method, args.mesh_version);
       if (!pose) {
-        r.errors.push_back(fmt::format("pose: sample {} has no pose of stage '{}'", name, method));
+        r.errors.push_back(args.mesh_version == 0
+                               ? fmt::format("pose: sample {} has no pose of stage '{}'", name, method)
+                               : fmt::format("pose: sample {} has no pose of stage '{}' for object mesh version {}",
+                                             name, method, args.mesh_version));
         job.records.push_back(std::move(r));
         continue;
       }
       std::optional<geometry::Sim3> ref;
-      if (reference) {
+      const bool cross_version = reference && reference->mesh_version != pose->mesh_version;
+      if (reference && !cross_version) {
         ref = reference->object_from_canonical;
-      } else {
+      } else if (!reference) {
         r.errors.push_back(fmt::format("pose: sample {} has no pose of the reference stage '{}'", name,
                                        args.reference));
       }
-      metrics::SampleMetrics m = evaluator.Evaluate(pose->object_from_canonical, ref);
+      metrics::SampleMetrics m = evaluator(pose->mesh_version).Evaluate(pose->object_from_canonical, ref);
+      if (cross_version) {
+        // Different canonical meshes: no vertex or sample correspondence, so the errors come from the
+        // posed meshes themselves (metrics::MeshPoseErrors) and the rotation is not defined.
+        const metrics::PoseErrors e = metrics::MeshPoseErrors(
+            evaluator(pose->mesh_version).Data().object_canonical.Transformed(pose->object_from_canonical),
+            evaluator(reference->mesh_version).Data().object_canonical.Transformed(reference->object_from_canonical),
+            options.pose);
+        m.values["scale"] = e.scale;
+        m.values["translation_cm"] = e.translation_cm;
+        m.values["chamfer_cm"] = e.chamfer_cm;
+        m.errors.push_back(fmt::format("rotation: not defined between object mesh versions {} (pose) and {} "
+                                       "(reference); scale, translation and Chamfer compare the posed meshes",
+                                       pose->mesh_version, reference->mesh_version));
+      }
       r.values = std::move(m.values);
       for (auto& e : m.errors) {
         if (!mask_error.empty() && e.rfind("iou:", 0) == 0) e = "iou: " + mask_error;
@@ -197,7 +231,7 @@ int Run(const Args& args) {
   }
   HOI_CHECK(!samples.empty(), "store {}: no samples match", args.store);
 
-  nlohmann::json config = {{"methods", methods},         {"reference", args.reference},
+  nlohmann::json config = {{"methods", methods},         {"reference", args.reference}, {"mesh_version", args.mesh_version},
                            {"squash", args.squash},      {"contact_sum", args.contact_sum},
                            {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
                            {"human_samples", args.human_samples}, {"seed", args.seed},
@@ -313,6 +347,10 @@ int main(int argc, char** argv) {
   app.add_option("--reference", args.reference, "reference stage")->capture_default_str();
   app.add_option("--out", args.out, "output folder")->required();
   app.add_option("--jobs", args.jobs, "samples evaluated in parallel (<= 0: all cores)")->capture_default_str();
+  app.add_option("--mesh-version", args.mesh_version,
+                 "evaluate each method's latest pose of this object mesh version (0: the latest pose of any "
+                 "version; the reference is always its stage's latest pose)")
+      ->capture_default_str();
   app.add_option("--samples", args.samples, "comma-separated sample names <category>/<id> (default: all)");
   app.add_option("--category", args.category, "only samples of this category");
   app.add_option("--squash", args.squash, "Co² squash: none | sigmoid | 2sigmoid-1")->capture_default_str();

@@ -25,6 +25,7 @@
 #include "hoi/splat/body_pose_correction.h"
 #include "hoi/splat/hoi_optimizer.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
 
 namespace {
@@ -190,7 +191,7 @@ int main(int argc, char** argv) {
         HOI_CHECK(!a.human_mesh.empty() && !a.object_mesh.empty(), "{}: human or object mesh missing", name);
         const Eigen::Vector3d cam_trans = hoi::body::CamTranslation(a.smplx_params, name + " smplx parameters");
         const hoi::geometry::Sim3 world_from_body{Eigen::Matrix3d::Identity(), cam_trans, 1.0};
-        const hoi::mesh::TriangleMesh canonical = hoi::mesh::ReadMesh(st.Resolve(a.object_mesh));
+        const hoi::mesh::TriangleMesh canonical = hoi::store::LoadObjectMesh(st, name, *start);  // its mesh version
         hoi::splat::OptimizerInput in;
         in.camera = hoi::camera::CameraFromJson(a.camera);
         in.image = hoi::image::ReadRgb(st.Resolve(a.image));
@@ -251,7 +252,7 @@ int main(int argc, char** argv) {
                             {"seconds", r.seconds}, {"cancelled", r.cancelled}});
         const hoi::store::Author author = hoi::store::Author::Run(run_id);
         st.WriteTransaction([&] {
-          st.AddPose(name, stage, pose, author);
+          st.AddPose(name, stage, pose, author, start->mesh_version);
           if (in.part_map) st.SetContactParts(name, r.contact_parts, part_map->version, author);
           st.AddMetric(run_id, name, stage, "seconds", r.seconds);
           if (!r.losses.empty()) st.AddMetric(run_id, name, stage, "final_loss", r.losses.back().terms.at("total"));

@@ -1,8 +1,11 @@
 // hoi-store: create, fill, inspect and export a hoikit annotation store (.hoidb).
-// Exit codes: 0 ok, 1 error, 2 usage error, 3 import finished but some samples failed.
+// Exit codes: 0 ok, 1 error, 2 usage error, 3 import / import-object finished but some samples failed.
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +17,7 @@
 #include "hoi/core/progress.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/reconstruction_io.h"
 
 namespace {
 
@@ -73,12 +77,44 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
              st.samples_with_contacts, st.samples_cannot_annotate, st.active_leases, st.runs, st.annotators);
 }
 
+// Runs `hoi-coarse STORE --stale SAMPLE...` and returns its exit code. The binary: next to this
+// one (an installation), else ../hoi-coarse/hoi-coarse (the build tree), else on PATH.
+int RunCoarse(const std::string& store_path, const std::vector<std::string>& samples) {
+  std::error_code ec;
+  const fs::path here = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  fs::path coarse = "hoi-coarse";
+  for (const fs::path& candidate : {here / "hoi-coarse", here.parent_path() / "hoi-coarse" / "hoi-coarse"}) {
+    if (!ec && fs::is_regular_file(candidate)) {
+      coarse = candidate;
+      break;
+    }
+  }
+  std::vector<std::string> args = {coarse.string(), store_path, "--stale"};
+  args.insert(args.end(), samples.begin(), samples.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  HOI_CHECK(pid >= 0, "--coarse: cannot start {}", coarse.string());
+  if (pid == 0) {
+    dup2(STDERR_FILENO, STDOUT_FILENO);  // keep our stdout one JSON document
+    execvp(argv[0], argv.data());
+    std::perror(("hoi-store: cannot run " + args[0]).c_str());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hoi-store: the hoikit annotation store (SQLite .hoidb): create it, import and export dataset "
                "folders (Open3DHOI layout), list and inspect samples.\n"
-               "Exit codes: 0 ok, 1 error, 2 usage error, 3 import done but some samples failed."};
+               "Exit codes: 0 ok, 1 error, 2 usage error, 3 import or import-object done but some samples failed "
+               "(import-object --coarse: or hoi-coarse failed for some)."};
   app.require_subcommand(1);
   std::string log_level = "warn";
   int busy_timeout_ms = 5000;
@@ -116,6 +152,39 @@ int main(int argc, char** argv) {
   exp->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   exp->add_option("OUT_DIR", out_dir, "Output folder (created)")->required();
   filter.Add(exp);
+
+  std::vector<std::string> recon_samples;
+  auto* export_recon = app.add_subcommand(
+      "export-recon",
+      "Write what an inpainting + image-to-3D tool needs for every sample whose latest object decision is "
+      "needs_reconstruction (or --samples): photo, object mask on its whole canvas (with offset) and cropped, an "
+      "RGBA cut-out (alpha 128 magenta = mask beyond the photo's border), the box, the template, category and "
+      "triplets, and recon_manifest.json naming where each new mesh is expected "
+      "(<category>/<sample_id>/object_mesh.obj). OUT_DIR must not exist or be empty; it appears complete or not "
+      "at all.");
+  export_recon->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  export_recon->add_option("OUT_DIR", out_dir, "Output folder (must not exist, or be empty)")->required();
+  export_recon->add_option("--samples", recon_samples, "Only these samples <category>/<sample_id>");
+
+  bool run_coarse = false;
+  std::string object_actor = "import-object";
+  auto* import_object = app.add_subcommand(
+      "import-object",
+      "Take new object meshes back (DIR/<category>/<sample_id>/object_mesh.obj or .ply, any orientation and "
+      "scale; the samples of DIR/recon_manifest.json, else every such folder): each becomes the sample's next "
+      "object mesh version, placed where the previous version's coarse pose had the object (stage input), and "
+      "the sample's object decision is revoked with the reason 'new reconstruction'. Bad meshes (empty, "
+      "non-finite, over the size limits) are refused per sample (FILE: REASON on stderr, exit code 3); a mesh "
+      "equal to the latest version is skipped. Prints a JSON report on stdout.");
+  import_object->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  import_object->add_option("DIR", dataset_dir, "Folder of new meshes (an export-recon folder)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  import_object->add_option("--actor", object_actor, "Annotator name recorded for the new versions")
+      ->capture_default_str();
+  import_object->add_option("--samples", recon_samples, "Only these samples <category>/<sample_id>");
+  import_object->add_flag("--coarse", run_coarse,
+                          "Then run `hoi-coarse STORE --stale` on the imported samples (places the new versions)");
 
   auto* list = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
   list->add_option("STORE", store_path, "Store file (.hoidb)")->required();
@@ -185,6 +254,45 @@ int main(int argc, char** argv) {
       const auto report = hoi::store::ExportDataset(store, out_dir, filter.Filter());
       fmt::print("{}\n", nlohmann::json{{"exported", report.exported}, {"manifest", report.manifest.string()}}.dump(2));
       return kExitOk;
+    }
+    if (*export_recon) {
+      auto store = AnnotationStore::Open(store_path, open);
+      const auto report = hoi::store::ExportForReconstruction(store, out_dir, recon_samples);
+      fmt::print("{}\n", nlohmann::json{{"exported", report.samples.size()},
+                                        {"samples", report.samples},
+                                        {"manifest", report.manifest.string()}}
+                             .dump(2));
+      return kExitOk;
+    }
+    if (*import_object) {
+      hoi::store::ObjectImportReport report;
+      {
+        auto store = AnnotationStore::Open(store_path, open);
+        hoi::store::ObjectImportOptions options;
+        options.actor = object_actor;
+        options.samples = recon_samples;
+        report = hoi::store::ImportObjectMeshes(store, dataset_dir, options);
+      }
+      nlohmann::json imported = nlohmann::json::array(), failed = nlohmann::json::array();
+      std::vector<std::string> names;
+      for (const auto& r : report.imported) {
+        names.push_back(r.sample);
+        imported.push_back({{"sample", r.sample}, {"version", r.version}, {"file", r.file},
+                            {"placed_on", {{"version", r.previous_version}, {"stage", r.previous_stage}}},
+                            {"registration_rms_m", r.registration_rms_m},
+                            {"input_pose", hoi::store::Sim3ToJson(r.input_pose)}});
+      }
+      for (const auto& f : report.failed) {
+        std::cerr << f.file << ": " << f.reason << " (sample " << f.sample << ")\n";
+        failed.push_back({{"sample", f.sample}, {"file", f.file}, {"reason", f.reason}});
+      }
+      int coarse_rc = -1;
+      if (run_coarse && !names.empty()) coarse_rc = RunCoarse(store_path, names);
+      nlohmann::json out{{"imported", imported}, {"skipped", report.skipped}, {"failed", failed}};
+      if (run_coarse) out["coarse_exit_code"] = coarse_rc < 0 ? nlohmann::json(nullptr) : nlohmann::json(coarse_rc);
+      fmt::print("{}\n", out.dump(2));
+      if (coarse_rc > 0) return kExitPartial;
+      return report.failed.empty() ? kExitOk : kExitPartial;
     }
     if (*list) {
       auto store = AnnotationStore::Open(store_path, open);
