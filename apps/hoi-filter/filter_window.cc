@@ -19,6 +19,7 @@
 #include "hoi/gui/annotation_window.h"
 #include "hoi/gui/qt_image.h"
 #include "hoi/image/image.h"
+#include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
 
 namespace hoi::filter {
@@ -30,6 +31,13 @@ using store::DecisionTarget;
 namespace {
 
 constexpr const char* kTask = "filter";
+
+// Stages whose pose the object screen shows, by preference (of the shown mesh version); `input`
+// is where import-object placed a new reconstruction before hoi-coarse ran.
+std::vector<std::string> ObjectStages() {
+  return {store::kStageCoarse, store::kStageFine,    store::kStageGroundTruth,
+          store::kStageOptimized, store::kStageBlender, store::kStageInput};
+}
 
 QString Q(const std::string& s) { return QString::fromStdString(s); }
 
@@ -112,6 +120,9 @@ void FilterWindow::BuildUi() {
     object_mask_crop_ = new gui::ImageView(page);
     object_mask_crop_->SetCaption(tr("object mask"));
     object_decision_ = new QLabel(page);
+    mesh_version_label_ = new QLabel(page);
+    mesh_version_label_->setWordWrap(true);
+    flip_button_ = Button(tr("Previous / new mesh version (V)"), page);
     auto* pass = Button(tr("Pass (P)"), page);
     auto* del = Button(tr("Delete (D)"), page);
     auto* recon = Button(tr("Needs reconstruction (R)"), page);
@@ -126,9 +137,14 @@ void FilterWindow::BuildUi() {
     controls->addWidget(pass);
     controls->addWidget(del);
     controls->addWidget(recon);
+    auto* versions = new QHBoxLayout;
+    versions->addWidget(mesh_version_label_, 1);
+    versions->addWidget(flip_button_);
     auto* layout = new QVBoxLayout(page);
     layout->addLayout(views, 1);
+    layout->addLayout(versions);
     layout->addLayout(controls);
+    connect(flip_button_, &QPushButton::clicked, this, [this] { FlipMeshVersion(); });
     connect(pass, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kObject, Decision::kPass); });
     connect(del, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kObject, Decision::kDelete); });
     connect(recon, &QPushButton::clicked, this,
@@ -239,6 +255,8 @@ void FilterWindow::BindShortcuts() {
   s->Add("delete", tr("Delete (human or object, by screen)"), QKeySequence(Qt::Key_D), [this] { Delete(); });
   s->Add("needs_reconstruction", tr("Object needs reconstruction"), QKeySequence(Qt::Key_R),
          [this] { NeedsReconstruction(); });
+  s->Add("flip_mesh_version", tr("Object: show the previous / the new object mesh version"), QKeySequence(Qt::Key_V),
+         [this] { FlipMeshVersion(); });
   s->Add("undo_decision", tr("Undo the last decision (pass/delete, mask version, template, contacts)"),
          QKeySequence(Qt::Key_U), [this] { UndoLastDecision(); });
   s->Add("toggle_human", tr("Show/hide the human overlay"), QKeySequence(Qt::Key_H),
@@ -281,6 +299,7 @@ gui::SampleState FilterWindow::StateOf(const store::Sample& s) const {
   const bool deleted = (h && h->decision == Decision::kDelete) || (o && o->decision == Decision::kDelete);
   st.done = (h && o) || deleted;
   st.status = QStringLiteral("H:%1 O:%2").arg(DecisionText(h), DecisionText(o));
+  if (const int v = store::LatestMeshVersion(*store_, s.name); v >= 2) st.status += QStringLiteral(" mesh v%1").arg(v);
   if (st.done) st.annotator = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
   return st;
 }
@@ -296,13 +315,13 @@ fs::path FilterWindow::DraftPath(const QString& sample) const {
 void FilterWindow::LoadSample(const QString& name) {
   try {
     scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
-                                  {store::kStageCoarse, store::kStageFine, store::kStageGroundTruth,
-                                   store::kStageOptimized, store::kStageBlender});
+                                  ObjectStages());
   } catch (const std::exception& e) {
     scene_.reset();
     Status(tr("cannot load %1: %2").arg(name, e.what()));
     return;
   }
+  flipped_.reset();
   const gui::SampleScene& sc = *scene_;
   // Human overlay: shaded render and its silhouette, blended on opacity changes.
   if (sc.human.NumVertices() > 0) {
@@ -383,10 +402,58 @@ void FilterWindow::UpdateHumanView() {
 
 void FilterWindow::UpdateObjectViews() {
   const gui::SampleScene& sc = *scene_;
-  const mesh::TriangleMesh object = sc.ObjectInWorld(sc.ObjectPose());
+  const mesh::TriangleMesh object =
+      flipped_ ? flipped_->canonical.Transformed(sc.world_from_body * flipped_->ObjectPose()) : sc.ObjectInWorld(sc.ObjectPose());
   const std::vector<cv::Mat> views = render::RenderSixViews(*renderer_, object, options_.six_view_size);
   six_views_->SetImage(render::TileImages(views, 3));
+  UpdateMeshVersionLabel();
   UpdateObjectCrops();
+}
+
+int FilterWindow::shown_mesh_version() const {
+  if (!scene_) return 0;
+  return flipped_ ? flipped_->version : scene_->mesh_version;
+}
+
+void FilterWindow::UpdateMeshVersionLabel() {
+  const gui::SampleScene& sc = *scene_;
+  const int shown = shown_mesh_version();
+  QString origin;
+  for (const auto& v : store_->ObjectMeshVersions(sc.sample.name)) {
+    if (v.version != shown) continue;
+    origin = v.author.annotator.empty() && v.author.run_id.empty()
+                 ? tr("%1 at %2").arg(Q(v.source), Q(v.created_at))
+                 : tr("%1 by %2 at %3").arg(Q(v.source), Q(v.author.ToString()), Q(v.created_at));
+  }
+  const std::string& stage = flipped_ ? flipped_->pose_stage : sc.pose_stage;
+  QString text = tr("object mesh version %1 of %2 · %3 · pose: %4")
+                     .arg(shown)
+                     .arg(sc.latest_mesh_version)
+                     .arg(origin, stage.empty() ? tr("none (canonical frame)") : Q(stage));
+  if (flipped_) text = tr("PREVIOUS VERSION — ") + text;
+  else if (sc.latest_mesh_version >= 2) text += tr(" · new reconstruction (V: show version %1)").arg(shown - 1);
+  mesh_version_label_->setText(text);
+  flip_button_->setEnabled(sc.latest_mesh_version >= 2);
+}
+
+void FilterWindow::FlipMeshVersion() {
+  if (!scene_) return;
+  const gui::SampleScene& sc = *scene_;
+  if (flipped_) {
+    flipped_.reset();
+  } else if (sc.mesh_version >= 2) {
+    try {
+      flipped_ = gui::LoadObjectVersion(*store_, sc.sample.name, sc.mesh_version - 1, ObjectStages());
+    } catch (const std::exception& e) {
+      Status(tr("cannot load object mesh version %1: %2").arg(sc.mesh_version - 1).arg(e.what()));
+      return;
+    }
+  } else {
+    Status(tr("%1 has one object mesh version: nothing to flip to").arg(Q(sc.sample.name)));
+    return;
+  }
+  UpdateObjectViews();
+  Status(tr("showing object mesh version %1 of %2").arg(shown_mesh_version()).arg(sc.latest_mesh_version));
 }
 
 void FilterWindow::UpdateObjectCrops() {

@@ -65,6 +65,11 @@ class FilterWindow : public QMainWindow {
   // were made; the status bar says what was undone.
   void UndoLastDecision();
   void SaveMask();            // new object mask version: the whole canvas with its offset
+  // Object screen: flips the six views between the sample's latest object mesh version (a new
+  // reconstruction) and the previous one, each with its own latest pose; a no-op (with a status
+  // message) for a sample with one version.
+  void FlipMeshVersion();
+  int shown_mesh_version() const;  // the version the six views show (0: no sample)
   void AssignSelectedTemplate();
 
   // For tests and screenshots.
@@ -76,6 +81,8 @@ class FilterWindow : public QMainWindow {
   QListWidget* templates() const { return templates_; }
   gui::ShortcutManager* shortcuts() const { return shortcuts_; }
   QSlider* human_opacity() const { return human_opacity_; }
+  gui::ImageView* six_views() const { return six_views_; }
+  QLabel* mesh_version_label() const { return mesh_version_label_; }
   QString last_status() const { return last_status_; }
   std::filesystem::path DraftPath(const QString& sample) const;
 
@@ -99,6 +106,7 @@ class FilterWindow : public QMainWindow {
   void Decide(store::DecisionTarget target, store::Decision decision);
   void UpdateHumanView();
   void UpdateObjectViews();
+  void UpdateMeshVersionLabel();
   void UpdateObjectCrops();  // the object crop and its mask (after a mask save or undo)
   void UpdateDecisionLabels();
   void LoadTemplates();
@@ -129,6 +137,10 @@ class FilterWindow : public QMainWindow {
   gui::ImageView* object_crop_ = nullptr;
   gui::ImageView* object_mask_crop_ = nullptr;
   QLabel* object_decision_ = nullptr;
+  QLabel* mesh_version_label_ = nullptr;
+  QPushButton* flip_button_ = nullptr;
+  // The other mesh version shown instead of the scene's (after FlipMeshVersion); none: the scene's.
+  std::optional<gui::ObjectVersionView> flipped_;
   // mask
   gui::MaskCanvas* mask_canvas_ = nullptr;
   QSlider* brush_size_ = nullptr;

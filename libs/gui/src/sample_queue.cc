@@ -12,7 +12,7 @@
 namespace hoi::gui {
 
 namespace {
-enum StatusFilter { kAll = 0, kUnfinished = 1, kFinished = 2 };
+enum StatusFilter { kAll = 0, kUnfinished = 1, kFinished = 2, kNewReconstruction = 3 };
 }
 
 SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
@@ -22,7 +22,7 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   HOI_CHECK(!annotator_.empty(), "SampleQueue: empty annotator name");
   category_ = new QComboBox(this);
   status_ = new QComboBox(this);
-  status_->addItems({tr("all"), tr("unfinished"), tr("finished")});
+  status_->addItems({tr("all"), tr("unfinished"), tr("finished"), tr("new reconstruction")});
   jump_ = new QLineEdit(this);
   jump_->setPlaceholderText(tr("jump to category/sample…"));
   list_ = new QListWidget(this);
@@ -84,6 +84,7 @@ void SampleQueue::Reload() {
   if (order_) order_(all_);
   states_.clear();
   for (const store::Sample& s : all_) states_.push_back(state_fn_ ? state_fn_(s) : SampleState{});
+  ReadNewReconstructions();
   rebuilding_ = true;
   const QString cat = category_->currentIndex() > 0 ? category_->currentText() : QString();
   category_->clear();
@@ -104,6 +105,7 @@ void SampleQueue::Rebuild() {
     if (!cat.isEmpty() && QString::fromStdString(all_[i].category) != cat) continue;
     if (status_->currentIndex() == kUnfinished && states_[i].done) continue;
     if (status_->currentIndex() == kFinished && !states_[i].done) continue;
+    if (status_->currentIndex() == kNewReconstruction && !new_reconstruction_.count(all_[i].name)) continue;
     shown_.push_back(static_cast<int>(i));
   }
   list_->blockSignals(true);
@@ -216,7 +218,16 @@ void SampleQueue::RefreshCurrent() {
     if (QString::fromStdString(all_[i].name) != current_) continue;
     states_[i] = state_fn_ ? state_fn_(all_[i]) : SampleState{};
   }
+  ReadNewReconstructions();
   Rebuild();
+}
+
+void SampleQueue::ReadNewReconstructions() {
+  store::SampleFilter recon = base_filter_;
+  recon.new_reconstruction = true;
+  recon.limit = -1;
+  new_reconstruction_.clear();
+  for (const store::Sample& s : store_->ListSamples(recon)) new_reconstruction_.insert(s.name);
 }
 
 }  // namespace hoi::gui

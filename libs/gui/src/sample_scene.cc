@@ -6,6 +6,7 @@
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
 #include "hoi/image/image.h"
+#include "hoi/store/object_meshes.h"
 
 namespace hoi::gui {
 
@@ -39,8 +40,23 @@ cv::Rect CropRect(const cv::Mat& mask, const std::optional<std::array<double, 4>
   return r.area() > 0 ? r : full;
 }
 
+ObjectVersionView LoadObjectVersion(const store::AnnotationStore& store, const std::string& name, int version,
+                                    const std::vector<std::string>& stage_preference) {
+  ObjectVersionView v;
+  v.version = version == 0 ? store::LatestMeshVersion(store, name) : version;
+  v.canonical = store::LoadObjectMesh(store, name, v.version);
+  for (const std::string& stage : stage_preference) {
+    if (auto p = store.LatestPose(name, stage, v.version)) {
+      v.pose = *p;
+      v.pose_stage = stage;
+      break;
+    }
+  }
+  return v;
+}
+
 SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& name,
-                            const std::vector<std::string>& stage_preference) {
+                            const std::vector<std::string>& stage_preference, int mesh_version) {
   SampleScene s;
   s.sample = store.GetSample(name);
   s.assets = store.GetAssets(name);
@@ -55,15 +71,13 @@ SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::stri
   s.world_from_body.translation =
       a.smplx_params.is_null() ? Eigen::Vector3d::Zero() : body::CamTranslation(a.smplx_params, name);
   if (!a.human_mesh.empty()) s.human = mesh::ReadMesh(store.Resolve(a.human_mesh)).Transformed(s.world_from_body);
-  HOI_CHECK(!a.object_mesh.empty(), "{}: the sample has no object mesh", name);
-  s.object_canonical = mesh::ReadMesh(store.Resolve(a.object_mesh));
-  for (const std::string& stage : stage_preference) {
-    if (auto p = store.LatestPose(name, stage)) {
-      s.pose = *p;
-      s.pose_stage = stage;
-      break;
-    }
-  }
+  HOI_CHECK(!a.object_mesh.empty() || store.LatestObjectMeshVersion(name), "{}: the sample has no object mesh", name);
+  s.latest_mesh_version = store::LatestMeshVersion(store, name);
+  ObjectVersionView v = LoadObjectVersion(store, name, mesh_version, stage_preference);
+  s.mesh_version = v.version;
+  s.object_canonical = std::move(v.canonical);
+  s.pose = std::move(v.pose);
+  s.pose_stage = std::move(v.pose_stage);
   // The one way to pick a sample's masks (edited version, refine, original): hoi/store/sample_masks.h.
   s.person_mask = store::LoadCurrentMask(store, name, a, "person");
   s.object_mask = store::LoadCurrentMask(store, name, a, "object");

@@ -2,7 +2,8 @@
 // The sample queue shared by the apps: samples of a store for one task ("filter", "align"),
 // each opened under a work lease (claimed on open, renewed by a timer while open, released
 // when another sample opens or the queue is destroyed; a sample another annotator holds is
-// skipped). Filters by category and status, progress (done / total and per annotator),
+// skipped). Filters by category and status (all, unfinished, finished, new reconstruction: a new
+// object mesh version awaiting its object decision, store::SampleFilter::new_reconstruction), progress (done / total and per annotator),
 // jump by name, previous / next / next unfinished.
 
 #include <QComboBox>
@@ -14,6 +15,7 @@
 
 #include <chrono>
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -73,6 +75,7 @@ class SampleQueue : public QWidget {
 
  private:
   void Rebuild();
+  void ReadNewReconstructions();
   bool StepFrom(int direction, bool unfinished_only);
   int RowOf(const QString& name) const;
 
@@ -85,6 +88,7 @@ class SampleQueue : public QWidget {
   std::vector<store::Sample> all_;
   std::vector<SampleState> states_;
   std::vector<int> shown_;  // indices into all_
+  std::set<std::string> new_reconstruction_;  // names of listed samples with a new reconstruction
   QString current_;
   QComboBox* category_;
   QComboBox* status_;

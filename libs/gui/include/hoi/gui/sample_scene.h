@@ -23,8 +23,10 @@ struct SampleScene {
   camera::PinholeCamera camera;       // world → camera (world = body frame + cam_trans)
   geometry::Sim3 world_from_body;     // translation = cam_trans (metres)
   mesh::TriangleMesh human;           // world frame; 0 vertices when the sample has none
-  mesh::TriangleMesh object_canonical;  // canonical object mesh (store poses map it)
-  std::optional<store::ObjectPose> pose;  // the loaded stage's latest pose
+  mesh::TriangleMesh object_canonical;  // canonical object mesh of mesh_version (its poses map it)
+  int mesh_version = 1;               // the object mesh version shown (the latest unless asked)
+  int latest_mesh_version = 1;        // the sample's latest object mesh version
+  std::optional<store::ObjectPose> pose;  // the loaded stage's latest pose of mesh_version
   std::string pose_stage;             // which stage `pose` is ("" when none: identity)
   cv::Mat person_mask;                // 0/255, photo size (store::LoadCurrentMask; zeros when none)
   cv::Mat object_mask;                // 0/255, photo size: the current mask cropped to the photo
@@ -40,10 +42,23 @@ struct SampleScene {
   mesh::TriangleMesh ObjectInWorld(const geometry::Sim3& object_from_canonical) const;
 };
 
-// Loads a sample; the object pose is the latest of the first stage in `stage_preference`
-// that has one. Throws hoi::Error naming the sample and file on missing or broken assets.
+// Loads a sample with object mesh version `mesh_version` (0: the latest); the object pose is
+// the latest pose of that version of the first stage in `stage_preference` that has one.
+// Throws hoi::Error naming the sample and file on missing or broken assets.
 SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& sample,
-                            const std::vector<std::string>& stage_preference);
+                            const std::vector<std::string>& stage_preference, int mesh_version = 0);
+
+// One object mesh version of a sample with its pose (as in SampleScene): for showing another
+// version (e.g. the previous reconstruction) next to the loaded one.
+struct ObjectVersionView {
+  int version = 1;
+  mesh::TriangleMesh canonical;
+  std::optional<store::ObjectPose> pose;  // latest of the first preferred stage with one
+  std::string pose_stage;
+  geometry::Sim3 ObjectPose() const { return pose ? pose->object_from_canonical : geometry::Sim3::Identity(); }
+};
+ObjectVersionView LoadObjectVersion(const store::AnnotationStore& store, const std::string& sample, int version,
+                                    const std::vector<std::string>& stage_preference);
 
 // Encodes a 0/255 mask as PNG bytes.
 std::vector<std::uint8_t> EncodeMaskPng(const cv::Mat& mask);
