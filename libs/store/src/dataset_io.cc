@@ -195,12 +195,7 @@ Author AuthorFromJson(const json& j) {
   return a;
 }
 
-json AuthorToJson(const Author& a) {
-  json j = json::object();
-  if (!a.annotator.empty()) j["annotator"] = a.annotator;
-  if (!a.run_id.empty()) j["run_id"] = a.run_id;
-  return j;
-}
+json AuthorToJson(const Author& a) { return internal::AuthorJson(a); }
 
 // Everything needed to write one sample, read and validated before the transaction.
 struct PreparedSample {

@@ -42,14 +42,12 @@ mesh::TriangleMesh LoadObjectMesh(const AnnotationStore& store, const std::strin
 
 namespace hoi::store::internal {
 
-namespace {
 nlohmann::json AuthorJson(const Author& a) {
   nlohmann::json j = nlohmann::json::object();
   if (!a.annotator.empty()) j["annotator"] = a.annotator;
   if (!a.run_id.empty()) j["run_id"] = a.run_id;
   return j;
 }
-}  // namespace
 
 nlohmann::json ExportMeshVersions(const AnnotationStore& store, const std::string& sample,
                                   const std::filesystem::path& dir) {

@@ -41,6 +41,9 @@ std::vector<CannotAnnotateFlag> AllCannotAnnotate(const AnnotationStore& store, 
 // version 1: only its record — source, hash, provenance, author, time — the file is AddSample's).
 void RestoreObjectMeshVersion(AnnotationStore& store, const std::string& sample, const ObjectMeshVersion& v,
                               const std::string& obj_text, const std::string& actor);
+// {"annotator": …, "run_id": …} with the empty ones left out (manifests, show).
+nlohmann::json AuthorJson(const Author& author);
+
 // Manifest support for object mesh versions (dataset_io.cc): writes every version's mesh to
 // <dir>/object_meshes/object_mesh_v<N>.obj and returns the manifest's "mesh_versions" array;
 // restores the versions of a manifest entry (files relative to `dir`), inside a transaction.
