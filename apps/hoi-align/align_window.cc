@@ -404,8 +404,8 @@ void AlignWindow::OrderQueue(std::vector<store::Sample>& samples) {
     }
     if (!iou_cache_.count(s.name)) {
       try {
-        const gui::SampleScene sc = gui::LoadSampleScene(*store_, s.name,
-                                                         {store::kStageFine, store::kStageOptimized, store::kStageCoarse});
+        const gui::SampleScene sc = gui::LoadSampleScene(
+            *store_, s.name, {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageInput});
         const camera::PinholeCamera small = sc.camera.Rescaled(256);
         cv::Mat hm, om;
         cv::resize(sc.person_mask, hm, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
@@ -440,8 +440,10 @@ void AlignWindow::LoadSample(const QString& name) {
   deferred_timer_.stop();
   if (draft_dirty_) WriteDraft();
   try {
+    // `input`: a new object mesh version that import-object placed and hoi-coarse has not yet.
     scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
-                                  {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageBlender});
+                                  {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageBlender,
+                                   store::kStageInput});
   } catch (const std::exception& e) {
     scene_.reset();
     Status(tr("cannot load %1: %2").arg(name, e.what()));
