@@ -47,6 +47,7 @@ struct Args {
   std::string squash = "2sigmoid-1";
   std::string part_map;
   bool contact_sum = false;
+  std::string contact_annotator;  // empty: the latest contact parts of any annotator
   bool no_precheck = false;
   bool no_record = false;
   bool grid_collision = false;
@@ -113,7 +114,15 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
     data.object_canonical = mesh::ReadMesh(st.Resolve(assets.object_mesh));
     data.part_map = part_map;
-    if (auto c = st.LatestAnnotatedContactParts(name)) {  // never a run's prediction
+    // Never a run's prediction; with --contact-annotator the latest row of that annotator.
+    std::optional<store::ContactParts> annotated;
+    if (args.contact_annotator.empty()) {
+      annotated = st.LatestAnnotatedContactParts(name);
+    } else {
+      for (auto& c : st.ContactHistory(name))
+        if (c.author.run_id.empty() && c.author.annotator == args.contact_annotator) annotated = std::move(c);
+    }
+    if (auto c = annotated) {
       data.contact_parts = c->part_ids;
       if (part_map && !c->part_map_version.empty() && c->part_map_version != part_map->version) {
         spdlog::warn("sample {}: contacts were annotated with part map '{}', evaluating with '{}'",
@@ -199,6 +208,7 @@ int Run(const Args& args) {
 
   nlohmann::json config = {{"methods", methods},         {"reference", args.reference},
                            {"squash", args.squash},      {"contact_sum", args.contact_sum},
+                           {"contact_annotator", args.contact_annotator},
                            {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
                            {"human_samples", args.human_samples}, {"seed", args.seed},
                            {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
@@ -319,6 +329,9 @@ int main(int argc, char** argv) {
   app.add_option("--part-map", args.part_map,
                  "34-part map JSON (default $HOI_PART_MAP, else <dataset_root>/models/part_map.json)");
   app.add_flag("--contact-sum", args.contact_sum, "contact: sum over annotated parts instead of the mean");
+  app.add_option("--contact-annotator", args.contact_annotator,
+                 "contact: the latest contact parts of this annotator (e.g. hoi-synth, the synthetic truth, when "
+                 "hoi-synth --contact-noise added a noisy annotation) instead of the latest of any annotator");
   app.add_flag("--no-precheck", args.no_precheck,
                "collision: one winding number per sample (reference path) instead of the FCL pre-check");
   app.add_flag("--grid-collision", args.grid_collision,

@@ -154,6 +154,10 @@ TEST(HoiEval, ToyStoreOutputsErrorsAndRecordedRun) {
   const auto& co = Record(good, "coarse");
   EXPECT_NEAR(co["values"]["scale"].get<double>(), 0.1, 1e-12);
   EXPECT_NEAR(co["values"]["translation_cm"].get<double>(), std::hypot(12.0, 5.0, 2.0), 1e-9);
+  // The camera splits it into depth and image-plane parts that add in quadrature.
+  EXPECT_NEAR(std::hypot(co["values"]["translation_ray_cm"].get<double>(),
+                         co["values"]["translation_image_cm"].get<double>()),
+              std::hypot(12.0, 5.0, 2.0), 1e-9);
   EXPECT_EQ(co["values"]["collision"].get<double>(), 0.0);
 
   // Bad inputs: clear errors, the rest of each sample and of the batch goes on.
@@ -187,10 +191,11 @@ TEST(HoiEval, ToyStoreOutputsErrorsAndRecordedRun) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 5 * 2);
   EXPECT_THAT(csv, HasSubstr("sample,category,method,size_m,scale,translation_cm"));
   const std::string md = ReadFileToString(out / "report.md");
-  EXPECT_THAT(md, HasSubstr("| Method | N | Scale↓ | Translation (cm)↓ | Rotation↓ | Rotation (°)↓ | Cf Distance (cm)↓ |"));
+  EXPECT_THAT(md, HasSubstr("| Method | N | Scale↓ | Translation (cm)↓ | along ray (cm)↓ | across (cm)↓ | Rotation↓ | "
+                            "Rotation (°)↓ | Cf Distance (cm)↓ |"));
   EXPECT_THAT(md, HasSubstr("| Method | N | Co²↓ | Collision↓ | Contact↓ |"));
   EXPECT_THAT(md, HasSubstr("### toys"));
-  EXPECT_THAT(md, HasSubstr("| optimized | 3 | 0.000 | 0.00 | 0.000 | 0.00 | 0.00 |"));
+  EXPECT_THAT(md, HasSubstr("| optimized | 3 | 0.000 | 0.00 | 0.00 | 0.00 | 0.000 | 0.00 | 0.00 |"));
   const std::string svg = ReadFileToString(out / "errors.svg");
   EXPECT_THAT(svg, HasSubstr("<svg xmlns=\"http://www.w3.org/2000/svg\""));
   EXPECT_THAT(svg, HasSubstr("id=\"chamfer_cm\""));

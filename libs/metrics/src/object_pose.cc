@@ -141,6 +141,15 @@ PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geome
   return e;
 }
 
+RayTranslationErrors SplitTranslationAlongRay(const Eigen::Vector3d& pred_centroid, const Eigen::Vector3d& ref_centroid,
+                                              const Eigen::Vector3d& camera_centre) {
+  const Eigen::Vector3d ray = ref_centroid - camera_centre;
+  HOI_CHECK(ray.norm() > 1e-9 && ray.allFinite(), "SplitTranslationAlongRay: the reference centroid is at the camera centre");
+  const Eigen::Vector3d u = ray.normalized(), d = pred_centroid - ref_centroid;
+  const double along = d.dot(u);
+  return {100.0 * std::abs(along), 100.0 * (d - along * u).norm()};
+}
+
 PoseErrors MeshPoseErrors(const mesh::TriangleMesh& pred, const mesh::TriangleMesh& gt,
                           const PoseErrorOptions& options) {
   PoseErrors e;

@@ -99,6 +99,8 @@ void Table(std::string& out, const std::map<std::string, MethodSummary>& summary
 const std::vector<Column>& PoseColumns() {
   static const std::vector<Column> c = {{"Scale↓", "scale", 3},
                                         {"Translation (cm)↓", "translation_cm", 2},
+                                        {"along ray (cm)↓", "translation_ray_cm", 2},
+                                        {"across (cm)↓", "translation_image_cm", 2},
                                         {"Rotation↓", "rotation_frobenius", 3},
                                         {"Rotation (°)↓", "rotation_deg", 2},
                                         {"Cf Distance (cm)↓", "chamfer_cm", 2}};

@@ -12,7 +12,8 @@ namespace hoi::metrics {
 const std::vector<std::string>& MetricNames() {
   static const std::vector<std::string> names = {
       "size_m",          "scale",
-      "translation_cm",  "rotation_frobenius",
+      "translation_cm",  "translation_ray_cm",
+      "translation_image_cm", "rotation_frobenius",
       "rotation_deg",    "chamfer_cm",
       "co2",             "collision",
       "contact",         "collision_object_in_human_m",
@@ -92,6 +93,14 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
       m.values["rotation_frobenius"] = e.rotation_frobenius;
       m.values["rotation_deg"] = e.rotation_deg;
       m.values["chamfer_cm"] = e.chamfer_cm;
+      if (data_.camera) {  // the split needs the camera; without one the IoU group names it
+        const camera::PinholeCamera& cam = *data_.camera;
+        const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
+        const RayTranslationErrors r = SplitTranslationAlongRay(pose * pose_->CanonicalCentroid(),
+                                                                *reference * pose_->CanonicalCentroid(), eye);
+        m.values["translation_ray_cm"] = r.along_ray_cm;
+        m.values["translation_image_cm"] = r.across_ray_cm;
+      }
     });
   }
   std::optional<double> collision, contact;

@@ -199,6 +199,49 @@ TEST(SampleEvaluator, MissingMasksPartMapAndReferenceAreReportedAndTheRestGoesOn
   EXPECT_THAT(m.errors[1], HasSubstr("has no human (person) mask"));
 }
 
+// The translation split by the camera on constructed poses: the camera looks down +z from
+// (0.3, −0.2, −5) (a tilted ray through the cube's centroid); a shift along that ray is all
+// depth, one perpendicular to it all image plane, and the two add in quadrature.
+TEST(SampleEvaluator, TranslationSplitsAlongAndAcrossTheViewingRay) {
+  SampleData d = TouchingSample();
+  camera::PinholeCamera cam;
+  cam.width = 64;
+  cam.height = 48;
+  cam.fx = cam.fy = 50;
+  cam.cx = 32;
+  cam.cy = 24;
+  const Eigen::Vector3d eye(0.3, -0.2, -5.0);
+  cam.cam_from_world_translation = -eye;  // R = I: x_cam = x − eye
+  d.camera = cam;
+  const SampleEvaluator eval(std::move(d));
+  Sim3 reference;
+  reference.translation = {0.1, 0.05, 0.2};
+  const Eigen::Vector3d centroid = reference * Eigen::Vector3d(0, 0, 0);  // the cube's vertex centroid
+  const Eigen::Vector3d u = (centroid - eye).normalized();
+  const Eigen::Vector3d v = u.cross(Eigen::Vector3d::UnitX()).normalized();  // ⟂ the ray
+  Sim3 along = reference, across = reference, both = reference;
+  along.translation += 0.3 * u;
+  across.translation += 0.07 * v;
+  both.translation += -0.3 * u + 0.07 * v;
+  const SampleMetrics a = eval.Evaluate(along, reference);
+  EXPECT_NEAR(a.values.at("translation_ray_cm"), 30.0, 1e-9);
+  EXPECT_NEAR(a.values.at("translation_image_cm"), 0.0, 1e-9);
+  EXPECT_NEAR(a.values.at("translation_cm"), 30.0, 1e-9);
+  const SampleMetrics c = eval.Evaluate(across, reference);
+  EXPECT_NEAR(c.values.at("translation_ray_cm"), 0.0, 1e-9);
+  EXPECT_NEAR(c.values.at("translation_image_cm"), 7.0, 1e-9);
+  const SampleMetrics b = eval.Evaluate(both, reference);  // toward the camera: still positive
+  EXPECT_NEAR(b.values.at("translation_ray_cm"), 30.0, 1e-9);
+  EXPECT_NEAR(b.values.at("translation_image_cm"), 7.0, 1e-9);
+  EXPECT_NEAR(b.values.at("translation_cm"), std::hypot(30.0, 7.0), 1e-9);
+  // Without a camera the split is absent (the IoU group reports the missing camera).
+  const SampleEvaluator no_camera(TouchingSample());
+  const SampleMetrics n = no_camera.Evaluate(along, reference);
+  EXPECT_TRUE(n.values.count("translation_cm"));
+  EXPECT_FALSE(n.values.count("translation_ray_cm"));
+  EXPECT_THROW(SplitTranslationAlongRay(Eigen::Vector3d::Zero(), eye, eye), Error);
+}
+
 TEST(SampleEvaluator, OpenObjectMeshKeepsPoseErrors) {
   SampleData d = TouchingSample();
   d.object_canonical.faces.conservativeResize(11, 3);

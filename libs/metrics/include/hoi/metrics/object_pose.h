@@ -42,6 +42,17 @@ struct PoseErrors {
   double chamfer_cm = 0;          // BEHAVE Chamfer of the moved canonical samples, cm
 };
 
+// The centroid error split by the camera (schemas/metrics.md §2): d = pred − ref (vertex
+// centroids, metres), u = unit viewing ray from the camera centre through ref;
+// along_ray_cm = 100·|d·u| (depth), across_ray_cm = 100·‖d − (d·u)·u‖ (image plane), so
+// along² + across² = translation². Throws hoi::Error when ref is at the camera centre.
+struct RayTranslationErrors {
+  double along_ray_cm = 0;
+  double across_ray_cm = 0;
+};
+RayTranslationErrors SplitTranslationAlongRay(const Eigen::Vector3d& pred_centroid, const Eigen::Vector3d& ref_centroid,
+                                              const Eigen::Vector3d& camera_centre);
+
 struct PoseErrorOptions {
   int chamfer_samples = 10000;           // area-uniform samples on the canonical mesh
   std::uint64_t seed = 20250601;         // fixed sampling seed
