@@ -62,6 +62,25 @@ std::vector<std::vector<int>> PartMap::VerticesOfParts() const {
   return out;
 }
 
+std::vector<std::vector<int>> PartNeighbours(const PartMap& map, const Faces& faces) {
+  const Eigen::Index nv = map.part_of_vertex.size();
+  std::vector<std::set<int>> adjacent(kNumParts);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const int a = faces(f, c), b = faces(f, (c + 1) % 3);
+      HOI_CHECK(a >= 0 && a < nv && b >= 0 && b < nv, "PartNeighbours: face {} uses a vertex outside the part map ({} vertices)",
+                f, nv);
+      const int pa = map.part_of_vertex[a], pb = map.part_of_vertex[b];
+      if (pa == pb || pa < 0 || pb < 0 || pa >= kNumParts || pb >= kNumParts) continue;
+      adjacent[pa].insert(pb);
+      adjacent[pb].insert(pa);
+    }
+  }
+  std::vector<std::vector<int>> out(kNumParts);
+  for (int p = 0; p < kNumParts; ++p) out[p].assign(adjacent[p].begin(), adjacent[p].end());
+  return out;
+}
+
 namespace {
 
 using Eigen::Vector3d;

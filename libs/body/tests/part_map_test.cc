@@ -130,6 +130,31 @@ TEST(PartMap, MannequinPartsAreNonEmptyConnectedAndInPlace) {
   EXPECT_EQ(map.version, "hoikit-partmap/1:" + MannequinModel().Fingerprint());
 }
 
+// Adjacency over the mannequin's edges: symmetric, never the part itself, and the chain of the
+// arm (lower arm – palm – fingers) as the body has it; a palm never touches a foot.
+TEST(PartMap, NeighboursFollowTheMeshEdges) {
+  const SmplxModel& model = MannequinModel();
+  const PartMap map = BuildPartMap(model);
+  const auto nb = PartNeighbours(map, model.FaceIndices());
+  ASSERT_EQ(nb.size(), static_cast<std::size_t>(kNumParts));
+  auto has = [&](const char* a, const char* b) {
+    const auto& l = nb[PartId(a)];
+    return std::find(l.begin(), l.end(), PartId(b)) != l.end();
+  };
+  for (int p = 0; p < kNumParts; ++p)
+    for (const int q : nb[p]) {
+      EXPECT_NE(p, q);
+      EXPECT_TRUE(std::find(nb[q].begin(), nb[q].end(), p) != nb[q].end()) << p << " " << q;
+    }
+  EXPECT_TRUE(has("left_palm", "left_fingers"));
+  EXPECT_TRUE(has("left_palm", "left_lower_arm"));
+  EXPECT_FALSE(has("left_palm", "left_foot"));
+  EXPECT_FALSE(has("left_palm", "right_palm"));
+  Faces bad(1, 3);
+  bad << 0, 1, model.NumVertices();
+  EXPECT_THROW(PartNeighbours(map, bad), Error);
+}
+
 TEST(PartMap, SyntheticModelPartsAreConnectedAndInPlace) {
   if (!fs::exists(SyntheticPath())) GTEST_SKIP() << "shared test data absent: " << SyntheticPath();
   const SmplxModel model = SmplxModel::Load(SyntheticPath());

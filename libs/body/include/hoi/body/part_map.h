@@ -23,6 +23,11 @@ struct PartMap {
   std::vector<std::vector<int>> VerticesOfParts() const;  // 34 lists
 };
 
+// Parts adjacent over mesh edges: element p lists (sorted) the parts q ≠ p that share an edge
+// of `faces` (vertex ids of the map) with p. Throws hoi::Error when a face index is outside the
+// map. An annotator confuses a touching part with these (hoi-synth --contact-noise).
+std::vector<std::vector<int>> PartNeighbours(const PartMap& map, const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>& faces);
+
 // Derives the map from the model's skinning weights and rest geometry: dominant joint per
 // vertex, then elbow/knee bands, trunk front/back (torso/back), bottom vs hips, and face
 // regions (eyes, nose, mouth, ears) placed from the eye joints, in the model's own body
