@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   std::string out_dir, camera = "osx", model, log_level = "info";
   int count = 20, width = 640, height = 480, jobs = 0;
   std::uint64_t seed = 1;
+  double contact_noise = 0;
   app.add_option("--out", out_dir, "output dataset folder (created)");
   app.add_option("--count", count, "number of samples")->check(CLI::NonNegativeNumber);
   app.add_option("--seed", seed, "random seed");
@@ -30,6 +31,12 @@ int main(int argc, char** argv) {
                  "SMPL-X .npz to pose (default: write the procedural mannequin to <out>/models/mannequin.npz)");
   app.add_option("--width", width, "image width, pixels")->check(CLI::Range(32, 8192));
   app.add_option("--height", height, "image height, pixels")->check(CLI::Range(32, 8192));
+  app.add_option("--contact-noise", contact_noise,
+                 "annotator noise on the contact parts, probability in [0, 1] (default 0): each true part is "
+                 "dropped and each part next to a true one added with this probability; the noisy parts are a "
+                 "second, later contact row by the annotator hoi-synth-noisy (the optimizer uses them; hoi-eval "
+                 "--contact-annotator hoi-synth evaluates against the truth). The scenes do not change.")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--jobs", jobs, "samples generated in parallel (0 = all cores)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
 
@@ -65,12 +72,16 @@ int main(int argc, char** argv) {
     options.width = width;
     options.height = height;
     options.jobs = jobs;
+    options.contact_noise = contact_noise;
     const auto t0 = std::chrono::steady_clock::now();
     const auto samples = hoi::synth::GenerateDataset(out_dir, options, hoi::StderrProgress("hoi-synth"));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const auto& s : samples)
+    for (const auto& s : samples) {
       std::cout << s.category << "/" << s.sample_id << "\t" << s.verb << " " << s.object << "\tcontacts "
-                << s.contact_parts.size() << "\n";
+                << s.contact_parts.size();
+      if (contact_noise > 0) std::cout << "\tannotated " << s.annotated_contact_part_ids.size();
+      std::cout << "\n";
+    }
     spdlog::info("hoi-synth: wrote {} samples to {} in {:.2f} s", samples.size(), out_dir, secs);
     return 0;
   } catch (const std::exception& e) {

@@ -269,6 +269,7 @@ struct Context {
   std::string part_map_version;
   const SynthOptions* options;
   std::filesystem::path out_dir;
+  std::vector<std::vector<int>> part_neighbours;  // with contact_noise > 0
 };
 
 // One attempt at a sample; nullopt when the random scene is rejected.
@@ -497,8 +498,12 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   WriteJsonFile(dir_out / "calibration.json", {{"K", MatrixJson(cam.K())}});
   WriteJsonFile(dir_out / "extrinsic.json",
                 {{"rotation", MatrixJson(Matrix3d::Identity())}, {"translation", {0.0, 0.0, 0.0}}});
-  WriteJsonFile(dir_out / "annotation.json",
-                {{"contact_parts", contact_parts},
+  if (opt.contact_noise > 0) {
+    // Its own stream (seed, sample index): the scene above is the same for every noise level.
+    Rng noise_rng(SplitMix64(opt.seed * 0xD1B54A32D192ED03ULL + static_cast<std::uint64_t>(index) + 0x5EED));
+    s.annotated_contact_part_ids = NoisyContactParts(contact_ids, ctx.part_neighbours, opt.contact_noise, noise_rng);
+  }
+  nlohmann::json annotation = {{"contact_parts", contact_parts},
                  {"contact_part_ids", contact_ids},
                  {"part_map_version", ctx.part_map_version},
                  {"hoi", {{"verb", s.verb}, {"object", s.object}}},
@@ -509,11 +514,39 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
                    {"depth_scale", depth_scale},
                    {"object_depth_bias_m", object_bias},
                    {"perturbation",
-                    {{"translation_m", tlen}, {"rotation_deg", s.perturb_rotation_deg}, {"scale", dscale}}}}}});
+                    {{"translation_m", tlen}, {"rotation_deg", s.perturb_rotation_deg}, {"scale", dscale}}}}}};
+  if (opt.contact_noise > 0) {
+    annotation["annotated_contact_part_ids"] = s.annotated_contact_part_ids;
+    annotation["contact_noise"] = opt.contact_noise;
+  }
+  WriteJsonFile(dir_out / "annotation.json", annotation);
   return s;
 }
 
 }  // namespace
+
+std::vector<int> NoisyContactParts(const std::vector<int>& truth, const std::vector<std::vector<int>>& neighbours,
+                                   double noise, Rng& rng) {
+  HOI_CHECK(noise >= 0 && noise <= 1, "contact noise must lie in [0, 1] (got {})", noise);
+  const std::set<int> true_set(truth.begin(), truth.end());
+  std::set<int> out, candidates;
+  for (const int p : true_set) {
+    if (rng.Uniform() >= noise) out.insert(p);
+    if (p >= 0 && p < static_cast<int>(neighbours.size()))
+      for (const int q : neighbours[p])
+        if (!true_set.count(q)) candidates.insert(q);
+  }
+  for (const int q : candidates)
+    if (rng.Uniform() < noise) out.insert(q);
+  bool any_true = false;
+  for (const int p : out) any_true = any_true || true_set.count(p) > 0;
+  if (!any_true && !true_set.empty()) {
+    auto it = true_set.begin();
+    std::advance(it, rng.UniformInt(static_cast<int>(true_set.size())));
+    out.insert(*it);
+  }
+  return {out.begin(), out.end()};
+}
 
 CameraKind ParseCameraKind(const std::string& text) {
   if (text == "osx") return CameraKind::kOsx;
@@ -540,7 +573,10 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
   const body::PartMap part_map = body::BuildPartMap(model);
   body::WritePartMap(out_dir / "models" / "part_map.json", part_map);
 
-  Context ctx{&model, &part_map, part_map.version, &options, out_dir};
+  HOI_CHECK(options.contact_noise >= 0 && options.contact_noise <= 1,
+            "hoi-synth: --contact-noise must lie in [0, 1], got {}", options.contact_noise);
+  Context ctx{&model, &part_map, part_map.version, &options, out_dir, {}};
+  if (options.contact_noise > 0) ctx.part_neighbours = body::PartNeighbours(part_map, model.FaceIndices());
   std::vector<std::optional<SampleSummary>> results(options.count);
   std::mutex progress_mutex;
   size_t done = 0;
@@ -573,13 +609,18 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
   };
   for (auto& r : results) {
     out.push_back(*r);
+    nlohmann::json contacts = {
+        {{"parts", r->contact_part_ids}, {"part_map_version", part_map.version}, {"author", {{"annotator", "hoi-synth"}}}}};
+    if (options.contact_noise > 0)
+      contacts.push_back({{"parts", r->annotated_contact_part_ids},
+                          {"part_map_version", part_map.version},
+                          {"author", {{"annotator", "hoi-synth-noisy"}}}});
     store_samples.push_back(
         {{"name", r->category + "/" + r->sample_id},
          {"canonical_mesh", "obj_pcd_h_align.obj"},
          {"poses",
           {{"coarse", {pose_json(Sim3::Identity(), 1)}}, {"ground_truth", {pose_json(r->ground_truth_from_coarse, 2)}}}},
-         {"contacts",
-          {{{"parts", r->contact_part_ids}, {"part_map_version", part_map.version}, {"author", {{"annotator", "hoi-synth"}}}}}},
+         {"contacts", contacts},
          {"triplets", {{{"verb", r->verb}, {"object", r->object}, {"annotator", "hoi-synth"}}}}});
     samples.push_back({{"name", r->category + "/" + r->sample_id},
                        {"interaction", r->interaction},
@@ -592,16 +633,17 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                          {"rotation_deg", r->perturb_rotation_deg},
                          {"scale", r->perturb_scale}}}});
   }
-  WriteJsonFile(out_dir / "synth_manifest.json",
-                {{"format", "hoikit-synth/1"},
-                 {"generator_version", Version()},
-                 {"seed", options.seed},
-                 {"count", options.count},
-                 {"camera", options.camera == CameraKind::kOsx ? "osx" : "ordinary"},
-                 {"image_size", {options.width, options.height}},
-                 {"model", model_ref},
-                 {"part_map_version", part_map.version},
-                 {"samples", samples}});
+  nlohmann::json synth_manifest = {{"format", "hoikit-synth/1"},
+                                    {"generator_version", Version()},
+                                    {"seed", options.seed},
+                                    {"count", options.count},
+                                    {"camera", options.camera == CameraKind::kOsx ? "osx" : "ordinary"},
+                                    {"image_size", {options.width, options.height}},
+                                    {"model", model_ref},
+                                    {"part_map_version", part_map.version},
+                                    {"samples", samples}};
+  if (options.contact_noise > 0) synth_manifest["contact_noise"] = options.contact_noise;
+  WriteJsonFile(out_dir / "synth_manifest.json", synth_manifest);
   WriteJsonFile(out_dir / "manifest.json", {{"format", "hoikit-manifest/1"},
                                             {"generator", "hoi-synth " + Version()},
                                             {"samples", store_samples}});

@@ -137,6 +137,60 @@ TEST(Synth, SameSeedSameBytesDifferentSeedDifferent) {
   fs::remove_all(a), fs::remove_all(b), fs::remove_all(c);
 }
 
+// --contact-noise changes the annotation only: every other file is byte-identical, the manifest
+// gets a second, later contact row by hoi-synth-noisy whose parts are true parts or their
+// neighbours, and the truth stays the first row.
+TEST(Synth, ContactNoiseChangesOnlyTheAnnotation) {
+  const hoi::ScopedTempDir a_tmp("hoi_synth_test_clean"), b_tmp("hoi_synth_test_noisy");
+  SynthOptions o;
+  o.count = 3;
+  o.seed = 5;
+  o.width = 320, o.height = 240;
+  GenerateDataset(a_tmp.path(), o);
+  o.contact_noise = 0.5;
+  const auto noisy = GenerateDataset(b_tmp.path(), o);
+  const auto fa = AllFiles(a_tmp.path()), fb = AllFiles(b_tmp.path());
+  ASSERT_EQ(fa.size(), fb.size());
+  for (const auto& [name, bytes] : fa) {
+    const bool annotation = name == "manifest.json" || name == "synth_manifest.json" ||
+                            name.find("annotation.json") != std::string::npos;
+    if (!annotation) EXPECT_TRUE(bytes == fb.at(name)) << name << " changed with the contact noise";
+  }
+  const nlohmann::json m = nlohmann::json::parse(fb.at("manifest.json"));
+  const nlohmann::json part_map = nlohmann::json::parse(fb.at("models/part_map.json"));
+  int changed = 0;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    const auto& contacts = m["samples"][i]["contacts"];
+    ASSERT_EQ(contacts.size(), 2u);
+    EXPECT_EQ(contacts[0]["author"]["annotator"], "hoi-synth");
+    EXPECT_EQ(contacts[0]["parts"].get<std::vector<int>>(), noisy[i].contact_part_ids);
+    EXPECT_EQ(contacts[1]["author"]["annotator"], "hoi-synth-noisy");
+    EXPECT_EQ(contacts[1]["parts"].get<std::vector<int>>(), noisy[i].annotated_contact_part_ids);
+    EXPECT_FALSE(noisy[i].annotated_contact_part_ids.empty());
+    if (noisy[i].annotated_contact_part_ids != noisy[i].contact_part_ids) ++changed;
+  }
+  EXPECT_GT(changed, 0) << "noise 0.5 changed no sample's parts";
+  EXPECT_EQ(nlohmann::json::parse(fa.at("manifest.json"))["samples"][0]["contacts"].size(), 1u);
+  o.contact_noise = 1.5;
+  const hoi::ScopedTempDir bad("hoi_synth_test_badnoise");
+  EXPECT_THROW(GenerateDataset(bad.path(), o), hoi::Error);
+}
+
+// Noise 0 keeps the truth; noise 1 drops every true part but one and adds every neighbour.
+TEST(Synth, NoisyContactPartsDropAndAddNeighbours) {
+  std::vector<std::vector<int>> nb(34);
+  nb[20] = {18, 22};
+  nb[22] = {20};
+  nb[18] = {16, 20};
+  Rng rng(3);
+  EXPECT_EQ(NoisyContactParts({20, 22}, nb, 0.0, rng), (std::vector<int>{20, 22}));
+  const std::vector<int> all = NoisyContactParts({20, 22}, nb, 1.0, rng);
+  EXPECT_EQ(all.size(), 2u);  // 18 added, one of 20/22 kept
+  EXPECT_TRUE(std::find(all.begin(), all.end(), 18) != all.end());
+  EXPECT_TRUE(std::find(all.begin(), all.end(), 20) != all.end() || std::find(all.begin(), all.end(), 22) != all.end());
+  EXPECT_THROW(NoisyContactParts({20}, nb, -0.1, rng), hoi::Error);
+}
+
 TEST(Synth, SamplesAreConsistent) {
   const hoi::ScopedTempDir out_tmp("hoi_synth_test_consistent");
   const fs::path& out = out_tmp.path();

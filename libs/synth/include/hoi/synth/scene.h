@@ -34,6 +34,12 @@ struct SynthOptions {
   std::filesystem::path model_path;
   int jobs = 0;                   // samples generated in parallel; <= 0: all cores
   int max_attempts = 40;          // retries per sample for a valid scene
+  // Annotator noise on the contact parts (NoisyContactParts), in [0, 1]. 0: the manifest's
+  // contacts are the true parts only (annotator "hoi-synth"). > 0: a second, later row by the
+  // annotator "hoi-synth-noisy" holds the noisy parts, which the optimizer then uses (the
+  // latest annotated row); the evaluation keeps the truth with hoi-eval --contact-annotator
+  // hoi-synth. Drawn from its own random stream: the scenes are identical for every value.
+  double contact_noise = 0;
 };
 
 struct SampleSummary {
@@ -43,6 +49,7 @@ struct SampleSummary {
   std::string verb, object;
   std::vector<std::string> contact_parts;
   std::vector<int> contact_part_ids;   // 34-part ids (hoi/body/part_map.h)
+  std::vector<int> annotated_contact_part_ids;  // with contact_noise > 0: the noisy annotation
   // Exact ground-truth pose of the canonical (= coarse, obj_pcd_h_align.obj) mesh, body frame.
   geometry::Sim3 ground_truth_from_coarse;
   double max_penetration_m = 0;        // final placement, metres
@@ -63,6 +70,15 @@ struct SampleSummary {
 std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                                            const SynthOptions& options,
                                            const ProgressCallback& progress = {});
+
+class Rng;
+// An annotator's contact parts from the true ones (34-part ids): each true part is dropped,
+// and each part adjacent to a true part (neighbours = body::PartNeighbours) but not itself
+// true is added, independently with probability `noise`; when every part was dropped one true
+// part (drawn at random) is kept. Sorted; deterministic in `rng`. Throws for noise outside
+// [0, 1].
+std::vector<int> NoisyContactParts(const std::vector<int>& truth, const std::vector<std::vector<int>>& neighbours,
+                                   double noise, Rng& rng);
 
 CameraKind ParseCameraKind(const std::string& text);  // "osx" | "ordinary"; throws otherwise
 
