@@ -53,7 +53,13 @@ json DefaultOptimizerConfig() {
   "hoi_loss": {
     "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
     "collision": {"enabled": true, "weight": 0.3},
-    "contact": {"enabled": true, "weight": 0.003},
+    "contact": {
+      "enabled": true,
+      "source": "auto",
+      "weight": 0.003,
+      "annotated": {"weight": 0.03, "barrier": 2.0, "ramp_iters": 10, "delta_m": 0.01, "closest_fraction": 0.25, "facing_fraction": 0.5,
+                    "separate_ray_step": true}
+    },
     "pose_prior": {"weight": 0.001}
   },
   "limits": {"scale_ratio": 1.25},
@@ -132,6 +138,18 @@ void ApplyConfigSetting(json& config, const std::string& setting) {
   MergeConfig(config, overlay, "--set " + key);
 }
 
+std::string ResolveContactSource(const std::string& configured, bool has_annotated_parts, const std::string& what) {
+  if (configured == "auto") return has_annotated_parts ? "annotated" : "predicted";
+  if (configured == "predicted") return configured;
+  HOI_CHECK(configured == "annotated" || configured == "both",
+            "{}: hoi_loss.contact.source must be auto, annotated, predicted or both (got '{}')", what, configured);
+  HOI_CHECK(has_annotated_parts,
+            "{}: hoi_loss.contact.source is '{}' but there are no annotated contact parts (with a part map matching "
+            "the human mesh); use 'auto' or 'predicted'",
+            what, configured);
+  return configured;
+}
+
 namespace {
 
 struct Config {
@@ -148,6 +166,11 @@ struct Config {
   double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
   double w_alpha, w_d, tau, max_distance_factor;
   double scale_ratio;
+  // hoi_loss.contact.source and the annotated-region term (sources annotated and both).
+  std::string contact_source;
+  double w_region, region_barrier, region_delta, facing_fraction, closest_fraction;
+  bool separate_ray_step;
+  int region_ramp_iters;
 };
 
 Config ParseConfig(const json& j) {
@@ -205,6 +228,29 @@ Config ParseConfig(const json& j) {
     c.w_colli = h.at("collision").at("weight").get<double>();
     c.use_contact = h.at("contact").at("enabled").get<bool>();
     c.w_contact = h.at("contact").at("weight").get<double>();
+    c.contact_source = h.at("contact").at("source").get<std::string>();
+    HOI_CHECK(c.contact_source == "auto" || c.contact_source == "annotated" || c.contact_source == "predicted" ||
+                  c.contact_source == "both",
+              "optimizer config: hoi_loss.contact.source must be auto, annotated, predicted or both (got '{}')",
+              c.contact_source);
+    const json& ca = h.at("contact").at("annotated");
+    c.w_region = ca.at("weight").get<double>();
+    c.region_barrier = ca.at("barrier").get<double>();
+    c.region_ramp_iters = ca.at("ramp_iters").get<int>();
+    c.region_delta = ca.at("delta_m").get<double>();
+    c.facing_fraction = ca.at("facing_fraction").get<double>();
+    c.closest_fraction = ca.at("closest_fraction").get<double>();
+    c.separate_ray_step = ca.at("separate_ray_step").get<bool>();
+    HOI_CHECK(c.closest_fraction > 0 && c.closest_fraction <= 1,
+              "optimizer config: hoi_loss.contact.annotated.closest_fraction must lie in (0, 1] (got {})",
+              c.closest_fraction);
+    HOI_CHECK(c.w_region >= 0 && c.region_barrier >= 0 && c.region_ramp_iters >= 0,
+              "optimizer config: hoi_loss.contact.annotated weight, barrier and ramp_iters must be >= 0");
+    HOI_CHECK(c.region_delta > 0, "optimizer config: hoi_loss.contact.annotated.delta_m must be > 0 (got {})",
+              c.region_delta);
+    HOI_CHECK(c.facing_fraction > 0 && c.facing_fraction <= 1,
+              "optimizer config: hoi_loss.contact.annotated.facing_fraction must lie in (0, 1] (got {})",
+              c.facing_fraction);
     const json& ct = j.at("contact");
     c.w_alpha = ct.at("w_alpha").get<double>();
     c.w_d = ct.at("w_d").get<double>();
@@ -314,6 +360,14 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   HOI_CHECK(!input.part_map || input.part_map->part_of_vertex.size() == input.human.NumVertices(),
             "OptimizeHoi: the part map has {} vertices, the human mesh {}",
             input.part_map ? input.part_map->part_of_vertex.size() : 0, input.human.NumVertices());
+  HOI_CHECK(input.annotated_contact_parts.empty() || input.part_map,
+            "OptimizeHoi: annotated contact parts need the part map of the human mesh");
+  for (const int p : input.annotated_contact_parts)
+    HOI_CHECK(p >= 0 && p < body::kNumParts, "OptimizeHoi: annotated contact part id {} is not in [0, {})", p,
+              body::kNumParts);
+  const std::string contact_source =
+      ResolveContactSource(cfg.contact_source, !input.annotated_contact_parts.empty(), "OptimizeHoi");
+  const bool use_region = cfg.use_contact && contact_source != "predicted";
 
   ThreadPool pool(ResolveThreadCount(cfg.threads));
   const camera::PinholeCamera cam = input.camera.Rescaled(cfg.long_side);
@@ -458,8 +512,9 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   const Eigen::Vector3d lr_tau = cfg.learn_trans ? Eigen::Vector3d(cfg.lr_trans, cfg.lr_trans, cfg.lr_trans_ray)
                                                  : Eigen::Vector3d::Zero();
   Eigen::Vector3d tau_m = Eigen::Vector3d::Zero();
-  double tau_v = 0;
+  double tau_v = 0, tau_v_ray = 0;
   int tau_steps = 0;
+  const bool separate_ray_step = use_region && cfg.separate_ray_step;
   lr(6) = cfg.learn_scale ? cfg.lr_scale : 0.0;
   lr.segment(7, n).setConstant(cfg.learn_opacity ? cfg.lr_opacity : 0.0);
   lr.segment(7 + n, 3 * n).setConstant(cfg.learn_color ? cfg.lr_color : 0.0);
@@ -551,6 +606,32 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     for (int i = 0; i < nh; ++i)
       if (contact_score(i) < cfg.tau && dist(i) <= max_d) contact_vertices.push_back(i);
   };
+  // The annotated contact region (sources annotated and both): the vertices of each annotated
+  // part; parts without vertices in this mesh are dropped.
+  std::vector<std::vector<int>> region_parts;
+  if (use_region) {
+    const std::vector<std::vector<int>> by_part = input.part_map->VerticesOfParts();
+    for (const int p : input.annotated_contact_parts)
+      if (!by_part[p].empty()) region_parts.push_back(by_part[p]);
+    HOI_CHECK(!region_parts.empty(), "OptimizeHoi: no vertex of the human mesh lies in an annotated contact part");
+  }
+  // With source both: each part keeps the facing_fraction of its vertices with the lowest
+  // predicted score c (those facing the object: near it, or hidden by it).
+  auto facing_region = [&]() {
+    update_contact();
+    std::vector<std::vector<int>> parts = region_parts;
+    for (auto& part : parts) {
+      const auto k = static_cast<std::ptrdiff_t>(
+          std::max<long>(1, std::lround(cfg.facing_fraction * static_cast<double>(part.size()))));
+      std::nth_element(part.begin(), part.begin() + (k - 1), part.end(), [&](int a, int b) {
+        return contact_score(a) < contact_score(b) || (contact_score(a) == contact_score(b) && a < b);
+      });
+      part.resize(static_cast<std::size_t>(k));
+    }
+    return parts;
+  };
+  int region_vertices = 0;
+  for (const auto& p : region_parts) region_vertices += static_cast<int>(p.size());
 
   for (int it = 0; it < total; ++it) {
     if (cancel.Cancelled()) {
@@ -563,7 +644,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       human_v = body_pose->Vertices();
       means.topRows(nh) = human_v;
       body_pose->UpdateCovariances(human_cov0, &cov, 0);
-      if (stage == 2 && cfg.use_colli && cfg.w_colli > 0) human_query = geometry::MeshQuery(human_v, input.human.faces);
+      if (stage == 2 && ((cfg.use_colli && cfg.w_colli > 0) || (use_region && cfg.region_barrier > 0)))
+        human_query = geometry::MeshQuery(human_v, input.human.faces);
     }
     IterationLosses rec;
     rec.iteration = it;
@@ -630,6 +712,10 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     // gradient never reaches the scale, which the silhouette terms set.
     geometry::Points g_contact_points;
     std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> g_extra;  // (object point, dL/dpoint)
+    // Object Gaussians inside the human (InsideDepthLoss), shared by collision and the barrier.
+    double inside_loss = -1;
+    geometry::Points inside_grad;
+    std::vector<int> inside_idx;
     if (stage == 2) {
       if (cfg.use_depth && cfg.w_depth > 0) {
         OrdinalDepthOptions o{cfg.depth_coverage, cfg.depth_clamp};
@@ -645,9 +731,9 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       if (cfg.use_colli && cfg.w_colli > 0) {
         // Object Gaussians inside the human.
         const geometry::Points op = means.bottomRows(no);
-        geometry::Points g;
-        const double l1 = InsideDepthLoss(human_query, op, &g);
-        g_obj_points += (cfg.w_colli / size_m) * g;
+        const double l1 = InsideDepthLoss(human_query, op, &inside_grad, nullptr, &inside_idx);
+        inside_loss = l1;
+        g_obj_points += (cfg.w_colli / size_m) * inside_grad;
         // Human vertices inside the object: tested in the initial object frame, where the
         // object mesh query lives; near the object's box only.
         Eigen::Matrix3d r;
@@ -684,7 +770,40 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
         }
         add("collision", cfg.w_colli * (l1 + l2) / size_m);
       }
-      if (cfg.use_contact && cfg.w_contact > 0) {
+      if (use_region) {
+        // The annotated region: each part's closest vertex is pulled onto the object surface
+        // (PartContactLoss), at a weight ramped up over the first ramp_iters iterations of
+        // stage 2; the barrier pushes object Gaussians inside the human out with barrier times
+        // the pull's strength (the mean over the inside points, so it does not fade when few
+        // are inside): a wrong region cannot drag the object through the body.
+        const int it2 = it - cfg.iters1;
+        const double ramp =
+            cfg.region_ramp_iters > 0 ? std::min(1.0, (it2 + 1.0) / cfg.region_ramp_iters) : 1.0;
+        const double w = cfg.w_region * ramp;
+        if (w > 0) {
+          const std::vector<std::vector<int>> parts = contact_source == "both" ? facing_region() : region_parts;
+          if (contact_source == "both") {
+            region_vertices = 0;
+            for (const auto& p : parts) region_vertices += static_cast<int>(p.size());
+          }
+          const geometry::Points op = means.bottomRows(no);
+          const geometry::KdTree tree(op);
+          geometry::Points g_to, g_from;
+          const double l = PartContactLoss(human_v, parts, tree, op, cfg.region_delta, cfg.closest_fraction,
+                                           body_pose ? &g_from : nullptr, &g_to);
+          add("contact", w * l / size_m);
+          g_contact_points = (w / size_m) * g_to;
+          if (body_pose) g_human_points += (w / size_m) * g_from;
+          if (cfg.region_barrier > 0) {
+            if (inside_loss < 0) inside_loss = InsideDepthLoss(human_query, op, &inside_grad, nullptr, &inside_idx);
+            if (!inside_idx.empty()) {
+              const double f = static_cast<double>(no) / static_cast<double>(inside_idx.size());
+              add("contact_barrier", w * cfg.region_barrier * f * inside_loss / size_m);
+              g_obj_points += (w * cfg.region_barrier * f / size_m) * inside_grad;
+            }
+          }
+        }
+      } else if (cfg.use_contact && cfg.w_contact > 0) {
         update_contact();
         if (!contact_vertices.empty()) {
           geometry::Points from(static_cast<Eigen::Index>(contact_vertices.size()), 3);
@@ -775,10 +894,22 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       const Eigen::Vector3d g = grad.segment<3>(3);
       ++tau_steps;
       tau_m = b1 * tau_m + (1 - b1) * g;
-      tau_v = b2 * tau_v + (1 - b2) * g.squaredNorm() / 3.0;
       const Eigen::Vector3d m_hat = tau_m / (1 - std::pow(b1, tau_steps));
-      const double v_hat = tau_v / (1 - std::pow(b2, tau_steps));
-      params.segment<3>(3) -= lr_tau.cwiseProduct(m_hat) / (std::sqrt(v_hat) + eps);
+      if (separate_ray_step) {
+        // A trusted contact region (annotated, both; hoi_loss.contact.annotated.separate_ray_step):
+        // the ray entry gets its own second moment, so the contact's pull along the ray moves
+        // the depth at up to learning_rates.translation_ray per iteration however strong the
+        // image-plane gradients are; the image-plane entries share theirs.
+        tau_v = b2 * tau_v + (1 - b2) * g.head<2>().squaredNorm() / 2.0;
+        tau_v_ray = b2 * tau_v_ray + (1 - b2) * g(2) * g(2);
+        const double bias2 = 1 - std::pow(b2, tau_steps);
+        params.segment<2>(3) -= lr_tau.head<2>().cwiseProduct(m_hat.head<2>()) / (std::sqrt(tau_v / bias2) + eps);
+        params(5) -= lr_tau(2) * m_hat(2) / (std::sqrt(tau_v_ray / bias2) + eps);
+      } else {
+        tau_v = b2 * tau_v + (1 - b2) * g.squaredNorm() / 3.0;
+        const double v_hat = tau_v / (1 - std::pow(b2, tau_steps));
+        params.segment<3>(3) -= lr_tau.cwiseProduct(m_hat) / (std::sqrt(v_hat) + eps);
+      }
     }
     // Body-pose corrections: the human means' rendering gradient drives joint rotations in the
     // image plane only (BodyPoseCorrection::ImagePlaneGradient); with learn.body_pose_from_hoi
@@ -821,6 +952,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   result.delta.translation = centre + t - s * r * centre;
   update_contact();
   result.contact_score = contact_score;
+  result.contact_source = contact_source;
+  result.contact_region_vertices = use_region ? region_vertices : static_cast<int>(contact_vertices.size());
   result.contact_vertices = contact_vertices;
   if (input.part_map) {
     std::vector<int> count(body::kNumParts, 0);

@@ -433,6 +433,56 @@ double InsideDepthLoss(const geometry::MeshQuery& mesh, const geometry::Points& 
   return sum / n;
 }
 
+double PartContactLoss(const geometry::Points& from, const std::vector<std::vector<int>>& parts,
+                       const geometry::KdTree& tree, const geometry::Points& tree_points, double delta_m,
+                       double closest_fraction, geometry::Points* grad_from, geometry::Points* grad_to,
+                       int* num_parts) {
+  HOI_CHECK(delta_m > 0, "PartContactLoss: delta_m must be > 0 (got {})", delta_m);
+  HOI_CHECK(closest_fraction > 0 && closest_fraction <= 1,
+            "PartContactLoss: closest_fraction must lie in (0, 1] (got {})", closest_fraction);
+  if (grad_from) *grad_from = geometry::Points::Zero(from.rows(), 3);
+  if (grad_to) *grad_to = geometry::Points::Zero(tree_points.rows(), 3);
+  struct Pair {
+    int from = -1, to = -1;
+    double distance = 0;
+  };
+  std::vector<std::vector<Pair>> used;  // per non-empty part: its k closest points
+  for (const auto& part : parts) {
+    if (part.empty()) continue;
+    std::vector<Pair> pairs;
+    pairs.reserve(part.size());
+    for (const int i : part) {
+      HOI_CHECK(i >= 0 && i < from.rows(), "PartContactLoss: point index {} out of range [0, {})", i, from.rows());
+      const auto [j, d2] = tree.Nearest(from.row(i).transpose());
+      pairs.push_back({i, j, std::sqrt(d2)});
+    }
+    const auto k = static_cast<std::size_t>(
+        std::max<long>(1, std::lround(closest_fraction * static_cast<double>(pairs.size()))));
+    std::nth_element(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(k - 1), pairs.end(),
+                     [](const Pair& a, const Pair& b) {
+                       return a.distance < b.distance || (a.distance == b.distance && a.from < b.from);
+                     });
+    pairs.resize(k);
+    used.push_back(std::move(pairs));
+  }
+  if (num_parts) *num_parts = static_cast<int>(used.size());
+  if (used.empty()) return 0.0;
+  const double n = static_cast<double>(used.size());
+  double sum = 0;
+  for (const auto& pairs : used) {
+    const double k = static_cast<double>(pairs.size());
+    for (const Pair& c : pairs) {
+      const double h = std::sqrt(c.distance * c.distance + delta_m * delta_m);
+      sum += (h - delta_m) / k;
+      // d/dx (√(‖x − y‖² + δ²)) = (x − y) / h.
+      const Eigen::RowVector3d g = (from.row(c.from) - tree_points.row(c.to)) / (h * n * k);
+      if (grad_from) grad_from->row(c.from) += g;
+      if (grad_to) grad_to->row(c.to) -= g;
+    }
+  }
+  return sum / n;
+}
+
 double ChamferToLoss(const geometry::Points& from, const geometry::KdTree& tree,
                      const geometry::Points& tree_points, geometry::Points* grad_from,
                      geometry::Points* grad_to) {

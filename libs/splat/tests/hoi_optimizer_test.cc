@@ -7,6 +7,7 @@
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/primitives.h"
 
 namespace hoi::splat {
@@ -227,6 +228,138 @@ TEST(HoiOptimizer, ContactMovesTheObjectTowardTheHumanWithoutResizingIt) {
   const Eigen::Vector3d c0 = in.object.VertexCentroid();
   EXPECT_LT((r.delta * c0).x(), c0.x() - 0.01);  // moved toward the human (at −x)
   EXPECT_DOUBLE_EQ(r.delta.scale, 1.0);           // a one-way Chamfer never inflates the object
+}
+
+// The dense-ellipsoid "human" of the occluded scene with the ball beside it (touching its +x
+// side at the same depth, fully visible) and a part map: the +x cap is right_palm (the
+// true contact), the −x cap left_palm (the far side, behind the body as seen from the ball),
+// the rest torso.
+struct PartScene {
+  Scene scene;
+  body::PartMap part_map;
+};
+
+PartScene MakePartScene() {
+  PartScene p;
+  Scene& s = p.scene;
+  s = MakeOccludedScene();
+  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0.0, -0.5), 1.0});
+  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
+  s.human_mask.setTo(0);
+  s.object_mask.setTo(0);
+  s.human_mask.setTo(255, buf.mesh_id == 0);
+  s.object_mask.setTo(255, buf.mesh_id == 1);
+  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  p.part_map.version = "test-partmap";
+  p.part_map.part_of_vertex.resize(s.human.NumVertices());
+  for (int i = 0; i < s.human.NumVertices(); ++i) {
+    const double x = s.human.vertices(i, 0) + 0.25;  // ellipsoid frame, radius 0.2 along x
+    p.part_map.part_of_vertex(i) = x > 0.14 ? body::PartId("right_palm")
+                                   : x < -0.14 ? body::PartId("left_palm")
+                                               : body::PartId("torso");
+  }
+  return p;
+}
+
+nlohmann::json RegionConfig() {
+  nlohmann::json cfg = SmallConfig();
+  MergeConfig(cfg, OptimizerPreset("full"), "test");
+  cfg["iterations"]["stage1"] = 30;
+  cfg["iterations"]["stage2"] = 60;
+  return cfg;
+}
+
+// A trusted region places depth: the ball starts 30 cm behind its true depth (the render terms
+// cannot see that at 28 m); the annotated right_palm brings it back within 2 cm, the predicted
+// region (the paper's term at its default weight) does not.
+TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
+  const PartScene p = MakePartScene();
+  OptimizerInput in = InputFor(p.scene);
+  in.part_map = &p.part_map;
+  in.object = p.scene.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
+  const Eigen::Vector3d c_true = p.scene.object_true.VertexCentroid(), c0 = in.object.VertexCentroid();
+  in.annotated_contact_parts = {body::PartId("right_palm")};
+  const OptimizerResult r = OptimizeHoi(in, RegionConfig());
+  EXPECT_EQ(r.contact_source, "annotated");
+  EXPECT_GT(r.contact_region_vertices, 10);
+  ASSERT_TRUE(r.losses.back().terms.count("contact"));
+  const Eigen::Vector3d c = r.delta * c0;
+  EXPECT_LT((c - c_true).norm(), 0.02) << "ended at " << (c - c_true).transpose();
+
+  nlohmann::json predicted = RegionConfig();
+  predicted["hoi_loss"]["contact"]["source"] = "predicted";
+  const OptimizerResult q = OptimizeHoi(in, predicted);
+  EXPECT_EQ(q.contact_source, "predicted");
+  EXPECT_GT(((q.delta * c0) - c_true).norm(), 0.1) << "the predicted region fixed the depth too";
+}
+
+// A wrong region: the ball touches the FRONT of the ellipsoid (between it and the camera) but
+// the annotation names the back, so the pull runs along the viewing ray through the body,
+// where no render term resists. The barrier stops the ball at the body's front; without the
+// barrier (and without the collision and ordinal-depth terms, which alone are weaker than the
+// strong pull) it is dragged into the body.
+TEST(HoiOptimizer, BarrierKeepsAWrongRegionFromPullingTheObjectThroughTheBody) {
+  PartScene p = MakePartScene();
+  Scene& s = p.scene;
+  // Ball centre (−0.15, 0.1, 27.6): its back is 2 cm in front of the ellipsoid's front.
+  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.35, 0.0, -0.4), 1.0});
+  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
+  s.human_mask.setTo(0);
+  s.object_mask.setTo(0);
+  s.human_mask.setTo(255, buf.mesh_id == 0);
+  s.object_mask.setTo(255, buf.mesh_id == 1);
+  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  for (int i = 0; i < s.human.NumVertices(); ++i)
+    p.part_map.part_of_vertex(i) = s.human.vertices(i, 2) - 28.0 > 0.1 ? body::PartId("back") : body::PartId("torso");
+  OptimizerInput in = InputFor(s);
+  in.part_map = &p.part_map;
+  in.object = s.object_true;
+  in.annotated_contact_parts = {body::PartId("back")};
+  const geometry::MeshQuery human_query(s.human.vertices, s.human.faces);
+  // Fraction of the final ball's vertices inside the human.
+  auto inside_fraction = [&](const OptimizerResult& r) {
+    const mesh::TriangleMesh moved = in.object.Transformed(r.delta);
+    const Eigen::VectorXd w = human_query.WindingNumbers(moved.vertices);
+    return static_cast<double>((w.array() > 0.5).count()) / static_cast<double>(w.size());
+  };
+  nlohmann::json cfg = RegionConfig();
+  cfg["hoi_loss"]["collision"]["enabled"] = false;
+  cfg["hoi_loss"]["depth"]["enabled"] = false;
+  const OptimizerResult with = OptimizeHoi(in, cfg);
+  cfg["hoi_loss"]["contact"]["annotated"]["barrier"] = 0.0;
+  const OptimizerResult without = OptimizeHoi(in, cfg);
+  const Eigen::Vector3d c0 = in.object.VertexCentroid();
+  EXPECT_LT(inside_fraction(with), 0.03);
+  EXPECT_LT((with.delta * c0).z() - c0.z(), 0.08);  // the 2 cm gap and a few cm: stopped at the front
+  EXPECT_GT(inside_fraction(without), 0.15);
+  EXPECT_GT((without.delta * c0).z() - c0.z(), 0.15);
+  ASSERT_TRUE(with.losses.back().terms.count("contact"));
+}
+
+TEST(HoiOptimizer, ContactSourceRule) {
+  EXPECT_EQ(ResolveContactSource("auto", true, "s"), "annotated");
+  EXPECT_EQ(ResolveContactSource("auto", false, "s"), "predicted");
+  EXPECT_EQ(ResolveContactSource("predicted", true, "s"), "predicted");
+  EXPECT_EQ(ResolveContactSource("both", true, "s"), "both");
+  EXPECT_THROW(ResolveContactSource("annotated", false, "s"), hoi::Error);
+  EXPECT_THROW(ResolveContactSource("both", false, "s"), hoi::Error);
+  EXPECT_THROW(ResolveContactSource("guess", true, "s"), hoi::Error);
+  // Annotated parts need a part map; an unknown source is a config error.
+  const PartScene p = MakePartScene();
+  OptimizerInput in = InputFor(p.scene);
+  in.object = p.scene.object_true;
+  in.annotated_contact_parts = {body::PartId("right_palm")};
+  EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
+  in.part_map = &p.part_map;
+  in.annotated_contact_parts = {40};
+  EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
+  nlohmann::json bad = SmallConfig();
+  bad["hoi_loss"]["contact"]["source"] = "guess";
+  in.annotated_contact_parts = {};
+  EXPECT_THROW(OptimizeHoi(in, bad), hoi::Error);
+  bad = SmallConfig();
+  bad["hoi_loss"]["contact"]["source"] = "annotated";
+  EXPECT_THROW(OptimizeHoi(in, bad), hoi::Error);
 }
 
 TEST(HoiOptimizer, ScaleStaysWithinTheConfiguredRatioOfTheInput) {

@@ -174,6 +174,46 @@ TEST(Losses, ChamferToGradients) {
   EXPECT_EQ(gt.row(0).norm(), 0.0);
 }
 
+// Each part counts with its closest point only: part {0, 1} is in contact through point 1
+// (0.02 m from target 1) whatever point 0 does; part {2} is 0.5 m away (linear regime).
+TEST(Losses, PartContactUsesEachPartsClosestPoint) {
+  geometry::Points target(3, 3);
+  target << 0, 0, 0, 1, 0, 0, 0, 2, 0;
+  const geometry::KdTree tree(target);
+  geometry::Points from(4, 3);
+  from << 0.4, 0.4, 0.0, 1.02, 0.0, 0.0, 0.0, 2.5, 0.0, 9, 9, 9;
+  const double delta = 0.05;
+  geometry::Points gf, gt;
+  int used = 0;
+  const double l = PartContactLoss(from, {{0, 1}, {2}, {}}, tree, target, delta, 0.01, &gf, &gt, &used);
+  EXPECT_EQ(used, 2);
+  const double h1 = std::sqrt(0.02 * 0.02 + delta * delta), h2 = std::sqrt(0.25 + delta * delta);
+  EXPECT_NEAR(l, ((h1 - delta) + (h2 - delta)) / 2, 1e-12);
+  EXPECT_EQ(gf.row(0).norm(), 0.0);  // not the part's closest point
+  EXPECT_EQ(gf.row(3).norm(), 0.0);  // in no part
+  EXPECT_NEAR(gf(1, 0), 0.02 / (h1 * 2), 1e-12);
+  EXPECT_NEAR(gt(1, 0), -0.02 / (h1 * 2), 1e-12);
+  EXPECT_NEAR(gf(2, 1), 0.5 / (h2 * 2), 1e-12);  // ≈ 1/2: constant pull far away
+  EXPECT_NEAR(gt(2, 1), -0.5 / (h2 * 2), 1e-12);
+  // Finite differences of the moved point of part {2}.
+  geometry::Points q = from;
+  q(2, 1) += 1e-6;
+  const double lp = PartContactLoss(q, {{0, 1}, {2}}, tree, target, delta, 0.01, nullptr, nullptr);
+  q(2, 1) -= 2e-6;
+  const double lm = PartContactLoss(q, {{0, 1}, {2}}, tree, target, delta, 0.01, nullptr, nullptr);
+  EXPECT_NEAR(gf(2, 1), (lp - lm) / 2e-6, 1e-6);
+  EXPECT_EQ(PartContactLoss(from, {{}}, tree, target, delta, 0.01, nullptr, nullptr, &used), 0.0);
+  EXPECT_EQ(used, 0);
+  EXPECT_THROW(PartContactLoss(from, {{4}}, tree, target, delta, 0.01, nullptr, nullptr), hoi::Error);
+  EXPECT_THROW(PartContactLoss(from, {{0}}, tree, target, 0.0, 0.01, nullptr, nullptr), hoi::Error);
+  EXPECT_THROW(PartContactLoss(from, {{0}}, tree, target, delta, 0.0, nullptr, nullptr), hoi::Error);
+  // closest_fraction 1: part {0, 1} averages both points (0 at 0.566 m from target 0).
+  const double d0 = std::sqrt(0.32), h0 = std::sqrt(0.32 + delta * delta);
+  EXPECT_NEAR(PartContactLoss(from, {{0, 1}}, tree, target, delta, 1.0, &gf, nullptr), ((h0 - delta) + (h1 - delta)) / 2, 1e-12);
+  EXPECT_NEAR(gf(0, 0), 0.4 / (h0 * 2), 1e-12);
+  EXPECT_GT(d0, 0.5);
+}
+
 TEST(Adam, ConvergesOnAQuadraticAndChecksSizes) {
   Eigen::VectorXd x(2);
   x << 3, -2;

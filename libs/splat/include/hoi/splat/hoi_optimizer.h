@@ -15,9 +15,20 @@
 // learn.body_pose_from_hoi (default false) the stage-2 collision (human vertices inside the
 // object) and contact gradients reach the corrections too, unrestricted; the object-inside-
 // human collision term never does. The human Gaussians' covariances stay isotropic.
-// The contact term (one-way Chamfer, contact vertices → object Gaussians) acts on R and t only,
-// never on s (a body region around the object would otherwise be matched by inflating it);
-// s is kept within [1/limits.scale_ratio, limits.scale_ratio] of the input (default 1.25).
+// The contact term acts on R and t only, never on s (a body region around the object would
+// otherwise be matched by inflating it); s is kept within [1/limits.scale_ratio,
+// limits.scale_ratio] of the input (default 1.25). Its region (hoi_loss.contact.source,
+// ResolveContactSource) is either
+// - predicted: the paper's Gaussian region (score c = w_α·Norm(α) + w_d·Norm(d_nn) < τ), with a
+//   one-way Chamfer (region vertices → object Gaussians) at hoi_loss.contact.weight; or
+// - annotated / both: the vertices of OptimizerInput::annotated_contact_parts (both: per part
+//   the facing_fraction with the lowest c), with PartContactLoss (each part's closest vertex
+//   pulled onto the object surface, pseudo-Huber, linear beyond delta_m) at
+//   hoi_loss.contact.annotated.weight, ramped up linearly over the first ramp_iters of stage 2,
+//   plus a barrier: object Gaussians inside the human pushed out with `barrier` times the
+//   pull's strength (mean inside depth over the inside points), so a wrong region cannot drag
+//   the object through the body. Its along-ray step is that of τ's Adam (≤ about
+//   √3·learning_rates.translation_ray per iteration, see below).
 //
 // What makes the pose improve on a good start (measured on hoi-synth, where the paper's
 // reference code left the coarse pose worse; see schemas/optimizer.md for the numbers):
@@ -64,6 +75,11 @@ void MergeConfig(nlohmann::json& base, const nlohmann::json& overlay, const std:
 // Applies "dotted.key=value" (value parsed as JSON, else taken as a string); the key must exist
 // and the value must have the same JSON type (numbers interchange). Throws naming the setting.
 void ApplyConfigSetting(nlohmann::json& config, const std::string& setting);
+// The contact region's source for one sample from hoi_loss.contact.source: "auto" gives
+// "annotated" when the sample has annotated contact parts (and a part map for them), else
+// "predicted"; "predicted" is always possible; "annotated" and "both" need annotated parts
+// (throws hoi::Error naming `what` otherwise). Throws for an unknown value.
+std::string ResolveContactSource(const std::string& configured, bool has_annotated_parts, const std::string& what);
 
 struct OptimizerInput {
   cv::Mat image;                 // RGB CV_8UC3, full resolution
@@ -73,6 +89,9 @@ struct OptimizerInput {
   mesh::TriangleMesh human;      // posed human (10,475 vertices for SMPL-X), working frame
   mesh::TriangleMesh object;     // the object in its INITIAL pose, working frame (vertex colours optional)
   const body::PartMap* part_map = nullptr;  // optional: contact parts (must match human vertices)
+  // 34-part ids an annotator marked as touching the object (needs part_map); empty: none.
+  // With hoi_loss.contact.source auto (default), annotated or both they form the contact region.
+  std::vector<int> annotated_contact_parts;
   // Optional SMPL-X model (not owned): the human is then model.Forward(smplx_params) mapped by
   // world_from_body, and `human` must be that mesh (PosedHumanMesh; checked to 1e-6 m).
   const body::SmplxModel* smplx_model = nullptr;
@@ -94,6 +113,11 @@ struct OptimizerResult {
   Eigen::VectorXd contact_score;       // per human vertex, c = w_α·Norm(α) + w_d·Norm(d_nn)
   std::vector<int> contact_vertices;   // c < τ
   std::vector<int> contact_parts;      // 34-part ids with enough contact vertices (needs part_map)
+  // The contact region's source used (ResolveContactSource): "annotated", "predicted" or
+  // "both", and its size in vertices (annotated: the parts' vertices; both: after the facing
+  // restriction, last iteration; predicted: contact_vertices).
+  std::string contact_source;
+  int contact_region_vertices = 0;
   cv::Mat render_initial, render_final;  // RGB CV_8UC3 "all" renders at the working size
   cv::Mat render_side_initial, render_side_final;  // the same from a side view (90° about the scene's vertical)
   camera::PinholeCamera working_camera;  // the rescaled camera the renders use

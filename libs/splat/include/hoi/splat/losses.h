@@ -60,6 +60,23 @@ double ChamferToLoss(const geometry::Points& from, const geometry::KdTree& tree,
                      const geometry::Points& tree_points, geometry::Points* grad_from,
                      geometry::Points* grad_to);
 
+// Contact of body parts with a surface: for each part (row indices into `from`, N×3), each
+// point's distance d to the nearest point of `tree` (surface samples, `tree_points`); the
+// part's cost is the mean of ρ(d) = √(d² + δ²) − δ over its k = max(1, round(closest_fraction
+// · size)) closest points, and the loss the mean over the non-empty parts (metres). ρ is a
+// pseudo-Huber with δ = `delta_m` > 0: linear far away, so a distant object is pulled at a
+// constant rate, quadratic within δ, so it settles. closest_fraction → 0 is the part's single
+// closest point (in contact anywhere costs 0, but on curved surfaces that leaves the depth
+// loose); 1 is every point of the part (the contact metric's mean, which pulls the surface
+// into the part where it cannot lie flush). Only the points used get gradients: grad_from
+// (N×3) gets dL/d(from), grad_to dL/d(tree points) (accumulated); either may be null. Parts
+// with no points are skipped; *num_parts (optional) gets the number used. Throws hoi::Error
+// for an index out of range, delta_m <= 0 or closest_fraction outside (0, 1].
+double PartContactLoss(const geometry::Points& from, const std::vector<std::vector<int>>& parts,
+                       const geometry::KdTree& tree, const geometry::Points& tree_points, double delta_m,
+                       double closest_fraction, geometry::Points* grad_from, geometry::Points* grad_to,
+                       int* num_parts = nullptr);
+
 // Adam (Kingma & Ba) over one flat parameter vector with per-entry learning rates.
 class Adam {
  public:
