@@ -60,6 +60,17 @@ bool DoneByRun(const hoi::store::AnnotationStore& store, const std::string& name
   return false;
 }
 
+// The annotated contact row a sample had (null when none): its parts by name, author and
+// whether the optimizer could use it (a part map matching the human mesh).
+json AnnotatedContactJson(const std::optional<hoi::store::ContactParts>& c, bool usable) {
+  if (!c) return nullptr;
+  json names = json::array();
+  for (const int p : c->part_ids) names.push_back(hoi::body::PartNames().at(p));
+  return {{"id", c->id},           {"parts", names},           {"part_ids", c->part_ids},
+          {"annotator", c->author.annotator}, {"created_at", c->created_at}, {"part_map_version", c->part_map_version},
+          {"usable", usable}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -73,7 +84,11 @@ int main(int argc, char** argv) {
       "h_mesh.obj, per-joint body-pose corrections are learned (learn.body_pose, learning_rates.body_pose, "
       "hoi_loss.pose_prior.weight), and each sample also gets body_pose.json (corrected parameters in the "
       "dataset's key layout and the corrections) and human_optimized.obj (body frame). Resumable: a run "
-      "with the same configuration is continued and samples it already finished are skipped. Runs headless."};
+      "with the same configuration is continued and samples it already finished are skipped. Contact region "
+      "(hoi_loss.contact.source): auto (default) uses the sample's latest contact parts marked by an annotator "
+      "(never the parts a run wrote) when it has them and a part map matches the human mesh, else the "
+      "predicted Gaussian region; annotated and both require them (the sample fails otherwise), predicted "
+      "ignores them. result.json records the source used. Runs headless."};
   std::string store_path, out_dir, preset = "full", config_file, from_stage = hoi::store::kStageCoarse,
                           stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,
                           smplx_model_path, log_level = "info";
@@ -209,6 +224,21 @@ int main(int argc, char** argv) {
         }
         in.object = canonical.Transformed(world_from_body * start->object_from_canonical);
         if (part_map && part_map->part_of_vertex.size() == in.human.NumVertices()) in.part_map = &*part_map;
+        // Contact region: the latest parts an ANNOTATOR marked (never the rows a run wrote,
+        // such as this tool's predictions); hoi_loss.contact.source decides whether they are used.
+        const std::optional<hoi::store::ContactParts> annotated = st.LatestAnnotatedContactParts(name);
+        if (annotated && !annotated->part_ids.empty()) {
+          if (!in.part_map) {
+            spdlog::warn("{}: annotated contact parts cannot be used: no part map matching the human mesh ({} "
+                         "vertices; give --part-map or --model)",
+                         name, in.human.NumVertices());
+          } else {
+            if (!annotated->part_map_version.empty() && annotated->part_map_version != part_map->version)
+              spdlog::warn("{}: contacts were annotated with part map '{}', optimizing with '{}'", name,
+                           annotated->part_map_version, part_map->version);
+            in.annotated_contact_parts = annotated->part_ids;
+          }
+        }
         hoi::ProgressCallback iter_progress;
         if (jobs == 1) iter_progress = hoi::StderrProgress("hoi-optimize " + name);
         const hoi::splat::OptimizerResult r = hoi::splat::OptimizeHoi(in, config, iter_progress);
@@ -248,6 +278,9 @@ int main(int argc, char** argv) {
                            {{"sample", name}, {"run_id", run_id}, {"from_stage", from_stage}, {"stage", stage},
                             {"object_from_canonical", hoi::store::Sim3ToJson(pose)},
                             {"start_object_from_canonical", hoi::store::Sim3ToJson(start->object_from_canonical)},
+                            {"contact_source", r.contact_source},
+                            {"contact_region_vertices", r.contact_region_vertices},
+                            {"annotated_contact", AnnotatedContactJson(annotated, !in.annotated_contact_parts.empty())},
                             {"seconds", r.seconds}, {"cancelled", r.cancelled}});
         const hoi::store::Author author = hoi::store::Author::Run(run_id);
         st.WriteTransaction([&] {
