@@ -4,12 +4,18 @@
 #   (each into its own stage opt_<preset>, so one store holds all of them) → hoi-eval of coarse
 #   and every opt_<preset> against ground_truth → a Markdown table of medians (object scale,
 #   translation, rotation, Co², collision, contact, object IoU) and, per preset, on how many
-#   samples it improves on its input (coarse) in translation and in Co².
+#   samples it improves on its input (coarse) in translation and in Co². Translation is also
+#   split along the viewing ray through the true centroid (depth) and across it (image plane).
 #
 # Usage: bash scripts/preset_tables.sh [--count N] [--seed S] [--camera osx|ordinary]
-#            [--presets "gs-only full ..."] [--jobs J] [--out DIR] [--set key=value]...
+#            [--presets "gs-only full full:predicted ..."] [--contact-noise P] [--jobs J]
+#            [--out DIR] [--set key=value]...
 #   --count N     samples (default 20)          --seed S   hoi-synth seed (default 1)
-#   --presets     default: gs-only gs+depth gs+colli gs+depth+colli full silhouette
+#   --presets     default: gs-only gs+depth gs+colli gs+depth+colli full silhouette; an entry
+#                 PRESET:SOURCE also sets hoi_loss.contact.source (auto, annotated, predicted,
+#                 both) and writes stage opt_PRESET_SOURCE
+#   --contact-noise P  hoi-synth's annotator noise (the optimizer then sees the noisy parts;
+#                 the evaluation always uses the true ones, hoi-eval --contact-annotator hoi-synth)
 #   --jobs J      samples optimised in parallel (default 1; hoi-optimize splits the cores)
 #   --out DIR     default preset_tables_out (kept: re-running resumes finished presets/samples)
 #   --set k=v     passed to every hoi-optimize (e.g. --set iterations.stage1=50)
@@ -21,7 +27,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
 
-count=20 seed=1 camera=osx out=preset_tables_out jobs=1
+count=20 seed=1 camera=osx out=preset_tables_out jobs=1 noise=0
 presets="gs-only gs+depth gs+colli gs+depth+colli full silhouette"
 sets=()
 while [ $# -gt 0 ]; do
@@ -30,10 +36,11 @@ while [ $# -gt 0 ]; do
     --seed) seed="$2"; shift 2 ;;
     --camera) camera="$2"; shift 2 ;;
     --presets) presets="$2"; shift 2 ;;
+    --contact-noise) noise="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
     *) echo "preset_tables: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -51,9 +58,10 @@ stamp() { echo "[preset_tables $(( $(date +%s) - t_start ))s] $*" >&2; }
 run() { echo "+ $*" >> "$log"; "$@" 2>> "$log"; }
 
 if [ ! -f "$store" ]; then
-  stamp "hoi-synth: $count samples, seed $seed, camera $camera"
+  stamp "hoi-synth: $count samples, seed $seed, camera $camera, contact noise $noise"
   rm -rf "$out/dataset"
-  run "$bin/hoi-synth/hoi-synth" --out "$out/dataset" --count "$count" --seed "$seed" --camera "$camera" > /dev/null
+  run "$bin/hoi-synth/hoi-synth" --out "$out/dataset" --count "$count" --seed "$seed" --camera "$camera" \
+      --contact-noise "$noise" > /dev/null
   run "$bin/hoi-store/hoi-store" init "$store" > /dev/null
   run "$bin/hoi-store/hoi-store" import "$store" "$out/dataset" > /dev/null
   stamp "hoi-coarse"
@@ -62,53 +70,61 @@ fi
 
 methods="coarse"
 : > "$out/seconds.txt"
-for p in $presets; do
-  stamp "hoi-optimize --preset $p (stage opt_$p)"
+for entry in $presets; do
+  p="${entry%%:*}" stage="opt_$p" source_set=()
+  if [ "$entry" != "$p" ]; then
+    stage="opt_${p}_${entry#*:}"
+    source_set=(--set "hoi_loss.contact.source=${entry#*:}")
+  fi
+  stamp "hoi-optimize --preset $p ${source_set[*]} (stage $stage)"
   t0=$(date +%s)
   # Same configuration → the same run continues; finished samples are skipped.
-  run "$bin/hoi-optimize/hoi-optimize" "$store" --preset "$p" --stage "opt_$p" --jobs "$jobs" \
-      --part-map "$out/dataset/models/part_map.json" --out "$out/optimize/$p" --log-level warn \
-      "${sets[@]}" > /dev/null || echo "preset_tables: hoi-optimize --preset $p reported failures (see $log)" >&2
-  echo "$p $(( $(date +%s) - t0 ))" >> "$out/seconds.txt"
-  methods="$methods,opt_$p"
+  run "$bin/hoi-optimize/hoi-optimize" "$store" --preset "$p" --stage "$stage" --jobs "$jobs" \
+      --part-map "$out/dataset/models/part_map.json" --out "$out/optimize/${stage#opt_}" --log-level warn \
+      "${source_set[@]}" "${sets[@]}" > /dev/null ||
+    echo "preset_tables: hoi-optimize --preset $p ${source_set[*]} reported failures (see $log)" >&2
+  echo "${stage#opt_} $(( $(date +%s) - t0 ))" >> "$out/seconds.txt"
+  methods="$methods,$stage"
 done
 
 stamp "hoi-eval: $methods"
 run "$bin/hoi-eval/hoi-eval" "$store" --methods "$methods" --reference ground_truth --out "$out/eval" \
-    --no-record > /dev/null
+    --contact-annotator hoi-synth --no-record > /dev/null
 
-# Medians per method and per-sample comparisons with coarse, from eval/samples.csv
-# (columns: sample,category,method,size_m,scale,translation_cm,rotation_frobenius,rotation_deg,
-#  chamfer_cm,co2,collision,contact,...,iou_object = 20).
-awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" '
+# Medians per method and per-sample comparisons with coarse, from eval/samples.csv (columns
+# found by name in its header).
+awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" -v noise="$noise" '
   function median(arr, n,   i, j, t) {
     if (n == 0) return "";
     for (i = 2; i <= n; ++i) { t = arr[i]; j = i - 1; while (j >= 1 && arr[j] > t) { arr[j + 1] = arr[j]; --j } arr[j + 1] = t }
     return (n % 2) ? arr[(n + 1) / 2] : 0.5 * (arr[n / 2] + arr[n / 2 + 1]);
   }
-  NR == 1 { next }
-  $6 != "" {
-    key = $3; s = $1; ++n[key];
-    sc[key, n[key]] = $5; tr[key, n[key]] = $6; rf[key, n[key]] = $7; rd[key, n[key]] = $8;
-    co[key, n[key]] = $10; cl[key, n[key]] = $11; ct[key, n[key]] = $12; io[key, n[key]] = $20;
-    sum_co[key] += $10;
-    T[key, s] = $6; C[key, s] = $10; samples[s] = 1;
+  NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
+  $col["translation_cm"] != "" {
+    key = $col["method"]; s = $col["sample"]; ++n[key];
+    sc[key, n[key]] = $col["scale"]; tr[key, n[key]] = $col["translation_cm"];
+    ry[key, n[key]] = $col["translation_ray_cm"]; im[key, n[key]] = $col["translation_image_cm"];
+    rf[key, n[key]] = $col["rotation_frobenius"]; rd[key, n[key]] = $col["rotation_deg"];
+    co[key, n[key]] = $col["co2"]; cl[key, n[key]] = $col["collision"]; ct[key, n[key]] = $col["contact"];
+    io[key, n[key]] = $col["iou_object"];
+    sum_co[key] += $col["co2"];
+    T[key, s] = $col["translation_cm"]; C[key, s] = $col["co2"]; samples[s] = 1;
   }
   END {
     split(methods, m, ",");
-    printf "Synthetic set: hoi-synth --count %d --seed %d; medians over the samples (N), Co² also as the mean; \"better\" = samples where the preset beats its input (coarse); \"Co² < gs-only\" = samples where it beats gs-only.\n\n", count, seed;
-    printf "| Method | N | Scale↓ | Translation (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better Co² | Co² < gs-only |\n";
-    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    printf "Synthetic set: hoi-synth --count %d --seed %d --contact-noise %s; medians over the samples (N), Co² also as the mean; \"better\" = samples where the preset beats its input (coarse); \"Co² < gs-only\" = samples where it beats gs-only.\n\n", count, seed, noise;
+    printf "| Method | N | Scale↓ | Translation (cm)↓ | along ray (cm)↓ | across (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better Co² | Co² < gs-only |\n";
+    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (i = 1; i in m; ++i) {
       k = m[i]; N = n[k] + 0;
-      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | | |\n", k; continue; }
-      for (j = 1; j <= N; ++j) { a1[j] = sc[k, j]; a2[j] = tr[k, j]; a3[j] = rf[k, j]; a4[j] = rd[k, j]; a5[j] = co[k, j]; a6[j] = cl[k, j]; a7[j] = ct[k, j]; a8[j] = io[k, j] }
+      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | | | | |\n", k; continue; }
+      for (j = 1; j <= N; ++j) { a1[j] = sc[k, j]; a2[j] = tr[k, j]; a3[j] = rf[k, j]; a4[j] = rd[k, j]; a5[j] = co[k, j]; a6[j] = cl[k, j]; a7[j] = ct[k, j]; a8[j] = io[k, j]; a9[j] = ry[k, j]; a10[j] = im[k, j] }
       bt = bc = nb = bg = ng = 0;
       for (s in samples) if ((k, s) in T && ("coarse", s) in T) { ++nb; if (T[k, s] < T["coarse", s]) ++bt; if (C[k, s] < C["coarse", s]) ++bc }
       for (s in samples) if ((k, s) in C && ("opt_gs-only", s) in C) { ++ng; if (C[k, s] < C["opt_gs-only", s]) ++bg }
       name = (k == "coarse") ? "coarse (input)" : substr(k, 5);
-      printf "| %s | %d | %.3f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s | %s |\n", name, N,
-             median(a1, N), median(a2, N), median(a3, N), median(a4, N), median(a5, N), sum_co[k] / N,
+      printf "| %s | %d | %.3f | %.2f | %.2f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s | %s |\n", name, N,
+             median(a1, N), median(a2, N), median(a9, N), median(a10, N), median(a3, N), median(a4, N), median(a5, N), sum_co[k] / N,
              median(a6, N), median(a7, N), median(a8, N),
              (k == "coarse") ? "–" : bt "/" nb, (k == "coarse") ? "–" : bc "/" nb,
              (k == "coarse" || k == "opt_gs-only" || ng == 0) ? "–" : bg "/" ng;

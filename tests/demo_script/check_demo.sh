@@ -16,7 +16,7 @@ grep -q "Report: $out/report/README.md" "$out.stdout.txt" || fail "the demo did 
 for m in ground_truth input coarse optimized; do
   grep -Eq "^\| $m \| 2 \|" "$report" || fail "no row for $m over 2 samples in $report"
 done
-grep -Eq '^\| ground_truth \| 2 \| 0\.000 \| 0\.00 \| 0\.000 \| 0\.00 \| 0\.00 \|' "$report" ||
+grep -Eq '^\| ground_truth \| 2 \| 0\.000 \| 0\.00 \| 0\.00 \| 0\.00 \| 0\.000 \| 0\.00 \| 0\.00 \|' "$report" ||
   fail "ground_truth against itself is not all zeros in $report"
 # The step table names the optimizer and the ablation.
 grep -q '^| hoi-optimize | [0-9]' "$report" || fail "no hoi-optimize time in the step table"
