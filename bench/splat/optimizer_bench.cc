@@ -1,26 +1,49 @@
 // One whole sample of the HOI-Gaussian optimizer (default config: 256 px, 100 + 60 iterations,
 // three renders per iteration, all losses) on the Open3DHOI sheep test sample, from the coarse
 // pose. Skips (with a message) when ../shared/testdata is absent.
+//
+// BM_WholeSampleSheep: no part map, so the contact region is the predicted one (the path of
+// data without annotated contacts). BM_SheepContactSource/<0 predicted, 1 annotated, 2 both>:
+// the same sample with a contact annotation made from the photo — the man's LEFT palm and
+// fingers cup the sheep's chin (the one unambiguous contact: his right hand holds the bucket;
+// his left knee is beside the sheep's chest but whether they touch cannot be seen) — so the
+// three sources can be compared in one run (time ratios) and by their error along the viewing
+// ray and across it against the annotated pose obj_annot1.obj (counters ray_cm / image_cm,
+// start values ray0_cm / image0_cm). The sheep's SMPL-X model (licensed) is not here, so its
+// part map is transferred from the procedural mannequin posed with the sample's body and hand
+// pose (zero shape): each sheep vertex takes the part of the nearest posed-mannequin vertex
+// (counter transfer_mean_cm = mean distance of those pairs).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 
+#include "hoi/body/mannequin.h"
+#include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
+#include "hoi/core/temp_dir.h"
+#include "hoi/geometry/kdtree.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/metrics/object_pose.h"
 #include "hoi/splat/hoi_optimizer.h"
 
 namespace {
 
-void BM_WholeSampleSheep(benchmark::State& state) {
-  const std::filesystem::path dir = std::filesystem::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep";
-  if (!std::filesystem::exists(dir / "image.jpg")) {
-    state.SkipWithError("no ../shared/testdata/open3dhoi/sheep");
-    return;
-  }
-  hoi::splat::OptimizerInput in;
+namespace fs = std::filesystem;
+
+fs::path SheepDir() { return fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep"; }
+
+struct Sheep {
+  hoi::splat::OptimizerInput input;
+  hoi::mesh::TriangleMesh annotated;  // obj_annot1.obj in the working frame
+};
+
+Sheep LoadSheep() {
+  const fs::path dir = SheepDir();
+  Sheep s;
+  hoi::splat::OptimizerInput& in = s.input;
   in.image = hoi::image::ReadRgb(dir / "image.jpg");
   in.human_mask = hoi::image::ReadMask(dir / "person_mask.png", in.image.cols, in.image.rows);
   in.object_mask = hoi::image::ReadMask(dir / "object_mask.png", in.image.cols, in.image.rows);
@@ -30,19 +53,89 @@ void BM_WholeSampleSheep(benchmark::State& state) {
   const hoi::geometry::Sim3 world_from_body{Eigen::Matrix3d::Identity(), hoi::body::CamTranslation(params), 1.0};
   in.human = hoi::mesh::ReadMesh(dir / "h_mesh.obj").Transformed(world_from_body);
   in.object = hoi::mesh::ReadMesh(dir / "obj_pcd_h_align.obj").Transformed(world_from_body);
-  nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
-  config["threads"] = static_cast<int>(state.range(0));
+  s.annotated = hoi::mesh::ReadMesh(dir / "obj_annot1.obj").Transformed(world_from_body);
+  return s;
+}
+
+// The mannequin's part map carried over to the sheep's mesh (see the file comment).
+hoi::body::PartMap SheepPartMap(double* mean_distance_m) {
+  const hoi::ScopedTempDir tmp("hoi_bench_mannequin");
+  hoi::body::WriteMannequinModel(tmp.path() / "mannequin.npz");
+  const hoi::body::SmplxModel model = hoi::body::SmplxModel::Load(tmp.path() / "mannequin.npz");
+  const hoi::body::PartMap source = hoi::body::BuildPartMap(model);
+  hoi::body::SmplxParams p = hoi::body::ParamsFromJson(hoi::ReadJsonFile(SheepDir() / "smplx_parameters.json"));
+  p.betas.setZero();
+  p.expression.setZero();
+  const hoi::mesh::TriangleMesh posed = model.PosedMesh(p);
+  const hoi::mesh::TriangleMesh sheep = hoi::mesh::ReadMesh(SheepDir() / "h_mesh.obj");
+  const hoi::geometry::KdTree tree(posed.vertices);
+  Eigen::VectorXi idx;
+  Eigen::VectorXd dist;
+  tree.NearestAll(sheep.vertices, &idx, &dist);
+  hoi::body::PartMap map;
+  map.version = "transfer:" + source.version;
+  map.part_of_vertex.resize(sheep.NumVertices());
+  for (int i = 0; i < sheep.NumVertices(); ++i) map.part_of_vertex(i) = source.part_of_vertex(idx(i));
+  *mean_distance_m = dist.mean();
+  return map;
+}
+
+// Object-centroid error along the ray through the annotated centroid and across it, cm.
+hoi::metrics::RayTranslationErrors RayErrors(const Sheep& s, const hoi::mesh::TriangleMesh& object) {
+  const hoi::camera::PinholeCamera& cam = s.input.camera;
+  const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
+  return hoi::metrics::SplitTranslationAlongRay(object.VertexCentroid(), s.annotated.VertexCentroid(), eye);
+}
+
+void Run(benchmark::State& state, const Sheep& s, nlohmann::json config) {
+  config["threads"] = 2;
   double seconds = 0;
+  hoi::splat::OptimizerResult r;
   for (auto _ : state) {
-    const hoi::splat::OptimizerResult r = hoi::splat::OptimizeHoi(in, config);
+    r = hoi::splat::OptimizeHoi(s.input, config);
     seconds = r.seconds;
     benchmark::DoNotOptimize(r.delta.translation.data());
   }
+  const auto before = RayErrors(s, s.input.object), after = RayErrors(s, s.input.object.Transformed(r.delta));
   state.counters["optimizer_s"] = seconds;
+  state.counters["ray0_cm"] = before.along_ray_cm;
+  state.counters["image0_cm"] = before.across_ray_cm;
+  state.counters["ray_cm"] = after.along_ray_cm;
+  state.counters["image_cm"] = after.across_ray_cm;
+  state.counters["region_vertices"] = r.contact_region_vertices;
+  state.SetLabel(r.contact_source);
+}
+
+void BM_WholeSampleSheep(benchmark::State& state) {
+  if (!fs::exists(SheepDir() / "image.jpg")) {
+    state.SkipWithError("no ../shared/testdata/open3dhoi/sheep");
+    return;
+  }
+  nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
+  const Sheep s = LoadSheep();
+  Run(state, s, config);
+}
+
+void BM_SheepContactSource(benchmark::State& state) {
+  if (!fs::exists(SheepDir() / "image.jpg")) {
+    state.SkipWithError("no ../shared/testdata/open3dhoi/sheep");
+    return;
+  }
+  Sheep s = LoadSheep();
+  double transfer_m = 0;
+  const hoi::body::PartMap map = SheepPartMap(&transfer_m);
+  s.input.part_map = &map;
+  s.input.annotated_contact_parts = {hoi::body::PartId("left_palm"), hoi::body::PartId("left_fingers")};
+  nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
+  const char* sources[] = {"predicted", "annotated", "both"};
+  config["hoi_loss"]["contact"]["source"] = sources[state.range(0)];
+  Run(state, s, config);
+  state.counters["transfer_mean_cm"] = 100.0 * transfer_m;
 }
 
 }  // namespace
 
-BENCHMARK(BM_WholeSampleSheep)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_WholeSampleSheep)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_SheepContactSource)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 BENCHMARK_MAIN();
