@@ -57,8 +57,8 @@ json DefaultOptimizerConfig() {
       "enabled": true,
       "source": "auto",
       "weight": 0.003,
-      "annotated": {"weight": 0.03, "barrier": 2.0, "ramp_iters": 10, "delta_m": 0.01, "closest_fraction": 0.25, "facing_fraction": 0.5,
-                    "separate_ray_step": true}
+      "annotated": {"weight": 0.01, "barrier": 2.0, "ramp_iters": 10, "delta_m": 0.01, "closest_fraction": 0.05, "facing_fraction": 0.5,
+                    "separate_ray_step": false}
     },
     "pose_prior": {"weight": 0.001}
   },

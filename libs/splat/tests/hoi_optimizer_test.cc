@@ -261,11 +261,19 @@ PartScene MakePartScene() {
   return p;
 }
 
+// The annotated term set for a region that is trusted to place depth: stronger than the
+// defaults (weight 0.03, the closest quarter of the part, the ray on its own Adam moment).
+// The defaults are weaker because on hoi-synth, where the coarse depth is already within a
+// few cm, these settings walked the depth of several samples by 10-35 cm (schemas/optimizer.md).
 nlohmann::json RegionConfig() {
   nlohmann::json cfg = SmallConfig();
   MergeConfig(cfg, OptimizerPreset("full"), "test");
   cfg["iterations"]["stage1"] = 30;
   cfg["iterations"]["stage2"] = 60;
+  nlohmann::json& a = cfg["hoi_loss"]["contact"]["annotated"];
+  a["weight"] = 0.03;
+  a["closest_fraction"] = 0.25;
+  a["separate_ray_step"] = true;
   return cfg;
 }
 
