@@ -151,6 +151,18 @@ SampleData TouchingSample() {
   return d;
 }
 
+// A 64×48 camera looking down +z from `eye` (R = I: x_cam = x − eye).
+camera::PinholeCamera SmallCamera(const Eigen::Vector3d& eye) {
+  camera::PinholeCamera cam;
+  cam.width = 64;
+  cam.height = 48;
+  cam.fx = cam.fy = 50;
+  cam.cx = 32;
+  cam.cy = 24;
+  cam.cam_from_world_translation = -eye;
+  return cam;
+}
+
 TEST(SampleEvaluator, TouchingPoseAgainstItselfIsExactlyZero) {
   const SampleEvaluator eval(TouchingSample());
   Sim3 pose;  // a non-trivial pose of both the object and (below) the human
@@ -181,14 +193,7 @@ TEST(SampleEvaluator, MovedPoseAndSquashes) {
 TEST(SampleEvaluator, MissingMasksPartMapAndReferenceAreReportedAndTheRestGoesOn) {
   SampleData d = TouchingSample();
   d.part_map = nullptr;
-  camera::PinholeCamera cam;
-  cam.width = 64;
-  cam.height = 48;
-  cam.fx = cam.fy = 50;
-  cam.cx = 32;
-  cam.cy = 24;
-  cam.cam_from_world_translation = {0, 0, 5};
-  d.camera = cam;  // but no masks
+  d.camera = SmallCamera({0, 0, -5});  // but no masks
   const SampleEvaluator eval(std::move(d));
   const SampleMetrics m = eval.Evaluate(Sim3::Identity(), std::nullopt);
   EXPECT_FALSE(m.values.count("chamfer_cm"));  // no reference: no pose errors
@@ -204,15 +209,8 @@ TEST(SampleEvaluator, MissingMasksPartMapAndReferenceAreReportedAndTheRestGoesOn
 // depth, one perpendicular to it all image plane, and the two add in quadrature.
 TEST(SampleEvaluator, TranslationSplitsAlongAndAcrossTheViewingRay) {
   SampleData d = TouchingSample();
-  camera::PinholeCamera cam;
-  cam.width = 64;
-  cam.height = 48;
-  cam.fx = cam.fy = 50;
-  cam.cx = 32;
-  cam.cy = 24;
   const Eigen::Vector3d eye(0.3, -0.2, -5.0);
-  cam.cam_from_world_translation = -eye;  // R = I: x_cam = x − eye
-  d.camera = cam;
+  d.camera = SmallCamera(eye);
   const SampleEvaluator eval(std::move(d));
   Sim3 reference;
   reference.translation = {0.1, 0.05, 0.2};

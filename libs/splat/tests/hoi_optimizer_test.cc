@@ -57,6 +57,16 @@ nlohmann::json SmallConfig() {
   return c;
 }
 
+// Masks and photo of a scene again after its human or object moved.
+void Rerender(Scene& s) {
+  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
+  s.human_mask.setTo(0);
+  s.object_mask.setTo(0);
+  s.human_mask.setTo(255, buf.mesh_id == 0);
+  s.object_mask.setTo(255, buf.mesh_id == 1);
+  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+}
+
 // The optimizer input of a scene: its photo, masks, camera and human (the object is set per test).
 OptimizerInput InputFor(const Scene& s) {
   OptimizerInput in;
@@ -97,12 +107,7 @@ Scene MakeOccludedScene() {
   s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
   // Ball centre (0.05, 0.1, 28.5): its left part is hidden behind the ellipsoid (x ≤ −0.05).
   s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.15, 0.0, 0.5), 1.0});
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
-  s.human_mask.setTo(0);
-  s.object_mask.setTo(0);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  Rerender(s);
   return s;
 }
 
@@ -146,12 +151,7 @@ TEST(HoiOptimizer, OccludedObjectStaysAtItsTruePose) {
 TEST(HoiOptimizer, SpillCalibrationKeepsASmallObjectsScale) {
   Scene s = MakeScene();
   s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.1, 0, 0), 1.0});
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
-  s.human_mask.setTo(0);
-  s.object_mask.setTo(0);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  Rerender(s);
   OptimizerInput in = InputFor(s);
   in.object = s.object_true;
   const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
@@ -244,12 +244,7 @@ PartScene MakePartScene() {
   Scene& s = p.scene;
   s = MakeOccludedScene();
   s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0.0, -0.5), 1.0});
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
-  s.human_mask.setTo(0);
-  s.object_mask.setTo(0);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  Rerender(s);
   p.part_map.version = "test-partmap";
   p.part_map.part_of_vertex.resize(s.human.NumVertices());
   for (int i = 0; i < s.human.NumVertices(); ++i) {
@@ -311,12 +306,7 @@ TEST(HoiOptimizer, BarrierKeepsAWrongRegionFromPullingTheObjectThroughTheBody) {
   Scene& s = p.scene;
   // Ball centre (−0.15, 0.1, 27.6): its back is 2 cm in front of the ellipsoid's front.
   s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.35, 0.0, -0.4), 1.0});
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
-  s.human_mask.setTo(0);
-  s.object_mask.setTo(0);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
+  Rerender(s);
   for (int i = 0; i < s.human.NumVertices(); ++i)
     p.part_map.part_of_vertex(i) = s.human.vertices(i, 2) - 28.0 > 0.1 ? body::PartId("back") : body::PartId("torso");
   OptimizerInput in = InputFor(s);
