@@ -3,7 +3,8 @@
 // pose. Skips (with a message) when ../shared/testdata is absent.
 //
 // BM_WholeSampleSheep: no part map, so the contact region is the predicted one (the path of
-// data without annotated contacts). BM_SheepContactSource/<0 predicted, 1 annotated, 2 both>:
+// data without annotated contacts). BM_SheepContactSource/<0 predicted, 1 annotated, 2 both,
+// 3 annotated with the unit scenes' strong setting>:
 // the same sample with a contact annotation made from the photo — the man's LEFT palm and
 // fingers cup the sheep's chin (the one unambiguous contact: his right hand holds the bucket;
 // his left knee is beside the sheep's chest but whether they touch cannot be seen) — so the
@@ -127,8 +128,14 @@ void BM_SheepContactSource(benchmark::State& state) {
   s.input.part_map = &map;
   s.input.annotated_contact_parts = {hoi::body::PartId("left_palm"), hoi::body::PartId("left_fingers")};
   nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
-  const char* sources[] = {"predicted", "annotated", "both"};
+  const char* sources[] = {"predicted", "annotated", "both", "annotated"};
   config["hoi_loss"]["contact"]["source"] = sources[state.range(0)];
+  if (state.range(0) == 3) {  // the strong setting of the unit scenes (schemas/optimizer.md 7)
+    nlohmann::json& a = config["hoi_loss"]["contact"]["annotated"];
+    a["weight"] = 0.03;
+    a["closest_fraction"] = 0.25;
+    a["separate_ray_step"] = true;
+  }
   Run(state, s, config);
   state.counters["transfer_mean_cm"] = 100.0 * transfer_m;
 }
@@ -136,6 +143,6 @@ void BM_SheepContactSource(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_WholeSampleSheep)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK(BM_SheepContactSource)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_SheepContactSource)->DenseRange(0, 3)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 BENCHMARK_MAIN();
