@@ -50,6 +50,7 @@ struct Args {
   std::string squash = "2sigmoid-1";
   std::string part_map;
   bool contact_sum = false;
+  std::string contact_annotator;  // empty: the latest contact parts of any annotator
   bool no_precheck = false;
   bool no_record = false;
   bool grid_collision = false;
@@ -114,7 +115,15 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
     data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
     data.part_map = part_map;
-    if (auto c = st.LatestAnnotatedContactParts(name)) {  // never a run's prediction
+    // Never a run's prediction; with --contact-annotator the latest row of that annotator.
+    std::optional<store::ContactParts> annotated;
+    if (args.contact_annotator.empty()) {
+      annotated = st.LatestAnnotatedContactParts(name);
+    } else {
+      for (auto& c : st.ContactHistory(name))
+        if (c.author.run_id.empty() && c.author.annotator == args.contact_annotator) annotated = std::move(c);
+    }
+    if (auto c = annotated) {
       data.contact_parts = c->part_ids;
       if (part_map && !c->part_map_version.empty() && c->part_map_version != part_map->version) {
         spdlog::warn("sample {}: contacts were annotated with part map '{}', evaluating with '{}'",
@@ -234,6 +243,7 @@ int Run(const Args& args) {
 
   nlohmann::json config = {{"methods", methods},         {"reference", args.reference}, {"mesh_version", args.mesh_version},
                            {"squash", args.squash},      {"contact_sum", args.contact_sum},
+                           {"contact_annotator", args.contact_annotator},
                            {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
                            {"human_samples", args.human_samples}, {"seed", args.seed},
                            {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
@@ -360,6 +370,9 @@ int main(int argc, char** argv) {
   app.add_option("--part-map", args.part_map,
                  "34-part map JSON (default $HOI_PART_MAP, else <dataset_root>/models/part_map.json)");
   app.add_flag("--contact-sum", args.contact_sum, "contact: sum over annotated parts instead of the mean");
+  app.add_option("--contact-annotator", args.contact_annotator,
+                 "contact: the latest contact parts of this annotator (e.g. hoi-synth, the synthetic truth, when "
+                 "hoi-synth --contact-noise added a noisy annotation) instead of the latest of any annotator");
   app.add_flag("--no-precheck", args.no_precheck,
                "collision: one winding number per sample (reference path) instead of the FCL pre-check");
   app.add_flag("--grid-collision", args.grid_collision,
