@@ -87,7 +87,8 @@ int main(int argc, char** argv) {
       "hoi_loss.pose_prior.weight), and each sample also gets body_pose.json (corrected parameters in the "
       "dataset's key layout and the corrections) and human_optimized.obj (body frame). Resumable: a run "
       "with the same configuration is continued and samples it already finished are skipped. Contact region "
-      "(hoi_loss.contact.source): auto (default) uses the sample's latest contact parts marked by an annotator "
+      "(hoi_loss.contact.source): predicted (default) is the paper's Gaussian region; auto uses the sample's latest "
+      "contact parts marked by an annotator "
       "(never the parts a run wrote) when it has them and a part map matches the human mesh, else the "
       "predicted Gaussian region; annotated and both require them (the sample fails otherwise), predicted "
       "ignores them. result.json records the source used. Runs headless."};

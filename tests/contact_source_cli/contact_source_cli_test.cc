@@ -1,6 +1,6 @@
 // hoi-optimize's contact source rule on a hoi-synth sample: the store holds the generator's
 // contact parts (an annotator's row) and, later, parts written by a run (as hoi-optimize writes
-// its predictions). The default source (auto) must use the annotator's row and never the
+// its predictions). The source auto must use the annotator's row and never the
 // run's; predicted ignores it; without a part map, or on a sample without an annotated row,
 // auto falls back to predicted and an explicit annotated fails that sample with a message
 // naming it. result.json records the source used.
@@ -63,7 +63,8 @@ TEST_F(ContactSourceCli, AnnotatedRowsDriveTheContactTermRunRowsNever) {
   }
   const std::string common = fmt::format(
       "env -u HOI_SMPLX_MODEL {} {} --set iterations.stage1=8 --set iterations.stage2=4 "
-      "--set init.object_gaussians=300 --set image_long_side=96 --set threads=2 --log-level warn",
+      "--set init.object_gaussians=300 --set image_long_side=96 --set threads=2 --log-level warn "
+      "--set hoi_loss.contact.source=auto",
       HOI_OPTIMIZE_EXE, db.string());
   const std::string part_map = "--part-map " + (ds / "models" / "part_map.json").string();
   auto result = [&](const std::string& out) { return hoi::ReadJsonFile(Root() / out / name / "result.json"); };
@@ -116,7 +117,8 @@ TEST_F(ContactSourceCli, WithoutAnAnnotationAutoIsPredicted) {
   const std::string name = manifest["samples"][0]["name"];
   const std::string common = fmt::format(
       "env -u HOI_SMPLX_MODEL {} {} --part-map {} --set iterations.stage1=8 --set iterations.stage2=4 "
-      "--set init.object_gaussians=300 --set image_long_side=96 --set threads=2 --log-level warn",
+      "--set init.object_gaussians=300 --set image_long_side=96 --set threads=2 --log-level warn "
+      "--set hoi_loss.contact.source=auto",
       HOI_OPTIMIZE_EXE, db.string(), (ds / "models" / "part_map.json").string());
   ASSERT_EQ(Shell(fmt::format("{} --out {}", common, (Root() / "auto").string())), 0) << Log();
   const nlohmann::json r = hoi::ReadJsonFile(Root() / "auto" / name / "result.json");

@@ -55,7 +55,7 @@ json DefaultOptimizerConfig() {
     "collision": {"enabled": true, "weight": 0.3},
     "contact": {
       "enabled": true,
-      "source": "auto",
+      "source": "predicted",
       "weight": 0.003,
       "annotated": {"weight": 0.01, "barrier": 2.0, "ramp_iters": 10, "delta_m": 0.01, "closest_fraction": 0.05, "facing_fraction": 0.5,
                     "separate_ray_step": false}

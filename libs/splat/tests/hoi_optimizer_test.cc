@@ -269,6 +269,7 @@ nlohmann::json RegionConfig() {
   a["weight"] = 0.03;
   a["closest_fraction"] = 0.25;
   a["separate_ray_step"] = true;
+  cfg["hoi_loss"]["contact"]["source"] = "auto";  // not the default (predicted)
   return cfg;
 }
 
@@ -347,10 +348,12 @@ TEST(HoiOptimizer, ContactSourceRule) {
   OptimizerInput in = InputFor(p.scene);
   in.object = p.scene.object_true;
   in.annotated_contact_parts = {body::PartId("right_palm")};
-  EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
+  nlohmann::json automatic = SmallConfig();
+  automatic["hoi_loss"]["contact"]["source"] = "auto";
+  EXPECT_THROW(OptimizeHoi(in, automatic), hoi::Error);
   in.part_map = &p.part_map;
   in.annotated_contact_parts = {40};
-  EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
+  EXPECT_THROW(OptimizeHoi(in, automatic), hoi::Error);
   nlohmann::json bad = SmallConfig();
   bad["hoi_loss"]["contact"]["source"] = "guess";
   in.annotated_contact_parts = {};

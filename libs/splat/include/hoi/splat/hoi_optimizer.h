@@ -90,7 +90,8 @@ struct OptimizerInput {
   mesh::TriangleMesh object;     // the object in its INITIAL pose, working frame (vertex colours optional)
   const body::PartMap* part_map = nullptr;  // optional: contact parts (must match human vertices)
   // 34-part ids an annotator marked as touching the object (needs part_map); empty: none.
-  // With hoi_loss.contact.source auto (default), annotated or both they form the contact region.
+  // With hoi_loss.contact.source auto, annotated or both they form the contact region (the default
+  // source is predicted: see schemas/optimizer.md §7).
   std::vector<int> annotated_contact_parts;
   // Optional SMPL-X model (not owned): the human is then model.Forward(smplx_params) mapped by
   // world_from_body, and `human` must be that mesh (PosedHumanMesh; checked to 1e-6 m).
