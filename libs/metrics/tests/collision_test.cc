@@ -186,19 +186,23 @@ TEST(Collision, BadInputs) {
 namespace hoi::metrics {
 namespace {
 
+// Collision with the paper-compatible grid value of `object` posed by `pose` against `human`.
+CollisionResult WithGrid(const mesh::TriangleMesh& human, const mesh::TriangleMesh& object, const Sim3& pose) {
+  const ObjectPoseEvaluator samples(object);
+  CollisionOptions options;
+  options.grid = true;
+  const CollisionEvaluator eval(human, object, samples.Samples(), options);
+  return eval.Evaluate(pose, pose.scale * ObjectSize(object));
+}
+
 TEST(Collision, GridModeScalesTheObjectGridByThePose) {
   // A small "human" sphere (radius 0.25) inside the object, a sphere of canonical radius 0.5
   // posed at s = 2 (radius 1): every human vertex lies 0.75 m deep in the posed object, i.e.
   // 0.375 in the canonical grid times s. No object vertex is inside the human.
   const auto human = mesh::MakeIcosphere(2, 0.25);
-  const auto obj = mesh::MakeIcosphere(4, 0.5);
-  const ObjectPoseEvaluator pose(obj);
-  CollisionOptions options;
-  options.grid = true;
-  const CollisionEvaluator eval(human, obj, pose.Samples(), options);
   Sim3 doubled;
   doubled.scale = 2.0;
-  const CollisionResult c = eval.Evaluate(doubled, 2.0 * ObjectSize(obj));
+  const CollisionResult c = WithGrid(human, mesh::MakeIcosphere(4, 0.5), doubled);
   EXPECT_NEAR(c.grid_sum_m / human.NumVertices(), 0.75, 0.05);
   EXPECT_NEAR(c.human_in_object_m, 0.75, 0.015);  // the sample-based depth agrees
   EXPECT_EQ(c.object_in_human_m, 0.0);
@@ -209,19 +213,15 @@ TEST(Collision, PaperCompatibleGridMode) {
   // 0.75 m deep (grid interpolation error aside); no human vertex is inside the object.
   const auto human = mesh::MakeIcosphere(4, 1.0);
   const auto obj = mesh::MakeIcosphere(2, 0.25);
-  const ObjectPoseEvaluator pose(obj);
-  CollisionOptions options;
-  options.grid = true;
-  const CollisionEvaluator eval(human, obj, pose.Samples(), options);
-  const CollisionResult c = eval.Evaluate(geometry::Sim3::Identity(), ObjectSize(obj));
-  EXPECT_NEAR(c.grid_sum_m / obj.NumVertices(), 0.75, 0.03);
+  EXPECT_NEAR(WithGrid(human, obj, Sim3::Identity()).grid_sum_m / obj.NumVertices(), 0.75, 0.03);
   // Without the option the grid value is absent.
+  const ObjectPoseEvaluator pose(obj);
   const CollisionEvaluator plain(human, obj, pose.Samples());
   EXPECT_TRUE(std::isnan(plain.Evaluate(geometry::Sim3::Identity(), 1.0).grid_sum_m));
   // Disjoint: exactly 0 (grid nodes outside the human hold 0).
-  geometry::Sim3 far;
+  Sim3 far;
   far.translation = {3, 0, 0};
-  EXPECT_EQ(eval.Evaluate(far, 1.0).grid_sum_m, 0.0);
+  EXPECT_EQ(WithGrid(human, obj, far).grid_sum_m, 0.0);
 }
 
 }  // namespace
