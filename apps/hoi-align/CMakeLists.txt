@@ -1,8 +1,4 @@
 # hoi-align: the alignment app. The window lives in a library so the GUI tests drive it.
-if(NOT TARGET hoi::gui OR NOT TARGET hoi::metrics)
-  message(STATUS "hoi-align: hoi::gui or hoi::metrics not defined; skipping")
-  return()
-endif()
 add_library(hoi_align_app STATIC align_window.cc align_window.h)
 set_target_properties(hoi_align_app PROPERTIES AUTOMOC ON)
 target_include_directories(hoi_align_app PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -1,8 +1,4 @@
 # hoi-filter: the filtering app. The window lives in a library so the GUI tests drive it.
-if(NOT TARGET hoi::gui)
-  message(STATUS "hoi-filter: hoi::gui not defined; skipping")
-  return()
-endif()
 add_library(hoi_filter_app STATIC filter_window.cc filter_window.h)
 set_target_properties(hoi_filter_app PROPERTIES AUTOMOC ON)
 target_include_directories(hoi_filter_app PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")

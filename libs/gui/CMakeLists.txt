@@ -1,9 +1,5 @@
 # Qt6 widgets shared by hoi-filter and hoi-align: image canvas with mask brush, orbit view of
 # offscreen VTK renders, 34-part picker, sample queue with leases, remappable shortcuts.
-if(NOT TARGET hoi::render OR NOT TARGET hoi::store OR NOT TARGET hoi::body)
-  message(STATUS "libs/gui: hoi::render, hoi::store or hoi::body not defined yet; skipping")
-  return()
-endif()
 file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
 file(GLOB hdrs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/include/hoi/gui/*.h")
 add_library(hoi_gui ${srcs} ${hdrs})

@@ -1,9 +1,5 @@
 # VTK offscreen renders (six views, novel views) into RGB images. Needs an X server at run
 # time (Debian's VTK renders through GLX): tests run under xvfb-run.
-if(NOT TARGET hoi::camera OR NOT TARGET hoi::mesh)
-  message(STATUS "libs/render: hoi::camera or hoi::mesh not defined yet; skipping")
-  return()
-endif()
 file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
 add_library(hoi_render ${srcs})
 add_library(hoi::render ALIAS hoi_render)

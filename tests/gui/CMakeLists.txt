@@ -1,9 +1,5 @@
 # GUI tests (QtTest) driving the real hoi-filter / hoi-align windows on stores made in code.
 # They run under xvfb-run (Qt xcb + VTK offscreen through GLX need an X server).
-if(NOT TARGET hoi_filter_app)
-  message(STATUS "tests/gui: hoi-filter not built; skipping")
-  return()
-endif()
 
 function(hoi_add_gui_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
@@ -21,7 +17,5 @@ function(hoi_add_gui_test name)
 endfunction()
 
 hoi_add_gui_test(hoi_gui_filter_tests SOURCES filter_app_test.cc DEPS hoi_filter_app)
-if(TARGET hoi_align_app)
-  hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_app)
-endif()
+hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_app)
 hoi_add_gui_test(hoi_gui_filter_versions_tests SOURCES filter_versions_test.cc DEPS hoi_filter_app)
