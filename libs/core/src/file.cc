@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -68,12 +69,51 @@ void WriteFileAtomic(const fs::path& path, std::string_view data) {
   }
 }
 
-nlohmann::json ReadJsonFile(const fs::path& path) {
-  const std::string text = ReadFileToString(path);
+int JsonNestingDepth(std::string_view text, int stop_above) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > stop_above) return deepest;
+    } else if (c == ']' || c == '}') {
+      depth = std::max(0, depth - 1);
+    }
+  }
+  return deepest;
+}
+
+nlohmann::json ParseJson(std::string_view text, const std::string& what, int max_depth) {
+  if (JsonNestingDepth(text, max_depth) > max_depth) {
+    HOI_THROW("{}: JSON nested deeper than {} levels (arrays/objects); refused", what, max_depth);
+  }
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    HOI_THROW("{}: malformed JSON: {}", path.string(), e.what());
+  } catch (const nlohmann::json::exception& e) {
+    HOI_THROW("{}: malformed JSON: {}", what, e.what());
+  }
+}
+
+nlohmann::json ReadJsonFile(const fs::path& path, int max_depth) {
+  return ParseJson(ReadFileToString(path), path.string(), max_depth);
+}
+
+void CheckFileSize(const fs::path& path, std::uintmax_t max_bytes, const std::string& option) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) HOI_THROW("{}: cannot read its size: {}", path.string(), ec.message());
+  if (size > max_bytes) {
+    HOI_THROW("{}: file of {:.1f} MB is over the limit of {:g} MB ({})", path.string(), size / 1e6,
+              max_bytes / 1e6, option);
   }
 }
 

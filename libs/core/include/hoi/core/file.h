@@ -20,8 +20,24 @@ std::vector<std::uint8_t> ReadFileToBytes(const std::filesystem::path& path);
 // on failure the previous content of `path`, if any, is untouched.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view data);
 
-// Parses a JSON file; errors name the file and the parser's position.
-nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+// Deepest nesting of arrays and objects accepted in JSON that hoikit reads (hoikit's own files
+// nest at most 8 levels). Deeper input is refused before parsing.
+inline constexpr int kMaxJsonDepth = 64;
+
+// Nesting depth of arrays/objects in JSON text (brackets inside strings do not count); stops
+// scanning once the depth exceeds `stop_above` and returns that depth. No allocation.
+int JsonNestingDepth(std::string_view text, int stop_above = kMaxJsonDepth);
+
+// Parses JSON text; throws hoi::Error "<what>: malformed JSON: …" or "<what>: JSON nested
+// deeper than <max_depth> levels" (checked first, so hostile nesting costs no memory).
+nlohmann::json ParseJson(std::string_view text, const std::string& what, int max_depth = kMaxJsonDepth);
+
+// Parses a JSON file (ParseJson); errors name the file and the parser's position.
+nlohmann::json ReadJsonFile(const std::filesystem::path& path, int max_depth = kMaxJsonDepth);
+
+// Throws hoi::Error "<path>: file of N MB is over the limit of M MB (<option>)" when the file
+// is larger than max_bytes; `option` names how the limit is raised (e.g. "--max-file-mb").
+void CheckFileSize(const std::filesystem::path& path, std::uintmax_t max_bytes, const std::string& option);
 // Writes JSON (indented by `indent`, -1 for compact) atomically with a trailing newline.
 void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value, int indent = 2);
 
