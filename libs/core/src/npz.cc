@@ -18,6 +18,10 @@ namespace hoi {
 
 namespace fs = std::filesystem;
 
+namespace {
+std::uint32_t Crc32(std::string_view data);
+}  // namespace
+
 int NpyTypeSize(NpyType type) {
   switch (type) {
     case NpyType::kBool: case NpyType::kInt8: case NpyType::kUInt8: return 1;
@@ -210,6 +214,7 @@ class HeaderParser {
       while (pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9') ++pos_;
       if (start == pos_) Fail("shape entry is not a non-negative integer");
       // Accept Python 2 long suffix.
+      if (pos_ - start > 18) Fail("shape entry too large");
       const std::int64_t v = std::stoll(std::string(s_.substr(start, pos_ - start)));
       if (Peek() == 'L') ++pos_;
       out.push_back(v);
@@ -285,13 +290,22 @@ NpyParseResult ParseNpy(std::span<const std::uint8_t> bytes, const std::string& 
   result.array.shape = shape;
   if (result.is_object) return result;
   result.array.type = type;
-  const std::int64_t n = result.array.NumElements();
   const int sz = NpyTypeSize(type);
   const std::size_t data_start = header_start + header_len;
-  const std::size_t need = static_cast<std::size_t>(n) * sz;
-  if (bytes.size() - data_start < need) {
+  const std::size_t present = bytes.size() - data_start;
+  // Element count without overflow: stop as soon as the claimed data exceeds what is present.
+  std::uint64_t need = static_cast<std::uint64_t>(sz);
+  for (std::int64_t dim : shape) {
+    if (dim != 0 && need > present / static_cast<std::uint64_t>(dim)) {
+      HOI_THROW("{}: truncated .npy data: shape {} of '{}' needs more than the {} bytes present", what,
+                result.array.ShapeString(), descr, present);
+    }
+    need *= static_cast<std::uint64_t>(dim);
+  }
+  const std::int64_t n = result.array.NumElements();
+  if (present < need) {
     HOI_THROW("{}: truncated .npy data: shape {} of '{}' needs {} bytes, only {} present", what,
-              result.array.ShapeString(), descr, need, bytes.size() - data_start);
+              result.array.ShapeString(), descr, need, present);
   }
   std::vector<std::uint8_t> data(bytes.begin() + data_start, bytes.begin() + data_start + need);
   if (swap) {
@@ -341,7 +355,12 @@ std::string SerializeNpy(const NpyArray& array) {
   return out;
 }
 
-NpyArray ReadNpy(const fs::path& path) {
+NpyArray ReadNpy(const fs::path& path, std::uint64_t max_bytes) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec) && fs::file_size(path, ec) > max_bytes + 65536 + 12) {
+    HOI_THROW("{}: .npy file of {} bytes is over the limit of {} bytes of data", path.string(), fs::file_size(path, ec),
+              max_bytes);
+  }
   const std::vector<std::uint8_t> bytes = ReadFileToBytes(path);
   NpyParseResult r = ParseNpy(bytes, path.string());
   if (r.is_object) HOI_THROW("{}: holds pickled Python objects (dtype |O), which are not read", path.string());
@@ -353,7 +372,7 @@ void WriteNpy(const fs::path& path, const NpyArray& array) { WriteFileAtomic(pat
 // ---------------------------------------------------------------------------------------
 // .npz reading (libzip)
 
-NpzFile NpzFile::Read(const fs::path& path) {
+NpzFile NpzFile::Read(const fs::path& path, std::uint64_t max_entry_bytes) {
   const std::string file = path.string();
   std::vector<std::uint8_t> bytes;
   {
@@ -366,13 +385,18 @@ NpzFile NpzFile::Read(const fs::path& path) {
     std::fclose(fp);
     if (got != bytes.size()) HOI_THROW("{}: read error", file);
   }
+  return ReadBytes(bytes, path, max_entry_bytes);
+}
+
+NpzFile NpzFile::ReadBytes(std::span<const std::uint8_t> bytes, const fs::path& path, std::uint64_t max_entry_bytes) {
+  const std::string file = path.string();
   const bool looks_like_zip = bytes.size() >= 4 && bytes[0] == 'P' && bytes[1] == 'K' && bytes[2] == 3 && bytes[3] == 4;
   if (bytes.size() < 4 || (bytes[0] != 'P' || bytes[1] != 'K')) {
     HOI_THROW("{}: not a zip archive (an .npz file is a zip of .npy entries)", file);
   }
   zip_error_t error;
   zip_error_init(&error);
-  zip_source_t* src = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &error);
+  zip_source_t* src = zip_source_buffer_create(bytes.empty() ? nullptr : bytes.data(), bytes.size(), 0, &error);
   if (src == nullptr) {
     const std::string msg = zip_error_strerror(&error);
     zip_error_fini(&error);
@@ -406,6 +430,18 @@ NpzFile NpzFile::Read(const fs::path& path) {
     if (name.size() >= 4 && name.compare(name.size() - 4, 4, ".npy") == 0) name.resize(name.size() - 4);
     const std::string what = fmt::format("{}: key '{}'", file, name);
     HOI_CHECK((st.valid & ZIP_STAT_SIZE) != 0, "{}: entry has no size", what);
+    // Claimed sizes are checked before allocating: the limit, and what the stored bytes can
+    // hold (deflate expands at most 1032:1).
+    if (st.size > max_entry_bytes) {
+      HOI_THROW("{}: entry claims {} bytes, over the limit of {} bytes", what, st.size, max_entry_bytes);
+    }
+    if ((st.valid & ZIP_STAT_COMP_SIZE) != 0) {
+      const std::uint64_t most = st.comp_method == ZIP_CM_STORE ? st.comp_size : st.comp_size * 1032 + 1024;
+      if (st.comp_size > bytes.size() || st.size > most) {
+        HOI_THROW("{}: entry claims {} bytes from {} stored bytes in a {}-byte archive: corrupt", what, st.size,
+                  st.comp_size, bytes.size());
+      }
+    }
     zip_file_t* zf = zip_fopen_index(za, static_cast<zip_uint64_t>(i), 0);
     if (zf == nullptr) HOI_THROW("{}: cannot read entry: {}", what, zip_strerror(za));
     std::vector<std::uint8_t> data(st.size);
@@ -420,6 +456,13 @@ NpzFile NpzFile::Read(const fs::path& path) {
     zip_fclose(zf);
     if (!read_ok) {
       HOI_THROW("{}: truncated or corrupt entry ({} of {} bytes read: {})", what, got, st.size, ferr);
+    }
+    if ((st.valid & ZIP_STAT_CRC) != 0) {
+      const std::uint32_t crc =
+          Crc32(std::string_view(reinterpret_cast<const char*>(data.data()), data.size()));
+      if (crc != st.crc) {
+        HOI_THROW("{}: CRC-32 mismatch (archive says {:08x}, data has {:08x}): corrupt entry", what, st.crc, crc);
+      }
     }
     NpyParseResult r = ParseNpy(data, what);
     if (r.is_object) {

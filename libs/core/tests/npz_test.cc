@@ -1,5 +1,6 @@
 #include "hoi/core/npz.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -193,6 +194,71 @@ TEST(Npz, ReadsNumpyStoredAndDeflateArchives) {
   EXPECT_EQ(stored.Get("shapedirs", {280, 3, 400}).NumElements(), 280 * 3 * 400);
   const std::string e = ErrorOf([&] { stored.Get("joint2num"); });
   EXPECT_NE(e.find("pickled"), std::string::npos) << e;
+}
+
+
+// --- hostile archives: sizes claimed before allocating, CRC-32 checked ---
+
+// A stored .npz of one float64 array of 1000 values; offsets of its local header.
+std::string OneEntryNpz() {
+  std::vector<double> v(1000);
+  for (int i = 0; i < 1000; ++i) v[i] = 0.5 * i;
+  return SerializeNpz({{"a", NpyArray::FromDoubles({1000}, v)}});
+}
+
+void Put32At(std::string& s, std::size_t at, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) s[at + k] = static_cast<char>((v >> (8 * k)) & 0xff);
+}
+
+NpzFile ReadNpzBytes(const std::string& bytes) {
+  return NpzFile::ReadBytes(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), "m.npz");
+}
+
+TEST(Npz, EntryClaimingFourGigabytesIsRefusedBeforeAllocating) {
+  std::string z = OneEntryNpz();
+  ASSERT_EQ(NpzFile::ReadBytes(std::span(reinterpret_cast<const std::uint8_t*>(z.data()), z.size()), "m.npz")
+                .Get("a")
+                .NumElements(),
+            1000);
+  // Uncompressed size in the central directory (offset 24 of its record) and the local header (22).
+  const std::size_t central = z.rfind(std::string("PK\x01\x02", 4));
+  ASSERT_NE(central, std::string::npos);
+  Put32At(z, central + 24, 0xFFFFFFF0u);
+  Put32At(z, 22, 0xFFFFFFF0u);
+  EXPECT_THAT(ErrorOf([&] { ReadNpzBytes(z); }), ::testing::HasSubstr("key 'a': entry claims 4294967280 bytes"));
+}
+
+TEST(Npz, EntryOverTheLimitIsRefused) {
+  const std::string z = OneEntryNpz();
+  EXPECT_THAT(ErrorOf([&] {
+                NpzFile::ReadBytes(std::span(reinterpret_cast<const std::uint8_t*>(z.data()), z.size()), "m.npz",
+                                   4096);
+              }),
+              ::testing::HasSubstr("over the limit of 4096 bytes"));
+}
+
+TEST(Npz, FlippedDataByteFailsTheCrc) {
+  std::string z = OneEntryNpz();
+  z[30 + 5 + 128 + 800] ^= 0x10;  // inside the data of a.npy (local header 30 + name 5 + npy header 128)
+  EXPECT_THAT(ErrorOf([&] { ReadNpzBytes(z); }), ::testing::HasSubstr("key 'a': CRC-32 mismatch"));
+}
+
+// A version 1.0 .npy image of float64 data with the given shape text and 16 data bytes.
+std::vector<std::uint8_t> NpyWithShape(const std::string& shape) {
+  std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': " + shape + ", }\n";
+  std::string out("\x93NUMPY\x01\x00", 8);
+  out.push_back(static_cast<char>(dict.size() & 0xff));
+  out.push_back(static_cast<char>(dict.size() >> 8));
+  out += dict + std::string(16, '\0');
+  return std::vector<std::uint8_t>(out.begin(), out.end());
+}
+
+TEST(Npy, ShapeWhoseSizeOverflowsIsRefusedNotAllocated) {
+  EXPECT_EQ(ParseNpy(NpyWithShape("(2,)"), "x.npy").array.NumElements(), 2);
+  EXPECT_THAT(ErrorOf([&] { ParseNpy(NpyWithShape("(4294967296, 4294967296, 16)"), "x.npy"); }),
+              ::testing::HasSubstr("x.npy: truncated .npy data"));
+  EXPECT_THAT(ErrorOf([&] { ParseNpy(NpyWithShape("(99999999999999999999,)"), "x.npy"); }),
+              ::testing::HasSubstr("shape entry too large"));
 }
 
 }  // namespace

@@ -50,13 +50,19 @@ struct NpyParseResult {
   bool is_object = false;  // descr "|O": pickled data, not decoded
 };
 
-// Parses one .npy file image. `what` names the source in error messages (file and key).
+// Largest array (data bytes) read from a .npy file or .npz entry by default: 1 GiB (the
+// SMPL-X model's largest array is about 120 MB). Sizes are checked before any allocation.
+inline constexpr std::uint64_t kMaxNpyBytes = std::uint64_t{1} << 30;
+
+// Parses one .npy file image; a shape whose data would not fit in `bytes` is refused before
+// allocating (also when the element count overflows). `what` names the source in error messages (file and key).
 NpyParseResult ParseNpy(std::span<const std::uint8_t> bytes, const std::string& what);
 // The .npy file image of an array (format 1.0, header padded so data starts at a multiple of 64).
 std::string SerializeNpy(const NpyArray& array);
 
-// Reads a single .npy file; throws hoi::Error naming the file (object arrays are an error here).
-NpyArray ReadNpy(const std::filesystem::path& path);
+// Reads a single .npy file; throws hoi::Error naming the file (object arrays are an error
+// here; so is a file over max_bytes).
+NpyArray ReadNpy(const std::filesystem::path& path, std::uint64_t max_bytes = kMaxNpyBytes);
 // Writes a single .npy file atomically.
 void WriteNpy(const std::filesystem::path& path, const NpyArray& array);
 
@@ -64,8 +70,13 @@ void WriteNpy(const std::filesystem::path& path, const NpyArray& array);
 class NpzFile {
  public:
   // Reads every entry. Throws hoi::Error naming the file for a missing file, a file that is
-  // not a zip archive, a truncated or corrupt archive, or a malformed .npy entry (naming the key).
-  static NpzFile Read(const std::filesystem::path& path);
+  // not a zip archive, a truncated or corrupt archive, an entry whose CRC-32 does not match,
+  // an entry claiming more than max_entry_bytes (or more than its compressed size can hold),
+  // or a malformed .npy entry (naming the key). Claimed sizes are checked before allocating.
+  static NpzFile Read(const std::filesystem::path& path, std::uint64_t max_entry_bytes = kMaxNpyBytes);
+  // The same for an archive in memory; `label` names it in messages.
+  static NpzFile ReadBytes(std::span<const std::uint8_t> bytes, const std::filesystem::path& label,
+                           std::uint64_t max_entry_bytes = kMaxNpyBytes);
   // An archive held in memory (e.g. generated); `label` stands for the file name in messages.
   static NpzFile FromArrays(std::map<std::string, NpyArray> arrays, const std::filesystem::path& label);
 
