@@ -17,10 +17,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Decodes the bytes of `path` by content with the given imdecode flags.
-cv::Mat DecodeFile(const fs::path& path, int flags) {
+[[noreturn]] void TooManyPixels(const fs::path& path, std::int64_t w, std::int64_t h, std::int64_t max_pixels) {
+  HOI_THROW("{}: image of {}x{} pixels is over the limit of {} pixels (--max-image-pixels); not decoded",
+            path.string(), w, h, max_pixels);
+}
+
+// Decodes the bytes of `path` by content with the given imdecode flags; the header's size is
+// checked against max_pixels first.
+cv::Mat DecodeFile(const fs::path& path, int flags, std::int64_t max_pixels) {
   const std::vector<std::uint8_t> bytes = ReadFileToBytes(path);
   HOI_CHECK(!bytes.empty(), "{}: empty file, not an image", path.string());
+  if (const auto size = HeaderImageSize(bytes)) {
+    if (static_cast<std::int64_t>(size->width) * size->height > max_pixels) {
+      TooManyPixels(path, size->width, size->height, max_pixels);
+    }
+  }
   cv::Mat decoded;
   try {
     decoded = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1,
@@ -30,7 +41,17 @@ cv::Mat DecodeFile(const fs::path& path, int flags) {
     HOI_THROW("{}: cannot decode image: {}", path.string(), e.what());
   }
   if (decoded.empty()) HOI_THROW("{}: cannot decode image (unknown or corrupt format)", path.string());
+  if (static_cast<std::int64_t>(decoded.cols) * decoded.rows > max_pixels) {
+    TooManyPixels(path, decoded.cols, decoded.rows, max_pixels);
+  }
   return decoded;
+}
+
+std::uint32_t Be16(const std::uint8_t* p) { return (std::uint32_t{p[0]} << 8) | p[1]; }
+std::uint32_t Be32(const std::uint8_t* p) { return (Be16(p) << 16) | Be16(p + 2); }
+std::int32_t Le32(const std::uint8_t* p) {
+  return static_cast<std::int32_t>(std::uint32_t{p[0]} | (std::uint32_t{p[1]} << 8) | (std::uint32_t{p[2]} << 16) |
+                                   (std::uint32_t{p[3]} << 24));
 }
 
 std::string LowerExtension(const fs::path& path) {
@@ -65,8 +86,48 @@ void CheckMask(const cv::Mat& m, const char* what) {
 
 }  // namespace
 
-cv::Mat ReadRgb(const fs::path& path) {
-  cv::Mat bgr = DecodeFile(path, cv::IMREAD_COLOR);
+std::optional<ImageSize> HeaderImageSize(std::span<const std::uint8_t> b) {
+  const auto clamp = [](std::int64_t v) { return static_cast<int>(std::min<std::int64_t>(v, 1 << 30)); };
+  // PNG: signature, then the IHDR chunk (length, "IHDR", width, height; big-endian).
+  static const std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (b.size() >= 24 && std::equal(kPng, kPng + 8, b.begin()) && std::string_view(
+          reinterpret_cast<const char*>(b.data() + 12), 4) == "IHDR") {
+    return ImageSize{clamp(Be32(b.data() + 16)), clamp(Be32(b.data() + 20))};
+  }
+  // BMP: "BM", width and height (signed; negative height = top-down) at 18 and 22.
+  if (b.size() >= 26 && b[0] == 'B' && b[1] == 'M') {
+    const std::int64_t w = Le32(b.data() + 18), h = Le32(b.data() + 22);
+    return ImageSize{clamp(std::abs(w)), clamp(std::abs(h))};
+  }
+  // JPEG: walk the marker segments to the first start-of-frame (SOF0–SOF15 but DHT, JPG, DAC).
+  if (b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+    std::size_t i = 2;
+    while (i + 4 <= b.size()) {
+      if (b[i] != 0xFF) return std::nullopt;
+      const std::uint8_t marker = b[i + 1];
+      if (marker == 0xFF) {  // fill byte
+        ++i;
+        continue;
+      }
+      if (marker == 0xD8 || marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) {  // no length
+        i += 2;
+        continue;
+      }
+      const std::size_t length = Be16(b.data() + i + 2);
+      if (length < 2) return std::nullopt;
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        if (i + 9 > b.size()) return std::nullopt;
+        return ImageSize{clamp(Be16(b.data() + i + 7)), clamp(Be16(b.data() + i + 5))};
+      }
+      if (marker == 0xD9 || marker == 0xDA) return std::nullopt;  // end, or scan data before any frame
+      i += 2 + length;
+    }
+  }
+  return std::nullopt;
+}
+
+cv::Mat ReadRgb(const fs::path& path, std::int64_t max_pixels) {
+  cv::Mat bgr = DecodeFile(path, cv::IMREAD_COLOR, max_pixels);
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   return rgb;
@@ -103,9 +164,9 @@ cv::Mat BinarizeMask(const cv::Mat& image) {
   return mask;
 }
 
-cv::Mat ReadMask(const fs::path& path) {
+cv::Mat ReadMask(const fs::path& path, std::int64_t max_pixels) {
   // IMREAD_GRAYSCALE converts colour files to grey; 16-bit files are reduced to 8 bits.
-  cv::Mat grey = DecodeFile(path, cv::IMREAD_GRAYSCALE);
+  cv::Mat grey = DecodeFile(path, cv::IMREAD_GRAYSCALE, max_pixels);
   return BinarizeMask(grey);
 }
 
@@ -115,16 +176,16 @@ void CheckSameSize(const cv::Mat& m, int width, int height, const std::string& w
   }
 }
 
-cv::Mat ReadMask(const fs::path& path, int width, int height) {
-  cv::Mat mask = ReadMask(path);
+cv::Mat ReadMask(const fs::path& path, int width, int height, std::int64_t max_pixels) {
+  cv::Mat mask = ReadMask(path, max_pixels);
   CheckSameSize(mask, width, height, path.string());
   return mask;
 }
 
-cv::Mat ReadDepth(const fs::path& path, DepthEncoding enc) {
+cv::Mat ReadDepth(const fs::path& path, DepthEncoding enc, std::int64_t max_pixels) {
   HOI_CHECK(enc.metres_per_unit > 0 && std::isfinite(enc.metres_per_unit),
             "{}: depth scale must be positive and finite (got {})", path.string(), enc.metres_per_unit);
-  cv::Mat raw = DecodeFile(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+  cv::Mat raw = DecodeFile(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE, max_pixels);
   HOI_CHECK(raw.type() == CV_16UC1,
             "{}: depth image must be 16-bit unsigned single channel, got OpenCV type {}",
             path.string(), raw.type());

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include "hoi/core/error.h"
@@ -252,6 +253,44 @@ TEST(ImageSheepTest, SheepPersonMaskIsJpegAndLoads) {
   EXPECT_LT(fg, 800 * 426 / 2);
   cv::Mat rgb = ReadRgb(fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep/image.jpg");
   CheckSameSize(m, rgb.cols, rgb.rows, "person_mask.png");
+}
+
+}  // namespace
+}  // namespace hoi::image
+
+namespace hoi::image {
+namespace {
+
+TEST(HeaderImageSize, ReadsPngJpegAndBmpHeadersWithoutDecoding) {
+  cv::Mat m(23, 37, CV_8UC3, cv::Scalar(10, 20, 30));
+  for (const char* ext : {".png", ".jpg", ".bmp"}) {
+    std::vector<std::uint8_t> bytes;
+    ASSERT_TRUE(cv::imencode(ext, m, bytes)) << ext;
+    const auto size = HeaderImageSize(bytes);
+    ASSERT_TRUE(size.has_value()) << ext;
+    EXPECT_EQ(size->width, 37) << ext;
+    EXPECT_EQ(size->height, 23) << ext;
+    bytes.resize(std::min<std::size_t>(bytes.size(), 12));  // too short to say
+    EXPECT_FALSE(HeaderImageSize(bytes).has_value()) << ext;
+  }
+  const std::vector<std::uint8_t> text = {'h', 'e', 'l', 'l', 'o'};
+  EXPECT_FALSE(HeaderImageSize(text).has_value());
+}
+
+TEST(HeaderImageSize, ReadersRefuseAnImageOverThePixelLimitBeforeDecoding) {
+  ScopedTempDir dir("hoi_image_limit");
+  const fs::path p = dir.path() / "big.png";
+  WriteImage(p, cv::Mat(30, 40, CV_8UC1, cv::Scalar(255)));
+  EXPECT_EQ(ReadMask(p, 1200).cols, 40);
+  for (const auto& read : std::vector<std::function<void()>>{[&] { ReadMask(p, 1199); }, [&] { ReadRgb(p, 1199); },
+                                                               [&] { ReadMask(p, 40, 30, 1199); }}) {
+    try {
+      read();
+      ADD_FAILURE() << "expected a refusal";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr(p.string() + ": image of 40x30 pixels is over the limit of 1199"));
+    }
+  }
 }
 
 }  // namespace
