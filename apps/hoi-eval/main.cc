@@ -226,7 +226,8 @@ int Run(const Args& args) {
   options.pose.seed = args.seed;
 
   HOI_CHECK(fs::exists(args.store), "store {} does not exist", args.store);
-  store::AnnotationStore st = store::AnnotationStore::Open(args.store);
+  // --no-record reads only: the store is opened read-only (never created or migrated).
+  store::AnnotationStore st = store::AnnotationStore::Open(args.store, {.readonly = args.no_record});
   std::string part_map_path;
   const auto part_map = LoadPartMap(args, st, &part_map_path);
   if (!part_map) spdlog::warn("no part map (--part-map, $HOI_PART_MAP): contact and Co² are not computed");

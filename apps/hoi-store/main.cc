@@ -1,5 +1,6 @@
 // hoi-store: create, fill, inspect and export a hoikit annotation store (.hoidb).
-// Exit codes: 0 ok, 1 error, 2 usage error, 3 import / import-object finished but some samples failed.
+// Exit codes: 0 ok, 1 error, 2 usage error, 3 import / import-object finished but some samples failed,
+// 4 verify found problems.
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -13,6 +14,7 @@
 #include <optional>
 
 #include "hoi/core/error.h"
+#include "hoi/core/file.h"
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
 #include "hoi/core/version.h"
@@ -29,6 +31,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitError = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitPartial = 3;
+constexpr int kExitVerifyFailed = 4;
 
 struct FilterFlags {
   std::string category, stage, no_stage, decision, target, prefix;
@@ -120,7 +123,9 @@ int main(int argc, char** argv) {
   CLI::App app{"hoi-store: the hoikit annotation store (SQLite .hoidb): create it, import and export dataset "
                "folders (Open3DHOI layout), list and inspect samples.\n"
                "Exit codes: 0 ok, 1 error, 2 usage error, 3 import or import-object done but some samples failed "
-               "(import-object --coarse: or hoi-coarse failed for some)."};
+               "(import-object --coarse: or hoi-coarse failed for some), 4 verify found problems.\n"
+               "list, status, show and verify open the store read-only: they never create or migrate it, and refuse "
+               "a file that is not a hoikit store."};
   app.require_subcommand(1);
   app.set_version_flag("--version", hoi::VersionText("hoi-store"));
   std::string log_level = "warn";
@@ -150,6 +155,23 @@ int main(int argc, char** argv) {
   import->add_option("--actor", actor, "Name recorded as author of imported poses and in the audit log")
       ->capture_default_str();
   import->add_flag("--progress", progress, "Print progress on stderr");
+  double max_file_mb = hoi::store::kDefaultMaxFileBytes / 1e6;
+  std::int64_t max_image_pixels = hoi::image::kMaxImagePixels;
+  import->add_option("--max-file-mb", max_file_mb,
+                     "Refuse (per sample) any file of a sample larger than this many MB (10^6 bytes)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  import->add_option("--max-image-pixels", max_image_pixels,
+                     "Refuse (per sample, before decoding) an image whose header declares more pixels than this")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  import->footer(fmt::format(
+      "Refused per sample, with the file and the reason (the rest of the batch goes on): symbolic links leading "
+      "outside DATASET_DIR; category or sample folder names that are not UTF-8 or hold control characters "
+      "(reported with the bytes as \\xNN); manifest.json paths (canonical_mesh, mesh_versions[].file, "
+      "masks[].file) that are absolute, contain '..' or leave DATASET_DIR; files over --max-file-mb; images over "
+      "--max-image-pixels; JSON nested deeper than {} levels. Limits: schemas/limits.md.",
+      hoi::kMaxJsonDepth));
 
   auto* exp = app.add_subcommand(
       "export",
@@ -157,7 +179,13 @@ int main(int argc, char** argv) {
       "obj_pcd_h_align.obj = latest coarse, object_mesh.obj = latest ground_truth else fine) plus manifest.json "
       "with decisions, contacts, triplets, mask versions and every pose (R, t, s).");
   exp->add_option("STORE", store_path, "Store file (.hoidb)")->required();
-  exp->add_option("OUT_DIR", out_dir, "Output folder (created)")->required();
+  exp->add_option("OUT_DIR", out_dir,
+                  "Output folder: new or empty (or a previous export with --force); never inside the store's "
+                  "dataset folder. Written beside it and renamed into place: complete or not at all")
+      ->required();
+  bool force = false;
+  exp->add_flag("--force", force,
+                "Replace a previous export in OUT_DIR: only the files its manifest.json lists; other files are kept");
   filter.Add(exp);
 
   std::vector<std::string> recon_samples;
@@ -203,6 +231,13 @@ int main(int argc, char** argv) {
   status->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   status->add_flag("--json", json_output, "Print JSON instead of text");
 
+  auto* verify = app.add_subcommand(
+      "verify",
+      "Check the store: SQLite integrity and foreign keys, every asset file present, and every sample's files "
+      "unchanged since import (content hash). Problems are listed as FILE: REASON (sample S) on stderr and as "
+      "JSON on stdout; exit code 4 when there is any.");
+  verify->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+
   auto* show = app.add_subcommand("show", "Everything about one sample as JSON (poses per stage as R, t, s)");
   show->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   show->add_option("SAMPLE", sample, "Sample name <category>/<sample_id>")->required();
@@ -244,6 +279,8 @@ int main(int argc, char** argv) {
       hoi::store::ImportOptions options;
       options.default_category = default_category;
       options.actor = actor;
+      options.max_file_bytes = static_cast<std::uint64_t>(max_file_mb * 1e6);
+      options.max_image_pixels = max_image_pixels;
       const auto report = hoi::store::ImportDataset(store, dataset_dir, options,
                                                     progress ? hoi::StderrProgress("import", true) : hoi::ProgressCallback{});
       nlohmann::json failed = nlohmann::json::array();
@@ -258,10 +295,9 @@ int main(int argc, char** argv) {
                              .dump(2));
       return report.failed.empty() ? kExitOk : kExitPartial;
     }
-    open.readonly = false;
     if (*exp) {
       auto store = AnnotationStore::Open(store_path, open);
-      const auto report = hoi::store::ExportDataset(store, out_dir, filter.Filter());
+      const auto report = hoi::store::ExportDataset(store, out_dir, filter.Filter(), {}, {.force = force});
       fmt::print("{}\n", nlohmann::json{{"exported", report.exported}, {"manifest", report.manifest.string()}}.dump(2));
       return kExitOk;
     }
@@ -304,8 +340,22 @@ int main(int argc, char** argv) {
       if (coarse_rc > 0) return kExitPartial;
       return report.failed.empty() ? kExitOk : kExitPartial;
     }
+    hoi::store::OpenOptions read_only = open;
+    read_only.readonly = true;
+    if (*verify) {
+      auto store = AnnotationStore::Open(store_path, read_only);
+      const auto problems = hoi::store::VerifyStore(store);
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& p : problems) {
+        std::cerr << p.file << ": " << p.reason << (p.sample.empty() ? "" : " (sample " + p.sample + ")") << "\n";
+        out.push_back({{"sample", p.sample}, {"file", p.file}, {"reason", p.reason}});
+      }
+      fmt::print("{}\n", nlohmann::json{{"store", store.path().string()}, {"ok", problems.empty()}, {"problems", out}}
+                             .dump(2));
+      return problems.empty() ? kExitOk : kExitVerifyFailed;
+    }
     if (*list) {
-      auto store = AnnotationStore::Open(store_path, open);
+      auto store = AnnotationStore::Open(store_path, read_only);
       const auto samples = store.ListSamples(filter.Filter());
       if (json_output) {
         nlohmann::json j = nlohmann::json::array();
@@ -317,7 +367,7 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*status) {
-      auto store = AnnotationStore::Open(store_path, open);
+      auto store = AnnotationStore::Open(store_path, read_only);
       const auto st = store.Status();
       if (json_output) {
         nlohmann::json j = hoi::store::StatusToJson(st);
@@ -332,7 +382,7 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*show) {
-      auto store = AnnotationStore::Open(store_path, open);
+      auto store = AnnotationStore::Open(store_path, read_only);
       fmt::print("{}\n", hoi::store::SampleToJson(store, sample).dump(2));
       return kExitOk;
     }

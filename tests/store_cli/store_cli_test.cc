@@ -200,5 +200,75 @@ TEST_F(StoreCliTest, TwoImportProcessesAtOnceImportEverySampleOnce) {
   EXPECT_EQ(store.Status().poses_per_stage.at("ground_truth"), 5);
 }
 
+
+TEST_F(StoreCliTest, ReadOnlyCommandsRefuseAForeignSqliteFileAndLeaveItUnchanged) {
+  const fs::path foreign = dir_.path() / "foreign.db";
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE photos(id INTEGER PRIMARY KEY)", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  const fs::path empty = dir_.path() / "empty.hoidb";
+  WriteFileAtomic(empty, "");
+  const std::string foreign_bytes = ReadFileToString(foreign);
+  for (const char* cmd : {"status", "list", "verify"}) {
+    const Result r = Cli({cmd, foreign.string()});
+    EXPECT_EQ(r.code, 1) << cmd;
+    EXPECT_THAT(r.err, HasSubstr(foreign.string() + ": not a hoikit store")) << cmd;
+    const Result e = Cli({cmd, empty.string()});
+    EXPECT_EQ(e.code, 1) << cmd;
+    EXPECT_THAT(e.err, HasSubstr("not a hoikit store (an empty SQLite file)")) << cmd;
+  }
+  EXPECT_EQ(ReadFileToString(foreign), foreign_bytes);
+  EXPECT_EQ(fs::file_size(empty), 0u);
+  EXPECT_FALSE(fs::exists(empty.string() + "-wal"));
+}
+
+TEST_F(StoreCliTest, ImportReportStaysValidJsonWithHostileNamesAndLimits) {
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  testing::WriteSample(data_ / "bike" / "aa_\xff\x01", 4);
+  const fs::path big = testing::WriteSample(data_ / "bike" / "ab_big", 5);
+  nlohmann::json params = testing::SmplxJson();
+  params["padding"] = std::string(80'000, ' ');
+  WriteJsonFile(big / "smplx_parameters.json", params);
+  const Result r = Cli({"import", store_, data_.string(), "--max-file-mb", "0.05"});
+  EXPECT_EQ(r.code, 3);
+  const auto report = nlohmann::json::parse(r.out);  // valid UTF-8 JSON although a name is not
+  EXPECT_EQ(report["imported"], 2);
+  ASSERT_EQ(report["failed"].size(), 2u);
+  EXPECT_EQ(report["failed"][0]["sample"], "bike/aa_\\xff\\x01");
+  EXPECT_THAT(report["failed"][0]["reason"].get<std::string>(), HasSubstr("is not valid UTF-8"));
+  EXPECT_EQ(report["failed"][1]["file"], (big / "smplx_parameters.json").string());
+  EXPECT_THAT(report["failed"][1]["reason"].get<std::string>(), HasSubstr("over the limit of 0.05 MB (--max-file-mb)"));
+  const Result help = Cli({"import", "--help"});
+  EXPECT_THAT(help.out, HasSubstr("--max-image-pixels"));
+  EXPECT_THAT(help.out, HasSubstr("deeper than 64 levels"));
+}
+
+TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFindsEdits) {
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
+  const fs::path coarse = data_ / "bike" / "s00" / "obj_pcd_h_align.obj";
+  const std::string bytes = ReadFileToString(coarse);
+  const Result into_root = Cli({"export", store_, data_.string()});
+  EXPECT_EQ(into_root.code, 1);
+  EXPECT_THAT(into_root.err, HasSubstr("the dataset folder"));
+  EXPECT_EQ(ReadFileToString(coarse), bytes);
+  const fs::path out = dir_.path() / "out";
+  ASSERT_EQ(Cli({"export", store_, out.string()}).code, 0);
+  const Result again = Cli({"export", store_, out.string()});
+  EXPECT_EQ(again.code, 1);
+  EXPECT_THAT(again.err, HasSubstr("is not empty"));
+  EXPECT_EQ(Cli({"export", store_, out.string(), "--force"}).code, 0);
+
+  const Result ok = Cli({"verify", store_});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["ok"], true);
+  WriteFileAtomic(data_ / "bike" / "s01" / "box_annotation.json", "{\"obj\": [1, 1, 2, 2]}");
+  const Result bad = Cli({"verify", store_});
+  EXPECT_EQ(bad.code, 4);
+  EXPECT_THAT(bad.err, HasSubstr("files changed since import (content hash"));
+  EXPECT_THAT(bad.err, HasSubstr("(sample bike/s01)"));
+}
+
 }  // namespace
 }  // namespace hoi::store

@@ -147,12 +147,32 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
   sqlite3_extended_result_codes(db, 0);
 
   int version = 0;
+  std::vector<std::string> tables;
   try {
     Stmt s(db, p, "PRAGMA user_version");
     s.Step();
     version = static_cast<int>(s.Int(0));
+    Stmt t(db, p, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");
+    while (t.Step()) tables.push_back(t.Text(0));
   } catch (const Error& e) {
-    HOI_THROW("store {}: not an annotation store (SQLite says: {})", p, e.what());
+    HOI_THROW("store {}: not a hoikit store (SQLite says: {})", p, e.what());
+  }
+  // A hoikit store has schema version >= 1 and its meta and samples tables; a file without
+  // tables becomes one only through `create` (hoi-store init); anything else is refused as it is.
+  const bool ours = version >= 1 && std::find(tables.begin(), tables.end(), "meta") != tables.end() &&
+                    std::find(tables.begin(), tables.end(), "samples") != tables.end();
+  if (!ours) {
+    if (!tables.empty()) {
+      std::string names;
+      for (std::size_t i = 0; i < tables.size() && i < 5; ++i) names += (i ? ", " : "") + tables[i];
+      if (tables.size() > 5) names += ", …";
+      HOI_THROW("store {}: not a hoikit store (an SQLite database of schema version {} with other tables: {}); "
+                "left unchanged",
+                p, version, names);
+    }
+    if (!options.create) {
+      HOI_THROW("store {}: not a hoikit store (an empty SQLite file); create a store with `hoi-store init {}`", p, p);
+    }
   }
   const int known = SchemaVersion();
   if (version > known) {
@@ -203,6 +223,23 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
     });
   }
   return store;
+}
+
+std::vector<std::string> AnnotationStore::CheckDatabase() const {
+  std::vector<std::string> out;
+  const std::string p = path_.string();
+  {
+    Stmt s(db_, p, "PRAGMA integrity_check");
+    while (s.Step()) {
+      if (s.Text(0) != "ok") out.push_back("integrity_check: " + s.Text(0));
+    }
+  }
+  Stmt s(db_, p, "PRAGMA foreign_key_check");
+  while (s.Step()) {
+    out.push_back(fmt::format("foreign_key_check: table {} row {} refers to a missing row of {}", s.Text(0),
+                              s.IsNull(1) ? std::string("?") : std::to_string(s.Int(1)), s.Text(2)));
+  }
+  return out;
 }
 
 int AnnotationStore::schema_version() const {

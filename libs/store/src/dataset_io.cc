@@ -4,21 +4,26 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <regex>
 #include <set>
+
+#include <unistd.h>
 
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/log.h"
+#include "hoi/core/text.h"
 #include "hoi/geometry/kdtree.h"
 #include "hoi/geometry/registration.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
+#include "sqlite_util.h"
 #include "store_internal.h"
 
 namespace hoi::store {
@@ -82,6 +87,71 @@ auto OnFile(const fs::path& file, F&& f) -> decltype(f()) {
   }
 }
 
+fs::path Normalized(const fs::path& p) {
+  std::string s = fs::absolute(p).lexically_normal().generic_string();
+  while (s.size() > 1 && s.back() == '/') s.pop_back();
+  return fs::path(s);
+}
+
+bool IsUnder(const fs::path& p, const fs::path& root) {
+  const std::string ps = Normalized(p).generic_string();
+  const std::string rs = Normalized(root).generic_string();
+  return ps == rs || (ps.size() > rs.size() && ps.compare(0, rs.size(), rs) == 0 && ps[rs.size()] == '/');
+}
+
+// Where import may read from and how much: every file and folder is checked before it is read.
+struct InputGuard {
+  fs::path root;  // the dataset folder, symbolic links resolved
+  std::uint64_t max_file_bytes = kDefaultMaxFileBytes;
+  std::int64_t max_image_pixels = image::kMaxImagePixels;
+  int max_json_depth = kMaxJsonDepth;
+  fs::path manifest_file;  // the dataset's manifest.json (named in errors about its fields)
+
+  // `path` (a file or folder) must really lie inside root (symbolic links followed); a file
+  // must be within the size limit.
+  void Check(const fs::path& path) const {
+    std::error_code ec;
+    const fs::path real = fs::weakly_canonical(path, ec);
+    if (ec) Problem(path, "cannot resolve the path: " + ec.message());
+    if (!IsUnder(real, root)) {
+      Problem(path, fmt::format("symbolic link leads outside the dataset folder {} (to {}); refused", root.string(),
+                                real.string()));
+    }
+    if (fs::is_regular_file(real, ec)) {
+      const std::uintmax_t size = fs::file_size(real, ec);
+      if (!ec && size > max_file_bytes) {
+        Problem(path, fmt::format("file of {:.1f} MB is over the limit of {:g} MB (--max-file-mb); refused",
+                                  size / 1e6, max_file_bytes / 1e6));
+      }
+    }
+  }
+
+  // A path named by `field` of `manifest_file`, relative to the sample folder `dir`: refused
+  // when empty, absolute, with a '..' component, not clean UTF-8, or leading outside root.
+  fs::path Field(const fs::path& dir, const std::string& rel, const fs::path& manifest_file,
+                 const std::string& field) const {
+    if (rel.empty()) Problem(manifest_file, fmt::format("{} is empty", field));
+    if (!IsCleanName(rel)) {
+      Problem(manifest_file, fmt::format("{} '{}' is not valid UTF-8 or holds control characters; refused", field,
+                                         EscapeBytes(rel)));
+    }
+    const fs::path p(rel);
+    if (p.is_absolute()) {
+      Problem(manifest_file, fmt::format("{} '{}' is an absolute path; paths must stay inside the sample folder", field,
+                                         rel));
+    }
+    for (const auto& part : p) {
+      if (part == "..") {
+        Problem(manifest_file, fmt::format("{} '{}' has a '..' component; paths must stay inside the sample folder",
+                                           field, rel));
+      }
+    }
+    const fs::path file = dir / p;
+    Check(file);
+    return file;
+  }
+};
+
 void CheckFiniteJson(const json& j, const fs::path& file, const std::string& where) {
   if (j.is_number_float()) {
     if (!std::isfinite(j.get<double>())) Problem(file, fmt::format("non-finite value (NaN/Inf) at {}", where));
@@ -93,9 +163,13 @@ void CheckFiniteJson(const json& j, const fs::path& file, const std::string& whe
 }
 
 // Parses a JSON file; NaN/Infinity literals (which Python's json writes) are reported as such.
-json ReadCheckedJson(const fs::path& file) {
+json ReadCheckedJson(const fs::path& file, const InputGuard& guard) {
   if (!fs::is_regular_file(file)) Problem(file, "missing file");
+  guard.Check(file);
   const std::string text = OnFile(file, [&] { return ReadFileToString(file); });
+  if (JsonNestingDepth(text, guard.max_json_depth) > guard.max_json_depth) {
+    Problem(file, fmt::format("JSON nested deeper than {} levels (arrays/objects); refused", guard.max_json_depth));
+  }
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) {
     static const std::regex kNonFinite(R"((^|[^A-Za-z"])-?(NaN|Infinity|nan|inf)([^A-Za-z"]|$))");
@@ -155,8 +229,9 @@ std::optional<std::array<double, 4>> ReadBox(const json& j, const char* key, con
   return std::array<double, 4>{v[0], v[1], v[2], v[3]};
 }
 
-mesh::TriangleMesh ReadCheckedMesh(const fs::path& file) {
+mesh::TriangleMesh ReadCheckedMesh(const fs::path& file, const InputGuard& guard) {
   if (!fs::is_regular_file(file)) Problem(file, "missing file");
+  guard.Check(file);
   return OnFile(file, [&] {
     mesh::TriangleMesh m = mesh::ReadMesh(file);
     m.Validate(file.string());
@@ -166,11 +241,12 @@ mesh::TriangleMesh ReadCheckedMesh(const fs::path& file) {
   });
 }
 
-std::string HashFiles(const std::vector<fs::path>& files, const std::string& extra) {
+std::string HashFiles(const std::vector<fs::path>& files, const std::string& extra, const InputGuard& guard) {
   std::uint64_t h = internal::Fnv1a64(extra.data(), extra.size());
   for (const auto& f : files) {
     const std::string name = f.filename().string();
     h = internal::Fnv1a64(name.data(), name.size() + 1, h);
+    guard.Check(f);
     const std::string bytes = OnFile(f, [&] { return ReadFileToString(f); });
     h = internal::Fnv1a64(bytes.data(), bytes.size(), h);
   }
@@ -214,13 +290,14 @@ std::string FirstExisting(const fs::path& dir, std::initializer_list<const char*
 }
 
 PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const json* manifest,
-                       const std::string& actor, double depth_metres_per_unit) {
+                       const std::string& actor, double depth_metres_per_unit, const InputGuard& guard) {
   PreparedSample out;
   out.folder = folder;
   out.manifest = manifest;
   const fs::path& dir = folder.dir;
   SampleAssets& a = out.assets;
-  auto rel = [&](const fs::path& p) { return RelativePath(p, root); };
+  auto rel = [&](const fs::path& p) { return OnFile(p, [&] { return RelativePath(p, root); }); };
+  const fs::path& manifest_file = guard.manifest_file;
 
   // Image and its size.
   std::string image_name;
@@ -231,7 +308,8 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
     }
   }
   if (image_name.empty()) Problem(dir / "image.jpg", "missing file (required: image.jpg or image.png)");
-  const cv::Mat image = OnFile(dir / image_name, [&] { return image::ReadRgb(dir / image_name); });
+  guard.Check(dir / image_name);
+  const cv::Mat image = OnFile(dir / image_name, [&] { return image::ReadRgb(dir / image_name, guard.max_image_pixels); });
   a.image = rel(dir / image_name);
   a.image_width = image.cols;
   a.image_height = image.rows;
@@ -245,15 +323,17 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
       if (optional) continue;
       Problem(p, "missing file (required)");
     }
-    OnFile(p, [&] { return image::ReadMask(p, a.image_width, a.image_height); });
+    guard.Check(p);
+    OnFile(p, [&] { return image::ReadMask(p, a.image_width, a.image_height, guard.max_image_pixels); });
     if (std::string(n) == "person_mask.png") a.person_mask = rel(p);
     if (std::string(n) == "object_mask.png") a.object_mask = rel(p);
     if (optional && !refine_is_edit) a.object_mask_refine = rel(p);
   }
   if (fs::is_regular_file(dir / "depth.png")) {
     const fs::path p = dir / "depth.png";
+    guard.Check(p);
     OnFile(p, [&] {
-      const cv::Mat d = image::ReadDepth(p, image::DepthEncoding{depth_metres_per_unit});
+      const cv::Mat d = image::ReadDepth(p, image::DepthEncoding{depth_metres_per_unit}, guard.max_image_pixels);
       image::CheckSameSize(d, a.image_width, a.image_height, p.string());
       return 0;
     });
@@ -262,12 +342,12 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
 
   // Parameters, boxes, camera.
   const fs::path params_file = dir / "smplx_parameters.json";
-  a.smplx_params = ReadCheckedJson(params_file);
+  a.smplx_params = ReadCheckedJson(params_file, guard);
   CheckSmplxParams(a.smplx_params, params_file);
   a.smplx_parameters_file = rel(params_file);
   if (fs::is_regular_file(dir / "box_annotation.json")) {
     const fs::path p = dir / "box_annotation.json";
-    const json boxes = ReadCheckedJson(p);
+    const json boxes = ReadCheckedJson(p, guard);
     if (!boxes.is_object()) Problem(p, "expected {\"obj\": [x1,y1,x2,y2], \"human\": [x1,y1,x2,y2]}");
     a.object_box = ReadBox(boxes, "obj", p);
     a.human_box = ReadBox(boxes, "human", p);
@@ -275,8 +355,8 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   const fs::path calib = dir / "calibration.json";
   const fs::path extr = dir / "extrinsic.json";
   if (fs::is_regular_file(calib)) {
-    ReadCheckedJson(calib);
-    if (fs::is_regular_file(extr)) ReadCheckedJson(extr);
+    ReadCheckedJson(calib, guard);
+    if (fs::is_regular_file(extr)) ReadCheckedJson(extr, guard);
     const auto cam = OnFile(calib, [&] {
       return camera::CameraFromCalibration(calib, fs::is_regular_file(extr) ? extr : fs::path(), a.image_width,
                                            a.image_height);
@@ -289,7 +369,7 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
     a.camera = camera::CameraToJson(cam);
   }
   if (fs::is_regular_file(dir / "h_mesh.obj")) {
-    ReadCheckedMesh(dir / "h_mesh.obj");
+    ReadCheckedMesh(dir / "h_mesh.obj", guard);
     a.human_mesh = rel(dir / "h_mesh.obj");
   }
 
@@ -298,25 +378,28 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   const std::string annotated_name = FirstExisting(dir, {kAnnotatedNames[0], kAnnotatedNames[1]});
   if (manifest) {
     const std::string canonical = manifest->value("canonical_mesh", std::string());
-    if (canonical.empty()) Problem(dir / "manifest.json", "sample entry has no canonical_mesh");
-    ReadCheckedMesh(dir / canonical);
-    a.object_mesh = rel(dir / canonical);
+    if (canonical.empty()) Problem(manifest_file, "sample entry has no canonical_mesh");
+    const fs::path canonical_file = guard.Field(dir, canonical, manifest_file, "canonical_mesh");
+    ReadCheckedMesh(canonical_file, guard);
+    a.object_mesh = rel(canonical_file);
     // With object mesh versions (schema 4), version 1's file is the sample's imported mesh.
+    int index = 0;
     for (const auto& v : manifest->value("mesh_versions", json::array())) {
-      const fs::path file = dir / v.value("file", "");
-      ReadCheckedMesh(file);
+      const fs::path file =
+          guard.Field(dir, v.value("file", ""), manifest_file, fmt::format("mesh_versions[{}].file", index++));
+      ReadCheckedMesh(file, guard);
       if (v.value("version", 0) == 1) a.object_mesh = rel(file);
     }
     // The posed copies are validated too (they are part of the sample).
-    if (!coarse_name.empty()) ReadCheckedMesh(dir / coarse_name);
-    if (!annotated_name.empty()) ReadCheckedMesh(dir / annotated_name);
+    if (!coarse_name.empty()) ReadCheckedMesh(dir / coarse_name, guard);
+    if (!annotated_name.empty()) ReadCheckedMesh(dir / annotated_name, guard);
   } else if (!coarse_name.empty()) {
-    const mesh::TriangleMesh coarse = ReadCheckedMesh(dir / coarse_name);
+    const mesh::TriangleMesh coarse = ReadCheckedMesh(dir / coarse_name, guard);
     a.object_mesh = rel(dir / coarse_name);
     out.poses.push_back(ObjectPose{0, kStageCoarse, geometry::Sim3::Identity(), Author::Annotator(actor), {}});
     if (!annotated_name.empty()) {
       const fs::path ap = dir / annotated_name;
-      const mesh::TriangleMesh annotated = ReadCheckedMesh(ap);
+      const mesh::TriangleMesh annotated = ReadCheckedMesh(ap, guard);
       if (annotated.NumVertices() != coarse.NumVertices()) {
         Problem(ap, fmt::format("has {} vertices but {} has {}: not two poses of one mesh", annotated.NumVertices(),
                                 coarse_name, coarse.NumVertices()));
@@ -335,7 +418,7 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
       (void)max_res;
     }
   } else if (!annotated_name.empty()) {
-    ReadCheckedMesh(dir / annotated_name);
+    ReadCheckedMesh(dir / annotated_name, guard);
     a.object_mesh = rel(dir / annotated_name);
     out.poses.push_back(ObjectPose{0, kStageGroundTruth, geometry::Sim3::Identity(), Author::Annotator(actor), {}});
   } else {
@@ -344,6 +427,7 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
 
   // Manifest records that need files (mask versions).
   if (manifest && manifest->contains("masks")) {
+    int index = 0;
     for (const auto& m : manifest->at("masks")) {
       MaskVersion mv;
       mv.kind = m.value("kind", "");
@@ -354,10 +438,11 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
       mv.offset_y = m.value("offset_y", 0);
       mv.revoked_at = m.value("revoked_at", "");
       mv.revoked_by = m.value("revoked_by", "");
-      const fs::path file = dir / m.value("file", "");
+      const fs::path file =
+          guard.Field(dir, m.value("file", ""), manifest_file, fmt::format("masks[{}].file", index++));
       if (!fs::is_regular_file(file)) Problem(file, "missing file (mask version listed in manifest.json)");
       OnFile(file, [&] {
-        const cv::Mat canvas = image::ReadMask(file);
+        const cv::Mat canvas = image::ReadMask(file, guard.max_image_pixels);
         if (mv.offset_x == 0 && mv.offset_y == 0) {
           image::CheckSameSize(canvas, a.image_width, a.image_height, file.string());
         } else {
@@ -374,19 +459,22 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
 }
 
 // The hash covers every file of the folder that import reads, plus the manifest entry.
-std::string SampleHash(const SampleFolder& folder, const json* manifest) {
+std::string SampleHash(const SampleFolder& folder, const json* manifest, const InputGuard& guard) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(folder.dir)) {
     if (e.is_regular_file()) files.push_back(e.path());
   }
   if (manifest && manifest->contains("masks")) {
+    const fs::path& manifest_file = guard.manifest_file;
+    int index = 0;
     for (const auto& m : manifest->at("masks")) {
-      const fs::path f = folder.dir / m.value("file", "");
+      const fs::path f =
+          guard.Field(folder.dir, m.value("file", ""), manifest_file, fmt::format("masks[{}].file", index++));
       if (fs::is_regular_file(f)) files.push_back(f);
     }
   }
   std::sort(files.begin(), files.end());
-  return HashFiles(files, manifest ? manifest->dump() : std::string());
+  return HashFiles(files, manifest ? manifest->dump() : std::string(), guard);
 }
 
 void WriteManifestRecords(AnnotationStore& store, const std::string& name, const PreparedSample& p,
@@ -482,18 +570,6 @@ std::vector<SampleFolder> FindSampleFolders(const fs::path& dataset_dir, const s
   return out;
 }
 
-fs::path Normalized(const fs::path& p) {
-  std::string s = fs::absolute(p).lexically_normal().generic_string();
-  while (s.size() > 1 && s.back() == '/') s.pop_back();
-  return fs::path(s);
-}
-
-bool IsUnder(const fs::path& p, const fs::path& root) {
-  const std::string ps = Normalized(p).generic_string();
-  const std::string rs = Normalized(root).generic_string();
-  return ps == rs || (ps.size() > rs.size() && ps.compare(0, rs.size(), rs) == 0 && ps[rs.size()] == '/');
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -515,13 +591,24 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
               dataset_dir.string(), existing_root, store.path().string());
   }
   const fs::path store_root = store.dataset_root();
+  InputGuard guard;
+  {
+    std::error_code ec;
+    guard.root = fs::weakly_canonical(root, ec);
+    HOI_CHECK(!ec, "import: cannot resolve the dataset folder {}: {}", root.string(), ec.message());
+  }
+  guard.max_file_bytes = options.max_file_bytes;
+  guard.max_image_pixels = options.max_image_pixels;
+  guard.max_json_depth = options.max_json_depth;
+  guard.manifest_file = root / "manifest.json";
 
   // Manifest of an export (optional).
   json manifest;
   std::map<std::string, const json*> manifest_entries;
   const fs::path manifest_path = root / "manifest.json";
   if (fs::is_regular_file(manifest_path)) {
-    manifest = ReadJsonFile(manifest_path);
+    CheckFileSize(manifest_path, options.max_file_bytes, "--max-file-mb");
+    manifest = ReadJsonFile(manifest_path, options.max_json_depth);
     HOI_CHECK(manifest.is_object() && manifest.value("format", "") == kManifestFormat,
               "{}: not a hoikit manifest (expected \"format\": \"{}\")", manifest_path.string(), kManifestFormat);
     if (manifest.contains("samples")) {
@@ -540,6 +627,12 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
   }
 
   ImportReport report;
+  // Every reported text is valid UTF-8, whatever bytes the names held.
+  const auto fail = [&](const std::string& sample, const std::string& file, const std::string& reason) {
+    report.failed.push_back({EscapeBytes(sample), EscapeBytes(file), EscapeBytes(reason)});
+    spdlog::warn("import: {}: {}: {}", report.failed.back().sample, report.failed.back().file,
+                 report.failed.back().reason);
+  };
   for (std::size_t i = 0; i < folders.size(); ++i) {
     if (options.cancel.Cancelled()) break;
     const SampleFolder& folder = folders[i];
@@ -548,33 +641,43 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
     const json* entry = manifest_entries.count(name) ? manifest_entries[name] : nullptr;
     PreparedSample prepared;
     try {
-      const std::string hash = SampleHash(folder, entry);
+      for (const std::string& part : {folder.category, folder.sample_id}) {
+        if (!IsCleanName(part)) {
+          Problem(folder.dir, fmt::format("folder name '{}' is not valid UTF-8 or holds control characters; "
+                                          "rename it",
+                                          EscapeBytes(part)));
+        }
+      }
+      guard.Check(folder.dir);
+      const std::string hash = SampleHash(folder, entry, guard);
       if (store.FindSample(name)) {
         const SampleAssets existing = store.GetAssets(name);
         if (existing.content_hash == hash) {
           ++report.skipped;
         } else {
-          report.failed.push_back({name, folder.dir.string(),
-                                   fmt::format("already in the store with different file content ({} vs {}); "
-                                               "left unchanged",
-                                               existing.content_hash, hash)});
+          fail(name, folder.dir.string(),
+               fmt::format("already in the store with different file content ({} vs {}); left unchanged",
+                           existing.content_hash, hash));
         }
         continue;
       }
-      prepared = Prepare(folder, store_root, entry, options.actor, options.depth_metres_per_unit);
+      prepared = Prepare(folder, store_root, entry, options.actor, options.depth_metres_per_unit, guard);
       prepared.assets.content_hash = hash;
     } catch (const SampleProblem& p) {
-      report.failed.push_back({name, p.file, p.reason});
-      spdlog::warn("import: {}: {}: {}", name, p.file, p.reason);
+      fail(name, p.file, p.reason);
       continue;
-    } catch (const fs::filesystem_error& e) {
-      report.failed.push_back({name, folder.dir.string(), e.what()});
+    } catch (const internal::DatabaseError&) {
+      throw;
+    } catch (const std::exception& e) {  // anything else about this sample's input (bad_alloc included)
+      fail(name, folder.dir.string(), e.what());
       continue;
     }
     // Write phase: one transaction per sample. Database errors (e.g. "database is locked")
-    // abort the import; the current sample is rolled back, earlier ones stay.
+    // abort the import; the current sample is rolled back, earlier ones stay. Any other error
+    // (a manifest record that does not convert) refuses this sample only.
     enum class Outcome { kImported, kSkipped, kConflict } outcome = Outcome::kImported;
     std::string existing_hash;
+    try {
     store.WriteTransaction([&] {
       // Re-check under the write lock: another process may have imported it meanwhile.
       if (store.FindSample(name)) {
@@ -596,18 +699,24 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
         }
       }
     });
+    } catch (const internal::DatabaseError&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail(name, prepared.manifest ? manifest_path.string() : folder.dir.string(), e.what());
+      continue;
+    }
     if (outcome == Outcome::kSkipped) {
       ++report.skipped;
       continue;
     }
     if (outcome == Outcome::kConflict) {
-      report.failed.push_back({name, folder.dir.string(),
-                               fmt::format("already in the store with different file content ({} vs {}); left unchanged",
-                                           existing_hash, prepared.assets.content_hash)});
+      fail(name, folder.dir.string(),
+           fmt::format("already in the store with different file content ({} vs {}); left unchanged", existing_hash,
+                       prepared.assets.content_hash));
       continue;
     }
     ++report.imported;
-    report.imported_names.push_back(name);
+    report.imported_names.push_back(EscapeBytes(name));
   }
   if (progress) progress(folders.size(), folders.size(), "");
   return report;
@@ -639,9 +748,113 @@ json PoseToJson(const ObjectPose& p, int order) {
 
 }  // namespace
 
-ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir, const SampleFilter& filter,
-                           const ProgressCallback& progress) {
-  fs::create_directories(out_dir);
+namespace {
+
+// The files under `dir` (recursive), as generic relative paths, sorted.
+std::vector<std::string> FilesUnder(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_directory()) out.push_back(e.path().lexically_relative(dir).generic_string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// What a previous export wrote into `dir` (its manifest's "files"); throws when `dir` holds no
+// export of ours.
+std::set<std::string> PreviousExportFiles(const fs::path& dir) {
+  const fs::path m = dir / "manifest.json";
+  HOI_CHECK(fs::is_regular_file(m),
+            "export: {} is not empty and holds no manifest.json of a previous export; --force only replaces a "
+            "previous export; choose an empty or new folder",
+            dir.string());
+  const json manifest = ReadJsonFile(m);
+  HOI_CHECK(manifest.is_object() && manifest.value("format", "") == kManifestFormat && manifest.contains("files") &&
+                manifest["files"].is_array(),
+            "export: {} is not the manifest of a previous export (no \"format\": \"{}\" with \"files\"); --force "
+            "only replaces a previous export",
+            m.string(), kManifestFormat);
+  std::set<std::string> files{"manifest.json"};
+  for (const auto& f : manifest["files"]) files.insert(f.get<std::string>());
+  return files;
+}
+
+// Writes the export into `tmp` (a fresh folder beside the destination).
+ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, const SampleFilter& filter,
+                         const ProgressCallback& progress);
+
+}  // namespace
+
+ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir_in, const SampleFilter& filter,
+                           const ProgressCallback& progress, const ExportOptions& options) {
+  const fs::path out_dir = Normalized(out_dir_in);
+  std::error_code ec;
+  const fs::path real_out = fs::weakly_canonical(out_dir, ec);
+  HOI_CHECK(!ec, "export: cannot resolve {}: {}", out_dir.string(), ec.message());
+  if (!store.dataset_root().empty()) {
+    const fs::path root = fs::weakly_canonical(store.dataset_root(), ec);
+    if (!ec && (IsUnder(real_out, root) || IsUnder(root, real_out))) {
+      HOI_THROW("export: {} lies inside (or contains) the dataset folder {} that store {} reads its files from; "
+                "exporting there would overwrite them; choose a folder outside it",
+                out_dir.string(), root.string(), store.path().string());
+    }
+  }
+  std::set<std::string> previous;  // files of a previous export that --force replaces
+  bool exists = fs::exists(out_dir);
+  if (exists) {
+    HOI_CHECK(fs::is_directory(out_dir), "export: {} exists and is not a folder", out_dir.string());
+    if (!fs::is_empty(out_dir)) {
+      HOI_CHECK(options.force,
+                "export: {} is not empty; refusing to overwrite (use --force to replace a previous export, or choose "
+                "an empty or new folder)",
+                out_dir.string());
+      previous = PreviousExportFiles(out_dir);
+    }
+  }
+  const fs::path tmp =
+      out_dir.parent_path() / fmt::format(".{}.export-tmp.{}", out_dir.filename().string(), ::getpid());
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp);
+  try {
+    ExportReport report = WriteExport(store, tmp, filter, progress);
+    if (!previous.empty()) {
+      // Files in the destination that the previous export did not write are kept.
+      const std::vector<std::string> written = FilesUnder(tmp);
+      for (const std::string& f : FilesUnder(out_dir)) {
+        if (previous.count(f)) continue;
+        HOI_CHECK(!std::binary_search(written.begin(), written.end(), f),
+                  "export: {} was not written by the previous export and the new one would overwrite it; move it "
+                  "away first",
+                  (out_dir / f).string());
+        fs::create_directories((tmp / f).parent_path());
+        fs::copy(out_dir / f, tmp / f, fs::copy_options::copy_symlinks);
+      }
+    }
+    if (exists) {
+      const fs::path old = out_dir.parent_path() / fmt::format(".{}.export-old.{}", out_dir.filename().string(), ::getpid());
+      fs::rename(out_dir, old);
+      try {
+        fs::rename(tmp, out_dir);
+      } catch (...) {
+        fs::rename(old, out_dir, ec);
+        throw;
+      }
+      fs::remove_all(old, ec);
+    } else {
+      fs::rename(tmp, out_dir);
+    }
+    report.manifest = out_dir / "manifest.json";
+    return report;
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+namespace {
+
+ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, const SampleFilter& filter,
+                         const ProgressCallback& progress) {
   const auto samples = store.ListSamples(filter);
   json manifest{{"format", kManifestFormat},
                 {"hoikit_version", Version()},
@@ -809,10 +1022,72 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
     ++report.exported;
   }
   manifest["samples"] = entries;
+  manifest["files"] = FilesUnder(out_dir);  // what --force may replace next time
   report.manifest = out_dir / "manifest.json";
   WriteJsonFile(report.manifest, manifest);
   if (progress) progress(samples.size(), samples.size(), "");
   return report;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// verify
+
+std::vector<VerifyProblem> VerifyStore(const AnnotationStore& store, const ProgressCallback& progress) {
+  std::vector<VerifyProblem> out;
+  for (const std::string& p : store.CheckDatabase()) out.push_back({"", store.path().string(), p});
+  if (!out.empty()) return out;  // a damaged file: the rows below cannot be trusted
+  InputGuard guard;
+  std::error_code ec;
+  guard.root = store.dataset_root().empty() ? fs::path() : fs::weakly_canonical(store.dataset_root(), ec);
+  guard.max_file_bytes = std::numeric_limits<std::uint64_t>::max();
+  guard.manifest_file = fs::path(store.dataset_root()) / "manifest.json";
+  json manifest;
+  std::map<std::string, const json*> entries;
+  if (!store.dataset_root().empty() && fs::is_regular_file(guard.manifest_file)) {
+    try {
+      manifest = ReadJsonFile(guard.manifest_file);
+      if (manifest.contains("samples")) {
+        for (const auto& e : manifest["samples"]) entries[e.value("name", "")] = &e;
+      }
+    } catch (const std::exception& e) {
+      out.push_back({"", guard.manifest_file.string(), e.what()});
+    }
+  }
+  const auto samples = store.ListSamples();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Sample& s = samples[i];
+    if (progress) progress(i, samples.size(), s.name);
+    const SampleAssets a = store.GetAssets(s.name);
+    bool missing = false;
+    for (const std::string* rel : {&a.image, &a.person_mask, &a.object_mask, &a.object_mask_refine, &a.depth,
+                                   &a.human_mesh, &a.object_mesh, &a.smplx_parameters_file}) {
+      if (rel->empty()) continue;
+      const fs::path f = store.Resolve(*rel);
+      if (!fs::is_regular_file(f)) {
+        out.push_back({EscapeBytes(s.name), EscapeBytes(f.string()), "missing file (deleted since import)"});
+        missing = true;
+      }
+    }
+    if (missing || a.image.empty() || a.content_hash.empty()) continue;
+    const SampleFolder folder{store.Resolve(a.image).parent_path(), s.category, s.sample_id};
+    const auto it = entries.find(s.name);
+    try {
+      const std::string hash = SampleHash(folder, it == entries.end() ? nullptr : it->second, guard);
+      if (hash != a.content_hash) {
+        out.push_back({EscapeBytes(s.name), EscapeBytes(folder.dir.string()),
+                       fmt::format("files changed since import (content hash {} at import, {} now)", a.content_hash,
+                                   hash)});
+      }
+    } catch (const SampleProblem& p) {
+      out.push_back({EscapeBytes(s.name), EscapeBytes(p.file), EscapeBytes(p.reason)});
+    } catch (const std::exception& e) {
+      out.push_back({EscapeBytes(s.name), EscapeBytes(folder.dir.string()), EscapeBytes(e.what())});
+    }
+  }
+  if (progress) progress(samples.size(), samples.size(), "");
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------------

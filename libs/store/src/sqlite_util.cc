@@ -8,7 +8,14 @@ void ThrowSqlite(sqlite3* db, const std::string& store_path, int rc, const std::
     if (message.find("database is locked") == std::string::npos) message += " (database is locked)";
     message += "; another connection holds a write transaction longer than the busy timeout";
   }
-  HOI_THROW("store {}: {} ({})", store_path, message, what);
+  const std::string text = fmt::format("store {}: {} ({})", store_path, message, what);
+  switch (rc & 0xff) {
+    case SQLITE_BUSY: case SQLITE_LOCKED: case SQLITE_IOERR: case SQLITE_CORRUPT: case SQLITE_FULL:
+    case SQLITE_READONLY: case SQLITE_CANTOPEN: case SQLITE_NOTADB: case SQLITE_NOMEM: case SQLITE_PERM:
+      throw DatabaseError(text);
+    default:
+      throw Error(text);  // e.g. a constraint a record of bad input breaks
+  }
 }
 
 void Exec(sqlite3* db, const std::string& store_path, const std::string& sql) {

@@ -13,7 +13,15 @@
 
 namespace hoi::store::internal {
 
-// Throws hoi::Error "<store file>: <sqlite message> (<what>)".
+// A failure of the database itself (busy, locked, I/O, corrupt, constraint): a hoi::Error that
+// import tells apart from a problem of one sample's input, which it reports and goes on.
+class DatabaseError : public Error {
+ public:
+  using Error::Error;
+};
+
+// Throws "<store file>: <sqlite message> (<what>)": a DatabaseError for busy, locked, I/O,
+// corrupt, full, read-only, permission and out-of-memory failures; a plain hoi::Error otherwise.
 [[noreturn]] void ThrowSqlite(sqlite3* db, const std::string& store_path, int rc, const std::string& what);
 
 // Executes one or more statements without results.

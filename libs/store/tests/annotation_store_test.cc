@@ -103,7 +103,7 @@ TEST(StoreOpenTest, NotADatabaseIsRefused) {
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr(p.string()));
-    EXPECT_THAT(e.what(), HasSubstr("not an annotation store"));
+    EXPECT_THAT(e.what(), HasSubstr("not a hoikit store"));
   }
 }
 

@@ -433,6 +433,9 @@ class AnnotationStore {
   // Deterministic text dump of every table (all columns, ordered by primary key) — for
   // tests and diffs ("did this failed operation change anything?").
   std::string ContentDump() const;
+  // Problems of the database file itself: PRAGMA integrity_check and foreign_key_check
+  // findings, one line each; empty when sound.
+  std::vector<std::string> CheckDatabase() const;
 
   sqlite3* raw_handle() const { return db_; }  // for tests; do not use in tools
 

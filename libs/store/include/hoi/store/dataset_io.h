@@ -13,6 +13,15 @@
 // of the image's size, JSON well-formed, no NaN/Inf) and then written in one transaction:
 // it imports whole or not at all. A bad sample is reported (file + reason) and the others go
 // on. Re-import is idempotent: a sample already present with the same content hash is skipped.
+// Every input is refused per sample, naming the file and the reason (the rest of the batch
+// goes on): a file or sample folder whose real location (symbolic links followed) lies outside
+// the dataset folder; a category or sample folder name that is not UTF-8 or holds control
+// characters; a path from manifest.json (canonical_mesh, mesh_versions[].file, masks[].file)
+// that is absolute, has a '..' component or leaves the dataset folder; a file over
+// ImportOptions::max_file_bytes; an image whose header declares more than max_image_pixels
+// (refused before decoding); JSON nested deeper than max_json_depth. Names and reasons in the
+// report are valid UTF-8 (other bytes and control characters as \xNN, hoi::EscapeBytes).
+// Only database failures (locked, I/O, corrupt) stop the import.
 //
 // Export writes the same layout (<category>/<sample_id>/…) with the latest object mesh
 // version's meshes posed per stage (object_mesh.obj ← its latest ground_truth, else fine;
@@ -27,22 +36,32 @@
 #include <string>
 #include <vector>
 
+#include "hoi/core/file.h"
 #include "hoi/core/progress.h"
+#include "hoi/image/image.h"
 #include "hoi/store/annotation_store.h"
 
 namespace hoi::store {
+
+// Largest file of a sample that import reads: 100 MB (a real sample's largest file, the posed
+// SMPL-X mesh, is about 1.5 MB).
+inline constexpr std::uint64_t kDefaultMaxFileBytes = 100'000'000;
 
 struct ImportOptions {
   std::string default_category = "unknown";  // for samples not inside a category folder
   std::string actor = "import";              // audit-log actor and author of imported poses
   double depth_metres_per_unit = 0.001;      // depth.png encoding (checked readable only)
   CancelToken cancel;                        // stops between samples
+  // Input limits (hoi-store import --max-file-mb / --max-image-pixels; schemas/limits.md).
+  std::uint64_t max_file_bytes = kDefaultMaxFileBytes;    // any one file of a sample
+  std::int64_t max_image_pixels = image::kMaxImagePixels; // width × height an image declares
+  int max_json_depth = kMaxJsonDepth;                     // nesting of arrays/objects
 };
 
 struct ImportFailure {
   std::string sample;  // "<category>/<sample_id>" (or the folder when no name could be made)
   std::string file;    // the offending file (absolute), or the sample folder
-  std::string reason;
+  std::string reason;  // sample, file and reason are valid UTF-8 (hoi::EscapeBytes)
 };
 
 struct ImportReport {
@@ -63,10 +82,31 @@ struct ExportReport {
   std::filesystem::path manifest;  // out_dir/manifest.json
 };
 
-// Writes every sample (or those matching `filter`) under out_dir (created; files written
-// atomically). Throws hoi::Error naming the file on a missing source asset.
+struct ExportOptions {
+  // Replace a previous export in out_dir: only the files its manifest.json lists ("files");
+  // other files there are kept.
+  bool force = false;
+};
+
+// Writes every sample (or those matching `filter`) into a fresh folder beside out_dir and
+// renames it into place, so out_dir appears complete or not at all (on failure nothing
+// changes). Refuses (hoi::Error, nothing written) an out_dir that lies inside the store's
+// dataset folder or contains it, and a non-empty out_dir unless options.force and it holds a
+// previous export. manifest.json lists every file written ("files"). Throws hoi::Error naming
+// the file on a missing source asset.
 ExportReport ExportDataset(const AnnotationStore& store, const std::filesystem::path& out_dir,
-                           const SampleFilter& filter = {}, const ProgressCallback& progress = {});
+                           const SampleFilter& filter = {}, const ProgressCallback& progress = {},
+                           const ExportOptions& options = {});
+
+struct VerifyProblem {
+  std::string sample;  // empty for a problem of the database file
+  std::string file;    // the asset file, or the store file
+  std::string reason;
+};
+// Checks the store: SQLite integrity and foreign keys (CheckDatabase), and for every sample
+// that each asset file it names exists and that its folder still hashes to the content hash
+// recorded at import (an outside edit or deletion is found). Empty when all is sound.
+std::vector<VerifyProblem> VerifyStore(const AnnotationStore& store, const ProgressCallback& progress = {});
 
 // Everything about one sample as JSON (schemas/store_show.schema.json): assets, camera,
 // boxes, latest pose per stage and its history (R, t, s), decisions, template, masks,
