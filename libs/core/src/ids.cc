@@ -1,5 +1,7 @@
 #include "hoi/core/ids.h"
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include <chrono>
@@ -9,8 +11,14 @@
 namespace hoi {
 
 std::string NewId() {
-  thread_local std::mt19937_64 rng{std::random_device{}() ^
-                                   static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count())};
+  // Re-seeded in a forked child, which would otherwise repeat its parent's ids.
+  thread_local pid_t seeded_for = 0;
+  thread_local std::mt19937_64 rng;
+  if (seeded_for != ::getpid()) {
+    seeded_for = ::getpid();
+    rng.seed(std::random_device{}() ^ static_cast<std::uint64_t>(seeded_for) ^
+             static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
+  }
   return fmt::format("{:016x}{:016x}", rng(), rng());
 }
 
