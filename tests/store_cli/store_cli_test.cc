@@ -263,11 +263,44 @@ TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFin
   const Result ok = Cli({"verify", store_});
   EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_EQ(nlohmann::json::parse(ok.out)["ok"], true);
+  // The store keeps its own copies: an edit of the dataset changes nothing; a damaged blob does.
   WriteFileAtomic(data_ / "bike" / "s01" / "box_annotation.json", "{\"obj\": [1, 1, 2, 2]}");
+  EXPECT_EQ(Cli({"verify", store_}).code, 0);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(store_.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db,
+                         "UPDATE blobs SET data = substr(data, 1, 20) || X'00FF00FF' || substr(data, 25) WHERE sha256 = "
+                         "(SELECT sha256 FROM sample_files WHERE path = 'bike/s01/obj_pcd_h_align.obj')",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
   const Result bad = Cli({"verify", store_});
   EXPECT_EQ(bad.code, 4);
-  EXPECT_THAT(bad.err, HasSubstr("files changed since import (content hash"));
+  EXPECT_THAT(bad.err, HasSubstr("bike/s01/obj_pcd_h_align.obj: "));
   EXPECT_THAT(bad.err, HasSubstr("(sample bike/s01)"));
+  EXPECT_EQ(nlohmann::json::parse(bad.out)["problems"][0]["file"], "bike/s01/obj_pcd_h_align.obj");
+}
+
+
+TEST_F(StoreCliTest, EvalGivesTheSameOutputAfterTheDatasetIsEditedAndDeleted) {
+  setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
+  const auto eval = [&](const std::string& out) {
+    const std::string cmd = Quote(HOI_EVAL_EXE) + " " + Quote(store_) + " --no-record --methods coarse --out " +
+                            Quote((dir_.path() / out).string()) + " >/dev/null 2>&1";
+    const int rc = WEXITSTATUS(std::system(cmd.c_str()));
+    EXPECT_TRUE(rc == 0 || rc == 2) << out << ": exit " << rc;  // 2: Co² not computed (no part map)
+    return ReadFileToString(dir_.path() / out / "samples.csv");
+  };
+  const std::string before = eval("e1");
+  EXPECT_THAT(before, HasSubstr("bike/s01"));
+  testing::WriteSample(data_ / "bike" / "s00", 9);  // every file of s00 rewritten with other content
+  fs::remove(data_ / "bike" / "s01" / "obj_pcd_h_align.obj");
+  EXPECT_EQ(eval("e2"), before);
+  fs::remove_all(data_);
+  EXPECT_EQ(eval("e3"), before);
+  unsetenv("HOI_BLOB_CACHE");
 }
 
 }  // namespace

@@ -2,6 +2,11 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
+#include <signal.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <chrono>
@@ -13,6 +18,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/file.h"
+#include "hoi/core/sha256.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/obj_text.h"
 #include "hoi/mesh/triangle_mesh.h"
@@ -220,6 +226,7 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
                  "'migrate', NULL, ?)");
       audit.Bind(1, now).Bind(2, nlohmann::json{{"from", current}, {"to", known}}.dump()).Run();
       if (current < 4 && known >= 4) internal::FillMeshVersionHashes(store);
+      if (current < 5 && known >= 5) internal::PullSampleFiles(store);
     });
   }
   return store;
@@ -389,6 +396,22 @@ std::filesystem::path AnnotationStore::Resolve(const std::string& relative) cons
   if (relative.empty()) return {};
   std::filesystem::path rel(relative);
   if (rel.is_absolute()) return rel;
+  std::string sha;
+  {
+    StoreAccess a(*this);
+    Stmt s = a.Prepare("SELECT sha256 FROM sample_files WHERE path = ?");
+    s.Bind(1, relative);
+    if (s.Step()) sha = s.Text(0);
+  }
+  if (!sha.empty()) {
+    // The verified copy in the content-addressed cache (re-verified on every call).
+    const std::filesystem::path cached = internal::BlobCacheDir() / sha / rel.filename();
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(cached, ec) && Sha256Hex(ReadFileToString(cached)) == sha) return cached;
+    const std::optional<std::string> bytes = ReadSampleFile(relative);
+    WriteFileAtomic(cached, *bytes);
+    return cached;
+  }
   const std::string root = dataset_root();
   HOI_CHECK(!root.empty(), "store {}: no dataset root set; cannot resolve '{}'", path_.string(), relative);
   return std::filesystem::path(root) / rel;
@@ -1333,8 +1356,10 @@ std::string AnnotationStore::BeginRun(const std::string& tool, const nlohmann::j
   const std::string id = NewId();
   WriteTransaction([&] {
     StoreAccess a(*this);
-    a.Prepare("INSERT INTO runs(id, tool, config_json, version, started_at, status) VALUES (?,?,?,?,?, 'running')")
-        .Bind(1, id).Bind(2, tool).Bind(3, config.dump()).Bind(4, version).Bind(5, NowIso8601()).Run();
+    a.Prepare("INSERT INTO runs(id, tool, config_json, version, started_at, status, owner_host, owner_pid) "
+              "VALUES (?,?,?,?,?, 'running', ?, ?)")
+        .Bind(1, id).Bind(2, tool).Bind(3, config.dump()).Bind(4, version).Bind(5, NowIso8601())
+        .Bind(6, internal::ThisHost()).Bind(7, static_cast<std::int64_t>(::getpid())).Run();
     a.Audit("run:" + id, "begin_run", std::nullopt, {{"tool", tool}, {"version", version}});
   });
   return id;
@@ -1350,6 +1375,17 @@ void AnnotationStore::FinishRun(const std::string& run_id, const std::string& st
   });
 }
 
+std::string internal::ThisHost() {
+  char name[256] = {};
+  if (::gethostname(name, sizeof name - 1) != 0) return "localhost";
+  return name;
+}
+
+bool internal::ProcessGone(const std::string& host, std::int64_t pid) {
+  if (host != ThisHost() || pid <= 0) return false;  // another machine's process: cannot tell
+  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+}
+
 namespace {
 Run RunFromRow(const Stmt& s) {
   Run r;
@@ -1360,13 +1396,78 @@ Run RunFromRow(const Stmt& s) {
   r.started_at = s.Text(4);
   r.finished_at = s.Text(5);
   r.status = s.Text(6);
+  r.owner_host = s.Text(7);
+  r.owner_pid = s.IsNull(8) ? 0 : s.Int(8);
+  if (r.status == "running" && internal::ProcessGone(r.owner_host, r.owner_pid)) r.status = "interrupted";
   return r;
 }
 }  // namespace
 
+std::string AnnotationStore::BeginOrContinueRun(const std::string& tool, const nlohmann::json& config,
+                                                const std::string& version) {
+  std::string id;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    std::optional<Run> found;
+    {
+      Stmt s = a.Prepare(
+          "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
+          "WHERE tool = ? ORDER BY started_at, id");
+      s.Bind(1, tool);
+      while (s.Step()) {
+        Run r = RunFromRow(s);
+        if (r.config == config) found = std::move(r);
+      }
+    }
+    if (!found) {
+      id = BeginRun(tool, config, version);
+      return;
+    }
+    id = found->id;
+    if (found->status == "interrupted") {
+      a.Prepare("UPDATE runs SET status = 'running', owner_host = ?, owner_pid = ? WHERE id = ?")
+          .Bind(1, internal::ThisHost()).Bind(2, static_cast<std::int64_t>(::getpid())).Bind(3, id).Run();
+      a.Audit("run:" + id, "take_over_run", std::nullopt,
+              {{"from_host", found->owner_host}, {"from_pid", found->owner_pid}, {"pid", ::getpid()}});
+    }
+  });
+  return id;
+}
+
+bool AnnotationStore::ClaimSampleForRun(const std::string& run_id, const std::string& sample) {
+  bool mine = false;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t sample_id = a.SampleId(sample);
+    const std::string host = internal::ThisHost();
+    const std::int64_t pid = ::getpid();
+    Stmt s = a.Prepare("SELECT owner_host, owner_pid FROM run_claims WHERE run_id = ? AND sample_id = ?");
+    s.Bind(1, run_id).Bind(2, sample_id);
+    if (s.Step()) {
+      const std::string owner_host = s.Text(0);
+      const std::int64_t owner_pid = s.Int(1);
+      s.Reset();
+      if (owner_host == host && owner_pid == pid) {
+        mine = true;
+        return;
+      }
+      if (!internal::ProcessGone(owner_host, owner_pid)) return;
+      a.Prepare("UPDATE run_claims SET owner_host = ?, owner_pid = ?, claimed_at = ? WHERE run_id = ? AND sample_id = ?")
+          .Bind(1, host).Bind(2, pid).Bind(3, NowIso8601()).Bind(4, run_id).Bind(5, sample_id).Run();
+    } else {
+      s.Reset();
+      a.Prepare("INSERT INTO run_claims(run_id, sample_id, owner_host, owner_pid, claimed_at) VALUES (?, ?, ?, ?, ?)")
+          .Bind(1, run_id).Bind(2, sample_id).Bind(3, host).Bind(4, pid).Bind(5, NowIso8601()).Run();
+    }
+    mine = true;
+  });
+  return mine;
+}
+
 std::optional<Run> AnnotationStore::GetRun(const std::string& run_id) const {
   Stmt s = StoreAccess(*this).Prepare(
-      "SELECT id, tool, config_json, version, started_at, finished_at, status FROM runs WHERE id = ?");
+      "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
+      "WHERE id = ?");
   s.Bind(1, run_id);
   if (!s.Step()) return std::nullopt;
   return RunFromRow(s);
@@ -1374,7 +1475,8 @@ std::optional<Run> AnnotationStore::GetRun(const std::string& run_id) const {
 
 std::vector<Run> AnnotationStore::Runs() const {
   Stmt s = StoreAccess(*this).Prepare(
-      "SELECT id, tool, config_json, version, started_at, finished_at, status FROM runs ORDER BY started_at, id");
+      "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
+      "ORDER BY started_at, id");
   std::vector<Run> out;
   while (s.Step()) out.push_back(RunFromRow(s));
   return out;
@@ -1475,6 +1577,141 @@ StoreStatus AnnotationStore::Status() const {
   return st;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Asset blobs (schema 5)
+
+namespace {
+
+// zlib level 6 of `bytes`.
+std::vector<std::uint8_t> Deflate(std::string_view bytes) {
+  uLongf n = compressBound(static_cast<uLong>(bytes.size()));
+  std::vector<std::uint8_t> out(n);
+  const int rc = compress2(out.data(), &n, reinterpret_cast<const Bytef*>(bytes.data()),
+                           static_cast<uLong>(bytes.size()), 6);
+  HOI_CHECK(rc == Z_OK, "zlib compress failed ({})", rc);
+  out.resize(n);
+  return out;
+}
+
+// The bytes of a blob row; throws naming `what` when they do not inflate to `size` bytes.
+std::string Inflate(const std::vector<std::uint8_t>& data, const std::string& codec, std::int64_t size,
+                    const std::string& what) {
+  if (codec == "none") return std::string(data.begin(), data.end());
+  HOI_CHECK(codec == "zlib", "{}: unknown blob codec '{}'", what, codec);
+  HOI_CHECK(size >= 0 && size < (std::int64_t{1} << 34), "{}: blob size {} is not plausible", what, size);
+  std::string out(static_cast<std::size_t>(size), '\0');
+  uLongf n = static_cast<uLongf>(size);
+  const int rc = uncompress(reinterpret_cast<Bytef*>(out.data()), &n, data.data(), static_cast<uLong>(data.size()));
+  if (rc != Z_OK || n != static_cast<uLongf>(size)) {
+    HOI_THROW("{}: blob does not decompress to its {} bytes (zlib {}); the store is damaged", what, size, rc);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::filesystem::path internal::BlobCacheDir() {
+  if (const char* env = std::getenv("HOI_BLOB_CACHE"); env && *env) return env;
+  const char* tmp = std::getenv("TMPDIR");
+  return std::filesystem::path(tmp && *tmp ? tmp : "/tmp") / fmt::format("hoikit-blobs-{}", ::getuid());
+}
+
+void AnnotationStore::AddSampleFile(const std::string& sample, const std::string& relative, std::string_view bytes) {
+  HOI_CHECK(!relative.empty() && !std::filesystem::path(relative).is_absolute(),
+            "store {}: sample file path '{}' must be relative to the dataset root", path_.string(), relative);
+  const std::string sha = Sha256Hex(bytes);
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::int64_t id = a.SampleId(sample);
+    {
+      Stmt s = a.Prepare("SELECT sample_id, sha256 FROM sample_files WHERE path = ?");
+      s.Bind(1, relative);
+      if (s.Step()) {
+        HOI_CHECK(s.Int(0) == id && s.Text(1) == sha, "store {}: file '{}' is already kept with other content",
+                  path_.string(), relative);
+        return;
+      }
+    }
+    {
+      Stmt s = a.Prepare("SELECT 1 FROM blobs WHERE sha256 = ?");
+      s.Bind(1, sha);
+      if (!s.Step()) {
+        const std::vector<std::uint8_t> packed = Deflate(bytes);
+        const bool worth = packed.size() < bytes.size();
+        a.Prepare("INSERT INTO blobs(sha256, size, codec, data) VALUES (?, ?, ?, ?)")
+            .Bind(1, sha)
+            .Bind(2, static_cast<std::int64_t>(bytes.size()))
+            .Bind(3, worth ? "zlib" : "none")
+            .Bind(4, worth ? packed : std::vector<std::uint8_t>(bytes.begin(), bytes.end()))
+            .Run();
+      }
+    }
+    a.Prepare("INSERT INTO sample_files(sample_id, path, sha256) VALUES (?, ?, ?)")
+        .Bind(1, id).Bind(2, relative).Bind(3, sha).Run();
+  });
+}
+
+std::optional<std::string> AnnotationStore::ReadSampleFile(const std::string& relative) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT samples.name, blobs.sha256, blobs.size, blobs.codec, blobs.data FROM sample_files "
+      "JOIN blobs ON blobs.sha256 = sample_files.sha256 JOIN samples ON samples.id = sample_files.sample_id "
+      "WHERE sample_files.path = ?");
+  s.Bind(1, relative);
+  if (!s.Step()) return std::nullopt;
+  const std::string what = fmt::format("store {}: sample '{}' asset {}", path_.string(), s.Text(0), relative);
+  std::string bytes = Inflate(s.Blob(4), s.Text(3), s.Int(2), what);
+  const std::string sha = Sha256Hex(bytes);
+  if (sha != s.Text(1)) {
+    HOI_THROW("{}: blob is corrupt (SHA-256 {} expected, {} found)", what, s.Text(1), sha);
+  }
+  return bytes;
+}
+
+std::map<std::string, std::string> AnnotationStore::SampleFiles(const std::string& sample) const {
+  StoreAccess a(*this);
+  const std::int64_t id = a.SampleId(sample);
+  std::map<std::string, std::string> out;
+  Stmt s = a.Prepare("SELECT path, sha256 FROM sample_files WHERE sample_id = ? ORDER BY path");
+  s.Bind(1, id);
+  while (s.Step()) out[s.Text(0)] = s.Text(1);
+  return out;
+}
+
+std::vector<AnnotationStore::FileProblem> AnnotationStore::VerifyFiles() const {
+  StoreAccess a(*this);
+  std::vector<FileProblem> out;
+  {
+    Stmt s = a.Prepare(
+        "SELECT samples.name, sample_files.path, blobs.sha256, blobs.size, blobs.codec, blobs.data FROM sample_files "
+        "JOIN samples ON samples.id = sample_files.sample_id LEFT JOIN blobs ON blobs.sha256 = sample_files.sha256 "
+        "ORDER BY samples.name, sample_files.path");
+    while (s.Step()) {
+      FileProblem p{s.Text(0), s.Text(1), ""};
+      if (s.IsNull(2)) {
+        p.reason = "its blob is missing from the store";
+      } else {
+        try {
+          const std::string bytes = Inflate(s.Blob(5), s.Text(4), s.Int(3), "blob");
+          const std::string sha = Sha256Hex(bytes);
+          if (sha != s.Text(2)) p.reason = fmt::format("blob is corrupt (SHA-256 {} expected, {} found)", s.Text(2), sha);
+        } catch (const Error& e) {
+          p.reason = e.what();
+        }
+      }
+      if (!p.reason.empty()) out.push_back(std::move(p));
+    }
+  }
+  Stmt m = a.Prepare("SELECT name, missing_files FROM samples WHERE missing_files IS NOT NULL ORDER BY name");
+  while (m.Step()) {
+    for (const auto& f : nlohmann::json::parse(m.Text(1))) {
+      out.push_back({m.Text(0), f.get<std::string>(), "missing from the dataset root when the store was migrated to "
+                                                      "schema 5; not kept in the store"});
+    }
+  }
+  return out;
+}
+
 std::string AnnotationStore::ContentDump() const {
   StoreAccess a(*this);
   std::string out = fmt::format("user_version {}\n", schema_version());
@@ -1567,6 +1804,60 @@ void FillMeshVersionHashes(AnnotationStore& store) {
     if (!std::filesystem::is_regular_file(file)) continue;  // stays '' (unknown)
     a.Prepare("UPDATE object_mesh_versions SET content_hash = ? WHERE id = ?")
         .Bind(1, HashBytes(ReadFileToString(file))).Bind(2, id).Run();
+  }
+}
+
+void PullSampleFiles(AnnotationStore& store) {
+  StoreAccess a(store);
+  const std::string root = store.dataset_root();
+  std::vector<std::pair<std::int64_t, std::string>> samples;
+  {
+    Stmt s = a.Prepare("SELECT id, name FROM samples ORDER BY id");
+    while (s.Step()) samples.emplace_back(s.Int(0), s.Text(1));
+  }
+  for (const auto& [id, name] : samples) {
+    const SampleAssets assets = store.GetAssets(name);
+    std::set<std::string> files;
+    for (const std::string* rel : {&assets.image, &assets.person_mask, &assets.object_mask, &assets.object_mask_refine,
+                                   &assets.depth, &assets.human_mesh, &assets.object_mesh,
+                                   &assets.smplx_parameters_file}) {
+      if (!rel->empty() && !std::filesystem::path(*rel).is_absolute()) files.insert(*rel);
+    }
+    {
+      Stmt s = a.Prepare("SELECT path FROM object_mesh_versions WHERE sample_id = ? AND path IS NOT NULL");
+      s.Bind(1, id);
+      while (s.Step()) {
+        if (!std::filesystem::path(s.Text(0)).is_absolute()) files.insert(s.Text(0));
+      }
+    }
+    {
+      Stmt s = a.Prepare("SELECT path FROM mask_versions WHERE sample_id = ? AND path IS NOT NULL");
+      s.Bind(1, id);
+      while (s.Step()) {
+        if (!s.Text(0).empty() && !std::filesystem::path(s.Text(0)).is_absolute()) files.insert(s.Text(0));
+      }
+    }
+    // The rest of the sample folder, as an import would keep it.
+    std::error_code ec;
+    if (!assets.image.empty() && !root.empty()) {
+      const std::filesystem::path dir = std::filesystem::path(assets.image).parent_path();
+      for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(root) / dir, ec)) {
+        if (e.is_regular_file(ec)) files.insert((dir / e.path().filename()).generic_string());
+      }
+    }
+    nlohmann::json missing = nlohmann::json::array();
+    for (const std::string& rel : files) {
+      const std::filesystem::path file = std::filesystem::path(root) / rel;
+      if (root.empty() || !std::filesystem::is_regular_file(file, ec)) {
+        missing.push_back(rel);
+        continue;
+      }
+      store.AddSampleFile(name, rel, ReadFileToString(file));
+    }
+    if (!missing.empty()) {
+      a.Prepare("UPDATE samples SET missing_files = ? WHERE id = ?").Bind(1, missing.dump()).Bind(2, id).Run();
+      a.Audit("system", "migrate_missing_files", id, {{"files", missing}});
+    }
   }
 }
 

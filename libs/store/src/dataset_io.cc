@@ -280,6 +280,7 @@ struct PreparedSample {
   std::vector<ObjectPose> poses;                 // from the meshes (no manifest)
   const json* manifest = nullptr;                // the sample's manifest entry
   std::vector<MaskVersion> masks;                // from the manifest
+  std::vector<std::pair<std::string, std::string>> files;  // kept in the store: (path under root, bytes)
 };
 
 std::string FirstExisting(const fs::path& dir, std::initializer_list<const char*> names) {
@@ -296,7 +297,13 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   out.manifest = manifest;
   const fs::path& dir = folder.dir;
   SampleAssets& a = out.assets;
-  auto rel = [&](const fs::path& p) { return OnFile(p, [&] { return RelativePath(p, root); }); };
+  // Paths as named under the dataset folder (symbolic links inside it not followed, so each
+  // sample keeps its own files; guard.Check has made sure they really lie inside).
+  auto rel = [&](const fs::path& p) {
+    const fs::path r = Normalized(p).lexically_relative(Normalized(root));
+    if (r.empty() || *r.begin() == "..") Problem(p, fmt::format("not under the dataset root {}", root.string()));
+    return r.generic_string();
+  };
   const fs::path& manifest_file = guard.manifest_file;
 
   // Image and its size.
@@ -454,6 +461,21 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
       mv.png.assign(bytes.begin(), bytes.end());
       out.masks.push_back(std::move(mv));
     }
+  }
+
+  // Every file the store keeps (schema 5): the folder's files and the asset paths (a
+  // manifest's object mesh may lie in a subfolder); mask versions are kept as bytes above.
+  std::set<fs::path> keep;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.is_regular_file()) keep.insert(e.path());
+  }
+  for (const std::string* r : {&a.image, &a.person_mask, &a.object_mask, &a.object_mask_refine, &a.depth,
+                               &a.human_mesh, &a.object_mesh, &a.smplx_parameters_file}) {
+    if (!r->empty()) keep.insert(root / *r);
+  }
+  for (const fs::path& f : keep) {
+    guard.Check(f);
+    out.files.emplace_back(rel(f), OnFile(f, [&] { return ReadFileToString(f); }));
   }
   return out;
 }
@@ -686,6 +708,7 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
         return;
       }
       store.AddSample(folder.category, folder.sample_id, prepared.assets, options.actor);
+      for (const auto& [rel, bytes] : prepared.files) store.AddSampleFile(name, rel, bytes);
       for (const auto& pose : prepared.poses) store.AddPose(name, pose.stage, pose.object_from_canonical, pose.author);
       if (prepared.manifest) WriteManifestRecords(store, name, prepared, options.actor);
       if (manifest.contains("runs")) {
@@ -1038,52 +1061,21 @@ std::vector<VerifyProblem> VerifyStore(const AnnotationStore& store, const Progr
   std::vector<VerifyProblem> out;
   for (const std::string& p : store.CheckDatabase()) out.push_back({"", store.path().string(), p});
   if (!out.empty()) return out;  // a damaged file: the rows below cannot be trusted
-  InputGuard guard;
-  std::error_code ec;
-  guard.root = store.dataset_root().empty() ? fs::path() : fs::weakly_canonical(store.dataset_root(), ec);
-  guard.max_file_bytes = std::numeric_limits<std::uint64_t>::max();
-  guard.manifest_file = fs::path(store.dataset_root()) / "manifest.json";
-  json manifest;
-  std::map<std::string, const json*> entries;
-  if (!store.dataset_root().empty() && fs::is_regular_file(guard.manifest_file)) {
-    try {
-      manifest = ReadJsonFile(guard.manifest_file);
-      if (manifest.contains("samples")) {
-        for (const auto& e : manifest["samples"]) entries[e.value("name", "")] = &e;
-      }
-    } catch (const std::exception& e) {
-      out.push_back({"", guard.manifest_file.string(), e.what()});
-    }
-  }
+  for (const auto& p : store.VerifyFiles()) out.push_back({EscapeBytes(p.sample), EscapeBytes(p.path), p.reason});
+  // Every asset a sample names must be kept (a store of schema >= 5 never reads the dataset).
   const auto samples = store.ListSamples();
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Sample& s = samples[i];
     if (progress) progress(i, samples.size(), s.name);
     const SampleAssets a = store.GetAssets(s.name);
-    bool missing = false;
+    const auto kept = store.SampleFiles(s.name);
     for (const std::string* rel : {&a.image, &a.person_mask, &a.object_mask, &a.object_mask_refine, &a.depth,
                                    &a.human_mesh, &a.object_mesh, &a.smplx_parameters_file}) {
-      if (rel->empty()) continue;
-      const fs::path f = store.Resolve(*rel);
-      if (!fs::is_regular_file(f)) {
-        out.push_back({EscapeBytes(s.name), EscapeBytes(f.string()), "missing file (deleted since import)"});
-        missing = true;
-      }
-    }
-    if (missing || a.image.empty() || a.content_hash.empty()) continue;
-    const SampleFolder folder{store.Resolve(a.image).parent_path(), s.category, s.sample_id};
-    const auto it = entries.find(s.name);
-    try {
-      const std::string hash = SampleHash(folder, it == entries.end() ? nullptr : it->second, guard);
-      if (hash != a.content_hash) {
-        out.push_back({EscapeBytes(s.name), EscapeBytes(folder.dir.string()),
-                       fmt::format("files changed since import (content hash {} at import, {} now)", a.content_hash,
-                                   hash)});
-      }
-    } catch (const SampleProblem& p) {
-      out.push_back({EscapeBytes(s.name), EscapeBytes(p.file), EscapeBytes(p.reason)});
-    } catch (const std::exception& e) {
-      out.push_back({EscapeBytes(s.name), EscapeBytes(folder.dir.string()), EscapeBytes(e.what())});
+      if (rel->empty() || fs::path(*rel).is_absolute() || kept.count(*rel)) continue;
+      const bool flagged = std::any_of(out.begin(), out.end(), [&](const VerifyProblem& p) {
+        return p.sample == EscapeBytes(s.name) && p.file == EscapeBytes(*rel);
+      });
+      if (!flagged) out.push_back({EscapeBytes(s.name), EscapeBytes(*rel), "asset is not kept in the store"});
     }
   }
   if (progress) progress(samples.size(), samples.size(), "");
@@ -1098,8 +1090,11 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
   const SampleAssets a = store.GetAssets(name);
   json j{{"name", s.name}, {"category", s.category}, {"sample_id", s.sample_id}, {"created_at", s.created_at}};
   json files = json::object();
+  const auto kept = store.SampleFiles(name);
   auto add = [&](const char* key, const std::string& rel) {
-    if (!rel.empty()) files[key] = {{"path", rel}, {"resolved", store.Resolve(rel).string()}};
+    if (rel.empty()) return;
+    files[key] = {{"path", rel}, {"resolved", store.Resolve(rel).string()}};
+    if (auto it = kept.find(rel); it != kept.end()) files[key]["sha256"] = it->second;
   };
   add("image", a.image);
   add("person_mask", a.person_mask);

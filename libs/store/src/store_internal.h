@@ -61,6 +61,16 @@ std::string HashBytes(std::string_view bytes);
 // Fills the empty content hashes of file-based mesh versions whose file is readable (after the
 // migration to schema 4). Inside a write transaction.
 void FillMeshVersionHashes(AnnotationStore& store);
+// Migration to schema 5: keeps every file of every sample (its asset paths, file-based mesh and
+// mask versions, the rest of its folder) from the dataset root in the store; files missing
+// there are listed in samples.missing_files (the sample stays).
+void PullSampleFiles(AnnotationStore& store);
+// Where Resolve() puts verified copies of kept files.
+std::filesystem::path BlobCacheDir();
+// This machine's host name; whether process `pid` of `host` is known to be gone (only a
+// process of this host can be checked: kill(pid, 0) answers ESRCH).
+std::string ThisHost();
+bool ProcessGone(const std::string& host, std::int64_t pid);
 
 // FNV-1a 64-bit, continuing from `seed`.
 std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t seed = 1469598103934665603ULL);

@@ -10,8 +10,13 @@
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/sha256.h"
 #include "hoi/core/text.h"
+#include "hoi/image/image.h"
+#include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/embedded_migrations.h"
+#include "hoi/store/object_meshes.h"
 
 namespace hoi::store {
 namespace {
@@ -23,11 +28,13 @@ namespace fs = std::filesystem;
 class InputGuardTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
     data_ = dir_.path() / "data";
     testing::WriteDataset(data_, "chair", 2);
     store_path_ = dir_.path() / "s.hoidb";
     store_.emplace(AnnotationStore::Open(store_path_, {.create = true, .busy_timeout_ms = 100}));
   }
+  void TearDown() override { unsetenv("HOI_BLOB_CACHE"); }
   AnnotationStore& store() { return *store_; }
 
   // One batch: chair/aa_bad (sorted before the good samples) broken by `spoil`, chair/s00 and
@@ -59,7 +66,10 @@ class InputGuardTest : public ::testing::Test {
   std::optional<AnnotationStore> store_;
 };
 
-fs::path In(const fs::path& bad, const char* name) { return bad / name; }
+fs::path BlobCacheForTest() {
+  const char* env = std::getenv("HOI_BLOB_CACHE");
+  return env ? fs::path(env) : fs::path();
+}
 
 TEST_F(InputGuardTest, DeepJsonIsRefusedWithoutParsing) {
   ExpectRefusedInBatch(
@@ -321,22 +331,87 @@ TEST(StoreOpenTest, ReadOnlyOpenWritesNothing) {
   EXPECT_EQ(ro.ContentDump(), before);
 }
 
-// --- verify ---
+// --- the store keeps its files (schema 5) ---
 
-TEST_F(ExportGuardTest, VerifyFindsEditedAndDeletedDatasetFiles) {
+// Flips one bit in the middle of the blob that keeps `path`.
+void FlipBlobBit(AnnotationStore& store, const std::string& path) {
+  sqlite3* db = store.raw_handle();
+  sqlite3_stmt* s = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT blobs.sha256, blobs.data FROM blobs JOIN sample_files USING (sha256) WHERE path = ?",
+                               -1, &s, nullptr),
+            SQLITE_OK);
+  sqlite3_bind_text(s, 1, path.c_str(), -1, SQLITE_TRANSIENT);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
+  const std::string sha = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+  std::string data(static_cast<const char*>(sqlite3_column_blob(s, 1)), sqlite3_column_bytes(s, 1));
+  sqlite3_finalize(s);
+  data[data.size() / 2] ^= 0x04;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "UPDATE blobs SET data = ? WHERE sha256 = ?", -1, &s, nullptr), SQLITE_OK);
+  sqlite3_bind_blob(s, 1, data.data(), static_cast<int>(data.size()), SQLITE_TRANSIENT);
+  sqlite3_bind_text(s, 2, sha.c_str(), -1, SQLITE_TRANSIENT);
+  ASSERT_EQ(sqlite3_step(s), SQLITE_DONE);
+  sqlite3_finalize(s);
+}
+
+// What the tools read of a sample, through the store.
+std::string ToolView(const AnnotationStore& store, const std::string& name) {
+  const SampleAssets a = store.GetAssets(name);
+  std::string out;
+  for (const std::string* rel : {&a.image, &a.person_mask, &a.object_mask, &a.human_mesh, &a.object_mesh,
+                                 &a.smplx_parameters_file}) {
+    out += *rel + "=" + ReadFileToString(store.Resolve(*rel)) + "\n";
+  }
+  const cv::Mat photo = image::ReadRgb(store.Resolve(a.image));
+  out += fmt::format("photo {}x{} sum {}\n", photo.cols, photo.rows, cv::sum(photo)[0]);
+  out += fmt::format("mesh {}\n", mesh::ReadMesh(store.Resolve(a.object_mesh)).vertices.sum());
+  return out;
+}
+
+TEST_F(ExportGuardTest, ImportKeepsEveryFileSoTheDatasetCanBeEditedOrDeleted) {
+  const auto files = store().SampleFiles("chair/s00");
+  for (const char* f : {"image.jpg", "person_mask.png", "object_mask.png", "smplx_parameters.json", "box_annotation.json",
+                        "calibration.json", "extrinsic.json", "h_mesh.obj", "obj_pcd_h_align.obj", "obj_annot1.obj"}) {
+    EXPECT_EQ(files.count(std::string("chair/s00/") + f), 1u) << f;
+  }
+  EXPECT_EQ(files.at("chair/s00/image.jpg"), Sha256Hex(ReadFileToString(data_ / "chair/s00/image.jpg")));
+  const std::string before = ToolView(store(), "chair/s00");
+  // Edited, then deleted: the tools see the same bytes.
+  WriteFileAtomic(data_ / "chair/s00/h_mesh.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  testing::WriteSample(data_ / "chair" / "s00", 7);
+  EXPECT_EQ(ToolView(store(), "chair/s00"), before);
+  fs::remove_all(data_);
+  EXPECT_EQ(ToolView(store(), "chair/s00"), before);
+  EXPECT_TRUE(VerifyStore(store()).empty());
+  const fs::path out = dir_.path() / "out";
+  EXPECT_EQ(ExportDataset(store(), out).exported, 2);
+  EXPECT_EQ(Sha256Hex(ReadFileToString(out / "chair/s00/image.jpg")), files.at("chair/s00/image.jpg"));
+}
+
+TEST_F(ExportGuardTest, FlippedBlobBitFailsVerifyAndEveryReadNamingTheAsset) {
   EXPECT_TRUE(store().CheckDatabase().empty());
   EXPECT_TRUE(VerifyStore(store()).empty());
-  std::string jpg = ReadFileToString(data_ / "chair" / "s00" / "image.jpg");
-  jpg[jpg.size() / 2] ^= 0x01;  // one flipped bit
-  WriteFileAtomic(data_ / "chair" / "s00" / "image.jpg", jpg);
-  fs::remove(data_ / "chair" / "s01" / "h_mesh.obj");
+  // (h_mesh.obj is the same file in both samples: one blob; the coarse mesh differs.)
+  EXPECT_EQ(store().SampleFiles("chair/s00").at("chair/s00/h_mesh.obj"),
+            store().SampleFiles("chair/s01").at("chair/s01/h_mesh.obj"));
+  FlipBlobBit(store(), "chair/s01/obj_pcd_h_align.obj");
   const auto problems = VerifyStore(store());
-  ASSERT_EQ(problems.size(), 2u);
-  EXPECT_EQ(problems[0].sample, "chair/s00");
-  EXPECT_THAT(problems[0].reason, HasSubstr("files changed since import"));
-  EXPECT_EQ(problems[1].sample, "chair/s01");
-  EXPECT_EQ(problems[1].file, (data_ / "chair" / "s01" / "h_mesh.obj").string());
-  EXPECT_THAT(problems[1].reason, HasSubstr("missing file"));
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].sample, "chair/s01");
+  EXPECT_EQ(problems[0].file, "chair/s01/obj_pcd_h_align.obj");
+  EXPECT_THAT(problems[0].reason, ::testing::AnyOf(HasSubstr("SHA-256"), HasSubstr("does not decompress")));
+  fs::remove_all(BlobCacheForTest());
+  EXPECT_THAT([&] { store().Resolve("chair/s01/obj_pcd_h_align.obj"); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("sample 'chair/s01' asset chair/s01/obj_pcd_h_align.obj")));
+  EXPECT_THAT([&] { LoadObjectMesh(store(), "chair/s01"); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("chair/s01/obj_pcd_h_align.obj")));
+}
+
+TEST_F(ExportGuardTest, TamperedCacheCopyIsReplacedByTheVerifiedBlob) {
+  const fs::path copy = store().Resolve("chair/s00/calibration.json");
+  const std::string good = ReadFileToString(copy);
+  fs::permissions(copy, fs::perms::owner_write, fs::perm_options::add);
+  WriteFileAtomic(copy, "{\"K\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}");
+  EXPECT_EQ(ReadFileToString(store().Resolve("chair/s00/calibration.json")), good);
 }
 
 TEST_F(ExportGuardTest, VerifyFindsABrokenForeignKey) {
@@ -348,6 +423,50 @@ TEST_F(ExportGuardTest, VerifyFindsABrokenForeignKey) {
   const auto problems = VerifyStore(store());
   ASSERT_FALSE(problems.empty());
   EXPECT_THAT(problems[0].reason, HasSubstr("foreign_key_check: table object_poses"));
+}
+
+TEST(StoreMigrationTest, SchemaFourStorePullsItsFilesInAndFlagsAMissingOne) {
+  TempDir dir;
+  setenv("HOI_BLOB_CACHE", (dir.path() / "blob_cache").c_str(), 1);
+  const fs::path data = dir.path() / "data";
+  testing::WriteDataset(data, "chair", 2);
+  const fs::path p = dir.path() / "old.hoidb";
+  {
+    // A schema-4 store: migrations 1..4 only, then the rows an import of that time wrote.
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);
+    for (int i = 0; i < 4; ++i) {
+      ASSERT_EQ(sqlite3_exec(db, internal::kEmbeddedMigrations[i].sql, nullptr, nullptr, nullptr), SQLITE_OK);
+    }
+    const std::string sql = fmt::format(
+        "PRAGMA user_version = 4;"
+        "INSERT INTO meta(key, value) VALUES ('dataset_root', '{}');"
+        "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('chair/s00', 'chair', 's00', 't0');"
+        "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('chair/s01', 'chair', 's01', 't0');"
+        "INSERT INTO sample_assets(sample_id, image, human_mesh, object_mesh, image_width, image_height, "
+        "content_hash) VALUES (1, 'chair/s00/image.jpg', 'chair/s00/h_mesh.obj', 'chair/s00/obj_pcd_h_align.obj', "
+        "48, 32, 'h');"
+        "INSERT INTO sample_assets(sample_id, image, human_mesh, object_mesh, image_width, image_height, "
+        "content_hash) VALUES (2, 'chair/s01/image.jpg', 'chair/s01/h_mesh.obj', 'chair/s01/obj_pcd_h_align.obj', "
+        "48, 32, 'h');",
+        data.string());
+    ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  fs::remove(data / "chair/s01/h_mesh.obj");
+  const std::string mesh = ReadFileToString(data / "chair/s00/h_mesh.obj");
+  auto store = AnnotationStore::Open(p);
+  EXPECT_EQ(store.schema_version(), SchemaVersion());
+  EXPECT_EQ(store.CountSamples(), 2);  // the sample with a missing file is not dropped
+  EXPECT_EQ(store.SampleFiles("chair/s00").count("chair/s00/obj_annot1.obj"), 1u);
+  fs::remove_all(data);
+  EXPECT_EQ(ReadFileToString(store.Resolve("chair/s00/h_mesh.obj")), mesh);
+  const auto problems = VerifyStore(store);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].sample, "chair/s01");
+  EXPECT_EQ(problems[0].file, "chair/s01/h_mesh.obj");
+  EXPECT_THAT(problems[0].reason, HasSubstr("missing from the dataset root when the store was migrated"));
+  unsetenv("HOI_BLOB_CACHE");
 }
 
 }  // namespace

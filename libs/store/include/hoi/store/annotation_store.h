@@ -17,6 +17,12 @@
 // posed = s·R·canonical + t. Load a version's mesh with LoadObjectMesh (object_meshes.h).
 //
 // Samples are addressed by name "<category>/<sample_id>"; an unknown name throws hoi::Error.
+//
+// Assets (schema 5): the store keeps every file a sample was imported from as a
+// content-addressed blob (SHA-256, zlib) named by its path relative to dataset_root
+// (AddSampleFile). Resolve() hands out a copy verified against its hash, so after import no
+// tool reads the dataset folder: it may be edited or deleted and every tool gives the same
+// answer.
 
 #include <nlohmann/json.hpp>
 
@@ -29,6 +35,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hoi/geometry/sim3.h"
@@ -223,7 +230,11 @@ struct Run {
   nlohmann::json config;
   std::string version;
   std::string started_at, finished_at;  // finished_at empty while running
-  std::string status;                   // "running", "ok", "failed", or what FinishRun got
+  // "running", "ok", "failed", or what FinishRun got; "interrupted" for a run still marked
+  // running whose owner process is gone from this host (schema 5).
+  std::string status;
+  std::string owner_host;               // the process that began (or took over) the run
+  std::int64_t owner_pid = 0;
 };
 
 struct MetricValue {
@@ -284,7 +295,10 @@ class AnnotationStore {
   // Absolute folder that asset paths are relative to; empty until set (first import/init).
   std::string dataset_root() const;
   void SetDatasetRoot(const std::filesystem::path& root, const std::string& actor = "system");
-  // dataset_root / relative (relative returned unchanged when already absolute).
+  // The file to read for `relative`: for a file the store keeps (AddSampleFile), a copy of its
+  // blob in the blob cache ($HOI_BLOB_CACHE, else $TMPDIR/hoikit-blobs-<uid>/<sha256>/<name>),
+  // verified against the SHA-256 on every call (hoi::Error naming the sample and the asset on a
+  // mismatch); else dataset_root / relative. An absolute path is returned unchanged.
   std::filesystem::path Resolve(const std::string& relative) const;
 
   // Runs `body` in one write transaction (BEGIN IMMEDIATE … COMMIT; ROLLBACK and rethrow on
@@ -306,6 +320,23 @@ class AnnotationStore {
   SampleAssets GetAssets(const std::string& name) const;
   std::vector<Sample> ListSamples(const SampleFilter& filter = {}) const;  // by name
   std::int64_t CountSamples() const;
+
+  // --- kept files (schema 5) ---
+  // Keeps `bytes` as the file `relative` (relative to dataset_root) of `sample`: one blob per
+  // distinct content (SHA-256 of the bytes), zlib-compressed when smaller. Keeping the same
+  // path again with the same content is a no-op; with other content it throws.
+  void AddSampleFile(const std::string& sample, const std::string& relative, std::string_view bytes);
+  // The bytes of a kept file, verified (hoi::Error naming the store, sample and asset when the
+  // blob does not decompress or its SHA-256 differs); nullopt when the store keeps no such file.
+  std::optional<std::string> ReadSampleFile(const std::string& relative) const;
+  // Kept files of a sample: path → SHA-256, by path.
+  std::map<std::string, std::string> SampleFiles(const std::string& sample) const;
+  struct FileProblem {
+    std::string sample, path, reason;
+  };
+  // Every kept file's blob checked (present, decompresses, SHA-256), and the files a
+  // migration could not pull in (missing from the dataset root then). Empty when all is sound.
+  std::vector<FileProblem> VerifyFiles() const;
 
   // --- object poses (append-only) ---
   // Appends a pose of object mesh version `mesh_version` (0: the sample's latest version);
@@ -417,7 +448,16 @@ class AnnotationStore {
                                   std::chrono::milliseconds duration, const SampleFilter& filter = {});
 
   // --- runs and metrics ---
+  // Begins a run owned by this process (host name and PID).
   std::string BeginRun(const std::string& tool, const nlohmann::json& config, const std::string& version);
+  // In one write transaction: the latest run of `tool` with exactly `config` (an interrupted
+  // one is taken over: owner = this process, status running), else a new one (BeginRun).
+  // Processes started at once with the same configuration get the same run.
+  std::string BeginOrContinueRun(const std::string& tool, const nlohmann::json& config, const std::string& version);
+  // Claims `sample` for this process within the run: true when unclaimed, already ours, or
+  // claimed by a process gone from this host (taken over); false when another live process
+  // holds it. Two processes working on one run so split its samples.
+  bool ClaimSampleForRun(const std::string& run_id, const std::string& sample);
   void FinishRun(const std::string& run_id, const std::string& status = "ok");
   std::optional<Run> GetRun(const std::string& run_id) const;
   std::vector<Run> Runs() const;

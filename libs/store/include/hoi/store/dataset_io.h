@@ -1,6 +1,8 @@
 #pragma once
 // Import and export of dataset folders (DESIGN.md "The dataset layout").
 //
+// Import keeps every file of a sample in the store (AnnotationStore::AddSampleFile, schema 5):
+// the sample folder's files and its asset paths; nothing reads the dataset folder afterwards.
 // Import finds sample folders (a folder holding image.jpg/image.png) under dataset_dir:
 //   <category>/<sample_id>/…   released or optimizer layout → name "<category>/<sample_id>";
 //   <sample_id>/…  or dataset_dir itself a sample → category ImportOptions::default_category.
@@ -100,12 +102,13 @@ ExportReport ExportDataset(const AnnotationStore& store, const std::filesystem::
 
 struct VerifyProblem {
   std::string sample;  // empty for a problem of the database file
-  std::string file;    // the asset file, or the store file
+  std::string file;    // the asset (path relative to the dataset root), or the store file
   std::string reason;
 };
-// Checks the store: SQLite integrity and foreign keys (CheckDatabase), and for every sample
-// that each asset file it names exists and that its folder still hashes to the content hash
-// recorded at import (an outside edit or deletion is found). Empty when all is sound.
+// Checks the store: SQLite integrity and foreign keys (CheckDatabase), every kept file's blob
+// (present, decompresses, SHA-256 matches; AnnotationStore::VerifyFiles), files a migration
+// could not pull in, and that every asset a sample names is kept. Never reads the dataset
+// folder. Empty when all is sound.
 std::vector<VerifyProblem> VerifyStore(const AnnotationStore& store, const ProgressCallback& progress = {});
 
 // Everything about one sample as JSON (schemas/store_show.schema.json): assets, camera,
