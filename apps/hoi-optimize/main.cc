@@ -114,7 +114,10 @@ int main(int argc, char** argv) {
                  "parameters and learn body-pose corrections (writes body_pose.json, human_optimized.obj); "
                  "also the part map's source when neither --part-map nor --model is given");
   app.add_option("--out", out_dir, "output folder")->required();
-  app.add_flag("--fresh", fresh, "start a new run even when one with the same configuration exists");
+  app.add_flag("--fresh", fresh,
+               "start a new run even when one with the same configuration exists (else that run is continued: "
+               "samples it already did are skipped, an interrupted run is taken over, and processes started with "
+               "the same configuration claim samples one by one, so each sample is optimized once)");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
   app.set_version_flag("--version", hoi::VersionText("hoi-optimize"));
@@ -176,13 +179,11 @@ int main(int argc, char** argv) {
     json run_config = {{"optimizer", config}, {"preset", preset}, {"from_stage", from_stage},
                        {"stage", stage}, {"part_map", part_map ? part_map->version : ""}};
     if (smplx_model) run_config["smplx_model"] = smplx_model->Fingerprint();  // absent: the h_mesh.obj path
-    std::string run_id;
-    if (!fresh) {
-      for (const auto& r : store.Runs())
-        if (r.tool == "hoi-optimize" && r.config == run_config) run_id = r.id;
-    }
-    if (run_id.empty()) run_id = store.BeginRun("hoi-optimize", run_config, hoi::Version());
-    else spdlog::info("hoi-optimize: continuing run {}", run_id);
+    // Found and created in one transaction, so processes started at once share one run; an
+    // interrupted run (its process died) is taken over. Samples are claimed one by one below.
+    const std::string run_id = fresh ? store.BeginRun("hoi-optimize", run_config, hoi::Version())
+                                     : store.BeginOrContinueRun("hoi-optimize", run_config, hoi::Version());
+    spdlog::info("hoi-optimize: run {}", run_id);
 
     std::vector<std::string> todo;
     for (const auto& name : mine) {
@@ -197,12 +198,20 @@ int main(int argc, char** argv) {
     auto progress = hoi::StderrProgress("hoi-optimize", true);
     std::mutex mutex;
     std::size_t done = 0;
-    std::atomic<int> failures{0};
+    std::atomic<int> failures{0}, elsewhere{0};
     pool.ParallelFor(0, todo.size(), [&](std::size_t i) {
       const std::string& name = todo[i];
       try {
         // Each worker has its own store connection.
         auto st = hoi::store::AnnotationStore::Open(store_path);
+        // Another process on the same run may hold or have finished this sample.
+        if (!st.ClaimSampleForRun(run_id, name) || DoneByRun(st, name, stage, run_id)) {
+          spdlog::info("hoi-optimize: {} is done or in progress by another process of run {}, skipped", name, run_id);
+          ++elsewhere;
+          std::lock_guard<std::mutex> lock(mutex);
+          progress(++done, todo.size(), name);
+          return;
+        }
         const hoi::store::SampleAssets a = st.GetAssets(name);
         const auto start = st.LatestPose(name, from_stage);
         HOI_CHECK(start.has_value(), "{}: no pose of stage '{}'", name, from_stage);
@@ -302,11 +311,12 @@ int main(int argc, char** argv) {
       progress(++done, todo.size(), name);
     });
     const int f = failures.load();
-    store.FinishRun(run_id, f == 0 ? "ok" : (f == static_cast<int>(todo.size()) ? "failed" : "partial"));
-    spdlog::info("hoi-optimize: run {}: {} optimised, {} failed, {} skipped", run_id, todo.size() - f, f,
-                 mine.size() - todo.size());
+    const int worked = static_cast<int>(todo.size()) - elsewhere.load();
+    store.FinishRun(run_id, f == 0 ? "ok" : (f == worked ? "failed" : "partial"));
+    spdlog::info("hoi-optimize: run {}: {} optimised, {} failed, {} skipped", run_id, worked - f, f,
+                 mine.size() - worked);
     std::cout << run_id << "\n";
-    return f == 0 ? 0 : (f == static_cast<int>(todo.size()) ? 1 : 3);
+    return f == 0 ? 0 : (f == worked ? 1 : 3);
   } catch (const std::exception& e) {
     std::cerr << "hoi-optimize: error: " << e.what() << "\n";
     return 1;

@@ -81,6 +81,11 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
   fmt::print("samples with contacts {}\nsamples flagged cannot-annotate {}\nactive leases {}\nannotators {}\n",
              st.samples_with_contacts, st.samples_cannot_annotate, st.active_leases, st.annotators);
   fmt::print("runs {} (per tool and hoikit version: runs, latest start)\n", st.runs);
+  for (const auto& r : store.Runs()) {
+    if (r.status == "interrupted") {
+      fmt::print("  interrupted: {} {} (process {} on {} is gone)\n", r.tool, r.id, r.owner_pid, r.owner_host);
+    }
+  }
   for (const auto& r : st.runs_per_version) {
     fmt::print("  {:<14} {:<28} {} {}\n", r.tool, r.version, r.runs, r.last_started_at);
   }
@@ -375,6 +380,13 @@ int main(int argc, char** argv) {
         j["dataset_root"] = store.dataset_root();
         j["schema_version"] = store.schema_version();
         j["hoikit_version"] = hoi::Version();
+        nlohmann::json interrupted = nlohmann::json::array();
+        for (const auto& r : store.Runs()) {
+          if (r.status == "interrupted") {
+            interrupted.push_back({{"id", r.id}, {"tool", r.tool}, {"owner_host", r.owner_host}, {"owner_pid", r.owner_pid}});
+          }
+        }
+        j["interrupted_runs"] = interrupted;
         fmt::print("{}\n", j.dump(2));
       } else {
         PrintStatusText(st, store);
