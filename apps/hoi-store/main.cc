@@ -150,8 +150,9 @@ int main(int argc, char** argv) {
 
   auto* import = app.add_subcommand(
       "import",
-      "Import sample folders (<category>/<sample>/..., <sample>/..., or DATASET_DIR itself a sample). Each sample "
-      "imports whole or not at all; failures are listed as FILE: REASON on stderr (exit code 3); re-import skips "
+      "Import sample folders (<category>/<sample>/..., <sample>/..., or DATASET_DIR itself a sample). The store "
+      "keeps a copy of every file of a sample (content-addressed, SHA-256; the tools never read DATASET_DIR "
+      "afterwards). Each sample imports whole or not at all; failures are listed as FILE: REASON on stderr (exit code 3); re-import skips "
       "samples already present with the same files. Prints a JSON report on stdout.");
   import->add_option("STORE", store_path, "Store file (.hoidb); must exist (hoi-store init)")->required();
   import->add_option("DATASET_DIR", dataset_dir, "Dataset folder")->required()->check(CLI::ExistingDirectory);
@@ -238,9 +239,10 @@ int main(int argc, char** argv) {
 
   auto* verify = app.add_subcommand(
       "verify",
-      "Check the store: SQLite integrity and foreign keys, every asset file present, and every sample's files "
-      "unchanged since import (content hash). Problems are listed as FILE: REASON (sample S) on stderr and as "
-      "JSON on stdout; exit code 4 when there is any.");
+      "Check the store without reading the dataset folder: SQLite integrity and foreign keys, every kept file's "
+      "blob (present, decompresses, SHA-256 matches), files a schema-4 migration could not pull in, and that every "
+      "asset a sample names is kept. Problems are listed as FILE: REASON (sample S) on stderr and as JSON on "
+      "stdout; exit code 4 when there is any.");
   verify->add_option("STORE", store_path, "Store file (.hoidb)")->required();
 
   auto* show = app.add_subcommand("show", "Everything about one sample as JSON (poses per stage as R, t, s)");

@@ -3,6 +3,7 @@
 // Run: build/bench/store/bench_store [--benchmark_filter=...]
 
 #include <benchmark/benchmark.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -34,6 +35,9 @@ void BM_ImportSheepFreshStore(benchmark::State& state) {
     return;
   }
   hoi::InitLogging("error");
+  std::uintmax_t source_bytes = 0;
+  for (const auto& e : fs::directory_iterator(kSheep)) source_bytes += e.file_size();
+  double store_bytes = 0, blob_bytes = 0;
   for (auto _ : state) {
     state.PauseTiming();
     const fs::path p = TempStorePath("import");
@@ -42,11 +46,25 @@ void BM_ImportSheepFreshStore(benchmark::State& state) {
       auto store = AnnotationStore::Open(p, {.create = true});
       const ImportReport r = ImportDataset(store, kSheep);
       if (r.imported != 1) state.SkipWithError("import failed");
+      state.PauseTiming();
+      sqlite3_exec(store.raw_handle(), "PRAGMA wal_checkpoint(TRUNCATE)", nullptr, nullptr, nullptr);
+      sqlite3_stmt* s = nullptr;
+      sqlite3_prepare_v2(store.raw_handle(), "SELECT coalesce(sum(length(data)), 0) FROM blobs", -1, &s, nullptr);
+      if (sqlite3_step(s) == SQLITE_ROW) blob_bytes = static_cast<double>(sqlite3_column_int64(s, 0));
+      sqlite3_finalize(s);
+      store_bytes = static_cast<double>(fs::file_size(p));
+      state.ResumeTiming();
     }
     state.PauseTiming();
     fs::remove_all(p.parent_path());
     state.ResumeTiming();
   }
+  // The store keeps the sample's files (schema 5): its size against the source folder, and how
+  // much of it is the compressed blobs (the rest is what a store of schema 4 held).
+  state.counters["source_MB"] = source_bytes / 1e6;
+  state.counters["store_MB"] = store_bytes / 1e6;
+  state.counters["blobs_MB"] = blob_bytes / 1e6;
+  state.counters["store_without_blobs_MB"] = (store_bytes - blob_bytes) / 1e6;
 }
 BENCHMARK(BM_ImportSheepFreshStore)->Unit(benchmark::kMillisecond)->UseRealTime();
 
