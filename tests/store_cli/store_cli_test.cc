@@ -244,7 +244,7 @@ TEST_F(StoreCliTest, ImportReportStaysValidJsonWithHostileNamesAndLimits) {
   EXPECT_THAT(help.out, HasSubstr("deeper than 64 levels"));
 }
 
-TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFindsEdits) {
+TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFindsADamagedBlob) {
   ASSERT_EQ(Cli({"init", store_}).code, 0);
   ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
   const fs::path coarse = data_ / "bike" / "s00" / "obj_pcd_h_align.obj";
