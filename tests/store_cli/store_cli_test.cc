@@ -200,5 +200,108 @@ TEST_F(StoreCliTest, TwoImportProcessesAtOnceImportEverySampleOnce) {
   EXPECT_EQ(store.Status().poses_per_stage.at("ground_truth"), 5);
 }
 
+
+TEST_F(StoreCliTest, ReadOnlyCommandsRefuseAForeignSqliteFileAndLeaveItUnchanged) {
+  const fs::path foreign = dir_.path() / "foreign.db";
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE photos(id INTEGER PRIMARY KEY)", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  const fs::path empty = dir_.path() / "empty.hoidb";
+  WriteFileAtomic(empty, "");
+  const std::string foreign_bytes = ReadFileToString(foreign);
+  for (const char* cmd : {"status", "list", "verify"}) {
+    const Result r = Cli({cmd, foreign.string()});
+    EXPECT_EQ(r.code, 1) << cmd;
+    EXPECT_THAT(r.err, HasSubstr(foreign.string() + ": not a hoikit store")) << cmd;
+    const Result e = Cli({cmd, empty.string()});
+    EXPECT_EQ(e.code, 1) << cmd;
+    EXPECT_THAT(e.err, HasSubstr("not a hoikit store (an empty SQLite file)")) << cmd;
+  }
+  EXPECT_EQ(ReadFileToString(foreign), foreign_bytes);
+  EXPECT_EQ(fs::file_size(empty), 0u);
+  EXPECT_FALSE(fs::exists(empty.string() + "-wal"));
+}
+
+TEST_F(StoreCliTest, ImportReportStaysValidJsonWithHostileNamesAndLimits) {
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  testing::WriteSample(data_ / "bike" / "aa_\xff\x01", 4);
+  const fs::path big = testing::WriteSample(data_ / "bike" / "ab_big", 5);
+  nlohmann::json params = testing::SmplxJson();
+  params["padding"] = std::string(80'000, ' ');
+  WriteJsonFile(big / "smplx_parameters.json", params);
+  const Result r = Cli({"import", store_, data_.string(), "--max-file-mb", "0.05"});
+  EXPECT_EQ(r.code, 3);
+  const auto report = nlohmann::json::parse(r.out);  // valid UTF-8 JSON although a name is not
+  EXPECT_EQ(report["imported"], 2);
+  ASSERT_EQ(report["failed"].size(), 2u);
+  EXPECT_EQ(report["failed"][0]["sample"], "bike/aa_\\xff\\x01");
+  EXPECT_THAT(report["failed"][0]["reason"].get<std::string>(), HasSubstr("is not valid UTF-8"));
+  EXPECT_EQ(report["failed"][1]["file"], (big / "smplx_parameters.json").string());
+  EXPECT_THAT(report["failed"][1]["reason"].get<std::string>(), HasSubstr("over the limit of 0.05 MB (--max-file-mb)"));
+  const Result help = Cli({"import", "--help"});
+  EXPECT_THAT(help.out, HasSubstr("--max-image-pixels"));
+  EXPECT_THAT(help.out, HasSubstr("deeper than 64 levels"));
+}
+
+TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFindsADamagedBlob) {
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
+  const fs::path coarse = data_ / "bike" / "s00" / "obj_pcd_h_align.obj";
+  const std::string bytes = ReadFileToString(coarse);
+  const Result into_root = Cli({"export", store_, data_.string()});
+  EXPECT_EQ(into_root.code, 1);
+  EXPECT_THAT(into_root.err, HasSubstr("the dataset folder"));
+  EXPECT_EQ(ReadFileToString(coarse), bytes);
+  const fs::path out = dir_.path() / "out";
+  ASSERT_EQ(Cli({"export", store_, out.string()}).code, 0);
+  const Result again = Cli({"export", store_, out.string()});
+  EXPECT_EQ(again.code, 1);
+  EXPECT_THAT(again.err, HasSubstr("is not empty"));
+  EXPECT_EQ(Cli({"export", store_, out.string(), "--force"}).code, 0);
+
+  const Result ok = Cli({"verify", store_});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["ok"], true);
+  // The store keeps its own copies: an edit of the dataset changes nothing; a damaged blob does.
+  WriteFileAtomic(data_ / "bike" / "s01" / "box_annotation.json", "{\"obj\": [1, 1, 2, 2]}");
+  EXPECT_EQ(Cli({"verify", store_}).code, 0);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(store_.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db,
+                         "UPDATE blobs SET data = substr(data, 1, 20) || X'00FF00FF' || substr(data, 25) WHERE sha256 = "
+                         "(SELECT sha256 FROM sample_files WHERE path = 'bike/s01/obj_pcd_h_align.obj')",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  const Result bad = Cli({"verify", store_});
+  EXPECT_EQ(bad.code, 4);
+  EXPECT_THAT(bad.err, HasSubstr("bike/s01/obj_pcd_h_align.obj: "));
+  EXPECT_THAT(bad.err, HasSubstr("(sample bike/s01)"));
+  EXPECT_EQ(nlohmann::json::parse(bad.out)["problems"][0]["file"], "bike/s01/obj_pcd_h_align.obj");
+}
+
+
+TEST_F(StoreCliTest, EvalGivesTheSameOutputAfterTheDatasetIsEditedAndDeleted) {
+  setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
+  const auto eval = [&](const std::string& out) {
+    const std::string cmd = Quote(HOI_EVAL_EXE) + " " + Quote(store_) + " --no-record --methods coarse --out " +
+                            Quote((dir_.path() / out).string()) + " >/dev/null 2>&1";
+    const int rc = WEXITSTATUS(std::system(cmd.c_str()));
+    EXPECT_TRUE(rc == 0 || rc == 2) << out << ": exit " << rc;  // 2: Co² not computed (no part map)
+    return ReadFileToString(dir_.path() / out / "samples.csv");
+  };
+  const std::string before = eval("e1");
+  EXPECT_THAT(before, HasSubstr("bike/s01"));
+  testing::WriteSample(data_ / "bike" / "s00", 9);  // every file of s00 rewritten with other content
+  fs::remove(data_ / "bike" / "s01" / "obj_pcd_h_align.obj");
+  EXPECT_EQ(eval("e2"), before);
+  fs::remove_all(data_);
+  EXPECT_EQ(eval("e3"), before);
+  unsetenv("HOI_BLOB_CACHE");
+}
+
 }  // namespace
 }  // namespace hoi::store
