@@ -16,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <any>
 #include <cmath>
 #include <limits>
 
@@ -23,6 +24,8 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
+#include "hoi/gui/queue_scorer.h"
+#include "hoi/gui/scene_prefetcher.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/contact.h"
@@ -36,6 +39,13 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kTask = "align";
+// Which stage's pose a sample opens with (and the queue's ordering figure is computed for).
+// `input`: a new object mesh version that import-object placed and hoi-coarse has not yet.
+const std::vector<std::string>& StagePreference() {
+  static const std::vector<std::string> stages = {store::kStageFine, store::kStageOptimized, store::kStageCoarse,
+                                                  store::kStageBlender, store::kStageInput};
+  return stages;
+}
 constexpr double kTintAlpha = 0.45;  // silhouette tint opacity over the photo
 QString Q(const std::string& s) { return QString::fromStdString(s); }
 
@@ -110,6 +120,16 @@ camera::PinholeCamera Cropped(const camera::PinholeCamera& cam, const cv::Rect& 
   return c;
 }
 
+// The queue's ordering figure: human+object IoU of the starting pose, at 256 px.
+double StartIoU(const store::AnnotationStore& store, const std::string& sample) {
+  const gui::SampleScene sc = gui::LoadSampleScene(store, sample, StagePreference());
+  const camera::PinholeCamera small = sc.camera.Rescaled(256);
+  cv::Mat hm, om;
+  cv::resize(sc.person_mask, hm, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
+  cv::resize(sc.object_mask, om, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
+  return metrics::ComputeProjectionIoU(small, sc.human, sc.ObjectInWorld(sc.ObjectPose()), hm, om).human_object;
+}
+
 }  // namespace
 
 AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWindow(parent), options_(options) {
@@ -122,10 +142,22 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWi
   connect(&deferred_timer_, &QTimer::timeout, this, [this] { DeferredUpdate(); });
   autosave_timer_.setSingleShot(true);
   connect(&autosave_timer_, &QTimer::timeout, this, [this] { WriteDraft(); });
+  prefetcher_ = new gui::ScenePrefetcher(
+      options_.store, StagePreference(), [o = options_](const gui::SampleScene& sc) { return Prepare(sc, o); }, this);
+  scorer_ = new gui::QueueScorer(
+      options_.store, kTask,
+      [](const store::AnnotationStore& st, const std::string& s) { return gui::SceneBasis(st, s, StagePreference()); },
+      StartIoU, this);
+  connect(scorer_, &gui::QueueScorer::scored, this, &AlignWindow::OnScored);
+  connect(scorer_, &gui::QueueScorer::progress, this, &AlignWindow::OnScoringProgress);
   BuildUi();
   BindShortcuts();
   setWindowTitle(QStringLiteral("hoi-align — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
+  // The figures kept from earlier launches order the queue at once; the scorer checks them
+  // against the store and computes the missing and stale ones in the background.
+  for (const auto& [name, score] : store_->QueueScores(kTask)) iou_cache_[name] = score.value;
   queue_->Reload();
+  StartScoring();
 }
 
 AlignWindow::~AlignWindow() {
@@ -146,8 +178,7 @@ void AlignWindow::BuildUi() {
                                tr("Samples (lowest human+object IoU first)"));
   if (!options_.all_samples) {
     store::SampleFilter f;
-    f.decision_target = store::DecisionTarget::kObject;
-    f.decision = store::Decision::kPass;
+    f.passed_filtering = true;
     queue_->SetBaseFilter(f);
   }
   queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
@@ -261,7 +292,7 @@ void AlignWindow::BuildUi() {
   auto* undo = new QPushButton(tr("Undo"), central);
   auto* redo = new QPushButton(tr("Redo"), central);
   auto* reset = new QPushButton(tr("Reset"), central);
-  auto* save = new QPushButton(tr("Save (Enter)"), central);
+  auto* save = new QPushButton(tr("Save (Ctrl+S)"), central);
   connect(undo, &QPushButton::clicked, this, [this] { Undo(); });
   connect(redo, &QPushButton::clicked, this, [this] { Redo(); });
   connect(reset, &QPushButton::clicked, this, [this] { ResetPose(); });
@@ -310,7 +341,11 @@ void AlignWindow::BuildUi() {
 
   auto* settings = menuBar()->addMenu(tr("&Settings"));
   settings->addAction(tr("Keyboard shortcuts…"), this, [this] { shortcuts_->ShowSettingsDialog(); });
+  scoring_label_ = new QLabel(this);
+  statusBar()->addPermanentWidget(scoring_label_);
   statusBar()->showMessage(tr("F1: keyboard shortcuts"));
+  main_view_->setFocusPolicy(Qt::StrongFocus);
+  for (gui::ImageView* v : novel_) v->setFocusPolicy(Qt::StrongFocus);
   resize(1500, 950);
 }
 
@@ -348,15 +383,21 @@ void AlignWindow::BindShortcuts() {
   s->Add("undo", tr("Undo step"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { Undo(); });
   s->Add("redo", tr("Redo step"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z), [this] { Redo(); });
   s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_R), [this] { ResetPose(); });
-  s->Add("save", tr("Save the fine pose"), QKeySequence(Qt::Key_Return), [this] { Save(); });
-  s->Add("save_enter", tr("Save the fine pose (keypad)"), QKeySequence(Qt::Key_Enter), [this] { Save(); });
+  // Return saves only from the photo and the novel views: in the jump box, a pose field or a
+  // combo it does what that widget does.
+  const QList<QWidget*> canvas = {main_view_, novel_[0], novel_[1], novel_[2]};
+  s->Add("save", tr("Save the fine pose"), QKeySequence(Qt::CTRL | Qt::Key_S), [this] { Save(); });
+  s->Add("save_return", tr("Save the fine pose (on the photo or a view)"), QKeySequence(Qt::Key_Return),
+         [this] { Save(); }, canvas);
+  s->Add("save_enter", tr("Save the fine pose (keypad, on the photo or a view)"), QKeySequence(Qt::Key_Enter),
+         [this] { Save(); }, canvas);
   s->Add("toggle_axes", tr("Camera / object axes"), QKeySequence(Qt::Key_X),
          [this] { axes_->setCurrentIndex(1 - axes_->currentIndex()); });
   s->Add("toggle_wire", tr("Show/hide wireframes"), QKeySequence(Qt::Key_G), [this] { show_wire_->toggle(); });
   s->Add("toggle_silhouette", tr("Show/hide silhouettes"), QKeySequence(Qt::Key_T), [this] { show_silhouette_->toggle(); });
-  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Next(); });
-  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Previous(); });
-  s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->NextUnfinished(); });
+  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Navigate(+1); });
+  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Navigate(-1); });
+  s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
 }
@@ -394,34 +435,40 @@ gui::SampleState AlignWindow::StateOf(const store::Sample& s) const {
 }
 
 void AlignWindow::OrderQueue(std::vector<store::Sample>& samples) {
-  // Only samples whose human passed too (the base filter asks for the object), then lowest
-  // human+object IoU of the starting pose first.
-  std::vector<store::Sample> kept;
-  for (const store::Sample& s : samples) {
-    if (!options_.all_samples) {
-      const auto h = store_->LatestDecision(s.name, store::DecisionTarget::kHuman);
-      if (!h || h->decision != store::Decision::kPass) continue;
-    }
-    if (!iou_cache_.count(s.name)) {
-      try {
-        const gui::SampleScene sc = gui::LoadSampleScene(
-            *store_, s.name, {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageInput});
-        const camera::PinholeCamera small = sc.camera.Rescaled(256);
-        cv::Mat hm, om;
-        cv::resize(sc.person_mask, hm, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
-        cv::resize(sc.object_mask, om, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
-        iou_cache_[s.name] = metrics::ComputeProjectionIoU(small, sc.human, sc.ObjectInWorld(sc.ObjectPose()), hm, om)
-                                 .human_object;
-      } catch (const std::exception& e) {
-        iou_cache_[s.name] = -1;  // unreadable samples first, so they get looked at
-      }
-    }
-    kept.push_back(s);
-  }
-  std::stable_sort(kept.begin(), kept.end(), [this](const store::Sample& a, const store::Sample& b) {
-    return iou_cache_[a.name] < iou_cache_[b.name];
+  // Lowest human+object IoU of the starting pose first; samples not scored yet keep their
+  // (name) order after the scored ones.
+  std::stable_sort(samples.begin(), samples.end(), [this](const store::Sample& a, const store::Sample& b) {
+    const auto ia = iou_cache_.find(a.name), ib = iou_cache_.find(b.name);
+    if (ib == iou_cache_.end()) return ia != iou_cache_.end();
+    if (ia == iou_cache_.end()) return false;
+    return ia->second < ib->second;
   });
-  samples = std::move(kept);
+}
+
+bool AlignWindow::prefetch_pending() const { return prefetcher_->pending(); }
+bool AlignWindow::scoring_pending() const { return scorer_->running(); }
+int AlignWindow::scorer_computed() const { return scorer_->computed(); }
+
+std::optional<double> AlignWindow::queue_score(const QString& sample) const {
+  const auto it = iou_cache_.find(sample.toStdString());
+  if (it == iou_cache_.end()) return std::nullopt;
+  return it->second;
+}
+
+void AlignWindow::StartScoring() {
+  std::vector<std::string> names;
+  for (const QString& n : queue_->listed()) names.push_back(n.toStdString());
+  scorer_->Start(std::move(names));
+}
+
+void AlignWindow::OnScored(const QHash<QString, double>& figures) {
+  for (auto it = figures.begin(); it != figures.end(); ++it) iou_cache_[it.key().toStdString()] = it.value();
+  queue_->Reorder();
+}
+
+void AlignWindow::OnScoringProgress(int checked, int total) {
+  scoring_label_->setText(checked < total ? tr("ordering the queue: %1 / %2 samples scored").arg(checked).arg(total)
+                                          : tr("queue ordered (%1 samples)").arg(total));
 }
 
 bool AlignWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
@@ -434,19 +481,56 @@ fs::path AlignWindow::DraftPath(const QString& sample) const {
   return dir / (flat.toStdString() + "." + options_.annotator + ".align_pose.json");
 }
 
+std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& options) {
+  auto p = std::make_shared<Prepared>();
+  p->human_silhouette = sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
+                                               : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
+  p->human_wire = cv::Mat::zeros(sc.photo.size(), CV_8UC3);
+  if (sc.human.NumVertices()) camera::DrawWireframe(p->human_wire, sc.camera, sc.human, cv::Vec3b(255, 170, 60));
+  cv::cvtColor(p->human_wire, p->human_wire_mask, cv::COLOR_RGB2GRAY);
+  p->human_wire_mask = p->human_wire_mask > 0;
+  cv::Mat tinted(sc.photo.size(), CV_8UC3, cv::Scalar(40, 220, 255));
+  cv::addWeighted(tinted, kTintAlpha, sc.photo, 1 - kTintAlpha, 0, p->object_tint);
+  // Drawing aids: decimated copies of big meshes for the object wireframe and novel views.
+  const auto decimated = [](const mesh::TriangleMesh& m, int max_vertices) {
+    return max_vertices > 0 && m.NumVertices() > max_vertices ? mesh::Decimate(m, max_vertices) : m;
+  };
+  p->object_wire_canonical = decimated(sc.object_canonical, options.wireframe_max_vertices);
+  p->human_view = sc.human.NumVertices() ? decimated(sc.human, options.novel_view_max_vertices) : sc.human;
+  p->object_view = decimated(sc.object_canonical, options.novel_view_max_vertices);
+  p->canonical_size = metrics::ObjectSize(sc.object_canonical, sc.sample.name + " object mesh");
+  p->canonical_centroid = sc.object_canonical.VertexCentroid();
+  const mesh::SurfaceSamples object_samples = mesh::SampleSurface(sc.object_canonical, options.collision_samples, 20250602);
+  metrics::CollisionOptions co;
+  co.human_samples = options.collision_samples;
+  if (sc.human.NumVertices()) {
+    p->collision = std::make_shared<metrics::CollisionEvaluator>(sc.human, sc.object_canonical, object_samples, co);
+  }
+  p->object_query = std::make_shared<geometry::MeshQuery>(sc.object_canonical.vertices, sc.object_canonical.faces);
+  return p;
+}
+
 void AlignWindow::LoadSample(const QString& name) {
   // The previous sample's pose in progress goes to its draft first; its deferred views and
   // metrics are moot now.
   deferred_timer_.stop();
   if (draft_dirty_) WriteDraft();
+  ++loads_started_;
+  std::shared_ptr<Prepared> prepared;
   try {
-    // `input`: a new object mesh version that import-object placed and hoi-coarse has not yet.
-    scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
-                                  {store::kStageFine, store::kStageOptimized, store::kStageCoarse, store::kStageBlender,
-                                   store::kStageInput});
+    std::shared_ptr<gui::PreparedScene> p = prefetcher_->Take(*store_, name.toStdString());
+    if (!p) {
+      p = std::make_shared<gui::PreparedScene>();
+      p->scene = gui::LoadSampleScene(*store_, name.toStdString(), StagePreference());
+      p->extras = Prepare(p->scene, options_);
+    }
+    scene_ = std::move(p->scene);
+    prepared = std::any_cast<std::shared_ptr<Prepared>>(p->extras);
   } catch (const std::exception& e) {
     scene_.reset();
+    shown_.clear();
     Status(tr("cannot load %1: %2").arg(name, e.what()));
+    PrefetchNeighbours(name);
     return;
   }
   const gui::SampleScene& sc = *scene_;
@@ -467,42 +551,25 @@ void AlignWindow::LoadSample(const QString& name) {
       note += tr(" · autosave unreadable: %1").arg(e.what());
     }
   }
-  // Caches: human silhouette, its tint and wireframe layers, metrics helpers.
-  human_silhouette_ = sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
-                                             : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
-  human_wire_ = cv::Mat::zeros(sc.photo.size(), CV_8UC3);
-  if (sc.human.NumVertices()) camera::DrawWireframe(human_wire_, sc.camera, sc.human, cv::Vec3b(255, 170, 60));
-  cv::cvtColor(human_wire_, human_wire_mask_, cv::COLOR_RGB2GRAY);
-  human_wire_mask_ = human_wire_mask_ > 0;
+  // Caches: human silhouette, its tint and wireframe layers, metrics helpers (prepared in the
+  // background for the neighbours of the open sample, else here).
+  human_silhouette_ = prepared->human_silhouette;
+  human_wire_ = prepared->human_wire;
+  human_wire_mask_ = prepared->human_wire_mask;
+  object_tint_ = prepared->object_tint;
   overlay_base_key_ = -1;
-  {
-    cv::Mat tinted(sc.photo.size(), CV_8UC3, cv::Scalar(40, 220, 255));
-    cv::addWeighted(tinted, kTintAlpha, sc.photo, 1 - kTintAlpha, 0, object_tint_);
-  }
-  // Drawing aids: decimated copies of big meshes for the object wireframe and novel views.
-  const auto decimated = [](const mesh::TriangleMesh& m, int max_vertices) {
-    return max_vertices > 0 && m.NumVertices() > max_vertices ? mesh::Decimate(m, max_vertices) : m;
-  };
-  object_wire_canonical_ = decimated(sc.object_canonical, options_.wireframe_max_vertices);
-  canonical_size_ = metrics::ObjectSize(sc.object_canonical, name.toStdString() + " object mesh");
-  canonical_centroid_ = sc.object_canonical.VertexCentroid();
-  const mesh::SurfaceSamples object_samples =
-      mesh::SampleSurface(sc.object_canonical, options_.collision_samples, 20250602);
-  metrics::CollisionOptions co;
-  co.human_samples = options_.collision_samples;
-  collision_.reset();
-  if (sc.human.NumVertices()) {
-    collision_ = std::make_unique<metrics::CollisionEvaluator>(sc.human, sc.object_canonical, object_samples, co);
-  }
-  object_query_ = std::make_unique<geometry::MeshQuery>(sc.object_canonical.vertices, sc.object_canonical.faces);
+  object_wire_canonical_ = prepared->object_wire_canonical;
+  canonical_size_ = prepared->canonical_size;
+  canonical_centroid_ = prepared->canonical_centroid;
+  collision_ = prepared->collision;
+  object_query_ = prepared->object_query;
   contact_parts_.clear();
   if (auto c = store_->LatestAnnotatedContactParts(name.toStdString())) contact_parts_ = c->part_ids;
   // Novel views of human + object about their common centre; the actors are built once per
   // sample and the object then moves by its user transform only.
   renderer_->Clear();
-  renderer_->AddMesh(sc.human.NumVertices() ? decimated(sc.human, options_.novel_view_max_vertices) : sc.human,
-                     {225, 170, 120});
-  renderer_->AddMesh(decimated(sc.object_canonical, options_.novel_view_max_vertices), {90, 200, 230});
+  renderer_->AddMesh(prepared->human_view, {225, 170, 120});
+  renderer_->AddMesh(prepared->object_view, {90, 200, 230});
   const mesh::TriangleMesh obj_start = sc.ObjectInWorld(pose_);
   const render::Bounds b = render::MeshBounds({&sc.human, &obj_start});
   for (int i = 0; i < 3; ++i) {
@@ -515,8 +582,13 @@ void AlignWindow::LoadSample(const QString& name) {
   FlushUpdates();  // a freshly opened sample shows everything at once
   draft_dirty_ = false;  // nothing changed yet (a restored draft is already on disk)
   autosave_timer_.stop();
+  shown_ = name;
+  main_view_->setFocus();  // Return saves from the canvas
   Status(tr("opened %1 (%2)").arg(name, note));
+  PrefetchNeighbours(name);
 }
+
+void AlignWindow::PrefetchNeighbours(const QString& name) { prefetcher_->Want(queue_->Neighbours(name)); }
 
 void AlignWindow::ComputeIoU(const geometry::Sim3& pose) {
   QElapsedTimer timer;

@@ -1,10 +1,11 @@
 #pragma once
 // The alignment app's main window: a queue of samples that passed filtering (lowest
-// human+object IoU first, task "align", leased), the photo with the human and the object as
+// human+object IoU first, task "align", leased; the figures are computed in the background
+// and kept in the store, gui::QueueScorer), the photo with the human and the object as
 // wireframes / translucent silhouettes, three novel views (side, top, back) of human + object,
 // translate / rotate / scale steps (fine and coarse), numeric fields, camera or object axes,
 // undo / redo / reset, a live readout (object IoU, human+object IoU, collision, contact) and
-// Save (Enter) of a `fine` stage pose, a "cannot annotate" flag with a reason (stored in the
+// Save (Ctrl+S, or Return on the photo or a view) of a `fine` stage pose, a "cannot annotate" flag with a reason (stored in the
 // store, undoable). The pose in progress is autosaved to a draft file at most every
 // kAutosaveIntervalMs (500 ms; and when the sample changes or the window closes): a crash loses
 // about the last half second of edits at most (plus an update still running). The wireframe on
@@ -19,12 +20,14 @@
 #include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QElapsedTimer>
+#include <QHash>
 #include <QLabel>
 #include <QMainWindow>
 #include <QPushButton>
 #include <QRadioButton>
 #include <QTimer>
 
+#include <any>
 #include <array>
 #include <chrono>
 #include <filesystem>
@@ -48,6 +51,10 @@ class CollisionEvaluator;
 }
 namespace hoi::geometry {
 class MeshQuery;
+}
+namespace hoi::gui {
+class QueueScorer;
+class ScenePrefetcher;
 }
 
 namespace hoi::align {
@@ -102,6 +109,19 @@ class AlignWindow : public QMainWindow {
 
   bool OpenFirst();
   QString current_sample() const { return queue_->current(); }
+  // The sample on screen (empty before the first load or after a failed one). Differs from
+  // current_sample() only while queued navigation keys have not been handled yet.
+  QString shown_sample() const { return shown_; }
+  // Loading and background work, for tests and benchmarks: sample loads started since
+  // construction; navigation keys waiting to be handled; neighbours still being prepared;
+  // the queue's ordering figures still being checked or computed.
+  int loads_started() const { return loads_started_; }
+  bool load_pending() const { return queue_->navigation_pending(); }
+  bool prefetch_pending() const;
+  bool scoring_pending() const;
+  int scorer_computed() const;  // figures the latest scoring pass recomputed (not taken from the store)
+  // The queue's ordering figure of a sample (human+object IoU of its starting pose), when known.
+  std::optional<double> queue_score(const QString& sample) const;
 
   // One step: axis 0..2 (x, y, z; ignored for scale), sign ±1, coarse or fine.
   void Step(Op op, int axis, int sign, bool coarse);
@@ -166,6 +186,21 @@ class AlignWindow : public QMainWindow {
   void Status(const QString& text);
   gui::SampleState StateOf(const store::Sample& s) const;
   void OrderQueue(std::vector<store::Sample>& samples);
+  void StartScoring();
+  void OnScored(const QHash<QString, double>& figures);
+  void OnScoringProgress(int checked, int total);
+  // Everything LoadSample derives from a scene that needs no widget or VTK: computed by the
+  // prefetcher's worker for the neighbours of the open sample, else on opening.
+  struct Prepared {
+    cv::Mat human_silhouette, human_wire, human_wire_mask, object_tint;
+    mesh::TriangleMesh object_wire_canonical, human_view, object_view;
+    double canonical_size = 1;
+    Eigen::Vector3d canonical_centroid = Eigen::Vector3d::Zero();
+    std::shared_ptr<metrics::CollisionEvaluator> collision;
+    std::shared_ptr<geometry::MeshQuery> object_query;
+  };
+  static std::any Prepare(const gui::SampleScene& scene, const AlignOptions& options);
+  void PrefetchNeighbours(const QString& name);
   void ComputeIoU(const geometry::Sim3& pose);      // readout_ IoUs + object_silhouette_
   void ComputeMetrics(const geometry::Sim3& pose);  // readout_ collision + contact
   void RenderNovelViews();
@@ -208,12 +243,18 @@ class AlignWindow : public QMainWindow {
   mesh::TriangleMesh object_wire_canonical_;
   double canonical_size_ = 1;
   Eigen::Vector3d canonical_centroid_ = Eigen::Vector3d::Zero();
-  std::unique_ptr<metrics::CollisionEvaluator> collision_;
-  std::unique_ptr<geometry::MeshQuery> object_query_;
+  std::shared_ptr<metrics::CollisionEvaluator> collision_;
+  std::shared_ptr<geometry::MeshQuery> object_query_;
   std::vector<int> contact_parts_;
   std::unique_ptr<render::OffscreenRenderer> renderer_;
   std::array<camera::PinholeCamera, 3> novel_cameras_;
-  std::map<std::string, double> iou_cache_;
+  std::map<std::string, double> iou_cache_;  // queue ordering figures (stored + scorer's)
+  gui::QueueScorer* scorer_ = nullptr;
+  gui::ScenePrefetcher* prefetcher_ = nullptr;
+  QLabel* scoring_label_ = nullptr;
+  QString shown_;
+  int loads_started_ = 0;
+
 
   gui::SampleQueue* queue_ = nullptr;
   gui::ShortcutManager* shortcuts_ = nullptr;

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <any>
 #include <fstream>
 
 #include "hoi/camera/rasterizer.h"
@@ -18,6 +19,7 @@
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
 #include "hoi/gui/qt_image.h"
+#include "hoi/gui/scene_prefetcher.h"
 #include "hoi/image/image.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
@@ -61,6 +63,13 @@ FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
   part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({40, 40, 40});
+  prefetcher_ = new gui::ScenePrefetcher(
+      options_.store, ObjectStages(), [o = options_](const gui::SampleScene& sc) { return Prepare(sc, o); }, this);
+  full_views_timer_.setSingleShot(true);
+  full_views_timer_.setInterval(0);
+  connect(&full_views_timer_, &QTimer::timeout, this, [this] {
+    if (scene_) UpdateObjectViews();
+  });
   BuildUi();
   BindShortcuts();
   setWindowTitle(QStringLiteral("hoi-filter — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
@@ -261,9 +270,9 @@ void FilterWindow::BindShortcuts() {
          QKeySequence(Qt::Key_U), [this] { UndoLastDecision(); });
   s->Add("toggle_human", tr("Show/hide the human overlay"), QKeySequence(Qt::Key_H),
          [this] { human_toggle_->toggle(); });
-  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Next(); });
-  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Previous(); });
-  s->Add("next_unfinished", tr("Next unfinished sample"), QKeySequence(Qt::Key_N), [this] { queue_->NextUnfinished(); });
+  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Navigate(+1); });
+  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Navigate(-1); });
+  s->Add("next_unfinished", tr("Next unfinished sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
   for (int i = 0; i < 5; ++i) {
     s->Add(QStringLiteral("screen%1").arg(i + 1), tr("Screen %1").arg(tabs_->tabText(i)),
            QKeySequence(Qt::Key_1 + i), [this, i] { tabs_->setCurrentIndex(i); });
@@ -312,27 +321,51 @@ fs::path FilterWindow::DraftPath(const QString& sample) const {
   return dir / (flat.toStdString() + "." + options_.annotator + ".object_mask.png");
 }
 
+std::any FilterWindow::Prepare(const gui::SampleScene& sc, const FilterOptions& options) {
+  auto p = std::make_shared<Prepared>();
+  // Human overlay: shaded render and its silhouette, blended on opacity changes.
+  if (sc.human.NumVertices() > 0) {
+    p->human_shaded = camera::RenderShaded(sc.camera, {&sc.human}, sc.photo, {cv::Vec3b(230, 190, 150)}, 1.0);
+    p->human_silhouette = camera::Rasterize(sc.camera, sc.human).silhouette;
+  }
+  const int max_vertices = options.six_view_preview_max_vertices;
+  if (max_vertices > 0 && sc.object_canonical.NumVertices() > max_vertices) {
+    p->object_preview = mesh::Decimate(sc.object_canonical, max_vertices);
+  }
+  return p;
+}
+
+bool FilterWindow::prefetch_pending() const { return prefetcher_->pending(); }
+
 void FilterWindow::LoadSample(const QString& name) {
+  full_views_timer_.stop();
+  std::shared_ptr<Prepared> prepared;
   try {
-    scene_ = gui::LoadSampleScene(*store_, name.toStdString(),
-                                  ObjectStages());
+    // Prepared in the background while the previous sample was open, else loaded now.
+    std::shared_ptr<gui::PreparedScene> p = prefetcher_->Take(*store_, name.toStdString());
+    if (!p) {
+      p = std::make_shared<gui::PreparedScene>();
+      p->scene = gui::LoadSampleScene(*store_, name.toStdString(), ObjectStages());
+      p->extras = Prepare(p->scene, options_);
+    }
+    scene_ = std::move(p->scene);
+    prepared = std::any_cast<std::shared_ptr<Prepared>>(p->extras);
   } catch (const std::exception& e) {
     scene_.reset();
+    shown_.clear();
     Status(tr("cannot load %1: %2").arg(name, e.what()));
+    prefetcher_->Want(queue_->Neighbours(name));
     return;
   }
   flipped_.reset();
   const gui::SampleScene& sc = *scene_;
-  // Human overlay: shaded render and its silhouette, blended on opacity changes.
-  if (sc.human.NumVertices() > 0) {
-    human_shaded_ = camera::RenderShaded(sc.camera, {&sc.human}, sc.photo, {cv::Vec3b(230, 190, 150)}, 1.0);
-    human_silhouette_ = camera::Rasterize(sc.camera, sc.human).silhouette;
-  } else {
-    human_shaded_.release();
-    human_silhouette_.release();
-  }
+  human_shaded_ = prepared->human_shaded;
+  human_silhouette_ = prepared->human_silhouette;
   UpdateHumanView();
-  UpdateObjectViews();
+  // A big object shows first from its decimated copy; the full mesh replaces it as soon as
+  // the event loop is free (keys already queued, e.g. the next PageDown, go first).
+  UpdateObjectViews(prepared->object_preview.NumVertices() > 0 ? &prepared->object_preview : nullptr);
+  if (prepared->object_preview.NumVertices() > 0) full_views_timer_.start();
   LoadMaskEditor(name, /*restore_draft=*/true);
   // Contacts.
   if (part_map_ && sc.human.NumVertices() == part_map_->part_of_vertex.size()) {
@@ -353,7 +386,9 @@ void FilterWindow::LoadSample(const QString& name) {
   contact_photo_->SetImage(sc.photo);
   LoadTemplates();
   UpdateDecisionLabels();
+  shown_ = name;
   Status(tr("opened %1 (lease for %2)").arg(name, Q(options_.annotator)));
+  prefetcher_->Want(queue_->Neighbours(name));
 }
 
 // The mask editor shows the sample's current object mask on its whole canvas (an edited
@@ -400,10 +435,13 @@ void FilterWindow::UpdateHumanView() {
   human_view_->SetImage(out);
 }
 
-void FilterWindow::UpdateObjectViews() {
+void FilterWindow::UpdateObjectViews(const mesh::TriangleMesh* preview) {
   const gui::SampleScene& sc = *scene_;
+  if (!preview) full_views_timer_.stop();
   const mesh::TriangleMesh object =
-      flipped_ ? flipped_->canonical.Transformed(sc.world_from_body * flipped_->ObjectPose()) : sc.ObjectInWorld(sc.ObjectPose());
+      flipped_ ? flipped_->canonical.Transformed(sc.world_from_body * flipped_->ObjectPose())
+      : preview ? preview->Transformed(sc.world_from_body * sc.ObjectPose())
+                : sc.ObjectInWorld(sc.ObjectPose());
   const std::vector<cv::Mat> views = render::RenderSixViews(*renderer_, object, options_.six_view_size);
   six_views_->SetImage(render::TileImages(views, 3));
   UpdateMeshVersionLabel();

@@ -10,6 +10,7 @@
 #include <QPushButton>
 #include <QSlider>
 #include <QTabWidget>
+#include <QTimer>
 
 #include <chrono>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include <string>
 #include <utility>
 #include <vector>
+#include <any>
 
 #include "hoi/body/part_map.h"
 #include "hoi/gui/image_view.h"
@@ -31,6 +33,10 @@
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/sample_masks.h"
 
+namespace hoi::gui {
+class ScenePrefetcher;
+}
+
 namespace hoi::filter {
 
 struct FilterOptions {
@@ -42,6 +48,9 @@ struct FilterOptions {
   int mask_margin = 64;             // canvas pixels beyond each photo border (at least: grown
                                     // to hold a saved canvas that reaches further)
   int six_view_size = 200;          // pixels per object view
+  // A freshly opened object above this many vertices is first drawn from a decimated copy
+  // (prepared in the background), then from the full mesh once the event loop is free. 0: never.
+  int six_view_preview_max_vertices = 5000;
 };
 
 class FilterWindow : public QMainWindow {
@@ -54,6 +63,11 @@ class FilterWindow : public QMainWindow {
   // Opens the first unfinished sample (or the first one); false when none can be claimed.
   bool OpenFirst();
   QString current_sample() const { return queue_->current(); }
+  // The sample on screen (empty before the first load or after a failed one); differs from
+  // current_sample() only while queued navigation keys have not been handled yet.
+  QString shown_sample() const { return shown_; }
+  bool prefetch_pending() const;  // neighbours of the open sample still being prepared
+  bool full_views_pending() const { return full_views_timer_.isActive(); }  // six views still from the preview
   void ShowScreen(Screen screen);
 
   // Actions (also bound to buttons and shortcuts).
@@ -105,7 +119,9 @@ class FilterWindow : public QMainWindow {
   void LoadSample(const QString& name);
   void Decide(store::DecisionTarget target, store::Decision decision);
   void UpdateHumanView();
-  void UpdateObjectViews();
+  // The six views of the object (`preview`: a decimated copy of the canonical mesh to draw
+  // instead, for the first frame of a freshly opened sample).
+  void UpdateObjectViews(const mesh::TriangleMesh* preview = nullptr);
   void UpdateMeshVersionLabel();
   void UpdateObjectCrops();  // the object crop and its mask (after a mask save or undo)
   void UpdateDecisionLabels();
@@ -115,6 +131,13 @@ class FilterWindow : public QMainWindow {
   void LoadMaskEditor(const QString& sample, bool restore_draft);
   void Status(const QString& text);
   gui::SampleState StateOf(const store::Sample& s) const;
+  // What LoadSample derives from a scene without widgets or VTK (the prefetcher's extras):
+  // the human layers (shaded render, silhouette) and the six views' preview mesh.
+  struct Prepared {
+    cv::Mat human_shaded, human_silhouette;
+    mesh::TriangleMesh object_preview;  // empty when the object is small enough to draw at once
+  };
+  static std::any Prepare(const gui::SampleScene& scene, const FilterOptions& options);
 
   FilterOptions options_;
   std::unique_ptr<store::AnnotationStore> store_;
@@ -122,6 +145,9 @@ class FilterWindow : public QMainWindow {
   std::optional<gui::SampleScene> scene_;
   std::unique_ptr<render::OffscreenRenderer> renderer_;
   cv::Mat human_shaded_, human_silhouette_;
+  gui::ScenePrefetcher* prefetcher_ = nullptr;
+  QTimer full_views_timer_;  // the six views from the full mesh after a preview
+  QString shown_;
   std::vector<UndoEntry> undo_;
 
   gui::SampleQueue* queue_ = nullptr;

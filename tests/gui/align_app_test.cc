@@ -2,6 +2,7 @@
 // Run under xvfb-run (see CMakeLists.txt).
 #include <QApplication>
 #include <QInputDialog>
+#include <QLineEdit>
 #include <QPushButton>
 #include <QSettings>
 #include <QStandardPaths>
@@ -24,6 +25,7 @@
 namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
 using hoi::align::AlignWindow;
+using hoi::align::Readout;
 using hoi::gui_test::GreyStdDev;
 using hoi::gui_test::Present;
 using hoi::gui_test::ShowAndWait;
@@ -103,6 +105,12 @@ Reference ReferenceReadout(AlignWindow& w, const hoi::gui_test::GuiFixture& fx) 
   return {iou.object, iou.human_object, collision.Evaluate(cam_from_object, size).value, contact};
 }
 
+// The queue's order settles once the background scorer is done (its figures re-sort the list).
+void WaitForQueueOrder(AlignWindow& w) {
+  QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+  QCoreApplication::processEvents();
+}
+
 bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-9) {
   return (a.translation - b.translation).norm() < tol && (a.rotation - b.rotation).norm() < tol &&
          std::abs(a.scale - b.scale) < tol;
@@ -119,12 +127,167 @@ class AlignAppTest : public QObject {
   }
 
   void queueHoldsPassedSamplesLowestIoUFirst() {
-    // Truth shifts grow with the sample index, so the coarse IoU falls: s002 < s000.
+    // Truth shifts grow with the sample index, so the coarse IoU falls: s002 < s000. The
+    // figures come from the background scorer: before they arrive the queue is in name order.
     const auto fx = PassedFixture("align_queue", {"box/s001"});
     AlignWindow w(Options(fx, "alice"));
-    QCOMPARE(w.queue()->listed(), (QStringList{"box/s002", "box/s000"}));
+    QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+    QTRY_COMPARE(w.queue()->listed(), (QStringList{"box/s002", "box/s000"}));
     QVERIFY(w.OpenFirst());
     QCOMPARE(w.current_sample(), QString("box/s002"));
+  }
+
+  // The ordering figures are kept in the store: a second launch (another annotator) orders the
+  // queue in its constructor, before any scoring, and recomputes nothing; a figure whose basis
+  // changed (a saved fine pose) is the only one recomputed, and its value follows the new pose.
+  void queueScoresPersistAcrossLaunchesAndRefreshOnlyWhatChanged() {
+    const auto fx = PassedFixture("align_scores");
+    std::map<QString, double> first;
+    {
+      AlignWindow w(Options(fx, "alice"));
+      QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+      QCoreApplication::processEvents();
+      QCOMPARE(w.queue()->listed().size(), 3);
+      for (const QString& n : w.queue()->listed()) first[n] = Present(w.queue_score(n));
+      QVERIFY(first["box/s002"] < first["box/s001"]);
+      QVERIFY(first["box/s001"] < first["box/s000"]);
+    }
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      const auto stored = st.QueueScores("align");
+      QCOMPARE(stored.size(), size_t(3));
+      QCOMPARE(stored.at("box/s000").value, first["box/s000"]);
+      QVERIFY(stored.at("box/s000").basis.find("pose:") != std::string::npos);
+    }
+    {
+      AlignWindow w(Options(fx, "bob"));
+      // Ordered at once from the stored figures.
+      QCOMPARE(w.queue()->listed(), (QStringList{"box/s002", "box/s001", "box/s000"}));
+      QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+      QCOMPARE(w.scorer_computed(), 0);
+      // bob aligns box/s002 to its truth: its fine pose is the new starting pose.
+      QVERIFY(w.queue()->Open("box/s002"));
+      w.SetPose(fx.truth[2]);
+      w.Save();
+    }
+    {
+      AlignWindow w(Options(fx, "carol"));
+      QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+      QCoreApplication::processEvents();
+      QCOMPARE(w.scorer_computed(), 1);
+      QVERIFY(Present(w.queue_score("box/s002")) > first["box/s002"] + 0.05);  // the truth fits better
+      QCOMPARE(Present(w.queue_score("box/s000")), first["box/s000"]);
+      QCOMPARE(w.queue()->listed().last(), QString("box/s002"));  // now the best: last
+    }
+  }
+
+  // A store of a few hundred samples: the window is up with its first sample open while the
+  // queue's figures are still being computed in the background; they all arrive, and the
+  // list ends up ordered by them.
+  void windowAppearsBeforeScoringFinishes() {
+    const int n = 300;
+    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_many"), 2);
+    // Replicas of the two samples (hard links: importing them reads the same files).
+    const fs::path data = fx.root / "dataset" / "box";
+    for (int k = 0; k < n - 2; ++k) {
+      const fs::path from = data / (k % 2 ? "s001" : "s000");
+      const fs::path to = data / ("r" + std::to_string(1000 + k));
+      fs::create_directories(to);
+      for (const auto& f : fs::directory_iterator(from)) fs::create_hard_link(f.path(), to / f.path().filename());
+    }
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      QCOMPARE(hoi::store::ImportDataset(st, fx.root / "dataset").imported, n - 2);  // s000, s001 skipped
+      st.WriteTransaction([&] {
+        for (const auto& sample : st.ListSamples()) {
+          st.SetDecision(sample.name, DecisionTarget::kHuman, Decision::kPass, "filterer");
+          st.SetDecision(sample.name, DecisionTarget::kObject, Decision::kPass, "filterer");
+        }
+      });
+    }
+    AlignWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    QVERIFY(!w.shown_sample().isEmpty());
+    QVERIFY(w.scoring_pending());  // scoring 300 samples takes far longer than opening one
+    QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 300000);
+    QCoreApplication::processEvents();
+    const QStringList listed = w.queue()->listed();
+    QCOMPARE(listed.size(), n);
+    for (int i = 1; i < n; ++i) QVERIFY(Present(w.queue_score(listed[i - 1])) <= Present(w.queue_score(listed[i])));
+  }
+
+  // Return in the jump box opens the typed sample and saves nothing; Return in the category
+  // combo saves nothing either; Return with the photo focused saves; Ctrl+S saves anywhere.
+  void returnInTheJumpBoxOrACombosSavesNothing() {
+    const auto fx = PassedFixture("align_return");
+    AlignWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.queue()->Open("box/s000"));
+    QTest::keyClick(&w, Qt::Key_D);  // a changed pose that a stray Return would save
+    auto* jump = w.queue()->findChild<QLineEdit*>();
+    QVERIFY(jump != nullptr);
+    jump->setFocus();
+    QTest::keyClicks(jump, "box/s001");
+    QTest::keyClick(jump, Qt::Key_Return);
+    QCOMPARE(w.current_sample(), QString("box/s001"));
+    w.queue()->category_filter()->setFocus();
+    QTest::keyClick(w.queue()->category_filter(), Qt::Key_Return);
+    for (const std::string& s : fx.samples) QVERIFY(!w.store().LatestPose(s, hoi::store::kStageFine).has_value());
+    // The canvas has focus after the sample opened (the jump box handed it over): Return saves.
+    w.main_view()->setFocus();
+    QTest::keyClick(w.main_view(), Qt::Key_Return);
+    QVERIFY(w.store().LatestPose("box/s001", hoi::store::kStageFine).has_value());
+    QVERIFY(w.queue()->Open("box/s002"));
+    jump->setFocus();
+    QTest::keyClick(jump, Qt::Key_S, Qt::ControlModifier);
+    QVERIFY(w.store().LatestPose("box/s002", hoi::store::kStageFine).has_value());
+  }
+
+  // Navigation keys pressed faster than samples load move through the queue but load only the
+  // sample it ends on; the neighbours of an open sample are prepared in the background, and
+  // opening a prepared one gives exactly what a direct load gives.
+  void heldPageDownLoadsOnlyTheFinalSampleAndNeighboursArePrefetched() {
+    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_pagedown"), 6);
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      for (const std::string& s : fx.samples) {
+        st.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
+        st.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
+      }
+    }
+    AlignOptions o = Options(fx, "alice");
+    o.all_samples = true;
+    AlignWindow w(o);
+    ShowAndWait(w);
+    QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+    QCoreApplication::processEvents();
+    const QStringList listed = w.queue()->listed();
+    QCOMPARE(listed.size(), 6);
+    QVERIFY(w.queue()->Open(listed[0]));
+    QCOMPARE(w.shown_sample(), listed[0]);
+    const int loads = w.loads_started();
+    for (int i = 0; i < 4; ++i) QTest::keyClick(&w, Qt::Key_PageDown);
+    QVERIFY(w.load_pending());
+    QCOMPARE(w.loads_started(), loads);  // nothing loaded while the keys arrive
+    QTRY_COMPARE(w.shown_sample(), listed[4]);
+    QCOMPARE(w.loads_started(), loads + 1);
+    QCOMPARE(w.current_sample(), listed[4]);
+    // listed[5] and listed[3] are being prepared; opening listed[5] takes the prepared one.
+    QTRY_VERIFY_WITH_TIMEOUT(!w.prefetch_pending(), 60000);
+    QTest::keyClick(&w, Qt::Key_PageDown);
+    QTRY_COMPARE(w.shown_sample(), listed[5]);
+    const Readout prefetched = w.readout();
+    const hoi::geometry::Sim3 pose = w.pose();
+    // The same sample loaded directly (a fresh window, no prefetch) reads the same.
+    AlignWindow direct(o);
+    QVERIFY(direct.queue()->Open(listed[5]));
+    QVERIFY(SamePose(direct.pose(), pose, 1e-15));
+    direct.FlushUpdates();
+    w.FlushUpdates();
+    QCOMPARE(w.readout().object_iou, direct.readout().object_iou);
+    QCOMPARE(w.readout().collision, direct.readout().collision);
+    QCOMPARE(prefetched.human_object_iou, direct.readout().human_object_iou);
   }
 
   void translatePressMovesTheObjectByTheStepInTheStoredPose() {
@@ -137,7 +300,7 @@ class AlignAppTest : public QObject {
     QTest::keyClick(&w, Qt::Key_D);                              // +x, fine: 1 cm
     QTest::keyClick(&w, Qt::Key_Q, Qt::ShiftModifier);           // −z, coarse: 10 cm
     QTest::mouseClick(w.findChild<QPushButton*>("translate_plusy"), Qt::LeftButton);  // +y 1 cm
-    QTest::keyClick(&w, Qt::Key_Return);
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
     const auto saved = w.store().LatestPose("box/s000", hoi::store::kStageFine);
     QVERIFY(saved.has_value());
     QCOMPARE(saved->author.annotator, std::string("alice"));
@@ -264,6 +427,7 @@ class AlignAppTest : public QObject {
     const auto fx = PassedFixture("align_flag");
     AlignWindow w(Options(fx, "alice"));
     ShowAndWait(w);
+    WaitForQueueOrder(w);
     const QStringList listed = w.queue()->listed();
     QCOMPARE(listed.size(), 3);
     QVERIFY(w.queue()->Open(listed[0]));
@@ -302,7 +466,7 @@ class AlignAppTest : public QObject {
     // Next unannotated skips the flagged sample: from the last one it wraps past it.
     QVERIFY(w.queue()->Open(listed[2]));
     QTest::keyClick(&w, Qt::Key_N);
-    QCOMPARE(w.current_sample(), listed[1]);
+    QTRY_COMPARE(w.current_sample(), listed[1]);
     hoi::store::SampleFilter only_flagged;
     only_flagged.cannot_annotate = true;
     QCOMPARE(w.store().ListSamples(only_flagged).size(), size_t(1));
@@ -321,7 +485,7 @@ class AlignAppTest : public QObject {
     QVERIFY(!w.store().CannotAnnotate(flagged).has_value());
     QVERIFY(w.queue()->Open(listed[2]));
     QTest::keyClick(&w, Qt::Key_N);
-    QCOMPARE(w.current_sample(), listed[0]);  // unflagged: next unannotated again
+    QTRY_COMPARE(w.current_sample(), listed[0]);  // unflagged: next unannotated again
   }
 
   // Dragging in each novel view moves the object in that view's image plane: the object's
@@ -375,7 +539,7 @@ class AlignAppTest : public QObject {
     }
     // The saved pose holds all three drags.
     const hoi::geometry::Sim3 dragged = w.pose();
-    QTest::keyClick(&w, Qt::Key_Return);
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
     const auto saved = w.store().LatestPose("box/s000", hoi::store::kStageFine);
     QVERIFY(saved.has_value());
     QVERIFY(SamePose(saved->object_from_canonical, dragged, 1e-12));

@@ -4,7 +4,9 @@
 #include <QPushButton>
 #include <QVBoxLayout>
 
+#include <cstdlib>
 #include <map>
+#include <utility>
 #include <set>
 
 #include "hoi/core/error.h"
@@ -59,6 +61,9 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   connect(next, &QPushButton::clicked, this, [this] { Next(); });
   connect(next_unfinished, &QPushButton::clicked, this, [this] { NextUnfinished(); });
   connect(&renew_timer_, &QTimer::timeout, this, [this] { RenewLease(); });
+  nav_timer_.setSingleShot(true);
+  nav_timer_.setInterval(0);
+  connect(&nav_timer_, &QTimer::timeout, this, [this] { RunNavigation(); });
   SetLeaseDuration(lease_);
 }
 
@@ -169,7 +174,10 @@ bool SampleQueue::Open(const QString& name) {
   list_->blockSignals(true);
   if (row >= 0) list_->setCurrentRow(row);
   list_->blockSignals(false);
-  emit sampleOpened(name);
+  if (!quiet_) {
+    last_emitted_ = name;
+    emit sampleOpened(name);
+  }
   return true;
 }
 
@@ -178,6 +186,7 @@ void SampleQueue::Close() {
   if (current_.isEmpty()) return;
   store_->Release(current_.toStdString(), task_, annotator_);
   current_.clear();
+  last_emitted_.clear();
   emit sampleClosed();
 }
 
@@ -209,6 +218,40 @@ bool SampleQueue::StepFrom(int direction, bool unfinished_only) {
   return false;
 }
 
+void SampleQueue::Navigate(int steps, bool unfinished_only) {
+  pending_steps_ += steps;
+  pending_unfinished_ = pending_unfinished_ || unfinished_only;
+  nav_timer_.start();
+}
+
+void SampleQueue::RunNavigation() {
+  const int steps = std::exchange(pending_steps_, 0);
+  const bool unfinished = std::exchange(pending_unfinished_, false);
+  quiet_ = true;
+  try {
+    for (int i = 0; i < std::abs(steps); ++i) {
+      if (!StepFrom(steps > 0 ? +1 : -1, unfinished)) break;
+    }
+  } catch (...) {
+    quiet_ = false;
+    throw;
+  }
+  quiet_ = false;
+  if (!current_.isEmpty() && current_ != last_emitted_) {
+    last_emitted_ = current_;
+    emit sampleOpened(current_);
+  }
+}
+
+std::vector<std::string> SampleQueue::Neighbours(const QString& name) const {
+  std::vector<std::string> out;
+  const int r = RowOf(name);
+  if (r < 0) return out;
+  if (r + 1 < static_cast<int>(shown_.size())) out.push_back(all_[shown_[r + 1]].name);
+  if (r > 0) out.push_back(all_[shown_[r - 1]].name);
+  return out;
+}
+
 bool SampleQueue::Next() { return StepFrom(+1, false); }
 bool SampleQueue::Previous() { return StepFrom(-1, false); }
 bool SampleQueue::NextUnfinished() { return StepFrom(+1, true); }
@@ -219,6 +262,16 @@ void SampleQueue::RefreshCurrent() {
     states_[i] = state_fn_ ? state_fn_(all_[i]) : SampleState{};
   }
   ReadNewReconstructions();
+  Rebuild();
+}
+
+void SampleQueue::Reorder() {
+  if (!order_) return;
+  std::map<std::string, SampleState> by_name;
+  for (size_t i = 0; i < all_.size(); ++i) by_name[all_[i].name] = states_[i];
+  order_(all_);
+  states_.clear();
+  for (const store::Sample& s : all_) states_.push_back(by_name[s.name]);
   Rebuild();
 }
 

@@ -1,5 +1,7 @@
 #include "hoi/gui/sample_scene.h"
 
+#include <fmt/format.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -53,6 +55,25 @@ ObjectVersionView LoadObjectVersion(const store::AnnotationStore& store, const s
     }
   }
   return v;
+}
+
+std::string SceneBasis(const store::AnnotationStore& store, const std::string& name,
+                       const std::vector<std::string>& stage_preference) {
+  const store::SampleAssets a = store.GetAssets(name);
+  const auto mesh = store.LatestObjectMeshVersion(name);
+  const int version = mesh ? mesh->version : 1;
+  std::int64_t pose_id = 0;
+  for (const std::string& stage : stage_preference) {
+    if (auto p = store.LatestPose(name, stage, version)) {
+      pose_id = p->id;
+      break;
+    }
+  }
+  const auto person = store.LatestMask(name, "person");
+  const auto object = store.LatestMask(name, "object");
+  return fmt::format("{}|mesh:{}:{}:{}|pose:{}|person_mask:{}|object_mask:{}", a.content_hash, version,
+                     mesh ? mesh->id : 0, mesh ? mesh->content_hash : std::string(), pose_id, person ? person->id : 0,
+                     object ? object->id : 0);
 }
 
 SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& name,

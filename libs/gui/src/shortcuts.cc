@@ -24,14 +24,15 @@ ShortcutManager::ShortcutManager(QWidget* window) : QObject(window), window_(win
 }
 
 QAction* ShortcutManager::Add(const QString& id, const QString& description, const QKeySequence& default_key,
-                              std::function<void()> fn) {
+                              std::function<void()> fn, const QList<QWidget*>& only_in) {
   auto* action = new QAction(description, window_);
   QSettings settings;
   const QVariant stored = settings.value(SettingsKey(id));
   action->setShortcut(stored.isValid() ? QKeySequence(stored.toString()) : default_key);
-  action->setShortcutContext(Qt::WindowShortcut);
+  action->setShortcutContext(only_in.isEmpty() ? Qt::WindowShortcut : Qt::WidgetWithChildrenShortcut);
   connect(action, &QAction::triggered, this, [fn = std::move(fn)] { fn(); });
-  window_->addAction(action);
+  if (only_in.isEmpty()) window_->addAction(action);
+  for (QWidget* w : only_in) w->addAction(action);
   entries_.push_back({id, description, default_key, action});
   if (overlay_) overlay_->SetText(HelpText());
   return action;

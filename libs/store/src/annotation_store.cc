@@ -509,6 +509,7 @@ std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) con
       binds.push_back(d);
     }
   }
+  if (filter.passed_filtering) sql += " AND " + latest("human") + " = 'pass' AND " + latest("object") + " = 'pass'";
   if (filter.cannot_annotate) {
     sql += std::string(*filter.cannot_annotate ? " AND EXISTS" : " AND NOT EXISTS") +
            " (SELECT 1 FROM cannot_annotate c WHERE c.sample_id = s.id AND c.revoked_at IS NULL)";
@@ -1073,6 +1074,35 @@ std::optional<CannotAnnotateFlag> AnnotationStore::CannotAnnotate(const std::str
   s.Bind(1, a.SampleId(sample));
   if (!s.Step()) return std::nullopt;
   return FlagFromRow(s);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Queue ordering figures (derived data: no audit row)
+
+std::map<std::string, QueueScore> AnnotationStore::QueueScores(const std::string& task) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT s.name, q.basis, q.value, q.computed_at FROM queue_scores q JOIN samples s ON s.id = q.sample_id "
+      "WHERE q.task = ?");
+  s.Bind(1, task);
+  std::map<std::string, QueueScore> out;
+  while (s.Step()) out[s.Text(0)] = QueueScore{s.Text(1), s.Double(2), s.Text(3)};
+  return out;
+}
+
+void AnnotationStore::PutQueueScores(const std::string& task,
+                                     const std::vector<std::pair<std::string, QueueScore>>& scores) {
+  HOI_CHECK(!task.empty(), "store {}: a queue score needs a task", path_.string());
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::string now = NowIso8601();
+    for (const auto& [sample, score] : scores) {
+      HOI_CHECK(std::isfinite(score.value), "store {}: queue score of '{}' ({}) is not finite", path_.string(), sample,
+                task);
+      a.Prepare("INSERT OR REPLACE INTO queue_scores(sample_id, task, basis, value, computed_at) VALUES (?,?,?,?,?)")
+          .Bind(1, a.SampleId(sample)).Bind(2, task).Bind(3, score.basis).Bind(4, score.value).Bind(5, now).Run();
+    }
+  });
 }
 
 // ---------------------------------------------------------------------------------------------

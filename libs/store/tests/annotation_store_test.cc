@@ -198,6 +198,44 @@ TEST_F(StoreTest, SamplesAndFilters) {
   EXPECT_EQ(store().ListSamples(prefix)[0].name, "cat/s1");
 }
 
+TEST_F(StoreTest, PassedFilteringNeedsBothLatestDecisionsToPass) {
+  SampleFilter passed;
+  passed.passed_filtering = true;
+  EXPECT_TRUE(store().ListSamples(passed).empty());
+  store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "ann");
+  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kPass, "ann");
+  store().SetDecision("cat/s2", DecisionTarget::kObject, Decision::kPass, "ann");  // human undecided
+  store().SetDecision("dog/d1", DecisionTarget::kHuman, Decision::kPass, "ann");
+  store().SetDecision("dog/d1", DecisionTarget::kObject, Decision::kPass, "ann");
+  store().SetDecision("dog/d1", DecisionTarget::kHuman, Decision::kDelete, "bob");  // latest: delete
+  ASSERT_EQ(store().ListSamples(passed).size(), 1u);
+  EXPECT_EQ(store().ListSamples(passed)[0].name, "cat/s1");
+  // An undone (revoked) human pass no longer counts.
+  ASSERT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kHuman, "ann"));
+  EXPECT_TRUE(store().ListSamples(passed).empty());
+}
+
+TEST_F(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {
+  EXPECT_TRUE(store().QueueScores("align").empty());
+  const std::string audit_before = QueryText(store().raw_handle(), "SELECT count(*) FROM audit_log");
+  store().PutQueueScores("align", {{"cat/s1", {"basis-a", 0.25, {}}}, {"dog/d1", {"basis-b", -1, {}}}});
+  store().PutQueueScores("align", {{"cat/s1", {"basis-c", 0.75, {}}}});
+  store().PutQueueScores("other", {{"cat/s1", {"x", 1, {}}}});
+  const auto scores = store().QueueScores("align");
+  ASSERT_EQ(scores.size(), 2u);
+  EXPECT_EQ(scores.at("cat/s1").basis, "basis-c");
+  EXPECT_DOUBLE_EQ(scores.at("cat/s1").value, 0.75);
+  EXPECT_FALSE(scores.at("cat/s1").computed_at.empty());
+  EXPECT_DOUBLE_EQ(scores.at("dog/d1").value, -1);
+  EXPECT_EQ(store().QueueScores("other").size(), 1u);
+  EXPECT_EQ(QueryText(store().raw_handle(), "SELECT count(*) FROM audit_log"), audit_before);
+  // A bad batch writes nothing of itself.
+  EXPECT_THROW(store().PutQueueScores("align", {{"cat/s2", {"b", 0.5, {}}}, {"cat/none", {"b", 0.5, {}}}}), Error);
+  EXPECT_THROW(store().PutQueueScores("align", {{"cat/s2", {"b", std::nan(""), {}}}}), Error);
+  EXPECT_THROW(store().PutQueueScores("", {{"cat/s2", {"b", 0.5, {}}}}), Error);
+  EXPECT_EQ(store().QueueScores("align").size(), 2u);
+}
+
 TEST_F(StoreTest, PosesAreAppendOnlyWithLatestPerStage) {
   EXPECT_FALSE(store().LatestPose("cat/s1", kStageCoarse).has_value());
   const std::string run = store().BeginRun("hoi-optimize", {{"iters", 160}}, "0.1.0");

@@ -56,10 +56,20 @@ class SampleQueue : public QWidget {
   bool Next();            // the next listed sample that can be claimed
   bool Previous();
   bool NextUnfinished();  // the next listed sample not done
+  // Keyboard navigation (the apps' PageDown / PageUp / N): steps accumulate until the event
+  // loop is free, then the queue moves through all of them and opens only the sample it ends
+  // on (one sampleOpened), so a held key never queues a load per press. steps < 0: backwards.
+  void Navigate(int steps, bool unfinished_only = false);
+  bool navigation_pending() const { return nav_timer_.isActive(); }
+  // The listed neighbours of `name` (next first, then previous; fewer at the ends).
+  std::vector<std::string> Neighbours(const QString& name) const;
   // Renews the current lease now (also done by the timer); false when it was lost.
   bool RenewLease();
   // Re-reads the state of the current sample (after a decision) and the progress.
   void RefreshCurrent();
+  // Applies the ordering again to the samples already read (no store access; states kept), e.g.
+  // when background figures arrive; the current sample stays current and selected.
+  void Reorder();
 
   QString current() const { return current_; }
   QStringList listed() const;  // names in list order after the UI filters
@@ -75,6 +85,7 @@ class SampleQueue : public QWidget {
 
  private:
   void Rebuild();
+  void RunNavigation();
   void ReadNewReconstructions();
   bool StepFrom(int direction, bool unfinished_only);
   int RowOf(const QString& name) const;
@@ -96,6 +107,11 @@ class SampleQueue : public QWidget {
   QListWidget* list_;
   QLabel* progress_;
   QTimer renew_timer_;
+  QTimer nav_timer_;
+  int pending_steps_ = 0;
+  bool pending_unfinished_ = false;
+  bool quiet_ = false;       // inside a navigation batch: opens emit nothing
+  QString last_emitted_;     // the sample of the latest sampleOpened
   bool rebuilding_ = false;
 };
 

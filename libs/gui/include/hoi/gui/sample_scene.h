@@ -48,6 +48,14 @@ struct SampleScene {
 SampleScene LoadSampleScene(const store::AnnotationStore& store, const std::string& sample,
                             const std::vector<std::string>& stage_preference, int mesh_version = 0);
 
+// A text naming everything LoadSampleScene(store, sample, stage_preference) reads that can
+// change: the sample's content hash, the latest object mesh version (id and hash), the id of
+// the pose it would pick, and the current person and object mask versions. Equal bases mean
+// an equal scene, so it keys what is derived from a scene (the queue's ordering figures, a
+// prefetched scene). A few indexed queries, no file read.
+std::string SceneBasis(const store::AnnotationStore& store, const std::string& sample,
+                       const std::vector<std::string>& stage_preference);
+
 // One object mesh version of a sample with its pose (as in SampleScene): for showing another
 // version (e.g. the previous reconstruction) next to the loaded one.
 struct ObjectVersionView {

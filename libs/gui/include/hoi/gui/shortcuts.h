@@ -26,8 +26,10 @@ class ShortcutManager : public QObject {
     QAction* action = nullptr;
   };
   // Adds an action; the key is the QSettings override when present, else `default_key`.
+  // Window-wide, or, with `only_in`, only while one of those widgets (or a child) has focus
+  // (e.g. Return on a canvas, so that Return in a text field or combo stays theirs).
   QAction* Add(const QString& id, const QString& description, const QKeySequence& default_key,
-               std::function<void()> fn);
+               std::function<void()> fn, const QList<QWidget*>& only_in = {});
   QKeySequence Key(const QString& id) const;
   // Remaps an action and stores the override (an empty sequence unbinds it).
   void SetKey(const QString& id, const QKeySequence& key);

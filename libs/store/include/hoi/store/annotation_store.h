@@ -73,6 +73,13 @@ struct Author {
   std::string ToString() const;
 };
 
+// One stored queue ordering figure (AnnotationStore::QueueScores).
+struct QueueScore {
+  std::string basis;       // what the value was computed from; a mismatch means stale
+  double value = 0;
+  std::string computed_at; // ISO 8601 UTC (set by PutQueueScores)
+};
+
 struct Sample {
   std::int64_t id = 0;
   std::string name;       // "<category>/<sample_id>", unique
@@ -117,6 +124,9 @@ struct SampleFilter {
   // Only samples back in the filter queue for a new reconstruction: latest object mesh
   // version >= 2 and no current object decision.
   bool new_reconstruction = false;
+  // Only samples whose latest human and latest object decisions are both "pass" (passed
+  // filtering: the alignment queue).
+  bool passed_filtering = false;
   int limit = -1;                               // -1: all
 };
 
@@ -384,6 +394,15 @@ class AnnotationStore {
   // Revokes the current flag; false when there is none.
   bool ClearCannotAnnotate(const std::string& sample, const std::string& annotator);
   std::optional<CannotAnnotateFlag> CannotAnnotate(const std::string& sample) const;
+
+  // --- queue ordering figures (derived data kept across launches; schemas/0006) ---
+  // Not annotation records: a figure is replaced in place, writes no audit row, and is valid
+  // only while its basis (a text naming what it was computed from) still matches.
+  // The stored figures of `task` by sample name (one query).
+  std::map<std::string, QueueScore> QueueScores(const std::string& task) const;
+  // Adds or replaces figures of `task` in one transaction; throws on an unknown sample, an
+  // empty task or a non-finite value.
+  void PutQueueScores(const std::string& task, const std::vector<std::pair<std::string, QueueScore>>& scores);
 
   // --- contacts ---
   std::int64_t SetContactParts(const std::string& sample, std::vector<int> part_ids,
