@@ -132,7 +132,8 @@ double StartIoU(const store::AnnotationStore& store, const std::string& sample) 
 
 }  // namespace
 
-AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWindow(parent), options_(options) {
+AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent)
+    : QMainWindow(parent), options_(options), decimation_cache_(gui::DecimationCache::ForStore(options.store)) {
   store_ = gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-align");
   part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
   renderer_ = std::make_unique<render::OffscreenRenderer>();
@@ -143,7 +144,8 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent) : QMainWi
   autosave_timer_.setSingleShot(true);
   connect(&autosave_timer_, &QTimer::timeout, this, [this] { WriteDraft(); });
   prefetcher_ = new gui::ScenePrefetcher(
-      options_.store, StagePreference(), [o = options_](const gui::SampleScene& sc) { return Prepare(sc, o); }, this);
+      options_.store, StagePreference(),
+      [o = options_, c = decimation_cache_](const gui::SampleScene& sc) { return Prepare(sc, o, c); }, this);
   scorer_ = new gui::QueueScorer(
       options_.store, kTask,
       [](const store::AnnotationStore& st, const std::string& s) { return gui::SceneBasis(st, s, StagePreference()); },
@@ -481,7 +483,8 @@ fs::path AlignWindow::DraftPath(const QString& sample) const {
   return dir / (flat.toStdString() + "." + options_.annotator + ".align_pose.json");
 }
 
-std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& options) {
+std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& options,
+                              const gui::DecimationCache& cache) {
   auto p = std::make_shared<Prepared>();
   p->human_silhouette = sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
                                                : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
@@ -491,13 +494,11 @@ std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& op
   p->human_wire_mask = p->human_wire_mask > 0;
   cv::Mat tinted(sc.photo.size(), CV_8UC3, cv::Scalar(40, 220, 255));
   cv::addWeighted(tinted, kTintAlpha, sc.photo, 1 - kTintAlpha, 0, p->object_tint);
-  // Drawing aids: decimated copies of big meshes for the object wireframe and novel views.
-  const auto decimated = [](const mesh::TriangleMesh& m, int max_vertices) {
-    return max_vertices > 0 && m.NumVertices() > max_vertices ? mesh::Decimate(m, max_vertices) : m;
-  };
-  p->object_wire_canonical = decimated(sc.object_canonical, options.wireframe_max_vertices);
-  p->human_view = sc.human.NumVertices() ? decimated(sc.human, options.novel_view_max_vertices) : sc.human;
-  p->object_view = decimated(sc.object_canonical, options.novel_view_max_vertices);
+  // Drawing aids: decimated copies of big meshes for the object wireframe and novel views
+  // (computed once per mesh content, gui::DecimationCache).
+  p->object_wire_canonical = cache.Decimated(sc.object_canonical, options.wireframe_max_vertices);
+  p->human_view = cache.Decimated(sc.human, options.novel_view_max_vertices);
+  p->object_view = cache.Decimated(sc.object_canonical, options.novel_view_max_vertices);
   p->canonical_size = metrics::ObjectSize(sc.object_canonical, sc.sample.name + " object mesh");
   p->canonical_centroid = sc.object_canonical.VertexCentroid();
   const mesh::SurfaceSamples object_samples = mesh::SampleSurface(sc.object_canonical, options.collision_samples, 20250602);
@@ -522,7 +523,7 @@ void AlignWindow::LoadSample(const QString& name) {
     if (!p) {
       p = std::make_shared<gui::PreparedScene>();
       p->scene = gui::LoadSampleScene(*store_, name.toStdString(), StagePreference());
-      p->extras = Prepare(p->scene, options_);
+      p->extras = Prepare(p->scene, options_, decimation_cache_);
     }
     scene_ = std::move(p->scene);
     prepared = std::any_cast<std::shared_ptr<Prepared>>(p->extras);

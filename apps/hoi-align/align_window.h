@@ -40,6 +40,7 @@
 #include "hoi/body/part_map.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/gui/image_view.h"
+#include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/sample_queue.h"
 #include "hoi/gui/sample_scene.h"
 #include "hoi/gui/shortcuts.h"
@@ -199,7 +200,8 @@ class AlignWindow : public QMainWindow {
     std::shared_ptr<metrics::CollisionEvaluator> collision;
     std::shared_ptr<geometry::MeshQuery> object_query;
   };
-  static std::any Prepare(const gui::SampleScene& scene, const AlignOptions& options);
+  static std::any Prepare(const gui::SampleScene& scene, const AlignOptions& options,
+                          const gui::DecimationCache& cache);
   void PrefetchNeighbours(const QString& name);
   void ComputeIoU(const geometry::Sim3& pose);      // readout_ IoUs + object_silhouette_
   void ComputeMetrics(const geometry::Sim3& pose);  // readout_ collision + contact
@@ -213,6 +215,7 @@ class AlignWindow : public QMainWindow {
   bool WriteFlag(const std::optional<std::string>& reason);
 
   AlignOptions options_;
+  gui::DecimationCache decimation_cache_;
   std::unique_ptr<store::AnnotationStore> store_;
   std::optional<body::PartMap> part_map_;
   std::optional<gui::SampleScene> scene_;

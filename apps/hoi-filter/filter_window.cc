@@ -58,13 +58,14 @@ QPushButton* Button(const QString& text, QWidget* parent, const QString& tip = {
 }  // namespace
 
 FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
-    : QMainWindow(parent), options_(options) {
+    : QMainWindow(parent), options_(options), decimation_cache_(gui::DecimationCache::ForStore(options.store)) {
   store_ = gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-filter");
   part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({40, 40, 40});
   prefetcher_ = new gui::ScenePrefetcher(
-      options_.store, ObjectStages(), [o = options_](const gui::SampleScene& sc) { return Prepare(sc, o); }, this);
+      options_.store, ObjectStages(),
+      [o = options_, c = decimation_cache_](const gui::SampleScene& sc) { return Prepare(sc, o, c); }, this);
   full_views_timer_.setSingleShot(true);
   full_views_timer_.setInterval(0);
   connect(&full_views_timer_, &QTimer::timeout, this, [this] {
@@ -321,7 +322,8 @@ fs::path FilterWindow::DraftPath(const QString& sample) const {
   return dir / (flat.toStdString() + "." + options_.annotator + ".object_mask.png");
 }
 
-std::any FilterWindow::Prepare(const gui::SampleScene& sc, const FilterOptions& options) {
+std::any FilterWindow::Prepare(const gui::SampleScene& sc, const FilterOptions& options,
+                               const gui::DecimationCache& cache) {
   auto p = std::make_shared<Prepared>();
   // Human overlay: shaded render and its silhouette, blended on opacity changes.
   if (sc.human.NumVertices() > 0) {
@@ -330,7 +332,7 @@ std::any FilterWindow::Prepare(const gui::SampleScene& sc, const FilterOptions& 
   }
   const int max_vertices = options.six_view_preview_max_vertices;
   if (max_vertices > 0 && sc.object_canonical.NumVertices() > max_vertices) {
-    p->object_preview = mesh::Decimate(sc.object_canonical, max_vertices);
+    p->object_preview = cache.Decimated(sc.object_canonical, max_vertices);
   }
   return p;
 }
@@ -346,7 +348,7 @@ void FilterWindow::LoadSample(const QString& name) {
     if (!p) {
       p = std::make_shared<gui::PreparedScene>();
       p->scene = gui::LoadSampleScene(*store_, name.toStdString(), ObjectStages());
-      p->extras = Prepare(p->scene, options_);
+      p->extras = Prepare(p->scene, options_, decimation_cache_);
     }
     scene_ = std::move(p->scene);
     prepared = std::any_cast<std::shared_ptr<Prepared>>(p->extras);

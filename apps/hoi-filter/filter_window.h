@@ -24,6 +24,7 @@
 
 #include "hoi/body/part_map.h"
 #include "hoi/gui/image_view.h"
+#include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/mask_canvas.h"
 #include "hoi/gui/part_picker.h"
 #include "hoi/gui/sample_queue.h"
@@ -137,9 +138,11 @@ class FilterWindow : public QMainWindow {
     cv::Mat human_shaded, human_silhouette;
     mesh::TriangleMesh object_preview;  // empty when the object is small enough to draw at once
   };
-  static std::any Prepare(const gui::SampleScene& scene, const FilterOptions& options);
+  static std::any Prepare(const gui::SampleScene& scene, const FilterOptions& options,
+                          const gui::DecimationCache& cache);
 
   FilterOptions options_;
+  gui::DecimationCache decimation_cache_;
   std::unique_ptr<store::AnnotationStore> store_;
   std::optional<body::PartMap> part_map_;
   std::optional<gui::SampleScene> scene_;

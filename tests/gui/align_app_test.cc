@@ -9,12 +9,14 @@
 #include <QtTest/QtTest>
 
 #include <filesystem>
+#include <fstream>
 
 #include "align_window.h"
 #include "gui_fixture.h"
 #include "gui_test_util.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
+#include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/sample_scene.h"
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/contact.h"
@@ -215,6 +217,33 @@ class AlignAppTest : public QObject {
     const QStringList listed = w.queue()->listed();
     QCOMPARE(listed.size(), n);
     for (int i = 1; i < n; ++i) QVERIFY(Present(w.queue_score(listed[i - 1])) <= Present(w.queue_score(listed[i])));
+  }
+
+  // Decimated copies are computed once per mesh content: the second request reads the kept
+  // file (identical mesh), another mesh content gets its own entry, a damaged entry is
+  // recomputed, and a mesh within the budget is returned as it is.
+  void decimatedCopiesAreKeptPerMeshContent() {
+    const fs::path dir = TestRoot("align_decimation_cache");
+    fs::remove_all(dir);
+    const hoi::gui::DecimationCache cache(dir);
+    const hoi::mesh::TriangleMesh big = hoi::gui_test::MakeBox({0, 0, 0}, {1, 1, 1}, 24);  // 3,458 vertices
+    QVERIFY(big.NumVertices() > 1000);
+    const hoi::mesh::TriangleMesh first = cache.Decimated(big, 500);
+    QVERIFY(first.NumVertices() <= 500 && first.NumVertices() > 100);
+    const fs::path entry = dir / (hoi::gui::DecimationCache::ContentKey(big) + "-500.ply");
+    QVERIFY(fs::exists(entry));
+    const hoi::mesh::TriangleMesh again = cache.Decimated(big, 500);
+    QCOMPARE(again.NumVertices(), first.NumVertices());
+    QVERIFY(again.vertices == first.vertices && again.faces == first.faces);
+    hoi::mesh::TriangleMesh moved = big;
+    moved.vertices(0, 0) += 1e-9;
+    QVERIFY(hoi::gui::DecimationCache::ContentKey(moved) != hoi::gui::DecimationCache::ContentKey(big));
+    std::ofstream(entry, std::ios::trunc) << "ply\ngarbage";
+    const hoi::mesh::TriangleMesh recomputed = cache.Decimated(big, 500);
+    QVERIFY(recomputed.vertices == first.vertices && recomputed.faces == first.faces);
+    QVERIFY(hoi::mesh::ReadMesh(entry).vertices == first.vertices);  // rewritten
+    const hoi::mesh::TriangleMesh small = hoi::gui_test::MakeBox({0, 0, 0}, {1, 1, 1}, 2);
+    QCOMPARE(cache.Decimated(small, 500).NumVertices(), small.NumVertices());
   }
 
   // Return in the jump box opens the typed sample and saves nothing; Return in the category
