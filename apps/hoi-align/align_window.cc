@@ -473,7 +473,13 @@ void AlignWindow::OnScoringProgress(int checked, int total) {
                                           : tr("queue ordered (%1 samples)").arg(total));
 }
 
-bool AlignWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
+bool AlignWindow::OpenFirst() {
+  // The photo starts with the keyboard focus (Return saves from there). Opening a sample later
+  // never moves the focus: a second Return typed into the jump box while the sample loads
+  // must not land on the canvas and save.
+  main_view_->setFocus();
+  return gui::OpenFirstSample(*queue_);
+}
 
 fs::path AlignWindow::DraftPath(const QString& sample) const {
   QString flat = sample;
@@ -584,7 +590,6 @@ void AlignWindow::LoadSample(const QString& name) {
   draft_dirty_ = false;  // nothing changed yet (a restored draft is already on disk)
   autosave_timer_.stop();
   shown_ = name;
-  main_view_->setFocus();  // Return saves from the canvas
   Status(tr("opened %1 (%2)").arg(name, note));
   PrefetchNeighbours(name);
 }

@@ -260,10 +260,12 @@ class AlignAppTest : public QObject {
     QTest::keyClicks(jump, "box/s001");
     QTest::keyClick(jump, Qt::Key_Return);
     QCOMPARE(w.current_sample(), QString("box/s001"));
+    QCOMPARE(QApplication::focusWidget(), static_cast<QWidget*>(jump));  // opening keeps the focus
+    QTest::keyClick(jump, Qt::Key_Return);  // a second Return in the (now empty) jump box
     w.queue()->category_filter()->setFocus();
     QTest::keyClick(w.queue()->category_filter(), Qt::Key_Return);
     for (const std::string& s : fx.samples) QVERIFY(!w.store().LatestPose(s, hoi::store::kStageFine).has_value());
-    // The canvas has focus after the sample opened (the jump box handed it over): Return saves.
+    // With the photo focused (a click, or at start-up) Return saves.
     w.main_view()->setFocus();
     QTest::keyClick(w.main_view(), Qt::Key_Return);
     QVERIFY(w.store().LatestPose("box/s001", hoi::store::kStageFine).has_value());
