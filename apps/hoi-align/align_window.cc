@@ -176,7 +176,7 @@ void AlignWindow::closeEvent(QCloseEvent* event) {
 
 void AlignWindow::BuildUi() {
   queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
-                               [this](const store::Sample& s) { return StateOf(s); },
+                               [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
                                tr("Samples (lowest human+object IoU first)"));
   if (!options_.all_samples) {
     store::SampleFilter f;
@@ -415,25 +415,37 @@ double AlignWindow::step(Op op, bool coarse) const {
   return v;
 }
 
-gui::SampleState AlignWindow::StateOf(const store::Sample& s) const {
-  gui::SampleState st;
-  const auto fine = store_->LatestPose(s.name, store::kStageFine);
-  const auto it = iou_cache_.find(s.name);
-  const QString iou = it == iou_cache_.end() ? QString() : QStringLiteral("IoU %1").arg(it->second, 0, 'f', 3);
-  if (fine) {
-    st.done = true;
-    st.annotator = Q(fine->author.annotator);
-    st.status = iou + tr(" · fine by %1").arg(Q(fine->author.annotator));
+std::vector<gui::SampleState> AlignWindow::StatesOf(const std::vector<store::Sample>& samples) const {
+  // The whole list: two bulk queries; one sample (after a save): its own records.
+  std::map<std::string, store::ObjectPose> fine;
+  std::map<std::string, store::CannotAnnotateFlag> flags;
+  if (samples.size() == 1) {
+    if (auto p = store_->LatestPose(samples[0].name, store::kStageFine)) fine.emplace(samples[0].name, *p);
+    if (auto f = store_->CannotAnnotate(samples[0].name)) flags.emplace(samples[0].name, *f);
   } else {
+    fine = store_->LatestPosesOfStage(store::kStageFine);
+    flags = store_->CurrentCannotAnnotateFlags();
+  }
+  std::vector<gui::SampleState> out;
+  out.reserve(samples.size());
+  for (const store::Sample& s : samples) {
+    gui::SampleState& st = out.emplace_back();
+    const auto it = iou_cache_.find(s.name);
+    const QString iou = it == iou_cache_.end() ? QString() : QStringLiteral("IoU %1").arg(it->second, 0, 'f', 3);
     st.status = iou;
+    if (const auto f = fine.find(s.name); f != fine.end()) {
+      st.done = true;
+      st.annotator = Q(f->second.author.annotator);
+      st.status = iou + tr(" · fine by %1").arg(st.annotator);
+    }
+    // A "cannot annotate" flag counts as done (next unannotated skips it).
+    if (const auto f = flags.find(s.name); f != flags.end()) {
+      st.done = true;
+      st.annotator = Q(f->second.annotator);
+      st.status = iou + tr(" · cannot annotate: %1").arg(Q(f->second.reason));
+    }
   }
-  // A "cannot annotate" flag counts as done (next unannotated skips it).
-  if (const auto flag = store_->CannotAnnotate(s.name)) {
-    st.done = true;
-    st.annotator = Q(flag->annotator);
-    st.status = iou + tr(" · cannot annotate: %1").arg(Q(flag->reason));
-  }
-  return st;
+  return out;
 }
 
 void AlignWindow::OrderQueue(std::vector<store::Sample>& samples) {

@@ -185,7 +185,7 @@ class AlignWindow : public QMainWindow {
   void WriteDraft();
   void closeEvent(QCloseEvent* event) override;
   void Status(const QString& text);
-  gui::SampleState StateOf(const store::Sample& s) const;
+  std::vector<gui::SampleState> StatesOf(const std::vector<store::Sample>& samples) const;
   void OrderQueue(std::vector<store::Sample>& samples);
   void StartScoring();
   void OnScored(const QHash<QString, double>& figures);

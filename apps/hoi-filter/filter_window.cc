@@ -84,7 +84,7 @@ FilterWindow::~FilterWindow() {
 
 void FilterWindow::BuildUi() {
   queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
-                               [this](const store::Sample& s) { return StateOf(s); },
+                               [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
                                tr("Samples"));
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
@@ -301,17 +301,39 @@ bool FilterWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
 
 void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
 
-gui::SampleState FilterWindow::StateOf(const store::Sample& s) const {
-  const auto h = store_->LatestDecision(s.name, DecisionTarget::kHuman);
-  const auto o = store_->LatestDecision(s.name, DecisionTarget::kObject);
-  gui::SampleState st;
-  // Finished: both checked, or one of them deleted (nothing more to check).
-  const bool deleted = (h && h->decision == Decision::kDelete) || (o && o->decision == Decision::kDelete);
-  st.done = (h && o) || deleted;
-  st.status = QStringLiteral("H:%1 O:%2").arg(DecisionText(h), DecisionText(o));
-  if (const int v = store::LatestMeshVersion(*store_, s.name); v >= 2) st.status += QStringLiteral(" mesh v%1").arg(v);
-  if (st.done) st.annotator = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
-  return st;
+std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sample>& samples) const {
+  // The whole list: three bulk queries; one sample (after a decision): its own records.
+  std::map<std::string, store::DecisionRecord> human, object;
+  std::map<std::string, int> versions;
+  if (samples.size() == 1) {
+    const std::string& n = samples[0].name;
+    if (auto d = store_->LatestDecision(n, DecisionTarget::kHuman)) human.emplace(n, *d);
+    if (auto d = store_->LatestDecision(n, DecisionTarget::kObject)) object.emplace(n, *d);
+    versions.emplace(n, store::LatestMeshVersion(*store_, n));
+  } else {
+    human = store_->LatestDecisions(DecisionTarget::kHuman);
+    object = store_->LatestDecisions(DecisionTarget::kObject);
+    versions = store_->LatestMeshVersions();
+  }
+  const auto find = [](const std::map<std::string, store::DecisionRecord>& m, const std::string& n) {
+    const auto it = m.find(n);
+    return it == m.end() ? std::optional<store::DecisionRecord>() : std::optional<store::DecisionRecord>(it->second);
+  };
+  std::vector<gui::SampleState> out;
+  out.reserve(samples.size());
+  for (const store::Sample& s : samples) {
+    const auto h = find(human, s.name), o = find(object, s.name);
+    gui::SampleState& st = out.emplace_back();
+    // Finished: both checked, or one of them deleted (nothing more to check).
+    const bool deleted = (h && h->decision == Decision::kDelete) || (o && o->decision == Decision::kDelete);
+    st.done = (h && o) || deleted;
+    st.status = QStringLiteral("H:%1 O:%2").arg(DecisionText(h), DecisionText(o));
+    if (const auto v = versions.find(s.name); v != versions.end() && v->second >= 2) {
+      st.status += QStringLiteral(" mesh v%1").arg(v->second);
+    }
+    if (st.done) st.annotator = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
+  }
+  return out;
 }
 
 fs::path FilterWindow::DraftPath(const QString& sample) const {

@@ -131,7 +131,7 @@ class FilterWindow : public QMainWindow {
   void OnStroke();
   void LoadMaskEditor(const QString& sample, bool restore_draft);
   void Status(const QString& text);
-  gui::SampleState StateOf(const store::Sample& s) const;
+  std::vector<gui::SampleState> StatesOf(const std::vector<store::Sample>& samples) const;
   // What LoadSample derives from a scene without widgets or VTK (the prefetcher's extras):
   // the human layers (shaded render, silhouette) and the six views' preview mesh.
   struct Prepared {

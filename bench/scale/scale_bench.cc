@@ -8,7 +8,7 @@
 //       links) plus M synthetic samples (hoi-synth, seed 7; their category folders moved into
 //       OUT_DIR/dataset), imports them into OUT_DIR/store.hoidb and records human and object "pass" decisions for every sample (so
 //       hoi-align's default queue holds it). Prints the time of each step.
-//   xvfb-run -a -s "-screen 0 1600x1000x24" bench_scale gui STORE [--next K]
+//   xvfb-run -a -s "-screen 0 1600x1000x24" bench_scale gui STORE [--next K] [--start-only]
 //       Measures on the real windows (one JSON line per figure, milliseconds, wall clock):
 //         align_first_window_ms  constructor → window shown with the first sample loaded
 //         align_next_ms          PageDown → the next sample loaded and shown (median, max of K)
@@ -78,7 +78,7 @@ int Make(const fs::path& out, int n_real, int n_synth) {
       }
     }
   }
-  std::cout << "replicas " << n_real << ": " << Ms(t) / 1000 << " s\n";
+  std::cout << "replicas " << n_real << ": " << Ms(t) / 1000 << " s" << std::endl;
   t = Clock::now();
   if (n_synth > 0) {
     // Generated beside the dataset, then its category folders moved in (one dataset root).
@@ -92,17 +92,16 @@ int Make(const fs::path& out, int n_real, int n_synth) {
       }
     }
   }
-  std::cout << "synthetic " << n_synth << ": " << Ms(t) / 1000 << " s\n";
+  std::cout << "synthetic " << n_synth << ": " << Ms(t) / 1000 << " s" << std::endl;
   t = Clock::now();
   hoi::store::OpenOptions create;
   create.create = true;
   auto store = hoi::store::AnnotationStore::Open(out / "store.hoidb", create);
-  const int imported = hoi::store::ImportDataset(store, out / "dataset").imported;
-  std::cout << "import " << imported << " samples: " << Ms(t) / 1000 << " s\n";
-  if (imported != n_real + n_synth) {
-    std::cerr << "bench_scale: imported " << imported << " of " << n_real + n_synth << " samples\n";
-    return 1;
-  }
+  const hoi::store::ImportReport report = hoi::store::ImportDataset(store, out / "dataset");
+  std::cout << "import " << report.imported << " samples: " << Ms(t) / 1000 << " s" << std::endl;
+  // A refused sample (the import's own checks) is reported and left out; the bench goes on.
+  for (const auto& f : report.failed) std::cerr << "bench_scale: refused " << f.file << ": " << f.reason << "\n";
+  if (report.imported == 0) return 1;
   t = Clock::now();
   const auto author = hoi::store::Author::Annotator("scale-bench");
   store.EnsureAnnotator(author.annotator);
@@ -112,7 +111,7 @@ int Make(const fs::path& out, int n_real, int n_synth) {
       store.SetDecision(s.name, hoi::store::DecisionTarget::kObject, hoi::store::Decision::kPass, author.annotator);
     }
   });
-  std::cout << "decisions: " << Ms(t) / 1000 << " s\n";
+  std::cout << "decisions: " << Ms(t) / 1000 << " s" << std::endl;
   return 0;
 }
 
@@ -152,7 +151,7 @@ template <class W> bool ScoringPending(const W& w) {
 void PressPageDown(QWidget* w) { QTest::keyClick(w, Qt::Key_PageDown); }
 
 template <class Window, class Options>
-void MeasureApp(const std::string& app, Options options, int next_count) {
+void MeasureApp(const std::string& app, Options options, int next_count, bool start_only) {
   auto t = Clock::now();
   Window w(options);
   w.resize(1500, 950);
@@ -160,6 +159,7 @@ void MeasureApp(const std::string& app, Options options, int next_count) {
   const bool opened = w.OpenFirst();
   Spin([&] { return Shown(w) == w.current_sample() && !w.current_sample().isEmpty(); }, 600000);
   Emit(app + "_first_window_ms", Ms(t), opened ? "" : ", \"note\": \"no sample could be claimed\"");
+  if (start_only) return;
   // Window shortcuts need the active window (no window manager under xvfb).
   w.activateWindow();
   QTest::qWaitForWindowActive(&w);
@@ -199,26 +199,26 @@ void MeasureApp(const std::string& app, Options options, int next_count) {
   }
 }
 
-int Gui(int argc, char** argv, const fs::path& store, int next_count) {
+int Gui(int argc, char** argv, const fs::path& store, int next_count, bool start_only) {
   QApplication app(argc, argv);
   {
     hoi::align::AlignOptions o;
     o.store = store;
     o.annotator = "scale-align";
-    MeasureApp<hoi::align::AlignWindow>("align", o, next_count);
+    MeasureApp<hoi::align::AlignWindow>("align", o, next_count, start_only);
   }
   {
     hoi::filter::FilterOptions o;
     o.store = store;
     o.annotator = "scale-filter";
-    MeasureApp<hoi::filter::FilterWindow>("filter", o, next_count);
+    MeasureApp<hoi::filter::FilterWindow>("filter", o, next_count, start_only);
   }
   return 0;
 }
 
 int Usage() {
   std::cerr << "usage: bench_scale make OUT_DIR --real N [--synth M]\n"
-               "       bench_scale gui STORE [--next K]   (under xvfb-run)\n";
+               "       bench_scale gui STORE [--next K] [--start-only]   (under xvfb-run)\n";
   return 2;
 }
 
@@ -229,8 +229,15 @@ int main(int argc, char** argv) {
   const std::string mode = argv[1];
   const fs::path path = argv[2];
   int real = 0, synth = 0, next = 10;
-  for (int i = 3; i + 1 < argc; i += 2) {
+  bool start_only = false;
+  for (int i = 3; i < argc; i += 2) {
     const std::string flag = argv[i];
+    if (flag == "--start-only") {
+      start_only = true;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) return Usage();
     const int value = std::stoi(argv[i + 1]);
     if (flag == "--real") real = value;
     else if (flag == "--synth") synth = value;
@@ -239,7 +246,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (mode == "make") return Make(path, real, synth);
-    if (mode == "gui") return Gui(argc, argv, path, next);
+    if (mode == "gui") return Gui(argc, argv, path, next, start_only);
   } catch (const std::exception& e) {
     std::cerr << "bench_scale: " << e.what() << "\n";
     return 1;

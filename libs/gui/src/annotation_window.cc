@@ -25,10 +25,10 @@ std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& pat
 
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
                              const QString& annotator, std::chrono::milliseconds lease,
-                             std::function<SampleState(const store::Sample&)> state, const QString& title) {
+                             SampleQueue::StatesFunction states, const QString& title) {
   auto* queue = new SampleQueue(store, task, annotator, window);
   queue->SetLeaseDuration(lease);
-  queue->SetStateFunction(std::move(state));
+  queue->SetStateFunction(std::move(states));
   auto* dock = new QDockWidget(title, window);
   dock->setWidget(queue);
   dock->setFeatures(QDockWidget::DockWidgetMovable);

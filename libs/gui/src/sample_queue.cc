@@ -75,7 +75,7 @@ SampleQueue::~SampleQueue() {
   }
 }
 
-void SampleQueue::SetStateFunction(std::function<SampleState(const store::Sample&)> fn) { state_fn_ = std::move(fn); }
+void SampleQueue::SetStateFunction(StatesFunction fn) { state_fn_ = std::move(fn); }
 void SampleQueue::SetBaseFilter(const store::SampleFilter& filter) { base_filter_ = filter; }
 void SampleQueue::SetOrder(std::function<void(std::vector<store::Sample>&)> order) { order_ = std::move(order); }
 
@@ -88,7 +88,8 @@ void SampleQueue::Reload() {
   all_ = store_->ListSamples(base_filter_);
   if (order_) order_(all_);
   states_.clear();
-  for (const store::Sample& s : all_) states_.push_back(state_fn_ ? state_fn_(s) : SampleState{});
+  if (state_fn_) states_ = state_fn_(all_);
+  states_.resize(all_.size());
   ReadNewReconstructions();
   rebuilding_ = true;
   const QString cat = category_->currentIndex() > 0 ? category_->currentText() : QString();
@@ -259,7 +260,7 @@ bool SampleQueue::NextUnfinished() { return StepFrom(+1, true); }
 void SampleQueue::RefreshCurrent() {
   for (size_t i = 0; i < all_.size(); ++i) {
     if (QString::fromStdString(all_[i].name) != current_) continue;
-    states_[i] = state_fn_ ? state_fn_(all_[i]) : SampleState{};
+    states_[i] = state_fn_ ? state_fn_({all_[i]}).at(0) : SampleState{};
   }
   ReadNewReconstructions();
   Rebuild();

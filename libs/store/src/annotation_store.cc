@@ -1077,6 +1077,57 @@ std::optional<CannotAnnotateFlag> AnnotationStore::CannotAnnotate(const std::str
 }
 
 // ---------------------------------------------------------------------------------------------
+// The latest record of every sample at once
+
+std::map<std::string, DecisionRecord> AnnotationStore::LatestDecisions(DecisionTarget target) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT d.id, d.target, d.decision, a.name, d.created_at, sm.name FROM decisions d "
+      "JOIN (SELECT max(id) AS id FROM decisions WHERE target = ? AND revoked_at IS NULL GROUP BY sample_id) l "
+      "ON l.id = d.id JOIN annotators a ON a.id = d.annotator_id JOIN samples sm ON sm.id = d.sample_id");
+  s.Bind(1, ToString(target));
+  std::map<std::string, DecisionRecord> out;
+  while (s.Step()) out.emplace(s.Text(5), DecisionFromRow(s));
+  return out;
+}
+
+std::map<std::string, ObjectPose> AnnotationStore::LatestPosesOfStage(const std::string& stage) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(fmt::format(
+      "SELECT {}, sm.name FROM object_poses p "
+      "JOIN (SELECT max(id) AS id FROM object_poses WHERE stage = ? GROUP BY sample_id) l ON l.id = p.id "
+      "JOIN samples sm ON sm.id = p.sample_id LEFT JOIN annotators a ON a.id = p.annotator_id",
+      kPoseColumns));
+  s.Bind(1, stage);
+  std::map<std::string, ObjectPose> out;
+  while (s.Step()) out.emplace(s.Text(19), PoseFromRow(s));
+  return out;
+}
+
+std::map<std::string, CannotAnnotateFlag> AnnotationStore::CurrentCannotAnnotateFlags() const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT c.id, c.reason, a.name, c.created_at, coalesce(c.revoked_at, ''), coalesce(r.name, ''), sm.name "
+      "FROM cannot_annotate c "
+      "JOIN (SELECT max(id) AS id FROM cannot_annotate WHERE revoked_at IS NULL GROUP BY sample_id) l ON l.id = c.id "
+      "JOIN annotators a ON a.id = c.annotator_id LEFT JOIN annotators r ON r.id = c.revoked_by "
+      "JOIN samples sm ON sm.id = c.sample_id");
+  std::map<std::string, CannotAnnotateFlag> out;
+  while (s.Step()) out.emplace(s.Text(6), FlagFromRow(s));
+  return out;
+}
+
+std::map<std::string, int> AnnotationStore::LatestMeshVersions() const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT sm.name, max(v.version) FROM object_mesh_versions v JOIN samples sm ON sm.id = v.sample_id "
+      "GROUP BY v.sample_id");
+  std::map<std::string, int> out;
+  while (s.Step()) out.emplace(s.Text(0), static_cast<int>(s.Int(1)));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Queue ordering figures (derived data: no audit row)
 
 std::map<std::string, QueueScore> AnnotationStore::QueueScores(const std::string& task) const {

@@ -1,4 +1,5 @@
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/object_meshes.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -213,6 +214,47 @@ TEST_F(StoreTest, PassedFilteringNeedsBothLatestDecisionsToPass) {
   // An undone (revoked) human pass no longer counts.
   ASSERT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kHuman, "ann"));
   EXPECT_TRUE(store().ListSamples(passed).empty());
+}
+
+// The bulk "latest of every sample" reads return exactly what the per-sample calls return,
+// revocations and later records included, and nothing for samples without such a record.
+TEST_F(StoreTest, LatestOfEverySampleMatchesThePerSampleCalls) {
+  store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "ann");
+  store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kDelete, "bob");
+  store().SetDecision("cat/s2", DecisionTarget::kHuman, Decision::kPass, "ann");
+  store().SetDecision("cat/s2", DecisionTarget::kHuman, Decision::kDelete, "bob");
+  ASSERT_TRUE(store().RevokeLastDecision("cat/s2", DecisionTarget::kHuman, "bob"));  // back to ann's pass
+  store().SetDecision("dog/d1", DecisionTarget::kObject, Decision::kPass, "ann");
+  const auto human = store().LatestDecisions(DecisionTarget::kHuman);
+  ASSERT_EQ(human.size(), 2u);
+  for (const char* n : {"cat/s1", "cat/s2"}) {
+    const auto one = Present(store().LatestDecision(n, DecisionTarget::kHuman));
+    EXPECT_EQ(human.at(n).id, one.id) << n;
+    EXPECT_EQ(human.at(n).decision, one.decision) << n;
+    EXPECT_EQ(human.at(n).annotator, one.annotator) << n;
+  }
+  EXPECT_EQ(human.at("cat/s1").decision, Decision::kDelete);
+  EXPECT_EQ(human.at("cat/s2").decision, Decision::kPass);
+  EXPECT_EQ(store().LatestDecisions(DecisionTarget::kObject).size(), 1u);
+
+  store().AddPose("cat/s1", kStageFine, SomePose(0.1), Author::Annotator("ann"));
+  store().AddPose("cat/s1", kStageFine, SomePose(0.2), Author::Annotator("bob"));
+  store().AddPose("cat/s2", kStageCoarse, SomePose(0.3), Author::Annotator("ann"));
+  const auto fine = store().LatestPosesOfStage(kStageFine);
+  ASSERT_EQ(fine.size(), 1u);
+  EXPECT_EQ(fine.at("cat/s1").id, Present(store().LatestPose("cat/s1", kStageFine)).id);
+  EXPECT_EQ(fine.at("cat/s1").author.annotator, "bob");
+  EXPECT_DOUBLE_EQ(fine.at("cat/s1").object_from_canonical.scale, 1.2);
+
+  store().SetCannotAnnotate("cat/s2", "cut off", "ann");
+  store().SetCannotAnnotate("dog/d1", "blurred", "ann");
+  ASSERT_TRUE(store().ClearCannotAnnotate("dog/d1", "bob"));
+  const auto flags = store().CurrentCannotAnnotateFlags();
+  ASSERT_EQ(flags.size(), 1u);
+  EXPECT_EQ(flags.at("cat/s2").reason, "cut off");
+
+  const auto versions = store().LatestMeshVersions();
+  for (const auto& [name, v] : versions) EXPECT_EQ(v, LatestMeshVersion(store(), name)) << name;
 }
 
 TEST_F(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {

@@ -28,10 +28,10 @@ std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesys
 std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path);
 
 // A queue of `task` for `annotator` (a child of `window`; `store` must outlive it) whose leases
-// last `lease` and whose rows show `state`, docked movable on the window's left under `title`.
+// last `lease` and whose rows show `states`, docked movable on the window's left under `title`.
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
                              const QString& annotator, std::chrono::milliseconds lease,
-                             std::function<SampleState(const store::Sample&)> state, const QString& title);
+                             SampleQueue::StatesFunction states, const QString& title);
 
 // Releases the queue's lease (for a window's destructor, while the store is still open); null is
 // fine and a failure is swallowed: the lease then expires on its own.

@@ -38,7 +38,10 @@ class SampleQueue : public QWidget {
               QWidget* parent = nullptr);
   ~SampleQueue() override;
 
-  void SetStateFunction(std::function<SampleState(const store::Sample&)> fn);
+  // The states of several samples at once (one call for the whole list on Reload, so an app
+  // can read them with a few bulk queries; one sample after a change). Same order as given.
+  using StatesFunction = std::function<std::vector<SampleState>(const std::vector<store::Sample>&)>;
+  void SetStateFunction(StatesFunction fn);
   // Which samples belong to the task at all (e.g. passed filtering), before the UI filters.
   void SetBaseFilter(const store::SampleFilter& filter);
   // Optional ordering of the listed samples (default: by name).
@@ -92,7 +95,7 @@ class SampleQueue : public QWidget {
 
   store::AnnotationStore* store_;
   std::string task_, annotator_;
-  std::function<SampleState(const store::Sample&)> state_fn_;
+  StatesFunction state_fn_;
   std::function<void(std::vector<store::Sample>&)> order_;
   store::SampleFilter base_filter_;
   std::chrono::milliseconds lease_{std::chrono::minutes(10)};

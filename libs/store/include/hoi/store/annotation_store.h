@@ -395,6 +395,13 @@ class AnnotationStore {
   bool ClearCannotAnnotate(const std::string& sample, const std::string& annotator);
   std::optional<CannotAnnotateFlag> CannotAnnotate(const std::string& sample) const;
 
+  // --- the latest record of every sample at once (the apps' queues: one query per kind, not
+  // one per sample; the same records the per-sample calls above return), by sample name ---
+  std::map<std::string, DecisionRecord> LatestDecisions(DecisionTarget target) const;
+  std::map<std::string, ObjectPose> LatestPosesOfStage(const std::string& stage) const;  // any mesh version
+  std::map<std::string, CannotAnnotateFlag> CurrentCannotAnnotateFlags() const;
+  std::map<std::string, int> LatestMeshVersions() const;  // samples with a recorded mesh version
+
   // --- queue ordering figures (derived data kept across launches; schemas/0006) ---
   // Not annotation records: a figure is replaced in place, writes no audit row, and is valid
   // only while its basis (a text naming what it was computed from) still matches.
