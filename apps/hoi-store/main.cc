@@ -161,6 +161,11 @@ int main(int argc, char** argv) {
   import->add_option("--actor", actor, "Name recorded as author of imported poses and in the audit log")
       ->capture_default_str();
   import->add_flag("--progress", progress, "Print progress on stderr");
+  bool rehash = false;
+  import->add_flag("--rehash", rehash,
+                   "Read and hash every file of samples already in the store (default: a sample whose files have "
+                   "the relative path, size and modification time recorded at its import is skipped without "
+                   "reading them)");
   double max_file_mb = hoi::store::kDefaultMaxFileBytes / 1e6;
   std::int64_t max_image_pixels = hoi::image::kMaxImagePixels;
   import->add_option("--max-file-mb", max_file_mb,
@@ -288,6 +293,7 @@ int main(int argc, char** argv) {
       options.actor = actor;
       options.max_file_bytes = static_cast<std::uint64_t>(max_file_mb * 1e6);
       options.max_image_pixels = max_image_pixels;
+      options.rehash = rehash;
       const auto report = hoi::store::ImportDataset(store, dataset_dir, options,
                                                     progress ? hoi::StderrProgress("import", true) : hoi::ProgressCallback{});
       nlohmann::json failed = nlohmann::json::array();
@@ -297,6 +303,7 @@ int main(int argc, char** argv) {
       }
       fmt::print("{}\n", nlohmann::json{{"imported", report.imported},
                                         {"skipped", report.skipped},
+                                        {"skipped_by_stat", report.skipped_by_stat},
                                         {"failed", failed},
                                         {"imported_samples", report.imported_names}}
                              .dump(2));

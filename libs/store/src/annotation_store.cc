@@ -1188,6 +1188,29 @@ std::map<std::string, int> AnnotationStore::LatestMeshVersions() const {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The import's quick check (derived data: no audit row)
+
+std::map<std::string, std::string> AnnotationStore::ImportStatSignatures() const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare("SELECT s.name, i.signature FROM import_stat_signatures i JOIN samples s ON s.id = i.sample_id");
+  std::map<std::string, std::string> out;
+  while (s.Step()) out.emplace(s.Text(0), s.Text(1));
+  return out;
+}
+
+void AnnotationStore::SetImportStatSignatures(const std::vector<std::pair<std::string, std::string>>& signatures) {
+  if (signatures.empty()) return;
+  WriteTransaction([&] {
+    StoreAccess a(*this);
+    const std::string now = NowIso8601();
+    for (const auto& [sample, signature] : signatures) {
+      a.Prepare("INSERT OR REPLACE INTO import_stat_signatures(sample_id, signature, recorded_at) VALUES (?,?,?)")
+          .Bind(1, a.SampleId(sample)).Bind(2, signature).Bind(3, now).Run();
+    }
+  });
+}
+
+// ---------------------------------------------------------------------------------------------
 // Queue ordering figures (derived data: no audit row)
 
 std::map<std::string, QueueScore> AnnotationStore::QueueScores(const std::string& task) const {
@@ -1798,7 +1821,11 @@ std::string AnnotationStore::ContentDump() const {
   std::string out = fmt::format("user_version {}\n", schema_version());
   std::vector<std::string> tables;
   {
-    Stmt s = a.Prepare("SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name");
+    // Derived data that is replaced in place (queue figures, the import's stat signatures) is
+    // not content: recomputing it changes no record.
+    Stmt s = a.Prepare(
+        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' "
+        "AND name NOT IN ('queue_scores', 'import_stat_signatures') ORDER BY name");
     while (s.Step()) tables.push_back(s.Text(0));
   }
   for (const auto& table : tables) {

@@ -480,8 +480,8 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   return out;
 }
 
-// The hash covers every file of the folder that import reads, plus the manifest entry.
-std::string SampleHash(const SampleFolder& folder, const json* manifest, const InputGuard& guard) {
+// Every file of the folder that import reads (sorted), with the manifest's mask files.
+std::vector<fs::path> HashedFiles(const SampleFolder& folder, const json* manifest, const InputGuard& guard) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(folder.dir)) {
     if (e.is_regular_file()) files.push_back(e.path());
@@ -496,7 +496,23 @@ std::string SampleHash(const SampleFolder& folder, const json* manifest, const I
     }
   }
   std::sort(files.begin(), files.end());
+  return files;
+}
+
+// The hash covers every file of the folder that import reads, plus the manifest entry.
+std::string SampleHash(const std::vector<fs::path>& files, const json* manifest, const InputGuard& guard) {
   return HashFiles(files, manifest ? manifest->dump() : std::string(), guard);
+}
+
+// The quick check of re-import: the same files' paths (relative to the sample folder), sizes
+// and modification times, plus the manifest entry; stat() only.
+std::string StatSignature(const SampleFolder& folder, const std::vector<fs::path>& files, const json* manifest) {
+  std::string text = manifest ? manifest->dump() : std::string();
+  for (const fs::path& f : files) {
+    text += fmt::format("\n{}\t{}\t{}", f.lexically_relative(folder.dir).generic_string(), fs::file_size(f),
+                        fs::last_write_time(f).time_since_epoch().count());
+  }
+  return internal::HashBytes(text);
 }
 
 void WriteManifestRecords(AnnotationStore& store, const std::string& name, const PreparedSample& p,
@@ -655,13 +671,24 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
     spdlog::warn("import: {}: {}: {}", report.failed.back().sample, report.failed.back().file,
                  report.failed.back().reason);
   };
+  // Re-import's quick check: signatures recorded at import (none when --rehash); signatures to
+  // record for samples recognised by their hash, written in batches.
+  const std::map<std::string, std::string> signatures =
+      options.rehash ? std::map<std::string, std::string>() : store.ImportStatSignatures();
+  std::vector<std::pair<std::string, std::string>> new_signatures;
+  const auto flush_signatures = [&] {
+    store.SetImportStatSignatures(new_signatures);
+    new_signatures.clear();
+  };
   for (std::size_t i = 0; i < folders.size(); ++i) {
     if (options.cancel.Cancelled()) break;
+    if (new_signatures.size() >= 256) flush_signatures();
     const SampleFolder& folder = folders[i];
     const std::string name = folder.Name();
     if (progress) progress(i, folders.size(), name);
     const json* entry = manifest_entries.count(name) ? manifest_entries[name] : nullptr;
     PreparedSample prepared;
+    std::string signature;
     try {
       for (const std::string& part : {folder.category, folder.sample_id}) {
         if (!IsCleanName(part)) {
@@ -671,11 +698,19 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
         }
       }
       guard.Check(folder.dir);
-      const std::string hash = SampleHash(folder, entry, guard);
+      const std::vector<fs::path> files = HashedFiles(folder, entry, guard);
+      signature = StatSignature(folder, files, entry);
+      if (const auto it = signatures.find(name); it != signatures.end() && it->second == signature) {
+        ++report.skipped;
+        ++report.skipped_by_stat;
+        continue;
+      }
+      const std::string hash = SampleHash(files, entry, guard);
       if (store.FindSample(name)) {
         const SampleAssets existing = store.GetAssets(name);
         if (existing.content_hash == hash) {
           ++report.skipped;
+          new_signatures.emplace_back(name, signature);  // quick next time
         } else {
           fail(name, folder.dir.string(),
                fmt::format("already in the store with different file content ({} vs {}); left unchanged",
@@ -710,6 +745,7 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
       store.AddSample(folder.category, folder.sample_id, prepared.assets, options.actor);
       for (const auto& [rel, bytes] : prepared.files) store.AddSampleFile(name, rel, bytes);
       for (const auto& pose : prepared.poses) store.AddPose(name, pose.stage, pose.object_from_canonical, pose.author);
+      store.SetImportStatSignatures({{name, signature}});
       if (prepared.manifest) WriteManifestRecords(store, name, prepared, options.actor);
       if (manifest.contains("runs")) {
         for (const auto& r : manifest["runs"]) {
@@ -741,6 +777,7 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
     ++report.imported;
     report.imported_names.push_back(EscapeBytes(name));
   }
+  flush_signatures();
   if (progress) progress(folders.size(), folders.size(), "");
   return report;
 }

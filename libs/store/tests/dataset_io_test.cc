@@ -102,6 +102,48 @@ TEST_F(DatasetIoTest, ReimportIsIdempotent) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
+// Re-import's quick check: an unchanged dataset is recognised by path, size and modification
+// time alone. An edit that keeps a file's size and time is therefore not seen (nothing is
+// read) until --rehash, which reads, finds it and leaves the store as it was; a file whose time
+// changed but whose bytes did not is hashed once, found equal, and quick again afterwards.
+TEST_F(DatasetIoTest, ReimportSkipsUnchangedSamplesByStatAndRehashReadsEverything) {
+  ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
+  const std::string before = store().ContentDump();
+  ImportReport r = ImportDataset(store(), data_);
+  EXPECT_EQ(r.skipped, 2);
+  EXPECT_EQ(r.skipped_by_stat, 2);
+  // Same size, same time, other bytes.
+  const fs::path box = data_ / "chair" / "s00" / "box_annotation.json";
+  const auto time = fs::last_write_time(box);
+  std::string text = ReadFileToString(box);
+  const auto digit = text.find_first_of("123456789");
+  ASSERT_NE(digit, std::string::npos);
+  text[digit] = text[digit] == '9' ? '8' : static_cast<char>(text[digit] + 1);
+  WriteFileAtomic(box, text);
+  fs::last_write_time(box, time);
+  r = ImportDataset(store(), data_);
+  EXPECT_EQ(r.skipped_by_stat, 2);
+  EXPECT_TRUE(r.failed.empty());
+  ImportOptions rehash;
+  rehash.rehash = true;
+  r = ImportDataset(store(), data_, rehash);
+  EXPECT_EQ(r.skipped_by_stat, 0);
+  EXPECT_EQ(r.skipped, 1);
+  ASSERT_EQ(r.failed.size(), 1u);
+  EXPECT_EQ(r.failed[0].sample, "chair/s00");
+  EXPECT_THAT(r.failed[0].reason, HasSubstr("different file content"));
+  EXPECT_EQ(store().ContentDump(), before);
+  // A touched but unchanged file: hashed once (equal), then quick again.
+  const fs::path params = data_ / "chair" / "s01" / "smplx_parameters.json";
+  fs::last_write_time(params, fs::last_write_time(params) + std::chrono::seconds(5));
+  r = ImportDataset(store(), data_);
+  EXPECT_EQ(r.skipped, 2);
+  EXPECT_EQ(r.skipped_by_stat, 1);  // s00 (its stat still matches); s01 by its hash
+  r = ImportDataset(store(), data_);
+  EXPECT_EQ(r.skipped_by_stat, 2);  // s01 recognised by stat now
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
 TEST_F(DatasetIoTest, ChangedFilesOfAnImportedSampleAreReportedNotApplied) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const std::string before = store().ContentDump();

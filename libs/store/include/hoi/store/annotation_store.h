@@ -433,6 +433,11 @@ class AnnotationStore {
   std::map<std::string, CannotAnnotateFlag> CurrentCannotAnnotateFlags() const;
   std::map<std::string, int> LatestMeshVersions() const;  // samples with a recorded mesh version
 
+  // --- the import's quick check (derived data; schemas/0006): a stat signature per sample ---
+  std::map<std::string, std::string> ImportStatSignatures() const;  // by sample name
+  // Adds or replaces signatures in one transaction (joins an open one); no audit row.
+  void SetImportStatSignatures(const std::vector<std::pair<std::string, std::string>>& signatures);
+
   // --- queue ordering figures (derived data kept across launches; schemas/0006) ---
   // Not annotation records: a figure is replaced in place, writes no audit row, and is valid
   // only while its basis (a text naming what it was computed from) still matches.
@@ -496,7 +501,8 @@ class AnnotationStore {
   // Newest last; sample empty: all; limit -1: all.
   std::vector<AuditEntry> AuditLog(const std::string& sample = {}, int limit = -1) const;
   StoreStatus Status() const;
-  // Deterministic text dump of every table (all columns, ordered by primary key) — for
+  // Deterministic text dump of every record table (all columns, ordered by primary key; not
+  // the derived queue_scores and import_stat_signatures) — for
   // tests and diffs ("did this failed operation change anything?").
   std::string ContentDump() const;
   // Problems of the database file itself: PRAGMA integrity_check and foreign_key_check
