@@ -33,7 +33,9 @@ std::vector<std::uint8_t> ReadFileToBytes(const fs::path& path) {
   return std::vector<std::uint8_t>(s.begin(), s.end());
 }
 
-void WriteFileAtomic(const fs::path& path, std::string_view data) {
+void WriteFileAtomic(const fs::path& path, std::string_view data) { WriteFileAtomic(path, data, {}); }
+
+void WriteFileAtomic(const fs::path& path, std::string_view data, const AtomicWriteOptions& options) {
   std::error_code ec;
   if (path.has_parent_path()) {
     fs::create_directories(path.parent_path(), ec);
@@ -55,7 +57,7 @@ void WriteFileAtomic(const fs::path& path, std::string_view data) {
     }
     off += static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+  if ((options.sync && ::fsync(fd) != 0) || ::close(fd) != 0) {
     const int err = errno;
     fs::remove(tmp, ec);
     HOI_THROW("{}: flush failed: {}", path.string(), std::strerror(err));
@@ -66,6 +68,17 @@ void WriteFileAtomic(const fs::path& path, std::string_view data) {
     fs::remove(tmp, ec2);
     HOI_THROW("{}: cannot rename into place: {}", path.string(), ec.message());
   }
+}
+
+void SyncFolder(const fs::path& folder) {
+  const int fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) HOI_THROW("{}: cannot open folder to sync: {}", folder.string(), std::strerror(errno));
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    HOI_THROW("{}: folder sync failed: {}", folder.string(), std::strerror(err));
+  }
+  ::close(fd);
 }
 
 nlohmann::json ReadJsonFile(const fs::path& path) {

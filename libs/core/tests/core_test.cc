@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -36,6 +37,33 @@ TEST(File, AtomicWriteReplacesAndLeavesNoTemporaries) {
   for (const auto& e : fs::directory_iterator(file.parent_path())) { (void)e; ++entries; }
   EXPECT_EQ(entries, 1);
   fs::remove_all(dir);
+}
+
+TEST(File, UnsyncedAtomicWriteStillRenamesIntoPlaceAndFolderSyncNamesErrors) {
+  const ScopedTempDir dir_tmp("hoi_core_test_atomic_nosync");
+  const fs::path& dir = dir_tmp.path();
+  const AtomicWriteOptions no_sync{.sync = false};
+  for (int i = 0; i < 20; ++i) WriteFileAtomic(dir / fmt::format("f{}.json", i), fmt::format("{}", i), no_sync);
+  WriteFileAtomic(dir / "f3.json", "replaced", no_sync);
+  SyncFolder(dir);
+  EXPECT_EQ(ReadFileToString(dir / "f3.json"), "replaced");
+  EXPECT_EQ(ReadFileToString(dir / "f19.json"), "19");
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+    ++entries;
+  }
+  EXPECT_EQ(entries, 20);
+  // A write that cannot happen (the parent is a file) leaves the old content and says where.
+  WriteFileAtomic(dir / "blocker", "x", no_sync);
+  EXPECT_THROW(WriteFileAtomic(dir / "blocker" / "a.json", "y", no_sync), Error);
+  EXPECT_EQ(ReadFileToString(dir / "blocker"), "x");
+  try {
+    SyncFolder(dir / "absent");
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("absent: cannot open folder to sync"), std::string::npos) << e.what();
+  }
 }
 
 TEST(File, MissingFileErrorNamesThePath) {

@@ -20,6 +20,17 @@ std::vector<std::uint8_t> ReadFileToBytes(const std::filesystem::path& path);
 // on failure the previous content of `path`, if any, is untouched.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view data);
 
+struct AtomicWriteOptions {
+  // fsync the file before the rename. Without it the write is still atomic for readers and a
+  // killed process (temporary name, then rename), but not durable across a power loss until
+  // the caller syncs: batches write many files this way and SyncFolder() once at the end.
+  bool sync = true;
+};
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view data, const AtomicWriteOptions& options);
+
+// fsyncs a folder (its entries: the renames into it). Throws hoi::Error naming the folder.
+void SyncFolder(const std::filesystem::path& folder);
+
 // Parses a JSON file; errors name the file and the parser's position.
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
 // Writes JSON (indented by `indent`, -1 for compact) atomically with a trailing newline.
