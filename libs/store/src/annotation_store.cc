@@ -9,6 +9,7 @@
 #include <ctime>
 #include <set>
 #include <tuple>
+#include <unordered_map>
 
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
@@ -1345,19 +1346,52 @@ std::vector<Run> AnnotationStore::Runs() const {
 
 void AnnotationStore::AddMetric(const std::string& run_id, const std::string& sample, const std::string& method,
                                 const std::string& metric, double value) {
-  HOI_CHECK(std::isfinite(value), "store {}: metric '{}' of sample '{}' (run {}) is not finite", path_.string(),
-            metric, sample, run_id);
-  HOI_CHECK(!metric.empty(), "store {}: metric name is empty", path_.string());
-  WriteTransaction([&] {
-    StoreAccess a(*this);
-    const std::int64_t sid = a.SampleId(sample);
+  AddMetrics(run_id, {MetricValue{run_id, sample, method, metric, value}});
+}
+
+void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values,
+                                 std::size_t batch) {
+  const std::string p = path_.string();
+  HOI_CHECK(batch > 0, "store {}: metric batch size must be positive", p);
+  for (const auto& v : values) {
+    HOI_CHECK(v.run_id.empty() || v.run_id == run_id, "store {}: a value of run '{}' given for run '{}'", p, v.run_id,
+              run_id);
+    HOI_CHECK(std::isfinite(v.value), "store {}: metric '{}' of sample '{}' (run {}) is not finite", p, v.metric,
+              v.sample, run_id);
+    HOI_CHECK(!v.metric.empty(), "store {}: metric name is empty", p);
+  }
+  if (values.empty()) return;
+  StoreAccess a(*this);
+  {
     Stmt r = a.Prepare("SELECT 1 FROM runs WHERE id = ?");
     r.Bind(1, run_id);
-    HOI_CHECK(r.Step(), "store {}: unknown run id '{}'", path_.string(), run_id);
-    a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)")
-        .Bind(1, run_id).Bind(2, sid).Bind(3, method).Bind(4, metric).Bind(5, value).Run();
-    a.Audit("run:" + run_id, "add_metric", sid, {{"method", method}, {"metric", metric}, {"value", value}});
-  });
+    HOI_CHECK(r.Step(), "store {}: unknown run id '{}'", p, run_id);
+  }
+  // Sample ids once per sample (throws on an unknown one before anything is written).
+  std::unordered_map<std::string, std::int64_t> ids;
+  std::set<std::string> methods, metrics;
+  for (const auto& v : values) {
+    if (!ids.count(v.sample)) ids.emplace(v.sample, a.SampleId(v.sample));
+    methods.insert(v.method);
+    metrics.insert(v.metric);
+  }
+  const std::size_t batches = (values.size() + batch - 1) / batch;
+  for (std::size_t b = 0; b < batches; ++b) {
+    WriteTransaction([&] {
+      if (b == 0) {
+        a.Audit("run:" + run_id, "record_metrics", std::nullopt,
+                {{"values", values.size()}, {"samples", ids.size()}, {"methods", methods}, {"metrics", metrics},
+                 {"transactions", batches}});
+      }
+      Stmt ins = a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)");
+      const std::size_t end = std::min(values.size(), (b + 1) * batch);
+      for (std::size_t i = b * batch; i < end; ++i) {
+        const MetricValue& v = values[i];
+        ins.Bind(1, run_id).Bind(2, ids.at(v.sample)).Bind(3, v.method).Bind(4, v.metric).Bind(5, v.value).Run();
+        ins.Reset();
+      }
+    });
+  }
 }
 
 std::vector<MetricValue> AnnotationStore::Metrics(const std::string& run_id) const {

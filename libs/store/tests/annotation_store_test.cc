@@ -551,6 +551,51 @@ TEST_F(StoreTest, RunsAndMetrics) {
   EXPECT_EQ(store().Runs().size(), 1u);
 }
 
+TEST_F(StoreTest, AddMetricsBatchesWithOneAuditRowAndChecksEverythingFirst) {
+  const std::string run = store().BeginRun("hoi-eval", {}, "0.1.0");
+  // 2,400 values in transactions of 1,000: three bounded transactions.
+  std::vector<MetricValue> values;
+  for (const char* sample : {"cat/s1", "cat/s2"})
+    for (const char* method : {"coarse", "optimized"})
+      for (int k = 0; k < 600; ++k) values.push_back({run, sample, method, fmt::format("m{:05d}", k), 0.5 * k});
+  const std::size_t audit_before = store().AuditLog().size();
+  store().AddMetrics(run, values, 1000);
+  const auto stored = store().Metrics(run);
+  ASSERT_EQ(stored.size(), values.size());
+  EXPECT_EQ(stored[600 + 7].method, "optimized");  // ordered by sample, method, metric
+  EXPECT_EQ(stored[600 + 7].metric, "m00007");
+  EXPECT_DOUBLE_EQ(stored[600 + 7].value, 3.5);
+  EXPECT_EQ(stored[1200 + 599].sample, "cat/s2");
+  EXPECT_DOUBLE_EQ(stored[1200 + 599].value, 299.5);
+  const auto audit = store().AuditLog();
+  ASSERT_EQ(audit.size(), audit_before + 1);  // one row for the whole batch, not one per value
+  EXPECT_EQ(audit.back().action, "record_metrics");
+  EXPECT_EQ(audit.back().actor, "run:" + run);
+  EXPECT_EQ(audit.back().details["values"], 2400);
+  EXPECT_EQ(audit.back().details["samples"], 2);
+  EXPECT_EQ(audit.back().details["transactions"], 3);
+  EXPECT_EQ(audit.back().details["methods"], nlohmann::json({"coarse", "optimized"}));
+
+  // A bad value anywhere (here the last) or an unknown sample: nothing is written at all.
+  const std::string run2 = store().BeginRun("hoi-eval", {}, "0.1.0");
+  const std::string before = store().ContentDump();
+  auto bad = values;
+  for (auto& v : bad) v.run_id = run2;
+  bad.back().value = std::nan("");
+  EXPECT_THROW(store().AddMetrics(run2, bad, 1000), Error);
+  bad.back().value = 1;
+  bad.back().sample = "cat/nope";
+  try {
+    store().AddMetrics(run2, bad, 1000);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("unknown sample 'cat/nope'"));
+  }
+  bad.back().sample = "cat/s1";
+  EXPECT_THROW(store().AddMetrics(run, bad), Error);       // values of run2 given for run
+  EXPECT_EQ(store().ContentDump(), before);
+}
+
 TEST_F(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
   auto other = AnnotationStore::Open(path_, {.busy_timeout_ms = 50});
   const std::string before = store().ContentDump();

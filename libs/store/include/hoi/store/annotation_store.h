@@ -421,9 +421,20 @@ class AnnotationStore {
   void FinishRun(const std::string& run_id, const std::string& status = "ok");
   std::optional<Run> GetRun(const std::string& run_id) const;
   std::vector<Run> Runs() const;
-  // Adds or replaces the value of (run, sample, method, metric). Throws on NaN.
+  // Adds or replaces the value of (run, sample, method, metric). Throws on NaN. One value is
+  // one AddMetrics call (and one audit row): record a batch's values with AddMetrics.
   void AddMetric(const std::string& run_id, const std::string& sample, const std::string& method,
                  const std::string& metric, double value);
+  // Adds or replaces many values of one run (MetricValue::run_id empty or `run_id`): checked
+  // first (finite, named, known run and samples; nothing is written when one fails), then
+  // inserted with one prepared statement in transactions of at most `batch` values (the
+  // cost per value does not grow with the store), with ONE audit_log row "record_metrics"
+  // stating the scope (values, samples, methods, metrics), written in the first transaction.
+  // A process killed between two transactions leaves a prefix of the values and the run
+  // "running" (FinishRun never came).
+  static constexpr std::size_t kMetricBatch = 50000;
+  void AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values,
+                  std::size_t batch = kMetricBatch);
   std::vector<MetricValue> Metrics(const std::string& run_id) const;
 
   // --- audit and overview ---
