@@ -1,0 +1,203 @@
+#include "hoi/metrics/statistics.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hoi/core/error.h"
+
+namespace hoi::metrics {
+
+namespace {
+
+double SortedQuantile(const std::vector<double>& sorted, double q) {
+  const double pos = q * static_cast<double>(sorted.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(sorted.size() - 1, lo + 1);
+  return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+
+// xoshiro256** (Blackman & Vigna), seeded by splitmix64: fast, and the same numbers on every
+// standard library (std::uniform_int_distribution is not specified bit for bit).
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) {
+    for (auto& x : s_) {
+      seed += 0x9e3779b97f4a7c15ull;
+      std::uint64_t z = seed;
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+      x = z ^ (z >> 31);
+    }
+  }
+  std::uint64_t Next() {
+    const std::uint64_t result = Rotl(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = Rotl(s_[3], 45);
+    return result;
+  }
+  // Uniform in [0, n) by multiply-shift (bias below n / 2^64).
+  std::size_t Below(std::size_t n) {
+    return static_cast<std::size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
+  }
+
+ private:
+  static std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t s_[4];
+};
+
+double MedianOf(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+BootstrapResult Bootstrap(const std::vector<double>& values, int resamples, std::uint64_t seed, double level) {
+  HOI_CHECK(!values.empty(), "bootstrap: no values");
+  HOI_CHECK(resamples >= 1, "bootstrap: resamples must be >= 1, got {}", resamples);
+  HOI_CHECK(level > 0 && level < 1, "bootstrap: level must lie in (0, 1), got {}", level);
+  std::vector<double> sorted = values;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t n = sorted.size();
+  // A resample is a count per index of the sorted values: its mean is Σ count·value / n and its
+  // median is found by walking the counts — O(n) per resample, no sort.
+  std::vector<std::uint32_t> counts(n);
+  std::vector<double> means(resamples), medians(resamples);
+  Rng rng(seed);
+  const std::size_t lo_rank = (n - 1) / 2, hi_rank = n / 2;  // 0-based ranks of the middle value(s)
+  for (int b = 0; b < resamples; ++b) {
+    std::fill(counts.begin(), counts.end(), 0u);
+    for (std::size_t i = 0; i < n; ++i) ++counts[rng.Below(n)];
+    double sum = 0, lo_value = 0, hi_value = 0;
+    std::size_t seen = 0;
+    bool have_lo = false, have_hi = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (counts[i] == 0) continue;
+      sum += counts[i] * sorted[i];
+      seen += counts[i];
+      if (!have_lo && seen > lo_rank) {
+        lo_value = sorted[i];
+        have_lo = true;
+      }
+      if (!have_hi && seen > hi_rank) {
+        hi_value = sorted[i];
+        have_hi = true;
+      }
+    }
+    means[b] = sum / static_cast<double>(n);
+    medians[b] = 0.5 * (lo_value + hi_value);
+  }
+  std::sort(means.begin(), means.end());
+  std::sort(medians.begin(), medians.end());
+  const double a = (1 - level) / 2, c = (1 + level) / 2;
+  return {{SortedQuantile(means, a), SortedQuantile(means, c)}, {SortedQuantile(medians, a), SortedQuantile(medians, c)}};
+}
+
+std::uint64_t SeriesSeed(std::uint64_t seed, const std::string& method, const std::string& metric) {
+  std::uint64_t h = 1469598103934665603ull ^ seed;
+  auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+    h ^= 0xff;
+    h *= 1099511628211ull;
+  };
+  mix(method);
+  mix(metric);
+  return h;
+}
+
+double WilcoxonSignedRankP(const std::vector<double>& differences) {
+  std::vector<double> d;
+  for (double x : differences) {
+    if (std::isfinite(x) && x != 0) d.push_back(x);
+  }
+  const std::size_t n = d.size();
+  if (n == 0) return 1;
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(d[a]) < std::abs(d[b]); });
+  std::vector<double> rank(n);
+  bool ties = false;
+  double tie_term = 0;  // Σ (t³ − t) over tie groups
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i;
+    while (j + 1 < n && std::abs(d[order[j + 1]]) == std::abs(d[order[i]])) ++j;
+    const double avg = 0.5 * static_cast<double>(i + j) + 1;
+    for (std::size_t k = i; k <= j; ++k) rank[order[k]] = avg;
+    const double t = static_cast<double>(j - i + 1);
+    if (j > i) ties = true;
+    tie_term += t * t * t - t;
+    i = j + 1;
+  }
+  double w_plus = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (d[i] > 0) w_plus += rank[i];
+  }
+  const double total = static_cast<double>(n) * static_cast<double>(n + 1) / 2;
+  if (!ties && n <= 50) {
+    // Number of subsets of {1..n} with each rank sum: P(W+ = w) = count[w] / 2^n.
+    const int max_sum = static_cast<int>(total);
+    std::vector<double> count(max_sum + 1, 0.0);
+    count[0] = 1;
+    for (int r = 1; r <= static_cast<int>(n); ++r) {
+      for (int w = max_sum; w >= r; --w) count[w] += count[w - r];
+    }
+    const int w = static_cast<int>(std::lround(w_plus));
+    const int w_small = std::min(w, max_sum - w);  // symmetric distribution
+    double tail = 0;
+    for (int k = 0; k <= w_small; ++k) tail += count[k];
+    const double p = 2 * tail / std::ldexp(1.0, static_cast<int>(n));
+    return std::min(1.0, p);
+  }
+  const double mean = total / 2;
+  const double var = static_cast<double>(n) * (n + 1) * (2 * n + 1) / 24.0 - tie_term / 48.0;
+  if (!(var > 0)) return 1;
+  const double z = std::max(0.0, std::abs(w_plus - mean) - 0.5) / std::sqrt(var);
+  return std::min(1.0, std::erfc(z / std::sqrt(2.0)));
+}
+
+bool LowerIsBetter(const std::string& metric) {
+  auto starts = [&](const char* p) { return metric.rfind(p, 0) == 0; };
+  auto ends = [&](const char* s) {
+    const std::size_t n = std::char_traits<char>::length(s);
+    return metric.size() >= n && metric.compare(metric.size() - n, n, s) == 0;
+  };
+  return !(starts("iou") || starts("contact_precision") || starts("contact_recall") || starts("contact_f1") ||
+           starts("recall") || ends("_auc") || ends("_recall"));
+}
+
+PairedComparison ComparePaired(const std::vector<double>& a, const std::vector<double>& b, bool lower_is_better) {
+  HOI_CHECK(a.size() == b.size(), "paired comparison: {} values against {}", a.size(), b.size());
+  PairedComparison out;
+  std::vector<double> diff;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!std::isfinite(a[i]) || !std::isfinite(b[i])) continue;
+    const double d = a[i] - b[i];
+    const double tol = 1e-12 * std::max({1.0, std::abs(a[i]), std::abs(b[i])});
+    if (std::abs(d) <= tol) {
+      ++out.ties;
+      diff.push_back(0);
+    } else {
+      ((d < 0) == lower_is_better ? out.wins : out.losses)++;
+      diff.push_back(d);
+    }
+  }
+  out.pairs = static_cast<int>(diff.size());
+  if (diff.empty()) return out;
+  double sum = 0;
+  for (double x : diff) sum += x;
+  out.mean_difference = sum / static_cast<double>(diff.size());
+  out.median_difference = MedianOf(diff);
+  out.p_value = WilcoxonSignedRankP(diff);
+  return out;
+}
+
+}  // namespace hoi::metrics
