@@ -21,7 +21,15 @@ const std::vector<std::string>& MetricNames() {
       "contact_parts",   "intersecting_pairs",
       "collision_grid_m",
       "iou_human",       "iou_object",
-      "iou_human_object"};
+      "iou_human_object",
+      // Predictions from files (hoi-eval --predictions): the posed mesh's registration residual
+      // and the predicted contact parts against the annotated ones.
+      "registration_rms_mm",
+      "contact_precision", "contact_recall", "contact_f1",
+      "contact_tp",      "contact_fp",      "contact_fn",
+      // BOP-style (schemas/metrics.md §2b).
+      "add_cm",          "adds_cm",         "mssd_cm",
+      "mssd_rel",        "mspd_px"};
   return names;
 }
 
@@ -40,6 +48,7 @@ SampleEvaluator::SampleEvaluator(SampleData data, const MetricOptions& options)
   }
   pose_ = std::make_unique<ObjectPoseEvaluator>(data_.object_canonical, options_.pose,
                                                 "sample " + n + ": object mesh");
+  bop_ = std::make_unique<BopEvaluator>(data_.object_canonical.vertices);
   collision_ = std::make_unique<CollisionEvaluator>(data_.human, data_.object_canonical,
                                                     pose_->Samples(), options_.collision);
   if (!data_.camera) {
@@ -93,6 +102,17 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
       m.values["rotation_frobenius"] = e.rotation_frobenius;
       m.values["rotation_deg"] = e.rotation_deg;
       m.values["chamfer_cm"] = e.chamfer_cm;
+      const Symmetry* sym = data_.symmetry ? &*data_.symmetry : nullptr;
+      const BopErrors b = bop_->Evaluate(pose, *reference, sym, data_.camera);
+      m.values["add_cm"] = b.add_cm;
+      m.values["adds_cm"] = b.adds_cm;
+      m.values["mssd_cm"] = b.mssd_cm;
+      m.values["mssd_rel"] = b.mssd_cm / b.diameter_cm;
+      if (b.mspd_px) m.values["mspd_px"] = *b.mspd_px;
+      if (sym) {  // rotation modulo the symmetry; Frobenius from the angle: 2√2·sin(θ/2)
+        m.values["rotation_deg"] = b.rotation_sym_deg;
+        m.values["rotation_frobenius"] = 2 * std::sqrt(2.0) * std::sin(b.rotation_sym_deg * M_PI / 360);
+      }
       if (data_.camera) {  // the split needs the camera; without one the IoU group names it
         const camera::PinholeCamera& cam = *data_.camera;
         const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;

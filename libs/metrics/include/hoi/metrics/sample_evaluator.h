@@ -14,6 +14,7 @@
 
 #include "hoi/body/part_map.h"
 #include "hoi/camera/pinhole_camera.h"
+#include "hoi/metrics/bop.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/collision.h"
@@ -41,6 +42,8 @@ struct SampleData {
   std::optional<std::vector<int>> contact_parts;  // annotated part ids; nullopt: none recorded
   std::optional<camera::PinholeCamera> camera;    // nullopt: no IoUs
   cv::Mat human_mask, object_mask;        // CV_8UC1 0/255 of the camera size; empty: no IoUs
+  // The object's symmetries (hoi-eval --symmetry): rotation errors and MSSD/MSPD respect them.
+  std::optional<Symmetry> symmetry;
 };
 
 // Values of one (sample, method): metric name → value, in a fixed order of names
@@ -75,6 +78,7 @@ class SampleEvaluator {
   std::string size_error_;
   std::unique_ptr<ObjectPoseEvaluator> pose_;
   std::unique_ptr<CollisionEvaluator> collision_;
+  std::unique_ptr<BopEvaluator> bop_;
   cv::Mat human_silhouette_;
   std::string iou_error_;
 };
