@@ -18,6 +18,7 @@
 #include "hoi/core/version.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
 
 namespace {
@@ -193,6 +194,24 @@ int main(int argc, char** argv) {
   import_object->add_flag("--coarse", run_coarse,
                           "Then run `hoi-coarse STORE --stale` on the imported samples (places the new versions)");
 
+  std::string pred_stage, pred_frame = "body";
+  double pred_max_rms_mm = 1.0;
+  auto* import_predictions = app.add_subcommand(
+      "import-predictions",
+      "Keep another method's predictions as poses of a stage: a .json or .jsonl file of poses (R, t, s or a 4×4 T, "
+      "frame stated in the file) and contact parts, or a folder <category>/<sample>/object_mesh.obj|.ply of posed "
+      "meshes (pose recovered by registration against the store's object mesh); schemas/predictions.schema.json. "
+      "Recorded as one run of hoi-store (its contact parts are a run's predictions, never annotations), all or "
+      "nothing. Refused entries are listed as SOURCE: REASON on stderr (exit code 3). Prints a JSON report.");
+  import_predictions->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  import_predictions->add_option("PATH", dataset_dir, "Predictions file or posed-mesh folder")->required();
+  import_predictions->add_option("--stage", pred_stage, "Stage name for the poses, e.g. phosa")->required();
+  import_predictions->add_option("--frame", pred_frame, "Frame of a posed-mesh folder: body or camera")
+      ->capture_default_str();
+  import_predictions->add_option("--max-registration-rms-mm", pred_max_rms_mm,
+                                 "Refuse a posed mesh whose registration residual exceeds this")
+      ->capture_default_str();
+
   auto* list = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
   list->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   list->add_flag("--json", json_output, "Print a JSON array of {name, category, sample_id}");
@@ -303,6 +322,33 @@ int main(int argc, char** argv) {
       fmt::print("{}\n", out.dump(2));
       if (coarse_rc > 0) return kExitPartial;
       return report.failed.empty() ? kExitOk : kExitPartial;
+    }
+    if (*import_predictions) {
+      auto store = AnnotationStore::Open(store_path, open);
+      hoi::store::PredictionOptions options;
+      options.mesh_frame = hoi::store::ParsePredictionFrame(pred_frame, "--frame");
+      options.max_registration_rms_m = pred_max_rms_mm / 1000;
+      const auto predictions = hoi::store::ReadPredictions(store, dataset_dir, options);
+      nlohmann::json refused = nlohmann::json::array();
+      for (const auto& p : predictions.problems) {
+        std::cerr << p.source << ": " << p.message << (p.sample.empty() ? "" : " (sample " + p.sample + ")") << "\n";
+        refused.push_back({{"sample", p.sample}, {"source", p.source}, {"reason", p.message}});
+      }
+      const std::string run = store.BeginRun("hoi-store", {{"command", "import-predictions"}, {"path", dataset_dir},
+                                                           {"stage", pred_stage}, {"frame", pred_frame}},
+                                             hoi::Version());
+      int added = 0;
+      try {
+        added = hoi::store::ImportPredictions(store, predictions, pred_stage, hoi::store::Author::Run(run));
+      } catch (...) {
+        store.FinishRun(run, "failed");
+        throw;
+      }
+      store.FinishRun(run, predictions.problems.empty() ? "ok" : "ok_with_errors");
+      fmt::print("{}\n", nlohmann::json{{"stage", pred_stage}, {"poses", added},
+                                        {"entries", predictions.entries.size()}, {"refused", refused}, {"run", run}}
+                             .dump(2));
+      return predictions.problems.empty() ? kExitOk : kExitPartial;
     }
     if (*list) {
       auto store = AnnotationStore::Open(store_path, open);

@@ -1,4 +1,4 @@
-hoi_add_library(store DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera SQLite::SQLite3
+hoi_add_library(store DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body SQLite::SQLite3
                 TEST_DEPS hoi::mesh hoi::image)
 
 # Embed the numbered migrations schemas/NNNN_*.sql into a generated header, so the binaries

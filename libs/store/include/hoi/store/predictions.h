@@ -1,0 +1,92 @@
+#pragma once
+// Predictions of another method, read from files (schemas/predictions.schema.json): object
+// poses as JSON or JSONL (`R` 3×3, `t` 3, `s`; or a 4×4 `T`), or a folder of posed object
+// meshes in the dataset layout (<category>/<sample>/object_mesh.obj|.ply) whose pose is
+// recovered by similarity registration against the store's canonical mesh; optionally the
+// predicted 34-part contact set per sample. Every pose is converted to the store's convention
+// (object_from_canonical in the body frame) so hoi-eval scores it like a stage of the store,
+// and `hoi-store import-predictions` keeps it as one. Bad entries are refused one by one with
+// the file (and line) and the reason; a broken file as a whole throws hoi::Error naming it.
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoi/geometry/sim3.h"
+#include "hoi/store/annotation_store.h"
+
+namespace hoi::store {
+
+enum class PredictionFrame { kBody, kCamera };
+// "body" / "camera"; throws on anything else (`what` names the source).
+PredictionFrame ParsePredictionFrame(const std::string& s, const std::string& what);
+
+// camera frame ← body frame of a sample: extrinsic ∘ (+cam_trans), as a Sim3 (s = 1).
+// nullopt when the sample has no camera.
+std::optional<geometry::Sim3> CamFromBody(const SampleAssets& assets, const std::string& sample);
+
+struct PredictionEntry {
+  std::string sample;  // "<category>/<sample_id>"
+  std::string source;  // "file:line" or the mesh file
+  PredictionFrame frame = PredictionFrame::kBody;  // as given in the file
+  // posed = s·R·canonical + t, metres, BODY frame (converted when the file used the camera
+  // frame); nullopt for an entry that predicts contacts only.
+  std::optional<geometry::Sim3> object_from_canonical;
+  int mesh_version = 0;             // the object mesh version the pose places (0: the latest)
+  std::optional<double> registration_rms_m;  // posed-mesh entries: residual of the registration
+  std::optional<std::vector<int>> contact_parts;  // predicted 34-part ids (sorted, unique)
+};
+
+struct PredictionProblem {
+  std::string sample;   // empty when the entry names no sample
+  std::string source;   // file[:line]
+  std::string message;  // e.g. "R is not orthonormal (‖RRᵀ − I‖ = 0.2)"
+};
+
+struct PredictionOptions {
+  // Posed-mesh folders only (JSON files state their frame): the frame of the meshes.
+  PredictionFrame mesh_frame = PredictionFrame::kBody;
+  // A posed mesh whose registration residual exceeds this is not a posed copy: refused.
+  double max_registration_rms_m = 1e-3;
+  // Validation: a posed object farther than this from the body's centroid (body frame) is a
+  // frame mismatch (a camera-frame pose read as body frame lands ≈ 25 m away).
+  double max_body_distance_m = 10;
+  int registration_threads = 1;
+};
+
+struct Predictions {
+  std::filesystem::path path;
+  std::map<std::string, PredictionEntry> entries;  // accepted, by sample name
+  std::vector<PredictionProblem> problems;         // refused entries (duplicates, NaN, …)
+};
+
+// Reads a .json / .jsonl file or a posed-mesh folder. Entries naming a sample the store does
+// not have are refused ("extra sample"). Throws hoi::Error when the path is missing or the
+// file is not JSON of the documented shape.
+Predictions ReadPredictions(const AnnotationStore& store, const std::filesystem::path& path,
+                            const PredictionOptions& options = {});
+
+struct ValidationReport {
+  std::size_t expected = 0;                 // samples the predictions should cover
+  std::vector<std::string> missing;         // expected samples without an accepted entry
+  std::vector<PredictionProblem> problems;  // refused entries and geometry problems
+  bool ok() const { return missing.empty() && problems.empty(); }
+  // One line per problem: "<sample>: <source>: <message>", missing samples as "<sample>: missing".
+  std::vector<std::string> Lines() const;
+};
+
+// Checks `predictions` against `expected` samples: missing samples, the refusals of reading,
+// and per accepted pose a frame check (posed object centroid within max_body_distance_m of
+// the human mesh's centroid, both in the body frame; loads both meshes).
+ValidationReport ValidatePredictions(const AnnotationStore& store, const Predictions& predictions,
+                                     const std::vector<Sample>& expected, const PredictionOptions& options = {});
+
+// Records every accepted pose as a pose of `stage` (and every contact set as contact parts) by
+// `author` (a run: contact parts of a run are predictions, never annotations), in one
+// transaction (all or nothing). Returns the number of poses added.
+int ImportPredictions(AnnotationStore& store, const Predictions& predictions, const std::string& stage,
+                      const Author& author);
+
+}  // namespace hoi::store
