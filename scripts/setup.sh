@@ -13,6 +13,7 @@ PACKAGES=(
   qt6-base-dev libgl-dev libvtk9-dev
   xvfb xauth
   help2man dpkg-dev file desktop-file-utils
+  chromium
 )
 
 missing=()

@@ -1,18 +1,22 @@
-// hoi-eval: evaluates object poses (stages/methods) of an annotation store against a
-// reference stage and writes per-sample JSON/CSV, summary.json, a Markdown report in the form
-// of the paper's Tables 1 and 2, a per-category breakdown and an SVG of the error
-// distributions; records the run and its values in the store. Metric definitions:
-// schemas/metrics.md. Runs with no display.
+// hoi-eval: evaluates object poses (stages of an annotation store, or another method's
+// predictions read from files) against a reference stage and writes per-sample JSON/CSV,
+// summary.json (with bootstrap intervals, coverage, paired comparisons), a Markdown and an HTML
+// report in the form of the paper's Tables 1 and 2 with per-category and per-verb breakdowns,
+// and an SVG of the error distributions; records the run and its values in the store; gates
+// for CI (--fail-if, --baseline, --require-coverage). `hoi-eval validate` checks a predictions
+// file. Metric definitions: schemas/metrics.md. Runs with no display.
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include "hoi/body/part_map.h"
@@ -27,10 +31,12 @@
 #include "hoi/core/version.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/metrics/gates.h"
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/object_meshes.h"
+#include "hoi/store/predictions.h"
 #include "hoi/store/sample_masks.h"
 
 namespace fs = std::filesystem;
@@ -58,7 +64,27 @@ struct Args {
   int human_samples = 10000;
   std::uint64_t seed = 20250601;
   std::string log_level = "warn";
+  // Predictions from files.
+  std::string predictions;
+  std::string method;             // the predictions' method name (default: the file's stem)
+  std::string frame = "body";     // posed-mesh folders
+  double max_registration_rms_mm = 1.0;
+  bool methods_given = false;     // --methods on the command line (with --predictions: also those stages)
+  // Statistics and gates.
+  double require_coverage = 0;
+  std::vector<std::string> fail_if;
+  std::string baseline;
+  double tolerance = 0.05;
+  std::vector<std::string> compare;
+  std::string symmetry;            // --symmetry FILE
+  int bootstrap = 1000;
+  std::uint64_t bootstrap_seed = 20250603;
 };
+
+// Exit statuses (also in --help).
+constexpr int kExitNotComputed = 2;
+constexpr int kExitRegression = 3;
+constexpr int kExitCoverage = 4;
 
 std::vector<std::string> SplitComma(const std::string& s) {
   std::vector<std::string> out;
@@ -67,12 +93,6 @@ std::vector<std::string> SplitComma(const std::string& s) {
   while (std::getline(ss, item, ',')) {
     if (!item.empty()) out.push_back(item);
   }
-  return out;
-}
-
-std::string FileSafe(const std::string& s) {
-  std::string out;
-  for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
   return out;
 }
 
@@ -95,18 +115,85 @@ std::shared_ptr<const body::PartMap> LoadPartMap(const Args& args, const store::
 struct SampleJob {
   store::Sample sample;
   std::vector<metrics::EvalRecord> records;
+  std::set<std::string> covered;  // methods with a pose (or a prediction) for this sample
 };
+
+// Where each method's pose comes from: the store's latest pose of that stage, or the entry of
+// the predictions file for the predictions' method.
+struct PoseSources {
+  const Args& args;
+  const store::Predictions* predictions = nullptr;  // null without --predictions
+
+  bool IsPrediction(const std::string& method) const { return predictions && method == args.method; }
+  const store::PredictionEntry* Entry(const std::string& sample) const {
+    auto it = predictions->entries.find(sample);
+    return it == predictions->entries.end() ? nullptr : &it->second;
+  }
+  std::optional<store::ObjectPose> Pose(const store::AnnotationStore& st, const std::string& sample,
+                                        const std::string& method) const {
+    if (!IsPrediction(method)) return st.LatestPose(sample, method, args.mesh_version);
+    const store::PredictionEntry* e = Entry(sample);
+    if (!e || !e->object_from_canonical) return std::nullopt;
+    store::ObjectPose p;
+    p.stage = method;
+    p.object_from_canonical = *e->object_from_canonical;
+    p.mesh_version = e->mesh_version > 0 ? e->mesh_version : store::LatestMeshVersion(st, sample);
+    return p;
+  }
+  std::string MissingMessage(const std::string& sample, const std::string& method) const {
+    if (IsPrediction(method)) {
+      const store::PredictionEntry* e = Entry(sample);
+      return e ? fmt::format("pose: the prediction for sample {} ({}) has no pose", sample, e->source)
+               : fmt::format("pose: no prediction for sample {} in {} (counts against coverage)", sample,
+                             predictions->path.string());
+    }
+    return args.mesh_version == 0
+               ? fmt::format("pose: sample {} has no pose of stage '{}'", sample, method)
+               : fmt::format("pose: sample {} has no pose of stage '{}' for object mesh version {}", sample, method,
+                             args.mesh_version);
+  }
+};
+
+// Precision, recall, F1 and the counts of predicted against annotated parts (schemas/metrics.md §8).
+void AddContactPrediction(const std::vector<int>& predicted, const std::vector<int>& annotated,
+                          std::map<std::string, double>& values) {
+  const std::set<int> p(predicted.begin(), predicted.end()), g(annotated.begin(), annotated.end());
+  metrics::ContactCounts c;
+  for (int x : p) (g.count(x) ? c.tp : c.fp) += 1;
+  for (int x : g) c.fn += p.count(x) ? 0 : 1;
+  values["contact_tp"] = c.tp;
+  values["contact_fp"] = c.fp;
+  values["contact_fn"] = c.fn;
+  values["contact_precision"] = c.precision();
+  values["contact_recall"] = c.recall();
+  values["contact_f1"] = c.f1();
+}
 
 void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args& args,
                     const std::vector<std::string>& methods, const metrics::MetricOptions& options,
-                    const std::shared_ptr<const body::PartMap>& part_map) {
+                    const std::shared_ptr<const body::PartMap>& part_map, const PoseSources& sources,
+                    const std::map<std::string, metrics::Symmetry>& symmetries) {
   const std::string& name = job.sample.name;
+  std::vector<std::string> verbs;
   auto fail_all = [&](const std::string& message) {
     for (const auto& m : methods) {
-      metrics::EvalRecord r{name, job.sample.category, m, {}, {message}};
+      metrics::EvalRecord r{name, job.sample.category, m, {}, {message}, verbs};
       job.records.push_back(r);
     }
   };
+  try {
+    for (const auto& m : methods) {
+      const bool covered = sources.IsPrediction(m) ? sources.Entry(name) != nullptr
+                                                   : st.LatestPose(name, m, args.mesh_version).has_value();
+      if (covered) job.covered.insert(m);
+    }
+    std::set<std::string> verb_set;
+    for (const auto& t : st.Triplets(name)) verb_set.insert(t.verb);
+    verbs.assign(verb_set.begin(), verb_set.end());
+  } catch (const std::exception& e) {
+    fail_all(fmt::format("sample: {}", e.what()));
+    return;
+  }
   try {
     const store::SampleAssets assets = st.GetAssets(name);
     metrics::SampleData data;
@@ -115,6 +202,7 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
     data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
     data.part_map = part_map;
+    if (const metrics::Symmetry* sym = metrics::FindSymmetry(symmetries, name, job.sample.category)) data.symmetry = *sym;
     // Never a run's prediction; with --contact-annotator the latest row of that annotator.
     std::optional<store::ContactParts> annotated;
     if (args.contact_annotator.empty()) {
@@ -134,10 +222,9 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     if (!assets.camera.is_null() && assets.image_width > 0) {
       camera::PinholeCamera cam = camera::CameraFromJson(assets.camera);
       // Poses and meshes are in the body frame: camera = extrinsic(body + cam_trans).
-      const Eigen::Vector3d cam_trans = assets.smplx_params.is_null()
-                                            ? Eigen::Vector3d::Zero()
-                                            : body::CamTranslation(assets.smplx_params, name);
-      cam.cam_from_world_translation += cam.cam_from_world_rotation * cam_trans;
+      const geometry::Sim3 cam_from_body = *store::CamFromBody(assets, name);
+      cam.cam_from_world_rotation = cam_from_body.rotation;
+      cam.cam_from_world_translation = cam_from_body.translation;
       data.camera = cam;
       try {
         data.human_mask = store::LoadCurrentMask(st, name, assets, "person");
@@ -163,17 +250,25 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     // Build every evaluator needed before the first record, so an unusable mesh fails the sample once.
     if (reference) evaluator(reference->mesh_version);
     for (const auto& method : methods) {
-      if (const auto pose = st.LatestPose(name, method, args.mesh_version)) evaluator(pose->mesh_version);
+      if (const auto pose = sources.Pose(st, name, method)) evaluator(pose->mesh_version);
     }
     if (evaluators.empty()) evaluator(store::LatestMeshVersion(st, name));
     for (const auto& method : methods) {
-      metrics::EvalRecord r{name, job.sample.category, method, {}, {}};
-      const auto pose = st.LatestPose(name, method, args.mesh_version);
+      metrics::EvalRecord r{name, job.sample.category, method, {}, {}, verbs};
+      if (sources.IsPrediction(method)) {
+        const store::PredictionEntry* e = sources.Entry(name);
+        if (e && e->contact_parts) {
+          if (data.contact_parts) {
+            AddContactPrediction(*e->contact_parts, *data.contact_parts, r.values);
+          } else {
+            r.errors.push_back(fmt::format("contact prediction: sample {} has no annotated contact parts", name));
+          }
+        }
+        if (e && e->registration_rms_m) r.values["registration_rms_mm"] = 1000 * *e->registration_rms_m;
+      }
+      const auto pose = sources.Pose(st, name, method);
       if (!pose) {
-        r.errors.push_back(args.mesh_version == 0
-                               ? fmt::format("pose: sample {} has no pose of stage '{}'", name, method)
-                               : fmt::format("pose: sample {} has no pose of stage '{}' for object mesh version {}",
-                                             name, method, args.mesh_version));
+        r.errors.push_back(sources.MissingMessage(name, method));
         job.records.push_back(std::move(r));
         continue;
       }
@@ -186,6 +281,7 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
                                        args.reference));
       }
       metrics::SampleMetrics m = evaluator(pose->mesh_version).Evaluate(pose->object_from_canonical, ref);
+      for (const auto& [k, v] : r.values) m.values[k] = v;  // the prediction's own figures
       if (cross_version) {
         // Different canonical meshes: no vertex or sample correspondence, so the errors come from the
         // posed meshes themselves (metrics::MeshPoseErrors) and the rotation is not defined.
@@ -212,9 +308,56 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
   }
 }
 
+// The samples to evaluate (or validate): --samples, else --category, else all.
+std::vector<store::Sample> SelectSamples(const store::AnnotationStore& st, const Args& args) {
+  std::vector<store::Sample> samples;
+  if (!args.samples.empty()) {
+    for (const auto& n : SplitComma(args.samples)) samples.push_back(st.GetSample(n));
+  } else {
+    store::SampleFilter filter;
+    if (!args.category.empty()) filter.category = args.category;
+    samples = st.ListSamples(filter);
+  }
+  HOI_CHECK(!samples.empty(), "store {}: no samples match", args.store);
+  return samples;
+}
+
+store::PredictionOptions PredictionOptionsOf(const Args& args) {
+  store::PredictionOptions o;
+  o.mesh_frame = store::ParsePredictionFrame(args.frame, "--frame");
+  o.max_registration_rms_m = args.max_registration_rms_mm / 1000;
+  return o;
+}
+
+// hoi-eval validate: every problem of a predictions file, one line per sample.
+int Validate(const Args& args) {
+  HOI_CHECK(fs::exists(args.store), "store {} does not exist", args.store);
+  store::OpenOptions ro;
+  ro.readonly = true;
+  const store::AnnotationStore st = store::AnnotationStore::Open(args.store, ro);
+  const auto samples = SelectSamples(st, args);
+  const store::PredictionOptions options = PredictionOptionsOf(args);
+  const store::Predictions predictions = store::ReadPredictions(st, args.predictions, options);
+  const store::ValidationReport report = store::ValidatePredictions(st, predictions, samples, options);
+  for (const auto& line : report.Lines()) std::cout << line << "\n";
+  const std::size_t covered = report.expected - report.missing.size();
+  std::cout << fmt::format("{}: {} entries accepted, {} problems, {} of {} samples missing (coverage {:.4f}){}\n",
+                           args.predictions, predictions.entries.size(), report.problems.size(), report.missing.size(),
+                           report.expected, report.expected ? static_cast<double>(covered) / report.expected : 0.0,
+                           report.ok() ? "; valid" : "");
+  return report.ok() ? 0 : kExitRegression;
+}
+
 int Run(const Args& args) {
-  const std::vector<std::string> methods = SplitComma(args.methods);
-  HOI_CHECK(!methods.empty(), "--methods: no method given");
+  std::vector<std::string> methods;
+  if (args.predictions.empty() || args.methods_given) methods = SplitComma(args.methods);
+  HOI_CHECK(!methods.empty() || !args.predictions.empty(), "--methods: no method given");
+  HOI_CHECK(args.out.size() > 0, "--out: no output folder given");
+  if (!args.predictions.empty()) {
+    HOI_CHECK(std::find(methods.begin(), methods.end(), args.method) == methods.end(),
+              "--method '{}' is also a stage in --methods; name the predictions differently", args.method);
+    methods.push_back(args.method);
+  }
   metrics::MetricOptions options;
   options.squash = metrics::ParseSquash(args.squash);
   options.contact.sum_over_parts = args.contact_sum;
@@ -231,15 +374,29 @@ int Run(const Args& args) {
   const auto part_map = LoadPartMap(args, st, &part_map_path);
   if (!part_map) spdlog::warn("no part map (--part-map, $HOI_PART_MAP): contact and Co² are not computed");
 
-  std::vector<store::Sample> samples;
-  if (!args.samples.empty()) {
-    for (const auto& n : SplitComma(args.samples)) samples.push_back(st.GetSample(n));
-  } else {
-    store::SampleFilter filter;
-    if (!args.category.empty()) filter.category = args.category;
-    samples = st.ListSamples(filter);
+  const std::vector<store::Sample> samples = SelectSamples(st, args);
+  std::optional<store::Predictions> predictions;
+  if (!args.predictions.empty()) {
+    predictions = store::ReadPredictions(st, args.predictions, PredictionOptionsOf(args));
+    for (const auto& p : predictions->problems) {
+      spdlog::warn("predictions: {}: {}: {}", p.sample.empty() ? "(no sample)" : p.sample, p.source, p.message);
+    }
   }
-  HOI_CHECK(!samples.empty(), "store {}: no samples match", args.store);
+  const PoseSources sources{args, predictions ? &*predictions : nullptr};
+  std::vector<std::pair<std::string, std::string>> comparisons;
+  for (const auto& c : args.compare) {
+    const auto ab = SplitComma(c);
+    HOI_CHECK(ab.size() == 2 && ab[0] != ab[1], "--compare '{}': expected two different methods A,B", c);
+    for (const auto& m : ab) {
+      HOI_CHECK(std::find(methods.begin(), methods.end(), m) != methods.end(),
+                "--compare '{}': '{}' is not an evaluated method", c, m);
+    }
+    comparisons.emplace_back(ab[0], ab[1]);
+  }
+  std::map<std::string, metrics::Symmetry> symmetries;
+  if (!args.symmetry.empty()) symmetries = metrics::ReadSymmetries(args.symmetry);
+  std::optional<nlohmann::json> baseline;
+  if (!args.baseline.empty()) baseline = ReadJsonFile(args.baseline);  // read before the work: fail early
 
   nlohmann::json config = {{"methods", methods},         {"reference", args.reference}, {"mesh_version", args.mesh_version},
                            {"squash", args.squash},      {"contact_sum", args.contact_sum},
@@ -247,7 +404,10 @@ int Run(const Args& args) {
                            {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
                            {"human_samples", args.human_samples}, {"seed", args.seed},
                            {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
-                           {"samples", samples.size()},   {"jobs", args.jobs}};
+                           {"samples", samples.size()},   {"jobs", args.jobs},
+                           {"predictions", args.predictions}, {"predictions_method", args.predictions.empty() ? "" : args.method},
+                           {"bootstrap", args.bootstrap}, {"bootstrap_seed", args.bootstrap_seed},
+                           {"symmetry", args.symmetry}};
   std::string run_id;
   if (!args.no_record) run_id = st.BeginRun("hoi-eval", config, Version());
 
@@ -273,7 +433,7 @@ int Run(const Args& args) {
         }
         conn = slot.get();
       }
-      EvaluateSample(*conn, jobs[i], args, methods, options, part_map);
+      EvaluateSample(*conn, jobs[i], args, methods, options, part_map, sources, symmetries);
       const std::size_t n = ++done;
       std::lock_guard lock(progress_mutex);
       progress(n, jobs.size(), jobs[i].sample.name);
@@ -286,7 +446,10 @@ int Run(const Args& args) {
     }
   }
   std::vector<metrics::EvalRecord> records;
+  std::map<std::string, metrics::Coverage> coverage;
+  for (const auto& m : methods) coverage[m].samples = static_cast<int>(jobs.size());
   for (auto& j : jobs) {
+    for (const auto& m : j.covered) ++coverage[m].covered;
     for (auto& r : j.records) records.push_back(std::move(r));
   }
   int failed_groups = 0;
@@ -297,66 +460,128 @@ int Run(const Args& args) {
     }
   }
 
-  const fs::path out = args.out;
-  fs::create_directories(out / "samples");
-  nlohmann::json all = nlohmann::json::array();
-  std::map<std::string, nlohmann::json> per_sample;
-  for (const auto& r : records) {
-    all.push_back(metrics::RecordToJson(r));
-    per_sample[r.sample].push_back(metrics::RecordToJson(r));
-  }
-  for (const auto& [name, j] : per_sample) {
-    WriteJsonFile(out / "samples" / (FileSafe(name) + ".json"), {{"sample", name}, {"records", j}});
-  }
-  WriteJsonFile(out / "samples.json", all);
-  WriteFileAtomic(out / "samples.csv", metrics::RecordsToCsv(records));
-  const nlohmann::json summary = metrics::SummaryToJson(
-      records, {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
-                {"run_id", run_id},
-                {"store", fs::absolute(args.store).string()}, {"config", config},
-                {"definitions", "schemas/metrics.md"}});
-  WriteJsonFile(out / "summary.json", summary);
-  const std::string note = fmt::format(
+  metrics::ReportInputs in;
+  in.methods = methods;
+  in.coverage = coverage;
+  in.summary.bootstrap_resamples = args.bootstrap;
+  in.summary.bootstrap_seed = args.bootstrap_seed;
+  in.summary.compare = comparisons;
+  in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
+                      {"run_id", run_id},
+                      {"store", fs::absolute(args.store).string()}, {"config", config},
+                      {"definitions", "schemas/metrics.md"}};
+  in.note = fmt::format(
       "hoikit {}, store schema version {}. Store `{}`, reference stage `{}`, {} samples, squash {}; "
       "Rotation = ‖R_pred·R_refᵀ − I‖_F; definitions in schemas/metrics.md.",
       Version(), st.schema_version(), fs::path(args.store).filename().string(), args.reference, samples.size(),
       args.squash);
-  WriteFileAtomic(out / "report.md", metrics::MarkdownReport(records, methods, note));
-  WriteFileAtomic(out / "errors.svg",
-                  metrics::ErrorDistributionSvg(records, methods,
-                                                {"translation_cm", "rotation_deg", "chamfer_cm", "scale",
-                                                 "co2", "collision", "contact", "iou_object"}));
+  const nlohmann::json summary = metrics::WriteReportFolder(args.out, records, in);
 
   if (!args.no_record) {
-    st.WriteTransaction([&] {
-      for (const auto& r : records) {
-        for (const auto& [metric, value] : r.values) {
-          if (std::isfinite(value)) st.AddMetric(run_id, r.sample, r.method, metric, value);
-        }
+    std::vector<store::MetricValue> values;
+    for (const auto& r : records) {
+      for (const auto& [metric, value] : r.values) {
+        if (std::isfinite(value)) values.push_back({run_id, r.sample, r.method, metric, value});
       }
-    });
+    }
+    st.AddMetrics(run_id, values);
     st.FinishRun(run_id, failed_groups == 0 ? "ok" : "ok_with_errors");
   }
   std::cout << fmt::format("{} samples, {} methods, {} metric groups not computed; wrote {}{}\n",
-                           samples.size(), methods.size(), failed_groups, out.string(),
+                           samples.size(), methods.size(), failed_groups, args.out,
                            run_id.empty() ? "" : "; run " + run_id);
-  return failed_groups == 0 ? 0 : 2;
+
+  // Gates, in the order of their exit statuses' precedence: regressions, then coverage.
+  bool regression = false;
+  for (const auto& expr : args.fail_if) {
+    const metrics::GateOutcome g = metrics::EvaluateFailIf(expr, summary);
+    if (g.failed) {
+      regression = true;
+      std::cout << fmt::format("gate failed: --fail-if '{}'\n", expr);
+      for (const auto& l : g.lines) std::cout << "  " << l << "\n";
+    }
+  }
+  if (baseline) {
+    const metrics::GateOutcome g = metrics::CompareToBaseline(summary, *baseline, args.tolerance);
+    if (g.failed) {
+      regression = true;
+      std::cout << fmt::format("regression against the baseline {} (tolerance {:g}):\n", args.baseline, args.tolerance);
+      for (const auto& l : g.lines) std::cout << "  " << l << "\n";
+    }
+  }
+  bool low_coverage = false;
+  for (const auto& [m, c] : coverage) {
+    if (args.require_coverage > 0 && c.fraction() < args.require_coverage) {
+      low_coverage = true;
+      std::cout << fmt::format("coverage of {} is {:.4f} ({} of {} samples), below the required {:g}\n", m,
+                               c.fraction(), c.covered, c.samples, args.require_coverage);
+    }
+  }
+  if (regression) return kExitRegression;
+  if (low_coverage) return kExitCoverage;
+  return failed_groups == 0 ? 0 : kExitNotComputed;
+}
+
+
+// Options shared by evaluation and `validate`.
+void AddPredictionOptions(CLI::App& app, Args& args) {
+  app.add_option("--frame", args.frame,
+                 "frame of the meshes of a posed-mesh folder: body | camera (JSON files state their own frame)")
+      ->capture_default_str();
+  app.add_option("--max-registration-rms-mm", args.max_registration_rms_mm,
+                 "a posed mesh whose registration residual exceeds this is refused (not a posed copy)")
+      ->capture_default_str();
+  app.add_option("--samples", args.samples, "comma-separated sample names <category>/<id> (default: all)");
+  app.add_option("--category", args.category, "only samples of this category");
+  app.add_option("--log-level", args.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+}
+
+int ValidateMain(int argc, char** argv) {
+  CLI::App app{
+      "hoi-eval validate: check a predictions file or posed-mesh folder against a store\n"
+      "(schemas/predictions.schema.json): missing and extra samples, NaN/Inf, non-orthonormal R,\n"
+      "non-positive scale, wrong vertex counts, meshes that are not posed copies, a frame mismatch\n"
+      "(an object tens of metres from the body in the body frame), duplicate entries. Prints one\n"
+      "line per problem. Exit status: 0 valid, 3 problems found, 1 fatal error (unreadable file)."};
+  Args args;
+  app.add_option("store", args.store, "annotation store (.hoidb)")->required();
+  app.add_option("--predictions", args.predictions, "predictions: .json, .jsonl or a folder of posed meshes")
+      ->required();
+  AddPredictionOptions(app, args);
+  CLI11_PARSE(app, argc, argv);
+  InitLogging(args.log_level);
+  try {
+    return Validate(args);
+  } catch (const std::exception& e) {
+    std::cerr << "hoi-eval validate: error: " << e.what() << "\n";
+    return 1;
+  }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "validate") return ValidateMain(argc - 1, argv + 1);
   CLI::App app{
-      "hoi-eval: evaluate object poses of an annotation store against a reference stage.\n"
+      "hoi-eval: evaluate object poses against a reference stage: stages of an annotation store\n"
+      "(--methods), or another method's predictions read from files (--predictions, --method;\n"
+      "formats in schemas/predictions.schema.json). `hoi-eval validate STORE --predictions PATH`\n"
+      "checks such a file first (see `hoi-eval validate --help`).\n"
       "Writes OUT/samples/<sample>.json, OUT/samples.json, OUT/samples.csv, OUT/summary.json\n"
-      "(per method and per category: mean and median of every metric), OUT/report.md (paper\n"
-      "Table 1 / Table 2 form, IoUs, medians, per category) and OUT/errors.svg; records the run\n"
-      "and every value in the store. Metrics that cannot be computed for a sample are listed\n"
-      "and the batch goes on. Exit status: 0 all computed, 2 some not computed, 1 fatal error.\n"
+      "(per method, per category and per interaction verb: count, mean and median of every metric\n"
+      "with seeded bootstrap 95 % intervals; coverage; paired comparisons), OUT/report.md and\n"
+      "OUT/report.html (leaderboard, paper Table 1 / Table 2 form, IoUs, medians, intervals,\n"
+      "comparisons, per category and verb; the HTML with SVG error CDFs, per-category bars and\n"
+      "Co² against translation) and OUT/errors.svg; records the run and every value in the store.\n"
+      "Metrics that cannot be computed for a sample are listed and the batch goes on.\n"
+      "Exit status: 0 all computed, 2 some not computed, 3 a --fail-if gate or the --baseline\n"
+      "comparison failed, 4 a method's coverage is below --require-coverage, 1 fatal error.\n"
       "Definitions: schemas/metrics.md."};
   Args args;
   app.add_option("store", args.store, "annotation store (.hoidb)")->required();
-  app.add_option("--methods", args.methods, "comma-separated stages to evaluate")->capture_default_str();
+  auto* methods_opt = app.add_option("--methods", args.methods,
+                                     "comma-separated stages to evaluate (with --predictions: only when given)")
+                          ->capture_default_str();
   app.add_option("--reference", args.reference, "reference stage")->capture_default_str();
   app.add_option("--out", args.out, "output folder")->required();
   app.add_option("--jobs", args.jobs, "samples evaluated in parallel (<= 0: all cores)")->capture_default_str();
@@ -364,8 +589,11 @@ int main(int argc, char** argv) {
                  "evaluate each method's latest pose of this object mesh version (0: the latest pose of any "
                  "version; the reference is always its stage's latest pose)")
       ->capture_default_str();
-  app.add_option("--samples", args.samples, "comma-separated sample names <category>/<id> (default: all)");
-  app.add_option("--category", args.category, "only samples of this category");
+  app.add_option("--predictions", args.predictions,
+                 "evaluate another method's predictions: a .json or .jsonl file of poses (and contact parts) or a "
+                 "folder <category>/<sample>/object_mesh.obj|.ply of posed meshes");
+  app.add_option("--method", args.method, "name of the predictions' method (default: the file or folder name)");
+  AddPredictionOptions(app, args);
   app.add_option("--squash", args.squash, "Co² squash: none | sigmoid | 2sigmoid-1")->capture_default_str();
   app.add_option("--part-map", args.part_map,
                  "34-part map JSON (default $HOI_PART_MAP, else <dataset_root>/models/part_map.json)");
@@ -381,10 +609,34 @@ int main(int argc, char** argv) {
   app.add_option("--chamfer-samples", args.chamfer_samples, "surface samples on the object")->capture_default_str();
   app.add_option("--human-samples", args.human_samples, "surface samples on the human (collision)")->capture_default_str();
   app.add_option("--seed", args.seed, "sampling seed (object: seed, human: seed + 1)")->capture_default_str();
-  app.add_option("--log-level", args.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  app.add_option("--symmetry", args.symmetry,
+                 "JSON of object symmetries per category or sample ({\"axis\": [x,y,z]} continuous, with \"order\": n "
+                 "n-fold, or {\"rotations\": [...]}; canonical frame, about the vertex centroid): rotation errors and "
+                 "MSSD/MSPD respect them (schemas/metrics.md §2b)");
+  app.add_option("--bootstrap", args.bootstrap, "bootstrap resamples for the 95 % intervals (0: none)")
+      ->capture_default_str();
+  app.add_option("--bootstrap-seed", args.bootstrap_seed, "seed of the bootstrap")->capture_default_str();
+  app.add_option("--compare", args.compare,
+                 "A,B: paired per-sample differences of two evaluated methods, wins/losses/ties and the Wilcoxon "
+                 "signed-rank p-value (repeatable)");
+  app.add_option("--require-coverage", args.require_coverage,
+                 "fail (exit 4) when a method has a pose for less than this fraction of the samples, e.g. 0.98");
+  app.add_option("--fail-if", args.fail_if,
+                 "fail (exit 3) when the expression holds, e.g. 'co2.mean > 0.2' or 'optimized.translation_cm.median "
+                 ">= 5 or coverage < 0.98' (schemas/metrics.md §13; repeatable)");
+  app.add_option("--baseline", args.baseline,
+                 "an earlier summary.json: fail (exit 3) when a method's mean got worse than it by more than "
+                 "--tolerance");
+  app.add_option("--tolerance", args.tolerance, "relative tolerance of --baseline (0.05: 5 % of the baseline mean)")
+      ->capture_default_str();
   app.set_version_flag("--version", hoi::VersionText("hoi-eval"));
   CLI11_PARSE(app, argc, argv);
   InitLogging(args.log_level);
+  args.methods_given = methods_opt->count() > 0;
+  if (!args.predictions.empty() && args.method.empty()) {
+    const fs::path p = fs::path(args.predictions).lexically_normal();
+    args.method = (p.has_filename() ? p : p.parent_path()).stem().string();
+  }
   try {
     return Run(args);
   } catch (const std::exception& e) {

@@ -1,0 +1,522 @@
+// hoi-eval on predictions read from files (issue 16): exact figures on constructed predictions
+// (a 10 cm shift, a 30° rotation about the centroid, the same pose as JSON, as JSONL in the
+// camera frame and as a posed mesh), `hoi-eval validate` catching each listed problem, coverage
+// and --require-coverage, the CI gates (--fail-if, --baseline), --compare, contact predictions,
+// `hoi-store import-predictions`, and the HTML report rendered by headless Chromium.
+#include <gmock/gmock.h>
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "hoi/body/part_map.h"
+#include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/file.h"
+#include "hoi/core/temp_dir.h"
+#include "hoi/geometry/chamfer.h"
+#include "hoi/image/image.h"
+#include "hoi/mesh/primitives.h"
+#include "hoi/mesh/triangle_mesh.h"
+#include "hoi/metrics/projection.h"
+#include "hoi/store/annotation_store.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace hoi;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+struct RunResult {
+  int status = -1;
+  std::string output;
+};
+
+RunResult Shell(const std::string& cmd) {
+  RunResult r;
+  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, pipe)) r.output += buf;
+  const int raw = pclose(pipe);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return r;
+}
+
+const std::string kEval = HOI_EVAL_BINARY;
+const std::string kStoreTool = (fs::path(HOI_EVAL_BINARY).parent_path().parent_path() / "hoi-store" / "hoi-store").string();
+
+geometry::Sim3 Rotation(double deg, const Eigen::Vector3d& axis) {
+  geometry::Sim3 s;
+  s.rotation = Eigen::AngleAxisd(deg * M_PI / 180, axis.normalized()).toRotationMatrix();
+  return s;
+}
+
+// An asymmetric closed object (a deformed icosphere: registration has one answer), centred so
+// that its vertex centroid is the origin of the canonical frame.
+mesh::TriangleMesh AsymmetricObject() {
+  mesh::TriangleMesh m = mesh::MakeIcosphere(2, 0.1);
+  for (int i = 0; i < m.NumVertices(); ++i) {
+    const Eigen::Vector3d v = m.vertices.row(i).transpose();
+    m.vertices.row(i) = Eigen::RowVector3d(1.6 * v.x() + 3 * v.z() * v.z(), v.y() + 2 * v.x() * v.x(), 0.6 * v.z());
+  }
+  const Eigen::RowVector3d c = m.vertices.colwise().mean();
+  m.vertices.rowwise() -= c;
+  return m;
+}
+
+// A store of `n` samples toys/s0 … : human = sphere r 0.3 at the body origin, camera ≈ 25 m away
+// with a rotated extrinsic and a cam_trans (so body and camera frames differ by more than a
+// shift), ground truth next to the sphere, masks = the ground-truth silhouettes, contact parts
+// annotated, one HOI triplet per sample.
+struct PredStore {
+  ScopedTempDir tmp;
+  fs::path root, db;
+  body::PartMap map;
+  mesh::TriangleMesh object = AsymmetricObject();
+  camera::PinholeCamera cam;       // extrinsic as stored (world = camera frame of the dataset)
+  Eigen::Vector3d cam_trans{0.05, -0.1, 0.5};
+  geometry::Sim3 cam_from_body;    // extrinsic ∘ (+cam_trans)
+  std::vector<geometry::Sim3> gt;
+  int n;
+
+  explicit PredStore(const std::string& name, int count = 4) : tmp("hoi_pred_cli_" + name), n(count) {
+    root = tmp.path();
+    db = root / "toy.hoidb";
+    const auto human = mesh::MakeIcosphere(3, 0.3);
+    mesh::WriteMesh(root / "human.obj", human);
+    mesh::WriteMesh(root / "object.obj", object);
+    map.version = "toy-map/1";
+    map.part_of_vertex.resize(human.NumVertices());
+    for (int v = 0; v < human.NumVertices(); ++v) map.part_of_vertex[v] = v % body::kNumParts;
+    fs::create_directories(root / "models");
+    body::WritePartMap(root / "models" / "part_map.json", map);
+    cam.width = 96;
+    cam.height = 64;
+    cam.fx = cam.fy = 1500;
+    cam.cx = 48;
+    cam.cy = 32;
+    cam.cam_from_world_rotation = Rotation(8, {1, 0.3, 0}).rotation;
+    cam.cam_from_world_translation = {0.02, 0.01, 24.5};
+    cam_from_body.rotation = cam.cam_from_world_rotation;
+    cam_from_body.translation = cam.cam_from_world_translation + cam.cam_from_world_rotation * cam_trans;
+    camera::PinholeCamera cam_body = cam;
+    cam_body.cam_from_world_translation = cam_from_body.translation;
+    image::WriteImage(root / "person.png", metrics::Silhouette(cam_body, human));
+
+    store::AnnotationStore st = store::AnnotationStore::Open(db, {.create = true});
+    st.SetDatasetRoot(root);
+    const auto author = store::Author::Annotator("test");
+    for (int i = 0; i < n; ++i) {
+      geometry::Sim3 g = Rotation(20 + 3 * i, {0.2, 1, 0.4});
+      g.translation = {0.36 + 0.01 * i, 0.02, -0.03};
+      g.scale = 1.1;
+      gt.push_back(g);
+      const std::string mask = fmt::format("object{}.png", i);
+      image::WriteImage(root / mask, metrics::Silhouette(cam_body, object.Transformed(g)));
+      store::SampleAssets a;
+      a.human_mesh = "human.obj";
+      a.object_mesh = "object.obj";
+      a.person_mask = "person.png";
+      a.object_mask = mask;
+      a.image_width = cam.width;
+      a.image_height = cam.height;
+      a.camera = camera::CameraToJson(cam);
+      a.smplx_params = {{"cam_trans", {cam_trans.x(), cam_trans.y(), cam_trans.z()}}};
+      st.AddSample("toys", fmt::format("s{}", i), a);
+      const std::string sample = Name(i);
+      st.AddPose(sample, store::kStageGroundTruth, g, author);
+      geometry::Sim3 coarse = g;
+      coarse.translation += Eigen::Vector3d(0.02 * (i + 1), 0, 0.05);
+      st.AddPose(sample, store::kStageCoarse, coarse, author);
+      st.SetContactParts(sample, {3, 17}, map.version, author);
+      st.AddTriplet(sample, i % 2 ? "ride" : "hold", "thing", "test");
+    }
+  }
+  static std::string Name(int i) { return fmt::format("toys/s{}", i); }
+
+  // A predictions .json file of poses (body frame unless `frame` says otherwise).
+  fs::path WriteJson(const std::string& file, const std::vector<nlohmann::json>& entries,
+                     const std::string& frame = "body") const {
+    nlohmann::json doc = {{"format", "hoikit-predictions"}, {"version", 1}, {"frame", frame},
+                          {"predictions", entries}};
+    WriteFileAtomic(root / file, doc.dump(2));
+    return root / file;
+  }
+  std::string Eval(const std::string& args) const { return fmt::format("{} {} {}", kEval, db.string(), args); }
+};
+
+nlohmann::json PoseEntry(const std::string& sample, const geometry::Sim3& pose) {
+  nlohmann::json j = store::Sim3ToJson(pose);
+  j["sample"] = sample;
+  return j;
+}
+
+// The record of `method` for `sample` in OUT/samples.json.
+nlohmann::json Record(const fs::path& out, const std::string& sample, const std::string& method) {
+  for (const auto& r : ReadJsonFile(out / "samples.json")) {
+    if (r["sample"] == sample && r["method"] == method) return r;
+  }
+  ADD_FAILURE() << "no record " << sample << " / " << method;
+  return {};
+}
+
+double Value(const nlohmann::json& record, const std::string& key) {
+  if (!record.contains("values") || !record["values"].contains(key)) {
+    ADD_FAILURE() << "no value " << key << " in " << record.dump();
+    return NAN;
+  }
+  return record["values"][key].get<double>();
+}
+
+TEST(Predictions, ShiftedAndRotatedGroundTruthGiveExactFigures) {
+  const PredStore s("exact", 2);
+  // Sample 0: ground truth shifted 10 cm along x (body frame). Sample 1: rotated 30° about its
+  // centroid (the canonical centroid is the origin, so the posed centroid is t).
+  geometry::Sim3 shifted = s.gt[0];
+  shifted.translation.x() += 0.10;
+  geometry::Sim3 rotated = s.gt[1];
+  rotated.rotation = Rotation(30, {0.3, -0.5, 1}).rotation * s.gt[1].rotation;
+  const fs::path file = s.WriteJson("exact.json", {PoseEntry(PredStore::Name(0), shifted), PoseEntry(PredStore::Name(1), rotated)});
+  const fs::path out = s.root / "out";
+  const RunResult r = Shell(s.Eval(fmt::format("--predictions {} --method exact --out {} --no-record", file.string(), out.string())));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto r0 = Record(out, PredStore::Name(0), "exact");
+  EXPECT_NEAR(Value(r0, "translation_cm"), 10.0, 1e-9);
+  EXPECT_NEAR(Value(r0, "rotation_deg"), 0.0, 1e-9);
+  EXPECT_NEAR(Value(r0, "scale"), 0.0, 1e-12);
+  // Chamfer of the moved canonical samples, by an independent route (two point sets, brute KD).
+  const geometry::Points samples = mesh::SampleSurface(s.object, 10000, 20250601).points;
+  const double chamfer = 100 * geometry::ChamferDistance(shifted.Apply(samples), s.gt[0].Apply(samples));
+  EXPECT_NEAR(Value(r0, "chamfer_cm"), chamfer, 1e-6);
+  EXPECT_GT(chamfer, 5.0);   // ≈ 10 cm: a 10 cm shift of a 0.3 m object
+  EXPECT_LT(chamfer, 15.0);
+  const auto r1 = Record(out, PredStore::Name(1), "exact");
+  EXPECT_NEAR(Value(r1, "rotation_deg"), 30.0, 1e-7);
+  EXPECT_NEAR(Value(r1, "translation_cm"), 0.0, 1e-9);
+  // The split along the viewing ray: a shift along body x has both parts, summing in squares.
+  EXPECT_NEAR(std::hypot(Value(r0, "translation_ray_cm"), Value(r0, "translation_image_cm")), 10.0, 1e-9);
+  // The summary's coverage: both samples predicted.
+  const auto summary = ReadJsonFile(out / "summary.json");
+  EXPECT_EQ(summary["coverage"]["exact"]["covered"], 2);
+  EXPECT_DOUBLE_EQ(summary["coverage"]["exact"]["fraction"].get<double>(), 1.0);
+}
+
+TEST(Predictions, JsonCameraFrameJsonlFourByFourAndPosedMeshGiveTheSameMetrics) {
+  const PredStore s("same", 3);
+  std::vector<nlohmann::json> body_entries;
+  std::string jsonl;
+  const fs::path meshes = s.root / "posed_meshes";
+  std::vector<geometry::Sim3> preds;
+  for (int i = 0; i < s.n; ++i) {
+    geometry::Sim3 p = s.gt[i];
+    p.translation += Eigen::Vector3d(0.03 * i, -0.02, 0.04);
+    p.rotation = Rotation(5 + 4 * i, {1, 0, 0.2}).rotation * p.rotation;
+    p.scale = 1.1 * (1 + 0.02 * i);
+    preds.push_back(p);
+    body_entries.push_back(PoseEntry(PredStore::Name(i), p));
+    // Camera frame, as a 4×4 T, one JSONL line each.
+    const Eigen::Matrix4d t = (s.cam_from_body * p).ToMatrix();
+    nlohmann::json line = {{"sample", PredStore::Name(i)}, {"frame", "camera"}};
+    for (int r = 0; r < 4; ++r) line["T"].push_back({t(r, 0), t(r, 1), t(r, 2), t(r, 3)});
+    jsonl += line.dump() + "\n";
+    mesh::WriteMesh(meshes / "toys" / fmt::format("s{}", i) / "object_mesh.obj", s.object.Transformed(p));
+  }
+  const fs::path json = s.WriteJson("body.json", body_entries);
+  WriteFileAtomic(s.root / "camera.jsonl", jsonl);
+  const fs::path out_json = s.root / "out_json", out_jsonl = s.root / "out_jsonl", out_mesh = s.root / "out_mesh";
+  ASSERT_EQ(Shell(s.Eval(fmt::format("--predictions {} --method m --out {}", json.string(), out_json.string()))).status, 0);
+  const RunResult rl = Shell(s.Eval(fmt::format("--predictions {} --method m --out {}", (s.root / "camera.jsonl").string(), out_jsonl.string())));
+  ASSERT_EQ(rl.status, 0) << rl.output;
+  const RunResult rm = Shell(s.Eval(fmt::format("--predictions {} --method m --out {}", meshes.string(), out_mesh.string())));
+  ASSERT_EQ(rm.status, 0) << rm.output;
+  for (int i = 0; i < s.n; ++i) {
+    const auto a = Record(out_json, PredStore::Name(i), "m");
+    const auto b = Record(out_jsonl, PredStore::Name(i), "m");
+    const auto c = Record(out_mesh, PredStore::Name(i), "m");
+    for (const char* k : {"translation_cm", "rotation_deg", "chamfer_cm", "scale", "co2", "iou_object"}) {
+      SCOPED_TRACE(fmt::format("sample {} {}", i, k));
+      EXPECT_NEAR(Value(b, k), Value(a, k), 1e-7 * std::max(1.0, std::abs(Value(a, k))));
+      EXPECT_NEAR(Value(c, k), Value(a, k), 1e-4 * std::max(1.0, std::abs(Value(a, k))));
+    }
+    EXPECT_LT(Value(c, "registration_rms_mm"), 1e-3);  // posed copies: residual of the OBJ's rounding
+    EXPECT_GT(Value(a, "rotation_deg"), 1.0);          // the figures compared are not trivially 0
+  }
+  // The store keeps them too: import-predictions as a stage, then evaluate the stage.
+  const RunResult imp = Shell(fmt::format("{} import-predictions {} {} --stage phosa", kStoreTool, s.db.string(), json.string()));
+  ASSERT_EQ(imp.status, 0) << imp.output;
+  EXPECT_THAT(imp.output, HasSubstr("\"poses\": 3"));
+  const fs::path out_stage = s.root / "out_stage";
+  ASSERT_EQ(Shell(s.Eval(fmt::format("--methods phosa --out {}", out_stage.string()))).status, 0);
+  for (int i = 0; i < s.n; ++i) {
+    EXPECT_NEAR(Value(Record(out_stage, PredStore::Name(i), "phosa"), "translation_cm"),
+                Value(Record(out_json, PredStore::Name(i), "m"), "translation_cm"), 1e-9);
+  }
+}
+
+// One problem each: the validator names the sample and the problem and exits 3.
+class Validator : public ::testing::Test {
+ protected:
+  PredStore s{"validate", 3};
+  std::vector<nlohmann::json> Good() const {
+    std::vector<nlohmann::json> e;
+    for (int i = 0; i < s.n; ++i) e.push_back(PoseEntry(PredStore::Name(i), s.gt[i]));
+    return e;
+  }
+  RunResult Validate(const fs::path& file) const {
+    return Shell(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), file.string()));
+  }
+  void ExpectProblem(const fs::path& file, const std::string& sample, const std::string& message) const {
+    const RunResult r = Validate(file);
+    EXPECT_EQ(r.status, 3) << r.output;
+    EXPECT_THAT(r.output, HasSubstr(sample + ": " + file.string()));
+    EXPECT_THAT(r.output, HasSubstr(message));
+  }
+};
+
+TEST_F(Validator, AValidFilePasses) {
+  const RunResult r = Validate(s.WriteJson("good.json", Good()));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("3 entries accepted, 0 problems, 0 of 3 samples missing (coverage 1.0000); valid"));
+}
+
+TEST_F(Validator, MissingSample) {
+  auto e = Good();
+  e.pop_back();
+  const RunResult r = Validate(s.WriteJson("missing.json", e));
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("toys/s2: missing"));
+  EXPECT_THAT(r.output, HasSubstr("coverage 0.6667"));
+}
+
+TEST_F(Validator, ExtraSample) {
+  auto e = Good();
+  e.push_back(PoseEntry("toys/nope", s.gt[0]));
+  ExpectProblem(s.WriteJson("extra.json", e), "toys/nope", "extra sample: the store has no sample of this name");
+}
+
+TEST_F(Validator, NanAndInfinity) {
+  auto e = Good();
+  e[1]["t"][2] = nullptr;  // how a writer without NaN support spells NaN
+  const fs::path f = s.WriteJson("nan.json", e);
+  ExpectProblem(f, "toys/s1", "t[2] is not finite (NaN/Inf)");
+  // Python's json.dumps writes bare NaN / Infinity: refused per entry, not the whole file.
+  std::string text = ReadFileToString(f);
+  std::string row = fmt::format("{{\"sample\": \"toys/s0\", \"frame\": \"body\", \"R\": [[1,0,0],[0,1,0],[0,0,1]], "
+                                "\"t\": [Infinity, 0, 0], \"s\": 1}}\n");
+  WriteFileAtomic(s.root / "inf.jsonl", row);
+  ExpectProblem(s.root / "inf.jsonl", "toys/s0", "t[0] is not finite (NaN/Inf)");
+}
+
+TEST_F(Validator, NonOrthonormalRotation) {
+  auto e = Good();
+  e[0]["R"][0][0] = e[0]["R"][0][0].get<double>() * 1.2;
+  ExpectProblem(s.WriteJson("orth.json", e), "toys/s0", "R is not orthonormal");
+  auto m = Good();
+  m[2]["R"] = {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  ExpectProblem(s.WriteJson("mirror.json", m), "toys/s2", "R is a reflection");
+}
+
+TEST_F(Validator, NonPositiveScale) {
+  auto e = Good();
+  e[1]["s"] = -0.5;
+  ExpectProblem(s.WriteJson("scale.json", e), "toys/s1", "scale s = -0.5 is not positive");
+}
+
+TEST_F(Validator, WrongVertexCountAndNotAPosedCopy) {
+  const fs::path meshes = s.root / "bad_meshes";
+  mesh::TriangleMesh fewer = mesh::MakeIcosphere(1, 0.1);
+  mesh::WriteMesh(meshes / "toys" / "s0" / "object_mesh.obj", fewer);
+  mesh::TriangleMesh bent = s.object.Transformed(s.gt[1]);
+  bent.vertices.col(0) *= 1.3;  // same vertex count, not a similarity of the canonical mesh
+  mesh::WriteMesh(meshes / "toys" / "s1" / "object_mesh.obj", bent);
+  mesh::WriteMesh(meshes / "toys" / "s2" / "object_mesh.obj", s.object.Transformed(s.gt[2]));
+  const RunResult r = Validate(meshes);
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(fmt::format("toys/s0: {}: wrong vertex count: {} vertices, the store's object mesh "
+                                              "(version 1) has {}",
+                                              (meshes / "toys" / "s0" / "object_mesh.obj").string(),
+                                              fewer.NumVertices(), s.object.NumVertices())));
+  EXPECT_THAT(r.output, HasSubstr("toys/s1: "));
+  EXPECT_THAT(r.output, HasSubstr("not a posed copy of the store's object mesh (version 1): registration residual"));
+  EXPECT_THAT(r.output, Not(HasSubstr("toys/s2: ")));
+}
+
+TEST_F(Validator, FrameMismatch) {
+  // Camera-frame poses in a file that says "body": the object lands ≈ 25 m from the body.
+  auto e = Good();
+  e[2] = PoseEntry(PredStore::Name(2), s.cam_from_body * s.gt[2]);
+  ExpectProblem(s.WriteJson("frame.json", e), "toys/s2", "frame mismatch: the object is 2");
+  // The same poses declared as camera frame are fine.
+  std::vector<nlohmann::json> cam;
+  for (int i = 0; i < s.n; ++i) cam.push_back(PoseEntry(PredStore::Name(i), s.cam_from_body * s.gt[i]));
+  EXPECT_EQ(Validate(s.WriteJson("frame_ok.json", cam, "camera")).status, 0);
+}
+
+TEST_F(Validator, DuplicateEntries) {
+  auto e = Good();
+  e.push_back(PoseEntry(PredStore::Name(1), s.gt[0]));
+  const fs::path f = s.WriteJson("dup.json", e);
+  ExpectProblem(f, "toys/s1", fmt::format("duplicate entry (first at {}:predictions[1])", f.string()));
+  // A duplicated sample is used by neither entry: evaluation counts it as not covered.
+  const fs::path out = s.root / "dup_out";
+  const RunResult r = Shell(s.Eval(fmt::format("--predictions {} --method d --out {} --require-coverage 0.9", f.string(), out.string())));
+  EXPECT_EQ(r.status, 4) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("coverage of d is 0.6667 (2 of 3 samples), below the required 0.9"));
+}
+
+TEST_F(Validator, MalformedFileIsAFatalErrorNamingIt) {
+  WriteFileAtomic(s.root / "broken.json", "{\"frame\": \"body\", \"predictions\": [");
+  const RunResult r = Validate(s.root / "broken.json");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr((s.root / "broken.json").string() + ": malformed JSON"));
+  WriteFileAtomic(s.root / "noframe.json", "{\"predictions\": []}");
+  EXPECT_THAT(Validate(s.root / "noframe.json").output, HasSubstr("expected an object with \"frame\""));
+}
+
+TEST(Predictions, CoverageBelowTheBoundFailsTheRunAndAtTheBoundPasses) {
+  const PredStore s("coverage", 4);
+  std::vector<nlohmann::json> e;
+  for (int i = 0; i < 3; ++i) e.push_back(PoseEntry(PredStore::Name(i), s.gt[i]));  // 3 of 4
+  const fs::path f = s.WriteJson("three.json", e);
+  const RunResult low = Shell(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.98", f.string(), (s.root / "a").string())));
+  EXPECT_EQ(low.status, 4) << low.output;
+  EXPECT_THAT(low.output, HasSubstr("coverage of three is 0.7500 (3 of 4 samples), below the required 0.98"));
+  EXPECT_THAT(Record(s.root / "a", PredStore::Name(3), "three")["errors"][0].get<std::string>(),
+              HasSubstr("no prediction for sample toys/s3"));
+  const RunResult ok = Shell(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.75", f.string(), (s.root / "b").string())));
+  EXPECT_EQ(ok.status, 2) << ok.output;  // passes the bound; the missing sample is still "not computed"
+  EXPECT_THAT(ok.output, Not(HasSubstr("below the required")));
+}
+
+TEST(Predictions, GatesFailOnAConstructedRegressionAndPassWithout) {
+  const PredStore s("gates", 3);
+  auto entries = [&](double shift) {
+    std::vector<nlohmann::json> e;
+    for (int i = 0; i < s.n; ++i) {
+      geometry::Sim3 p = s.gt[i];
+      p.translation.x() += shift;
+      e.push_back(PoseEntry(PredStore::Name(i), p));
+    }
+    return e;
+  };
+  const fs::path good = s.WriteJson("m.json", entries(0.02));
+  const fs::path out1 = s.root / "run1";
+  const RunResult first = Shell(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3'", good.string(), out1.string())));
+  ASSERT_EQ(first.status, 0) << first.output;
+  // The same again against its own summary: no regression.
+  const RunResult same = Shell(s.Eval(fmt::format("--predictions {} --out {} --baseline {} --tolerance 0.01", good.string(),
+                                                (s.root / "run2").string(), (out1 / "summary.json").string())));
+  EXPECT_EQ(same.status, 0) << same.output;
+  // 2 cm → 4 cm: both gates fail with the offending figures; exit 3.
+  const fs::path worse = s.root / "worse" / "m.json";
+  fs::create_directories(worse.parent_path());
+  fs::copy_file(s.WriteJson("m_worse.json", entries(0.04)), worse);
+  const RunResult bad = Shell(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3' "
+                                               "--fail-if 'm.rotation_deg.mean > 1 or m.translation_cm.median >= 3.5' "
+                                               "--baseline {} --tolerance 0.01",
+                                               worse.string(), (s.root / "run3").string(), (out1 / "summary.json").string())));
+  EXPECT_EQ(bad.status, 3) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr("gate failed: --fail-if 'translation_cm.mean > 3'\n  m: translation_cm.mean = 4 > 3"));
+  EXPECT_THAT(bad.output, HasSubstr("m: translation_cm.median = 4 >= 3.5"));
+  EXPECT_THAT(bad.output, HasSubstr("m: translation_cm.mean = 4, baseline 2 (+100%, tolerance 1%)"));
+  const RunResult typo = Shell(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean >> 3'", good.string(), (s.root / "run4").string())));
+  EXPECT_EQ(typo.status, 1) << typo.output;
+  EXPECT_THAT(typo.output, HasSubstr("--fail-if 'translation_cm.mean >> 3'"));
+}
+
+TEST(Predictions, ContactPredictionsAndPairedComparison) {
+  const PredStore s("contact", 3);  // annotated parts {3, 17} everywhere
+  std::vector<nlohmann::json> e;
+  const std::vector<std::vector<int>> predicted = {{3, 17}, {3, 5, 9}, {}};
+  for (int i = 0; i < s.n; ++i) {
+    nlohmann::json j = PoseEntry(PredStore::Name(i), s.gt[i]);
+    j["contact_parts"] = predicted[i];
+    e.push_back(j);
+  }
+  const fs::path f = s.WriteJson("c.json", e);
+  const fs::path out = s.root / "out";
+  const RunResult r = Shell(s.Eval(fmt::format("--methods coarse --predictions {} --method c --out {} --compare c,coarse --bootstrap 200", f.string(), out.string())));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto a = Record(out, PredStore::Name(0), "c"), b = Record(out, PredStore::Name(1), "c"), c = Record(out, PredStore::Name(2), "c");
+  EXPECT_DOUBLE_EQ(Value(a, "contact_f1"), 1.0);
+  EXPECT_DOUBLE_EQ(Value(b, "contact_precision"), 1.0 / 3);  // TP 1, FP 2
+  EXPECT_DOUBLE_EQ(Value(b, "contact_recall"), 0.5);          // FN 1
+  EXPECT_DOUBLE_EQ(Value(b, "contact_f1"), 0.4);              // 2·1 / (2 + 2 + 1)
+  EXPECT_DOUBLE_EQ(Value(c, "contact_precision"), 0.0);       // predicted nothing, truth has parts
+  EXPECT_DOUBLE_EQ(Value(c, "contact_recall"), 0.0);
+  const auto summary = ReadJsonFile(out / "summary.json");
+  const auto& micro = summary["contact_micro"]["c"];
+  EXPECT_DOUBLE_EQ(micro["precision"].get<double>(), 3.0 / 5);  // TP 3, FP 2
+  EXPECT_DOUBLE_EQ(micro["recall"].get<double>(), 3.0 / 6);     // FN 3
+  EXPECT_DOUBLE_EQ(summary["methods"]["c"]["contact_f1"]["mean"].get<double>(), (1 + 0.4 + 0) / 3);  // macro
+  // c = ground truth beats coarse on every sample's translation: 3 wins, exact p = 2/2³.
+  const auto& cmp = summary["comparisons"]["c vs coarse"]["translation_cm"];
+  EXPECT_EQ(cmp["wins"], 3);
+  EXPECT_EQ(cmp["losses"], 0);
+  EXPECT_DOUBLE_EQ(cmp["wilcoxon_p"].get<double>(), 0.25);
+  EXPECT_TRUE(summary["methods"]["c"]["translation_cm"].contains("mean_ci_low"));
+  EXPECT_EQ(summary["verbs"].size(), 2u);  // hold, ride
+  EXPECT_THAT(ReadFileToString(out / "report.md"), HasSubstr("## Paired comparison: c vs coarse"));
+}
+
+TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
+  const char* candidates[] = {"/usr/bin/chromium", "/usr/bin/chromium-browser"};
+  std::string chromium;
+  for (const char* c : candidates)
+    if (fs::exists(c)) chromium = c;
+  if (chromium.empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it)";
+  const PredStore s("html", 4);
+  const fs::path out = s.root / "out";
+  ASSERT_EQ(Shell(s.Eval(fmt::format("--methods coarse,ground_truth --out {} --bootstrap 100", out.string()))).status, 0);
+  const fs::path profile = s.root / "chromium-profile";
+  fs::create_directories(profile);
+  const RunResult r = Shell(fmt::format(
+      "timeout 60 {} --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir={} "
+      "--dump-dom file://{} 2>/dev/null",
+      chromium, profile.string(), (out / "report.html").string()));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::size_t at = r.output.find("<pre id=\"render-check\" hidden=\"\">");
+  ASSERT_NE(at, std::string::npos) << r.output.substr(0, 2000);
+  const std::size_t begin = r.output.find('>', at) + 1, end = r.output.find("</pre>", begin);
+  const nlohmann::json facts = nlohmann::json::parse(r.output.substr(begin, end - begin));
+  // The leaderboard: both methods, laid out with a real size.
+  bool leaderboard = false;
+  for (const auto& t : facts["tables"]) {
+    if (t["id"] == "leaderboard-table") {
+      leaderboard = true;
+      EXPECT_EQ(t["rows"], 2);
+      EXPECT_GT(t["w"].get<int>(), 200);
+      EXPECT_GT(t["h"].get<int>(), 30);
+    }
+  }
+  EXPECT_TRUE(leaderboard) << facts.dump();
+  std::map<std::string, nlohmann::json> plots;
+  for (const auto& p : facts["plots"]) plots[p["id"].get<std::string>()] = p;
+  for (const char* id : {"cdf-translation_cm", "cdf-rotation_deg", "cdf-chamfer_cm", "co2-vs-translation", "category-bars"}) {
+    SCOPED_TRACE(id);
+    ASSERT_TRUE(plots.count(id)) << facts.dump();
+    EXPECT_GT(plots[id]["w"].get<int>(), 100);
+    EXPECT_GT(plots[id]["h"].get<int>(), 50);
+  }
+  // Two CDF lines (one per method), drawn; 8 scatter points (4 samples × 2 methods); one bar per method.
+  EXPECT_EQ(plots["cdf-translation_cm"]["marks"], 2);
+  EXPECT_EQ(plots["cdf-translation_cm"]["drawn"], 2);
+  EXPECT_EQ(plots["co2-vs-translation"]["marks"], 8);
+  EXPECT_EQ(plots["co2-vs-translation"]["drawn"], 8);
+  EXPECT_EQ(plots["category-bars"]["marks"], 2);
+  EXPECT_EQ(plots["category-bars"]["drawn"], 2);
+  // The leaderboard ranks by mean Co² (lower first), as summary.json has them.
+  const auto summary = ReadJsonFile(out / "summary.json");
+  const bool gt_first = summary["methods"]["ground_truth"]["co2"]["mean"].get<double>() <=
+                        summary["methods"]["coarse"]["co2"]["mean"].get<double>();
+  const std::size_t lb = r.output.find("id=\"leaderboard-table\"");
+  ASSERT_NE(lb, std::string::npos);
+  EXPECT_EQ(r.output.find("data-method=\"ground_truth\"", lb) < r.output.find("data-method=\"coarse\"", lb), gt_first);
+}
+
+}  // namespace
