@@ -173,10 +173,15 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
   internal::Exec(db, p, "PRAGMA synchronous = NORMAL");
   if (version < known) {
     store.WriteTransaction([&] {
-      // Re-read inside the write lock: another process may have migrated meanwhile.
-      Stmt s(db, p, "PRAGMA user_version");
-      s.Step();
-      const int current = static_cast<int>(s.Int(0));
+      // Re-read inside the write lock: another process may have migrated meanwhile. The
+      // statement is finished before the migrations run (an active one makes DROP TABLE fail
+      // with "database table is locked", as migration 7 does).
+      int current = 0;
+      {
+        Stmt s(db, p, "PRAGMA user_version");
+        s.Step();
+        current = static_cast<int>(s.Int(0));
+      }
       HOI_CHECK(current <= known, "store {}: schema version {} is newer than this build knows ({})", p,
                 current, known);
       if (current == known) return;
@@ -1376,6 +1381,18 @@ void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<Me
     metrics.insert(v.metric);
   }
   const std::size_t batches = (values.size() + batch - 1) / batch;
+  // The run and every sample were checked above (and neither is ever deleted), so the per-row
+  // foreign-key lookups are redundant: off for the batch when not inside an outer transaction
+  // (the pragma is a no-op inside one), on again afterwards whatever happens.
+  const bool fk_off = transaction_depth_ == 0;
+  if (fk_off) internal::Exec(db_, p, "PRAGMA foreign_keys = OFF");
+  struct FkGuard {
+    sqlite3* db;
+    bool active;
+    ~FkGuard() {
+      if (active) sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr);
+    }
+  } fk_guard{db_, fk_off};
   for (std::size_t b = 0; b < batches; ++b) {
     WriteTransaction([&] {
       if (b == 0) {
@@ -1482,7 +1499,23 @@ std::string AnnotationStore::ContentDump() const {
   }
   for (const auto& table : tables) {
     out += "== " + table + "\n";
-    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\" ORDER BY rowid");
+    // Rowid order; a WITHOUT ROWID table (metrics, migration 7) in its primary-key order.
+    std::string order = "rowid";
+    {
+      Stmt w = a.Prepare("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = ?");
+      w.Bind(1, table);
+      if (w.Step() && w.Text(0).find("WITHOUT ROWID") != std::string::npos) {
+        std::map<int, std::string> pk;
+        Stmt info = a.Prepare("SELECT name, pk FROM pragma_table_info(?)");
+        info.Bind(1, table);
+        while (info.Step()) {
+          if (info.Int(1) > 0) pk[static_cast<int>(info.Int(1))] = "\"" + info.Text(0) + "\"";
+        }
+        order.clear();
+        for (const auto& [k, col] : pk) order += (order.empty() ? "" : ", ") + col;
+      }
+    }
+    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\" ORDER BY " + order);
     while (s.Step()) {
       for (int c = 0; c < s.ColumnCount(); ++c) {
         if (c) out += " | ";

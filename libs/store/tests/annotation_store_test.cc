@@ -134,12 +134,23 @@ TEST(StoreOpenTest, OldVersionIsMigratedKeepingData) {
                          "PRAGMA user_version = 1;"
                          "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('c/x', 'c', 'x', 't');"
                          "INSERT INTO sample_assets(sample_id, image_width, image_height, content_hash) "
-                         "VALUES (1, 10, 20, 'h');",
+                         "VALUES (1, 10, 20, 'h');"
+                         "INSERT INTO runs(id, tool, config_json, version, started_at, status) "
+                         "VALUES ('r1', 'hoi-eval', '{}', '0.1', 't', 'ok');"
+                         "INSERT INTO metrics(run_id, sample_id, method, metric, value) VALUES ('r1', 1, 'coarse', 'co2', 0.25);",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(db);
 
   auto store = AnnotationStore::Open(p);
+  // Migration 7 rebuilt the metrics table keyed by run (WITHOUT ROWID), keeping the values.
+  const auto kept = store.Metrics("r1");
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0].sample, "c/x");
+  EXPECT_DOUBLE_EQ(kept[0].value, 0.25);
+  EXPECT_THAT(QueryText(store.raw_handle(), "SELECT sql FROM sqlite_master WHERE name = 'metrics'"),
+              HasSubstr("WITHOUT ROWID"));
+  EXPECT_EQ(QueryText(store.raw_handle(), "SELECT count(*) FROM sqlite_master WHERE name = 'metrics_sample'"), "0");
   EXPECT_EQ(store.schema_version(), SchemaVersion());
   EXPECT_EQ(store.CountSamples(), 1);
   EXPECT_EQ(store.GetAssets("c/x").image_height, 20);

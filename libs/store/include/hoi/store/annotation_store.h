@@ -428,7 +428,8 @@ class AnnotationStore {
   // Adds or replaces many values of one run (MetricValue::run_id empty or `run_id`): checked
   // first (finite, named, known run and samples; nothing is written when one fails), then
   // inserted with one prepared statement in transactions of at most `batch` values (the
-  // cost per value does not grow with the store), with ONE audit_log row "record_metrics"
+  // cost per value does not grow with the store; foreign-key checks, redundant after the
+  // checks, are off for the batch), with ONE audit_log row "record_metrics"
   // stating the scope (values, samples, methods, metrics), written in the first transaction.
   // A process killed between two transactions leaves a prefix of the values and the run
   // "running" (FinishRun never came).
