@@ -78,6 +78,7 @@ struct Args {
   std::vector<std::string> compare;
   std::string symmetry;            // --symmetry FILE
   int bootstrap = 1000;
+  bool bootstrap_groups = false;
   std::uint64_t bootstrap_seed = 20250603;
 };
 
@@ -465,6 +466,7 @@ int Run(const Args& args) {
   in.coverage = coverage;
   in.summary.bootstrap_resamples = args.bootstrap;
   in.summary.bootstrap_seed = args.bootstrap_seed;
+  in.summary.category_intervals = args.bootstrap_groups;
   in.summary.compare = comparisons;
   in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
                       {"run_id", run_id},
@@ -616,6 +618,8 @@ int main(int argc, char** argv) {
   app.add_option("--bootstrap", args.bootstrap, "bootstrap resamples for the 95 % intervals (0: none)")
       ->capture_default_str();
   app.add_option("--bootstrap-seed", args.bootstrap_seed, "seed of the bootstrap")->capture_default_str();
+  app.add_flag("--bootstrap-groups", args.bootstrap_groups,
+               "also bootstrap intervals for every per-category and per-verb mean and median");
   app.add_option("--compare", args.compare,
                  "A,B: paired per-sample differences of two evaluated methods, wins/losses/ties and the Wilcoxon "
                  "signed-rank p-value (repeatable)");

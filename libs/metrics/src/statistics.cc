@@ -9,11 +9,16 @@ namespace hoi::metrics {
 
 namespace {
 
-double SortedQuantile(const std::vector<double>& sorted, double q) {
-  const double pos = q * static_cast<double>(sorted.size() - 1);
+// The q-quantile with linear interpolation between order statistics (as of a sorted copy),
+// by two selections instead of a sort; reorders `v`.
+double Quantile(std::vector<double>& v, double q) {
+  const double pos = q * static_cast<double>(v.size() - 1);
   const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(sorted.size() - 1, lo + 1);
-  return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+  std::nth_element(v.begin(), v.begin() + lo, v.end());
+  const double a = v[lo];
+  if (lo + 1 >= v.size()) return a;
+  const double b = *std::min_element(v.begin() + lo + 1, v.end());
+  return a + (pos - static_cast<double>(lo)) * (b - a);
 }
 
 // xoshiro256** (Blackman & Vigna), seeded by splitmix64: fast, and the same numbers on every
@@ -93,10 +98,8 @@ BootstrapResult Bootstrap(const std::vector<double>& values, int resamples, std:
     means[b] = sum / static_cast<double>(n);
     medians[b] = 0.5 * (lo_value + hi_value);
   }
-  std::sort(means.begin(), means.end());
-  std::sort(medians.begin(), medians.end());
   const double a = (1 - level) / 2, c = (1 + level) / 2;
-  return {{SortedQuantile(means, a), SortedQuantile(means, c)}, {SortedQuantile(medians, a), SortedQuantile(medians, c)}};
+  return {{Quantile(means, a), Quantile(means, c)}, {Quantile(medians, a), Quantile(medians, c)}};
 }
 
 std::uint64_t SeriesSeed(std::uint64_t seed, const std::string& method, const std::string& metric) {

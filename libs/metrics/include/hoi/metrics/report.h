@@ -48,7 +48,9 @@ struct SummaryOptions {
   int bootstrap_resamples = 1000;   // 0: no confidence intervals
   std::uint64_t bootstrap_seed = 20250603;
   double level = 0.95;
-  bool category_intervals = true;   // also for the per-category and per-verb summaries
+  // Also for the per-category and per-verb summaries (as many resamples again as the
+  // methods' own, spread over small series: off by default; hoi-eval --bootstrap-groups).
+  bool category_intervals = false;
   std::vector<std::pair<std::string, std::string>> compare;  // (A, B): paired comparisons
 };
 
