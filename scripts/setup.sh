@@ -14,6 +14,7 @@ PACKAGES=(
   xvfb xauth
   help2man dpkg-dev file desktop-file-utils
   clang-14 libclang-rt-14-dev
+  chromium
 )
 
 missing=()

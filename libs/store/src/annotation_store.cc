@@ -14,6 +14,7 @@
 #include <ctime>
 #include <set>
 #include <tuple>
+#include <unordered_map>
 
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
@@ -198,10 +199,15 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
   internal::Exec(db, p, "PRAGMA synchronous = NORMAL");
   if (version < known) {
     store.WriteTransaction([&] {
-      // Re-read inside the write lock: another process may have migrated meanwhile.
-      Stmt s(db, p, "PRAGMA user_version");
-      s.Step();
-      const int current = static_cast<int>(s.Int(0));
+      // Re-read inside the write lock: another process may have migrated meanwhile. The
+      // statement is finished before the migrations run (an active one makes DROP TABLE fail
+      // with "database table is locked", as migration 7 does).
+      int current = 0;
+      {
+        Stmt s(db, p, "PRAGMA user_version");
+        s.Step();
+        current = static_cast<int>(s.Int(0));
+      }
       HOI_CHECK(current <= known, "store {}: schema version {} is newer than this build knows ({})", p,
                 current, known);
       if (current == known) return;
@@ -1588,19 +1594,64 @@ std::vector<Run> AnnotationStore::Runs() const {
 
 void AnnotationStore::AddMetric(const std::string& run_id, const std::string& sample, const std::string& method,
                                 const std::string& metric, double value) {
-  HOI_CHECK(std::isfinite(value), "store {}: metric '{}' of sample '{}' (run {}) is not finite", path_.string(),
-            metric, sample, run_id);
-  HOI_CHECK(!metric.empty(), "store {}: metric name is empty", path_.string());
-  WriteTransaction([&] {
-    StoreAccess a(*this);
-    const std::int64_t sid = a.SampleId(sample);
+  AddMetrics(run_id, {MetricValue{run_id, sample, method, metric, value}});
+}
+
+void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values,
+                                 std::size_t batch) {
+  const std::string p = path_.string();
+  HOI_CHECK(batch > 0, "store {}: metric batch size must be positive", p);
+  for (const auto& v : values) {
+    HOI_CHECK(v.run_id.empty() || v.run_id == run_id, "store {}: a value of run '{}' given for run '{}'", p, v.run_id,
+              run_id);
+    HOI_CHECK(std::isfinite(v.value), "store {}: metric '{}' of sample '{}' (run {}) is not finite", p, v.metric,
+              v.sample, run_id);
+    HOI_CHECK(!v.metric.empty(), "store {}: metric name is empty", p);
+  }
+  if (values.empty()) return;
+  StoreAccess a(*this);
+  {
     Stmt r = a.Prepare("SELECT 1 FROM runs WHERE id = ?");
     r.Bind(1, run_id);
-    HOI_CHECK(r.Step(), "store {}: unknown run id '{}'", path_.string(), run_id);
-    a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)")
-        .Bind(1, run_id).Bind(2, sid).Bind(3, method).Bind(4, metric).Bind(5, value).Run();
-    a.Audit("run:" + run_id, "add_metric", sid, {{"method", method}, {"metric", metric}, {"value", value}});
-  });
+    HOI_CHECK(r.Step(), "store {}: unknown run id '{}'", p, run_id);
+  }
+  // Sample ids once per sample (throws on an unknown one before anything is written).
+  std::unordered_map<std::string, std::int64_t> ids;
+  std::set<std::string> methods, metrics;
+  for (const auto& v : values) {
+    if (!ids.count(v.sample)) ids.emplace(v.sample, a.SampleId(v.sample));
+    methods.insert(v.method);
+    metrics.insert(v.metric);
+  }
+  const std::size_t batches = (values.size() + batch - 1) / batch;
+  // The run and every sample were checked above (and neither is ever deleted), so the per-row
+  // foreign-key lookups are redundant: off for the batch when not inside an outer transaction
+  // (the pragma is a no-op inside one), on again afterwards whatever happens.
+  const bool fk_off = transaction_depth_ == 0;
+  if (fk_off) internal::Exec(db_, p, "PRAGMA foreign_keys = OFF");
+  struct FkGuard {
+    sqlite3* db;
+    bool active;
+    ~FkGuard() {
+      if (active) sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr);
+    }
+  } fk_guard{db_, fk_off};
+  for (std::size_t b = 0; b < batches; ++b) {
+    WriteTransaction([&] {
+      if (b == 0) {
+        a.Audit("run:" + run_id, "record_metrics", std::nullopt,
+                {{"values", values.size()}, {"samples", ids.size()}, {"methods", methods}, {"metrics", metrics},
+                 {"transactions", batches}});
+      }
+      Stmt ins = a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)");
+      const std::size_t end = std::min(values.size(), (b + 1) * batch);
+      for (std::size_t i = b * batch; i < end; ++i) {
+        const MetricValue& v = values[i];
+        ins.Bind(1, run_id).Bind(2, ids.at(v.sample)).Bind(3, v.method).Bind(4, v.metric).Bind(5, v.value).Run();
+        ins.Reset();
+      }
+    });
+  }
 }
 
 std::vector<MetricValue> AnnotationStore::Metrics(const std::string& run_id) const {
@@ -1830,7 +1881,23 @@ std::string AnnotationStore::ContentDump() const {
   }
   for (const auto& table : tables) {
     out += "== " + table + "\n";
-    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\" ORDER BY rowid");
+    // Rowid order; a WITHOUT ROWID table (metrics, migration 7) in its primary-key order.
+    std::string order = "rowid";
+    {
+      Stmt w = a.Prepare("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = ?");
+      w.Bind(1, table);
+      if (w.Step() && w.Text(0).find("WITHOUT ROWID") != std::string::npos) {
+        std::map<int, std::string> pk;
+        Stmt info = a.Prepare("SELECT name, pk FROM pragma_table_info(?)");
+        info.Bind(1, table);
+        while (info.Step()) {
+          if (info.Int(1) > 0) pk[static_cast<int>(info.Int(1))] = "\"" + info.Text(0) + "\"";
+        }
+        order.clear();
+        for (const auto& [k, col] : pk) order += (order.empty() ? "" : ", ") + col;
+      }
+    }
+    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\" ORDER BY " + order);
     while (s.Step()) {
       for (int c = 0; c < s.ColumnCount(); ++c) {
         if (c) out += " | ";

@@ -135,12 +135,23 @@ TEST(StoreOpenTest, OldVersionIsMigratedKeepingData) {
                          "PRAGMA user_version = 1;"
                          "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('c/x', 'c', 'x', 't');"
                          "INSERT INTO sample_assets(sample_id, image_width, image_height, content_hash) "
-                         "VALUES (1, 10, 20, 'h');",
+                         "VALUES (1, 10, 20, 'h');"
+                         "INSERT INTO runs(id, tool, config_json, version, started_at, status) "
+                         "VALUES ('r1', 'hoi-eval', '{}', '0.1', 't', 'ok');"
+                         "INSERT INTO metrics(run_id, sample_id, method, metric, value) VALUES ('r1', 1, 'coarse', 'co2', 0.25);",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(db);
 
   auto store = AnnotationStore::Open(p);
+  // Migration 7 rebuilt the metrics table keyed by run (WITHOUT ROWID), keeping the values.
+  const auto kept = store.Metrics("r1");
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0].sample, "c/x");
+  EXPECT_DOUBLE_EQ(kept[0].value, 0.25);
+  EXPECT_THAT(QueryText(store.raw_handle(), "SELECT sql FROM sqlite_master WHERE name = 'metrics'"),
+              HasSubstr("WITHOUT ROWID"));
+  EXPECT_EQ(QueryText(store.raw_handle(), "SELECT count(*) FROM sqlite_master WHERE name = 'metrics_sample'"), "0");
   EXPECT_EQ(store.schema_version(), SchemaVersion());
   EXPECT_EQ(store.CountSamples(), 1);
   EXPECT_EQ(store.GetAssets("c/x").image_height, 20);
@@ -629,6 +640,51 @@ TEST_F(StoreTest, RunsAndMetrics) {
   EXPECT_DOUBLE_EQ(m[0].value, 0.5);
   EXPECT_THROW(store().FinishRun("nope"), Error);
   EXPECT_EQ(store().Runs().size(), 1u);
+}
+
+TEST_F(StoreTest, AddMetricsBatchesWithOneAuditRowAndChecksEverythingFirst) {
+  const std::string run = store().BeginRun("hoi-eval", {}, "0.1.0");
+  // 2,400 values in transactions of 1,000: three bounded transactions.
+  std::vector<MetricValue> values;
+  for (const char* sample : {"cat/s1", "cat/s2"})
+    for (const char* method : {"coarse", "optimized"})
+      for (int k = 0; k < 600; ++k) values.push_back({run, sample, method, fmt::format("m{:05d}", k), 0.5 * k});
+  const std::size_t audit_before = store().AuditLog().size();
+  store().AddMetrics(run, values, 1000);
+  const auto stored = store().Metrics(run);
+  ASSERT_EQ(stored.size(), values.size());
+  EXPECT_EQ(stored[600 + 7].method, "optimized");  // ordered by sample, method, metric
+  EXPECT_EQ(stored[600 + 7].metric, "m00007");
+  EXPECT_DOUBLE_EQ(stored[600 + 7].value, 3.5);
+  EXPECT_EQ(stored[1200 + 599].sample, "cat/s2");
+  EXPECT_DOUBLE_EQ(stored[1200 + 599].value, 299.5);
+  const auto audit = store().AuditLog();
+  ASSERT_EQ(audit.size(), audit_before + 1);  // one row for the whole batch, not one per value
+  EXPECT_EQ(audit.back().action, "record_metrics");
+  EXPECT_EQ(audit.back().actor, "run:" + run);
+  EXPECT_EQ(audit.back().details["values"], 2400);
+  EXPECT_EQ(audit.back().details["samples"], 2);
+  EXPECT_EQ(audit.back().details["transactions"], 3);
+  EXPECT_EQ(audit.back().details["methods"], nlohmann::json({"coarse", "optimized"}));
+
+  // A bad value anywhere (here the last) or an unknown sample: nothing is written at all.
+  const std::string run2 = store().BeginRun("hoi-eval", {}, "0.1.0");
+  const std::string before = store().ContentDump();
+  auto bad = values;
+  for (auto& v : bad) v.run_id = run2;
+  bad.back().value = std::nan("");
+  EXPECT_THROW(store().AddMetrics(run2, bad, 1000), Error);
+  bad.back().value = 1;
+  bad.back().sample = "cat/nope";
+  try {
+    store().AddMetrics(run2, bad, 1000);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("unknown sample 'cat/nope'"));
+  }
+  bad.back().sample = "cat/s1";
+  EXPECT_THROW(store().AddMetrics(run, bad), Error);       // values of run2 given for run
+  EXPECT_EQ(store().ContentDump(), before);
 }
 
 TEST_F(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {

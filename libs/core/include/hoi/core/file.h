@@ -20,6 +20,17 @@ std::vector<std::uint8_t> ReadFileToBytes(const std::filesystem::path& path);
 // on failure the previous content of `path`, if any, is untouched.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view data);
 
+struct AtomicWriteOptions {
+  // fsync the file before the rename. Without it the write is still atomic for readers and a
+  // killed process (temporary name, then rename), but not durable across a power loss until
+  // the caller syncs: batches write many files this way and SyncFolder() once at the end.
+  bool sync = true;
+};
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view data, const AtomicWriteOptions& options);
+
+// fsyncs a folder (its entries: the renames into it). Throws hoi::Error naming the folder.
+void SyncFolder(const std::filesystem::path& folder);
+
 // Deepest nesting of arrays and objects accepted in JSON that hoikit reads (hoikit's own files
 // nest at most 8 levels). Deeper input is refused before parsing.
 inline constexpr int kMaxJsonDepth = 64;
@@ -38,6 +49,7 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path, int max_depth = k
 // Throws hoi::Error "<path>: file of N MB is over the limit of M MB (<option>)" when the file
 // is larger than max_bytes; `option` names how the limit is raised (e.g. "--max-file-mb").
 void CheckFileSize(const std::filesystem::path& path, std::uintmax_t max_bytes, const std::string& option);
+
 // Writes JSON (indented by `indent`, -1 for compact) atomically with a trailing newline.
 void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value, int indent = 2);
 
