@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
       "photo, masks, depth, ground-truth and perturbed coarse object poses) in the Open3DHOI layout "
       "<out>/<category>/<sample_id>/, plus <out>/models/ and <out>/synth_manifest.json. "
       "The same options give byte-identical files."};
-  std::string out_dir, camera = "osx", model, log_level = "info";
+  std::string out_dir, camera = "osx", model, log_level = "info", profile = "ideal";
+  std::vector<std::string> realistic_sets;
   int count = 20, width = 640, height = 480, jobs = 0;
   std::uint64_t seed = 1;
   double contact_noise = 0;
@@ -38,6 +39,15 @@ int main(int argc, char** argv) {
                  "second, later contact row by the annotator hoi-synth-noisy (the optimizer uses them; hoi-eval "
                  "--contact-annotator hoi-synth evaluates against the truth). The scenes do not change.")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--profile", profile,
+                 "ideal (default: exact masks, object mesh, human and focal; a depth map with a global scale, a "
+                 "small object bias and pixel noise) or realistic (the inputs a real pipeline would get: monocular "
+                 "depth errors, segmenter masks, an image-to-3D object mesh, a single-image body fit, a fixed "
+                 "assumed focal; the ground truth is the same scene). Sizes and defaults: schemas/synth.md")
+      ->check(CLI::IsMember({"ideal", "realistic"}));
+  app.add_option("--realistic", realistic_sets,
+                 "NAME=VALUE: one perturbation size of the realistic profile (repeatable; names in "
+                 "schemas/synth.md and synth_manifest.json, e.g. depth_warp=0.01)");
   app.add_option("--jobs", jobs, "samples generated in parallel (0 = all cores)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
 
@@ -75,6 +85,12 @@ int main(int argc, char** argv) {
     options.height = height;
     options.jobs = jobs;
     options.contact_noise = contact_noise;
+    options.profile = hoi::synth::ParseProfile(profile);
+    if (!realistic_sets.empty() && options.profile != hoi::synth::Profile::kRealistic) {
+      std::cerr << "hoi-synth: --realistic needs --profile realistic\n";
+      return 2;
+    }
+    for (const auto& a : realistic_sets) options.realistic.Set(a);
     const auto t0 = std::chrono::steady_clock::now();
     const auto samples = hoi::synth::GenerateDataset(out_dir, options, hoi::StderrProgress("hoi-synth"));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -444,7 +444,40 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   perturb.rotation = dR;
   perturb.scale = dscale;
   perturb.translation = c_gt + tlen * tdir - dscale * (dR * c_gt);
-  TriangleMesh coarse_in_order = object_gt.Transformed(perturb);
+  // Realistic profile: its own stream (seed, sample index), drawn after the scene is fixed.
+  const bool realistic = opt.profile == Profile::kRealistic;
+  Rng real_rng(SplitMix64(opt.seed * 0xA24BAED4963EE407ULL + static_cast<std::uint64_t>(index) + 0x4EA1));
+  nlohmann::json real_truth;
+  TriangleMesh object_given = object_gt;  // the object mesh the pipeline gets, in its true pose
+  body::SmplxParams params_given = params;
+  TriangleMesh human_given = human;
+  double given_focal = cam.fx;
+  Vector3d given_cam_trans = cam_trans;
+  Sim3 coarse_from_given = perturb;  // the file's coarse mesh = coarse_from_given(object_given)
+  if (realistic) {
+    const RealisticOptions& ro = opt.realistic;
+    const Vector3d extent3 = object.vertices.colwise().maxCoeff() - object.vertices.colwise().minCoeff();
+    depth = RealisticDepth(depth, buf.mesh_id, extent3.minCoeff(), ro, real_rng, real_truth["depth"]);
+    RealisticMasks(person_mask, object_mask, ro, real_rng, real_truth["masks"]);
+    params_given = FittedParams(params, ro, real_rng, real_truth["human"]);
+    human_given.vertices = ctx.model->Forward(params_given).vertices;
+    const Vector3d view_dir = (c_gt + cam_trans).normalized();  // camera centre -> object, body frame
+    object_given = ReconstructedObject(object_gt, view_dir, ro, real_rng, real_truth["object_mesh"]);
+    const Matrix3d rot_err = CanonicalRotationError(ro, real_rng, real_truth["object_mesh"]);
+    const Sim3 err{rot_err, c_gt - rot_err * c_gt, 1.0};  // about the true centroid
+    coarse_from_given = perturb * err;
+    if (ro.assumed_focal_px > 0) {
+      // A fixed-focal fit keeps the projected size: the human moves to depth z · f' / f.
+      const double z = cam_trans.z() + centre.z();
+      given_focal = ro.assumed_focal_px;
+      given_cam_trans.z() = z * given_focal / cam.fx - centre.z();
+    }
+    real_truth["camera"] = {{"true_focal_px", cam.fx},
+                            {"given_focal_px", given_focal},
+                            {"true_cam_trans", {cam_trans.x(), cam_trans.y(), cam_trans.z()}},
+                            {"given_cam_trans", {given_cam_trans.x(), given_cam_trans.y(), given_cam_trans.z()}}};
+  }
+  TriangleMesh coarse_in_order = object_given.Transformed(coarse_from_given);
   std::vector<int> perm(object_gt.NumVertices());
   for (int i = 0; i < static_cast<int>(perm.size()); ++i) perm[i] = i;
   for (int i = static_cast<int>(perm.size()) - 1; i > 0; --i) std::swap(perm[i], perm[rng.UniformInt(i + 1)]);
@@ -471,13 +504,14 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   s.object = s.category;
   s.contact_parts = contact_parts;
   s.contact_part_ids = contact_ids;
-  s.ground_truth_from_coarse = perturb.Inverse();
+  s.ground_truth_from_coarse = coarse_from_given.Inverse();
   s.max_penetration_m = placement->penetration;
   s.perturb_translation_m = tlen;
   s.perturb_rotation_deg = angle * 180.0 / M_PI;
   s.perturb_scale = dscale;
   s.human_distance_m = cam_trans.z() + centre.z();
   s.focal_px = cam.fx;
+  s.given_focal_px = given_focal;
 
   const std::filesystem::path dir_out = ctx.out_dir / s.category / s.sample_id;
   image::WriteImage(dir_out / "image.jpg", photo);
@@ -487,15 +521,22 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   WriteJsonFile(dir_out / "box_annotation.json",
                 {{"obj", {(*object_box)[0], (*object_box)[1], (*object_box)[2], (*object_box)[3]}},
                  {"human", {(*human_box)[0], (*human_box)[1], (*human_box)[2], (*human_box)[3]}}});
-  nlohmann::json pj = body::ParamsToJson(params, cam_trans);
-  pj["cam_trans"] = {cam_trans.x(), cam_trans.y(), cam_trans.z()};
-  pj["focal"] = {cam.fx, cam.fy};
+  nlohmann::json pj = body::ParamsToJson(params_given, given_cam_trans);
+  pj["cam_trans"] = {given_cam_trans.x(), given_cam_trans.y(), given_cam_trans.z()};
+  pj["focal"] = {given_focal, given_focal};
   pj["princpt"] = {cam.cx, cam.cy};
   WriteJsonFile(dir_out / "smplx_parameters.json", pj);
-  mesh::WriteMesh(dir_out / "h_mesh.obj", human);
-  mesh::WriteMesh(dir_out / "object_mesh.obj", object_gt);
+  mesh::WriteMesh(dir_out / "h_mesh.obj", human_given);
+  mesh::WriteMesh(dir_out / "object_mesh.obj", object_given);
   mesh::WriteMesh(dir_out / "obj_pcd_h_align.obj", coarse);
-  WriteJsonFile(dir_out / "calibration.json", {{"K", MatrixJson(cam.K())}});
+  camera::PinholeCamera given_cam = cam;
+  given_cam.fx = given_cam.fy = given_focal;
+  WriteJsonFile(dir_out / "calibration.json", {{"K", MatrixJson(given_cam.K())}});
+  if (realistic) {
+    // The exact truth beside the perturbed inputs (hoi-store import does not read these).
+    mesh::WriteMesh(dir_out / "h_mesh_true.obj", human);
+    mesh::WriteMesh(dir_out / "object_true.obj", object_gt);
+  }
   WriteJsonFile(dir_out / "extrinsic.json",
                 {{"rotation", MatrixJson(Matrix3d::Identity())}, {"translation", {0.0, 0.0, 0.0}}});
   if (opt.contact_noise > 0) {
@@ -515,6 +556,10 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
                    {"object_depth_bias_m", object_bias},
                    {"perturbation",
                     {{"translation_m", tlen}, {"rotation_deg", s.perturb_rotation_deg}, {"scale", dscale}}}}}};
+  if (realistic) {
+    annotation["profile"] = "realistic";
+    annotation["truth"]["realistic"] = real_truth;
+  }
   if (opt.contact_noise > 0) {
     annotation["annotated_contact_part_ids"] = s.annotated_contact_part_ids;
     annotation["contact_noise"] = opt.contact_noise;
@@ -628,6 +673,7 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                        {"contact_parts", r->contact_parts},
                        {"human_distance_m", r->human_distance_m},
                        {"focal_px", r->focal_px},
+                       {"given_focal_px", r->given_focal_px},
                        {"perturbation",
                         {{"translation_m", r->perturb_translation_m},
                          {"rotation_deg", r->perturb_rotation_deg},
@@ -641,7 +687,9 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                                     {"image_size", {options.width, options.height}},
                                     {"model", model_ref},
                                     {"part_map_version", part_map.version},
+                                    {"profile", ProfileName(options.profile)},
                                     {"samples", samples}};
+  if (options.profile == Profile::kRealistic) synth_manifest["realistic"] = options.realistic.ToJson();
   if (options.contact_noise > 0) synth_manifest["contact_noise"] = options.contact_noise;
   WriteJsonFile(out_dir / "synth_manifest.json", synth_manifest);
   WriteJsonFile(out_dir / "manifest.json", {{"format", "hoikit-manifest/1"},

@@ -16,6 +16,7 @@
 
 #include "hoi/core/progress.h"
 #include "hoi/geometry/sim3.h"
+#include "hoi/synth/realistic.h"
 
 namespace hoi::synth {
 
@@ -40,6 +41,11 @@ struct SynthOptions {
   // latest annotated row); the evaluation keeps the truth with hoi-eval --contact-annotator
   // hoi-synth. Drawn from its own random stream: the scenes are identical for every value.
   double contact_noise = 0;
+  // kIdeal: the inputs as above (exact masks, meshes, human, focal; a depth map with a global
+  // scale, a small object bias and pixel noise). kRealistic: those inputs perturbed as a real
+  // pipeline's would be (realistic.h, schemas/synth.md); the ground truth is the same scene.
+  Profile profile = Profile::kIdeal;
+  RealisticOptions realistic;
 };
 
 struct SampleSummary {
@@ -57,7 +63,8 @@ struct SampleSummary {
   double perturb_rotation_deg = 0;
   double perturb_scale = 1;            // coarse size / true size
   double human_distance_m = 0;         // camera z of the human box centre
-  double focal_px = 0;
+  double focal_px = 0;                 // the true focal
+  double given_focal_px = 0;           // the focal written to calibration.json (realistic: assumed)
 };
 
 // Writes options.count samples to out_dir/<category>/<sample_id>/ plus out_dir/models/ (the
