@@ -8,9 +8,12 @@
 #   split along the viewing ray through the true centroid (depth) and across it (image plane).
 #
 # Usage: bash scripts/preset_tables.sh [--count N] [--seed S] [--camera osx|ordinary]
+#            [--profile ideal|realistic] [--realistic NAME=VALUE]...
 #            [--presets "gs-only full full:predicted ..."] [--contact-noise P] [--jobs J]
 #            [--out DIR] [--set key=value]...
 #   --count N     samples (default 20)          --seed S   hoi-synth seed (default 1)
+#   --profile     hoi-synth's input profile (default ideal; schemas/synth.md); --realistic
+#                 NAME=VALUE changes one realistic perturbation size (repeatable)
 #   --presets     default: gs-only gs+depth gs+colli gs+depth+colli full silhouette; an entry
 #                 PRESET:SOURCE also sets hoi_loss.contact.source (auto, annotated, predicted,
 #                 both) and writes stage opt_PRESET_SOURCE
@@ -27,7 +30,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
 
-count=20 seed=1 camera=osx out=preset_tables_out jobs=1 noise=0
+count=20 seed=1 camera=osx out=preset_tables_out jobs=1 noise=0 profile=ideal
+realistic=()
 presets="gs-only gs+depth gs+colli gs+depth+colli full silhouette"
 sets=()
 while [ $# -gt 0 ]; do
@@ -35,12 +39,14 @@ while [ $# -gt 0 ]; do
     --count) count="$2"; shift 2 ;;
     --seed) seed="$2"; shift 2 ;;
     --camera) camera="$2"; shift 2 ;;
+    --profile) profile="$2"; shift 2 ;;
+    --realistic) realistic+=(--realistic "$2"); shift 2 ;;
     --presets) presets="$2"; shift 2 ;;
     --contact-noise) noise="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "preset_tables: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -58,10 +64,10 @@ stamp() { echo "[preset_tables $(( $(date +%s) - t_start ))s] $*" >&2; }
 run() { echo "+ $*" >> "$log"; "$@" 2>> "$log"; }
 
 if [ ! -f "$store" ]; then
-  stamp "hoi-synth: $count samples, seed $seed, camera $camera, contact noise $noise"
+  stamp "hoi-synth: $count samples, seed $seed, camera $camera, profile $profile ${realistic[*]}, contact noise $noise"
   rm -rf "$out/dataset"
   run "$bin/hoi-synth/hoi-synth" --out "$out/dataset" --count "$count" --seed "$seed" --camera "$camera" \
-      --contact-noise "$noise" > /dev/null
+      --contact-noise "$noise" --profile "$profile" "${realistic[@]}" > /dev/null
   run "$bin/hoi-store/hoi-store" init "$store" > /dev/null
   run "$bin/hoi-store/hoi-store" import "$store" "$out/dataset" > /dev/null
   stamp "hoi-coarse"
@@ -93,7 +99,7 @@ run "$bin/hoi-eval/hoi-eval" "$store" --methods "$methods" --reference ground_tr
 
 # Medians per method and per-sample comparisons with coarse, from eval/samples.csv (columns
 # found by name in its header).
-awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" -v noise="$noise" '
+awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" -v noise="$noise" -v profile="$profile" '
   function median(arr, n,   i, j, t) {
     if (n == 0) return "";
     for (i = 2; i <= n; ++i) { t = arr[i]; j = i - 1; while (j >= 1 && arr[j] > t) { arr[j + 1] = arr[j]; --j } arr[j + 1] = t }
@@ -108,25 +114,25 @@ awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" -v noise="$noise
     co[key, n[key]] = $col["co2"]; cl[key, n[key]] = $col["collision"]; ct[key, n[key]] = $col["contact"];
     io[key, n[key]] = $col["iou_object"];
     sum_co[key] += $col["co2"];
-    T[key, s] = $col["translation_cm"]; C[key, s] = $col["co2"]; samples[s] = 1;
+    T[key, s] = $col["translation_cm"]; R[key, s] = $col["translation_ray_cm"]; C[key, s] = $col["co2"]; samples[s] = 1;
   }
   END {
     split(methods, m, ",");
-    printf "Synthetic set: hoi-synth --count %d --seed %d --contact-noise %s; medians over the samples (N), Co² also as the mean; \"better\" = samples where the preset beats its input (coarse); \"Co² < gs-only\" = samples where it beats gs-only.\n\n", count, seed, noise;
-    printf "| Method | N | Scale↓ | Translation (cm)↓ | along ray (cm)↓ | across (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better Co² | Co² < gs-only |\n";
-    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    printf "Synthetic set: hoi-synth --count %d --seed %d --profile %s --contact-noise %s; medians over the samples (N), Co² also as the mean; \"better\" = samples where the preset beats its input (coarse); \"Co² < gs-only\" = samples where it beats gs-only.\n\n", count, seed, profile, noise;
+    printf "| Method | N | Scale↓ | Translation (cm)↓ | along ray (cm)↓ | across (cm)↓ | Rotation↓ | Rotation (°)↓ | Co²↓ (median) | Co²↓ (mean) | Collision↓ | Contact↓ | IoU object↑ | better transl. | better along ray | better Co² | Co² < gs-only |\n";
+    printf "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (i = 1; i in m; ++i) {
       k = m[i]; N = n[k] + 0;
-      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | | | | |\n", k; continue; }
+      if (N == 0) { printf "| %s | 0 | | | | | | | | | | | | | | | |\n", k; continue; }
       for (j = 1; j <= N; ++j) { a1[j] = sc[k, j]; a2[j] = tr[k, j]; a3[j] = rf[k, j]; a4[j] = rd[k, j]; a5[j] = co[k, j]; a6[j] = cl[k, j]; a7[j] = ct[k, j]; a8[j] = io[k, j]; a9[j] = ry[k, j]; a10[j] = im[k, j] }
-      bt = bc = nb = bg = ng = 0;
-      for (s in samples) if ((k, s) in T && ("coarse", s) in T) { ++nb; if (T[k, s] < T["coarse", s]) ++bt; if (C[k, s] < C["coarse", s]) ++bc }
+      bt = br = bc = nb = bg = ng = 0;
+      for (s in samples) if ((k, s) in T && ("coarse", s) in T) { ++nb; if (T[k, s] < T["coarse", s]) ++bt; if (R[k, s] < R["coarse", s]) ++br; if (C[k, s] < C["coarse", s]) ++bc }
       for (s in samples) if ((k, s) in C && ("opt_gs-only", s) in C) { ++ng; if (C[k, s] < C["opt_gs-only", s]) ++bg }
       name = (k == "coarse") ? "coarse (input)" : substr(k, 5);
-      printf "| %s | %d | %.3f | %.2f | %.2f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s | %s |\n", name, N,
+      printf "| %s | %d | %.3f | %.2f | %.2f | %.2f | %.3f | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s | %s | %s |\n", name, N,
              median(a1, N), median(a2, N), median(a9, N), median(a10, N), median(a3, N), median(a4, N), median(a5, N), sum_co[k] / N,
              median(a6, N), median(a7, N), median(a8, N),
-             (k == "coarse") ? "–" : bt "/" nb, (k == "coarse") ? "–" : bc "/" nb,
+             (k == "coarse") ? "–" : bt "/" nb, (k == "coarse") ? "–" : br "/" nb, (k == "coarse") ? "–" : bc "/" nb,
              (k == "coarse" || k == "opt_gs-only" || ng == 0) ? "–" : bg "/" ng;
     }
   }' "$out/eval/samples.csv" > "$out/tables.md"

@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> samples;
   int jobs = 0;
   bool stale = false;
-  double depth_unit = 0.001;
+  double depth_unit = 0.001, object_depth_band = 1.0;
   app.add_option("store", store_path, "annotation store (.hoidb)")->required()->check(CLI::ExistingFile);
   app.add_option("samples", samples, "sample names <category>/<sample_id> (default: all with depth.png)");
   app.add_flag("--stale", stale,
@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"keep", "depth"}));
   app.add_option("--statistic", statistic, "spread statistic for the depth scale: mean_pairwise or rms")
       ->check(CLI::IsMember({"mean_pairwise", "rms"}));
+  app.add_option("--object-depth-band", object_depth_band,
+                 "drop object depth points farther from their median depth than this factor x the start object's "
+                 "bounding-box diagonal: mask pixels on the background, flying depth pixels (default 1; 0 keeps all)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--depth-unit", depth_unit, "metres per unit of depth.png (default 0.001)");
   app.add_option("--mesh-out", mesh_out, "also write <dir>/<category>/<sample_id>/obj_coarse.obj (body frame)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
@@ -82,6 +86,7 @@ int main(int argc, char** argv) {
     options.human_points = hoi::coarse::ParseHumanPoints(human_points);
     options.object_scale = hoi::coarse::ParseObjectScale(object_scale);
     options.statistic = hoi::coarse::ParseScaleStatistic(statistic);
+    options.object_depth_band = object_depth_band;
 
     auto store = hoi::store::AnnotationStore::Open(store_path);
     if (samples.empty() || stale) {
@@ -161,6 +166,7 @@ int main(int argc, char** argv) {
                                    {"human_points", human_points},
                                    {"object_scale", object_scale},
                                    {"statistic", statistic},
+                                   {"object_depth_band", object_depth_band},
                                    {"depth_metres_per_unit", depth_unit},
                                    {"samples", samples.size()}};
     const std::string run_id = store.BeginRun("hoi-coarse", config, hoi::Version());
@@ -181,6 +187,7 @@ int main(int argc, char** argv) {
         store.AddMetric(run_id, job.name, stage, "depth_scale", job.result->depth_scale);
         store.AddMetric(run_id, job.name, stage, "human_pairs", job.result->human_pairs);
         store.AddMetric(run_id, job.name, stage, "object_points", job.result->object_points);
+        store.AddMetric(run_id, job.name, stage, "object_outliers", job.result->object_outliers);
         store.AddMetric(run_id, job.name, stage, "human_residual_m", job.result->human_residual_m);
         store.AddMetric(run_id, job.name, stage, "object_scale", job.result->object_scale);
       });

@@ -149,6 +149,7 @@ CoarseResult CoarseAlign(const CoarseInput& in, const CoarseOptions& options) {
 
   // 2. Object depth points, mapped to metric.
   std::vector<Vector3d> obj_pts;
+  std::vector<cv::Point> obj_px;
   cv::Mat metric(H, W, CV_64FC3, cv::Scalar(0, 0, 0));
   double mask_u = 0, mask_v = 0;
   for (int v = 0; v < H; ++v)
@@ -158,14 +159,42 @@ CoarseResult CoarseAlign(const CoarseInput& in, const CoarseOptions& options) {
       if (!(d > 0) || !std::isfinite(d)) continue;
       const Vector3d p = s * cam.Unproject(Vector2d(u, v), d) + t;
       obj_pts.push_back(p);
+      obj_px.emplace_back(u, v);
       metric.at<cv::Vec3d>(v, u) = cv::Vec3d(p.x(), p.y(), p.z());
       mask_u += u, mask_v += v;
     }
+  // The silhouette centroid is the mask's (over every pixel with depth), outliers included.
+  const double mask_pixels = static_cast<double>(obj_pts.size());
+  if (options.object_depth_band > 0 && obj_pts.size() >= 3) {
+    // A band on the camera depth of the object points, as wide as the object could be deep.
+    std::vector<double> z;
+    z.reserve(obj_pts.size());
+    for (const auto& p : obj_pts) z.push_back(cam.ToCamera(p).z());
+    auto median_of = [](std::vector<double> x) {
+      std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
+      return x[x.size() / 2];
+    };
+    const double med = median_of(z);
+    std::vector<double> dev(z.size());
+    for (size_t i = 0; i < z.size(); ++i) dev[i] = std::fabs(z[i] - med);
+    const Vector3d extent = in.object.vertices.colwise().maxCoeff() - in.object.vertices.colwise().minCoeff();
+    const double band = options.object_depth_band * extent.norm();
+    std::vector<Vector3d> kept;
+    for (size_t i = 0; i < z.size(); ++i) {
+      if (dev[i] > band) {
+        metric.at<cv::Vec3d>(obj_px[i]) = cv::Vec3d(0, 0, 0);
+        ++r.object_outliers;
+        continue;
+      }
+      kept.push_back(obj_pts[i]);
+    }
+    obj_pts.swap(kept);
+  }
   HOI_CHECK(static_cast<int>(obj_pts.size()) >= options.min_points,
             "coarse: only {} object-mask pixels have depth (need {})", obj_pts.size(), options.min_points);
   r.object_points = static_cast<int>(obj_pts.size());
-  mask_u /= static_cast<double>(obj_pts.size());
-  mask_v /= static_cast<double>(obj_pts.size());
+  mask_u /= mask_pixels;
+  mask_v /= mask_pixels;
   const Points P = Rows(obj_pts);
   const Vector3d cloud_centre = Mean(P);
 

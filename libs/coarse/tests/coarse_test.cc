@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -176,6 +178,36 @@ TEST_F(CoarseOnSynth, TrimmingDropsDepthOutliersOnThePerson) {
   EXPECT_GT(std::abs(raw.depth_scale - 1.0 / 1.07), 0.01);  // what the trimming prevents
   EXPECT_LT(t.human_pairs, raw.human_pairs);
   EXPECT_GT(t.human_pairs, raw.human_pairs * 8 / 10);  // only the outliers went
+}
+
+TEST_F(CoarseOnSynth, DepthBandDropsObjectMaskPixelsOnTheBackground) {
+  // Exact depth × 1.07; the object mask grown by 2 px onto the background (a segmenter's
+  // boundary error, the depth there 40 m): the band drops those pixels, so size and depth come
+  // back; without it the background points inflate the size and push the object back.
+  const Loaded l = Load(SampleDir(0));
+  CoarseInput in = l.input;
+  const hoi::camera::MultiRasterBuffers buf = hoi::camera::RasterizeMany(in.camera, {&in.human, &l.truth});
+  in.depth = buf.depth.clone();
+  in.depth.setTo(40.0f, buf.depth == 0);
+  in.depth *= 1.07;
+  cv::Mat grown;
+  cv::dilate(in.object_mask, grown, cv::Mat::ones(5, 5, CV_8U));
+  cv::Mat background_in_mask = grown & (buf.mesh_id < 0);
+  ASSERT_GT(cv::countNonZero(background_in_mask), 20);
+  in.object_mask = grown & ~(in.person_mask > 127);
+  in.object = l.truth.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, -0.04, 0.2), 1.0});
+  CoarseOptions banded, open = banded;
+  open.object_depth_band = 0;
+  const CoarseResult b = CoarseAlign(in, banded), o = CoarseAlign(in, open);
+  EXPECT_GE(b.object_outliers, cv::countNonZero(background_in_mask) * 9 / 10);
+  EXPECT_EQ(o.object_outliers, 0);
+  const double truth_z = l.truth.VertexCentroid().z();
+  const double eb = std::fabs(in.object.Transformed(b.object_delta).VertexCentroid().z() - truth_z);
+  const double eo = std::fabs(in.object.Transformed(o.object_delta).VertexCentroid().z() - truth_z);
+  EXPECT_LT(eb, 0.05);
+  EXPECT_GT(eo, 3 * eb);
+  EXPECT_LT(std::fabs(b.object_scale - 1), 0.1);
+  EXPECT_GT(o.object_scale, 1.3);
 }
 
 TEST_F(CoarseOnSynth, BadInputsNameTheProblem) {

@@ -46,6 +46,10 @@ struct CoarseOptions {
   double trim_factor = 3.0;         // drop pairs with residual > trim_factor · median, refit
   int refine_iterations = 6;        // object placement refinement steps
   int min_points = 30;              // fewer human/object depth points: the sample fails
+  // Object depth points whose metric camera z is farther from their median than this factor ×
+  // the input object's bounding-box diagonal are dropped (mask pixels on the background, flying
+  // depth pixels): no visible surface of the object spans more. 0: keep all.
+  double object_depth_band = 1.0;
 };
 
 struct CoarseInput {
@@ -62,7 +66,8 @@ struct CoarseResult {
   Eigen::Vector3d depth_translation = Eigen::Vector3d::Zero();
   double object_scale = 1;       // factor applied to the object about its centroid
   int human_pairs = 0;           // correspondences used (after trimming)
-  int object_points = 0;         // object-mask pixels with depth
+  int object_points = 0;         // object-mask pixels with depth (inliers)
+  int object_outliers = 0;       // object-mask pixels dropped as depth outliers
   int refine_steps = 0;          // refinement iterations run
   double human_residual_m = 0;   // RMS of |s·S_h + t − H| after the fit
 };

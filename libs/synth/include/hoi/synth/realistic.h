@@ -30,13 +30,13 @@ struct RealisticOptions {
   double depth_scale_error = 0.05;     // |a − 1|
   double depth_shift_m = 0.5;          // |b|, metres
   double depth_warp = 0.004;           // peak |w| of a cosine warp, period = the image's shorter side
-  double object_depth_bias_m = 0.25;   // |extra bias| on object pixels for an object >= thin_reference_m
+  double object_depth_bias_m = 0.15;   // |extra bias| on object pixels for an object >= thin_reference_m
   double thin_reference_m = 0.2;       // thinner objects: bias × reference/thickness, at most ×3
   double edge_blur_px = 1.5;           // Gaussian σ of the blur in the band around depth edges
   double flying_fraction = 0.3;        // share of the 3×3 edge band set to a random mix of both sides
   // Masks (person and object): boundary moved by a smooth field of peak |offset|, holes, spurs,
   // and the object mask bleeding into the person where they touch.
-  double mask_boundary_px = 2;
+  double mask_boundary_px = 2.5;
   int mask_holes = 1;                  // per mask
   double mask_hole_px = 2;             // hole radius
   int mask_spurs = 1;                  // per mask
@@ -48,9 +48,9 @@ struct RealisticOptions {
   // camera) flattened by this fraction of the object's depth extent, and the reconstruction's
   // canonical orientation off by this angle about a drawn axis (a coarse rotation error).
   int mesh_smooth_iterations = 3;
-  double mesh_anisotropy = 0.15;
+  double mesh_anisotropy = 0.2;
   double mesh_back_flatten = 0.3;
-  double mesh_rotation_deg = 10;
+  double mesh_rotation_deg = 15;
   // Human fit (smplx_parameters.json, h_mesh.obj): every body joint rotated by this angle about a
   // drawn axis; every shape coefficient moved by ± this amount.
   double body_pose_deg = 4;
