@@ -284,6 +284,7 @@ int main(int argc, char** argv) {
                             {"start_object_from_canonical", hoi::store::Sim3ToJson(start->object_from_canonical)},
                             {"contact_source", r.contact_source},
                             {"contact_region_vertices", r.contact_region_vertices},
+                            {"depth_init_m", r.depth_init_applied ? nlohmann::json(r.depth_init_m) : nlohmann::json()},
                             {"annotated_contact", AnnotatedContactJson(annotated, !in.annotated_contact_parts.empty())},
                             {"seconds", r.seconds}, {"cancelled", r.cancelled}});
         const hoi::store::Author author = hoi::store::Author::Run(run_id);

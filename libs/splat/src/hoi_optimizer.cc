@@ -58,13 +58,57 @@ json DefaultOptimizerConfig() {
       "source": "predicted",
       "weight": 0.003,
       "annotated": {"weight": 0.01, "barrier": 2.0, "ramp_iters": 10, "delta_m": 0.01, "closest_fraction": 0.05, "facing_fraction": 0.5,
-                    "separate_ray_step": false}
+                    "separate_ray_step": false},
+      "depth_init": {"enabled": false, "range_m": 0.6, "step_m": 0.005, "tolerance_m": 0.005}
     },
     "pose_prior": {"weight": 0.001}
   },
   "limits": {"scale_ratio": 1.25},
   "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20, "max_distance_factor": 0.0}
 })");
+}
+
+double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
+                          const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
+                          double step_m, double tolerance_m) {
+  HOI_CHECK(step_m > 0 && range_m >= 0 && tolerance_m >= 0, "ContactDepthOffset: bad grid (range {}, step {})",
+            range_m, step_m);
+  HOI_CHECK(object_points.rows() > 0, "ContactDepthOffset: no object points");
+  for (const auto& part : parts)
+    for (const int v : part) HOI_CHECK(v >= 0 && v < human.rows(), "ContactDepthOffset: vertex {} out of range", v);
+  const geometry::KdTree tree(object_points);
+  const int steps = static_cast<int>(std::floor(range_m / step_m + 1e-9));
+  std::vector<double> offsets, energy;
+  for (int k = -steps; k <= steps; ++k) {
+    const double dz = k * step_m;
+    // Moving the object by +dz·ray = moving the human by −dz·ray.
+    double e = 0;
+    int n = 0;
+    for (const auto& part : parts) {
+      if (part.empty()) continue;
+      double best = std::numeric_limits<double>::infinity();
+      for (const int v : part) {
+        const Eigen::Vector3d q = human.row(v).transpose() - dz * ray;
+        best = std::min(best, tree.Nearest(q).second);  // squared
+      }
+      e += std::sqrt(best), ++n;
+    }
+    if (n == 0) return 0.0;
+    offsets.push_back(dz);
+    energy.push_back(e / n);
+  }
+  // The grid points within tolerance of the best form runs; the run nearest the start (dz = 0)
+  // is taken, and its middle: a part touching the object's side keeps touching while the object
+  // slides along the ray, and the middle of that slide is the best guess of where it touches.
+  const double e_min = *std::min_element(energy.begin(), energy.end());
+  int nearest = -1;
+  for (size_t i = 0; i < offsets.size(); ++i)
+    if (energy[i] <= e_min + tolerance_m && (nearest < 0 || std::fabs(offsets[i]) < std::fabs(offsets[nearest])))
+      nearest = static_cast<int>(i);
+  int lo = nearest, hi = nearest;
+  while (lo > 0 && energy[lo - 1] <= e_min + tolerance_m) --lo;
+  while (hi + 1 < static_cast<int>(offsets.size()) && energy[hi + 1] <= e_min + tolerance_m) ++hi;
+  return 0.5 * (offsets[lo] + offsets[hi]);
 }
 
 std::vector<std::string> OptimizerPresetNames() {
@@ -170,6 +214,8 @@ struct Config {
   std::string contact_source;
   double w_region, region_barrier, region_delta, facing_fraction, closest_fraction;
   bool separate_ray_step;
+  bool depth_init;
+  double depth_init_range, depth_init_step, depth_init_tolerance;
   int region_ramp_iters;
 };
 
@@ -241,6 +287,13 @@ Config ParseConfig(const json& j) {
     c.facing_fraction = ca.at("facing_fraction").get<double>();
     c.closest_fraction = ca.at("closest_fraction").get<double>();
     c.separate_ray_step = ca.at("separate_ray_step").get<bool>();
+    const json& di = h.at("contact").at("depth_init");
+    c.depth_init = di.at("enabled").get<bool>();
+    c.depth_init_range = di.at("range_m").get<double>();
+    c.depth_init_step = di.at("step_m").get<double>();
+    c.depth_init_tolerance = di.at("tolerance_m").get<double>();
+    HOI_CHECK(c.depth_init_range >= 0 && c.depth_init_step > 0 && c.depth_init_tolerance >= 0,
+              "optimizer config: hoi_loss.contact.depth_init needs range_m >= 0, step_m > 0, tolerance_m >= 0");
     HOI_CHECK(c.closest_fraction > 0 && c.closest_fraction <= 1,
               "optimizer config: hoi_loss.contact.annotated.closest_fraction must lie in (0, 1] (got {})",
               c.closest_fraction);
@@ -632,6 +685,24 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   };
   int region_vertices = 0;
   for (const auto& p : region_parts) region_vertices += static_cast<int>(p.size());
+
+  // Depth-aware contact initialisation: with annotated parts (whatever the source of the
+  // contact term), the object first moves along the viewing ray until those parts touch it.
+  if (cfg.use_contact && cfg.depth_init && !input.annotated_contact_parts.empty() && input.part_map) {
+    const std::vector<std::vector<int>> by_part = input.part_map->VerticesOfParts();
+    std::vector<std::vector<int>> parts;
+    for (const int p : input.annotated_contact_parts)
+      if (!by_part[p].empty()) parts.push_back(by_part[p]);
+    if (!parts.empty()) {
+      const double dz = ContactDepthOffset(human_v, parts, obj_means0, ray, cfg.depth_init_range, cfg.depth_init_step,
+                                           cfg.depth_init_tolerance);
+      if (cfg.learn_trans) {
+        params(5) += dz;  // τ's ray entry
+        result.depth_init_m = dz;
+        result.depth_init_applied = true;
+      }
+    }
+  }
 
   for (int it = 0; it < total; ++it) {
     if (cancel.Cancelled()) {

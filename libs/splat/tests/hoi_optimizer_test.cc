@@ -297,6 +297,54 @@ TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
   EXPECT_GT(((q.delta * c0) - c_true).norm(), 0.1) << "the predicted region fixed the depth too";
 }
 
+// Depth-aware contact initialisation alone (hoi_loss.contact.depth_init, the default annotated
+// term and no separate ray step): the ball 30 cm behind its depth comes back within 2 cm with the
+// annotated palm, from the first iteration on; without the initialisation it stays > 10 cm off.
+TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
+  const PartScene p = MakePartScene();
+  OptimizerInput in = InputFor(p.scene);
+  in.part_map = &p.part_map;
+  in.object = p.scene.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
+  const Eigen::Vector3d c_true = p.scene.object_true.VertexCentroid(), c0 = in.object.VertexCentroid();
+  in.annotated_contact_parts = {body::PartId("right_palm")};
+  nlohmann::json cfg = DefaultOptimizerConfig();
+  cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = true;  // source stays predicted
+  const OptimizerResult r = OptimizeHoi(in, cfg);
+  EXPECT_EQ(r.contact_source, "predicted");
+  EXPECT_TRUE(r.depth_init_applied);
+  EXPECT_NEAR(r.depth_init_m, -0.3, 0.03);
+  EXPECT_LT(((r.delta * c0) - c_true).norm(), 0.02) << "ended at " << ((r.delta * c0) - c_true).transpose();
+  cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = false;
+  const OptimizerResult q = OptimizeHoi(in, cfg);
+  EXPECT_FALSE(q.depth_init_applied);
+  EXPECT_GT(((q.delta * c0) - c_true).norm(), 0.1);
+  // No annotation: nothing to initialise from (two iterations suffice to see it).
+  in.annotated_contact_parts.clear();
+  cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = true;
+  cfg["iterations"]["stage1"] = 1;
+  cfg["iterations"]["stage2"] = 1;
+  EXPECT_FALSE(OptimizeHoi(in, cfg).depth_init_applied);
+}
+
+// ContactDepthOffset on constructed points: a part 10 cm in front of a plate of points along
+// the ray, and a part already touching (offset 0).
+TEST(HoiOptimizer, ContactDepthOffsetTouchesAtTheMiddleOfTheContactRun) {
+  geometry::Points plate(121, 3);
+  for (int i = 0; i < 11; ++i)
+    for (int j = 0; j < 11; ++j) plate.row(i * 11 + j) << -0.05 + 0.01 * i, -0.05 + 0.01 * j, 25.0;
+  geometry::Points human(2, 3);
+  human << 0.0, 0.0, 24.9, 0.0, 0.0, 25.0;
+  const Eigen::Vector3d ray(0, 0, 1);
+  EXPECT_NEAR(ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.005, 0.002), -0.1, 1e-9);
+  EXPECT_NEAR(ContactDepthOffset(human, {{1}}, plate, ray, 0.6, 0.005, 0.002), 0.0, 1e-9);
+  // Both parts: the mean of the two distances is flat between −0.1 and 0: its middle.
+  EXPECT_NEAR(ContactDepthOffset(human, {{0}, {1}}, plate, ray, 0.6, 0.005, 0.002), -0.05, 1e-9);
+  // Out of range: the nearest grid end.
+  EXPECT_NEAR(ContactDepthOffset(human, {{0}}, plate, ray, 0.05, 0.005, 0.002), -0.05, 1e-9);
+  EXPECT_THROW(ContactDepthOffset(human, {{5}}, plate, ray, 0.6, 0.005, 0.002), Error);
+  EXPECT_THROW(ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.0, 0.002), Error);
+}
+
 // A wrong region: the ball touches the FRONT of the ellipsoid (between it and the camera) but
 // the annotation names the back, so the pull runs along the viewing ray through the body,
 // where no render term resists. The barrier stops the ball at the body's front; without the

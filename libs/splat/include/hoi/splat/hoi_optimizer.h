@@ -106,6 +106,17 @@ struct IterationLosses {
   std::map<std::string, double> terms;  // weighted terms, e.g. "l1_all", "depth", "total"
 };
 
+// Depth-aware contact initialisation (hoi_loss.contact.depth_init): the offset dz (metres) along
+// the unit `ray` by which to move `object_points` (N×3) so that the contact `parts` (vertex
+// indices into `human`, #V×3) touch it. E(dz) = mean over parts of the distance from the part's
+// closest vertex to the moved points, on the grid [−range_m, range_m] (steps of step_m). The grid
+// points with E(dz) <= min E + tolerance_m form runs; dz is the middle of the run nearest to 0:
+// contact on the side of the body where the object already is, and the middle of the range over
+// which a part touching the object's side keeps touching it. 0 when no part has vertices.
+double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
+                          const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
+                          double step_m, double tolerance_m);
+
 struct OptimizerResult {
   // Similarity from the initial object pose to the optimised one (working frame):
   // optimised = delta · initial.
@@ -119,6 +130,11 @@ struct OptimizerResult {
   // restriction, last iteration; predicted: contact_vertices).
   std::string contact_source;
   int contact_region_vertices = 0;
+  // hoi_loss.contact.depth_init: the move along the viewing ray (metres, + = away from the
+  // camera) that put the annotated parts onto the object before the iterations; 0 when off
+  // or without annotated parts.
+  double depth_init_m = 0;
+  bool depth_init_applied = false;
   cv::Mat render_initial, render_final;  // RGB CV_8UC3 "all" renders at the working size
   cv::Mat render_side_initial, render_side_final;  // the same from a side view (90° about the scene's vertical)
   camera::PinholeCamera working_camera;  // the rescaled camera the renders use
