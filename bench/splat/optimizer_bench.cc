@@ -4,7 +4,8 @@
 //
 // BM_WholeSampleSheep: no part map, so the contact region is the predicted one (the path of
 // data without annotated contacts). BM_SheepContactSource/<0 predicted, 1 annotated, 2 both,
-// 3 annotated with the unit scenes' strong setting>:
+// 3 annotated with the unit scenes' strong setting, 4 predicted and 5 annotated with the
+// depth-aware contact initialisation (hoi_loss.contact.depth_init)>:
 // the same sample with a contact annotation made from the photo — the man's LEFT palm and
 // fingers cup the sheep's chin (the one unambiguous contact: his right hand holds the bucket;
 // his left knee is beside the sheep's chest but whether they touch cannot be seen) — so the
@@ -16,6 +17,7 @@
 // (counter transfer_mean_cm = mean distance of those pairs).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "hoi/body/mannequin.h"
@@ -28,6 +30,7 @@
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/object_pose.h"
+#include "hoi/metrics/projection.h"
 #include "hoi/splat/hoi_optimizer.h"
 
 namespace {
@@ -98,6 +101,18 @@ void Run(benchmark::State& state, const Sheep& s, nlohmann::json config) {
     benchmark::DoNotOptimize(r.delta.translation.data());
   }
   const auto before = RayErrors(s, s.input.object), after = RayErrors(s, s.input.object.Transformed(r.delta));
+  const double iou0 = hoi::metrics::ComputeProjectionIoU(s.input.camera, s.input.human, s.input.object,
+                                                         s.input.human_mask, s.input.object_mask, 2)
+                          .object;
+  const double iou1 = hoi::metrics::ComputeProjectionIoU(s.input.camera, s.input.human,
+                                                         s.input.object.Transformed(r.delta), s.input.human_mask,
+                                                         s.input.object_mask, 2)
+                          .object;
+  state.counters["iou0"] = iou0;
+  state.counters["iou"] = iou1;
+  state.counters["transl0_cm"] = std::hypot(before.along_ray_cm, before.across_ray_cm);
+  state.counters["transl_cm"] = std::hypot(after.along_ray_cm, after.across_ray_cm);
+  state.counters["depth_init_cm"] = 100.0 * r.depth_init_m;
   state.counters["optimizer_s"] = seconds;
   state.counters["ray0_cm"] = before.along_ray_cm;
   state.counters["image0_cm"] = before.across_ray_cm;
@@ -128,7 +143,7 @@ void BM_SheepContactSource(benchmark::State& state) {
   s.input.part_map = &map;
   s.input.annotated_contact_parts = {hoi::body::PartId("left_palm"), hoi::body::PartId("left_fingers")};
   nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
-  const char* sources[] = {"predicted", "annotated", "both", "annotated"};
+  const char* sources[] = {"predicted", "annotated", "both", "annotated", "predicted", "annotated"};
   config["hoi_loss"]["contact"]["source"] = sources[state.range(0)];
   if (state.range(0) == 3) {  // the strong setting of the unit scenes (schemas/optimizer.md 7)
     nlohmann::json& a = config["hoi_loss"]["contact"]["annotated"];
@@ -136,6 +151,8 @@ void BM_SheepContactSource(benchmark::State& state) {
     a["closest_fraction"] = 0.25;
     a["separate_ray_step"] = true;
   }
+  // 4, 5: predicted / annotated with the depth-aware contact initialisation from the annotation.
+  config["hoi_loss"]["contact"]["depth_init"]["enabled"] = state.range(0) >= 4;
   Run(state, s, config);
   state.counters["transfer_mean_cm"] = 100.0 * transfer_m;
 }
@@ -143,6 +160,6 @@ void BM_SheepContactSource(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_WholeSampleSheep)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK(BM_SheepContactSource)->DenseRange(0, 3)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_SheepContactSource)->DenseRange(0, 5)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 BENCHMARK_MAIN();

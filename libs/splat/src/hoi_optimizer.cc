@@ -97,18 +97,16 @@ double ContactDepthOffset(const geometry::Points& human, const std::vector<std::
     offsets.push_back(dz);
     energy.push_back(e / n);
   }
-  // The grid points within tolerance of the best form runs; the run nearest the start (dz = 0)
-  // is taken, and its middle: a part touching the object's side keeps touching while the object
-  // slides along the ray, and the middle of that slide is the best guess of where it touches.
+  // The least move within tolerance of the best: contact on the side of the body where the
+  // object already is; 0 when the parts already touch as well as they can.
   const double e_min = *std::min_element(energy.begin(), energy.end());
-  int nearest = -1;
+  double chosen = 0, chosen_abs = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < offsets.size(); ++i)
-    if (energy[i] <= e_min + tolerance_m && (nearest < 0 || std::fabs(offsets[i]) < std::fabs(offsets[nearest])))
-      nearest = static_cast<int>(i);
-  int lo = nearest, hi = nearest;
-  while (lo > 0 && energy[lo - 1] <= e_min + tolerance_m) --lo;
-  while (hi + 1 < static_cast<int>(offsets.size()) && energy[hi + 1] <= e_min + tolerance_m) ++hi;
-  return 0.5 * (offsets[lo] + offsets[hi]);
+    if (energy[i] <= e_min + tolerance_m && std::fabs(offsets[i]) < chosen_abs) {
+      chosen = offsets[i];
+      chosen_abs = std::fabs(offsets[i]);
+    }
+  return chosen;
 }
 
 std::vector<std::string> OptimizerPresetNames() {

@@ -297,9 +297,10 @@ TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
   EXPECT_GT(((q.delta * c0) - c_true).norm(), 0.1) << "the predicted region fixed the depth too";
 }
 
-// Depth-aware contact initialisation alone (hoi_loss.contact.depth_init, the default annotated
-// term and no separate ray step): the ball 30 cm behind its depth comes back within 2 cm with the
-// annotated palm, from the first iteration on; without the initialisation it stays > 10 cm off.
+// Depth-aware contact initialisation with the default (predicted) contact term: the ball 30 cm
+// behind its depth comes back to where the annotated palm first touches it (the palm holds it
+// from the side, so that is a few cm short of the true depth): within 6 cm; without the
+// initialisation it stays > 10 cm off.
 TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
   const PartScene p = MakePartScene();
   OptimizerInput in = InputFor(p.scene);
@@ -312,8 +313,8 @@ TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
   const OptimizerResult r = OptimizeHoi(in, cfg);
   EXPECT_EQ(r.contact_source, "predicted");
   EXPECT_TRUE(r.depth_init_applied);
-  EXPECT_NEAR(r.depth_init_m, -0.3, 0.03);
-  EXPECT_LT(((r.delta * c0) - c_true).norm(), 0.02) << "ended at " << ((r.delta * c0) - c_true).transpose();
+  EXPECT_NEAR(r.depth_init_m, -0.3, 0.06);
+  EXPECT_LT(((r.delta * c0) - c_true).norm(), 0.06) << "ended at " << ((r.delta * c0) - c_true).transpose();
   cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = false;
   const OptimizerResult q = OptimizeHoi(in, cfg);
   EXPECT_FALSE(q.depth_init_applied);
@@ -328,7 +329,7 @@ TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
 
 // ContactDepthOffset on constructed points: a part 10 cm in front of a plate of points along
 // the ray, and a part already touching (offset 0).
-TEST(HoiOptimizer, ContactDepthOffsetTouchesAtTheMiddleOfTheContactRun) {
+TEST(HoiOptimizer, ContactDepthOffsetIsTheLeastMoveThatTouches) {
   geometry::Points plate(121, 3);
   for (int i = 0; i < 11; ++i)
     for (int j = 0; j < 11; ++j) plate.row(i * 11 + j) << -0.05 + 0.01 * i, -0.05 + 0.01 * j, 25.0;
@@ -337,8 +338,8 @@ TEST(HoiOptimizer, ContactDepthOffsetTouchesAtTheMiddleOfTheContactRun) {
   const Eigen::Vector3d ray(0, 0, 1);
   EXPECT_NEAR(ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.005, 0.002), -0.1, 1e-9);
   EXPECT_NEAR(ContactDepthOffset(human, {{1}}, plate, ray, 0.6, 0.005, 0.002), 0.0, 1e-9);
-  // Both parts: the mean of the two distances is flat between −0.1 and 0: its middle.
-  EXPECT_NEAR(ContactDepthOffset(human, {{0}, {1}}, plate, ray, 0.6, 0.005, 0.002), -0.05, 1e-9);
+  // Both parts: the mean of the two distances is flat between −0.1 and 0: the least move, 0.
+  EXPECT_NEAR(ContactDepthOffset(human, {{0}, {1}}, plate, ray, 0.6, 0.005, 0.002), 0.0, 1e-9);
   // Out of range: the nearest grid end.
   EXPECT_NEAR(ContactDepthOffset(human, {{0}}, plate, ray, 0.05, 0.005, 0.002), -0.05, 1e-9);
   EXPECT_THROW(ContactDepthOffset(human, {{5}}, plate, ray, 0.6, 0.005, 0.002), Error);

@@ -109,10 +109,10 @@ struct IterationLosses {
 // Depth-aware contact initialisation (hoi_loss.contact.depth_init): the offset dz (metres) along
 // the unit `ray` by which to move `object_points` (N×3) so that the contact `parts` (vertex
 // indices into `human`, #V×3) touch it. E(dz) = mean over parts of the distance from the part's
-// closest vertex to the moved points, on the grid [−range_m, range_m] (steps of step_m). The grid
-// points with E(dz) <= min E + tolerance_m form runs; dz is the middle of the run nearest to 0:
-// contact on the side of the body where the object already is, and the middle of the range over
-// which a part touching the object's side keeps touching it. 0 when no part has vertices.
+// closest vertex to the moved points, on the grid [−range_m, range_m] (steps of step_m); dz is
+// the smallest |dz| with E(dz) <= min E + tolerance_m: the least move that makes contact, on the
+// side of the body where the object already is (0 when the parts already touch). 0 when no part
+// has vertices.
 double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
                           const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
                           double step_m, double tolerance_m);
