@@ -157,8 +157,36 @@ void BM_SheepContactSource(benchmark::State& state) {
   state.counters["transfer_mean_cm"] = 100.0 * transfer_m;
 }
 
+// The depth-aware contact initialisation alone (ContactDepthOffset, default grid: ±0.6 m in
+// 5 mm steps) on the sheep: the annotated left palm and fingers against 4,000 surface samples
+// of the coarse sheep — its cost against a whole sample (BM_WholeSampleSheep).
+void BM_ContactDepthOffsetSheep(benchmark::State& state) {
+  if (!fs::exists(SheepDir() / "image.jpg")) {
+    state.SkipWithError("no ../shared/testdata/open3dhoi/sheep");
+    return;
+  }
+  const Sheep s = LoadSheep();
+  double transfer_m = 0;
+  const hoi::body::PartMap map = SheepPartMap(&transfer_m);
+  const std::vector<std::vector<int>> by_part = map.VerticesOfParts();
+  const std::vector<std::vector<int>> parts = {by_part[hoi::body::PartId("left_palm")],
+                                               by_part[hoi::body::PartId("left_fingers")]};
+  const hoi::geometry::Points object = hoi::mesh::SampleSurface(s.input.object, 4000, 1).points;
+  const hoi::camera::PinholeCamera& cam = s.input.camera;
+  const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
+  const Eigen::Vector3d ray = (s.input.object.VertexCentroid() - eye).normalized();
+  double dz = 0;
+  for (auto _ : state) {
+    dz = hoi::splat::ContactDepthOffset(s.input.human.vertices, parts, object, ray, 0.6, 0.005, 0.005);
+    benchmark::DoNotOptimize(dz);
+  }
+  state.counters["depth_init_cm"] = 100.0 * dz;
+  state.counters["part_vertices"] = static_cast<double>(parts[0].size() + parts[1].size());
+}
+
 }  // namespace
 
+BENCHMARK(BM_ContactDepthOffsetSheep)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WholeSampleSheep)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 BENCHMARK(BM_SheepContactSource)->DenseRange(0, 5)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 

@@ -125,3 +125,27 @@ TEST(SynthE2E, CliIsDeterministic) {
   EXPECT_NE(fa.at("manifest.json"), fc.at("manifest.json"));
   fs::remove_all(Root());
 }
+
+// --profile realistic from the command line: a --realistic size lands in synth_manifest.json
+// and changes the inputs; an unknown name or a --realistic without the profile is refused with
+// a message naming it, and nothing is written.
+TEST(SynthE2E, RealisticProfileFromTheCommandLine) {
+  const fs::path a = Tmp("real_a"), b = Tmp("real_b"), bad = Tmp("real_bad");
+  const std::string args = " --count 1 --seed 4 --width 256 --height 192 --profile realistic";
+  ASSERT_EQ(Shell(fmt::format("{} --out {}{}", HOI_SYNTH_EXE, a.string(), args)), 0) << Log();
+  ASSERT_EQ(Shell(fmt::format("{} --out {}{} --realistic depth_warp=0.02", HOI_SYNTH_EXE, b.string(), args)), 0)
+      << Log();
+  const auto ma = hoi::ReadJsonFile(a / "synth_manifest.json"), mb = hoi::ReadJsonFile(b / "synth_manifest.json");
+  EXPECT_EQ(ma["profile"], "realistic");
+  EXPECT_DOUBLE_EQ(ma["realistic"]["depth_warp"].get<double>(), 0.004);
+  EXPECT_DOUBLE_EQ(mb["realistic"]["depth_warp"].get<double>(), 0.02);
+  const std::string sample = ma["samples"][0]["name"].get<std::string>();
+  EXPECT_NE(hoi::ReadFileToString(a / sample / "depth.png"), hoi::ReadFileToString(b / sample / "depth.png"));
+  EXPECT_EQ(hoi::ReadFileToString(a / sample / "image.jpg"), hoi::ReadFileToString(b / sample / "image.jpg"));
+  EXPECT_NE(Shell(fmt::format("{} --out {}{} --realistic depth_wrap=0.02", HOI_SYNTH_EXE, bad.string(), args)), 0);
+  EXPECT_NE(Log().find("unknown parameter 'depth_wrap'"), std::string::npos) << Log();
+  EXPECT_FALSE(fs::exists(bad / "synth_manifest.json"));
+  EXPECT_EQ(Shell(fmt::format("{} --out {} --count 1 --realistic depth_warp=0.02", HOI_SYNTH_EXE, bad.string())), 2);
+  EXPECT_NE(Log().find("--realistic needs --profile realistic"), std::string::npos) << Log();
+  fs::remove_all(Root());
+}

@@ -67,6 +67,19 @@ Loaded Load(const fs::path& dir) {
   return l;
 }
 
+// The sample with its depth replaced by the exact rendered depth × 1.07 (background 40 m) and
+// the object at its true rotation and scale displaced by (5, −4, 20) cm: only translation is
+// wrong. `buf` gets the render (mesh ids: 0 human, 1 object, −1 background).
+CoarseInput ExactDepthInput(const Loaded& l, hoi::camera::MultiRasterBuffers* buf) {
+  CoarseInput in = l.input;
+  *buf = hoi::camera::RasterizeMany(in.camera, {&in.human, &l.truth});
+  in.depth = buf->depth.clone();
+  in.depth.setTo(40.0f, buf->depth == 0);
+  in.depth *= 1.07;
+  in.object = l.truth.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, -0.04, 0.2), 1.0});
+  return in;
+}
+
 class CoarseOnSynth : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -133,14 +146,8 @@ TEST_F(CoarseOnSynth, ExactDepthGivesNearExactPlacement) {
   // Replace the noisy depth by the exact rendered depth times 1.07: the pose must come back
   // to within a few cm (only the perturbed rotation/scale differ from the truth).
   const Loaded l = Load(SampleDir(0));
-  CoarseInput in = l.input;
-  const hoi::camera::MultiRasterBuffers buf = hoi::camera::RasterizeMany(in.camera, {&in.human, &l.truth});
-  in.depth = buf.depth.clone();
-  const cv::Mat empty = buf.depth == 0;
-  in.depth.setTo(40.0f, empty);
-  in.depth *= 1.07;
-  // The object with the true rotation and scale, displaced by 20 cm: only translation is wrong.
-  in.object = l.truth.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, -0.04, 0.2), 1.0});
+  hoi::camera::MultiRasterBuffers buf;
+  const CoarseInput in = ExactDepthInput(l, &buf);
   CoarseOptions keep;
   keep.object_scale = ObjectScale::kKeep;
   const CoarseResult r = CoarseAlign(in, keep);
@@ -153,11 +160,8 @@ TEST_F(CoarseOnSynth, TrimmingDropsDepthOutliersOnThePerson) {
   // Exact depth × 1.07 as above, then one person pixel in 13 bleeds to 1.5× its depth (as at a
   // mask edge onto the background): the trimming pass drops those pairs and keeps the scale.
   const Loaded l = Load(SampleDir(0));
-  CoarseInput in = l.input;
-  const hoi::camera::MultiRasterBuffers buf = hoi::camera::RasterizeMany(in.camera, {&in.human, &l.truth});
-  in.depth = buf.depth.clone();
-  in.depth.setTo(40.0f, buf.depth == 0);
-  in.depth *= 1.07;
+  hoi::camera::MultiRasterBuffers buf;
+  CoarseInput in = ExactDepthInput(l, &buf);
   int corrupted = 0;
   for (int v = 0; v < in.depth.rows; ++v) {
     for (int u = 0; u < in.depth.cols; ++u) {
@@ -168,7 +172,6 @@ TEST_F(CoarseOnSynth, TrimmingDropsDepthOutliersOnThePerson) {
     }
   }
   ASSERT_GT(corrupted, 20);
-  in.object = l.truth.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, -0.04, 0.2), 1.0});
   CoarseOptions trimmed;
   trimmed.object_scale = ObjectScale::kKeep;
   CoarseOptions untrimmed = trimmed;
@@ -185,17 +188,13 @@ TEST_F(CoarseOnSynth, DepthBandDropsObjectMaskPixelsOnTheBackground) {
   // boundary error, the depth there 40 m): the band drops those pixels, so size and depth come
   // back; without it the background points inflate the size and push the object back.
   const Loaded l = Load(SampleDir(0));
-  CoarseInput in = l.input;
-  const hoi::camera::MultiRasterBuffers buf = hoi::camera::RasterizeMany(in.camera, {&in.human, &l.truth});
-  in.depth = buf.depth.clone();
-  in.depth.setTo(40.0f, buf.depth == 0);
-  in.depth *= 1.07;
+  hoi::camera::MultiRasterBuffers buf;
+  CoarseInput in = ExactDepthInput(l, &buf);
   cv::Mat grown;
   cv::dilate(in.object_mask, grown, cv::Mat::ones(5, 5, CV_8U));
   cv::Mat background_in_mask = grown & (buf.mesh_id < 0);
   ASSERT_GT(cv::countNonZero(background_in_mask), 20);
   in.object_mask = grown & ~(in.person_mask > 127);
-  in.object = l.truth.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, -0.04, 0.2), 1.0});
   CoarseOptions banded, open = banded;
   open.object_depth_band = 0;
   const CoarseResult b = CoarseAlign(in, banded), o = CoarseAlign(in, open);

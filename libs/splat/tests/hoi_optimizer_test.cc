@@ -273,16 +273,23 @@ nlohmann::json RegionConfig() {
   return cfg;
 }
 
+// The part scene with the ball 30 cm behind its true depth and the right palm annotated
+// (`p` must outlive the input: it holds the part map).
+OptimizerInput BallBehindAnnotatedPalm(const PartScene& p) {
+  OptimizerInput in = InputFor(p.scene);
+  in.part_map = &p.part_map;
+  in.object = p.scene.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
+  in.annotated_contact_parts = {body::PartId("right_palm")};
+  return in;
+}
+
 // A trusted region places depth: the ball starts 30 cm behind its true depth (the render terms
 // cannot see that at 28 m); the annotated right_palm brings it back within 2 cm, the predicted
 // region (the paper's term at its default weight) does not.
 TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
   const PartScene p = MakePartScene();
-  OptimizerInput in = InputFor(p.scene);
-  in.part_map = &p.part_map;
-  in.object = p.scene.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
+  OptimizerInput in = BallBehindAnnotatedPalm(p);
   const Eigen::Vector3d c_true = p.scene.object_true.VertexCentroid(), c0 = in.object.VertexCentroid();
-  in.annotated_contact_parts = {body::PartId("right_palm")};
   const OptimizerResult r = OptimizeHoi(in, RegionConfig());
   EXPECT_EQ(r.contact_source, "annotated");
   EXPECT_GT(r.contact_region_vertices, 10);
@@ -303,11 +310,8 @@ TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
 // initialisation it stays > 10 cm off.
 TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
   const PartScene p = MakePartScene();
-  OptimizerInput in = InputFor(p.scene);
-  in.part_map = &p.part_map;
-  in.object = p.scene.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
+  OptimizerInput in = BallBehindAnnotatedPalm(p);
   const Eigen::Vector3d c_true = p.scene.object_true.VertexCentroid(), c0 = in.object.VertexCentroid();
-  in.annotated_contact_parts = {body::PartId("right_palm")};
   nlohmann::json cfg = DefaultOptimizerConfig();
   cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = true;  // source stays predicted
   const OptimizerResult r = OptimizeHoi(in, cfg);
