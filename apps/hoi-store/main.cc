@@ -154,7 +154,9 @@ int main(int argc, char** argv) {
       "Import sample folders (<category>/<sample>/..., <sample>/..., or DATASET_DIR itself a sample). The store "
       "keeps a copy of every file of a sample (content-addressed, SHA-256; the tools never read DATASET_DIR "
       "afterwards). Each sample imports whole or not at all; failures are listed as FILE: REASON on stderr (exit code 3); re-import skips "
-      "samples already present with the same files. Prints a JSON report on stdout.");
+      "samples already present with the same files (recognised by each file's path, size and modification time "
+      "recorded at import, without reading them; --rehash reads and compares everything). Prints a JSON report "
+      "on stdout.");
   import->add_option("STORE", store_path, "Store file (.hoidb); must exist (hoi-store init)")->required();
   import->add_option("DATASET_DIR", dataset_dir, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   import->add_option("--default-category", default_category, "Category of samples outside a category folder")
