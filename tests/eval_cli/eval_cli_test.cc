@@ -20,6 +20,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/run_command.h"
 #include "hoi/store/dataset_io.h"
 #include "hoi/core/temp_dir.h"
 
@@ -29,21 +30,8 @@ namespace fs = std::filesystem;
 using namespace hoi;
 using ::testing::HasSubstr;
 
-struct RunResult {
-  int status = -1;
-  std::string output;
-};
-
-RunResult RunCommand(const std::string& cmd) {
-  RunResult r;
-  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe)) r.output += buf;
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using hoi::testing::RunCommand;
+using hoi::testing::RunResult;
 
 std::string Eval() { return HOI_EVAL_BINARY; }
 

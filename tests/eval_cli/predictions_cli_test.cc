@@ -22,6 +22,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/run_command.h"
 
 namespace {
 
@@ -30,21 +31,8 @@ using namespace hoi;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct RunResult {
-  int status = -1;
-  std::string output;
-};
-
-RunResult Shell(const std::string& cmd) {
-  RunResult r;
-  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe)) r.output += buf;
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using hoi::testing::RunCommand;
+using hoi::testing::RunResult;
 
 const std::string kEval = HOI_EVAL_BINARY;
 const std::string kStoreTool = (fs::path(HOI_EVAL_BINARY).parent_path().parent_path() / "hoi-store" / "hoi-store").string();
@@ -182,7 +170,7 @@ TEST(Predictions, ShiftedAndRotatedGroundTruthGiveExactFigures) {
   rotated.rotation = Rotation(30, {0.3, -0.5, 1}).rotation * s.gt[1].rotation;
   const fs::path file = s.WriteJson("exact.json", {PoseEntry(PredStore::Name(0), shifted), PoseEntry(PredStore::Name(1), rotated)});
   const fs::path out = s.root / "out";
-  const RunResult r = Shell(s.Eval(fmt::format("--predictions {} --method exact --out {} --no-record", file.string(), out.string())));
+  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method exact --out {} --no-record", file.string(), out.string())));
   ASSERT_EQ(r.status, 0) << r.output;
   const auto r0 = Record(out, PredStore::Name(0), "exact");
   EXPECT_NEAR(Value(r0, "translation_cm"), 10.0, 1e-9);
@@ -228,10 +216,10 @@ TEST(Predictions, JsonCameraFrameJsonlFourByFourAndPosedMeshGiveTheSameMetrics) 
   const fs::path json = s.WriteJson("body.json", body_entries);
   WriteFileAtomic(s.root / "camera.jsonl", jsonl);
   const fs::path out_json = s.root / "out_json", out_jsonl = s.root / "out_jsonl", out_mesh = s.root / "out_mesh";
-  ASSERT_EQ(Shell(s.Eval(fmt::format("--predictions {} --method m --out {}", json.string(), out_json.string()))).status, 0);
-  const RunResult rl = Shell(s.Eval(fmt::format("--predictions {} --method m --out {}", (s.root / "camera.jsonl").string(), out_jsonl.string())));
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", json.string(), out_json.string()))).status, 0);
+  const RunResult rl = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", (s.root / "camera.jsonl").string(), out_jsonl.string())));
   ASSERT_EQ(rl.status, 0) << rl.output;
-  const RunResult rm = Shell(s.Eval(fmt::format("--predictions {} --method m --out {}", meshes.string(), out_mesh.string())));
+  const RunResult rm = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", meshes.string(), out_mesh.string())));
   ASSERT_EQ(rm.status, 0) << rm.output;
   for (int i = 0; i < s.n; ++i) {
     const auto a = Record(out_json, PredStore::Name(i), "m");
@@ -246,11 +234,11 @@ TEST(Predictions, JsonCameraFrameJsonlFourByFourAndPosedMeshGiveTheSameMetrics) 
     EXPECT_GT(Value(a, "rotation_deg"), 1.0);          // the figures compared are not trivially 0
   }
   // The store keeps them too: import-predictions as a stage, then evaluate the stage.
-  const RunResult imp = Shell(fmt::format("{} import-predictions {} {} --stage phosa", kStoreTool, s.db.string(), json.string()));
+  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage phosa", kStoreTool, s.db.string(), json.string()));
   ASSERT_EQ(imp.status, 0) << imp.output;
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 3"));
   const fs::path out_stage = s.root / "out_stage";
-  ASSERT_EQ(Shell(s.Eval(fmt::format("--methods phosa --out {}", out_stage.string()))).status, 0);
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods phosa --out {}", out_stage.string()))).status, 0);
   for (int i = 0; i < s.n; ++i) {
     EXPECT_NEAR(Value(Record(out_stage, PredStore::Name(i), "phosa"), "translation_cm"),
                 Value(Record(out_json, PredStore::Name(i), "m"), "translation_cm"), 1e-9);
@@ -267,7 +255,7 @@ class Validator : public ::testing::Test {
     return e;
   }
   RunResult Validate(const fs::path& file) const {
-    return Shell(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), file.string()));
+    return RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), file.string()));
   }
   void ExpectProblem(const fs::path& file, const std::string& sample, const std::string& message) const {
     const RunResult r = Validate(file);
@@ -363,7 +351,7 @@ TEST_F(Validator, DuplicateEntries) {
   ExpectProblem(f, "toys/s1", fmt::format("duplicate entry (first at {}:predictions[1])", f.string()));
   // A duplicated sample is used by neither entry: evaluation counts it as not covered.
   const fs::path out = s.root / "dup_out";
-  const RunResult r = Shell(s.Eval(fmt::format("--predictions {} --method d --out {} --require-coverage 0.9", f.string(), out.string())));
+  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method d --out {} --require-coverage 0.9", f.string(), out.string())));
   EXPECT_EQ(r.status, 4) << r.output;
   EXPECT_THAT(r.output, HasSubstr("coverage of d is 0.6667 (2 of 3 samples), below the required 0.9"));
 }
@@ -382,12 +370,12 @@ TEST(Predictions, CoverageBelowTheBoundFailsTheRunAndAtTheBoundPasses) {
   std::vector<nlohmann::json> e;
   for (int i = 0; i < 3; ++i) e.push_back(PoseEntry(PredStore::Name(i), s.gt[i]));  // 3 of 4
   const fs::path f = s.WriteJson("three.json", e);
-  const RunResult low = Shell(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.98", f.string(), (s.root / "a").string())));
+  const RunResult low = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.98", f.string(), (s.root / "a").string())));
   EXPECT_EQ(low.status, 4) << low.output;
   EXPECT_THAT(low.output, HasSubstr("coverage of three is 0.7500 (3 of 4 samples), below the required 0.98"));
   EXPECT_THAT(Record(s.root / "a", PredStore::Name(3), "three")["errors"][0].get<std::string>(),
               HasSubstr("no prediction for sample toys/s3"));
-  const RunResult ok = Shell(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.75", f.string(), (s.root / "b").string())));
+  const RunResult ok = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.75", f.string(), (s.root / "b").string())));
   EXPECT_EQ(ok.status, 2) << ok.output;  // passes the bound; the missing sample is still "not computed"
   EXPECT_THAT(ok.output, Not(HasSubstr("below the required")));
 }
@@ -405,17 +393,17 @@ TEST(Predictions, GatesFailOnAConstructedRegressionAndPassWithout) {
   };
   const fs::path good = s.WriteJson("m.json", entries(0.02));
   const fs::path out1 = s.root / "run1";
-  const RunResult first = Shell(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3'", good.string(), out1.string())));
+  const RunResult first = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3'", good.string(), out1.string())));
   ASSERT_EQ(first.status, 0) << first.output;
   // The same again against its own summary: no regression.
-  const RunResult same = Shell(s.Eval(fmt::format("--predictions {} --out {} --baseline {} --tolerance 0.01", good.string(),
+  const RunResult same = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --baseline {} --tolerance 0.01", good.string(),
                                                 (s.root / "run2").string(), (out1 / "summary.json").string())));
   EXPECT_EQ(same.status, 0) << same.output;
   // 2 cm → 4 cm: both gates fail with the offending figures; exit 3.
   const fs::path worse = s.root / "worse" / "m.json";
   fs::create_directories(worse.parent_path());
   fs::copy_file(s.WriteJson("m_worse.json", entries(0.04)), worse);
-  const RunResult bad = Shell(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3' "
+  const RunResult bad = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3' "
                                                "--fail-if 'm.rotation_deg.mean > 1 or m.translation_cm.median >= 3.5' "
                                                "--baseline {} --tolerance 0.01",
                                                worse.string(), (s.root / "run3").string(), (out1 / "summary.json").string())));
@@ -423,7 +411,7 @@ TEST(Predictions, GatesFailOnAConstructedRegressionAndPassWithout) {
   EXPECT_THAT(bad.output, HasSubstr("gate failed: --fail-if 'translation_cm.mean > 3'\n  m: translation_cm.mean = 4 > 3"));
   EXPECT_THAT(bad.output, HasSubstr("m: translation_cm.median = 4 >= 3.5"));
   EXPECT_THAT(bad.output, HasSubstr("m: translation_cm.mean = 4, baseline 2 (+100%, tolerance 1%)"));
-  const RunResult typo = Shell(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean >> 3'", good.string(), (s.root / "run4").string())));
+  const RunResult typo = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean >> 3'", good.string(), (s.root / "run4").string())));
   EXPECT_EQ(typo.status, 1) << typo.output;
   EXPECT_THAT(typo.output, HasSubstr("--fail-if 'translation_cm.mean >> 3'"));
 }
@@ -439,7 +427,7 @@ TEST(Predictions, ContactPredictionsAndPairedComparison) {
   }
   const fs::path f = s.WriteJson("c.json", e);
   const fs::path out = s.root / "out";
-  const RunResult r = Shell(s.Eval(fmt::format("--methods coarse --predictions {} --method c --out {} --compare c,coarse --bootstrap 200", f.string(), out.string())));
+  const RunResult r = RunCommand(s.Eval(fmt::format("--methods coarse --predictions {} --method c --out {} --compare c,coarse --bootstrap 200", f.string(), out.string())));
   ASSERT_EQ(r.status, 0) << r.output;
   const auto a = Record(out, PredStore::Name(0), "c"), b = Record(out, PredStore::Name(1), "c"), c = Record(out, PredStore::Name(2), "c");
   EXPECT_DOUBLE_EQ(Value(a, "contact_f1"), 1.0);
@@ -471,10 +459,10 @@ TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
   if (chromium.empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it)";
   const PredStore s("html", 4);
   const fs::path out = s.root / "out";
-  ASSERT_EQ(Shell(s.Eval(fmt::format("--methods coarse,ground_truth --out {} --bootstrap 100", out.string()))).status, 0);
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods coarse,ground_truth --out {} --bootstrap 100", out.string()))).status, 0);
   const fs::path profile = s.root / "chromium-profile";
   fs::create_directories(profile);
-  const RunResult r = Shell(fmt::format(
+  const RunResult r = RunCommand(fmt::format(
       "timeout 60 {} --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
       "--disable-background-networking --disable-component-update --disable-sync --user-data-dir={} "
       "--dump-dom file://{} 2>/dev/null",
