@@ -45,7 +45,7 @@ std::shared_ptr<PreparedScene> ScenePrefetcher::Take(const store::AnnotationStor
     done_.erase(it);
     wanted_.erase(std::remove(wanted_.begin(), wanted_.end(), sample), wanted_.end());
   }
-  if (slot.error) std::rethrow_exception(slot.error);
+  if (slot.error || !slot.ready) return nullptr;  // the caller's own load reports the problem
   if (slot.ready->basis != SceneBasis(store, sample, stages_)) return nullptr;  // changed since
   return slot.ready;
 }
@@ -76,7 +76,11 @@ void ScenePrefetcher::Run() {
     }
     Slot slot;
     try {
-      if (!store) store.emplace(store::AnnotationStore::Open(store_path_));
+      if (!store) {
+        store::OpenOptions read_only;
+        read_only.readonly = true;
+        store.emplace(store::AnnotationStore::Open(store_path_, read_only));
+      }
       auto p = std::make_shared<PreparedScene>();
       p->basis = SceneBasis(*store, next, stages_);
       p->scene = LoadSampleScene(*store, next, stages_);

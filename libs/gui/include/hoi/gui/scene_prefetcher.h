@@ -10,8 +10,9 @@
 // the wanted samples. Take() hands a prepared sample to the GUI thread only while it is still
 // what the store holds (its SceneBasis is re-read on the caller's connection); a stale one is
 // dropped and the caller loads it itself. A sample still being prepared is waited for (the
-// work is already half done), never prepared twice. Errors while preparing are kept and
-// rethrown by Take, so a broken sample reports exactly what a direct load would.
+// work is already half done), never prepared twice. A preparation that failed (a broken
+// sample, or a worker that could not open the store, e.g. a read-only file) is dropped too:
+// the caller's own load then reports exactly what it reports without a prefetcher.
 #include <QObject>
 
 #include <any>
@@ -40,7 +41,7 @@ class ScenePrefetcher : public QObject {
   Q_OBJECT
  public:
   using Prepare = std::function<std::any(const SampleScene&)>;
-  // Opens its own connection to `store` (OpenOptions defaults) on the worker thread.
+  // Opens its own read-only connection to `store` on the worker thread.
   ScenePrefetcher(std::filesystem::path store, std::vector<std::string> stage_preference, Prepare prepare,
                   QObject* parent = nullptr);
   ~ScenePrefetcher() override;  // stops the worker after the sample in progress
@@ -48,7 +49,7 @@ class ScenePrefetcher : public QObject {
   // The samples to have ready, most wanted first; prepared samples not in the list are dropped.
   void Want(const std::vector<std::string>& samples);
   // The prepared sample (waiting while it is in progress), removed from the cache; nullptr when
-  // it was not wanted, or when `store` shows it changed since. Rethrows a preparation error.
+  // it was not wanted, its preparation failed, or `store` shows it changed since.
   std::shared_ptr<PreparedScene> Take(const store::AnnotationStore& store, const std::string& sample);
   // Work wanted and not yet done (or in progress).
   bool pending() const;
