@@ -3,20 +3,12 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "hoi/core/hash.h"
+
 #include <cstdint>
 #include <system_error>
 
 namespace hoi::gui {
-
-namespace {
-
-std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ULL;
-  return h;
-}
-
-}  // namespace
 
 DecimationCache::DecimationCache(std::filesystem::path dir) : dir_(std::move(dir)) {}
 
@@ -27,7 +19,7 @@ DecimationCache DecimationCache::ForStore(const std::filesystem::path& store) {
 }
 
 std::string DecimationCache::ContentKey(const mesh::TriangleMesh& m) {
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = kFnv1a64Offset;
   const std::int64_t sizes[3] = {m.vertices.rows(), m.faces.rows(), m.colors.rows()};
   h = Fnv1a64(sizes, sizeof(sizes), h);
   h = Fnv1a64(m.vertices.data(), sizeof(double) * static_cast<std::size_t>(m.vertices.size()), h);

@@ -17,6 +17,7 @@
 #include <unordered_map>
 
 #include "hoi/core/error.h"
+#include "hoi/core/hash.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/file.h"
 #include "hoi/core/sha256.h"
@@ -56,15 +57,6 @@ std::optional<std::array<double, 4>> BoxFromJson(const std::string& text) {
   if (text.empty()) return std::nullopt;
   const auto j = nlohmann::json::parse(text);
   return j.get<std::array<double, 4>>();
-}
-
-std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 1099511628211ULL;
-  }
-  return h;
 }
 
 constexpr const char* kPoseColumns =
@@ -1908,7 +1900,7 @@ std::string AnnotationStore::ContentDump() const {
           case SQLITE_FLOAT: out += fmt::format("{:.17g}", s.Double(c)); break;
           case SQLITE_BLOB: {
             const auto b = s.Blob(c);
-            out += fmt::format("blob[{}:{:016x}]", b.size(), Fnv1a(b.data(), b.size()));
+            out += fmt::format("blob[{}:{:016x}]", b.size(), Fnv1a64(b.data(), b.size()));
             break;
           }
           default: out += s.Text(c);
@@ -1958,10 +1950,8 @@ geometry::Sim3 Sim3FromJson(const nlohmann::json& j, const std::string& what) {
 
 namespace internal {
 
-std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t seed) { return Fnv1a(data, n, seed); }
-
 std::string HashBytes(std::string_view bytes) {
-  return fmt::format("fnv1a64:{:016x}", Fnv1a(bytes.data(), bytes.size()));
+  return fmt::format("fnv1a64:{:016x}", Fnv1a64(bytes.data(), bytes.size()));
 }
 
 void FillMeshVersionHashes(AnnotationStore& store) {

@@ -13,6 +13,7 @@
 
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/error.h"
+#include "hoi/core/hash.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/log.h"
@@ -242,13 +243,13 @@ mesh::TriangleMesh ReadCheckedMesh(const fs::path& file, const InputGuard& guard
 }
 
 std::string HashFiles(const std::vector<fs::path>& files, const std::string& extra, const InputGuard& guard) {
-  std::uint64_t h = internal::Fnv1a64(extra.data(), extra.size());
+  std::uint64_t h = Fnv1a64(extra.data(), extra.size());
   for (const auto& f : files) {
     const std::string name = f.filename().string();
-    h = internal::Fnv1a64(name.data(), name.size() + 1, h);
+    h = Fnv1a64(name.data(), name.size() + 1, h);
     guard.Check(f);
     const std::string bytes = OnFile(f, [&] { return ReadFileToString(f); });
-    h = internal::Fnv1a64(bytes.data(), bytes.size(), h);
+    h = Fnv1a64(bytes.data(), bytes.size(), h);
   }
   return fmt::format("fnv1a64:{:016x}", h);
 }

@@ -72,7 +72,5 @@ std::filesystem::path BlobCacheDir();
 std::string ThisHost();
 bool ProcessGone(const std::string& host, std::int64_t pid);
 
-// FNV-1a 64-bit, continuing from `seed`.
-std::uint64_t Fnv1a64(const void* data, std::size_t n, std::uint64_t seed = 1469598103934665603ULL);
 
 }  // namespace hoi::store::internal
