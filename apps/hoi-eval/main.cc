@@ -12,6 +12,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <future>
+#include <optional>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -419,6 +421,9 @@ int Run(const Args& args) {
   std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
   const int threads = ResolveThreadCount(args.jobs);
+  // One pool for the whole run: the samples, then the summaries' intervals and the report files.
+  std::optional<ThreadPool> pool;
+  if (threads > 1) pool.emplace(threads);  // threads − 1 workers plus the calling thread
   {
     // One read connection per worker thread (a connection is never shared across threads).
     std::mutex conn_mutex;
@@ -440,11 +445,10 @@ int Run(const Args& args) {
       std::lock_guard lock(progress_mutex);
       progress(n, jobs.size(), jobs[i].sample.name);
     };
-    if (threads <= 1) {
+    if (!pool) {
       for (std::size_t i = 0; i < jobs.size(); ++i) body(i);
     } else {
-      ThreadPool pool(threads);  // threads − 1 workers plus the calling thread
-      pool.ParallelFor(0, jobs.size(), body);
+      pool->ParallelFor(0, jobs.size(), body);
     }
   }
   std::vector<metrics::EvalRecord> records;
@@ -469,6 +473,7 @@ int Run(const Args& args) {
   in.summary.bootstrap_seed = args.bootstrap_seed;
   in.summary.category_intervals = args.bootstrap_groups;
   in.summary.compare = comparisons;
+  in.summary.pool = pool ? &*pool : nullptr;
   in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
                       {"run_id", run_id},
                       {"store", fs::absolute(args.store).string()}, {"config", config},
@@ -478,16 +483,30 @@ int Run(const Args& args) {
       "Rotation = ‖R_pred·R_refᵀ − I‖_F; definitions in schemas/metrics.md.",
       Version(), st.schema_version(), fs::path(args.store).filename().string(), args.reference, samples.size(),
       args.squash);
-  const nlohmann::json summary = metrics::WriteReportFolder(args.out, records, in);
-
+  // The values are recorded in the store on a thread of their own while the report folder is
+  // written (the store's connection is used by that thread alone until it is joined); the run is
+  // finished only when both succeeded, so a failure of either leaves it unfinished (interrupted).
+  std::future<void> recording;
   if (!args.no_record) {
-    std::vector<store::MetricValue> values;
-    for (const auto& r : records) {
-      for (const auto& [metric, value] : r.values) {
-        if (std::isfinite(value)) values.push_back({run_id, r.sample, r.method, metric, value});
+    recording = std::async(std::launch::async, [&] {
+      std::vector<store::MetricValue> values;
+      for (const auto& r : records) {
+        for (const auto& [metric, value] : r.values) {
+          if (std::isfinite(value)) values.push_back({run_id, r.sample, r.method, metric, value});
+        }
       }
-    }
-    st.AddMetrics(run_id, values);
+      st.AddMetrics(run_id, values);
+    });
+  }
+  nlohmann::json summary;
+  try {
+    summary = metrics::WriteReportFolder(args.out, records, in);
+  } catch (...) {
+    if (recording.valid()) recording.wait();
+    throw;
+  }
+  if (recording.valid()) {
+    recording.get();
     st.FinishRun(run_id, failed_groups == 0 ? "ok" : "ok_with_errors");
   }
   std::cout << fmt::format("{} samples, {} methods, {} metric groups not computed; wrote {}{}\n",

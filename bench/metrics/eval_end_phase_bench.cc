@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <random>
 #include <set>
@@ -23,6 +24,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/log.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/core/thread_pool.h"
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/store/annotation_store.h"
@@ -39,6 +41,7 @@ double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 
 struct Options {
   int samples = 2500, methods = 3, categories = 100, prior_runs = 2;
+  bool new_only = false;  // --new-only 1: skip the old way (for profiling the current one)
 };
 
 Options Parse(int argc, char** argv) {
@@ -50,6 +53,7 @@ Options Parse(int argc, char** argv) {
     else if (k == "--methods") o.methods = std::stoi(v);
     else if (k == "--categories") o.categories = std::stoi(v);
     else if (k == "--prior-runs") o.prior_runs = std::stoi(v);
+    else if (k == "--new-only") o.new_only = std::stoi(v) != 0;
     else {
       std::cerr << "unknown option " << k << "\n";
       std::exit(1);
@@ -135,16 +139,25 @@ Timings NewEndPhase(store::AnnotationStore& st, const std::vector<metrics::EvalR
                     const std::vector<std::string>& methods, const fs::path& out) {
   Timings t;
   const auto t0 = Clock::now();
+  // As hoi-eval --jobs 0 does it: one pool of all cores for the intervals and the files, and the
+  // values recorded on a thread of their own meanwhile.
+  ThreadPool pool(0);
   metrics::ReportInputs in;
   in.methods = methods;
+  in.summary.pool = &pool;
+  const std::string run = st.BeginRun("bench-new", {}, "bench");
+  Clock::time_point t_recorded;
+  auto recording = std::async(std::launch::async, [&] {
+    st.AddMetrics(run, Values(run, records));
+    t_recorded = Clock::now();
+  });
   metrics::WriteReportFolder(out, records, in);  // files + summaries + report.md/.html
   const auto t2 = Clock::now();
-  const std::string run = st.BeginRun("bench-new", {}, "bench");
-  st.AddMetrics(run, Values(run, records));
+  recording.get();
   st.FinishRun(run);
   const auto t3 = Clock::now();
-  t.files = Seconds(t0, t2);  // files and summaries together (one call)
-  t.record = Seconds(t2, t3);
+  t.files = Seconds(t0, t2);  // files and summaries together (one call), while recording
+  t.record = Seconds(t0, t_recorded);  // overlaps the files
   t.total = Seconds(t0, t3);
   return t;
 }
@@ -207,6 +220,16 @@ int main(int argc, char** argv) {
     return st;
   };
   const auto ts = Clock::now();
+  if (o.new_only) {
+    auto st = make_store("new", true);
+    const Timings b = NewEndPhase(st, records, methods, tmp.path() / "new_out");
+    std::cout << fmt::format("end phase (current way only): files + summaries + reports {:.3f} s, recording {:.3f} s, "
+                             "total {:.3f} s\n", b.files, b.record, b.total);
+    const auto s0 = Clock::now();
+    const metrics::Summaries sum = metrics::SummarizeAll(records, {});
+    std::cout << fmt::format("  of which SummarizeAll (bootstrap intervals): {:.3f} s\n", Seconds(s0, Clock::now()));
+    return 0;
+  }
   auto old_store = make_store("old", false);
   auto new_store = make_store("new", true);
   std::cout << fmt::format("stores built in {:.1f} s ({} earlier runs each); old store: {} metric rows, {} audit rows; "

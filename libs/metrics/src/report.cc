@@ -8,6 +8,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/thread_pool.h"
 #include "hoi/metrics/bop.h"
 #include "hoi/metrics/sample_evaluator.h"
 
@@ -141,13 +142,28 @@ using Series = std::map<std::string, std::map<std::string, std::vector<double>>>
 
 std::map<std::string, MethodSummary> FinishGroup(Series& series, const SummaryOptions& o, const std::string& group,
                                                  bool intervals) {
-  std::map<std::string, MethodSummary> out;
+  struct Task {
+    const std::string* method;
+    const std::string* metric;
+    std::vector<double>* values;
+    MetricSummary result;
+  };
+  std::vector<Task> tasks;
   for (auto& [method, metrics] : series) {
-    auto& s = out[method];
-    for (auto& [metric, v] : metrics) {
-      s[metric] = Finish(v, o, SeriesSeed(o.bootstrap_seed, group + "\x1f" + method, metric), intervals);
-    }
+    for (auto& [metric, v] : metrics) tasks.push_back({&method, &metric, &v, {}});
   }
+  const auto body = [&](std::size_t i) {
+    Task& t = tasks[i];
+    t.result = Finish(*t.values, o, SeriesSeed(o.bootstrap_seed, group + "\x1f" + *t.method, *t.metric), intervals);
+  };
+  const bool parallel = o.pool != nullptr && intervals && o.bootstrap_resamples > 0 && tasks.size() > 1;
+  if (parallel) {
+    o.pool->ParallelFor(0, tasks.size(), body);
+  } else {
+    for (std::size_t i = 0; i < tasks.size(); ++i) body(i);
+  }
+  std::map<std::string, MethodSummary> out;
+  for (auto& t : tasks) out[*t.method][*t.metric] = t.result;
   return out;
 }
 
@@ -864,11 +880,19 @@ nlohmann::json WriteReportFolder(const std::filesystem::path& out, const std::ve
     per_sample[r.sample].push_back(j);
     all.push_back(std::move(j));
   }
-  for (const auto& [name, j] : per_sample) {
+  std::vector<const std::pair<const std::string, nlohmann::json>*> files;
+  for (const auto& entry : per_sample) files.push_back(&entry);
+  const auto write_sample = [&](std::size_t i) {
+    const auto& [name, j] = *files[i];
     std::string file;
     for (char c : name) file += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
     WriteFileAtomic(samples_dir / (file + ".json"),
                     nlohmann::json{{"sample", name}, {"records", j}}.dump(2) + "\n", no_sync);
+  };
+  if (in.summary.pool != nullptr) {
+    in.summary.pool->ParallelFor(0, files.size(), write_sample);
+  } else {
+    for (std::size_t i = 0; i < files.size(); ++i) write_sample(i);
   }
   SyncFolder(samples_dir);
   const Summaries summaries = SummarizeAll(records, in.summary);

@@ -70,33 +70,34 @@ BootstrapResult Bootstrap(const std::vector<double>& values, int resamples, std:
   std::vector<double> sorted = values;
   std::sort(sorted.begin(), sorted.end());
   const std::size_t n = sorted.size();
-  // A resample is a count per index of the sorted values: its mean is Σ count·value / n and its
-  // median is found by walking the counts — O(n) per resample, no sort.
-  std::vector<std::uint32_t> counts(n);
+  // A resample is a count per index of the sorted values (and per block of kBlock indices): its
+  // mean is summed as it is drawn, and the value at a rank is found by walking the block counts
+  // and then one block's counts — O(n) per resample for the draws, O(n / kBlock + kBlock) for
+  // each rank, no sort.
+  constexpr std::size_t kBlock = 64;
+  std::vector<std::uint32_t> counts(n), blocks((n + kBlock - 1) / kBlock);
   std::vector<double> means(resamples), medians(resamples);
   Rng rng(seed);
+  const auto value_at_rank = [&](std::size_t rank) {  // 0-based rank in the resample
+    std::size_t seen = 0, k = 0;
+    while (seen + blocks[k] <= rank) seen += blocks[k++];
+    std::size_t i = k * kBlock;
+    while (seen + counts[i] <= rank) seen += counts[i++];
+    return sorted[i];
+  };
   const std::size_t lo_rank = (n - 1) / 2, hi_rank = n / 2;  // 0-based ranks of the middle value(s)
   for (int b = 0; b < resamples; ++b) {
     std::fill(counts.begin(), counts.end(), 0u);
-    for (std::size_t i = 0; i < n; ++i) ++counts[rng.Below(n)];
-    double sum = 0, lo_value = 0, hi_value = 0;
-    std::size_t seen = 0;
-    bool have_lo = false, have_hi = false;
+    std::fill(blocks.begin(), blocks.end(), 0u);
+    double sum = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (counts[i] == 0) continue;
-      sum += counts[i] * sorted[i];
-      seen += counts[i];
-      if (!have_lo && seen > lo_rank) {
-        lo_value = sorted[i];
-        have_lo = true;
-      }
-      if (!have_hi && seen > hi_rank) {
-        hi_value = sorted[i];
-        have_hi = true;
-      }
+      const std::size_t j = rng.Below(n);
+      ++counts[j];
+      ++blocks[j / kBlock];
+      sum += sorted[j];
     }
     means[b] = sum / static_cast<double>(n);
-    medians[b] = 0.5 * (lo_value + hi_value);
+    medians[b] = 0.5 * (value_at_rank(lo_rank) + value_at_rank(hi_rank));
   }
   const double a = (1 - level) / 2, c = (1 + level) / 2;
   return {{Quantile(means, a), Quantile(means, c)}, {Quantile(medians, a), Quantile(medians, c)}};

@@ -1635,12 +1635,25 @@ void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<Me
                 {{"values", values.size()}, {"samples", ids.size()}, {"methods", methods}, {"metrics", metrics},
                  {"transactions", batches}});
       }
-      Stmt ins = a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)");
-      const std::size_t end = std::min(values.size(), (b + 1) * batch);
-      for (std::size_t i = b * batch; i < end; ++i) {
-        const MetricValue& v = values[i];
-        ins.Bind(1, run_id).Bind(2, ids.at(v.sample)).Bind(3, v.method).Bind(4, v.metric).Bind(5, v.value).Run();
-        ins.Reset();
+      // Rows go in kRowsPerInsert to a statement (one statement's work instead of that many):
+      // the run id is bound once per statement, as the first parameter.
+      constexpr std::size_t kRowsPerInsert = 64;
+      const auto insert_sql = [](std::size_t rows) {
+        std::string sql = "INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES ";
+        for (std::size_t r = 0; r < rows; ++r) sql += r == 0 ? "(?1,?,?,?,?)" : ",(?1,?,?,?,?)";
+        return sql;
+      };
+      const std::size_t begin = b * batch, end = std::min(values.size(), (b + 1) * batch);
+      for (std::size_t i = begin; i < end;) {
+        const std::size_t rows = std::min(kRowsPerInsert, end - i);
+        Stmt ins = a.Prepare(insert_sql(rows));
+        ins.Bind(1, run_id);
+        for (std::size_t r = 0; r < rows; ++r, ++i) {
+          const MetricValue& v = values[i];
+          const int k = static_cast<int>(2 + 4 * r);
+          ins.Bind(k, ids.at(v.sample)).Bind(k + 1, v.method).Bind(k + 2, v.metric).Bind(k + 3, v.value);
+        }
+        ins.Run();
       }
     });
   }

@@ -18,6 +18,10 @@
 
 #include "hoi/metrics/statistics.h"
 
+namespace hoi {
+class ThreadPool;
+}
+
 namespace hoi::metrics {
 
 // One evaluated (sample, method).
@@ -52,6 +56,10 @@ struct SummaryOptions {
   // methods' own, spread over small series: off by default; hoi-eval --bootstrap-groups).
   bool category_intervals = false;
   std::vector<std::pair<std::string, std::string>> compare;  // (A, B): paired comparisons
+  // Execution only, not part of any result: the series' intervals (and WriteReportFolder's
+  // per-sample files) are computed on this pool when set, on the calling thread otherwise. Each
+  // series draws from its own seed, so every number is the same for any pool size.
+  ThreadPool* pool = nullptr;
 };
 
 struct ContactCounts {
