@@ -1,36 +1,63 @@
-# hoi_add_library(<module> DEPS <targets...>)
+# hoi_add_library(<module> [QT] [XVFB_TESTS] [INTERNAL]
+#                 PUBLIC_DEPS <targets...> PRIVATE_DEPS <targets...> TEST_DEPS <targets...>)
 #   Builds libs/<module>/src/*.cc into target hoi_<module> (alias hoi::<module>), with the
 #   public include dir libs/<module>/include, installs both (component dev, export set
 #   hoikitTargets: hoi::<module> for find_package(hoikit)), and adds libs/<module>/tests/*_test.cc as one
 #   GoogleTest executable hoi_<module>_tests registered with CTest.
+#   PUBLIC_DEPS: what the module's public headers need (their consumers get it too);
+#   PRIVATE_DEPS: what only its sources use (a static library still links it, but consumers get
+#   neither its include paths nor its definitions). QT: the module's headers are moc'ed (AUTOMOC;
+#   they are listed as sources). XVFB_TESTS: the test executable needs an X server (Qt widgets,
+#   VTK renders) and runs as one CTest test under its own xvfb-run (hoi_add_xvfb_test).
+#   INTERNAL: for the apps only (render, gui): neither installed nor in the exported package.
 function(hoi_add_library module)
-  cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "QT;XVFB_TESTS;INTERNAL" "" "PUBLIC_DEPS;PRIVATE_DEPS;TEST_DEPS" ${ARGN})
+  if(ARG_UNPARSED_ARGUMENTS)
+    message(FATAL_ERROR "hoi_add_library(${module}): unknown arguments ${ARG_UNPARSED_ARGUMENTS}")
+  endif()
   file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
-  add_library(hoi_${module} ${srcs})
+  if(NOT srcs)
+    message(FATAL_ERROR "hoi_add_library(${module}): no sources in ${CMAKE_CURRENT_SOURCE_DIR}/src")
+  endif()
+  set(hdrs)
+  if(ARG_QT)
+    file(GLOB hdrs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/include/hoi/${module}/*.h")
+  endif()
+  add_library(hoi_${module} ${srcs} ${hdrs})
   add_library(hoi::${module} ALIAS hoi_${module})
+  if(ARG_QT)
+    set_target_properties(hoi_${module} PROPERTIES AUTOMOC ON)
+  endif()
   target_include_directories(hoi_${module} PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>"
                                                   "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
-  target_link_libraries(hoi_${module} PUBLIC ${ARG_DEPS})
+  target_link_libraries(hoi_${module} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   hoi_set_warnings(hoi_${module})
-  # Exported as hoi::<module> by find_package(hoikit CONFIG) (cmake/HoiPackaging.cmake).
-  set_target_properties(hoi_${module} PROPERTIES EXPORT_NAME ${module})
-  install(TARGETS hoi_${module} EXPORT hoikitTargets COMPONENT dev
-          ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}" LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
-  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/include/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}" COMPONENT dev)
+  if(NOT ARG_INTERNAL)
+    # Exported as hoi::<module> by find_package(hoikit CONFIG) (cmake/HoiPackaging.cmake).
+    set_target_properties(hoi_${module} PROPERTIES EXPORT_NAME ${module})
+    install(TARGETS hoi_${module} EXPORT hoikitTargets COMPONENT dev
+            ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}" LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+    install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/include/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}" COMPONENT dev)
+  endif()
   if(HOI_BUILD_TESTS)
     file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc")
     if(tests)
-      hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS})
+      if(ARG_XVFB_TESTS)
+        hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS} XVFB)
+      else()
+        hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS})
+      endif()
     endif()
   endif()
 endfunction()
 
-# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>])
-#   A GoogleTest executable; every test case becomes one CTest test. Tests get the
+# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>] [XVFB])
+#   A GoogleTest executable; every test case becomes one CTest test (XVFB: the whole executable
+#   is one CTest test run under its own xvfb-run, hoi_add_xvfb_test). Tests get the
 #   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR, and the
 #   header-only test support of libs/testing/include (hoi/testing/*.h).
 function(hoi_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "XVFB" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
@@ -38,6 +65,10 @@ function(hoi_add_test name)
     HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}" HOI_SOURCE_DIR="${HOI_SOURCE_DIR}"
     HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")
   hoi_set_warnings(${name})
+  if(ARG_XVFB)
+    hoi_add_xvfb_test(${name} TIMEOUT 300 LABELS ${ARG_LABELS})
+    return()
+  endif()
   include(GoogleTest)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}"
@@ -109,8 +140,15 @@ function(hoi_add_bench name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}")
+  hoi_set_warnings(${name})
 endfunction()
 
+# One warning set for every target of ours; HOI_WERROR (on in CI) makes them errors. Third-party
+# headers come in as system headers, so their warnings never count.
+option(HOI_WERROR "Treat compiler warnings in hoikit's own code as errors" OFF)
 function(hoi_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  if(HOI_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
 endfunction()

@@ -8,12 +8,12 @@ PACKAGES=(
   libeigen3-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libcli11-dev
   libsqlite3-dev sqlite3 libzip-dev zipcmp zipmerge ziptool zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libassimp-dev libfcl-dev libnanoflann-dev libtbb-dev
+  libassimp-dev libfcl-dev libnanoflann-dev
   libopencv-dev
   qt6-base-dev libgl-dev libvtk9-dev
   xvfb xauth
   help2man dpkg-dev file desktop-file-utils
-  clang-14 libclang-rt-14-dev
+  clang-14 libclang-rt-14-dev clang-format-14 clang-tidy-14
   chromium
 )
 

@@ -1,3 +1,1 @@
-if(TARGET hoi::coarse AND TARGET hoi::store AND TARGET hoi::body)
-  hoi_add_app(hoi-coarse SUMMARY "depth-based coarse object placement (Open3DHOI Algorithm 1)" SOURCES main.cc DEPS hoi::coarse hoi::store hoi::body CLI11::CLI11)
-endif()
+hoi_add_app(hoi-coarse SUMMARY "depth-based coarse object placement (Open3DHOI Algorithm 1)" SOURCES main.cc DEPS hoi::coarse hoi::store hoi::body CLI11::CLI11)

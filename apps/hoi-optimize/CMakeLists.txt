@@ -1,3 +1,1 @@
-if(TARGET hoi::splat AND TARGET hoi::store AND TARGET hoi::body)
-  hoi_add_app(hoi-optimize SUMMARY "HOI-Gaussian object pose optimizer (CPU Gaussian splatting)" SOURCES main.cc DEPS hoi::splat hoi::store hoi::body hoi::image CLI11::CLI11)
-endif()
+hoi_add_app(hoi-optimize SUMMARY "HOI-Gaussian object pose optimizer (CPU Gaussian splatting)" SOURCES main.cc DEPS hoi::splat hoi::store hoi::body hoi::image CLI11::CLI11)

@@ -1,3 +1,1 @@
-if(TARGET hoi::synth AND TARGET hoi::coarse)
-  hoi_add_bench(bench_synth SOURCES synth_bench.cc DEPS hoi::synth hoi::coarse hoi::body)
-endif()
+hoi_add_bench(bench_synth SOURCES synth_bench.cc DEPS hoi::synth hoi::coarse hoi::body)

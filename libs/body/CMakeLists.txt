@@ -1,1 +1,1 @@
-hoi_add_library(body DEPS hoi::core hoi::geometry hoi::mesh)
+hoi_add_library(body PUBLIC_DEPS hoi::core hoi::geometry hoi::mesh)

@@ -1,1 +1,1 @@
-hoi_add_library(camera DEPS hoi::core hoi::geometry hoi::mesh hoi::image)
+hoi_add_library(camera PUBLIC_DEPS hoi::core hoi::geometry hoi::mesh hoi::image)

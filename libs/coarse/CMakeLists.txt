@@ -1,11 +1,3 @@
-# Depth-based coarse alignment (Open3DHOI Algorithm 1); needs the camera rasterizer.
-if(TARGET hoi::camera AND TARGET hoi::mesh)
-  set(_coarse_test_deps)
-  if(TARGET hoi::synth)
-    set(_coarse_test_deps hoi::synth hoi::body)
-  endif()
-  hoi_add_library(coarse DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera ${OpenCV_LIBS}
-                  TEST_DEPS ${_coarse_test_deps})
-else()
-  message(STATUS "libs/coarse skipped: hoi::camera not available yet")
-endif()
+# Depth-based coarse alignment (Open3DHOI Algorithm 1, schemas/coarse.md); its tests use synthetic scenes.
+hoi_add_library(coarse PUBLIC_DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera ${OpenCV_LIBS}
+                TEST_DEPS hoi::synth hoi::body)

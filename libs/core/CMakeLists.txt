@@ -1,4 +1,5 @@
-hoi_add_library(core DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads libzip::zip)
+hoi_add_library(core PUBLIC_DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
+                PRIVATE_DEPS libzip::zip)
 
 # hoi::Version(): the project version plus `git describe` of the checkout, refreshed at every
 # build (cmake/HoiWriteVersion.cmake rewrites the file only when the description changes).

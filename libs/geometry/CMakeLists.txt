@@ -1,1 +1,1 @@
-hoi_add_library(geometry DEPS hoi::core Eigen3::Eigen nanoflann::nanoflann TEST_DEPS hoi::mesh)
+hoi_add_library(geometry PUBLIC_DEPS hoi::core Eigen3::Eigen PRIVATE_DEPS nanoflann::nanoflann TEST_DEPS hoi::mesh)

@@ -1,1 +1,1 @@
-hoi_add_library(image DEPS hoi::core ${OpenCV_LIBS})
+hoi_add_library(image PUBLIC_DEPS hoi::core ${OpenCV_LIBS})

@@ -1,5 +1,5 @@
-hoi_add_library(store DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body SQLite::SQLite3 ZLIB::ZLIB
-                TEST_DEPS hoi::mesh hoi::image)
+hoi_add_library(store PUBLIC_DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body
+                PRIVATE_DEPS SQLite::SQLite3 ZLIB::ZLIB TEST_DEPS hoi::mesh hoi::image SQLite::SQLite3)
 
 # Embed the numbered migrations schemas/NNNN_*.sql into a generated header, so the binaries
 # do not need the source tree. Re-runs CMake when a migration changes or is added.
@@ -26,6 +26,6 @@ ${hoi_store_migration_entries}};
 }  // namespace hoi::store::internal
 ")
 target_include_directories(hoi_store PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
-if(TARGET hoi_store_tests)
+if(HOI_BUILD_TESTS)
   target_include_directories(hoi_store_tests PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 endif()

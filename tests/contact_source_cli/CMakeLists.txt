@@ -1,12 +1,8 @@
 # End to end: hoi-synth → hoi-store import → hoi-optimize's contact source rule (annotated rows
 # drive the contact term, run-written rows never do; predicted and the missing-part-map paths).
-if(TARGET hoi-synth AND TARGET hoi-store AND TARGET hoi-optimize)
-  hoi_add_test(hoi_contact_source_cli_tests SOURCES contact_source_cli_test.cc
-               DEPS hoi::store hoi::body hoi::core LABELS e2e)
-  target_compile_definitions(hoi_contact_source_cli_tests PRIVATE
-    HOI_SYNTH_EXE="$<TARGET_FILE:hoi-synth>" HOI_STORE_EXE="$<TARGET_FILE:hoi-store>"
-    HOI_OPTIMIZE_EXE="$<TARGET_FILE:hoi-optimize>")
-  add_dependencies(hoi_contact_source_cli_tests hoi-synth hoi-store hoi-optimize)
-else()
-  message(STATUS "tests/contact_source_cli skipped: needs hoi-synth, hoi-store and hoi-optimize")
-endif()
+hoi_add_test(hoi_contact_source_cli_tests SOURCES contact_source_cli_test.cc
+             DEPS hoi::store hoi::body hoi::core LABELS e2e)
+target_compile_definitions(hoi_contact_source_cli_tests PRIVATE
+  HOI_SYNTH_EXE="$<TARGET_FILE:hoi-synth>" HOI_STORE_EXE="$<TARGET_FILE:hoi-store>"
+  HOI_OPTIMIZE_EXE="$<TARGET_FILE:hoi-optimize>")
+add_dependencies(hoi_contact_source_cli_tests hoi-synth hoi-store hoi-optimize)
