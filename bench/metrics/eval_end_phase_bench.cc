@@ -70,7 +70,7 @@ std::vector<metrics::EvalRecord> MakeRecords(const Options& o) {
     const std::string cat = fmt::format("cat{:03d}", s % o.categories);
     const std::string name = fmt::format("{}/s{:05d}", cat, s);
     for (int m = 0; m < o.methods; ++m) {
-      metrics::EvalRecord r{name, cat, fmt::format("method{}", m), {}, {}};
+      metrics::EvalRecord r{name, cat, fmt::format("method{}", m), {}, {}, {}};
       for (const auto& k : metrics::MetricNames()) r.values[k] = u(rng);
       r.verbs = {fmt::format("verb{}", s % 7)};
       records.push_back(std::move(r));
@@ -227,6 +227,7 @@ int main(int argc, char** argv) {
                              "total {:.3f} s\n", b.files, b.record, b.total);
     const auto s0 = Clock::now();
     const metrics::Summaries sum = metrics::SummarizeAll(records, {});
+    (void)sum;
     std::cout << fmt::format("  of which SummarizeAll (bootstrap intervals): {:.3f} s\n", Seconds(s0, Clock::now()));
     return 0;
   }

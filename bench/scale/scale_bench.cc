@@ -162,7 +162,7 @@ void MeasureApp(const std::string& app, Options options, int next_count, bool st
   if (start_only) return;
   // Window shortcuts need the active window (no window manager under xvfb).
   w.activateWindow();
-  QTest::qWaitForWindowActive(&w);
+  if (!QTest::qWaitForWindowActive(&w)) std::cerr << app << ": the window did not become active\n";
   // Switching is measured between real-size samples: from the first listed sheep replica on.
   for (const QString& n : w.queue()->listed()) {
     if (n.startsWith("sheep/")) {

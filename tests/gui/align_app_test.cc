@@ -193,7 +193,7 @@ class AlignAppTest : public QObject {
     const fs::path data = fx.root / "dataset" / "box";
     for (int k = 0; k < n - 2; ++k) {
       const fs::path from = data / (k % 2 ? "s001" : "s000");
-      const fs::path to = data / ("r" + std::to_string(1000 + k));
+      const fs::path to = data / std::string("r").append(std::to_string(1000 + k));
       fs::create_directories(to);
       for (const auto& f : fs::directory_iterator(from)) fs::create_hard_link(f.path(), to / f.path().filename());
     }

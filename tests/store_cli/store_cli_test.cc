@@ -32,9 +32,9 @@ std::string Quote(const std::string& s) {
 
 Result RunCli(const std::vector<std::string>& args, const fs::path& tmp) {
   std::string cmd = Quote(HOI_STORE_EXE);
-  for (const auto& a : args) cmd += " " + Quote(a);
+  for (const auto& a : args) cmd.append(" ").append(Quote(a));
   const fs::path out = tmp / "stdout.txt", err = tmp / "stderr.txt";
-  cmd += " >" + Quote(out.string()) + " 2>" + Quote(err.string());
+  cmd.append(" >").append(Quote(out.string())).append(" 2>").append(Quote(err.string()));
   const int status = std::system(cmd.c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -113,9 +113,9 @@ Skeleton MakeSkeleton() {
 // ---------------------------------------------------------------- implicit field
 struct Primitive {
   bool ellipsoid = false;
-  Vector3d a, b;        // capsule ends / ellipsoid centre (a)
+  Vector3d a = Vector3d::Zero(), b = Vector3d::Zero();  // capsule ends / ellipsoid centre (a)
   double ra = 0, rb = 0;
-  Vector3d radii;       // ellipsoid semi-axes
+  Vector3d radii = Vector3d::Zero();                     // ellipsoid semi-axes
   double blend = 0.025;  // smooth-union radius with what came before
 };
 

@@ -431,18 +431,21 @@ nlohmann::json SummaryToJson(const std::vector<EvalRecord>& records, const nlohm
 
 std::string RecordsToCsv(const std::vector<EvalRecord>& records) {
   std::string out = "sample,category,method";
-  for (const auto& n : MetricNames()) out += "," + n;
+  for (const auto& n : MetricNames()) out.append(",").append(n);
   out += ",errors\n";
   for (const auto& r : records) {
-    out += CsvEscape(r.sample) + "," + CsvEscape(r.category) + "," + CsvEscape(r.method);
+    out.append(CsvEscape(r.sample)).append(",").append(CsvEscape(r.category)).append(",").append(CsvEscape(r.method));
     for (const auto& n : MetricNames()) {
       auto it = r.values.find(n);
       out += ",";
       if (it != r.values.end()) out += fmt::format("{:.9g}", it->second);
     }
     std::string errors;
-    for (const auto& e : r.errors) errors += (errors.empty() ? "" : "; ") + e;
-    out += "," + CsvEscape(errors) + "\n";
+    for (const auto& e : r.errors) {
+      if (!errors.empty()) errors += "; ";
+      errors += e;
+    }
+    out.append(",").append(CsvEscape(errors)).append("\n");
   }
   return out;
 }
@@ -503,7 +506,11 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
       static const MethodSummary kEmpty;
       auto it = summary.find(m);
       out += fmt::format("| {} |", MdEscape(m));
-      for (const auto& c : cols) out += " " + CiCell(it == summary.end() ? kEmpty : it->second, c.metric, c.digits) + " |";
+      for (const auto& c : cols) {
+        out += ' ';
+        out += CiCell(it == summary.end() ? kEmpty : it->second, c.metric, c.digits);
+        out += " |";
+      }
       out += "\n";
     }
     out += "\n";

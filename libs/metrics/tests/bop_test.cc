@@ -132,8 +132,8 @@ TEST(BopErrors, SymmetryFileEntriesAndErrors) {
 
 TEST(BopErrors, RecallOverThresholdsCountsMissingValuesAsMisses) {
   std::vector<EvalRecord> records;
-  for (double v : {0.01, 0.07, 0.12, 0.3, 0.6}) records.push_back({"a/" + std::to_string(v), "a", "m", {{"mssd_rel", v}}, {}});
-  records.push_back({"a/missing", "a", "m", {}, {"pose: no prediction"}});
+  for (double v : {0.01, 0.07, 0.12, 0.3, 0.6}) records.push_back({"a/" + std::to_string(v), "a", "m", {{"mssd_rel", v}}, {}, {}});
+  records.push_back({"a/missing", "a", "m", {}, {"pose: no prediction"}, {}});
   SummaryOptions o;
   o.bootstrap_resamples = 0;
   const Summaries s = SummarizeAll(records, o);

@@ -12,7 +12,7 @@ namespace {
 
 EvalRecord Record(const std::string& sample, const std::string& category, const std::string& method,
                   std::map<std::string, double> values) {
-  return EvalRecord{sample, category, method, std::move(values), {}};
+  return EvalRecord{sample, category, method, std::move(values), {}, {}};
 }
 
 TEST(Summarize, MeanAndMedianOfEvenAndOddCountsSkippingNonFinite) {

@@ -288,8 +288,8 @@ double FramingDistance(double radius) {
 
 camera::PinholeCamera SixViewCamera(SixView view, const Bounds& b, int size) {
   // Direction from the centre to the eye, and image-up, in the photo camera's frame.
-  Eigen::Vector3d to_eye, up;
   const Eigen::Vector3d kUp(0, -1, 0);  // −y is up in the photo
+  Eigen::Vector3d to_eye(0, 0, -1), up = kUp;
   switch (view) {
     case SixView::kFront: to_eye = {0, 0, -1}; up = kUp; break;
     case SixView::kBack: to_eye = {0, 0, 1}; up = kUp; break;

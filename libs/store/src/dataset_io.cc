@@ -656,8 +656,14 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
     if (manifest.contains("runs")) {
       store.WriteTransaction([&] {
         for (const auto& r : manifest["runs"]) {
-          Run run{r.value("id", ""), r.value("tool", ""), r.value("config", json::object()), r.value("version", ""),
-                  r.value("started_at", ""), r.value("finished_at", ""), r.value("status", "")};
+          Run run;
+          run.id = r.value("id", "");
+          run.tool = r.value("tool", "");
+          run.config = r.value("config", json::object());
+          run.version = r.value("version", "");
+          run.started_at = r.value("started_at", "");
+          run.finished_at = r.value("finished_at", "");
+          run.status = r.value("status", "");
           HOI_CHECK(!run.id.empty(), "{}: a run without id", manifest_path.string());
           internal::RestoreRun(store, run, options.actor);
         }

@@ -154,7 +154,9 @@ TEST(Synth, ContactNoiseChangesOnlyTheAnnotation) {
   for (const auto& [name, bytes] : fa) {
     const bool annotation = name == "manifest.json" || name == "synth_manifest.json" ||
                             name.find("annotation.json") != std::string::npos;
-    if (!annotation) EXPECT_TRUE(bytes == fb.at(name)) << name << " changed with the contact noise";
+    if (!annotation) {
+      EXPECT_TRUE(bytes == fb.at(name)) << name << " changed with the contact noise";
+    }
   }
   const nlohmann::json m = nlohmann::json::parse(fb.at("manifest.json"));
   const nlohmann::json part_map = nlohmann::json::parse(fb.at("models/part_map.json"));
