@@ -346,9 +346,8 @@ MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera,
   out.silhouette = cv::Mat(st.height, st.width, CV_8UC1);
   if (options.compute_barycentric) out.barycentric = cv::Mat(st.height, st.width, CV_32FC3);
 
-  const int threads = ResolveThreadCount(options.num_threads);
-  std::unique_ptr<ThreadPool> pool;
-  if (threads > 1) pool = std::make_unique<ThreadPool>(threads);
+  std::optional<ThreadPool> owned;
+  ThreadPool* const pool = PoolForThreads(options.num_threads, owned);
   const auto parallel_for = [&](std::size_t n, const std::function<void(std::size_t)>& body) {
     if (pool) {
       pool->ParallelFor(0, n, body);
@@ -486,8 +485,7 @@ cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::
       }
     }
   };
-  ThreadPool pool(0);
-  pool.ParallelFor(0, static_cast<std::size_t>(camera.height), shade_row);
+  DefaultThreadPool().ParallelFor(0, static_cast<std::size_t>(camera.height), shade_row);
   return image;
 }
 

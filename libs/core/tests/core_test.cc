@@ -1,8 +1,16 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
@@ -108,6 +116,111 @@ TEST(ThreadPool, ExceptionsPropagate) {
   std::atomic<int> n{0};
   pool.ParallelFor(0, 10, [&](std::size_t) { n++; });
   EXPECT_EQ(n.load(), 10);
+}
+
+TEST(ThreadPool, NumThreadsCountsTheCallingThread) {
+  EXPECT_EQ(ThreadPool(1).NumThreads(), 1);
+  EXPECT_EQ(ThreadPool(3).NumThreads(), 3);
+  EXPECT_EQ(ThreadPool(0).NumThreads(), ResolveThreadCount(0));
+  // Three threads take part in a long enough loop: two workers and the caller.
+  ThreadPool pool(3);
+  std::mutex m;
+  std::set<std::thread::id> seen;
+  std::atomic<int> arrived{0};
+  pool.ParallelFor(0, 3, [&](std::size_t) {
+    {
+      std::lock_guard lock(m);
+      seen.insert(std::this_thread::get_id());
+    }
+    // Hold each index until all three are being worked on, so no thread can take two.
+    ++arrived;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (arrived.load() < 3 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+  });
+  EXPECT_EQ(seen.size(), 3u);
+  EXPECT_TRUE(seen.count(std::this_thread::get_id()));
+}
+
+TEST(ThreadPool, NestedCallOnTheSamePoolRunsInlineOnTheOuterThread) {
+  ThreadPool pool(2);
+  std::atomic<long> sum{0};
+  std::atomic<int> inner_elsewhere{0};
+  pool.ParallelFor(0, 8, [&](std::size_t i) {
+    EXPECT_TRUE(InsideTaskOf(pool));
+    const auto outer = std::this_thread::get_id();
+    std::vector<std::size_t> order;
+    pool.ParallelFor(0, 100, [&](std::size_t j) {
+      if (std::this_thread::get_id() != outer) ++inner_elsewhere;
+      order.push_back(j);  // safe only because the nested loop is sequential
+      sum += static_cast<long>(i * 100 + j);
+    });
+    std::vector<std::size_t> expected(100);
+    for (std::size_t j = 0; j < 100; ++j) expected[j] = j;
+    EXPECT_EQ(order, expected);
+  });
+  EXPECT_EQ(inner_elsewhere.load(), 0);
+  EXPECT_EQ(sum.load(), 799 * 800 / 2);
+  EXPECT_FALSE(InsideTaskOf(pool));
+}
+
+TEST(ThreadPool, ACallOnAnotherPoolFromATaskIsNotNested) {
+  ThreadPool a(2), b(2);
+  std::atomic<int> checks{0};
+  a.ParallelFor(0, 4, [&](std::size_t) {
+    EXPECT_TRUE(InsideTaskOf(a));
+    EXPECT_FALSE(InsideTaskOf(b));
+    b.ParallelFor(0, 4, [&](std::size_t) {
+      EXPECT_TRUE(InsideTaskOf(b));
+      ++checks;
+    });
+  });
+  EXPECT_EQ(checks.load(), 16);
+}
+
+TEST(ThreadPool, ChunkedParallelForCoversTheRangeInGrainSizedChunks) {
+  ThreadPool pool(3);
+  std::mutex m;
+  std::vector<std::pair<std::size_t, std::size_t>> chunks;
+  std::vector<std::atomic<int>> hits(1001);
+  ParallelFor(&pool, hits.size(), 100, [&](std::size_t b, std::size_t e) {
+    {
+      std::lock_guard lock(m);
+      chunks.emplace_back(b, e);
+    }
+    for (std::size_t i = b; i < e; ++i) hits[i]++;
+  });
+  for (const auto& h : hits) EXPECT_EQ(h.load(), 1);
+  std::sort(chunks.begin(), chunks.end());
+  ASSERT_EQ(chunks.size(), 11u);
+  for (std::size_t c = 0; c < 10; ++c) EXPECT_EQ(chunks[c], std::make_pair(c * 100, c * 100 + 100));
+  EXPECT_EQ(chunks[10], (std::pair<std::size_t, std::size_t>(1000, 1001)));
+  // Without a pool, with one thread, or nested in the pool's own task: one inline call.
+  for (ThreadPool* p : {static_cast<ThreadPool*>(nullptr), &pool}) {
+    std::vector<std::pair<std::size_t, std::size_t>> calls;
+    const auto record = [&](std::size_t b, std::size_t e) { calls.emplace_back(b, e); };
+    if (p == nullptr) {
+      ParallelFor(p, 500, 100, record);
+    } else {
+      p->ParallelFor(0, 1, [&](std::size_t) { ParallelFor(p, 500, 100, record); });
+    }
+    ASSERT_EQ(calls.size(), 1u);
+    EXPECT_EQ(calls[0], (std::pair<std::size_t, std::size_t>(0, 500)));
+  }
+  ThreadPool one(1);
+  int calls_one = 0;
+  ParallelFor(&one, 500, 100, [&](std::size_t, std::size_t) { ++calls_one; });
+  EXPECT_EQ(calls_one, 1);
+}
+
+TEST(ThreadPool, PoolForThreadsMapsTheOptionValues) {
+  std::optional<ThreadPool> owned;
+  EXPECT_EQ(PoolForThreads(0, owned), &DefaultThreadPool());
+  EXPECT_FALSE(owned.has_value());
+  EXPECT_EQ(PoolForThreads(1, owned), nullptr);
+  ThreadPool* three = PoolForThreads(3, owned);
+  ASSERT_TRUE(owned.has_value());
+  EXPECT_EQ(three, &*owned);
+  EXPECT_EQ(three->NumThreads(), 3);
 }
 
 TEST(Ids, UniqueAndFormatted) {

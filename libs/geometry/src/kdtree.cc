@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "hoi/core/error.h"
-#include "hoi/geometry/parallel.h"
+#include "hoi/core/thread_pool.h"
 
 namespace hoi::geometry {
 
@@ -70,7 +70,7 @@ void KdTree::NearestAll(const Points& queries, Eigen::VectorXi* indices, Eigen::
   const std::size_t n = static_cast<std::size_t>(queries.rows());
   if (indices) indices->resize(static_cast<Eigen::Index>(n));
   if (distances) distances->resize(static_cast<Eigen::Index>(n));
-  ParallelChunks(n, 512, [&](std::size_t begin, std::size_t end) {
+  ParallelFor(&DefaultThreadPool(), n, 512, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       const Eigen::Index r = static_cast<Eigen::Index>(i);
       const Eigen::Vector3d q = queries.row(r).transpose();

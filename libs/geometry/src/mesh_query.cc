@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "hoi/core/error.h"
-#include "hoi/geometry/parallel.h"
+#include "hoi/core/thread_pool.h"
 
 namespace hoi::geometry {
 
@@ -404,7 +404,7 @@ ClosestPoint MeshQuery::Closest(const Eigen::Vector3d& p) const { return impl_->
 
 Eigen::VectorXd MeshQuery::Distances(const Points& points) const {
   Eigen::VectorXd d(points.rows());
-  ParallelChunks(static_cast<std::size_t>(points.rows()), 256, [&](std::size_t b, std::size_t e) {
+  ParallelFor(&DefaultThreadPool(), static_cast<std::size_t>(points.rows()), 256, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Eigen::Index r = static_cast<Eigen::Index>(i);
       d(r) = impl_->Closest(points.row(r).transpose()).distance;
@@ -417,7 +417,7 @@ double MeshQuery::WindingNumber(const Eigen::Vector3d& p) const { return impl_->
 
 Eigen::VectorXd MeshQuery::WindingNumbers(const Points& points) const {
   Eigen::VectorXd w(points.rows());
-  ParallelChunks(static_cast<std::size_t>(points.rows()), 256, [&](std::size_t b, std::size_t e) {
+  ParallelFor(&DefaultThreadPool(), static_cast<std::size_t>(points.rows()), 256, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Eigen::Index r = static_cast<Eigen::Index>(i);
       w(r) = impl_->Winding(points.row(r).transpose());

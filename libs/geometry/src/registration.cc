@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "hoi/core/error.h"
-#include "hoi/geometry/parallel.h"
+#include "hoi/core/thread_pool.h"
 
 namespace hoi::geometry {
 
@@ -60,7 +60,8 @@ class Matcher {
   void Match(const Features& q, Eigen::VectorXi* idx, Eigen::VectorXd* d2, int threads) const {
     idx->resize(q.rows());
     d2->resize(q.rows());
-    ParallelChunks(static_cast<std::size_t>(q.rows()), 1024, [&](std::size_t b, std::size_t e) {
+    std::optional<ThreadPool> owned;
+    ParallelFor(PoolForThreads(threads, owned), static_cast<std::size_t>(q.rows()), 1024, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         const Eigen::Index r = static_cast<Eigen::Index>(i);
         double query[6];
@@ -73,7 +74,7 @@ class Matcher {
         (*idx)(r) = static_cast<int>(index);
         (*d2)(r) = dist;
       }
-    }, threads);
+    });
   }
 
  private:

@@ -172,7 +172,7 @@ struct StateImpl {
   }
 };
 
-int NumWorkers(ThreadPool* pool) { return pool ? pool->NumThreads() + 1 : 1; }
+int NumWorkers(ThreadPool* pool) { return pool ? pool->NumThreads() : 1; }
 
 // Runs work(tile) over all tiles in `order` (longest lists first), dynamically balanced over
 // the pool. Every tile's results are its own, so the order changes no result.
@@ -187,7 +187,7 @@ void ForTiles(ThreadPool* pool, const std::vector<std::uint32_t>& order, F&& wor
       work(static_cast<int>(order[i]));
     }
   };
-  if (!pool || pool->NumThreads() == 0) {
+  if (!pool || pool->NumThreads() == 1) {
     body(0);
   } else {
     pool->ParallelFor(0, static_cast<std::size_t>(NumWorkers(pool)), body);
@@ -197,7 +197,7 @@ void ForTiles(ThreadPool* pool, const std::vector<std::uint32_t>& order, F&& wor
 // Runs work(begin, end) over [0, n) in contiguous chunks (on the pool where it pays).
 template <typename F>
 void ForRange(ThreadPool* pool, int n, F&& work) {
-  if (!pool || pool->NumThreads() == 0 || n < 2048) {
+  if (!pool || pool->NumThreads() == 1 || n < 2048) {
     work(0, n);
     return;
   }

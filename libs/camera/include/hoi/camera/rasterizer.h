@@ -42,7 +42,7 @@ struct RasterBuffers {
 struct RasterOptions {
   bool cull_backfaces = false;  // skip triangles facing away from the camera (faces are CCW
                                 // seen from outside: back = normal·(vertex − camera) >= 0)
-  int num_threads = 0;          // 0 = all cores
+  int num_threads = 0;          // 0: the shared pool of all cores; 1: this thread (hoi::PoolForThreads)
   bool compute_barycentric = true;  // false: RasterBuffers::barycentric stays empty (faster)
 };
 

@@ -15,7 +15,7 @@ struct RegistrationOptions {
   // Try PCA-axis rotations as starting points too (needed for large rotations; the identity
   // rotation, centroid and RMS-radius alignment is always tried).
   bool try_principal_axes = true;
-  int num_threads = 0;  // <= 0: all hardware threads
+  int num_threads = 0;  // 0: the shared pool (hoi::PoolForThreads); 1: this thread only
 };
 
 struct RegistrationResult {
