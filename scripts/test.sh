@@ -1,10 +1,16 @@
 #!/usr/bin/env bash
-# The whole test suite: setup, build (release preset), then every CTest test. GUI tests
-# start their own xvfb-run, so no display is needed.
+# The whole test suite: setup, the build (release preset: -Werror on our
+# code), every CTest test, then the sanitizer runs (scripts/sanitize.sh: ASan+UBSan and TSan
+# on the core, store and optimizer suites). GUI tests start their own xvfb-run, so no display
+# is needed. HOI_SANITIZE=0 skips the sanitizer runs (a quicker local check).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+bash scripts/setup.sh
 bash scripts/build.sh release
 ctest --preset release -j "${HOI_JOBS:-2}" --timeout 600 "$@"
+if [ "${HOI_SANITIZE:-1}" != 0 ]; then
+  bash scripts/sanitize.sh all
+fi
 # Opt-in: HOI_FUZZ_SECONDS=N also runs every libFuzzer target for N seconds (scripts/fuzz.sh;
 # builds preset `fuzz` with clang-14 first, several minutes on 2 cores).
 if [ "${HOI_FUZZ_SECONDS:-0}" -gt 0 ] 2>/dev/null; then
