@@ -5,6 +5,7 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PostgreSQL REQUIRED)  # libpq (libpq-dev): the PostgreSQL store backend
 find_package(libzip REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)

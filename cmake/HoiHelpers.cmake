@@ -1,10 +1,11 @@
-# hoi_add_library(<module> DEPS <targets...>)
+# hoi_add_library(<module> DEPS <targets...> [TEST_DEPS <targets...>] [TEST_POSTGRES])
 #   Builds libs/<module>/src/*.cc into target hoi_<module> (alias hoi::<module>), with the
 #   public include dir libs/<module>/include, installs both (component dev, export set
 #   hoikitTargets: hoi::<module> for find_package(hoikit)), and adds libs/<module>/tests/*_test.cc as one
-#   GoogleTest executable hoi_<module>_tests registered with CTest.
+#   GoogleTest executable hoi_<module>_tests registered with CTest (TEST_POSTGRES: with a
+#   PostgreSQL cluster, see hoi_add_test).
 function(hoi_add_library module)
-  cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "TEST_POSTGRES" "" "DEPS;TEST_DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
   add_library(hoi_${module} ${srcs})
   add_library(hoi::${module} ALIAS hoi_${module})
@@ -20,17 +21,24 @@ function(hoi_add_library module)
   if(HOI_BUILD_TESTS)
     file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc")
     if(tests)
-      hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS})
+      set(postgres "")
+      if(ARG_TEST_POSTGRES)
+        set(postgres POSTGRES)
+      endif()
+      hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS} ${postgres})
     endif()
   endif()
 endfunction()
 
-# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>])
+# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>] [POSTGRES])
 #   A GoogleTest executable; every test case becomes one CTest test. Tests get the
 #   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR, and the
-#   header-only test support of libs/testing/include (hoi/testing/*.h).
+#   header-only test support of libs/testing/include (hoi/testing/*.h). POSTGRES: CTest
+#   starts one throw-away PostgreSQL cluster for the executable's tests (a fixture around them:
+#   scripts/postgres-test-cluster.sh, state in <build>/test-postgres/<name>; see
+#   hoi/testing/postgres.h) and stops it after them.
 function(hoi_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "POSTGRES" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
@@ -39,9 +47,19 @@ function(hoi_add_test name)
     HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")
   hoi_set_warnings(${name})
   include(GoogleTest)
+  set(fixture "")
+  if(ARG_POSTGRES)
+    set(state "${CMAKE_BINARY_DIR}/test-postgres/${name}")
+    set(script "${HOI_SOURCE_DIR}/scripts/postgres-test-cluster.sh")
+    add_test(NAME ${name}_postgres_start COMMAND bash "${script}" start "${state}")
+    add_test(NAME ${name}_postgres_stop COMMAND bash "${script}" stop "${state}")
+    set_tests_properties(${name}_postgres_start PROPERTIES FIXTURES_SETUP ${name}_postgres)
+    set_tests_properties(${name}_postgres_stop PROPERTIES FIXTURES_CLEANUP ${name}_postgres)
+    set(fixture FIXTURES_REQUIRED ${name}_postgres)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}"
-    ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
+    ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}" ${fixture})
 endfunction()
 
 # hoi_add_xvfb_test(<target> [TIMEOUT <s>] [LABELS <labels...>] [ENVIRONMENT <k=v...>])

@@ -1,5 +1,5 @@
-hoi_add_library(store DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body SQLite::SQLite3 ZLIB::ZLIB
-                TEST_DEPS hoi::mesh hoi::image)
+hoi_add_library(store DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body SQLite::SQLite3 PostgreSQL::PostgreSQL ZLIB::ZLIB
+                TEST_DEPS hoi::mesh hoi::image TEST_POSTGRES)
 
 # Embed the numbered migrations schemas/NNNN_*.sql into a generated header, so the binaries
 # do not need the source tree. Re-runs CMake when a migration changes or is added.

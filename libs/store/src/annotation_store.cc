@@ -25,12 +25,19 @@
 #include "hoi/mesh/obj_text.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/embedded_migrations.h"
-#include "sqlite_util.h"
+#include "db.h"
 #include "store_internal.h"
 
 namespace hoi::store {
 
 using internal::Stmt;
+
+namespace internal {
+// Adds or replaces one metric value (AddMetrics, RestoreMetric).
+constexpr const char* kUpsertMetric =
+    "INSERT INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?) "
+    "ON CONFLICT (run_id, sample_id, method, metric) DO UPDATE SET value = excluded.value";
+}  // namespace internal
 
 namespace {
 
@@ -79,6 +86,20 @@ ObjectPose PoseFromRow(const Stmt& s) {
   return pose;
 }
 
+// The id an INSERT … RETURNING id returns.
+std::int64_t InsertedId(Stmt& s) {
+  HOI_CHECK(s.Step(), "store: an INSERT returned no id");
+  const std::int64_t id = s.Int(0);
+  s.Run();
+  return id;
+}
+
+// Runs an INSERT/UPDATE/DELETE; the rows it changed.
+std::int64_t Changed(Stmt& s) {
+  s.Run();
+  return s.Changes();
+}
+
 std::vector<int> PartsFromJson(const std::string& text) {
   return nlohmann::json::parse(text).get<std::vector<int>>();
 }
@@ -88,75 +109,80 @@ std::vector<int> PartsFromJson(const std::string& text) {
 // ---------------------------------------------------------------------------------------------
 // Opening and migrations
 
-struct AnnotationStore::Impl {
-  internal::StmtCache statements;
-};
+bool IsPostgresLocation(std::string_view location) { return internal::IsPostgresUrl(location); }
 
-AnnotationStore::AnnotationStore(std::filesystem::path path, sqlite3* db, int busy_timeout_ms)
-    : impl_(std::make_unique<Impl>()), path_(std::move(path)), db_(db), busy_timeout_ms_(busy_timeout_ms) {}
+AnnotationStore::AnnotationStore(std::filesystem::path path, std::unique_ptr<internal::Connection> db)
+    : db_(std::move(db)), path_(std::move(path)) {}
 
 AnnotationStore::AnnotationStore(AnnotationStore&& other) noexcept
-    : impl_(std::move(other.impl_)),
+    : db_(std::move(other.db_)),
       path_(std::move(other.path_)),
-      db_(std::exchange(other.db_, nullptr)),
-      busy_timeout_ms_(other.busy_timeout_ms_),
       transaction_depth_(std::exchange(other.transaction_depth_, 0)) {}
 
 AnnotationStore& AnnotationStore::operator=(AnnotationStore&& other) noexcept {
   if (this != &other) {
-    impl_.reset();
-    if (db_) sqlite3_close_v2(db_);
-    impl_ = std::move(other.impl_);
+    db_ = std::move(other.db_);
     path_ = std::move(other.path_);
-    db_ = std::exchange(other.db_, nullptr);
-    busy_timeout_ms_ = other.busy_timeout_ms_;
     transaction_depth_ = std::exchange(other.transaction_depth_, 0);
   }
   return *this;
 }
 
-AnnotationStore::~AnnotationStore() {
-  impl_.reset();  // finalizes cached statements
-  if (db_) sqlite3_close_v2(db_);
+AnnotationStore::~AnnotationStore() = default;
+
+sqlite3* AnnotationStore::raw_handle() const {
+  return db_ ? static_cast<sqlite3*>(db_->sqlite_handle()) : nullptr;
 }
 
-AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const OpenOptions& options) {
-  HOI_CHECK(!path.empty(), "store path is empty");
-  const bool exists = std::filesystem::exists(path);
-  if (!exists && !options.create) {
-    HOI_THROW("store {}: no such file (create it with `hoi-store init {}`)", path.string(), path.string());
+internal::Connection& AnnotationStore::connection() const {
+  HOI_CHECK(db_ != nullptr, "store: use of a moved-from AnnotationStore");
+  return *db_;
+}
+
+bool AnnotationStore::is_postgres() const { return connection().dialect() == internal::Dialect::kPostgres; }
+
+AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, const OpenOptions& options) {
+  HOI_CHECK(!location.empty(), "store path is empty");
+  const bool postgres = internal::IsPostgresUrl(location.string());
+  HOI_CHECK(!(options.readonly && options.create), "store {}: cannot create a read-only store",
+            postgres ? internal::RedactUrl(location.string()) : location.string());
+  const internal::ConnectOptions connect{options.create, options.readonly, options.busy_timeout_ms,
+                                         options.statement_timeout_ms};
+  std::unique_ptr<internal::Connection> db;
+  std::filesystem::path shown;
+  const char* kind = "an SQLite database";
+  const char* empty_kind = "an empty SQLite file";
+  if (postgres) {
+    db = internal::OpenPostgres(location.string(), connect);
+    shown = db->name();
+    kind = "a PostgreSQL database";
+    empty_kind = "an empty PostgreSQL database";
+  } else {
+    const bool exists = std::filesystem::exists(location);
+    if (!exists && !options.create) {
+      HOI_THROW("store {}: no such file (create it with `hoi-store init {}`)", location.string(), location.string());
+    }
+    if (!exists && location.has_parent_path()) {
+      std::error_code ec;
+      std::filesystem::create_directories(location.parent_path(), ec);
+    }
+    db = internal::OpenSqlite(location, connect);
+    shown = std::filesystem::absolute(location);
   }
-  HOI_CHECK(!(options.readonly && options.create), "store {}: cannot create a read-only store", path.string());
-  if (!exists && path.has_parent_path()) {
-    std::error_code ec;
-    std::filesystem::create_directories(path.parent_path(), ec);
-  }
-  const std::string p = path.string();
-  sqlite3* db = nullptr;
-  int flags = options.readonly ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  flags |= SQLITE_OPEN_NOMUTEX;
-  int rc = sqlite3_open_v2(p.c_str(), &db, flags, nullptr);
-  if (rc != SQLITE_OK) {
-    std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
-    if (db) sqlite3_close_v2(db);
-    HOI_THROW("store {}: cannot open: {}", p, msg);
-  }
-  AnnotationStore store(std::filesystem::absolute(path), db, options.busy_timeout_ms);
-  sqlite3_busy_timeout(db, std::max(0, options.busy_timeout_ms));
-  sqlite3_extended_result_codes(db, 0);
+  const std::string p = db->name();
+  AnnotationStore store(shown, std::move(db));
+  internal::Connection& c = *store.db_;
 
   int version = 0;
   std::vector<std::string> tables;
   try {
-    Stmt s(db, p, "PRAGMA user_version");
-    s.Step();
-    version = static_cast<int>(s.Int(0));
-    Stmt t(db, p, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");
-    while (t.Step()) tables.push_back(t.Text(0));
+    version = c.SchemaVersion();
+    tables = c.Tables();
   } catch (const Error& e) {
-    HOI_THROW("store {}: not a hoikit store (SQLite says: {})", p, e.what());
+    if (postgres && dynamic_cast<const internal::DatabaseError*>(&e)) throw;  // the server failed, not the store
+    HOI_THROW("store {}: not a hoikit store ({} says: {})", p, postgres ? "PostgreSQL" : "SQLite", e.what());
   }
-  // A hoikit store has schema version >= 1 and its meta and samples tables; a file without
+  // A hoikit store has schema version >= 1 and its meta and samples tables; a database without
   // tables becomes one only through `create` (hoi-store init); anything else is refused as it is.
   const bool ours = version >= 1 && std::find(tables.begin(), tables.end(), "meta") != tables.end() &&
                     std::find(tables.begin(), tables.end(), "samples") != tables.end();
@@ -165,12 +191,12 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
       std::string names;
       for (std::size_t i = 0; i < tables.size() && i < 5; ++i) names += (i ? ", " : "") + tables[i];
       if (tables.size() > 5) names += ", …";
-      HOI_THROW("store {}: not a hoikit store (an SQLite database of schema version {} with other tables: {}); "
+      HOI_THROW("store {}: not a hoikit store ({} of schema version {} with other tables: {}); "
                 "left unchanged",
-                p, version, names);
+                p, kind, version, names);
     }
     if (!options.create) {
-      HOI_THROW("store {}: not a hoikit store (an empty SQLite file); create a store with `hoi-store init {}`", p, p);
+      HOI_THROW("store {}: not a hoikit store ({}); create a store with `hoi-store init {}`", p, empty_kind, p);
     }
   }
   const int known = SchemaVersion();
@@ -178,28 +204,17 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
     HOI_THROW("store {}: schema version {} is newer than this build of hoikit knows ({}); "
               "use a newer hoi-store", p, version, known);
   }
-  internal::Exec(db, p, "PRAGMA foreign_keys = ON");
   if (options.readonly) {
+    c.Configure(false);
     HOI_CHECK(version == known, "store {}: schema version {} needs migrating to {}; open it writable once",
               p, version, known);
     return store;
   }
-  {
-    Stmt s(db, p, "PRAGMA journal_mode = WAL");
-    s.Step();
-  }
-  internal::Exec(db, p, "PRAGMA synchronous = NORMAL");
+  c.Configure(true);
   if (version < known) {
     store.WriteTransaction([&] {
-      // Re-read inside the write lock: another process may have migrated meanwhile. The
-      // statement is finished before the migrations run (an active one makes DROP TABLE fail
-      // with "database table is locked", as migration 7 does).
-      int current = 0;
-      {
-        Stmt s(db, p, "PRAGMA user_version");
-        s.Step();
-        current = static_cast<int>(s.Int(0));
-      }
+      // Re-read inside the write lock: another process may have migrated meanwhile.
+      const int current = c.SchemaVersion();
       HOI_CHECK(current <= known, "store {}: schema version {} is newer than this build knows ({})", p,
                 current, known);
       if (current == known) return;
@@ -207,19 +222,19 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
       for (const auto& m : internal::kEmbeddedMigrations) {
         if (m.version <= current) continue;
         try {
-          internal::Exec(db, p, m.sql);
+          c.ExecScript(c.TranslateMigration(m.sql));
         } catch (const Error& e) {
           HOI_THROW("store {}: migration {} failed: {}", p, m.name, e.what());
         }
-        internal::Exec(db, p, fmt::format("PRAGMA user_version = {}", m.version));
+        c.SetSchemaVersion(m.version);
       }
-      Stmt meta(db, p, "INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)");
+      Stmt meta(c, "INSERT INTO meta(key, value) VALUES (?, ?) ON CONFLICT (key) DO UPDATE SET value = excluded.value");
       if (current == 0) {
         meta.Bind(1, "created_at").Bind(2, now).Run();
         meta.Reset();
       }
       meta.Bind(1, "hoikit_version").Bind(2, Version()).Run();
-      Stmt audit(db, p,
+      Stmt audit(c,
                  "INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, 'system', "
                  "'migrate', NULL, ?)");
       audit.Bind(1, now).Bind(2, nlohmann::json{{"from", current}, {"to", known}}.dump()).Run();
@@ -230,28 +245,9 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& path, const O
   return store;
 }
 
-std::vector<std::string> AnnotationStore::CheckDatabase() const {
-  std::vector<std::string> out;
-  const std::string p = path_.string();
-  {
-    Stmt s(db_, p, "PRAGMA integrity_check");
-    while (s.Step()) {
-      if (s.Text(0) != "ok") out.push_back("integrity_check: " + s.Text(0));
-    }
-  }
-  Stmt s(db_, p, "PRAGMA foreign_key_check");
-  while (s.Step()) {
-    out.push_back(fmt::format("foreign_key_check: table {} row {} refers to a missing row of {}", s.Text(0),
-                              s.IsNull(1) ? std::string("?") : std::to_string(s.Int(1)), s.Text(2)));
-  }
-  return out;
-}
+std::vector<std::string> AnnotationStore::CheckDatabase() const { return connection().CheckIntegrity(); }
 
-int AnnotationStore::schema_version() const {
-  Stmt s(db_, path_.string(), "PRAGMA user_version");
-  s.Step();
-  return static_cast<int>(s.Int(0));
-}
+int AnnotationStore::schema_version() const { return connection().SchemaVersion(); }
 
 // ---------------------------------------------------------------------------------------------
 // Internal helpers with access to the connection.
@@ -260,10 +256,8 @@ struct StoreAccess {
   const AnnotationStore& store;
   std::string path;
   explicit StoreAccess(const AnnotationStore& s) : store(s), path(s.path_.string()) {}
-  sqlite3* db() const { return store.db_; }
-  Stmt Prepare(const std::string& sql) const {
-    return Stmt(store.db_, path, sql, store.impl_ ? &store.impl_->statements : nullptr);
-  }
+  internal::Connection& db() const { return store.connection(); }
+  Stmt Prepare(const std::string& sql) const { return Stmt(store.connection(), sql); }
 
   std::int64_t SampleId(const std::string& name) const {
     Stmt s = Prepare("SELECT id FROM samples WHERE name = ?");
@@ -287,9 +281,19 @@ struct StoreAccess {
       s.Bind(1, name);
       if (s.Step()) return s.Int(0);
     }
-    Stmt ins = Prepare("INSERT INTO annotators(name, created_at) VALUES (?, ?)");
-    ins.Bind(1, name).Bind(2, NowIso8601()).Run();
-    const std::int64_t id = sqlite3_last_insert_rowid(store.db_);
+    // ON CONFLICT: a lease claim (not serialized with other writers on PostgreSQL) may add the
+    // same name at once; the loser reads the winner's row.
+    Stmt ins = Prepare("INSERT INTO annotators(name, created_at) VALUES (?, ?) ON CONFLICT (name) DO NOTHING "
+                       "RETURNING id");
+    ins.Bind(1, name).Bind(2, NowIso8601());
+    if (!ins.Step()) {
+      Stmt s = Prepare("SELECT id FROM annotators WHERE name = ?");
+      s.Bind(1, name);
+      HOI_CHECK(s.Step(), "store {}: annotator '{}' vanished while being added", path, name);
+      return s.Int(0);
+    }
+    const std::int64_t id = ins.Int(0);
+    ins.Run();
     Audit(actor.empty() ? name : actor, "add_annotator", std::nullopt, {{"name", name}});
     return id;
   }
@@ -337,32 +341,38 @@ struct StoreAccess {
   }
 };
 
-void AnnotationStore::WriteTransaction(const std::function<void()>& body) {
-  const std::string p = path_.string();
-  HOI_CHECK(db_ != nullptr, "store: use of a moved-from AnnotationStore");
+void AnnotationStore::WriteTransaction(const std::function<void()>& body) { WriteTransaction(body, true); }
+
+void AnnotationStore::WriteTransaction(const std::function<void()>& body, bool serialized) {
+  internal::Connection& c = connection();
   if (transaction_depth_ == 0) {
-    internal::Exec(db_, p, "BEGIN IMMEDIATE");
+    try {
+      c.Begin(serialized);
+    } catch (...) {
+      c.Rollback();  // a BEGIN whose writer lock timed out
+      throw;
+    }
     ++transaction_depth_;
     try {
       body();
-      internal::Exec(db_, p, "COMMIT");
+      c.Commit();
       --transaction_depth_;
     } catch (...) {
       --transaction_depth_;
-      if (!sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+      c.Rollback();
       throw;
     }
   } else {
     const std::string sp = fmt::format("hoi_sp{}", transaction_depth_);
-    internal::Exec(db_, p, "SAVEPOINT " + sp);
+    c.Savepoint(sp);
     ++transaction_depth_;
     try {
       body();
-      internal::Exec(db_, p, "RELEASE " + sp);
+      c.ReleaseSavepoint(sp);
       --transaction_depth_;
     } catch (...) {
       --transaction_depth_;
-      sqlite3_exec(db_, ("ROLLBACK TO " + sp + "; RELEASE " + sp).c_str(), nullptr, nullptr, nullptr);
+      c.RollbackToSavepoint(sp);
       throw;
     }
   }
@@ -385,7 +395,9 @@ void AnnotationStore::SetDatasetRoot(const std::filesystem::path& root, const st
     StoreAccess a(*this);
     const std::string old = dataset_root();
     if (old == normalized) return;
-    a.Prepare("INSERT OR REPLACE INTO meta(key, value) VALUES ('dataset_root', ?)").Bind(1, normalized).Run();
+    a.Prepare("INSERT INTO meta(key, value) VALUES ('dataset_root', ?) ON CONFLICT (key) DO UPDATE SET "
+              "value = excluded.value")
+        .Bind(1, normalized).Run();
     a.Audit(actor, "set_dataset_root", std::nullopt, {{"from", old}, {"to", normalized}});
   });
 }
@@ -452,9 +464,8 @@ Sample AnnotationStore::AddSample(const std::string& category, const std::string
       s.Bind(1, sample.name);
       HOI_CHECK(!s.Step(), "store {}: sample '{}' already exists", p, sample.name);
     }
-    a.Prepare("INSERT INTO samples(name, category, sample_id, created_at) VALUES (?, ?, ?, ?)")
-        .Bind(1, sample.name).Bind(2, category).Bind(3, sample_id).Bind(4, sample.created_at).Run();
-    sample.id = sqlite3_last_insert_rowid(db_);
+    sample.id = InsertedId(a.Prepare("INSERT INTO samples(name, category, sample_id, created_at) VALUES (?, ?, ?, ?) RETURNING id")
+        .Bind(1, sample.name).Bind(2, category).Bind(3, sample_id).Bind(4, sample.created_at));
     Stmt s = a.Prepare(
         "INSERT INTO sample_assets(sample_id, image, person_mask, object_mask, object_mask_refine, depth, "
         "human_mesh, object_mesh, smplx_parameters_file, image_width, image_height, camera_json, smplx_json, "
@@ -529,8 +540,11 @@ SampleAssets AnnotationStore::GetAssets(const std::string& name) const {
   return out;
 }
 
-std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) const {
-  std::string sql = "SELECT s.id, s.name, s.category, s.sample_id, s.created_at FROM samples s WHERE 1";
+namespace {
+// SELECT of the samples `s` matching `filter` (without ORDER BY and LIMIT) and the texts its
+// `?` take, in order.
+std::pair<std::string, std::vector<std::string>> SampleFilterSql(const SampleFilter& filter) {
+  std::string sql = "SELECT s.id, s.name, s.category, s.sample_id, s.created_at FROM samples s WHERE TRUE";
   // Latest unrevoked decision of a target for s.
   auto latest = [](const char* target) {
     return fmt::format(
@@ -590,6 +604,12 @@ std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) con
       sql += " AND " + latest("human") + " IS NULL AND " + latest("object") + " IS NULL";
     }
   }
+  return {sql, binds};
+}
+}  // namespace
+
+std::vector<Sample> AnnotationStore::ListSamples(const SampleFilter& filter) const {
+  auto [sql, binds] = SampleFilterSql(filter);
   sql += " ORDER BY s.name";
   if (filter.limit >= 0) sql += fmt::format(" LIMIT {}", filter.limit);
   Stmt s = StoreAccess(*this).Prepare(sql);
@@ -622,7 +642,7 @@ std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::stri
     auto [annotator, run] = a.AuthorIds(author);
     Stmt s = a.Prepare(
         "INSERT INTO object_poses(sample_id, stage, r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz, "
-        "scale, annotator_id, run_id, created_at, mesh_version) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+        "scale, annotator_id, run_id, created_at, mesh_version) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) RETURNING id");
     s.Bind(1, sid).Bind(2, stage);
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) s.Bind(3 + 3 * r + c, pose.rotation(r, c));
@@ -630,8 +650,9 @@ std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::stri
     s.Bind(12, pose.translation.x()).Bind(13, pose.translation.y()).Bind(14, pose.translation.z());
     s.Bind(15, pose.scale).BindOptional(16, annotator).BindTextOrNull(17, run).Bind(18, NowIso8601());
     s.Bind(19, version);
+    s.Step();
+    id = s.Int(0);
     s.Run();
-    id = sqlite3_last_insert_rowid(db_);
     nlohmann::json details = Sim3ToJson(pose);
     details["stage"] = stage;
     details["pose_id"] = id;
@@ -825,10 +846,8 @@ std::int64_t AnnotationStore::SetDecision(const std::string& sample, DecisionTar
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at) VALUES (?,?,?,?,?)")
-        .Bind(1, sid).Bind(2, ToString(target)).Bind(3, ToString(decision)).Bind(4, aid).Bind(5, NowIso8601())
-        .Run();
-    id = sqlite3_last_insert_rowid(db_);
+    id = InsertedId(a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at) VALUES (?,?,?,?,?) RETURNING id")
+        .Bind(1, sid).Bind(2, ToString(target)).Bind(3, ToString(decision)).Bind(4, aid).Bind(5, NowIso8601()));
     a.Audit(annotator, "set_decision", sid,
             {{"target", ToString(target)}, {"decision", ToString(decision)}, {"decision_id", id}});
   });
@@ -884,10 +903,9 @@ int AnnotationStore::RevokeDecisions(const std::string& sample, DecisionTarget t
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ?, revoke_reason = ? WHERE sample_id = ? AND "
+    count = static_cast<int>(Changed(a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ?, revoke_reason = ? WHERE sample_id = ? AND "
               "target = ? AND revoked_at IS NULL")
-        .Bind(1, NowIso8601()).Bind(2, aid).Bind(3, reason).Bind(4, sid).Bind(5, ToString(target)).Run();
-    count = sqlite3_changes(db_);
+        .Bind(1, NowIso8601()).Bind(2, aid).Bind(3, reason).Bind(4, sid).Bind(5, ToString(target))));
     a.Audit(annotator, "revoke_decisions", sid, {{"target", ToString(target)}, {"reason", reason}, {"count", count}});
   });
   return count;
@@ -901,9 +919,8 @@ std::int64_t AnnotationStore::AssignTemplate(const std::string& sample, const st
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) VALUES (?,?,?,?)")
-        .Bind(1, sid).Bind(2, template_path).Bind(3, aid).Bind(4, NowIso8601()).Run();
-    id = sqlite3_last_insert_rowid(db_);
+    id = InsertedId(a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) VALUES (?,?,?,?) RETURNING id")
+        .Bind(1, sid).Bind(2, template_path).Bind(3, aid).Bind(4, NowIso8601()));
     a.Audit(annotator, "assign_template", sid, {{"template_path", template_path}});
   });
   return id;
@@ -1094,9 +1111,8 @@ std::int64_t AnnotationStore::SetCannotAnnotate(const std::string& sample, const
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
     RevokeLatestRow(a, "cannot_annotate", sid, "", {}, aid);
-    a.Prepare("INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at) VALUES (?,?,?,?)")
-        .Bind(1, sid).Bind(2, reason).Bind(3, aid).Bind(4, NowIso8601()).Run();
-    id = sqlite3_last_insert_rowid(db_);
+    id = InsertedId(a.Prepare("INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at) VALUES (?,?,?,?) RETURNING id")
+        .Bind(1, sid).Bind(2, reason).Bind(3, aid).Bind(4, NowIso8601()));
     a.Audit(annotator, "set_cannot_annotate", sid, {{"reason", reason}, {"flag_id", id}});
   });
   return id;
@@ -1179,7 +1195,7 @@ std::map<std::string, int> AnnotationStore::LatestMeshVersions() const {
   StoreAccess a(*this);
   Stmt s = a.Prepare(
       "SELECT sm.name, max(v.version) FROM object_mesh_versions v JOIN samples sm ON sm.id = v.sample_id "
-      "GROUP BY v.sample_id");
+      "GROUP BY sm.name");
   std::map<std::string, int> out;
   while (s.Step()) out.emplace(s.Text(0), static_cast<int>(s.Int(1)));
   return out;
@@ -1202,7 +1218,8 @@ void AnnotationStore::SetImportStatSignatures(const std::vector<std::pair<std::s
     StoreAccess a(*this);
     const std::string now = NowIso8601();
     for (const auto& [sample, signature] : signatures) {
-      a.Prepare("INSERT OR REPLACE INTO import_stat_signatures(sample_id, signature, recorded_at) VALUES (?,?,?)")
+      a.Prepare("INSERT INTO import_stat_signatures(sample_id, signature, recorded_at) VALUES (?,?,?) "
+                "ON CONFLICT (sample_id) DO UPDATE SET signature = excluded.signature, recorded_at = excluded.recorded_at")
           .Bind(1, a.SampleId(sample)).Bind(2, signature).Bind(3, now).Run();
     }
   });
@@ -1231,7 +1248,9 @@ void AnnotationStore::PutQueueScores(const std::string& task,
     for (const auto& [sample, score] : scores) {
       HOI_CHECK(std::isfinite(score.value), "store {}: queue score of '{}' ({}) is not finite", path_.string(), sample,
                 task);
-      a.Prepare("INSERT OR REPLACE INTO queue_scores(sample_id, task, basis, value, computed_at) VALUES (?,?,?,?,?)")
+      a.Prepare("INSERT INTO queue_scores(sample_id, task, basis, value, computed_at) VALUES (?,?,?,?,?) "
+                "ON CONFLICT (task, sample_id) DO UPDATE SET basis = excluded.basis, value = excluded.value, "
+                "computed_at = excluded.computed_at")
           .Bind(1, a.SampleId(sample)).Bind(2, task).Bind(3, score.basis).Bind(4, score.value).Bind(5, now).Run();
     }
   });
@@ -1254,11 +1273,10 @@ std::int64_t AnnotationStore::SetContactParts(const std::string& sample, std::ve
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     auto [annotator, run] = a.AuthorIds(author);
-    a.Prepare("INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
-              "VALUES (?,?,?,?,?,?)")
+    row = InsertedId(a.Prepare("INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
+              "VALUES (?,?,?,?,?,?) RETURNING id")
         .Bind(1, sid).Bind(2, nlohmann::json(part_ids).dump()).Bind(3, part_map_version).BindOptional(4, annotator)
-        .BindTextOrNull(5, run).Bind(6, NowIso8601()).Run();
-    row = sqlite3_last_insert_rowid(db_);
+        .BindTextOrNull(5, run).Bind(6, NowIso8601()));
     a.Audit(author.ToString(), "set_contact_parts", sid, {{"parts", part_ids}, {"part_map_version", part_map_version}});
   });
   return row;
@@ -1334,9 +1352,9 @@ bool AnnotationStore::RemoveTriplet(const std::string& sample, const std::string
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
-    a.Prepare("DELETE FROM hoi_triplets WHERE sample_id = ? AND verb = ? AND object = ?")
-        .Bind(1, sid).Bind(2, verb).Bind(3, object).Run();
-    if (sqlite3_changes(db_) == 0) return;
+    const std::int64_t changed = Changed(a.Prepare("DELETE FROM hoi_triplets WHERE sample_id = ? AND verb = ? AND object = ?")
+        .Bind(1, sid).Bind(2, verb).Bind(3, object));
+    if (changed == 0) return;
     a.Audit(annotator, "remove_triplet", sid, {{"verb", verb}, {"object", object}});
     removed = true;
   });
@@ -1357,35 +1375,55 @@ std::vector<HoiTriplet> AnnotationStore::Triplets(const std::string& sample) con
 // ---------------------------------------------------------------------------------------------
 // Leases
 
+namespace {
+// Claims (sample, task) for annotator `aid` in the open transaction: inserts the lease, or
+// updates it when it has expired or is already the annotator's. False when another annotator
+// holds an unexpired lease — decided by the upsert's WHERE on the lease row itself, so also
+// under concurrent claimers that do not serialize (PostgreSQL lease transactions).
+bool ClaimLease(StoreAccess& a, std::int64_t sid, const std::string& task, const std::string& annotator,
+                std::int64_t aid, std::chrono::milliseconds duration) {
+  const std::int64_t now = NowMs();
+  std::string previous;
+  {
+    Stmt s = a.Prepare(
+        "SELECT l.expires_at_ms, a.name FROM leases l JOIN annotators a ON a.id = l.annotator_id "
+        "WHERE l.sample_id = ? AND l.task = ?");
+    s.Bind(1, sid).Bind(2, task);
+    if (s.Step()) {
+      if (s.Int(0) > now && s.Text(1) != annotator) return false;  // held by someone else
+      previous = s.Text(1);
+    }
+  }
+  const std::int64_t expires = now + duration.count();
+  const std::int64_t changed = Changed(
+      a.Prepare("INSERT INTO leases(sample_id, task, annotator_id, claimed_at, expires_at, expires_at_ms) "
+                "VALUES (?,?,?,?,?,?) ON CONFLICT (sample_id, task) DO UPDATE SET annotator_id = excluded.annotator_id, "
+                "claimed_at = excluded.claimed_at, expires_at = excluded.expires_at, "
+                "expires_at_ms = excluded.expires_at_ms "
+                "WHERE leases.expires_at_ms <= ? OR leases.annotator_id = excluded.annotator_id")
+          .Bind(1, sid).Bind(2, task).Bind(3, aid).Bind(4, IsoFromMs(now)).Bind(5, IsoFromMs(expires))
+          .Bind(6, expires).Bind(7, now));
+  if (changed == 0) return false;  // another claimer was first
+  nlohmann::json details{{"task", task}, {"expires_at", IsoFromMs(expires)}};
+  if (!previous.empty() && previous != annotator) details["took_over_expired_from"] = previous;
+  a.Audit(annotator, "claim_lease", sid, details);
+  return true;
+}
+}  // namespace
+
 bool AnnotationStore::TryClaim(const std::string& sample, const std::string& task, const std::string& annotator,
                                std::chrono::milliseconds duration) {
   HOI_CHECK(!task.empty(), "store {}: lease task is empty", path_.string());
   HOI_CHECK(duration.count() > 0, "store {}: lease duration must be positive", path_.string());
   bool claimed = false;
-  WriteTransaction([&] {
-    StoreAccess a(*this);
-    const std::int64_t sid = a.SampleId(sample);
-    const std::int64_t now = NowMs();
-    Stmt s = a.Prepare(
-        "SELECT l.expires_at_ms, a.name FROM leases l JOIN annotators a ON a.id = l.annotator_id "
-        "WHERE l.sample_id = ? AND l.task = ?");
-    s.Bind(1, sid).Bind(2, task);
-    std::string previous;
-    if (s.Step()) {
-      if (s.Int(0) > now && s.Text(1) != annotator) return;  // held by someone else
-      previous = s.Text(1);
-    }
-    const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    const std::int64_t expires = now + duration.count();
-    a.Prepare("INSERT OR REPLACE INTO leases(sample_id, task, annotator_id, claimed_at, expires_at, expires_at_ms) "
-              "VALUES (?,?,?,?,?,?)")
-        .Bind(1, sid).Bind(2, task).Bind(3, aid).Bind(4, IsoFromMs(now)).Bind(5, IsoFromMs(expires)).Bind(6, expires)
-        .Run();
-    nlohmann::json details{{"task", task}, {"expires_at", IsoFromMs(expires)}};
-    if (!previous.empty() && previous != annotator) details["took_over_expired_from"] = previous;
-    a.Audit(annotator, "claim_lease", sid, details);
-    claimed = true;
-  });
+  WriteTransaction(
+      [&] {
+        StoreAccess a(*this);
+        const std::int64_t sid = a.SampleId(sample);
+        const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+        claimed = ClaimLease(a, sid, task, annotator, aid, duration);
+      },
+      false);
   return claimed;
 }
 
@@ -1397,11 +1435,10 @@ bool AnnotationStore::Renew(const std::string& sample, const std::string& task, 
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t now = NowMs();
     const std::int64_t expires = now + duration.count();
-    a.Prepare("UPDATE leases SET expires_at = ?, expires_at_ms = ? WHERE sample_id = ? AND task = ? AND "
+    const std::int64_t changed = Changed(a.Prepare("UPDATE leases SET expires_at = ?, expires_at_ms = ? WHERE sample_id = ? AND task = ? AND "
               "expires_at_ms > ? AND annotator_id = (SELECT id FROM annotators WHERE name = ?)")
-        .Bind(1, IsoFromMs(expires)).Bind(2, expires).Bind(3, sid).Bind(4, task).Bind(5, now).Bind(6, annotator)
-        .Run();
-    if (sqlite3_changes(db_) == 0) return;
+        .Bind(1, IsoFromMs(expires)).Bind(2, expires).Bind(3, sid).Bind(4, task).Bind(5, now).Bind(6, annotator));
+    if (changed == 0) return;
     a.Audit(annotator, "renew_lease", sid, {{"task", task}, {"expires_at", IsoFromMs(expires)}});
     renewed = true;
   });
@@ -1413,10 +1450,10 @@ bool AnnotationStore::Release(const std::string& sample, const std::string& task
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
-    a.Prepare("DELETE FROM leases WHERE sample_id = ? AND task = ? AND annotator_id = "
+    const std::int64_t changed = Changed(a.Prepare("DELETE FROM leases WHERE sample_id = ? AND task = ? AND annotator_id = "
               "(SELECT id FROM annotators WHERE name = ?)")
-        .Bind(1, sid).Bind(2, task).Bind(3, annotator).Run();
-    if (sqlite3_changes(db_) == 0) return;
+        .Bind(1, sid).Bind(2, task).Bind(3, annotator));
+    if (changed == 0) return;
     a.Audit(annotator, "release_lease", sid, {{"task", task}});
     released = true;
   });
@@ -1435,17 +1472,40 @@ std::optional<Lease> AnnotationStore::ActiveLease(const std::string& sample, con
 
 std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const std::string& annotator,
                                                  std::chrono::milliseconds duration, const SampleFilter& filter) {
+  HOI_CHECK(!task.empty(), "store {}: lease task is empty", path_.string());
+  HOI_CHECK(duration.count() > 0, "store {}: lease duration must be positive", path_.string());
   std::optional<Sample> out;
-  WriteTransaction([&] {
-    SampleFilter f = filter;
-    f.limit = -1;
-    for (const Sample& s : ListSamples(f)) {
-      if (TryClaim(s.name, task, annotator, duration)) {
-        out = s;
-        return;
-      }
-    }
-  });
+  WriteTransaction(
+      [&] {
+        StoreAccess a(*this);
+        const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
+        // The first matching sample nobody else holds, locked (PostgreSQL: a sample another
+        // claimer has locked is skipped, not waited for); one that another claimer leased
+        // meanwhile is passed over and the next one tried.
+        std::vector<std::int64_t> passed;
+        while (true) {
+          auto [sql, binds] = SampleFilterSql(filter);
+          sql += " AND NOT EXISTS (SELECT 1 FROM leases l WHERE l.sample_id = s.id AND l.task = ? AND "
+                 "l.expires_at_ms > ? AND l.annotator_id <> ?)";
+          for (std::int64_t id : passed) sql += fmt::format(" AND s.id <> {}", id);
+          sql += std::string(" ORDER BY s.name LIMIT 1") + db_->ClaimLockClause();
+          Sample candidate;
+          {
+            Stmt s = a.Prepare(sql);
+            int k = 1;
+            for (const std::string& b : binds) s.Bind(k++, b);
+            s.Bind(k++, task).Bind(k++, NowMs()).Bind(k++, aid);
+            if (!s.Step()) return;
+            candidate = Sample{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4)};
+          }
+          if (ClaimLease(a, candidate.id, task, annotator, aid, duration)) {
+            out = candidate;
+            return;
+          }
+          passed.push_back(candidate.id);
+        }
+      },
+      false);
   return out;
 }
 
@@ -1470,9 +1530,9 @@ std::string AnnotationStore::BeginRun(const std::string& tool, const nlohmann::j
 void AnnotationStore::FinishRun(const std::string& run_id, const std::string& status) {
   WriteTransaction([&] {
     StoreAccess a(*this);
-    a.Prepare("UPDATE runs SET finished_at = ?, status = ? WHERE id = ?")
-        .Bind(1, NowIso8601()).Bind(2, status).Bind(3, run_id).Run();
-    HOI_CHECK(sqlite3_changes(db_) == 1, "store {}: unknown run id '{}'", path_.string(), run_id);
+    const std::int64_t changed = Changed(a.Prepare("UPDATE runs SET finished_at = ?, status = ? WHERE id = ?")
+        .Bind(1, NowIso8601()).Bind(2, status).Bind(3, run_id));
+    HOI_CHECK(changed == 1, "store {}: unknown run id '{}'", path_.string(), run_id);
     a.Audit("run:" + run_id, "finish_run", std::nullopt, {{"status", status}});
   });
 }
@@ -1620,14 +1680,14 @@ void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<Me
   // foreign-key lookups are redundant: off for the batch when not inside an outer transaction
   // (the pragma is a no-op inside one), on again afterwards whatever happens.
   const bool fk_off = transaction_depth_ == 0;
-  if (fk_off) internal::Exec(db_, p, "PRAGMA foreign_keys = OFF");
+  if (fk_off) db_->SetForeignKeyChecks(false);
   struct FkGuard {
-    sqlite3* db;
+    internal::Connection& db;
     bool active;
     ~FkGuard() {
-      if (active) sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr);
+      if (active) db.SetForeignKeyChecks(true);
     }
-  } fk_guard{db_, fk_off};
+  } fk_guard{*db_, fk_off};
   for (std::size_t b = 0; b < batches; ++b) {
     WriteTransaction([&] {
       if (b == 0) {
@@ -1635,7 +1695,7 @@ void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<Me
                 {{"values", values.size()}, {"samples", ids.size()}, {"methods", methods}, {"metrics", metrics},
                  {"transactions", batches}});
       }
-      Stmt ins = a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)");
+      Stmt ins = a.Prepare(internal::kUpsertMetric);
       const std::size_t end = std::min(values.size(), (b + 1) * batch);
       for (std::size_t i = b * batch; i < end; ++i) {
         const MetricValue& v = values[i];
@@ -1861,49 +1921,31 @@ std::vector<AnnotationStore::FileProblem> AnnotationStore::VerifyFiles() const {
 
 std::string AnnotationStore::ContentDump() const {
   StoreAccess a(*this);
+  internal::Connection& c = connection();
   std::string out = fmt::format("user_version {}\n", schema_version());
-  std::vector<std::string> tables;
-  {
+  for (const auto& table : c.Tables()) {
     // Derived data that is replaced in place (queue figures, the import's stat signatures) is
     // not content: recomputing it changes no record.
-    Stmt s = a.Prepare(
-        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' "
-        "AND name NOT IN ('queue_scores', 'import_stat_signatures') ORDER BY name");
-    while (s.Step()) tables.push_back(s.Text(0));
-  }
-  for (const auto& table : tables) {
+    if (table == "queue_scores" || table == "import_stat_signatures") continue;
     out += "== " + table + "\n";
-    // Rowid order; a WITHOUT ROWID table (metrics, migration 7) in its primary-key order.
-    std::string order = "rowid";
-    {
-      Stmt w = a.Prepare("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = ?");
-      w.Bind(1, table);
-      if (w.Step() && w.Text(0).find("WITHOUT ROWID") != std::string::npos) {
-        std::map<int, std::string> pk;
-        Stmt info = a.Prepare("SELECT name, pk FROM pragma_table_info(?)");
-        info.Bind(1, table);
-        while (info.Step()) {
-          if (info.Int(1) > 0) pk[static_cast<int>(info.Int(1))] = "\"" + info.Text(0) + "\"";
-        }
-        order.clear();
-        for (const auto& [k, col] : pk) order += (order.empty() ? "" : ", ") + col;
-      }
-    }
-    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\" ORDER BY " + order);
+    // Primary-key order (the same on both backends; every record table has a key).
+    std::string order;
+    for (const std::string& col : c.PrimaryKey(table)) order += (order.empty() ? "\"" : ", \"") + col + "\"";
+    Stmt s = a.Prepare("SELECT * FROM \"" + table + "\"" + (order.empty() ? "" : " ORDER BY " + order));
     while (s.Step()) {
-      for (int c = 0; c < s.ColumnCount(); ++c) {
-        if (c) out += " | ";
-        out += s.ColumnName(c) + "=";
-        switch (s.ColumnType(c)) {
-          case SQLITE_NULL: out += "NULL"; break;
-          case SQLITE_INTEGER: out += std::to_string(s.Int(c)); break;
-          case SQLITE_FLOAT: out += fmt::format("{:.17g}", s.Double(c)); break;
-          case SQLITE_BLOB: {
-            const auto b = s.Blob(c);
+      for (int col = 0; col < s.ColumnCount(); ++col) {
+        if (col) out += " | ";
+        out += s.ColumnName(col) + "=";
+        switch (s.Type(col)) {
+          case internal::ValueType::kNull: out += "NULL"; break;
+          case internal::ValueType::kInteger: out += std::to_string(s.Int(col)); break;
+          case internal::ValueType::kReal: out += fmt::format("{:.17g}", s.Double(col)); break;
+          case internal::ValueType::kBlob: {
+            const auto b = s.Blob(col);
             out += fmt::format("blob[{}:{:016x}]", b.size(), Fnv1a64(b.data(), b.size()));
             break;
           }
-          default: out += s.Text(c);
+          default: out += s.Text(col);
         }
       }
       out += "\n";
@@ -2147,7 +2189,8 @@ void RestoreTriplet(AnnotationStore& store, const std::string& sample, const Hoi
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
-  a.Prepare("INSERT OR IGNORE INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?)")
+  a.Prepare("INSERT INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?) "
+            "ON CONFLICT DO NOTHING")
       .Bind(1, sid).Bind(2, t.verb).Bind(3, t.object).Bind(4, aid)
       .Bind(5, t.created_at.empty() ? NowIso8601() : t.created_at).Run();
   a.Audit(actor, "restore_triplet", sid, {{"verb", t.verb}, {"object", t.object}});
@@ -2169,7 +2212,7 @@ void RestoreMetric(AnnotationStore& store, const MetricValue& m) {
   StoreAccess a(store);
   HOI_CHECK(std::isfinite(m.value), "store {}: restored metric '{}' is not finite", a.path, m.metric);
   const std::int64_t sid = a.SampleId(m.sample);
-  a.Prepare("INSERT OR REPLACE INTO metrics(run_id, sample_id, method, metric, value) VALUES (?,?,?,?,?)")
+  a.Prepare(internal::kUpsertMetric)
       .Bind(1, m.run_id).Bind(2, sid).Bind(3, m.method).Bind(4, m.metric).Bind(5, m.value).Run();
 }
 

@@ -24,7 +24,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
-#include "sqlite_util.h"
+#include "db.h"
 #include "store_internal.h"
 
 namespace hoi::store {

@@ -16,6 +16,7 @@
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/embedded_migrations.h"
 #include "hoi/testing/present.h"
+#include "store_backends.h"
 
 namespace hoi::store {
 namespace {
@@ -45,10 +46,13 @@ geometry::Sim3 SomePose(double x) {
   return s;
 }
 
-class StoreTest : public ::testing::Test {
+// Every StoreTest runs on both backends (StoreTest.X/sqlite, StoreTest.X/postgres).
+class StoreTest : public ::testing::TestWithParam<Backend> {
  protected:
   void SetUp() override {
-    path_ = dir_.path() / "test.hoidb";
+    HOI_SKIP_UNLESS_BACKEND(GetParam());
+    location_ = StoreLocation(GetParam(), dir_.path());
+    path_ = location_.path();
     store_.emplace(AnnotationStore::Open(path_, {.create = true}));
     store_->AddSample("cat", "s1", TinyAssets());
     store_->AddSample("cat", "s2", TinyAssets());
@@ -56,9 +60,12 @@ class StoreTest : public ::testing::Test {
   }
   AnnotationStore& store() { return *store_; }
   TempDir dir_;
+  StoreLocation location_;
   fs::path path_;
   std::optional<AnnotationStore> store_;
 };
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres), BackendName);
 
 std::string QueryText(sqlite3* db, const char* sql) {
   sqlite3_stmt* s = nullptr;
@@ -176,7 +183,7 @@ TEST(StoreOpenTest, ReadonlyRefusesWrites) {
   EXPECT_THROW(ro.AddSample("c", "b", TinyAssets()), Error);
 }
 
-TEST_F(StoreTest, SamplesAndFilters) {
+TEST_P(StoreTest, SamplesAndFilters) {
   EXPECT_EQ(store().CountSamples(), 3);
   EXPECT_THROW(store().AddSample("cat", "s1", TinyAssets()), Error);
   EXPECT_THROW(store().AddSample("c/a", "s1", TinyAssets()), Error);
@@ -210,7 +217,7 @@ TEST_F(StoreTest, SamplesAndFilters) {
   EXPECT_EQ(store().ListSamples(prefix)[0].name, "cat/s1");
 }
 
-TEST_F(StoreTest, PassedFilteringNeedsBothLatestDecisionsToPass) {
+TEST_P(StoreTest, PassedFilteringNeedsBothLatestDecisionsToPass) {
   SampleFilter passed;
   passed.passed_filtering = true;
   EXPECT_TRUE(store().ListSamples(passed).empty());
@@ -229,7 +236,7 @@ TEST_F(StoreTest, PassedFilteringNeedsBothLatestDecisionsToPass) {
 
 // The bulk "latest of every sample" reads return exactly what the per-sample calls return,
 // revocations and later records included, and nothing for samples without such a record.
-TEST_F(StoreTest, LatestOfEverySampleMatchesThePerSampleCalls) {
+TEST_P(StoreTest, LatestOfEverySampleMatchesThePerSampleCalls) {
   store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "ann");
   store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kDelete, "bob");
   store().SetDecision("cat/s2", DecisionTarget::kHuman, Decision::kPass, "ann");
@@ -268,9 +275,9 @@ TEST_F(StoreTest, LatestOfEverySampleMatchesThePerSampleCalls) {
   for (const auto& [name, v] : versions) EXPECT_EQ(v, LatestMeshVersion(store(), name)) << name;
 }
 
-TEST_F(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {
+TEST_P(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {
   EXPECT_TRUE(store().QueueScores("align").empty());
-  const std::string audit_before = QueryText(store().raw_handle(), "SELECT count(*) FROM audit_log");
+  const std::size_t audit_before = store().AuditLog().size();
   store().PutQueueScores("align", {{"cat/s1", {"basis-a", 0.25, {}}}, {"dog/d1", {"basis-b", -1, {}}}});
   store().PutQueueScores("align", {{"cat/s1", {"basis-c", 0.75, {}}}});
   store().PutQueueScores("other", {{"cat/s1", {"x", 1, {}}}});
@@ -281,7 +288,7 @@ TEST_F(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {
   EXPECT_FALSE(scores.at("cat/s1").computed_at.empty());
   EXPECT_DOUBLE_EQ(scores.at("dog/d1").value, -1);
   EXPECT_EQ(store().QueueScores("other").size(), 1u);
-  EXPECT_EQ(QueryText(store().raw_handle(), "SELECT count(*) FROM audit_log"), audit_before);
+  EXPECT_EQ(store().AuditLog().size(), audit_before);
   // A bad batch writes nothing of itself.
   EXPECT_THROW(store().PutQueueScores("align", {{"cat/s2", {"b", 0.5, {}}}, {"cat/none", {"b", 0.5, {}}}}), Error);
   EXPECT_THROW(store().PutQueueScores("align", {{"cat/s2", {"b", std::nan(""), {}}}}), Error);
@@ -289,7 +296,7 @@ TEST_F(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {
   EXPECT_EQ(store().QueueScores("align").size(), 2u);
 }
 
-TEST_F(StoreTest, PosesAreAppendOnlyWithLatestPerStage) {
+TEST_P(StoreTest, PosesAreAppendOnlyWithLatestPerStage) {
   EXPECT_FALSE(store().LatestPose("cat/s1", kStageCoarse).has_value());
   const std::string run = store().BeginRun("hoi-optimize", {{"iters", 160}}, "0.1.0");
   store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("alice"));
@@ -311,7 +318,7 @@ TEST_F(StoreTest, PosesAreAppendOnlyWithLatestPerStage) {
   EXPECT_THROW(store().LatestPose("cat/none", kStageCoarse), Error);
 }
 
-TEST_F(StoreTest, InvalidWritesLeaveTheStoreUnchanged) {
+TEST_P(StoreTest, InvalidWritesLeaveTheStoreUnchanged) {
   const std::string before = store().ContentDump();
   geometry::Sim3 bad = SomePose(0.1);
   bad.scale = -1;
@@ -327,7 +334,7 @@ TEST_F(StoreTest, InvalidWritesLeaveTheStoreUnchanged) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
-TEST_F(StoreTest, WriteTransactionCommitsAllOrNothing) {
+TEST_P(StoreTest, WriteTransactionCommitsAllOrNothing) {
   const std::string before = store().ContentDump();
   EXPECT_THROW(store().WriteTransaction([&] {
     store().AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
@@ -346,7 +353,7 @@ TEST_F(StoreTest, WriteTransactionCommitsAllOrNothing) {
   EXPECT_TRUE(store().LatestDecision("cat/s1", DecisionTarget::kHuman).has_value());
 }
 
-TEST_F(StoreTest, AuditLogRecordsEveryChange) {
+TEST_P(StoreTest, AuditLogRecordsEveryChange) {
   const auto n0 = store().AuditLog().size();
   store().AddPose("cat/s1", kStageFine, SomePose(0.1), Author::Annotator("alice"));
   store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kDelete, "alice");
@@ -362,7 +369,7 @@ TEST_F(StoreTest, AuditLogRecordsEveryChange) {
   EXPECT_EQ(store().AuditLog().size(), n0 + 3);
 }
 
-TEST_F(StoreTest, DecisionsUndoAndStatus) {
+TEST_P(StoreTest, DecisionsUndoAndStatus) {
   store().SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "alice");
   const std::int64_t alices =
       store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kNeedsReconstruction, "alice");
@@ -410,7 +417,7 @@ TEST_F(StoreTest, DecisionsUndoAndStatus) {
   EXPECT_EQ(st.annotators, 3);
 }
 
-TEST_F(StoreTest, MaskVersionsAreNumberedAndSizeChecked) {
+TEST_P(StoreTest, MaskVersionsAreNumberedAndSizeChecked) {
   std::vector<std::uint8_t> png;
   ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 1, 1, 10, 10), png));
   EXPECT_EQ(store().AddMaskVersion("cat/s1", "object", png, "alice"), 1);
@@ -438,7 +445,7 @@ TEST_F(StoreTest, MaskVersionsAreNumberedAndSizeChecked) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
-TEST_F(StoreTest, MaskCanvasBeyondThePhotoIsStoredWithItsOffsetAndChecked) {
+TEST_P(StoreTest, MaskCanvasBeyondThePhotoIsStoredWithItsOffsetAndChecked) {
   // A 48x32 photo; the canvas extends 6 px left, 4 px up and 10 px right of it.
   cv::Mat canvas = testing::RectMask(64, 36, 0, 0, 8, 8);  // a stroke entirely left/up of the photo
   std::vector<std::uint8_t> png;
@@ -467,7 +474,7 @@ TEST_F(StoreTest, MaskCanvasBeyondThePhotoIsStoredWithItsOffsetAndChecked) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
-TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
+TEST_P(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   std::vector<std::uint8_t> v1, v2;
   ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 1, 1, 10, 10), v1));
   ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 5, 5, 20, 20), v2));
@@ -511,7 +518,7 @@ TEST_F(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   EXPECT_EQ(revokes, 6);
 }
 
-TEST_F(StoreTest, CannotAnnotateFlagNeedsAReasonAndFiltersTheQueue) {
+TEST_P(StoreTest, CannotAnnotateFlagNeedsAReasonAndFiltersTheQueue) {
   EXPECT_FALSE(store().CannotAnnotate("cat/s1").has_value());
   const std::string before = store().ContentDump();
   EXPECT_THROW(store().SetCannotAnnotate("cat/s1", "  ", "alice"), Error);
@@ -540,7 +547,7 @@ TEST_F(StoreTest, CannotAnnotateFlagNeedsAReasonAndFiltersTheQueue) {
   EXPECT_EQ(store().Status().samples_cannot_annotate, 0);
 }
 
-TEST_F(StoreTest, ContactsAndTriplets) {
+TEST_P(StoreTest, ContactsAndTriplets) {
   store().SetContactParts("cat/s1", {12, 3, 3, 7}, "hoikit-partmap/1:test", Author::Annotator("alice"));
   auto c = store().LatestContactParts("cat/s1");
   ASSERT_TRUE(c.has_value());
@@ -571,7 +578,7 @@ TEST_F(StoreTest, ContactsAndTriplets) {
   EXPECT_EQ(store().Triplets("cat/s1").size(), 1u);
 }
 
-TEST_F(StoreTest, LeasesKeepOthersOffUntilExpiry) {
+TEST_P(StoreTest, LeasesKeepOthersOffUntilExpiry) {
   using std::chrono::milliseconds;
   EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "alice", milliseconds(60000)));
   EXPECT_FALSE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));
@@ -599,7 +606,7 @@ TEST_F(StoreTest, LeasesKeepOthersOffUntilExpiry) {
   EXPECT_THROW(store().TryClaim("cat/s1", "filter", "x", milliseconds(0)), Error);
 }
 
-TEST_F(StoreTest, StatusCountsRunsPerToolAndVersion) {
+TEST_P(StoreTest, StatusCountsRunsPerToolAndVersion) {
   EXPECT_TRUE(store().Status().runs_per_version.empty());
   store().BeginRun("hoi-eval", {{"a", 1}}, "0.1.0 (git abc1234)");
   store().BeginRun("hoi-eval", {{"a", 2}}, "0.1.0 (git abc1234)");
@@ -621,7 +628,7 @@ TEST_F(StoreTest, StatusCountsRunsPerToolAndVersion) {
   EXPECT_EQ(j["runs_per_version"][0]["version"], Version());
 }
 
-TEST_F(StoreTest, RunsAndMetrics) {
+TEST_P(StoreTest, RunsAndMetrics) {
   const std::string run = store().BeginRun("hoi-eval", {{"squash", "sigmoid"}}, "0.1.0");
   EXPECT_EQ(Present(store().GetRun(run)).status, "running");
   store().AddMetric(run, "cat/s1", "coarse", "co2", 0.25);
@@ -642,7 +649,7 @@ TEST_F(StoreTest, RunsAndMetrics) {
   EXPECT_EQ(store().Runs().size(), 1u);
 }
 
-TEST_F(StoreTest, AddMetricsBatchesWithOneAuditRowAndChecksEverythingFirst) {
+TEST_P(StoreTest, AddMetricsBatchesWithOneAuditRowAndChecksEverythingFirst) {
   const std::string run = store().BeginRun("hoi-eval", {}, "0.1.0");
   // 2,400 values in transactions of 1,000: three bounded transactions.
   std::vector<MetricValue> values;
@@ -687,21 +694,23 @@ TEST_F(StoreTest, AddMetricsBatchesWithOneAuditRowAndChecksEverythingFirst) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
-TEST_F(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
+TEST_P(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
   auto other = AnnotationStore::Open(path_, {.busy_timeout_ms = 50});
   const std::string before = store().ContentDump();
-  // The second connection holds a write transaction.
-  ASSERT_EQ(sqlite3_exec(store().raw_handle(), "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
-  const auto t0 = std::chrono::steady_clock::now();
-  try {
-    other.AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
-    FAIL() << "expected a lock error";
-  } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("database is locked"));
-    EXPECT_THAT(e.what(), HasSubstr(path_.filename().string()));
-  }
-  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(40));  // waited for the timeout
-  ASSERT_EQ(sqlite3_exec(store().raw_handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  // The first connection holds a write transaction while the second one tries to write.
+  store().WriteTransaction([&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      other.AddPose("cat/s1", kStageCoarse, SomePose(0.1), Author::Annotator("a"));
+      FAIL() << "expected a lock error";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr(GetParam() == Backend::kSqlite ? "database is locked" : "lock timeout"));
+      EXPECT_THAT(e.what(), HasSubstr("another connection holds a write transaction longer than the busy timeout"));
+      EXPECT_THAT(e.what(), HasSubstr(GetParam() == Backend::kSqlite ? path_.filename().string()
+                                                                      : std::string("postgresql:///")));
+    }
+    EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(40));  // waited for the timeout
+  });
   EXPECT_EQ(store().ContentDump(), before);
   EXPECT_EQ(other.ContentDump(), before);
   // Once released, the write goes through.
@@ -709,7 +718,7 @@ TEST_F(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
   EXPECT_EQ(store().PoseHistory("cat/s1", kStageCoarse).size(), 1u);
 }
 
-TEST_F(StoreTest, TwoProcessesWritingAtOnceLoseNothing) {
+TEST_P(StoreTest, TwoProcessesWritingAtOnceLoseNothing) {
   constexpr int kPerChild = 150;
   store_.reset();  // no connection across fork()
   std::vector<pid_t> children;
@@ -746,7 +755,7 @@ TEST_F(StoreTest, TwoProcessesWritingAtOnceLoseNothing) {
   EXPECT_EQ(s.Status().poses_per_stage.at("optimized"), 2 * kPerChild);
 }
 
-TEST_F(StoreTest, TwoThreadsWithOwnConnections) {
+TEST_P(StoreTest, TwoThreadsWithOwnConnections) {
   auto work = [&](int c) {
     auto s = AnnotationStore::Open(path_, {.busy_timeout_ms = 20000});
     for (int i = 0; i < 100; ++i) s.AddPose("cat/s1", kStageBlender, SomePose(0.001 * i), Author::Annotator("t"));

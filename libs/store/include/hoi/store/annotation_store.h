@@ -1,14 +1,21 @@
 #pragma once
-// The SQLite annotation store (one .hoidb file per dataset): samples and their assets, object
-// poses per stage, filter decisions, edited masks, contact parts, HOI triplets, annotators,
-// work leases, runs with per-sample metrics, and an audit log of every change.
+// The annotation store: samples and their assets, object poses per stage, filter decisions,
+// edited masks, contact parts, HOI triplets, annotators, work leases, runs with per-sample
+// metrics, and an audit log of every change. Two backends keep the same records with the same
+// semantics: an SQLite file (one .hoidb per dataset; the embedded default) and a PostgreSQL
+// database opened by a URL (`postgresql://user@host:port/dbname`, or
+// `postgresql:///dbname?host=/socket/dir`) for a team on many machines.
 //
-// Concurrency: one sqlite3 connection per AnnotationStore object; an object is not shared
-// across threads (each thread or process opens its own). The database is in WAL mode with
-// foreign keys on. Every write is one transaction (BEGIN IMMEDIATE … COMMIT, rolled back on
-// exception) that also writes its audit_log row. A write that waits longer than
-// OpenOptions::busy_timeout_ms for another writer throws hoi::Error naming the store file and
-// "database is locked"; the store is then unchanged.
+// Concurrency: one database connection per AnnotationStore object; an object is not shared
+// across threads (each thread or process opens its own). Every write is one transaction that
+// also writes its audit_log row, rolled back on exception; writers run one at a time (SQLite:
+// BEGIN IMMEDIATE, the file in WAL mode with foreign keys on; PostgreSQL: a transaction-level
+// advisory lock), except lease claims, which on PostgreSQL lock the claimed rows themselves
+// (SELECT … FOR UPDATE SKIP LOCKED) and run beside other writers. A write that waits longer
+// than OpenOptions::busy_timeout_ms for another writer throws hoi::Error naming the store and
+// "database is locked" (SQLite) or "lock timeout" (PostgreSQL); the store is then unchanged. A
+// lost server connection fails the operation with a hoi::Error saying so; the unfinished
+// transaction is not committed.
 //
 // Poses: `object_from_canonical` maps one version of the sample's canonical object mesh
 // (ObjectPose::mesh_version; version 1 is SampleAssets::object_mesh, later versions come from
@@ -44,6 +51,10 @@ struct sqlite3;
 
 namespace hoi::store {
 
+namespace internal {
+class Connection;
+}
+
 // Highest schema version (PRAGMA user_version) this build knows; migrations 1..kSchemaVersion
 // are embedded from schemas/NNNN_*.sql at build time.
 int SchemaVersion();
@@ -65,10 +76,18 @@ DecisionTarget ParseDecisionTarget(const std::string& text);
 Decision ParseDecision(const std::string& text);
 
 struct OpenOptions {
-  bool create = false;        // create the file (and apply all migrations) when absent
+  bool create = false;        // create the file (and apply all migrations) when absent; for a
+                              // PostgreSQL store: let an empty database become one
   bool readonly = false;      // open read-only (no migration; refuses an outdated schema)
   int busy_timeout_ms = 5000; // how long a write waits for another writer
+  // PostgreSQL: a statement that runs longer fails (hoi::Error naming the store and "statement
+  // timeout"); 0: no limit. SQLite statements are not limited.
+  int statement_timeout_ms = 0;
 };
+
+// Whether `location` names a PostgreSQL store: a libpq connection URI "postgresql://…" (or
+// "postgres://…"); anything else is an SQLite file path.
+bool IsPostgresLocation(std::string_view location);
 
 // Who made a change: an annotator name, or a run id (from BeginRun), or both.
 struct Author {
@@ -289,9 +308,11 @@ struct StoreStatus {
 class AnnotationStore {
  public:
   // Opens (OpenOptions::create: creates) the store and migrates it to SchemaVersion() in one
-  // transaction. Throws hoi::Error naming the file when it is missing (without create), not a
-  // SQLite database, or of a newer schema version than this build knows.
-  static AnnotationStore Open(const std::filesystem::path& path, const OpenOptions& options = {});
+  // transaction — the one way every tool opens a store. `location`: an SQLite file path, or a
+  // PostgreSQL URL (IsPostgresLocation; the database must exist, `createdb`). Throws hoi::Error
+  // naming the file or URL (without its password) when it is missing (without create), not a
+  // hoikit store, of a newer schema version than this build knows, or the server is unreachable.
+  static AnnotationStore Open(const std::filesystem::path& location, const OpenOptions& options = {});
 
   AnnotationStore(AnnotationStore&&) noexcept;
   AnnotationStore& operator=(AnnotationStore&&) noexcept;
@@ -299,8 +320,10 @@ class AnnotationStore {
   AnnotationStore& operator=(const AnnotationStore&) = delete;
   ~AnnotationStore();
 
+  // The absolute file path, or the URL without its password (what messages name).
   const std::filesystem::path& path() const { return path_; }
-  int schema_version() const;  // PRAGMA user_version of the open file
+  bool is_postgres() const;
+  int schema_version() const;  // of the open store (SQLite: PRAGMA user_version)
 
   // Absolute folder that asset paths are relative to; empty until set (first import/init).
   std::string dataset_root() const;
@@ -311,8 +334,8 @@ class AnnotationStore {
   // mismatch); else dataset_root / relative. An absolute path is returned unchanged.
   std::filesystem::path Resolve(const std::string& relative) const;
 
-  // Runs `body` in one write transaction (BEGIN IMMEDIATE … COMMIT; ROLLBACK and rethrow on
-  // exception). Calls of the methods below inside `body` join it (savepoints), so several
+  // Runs `body` in one write transaction (serialized with the store's other writers; ROLLBACK
+  // and rethrow on exception). Calls of the methods below inside `body` join it (savepoints), so several
   // changes commit together or not at all.
   void WriteTransaction(const std::function<void()>& body);
 
@@ -517,19 +540,21 @@ class AnnotationStore {
   // the derived queue_scores and import_stat_signatures) — for
   // tests and diffs ("did this failed operation change anything?").
   std::string ContentDump() const;
-  // Problems of the database file itself: PRAGMA integrity_check and foreign_key_check
-  // findings, one line each; empty when sound.
+  // Problems of the database itself: SQLite's PRAGMA integrity_check and foreign_key_check
+  // findings, one line each; empty when sound (PostgreSQL enforces keys itself: always empty).
   std::vector<std::string> CheckDatabase() const;
 
-  sqlite3* raw_handle() const { return db_; }  // for tests; do not use in tools
+  // The SQLite handle (nullptr for a PostgreSQL store); for tests; do not use in tools.
+  sqlite3* raw_handle() const;
+  // The backend connection (internal; libs/store and its tests).
+  internal::Connection& connection() const;
 
  private:
-  AnnotationStore(std::filesystem::path path, sqlite3* db, int busy_timeout_ms);
-  struct Impl;  // prepared-statement cache of this connection
-  std::unique_ptr<Impl> impl_;
+  AnnotationStore(std::filesystem::path path, std::unique_ptr<internal::Connection> db);
+  // serialized false: a lease claim's transaction (see Concurrency above).
+  void WriteTransaction(const std::function<void()>& body, bool serialized);
+  std::unique_ptr<internal::Connection> db_;
   std::filesystem::path path_;
-  sqlite3* db_ = nullptr;
-  int busy_timeout_ms_ = 5000;
   int transaction_depth_ = 0;
   friend struct StoreAccess;
 };

@@ -1,0 +1,64 @@
+#pragma once
+// The store tests' backends: each parameterised suite runs once on an SQLite file and once on a
+// fresh database of the test binary's PostgreSQL cluster (hoi/testing/postgres.h).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "hoi/testing/postgres.h"
+
+namespace hoi::store {
+
+enum class Backend { kSqlite, kPostgres };
+
+inline std::string BackendName(const ::testing::TestParamInfo<Backend>& info) {
+  return info.param == Backend::kSqlite ? "sqlite" : "postgres";
+}
+
+// A new, empty store location of `backend`: the file `dir`/`file`, or a new database (dropped
+// with this object). Skips the test (GTEST_SKIP from the caller's SetUp) through `available`.
+class StoreLocation {
+ public:
+  StoreLocation() = default;
+  StoreLocation(Backend backend, const std::filesystem::path& dir, const std::string& file = "test.hoidb") {
+    if (backend == Backend::kSqlite) {
+      location_ = (dir / file).string();
+      return;
+    }
+    auto& cluster = ::hoi::testing::PostgresCluster::Get();
+    if (!cluster.available()) return;
+    database_ = cluster.CreateDatabase();
+    location_ = cluster.SocketUrl(database_);
+  }
+  StoreLocation(StoreLocation&& o) noexcept : location_(std::move(o.location_)), database_(std::move(o.database_)) {
+    o.database_.clear();
+  }
+  StoreLocation& operator=(StoreLocation&& o) noexcept {
+    std::swap(location_, o.location_);
+    std::swap(database_, o.database_);
+    return *this;
+  }
+  ~StoreLocation() {
+    if (database_.empty()) return;
+    try {
+      ::hoi::testing::PostgresCluster::Get().DropDatabase(database_);
+    } catch (const std::exception&) {
+      // The cluster's end removes it anyway.
+    }
+  }
+  bool available() const { return !location_.empty(); }
+  const std::string& location() const { return location_; }
+  std::filesystem::path path() const { return location_; }
+
+ private:
+  std::string location_, database_;
+};
+
+}  // namespace hoi::store
+
+// In SetUp of a suite parameterised by Backend: skips the PostgreSQL run without a cluster.
+#define HOI_SKIP_UNLESS_BACKEND(backend)                                  \
+  do {                                                                    \
+    if ((backend) == ::hoi::store::Backend::kPostgres) HOI_SKIP_WITHOUT_POSTGRES(); \
+  } while (0)

@@ -1,0 +1,150 @@
+#pragma once
+// The throw-away PostgreSQL cluster of a test binary (scripts/postgres-test-cluster.sh), and a
+// fresh database per test.
+//
+// Under CTest, a binary registered with hoi_add_test(… POSTGRES) has a fixture that starts one
+// cluster before its tests and stops it after them (state in
+// $HOI_BINARY_DIR/test-postgres/<binary>); run by hand, the binary starts its own cluster at the
+// first test that needs one and stops it at exit. Where the server binaries are absent the
+// tests that need one skip with the script's message (HOI_SKIP_WITHOUT_POSTGRES).
+// Needs libpq (linked through hoi::store).
+#include <gtest/gtest.h>
+#include <libpq-fe.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "hoi/testing/run_command.h"
+
+#ifndef HOI_BINARY_DIR
+#error "hoi/testing/postgres.h needs HOI_BINARY_DIR (hoi_add_test defines it)"
+#endif
+
+namespace hoi::testing {
+
+class PostgresCluster {
+ public:
+  // The cluster of this test binary (started on first use when CTest's fixture did not).
+  static PostgresCluster& Get() {
+    static PostgresCluster cluster;
+    return cluster;
+  }
+
+  bool available() const { return !port_.empty(); }
+  const std::string& skip_reason() const { return skip_; }
+  const std::string& port() const { return port_; }
+  const std::string& socket_dir() const { return dir_; }
+
+  // URL of database `db` over the loopback port, or over the UNIX socket.
+  std::string Url(const std::string& db) const { return "postgresql://hoi@127.0.0.1:" + port_ + "/" + db; }
+  std::string SocketUrl(const std::string& db) const {
+    return "postgresql:///" + db + "?host=" + dir_ + "&port=" + port_ + "&user=hoi";
+  }
+
+  // A new empty database (UTF-8; the cluster's C locale); returns its name.
+  std::string CreateDatabase() {
+    static std::atomic<int> counter{0};
+    const std::string name = "hoi_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
+    Admin("CREATE DATABASE " + name);
+    return name;
+  }
+  void DropDatabase(const std::string& name) { Admin("DROP DATABASE IF EXISTS " + name + " WITH (FORCE)"); }
+
+  // Runs SQL on the maintenance database "postgres"; throws std::runtime_error with the
+  // server's message on failure. Returns the first value of the first row ("" when none).
+  std::string Admin(const std::string& sql) const {
+    PGconn* c = PQconnectdb((Url("postgres")).c_str());
+    std::unique_ptr<PGconn, void (*)(PGconn*)> conn(c, PQfinish);
+    if (PQstatus(c) != CONNECTION_OK) throw std::runtime_error(std::string("postgres: ") + PQerrorMessage(c));
+    PGresult* r = PQexec(c, sql.c_str());
+    std::unique_ptr<PGresult, void (*)(PGresult*)> res(r, PQclear);
+    const ExecStatusType st = PQresultStatus(r);
+    if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
+      throw std::runtime_error(std::string("postgres: ") + PQresultErrorMessage(r) + " (" + sql + ")");
+    }
+    if (st == PGRES_TUPLES_OK && PQntuples(r) > 0 && PQnfields(r) > 0) return PQgetvalue(r, 0, 0);
+    return {};
+  }
+
+  PostgresCluster(const PostgresCluster&) = delete;
+  PostgresCluster& operator=(const PostgresCluster&) = delete;
+  ~PostgresCluster() {
+    if (own_ && ::getpid() == creator_) RunCommand("bash '" + Script() + "' stop '" + state_.string() + "'");
+  }
+
+ private:
+  PostgresCluster() {
+    const std::string binary = std::filesystem::read_symlink("/proc/self/exe").filename().string();
+    const std::filesystem::path fixture = std::filesystem::path(HOI_BINARY_DIR) / "test-postgres" / binary;
+    if (Load(fixture) && Reachable()) return;
+    if (!skip_.empty()) return;
+    // No fixture (run outside CTest): a cluster of our own for this process.
+    state_ = std::filesystem::temp_directory_path() / ("hoi-pg-state-" + std::to_string(::getpid()));
+    const RunResult r = RunCommand("bash '" + Script() + "' start '" + state_.string() + "'");
+    own_ = true;
+    creator_ = ::getpid();
+    if (r.status != 0) {
+      skip_ = "could not start a PostgreSQL test cluster: " + r.output;
+      return;
+    }
+    if (!Load(state_) || !Reachable()) {
+      if (skip_.empty()) skip_ = "the PostgreSQL test cluster does not answer: " + r.output;
+      port_.clear();
+    }
+  }
+
+  static std::string Script() { return std::string(HOI_SOURCE_DIR) + "/scripts/postgres-test-cluster.sh"; }
+
+  static std::string ReadLine(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    std::string line;
+    std::getline(in, line);
+    return line;
+  }
+
+  bool Load(const std::filesystem::path& state) {
+    if (std::filesystem::exists(state / "skip")) {
+      std::ifstream in(state / "skip");
+      std::stringstream ss;
+      ss << in.rdbuf();
+      skip_ = ss.str();
+      return false;
+    }
+    if (!std::filesystem::exists(state / "port")) return false;
+    port_ = ReadLine(state / "port");
+    dir_ = ReadLine(state / "dir");
+    return true;
+  }
+
+  bool Reachable() {
+    try {
+      Admin("SELECT 1");
+      return true;
+    } catch (const std::exception&) {
+      port_.clear();
+      return false;
+    }
+  }
+
+  std::string port_, dir_, skip_;
+  std::filesystem::path state_;
+  bool own_ = false;
+  pid_t creator_ = 0;  // a forked child never stops its parent's cluster
+};
+
+}  // namespace hoi::testing
+
+// Skips the test, with the reason, where no PostgreSQL cluster could be had.
+#define HOI_SKIP_WITHOUT_POSTGRES()                                                       \
+  do {                                                                                    \
+    if (!::hoi::testing::PostgresCluster::Get().available()) {                            \
+      GTEST_SKIP() << "PostgreSQL: " << ::hoi::testing::PostgresCluster::Get().skip_reason(); \
+    }                                                                                     \
+  } while (0)
