@@ -6,6 +6,7 @@
 #include <sqlite3.h>
 
 #include "fake_dataset.h"
+#include "store_backends.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
@@ -27,12 +28,15 @@ double MaxVertexDistance(const mesh::TriangleMesh& a, const mesh::TriangleMesh& 
   return (a.vertices - b.vertices).rowwise().norm().maxCoeff();
 }
 
-class DatasetIoTest : public ::testing::Test {
+// Every DatasetIoTest runs on both backends (DatasetIoTest.X/sqlite, DatasetIoTest.X/postgres).
+class DatasetIoTest : public ::testing::TestWithParam<Backend> {
  protected:
   void SetUp() override {
+    HOI_SKIP_UNLESS_BACKEND(GetParam());
     data_ = dir_.path() / "data";
     testing::WriteDataset(data_, "chair", 2);
-    store_path_ = dir_.path() / "s.hoidb";
+    location_ = StoreLocation(GetParam(), dir_.path(), "s.hoidb");
+    store_path_ = location_.path();
     store_.emplace(AnnotationStore::Open(store_path_, {.create = true, .busy_timeout_ms = 100}));
   }
   AnnotationStore& store() { return *store_; }
@@ -57,11 +61,15 @@ class DatasetIoTest : public ::testing::Test {
   }
 
   TempDir dir_;
+  StoreLocation location_;
   fs::path data_, store_path_;
   std::optional<AnnotationStore> store_;
 };
 
-TEST_F(DatasetIoTest, ImportsCanonicalMeshWithCoarseAndRecoveredGroundTruth) {
+INSTANTIATE_TEST_SUITE_P(Backends, DatasetIoTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
+                         BackendName);
+
+TEST_P(DatasetIoTest, ImportsCanonicalMeshWithCoarseAndRecoveredGroundTruth) {
   std::vector<std::string> seen;
   const ImportReport r = ImportDataset(store(), data_, {}, [&](size_t, size_t, const std::string& what) {
     if (!what.empty()) seen.push_back(what);
@@ -92,7 +100,7 @@ TEST_F(DatasetIoTest, ImportsCanonicalMeshWithCoarseAndRecoveredGroundTruth) {
   EXPECT_LT((gt->object_from_canonical.translation - truth.translation).norm(), 1e-8);
 }
 
-TEST_F(DatasetIoTest, ReimportIsIdempotent) {
+TEST_P(DatasetIoTest, ReimportIsIdempotent) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const std::string before = store().ContentDump();
   const ImportReport r = ImportDataset(store(), data_);
@@ -106,7 +114,7 @@ TEST_F(DatasetIoTest, ReimportIsIdempotent) {
 // time alone. An edit that keeps a file's size and time is therefore not seen (nothing is
 // read) until --rehash, which reads, finds it and leaves the store as it was; a file whose time
 // changed but whose bytes did not is hashed once, found equal, and quick again afterwards.
-TEST_F(DatasetIoTest, ReimportSkipsUnchangedSamplesByStatAndRehashReadsEverything) {
+TEST_P(DatasetIoTest, ReimportSkipsUnchangedSamplesByStatAndRehashReadsEverything) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const std::string before = store().ContentDump();
   ImportReport r = ImportDataset(store(), data_);
@@ -144,7 +152,7 @@ TEST_F(DatasetIoTest, ReimportSkipsUnchangedSamplesByStatAndRehashReadsEverythin
   EXPECT_EQ(store().ContentDump(), before);
 }
 
-TEST_F(DatasetIoTest, ChangedFilesOfAnImportedSampleAreReportedNotApplied) {
+TEST_P(DatasetIoTest, ChangedFilesOfAnImportedSampleAreReportedNotApplied) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const std::string before = store().ContentDump();
   WriteJsonFile(data_ / "chair" / "s00" / "box_annotation.json", nlohmann::json{{"obj", {1, 1, 2, 2}}});
@@ -155,18 +163,18 @@ TEST_F(DatasetIoTest, ChangedFilesOfAnImportedSampleAreReportedNotApplied) {
   EXPECT_EQ(store().ContentDump(), before);
 }
 
-TEST_F(DatasetIoTest, MissingFileIsReportedAndLeavesStoreUnchanged) {
+TEST_P(DatasetIoTest, MissingFileIsReportedAndLeavesStoreUnchanged) {
   ExpectBadSampleRejected([](const fs::path& d) { fs::remove(d / "object_mask.png"); }, "object_mask.png",
                           "missing file");
 }
 
-TEST_F(DatasetIoTest, MalformedJsonIsReportedAndLeavesStoreUnchanged) {
+TEST_P(DatasetIoTest, MalformedJsonIsReportedAndLeavesStoreUnchanged) {
   ExpectBadSampleRejected(
       [](const fs::path& d) { WriteFileAtomic(d / "smplx_parameters.json", "{\"root_pose\": [[1, 2, 3]], "); },
       "smplx_parameters.json", "malformed JSON");
 }
 
-TEST_F(DatasetIoTest, MaskOfWrongSizeIsReportedAndLeavesStoreUnchanged) {
+TEST_P(DatasetIoTest, MaskOfWrongSizeIsReportedAndLeavesStoreUnchanged) {
   ExpectBadSampleRejected(
       [](const fs::path& d) {
         image::WriteImage(d / "person_mask.png", testing::RectMask(testing::kWidth + 2, testing::kHeight, 1, 1, 5, 5));
@@ -174,7 +182,7 @@ TEST_F(DatasetIoTest, MaskOfWrongSizeIsReportedAndLeavesStoreUnchanged) {
       "person_mask.png", fmt::format("{}x{}", testing::kWidth + 2, testing::kHeight));
 }
 
-TEST_F(DatasetIoTest, NanInParametersIsReportedAndLeavesStoreUnchanged) {
+TEST_P(DatasetIoTest, NanInParametersIsReportedAndLeavesStoreUnchanged) {
   ExpectBadSampleRejected(
       [](const fs::path& d) {
         std::string text = ReadFileToString(d / "smplx_parameters.json");
@@ -186,7 +194,7 @@ TEST_F(DatasetIoTest, NanInParametersIsReportedAndLeavesStoreUnchanged) {
       "smplx_parameters.json", "NaN");
 }
 
-TEST_F(DatasetIoTest, OverflowingNumberInCalibrationIsReported) {
+TEST_P(DatasetIoTest, OverflowingNumberInCalibrationIsReported) {
   ExpectBadSampleRejected(
       [](const fs::path& d) {
         WriteFileAtomic(d / "calibration.json", R"({"K": [[1e999, 0, 24], [0, 5000, 15.5], [0, 0, 1]]})");
@@ -194,7 +202,7 @@ TEST_F(DatasetIoTest, OverflowingNumberInCalibrationIsReported) {
       "calibration.json", "non-finite");
 }
 
-TEST_F(DatasetIoTest, TruncatedMeshIsReportedAndLeavesStoreUnchanged) {
+TEST_P(DatasetIoTest, TruncatedMeshIsReportedAndLeavesStoreUnchanged) {
   // Cut inside the 40th vertex line, after its z coordinate (before its colour): the error
   // names the file and that line (43: the writer's 3 header lines come first).
   ExpectBadSampleRejected(
@@ -215,31 +223,31 @@ TEST_F(DatasetIoTest, TruncatedMeshIsReportedAndLeavesStoreUnchanged) {
       "obj_annot1.obj", "obj_annot1.obj:43: vertex without colour");
 }
 
-TEST_F(DatasetIoTest, LockedDatabaseAbortsImportWithClearError) {
+TEST_P(DatasetIoTest, LockedDatabaseAbortsImportWithClearError) {
   auto holder = AnnotationStore::Open(store_path_);
   store().SetDatasetRoot(data_);
   const std::string before = holder.ContentDump();
-  ASSERT_EQ(sqlite3_exec(holder.raw_handle(), "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
-  try {
-    ImportDataset(store(), data_);
-    FAIL() << "expected a lock error";
-  } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("database is locked"));
-    EXPECT_THAT(e.what(), HasSubstr(store_path_.string()));
-  }
-  ASSERT_EQ(sqlite3_exec(holder.raw_handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  holder.WriteTransaction([&] {  // another connection's write transaction, open throughout the import
+    try {
+      ImportDataset(store(), data_);
+      FAIL() << "expected a lock error";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr(GetParam() == Backend::kSqlite ? "database is locked" : "lock timeout"));
+      EXPECT_THAT(e.what(), HasSubstr(store_path_.string()));
+    }
+  });
   EXPECT_EQ(holder.ContentDump(), before);
   EXPECT_EQ(ImportDataset(store(), data_).imported, 2);
 }
 
-TEST_F(DatasetIoTest, DatasetOutsideTheStoreRootIsRefused) {
+TEST_P(DatasetIoTest, DatasetOutsideTheStoreRootIsRefused) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const fs::path other = dir_.path() / "other";
   testing::WriteDataset(other, "cup", 1);
   EXPECT_THAT([&] { ImportDataset(store(), other); }, ::testing::ThrowsMessage<Error>(HasSubstr("outside the dataset root")));
 }
 
-TEST_F(DatasetIoTest, SampleFolderGivenDirectlyGetsDefaultCategory) {
+TEST_P(DatasetIoTest, SampleFolderGivenDirectlyGetsDefaultCategory) {
   const fs::path single = dir_.path() / "solo" / "bear";
   testing::WriteSample(single, 0);
   const ImportReport r = ImportDataset(store(), single);
@@ -248,7 +256,7 @@ TEST_F(DatasetIoTest, SampleFolderGivenDirectlyGetsDefaultCategory) {
   EXPECT_EQ(store().GetAssets("unknown/bear").image, "bear/image.jpg");
 }
 
-TEST_F(DatasetIoTest, OnlyAnnotatedMeshGivesIdentityGroundTruth) {
+TEST_P(DatasetIoTest, OnlyAnnotatedMeshGivesIdentityGroundTruth) {
   const fs::path d = data_ / "chair" / "s00";
   fs::rename(d / "obj_annot1.obj", d / "object_mesh.obj");
   fs::remove(d / "obj_pcd_h_align.obj");
@@ -258,7 +266,7 @@ TEST_F(DatasetIoTest, OnlyAnnotatedMeshGivesIdentityGroundTruth) {
   EXPECT_EQ(store().Stages("chair/s00"), (std::vector<std::string>{"ground_truth"}));
 }
 
-TEST_F(DatasetIoTest, MismatchedObjectCopiesAreReported) {
+TEST_P(DatasetIoTest, MismatchedObjectCopiesAreReported) {
   const fs::path d = data_ / "chair" / "s01";
   mesh::WriteMesh(d / "obj_annot1.obj", testing::MakeObjectMesh(9, 12, 0.2, 8));
   const ImportReport r = ImportDataset(store(), data_);
@@ -279,7 +287,7 @@ ImportReport ImportWithEditedAnnotatedCopy(AnnotationStore& store, const fs::pat
   return ImportDataset(store, data);
 }
 
-TEST_F(DatasetIoTest, NonRigidlyDeformedCopyWithTheSameVertexCountIsRefused) {
+TEST_P(DatasetIoTest, NonRigidlyDeformedCopyWithTheSameVertexCountIsRefused) {
   // Stretched by 4 % along x about its centroid: same vertices, same colours, not a
   // similarity copy (mean residual ≈ 2 mm; the bound is 1e-3 of the 0.78 m box diagonal).
   const ImportReport r = ImportWithEditedAnnotatedCopy(store(), data_, [](mesh::TriangleMesh& m) {
@@ -294,7 +302,7 @@ TEST_F(DatasetIoTest, NonRigidlyDeformedCopyWithTheSameVertexCountIsRefused) {
   EXPECT_FALSE(store().FindSample("chair/s01").has_value());
 }
 
-TEST_F(DatasetIoTest, CopyWithinTheResidualBoundIsImportedWithItsPose) {
+TEST_P(DatasetIoTest, CopyWithinTheResidualBoundIsImportedWithItsPose) {
   // 0.1 mm of vertex noise (OBJ writers round, tools re-save) stays far below the bound.
   const ImportReport r = ImportWithEditedAnnotatedCopy(store(), data_, [](mesh::TriangleMesh& m) {
     std::mt19937 rng(5);
@@ -317,7 +325,7 @@ nlohmann::json Comparable(nlohmann::json m) {
   return m;
 }
 
-TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
+TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   // Annotations of every kind.
   const std::string run = store().BeginRun("hoi-optimize", {{"preset", "full"}}, "0.1.0");
@@ -410,7 +418,7 @@ TEST_F(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   EXPECT_EQ(store2.ContentDump(), dump2);
 }
 
-TEST_F(DatasetIoTest, ShowJsonHasPosesAsRts) {
+TEST_P(DatasetIoTest, ShowJsonHasPosesAsRts) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const nlohmann::json j = SampleToJson(store(), "chair/s00");
   EXPECT_EQ(j["name"], "chair/s00");
@@ -461,7 +469,7 @@ TEST(SheepImportTest, RecoversTheAnnotatedSimilarity) {
   EXPECT_EQ(store.ContentDump(), dump);
 }
 
-TEST_F(DatasetIoTest, CurrentMaskPrefersTheLatestEditedVersionOverTheDatasetFile) {
+TEST_P(DatasetIoTest, CurrentMaskPrefersTheLatestEditedVersionOverTheDatasetFile) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const SampleAssets a = store().GetAssets("chair/s00");
   // Before any edit: the dataset's object_mask.png (rectangle x 18..39, y 10..27).

@@ -7,6 +7,7 @@
 #include <sqlite3.h>
 
 #include "fake_dataset.h"
+#include "store_backends.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/geometry/mesh_query.h"
@@ -42,12 +43,15 @@ mesh::TriangleMesh Remeshed(const mesh::TriangleMesh& m, geometry::Sim3* tool_fr
   return mesh::Decimate(m, m.NumVertices() * 2 / 3).Transformed(*tool_from_canonical);
 }
 
-class ReconTest : public ::testing::Test {
+// Both backends (ReconTest.X/sqlite, ReconTest.X/postgres).
+class ReconTest : public ::testing::TestWithParam<Backend> {
  protected:
   void SetUp() override {
+    HOI_SKIP_UNLESS_BACKEND(GetParam());
     data_ = dir_.path() / "data";
     testing::WriteDataset(data_, "chair", 3);
-    store_.emplace(AnnotationStore::Open(dir_.path() / "s.hoidb", {.create = true}));
+    location_ = StoreLocation(GetParam(), dir_.path(), "s.hoidb");
+    store_.emplace(AnnotationStore::Open(location_.path(), {.create = true}));
     ASSERT_EQ(ImportDataset(store(), data_).imported, 3);
   }
   AnnotationStore& store() { return *store_; }
@@ -73,11 +77,17 @@ class ReconTest : public ::testing::Test {
   }
 
   TempDir dir_;
+  StoreLocation location_;
   fs::path data_;
   std::optional<AnnotationStore> store_;
 };
 
-TEST_F(ReconTest, ImportRecordsVersionOneWithTheFileHash) {
+INSTANTIATE_TEST_SUITE_P(Backends, ReconTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres), BackendName);
+// Tests of an SQLite file written by hand.
+class ReconSqliteTest : public ReconTest {};
+INSTANTIATE_TEST_SUITE_P(Sqlite, ReconSqliteTest, ::testing::Values(Backend::kSqlite), BackendName);
+
+TEST_P(ReconTest, ImportRecordsVersionOneWithTheFileHash) {
   const auto versions = store().ObjectMeshVersions("chair/s00");
   ASSERT_EQ(versions.size(), 1u);
   EXPECT_EQ(versions[0].version, 1);
@@ -89,7 +99,7 @@ TEST_F(ReconTest, ImportRecordsVersionOneWithTheFileHash) {
   EXPECT_THROW(store().AddPose("chair/s00", "fine", geometry::Sim3::Identity(), Author::Annotator("a"), 2), Error);
 }
 
-TEST_F(ReconTest, SchemaThreeStoreMigratesWithEverythingOnVersionOne) {
+TEST_P(ReconSqliteTest, SchemaThreeStoreMigratesWithEverythingOnVersionOne) {
   const fs::path p = dir_.path() / "old.hoidb";
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);
@@ -122,7 +132,7 @@ TEST_F(ReconTest, SchemaThreeStoreMigratesWithEverythingOnVersionOne) {
   EXPECT_EQ(LoadObjectMesh(old, "chair/s00").NumVertices(), testing::MakeObjectMesh().NumVertices());
 }
 
-TEST_F(ReconTest, ExportReconCutOutMatchesTheMaskPixelByPixel) {
+TEST_P(ReconTest, ExportReconCutOutMatchesTheMaskPixelByPixel) {
   NeedsRecon("chair/s01");
   PaintBeyondBorder("chair/s01");
   NeedsRecon("chair/s02");
@@ -185,7 +195,7 @@ TEST_F(ReconTest, ExportReconCutOutMatchesTheMaskPixelByPixel) {
   EXPECT_EQ(outside, 4 * 5 + 6 * 3);
 }
 
-TEST_F(ReconTest, ExportReconRefusesToOverwriteAndNeedsSamples) {
+TEST_P(ReconTest, ExportReconRefusesToOverwriteAndNeedsSamples) {
   const fs::path out = dir_.path() / "recon";
   EXPECT_THAT([&] { ExportForReconstruction(store(), out); },
               ::testing::ThrowsMessage<Error>(HasSubstr("no sample's latest object decision is needs_reconstruction")));
@@ -205,7 +215,7 @@ TEST_F(ReconTest, ExportReconRefusesToOverwriteAndNeedsSamples) {
   EXPECT_THROW(ExportForReconstruction(store(), dir_.path() / "x", {"chair/nope"}), Error);
 }
 
-TEST_F(ReconTest, ImportObjectAddsAVersionPlacedOnTheOldOne) {
+TEST_P(ReconTest, ImportObjectAddsAVersionPlacedOnTheOldOne) {
   NeedsRecon("chair/s01");
   store().SetDecision("chair/s01", DecisionTarget::kHuman, Decision::kPass, "ann");
   const fs::path dir = dir_.path() / "new";
@@ -268,7 +278,7 @@ TEST_F(ReconTest, ImportObjectAddsAVersionPlacedOnTheOldOne) {
   EXPECT_EQ(store().ContentDump(), dump);
 }
 
-TEST_F(ReconTest, ImportObjectRefusesBadMeshesPerSample) {
+TEST_P(ReconTest, ImportObjectRefusesBadMeshesPerSample) {
   const fs::path dir = dir_.path() / "new";
   const mesh::TriangleMesh v1 = LoadObjectMesh(store(), "chair/s00", 1);
   geometry::Sim3 t;
@@ -308,7 +318,7 @@ TEST_F(ReconTest, ImportObjectRefusesBadMeshesPerSample) {
   EXPECT_EQ(store().ObjectMeshVersions("chair/s02").size(), 1u);
 }
 
-TEST_F(ReconTest, ExportListsEveryVersionAndImportRestoresThem) {
+TEST_P(ReconTest, ExportListsEveryVersionAndImportRestoresThem) {
   const fs::path dir = dir_.path() / "new";
   geometry::Sim3 t;
   WriteNewMesh(dir, "chair/s00", Remeshed(LoadObjectMesh(store(), "chair/s00", 1), &t));

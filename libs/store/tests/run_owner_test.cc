@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "fake_dataset.h"
+#include "store_backends.h"
 #include "hoi/core/error.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
@@ -17,12 +18,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class RunOwnerTest : public ::testing::Test {
+// Both backends (RunOwnerTest.X/sqlite, RunOwnerTest.X/postgres).
+class RunOwnerTest : public ::testing::TestWithParam<Backend> {
  protected:
   void SetUp() override {
+    HOI_SKIP_UNLESS_BACKEND(GetParam());
     setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
     testing::WriteDataset(dir_.path() / "data", "chair", 2);
-    path_ = dir_.path() / "s.hoidb";
+    location_ = StoreLocation(GetParam(), dir_.path(), "s.hoidb");
+    path_ = location_.path();
     auto st = AnnotationStore::Open(path_, {.create = true});
     ASSERT_EQ(ImportDataset(st, dir_.path() / "data").imported, 2);
   }
@@ -53,10 +57,14 @@ class RunOwnerTest : public ::testing::Test {
   }
 
   testing::TempDir dir_;
+  StoreLocation location_;
   fs::path path_;
 };
 
-TEST_F(RunOwnerTest, RunOfADeadProcessReadsInterruptedAndIsTakenOverWhenContinued) {
+INSTANTIATE_TEST_SUITE_P(Backends, RunOwnerTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
+                         BackendName);
+
+TEST_P(RunOwnerTest, RunOfADeadProcessReadsInterruptedAndIsTakenOverWhenContinued) {
   const nlohmann::json config{{"preset", "full"}};
   InChild([&](AnnotationStore& st) { st.BeginRun("hoi-eval", config, "0.1"); }, /*wait=*/true);
   auto st = AnnotationStore::Open(path_);
@@ -80,7 +88,7 @@ TEST_F(RunOwnerTest, RunOfADeadProcessReadsInterruptedAndIsTakenOverWhenContinue
   EXPECT_EQ(st.GetRun(fresh)->status, "ok");
 }
 
-TEST_F(RunOwnerTest, TwoProcessesOnOneRunSplitTheSamplesAndADeadClaimIsTakenOver) {
+TEST_P(RunOwnerTest, TwoProcessesOnOneRunSplitTheSamplesAndADeadClaimIsTakenOver) {
   auto st = AnnotationStore::Open(path_);
   const std::string run = st.BeginOrContinueRun("hoi-optimize", {{"preset", "full"}}, "0.1");
   int fds[2];
