@@ -496,8 +496,7 @@ bool AlignWindow::OpenFirst() {
 fs::path AlignWindow::DraftPath(const QString& sample) const {
   QString flat = sample;
   flat.replace('/', "__");
-  fs::path dir = options_.store;
-  dir += ".drafts";
+  const fs::path dir = store::DraftDir(options_.store);
   return dir / (flat.toStdString() + "." + options_.annotator + ".align_pose.json");
 }
 

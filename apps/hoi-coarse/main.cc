@@ -57,7 +57,9 @@ int main(int argc, char** argv) {
   int jobs = 0;
   bool stale = false;
   double depth_unit = 0.001, object_depth_band = 1.0;
-  app.add_option("store", store_path, "annotation store (.hoidb)")->required()->check(CLI::ExistingFile);
+  app.add_option("store", store_path, "annotation store (.hoidb file or postgresql:// URL)")
+      ->required()
+      ->check(hoi::store::StoreLocationError);
   app.add_option("samples", samples, "sample names <category>/<sample_id> (default: all with depth.png)");
   app.add_flag("--stale", stale,
                "only samples whose latest object mesh version has no pose of --stage (of the given samples, or of all)");

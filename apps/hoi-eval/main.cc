@@ -332,7 +332,7 @@ store::PredictionOptions PredictionOptionsOf(const Args& args) {
 
 // hoi-eval validate: every problem of a predictions file, one line per sample.
 int Validate(const Args& args) {
-  HOI_CHECK(fs::exists(args.store), "store {} does not exist", args.store);
+  HOI_CHECK(store::IsPostgresLocation(args.store) || fs::exists(args.store), "store {} does not exist", args.store);
   store::OpenOptions ro;
   ro.readonly = true;
   const store::AnnotationStore st = store::AnnotationStore::Open(args.store, ro);
@@ -369,7 +369,7 @@ int Run(const Args& args) {
   options.pose.chamfer_samples = args.chamfer_samples;
   options.pose.seed = args.seed;
 
-  HOI_CHECK(fs::exists(args.store), "store {} does not exist", args.store);
+  HOI_CHECK(store::IsPostgresLocation(args.store) || fs::exists(args.store), "store {} does not exist", args.store);
   // --no-record reads only: the store is opened read-only (never created or migrated).
   store::AnnotationStore st = store::AnnotationStore::Open(args.store, {.readonly = args.no_record});
   std::string part_map_path;
@@ -471,7 +471,7 @@ int Run(const Args& args) {
   in.summary.compare = comparisons;
   in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
                       {"run_id", run_id},
-                      {"store", fs::absolute(args.store).string()}, {"config", config},
+                      {"store", st.path().string()}, {"config", config},
                       {"definitions", "schemas/metrics.md"}};
   in.note = fmt::format(
       "hoikit {}, store schema version {}. Store `{}`, reference stage `{}`, {} samples, squash {}; "
@@ -547,7 +547,7 @@ int ValidateMain(int argc, char** argv) {
       "(an object tens of metres from the body in the body frame), duplicate entries. Prints one\n"
       "line per problem. Exit status: 0 valid, 3 problems found, 1 fatal error (unreadable file)."};
   Args args;
-  app.add_option("store", args.store, "annotation store (.hoidb)")->required();
+  app.add_option("store", args.store, "annotation store (.hoidb file or postgresql:// URL)")->required();
   app.add_option("--predictions", args.predictions, "predictions: .json, .jsonl or a folder of posed meshes")
       ->required();
   AddPredictionOptions(app, args);
@@ -581,7 +581,7 @@ int main(int argc, char** argv) {
       "comparison failed, 4 a method's coverage is below --require-coverage, 1 fatal error.\n"
       "Definitions: schemas/metrics.md."};
   Args args;
-  app.add_option("store", args.store, "annotation store (.hoidb)")->required();
+  app.add_option("store", args.store, "annotation store (.hoidb file or postgresql:// URL)")->required();
   auto* methods_opt = app.add_option("--methods", args.methods,
                                      "comma-separated stages to evaluate (with --predictions: only when given)")
                           ->capture_default_str();

@@ -339,8 +339,7 @@ std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sa
 fs::path FilterWindow::DraftPath(const QString& sample) const {
   QString flat = sample;
   flat.replace('/', "__");
-  fs::path dir = options_.store;
-  dir += ".drafts";
+  const fs::path dir = store::DraftDir(options_.store);
   return dir / (flat.toStdString() + "." + options_.annotator + ".object_mask.png");
 }
 

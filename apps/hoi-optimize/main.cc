@@ -98,7 +98,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> samples, settings;
   int jobs = 1;
   bool print_config = false, fresh = false;
-  app.add_option("store", store_path, "annotation store (.hoidb)")->required()->check(CLI::ExistingFile);
+  app.add_option("store", store_path, "annotation store (.hoidb file or postgresql:// URL)")
+      ->required()
+      ->check(hoi::store::StoreLocationError);
   app.add_option("--sample", samples, "sample name(s) <category>/<sample_id> (default: all with a --from-stage pose)");
   app.add_option("--from-stage", from_stage, "stage of the start pose (default coarse)");
   app.add_option("--stage", stage, "stage to write (default optimized)");

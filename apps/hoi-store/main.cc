@@ -294,7 +294,15 @@ int main(int argc, char** argv) {
     open.busy_timeout_ms = busy_timeout_ms;
     if (*init) {
       open.create = true;
-      const bool existed = fs::exists(store_path);
+      bool existed = fs::exists(store_path);
+      if (hoi::store::IsPostgresLocation(store_path)) {
+        try {  // a database that already holds a store (of any schema version)
+          AnnotationStore::Open(store_path, {.busy_timeout_ms = busy_timeout_ms});
+          existed = true;
+        } catch (const hoi::Error&) {
+          existed = false;
+        }
+      }
       auto store = AnnotationStore::Open(store_path, open);
       if (!dataset_root.empty()) {
         HOI_CHECK(fs::is_directory(dataset_root), "--dataset-root {}: not a folder", dataset_root);

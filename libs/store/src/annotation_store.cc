@@ -6,7 +6,9 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <cctype>
 #include <cerrno>
+#include <cstdlib>
 
 #include <algorithm>
 #include <chrono>
@@ -110,6 +112,25 @@ std::vector<int> PartsFromJson(const std::string& text) {
 // Opening and migrations
 
 bool IsPostgresLocation(std::string_view location) { return internal::IsPostgresUrl(location); }
+
+std::string StoreLocationError(const std::string& location) {
+  if (internal::IsPostgresUrl(location) || std::filesystem::exists(location)) return {};
+  return fmt::format("store {}: no such file (create it with `hoi-store init {}`)", location, location);
+}
+
+std::filesystem::path DraftDir(const std::string& location) {
+  if (!internal::IsPostgresUrl(location)) return location + ".drafts";
+  std::string flat = internal::RedactUrl(location);
+  for (char& ch : flat) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '-') ch = '_';
+  }
+  const char* state = std::getenv("XDG_STATE_HOME");
+  const char* home = std::getenv("HOME");
+  const std::filesystem::path base = state && *state ? std::filesystem::path(state)
+                                     : home && *home ? std::filesystem::path(home) / ".local/state"
+                                                     : std::filesystem::temp_directory_path();
+  return base / "hoikit" / "drafts" / flat;
+}
 
 AnnotationStore::AnnotationStore(std::filesystem::path path, std::unique_ptr<internal::Connection> db)
     : db_(std::move(db)), path_(std::move(path)) {}
