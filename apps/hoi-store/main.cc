@@ -126,8 +126,10 @@ int RunCoarse(const std::string& store_path, const std::vector<std::string>& sam
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hoi-store: the hoikit annotation store (SQLite .hoidb): create it, import and export dataset "
-               "folders (Open3DHOI layout), list and inspect samples.\n"
+  CLI::App app{"hoi-store: the hoikit annotation store — an SQLite file (.hoidb) or a PostgreSQL database "
+               "(postgresql://user@host:port/dbname, or postgresql:///dbname?host=/socket/dir; the database must "
+               "exist: createdb): create it, import and export dataset folders (Open3DHOI layout), list and "
+               "inspect samples, copy a store between backends.\n"
                "Exit codes: 0 ok, 1 error, 2 usage error, 3 import or import-object done but some samples failed "
                "(import-object --coarse: or hoi-coarse failed for some), 4 verify found problems.\n"
                "list, status, show and verify open the store read-only: they never create or migrate it, and refuse "
@@ -146,7 +148,7 @@ int main(int argc, char** argv) {
   FilterFlags filter;
 
   auto* init = app.add_subcommand("init", "Create a store (no-op when it exists and is valid; migrates an old one)");
-  init->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  init->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   init->add_option("--dataset-root", dataset_root, "Folder that asset paths are relative to (else set on first import)");
 
   auto* import = app.add_subcommand(
@@ -157,7 +159,7 @@ int main(int argc, char** argv) {
       "samples already present with the same files (recognised by each file's path, size and modification time "
       "recorded at import, without reading them; --rehash reads and compares everything). Prints a JSON report "
       "on stdout.");
-  import->add_option("STORE", store_path, "Store file (.hoidb); must exist (hoi-store init)")->required();
+  import->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL; must exist (hoi-store init)")->required();
   import->add_option("DATASET_DIR", dataset_dir, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   import->add_option("--default-category", default_category, "Category of samples outside a category folder")
       ->capture_default_str();
@@ -192,7 +194,7 @@ int main(int argc, char** argv) {
       "Write the samples back in the dataset layout (meshes posed per stage: object_canonical.obj, "
       "obj_pcd_h_align.obj = latest coarse, object_mesh.obj = latest ground_truth else fine) plus manifest.json "
       "with decisions, contacts, triplets, mask versions and every pose (R, t, s).");
-  exp->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  exp->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   exp->add_option("OUT_DIR", out_dir,
                   "Output folder: new or empty (or a previous export with --force); never inside the store's "
                   "dataset folder. Written beside it and renamed into place: complete or not at all")
@@ -211,7 +213,7 @@ int main(int argc, char** argv) {
       "triplets, and recon_manifest.json naming where each new mesh is expected "
       "(<category>/<sample_id>/object_mesh.obj). OUT_DIR must not exist or be empty; it appears complete or not "
       "at all.");
-  export_recon->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  export_recon->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   export_recon->add_option("OUT_DIR", out_dir, "Output folder (must not exist, or be empty)")->required();
   export_recon->add_option("--samples", recon_samples, "Only these samples <category>/<sample_id>");
 
@@ -225,7 +227,7 @@ int main(int argc, char** argv) {
       "the sample's object decision is revoked with the reason 'new reconstruction'. Bad meshes (empty, "
       "non-finite, over the size limits) are refused per sample (FILE: REASON on stderr, exit code 3); a mesh "
       "equal to the latest version is skipped. Prints a JSON report on stdout.");
-  import_object->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  import_object->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   import_object->add_option("DIR", dataset_dir, "Folder of new meshes (an export-recon folder)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -244,7 +246,7 @@ int main(int argc, char** argv) {
       "meshes (pose recovered by registration against the store's object mesh); schemas/predictions.schema.json. "
       "Recorded as one run of hoi-store (its contact parts are a run's predictions, never annotations), all or "
       "nothing. Refused entries are listed as SOURCE: REASON on stderr (exit code 3). Prints a JSON report.");
-  import_predictions->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  import_predictions->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   import_predictions->add_option("PATH", dataset_dir, "Predictions file or posed-mesh folder")->required();
   import_predictions->add_option("--stage", pred_stage, "Stage name for the poses, e.g. phosa")->required();
   import_predictions->add_option("--frame", pred_frame, "Frame of a posed-mesh folder: body or camera")
@@ -254,13 +256,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   auto* list = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
-  list->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  list->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   list->add_flag("--json", json_output, "Print a JSON array of {name, category, sample_id}");
   filter.Add(list);
 
   auto* status = app.add_subcommand(
       "status", "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version");
-  status->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  status->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   status->add_flag("--json", json_output, "Print JSON instead of text");
 
   auto* verify = app.add_subcommand(
@@ -269,11 +271,22 @@ int main(int argc, char** argv) {
       "blob (present, decompresses, SHA-256 matches), files a schema-4 migration could not pull in, and that every "
       "asset a sample names is kept. Problems are listed as FILE: REASON (sample S) on stderr and as JSON on "
       "stdout; exit code 4 when there is any.");
-  verify->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  verify->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
 
   auto* show = app.add_subcommand("show", "Everything about one sample as JSON (poses per stage as R, t, s)");
-  show->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  show->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   show->add_option("SAMPLE", sample, "Sample name <category>/<sample_id>")->required();
+
+  std::string copy_to;
+  auto* copy = app.add_subcommand(
+      "copy",
+      "Copy the whole store SRC into DST, any backend to any (e.g. a .hoidb file onto a PostgreSQL server, or "
+      "back into a file): every row as it is — ids, authors, times, revocations, runs, metrics, kept files, the "
+      "audit log — so both dump the same content. DST is created when absent and must hold no records; SRC is "
+      "read from one snapshot (it may be in use). Prints rows per table as JSON.");
+  copy->add_option("SRC", store_path, "Source store: a .hoidb file or a postgresql:// URL")->required();
+  copy->add_option("DST", copy_to, "Destination store: a new .hoidb file or an empty PostgreSQL database")
+      ->required();
 
   try {
     app.parse(argc, argv);
@@ -456,6 +469,17 @@ int main(int argc, char** argv) {
       } else {
         PrintStatusText(st, store);
       }
+      return kExitOk;
+    }
+    if (*copy) {
+      auto src = AnnotationStore::Open(store_path, read_only);
+      hoi::store::OpenOptions create = open;
+      create.create = true;
+      auto dst = AnnotationStore::Open(copy_to, create);
+      const hoi::store::CopyReport r = hoi::store::CopyStore(src, dst);
+      fmt::print("{}\n", nlohmann::json{{"from", src.path().string()}, {"to", dst.path().string()},
+                                        {"rows", r.total}, {"tables", r.rows}}
+                             .dump(2));
       return kExitOk;
     }
     if (*show) {

@@ -96,6 +96,11 @@ class Connection {
   // key order (empty when the table has none).
   virtual std::vector<std::string> Tables() = 0;
   virtual std::vector<std::string> PrimaryKey(const std::string& table) = 0;
+  // The tables `table` refers to by foreign keys (without itself), sorted.
+  virtual std::vector<std::string> ReferencedTables(const std::string& table) = 0;
+  // A read-only transaction that sees one snapshot of the store until Rollback() (a copy of
+  // a store in use is consistent).
+  virtual void BeginSnapshot() = 0;
   // Problems of the database itself, one line each; empty when sound.
   virtual std::vector<std::string> CheckIntegrity() = 0;
   // SQLite: per-row foreign-key checks off/on outside a transaction (a bulk insert whose

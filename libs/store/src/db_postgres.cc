@@ -366,14 +366,31 @@ class PgConnection final : public Connection {
     while (s.Step()) out.push_back(s.Text(0));
     return out;
   }
+  std::vector<std::string> ReferencedTables(const std::string& table) override {
+    Stmt s(*this,
+           "SELECT DISTINCT c.relname FROM pg_constraint k JOIN pg_class c ON c.oid = k.confrelid "
+           "WHERE k.contype = 'f' AND k.conrelid = to_regclass(?) AND k.confrelid <> k.conrelid ORDER BY 1");
+    s.Bind(1, table);
+    std::vector<std::string> out;
+    while (s.Step()) out.push_back(s.Text(0));
+    return out;
+  }
+  void BeginSnapshot() override { ExecScript("BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY"); }
   // The server enforces every foreign key and check itself; nothing is left to find here.
   std::vector<std::string> CheckIntegrity() override { return {}; }
   void SetForeignKeyChecks(bool) override {}
   const char* ClaimLockClause() const override { return " FOR NO KEY UPDATE OF s SKIP LOCKED"; }
   void AfterExplicitIds(const std::string& table) override {
-    Stmt s(*this, fmt::format("SELECT setval(pg_get_serial_sequence(?, 'id'), coalesce(max(id), 0) + 1, false) "
-                              "FROM \"{}\"", table));
-    s.Bind(1, table);
+    if (PrimaryKey(table) != std::vector<std::string>{"id"}) return;
+    std::string sequence;
+    {
+      Stmt s(*this, "SELECT pg_get_serial_sequence(?, 'id')");
+      s.Bind(1, table);
+      if (s.Step()) sequence = s.Text(0);
+    }
+    if (sequence.empty()) return;  // a key the store names itself (runs)
+    Stmt s(*this, fmt::format("SELECT setval(?, coalesce(max(id), 0) + 1, false) FROM \"{}\"", table));
+    s.Bind(1, sequence);
     s.Run();
   }
   void Configure(bool) override {}

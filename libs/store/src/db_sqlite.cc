@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <map>
+#include <set>
 
 #include "db.h"
 
@@ -150,6 +151,16 @@ class SqliteConnection final : public Connection {
     for (auto& [k, col] : pk) out.push_back(col);
     return out;
   }
+  std::vector<std::string> ReferencedTables(const std::string& table) override {
+    std::set<std::string> out;
+    SqliteCursor s(db_, name(), "SELECT \"table\" FROM pragma_foreign_key_list(?)");
+    s.BindText(1, table);
+    while (s.Step()) {
+      if (s.Text(0) != table) out.insert(s.Text(0));
+    }
+    return {out.begin(), out.end()};
+  }
+  void BeginSnapshot() override { ExecScript("BEGIN DEFERRED"); }
   std::vector<std::string> CheckIntegrity() override {
     std::vector<std::string> out;
     {
