@@ -1,0 +1,211 @@
+// Several processes on one store at once (both backends), and a server connection lost in the
+// middle of a transaction (PostgreSQL).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <map>
+
+#include "fake_dataset.h"
+#include "hoi/core/error.h"
+#include "hoi/store/annotation_store.h"
+#include "hoi/store/dataset_io.h"
+#include "store_backends.h"
+
+namespace hoi::store {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+namespace fs = std::filesystem;
+
+class ConcurrencyTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    HOI_SKIP_UNLESS_BACKEND(GetParam());
+    setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
+    testing::WriteDataset(dir_.path() / "data", "chair", 4);
+    testing::WriteDataset(dir_.path() / "data", "lamp", 4);
+    location_ = StoreLocation(GetParam(), dir_.path(), "s.hoidb");
+    AnnotationStore::Open(location_.path(), {.create = true});
+  }
+  void TearDown() override { unsetenv("HOI_BLOB_CACHE"); }
+
+  // Runs `body(i)` in `n` child processes at once (each with its own connection); expects
+  // every child to succeed.
+  void InChildren(int n, const std::function<void(int)>& body) {
+    std::vector<pid_t> children;
+    for (int i = 0; i < n; ++i) {
+      const pid_t pid = fork();
+      ASSERT_GE(pid, 0);
+      if (pid == 0) {
+        int code = 0;
+        try {
+          body(i);
+        } catch (const std::exception& e) {
+          fprintf(stderr, "child %d: %s\n", i, e.what());
+          code = 1;
+        }
+        _exit(code);
+      }
+      children.push_back(pid);
+    }
+    for (pid_t pid : children) {
+      int status = 0;
+      ASSERT_EQ(waitpid(pid, &status, 0), pid);
+      EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    }
+  }
+
+  testing::TempDir dir_;
+  StoreLocation location_;
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, ConcurrencyTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
+                         BackendName);
+
+// Four annotators' processes import the same folder at once, then take samples from the
+// queue (ClaimNext) and annotate each one they get: every sample is imported once, claimed by
+// one process only and annotated once.
+TEST_P(ConcurrencyTest, FourProcessesImportingAndAnnotatingLoseAndDuplicateNothing) {
+  InChildren(4, [&](int i) {
+    auto st = AnnotationStore::Open(location_.path(), {.busy_timeout_ms = 30000});
+    const ImportReport r = ImportDataset(st, dir_.path() / "data");
+    HOI_CHECK(r.failed.empty(), "import failed for {}", r.failed.empty() ? "" : r.failed[0].sample);
+    const std::string me = fmt::format("annotator{}", i);
+    while (auto s = st.ClaimNext("align", me, std::chrono::hours(1), {.stage_absent = "fine"})) {
+      st.WriteTransaction([&] {
+        st.AddPose(s->name, "fine", geometry::Sim3::Identity(), Author::Annotator(me));
+        st.SetDecision(s->name, DecisionTarget::kHuman, Decision::kPass, me);
+      });
+      st.Release(s->name, "align", me);
+    }
+  });
+  auto st = AnnotationStore::Open(location_.path());
+  EXPECT_EQ(st.CountSamples(), 8);
+  const StoreStatus status = st.Status();
+  EXPECT_EQ(status.poses_per_stage.at("coarse"), 8);   // imported once each
+  EXPECT_EQ(status.poses_per_stage.at("fine"), 8);     // annotated once each
+  EXPECT_EQ(status.samples_per_stage.at("fine"), 8);
+  EXPECT_EQ(status.decisions.at("human:pass"), 8);
+  int claims = 0;
+  std::map<std::string, int> imports;
+  for (const AuditEntry& e : st.AuditLog()) {
+    if (e.action == "claim_lease") ++claims;
+    if (e.action == "add_sample") ++imports[e.sample];
+  }
+  EXPECT_EQ(claims, 8);
+  EXPECT_EQ(imports.size(), 8u);
+  for (const auto& [sample, n] : imports) EXPECT_EQ(n, 1) << sample;
+  EXPECT_EQ(status.active_leases, 0);
+}
+
+// Two shards of one optimizer run write their poses and metrics at once.
+TEST_P(ConcurrencyTest, TwoShardsOfOneRunWritingAtOnceLoseNothing) {
+  {
+    auto st = AnnotationStore::Open(location_.path());
+    ASSERT_EQ(ImportDataset(st, dir_.path() / "data").imported, 8);
+  }
+  const nlohmann::json config{{"preset", "fast"}};
+  InChildren(2, [&](int shard) {
+    auto st = AnnotationStore::Open(location_.path(), {.busy_timeout_ms = 30000});
+    const std::string run = st.BeginOrContinueRun("hoi-optimize", config, "test");
+    const auto samples = st.ListSamples();
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      if (static_cast<int>(k % 2) != shard || !st.ClaimSampleForRun(run, samples[k].name)) continue;
+      st.AddPose(samples[k].name, kStageOptimized, geometry::Sim3::Identity(), Author::Run(run));
+      st.AddMetrics(run, {{run, samples[k].name, "optimized", "iou", 0.5 + 0.01 * static_cast<double>(k)}});
+    }
+  });
+  auto st = AnnotationStore::Open(location_.path());
+  ASSERT_EQ(st.Runs().size(), 1u);  // both shards continued the same run
+  const auto metrics = st.Metrics(st.Runs()[0].id);
+  ASSERT_EQ(metrics.size(), 8u);
+  EXPECT_EQ(st.Status().poses_per_stage.at(kStageOptimized), 8);
+  EXPECT_EQ(st.Status().samples_per_stage.at(kStageOptimized), 8);
+}
+
+class TerminatedConnectionTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    HOI_SKIP_WITHOUT_POSTGRES();
+    location_ = StoreLocation(Backend::kPostgres, dir_.path());
+    auto st = AnnotationStore::Open(location_.path(), {.create = true});
+    SampleAssets a;
+    a.image_width = 48;
+    a.image_height = 32;
+    a.content_hash = "h";
+    st.AddSample("cat", "s1", a);
+  }
+  // Ends every other session of the test database from the server side.
+  void TerminateSessions() {
+    const std::size_t start = std::string("postgresql:///").size();
+    const std::string db = location_.location().substr(start, location_.location().find('?') - start);
+    ::hoi::testing::PostgresCluster::Get().Admin(
+        "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity WHERE datname = '" + db +
+        "' AND pid <> pg_backend_pid()");
+  }
+  testing::TempDir dir_;
+  StoreLocation location_;
+};
+
+TEST_F(TerminatedConnectionTest, MidTransactionFailsClearlyAndWritesNothing) {
+  auto st = AnnotationStore::Open(location_.path());
+  const std::string before = st.ContentDump();
+  try {
+    st.WriteTransaction([&] {
+      st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+      TerminateSessions();
+      st.SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "ann");
+    });
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("lost the connection to the server"));
+    EXPECT_THAT(e.what(), HasSubstr("nothing of it is in the store"));
+    EXPECT_THAT(e.what(), HasSubstr(location_.location()));
+  }
+  // The connection stays unusable and says so; a new one sees nothing of the transaction.
+  EXPECT_THROW(st.CountSamples(), Error);
+  auto again = AnnotationStore::Open(location_.path());
+  EXPECT_EQ(again.ContentDump(), before);
+  EXPECT_TRUE(again.PoseHistory("cat/s1", "fine").empty());
+}
+
+TEST_F(TerminatedConnectionTest, UnreachableServerIsNamedAtOpen) {
+  const std::string url = "postgresql://hoi@127.0.0.1:1/nowhere?connect_timeout=2";
+  try {
+    AnnotationStore::Open(url);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("store " + url + ": cannot connect to the server"));
+  }
+  // A password in the URL is not shown.
+  try {
+    AnnotationStore::Open("postgresql://hoi:secret@127.0.0.1:1/nowhere?connect_timeout=2");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), Not(HasSubstr("secret")));
+    EXPECT_THAT(e.what(), HasSubstr("postgresql://hoi@127.0.0.1:1/nowhere"));
+  }
+}
+
+TEST_F(TerminatedConnectionTest, StatementTimeoutIsNamed) {
+  auto st = AnnotationStore::Open(location_.path(), {.statement_timeout_ms = 100});
+  auto holder = AnnotationStore::Open(location_.path());
+  // A write that waits on another writer's lock longer than the statement timeout (the lock
+  // timeout, 5 s, is longer) fails naming the statement timeout.
+  holder.WriteTransaction([&] {
+    try {
+      st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr("statement timeout 100 ms"));
+    }
+  });
+  EXPECT_TRUE(st.PoseHistory("cat/s1", "fine").empty());
+}
+
+}  // namespace
+}  // namespace hoi::store
