@@ -22,6 +22,7 @@
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
+#include "hoi/store/store_copy.h"
 
 namespace {
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "fake_dataset.h"
+#include "store_backends.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/store/annotation_store.h"
@@ -300,6 +301,41 @@ TEST_F(StoreCliTest, EvalGivesTheSameOutputAfterTheDatasetIsEditedAndDeleted) {
   EXPECT_EQ(eval("e2"), before);
   fs::remove_all(data_);
   EXPECT_EQ(eval("e3"), before);
+  unsetenv("HOI_BLOB_CACHE");
+}
+
+// The same CLI on a PostgreSQL store: init and import by URL, then `copy` to a file and back
+// into a new database, with the same content everywhere.
+TEST_F(StoreCliTest, PostgresStoreByUrlAndCopyRoundTrip) {
+  HOI_SKIP_WITHOUT_POSTGRES();
+  setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
+  StoreLocation pg(Backend::kPostgres, dir_.path()), pg2(Backend::kPostgres, dir_.path());
+  ASSERT_EQ(Cli({"init", pg.location(), "--dataset-root", data_.string()}).code, 0);
+  const Result imp = Cli({"import", pg.location(), data_.string()});
+  ASSERT_EQ(imp.code, 0) << imp.err;
+  EXPECT_EQ(nlohmann::json::parse(imp.out)["imported"], 2);
+  const Result list = Cli({"list", pg.location()});
+  EXPECT_EQ(list.out, "bike/s00\nbike/s01\n");
+  {
+    auto st = AnnotationStore::Open(pg.path());
+    st.SetDecision("bike/s00", DecisionTarget::kObject, Decision::kDelete, "ann");
+    st.RevokeLastDecision("bike/s00", DecisionTarget::kObject, "ann");
+  }
+  const fs::path file = dir_.path() / "copy.hoidb";
+  const Result out = Cli({"copy", pg.location(), file.string()});
+  ASSERT_EQ(out.code, 0) << out.err;
+  EXPECT_EQ(nlohmann::json::parse(out.out)["tables"]["samples"], 2);
+  const Result back = Cli({"copy", file.string(), pg2.location()});
+  ASSERT_EQ(back.code, 0) << back.err;
+  const std::string dump = AnnotationStore::Open(pg.path()).ContentDump();
+  EXPECT_EQ(AnnotationStore::Open(file).ContentDump(), dump);
+  EXPECT_EQ(AnnotationStore::Open(pg2.path()).ContentDump(), dump);
+  // A second copy into the same (now full) destination is refused.
+  const Result again = Cli({"copy", file.string(), pg2.location()});
+  EXPECT_EQ(again.code, 1);
+  EXPECT_THAT(again.err, HasSubstr("the destination is not empty"));
+  const Result verify = Cli({"verify", pg2.location()});
+  EXPECT_EQ(verify.code, 0) << verify.err;
   unsetenv("HOI_BLOB_CACHE");
 }
 
