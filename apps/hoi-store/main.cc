@@ -34,6 +34,7 @@ constexpr int kExitError = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitPartial = 3;
 constexpr int kExitVerifyFailed = 4;
+constexpr int kExitMergeConflicts = 5;
 
 struct FilterFlags {
   std::string category, stage, no_stage, decision, target, prefix;
@@ -132,7 +133,8 @@ int main(int argc, char** argv) {
                "exist: createdb): create it, import and export dataset folders (Open3DHOI layout), list and "
                "inspect samples, copy a store between backends.\n"
                "Exit codes: 0 ok, 1 error, 2 usage error, 3 import or import-object done but some samples failed "
-               "(import-object --coarse: or hoi-coarse failed for some), 4 verify found problems.\n"
+               "(import-object --coarse: or hoi-coarse failed for some), 4 verify found problems, 5 merge done but some "
+               "rows conflicted (listed on stderr and in the report).\n"
                "list, status, show and verify open the store read-only: they never create or migrate it, and refuse "
                "a file that is not a hoikit store."};
   app.require_subcommand(1);
@@ -288,6 +290,21 @@ int main(int argc, char** argv) {
   copy->add_option("SRC", store_path, "Source store: a .hoidb file or a postgresql:// URL")->required();
   copy->add_option("DST", copy_to, "Destination store: a new .hoidb file or an empty PostgreSQL database")
       ->required();
+
+  std::vector<std::string> merge_sources;
+  auto* merge = app.add_subcommand(
+      "merge",
+      "Merge the records of the stores SRC... into DST, one transaction per source (e.g. per-shard SQLite "
+      "stores of a cluster job array, each a copy of DST when the job began). Rows are matched by what they are, "
+      "not by id: samples and annotators by name, runs by id, kept files by path, mask and mesh versions by "
+      "sample and number, metric values by run, sample, method and metric, the append-only records (poses, "
+      "decisions, flags, contacts, audit log) by all their values; new ones are added, an undo made in a source "
+      "is applied. A row whose key DST holds with other values is a conflict: listed, DST keeps its own. "
+      "Merging a source again adds nothing. Not merged: meta and the derived queue figures. Prints a JSON "
+      "report per source.");
+  merge->add_option("DST", store_path, "Destination store: a .hoidb file or a postgresql:// URL (must exist)")
+      ->required();
+  merge->add_option("SRC", merge_sources, "Stores to merge in (.hoidb files or URLs)")->required();
 
   try {
     app.parse(argc, argv);
@@ -482,6 +499,26 @@ int main(int argc, char** argv) {
                                         {"rows", r.total}, {"tables", r.rows}}
                              .dump(2));
       return kExitOk;
+    }
+    if (*merge) {
+      auto dst = AnnotationStore::Open(store_path, open);
+      nlohmann::json out = nlohmann::json::array();
+      std::size_t conflicts = 0;
+      for (const std::string& source : merge_sources) {
+        auto src = AnnotationStore::Open(source, read_only);
+        const hoi::store::MergeReport r = hoi::store::MergeStore(dst, src);
+        nlohmann::json c = nlohmann::json::array();
+        for (const auto& x : r.conflicts) {
+          std::cerr << "hoi-store merge: conflict in " << src.path().string() << ": " << x.table << " " << x.key
+                    << ": " << x.reason << "\n";
+          c.push_back({{"table", x.table}, {"key", x.key}, {"reason", x.reason}});
+        }
+        conflicts += r.conflicts.size();
+        out.push_back({{"source", src.path().string()}, {"added", r.added}, {"unchanged", r.unchanged},
+                       {"revoked", r.revoked}, {"conflicts", c}});
+      }
+      fmt::print("{}\n", nlohmann::json{{"store", dst.path().string()}, {"sources", out}}.dump(2));
+      return conflicts == 0 ? kExitOk : kExitMergeConflicts;
     }
     if (*show) {
       auto store = AnnotationStore::Open(store_path, read_only);

@@ -21,6 +21,14 @@ void Connection::Return(const std::string& sql, std::unique_ptr<Cursor> cursor) 
   }
 }
 
+std::vector<std::string> Connection::ReferencedTables(const std::string& table) {
+  std::set<std::string> out;
+  for (const auto& [column, referenced] : ForeignKeys(table)) {
+    if (referenced != table) out.insert(referenced);
+  }
+  return {out.begin(), out.end()};
+}
+
 bool IsPostgresUrl(std::string_view location) {
   return location.rfind("postgresql://", 0) == 0 || location.rfind("postgres://", 0) == 0;
 }

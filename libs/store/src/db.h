@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
+#include <utility>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -96,8 +98,12 @@ class Connection {
   // key order (empty when the table has none).
   virtual std::vector<std::string> Tables() = 0;
   virtual std::vector<std::string> PrimaryKey(const std::string& table) = 0;
+  // The foreign keys of `table`: (column, referenced table), one per single-column key.
+  virtual std::vector<std::pair<std::string, std::string>> ForeignKeys(const std::string& table) = 0;
   // The tables `table` refers to by foreign keys (without itself), sorted.
-  virtual std::vector<std::string> ReferencedTables(const std::string& table) = 0;
+  std::vector<std::string> ReferencedTables(const std::string& table);
+  // The null-safe equality operator: SQLite " IS ", PostgreSQL " IS NOT DISTINCT FROM ".
+  virtual const char* NullSafeEquals() const = 0;
   // A read-only transaction that sees one snapshot of the store until Rollback() (a copy of
   // a store in use is consistent).
   virtual void BeginSnapshot() = 0;

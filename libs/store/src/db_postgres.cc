@@ -366,15 +366,17 @@ class PgConnection final : public Connection {
     while (s.Step()) out.push_back(s.Text(0));
     return out;
   }
-  std::vector<std::string> ReferencedTables(const std::string& table) override {
+  std::vector<std::pair<std::string, std::string>> ForeignKeys(const std::string& table) override {
     Stmt s(*this,
-           "SELECT DISTINCT c.relname FROM pg_constraint k JOIN pg_class c ON c.oid = k.confrelid "
-           "WHERE k.contype = 'f' AND k.conrelid = to_regclass(?) AND k.confrelid <> k.conrelid ORDER BY 1");
+           "SELECT a.attname, c.relname FROM pg_constraint k JOIN pg_class c ON c.oid = k.confrelid "
+           "JOIN pg_attribute a ON a.attrelid = k.conrelid AND a.attnum = k.conkey[1] "
+           "WHERE k.contype = 'f' AND k.conrelid = to_regclass(?) AND array_length(k.conkey, 1) = 1 ORDER BY 1, 2");
     s.Bind(1, table);
-    std::vector<std::string> out;
-    while (s.Step()) out.push_back(s.Text(0));
+    std::vector<std::pair<std::string, std::string>> out;
+    while (s.Step()) out.emplace_back(s.Text(0), s.Text(1));
     return out;
   }
+  const char* NullSafeEquals() const override { return " IS NOT DISTINCT FROM "; }
   void BeginSnapshot() override { ExecScript("BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY"); }
   // The server enforces every foreign key and check itself; nothing is left to find here.
   std::vector<std::string> CheckIntegrity() override { return {}; }

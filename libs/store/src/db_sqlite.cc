@@ -151,15 +151,14 @@ class SqliteConnection final : public Connection {
     for (auto& [k, col] : pk) out.push_back(col);
     return out;
   }
-  std::vector<std::string> ReferencedTables(const std::string& table) override {
-    std::set<std::string> out;
-    SqliteCursor s(db_, name(), "SELECT \"table\" FROM pragma_foreign_key_list(?)");
+  std::vector<std::pair<std::string, std::string>> ForeignKeys(const std::string& table) override {
+    std::vector<std::pair<std::string, std::string>> out;
+    SqliteCursor s(db_, name(), "SELECT \"from\", \"table\" FROM pragma_foreign_key_list(?)");
     s.BindText(1, table);
-    while (s.Step()) {
-      if (s.Text(0) != table) out.insert(s.Text(0));
-    }
-    return {out.begin(), out.end()};
+    while (s.Step()) out.emplace_back(s.Text(0), s.Text(1));
+    return out;
   }
+  const char* NullSafeEquals() const override { return " IS "; }
   void BeginSnapshot() override { ExecScript("BEGIN DEFERRED"); }
   std::vector<std::string> CheckIntegrity() override {
     std::vector<std::string> out;

@@ -8,6 +8,7 @@
 
 #include "db.h"
 #include "hoi/core/error.h"
+#include "hoi/core/ids.h"
 
 namespace hoi::store {
 namespace {
@@ -110,6 +111,264 @@ CopyReport CopyStore(const AnnotationStore& src, AnnotationStore& dst) {
       to.AfterExplicitIds(t);
       report.rows[t] = rows;
       report.total += rows;
+    }
+  });
+  return report;
+}
+
+namespace {
+
+// One value of a row, comparable across backends.
+struct Value {
+  ValueType type = ValueType::kNull;
+  std::int64_t i = 0;
+  double d = 0;
+  std::string bytes;  // text or blob
+  bool operator==(const Value& o) const {
+    if (type != o.type) return false;
+    switch (type) {
+      case ValueType::kNull: return true;
+      case ValueType::kInteger: return i == o.i;
+      case ValueType::kReal: return d == o.d;
+      default: return bytes == o.bytes;
+    }
+  }
+  std::string Show() const {
+    switch (type) {
+      case ValueType::kNull: return "NULL";
+      case ValueType::kInteger: return std::to_string(i);
+      case ValueType::kReal: return fmt::format("{}", d);
+      case ValueType::kBlob: return fmt::format("<{} bytes>", bytes.size());
+      default: return bytes.size() > 60 ? bytes.substr(0, 60) + "…" : bytes;
+    }
+  }
+};
+
+Value Read(const Stmt& s, int col) {
+  Value v;
+  v.type = s.Type(col);
+  switch (v.type) {
+    case ValueType::kInteger: v.i = s.Int(col); break;
+    case ValueType::kReal: v.d = s.Double(col); break;
+    case ValueType::kText: v.bytes = s.Text(col); break;
+    case ValueType::kBlob: {
+      const auto b = s.Blob(col);
+      v.bytes.assign(b.begin(), b.end());
+      break;
+    }
+    default: break;
+  }
+  return v;
+}
+
+void Bind(Stmt& s, int k, const Value& v) {
+  switch (v.type) {
+    case ValueType::kNull: s.BindNull(k); break;
+    case ValueType::kInteger: s.Bind(k, v.i); break;
+    case ValueType::kReal: s.Bind(k, v.d); break;
+    case ValueType::kText: s.Bind(k, v.bytes); break;
+    case ValueType::kBlob: s.Bind(k, std::vector<std::uint8_t>(v.bytes.begin(), v.bytes.end())); break;
+  }
+}
+
+// How rows of a table are matched (see MergeStore); empty: by all values but the id and the
+// revocation.
+const std::map<std::string, std::vector<std::string>>& MergeKeys() {
+  static const std::map<std::string, std::vector<std::string>> keys{
+      {"samples", {"name"}},
+      {"annotators", {"name"}},
+      {"runs", {"id"}},
+      {"blobs", {"sha256"}},
+      {"sample_files", {"path"}},
+      {"sample_assets", {"sample_id"}},
+      {"mask_versions", {"sample_id", "kind", "version"}},
+      {"object_mesh_versions", {"sample_id", "version"}},
+      {"hoi_triplets", {"sample_id", "verb", "object"}},
+      {"leases", {"sample_id", "task"}},
+      {"metrics", {"run_id", "sample_id", "method", "metric"}},
+      {"run_claims", {"run_id", "sample_id"}},
+  };
+  return keys;
+}
+
+bool IsRevocation(const std::string& col) {
+  return col == "revoked_at" || col == "revoked_by" || col == "revoke_reason";
+}
+
+// Maps ids of rows of `table` (samples, annotators) in one store to the other by name.
+class IdMap {
+ public:
+  IdMap(internal::Connection& from, internal::Connection& to, std::string table)
+      : from_(from), to_(to), table_(std::move(table)) {}
+  // The destination id of source row `id`; nullopt when the destination has no such name.
+  std::optional<std::int64_t> Get(std::int64_t id) {
+    if (auto it = map_.find(id); it != map_.end()) return it->second;
+    Stmt n(from_, "SELECT name FROM " + table_ + " WHERE id = ?");
+    n.Bind(1, id);
+    if (!n.Step()) return std::nullopt;
+    Stmt d(to_, "SELECT id FROM " + table_ + " WHERE name = ?");
+    d.Bind(1, n.Text(0));
+    if (!d.Step()) return std::nullopt;
+    return map_[id] = d.Int(0);
+  }
+  std::string Name(std::int64_t id) {
+    Stmt n(from_, "SELECT name FROM " + table_ + " WHERE id = ?");
+    n.Bind(1, id);
+    return n.Step() ? n.Text(0) : std::to_string(id);
+  }
+
+ private:
+  internal::Connection& from_;
+  internal::Connection& to_;
+  std::string table_;
+  std::map<std::int64_t, std::int64_t> map_;
+};
+
+}  // namespace
+
+MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
+  internal::Connection& from = src.connection();
+  internal::Connection& to = dst.connection();
+  const std::string what = fmt::format("merge {} into {}", from.name(), to.name());
+  HOI_CHECK(from.name() != to.name(), "{}: a store cannot be merged into itself", what);
+  HOI_CHECK(src.schema_version() == SchemaVersion() && dst.schema_version() == SchemaVersion(),
+            "{}: both stores must be of schema version {} (source {}, destination {}); open each writable once "
+            "to migrate it", what, SchemaVersion(), src.schema_version(), dst.schema_version());
+  MergeReport report;
+  from.BeginSnapshot();
+  struct EndSnapshot {
+    internal::Connection& c;
+    ~EndSnapshot() { c.Rollback(); }
+  } end_snapshot{from};
+  const std::vector<std::string> dst_tables = to.Tables();
+  dst.WriteTransaction([&] {
+    std::map<std::string, IdMap> ids;
+    ids.emplace("samples", IdMap(from, to, "samples"));
+    ids.emplace("annotators", IdMap(from, to, "annotators"));
+    for (const auto& t : TablesInKeyOrder(from)) {
+      if (t == "meta" || t == "queue_scores" || t == "import_stat_signatures") continue;
+      HOI_CHECK(std::find(dst_tables.begin(), dst_tables.end(), t) != dst_tables.end(),
+                "{}: the destination has no table {}", what, t);
+      std::map<std::string, std::string> fk;  // column → samples/annotators
+      for (const auto& [col, ref] : from.ForeignKeys(t)) {
+        if (ids.count(ref)) fk[col] = ref;
+      }
+      const auto key_it = MergeKeys().find(t);
+      Stmt s(from, "SELECT * FROM " + Quoted(t) + OrderBy(from, t));
+      std::vector<std::string> cols;
+      int id_col = -1;
+      std::int64_t added = 0;
+      while (s.Step()) {
+        if (cols.empty()) {
+          for (int c = 0; c < s.ColumnCount(); ++c) {
+            cols.push_back(s.ColumnName(c));
+            if (cols.back() == "id" && t != "runs") id_col = c;
+          }
+        }
+        // The row with its references translated to the destination's ids.
+        std::vector<Value> row;
+        std::string missing;
+        for (int c = 0; c < static_cast<int>(cols.size()); ++c) {
+          Value v = Read(s, c);
+          if (auto f = fk.find(cols[c]); f != fk.end() && v.type == ValueType::kInteger) {
+            const auto mapped = ids.at(f->second).Get(v.i);
+            if (!mapped) missing = fmt::format("{} {} is not in the destination", f->second, ids.at(f->second).Name(v.i));
+            v.i = mapped.value_or(0);
+          }
+          row.push_back(std::move(v));
+        }
+        std::vector<int> key;
+        if (key_it != MergeKeys().end()) {
+          for (const auto& k : key_it->second) {
+            key.push_back(static_cast<int>(std::find(cols.begin(), cols.end(), k) - cols.begin()));
+          }
+        } else {
+          for (int c = 0; c < static_cast<int>(cols.size()); ++c) {
+            if (c != id_col && !IsRevocation(cols[c])) key.push_back(c);
+          }
+        }
+        std::string key_text;
+        for (int c : key) {
+          key_text += (key_text.empty() ? "" : " ") + cols[c] + "=" +
+                      (fk.count(cols[c]) ? ids.at(fk.at(cols[c])).Name(Read(s, c).i) : row[c].Show());
+        }
+        if (!missing.empty()) {
+          report.conflicts.push_back({t, key_text, missing});
+          continue;
+        }
+        // The destination's row of the same key.
+        std::string sql = "SELECT ";
+        for (std::size_t c = 0; c < cols.size(); ++c) sql += (c ? ", " : "") + Quoted(cols[c]);
+        sql += " FROM " + Quoted(t) + " WHERE TRUE";
+        for (int c : key) sql += " AND " + Quoted(cols[c]) + to.NullSafeEquals() + "?";
+        Stmt d(to, sql + " LIMIT 1");
+        for (std::size_t k = 0; k < key.size(); ++k) Bind(d, static_cast<int>(k + 1), row[key[k]]);
+        if (d.Step()) {
+          std::string differs;
+          bool only_revocation = true;
+          for (int c = 0; c < static_cast<int>(cols.size()); ++c) {
+            if (c == id_col) continue;
+            const Value mine = Read(d, c);
+            if (mine == row[c]) continue;
+            if (!IsRevocation(cols[c])) only_revocation = false;
+            differs += fmt::format("{}{}: {} here, {} in the source", differs.empty() ? "" : "; ", cols[c],
+                                   mine.Show(), row[c].Show());
+          }
+          if (differs.empty()) {
+            ++report.unchanged;
+            continue;
+          }
+          const int revoked_at = static_cast<int>(std::find(cols.begin(), cols.end(), "revoked_at") - cols.begin());
+          if (only_revocation && revoked_at < static_cast<int>(cols.size()) &&
+              Read(d, revoked_at).type != ValueType::kNull && row[revoked_at].type == ValueType::kNull) {
+            ++report.unchanged;  // revoked here since: a revocation is never taken back
+            continue;
+          }
+          if (only_revocation && id_col >= 0 && revoked_at < static_cast<int>(cols.size()) &&
+              Read(d, revoked_at).type == ValueType::kNull && row[revoked_at].type != ValueType::kNull) {
+            std::string set;
+            std::vector<int> set_cols;
+            for (int c = 0; c < static_cast<int>(cols.size()); ++c) {
+              if (IsRevocation(cols[c])) {
+                set += (set.empty() ? "" : ", ") + Quoted(cols[c]) + " = ?";
+                set_cols.push_back(c);
+              }
+            }
+            Stmt u(to, "UPDATE " + Quoted(t) + " SET " + set + " WHERE id = ?");
+            int k = 1;
+            for (int c : set_cols) Bind(u, k++, row[c]);
+            u.Bind(k, d.Int(id_col));
+            u.Run();
+            ++report.revoked;
+            continue;
+          }
+          report.conflicts.push_back({t, key_text, differs});
+          continue;
+        }
+        std::string names, marks;
+        std::vector<int> insert_cols;
+        for (int c = 0; c < static_cast<int>(cols.size()); ++c) {
+          if (c == id_col) continue;
+          names += (names.empty() ? "" : ", ") + Quoted(cols[c]);
+          marks += marks.empty() ? "?" : ", ?";
+          insert_cols.push_back(c);
+        }
+        Stmt ins(to, "INSERT INTO " + Quoted(t) + " (" + names + ") VALUES (" + marks + ")");
+        int k = 1;
+        for (int c : insert_cols) Bind(ins, k++, row[c]);
+        ins.Run();
+        ++added;
+      }
+      if (added) report.added[t] = added;
+    }
+    if (!report.added.empty() || report.revoked) {
+      Stmt audit(to, "INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, ?, "
+                     "'merge_store', NULL, ?)");
+      audit.Bind(1, NowIso8601()).Bind(2, "hoi-store merge");
+      audit.Bind(3, nlohmann::json{{"source", from.name()}, {"added", report.added}, {"revoked", report.revoked},
+                                   {"conflicts", report.conflicts.size()}}
+                        .dump());
+      audit.Run();
     }
   });
   return report;

@@ -1,0 +1,113 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "fake_dataset.h"
+#include "hoi/core/error.h"
+#include "hoi/store/store_copy.h"
+#include "rich_store.h"
+#include "store_backends.h"
+
+namespace hoi::store {
+namespace {
+
+using ::testing::HasSubstr;
+
+// Two shard stores copied from one base store grow apart and are merged back into the base
+// (an SQLite file or a PostgreSQL database).
+class StoreMergeTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    HOI_SKIP_UNLESS_BACKEND(GetParam());
+    setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
+    auto seed = AnnotationStore::Open(dir_.path() / "seed.hoidb", {.create = true});
+    testing::FillRichStore(seed, dir_.path() / "data");
+    location_ = StoreLocation(GetParam(), dir_.path(), "base.hoidb");
+    base_.emplace(AnnotationStore::Open(location_.path(), {.create = true}));
+    CopyStore(seed, *base_);
+    for (const char* name : {"shard0.hoidb", "shard1.hoidb"}) {
+      shards_.push_back(AnnotationStore::Open(dir_.path() / name, {.create = true}));
+      CopyStore(*base_, shards_.back());
+    }
+  }
+  void TearDown() override { unsetenv("HOI_BLOB_CACHE"); }
+  std::vector<std::uint8_t> Mask(int x0) {
+    std::vector<std::uint8_t> png;
+    cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, x0, 4, 20, 30), png);
+    return png;
+  }
+  testing::TempDir dir_;
+  StoreLocation location_;
+  std::optional<AnnotationStore> base_;
+  std::vector<AnnotationStore> shards_;
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreMergeTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
+                         BackendName);
+
+TEST_P(StoreMergeTest, ShardsMergeByWhatRowsAreIdempotentlyAndReportConflicts) {
+  AnnotationStore& s0 = shards_[0];
+  AnnotationStore& s1 = shards_[1];
+  const std::string r0 = s0.BeginRun("hoi-optimize", {{"shard", "0/2"}}, "t");
+  s0.AddPose("chair/s00", kStageOptimized, geometry::Sim3::Identity(), Author::Run(r0));
+  s0.AddMetrics(r0, {{r0, "chair/s00", "optimized", "iou", 0.75}});
+  s0.FinishRun(r0);
+  ASSERT_TRUE(s0.RevokeLastDecision("chair/s01", DecisionTarget::kObject, "bob"));  // an undo
+  s0.AddMaskVersion("chair/s00", "object", Mask(5), "ann");
+  const std::string r1 = s1.BeginRun("hoi-optimize", {{"shard", "1/2"}}, "t");
+  s1.AddPose("chair/s01", kStageOptimized, geometry::Sim3::Identity(), Author::Run(r1));
+  s1.FinishRun(r1);
+  s1.AddMaskVersion("chair/s00", "object", Mask(7), "carol");  // the same version number, other content
+  s1.AddTriplet("chair/s01", "push", "chair", "carol");
+
+  AnnotationStore& base = *base_;
+  const std::size_t poses_before = base.Status().poses_per_stage.size();
+  const MergeReport m0 = MergeStore(base, s0);
+  EXPECT_TRUE(m0.conflicts.empty());
+  EXPECT_EQ(m0.added.at("object_poses"), 1);
+  EXPECT_EQ(m0.added.at("runs"), 1);
+  EXPECT_EQ(m0.added.at("metrics"), 1);
+  EXPECT_EQ(m0.added.at("mask_versions"), 1);
+  EXPECT_EQ(m0.revoked, 1);
+  EXPECT_GT(m0.unchanged, 50);
+  const MergeReport m1 = MergeStore(base, s1);
+  ASSERT_EQ(m1.conflicts.size(), 1u);
+  EXPECT_EQ(m1.conflicts[0].table, "mask_versions");
+  EXPECT_THAT(m1.conflicts[0].key, HasSubstr("sample_id=chair/s00 kind=object version=2"));
+  EXPECT_THAT(m1.conflicts[0].reason, HasSubstr("png: <"));
+  EXPECT_EQ(m1.added.at("annotators"), 1) << ::testing::PrintToString(base.Annotators());  // carol
+  EXPECT_EQ(m1.added.at("hoi_triplets"), 1);
+
+  EXPECT_GE(base.Status().poses_per_stage.size(), poses_before);
+  EXPECT_EQ(base.Status().poses_per_stage.at(kStageOptimized), 3);  // the seed's, one per shard
+  EXPECT_EQ(base.Runs().size(), 3u);
+  EXPECT_EQ(base.Metrics(r0).at(0).value, 0.75);
+  EXPECT_FALSE(base.LatestDecision("chair/s01", DecisionTarget::kObject).has_value());
+  EXPECT_EQ(base.LatestMask("chair/s00", "object")->annotator, "ann");  // the conflict kept the first
+  EXPECT_EQ(base.Triplets("chair/s01").size(), 1u);
+
+  // Again: nothing new, the same conflict reported again.
+  const std::string dump = base.ContentDump();
+  const MergeReport again0 = MergeStore(base, s0);
+  const MergeReport again1 = MergeStore(base, s1);
+  EXPECT_TRUE(again0.added.empty());
+  EXPECT_EQ(again0.revoked, 0);
+  EXPECT_TRUE(again1.added.empty());
+  EXPECT_EQ(again1.conflicts.size(), 1u);
+  EXPECT_EQ(base.ContentDump(), dump);
+}
+
+TEST_P(StoreMergeTest, SampleMissingFromTheDestinationIsAdded) {
+  testing::WriteDataset(dir_.path() / "data", "lamp", 1);
+  ASSERT_EQ(ImportDataset(shards_[0], dir_.path() / "data").imported, 1);
+  shards_[0].AddPose("lamp/s00", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+  const MergeReport m = MergeStore(*base_, shards_[0]);
+  EXPECT_TRUE(m.conflicts.empty());
+  EXPECT_EQ(m.added.at("samples"), 1);
+  ASSERT_TRUE(base_->FindSample("lamp/s00").has_value());
+  EXPECT_EQ(base_->ReadSampleFile("lamp/s00/image.jpg"), shards_[0].ReadSampleFile("lamp/s00/image.jpg"));
+  EXPECT_EQ(base_->LatestPose("lamp/s00", "fine")->author.annotator, "ann");
+  EXPECT_TRUE(base_->VerifyFiles().empty());
+}
+
+}  // namespace
+}  // namespace hoi::store
