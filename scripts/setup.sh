@@ -6,12 +6,13 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libcli11-dev
-  libsqlite3-dev sqlite3 libzip-dev zipcmp zipmerge ziptool zlib1g-dev
+  libsqlite3-dev sqlite3 libpq-dev postgresql libzip-dev zipcmp zipmerge ziptool zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libassimp-dev libfcl-dev libnanoflann-dev libtbb-dev
   libopencv-dev
   qt6-base-dev libgl-dev libvtk9-dev
   xvfb xauth
+  slurm-wlm munge
   help2man dpkg-dev file desktop-file-utils
   clang-14 libclang-rt-14-dev
   chromium

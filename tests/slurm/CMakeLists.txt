@@ -1,0 +1,7 @@
+# The Slurm recipes (scripts/slurm/) end to end on a single-node Slurm started on this machine.
+if(TARGET hoi-optimize AND TARGET hoi-synth AND TARGET hoi-coarse)
+  hoi_add_test(hoi_slurm_tests SOURCES slurm_e2e_test.cc DEPS hoi::store LABELS e2e)
+  target_compile_definitions(hoi_slurm_tests PRIVATE
+    HOI_BIN_DIR="${CMAKE_BINARY_DIR}/apps")
+  add_dependencies(hoi_slurm_tests hoi-store hoi-optimize hoi-synth hoi-coarse)
+endif()
