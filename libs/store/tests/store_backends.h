@@ -57,6 +57,14 @@ class StoreLocation {
 
 }  // namespace hoi::store
 
+// Skips the test, with the reason, where no PostgreSQL cluster could be had.
+#define HOI_SKIP_WITHOUT_POSTGRES()                                                       \
+  do {                                                                                    \
+    if (!::hoi::testing::PostgresCluster::Get().available()) {                            \
+      GTEST_SKIP() << "PostgreSQL: " << ::hoi::testing::PostgresCluster::Get().skip_reason(); \
+    }                                                                                     \
+  } while (0)
+
 // In SetUp of a suite parameterised by Backend: skips the PostgreSQL run without a cluster.
 #define HOI_SKIP_UNLESS_BACKEND(backend)                                  \
   do {                                                                    \

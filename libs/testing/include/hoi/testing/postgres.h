@@ -6,9 +6,9 @@
 // cluster before its tests and stops it after them (state in
 // $HOI_BINARY_DIR/test-postgres/<binary>); run by hand, the binary starts its own cluster at the
 // first test that needs one and stops it at exit. Where the server binaries are absent the
-// tests that need one skip with the script's message (HOI_SKIP_WITHOUT_POSTGRES).
-// Needs libpq (linked through hoi::store).
-#include <gtest/gtest.h>
+// tests that need one skip with the script's message (HOI_SKIP_WITHOUT_POSTGRES, in
+// libs/store/tests/store_backends.h). Needs libpq (linked through hoi::store) and the
+// definitions HOI_BINARY_DIR and HOI_SOURCE_DIR (hoi_add_test gives both).
 #include <libpq-fe.h>
 #include <unistd.h>
 
@@ -140,11 +140,3 @@ class PostgresCluster {
 };
 
 }  // namespace hoi::testing
-
-// Skips the test, with the reason, where no PostgreSQL cluster could be had.
-#define HOI_SKIP_WITHOUT_POSTGRES()                                                       \
-  do {                                                                                    \
-    if (!::hoi::testing::PostgresCluster::Get().available()) {                            \
-      GTEST_SKIP() << "PostgreSQL: " << ::hoi::testing::PostgresCluster::Get().skip_reason(); \
-    }                                                                                     \
-  } while (0)
