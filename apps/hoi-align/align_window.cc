@@ -496,7 +496,7 @@ bool AlignWindow::OpenFirst() {
 fs::path AlignWindow::DraftPath(const QString& sample) const {
   QString flat = sample;
   flat.replace('/', "__");
-  const fs::path dir = store::DraftDir(options_.store);
+  const fs::path dir = store::LocalDir(options_.store, "drafts");
   return dir / (flat.toStdString() + "." + options_.annotator + ".align_pose.json");
 }
 

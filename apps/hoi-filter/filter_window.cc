@@ -339,7 +339,7 @@ std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sa
 fs::path FilterWindow::DraftPath(const QString& sample) const {
   QString flat = sample;
   flat.replace('/', "__");
-  const fs::path dir = store::DraftDir(options_.store);
+  const fs::path dir = store::LocalDir(options_.store, "drafts");
   return dir / (flat.toStdString() + "." + options_.annotator + ".object_mask.png");
 }
 

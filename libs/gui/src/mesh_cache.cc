@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hoi/core/hash.h"
+#include "hoi/store/annotation_store.h"
 
 #include <cstdint>
 #include <system_error>
@@ -13,9 +14,7 @@ namespace hoi::gui {
 DecimationCache::DecimationCache(std::filesystem::path dir) : dir_(std::move(dir)) {}
 
 DecimationCache DecimationCache::ForStore(const std::filesystem::path& store) {
-  std::filesystem::path dir = store;
-  dir += ".cache";
-  return DecimationCache(dir / "decimated");
+  return DecimationCache(store::LocalDir(store.string(), "cache") / "decimated");
 }
 
 std::string DecimationCache::ContentKey(const mesh::TriangleMesh& m) {

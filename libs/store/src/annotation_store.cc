@@ -118,8 +118,8 @@ std::string StoreLocationError(const std::string& location) {
   return fmt::format("store {}: no such file (create it with `hoi-store init {}`)", location, location);
 }
 
-std::filesystem::path DraftDir(const std::string& location) {
-  if (!internal::IsPostgresUrl(location)) return location + ".drafts";
+std::filesystem::path LocalDir(const std::string& location, const std::string& kind) {
+  if (!internal::IsPostgresUrl(location)) return location + "." + kind;
   std::string flat = internal::RedactUrl(location);
   for (char& ch : flat) {
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '-') ch = '_';
@@ -129,7 +129,7 @@ std::filesystem::path DraftDir(const std::string& location) {
   const std::filesystem::path base = state && *state ? std::filesystem::path(state)
                                      : home && *home ? std::filesystem::path(home) / ".local/state"
                                                      : std::filesystem::temp_directory_path();
-  return base / "hoikit" / "drafts" / flat;
+  return base / "hoikit" / kind / flat;
 }
 
 AnnotationStore::AnnotationStore(std::filesystem::path path, std::unique_ptr<internal::Connection> db)

@@ -17,7 +17,8 @@ class DecimationCache {
  public:
   // `dir` empty: no disk cache (every call decimates).
   explicit DecimationCache(std::filesystem::path dir = {});
-  // The cache of a store: <store>.cache/decimated beside the .hoidb file.
+  // The cache of a store: store::LocalDir(store, "cache")/decimated (<store>.cache/decimated
+  // beside a .hoidb file).
   static DecimationCache ForStore(const std::filesystem::path& store);
 
   // mesh::Decimate(mesh, max_vertices); the mesh itself when max_vertices <= 0 or it has at most

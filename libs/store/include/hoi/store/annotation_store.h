@@ -91,10 +91,11 @@ bool IsPostgresLocation(std::string_view location);
 // For a CLI's store argument (CLI11 ->check): "" when `location` is a PostgreSQL URL or an
 // existing file; else "store <file>: no such file (create it with `hoi-store init <file>`)".
 std::string StoreLocationError(const std::string& location);
-// This machine's folder for a store's local files (the apps' crash drafts): "<file>.drafts"
-// beside an SQLite file; for a PostgreSQL store $XDG_STATE_HOME/hoikit/drafts/<the URL without
-// its password, '/' and other non-name characters as '_'> ($XDG_STATE_HOME: ~/.local/state).
-std::filesystem::path DraftDir(const std::string& location);
+// This machine's folder for one kind of a store's local files (kind "drafts": the apps' crash
+// drafts; "cache": derived files such as decimated meshes): "<file>.<kind>" beside an SQLite
+// file; for a PostgreSQL store $XDG_STATE_HOME/hoikit/<kind>/<the URL without its password,
+// '/' and other non-name characters as '_'> ($XDG_STATE_HOME: ~/.local/state).
+std::filesystem::path LocalDir(const std::string& location, const std::string& kind);
 
 // Who made a change: an annotator name, or a run id (from BeginRun), or both.
 struct Author {
