@@ -92,7 +92,7 @@ class Connection {
   // The schema version (SQLite: PRAGMA user_version; PostgreSQL: table hoi_schema_version).
   virtual int SchemaVersion() = 0;
   virtual void SetSchemaVersion(int version) = 0;  // inside the migrating transaction
-  // The migration text for this dialect (see schemas/README.md): SQLite runs the file as it is.
+  // The migration text for this dialect (schemas/README.md): SQLite runs the file as it is.
   virtual std::string TranslateMigration(const std::string& sql) const = 0;
   // The store's tables (not the backend's own bookkeeping), sorted; primary-key columns in
   // key order (empty when the table has none).

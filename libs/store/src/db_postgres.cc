@@ -301,7 +301,8 @@ class PgConnection final : public Connection {
         "DELETE FROM hoi_schema_version; INSERT INTO hoi_schema_version (version) VALUES ({})",
         version));
   }
-  // schemas/README.md, "PostgreSQL": word by word, outside quotes and comments.
+  // schemas/README.md, "One migration history, two dialects": word by word, outside quotes and
+  // comments.
   std::string TranslateMigration(const std::string& sql) const override {
     std::string out;
     std::vector<std::string> words;  // the words so far (upper case)
