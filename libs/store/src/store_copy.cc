@@ -58,22 +58,35 @@ void BindValue(Stmt& ins, int k, const Stmt& s, int col) {
   }
 }
 
+// Reading `src` for writing into `dst` (copy, merge): checks that they are two stores of this
+// build's schema version and holds one snapshot of `src` while it lives.
+class SourceSnapshot {
+ public:
+  SourceSnapshot(const AnnotationStore& src, const AnnotationStore& dst, const std::string& what)
+      : from_(src.connection()) {
+    HOI_CHECK(src.connection().name() != dst.connection().name(), "{}: the source and the destination are one store",
+              what);
+    HOI_CHECK(src.schema_version() == SchemaVersion() && dst.schema_version() == SchemaVersion(),
+              "{}: both stores must be of schema version {} (source {}, destination {}); open each writable once "
+              "to migrate it", what, SchemaVersion(), src.schema_version(), dst.schema_version());
+    from_.BeginSnapshot();
+  }
+  ~SourceSnapshot() { from_.Rollback(); }
+  SourceSnapshot(const SourceSnapshot&) = delete;
+  SourceSnapshot& operator=(const SourceSnapshot&) = delete;
+
+ private:
+  internal::Connection& from_;
+};
+
 }  // namespace
 
 CopyReport CopyStore(const AnnotationStore& src, AnnotationStore& dst) {
   internal::Connection& from = src.connection();
   internal::Connection& to = dst.connection();
   const std::string what = fmt::format("copy {} → {}", from.name(), to.name());
-  HOI_CHECK(from.name() != to.name(), "{}: a store cannot be copied onto itself", what);
-  HOI_CHECK(src.schema_version() == SchemaVersion() && dst.schema_version() == SchemaVersion(),
-            "{}: both stores must be of schema version {} (source {}, destination {}); open each writable once "
-            "to migrate it", what, SchemaVersion(), src.schema_version(), dst.schema_version());
+  const SourceSnapshot snapshot(src, dst, what);
   CopyReport report;
-  from.BeginSnapshot();
-  struct EndSnapshot {
-    internal::Connection& c;
-    ~EndSnapshot() { c.Rollback(); }
-  } end_snapshot{from};
   const std::vector<std::string> tables = TablesInKeyOrder(from);
   dst.WriteTransaction([&] {
     // The destination holds nothing but what creating it wrote.
@@ -230,16 +243,8 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
   internal::Connection& from = src.connection();
   internal::Connection& to = dst.connection();
   const std::string what = fmt::format("merge {} into {}", from.name(), to.name());
-  HOI_CHECK(from.name() != to.name(), "{}: a store cannot be merged into itself", what);
-  HOI_CHECK(src.schema_version() == SchemaVersion() && dst.schema_version() == SchemaVersion(),
-            "{}: both stores must be of schema version {} (source {}, destination {}); open each writable once "
-            "to migrate it", what, SchemaVersion(), src.schema_version(), dst.schema_version());
+  const SourceSnapshot snapshot(src, dst, what);
   MergeReport report;
-  from.BeginSnapshot();
-  struct EndSnapshot {
-    internal::Connection& c;
-    ~EndSnapshot() { c.Rollback(); }
-  } end_snapshot{from};
   const std::vector<std::string> dst_tables = to.Tables();
   dst.WriteTransaction([&] {
     std::map<std::string, IdMap> ids;

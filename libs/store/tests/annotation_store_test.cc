@@ -721,33 +721,14 @@ TEST_P(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
 TEST_P(StoreTest, TwoProcessesWritingAtOnceLoseNothing) {
   constexpr int kPerChild = 150;
   store_.reset();  // no connection across fork()
-  std::vector<pid_t> children;
-  for (int c = 0; c < 2; ++c) {
-    const pid_t pid = fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) {
-      int code = 0;
-      try {
-        auto s = AnnotationStore::Open(path_, {.busy_timeout_ms = 20000});
-        for (int i = 0; i < kPerChild; ++i) {
-          s.AddPose(c == 0 ? "cat/s1" : "cat/s2", kStageOptimized, SomePose(0.001 * i),
-                    Author::Annotator(fmt::format("worker{}", c)));
-          if (i % 10 == 0) s.SetDecision("dog/d1", DecisionTarget::kHuman, Decision::kPass, fmt::format("worker{}", c));
-        }
-      } catch (const std::exception& e) {
-        fprintf(stderr, "child %d: %s\n", c, e.what());
-        code = 1;
-      }
-      _exit(code);
+  InChildren(2, [&](int c) {
+    auto s = AnnotationStore::Open(path_, {.busy_timeout_ms = 20000});
+    for (int i = 0; i < kPerChild; ++i) {
+      s.AddPose(c == 0 ? "cat/s1" : "cat/s2", kStageOptimized, SomePose(0.001 * i),
+                Author::Annotator(fmt::format("worker{}", c)));
+      if (i % 10 == 0) s.SetDecision("dog/d1", DecisionTarget::kHuman, Decision::kPass, fmt::format("worker{}", c));
     }
-    children.push_back(pid);
-  }
-  for (pid_t pid : children) {
-    int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, 0), pid);
-    ASSERT_TRUE(WIFEXITED(status));
-    EXPECT_EQ(WEXITSTATUS(status), 0);
-  }
+  });
   auto s = AnnotationStore::Open(path_);
   EXPECT_EQ(s.PoseHistory("cat/s1", kStageOptimized).size(), static_cast<size_t>(kPerChild));
   EXPECT_EQ(s.PoseHistory("cat/s2", kStageOptimized).size(), static_cast<size_t>(kPerChild));

@@ -33,32 +33,6 @@ class ConcurrencyTest : public ::testing::TestWithParam<Backend> {
   }
   void TearDown() override { unsetenv("HOI_BLOB_CACHE"); }
 
-  // Runs `body(i)` in `n` child processes at once (each with its own connection); expects
-  // every child to succeed.
-  void InChildren(int n, const std::function<void(int)>& body) {
-    std::vector<pid_t> children;
-    for (int i = 0; i < n; ++i) {
-      const pid_t pid = fork();
-      ASSERT_GE(pid, 0);
-      if (pid == 0) {
-        int code = 0;
-        try {
-          body(i);
-        } catch (const std::exception& e) {
-          fprintf(stderr, "child %d: %s\n", i, e.what());
-          code = 1;
-        }
-        _exit(code);
-      }
-      children.push_back(pid);
-    }
-    for (pid_t pid : children) {
-      int status = 0;
-      ASSERT_EQ(waitpid(pid, &status, 0), pid);
-      EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-    }
-  }
-
   testing::TempDir dir_;
   StoreLocation location_;
 };

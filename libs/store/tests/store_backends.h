@@ -3,8 +3,14 @@
 // fresh database of the test binary's PostgreSQL cluster (hoi/testing/postgres.h).
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "hoi/testing/postgres.h"
 
@@ -54,6 +60,33 @@ class StoreLocation {
  private:
   std::string location_, database_;
 };
+
+// Runs `body(i)` for i = 0 … n-1 in n child processes at once (each opens its own store
+// connection: none may cross fork()); expects every child to succeed. A child's exception is
+// printed with its number.
+inline void InChildren(int n, const std::function<void(int)>& body) {
+  std::vector<pid_t> children;
+  for (int i = 0; i < n; ++i) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      int code = 0;
+      try {
+        body(i);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "child %d: %s\n", i, e.what());
+        code = 1;
+      }
+      _exit(code);
+    }
+    children.push_back(pid);
+  }
+  for (pid_t pid : children) {
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  }
+}
 
 }  // namespace hoi::store
 
