@@ -1,4 +1,4 @@
-# hoi_add_library(<module> [QT] [XVFB_TESTS] [INTERNAL]
+# hoi_add_library(<module> [QT] [XVFB_TESTS] [INTERNAL] [TEST_POSTGRES]
 #                 PUBLIC_DEPS <targets...> PRIVATE_DEPS <targets...> TEST_DEPS <targets...>)
 #   Builds libs/<module>/src/*.cc into target hoi_<module> (alias hoi::<module>), with the
 #   public include dir libs/<module>/include, installs both (component dev, export set
@@ -10,8 +10,9 @@
 #   they are listed as sources). XVFB_TESTS: the test executable needs an X server (Qt widgets,
 #   VTK renders) and runs as one CTest test under its own xvfb-run (hoi_add_xvfb_test).
 #   INTERNAL: for the apps only (render, gui): neither installed nor in the exported package.
+#   TEST_POSTGRES: the tests get a throw-away PostgreSQL cluster (hoi_add_test POSTGRES).
 function(hoi_add_library module)
-  cmake_parse_arguments(ARG "QT;XVFB_TESTS;INTERNAL" "" "PUBLIC_DEPS;PRIVATE_DEPS;TEST_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "QT;XVFB_TESTS;INTERNAL;TEST_POSTGRES" "" "PUBLIC_DEPS;PRIVATE_DEPS;TEST_DEPS" ${ARGN})
   if(ARG_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "hoi_add_library(${module}): unknown arguments ${ARG_UNPARSED_ARGUMENTS}")
   endif()
@@ -42,22 +43,28 @@ function(hoi_add_library module)
   if(HOI_BUILD_TESTS)
     file(GLOB tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc")
     if(tests)
+      set(extra "")
       if(ARG_XVFB_TESTS)
-        hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS} XVFB)
-      else()
-        hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS})
+        list(APPEND extra XVFB)
       endif()
+      if(ARG_TEST_POSTGRES)
+        list(APPEND extra POSTGRES)
+      endif()
+      hoi_add_test(hoi_${module}_tests SOURCES ${tests} DEPS hoi_${module} ${ARG_TEST_DEPS} ${extra})
     endif()
   endif()
 endfunction()
 
-# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>] [XVFB])
+# hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>] [XVFB] [POSTGRES])
 #   A GoogleTest executable; every test case becomes one CTest test (XVFB: the whole executable
 #   is one CTest test run under its own xvfb-run, hoi_add_xvfb_test). Tests get the
 #   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR, and the
-#   header-only test support of libs/testing/include (hoi/testing/*.h).
+#   header-only test support of libs/testing/include (hoi/testing/*.h). POSTGRES: CTest
+#   starts one throw-away PostgreSQL cluster for the executable's tests (a fixture around them:
+#   scripts/postgres-test-cluster.sh, state in <build>/test-postgres/<name>; see
+#   hoi/testing/postgres.h) and stops it after them.
 function(hoi_add_test name)
-  cmake_parse_arguments(ARG "XVFB" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "XVFB;POSTGRES" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
@@ -70,9 +77,19 @@ function(hoi_add_test name)
     return()
   endif()
   include(GoogleTest)
+  set(fixture "")
+  if(ARG_POSTGRES)
+    set(state "${CMAKE_BINARY_DIR}/test-postgres/${name}")
+    set(script "${HOI_SOURCE_DIR}/scripts/postgres-test-cluster.sh")
+    add_test(NAME ${name}_postgres_start COMMAND bash "${script}" start "${state}")
+    add_test(NAME ${name}_postgres_stop COMMAND bash "${script}" stop "${state}")
+    set_tests_properties(${name}_postgres_start PROPERTIES FIXTURES_SETUP ${name}_postgres)
+    set_tests_properties(${name}_postgres_stop PROPERTIES FIXTURES_CLEANUP ${name}_postgres)
+    set(fixture FIXTURES_REQUIRED ${name}_postgres)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}"
-    ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}")
+    ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}" ${fixture})
 endfunction()
 
 # hoi_add_xvfb_test(<target> [TIMEOUT <s>] [LABELS <labels...>] [ENVIRONMENT <k=v...>])
