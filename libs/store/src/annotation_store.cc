@@ -337,6 +337,20 @@ struct StoreAccess {
   }
 };
 
+namespace internal {
+Stmt Prepare(const AnnotationStore& store, const std::string& sql) { return StoreAccess(store).Prepare(sql); }
+std::int64_t SampleIdOf(const AnnotationStore& store, const std::string& name) {
+  return StoreAccess(store).SampleId(name);
+}
+std::int64_t AnnotatorIdOf(const AnnotationStore& store, const std::string& name, const std::string& actor) {
+  return StoreAccess(store).AnnotatorIdInTxn(name, actor);
+}
+void WriteAudit(const AnnotationStore& store, const std::string& actor, const std::string& action,
+                std::optional<std::int64_t> sample_id, const nlohmann::json& details) {
+  StoreAccess(store).Audit(actor, action, sample_id, details);
+}
+}  // namespace internal
+
 void AnnotationStore::WriteTransaction(const std::function<void()>& body) {
   const std::string p = path_.string();
   HOI_CHECK(db_ != nullptr, "store: use of a moved-from AnnotationStore");

@@ -10,8 +10,18 @@
 #include <vector>
 
 #include "hoi/store/annotation_store.h"
+#include "sqlite_util.h"
 
 namespace hoi::store::internal {
+
+// The store's connection for its other source files (team.cc, …): a statement from the
+// connection's cache; a sample's id (throws naming the store when unknown); an annotator's id,
+// created with its audit row when new (inside a write transaction); one audit_log row.
+Stmt Prepare(const AnnotationStore& store, const std::string& sql);
+std::int64_t SampleIdOf(const AnnotationStore& store, const std::string& name);
+std::int64_t AnnotatorIdOf(const AnnotationStore& store, const std::string& name, const std::string& actor);
+void WriteAudit(const AnnotationStore& store, const std::string& actor, const std::string& action,
+                std::optional<std::int64_t> sample_id, const nlohmann::json& details);
 
 struct DecisionRow {
   DecisionTarget target;
