@@ -553,6 +553,7 @@ void AlignWindow::LoadSample(const QString& name) {
     return;
   }
   const gui::SampleScene& sc = *scene_;
+  seen_pose_id_ = gui::SeenId(*store_, sc.sample.name, store::ResultKind::kPose);
   start_pose_ = sc.ObjectPose();
   pose_ = start_pose_;
   undo_.clear();
@@ -948,7 +949,18 @@ void AlignWindow::Save() {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    store_->AddPose(n, store::kStageFine, pose_, store::Author::Annotator(options_.annotator), scene_->mesh_version);
+    const auto id = gui::WriteWithConfirmation(this, *store_, n, store::ResultKind::kPose, options_.annotator,
+                                               seen_pose_id_, [&] {
+                                                 return store_->AddPose(n, store::kStageFine, pose_,
+                                                                        store::Author::Annotator(options_.annotator),
+                                                                        scene_->mesh_version);
+                                               });
+    if (!id) {
+      Status(tr("not saved: the other annotator's pose of %1 stays").arg(Q(n)));
+      queue_->RefreshCurrent();
+      return;
+    }
+    seen_pose_id_ = *id;
     start_pose_ = pose_;
     scene_->pose = store_->LatestPose(n, store::kStageFine, scene_->mesh_version);
     scene_->pose_stage = store::kStageFine;

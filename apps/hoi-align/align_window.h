@@ -220,6 +220,7 @@ class AlignWindow : public QMainWindow {
   std::optional<body::PartMap> part_map_;
   std::optional<gui::SampleScene> scene_;
   geometry::Sim3 pose_, start_pose_;
+  std::int64_t seen_pose_id_ = 0;  // the latest fine pose when the sample opened (no silent overwrite)
   // One undoable edit: the state to go back to (a pose, or the flag's reason; nullopt:
   // unflagged).
   struct Edit {

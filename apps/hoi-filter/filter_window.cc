@@ -331,7 +331,11 @@ std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sa
     if (const auto v = versions.find(s.name); v != versions.end() && v->second >= 2) {
       st.status += QStringLiteral(" mesh v%1").arg(v->second);
     }
-    if (st.done) st.annotator = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
+    if (h || o) {
+      const QString last = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
+      st.status += tr(" · by %1").arg(last);
+      if (st.done) st.annotator = last;
+    }
   }
   return out;
 }
@@ -383,6 +387,7 @@ void FilterWindow::LoadSample(const QString& name) {
   }
   flipped_.reset();
   const gui::SampleScene& sc = *scene_;
+  for (store::ResultKind kind : kCheckedKinds) seen_[kind] = gui::SeenId(*store_, sc.sample.name, kind);
   human_shaded_ = prepared->human_shaded;
   human_silhouette_ = prepared->human_silhouette;
   UpdateHumanView();
@@ -551,7 +556,11 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    decision_id = store_->SetDecision(n, target, decision, options_.annotator);
+    const store::ResultKind kind =
+        target == DecisionTarget::kHuman ? store::ResultKind::kHumanDecision : store::ResultKind::kObjectDecision;
+    const auto id = CheckedWrite(kind, [&] { return store_->SetDecision(n, target, decision, options_.annotator); });
+    if (!id) return;
+    decision_id = *id;
   } catch (const std::exception& e) {
     Status(tr("not saved: %1").arg(e.what()));
     return;
@@ -566,6 +575,19 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
                   d ? Q(d->created_at) : QString()));
   UpdateDecisionLabels();
   queue_->RefreshCurrent();
+}
+
+std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write) {
+  const std::string n = scene_->sample.name;
+  const std::int64_t seen = seen_.count(kind) ? seen_.at(kind) : 0;
+  const auto id = gui::WriteWithConfirmation(this, *store_, n, kind, options_.annotator, seen, write);
+  if (!id) {
+    Status(tr("not saved: the other annotator's %1 of %2 stays").arg(Q(store::ToString(kind)), Q(n)));
+    queue_->RefreshCurrent();
+    return std::nullopt;
+  }
+  seen_[kind] = *id;
+  return id;
 }
 
 void FilterWindow::Pass() {
@@ -698,8 +720,13 @@ void FilterWindow::SaveMask() {
     }
     // The whole canvas, also what lies beyond the photo's border, with its offset.
     const store::MaskCanvas canvas = mask_canvas_->model().Canvas();
-    const int v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator,
-                                         canvas.offset_x, canvas.offset_y);
+    int v = 0;
+    const auto written = CheckedWrite(store::ResultKind::kObjectMask, [&]() -> std::int64_t {
+      v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator, canvas.offset_x,
+                                 canvas.offset_y);
+      return store_->LatestMask(n, "object")->id;  // the record's id (seen_); v is its version
+    });
+    if (!written) return;
     UndoEntry u{UndoEntry::kMask, n};
     u.mask_version = v;
     undo_.push_back(u);
@@ -799,7 +826,14 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
   const std::string n = scene_->sample.name;
   try {
     const auto previous = store_->LatestContactParts(n);
-    store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
+    const auto written = CheckedWrite(store::ResultKind::kContacts, [&] {
+      return store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
+    });
+    if (!written) {
+      // Declined: the picker shows the other annotator's parts again.
+      if (auto c = store_->LatestContactParts(n)) picker_->SetSelected(c->part_ids);
+      return;
+    }
     UndoEntry u{UndoEntry::kContacts, n};
     u.had_contacts = previous.has_value();
     if (previous) u.previous_parts = previous->part_ids;

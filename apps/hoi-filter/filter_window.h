@@ -13,6 +13,7 @@
 #include <QTimer>
 
 #include <chrono>
+#include <functional>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -33,6 +34,7 @@
 #include "hoi/render/offscreen_renderer.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/store/team.h"
 
 namespace hoi::gui {
 class ScenePrefetcher;
@@ -119,6 +121,13 @@ class FilterWindow : public QMainWindow {
   void BindShortcuts();
   void LoadSample(const QString& name);
   void Decide(store::DecisionTarget target, store::Decision decision);
+  // A write of the current sample through gui::WriteWithConfirmation (no silent overwrite);
+  // the record's id, or nullopt when the annotator kept the other result.
+  std::optional<std::int64_t> CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write);
+  static constexpr store::ResultKind kCheckedKinds[] = {store::ResultKind::kHumanDecision,
+                                                         store::ResultKind::kObjectDecision,
+                                                         store::ResultKind::kContacts, store::ResultKind::kObjectMask};
+  std::map<store::ResultKind, std::int64_t> seen_;  // latest record ids when the sample opened
   void UpdateHumanView();
   // The six views of the object (`preview`: a decimated copy of the canonical mesh to draw
   // instead, for the first frame of a freshly opened sample).

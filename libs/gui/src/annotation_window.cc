@@ -1,6 +1,8 @@
 #include "hoi/gui/annotation_window.h"
 
 #include <QDockWidget>
+#include <QMessageBox>
+#include <QStatusBar>
 
 #include <exception>
 #include <utility>
@@ -33,6 +35,8 @@ SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store,
   dock->setWidget(queue);
   dock->setFeatures(QDockWidget::DockWidgetMovable);
   window->addDockWidget(Qt::LeftDockWidgetArea, dock);
+  window->statusBar()->addPermanentWidget(queue->current_label());
+  window->installEventFilter(queue);
   return queue;
 }
 
@@ -42,6 +46,35 @@ void CloseQueueQuietly(SampleQueue* queue) noexcept {
   } catch (const std::exception&) {
     // The lease expires on its own.
   }
+}
+
+std::int64_t SeenId(const store::AnnotationStore& store, const std::string& sample, store::ResultKind kind) {
+  const auto r = store::LatestResult(store, sample, kind);
+  return r ? r->id : 0;
+}
+
+std::optional<std::int64_t> WriteWithConfirmation(QWidget* parent, store::AnnotationStore& store,
+                                                  const std::string& sample, store::ResultKind kind,
+                                                  const std::string& annotator, std::int64_t seen_id,
+                                                  const std::function<std::int64_t()>& write) {
+  store::OverwriteCheck check{annotator, seen_id, false};
+  try {
+    return store::CheckedWrite(store, sample, kind, check, write);
+  } catch (const store::OverwriteConflict& c) {
+    const QString kind_text = QString::fromStdString(store::ToString(kind));
+    QMessageBox box(QMessageBox::Warning, QObject::tr("Replace another annotator's result?"),
+                    QObject::tr("%1 saved the %2 of %3 at %4%5.\n\nReplace it with yours? Theirs stays in the "
+                                "history; the replacement is recorded.")
+                        .arg(QString::fromStdString(c.theirs.annotator), kind_text, QString::fromStdString(sample),
+                             QString::fromStdString(c.theirs.created_at),
+                             c.newer_than_seen ? QObject::tr(", after you opened the sample") : QString()),
+                    QMessageBox::Yes | QMessageBox::No, parent);
+    box.setObjectName(QStringLiteral("confirm_overwrite"));
+    box.setDefaultButton(QMessageBox::No);
+    if (box.exec() != QMessageBox::Yes) return std::nullopt;
+  }
+  check.confirmed = true;
+  return store::CheckedWrite(store, sample, kind, check, write);
 }
 
 bool OpenFirstSample(SampleQueue& queue) {

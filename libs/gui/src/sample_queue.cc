@@ -1,5 +1,8 @@
 #include "hoi/gui/sample_queue.h"
 
+#include <QColor>
+#include <QElapsedTimer>
+#include <QEvent>
 #include <QHBoxLayout>
 #include <QPushButton>
 #include <QVBoxLayout>
@@ -10,6 +13,7 @@
 #include <set>
 
 #include "hoi/core/error.h"
+#include "hoi/store/team.h"
 
 namespace hoi::gui {
 
@@ -30,6 +34,9 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   list_ = new QListWidget(this);
   progress_ = new QLabel(this);
   progress_->setWordWrap(true);
+  current_label_ = new QLabel(this);
+  current_label_->setObjectName(QStringLiteral("current_sample"));
+  current_label_->setTextFormat(Qt::RichText);
   auto* prev = new QPushButton(tr("◀ Prev"), this);
   auto* next = new QPushButton(tr("Next ▶"), this);
   auto* next_unfinished = new QPushButton(tr("Next unfinished"), this);
@@ -42,6 +49,7 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   nav->addWidget(next_unfinished);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(2, 2, 2, 2);
+  layout->addWidget(current_label_);
   layout->addLayout(filters);
   layout->addWidget(jump_);
   layout->addWidget(list_, 1);
@@ -54,13 +62,21 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   connect(jump_, &QLineEdit::returnPressed, this, [this] {
     if (Open(jump_->text().trimmed())) jump_->clear();
   });
-  connect(list_, &QListWidget::itemActivated, this, [this](QListWidgetItem* item) {
-    Open(item->data(Qt::UserRole).toString());
-  });
+  // A single click opens the row (Return / double click too); the list is re-read afterwards,
+  // once the click is handled (the item belongs to the list being rebuilt).
+  const auto open_item = [this](QListWidgetItem* item) {
+    if (Open(item->data(Qt::UserRole).toString())) QTimer::singleShot(0, this, [this] { Reload(); });
+  };
+  connect(list_, &QListWidget::itemActivated, this, open_item);
+  connect(list_, &QListWidget::itemClicked, this, open_item);
   connect(prev, &QPushButton::clicked, this, [this] { Previous(); });
   connect(next, &QPushButton::clicked, this, [this] { Next(); });
   connect(next_unfinished, &QPushButton::clicked, this, [this] { NextUnfinished(); });
   connect(&renew_timer_, &QTimer::timeout, this, [this] { RenewLease(); });
+  connect(&refresh_timer_, &QTimer::timeout, this, [this] {
+    if (!navigation_pending()) Reload();
+  });
+  SetRefreshInterval(std::chrono::seconds(20));
   nav_timer_.setSingleShot(true);
   nav_timer_.setInterval(0);
   connect(&nav_timer_, &QTimer::timeout, this, [this] { RunNavigation(); });
@@ -84,12 +100,108 @@ void SampleQueue::SetLeaseDuration(std::chrono::milliseconds duration) {
   renew_timer_.setInterval(static_cast<int>(std::max<std::int64_t>(duration.count() / 3, 50)));
 }
 
+void SampleQueue::SetRefreshInterval(std::chrono::milliseconds interval) {
+  refresh_timer_.stop();
+  if (interval.count() <= 0) return;
+  refresh_timer_.setInterval(static_cast<int>(interval.count()));
+  refresh_timer_.start();
+}
+
+void SampleQueue::SetReviewTask(const QString& task, bool reviewer) {
+  review_task_ = task.toStdString();
+  reviewer_ = reviewer;
+  if (reviewer) assigned_only_ = false;
+}
+
+bool SampleQueue::eventFilter(QObject* watched, QEvent* event) {
+  if (event->type() == QEvent::ActivationChange && watched == window() && window()->isActiveWindow() &&
+      !navigation_pending()) {
+    Reload();
+  }
+  return QWidget::eventFilter(watched, event);
+}
+
+void SampleQueue::ApplyReviews(const std::vector<store::Sample>& samples, std::vector<SampleState>& states) const {
+  if (review_task_.empty()) return;
+  const auto reviews = store::LatestReviews(*store_, review_task_);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    SampleState& st = states[i];
+    const bool finished = st.done;
+    const auto it = reviews.find(samples[i].name);
+    // A review applies while the result it judged is still the current one.
+    const bool applies = it != reviews.end() && finished &&
+                         it->second.result_ref == store::ResultRef(*store_, samples[i].name, review_task_);
+    if (applies) {
+      const store::Review& r = it->second;
+      st.review = r.verdict == store::Verdict::kApproved
+                      ? tr("approved by %1").arg(QString::fromStdString(r.reviewer))
+                      : tr("rejected by %1: %2").arg(QString::fromStdString(r.reviewer), QString::fromStdString(r.reason));
+      st.rejected = r.verdict == store::Verdict::kRejected;
+    } else if (finished) {
+      st.review = it != reviews.end() ? tr("resubmitted, awaiting review") : tr("awaiting review");
+    }
+    if (reviewer_) {
+      st.hidden = !finished;
+      st.done = applies;  // reviewed
+    } else if (st.rejected) {
+      st.done = false;    // back in the annotator's queue
+    }
+  }
+}
+
+SampleState SampleQueue::state(const QString& name) const {
+  for (size_t i = 0; i < all_.size(); ++i)
+    if (QString::fromStdString(all_[i].name) == name) return states_[i];
+  return {};
+}
+
+QString SampleQueue::leased_by(const QString& name) const {
+  const auto it = leases_.find(name.toStdString());
+  return it == leases_.end() ? QString() : QString::fromStdString(it->second);
+}
+
+void SampleQueue::UpdateCurrentLabel() {
+  if (current_.isEmpty()) {
+    current_label_->setText(tr("no sample open"));
+    return;
+  }
+  const SampleState st = state(current_);
+  QString text = QStringLiteral("<b>%1</b> · %2").arg(current_.toHtmlEscaped(),
+                                                     st.done ? tr("done") : tr("not done"));
+  if (!st.status.isEmpty()) text += QStringLiteral(" · ") + st.status.toHtmlEscaped();
+  if (!st.review.isEmpty()) {
+    text += st.rejected ? QStringLiteral(" · <span style='color:#c00000'><b>%1</b></span>").arg(st.review.toHtmlEscaped())
+                        : QStringLiteral(" · ") + st.review.toHtmlEscaped();
+  }
+  current_label_->setText(text);
+}
+
 void SampleQueue::Reload() {
+  ++reloads_;
   all_ = store_->ListSamples(base_filter_);
+  if (assigned_only_) {
+    const std::set<std::string> mine = store::AssignedSamples(*store_, annotator_);
+    if (!mine.empty()) std::erase_if(all_, [&mine](const store::Sample& s) { return !mine.count(s.name); });
+  }
   if (order_) order_(all_);
   states_.clear();
   if (state_fn_) states_ = state_fn_(all_);
   states_.resize(all_.size());
+  ApplyReviews(all_, states_);
+  {  // drop the hidden rows
+    std::vector<store::Sample> kept;
+    std::vector<SampleState> kept_states;
+    for (size_t i = 0; i < all_.size(); ++i) {
+      if (states_[i].hidden) continue;
+      kept.push_back(all_[i]);
+      kept_states.push_back(states_[i]);
+    }
+    all_ = std::move(kept);
+    states_ = std::move(kept_states);
+  }
+  leases_.clear();
+  for (const auto& [sample, lease] : store::ActiveLeases(*store_, task_))
+    if (lease.annotator != annotator_) leases_[sample] = lease.annotator;
   ReadNewReconstructions();
   rebuilding_ = true;
   const QString cat = category_->currentIndex() > 0 ? category_->currentText() : QString();
@@ -118,15 +230,19 @@ void SampleQueue::Rebuild() {
   list_->clear();
   for (int i : shown_) {
     const QString name = QString::fromStdString(all_[i].name);
-    auto* item = new QListWidgetItem(
-        QStringLiteral("%1 %2  %3").arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"), name,
-                                        states_[i].status),
-        list_);
+    QString text = QStringLiteral("%1 %2  %3").arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"), name,
+                                                  states_[i].status);
+    if (!states_[i].review.isEmpty()) text += QStringLiteral(" · ") + states_[i].review;
+    if (const auto l = leases_.find(all_[i].name); l != leases_.end())
+      text += QStringLiteral("  🔒 %1").arg(QString::fromStdString(l->second));
+    auto* item = new QListWidgetItem(text, list_);
+    if (states_[i].rejected) item->setForeground(QColor(200, 0, 0));
     item->setData(Qt::UserRole, name);
     if (name == current_) list_->setCurrentItem(item);
   }
   list_->blockSignals(false);
   progress_->setText(progress_text());
+  UpdateCurrentLabel();
 }
 
 QString SampleQueue::progress_text() const {
@@ -175,6 +291,7 @@ bool SampleQueue::Open(const QString& name) {
   list_->blockSignals(true);
   if (row >= 0) list_->setCurrentRow(row);
   list_->blockSignals(false);
+  UpdateCurrentLabel();
   if (!quiet_) {
     last_emitted_ = name;
     emit sampleOpened(name);
@@ -188,6 +305,7 @@ void SampleQueue::Close() {
   store_->Release(current_.toStdString(), task_, annotator_);
   current_.clear();
   last_emitted_.clear();
+  UpdateCurrentLabel();
   emit sampleClosed();
 }
 
@@ -213,6 +331,7 @@ bool SampleQueue::StepFrom(int direction, bool unfinished_only) {
     if (r == start) break;
     const int i = shown_[r];
     if (unfinished_only && states_[i].done) continue;
+    if (leases_.count(all_[i].name)) continue;  // another annotator holds it
     if (Open(QString::fromStdString(all_[i].name))) return true;
   }
   emit message(unfinished_only ? tr("no unfinished sample left") : tr("no further sample"));
@@ -228,6 +347,7 @@ void SampleQueue::Navigate(int steps, bool unfinished_only) {
 void SampleQueue::RunNavigation() {
   const int steps = std::exchange(pending_steps_, 0);
   const bool unfinished = std::exchange(pending_unfinished_, false);
+  Reload();  // move on fresh states: what others finished or hold meanwhile
   quiet_ = true;
   try {
     for (int i = 0; i < std::abs(steps); ++i) {
@@ -253,14 +373,25 @@ std::vector<std::string> SampleQueue::Neighbours(const QString& name) const {
   return out;
 }
 
-bool SampleQueue::Next() { return StepFrom(+1, false); }
-bool SampleQueue::Previous() { return StepFrom(-1, false); }
-bool SampleQueue::NextUnfinished() { return StepFrom(+1, true); }
+bool SampleQueue::Next() {
+  Reload();
+  return StepFrom(+1, false);
+}
+bool SampleQueue::Previous() {
+  Reload();
+  return StepFrom(-1, false);
+}
+bool SampleQueue::NextUnfinished() {
+  Reload();
+  return StepFrom(+1, true);
+}
 
 void SampleQueue::RefreshCurrent() {
   for (size_t i = 0; i < all_.size(); ++i) {
     if (QString::fromStdString(all_[i].name) != current_) continue;
-    states_[i] = state_fn_ ? state_fn_({all_[i]}).at(0) : SampleState{};
+    std::vector<SampleState> one{state_fn_ ? state_fn_({all_[i]}).at(0) : SampleState{}};
+    ApplyReviews({all_[i]}, one);
+    states_[i] = one[0];
   }
   ReadNewReconstructions();
   Rebuild();

@@ -249,6 +249,19 @@ bool RevokeLastReview(AnnotationStore& store, const std::string& sample, const s
   return done;
 }
 
+std::map<std::string, Review> LatestReviews(const AnnotationStore& store, const std::string& task) {
+  CheckTask(store, task);
+  std::map<std::string, Review> out;
+  Stmt s = internal::Prepare(
+      store,
+      "SELECT r.id, r.task, r.verdict, r.reason, r.result_ref, coalesce(a.name, ''), v.name, r.created_at, s.name "
+      "FROM reviews r LEFT JOIN annotators a ON a.id = r.annotator_id JOIN annotators v ON v.id = r.reviewer_id "
+      "JOIN samples s ON s.id = r.sample_id WHERE r.task = ? AND r.revoked_at IS NULL ORDER BY r.id");
+  s.Bind(1, task);
+  while (s.Step()) out[s.Text(8)] = ReviewFromRow(s);  // later rows replace earlier ones
+  return out;
+}
+
 ReviewStatus ReviewStatusOf(const AnnotationStore& store, const std::string& sample, const std::string& task) {
   ReviewStatus out;
   out.review = LatestReview(store, sample, task);

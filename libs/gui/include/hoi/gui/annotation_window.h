@@ -15,6 +15,7 @@
 #include "hoi/body/part_map.h"
 #include "hoi/gui/sample_queue.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/team.h"
 
 namespace hoi::gui {
 
@@ -28,7 +29,9 @@ std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesys
 std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path);
 
 // A queue of `task` for `annotator` (a child of `window`; `store` must outlive it) whose leases
-// last `lease` and whose rows show `states`, docked movable on the window's left under `title`.
+// last `lease` and whose rows show `states`, docked movable on the window's left under `title`;
+// the current sample's line (SampleQueue::current_label) sits in the window's status bar, and
+// the queue re-reads the store whenever the window becomes active.
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
                              const QString& annotator, std::chrono::milliseconds lease,
                              SampleQueue::StatesFunction states, const QString& title);
@@ -36,6 +39,19 @@ SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store,
 // Releases the queue's lease (for a window's destructor, while the store is still open); null is
 // fine and a failure is swallowed: the lease then expires on its own.
 void CloseQueueQuietly(SampleQueue* queue) noexcept;
+
+// Writes through store::CheckedWrite (hoi/store/team.h). When the write would replace another
+// annotator's result, asks the annotator with a modal question naming who saved what when
+// (object name "confirm_overwrite"; Yes replaces, No keeps theirs) and, on Yes, writes again
+// with the confirmation, recorded in the audit log. Returns the write's id, or nullopt when
+// the annotator declined; a store error propagates.
+std::optional<std::int64_t> WriteWithConfirmation(QWidget* parent, store::AnnotationStore& store,
+                                                  const std::string& sample, store::ResultKind kind,
+                                                  const std::string& annotator, std::int64_t seen_id,
+                                                  const std::function<std::int64_t()>& write);
+
+// The id of the latest record of `kind` (0: none): what a window remembers on opening a sample.
+std::int64_t SeenId(const store::AnnotationStore& store, const std::string& sample, store::ResultKind kind);
 
 // Opens the first unfinished sample, else the first sample; false when none could be claimed.
 bool OpenFirstSample(SampleQueue& queue);

@@ -5,6 +5,16 @@
 // skipped). Filters by category and status (all, unfinished, finished, new reconstruction: a new
 // object mesh version awaiting its object decision, store::SampleFilter::new_reconstruction), progress (done / total and per annotator),
 // jump by name, previous / next / next unfinished.
+//
+// Team work (hoi/store/team.h): the list is re-read from the store on every move to another
+// sample, when the window becomes active and every refresh interval (default 20 s), so a
+// sample another annotator finished or holds is shown as such (✔ / 🔒 name) and skipped by
+// "next unfinished" (and a held one by every move). A single click on a row opens it. When the
+// annotator has assignments (hoi-store assign) only the assigned samples are listed. The
+// current sample's name, state and author are always shown in current_label() (the apps put
+// it in the status bar). With SetReviewTask the rows carry review states: for an annotator a
+// rejected sample is unfinished again and shows the reason; for a reviewer only finished
+// samples are listed and "done" means reviewed.
 
 #include <QComboBox>
 #include <QLabel>
@@ -15,6 +25,7 @@
 
 #include <chrono>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -28,6 +39,9 @@ struct SampleState {
   bool done = false;
   QString status;     // short text, e.g. "human pass · object —"
   QString annotator;  // who finished it (for per-annotator progress); empty when not done
+  bool hidden = false;  // not listed at all (e.g. an unfinished sample in review mode)
+  QString review;     // review state text (set by the queue with SetReviewTask), e.g. "rejected by rita: …"
+  bool rejected = false;  // the current result was rejected in review
 };
 
 class SampleQueue : public QWidget {
@@ -48,6 +62,19 @@ class SampleQueue : public QWidget {
   void SetOrder(std::function<void(std::vector<store::Sample>&)> order);
   // Lease length; the renew timer fires at a third of it.
   void SetLeaseDuration(std::chrono::milliseconds duration);
+  // How often the list is re-read from the store while idle (0: never).
+  void SetRefreshInterval(std::chrono::milliseconds interval);
+  // Review states of `task` ("filter"/"align") on the rows; `reviewer`: the reviewer's queue.
+  void SetReviewTask(const QString& task, bool reviewer);
+  // List only the samples assigned to the annotator when there are any (default true; off for reviewers).
+  void SetAssignedOnly(bool assigned_only) { assigned_only_ = assigned_only; }
+  // The state of a listed sample (default state when not listed).
+  SampleState state(const QString& name) const;
+  // Who else holds a lease on a sample (empty: nobody else), as of the latest reload.
+  QString leased_by(const QString& name) const;
+  QLabel* current_label() const { return current_label_; }
+  QListWidget* list() const { return list_; }
+  int reloads() const { return reloads_; }  // for tests: how often the list was re-read
 
   // Re-reads samples and states from the store (keeps the current sample).
   void Reload();
@@ -81,6 +108,9 @@ class SampleQueue : public QWidget {
   QLabel* progress_label() const { return progress_; }
   QString progress_text() const;
 
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override;  // window activation → Reload
+
  signals:
   void sampleOpened(const QString& name);
   void sampleClosed();
@@ -88,6 +118,8 @@ class SampleQueue : public QWidget {
 
  private:
   void Rebuild();
+  void ApplyReviews(const std::vector<store::Sample>& samples, std::vector<SampleState>& states) const;
+  void UpdateCurrentLabel();
   void RunNavigation();
   void ReadNewReconstructions();
   bool StepFrom(int direction, bool unfinished_only);
@@ -116,6 +148,13 @@ class SampleQueue : public QWidget {
   bool quiet_ = false;       // inside a navigation batch: opens emit nothing
   QString last_emitted_;     // the sample of the latest sampleOpened
   bool rebuilding_ = false;
+  QTimer refresh_timer_;
+  std::map<std::string, std::string> leases_;  // sample → other annotator holding it
+  std::string review_task_;
+  bool reviewer_ = false;
+  bool assigned_only_ = true;
+  QLabel* current_label_ = nullptr;
+  int reloads_ = 0;
 };
 
 }  // namespace hoi::gui

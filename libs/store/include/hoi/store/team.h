@@ -129,6 +129,8 @@ struct ReviewStatus {
   std::optional<Review> review;  // the latest review, also when it no longer applies
   bool resubmitted = false;      // pending because the result changed after a review
 };
+// The latest unrevoked review of `task` of every reviewed sample, by sample name (one query).
+std::map<std::string, Review> LatestReviews(const AnnotationStore& store, const std::string& task);
 ReviewStatus ReviewStatusOf(const AnnotationStore& store, const std::string& sample, const std::string& task);
 // Samples per review state of `task` ("unfinished", "pending", "approved", "rejected").
 std::map<std::string, std::int64_t> ReviewCounts(const AnnotationStore& store, const std::string& task);

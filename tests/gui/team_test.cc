@@ -1,0 +1,208 @@
+// QtTest tests of working as a team: two windows of the real apps with different annotators
+// on one store (no silent overwrite, fresh queues, single-click rows, the current sample's
+// line), and review (reject → back in the annotator's queue with the reason).
+// Run under xvfb-run (see CMakeLists.txt).
+#include <QAbstractButton>
+#include <QApplication>
+#include <QListWidget>
+#include <QMessageBox>
+#include <QSettings>
+#include <QStandardPaths>
+#include <QtTest/QtTest>
+
+#include <filesystem>
+
+#include "align_window.h"
+#include "filter_window.h"
+#include "gui_fixture.h"
+#include "gui_test_util.h"
+#include "hoi/store/team.h"
+
+namespace fs = std::filesystem;
+using hoi::gui_test::Present;
+using hoi::gui_test::ShowAndWait;
+using hoi::gui_test::TestRoot;
+using hoi::store::Decision;
+using hoi::store::DecisionTarget;
+
+namespace {
+
+hoi::gui_test::GuiFixture PassedFixture(const char* name) {
+  auto fx = hoi::gui_test::MakeGuiFixture(TestRoot(name));
+  auto st = hoi::store::AnnotationStore::Open(fx.store);
+  for (const std::string& s : fx.samples) {
+    st.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
+    st.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
+  }
+  return fx;
+}
+
+hoi::align::AlignOptions AlignOpts(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
+  hoi::align::AlignOptions o;
+  o.store = fx.store;
+  o.annotator = annotator;
+  o.part_map = fx.part_map;
+  o.novel_view_size = 160;
+  return o;
+}
+
+hoi::filter::FilterOptions FilterOpts(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
+  hoi::filter::FilterOptions o;
+  o.store = fx.store;
+  o.annotator = annotator;
+  o.part_map = fx.part_map;
+  o.six_view_size = 120;
+  return o;
+}
+
+// Answers the next "replace another annotator's result?" question (Yes or No) and records
+// its text in *text; polls until one is shown.
+void AnswerOverwriteQuestion(bool yes, QString* text) {
+  auto* timer = new QTimer(qApp);
+  timer->setInterval(20);
+  QObject::connect(timer, &QTimer::timeout, timer, [timer, yes, text] {
+    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+    if (!box || box->objectName() != "confirm_overwrite") return;
+    if (text) *text = box->text();
+    box->button(yes ? QMessageBox::Yes : QMessageBox::No)->click();
+    timer->stop();
+    timer->deleteLater();
+  });
+  timer->start();
+}
+
+// Clicks once on the row of `name` in a queue's list; false when it is not listed.
+bool ClickRow(hoi::gui::SampleQueue* queue, const QString& name) {
+  QListWidget* list = queue->list();
+  for (int r = 0; r < list->count(); ++r) {
+    QListWidgetItem* item = list->item(r);
+    if (item->data(Qt::UserRole).toString() != name) continue;
+    list->scrollToItem(item);
+    QTest::mouseClick(list->viewport(), Qt::LeftButton, {}, list->visualItemRect(item).center());
+    return true;
+  }
+  return false;
+}
+
+QString RowText(hoi::gui::SampleQueue* queue, const QString& name) {
+  QListWidget* list = queue->list();
+  for (int r = 0; r < list->count(); ++r)
+    if (list->item(r)->data(Qt::UserRole).toString() == name) return list->item(r)->text();
+  return {};
+}
+
+}  // namespace
+
+class TeamTest : public QObject {
+  Q_OBJECT
+ private slots:
+  void initTestCase() {
+    QStandardPaths::setTestModeEnabled(true);
+    QSettings().clear();
+  }
+
+  // Two hoi-align windows, alice and bob, on one store. Bob cannot take the sample alice holds
+  // (shown locked in his list); once she saved it and moved on, his list says so at once, his
+  // "next unannotated" skips it, and a single click opens it. His save over her pose asks
+  // first: No keeps hers, Yes keeps both in the history and is audited; her window's list
+  // then says bob's.
+  void alignSecondAnnotatorMustConfirmReplacingAPose() {
+    const auto fx = PassedFixture("team_align");
+    hoi::align::AlignWindow alice(AlignOpts(fx, "alice"));
+    hoi::align::AlignWindow bob(AlignOpts(fx, "bob"));
+    ShowAndWait(alice);
+    QTRY_VERIFY_WITH_TIMEOUT(!alice.scoring_pending() && !bob.scoring_pending(), 60000);
+    QVERIFY(alice.queue()->Open("box/s000"));
+    bob.queue()->Reload();
+    QVERIFY2(RowText(bob.queue(), "box/s000").contains("🔒 alice"), qPrintable(RowText(bob.queue(), "box/s000")));
+    QVERIFY(!bob.queue()->Open("box/s000"));
+    QVERIFY(bob.last_status().contains("alice"));
+
+    alice.Step(hoi::align::AlignWindow::Op::kTranslate, 0, +1, true);
+    alice.Save();
+    QVERIFY2(alice.last_status().startsWith("saved"), qPrintable(alice.last_status()));
+    QVERIFY(alice.queue()->current_label()->text().contains("box/s000"));
+    QVERIFY(alice.queue()->current_label()->text().contains("fine by alice"));
+    QVERIFY(alice.queue()->Open("box/s001"));  // moves on: the lease on s000 is released
+
+    // Bob's window becomes active: its list is re-read.
+    const int reloads = bob.queue()->reloads();
+    ShowAndWait(bob);
+    QTRY_VERIFY(bob.queue()->reloads() > reloads);
+    QVERIFY2(RowText(bob.queue(), "box/s000").contains("fine by alice"), qPrintable(RowText(bob.queue(), "box/s000")));
+    QVERIFY(bob.queue()->NextUnfinished());
+    QVERIFY(bob.current_sample() != "box/s000");
+    QVERIFY(bob.current_sample() != "box/s001");  // alice holds it
+
+    QVERIFY(ClickRow(bob.queue(), "box/s000"));  // one click opens the row
+    QTRY_COMPARE(bob.shown_sample(), QString("box/s000"));
+    QVERIFY(bob.queue()->current_label()->text().contains("fine by alice"));
+    auto st = hoi::store::AnnotationStore::Open(fx.store);
+    const hoi::geometry::Sim3 alices = Present(st.LatestPose("box/s000", hoi::store::kStageFine)).object_from_canonical;
+    bob.Step(hoi::align::AlignWindow::Op::kTranslate, 1, +1, true);
+
+    QString question;
+    AnswerOverwriteQuestion(false, &question);
+    bob.Save();
+    QVERIFY2(question.contains("alice"), qPrintable(question));
+    QVERIFY2(bob.last_status().startsWith("not saved"), qPrintable(bob.last_status()));
+    QCOMPARE(st.PoseHistory("box/s000", hoi::store::kStageFine).size(), size_t(1));
+
+    AnswerOverwriteQuestion(true, &question);
+    bob.Save();
+    QVERIFY2(bob.last_status().startsWith("saved"), qPrintable(bob.last_status()));
+    const auto history = st.PoseHistory("box/s000", hoi::store::kStageFine);
+    QCOMPARE(history.size(), size_t(2));
+    QCOMPARE(history[0].author.annotator, std::string("alice"));
+    QCOMPARE(history[1].author.annotator, std::string("bob"));
+    QVERIFY((history[0].object_from_canonical.translation - alices.translation).norm() < 1e-12);
+    QVERIFY((history[1].object_from_canonical.translation - alices.translation).norm() > 1e-3);
+    const auto log = st.AuditLog("box/s000");
+    QCOMPARE(log.back().action, std::string("confirm_overwrite"));
+    QCOMPARE(log.back().details["replaced_annotator"].get<std::string>(), std::string("alice"));
+    // A second save of his own needs no question.
+    bob.Step(hoi::align::AlignWindow::Op::kTranslate, 1, +1, false);
+    bob.Save();
+    QVERIFY2(bob.last_status().startsWith("saved"), qPrintable(bob.last_status()));
+
+    ShowAndWait(alice);
+    QTRY_VERIFY2(RowText(alice.queue(), "box/s000").contains("fine by bob"), qPrintable(RowText(alice.queue(), "box/s000")));
+  }
+
+  // Two hoi-filter windows: a decision over another annotator's decision asks first; the
+  // periodic refresh shows what the other window decided.
+  void filterSecondAnnotatorMustConfirmReplacingADecision() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("team_filter"));
+    hoi::filter::FilterWindow alice(FilterOpts(fx, "alice"));
+    hoi::filter::FilterWindow bob(FilterOpts(fx, "bob"));
+    bob.queue()->SetRefreshInterval(std::chrono::milliseconds(100));
+    QVERIFY(alice.queue()->Open("box/s000"));
+    alice.ShowScreen(hoi::filter::FilterWindow::kHuman);
+    alice.Pass();
+    alice.ShowScreen(hoi::filter::FilterWindow::kObject);
+    alice.Pass();
+    QVERIFY(alice.queue()->Open("box/s001"));
+    QTRY_VERIFY2(RowText(bob.queue(), "box/s000").startsWith("✔"), qPrintable(RowText(bob.queue(), "box/s000")));
+    QVERIFY(RowText(bob.queue(), "box/s000").contains("by alice"));
+    QVERIFY(RowText(bob.queue(), "box/s001").contains("🔒 alice"));
+    QVERIFY(bob.queue()->NextUnfinished());
+    QCOMPARE(bob.current_sample(), QString("box/s002"));
+
+    QVERIFY(bob.queue()->Open("box/s000"));
+    bob.ShowScreen(hoi::filter::FilterWindow::kHuman);
+    QString question;
+    AnswerOverwriteQuestion(true, &question);
+    bob.Delete();
+    QVERIFY2(question.contains("alice") && question.contains("human decision"), qPrintable(question));
+    auto st = hoi::store::AnnotationStore::Open(fx.store);
+    const auto history = st.DecisionHistory("box/s000", DecisionTarget::kHuman);
+    QCOMPARE(history.size(), size_t(2));
+    QCOMPARE(history[0].annotator, std::string("alice"));
+    QCOMPARE(history[1].annotator, std::string("bob"));
+    QCOMPARE(history[1].decision, Decision::kDelete);
+    QCOMPARE(st.AuditLog("box/s000").back().action, std::string("confirm_overwrite"));
+  }
+};
+
+QTEST_MAIN(TeamTest)
+#include "team_test.moc"
