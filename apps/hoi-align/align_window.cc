@@ -24,6 +24,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
+#include "hoi/gui/review_panel.h"
 #include "hoi/gui/queue_scorer.h"
 #include "hoi/gui/scene_prefetcher.h"
 #include "hoi/geometry/mesh_query.h"
@@ -39,6 +40,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kTask = "align";
+constexpr const char* kReviewTask = "align-review";  // the reviewers' leases
 // Which stage's pose a sample opens with (and the queue's ordering figure is computed for).
 // `input`: a new object mesh version that import-object placed and hoi-coarse has not yet.
 const std::vector<std::string>& StagePreference() {
@@ -175,7 +177,9 @@ void AlignWindow::closeEvent(QCloseEvent* event) {
 }
 
 void AlignWindow::BuildUi() {
-  queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
+  // A reviewer's leases are of their own task: reviewing never blocks an annotator.
+  queue_ = gui::MakeDockedQueue(this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator),
+                               options_.lease,
                                [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
                                tr("Samples (lowest human+object IoU first)"));
   if (!options_.all_samples) {
@@ -184,6 +188,9 @@ void AlignWindow::BuildUi() {
     queue_->SetBaseFilter(f);
   }
   queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
+  queue_->SetReviewTask(kTask, options_.review);
+  review_ = new gui::ReviewPanel(this, store_.get(), queue_, kTask, Q(options_.annotator), options_.review);
+  connect(review_, &gui::ReviewPanel::message, this, [this](const QString& m) { Status(m); });
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::sampleClosed, this, [this] { FlushUpdates(); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
@@ -402,6 +409,7 @@ void AlignWindow::BindShortcuts() {
   s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
+  review_->BindShortcuts(s);
 }
 
 double AlignWindow::step(Op op, bool coarse) const {
@@ -942,6 +950,10 @@ void AlignWindow::ResetPose() {
 
 void AlignWindow::Save() {
   if (!scene_) return;
+  if (options_.review) {
+    Status(tr("review mode: poses are not saved; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return;
+  }
   FlushUpdates();  // the readout in the message is the saved pose's
   const std::string n = scene_->sample.name;
   try {
@@ -961,6 +973,7 @@ void AlignWindow::Save() {
       return;
     }
     seen_pose_id_ = *id;
+    review_->Refresh();  // a rejected result saved anew awaits review again
     start_pose_ = pose_;
     scene_->pose = store_->LatestPose(n, store::kStageFine, scene_->mesh_version);
     scene_->pose_stage = store::kStageFine;

@@ -55,6 +55,7 @@ class MeshQuery;
 }
 namespace hoi::gui {
 class QueueScorer;
+class ReviewPanel;
 class ScenePrefetcher;
 }
 
@@ -65,6 +66,9 @@ struct AlignOptions {
   std::string annotator;
   std::filesystem::path part_map;  // for the contact readout (optional)
   bool all_samples = false;        // queue every sample, not only those that passed filtering
+  // Review mode (a reviewer): walk the finished samples showing the annotator's fine pose and
+  // approve or reject it (gui::ReviewPanel); nothing else is saved.
+  bool review = false;
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
   int novel_view_size = 300;       // pixels (square)
   int collision_samples = 2000;    // surface samples per mesh for the live collision readout
@@ -154,6 +158,7 @@ class AlignWindow : public QMainWindow {
   const UpdateTimings& timings() const { return timings_; }
   store::AnnotationStore& store() { return *store_; }
   gui::SampleQueue* queue() const { return queue_; }
+  gui::ReviewPanel* review_panel() const { return review_; }
   gui::ShortcutManager* shortcuts() const { return shortcuts_; }
   gui::ImageView* main_view() const { return main_view_; }
   gui::ImageView* novel_view(int i) const { return novel_[i]; }
@@ -261,6 +266,7 @@ class AlignWindow : public QMainWindow {
 
 
   gui::SampleQueue* queue_ = nullptr;
+  gui::ReviewPanel* review_ = nullptr;
   gui::ShortcutManager* shortcuts_ = nullptr;
   gui::ImageView* main_view_ = nullptr;
   std::array<gui::ImageView*, 3> novel_{};

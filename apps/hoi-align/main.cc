@@ -1,4 +1,4 @@
-// hoi-align [STORE] [--annotator NAME] [--part-map FILE] [--all]
+// hoi-align [STORE] [--annotator NAME] [--part-map FILE] [--all] [--review]
 // The alignment app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
 // from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
   cli.add_option("--collision-samples", options.collision_samples,
                  "surface samples per mesh for the live collision readout")
       ->capture_default_str();
+  cli.add_flag("--review", options.review,
+               "review mode: walk the finished samples showing the annotator's fine pose; approve (Y) or reject "
+               "with a preset reason (Ctrl+1..4) or a written one (Ctrl+E); a rejected sample goes back to its "
+               "annotator's queue with the reason; nothing else is changed");
   cli.set_version_flag("--version", hoi::VersionText("hoi-align"));
   cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {

@@ -18,6 +18,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
+#include "hoi/gui/review_panel.h"
 #include "hoi/gui/qt_image.h"
 #include "hoi/gui/scene_prefetcher.h"
 #include "hoi/image/image.h"
@@ -33,6 +34,7 @@ using store::DecisionTarget;
 namespace {
 
 constexpr const char* kTask = "filter";
+constexpr const char* kReviewTask = "filter-review";  // the reviewers' leases
 
 // Stages whose pose the object screen shows, by preference (of the shown mesh version); `input`
 // is where import-object placed a new reconstruction before hoi-coarse ran.
@@ -83,11 +85,16 @@ FilterWindow::~FilterWindow() {
 }
 
 void FilterWindow::BuildUi() {
-  queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
+  // A reviewer's leases are of their own task: reviewing never blocks an annotator.
+  queue_ = gui::MakeDockedQueue(this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator),
+                               options_.lease,
                                [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
                                tr("Samples"));
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
+  queue_->SetReviewTask(kTask, options_.review);
+  review_ = new gui::ReviewPanel(this, store_.get(), queue_, kTask, Q(options_.annotator), options_.review);
+  connect(review_, &gui::ReviewPanel::message, this, [this](const QString& m) { Status(m); });
 
   tabs_ = new QTabWidget(this);
   setCentralWidget(tabs_);
@@ -295,6 +302,7 @@ void FilterWindow::BindShortcuts() {
          [this] { AssignSelectedTemplate(); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
+  review_->BindShortcuts(s);
 }
 
 bool FilterWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
@@ -579,6 +587,10 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
 
 std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write) {
   const std::string n = scene_->sample.name;
+  if (options_.review) {
+    Status(tr("review mode: nothing is changed; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return std::nullopt;
+  }
   const std::int64_t seen = seen_.count(kind) ? seen_.at(kind) : 0;
   const auto id = gui::WriteWithConfirmation(this, *store_, n, kind, options_.annotator, seen, write);
   if (!id) {
@@ -587,6 +599,7 @@ std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind, c
     return std::nullopt;
   }
   seen_[kind] = *id;
+  review_->Refresh();  // a rejected result changed awaits review again
   return id;
 }
 
@@ -802,6 +815,10 @@ void FilterWindow::AssignSelectedTemplate() {
     return;
   }
   const std::string n = scene_->sample.name;
+  if (options_.review) {
+    Status(tr("review mode: nothing is changed; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return;
+  }
   fs::path path = item->data(Qt::UserRole).toString().toStdString();
   const std::string root = store_->dataset_root();
   std::string stored = path.string();
@@ -830,7 +847,7 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
       return store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
     });
     if (!written) {
-      // Declined: the picker shows the other annotator's parts again.
+      // Declined (or review mode): the picker shows the stored parts again.
       if (auto c = store_->LatestContactParts(n)) picker_->SetSelected(c->part_ids);
       return;
     }

@@ -37,6 +37,7 @@
 #include "hoi/store/team.h"
 
 namespace hoi::gui {
+class ReviewPanel;
 class ScenePrefetcher;
 }
 
@@ -48,6 +49,9 @@ struct FilterOptions {
   std::filesystem::path templates;  // template library <category>/*.ply|obj (optional)
   std::filesystem::path part_map;   // part-map JSON (hoi/body/part_map.h) for the contact picker
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
+  // Review mode (a reviewer): walk the finished samples showing the annotator's decisions,
+  // mask and contacts, and approve or reject them (gui::ReviewPanel); nothing else is changed.
+  bool review = false;
   int mask_margin = 64;             // canvas pixels beyond each photo border (at least: grown
                                     // to hold a saved canvas that reaches further)
   int six_view_size = 200;          // pixels per object view
@@ -92,6 +96,7 @@ class FilterWindow : public QMainWindow {
   // For tests and screenshots.
   store::AnnotationStore& store() { return *store_; }
   gui::SampleQueue* queue() const { return queue_; }
+  gui::ReviewPanel* review_panel() const { return review_; }
   gui::MaskCanvas* mask_canvas() const { return mask_canvas_; }
   gui::PartPicker* picker() const { return picker_; }
   QTabWidget* tabs() const { return tabs_; }
@@ -163,6 +168,7 @@ class FilterWindow : public QMainWindow {
   std::vector<UndoEntry> undo_;
 
   gui::SampleQueue* queue_ = nullptr;
+  gui::ReviewPanel* review_ = nullptr;
   QTabWidget* tabs_ = nullptr;
   gui::ShortcutManager* shortcuts_ = nullptr;
   // human

@@ -1,4 +1,4 @@
-// hoi-filter [STORE] [--annotator NAME] [--templates DIR] [--part-map FILE]
+// hoi-filter [STORE] [--annotator NAME] [--templates DIR] [--part-map FILE] [--review]
 // The filtering app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
 // from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
@@ -23,6 +23,10 @@ int main(int argc, char** argv) {
                  "mask canvas pixels beyond each photo border (more where a saved mask version reaches "
                  "further; the whole canvas is saved with each version)")
       ->capture_default_str();
+  cli.add_flag("--review", options.review,
+               "review mode: walk the finished samples showing the annotator's decisions, mask and contacts; approve (Y) or reject "
+               "with a preset reason (Ctrl+1..4) or a written one (Ctrl+E); a rejected sample goes back to its "
+               "annotator's queue with the reason; nothing else is changed");
   cli.set_version_flag("--version", hoi::VersionText("hoi-filter"));
   cli.allow_extras();  // Qt's own options (-platform, …) pass through to QApplication
   try {

@@ -22,6 +22,7 @@
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
+#include "hoi/store/team.h"
 
 namespace {
 
@@ -89,6 +90,12 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
   }
   for (const auto& r : st.runs_per_version) {
     fmt::print("  {:<14} {:<28} {} {}\n", r.tool, r.version, r.runs, r.last_started_at);
+  }
+  fmt::print("review states (samples: unfinished / pending / approved / rejected)\n");
+  for (const char* task : {hoi::store::kTaskFilter, hoi::store::kTaskAlign}) {
+    const auto c = hoi::store::ReviewCounts(store, task);
+    fmt::print("  {:<8} {} / {} / {} / {}\n", task, c.at("unfinished"), c.at("pending"), c.at("approved"),
+               c.at("rejected"));
   }
 }
 
@@ -259,7 +266,9 @@ int main(int argc, char** argv) {
   filter.Add(list);
 
   auto* status = app.add_subcommand(
-      "status", "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version");
+      "status",
+      "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version; "
+      "samples per review state (unfinished, pending, approved, rejected) of the filter and align tasks");
   status->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   status->add_flag("--json", json_output, "Print JSON instead of text");
 
@@ -274,6 +283,20 @@ int main(int argc, char** argv) {
   auto* show = app.add_subcommand("show", "Everything about one sample as JSON (poses per stage as R, t, s)");
   show->add_option("STORE", store_path, "Store file (.hoidb)")->required();
   show->add_option("SAMPLE", sample, "Sample name <category>/<sample_id>")->required();
+
+  std::string assign_annotators;
+  double assign_overlap = 0;
+  std::uint64_t assign_seed = 1;
+  auto* assign = app.add_subcommand(
+      "assign",
+      "Assign the samples that have no assignment yet to annotators: shuffled with --seed, round-robin; the first "
+      "--overlap fraction also goes to the next annotator (doubly annotated, for `agreement`). An annotator's "
+      "hoi-filter and hoi-align queues then list only their samples. Prints the split as JSON.");
+  assign->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  assign->add_option("--annotators", assign_annotators, "Comma-separated annotator names, e.g. a,b,c")->required();
+  assign->add_option("--overlap", assign_overlap, "Fraction of the samples given to two annotators, [0, 1]")
+      ->capture_default_str();
+  assign->add_option("--seed", assign_seed, "Shuffle seed")->capture_default_str();
 
   try {
     app.parse(argc, argv);
@@ -402,6 +425,22 @@ int main(int argc, char** argv) {
                              .dump(2));
       return predictions.problems.empty() ? kExitOk : kExitPartial;
     }
+    if (*assign) {
+      auto store = AnnotationStore::Open(store_path, open);
+      hoi::store::AssignOptions options;
+      for (std::string_view rest = assign_annotators; !rest.empty();) {
+        const size_t comma = rest.find(',');
+        options.annotators.emplace_back(rest.substr(0, comma));
+        rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+      }
+      options.overlap = assign_overlap;
+      options.seed = assign_seed;
+      const auto r = hoi::store::AssignSamples(store, options, "hoi-store assign");
+      fmt::print("{}\n", nlohmann::json{{"batch", r.batch}, {"samples", r.samples}, {"doubly", r.doubly},
+                                        {"per_annotator", r.per_annotator}}
+                             .dump(2));
+      return kExitOk;
+    }
     hoi::store::OpenOptions read_only = open;
     read_only.readonly = true;
     if (*verify) {
@@ -444,6 +483,8 @@ int main(int argc, char** argv) {
           }
         }
         j["interrupted_runs"] = interrupted;
+        for (const char* task : {hoi::store::kTaskFilter, hoi::store::kTaskAlign})
+          j["review_states"][task] = hoi::store::ReviewCounts(store, task);
         fmt::print("{}\n", j.dump(2));
       } else {
         PrintStatusText(st, store);

@@ -5,7 +5,9 @@
 #include <QAbstractButton>
 #include <QApplication>
 #include <QListWidget>
+#include <QElapsedTimer>
 #include <QMessageBox>
+#include <QToolBar>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
@@ -16,6 +18,7 @@
 #include "filter_window.h"
 #include "gui_fixture.h"
 #include "gui_test_util.h"
+#include "hoi/gui/review_panel.h"
 #include "hoi/store/team.h"
 
 namespace fs = std::filesystem;
@@ -201,6 +204,104 @@ class TeamTest : public QObject {
     QCOMPARE(history[1].annotator, std::string("bob"));
     QCOMPARE(history[1].decision, Decision::kDelete);
     QCOMPARE(st.AuditLog("box/s000").back().action, std::string("confirm_overwrite"));
+  }
+
+  // Review in hoi-align: the reviewer's queue lists the finished samples only; one key rejects
+  // with a preset reason and moves on, one key approves; the rejected sample is back in the
+  // annotator's queue with the reason on screen until it is saved anew.
+  void alignReviewRejectSendsTheSampleBackWithTheReason() {
+    const auto fx = PassedFixture("team_review_align");
+    {
+      hoi::align::AlignWindow alice(AlignOpts(fx, "alice"));
+      for (const char* n : {"box/s000", "box/s001"}) {
+        QVERIFY(alice.queue()->Open(n));
+        alice.Step(hoi::align::AlignWindow::Op::kTranslate, 0, +1, false);
+        alice.Save();
+        QVERIFY2(alice.last_status().startsWith("saved"), qPrintable(alice.last_status()));
+      }
+    }
+    auto opts = AlignOpts(fx, "rita");
+    opts.review = true;
+    hoi::align::AlignWindow rita(opts);
+    ShowAndWait(rita);
+    QTRY_VERIFY_WITH_TIMEOUT(!rita.scoring_pending(), 60000);
+    QStringList listed = rita.queue()->listed();
+    listed.sort();
+    QCOMPARE(listed, (QStringList{"box/s000", "box/s001"}));  // s002 is not finished
+    QVERIFY(rita.queue()->Open("box/s000"));
+    QVERIFY(rita.review_panel()->label()->text().contains("by alice"));
+    rita.Save();  // a reviewer saves no pose
+    QVERIFY(rita.last_status().startsWith("review mode"));
+    QElapsedTimer step;
+    step.start();
+    QTest::keyClick(&rita, Qt::Key_1, Qt::ControlModifier);  // reject: preset 1
+    QTRY_COMPARE(rita.shown_sample(), QString("box/s001"));   // moved on to the next awaiting review
+    qInfo("review step (reject key → next sample shown): %lld ms", static_cast<long long>(step.elapsed()));
+    QTest::keyClick(&rita, Qt::Key_Y);  // approve
+    auto st = hoi::store::AnnotationStore::Open(fx.store);
+    QTRY_COMPARE(hoi::store::ReviewStatusOf(st, "box/s001", "align").state, hoi::store::ReviewState::kApproved);
+    const auto s0 = hoi::store::ReviewStatusOf(st, "box/s000", "align");
+    QCOMPARE(s0.state, hoi::store::ReviewState::kRejected);
+    const QString preset = hoi::gui::ReviewPanel::PresetReasons("align").at(0);
+    QCOMPARE(QString::fromStdString(Present(s0.review).reason), preset);
+    QCOMPARE(s0.review->annotator, std::string("alice"));
+    QCOMPARE(s0.review->reviewer, std::string("rita"));
+    QVERIFY(rita.queue()->state("box/s000").done);  // reviewed
+    const auto counts = hoi::store::ReviewCounts(st, "align");
+    QCOMPARE(counts.at("rejected"), std::int64_t(1));
+    QCOMPARE(counts.at("approved"), std::int64_t(1));
+    QCOMPARE(counts.at("unfinished"), std::int64_t(1));
+
+    hoi::align::AlignWindow alice(AlignOpts(fx, "alice"));
+    ShowAndWait(alice);
+    const auto state = alice.queue()->state("box/s000");
+    QVERIFY(!state.done);
+    QVERIFY2(state.review.contains(preset), qPrintable(state.review));
+    QVERIFY(alice.queue()->state("box/s001").done);
+    QVERIFY(alice.queue()->Open("box/s000"));
+    QVERIFY(alice.review_panel()->toolbar()->isVisible());
+    QVERIFY2(alice.review_panel()->label()->text().contains(preset), qPrintable(alice.review_panel()->label()->text()));
+    QVERIFY(alice.queue()->current_label()->text().contains("rejected by rita"));
+    alice.Step(hoi::align::AlignWindow::Op::kTranslate, 2, +1, false);
+    alice.Save();
+    QVERIFY(!alice.review_panel()->toolbar()->isVisible());
+    const auto again = hoi::store::ReviewStatusOf(st, "box/s000", "align");
+    QCOMPARE(again.state, hoi::store::ReviewState::kPending);
+    QVERIFY(again.resubmitted);
+    QVERIFY(alice.queue()->state("box/s000").done);
+  }
+
+  // Review in hoi-filter with a written reason: Ctrl+E, the text, Return.
+  void filterReviewRejectWithAWrittenReason() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("team_review_filter"));
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      st.SetDecision("box/s001", DecisionTarget::kHuman, Decision::kPass, "alice");
+      st.SetDecision("box/s001", DecisionTarget::kObject, Decision::kPass, "alice");
+    }
+    auto opts = FilterOpts(fx, "rita");
+    opts.review = true;
+    hoi::filter::FilterWindow rita(opts);
+    ShowAndWait(rita);
+    QCOMPARE(rita.queue()->listed(), (QStringList{"box/s001"}));
+    QVERIFY(rita.OpenFirst());
+    rita.Pass();  // a reviewer changes nothing
+    QVERIFY(rita.last_status().startsWith("review mode"));
+    QTest::keyClick(&rita, Qt::Key_E, Qt::ControlModifier);
+    QTRY_VERIFY(rita.review_panel()->reason_field()->hasFocus());
+    QTest::keyClicks(rita.review_panel()->reason_field(), "the object is a chair, not a box");
+    QTest::keyClick(rita.review_panel()->reason_field(), Qt::Key_Return);
+    auto st = hoi::store::AnnotationStore::Open(fx.store);
+    const auto status = hoi::store::ReviewStatusOf(st, "box/s001", "filter");
+    QCOMPARE(status.state, hoi::store::ReviewState::kRejected);
+    QCOMPARE(Present(status.review).reason, std::string("the object is a chair, not a box"));
+    QVERIFY(!rita.review_panel()->reason_field()->hasFocus());
+    QCOMPARE(st.AuditLog("box/s001").back().action, std::string("add_review"));
+    QCOMPARE(st.DecisionHistory("box/s001", DecisionTarget::kHuman).size(), size_t(1));  // untouched
+
+    hoi::filter::FilterWindow alice(FilterOpts(fx, "alice"));
+    QVERIFY(!alice.queue()->state("box/s001").done);
+    QVERIFY(alice.queue()->state("box/s001").review.contains("chair"));
   }
 };
 
