@@ -18,10 +18,12 @@
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
 #include "hoi/core/version.h"
+#include "hoi/store/agreement.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
+#include "hoi/store/stats.h"
 #include "hoi/store/team.h"
 
 namespace {
@@ -97,6 +99,17 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
     fmt::print("  {:<8} {} / {} / {} / {}\n", task, c.at("unfinished"), c.at("pending"), c.at("approved"),
                c.at("rejected"));
   }
+}
+
+// Writes DIR/<name>.json and DIR/<name>.md (each atomically), creating DIR; throws naming DIR
+// when it cannot be made.
+void WriteReport(const fs::path& dir, const std::string& name, const nlohmann::json& json, const std::string& markdown) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  HOI_CHECK(fs::is_directory(dir), "--out {}: cannot create the folder ({})", dir.string(),
+            ec ? ec.message() : "a file of that name exists");
+  hoi::WriteFileAtomic(dir / (name + ".json"), json.dump(2) + "\n");
+  hoi::WriteFileAtomic(dir / (name + ".md"), markdown);
 }
 
 // Runs `hoi-coarse STORE --stale SAMPLE...` and returns its exit code. The binary: next to this
@@ -298,6 +311,30 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   assign->add_option("--seed", assign_seed, "Shuffle seed")->capture_default_str();
 
+  std::string report_dir;
+  auto* agreement = app.add_subcommand(
+      "agreement",
+      "Inter-annotator agreement on the doubly annotated samples (each annotator's own latest record): decisions "
+      "(Cohen's kappa per pair, Fleiss' kappa), contact parts (Fleiss' kappa per part, Jaccard and F1 per pair), "
+      "fine poses (translation cm, rotation degrees, scale ratio, object IoU difference). Prints the JSON; with "
+      "--out also writes DIR/agreement.json and DIR/agreement.md. Read-only.");
+  agreement->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  agreement->add_option("--out", report_dir, "Folder for agreement.json and agreement.md (created when absent)");
+
+  double idle_gap_s = hoi::store::StatsOptions{}.idle_gap_s;
+  auto* stats = app.add_subcommand(
+      "stats",
+      "Annotation statistics: per annotator and per day samples done, active time per sample from the audit log "
+      "(gaps between an annotator's actions above --idle-gap-s are idle and not counted), rejection rate in review; "
+      "samples per category filtered, aligned and approved. Prints the JSON; with --out also writes DIR/stats.json, "
+      "DIR/stats.md and DIR/stats.html (self-contained, SVG plots: progress over time, time per sample, "
+      "categories). Read-only.");
+  stats->add_option("STORE", store_path, "Store file (.hoidb)")->required();
+  stats->add_option("--out", report_dir, "Folder for stats.json, stats.md and stats.html (created when absent)");
+  stats->add_option("--idle-gap-s", idle_gap_s, "Longest gap (seconds) between two actions still counted as work")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -443,6 +480,23 @@ int main(int argc, char** argv) {
     }
     hoi::store::OpenOptions read_only = open;
     read_only.readonly = true;
+    if (*agreement) {
+      auto store = AnnotationStore::Open(store_path, read_only);
+      const nlohmann::json report = hoi::store::ComputeAgreement(store);
+      if (!report_dir.empty()) WriteReport(report_dir, "agreement", report, hoi::store::AgreementMarkdown(report));
+      fmt::print("{}\n", report.dump(2));
+      return kExitOk;
+    }
+    if (*stats) {
+      auto store = AnnotationStore::Open(store_path, read_only);
+      const nlohmann::json report = hoi::store::ComputeStats(store, {.idle_gap_s = idle_gap_s});
+      if (!report_dir.empty()) {
+        WriteReport(report_dir, "stats", report, hoi::store::StatsMarkdown(report));
+        hoi::WriteFileAtomic(fs::path(report_dir) / "stats.html", hoi::store::StatsHtml(report));
+      }
+      fmt::print("{}\n", report.dump(2));
+      return kExitOk;
+    }
     if (*verify) {
       auto store = AnnotationStore::Open(store_path, read_only);
       const auto problems = hoi::store::VerifyStore(store);

@@ -22,6 +22,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/headless_chromium.h"
 #include "hoi/testing/run_command.h"
 
 namespace {
@@ -452,26 +453,15 @@ TEST(Predictions, ContactPredictionsAndPairedComparison) {
 }
 
 TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
-  const char* candidates[] = {"/usr/bin/chromium", "/usr/bin/chromium-browser"};
-  std::string chromium;
-  for (const char* c : candidates)
-    if (fs::exists(c)) chromium = c;
+  const std::string chromium = hoi::testing::FindChromium();
   if (chromium.empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it)";
   const PredStore s("html", 4);
   const fs::path out = s.root / "out";
   ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods coarse,ground_truth --out {} --bootstrap 100", out.string()))).status, 0);
-  const fs::path profile = s.root / "chromium-profile";
-  fs::create_directories(profile);
-  const RunResult r = RunCommand(fmt::format(
-      "timeout 60 {} --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir={} "
-      "--dump-dom file://{} 2>/dev/null",
-      chromium, profile.string(), (out / "report.html").string()));
-  ASSERT_EQ(r.status, 0) << r.output;
-  const std::size_t at = r.output.find("<pre id=\"render-check\" hidden=\"\">");
-  ASSERT_NE(at, std::string::npos) << r.output.substr(0, 2000);
-  const std::size_t begin = r.output.find('>', at) + 1, end = r.output.find("</pre>", begin);
-  const nlohmann::json facts = nlohmann::json::parse(r.output.substr(begin, end - begin));
+  const hoi::testing::RenderedPage page = hoi::testing::RenderInChromium(chromium, out / "report.html", s.root / "chromium-profile");
+  ASSERT_EQ(page.run.status, 0) << page.run.output;
+  ASSERT_TRUE(page.facts.is_object()) << page.run.output.substr(0, 2000);
+  const nlohmann::json& facts = page.facts;
   // The leaderboard: both methods, laid out with a real size.
   bool leaderboard = false;
   for (const auto& t : facts["tables"]) {
@@ -502,9 +492,10 @@ TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
   const auto summary = ReadJsonFile(out / "summary.json");
   const bool gt_first = summary["methods"]["ground_truth"]["co2"]["mean"].get<double>() <=
                         summary["methods"]["coarse"]["co2"]["mean"].get<double>();
-  const std::size_t lb = r.output.find("id=\"leaderboard-table\"");
+  const std::string& dom = page.run.output;
+  const std::size_t lb = dom.find("id=\"leaderboard-table\"");
   ASSERT_NE(lb, std::string::npos);
-  EXPECT_EQ(r.output.find("data-method=\"ground_truth\"", lb) < r.output.find("data-method=\"coarse\"", lb), gt_first);
+  EXPECT_EQ(dom.find("data-method=\"ground_truth\"", lb) < dom.find("data-method=\"coarse\"", lb), gt_first);
 }
 
 }  // namespace

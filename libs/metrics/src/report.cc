@@ -7,6 +7,7 @@
 #include <set>
 
 #include "hoi/core/error.h"
+#include "hoi/core/html.h"
 #include "hoi/core/file.h"
 #include "hoi/metrics/bop.h"
 #include "hoi/metrics/sample_evaluator.h"
@@ -31,20 +32,6 @@ std::string CsvEscape(const std::string& s) {
     out += c;
   }
   return out + "\"";
-}
-
-std::string XmlEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
 }
 
 std::string MdEscape(const std::string& s) {
@@ -837,16 +824,7 @@ std::string HtmlReport(const Summaries& all, const std::vector<EvalRecord>& reco
     }
     out += "</ul>\n";
   }
-  // Layout facts measured by the browser (tables' rows and sizes, each plot's size and how many
-  // of its marks have a non-empty box), for readers' tools and the headless-browser test.
-  out += "<pre id=\"render-check\" hidden></pre>\n<script>\n(function(){var r={tables:[],plots:[]};"
-         "document.querySelectorAll('table').forEach(function(t){var b=t.getBoundingClientRect();"
-         "r.tables.push({id:t.id,rows:t.tBodies.length?t.tBodies[0].rows.length:0,w:Math.round(b.width),"
-         "h:Math.round(b.height)});});document.querySelectorAll('svg.plot').forEach(function(s){"
-         "var b=s.getBoundingClientRect();var m=s.querySelectorAll('.mark');var d=0;m.forEach(function(e){"
-         "var q=e.getBBox();if(q.width>0||q.height>0)d++;});r.plots.push({id:s.id,w:Math.round(b.width),"
-         "h:Math.round(b.height),marks:m.length,drawn:d});});"
-         "document.getElementById('render-check').textContent=JSON.stringify(r);})();\n</script>\n";
+  out += HtmlRenderCheck();  // layout facts measured by the browser
   return out + "</body></html>\n";
 }
 
