@@ -12,6 +12,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/team.h"
 
 namespace hoi::store {
 namespace {
@@ -301,6 +302,60 @@ TEST_F(StoreCliTest, EvalGivesTheSameOutputAfterTheDatasetIsEditedAndDeleted) {
   fs::remove_all(data_);
   EXPECT_EQ(eval("e3"), before);
   unsetenv("HOI_BLOB_CACHE");
+}
+
+}  // namespace
+}  // namespace hoi::store
+
+namespace hoi::store {
+namespace {
+
+// assign, agreement and stats as a team lead runs them: the split, both reports in --out,
+// review states in status; bad input exits 1 with the problem named and writes nothing.
+TEST_F(StoreCliTest, AssignAgreementStatsAndReviewStates) {
+  ASSERT_EQ(Cli({"init", store_}).code, 0);
+  ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
+  const Result bad = Cli({"assign", store_, "--annotators", "a,a"});
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_THAT(bad.err, HasSubstr("named twice"));
+  EXPECT_EQ(Cli({"assign", store_, "--annotators", "a", "--overlap", "0.5"}).code, 1);
+  const Result assign = Cli({"assign", store_, "--annotators", "alice,bob", "--overlap", "1", "--seed", "3"});
+  ASSERT_EQ(assign.code, 0) << assign.err;
+  const auto split = nlohmann::json::parse(assign.out);
+  EXPECT_EQ(split["samples"], 2);
+  EXPECT_EQ(split["doubly"], 2);
+  EXPECT_EQ(split["per_annotator"]["alice"], 2);
+  {
+    auto st = AnnotationStore::Open(store_);
+    for (const std::string& s : {std::string("bike/s00"), std::string("bike/s01")}) {
+      st.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "alice");
+      st.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "alice");
+    }
+    st.SetDecision("bike/s00", DecisionTarget::kHuman, Decision::kPass, "bob");
+    st.SetDecision("bike/s01", DecisionTarget::kHuman, Decision::kDelete, "bob");
+    AddReview(st, "bike/s00", kTaskFilter, Verdict::kRejected, "contacts missing", "rita");
+  }
+  const fs::path out = dir_.path() / "reports";
+  const Result agreement = Cli({"agreement", store_, "--out", out.string()});
+  ASSERT_EQ(agreement.code, 0) << agreement.err;
+  const auto a = nlohmann::json::parse(ReadFileToString(out / "agreement.json"));
+  EXPECT_EQ(a["decisions"]["human"]["items"], 2);
+  EXPECT_NEAR(a["decisions"]["human"]["pairs"][0]["observed_agreement"].get<double>(), 0.5, 1e-12);
+  EXPECT_THAT(ReadFileToString(out / "agreement.md"), HasSubstr("| alice · bob | 2 | 0.500 |"));
+  const Result stats = Cli({"stats", store_, "--out", out.string()});
+  ASSERT_EQ(stats.code, 0) << stats.err;
+  EXPECT_TRUE(fs::exists(out / "stats.html"));
+  EXPECT_THAT(ReadFileToString(out / "stats.md"), HasSubstr("| bike | 2 | 2 | 0 | 0 |"));
+  const auto status = nlohmann::json::parse(Cli({"status", store_, "--json"}).out);
+  EXPECT_EQ(status["review_states"]["filter"]["rejected"], 1);
+  EXPECT_EQ(status["review_states"]["filter"]["pending"], 1);
+  EXPECT_EQ(status["review_states"]["align"]["unfinished"], 2);
+  // --out onto a file: refused, naming it.
+  const fs::path file = dir_.path() / "a-file";
+  WriteFileAtomic(file, "x");
+  const Result onto = Cli({"stats", store_, "--out", file.string()});
+  EXPECT_EQ(onto.code, 1);
+  EXPECT_THAT(onto.err, HasSubstr(file.string()));
 }
 
 }  // namespace
