@@ -498,7 +498,17 @@ bool AlignWindow::OpenFirst() {
   // never moves the focus: a second Return typed into the jump box while the sample loads
   // must not land on the canvas and save.
   main_view_->setFocus();
-  return gui::OpenFirstSample(*queue_);
+  QString hint;
+  if (options_.review) {
+    hint = tr("no sample has a fine pose or a \"cannot annotate\" flag to review yet");
+  } else if (!options_.all_samples) {
+    hint = tr("no sample has passed filtering (human and object both \"pass\"): decide samples in hoi-filter "
+              "first, or start hoi-align with --all to align every sample");
+  } else {
+    hint = tr("the store has no samples (or none assigned to %1): import some with hoi-store import")
+               .arg(Q(options_.annotator));
+  }
+  return gui::OpenFirstSample(*queue_, hint);
 }
 
 fs::path AlignWindow::DraftPath(const QString& sample) const {
@@ -758,12 +768,14 @@ void AlignWindow::UpdateReadoutLabel() { readout_label_->setText(readout_text())
 
 QString AlignWindow::readout_text() const {
   const QString pending = readout_.metrics_pending ? QStringLiteral(" …") : QString();
-  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3%5   contact %4\n"
+  // Collision and contact are fractions of the object's size (metrics::CollisionEvaluator, ContactDistance).
+  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3 × object size%5   contact %4\n"
                         "(IoU %6 ms, collision+contact %7 ms, views %8 ms)")
       .arg(readout_.object_iou, 0, 'f', 4)
       .arg(readout_.human_object_iou, 0, 'f', 4)
       .arg(readout_.collision, 0, 'f', 4)
-      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)") : QString::number(readout_.contact, 'f', 4) + pending)
+      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)")
+                                : QString::number(readout_.contact, 'f', 4) + QStringLiteral(" × object size") + pending)
       .arg(pending)
       .arg(readout_.iou_ms, 0, 'f', 1)
       .arg(readout_.metrics_ms, 0, 'f', 1)

@@ -305,7 +305,12 @@ void FilterWindow::BindShortcuts() {
   review_->BindShortcuts(s);
 }
 
-bool FilterWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
+bool FilterWindow::OpenFirst() {
+  return gui::OpenFirstSample(
+      *queue_, options_.review ? tr("no sample has a finished filter result (human and object decided) to review yet")
+                               : tr("the store has no samples (or none assigned to %1): import some with hoi-store "
+                                    "import").arg(Q(options_.annotator)));
+}
 
 void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
 

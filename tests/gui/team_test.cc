@@ -303,6 +303,20 @@ class TeamTest : public QObject {
     QVERIFY(!alice.queue()->state("box/s001").done);
     QVERIFY(alice.queue()->state("box/s001").review.contains("chair"));
   }
+
+  // hoi-align on a store where nothing passed filtering says why the queue is empty and what to
+  // do; Ctrl+Q closes the window (and releases nothing it does not hold).
+  void emptyQueueSaysWhyAndCtrlQQuits() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("team_empty"));
+    hoi::align::AlignWindow w(AlignOpts(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(!w.OpenFirst());
+    QVERIFY2(w.last_status().contains("passed filtering") && w.last_status().contains("--all"),
+             qPrintable(w.last_status()));
+    QVERIFY(w.queue()->current_label()->text().contains("no sample open"));
+    QTest::keyClick(&w, Qt::Key_Q, Qt::ControlModifier);
+    QTRY_VERIFY(!w.isVisible());
+  }
 };
 
 QTEST_MAIN(TeamTest)

@@ -77,9 +77,24 @@ std::optional<std::int64_t> WriteWithConfirmation(QWidget* parent, store::Annota
   return store::CheckedWrite(store, sample, kind, check, write);
 }
 
-bool OpenFirstSample(SampleQueue& queue) {
+bool OpenFirstSample(SampleQueue& queue, const QString& empty_hint) {
   if (queue.NextUnfinished()) return true;
-  return queue.Next();
+  if (queue.Next()) return true;
+  const QStringList listed = queue.listed();
+  if (listed.isEmpty()) {
+    emit queue.message(QObject::tr("the queue is empty: %1").arg(empty_hint));
+    return false;
+  }
+  QStringList holders;
+  for (const QString& n : listed) {
+    const QString who = queue.leased_by(n);
+    if (!who.isEmpty() && !holders.contains(who)) holders << who;
+  }
+  emit queue.message(QObject::tr("all %1 listed samples are being worked on by others (%2); they come free when "
+                                 "those windows move on or their leases expire")
+                         .arg(listed.size())
+                         .arg(holders.join(", ")));
+  return false;
 }
 
 }  // namespace hoi::gui

@@ -58,7 +58,9 @@ int RunWindowApp(int& argc, char** argv, const std::string& name,
     std::unique_ptr<QMainWindow> window = make_window();
     if (!window) return 0;
     window->show();
-    if (!open_first(*window)) window->statusBar()->showMessage("no sample could be claimed");
+    // A window that could not open a sample says why in its status bar; else this generic line.
+    if (!open_first(*window) && window->statusBar()->currentMessage().isEmpty())
+      window->statusBar()->showMessage("no sample could be claimed");
     return app.exec();
   } catch (const std::exception& e) {
     std::cerr << name << ": " << e.what() << "\n";

@@ -21,6 +21,8 @@ QString SettingsKey(const QString& id) { return QStringLiteral("shortcuts/") + i
 
 ShortcutManager::ShortcutManager(QWidget* window) : QObject(window), window_(window) {
   Add("help", tr("Show or hide this help"), QKeySequence(Qt::Key_F1), [this] { ToggleHelp(); });
+  // Closing the window saves what the app saves on close (drafts) and releases the lease.
+  Add("quit", tr("Quit"), QKeySequence(Qt::CTRL | Qt::Key_Q), [this] { window_->window()->close(); });
 }
 
 QAction* ShortcutManager::Add(const QString& id, const QString& description, const QKeySequence& default_key,

@@ -53,7 +53,10 @@ std::optional<std::int64_t> WriteWithConfirmation(QWidget* parent, store::Annota
 // The id of the latest record of `kind` (0: none): what a window remembers on opening a sample.
 std::int64_t SeenId(const store::AnnotationStore& store, const std::string& sample, store::ResultKind kind);
 
-// Opens the first unfinished sample, else the first sample; false when none could be claimed.
-bool OpenFirstSample(SampleQueue& queue);
+// Opens the first unfinished sample, else the first sample; false when none could be claimed,
+// and then the queue's message() says why and what to do: `empty_hint` when nothing is listed
+// (the app knows what its queue needs, e.g. "run hoi-filter first, or start with --all"), or
+// that every listed sample is held by others (naming them).
+bool OpenFirstSample(SampleQueue& queue, const QString& empty_hint);
 
 }  // namespace hoi::gui

@@ -1,7 +1,7 @@
 #pragma once
 // Keyboard shortcuts that users can remap: each action has an id, a description and a
 // default key; overrides persist in QSettings under "shortcuts/<id>". F1 toggles a help
-// overlay listing them; a settings dialog edits them.
+// overlay listing them; a settings dialog edits them; Ctrl+Q closes the window (quits).
 
 #include <QAction>
 #include <QKeySequence>
