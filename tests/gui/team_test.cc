@@ -117,7 +117,7 @@ class TeamTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!alice.scoring_pending() && !bob.scoring_pending(), 60000);
     QVERIFY(alice.queue()->Open("box/s000"));
     bob.queue()->Reload();
-    QVERIFY2(RowText(bob.queue(), "box/s000").contains("🔒 alice"), qPrintable(RowText(bob.queue(), "box/s000")));
+    QVERIFY2(RowText(bob.queue(), "box/s000").contains("[held by alice]"), qPrintable(RowText(bob.queue(), "box/s000")));
     QVERIFY(!bob.queue()->Open("box/s000"));
     QVERIFY(bob.last_status().contains("alice"));
 
@@ -187,7 +187,7 @@ class TeamTest : public QObject {
     QVERIFY(alice.queue()->Open("box/s001"));
     QTRY_VERIFY2(RowText(bob.queue(), "box/s000").startsWith("✔"), qPrintable(RowText(bob.queue(), "box/s000")));
     QVERIFY(RowText(bob.queue(), "box/s000").contains("by alice"));
-    QVERIFY(RowText(bob.queue(), "box/s001").contains("🔒 alice"));
+    QVERIFY(RowText(bob.queue(), "box/s001").contains("[held by alice]"));
     QVERIFY(bob.queue()->NextUnfinished());
     QCOMPARE(bob.current_sample(), QString("box/s002"));
 

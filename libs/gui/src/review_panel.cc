@@ -23,7 +23,7 @@ QStringList ReviewPanel::PresetReasons(const QString& task) {
 
 ReviewPanel::ReviewPanel(QMainWindow* window, store::AnnotationStore* store, SampleQueue* queue, const QString& task,
                          const QString& user, bool reviewer)
-    : QWidget(window), store_(store), queue_(queue), task_(task.toStdString()), user_(user.toStdString()),
+    : QWidget(window), window_(window), store_(store), queue_(queue), task_(task.toStdString()), user_(user.toStdString()),
       reviewer_(reviewer) {
   setObjectName(QStringLiteral("review_panel"));
   label_ = new QLabel(this);
@@ -32,31 +32,35 @@ ReviewPanel::ReviewPanel(QMainWindow* window, store::AnnotationStore* store, Sam
   auto* layout = new QHBoxLayout(this);
   layout->setContentsMargins(4, 2, 4, 2);
   layout->addWidget(label_, 1);
-  if (reviewer_) {
-    auto* approve = new QPushButton(tr("Approve (Y)"), this);
-    approve->setFocusPolicy(Qt::NoFocus);
-    connect(approve, &QPushButton::clicked, this, [this] { Approve(); });
-    layout->addWidget(approve);
-    const QStringList presets = PresetReasons(task);
-    for (int i = 0; i < presets.size(); ++i) {
-      auto* b = new QPushButton(tr("Reject: %1 (Ctrl+%2)").arg(presets[i]).arg(i + 1), this);
-      b->setFocusPolicy(Qt::NoFocus);
-      connect(b, &QPushButton::clicked, this, [this, i] { RejectPreset(i); });
-      layout->addWidget(b);
-    }
-    reason_ = new QLineEdit(this);
-    reason_->setPlaceholderText(tr("or write a reason, Return rejects (Ctrl+E)"));
-    reason_->setMinimumWidth(160);
-    connect(reason_, &QLineEdit::returnPressed, this, [this] {
-      if (Reject(reason_->text().trimmed())) reason_->clear();
-      if (parentWidget()) parentWidget()->setFocus();
-    });
-    layout->addWidget(reason_);
-  }
+  // The text never widens the window (it is cut instead); the buttons sit on the toolbar itself,
+  // which folds what does not fit behind its extension button (1280×720, QT_SCALE_FACTOR=2).
+  setMinimumWidth(160);
   toolbar_ = new QToolBar(reviewer_ ? tr("Review") : tr("Review result"), window);
   toolbar_->setObjectName(QStringLiteral("review_toolbar"));
   toolbar_->setMovable(false);
   toolbar_->addWidget(this);
+  if (reviewer_) {
+    auto* approve = new QPushButton(tr("Approve (Y)"), toolbar_);
+    approve->setFocusPolicy(Qt::NoFocus);
+    connect(approve, &QPushButton::clicked, this, [this] { Approve(); });
+    toolbar_->addWidget(approve);
+    const QStringList presets = PresetReasons(task);
+    for (int i = 0; i < presets.size(); ++i) {
+      auto* b = new QPushButton(tr("✗ %1 (Ctrl+%2)").arg(presets[i]).arg(i + 1), toolbar_);
+      b->setToolTip(tr("Reject: %1").arg(presets[i]));
+      b->setFocusPolicy(Qt::NoFocus);
+      connect(b, &QPushButton::clicked, this, [this, i] { RejectPreset(i); });
+      toolbar_->addWidget(b);
+    }
+    reason_ = new QLineEdit(toolbar_);
+    reason_->setPlaceholderText(tr("or a reason, Return rejects (Ctrl+E)"));
+    reason_->setMinimumWidth(160);
+    connect(reason_, &QLineEdit::returnPressed, this, [this] {
+      if (Reject(reason_->text().trimmed())) reason_->clear();
+      if (QWidget* central = window_->centralWidget()) central->setFocus();  // back to the canvas
+    });
+    toolbar_->addWidget(reason_);
+  }
   window->addToolBar(Qt::TopToolBarArea, toolbar_);
   connect(queue_, &SampleQueue::sampleOpened, this, [this] { Refresh(); });
   Refresh();

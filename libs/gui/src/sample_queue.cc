@@ -37,6 +37,8 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   current_label_ = new QLabel(this);
   current_label_->setObjectName(QStringLiteral("current_sample"));
   current_label_->setTextFormat(Qt::RichText);
+  // A long state (a rejection reason) is cut rather than widening the window.
+  current_label_->setMinimumWidth(200);
   auto* prev = new QPushButton(tr("◀ Prev"), this);
   auto* next = new QPushButton(tr("Next ▶"), this);
   auto* next_unfinished = new QPushButton(tr("Next unfinished"), this);
@@ -234,7 +236,7 @@ void SampleQueue::Rebuild() {
                                                   states_[i].status);
     if (!states_[i].review.isEmpty()) text += QStringLiteral(" · ") + states_[i].review;
     if (const auto l = leases_.find(all_[i].name); l != leases_.end())
-      text += QStringLiteral("  🔒 %1").arg(QString::fromStdString(l->second));
+      text += tr("  [held by %1]").arg(QString::fromStdString(l->second));  // plain text: no emoji font needed
     auto* item = new QListWidgetItem(text, list_);
     if (states_[i].rejected) item->setForeground(QColor(200, 0, 0));
     item->setData(Qt::UserRole, name);

@@ -59,6 +59,7 @@ class ReviewPanel : public QWidget {
  private:
   bool Store(bool approve, const QString& reason);
 
+  QMainWindow* window_;
   store::AnnotationStore* store_;
   SampleQueue* queue_;
   std::string task_, user_;

@@ -8,7 +8,7 @@
 //
 // Team work (hoi/store/team.h): the list is re-read from the store on every move to another
 // sample, when the window becomes active and every refresh interval (default 20 s), so a
-// sample another annotator finished or holds is shown as such (✔ / 🔒 name) and skipped by
+// sample another annotator finished or holds is shown as such (✔ / "[held by name]") and skipped by
 // "next unfinished" (and a held one by every move). A single click on a row opens it. When the
 // annotator has assignments (hoi-store assign) only the assigned samples are listed. The
 // current sample's name, state and author are always shown in current_label() (the apps put
