@@ -304,6 +304,30 @@ class TeamTest : public QObject {
     QVERIFY(alice.queue()->state("box/s001").review.contains("chair"));
   }
 
+  // Samples assigned to two annotators (hoi-store assign --overlap 1) are annotated by each:
+  // what alice did is not "done" for bob, and his decision needs no confirmation.
+  void doublyAssignedSamplesAreDoneForEachAnnotatorSeparately() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("team_double"));
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      hoi::store::AssignSamples(st, {{"alice", "bob"}, 1.0, 5}, "lead");
+      st.SetDecision("box/s000", DecisionTarget::kHuman, Decision::kPass, "alice");
+      st.SetDecision("box/s000", DecisionTarget::kObject, Decision::kPass, "alice");
+    }
+    hoi::filter::FilterWindow bob(FilterOpts(fx, "bob"));
+    QVERIFY(!bob.queue()->state("box/s000").done);
+    QVERIFY(bob.queue()->state("box/s000").status.contains("double annotation"));
+    QVERIFY(bob.queue()->NextUnfinished());
+    QCOMPARE(bob.current_sample(), QString("box/s000"));
+    bob.ShowScreen(hoi::filter::FilterWindow::kHuman);
+    bob.Delete();  // no question: independent double annotation
+    QVERIFY2(bob.last_status().startsWith("saved"), qPrintable(bob.last_status()));
+    QVERIFY(bob.queue()->state("box/s000").done);
+    hoi::filter::FilterWindow alice(FilterOpts(fx, "alice"));
+    QVERIFY(alice.queue()->state("box/s000").done);
+    QVERIFY(!alice.queue()->state("box/s001").done);
+  }
+
   // hoi-align on a store where nothing passed filtering says why the queue is empty and what to
   // do; Ctrl+Q closes the window (and releases nothing it does not hold).
   void emptyQueueSaysWhyAndCtrlQQuits() {

@@ -151,6 +151,17 @@ void SampleQueue::ApplyReviews(const std::vector<store::Sample>& samples, std::v
   }
 }
 
+void SampleQueue::ApplyDoubleAnnotation(const std::vector<store::Sample>& samples,
+                                        std::vector<SampleState>& states) const {
+  if (review_task_.empty() || reviewer_) return;
+  // A doubly assigned sample is done for this annotator when they did it themselves.
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!shared_.count(samples[i].name)) continue;
+    states[i].done = store::TaskFinishedBy(*store_, samples[i].name, review_task_, annotator_);
+    states[i].status += tr(" · double annotation");
+  }
+}
+
 SampleState SampleQueue::state(const QString& name) const {
   for (size_t i = 0; i < all_.size(); ++i)
     if (QString::fromStdString(all_[i].name) == name) return states_[i];
@@ -181,14 +192,18 @@ void SampleQueue::UpdateCurrentLabel() {
 void SampleQueue::Reload() {
   ++reloads_;
   all_ = store_->ListSamples(base_filter_);
+  shared_.clear();
   if (assigned_only_) {
     const std::set<std::string> mine = store::AssignedSamples(*store_, annotator_);
     if (!mine.empty()) std::erase_if(all_, [&mine](const store::Sample& s) { return !mine.count(s.name); });
+    for (const auto& [sample, who] : store::Assignments(*store_))
+      if (who.size() >= 2 && mine.count(sample)) shared_.insert(sample);
   }
   if (order_) order_(all_);
   states_.clear();
   if (state_fn_) states_ = state_fn_(all_);
   states_.resize(all_.size());
+  ApplyDoubleAnnotation(all_, states_);
   ApplyReviews(all_, states_);
   {  // drop the hidden rows
     std::vector<store::Sample> kept;
@@ -392,6 +407,7 @@ void SampleQueue::RefreshCurrent() {
   for (size_t i = 0; i < all_.size(); ++i) {
     if (QString::fromStdString(all_[i].name) != current_) continue;
     std::vector<SampleState> one{state_fn_ ? state_fn_({all_[i]}).at(0) : SampleState{}};
+    ApplyDoubleAnnotation({all_[i]}, one);
     ApplyReviews({all_[i]}, one);
     states_[i] = one[0];
   }

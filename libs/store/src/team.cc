@@ -185,6 +185,23 @@ bool TaskFinished(const AnnotationStore& store, const std::string& sample, const
   return (h && o) || deleted;
 }
 
+bool TaskFinishedBy(const AnnotationStore& store, const std::string& sample, const std::string& task,
+                    const std::string& annotator) {
+  CheckTask(store, task);
+  if (task == kTaskAlign) {
+    if (auto f = store.CannotAnnotate(sample); f && f->annotator == annotator) return true;
+    for (const ObjectPose& p : store.PoseHistory(sample, kStageFine))
+      if (p.author.annotator == annotator && p.author.run_id.empty()) return true;
+    return false;
+  }
+  std::optional<Decision> h, o;
+  for (const DecisionRecord& d : store.DecisionHistory(sample, DecisionTarget::kHuman))
+    if (d.annotator == annotator) h = d.decision;
+  for (const DecisionRecord& d : store.DecisionHistory(sample, DecisionTarget::kObject))
+    if (d.annotator == annotator) o = d.decision;
+  return (h && o) || h == Decision::kDelete || o == Decision::kDelete;
+}
+
 std::int64_t AddReview(AnnotationStore& store, const std::string& sample, const std::string& task, Verdict verdict,
                        const std::string& reason, const std::string& reviewer) {
   CheckTask(store, task);

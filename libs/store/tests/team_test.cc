@@ -140,6 +140,13 @@ TEST_F(TeamTest, FilterResultRefNamesEveryRecordAndFinishedFollowsTheAppsRule) {
   EXPECT_EQ(ResultAuthor(st, "cat/s3", kTaskFilter), "bob");
   st.SetDecision("cat/s4", DecisionTarget::kObject, Decision::kDelete, "alice");
   EXPECT_TRUE(TaskFinished(st, "cat/s4", kTaskFilter));
+  // Per annotator: alice decided only the human of s3, bob only its object.
+  EXPECT_FALSE(TaskFinishedBy(st, "cat/s3", kTaskFilter, "alice"));
+  EXPECT_FALSE(TaskFinishedBy(st, "cat/s3", kTaskFilter, "bob"));
+  EXPECT_TRUE(TaskFinishedBy(st, "cat/s4", kTaskFilter, "alice"));
+  st.AddPose("cat/s4", kStageFine, PoseAt(0.5), Author::Annotator("bob"));
+  EXPECT_TRUE(TaskFinishedBy(st, "cat/s4", kTaskAlign, "bob"));
+  EXPECT_FALSE(TaskFinishedBy(st, "cat/s4", kTaskAlign, "alice"));
   EXPECT_THROW(ResultRef(st, "cat/s3", "paint"), Error);
 }
 

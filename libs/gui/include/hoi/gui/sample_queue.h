@@ -10,7 +10,8 @@
 // sample, when the window becomes active and every refresh interval (default 20 s), so a
 // sample another annotator finished or holds is shown as such (✔ / "[held by name]") and skipped by
 // "next unfinished" (and a held one by every move). A single click on a row opens it. When the
-// annotator has assignments (hoi-store assign) only the assigned samples are listed. The
+// annotator has assignments (hoi-store assign) only the assigned samples are listed, and a
+// sample assigned to two is done for each when they did it themselves (TaskFinishedBy). The
 // current sample's name, state and author are always shown in current_label() (the apps put
 // it in the status bar). With SetReviewTask the rows carry review states: for an annotator a
 // rejected sample is unfinished again and shows the reason; for a reviewer only finished
@@ -119,6 +120,7 @@ class SampleQueue : public QWidget {
  private:
   void Rebuild();
   void ApplyReviews(const std::vector<store::Sample>& samples, std::vector<SampleState>& states) const;
+  void ApplyDoubleAnnotation(const std::vector<store::Sample>& samples, std::vector<SampleState>& states) const;
   void UpdateCurrentLabel();
   void RunNavigation();
   void ReadNewReconstructions();
@@ -150,6 +152,7 @@ class SampleQueue : public QWidget {
   bool rebuilding_ = false;
   QTimer refresh_timer_;
   std::map<std::string, std::string> leases_;  // sample → other annotator holding it
+  std::set<std::string> shared_;  // samples assigned to this annotator and another (as of the latest reload)
   std::string review_task_;
   bool reviewer_ = false;
   bool assigned_only_ = true;

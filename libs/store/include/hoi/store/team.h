@@ -112,6 +112,12 @@ std::string ResultAuthor(const AnnotationStore& store, const std::string& sample
 // and object decided, or one of them "delete" (the apps' "done" rule).
 bool TaskFinished(const AnnotationStore& store, const std::string& sample, const std::string& task);
 
+// The same rule for one annotator's own records only (their latest decisions, a fine pose or a
+// flag of theirs): whether `annotator` has done the sample — what a doubly assigned sample's
+// queue row shows to each of its annotators.
+bool TaskFinishedBy(const AnnotationStore& store, const std::string& sample, const std::string& task,
+                    const std::string& annotator);
+
 // Records a verdict on the sample's current result of `task` (one transaction, audit row
 // "add_review"). Throws (nothing written) when the task's result is not finished, when a
 // rejection has no reason, or when the reviewer is the result's author.
