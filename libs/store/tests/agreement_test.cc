@@ -42,20 +42,11 @@ TEST(AgreementTest, JaccardAndF1OfPartSets) {
   EXPECT_EQ(Jaccard({1}, {}), 0.0);
 }
 
-SampleAssets Assets() {
-  SampleAssets a;
-  a.image = "c/s/image.jpg";
-  a.object_mesh = "c/s/obj.obj";
-  a.image_width = 8;
-  a.image_height = 8;
-  a.content_hash = "h";
-  return a;
-}
 
 TEST(AgreementTest, StoreReportComparesEachAnnotatorsOwnLatestRecords) {
   TempDir dir;
   auto st = AnnotationStore::Open(dir.path() / "a.hoidb", {.create = true});
-  for (int i = 0; i < 5; ++i) st.AddSample("c", "s" + std::to_string(i), Assets());
+  for (int i = 0; i < 5; ++i) st.AddSample("c", "s" + std::to_string(i), testing::RecordOnlyAssets());
   const char* h[4][2] = {{"pass", "pass"}, {"pass", "delete"}, {"delete", "delete"}, {"pass", "pass"}};
   for (int i = 0; i < 4; ++i) {
     const std::string s = "c/s" + std::to_string(i);

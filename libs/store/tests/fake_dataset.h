@@ -22,6 +22,7 @@
 #include "hoi/geometry/sim3.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/store/annotation_store.h"
 
 namespace hoi::store::testing {
 
@@ -37,6 +38,17 @@ class TempDir : public ScopedTempDir {
 };
 
 // A closed UV sphere (radius r, metres) with distinct per-vertex colours.
+// The assets of a sample that only needs to exist (an 8×8 photo, no files): for tests of records.
+inline SampleAssets RecordOnlyAssets() {
+  SampleAssets a;
+  a.image = "c/s/image.jpg";
+  a.object_mesh = "c/s/obj.obj";
+  a.image_width = 8;
+  a.image_height = 8;
+  a.content_hash = "h";
+  return a;
+}
+
 inline mesh::TriangleMesh MakeObjectMesh(int rings = 8, int segments = 12, double r = 0.2, unsigned seed = 7) {
   mesh::TriangleMesh m;
   const int nv = 2 + (rings - 1) * segments;

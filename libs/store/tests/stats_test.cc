@@ -53,23 +53,14 @@ TEST(StatsTest, ActiveSecondsAddsGapsUpToTheIdleLimitToTheOpenSample) {
   }
 }
 
-SampleAssets Assets() {
-  SampleAssets a;
-  a.image = "c/s/image.jpg";
-  a.object_mesh = "c/s/obj.obj";
-  a.image_width = 8;
-  a.image_height = 8;
-  a.content_hash = "h";
-  return a;
-}
 
 class StatsStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
     store_.emplace(AnnotationStore::Open(dir_.path() / "s.hoidb", {.create = true}));
     AnnotationStore& st = *store_;
-    for (const char* s : {"s0", "s1", "s2"}) st.AddSample("cat", s, Assets());
-    st.AddSample("dog", "d0", Assets());
+    for (const char* s : {"s0", "s1", "s2"}) st.AddSample("cat", s, testing::RecordOnlyAssets());
+    st.AddSample("dog", "d0", testing::RecordOnlyAssets());
     geometry::Sim3 pose;
     pose.translation = Eigen::Vector3d(0, 0, 2);
     st.AddPose("cat/s0", kStageFine, pose, Author::Annotator("alice"));

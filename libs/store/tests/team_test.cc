@@ -19,15 +19,6 @@ using hoi::testing::Present;
 using testing::TempDir;
 namespace fs = std::filesystem;
 
-SampleAssets Assets() {
-  SampleAssets a;
-  a.image = "cat/s/image.jpg";
-  a.object_mesh = "cat/s/obj.obj";
-  a.image_width = 8;
-  a.image_height = 8;
-  a.content_hash = "h";
-  return a;
-}
 
 geometry::Sim3 PoseAt(double x) {
   geometry::Sim3 s;
@@ -40,7 +31,7 @@ class TeamTest : public ::testing::Test {
   void SetUp() override {
     path_ = dir_.path() / "team.hoidb";
     auto st = AnnotationStore::Open(path_, {.create = true});
-    for (int i = 0; i < 10; ++i) st.AddSample("cat", "s" + std::to_string(i), Assets());
+    for (int i = 0; i < 10; ++i) st.AddSample("cat", "s" + std::to_string(i), testing::RecordOnlyAssets());
   }
   AnnotationStore Open() const { return AnnotationStore::Open(path_); }
   TempDir dir_;
@@ -171,7 +162,7 @@ TEST_F(TeamTest, AssignSplitsDeterministicallyWithTheRequestedOverlap) {
   // The same seed on a copy gives the same split; a second call assigns nothing new.
   TempDir other;
   auto copy = AnnotationStore::Open(other.path() / "c.hoidb", {.create = true});
-  for (int i = 0; i < 10; ++i) copy.AddSample("cat", "s" + std::to_string(i), Assets());
+  for (int i = 0; i < 10; ++i) copy.AddSample("cat", "s" + std::to_string(i), testing::RecordOnlyAssets());
   AssignSamples(copy, {{"a", "b", "c"}, 0.2, 42}, "lead");
   EXPECT_EQ(Assignments(copy), by_sample);
   EXPECT_EQ(AssignSamples(st, {{"a", "b"}, 0, 1}, "lead").samples, 0);
