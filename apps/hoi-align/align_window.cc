@@ -24,6 +24,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
+#include "hoi/gui/review_panel.h"
 #include "hoi/gui/queue_scorer.h"
 #include "hoi/gui/scene_prefetcher.h"
 #include "hoi/geometry/mesh_query.h"
@@ -39,6 +40,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kTask = "align";
+constexpr const char* kReviewTask = "align-review";  // the reviewers' leases
 // Which stage's pose a sample opens with (and the queue's ordering figure is computed for).
 // `input`: a new object mesh version that import-object placed and hoi-coarse has not yet.
 const std::vector<std::string>& StagePreference() {
@@ -175,7 +177,9 @@ void AlignWindow::closeEvent(QCloseEvent* event) {
 }
 
 void AlignWindow::BuildUi() {
-  queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
+  // A reviewer's leases are of their own task: reviewing never blocks an annotator.
+  queue_ = gui::MakeDockedQueue(this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator),
+                               options_.lease,
                                [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
                                tr("Samples (lowest human+object IoU first)"));
   if (!options_.all_samples) {
@@ -184,6 +188,9 @@ void AlignWindow::BuildUi() {
     queue_->SetBaseFilter(f);
   }
   queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
+  queue_->SetReviewTask(kTask, options_.review);
+  review_ = new gui::ReviewPanel(this, store_.get(), queue_, kTask, Q(options_.annotator), options_.review);
+  connect(review_, &gui::ReviewPanel::message, this, [this](const QString& m) { Status(m); });
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::sampleClosed, this, [this] { FlushUpdates(); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
@@ -402,6 +409,7 @@ void AlignWindow::BindShortcuts() {
   s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
+  review_->BindShortcuts(s);
 }
 
 double AlignWindow::step(Op op, bool coarse) const {
@@ -490,7 +498,17 @@ bool AlignWindow::OpenFirst() {
   // never moves the focus: a second Return typed into the jump box while the sample loads
   // must not land on the canvas and save.
   main_view_->setFocus();
-  return gui::OpenFirstSample(*queue_);
+  QString hint;
+  if (options_.review) {
+    hint = tr("no sample has a fine pose or a \"cannot annotate\" flag to review yet");
+  } else if (!options_.all_samples) {
+    hint = tr("no sample has passed filtering (human and object both \"pass\"): decide samples in hoi-filter "
+              "first, or start hoi-align with --all to align every sample");
+  } else {
+    hint = tr("the store has no samples (or none assigned to %1): import some with hoi-store import")
+               .arg(Q(options_.annotator));
+  }
+  return gui::OpenFirstSample(*queue_, hint);
 }
 
 fs::path AlignWindow::DraftPath(const QString& sample) const {
@@ -552,6 +570,7 @@ void AlignWindow::LoadSample(const QString& name) {
     return;
   }
   const gui::SampleScene& sc = *scene_;
+  seen_pose_id_ = gui::SeenId(*store_, sc.sample.name, store::ResultKind::kPose);
   start_pose_ = sc.ObjectPose();
   pose_ = start_pose_;
   undo_.clear();
@@ -748,12 +767,14 @@ void AlignWindow::UpdateReadoutLabel() { readout_label_->setText(readout_text())
 
 QString AlignWindow::readout_text() const {
   const QString pending = readout_.metrics_pending ? QStringLiteral(" …") : QString();
-  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3%5   contact %4\n"
+  // Collision and contact are fractions of the object's size (metrics::CollisionEvaluator, ContactDistance).
+  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3 × object size%5   contact %4\n"
                         "(IoU %6 ms, collision+contact %7 ms, views %8 ms)")
       .arg(readout_.object_iou, 0, 'f', 4)
       .arg(readout_.human_object_iou, 0, 'f', 4)
       .arg(readout_.collision, 0, 'f', 4)
-      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)") : QString::number(readout_.contact, 'f', 4) + pending)
+      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)")
+                                : QString::number(readout_.contact, 'f', 4) + QStringLiteral(" × object size") + pending)
       .arg(pending)
       .arg(readout_.iou_ms, 0, 'f', 1)
       .arg(readout_.metrics_ms, 0, 'f', 1)
@@ -940,6 +961,10 @@ void AlignWindow::ResetPose() {
 
 void AlignWindow::Save() {
   if (!scene_) return;
+  if (options_.review) {
+    Status(tr("review mode: poses are not saved; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return;
+  }
   FlushUpdates();  // the readout in the message is the saved pose's
   const std::string n = scene_->sample.name;
   try {
@@ -947,7 +972,19 @@ void AlignWindow::Save() {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    store_->AddPose(n, store::kStageFine, pose_, store::Author::Annotator(options_.annotator), scene_->mesh_version);
+    const auto id = gui::WriteWithConfirmation(this, *store_, n, store::ResultKind::kPose, options_.annotator,
+                                               seen_pose_id_, [&] {
+                                                 return store_->AddPose(n, store::kStageFine, pose_,
+                                                                        store::Author::Annotator(options_.annotator),
+                                                                        scene_->mesh_version);
+                                               });
+    if (!id) {
+      Status(tr("not saved: the other annotator's pose of %1 stays").arg(Q(n)));
+      queue_->RefreshCurrent();
+      return;
+    }
+    seen_pose_id_ = *id;
+    review_->Refresh();  // a rejected result saved anew awaits review again
     start_pose_ = pose_;
     scene_->pose = store_->LatestPose(n, store::kStageFine, scene_->mesh_version);
     scene_->pose_stage = store::kStageFine;

@@ -18,6 +18,7 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
+#include "hoi/gui/review_panel.h"
 #include "hoi/gui/qt_image.h"
 #include "hoi/gui/scene_prefetcher.h"
 #include "hoi/image/image.h"
@@ -33,6 +34,7 @@ using store::DecisionTarget;
 namespace {
 
 constexpr const char* kTask = "filter";
+constexpr const char* kReviewTask = "filter-review";  // the reviewers' leases
 
 // Stages whose pose the object screen shows, by preference (of the shown mesh version); `input`
 // is where import-object placed a new reconstruction before hoi-coarse ran.
@@ -83,11 +85,16 @@ FilterWindow::~FilterWindow() {
 }
 
 void FilterWindow::BuildUi() {
-  queue_ = gui::MakeDockedQueue(this, store_.get(), kTask, Q(options_.annotator), options_.lease,
+  // A reviewer's leases are of their own task: reviewing never blocks an annotator.
+  queue_ = gui::MakeDockedQueue(this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator),
+                               options_.lease,
                                [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
                                tr("Samples"));
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
+  queue_->SetReviewTask(kTask, options_.review);
+  review_ = new gui::ReviewPanel(this, store_.get(), queue_, kTask, Q(options_.annotator), options_.review);
+  connect(review_, &gui::ReviewPanel::message, this, [this](const QString& m) { Status(m); });
 
   tabs_ = new QTabWidget(this);
   setCentralWidget(tabs_);
@@ -295,9 +302,15 @@ void FilterWindow::BindShortcuts() {
          [this] { AssignSelectedTemplate(); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
+  review_->BindShortcuts(s);
 }
 
-bool FilterWindow::OpenFirst() { return gui::OpenFirstSample(*queue_); }
+bool FilterWindow::OpenFirst() {
+  return gui::OpenFirstSample(
+      *queue_, options_.review ? tr("no sample has a finished filter result (human and object decided) to review yet")
+                               : tr("the store has no samples (or none assigned to %1): import some with hoi-store "
+                                    "import").arg(Q(options_.annotator)));
+}
 
 void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
 
@@ -331,7 +344,11 @@ std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sa
     if (const auto v = versions.find(s.name); v != versions.end() && v->second >= 2) {
       st.status += QStringLiteral(" mesh v%1").arg(v->second);
     }
-    if (st.done) st.annotator = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
+    if (h || o) {
+      const QString last = Q((o && (!h || o->created_at >= h->created_at)) ? o->annotator : h->annotator);
+      st.status += tr(" · by %1").arg(last);
+      if (st.done) st.annotator = last;
+    }
   }
   return out;
 }
@@ -382,6 +399,7 @@ void FilterWindow::LoadSample(const QString& name) {
   }
   flipped_.reset();
   const gui::SampleScene& sc = *scene_;
+  for (store::ResultKind kind : kCheckedKinds) seen_[kind] = gui::SeenId(*store_, sc.sample.name, kind);
   human_shaded_ = prepared->human_shaded;
   human_silhouette_ = prepared->human_silhouette;
   UpdateHumanView();
@@ -550,7 +568,11 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    decision_id = store_->SetDecision(n, target, decision, options_.annotator);
+    const store::ResultKind kind =
+        target == DecisionTarget::kHuman ? store::ResultKind::kHumanDecision : store::ResultKind::kObjectDecision;
+    const auto id = CheckedWrite(kind, [&] { return store_->SetDecision(n, target, decision, options_.annotator); });
+    if (!id) return;
+    decision_id = *id;
   } catch (const std::exception& e) {
     Status(tr("not saved: %1").arg(e.what()));
     return;
@@ -565,6 +587,24 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
                   d ? Q(d->created_at) : QString()));
   UpdateDecisionLabels();
   queue_->RefreshCurrent();
+}
+
+std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write) {
+  const std::string n = scene_->sample.name;
+  if (options_.review) {
+    Status(tr("review mode: nothing is changed; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return std::nullopt;
+  }
+  const std::int64_t seen = seen_.count(kind) ? seen_.at(kind) : 0;
+  const auto id = gui::WriteWithConfirmation(this, *store_, n, kind, options_.annotator, seen, write);
+  if (!id) {
+    Status(tr("not saved: the other annotator's %1 of %2 stays").arg(Q(store::ToString(kind)), Q(n)));
+    queue_->RefreshCurrent();
+    return std::nullopt;
+  }
+  seen_[kind] = *id;
+  review_->Refresh();  // a rejected result changed awaits review again
+  return id;
 }
 
 void FilterWindow::Pass() {
@@ -697,8 +737,13 @@ void FilterWindow::SaveMask() {
     }
     // The whole canvas, also what lies beyond the photo's border, with its offset.
     const store::MaskCanvas canvas = mask_canvas_->model().Canvas();
-    const int v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator,
-                                         canvas.offset_x, canvas.offset_y);
+    int v = 0;
+    const auto written = CheckedWrite(store::ResultKind::kObjectMask, [&]() -> std::int64_t {
+      v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator, canvas.offset_x,
+                                 canvas.offset_y);
+      return store_->LatestMask(n, "object")->id;  // the record's id (seen_); v is its version
+    });
+    if (!written) return;
     UndoEntry u{UndoEntry::kMask, n};
     u.mask_version = v;
     undo_.push_back(u);
@@ -774,6 +819,10 @@ void FilterWindow::AssignSelectedTemplate() {
     return;
   }
   const std::string n = scene_->sample.name;
+  if (options_.review) {
+    Status(tr("review mode: nothing is changed; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return;
+  }
   fs::path path = item->data(Qt::UserRole).toString().toStdString();
   const std::string root = store_->dataset_root();
   std::string stored = path.string();
@@ -798,7 +847,14 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
   const std::string n = scene_->sample.name;
   try {
     const auto previous = store_->LatestContactParts(n);
-    store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
+    const auto written = CheckedWrite(store::ResultKind::kContacts, [&] {
+      return store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
+    });
+    if (!written) {
+      // Declined (or review mode): the picker shows the stored parts again.
+      if (auto c = store_->LatestContactParts(n)) picker_->SetSelected(c->part_ids);
+      return;
+    }
     UndoEntry u{UndoEntry::kContacts, n};
     u.had_contacts = previous.has_value();
     if (previous) u.previous_parts = previous->part_ids;

@@ -13,6 +13,7 @@
 #include <QTimer>
 
 #include <chrono>
+#include <functional>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -33,8 +34,10 @@
 #include "hoi/render/offscreen_renderer.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/store/team.h"
 
 namespace hoi::gui {
+class ReviewPanel;
 class ScenePrefetcher;
 }
 
@@ -46,6 +49,9 @@ struct FilterOptions {
   std::filesystem::path templates;  // template library <category>/*.ply|obj (optional)
   std::filesystem::path part_map;   // part-map JSON (hoi/body/part_map.h) for the contact picker
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
+  // Review mode (a reviewer): walk the finished samples showing the annotator's decisions,
+  // mask and contacts, and approve or reject them (gui::ReviewPanel); nothing else is changed.
+  bool review = false;
   int mask_margin = 64;             // canvas pixels beyond each photo border (at least: grown
                                     // to hold a saved canvas that reaches further)
   int six_view_size = 200;          // pixels per object view
@@ -90,6 +96,7 @@ class FilterWindow : public QMainWindow {
   // For tests and screenshots.
   store::AnnotationStore& store() { return *store_; }
   gui::SampleQueue* queue() const { return queue_; }
+  gui::ReviewPanel* review_panel() const { return review_; }
   gui::MaskCanvas* mask_canvas() const { return mask_canvas_; }
   gui::PartPicker* picker() const { return picker_; }
   QTabWidget* tabs() const { return tabs_; }
@@ -119,6 +126,13 @@ class FilterWindow : public QMainWindow {
   void BindShortcuts();
   void LoadSample(const QString& name);
   void Decide(store::DecisionTarget target, store::Decision decision);
+  // A write of the current sample through gui::WriteWithConfirmation (no silent overwrite);
+  // the record's id, or nullopt when the annotator kept the other result.
+  std::optional<std::int64_t> CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write);
+  static constexpr store::ResultKind kCheckedKinds[] = {store::ResultKind::kHumanDecision,
+                                                         store::ResultKind::kObjectDecision,
+                                                         store::ResultKind::kContacts, store::ResultKind::kObjectMask};
+  std::map<store::ResultKind, std::int64_t> seen_;  // latest record ids when the sample opened
   void UpdateHumanView();
   // The six views of the object (`preview`: a decimated copy of the canonical mesh to draw
   // instead, for the first frame of a freshly opened sample).
@@ -154,6 +168,7 @@ class FilterWindow : public QMainWindow {
   std::vector<UndoEntry> undo_;
 
   gui::SampleQueue* queue_ = nullptr;
+  gui::ReviewPanel* review_ = nullptr;
   QTabWidget* tabs_ = nullptr;
   gui::ShortcutManager* shortcuts_ = nullptr;
   // human

@@ -18,11 +18,14 @@
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
 #include "hoi/core/version.h"
+#include "hoi/store/agreement.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
 #include "hoi/store/store_copy.h"
+#include "hoi/store/stats.h"
+#include "hoi/store/team.h"
 
 namespace {
 
@@ -92,6 +95,23 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
   for (const auto& r : st.runs_per_version) {
     fmt::print("  {:<14} {:<28} {} {}\n", r.tool, r.version, r.runs, r.last_started_at);
   }
+  fmt::print("review states (samples: unfinished / pending / approved / rejected)\n");
+  for (const char* task : {hoi::store::kTaskFilter, hoi::store::kTaskAlign}) {
+    const auto c = hoi::store::ReviewCounts(store, task);
+    fmt::print("  {:<8} {} / {} / {} / {}\n", task, c.at("unfinished"), c.at("pending"), c.at("approved"),
+               c.at("rejected"));
+  }
+}
+
+// Writes DIR/<name>.json and DIR/<name>.md (each atomically), creating DIR; throws naming DIR
+// when it cannot be made.
+void WriteReport(const fs::path& dir, const std::string& name, const nlohmann::json& json, const std::string& markdown) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  HOI_CHECK(fs::is_directory(dir), "--out {}: cannot create the folder ({})", dir.string(),
+            ec ? ec.message() : "a file of that name exists");
+  hoi::WriteFileAtomic(dir / (name + ".json"), json.dump(2) + "\n");
+  hoi::WriteFileAtomic(dir / (name + ".md"), markdown);
 }
 
 // Runs `hoi-coarse STORE --stale SAMPLE...` and returns its exit code. The binary: next to this
@@ -264,7 +284,9 @@ int main(int argc, char** argv) {
   filter.Add(list);
 
   auto* status = app.add_subcommand(
-      "status", "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version");
+      "status",
+      "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version; "
+      "samples per review state (unfinished, pending, approved, rejected) of the filter and align tasks");
   status->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   status->add_flag("--json", json_output, "Print JSON instead of text");
 
@@ -305,6 +327,43 @@ int main(int argc, char** argv) {
   merge->add_option("DST", store_path, "Destination store: a .hoidb file or a postgresql:// URL (must exist)")
       ->required();
   merge->add_option("SRC", merge_sources, "Stores to merge in (.hoidb files or URLs)")->required();
+  std::string assign_annotators;
+  double assign_overlap = 0;
+  std::uint64_t assign_seed = 1;
+  auto* assign = app.add_subcommand(
+      "assign",
+      "Assign the samples that have no assignment yet to annotators: shuffled with --seed, round-robin; the first "
+      "--overlap fraction also goes to the next annotator (doubly annotated, for `agreement`). An annotator's "
+      "hoi-filter and hoi-align queues then list only their samples. Prints the split as JSON.");
+  assign->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  assign->add_option("--annotators", assign_annotators, "Comma-separated annotator names, e.g. a,b,c")->required();
+  assign->add_option("--overlap", assign_overlap, "Fraction of the samples given to two annotators, [0, 1]")
+      ->capture_default_str();
+  assign->add_option("--seed", assign_seed, "Shuffle seed")->capture_default_str();
+
+  std::string report_dir;
+  auto* agreement = app.add_subcommand(
+      "agreement",
+      "Inter-annotator agreement on the doubly annotated samples (each annotator's own latest record): decisions "
+      "(Cohen's kappa per pair, Fleiss' kappa), contact parts (Fleiss' kappa per part, Jaccard and F1 per pair), "
+      "fine poses (translation cm, rotation degrees, scale ratio, object IoU difference). Prints the JSON; with "
+      "--out also writes DIR/agreement.json and DIR/agreement.md. Read-only.");
+  agreement->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  agreement->add_option("--out", report_dir, "Folder for agreement.json and agreement.md (created when absent)");
+
+  double idle_gap_s = hoi::store::StatsOptions{}.idle_gap_s;
+  auto* stats = app.add_subcommand(
+      "stats",
+      "Annotation statistics: per annotator and per day samples done, active time per sample from the audit log "
+      "(gaps between an annotator's actions above --idle-gap-s are idle and not counted), rejection rate in review; "
+      "samples per category filtered, aligned and approved. Prints the JSON; with --out also writes DIR/stats.json, "
+      "DIR/stats.md and DIR/stats.html (self-contained, SVG plots: progress over time, time per sample, "
+      "categories). Read-only.");
+  stats->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  stats->add_option("--out", report_dir, "Folder for stats.json, stats.md and stats.html (created when absent)");
+  stats->add_option("--idle-gap-s", idle_gap_s, "Longest gap (seconds) between two actions still counted as work")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
 
   try {
     app.parse(argc, argv);
@@ -441,8 +500,41 @@ int main(int argc, char** argv) {
                              .dump(2));
       return predictions.problems.empty() ? kExitOk : kExitPartial;
     }
+    if (*assign) {
+      auto store = AnnotationStore::Open(store_path, open);
+      hoi::store::AssignOptions options;
+      for (std::string_view rest = assign_annotators; !rest.empty();) {
+        const size_t comma = rest.find(',');
+        options.annotators.emplace_back(rest.substr(0, comma));
+        rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+      }
+      options.overlap = assign_overlap;
+      options.seed = assign_seed;
+      const auto r = hoi::store::AssignSamples(store, options, "hoi-store assign");
+      fmt::print("{}\n", nlohmann::json{{"batch", r.batch}, {"samples", r.samples}, {"doubly", r.doubly},
+                                        {"per_annotator", r.per_annotator}}
+                             .dump(2));
+      return kExitOk;
+    }
     hoi::store::OpenOptions read_only = open;
     read_only.readonly = true;
+    if (*agreement) {
+      auto store = AnnotationStore::Open(store_path, read_only);
+      const nlohmann::json report = hoi::store::ComputeAgreement(store);
+      if (!report_dir.empty()) WriteReport(report_dir, "agreement", report, hoi::store::AgreementMarkdown(report));
+      fmt::print("{}\n", report.dump(2));
+      return kExitOk;
+    }
+    if (*stats) {
+      auto store = AnnotationStore::Open(store_path, read_only);
+      const nlohmann::json report = hoi::store::ComputeStats(store, {.idle_gap_s = idle_gap_s});
+      if (!report_dir.empty()) {
+        WriteReport(report_dir, "stats", report, hoi::store::StatsMarkdown(report));
+        hoi::WriteFileAtomic(fs::path(report_dir) / "stats.html", hoi::store::StatsHtml(report));
+      }
+      fmt::print("{}\n", report.dump(2));
+      return kExitOk;
+    }
     if (*verify) {
       auto store = AnnotationStore::Open(store_path, read_only);
       const auto problems = hoi::store::VerifyStore(store);
@@ -483,6 +575,8 @@ int main(int argc, char** argv) {
           }
         }
         j["interrupted_runs"] = interrupted;
+        for (const char* task : {hoi::store::kTaskFilter, hoi::store::kTaskAlign})
+          j["review_states"][task] = hoi::store::ReviewCounts(store, task);
         fmt::print("{}\n", j.dump(2));
       } else {
         PrintStatusText(st, store);

@@ -1,6 +1,8 @@
 #include "hoi/gui/annotation_window.h"
 
 #include <QDockWidget>
+#include <QMessageBox>
+#include <QStatusBar>
 
 #include <exception>
 #include <utility>
@@ -33,6 +35,8 @@ SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store,
   dock->setWidget(queue);
   dock->setFeatures(QDockWidget::DockWidgetMovable);
   window->addDockWidget(Qt::LeftDockWidgetArea, dock);
+  window->statusBar()->addPermanentWidget(queue->current_label());
+  window->installEventFilter(queue);
   return queue;
 }
 
@@ -44,9 +48,53 @@ void CloseQueueQuietly(SampleQueue* queue) noexcept {
   }
 }
 
-bool OpenFirstSample(SampleQueue& queue) {
+std::int64_t SeenId(const store::AnnotationStore& store, const std::string& sample, store::ResultKind kind) {
+  const auto r = store::LatestResult(store, sample, kind);
+  return r ? r->id : 0;
+}
+
+std::optional<std::int64_t> WriteWithConfirmation(QWidget* parent, store::AnnotationStore& store,
+                                                  const std::string& sample, store::ResultKind kind,
+                                                  const std::string& annotator, std::int64_t seen_id,
+                                                  const std::function<std::int64_t()>& write) {
+  store::OverwriteCheck check{annotator, seen_id, false};
+  try {
+    return store::CheckedWrite(store, sample, kind, check, write);
+  } catch (const store::OverwriteConflict& c) {
+    const QString kind_text = QString::fromStdString(store::ToString(kind));
+    QMessageBox box(QMessageBox::Warning, QObject::tr("Replace another annotator's result?"),
+                    QObject::tr("%1 saved the %2 of %3 at %4%5.\n\nReplace it with yours? Theirs stays in the "
+                                "history; the replacement is recorded.")
+                        .arg(QString::fromStdString(c.theirs.annotator), kind_text, QString::fromStdString(sample),
+                             QString::fromStdString(c.theirs.created_at),
+                             c.newer_than_seen ? QObject::tr(", after you opened the sample") : QString()),
+                    QMessageBox::Yes | QMessageBox::No, parent);
+    box.setObjectName(QStringLiteral("confirm_overwrite"));
+    box.setDefaultButton(QMessageBox::No);
+    if (box.exec() != QMessageBox::Yes) return std::nullopt;
+  }
+  check.confirmed = true;
+  return store::CheckedWrite(store, sample, kind, check, write);
+}
+
+bool OpenFirstSample(SampleQueue& queue, const QString& empty_hint) {
   if (queue.NextUnfinished()) return true;
-  return queue.Next();
+  if (queue.Next()) return true;
+  const QStringList listed = queue.listed();
+  if (listed.isEmpty()) {
+    emit queue.message(QObject::tr("the queue is empty: %1").arg(empty_hint));
+    return false;
+  }
+  QStringList holders;
+  for (const QString& n : listed) {
+    const QString who = queue.leased_by(n);
+    if (!who.isEmpty() && !holders.contains(who)) holders << who;
+  }
+  emit queue.message(QObject::tr("all %1 listed samples are being worked on by others (%2); they come free when "
+                                 "those windows move on or their leases expire")
+                         .arg(listed.size())
+                         .arg(holders.join(", ")));
+  return false;
 }
 
 }  // namespace hoi::gui
