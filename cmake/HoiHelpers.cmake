@@ -72,6 +72,12 @@ function(hoi_add_test name)
     HOI_TESTDATA_DIR="${HOI_SHARED_TESTDATA}" HOI_SOURCE_DIR="${HOI_SOURCE_DIR}"
     HOI_BINARY_DIR="${CMAKE_BINARY_DIR}")
   hoi_set_warnings(${name})
+  # GCC 12's -Wrestrict fires falsely inside libstdc++'s string copies once test helpers are
+  # inlined at -O3 (GCC bug 105651; e.g. a literal assigned to a std::string member): off for
+  # test executables, kept for the libraries and tools.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${name} PRIVATE -Wno-restrict)
+  endif()
   if(ARG_XVFB)
     hoi_add_xvfb_test(${name} TIMEOUT 300 LABELS ${ARG_LABELS})
     return()

@@ -1,6 +1,6 @@
 hoi_add_library(store PUBLIC_DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body
                 PRIVATE_DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL ZLIB::ZLIB
-                TEST_DEPS hoi::mesh hoi::image SQLite::SQLite3 TEST_POSTGRES)
+                TEST_DEPS hoi::mesh hoi::image SQLite::SQLite3 PostgreSQL::PostgreSQL TEST_POSTGRES)
 
 # Embed the numbered migrations schemas/NNNN_*.sql into a generated header, so the binaries
 # do not need the source tree. Re-runs CMake when a migration changes or is added.

@@ -1536,7 +1536,7 @@ std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const 
             Stmt s = a.Prepare(sql);
             int k = 1;
             for (const std::string& b : binds) s.Bind(k++, b);
-            s.Bind(k++, task).Bind(k++, NowMs()).Bind(k++, aid);
+            s.Bind(k, task).Bind(k + 1, NowMs()).Bind(k + 2, aid);
             if (!s.Step()) return;
             candidate = Sample{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4)};
           }

@@ -49,7 +49,9 @@ TEST_P(ConcurrencyTest, FourProcessesImportingAndAnnotatingLoseAndDuplicateNothi
     const ImportReport r = ImportDataset(st, dir_.path() / "data");
     HOI_CHECK(r.failed.empty(), "import failed for {}", r.failed.empty() ? "" : r.failed[0].sample);
     const std::string me = fmt::format("annotator{}", i);
-    while (auto s = st.ClaimNext("align", me, std::chrono::hours(1), {.stage_absent = "fine"})) {
+    SampleFilter not_aligned;
+    not_aligned.stage_absent = "fine";
+    while (auto s = st.ClaimNext("align", me, std::chrono::hours(1), not_aligned)) {
       st.WriteTransaction([&] {
         st.AddPose(s->name, "fine", geometry::Sim3::Identity(), Author::Annotator(me));
         st.SetDecision(s->name, DecisionTarget::kHuman, Decision::kPass, me);

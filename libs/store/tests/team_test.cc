@@ -31,7 +31,7 @@ class TeamTest : public ::testing::Test {
   void SetUp() override {
     path_ = dir_.path() / "team.hoidb";
     auto st = AnnotationStore::Open(path_, {.create = true});
-    for (int i = 0; i < 10; ++i) st.AddSample("cat", "s" + std::to_string(i), testing::RecordOnlyAssets());
+    for (int i = 0; i < 10; ++i) st.AddSample("cat", fmt::format("s{}", i), testing::RecordOnlyAssets());
   }
   AnnotationStore Open() const { return AnnotationStore::Open(path_); }
   TempDir dir_;
@@ -162,7 +162,7 @@ TEST_F(TeamTest, AssignSplitsDeterministicallyWithTheRequestedOverlap) {
   // The same seed on a copy gives the same split; a second call assigns nothing new.
   TempDir other;
   auto copy = AnnotationStore::Open(other.path() / "c.hoidb", {.create = true});
-  for (int i = 0; i < 10; ++i) copy.AddSample("cat", "s" + std::to_string(i), testing::RecordOnlyAssets());
+  for (int i = 0; i < 10; ++i) copy.AddSample("cat", fmt::format("s{}", i), testing::RecordOnlyAssets());
   AssignSamples(copy, {{"a", "b", "c"}, 0.2, 42}, "lead");
   EXPECT_EQ(Assignments(copy), by_sample);
   EXPECT_EQ(AssignSamples(st, {{"a", "b"}, 0, 1}, "lead").samples, 0);
