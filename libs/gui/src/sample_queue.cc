@@ -67,7 +67,7 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   // A single click opens the row (Return / double click too); the list is re-read afterwards,
   // once the click is handled (the item belongs to the list being rebuilt).
   const auto open_item = [this](QListWidgetItem* item) {
-    if (Open(item->data(Qt::UserRole).toString())) QTimer::singleShot(0, this, [this] { Reload(); });
+    if (Open(item->data(Qt::UserRole).toString())) QTimer::singleShot(0, this, [this] { RefreshCurrent(); });
   };
   connect(list_, &QListWidget::itemActivated, this, open_item);
   connect(list_, &QListWidget::itemClicked, this, open_item);
@@ -216,9 +216,7 @@ void SampleQueue::Reload() {
     all_ = std::move(kept);
     states_ = std::move(kept_states);
   }
-  leases_.clear();
-  for (const auto& [sample, lease] : store::ActiveLeases(*store_, task_))
-    if (lease.annotator != annotator_) leases_[sample] = lease.annotator;
+  RefreshLeases();
   ReadNewReconstructions();
   rebuilding_ = true;
   const QString cat = category_->currentIndex() > 0 ? category_->currentText() : QString();
@@ -247,12 +245,7 @@ void SampleQueue::Rebuild() {
   list_->clear();
   for (int i : shown_) {
     const QString name = QString::fromStdString(all_[i].name);
-    QString text = QStringLiteral("%1 %2  %3").arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"), name,
-                                                  states_[i].status);
-    if (!states_[i].review.isEmpty()) text += QStringLiteral(" · ") + states_[i].review;
-    if (const auto l = leases_.find(all_[i].name); l != leases_.end())
-      text += tr("  [held by %1]").arg(QString::fromStdString(l->second));  // plain text: no emoji font needed
-    auto* item = new QListWidgetItem(text, list_);
+    auto* item = new QListWidgetItem(RowText(static_cast<std::size_t>(i)), list_);
     if (states_[i].rejected) item->setForeground(QColor(200, 0, 0));
     item->setData(Qt::UserRole, name);
     if (name == current_) list_->setCurrentItem(item);
@@ -260,6 +253,34 @@ void SampleQueue::Rebuild() {
   list_->blockSignals(false);
   progress_->setText(progress_text());
   UpdateCurrentLabel();
+}
+
+QString SampleQueue::RowText(std::size_t i) const {
+  QString text = QStringLiteral("%1 %2  %3").arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"),
+                                                QString::fromStdString(all_[i].name), states_[i].status);
+  if (!states_[i].review.isEmpty()) text += QStringLiteral(" · ") + states_[i].review;
+  if (const auto l = leases_.find(all_[i].name); l != leases_.end())
+    text += tr("  [held by %1]").arg(QString::fromStdString(l->second));  // plain text: no emoji font needed
+  return text;
+}
+
+void SampleQueue::RefreshLeases() {
+  leases_.clear();
+  for (const auto& [sample, lease] : store::ActiveLeases(*store_, task_))
+    if (lease.annotator != annotator_) leases_[sample] = lease.annotator;
+}
+
+void SampleQueue::RefreshState(std::size_t i) {
+  std::vector<SampleState> one{state_fn_ ? state_fn_({all_[i]}).at(0) : SampleState{}};
+  ApplyDoubleAnnotation({all_[i]}, one);
+  ApplyReviews({all_[i]}, one);
+  states_[i] = one[0];
+  const int row = RowOf(QString::fromStdString(all_[i].name));
+  if (row >= 0 && row < list_->count()) {
+    QListWidgetItem* item = list_->item(row);
+    item->setText(RowText(i));
+    item->setForeground(states_[i].rejected ? QColor(200, 0, 0) : list_->palette().color(QPalette::Text));
+  }
 }
 
 QString SampleQueue::progress_text() const {
@@ -347,8 +368,12 @@ bool SampleQueue::StepFrom(int direction, bool unfinished_only) {
     }
     if (r == start) break;
     const int i = shown_[r];
+    // (A reviewer's rejection of a done sample reaches the list with the next full refresh:
+    // when the window is activated, or every 20 s.)
     if (unfinished_only && states_[i].done) continue;
     if (leases_.count(all_[i].name)) continue;  // another annotator holds it
+    RefreshState(static_cast<std::size_t>(i));  // finished by someone meanwhile?
+    if (unfinished_only && states_[i].done) continue;
     if (Open(QString::fromStdString(all_[i].name))) return true;
   }
   emit message(unfinished_only ? tr("no unfinished sample left") : tr("no further sample"));
@@ -364,7 +389,7 @@ void SampleQueue::Navigate(int steps, bool unfinished_only) {
 void SampleQueue::RunNavigation() {
   const int steps = std::exchange(pending_steps_, 0);
   const bool unfinished = std::exchange(pending_unfinished_, false);
-  Reload();  // move on fresh states: what others finished or hold meanwhile
+  RefreshLeases();  // move on fresh holders; each candidate's state is re-read in StepFrom
   quiet_ = true;
   try {
     for (int i = 0; i < std::abs(steps); ++i) {
@@ -391,28 +416,33 @@ std::vector<std::string> SampleQueue::Neighbours(const QString& name) const {
 }
 
 bool SampleQueue::Next() {
-  Reload();
+  RefreshLeases();
   return StepFrom(+1, false);
 }
 bool SampleQueue::Previous() {
-  Reload();
+  RefreshLeases();
   return StepFrom(-1, false);
 }
 bool SampleQueue::NextUnfinished() {
-  Reload();
+  RefreshLeases();
   return StepFrom(+1, true);
 }
 
 void SampleQueue::RefreshCurrent() {
+  RefreshLeases();
   for (size_t i = 0; i < all_.size(); ++i) {
-    if (QString::fromStdString(all_[i].name) != current_) continue;
-    std::vector<SampleState> one{state_fn_ ? state_fn_({all_[i]}).at(0) : SampleState{}};
-    ApplyDoubleAnnotation({all_[i]}, one);
-    ApplyReviews({all_[i]}, one);
-    states_[i] = one[0];
+    if (QString::fromStdString(all_[i].name) == current_) RefreshState(i);
   }
-  ReadNewReconstructions();
-  Rebuild();
+  // The rows shown change only under a status or new-reconstruction filter; otherwise the
+  // current row's text is all there is to update (a whole rebuild of a 25,000-row list on
+  // every save would stall the window).
+  if (status_->currentIndex() != kAll) {
+    ReadNewReconstructions();
+    Rebuild();
+  } else {
+    progress_->setText(progress_text());
+    UpdateCurrentLabel();
+  }
 }
 
 void SampleQueue::Reorder() {

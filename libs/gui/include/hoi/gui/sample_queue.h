@@ -119,6 +119,12 @@ class SampleQueue : public QWidget {
 
  private:
   void Rebuild();
+  // What a move needs fresh, at a cost independent of the queue's length (a whole Reload of a
+  // 2,500-sample queue on every move took the next sample from 73 to 343 ms): who holds which
+  // sample now, and (StepFrom) the state of each candidate before it is opened or skipped.
+  void RefreshLeases();
+  void RefreshState(std::size_t i);
+  QString RowText(std::size_t i) const;
   void ApplyReviews(const std::vector<store::Sample>& samples, std::vector<SampleState>& states) const;
   void ApplyDoubleAnnotation(const std::vector<store::Sample>& samples, std::vector<SampleState>& states) const;
   void UpdateCurrentLabel();
