@@ -57,8 +57,8 @@ endfunction()
 
 # hoi_add_test(<name> SOURCES <files...> DEPS <targets...> [LABELS <labels...>] [XVFB] [POSTGRES])
 #   A GoogleTest executable; every test case becomes one CTest test (XVFB: the whole executable
-#   is one CTest test run under its own xvfb-run, hoi_add_xvfb_test). Tests get the
-#   environment variables HOI_TESTDATA (shared test data) and HOI_SOURCE_DIR, and the
+#   is one CTest test run under its own xvfb-run, hoi_add_xvfb_test). Tests get the compile
+#   definitions HOI_TESTDATA_DIR (shared test data), HOI_SOURCE_DIR and HOI_BINARY_DIR, and the
 #   header-only test support of libs/testing/include (hoi/testing/*.h). POSTGRES: CTest
 #   starts one throw-away PostgreSQL cluster for the executable's tests (a fixture around them:
 #   scripts/postgres-test-cluster.sh, state in <build>/test-postgres/<name>; see
@@ -83,7 +83,18 @@ function(hoi_add_test name)
     return()
   endif()
   include(GoogleTest)
-  set(fixture "")
+  # gtest_discover_tests flattens PROPERTIES into one list of name/value pairs, so an empty
+  # value or a value holding a ';' shifts every pair after it (an empty LABELS once swallowed
+  # FIXTURES_REQUIRED, and the PostgreSQL fixture's stop ran while its tests still ran): only
+  # single, non-empty values here. The tests take their paths from compile definitions.
+  set(props "")
+  if(ARG_LABELS)
+    list(LENGTH ARG_LABELS n_labels)
+    if(NOT n_labels EQUAL 1)
+      message(FATAL_ERROR "hoi_add_test(${name}): one label at most (${ARG_LABELS})")
+    endif()
+    list(APPEND props LABELS ${ARG_LABELS})
+  endif()
   if(ARG_POSTGRES)
     set(state "${CMAKE_BINARY_DIR}/test-postgres/${name}")
     set(script "${HOI_SOURCE_DIR}/scripts/postgres-test-cluster.sh")
@@ -91,11 +102,13 @@ function(hoi_add_test name)
     add_test(NAME ${name}_postgres_stop COMMAND bash "${script}" stop "${state}")
     set_tests_properties(${name}_postgres_start PROPERTIES FIXTURES_SETUP ${name}_postgres)
     set_tests_properties(${name}_postgres_stop PROPERTIES FIXTURES_CLEANUP ${name}_postgres)
-    set(fixture FIXTURES_REQUIRED ${name}_postgres)
+    list(APPEND props FIXTURES_REQUIRED ${name}_postgres)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${ARG_LABELS}"
-    ENVIRONMENT "HOI_TESTDATA=${HOI_SHARED_TESTDATA};HOI_BINARY_DIR=${CMAKE_BINARY_DIR}" ${fixture})
+  if(props)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 # hoi_add_xvfb_test(<target> [TIMEOUT <s>] [LABELS <labels...>] [ENVIRONMENT <k=v...>])
