@@ -232,7 +232,7 @@ int CountForeground(const cv::Mat& mask) {
   return n;
 }
 
-double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
+double MaskIoU(const cv::Mat& a, const cv::Mat& b, double both_empty) {
   CheckMask(a, "MaskIoU (first mask)");
   CheckMask(b, "MaskIoU (second mask)");
   CheckSameSize(b, a.cols, a.rows, "MaskIoU (second mask)");
@@ -246,8 +246,7 @@ double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
       uni += fa || fb;
     }
   }
-  // Two empty masks agree perfectly.
-  return uni == 0 ? 1.0 : static_cast<double>(inter) / static_cast<double>(uni);
+  return uni == 0 ? both_empty : static_cast<double>(inter) / static_cast<double>(uni);
 }
 
 double Ssim(const cv::Mat& a, const cv::Mat& b) {

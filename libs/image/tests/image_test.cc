@@ -209,6 +209,11 @@ TEST_F(ImageTest, MaskIoUAndCount) {
   cv::Mat only128(10, 10, CV_8UC1, cv::Scalar(0));
   only128(cv::Rect(3, 0, 2, 10)).setTo(255);
   EXPECT_DOUBLE_EQ(MaskIoU(edge, only128), 1.0);
+  // Two empty masks: `both_empty` (1 by default; the evaluator's projection IoU passes 0).
+  const cv::Mat empty(10, 10, CV_8UC1, cv::Scalar(0));
+  EXPECT_DOUBLE_EQ(MaskIoU(empty, empty), 1.0);
+  EXPECT_DOUBLE_EQ(MaskIoU(empty, empty, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(MaskIoU(a, b, 0.0), 20.0 / 100.0);
 }
 
 TEST_F(ImageTest, SsimIdentityAndDegradation) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hoi/core/error.h"
+#include "hoi/geometry/chamfer.h"
 
 namespace hoi::metrics {
 
@@ -92,13 +93,6 @@ double MeanNearestDistance(const geometry::Points& from, const geometry::KdTree&
   return sum / static_cast<double>(from.rows());
 }
 
-double ChamferDistance(const geometry::Points& a, const geometry::Points& b) {
-  HOI_CHECK(a.rows() > 0 && b.rows() > 0, "ChamferDistance: empty point set ({} and {} points)",
-            a.rows(), b.rows());
-  const geometry::KdTree tree_a(a), tree_b(b);
-  return MeanNearestDistance(a, tree_b) + MeanNearestDistance(b, tree_a);
-}
-
 ObjectPoseEvaluator::ObjectPoseEvaluator(const mesh::TriangleMesh& canonical,
                                          const PoseErrorOptions& options, const std::string& what) {
   HOI_CHECK(canonical.NumVertices() > 0 && canonical.NumFaces() > 0,
@@ -161,7 +155,7 @@ PoseErrors MeshPoseErrors(const mesh::TriangleMesh& pred, const mesh::TriangleMe
   e.rotation_deg = std::numeric_limits<double>::quiet_NaN();
   const auto a = mesh::SampleSurface(pred, options.chamfer_samples, options.seed);
   const auto b = mesh::SampleSurface(gt, options.chamfer_samples, options.seed + 1);
-  e.chamfer_cm = 100.0 * ChamferDistance(a.points, b.points);
+  e.chamfer_cm = 100.0 * geometry::ChamferDistance(a.points, b.points);
   return e;
 }
 

@@ -10,12 +10,8 @@ namespace hoi::metrics {
 
 namespace {
 
-double Iou(const cv::Mat& a, const cv::Mat& b) {
-  const cv::Mat fa = a > 127, fb = b > 127;
-  const int inter = cv::countNonZero(fa & fb);
-  const int uni = cv::countNonZero(fa | fb);
-  return uni == 0 ? 0.0 : static_cast<double>(inter) / uni;
-}
+// §6: two empty images give 0.
+double Iou(const cv::Mat& a, const cv::Mat& b) { return image::MaskIoU(a, b, /*both_empty=*/0.0); }
 
 void CheckMask(const cv::Mat& m, const cv::Mat& ref, const char* what) {
   HOI_CHECK(!m.empty(), "projection IoU: {} is missing", what);

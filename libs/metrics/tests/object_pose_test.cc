@@ -6,6 +6,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/mesh/primitives.h"
+#include "hoi/geometry/chamfer.h"
 #include "hoi/metrics/object_pose.h"
 
 namespace hoi::metrics {
@@ -75,7 +76,7 @@ TEST(ChamferDistance, CubeCornersAtKnownOffset) {
   const auto box = mesh::MakeBox({0.5, 0.5, 0.5});
   Points moved = box.vertices;
   moved.col(0).array() += 0.2;  // every corner's nearest neighbour is its own original
-  EXPECT_NEAR(ChamferDistance(box.vertices, moved), 2 * 0.2, 1e-12);
+  EXPECT_NEAR(geometry::ChamferDistance(box.vertices, moved), 2 * 0.2, 1e-12);
 }
 
 TEST(ObjectPoseEvaluator, CubeAtKnownOffsetMatchesContinuousChamfer) {
@@ -163,7 +164,7 @@ TEST(ObjectPoseEvaluator, ChamferAtDifferentScalesEqualsChamferOfTheMovedSamples
   gt.translation = {0, 0.01, 0};
   const Points& s = eval.CanonicalSamples();
   const Points a = pred.Apply(s), b = gt.Apply(s);
-  const double direct = 100 * ChamferDistance(a, b);
+  const double direct = 100 * geometry::ChamferDistance(a, b);
   EXPECT_NEAR(eval.Evaluate(pred, gt).chamfer_cm, direct, 1e-9 * direct);
   EXPECT_NEAR(eval.Evaluate(gt, pred).chamfer_cm, direct, 1e-9 * direct);  // symmetric
   // And the direct Chamfer itself against brute-force nearest neighbours.

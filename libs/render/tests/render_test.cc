@@ -3,9 +3,6 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include <chrono>
-#include <cstdio>
-
 #include "hoi/render/offscreen_renderer.h"
 
 namespace hoi::render {
@@ -114,33 +111,17 @@ TEST(SixViews, SixDistinctNonBlankViews) {
   EXPECT_EQ(tiled.rows, 2 * 96 + 4);
 }
 
-// Prints the warm six-view time of a ~20k-face mesh (the first render of a window also
-// creates its GL context); checks only that six views come back.
-TEST(SixViews, WarmSixViewTimeOfALargerMesh) {
+// A second frame of an uploaded mesh equals the six-view render of the same view, pixel for
+// pixel (the renderer keeps no state between frames that changes the picture). Timings of this
+// path: bench/render (BM_SixViews, BM_OneMoreFrame).
+TEST(SixViews, AnotherFrameOfTheUploadedMeshIsIdentical) {
   OffscreenRenderer r;
-  mesh::TriangleMesh m = Box({0, 0, 3}, {0.4, 0.3, 3.2});
-  // 64 boxes of 12 faces → subdivide by stacking copies: 20,000 faces in ~1,700 boxes.
-  mesh::TriangleMesh big;
-  const int kBoxes = 1700;
-  big.vertices.resize(8 * kBoxes, 3);
-  big.faces.resize(12 * kBoxes, 3);
-  big.colors.resize(8 * kBoxes, 3);
-  for (int b = 0; b < kBoxes; ++b) {
-    big.vertices.block(8 * b, 0, 8, 3) = m.vertices.rowwise() + Eigen::RowVector3d(0.01 * (b % 40), 0.01 * (b / 40), 0);
-    big.faces.block(12 * b, 0, 12, 3) = m.faces.array() + 8 * b;
-    big.colors.block(8 * b, 0, 8, 3) = m.colors;
-  }
-  RenderSixViews(r, big, 200);  // warm-up: GL context, shaders
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<cv::Mat> views = RenderSixViews(r, big, 200);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("six views of %d faces at 200 px (upload + 6 renders + read-back): %.1f ms\n", big.NumFaces(), ms);
+  const mesh::TriangleMesh m = Box({0, 0, 3}, {0.4, 0.3, 3.2});
+  const std::vector<cv::Mat> views = RenderSixViews(r, m, 120);
   ASSERT_EQ(views.size(), 6u);
-  // One more frame of the already uploaded mesh (what an orbit or a pose step costs).
-  const auto t1 = std::chrono::steady_clock::now();
-  const cv::Mat again = r.Render(SixViewCamera(SixView::kLeft, MeshBounds({&big}), 200));
-  const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
-  std::printf("one more 200 px frame of the uploaded mesh: %.1f ms\n", frame_ms);
+  const cv::Mat again = r.Render(SixViewCamera(SixView::kLeft, MeshBounds({&m}), 120));
+  ASSERT_EQ(again.size(), views[2].size());
+  EXPECT_GT(cv::countNonZero(again.reshape(1) != 0), 0);
   EXPECT_EQ(cv::countNonZero(again.reshape(1) != views[2].reshape(1)), 0);
 }
 

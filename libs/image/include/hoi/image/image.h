@@ -54,9 +54,12 @@ cv::Mat ReadDepth(const std::filesystem::path& path, DepthEncoding enc = {},
                   std::int64_t max_pixels = kMaxImagePixels);
 void WriteDepth(const std::filesystem::path& path, const cv::Mat& depth_m, DepthEncoding enc = {});
 
-// Number of foreground pixels, and intersection-over-union of two masks (0/255).
+// Number of foreground pixels (value > 127), and intersection-over-union of two same-size grey
+// 8-bit masks (foreground = value > 127). Two empty masks give `both_empty`: 1 where they are
+// annotations that agree (the apps, the store), 0 for the evaluator's projection IoU
+// (schemas/metrics.md §6: nothing projected onto an empty mask earns no credit).
 int CountForeground(const cv::Mat& mask);
-double MaskIoU(const cv::Mat& a, const cv::Mat& b);
+double MaskIoU(const cv::Mat& a, const cv::Mat& b, double both_empty = 1.0);
 
 // Mean structural similarity of two float images in [0,1] (11×11 Gaussian window, σ = 1.5,
 // C1 = 0.01², C2 = 0.03²), averaged over channels.

@@ -30,10 +30,6 @@ double ObjectSize(const mesh::TriangleMesh& mesh, const std::string& what = "obj
 // metres. Single-threaded.
 double MeanNearestDistance(const geometry::Points& from, const geometry::KdTree& to_tree);
 
-// Chamfer distance, BEHAVE convention: mean NN distance a→b plus mean NN distance b→a,
-// not squared, metres. Both sets non-empty.
-double ChamferDistance(const geometry::Points& a, const geometry::Points& b);
-
 struct PoseErrors {
   double scale = 0;               // |Size_pred / Size_gt − 1| = |s_pred / s_gt − 1|
   double translation_cm = 0;      // distance between vertex centroids, cm
