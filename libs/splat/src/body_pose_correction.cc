@@ -6,19 +6,13 @@
 
 namespace hoi::splat {
 
-BodyPoseCorrectionOptions BodyPoseOptionsFromConfig(const nlohmann::json& config) {
-  try {
-    BodyPoseCorrectionOptions o;
-    o.enabled = config.at("learn").at("body_pose").get<bool>();
-    o.from_hoi = config.at("learn").at("body_pose_from_hoi").get<bool>();
-    o.learning_rate = config.at("learning_rates").at("body_pose").get<double>();
-    o.prior_weight = config.at("hoi_loss").at("pose_prior").at("weight").get<double>();
-    HOI_CHECK(o.learning_rate >= 0, "optimizer config: learning_rates.body_pose must be >= 0 (got {})", o.learning_rate);
-    HOI_CHECK(o.prior_weight >= 0, "optimizer config: hoi_loss.pose_prior.weight must be >= 0 (got {})", o.prior_weight);
-    return o;
-  } catch (const nlohmann::json::exception& e) {
-    HOI_THROW("optimizer config: {}", e.what());
-  }
+BodyPoseCorrectionOptions BodyPoseOptionsFrom(const OptimizerOptions& options) {
+  BodyPoseCorrectionOptions o;
+  o.enabled = options.learn.body_pose;
+  o.from_hoi = options.learn.body_pose_from_hoi;
+  o.learning_rate = options.learning_rates.body_pose;
+  o.prior_weight = options.hoi_loss.pose_prior.weight;
+  return o;
 }
 
 mesh::TriangleMesh PosedHumanMesh(const body::SmplxModel& model, const body::SmplxParams& params,

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
@@ -23,49 +24,9 @@ namespace hoi::splat {
 using nlohmann::json;
 
 json DefaultOptimizerConfig() {
-  return json::parse(R"({
-  "image_long_side": 256,
-  "threads": 0,
-  "seed": 1,
-  "iterations": {"stage1": 100, "stage2": 60, "pose_warmup": 0},
-  "init": {
-    "object_gaussians": 4000,
-    "object_source": "samples",
-    "knn": 3,
-    "human_sigma2_factor": 0.1,
-    "object_sigma2_factor": 1.0,
-    "opacity": 0.1,
-    "backface_opacity": 1e-5
-  },
-  "learning_rates": {"rotation": 0.01, "translation": 0.01, "translation_ray": 0.01, "scale": 0.05, "opacity": 0.05, "color": 0.0005, "body_pose": 0.01},
-  "learn": {"rotation": true, "translation": true, "scale": true, "opacity": true, "color": true, "body_pose": true, "body_pose_from_hoi": false},
-  "render_loss": {
-    "l1":   {"all": 0.3,   "human": 1.0,  "object": 1.0},
-    "mask": {"all": 0.05,  "human": 0.1,  "object": 0.1},
-    "ssim": {"all": 0.005, "human": 0.01, "object": 0.01},
-    "centroid": 1.0,
-    "area": 1.0,
-    "occlusion": {"object": true, "human": false, "dilate_px": 1},
-    "along_ray": false,
-    "soft_masks": true,
-    "calibrate_spill": true
-  },
-  "hoi_loss": {
-    "depth": {"enabled": true, "weight": 1.0, "coverage": 0.5, "clamp_m": 1.0},
-    "collision": {"enabled": true, "weight": 0.3},
-    "contact": {
-      "enabled": true,
-      "source": "predicted",
-      "weight": 0.003,
-      "annotated": {"weight": 0.01, "barrier": 2.0, "ramp_iters": 10, "delta_m": 0.01, "closest_fraction": 0.05, "facing_fraction": 0.5,
-                    "separate_ray_step": false},
-      "depth_init": {"enabled": false, "range_m": 0.6, "step_m": 0.005, "tolerance_m": 0.005}
-    },
-    "pose_prior": {"weight": 0.001}
-  },
-  "limits": {"scale_ratio": 1.25},
-  "contact": {"w_alpha": 0.2, "w_d": 0.8, "tau": 0.1, "min_part_vertices": 20, "max_distance_factor": 0.0}
-})");
+  json j = OptimizerOptions{}.ToJson();
+  j["threads"] = ExecutionOptions{}.threads;
+  return j;
 }
 
 double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
@@ -194,138 +155,6 @@ std::string ResolveContactSource(const std::string& configured, bool has_annotat
 
 namespace {
 
-struct Config {
-  int long_side, threads, iters1, iters2, pose_warmup, object_gaussians, knn, min_part_vertices;
-  std::uint64_t seed;
-  std::string object_source;
-  double human_sigma2, object_sigma2, opacity, backface_opacity;
-  double lr_rot, lr_trans, lr_trans_ray, lr_scale, lr_opacity, lr_color;
-  bool learn_rot, learn_trans, learn_scale, learn_opacity, learn_color;
-  double l1[3], mask[3], ssim[3], centroid, area;
-  bool occlusion_object, occlusion_human, render_along_ray, soft_masks, calibrate_spill;
-  int occlusion_dilate;
-  bool use_depth, use_colli, use_contact;
-  double w_depth, w_colli, w_contact, depth_coverage, depth_clamp;
-  double w_alpha, w_d, tau, max_distance_factor;
-  double scale_ratio;
-  // hoi_loss.contact.source and the annotated-region term (sources annotated and both).
-  std::string contact_source;
-  double w_region, region_barrier, region_delta, facing_fraction, closest_fraction;
-  bool separate_ray_step;
-  bool depth_init;
-  double depth_init_range, depth_init_step, depth_init_tolerance;
-  int region_ramp_iters;
-};
-
-Config ParseConfig(const json& j) {
-  try {
-    Config c;
-    c.long_side = j.at("image_long_side").get<int>();
-    c.threads = j.at("threads").get<int>();
-    c.seed = j.at("seed").get<std::uint64_t>();
-    c.iters1 = j.at("iterations").at("stage1").get<int>();
-    c.iters2 = j.at("iterations").at("stage2").get<int>();
-    c.pose_warmup = j.at("iterations").at("pose_warmup").get<int>();
-    const json& in = j.at("init");
-    c.object_gaussians = in.at("object_gaussians").get<int>();
-    c.object_source = in.at("object_source").get<std::string>();
-    c.knn = in.at("knn").get<int>();
-    c.human_sigma2 = in.at("human_sigma2_factor").get<double>();
-    c.object_sigma2 = in.at("object_sigma2_factor").get<double>();
-    c.opacity = in.at("opacity").get<double>();
-    c.backface_opacity = in.at("backface_opacity").get<double>();
-    const json& lr = j.at("learning_rates");
-    c.lr_rot = lr.at("rotation").get<double>();
-    c.lr_trans = lr.at("translation").get<double>();
-    c.lr_trans_ray = lr.at("translation_ray").get<double>();
-    c.lr_scale = lr.at("scale").get<double>();
-    c.lr_opacity = lr.at("opacity").get<double>();
-    c.lr_color = lr.at("color").get<double>();
-    const json& le = j.at("learn");
-    c.learn_rot = le.at("rotation").get<bool>();
-    c.learn_trans = le.at("translation").get<bool>();
-    c.learn_scale = le.at("scale").get<bool>();
-    c.learn_opacity = le.at("opacity").get<bool>();
-    c.learn_color = le.at("color").get<bool>();
-    const json& r = j.at("render_loss");
-    const char* which[3] = {"all", "human", "object"};
-    for (int k = 0; k < 3; ++k) {
-      c.l1[k] = r.at("l1").at(which[k]).get<double>();
-      c.mask[k] = r.at("mask").at(which[k]).get<double>();
-      c.ssim[k] = r.at("ssim").at(which[k]).get<double>();
-    }
-    c.centroid = r.at("centroid").get<double>();
-    c.area = r.at("area").get<double>();
-    c.occlusion_object = r.at("occlusion").at("object").get<bool>();
-    c.occlusion_human = r.at("occlusion").at("human").get<bool>();
-    c.occlusion_dilate = r.at("occlusion").at("dilate_px").get<int>();
-    HOI_CHECK(c.occlusion_dilate >= 0, "optimizer config: render_loss.occlusion.dilate_px must be >= 0");
-    c.render_along_ray = r.at("along_ray").get<bool>();
-    c.soft_masks = r.at("soft_masks").get<bool>();
-    c.calibrate_spill = r.at("calibrate_spill").get<bool>();
-    const json& h = j.at("hoi_loss");
-    c.use_depth = h.at("depth").at("enabled").get<bool>();
-    c.w_depth = h.at("depth").at("weight").get<double>();
-    c.depth_coverage = h.at("depth").at("coverage").get<double>();
-    c.depth_clamp = h.at("depth").at("clamp_m").get<double>();
-    c.use_colli = h.at("collision").at("enabled").get<bool>();
-    c.w_colli = h.at("collision").at("weight").get<double>();
-    c.use_contact = h.at("contact").at("enabled").get<bool>();
-    c.w_contact = h.at("contact").at("weight").get<double>();
-    c.contact_source = h.at("contact").at("source").get<std::string>();
-    HOI_CHECK(c.contact_source == "auto" || c.contact_source == "annotated" || c.contact_source == "predicted" ||
-                  c.contact_source == "both",
-              "optimizer config: hoi_loss.contact.source must be auto, annotated, predicted or both (got '{}')",
-              c.contact_source);
-    const json& ca = h.at("contact").at("annotated");
-    c.w_region = ca.at("weight").get<double>();
-    c.region_barrier = ca.at("barrier").get<double>();
-    c.region_ramp_iters = ca.at("ramp_iters").get<int>();
-    c.region_delta = ca.at("delta_m").get<double>();
-    c.facing_fraction = ca.at("facing_fraction").get<double>();
-    c.closest_fraction = ca.at("closest_fraction").get<double>();
-    c.separate_ray_step = ca.at("separate_ray_step").get<bool>();
-    const json& di = h.at("contact").at("depth_init");
-    c.depth_init = di.at("enabled").get<bool>();
-    c.depth_init_range = di.at("range_m").get<double>();
-    c.depth_init_step = di.at("step_m").get<double>();
-    c.depth_init_tolerance = di.at("tolerance_m").get<double>();
-    HOI_CHECK(c.depth_init_range >= 0 && c.depth_init_step > 0 && c.depth_init_tolerance >= 0,
-              "optimizer config: hoi_loss.contact.depth_init needs range_m >= 0, step_m > 0, tolerance_m >= 0");
-    HOI_CHECK(c.closest_fraction > 0 && c.closest_fraction <= 1,
-              "optimizer config: hoi_loss.contact.annotated.closest_fraction must lie in (0, 1] (got {})",
-              c.closest_fraction);
-    HOI_CHECK(c.w_region >= 0 && c.region_barrier >= 0 && c.region_ramp_iters >= 0,
-              "optimizer config: hoi_loss.contact.annotated weight, barrier and ramp_iters must be >= 0");
-    HOI_CHECK(c.region_delta > 0, "optimizer config: hoi_loss.contact.annotated.delta_m must be > 0 (got {})",
-              c.region_delta);
-    HOI_CHECK(c.facing_fraction > 0 && c.facing_fraction <= 1,
-              "optimizer config: hoi_loss.contact.annotated.facing_fraction must lie in (0, 1] (got {})",
-              c.facing_fraction);
-    const json& ct = j.at("contact");
-    c.w_alpha = ct.at("w_alpha").get<double>();
-    c.w_d = ct.at("w_d").get<double>();
-    c.tau = ct.at("tau").get<double>();
-    c.min_part_vertices = ct.at("min_part_vertices").get<int>();
-    c.max_distance_factor = ct.at("max_distance_factor").get<double>();
-    HOI_CHECK(c.max_distance_factor >= 0, "optimizer config: contact.max_distance_factor must be >= 0");
-    c.scale_ratio = j.at("limits").at("scale_ratio").get<double>();
-    HOI_CHECK(c.scale_ratio >= 1.0, "optimizer config: limits.scale_ratio must be >= 1 (got {})", c.scale_ratio);
-    HOI_CHECK(c.long_side >= 16, "optimizer config: image_long_side must be >= 16 (got {})", c.long_side);
-    HOI_CHECK(c.iters1 >= 0 && c.iters2 >= 0, "optimizer config: iterations must be >= 0");
-    HOI_CHECK(c.object_gaussians >= 16, "optimizer config: init.object_gaussians must be >= 16");
-    HOI_CHECK(c.object_source == "samples" || c.object_source == "vertices",
-              "optimizer config: init.object_source must be 'samples' or 'vertices' (got '{}')",
-              c.object_source);
-    HOI_CHECK(c.knn >= 1, "optimizer config: init.knn must be >= 1");
-    HOI_CHECK(c.opacity > 0 && c.opacity < 1 && c.backface_opacity > 0 && c.backface_opacity < 1,
-              "optimizer config: init opacities must lie in (0, 1)");
-    return c;
-  } catch (const json::exception& e) {
-    HOI_THROW("optimizer config: {}", e.what());
-  }
-}
-
 cv::Mat ToFloatRgb(const cv::Mat& rgb8, const cv::Size& size) {
   cv::Mat resized, f;
   if (rgb8.size() == size) resized = rgb8;
@@ -396,10 +225,19 @@ camera::PinholeCamera OrbitCamera(const camera::PinholeCamera& cam, const Eigen:
 
 }  // namespace
 
-OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json,
-                            const ProgressCallback& progress, const CancelToken& cancel) {
+OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config, const ProgressCallback& progress,
+                            const CancelToken& cancel) {
+  return OptimizeHoi(input, OptimizerOptions::FromJson(config), ExecutionFromJson(config), progress, cancel);
+}
+
+OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions& cfg,
+                            const ExecutionOptions& execution, const ProgressCallback& progress,
+                            const CancelToken& cancel) {
   const auto t_start = std::chrono::steady_clock::now();
-  const Config cfg = ParseConfig(config_json);
+  {
+    std::string error;
+    HOI_CHECK(cfg.IsValid(&error), "{}", error);
+  }
   HOI_CHECK(!input.image.empty() && input.image.type() == CV_8UC3, "OptimizeHoi: the image must be RGB CV_8UC3");
   for (const cv::Mat* m : {&input.human_mask, &input.object_mask}) {
     HOI_CHECK(m->type() == CV_8UC1 && m->size() == input.image.size(),
@@ -417,11 +255,12 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     HOI_CHECK(p >= 0 && p < body::kNumParts, "OptimizeHoi: annotated contact part id {} is not in [0, {})", p,
               body::kNumParts);
   const std::string contact_source =
-      ResolveContactSource(cfg.contact_source, !input.annotated_contact_parts.empty(), "OptimizeHoi");
-  const bool use_region = cfg.use_contact && contact_source != "predicted";
+      ResolveContactSource(cfg.hoi_loss.contact.source, !input.annotated_contact_parts.empty(), "OptimizeHoi");
+  const bool use_region = cfg.hoi_loss.contact.enabled && contact_source != "predicted";
 
-  ThreadPool pool(ResolveThreadCount(cfg.threads));
-  const camera::PinholeCamera cam = input.camera.Rescaled(cfg.long_side);
+  std::optional<ThreadPool> owned_pool;
+  ThreadPool* const pool = execution.pool ? execution.pool : PoolForThreads(execution.threads, owned_pool);
+  const camera::PinholeCamera cam = input.camera.Rescaled(cfg.image_long_side);
   const cv::Size size(cam.width, cam.height);
   const cv::Mat img = ToFloatRgb(input.image, size);
   // Soft masks (render_loss.soft_masks): a boundary pixel's target is its foreground fraction,
@@ -429,8 +268,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   // Gaussians' alpha falls off over about a pixel at the rim, so a hard edge pulls small
   // objects inward (tens of per cent of scale for an object 10–15 px wide) and pushes an
   // occluded object into the hidden region, where nothing holds it back.
-  const cv::Mat mask_h = ToFloatMask(input.human_mask, size, cfg.soft_masks),
-                mask_o = ToFloatMask(input.object_mask, size, cfg.soft_masks);
+  const cv::Mat mask_h = ToFloatMask(input.human_mask, size, cfg.render_loss.soft_masks),
+                mask_o = ToFloatMask(input.object_mask, size, cfg.render_loss.soft_masks);
   cv::Mat mask_all = cv::max(mask_h, mask_o);
   HOI_CHECK(cv::countNonZero(mask_o) > 0, "OptimizeHoi: the object mask is empty at {}x{}", cam.width, cam.height);
   // Occlusion: the masks are the VISIBLE parts (the human hides part of the object and vice
@@ -442,15 +281,15 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   // Without it the object render is pulled off the occluded region: shifted and shrunk.
   auto visibility = [&](const cv::Mat& other) {
     cv::Mat m = other.clone();
-    if (cfg.occlusion_dilate > 0) {
-      const int k = 2 * cfg.occlusion_dilate + 1;
+    if (cfg.render_loss.occlusion.dilate_px > 0) {
+      const int k = 2 * cfg.render_loss.occlusion.dilate_px + 1;
       cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
     }
     return cv::Mat(1.0 - m);
   };
   cv::Mat visible[3];  // empty: every pixel counts
-  if (cfg.occlusion_human) visible[1] = visibility(mask_o);
-  if (cfg.occlusion_object) visible[2] = visibility(mask_h);
+  if (cfg.render_loss.occlusion.human) visible[1] = visibility(mask_o);
+  if (cfg.render_loss.occlusion.object) visible[2] = visibility(mask_h);
   cv::Mat target[3], loss_mask[3];
   const cv::Mat* target_mask[3] = {&mask_all, &mask_h, &mask_o};
   for (int k = 0; k < 3; ++k) {
@@ -465,8 +304,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   const int nh = input.human.NumVertices();
   geometry::Points obj_pts;
   Colors3 obj_col;
-  if (cfg.object_source == "samples") {
-    const mesh::SurfaceSamples s = mesh::SampleSurface(input.object, cfg.object_gaussians, cfg.seed);
+  if (cfg.init.object_source == "samples") {
+    const mesh::SurfaceSamples s = mesh::SampleSurface(input.object, cfg.init.object_gaussians, cfg.seed);
     obj_pts = s.points;
     obj_col.resize(obj_pts.rows(), 3);
     for (Eigen::Index i = 0; i < obj_pts.rows(); ++i) {
@@ -480,8 +319,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       }
     }
   } else {
-    const mesh::TriangleMesh dec = input.object.NumVertices() > cfg.object_gaussians
-                                       ? mesh::Decimate(input.object, cfg.object_gaussians)
+    const mesh::TriangleMesh dec = input.object.NumVertices() > cfg.init.object_gaussians
+                                       ? mesh::Decimate(input.object, cfg.init.object_gaussians)
                                        : input.object;
     obj_pts = dec.vertices;
     obj_col.resize(obj_pts.rows(), 3);
@@ -500,14 +339,14 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   means.bottomRows(no) = obj_pts;
   const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
   const std::vector<bool> back = body::BackFacingVertices(input.human, eye);
-  const Eigen::VectorXd dh = MeanKnnDistance(input.human.vertices, cfg.knn);
-  const Eigen::VectorXd dob = MeanKnnDistance(obj_pts, cfg.knn);
+  const Eigen::VectorXd dh = MeanKnnDistance(input.human.vertices, cfg.init.knn);
+  const Eigen::VectorXd dob = MeanKnnDistance(obj_pts, cfg.init.knn);
   for (int i = 0; i < n; ++i) {
     const double d = i < nh ? dh(i) : dob(i - nh);
-    double s2 = (i < nh ? cfg.human_sigma2 : cfg.object_sigma2) * d * d;
+    double s2 = (i < nh ? cfg.init.human_sigma2_factor : cfg.init.object_sigma2_factor) * d * d;
     s2 = std::max(s2, 1e-10);
     cov.row(i) << s2, 0, 0, s2, 0, s2;
-    logits(i) = Logit(i < nh && back[i] ? cfg.backface_opacity : cfg.opacity);
+    logits(i) = Logit(i < nh && back[i] ? cfg.init.backface_opacity : cfg.init.opacity);
     if (i < nh) colors.row(i) = SampleImage(img, cam, means.row(i).transpose()).cast<double>().transpose();
   }
   colors.bottomRows(no) = obj_col;
@@ -524,7 +363,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   geometry::MeshQuery human_query(input.human.vertices, input.human.faces);  // rebuilt when the body moves
   // Optional SMPL-X body-pose corrections: the human Gaussians' means follow the corrected body.
   std::optional<BodyPoseCorrection> body_pose;
-  const BodyPoseCorrectionOptions body_pose_options = BodyPoseOptionsFromConfig(config_json);
+  const BodyPoseCorrectionOptions body_pose_options = BodyPoseOptionsFrom(cfg);
   if (input.smplx_model) {
     const mesh::TriangleMesh posed = PosedHumanMesh(*input.smplx_model, input.smplx_params, input.world_from_body);
     HOI_CHECK(posed.NumVertices() == nh && (posed.vertices - input.human.vertices).cwiseAbs().maxCoeff() < 1e-6,
@@ -556,22 +395,22 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   params.segment(7, n) = logits;
   for (int i = 0; i < n; ++i) params.segment(7 + n + 3 * i, 3) = colors.row(i).transpose();
   Eigen::VectorXd lr(np);
-  lr.segment(0, 3).setConstant(cfg.learn_rot ? cfg.lr_rot : 0.0);
+  lr.segment(0, 3).setConstant(cfg.learn.rotation ? cfg.learning_rates.rotation : 0.0);
   // The translation has its own Adam with ONE second moment for the whole vector (see the
   // update below); the per-entry Adam leaves it alone.
   lr.segment(3, 3).setZero();
-  const Eigen::Vector3d lr_tau = cfg.learn_trans ? Eigen::Vector3d(cfg.lr_trans, cfg.lr_trans, cfg.lr_trans_ray)
+  const Eigen::Vector3d lr_tau = cfg.learn.translation ? Eigen::Vector3d(cfg.learning_rates.translation, cfg.learning_rates.translation, cfg.learning_rates.translation_ray)
                                                  : Eigen::Vector3d::Zero();
   Eigen::Vector3d tau_m = Eigen::Vector3d::Zero();
   double tau_v = 0, tau_v_ray = 0;
   int tau_steps = 0;
-  const bool separate_ray_step = use_region && cfg.separate_ray_step;
-  lr(6) = cfg.learn_scale ? cfg.lr_scale : 0.0;
-  lr.segment(7, n).setConstant(cfg.learn_opacity ? cfg.lr_opacity : 0.0);
-  lr.segment(7 + n, 3 * n).setConstant(cfg.learn_color ? cfg.lr_color : 0.0);
+  const bool separate_ray_step = use_region && cfg.hoi_loss.contact.annotated.separate_ray_step;
+  lr(6) = cfg.learn.scale ? cfg.learning_rates.scale : 0.0;
+  lr.segment(7, n).setConstant(cfg.learn.opacity ? cfg.learning_rates.opacity : 0.0);
+  lr.segment(7 + n, 3 * n).setConstant(cfg.learn.color ? cfg.learning_rates.color : 0.0);
   Adam adam(lr);
 
-  GaussianRasterizer rast[3] = {GaussianRasterizer(&pool), GaussianRasterizer(&pool), GaussianRasterizer(&pool)};
+  GaussianRasterizer rast[3] = {GaussianRasterizer(pool), GaussianRasterizer(pool), GaussianRasterizer(pool)};
   const std::vector<std::uint8_t>* include[3] = {nullptr, &inc_h, &inc_o};
   const char* names[3] = {"all", "human", "object"};
 
@@ -594,7 +433,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     for (int i = 0; i < n; ++i) colors.row(i) = p.segment(7 + n + 3 * i, 3).transpose();
   };
   auto render_all = [&](const camera::PinholeCamera& c) {
-    GaussianRasterizer r(&pool);
+    GaussianRasterizer r(pool);
     return ToRgb8(r.Forward(c, {&means, &cov, &logits, &colors}).color);
   };
   const Eigen::Vector3d scene_centre = 0.5 * (centre + input.human.VertexCentroid());
@@ -615,12 +454,12 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
   //   mask  M′ = clamp(M + w·(A₀ − S₀), 0, 1),  colour  T′ = T + w·C₀·(1 − S₀),
   // so at the start pose the render terms are balanced, and the pose moves only for the
   // mask's and image's differences from that pose.
-  if (cfg.calibrate_spill) {
+  if (cfg.render_loss.calibrate_spill) {
     const camera::MultiRasterBuffers sil = camera::RasterizeMany(input.camera, {&input.human, &input.object});
     cv::Mat s8[3] = {cv::Mat(sil.mesh_id >= 0), cv::Mat(sil.mesh_id == 0), cv::Mat(sil.mesh_id == 1)};
     for (int k = 0; k < 3; ++k) {
       const RenderImages r0 = rast[k].Forward(cam, {&means, &cov, &logits, &colors, include[k]});
-      const cv::Mat s0 = ToFloatMask(s8[k], size, cfg.soft_masks);
+      const cv::Mat s0 = ToFloatMask(s8[k], size, cfg.render_loss.soft_masks);
       cv::Mat da = r0.alpha - s0, outside = 1.0 - s0;
       if (!visible[k].empty()) {
         da = da.mul(visible[k]);
@@ -633,7 +472,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     }
   }
 
-  const int total = cfg.iters1 + cfg.iters2;
+  const int total = cfg.iterations.stage1 + cfg.iterations.stage2;
   Eigen::VectorXd contact_score = Eigen::VectorXd::Zero(nh);
   std::vector<int> contact_vertices;
   auto update_contact = [&]() {
@@ -649,13 +488,13 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       const double lo = v.minCoeff(), hi = v.maxCoeff();
       return hi > lo ? Eigen::VectorXd((v.array() - lo) / (hi - lo)) : Eigen::VectorXd(Eigen::VectorXd::Zero(v.size()));
     };
-    contact_score = cfg.w_alpha * norm01(alpha) + cfg.w_d * norm01(dist);
+    contact_score = cfg.contact.w_alpha * norm01(alpha) + cfg.contact.w_d * norm01(dist);
     contact_vertices.clear();
     // Optionally only vertices within max_distance_factor·Size of the object (0: no bound).
-    const double max_d = cfg.max_distance_factor > 0 ? cfg.max_distance_factor * size_m
+    const double max_d = cfg.contact.max_distance_factor > 0 ? cfg.contact.max_distance_factor * size_m
                                                      : std::numeric_limits<double>::infinity();
     for (int i = 0; i < nh; ++i)
-      if (contact_score(i) < cfg.tau && dist(i) <= max_d) contact_vertices.push_back(i);
+      if (contact_score(i) < cfg.contact.tau && dist(i) <= max_d) contact_vertices.push_back(i);
   };
   // The annotated contact region (sources annotated and both): the vertices of each annotated
   // part; parts without vertices in this mesh are dropped.
@@ -673,7 +512,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     std::vector<std::vector<int>> parts = region_parts;
     for (auto& part : parts) {
       const auto k = static_cast<std::ptrdiff_t>(
-          std::max<long>(1, std::lround(cfg.facing_fraction * static_cast<double>(part.size()))));
+          std::max<long>(1, std::lround(cfg.hoi_loss.contact.annotated.facing_fraction * static_cast<double>(part.size()))));
       std::nth_element(part.begin(), part.begin() + (k - 1), part.end(), [&](int a, int b) {
         return contact_score(a) < contact_score(b) || (contact_score(a) == contact_score(b) && a < b);
       });
@@ -686,15 +525,15 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
 
   // Depth-aware contact initialisation: with annotated parts (whatever the source of the
   // contact term), the object first moves along the viewing ray until those parts touch it.
-  if (cfg.use_contact && cfg.depth_init && !input.annotated_contact_parts.empty() && input.part_map) {
+  if (cfg.hoi_loss.contact.enabled && cfg.hoi_loss.contact.depth_init.enabled && !input.annotated_contact_parts.empty() && input.part_map) {
     const std::vector<std::vector<int>> by_part = input.part_map->VerticesOfParts();
     std::vector<std::vector<int>> parts;
     for (const int p : input.annotated_contact_parts)
       if (!by_part[p].empty()) parts.push_back(by_part[p]);
     if (!parts.empty()) {
-      const double dz = ContactDepthOffset(human_v, parts, obj_means0, ray, cfg.depth_init_range, cfg.depth_init_step,
-                                           cfg.depth_init_tolerance);
-      if (cfg.learn_trans) {
+      const double dz = ContactDepthOffset(human_v, parts, obj_means0, ray, cfg.hoi_loss.contact.depth_init.range_m, cfg.hoi_loss.contact.depth_init.step_m,
+                                           cfg.hoi_loss.contact.depth_init.tolerance_m);
+      if (cfg.learn.translation) {
         params(5) += dz;  // τ's ray entry
         result.depth_init_m = dz;
         result.depth_init_applied = true;
@@ -707,13 +546,13 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       result.cancelled = true;
       break;
     }
-    const int stage = it < cfg.iters1 ? 1 : 2;
+    const int stage = it < cfg.iterations.stage1 ? 1 : 2;
     apply_pose(params);
     if (body_pose) {
       human_v = body_pose->Vertices();
       means.topRows(nh) = human_v;
       body_pose->UpdateCovariances(human_cov0, &cov, 0);
-      if (stage == 2 && ((cfg.use_colli && cfg.w_colli > 0) || (use_region && cfg.region_barrier > 0)))
+      if (stage == 2 && ((cfg.hoi_loss.collision.enabled && cfg.hoi_loss.collision.weight > 0) || (use_region && cfg.hoi_loss.contact.annotated.barrier > 0)))
         human_query = geometry::MeshQuery(human_v, input.human.faces);
     }
     IterationLosses rec;
@@ -741,28 +580,28 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       g_color[k] = cv::Mat::zeros(size, CV_32FC3);
       g_alpha[k] = cv::Mat::zeros(size, CV_32FC1);
       cv::Mat g;
-      if (cfg.l1[k] > 0) {
-        add(std::string("l1_") + names[k], cfg.l1[k] * L1Loss(pred_color[k], target[k], &g));
-        g_color[k] += cfg.l1[k] * g;
+      if (cfg.render_loss.l1[k] > 0) {
+        add(std::string("l1_") + names[k], cfg.render_loss.l1[k] * L1Loss(pred_color[k], target[k], &g));
+        g_color[k] += cfg.render_loss.l1[k] * g;
       }
-      if (cfg.ssim[k] > 0) {
-        add(std::string("ssim_") + names[k], cfg.ssim[k] * DssimLoss(pred_color[k], target[k], &g));
-        g_color[k] += cfg.ssim[k] * g;
+      if (cfg.render_loss.ssim[k] > 0) {
+        add(std::string("ssim_") + names[k], cfg.render_loss.ssim[k] * DssimLoss(pred_color[k], target[k], &g));
+        g_color[k] += cfg.render_loss.ssim[k] * g;
       }
-      if (cfg.mask[k] > 0) {
-        add(std::string("mask_") + names[k], cfg.mask[k] * MaskL2Loss(pred_alpha[k], loss_mask[k], &g));
-        g_alpha[k] += cfg.mask[k] * g;
+      if (cfg.render_loss.mask[k] > 0) {
+        add(std::string("mask_") + names[k], cfg.render_loss.mask[k] * MaskL2Loss(pred_alpha[k], loss_mask[k], &g));
+        g_alpha[k] += cfg.render_loss.mask[k] * g;
       }
     }
-    if (cfg.centroid > 0) {
+    if (cfg.render_loss.centroid > 0) {
       cv::Mat g;
-      add("centroid", cfg.centroid * CentroidLoss(pred_alpha[2], loss_mask[2], &g));
-      g_alpha[2] += cfg.centroid * g;
+      add("centroid", cfg.render_loss.centroid * CentroidLoss(pred_alpha[2], loss_mask[2], &g));
+      g_alpha[2] += cfg.render_loss.centroid * g;
     }
-    if (cfg.area > 0) {
+    if (cfg.render_loss.area > 0) {
       cv::Mat g;
-      add("area", cfg.area * AreaLoss(pred_alpha[2], loss_mask[2], &g));
-      g_alpha[2] += cfg.area * g;
+      add("area", cfg.render_loss.area * AreaLoss(pred_alpha[2], loss_mask[2], &g));
+      g_alpha[2] += cfg.render_loss.area * g;
     }
     // Chain through w·render: the gradients of the occluded pixels vanish.
     for (int k = 0; k < 3; ++k) {
@@ -786,23 +625,23 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     geometry::Points inside_grad;
     std::vector<int> inside_idx;
     if (stage == 2) {
-      if (cfg.use_depth && cfg.w_depth > 0) {
-        OrdinalDepthOptions o{cfg.depth_coverage, cfg.depth_clamp};
+      if (cfg.hoi_loss.depth.enabled && cfg.hoi_loss.depth.weight > 0) {
+        OrdinalDepthOptions o{cfg.hoi_loss.depth.coverage, cfg.hoi_loss.depth.clamp_m};
         cv::Mat gdh, gah, gdo, gao;
         const double l = OrdinalDepthLoss(out[1].depth, out[1].alpha, out[2].depth, out[2].alpha, mask_h, mask_o,
                                           o, &gdh, &gah, &gdo, &gao);
-        add("depth", cfg.w_depth * l);
-        g_depth[1] = cfg.w_depth * gdh;
-        g_alpha[1] += cfg.w_depth * gah;
-        g_depth[2] = cfg.w_depth * gdo;
-        hoi_alpha_object = cfg.w_depth * gao;
+        add("depth", cfg.hoi_loss.depth.weight * l);
+        g_depth[1] = cfg.hoi_loss.depth.weight * gdh;
+        g_alpha[1] += cfg.hoi_loss.depth.weight * gah;
+        g_depth[2] = cfg.hoi_loss.depth.weight * gdo;
+        hoi_alpha_object = cfg.hoi_loss.depth.weight * gao;
       }
-      if (cfg.use_colli && cfg.w_colli > 0) {
+      if (cfg.hoi_loss.collision.enabled && cfg.hoi_loss.collision.weight > 0) {
         // Object Gaussians inside the human.
         const geometry::Points op = means.bottomRows(no);
         const double l1 = InsideDepthLoss(human_query, op, &inside_grad, nullptr, &inside_idx);
         inside_loss = l1;
-        g_obj_points += (cfg.w_colli / size_m) * inside_grad;
+        g_obj_points += (cfg.hoi_loss.collision.weight / size_m) * inside_grad;
         // Human vertices inside the object: tested in the initial object frame, where the
         // object mesh query lives; near the object's box only.
         Eigen::Matrix3d r;
@@ -832,12 +671,12 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
             const Eigen::Vector3d q = s * r * (closest.row(j).transpose() - centre) + centre + t;
             const double d = (h - q).norm();
             l2 += d;
-            if (d > 1e-12) g_extra.push_back({q, -(cfg.w_colli / size_m) * (h - q) / (d * nh)});
-            if (d > 1e-12 && body_pose) g_human_points.row(near[j]) += ((cfg.w_colli / size_m) * (h - q) / (d * nh)).transpose();
+            if (d > 1e-12) g_extra.push_back({q, -(cfg.hoi_loss.collision.weight / size_m) * (h - q) / (d * nh)});
+            if (d > 1e-12 && body_pose) g_human_points.row(near[j]) += ((cfg.hoi_loss.collision.weight / size_m) * (h - q) / (d * nh)).transpose();
           }
           l2 /= nh;
         }
-        add("collision", cfg.w_colli * (l1 + l2) / size_m);
+        add("collision", cfg.hoi_loss.collision.weight * (l1 + l2) / size_m);
       }
       if (use_region) {
         // The annotated region: each part's closest vertex is pulled onto the object surface
@@ -845,10 +684,10 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
         // stage 2; the barrier pushes object Gaussians inside the human out with barrier times
         // the pull's strength (the mean over the inside points, so it does not fade when few
         // are inside): a wrong region cannot drag the object through the body.
-        const int it2 = it - cfg.iters1;
+        const int it2 = it - cfg.iterations.stage1;
         const double ramp =
-            cfg.region_ramp_iters > 0 ? std::min(1.0, (it2 + 1.0) / cfg.region_ramp_iters) : 1.0;
-        const double w = cfg.w_region * ramp;
+            cfg.hoi_loss.contact.annotated.ramp_iters > 0 ? std::min(1.0, (it2 + 1.0) / cfg.hoi_loss.contact.annotated.ramp_iters) : 1.0;
+        const double w = cfg.hoi_loss.contact.annotated.weight * ramp;
         if (w > 0) {
           const std::vector<std::vector<int>> parts = contact_source == "both" ? facing_region() : region_parts;
           if (contact_source == "both") {
@@ -858,21 +697,21 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
           const geometry::Points op = means.bottomRows(no);
           const geometry::KdTree tree(op);
           geometry::Points g_to, g_from;
-          const double l = PartContactLoss(human_v, parts, tree, op, cfg.region_delta, cfg.closest_fraction,
+          const double l = PartContactLoss(human_v, parts, tree, op, cfg.hoi_loss.contact.annotated.delta_m, cfg.hoi_loss.contact.annotated.closest_fraction,
                                            body_pose ? &g_from : nullptr, &g_to);
           add("contact", w * l / size_m);
           g_contact_points = (w / size_m) * g_to;
           if (body_pose) g_human_points += (w / size_m) * g_from;
-          if (cfg.region_barrier > 0) {
+          if (cfg.hoi_loss.contact.annotated.barrier > 0) {
             if (inside_loss < 0) inside_loss = InsideDepthLoss(human_query, op, &inside_grad, nullptr, &inside_idx);
             if (!inside_idx.empty()) {
               const double f = static_cast<double>(no) / static_cast<double>(inside_idx.size());
-              add("contact_barrier", w * cfg.region_barrier * f * inside_loss / size_m);
-              g_obj_points += (w * cfg.region_barrier * f / size_m) * inside_grad;
+              add("contact_barrier", w * cfg.hoi_loss.contact.annotated.barrier * f * inside_loss / size_m);
+              g_obj_points += (w * cfg.hoi_loss.contact.annotated.barrier * f / size_m) * inside_grad;
             }
           }
         }
-      } else if (cfg.use_contact && cfg.w_contact > 0) {
+      } else if (cfg.hoi_loss.contact.enabled && cfg.hoi_loss.contact.weight > 0) {
         update_contact();
         if (!contact_vertices.empty()) {
           geometry::Points from(static_cast<Eigen::Index>(contact_vertices.size()), 3);
@@ -882,11 +721,11 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
           const geometry::KdTree tree(op);
           geometry::Points g_to, g_from;
           const double l = ChamferToLoss(from, tree, op, body_pose ? &g_from : nullptr, &g_to);
-          add("contact", cfg.w_contact * l / (size_m * size_m));
-          g_contact_points = (cfg.w_contact / (size_m * size_m)) * g_to;
+          add("contact", cfg.hoi_loss.contact.weight * l / (size_m * size_m));
+          g_contact_points = (cfg.hoi_loss.contact.weight / (size_m * size_m)) * g_to;
           if (body_pose)
             for (std::size_t j = 0; j < contact_vertices.size(); ++j)
-              g_human_points.row(contact_vertices[j]) += (cfg.w_contact / (size_m * size_m)) * g_from.row(static_cast<Eigen::Index>(j));
+              g_human_points.row(contact_vertices[j]) += (cfg.hoi_loss.contact.weight / (size_m * size_m)) * g_from.row(static_cast<Eigen::Index>(j));
         }
       }
     }
@@ -944,7 +783,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     // dz changes the projected size by dz/z only, which the scale explains at once); unless
     // render_loss.along_ray, their pull along the viewing ray is dropped: the depth comes from
     // the input (the coarse stage's depth map) and the 3D terms (ordinal depth, collision, contact).
-    if (!cfg.render_along_ray) g_t -= ray * ray.dot(g_t_render);
+    if (!cfg.render_loss.along_ray) g_t -= ray * ray.dot(g_t_render);
     Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
     grad.segment<3>(0) = geometry::So3LeftJacobian(params.segment<3>(0)).transpose() * g_delta;
     grad.segment<3>(3) = ray_basis.transpose() * g_t;  // translation in (image x, image y, ray)
@@ -953,12 +792,12 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
     // Pose warm-up: the first iterations fit only the Gaussians' opacities and colours to the
     // input pose (the initial opacity 0.1 renders a soft, wrong-sized silhouette).
-    if (it < cfg.pose_warmup) grad.head<7>().setZero();
+    if (it < cfg.iterations.pose_warmup) grad.head<7>().setZero();
     adam.Step(params, grad);
     // Translation: Adam with a shared second moment (the mean square over the 3 entries), so the
     // step follows the gradient's DIRECTION. A per-entry Adam walks a direction with tiny but
     // steady gradients (along the ray, where only the weak 3D terms act) at the full rate.
-    if (it >= cfg.pose_warmup) {
+    if (it >= cfg.iterations.pose_warmup) {
       constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-8;
       const Eigen::Vector3d g = grad.segment<3>(3);
       ++tau_steps;
@@ -992,7 +831,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
     }
     // The scale stays within [1/scale_ratio, scale_ratio] of the input: one view cannot tell a
     // smaller object nearer the camera from a larger one farther away.
-    const double max_log_s = std::log(cfg.scale_ratio);
+    const double max_log_s = std::log(cfg.limits.scale_ratio);
     params(6) = std::clamp(params(6), -max_log_s, max_log_s);
     // Keep opacities away from exact 0/1 and colours in range.
     for (int i = 0; i < n; ++i) {
@@ -1031,7 +870,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config_json
       if (p >= 0 && p < body::kNumParts) ++count[p];
     }
     for (int p = 0; p < body::kNumParts; ++p)
-      if (count[p] >= cfg.min_part_vertices) result.contact_parts.push_back(p);
+      if (count[p] >= cfg.contact.min_part_vertices) result.contact_parts.push_back(p);
   }
   result.render_final = render_all(cam);
   result.render_side_final = render_all(side_cam);

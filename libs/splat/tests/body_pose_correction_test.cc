@@ -296,7 +296,7 @@ TEST(BodyPoseCorrection, OptimizerRejectsAHumanThatIsNotTheModel) {
   EXPECT_THROW(OptimizeHoi(in, DefaultOptimizerConfig()), Error);
   nlohmann::json cfg = DefaultOptimizerConfig();
   cfg["hoi_loss"]["pose_prior"]["weight"] = -1.0;
-  EXPECT_THROW(BodyPoseOptionsFromConfig(cfg), Error);
+  EXPECT_THROW(OptimizerOptions::FromJson(cfg), Error);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/thread_pool.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/primitives.h"
 
@@ -459,6 +460,27 @@ TEST(HoiOptimizer, ResourceFilesEqualBuiltIns) {
   EXPECT_EQ(ReadJsonFile(dir / "default.json"), DefaultOptimizerConfig());
   for (const auto& name : OptimizerPresetNames())
     EXPECT_EQ(ReadJsonFile(dir / "presets" / (name + ".json")), OptimizerPreset(name)) << name;
+}
+
+// The typed entry point with a caller's pool gives the JSON entry point's result bit for bit
+// (the result does not depend on ExecutionOptions).
+TEST(HoiOptimizer, TypedOptionsAndACallersPoolGiveTheSameResult) {
+  const Scene s = MakeScene();
+  OptimizerInput in = InputFor(s);
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, 0, 0), 1.0});
+  nlohmann::json config = SmallConfig();
+  config["iterations"]["stage1"] = 10;
+  const OptimizerResult from_json = OptimizeHoi(in, config);
+  ThreadPool pool(3);
+  ExecutionOptions execution;
+  execution.pool = &pool;
+  const OptimizerResult typed = OptimizeHoi(in, OptimizerOptions::FromJson(config), execution);
+  EXPECT_EQ(typed.delta.translation, from_json.delta.translation);
+  EXPECT_EQ(typed.delta.rotation, from_json.delta.rotation);
+  EXPECT_EQ(typed.delta.scale, from_json.delta.scale);
+  ASSERT_EQ(typed.losses.size(), from_json.losses.size());
+  EXPECT_EQ(typed.losses.back().terms, from_json.losses.back().terms);
+  EXPECT_NE(typed.delta.translation, Eigen::Vector3d::Zero());
 }
 
 TEST(HoiOptimizer, RejectsBadInputs) {

@@ -13,7 +13,6 @@
 // M_i the vertex's blended skinning matrix. Isotropic Σ0_i (the optimizer's human init) are
 // left as they are, which is the same thing. dL/dΣ does not reach δ.
 
-#include <nlohmann/json.hpp>
 
 #include <vector>
 
@@ -22,6 +21,7 @@
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/splat/gaussians.h"
+#include "hoi/splat/optimizer_options.h"
 
 namespace hoi::splat {
 
@@ -34,9 +34,9 @@ struct BodyPoseCorrectionOptions {
   body::ForwardOptions forward;  // how the model is posed (keep_rest is set internally)
 };
 
-// Reads the optimizer config keys learn.body_pose, learn.body_pose_from_hoi, learning_rates.body_pose and
-// hoi_loss.pose_prior.weight; throws hoi::Error naming a missing or invalid key.
-BodyPoseCorrectionOptions BodyPoseOptionsFromConfig(const nlohmann::json& config);
+// The optimizer options learn.body_pose, learn.body_pose_from_hoi, learning_rates.body_pose and
+// hoi_loss.pose_prior.weight (checked by OptimizerOptions::IsValid).
+BodyPoseCorrectionOptions BodyPoseOptionsFrom(const OptimizerOptions& options);
 
 // The posed human mesh (model faces) of `params` in the working frame.
 mesh::TriangleMesh PosedHumanMesh(const body::SmplxModel& model, const body::SmplxParams& params,

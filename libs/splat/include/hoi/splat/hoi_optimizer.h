@@ -59,10 +59,12 @@
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/splat/gaussians.h"
+#include "hoi/splat/optimizer_options.h"
 
 namespace hoi::splat {
 
-// The built-in defaults (identical to resources/optimizer/default.json; a test checks it).
+// The built-in defaults as a configuration: OptimizerOptions{}.ToJson() with "threads": 0
+// (identical to resources/optimizer/default.json; a test checks it).
 nlohmann::json DefaultOptimizerConfig();
 // Names of the presets: gs-only, gs+depth, gs+colli, gs+depth+colli, full, silhouette.
 std::vector<std::string> OptimizerPresetNames();
@@ -147,8 +149,13 @@ struct OptimizerResult {
   double seconds = 0;
 };
 
-// Runs the optimizer with a full config (DefaultOptimizerConfig() merged with overrides).
-// Throws hoi::Error on invalid inputs (sizes, empty masks, bad config values).
+// Runs the optimizer. Throws hoi::Error on invalid inputs (sizes, empty masks) and on options
+// that are not IsValid. The result does not depend on `execution`.
+OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions& options,
+                            const ExecutionOptions& execution = {}, const ProgressCallback& progress = {},
+                            const CancelToken& cancel = {});
+// The same from a full configuration (DefaultOptimizerConfig() merged with overrides):
+// OptimizerOptions::FromJson and ExecutionFromJson of `config`.
 OptimizerResult OptimizeHoi(const OptimizerInput& input, const nlohmann::json& config,
                             const ProgressCallback& progress = {}, const CancelToken& cancel = {});
 
