@@ -12,7 +12,7 @@ endif()
 option(HOI_BUILD_TESTS "Build the tests" ON)
 option(HOI_BUILD_BENCH "Build the benchmarks" ON)
 option(HOI_BUILD_GUI "Build the Qt/VTK apps and libs/render, libs/gui" ON)
-option(HOI_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; preset fuzz)" OFF)
+option(HOI_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; preset asan)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

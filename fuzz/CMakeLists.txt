@@ -1,4 +1,4 @@
-# libFuzzer targets (preset `fuzz`: clang-14, -fsanitize=fuzzer-no-link,address,undefined on
+# libFuzzer targets (preset `asan`: clang-14, -fsanitize=fuzzer-no-link,address,undefined on
 # everything, -fsanitize=fuzzer on these executables). Run with scripts/fuzz.sh TARGET SECONDS.
 function(hoi_add_fuzzer name)
   add_executable(${name} ${name}.cc)

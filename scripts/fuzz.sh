@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Runs one libFuzzer target for SECONDS: bash scripts/fuzz.sh TARGET SECONDS [libFuzzer args...]
 # Targets: fuzz_obj fuzz_ply fuzz_json fuzz_npz fuzz_mask (fuzz/), or "all" (each for SECONDS).
-# Builds preset `fuzz` (clang-14, -fsanitize=fuzzer,address,undefined) into build/fuzz, seeds
-# the corpus build/fuzz/corpus/TARGET from the test data (../shared/testdata) and from inputs
-# generated here, and keeps the corpus between runs. A crash leaves build/fuzz/crash-* (the
+# Builds preset `asan` (clang-14, ASan + UBSan, libFuzzer coverage) into build/asan, seeds
+# the corpus build/asan/corpus/TARGET from the test data (../shared/testdata) and from inputs
+# generated here, and keeps the corpus between runs. A crash leaves build/asan/crash-* (the
 # input) and exits non-zero. Prints "TARGET: N executions in S s, corpus C inputs".
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,11 +20,11 @@ fi
 case " $all_targets " in *" $target "*) ;; *) echo "fuzz.sh: unknown target '$target' (one of: $all_targets, all)" >&2; exit 2;; esac
 command -v clang++-14 >/dev/null || bash scripts/setup.sh
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
-[ -f build/fuzz/build.ninja ] || cmake --preset fuzz >/dev/null
-cmake --build build/fuzz -j "${HOI_JOBS:-2}" --target "$target" >/dev/null
+[ -f build/asan/build.ninja ] || cmake --preset asan >/dev/null
+cmake --build build/asan -j "${HOI_JOBS:-2}" --target "$target" >/dev/null
 
 testdata="${HOI_TESTDATA_DIR:-$(cd .. && pwd)/shared/testdata}"
-corpus="build/fuzz/corpus/$target"
+corpus="build/asan/corpus/$target"
 mkdir -p "$corpus"
 seed() { [ -f "$1" ] && head -c "${2:-4096}" "$1" > "$corpus/seed-$(basename "$1")-${2:-4096}" || true; }
 if [ -z "$(ls -A "$corpus")" ]; then
@@ -42,9 +42,9 @@ if [ -z "$(ls -A "$corpus")" ]; then
     fuzz_mask) seed "$sheep/person_mask.png" 65536; seed "$sheep/object_mask.png" 65536; seed "$sheep/image.jpg" 65536;;
   esac
 fi
-log="build/fuzz/$target.log"
+log="build/asan/$target.log"
 set +e
-(cd build/fuzz && "./fuzz/$target" -max_total_time="$seconds" -rss_limit_mb=2048 -max_len=65536 \
+(cd build/asan && "./fuzz/$target" -max_total_time="$seconds" -rss_limit_mb=2048 -max_len=65536 \
    -timeout=10 -print_final_stats=1 "$@" "corpus/$target") >"$log" 2>&1
 rc=$?
 set -e

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# The sanitizer runs that fit CI's time budget (scripts/test.sh runs `all`):
-#   asan  AddressSanitizer + UBSan (preset asan, Debug): the core and store suites — file
-#         readers, the store and every hostile-input path of import;
+# Sanitizer runs (scripts/test.sh runs `asan` by default; HOI_SANITIZE=all adds `tsan`):
+#   asan  preset asan (clang-14, -O1, AddressSanitizer + UBSan, libFuzzer coverage): the core and
+#         store suites, the hoi-store/hoi-eval CLI suite (instrumented hoi-store and hoi-eval on
+#         hostile inputs), then every libFuzzer target for HOI_FUZZ_SECONDS (default 10) each
+#         through scripts/fuzz.sh, from the same build;
 #   tsan  ThreadSanitizer (preset tsan): the core suite (thread pool, ParallelFor), the store
 #         suite (connections, leases, concurrent writers) and the optimizer's threaded tests.
-# Each builds only the test executables it runs, in build/<preset>, and runs them directly
+# Each builds only what it runs, in build/<preset>, and runs the test executables directly
 # (every test case in one process). Any report fails the run.
 #   bash scripts/sanitize.sh [asan|tsan|all]
 set -euo pipefail
@@ -35,9 +37,13 @@ run_test() {  # PRESET EXE [gtest args]
 if [ "$which" = asan ] || [ "$which" = all ]; then
   export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-  run_preset asan hoi_core_tests hoi_store_tests
+  run_preset asan hoi_core_tests hoi_store_tests hoi_store_cli_tests fuzz_obj fuzz_ply fuzz_json fuzz_npz fuzz_mask
   run_test asan hoi_core_tests
   run_test asan hoi_store_tests
+  run_test asan hoi_store_cli_tests
+  start=$SECONDS
+  bash scripts/fuzz.sh all "${HOI_FUZZ_SECONDS:-10}"
+  echo "sanitize: asan fuzzing took $((SECONDS - start)) s"
 fi
 if [ "$which" = tsan ] || [ "$which" = all ]; then
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"

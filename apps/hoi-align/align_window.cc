@@ -608,9 +608,9 @@ void AlignWindow::LoadSample(const QString& name) {
   renderer_->AddMesh(prepared->human_view, {225, 170, 120});
   renderer_->AddMesh(prepared->object_view, {90, 200, 230});
   const mesh::TriangleMesh obj_start = sc.ObjectInWorld(pose_);
-  const render::Bounds b = render::MeshBounds({&sc.human, &obj_start});
+  const camera::Bounds b = camera::MeshBounds({&sc.human, &obj_start});
   for (int i = 0; i < 3; ++i) {
-    novel_cameras_[i] = render::NovelViewCamera(static_cast<render::NovelView>(i), b, options_.novel_view_size,
+    novel_cameras_[i] = camera::NovelViewCamera(static_cast<camera::NovelView>(i), b, options_.novel_view_size,
                                                 options_.novel_view_size);
   }
   pose_label_->setText(note);

@@ -798,9 +798,9 @@ void FilterWindow::LoadTemplates() {
       thumbs.Clear();
       thumbs.AddMesh(m, {190, 190, 200});
       // A three-quarter view from the front, above.
-      const render::Bounds b = render::MeshBounds({&m});
+      const camera::Bounds b = camera::MeshBounds({&m});
       const Eigen::Vector3d eye = b.center + 3.2 * b.radius * Eigen::Vector3d(0.6, -0.5, -0.8).normalized();
-      const cv::Mat img = thumbs.Render(render::LookAtCamera(eye, b.center, {0, -1, 0}, 128, 128, 30));
+      const cv::Mat img = thumbs.Render(camera::LookAtCamera(eye, b.center, {0, -1, 0}, 128, 128, 30));
       icon = QIcon(QPixmap::fromImage(gui::ToQImage(img)));
     } catch (const std::exception& e) {
       Status(tr("template %1 unreadable: %2").arg(Q(f.string()), e.what()));

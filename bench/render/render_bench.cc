@@ -46,7 +46,7 @@ void BM_OneMoreFrame(benchmark::State& state) {
   const TriangleMesh mesh = ManyBoxes();
   hoi::render::RenderSixViews(renderer, mesh, 200);  // uploads the mesh
   const hoi::camera::PinholeCamera cam =
-      hoi::render::SixViewCamera(hoi::render::SixView::kLeft, hoi::render::MeshBounds({&mesh}), 200);
+      hoi::camera::SixViewCamera(hoi::camera::SixView::kLeft, hoi::camera::MeshBounds({&mesh}), 200);
   for (auto _ : state) benchmark::DoNotOptimize(renderer.Render(cam));
 }
 BENCHMARK(BM_OneMoreFrame)->Unit(benchmark::kMillisecond);

@@ -14,7 +14,7 @@ namespace hoi::gui {
 
 camera::PinholeCamera Orbit::Camera(int width, int height) const {
   const Eigen::Vector3d dir(-std::sin(yaw) * std::cos(pitch), -std::sin(pitch), -std::cos(yaw) * std::cos(pitch));
-  return render::LookAtCamera(target + distance * dir, target, Eigen::Vector3d(0, -1, 0), std::max(width, 1),
+  return camera::LookAtCamera(target + distance * dir, target, Eigen::Vector3d(0, -1, 0), std::max(width, 1),
                               std::max(height, 1), fov_deg);
 }
 
@@ -29,7 +29,7 @@ void OrbitView::SetRenderFunction(RenderFunction fn) {
   Refresh();
 }
 
-void OrbitView::Frame(const render::Bounds& b) {
+void OrbitView::Frame(const camera::Bounds& b) {
   orbit_ = Orbit();
   orbit_.target = b.center;
   orbit_.distance = 1.15 * b.radius / std::sin(0.5 * orbit_.fov_deg * M_PI / 180.0);

@@ -137,7 +137,7 @@ void PartPicker::SetBody(const mesh::TriangleMesh& human, const Eigen::VectorXi&
   hovered_ = -1;
   UpdateColors();
   view_->SetRenderFunction([this](const camera::PinholeCamera& cam) { return RenderBody(cam); });
-  view_->Frame(render::MeshBounds({&human_}));
+  view_->Frame(camera::MeshBounds({&human_}));
 }
 
 namespace {

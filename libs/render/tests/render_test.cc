@@ -100,7 +100,7 @@ TEST(SixViews, SixDistinctNonBlankViews) {
   ASSERT_EQ(views.size(), 6u);
   for (int i = 0; i < 6; ++i) {
     const cv::Rect fg = Foreground(views[i], bg);
-    EXPECT_GT(fg.area(), 96 * 96 / 20) << SixViewNames()[i];
+    EXPECT_GT(fg.area(), 96 * 96 / 20) << camera::SixViewNames()[i];
   }
   // The box is wide in x, thin in y: front view wider than tall; left view (along x) not.
   const cv::Rect front = Foreground(views[0], bg), left = Foreground(views[2], bg);
@@ -119,22 +119,10 @@ TEST(SixViews, AnotherFrameOfTheUploadedMeshIsIdentical) {
   const mesh::TriangleMesh m = Box({0, 0, 3}, {0.4, 0.3, 3.2});
   const std::vector<cv::Mat> views = RenderSixViews(r, m, 120);
   ASSERT_EQ(views.size(), 6u);
-  const cv::Mat again = r.Render(SixViewCamera(SixView::kLeft, MeshBounds({&m}), 120));
+  const cv::Mat again = r.Render(camera::SixViewCamera(camera::SixView::kLeft, camera::MeshBounds({&m}), 120));
   ASSERT_EQ(again.size(), views[2].size());
   EXPECT_GT(cv::countNonZero(again.reshape(1) != 0), 0);
   EXPECT_EQ(cv::countNonZero(again.reshape(1) != views[2].reshape(1)), 0);
-}
-
-TEST(LookAtCamera, LooksAtTarget) {
-  const camera::PinholeCamera cam =
-      LookAtCamera({1, 0, 0}, {0, 0, 0}, {0, -1, 0}, 64, 48, 30);
-  const Eigen::Vector3d in_cam = cam.cam_from_world_rotation * Eigen::Vector3d(0, 0, 0) + cam.cam_from_world_translation;
-  EXPECT_NEAR(in_cam.x(), 0, 1e-12);
-  EXPECT_NEAR(in_cam.y(), 0, 1e-12);
-  EXPECT_NEAR(in_cam.z(), 1, 1e-12);
-  // World −y (up) maps to image-up (camera −y).
-  EXPECT_NEAR((cam.cam_from_world_rotation * Eigen::Vector3d(0, -1, 0)).y(), -1, 1e-12);
-  EXPECT_NEAR(cam.cam_from_world_rotation.determinant(), 1, 1e-12);
 }
 
 }  // namespace

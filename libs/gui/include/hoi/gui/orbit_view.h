@@ -30,7 +30,7 @@ class OrbitView : public QWidget {
   explicit OrbitView(QWidget* parent = nullptr);
   void SetRenderFunction(RenderFunction fn);
   // Frames a bounding sphere (resets yaw/pitch).
-  void Frame(const render::Bounds& bounds);
+  void Frame(const camera::Bounds& bounds);
   const Orbit& orbit() const { return orbit_; }
   void SetOrbit(const Orbit& orbit);
   camera::PinholeCamera Camera() const;  // for the current widget size

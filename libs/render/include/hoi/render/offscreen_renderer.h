@@ -5,7 +5,8 @@
 //
 // Cameras are hoi::camera::PinholeCamera (OpenCV convention, pixel centres at integer
 // coordinates); a render matches the CPU rasterizer's projection of the same camera, so a
-// face id from hoi::camera::Rasterize picks what the VTK image shows.
+// face id from hoi::camera::Rasterize picks what the VTK image shows. The cameras that look at
+// meshes from outside the photo (look-at, six-view, novel-view) are in hoi/camera/view_cameras.h.
 
 #include <opencv2/core.hpp>
 
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "hoi/camera/pinhole_camera.h"
+#include "hoi/camera/view_cameras.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
 
@@ -57,37 +59,10 @@ class OffscreenRenderer {
   std::unique_ptr<Impl> impl_;
 };
 
-// A camera at `eye` looking at `target` with image-up direction `up` (world frame), with a
-// vertical field of view `fov_deg` and the principal point at the image centre.
-camera::PinholeCamera LookAtCamera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
-                                   const Eigen::Vector3d& up, int width, int height,
-                                   double fov_deg = 30.0);
-
-// Axis-aligned bounds of a set of meshes (world frame, metres): centre and the radius of the
-// bounding sphere of the box.
-struct Bounds {
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  double radius = 0.0;
-};
-Bounds MeshBounds(const std::vector<const mesh::TriangleMesh*>& meshes);
-
-// The six object-check views, in the frame of the photo camera (x right, y down, z forward):
-// front looks along +z (as the photo does), back along −z, left from −x, right from +x, top
-// from −y (above), bottom from +y.
-enum class SixView { kFront = 0, kBack, kLeft, kRight, kTop, kBottom };
-const std::array<std::string, 6>& SixViewNames();
-// A camera framing a sphere (`bounds`) from one of the six directions, square image `size`.
-camera::PinholeCamera SixViewCamera(SixView view, const Bounds& bounds, int size);
-// Renders the six views of a mesh (adds it to an emptied renderer). Returns 6 RGB images.
+// Renders the six views of a mesh (camera::SixViewCamera; adds it to an emptied renderer).
+// Returns 6 RGB images in camera::SixView order.
 std::vector<cv::Mat> RenderSixViews(OffscreenRenderer& renderer, const mesh::TriangleMesh& mesh,
                                     int size);
-
-// Novel views for the alignment app, about the centre of human + object, in the photo
-// camera's frame: side (from +x, the camera's right), top (from above, −y) and back (from
-// behind the scene, +z, looking back toward the camera).
-enum class NovelView { kSide = 0, kTop, kBack };
-const std::array<std::string, 3>& NovelViewNames();
-camera::PinholeCamera NovelViewCamera(NovelView view, const Bounds& bounds, int width, int height);
 
 // Tiles equally sized RGB images in a grid with `cols` columns (row-major), with `gap` pixels
 // of `background` between them.
