@@ -1,6 +1,8 @@
 #include "hoi/gui/image_view.h"
 
+#include <QMouseEvent>
 #include <QPainter>
+#include <QWheelEvent>
 
 #include "hoi/gui/qt_image.h"
 
@@ -14,7 +16,14 @@ ImageView::ImageView(QWidget* parent) : QWidget(parent) {
 void ImageView::SetImage(const cv::Mat& rgb) { SetImage(ToQImage(rgb)); }
 
 void ImageView::SetImage(const QImage& image) {
+  if (image.size() != image_.size()) zoom_pan_.Fit();
   image_ = image;
+  update();
+}
+
+void ImageView::FitView() {
+  zoom_pan_.Fit();
+  emit zoomChanged(zoom_pan_.zoom());
   update();
 }
 
@@ -23,7 +32,9 @@ void ImageView::SetCaption(const QString& caption) {
   update();
 }
 
-QRectF ImageView::TargetRect() const {
+QRectF ImageView::TargetRect() const { return image_.isNull() ? QRectF() : zoom_pan_.Target(FitRect()); }
+
+QRectF ImageView::FitRect() const {
   if (image_.isNull()) return {};
   const double top = caption_.isEmpty() ? 0 : 18;
   const double s = std::min(width() / static_cast<double>(image_.width()),
@@ -54,8 +65,37 @@ void ImageView::paintEvent(QPaintEvent*) {
     p.drawText(QRectF(0, 0, width(), 18), Qt::AlignCenter, caption_);
   }
   if (image_.isNull()) return;
-  p.setRenderHint(QPainter::SmoothPixmapTransform, true);
+  // Zoomed in, image pixels are drawn as blocks (each one can be told apart); the caption
+  // strip stays clear.
+  p.setRenderHint(QPainter::SmoothPixmapTransform, zoom_pan_.zoom() <= 1.0);
+  const double top = caption_.isEmpty() ? 0 : 18;
+  p.setClipRect(QRectF(0, top, width(), height() - top));
   p.drawImage(TargetRect(), image_);
+}
+
+void ImageView::wheelEvent(QWheelEvent* e) {
+  if (image_.isNull()) return;
+  zoom_pan_.Wheel(FitRect(), e->position(), e->angleDelta().y());
+  emit zoomChanged(zoom_pan_.zoom());
+  update();
+}
+
+void ImageView::mousePressEvent(QMouseEvent* e) {
+  if (e->button() != Qt::MiddleButton) return QWidget::mousePressEvent(e);
+  panning_ = true;
+  pan_from_ = e->position();
+}
+
+void ImageView::mouseMoveEvent(QMouseEvent* e) {
+  if (!panning_) return QWidget::mouseMoveEvent(e);
+  zoom_pan_.Pan(FitRect(), e->position() - pan_from_);
+  pan_from_ = e->position();
+  update();
+}
+
+void ImageView::mouseReleaseEvent(QMouseEvent* e) {
+  if (!panning_ || e->button() != Qt::MiddleButton) return QWidget::mouseReleaseEvent(e);
+  panning_ = false;
 }
 
 }  // namespace hoi::gui

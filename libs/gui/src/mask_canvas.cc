@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "hoi/core/error.h"
+#include "hoi/image/mask_assist.h"
 
 namespace hoi::gui {
 
@@ -212,6 +213,12 @@ void MaskCanvas::SetPhotoAndCanvas(const cv::Mat& photo, const store::MaskCanvas
 
 void MaskCanvas::PadPhoto(const cv::Mat& photo) {
   const int margin = model_.margin();
+  // A new photo: the view fits it again, seeds and preview of the last one are gone.
+  zoom_pan_.Fit();
+  seeds_ = cv::Mat::zeros(photo.rows + 2 * margin, photo.cols + 2 * margin, CV_8UC1);
+  preview_.release();
+  seeding_ = false;
+  emit assistChanged();
   photo_padded_ = cv::Mat(photo.rows + 2 * margin, photo.cols + 2 * margin, CV_8UC3, cv::Scalar(90, 90, 90));
   // A checker in the margin shows where the photo ends.
   for (int y = 0; y < photo_padded_.rows; ++y)
@@ -273,15 +280,25 @@ void MaskCanvas::Recomposite(const cv::Rect& roi_in) {
   if (composite_.isNull()) return;
   const cv::Rect roi = roi_in & cv::Rect(0, 0, composite_.width(), composite_.height());
   const int a = static_cast<int>(std::lround(opacity_ * 256));
-  const cv::Vec3b tint(255, 40, 160);
+  const cv::Vec3b tint(255, 40, 160), preview_tint(0, 220, 255);
+  const cv::Vec3b seed_colour[3] = {{0, 0, 0}, {40, 230, 60}, {240, 40, 40}};  // none, object, background
+  const bool show_preview = !preview_.empty();
+  const bool show_seeds = !seeds_.empty() && seeds_.size() == model_.padded().size();
   for (int y = roi.y; y < roi.y + roi.height; ++y) {
-    const uchar* m = model_.padded().ptr<uchar>(y);
+    // With a preview on screen it is drawn instead of the mask (what Accept would give).
+    const uchar* m = show_preview ? preview_.ptr<uchar>(y) : model_.padded().ptr<uchar>(y);
+    const uchar* sd = show_seeds ? seeds_.ptr<uchar>(y) : nullptr;
     const cv::Vec3b* src = photo_padded_.ptr<cv::Vec3b>(y);
+    const cv::Vec3b& t = show_preview ? preview_tint : tint;
     uchar* dst = composite_.scanLine(y);
     for (int x = roi.x; x < roi.x + roi.width; ++x) {
       cv::Vec3b c = src[x];
       if (m[x]) {
-        for (int k = 0; k < 3; ++k) c[k] = static_cast<uchar>((c[k] * (256 - a) + tint[k] * a) >> 8);
+        for (int k = 0; k < 3; ++k) c[k] = static_cast<uchar>((c[k] * (256 - a) + t[k] * a) >> 8);
+      }
+      if (sd && sd[x] != 0 && sd[x] < 3) {
+        const cv::Vec3b& s = seed_colour[sd[x]];
+        for (int k = 0; k < 3; ++k) c[k] = static_cast<uchar>((c[k] + 3 * s[k]) >> 2);
       }
       std::memcpy(dst + 3 * x, &c[0], 3);
     }
@@ -295,15 +312,95 @@ QRect MaskCanvas::CanvasToWidget(const cv::Rect& r) const {
   return QRectF(o.x() + r.x * s, o.y() + r.y * s, r.width * s, r.height * s).toAlignedRect().adjusted(-2, -2, 2, 2);
 }
 
+QRectF MaskCanvas::FitRect() const {
+  if (composite_.isNull()) return {};
+  const double s = std::min(width() / static_cast<double>(composite_.width()),
+                            height() / static_cast<double>(composite_.height()));
+  const double w = composite_.width() * s, h = composite_.height() * s;
+  return {(width() - w) / 2, (height() - h) / 2, w, h};
+}
+
 double MaskCanvas::Scale() const {
   if (composite_.isNull()) return 1;
-  return std::min(width() / static_cast<double>(composite_.width()),
-                  height() / static_cast<double>(composite_.height()));
+  return zoom_pan_.Target(FitRect()).width() / composite_.width();
 }
 
 QPointF MaskCanvas::Offset() const {
-  const double s = Scale();
-  return {(width() - composite_.width() * s) / 2, (height() - composite_.height() * s) / 2};
+  if (composite_.isNull()) return {};
+  return zoom_pan_.Target(FitRect()).topLeft();
+}
+
+void MaskCanvas::FitView() {
+  zoom_pan_.Fit();
+  emit zoomChanged(zoom_pan_.zoom());
+  update();
+}
+
+void MaskCanvas::SetSeedMode(bool on) {
+  seed_mode_ = on;
+  seeding_ = false;
+  emit assistChanged();
+  update();
+}
+
+void MaskCanvas::ClearSeeds() {
+  if (seeds_.empty()) return;
+  seeds_.setTo(0);
+  RecompositeAll();
+  emit assistChanged();
+}
+
+void MaskCanvas::PaintSeed(const cv::Point2d& a_img, const cv::Point2d& b_img) {
+  const int m = model_.margin();
+  const cv::Point a(static_cast<int>(std::lround(a_img.x + m)), static_cast<int>(std::lround(a_img.y + m)));
+  const cv::Point b(static_cast<int>(std::lround(b_img.x + m)), static_cast<int>(std::lround(b_img.y + m)));
+  const int r = std::max(1, static_cast<int>(std::lround(radius_)));
+  cv::line(seeds_, a, b, cv::Scalar(seed_label_), 2 * r + 1, cv::LINE_8);
+  const cv::Rect dirty = cv::Rect(std::min(a.x, b.x) - r - 1, std::min(a.y, b.y) - r - 1,
+                                  std::abs(a.x - b.x) + 2 * r + 3, std::abs(a.y - b.y) + 2 * r + 3);
+  Recomposite(dirty);
+}
+
+bool MaskCanvas::RunAssist(const cv::Rect& box_in_image, std::string* error) {
+  if (model_.padded().empty()) {
+    if (error) *error = "no photo loaded";
+    return false;
+  }
+  const int m = model_.margin();
+  const cv::Size s = model_.image_size();
+  const cv::Rect photo_rect(m, m, s.width, s.height);
+  const cv::Mat photo = photo_padded_(photo_rect);
+  try {
+    const cv::Mat result =
+        image::AssistMask(photo, model_.MaskInImage(), box_in_image, seeds_(photo_rect).clone());
+    preview_ = model_.padded().clone();
+    result.copyTo(preview_(photo_rect));
+  } catch (const std::exception& e) {
+    if (error) *error = e.what();
+    return false;
+  }
+  RecompositeAll();
+  emit assistChanged();
+  return true;
+}
+
+bool MaskCanvas::AcceptAssist() {
+  if (preview_.empty()) return false;
+  const cv::Mat accepted = preview_;
+  preview_.release();
+  model_.SetPadded(accepted);  // one undo step
+  seeds_.setTo(0);
+  RecompositeAll();
+  emit assistChanged();
+  emit strokeFinished();
+  return true;
+}
+
+void MaskCanvas::DiscardAssist() {
+  if (preview_.empty()) return;
+  preview_.release();
+  RecompositeAll();
+  emit assistChanged();
 }
 
 QPointF MaskCanvas::ImageToWidget(const cv::Point2d& p) const {
@@ -333,7 +430,9 @@ void MaskCanvas::paintEvent(QPaintEvent*) {
   p.drawRect(QRectF(o.x() + m * s, o.y() + m * s, model_.image_size().width * s, model_.image_size().height * s));
   if (cursor_inside_) {
     p.setRenderHint(QPainter::Antialiasing, true);
-    p.setPen(QPen(eraser_ ? QColor(80, 200, 255) : QColor(255, 255, 255), 1.5));
+    const QColor colour = seed_mode_ ? (eraser_ ? QColor(240, 40, 40) : QColor(40, 230, 60))
+                                     : (eraser_ ? QColor(80, 200, 255) : QColor(255, 255, 255));
+    p.setPen(QPen(colour, 1.5));
     p.setBrush(Qt::NoBrush);
     p.drawEllipse(cursor_, radius_ * s, radius_ * s);
   }
@@ -341,8 +440,21 @@ void MaskCanvas::paintEvent(QPaintEvent*) {
 
 void MaskCanvas::mousePressEvent(QMouseEvent* e) {
   if (model_.padded().empty()) return;
+  if (e->button() == Qt::MiddleButton) {
+    panning_ = true;
+    pan_from_ = e->position();
+    return;
+  }
   if (e->button() != Qt::LeftButton && e->button() != Qt::RightButton) return;
   const bool erase = eraser_ || e->button() == Qt::RightButton;
+  if (seed_mode_) {
+    seeding_ = true;
+    seed_label_ = erase ? image::kBackgroundStroke : image::kForegroundStroke;
+    last_seed_ = WidgetToImage(e->position());
+    PaintSeed(last_seed_, last_seed_);
+    return;
+  }
+  DiscardAssist();  // a stroke on the mask makes a preview of the old one stale
   model_.BeginStroke(WidgetToImage(e->position()), radius_, erase);
   Recomposite(model_.last_dirty());
 }
@@ -351,6 +463,17 @@ void MaskCanvas::mouseMoveEvent(QMouseEvent* e) {
   const QPointF old = cursor_;
   cursor_ = e->position();
   cursor_inside_ = true;
+  if (panning_) {
+    zoom_pan_.Pan(FitRect(), e->position() - pan_from_);
+    pan_from_ = e->position();
+    update();
+    return;
+  }
+  if (seeding_) {
+    const cv::Point2d p = WidgetToImage(e->position());
+    PaintSeed(last_seed_, p);
+    last_seed_ = p;
+  }
   if (model_.in_stroke()) {
     model_.ContinueStroke(WidgetToImage(e->position()));
     Recomposite(model_.last_dirty());
@@ -361,15 +484,31 @@ void MaskCanvas::mouseMoveEvent(QMouseEvent* e) {
   update(QRectF(cursor_.x() - r, cursor_.y() - r, 2 * r, 2 * r).toAlignedRect());
 }
 
-void MaskCanvas::mouseReleaseEvent(QMouseEvent*) {
+void MaskCanvas::mouseReleaseEvent(QMouseEvent* e) {
+  if (panning_ && e->button() == Qt::MiddleButton) {
+    panning_ = false;
+    return;
+  }
+  if (seeding_) {
+    seeding_ = false;
+    emit assistChanged();
+    return;
+  }
   if (!model_.in_stroke()) return;
   model_.EndStroke();
   emit strokeFinished();
 }
 
 void MaskCanvas::wheelEvent(QWheelEvent* e) {
-  const double steps = e->angleDelta().y() / 120.0;
-  SetBrushRadius(radius_ * std::pow(1.15, steps));
+  if (e->modifiers() & Qt::ControlModifier) {  // brush size
+    const double steps = e->angleDelta().y() / 120.0;
+    SetBrushRadius(radius_ * std::pow(1.15, steps));
+    return;
+  }
+  if (composite_.isNull()) return;
+  zoom_pan_.Wheel(FitRect(), e->position(), e->angleDelta().y());
+  emit zoomChanged(zoom_pan_.zoom());
+  update();
 }
 
 void MaskCanvas::keyPressEvent(QKeyEvent* e) {

@@ -1,9 +1,14 @@
 #pragma once
-// A widget showing one image scaled to fit (aspect kept), with an optional caption.
+// A widget showing one image scaled to fit (aspect kept), with an optional caption. The wheel
+// zooms at the cursor and a middle-button drag pans (ZoomPan); FitView() or a new image of
+// another size shows the whole image again (a new image of the same size keeps the view, so
+// a re-rendered overlay does not jump).
 
 #include <QString>
 #include <QWidget>
 #include <opencv2/core.hpp>
+
+#include "hoi/gui/zoom_pan.h"
 
 namespace hoi::gui {
 
@@ -19,12 +24,25 @@ class ImageView : public QWidget {
   QPointF ImageToWidget(const QPointF& px) const;
   QPointF WidgetToImage(const QPointF& w) const;
   QSize sizeHint() const override { return {320, 240}; }
+  double zoom() const { return zoom_pan_.zoom(); }
+  void FitView();
+
+ signals:
+  void zoomChanged(double zoom);
 
  protected:
   void paintEvent(QPaintEvent* event) override;
+  void wheelEvent(QWheelEvent* event) override;
+  void mousePressEvent(QMouseEvent* event) override;
+  void mouseMoveEvent(QMouseEvent* event) override;
+  void mouseReleaseEvent(QMouseEvent* event) override;
 
  private:
-  QRectF TargetRect() const;
+  QRectF FitRect() const;     // the whole image at zoom 1
+  QRectF TargetRect() const;  // where it lies now
+  ZoomPan zoom_pan_;
+  bool panning_ = false;
+  QPointF pan_from_;
   QImage image_;
   QString caption_;
 };

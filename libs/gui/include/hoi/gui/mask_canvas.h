@@ -11,8 +11,10 @@
 #include <QWidget>
 #include <opencv2/core.hpp>
 
+#include <string>
 #include <vector>
 
+#include "hoi/gui/zoom_pan.h"
 #include "hoi/store/sample_masks.h"
 
 namespace hoi::gui {
@@ -73,7 +75,14 @@ class MaskEditModel {
 
 // The photo (grey border of `margin` pixels around it) with the mask as a coloured overlay,
 // a round brush cursor, brush (left button) and eraser (right button, or the eraser mode),
-// size by `[` `]` and the wheel.
+// size by `[` `]` and Ctrl+wheel; the wheel zooms at the cursor, a middle-button drag pans
+// (ZoomPan), FitView() shows the whole canvas again.
+//
+// Mask assist (image::AssistMask, GrabCut): in seed mode strokes do not touch the mask; the
+// left button marks object (green), the right button (or the eraser) background (red).
+// RunAssist() computes a preview from the current mask, the box and the seeds (drawn as a
+// cyan overlay, the mask unchanged); AcceptAssist() makes it the mask as one undo step,
+// DiscardAssist() drops it. Seeds and preview are cleared by a new photo.
 class MaskCanvas : public QWidget {
   Q_OBJECT
  public:
@@ -97,6 +106,24 @@ class MaskCanvas : public QWidget {
   void Undo();
   void Redo();
   void ResetMask();
+  // View: zoom factor (1 = the whole canvas fits) and back to it.
+  double zoom() const { return zoom_pan_.zoom(); }
+  void FitView();
+
+  // Mask assist (see the class comment).
+  void SetSeedMode(bool on);
+  bool seed_mode() const { return seed_mode_; }
+  // Seed labels on the padded canvas (image::StrokeLabel values), CV_8UC1.
+  const cv::Mat& seeds() const { return seeds_; }
+  void ClearSeeds();
+  // Runs GrabCut over the photo with `box_in_image` (pixels; empty: around the mask and the
+  // object seeds); on success the preview is shown and true returned, else `error` says why.
+  // Paint beyond the photo's border is kept in the preview as it is.
+  bool RunAssist(const cv::Rect& box_in_image, std::string* error);
+  bool has_preview() const { return !preview_.empty(); }
+  const cv::Mat& preview() const { return preview_; }  // padded canvas size, 0/255
+  bool AcceptAssist();   // false without a preview
+  void DiscardAssist();
   // Canvas mapping (pixel centres at integers), for tests and for the cursor.
   QPointF ImageToWidget(const cv::Point2d& p) const;
   cv::Point2d WidgetToImage(const QPointF& w) const;
@@ -105,6 +132,8 @@ class MaskCanvas : public QWidget {
  signals:
   void strokeFinished();  // after every stroke, undo, redo or reset
   void brushRadiusChanged(double radius);
+  void zoomChanged(double zoom);
+  void assistChanged();  // seed mode, seeds or preview changed
 
  protected:
   void paintEvent(QPaintEvent*) override;
@@ -119,8 +148,10 @@ class MaskCanvas : public QWidget {
   void PadPhoto(const cv::Mat& photo_rgb);  // photo_padded_ for the model's margin
   void RecompositeAll();
   void Recomposite(const cv::Rect& canvas_roi);
+  QRectF FitRect() const;  // widget rectangle of the whole canvas at zoom 1
   double Scale() const;
   QPointF Offset() const;
+  void PaintSeed(const cv::Point2d& a, const cv::Point2d& b);  // image pixels, label seed_label_
   QRect CanvasToWidget(const cv::Rect& canvas_roi) const;  // widget pixels covering it
 
   MaskEditModel model_;
@@ -129,6 +160,13 @@ class MaskCanvas : public QWidget {
   double radius_ = 12, opacity_ = 0.5;
   bool eraser_ = false, cursor_inside_ = false;
   QPointF cursor_;
+  ZoomPan zoom_pan_;
+  bool panning_ = false;
+  QPointF pan_from_;
+  bool seed_mode_ = false, seeding_ = false;
+  unsigned char seed_label_ = 0;
+  cv::Point2d last_seed_;
+  cv::Mat seeds_, preview_;  // padded canvas size
 };
 
 }  // namespace hoi::gui
