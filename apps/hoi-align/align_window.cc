@@ -391,7 +391,7 @@ void AlignWindow::BindShortcuts() {
   }
   s->Add("undo", tr("Undo step"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { Undo(); });
   s->Add("redo", tr("Redo step"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z), [this] { Redo(); });
-  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_R), [this] { ResetPose(); });
+  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_Backspace), [this] { ResetPose(); });
   // Return saves only from the photo and the novel views: in the jump box, a pose field or a
   // combo it does what that widget does.
   const QList<QWidget*> canvas = {main_view_, novel_[0], novel_[1], novel_[2]};

@@ -393,7 +393,7 @@ class AlignAppTest : public QObject {
     QCOMPARE(w.readout().object_iou, iou0);
     QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);  // redo one
     QVERIFY(std::abs(w.pose().translation.x() - start.translation.x() - 0.01) < 1e-9);
-    QTest::keyClick(&w, Qt::Key_R, Qt::ControlModifier);  // reset
+    QTest::keyClick(&w, Qt::Key_Backspace, Qt::ControlModifier);  // reset
     QVERIFY(SamePose(w.pose(), start));
   }
 

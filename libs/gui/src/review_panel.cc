@@ -68,13 +68,16 @@ ReviewPanel::ReviewPanel(QMainWindow* window, store::AnnotationStore* store, Sam
 
 void ReviewPanel::BindShortcuts(ShortcutManager* s) {
   if (!reviewer_) return;
-  s->Add("review_approve", tr("Review: approve the result on screen"), QKeySequence(Qt::Key_Y), [this] { Approve(); });
+  // The keymap's keys (hoi/gui/keymap.h), the same in both apps.
+  const App app = task_ == "align" ? App::kAlign : App::kFilter;
+  s->Add("review_approve", tr("Review: approve the result on screen"), DefaultKey(app, "review_approve"),
+         [this] { Approve(); });
   for (int i = 0; i < 4; ++i) {
-    s->Add(QStringLiteral("review_reject_%1").arg(i + 1),
-           tr("Review: reject — %1").arg(PresetReasons(Q(task_)).value(i)), QKeySequence(Qt::CTRL | (Qt::Key_1 + i)),
+    const QString id = QStringLiteral("review_reject_%1").arg(i + 1);
+    s->Add(id, tr("Review: reject — %1").arg(PresetReasons(Q(task_)).value(i)), DefaultKey(app, id),
            [this, i] { RejectPreset(i); });
   }
-  s->Add("review_reason", tr("Review: write a rejection reason"), QKeySequence(Qt::CTRL | Qt::Key_E),
+  s->Add("review_reason", tr("Review: write a rejection reason"), DefaultKey(app, "review_reason"),
          [this] { reason_->setFocus(); });
 }
 

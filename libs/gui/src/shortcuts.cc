@@ -13,16 +13,33 @@
 #include <QTableWidget>
 #include <QVBoxLayout>
 
+#include "hoi/core/error.h"
+#include "hoi/gui/image_view.h"
+#include "hoi/gui/mask_canvas.h"
+
 namespace hoi::gui {
 
 namespace {
 QString SettingsKey(const QString& id) { return QStringLiteral("shortcuts/") + id; }
 }  // namespace
 
-ShortcutManager::ShortcutManager(QWidget* window) : QObject(window), window_(window) {
-  Add("help", tr("Show or hide this help"), QKeySequence(Qt::Key_F1), [this] { ToggleHelp(); });
+ShortcutManager::ShortcutManager(QWidget* window, std::optional<App> app)
+    : QObject(window), window_(window), app_(app) {
+  auto key = [&](const char* id, QKeySequence fallback) { return app ? DefaultKey(*app, id) : fallback; };
+  Add("help", tr("Show or hide this help"), key("help", QKeySequence(Qt::Key_F1)), [this] { ToggleHelp(); });
   // Closing the window saves what the app saves on close (drafts) and releases the lease.
-  Add("quit", tr("Quit"), QKeySequence(Qt::CTRL | Qt::Key_Q), [this] { window_->window()->close(); });
+  Add("quit", tr("Quit"), key("quit", QKeySequence(Qt::CTRL | Qt::Key_Q)), [this] { window_->window()->close(); });
+  Add("zoom_fit", tr("Fit the pictures (the wheel zooms at the cursor, a middle drag pans)"),
+      key("zoom_fit", QKeySequence(Qt::CTRL | Qt::Key_0)), [this] {
+        for (auto* v : window_->findChildren<ImageView*>()) v->FitView();
+        for (auto* c : window_->findChildren<MaskCanvas*>()) c->FitView();
+      });
+}
+
+QAction* ShortcutManager::Add(const QString& id, const QString& description, std::function<void()> fn,
+                              const QList<QWidget*>& only_in) {
+  HOI_CHECK(app_.has_value(), "ShortcutManager: action '{}' without a key needs the manager's app", id.toStdString());
+  return Add(id, description, DefaultKey(*app_, id), std::move(fn), only_in);
 }
 
 QAction* ShortcutManager::Add(const QString& id, const QString& description, const QKeySequence& default_key,

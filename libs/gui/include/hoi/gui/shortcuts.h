@@ -1,7 +1,9 @@
 #pragma once
 // Keyboard shortcuts that users can remap: each action has an id, a description and a
-// default key; overrides persist in QSettings under "shortcuts/<id>". F1 toggles a help
-// overlay listing them; a settings dialog edits them; Ctrl+Q closes the window (quits).
+// default key (from the keymap both apps share, hoi/gui/keymap.h, when the manager knows its
+// app); overrides persist in QSettings under "shortcuts/<id>". F1 toggles a help overlay
+// listing them; a settings dialog edits them; Ctrl+Q closes the window (quits); Ctrl+0 fits
+// every picture of the window (gui::ImageView, gui::MaskCanvas) after zooming.
 
 #include <QAction>
 #include <QKeySequence>
@@ -9,7 +11,10 @@
 #include <QWidget>
 
 #include <functional>
+#include <optional>
 #include <vector>
+
+#include "hoi/gui/keymap.h"
 
 namespace hoi::gui {
 
@@ -19,7 +24,8 @@ class ShortcutManager : public QObject {
   Q_OBJECT
  public:
   // Actions are added to `window` (window-wide shortcuts).
-  explicit ShortcutManager(QWidget* window);
+  // With `app` every action's default key comes from the keymap (Add without a key).
+  explicit ShortcutManager(QWidget* window, std::optional<App> app = std::nullopt);
   struct Entry {
     QString id, description;
     QKeySequence default_key;
@@ -30,6 +36,10 @@ class ShortcutManager : public QObject {
   // (e.g. Return on a canvas, so that Return in a text field or combo stays theirs).
   QAction* Add(const QString& id, const QString& description, const QKeySequence& default_key,
                std::function<void()> fn, const QList<QWidget*>& only_in = {});
+  // The same with the keymap's default key for this app's `id` (throws hoi::Error for an id
+  // not in the table, or when the manager was made without an app).
+  QAction* Add(const QString& id, const QString& description, std::function<void()> fn,
+               const QList<QWidget*>& only_in = {});
   QKeySequence Key(const QString& id) const;
   // Remaps an action and stores the override (an empty sequence unbinds it).
   void SetKey(const QString& id, const QKeySequence& key);
@@ -45,6 +55,7 @@ class ShortcutManager : public QObject {
 
  private:
   QWidget* window_;
+  std::optional<App> app_;
   std::vector<Entry> entries_;
   HelpOverlay* overlay_ = nullptr;
 };
