@@ -1,10 +1,13 @@
 #include "filter_window.h"
 
+#include <QApplication>
 #include <QDateTime>
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QScreen>
+#include <QScrollArea>
 #include <QStatusBar>
 #include <QVBoxLayout>
 
@@ -12,8 +15,13 @@
 
 #include <algorithm>
 #include <any>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
 
+#include "hoi/body/part_map_cache.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
@@ -48,6 +56,16 @@ QString Q(const std::string& s) { return QString::fromStdString(s); }
 QString DecisionText(const std::optional<store::DecisionRecord>& d) {
   if (!d) return QStringLiteral("—");
   return Q(store::ToString(d->decision));
+}
+
+// A screen in a scroll area: the window can get smaller than the screen's controls (1280×720,
+// QT_SCALE_FACTOR=2); scroll bars appear instead of controls leaving the window.
+QWidget* Scrollable(QWidget* page) {
+  auto* area = new QScrollArea;
+  area->setWidget(page);
+  area->setWidgetResizable(true);
+  area->setFrameShape(QFrame::NoFrame);
+  return area;
 }
 
 QPushButton* Button(const QString& text, QWidget* parent, const QString& tip = {}) {
@@ -103,6 +121,7 @@ void FilterWindow::BuildUi() {
   {
     auto* page = new QWidget(tabs_);
     human_view_ = new gui::ImageView(page);
+    human_view_->setObjectName(QStringLiteral("human_photo"));
     human_opacity_ = new QSlider(Qt::Horizontal, page);
     human_opacity_->setRange(0, 100);
     human_opacity_->setValue(60);
@@ -110,7 +129,7 @@ void FilterWindow::BuildUi() {
     human_toggle_->setChecked(true);
     human_decision_ = new QLabel(page);
     auto* pass = Button(tr("Pass (P)"), page);
-    auto* del = Button(tr("Delete (D)"), page);
+    auto* del = Button(tr("Delete (Del)"), page);
     auto* controls = new QHBoxLayout;
     controls->addWidget(human_toggle_);
     controls->addWidget(new QLabel(tr("opacity"), page));
@@ -125,7 +144,7 @@ void FilterWindow::BuildUi() {
     connect(human_toggle_, &QCheckBox::toggled, this, [this] { UpdateHumanView(); });
     connect(pass, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kHuman, Decision::kPass); });
     connect(del, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kHuman, Decision::kDelete); });
-    tabs_->addTab(page, tr("1 Human"));
+    tabs_->addTab(Scrollable(page), tr("1 Human"));
   }
   // --- object check
   {
@@ -141,7 +160,7 @@ void FilterWindow::BuildUi() {
     mesh_version_label_->setWordWrap(true);
     flip_button_ = Button(tr("Previous / new mesh version (V)"), page);
     auto* pass = Button(tr("Pass (P)"), page);
-    auto* del = Button(tr("Delete (D)"), page);
+    auto* del = Button(tr("Delete (Del)"), page);
     auto* recon = Button(tr("Needs reconstruction (R)"), page);
     auto* right = new QVBoxLayout;
     right->addWidget(object_crop_, 1);
@@ -166,7 +185,7 @@ void FilterWindow::BuildUi() {
     connect(del, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kObject, Decision::kDelete); });
     connect(recon, &QPushButton::clicked, this,
             [this] { Decide(DecisionTarget::kObject, Decision::kNeedsReconstruction); });
-    tabs_->addTab(page, tr("2 Object"));
+    tabs_->addTab(Scrollable(page), tr("2 Object"));
   }
   // --- mask editor
   {
@@ -179,13 +198,46 @@ void FilterWindow::BuildUi() {
     mask_opacity_->setRange(0, 100);
     mask_opacity_->setValue(50);
     auto* brush = Button(tr("Brush (B)"), page);
-    eraser_button_ = Button(tr("Eraser (E)"), page);
+    eraser_button_ = Button(tr("Eraser (Shift+B)"), page);
     eraser_button_->setCheckable(true);
     auto* undo = Button(tr("Undo (Ctrl+Z)"), page);
     auto* redo = Button(tr("Redo (Ctrl+Shift+Z)"), page);
     auto* reset = Button(tr("Reset"), page);
     auto* save = Button(tr("Save mask version (Ctrl+S)"), page);
     mask_label_ = new QLabel(page);
+    // Mask assist (GrabCut): marks, run, accept/discard.
+    assist_mark_button_ = Button(tr("Assist: mark object / background (M)"), page,
+                                 tr("left button marks object (green), right button background (red); the mask is "
+                                    "not changed"));
+    assist_mark_button_->setCheckable(true);
+    auto* assist_run = Button(tr("Run assist (Ctrl+R)"), page,
+                              tr("GrabCut from the current mask, the object box and the marks; shows a preview"));
+    assist_accept_button_ = Button(tr("Accept (Ctrl+Return)"), page);
+    assist_discard_button_ = Button(tr("Discard (Esc)"), page);
+    auto* assist_clear = Button(tr("Clear marks"), page);
+    assist_accept_button_->setEnabled(false);
+    assist_discard_button_->setEnabled(false);
+    auto* assist = new QHBoxLayout;
+    assist->addWidget(assist_mark_button_);
+    assist->addWidget(assist_run);
+    assist->addWidget(assist_accept_button_);
+    assist->addWidget(assist_discard_button_);
+    assist->addWidget(assist_clear);
+    assist->addStretch(1);
+    connect(assist_mark_button_, &QPushButton::toggled, this, [this](bool on) { SetMaskAssistMarking(on); });
+    connect(assist_run, &QPushButton::clicked, this, [this] { RunMaskAssist(); });
+    connect(assist_accept_button_, &QPushButton::clicked, this, [this] { AcceptMaskAssist(); });
+    connect(assist_discard_button_, &QPushButton::clicked, this, [this] { DiscardMaskAssist(); });
+    connect(assist_clear, &QPushButton::clicked, mask_canvas_, &gui::MaskCanvas::ClearSeeds);
+    connect(mask_canvas_, &gui::MaskCanvas::assistChanged, this, [this] {
+      assist_accept_button_->setEnabled(mask_canvas_->has_preview());
+      assist_discard_button_->setEnabled(mask_canvas_->has_preview());
+      if (assist_mark_button_->isChecked() != mask_canvas_->seed_mode()) {
+        assist_mark_button_->blockSignals(true);
+        assist_mark_button_->setChecked(mask_canvas_->seed_mode());
+        assist_mark_button_->blockSignals(false);
+      }
+    });
     auto* controls = new QHBoxLayout;
     controls->addWidget(brush);
     controls->addWidget(eraser_button_);
@@ -200,6 +252,7 @@ void FilterWindow::BuildUi() {
     auto* layout = new QVBoxLayout(page);
     layout->addWidget(mask_canvas_, 1);
     layout->addLayout(controls);
+    layout->addLayout(assist);
     layout->addWidget(mask_label_);
     connect(brush_size_, &QSlider::valueChanged, this, [this](int v) {
       if (std::lround(mask_canvas_->brush_radius()) != v) mask_canvas_->SetBrushRadius(v);
@@ -220,7 +273,7 @@ void FilterWindow::BuildUi() {
     connect(reset, &QPushButton::clicked, mask_canvas_, &gui::MaskCanvas::ResetMask);
     connect(save, &QPushButton::clicked, this, [this] { SaveMask(); });
     connect(mask_canvas_, &gui::MaskCanvas::strokeFinished, this, [this] { OnStroke(); });
-    tabs_->addTab(page, tr("3 Mask"));
+    tabs_->addTab(Scrollable(page), tr("3 Mask"));
   }
   // --- templates
   {
@@ -231,7 +284,7 @@ void FilterWindow::BuildUi() {
     templates_->setResizeMode(QListView::Adjust);
     templates_->setSpacing(8);
     template_label_ = new QLabel(page);
-    auto* assign = Button(tr("Assign template (A)"), page);
+    auto* assign = Button(tr("Assign template (Ctrl+T)"), page);
     auto* controls = new QHBoxLayout;
     controls->addWidget(template_label_, 1);
     controls->addWidget(assign);
@@ -240,7 +293,7 @@ void FilterWindow::BuildUi() {
     layout->addLayout(controls);
     connect(assign, &QPushButton::clicked, this, [this] { AssignSelectedTemplate(); });
     connect(templates_, &QListWidget::itemActivated, this, [this] { AssignSelectedTemplate(); });
-    tabs_->addTab(page, tr("4 Template"));
+    tabs_->addTab(Scrollable(page), tr("4 Template"));
   }
   // --- contacts
   {
@@ -248,7 +301,9 @@ void FilterWindow::BuildUi() {
     picker_ = new gui::PartPicker(page);
     contact_photo_ = new gui::ImageView(page);
     contact_label_ = new QLabel(page);
+    contact_label_->setObjectName(QStringLiteral("contact_label"));
     contact_label_->setWordWrap(true);
+    contact_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);  // the command to run can be copied
     auto* right = new QVBoxLayout;
     right->addWidget(contact_photo_, 1);
     right->addWidget(contact_label_);
@@ -257,51 +312,55 @@ void FilterWindow::BuildUi() {
     layout->addLayout(right, 2);
     connect(picker_, &gui::PartPicker::selectionChanged, this,
             [this](const std::vector<int>& parts) { OnContactsChanged(parts); });
-    tabs_->addTab(page, tr("5 Contacts"));
+    tabs_->addTab(Scrollable(page), tr("5 Contacts"));
   }
   auto* settings = menuBar()->addMenu(tr("&Settings"));
   settings->addAction(tr("Keyboard shortcuts…"), this, [this] { shortcuts_->ShowSettingsDialog(); });
   statusBar()->showMessage(tr("F1: keyboard shortcuts"));
-  resize(1400, 900);
+  // Never larger than the screen (a 1280×720 laptop, or QT_SCALE_FACTOR=2 on a larger one).
+  const QScreen* screen = QGuiApplication::primaryScreen();
+  resize(screen ? QSize(1400, 900).boundedTo(screen->availableGeometry().size()) : QSize(1400, 900));
 }
 
 void FilterWindow::BindShortcuts() {
-  shortcuts_ = new gui::ShortcutManager(this);
+  // Default keys from the keymap both apps share (hoi/gui/keymap.h).
+  shortcuts_ = new gui::ShortcutManager(this, gui::App::kFilter);
   auto* s = shortcuts_;
-  s->Add("pass", tr("Pass (human or object, by screen)"), QKeySequence(Qt::Key_P), [this] { Pass(); });
-  s->Add("delete", tr("Delete (human or object, by screen)"), QKeySequence(Qt::Key_D), [this] { Delete(); });
-  s->Add("needs_reconstruction", tr("Object needs reconstruction"), QKeySequence(Qt::Key_R),
-         [this] { NeedsReconstruction(); });
-  s->Add("flip_mesh_version", tr("Object: show the previous / the new object mesh version"), QKeySequence(Qt::Key_V),
+  s->Add("pass", tr("Pass (human or object, by screen)"), [this] { Pass(); });
+  s->Add("delete", tr("Delete (human or object, by screen)"), [this] { Delete(); });
+  s->Add("needs_reconstruction", tr("Object needs reconstruction"), [this] { NeedsReconstruction(); });
+  s->Add("flip_mesh_version", tr("Object: show the previous / the new object mesh version"),
          [this] { FlipMeshVersion(); });
   s->Add("undo_decision", tr("Undo the last decision (pass/delete, mask version, template, contacts)"),
-         QKeySequence(Qt::Key_U), [this] { UndoLastDecision(); });
-  s->Add("toggle_human", tr("Show/hide the human overlay"), QKeySequence(Qt::Key_H),
-         [this] { human_toggle_->toggle(); });
-  s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Navigate(+1); });
-  s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Navigate(-1); });
-  s->Add("next_unfinished", tr("Next unfinished sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
+         [this] { UndoLastDecision(); });
+  s->Add("toggle_human", tr("Show/hide the human overlay"), [this] { human_toggle_->toggle(); });
+  s->Add("next", tr("Next sample"), [this] { queue_->Navigate(+1); });
+  s->Add("previous", tr("Previous sample"), [this] { queue_->Navigate(-1); });
+  s->Add("next_unfinished", tr("Next unfinished sample"), [this] { queue_->Navigate(+1, true); });
   for (int i = 0; i < 5; ++i) {
     s->Add(QStringLiteral("screen%1").arg(i + 1), tr("Screen %1").arg(tabs_->tabText(i)),
-           QKeySequence(Qt::Key_1 + i), [this, i] { tabs_->setCurrentIndex(i); });
+           [this, i] { tabs_->setCurrentIndex(i); });
   }
-  s->Add("brush", tr("Mask: brush"), QKeySequence(Qt::Key_B), [this] {
+  s->Add("brush", tr("Mask: brush"), [this] {
     mask_canvas_->SetEraser(false);
     eraser_button_->setChecked(false);
   });
-  s->Add("eraser", tr("Mask: eraser"), QKeySequence(Qt::Key_E), [this] { eraser_button_->setChecked(true); });
-  s->Add("brush_smaller", tr("Mask: smaller brush"), QKeySequence(Qt::Key_BracketLeft),
+  s->Add("eraser", tr("Mask: eraser"), [this] { eraser_button_->setChecked(true); });
+  s->Add("brush_smaller", tr("Mask: smaller brush"),
          [this] { mask_canvas_->SetBrushRadius(mask_canvas_->brush_radius() / 1.25); });
-  s->Add("brush_larger", tr("Mask: larger brush"), QKeySequence(Qt::Key_BracketRight),
+  s->Add("brush_larger", tr("Mask: larger brush"),
          [this] { mask_canvas_->SetBrushRadius(mask_canvas_->brush_radius() * 1.25); });
-  s->Add("mask_undo", tr("Mask: undo stroke"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { mask_canvas_->Undo(); });
-  s->Add("mask_redo", tr("Mask: redo stroke"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z),
-         [this] { mask_canvas_->Redo(); });
-  s->Add("mask_save", tr("Mask: save as a new version"), QKeySequence(Qt::CTRL | Qt::Key_S), [this] { SaveMask(); });
-  s->Add("assign_template", tr("Assign the selected template"), QKeySequence(Qt::Key_A),
-         [this] { AssignSelectedTemplate(); });
-  s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
-         [this] { shortcuts_->ShowSettingsDialog(); });
+  s->Add("mask_undo", tr("Mask: undo stroke (or accepted assist)"), [this] { mask_canvas_->Undo(); });
+  s->Add("mask_redo", tr("Mask: redo stroke"), [this] { mask_canvas_->Redo(); });
+  s->Add("mask_save", tr("Mask: save as a new version"), [this] { SaveMask(); });
+  s->Add("mask_assist_mark", tr("Mask assist: mark object (left) / background (right) on or off"),
+         [this] { assist_mark_button_->toggle(); });
+  s->Add("mask_assist_run", tr("Mask assist: run GrabCut, show the preview"), [this] { RunMaskAssist(); });
+  s->Add("mask_assist_accept", tr("Mask assist: accept the preview (one undo step)"), [this] { AcceptMaskAssist(); });
+  s->Add("mask_assist_discard", tr("Mask assist: discard the preview (on the mask)"), [this] { DiscardMaskAssist(); },
+         {mask_canvas_});
+  s->Add("assign_template", tr("Assign the selected template"), [this] { AssignSelectedTemplate(); });
+  s->Add("settings", tr("Keyboard shortcut settings"), [this] { shortcuts_->ShowSettingsDialog(); });
   review_->BindShortcuts(s);
 }
 
@@ -399,6 +458,8 @@ void FilterWindow::LoadSample(const QString& name) {
   }
   flipped_.reset();
   const gui::SampleScene& sc = *scene_;
+  // A new sample: every picture shows its whole photo again (the mask canvas fits by itself).
+  for (gui::ImageView* v : {human_view_, six_views_, object_crop_, object_mask_crop_, contact_photo_}) v->FitView();
   for (store::ResultKind kind : kCheckedKinds) seen_[kind] = gui::SeenId(*store_, sc.sample.name, kind);
   human_shaded_ = prepared->human_shaded;
   human_silhouette_ = prepared->human_silhouette;
@@ -408,22 +469,7 @@ void FilterWindow::LoadSample(const QString& name) {
   UpdateObjectViews(prepared->object_preview.NumVertices() > 0 ? &prepared->object_preview : nullptr);
   if (prepared->object_preview.NumVertices() > 0) full_views_timer_.start();
   LoadMaskEditor(name, /*restore_draft=*/true);
-  // Contacts.
-  if (part_map_ && sc.human.NumVertices() == part_map_->part_of_vertex.size()) {
-    picker_->setEnabled(true);
-    picker_->SetBody(sc.human, part_map_->part_of_vertex);
-    const auto c = store_->LatestContactParts(name.toStdString());
-    picker_->SetSelected(c ? c->part_ids : std::vector<int>{});
-    contact_label_->setText(c ? tr("contacts saved by %1 at %2 (part map %3)")
-                                    .arg(Q(c->author.ToString()), Q(c->created_at), Q(c->part_map_version))
-                              : tr("no contacts yet: click the parts that touch the object"));
-  } else {
-    picker_->setEnabled(false);
-    contact_label_->setText(part_map_ ? tr("the part map has %1 vertices, the human mesh %2")
-                                            .arg(part_map_->part_of_vertex.size())
-                                            .arg(sc.human.NumVertices())
-                                      : tr("no part map: start with --part-map FILE"));
-  }
+  LoadContacts();
   contact_photo_->SetImage(sc.photo);
   LoadTemplates();
   UpdateDecisionLabels();
@@ -646,7 +692,7 @@ void FilterWindow::UndoLastDecision() {
         break;
       }
       case UndoEntry::kContacts:
-        store_->SetContactParts(u.sample, u.previous_parts, part_map_ ? part_map_->version : std::string(),
+        store_->SetContactParts(u.sample, u.previous_parts, u.part_map_version,
                                 store::Author::Annotator(options_.annotator));
         if (scene_ && scene_->sample.name == u.sample) picker_->SetSelected(u.previous_parts);
         Status(tr("undone: %1 contacts (back to %2 parts)").arg(Q(u.sample)).arg(u.previous_parts.size()));
@@ -768,6 +814,59 @@ void FilterWindow::SaveMask() {
   }
 }
 
+void FilterWindow::SetMaskAssistMarking(bool on) {
+  mask_canvas_->SetSeedMode(on);
+  if (on) ShowScreen(kMask);
+  Status(on ? tr("mask assist: mark the object with the left button, background with the right; Ctrl+R runs")
+            : tr("mask assist marks off: strokes paint the mask again"));
+}
+
+bool FilterWindow::RunMaskAssist() {
+  if (!scene_) return false;
+  ShowScreen(kMask);
+  cv::Rect box;
+  if (const auto& b = scene_->assets.object_box) {
+    box = cv::Rect(cv::Point(static_cast<int>(std::floor((*b)[0])), static_cast<int>(std::floor((*b)[1]))),
+                   cv::Point(static_cast<int>(std::ceil((*b)[2])) + 1, static_cast<int>(std::ceil((*b)[3])) + 1));
+  }
+  const cv::Mat before = mask_canvas_->model().MaskInImage();
+  std::string error;
+  QApplication::setOverrideCursor(Qt::WaitCursor);
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool ok = mask_canvas_->RunAssist(box, &error);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  QApplication::restoreOverrideCursor();
+  if (!ok) {
+    Status(tr("mask assist failed: %1").arg(Q(error)));
+    return false;
+  }
+  const cv::Mat& p = mask_canvas_->preview();
+  const int m = mask_canvas_->model().margin();
+  const cv::Mat after = p(cv::Rect(m, m, before.cols, before.rows));
+  Status(tr("mask assist preview (cyan): %1 px in the photo, was %2; IoU with the current mask %3; %4 ms · "
+            "Ctrl+Return accepts, Esc discards")
+             .arg(cv::countNonZero(after))
+             .arg(cv::countNonZero(before))
+             .arg(image::MaskIoU(before, after), 0, 'f', 3)
+             .arg(ms, 0, 'f', 0));
+  return true;
+}
+
+void FilterWindow::AcceptMaskAssist() {
+  if (!mask_canvas_->AcceptAssist()) {
+    Status(tr("no mask assist preview to accept (Ctrl+R runs the assist)"));
+    return;
+  }
+  // The strokeFinished signal wrote the draft; the status says what to do next.
+  Status(tr("mask assist accepted (Ctrl+Z undoes it); Ctrl+S saves a mask version"));
+}
+
+void FilterWindow::DiscardMaskAssist() {
+  if (!mask_canvas_->has_preview()) return;
+  mask_canvas_->DiscardAssist();
+  Status(tr("mask assist preview discarded; the mask is unchanged"));
+}
+
 void FilterWindow::LoadTemplates() {
   templates_->clear();
   if (!scene_) return;
@@ -842,13 +941,84 @@ void FilterWindow::AssignSelectedTemplate() {
   }
 }
 
+const body::PartMap* FilterWindow::PartMapFor(int num_vertices, QString* why) {
+  if (part_map_ && part_map_->part_of_vertex.size() == num_vertices) return &*part_map_;
+  const char* env = std::getenv("HOI_SMPLX_MODEL");
+  const std::string model_path = !options_.smplx_model.empty() ? options_.smplx_model : (env ? env : "");
+  if (!model_part_map_tried_ && !model_path.empty()) {
+    model_part_map_tried_ = true;
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      const body::SmplxModel model = body::SmplxModel::Load(model_path);
+      const body::CachedMap cached =
+          body::PartMapOfModel(model, store::LocalDir(options_.store.string(), "cache") / "part_maps");
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      model_part_map_ = cached.map;
+      model_part_map_note_ =
+          cached.from_cache ? tr("part map of %1 (cached in %2)").arg(Q(model_path), Q(cached.cache_file.string()))
+          : cached.cache_file.empty()
+              ? tr("part map derived from %1 in %2 s (not cached)").arg(Q(model_path)).arg(s, 0, 'f', 1)
+              : tr("part map derived from %1 in %2 s, cached in %3")
+                    .arg(Q(model_path))
+                    .arg(s, 0, 'f', 1)
+                    .arg(Q(cached.cache_file.string()));
+      Status(model_part_map_note_);
+    } catch (const std::exception& e) {
+      model_part_map_note_ = tr("no part map from the SMPL-X model: %1").arg(e.what());
+    }
+  }
+  if (model_part_map_ && model_part_map_->part_of_vertex.size() == num_vertices) return &*model_part_map_;
+  const QString given = part_map_ ? tr("the part map %1 has %2 vertices")
+                                        .arg(Q(options_.part_map.string()))
+                                        .arg(part_map_->part_of_vertex.size())
+                                  : tr("no part map was given");
+  if (model_part_map_) {
+    *why = tr("%1 and the SMPL-X model %2 has %3, the human mesh %4: give the model this body was made with")
+               .arg(given, Q(model_path))
+               .arg(model_part_map_->part_of_vertex.size())
+               .arg(num_vertices);
+  } else if (!model_path.empty()) {
+    *why = tr("%1, the human mesh has %2; %3").arg(given).arg(num_vertices).arg(model_part_map_note_);
+  } else {
+    *why = tr("%1, the human mesh has %2: start hoi-filter with --smplx-model MODEL.npz (or set "
+              "HOI_SMPLX_MODEL) to derive its map, or run `hoi-body partmap --model MODEL.npz --out parts.json` "
+              "and start with --part-map parts.json")
+               .arg(given)
+               .arg(num_vertices);
+  }
+  return nullptr;
+}
+
+// The picker always shows the sample on screen: its body and stored parts, or, where no part
+// map fits its body, nothing (never the previous sample's).
+void FilterWindow::LoadContacts() {
+  const gui::SampleScene& sc = *scene_;
+  QString why;
+  contact_map_ = PartMapFor(static_cast<int>(sc.human.NumVertices()), &why);
+  if (!contact_map_) {
+    picker_->Clear();
+    picker_->setEnabled(false);
+    contact_label_->setText(why);
+    return;
+  }
+  picker_->setEnabled(true);
+  picker_->SetBody(sc.human, contact_map_->part_of_vertex);
+  const auto c = store_->LatestContactParts(sc.sample.name);
+  picker_->SetSelected(c ? c->part_ids : std::vector<int>{});
+  QString text = c ? tr("contacts saved by %1 at %2 (part map %3)")
+                         .arg(Q(c->author.ToString()), Q(c->created_at), Q(c->part_map_version))
+                   : tr("no contacts yet: click the parts that touch the object (on the body or in the list)");
+  if (model_part_map_ && contact_map_ == &*model_part_map_) text += QStringLiteral(" · ") + model_part_map_note_;
+  contact_label_->setText(text);
+}
+
 void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
-  if (!scene_ || !part_map_) return;
+  if (!scene_ || !contact_map_) return;
   const std::string n = scene_->sample.name;
   try {
     const auto previous = store_->LatestContactParts(n);
     const auto written = CheckedWrite(store::ResultKind::kContacts, [&] {
-      return store_->SetContactParts(n, parts, part_map_->version, store::Author::Annotator(options_.annotator));
+      return store_->SetContactParts(n, parts, contact_map_->version, store::Author::Annotator(options_.annotator));
     });
     if (!written) {
       // Declined (or review mode): the picker shows the stored parts again.
@@ -858,6 +1028,7 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
     UndoEntry u{UndoEntry::kContacts, n};
     u.had_contacts = previous.has_value();
     if (previous) u.previous_parts = previous->part_ids;
+    u.part_map_version = previous ? previous->part_map_version : contact_map_->version;
     undo_.push_back(u);
     QStringList names;
     for (int p : parts) names << Q(body::PartNames()[p]);
@@ -865,7 +1036,7 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
     Status(tr("saved %1 contacts: %2 parts (part map %3, %4)")
                .arg(Q(n))
                .arg(parts.size())
-               .arg(Q(part_map_->version), Q(options_.annotator)));
+               .arg(Q(contact_map_->version), Q(options_.annotator)));
   } catch (const std::exception& e) {
     Status(tr("contacts not saved: %1").arg(e.what()));
   }

@@ -48,6 +48,10 @@ struct FilterOptions {
   std::string annotator;            // who decides
   std::filesystem::path templates;  // template library <category>/*.ply|obj (optional)
   std::filesystem::path part_map;   // part-map JSON (hoi/body/part_map.h) for the contact picker
+  // SMPL-X .npz (--smplx-model; empty: $HOI_SMPLX_MODEL, if set): when the human mesh does not
+  // match `part_map` (a real SMPL-X body has 10,475 vertices), its part map is derived from
+  // this model (body::PartMapOfModel), cached by the model's fingerprint beside the store.
+  std::string smplx_model;
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
   // Review mode (a reviewer): walk the finished samples showing the annotator's decisions,
   // mask and contacts, and approve or reject them (gui::ReviewPanel); nothing else is changed.
@@ -86,6 +90,14 @@ class FilterWindow : public QMainWindow {
   // were made; the status bar says what was undone.
   void UndoLastDecision();
   void SaveMask();            // new object mask version: the whole canvas with its offset
+  // Mask assist (gui::MaskCanvas, image::AssistMask): marks object/background strokes in
+  // seed mode, runs GrabCut from the editor's mask, the object box and the marks, shows the
+  // result as a preview; Accept makes it the editor's mask (one stroke undo step, saved by
+  // SaveMask like any stroke), Discard drops it. False (with a status message) on failure.
+  void SetMaskAssistMarking(bool on);
+  bool RunMaskAssist();
+  void AcceptMaskAssist();
+  void DiscardMaskAssist();
   // Object screen: flips the six views between the sample's latest object mesh version (a new
   // reconstruction) and the previous one, each with its own latest pose; a no-op (with a status
   // message) for a sample with one version.
@@ -117,6 +129,7 @@ class FilterWindow : public QMainWindow {
     store::DecisionTarget target = store::DecisionTarget::kHuman;
     std::int64_t decision_id = 0;  // kDecision: the decision made
     std::vector<int> previous_parts;
+    std::string part_map_version;  // kContacts: the map the parts were picked on
     bool had_contacts = false;
     std::int64_t template_id = 0;  // kTemplate: the assignment made
     std::string template_path;
@@ -142,6 +155,10 @@ class FilterWindow : public QMainWindow {
   void UpdateDecisionLabels();
   void LoadTemplates();
   void OnContactsChanged(const std::vector<int>& parts);
+  // The part map for a human mesh of `num_vertices` vertices: --part-map's when it fits, else
+  // the one derived from the SMPL-X model (loaded once); nullptr with `why` (what to run) else.
+  const body::PartMap* PartMapFor(int num_vertices, QString* why);
+  void LoadContacts();
   void OnStroke();
   void LoadMaskEditor(const QString& sample, bool restore_draft);
   void Status(const QString& text);
@@ -159,6 +176,10 @@ class FilterWindow : public QMainWindow {
   gui::DecimationCache decimation_cache_;
   std::unique_ptr<store::AnnotationStore> store_;
   std::optional<body::PartMap> part_map_;
+  std::optional<body::PartMap> model_part_map_;  // derived from options_.smplx_model
+  QString model_part_map_note_;                  // where it came from, or why there is none
+  bool model_part_map_tried_ = false;
+  const body::PartMap* contact_map_ = nullptr;   // the map of the shown sample's body (or none)
   std::optional<gui::SampleScene> scene_;
   std::unique_ptr<render::OffscreenRenderer> renderer_;
   cv::Mat human_shaded_, human_silhouette_;
@@ -190,6 +211,9 @@ class FilterWindow : public QMainWindow {
   QSlider* brush_size_ = nullptr;
   QSlider* mask_opacity_ = nullptr;
   QPushButton* eraser_button_ = nullptr;
+  QPushButton* assist_mark_button_ = nullptr;
+  QPushButton* assist_accept_button_ = nullptr;
+  QPushButton* assist_discard_button_ = nullptr;
   QLabel* mask_label_ = nullptr;
   // template
   QListWidget* templates_ = nullptr;

@@ -1,4 +1,4 @@
-// hoi-filter [STORE] [--annotator NAME] [--templates DIR] [--part-map FILE] [--review]
+// hoi-filter [STORE] [--annotator NAME] [--templates DIR] [--part-map FILE] [--smplx-model NPZ] [--review]
 // The filtering app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
 // from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
@@ -17,6 +17,10 @@ int main(int argc, char** argv) {
                  "your name (recorded with every decision); without it a dialog asks, pre-filled with your login name");
   cli.add_option("--templates", templates, "template library folder <category>/*.ply|obj");
   cli.add_option("--part-map", part_map, "34-part map JSON for the contact picker (hoi-body writes one)");
+  cli.add_option("--smplx-model", options.smplx_model,
+                 "SMPL-X .npz (else $HOI_SMPLX_MODEL): where a human mesh does not fit --part-map (a real SMPL-X "
+                 "body has 10,475 vertices), its part map is derived from this model and cached by the model's "
+                 "hash in the store's cache folder (<store>.cache/part_maps beside a .hoidb file)");
   cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
       ->capture_default_str();
   cli.add_option("--mask-margin", options.mask_margin,

@@ -18,5 +18,6 @@ endfunction()
 
 hoi_add_gui_test(hoi_gui_filter_tests SOURCES filter_app_test.cc DEPS hoi_filter_app)
 hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_app)
+hoi_add_gui_test(hoi_gui_filter_tools_tests SOURCES filter_tools_test.cc DEPS hoi_filter_app hoi_align_app)
 hoi_add_gui_test(hoi_gui_filter_versions_tests SOURCES filter_versions_test.cc DEPS hoi_filter_app)
 hoi_add_gui_test(hoi_gui_team_tests SOURCES team_test.cc DEPS hoi_filter_app hoi_align_app)

@@ -176,7 +176,7 @@ class FilterAppTest : public QObject {
     QVERIFY(w.queue()->progress_text().contains("alice 1"));
 
     // Undo revokes the last decision only.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QVERIFY(!w.store().LatestDecision("box/s000", DecisionTarget::kObject).has_value());
     QVERIFY(w.store().LatestDecision("box/s000", DecisionTarget::kHuman).has_value());
     QVERIFY(w.queue()->progress_text().contains("done 0 / 3"));
@@ -294,7 +294,7 @@ class FilterAppTest : public QObject {
     QTest::mouseClick(picker->view(), Qt::LeftButton, {}, px);
     QCOMPARE(Present(w.store().LatestContactParts("box/s000")).part_ids, std::vector<int>{torso});
     // Undo of the last decision restores the previous contact set.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QCOMPARE(Present(w.store().LatestContactParts("box/s000")).part_ids, c2->part_ids);
     // Orbiting to the back picks the head's back side at that pixel (face ids follow the camera).
     hoi::gui::Orbit back = picker->view()->orbit();
@@ -443,23 +443,23 @@ class FilterAppTest : public QObject {
     w.ShowScreen(FilterWindow::kTemplate);
     QCOMPARE(w.templates()->count(), 2);
     w.templates()->setCurrentRow(0);
-    QTest::keyClick(&w, Qt::Key_A);
+    QTest::keyClick(&w, Qt::Key_T, Qt::ControlModifier);  // assign template
     w.templates()->setCurrentRow(1);
-    QTest::keyClick(&w, Qt::Key_A);
+    QTest::keyClick(&w, Qt::Key_T, Qt::ControlModifier);  // assign template
     QVERIFY(QString::fromStdString(Present(w.store().LatestTemplate(s0)).template_path).endsWith("tall.obj"));
 
     // Undo, newest first: the second template → the first one is current again.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QVERIFY(QString::fromStdString(Present(w.store().LatestTemplate(s0)).template_path).endsWith("cube.obj"));
     QVERIFY2(w.last_status().contains("undone") && w.last_status().contains("tall.obj") &&
                  w.last_status().contains("now") && w.last_status().contains("cube.obj"),
              qPrintable(w.last_status()));
     // The first template → none.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QVERIFY(!w.store().LatestTemplate(s0).has_value());
     QVERIFY2(w.last_status().contains("template") && w.last_status().contains("none"), qPrintable(w.last_status()));
     // Mask version 2 → version 1 is current again, in the store and in the editor.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 1);
     QCOMPARE(w.store().MaskHistory(s0, "object").size(), size_t{1});
     QVERIFY2(w.last_status().contains("mask version 2") && w.last_status().contains("now version 1"),
@@ -469,18 +469,18 @@ class FilterAppTest : public QObject {
     QCOMPARE(int(canvas->model().MaskInImage().at<uchar>(120, 100)), 0);
     QCOMPARE(int(canvas->model().MaskInImage().at<uchar>(60, 100)), 255);
     // Mask version 1 → no edited version: the imported mask is current.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QVERIFY(!w.store().LatestMask(s0, "object").has_value());
     QVERIFY2(w.last_status().contains("mask version 1") && w.last_status().contains("imported"),
              qPrintable(w.last_status()));
     QCOMPARE(cv::countNonZero(CurrentMask(w.store(), s0) != imported), 0);
     QCOMPARE(cv::countNonZero(canvas->model().MaskInImage() != imported), 0);
     // Then the decision, and nothing more.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QVERIFY(!w.store().LatestDecision(s0, DecisionTarget::kHuman).has_value());
     QVERIFY2(w.last_status().contains("human decision pass") && w.last_status().contains("now undecided"),
              qPrintable(w.last_status()));
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QCOMPARE(w.last_status(), QString("nothing to undo"));
     // Version numbers are never reused: the next save is version 3.
     Stroke(canvas, {60, 60}, {140, 60});
@@ -510,11 +510,11 @@ class FilterAppTest : public QObject {
       other.SetDecision(s0, DecisionTarget::kHuman, Decision::kDelete, "bob");
     }
     // Alice's undo leaves bob's later records alone and says so.
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QCOMPARE(Present(w.store().LatestMask(s0, "object")).version, 2);
     QCOMPARE(Present(w.store().LatestMask(s0, "object")).annotator, std::string("bob"));
     QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
-    QTest::keyClick(&w, Qt::Key_U);
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the last decision
     QCOMPARE(Present(w.store().LatestDecision(s0, DecisionTarget::kHuman)).annotator, std::string("bob"));
     QCOMPARE(Present(w.store().LatestDecision(s0, DecisionTarget::kHuman)).decision, Decision::kDelete);
     QVERIFY2(w.last_status().contains("cannot undo"), qPrintable(w.last_status()));
@@ -559,7 +559,7 @@ class FilterAppTest : public QObject {
       QCOMPARE(w.templates()->count(), 2);
       QVERIFY(!w.templates()->item(0)->icon().isNull());
       w.templates()->setCurrentRow(1);
-      QTest::keyClick(&w, Qt::Key_A);
+      QTest::keyClick(&w, Qt::Key_T, Qt::ControlModifier);  // assign template
       const auto t = w.store().LatestTemplate("box/s000");
       QVERIFY(t.has_value());
       QVERIFY(QString::fromStdString(t->template_path).endsWith("tall.obj"));
@@ -600,7 +600,7 @@ class FilterAppTest : public QObject {
     Stroke(w.mask_canvas(), {560, 80}, {690, 120});
     w.ShowScreen(FilterWindow::kTemplate);
     w.templates()->setCurrentRow(0);
-    QTest::keyClick(&w, Qt::Key_A);
+    QTest::keyClick(&w, Qt::Key_T, Qt::ControlModifier);  // assign template
     const char* names[] = {"filter_1_human", "filter_2_object", "filter_3_mask", "filter_4_template",
                            "filter_5_contacts"};
     for (int i = 0; i < 5; ++i) {

@@ -2,10 +2,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "hoi/body/mannequin.h"
 #include "hoi/body/part_map.h"
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/npz.h"
 #include "hoi/image/image.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
@@ -73,7 +75,7 @@ void WriteJson(const fs::path& p, const nlohmann::json& j) { WriteJsonFile(p, j)
 
 }  // namespace
 
-GuiFixture MakeGuiFixture(const fs::path& root, int num_samples) {
+GuiFixture MakeGuiFixture(const fs::path& root, int num_samples, const mesh::TriangleMesh* human, int human_from) {
   GuiFixture fx;
   fx.root = root;
   fs::remove_all(root);
@@ -106,9 +108,9 @@ GuiFixture MakeGuiFixture(const fs::path& root, int num_samples) {
   cam.width = width, cam.height = height, cam.fx = cam.fy = f, cam.cx = cx, cam.cy = cy;
   geometry::Sim3 world_from_body;
   world_from_body.translation = fx.cam_trans;
-  const mesh::TriangleMesh human_world = h.Transformed(world_from_body);
-
   for (int s = 0; s < num_samples; ++s) {
+    const mesh::TriangleMesh& sample_body = (human && s >= human_from) ? *human : h;
+    const mesh::TriangleMesh human_world = sample_body.Transformed(world_from_body);
     const std::string id = "s" + std::string(s < 10 ? "00" : "0") + std::to_string(s);
     const fs::path dir = root / "dataset" / "box" / id;
     fs::create_directories(dir);
@@ -135,7 +137,7 @@ GuiFixture MakeGuiFixture(const fs::path& root, int num_samples) {
     image::WriteImage(dir / "image.jpg", photo);
     image::WriteImage(dir / "person_mask.png", person);
     image::WriteImage(dir / "object_mask.png", object);
-    mesh::WriteMesh(dir / "h_mesh.obj", h);
+    mesh::WriteMesh(dir / "h_mesh.obj", sample_body);
     mesh::WriteMesh(dir / "obj_pcd_h_align.obj", obj);
     nlohmann::json params;
     params["root_pose"] = std::vector<double>(3, 0.0);
@@ -174,6 +176,63 @@ GuiFixture MakeGuiFixture(const fs::path& root, int num_samples) {
   mesh::WriteMesh(fx.templates / "box" / "cube.obj", MakeBox({-0.15, -0.15, -0.15}, {0.15, 0.15, 0.15}, 2));
   mesh::WriteMesh(fx.templates / "box" / "tall.obj", MakeBox({-0.1, -0.3, -0.1}, {0.1, 0.3, 0.1}, 2));
   return fx;
+}
+
+fs::path WriteSmplxModelWithVertices(const fs::path& npz_path, int num_vertices) {
+  const fs::path mannequin = npz_path.parent_path() / (npz_path.stem().string() + ".mannequin.npz");
+  body::WriteMannequinModel(mannequin);
+  const NpzFile in = NpzFile::Read(mannequin);
+  const NpyArray& f = in.Get("f");
+  const std::int64_t V = in.Get("v_template").shape[0], F = f.shape[0];
+  const std::int64_t added = num_vertices - V;
+  HOI_CHECK(added >= 0 && added <= F, "fixture: cannot make {} vertices from the mannequin's {} ({} faces)",
+            num_vertices, V, F);
+  std::vector<std::int64_t> faces = f.ToInt64s();
+  // Face k < added is split at its centroid (vertex V + k) into three.
+  std::vector<std::int64_t> new_faces = faces;
+  for (std::int64_t k = 0; k < added; ++k) {
+    const std::int64_t a = faces[3 * k], b = faces[3 * k + 1], c = faces[3 * k + 2], n = V + k;
+    new_faces[3 * k + 2] = n;
+    new_faces.insert(new_faces.end(), {b, c, n, c, a, n});
+  }
+  std::vector<std::pair<std::string, NpyArray>> out;
+  for (const std::string& key : in.Keys()) {
+    const NpyArray& arr = in.Get(key);
+    if (key == "f" || key == "ft") {
+      std::vector<std::uint32_t> u(new_faces.begin(), new_faces.end());
+      out.emplace_back(key, NpyArray::FromUInt32s({static_cast<std::int64_t>(u.size() / 3), 3}, u));
+    } else if (key == "v_template" || key == "weights" || key == "posedirs" || key == "shapedirs" || key == "vt") {
+      // Per-vertex rows: a centroid vertex gets the mean of its face's corners.
+      const std::vector<double> v = arr.ToDoubles();
+      const std::int64_t row = static_cast<std::int64_t>(v.size()) / V;
+      std::vector<double> grown = v;
+      grown.resize(static_cast<std::size_t>((V + added) * row));
+      for (std::int64_t k = 0; k < added; ++k)
+        for (std::int64_t j = 0; j < row; ++j)
+          grown[(V + k) * row + j] =
+              (v[faces[3 * k] * row + j] + v[faces[3 * k + 1] * row + j] + v[faces[3 * k + 2] * row + j]) / 3.0;
+      std::vector<std::int64_t> shape = arr.shape;
+      shape[0] = V + added;
+      if (arr.type == NpyType::kFloat32) {
+        std::vector<float> fl(grown.begin(), grown.end());
+        out.emplace_back(key, NpyArray::FromFloats(shape, fl));
+      } else {
+        out.emplace_back(key, NpyArray::FromDoubles(shape, grown));
+      }
+    } else if (key == "J_regressor") {
+      const std::vector<double> v = arr.ToDoubles();  // 55 × V
+      const std::int64_t rows = arr.shape[0];
+      std::vector<double> grown(static_cast<std::size_t>(rows * (V + added)), 0.0);
+      for (std::int64_t r = 0; r < rows; ++r)
+        for (std::int64_t c = 0; c < V; ++c) grown[r * (V + added) + c] = v[r * V + c];
+      out.emplace_back(key, NpyArray::FromDoubles({rows, V + added}, grown));
+    } else {
+      out.emplace_back(key, arr);
+    }
+  }
+  WriteNpz(npz_path, out, NpzCompression::kDeflate);
+  fs::remove(mannequin);
+  return npz_path;
 }
 
 }  // namespace hoi::gui_test

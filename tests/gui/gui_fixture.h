@@ -25,8 +25,18 @@ struct GuiFixture {
   Eigen::Vector3d cam_trans;        // body → camera translation, metres
 };
 
-// Builds the fixture under `root` (emptied first). Throws hoi::Error on failure.
-GuiFixture MakeGuiFixture(const std::filesystem::path& root, int num_samples = 3);
+// Builds the fixture under `root` (emptied first). Throws hoi::Error on failure. With `human`
+// (body frame, metres, y down) the samples from index `human_from` on have that body instead
+// of the humanoid; the part map file stays the humanoid's (so it does not fit them, as on
+// real SMPL-X data), human_body and part_of_vertex too.
+GuiFixture MakeGuiFixture(const std::filesystem::path& root, int num_samples = 3,
+                          const mesh::TriangleMesh* human = nullptr, int human_from = 0);
+
+// Writes an SMPL-X .npz of exactly `num_vertices` vertices (10,475 = the real model's count)
+// made from the procedural mannequin (body::WriteMannequinModel, 5,518 vertices): faces split
+// at their centroids, each new vertex with the mean weights, blend shapes and UVs of its face's
+// corners. Synthetic, no licensed data. Returns `npz_path`.
+std::filesystem::path WriteSmplxModelWithVertices(const std::filesystem::path& npz_path, int num_vertices);
 
 // An axis-aligned box [lo, hi] subdivided n×n per side (outward faces), optional colour.
 mesh::TriangleMesh MakeBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int n);

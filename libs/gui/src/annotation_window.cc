@@ -1,6 +1,8 @@
 #include "hoi/gui/annotation_window.h"
 
 #include <QDockWidget>
+#include <QMenuBar>
+#include <QScrollArea>
 #include <QMessageBox>
 #include <QStatusBar>
 
@@ -32,9 +34,16 @@ SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store,
   queue->SetLeaseDuration(lease);
   queue->SetStateFunction(std::move(states));
   auto* dock = new QDockWidget(title, window);
-  dock->setWidget(queue);
-  dock->setFeatures(QDockWidget::DockWidgetMovable);
+  // Scrollable (the window may be shorter than the queue's controls) and collapsible: the
+  // dock's close button or View → the title hides it, the menu entry brings it back.
+  auto* area = new QScrollArea(dock);
+  area->setWidget(queue);
+  area->setWidgetResizable(true);
+  area->setFrameShape(QFrame::NoFrame);
+  dock->setWidget(area);
+  dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetClosable);
   window->addDockWidget(Qt::LeftDockWidgetArea, dock);
+  window->menuBar()->addMenu(QObject::tr("&View"))->addAction(dock->toggleViewAction());
   window->statusBar()->addPermanentWidget(queue->current_label());
   window->installEventFilter(queue);
   return queue;

@@ -104,10 +104,19 @@ PartPicker::PartPicker(QWidget* parent) : QWidget(parent) {
     const int part = list_->row(item);
     const bool on = item->checkState() == Qt::Checked;
     if (selected_[part] == on) return;
+    checked_by_click_ = part;
     selected_[part] = on;
     UpdateColors();
     view_->Refresh();
     emit selectionChanged(Selected());
+  });
+  // A click on the row's name toggles it too (a click on its check box already did).
+  connect(list_, &QListWidget::itemPressed, this, [this] { checked_by_click_ = -1; });
+  connect(list_, &QListWidget::itemClicked, this, [this](QListWidgetItem* item) {
+    const int part = list_->row(item);
+    const bool toggled = checked_by_click_ == part;
+    checked_by_click_ = -1;
+    if (!toggled && has_body()) Toggle(part);
   });
   connect(view_, &OrbitView::hovered, this, &PartPicker::OnHover);
   connect(view_, &OrbitView::clicked, this, &PartPicker::OnClick);
@@ -138,6 +147,21 @@ void PartPicker::SetBody(const mesh::TriangleMesh& human, const Eigen::VectorXi&
   UpdateColors();
   view_->SetRenderFunction([this](const camera::PinholeCamera& cam) { return RenderBody(cam); });
   view_->Frame(render::MeshBounds({&human_}));
+}
+
+void PartPicker::Clear() {
+  human_ = mesh::TriangleMesh();
+  part_of_vertex_.resize(0);
+  part_of_face_.resize(0);
+  face_id_.release();
+  face_id_camera_.reset();
+  hovered_ = -1;
+  hover_label_->setText(tr("no body"));
+  SetSelected({});
+  if (renderer_) renderer_->Clear();
+  view_->SetRenderFunction([](const camera::PinholeCamera& cam) {
+    return cv::Mat(cam.height, cam.width, CV_8UC3, cv::Scalar(45, 45, 50));
+  });
 }
 
 namespace {

@@ -1,7 +1,8 @@
 #pragma once
 // The 34-part contact picker: the posed human coloured by part in an orbit view (hover names
 // and highlights a part, a click toggles it) and a synced list of checkboxes. Picking reads
-// the face-id buffer of hoi::camera::Rasterize for the view's exact camera.
+// the face-id buffer of hoi::camera::Rasterize for the view's exact camera. A click anywhere on
+// a list row (or Space on it) toggles that part, so parts can be picked from the list alone.
 
 #include <QLabel>
 #include <QListWidget>
@@ -30,6 +31,9 @@ class PartPicker : public QWidget {
   // The posed human (world/camera frame, metres) and the part id (0..33) of every vertex.
   void SetBody(const mesh::TriangleMesh& human, const Eigen::VectorXi& part_of_vertex);
   bool has_body() const { return part_of_face_.size() > 0; }
+  // No body and nothing checked (the view goes blank): a sample whose body has no part map
+  // must not show the previous sample's body and parts.
+  void Clear();
   // Sets the checked parts without emitting selectionChanged.
   void SetSelected(const std::vector<int>& parts);
   std::vector<int> Selected() const;  // sorted
@@ -64,6 +68,7 @@ class PartPicker : public QWidget {
   cv::Mat face_id_;  // CV_32SC1 for face_id_camera_ (the last render's camera)
   std::optional<camera::PinholeCamera> face_id_camera_;
   bool updating_list_ = false;
+  int checked_by_click_ = -1;  // the row whose check box the current click toggled
 };
 
 }  // namespace hoi::gui
