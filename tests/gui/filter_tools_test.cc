@@ -44,6 +44,14 @@ FilterOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& an
   return o;
 }
 
+// Shows the window and opens its first sample on `screen`.
+void OpenOn(FilterWindow& w, FilterWindow::Screen screen) {
+  ShowAndWait(w);
+  QVERIFY(w.OpenFirst());
+  w.ShowScreen(screen);
+  QCoreApplication::processEvents();
+}
+
 // A drag through a widget's mouse events with `button`, widget points a → b.
 void Drag(QWidget* w, Qt::MouseButton button, const QPointF& a, const QPointF& b, int moves = 10) {
   QTest::mousePress(w, button, {}, a.toPoint());
@@ -117,10 +125,7 @@ class FilterToolsTest : public QObject {
   void maskAssistRecoversTheObjectFromARoughMask() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("assist"));
     FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kMask);
-    QCoreApplication::processEvents();
+    OpenOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
     const cv::Mat truth = canvas->model().MaskInImage();
     const cv::Rect obj = cv::boundingRect(truth);
@@ -185,15 +190,12 @@ class FilterToolsTest : public QObject {
     QVERIFY(!canvas->has_preview());
   }
 
-  // With every pixel marked background there is nothing left: an empty preview, said so.
+  // An empty mask and no box or marks: nothing to start from, said so, no preview.
   void maskAssistWithNothingToStartFromSaysWhy() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("assist_empty"), 1);
     FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
+    OpenOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
-    w.ShowScreen(FilterWindow::kMask);
-    QCoreApplication::processEvents();
     // Erase the whole mask, then drop the box: nothing to start from.
     cv::Mat empty = cv::Mat::zeros(canvas->model().padded().size(), CV_8UC1);
     canvas->RestorePadded(empty);
@@ -209,10 +211,7 @@ class FilterToolsTest : public QObject {
   void zoomAndPanOnThePhotoAndMaskCanvases() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("zoom"), 2);
     FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kMask);
-    QCoreApplication::processEvents();
+    OpenOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
     const cv::Point2d target(200, 150);
     const QPointF at = canvas->ImageToWidget(target);
@@ -309,10 +308,7 @@ class FilterToolsTest : public QObject {
     QVERIFY(torso >= 0 && left_hand >= 0);
     {
       FilterWindow w(Options(fx, "alice"));
-      ShowAndWait(w);
-      QVERIFY(w.OpenFirst());
-      w.ShowScreen(FilterWindow::kContacts);
-      QCoreApplication::processEvents();
+      OpenOn(w, FilterWindow::kContacts);
       QVERIFY(w.picker()->has_body());
       w.picker()->Toggle(torso);
       QCOMPARE(w.picker()->Selected(), std::vector<int>{torso});
@@ -359,6 +355,7 @@ class FilterToolsTest : public QObject {
       QVERIFY(c.has_value());
       QCOMPARE(c->part_ids, std::vector<int>{left_hand});
       QCOMPARE(c->part_map_version, "hoikit-partmap/1:" + m.Fingerprint());
+      QVERIFY(QApplication::focusWidget() != list);  // the window's keys are not the list's
       // The body under the view's centre is picked with the derived map's parts.
       const QPoint centre(picker->view()->width() / 2, picker->view()->height() / 2);
       const int face = picker->FaceAtPixel(centre);

@@ -92,6 +92,9 @@ PartPicker::PartPicker(QWidget* parent) : QWidget(parent) {
     item->setIcon(QIcon(swatch));
   }
   list_->setMaximumWidth(200);
+  // Clicked, never focused: the window's keys (PageDown: next sample, …) stay the window's
+  // after a part is picked in the list, instead of scrolling it.
+  list_->setFocusPolicy(Qt::NoFocus);
   auto* side = new QVBoxLayout;
   side->addWidget(hover_label_);
   side->addWidget(list_, 1);
