@@ -64,7 +64,7 @@ set(HOI_GUI_APPS hoi-filter hoi-align)
 set(HOI_TEST_DIRS store_cli eval_cli synth_e2e recon_e2e body_pose_cli contact_source_cli demo_script install
     slurm)
 set(HOI_GUI_TEST_DIRS gui)
-set(HOI_BENCH_DIRS body camera geomesh metrics splat store synth)
+set(HOI_BENCH_DIRS body camera geomesh image metrics splat store synth)
 set(HOI_GUI_BENCH_DIRS gui scale)
 if(HOI_BUILD_GUI)
   list(APPEND HOI_LIBS ${HOI_GUI_LIBS})
