@@ -23,6 +23,7 @@
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
+#include "hoi/store/runs.h"
 #include "hoi/store/store_copy.h"
 #include "hoi/store/stats.h"
 #include "hoi/store/team.h"
@@ -87,11 +88,8 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
   fmt::print("samples with contacts {}\nsamples flagged cannot-annotate {}\nactive leases {}\nannotators {}\n",
              st.samples_with_contacts, st.samples_cannot_annotate, st.active_leases, st.annotators);
   fmt::print("runs {} (per tool and hoikit version: runs, latest start)\n", st.runs);
-  for (const auto& r : store.Runs()) {
-    if (r.status == "interrupted") {
-      fmt::print("  interrupted: {} {} (process {} on {} is gone)\n", r.tool, r.id, r.owner_pid, r.owner_host);
-    }
-  }
+  for (const auto& r : hoi::store::InterruptedRuns(store))
+    fmt::print("  interrupted: {} {} (process {} on {} is gone)\n", r.tool, r.id, r.owner_pid, r.owner_host);
   for (const auto& r : st.runs_per_version) {
     fmt::print("  {:<14} {:<28} {} {}\n", r.tool, r.version, r.runs, r.last_started_at);
   }
@@ -167,7 +165,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   std::string store_path, dataset_dir, out_dir, sample, default_category = "unknown", actor = "import", dataset_root;
-  bool json_output = false, progress = false;
+  bool json_output = false, progress = false, list_runs = false;
   FilterFlags filter;
 
   auto* init = app.add_subcommand("init", "Create a store (no-op when it exists and is valid; migrates an old one)");
@@ -281,6 +279,10 @@ int main(int argc, char** argv) {
   auto* list = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
   list->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   list->add_flag("--json", json_output, "Print a JSON array of {name, category, sample_id}");
+  list->add_flag("--runs", list_runs,
+                 "List the runs instead (oldest first: id, tool, status, hoikit version, start, end, owner process); "
+                 "status 'interrupted' for a run still marked running whose process on this host is gone; with "
+                 "--json an array of {id, tool, version, status, started_at, finished_at, owner_host, owner_pid, config}");
   filter.Add(list);
 
   auto* status = app.add_subcommand(
@@ -549,6 +551,19 @@ int main(int argc, char** argv) {
     }
     if (*list) {
       auto store = AnnotationStore::Open(store_path, read_only);
+      if (list_runs) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const auto& r : store.Runs()) {
+          if (json_output) {
+            j.push_back(hoi::store::RunToJson(r));
+          } else {
+            fmt::print("{}\t{}\t{}\t{}\t{}\t{}\t{}@{}\n", r.id, r.tool, r.status, r.version, r.started_at,
+                       r.finished_at.empty() ? "-" : r.finished_at, r.owner_pid, r.owner_host);
+          }
+        }
+        if (json_output) fmt::print("{}\n", j.dump(2));
+        return kExitOk;
+      }
       const auto samples = store.ListSamples(filter.Filter());
       if (json_output) {
         nlohmann::json j = nlohmann::json::array();
@@ -568,13 +583,8 @@ int main(int argc, char** argv) {
         j["dataset_root"] = store.dataset_root();
         j["schema_version"] = store.schema_version();
         j["hoikit_version"] = hoi::Version();
-        nlohmann::json interrupted = nlohmann::json::array();
-        for (const auto& r : store.Runs()) {
-          if (r.status == "interrupted") {
-            interrupted.push_back({{"id", r.id}, {"tool", r.tool}, {"owner_host", r.owner_host}, {"owner_pid", r.owner_pid}});
-          }
-        }
-        j["interrupted_runs"] = interrupted;
+        j["interrupted_runs"] = nlohmann::json::array();
+        for (const auto& r : hoi::store::InterruptedRuns(store)) j["interrupted_runs"].push_back(hoi::store::RunToJson(r));
         for (const char* task : {hoi::store::kTaskFilter, hoi::store::kTaskAlign})
           j["review_states"][task] = hoi::store::ReviewCounts(store, task);
         fmt::print("{}\n", j.dump(2));

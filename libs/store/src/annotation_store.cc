@@ -1,4 +1,5 @@
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/runs.h"
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
@@ -1607,12 +1608,23 @@ Run RunFromRow(const Stmt& s) {
 }
 }  // namespace
 
-std::string AnnotationStore::BeginOrContinueRun(const std::string& tool, const nlohmann::json& config,
-                                                const std::string& version) {
-  std::string id;
-  WriteTransaction([&] {
-    StoreAccess a(*this);
+nlohmann::json RunIdentity(const nlohmann::json& config) {
+  nlohmann::json id = config;
+  if (!id.is_object()) return id;
+  id.erase("execution");
+  id.erase("jobs");  // hoi-eval before execution settings moved under "execution"
+  if (const auto o = id.find("optimizer"); o != id.end() && o->is_object()) o->erase("threads");  // hoi-optimize
+  return id;
+}
+
+RunStart ContinueRun(AnnotationStore& store, const std::string& tool, const nlohmann::json& config,
+                     const std::string& version, ContinueRuns which) {
+  RunStart out;
+  const nlohmann::json identity = RunIdentity(config);
+  store.WriteTransaction([&] {
+    StoreAccess a(store);
     std::optional<Run> found;
+    out.taken_over = false;
     {
       Stmt s = a.Prepare(
           "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
@@ -1620,22 +1632,79 @@ std::string AnnotationStore::BeginOrContinueRun(const std::string& tool, const n
       s.Bind(1, tool);
       while (s.Step()) {
         Run r = RunFromRow(s);
-        if (r.config == config) found = std::move(r);
+        if (RunIdentity(r.config) == identity) found = std::move(r);
       }
     }
-    if (!found) {
-      id = BeginRun(tool, config, version);
+    if (!found || (which == ContinueRuns::kInterrupted && found->status != "interrupted")) {
+      out.id = store.BeginRun(tool, config, version);
       return;
     }
-    id = found->id;
-    if (found->status == "interrupted") {
-      a.Prepare("UPDATE runs SET status = 'running', owner_host = ?, owner_pid = ? WHERE id = ?")
-          .Bind(1, internal::ThisHost()).Bind(2, static_cast<std::int64_t>(::getpid())).Bind(3, id).Run();
-      a.Audit("run:" + id, "take_over_run", std::nullopt,
-              {{"from_host", found->owner_host}, {"from_pid", found->owner_pid}, {"pid", ::getpid()}});
-    }
+    out.id = found->id;
+    if (found->status == "running") return;  // its live owner goes on; this process joins it
+    a.Prepare("UPDATE runs SET status = 'running', finished_at = NULL, owner_host = ?, owner_pid = ?, "
+              "config_json = ? WHERE id = ?")
+        .Bind(1, internal::ThisHost()).Bind(2, static_cast<std::int64_t>(::getpid())).Bind(3, config.dump())
+        .Bind(4, out.id).Run();
+    out.taken_over = found->status == "interrupted";
+    a.Audit("run:" + out.id, out.taken_over ? "take_over_run" : "continue_run", std::nullopt,
+            {{"from_status", found->status}, {"from_host", found->owner_host}, {"from_pid", found->owner_pid},
+             {"pid", ::getpid()}});
   });
-  return id;
+  return out;
+}
+
+nlohmann::json RunToJson(const Run& r) {
+  return {{"id", r.id},
+          {"tool", r.tool},
+          {"version", r.version},
+          {"status", r.status},
+          {"started_at", r.started_at},
+          {"finished_at", r.finished_at},
+          {"owner_host", r.owner_host},
+          {"owner_pid", r.owner_pid},
+          {"config", r.config}};
+}
+
+std::vector<Run> InterruptedRuns(const AnnotationStore& store) {
+  std::vector<Run> out;
+  for (Run& r : store.Runs())
+    if (r.status == "interrupted") out.push_back(std::move(r));
+  return out;
+}
+
+bool FinishRunPart(AnnotationStore& store, const std::string& run_id, const std::string& status) {
+  bool finished = false;
+  store.WriteTransaction([&] {
+    StoreAccess a(store);
+    const std::string host = internal::ThisHost();
+    const std::int64_t pid = ::getpid();
+    a.Prepare("DELETE FROM run_claims WHERE run_id = ? AND owner_host = ? AND owner_pid = ?")
+        .Bind(1, run_id).Bind(2, host).Bind(3, pid).Run();
+    std::optional<std::pair<std::string, std::int64_t>> other;
+    {
+      Stmt s = a.Prepare("SELECT DISTINCT owner_host, owner_pid FROM run_claims WHERE run_id = ? "
+                         "ORDER BY owner_host, owner_pid");
+      s.Bind(1, run_id);
+      while (!other && s.Step()) {
+        if (!internal::ProcessGone(s.Text(0), s.Int(1))) other.emplace(s.Text(0), s.Int(1));
+      }
+    }
+    if (!other) {
+      store.FinishRun(run_id, status);
+      finished = true;
+      return;
+    }
+    a.Prepare("UPDATE runs SET owner_host = ?, owner_pid = ? WHERE id = ?")
+        .Bind(1, other->first).Bind(2, other->second).Bind(3, run_id).Run();
+    a.Audit("run:" + run_id, "finish_run_part", std::nullopt,
+            {{"status", status}, {"pid", pid}, {"owner_host", other->first}, {"owner_pid", other->second}});
+  });
+  return finished;
+}
+
+std::string AnnotationStore::BeginOrContinueRun(const std::string& tool, const nlohmann::json& config,
+                                                const std::string& version) {
+  return ContinueRun(*this, tool, config, version).id;
 }
 
 bool AnnotationStore::ClaimSampleForRun(const std::string& run_id, const std::string& sample) {

@@ -512,8 +512,8 @@ class AnnotationStore {
   // --- runs and metrics ---
   // Begins a run owned by this process (host name and PID).
   std::string BeginRun(const std::string& tool, const nlohmann::json& config, const std::string& version);
-  // In one write transaction: the latest run of `tool` with exactly `config` (an interrupted
-  // one is taken over: owner = this process, status running), else a new one (BeginRun).
+  // ContinueRun(*this, tool, config, version).id (runs.h): the latest run of `tool` of the same
+  // RunIdentity (execution settings aside; taken over unless its owner lives), else a new one.
   // Processes started at once with the same configuration get the same run.
   std::string BeginOrContinueRun(const std::string& tool, const nlohmann::json& config, const std::string& version);
   // Claims `sample` for this process within the run: true when unclaimed, already ours, or
