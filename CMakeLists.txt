@@ -61,7 +61,7 @@ set(HOI_LIBS core geometry mesh image camera body store metrics splat synth coar
 set(HOI_GUI_LIBS render gui)
 set(HOI_APPS hoi-body hoi-store hoi-synth hoi-coarse hoi-optimize hoi-eval)
 set(HOI_GUI_APPS hoi-filter hoi-align)
-set(HOI_TEST_DIRS store_cli eval_cli synth_e2e recon_e2e body_pose_cli contact_source_cli demo_script install
+set(HOI_TEST_DIRS store_cli eval_cli synth_e2e recon_e2e body_pose_cli contact_source_cli runs_cli demo_script install
     slurm)
 set(HOI_GUI_TEST_DIRS gui)
 set(HOI_BENCH_DIRS body camera geomesh metrics splat store synth)

@@ -39,6 +39,7 @@
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/predictions.h"
+#include "hoi/store/runs.h"
 #include "hoi/store/sample_masks.h"
 
 namespace fs = std::filesystem;
@@ -408,12 +409,27 @@ int Run(const Args& args) {
                            {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
                            {"human_samples", args.human_samples}, {"seed", args.seed},
                            {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
-                           {"samples", samples.size()},   {"jobs", args.jobs},
+                           {"samples", samples.size()},   {"execution", {{"jobs", args.jobs}}},
                            {"predictions", args.predictions}, {"predictions_method", args.predictions.empty() ? "" : args.method},
                            {"bootstrap", args.bootstrap}, {"bootstrap_seed", args.bootstrap_seed},
                            {"symmetry", args.symmetry}};
+  // Runs whose process died before they finished: their stages may lack samples.
+  nlohmann::json interrupted = nlohmann::json::array();
+  for (const auto& r : store::InterruptedRuns(st)) {
+    interrupted.push_back(store::RunToJson(r));
+    if (r.tool != "hoi-eval") {
+      spdlog::warn("run {} of {} was interrupted (process {} on {} is gone): its poses may be incomplete", r.id,
+                   r.tool, r.owner_pid, r.owner_host);
+    }
+  }
+  // An interrupted evaluation of the same configuration (whatever its --jobs) is taken over and
+  // completed; otherwise a run of its own (a finished evaluation is kept as it was).
   std::string run_id;
-  if (!args.no_record) run_id = st.BeginRun("hoi-eval", config, Version());
+  if (!args.no_record) {
+    const store::RunStart run = store::ContinueRun(st, "hoi-eval", config, Version(), store::ContinueRuns::kInterrupted);
+    run_id = run.id;
+    if (run.taken_over) spdlog::warn("hoi-eval: takes over interrupted run {}", run_id);
+  }
 
   std::vector<SampleJob> jobs(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) jobs[i].sample = samples[i];
@@ -475,7 +491,7 @@ int Run(const Args& args) {
   in.summary.compare = comparisons;
   in.summary.pool = pool ? &*pool : nullptr;
   in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
-                      {"run_id", run_id},
+                      {"run_id", run_id}, {"interrupted_runs", interrupted},
                       {"store", st.path().string()}, {"config", config},
                       {"definitions", "schemas/metrics.md"}};
   in.note = fmt::format(
@@ -595,6 +611,9 @@ int main(int argc, char** argv) {
       "OUT/report.html (leaderboard, paper Table 1 / Table 2 form, IoUs, medians, intervals,\n"
       "comparisons, per category and verb; the HTML with SVG error CDFs, per-category bars and\n"
       "Co² against translation) and OUT/errors.svg; records the run and every value in the store.\n"
+      "A run of the same configuration (whatever --jobs) whose process died is taken over and\n"
+      "completed instead of a new one begun; interrupted runs of the store are warned about and\n"
+      "listed in summary.json (interrupted_runs).\n"
       "Metrics that cannot be computed for a sample are listed and the batch goes on.\n"
       "Exit status: 0 all computed, 2 some not computed, 3 a --fail-if gate or the --baseline\n"
       "comparison failed, 4 a method's coverage is below --require-coverage, 1 fatal error.\n"

@@ -27,6 +27,7 @@
 #include "hoi/splat/hoi_optimizer.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/object_meshes.h"
+#include "hoi/store/runs.h"
 #include "hoi/store/sample_masks.h"
 
 namespace {
@@ -148,8 +149,9 @@ int main(int argc, char** argv) {
       HOI_CHECK(shard_n >= 1 && shard_i >= 0 && shard_i < shard_n, "--shard '{}': need 0 <= i < N", shard);
     }
     HOI_CHECK(jobs >= 1, "--jobs must be >= 1");
-    if (config["threads"].get<int>() == 0)
-      config["threads"] = std::max(1, hoi::ResolveThreadCount(0) / jobs);
+    // Execution settings: how fast the work goes, not what it is (kept out of the run's identity).
+    const int threads = config["threads"].get<int>() == 0 ? std::max(1, hoi::ResolveThreadCount(0) / jobs)
+                                                           : config["threads"].get<int>();
 
     // SMPL-X model for the human (optional): --smplx-model, else $HOI_SMPLX_MODEL.
     std::optional<hoi::body::SmplxModel> smplx_model;
@@ -177,15 +179,22 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < samples.size(); ++i)
       if (static_cast<int>(i % shard_n) == shard_i) mine.push_back(samples[i]);
 
-    // The run: same tool + configuration (+ stages, preset) continues an unfinished or finished run.
-    json run_config = {{"optimizer", config}, {"preset", preset}, {"from_stage", from_stage},
-                       {"stage", stage}, {"part_map", part_map ? part_map->version : ""}};
+    // The run: same tool + configuration (+ stages, preset) continues an unfinished or finished
+    // run, whatever --jobs and threads it ran with (store::RunIdentity drops "execution").
+    json identity_config = config;
+    identity_config.erase("threads");
+    json run_config = {{"optimizer", identity_config}, {"preset", preset}, {"from_stage", from_stage},
+                       {"stage", stage}, {"part_map", part_map ? part_map->version : ""},
+                       {"execution", {{"jobs", jobs}, {"threads", threads}}}};
+    config["threads"] = threads;
     if (smplx_model) run_config["smplx_model"] = smplx_model->Fingerprint();  // absent: the h_mesh.obj path
     // Found and created in one transaction, so processes started at once share one run; an
     // interrupted run (its process died) is taken over. Samples are claimed one by one below.
-    const std::string run_id = fresh ? store.BeginRun("hoi-optimize", run_config, hoi::Version())
-                                     : store.BeginOrContinueRun("hoi-optimize", run_config, hoi::Version());
-    spdlog::info("hoi-optimize: run {}", run_id);
+    const hoi::store::RunStart run =
+        fresh ? hoi::store::RunStart{store.BeginRun("hoi-optimize", run_config, hoi::Version())}
+              : hoi::store::ContinueRun(store, "hoi-optimize", run_config, hoi::Version());
+    const std::string& run_id = run.id;
+    spdlog::info("hoi-optimize: {}run {}", run.taken_over ? "takes over interrupted " : "", run_id);
 
     std::vector<std::string> todo;
     for (const auto& name : mine) {
@@ -315,7 +324,9 @@ int main(int argc, char** argv) {
     });
     const int f = failures.load();
     const int worked = static_cast<int>(todo.size()) - elsewhere.load();
-    store.FinishRun(run_id, f == 0 ? "ok" : (f == worked ? "failed" : "partial"));
+    // The run is finished by the last of its processes (the others hand it over).
+    if (!hoi::store::FinishRunPart(store, run_id, f == 0 ? "ok" : (f == worked ? "failed" : "partial")))
+      spdlog::info("hoi-optimize: run {} goes on in another process", run_id);
     spdlog::info("hoi-optimize: run {}: {} optimised, {} failed, {} skipped", run_id, worked - f, f,
                  mine.size() - worked);
     std::cout << run_id << "\n";
