@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
 #include <sys/wait.h>
 
@@ -288,20 +289,47 @@ TEST_F(StoreCliTest, EvalGivesTheSameOutputAfterTheDatasetIsEditedAndDeleted) {
   setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
   ASSERT_EQ(Cli({"init", store_}).code, 0);
   ASSERT_EQ(Cli({"import", store_, data_.string()}).code, 0);
-  const auto eval = [&](const std::string& out) {
-    const std::string cmd = Quote(HOI_EVAL_EXE) + " " + Quote(store_) + " --no-record --methods coarse --out " +
+  const auto eval = [&](const std::string& store, const std::string& out) {
+    const std::string cmd = Quote(HOI_EVAL_EXE) + " " + Quote(store) + " --no-record --methods coarse --out " +
                             Quote((dir_.path() / out).string()) + " >/dev/null 2>&1";
     const int rc = WEXITSTATUS(std::system(cmd.c_str()));
     EXPECT_TRUE(rc == 0 || rc == 2) << out << ": exit " << rc;  // 2: Co² not computed (no part map)
     return ReadFileToString(dir_.path() / out / "samples.csv");
   };
-  const std::string before = eval("e1");
+  const std::string plain = eval(store_, "e0");
+  // A dataset whose current masks are manifest masks[].file entries (edited versions, as an
+  // export writes them), besides the sample's own files.
+  {
+    auto st = AnnotationStore::Open(store_);
+    for (const char* kind : {"object", "person"}) {
+      std::vector<std::uint8_t> png;
+      ASSERT_TRUE(cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, 3, 2, 30, 25), png));
+      st.AddMaskVersion("bike/s00", kind, png, "alice");
+    }
+  }
+  const fs::path exported = dir_.path() / "exported";
+  ASSERT_EQ(Cli({"export", store_, exported.string()}).code, 0);
+  const std::string second = (dir_.path() / "second.hoidb").string();
+  ASSERT_EQ(Cli({"init", second}).code, 0);
+  ASSERT_EQ(Cli({"import", second, exported.string()}).code, 0);
+  const std::string before = eval(second, "e1");
   EXPECT_THAT(before, HasSubstr("bike/s01"));
-  testing::WriteSample(data_ / "bike" / "s00", 9);  // every file of s00 rewritten with other content
-  fs::remove(data_ / "bike" / "s01" / "obj_pcd_h_align.obj");
-  EXPECT_EQ(eval("e2"), before);
+  EXPECT_NE(before, plain);  // the manifest's masks are the ones evaluated (projection IoUs)
+  // Every file rewritten with other content, the manifest's mask files included, one deleted.
+  testing::WriteSample(exported / "bike" / "s00", 9);
+  std::size_t mask_files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(exported / "bike" / "s00")) {
+    if (e.path().parent_path().filename() == "masks") {
+      cv::imwrite(e.path().string(), testing::RectMask(testing::kWidth, testing::kHeight, 0, 0, 5, 5));
+      ++mask_files;
+    }
+  }
+  EXPECT_EQ(mask_files, 2u);
+  fs::remove(exported / "bike" / "s01" / "obj_pcd_h_align.obj");
+  EXPECT_EQ(eval(second, "e2"), before);
+  fs::remove_all(exported);
   fs::remove_all(data_);
-  EXPECT_EQ(eval("e3"), before);
+  EXPECT_EQ(eval(second, "e3"), before);
   unsetenv("HOI_BLOB_CACHE");
 }
 
