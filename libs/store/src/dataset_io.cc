@@ -23,7 +23,6 @@
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/object_meshes.h"
-#include "hoi/store/runs.h"
 #include "hoi/store/sample_masks.h"
 #include "db.h"
 #include "store_internal.h"
@@ -935,9 +934,9 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     for (const auto& m : store.Metrics(r.id)) {
       metrics.push_back({{"sample", m.sample}, {"method", m.method}, {"metric", m.metric}, {"value", m.value}});
     }
-    json run = RunToJson(r);
-    run["metrics"] = metrics;
-    runs.push_back(std::move(run));
+    runs.push_back({{"id", r.id}, {"tool", r.tool}, {"config", r.config}, {"version", r.version},
+                    {"started_at", r.started_at}, {"finished_at", r.finished_at}, {"status", r.status},
+                    {"metrics", metrics}});
   }
   manifest["runs"] = runs;
   json entries = json::array();

@@ -42,7 +42,7 @@ RunStart ContinueRun(AnnotationStore& store, const std::string& tool, const nloh
 
 // A run as JSON: id, tool, version, status (interrupted as Run::status reads it), started_at,
 // finished_at, owner_host, owner_pid, config (hoi-store status and list --runs, hoi-eval's
-// summary.json, export's manifest.json).
+// summary.json; an export's manifest.json keeps runs without their owner process).
 nlohmann::json RunToJson(const Run& run);
 // The runs whose status reads "interrupted", oldest first.
 std::vector<Run> InterruptedRuns(const AnnotationStore& store);
