@@ -118,7 +118,8 @@ int main(int argc, char** argv) {
                  "also the part map's source when neither --part-map nor --model is given");
   app.add_option("--out", out_dir, "output folder")->required();
   app.add_flag("--fresh", fresh,
-               "start a new run even when one with the same configuration exists (else that run is continued: "
+               "start a new run even when one with the same configuration exists (else that run is continued, "
+               "whatever --jobs and threads it ran with: "
                "samples it already did are skipped, an interrupted run is taken over, and processes started with "
                "the same configuration claim samples one by one, so each sample is optimized once)");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
