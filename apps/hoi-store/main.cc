@@ -163,7 +163,10 @@ int main(int argc, char** argv) {
   int busy_timeout_ms = 5000;
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
   app.add_option("--busy-timeout-ms", busy_timeout_ms,
-                 "How long a write waits for another writer before failing with 'database is locked'")
+                 "How long a write waits for another writer before failing with 'database is locked' (SQLite) "
+                 "or 'lock timeout' (PostgreSQL; a URL's busy_timeout_ms overrides it, and its "
+                 "statement_timeout_ms, reply_timeout_ms, connect_timeout bound the waits for the server: "
+                 "schemas/README.md)")
       ->capture_default_str();
 
   std::string store_path, dataset_dir, out_dir, sample, default_category = "unknown", actor = "import", dataset_root;

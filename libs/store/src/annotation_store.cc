@@ -174,8 +174,11 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, con
   const bool postgres = internal::IsPostgresUrl(location.string());
   HOI_CHECK(!(options.readonly && options.create), "store {}: cannot create a read-only store",
             postgres ? internal::RedactUrl(location.string()) : location.string());
-  const internal::ConnectOptions connect{options.create, options.readonly, options.busy_timeout_ms,
-                                         options.statement_timeout_ms};
+  internal::ConnectOptions connect;
+  connect.create = options.create;
+  connect.readonly = options.readonly;
+  connect.busy_timeout_ms = options.busy_timeout_ms;
+  connect.statement_timeout_ms = options.statement_timeout_ms;
   std::unique_ptr<internal::Connection> db;
   std::filesystem::path shown;
   const char* kind = "an SQLite database";

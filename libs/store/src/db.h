@@ -61,6 +61,13 @@ struct ConnectOptions {
   bool readonly = false;
   int busy_timeout_ms = 5000;       // how long a write waits for another writer's lock
   int statement_timeout_ms = 0;     // PostgreSQL: a statement running longer fails; 0: no limit
+  // PostgreSQL: the longest wait for the server's answer to one statement (a server silent
+  // longer is stalled or unreachable: the operation fails and the connection is closed); -1: the
+  // statement timeout + 2 s, or 5 min without a statement timeout; 0: no limit.
+  int reply_timeout_ms = -1;
+  // PostgreSQL: the longest wait for a connection; -1: 10 s, or the statement timeout when that
+  // is shorter (at least 2 s, libpq's least).
+  int connect_timeout_s = -1;
 };
 
 class Connection {
@@ -142,7 +149,13 @@ std::string RedactUrl(const std::string& url);
 
 // Opens the backend `location` names. SQLite: the file (created when absent with
 // options.create); PostgreSQL: connects (the database must exist; options.create lets an empty
-// one become a store). Throws hoi::Error naming the location.
+// one become a store). Throws hoi::Error naming the location. A PostgreSQL URL's query
+// parameters busy_timeout_ms, statement_timeout_ms and reply_timeout_ms override the options'
+// (libpq never sees them); its connect_timeout (seconds) and keepalive parameters override the
+// defaults (connect_timeout from the options; keepalives after 30 s idle, every 10 s, 3 lost;
+// tcp_user_timeout 30 s). schemas/README.md, "Timeouts of a PostgreSQL store", has the table. A PostgreSQL connection whose session was lost or closed (a reply
+// timeout) connects anew at its next statement outside a transaction; within one, every
+// statement fails until Rollback().
 std::unique_ptr<Connection> OpenSqlite(const std::filesystem::path& path, const ConnectOptions& options);
 std::unique_ptr<Connection> OpenPostgres(const std::string& url, const ConnectOptions& options);
 

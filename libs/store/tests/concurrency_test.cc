@@ -5,8 +5,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <chrono>
+#include <fstream>
 #include <map>
+#include <optional>
+#include <utility>
 
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
@@ -123,9 +127,116 @@ class TerminatedConnectionTest : public ::testing::Test {
         "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity WHERE datname = '" + db +
         "' AND pid <> pg_backend_pid()");
   }
+  // The process id of the newest server session of a store on the test's database.
+  pid_t StoreBackend() {
+    const std::size_t start = std::string("postgresql:///").size();
+    const std::string db = location_.location().substr(start, location_.location().find('?') - start);
+    const std::string pid = ::hoi::testing::PostgresCluster::Get().Admin(
+        "SELECT pid FROM pg_stat_activity WHERE datname = '" + db +
+        "' AND application_name = 'hoikit' ORDER BY backend_start DESC LIMIT 1");  // not one still closing
+    return static_cast<pid_t>(std::stol(pid));
+  }
+  // The server's postmaster (the first line of its postmaster.pid).
+  static pid_t Postmaster() {
+    std::ifstream in(::hoi::testing::PostgresCluster::Get().socket_dir() + "/data/postmaster.pid");
+    long pid = 0;
+    in >> pid;
+    return static_cast<pid_t>(pid);
+  }
   testing::TempDir dir_;
   StoreLocation location_;
 };
+
+// A server process stopped (SIGSTOP) while it holds connections, continued (SIGCONT) when the
+// object ends whatever the test's outcome.
+class Stalled {
+ public:
+  explicit Stalled(pid_t pid) : pid_(pid) {
+    if (pid_ > 0) {
+      EXPECT_EQ(::kill(pid_, SIGSTOP), 0);
+    }
+  }
+  ~Stalled() { Resume(); }
+  void Resume() {
+    if (pid_ > 0) ::kill(std::exchange(pid_, 0), SIGCONT);
+  }
+
+ private:
+  pid_t pid_;
+};
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The server session stalls in the middle of a write transaction (its process stopped, as a
+// server machine that hangs or a network that drops everything): the next statement fails
+// within the reply timeout, set in the URL, naming the server and the timeout; nothing of the
+// transaction reaches the store, and the same store object connects anew once the server answers.
+TEST_F(TerminatedConnectionTest, StalledServerFailsWithinTheReplyTimeoutAndWritesNothing) {
+  const std::string url = location_.location() + "&statement_timeout_ms=300&reply_timeout_ms=1500";
+  auto st = AnnotationStore::Open(url);
+  const std::string before = st.ContentDump();
+  const pid_t backend = StoreBackend();
+  std::optional<Stalled> stalled;
+  const auto t0 = std::chrono::steady_clock::now();
+  double seconds = 0;
+  try {
+    st.WriteTransaction([&] {
+      st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+      stalled.emplace(backend);
+      st.SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "ann");
+    });
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    seconds = SecondsSince(t0);
+    EXPECT_THAT(e.what(), HasSubstr("store " + location_.location()));
+    EXPECT_THAT(e.what(), HasSubstr("the server did not answer within 1500 ms"));
+    EXPECT_THAT(e.what(), HasSubstr("nothing of it is in the store"));
+  }
+  EXPECT_GE(seconds, 1.4);  // it waited the reply timeout …
+  EXPECT_LT(seconds, 5.0);  // … and not much more
+  stalled.reset();  // the server answers again
+  EXPECT_EQ(st.ContentDump(), before);  // connected anew
+  EXPECT_TRUE(AnnotationStore::Open(location_.path()).PoseHistory("cat/s1", "fine").empty());
+  // The store writes again on its new connection.
+  st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+  EXPECT_EQ(AnnotationStore::Open(location_.path()).PoseHistory("cat/s1", "fine").size(), 1u);
+}
+
+// A stalled server (its postmaster stopped: new connections get no answer) fails Open within
+// the URL's connect_timeout, naming the server; the store's own URL parameters are checked.
+TEST_F(TerminatedConnectionTest, StalledServerFailsOpenWithinTheConnectTimeout) {
+  const std::string url = location_.location() + "&connect_timeout=2";
+  {
+    Stalled stalled(Postmaster());
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      AnnotationStore::Open(url);
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr("store " + url + ": cannot connect to the server"));
+    }
+    EXPECT_LT(SecondsSince(t0), 6.0);
+  }
+  try {
+    AnnotationStore::Open(location_.location() + "&reply_timeout_ms=soon");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("reply_timeout_ms=\"soon\" is not a whole number of milliseconds"));
+  }
+  // The lock timeout from the URL: a writer waits 100 ms for another, not the options' 5 s.
+  auto st = AnnotationStore::Open(location_.location() + "&busy_timeout_ms=100");
+  auto holder = AnnotationStore::Open(location_.path());
+  holder.WriteTransaction([&] {
+    try {
+      st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr("lock timeout 100 ms"));
+    }
+  });
+}
 
 TEST_F(TerminatedConnectionTest, MidTransactionFailsClearlyAndWritesNothing) {
   auto st = AnnotationStore::Open(location_.path());
@@ -142,8 +253,9 @@ TEST_F(TerminatedConnectionTest, MidTransactionFailsClearlyAndWritesNothing) {
     EXPECT_THAT(e.what(), HasSubstr("nothing of it is in the store"));
     EXPECT_THAT(e.what(), HasSubstr(location_.location()));
   }
-  // The connection stays unusable and says so; a new one sees nothing of the transaction.
-  EXPECT_THROW(st.CountSamples(), Error);
+  // The store connects anew at its next operation; neither it nor another connection sees
+  // anything of the transaction.
+  EXPECT_EQ(st.ContentDump(), before);
   auto again = AnnotationStore::Open(location_.path());
   EXPECT_EQ(again.ContentDump(), before);
   EXPECT_TRUE(again.PoseHistory("cat/s1", "fine").empty());
