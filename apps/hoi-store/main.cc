@@ -325,7 +325,9 @@ int main(int argc, char** argv) {
       "sample and number, metric values by run, sample, method and metric, the append-only records (poses, "
       "decisions, flags, contacts, audit log) by all their values; new ones are added, an undo made in a source "
       "is applied. A row whose key DST holds with other values is a conflict: listed, DST keeps its own. "
-      "Merging a source again adds nothing. Not merged: meta and the derived queue figures. Prints a JSON "
+      "Merging a source again adds nothing. New records keep their times and authors and are appended in the "
+      "source's order, the sources in the order given: the latest record of a kind (a sample's pose of a stage, "
+      "a decision) is the one merged last. Not merged: meta and the derived queue figures. Prints a JSON "
       "report per source.");
   merge->add_option("DST", store_path, "Destination store: a .hoidb file or a postgresql:// URL (must exist)")
       ->required();

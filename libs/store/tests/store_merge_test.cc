@@ -1,6 +1,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <string>
+#include <tuple>
+#include <vector>
+
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/store/store_copy.h"
@@ -107,6 +111,75 @@ TEST_P(StoreMergeTest, SampleMissingFromTheDestinationIsAdded) {
   EXPECT_EQ(base_->ReadSampleFile("lamp/s00/image.jpg"), shards_[0].ReadSampleFile("lamp/s00/image.jpg"));
   EXPECT_EQ(base_->LatestPose("lamp/s00", "fine")->author.annotator, "ann");
   EXPECT_TRUE(base_->VerifyFiles().empty());
+}
+
+geometry::Sim3 Shifted(double x) {
+  geometry::Sim3 p = geometry::Sim3::Identity();
+  p.translation.x() = x;
+  return p;
+}
+
+// What "latest" is after a merge: the record the destination received last, as everywhere in
+// the store (the highest id). A merge appends each source's new records in the source's own
+// order, their times (created_at) and authors as they were, the sources in the order given:
+// the same shards merged in the same order into two copies of the base give the same history,
+// merging again adds nothing, and the other order makes the other source's record the latest.
+TEST_P(StoreMergeTest, LatestAfterMergingIsTheLastRecordReceivedWithItsTimeKept) {
+  AnnotationStore& s0 = shards_[0];
+  AnnotationStore& s1 = shards_[1];
+  s0.AddPose("chair/s00", kStageFine, Shifted(0.1), Author::Annotator("ann"));
+  s0.AddPose("chair/s00", kStageFine, Shifted(0.2), Author::Annotator("ann"));
+  s1.AddPose("chair/s00", kStageFine, Shifted(0.3), Author::Annotator("bob"));
+  s1.AddPose("chair/s01", kStageFine, Shifted(0.4), Author::Annotator("bob"));
+  const auto shard_times = [&](AnnotationStore& s, const std::string& sample) {
+    std::vector<std::string> out;
+    for (const ObjectPose& p : s.PoseHistory(sample, kStageFine)) out.push_back(p.created_at);
+    return out;
+  };
+  // History of one sample's fine poses as (x, annotator, time), oldest first.
+  using Entry = std::tuple<double, std::string, std::string>;
+  const auto history = [](const AnnotationStore& s, const std::string& sample) {
+    std::vector<Entry> out;
+    for (const ObjectPose& p : s.PoseHistory(sample, kStageFine)) {
+      out.emplace_back(p.object_from_canonical.translation.x(), p.author.annotator, p.created_at);
+    }
+    return out;
+  };
+  const std::size_t before = base_->PoseHistory("chair/s00", kStageFine).size();
+  auto copy = [&](const char* name) {
+    auto st = AnnotationStore::Open(dir_.path() / name, {.create = true});
+    CopyStore(*base_, st);
+    return st;
+  };
+  auto same_order = copy("same_order.hoidb");
+  auto other_order = copy("other_order.hoidb");
+
+  for (AnnotationStore* dst : {&*base_, &same_order}) {
+    EXPECT_TRUE(MergeStore(*dst, s0).conflicts.empty());
+    EXPECT_TRUE(MergeStore(*dst, s1).conflicts.empty());
+  }
+  const auto merged = history(*base_, "chair/s00");
+  ASSERT_EQ(merged.size(), before + 3);
+  // s0's two poses, then s1's, each with its own time and author.
+  const auto t0 = shard_times(s0, "chair/s00"), t1 = shard_times(s1, "chair/s00");
+  EXPECT_EQ(merged[before], Entry(0.1, "ann", t0[before]));
+  EXPECT_EQ(merged[before + 1], Entry(0.2, "ann", t0[before + 1]));
+  EXPECT_EQ(merged[before + 2], Entry(0.3, "bob", t1[before]));
+  EXPECT_DOUBLE_EQ(base_->LatestPose("chair/s00", kStageFine)->object_from_canonical.translation.x(), 0.3);
+  EXPECT_DOUBLE_EQ(base_->LatestPose("chair/s01", kStageFine)->object_from_canonical.translation.x(), 0.4);
+  // Deterministic: the same merges into another copy give the same history.
+  EXPECT_EQ(history(same_order, "chair/s00"), merged);
+  EXPECT_EQ(history(same_order, "chair/s01"), history(*base_, "chair/s01"));
+  // Idempotent: again, nothing is added and the latest stays.
+  const std::string dump = base_->ContentDump();
+  EXPECT_TRUE(MergeStore(*base_, s1).added.empty());
+  EXPECT_TRUE(MergeStore(*base_, s0).added.empty());
+  EXPECT_EQ(base_->ContentDump(), dump);
+  // The other order: s0's pose was received last, so it is the latest.
+  MergeStore(other_order, s1);
+  MergeStore(other_order, s0);
+  EXPECT_DOUBLE_EQ(other_order.LatestPose("chair/s00", kStageFine)->object_from_canonical.translation.x(), 0.2);
+  EXPECT_EQ(history(other_order, "chair/s00").size(), merged.size());
 }
 
 }  // namespace
