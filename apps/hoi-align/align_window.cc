@@ -995,7 +995,11 @@ void AlignWindow::Save() {
                .arg(readout_.object_iou, 0, 'f', 4));
     queue_->RefreshCurrent();
   } catch (const std::exception& e) {
-    Status(tr("not saved: %1").arg(e.what()));
+    // The store failed (e.g. its server is unreachable): the pose in progress stays in the
+    // window and goes to the autosave draft now; saving again once the store answers works.
+    WriteDraft();
+    Status(tr("not saved (the pose in progress is kept in the autosave; save again once the store answers): %1")
+               .arg(e.what()));
   }
 }
 

@@ -764,7 +764,9 @@ void FilterWindow::SaveMask() {
                .arg(canvas.offset_y)
                .arg(Q(options_.annotator)));
   } catch (const std::exception& e) {
-    Status(tr("mask not saved: %1").arg(e.what()));
+    // The painted mask stays in the editor and in its draft (written with every stroke).
+    Status(tr("mask not saved (the painted mask is kept in its draft; save again once the store answers): %1")
+               .arg(e.what()));
   }
 }
 

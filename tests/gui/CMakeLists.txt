@@ -20,3 +20,7 @@ hoi_add_gui_test(hoi_gui_filter_tests SOURCES filter_app_test.cc DEPS hoi_filter
 hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_app)
 hoi_add_gui_test(hoi_gui_filter_versions_tests SOURCES filter_versions_test.cc DEPS hoi_filter_app)
 hoi_add_gui_test(hoi_gui_team_tests SOURCES team_test.cc DEPS hoi_filter_app hoi_align_app)
+# hoi-align on a PostgreSQL store whose server stalls: the test starts its own throw-away cluster
+# (hoi/testing/postgres.h; skips with the reason where the server binaries are absent).
+hoi_add_gui_test(hoi_gui_align_server_tests SOURCES align_server_test.cc DEPS hoi_align_app PostgreSQL::PostgreSQL)
+target_include_directories(hoi_gui_align_server_tests PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")

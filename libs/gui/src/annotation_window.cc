@@ -8,14 +8,21 @@
 #include <utility>
 
 #include "hoi/core/error.h"
+#include "hoi/gui/store_options.h"
 
 namespace hoi::gui {
+
+store::OpenOptions WindowStoreOptions() {
+  store::OpenOptions options;
+  options.statement_timeout_ms = 5000;  // and so a 7 s reply and a 5 s connect timeout
+  return options;
+}
 
 std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesystem::path& path,
                                                               const std::string& annotator,
                                                               const std::string& app) {
   HOI_CHECK(!annotator.empty(), "{}: --annotator is required", app);
-  auto store = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(path));
+  auto store = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(path, WindowStoreOptions()));
   store->EnsureAnnotator(annotator);
   return store;
 }

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "hoi/core/log.h"
+#include "hoi/gui/store_options.h"
 
 namespace hoi::gui {
 
@@ -60,7 +61,7 @@ void QueueScorer::Run(std::vector<std::string> samples) {
     last_report = Clock::now();
   };
   try {
-    store.emplace(store::AnnotationStore::Open(store_path_));
+    store.emplace(store::AnnotationStore::Open(store_path_, WindowStoreOptions()));
     const std::map<std::string, store::QueueScore> known = store->QueueScores(task_);
     int checked = 0;
     for (const std::string& sample : samples) {

@@ -19,7 +19,20 @@ namespace hoi::gui {
 
 namespace {
 enum StatusFilter { kAll = 0, kUnfinished = 1, kFinished = 2, kNewReconstruction = 3 };
+
+// Runs a step the queue takes by itself (its timers, the window's activation): a store error
+// (e.g. its server unreachable) becomes the queue's message instead of an exception through
+// Qt's event loop, and the next tick tries again.
+template <typename Step>
+void Unattended(SampleQueue* queue, Step step) {
+  try {
+    step();
+  } catch (const std::exception& e) {
+    emit queue->message(QObject::tr("the queue could not reach the store: %1").arg(e.what()));
+  }
 }
+
+}  // namespace
 
 SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
                          QWidget* parent)
@@ -74,14 +87,14 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   connect(prev, &QPushButton::clicked, this, [this] { Previous(); });
   connect(next, &QPushButton::clicked, this, [this] { Next(); });
   connect(next_unfinished, &QPushButton::clicked, this, [this] { NextUnfinished(); });
-  connect(&renew_timer_, &QTimer::timeout, this, [this] { RenewLease(); });
+  connect(&renew_timer_, &QTimer::timeout, this, [this] { Unattended(this, [this] { RenewLease(); }); });
   connect(&refresh_timer_, &QTimer::timeout, this, [this] {
-    if (!navigation_pending()) Reload();
+    if (!navigation_pending()) Unattended(this, [this] { Reload(); });
   });
   SetRefreshInterval(std::chrono::seconds(20));
   nav_timer_.setSingleShot(true);
   nav_timer_.setInterval(0);
-  connect(&nav_timer_, &QTimer::timeout, this, [this] { RunNavigation(); });
+  connect(&nav_timer_, &QTimer::timeout, this, [this] { Unattended(this, [this] { RunNavigation(); }); });
   SetLeaseDuration(lease_);
 }
 
@@ -118,7 +131,7 @@ void SampleQueue::SetReviewTask(const QString& task, bool reviewer) {
 bool SampleQueue::eventFilter(QObject* watched, QEvent* event) {
   if (event->type() == QEvent::ActivationChange && watched == window() && window()->isActiveWindow() &&
       !navigation_pending()) {
-    Reload();
+    Unattended(this, [this] { Reload(); });
   }
   return QWidget::eventFilter(watched, event);
 }

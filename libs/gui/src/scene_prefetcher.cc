@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <optional>
 
+#include "hoi/gui/store_options.h"
 
 namespace hoi::gui {
 
@@ -77,7 +78,7 @@ void ScenePrefetcher::Run() {
     Slot slot;
     try {
       if (!store) {
-        store::OpenOptions read_only;
+        store::OpenOptions read_only = WindowStoreOptions();
         read_only.readonly = true;
         store.emplace(store::AnnotationStore::Open(store_path_, read_only));
       }

@@ -1,0 +1,171 @@
+// QtTest of hoi-align on a PostgreSQL store whose server stalls: the real window on a database
+// of a throw-away cluster (scripts/postgres-test-cluster.sh); the whole server is stopped
+// (SIGSTOP: it neither answers nor refuses, as a hung machine or a dropped network) while a
+// pose is in progress. Run under xvfb-run (see CMakeLists.txt).
+#include <QSettings>
+#include <QStandardPaths>
+#include <QtTest/QtTest>
+
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "align_window.h"
+#include "gui_fixture.h"
+#include "gui_test_util.h"
+#include "hoi/core/file.h"
+#include "hoi/store/store_copy.h"
+#include "hoi/testing/postgres.h"
+
+namespace fs = std::filesystem;
+using hoi::align::AlignOptions;
+using hoi::align::AlignWindow;
+using hoi::gui_test::ShowAndWait;
+using hoi::gui_test::TestRoot;
+using hoi::store::Decision;
+using hoi::store::DecisionTarget;
+
+namespace {
+
+// The cluster's postmaster and every process it started (the whole server), from /proc.
+std::vector<pid_t> ServerProcesses() {
+  const auto& cluster = hoi::testing::PostgresCluster::Get();
+  std::ifstream in(cluster.socket_dir() + "/data/postmaster.pid");
+  long postmaster = 0;
+  in >> postmaster;
+  std::vector<pid_t> out;
+  if (postmaster <= 0) return out;
+  out.push_back(static_cast<pid_t>(postmaster));
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // pid (comm) state ppid …: comm may hold spaces; the fields after its ')' are fixed.
+    const std::size_t close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 1));
+    char state = 0;
+    long ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == postmaster) out.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return out;
+}
+
+// The whole server stopped while the object lives (continued at its end whatever happens).
+class StalledServer {
+ public:
+  StalledServer() : pids_(ServerProcesses()) {
+    for (pid_t p : pids_) ::kill(p, SIGSTOP);
+  }
+  ~StalledServer() { Resume(); }
+  void Resume() {
+    for (pid_t p : pids_) ::kill(p, SIGCONT);
+    pids_.clear();
+  }
+  std::size_t size() const { return pids_.size(); }
+
+ private:
+  std::vector<pid_t> pids_;
+};
+
+bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b) {
+  return (a.translation - b.translation).norm() < 1e-12 && (a.rotation - b.rotation).norm() < 1e-12 &&
+         std::abs(a.scale - b.scale) < 1e-12;
+}
+
+}  // namespace
+
+class AlignServerTest : public QObject {
+  Q_OBJECT
+ private slots:
+  void initTestCase() {
+    QStandardPaths::setTestModeEnabled(true);
+    QSettings().clear();
+    // A server store's drafts live in this machine's state folder: the test's own.
+    setenv("XDG_STATE_HOME", (TestRoot("align_server") / "state").c_str(), 1);
+  }
+
+  // Save while the server is stalled: within a few seconds the status bar says the pose was
+  // not saved, naming the server and that it did not answer; the pose stays in the window and
+  // in the autosave draft, and the window goes on; once the server answers, Save stores it.
+  void saveWhileTheServerStallsKeepsThePoseAndSavesOnceItAnswers() {
+    auto& cluster = hoi::testing::PostgresCluster::Get();
+    if (!cluster.available()) QSKIP(qPrintable("PostgreSQL: " + QString::fromStdString(cluster.skip_reason())));
+    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_server"), 2);
+    const std::string db = cluster.CreateDatabase();
+    // The window's limits, shortened through the URL: 1 s per statement, 3 s for an answer.
+    const std::string url = cluster.SocketUrl(db) + "&statement_timeout_ms=1000&connect_timeout=2";
+    {
+      auto file = hoi::store::AnnotationStore::Open(fx.store);
+      for (const std::string& s : fx.samples) {
+        file.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
+        file.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
+      }
+      auto server = hoi::store::AnnotationStore::Open(url, {.create = true});
+      hoi::store::CopyStore(file, server);
+    }
+    AlignOptions o;
+    o.store = url;
+    o.annotator = "alice";
+    o.part_map = fx.part_map;
+    o.novel_view_size = 160;
+    AlignWindow w(o);
+    ShowAndWait(w);
+    QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+    QVERIFY(w.queue()->Open("box/s000"));
+    QCOMPARE(w.current_sample(), QString("box/s000"));
+    hoi::geometry::Sim3 moved = w.pose();
+    moved.translation += Eigen::Vector3d(0.03, -0.02, 0.01);
+    w.SetPose(moved);
+    const fs::path draft = w.DraftPath("box/s000");
+    QVERIFY(draft.string().find((TestRoot("align_server") / "state").string()) == 0);
+
+    {
+      StalledServer stalled;
+      QVERIFY(stalled.size() >= 2);  // the postmaster and its sessions
+      QElapsedTimer timer;
+      timer.start();
+      QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+      const qint64 ms = timer.elapsed();
+      qInfo("save with the server stalled: the message after %lld ms", static_cast<long long>(ms));
+      QVERIFY2(ms < 6000, qPrintable(QString("the save took %1 ms").arg(ms)));
+      const QString status = w.last_status();
+      QVERIFY2(status.startsWith("not saved"), qPrintable(status));
+      QVERIFY2(status.contains(QString::fromStdString("store postgresql:///" + db)), qPrintable(status));
+      QVERIFY2(status.contains("did not answer within 3000 ms"), qPrintable(status));
+      // The pose in progress stays, in the window and in the draft.
+      QVERIFY(SamePose(w.pose(), moved));
+      QVERIFY(fs::exists(draft));
+      QVERIFY(SamePose(hoi::store::Sim3FromJson(hoi::ReadJsonFile(draft).at("object_from_canonical"), draft.string()),
+                       moved));
+      // The window goes on: its event loop runs, and an edit is taken at once.
+      bool ticked = false;
+      QTimer::singleShot(0, &w, [&] { ticked = true; });
+      QTRY_VERIFY_WITH_TIMEOUT(ticked, 1000);
+      hoi::geometry::Sim3 again = moved;
+      again.translation.x() += 0.01;
+      timer.restart();
+      w.SetPose(again);
+      QVERIFY(timer.elapsed() < 1000);
+      moved = again;
+    }  // the server answers again
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QVERIFY2(w.last_status().startsWith("saved box/s000 fine pose"), qPrintable(w.last_status()));
+    QVERIFY(!fs::exists(draft));
+    auto check = hoi::store::AnnotationStore::Open(cluster.SocketUrl(db));
+    const auto saved = check.LatestPose("box/s000", hoi::store::kStageFine);
+    QVERIFY(saved.has_value());
+    QVERIFY(SamePose(saved->object_from_canonical, moved));
+    QCOMPARE(saved->author.annotator, std::string("alice"));
+    QCOMPARE(check.PoseHistory("box/s000", hoi::store::kStageFine).size(), size_t(1));  // saved once
+  }
+};
+
+QTEST_MAIN(AlignServerTest)
+#include "align_server_test.moc"
