@@ -44,6 +44,11 @@ class SlurmTest : public ::testing::Test {
   }
   ScopedTempDir dir_{"hoi_slurm_test"};
   fs::path slurm_ = dir_.path() / "slurm";
+  // The store the array works on, the single process's copy, and the optimizer's short options.
+  const fs::path d_ = dir_.path();
+  const std::string base_ = (d_ / "store.hoidb").string(), single_ = (d_ / "single.hoidb").string();
+  const std::string fast_ = " --part-map " + Q((d_ / "data/models/part_map.json").string()) +
+                            " --set iterations.stage1=8 --set iterations.stage2=4";
   bool started_ = false;
   std::string conf_;
 };
@@ -99,10 +104,8 @@ std::string SlurmLogs(const fs::path& d, const std::string& prefix) {
 
 TEST_F(SlurmTest, TwoTaskArrayOnSqliteShardsMergesToTheSingleProcessResult) {
   const auto t0 = std::chrono::steady_clock::now();
-  const fs::path d = dir_.path();
-  const std::string base = (d / "store.hoidb").string(), single = (d / "single.hoidb").string();
-  const std::string fast = " --part-map " + Q((d / "data/models/part_map.json").string()) +
-                           " --set iterations.stage1=8 --set iterations.stage2=4";
+  const fs::path& d = d_;
+  const std::string &base = base_, &single = single_, &fast = fast_;
   ASSERT_NO_FATAL_FAILURE(MakeStoreAndSingleProcessReference(d, base, single, fast));
   // The array: two tasks, each on its own shard store, then the merge into the store.
   const testing::RunResult sb = RunCommand(
@@ -133,10 +136,8 @@ TEST_F(SlurmTest, TwoTaskArrayOverPostgresThenEvalEqualsTheSingleProcessResult) 
   auto& cluster = ::hoi::testing::PostgresCluster::Get();
   if (!cluster.available()) GTEST_SKIP() << "PostgreSQL: " << cluster.skip_reason();
   const auto t0 = std::chrono::steady_clock::now();
-  const fs::path d = dir_.path();
-  const std::string base = (d / "store.hoidb").string(), single = (d / "single.hoidb").string();
-  const std::string fast = " --part-map " + Q((d / "data/models/part_map.json").string()) +
-                           " --set iterations.stage1=8 --set iterations.stage2=4";
+  const fs::path& d = d_;
+  const std::string &base = base_, &single = single_, &fast = fast_;
   ASSERT_NO_FATAL_FAILURE(MakeStoreAndSingleProcessReference(d, base, single, fast));
   const testing::RunResult eval_single =
       RunCommand(Q(Bin("hoi-eval")) + " " + Q(single) + " --out " + Q((d / "eval_single").string()));

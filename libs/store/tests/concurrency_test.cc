@@ -127,6 +127,20 @@ class TerminatedConnectionTest : public ::testing::Test {
         "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity WHERE datname = '" + db +
         "' AND pid <> pg_backend_pid()");
   }
+  // A pose `st` adds while another connection holds a write transaction fails with `message`,
+  // and nothing of it is in the store.
+  void ExpectWriteFailsWhileAnotherWrites(AnnotationStore& st, const std::string& message) {
+    auto holder = AnnotationStore::Open(location_.path());
+    holder.WriteTransaction([&] {
+      try {
+        st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
+        FAIL() << "expected an error";
+      } catch (const Error& e) {
+        EXPECT_THAT(e.what(), HasSubstr(message));
+      }
+    });
+    EXPECT_TRUE(st.PoseHistory("cat/s1", "fine").empty());
+  }
   // The process id of the newest server session of a store on the test's database.
   pid_t StoreBackend() {
     const std::size_t start = std::string("postgresql:///").size();
@@ -227,15 +241,7 @@ TEST_F(TerminatedConnectionTest, StalledServerFailsOpenWithinTheConnectTimeout) 
   }
   // The lock timeout from the URL: a writer waits 100 ms for another, not the options' 5 s.
   auto st = AnnotationStore::Open(location_.location() + "&busy_timeout_ms=100");
-  auto holder = AnnotationStore::Open(location_.path());
-  holder.WriteTransaction([&] {
-    try {
-      st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
-      FAIL() << "expected an error";
-    } catch (const Error& e) {
-      EXPECT_THAT(e.what(), HasSubstr("lock timeout 100 ms"));
-    }
-  });
+  ExpectWriteFailsWhileAnotherWrites(st, "lock timeout 100 ms");
 }
 
 TEST_F(TerminatedConnectionTest, MidTransactionFailsClearlyAndWritesNothing) {
@@ -281,18 +287,9 @@ TEST_F(TerminatedConnectionTest, UnreachableServerIsNamedAtOpen) {
 
 TEST_F(TerminatedConnectionTest, StatementTimeoutIsNamed) {
   auto st = AnnotationStore::Open(location_.path(), {.statement_timeout_ms = 100});
-  auto holder = AnnotationStore::Open(location_.path());
   // A write that waits on another writer's lock longer than the statement timeout (the lock
   // timeout, 5 s, is longer) fails naming the statement timeout.
-  holder.WriteTransaction([&] {
-    try {
-      st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
-      FAIL() << "expected an error";
-    } catch (const Error& e) {
-      EXPECT_THAT(e.what(), HasSubstr("statement timeout 100 ms"));
-    }
-  });
-  EXPECT_TRUE(st.PoseHistory("cat/s1", "fine").empty());
+  ExpectWriteFailsWhileAnotherWrites(st, "statement timeout 100 ms");
 }
 
 }  // namespace
