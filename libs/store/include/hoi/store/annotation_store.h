@@ -14,8 +14,10 @@
 // (SELECT … FOR UPDATE SKIP LOCKED) and run beside other writers. A write that waits longer
 // than OpenOptions::busy_timeout_ms for another writer throws hoi::Error naming the store and
 // "database is locked" (SQLite) or "lock timeout" (PostgreSQL); the store is then unchanged. A
-// lost server connection fails the operation with a hoi::Error saying so; the unfinished
-// transaction is not committed.
+// lost server connection, or a PostgreSQL server that does not answer in time (the statement
+// timeout + 2 s, 5 min without one; the URL's reply_timeout_ms), fails the operation with a
+// hoi::Error saying so; the unfinished transaction is not committed, and the next operation
+// outside a transaction connects anew (schemas/README.md, "Timeouts of a PostgreSQL store").
 //
 // Poses: `object_from_canonical` maps one version of the sample's canonical object mesh
 // (ObjectPose::mesh_version; version 1 is SampleAssets::object_mesh, later versions come from
