@@ -161,7 +161,10 @@ int main(int argc, char** argv) {
   int busy_timeout_ms = 5000;
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
   app.add_option("--busy-timeout-ms", busy_timeout_ms,
-                 "How long a write waits for another writer before failing with 'database is locked'")
+                 "How long a write waits for another writer before failing with 'database is locked' (SQLite) "
+                 "or 'lock timeout' (PostgreSQL; a URL's busy_timeout_ms overrides it, and its "
+                 "statement_timeout_ms, reply_timeout_ms, connect_timeout bound the waits for the server: "
+                 "schemas/README.md)")
       ->capture_default_str();
 
   std::string store_path, dataset_dir, out_dir, sample, default_category = "unknown", actor = "import", dataset_root;
@@ -324,7 +327,9 @@ int main(int argc, char** argv) {
       "sample and number, metric values by run, sample, method and metric, the append-only records (poses, "
       "decisions, flags, contacts, audit log) by all their values; new ones are added, an undo made in a source "
       "is applied. A row whose key DST holds with other values is a conflict: listed, DST keeps its own. "
-      "Merging a source again adds nothing. Not merged: meta and the derived queue figures. Prints a JSON "
+      "Merging a source again adds nothing. New records keep their times and authors and are appended in the "
+      "source's order, the sources in the order given: the latest record of a kind (a sample's pose of a stage, "
+      "a decision) is the one merged last. Not merged: meta and the derived queue figures. Prints a JSON "
       "report per source.");
   merge->add_option("DST", store_path, "Destination store: a .hoidb file or a postgresql:// URL (must exist)")
       ->required();
