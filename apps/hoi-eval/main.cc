@@ -21,6 +21,7 @@
 #include <set>
 #include <sstream>
 
+#include "hoi/body/mannequin.h"
 #include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
@@ -29,11 +30,15 @@
 #include "hoi/core/ids.h"
 #include "hoi/core/log.h"
 #include "hoi/core/progress.h"
+#include "hoi/core/temp_dir.h"
 #include "hoi/core/thread_pool.h"
 #include "hoi/core/version.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/geometry/mesh_query.h"
+#include "hoi/metrics/body_pose.h"
 #include "hoi/metrics/gates.h"
+#include "hoi/metrics/projection.h"
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/store/annotation_store.h"
@@ -72,6 +77,8 @@ struct Args {
   std::string frame = "body";     // posed-mesh folders
   double max_registration_rms_mm = 1.0;
   bool methods_given = false;     // --methods on the command line (with --predictions: also those stages)
+  std::string smplx_model;        // human predictions: --smplx-model, else $HOI_SMPLX_MODEL, else the mannequin
+  double contact_vertex_threshold_cm = 2.0;
   // Statistics and gates.
   double require_coverage = 0;
   std::vector<std::string> fail_if;
@@ -126,6 +133,7 @@ struct SampleJob {
 struct PoseSources {
   const Args& args;
   const store::Predictions* predictions = nullptr;  // null without --predictions
+  const body::SmplxModel* smplx = nullptr;          // set when a prediction has a human
 
   bool IsPrediction(const std::string& method) const { return predictions && method == args.method; }
   const store::PredictionEntry* Entry(const std::string& sample) const {
@@ -145,10 +153,8 @@ struct PoseSources {
   }
   std::string MissingMessage(const std::string& sample, const std::string& method) const {
     if (IsPrediction(method)) {
-      const store::PredictionEntry* e = Entry(sample);
-      return e ? fmt::format("pose: the prediction for sample {} ({}) has no pose", sample, e->source)
-               : fmt::format("pose: no prediction for sample {} in {} (counts against coverage)", sample,
-                             predictions->path.string());
+      return fmt::format("pose: no prediction for sample {} in {} (counts against coverage)", sample,
+                         predictions->path.string());
     }
     return args.mesh_version == 0
                ? fmt::format("pose: sample {} has no pose of stage '{}'", sample, method)
@@ -157,19 +163,80 @@ struct PoseSources {
   }
 };
 
-// Precision, recall, F1 and the counts of predicted against annotated parts (schemas/metrics.md §8).
+// <prefix>tp/fp/fn and <prefix>precision/recall/f1 (schemas/metrics.md §8, its empty-set rules).
+void AddContactCounts(const std::string& prefix, const metrics::ContactCounts& c, std::map<std::string, double>& values) {
+  values[prefix + "tp"] = c.tp;
+  values[prefix + "fp"] = c.fp;
+  values[prefix + "fn"] = c.fn;
+  values[prefix + "precision"] = c.precision();
+  values[prefix + "recall"] = c.recall();
+  values[prefix + "f1"] = c.f1();
+}
+
+// Predicted against annotated parts (schemas/metrics.md §8).
 void AddContactPrediction(const std::vector<int>& predicted, const std::vector<int>& annotated,
                           std::map<std::string, double>& values) {
   const std::set<int> p(predicted.begin(), predicted.end()), g(annotated.begin(), annotated.end());
   metrics::ContactCounts c;
   for (int x : p) (g.count(x) ? c.tp : c.fp) += 1;
   for (int x : g) c.fn += p.count(x) ? 0 : 1;
-  values["contact_tp"] = c.tp;
-  values["contact_fp"] = c.fp;
-  values["contact_fn"] = c.fn;
-  values["contact_precision"] = c.precision();
-  values["contact_recall"] = c.recall();
-  values["contact_f1"] = c.f1();
+  AddContactCounts("contact_", c, values);
+}
+
+// Per-vertex labels against the human vertices in contact with the reference-posed object
+// (metrics::GeometricContactVertices; schemas/metrics.md §8).
+void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::TriangleMesh& human,
+                                const mesh::TriangleMesh& reference_object, double threshold_m,
+                                std::map<std::string, double>& values) {
+  HOI_CHECK(static_cast<int>(predicted.size()) == human.NumVertices(),
+            "wrong vertex count: contact_vertices has {} labels, the sample's human mesh has {} vertices",
+            predicted.size(), human.NumVertices());
+  const geometry::MeshQuery query(reference_object.vertices, reference_object.faces);
+  const std::vector<bool> truth = metrics::GeometricContactVertices(human.vertices, query, threshold_m);
+  metrics::ContactCounts c;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (predicted[i]) (truth[i] ? c.tp : c.fp) += 1;
+    else if (truth[i]) c.fn += 1;
+  }
+  AddContactCounts("contact_vertex_", c, values);
+}
+
+// A predicted SMPL-X human against the sample's parameters, both through `model`, in the body
+// frame (schemas/metrics.md §7): MPJPE over the 22 body joints (pelvis and 21 body joints),
+// MPVPE over all vertices, plain and PA-; the predicted human's silhouette against the person mask.
+void AddHumanPrediction(const body::SmplxModel& model, const store::SampleAssets& assets, const std::string& name,
+                        const store::PredictionEntry& e, const metrics::SampleData& data, metrics::EvalRecord& r) {
+  try {
+    HOI_CHECK(!assets.smplx_params.is_null(), "sample {}: no SMPL-X parameters recorded (the reference human)", name);
+    const body::SmplxOutput gt = model.Forward(body::ParamsFromJson(assets.smplx_params, name + " smplx_parameters"));
+    const body::SmplxOutput pred = model.Forward(e.human->params);
+    const geometry::Sim3 body_from_pred = store::HumanBodyFromPrediction(assets, name, *e.human, e.frame);
+    constexpr int kJoints = 1 + body::kNumBodyJoints;
+    const geometry::Points pred_vertices = body_from_pred.Apply(pred.vertices);
+    const metrics::HumanPoseErrors err = metrics::ComputeHumanPoseErrors(
+        body_from_pred.Apply(pred.joints.topRows(kJoints)), pred_vertices, gt.joints.topRows(kJoints), gt.vertices);
+    r.values["human_mpjpe_mm"] = err.mpjpe_mm;
+    r.values["human_pa_mpjpe_mm"] = err.pa_mpjpe_mm;
+    r.values["human_mpvpe_mm"] = err.mpvpe_mm;
+    r.values["human_pa_mpvpe_mm"] = err.pa_mpvpe_mm;
+    if (gt.vertices.rows() == data.human.NumVertices()) {
+      const double off = (gt.vertices - data.human.vertices).rowwise().norm().maxCoeff();
+      if (off > 0.01) {
+        spdlog::warn("sample {}: the SMPL-X model {} puts the reference human up to {:.1f} cm off its human mesh: "
+                     "is it the dataset's model?", name, model.SourcePath().string(), 100 * off);
+      }
+    }
+    if (!data.camera || data.human_mask.empty()) {
+      r.errors.push_back(fmt::format("iou_human_pred: sample {} has no camera or person mask", name));
+      return;
+    }
+    mesh::TriangleMesh posed;
+    posed.vertices = pred_vertices;
+    posed.faces = model.FaceIndices();
+    r.values["iou_human_pred"] = metrics::MaskIoU(metrics::Silhouette(*data.camera, posed), data.human_mask, "person mask");
+  } catch (const std::exception& ex) {
+    r.errors.push_back(fmt::format("human: {}", ex.what()));
+  }
 }
 
 void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args& args,
@@ -268,10 +335,24 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
           }
         }
         if (e && e->registration_rms_m) r.values["registration_rms_mm"] = 1000 * *e->registration_rms_m;
+        if (e && e->contact_vertices) {
+          try {
+            HOI_CHECK(reference.has_value(), "sample {} has no pose of the reference stage '{}' to place the object",
+                      name, args.reference);
+            const metrics::SampleEvaluator& ev = evaluator(reference->mesh_version);
+            AddVertexContactPrediction(*e->contact_vertices, data.human,
+                                       ev.Data().object_canonical.Transformed(reference->object_from_canonical),
+                                       args.contact_vertex_threshold_cm / 100, r.values);
+          } catch (const std::exception& ex) {
+            r.errors.push_back(fmt::format("contact_vertices: {}", ex.what()));
+          }
+        }
+        if (e && e->human) AddHumanPrediction(*sources.smplx, assets, name, *e, data, r);
       }
       const auto pose = sources.Pose(st, name, method);
       if (!pose) {
-        r.errors.push_back(sources.MissingMessage(name, method));
+        // An entry that predicts no pose (contacts or a human only) is covered: no pose error.
+        if (!(sources.IsPrediction(method) && sources.Entry(name))) r.errors.push_back(sources.MissingMessage(name, method));
         job.records.push_back(std::move(r));
         continue;
       }
@@ -386,7 +467,29 @@ int Run(const Args& args) {
       spdlog::warn("predictions: {}: {}: {}", p.sample.empty() ? "(no sample)" : p.sample, p.source, p.message);
     }
   }
-  const PoseSources sources{args, predictions ? &*predictions : nullptr};
+  // The SMPL-X model for human predictions: --smplx-model, else $HOI_SMPLX_MODEL, else hoikit's
+  // mannequin (written to a temporary folder; the human errors then mean something only for data
+  // made with it, e.g. hoi-synth's).
+  std::optional<body::SmplxModel> smplx;
+  std::optional<ScopedTempDir> mannequin_dir;
+  std::string smplx_path;
+  if (predictions && std::any_of(predictions->entries.begin(), predictions->entries.end(),
+                                 [](const auto& kv) { return kv.second.human.has_value(); })) {
+    const char* env = std::getenv("HOI_SMPLX_MODEL");
+    fs::path model_file;
+    if (!args.smplx_model.empty() || (env && *env)) {
+      model_file = body::ResolveModelPath(args.smplx_model);
+      smplx_path = model_file.string();
+    } else {
+      mannequin_dir.emplace("hoi_eval_mannequin");
+      model_file = mannequin_dir->path() / "mannequin.npz";
+      body::WriteMannequinModel(model_file);
+      smplx_path = "mannequin";
+      spdlog::warn("human predictions: no --smplx-model or $HOI_SMPLX_MODEL, using hoikit's mannequin");
+    }
+    smplx = body::SmplxModel::Load(model_file);
+  }
+  const PoseSources sources{args, predictions ? &*predictions : nullptr, smplx ? &*smplx : nullptr};
   std::vector<std::pair<std::string, std::string>> comparisons;
   for (const auto& c : args.compare) {
     const auto ab = SplitComma(c);
@@ -411,7 +514,8 @@ int Run(const Args& args) {
                            {"samples", samples.size()},   {"jobs", args.jobs},
                            {"predictions", args.predictions}, {"predictions_method", args.predictions.empty() ? "" : args.method},
                            {"bootstrap", args.bootstrap}, {"bootstrap_seed", args.bootstrap_seed},
-                           {"symmetry", args.symmetry}};
+                           {"symmetry", args.symmetry}, {"smplx_model", smplx_path},
+                           {"contact_vertex_threshold_cm", args.contact_vertex_threshold_cm}};
   std::string run_id;
   if (!args.no_record) run_id = st.BeginRun("hoi-eval", config, Version());
 
@@ -616,6 +720,13 @@ int main(int argc, char** argv) {
                  "folder <category>/<sample>/object_mesh.obj|.ply of posed meshes");
   app.add_option("--method", args.method, "name of the predictions' method (default: the file or folder name)");
   AddPredictionOptions(app, args);
+  app.add_option("--smplx-model", args.smplx_model,
+                 "SMPL-X .npz for human predictions (\"smplx\" entries: MPJPE, MPVPE, PA-, human IoU); default "
+                 "$HOI_SMPLX_MODEL, else hoikit's mannequin");
+  app.add_option("--contact-vertex-threshold-cm", args.contact_vertex_threshold_cm,
+                 "per-vertex contact predictions: a human vertex within this distance of the reference-posed object "
+                 "(or inside it) is in contact")
+      ->capture_default_str();
   app.add_option("--squash", args.squash, "Co² squash: none | sigmoid | 2sigmoid-1")->capture_default_str();
   app.add_option("--part-map", args.part_map,
                  "34-part map JSON (default $HOI_PART_MAP, else <dataset_root>/models/part_map.json)");

@@ -268,7 +268,9 @@ int main(int argc, char** argv) {
       "frame stated in the file) and contact parts, or a folder <category>/<sample>/object_mesh.obj|.ply of posed "
       "meshes (pose recovered by registration against the store's object mesh); schemas/predictions.schema.json. "
       "Recorded as one run of hoi-store (its contact parts are a run's predictions, never annotations), all or "
-      "nothing. Refused entries are listed as SOURCE: REASON on stderr (exit code 3). Prints a JSON report.");
+      "nothing. Refused entries are listed as SOURCE: REASON on stderr (exit code 3). SMPL-X humans and per-vertex "
+      "contact labels are not kept (counted as not_kept; hoi-eval --predictions evaluates them from the file). "
+      "Prints a JSON report.");
   import_predictions->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   import_predictions->add_option("PATH", dataset_dir, "Predictions file or posed-mesh folder")->required();
   import_predictions->add_option("--stage", pred_stage, "Stage name for the poses, e.g. phosa")->required();
@@ -495,8 +497,15 @@ int main(int argc, char** argv) {
         throw;
       }
       store.FinishRun(run, predictions.problems.empty() ? "ok" : "ok_with_errors");
+      const int not_kept = hoi::store::NotKeptByImport(predictions);
+      if (not_kept > 0) {
+        std::cerr << fmt::format("{}: {} entries carry SMPL-X humans or per-vertex contact labels, which the store "
+                                 "does not keep; evaluate them with hoi-eval --predictions\n",
+                                 dataset_dir, not_kept);
+      }
       fmt::print("{}\n", nlohmann::json{{"stage", pred_stage}, {"poses", added},
-                                        {"entries", predictions.entries.size()}, {"refused", refused}, {"run", run}}
+                                        {"entries", predictions.entries.size()}, {"not_kept", not_kept},
+                                        {"refused", refused}, {"run", run}}
                              .dump(2));
       return predictions.problems.empty() ? kExitOk : kExitPartial;
     }

@@ -2,7 +2,8 @@
 // (a 10 cm shift, a 30° rotation about the centroid, the same pose as JSON, as JSONL in the
 // camera frame and as a posed mesh), `hoi-eval validate` catching each listed problem, coverage
 // and --require-coverage, the CI gates (--fail-if, --baseline), --compare, contact predictions,
-// `hoi-store import-predictions`, and the HTML report rendered by headless Chromium.
+// `hoi-store import-predictions`, SMPL-X human predictions (MPJPE/MPVPE, PA-, human IoU),
+// per-vertex contact labels, symmetries, and the HTML report rendered by headless Chromium.
 #include <gmock/gmock.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -12,11 +13,14 @@
 #include <filesystem>
 #include <fstream>
 
+#include "hoi/body/mannequin.h"
 #include "hoi/body/part_map.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/geometry/chamfer.h"
+#include "hoi/geometry/mesh_query.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
@@ -57,7 +61,8 @@ mesh::TriangleMesh AsymmetricObject() {
   return m;
 }
 
-// A store of `n` samples toys/s0 … : human = sphere r 0.3 at the body origin, camera ≈ 25 m away
+// A store of `n` samples toys/s0 … : human = sphere r 0.3 at the body origin (or, with a SMPL-X
+// `model`, the model posed by human_params, which are then the samples' smplx_parameters), camera ≈ 25 m away
 // with a rotated extrinsic and a cam_trans (so body and camera frames differ by more than a
 // shift), ground truth next to the sphere, masks = the ground-truth silhouettes, contact parts
 // annotated, one HOI triplet per sample.
@@ -71,11 +76,24 @@ struct PredStore {
   geometry::Sim3 cam_from_body;    // extrinsic ∘ (+cam_trans)
   std::vector<geometry::Sim3> gt;
   int n;
+  body::SmplxParams human_params;  // with a model: every sample's reference human
+  mesh::TriangleMesh human;
 
-  explicit PredStore(const std::string& name, int count = 4) : tmp("hoi_pred_cli_" + name), n(count) {
+  explicit PredStore(const std::string& name, int count = 4, const body::SmplxModel* model = nullptr,
+                     const mesh::TriangleMesh* object_mesh = nullptr)
+      : tmp("hoi_pred_cli_" + name), n(count) {
     root = tmp.path();
     db = root / "toy.hoidb";
-    const auto human = mesh::MakeIcosphere(3, 0.3);
+    if (object_mesh) object = *object_mesh;
+    if (model) {
+      human_params.root_pose = {0.1, 0.25, -0.05};
+      for (int k = 0; k < 63; ++k) human_params.body_pose[k] = 0.08 * std::sin(1.7 * k);
+      human_params.betas[0] = 0.6;
+      human_params.betas[3] = -0.4;
+      human = model->PosedMesh(human_params);
+    } else {
+      human = mesh::MakeIcosphere(3, 0.3);
+    }
     mesh::WriteMesh(root / "human.obj", human);
     mesh::WriteMesh(root / "object.obj", object);
     map.version = "toy-map/1";
@@ -114,7 +132,8 @@ struct PredStore {
       a.image_width = cam.width;
       a.image_height = cam.height;
       a.camera = camera::CameraToJson(cam);
-      a.smplx_params = {{"cam_trans", {cam_trans.x(), cam_trans.y(), cam_trans.z()}}};
+      a.smplx_params = model ? body::ParamsToJson(human_params, cam_trans)
+                             : nlohmann::json{{"cam_trans", {cam_trans.x(), cam_trans.y(), cam_trans.z()}}};
       st.AddSample("toys", fmt::format("s{}", i), a);
       const std::string sample = Name(i);
       st.AddPose(sample, store::kStageGroundTruth, g, author);
@@ -496,6 +515,241 @@ TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
   const std::size_t lb = dom.find("id=\"leaderboard-table\"");
   ASSERT_NE(lb, std::string::npos);
   EXPECT_EQ(dom.find("data-method=\"ground_truth\"", lb) < dom.find("data-method=\"coarse\"", lb), gt_first);
+}
+
+// hoikit's mannequin, written once for the human-prediction tests (the file is what --smplx-model takes).
+struct MannequinModel {
+  ScopedTempDir dir{"hoi_pred_cli_mannequin"};
+  fs::path path = dir.path() / "mannequin.npz";
+  body::SmplxModel model;
+  MannequinModel() : model((body::WriteMannequinModel(path), body::SmplxModel::Load(path))) {}
+};
+const MannequinModel& Mannequin() {
+  static const MannequinModel m;
+  return m;
+}
+
+// A "smplx" entry in the dataset's key layout (body frame unless the file says otherwise).
+nlohmann::json HumanEntry(const std::string& sample, const body::SmplxParams& p,
+                          const std::optional<Eigen::Vector3d>& cam_trans) {
+  nlohmann::json h = body::ParamsToJson(p, cam_trans.value_or(Eigen::Vector3d::Zero()));
+  if (!cam_trans) h.erase("cam_trans");
+  return {{"sample", sample}, {"smplx", h}};
+}
+
+// Mean distance of corresponding rows, mm (the test's own arithmetic).
+double MeanRowDistanceMm(const geometry::Points& a, const geometry::Points& b) {
+  return 1000 * (a - b).rowwise().norm().mean();
+}
+
+TEST(Predictions, SmplxHumanGivesExactMpjpeMpvpeAndProcrustesErrors) {
+  const MannequinModel& mq = Mannequin();
+  const PredStore s("human", 4, &mq.model);
+  const body::SmplxParams& g = s.human_params;
+  // s0: the reference body moved 5 cm along x (cam_trans + 5 cm, body frame).
+  // s1: the reference parameters, no cam_trans (the forward pass is the body frame).
+  // s2: the reference parameters in the camera frame with cam_trans c: a rigid motion of the body.
+  // s3: the left elbow (body joint 18, pose entries 51–53) bent by 0.6 rad more.
+  const Eigen::Vector3d c2(0.1, -0.2, 24.0);
+  body::SmplxParams bent = g;
+  bent.body_pose[3 * 17 + 1] += 0.6;
+  const nlohmann::json doc_body = {{"frame", "body"},
+                                   {"predictions",
+                                    {HumanEntry(PredStore::Name(0), g, s.cam_trans + Eigen::Vector3d(0.05, 0, 0)),
+                                     HumanEntry(PredStore::Name(1), g, std::nullopt),
+                                     HumanEntry(PredStore::Name(3), bent, s.cam_trans)}}};
+  nlohmann::json line2 = HumanEntry(PredStore::Name(2), g, c2);
+  line2["frame"] = "camera";
+  std::string jsonl;
+  for (const auto& e : doc_body["predictions"]) {
+    nlohmann::json l = e;
+    l["frame"] = "body";
+    jsonl += l.dump() + "\n";
+  }
+  jsonl += line2.dump() + "\n";
+  WriteFileAtomic(s.root / "human.jsonl", jsonl);
+  const fs::path out = s.root / "out";
+  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method h --smplx-model {} --out {} --human-samples 2000",
+                                                    (s.root / "human.jsonl").string(), mq.path.string(), out.string())));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto r0 = Record(out, PredStore::Name(0), "h"), r1 = Record(out, PredStore::Name(1), "h"),
+             r2 = Record(out, PredStore::Name(2), "h"), r3 = Record(out, PredStore::Name(3), "h");
+  EXPECT_NEAR(Value(r0, "human_mpjpe_mm"), 50.0, 1e-6);
+  EXPECT_NEAR(Value(r0, "human_mpvpe_mm"), 50.0, 1e-6);
+  EXPECT_NEAR(Value(r0, "human_pa_mpjpe_mm"), 0.0, 1e-6);
+  EXPECT_NEAR(Value(r0, "human_pa_mpvpe_mm"), 0.0, 1e-6);
+  for (const char* k : {"human_mpjpe_mm", "human_mpvpe_mm", "human_pa_mpjpe_mm", "human_pa_mpvpe_mm"}) {
+    EXPECT_NEAR(Value(r1, k), 0.0, 1e-9) << k;
+  }
+  // The reference human's own silhouette against the mask drawn from it; 5 cm at 25 m (f = 1500)
+  // is 3 px off.
+  EXPECT_GT(Value(r1, "iou_human_pred"), 0.98);
+  EXPECT_LT(Value(r0, "iou_human_pred"), Value(r1, "iou_human_pred") - 0.02);
+  // Camera frame: body = cam_from_body⁻¹(F(g) + c2), computed here independently.
+  const body::SmplxOutput fg = mq.model.Forward(g);
+  geometry::Sim3 plus_c2;
+  plus_c2.translation = c2;
+  const geometry::Sim3 body_from_cam = s.cam_from_body.Inverse() * plus_c2;
+  EXPECT_NEAR(Value(r2, "human_mpjpe_mm"), MeanRowDistanceMm(body_from_cam.Apply(fg.joints.topRows(22)), fg.joints.topRows(22)), 1e-6);
+  EXPECT_GT(Value(r2, "human_mpjpe_mm"), 100.0);  // the rotated extrinsic moves the body far
+  EXPECT_NEAR(Value(r2, "human_pa_mpjpe_mm"), 0.0, 1e-6);  // a rigid motion
+  EXPECT_NEAR(Value(r2, "human_pa_mpvpe_mm"), 0.0, 1e-6);
+  // The bent elbow: the errors of the 22 body joints by hand; Procrustes can only lower them.
+  const body::SmplxOutput fb = mq.model.Forward(bent);
+  const double mpjpe = MeanRowDistanceMm(fb.joints.topRows(22), fg.joints.topRows(22));
+  EXPECT_NEAR(Value(r3, "human_mpjpe_mm"), mpjpe, 1e-9);
+  EXPECT_NEAR(Value(r3, "human_mpvpe_mm"), MeanRowDistanceMm(fb.vertices, fg.vertices), 1e-9);
+  EXPECT_GT(mpjpe, 2.0);  // of the 22 joints only the left wrist moves
+  // Procrustes spreads the wrist's error over the joints: above 0, and at most the RMS error
+  // before alignment (the least-squares fit cannot raise it; the mean error can rise).
+  const double rms = 1000 * std::sqrt((fb.joints.topRows(22) - fg.joints.topRows(22)).rowwise().squaredNorm().mean());
+  EXPECT_GT(Value(r3, "human_pa_mpjpe_mm"), 0.5);
+  EXPECT_LE(Value(r3, "human_pa_mpjpe_mm"), rms);
+  // A human-only prediction is covered (no pose error); the summary and reports carry the table.
+  const auto summary = ReadJsonFile(out / "summary.json");
+  EXPECT_EQ(summary["coverage"]["h"]["covered"], 4);
+  EXPECT_NEAR(summary["methods"]["h"]["human_pa_mpjpe_mm"]["median"].get<double>(), 0.0, 1e-6);
+  EXPECT_EQ(summary["config"]["smplx_model"], mq.path.string());
+  EXPECT_THAT(ReadFileToString(out / "report.md"), HasSubstr("## Human (predicted SMPL-X against the sample's, means)"));
+  EXPECT_THAT(ReadFileToString(out / "report.html"), HasSubstr("id=\"human-table\""));
+
+  // Without --smplx-model and $HOI_SMPLX_MODEL: the mannequin, the same figures.
+  const fs::path out2 = s.root / "out2";
+  const RunResult m = RunCommand("env -u HOI_SMPLX_MODEL " + s.Eval(fmt::format("--predictions {} --method h --out {} --no-record --human-samples 2000",
+                                                    (s.root / "human.jsonl").string(), out2.string())));
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_EQ(ReadJsonFile(out2 / "summary.json")["config"]["smplx_model"], "mannequin");
+  EXPECT_NEAR(Value(Record(out2, PredStore::Name(3), "h"), "human_mpjpe_mm"), mpjpe, 1e-9);
+  // A model file that is not there is a fatal error naming it.
+  const RunResult bad = RunCommand(s.Eval(fmt::format("--predictions {} --method h --smplx-model {} --out {} --human-samples 2000",
+                                                      (s.root / "human.jsonl").string(), (s.root / "none.npz").string(),
+                                                      (s.root / "out3").string())));
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr("none.npz"));
+}
+
+TEST(Predictions, SmplxHumanValidation) {
+  const MannequinModel& mq = Mannequin();
+  const PredStore s("human_validate", 3, &mq.model);
+  std::vector<nlohmann::json> e;
+  for (int i = 0; i < s.n; ++i) e.push_back(HumanEntry(PredStore::Name(i), s.human_params, std::nullopt));
+  e[0]["smplx"]["body_pose"] = std::vector<double>(62, 0.0);        // a wrong shape
+  e[1]["smplx"]["root_pose"] = {{0.1, nullptr, 0.0}};                // NaN as a writer without NaN spells it
+  e[2]["smplx"]["lhand_pose"] = {{0.1, 0.2, 0.3, 0.4, 0.5, 0.6}};    // PCA coefficients, not 45 axis-angles
+  const fs::path f = s.WriteJson("human_bad.json", e);
+  const RunResult r = RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), f.string()));
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("toys/s0: " + f.string() + ":predictions[0]: smplx: key 'body_pose' has 62 values, expected 63"));
+  EXPECT_THAT(r.output, HasSubstr("toys/s1: " + f.string() + ":predictions[1]: smplx: key 'root_pose'[1] is not a finite number"));
+  EXPECT_THAT(r.output, HasSubstr("toys/s2: " + f.string() + ":predictions[2]: smplx: key 'lhand_pose' has 6 values, expected 45"));
+}
+
+TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReferenceContact) {
+  const PredStore s("vertex_contact", 3);
+  // The reference contact, computed here: human vertices within 3 cm of the reference-posed
+  // object's surface or inside it (the object overlaps the sphere).
+  std::vector<std::vector<bool>> truth;
+  for (int i = 0; i < s.n; ++i) {
+    const mesh::TriangleMesh posed = s.object.Transformed(s.gt[i]);
+    const geometry::MeshQuery q(posed.vertices, posed.faces);
+    std::vector<bool> t(s.human.NumVertices());
+    int count = 0;
+    for (int v = 0; v < s.human.NumVertices(); ++v) {
+      const Eigen::Vector3d p = s.human.vertices.row(v).transpose();
+      t[v] = (q.Closest(p).point - p).norm() <= 0.03 || q.WindingNumberExact(p) > 0.5;
+      count += t[v];
+    }
+    ASSERT_GT(count, 10) << "sample " << i;
+    ASSERT_LT(count, s.human.NumVertices() / 2);
+    truth.push_back(t);
+  }
+  auto labels = [](const std::vector<bool>& b) {
+    nlohmann::json j = nlohmann::json::array();
+    for (bool x : b) j.push_back(x ? 1 : 0);
+    return j;
+  };
+  // s0 exact; s1: 4 contact vertices missed, 6 non-contact ones predicted (as probabilities);
+  // s2: nothing predicted.
+  std::vector<bool> p1 = truth[1];
+  int missed = 0, extra = 0;
+  for (std::size_t v = 0; v < p1.size(); ++v) {
+    if (p1[v] && missed < 4) {
+      p1[v] = false;
+      ++missed;
+    } else if (!p1[v] && !truth[1][v] && extra < 6 && v % 7 == 0) {
+      p1[v] = true;
+      ++extra;
+    }
+  }
+  ASSERT_EQ(missed, 4);
+  ASSERT_EQ(extra, 6);
+  nlohmann::json l1 = nlohmann::json::array();
+  for (bool x : p1) l1.push_back(x ? 0.75 : 0.2);
+  const int t1 = static_cast<int>(std::count(truth[1].begin(), truth[1].end(), true));
+  const fs::path f = s.WriteJson("vertices.json", {{{"sample", PredStore::Name(0)}, {"contact_vertices", labels(truth[0])}},
+                                                   {{"sample", PredStore::Name(1)}, {"contact_vertices", l1}},
+                                                   {{"sample", PredStore::Name(2)}, {"contact_vertices", labels(std::vector<bool>(truth[2].size()))}}});
+  const fs::path out = s.root / "out";
+  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method v --out {} --contact-vertex-threshold-cm 3",
+                                                    f.string(), out.string())));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto a = Record(out, PredStore::Name(0), "v"), b = Record(out, PredStore::Name(1), "v"), c = Record(out, PredStore::Name(2), "v");
+  EXPECT_DOUBLE_EQ(Value(a, "contact_vertex_f1"), 1.0);
+  EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_tp"), t1 - 4);
+  EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_fp"), 6);
+  EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_fn"), 4);
+  EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_precision"), (t1 - 4.0) / (t1 + 2.0));
+  EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_recall"), (t1 - 4.0) / t1);
+  EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_f1"), 2.0 * (t1 - 4) / (2.0 * (t1 - 4) + 10));
+  EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_precision"), 0.0);  // P = ∅, G ≠ ∅ (schemas/metrics.md §8)
+  EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_recall"), 0.0);
+  EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_f1"), 0.0);
+  const auto summary = ReadJsonFile(out / "summary.json");
+  const int t0 = static_cast<int>(std::count(truth[0].begin(), truth[0].end(), true));
+  const int t2 = static_cast<int>(std::count(truth[2].begin(), truth[2].end(), true));
+  const auto& micro = summary["contact_vertex_micro"]["v"];
+  EXPECT_DOUBLE_EQ(micro["precision"].get<double>(), (t0 + t1 - 4.0) / (t0 + t1 + 2.0));
+  EXPECT_DOUBLE_EQ(micro["recall"].get<double>(), (t0 + t1 - 4.0) / (t0 + t1 + t2));
+  // The threshold matters: at 0 only the vertices inside the object count, fewer than at 3 cm.
+  const RunResult r0 = RunCommand(s.Eval(fmt::format("--predictions {} --method v --out {} --no-record "
+                                                     "--contact-vertex-threshold-cm 0", f.string(), (s.root / "o0").string())));
+  ASSERT_EQ(r0.status, 0) << r0.output;
+  EXPECT_LT(Value(Record(s.root / "o0", PredStore::Name(0), "v"), "contact_vertex_precision"), 1.0);
+  // The validator checks the label count against the human mesh.
+  const fs::path short_file = s.WriteJson("short.json", {{{"sample", PredStore::Name(0)}, {"contact_vertices", {1, 0, 1}}},
+                                                         {{"sample", PredStore::Name(1)}, {"contact_vertices", labels(truth[1])}},
+                                                         {{"sample", PredStore::Name(2)}, {"contact_vertices", {0.5, 2.0}}}});
+  const RunResult v = RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), short_file.string()));
+  EXPECT_EQ(v.status, 3) << v.output;
+  EXPECT_THAT(v.output, HasSubstr(fmt::format("toys/s0: {}:predictions[0]: wrong vertex count: contact_vertices has 3 labels, "
+                                              "the sample's human mesh has {} vertices",
+                                              short_file.string(), s.human.NumVertices())));
+  EXPECT_THAT(v.output, HasSubstr("toys/s2: " + short_file.string() + ":predictions[2]: contact_vertices[1] = 2 is outside [0, 1]"));
+  EXPECT_THAT(v.output, Not(HasSubstr("toys/s1: ")));
+}
+
+TEST(Predictions, SymmetricObjectTurnedByItsSymmetryScoresZeroOnlyWithSymmetry) {
+  // A square box (4-fold about its z axis, centred: the canonical centroid is the origin).
+  const mesh::TriangleMesh box = mesh::MakeBox({0.08, 0.08, 0.2});
+  const PredStore s("symmetry", 2, nullptr, &box);
+  std::vector<nlohmann::json> e;
+  for (int i = 0; i < s.n; ++i) {
+    geometry::Sim3 p = s.gt[i];
+    p.rotation = s.gt[i].rotation * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    e.push_back(PoseEntry(PredStore::Name(i), p));
+  }
+  const fs::path f = s.WriteJson("turned.json", e);
+  WriteFileAtomic(s.root / "sym.json", R"({"toys": {"axis": [0, 0, 1], "order": 4}})");
+  const fs::path with = s.root / "with", without = s.root / "without";
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--predictions {} --method t --out {} --no-record --symmetry {}", f.string(),
+                                          with.string(), (s.root / "sym.json").string()))).status, 0);
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--predictions {} --method t --out {} --no-record", f.string(), without.string()))).status, 0);
+  for (int i = 0; i < s.n; ++i) {
+    EXPECT_NEAR(Value(Record(with, PredStore::Name(i), "t"), "rotation_deg"), 0.0, 1e-6);
+    EXPECT_NEAR(Value(Record(with, PredStore::Name(i), "t"), "mssd_cm"), 0.0, 1e-7);
+    EXPECT_NEAR(Value(Record(without, PredStore::Name(i), "t"), "rotation_deg"), 90.0, 1e-6);
+    EXPECT_GT(Value(Record(without, PredStore::Name(i), "t"), "mssd_cm"), 5.0);
+  }
 }
 
 }  // namespace

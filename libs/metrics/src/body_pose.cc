@@ -31,4 +31,27 @@ BodyPoseErrors ComputeBodyPoseErrors(const geometry::Points& pred_joints,
   return e;
 }
 
+double MeanPointError(const geometry::Points& pred, const geometry::Points& gt) {
+  return RootAlignedMeanError(pred, Eigen::Vector3d::Zero(), gt, Eigen::Vector3d::Zero());
+}
+
+double ProcrustesAlignedMeanError(const geometry::Points& pred, const geometry::Points& gt) {
+  HOI_CHECK(pred.rows() == gt.rows(), "Procrustes-aligned error: {} predicted rows but {} reference rows",
+            pred.rows(), gt.rows());
+  HOI_CHECK(pred.rows() >= 3, "Procrustes-aligned error: {} points, need at least 3", pred.rows());
+  const geometry::Sim3 gt_from_pred = geometry::UmeyamaFit(pred, gt, /*with_scale=*/true);
+  HOI_CHECK(gt_from_pred.IsValid(), "Procrustes-aligned error: no alignment (degenerate points)");
+  return MeanPointError(gt_from_pred.Apply(pred), gt);
+}
+
+HumanPoseErrors ComputeHumanPoseErrors(const geometry::Points& pred_joints, const geometry::Points& pred_vertices,
+                                       const geometry::Points& gt_joints, const geometry::Points& gt_vertices) {
+  HumanPoseErrors e;
+  e.mpjpe_mm = MeanPointError(pred_joints, gt_joints);
+  e.pa_mpjpe_mm = ProcrustesAlignedMeanError(pred_joints, gt_joints);
+  e.mpvpe_mm = MeanPointError(pred_vertices, gt_vertices);
+  e.pa_mpvpe_mm = ProcrustesAlignedMeanError(pred_vertices, gt_vertices);
+  return e;
+}
+
 }  // namespace hoi::metrics

@@ -122,4 +122,29 @@ ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& pred
   return c;
 }
 
+std::vector<bool> GeometricContactVertices(const geometry::Points& human_vertices, const geometry::MeshQuery& object,
+                                           double threshold_m) {
+  HOI_CHECK(std::isfinite(threshold_m) && threshold_m >= 0, "contact vertices: threshold {} m is not >= 0",
+            threshold_m);
+  const Eigen::VectorXd d = object.Distances(human_vertices);
+  std::vector<bool> out(static_cast<std::size_t>(human_vertices.rows()), false);
+  std::vector<Eigen::Index> far;  // only the vertices beyond the threshold need the inside test
+  for (Eigen::Index i = 0; i < human_vertices.rows(); ++i) {
+    if (d[i] <= threshold_m) {
+      out[static_cast<std::size_t>(i)] = true;
+    } else {
+      far.push_back(i);
+    }
+  }
+  if (!far.empty()) {
+    geometry::Points rest(static_cast<Eigen::Index>(far.size()), 3);
+    for (std::size_t k = 0; k < far.size(); ++k) rest.row(static_cast<Eigen::Index>(k)) = human_vertices.row(far[k]);
+    const Eigen::VectorXd w = object.WindingNumbers(rest);
+    for (std::size_t k = 0; k < far.size(); ++k) {
+      if (w[static_cast<Eigen::Index>(k)] > 0.5) out[static_cast<std::size_t>(far[k])] = true;
+    }
+  }
+  return out;
+}
+
 }  // namespace hoi::metrics

@@ -32,6 +32,12 @@ cv::Mat Silhouette(const camera::PinholeCamera& camera, const mesh::TriangleMesh
   return camera::Rasterize(camera, mesh_in_world, options).silhouette;
 }
 
+double MaskIoU(const cv::Mat& silhouette, const cv::Mat& mask, const char* what) {
+  CheckMask(mask, silhouette, what);
+  CheckMask(silhouette, mask, "silhouette");
+  return Iou(silhouette, mask);
+}
+
 ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette,
                                            const cv::Mat& object_silhouette,
                                            const cv::Mat& human_mask, const cv::Mat& object_mask) {

@@ -208,6 +208,20 @@ const std::vector<Column>& ContactPredictionColumns() {
   return c;
 }
 
+const std::vector<Column>& VertexContactColumns() {
+  static const std::vector<Column> c = {{"Vertex precision↑", "contact_vertex_precision", 3},
+                                        {"Vertex recall↑", "contact_vertex_recall", 3},
+                                        {"Vertex F1↑", "contact_vertex_f1", 3}};
+  return c;
+}
+
+const std::vector<Column>& HumanColumns() {
+  static const std::vector<Column> c = {{"MPJPE (mm)↓", "human_mpjpe_mm", 1}, {"PA-MPJPE (mm)↓", "human_pa_mpjpe_mm", 1},
+                                        {"MPVPE (mm)↓", "human_mpvpe_mm", 1}, {"PA-MPVPE (mm)↓", "human_pa_mpvpe_mm", 1},
+                                        {"IoU human (predicted)↑", "iou_human_pred", 4}};
+  return c;
+}
+
 bool AnyHas(const std::map<std::string, MethodSummary>& s, const std::vector<Column>& cols) {
   for (const auto& [m, ms] : s)
     for (const auto& c : cols)
@@ -297,12 +311,15 @@ Summaries SummarizeAll(const std::vector<EvalRecord>& records, const SummaryOpti
       bop.any_mspd = true;
       for (std::size_t k = 0; k < MspdThresholds().size(); ++k) bop.mspd_hits[k] += it->second < MspdThresholds()[k];
     }
-    const auto tp = r.values.find("contact_tp");
-    if (tp != r.values.end()) {
-      ContactCounts& cc = out.contact_micro[r.method];
+    for (const auto& [prefix, micro] : {std::pair{"contact_", &out.contact_micro},
+                                        std::pair{"contact_vertex_", &out.contact_vertex_micro}}) {
+      const std::string p = prefix;
+      const auto tp = r.values.find(p + "tp");
+      if (tp == r.values.end()) continue;
+      ContactCounts& cc = (*micro)[r.method];
       cc.tp += tp->second;
-      cc.fp += r.values.count("contact_fp") ? r.values.at("contact_fp") : 0;
-      cc.fn += r.values.count("contact_fn") ? r.values.at("contact_fn") : 0;
+      cc.fp += r.values.count(p + "fp") ? r.values.at(p + "fp") : 0;
+      cc.fn += r.values.count(p + "fn") ? r.values.at(p + "fn") : 0;
     }
   }
   for (const auto& [a, b] : options.compare) {
@@ -383,10 +400,11 @@ nlohmann::json SummaryToJson(const Summaries& s, const std::vector<EvalRecord>& 
       }
     }
   }
-  if (!s.contact_micro.empty()) {
-    for (const auto& [m, c] : s.contact_micro) {
-      j["contact_micro"][m] = {{"tp", c.tp}, {"fp", c.fp}, {"fn", c.fn},
-                               {"precision", c.precision()}, {"recall", c.recall()}, {"f1", c.f1()}};
+  for (const auto& [key, micro] : {std::pair{"contact_micro", &s.contact_micro},
+                                   std::pair{"contact_vertex_micro", &s.contact_vertex_micro}}) {
+    for (const auto& [m, c] : *micro) {
+      j[key][m] = {{"tp", c.tp}, {"fp", c.fp}, {"fn", c.fn},
+                   {"precision", c.precision()}, {"recall", c.recall()}, {"f1", c.f1()}};
     }
   }
   for (const auto& [m, b] : s.bop) {
@@ -456,6 +474,14 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
   if (AnyHas(summary, ContactPredictionColumns())) {
     out += "## Contact prediction (per-sample means = macro; micro in summary.json)\n\n";
     Table(out, summary, methods, ContactPredictionColumns(), false);
+  }
+  if (AnyHas(summary, VertexContactColumns())) {
+    out += "## Per-vertex contact prediction (per-sample means = macro; micro in summary.json)\n\n";
+    Table(out, summary, methods, VertexContactColumns(), false);
+  }
+  if (AnyHas(summary, HumanColumns())) {
+    out += "## Human (predicted SMPL-X against the sample's, means)\n\n";
+    Table(out, summary, methods, HumanColumns(), false);
   }
   if (AnyHas(summary, BopColumns())) {
     out += "## BOP-style errors (means) and recall areas (AR: mean recall over MSSD 0.05–0.5 × diameter, MSPD 5–50 px)\n\n";
@@ -807,6 +833,13 @@ std::string HtmlReport(const Summaries& all, const std::vector<EvalRecord>& reco
   if (AnyHas(summary, ContactPredictionColumns())) {
     out += "<h2>Contact prediction</h2>\n" +
            HtmlTable("contact-table", summary, methods, ContactPredictionColumns(), false);
+  }
+  if (AnyHas(summary, VertexContactColumns())) {
+    out += "<h2>Per-vertex contact prediction</h2>\n" +
+           HtmlTable("vertex-contact-table", summary, methods, VertexContactColumns(), false);
+  }
+  if (AnyHas(summary, HumanColumns())) {
+    out += "<h2>Human (predicted SMPL-X)</h2>\n" + HtmlTable("human-table", summary, methods, HumanColumns(), false);
   }
   out += "<h2>Error CDFs</h2>\n";
   for (const char* m : {"translation_cm", "rotation_deg", "chamfer_cm", "co2"}) out += CdfSvg(records, methods, m);

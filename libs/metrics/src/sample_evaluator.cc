@@ -27,6 +27,12 @@ const std::vector<std::string>& MetricNames() {
       "registration_rms_mm",
       "contact_precision", "contact_recall", "contact_f1",
       "contact_tp",      "contact_fp",      "contact_fn",
+      // Per-vertex contact labels against the reference pose's contact vertices (§8).
+      "contact_vertex_precision", "contact_vertex_recall", "contact_vertex_f1",
+      "contact_vertex_tp", "contact_vertex_fp", "contact_vertex_fn",
+      // A predicted SMPL-X human against the sample's (§7).
+      "human_mpjpe_mm",  "human_pa_mpjpe_mm", "human_mpvpe_mm",
+      "human_pa_mpvpe_mm", "iou_human_pred",
       // BOP-style (schemas/metrics.md §2b).
       "add_cm",          "adds_cm",         "mssd_cm",
       "mssd_rel",        "mspd_px"};

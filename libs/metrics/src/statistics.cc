@@ -175,6 +175,7 @@ bool LowerIsBetter(const std::string& metric) {
     return metric.size() >= n && metric.compare(metric.size() - n, n, s) == 0;
   };
   return !(starts("iou") || starts("contact_precision") || starts("contact_recall") || starts("contact_f1") ||
+           starts("contact_vertex_precision") || starts("contact_vertex_f1") ||
            starts("recall") || ends("_auc") || ends("_recall"));
 }
 

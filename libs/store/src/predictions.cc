@@ -144,6 +144,40 @@ std::vector<int> ContactPartsOfEntry(const nlohmann::json& j) {
   return {parts.begin(), parts.end()};
 }
 
+// Per-vertex contact labels: numbers in [0, 1] (0/1 labels or probabilities; >= 0.5 is contact).
+std::vector<bool> ContactVerticesOfEntry(const nlohmann::json& j) {
+  if (!j.is_array() || j.empty()) throw Refusal{"contact_vertices must be a non-empty array, one label per human vertex"};
+  std::vector<bool> out(j.size());
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const double v = Number(j[i], fmt::format("contact_vertices[{}]", i));
+    if (v < 0 || v > 1) throw Refusal{fmt::format("contact_vertices[{}] = {} is outside [0, 1]", i, v)};
+    out[i] = v >= 0.5;
+  }
+  return out;
+}
+
+// SMPL-X parameters in the dataset's key layout (body::ParamsFromJson), hands as 45 axis-angle
+// values (PCA coefficients are not accepted: their meaning depends on the model's components).
+HumanPrediction HumanOfEntry(const nlohmann::json& j) {
+  if (!j.is_object()) throw Refusal{"smplx must be an object with the keys of smplx_parameters.json"};
+  HumanPrediction h;
+  try {
+    h.params = body::ParamsFromJson(j, "smplx");
+    if (j.contains("cam_trans")) h.cam_trans = body::CamTranslation(j, "smplx");
+  } catch (const Error& e) {
+    throw Refusal{e.what()};
+  }
+  for (const auto& [key, v] : {std::pair{"lhand_pose", &h.params.lhand_pose}, std::pair{"rhand_pose", &h.params.rhand_pose}}) {
+    if (v->size() != 45) {
+      throw Refusal{fmt::format("smplx: key '{}' has {} values, expected 45 (axis-angle of 15 joints)", key, v->size())};
+    }
+  }
+  for (const auto& [key, v] : {std::pair{"shape", &h.params.betas}, std::pair{"expr", &h.params.expression}}) {
+    if (v->size() > 300) throw Refusal{fmt::format("smplx: key '{}' has {} values, more than any model has", key, v->size())};
+  }
+  return h;
+}
+
 geometry::Sim3 ToBodyFrame(const AnnotationStore& store, const std::string& sample, const geometry::Sim3& pose,
                            PredictionFrame frame) {
   if (frame == PredictionFrame::kBody) return pose;
@@ -254,8 +288,15 @@ void ReadJsonEntries(const AnnotationStore& store, const fs::path& path, Collect
       if (!collector.known.count(sample)) throw Refusal{"extra sample: the store has no sample of this name"};
       if (auto pose = PoseOfEntry(e)) entry.object_from_canonical = ToBodyFrame(store, sample, *pose, entry.frame);
       if (e.contains("contact_parts")) entry.contact_parts = ContactPartsOfEntry(e["contact_parts"]);
-      if (!entry.object_from_canonical && !entry.contact_parts) {
-        throw Refusal{"the entry predicts nothing (no pose: R, t, s or T; no contact_parts)"};
+      if (e.contains("contact_vertices")) entry.contact_vertices = ContactVerticesOfEntry(e["contact_vertices"]);
+      if (e.contains("smplx")) {
+        entry.human = HumanOfEntry(e["smplx"]);
+        if (entry.frame == PredictionFrame::kCamera && !CamFromBody(store.GetAssets(sample), sample)) {
+          throw Refusal{"frame camera: the sample has no camera to convert the human with"};
+        }
+      }
+      if (!entry.object_from_canonical && !entry.contact_parts && !entry.contact_vertices && !entry.human) {
+        throw Refusal{"the entry predicts nothing (no pose: R, t, s or T; no contact_parts, contact_vertices or smplx)"};
       }
       collector.Add(std::move(entry));
     } catch (const Refusal& r) {
@@ -340,6 +381,23 @@ std::optional<geometry::Sim3> CamFromBody(const SampleAssets& assets, const std:
   return out;
 }
 
+geometry::Sim3 HumanBodyFromPrediction(const SampleAssets& assets, const std::string& sample,
+                                       const HumanPrediction& human, PredictionFrame frame) {
+  geometry::Sim3 out;  // identity
+  if (frame == PredictionFrame::kBody) {
+    if (human.cam_trans) {
+      const Eigen::Vector3d sample_cam_trans =
+          assets.smplx_params.is_null() ? Eigen::Vector3d::Zero() : body::CamTranslation(assets.smplx_params, sample);
+      out.translation = *human.cam_trans - sample_cam_trans;
+    }
+    return out;
+  }
+  const auto cam_from_body = CamFromBody(assets, sample);
+  HOI_CHECK(cam_from_body, "sample {}: a camera-frame human needs the sample's camera, and it has none", sample);
+  if (human.cam_trans) out.translation = *human.cam_trans;
+  return cam_from_body->Inverse() * out;
+}
+
 Predictions ReadPredictions(const AnnotationStore& store, const fs::path& path, const PredictionOptions& options) {
   HOI_CHECK(fs::exists(path), "predictions {}: not found", path.string());
   Predictions out;
@@ -380,11 +438,19 @@ ValidationReport ValidatePredictions(const AnnotationStore& store, const Predict
       continue;
     }
     const PredictionEntry& e = it->second;
-    if (!e.object_from_canonical) continue;
+    if (!e.object_from_canonical && !e.contact_vertices) continue;
     try {
       const SampleAssets assets = store.GetAssets(s.name);
       HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", s.name);
-      const Eigen::Vector3d human = VertexCentroid(mesh::ReadMesh(store.Resolve(assets.human_mesh)));
+      const mesh::TriangleMesh human_mesh = mesh::ReadMesh(store.Resolve(assets.human_mesh));
+      if (e.contact_vertices && static_cast<int>(e.contact_vertices->size()) != human_mesh.NumVertices()) {
+        report.problems.push_back({s.name, e.source,
+                                   fmt::format("wrong vertex count: contact_vertices has {} labels, the sample's human "
+                                               "mesh has {} vertices",
+                                               e.contact_vertices->size(), human_mesh.NumVertices())});
+      }
+      if (!e.object_from_canonical) continue;
+      const Eigen::Vector3d human = VertexCentroid(human_mesh);
       const Eigen::Vector3d object =
           *e.object_from_canonical * VertexCentroid(LoadObjectMesh(store, s.name, e.mesh_version));
       const double d = (object - human).norm();
@@ -419,6 +485,12 @@ int ImportPredictions(AnnotationStore& store, const Predictions& predictions, co
     }
   });
   return added;
+}
+
+int NotKeptByImport(const Predictions& predictions) {
+  int n = 0;
+  for (const auto& [name, e] : predictions.entries) n += (e.human || e.contact_vertices) ? 1 : 0;
+  return n;
 }
 
 }  // namespace hoi::store

@@ -60,4 +60,11 @@ struct ContactClassification {
 ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& predicted,
                                        const std::vector<std::vector<int>>& truth);
 
+// Per-vertex contact of a human with an object posed in the same frame (schemas/metrics.md §8,
+// per-vertex labels): vertex i is in contact when its unsigned distance to the object's surface
+// is at most `threshold_m` (metres) or it lies inside the object (winding number > 0.5).
+// `human_vertices` #V×3; the result has #V entries. Throws when threshold_m < 0 or not finite.
+std::vector<bool> GeometricContactVertices(const geometry::Points& human_vertices, const geometry::MeshQuery& object,
+                                           double threshold_m);
+
 }  // namespace hoi::metrics

@@ -25,6 +25,10 @@ ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette,
                                            const cv::Mat& object_silhouette,
                                            const cv::Mat& human_mask, const cv::Mat& object_mask);
 
+// IoU of one silhouette against one mask (CV_8UC1, foreground > 127, the same size; the error
+// names `what`); 0 when both are empty.
+double MaskIoU(const cv::Mat& silhouette, const cv::Mat& mask, const char* what = "mask");
+
 // Rasterizes both meshes (world coordinates) with `camera` and compares with the masks.
 ProjectionIoU ComputeProjectionIoU(const camera::PinholeCamera& camera,
                                    const mesh::TriangleMesh& human_in_world,

@@ -87,6 +87,7 @@ struct Summaries {
   std::map<std::string, std::map<std::string, MethodSummary>> verbs;       // verb → method → …
   std::map<std::string, std::map<std::string, PairedComparison>> comparisons;  // "A vs B" → metric → …
   std::map<std::string, ContactCounts> contact_micro;  // method → summed contact_tp/fp/fn
+  std::map<std::string, ContactCounts> contact_vertex_micro;  // method → summed contact_vertex_tp/fp/fn
   std::map<std::string, BopRecall> bop;                 // method → recall over thresholds
   std::set<std::string> samples;
   int failed_groups = 0;

@@ -3,7 +3,8 @@
 // poses as JSON or JSONL (`R` 3×3, `t` 3, `s`; or a 4×4 `T`), or a folder of posed object
 // meshes in the dataset layout (<category>/<sample>/object_mesh.obj|.ply) whose pose is
 // recovered by similarity registration against the store's canonical mesh; optionally the
-// predicted 34-part contact set per sample. Every pose is converted to the store's convention
+// predicted 34-part contact set or per-vertex contact labels, and the predicted human as SMPL-X
+// parameters in the dataset's key layout. Every pose is converted to the store's convention
 // (object_from_canonical in the body frame) so hoi-eval scores it like a stage of the store,
 // and `hoi-store import-predictions` keeps it as one. Bad entries are refused one by one with
 // the file (and line) and the reason; a broken file as a whole throws hoi::Error naming it.
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "hoi/body/smplx_model.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/store/annotation_store.h"
 
@@ -27,6 +29,18 @@ PredictionFrame ParsePredictionFrame(const std::string& s, const std::string& wh
 // nullopt when the sample has no camera.
 std::optional<geometry::Sim3> CamFromBody(const SampleAssets& assets, const std::string& sample);
 
+// A predicted human: SMPL-X parameters with the keys of the dataset's smplx_parameters.json
+// (root_pose, body_pose 63, lhand_pose/rhand_pose 45 axis-angle values each, jaw_pose, shape,
+// expr, optional leye_pose, reye_pose, transl; values flat or wrapped as [[...]]) and its
+// cam_trans. Placed like the dataset's human: frame body — SmplxModel::Forward(params) plus
+// (cam_trans − the sample's cam_trans) is the body frame (cam_trans absent: the sample's, so
+// the forward pass itself is in the body frame); frame camera — Forward(params) + cam_trans
+// (absent: 0) is the camera frame (HumanBodyFromPrediction).
+struct HumanPrediction {
+  body::SmplxParams params;
+  std::optional<Eigen::Vector3d> cam_trans;  // metres
+};
+
 struct PredictionEntry {
   std::string sample;  // "<category>/<sample_id>"
   std::string source;  // "file:line" or the mesh file
@@ -37,7 +51,19 @@ struct PredictionEntry {
   int mesh_version = 0;             // the object mesh version the pose places (0: the latest)
   std::optional<double> registration_rms_m;  // posed-mesh entries: residual of the registration
   std::optional<std::vector<int>> contact_parts;  // predicted 34-part ids (sorted, unique)
+  // Per-vertex contact labels, one per vertex of the sample's human mesh (h_mesh.obj): true =
+  // contact (the file's 0/1 labels, or probabilities in [0, 1] with >= 0.5 as contact). The
+  // vertex count is checked by ValidatePredictions and at evaluation.
+  std::optional<std::vector<bool>> contact_vertices;
+  std::optional<HumanPrediction> human;  // "smplx"
 };
+
+// Body frame ← frame of the forward pass of `human` (SmplxModel::Forward of human.params, whose
+// transl is already included) for `sample`, by the rules of HumanPrediction: a translation for
+// frame body, cam_from_body⁻¹ ∘ (+cam_trans) for frame camera. Throws hoi::Error when frame camera
+// is asked of a sample without a camera.
+geometry::Sim3 HumanBodyFromPrediction(const SampleAssets& assets, const std::string& sample,
+                                       const HumanPrediction& human, PredictionFrame frame);
 
 struct PredictionProblem {
   std::string sample;   // empty when the entry names no sample
@@ -78,15 +104,21 @@ struct ValidationReport {
 };
 
 // Checks `predictions` against `expected` samples: missing samples, the refusals of reading,
-// and per accepted pose a frame check (posed object centroid within max_body_distance_m of
-// the human mesh's centroid, both in the body frame; loads both meshes).
+// per accepted pose a frame check (posed object centroid within max_body_distance_m of the
+// human mesh's centroid, both in the body frame; loads both meshes), and per entry with
+// per-vertex contact labels their count against the human mesh's vertex count.
 ValidationReport ValidatePredictions(const AnnotationStore& store, const Predictions& predictions,
                                      const std::vector<Sample>& expected, const PredictionOptions& options = {});
 
 // Records every accepted pose as a pose of `stage` (and every contact set as contact parts) by
 // `author` (a run: contact parts of a run are predictions, never annotations), in one
-// transaction (all or nothing). Returns the number of poses added.
+// transaction (all or nothing). Returns the number of poses added. Human predictions and
+// per-vertex contact labels have no table in the store: they are not kept (NotKeptByImport
+// counts the entries that carry them).
 int ImportPredictions(AnnotationStore& store, const Predictions& predictions, const std::string& stage,
                       const Author& author);
+// Accepted entries with a human prediction or per-vertex contact labels, which ImportPredictions
+// does not keep.
+int NotKeptByImport(const Predictions& predictions);
 
 }  // namespace hoi::store
