@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "hoi/core/error.h"
+#include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/metrics/body_pose.h"
 #include "hoi/metrics/contact.h"
@@ -136,6 +137,54 @@ TEST(BodyPose, RootAlignedErrors) {
   EXPECT_THROW(ComputeBodyPoseErrors(pj.topRows(2), pv, joints, verts), Error);
 }
 
+TEST(BodyPose, PlainAndProcrustesAlignedErrorsOfAPredictedHuman) {
+  Points gt(5, 3);
+  gt << 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3, 1, 1, 1;
+  // A similarity of the reference (s = 1.5, 40° about a general axis, moved): plain errors by
+  // hand from the moved rows, Procrustes-aligned errors 0.
+  Sim3 t;
+  t.rotation = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
+  t.translation = {0.3, -0.1, 0.05};
+  t.scale = 1.5;
+  const Points pred = t.Apply(gt);
+  const double plain = 1000 * (pred - gt).rowwise().norm().mean();
+  const HumanPoseErrors e = ComputeHumanPoseErrors(pred, pred, gt, gt);
+  EXPECT_NEAR(e.mpjpe_mm, plain, 1e-9);
+  EXPECT_NEAR(e.mpvpe_mm, plain, 1e-9);
+  EXPECT_GT(plain, 100.0);
+  EXPECT_NEAR(e.pa_mpjpe_mm, 0.0, 1e-9);
+  EXPECT_NEAR(e.pa_mpvpe_mm, 0.0, 1e-9);
+  // A shift of 5 cm: 50 mm plain, 0 aligned.
+  Points shifted = gt;
+  shifted.rowwise() += Eigen::RowVector3d(0.05, 0, 0);
+  EXPECT_NEAR(MeanPointError(shifted, gt), 50.0, 1e-9);
+  EXPECT_NEAR(ProcrustesAlignedMeanError(shifted, gt), 0.0, 1e-9);
+  // One row off: Procrustes cannot remove it, and the aligned RMS stays below the plain RMS.
+  Points off = gt;
+  off(4, 2) += 0.2;
+  const double pa = ProcrustesAlignedMeanError(off, gt);
+  EXPECT_GT(pa, 1.0);
+  EXPECT_LT(pa, 1000 * 0.2 / std::sqrt(5.0));
+  EXPECT_THROW(MeanPointError(gt.topRows(4), gt), Error);
+  EXPECT_THROW(ProcrustesAlignedMeanError(gt.topRows(2), gt.topRows(2)), Error);
+}
+
+TEST(ContactVertices, WithinTheThresholdOrInsideTheObject) {
+  const mesh::TriangleMesh box = mesh::MakeBox({0.5, 0.5, 0.5});  // unit cube at the origin
+  const geometry::MeshQuery q(box.vertices, box.faces);
+  Points v(5, 3);
+  v << 0, 0, 0.52,  // 2 cm above the top face
+      0, 0, 0.56,   // 6 cm above
+      0, 0, 0.2,    // inside, 30 cm from the surface
+      0.5, 0, 0,    // on a face
+      2, 2, 2;      // far
+  const std::vector<bool> at5 = GeometricContactVertices(v, q, 0.05);
+  EXPECT_EQ(at5, (std::vector<bool>{true, false, true, true, false}));
+  const std::vector<bool> at1 = GeometricContactVertices(v, q, 0.01);
+  EXPECT_EQ(at1, (std::vector<bool>{false, false, true, true, false}));
+  EXPECT_THROW(GeometricContactVertices(v, q, -0.01), Error);
+}
+
 TEST(ProjectionIoU, FromSilhouettesKnownAreas) {
   cv::Mat hs = cv::Mat::zeros(10, 20, CV_8UC1), os = hs.clone(), hm = hs.clone(), om = hs.clone();
   hs(cv::Rect(0, 0, 10, 10)) = 255;  // 100 px
@@ -147,6 +196,8 @@ TEST(ProjectionIoU, FromSilhouettesKnownAreas) {
   EXPECT_NEAR(r.object, 1.0, 1e-15);
   EXPECT_NEAR(r.human_object, 100.0 / 200.0, 1e-15);  // sil 150 px, masks 150 px, overlap 100
   EXPECT_THROW(ProjectionIoUFromSilhouettes(hs, os, hm, cv::Mat::zeros(9, 20, CV_8UC1)), Error);
+  EXPECT_NEAR(MaskIoU(hs, hm), r.human, 1e-15);  // one silhouette against one mask
+  EXPECT_THROW(MaskIoU(hs, cv::Mat::zeros(9, 20, CV_8UC1), "person mask"), Error);
 }
 
 TEST(ProjectionIoU, ForegroundIsStrictlyAbove127) {
