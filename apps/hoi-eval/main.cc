@@ -1,7 +1,8 @@
 // hoi-eval: evaluates object poses (stages of an annotation store, or another method's
 // predictions read from files) against a reference stage and writes per-sample JSON/CSV,
 // summary.json (with bootstrap intervals, coverage, paired comparisons), a Markdown and an HTML
-// report in the form of the paper's Tables 1 and 2 with per-category and per-verb breakdowns,
+// report in the form of the paper's Tables 1 and 2 with per-category and per-verb breakdowns
+// (and, for predicted SMPL-X humans and per-vertex contacts, their errors),
 // and an SVG of the error distributions; records the run and its values in the store; gates
 // for CI (--fail-if, --baseline, --require-coverage). `hoi-eval validate` checks a predictions
 // file. Metric definitions: schemas/metrics.md. Runs with no display.
@@ -667,8 +668,10 @@ int ValidateMain(int argc, char** argv) {
       "hoi-eval validate: check a predictions file or posed-mesh folder against a store\n"
       "(schemas/predictions.schema.json): missing and extra samples, NaN/Inf, non-orthonormal R,\n"
       "non-positive scale, wrong vertex counts, meshes that are not posed copies, a frame mismatch\n"
-      "(an object tens of metres from the body in the body frame), duplicate entries. Prints one\n"
-      "line per problem. Exit status: 0 valid, 3 problems found, 1 fatal error (unreadable file)."};
+      "(an object tens of metres from the body in the body frame), duplicate entries, SMPL-X\n"
+      "parameters of the wrong shape or not finite, per-vertex contact labels whose count is not the\n"
+      "human mesh's vertex count. Prints one line per problem. Exit status: 0 valid, 3 problems\n"
+      "found, 1 fatal error (unreadable file)."};
   Args args;
   app.add_option("store", args.store, "annotation store (.hoidb file or postgresql:// URL)")->required();
   app.add_option("--predictions", args.predictions, "predictions: .json, .jsonl or a folder of posed meshes")
@@ -691,7 +694,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "hoi-eval: evaluate object poses against a reference stage: stages of an annotation store\n"
       "(--methods), or another method's predictions read from files (--predictions, --method;\n"
-      "formats in schemas/predictions.schema.json). `hoi-eval validate STORE --predictions PATH`\n"
+      "formats in schemas/predictions.schema.json: object poses, contact parts, per-vertex contact\n"
+      "labels, SMPL-X humans). `hoi-eval validate STORE --predictions PATH`\n"
       "checks such a file first (see `hoi-eval validate --help`).\n"
       "Writes OUT/samples/<sample>.json, OUT/samples.json, OUT/samples.csv, OUT/summary.json\n"
       "(per method, per category and per interaction verb: count, mean and median of every metric\n"
