@@ -5,7 +5,7 @@ target_link_libraries(bench_eval_end_phase PRIVATE hoi::metrics hoi::store SQLit
 hoi_set_warnings(bench_eval_end_phase)
 # hoi-eval at 2,500 samples × 3 methods (issue 16 point 7): the real processes, one run.
 add_executable(bench_eval_scale eval_scale_bench.cc)
-target_link_libraries(bench_eval_scale PRIVATE hoi::store)
+target_link_libraries(bench_eval_scale PRIVATE hoi::store CLI11::CLI11)
 hoi_set_warnings(bench_eval_scale)
 add_dependencies(bench_eval_scale hoi-eval hoi-store hoi-synth)
 target_compile_definitions(bench_eval_scale PRIVATE HOI_EVAL_BINARY="$<TARGET_FILE:hoi-eval>"

@@ -11,6 +11,7 @@
 // Run: build/release/bench/metrics/bench_eval_scale [--samples 2500] [--base 100] [--jobs 2]
 //        [--work DIR]      (default: a temporary folder under $TMPDIR, removed at the end)
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <sys/resource.h>
 
@@ -38,23 +39,6 @@ struct Options {
   std::string work;
 };
 
-Options Parse(int argc, char** argv) {
-  Options o;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i];
-    const std::string v = argv[i + 1];
-    if (k == "--samples") o.samples = std::stoi(v);
-    else if (k == "--base") o.base = std::stoi(v);
-    else if (k == "--jobs") o.jobs = std::stoi(v);
-    else if (k == "--work") o.work = v;
-    else {
-      std::cerr << "unknown option " << k << "\n";
-      std::exit(1);
-    }
-  }
-  return o;
-}
-
 double ChildCpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_CHILDREN, &u);
@@ -79,8 +63,14 @@ int Run(const std::string& cmd, int max_ok = 0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"hoi-eval at S samples × 3 methods (issue 16 point 7); prints one JSON line of figures"};
+  app.add_option("--samples", o.samples, "samples in the grown store")->capture_default_str();
+  app.add_option("--base", o.base, "samples made by hoi-synth before the rows are replicated")->capture_default_str();
+  app.add_option("--jobs", o.jobs, "hoi-eval --jobs (and hoi-synth's)")->capture_default_str();
+  app.add_option("--work", o.work, "work folder, kept (default: a temporary folder, removed)");
+  CLI11_PARSE(app, argc, argv);
   try {
-    const Options o = Parse(argc, argv);
     HOI_CHECK(o.samples >= o.base && o.base > 0 && o.jobs > 0, "need --samples >= --base > 0 and --jobs > 0");
     std::optional<ScopedTempDir> tmp;
     if (o.work.empty()) tmp.emplace("hoi_bench_eval_scale");
