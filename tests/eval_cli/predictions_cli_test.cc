@@ -726,6 +726,12 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
                                               short_file.string(), s.human.NumVertices())));
   EXPECT_THAT(v.output, HasSubstr("toys/s2: " + short_file.string() + ":predictions[2]: contact_vertices[1] = 2 is outside [0, 1]"));
   EXPECT_THAT(v.output, Not(HasSubstr("toys/s1: ")));
+  // The store has no place for per-vertex labels: import-predictions says so and keeps nothing of them.
+  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage v", kStoreTool, s.db.string(), f.string()));
+  EXPECT_EQ(imp.status, 0) << imp.output;
+  EXPECT_THAT(imp.output, HasSubstr("\"not_kept\": 3"));
+  EXPECT_THAT(imp.output, HasSubstr("\"poses\": 0"));
+  EXPECT_THAT(imp.output, HasSubstr("3 entries carry SMPL-X humans or per-vertex contact labels, which the store does not keep"));
 }
 
 TEST(Predictions, SymmetricObjectTurnedByItsSymmetryScoresZeroOnlyWithSymmetry) {
