@@ -165,7 +165,8 @@ struct PoseSources {
 };
 
 // <prefix>tp/fp/fn and <prefix>precision/recall/f1 (schemas/metrics.md §8, its empty-set rules).
-void AddContactCounts(const std::string& prefix, const metrics::ContactCounts& c, std::map<std::string, double>& values) {
+void AddContactCounts(const std::string& prefix, const metrics::ContactCounts& c,
+                      std::map<std::string, double>& values) {
   values[prefix + "tp"] = c.tp;
   values[prefix + "fp"] = c.fp;
   values[prefix + "fn"] = c.fn;
@@ -196,8 +197,10 @@ void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::
   const std::vector<bool> truth = metrics::GeometricContactVertices(human.vertices, query, threshold_m);
   metrics::ContactCounts c;
   for (std::size_t i = 0; i < truth.size(); ++i) {
-    if (predicted[i]) (truth[i] ? c.tp : c.fp) += 1;
-    else if (truth[i]) c.fn += 1;
+    if (predicted[i])
+      (truth[i] ? c.tp : c.fp) += 1;
+    else if (truth[i])
+      c.fn += 1;
   }
   AddContactCounts("contact_vertex_", c, values);
 }
@@ -223,8 +226,10 @@ void AddHumanPrediction(const body::SmplxModel& model, const store::SampleAssets
     if (gt.vertices.rows() == data.human.NumVertices()) {
       const double off = (gt.vertices - data.human.vertices).rowwise().norm().maxCoeff();
       if (off > 0.01) {
-        spdlog::warn("sample {}: the SMPL-X model {} puts the reference human up to {:.1f} cm off its human mesh: "
-                     "is it the dataset's model?", name, model.SourcePath().string(), 100 * off);
+        spdlog::warn(
+            "sample {}: the SMPL-X model {} puts the reference human up to {:.1f} cm off its human mesh: "
+            "is it the dataset's model?",
+            name, model.SourcePath().string(), 100 * off);
       }
     }
     if (!data.camera || data.human_mask.empty()) {
@@ -234,7 +239,8 @@ void AddHumanPrediction(const body::SmplxModel& model, const store::SampleAssets
     mesh::TriangleMesh posed;
     posed.vertices = pred_vertices;
     posed.faces = model.FaceIndices();
-    r.values["iou_human_pred"] = metrics::MaskIoU(metrics::Silhouette(*data.camera, posed), data.human_mask, "person mask");
+    r.values["iou_human_pred"] =
+        metrics::MaskIoU(metrics::Silhouette(*data.camera, posed), data.human_mask, "person mask");
   } catch (const std::exception& ex) {
     r.errors.push_back(fmt::format("human: {}", ex.what()));
   }
@@ -353,7 +359,8 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
       const auto pose = sources.Pose(st, name, method);
       if (!pose) {
         // An entry that predicts no pose (contacts or a human only) is covered: no pose error.
-        if (!(sources.IsPrediction(method) && sources.Entry(name))) r.errors.push_back(sources.MissingMessage(name, method));
+        if (!(sources.IsPrediction(method) && sources.Entry(name)))
+          r.errors.push_back(sources.MissingMessage(name, method));
         job.records.push_back(std::move(r));
         continue;
       }
@@ -506,16 +513,27 @@ int Run(const Args& args) {
   std::optional<nlohmann::json> baseline;
   if (!args.baseline.empty()) baseline = ReadJsonFile(args.baseline);  // read before the work: fail early
 
-  nlohmann::json config = {{"methods", methods},         {"reference", args.reference}, {"mesh_version", args.mesh_version},
-                           {"squash", args.squash},      {"contact_sum", args.contact_sum},
+  nlohmann::json config = {{"methods", methods},
+                           {"reference", args.reference},
+                           {"mesh_version", args.mesh_version},
+                           {"squash", args.squash},
+                           {"contact_sum", args.contact_sum},
                            {"contact_annotator", args.contact_annotator},
-                           {"precheck", !args.no_precheck}, {"grid_collision", args.grid_collision}, {"chamfer_samples", args.chamfer_samples},
-                           {"human_samples", args.human_samples}, {"seed", args.seed},
-                           {"part_map", part_map_path},   {"part_map_version", part_map ? part_map->version : ""},
-                           {"samples", samples.size()},   {"jobs", args.jobs},
-                           {"predictions", args.predictions}, {"predictions_method", args.predictions.empty() ? "" : args.method},
-                           {"bootstrap", args.bootstrap}, {"bootstrap_seed", args.bootstrap_seed},
-                           {"symmetry", args.symmetry}, {"smplx_model", smplx_path},
+                           {"precheck", !args.no_precheck},
+                           {"grid_collision", args.grid_collision},
+                           {"chamfer_samples", args.chamfer_samples},
+                           {"human_samples", args.human_samples},
+                           {"seed", args.seed},
+                           {"part_map", part_map_path},
+                           {"part_map_version", part_map ? part_map->version : ""},
+                           {"samples", samples.size()},
+                           {"jobs", args.jobs},
+                           {"predictions", args.predictions},
+                           {"predictions_method", args.predictions.empty() ? "" : args.method},
+                           {"bootstrap", args.bootstrap},
+                           {"bootstrap_seed", args.bootstrap_seed},
+                           {"symmetry", args.symmetry},
+                           {"smplx_model", smplx_path},
                            {"contact_vertex_threshold_cm", args.contact_vertex_threshold_cm}};
   std::string run_id;
   if (!args.no_record) run_id = st.BeginRun("hoi-eval", config, Version());

@@ -499,13 +499,17 @@ int main(int argc, char** argv) {
       store.FinishRun(run, predictions.problems.empty() ? "ok" : "ok_with_errors");
       const int not_kept = hoi::store::NotKeptByImport(predictions);
       if (not_kept > 0) {
-        std::cerr << fmt::format("{}: {} entries carry SMPL-X humans or per-vertex contact labels, which the store "
-                                 "does not keep; evaluate them with hoi-eval --predictions\n",
-                                 dataset_dir, not_kept);
+        std::cerr << fmt::format(
+            "{}: {} entries carry SMPL-X humans or per-vertex contact labels, which the store "
+            "does not keep; evaluate them with hoi-eval --predictions\n",
+            dataset_dir, not_kept);
       }
-      fmt::print("{}\n", nlohmann::json{{"stage", pred_stage}, {"poses", added},
-                                        {"entries", predictions.entries.size()}, {"not_kept", not_kept},
-                                        {"refused", refused}, {"run", run}}
+      fmt::print("{}\n", nlohmann::json{{"stage", pred_stage},
+                                        {"poses", added},
+                                        {"entries", predictions.entries.size()},
+                                        {"not_kept", not_kept},
+                                        {"refused", refused},
+                                        {"run", run}}
                              .dump(2));
       return predictions.problems.empty() ? kExitOk : kExitPartial;
     }

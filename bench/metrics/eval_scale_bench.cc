@@ -11,10 +11,10 @@
 // Run: build/release/bench/metrics/bench_eval_scale [--samples 2500] [--base 100] [--jobs 2]
 //        [--work DIR]      (default: a temporary folder under $TMPDIR, removed at the end)
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <sys/resource.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>

@@ -36,8 +36,8 @@ double MeanPointError(const geometry::Points& pred, const geometry::Points& gt) 
 }
 
 double ProcrustesAlignedMeanError(const geometry::Points& pred, const geometry::Points& gt) {
-  HOI_CHECK(pred.rows() == gt.rows(), "Procrustes-aligned error: {} predicted rows but {} reference rows",
-            pred.rows(), gt.rows());
+  HOI_CHECK(pred.rows() == gt.rows(), "Procrustes-aligned error: {} predicted rows but {} reference rows", pred.rows(),
+            gt.rows());
   HOI_CHECK(pred.rows() >= 3, "Procrustes-aligned error: {} points, need at least 3", pred.rows());
   const geometry::Sim3 gt_from_pred = geometry::UmeyamaFit(pred, gt, /*with_scale=*/true);
   HOI_CHECK(gt_from_pred.IsValid(), "Procrustes-aligned error: no alignment (degenerate points)");

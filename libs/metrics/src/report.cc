@@ -216,8 +216,10 @@ const std::vector<Column>& VertexContactColumns() {
 }
 
 const std::vector<Column>& HumanColumns() {
-  static const std::vector<Column> c = {{"MPJPE (mm)↓", "human_mpjpe_mm", 1}, {"PA-MPJPE (mm)↓", "human_pa_mpjpe_mm", 1},
-                                        {"MPVPE (mm)↓", "human_mpvpe_mm", 1}, {"PA-MPVPE (mm)↓", "human_pa_mpvpe_mm", 1},
+  static const std::vector<Column> c = {{"MPJPE (mm)↓", "human_mpjpe_mm", 1},
+                                        {"PA-MPJPE (mm)↓", "human_pa_mpjpe_mm", 1},
+                                        {"MPVPE (mm)↓", "human_mpvpe_mm", 1},
+                                        {"PA-MPVPE (mm)↓", "human_pa_mpvpe_mm", 1},
                                         {"IoU human (predicted)↑", "iou_human_pred", 4}};
   return c;
 }
@@ -311,8 +313,8 @@ Summaries SummarizeAll(const std::vector<EvalRecord>& records, const SummaryOpti
       bop.any_mspd = true;
       for (std::size_t k = 0; k < MspdThresholds().size(); ++k) bop.mspd_hits[k] += it->second < MspdThresholds()[k];
     }
-    for (const auto& [prefix, micro] : {std::pair{"contact_", &out.contact_micro},
-                                        std::pair{"contact_vertex_", &out.contact_vertex_micro}}) {
+    for (const auto& [prefix, micro] :
+         {std::pair{"contact_", &out.contact_micro}, std::pair{"contact_vertex_", &out.contact_vertex_micro}}) {
       const std::string p = prefix;
       const auto tp = r.values.find(p + "tp");
       if (tp == r.values.end()) continue;
@@ -400,11 +402,11 @@ nlohmann::json SummaryToJson(const Summaries& s, const std::vector<EvalRecord>& 
       }
     }
   }
-  for (const auto& [key, micro] : {std::pair{"contact_micro", &s.contact_micro},
-                                   std::pair{"contact_vertex_micro", &s.contact_vertex_micro}}) {
+  for (const auto& [key, micro] :
+       {std::pair{"contact_micro", &s.contact_micro}, std::pair{"contact_vertex_micro", &s.contact_vertex_micro}}) {
     for (const auto& [m, c] : *micro) {
-      j[key][m] = {{"tp", c.tp}, {"fp", c.fp}, {"fn", c.fn},
-                   {"precision", c.precision()}, {"recall", c.recall()}, {"f1", c.f1()}};
+      j[key][m] = {{"tp", c.tp},           {"fp", c.fp},  {"fn", c.fn}, {"precision", c.precision()},
+                   {"recall", c.recall()}, {"f1", c.f1()}};
     }
   }
   for (const auto& [m, b] : s.bop) {

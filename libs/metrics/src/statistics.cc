@@ -175,8 +175,8 @@ bool LowerIsBetter(const std::string& metric) {
     return metric.size() >= n && metric.compare(metric.size() - n, n, s) == 0;
   };
   return !(starts("iou") || starts("contact_precision") || starts("contact_recall") || starts("contact_f1") ||
-           starts("contact_vertex_precision") || starts("contact_vertex_f1") ||
-           starts("recall") || ends("_auc") || ends("_recall"));
+           starts("contact_vertex_precision") || starts("contact_vertex_f1") || starts("recall") || ends("_auc") ||
+           ends("_recall"));
 }
 
 PairedComparison ComparePaired(const std::vector<double>& a, const std::vector<double>& b, bool lower_is_better) {

@@ -1,17 +1,17 @@
 // Contact distance, Co², contact classification, body-pose errors, projection IoU and the
 // per-sample evaluator (schemas/metrics.md §4–8).
+#include "hoi/metrics/contact.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/core/error.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/metrics/body_pose.h"
-#include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/metrics/sample_evaluator.h"

@@ -146,7 +146,8 @@ std::vector<int> ContactPartsOfEntry(const nlohmann::json& j) {
 
 // Per-vertex contact labels: numbers in [0, 1] (0/1 labels or probabilities; >= 0.5 is contact).
 std::vector<bool> ContactVerticesOfEntry(const nlohmann::json& j) {
-  if (!j.is_array() || j.empty()) throw Refusal{"contact_vertices must be a non-empty array, one label per human vertex"};
+  if (!j.is_array() || j.empty())
+    throw Refusal{"contact_vertices must be a non-empty array, one label per human vertex"};
   std::vector<bool> out(j.size());
   for (std::size_t i = 0; i < j.size(); ++i) {
     const double v = Number(j[i], fmt::format("contact_vertices[{}]", i));
@@ -167,13 +168,16 @@ HumanPrediction HumanOfEntry(const nlohmann::json& j) {
   } catch (const Error& e) {
     throw Refusal{e.what()};
   }
-  for (const auto& [key, v] : {std::pair{"lhand_pose", &h.params.lhand_pose}, std::pair{"rhand_pose", &h.params.rhand_pose}}) {
+  for (const auto& [key, v] :
+       {std::pair{"lhand_pose", &h.params.lhand_pose}, std::pair{"rhand_pose", &h.params.rhand_pose}}) {
     if (v->size() != 45) {
-      throw Refusal{fmt::format("smplx: key '{}' has {} values, expected 45 (axis-angle of 15 joints)", key, v->size())};
+      throw Refusal{
+          fmt::format("smplx: key '{}' has {} values, expected 45 (axis-angle of 15 joints)", key, v->size())};
     }
   }
   for (const auto& [key, v] : {std::pair{"shape", &h.params.betas}, std::pair{"expr", &h.params.expression}}) {
-    if (v->size() > 300) throw Refusal{fmt::format("smplx: key '{}' has {} values, more than any model has", key, v->size())};
+    if (v->size() > 300)
+      throw Refusal{fmt::format("smplx: key '{}' has {} values, more than any model has", key, v->size())};
   }
   return h;
 }
@@ -296,7 +300,8 @@ void ReadJsonEntries(const AnnotationStore& store, const fs::path& path, Collect
         }
       }
       if (!entry.object_from_canonical && !entry.contact_parts && !entry.contact_vertices && !entry.human) {
-        throw Refusal{"the entry predicts nothing (no pose: R, t, s or T; no contact_parts, contact_vertices or smplx)"};
+        throw Refusal{
+            "the entry predicts nothing (no pose: R, t, s or T; no contact_parts, contact_vertices or smplx)"};
       }
       collector.Add(std::move(entry));
     } catch (const Refusal& r) {
