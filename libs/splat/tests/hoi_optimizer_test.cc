@@ -97,6 +97,42 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
   EXPECT_EQ(r.render_side_final.type(), CV_8UC3);
 }
 
+// Cancel is checked before every iteration: a cancel from the progress callback (as a window's
+// Cancel button sets it from another thread) stops the run after that iteration, with the pose
+// reached so far; a token cancelled before the start runs no iteration and moves nothing.
+TEST(HoiOptimizer, CancelStopsBeforeTheNextIteration) {
+  const Scene s = MakeScene();
+  OptimizerInput in = InputFor(s);
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
+  CancelToken cancel;
+  int calls = 0;
+  const OptimizerResult r = OptimizeHoi(
+      in, SmallConfig(),
+      [&](std::size_t done, std::size_t total, const std::string&) {
+        ++calls;
+        EXPECT_EQ(total, 40u);
+        if (done == 7) cancel.Cancel();
+      },
+      cancel);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_EQ(calls, 7);
+  EXPECT_EQ(r.losses.size(), 7u);
+  EXPECT_GT((r.delta.translation).norm(), 0.0);  // seven iterations moved the object
+  EXPECT_EQ(r.render_final.size(), cv::Size(128, 96));
+
+  CancelToken before;
+  before.Cancel();
+  calls = 0;
+  const OptimizerResult none =
+      OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; }, before);
+  EXPECT_TRUE(none.cancelled);
+  EXPECT_EQ(calls, 0);
+  EXPECT_TRUE(none.losses.empty());
+  EXPECT_LT((none.delta.translation).norm(), 1e-12);
+  EXPECT_LT((none.delta.rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(none.delta.scale, 1.0);
+}
+
 // The ball partly BEHIND the "human" (a dense ellipsoid, one Gaussian per vertex like the
 // SMPL-X body): the object mask is the ball's visible part only.
 Scene MakeOccludedScene() {

@@ -148,6 +148,11 @@ struct OptimizerResult {
 };
 
 // Runs the optimizer with a full config (DefaultOptimizerConfig() merged with overrides).
+// `progress` is called after every iteration (done = iterations finished, total = stage1 +
+// stage2) on the calling thread. `cancel` is checked before every iteration (it may be set from
+// any thread, or from `progress`): a cancelled run stops there and returns the pose reached so
+// far with cancelled = true and the losses of the iterations done (none when cancelled before
+// the first: delta is then the identity).
 // Throws hoi::Error on invalid inputs (sizes, empty masks, bad config values).
 OptimizerResult OptimizeHoi(const OptimizerInput& input, const nlohmann::json& config,
                             const ProgressCallback& progress = {}, const CancelToken& cancel = {});
