@@ -8,9 +8,12 @@
 #include <QHBoxLayout>
 #include <QInputDialog>
 #include <QMenuBar>
+#include <QMessageBox>
 #include <QMouseEvent>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QStatusBar>
+#include <QTime>
 #include <QVBoxLayout>
 
 #include <opencv2/imgproc.hpp>
@@ -23,6 +26,8 @@
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/log.h"
+#include "hoi/core/thread_pool.h"
 #include "hoi/gui/annotation_window.h"
 #include "hoi/gui/review_panel.h"
 #include "hoi/gui/queue_scorer.h"
@@ -32,6 +37,7 @@
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
+#include "hoi/splat/hoi_optimizer.h"
 
 namespace hoi::align {
 
@@ -122,14 +128,34 @@ camera::PinholeCamera Cropped(const camera::PinholeCamera& cam, const cv::Rect& 
   return c;
 }
 
-// The queue's ordering figure: human+object IoU of the starting pose, at 256 px.
+// The object's silhouette (photo size), rasterized only over its projected bounding box (the
+// same pixel centres, the principal point shifted by whole pixels; only a centre lying within
+// rounding error, about 1e-12 px, of an edge could be decided differently from a whole-photo
+// rasterization), then placed in a photo-sized mask.
+cv::Mat ObjectSilhouette(const camera::PinholeCamera& cam, const mesh::TriangleMesh& obj) {
+  camera::RasterOptions ro;
+  ro.num_threads = 0;
+  ro.compute_barycentric = false;  // the silhouette is all the IoU needs
+  const std::optional<cv::Rect> roi = ProjectedBounds(cam, obj.vertices, 1);
+  if (!roi) return camera::Rasterize(cam, obj, ro).silhouette;
+  cv::Mat silhouette = cv::Mat::zeros(cam.height, cam.width, CV_8UC1);
+  if (roi->area() > 0) camera::Rasterize(Cropped(cam, *roi), obj, ro).silhouette.copyTo(silhouette(*roi));
+  return silhouette;
+}
+
+cv::Mat HumanSilhouette(const gui::SampleScene& sc) {
+  return sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
+                                : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
+}
+
+// The queue's ordering figure: human+object IoU of the starting pose, computed as the readout
+// computes it (the list shows what the readout shows on opening).
 double StartIoU(const store::AnnotationStore& store, const std::string& sample) {
   const gui::SampleScene sc = gui::LoadSampleScene(store, sample, StagePreference());
-  const camera::PinholeCamera small = sc.camera.Rescaled(256);
-  cv::Mat hm, om;
-  cv::resize(sc.person_mask, hm, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
-  cv::resize(sc.object_mask, om, cv::Size(small.width, small.height), 0, 0, cv::INTER_NEAREST);
-  return metrics::ComputeProjectionIoU(small, sc.human, sc.ObjectInWorld(sc.ObjectPose()), hm, om).human_object;
+  return metrics::ProjectionIoUFromSilhouettes(HumanSilhouette(sc),
+                                               ObjectSilhouette(sc.camera, sc.ObjectInWorld(sc.ObjectPose())),
+                                               sc.person_mask, sc.object_mask)
+      .human_object;
 }
 
 }  // namespace
@@ -165,6 +191,7 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent)
 }
 
 AlignWindow::~AlignWindow() {
+  StopRefine();  // the worker uses the scene
   // The pose in progress goes to the draft before anything closes.
   if (draft_dirty_) WriteDraft();
   // Release the lease while the store is still open (children die after the members).
@@ -172,6 +199,7 @@ AlignWindow::~AlignWindow() {
 }
 
 void AlignWindow::closeEvent(QCloseEvent* event) {
+  StopRefine();
   FlushUpdates();
   QMainWindow::closeEvent(event);
 }
@@ -188,6 +216,11 @@ void AlignWindow::BuildUi() {
     queue_->SetBaseFilter(f);
   }
   queue_->SetOrder([this](std::vector<store::Sample>& s) { OrderQueue(s); });
+  // Each row's figure, as the readout writes it (the latest figures: background scores, saves).
+  queue_->SetRowNote([this](const std::string& sample) {
+    const auto it = iou_cache_.find(sample);
+    return it == iou_cache_.end() ? QString() : tr("human+obj IoU %1").arg(it->second, 0, 'f', 4);
+  });
   queue_->SetReviewTask(kTask, options_.review);
   review_ = new gui::ReviewPanel(this, store_.get(), queue_, kTask, Q(options_.annotator), options_.review);
   connect(review_, &gui::ReviewPanel::message, this, [this](const QString& m) { Status(m); });
@@ -198,13 +231,15 @@ void AlignWindow::BuildUi() {
   auto* central = new QWidget(this);
   setCentralWidget(central);
   main_view_ = new gui::ImageView(central);
-  main_view_->SetCaption(tr("photo: human (orange) and object (cyan)"));
+  main_view_->SetCaption(tr("photo: human (orange), object (cyan), refined (magenta)"));
+  main_view_->setMinimumSize(100, 75);
   auto* novel_row = new QHBoxLayout;
   const char* captions[] = {"side", "top", "back"};
   for (int i = 0; i < 3; ++i) {
     novel_[i] = new gui::ImageView(central);
     novel_[i]->SetCaption(tr("%1 view (drag to move the object)").arg(captions[i]));
     novel_[i]->setObjectName(QStringLiteral("novel_%1").arg(captions[i]));
+    novel_[i]->setMinimumSize(40, 30);  // three in a row still fit a 640 px wide window
     novel_[i]->installEventFilter(new DragFilter(
         novel_[i], [this, i] { BeginDrag(i); }, [this, i](const QPointF& a, const QPointF& b) { DragInView(i, a, b); },
         [this, i] { EndDrag(i); }));
@@ -214,8 +249,11 @@ void AlignWindow::BuildUi() {
   left->addWidget(main_view_, 3);
   left->addLayout(novel_row, 2);
 
-  // Controls.
-  auto* controls = new QVBoxLayout;
+  // Controls: a scrollable panel, under the readout, Save and Refine, which always stay in view
+  // (the window fits 1280×720, and 640×360 at QT_SCALE_FACTOR=2).
+  auto* panel = new QWidget;
+  auto* controls = new QVBoxLayout(panel);
+  controls->setContentsMargins(0, 0, 0, 0);
   auto* display = new QGroupBox(tr("Display"), central);
   auto* dl = new QGridLayout(display);
   show_wire_ = new QCheckBox(tr("wireframe (G)"), display);
@@ -297,33 +335,51 @@ void AlignWindow::BuildUi() {
   }
   controls->addWidget(numbers);
 
-  auto* actions = new QHBoxLayout;
+  auto* actions = new QGridLayout;
   auto* undo = new QPushButton(tr("Undo"), central);
   auto* redo = new QPushButton(tr("Redo"), central);
   auto* reset = new QPushButton(tr("Reset"), central);
-  auto* save = new QPushButton(tr("Save (Ctrl+S)"), central);
+  save_button_ = new QPushButton(tr("Save (Ctrl+S)"), central);
+  save_button_->setObjectName("save");
   connect(undo, &QPushButton::clicked, this, [this] { Undo(); });
   connect(redo, &QPushButton::clicked, this, [this] { Redo(); });
   connect(reset, &QPushButton::clicked, this, [this] { ResetPose(); });
-  connect(save, &QPushButton::clicked, this, [this] { Save(); });
-  for (QPushButton* b : {undo, redo, reset, save}) actions->addWidget(b);
-  controls->addLayout(actions);
+  connect(save_button_, &QPushButton::clicked, this, [this] { Save(); });
+  actions->addWidget(undo, 0, 0);
+  actions->addWidget(redo, 0, 1);
+  actions->addWidget(reset, 1, 0);
+  actions->addWidget(save_button_, 1, 1);
+  // Refine: one button (Cancel while running), the progress, and the candidate's decision.
+  auto* refine = new QGridLayout;
+  refine_button_ = new QPushButton(tr("Refine"), central);
+  refine_button_->setObjectName("refine");
+  refine_button_->setToolTip(tr("Ctrl+R: runs the HOI-Gaussian optimizer (as hoi-optimize) from the current pose"));
+  connect(refine_button_, &QPushButton::clicked, this, [this] { refine_running() ? CancelRefine() : (void)StartRefine(); });
+  refine_progress_ = new QProgressBar(central);
+  refine_progress_->setObjectName("refine_progress");
+  refine_progress_->setRange(0, 1);
+  refine_progress_->setValue(0);
+  refine_progress_->setFormat(tr("%v / %m"));
+  accept_candidate_ = new QPushButton(tr("Accept"), central);
+  accept_candidate_->setObjectName("accept_candidate");
+  accept_candidate_->setToolTip(tr("Ctrl+Return: the refined pose becomes the pose (one undoable step)"));
+  discard_candidate_ = new QPushButton(tr("Discard"), central);
+  discard_candidate_->setObjectName("discard_candidate");
+  discard_candidate_->setToolTip(tr("Esc on the photo or a view: drop the refined pose"));
+  connect(accept_candidate_, &QPushButton::clicked, this, [this] { AcceptCandidate(); });
+  connect(discard_candidate_, &QPushButton::clicked, this, [this] { DiscardCandidate(); });
+  refine->addWidget(refine_button_, 0, 0);
+  refine->addWidget(refine_progress_, 0, 1);
+  refine->addWidget(accept_candidate_, 1, 0);
+  refine->addWidget(discard_candidate_, 1, 1);
   // "Cannot annotate": a flag with a reason, shown while set, cleared by its button.
   auto* flag_row = new QHBoxLayout;
-  auto* cannot = new QPushButton(tr("Cannot annotate…"), central);
+  auto* cannot = new QPushButton(tr("Cannot annotate… (Ctrl+K)"), central);
   cannot->setObjectName("cannot_annotate");
   clear_flag_ = new QPushButton(tr("Clear flag"), central);
   clear_flag_->setObjectName("clear_cannot_annotate");
   clear_flag_->setEnabled(false);
-  connect(cannot, &QPushButton::clicked, this, [this] {
-    if (!scene_) return;
-    const auto current = cannot_annotate();
-    bool ok = false;
-    const QString reason = QInputDialog::getText(this, tr("Cannot annotate"),
-                                                 tr("Why can this sample not be aligned? (required)"),
-                                                 QLineEdit::Normal, current ? Q(current->reason) : QString(), &ok);
-    if (ok) MarkCannotAnnotate(reason);
-  });
+  connect(cannot, &QPushButton::clicked, this, [this] { AskCannotAnnotate(); });
   connect(clear_flag_, &QPushButton::clicked, this, [this] { ClearCannotAnnotate(); });
   flag_row->addWidget(cannot);
   flag_row->addWidget(clear_flag_);
@@ -335,27 +391,71 @@ void AlignWindow::BuildUi() {
   flag_label_->hide();
   controls->addWidget(flag_label_);
   readout_label_ = new QLabel(central);
-  readout_label_->setWordWrap(true);
-  readout_label_->setStyleSheet("font-family: monospace; font-size: 12pt;");
+  readout_label_->setObjectName("readout");
+  readout_label_->setStyleSheet("font-family: monospace; font-size: 9pt;");
+  readout_label_->setWordWrap(true);  // a narrow window wraps it rather than cutting it
+  readout_label_->setToolTip(tr("collision and contact are fractions of the object's size; \"…\": still the "
+                                "previous pose's (the update follows)"));
+  readout_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   pose_label_ = new QLabel(central);
   pose_label_->setWordWrap(true);
-  readout_label_->setMinimumHeight(3 * readout_label_->fontMetrics().height() + 8);
-  left->addWidget(readout_label_);  // under the novel views, where there is room
   controls->addWidget(pose_label_);
   controls->addStretch(1);
+  auto* scroll = new QScrollArea(central);
+  scroll->setObjectName("side_panel");
+  scroll->setWidget(panel);
+  scroll->setWidgetResizable(true);
+  scroll->setFrameShape(QFrame::NoFrame);
+  scroll->setMinimumHeight(40);
+  auto* right = new QVBoxLayout;
+  right->addWidget(readout_label_);
+  right->addLayout(actions);
+  right->addLayout(refine);
+  right->addWidget(scroll, 1);
 
   auto* layout = new QHBoxLayout(central);
+  layout->setContentsMargins(4, 4, 4, 4);
   layout->addLayout(left, 3);
-  layout->addLayout(controls, 1);
+  layout->addLayout(right, 1);
 
   auto* settings = menuBar()->addMenu(tr("&Settings"));
   settings->addAction(tr("Keyboard shortcuts…"), this, [this] { shortcuts_->ShowSettingsDialog(); });
   scoring_label_ = new QLabel(this);
   statusBar()->addPermanentWidget(scoring_label_);
+  autosave_label_ = new QLabel(this);
+  autosave_label_->setObjectName("autosave_indicator");
+  statusBar()->addPermanentWidget(autosave_label_);
+  SetAutosaveText(tr("autosave: nothing to save"));
+  // Enter in a pose field applies it and Escape reverts it; both give the keyboard back to the
+  // photo, so the movement keys work again.
+  for (QDoubleSpinBox* f : fields_) {
+    f->installEventFilter(this);
+    if (auto* edit = f->findChild<QLineEdit*>()) edit->installEventFilter(this);
+  }
+  UpdateRefineUi();
   statusBar()->showMessage(tr("F1: keyboard shortcuts"));
   main_view_->setFocusPolicy(Qt::StrongFocus);
   for (gui::ImageView* v : novel_) v->setFocusPolicy(Qt::StrongFocus);
   resize(1500, 950);
+}
+
+bool AlignWindow::eventFilter(QObject* watched, QEvent* event) {
+  if (event->type() == QEvent::KeyPress) {
+    auto* field = qobject_cast<QDoubleSpinBox*>(watched);
+    const int key = static_cast<QKeyEvent*>(event)->key();
+    if (!field && watched->parent()) field = qobject_cast<QDoubleSpinBox*>(watched->parent());  // its line edit
+    if (field && std::find(fields_.begin(), fields_.end(), field) != fields_.end() &&
+        (key == Qt::Key_Return || key == Qt::Key_Enter || key == Qt::Key_Escape)) {
+      if (key == Qt::Key_Escape) {
+        UpdateFields();  // back to the pose's values
+      } else {
+        field->interpretText();  // applies the typed value (valueChanged → ApplyFields)
+      }
+      main_view_->setFocus();
+      return true;
+    }
+  }
+  return QMainWindow::eventFilter(watched, event);
 }
 
 void AlignWindow::BindShortcuts() {
@@ -391,7 +491,7 @@ void AlignWindow::BindShortcuts() {
   }
   s->Add("undo", tr("Undo step"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { Undo(); });
   s->Add("redo", tr("Redo step"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z), [this] { Redo(); });
-  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_R), [this] { ResetPose(); });
+  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_Backspace), [this] { ResetPose(); });
   // Return saves only from the photo and the novel views: in the jump box, a pose field or a
   // combo it does what that widget does.
   const QList<QWidget*> canvas = {main_view_, novel_[0], novel_[1], novel_[2]};
@@ -400,6 +500,14 @@ void AlignWindow::BindShortcuts() {
          [this] { Save(); }, canvas);
   s->Add("save_enter", tr("Save the fine pose (keypad, on the photo or a view)"), QKeySequence(Qt::Key_Enter),
          [this] { Save(); }, canvas);
+  s->Add("refine", tr("Refine: run the optimizer from the current pose"), QKeySequence(Qt::CTRL | Qt::Key_R),
+         [this] { StartRefine(); });
+  s->Add("refine_accept", tr("Accept the refined pose (one undoable step)"), QKeySequence(Qt::CTRL | Qt::Key_Return),
+         [this] { AcceptCandidate(); });
+  s->Add("refine_discard", tr("Cancel the refine / discard its result (on the photo or a view)"),
+         QKeySequence(Qt::Key_Escape), [this] { refine_running() ? CancelRefine() : DiscardCandidate(); }, canvas);
+  s->Add("cannot_annotate", tr("Cannot annotate… (a reason)"), QKeySequence(Qt::CTRL | Qt::Key_K),
+         [this] { AskCannotAnnotate(); });
   s->Add("toggle_axes", tr("Camera / object axes"), QKeySequence(Qt::Key_X),
          [this] { axes_->setCurrentIndex(1 - axes_->currentIndex()); });
   s->Add("toggle_wire", tr("Show/hide wireframes"), QKeySequence(Qt::Key_G), [this] { show_wire_->toggle(); });
@@ -438,19 +546,16 @@ std::vector<gui::SampleState> AlignWindow::StatesOf(const std::vector<store::Sam
   out.reserve(samples.size());
   for (const store::Sample& s : samples) {
     gui::SampleState& st = out.emplace_back();
-    const auto it = iou_cache_.find(s.name);
-    const QString iou = it == iou_cache_.end() ? QString() : QStringLiteral("IoU %1").arg(it->second, 0, 'f', 3);
-    st.status = iou;
     if (const auto f = fine.find(s.name); f != fine.end()) {
       st.done = true;
       st.annotator = Q(f->second.author.annotator);
-      st.status = iou + tr(" · fine by %1").arg(st.annotator);
+      st.status = tr("fine by %1").arg(st.annotator);
     }
     // A "cannot annotate" flag counts as done (next unannotated skips it).
     if (const auto f = flags.find(s.name); f != flags.end()) {
       st.done = true;
       st.annotator = Q(f->second.annotator);
-      st.status = iou + tr(" · cannot annotate: %1").arg(Q(f->second.reason));
+      st.status = tr("cannot annotate: %1").arg(Q(f->second.reason));
     }
   }
   return out;
@@ -521,8 +626,7 @@ fs::path AlignWindow::DraftPath(const QString& sample) const {
 std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& options,
                               const gui::DecimationCache& cache) {
   auto p = std::make_shared<Prepared>();
-  p->human_silhouette = sc.human.NumVertices() ? camera::Rasterize(sc.camera, sc.human).silhouette
-                                               : cv::Mat::zeros(sc.photo.size(), CV_8UC1);
+  p->human_silhouette = HumanSilhouette(sc);
   p->human_wire = cv::Mat::zeros(sc.photo.size(), CV_8UC3);
   if (sc.human.NumVertices()) camera::DrawWireframe(p->human_wire, sc.camera, sc.human, cv::Vec3b(255, 170, 60));
   cv::cvtColor(p->human_wire, p->human_wire_mask, cv::COLOR_RGB2GRAY);
@@ -548,7 +652,9 @@ std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& op
 
 void AlignWindow::LoadSample(const QString& name) {
   // The previous sample's pose in progress goes to its draft first; its deferred views and
-  // metrics are moot now.
+  // metrics and a refine of it are moot now.
+  StopRefine();
+  candidate_.reset();
   deferred_timer_.stop();
   if (draft_dirty_) WriteDraft();
   ++loads_started_;
@@ -607,6 +713,9 @@ void AlignWindow::LoadSample(const QString& name) {
   renderer_->Clear();
   renderer_->AddMesh(prepared->human_view, {225, 170, 120});
   renderer_->AddMesh(prepared->object_view, {90, 200, 230});
+  candidate_slot_ = renderer_->AddMesh(prepared->object_view, {255, 60, 220});
+  renderer_->SetWireframe(candidate_slot_, true);
+  renderer_->SetVisible(candidate_slot_, false);
   const mesh::TriangleMesh obj_start = sc.ObjectInWorld(pose_);
   const render::Bounds b = render::MeshBounds({&sc.human, &obj_start});
   for (int i = 0; i < 3; ++i) {
@@ -615,10 +724,18 @@ void AlignWindow::LoadSample(const QString& name) {
   }
   pose_label_->setText(note);
   UpdateFlagUi();
+  UpdateRefineUi();
+  {
+    Readout start;
+    cv::Mat silhouette;
+    ComputeIoU(start_pose_, start, silhouette);
+    start_object_iou_ = start.object_iou;
+  }
   Update();
   FlushUpdates();  // a freshly opened sample shows everything at once
   draft_dirty_ = false;  // nothing changed yet (a restored draft is already on disk)
   autosave_timer_.stop();
+  SetAutosaveText(fs::exists(draft) ? tr("autosave: draft restored") : tr("autosave: nothing to save"));
   shown_ = name;
   Status(tr("opened %1 (%2)").arg(name, note));
   PrefetchNeighbours(name);
@@ -626,49 +743,36 @@ void AlignWindow::LoadSample(const QString& name) {
 
 void AlignWindow::PrefetchNeighbours(const QString& name) { prefetcher_->Want(queue_->Neighbours(name)); }
 
-void AlignWindow::ComputeIoU(const geometry::Sim3& pose) {
+void AlignWindow::ComputeIoU(const geometry::Sim3& pose, Readout& out, cv::Mat& silhouette) const {
   QElapsedTimer timer;
   timer.start();
   const gui::SampleScene& sc = *scene_;
-  const mesh::TriangleMesh obj = sc.ObjectInWorld(pose);
-  camera::RasterOptions ro;
-  ro.num_threads = 0;
-  ro.compute_barycentric = false;  // the silhouette is all the IoU needs
-  // Rasterized only over the object's projected bounding box (the same pixel centres, the
-  // principal point shifted by whole pixels; only a centre lying within rounding error, about
-  // 1e-12 px, of an edge could be decided differently), then placed in a photo-sized mask.
-  const std::optional<cv::Rect> roi = ProjectedBounds(sc.camera, obj.vertices, 1);
-  if (!roi) {
-    object_silhouette_ = camera::Rasterize(sc.camera, obj, ro).silhouette;
-  } else {
-    object_silhouette_ = cv::Mat::zeros(sc.camera.height, sc.camera.width, CV_8UC1);
-    if (roi->area() > 0) camera::Rasterize(Cropped(sc.camera, *roi), obj, ro).silhouette.copyTo(object_silhouette_(*roi));
-  }
+  silhouette = ObjectSilhouette(sc.camera, sc.ObjectInWorld(pose));
   const metrics::ProjectionIoU iou =
-      metrics::ProjectionIoUFromSilhouettes(human_silhouette_, object_silhouette_, sc.person_mask, sc.object_mask);
-  readout_.object_iou = iou.object;
-  readout_.human_object_iou = iou.human_object;
-  readout_.iou_ms = timer.nsecsElapsed() / 1e6;
-  readout_.ms = readout_.iou_ms + readout_.metrics_ms;
+      metrics::ProjectionIoUFromSilhouettes(human_silhouette_, silhouette, sc.person_mask, sc.object_mask);
+  out.object_iou = iou.object;
+  out.human_object_iou = iou.human_object;
+  out.iou_ms = timer.nsecsElapsed() / 1e6;
+  out.ms = out.iou_ms + out.metrics_ms;
 }
 
-void AlignWindow::ComputeMetrics(const geometry::Sim3& pose) {
+void AlignWindow::ComputeMetrics(const geometry::Sim3& pose, Readout& out) const {
   QElapsedTimer timer;
   timer.start();
   const gui::SampleScene& sc = *scene_;
   const double size = canonical_size_ * pose.scale;
   const geometry::Sim3 cam_from_object = sc.world_from_body * pose;
-  readout_.collision = collision_ ? collision_->Evaluate(cam_from_object, size).value : 0.0;
-  readout_.contact = -1;
+  out.collision = collision_ ? collision_->Evaluate(cam_from_object, size).value : 0.0;
+  out.contact = -1;
   if (part_map_ && !contact_parts_.empty() && part_map_->part_of_vertex.size() == sc.human.NumVertices()) {
     // Human vertices in the canonical object frame; distances there scale by the pose scale.
     const geometry::Points in_canonical = cam_from_object.Inverse().Apply(sc.human.vertices);
-    readout_.contact =
+    out.contact =
         metrics::ContactDistance(in_canonical, *part_map_, contact_parts_, *object_query_, pose.scale, size).value;
   }
-  readout_.metrics_pending = false;
-  readout_.metrics_ms = timer.nsecsElapsed() / 1e6;
-  readout_.ms = readout_.iou_ms + readout_.metrics_ms;
+  out.metrics_pending = false;
+  out.metrics_ms = timer.nsecsElapsed() / 1e6;
+  out.ms = out.iou_ms + out.metrics_ms;
 }
 
 void AlignWindow::RebuildOverlayBase(int key) {
@@ -685,8 +789,8 @@ void AlignWindow::RebuildOverlayBase(int key) {
 
 void AlignWindow::DrawOverlay() {
   // Layers, bottom to top: photo, human tint, object tint (over the human's), human
-  // wireframe, object wireframe. Only the object's layers change with the pose.
-  const gui::SampleScene& sc = *scene_;
+  // wireframe, object wireframe, the refined candidate's wireframe. Only the object's layers
+  // change with the pose.
   const int key = (show_silhouette_->isChecked() ? 1 : 0) | (show_wire_->isChecked() ? 2 : 0) |
                   (show_human_->isChecked() ? 4 : 0);
   if (key != overlay_base_key_ || overlay_base_.empty()) RebuildOverlayBase(key);
@@ -699,19 +803,24 @@ void AlignWindow::DrawOverlay() {
       object_tint_(roi).copyTo(img(roi), mask);
     }
   }
-  if (show_object_->isChecked() && show_wire_->isChecked()) {
-    // Drawn into the wireframe mesh's projected bounding box only (DrawWireframe rasterizes
-    // its own depth buffer over the image it is given).
-    const mesh::TriangleMesh wire = object_wire_canonical_.Transformed(sc.world_from_body * pose_);
-    const std::optional<cv::Rect> roi = ProjectedBounds(sc.camera, wire.vertices, 1);
-    if (!roi) {
-      camera::DrawWireframe(img, sc.camera, wire, cv::Vec3b(40, 230, 255));
-    } else if (roi->area() > 0) {
-      cv::Mat sub = img(*roi);
-      camera::DrawWireframe(sub, Cropped(sc.camera, *roi), wire, cv::Vec3b(40, 230, 255));
-    }
-  }
+  if (show_object_->isChecked() && show_wire_->isChecked()) DrawObjectWire(img, pose_, cv::Vec3b(40, 230, 255));
+  // The refined candidate, whatever the toggles say (it is what the annotator decides on).
+  if (candidate_) DrawObjectWire(img, *candidate_, cv::Vec3b(255, 60, 220));
   main_view_->SetImage(img);
+}
+
+void AlignWindow::DrawObjectWire(cv::Mat& img, const geometry::Sim3& pose, const cv::Vec3b& rgb) const {
+  // Drawn into the wireframe mesh's projected bounding box only (DrawWireframe rasterizes its
+  // own depth buffer over the image it is given).
+  const gui::SampleScene& sc = *scene_;
+  const mesh::TriangleMesh wire = object_wire_canonical_.Transformed(sc.world_from_body * pose);
+  const std::optional<cv::Rect> roi = ProjectedBounds(sc.camera, wire.vertices, 1);
+  if (!roi) {
+    camera::DrawWireframe(img, sc.camera, wire, rgb);
+  } else if (roi->area() > 0) {
+    cv::Mat sub = img(*roi);
+    camera::DrawWireframe(sub, Cropped(sc.camera, *roi), wire, rgb);
+  }
 }
 
 void AlignWindow::RenderNovelViews() {
@@ -719,6 +828,10 @@ void AlignWindow::RenderNovelViews() {
   renderer_->SetTransform(1, sc.world_from_body * pose_);
   renderer_->SetVisible(0, show_human_->isChecked());
   renderer_->SetVisible(1, show_object_->isChecked());
+  if (candidate_slot_ >= 0) {
+    renderer_->SetVisible(candidate_slot_, candidate_.has_value());
+    if (candidate_) renderer_->SetTransform(candidate_slot_, sc.world_from_body * *candidate_);
+  }
   for (int i = 0; i < 3; ++i) novel_[i]->SetImage(renderer_->Render(novel_cameras_[i]));
 }
 
@@ -726,7 +839,7 @@ void AlignWindow::Update() {
   if (!scene_) return;
   QElapsedTimer timer;
   timer.start();
-  ComputeIoU(pose_);
+  ComputeIoU(pose_, readout_, object_silhouette_);
   readout_.metrics_pending = true;
   QElapsedTimer ot;
   ot.start();
@@ -745,7 +858,7 @@ void AlignWindow::DeferredUpdate() {
   if (!scene_) return;
   QElapsedTimer timer;
   timer.start();
-  ComputeMetrics(pose_);
+  ComputeMetrics(pose_, readout_);
   QElapsedTimer vt;
   vt.start();
   RenderNovelViews();
@@ -766,19 +879,32 @@ void AlignWindow::FlushUpdates() {
 void AlignWindow::UpdateReadoutLabel() { readout_label_->setText(readout_text()); }
 
 QString AlignWindow::readout_text() const {
+  // One row per figure; with a refined candidate its figure follows an arrow. Collision and
+  // contact are fractions of the object's size (metrics::CollisionEvaluator, ContactDistance);
+  // " …": still the previous pose's (the deferred update follows).
   const QString pending = readout_.metrics_pending ? QStringLiteral(" …") : QString();
-  // Collision and contact are fractions of the object's size (metrics::CollisionEvaluator, ContactDistance).
-  return QStringLiteral("object IoU %1   human+object IoU %2   collision %3 × object size%5   contact %4\n"
-                        "(IoU %6 ms, collision+contact %7 ms, views %8 ms)")
-      .arg(readout_.object_iou, 0, 'f', 4)
-      .arg(readout_.human_object_iou, 0, 'f', 4)
-      .arg(readout_.collision, 0, 'f', 4)
-      .arg(readout_.contact < 0 ? QStringLiteral("— (no parts)")
-                                : QString::number(readout_.contact, 'f', 4) + QStringLiteral(" × object size") + pending)
-      .arg(pending)
-      .arg(readout_.iou_ms, 0, 'f', 1)
-      .arg(readout_.metrics_ms, 0, 'f', 1)
-      .arg(timings_.views_ms, 0, 'f', 1);
+  const bool c = candidate_.has_value();
+  const Readout& k = candidate_readout_;
+  const auto num = [](double v) { return v < 0 ? QStringLiteral("—") : QString::number(v, 'f', 4); };
+  const auto row = [&](const QString& name, double now, double refined, const QString& unit, bool may_pend) {
+    QString line = QStringLiteral("%1 %2").arg(name, -12).arg(num(now));
+    if (may_pend) line += pending;
+    if (c) line += QStringLiteral(" → %1").arg(num(refined));
+    if (!unit.isEmpty()) line += QStringLiteral(" %1").arg(unit);
+    return line + '\n';
+  };
+  QString t;
+  if (c) t += tr("now → refined (Ctrl+Return accepts, Esc discards)\n");
+  t += row(tr("object IoU"), readout_.object_iou, k.object_iou, {}, false);
+  t += row(tr("h+o IoU"), readout_.human_object_iou, k.human_object_iou, {}, false);
+  t += row(tr("collision"), readout_.collision, k.collision, tr("× obj size"), true);
+  const bool no_parts = readout_.contact < 0 && (!c || k.contact < 0);
+  t += row(tr("contact"), readout_.contact, k.contact, no_parts ? tr("(no parts)") : tr("× obj size"), !no_parts);
+  t += tr("%1 + %2 ms, views %3 ms")
+           .arg(readout_.iou_ms, 0, 'f', 1)
+           .arg(readout_.metrics_ms, 0, 'f', 1)
+           .arg(timings_.views_ms, 0, 'f', 1);
+  return t;
 }
 
 void AlignWindow::UpdateFields() {
@@ -801,6 +927,7 @@ void AlignWindow::ApplyFields() {
 }
 
 void AlignWindow::ScheduleAutosave() {
+  if (!draft_dirty_) SetAutosaveText(tr("autosave: pending…"));
   draft_dirty_ = true;
   if (autosave_timer_.isActive()) return;
   const qint64 since = since_draft_.isValid() ? since_draft_.elapsed() : kAutosaveIntervalMs;
@@ -819,14 +946,17 @@ void AlignWindow::WriteDraft() {
         pose_.scale == start_pose_.scale) {
       std::error_code ec;
       fs::remove(draft, ec);
+      SetAutosaveText(tr("autosave: no change to keep"));
     } else {
       fs::create_directories(draft.parent_path());
       WriteJsonFile(draft, {{"sample", scene_->sample.name},
                             {"annotator", options_.annotator},
                             {"object_from_canonical", store::Sim3ToJson(pose_)}});
+      SetAutosaveText(tr("autosaved %1 (draft, not saved)").arg(QTime::currentTime().toString("HH:mm:ss")));
     }
   } catch (const std::exception& e) {
     Status(tr("autosave failed: %1").arg(e.what()));
+    SetAutosaveText(tr("⚠ autosave failed"));
   }
   since_draft_.start();
   timings_.autosave_ms = timer.nsecsElapsed() / 1e6;
@@ -967,6 +1097,23 @@ void AlignWindow::Save() {
   }
   FlushUpdates();  // the readout in the message is the saved pose's
   const std::string n = scene_->sample.name;
+  if (readout_.object_iou < start_object_iou_) {
+    QMessageBox box(QMessageBox::Question, tr("Save a pose with a lower object IoU?"),
+                    tr("The object IoU of this pose is %1, lower than the %2 of the pose %3 opened with (%4).\n\n"
+                       "Save it anyway?")
+                        .arg(readout_.object_iou, 0, 'f', 4)
+                        .arg(start_object_iou_, 0, 'f', 4)
+                        .arg(Q(n), Q(scene_->pose_stage.empty() ? std::string("no pose") : scene_->pose_stage)),
+                    QMessageBox::Yes | QMessageBox::No, this);
+    box.setObjectName(QStringLiteral("confirm_lower_iou"));
+    box.setDefaultButton(QMessageBox::No);
+    if (box.exec() != QMessageBox::Yes) {
+      Status(tr("not saved: object IoU %1 is below the starting %2")
+                 .arg(readout_.object_iou, 0, 'f', 4)
+                 .arg(start_object_iou_, 0, 'f', 4));
+      return;
+    }
+  }
   try {
     if (!queue_->RenewLease()) {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
@@ -986,10 +1133,23 @@ void AlignWindow::Save() {
     seen_pose_id_ = *id;
     review_->Refresh();  // a rejected result saved anew awaits review again
     start_pose_ = pose_;
+    start_object_iou_ = readout_.object_iou;
     scene_->pose = store_->LatestPose(n, store::kStageFine, scene_->mesh_version);
     scene_->pose_stage = store::kStageFine;
     std::error_code ec;
     fs::remove(DraftPath(Q(n)), ec);
+    autosave_timer_.stop();
+    draft_dirty_ = false;
+    SetAutosaveText(tr("saved to the store %1").arg(QTime::currentTime().toString("HH:mm:ss")));
+    // The queue's figure of this sample is now the saved pose's, the readout's own number (kept
+    // for the new basis, so the scorer does not compute it again).
+    iou_cache_[n] = readout_.human_object_iou;
+    try {
+      store_->PutQueueScores(kTask, {{n, store::QueueScore{gui::SceneBasis(*store_, n, StagePreference()),
+                                                           readout_.human_object_iou, {}}}});
+    } catch (const std::exception& e) {
+      spdlog::warn("hoi-align: the queue figure of {} was not kept: {}", n, e.what());
+    }
     Status(tr("saved %1 fine pose (%2, %3): object IoU %4")
                .arg(Q(n), Q(options_.annotator), Q(scene_->pose ? scene_->pose->created_at : std::string()))
                .arg(readout_.object_iou, 0, 'f', 4));
@@ -1061,6 +1221,218 @@ void AlignWindow::UpdateFlagUi() {
     flag_label_->hide();
   }
 }
+
+nlohmann::json RefineConfig(const std::vector<std::string>& settings) {
+  nlohmann::json config = splat::DefaultOptimizerConfig();
+  splat::MergeConfig(config, splat::OptimizerPreset("full"), "preset full");
+  config["hoi_loss"]["contact"]["source"] = "auto";
+  // The interactive budget: fewer iterations and object Gaussians than a batch run.
+  config["iterations"]["stage1"] = 60;
+  config["iterations"]["stage2"] = 40;
+  config["init"]["object_gaussians"] = 2000;
+  config["threads"] = std::max(1, ResolveThreadCount(0) - 1);
+  for (const std::string& s : settings) splat::ApplyConfigSetting(config, s);
+  return config;
+}
+
+bool AlignWindow::StartRefine() {
+  if (!scene_) return false;
+  if (options_.review) {
+    Status(tr("review mode: nothing is refined; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return false;
+  }
+  if (refine_running()) {
+    Status(tr("a refine is running (%1 / %2); Esc or Cancel stops it")
+               .arg(refine_timings_.iterations)
+               .arg(refine_timings_.total));
+    return false;
+  }
+  nlohmann::json config;
+  try {
+    config = RefineConfig(options_.refine_settings);
+  } catch (const std::exception& e) {
+    Status(tr("cannot refine: %1").arg(e.what()));
+    return false;
+  }
+  // The optimizer's input, as hoi-optimize builds it: the photo, the current masks, the human
+  // and the object at the current pose in the camera's world frame; the annotated contact parts
+  // when the part map matches the human mesh.
+  const gui::SampleScene& sc = *scene_;
+  struct Job {
+    splat::OptimizerInput in;
+    std::optional<body::PartMap> part_map;
+  };
+  auto job = std::make_shared<Job>();
+  job->in.image = sc.photo;
+  job->in.human_mask = sc.person_mask;
+  job->in.object_mask = sc.object_mask;
+  job->in.camera = sc.camera;
+  job->in.human = sc.human;
+  job->in.object = sc.ObjectInWorld(pose_);
+  if (part_map_ && part_map_->part_of_vertex.size() == sc.human.NumVertices()) {
+    job->part_map = *part_map_;
+    job->in.part_map = &*job->part_map;
+    job->in.annotated_contact_parts = contact_parts_;
+  }
+  DiscardCandidate();
+  refine_cancel_ = CancelToken();
+  const int generation = ++refine_generation_;
+  refine_from_ = pose_;
+  refine_timings_ = RefineTimings{};
+  refine_timings_.total = config["iterations"]["stage1"].get<int>() + config["iterations"]["stage2"].get<int>();
+  refine_clock_.start();
+  refine_thread_ = std::thread([this, job, config, cancel = refine_cancel_, generation] {
+    auto result = std::make_shared<splat::OptimizerResult>();
+    QString error;
+    try {
+      *result = splat::OptimizeHoi(
+          job->in, config,
+          [this, generation](std::size_t done, std::size_t total, const std::string&) {
+            QMetaObject::invokeMethod(
+                this, [this, generation, done, total] { OnRefineProgress(generation, int(done), int(total)); },
+                Qt::QueuedConnection);
+          },
+          cancel);
+    } catch (const std::exception& e) {
+      error = QString::fromUtf8(e.what());
+    }
+    QMetaObject::invokeMethod(
+        this, [this, generation, result, error] { OnRefineFinished(generation, result, error); },
+        Qt::QueuedConnection);
+  });
+  UpdateRefineUi();
+  Status(tr("refining %1 from the current pose (%2 iterations; contact region: %3)…")
+             .arg(Q(sc.sample.name))
+             .arg(refine_timings_.total)
+             .arg(job->in.annotated_contact_parts.empty() ? tr("predicted") : tr("the annotated parts")));
+  return true;
+}
+
+void AlignWindow::OnRefineProgress(int generation, int done, int total) {
+  if (generation != refine_generation_ || !refine_running()) return;
+  if (refine_timings_.first_progress_ms < 0) refine_timings_.first_progress_ms = refine_clock_.nsecsElapsed() / 1e6;
+  ++refine_timings_.progress_events;
+  refine_timings_.iterations = std::max(refine_timings_.iterations, done);
+  refine_timings_.total = total;
+  refine_progress_->setRange(0, total);
+  refine_progress_->setValue(refine_timings_.iterations);
+}
+
+void AlignWindow::OnRefineFinished(int generation, const std::shared_ptr<splat::OptimizerResult>& result,
+                                   const QString& error) {
+  if (generation != refine_generation_ || !refine_running()) return;  // stopped: already joined
+  refine_thread_.join();  // it has posted its last event
+  refine_timings_.result_ms = refine_clock_.nsecsElapsed() / 1e6;
+  refine_timings_.cancelled = result->cancelled;
+  refine_timings_.contact_source = result->contact_source;
+  refine_timings_.error = error.toStdString();
+  if (!error.isEmpty()) {
+    Status(tr("refine failed: %1").arg(error));
+  } else if (result->cancelled) {
+    Status(tr("refine cancelled after %1 of %2 iterations; the pose is unchanged")
+               .arg(refine_timings_.iterations)
+               .arg(refine_timings_.total));
+  } else if (scene_) {
+    // optimised (world) = delta · initial (world): back in the body frame.
+    const geometry::Sim3 refined = scene_->world_from_body.Inverse() * result->delta * scene_->world_from_body * refine_from_;
+    if (!refined.IsValid()) {
+      Status(tr("refine gave an invalid pose; nothing changed"));
+    } else {
+      candidate_ = refined;
+      cv::Mat silhouette;
+      ComputeIoU(refined, candidate_readout_, silhouette);
+      ComputeMetrics(refined, candidate_readout_);
+      DrawOverlay();
+      RenderNovelViews();
+      UpdateReadoutLabel();
+      Status(tr("refined in %1 s (first progress after %2 ms, contact region %3): object IoU %4 → %5; accept "
+                "Ctrl+Return, discard Esc")
+                 .arg(refine_timings_.result_ms / 1000, 0, 'f', 2)
+                 .arg(refine_timings_.first_progress_ms, 0, 'f', 0)
+                 .arg(Q(result->contact_source))
+                 .arg(readout_.object_iou, 0, 'f', 4)
+                 .arg(candidate_readout_.object_iou, 0, 'f', 4));
+    }
+  }
+  UpdateRefineUi();
+}
+
+void AlignWindow::CancelRefine() {
+  if (!refine_running()) return;
+  refine_cancel_.Cancel();
+  Status(tr("cancelling the refine…"));
+}
+
+void AlignWindow::StopRefine() {
+  if (!refine_running()) return;
+  refine_cancel_.Cancel();
+  refine_thread_.join();
+  ++refine_generation_;  // its queued events are ignored
+  refine_timings_.cancelled = true;
+  refine_timings_.result_ms = refine_clock_.nsecsElapsed() / 1e6;
+  if (refine_progress_) UpdateRefineUi();
+}
+
+void AlignWindow::AcceptCandidate() {
+  if (!candidate_) return;
+  const geometry::Sim3 refined = *candidate_;
+  candidate_.reset();
+  SetPose(refined);  // one undoable step; redraws without the candidate
+  RenderNovelViews();
+  UpdateRefineUi();
+  Status(tr("accepted the refined pose (Ctrl+Z undoes it; Ctrl+S saves)"));
+}
+
+void AlignWindow::DiscardCandidate() {
+  if (!candidate_) return;
+  candidate_.reset();
+  if (scene_) {
+    DrawOverlay();
+    RenderNovelViews();
+    UpdateReadoutLabel();
+  }
+  UpdateRefineUi();
+  Status(tr("discarded the refined pose"));
+}
+
+void AlignWindow::UpdateRefineUi() {
+  const bool running = refine_running();
+  refine_button_->setText(running ? tr("Cancel") : tr("Refine"));
+  refine_button_->setEnabled(scene_.has_value() && !options_.review);
+  accept_candidate_->setEnabled(candidate_.has_value());
+  discard_candidate_->setEnabled(candidate_.has_value());
+  if (!running && !candidate_) {
+    refine_progress_->setRange(0, 1);
+    refine_progress_->setValue(0);
+  }
+}
+
+QStringList AlignWindow::CannotAnnotateReasons() {
+  return {tr("the object is hidden or cut off in the photo"), tr("the object mesh does not match the photo"),
+          tr("the human mesh does not match the photo"), tr("the masks are wrong"),
+          tr("unclear which object is meant")};
+}
+
+void AlignWindow::AskCannotAnnotate() {
+  if (!scene_) return;
+  const auto current = cannot_annotate();
+  QStringList reasons = CannotAnnotateReasons();
+  int index = 0;
+  if (current) {
+    index = static_cast<int>(reasons.indexOf(Q(current->reason)));
+    if (index < 0) {
+      reasons.prepend(Q(current->reason));
+      index = 0;
+    }
+  }
+  bool ok = false;
+  const QString reason = QInputDialog::getItem(this, tr("Cannot annotate"),
+                                               tr("Why can this sample not be aligned? (pick one or write your own)"),
+                                               reasons, index, true, &ok);
+  if (ok) MarkCannotAnnotate(reason);
+}
+
+void AlignWindow::SetAutosaveText(const QString& text) { autosave_label_->setText(text); }
 
 void AlignWindow::Status(const QString& text) {
   last_status_ = text;

@@ -15,6 +15,14 @@
 // the photo overlay (Update); collision, contact and the three novel views follow in one
 // deferred update (a zero-timer), so a burst of key-repeat events collapses to the latest
 // pose — the final pose is always fully updated. FlushUpdates() runs the deferred work now.
+//
+// Refine (Ctrl+R): the HOI-Gaussian optimizer (splat::OptimizeHoi, the entry point of
+// hoi-optimize, configured by RefineConfig) runs from the current pose on a worker thread with
+// progress in the side panel; the window stays usable (one core is left to it). The result is a
+// candidate: drawn in magenta over the photo and in the novel views, its readout beside the
+// current one, until it is accepted (Ctrl+Return: the pose becomes it, one undoable step, saved
+// by Save like any pose) or discarded (Esc on the photo or a view, which also cancels a running
+// refine through the optimizer's CancelToken). Opening another sample or closing cancels it.
 
 #include <QCheckBox>
 #include <QComboBox>
@@ -23,9 +31,12 @@
 #include <QHash>
 #include <QLabel>
 #include <QMainWindow>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QRadioButton>
 #include <QTimer>
+
+#include <nlohmann/json.hpp>
 
 #include <any>
 #include <array>
@@ -35,9 +46,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "hoi/body/part_map.h"
+#include "hoi/core/progress.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/gui/mesh_cache.h"
@@ -52,6 +65,9 @@ class CollisionEvaluator;
 }
 namespace hoi::geometry {
 class MeshQuery;
+}
+namespace hoi::splat {
+struct OptimizerResult;
 }
 namespace hoi::gui {
 class QueueScorer;
@@ -77,6 +93,28 @@ struct AlignOptions {
   // and for the novel views. 0: never decimate.
   int wireframe_max_vertices = 1500;
   int novel_view_max_vertices = 3000;
+  // Refine: "dotted.key=value" settings applied over RefineConfig's defaults (e.g.
+  // "iterations.stage1=40"), as hoi-optimize --set.
+  std::vector<std::string> refine_settings;
+};
+
+// The optimizer configuration of Refine: hoi-optimize's default one (DefaultOptimizerConfig with
+// its default preset "full": 100 + 60 iterations at a 256 px working size, 4,000 object
+// Gaussians), with hoi_loss.contact.source "auto" (the sample's contact parts marked by an
+// annotator when it has them and the part map matches the human mesh, else the predicted
+// region; ResolveContactSource) and threads = all hardware threads but one (the window keeps
+// one), then `settings` (splat::ApplyConfigSetting). Throws hoi::Error naming a bad setting.
+nlohmann::json RefineConfig(const std::vector<std::string>& settings);
+
+// The latest refine (milliseconds from Ctrl+R, wall clock, measured on the GUI thread).
+struct RefineTimings {
+  double first_progress_ms = -1;  // the first iteration's progress shown (-1: none yet)
+  double result_ms = -1;          // the result (or the cancellation or error) shown
+  int iterations = 0, total = 0;  // iterations reported / planned
+  int progress_events = 0;        // progress updates the window handled
+  bool cancelled = false;
+  std::string contact_source;     // "annotated", "predicted" or "both" (the optimizer's choice)
+  std::string error;              // the optimizer's error, when it failed
 };
 
 // Autosave throttle: the draft is written at most this often while the pose changes.
@@ -136,7 +174,32 @@ class AlignWindow : public QMainWindow {
   void Undo();
   void Redo();
   void ResetPose();   // back to the pose the sample opened with (undoable)
-  void Save();        // writes a `fine` pose
+  // Writes a `fine` pose. A pose whose object IoU is below the one the sample opened with
+  // (or was last saved with) asks first (a QMessageBox named "confirm_lower_iou"; No keeps it
+  // unsaved).
+  void Save();
+  // Refine (see the top of this file). StartRefine is false (with a status message) when no
+  // sample is open, one is running, in review mode or for a bad RefineConfig. CancelRefine asks
+  // the running optimizer to stop before its next iteration; no candidate then comes.
+  bool StartRefine();
+  void CancelRefine();
+  bool refine_running() const { return refine_thread_.joinable(); }
+  // The refined pose waiting for a decision (body frame), and its readout (always complete).
+  const std::optional<geometry::Sim3>& candidate() const { return candidate_; }
+  const Readout& candidate_readout() const { return candidate_readout_; }
+  void AcceptCandidate();  // the pose becomes the candidate: one undoable step
+  void DiscardCandidate();
+  const RefineTimings& refine_timings() const { return refine_timings_; }
+  QProgressBar* refine_progress() const { return refine_progress_; }
+  // Asks for a "cannot annotate" reason (preset reasons or a written one; Ctrl+K) and flags.
+  void AskCannotAnnotate();
+  // The preset reasons the dialog offers.
+  static QStringList CannotAnnotateReasons();
+  // The autosave indicator in the status bar: "autosave: pending", "autosaved HH:MM:SS", ….
+  QLabel* autosave_label() const { return autosave_label_; }
+  QPushButton* save_button() const { return save_button_; }
+  QLabel* readout_label() const { return readout_label_; }
+  QDoubleSpinBox* pose_field(int i) const { return fields_[i]; }
   // Flags the current sample "cannot annotate" with a non-empty reason (replacing an earlier
   // flag); undoable. False (and a status message) when the reason is empty or the write fails.
   bool MarkCannotAnnotate(const QString& reason);
@@ -189,6 +252,7 @@ class AlignWindow : public QMainWindow {
   void ScheduleAutosave();
   void WriteDraft();
   void closeEvent(QCloseEvent* event) override;
+  bool eventFilter(QObject* watched, QEvent* event) override;
   void Status(const QString& text);
   std::vector<gui::SampleState> StatesOf(const std::vector<store::Sample>& samples) const;
   void OrderQueue(std::vector<store::Sample>& samples);
@@ -208,8 +272,15 @@ class AlignWindow : public QMainWindow {
   static std::any Prepare(const gui::SampleScene& scene, const AlignOptions& options,
                           const gui::DecimationCache& cache);
   void PrefetchNeighbours(const QString& name);
-  void ComputeIoU(const geometry::Sim3& pose);      // readout_ IoUs + object_silhouette_
-  void ComputeMetrics(const geometry::Sim3& pose);  // readout_ collision + contact
+  // The IoUs of `pose` into `out` and its silhouette into `silhouette`.
+  void ComputeIoU(const geometry::Sim3& pose, Readout& out, cv::Mat& silhouette) const;
+  void ComputeMetrics(const geometry::Sim3& pose, Readout& out) const;  // collision + contact
+  void DrawObjectWire(cv::Mat& img, const geometry::Sim3& pose, const cv::Vec3b& rgb) const;
+  void OnRefineProgress(int generation, int done, int total);
+  void OnRefineFinished(int generation, const std::shared_ptr<splat::OptimizerResult>& result, const QString& error);
+  void StopRefine();  // cancels and joins a running refine; its events are then ignored
+  void UpdateRefineUi();
+  void SetAutosaveText(const QString& text);
   void RenderNovelViews();
   // A drag in a novel view: the object follows the pointer in the view's image plane at the
   // object's depth; the whole drag is one undo step.
@@ -225,6 +296,7 @@ class AlignWindow : public QMainWindow {
   std::optional<body::PartMap> part_map_;
   std::optional<gui::SampleScene> scene_;
   geometry::Sim3 pose_, start_pose_;
+  double start_object_iou_ = 0;  // of start_pose_ (a save below it asks first)
   std::int64_t seen_pose_id_ = 0;  // the latest fine pose when the sample opened (no silent overwrite)
   // One undoable edit: the state to go back to (a pose, or the flag's reason; nullopt:
   // unflagged).
@@ -263,6 +335,16 @@ class AlignWindow : public QMainWindow {
   QLabel* scoring_label_ = nullptr;
   QString shown_;
   int loads_started_ = 0;
+  // Refine.
+  std::thread refine_thread_;
+  CancelToken refine_cancel_;
+  int refine_generation_ = 0;  // events of an older refine are ignored
+  QElapsedTimer refine_clock_;
+  geometry::Sim3 refine_from_;
+  std::optional<geometry::Sim3> candidate_;
+  Readout candidate_readout_;
+  RefineTimings refine_timings_;
+  int candidate_slot_ = -1;  // the candidate's actor in the novel views
 
 
   gui::SampleQueue* queue_ = nullptr;
@@ -279,6 +361,12 @@ class AlignWindow : public QMainWindow {
   std::array<QDoubleSpinBox*, 3> fine_steps_{}, coarse_steps_{};
   std::array<QDoubleSpinBox*, 7> fields_{};  // tx ty tz (m), rx ry rz (axis-angle, deg), s
   QLabel* readout_label_ = nullptr;
+  QPushButton* save_button_ = nullptr;
+  QPushButton* refine_button_ = nullptr;  // "Cancel" while a refine runs
+  QPushButton* accept_candidate_ = nullptr;
+  QPushButton* discard_candidate_ = nullptr;
+  QProgressBar* refine_progress_ = nullptr;
+  QLabel* autosave_label_ = nullptr;
   QLabel* pose_label_ = nullptr;
   QLabel* flag_label_ = nullptr;
   QPushButton* clear_flag_ = nullptr;

@@ -20,3 +20,9 @@ hoi_add_gui_test(hoi_gui_filter_tests SOURCES filter_app_test.cc DEPS hoi_filter
 hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_app)
 hoi_add_gui_test(hoi_gui_filter_versions_tests SOURCES filter_versions_test.cc DEPS hoi_filter_app)
 hoi_add_gui_test(hoi_gui_team_tests SOURCES team_test.cc DEPS hoi_filter_app hoi_align_app)
+hoi_add_gui_test(hoi_gui_align_refine_tests SOURCES align_refine_test.cc DEPS hoi_align_app)
+# The window geometry on a 1280×720 screen at QT_SCALE_FACTOR 1 and 2 (one source, two builds).
+hoi_add_gui_test(hoi_gui_align_geometry_tests SOURCES align_geometry_test.cc DEPS hoi_align_app)
+target_compile_definitions(hoi_gui_align_geometry_tests PRIVATE HOI_TEST_SCALE_FACTOR=1)
+hoi_add_gui_test(hoi_gui_align_scale2_tests SOURCES align_geometry_test.cc DEPS hoi_align_app)
+target_compile_definitions(hoi_gui_align_scale2_tests PRIVATE HOI_TEST_SCALE_FACTOR=2)

@@ -122,6 +122,11 @@ bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double
 
 class AlignAppTest : public QObject {
   Q_OBJECT
+ private:
+  // hoi-align asks before saving a pose with a lower object IoU than it opened with; these
+  // tests save such poses on the way (the question is tested in align_refine_test.cc): yes.
+  hoi::gui_test::QuestionAnswerer lower_iou_{"confirm_lower_iou", true};
+
  private slots:
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);
@@ -141,10 +146,12 @@ class AlignAppTest : public QObject {
 
   // The ordering figures are kept in the store: a second launch (another annotator) orders the
   // queue in its constructor, before any scoring, and recomputes nothing; a figure whose basis
-  // changed (a saved fine pose) is the only one recomputed, and its value follows the new pose.
+  // changed (a fine pose saved elsewhere) is the only one recomputed, and its value follows the
+  // new pose; a window's own save keeps its readout's figure, so nothing is recomputed for it.
   void queueScoresPersistAcrossLaunchesAndRefreshOnlyWhatChanged() {
     const auto fx = PassedFixture("align_scores");
     std::map<QString, double> first;
+    double saved = 0;
     {
       AlignWindow w(Options(fx, "alice"));
       QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
@@ -167,19 +174,35 @@ class AlignAppTest : public QObject {
       QCOMPARE(w.queue()->listed(), (QStringList{"box/s002", "box/s001", "box/s000"}));
       QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
       QCOMPARE(w.scorer_computed(), 0);
-      // bob aligns box/s002 to its truth: its fine pose is the new starting pose.
+      // bob aligns box/s002 to its truth: its fine pose is the new starting pose, and the
+      // window keeps its readout's figure for it (the list shows it at once).
       QVERIFY(w.queue()->Open("box/s002"));
       w.SetPose(fx.truth[2]);
       w.Save();
+      saved = w.readout().human_object_iou;
+      QCOMPARE(Present(w.queue_score("box/s002")), saved);
     }
     {
       AlignWindow w(Options(fx, "carol"));
       QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
       QCoreApplication::processEvents();
-      QCOMPARE(w.scorer_computed(), 1);
-      QVERIFY(Present(w.queue_score("box/s002")) > first["box/s002"] + 0.05);  // the truth fits better
+      QCOMPARE(w.scorer_computed(), 0);  // bob's window kept it for the new basis
+      QCOMPARE(Present(w.queue_score("box/s002")), saved);
+      QVERIFY(saved > first["box/s002"] + 0.05);  // the truth fits better
       QCOMPARE(Present(w.queue_score("box/s000")), first["box/s000"]);
       QCOMPARE(w.queue()->listed().last(), QString("box/s002"));  // now the best: last
+    }
+    // A pose written by something else (here straight into the store) changes the basis: only
+    // that figure is recomputed.
+    hoi::store::AnnotationStore::Open(fx.store).AddPose("box/s001", hoi::store::kStageFine, fx.truth[1],
+                                                        hoi::store::Author::Annotator("dave"), 1);
+    {
+      AlignWindow w(Options(fx, "erin"));
+      QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+      QCoreApplication::processEvents();
+      QCOMPARE(w.scorer_computed(), 1);
+      QVERIFY(Present(w.queue_score("box/s001")) > first["box/s001"] + 0.05);
+      QCOMPARE(Present(w.queue_score("box/s002")), saved);
     }
   }
 
@@ -393,7 +416,7 @@ class AlignAppTest : public QObject {
     QCOMPARE(w.readout().object_iou, iou0);
     QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);  // redo one
     QVERIFY(std::abs(w.pose().translation.x() - start.translation.x() - 0.01) < 1e-9);
-    QTest::keyClick(&w, Qt::Key_R, Qt::ControlModifier);  // reset
+    QTest::keyClick(&w, Qt::Key_Backspace, Qt::ControlModifier);  // reset
     QVERIFY(SamePose(w.pose(), start));
   }
 

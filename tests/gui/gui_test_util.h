@@ -1,8 +1,13 @@
 #pragma once
 // Helpers shared by the QtTest GUI tests (hoi-filter, hoi-align): where a test's data lives, how a
 // window is shown and made active under xvfb, and how much a grab varies.
+#include <QAbstractButton>
+#include <QApplication>
 #include <QCoreApplication>
 #include <QImage>
+#include <QListWidget>
+#include <QMessageBox>
+#include <QTimer>
 #include <QWidget>
 #include <QtTest/QtTest>
 
@@ -11,6 +16,8 @@
 #include <filesystem>
 #include <optional>
 #include <source_location>
+
+#include "hoi/gui/sample_queue.h"
 
 namespace hoi::gui_test {
 
@@ -38,6 +45,53 @@ inline void ShowAndWait(QWidget& w) {
   w.activateWindow();
   QVERIFY(QTest::qWaitForWindowActive(&w));
   QCoreApplication::processEvents();
+}
+
+// Answers the next modal QMessageBox named `object_name` (Yes or No) and records its text in
+// *text; polls every 20 ms until one is shown, then stops.
+inline void AnswerNextQuestion(const QString& object_name, bool yes, QString* text = nullptr) {
+  auto* timer = new QTimer(qApp);
+  timer->setInterval(20);
+  QObject::connect(timer, &QTimer::timeout, timer, [timer, object_name, yes, text] {
+    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+    if (!box || box->objectName() != object_name) return;
+    if (text) *text = box->text();
+    box->button(yes ? QMessageBox::Yes : QMessageBox::No)->click();
+    timer->stop();
+    timer->deleteLater();
+  });
+  timer->start();
+}
+
+// While it lives, answers every modal QMessageBox named `object_name` (Yes or No) and counts
+// them: for a question a test expects on the way but is not about.
+class QuestionAnswerer {
+ public:
+  QuestionAnswerer(const QString& object_name, bool yes) {
+    QObject::connect(&timer_, &QTimer::timeout, &timer_, [this, object_name, yes] {
+      auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+      if (!box || box->objectName() != object_name) return;
+      ++answered_;
+      last_text_ = box->text();
+      box->button(yes ? QMessageBox::Yes : QMessageBox::No)->click();
+    });
+    timer_.start(20);
+  }
+  int answered() const { return answered_; }
+  const QString& last_text() const { return last_text_; }
+
+ private:
+  QTimer timer_;
+  int answered_ = 0;
+  QString last_text_;
+};
+
+// The text of the queue's row of `name` (empty when it is not listed).
+inline QString RowText(hoi::gui::SampleQueue* queue, const QString& name) {
+  QListWidget* list = queue->list();
+  for (int r = 0; r < list->count(); ++r)
+    if (list->item(r)->data(Qt::UserRole).toString() == name) return list->item(r)->text();
+  return {};
 }
 
 // Standard deviation of the grey values of a widget grab: a blank screen has ≈ 0.

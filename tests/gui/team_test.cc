@@ -21,6 +21,8 @@
 #include "hoi/gui/review_panel.h"
 #include "hoi/store/team.h"
 
+using hoi::gui_test::RowText;
+
 namespace fs = std::filesystem;
 using hoi::gui_test::Present;
 using hoi::gui_test::ShowAndWait;
@@ -59,20 +61,8 @@ hoi::filter::FilterOptions FilterOpts(const hoi::gui_test::GuiFixture& fx, const
 }
 
 // Answers the next "replace another annotator's result?" question (Yes or No) and records
-// its text in *text; polls until one is shown.
-void AnswerOverwriteQuestion(bool yes, QString* text) {
-  auto* timer = new QTimer(qApp);
-  timer->setInterval(20);
-  QObject::connect(timer, &QTimer::timeout, timer, [timer, yes, text] {
-    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
-    if (!box || box->objectName() != "confirm_overwrite") return;
-    if (text) *text = box->text();
-    box->button(yes ? QMessageBox::Yes : QMessageBox::No)->click();
-    timer->stop();
-    timer->deleteLater();
-  });
-  timer->start();
-}
+// its text in *text.
+void AnswerOverwriteQuestion(bool yes, QString* text) { hoi::gui_test::AnswerNextQuestion("confirm_overwrite", yes, text); }
 
 // Clicks once on the row of `name` in a queue's list; false when it is not listed.
 bool ClickRow(hoi::gui::SampleQueue* queue, const QString& name) {
@@ -87,17 +77,15 @@ bool ClickRow(hoi::gui::SampleQueue* queue, const QString& name) {
   return false;
 }
 
-QString RowText(hoi::gui::SampleQueue* queue, const QString& name) {
-  QListWidget* list = queue->list();
-  for (int r = 0; r < list->count(); ++r)
-    if (list->item(r)->data(Qt::UserRole).toString() == name) return list->item(r)->text();
-  return {};
-}
-
 }  // namespace
 
 class TeamTest : public QObject {
   Q_OBJECT
+ private:
+  // hoi-align asks before saving a pose with a lower object IoU than it opened with; these
+  // tests save such poses on the way (the question is tested in align_refine_test.cc): yes.
+  hoi::gui_test::QuestionAnswerer lower_iou_{"confirm_lower_iou", true};
+
  private slots:
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);

@@ -256,8 +256,12 @@ void SampleQueue::Rebuild() {
 }
 
 QString SampleQueue::RowText(std::size_t i) const {
+  const QString note = row_note_ ? row_note_(all_[i].name) : QString();
   QString text = QStringLiteral("%1 %2  %3").arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"),
-                                                QString::fromStdString(all_[i].name), states_[i].status);
+                                                QString::fromStdString(all_[i].name),
+                                                note.isEmpty() || states_[i].status.isEmpty()
+                                                    ? note + states_[i].status
+                                                    : note + QStringLiteral(" · ") + states_[i].status);
   if (!states_[i].review.isEmpty()) text += QStringLiteral(" · ") + states_[i].review;
   if (const auto l = leases_.find(all_[i].name); l != leases_.end())
     text += tr("  [held by %1]").arg(QString::fromStdString(l->second));  // plain text: no emoji font needed

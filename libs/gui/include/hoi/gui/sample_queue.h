@@ -61,6 +61,10 @@ class SampleQueue : public QWidget {
   void SetBaseFilter(const store::SampleFilter& filter);
   // Optional ordering of the listed samples (default: by name).
   void SetOrder(std::function<void(std::vector<store::Sample>&)> order);
+  // A note drawn on each row after the sample's name (e.g. hoi-align's IoU figure), asked
+  // whenever a row is drawn: figures that change without a store read (background scores)
+  // show at the next Reorder, RefreshCurrent or Reload.
+  void SetRowNote(std::function<QString(const std::string& sample)> note) { row_note_ = std::move(note); }
   // Lease length; the renew timer fires at a third of it.
   void SetLeaseDuration(std::chrono::milliseconds duration);
   // How often the list is re-read from the store while idle (0: never).
@@ -137,6 +141,7 @@ class SampleQueue : public QWidget {
   std::string task_, annotator_;
   StatesFunction state_fn_;
   std::function<void(std::vector<store::Sample>&)> order_;
+  std::function<QString(const std::string&)> row_note_;
   store::SampleFilter base_filter_;
   std::chrono::milliseconds lease_{std::chrono::minutes(10)};
   std::vector<store::Sample> all_;
