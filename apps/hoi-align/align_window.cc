@@ -3,6 +3,7 @@
 #include <QCloseEvent>
 #include <QElapsedTimer>
 #include <QFormLayout>
+#include <QGuiApplication>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
@@ -11,6 +12,7 @@
 #include <QMessageBox>
 #include <QMouseEvent>
 #include <QPushButton>
+#include <QScreen>
 #include <QScrollArea>
 #include <QStatusBar>
 #include <QTime>
@@ -436,7 +438,11 @@ void AlignWindow::BuildUi() {
   statusBar()->showMessage(tr("F1: keyboard shortcuts"));
   main_view_->setFocusPolicy(Qt::StrongFocus);
   for (gui::ImageView* v : novel_) v->setFocusPolicy(Qt::StrongFocus);
-  resize(1500, 950);
+  // 1500×950 where the screen has room, else the screen's available size (1280×720, or
+  // 640×360 logical at QT_SCALE_FACTOR=2, fit: the side panel scrolls).
+  QSize size(1500, 950);
+  if (const QScreen* screen = QGuiApplication::primaryScreen()) size = size.boundedTo(screen->availableGeometry().size());
+  resize(size);
 }
 
 bool AlignWindow::eventFilter(QObject* watched, QEvent* event) {
@@ -714,6 +720,7 @@ void AlignWindow::LoadSample(const QString& name) {
   renderer_->AddMesh(prepared->human_view, {225, 170, 120});
   renderer_->AddMesh(prepared->object_view, {90, 200, 230});
   candidate_slot_ = renderer_->AddMesh(prepared->object_view, {255, 60, 220});
+  renderer_->SetUniformColor(candidate_slot_, {255, 60, 220});  // over a textured object's colours
   renderer_->SetWireframe(candidate_slot_, true);
   renderer_->SetVisible(candidate_slot_, false);
   const mesh::TriangleMesh obj_start = sc.ObjectInWorld(pose_);
@@ -894,7 +901,7 @@ QString AlignWindow::readout_text() const {
     return line + '\n';
   };
   QString t;
-  if (c) t += tr("now → refined (Ctrl+Return accepts, Esc discards)\n");
+  if (c) t += tr("now → refined\n");
   t += row(tr("object IoU"), readout_.object_iou, k.object_iou, {}, false);
   t += row(tr("h+o IoU"), readout_.human_object_iou, k.human_object_iou, {}, false);
   t += row(tr("collision"), readout_.collision, k.collision, tr("× obj size"), true);
