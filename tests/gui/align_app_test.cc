@@ -13,6 +13,7 @@
 
 #include "align_window.h"
 #include "gui_fixture.h"
+#include "align_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
@@ -30,6 +31,7 @@ using hoi::align::AlignWindow;
 using hoi::align::Readout;
 using hoi::gui_test::GreyStdDev;
 using hoi::gui_test::Present;
+using hoi::gui_test::SamePose;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
@@ -37,28 +39,12 @@ using hoi::store::DecisionTarget;
 
 namespace {
 
-// The fixture with every sample passed by filtering (except those in `rejected`).
 hoi::gui_test::GuiFixture PassedFixture(const char* name, const std::vector<std::string>& rejected = {}) {
-  auto fx = hoi::gui_test::MakeGuiFixture(TestRoot(name));
-  auto st = hoi::store::AnnotationStore::Open(fx.store);
-  for (const std::string& s : fx.samples) {
-    const bool reject = std::find(rejected.begin(), rejected.end(), s) != rejected.end();
-    st.SetDecision(s, DecisionTarget::kHuman, reject ? Decision::kDelete : Decision::kPass, "filterer");
-    st.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
-  }
-  // Contacts for the readout: the left upper arm is nearest the box.
-  st.SetContactParts(fx.samples[0], {hoi::body::PartId("left_upper_arm")}, "hoikit-partmap/1:gui-test-humanoid",
-                     hoi::store::Author::Annotator("filterer"));
-  return fx;
+  return hoi::gui_test::AlignPassedFixture(name, rejected);
 }
 
 AlignOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
-  AlignOptions o;
-  o.store = fx.store;
-  o.annotator = annotator;
-  o.part_map = fx.part_map;
-  o.novel_view_size = 220;
-  return o;
+  return hoi::gui_test::AlignTestOptions(fx, annotator);
 }
 
 // Answers the next modal QInputDialog with `text` (accepted), polling until one is shown.
@@ -113,10 +99,6 @@ void WaitForQueueOrder(AlignWindow& w) {
   QCoreApplication::processEvents();
 }
 
-bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-9) {
-  return (a.translation - b.translation).norm() < tol && (a.rotation - b.rotation).norm() < tol &&
-         std::abs(a.scale - b.scale) < tol;
-}
 
 }  // namespace
 

@@ -11,6 +11,7 @@
 
 #include "align_window.h"
 #include "gui_fixture.h"
+#include "align_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/store/annotation_store.h"
 
@@ -22,37 +23,17 @@ using hoi::gui_test::QuestionAnswerer;
 using hoi::gui_test::RowText;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
-using hoi::store::Decision;
-using hoi::store::DecisionTarget;
 
 namespace {
 
-// Every sample passed by filtering; box/s000 has annotated contact parts (the left upper arm,
-// nearest the box), the others none.
-hoi::gui_test::GuiFixture PassedFixture(const char* name) {
-  auto fx = hoi::gui_test::MakeGuiFixture(TestRoot(name));
-  auto st = hoi::store::AnnotationStore::Open(fx.store);
-  for (const std::string& s : fx.samples) {
-    st.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
-    st.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
-  }
-  st.SetContactParts(fx.samples[0], {hoi::body::PartId("left_upper_arm")}, "hoikit-partmap/1:gui-test-humanoid",
-                     hoi::store::Author::Annotator("filterer"));
-  return fx;
-}
+hoi::gui_test::GuiFixture PassedFixture(const char* name) { return hoi::gui_test::AlignPassedFixture(name); }
 
 AlignOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
-  AlignOptions o;
-  o.store = fx.store;
-  o.annotator = annotator;
-  o.part_map = fx.part_map;
-  o.novel_view_size = 160;
-  return o;
+  return hoi::gui_test::AlignTestOptions(fx, annotator, 160);
 }
 
-bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-12) {
-  return (a.translation - b.translation).norm() < tol && (a.rotation - b.rotation).norm() < tol &&
-         std::abs(a.scale - b.scale) < tol;
+bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b) {
+  return hoi::gui_test::SamePose(a, b, 1e-12);
 }
 
 // Pixels of the candidate's wireframe colour (magenta) in a grab of a view.
