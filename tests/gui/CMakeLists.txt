@@ -25,3 +25,9 @@ hoi_add_gui_test(hoi_gui_team_tests SOURCES team_test.cc DEPS hoi_filter_app hoi
 # (hoi/testing/postgres.h; skips with the reason where the server binaries are absent).
 hoi_add_gui_test(hoi_gui_align_server_tests SOURCES align_server_test.cc DEPS hoi_align_app PostgreSQL::PostgreSQL)
 target_include_directories(hoi_gui_align_server_tests PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
+hoi_add_gui_test(hoi_gui_align_refine_tests SOURCES align_refine_test.cc DEPS hoi_align_app)
+# The window geometry on a 1280×720 screen at QT_SCALE_FACTOR 1 and 2 (one source, two builds).
+hoi_add_gui_test(hoi_gui_align_geometry_tests SOURCES align_geometry_test.cc DEPS hoi_align_app)
+target_compile_definitions(hoi_gui_align_geometry_tests PRIVATE HOI_TEST_SCALE_FACTOR=1)
+hoi_add_gui_test(hoi_gui_align_scale2_tests SOURCES align_geometry_test.cc DEPS hoi_align_app)
+target_compile_definitions(hoi_gui_align_scale2_tests PRIVATE HOI_TEST_SCALE_FACTOR=2)

@@ -13,6 +13,7 @@
 
 #include "align_window.h"
 #include "gui_fixture.h"
+#include "align_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
@@ -30,6 +31,7 @@ using hoi::align::AlignWindow;
 using hoi::align::Readout;
 using hoi::gui_test::GreyStdDev;
 using hoi::gui_test::Present;
+using hoi::gui_test::SamePose;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
@@ -37,28 +39,12 @@ using hoi::store::DecisionTarget;
 
 namespace {
 
-// The fixture with every sample passed by filtering (except those in `rejected`).
 hoi::gui_test::GuiFixture PassedFixture(const char* name, const std::vector<std::string>& rejected = {}) {
-  auto fx = hoi::gui_test::MakeGuiFixture(TestRoot(name));
-  auto st = hoi::store::AnnotationStore::Open(fx.store);
-  for (const std::string& s : fx.samples) {
-    const bool reject = std::find(rejected.begin(), rejected.end(), s) != rejected.end();
-    st.SetDecision(s, DecisionTarget::kHuman, reject ? Decision::kDelete : Decision::kPass, "filterer");
-    st.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
-  }
-  // Contacts for the readout: the left upper arm is nearest the box.
-  st.SetContactParts(fx.samples[0], {hoi::body::PartId("left_upper_arm")}, "hoikit-partmap/1:gui-test-humanoid",
-                     hoi::store::Author::Annotator("filterer"));
-  return fx;
+  return hoi::gui_test::AlignPassedFixture(name, rejected);
 }
 
 AlignOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
-  AlignOptions o;
-  o.store = fx.store;
-  o.annotator = annotator;
-  o.part_map = fx.part_map;
-  o.novel_view_size = 220;
-  return o;
+  return hoi::gui_test::AlignTestOptions(fx, annotator);
 }
 
 // Answers the next modal QInputDialog with `text` (accepted), polling until one is shown.
@@ -113,15 +99,16 @@ void WaitForQueueOrder(AlignWindow& w) {
   QCoreApplication::processEvents();
 }
 
-bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b, double tol = 1e-9) {
-  return (a.translation - b.translation).norm() < tol && (a.rotation - b.rotation).norm() < tol &&
-         std::abs(a.scale - b.scale) < tol;
-}
 
 }  // namespace
 
 class AlignAppTest : public QObject {
   Q_OBJECT
+ private:
+  // hoi-align asks before saving a pose with a lower object IoU than it opened with; these
+  // tests save such poses on the way (the question is tested in align_refine_test.cc): yes.
+  hoi::gui_test::QuestionAnswerer lower_iou_{"confirm_lower_iou", true};
+
  private slots:
   void initTestCase() {
     QStandardPaths::setTestModeEnabled(true);
@@ -141,10 +128,12 @@ class AlignAppTest : public QObject {
 
   // The ordering figures are kept in the store: a second launch (another annotator) orders the
   // queue in its constructor, before any scoring, and recomputes nothing; a figure whose basis
-  // changed (a saved fine pose) is the only one recomputed, and its value follows the new pose.
+  // changed (a fine pose saved elsewhere) is the only one recomputed, and its value follows the
+  // new pose; a window's own save keeps its readout's figure, so nothing is recomputed for it.
   void queueScoresPersistAcrossLaunchesAndRefreshOnlyWhatChanged() {
     const auto fx = PassedFixture("align_scores");
     std::map<QString, double> first;
+    double saved = 0;
     {
       AlignWindow w(Options(fx, "alice"));
       QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
@@ -167,19 +156,35 @@ class AlignAppTest : public QObject {
       QCOMPARE(w.queue()->listed(), (QStringList{"box/s002", "box/s001", "box/s000"}));
       QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
       QCOMPARE(w.scorer_computed(), 0);
-      // bob aligns box/s002 to its truth: its fine pose is the new starting pose.
+      // bob aligns box/s002 to its truth: its fine pose is the new starting pose, and the
+      // window keeps its readout's figure for it (the list shows it at once).
       QVERIFY(w.queue()->Open("box/s002"));
       w.SetPose(fx.truth[2]);
       w.Save();
+      saved = w.readout().human_object_iou;
+      QCOMPARE(Present(w.queue_score("box/s002")), saved);
     }
     {
       AlignWindow w(Options(fx, "carol"));
       QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
       QCoreApplication::processEvents();
-      QCOMPARE(w.scorer_computed(), 1);
-      QVERIFY(Present(w.queue_score("box/s002")) > first["box/s002"] + 0.05);  // the truth fits better
+      QCOMPARE(w.scorer_computed(), 0);  // bob's window kept it for the new basis
+      QCOMPARE(Present(w.queue_score("box/s002")), saved);
+      QVERIFY(saved > first["box/s002"] + 0.05);  // the truth fits better
       QCOMPARE(Present(w.queue_score("box/s000")), first["box/s000"]);
       QCOMPARE(w.queue()->listed().last(), QString("box/s002"));  // now the best: last
+    }
+    // A pose written by something else (here straight into the store) changes the basis: only
+    // that figure is recomputed.
+    hoi::store::AnnotationStore::Open(fx.store).AddPose("box/s001", hoi::store::kStageFine, fx.truth[1],
+                                                        hoi::store::Author::Annotator("dave"), 1);
+    {
+      AlignWindow w(Options(fx, "erin"));
+      QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+      QCoreApplication::processEvents();
+      QCOMPARE(w.scorer_computed(), 1);
+      QVERIFY(Present(w.queue_score("box/s001")) > first["box/s001"] + 0.05);
+      QCOMPARE(Present(w.queue_score("box/s002")), saved);
     }
   }
 

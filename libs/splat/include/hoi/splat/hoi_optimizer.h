@@ -150,7 +150,12 @@ struct OptimizerResult {
 };
 
 // Runs the optimizer. Throws hoi::Error on invalid inputs (sizes, empty masks) and on options
-// that are not IsValid. The result does not depend on `execution`.
+// that are not IsValid. The result does not depend on `execution`. `progress` is called after
+// every iteration (done = iterations finished, total = stage1 + stage2) on the calling thread.
+// `cancel` is checked before every iteration (it may be set from any thread, or from
+// `progress`): a cancelled run stops there and returns the pose reached so far with
+// cancelled = true and the losses of the iterations done (none when cancelled before the
+// first: delta is then the identity).
 OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions& options,
                             const ExecutionOptions& execution = {}, const ProgressCallback& progress = {},
                             const CancelToken& cancel = {});
