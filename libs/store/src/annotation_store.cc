@@ -898,11 +898,22 @@ std::int64_t AnnotationStore::SetDecision(const std::string& sample, DecisionTar
 
 namespace {
 DecisionRecord DecisionFromRow(const Stmt& s) {
-  return DecisionRecord{s.Int(0), ParseDecisionTarget(s.Text(1)), ParseDecision(s.Text(2)), s.Text(3), s.Text(4)};
+  DecisionRecord d;
+  d.id = s.Int(0);
+  d.target = ParseDecisionTarget(s.Text(1));
+  d.decision = ParseDecision(s.Text(2));
+  d.annotator = s.Text(3);
+  d.created_at = s.Text(4);
+  return d;
 }
 constexpr const char* kDecisionSelect =
     "SELECT d.id, d.target, d.decision, a.name, d.created_at FROM decisions d JOIN annotators a ON "
     "a.id = d.annotator_id WHERE d.sample_id = ? AND d.target = ? AND d.revoked_at IS NULL ";
+// The same columns and then the revocation's (5: revoked_at, 6: by whom, 7: reason), every row.
+constexpr const char* kDecisionSelectWithRevoked =
+    "SELECT d.id, d.target, d.decision, a.name, d.created_at, coalesce(d.revoked_at, ''), coalesce(r.name, ''), "
+    "coalesce(d.revoke_reason, '') FROM decisions d JOIN annotators a ON a.id = d.annotator_id "
+    "LEFT JOIN annotators r ON r.id = d.revoked_by WHERE d.sample_id = ? AND d.target = ? ";
 }  // namespace
 
 std::optional<DecisionRecord> AnnotationStore::LatestDecision(const std::string& sample, DecisionTarget target) const {
@@ -913,12 +924,16 @@ std::optional<DecisionRecord> AnnotationStore::LatestDecision(const std::string&
   return DecisionFromRow(s);
 }
 
-std::vector<DecisionRecord> AnnotationStore::DecisionHistory(const std::string& sample, DecisionTarget target) const {
+std::vector<DecisionRecord> AnnotationStore::DecisionHistory(const std::string& sample, DecisionTarget target,
+                                                             bool with_revoked) const {
   StoreAccess a(*this);
-  Stmt s = a.Prepare(std::string(kDecisionSelect) + "ORDER BY d.id");
+  Stmt s = a.Prepare(std::string(with_revoked ? kDecisionSelectWithRevoked : kDecisionSelect) + "ORDER BY d.id");
   s.Bind(1, a.SampleId(sample)).Bind(2, ToString(target));
   std::vector<DecisionRecord> out;
-  while (s.Step()) out.push_back(DecisionFromRow(s));
+  while (s.Step()) {
+    DecisionRecord& d = out.emplace_back(DecisionFromRow(s));
+    if (with_revoked) d.revoked_at = s.Text(5), d.revoked_by = s.Text(6), d.revoke_reason = s.Text(7);
+  }
   return out;
 }
 
@@ -1240,6 +1255,26 @@ std::map<std::string, int> AnnotationStore::LatestMeshVersions() const {
       "GROUP BY sm.name");
   std::map<std::string, int> out;
   while (s.Step()) out.emplace(s.Text(0), static_cast<int>(s.Int(1)));
+  return out;
+}
+
+std::set<std::string> AnnotationStore::SamplesWithMask(const std::string& kind) const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT DISTINCT sm.name FROM mask_versions m JOIN samples sm ON sm.id = m.sample_id "
+      "WHERE m.kind = ? AND m.revoked_at IS NULL");
+  s.Bind(1, kind);
+  std::set<std::string> out;
+  while (s.Step()) out.insert(s.Text(0));
+  return out;
+}
+
+std::set<std::string> AnnotationStore::SamplesWithAnnotatedContacts() const {
+  StoreAccess a(*this);
+  Stmt s = a.Prepare(
+      "SELECT DISTINCT sm.name FROM contact_parts c JOIN samples sm ON sm.id = c.sample_id WHERE c.run_id IS NULL");
+  std::set<std::string> out;
+  while (s.Step()) out.insert(s.Text(0));
   return out;
 }
 

@@ -176,13 +176,21 @@ std::string ResultAuthor(const AnnotationStore& store, const std::string& sample
   return author;
 }
 
+bool FilterStepsDone(std::optional<Decision> human, std::optional<Decision> object, bool object_mask, bool contacts) {
+  if (human == Decision::kDelete || object == Decision::kDelete) return true;
+  if (!human || !object) return false;
+  if (*human != Decision::kPass || *object != Decision::kPass) return true;  // needs reconstruction
+  return object_mask && contacts;
+}
+
 bool TaskFinished(const AnnotationStore& store, const std::string& sample, const std::string& task) {
   CheckTask(store, task);
   if (task == kTaskAlign) return store.CannotAnnotate(sample) || store.LatestPose(sample, kStageFine);
   const auto h = store.LatestDecision(sample, DecisionTarget::kHuman);
   const auto o = store.LatestDecision(sample, DecisionTarget::kObject);
-  const bool deleted = (h && h->decision == Decision::kDelete) || (o && o->decision == Decision::kDelete);
-  return (h && o) || deleted;
+  return FilterStepsDone(h ? std::optional(h->decision) : std::nullopt, o ? std::optional(o->decision) : std::nullopt,
+                         store.LatestMask(sample, "object").has_value(),
+                         store.LatestAnnotatedContactParts(sample).has_value());
 }
 
 bool TaskFinishedBy(const AnnotationStore& store, const std::string& sample, const std::string& task,
@@ -199,7 +207,14 @@ bool TaskFinishedBy(const AnnotationStore& store, const std::string& sample, con
     if (d.annotator == annotator) h = d.decision;
   for (const DecisionRecord& d : store.DecisionHistory(sample, DecisionTarget::kObject))
     if (d.annotator == annotator) o = d.decision;
-  return (h && o) || h == Decision::kDelete || o == Decision::kDelete;
+  const auto mine = [&](const auto& history, auto&& of) {
+    return std::any_of(history.begin(), history.end(), [&](const auto& r) { return of(r) == annotator; });
+  };
+  const bool mask = mine(store.MaskHistory(sample, "object"), [](const MaskVersion& m) { return m.annotator; });
+  const bool contacts = mine(store.ContactHistory(sample), [](const ContactParts& c) {
+    return c.author.run_id.empty() ? c.author.annotator : std::string();
+  });
+  return FilterStepsDone(h, o, mask, contacts);
 }
 
 std::int64_t AddReview(AnnotationStore& store, const std::string& sample, const std::string& task, Verdict verdict,

@@ -275,6 +275,59 @@ TEST_P(StoreTest, LatestOfEverySampleMatchesThePerSampleCalls) {
   for (const auto& [name, v] : versions) EXPECT_EQ(v, LatestMeshVersion(store(), name)) << name;
 }
 
+// Undo revokes, never deletes: the history with revoked rows shows what was taken back, by
+// whom, when and (RevokeDecisions) why; the plain history and the latest skip them.
+TEST_P(StoreTest, DecisionHistoryWithRevokedShowsWhatAnUndoTookBack) {
+  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kPass, "ann");
+  const std::int64_t deleted = store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kDelete, "bob");
+  ASSERT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "carl", deleted));
+  store().SetDecision("cat/s1", DecisionTarget::kObject, Decision::kNeedsReconstruction, "ann");
+  ASSERT_EQ(store().DecisionHistory("cat/s1", DecisionTarget::kObject).size(), 2u);
+  const auto all = store().DecisionHistory("cat/s1", DecisionTarget::kObject, /*with_revoked=*/true);
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all[1].id, deleted);
+  EXPECT_EQ(all[1].decision, Decision::kDelete);
+  EXPECT_EQ(all[1].annotator, "bob");
+  EXPECT_EQ(all[1].revoked_by, "carl");
+  EXPECT_FALSE(all[1].revoked_at.empty());
+  EXPECT_GE(all[1].revoked_at, all[1].created_at);
+  EXPECT_EQ(all[1].revoke_reason, "");
+  EXPECT_EQ(all[0].revoked_at, "");
+  EXPECT_EQ(all[2].revoked_by, "");
+  EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).decision,
+            Decision::kNeedsReconstruction);
+  // A revocation with a reason (a new reconstruction) carries it.
+  EXPECT_EQ(store().RevokeDecisions("cat/s1", DecisionTarget::kObject, kReasonNewReconstruction, "dora"), 2);
+  const auto after = store().DecisionHistory("cat/s1", DecisionTarget::kObject, true);
+  ASSERT_EQ(after.size(), 3u);
+  EXPECT_EQ(after[0].revoke_reason, kReasonNewReconstruction);
+  EXPECT_EQ(after[0].revoked_by, "dora");
+  EXPECT_EQ(after[1].revoked_by, "carl");  // the undo stays the undo
+  EXPECT_TRUE(store().DecisionHistory("cat/s1", DecisionTarget::kObject).empty());
+  EXPECT_EQ(store().AuditLog("cat/s1").back().action, "revoke_decisions");
+}
+
+// The queue's bulk reads of the mask and contact steps match the per-sample calls.
+TEST_P(StoreTest, SamplesWithMaskAndAnnotatedContactsMatchThePerSampleCalls) {
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(48, 32, 1, 1, 10, 10), png));
+  store().AddMaskVersion("cat/s1", "object", png, "alice");
+  store().AddMaskVersion("cat/s2", "person", png, "alice");
+  store().AddMaskVersion("dog/d1", "object", png, "alice");
+  ASSERT_TRUE(store().RevokeLastMaskVersion("dog/d1", "object", "alice"));
+  EXPECT_EQ(store().SamplesWithMask("object"), std::set<std::string>{"cat/s1"});
+  EXPECT_EQ(store().SamplesWithMask("person"), std::set<std::string>{"cat/s2"});
+  const std::string run = store().BeginRun("hoi-optimize", {}, "0.1.0");
+  store().SetContactParts("cat/s1", {1, 2}, "v1", Author::Run(run));
+  store().SetContactParts("cat/s2", {}, "v1", Author::Annotator("bob"));
+  EXPECT_EQ(store().SamplesWithAnnotatedContacts(), std::set<std::string>{"cat/s2"});
+  for (const char* n : {"cat/s1", "cat/s2", "dog/d1"}) {
+    EXPECT_EQ(store().SamplesWithAnnotatedContacts().count(n) > 0,
+              store().LatestAnnotatedContactParts(n).has_value()) << n;
+    EXPECT_EQ(store().SamplesWithMask("object").count(n) > 0, store().LatestMask(n, "object").has_value()) << n;
+  }
+}
+
 TEST_P(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {
   EXPECT_TRUE(store().QueueScores("align").empty());
   const std::size_t audit_before = store().AuditLog().size();

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include <random>
 #include <string>
 
+#include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/geometry/sim3.h"
@@ -133,6 +135,20 @@ inline cv::Mat RectMask(int w, int h, int x0, int y0, int x1, int y1) {
   cv::Mat m(h, w, CV_8UC1, cv::Scalar(0));
   m(cv::Rect(x0, y0, x1 - x0, y1 - y0)).setTo(255);
   return m;
+}
+
+// The filter's last two steps (store::FilterStepsDone) of a sample whose human and object
+// passed, as `annotator`: an object mask version (a rectangle inside the sample's image) and
+// the contact parts `parts`.
+inline void SaveMaskAndContacts(AnnotationStore& st, const std::string& sample, const std::string& annotator,
+                                const std::vector<int>& parts = {3}) {
+  const SampleAssets a = st.GetAssets(sample);
+  std::vector<std::uint8_t> png;
+  HOI_CHECK(cv::imencode(".png", RectMask(a.image_width, a.image_height, 1, 1, a.image_width / 2, a.image_height / 2),
+                         png),
+            "cannot encode the test mask of {}", sample);
+  st.AddMaskVersion(sample, "object", png, annotator);
+  st.SetContactParts(sample, parts, "test/1", Author::Annotator(annotator));
 }
 
 // Writes one sample folder; returns it.

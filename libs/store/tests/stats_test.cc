@@ -90,7 +90,10 @@ TEST_F(StatsStoreTest, CountsSamplesDoneRejectionsAndCategories) {
   ASSERT_EQ(st["categories"].size(), 2u);
   EXPECT_EQ(st["categories"][0], (nlohmann::json{{"category", "cat"}, {"samples", 3}, {"filtered", 0}, {"aligned", 2},
                                                   {"approved", 1}}));
-  EXPECT_EQ(st["categories"][1]["filtered"], 1);
+  // dog/d0 has both decisions but neither its mask nor its contacts: not filtered yet.
+  EXPECT_EQ(st["categories"][1]["filtered"], 0);
+  testing::SaveMaskAndContacts(*store_, "dog/d0", "bob");
+  EXPECT_EQ(ComputeStats(*store_)["categories"][1]["filtered"], 1);
   EXPECT_EQ(st["progress"].size(), 2u);  // alice and bob
   EXPECT_EQ(st["progress"][0]["points"].back()[1], 2);
   EXPECT_THAT(StatsMarkdown(st), HasSubstr("| cat | 3 | 0 | 2 | 1 |"));

@@ -125,13 +125,17 @@ TEST_F(TeamTest, FilterResultRefNamesEveryRecordAndFinishedFollowsTheAppsRule) {
   const std::int64_t h = st.SetDecision("cat/s3", DecisionTarget::kHuman, Decision::kPass, "alice");
   EXPECT_FALSE(TaskFinished(st, "cat/s3", kTaskFilter));
   const std::int64_t o = st.SetDecision("cat/s3", DecisionTarget::kObject, Decision::kPass, "bob");
-  const std::int64_t c = st.SetContactParts("cat/s3", {3, 5}, "pm/1", Author::Annotator("bob"));
+  // Both passed, but neither the mask nor the contact step done: not done.
+  EXPECT_FALSE(TaskFinished(st, "cat/s3", kTaskFilter));
+  testing::SaveMaskAndContacts(st, "cat/s3", "bob", {3, 5});
+  const std::int64_t c = Present(st.LatestContactParts("cat/s3")).id;
+  const std::int64_t m = Present(st.LatestMask("cat/s3", "object")).id;
   EXPECT_TRUE(TaskFinished(st, "cat/s3", kTaskFilter));
-  EXPECT_EQ(ResultRef(st, "cat/s3", kTaskFilter), fmt::format("human:{},object:{},contacts:{}", h, o, c));
+  EXPECT_EQ(ResultRef(st, "cat/s3", kTaskFilter), fmt::format("human:{},object:{},contacts:{},mask:{}", h, o, c, m));
   EXPECT_EQ(ResultAuthor(st, "cat/s3", kTaskFilter), "bob");
   st.SetDecision("cat/s4", DecisionTarget::kObject, Decision::kDelete, "alice");
   EXPECT_TRUE(TaskFinished(st, "cat/s4", kTaskFilter));
-  // Per annotator: alice decided only the human of s3, bob only its object.
+  // Per annotator: alice decided only the human of s3, bob its object, mask and contacts.
   EXPECT_FALSE(TaskFinishedBy(st, "cat/s3", kTaskFilter, "alice"));
   EXPECT_FALSE(TaskFinishedBy(st, "cat/s3", kTaskFilter, "bob"));
   EXPECT_TRUE(TaskFinishedBy(st, "cat/s4", kTaskFilter, "alice"));
@@ -139,6 +143,45 @@ TEST_F(TeamTest, FilterResultRefNamesEveryRecordAndFinishedFollowsTheAppsRule) {
   EXPECT_TRUE(TaskFinishedBy(st, "cat/s4", kTaskAlign, "bob"));
   EXPECT_FALSE(TaskFinishedBy(st, "cat/s4", kTaskAlign, "alice"));
   EXPECT_THROW(ResultRef(st, "cat/s3", "paint"), Error);
+}
+
+TEST_F(TeamTest, FilterIsDoneOnlyWhenEveryStepOfAKeptSampleIsDone) {
+  using D = std::optional<Decision>;
+  const D pass = Decision::kPass, del = Decision::kDelete, recon = Decision::kNeedsReconstruction, none;
+  EXPECT_FALSE(FilterStepsDone(pass, pass, false, false));
+  EXPECT_FALSE(FilterStepsDone(pass, pass, true, false));
+  EXPECT_FALSE(FilterStepsDone(pass, pass, false, true));
+  EXPECT_TRUE(FilterStepsDone(pass, pass, true, true));
+  EXPECT_FALSE(FilterStepsDone(pass, none, true, true));  // the object not checked
+  // Nothing of a deleted human/object, or of an object to reconstruct, is annotated further.
+  EXPECT_TRUE(FilterStepsDone(del, none, false, false));
+  EXPECT_TRUE(FilterStepsDone(none, del, false, false));
+  EXPECT_TRUE(FilterStepsDone(pass, recon, false, false));
+  EXPECT_FALSE(FilterStepsDone(none, recon, false, false));
+
+  AnnotationStore st = Open();
+  for (const char* who : {"alice", "bob"}) {
+    st.SetDecision("cat/s5", DecisionTarget::kHuman, Decision::kPass, who);
+    st.SetDecision("cat/s5", DecisionTarget::kObject, Decision::kPass, who);
+  }
+  // An optimizer run's contacts are a prediction, not the contact step.
+  const std::string run = st.BeginRun("hoi-optimize", {}, "test");
+  st.SetContactParts("cat/s5", {1}, "pm/1", Author::Run(run));
+  EXPECT_FALSE(TaskFinished(st, "cat/s5", kTaskFilter));
+  testing::SaveMaskAndContacts(st, "cat/s5", "alice", {});  // "no contact" is a result
+  EXPECT_TRUE(TaskFinished(st, "cat/s5", kTaskFilter));
+  EXPECT_TRUE(TaskFinishedBy(st, "cat/s5", kTaskFilter, "alice"));
+  EXPECT_FALSE(TaskFinishedBy(st, "cat/s5", kTaskFilter, "bob"));  // bob saved no mask, no contacts
+  testing::SaveMaskAndContacts(st, "cat/s5", "bob");
+  EXPECT_TRUE(TaskFinishedBy(st, "cat/s5", kTaskFilter, "bob"));
+  // Undoing the only mask version makes the sample not done again.
+  EXPECT_FALSE(st.RevokeLastMaskVersion("cat/s6", "object", "alice"));  // none yet
+  st.SetDecision("cat/s6", DecisionTarget::kHuman, Decision::kPass, "alice");
+  st.SetDecision("cat/s6", DecisionTarget::kObject, Decision::kPass, "alice");
+  testing::SaveMaskAndContacts(st, "cat/s6", "alice");
+  EXPECT_TRUE(TaskFinished(st, "cat/s6", kTaskFilter));
+  ASSERT_TRUE(st.RevokeLastMaskVersion("cat/s6", "object", "alice"));
+  EXPECT_FALSE(TaskFinished(st, "cat/s6", kTaskFilter));
 }
 
 TEST_F(TeamTest, AssignSplitsDeterministicallyWithTheRequestedOverlap) {

@@ -39,6 +39,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 #include <string>
@@ -198,6 +199,10 @@ struct DecisionRecord {
   Decision decision = Decision::kPass;
   std::string annotator;
   std::string created_at;
+  // Set on a revoked decision (an undo, or RevokeDecisions with its reason); empty otherwise.
+  std::string revoked_at;
+  std::string revoked_by;
+  std::string revoke_reason;  // empty for an undo
 };
 
 struct TemplateAssignment {  // template mesh for re-reconstruction of the object
@@ -409,7 +414,10 @@ class AnnotationStore {
   std::int64_t SetDecision(const std::string& sample, DecisionTarget target, Decision decision,
                            const std::string& annotator);
   std::optional<DecisionRecord> LatestDecision(const std::string& sample, DecisionTarget target) const;
-  std::vector<DecisionRecord> DecisionHistory(const std::string& sample, DecisionTarget target) const;  // unrevoked, oldest first
+  // Unrevoked decisions, oldest first; with_revoked: every decision, the revoked ones too (with
+  // who revoked them, when and why: what an undo took back stays visible in the history).
+  std::vector<DecisionRecord> DecisionHistory(const std::string& sample, DecisionTarget target,
+                                              bool with_revoked = false) const;
   // Marks the latest unrevoked decision of `target` revoked (undo); false when there is none.
   // only_id ≠ 0: only when the latest is that decision (checked in the same transaction, so an
   // undo never takes back another annotator's later change); false otherwise.
@@ -463,6 +471,8 @@ class AnnotationStore {
   std::map<std::string, ObjectPose> LatestPosesOfStage(const std::string& stage) const;  // any mesh version
   std::map<std::string, CannotAnnotateFlag> CurrentCannotAnnotateFlags() const;
   std::map<std::string, int> LatestMeshVersions() const;  // samples with a recorded mesh version
+  std::set<std::string> SamplesWithMask(const std::string& kind) const;  // an unrevoked mask version of `kind`
+  std::set<std::string> SamplesWithAnnotatedContacts() const;            // contacts by an annotator (no run)
 
   // --- the import's quick check (derived data; schemas/0006): a stat signature per sample ---
   std::map<std::string, std::string> ImportStatSignatures() const;  // by sample name

@@ -108,12 +108,20 @@ struct Review {
 std::string ResultRef(const AnnotationStore& store, const std::string& sample, const std::string& task);
 // The annotator of the newest record in ResultRef (empty when none).
 std::string ResultAuthor(const AnnotationStore& store, const std::string& sample, const std::string& task);
-// A task's result is complete: align: a fine pose or a "cannot annotate" flag; filter: human
-// and object decided, or one of them "delete" (the apps' "done" rule).
+// The filter's "done" rule, every step of hoi-filter: human and object decided and, when both
+// passed, an object mask version saved (the mask step; saving the imported mask unchanged
+// confirms it) and contacts saved by an annotator (the contact step; an empty set is "no
+// contact"). A deleted human or object, or an object that needs reconstruction, ends the sample:
+// nothing of it is kept or annotated further, so it needs no mask and no contacts.
+bool FilterStepsDone(std::optional<Decision> human, std::optional<Decision> object, bool object_mask, bool contacts);
+
+// A task's result is complete: align: a fine pose or a "cannot annotate" flag; filter:
+// FilterStepsDone of the latest decisions, object mask and annotated contacts (the apps'
+// "done" rule).
 bool TaskFinished(const AnnotationStore& store, const std::string& sample, const std::string& task);
 
-// The same rule for one annotator's own records only (their latest decisions, a fine pose or a
-// flag of theirs): whether `annotator` has done the sample — what a doubly assigned sample's
+// The same rule for one annotator's own records only (their latest decisions, masks and
+// contacts, a fine pose or a flag of theirs): whether `annotator` has done the sample — what a doubly assigned sample's
 // queue row shows to each of its annotators.
 bool TaskFinishedBy(const AnnotationStore& store, const std::string& sample, const std::string& task,
                     const std::string& annotator);
