@@ -9,6 +9,7 @@
 #include <QScreen>
 #include <QScrollArea>
 #include <QStatusBar>
+#include <QStringList>
 #include <QVBoxLayout>
 
 #include <opencv2/imgproc.hpp>
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 
 #include "hoi/body/part_map_cache.h"
 #include "hoi/body/smplx_model.h"
@@ -128,6 +130,7 @@ void FilterWindow::BuildUi() {
     human_toggle_ = new QCheckBox(tr("show human (H)"), page);
     human_toggle_->setChecked(true);
     human_decision_ = new QLabel(page);
+    human_decision_->setTextFormat(Qt::RichText);
     auto* pass = Button(tr("Pass (P)"), page);
     auto* del = Button(tr("Delete (Del)"), page);
     auto* controls = new QHBoxLayout;
@@ -156,6 +159,7 @@ void FilterWindow::BuildUi() {
     object_mask_crop_ = new gui::ImageView(page);
     object_mask_crop_->SetCaption(tr("object mask"));
     object_decision_ = new QLabel(page);
+    object_decision_->setTextFormat(Qt::RichText);
     mesh_version_label_ = new QLabel(page);
     mesh_version_label_->setWordWrap(true);
     flip_button_ = Button(tr("Previous / new mesh version (V)"), page);
@@ -366,7 +370,7 @@ void FilterWindow::BindShortcuts() {
 
 bool FilterWindow::OpenFirst() {
   return gui::OpenFirstSample(
-      *queue_, options_.review ? tr("no sample has a finished filter result (human and object decided) to review yet")
+      *queue_, options_.review ? tr("no sample has a finished filter result (every step done) to review yet")
                                : tr("the store has no samples (or none assigned to %1): import some with hoi-store "
                                     "import").arg(Q(options_.annotator)));
 }
@@ -374,18 +378,23 @@ bool FilterWindow::OpenFirst() {
 void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
 
 std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sample>& samples) const {
-  // The whole list: three bulk queries; one sample (after a decision): its own records.
+  // The whole list: five bulk queries; one sample (after a decision): its own records.
   std::map<std::string, store::DecisionRecord> human, object;
   std::map<std::string, int> versions;
+  std::set<std::string> masked, contacted;
   if (samples.size() == 1) {
     const std::string& n = samples[0].name;
     if (auto d = store_->LatestDecision(n, DecisionTarget::kHuman)) human.emplace(n, *d);
     if (auto d = store_->LatestDecision(n, DecisionTarget::kObject)) object.emplace(n, *d);
     versions.emplace(n, store::LatestMeshVersion(*store_, n));
+    if (store_->LatestMask(n, "object")) masked.insert(n);
+    if (store_->LatestAnnotatedContactParts(n)) contacted.insert(n);
   } else {
     human = store_->LatestDecisions(DecisionTarget::kHuman);
     object = store_->LatestDecisions(DecisionTarget::kObject);
     versions = store_->LatestMeshVersions();
+    masked = store_->SamplesWithMask("object");
+    contacted = store_->SamplesWithAnnotatedContacts();
   }
   const auto find = [](const std::map<std::string, store::DecisionRecord>& m, const std::string& n) {
     const auto it = m.find(n);
@@ -396,10 +405,19 @@ std::vector<gui::SampleState> FilterWindow::StatesOf(const std::vector<store::Sa
   for (const store::Sample& s : samples) {
     const auto h = find(human, s.name), o = find(object, s.name);
     gui::SampleState& st = out.emplace_back();
-    // Finished: both checked, or one of them deleted (nothing more to check).
-    const bool deleted = (h && h->decision == Decision::kDelete) || (o && o->decision == Decision::kDelete);
-    st.done = (h && o) || deleted;
+    // Every step (store::FilterStepsDone): a sample kept needs its mask saved and its contacts.
+    const auto decision = [](const std::optional<store::DecisionRecord>& d) {
+      return d ? std::optional(d->decision) : std::nullopt;
+    };
+    const bool mask = masked.count(s.name) > 0, contacts = contacted.count(s.name) > 0;
+    st.done = store::FilterStepsDone(decision(h), decision(o), mask, contacts);
     st.status = QStringLiteral("H:%1 O:%2").arg(DecisionText(h), DecisionText(o));
+    if (!st.done && h && o) {
+      QStringList left;
+      if (!mask) left << tr("mask");
+      if (!contacts) left << tr("contacts");
+      st.status += tr(" · to do: %1").arg(left.join(", "));
+    }
     if (const auto v = versions.find(s.name); v != versions.end() && v->second >= 2) {
       st.status += QStringLiteral(" mesh v%1").arg(v->second);
     }
@@ -591,13 +609,32 @@ void FilterWindow::UpdateObjectCrops() {
 void FilterWindow::UpdateDecisionLabels() {
   if (!scene_) return;
   const std::string n = scene_->sample.name;
+  // The current decision, then the history: every decision made, the revoked ones (an undo, a
+  // new reconstruction) struck through with who revoked them and when (newest first, at most 5).
   auto text = [&](DecisionTarget t) {
     const auto d = store_->LatestDecision(n, t);
-    return d ? tr("%1 by %2 at %3").arg(Q(store::ToString(d->decision)), Q(d->annotator), Q(d->created_at))
-             : tr("not decided");
+    QString out =
+        d ? tr("%1 by %2 at %3").arg(Q(store::ToString(d->decision)), Q(d->annotator), Q(d->created_at)).toHtmlEscaped()
+          : tr("not decided");
+    const std::vector<store::DecisionRecord> history = store_->DecisionHistory(n, t, /*with_revoked=*/true);
+    constexpr int kShown = 5;
+    int shown = 0;
+    for (auto it = history.rbegin(); it != history.rend() && shown < kShown; ++it, ++shown) {
+      QString line = tr("%1 by %2 at %3").arg(Q(store::ToString(it->decision)), Q(it->annotator), Q(it->created_at));
+      if (!it->revoked_at.empty()) {
+        line = tr("<s>%1</s> revoked by %2 at %3")
+                   .arg(line.toHtmlEscaped(), Q(it->revoked_by).toHtmlEscaped(), Q(it->revoked_at));
+        if (!it->revoke_reason.empty()) line += tr(" (%1)").arg(Q(it->revoke_reason).toHtmlEscaped());
+      } else {
+        line = line.toHtmlEscaped();
+      }
+      out += QStringLiteral("<br>&nbsp;&nbsp;") + line;
+    }
+    if (history.size() > kShown) out += tr("<br>&nbsp;&nbsp;(%1 earlier)").arg(history.size() - kShown);
+    return out;
   };
-  human_decision_->setText(tr("human: %1").arg(text(DecisionTarget::kHuman)));
-  object_decision_->setText(tr("object: %1").arg(text(DecisionTarget::kObject)));
+  human_decision_->setText(tr("<b>human</b>: %1").arg(text(DecisionTarget::kHuman)));
+  object_decision_->setText(tr("<b>object</b>: %1").arg(text(DecisionTarget::kObject)));
 }
 
 void FilterWindow::Status(const QString& text) {
@@ -609,6 +646,7 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
   if (!scene_) return;
   const std::string n = scene_->sample.name;
   std::int64_t decision_id = 0;
+  bool was_done = false;
   try {
     if (!queue_->RenewLease()) {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
@@ -616,6 +654,7 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
     }
     const store::ResultKind kind =
         target == DecisionTarget::kHuman ? store::ResultKind::kHumanDecision : store::ResultKind::kObjectDecision;
+    was_done = queue_->state(queue_->current()).done;
     const auto id = CheckedWrite(kind, [&] { return store_->SetDecision(n, target, decision, options_.annotator); });
     if (!id) return;
     decision_id = *id;
@@ -633,6 +672,19 @@ void FilterWindow::Decide(DecisionTarget target, Decision decision) {
                   d ? Q(d->created_at) : QString()));
   UpdateDecisionLabels();
   queue_->RefreshCurrent();
+  AdvanceWhenDone(was_done);
+}
+
+void FilterWindow::AdvanceWhenDone(bool was_done) {
+  if (options_.review || was_done || !queue_->state(queue_->current()).done) return;
+  const QString finished = queue_->current();
+  const QString status = last_status_;
+  if (!queue_->NextUnfinished()) {
+    Status(tr("%1 · %2 has every step done; no other sample is left to do").arg(status, finished));
+    return;
+  }
+  ShowScreen(kHuman);
+  Status(tr("%1 · %2 has every step done: on to %3").arg(status, finished, queue_->current()));
 }
 
 std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write) {
@@ -669,6 +721,11 @@ void FilterWindow::UndoLastDecision() {
     return;
   }
   const UndoEntry u = undo_.back();
+  // An undo right after the window moved on (AdvanceWhenDone) goes back to the sample it undoes.
+  if (Q(u.sample) != queue_->current() && !queue_->Open(Q(u.sample))) {
+    Status(tr("cannot undo on %1: it cannot be opened (another annotator holds it)").arg(Q(u.sample)));
+    return;
+  }
   undo_.pop_back();
   try {
     switch (u.kind) {
@@ -783,6 +840,7 @@ void FilterWindow::SaveMask() {
     }
     // The whole canvas, also what lies beyond the photo's border, with its offset.
     const store::MaskCanvas canvas = mask_canvas_->model().Canvas();
+    const bool was_done = queue_->state(queue_->current()).done;
     int v = 0;
     const auto written = CheckedWrite(store::ResultKind::kObjectMask, [&]() -> std::int64_t {
       v = store_->AddMaskVersion(n, "object", gui::EncodeMaskPng(canvas.mask), options_.annotator, canvas.offset_x,
@@ -809,6 +867,8 @@ void FilterWindow::SaveMask() {
                .arg(canvas.offset_x)
                .arg(canvas.offset_y)
                .arg(Q(options_.annotator)));
+    queue_->RefreshCurrent();
+    AdvanceWhenDone(was_done);
   } catch (const std::exception& e) {
     Status(tr("mask not saved: %1").arg(e.what()));
   }
@@ -1037,6 +1097,10 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
                .arg(Q(n))
                .arg(parts.size())
                .arg(Q(contact_map_->version), Q(options_.annotator)));
+    // Parts are picked one click at a time, so a contact write never moves on by itself.
+    queue_->RefreshCurrent();
+    if (!options_.review && queue_->state(queue_->current()).done)
+      Status(last_status_ + tr(" · every step done: N opens the next sample not done"));
   } catch (const std::exception& e) {
     Status(tr("contacts not saved: %1").arg(e.what()));
   }

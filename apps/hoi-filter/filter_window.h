@@ -87,7 +87,8 @@ class FilterWindow : public QMainWindow {
   void NeedsReconstruction(); // object only
   // Undoes the last decision of this window, whatever it was (pass/delete/needs
   // reconstruction, a mask version, a template assignment, a contact set), in the order they
-  // were made; the status bar says what was undone.
+  // were made; the status bar says what was undone. The undone sample is opened first when
+  // another one is on screen (e.g. after the window moved on).
   void UndoLastDecision();
   void SaveMask();            // new object mask version: the whole canvas with its offset
   // Mask assist (gui::MaskCanvas, image::AssistMask): marks object/background strokes in
@@ -117,6 +118,7 @@ class FilterWindow : public QMainWindow {
   QSlider* human_opacity() const { return human_opacity_; }
   gui::ImageView* six_views() const { return six_views_; }
   QLabel* mesh_version_label() const { return mesh_version_label_; }
+  QLabel* human_decision_label() const { return human_decision_; }  // current decision and history
   QString last_status() const { return last_status_; }
   std::filesystem::path DraftPath(const QString& sample) const;
 
@@ -139,6 +141,10 @@ class FilterWindow : public QMainWindow {
   void BindShortcuts();
   void LoadSample(const QString& name);
   void Decide(store::DecisionTarget target, store::Decision decision);
+  // After a decision or a mask save: when it completed the current sample's steps
+  // (store::FilterStepsDone; `was_done`: it was complete before), opens the next sample not
+  // done on its first screen (human). Contact picks never move on (one click per part).
+  void AdvanceWhenDone(bool was_done);
   // A write of the current sample through gui::WriteWithConfirmation (no silent overwrite);
   // the record's id, or nullopt when the annotator kept the other result.
   std::optional<std::int64_t> CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write);

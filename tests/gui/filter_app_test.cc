@@ -75,6 +75,14 @@ double SecondsAgo(const std::string& iso) {
   return std::abs(t.secsTo(QDateTime::currentDateTimeUtc()));
 }
 
+// A screenshot of the window into <build>/screenshots/<name>.png (for the walk through the app).
+void SaveShot(QWidget& w, const std::string& name) {
+  const fs::path out = fs::path(HOI_BINARY_DIR) / "screenshots";
+  fs::create_directories(out);
+  QTest::qWait(50);
+  QVERIFY(w.grab().toImage().save(QString::fromStdString((out / (name + ".png")).string())));
+}
+
 }  // namespace
 
 class FilterAppTest : public QObject {
@@ -184,6 +192,90 @@ class FilterAppTest : public QObject {
     bool audited = false;
     for (const auto& e : w.store().AuditLog("box/s000"))
       if (e.actor.find("alice") != std::string::npos) audited = true;
+    QVERIFY(audited);
+  }
+
+  // A sample is done when every step is (store::FilterStepsDone): decisions alone leave it
+  // open; the contact picks do not move on (one click per part); the mask save that completes
+  // it opens the next sample not done, on the human screen.
+  void theWindowMovesOnWhenEveryStepIsDone() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("auto_advance"));
+    FilterWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    QCOMPARE(w.current_sample(), QString("box/s000"));
+    w.ShowScreen(FilterWindow::kHuman);
+    QTest::keyClick(&w, Qt::Key_P);
+    w.ShowScreen(FilterWindow::kObject);
+    QTest::keyClick(&w, Qt::Key_P);
+    QCOMPARE(w.current_sample(), QString("box/s000"));
+    QVERIFY(!w.queue()->state("box/s000").done);
+    QVERIFY2(w.queue()->state("box/s000").status.contains("to do: mask, contacts"),
+             qPrintable(w.queue()->state("box/s000").status));
+    QVERIFY(w.queue()->progress_text().contains("done 0 / 3"));
+    SaveShot(w, "filter_done_needs_mask_and_contacts");
+    w.ShowScreen(FilterWindow::kContacts);
+    QCoreApplication::processEvents();
+    QVERIFY(w.picker()->has_body());
+    w.picker()->Toggle(hoi::body::PartId("torso"));
+    w.picker()->Toggle(hoi::body::PartId("head"));  // still here: parts are picked one by one
+    QCOMPARE(w.current_sample(), QString("box/s000"));
+    QCOMPARE(Present(w.store().LatestContactParts("box/s000")).part_ids.size(), size_t{2});
+    QVERIFY(!w.queue()->state("box/s000").done);  // no mask version yet
+    QVERIFY2(w.queue()->state("box/s000").status.contains("to do: mask"), qPrintable(w.queue()->state("box/s000").status));
+    w.ShowScreen(FilterWindow::kMask);
+    QCoreApplication::processEvents();
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);  // the imported mask, confirmed as version 1
+    QCOMPARE(Present(w.store().LatestMask("box/s000", "object")).version, 1);
+    QVERIFY(w.queue()->state("box/s000").done);
+    QTRY_COMPARE(w.shown_sample(), QString("box/s001"));
+    QCOMPARE(w.current_sample(), QString("box/s001"));
+    QCOMPARE(w.tabs()->currentIndex(), int(FilterWindow::kHuman));
+    QVERIFY2(w.last_status().contains("box/s000 has every step done: on to box/s001"), qPrintable(w.last_status()));
+    QVERIFY(w.queue()->progress_text().contains("done 1 / 3"));
+    SaveShot(w, "filter_done_moved_on");
+    // A deleted object ends a sample at once (nothing of it is annotated further).
+    w.ShowScreen(FilterWindow::kObject);
+    QTest::keyClick(&w, Qt::Key_Delete);
+    QTRY_COMPARE(w.shown_sample(), QString("box/s002"));
+    QCOMPARE(w.tabs()->currentIndex(), int(FilterWindow::kHuman));
+    // Changing a done sample again does not jump away from it.
+    QVERIFY(w.queue()->Open("box/s000"));
+    QTRY_COMPARE(w.shown_sample(), QString("box/s000"));
+    w.ShowScreen(FilterWindow::kMask);
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QCOMPARE(Present(w.store().LatestMask("box/s000", "object")).version, 2);
+    QCOMPARE(w.current_sample(), QString("box/s000"));
+  }
+
+  // Undo writes a revocation; the decision label keeps it in the history, struck through, with
+  // who revoked it and when.
+  void undoneDecisionsStayInTheShownHistory() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("history"));
+    FilterWindow w(Options(fx, "alice"));
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    w.ShowScreen(FilterWindow::kHuman);
+    QTest::keyClick(&w, Qt::Key_Delete);  // ends the sample: the window moves on
+    QTRY_COMPARE(w.shown_sample(), QString("box/s001"));
+    QVERIFY(w.queue()->Open("box/s000"));
+    QTRY_COMPARE(w.shown_sample(), QString("box/s000"));
+    QTest::keyClick(&w, Qt::Key_U, Qt::ControlModifier);  // undo the delete
+    QVERIFY(!w.store().LatestDecision("box/s000", DecisionTarget::kHuman).has_value());
+    QTest::keyClick(&w, Qt::Key_P);
+    const auto all = w.store().DecisionHistory("box/s000", DecisionTarget::kHuman, true);
+    QCOMPARE(all.size(), size_t{2});
+    QCOMPARE(all[0].decision, Decision::kDelete);
+    QCOMPARE(all[0].revoked_by, std::string("alice"));
+    const QString label = w.human_decision_label()->text();
+    QVERIFY2(label.contains("<s>delete by alice at " + QString::fromStdString(all[0].created_at) + "</s> revoked by alice at " +
+                            QString::fromStdString(all[0].revoked_at)),
+             qPrintable(label));
+    QVERIFY2(label.contains("pass by alice at " + QString::fromStdString(all[1].created_at)), qPrintable(label));
+    QVERIFY(label.indexOf("pass by alice") < label.indexOf("<s>delete"));  // newest first
+    SaveShot(w, "filter_history_with_undo");
+    bool audited = false;
+    for (const auto& e : w.store().AuditLog("box/s000")) audited |= e.action == "revoke_decision";
     QVERIFY(audited);
   }
 

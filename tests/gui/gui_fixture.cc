@@ -1,5 +1,6 @@
 #include "gui_fixture.h"
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "hoi/body/mannequin.h"
@@ -11,6 +12,7 @@
 #include "hoi/image/image.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/sample_masks.h"
 
 namespace hoi::gui_test {
 
@@ -233,6 +235,17 @@ fs::path WriteSmplxModelWithVertices(const fs::path& npz_path, int num_vertices)
   WriteNpz(npz_path, out, NpzCompression::kDeflate);
   fs::remove(mannequin);
   return npz_path;
+}
+
+void SaveMaskAndContacts(const fs::path& store, const std::string& sample, const std::string& annotator,
+                         const std::vector<int>& parts) {
+  auto st = store::AnnotationStore::Open(store);
+  const store::MaskCanvas canvas = store::LoadCurrentMaskCanvas(st, sample, st.GetAssets(sample), "object");
+  HOI_CHECK(!canvas.mask.empty(), "{}: {} has no object mask to save", store.string(), sample);
+  std::vector<std::uint8_t> png;
+  HOI_CHECK(cv::imencode(".png", canvas.mask, png), "{}: cannot encode the mask of {}", store.string(), sample);
+  st.AddMaskVersion(sample, "object", png, annotator, canvas.offset_x, canvas.offset_y);
+  st.SetContactParts(sample, parts, "gui-fixture/1", store::Author::Annotator(annotator));
 }
 
 }  // namespace hoi::gui_test

@@ -38,6 +38,11 @@ GuiFixture MakeGuiFixture(const std::filesystem::path& root, int num_samples = 3
 // corners. Synthetic, no licensed data. Returns `npz_path`.
 std::filesystem::path WriteSmplxModelWithVertices(const std::filesystem::path& npz_path, int num_vertices);
 
+// The filter's last two steps of `sample` (store::FilterStepsDone) as `annotator`: the
+// current object mask saved as a version unchanged, and the contact parts `parts`.
+void SaveMaskAndContacts(const std::filesystem::path& store, const std::string& sample, const std::string& annotator,
+                         const std::vector<int>& parts = {1});
+
 // An axis-aligned box [lo, hi] subdivided n×n per side (outward faces), optional colour.
 mesh::TriangleMesh MakeBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int n);
 

@@ -184,6 +184,7 @@ class TeamTest : public QObject {
     alice.Pass();
     alice.ShowScreen(hoi::filter::FilterWindow::kObject);
     alice.Pass();
+    hoi::gui_test::SaveMaskAndContacts(fx.store, "box/s000", "alice");  // the sample's last steps
     QVERIFY(alice.queue()->Open("box/s001"));
     QTRY_VERIFY2(RowText(bob.queue(), "box/s000").startsWith("✔"), qPrintable(RowText(bob.queue(), "box/s000")));
     QVERIFY(RowText(bob.queue(), "box/s000").contains("by alice"));
@@ -279,6 +280,7 @@ class TeamTest : public QObject {
       st.SetDecision("box/s001", DecisionTarget::kHuman, Decision::kPass, "alice");
       st.SetDecision("box/s001", DecisionTarget::kObject, Decision::kPass, "alice");
     }
+    hoi::gui_test::SaveMaskAndContacts(fx.store, "box/s001", "alice");  // every step done
     auto opts = FilterOpts(fx, "rita");
     opts.review = true;
     hoi::filter::FilterWindow rita(opts);
@@ -314,6 +316,7 @@ class TeamTest : public QObject {
       st.SetDecision("box/s000", DecisionTarget::kHuman, Decision::kPass, "alice");
       st.SetDecision("box/s000", DecisionTarget::kObject, Decision::kPass, "alice");
     }
+    hoi::gui_test::SaveMaskAndContacts(fx.store, "box/s000", "alice");
     hoi::filter::FilterWindow bob(FilterOpts(fx, "bob"));
     QVERIFY(!bob.queue()->state("box/s000").done);
     QVERIFY(bob.queue()->state("box/s000").status.contains("double annotation"));
