@@ -369,6 +369,7 @@ TEST_F(StoreCliTest, AssignAgreementStatsAndReviewStates) {
     }
     st.SetDecision("bike/s00", DecisionTarget::kHuman, Decision::kPass, "bob");
     st.SetDecision("bike/s01", DecisionTarget::kHuman, Decision::kDelete, "bob");
+    testing::SaveMaskAndContacts(st, "bike/s00", "alice");  // every step done
     AddReview(st, "bike/s00", kTaskFilter, Verdict::kRejected, "contacts missing", "rita");
   }
   const fs::path out = dir_.path() / "reports";
