@@ -8,7 +8,7 @@
 # Usage: bash scripts/demo.sh [--count N] [--seed S] [--camera osx|ordinary] [--out DIR]
 #                             [--profile realistic|ideal] [--jobs N] [--optimize-count K]
 #                             [--ablation] [--set key=value]... [--no-build] [--full-build]
-#   --profile P   hoi-synth's input profile (schemas/synth.md): realistic (default: depth, masks,
+#   --profile P   hoi-synth's input profile (docs/synth.md): realistic (default: depth, masks,
 #                 object mesh, human fit and focal as a real pipeline gets them; the coarse pose
 #                 is then off by about 20 cm, mostly along the viewing ray) or ideal (exact inputs)
 #   --optimize-count K  run hoi-optimize on the first K samples only (default: all)
@@ -210,7 +210,7 @@ t_total=$(( $(date +%s) - t_start ))
   echo "| total | $t_total |"
   echo
   echo "Stages: \`ground_truth\` against itself (must be all zeros), \`input\` = the perturbed coarse pose hoi-synth wrote (obj_pcd_h_align.obj: translation 5–30 cm,"
-  echo "rotation ≤ 25°, scale ±25 %), \`coarse\` = hoi-coarse (Algorithm 1, schemas/coarse.md),"
+  echo "rotation ≤ 25°, scale ±25 %), \`coarse\` = hoi-coarse (Algorithm 1, docs/coarse.md),"
   echo "\`optimized\` = hoi-optimize, all against \`ground_truth\` (object_mesh.obj)."
   echo
   echo "$optimize_note"
@@ -225,7 +225,7 @@ t_total=$(( $(date +%s) - t_start ))
     echo "$ablation_md"
   else
     echo "Not run: \`bash scripts/demo.sh --ablation\` adds every preset on these samples (about 5 more"
-    echo "minutes for 20 samples); the last measured table is in schemas/optimizer.md."
+    echo "minutes for 20 samples); the last measured table is in docs/optimizer.md."
   fi
   echo
   echo "## Overlays"

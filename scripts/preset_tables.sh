@@ -12,7 +12,7 @@
 #            [--presets "gs-only full full:predicted ..."] [--contact-noise P] [--jobs J]
 #            [--out DIR] [--set key=value]...
 #   --count N     samples (default 20)          --seed S   hoi-synth seed (default 1)
-#   --profile     hoi-synth's input profile (default ideal; schemas/synth.md); --realistic
+#   --profile     hoi-synth's input profile (default ideal; docs/synth.md); --realistic
 #                 NAME=VALUE changes one realistic perturbation size (repeatable)
 #   --presets     default: gs-only gs+depth gs+colli gs+depth+colli full silhouette; an entry
 #                 PRESET:SOURCE also sets hoi_loss.contact.source (auto, annotated, predicted,

@@ -1,4 +1,4 @@
-// hoi-coarse: depth-based coarse object placement (Open3DHOI Algorithm 1, schemas/coarse.md)
+// hoi-coarse: depth-based coarse object placement (Open3DHOI Algorithm 1, docs/coarse.md)
 // for samples of an annotation store; writes the `coarse` stage with a run.
 #include <CLI/CLI.hpp>
 
@@ -45,7 +45,7 @@ struct Job {
 int main(int argc, char** argv) {
   CLI::App app{
       "hoi-coarse: places each sample's object next to the human from the depth map (Open3DHOI Algorithm 1, "
-      "as resolved in schemas/coarse.md) and appends the result as a pose of stage --stage (default coarse), "
+      "as resolved in docs/coarse.md) and appends the result as a pose of stage --stage (default coarse), "
       "authored by a new run. The start pose is the sample's `input` stage when present, else its oldest "
       "`coarse` pose (the imported one); when the sample has no `input` stage, that start pose is also "
       "recorded as `input` so evaluations can compare before and after. Only the sample's latest object mesh "

@@ -5,7 +5,7 @@
 // (and, for predicted SMPL-X humans and per-vertex contacts, their errors),
 // and an SVG of the error distributions; records the run and its values in the store; gates
 // for CI (--fail-if, --baseline, --require-coverage). `hoi-eval validate` checks a predictions
-// file. Metric definitions: schemas/metrics.md. Runs with no display.
+// file. Metric definitions: docs/metrics.md. Runs with no display.
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -165,7 +165,7 @@ struct PoseSources {
   }
 };
 
-// <prefix>tp/fp/fn and <prefix>precision/recall/f1 (schemas/metrics.md §8, its empty-set rules).
+// <prefix>tp/fp/fn and <prefix>precision/recall/f1 (docs/metrics.md §8, its empty-set rules).
 void AddContactCounts(const std::string& prefix, const metrics::ContactCounts& c,
                       std::map<std::string, double>& values) {
   values[prefix + "tp"] = c.tp;
@@ -176,7 +176,7 @@ void AddContactCounts(const std::string& prefix, const metrics::ContactCounts& c
   values[prefix + "f1"] = c.f1();
 }
 
-// Predicted against annotated parts (schemas/metrics.md §8).
+// Predicted against annotated parts (docs/metrics.md §8).
 void AddContactPrediction(const std::vector<int>& predicted, const std::vector<int>& annotated,
                           std::map<std::string, double>& values) {
   const std::set<int> p(predicted.begin(), predicted.end()), g(annotated.begin(), annotated.end());
@@ -187,7 +187,7 @@ void AddContactPrediction(const std::vector<int>& predicted, const std::vector<i
 }
 
 // Per-vertex labels against the human vertices in contact with the reference-posed object
-// (metrics::GeometricContactVertices; schemas/metrics.md §8).
+// (metrics::GeometricContactVertices; docs/metrics.md §8).
 void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::TriangleMesh& human,
                                 const mesh::TriangleMesh& reference_object, double threshold_m,
                                 std::map<std::string, double>& values) {
@@ -207,7 +207,7 @@ void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::
 }
 
 // A predicted SMPL-X human against the sample's parameters, both through `model`, in the body
-// frame (schemas/metrics.md §7): MPJPE over the 22 body joints (pelvis and 21 body joints),
+// frame (docs/metrics.md §7): MPJPE over the 22 body joints (pelvis and 21 body joints),
 // MPVPE over all vertices, plain and PA-; the predicted human's silhouette against the person mask.
 void AddHumanPrediction(const body::SmplxModel& model, const store::SampleAssets& assets, const std::string& name,
                         const store::PredictionEntry& e, const metrics::SampleData& data, metrics::EvalRecord& r) {
@@ -616,10 +616,10 @@ int Run(const Args& args) {
   in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
                       {"run_id", run_id}, {"interrupted_runs", interrupted},
                       {"store", st.path().string()}, {"config", config},
-                      {"definitions", "schemas/metrics.md"}};
+                      {"definitions", "docs/metrics.md"}};
   in.note = fmt::format(
       "hoikit {}, store schema version {}. Store `{}`, reference stage `{}`, {} samples, squash {}; "
-      "Rotation = ‖R_pred·R_refᵀ − I‖_F; definitions in schemas/metrics.md.",
+      "Rotation = ‖R_pred·R_refᵀ − I‖_F; definitions in docs/metrics.md.",
       Version(), st.schema_version(), fs::path(args.store).filename().string(), args.reference, samples.size(),
       args.squash);
   // The values are recorded in the store on a thread of their own while the report folder is
@@ -743,7 +743,7 @@ int main(int argc, char** argv) {
       "Metrics that cannot be computed for a sample are listed and the batch goes on.\n"
       "Exit status: 0 all computed, 2 some not computed, 3 a --fail-if gate or the --baseline\n"
       "comparison failed, 4 a method's coverage is below --require-coverage, 1 fatal error.\n"
-      "Definitions: schemas/metrics.md."};
+      "Definitions: docs/metrics.md."};
   Args args;
   app.add_option("store", args.store, "annotation store (.hoidb file or postgresql:// URL)")->required();
   auto* methods_opt = app.add_option("--methods", args.methods,
@@ -786,7 +786,7 @@ int main(int argc, char** argv) {
   app.add_option("--symmetry", args.symmetry,
                  "JSON of object symmetries per category or sample ({\"axis\": [x,y,z]} continuous, with \"order\": n "
                  "n-fold, or {\"rotations\": [...]}; canonical frame, about the vertex centroid): rotation errors and "
-                 "MSSD/MSPD respect them (schemas/metrics.md §2b)");
+                 "MSSD/MSPD respect them (docs/metrics.md §2b)");
   app.add_option("--bootstrap", args.bootstrap, "bootstrap resamples for the 95 % intervals (0: none)")
       ->capture_default_str();
   app.add_option("--bootstrap-seed", args.bootstrap_seed, "seed of the bootstrap")->capture_default_str();
@@ -799,7 +799,7 @@ int main(int argc, char** argv) {
                  "fail (exit 4) when a method has a pose for less than this fraction of the samples, e.g. 0.98");
   app.add_option("--fail-if", args.fail_if,
                  "fail (exit 3) when the expression holds, e.g. 'co2.mean > 0.2' or 'optimized.translation_cm.median "
-                 ">= 5 or coverage < 0.98' (schemas/metrics.md §13; repeatable)");
+                 ">= 5 or coverage < 0.98' (docs/metrics.md §13; repeatable)");
   app.add_option("--baseline", args.baseline,
                  "an earlier summary.json: fail (exit 3) when a method's mean got worse than it by more than "
                  "--tolerance");

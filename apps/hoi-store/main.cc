@@ -210,7 +210,7 @@ int main(int argc, char** argv) {
       "outside DATASET_DIR; category or sample folder names that are not UTF-8 or hold control characters "
       "(reported with the bytes as \\xNN); manifest.json paths (canonical_mesh, mesh_versions[].file, "
       "masks[].file) that are absolute, contain '..' or leave DATASET_DIR; files over --max-file-mb; images over "
-      "--max-image-pixels; JSON nested deeper than {} levels. Limits: schemas/limits.md.",
+      "--max-image-pixels; JSON nested deeper than {} levels. Limits: docs/limits.md.",
       hoi::kMaxJsonDepth));
 
   auto* exp = app.add_subcommand(

@@ -43,11 +43,11 @@ int main(int argc, char** argv) {
                  "ideal (default: exact masks, object mesh, human and focal; a depth map with a global scale, a "
                  "small object bias and pixel noise) or realistic (the inputs a real pipeline would get: monocular "
                  "depth errors, segmenter masks, an image-to-3D object mesh, a single-image body fit, a fixed "
-                 "assumed focal; the ground truth is the same scene). Sizes and defaults: schemas/synth.md")
+                 "assumed focal; the ground truth is the same scene). Sizes and defaults: docs/synth.md")
       ->check(CLI::IsMember({"ideal", "realistic"}));
   app.add_option("--realistic", realistic_sets,
                  "NAME=VALUE: one perturbation size of the realistic profile (repeatable; names in "
-                 "schemas/synth.md and synth_manifest.json, e.g. depth_warp=0.01)");
+                 "docs/synth.md and synth_manifest.json, e.g. depth_warp=0.01)");
   app.add_option("--jobs", jobs, "samples generated in parallel (0 = all cores)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
 

@@ -145,7 +145,7 @@ void BM_SheepContactSource(benchmark::State& state) {
   nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
   const char* sources[] = {"predicted", "annotated", "both", "annotated", "predicted", "annotated"};
   config["hoi_loss"]["contact"]["source"] = sources[state.range(0)];
-  if (state.range(0) == 3) {  // the strong setting of the unit scenes (schemas/optimizer.md 7)
+  if (state.range(0) == 3) {  // the strong setting of the unit scenes (docs/optimizer.md 7)
     nlohmann::json& a = config["hoi_loss"]["contact"]["annotated"];
     a["weight"] = 0.03;
     a["closest_fraction"] = 0.25;

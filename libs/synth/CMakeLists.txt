@@ -1,2 +1,2 @@
-# Synthetic HOI scenes with ground truth (schemas/synth.md).
+# Synthetic HOI scenes with ground truth (docs/synth.md).
 hoi_add_library(synth PUBLIC_DEPS hoi::core hoi::geometry hoi::mesh hoi::image hoi::camera hoi::body ${OpenCV_LIBS})

@@ -1,5 +1,5 @@
 // A program outside hoikit built against the installed CMake package (find_package(hoikit)):
-// Co² (schemas/metrics.md §3–5) of a synthetic sample with a closed-form answer, and a store
+// Co² (docs/metrics.md §3–5) of a synthetic sample with a closed-form answer, and a store
 // created through hoi::store. Exits 1 with the values when a result differs.
 //
 // Sample: the "human" is a 1 m cube centred at the origin (all 8 vertices one body part); the

@@ -701,7 +701,7 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_precision"), (t1 - 4.0) / (t1 + 2.0));
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_recall"), (t1 - 4.0) / t1);
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_f1"), 2.0 * (t1 - 4) / (2.0 * (t1 - 4) + 10));
-  EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_precision"), 0.0);  // P = ∅, G ≠ ∅ (schemas/metrics.md §8)
+  EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_precision"), 0.0);  // P = ∅, G ≠ ∅ (docs/metrics.md §8)
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_recall"), 0.0);
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_f1"), 0.0);
   const auto summary = ReadJsonFile(out / "summary.json");

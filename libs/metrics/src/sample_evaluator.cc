@@ -33,7 +33,7 @@ const std::vector<std::string>& MetricNames() {
       // A predicted SMPL-X human against the sample's (§7).
       "human_mpjpe_mm",  "human_pa_mpjpe_mm", "human_mpvpe_mm",
       "human_pa_mpvpe_mm", "iou_human_pred",
-      // BOP-style (schemas/metrics.md §2b).
+      // BOP-style (docs/metrics.md §2b).
       "add_cm",          "adds_cm",         "mssd_cm",
       "mssd_rel",        "mspd_px"};
   return names;

@@ -1,4 +1,4 @@
-// BOP-style errors (schemas/metrics.md §2b): ADD, ADD-S, MSSD, MSPD against hand values,
+// BOP-style errors (docs/metrics.md §2b): ADD, ADD-S, MSSD, MSPD against hand values,
 // symmetries (a symmetric object rotated by its symmetry scores 0 with --symmetry and not
 // without), the symmetry file's errors, and the recall curves over thresholds.
 #include <gmock/gmock.h>

@@ -1,4 +1,4 @@
-// Analytic tests of the collision metric and the FCL pre-check (schemas/metrics.md §3).
+// Analytic tests of the collision metric and the FCL pre-check (docs/metrics.md §3).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Contact distance, Co², contact classification, body-pose errors, projection IoU and the
-// per-sample evaluator (schemas/metrics.md §4–8).
+// per-sample evaluator (docs/metrics.md §4–8).
 #include "hoi/metrics/contact.h"
 
 #include <gmock/gmock.h>

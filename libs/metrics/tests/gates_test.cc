@@ -1,4 +1,4 @@
-// CI gates over summary.json (schemas/metrics.md §13): the expression language (and/or,
+// CI gates over summary.json (docs/metrics.md §13): the expression language (and/or,
 // method-qualified keys, absent keys, malformed input) and the baseline comparison.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

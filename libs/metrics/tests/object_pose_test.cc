@@ -1,4 +1,4 @@
-// Analytic tests of Size and the object-pose errors (schemas/metrics.md §1–2).
+// Analytic tests of Size and the object-pose errors (docs/metrics.md §1–2).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Summaries of batch evaluations (schemas/metrics.md, "Summaries"): mean, median of an even
+// Summaries of batch evaluations (docs/metrics.md, "Summaries"): mean, median of an even
 // and an odd count, non-finite values skipped, per-category filtering.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Statistics of reports (schemas/metrics.md §11): bootstrap intervals at their nominal rate on
+// Statistics of reports (docs/metrics.md §11): bootstrap intervals at their nominal rate on
 // a constructed population, determinism of the seed, the Wilcoxon signed-rank p-value against
 // values computed by hand, paired wins/losses/ties and the metric directions.
 #include <gtest/gtest.h>

@@ -296,7 +296,7 @@ PartScene MakePartScene() {
 // The annotated term set for a region that is trusted to place depth: stronger than the
 // defaults (weight 0.03, the closest quarter of the part, the ray on its own Adam moment).
 // The defaults are weaker because on hoi-synth, where the coarse depth is already within a
-// few cm, these settings walked the depth of several samples by 10-35 cm (schemas/optimizer.md).
+// few cm, these settings walked the depth of several samples by 10-35 cm (docs/optimizer.md).
 nlohmann::json RegionConfig() {
   nlohmann::json cfg = SmallConfig();
   MergeConfig(cfg, OptimizerPreset("full"), "test");

@@ -204,7 +204,7 @@ void RealisticOptions::Set(const std::string& assignment) {
       *ints[i] = static_cast<int>(v);
       return;
     }
-  HOI_THROW("realistic profile: unknown parameter '{}' (see schemas/synth.md)", key);
+  HOI_THROW("realistic profile: unknown parameter '{}' (see docs/synth.md)", key);
 }
 
 cv::Mat RealisticDepth(const cv::Mat& ideal_depth, const cv::Mat& labels, double object_thickness_m,

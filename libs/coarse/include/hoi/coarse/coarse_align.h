@@ -1,6 +1,6 @@
 #pragma once
 // Depth-based coarse placement of the object next to the human (Open3DHOI, appendix
-// Algorithm 1), with its inconsistencies resolved (see schemas/coarse.md):
+// Algorithm 1), with its inconsistencies resolved (see docs/coarse.md):
 //  1. back-project the depth map (monocular: metric only up to an unknown scale) under the
 //     person mask at the pixels where the visible vertices of the posed human mesh project:
 //     pairs (depth point S_h[i], mesh vertex H[i]);

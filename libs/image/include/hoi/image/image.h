@@ -57,7 +57,7 @@ void WriteDepth(const std::filesystem::path& path, const cv::Mat& depth_m, Depth
 // Number of foreground pixels (value > 127), and intersection-over-union of two same-size grey
 // 8-bit masks (foreground = value > 127). Two empty masks give `both_empty`: 1 where they are
 // annotations that agree (the apps, the store), 0 for the evaluator's projection IoU
-// (schemas/metrics.md §6: nothing projected onto an empty mask earns no credit).
+// (docs/metrics.md §6: nothing projected onto an empty mask earns no credit).
 int CountForeground(const cv::Mat& mask);
 double MaskIoU(const cv::Mat& a, const cv::Mat& b, double both_empty = 1.0);
 

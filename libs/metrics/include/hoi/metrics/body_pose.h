@@ -1,5 +1,5 @@
 #pragma once
-// Body-pose errors (schemas/metrics.md §7): root-aligned mean per-joint / per-vertex
+// Body-pose errors (docs/metrics.md §7): root-aligned mean per-joint / per-vertex
 // position errors, and the errors of a predicted human against the reference human in one
 // frame, plain and Procrustes-aligned (PA-), millimetres.
 
@@ -33,7 +33,7 @@ double ProcrustesAlignedMeanError(const geometry::Points& pred, const geometry::
 
 // A predicted human against the reference human, both in the same frame (metres), joints and
 // vertices of the same model (rows correspond). Keys human_mpjpe_mm, human_pa_mpjpe_mm,
-// human_mpvpe_mm, human_pa_mpvpe_mm (schemas/metrics.md §7).
+// human_mpvpe_mm, human_pa_mpvpe_mm (docs/metrics.md §7).
 struct HumanPoseErrors {
   double mpjpe_mm = 0;     // mean joint error, no alignment
   double pa_mpjpe_mm = 0;  // after the joints' own Procrustes alignment

@@ -1,5 +1,5 @@
 #pragma once
-// BOP-style object-pose errors (schemas/metrics.md §2b): ADD, ADD-S, MSSD and MSPD over the
+// BOP-style object-pose errors (docs/metrics.md §2b): ADD, ADD-S, MSSD and MSPD over the
 // canonical mesh's vertices, and the rotation error modulo the object's symmetries, with
 // symmetries read from a file (`hoi-eval --symmetry FILE`). Metres inside, cm / px / degrees
 // in the results.

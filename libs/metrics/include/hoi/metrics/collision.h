@@ -1,5 +1,5 @@
 #pragma once
-// Human–object collision (schemas/metrics.md §3): FCL intersection pre-check and the
+// Human–object collision (docs/metrics.md §3): FCL intersection pre-check and the
 // sample-based inside-depth, both directions, divided by the object Size.
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 #pragma once
 // Contact distance per annotated part, the Co² score, and 34-part contact classification
-// (schemas/metrics.md §4–5, §8).
+// (docs/metrics.md §4–5, §8).
 
 #include <string>
 #include <vector>
@@ -60,7 +60,7 @@ struct ContactClassification {
 ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& predicted,
                                        const std::vector<std::vector<int>>& truth);
 
-// Per-vertex contact of a human with an object posed in the same frame (schemas/metrics.md §8,
+// Per-vertex contact of a human with an object posed in the same frame (docs/metrics.md §8,
 // per-vertex labels): vertex i is in contact when its unsigned distance to the object's surface
 // is at most `threshold_m` (metres) or it lies inside the object (winding number > 0.5).
 // `human_vertices` #V×3; the result has #V entries. Throws when threshold_m < 0 or not finite.

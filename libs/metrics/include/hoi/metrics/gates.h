@@ -1,5 +1,5 @@
 #pragma once
-// CI gates over an evaluation's summary.json (schemas/metrics.md §13): `--fail-if`
+// CI gates over an evaluation's summary.json (docs/metrics.md §13): `--fail-if`
 // expressions and the comparison with a baseline summary.
 //
 // Expression language: clauses `KEY OP NUMBER` joined by `and` / `or` (`and` binds tighter;

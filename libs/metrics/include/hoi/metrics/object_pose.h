@@ -1,5 +1,5 @@
 #pragma once
-// Object Size and object-pose errors (schemas/metrics.md §1–2). Poses are similarity
+// Object Size and object-pose errors (docs/metrics.md §1–2). Poses are similarity
 // transforms frame_from_canonical of one canonical object mesh (metres, radians).
 
 #include <cstdint>
@@ -38,7 +38,7 @@ struct PoseErrors {
   double chamfer_cm = 0;          // BEHAVE Chamfer of the moved canonical samples, cm
 };
 
-// The centroid error split by the camera (schemas/metrics.md §2): d = pred − ref (vertex
+// The centroid error split by the camera (docs/metrics.md §2): d = pred − ref (vertex
 // centroids, metres), u = unit viewing ray from the camera centre through ref;
 // along_ray_cm = 100·|d·u| (depth), across_ray_cm = 100·‖d − (d·u)·u‖ (image plane), so
 // along² + across² = translation². Throws hoi::Error when ref is at the camera centre.

@@ -1,6 +1,6 @@
 #pragma once
 // Projection IoU of the human, the object and both against the image masks, at the image
-// resolution with pixel centres at integer coordinates (schemas/metrics.md §6).
+// resolution with pixel centres at integer coordinates (docs/metrics.md §6).
 
 #include <opencv2/core.hpp>
 

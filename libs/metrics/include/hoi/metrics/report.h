@@ -64,7 +64,7 @@ struct SummaryOptions {
 
 struct ContactCounts {
   double tp = 0, fp = 0, fn = 0;
-  double precision() const;  // the rules of schemas/metrics.md §8 for empty sets
+  double precision() const;  // the rules of docs/metrics.md §8 for empty sets
   double recall() const;
   double f1() const;
 };

@@ -53,7 +53,7 @@ struct SampleMetrics {
   std::vector<std::string> errors;  // "<group>: <message>"
 };
 
-// Metric names in report order, with their units (schemas/metrics.md).
+// Metric names in report order, with their units (docs/metrics.md).
 const std::vector<std::string>& MetricNames();
 
 class SampleEvaluator {

@@ -1,5 +1,5 @@
 #pragma once
-// Statistics for reports (schemas/metrics.md §11): seeded percentile-bootstrap confidence
+// Statistics for reports (docs/metrics.md §11): seeded percentile-bootstrap confidence
 // intervals of the mean and the median, paired comparisons of two methods (wins, losses,
 // ties) with the Wilcoxon signed-rank test, and which direction of each metric is better.
 

@@ -31,7 +31,7 @@
 //   √3·learning_rates.translation_ray per iteration, see below).
 //
 // What makes the pose improve on a good start (measured on hoi-synth, where the paper's
-// reference code left the coarse pose worse; see schemas/optimizer.md for the numbers):
+// reference code left the coarse pose worse; see docs/optimizer.md for the numbers):
 // - Occlusion (render_loss.occlusion): the masks are VISIBLE parts. The object-only render (and,
 //   with occlusion.human, the human-only one) is compared to its mask only where the other
 //   body's mask, dilated by dilate_px, does not cover: render and target are both multiplied
@@ -93,7 +93,7 @@ struct OptimizerInput {
   const body::PartMap* part_map = nullptr;  // optional: contact parts (must match human vertices)
   // 34-part ids an annotator marked as touching the object (needs part_map); empty: none.
   // With hoi_loss.contact.source auto, annotated or both they form the contact region (the default
-  // source is predicted: see schemas/optimizer.md §7).
+  // source is predicted: see docs/optimizer.md §7).
   std::vector<int> annotated_contact_parts;
   // Optional SMPL-X model (not owned): the human is then model.Forward(smplx_params) mapped by
   // world_from_body, and `human` must be that mesh (PosedHumanMesh; checked to 1e-6 m).

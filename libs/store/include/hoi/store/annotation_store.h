@@ -68,7 +68,7 @@ inline constexpr const char* kStageBlender = "blender";
 inline constexpr const char* kStageFine = "fine";
 inline constexpr const char* kStageOptimized = "optimized";
 inline constexpr const char* kStageGroundTruth = "ground_truth";
-inline constexpr const char* kStageInput = "input";  // hoi-coarse's start pose (schemas/coarse.md)
+inline constexpr const char* kStageInput = "input";  // hoi-coarse's start pose (docs/coarse.md)
 
 enum class DecisionTarget { kHuman, kObject };
 enum class Decision { kPass, kDelete, kNeedsReconstruction };

@@ -54,7 +54,7 @@ struct ImportOptions {
   std::string actor = "import";              // audit-log actor and author of imported poses
   double depth_metres_per_unit = 0.001;      // depth.png encoding (checked readable only)
   CancelToken cancel;                        // stops between samples
-  // Input limits (hoi-store import --max-file-mb / --max-image-pixels; schemas/limits.md).
+  // Input limits (hoi-store import --max-file-mb / --max-image-pixels; docs/limits.md).
   std::uint64_t max_file_bytes = kDefaultMaxFileBytes;    // any one file of a sample
   std::int64_t max_image_pixels = image::kMaxImagePixels; // width × height an image declares
   int max_json_depth = kMaxJsonDepth;                     // nesting of arrays/objects

@@ -1,5 +1,5 @@
 #pragma once
-// The "realistic" hoi-synth profile (schemas/synth.md): the inputs the pipeline would really get
+// The "realistic" hoi-synth profile (docs/synth.md): the inputs the pipeline would really get
 // from a photo (a monocular depth estimate, automatic masks, an image-to-3D object mesh, a
 // single-image body fit, a fixed-focal camera assumption) made from a scene whose ground truth
 // stays exact. Every perturbation has its size as a parameter here and is drawn from its own

@@ -43,7 +43,7 @@ struct SynthOptions {
   double contact_noise = 0;
   // kIdeal: the inputs as above (exact masks, meshes, human, focal; a depth map with a global
   // scale, a small object bias and pixel noise). kRealistic: those inputs perturbed as a real
-  // pipeline's would be (realistic.h, schemas/synth.md); the ground truth is the same scene.
+  // pipeline's would be (realistic.h, docs/synth.md); the ground truth is the same scene.
   Profile profile = Profile::kIdeal;
   RealisticOptions realistic;
 };
