@@ -10,17 +10,17 @@
 #include <gtest/gtest.h>
 
 #include <optional>
-#include <source_location>
 #include <stdexcept>
 #include <utility>
 
 namespace hoi::testing {
 
+// The caller's file and line come from __builtin_FILE/__builtin_LINE (GCC and clang alike;
+// std::source_location needs a builtin clang-14, the sanitizer preset's compiler, lacks).
 template <typename T>
-T Present(std::optional<T> value, std::source_location where = std::source_location::current()) {
+T Present(std::optional<T> value, const char* file = __builtin_FILE(), int line = __builtin_LINE()) {
   if (!value.has_value()) {
-    ADD_FAILURE_AT(where.file_name(), static_cast<int>(where.line()))
-        << "expected a value, got std::nullopt";
+    ADD_FAILURE_AT(file, line) << "expected a value, got std::nullopt";
     throw std::runtime_error("Present(): std::nullopt where a value was expected");
   }
   return *std::move(value);
