@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # The whole test suite: setup, the build (release preset: -Werror on our code), every CTest
-# test (GUI tests start their own xvfb-run, so no display is needed). HOI_SANITIZE=asan also
-# runs scripts/sanitize.sh asan (ASan + UBSan on the core, store and store/eval CLI suites and
-# every libFuzzer target for HOI_FUZZ_SECONDS, default 10, seconds each, from one clang build);
-# HOI_SANITIZE=all adds the TSan run.
+# test (GUI tests start their own xvfb-run, so no display is needed), then
+# scripts/sanitize.sh asan: from one clang-14 build, the core, store and store/eval CLI suites
+# under ASan + UBSan and every libFuzzer target for HOI_FUZZ_SECONDS (default 10) seconds each
+# (about 7 min on 2 cores from a cold cache, measured). HOI_SANITIZE=all adds the TSan run,
+# HOI_SANITIZE=0 skips the sanitizers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh release
 ctest --preset release -j "${HOI_JOBS:-2}" --timeout 600 "$@"
-case "${HOI_SANITIZE:-0}" in
+case "${HOI_SANITIZE:-asan}" in
   0) ;;
   asan | tsan | all) bash scripts/sanitize.sh "$HOI_SANITIZE" ;;
   *) echo "test.sh: HOI_SANITIZE must be 0, asan, tsan or all (got '$HOI_SANITIZE')" >&2; exit 2 ;;
