@@ -10,8 +10,9 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh release
 ctest --preset release -j "${HOI_JOBS:-2}" --timeout 600 "$@"
-case "${HOI_SANITIZE:-asan}" in
+sanitize="${HOI_SANITIZE:-asan}"
+case "$sanitize" in
   0) ;;
-  asan | tsan | all) bash scripts/sanitize.sh "$HOI_SANITIZE" ;;
-  *) echo "test.sh: HOI_SANITIZE must be 0, asan, tsan or all (got '$HOI_SANITIZE')" >&2; exit 2 ;;
+  asan | tsan | all) bash scripts/sanitize.sh "$sanitize" ;;
+  *) echo "test.sh: HOI_SANITIZE must be 0, asan, tsan or all (got '$sanitize')" >&2; exit 2 ;;
 esac
