@@ -1579,6 +1579,22 @@ std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const 
             if (!s.Step()) return;
             candidate = Sample{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4)};
           }
+          // The filter again, in a statement of its own now that the row is locked: under
+          // PostgreSQL's READ COMMITTED the locking SELECT rechecks only the sample's own row,
+          // so a pose another claimer committed (and whose lease it then released) after that
+          // SELECT began is seen only by a new statement. Without this, such a sample is
+          // claimed a second time.
+          {
+            auto [again_sql, again_binds] = SampleFilterSql(filter);
+            Stmt again = a.Prepare(again_sql + " AND s.id = ?");
+            int k = 1;
+            for (const std::string& b : again_binds) again.Bind(k++, b);
+            again.Bind(k, candidate.id);
+            if (!again.Step()) {
+              passed.push_back(candidate.id);
+              continue;
+            }
+          }
           if (ClaimLease(a, candidate.id, task, annotator, aid, duration)) {
             out = candidate;
             return;
