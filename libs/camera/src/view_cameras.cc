@@ -8,16 +8,15 @@
 
 namespace hoi::camera {
 
-PinholeCamera LookAtCamera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
-                                   const Eigen::Vector3d& up, int width, int height,
-                                   double fov_deg) {
+PinholeCamera LookAtCamera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up,
+                           int width, int height, double fov_deg) {
   Eigen::Vector3d z = target - eye;
   HOI_CHECK(z.norm() > 0, "LookAtCamera: eye equals target");
   z.normalize();
   Eigen::Vector3d x = z.cross(up);
-  if (x.norm() < 1e-9) x = z.cross(Eigen::Vector3d(0, 0, 1)).norm() > 1e-9
-                               ? z.cross(Eigen::Vector3d(0, 0, 1))
-                               : z.cross(Eigen::Vector3d(1, 0, 0));
+  if (x.norm() < 1e-9)
+    x = z.cross(Eigen::Vector3d(0, 0, 1)).norm() > 1e-9 ? z.cross(Eigen::Vector3d(0, 0, 1))
+                                                        : z.cross(Eigen::Vector3d(1, 0, 0));
   x.normalize();
   const Eigen::Vector3d y = z.cross(x);
   PinholeCamera cam;
@@ -57,9 +56,7 @@ const std::array<std::string, 6>& SixViewNames() {
 namespace {
 constexpr double kViewFovDeg = 30.0;
 // Distance at which a sphere of `radius` fills the vertical field of view with a margin.
-double FramingDistance(double radius) {
-  return 1.1 * radius / std::sin(0.5 * kViewFovDeg * M_PI / 180.0);
-}
+double FramingDistance(double radius) { return 1.1 * radius / std::sin(0.5 * kViewFovDeg * M_PI / 180.0); }
 }  // namespace
 
 PinholeCamera SixViewCamera(SixView view, const Bounds& b, int size) {
@@ -67,15 +64,32 @@ PinholeCamera SixViewCamera(SixView view, const Bounds& b, int size) {
   const Eigen::Vector3d kUp(0, -1, 0);  // −y is up in the photo
   Eigen::Vector3d to_eye(0, 0, -1), up = kUp;
   switch (view) {
-    case SixView::kFront: to_eye = {0, 0, -1}; up = kUp; break;
-    case SixView::kBack: to_eye = {0, 0, 1}; up = kUp; break;
-    case SixView::kLeft: to_eye = {-1, 0, 0}; up = kUp; break;
-    case SixView::kRight: to_eye = {1, 0, 0}; up = kUp; break;
-    case SixView::kTop: to_eye = {0, -1, 0}; up = {0, 0, 1}; break;
-    case SixView::kBottom: to_eye = {0, 1, 0}; up = {0, 0, -1}; break;
+    case SixView::kFront:
+      to_eye = {0, 0, -1};
+      up = kUp;
+      break;
+    case SixView::kBack:
+      to_eye = {0, 0, 1};
+      up = kUp;
+      break;
+    case SixView::kLeft:
+      to_eye = {-1, 0, 0};
+      up = kUp;
+      break;
+    case SixView::kRight:
+      to_eye = {1, 0, 0};
+      up = kUp;
+      break;
+    case SixView::kTop:
+      to_eye = {0, -1, 0};
+      up = {0, 0, 1};
+      break;
+    case SixView::kBottom:
+      to_eye = {0, 1, 0};
+      up = {0, 0, -1};
+      break;
   }
-  return LookAtCamera(b.center + FramingDistance(b.radius) * to_eye, b.center, up, size, size,
-                      kViewFovDeg);
+  return LookAtCamera(b.center + FramingDistance(b.radius) * to_eye, b.center, up, size, size, kViewFovDeg);
 }
 
 const std::array<std::string, 3>& NovelViewNames() {
@@ -90,8 +104,8 @@ PinholeCamera NovelViewCamera(NovelView view, const Bounds& b, int width, int he
     case NovelView::kSide:
       return LookAtCamera(b.center + d * Eigen::Vector3d(1, 0, 0), b.center, kUp, width, height, kViewFovDeg);
     case NovelView::kTop:
-      return LookAtCamera(b.center + d * Eigen::Vector3d(0, -1, 0), b.center, Eigen::Vector3d(0, 0, 1),
-                          width, height, kViewFovDeg);
+      return LookAtCamera(b.center + d * Eigen::Vector3d(0, -1, 0), b.center, Eigen::Vector3d(0, 0, 1), width, height,
+                          kViewFovDeg);
     case NovelView::kBack:
       return LookAtCamera(b.center + d * Eigen::Vector3d(0, 0, 1), b.center, kUp, width, height, kViewFovDeg);
   }

@@ -15,7 +15,8 @@ namespace {
 
 TEST(LookAtCamera, LooksAtTarget) {
   const PinholeCamera cam = LookAtCamera({1, 0, 0}, {0, 0, 0}, {0, -1, 0}, 64, 48, 30);
-  const Eigen::Vector3d in_cam = cam.cam_from_world_rotation * Eigen::Vector3d(0, 0, 0) + cam.cam_from_world_translation;
+  const Eigen::Vector3d in_cam =
+      cam.cam_from_world_rotation * Eigen::Vector3d(0, 0, 0) + cam.cam_from_world_translation;
   EXPECT_NEAR(in_cam.x(), 0, 1e-12);
   EXPECT_NEAR(in_cam.y(), 0, 1e-12);
   EXPECT_NEAR(in_cam.z(), 1, 1e-12);
@@ -60,8 +61,7 @@ TEST(ViewCameras, FrameTheBoundsFromTheirDirection) {
     }
   };
   const Eigen::Vector3d six_dirs[6] = {{0, 0, -1}, {0, 0, 1}, {-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}};
-  for (int v = 0; v < 6; ++v)
-    check(SixViewCamera(static_cast<SixView>(v), b, 100), six_dirs[v], SixViewNames()[v]);
+  for (int v = 0; v < 6; ++v) check(SixViewCamera(static_cast<SixView>(v), b, 100), six_dirs[v], SixViewNames()[v]);
   const Eigen::Vector3d novel_dirs[3] = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}};
   for (int v = 0; v < 3; ++v)
     check(NovelViewCamera(static_cast<NovelView>(v), b, 160, 90), novel_dirs[v], NovelViewNames()[v]);

@@ -12,9 +12,8 @@
 //   with another --jobs, or on another machine, continues the same run.
 // The JSON file format keeps "threads" at the top level; FromJson/ExecutionFromJson split it.
 
-#include <nlohmann/json.hpp>
-
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace hoi {
@@ -28,19 +27,19 @@ struct OptimizerOptions {
   std::uint64_t seed = 1;     // object Gaussian sampling
 
   struct Iterations {
-    int stage1 = 100;      // render terms only
-    int stage2 = 60;       // render + HOI terms
-    int pose_warmup = 0;   // leading stage-1 iterations that fit only opacities and colours
+    int stage1 = 100;     // render terms only
+    int stage2 = 60;      // render + HOI terms
+    int pose_warmup = 0;  // leading stage-1 iterations that fit only opacities and colours
   } iterations;
 
   struct Init {
     int object_gaussians = 4000;
     std::string object_source = "samples";  // "samples" (area-uniform) or "vertices"
-    int knn = 3;                             // neighbours for the initial Gaussian size
-    double human_sigma2_factor = 0.1;        // Σ = factor · (mean k-NN distance)² · I
+    int knn = 3;                            // neighbours for the initial Gaussian size
+    double human_sigma2_factor = 0.1;       // Σ = factor · (mean k-NN distance)² · I
     double object_sigma2_factor = 1.0;
-    double opacity = 0.1;                    // initial opacity, (0, 1)
-    double backface_opacity = 1e-5;          // of object Gaussians facing away, (0, 1)
+    double opacity = 0.1;            // initial opacity, (0, 1)
+    double backface_opacity = 1e-5;  // of object Gaussians facing away, (0, 1)
   } init;
 
   struct LearningRates {  // Adam steps
@@ -85,9 +84,9 @@ struct OptimizerOptions {
       struct Annotated {
         double weight = 0.01, barrier = 2.0;
         int ramp_iters = 10;
-        double delta_m = 0.01;            // pseudo-Huber scale, > 0
-        double closest_fraction = 0.05;   // (0, 1]
-        double facing_fraction = 0.5;     // (0, 1], source both
+        double delta_m = 0.01;           // pseudo-Huber scale, > 0
+        double closest_fraction = 0.05;  // (0, 1]
+        double facing_fraction = 0.5;    // (0, 1], source both
         bool separate_ray_step = false;
       } annotated;
       struct DepthInit {
