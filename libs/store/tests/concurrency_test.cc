@@ -2,12 +2,16 @@
 // middle of a transaction (PostgreSQL).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
+#include <cerrno>
 #include <chrono>
-#include <fstream>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <utility>
@@ -150,13 +154,6 @@ class TerminatedConnectionTest : public ::testing::Test {
         "' AND application_name = 'hoikit' ORDER BY backend_start DESC LIMIT 1");  // not one still closing
     return static_cast<pid_t>(std::stol(pid));
   }
-  // The server's postmaster (the first line of its postmaster.pid).
-  static pid_t Postmaster() {
-    std::ifstream in(::hoi::testing::PostgresCluster::Get().socket_dir() + "/data/postmaster.pid");
-    long pid = 0;
-    in >> pid;
-    return static_cast<pid_t>(pid);
-  }
   testing::TempDir dir_;
   StoreLocation location_;
 };
@@ -218,20 +215,55 @@ TEST_F(TerminatedConnectionTest, StalledServerFailsWithinTheReplyTimeoutAndWrite
   EXPECT_EQ(AnnotationStore::Open(location_.path()).PoseHistory("cat/s1", "fine").size(), 1u);
 }
 
-// A stalled server (its postmaster stopped: new connections get no answer) fails Open within
-// the URL's connect_timeout, naming the server; the store's own URL parameters are checked.
+// A stalled server for new connections: a loopback port whose connections the kernel accepts
+// but nobody ever answers (as a server machine that hangs after the handshake). The test's own
+// listener, not the shared cluster's postmaster: stopping that stalled every other test of this
+// executable that CTest ran at the same time (one failed its Open in CI that way).
+class SilentListener {
+ public:
+  SilentListener() : fd_(::socket(AF_INET, SOCK_STREAM, 0)) {
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    addr.sin_port = 0;  // any free port
+    socklen_t len = sizeof(addr);
+    if (fd_ < 0 || ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), len) != 0 || ::listen(fd_, 8) != 0 ||
+        ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
+      ADD_FAILURE() << "cannot listen on loopback: " << std::strerror(errno);
+      return;
+    }
+    port_ = ntohs(addr.sin_port);
+  }
+  ~SilentListener() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  SilentListener(const SilentListener&) = delete;
+  SilentListener& operator=(const SilentListener&) = delete;
+  int port() const { return port_; }
+
+ private:
+  int fd_;
+  int port_ = 0;
+};
+
+// A stalled server (connections accepted, never answered) fails Open within the URL's
+// connect_timeout, naming the server; the store's own URL parameters are checked.
 TEST_F(TerminatedConnectionTest, StalledServerFailsOpenWithinTheConnectTimeout) {
-  const std::string url = location_.location() + "&connect_timeout=2";
+  SilentListener silent;
+  ASSERT_GT(silent.port(), 0);
+  const std::string url = fmt::format("postgresql://hoi@127.0.0.1:{}/stalled?connect_timeout=2", silent.port());
   {
-    Stalled stalled(Postmaster());
     const auto t0 = std::chrono::steady_clock::now();
     try {
       AnnotationStore::Open(url);
       FAIL() << "expected an error";
     } catch (const Error& e) {
       EXPECT_THAT(e.what(), HasSubstr("store " + url + ": cannot connect to the server"));
+      EXPECT_THAT(e.what(), HasSubstr("timeout"));
     }
-    EXPECT_LT(SecondsSince(t0), 6.0);
+    const double seconds = SecondsSince(t0);
+    EXPECT_GE(seconds, 1.5);  // it waited for the server …
+    EXPECT_LT(seconds, 6.0);  // … the connect timeout, not forever
   }
   try {
     AnnotationStore::Open(location_.location() + "&reply_timeout_ms=soon");
