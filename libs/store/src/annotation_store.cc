@@ -1579,22 +1579,28 @@ std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const 
             if (!s.Step()) return;
             candidate = Sample{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4)};
           }
-          // The filter again, in a statement of its own now that the row is locked: under
-          // PostgreSQL's READ COMMITTED the locking SELECT rechecks only the sample's own row,
-          // so a pose another claimer committed (and whose lease it then released) after that
-          // SELECT began is seen only by a new statement. Without this, such a sample is
-          // claimed a second time.
+          internal::CallClaimStepHook("candidate", candidate.name);
+          // The filter and the other claimers' leases again, in one statement of its own now
+          // that the row is locked. Under PostgreSQL's READ COMMITTED the locking SELECT
+          // rechecks only the sample's own row, so another claimer may have leased the sample,
+          // committed its pose and released the lease after that SELECT began; one statement
+          // sees either that lease or that pose (the pose is committed before the release), and
+          // no other queue claim can lease the sample while this transaction holds its row.
+          // Without the recheck such a sample is claimed a second time.
           {
             auto [again_sql, again_binds] = SampleFilterSql(filter);
-            Stmt again = a.Prepare(again_sql + " AND s.id = ?");
+            again_sql += " AND s.id = ? AND NOT EXISTS (SELECT 1 FROM leases l WHERE l.sample_id = s.id AND "
+                         "l.task = ? AND l.expires_at_ms > ? AND l.annotator_id <> ?)";
+            Stmt again = a.Prepare(again_sql);
             int k = 1;
             for (const std::string& b : again_binds) again.Bind(k++, b);
-            again.Bind(k, candidate.id);
+            again.Bind(k, candidate.id).Bind(k + 1, task).Bind(k + 2, NowMs()).Bind(k + 3, aid);
             if (!again.Step()) {
               passed.push_back(candidate.id);
               continue;
             }
           }
+          internal::CallClaimStepHook("rechecked", candidate.name);
           if (ClaimLease(a, candidate.id, task, annotator, aid, duration)) {
             out = candidate;
             return;
@@ -1632,6 +1638,19 @@ void AnnotationStore::FinishRun(const std::string& run_id, const std::string& st
     HOI_CHECK(changed == 1, "store {}: unknown run id '{}'", path_.string(), run_id);
     a.Audit("run:" + run_id, "finish_run", std::nullopt, {{"status", status}});
   });
+}
+
+namespace {
+internal::ClaimStepHook& ClaimStepHookSlot() {
+  static internal::ClaimStepHook hook;
+  return hook;
+}
+}  // namespace
+
+void internal::SetClaimStepHookForTesting(ClaimStepHook hook) { ClaimStepHookSlot() = std::move(hook); }
+
+void internal::CallClaimStepHook(std::string_view step, const std::string& sample) {
+  if (const ClaimStepHook& hook = ClaimStepHookSlot()) hook(step, sample);
 }
 
 std::string internal::ThisHost() {

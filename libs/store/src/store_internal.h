@@ -3,6 +3,7 @@
 // export → import round trip restores authors and times) and full histories for export.
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string_view>
@@ -82,5 +83,14 @@ std::filesystem::path BlobCacheDir();
 std::string ThisHost();
 bool ProcessGone(const std::string& host, std::int64_t pid);
 
+
+// For tests of ClaimNext's interleavings: when set, called on the claiming thread inside the
+// claim's transaction with the step reached ("candidate": the sample is chosen and its row
+// locked; "rechecked": the filter and leases were read again) and the sample's name, so a test
+// can let another connection write at exactly that point. Process-wide; set it only while no
+// other thread claims. Empty (the default): nothing is called.
+using ClaimStepHook = std::function<void(std::string_view step, const std::string& sample)>;
+void SetClaimStepHookForTesting(ClaimStepHook hook);
+void CallClaimStepHook(std::string_view step, const std::string& sample);
 
 }  // namespace hoi::store::internal

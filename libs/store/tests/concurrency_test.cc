@@ -21,6 +21,7 @@
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
 #include "store_backends.h"
+#include "../src/store_internal.h"
 
 namespace hoi::store {
 namespace {
@@ -109,6 +110,88 @@ TEST_P(ConcurrencyTest, TwoShardsOfOneRunWritingAtOnceLoseNothing) {
   ASSERT_EQ(metrics.size(), 8u);
   EXPECT_EQ(st.Status().poses_per_stage.at(kStageOptimized), 8);
   EXPECT_EQ(st.Status().samples_per_stage.at(kStageOptimized), 8);
+}
+
+// ClaimNext against another claimer whose writes land at exactly the points the claim's own
+// statements cannot see: after its candidate is chosen and locked, and after it has read the
+// filter and the leases again. PostgreSQL only: SQLite's writers serialize (a claim is one
+// BEGIN IMMEDIATE transaction), so nothing can land inside it. The other claimer takes the
+// sample by name (TryClaim), which needs no row lock; a queue claim would skip the locked row.
+class ClaimInterleavingTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    HOI_SKIP_WITHOUT_POSTGRES();
+    setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);
+    testing::WriteDataset(dir_.path() / "data", "chair", 3);
+    location_ = StoreLocation(Backend::kPostgres, dir_.path());
+    auto st = AnnotationStore::Open(location_.path(), {.create = true});
+    ASSERT_EQ(ImportDataset(st, dir_.path() / "data").imported, 3);
+    const auto samples = st.ListSamples();
+    first_ = samples[0].name;
+    second_ = samples[1].name;
+    not_aligned_.stage_absent = "fine";
+  }
+  void TearDown() override {
+    internal::SetClaimStepHookForTesting(nullptr);
+    unsetenv("HOI_BLOB_CACHE");
+  }
+  // The claim_lease audit rows of `sample`, as annotator names.
+  std::vector<std::string> Claimers(AnnotationStore& st, const std::string& sample) {
+    std::vector<std::string> out;
+    for (const AuditEntry& e : st.AuditLog()) {
+      if (e.action == "claim_lease" && e.sample == sample) out.push_back(e.actor);
+    }
+    return out;
+  }
+
+  testing::TempDir dir_;
+  StoreLocation location_;
+  std::string first_, second_;
+  SampleFilter not_aligned_;
+};
+
+// Between B's choice of the first sample and its claim, A leases it, saves its pose and
+// releases it (A's whole cycle): B sees the pose and claims the second sample instead.
+TEST_F(ClaimInterleavingTest, AWholeCycleAfterTheChoiceIsSeen) {
+  auto a = AnnotationStore::Open(location_.path());
+  auto b = AnnotationStore::Open(location_.path());
+  int cycles = 0;
+  internal::SetClaimStepHookForTesting([&](std::string_view step, const std::string& sample) {
+    if (step != "candidate" || sample != first_ || cycles++ > 0) return;
+    ASSERT_TRUE(a.TryClaim(first_, "align", "ann_a", std::chrono::hours(1)));
+    a.AddPose(first_, "fine", geometry::Sim3::Identity(), Author::Annotator("ann_a"));
+    ASSERT_TRUE(a.Release(first_, "align", "ann_a"));
+  });
+  const auto got = b.ClaimNext("align", "ann_b", std::chrono::hours(1), not_aligned_);
+  ASSERT_EQ(cycles, 1);  // the interleaving happened
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->name, second_);
+  EXPECT_EQ(Claimers(a, first_), std::vector<std::string>{"ann_a"});
+  EXPECT_EQ(Claimers(a, second_), std::vector<std::string>{"ann_b"});
+}
+
+// A leases the first sample after B chose it, and saves and releases it only after B read the
+// filter and the leases again: B's second reading saw A's lease, so B claims the second sample
+// (a recheck of the filter alone passes, and the lease is gone by the time B would claim).
+TEST_F(ClaimInterleavingTest, ALeaseTakenAfterTheChoiceIsSeenEvenWhenReleasedBeforeTheClaim) {
+  auto a = AnnotationStore::Open(location_.path());
+  auto b = AnnotationStore::Open(location_.path());
+  bool leased = false;
+  internal::SetClaimStepHookForTesting([&](std::string_view step, const std::string& sample) {
+    if (sample != first_) return;
+    if (step == "candidate" && !leased) {
+      ASSERT_TRUE(a.TryClaim(first_, "align", "ann_a", std::chrono::hours(1)));
+      leased = true;
+    } else if (step == "rechecked" && leased) {
+      a.AddPose(first_, "fine", geometry::Sim3::Identity(), Author::Annotator("ann_a"));
+      ASSERT_TRUE(a.Release(first_, "align", "ann_a"));
+    }
+  });
+  const auto got = b.ClaimNext("align", "ann_b", std::chrono::hours(1), not_aligned_);
+  ASSERT_TRUE(leased);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->name, second_);
+  EXPECT_EQ(Claimers(a, first_), std::vector<std::string>{"ann_a"});
 }
 
 class TerminatedConnectionTest : public ::testing::Test {
