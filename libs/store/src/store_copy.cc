@@ -237,6 +237,51 @@ class IdMap {
   std::map<std::int64_t, std::int64_t> map_;
 };
 
+// The tables whose record ids a review's result_ref names (team.h ResultRef), by label.
+const std::map<std::string, std::string>& ResultRefTables() {
+  static const std::map<std::string, std::string> tables{{"pose", "object_poses"},   {"flag", "cannot_annotate"},
+                                                         {"human", "decisions"},      {"object", "decisions"},
+                                                         {"contacts", "contact_parts"}, {"mask", "mask_versions"}};
+  return tables;
+}
+
+// `ref` ("pose:12" or "human:3,object:4,…") with each record id mapped to the destination's
+// by `ids` (table → source id → destination id); the first unmapped record as `missing`.
+std::string TranslateResultRef(const std::string& ref,
+                               const std::map<std::string, std::map<std::int64_t, std::int64_t>>& ids,
+                               std::string& missing) {
+  std::string out;
+  std::size_t start = 0;
+  while (start <= ref.size()) {
+    const std::size_t end = std::min(ref.find(',', start), ref.size());
+    const std::string part = ref.substr(start, end - start);
+    const std::size_t colon = part.find(':');
+    const auto table = colon == std::string::npos ? ResultRefTables().end() : ResultRefTables().find(part.substr(0, colon));
+    std::int64_t id = -1;
+    if (table != ResultRefTables().end()) {
+      try {
+        std::size_t used = 0;
+        id = std::stoll(part.substr(colon + 1), &used);
+        if (used != part.size() - colon - 1) id = -1;
+      } catch (const std::exception&) {
+        id = -1;
+      }
+    }
+    if (id < 0) {
+      missing = fmt::format("result_ref '{}' has an entry '{}' that names no record", ref, part);
+      return ref;
+    }
+    const auto by_table = ids.find(table->second);
+    if (by_table == ids.end() || by_table->second.count(id) == 0) {
+      missing = fmt::format("result_ref {} is not in the destination (the reviewed record was not merged)", part);
+      return ref;
+    }
+    out += fmt::format("{}{}:{}", out.empty() ? "" : ",", part.substr(0, colon), by_table->second.at(id));
+    start = end + 1;
+  }
+  return out;
+}
+
 }  // namespace
 
 MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
@@ -250,7 +295,14 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
     std::map<std::string, IdMap> ids;
     ids.emplace("samples", IdMap(from, to, "samples"));
     ids.emplace("annotators", IdMap(from, to, "annotators"));
-    for (const auto& t : TablesInKeyOrder(from)) {
+    // Source → destination ids of the records a review's result_ref names, for every such row
+    // merged or already there; reviews go last so that all of them are known.
+    std::map<std::string, std::map<std::int64_t, std::int64_t>> record_ids;
+    std::vector<std::string> tables = TablesInKeyOrder(from);
+    if (auto r = std::find(tables.begin(), tables.end(), "reviews"); r != tables.end()) {
+      std::rotate(r, r + 1, tables.end());
+    }
+    for (const auto& t : tables) {
       if (t == "meta" || t == "queue_scores" || t == "import_stat_signatures") continue;
       HOI_CHECK(std::find(dst_tables.begin(), dst_tables.end(), t) != dst_tables.end(),
                 "{}: the destination has no table {}", what, t);
@@ -263,6 +315,8 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
       std::vector<std::string> cols;
       int id_col = -1;
       std::int64_t added = 0;
+      bool names_records = false;
+      for (const auto& [label, table] : ResultRefTables()) names_records = names_records || table == t;
       while (s.Step()) {
         if (cols.empty()) {
           for (int c = 0; c < s.ColumnCount(); ++c) {
@@ -280,8 +334,14 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
             if (!mapped) missing = fmt::format("{} {} is not in the destination", f->second, ids.at(f->second).Name(v.i));
             v.i = mapped.value_or(0);
           }
+          if (t == "reviews" && cols[c] == "result_ref" && v.type == ValueType::kText && missing.empty()) {
+            v.bytes = TranslateResultRef(v.bytes, record_ids, missing);
+          }
           row.push_back(std::move(v));
         }
+        const auto same_record = [&](std::int64_t dst_id) {
+          if (names_records && id_col >= 0) record_ids[t][row[id_col].i] = dst_id;
+        };
         std::vector<int> key;
         if (key_it != MergeKeys().end()) {
           for (const auto& k : key_it->second) {
@@ -309,6 +369,18 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
         Stmt d(to, sql + " LIMIT 1");
         for (std::size_t k = 0; k < key.size(); ++k) Bind(d, static_cast<int>(k + 1), row[key[k]]);
         if (d.Step()) {
+          if (t == "annotators") {
+            // One person by name: first seen in two stores is no conflict; the earlier time is kept.
+            const int created = static_cast<int>(std::find(cols.begin(), cols.end(), "created_at") - cols.begin());
+            if (created < static_cast<int>(cols.size()) && row[created].type == ValueType::kText &&
+                Read(d, created).type == ValueType::kText && row[created].bytes < Read(d, created).bytes) {
+              Stmt u(to, "UPDATE annotators SET created_at = ? WHERE id = ?");
+              u.Bind(1, row[created].bytes).Bind(2, Read(d, id_col).i);
+              u.Run();
+            }
+            ++report.unchanged;
+            continue;
+          }
           std::string differs;
           bool only_revocation = true;
           for (int c = 0; c < static_cast<int>(cols.size()); ++c) {
@@ -320,12 +392,14 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
                                    mine.Show(), row[c].Show());
           }
           if (differs.empty()) {
+            if (id_col >= 0) same_record(d.Int(id_col));
             ++report.unchanged;
             continue;
           }
           const int revoked_at = static_cast<int>(std::find(cols.begin(), cols.end(), "revoked_at") - cols.begin());
           if (only_revocation && revoked_at < static_cast<int>(cols.size()) &&
               Read(d, revoked_at).type != ValueType::kNull && row[revoked_at].type == ValueType::kNull) {
+            if (id_col >= 0) same_record(d.Int(id_col));
             ++report.unchanged;  // revoked here since: a revocation is never taken back
             continue;
           }
@@ -344,6 +418,7 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
             for (int c : set_cols) Bind(u, k++, row[c]);
             u.Bind(k, d.Int(id_col));
             u.Run();
+            same_record(d.Int(id_col));
             ++report.revoked;
             continue;
           }
@@ -358,9 +433,15 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
           marks += marks.empty() ? "?" : ", ?";
           insert_cols.push_back(c);
         }
-        Stmt ins(to, "INSERT INTO " + Quoted(t) + " (" + names + ") VALUES (" + marks + ")");
+        const bool returning = names_records && id_col >= 0;
+        Stmt ins(to, "INSERT INTO " + Quoted(t) + " (" + names + ") VALUES (" + marks + ")" +
+                         (returning ? " RETURNING id" : ""));
         int k = 1;
         for (int c : insert_cols) Bind(ins, k++, row[c]);
+        if (returning) {
+          HOI_CHECK(ins.Step(), "{}: inserting into {} returned no id", what, t);
+          same_record(ins.Int(0));
+        }
         ins.Run();
         ++added;
       }

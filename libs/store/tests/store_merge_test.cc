@@ -8,6 +8,7 @@
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/store/store_copy.h"
+#include "hoi/store/team.h"
 #include "rich_store.h"
 #include "store_backends.h"
 
@@ -180,6 +181,68 @@ TEST_P(StoreMergeTest, LatestAfterMergingIsTheLastRecordReceivedWithItsTimeKept)
   MergeStore(other_order, s0);
   EXPECT_DOUBLE_EQ(other_order.LatestPose("chair/s00", kStageFine)->object_from_canonical.translation.x(), 0.2);
   EXPECT_EQ(history(other_order, "chair/s00").size(), merged.size());
+}
+
+}  // namespace
+}  // namespace hoi::store
+
+namespace hoi::store {
+namespace {
+
+// A review merged from a shard names the records it reviewed by their ids in the destination
+// (result_ref translated: the destination gave the same records other ids), so the sample
+// reads approved there rather than "changed since its review"; merging again adds nothing.
+// A review of a record that conflicted is itself reported as a conflict, not kept pointing
+// at another record.
+TEST_P(StoreMergeTest, ReviewsNameTheirRecordsByTheDestinationsIds) {
+  AnnotationStore& s0 = shards_[0];
+  AnnotationStore& base = *base_;
+  // Records of the base's own first, so the shard's new records get other ids here.
+  base.AddPose("chair/s01", kStageFine, Shifted(0.5), Author::Annotator("bob"));
+  base.AddPose("chair/s01", kStageFine, Shifted(0.6), Author::Annotator("bob"));
+  base.SetContactParts("chair/s01", {4}, "v1", Author::Annotator("bob"));
+  s0.AddPose("chair/s00", kStageFine, Shifted(0.1), Author::Annotator("ann"));
+  AddReview(s0, "chair/s00", kTaskAlign, Verdict::kApproved, "", "rev");
+  // chair/s01's filter result by ann (contacts and a mask version), approved by rev.
+  s0.SetDecision("chair/s01", DecisionTarget::kHuman, Decision::kPass, "ann");
+  s0.SetDecision("chair/s01", DecisionTarget::kObject, Decision::kPass, "ann");
+  s0.AddMaskVersion("chair/s01", "object", Mask(6), "ann");
+  s0.SetContactParts("chair/s01", {2, 5}, "v1", Author::Annotator("ann"));
+  AddReview(s0, "chair/s01", kTaskFilter, Verdict::kApproved, "", "rev");
+  const std::string align_ref = ResultRef(s0, "chair/s00", kTaskAlign);
+  const std::string filter_ref = ResultRef(s0, "chair/s01", kTaskFilter);
+  ASSERT_EQ(ReviewStatusOf(s0, "chair/s01", kTaskFilter).state, ReviewState::kApproved);
+
+  const MergeReport m = MergeStore(base, s0);
+  EXPECT_TRUE(m.conflicts.empty()) << m.conflicts[0].table << " " << m.conflicts[0].reason;
+  EXPECT_EQ(m.added.at("reviews"), 2);
+  for (const auto& [sample, task, shard_ref] : {std::tuple{"chair/s00", kTaskAlign, align_ref},
+                                                std::tuple{"chair/s01", kTaskFilter, filter_ref}}) {
+    const auto review = LatestReview(base, sample, task);
+    ASSERT_TRUE(review.has_value()) << sample;
+    EXPECT_EQ(review->result_ref, ResultRef(base, sample, task)) << sample;
+    EXPECT_NE(review->result_ref, shard_ref) << sample;  // the ids did differ
+    EXPECT_EQ(ReviewStatusOf(base, sample, task).state, ReviewState::kApproved) << sample;
+  }
+  const std::string dump = base.ContentDump();
+  EXPECT_TRUE(MergeStore(base, s0).added.empty());
+  EXPECT_EQ(base.ContentDump(), dump);
+
+  // The second shard's mask version 2 of chair/s01 conflicts with the first's: its review of
+  // that result is reported, and nothing of it is kept.
+  AnnotationStore& s1 = shards_[1];
+  s1.SetDecision("chair/s01", DecisionTarget::kHuman, Decision::kPass, "carol");
+  s1.SetDecision("chair/s01", DecisionTarget::kObject, Decision::kPass, "carol");
+  s1.AddMaskVersion("chair/s01", "object", Mask(9), "carol");
+  s1.SetContactParts("chair/s01", {2}, "v1", Author::Annotator("carol"));
+  AddReview(s1, "chair/s01", kTaskFilter, Verdict::kRejected, "mask misses the legs", "rev");
+  const MergeReport m1 = MergeStore(base, s1);
+  std::vector<std::string> tables;
+  for (const auto& c : m1.conflicts) tables.push_back(c.table);
+  EXPECT_EQ(tables, (std::vector<std::string>{"mask_versions", "reviews"}));
+  ASSERT_EQ(m1.conflicts.size(), 2u);
+  EXPECT_THAT(m1.conflicts[1].reason, HasSubstr("is not in the destination (the reviewed record was not merged)"));
+  EXPECT_EQ(LatestReview(base, "chair/s01", kTaskFilter)->verdict, Verdict::kApproved);
 }
 
 }  // namespace
