@@ -165,6 +165,62 @@ class AlignServerTest : public QObject {
     QCOMPARE(saved->author.annotator, std::string("alice"));
     QCOMPARE(check.PoseHistory("box/s000", hoi::store::kStageFine).size(), size_t(1));  // saved once
   }
+
+  // While the server stalls, the steps the queue takes by itself (its refresh timer, here every
+  // 100 ms) fail once, within the reply timeout, and then hold back (10 s) instead of freezing
+  // the window on every tick: over 8 s the queue reports one failure and the event loop keeps
+  // running; the annotator's own move goes to the store at once, and succeeds once it answers.
+  void queueTimersBackOffWhileTheServerStalls() {
+    auto& cluster = hoi::testing::PostgresCluster::Get();
+    if (!cluster.available()) QSKIP(qPrintable("PostgreSQL: " + QString::fromStdString(cluster.skip_reason())));
+    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_server_backoff"), 2);
+    const std::string db = cluster.CreateDatabase();
+    const std::string url = cluster.SocketUrl(db) + "&statement_timeout_ms=1000&connect_timeout=2";
+    {
+      auto file = hoi::store::AnnotationStore::Open(fx.store);
+      for (const std::string& s : fx.samples) {
+        file.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
+        file.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
+      }
+      auto server = hoi::store::AnnotationStore::Open(url, {.create = true});
+      hoi::store::CopyStore(file, server);
+    }
+    AlignOptions o;
+    o.store = url;
+    o.annotator = "alice";
+    o.part_map = fx.part_map;
+    o.novel_view_size = 160;
+    AlignWindow w(o);
+    ShowAndWait(w);
+    QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
+    QVERIFY(w.queue()->Open("box/s000"));
+    QStringList failures;
+    connect(w.queue(), &hoi::gui::SampleQueue::message, &w, [&](const QString& m) {
+      if (m.startsWith("the queue could not reach the store")) failures << m;
+    });
+    int ticks = 0;
+    QTimer ticker;
+    connect(&ticker, &QTimer::timeout, &w, [&] { ++ticks; });
+    ticker.start(50);
+    {
+      StalledServer stalled;
+      QVERIFY(stalled.size() >= 2);
+      w.queue()->SetRefreshInterval(std::chrono::milliseconds(100));
+      QTest::qWait(8000);
+      w.queue()->SetRefreshInterval(std::chrono::seconds(0));
+      qInfo("8 s of a stalled server: %lld queue failure(s), %d of 160 ticks of a 50 ms timer",
+            static_cast<long long>(failures.size()), ticks);
+      QCOMPARE(failures.size(), qsizetype(1));
+      QVERIFY2(failures[0].contains("did not answer within 3000 ms"), qPrintable(failures[0]));
+      QVERIFY2(failures[0].contains("tries again by itself in 10 s"), qPrintable(failures[0]));
+      QVERIFY(w.queue()->unattended_backoff().count() > 0);
+      QVERIFY2(ticks >= 60, qPrintable(QString("the event loop ran %1 ticks of 160").arg(ticks)));
+    }  // the server answers again
+    // The annotator's own move is not held back by the pause.
+    QVERIFY(w.queue()->unattended_backoff().count() > 0);
+    QVERIFY(w.queue()->Open("box/s001"));
+    QCOMPARE(w.current_sample(), QString("box/s001"));
+  }
 };
 
 QTEST_MAIN(AlignServerTest)

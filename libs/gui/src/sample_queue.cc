@@ -20,18 +20,6 @@ namespace hoi::gui {
 namespace {
 enum StatusFilter { kAll = 0, kUnfinished = 1, kFinished = 2, kNewReconstruction = 3 };
 
-// Runs a step the queue takes by itself (its timers, the window's activation): a store error
-// (e.g. its server unreachable) becomes the queue's message instead of an exception through
-// Qt's event loop, and the next tick tries again.
-template <typename Step>
-void Unattended(SampleQueue* queue, Step step) {
-  try {
-    step();
-  } catch (const std::exception& e) {
-    emit queue->message(QObject::tr("the queue could not reach the store: %1").arg(e.what()));
-  }
-}
-
 }  // namespace
 
 SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
@@ -87,14 +75,14 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   connect(prev, &QPushButton::clicked, this, [this] { Previous(); });
   connect(next, &QPushButton::clicked, this, [this] { Next(); });
   connect(next_unfinished, &QPushButton::clicked, this, [this] { NextUnfinished(); });
-  connect(&renew_timer_, &QTimer::timeout, this, [this] { Unattended(this, [this] { RenewLease(); }); });
+  connect(&renew_timer_, &QTimer::timeout, this, [this] { Unattended([this] { RenewLease(); }, true); });
   connect(&refresh_timer_, &QTimer::timeout, this, [this] {
-    if (!navigation_pending()) Unattended(this, [this] { Reload(); });
+    if (!navigation_pending()) Unattended([this] { Reload(); }, true);
   });
   SetRefreshInterval(std::chrono::seconds(20));
   nav_timer_.setSingleShot(true);
   nav_timer_.setInterval(0);
-  connect(&nav_timer_, &QTimer::timeout, this, [this] { Unattended(this, [this] { RunNavigation(); }); });
+  connect(&nav_timer_, &QTimer::timeout, this, [this] { Unattended([this] { RunNavigation(); }, false); });
   SetLeaseDuration(lease_);
 }
 
@@ -104,6 +92,39 @@ SampleQueue::~SampleQueue() {
   } catch (const std::exception&) {
     // The lease expires on its own.
   }
+}
+
+// A failing store call can hold the event loop up to the store's reply timeout (7 s on a
+// stalled server, gui::WindowStoreOptions). Retried on every tick and activation, that froze
+// the window again and again; so after a failure the queue takes no step by itself for 10 s,
+// doubling with each failure in a row up to 2 min, then tries again (one success ends it). The
+// lease (10 min by default, renewed every third of it) outlives the longest pause.
+void SampleQueue::Unattended(const std::function<void()>& step, bool gated) {
+  const auto now = std::chrono::steady_clock::now();
+  if (gated && now < unattended_resume_) return;
+  try {
+    step();
+    unattended_failures_ = 0;
+    unattended_resume_ = {};
+  } catch (const std::exception& e) {
+    if (!gated) {
+      emit message(tr("the queue could not reach the store: %1").arg(e.what()));
+      return;
+    }
+    const int doublings = std::min(unattended_failures_++, 4);
+    const auto pause = std::min<std::chrono::milliseconds>(std::chrono::seconds(10) * (1 << doublings),
+                                                           std::chrono::minutes(2));
+    unattended_resume_ = std::chrono::steady_clock::now() + pause;
+    emit message(tr("the queue could not reach the store: %1 (it tries again by itself in %2 s; "
+                    "your own moves and saves try at once)")
+                     .arg(e.what())
+                     .arg(std::chrono::duration_cast<std::chrono::seconds>(pause).count()));
+  }
+}
+
+std::chrono::milliseconds SampleQueue::unattended_backoff() const {
+  const auto left = unattended_resume_ - std::chrono::steady_clock::now();
+  return std::max(std::chrono::duration_cast<std::chrono::milliseconds>(left), std::chrono::milliseconds(0));
 }
 
 void SampleQueue::SetStateFunction(StatesFunction fn) { state_fn_ = std::move(fn); }
@@ -131,7 +152,7 @@ void SampleQueue::SetReviewTask(const QString& task, bool reviewer) {
 bool SampleQueue::eventFilter(QObject* watched, QEvent* event) {
   if (event->type() == QEvent::ActivationChange && watched == window() && window()->isActiveWindow() &&
       !navigation_pending()) {
-    Unattended(this, [this] { Reload(); });
+    Unattended([this] { Reload(); }, true);
   }
   return QWidget::eventFilter(watched, event);
 }

@@ -112,6 +112,9 @@ class SampleQueue : public QWidget {
   QComboBox* status_filter() const { return status_; }
   QLabel* progress_label() const { return progress_; }
   QString progress_text() const;
+  // After a store failure in a step the queue takes by itself (its timers, the window's
+  // activation), the time until it takes such a step again (zero when it is not holding back).
+  std::chrono::milliseconds unattended_backoff() const;
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override;  // window activation → Reload
@@ -123,6 +126,10 @@ class SampleQueue : public QWidget {
 
  private:
   void Rebuild();
+  // Runs `step`; a store error becomes the queue's message (never an exception through Qt's
+  // event loop). `gated`: a step the queue takes by itself, skipped while it backs off after a
+  // failure (see sample_queue.cc); the annotator's own moves are never gated.
+  void Unattended(const std::function<void()>& step, bool gated);
   // What a move needs fresh, at a cost independent of the queue's length (a whole Reload of a
   // 2,500-sample queue on every move took the next sample from 73 to 343 ms): who holds which
   // sample now, and (StepFrom) the state of each candidate before it is opened or skipped.
@@ -169,6 +176,8 @@ class SampleQueue : public QWidget {
   bool assigned_only_ = true;
   QLabel* current_label_ = nullptr;
   int reloads_ = 0;
+  std::chrono::steady_clock::time_point unattended_resume_{};  // no gated step before
+  int unattended_failures_ = 0;                                  // in a row
 };
 
 }  // namespace hoi::gui
