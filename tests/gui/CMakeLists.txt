@@ -21,10 +21,11 @@ hoi_add_gui_test(hoi_gui_align_tests SOURCES align_app_test.cc DEPS hoi_align_ap
 hoi_add_gui_test(hoi_gui_filter_tools_tests SOURCES filter_tools_test.cc DEPS hoi_filter_app hoi_align_app)
 hoi_add_gui_test(hoi_gui_filter_versions_tests SOURCES filter_versions_test.cc DEPS hoi_filter_app)
 hoi_add_gui_test(hoi_gui_team_tests SOURCES team_test.cc DEPS hoi_filter_app hoi_align_app)
-# hoi-align on a PostgreSQL store whose server stalls: the test starts its own throw-away cluster
-# (hoi/testing/postgres.h; skips with the reason where the server binaries are absent).
-hoi_add_gui_test(hoi_gui_align_server_tests SOURCES align_server_test.cc DEPS hoi_align_app PostgreSQL::PostgreSQL)
-target_include_directories(hoi_gui_align_server_tests PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
+# hoi-align and hoi-filter on a PostgreSQL store whose server stalls: the test starts its own
+# throw-away cluster (hoi/testing/postgres.h; skips with the reason where the server binaries are
+# absent).
+hoi_add_gui_test(hoi_gui_server_tests SOURCES server_test.cc DEPS hoi_align_app hoi_filter_app PostgreSQL::PostgreSQL)
+target_include_directories(hoi_gui_server_tests PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
 hoi_add_gui_test(hoi_gui_align_refine_tests SOURCES align_refine_test.cc DEPS hoi_align_app)
 # The window geometry on a 1280×720 screen at QT_SCALE_FACTOR 1 and 2 (one source, two builds).
 hoi_add_gui_test(hoi_gui_align_geometry_tests SOURCES align_geometry_test.cc DEPS hoi_align_app)

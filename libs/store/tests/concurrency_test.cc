@@ -241,24 +241,6 @@ class TerminatedConnectionTest : public ::testing::Test {
   StoreLocation location_;
 };
 
-// A server process stopped (SIGSTOP) while it holds connections, continued (SIGCONT) when the
-// object ends whatever the test's outcome.
-class Stalled {
- public:
-  explicit Stalled(pid_t pid) : pid_(pid) {
-    if (pid_ > 0) {
-      EXPECT_EQ(::kill(pid_, SIGSTOP), 0);
-    }
-  }
-  ~Stalled() { Resume(); }
-  void Resume() {
-    if (pid_ > 0) ::kill(std::exchange(pid_, 0), SIGCONT);
-  }
-
- private:
-  pid_t pid_;
-};
-
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -272,13 +254,13 @@ TEST_F(TerminatedConnectionTest, StalledServerFailsWithinTheReplyTimeoutAndWrite
   auto st = AnnotationStore::Open(url);
   const std::string before = st.ContentDump();
   const pid_t backend = StoreBackend();
-  std::optional<Stalled> stalled;
+  std::optional<::hoi::testing::StalledProcesses> stalled;
   const auto t0 = std::chrono::steady_clock::now();
   double seconds = 0;
   try {
     st.WriteTransaction([&] {
       st.AddPose("cat/s1", "fine", geometry::Sim3::Identity(), Author::Annotator("ann"));
-      stalled.emplace(backend);
+      stalled.emplace(std::vector<pid_t>{backend});
       st.SetDecision("cat/s1", DecisionTarget::kHuman, Decision::kPass, "ann");
     });
     FAIL() << "expected an error";

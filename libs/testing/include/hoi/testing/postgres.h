@@ -10,7 +10,10 @@
 // libs/store/tests/store_backends.h). Needs libpq (linked through hoi::store) and the
 // definitions HOI_BINARY_DIR and HOI_SOURCE_DIR (hoi_add_test gives both).
 #include <libpq-fe.h>
+#include <sys/types.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <atomic>
 #include <cstdlib>
@@ -20,6 +23,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "hoi/testing/run_command.h"
 
@@ -137,6 +142,60 @@ class PostgresCluster {
   std::filesystem::path state_;
   bool own_ = false;
   pid_t creator_ = 0;  // a forked child never stops its parent's cluster
+};
+
+// The cluster's postmaster and every process it started (the whole server), from /proc; empty
+// when the cluster has no postmaster.pid.
+inline std::vector<pid_t> ServerProcesses() {
+  std::ifstream in(PostgresCluster::Get().socket_dir() + "/data/postmaster.pid");
+  long postmaster = 0;
+  in >> postmaster;
+  std::vector<pid_t> out;
+  if (postmaster <= 0) return out;
+  out.push_back(static_cast<pid_t>(postmaster));
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // pid (comm) state ppid …: comm may hold spaces; the fields after its ')' are fixed.
+    const std::size_t close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 1));
+    char state = 0;
+    long ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == postmaster) out.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return out;
+}
+
+// Server processes stopped (SIGSTOP: they neither answer nor refuse, as a hung machine or a
+// dropped network) while the object lives, continued (SIGCONT) at its end whatever the test's
+// outcome, or at Resume(). E.g. StalledProcesses(ServerProcesses()) for the whole server, or
+// one session's backend. Stop only what this test alone uses: a stopped postmaster stalls
+// every test of the binary that CTest runs at the same time.
+class StalledProcesses {
+ public:
+  explicit StalledProcesses(std::vector<pid_t> pids) : pids_(std::move(pids)) {
+    for (pid_t p : pids_) {
+      if (p > 0) ::kill(p, SIGSTOP);
+    }
+  }
+  ~StalledProcesses() { Resume(); }
+  StalledProcesses(const StalledProcesses&) = delete;
+  StalledProcesses& operator=(const StalledProcesses&) = delete;
+  void Resume() {
+    for (pid_t p : pids_) {
+      if (p > 0) ::kill(p, SIGCONT);
+    }
+    pids_.clear();
+  }
+  std::size_t size() const { return pids_.size(); }
+
+ private:
+  std::vector<pid_t> pids_;
 };
 
 }  // namespace hoi::testing

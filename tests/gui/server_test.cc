@@ -1,7 +1,7 @@
-// QtTest of hoi-align on a PostgreSQL store whose server stalls: the real window on a database
-// of a throw-away cluster (scripts/postgres-test-cluster.sh); the whole server is stopped
-// (SIGSTOP: it neither answers nor refuses, as a hung machine or a dropped network) while a
-// pose is in progress. Run under xvfb-run (see CMakeLists.txt).
+// QtTest of hoi-align and hoi-filter on a PostgreSQL store whose server stalls: the real windows
+// on a database of a throw-away cluster (scripts/postgres-test-cluster.sh); the whole server is
+// stopped (SIGSTOP: it neither answers nor refuses, as a hung machine or a dropped network) while
+// a pose or a painted mask is in progress. Run under xvfb-run (see CMakeLists.txt).
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
@@ -14,9 +14,11 @@
 #include <vector>
 
 #include "align_window.h"
+#include "filter_window.h"
 #include "gui_fixture.h"
 #include "gui_test_util.h"
 #include "hoi/core/file.h"
+#include "hoi/image/image.h"
 #include "hoi/store/store_copy.h"
 #include "hoi/testing/postgres.h"
 
@@ -27,51 +29,14 @@ using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
 using hoi::store::DecisionTarget;
+using hoi::filter::FilterOptions;
+using hoi::filter::FilterWindow;
 
 namespace {
 
-// The cluster's postmaster and every process it started (the whole server), from /proc.
-std::vector<pid_t> ServerProcesses() {
-  const auto& cluster = hoi::testing::PostgresCluster::Get();
-  std::ifstream in(cluster.socket_dir() + "/data/postmaster.pid");
-  long postmaster = 0;
-  in >> postmaster;
-  std::vector<pid_t> out;
-  if (postmaster <= 0) return out;
-  out.push_back(static_cast<pid_t>(postmaster));
-  for (const auto& entry : fs::directory_iterator("/proc")) {
-    const std::string name = entry.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream stat(entry.path() / "stat");
-    std::string line;
-    if (!std::getline(stat, line)) continue;
-    // pid (comm) state ppid …: comm may hold spaces; the fields after its ')' are fixed.
-    const std::size_t close = line.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream rest(line.substr(close + 1));
-    char state = 0;
-    long ppid = 0;
-    rest >> state >> ppid;
-    if (ppid == postmaster) out.push_back(static_cast<pid_t>(std::stol(name)));
-  }
-  return out;
-}
-
-// The whole server stopped while the object lives (continued at its end whatever happens).
-class StalledServer {
- public:
-  StalledServer() : pids_(ServerProcesses()) {
-    for (pid_t p : pids_) ::kill(p, SIGSTOP);
-  }
-  ~StalledServer() { Resume(); }
-  void Resume() {
-    for (pid_t p : pids_) ::kill(p, SIGCONT);
-    pids_.clear();
-  }
-  std::size_t size() const { return pids_.size(); }
-
- private:
-  std::vector<pid_t> pids_;
+// The whole server stopped while the object lives.
+struct StalledServer : hoi::testing::StalledProcesses {
+  StalledServer() : StalledProcesses(hoi::testing::ServerProcesses()) {}
 };
 
 bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b) {
@@ -81,7 +46,7 @@ bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b) {
 
 }  // namespace
 
-class AlignServerTest : public QObject {
+class ServerTest : public QObject {
   Q_OBJECT
  private slots:
   void initTestCase() {
@@ -221,7 +186,91 @@ class AlignServerTest : public QObject {
     QVERIFY(w.queue()->Open("box/s001"));
     QCOMPARE(w.current_sample(), QString("box/s001"));
   }
+
+  // hoi-filter while the server stalls: a mask painted and saved, and a decision, fail within
+  // the reply timeout naming the server; the painted mask stays in the editor and its draft, no
+  // decision is recorded, the window goes on; once the server answers both are saved, once.
+  void filterSavesWhileTheServerStallsKeepTheMaskAndSaveOnceItAnswers() {
+    auto& cluster = hoi::testing::PostgresCluster::Get();
+    if (!cluster.available()) QSKIP(qPrintable("PostgreSQL: " + QString::fromStdString(cluster.skip_reason())));
+    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("filter_server"), 2);
+    const std::string db = cluster.CreateDatabase();
+    const std::string url = cluster.SocketUrl(db) + "&statement_timeout_ms=1000&connect_timeout=2";
+    {
+      auto file = hoi::store::AnnotationStore::Open(fx.store);
+      auto server = hoi::store::AnnotationStore::Open(url, {.create = true});
+      hoi::store::CopyStore(file, server);
+    }
+    FilterOptions o;
+    o.store = url;
+    o.annotator = "alice";
+    o.templates = fx.templates;
+    o.part_map = fx.part_map;
+    o.six_view_size = 160;
+    FilterWindow w(o);
+    ShowAndWait(w);
+    QVERIFY(w.OpenFirst());
+    const QString sample = w.current_sample();
+    w.ShowScreen(FilterWindow::kMask);
+    QCoreApplication::processEvents();
+    hoi::gui::MaskCanvas* canvas = w.mask_canvas();
+    canvas->SetBrushRadius(10);
+    const cv::Point2d a(60, 60), b(140, 60);  // background, away from human and object
+    QTest::mousePress(canvas, Qt::LeftButton, {}, canvas->ImageToWidget(a).toPoint());
+    for (int i = 1; i <= 8; ++i) {
+      QTest::mouseMove(canvas, canvas->ImageToWidget(a + (b - a) * (i / 8.0)).toPoint());
+    }
+    QTest::mouseRelease(canvas, Qt::LeftButton, {}, canvas->ImageToWidget(b).toPoint());
+    QCOMPARE(int(canvas->model().MaskInImage().at<uchar>(60, 100)), 255);
+    const fs::path draft = w.DraftPath(sample);
+    QVERIFY(draft.string().find((TestRoot("align_server") / "state").string()) == 0);  // the test's state folder
+    {
+      StalledServer stalled;
+      QVERIFY(stalled.size() >= 2);
+      QElapsedTimer timer;
+      timer.start();
+      QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+      qInfo("mask save with the server stalled: the message after %lld ms", static_cast<long long>(timer.elapsed()));
+      QVERIFY(timer.elapsed() < 6000);
+      QVERIFY2(w.last_status().startsWith("mask not saved"), qPrintable(w.last_status()));
+      QVERIFY2(w.last_status().contains(QString::fromStdString("store postgresql:///" + db)),
+               qPrintable(w.last_status()));
+      QVERIFY2(w.last_status().contains("did not answer within 3000 ms"), qPrintable(w.last_status()));
+      QCOMPARE(int(canvas->model().MaskInImage().at<uchar>(60, 100)), 255);  // still in the editor
+      QVERIFY(fs::exists(draft));
+      const cv::Mat kept = hoi::image::ReadMask(draft);
+      const int m = canvas->model().margin();
+      QCOMPARE(int(kept.at<uchar>(60 + m, 100 + m)), 255);
+      // A decision: not recorded, said so, within the timeout.
+      w.ShowScreen(FilterWindow::kHuman);
+      timer.restart();
+      QTest::keyClick(&w, Qt::Key_P);
+      QVERIFY(timer.elapsed() < 6000);
+      // (The failed save closed the connection: this is a new one the stalled server does not take.)
+      QVERIFY2(w.last_status().startsWith("not saved"), qPrintable(w.last_status()));
+      QVERIFY2(w.last_status().contains(QString::fromStdString("store postgresql:///" + db)),
+               qPrintable(w.last_status()));
+      QVERIFY2(w.last_status().contains("cannot connect to the server"), qPrintable(w.last_status()));
+      bool ticked = false;
+      QTimer::singleShot(0, &w, [&] { ticked = true; });
+      QTRY_VERIFY_WITH_TIMEOUT(ticked, 1000);
+    }  // the server answers again
+    auto check = hoi::store::AnnotationStore::Open(cluster.SocketUrl(db));
+    QVERIFY(!check.LatestDecision(sample.toStdString(), DecisionTarget::kHuman).has_value());
+    QVERIFY(!check.LatestMask(sample.toStdString(), "object").has_value());
+    QTest::keyClick(&w, Qt::Key_P);
+    QCOMPARE(check.LatestDecision(sample.toStdString(), DecisionTarget::kHuman)->annotator, std::string("alice"));
+    w.ShowScreen(FilterWindow::kMask);
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QVERIFY2(w.last_status().startsWith("saved " + sample + " object mask version 1"), qPrintable(w.last_status()));
+    const auto saved = check.LatestMask(sample.toStdString(), "object");
+    QVERIFY(saved.has_value());
+    QCOMPARE(saved->version, 1);
+    QCOMPARE(saved->annotator, std::string("alice"));
+    QCOMPARE(check.DecisionHistory(sample.toStdString(), DecisionTarget::kHuman, true).size(), size_t(1));  // once
+    QVERIFY(!fs::exists(draft));
+  }
 };
 
-QTEST_MAIN(AlignServerTest)
-#include "align_server_test.moc"
+QTEST_MAIN(ServerTest)
+#include "server_test.moc"
