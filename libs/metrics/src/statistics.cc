@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "hoi/core/error.h"
+#include "hoi/core/random.h"
 
 namespace hoi::metrics {
 
@@ -21,38 +22,18 @@ double Quantile(std::vector<double>& v, double q) {
   return a + (pos - static_cast<double>(lo)) * (b - a);
 }
 
-// xoshiro256** (Blackman & Vigna), seeded by splitmix64: fast, and the same numbers on every
-// standard library (std::uniform_int_distribution is not specified bit for bit).
+// The bootstrap's draws: xoshiro256** seeded by the SplitMix64 sequence (hoi/core/random.h), the
+// same numbers on every standard library.
 class Rng {
  public:
-  explicit Rng(std::uint64_t seed) {
-    for (auto& x : s_) {
-      seed += 0x9e3779b97f4a7c15ull;
-      std::uint64_t z = seed;
-      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-      z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-      x = z ^ (z >> 31);
-    }
-  }
-  std::uint64_t Next() {
-    const std::uint64_t result = Rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = Rotl(s_[3], 45);
-    return result;
-  }
+  explicit Rng(std::uint64_t seed) : g_(Xoshiro256StarStar::FromSplitMix64Sequence(seed)) {}
   // Uniform in [0, n) by multiply-shift (bias below n / 2^64).
   std::size_t Below(std::size_t n) {
-    return static_cast<std::size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
+    return static_cast<std::size_t>((static_cast<unsigned __int128>(g_.Next()) * n) >> 64);
   }
 
  private:
-  static std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t s_[4];
+  Xoshiro256StarStar g_;
 };
 
 double MedianOf(std::vector<double> v) {

@@ -1,11 +1,13 @@
 #pragma once
-// A seeded, platform-independent random number generator (xoshiro256** seeded through
-// SplitMix64). Doubles are made from the top 53 bits; no std::*_distribution is used, so the
+// A seeded, platform-independent random number generator (hoi/core/random.h's xoshiro256**,
+// seeded by chained SplitMix64). Doubles are made from the top 53 bits; no std::*_distribution is used, so the
 // same seed gives the same numbers with every standard library.
 
 #include <cstdint>
 
 #include <Eigen/Core>
+
+#include "hoi/core/random.h"
 
 namespace hoi::synth {
 
@@ -13,7 +15,7 @@ class Rng {
  public:
   explicit Rng(std::uint64_t seed);
   // Next raw 64-bit value.
-  std::uint64_t Next();
+  std::uint64_t Next() { return g_.Next(); }
   // Uniform double in [0, 1).
   double Uniform();
   // Uniform double in [lo, hi).
@@ -28,10 +30,9 @@ class Rng {
   Rng Fork(std::uint64_t salt);
 
  private:
-  std::uint64_t s_[4];
+  Xoshiro256StarStar g_;
 };
 
-// SplitMix64 step: mixes `x` into a well-distributed 64-bit value.
-std::uint64_t SplitMix64(std::uint64_t x);
+using ::hoi::SplitMix64;
 
 }  // namespace hoi::synth
