@@ -24,6 +24,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/store/stage_predictions.h"
 #include "db.h"
 #include "store_internal.h"
 
@@ -578,6 +579,12 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
       internal::RestoreContact(store, name, cp, actor);
     }
   }
+  if (m.contains("stage_predictions")) {
+    for (const auto& j : m["stage_predictions"]) {
+      const StagePrediction p = StagePredictionFromJson(j, what);
+      AddStagePrediction(store, name, p, p.author, actor);
+    }
+  }
   if (m.contains("triplets")) {
     for (const auto& t : m["triplets"]) {
       internal::RestoreTriplet(store, name,
@@ -1080,6 +1087,9 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
                           {"author", AuthorToJson(c.author)}, {"created_at", c.created_at}});
     }
     entry["contacts"] = contacts;
+    json stage_predictions = json::array();
+    for (const auto& p : StagePredictionHistory(store, s.name)) stage_predictions.push_back(StagePredictionToJson(p));
+    if (!stage_predictions.empty()) entry["stage_predictions"] = stage_predictions;
     json triplets = json::array();
     for (const auto& t : store.Triplets(s.name)) {
       triplets.push_back({{"verb", t.verb}, {"object", t.object}, {"annotator", t.annotator}, {"created_at", t.created_at}});

@@ -1,4 +1,5 @@
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/stage_predictions.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -334,6 +335,14 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   store().AddPose("chair/s00", kStageOptimized, opt, Author::Run(run));
   store().AddPose("chair/s00", kStageFine, testing::TruePose(3), Author::Annotator("alice"));
   store().AddMetric(run, "chair/s00", "optimized", "co2", 0.125);
+  StagePrediction kept;
+  kept.stage = "phosa";
+  kept.smplx = nlohmann::json{{"body_pose", std::vector<double>(63, 0.1 + 0.2)}, {"transl", {0.5, -1.0 / 3, 2.0}}};
+  kept.human_frame = "camera";
+  kept.contact_parts = {5, 2};
+  kept.contact_vertices = {7, 0, 3};
+  kept.contact_vertex_count = 12;
+  AddStagePrediction(store(), "chair/s00", kept, Author::Run(run));
   store().FinishRun(run);
   store().SetDecision("chair/s00", DecisionTarget::kHuman, Decision::kPass, "alice");
   store().SetDecision("chair/s00", DecisionTarget::kObject, Decision::kDelete, "alice");
@@ -393,6 +402,16 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).reason, "object unrecognisable");
   EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).annotator, "carol");
   EXPECT_EQ(Present(store2.LatestContactParts("chair/s01")).part_ids, (std::vector<int>{4, 9}));
+  // The stage prediction, down to the bits of its numbers.
+  const StagePrediction kept2 = Present(LatestStagePrediction(store2, "chair/s00", "phosa"));
+  EXPECT_EQ(kept2.smplx, kept.smplx);
+  EXPECT_EQ(kept2.smplx->at("transl")[1].get<double>(), -1.0 / 3);
+  EXPECT_EQ(kept2.human_frame, "camera");
+  EXPECT_EQ(kept2.contact_parts, (std::vector<int>{2, 5}));
+  EXPECT_EQ(kept2.contact_vertices, (std::vector<int>{0, 3, 7}));
+  EXPECT_EQ(kept2.contact_vertex_count, 12);
+  EXPECT_EQ(kept2.author.run_id, run);
+  EXPECT_EQ(kept2.created_at, Present(LatestStagePrediction(store(), "chair/s00", "phosa")).created_at);
   EXPECT_EQ(Present(store2.LatestTemplate("chair/s00")).template_path, "templates/chair.obj");
   EXPECT_TRUE(store2.GetAssets("chair/s00").object_mask_refine.empty());  // came from the edit, not a file
 

@@ -13,6 +13,7 @@
 #include "hoi/mesh/obj_text.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/stage_predictions.h"
 
 namespace hoi::store::testing {
 
@@ -43,6 +44,14 @@ inline void FillRichStore(AnnotationStore& st, const fs::path& data, const std::
   const std::string run = st.BeginRun("hoi-optimize", {{"preset", "fast"}, {"seed", 3}}, "0.9");
   st.AddPose(b, "optimized", geometry::Sim3::Identity(), Author::Run(run));
   st.SetContactParts(b, {2}, "v1", Author{"ann", run});
+  StagePrediction kept;
+  kept.stage = "phosa";
+  kept.smplx = nlohmann::json{{"root_pose", {0.1, 0.2, 0.1 + 0.2}}, {"shape", {-1.0 / 3}}};
+  kept.human_frame = "body";
+  kept.contact_parts = {4};
+  kept.contact_vertices = {1, 2};
+  kept.contact_vertex_count = 5;
+  AddStagePrediction(st, b, kept, Author::Run(run));
   st.AddMetrics(run, {{run, a, "optimized", "chamfer_cm", 1.25}, {run, b, "optimized", "chamfer_cm", 0.1 + 0.2}});
   st.FinishRun(run, "ok");
   st.AddObjectMeshVersion(b, mesh::FormatObjText(MakeObjectMesh(4, 6, 0.1, 3)), kMeshSourceReconstruction,

@@ -5,6 +5,8 @@
 
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
+#include "hoi/store/stage_predictions.h"
+#include "hoi/testing/present.h"
 #include "rich_store.h"
 #include "store_backends.h"
 
@@ -12,6 +14,7 @@ namespace hoi::store {
 namespace {
 
 using ::testing::HasSubstr;
+using hoi::testing::Present;
 
 class StoreCopyTest : public ::testing::Test {
  protected:
@@ -49,6 +52,11 @@ TEST_F(StoreCopyTest, SqliteToPostgresToSqliteKeepsEveryRecord) {
   EXPECT_EQ(p.LatestMask("chair/s00", "object")->png, a.LatestMask("chair/s00", "object")->png);
   EXPECT_EQ(p.ObjectMeshText("chair/s01", 2), a.ObjectMeshText("chair/s01", 2));
   EXPECT_TRUE(p.VerifyFiles().empty());
+  EXPECT_THAT(dump, HasSubstr("== stage_predictions\n"));
+  const StagePrediction kept = Present(LatestStagePrediction(p, "chair/s01", "phosa"));
+  EXPECT_EQ(kept.smplx, Present(LatestStagePrediction(a, "chair/s01", "phosa")).smplx);
+  EXPECT_EQ(kept.smplx->at("shape")[0].get<double>(), -1.0 / 3);
+  EXPECT_EQ(kept.contact_vertices, (std::vector<int>{1, 2}));
   // New rows continue after the copied ids on both backends.
   const std::int64_t next_a = a.AddPose("chair/s01", "fine", geometry::Sim3::Identity(), Author::Annotator("c"));
   const std::int64_t next_p = p.AddPose("chair/s01", "fine", geometry::Sim3::Identity(), Author::Annotator("c"));
