@@ -47,6 +47,7 @@
 #include "hoi/store/predictions.h"
 #include "hoi/store/runs.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/store/stage_predictions.h"
 
 namespace fs = std::filesystem;
 using namespace hoi;
@@ -138,6 +139,7 @@ struct PoseSources {
   const body::SmplxModel* smplx = nullptr;          // set when a prediction has a human
 
   bool IsPrediction(const std::string& method) const { return predictions && method == args.method; }
+  // The entry of the predictions file for `sample`; null when it has none.
   const store::PredictionEntry* Entry(const std::string& sample) const {
     auto it = predictions->entries.find(sample);
     return it == predictions->entries.end() ? nullptr : &it->second;
@@ -259,10 +261,17 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
       job.records.push_back(r);
     }
   };
+  // The prediction of each stage of the store as kept there (its pose and stage prediction), in
+  // the form of a predictions file's entry, so both are scored alike.
+  std::map<std::string, std::optional<store::PredictionEntry>> stored;
   try {
     for (const auto& m : methods) {
-      const bool covered = sources.IsPrediction(m) ? sources.Entry(name) != nullptr
-                                                   : st.LatestPose(name, m, args.mesh_version).has_value();
+      bool covered = false;
+      if (sources.IsPrediction(m)) {
+        covered = sources.Entry(name) != nullptr;
+      } else {
+        covered = (stored[m] = store::StoredPredictionEntry(st, name, m, args.mesh_version)).has_value();
+      }
       if (covered) job.covered.insert(m);
     }
     std::set<std::string> verb_set;
@@ -333,17 +342,19 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     if (evaluators.empty()) evaluator(store::LatestMeshVersion(st, name));
     for (const auto& method : methods) {
       metrics::EvalRecord r{name, job.sample.category, method, {}, {}, verbs};
-      if (sources.IsPrediction(method)) {
-        const store::PredictionEntry* e = sources.Entry(name);
-        if (e && e->contact_parts) {
+      const store::PredictionEntry* e = sources.IsPrediction(method) ? sources.Entry(name)
+                                        : stored[method]              ? &*stored[method]
+                                                                      : nullptr;
+      if (e) {
+        if (e->contact_parts) {
           if (data.contact_parts) {
             AddContactPrediction(*e->contact_parts, *data.contact_parts, r.values);
           } else {
             r.errors.push_back(fmt::format("contact prediction: sample {} has no annotated contact parts", name));
           }
         }
-        if (e && e->registration_rms_m) r.values["registration_rms_mm"] = 1000 * *e->registration_rms_m;
-        if (e && e->contact_vertices) {
+        if (e->registration_rms_m) r.values["registration_rms_mm"] = 1000 * *e->registration_rms_m;
+        if (e->contact_vertices) {
           try {
             HOI_CHECK(reference.has_value(), "sample {} has no pose of the reference stage '{}' to place the object",
                       name, args.reference);
@@ -355,13 +366,12 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
             r.errors.push_back(fmt::format("contact_vertices: {}", ex.what()));
           }
         }
-        if (e && e->human) AddHumanPrediction(*sources.smplx, assets, name, *e, data, r);
+        if (e->human) AddHumanPrediction(*sources.smplx, assets, name, *e, data, r);
       }
       const auto pose = sources.Pose(st, name, method);
       if (!pose) {
         // An entry that predicts no pose (contacts or a human only) is covered: no pose error.
-        if (!(sources.IsPrediction(method) && sources.Entry(name)))
-          r.errors.push_back(sources.MissingMessage(name, method));
+        if (!e) r.errors.push_back(sources.MissingMessage(name, method));
         job.records.push_back(std::move(r));
         continue;
       }
@@ -482,8 +492,11 @@ int Run(const Args& args) {
   std::optional<body::SmplxModel> smplx;
   std::optional<ScopedTempDir> mannequin_dir;
   std::string smplx_path;
-  if (predictions && std::any_of(predictions->entries.begin(), predictions->entries.end(),
-                                 [](const auto& kv) { return kv.second.human.has_value(); })) {
+  const bool stored_humans = std::any_of(methods.begin(), methods.end(), [&](const std::string& m) {
+    return !(predictions && m == args.method) && store::StageHasHumanPredictions(st, m);
+  });
+  if (stored_humans || (predictions && std::any_of(predictions->entries.begin(), predictions->entries.end(),
+                                                   [](const auto& kv) { return kv.second.human.has_value(); }))) {
     const char* env = std::getenv("HOI_SMPLX_MODEL");
     fs::path model_file;
     if (!args.smplx_model.empty() || (env && *env)) {

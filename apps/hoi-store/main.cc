@@ -265,13 +265,15 @@ int main(int argc, char** argv) {
   double pred_max_rms_mm = 1.0;
   auto* import_predictions = app.add_subcommand(
       "import-predictions",
-      "Keep another method's predictions as poses of a stage: a .json or .jsonl file of poses (R, t, s or a 4×4 T, "
-      "frame stated in the file) and contact parts, or a folder <category>/<sample>/object_mesh.obj|.ply of posed "
-      "meshes (pose recovered by registration against the store's object mesh); schemas/predictions.schema.json. "
-      "Recorded as one run of hoi-store (its contact parts are a run's predictions, never annotations), all or "
-      "nothing. Refused entries are listed as SOURCE: REASON on stderr (exit code 3). SMPL-X humans and per-vertex "
-      "contact labels are not kept (counted as not_kept; hoi-eval --predictions evaluates them from the file). "
-      "Prints a JSON report.");
+      "Keep another method's predictions as a stage: a .json or .jsonl file (schemas/predictions.schema.json) of "
+      "poses (R, t, s or a 4×4 T, frame stated in the file), 34-part contact sets, per-vertex contact labels and "
+      "SMPL-X humans, or a folder <category>/<sample>/object_mesh.obj|.ply of posed meshes (pose recovered by "
+      "registration against the store's object mesh). Poses go to the stage's poses; humans (the SMPL-X parameters "
+      "as given, with the file's frame), contact parts and labels to its stage predictions, so `hoi-eval STORE "
+      "--methods STAGE` scores them as `hoi-eval --predictions PATH` does. Recorded as one run of hoi-store (a "
+      "method's output, never an annotation), all or nothing. Refused entries (also per-vertex labels whose count "
+      "is not the human mesh's vertex count) are listed as SOURCE: REASON on stderr, nothing of them kept (exit "
+      "code 3). Prints a JSON report: poses, humans, contact_parts, contact_vertices kept.");
   import_predictions->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   import_predictions->add_option("PATH", dataset_dir, "Predictions file or posed-mesh folder")->required();
   import_predictions->add_option("--stage", pred_stage, "Stage name for the poses, e.g. phosa")->required();
@@ -488,37 +490,34 @@ int main(int argc, char** argv) {
       options.mesh_frame = hoi::store::ParsePredictionFrame(pred_frame, "--frame");
       options.max_registration_rms_m = pred_max_rms_mm / 1000;
       const auto predictions = hoi::store::ReadPredictions(store, dataset_dir, options);
-      nlohmann::json refused = nlohmann::json::array();
-      for (const auto& p : predictions.problems) {
-        std::cerr << p.source << ": " << p.message << (p.sample.empty() ? "" : " (sample " + p.sample + ")") << "\n";
-        refused.push_back({{"sample", p.sample}, {"source", p.source}, {"reason", p.message}});
-      }
       const std::string run = store.BeginRun("hoi-store", {{"command", "import-predictions"}, {"path", dataset_dir},
                                                            {"stage", pred_stage}, {"frame", pred_frame}},
                                              hoi::Version());
-      int added = 0;
+      hoi::store::PredictionImport kept;
       try {
-        added = hoi::store::ImportPredictions(store, predictions, pred_stage, hoi::store::Author::Run(run));
+        kept = hoi::store::ImportPredictions(store, predictions, pred_stage, hoi::store::Author::Run(run));
       } catch (...) {
         store.FinishRun(run, "failed");
         throw;
       }
-      store.FinishRun(run, predictions.problems.empty() ? "ok" : "ok_with_errors");
-      const int not_kept = hoi::store::NotKeptByImport(predictions);
-      if (not_kept > 0) {
-        std::cerr << fmt::format(
-            "{}: {} entries carry SMPL-X humans or per-vertex contact labels, which the store "
-            "does not keep; evaluate them with hoi-eval --predictions\n",
-            dataset_dir, not_kept);
+      std::vector<hoi::store::PredictionProblem> problems = predictions.problems;
+      problems.insert(problems.end(), kept.refused.begin(), kept.refused.end());
+      nlohmann::json refused = nlohmann::json::array();
+      for (const auto& p : problems) {
+        std::cerr << p.source << ": " << p.message << (p.sample.empty() ? "" : " (sample " + p.sample + ")") << "\n";
+        refused.push_back({{"sample", p.sample}, {"source", p.source}, {"reason", p.message}});
       }
+      store.FinishRun(run, problems.empty() ? "ok" : "ok_with_errors");
       fmt::print("{}\n", nlohmann::json{{"stage", pred_stage},
-                                        {"poses", added},
-                                        {"entries", predictions.entries.size()},
-                                        {"not_kept", not_kept},
+                                        {"poses", kept.poses},
+                                        {"humans", kept.humans},
+                                        {"contact_parts", kept.contact_parts},
+                                        {"contact_vertices", kept.contact_vertices},
+                                        {"entries", predictions.entries.size() - kept.refused.size()},
                                         {"refused", refused},
                                         {"run", run}}
                              .dump(2));
-      return predictions.problems.empty() ? kExitOk : kExitPartial;
+      return problems.empty() ? kExitOk : kExitPartial;
     }
     if (*assign) {
       auto store = AnnotationStore::Open(store_path, open);

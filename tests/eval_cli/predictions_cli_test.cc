@@ -26,6 +26,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/stage_predictions.h"
 #include "hoi/testing/headless_chromium.h"
 #include "hoi/testing/run_command.h"
 
@@ -726,12 +727,96 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
                                               short_file.string(), s.human.NumVertices())));
   EXPECT_THAT(v.output, HasSubstr("toys/s2: " + short_file.string() + ":predictions[2]: contact_vertices[1] = 2 is outside [0, 1]"));
   EXPECT_THAT(v.output, Not(HasSubstr("toys/s1: ")));
-  // The store has no place for per-vertex labels: import-predictions says so and keeps nothing of them.
+  // import-predictions keeps the labels; the stage scores as the file did.
   const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage v", kStoreTool, s.db.string(), f.string()));
   EXPECT_EQ(imp.status, 0) << imp.output;
-  EXPECT_THAT(imp.output, HasSubstr("\"not_kept\": 3"));
+  EXPECT_THAT(imp.output, HasSubstr("\"contact_vertices\": 3"));
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 0"));
-  EXPECT_THAT(imp.output, HasSubstr("3 entries carry SMPL-X humans or per-vertex contact labels, which the store does not keep"));
+  const fs::path out_stage = s.root / "out_stage";
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods v --out {} --no-record --contact-vertex-threshold-cm 3",
+                                          out_stage.string()))).status, 0);
+  EXPECT_DOUBLE_EQ(Value(Record(out_stage, PredStore::Name(1), "v"), "contact_vertex_f1"), Value(b, "contact_vertex_f1"));
+}
+
+// hoi-store import-predictions keeps humans, contact parts and per-vertex labels beside the poses;
+// hoi-eval --methods STAGE then gives every figure the file gave, and an entry whose labels do not
+// fit the human mesh is refused whole at import, naming the file and line.
+TEST(Predictions, ImportedHumansAndContactsScoreFromTheStoreAsFromTheFile) {
+  const MannequinModel& mq = Mannequin();
+  const PredStore s("import_kept", 4, &mq.model);
+  const body::SmplxParams& g = s.human_params;
+  body::SmplxParams bent = g;
+  bent.body_pose[3 * 17 + 1] += 0.6;
+  const int nv = s.human.NumVertices();
+  auto labels = [&](int every) {
+    nlohmann::json j = nlohmann::json::array();
+    for (int v = 0; v < nv; ++v) j.push_back(every > 0 && v % every == 0 ? 0.9 : 0.1);
+    return j;
+  };
+  geometry::Sim3 shifted = s.gt[0];
+  shifted.translation.x() += 0.1;
+  // s0: body frame, pose, human, parts, labels; s1: camera frame (pose and human), no labels
+  // contact; s2: contact parts only (none); s3: labels of the wrong count (refused at import).
+  nlohmann::json e0 = HumanEntry(PredStore::Name(0), g, s.cam_trans + Eigen::Vector3d(0.05, 0, 0));
+  e0.update(store::Sim3ToJson(shifted));
+  e0["frame"] = "body";
+  e0["contact_parts"] = {3, 5};
+  e0["contact_vertices"] = labels(13);
+  nlohmann::json e1 = HumanEntry(PredStore::Name(1), bent, Eigen::Vector3d(0.1, -0.2, 24.0));
+  e1.update(store::Sim3ToJson(s.cam_from_body * s.gt[1]));
+  e1["frame"] = "camera";
+  e1["contact_vertices"] = labels(0);
+  const nlohmann::json e2 = {{"sample", PredStore::Name(2)}, {"frame", "body"}, {"contact_parts", nlohmann::json::array()}};
+  nlohmann::json e3 = PoseEntry(PredStore::Name(3), s.gt[3]);
+  e3["frame"] = "body";
+  e3["contact_vertices"] = {1, 0, 1};
+  const fs::path f = s.root / "m.jsonl";
+  WriteFileAtomic(f, e0.dump() + "\n" + e1.dump() + "\n" + e2.dump() + "\n" + e3.dump() + "\n");
+  const std::string common = fmt::format("--smplx-model {} --human-samples 2000 --no-record", mq.path.string());
+  const fs::path out_file = s.root / "out_file", out_store = s.root / "out_store";
+  const RunResult rf = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {} {}", f.string(), out_file.string(), common)));
+  EXPECT_EQ(rf.status, 2) << rf.output;  // s3's labels: not computed
+
+  const std::string before = [&] {
+    store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
+    return st.ContentDump();
+  }();
+  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
+  EXPECT_EQ(imp.status, 3) << imp.output;
+  EXPECT_THAT(imp.output, HasSubstr(fmt::format("{}:4: wrong vertex count: contact_vertices has 3 labels, the sample's "
+                                                "human mesh has {} vertices (sample toys/s3)", f.string(), nv)));
+  for (const char* k : {"\"poses\": 2", "\"humans\": 2", "\"contact_parts\": 2", "\"contact_vertices\": 2", "\"entries\": 3"})
+    EXPECT_THAT(imp.output, HasSubstr(k));
+  {
+    store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
+    EXPECT_FALSE(st.LatestPose(PredStore::Name(3), "m").has_value());  // nothing of the refused entry
+    EXPECT_FALSE(store::LatestStagePrediction(st, PredStore::Name(3), "m").has_value());
+    EXPECT_FALSE(st.LatestPose(PredStore::Name(2), "m").has_value());
+    EXPECT_EQ(store::LatestStagePrediction(st, PredStore::Name(2), "m")->contact_parts, std::vector<int>{});
+    EXPECT_NE(st.ContentDump(), before);
+  }
+  const RunResult rs = RunCommand(s.Eval(fmt::format("--methods m --out {} {}", out_store.string(), common)));
+  EXPECT_EQ(rs.status, 2) << rs.output;  // s3: no pose of stage m
+  for (int i = 0; i < 3; ++i) {
+    const auto a = Record(out_file, PredStore::Name(i), "m"), b = Record(out_store, PredStore::Name(i), "m");
+    ASSERT_EQ(a["values"].size(), b["values"].size()) << a.dump() << "\n" << b.dump();
+    for (const auto& [k, v] : a["values"].items()) {
+      SCOPED_TRACE(fmt::format("sample {} {}", i, k));
+      EXPECT_NEAR(Value(b, k), v.get<double>(), 1e-12 * std::max(1.0, std::abs(v.get<double>())));
+    }
+  }
+  // The figures compared are the human and contact ones, and not trivially 0.
+  const auto s0 = Record(out_store, PredStore::Name(0), "m"), s1 = Record(out_store, PredStore::Name(1), "m");
+  EXPECT_NEAR(Value(s0, "human_mpjpe_mm"), 50.0, 1e-6);
+  EXPECT_GT(Value(s1, "human_pa_mpjpe_mm"), 0.5);
+  EXPECT_NEAR(Value(s0, "translation_cm"), 10.0, 1e-9);
+  EXPECT_DOUBLE_EQ(Value(s0, "contact_precision"), 0.5);
+  EXPECT_GT(Value(s0, "contact_vertex_fp"), 10);
+  EXPECT_DOUBLE_EQ(Value(s1, "contact_vertex_tp"), 0);
+  EXPECT_DOUBLE_EQ(Value(Record(out_store, PredStore::Name(2), "m"), "contact_recall"), 0.0);
+  const auto summary = ReadJsonFile(out_store / "summary.json");
+  EXPECT_EQ(summary["coverage"]["m"]["covered"], 3);
+  EXPECT_EQ(summary["config"]["smplx_model"], mq.path.string());
 }
 
 TEST(Predictions, SymmetricObjectTurnedByItsSymmetryScoresZeroOnlyWithSymmetry) {

@@ -13,6 +13,7 @@
 #include "hoi/geometry/registration.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/object_meshes.h"
+#include "hoi/store/stage_predictions.h"
 
 namespace hoi::store {
 
@@ -162,6 +163,7 @@ std::vector<bool> ContactVerticesOfEntry(const nlohmann::json& j) {
 HumanPrediction HumanOfEntry(const nlohmann::json& j) {
   if (!j.is_object()) throw Refusal{"smplx must be an object with the keys of smplx_parameters.json"};
   HumanPrediction h;
+  h.given = j;
   try {
     h.params = body::ParamsFromJson(j, "smplx");
     if (j.contains("cam_trans")) h.cam_trans = body::CamTranslation(j, "smplx");
@@ -448,11 +450,9 @@ ValidationReport ValidatePredictions(const AnnotationStore& store, const Predict
       const SampleAssets assets = store.GetAssets(s.name);
       HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", s.name);
       const mesh::TriangleMesh human_mesh = mesh::ReadMesh(store.Resolve(assets.human_mesh));
-      if (e.contact_vertices && static_cast<int>(e.contact_vertices->size()) != human_mesh.NumVertices()) {
-        report.problems.push_back({s.name, e.source,
-                                   fmt::format("wrong vertex count: contact_vertices has {} labels, the sample's human "
-                                               "mesh has {} vertices",
-                                               e.contact_vertices->size(), human_mesh.NumVertices())});
+      if (e.contact_vertices) {
+        if (auto problem = LabelCountProblem(e.contact_vertices->size(), human_mesh.NumVertices()))
+          report.problems.push_back({s.name, e.source, *problem});
       }
       if (!e.object_from_canonical) continue;
       const Eigen::Vector3d human = VertexCentroid(human_mesh);
@@ -473,29 +473,94 @@ ValidationReport ValidatePredictions(const AnnotationStore& store, const Predict
   return report;
 }
 
-int ImportPredictions(AnnotationStore& store, const Predictions& predictions, const std::string& stage,
-                      const Author& author) {
+std::optional<std::string> LabelCountProblem(std::size_t labels, int human_vertices) {
+  if (static_cast<int>(labels) == human_vertices) return std::nullopt;
+  return fmt::format("wrong vertex count: contact_vertices has {} labels, the sample's human mesh has {} vertices",
+                     labels, human_vertices);
+}
+
+PredictionImport ImportPredictions(AnnotationStore& store, const Predictions& predictions, const std::string& stage,
+                                   const Author& author) {
   HOI_CHECK(!stage.empty(), "import-predictions: the stage name is empty");
-  int added = 0;
+  PredictionImport out;
   std::vector<const PredictionEntry*> entries;
-  for (const auto& [name, e] : predictions.entries) entries.push_back(&e);
+  for (const auto& [name, e] : predictions.entries) {
+    if (e.contact_vertices) {
+      std::optional<std::string> problem;
+      try {
+        const SampleAssets assets = store.GetAssets(name);
+        HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
+        problem = LabelCountProblem(e.contact_vertices->size(), mesh::ReadMesh(store.Resolve(assets.human_mesh)).NumVertices());
+      } catch (const Error& err) {
+        problem = err.what();
+      }
+      if (problem) {
+        out.refused.push_back({name, e.source, *problem});
+        continue;
+      }
+    }
+    entries.push_back(&e);
+  }
   // One transaction: all or nothing.
   store.WriteTransaction([&] {
     for (const PredictionEntry* e : entries) {
       if (e->object_from_canonical) {
         store.AddPose(e->sample, stage, *e->object_from_canonical, author, e->mesh_version);
-        ++added;
+        ++out.poses;
       }
-      if (e->contact_parts) store.SetContactParts(e->sample, *e->contact_parts, "", author);
+      if (!e->human && !e->contact_parts && !e->contact_vertices) continue;
+      StagePrediction p;
+      p.stage = stage;
+      if (e->human) {
+        p.smplx = e->human->given;
+        p.human_frame = e->frame == PredictionFrame::kBody ? "body" : "camera";
+        ++out.humans;
+      }
+      if (e->contact_parts) {
+        p.contact_parts = *e->contact_parts;
+        ++out.contact_parts;
+      }
+      if (e->contact_vertices) {
+        p.contact_vertices.emplace();
+        for (std::size_t i = 0; i < e->contact_vertices->size(); ++i) {
+          if ((*e->contact_vertices)[i]) p.contact_vertices->push_back(static_cast<int>(i));
+        }
+        p.contact_vertex_count = static_cast<int>(e->contact_vertices->size());
+        ++out.contact_vertices;
+      }
+      AddStagePrediction(store, e->sample, p, author);
     }
   });
-  return added;
+  return out;
 }
 
-int NotKeptByImport(const Predictions& predictions) {
-  int n = 0;
-  for (const auto& [name, e] : predictions.entries) n += (e.human || e.contact_vertices) ? 1 : 0;
-  return n;
+std::optional<PredictionEntry> StoredPredictionEntry(const AnnotationStore& store, const std::string& sample,
+                                                     const std::string& stage, int mesh_version) {
+  const std::optional<ObjectPose> pose = store.LatestPose(sample, stage, mesh_version);
+  const std::optional<StagePrediction> kept = LatestStagePrediction(store, sample, stage);
+  if (!pose && !kept) return std::nullopt;
+  PredictionEntry e;
+  e.sample = sample;
+  e.source = fmt::format("store stage '{}'", stage);
+  if (pose) {
+    e.object_from_canonical = pose->object_from_canonical;
+    e.mesh_version = pose->mesh_version;
+  }
+  if (!kept) return e;
+  e.contact_parts = kept->contact_parts;
+  if (kept->contact_vertices) {
+    e.contact_vertices.emplace(static_cast<std::size_t>(kept->contact_vertex_count), false);
+    for (int v : *kept->contact_vertices) (*e.contact_vertices)[static_cast<std::size_t>(v)] = true;
+  }
+  if (kept->smplx) {
+    e.frame = ParsePredictionFrame(kept->human_frame, e.source);
+    try {
+      e.human = HumanOfEntry(*kept->smplx);
+    } catch (const Refusal& r) {
+      HOI_THROW("sample {}: the human of {} is unreadable: {}", sample, e.source, r.message);
+    }
+  }
+  return e;
 }
 
 }  // namespace hoi::store

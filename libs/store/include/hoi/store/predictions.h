@@ -39,6 +39,7 @@ std::optional<geometry::Sim3> CamFromBody(const SampleAssets& assets, const std:
 struct HumanPrediction {
   body::SmplxParams params;
   std::optional<Eigen::Vector3d> cam_trans;  // metres
+  nlohmann::json given;                      // the "smplx" object as given (what the store keeps)
 };
 
 struct PredictionEntry {
@@ -110,15 +111,34 @@ struct ValidationReport {
 ValidationReport ValidatePredictions(const AnnotationStore& store, const Predictions& predictions,
                                      const std::vector<Sample>& expected, const PredictionOptions& options = {});
 
-// Records every accepted pose as a pose of `stage` (and every contact set as contact parts) by
-// `author` (a run: contact parts of a run are predictions, never annotations), in one
-// transaction (all or nothing). Returns the number of poses added. Human predictions and
-// per-vertex contact labels have no table in the store: they are not kept (NotKeptByImport
-// counts the entries that carry them).
-int ImportPredictions(AnnotationStore& store, const Predictions& predictions, const std::string& stage,
-                      const Author& author);
-// Accepted entries with a human prediction or per-vertex contact labels, which ImportPredictions
-// does not keep.
-int NotKeptByImport(const Predictions& predictions);
+// "wrong vertex count: contact_vertices has N labels, the sample's human mesh has M vertices"
+// when the counts differ; nullopt when they agree.
+std::optional<std::string> LabelCountProblem(std::size_t labels, int human_vertices);
+
+struct PredictionImport {
+  int poses = 0;             // object poses added to the stage
+  int humans = 0;            // SMPL-X humans kept (stage_predictions)
+  int contact_parts = 0;     // 34-part contact sets kept
+  int contact_vertices = 0;  // per-vertex label sets kept
+  // Accepted entries refused here, nothing of them written: per-vertex labels whose count is not
+  // the sample's human mesh's vertex count (or a sample whose human mesh cannot be read).
+  std::vector<PredictionProblem> refused;
+};
+
+// Keeps every accepted entry as the `stage`'s by `author` (a run: a method's output is never an
+// annotation), in one transaction (all or nothing): its pose in object_poses, its human (the
+// SMPL-X parameters as given, with the file's frame), contact parts and per-vertex labels (the
+// indices labelled contact) as one stage prediction (stage_predictions.h). An entry with labels
+// is first checked against the sample's human mesh (LabelCountProblem) and refused whole.
+PredictionImport ImportPredictions(AnnotationStore& store, const Predictions& predictions, const std::string& stage,
+                                   const Author& author);
+
+// The stage's prediction for `sample` as kept in the store, in the form ReadPredictions gives an
+// entry of a file (so hoi-eval scores both alike): the stage's latest pose (object_from_canonical,
+// mesh_version) and its latest stage prediction (human, frame, contact parts and labels); source
+// "store stage '<stage>'". nullopt when the stage has neither for the sample. Throws hoi::Error
+// naming the sample and stage when a kept human is unreadable.
+std::optional<PredictionEntry> StoredPredictionEntry(const AnnotationStore& store, const std::string& sample,
+                                                     const std::string& stage, int mesh_version = 0);
 
 }  // namespace hoi::store
