@@ -38,6 +38,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/metrics/body_pose.h"
+#include "hoi/metrics/contact.h"
 #include "hoi/metrics/gates.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/metrics/report.h"
@@ -189,7 +190,8 @@ void AddContactPrediction(const std::vector<int>& predicted, const std::vector<i
 }
 
 // Per-vertex labels against the human vertices in contact with the reference-posed object
-// (metrics::GeometricContactVertices; docs/metrics.md §8).
+// (metrics::GeometricContactVertices; docs/metrics.md §8): counts, precision/recall/F1 and DECO's
+// geodesic error both ways.
 void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::TriangleMesh& human,
                                 const mesh::TriangleMesh& reference_object, double threshold_m,
                                 std::map<std::string, double>& values) {
@@ -206,6 +208,11 @@ void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::
       c.fn += 1;
   }
   AddContactCounts("contact_vertex_", c, values);
+  // DECO's geodesic error along the human mesh's edge graph (docs/metrics.md §8), cm.
+  const metrics::ContactGeodesicError geo = metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
+  if (std::isfinite(geo.predicted_m)) values["contact_vertex_geodesic_cm"] = 100 * geo.predicted_m;
+  if (std::isfinite(geo.missed_m)) values["contact_vertex_geodesic_missed_cm"] = 100 * geo.missed_m;
+  values["contact_vertex_geodesic_unreachable"] = geo.unreachable;
 }
 
 // A predicted SMPL-X human against the sample's parameters, both through `model`, in the body

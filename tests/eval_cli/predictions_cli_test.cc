@@ -20,6 +20,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/geometry/chamfer.h"
+#include "hoi/geometry/mesh_geodesic.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/primitives.h"
@@ -702,10 +703,41 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_precision"), (t1 - 4.0) / (t1 + 2.0));
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_recall"), (t1 - 4.0) / t1);
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_f1"), 2.0 * (t1 - 4) / (2.0 * (t1 - 4) + 10));
+  // DECO's geodesic error, along the human's edge graph (exact figures on constructed meshes in
+  // libs/metrics/tests/contact_test.cc): exact labels 0 both ways; s1's six extra vertices
+  // averaged over the 2 + t1 predicted ones (the rest are at 0), its four misses over t1; s2
+  // predicts nothing, so P is every vertex (DECO's rule) and nothing is missed.
+  EXPECT_DOUBLE_EQ(Value(a, "contact_vertex_geodesic_cm"), 0.0);
+  EXPECT_DOUBLE_EQ(Value(a, "contact_vertex_geodesic_missed_cm"), 0.0);
+  {
+    std::vector<int> g1, p1v, g2;
+    for (int v = 0; v < s.human.NumVertices(); ++v) {
+      if (truth[1][v]) g1.push_back(v);
+      if (p1[v]) p1v.push_back(v);
+      if (truth[2][v]) g2.push_back(v);
+    }
+    const std::vector<double> to_g1 = geometry::EdgeGraphDistances(s.human.vertices, s.human.faces, g1);
+    const std::vector<double> to_p1 = geometry::EdgeGraphDistances(s.human.vertices, s.human.faces, p1v);
+    const std::vector<double> to_g2 = geometry::EdgeGraphDistances(s.human.vertices, s.human.faces, g2);
+    double extra_cm = 0, missed_cm = 0, all_cm = 0;
+    for (int v : p1v) extra_cm += 100 * to_g1[v];
+    for (int v : g1) missed_cm += 100 * to_p1[v];
+    for (double d : to_g2) all_cm += 100 * d;
+    EXPECT_GT(extra_cm, 6.0);  // six vertices, each at least a cm away
+    EXPECT_NEAR(Value(b, "contact_vertex_geodesic_cm"), extra_cm / (t1 + 2), 1e-9);
+    EXPECT_NEAR(Value(b, "contact_vertex_geodesic_missed_cm"), missed_cm / t1, 1e-9);
+    EXPECT_NEAR(Value(c, "contact_vertex_geodesic_cm"), all_cm / s.human.NumVertices(), 1e-9);
+    EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_geodesic_missed_cm"), 0.0);
+  }
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_precision"), 0.0);  // P = ∅, G ≠ ∅ (docs/metrics.md §8)
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_recall"), 0.0);
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_f1"), 0.0);
   const auto summary = ReadJsonFile(out / "summary.json");
+  EXPECT_NEAR(summary["methods"]["v"]["contact_vertex_geodesic_cm"]["mean"].get<double>(),
+              (Value(a, "contact_vertex_geodesic_cm") + Value(b, "contact_vertex_geodesic_cm") +
+               Value(c, "contact_vertex_geodesic_cm")) / 3, 1e-9);
+  EXPECT_THAT(ReadFileToString(out / "report.md"), HasSubstr("Geodesic (cm)↓"));
+  EXPECT_THAT(ReadFileToString(out / "samples.csv"), HasSubstr("contact_vertex_geodesic_cm"));
   const int t0 = static_cast<int>(std::count(truth[0].begin(), truth[0].end(), true));
   const int t2 = static_cast<int>(std::count(truth[2].begin(), truth[2].end(), true));
   const auto& micro = summary["contact_vertex_micro"]["v"];

@@ -60,4 +60,45 @@ TriangleMesh MakeIcosphere(int level, double radius) {
   return m;
 }
 
+TriangleMesh MakeGrid(int n, double spacing) {
+  HOI_CHECK(n >= 2 && spacing > 0, "MakeGrid: need n >= 2 and spacing > 0, got {} and {}", n, spacing);
+  TriangleMesh m;
+  m.vertices.resize(n * n, 3);
+  m.faces.resize(2 * (n - 1) * (n - 1), 3);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) m.vertices.row(i + n * j) << i * spacing, j * spacing, 0;
+  int f = 0;
+  for (int j = 0; j + 1 < n; ++j) {
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = i + n * j;
+      m.faces.row(f++) << a, a + 1, a + 1 + n;
+      m.faces.row(f++) << a, a + 1 + n, a + n;
+    }
+  }
+  return m;
+}
+
+TriangleMesh MakeOpenCylinder(int segments, int rings, double radius, double height) {
+  HOI_CHECK(segments >= 3 && rings >= 2 && radius > 0 && height > 0,
+            "MakeOpenCylinder: need segments >= 3, rings >= 2, radius and height > 0");
+  TriangleMesh m;
+  m.vertices.resize(segments * rings, 3);
+  m.faces.resize(2 * segments * (rings - 1), 3);
+  auto id = [&](int s, int k) { return (s % segments) + segments * k; };
+  for (int k = 0; k < rings; ++k) {
+    for (int s = 0; s < segments; ++s) {
+      const double a = 2 * M_PI * s / segments;
+      m.vertices.row(id(s, k)) << radius * std::cos(a), radius * std::sin(a), height * k / (rings - 1);
+    }
+  }
+  int f = 0;
+  for (int k = 0; k + 1 < rings; ++k) {
+    for (int s = 0; s < segments; ++s) {
+      m.faces.row(f++) << id(s, k), id(s + 1, k), id(s + 1, k + 1);
+      m.faces.row(f++) << id(s, k), id(s + 1, k + 1), id(s, k + 1);
+    }
+  }
+  return m;
+}
+
 }  // namespace hoi::mesh

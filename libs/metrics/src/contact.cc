@@ -2,9 +2,11 @@
 
 #include <bitset>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "hoi/core/error.h"
+#include "hoi/geometry/mesh_geodesic.h"
 
 namespace hoi::metrics {
 
@@ -145,6 +147,45 @@ std::vector<bool> GeometricContactVertices(const geometry::Points& human_vertice
     }
   }
   return out;
+}
+
+ContactGeodesicError GeodesicContactError(const geometry::Points& vertices, const geometry::Faces& faces,
+                                          const std::vector<bool>& predicted, const std::vector<bool>& truth) {
+  const auto n = static_cast<std::size_t>(vertices.rows());
+  HOI_CHECK(predicted.size() == n && truth.size() == n,
+            "geodesic contact error: {} predicted and {} true labels for a mesh of {} vertices", predicted.size(),
+            truth.size(), n);
+  // The vertices of a label set; an empty set stands for every vertex (DECO's rule).
+  auto members = [n](const std::vector<bool>& labels) {
+    std::vector<int> out;
+    for (std::size_t i = 0; i < n; ++i)
+      if (labels[i]) out.push_back(static_cast<int>(i));
+    if (out.empty()) {
+      out.resize(n);
+      for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<int>(i);
+    }
+    return out;
+  };
+  const std::vector<int> p = members(predicted), g = members(truth);
+  ContactGeodesicError e;
+  auto mean_distance = [&](const std::vector<int>& from, const std::vector<int>& to) {
+    const std::vector<double> d = geometry::EdgeGraphDistances(vertices, faces, to);
+    double sum = 0;
+    int count = 0;
+    for (int v : from) {
+      const double x = d[static_cast<std::size_t>(v)];
+      if (std::isfinite(x)) {
+        sum += x;
+        ++count;
+      } else {
+        ++e.unreachable;
+      }
+    }
+    return count ? sum / count : std::numeric_limits<double>::quiet_NaN();
+  };
+  e.predicted_m = mean_distance(p, g);
+  e.missed_m = mean_distance(g, p);
+  return e;
 }
 
 }  // namespace hoi::metrics

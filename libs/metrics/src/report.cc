@@ -211,7 +211,9 @@ const std::vector<Column>& ContactPredictionColumns() {
 const std::vector<Column>& VertexContactColumns() {
   static const std::vector<Column> c = {{"Vertex precision↑", "contact_vertex_precision", 3},
                                         {"Vertex recall↑", "contact_vertex_recall", 3},
-                                        {"Vertex F1↑", "contact_vertex_f1", 3}};
+                                        {"Vertex F1↑", "contact_vertex_f1", 3},
+                                        {"Geodesic (cm)↓", "contact_vertex_geodesic_cm", 2},
+                                        {"Geodesic, missed (cm)↓", "contact_vertex_geodesic_missed_cm", 2}};
   return c;
 }
 

@@ -30,6 +30,7 @@ const std::vector<std::string>& MetricNames() {
       // Per-vertex contact labels against the reference pose's contact vertices (§8).
       "contact_vertex_precision", "contact_vertex_recall", "contact_vertex_f1",
       "contact_vertex_tp", "contact_vertex_fp", "contact_vertex_fn",
+      "contact_vertex_geodesic_cm", "contact_vertex_geodesic_missed_cm", "contact_vertex_geodesic_unreachable",
       // A predicted SMPL-X human against the sample's (§7).
       "human_mpjpe_mm",  "human_pa_mpjpe_mm", "human_mpvpe_mm",
       "human_pa_mpvpe_mm", "iou_human_pred",

@@ -362,3 +362,82 @@ TEST(SampleEvaluator, OpenObjectMeshKeepsPoseErrors) {
 
 }  // namespace
 }  // namespace hoi::metrics
+
+namespace hoi::metrics {
+namespace {
+
+// Edge-graph distance on mesh::MakeGrid between vertices (dx, dy) cells apart: diagonals (√2) run
+// along (1, 1), so a displacement whose components share a sign takes min diagonals and the rest
+// straight; opposite signs take |dx| + |dy| edges.
+double GridDistance(int dx, int dy, double h) {
+  if ((dx >= 0) != (dy >= 0) && dx != 0 && dy != 0) return h * (std::abs(dx) + std::abs(dy));
+  const int a = std::min(std::abs(dx), std::abs(dy)), b = std::max(std::abs(dx), std::abs(dy));
+  return h * (a * std::sqrt(2.0) + (b - a));
+}
+
+TEST(GeodesicContactError, ExactOnAGridWithDecosEmptySetRules) {
+  const int n = 5;
+  const double h = 0.01;
+  const mesh::TriangleMesh grid = mesh::MakeGrid(n, h);
+  auto labels = [&](std::vector<std::pair<int, int>> cells) {
+    std::vector<bool> b(n * n, false);
+    for (auto [i, j] : cells) b[i + n * j] = true;
+    return b;
+  };
+  // P = {(3, 0), (0, 2)}, G = {(0, 0)}: 3 and 2 cells along the rows.
+  ContactGeodesicError e = GeodesicContactError(grid.vertices, grid.faces, labels({{3, 0}, {0, 2}}), labels({{0, 0}}));
+  EXPECT_NEAR(e.predicted_m, 0.025, 1e-15);
+  EXPECT_NEAR(e.missed_m, 0.02, 1e-15);
+  EXPECT_EQ(e.unreachable, 0);
+  // G = ∅: every vertex is "true", so each predicted vertex is at 0; the other direction is the
+  // mean over all vertices of the distance to P.
+  e = GeodesicContactError(grid.vertices, grid.faces, labels({{3, 0}}), labels({}));
+  double all_to_p = 0, all_to_g = 0;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      all_to_p += GridDistance(i - 3, j, h) / (n * n);
+      all_to_g += GridDistance(i, j, h) / (n * n);
+    }
+  }
+  EXPECT_DOUBLE_EQ(e.predicted_m, 0.0);
+  EXPECT_NEAR(e.missed_m, all_to_p, 1e-15);
+  // P = ∅: the mean over all vertices of the distance to G; nothing missed is far from "P".
+  e = GeodesicContactError(grid.vertices, grid.faces, labels({}), labels({{0, 0}}));
+  EXPECT_NEAR(e.predicted_m, all_to_g, 1e-15);
+  EXPECT_DOUBLE_EQ(e.missed_m, 0.0);
+  e = GeodesicContactError(grid.vertices, grid.faces, labels({}), labels({}));
+  EXPECT_DOUBLE_EQ(e.predicted_m, 0.0);
+  EXPECT_DOUBLE_EQ(e.missed_m, 0.0);
+  // P = G: 0 both ways.
+  e = GeodesicContactError(grid.vertices, grid.faces, labels({{1, 1}, {4, 2}}), labels({{4, 2}, {1, 1}}));
+  EXPECT_DOUBLE_EQ(e.predicted_m, 0.0);
+  EXPECT_DOUBLE_EQ(e.missed_m, 0.0);
+  EXPECT_THROW(GeodesicContactError(grid.vertices, grid.faces, std::vector<bool>(3), labels({})), Error);
+}
+
+TEST(GeodesicContactError, CylinderArcAndUnreachableComponents) {
+  const int segments = 32, rings = 5;
+  const double r = 0.1, height = 0.4;
+  const mesh::TriangleMesh c = mesh::MakeOpenCylinder(segments, rings, r, height);
+  std::vector<bool> p(c.NumVertices(), false), g(c.NumVertices(), false);
+  g[0] = true;                       // ring 0, angle 0
+  p[segments / 2] = true;            // ring 0, half way round: the polygon's half perimeter
+  p[segments * (rings - 1)] = true;  // the top ring above it: the height
+  const double chords = segments / 2 * 2 * r * std::sin(M_PI / segments);
+  const ContactGeodesicError e = GeodesicContactError(c.vertices, c.faces, p, g);
+  EXPECT_NEAR(e.predicted_m, (chords + height) / 2, 1e-14);
+  EXPECT_NEAR(e.missed_m, chords, 1e-14);
+  // Two components: a predicted vertex on the other one has no distance; it is counted, not averaged.
+  geometry::Points v(6, 3);
+  v << 0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 0, 0, 6, 0, 0, 5, 1, 0;
+  geometry::Faces f(2, 3);
+  f << 0, 1, 2, 3, 4, 5;
+  const ContactGeodesicError u =
+      GeodesicContactError(v, f, {false, true, false, false, true, false}, {true, false, false, false, false, false});
+  EXPECT_DOUBLE_EQ(u.predicted_m, 1.0);
+  EXPECT_DOUBLE_EQ(u.missed_m, 1.0);
+  EXPECT_EQ(u.unreachable, 1);
+}
+
+}  // namespace
+}  // namespace hoi::metrics

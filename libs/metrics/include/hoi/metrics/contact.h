@@ -67,4 +67,26 @@ ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& pred
 std::vector<bool> GeometricContactVertices(const geometry::Points& human_vertices, const geometry::MeshQuery& object,
                                            double threshold_m);
 
+// DECO's geodesic error of per-vertex contact labels (docs/metrics.md §8), distances along the
+// human mesh's edge graph (geometry::EdgeGraphDistances: exact along edges, an upper bound of the
+// surface geodesic elsewhere), metres. With P the predicted and G the true contact vertices:
+//   predicted_m = mean over p ∈ P of the distance from p to the nearest vertex of G (DECO's figure:
+//                 how far the false positives lie from the true contact);
+//   missed_m    = mean over g ∈ G of the distance from g to the nearest vertex of P (the other
+//                 direction: how far the misses lie from the predicted contact).
+// Empty sets, as DECO's evaluation: an empty set is replaced by every vertex of the mesh, so
+// G = ∅ gives predicted_m = 0 and missed_m = the mean distance of all vertices to P; P = ∅ gives
+// predicted_m = the mean distance of all vertices to G and missed_m = 0; P = G = ∅ gives 0 and 0.
+// Vertices with no path to the other set (another connected component of the mesh) are left out
+// of the mean and counted in `unreachable`; a mean over no vertex is NaN.
+struct ContactGeodesicError {
+  double predicted_m = 0;
+  double missed_m = 0;
+  int unreachable = 0;
+};
+// `vertices` #V×3 and `faces` of the human mesh; `predicted`, `truth` #V labels each. Throws
+// hoi::Error on a label count other than #V.
+ContactGeodesicError GeodesicContactError(const geometry::Points& vertices, const geometry::Faces& faces,
+                                          const std::vector<bool>& predicted, const std::vector<bool>& truth);
+
 }  // namespace hoi::metrics

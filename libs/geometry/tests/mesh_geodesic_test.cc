@@ -1,0 +1,73 @@
+#include "hoi/geometry/mesh_geodesic.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "hoi/core/error.h"
+#include "hoi/mesh/primitives.h"
+
+namespace hoi::geometry {
+namespace {
+
+// Vertex (i, j) of mesh::MakeGrid(n, …).
+struct Grid {
+  int n;
+  mesh::TriangleMesh m;
+  Grid(int n_, double h) : n(n_), m(mesh::MakeGrid(n_, h)) {}
+  int Id(int i, int j) const { return i + n * j; }
+};
+
+TEST(EdgeGraphDistancesTest, FlatGridIsExactAlongEdgesAndAnUpperBoundAcrossFaces) {
+  const Grid g(11, 0.01);
+  const std::vector<double> d = EdgeGraphDistances(g.m.vertices, g.m.faces, {g.Id(5, 5)});
+  EXPECT_DOUBLE_EQ(d[g.Id(5, 5)], 0.0);
+  // Along a row and along the diagonals of the triangulation: the Euclidean distance.
+  EXPECT_NEAR(d[g.Id(9, 5)], 0.04, 1e-15);
+  EXPECT_NEAR(d[g.Id(5, 0)], 0.05, 1e-15);
+  EXPECT_NEAR(d[g.Id(8, 8)], 0.03 * std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(d[g.Id(2, 2)], 0.03 * std::sqrt(2.0), 1e-15);
+  // Off the edge directions the edge graph is longer than the straight line on the plane:
+  // (2, 1) cells: one diagonal and one edge, √2 + 1 against √5 (+8.0 %).
+  EXPECT_NEAR(d[g.Id(7, 6)], 0.01 * (std::sqrt(2.0) + 1), 1e-15);
+  EXPECT_NEAR(d[g.Id(7, 6)] / (0.01 * std::sqrt(5.0)) - 1, 0.0796, 1e-4);
+  // Across the diagonals, (1, −1): two edges against √2 (+41 %), the worst direction.
+  EXPECT_NEAR(d[g.Id(6, 4)], 0.02, 1e-15);
+  // Every figure is at least the Euclidean distance (a path on the surface is never shorter).
+  for (int v = 0; v < g.m.NumVertices(); ++v) {
+    EXPECT_GE(d[v] + 1e-15, (g.m.vertices.row(v) - g.m.vertices.row(g.Id(5, 5))).norm()) << v;
+  }
+}
+
+TEST(EdgeGraphDistancesTest, CylinderRingIsThePolygonArcAndTheAxisIsExact) {
+  const int segments = 32, rings = 5;
+  const double r = 0.1, height = 0.4;
+  const mesh::TriangleMesh c = mesh::MakeOpenCylinder(segments, rings, r, height);
+  auto id = [&](int s, int k) { return s + segments * k; };
+  const std::vector<double> d = EdgeGraphDistances(c.vertices, c.faces, {id(0, 0)});
+  // Up the generatrix: the height, exactly.
+  EXPECT_NEAR(d[id(0, rings - 1)], height, 1e-15);
+  // Half way round the bottom ring: 16 chords of 2r·sin(π/32), the polygon's half perimeter;
+  // the smooth cylinder's arc πr is 0.16 % longer (the mesh's own discretisation, not the graph's).
+  const double chords = segments / 2 * 2 * r * std::sin(M_PI / segments);
+  EXPECT_NEAR(d[id(segments / 2, 0)], chords, 1e-14);
+  EXPECT_NEAR(1 - chords / (M_PI * r), 0.0016, 1e-4);
+}
+
+TEST(EdgeGraphDistancesTest, UnreachableAndEmptySourcesAreInfiniteAndBadIndicesThrow) {
+  Points v(6, 3);
+  v << 0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 0, 0, 6, 0, 0, 5, 1, 0;
+  Faces f(2, 3);
+  f << 0, 1, 2, 3, 4, 5;
+  const std::vector<double> d = EdgeGraphDistances(v, f, {0});
+  EXPECT_DOUBLE_EQ(d[1], 1.0);
+  EXPECT_TRUE(std::isinf(d[4]));
+  for (double x : EdgeGraphDistances(v, f, {})) EXPECT_TRUE(std::isinf(x));
+  EXPECT_THROW(EdgeGraphDistances(v, f, {6}), Error);
+  f(1, 2) = 9;
+  EXPECT_THROW(EdgeGraphDistances(v, f, {0}), Error);
+}
+
+}  // namespace
+}  // namespace hoi::geometry
