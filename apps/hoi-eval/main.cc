@@ -749,7 +749,8 @@ int main(int argc, char** argv) {
       "hoi-eval: evaluate object poses against a reference stage: stages of an annotation store\n"
       "(--methods), or another method's predictions read from files (--predictions, --method;\n"
       "formats in schemas/predictions.schema.json: object poses, contact parts, per-vertex contact\n"
-      "labels, SMPL-X humans). `hoi-eval validate STORE --predictions PATH`\n"
+      "labels, SMPL-X humans). A stage kept by `hoi-store import-predictions` scores its humans\n"
+      "and contacts as the file does. `hoi-eval validate STORE --predictions PATH`\n"
       "checks such a file first (see `hoi-eval validate --help`).\n"
       "Writes OUT/samples/<sample>.json, OUT/samples.json, OUT/samples.csv, OUT/summary.json\n"
       "(per method, per category and per interaction verb: count, mean and median of every metric\n"
@@ -767,7 +768,8 @@ int main(int argc, char** argv) {
   Args args;
   app.add_option("store", args.store, "annotation store (.hoidb file or postgresql:// URL)")->required();
   auto* methods_opt = app.add_option("--methods", args.methods,
-                                     "comma-separated stages to evaluate (with --predictions: only when given)")
+                                     "comma-separated stages to evaluate, with their kept humans and contacts (with "
+                                     "--predictions: only when given)")
                           ->capture_default_str();
   app.add_option("--reference", args.reference, "reference stage")->capture_default_str();
   app.add_option("--out", args.out, "output folder")->required();
@@ -786,7 +788,7 @@ int main(int argc, char** argv) {
                  "$HOI_SMPLX_MODEL, else hoikit's mannequin");
   app.add_option("--contact-vertex-threshold-cm", args.contact_vertex_threshold_cm,
                  "per-vertex contact predictions: a human vertex within this distance of the reference-posed object "
-                 "(or inside it) is in contact")
+                 "(or inside it) is in contact (precision/recall/F1 and DECO's geodesic error, docs/metrics.md §8)")
       ->capture_default_str();
   app.add_option("--squash", args.squash, "Co² squash: none | sigmoid | 2sigmoid-1")->capture_default_str();
   app.add_option("--part-map", args.part_map,
