@@ -209,7 +209,8 @@ void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::
   }
   AddContactCounts("contact_vertex_", c, values);
   // DECO's geodesic error along the human mesh's edge graph (docs/metrics.md §8), cm.
-  const metrics::ContactGeodesicError geo = metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
+  const metrics::ContactGeodesicError geo =
+      metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
   if (std::isfinite(geo.predicted_m)) values["contact_vertex_geodesic_cm"] = 100 * geo.predicted_m;
   if (std::isfinite(geo.missed_m)) values["contact_vertex_geodesic_missed_cm"] = 100 * geo.missed_m;
   values["contact_vertex_geodesic_unreachable"] = geo.unreachable;
@@ -350,8 +351,8 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     for (const auto& method : methods) {
       metrics::EvalRecord r{name, job.sample.category, method, {}, {}, verbs};
       const store::PredictionEntry* e = sources.IsPrediction(method) ? sources.Entry(name)
-                                        : stored[method]              ? &*stored[method]
-                                                                      : nullptr;
+                                        : stored[method]             ? &*stored[method]
+                                                                     : nullptr;
       if (e) {
         if (e->contact_parts) {
           if (data.contact_parts) {

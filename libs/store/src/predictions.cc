@@ -490,7 +490,8 @@ PredictionImport ImportPredictions(AnnotationStore& store, const Predictions& pr
       try {
         const SampleAssets assets = store.GetAssets(name);
         HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
-        problem = LabelCountProblem(e.contact_vertices->size(), mesh::ReadMesh(store.Resolve(assets.human_mesh)).NumVertices());
+        problem = LabelCountProblem(e.contact_vertices->size(),
+                                    mesh::ReadMesh(store.Resolve(assets.human_mesh)).NumVertices());
       } catch (const Error& err) {
         problem = err.what();
       }

@@ -65,8 +65,8 @@ std::int64_t AddStagePrediction(AnnotationStore& store, const std::string& sampl
   HOI_CHECK(author.annotator.empty() && !author.run_id.empty(),
             "{}: written by a run only (a method's prediction is never an annotation), not by '{}'", where,
             author.ToString());
-  HOI_CHECK(p.smplx || p.contact_parts || p.contact_vertices, "{}: predicts nothing (no smplx, contact parts or labels)",
-            where);
+  HOI_CHECK(p.smplx || p.contact_parts || p.contact_vertices,
+            "{}: predicts nothing (no smplx, contact parts or labels)", where);
   HOI_CHECK(p.smplx.has_value() == !p.human_frame.empty(), "{}: a human needs its frame and a frame its human", where);
   if (p.smplx) {
     HOI_CHECK(p.smplx->is_object(), "{}: smplx must be an object with the keys of smplx_parameters.json", where);
@@ -92,8 +92,14 @@ std::int64_t AddStagePrediction(AnnotationStore& store, const std::string& sampl
                                "contact_parts_json, contact_vertex_count, contact_vertices_json, run_id, created_at) "
                                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id");
     s.Bind(1, sid).Bind(2, p.stage).BindTextOrNull(3, p.human_frame);
-    if (p.smplx) s.Bind(4, p.smplx->dump()); else s.BindNull(4);
-    if (parts) s.Bind(5, nlohmann::json(*parts).dump()); else s.BindNull(5);
+    if (p.smplx)
+      s.Bind(4, p.smplx->dump());
+    else
+      s.BindNull(4);
+    if (parts)
+      s.Bind(5, nlohmann::json(*parts).dump());
+    else
+      s.BindNull(5);
     if (vertices) {
       s.Bind(6, p.contact_vertex_count).Bind(7, nlohmann::json(*vertices).dump());
     } else {
@@ -134,8 +140,9 @@ std::vector<StagePrediction> StagePredictionHistory(const AnnotationStore& store
 }
 
 bool StageHasHumanPredictions(const AnnotationStore& store, const std::string& stage) {
-  Stmt s = internal::Prepare(store, "SELECT 1 FROM stage_predictions WHERE stage = ? AND smplx_json IS NOT NULL "
-                                    "LIMIT 1");
+  Stmt s = internal::Prepare(store,
+                             "SELECT 1 FROM stage_predictions WHERE stage = ? AND smplx_json IS NOT NULL "
+                             "LIMIT 1");
   s.Bind(1, stage);
   const bool any = s.Step();
   s.Run();
@@ -157,9 +164,9 @@ nlohmann::json StagePredictionToJson(const StagePrediction& p) {
 }
 
 StagePrediction StagePredictionFromJson(const nlohmann::json& j, const std::string& what) {
-  HOI_CHECK(j.is_object() && j.contains("stage") && j["stage"].is_string() && j.contains("run_id") &&
-                j["run_id"].is_string(),
-            "{}: a stage prediction needs \"stage\" and \"run_id\"", what);
+  HOI_CHECK(
+      j.is_object() && j.contains("stage") && j["stage"].is_string() && j.contains("run_id") && j["run_id"].is_string(),
+      "{}: a stage prediction needs \"stage\" and \"run_id\"", what);
   StagePrediction p;
   p.stage = j["stage"].get<std::string>();
   p.author = Author::Run(j["run_id"].get<std::string>());

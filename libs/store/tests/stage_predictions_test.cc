@@ -14,8 +14,8 @@
 namespace hoi::store {
 namespace {
 
-using ::testing::HasSubstr;
 using hoi::testing::Present;
+using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 // Every StagePredictionTest runs on both backends (…/sqlite, …/postgres).

@@ -33,11 +33,11 @@ struct StagePrediction {
 
 // Records `p` for `sample` by `author` (a run: author.annotator empty) in one transaction (joins
 // an open one) with an audit row "add_stage_prediction" by the run, or, with `restored_by` (the
-// import of an export, p.created_at kept), "restore_stage_prediction" by that actor. Throws hoi::Error naming the store and
-// sample, writing nothing, when: the stage is empty, the author is not a run or the run unknown,
-// nothing is predicted, smplx is not an object or holds a non-finite number, human_frame is not
-// body/camera (or given without smplx), a part id is outside [0, 34), a vertex index is outside
-// [0, contact_vertex_count) or contact_vertex_count <= 0 with labels. Returns the record's id.
+// import of an export, p.created_at kept), "restore_stage_prediction" by that actor. Throws hoi::Error naming the store
+// and sample, writing nothing, when: the stage is empty, the author is not a run or the run unknown, nothing is
+// predicted, smplx is not an object or holds a non-finite number, human_frame is not body/camera (or given without
+// smplx), a part id is outside [0, 34), a vertex index is outside [0, contact_vertex_count) or contact_vertex_count <=
+// 0 with labels. Returns the record's id.
 std::int64_t AddStagePrediction(AnnotationStore& store, const std::string& sample, const StagePrediction& p,
                                 const Author& author, const std::string& restored_by = "");
 // The stage's latest record for `sample`; nullopt when it has none.
