@@ -1225,6 +1225,21 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
     triplets.push_back({{"verb", t.verb}, {"object", t.object}, {"annotator", t.annotator}});
   }
   j["triplets"] = triplets;
+  json stage_predictions = json::array();
+  for (const auto& p : StagePredictionHistory(store, name)) {
+    json pj{{"stage", p.stage},
+            {"run_id", p.author.run_id},
+            {"created_at", p.created_at},
+            {"human", p.smplx.has_value()}};
+    if (p.smplx) pj["human_frame"] = p.human_frame;
+    if (p.contact_parts) pj["contact_parts"] = *p.contact_parts;
+    if (p.contact_vertices) {
+      pj["contact_vertices"] = p.contact_vertices->size();
+      pj["contact_vertex_count"] = p.contact_vertex_count;
+    }
+    stage_predictions.push_back(pj);
+  }
+  j["stage_predictions"] = stage_predictions;
   json metrics = json::array();
   for (const auto& r : store.Runs()) {
     for (const auto& m : store.Metrics(r.id)) {

@@ -403,6 +403,12 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).annotator, "carol");
   EXPECT_EQ(Present(store2.LatestContactParts("chair/s01")).part_ids, (std::vector<int>{4, 9}));
   // The stage prediction, down to the bits of its numbers.
+  const nlohmann::json shown = SampleToJson(store2, "chair/s00")["stage_predictions"];
+  ASSERT_EQ(shown.size(), 1u);
+  EXPECT_EQ(shown[0]["human_frame"], "camera");
+  EXPECT_EQ(shown[0]["contact_vertices"], 3);
+  EXPECT_EQ(shown[0]["contact_vertex_count"], 12);
+  EXPECT_EQ(shown[0]["run_id"], run);
   const StagePrediction kept2 = Present(LatestStagePrediction(store2, "chair/s00", "phosa"));
   EXPECT_EQ(kept2.smplx, kept.smplx);
   EXPECT_EQ(kept2.smplx->at("transl")[1].get<double>(), -1.0 / 3);
