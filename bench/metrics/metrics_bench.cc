@@ -3,6 +3,8 @@
 // The metric code itself is single-threaded (rasterizer threads = 1).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -11,7 +13,9 @@
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/geometry/mesh_geodesic.h"
 #include "hoi/metrics/collision.h"
+#include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/metrics/sample_evaluator.h"
@@ -162,5 +166,45 @@ void BM_SetupPieces(benchmark::State& state) {
 BENCHMARK(BM_SetupPieces)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
+
+// DECO's geodesic error on the real 10,475-vertex SMPL-X human (two multi-source Dijkstra runs on
+// the edge graph): truth = the vertices within 2 cm of the annotated object or inside it,
+// prediction = those within 4 cm. Prints once how far the edge graph overestimates on this mesh:
+// for 100 source vertices, the edge-graph distance over the Euclidean distance (a lower bound of
+// the geodesic, so the ratio bounds the overestimate from above) of every vertex 2–10 cm away.
+void BM_GeodesicContactError(benchmark::State& state) {
+  REQUIRE_SHEEP(state);
+  const mesh::TriangleMesh& human = Sheep().data.human;
+  const geometry::MeshQuery object(Sheep().data.object_canonical.vertices, Sheep().data.object_canonical.faces);
+  const std::vector<bool> truth = metrics::GeometricContactVertices(human.vertices, object, 0.02);
+  const std::vector<bool> predicted = metrics::GeometricContactVertices(human.vertices, object, 0.04);
+  static bool printed = false;
+  if (!printed) {
+    printed = true;
+    std::vector<double> ratios;
+    for (int k = 0; k < 100; ++k) {
+      const int src = static_cast<int>((static_cast<long>(k) * 104729) % human.NumVertices());
+      const std::vector<double> d = geometry::EdgeGraphDistances(human.vertices, human.faces, {src});
+      for (int v = 0; v < human.NumVertices(); ++v) {
+        const double e = (human.vertices.row(v) - human.vertices.row(src)).norm();
+        if (e >= 0.02 && e <= 0.10 && std::isfinite(d[v])) ratios.push_back(d[v] / e);
+      }
+    }
+    std::sort(ratios.begin(), ratios.end());
+    double mean = 0;
+    for (double r : ratios) mean += r / static_cast<double>(ratios.size());
+    std::cerr << "edge graph / Euclidean, vertex pairs 2-10 cm apart on the sheep human: " << ratios.size()
+              << " pairs, mean " << mean << ", median " << ratios[ratios.size() / 2] << ", 95th percentile "
+              << ratios[ratios.size() * 95 / 100] << "; contact vertices: "
+              << std::count(truth.begin(), truth.end(), true) << " true, "
+              << std::count(predicted.begin(), predicted.end(), true) << " predicted\n";
+  }
+  for (auto _ : state) {
+    const metrics::ContactGeodesicError e =
+        metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
+    benchmark::DoNotOptimize(e.predicted_m);
+  }
+}
+BENCHMARK(BM_GeodesicContactError)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 BENCHMARK_MAIN();

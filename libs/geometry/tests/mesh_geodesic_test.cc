@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "hoi/core/error.h"
@@ -67,6 +69,39 @@ TEST(EdgeGraphDistancesTest, UnreachableAndEmptySourcesAreInfiniteAndBadIndicesT
   EXPECT_THROW(EdgeGraphDistances(v, f, {6}), Error);
   f(1, 2) = 9;
   EXPECT_THROW(EdgeGraphDistances(v, f, {0}), Error);
+}
+
+}  // namespace
+}  // namespace hoi::geometry
+
+namespace hoi::geometry {
+namespace {
+
+// Against true geodesics on a curved, irregularly triangulated surface: an icosphere of radius r,
+// where the geodesic between two vertices is r times the angle between them.
+TEST(EdgeGraphDistancesTest, IcosphereOverestimatesTheGreatCircleByAMeasuredMargin) {
+  const double r = 0.1;
+  const mesh::TriangleMesh s = mesh::MakeIcosphere(4, r);
+  const std::vector<double> d = EdgeGraphDistances(s.vertices, s.faces, {0});
+  const Eigen::Vector3d a = s.vertices.row(0).transpose().normalized();
+  std::vector<double> ratios;
+  for (int v = 1; v < s.NumVertices(); ++v) {
+    const double angle = std::acos(std::clamp(a.dot(s.vertices.row(v).transpose().normalized()), -1.0, 1.0));
+    const double geodesic = r * angle;
+    if (geodesic > 0.02) ratios.push_back(d[v] / geodesic);
+  }
+  std::sort(ratios.begin(), ratios.end());
+  double mean = 0;
+  for (double x : ratios) mean += x / ratios.size();
+  std::printf("icosphere level 4: %zu vertices > 2 cm away, edge graph / great circle mean %.4f median %.4f "
+              "max %.4f min %.4f\n",
+              ratios.size(), mean, ratios[ratios.size() / 2], ratios.back(), ratios.front());
+  // Measured (docs/metrics.md §8): mean 1.0847, median 1.0732, max 1.2303, min 0.9998 (the
+  // polyhedron's chords run inside the sphere, so a path along edges can be a hair shorter).
+  EXPECT_NEAR(mean, 1.0847, 5e-4);
+  EXPECT_NEAR(ratios[ratios.size() / 2], 1.0732, 5e-4);
+  EXPECT_NEAR(ratios.back(), 1.2303, 5e-4);
+  EXPECT_GT(ratios.front(), 0.999);
 }
 
 }  // namespace

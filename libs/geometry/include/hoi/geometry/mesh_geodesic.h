@@ -16,7 +16,8 @@ namespace hoi::geometry {
 // straight diagonal of a grid triangulated along that diagonal, a ring of a cylinder: the
 // polygon's arc), longer where the true path crosses faces — on a flat grid triangulated along one
 // diagonal a displacement (2, 1) cells costs √2 + 1 = 2.414 instead of √5 = 2.236 (+8.0 %); the
-// worst direction, across the diagonals ((1, −1): 2 against √2), is +41 % (mesh_geodesic_test.cc).
+// worst direction, across the diagonals ((1, −1): 2 against √2), is +41 %; on an icosphere, against
+// the great circle, +8.5 % on average and +23 % at most (mesh_geodesic_test.cc).
 // `vertices` #V×3, `faces` #F×3 indices into it; throws hoi::Error on an index out of range.
 std::vector<double> EdgeGraphDistances(const Points& vertices, const Faces& faces, const std::vector<int>& sources);
 
