@@ -208,7 +208,7 @@ void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::
       c.fn += 1;
   }
   AddContactCounts("contact_vertex_", c, values);
-  // DECO's geodesic error along the human mesh's edge graph (docs/metrics.md §8), cm.
+  // DECO's geodesic error over the human mesh's surface (fast marching; docs/metrics.md §8), cm.
   const metrics::ContactGeodesicError geo =
       metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
   if (std::isfinite(geo.predicted_m)) values["contact_vertex_geodesic_cm"] = 100 * geo.predicted_m;

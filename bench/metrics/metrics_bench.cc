@@ -167,11 +167,12 @@ BENCHMARK(BM_SetupPieces)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->Meas
 
 }  // namespace
 
-// DECO's geodesic error on the real 10,475-vertex SMPL-X human (two multi-source Dijkstra runs on
-// the edge graph): truth = the vertices within 2 cm of the annotated object or inside it,
-// prediction = those within 4 cm. Prints once how far the edge graph overestimates on this mesh:
-// for 100 source vertices, the edge-graph distance over the Euclidean distance (a lower bound of
-// the geodesic, so the ratio bounds the overestimate from above) of every vertex 2–10 cm away.
+// DECO's geodesic error on the real 10,475-vertex SMPL-X human (two multi-source fast-marching
+// runs): truth = the vertices within 2 cm of the annotated object or inside it, prediction =
+// those within 4 cm. Prints once, for 100 source vertices and every vertex 2–10 cm away on that
+// body, the edge graph's distance over fast marching's (how much longer the edge graph is) and
+// fast marching's over the Euclidean distance (the body's curvature and fold-overs: the
+// geodesic is never shorter than the straight line).
 void BM_GeodesicContactError(benchmark::State& state) {
   REQUIRE_SHEEP(state);
   const mesh::TriangleMesh& human = Sheep().data.human;
@@ -181,22 +182,28 @@ void BM_GeodesicContactError(benchmark::State& state) {
   static bool printed = false;
   if (!printed) {
     printed = true;
-    std::vector<double> ratios;
+    std::vector<double> graph_over_fm, fm_over_euclid;
     for (int k = 0; k < 100; ++k) {
       const int src = static_cast<int>((static_cast<long>(k) * 104729) % human.NumVertices());
-      const std::vector<double> d = geometry::EdgeGraphDistances(human.vertices, human.faces, {src});
+      const std::vector<double> g = geometry::EdgeGraphDistances(human.vertices, human.faces, {src});
+      const std::vector<double> f = geometry::FastMarchingDistances(human.vertices, human.faces, {src});
       for (int v = 0; v < human.NumVertices(); ++v) {
         const double e = (human.vertices.row(v) - human.vertices.row(src)).norm();
-        if (e >= 0.02 && e <= 0.10 && std::isfinite(d[v])) ratios.push_back(d[v] / e);
+        if (e < 0.02 || e > 0.10 || !std::isfinite(f[v])) continue;
+        graph_over_fm.push_back(g[v] / f[v]);
+        fm_over_euclid.push_back(f[v] / e);
       }
     }
-    std::sort(ratios.begin(), ratios.end());
-    double mean = 0;
-    for (double r : ratios) mean += r / static_cast<double>(ratios.size());
-    std::cerr << "edge graph / Euclidean, vertex pairs 2-10 cm apart on the sheep human: " << ratios.size()
-              << " pairs, mean " << mean << ", median " << ratios[ratios.size() / 2] << ", 95th percentile "
-              << ratios[ratios.size() * 95 / 100] << "; contact vertices: "
-              << std::count(truth.begin(), truth.end(), true) << " true, "
+    auto show = [](const char* what, std::vector<double> r) {
+      std::sort(r.begin(), r.end());
+      double mean = 0;
+      for (double x : r) mean += x / static_cast<double>(r.size());
+      std::cerr << what << ": " << r.size() << " pairs, mean " << mean << ", median " << r[r.size() / 2] << ", 5th "
+                << r[r.size() / 20] << ", 95th " << r[r.size() * 19 / 20] << "\n";
+    };
+    show("edge graph / fast marching, vertex pairs 2-10 cm apart on the sheep human", graph_over_fm);
+    show("fast marching / Euclidean, the same pairs", fm_over_euclid);
+    std::cerr << "contact vertices: " << std::count(truth.begin(), truth.end(), true) << " true, "
               << std::count(predicted.begin(), predicted.end(), true) << " predicted\n";
   }
   for (auto _ : state) {

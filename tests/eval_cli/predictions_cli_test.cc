@@ -703,7 +703,7 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_precision"), (t1 - 4.0) / (t1 + 2.0));
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_recall"), (t1 - 4.0) / t1);
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_f1"), 2.0 * (t1 - 4) / (2.0 * (t1 - 4) + 10));
-  // DECO's geodesic error, along the human's edge graph (exact figures on constructed meshes in
+  // DECO's geodesic error, over the human's surface (exact figures on constructed meshes in
   // libs/metrics/tests/contact_test.cc): exact labels 0 both ways; s1's six extra vertices
   // averaged over the 2 + t1 predicted ones (the rest are at 0), its four misses over t1; s2
   // predicts nothing, so P is every vertex (DECO's rule) and nothing is missed.
@@ -716,9 +716,9 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
       if (p1[v]) p1v.push_back(v);
       if (truth[2][v]) g2.push_back(v);
     }
-    const std::vector<double> to_g1 = geometry::EdgeGraphDistances(s.human.vertices, s.human.faces, g1);
-    const std::vector<double> to_p1 = geometry::EdgeGraphDistances(s.human.vertices, s.human.faces, p1v);
-    const std::vector<double> to_g2 = geometry::EdgeGraphDistances(s.human.vertices, s.human.faces, g2);
+    const std::vector<double> to_g1 = geometry::FastMarchingDistances(s.human.vertices, s.human.faces, g1);
+    const std::vector<double> to_p1 = geometry::FastMarchingDistances(s.human.vertices, s.human.faces, p1v);
+    const std::vector<double> to_g2 = geometry::FastMarchingDistances(s.human.vertices, s.human.faces, g2);
     double extra_cm = 0, missed_cm = 0, all_cm = 0;
     for (int v : p1v) extra_cm += 100 * to_g1[v];
     for (int v : g1) missed_cm += 100 * to_p1[v];

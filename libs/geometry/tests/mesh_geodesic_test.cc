@@ -93,15 +93,68 @@ TEST(EdgeGraphDistancesTest, IcosphereOverestimatesTheGreatCircleByAMeasuredMarg
   std::sort(ratios.begin(), ratios.end());
   double mean = 0;
   for (double x : ratios) mean += x / ratios.size();
-  std::printf("icosphere level 4: %zu vertices > 2 cm away, edge graph / great circle mean %.4f median %.4f "
-              "max %.4f min %.4f\n",
-              ratios.size(), mean, ratios[ratios.size() / 2], ratios.back(), ratios.front());
+  std::printf(
+      "icosphere level 4: %zu vertices > 2 cm away, edge graph / great circle mean %.4f median %.4f "
+      "max %.4f min %.4f\n",
+      ratios.size(), mean, ratios[ratios.size() / 2], ratios.back(), ratios.front());
   // Measured (docs/metrics.md §8): mean 1.0847, median 1.0732, max 1.2303, min 0.9998 (the
   // polyhedron's chords run inside the sphere, so a path along edges can be a hair shorter).
   EXPECT_NEAR(mean, 1.0847, 5e-4);
   EXPECT_NEAR(ratios[ratios.size() / 2], 1.0732, 5e-4);
   EXPECT_NEAR(ratios.back(), 1.2303, 5e-4);
   EXPECT_GT(ratios.front(), 0.999);
+}
+
+}  // namespace
+}  // namespace hoi::geometry
+
+namespace hoi::geometry {
+namespace {
+
+TEST(FastMarchingDistancesTest, FlatGridIsExactInEveryDirection) {
+  const mesh::TriangleMesh g = mesh::MakeGrid(11, 0.01);
+  const int source = 5 + 11 * 5;
+  const std::vector<double> d = FastMarchingDistances(g.vertices, g.faces, {source});
+  double worst = 0;
+  for (int v = 0; v < g.NumVertices(); ++v) {
+    worst = std::max(worst, std::abs(d[v] - (g.vertices.row(v) - g.vertices.row(source)).norm()));
+  }
+  EXPECT_LT(worst, 1e-15 * 100);  // (2, 1) cells: √5, not √2 + 1; (1, −1): √2, not 2
+}
+
+TEST(FastMarchingDistancesTest, IcosphereAgainstTheGreatCircle) {
+  const double r = 0.1;
+  const mesh::TriangleMesh s = mesh::MakeIcosphere(4, r);
+  const std::vector<double> d = FastMarchingDistances(s.vertices, s.faces, {0});
+  const Eigen::Vector3d a = s.vertices.row(0).transpose().normalized();
+  std::vector<double> ratios;
+  for (int v = 1; v < s.NumVertices(); ++v) {
+    const double angle = std::acos(std::clamp(a.dot(s.vertices.row(v).transpose().normalized()), -1.0, 1.0));
+    if (r * angle > 0.02) ratios.push_back(d[v] / (r * angle));
+  }
+  std::sort(ratios.begin(), ratios.end());
+  double mean = 0;
+  for (double x : ratios) mean += x / ratios.size();
+  std::printf("icosphere level 4, fast marching / great circle: mean %.4f median %.4f max %.4f min %.4f\n", mean,
+              ratios[ratios.size() / 2], ratios.back(), ratios.front());
+  // Measured: mean 0.9969, median 0.9970, max 0.9998, min 0.9870 (the edge graph: 1.0847 mean,
+  // 1.2303 max, above).
+  EXPECT_NEAR(mean, 0.9969, 5e-4);
+  EXPECT_LT(ratios.back(), 1.0);
+  EXPECT_GT(ratios.front(), 0.986);
+}
+
+TEST(FastMarchingDistancesTest, CylinderUnreachableAndBadIndices) {
+  const mesh::TriangleMesh c = mesh::MakeOpenCylinder(32, 5, 0.1, 0.4);
+  const std::vector<double> d = FastMarchingDistances(c.vertices, c.faces, {0});
+  EXPECT_NEAR(d[32 * 4], 0.4, 1e-15);                             // up the generatrix
+  EXPECT_NEAR(d[16], 16 * 2 * 0.1 * std::sin(M_PI / 32), 1e-14);  // round the ring: the polygon
+  Points v(6, 3);
+  v << 0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 0, 0, 6, 0, 0, 5, 1, 0;
+  Faces f(2, 3);
+  f << 0, 1, 2, 3, 4, 5;
+  EXPECT_TRUE(std::isinf(FastMarchingDistances(v, f, {0})[4]));
+  EXPECT_THROW(FastMarchingDistances(v, f, {6}), Error);
 }
 
 }  // namespace

@@ -169,7 +169,7 @@ ContactGeodesicError GeodesicContactError(const geometry::Points& vertices, cons
   const std::vector<int> p = members(predicted), g = members(truth);
   ContactGeodesicError e;
   auto mean_distance = [&](const std::vector<int>& from, const std::vector<int>& to) {
-    const std::vector<double> d = geometry::EdgeGraphDistances(vertices, faces, to);
+    const std::vector<double> d = geometry::FastMarchingDistances(vertices, faces, to);
     double sum = 0;
     int count = 0;
     for (int v : from) {

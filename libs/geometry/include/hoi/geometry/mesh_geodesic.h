@@ -21,4 +21,18 @@ namespace hoi::geometry {
 // `vertices` #V×3, `faces` #F×3 indices into it; throws hoi::Error on an index out of range.
 std::vector<double> EdgeGraphDistances(const Points& vertices, const Faces& faces, const std::vector<int>& sources);
 
+// The same distances by fast marching on the triangles (Kimmel & Sethian's ordering, Dijkstra's
+// heap): a vertex's distance comes either along an edge, as above, or across a triangle whose
+// other two vertices are final — their distances place a virtual source in the triangle's
+// unfolded plane (the intersection of the two circles, on the far side of their edge) and, when
+// the straight line from it to the vertex crosses that edge, the vertex gets its length.
+// Exact on a flat mesh from one source whatever the direction (a straight line in the plane), where
+// the edge graph is up to 41 % long; on an icosphere (level 4) against the great circle 0.31 % short
+// on average and at most 1.3 % (the polyhedron's chords run inside the sphere), where the edge graph
+// is 8.5 % long on average and up to 23 % (mesh_geodesic_test.cc). On curved meshes it is not a
+// bound either way, and where the fronts of two sources meet the virtual source mixes them and
+// can come out short (0.63 % on a cylinder, GeodesicContactError's test). O(F log V). Same
+// contract as EdgeGraphDistances.
+std::vector<double> FastMarchingDistances(const Points& vertices, const Faces& faces, const std::vector<int>& sources);
+
 }  // namespace hoi::geometry

@@ -67,9 +67,10 @@ ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& pred
 std::vector<bool> GeometricContactVertices(const geometry::Points& human_vertices, const geometry::MeshQuery& object,
                                            double threshold_m);
 
-// DECO's geodesic error of per-vertex contact labels (docs/metrics.md §8), distances along the
-// human mesh's edge graph (geometry::EdgeGraphDistances: exact along edges, an upper bound of the
-// surface geodesic elsewhere), metres. With P the predicted and G the true contact vertices:
+// DECO's geodesic error of per-vertex contact labels (docs/metrics.md §8), distances over the
+// human mesh's surface by fast marching (geometry::FastMarchingDistances: exact on a flat mesh from one source,
+// within 1.3 % of the great circle on an icosphere), metres. With P the predicted and G the true
+// contact vertices:
 //   predicted_m = mean over p ∈ P of the distance from p to the nearest vertex of G (DECO's figure:
 //                 how far the false positives lie from the true contact);
 //   missed_m    = mean over g ∈ G of the distance from g to the nearest vertex of P (the other
