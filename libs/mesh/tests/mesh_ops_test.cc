@@ -32,6 +32,31 @@ TEST(MeshOpsTest, SphereVolumeConvergesToFourThirdsPi) {
   EXPECT_NEAR(SurfaceArea(s), 4 * kPi, 1.3e-2);
 }
 
+TEST(MeshOpsTest, OpenGridAndCylinderHaveTheirAreasAndUpwardOrOutwardNormals) {
+  const TriangleMesh g = MakeGrid(4, 0.5);  // 1.5 × 1.5 m
+  EXPECT_EQ(g.NumVertices(), 16);
+  EXPECT_EQ(g.NumFaces(), 18);
+  EXPECT_NEAR(SurfaceArea(g), 2.25, 1e-12);
+  EXPECT_EQ(g.vertices.row(2 + 4 * 3), Eigen::RowVector3d(1.0, 1.5, 0));  // vertex (i, j) = i + n·j
+  for (int f = 0; f < g.NumFaces(); ++f) {
+    const Eigen::Vector3d a = g.vertices.row(g.faces(f, 0)), b = g.vertices.row(g.faces(f, 1)),
+                          c = g.vertices.row(g.faces(f, 2));
+    EXPECT_GT((b - a).cross(c - a).z(), 0) << f;  // counter-clockwise seen from +z
+  }
+  const TriangleMesh c = MakeOpenCylinder(64, 3, 0.1, 0.4);
+  EXPECT_EQ(c.NumVertices(), 192);
+  EXPECT_EQ(c.NumFaces(), 256);
+  EXPECT_NEAR(SurfaceArea(c), 64 * 2 * 0.1 * std::sin(M_PI / 64) * 0.4, 1e-12);  // the prism's side
+  for (int f = 0; f < c.NumFaces(); ++f) {
+    const Eigen::Vector3d a = c.vertices.row(c.faces(f, 0)), b = c.vertices.row(c.faces(f, 1)),
+                          d = c.vertices.row(c.faces(f, 2));
+    const Eigen::Vector3d centre = (a + b + d) / 3;
+    EXPECT_GT((b - a).cross(d - a).dot(Eigen::Vector3d(centre.x(), centre.y(), 0)), 0) << f;  // outward
+  }
+  EXPECT_THROW(MakeGrid(1, 0.5), Error);
+  EXPECT_THROW(MakeOpenCylinder(2, 3, 0.1, 0.4), Error);
+}
+
 TEST(MeshOpsTest, TransformedScalesVolumeByCube) {
   const TriangleMesh box = MakeBox({1, 1, 1});
   geometry::Sim3 t;
