@@ -71,45 +71,43 @@ TEST(EdgeGraphDistancesTest, UnreachableAndEmptySourcesAreInfiniteAndBadIndicesT
   EXPECT_THROW(EdgeGraphDistances(v, f, {0}), Error);
 }
 
-}  // namespace
-}  // namespace hoi::geometry
-
-namespace hoi::geometry {
-namespace {
-
-// Against true geodesics on a curved, irregularly triangulated surface: an icosphere of radius r,
-// where the geodesic between two vertices is r times the angle between them.
-TEST(EdgeGraphDistancesTest, IcosphereOverestimatesTheGreatCircleByAMeasuredMargin) {
+// Against true geodesics on a curved, irregularly triangulated surface: an icosphere (level 4,
+// r = 10 cm), where the geodesic between two vertices is r times the angle between them. The
+// distances from vertex 0 over the great circle, for every vertex more than 2 cm away, sorted.
+struct Ratios {
+  std::vector<double> sorted;
+  double mean = 0;
+  double median() const { return sorted[sorted.size() / 2]; }
+};
+using DistanceFunction = std::vector<double> (*)(const Points&, const Faces&, const std::vector<int>&);
+Ratios IcosphereRatios(DistanceFunction distances, const char* what) {
   const double r = 0.1;
   const mesh::TriangleMesh s = mesh::MakeIcosphere(4, r);
-  const std::vector<double> d = EdgeGraphDistances(s.vertices, s.faces, {0});
+  const std::vector<double> d = distances(s.vertices, s.faces, {0});
   const Eigen::Vector3d a = s.vertices.row(0).transpose().normalized();
-  std::vector<double> ratios;
+  Ratios out;
   for (int v = 1; v < s.NumVertices(); ++v) {
-    const double angle = std::acos(std::clamp(a.dot(s.vertices.row(v).transpose().normalized()), -1.0, 1.0));
-    const double geodesic = r * angle;
-    if (geodesic > 0.02) ratios.push_back(d[v] / geodesic);
+    const double geodesic = r * std::acos(std::clamp(a.dot(s.vertices.row(v).transpose().normalized()), -1.0, 1.0));
+    if (geodesic > 0.02) out.sorted.push_back(d[v] / geodesic);
   }
-  std::sort(ratios.begin(), ratios.end());
-  double mean = 0;
-  for (double x : ratios) mean += x / ratios.size();
+  std::sort(out.sorted.begin(), out.sorted.end());
+  for (double x : out.sorted) out.mean += x / static_cast<double>(out.sorted.size());
   std::printf(
-      "icosphere level 4: %zu vertices > 2 cm away, edge graph / great circle mean %.4f median %.4f "
-      "max %.4f min %.4f\n",
-      ratios.size(), mean, ratios[ratios.size() / 2], ratios.back(), ratios.front());
-  // Measured (docs/metrics.md §8): mean 1.0847, median 1.0732, max 1.2303, min 0.9998 (the
-  // polyhedron's chords run inside the sphere, so a path along edges can be a hair shorter).
-  EXPECT_NEAR(mean, 1.0847, 5e-4);
-  EXPECT_NEAR(ratios[ratios.size() / 2], 1.0732, 5e-4);
-  EXPECT_NEAR(ratios.back(), 1.2303, 5e-4);
-  EXPECT_GT(ratios.front(), 0.999);
+      "icosphere level 4, %zu vertices > 2 cm away, %s / great circle: mean %.4f median %.4f max %.4f "
+      "min %.4f\n",
+      out.sorted.size(), what, out.mean, out.median(), out.sorted.back(), out.sorted.front());
+  return out;
 }
 
-}  // namespace
-}  // namespace hoi::geometry
-
-namespace hoi::geometry {
-namespace {
+TEST(EdgeGraphDistancesTest, IcosphereOverestimatesTheGreatCircleByAMeasuredMargin) {
+  const Ratios q = IcosphereRatios(&EdgeGraphDistances, "edge graph");
+  // Measured (docs/metrics.md §8): mean 1.0847, median 1.0732, max 1.2303, min 0.9998 (the
+  // polyhedron's chords run inside the sphere, so a path along edges can be a hair shorter).
+  EXPECT_NEAR(q.mean, 1.0847, 5e-4);
+  EXPECT_NEAR(q.median(), 1.0732, 5e-4);
+  EXPECT_NEAR(q.sorted.back(), 1.2303, 5e-4);
+  EXPECT_GT(q.sorted.front(), 0.999);
+}
 
 TEST(FastMarchingDistancesTest, FlatGridIsExactInEveryDirection) {
   const mesh::TriangleMesh g = mesh::MakeGrid(11, 0.01);
@@ -119,29 +117,16 @@ TEST(FastMarchingDistancesTest, FlatGridIsExactInEveryDirection) {
   for (int v = 0; v < g.NumVertices(); ++v) {
     worst = std::max(worst, std::abs(d[v] - (g.vertices.row(v) - g.vertices.row(source)).norm()));
   }
-  EXPECT_LT(worst, 1e-15 * 100);  // (2, 1) cells: √5, not √2 + 1; (1, −1): √2, not 2
+  EXPECT_LT(worst, 1e-13);  // (2, 1) cells: √5, not √2 + 1; (1, −1): √2, not 2
 }
 
 TEST(FastMarchingDistancesTest, IcosphereAgainstTheGreatCircle) {
-  const double r = 0.1;
-  const mesh::TriangleMesh s = mesh::MakeIcosphere(4, r);
-  const std::vector<double> d = FastMarchingDistances(s.vertices, s.faces, {0});
-  const Eigen::Vector3d a = s.vertices.row(0).transpose().normalized();
-  std::vector<double> ratios;
-  for (int v = 1; v < s.NumVertices(); ++v) {
-    const double angle = std::acos(std::clamp(a.dot(s.vertices.row(v).transpose().normalized()), -1.0, 1.0));
-    if (r * angle > 0.02) ratios.push_back(d[v] / (r * angle));
-  }
-  std::sort(ratios.begin(), ratios.end());
-  double mean = 0;
-  for (double x : ratios) mean += x / ratios.size();
-  std::printf("icosphere level 4, fast marching / great circle: mean %.4f median %.4f max %.4f min %.4f\n", mean,
-              ratios[ratios.size() / 2], ratios.back(), ratios.front());
+  const Ratios q = IcosphereRatios(&FastMarchingDistances, "fast marching");
   // Measured: mean 0.9969, median 0.9970, max 0.9998, min 0.9870 (the edge graph: 1.0847 mean,
   // 1.2303 max, above).
-  EXPECT_NEAR(mean, 0.9969, 5e-4);
-  EXPECT_LT(ratios.back(), 1.0);
-  EXPECT_GT(ratios.front(), 0.986);
+  EXPECT_NEAR(q.mean, 0.9969, 5e-4);
+  EXPECT_LT(q.sorted.back(), 1.0);
+  EXPECT_GT(q.sorted.front(), 0.986);
 }
 
 TEST(FastMarchingDistancesTest, CylinderUnreachableAndBadIndices) {
