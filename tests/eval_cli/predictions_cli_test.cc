@@ -851,6 +851,44 @@ TEST(Predictions, ImportedHumansAndContactsScoreFromTheStoreAsFromTheFile) {
   EXPECT_EQ(summary["config"]["smplx_model"], mq.path.string());
 }
 
+// Bad entries are refused one by one at import, naming the file and line (or mesh file), and
+// nothing of a refused entry reaches the store; the good ones are kept.
+TEST(Predictions, ImportRefusesNanAndWrongVertexCountsNamingTheEntryAndKeepsNothingOfThem) {
+  const PredStore s("import_refused", 3);
+  const int nv = s.human.NumVertices();
+  nlohmann::json good = PoseEntry(PredStore::Name(1), s.gt[1]);
+  good["frame"] = "body";
+  good["contact_vertices"] = std::vector<int>(nv, 0);
+  nlohmann::json nan_human = PoseEntry(PredStore::Name(0), s.gt[0]);
+  nan_human["frame"] = "body";
+  nan_human["smplx"] = {{"root_pose", {0.1, 0.2, 0.3}}};
+  std::string line0 = nan_human.dump();
+  line0.replace(line0.find("0.2"), 3, "NaN");  // Python's json.dumps of float('nan')
+  const fs::path f = s.root / "bad.jsonl";
+  WriteFileAtomic(f, line0 + "\n" + good.dump() + "\n");
+  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
+  EXPECT_EQ(imp.status, 3) << imp.output;
+  EXPECT_THAT(imp.output, HasSubstr(f.string() + ":1: smplx: key 'root_pose'"));
+  EXPECT_THAT(imp.output, HasSubstr("(sample toys/s0)"));
+  EXPECT_THAT(imp.output, HasSubstr("\"poses\": 1"));
+  EXPECT_THAT(imp.output, HasSubstr("\"contact_vertices\": 1"));
+  // A posed-mesh folder whose mesh has the wrong vertex count.
+  const fs::path meshes = s.root / "meshes";
+  mesh::WriteMesh(meshes / "toys" / "s2" / "object_mesh.obj", mesh::MakeIcosphere(1, 0.1));
+  const RunResult imp2 =
+      RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), meshes.string()));
+  EXPECT_EQ(imp2.status, 3) << imp2.output;
+  EXPECT_THAT(imp2.output, HasSubstr((meshes / "toys" / "s2" / "object_mesh.obj").string() + ": wrong vertex count"));
+  EXPECT_THAT(imp2.output, HasSubstr("\"poses\": 0"));
+  store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
+  for (int i : {0, 2}) {
+    EXPECT_FALSE(st.LatestPose(PredStore::Name(i), "m").has_value()) << i;
+    EXPECT_FALSE(store::LatestStagePrediction(st, PredStore::Name(i), "m").has_value()) << i;
+  }
+  EXPECT_TRUE(st.LatestPose(PredStore::Name(1), "m").has_value());
+  EXPECT_EQ(store::LatestStagePrediction(st, PredStore::Name(1), "m")->contact_vertex_count, nv);
+}
+
 TEST(Predictions, SymmetricObjectTurnedByItsSymmetryScoresZeroOnlyWithSymmetry) {
   // A square box (4-fold about its z axis, centred: the canonical centroid is the origin).
   const mesh::TriangleMesh box = mesh::MakeBox({0.08, 0.08, 0.2});
