@@ -38,6 +38,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/metrics/body_pose.h"
+#include "hoi/metrics/contact.h"
 #include "hoi/metrics/gates.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/metrics/report.h"
@@ -47,6 +48,7 @@
 #include "hoi/store/predictions.h"
 #include "hoi/store/runs.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/store/stage_predictions.h"
 
 namespace fs = std::filesystem;
 using namespace hoi;
@@ -138,6 +140,7 @@ struct PoseSources {
   const body::SmplxModel* smplx = nullptr;          // set when a prediction has a human
 
   bool IsPrediction(const std::string& method) const { return predictions && method == args.method; }
+  // The entry of the predictions file for `sample`; null when it has none.
   const store::PredictionEntry* Entry(const std::string& sample) const {
     auto it = predictions->entries.find(sample);
     return it == predictions->entries.end() ? nullptr : &it->second;
@@ -187,7 +190,8 @@ void AddContactPrediction(const std::vector<int>& predicted, const std::vector<i
 }
 
 // Per-vertex labels against the human vertices in contact with the reference-posed object
-// (metrics::GeometricContactVertices; docs/metrics.md §8).
+// (metrics::GeometricContactVertices; docs/metrics.md §8): counts, precision/recall/F1 and DECO's
+// geodesic error both ways.
 void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::TriangleMesh& human,
                                 const mesh::TriangleMesh& reference_object, double threshold_m,
                                 std::map<std::string, double>& values) {
@@ -204,6 +208,12 @@ void AddVertexContactPrediction(const std::vector<bool>& predicted, const mesh::
       c.fn += 1;
   }
   AddContactCounts("contact_vertex_", c, values);
+  // DECO's geodesic error over the human mesh's surface (fast marching; docs/metrics.md §8), cm.
+  const metrics::ContactGeodesicError geo =
+      metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
+  if (std::isfinite(geo.predicted_m)) values["contact_vertex_geodesic_cm"] = 100 * geo.predicted_m;
+  if (std::isfinite(geo.missed_m)) values["contact_vertex_geodesic_missed_cm"] = 100 * geo.missed_m;
+  values["contact_vertex_geodesic_unreachable"] = geo.unreachable;
 }
 
 // A predicted SMPL-X human against the sample's parameters, both through `model`, in the body
@@ -259,10 +269,17 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
       job.records.push_back(r);
     }
   };
+  // The prediction of each stage of the store as kept there (its pose and stage prediction), in
+  // the form of a predictions file's entry, so both are scored alike.
+  std::map<std::string, std::optional<store::PredictionEntry>> stored;
   try {
     for (const auto& m : methods) {
-      const bool covered = sources.IsPrediction(m) ? sources.Entry(name) != nullptr
-                                                   : st.LatestPose(name, m, args.mesh_version).has_value();
+      bool covered = false;
+      if (sources.IsPrediction(m)) {
+        covered = sources.Entry(name) != nullptr;
+      } else {
+        covered = (stored[m] = store::StoredPredictionEntry(st, name, m, args.mesh_version)).has_value();
+      }
       if (covered) job.covered.insert(m);
     }
     std::set<std::string> verb_set;
@@ -333,17 +350,19 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     if (evaluators.empty()) evaluator(store::LatestMeshVersion(st, name));
     for (const auto& method : methods) {
       metrics::EvalRecord r{name, job.sample.category, method, {}, {}, verbs};
-      if (sources.IsPrediction(method)) {
-        const store::PredictionEntry* e = sources.Entry(name);
-        if (e && e->contact_parts) {
+      const store::PredictionEntry* e = sources.IsPrediction(method) ? sources.Entry(name)
+                                        : stored[method]             ? &*stored[method]
+                                                                     : nullptr;
+      if (e) {
+        if (e->contact_parts) {
           if (data.contact_parts) {
             AddContactPrediction(*e->contact_parts, *data.contact_parts, r.values);
           } else {
             r.errors.push_back(fmt::format("contact prediction: sample {} has no annotated contact parts", name));
           }
         }
-        if (e && e->registration_rms_m) r.values["registration_rms_mm"] = 1000 * *e->registration_rms_m;
-        if (e && e->contact_vertices) {
+        if (e->registration_rms_m) r.values["registration_rms_mm"] = 1000 * *e->registration_rms_m;
+        if (e->contact_vertices) {
           try {
             HOI_CHECK(reference.has_value(), "sample {} has no pose of the reference stage '{}' to place the object",
                       name, args.reference);
@@ -355,13 +374,12 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
             r.errors.push_back(fmt::format("contact_vertices: {}", ex.what()));
           }
         }
-        if (e && e->human) AddHumanPrediction(*sources.smplx, assets, name, *e, data, r);
+        if (e->human) AddHumanPrediction(*sources.smplx, assets, name, *e, data, r);
       }
       const auto pose = sources.Pose(st, name, method);
       if (!pose) {
         // An entry that predicts no pose (contacts or a human only) is covered: no pose error.
-        if (!(sources.IsPrediction(method) && sources.Entry(name)))
-          r.errors.push_back(sources.MissingMessage(name, method));
+        if (!e) r.errors.push_back(sources.MissingMessage(name, method));
         job.records.push_back(std::move(r));
         continue;
       }
@@ -482,8 +500,11 @@ int Run(const Args& args) {
   std::optional<body::SmplxModel> smplx;
   std::optional<ScopedTempDir> mannequin_dir;
   std::string smplx_path;
-  if (predictions && std::any_of(predictions->entries.begin(), predictions->entries.end(),
-                                 [](const auto& kv) { return kv.second.human.has_value(); })) {
+  const bool stored_humans = std::any_of(methods.begin(), methods.end(), [&](const std::string& m) {
+    return !(predictions && m == args.method) && store::StageHasHumanPredictions(st, m);
+  });
+  if (stored_humans || (predictions && std::any_of(predictions->entries.begin(), predictions->entries.end(),
+                                                   [](const auto& kv) { return kv.second.human.has_value(); }))) {
     const char* env = std::getenv("HOI_SMPLX_MODEL");
     fs::path model_file;
     if (!args.smplx_model.empty() || (env && *env)) {
@@ -729,7 +750,8 @@ int main(int argc, char** argv) {
       "hoi-eval: evaluate object poses against a reference stage: stages of an annotation store\n"
       "(--methods), or another method's predictions read from files (--predictions, --method;\n"
       "formats in schemas/predictions.schema.json: object poses, contact parts, per-vertex contact\n"
-      "labels, SMPL-X humans). `hoi-eval validate STORE --predictions PATH`\n"
+      "labels, SMPL-X humans). A stage kept by `hoi-store import-predictions` scores its humans\n"
+      "and contacts as the file does. `hoi-eval validate STORE --predictions PATH`\n"
       "checks such a file first (see `hoi-eval validate --help`).\n"
       "Writes OUT/samples/<sample>.json, OUT/samples.json, OUT/samples.csv, OUT/summary.json\n"
       "(per method, per category and per interaction verb: count, mean and median of every metric\n"
@@ -747,7 +769,8 @@ int main(int argc, char** argv) {
   Args args;
   app.add_option("store", args.store, "annotation store (.hoidb file or postgresql:// URL)")->required();
   auto* methods_opt = app.add_option("--methods", args.methods,
-                                     "comma-separated stages to evaluate (with --predictions: only when given)")
+                                     "comma-separated stages to evaluate, with their kept humans and contacts (with "
+                                     "--predictions: only when given)")
                           ->capture_default_str();
   app.add_option("--reference", args.reference, "reference stage")->capture_default_str();
   app.add_option("--out", args.out, "output folder")->required();
@@ -766,7 +789,7 @@ int main(int argc, char** argv) {
                  "$HOI_SMPLX_MODEL, else hoikit's mannequin");
   app.add_option("--contact-vertex-threshold-cm", args.contact_vertex_threshold_cm,
                  "per-vertex contact predictions: a human vertex within this distance of the reference-posed object "
-                 "(or inside it) is in contact")
+                 "(or inside it) is in contact (precision/recall/F1 and DECO's geodesic error, docs/metrics.md §8)")
       ->capture_default_str();
   app.add_option("--squash", args.squash, "Co² squash: none | sigmoid | 2sigmoid-1")->capture_default_str();
   app.add_option("--part-map", args.part_map,

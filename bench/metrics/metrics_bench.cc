@@ -3,6 +3,8 @@
 // The metric code itself is single-threaded (rasterizer threads = 1).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -11,7 +13,9 @@
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/geometry/mesh_geodesic.h"
 #include "hoi/metrics/collision.h"
+#include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/metrics/sample_evaluator.h"
@@ -162,5 +166,52 @@ void BM_SetupPieces(benchmark::State& state) {
 BENCHMARK(BM_SetupPieces)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
+
+// DECO's geodesic error on the real 10,475-vertex SMPL-X human (two multi-source fast-marching
+// runs): truth = the vertices within 2 cm of the annotated object or inside it, prediction =
+// those within 4 cm. Prints once, for 100 source vertices and every vertex 2–10 cm away on that
+// body, the edge graph's distance over fast marching's (how much longer the edge graph is) and
+// fast marching's over the Euclidean distance (the body's curvature and fold-overs: the
+// geodesic is never shorter than the straight line).
+void BM_GeodesicContactError(benchmark::State& state) {
+  REQUIRE_SHEEP(state);
+  const mesh::TriangleMesh& human = Sheep().data.human;
+  const geometry::MeshQuery object(Sheep().data.object_canonical.vertices, Sheep().data.object_canonical.faces);
+  const std::vector<bool> truth = metrics::GeometricContactVertices(human.vertices, object, 0.02);
+  const std::vector<bool> predicted = metrics::GeometricContactVertices(human.vertices, object, 0.04);
+  static bool printed = false;
+  if (!printed) {
+    printed = true;
+    std::vector<double> graph_over_fm, fm_over_euclid;
+    for (int k = 0; k < 100; ++k) {
+      const int src = static_cast<int>((static_cast<long>(k) * 104729) % human.NumVertices());
+      const std::vector<double> g = geometry::EdgeGraphDistances(human.vertices, human.faces, {src});
+      const std::vector<double> f = geometry::FastMarchingDistances(human.vertices, human.faces, {src});
+      for (int v = 0; v < human.NumVertices(); ++v) {
+        const double e = (human.vertices.row(v) - human.vertices.row(src)).norm();
+        if (e < 0.02 || e > 0.10 || !std::isfinite(f[v])) continue;
+        graph_over_fm.push_back(g[v] / f[v]);
+        fm_over_euclid.push_back(f[v] / e);
+      }
+    }
+    auto show = [](const char* what, std::vector<double> r) {
+      std::sort(r.begin(), r.end());
+      double mean = 0;
+      for (double x : r) mean += x / static_cast<double>(r.size());
+      std::cerr << what << ": " << r.size() << " pairs, mean " << mean << ", median " << r[r.size() / 2] << ", 5th "
+                << r[r.size() / 20] << ", 95th " << r[r.size() * 19 / 20] << "\n";
+    };
+    show("edge graph / fast marching, vertex pairs 2-10 cm apart on the sheep human", graph_over_fm);
+    show("fast marching / Euclidean, the same pairs", fm_over_euclid);
+    std::cerr << "contact vertices: " << std::count(truth.begin(), truth.end(), true) << " true, "
+              << std::count(predicted.begin(), predicted.end(), true) << " predicted\n";
+  }
+  for (auto _ : state) {
+    const metrics::ContactGeodesicError e =
+        metrics::GeodesicContactError(human.vertices, human.faces, predicted, truth);
+    benchmark::DoNotOptimize(e.predicted_m);
+  }
+}
+BENCHMARK(BM_GeodesicContactError)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 BENCHMARK_MAIN();

@@ -20,12 +20,14 @@
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/geometry/chamfer.h"
+#include "hoi/geometry/mesh_geodesic.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/store/stage_predictions.h"
 #include "hoi/testing/headless_chromium.h"
 #include "hoi/testing/run_command.h"
 
@@ -701,10 +703,41 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_precision"), (t1 - 4.0) / (t1 + 2.0));
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_recall"), (t1 - 4.0) / t1);
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_f1"), 2.0 * (t1 - 4) / (2.0 * (t1 - 4) + 10));
+  // DECO's geodesic error, over the human's surface (exact figures on constructed meshes in
+  // libs/metrics/tests/contact_test.cc): exact labels 0 both ways; s1's six extra vertices
+  // averaged over the 2 + t1 predicted ones (the rest are at 0), its four misses over t1; s2
+  // predicts nothing, so P is every vertex (DECO's rule) and nothing is missed.
+  EXPECT_DOUBLE_EQ(Value(a, "contact_vertex_geodesic_cm"), 0.0);
+  EXPECT_DOUBLE_EQ(Value(a, "contact_vertex_geodesic_missed_cm"), 0.0);
+  {
+    std::vector<int> g1, p1v, g2;
+    for (int v = 0; v < s.human.NumVertices(); ++v) {
+      if (truth[1][v]) g1.push_back(v);
+      if (p1[v]) p1v.push_back(v);
+      if (truth[2][v]) g2.push_back(v);
+    }
+    const std::vector<double> to_g1 = geometry::FastMarchingDistances(s.human.vertices, s.human.faces, g1);
+    const std::vector<double> to_p1 = geometry::FastMarchingDistances(s.human.vertices, s.human.faces, p1v);
+    const std::vector<double> to_g2 = geometry::FastMarchingDistances(s.human.vertices, s.human.faces, g2);
+    double extra_cm = 0, missed_cm = 0, all_cm = 0;
+    for (int v : p1v) extra_cm += 100 * to_g1[v];
+    for (int v : g1) missed_cm += 100 * to_p1[v];
+    for (double d : to_g2) all_cm += 100 * d;
+    EXPECT_GT(extra_cm, 6.0);  // six vertices, each at least a cm away
+    EXPECT_NEAR(Value(b, "contact_vertex_geodesic_cm"), extra_cm / (t1 + 2), 1e-9);
+    EXPECT_NEAR(Value(b, "contact_vertex_geodesic_missed_cm"), missed_cm / t1, 1e-9);
+    EXPECT_NEAR(Value(c, "contact_vertex_geodesic_cm"), all_cm / s.human.NumVertices(), 1e-9);
+    EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_geodesic_missed_cm"), 0.0);
+  }
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_precision"), 0.0);  // P = ∅, G ≠ ∅ (docs/metrics.md §8)
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_recall"), 0.0);
   EXPECT_DOUBLE_EQ(Value(c, "contact_vertex_f1"), 0.0);
   const auto summary = ReadJsonFile(out / "summary.json");
+  EXPECT_NEAR(summary["methods"]["v"]["contact_vertex_geodesic_cm"]["mean"].get<double>(),
+              (Value(a, "contact_vertex_geodesic_cm") + Value(b, "contact_vertex_geodesic_cm") +
+               Value(c, "contact_vertex_geodesic_cm")) / 3, 1e-9);
+  EXPECT_THAT(ReadFileToString(out / "report.md"), HasSubstr("Geodesic (cm)↓"));
+  EXPECT_THAT(ReadFileToString(out / "samples.csv"), HasSubstr("contact_vertex_geodesic_cm"));
   const int t0 = static_cast<int>(std::count(truth[0].begin(), truth[0].end(), true));
   const int t2 = static_cast<int>(std::count(truth[2].begin(), truth[2].end(), true));
   const auto& micro = summary["contact_vertex_micro"]["v"];
@@ -726,12 +759,134 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
                                               short_file.string(), s.human.NumVertices())));
   EXPECT_THAT(v.output, HasSubstr("toys/s2: " + short_file.string() + ":predictions[2]: contact_vertices[1] = 2 is outside [0, 1]"));
   EXPECT_THAT(v.output, Not(HasSubstr("toys/s1: ")));
-  // The store has no place for per-vertex labels: import-predictions says so and keeps nothing of them.
+  // import-predictions keeps the labels; the stage scores as the file did.
   const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage v", kStoreTool, s.db.string(), f.string()));
   EXPECT_EQ(imp.status, 0) << imp.output;
-  EXPECT_THAT(imp.output, HasSubstr("\"not_kept\": 3"));
+  EXPECT_THAT(imp.output, HasSubstr("\"contact_vertices\": 3"));
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 0"));
-  EXPECT_THAT(imp.output, HasSubstr("3 entries carry SMPL-X humans or per-vertex contact labels, which the store does not keep"));
+  const fs::path out_stage = s.root / "out_stage";
+  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods v --out {} --no-record --contact-vertex-threshold-cm 3",
+                                          out_stage.string()))).status, 0);
+  EXPECT_DOUBLE_EQ(Value(Record(out_stage, PredStore::Name(1), "v"), "contact_vertex_f1"), Value(b, "contact_vertex_f1"));
+}
+
+// hoi-store import-predictions keeps humans, contact parts and per-vertex labels beside the poses;
+// hoi-eval --methods STAGE then gives every figure the file gave, and an entry whose labels do not
+// fit the human mesh is refused whole at import, naming the file and line.
+TEST(Predictions, ImportedHumansAndContactsScoreFromTheStoreAsFromTheFile) {
+  const MannequinModel& mq = Mannequin();
+  const PredStore s("import_kept", 4, &mq.model);
+  const body::SmplxParams& g = s.human_params;
+  body::SmplxParams bent = g;
+  bent.body_pose[3 * 17 + 1] += 0.6;
+  const int nv = s.human.NumVertices();
+  auto labels = [&](int every) {
+    nlohmann::json j = nlohmann::json::array();
+    for (int v = 0; v < nv; ++v) j.push_back(every > 0 && v % every == 0 ? 0.9 : 0.1);
+    return j;
+  };
+  geometry::Sim3 shifted = s.gt[0];
+  shifted.translation.x() += 0.1;
+  // s0: body frame, pose, human, parts, labels; s1: camera frame (pose and human), no labels
+  // contact; s2: contact parts only (none); s3: labels of the wrong count (refused at import).
+  nlohmann::json e0 = HumanEntry(PredStore::Name(0), g, s.cam_trans + Eigen::Vector3d(0.05, 0, 0));
+  e0.update(store::Sim3ToJson(shifted));
+  e0["frame"] = "body";
+  e0["contact_parts"] = {3, 5};
+  e0["contact_vertices"] = labels(13);
+  nlohmann::json e1 = HumanEntry(PredStore::Name(1), bent, Eigen::Vector3d(0.1, -0.2, 24.0));
+  e1.update(store::Sim3ToJson(s.cam_from_body * s.gt[1]));
+  e1["frame"] = "camera";
+  e1["contact_vertices"] = labels(0);
+  const nlohmann::json e2 = {{"sample", PredStore::Name(2)}, {"frame", "body"}, {"contact_parts", nlohmann::json::array()}};
+  nlohmann::json e3 = PoseEntry(PredStore::Name(3), s.gt[3]);
+  e3["frame"] = "body";
+  e3["contact_vertices"] = {1, 0, 1};
+  const fs::path f = s.root / "m.jsonl";
+  WriteFileAtomic(f, e0.dump() + "\n" + e1.dump() + "\n" + e2.dump() + "\n" + e3.dump() + "\n");
+  const std::string common = fmt::format("--smplx-model {} --human-samples 2000 --no-record", mq.path.string());
+  const fs::path out_file = s.root / "out_file", out_store = s.root / "out_store";
+  const RunResult rf = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {} {}", f.string(), out_file.string(), common)));
+  EXPECT_EQ(rf.status, 2) << rf.output;  // s3's labels: not computed
+
+  const std::string before = [&] {
+    store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
+    return st.ContentDump();
+  }();
+  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
+  EXPECT_EQ(imp.status, 3) << imp.output;
+  EXPECT_THAT(imp.output, HasSubstr(fmt::format("{}:4: wrong vertex count: contact_vertices has 3 labels, the sample's "
+                                                "human mesh has {} vertices (sample toys/s3)", f.string(), nv)));
+  for (const char* k : {"\"poses\": 2", "\"humans\": 2", "\"contact_parts\": 2", "\"contact_vertices\": 2", "\"entries\": 3"})
+    EXPECT_THAT(imp.output, HasSubstr(k));
+  {
+    store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
+    EXPECT_FALSE(st.LatestPose(PredStore::Name(3), "m").has_value());  // nothing of the refused entry
+    EXPECT_FALSE(store::LatestStagePrediction(st, PredStore::Name(3), "m").has_value());
+    EXPECT_FALSE(st.LatestPose(PredStore::Name(2), "m").has_value());
+    EXPECT_EQ(store::LatestStagePrediction(st, PredStore::Name(2), "m")->contact_parts, std::vector<int>{});
+    EXPECT_NE(st.ContentDump(), before);
+  }
+  const RunResult rs = RunCommand(s.Eval(fmt::format("--methods m --out {} {}", out_store.string(), common)));
+  EXPECT_EQ(rs.status, 2) << rs.output;  // s3: no pose of stage m
+  for (int i = 0; i < 3; ++i) {
+    const auto a = Record(out_file, PredStore::Name(i), "m"), b = Record(out_store, PredStore::Name(i), "m");
+    ASSERT_EQ(a["values"].size(), b["values"].size()) << a.dump() << "\n" << b.dump();
+    for (const auto& [k, v] : a["values"].items()) {
+      SCOPED_TRACE(fmt::format("sample {} {}", i, k));
+      EXPECT_NEAR(Value(b, k), v.get<double>(), 1e-12 * std::max(1.0, std::abs(v.get<double>())));
+    }
+  }
+  // The figures compared are the human and contact ones, and not trivially 0.
+  const auto s0 = Record(out_store, PredStore::Name(0), "m"), s1 = Record(out_store, PredStore::Name(1), "m");
+  EXPECT_NEAR(Value(s0, "human_mpjpe_mm"), 50.0, 1e-6);
+  EXPECT_GT(Value(s1, "human_pa_mpjpe_mm"), 0.5);
+  EXPECT_NEAR(Value(s0, "translation_cm"), 10.0, 1e-9);
+  EXPECT_DOUBLE_EQ(Value(s0, "contact_precision"), 0.5);
+  EXPECT_GT(Value(s0, "contact_vertex_fp"), 10);
+  EXPECT_DOUBLE_EQ(Value(s1, "contact_vertex_tp"), 0);
+  EXPECT_DOUBLE_EQ(Value(Record(out_store, PredStore::Name(2), "m"), "contact_recall"), 0.0);
+  const auto summary = ReadJsonFile(out_store / "summary.json");
+  EXPECT_EQ(summary["coverage"]["m"]["covered"], 3);
+  EXPECT_EQ(summary["config"]["smplx_model"], mq.path.string());
+}
+
+// Bad entries are refused one by one at import, naming the file and line (or mesh file), and
+// nothing of a refused entry reaches the store; the good ones are kept.
+TEST(Predictions, ImportRefusesNanAndWrongVertexCountsNamingTheEntryAndKeepsNothingOfThem) {
+  const PredStore s("import_refused", 3);
+  const int nv = s.human.NumVertices();
+  nlohmann::json good = PoseEntry(PredStore::Name(1), s.gt[1]);
+  good["frame"] = "body";
+  good["contact_vertices"] = std::vector<int>(nv, 0);
+  nlohmann::json nan_human = PoseEntry(PredStore::Name(0), s.gt[0]);
+  nan_human["frame"] = "body";
+  nan_human["smplx"] = {{"root_pose", {0.1, 0.2, 0.3}}};
+  std::string line0 = nan_human.dump();
+  line0.replace(line0.find("0.2"), 3, "NaN");  // Python's json.dumps of float('nan')
+  const fs::path f = s.root / "bad.jsonl";
+  WriteFileAtomic(f, line0 + "\n" + good.dump() + "\n");
+  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
+  EXPECT_EQ(imp.status, 3) << imp.output;
+  EXPECT_THAT(imp.output, HasSubstr(f.string() + ":1: smplx: key 'root_pose'"));
+  EXPECT_THAT(imp.output, HasSubstr("(sample toys/s0)"));
+  EXPECT_THAT(imp.output, HasSubstr("\"poses\": 1"));
+  EXPECT_THAT(imp.output, HasSubstr("\"contact_vertices\": 1"));
+  // A posed-mesh folder whose mesh has the wrong vertex count.
+  const fs::path meshes = s.root / "meshes";
+  mesh::WriteMesh(meshes / "toys" / "s2" / "object_mesh.obj", mesh::MakeIcosphere(1, 0.1));
+  const RunResult imp2 =
+      RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), meshes.string()));
+  EXPECT_EQ(imp2.status, 3) << imp2.output;
+  EXPECT_THAT(imp2.output, HasSubstr((meshes / "toys" / "s2" / "object_mesh.obj").string() + ": wrong vertex count"));
+  EXPECT_THAT(imp2.output, HasSubstr("\"poses\": 0"));
+  store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
+  for (int i : {0, 2}) {
+    EXPECT_FALSE(st.LatestPose(PredStore::Name(i), "m").has_value()) << i;
+    EXPECT_FALSE(store::LatestStagePrediction(st, PredStore::Name(i), "m").has_value()) << i;
+  }
+  EXPECT_TRUE(st.LatestPose(PredStore::Name(1), "m").has_value());
+  EXPECT_EQ(store::LatestStagePrediction(st, PredStore::Name(1), "m")->contact_vertex_count, nv);
 }
 
 TEST(Predictions, SymmetricObjectTurnedByItsSymmetryScoresZeroOnlyWithSymmetry) {
