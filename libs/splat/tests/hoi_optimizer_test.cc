@@ -120,6 +120,14 @@ TEST(HoiOptimizer, CancelStopsBeforeTheNextIteration) {
   EXPECT_EQ(r.losses.size(), 7u);
   EXPECT_GT((r.delta.translation).norm(), 0.0);  // seven iterations moved the object
   EXPECT_EQ(r.render_final.size(), cv::Size(128, 96));
+  // The summary says so.
+  EXPECT_EQ(r.summary.termination, OptimizerSummary::Termination::kCancelled);
+  EXPECT_EQ(r.summary.message, "cancelled before iteration 8 of 40");
+  EXPECT_EQ(r.summary.stages[0].iterations, 7);
+  EXPECT_EQ(r.summary.stages[0].iterations_planned, 40);
+  EXPECT_EQ(r.summary.stages[1].iterations, 0);
+  EXPECT_TRUE(r.summary.stages[1].final_terms.empty());
+  EXPECT_EQ(r.summary.stages[0].final_terms, r.losses.back().terms);
 
   CancelToken before;
   before.Cancel();
@@ -132,6 +140,44 @@ TEST(HoiOptimizer, CancelStopsBeforeTheNextIteration) {
   EXPECT_LT((none.delta.translation).norm(), 1e-12);
   EXPECT_LT((none.delta.rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   EXPECT_DOUBLE_EQ(none.delta.scale, 1.0);
+  EXPECT_EQ(none.summary.stages[0].iterations, 0);
+  EXPECT_EQ(none.summary.ToJson()["termination"], "cancelled");
+}
+
+// The summary of a whole run (both stages): per stage the iterations and the first and last
+// iteration's terms, the Gaussians, the contact source, and times that add up.
+TEST(HoiOptimizer, SummaryReportsEachStage) {
+  const Scene s = MakeScene();
+  OptimizerInput in = InputFor(s);
+  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.03, 0.02, 0), 1.0});
+  nlohmann::json config = SmallConfig();
+  config["iterations"]["stage1"] = 6;
+  config["iterations"]["stage2"] = 4;
+  const OptimizerResult r = OptimizeHoi(in, config);
+  const OptimizerSummary& sum = r.summary;
+  EXPECT_EQ(sum.termination, OptimizerSummary::Termination::kCompleted);
+  EXPECT_EQ(sum.message, "all 10 iterations run");
+  EXPECT_EQ(sum.stages[0].iterations, 6);
+  EXPECT_EQ(sum.stages[1].iterations, 4);
+  EXPECT_EQ(sum.stages[0].initial_terms, r.losses[0].terms);
+  EXPECT_EQ(sum.stages[0].final_terms, r.losses[5].terms);
+  EXPECT_EQ(sum.stages[1].initial_terms, r.losses[6].terms);
+  EXPECT_EQ(sum.stages[1].final_terms, r.losses[9].terms);
+  EXPECT_EQ(sum.stages[0].final_terms.count("collision"), 0u);  // HOI terms in stage 2 only
+  EXPECT_EQ(sum.stages[1].final_terms.count("collision"), 1u);
+  EXPECT_EQ(sum.num_human_gaussians, s.human.NumVertices());
+  EXPECT_EQ(sum.num_object_gaussians, 1000);
+  EXPECT_EQ(sum.contact_source, "predicted");
+  EXPECT_EQ(sum.contact_region_vertices, r.contact_region_vertices);
+  EXPECT_FALSE(sum.body_pose_corrected);
+  EXPECT_GT(sum.stages[0].seconds, 0.0);
+  EXPECT_GT(sum.stages[1].seconds, 0.0);
+  EXPECT_LE(sum.setup_seconds + sum.stages[0].seconds + sum.stages[1].seconds, sum.total_seconds);
+  EXPECT_EQ(sum.total_seconds, r.seconds);
+  const nlohmann::json j = sum.ToJson();
+  EXPECT_EQ(j["stages"][1]["iterations"], 4);
+  EXPECT_EQ(j["stages"][0]["final_terms"]["total"].get<double>(), r.losses[5].terms.at("total"));
+  EXPECT_NE(sum.BriefReport().find("stage 2: 4/4 iterations"), std::string::npos) << sum.BriefReport();
 }
 
 // The ball partly BEHIND the "human" (a dense ellipsoid, one Gaussian per vertex like the

@@ -119,6 +119,39 @@ double ContactDepthOffset(const geometry::Points& human, const std::vector<std::
                           const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
                           double step_m, double tolerance_m);
 
+// What a run did, after Ceres's Solver::Summary: per stage the iterations planned and run, the
+// weighted loss terms of its first and last iteration and its wall time; why the run stopped;
+// the Gaussians; the contact region used. Timings vary between runs; everything else is a
+// function of the input and the options.
+struct OptimizerSummary {
+  struct Stage {
+    int iterations_planned = 0;  // iterations.stage1 / stage2
+    int iterations = 0;          // run (fewer when cancelled)
+    // IterationLosses::terms (weighted, "total" included) of the stage's first and last
+    // iteration run; empty when none ran.
+    std::map<std::string, double> initial_terms, final_terms;
+    double seconds = 0;  // wall time of the stage's iterations
+  };
+  enum class Termination { kCompleted, kCancelled };
+  Termination termination = Termination::kCompleted;
+  std::string message;  // "all 160 iterations run", "cancelled before iteration 42 of 160"
+  Stage stages[2];      // stage 1 (render terms), stage 2 (render + HOI terms)
+  double setup_seconds = 0;  // checks, targets, Gaussian init, spill calibration, depth init
+  double total_seconds = 0;  // the whole call (OptimizerResult::seconds)
+  int num_human_gaussians = 0, num_object_gaussians = 0;
+  std::string contact_source;       // as OptimizerResult::contact_source
+  int contact_region_vertices = 0;  // as OptimizerResult::contact_region_vertices
+  double depth_init_m = 0;          // as OptimizerResult::depth_init_m
+  bool depth_init_applied = false;
+  bool body_pose_corrected = false;  // SMPL-X body-pose corrections were learned
+
+  // One line: iterations, termination, total loss first → last per stage, contact source, seconds.
+  std::string BriefReport() const;
+  // Every field; stages as {"iterations_planned", "iterations", "initial_terms", "final_terms",
+  // "seconds"}, termination "completed" or "cancelled".
+  nlohmann::json ToJson() const;
+};
+
 struct OptimizerResult {
   // Similarity from the initial object pose to the optimised one (working frame):
   // optimised = delta · initial.
@@ -147,6 +180,7 @@ struct OptimizerResult {
   geometry::Points human_vertices;
   bool cancelled = false;
   double seconds = 0;
+  OptimizerSummary summary;  // the run in figures (its contact and depth-init fields repeat the ones above)
 };
 
 // Runs the optimizer. Throws hoi::Error on invalid inputs (sizes, empty masks) and on options
