@@ -92,7 +92,8 @@ int main(int argc, char** argv) {
       "contact parts marked by an annotator "
       "(never the parts a run wrote) when it has them and a part map matches the human mesh, else the "
       "predicted Gaussian region; annotated and both require them (the sample fails otherwise), predicted "
-      "ignores them. result.json records the source used. Runs headless."};
+      "ignores them. result.json records the source used and the run's summary (per stage the iterations run, the "
+      "first and last iteration's loss terms and seconds; why it stopped). Runs headless."};
   std::string store_path, out_dir, preset = "full", config_file, from_stage = hoi::store::kStageCoarse,
                           stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,
                           smplx_model_path, log_level = "info";
@@ -307,7 +308,8 @@ int main(int argc, char** argv) {
                             {"contact_region_vertices", r.contact_region_vertices},
                             {"depth_init_m", r.depth_init_applied ? nlohmann::json(r.depth_init_m) : nlohmann::json()},
                             {"annotated_contact", AnnotatedContactJson(annotated, !in.annotated_contact_parts.empty())},
-                            {"seconds", r.seconds}, {"cancelled", r.cancelled}});
+                            {"seconds", r.seconds}, {"cancelled", r.cancelled},
+                            {"summary", r.summary.ToJson()}});
         const hoi::store::Author author = hoi::store::Author::Run(run_id);
         st.WriteTransaction([&] {
           st.AddPose(name, stage, pose, author, start->mesh_version);

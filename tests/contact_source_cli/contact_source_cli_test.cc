@@ -124,6 +124,13 @@ TEST_F(ContactSourceCli, WithoutAnAnnotationAutoIsPredicted) {
   const nlohmann::json r = hoi::ReadJsonFile(Root() / "auto" / name / "result.json");
   EXPECT_EQ(r["contact_source"], "predicted");
   EXPECT_TRUE(r["annotated_contact"].is_null());
+  // The run's summary: both stages as configured, the last stage-2 total the final_loss.
+  EXPECT_EQ(r["summary"]["termination"], "completed");
+  EXPECT_EQ(r["summary"]["stages"][0]["iterations"], 8);
+  EXPECT_EQ(r["summary"]["stages"][1]["iterations"], 4);
+  EXPECT_EQ(r["summary"]["contact_source"], "predicted");
+  EXPECT_EQ(r["summary"]["num_object_gaussians"], 300);
+  EXPECT_GT(r["summary"]["stages"][1]["final_terms"]["total"].get<double>(), 0.0);
   EXPECT_EQ(Shell(fmt::format("{} --out {} --stage opt_annotated --set hoi_loss.contact.source=annotated", common,
                               (Root() / "annotated").string())),
             1);
