@@ -7,7 +7,6 @@
 // report); the image-rendered arm test in libs/splat shows the MPVPE reduction.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,12 +17,13 @@
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/body_pose.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_body_pose_cli_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 int Shell(const std::string& cmd) {
   fs::create_directories(Root());

@@ -6,7 +6,6 @@
 // naming it. result.json records the source used.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -16,12 +15,13 @@
 #include "hoi/body/part_map.h"
 #include "hoi/core/file.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_contact_source_cli_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 int Shell(const std::string& cmd) {
   fs::create_directories(Root());

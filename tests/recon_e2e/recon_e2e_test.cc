@@ -5,7 +5,6 @@
 // the coarse stage usually is, and both samples back in the filter queue as undecided.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -23,6 +22,7 @@
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 using hoi::geometry::Sim3;
@@ -30,7 +30,7 @@ using nlohmann::json;
 
 namespace {
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_recon_e2e_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 int Shell(const std::string& cmd, const std::string& log = "last.log") {
   fs::create_directories(Root());

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -15,6 +14,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/testing/present.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 
@@ -22,7 +22,7 @@ namespace {
 
 using hoi::testing::Present;
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_synth_e2e_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 fs::path Tmp(const std::string& name) {
   const fs::path p = Root() / name;

@@ -11,6 +11,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/npz.h"
+#include "hoi/core/temp_dir.h"
 #include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
@@ -29,10 +30,10 @@ const SmplxModel& Mannequin() {
 }
 
 TEST(Mannequin, IsDeterministic) {
-  const fs::path other = fs::temp_directory_path() / ("hoi_mannequin_again_" + NewId() + ".npz");
+  const ScopedTempDir tmp("hoi_mannequin_again");
+  const fs::path other = tmp / "again.npz";
   WriteMannequinModel(other);
   EXPECT_EQ(ReadFileToString(MannequinPath()), ReadFileToString(other));
-  fs::remove(other);
 }
 
 TEST(Mannequin, HasTheRealKeyLayout) {

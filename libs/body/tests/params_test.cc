@@ -8,20 +8,15 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/test_data.h"
 
 namespace fs = std::filesystem;
 
 namespace hoi::body {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using hoi::testing::ErrorOf;
 
 nlohmann::json Row(int n, double start) {
   nlohmann::json r = nlohmann::json::array();
@@ -100,8 +95,8 @@ TEST(BackFacing, CubeSeenFromAbove) {
 }
 
 TEST(BackFacing, SheepSampleMatchesTheExpectedCount) {
-  const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep";
-  if (!fs::exists(dir / "h_mesh.obj")) GTEST_SKIP() << "shared test data absent: " << dir;
+  const fs::path dir = hoi::testing::TestData("open3dhoi/sheep");
+  HOI_SKIP_WITHOUT_TEST_DATA(dir / "h_mesh.obj");
   const mesh::TriangleMesh m = mesh::ReadMesh(dir / "h_mesh.obj");
   ASSERT_EQ(m.NumVertices(), 10475);
   const Eigen::Vector3d cam_trans = CamTranslation(ReadJsonFile(dir / "smplx_parameters.json"));

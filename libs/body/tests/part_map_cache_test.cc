@@ -7,6 +7,7 @@
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::body {
 namespace {
@@ -14,7 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 const SmplxModel& Synthetic() {
-  static const SmplxModel m = SmplxModel::Load(fs::path(HOI_TESTDATA_DIR) / "smplx" / "model_stored.npz");
+  static const SmplxModel m = SmplxModel::Load(hoi::testing::TestData("smplx") / "model_stored.npz");
   return m;
 }
 

@@ -11,6 +11,8 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
+#include "hoi/testing/test_data.h"
+#include "hoi/testing/temp_dirs.h"
 #include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
@@ -18,21 +20,12 @@ namespace fs = std::filesystem;
 namespace hoi::body {
 namespace {
 
-fs::path TempDir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("hoi_partmap_test_" + NewId());
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
-
 const SmplxModel& MannequinModel() {
   static const SmplxModel m = SmplxModel::Load(testing::CachedMannequinPath());
   return m;
 }
 
-fs::path SyntheticPath() { return fs::path(HOI_TESTDATA_DIR) / "smplx" / "model_stored.npz"; }
+fs::path SyntheticPath() { return hoi::testing::TestData("smplx") / "model_stored.npz"; }
 
 // Number of connected pieces of a vertex set over mesh edges.
 int Pieces(const std::vector<int>& verts, const Faces& faces, int nv) {
@@ -156,7 +149,7 @@ TEST(PartMap, NeighboursFollowTheMeshEdges) {
 }
 
 TEST(PartMap, SyntheticModelPartsAreConnectedAndInPlace) {
-  if (!fs::exists(SyntheticPath())) GTEST_SKIP() << "shared test data absent: " << SyntheticPath();
+  HOI_SKIP_WITHOUT_TEST_DATA(SyntheticPath());
   const SmplxModel model = SmplxModel::Load(SyntheticPath());
   const PartMap map = BuildPartMap(model);
   // 280 vertices, 4-vertex rings per joint: the face has too few vertices for every face
@@ -166,16 +159,16 @@ TEST(PartMap, SyntheticModelPartsAreConnectedAndInPlace) {
 
 TEST(PartMap, JsonRoundTripAndErrors) {
   const PartMap map = BuildPartMap(MannequinModel());
-  const fs::path p = TempDir() / "parts.json";
+  const fs::path p = hoi::testing::ProcessTempDir() / "parts.json";
   WritePartMap(p, map);
   const PartMap back = ReadPartMap(p);
   EXPECT_EQ(back.version, map.version);
   EXPECT_EQ(back.part_of_vertex, map.part_of_vertex);
   nlohmann::json j = ReadJsonFile(p);
   j["parts"][3]["vertices"].push_back(j["parts"][4]["vertices"][0]);
-  WriteJsonFile(TempDir() / "dup.json", j);
+  WriteJsonFile(hoi::testing::ProcessTempDir() / "dup.json", j);
   try {
-    ReadPartMap(TempDir() / "dup.json");
+    ReadPartMap(hoi::testing::ProcessTempDir() / "dup.json");
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("dup.json: vertex"), std::string::npos) << e.what();

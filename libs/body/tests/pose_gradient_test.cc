@@ -7,6 +7,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/testing/test_data.h"
 #include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
@@ -135,7 +136,7 @@ TEST(PoseGradient, MannequinAtZeroAndNearPiRotations) {
 }
 
 TEST(PoseGradient, SharedSyntheticModelMatchesCentralDifferences) {
-  const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "smplx";
+  const fs::path dir = hoi::testing::TestData("smplx");
   if (!fs::exists(dir / "cases.json")) GTEST_SKIP() << "no shared SMPL-X test model at " << dir;
   const nlohmann::json cases = ReadJsonFile(dir / "cases.json");
   const SmplxModel m = SmplxModel::Load(dir / cases["model"]["deflate"].get<std::string>());

@@ -11,15 +11,18 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/npz.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/test_data.h"
+#include "hoi/core/temp_dir.h"
 
 namespace fs = std::filesystem;
 
 namespace hoi::body {
 namespace {
 
-fs::path SmplxDir() { return fs::path(HOI_TESTDATA_DIR) / "smplx"; }
-bool HaveData() { return fs::exists(SmplxDir() / "cases.json"); }
+using hoi::testing::ErrorOf;
 
+fs::path SmplxDir() { return hoi::testing::TestData("smplx"); }
 const nlohmann::json& Cases() {
   static const nlohmann::json j = ReadJsonFile(SmplxDir() / "cases.json");
   return j;
@@ -43,25 +46,10 @@ double MaxAbsDiff(const Points& got, const nlohmann::json& expected) {
   return m;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("hoi_body_test_" + name + "_" + NewId());
-  fs::create_directories(d);
-  return d;
-}
-
 class ReferenceCases : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ReferenceCases, MatchesOfficialImplementation) {
-  if (!HaveData()) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
+  HOI_SKIP_WITHOUT_TEST_DATA(SmplxDir() / "cases.json");
   const SmplxModel& model = Model(GetParam());
   EXPECT_EQ(model.NumVertices(), 280);
   EXPECT_EQ(model.NumShapeColumns(), 300);
@@ -92,7 +80,7 @@ TEST_P(ReferenceCases, MatchesOfficialImplementation) {
 INSTANTIATE_TEST_SUITE_P(StoredAndDeflate, ReferenceCases, ::testing::Values("stored", "deflate"));
 
 TEST(SmplxModel, JointTransformsMoveRestJointsToPosedJoints) {
-  if (!HaveData()) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
+  HOI_SKIP_WITHOUT_TEST_DATA(SmplxDir() / "cases.json");
   const SmplxModel& model = Model("stored");
   const auto& c = Cases()["cases"][3];  // a_typical
   SmplxParams p = ParamsFromJson(c["inputs"]);
@@ -107,7 +95,7 @@ TEST(SmplxModel, JointTransformsMoveRestJointsToPosedJoints) {
 }
 
 TEST(SmplxModel, PoseBlendShapesCanBeSwitchedOff) {
-  if (!HaveData()) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
+  HOI_SKIP_WITHOUT_TEST_DATA(SmplxDir() / "cases.json");
   const SmplxModel& model = Model("stored");
   const SmplxParams p = ParamsFromJson(Cases()["cases"][3]["inputs"]);
   ForwardOptions with, without;
@@ -118,7 +106,7 @@ TEST(SmplxModel, PoseBlendShapesCanBeSwitchedOff) {
 }
 
 TEST(SmplxModel, RejectsNonFiniteParametersNamingThem) {
-  if (!HaveData()) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
+  HOI_SKIP_WITHOUT_TEST_DATA(SmplxDir() / "cases.json");
   const SmplxModel& model = Model("stored");
   SmplxParams p;
   p.body_pose[17] = std::nan("");
@@ -153,8 +141,9 @@ fs::path ModifiedModel(const fs::path& dir, const std::string& drop, const std::
 }
 
 TEST(SmplxModelLoad, ErrorsNameFileAndKey) {
-  if (!HaveData()) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
-  const fs::path dir = TempDir("load");
+  HOI_SKIP_WITHOUT_TEST_DATA(SmplxDir() / "cases.json");
+  const ScopedTempDir tmp("hoi_body_test_load");
+  const fs::path& dir = tmp.path();
   // Missing key.
   fs::path p = ModifiedModel(dir, "posedirs");
   std::string e = ErrorOf([&] { SmplxModel::Load(p); });

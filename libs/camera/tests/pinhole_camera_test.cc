@@ -9,21 +9,16 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::camera {
 namespace {
 
+using hoi::testing::ErrorOf;
+
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const hoi::Error& e) {
-    return e.what();
-  }
-  return "(no hoi::Error thrown)";
-}
 
 PinholeCamera TestCamera() {
   PinholeCamera cam;
@@ -120,16 +115,16 @@ TEST(PinholeCameraTest, ValidateRejectsBadValues) {
   EXPECT_NO_THROW(cam.Validate("cam"));
   PinholeCamera bad = cam;
   bad.fx = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THAT(Message([&] { bad.Validate("sample 7"); }), HasSubstr("sample 7"));
+  EXPECT_THAT(ErrorOf([&] { bad.Validate("sample 7"); }), HasSubstr("sample 7"));
   bad = cam;
   bad.fy = -1;
   EXPECT_THROW(bad.Validate("x"), hoi::Error);
   bad = cam;
   bad.width = 0;
-  EXPECT_THAT(Message([&] { bad.Validate("x"); }), HasSubstr("size"));
+  EXPECT_THAT(ErrorOf([&] { bad.Validate("x"); }), HasSubstr("size"));
   bad = cam;
   bad.cam_from_world_rotation(0, 0) = 2;
-  EXPECT_THAT(Message([&] { bad.Validate("x"); }), HasSubstr("rotation"));
+  EXPECT_THAT(ErrorOf([&] { bad.Validate("x"); }), HasSubstr("rotation"));
   bad = cam;
   bad.cy = std::numeric_limits<double>::infinity();
   EXPECT_THROW(bad.Validate("x"), hoi::Error);
@@ -149,10 +144,10 @@ TEST(PinholeCameraTest, JsonRoundTrip) {
   EXPECT_EQ((back.cam_from_world_translation - cam.cam_from_world_translation).norm(), 0.0);
   nlohmann::json broken = j;
   broken.erase("fx");
-  EXPECT_THAT(Message([&] { CameraFromJson(broken); }), HasSubstr("'fx'"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromJson(broken); }), HasSubstr("'fx'"));
   broken = j;
   broken["width"] = "wide";
-  EXPECT_THAT(Message([&] { CameraFromJson(broken); }), HasSubstr("'width'"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromJson(broken); }), HasSubstr("'width'"));
 }
 
 TEST(PinholeCameraTest, FromSmplxParametersAcceptsListWrappedValues) {
@@ -172,13 +167,13 @@ TEST(PinholeCameraTest, FromSmplxParametersAcceptsListWrappedValues) {
   EXPECT_DOUBLE_EQ(b.cy, 80.0);
   EXPECT_EQ(b.width, 256);
   const nlohmann::json missing = {{"focal", {1000, 1000}}};
-  const std::string msg = Message([&] { CameraFromSmplxParameters(missing, 10, 10, "s/smplx.json"); });
+  const std::string msg = ErrorOf([&] { CameraFromSmplxParameters(missing, 10, 10, "s/smplx.json"); });
   EXPECT_THAT(msg, HasSubstr("s/smplx.json"));
   EXPECT_THAT(msg, HasSubstr("'princpt'"));
   const nlohmann::json nan = nlohmann::json::parse(R"({"focal": [null, 1000], "princpt": [1, 2]})");
-  EXPECT_THAT(Message([&] { CameraFromSmplxParameters(nan, 10, 10); }), HasSubstr("'focal'"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromSmplxParameters(nan, 10, 10); }), HasSubstr("'focal'"));
   const nlohmann::json three = nlohmann::json::parse(R"({"focal": [1, 2, 3], "princpt": [1, 2]})");
-  EXPECT_THAT(Message([&] { CameraFromSmplxParameters(three, 10, 10); }), HasSubstr("2 numbers"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromSmplxParameters(three, 10, 10); }), HasSubstr("2 numbers"));
 }
 
 TEST_F(CameraFileTest, FromCalibrationAndExtrinsic) {
@@ -201,39 +196,39 @@ TEST_F(CameraFileTest, FromCalibrationAndExtrinsic) {
 TEST_F(CameraFileTest, CalibrationErrorsNameFileAndKey) {
   const fs::path ext = Write("extrinsic.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0,0,0]})");
   const fs::path no_k = Write("cal_nok.json", R"({"k": [[1000, 0, 320], [0, 1000, 240], [0, 0, 1]]})");
-  std::string msg = Message([&] { CameraFromCalibration(no_k, ext, 640, 480); });
+  std::string msg = ErrorOf([&] { CameraFromCalibration(no_k, ext, 640, 480); });
   EXPECT_THAT(msg, HasSubstr("cal_nok.json"));
   EXPECT_THAT(msg, HasSubstr("'K'"));
   const fs::path nan = Write("cal_nan.json", R"({"K": [[NaN, 0, 320], [0, 1000, 240], [0, 0, 1]]})");
-  EXPECT_THAT(Message([&] { CameraFromCalibration(nan, ext, 640, 480); }), HasSubstr("cal_nan.json"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(nan, ext, 640, 480); }), HasSubstr("cal_nan.json"));
   const fs::path null_k = Write("cal_null.json", R"({"K": [[null, 0, 320], [0, 1000, 240], [0, 0, 1]]})");
-  msg = Message([&] { CameraFromCalibration(null_k, ext, 640, 480); });
+  msg = ErrorOf([&] { CameraFromCalibration(null_k, ext, 640, 480); });
   EXPECT_THAT(msg, HasSubstr("cal_null.json"));
   EXPECT_THAT(msg, HasSubstr("'K'"));
   const fs::path shape = Write("cal_shape.json", R"({"K": [[1000, 0], [0, 1000]]})");
-  EXPECT_THAT(Message([&] { CameraFromCalibration(shape, ext, 640, 480); }), HasSubstr("3×3"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(shape, ext, 640, 480); }), HasSubstr("3×3"));
   const fs::path bad_json = Write("cal_bad.json", R"({"K": [[1000, 0, 320], )");
-  EXPECT_THAT(Message([&] { CameraFromCalibration(bad_json, ext, 640, 480); }), HasSubstr("cal_bad.json"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(bad_json, ext, 640, 480); }), HasSubstr("cal_bad.json"));
   const fs::path good = Write("calibration.json", R"({"K": [[1000, 0, 320], [0, 1000, 240], [0, 0, 1]]})");
-  EXPECT_THAT(Message([&] { CameraFromCalibration(dir_ / "absent.json", ext, 640, 480); }),
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(dir_ / "absent.json", ext, 640, 480); }),
               HasSubstr("absent.json"));
-  EXPECT_THAT(Message([&] { CameraFromCalibration(good, dir_ / "no_ext.json", 640, 480); }),
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, dir_ / "no_ext.json", 640, 480); }),
               HasSubstr("no_ext.json"));
   const fs::path no_t = Write("ext_not.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]]})");
-  msg = Message([&] { CameraFromCalibration(good, no_t, 640, 480); });
+  msg = ErrorOf([&] { CameraFromCalibration(good, no_t, 640, 480); });
   EXPECT_THAT(msg, HasSubstr("ext_not.json"));
   EXPECT_THAT(msg, HasSubstr("'translation'"));
   const fs::path not_rot = Write("ext_rot.json", R"({"rotation": [[2,0,0],[0,1,0],[0,0,1]], "translation": [0,0,0]})");
-  msg = Message([&] { CameraFromCalibration(good, not_rot, 640, 480); });
+  msg = ErrorOf([&] { CameraFromCalibration(good, not_rot, 640, 480); });
   EXPECT_THAT(msg, HasSubstr("ext_rot.json"));
   EXPECT_THAT(msg, HasSubstr("'rotation'"));
   const fs::path nan_t = Write("ext_nan.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0, "NaN", 0]})");
-  EXPECT_THAT(Message([&] { CameraFromCalibration(good, nan_t, 640, 480); }), HasSubstr("'translation'"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, nan_t, 640, 480); }), HasSubstr("'translation'"));
 }
 
 TEST(PinholeCameraSheepTest, SheepCalibrationMatchesSmplxParameters) {
-  const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep";
-  if (!fs::exists(dir / "calibration.json")) GTEST_SKIP() << "shared test data absent: " << dir;
+  const fs::path dir = hoi::testing::TestData("open3dhoi/sheep");
+  HOI_SKIP_WITHOUT_TEST_DATA(dir / "calibration.json");
   const PinholeCamera cal = CameraFromCalibration(dir / "calibration.json", dir / "extrinsic.json", 800, 426);
   EXPECT_NEAR(cal.fx, 9838.867, 1e-3);
   EXPECT_NEAR(cal.fy, 9838.867, 1e-3);

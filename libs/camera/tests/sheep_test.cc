@@ -10,6 +10,7 @@
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::camera {
 namespace {
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 class SheepTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep";
+    const fs::path dir = hoi::testing::TestData("open3dhoi/sheep");
     if (!fs::exists(dir / "h_mesh.obj")) return;
     auto* d = new Data;
     d->camera = CameraFromCalibration(dir / "calibration.json", dir / "extrinsic.json", 800, 426);
@@ -40,7 +41,7 @@ class SheepTest : public ::testing::Test {
     data_ = nullptr;
   }
   void SetUp() override {
-    if (data_ == nullptr) GTEST_SKIP() << "shared test data absent: " << HOI_TESTDATA_DIR << "/open3dhoi/sheep";
+    HOI_SKIP_WITHOUT_TEST_DATA(hoi::testing::TestData("open3dhoi/sheep/h_mesh.obj"));  // else data_ is loaded
   }
   struct Data {
     PinholeCamera camera;
@@ -121,7 +122,7 @@ TEST_F(SheepTest, RescaledCameraGivesConsistentSilhouette) {
 }
 
 TEST_F(SheepTest, ShadedRenderAndWireframe) {
-  const cv::Mat bg = image::ReadRgb(fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep/image.jpg");
+  const cv::Mat bg = image::ReadRgb(hoi::testing::TestData("open3dhoi/sheep/image.jpg"));
   const cv::Mat shaded = RenderShaded(data_->camera, {&data_->human, &data_->annotated}, bg,
                                       {cv::Vec3b(180, 180, 220)}, 1.0);
   const MultiRasterBuffers rb = RasterizeMany(data_->camera, {&data_->human, &data_->annotated});

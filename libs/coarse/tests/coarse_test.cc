@@ -2,7 +2,6 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -14,6 +13,7 @@
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/synth/scene.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 using namespace hoi::coarse;
@@ -83,7 +83,7 @@ CoarseInput ExactDepthInput(const Loaded& l, hoi::camera::MultiRasterBuffers* bu
 class CoarseOnSynth : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("hoi_coarse_test_" + std::to_string(::getpid()));
+    dir_ = hoi::testing::ProcessTempDir() / "dataset";
     fs::remove_all(dir_);
     hoi::synth::SynthOptions o;
     o.count = 6;

@@ -11,22 +11,17 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/test_data.h"
 
 namespace fs = std::filesystem;
 
 namespace hoi {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using hoi::testing::ErrorOf;
 
-fs::path SmplxDir() { return fs::path(HOI_TESTDATA_DIR) / "smplx"; }
+fs::path SmplxDir() { return hoi::testing::TestData("smplx"); }
 
 TEST(Npy, RoundTripKeepsTypeShapeAndValues) {
   const std::vector<double> v = {1.5, -2.25, 3.0, 1e-300, 7.0, 8.0};
@@ -176,7 +171,7 @@ TEST(Npz, ErrorsNameFileAndKey) {
 }
 
 TEST(Npz, ReadsNumpyStoredAndDeflateArchives) {
-  if (!fs::exists(SmplxDir() / "model_stored.npz")) GTEST_SKIP() << "shared test data absent: " << SmplxDir();
+  HOI_SKIP_WITHOUT_TEST_DATA(SmplxDir() / "model_stored.npz");
   const NpzFile stored = NpzFile::Read(SmplxDir() / "model_stored.npz");
   const NpzFile deflate = NpzFile::Read(SmplxDir() / "model_deflate.npz");
   EXPECT_EQ(stored.Keys().size(), 20u);  // 22 entries, 2 pickled object arrays skipped

@@ -13,9 +13,13 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::image {
 namespace {
+
+using hoi::testing::ErrorOf;
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -31,15 +35,6 @@ cv::Mat DiscMask(int w, int h) {
   cv::Mat m(h, w, CV_8UC1, cv::Scalar(0));
   cv::circle(m, cv::Point(w / 2, h / 2), std::min(w, h) / 3, cv::Scalar(255), cv::FILLED);
   return m;
-}
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const hoi::Error& e) {
-    return e.what();
-  }
-  return "(no hoi::Error thrown)";
 }
 
 TEST_F(ImageTest, RgbRoundTripKeepsChannelOrder) {
@@ -117,7 +112,7 @@ TEST_F(ImageTest, ThresholdIsStrictlyAbove127) {
 TEST_F(ImageTest, WrongSizeMaskNamesFileAndBothSizes) {
   const fs::path p = dir_ / "object_mask.png";
   WriteImage(p, DiscMask(30, 20));
-  const std::string msg = Message([&] { ReadMask(p, 800, 426); });
+  const std::string msg = ErrorOf([&] { ReadMask(p, 800, 426); });
   EXPECT_THAT(msg, HasSubstr("object_mask.png"));
   EXPECT_THAT(msg, HasSubstr("30x20"));
   EXPECT_THAT(msg, HasSubstr("800x426"));
@@ -126,29 +121,29 @@ TEST_F(ImageTest, WrongSizeMaskNamesFileAndBothSizes) {
 
 TEST_F(ImageTest, MissingFileIsNamed) {
   const fs::path p = dir_ / "nope.png";
-  const std::string msg = Message([&] { ReadRgb(p); });
+  const std::string msg = ErrorOf([&] { ReadRgb(p); });
   EXPECT_THAT(msg, HasSubstr("nope.png"));
   EXPECT_THAT(msg, HasSubstr("not found"));
-  EXPECT_THAT(Message([&] { ReadMask(p); }), HasSubstr("nope.png"));
-  EXPECT_THAT(Message([&] { ReadDepth(p); }), HasSubstr("nope.png"));
+  EXPECT_THAT(ErrorOf([&] { ReadMask(p); }), HasSubstr("nope.png"));
+  EXPECT_THAT(ErrorOf([&] { ReadDepth(p); }), HasSubstr("nope.png"));
 }
 
 TEST_F(ImageTest, UndecodableFileIsNamed) {
   const fs::path p = dir_ / "garbage.png";
   WriteFileAtomic(p, "this is not an image at all, just text");
-  const std::string msg = Message([&] { ReadRgb(p); });
+  const std::string msg = ErrorOf([&] { ReadRgb(p); });
   EXPECT_THAT(msg, HasSubstr("garbage.png"));
   EXPECT_THAT(msg, HasSubstr("cannot decode"));
-  EXPECT_THAT(Message([&] { ReadMask(p); }), HasSubstr("cannot decode"));
+  EXPECT_THAT(ErrorOf([&] { ReadMask(p); }), HasSubstr("cannot decode"));
   // A truncated PNG (valid signature, half the data) is reported as well.
   std::vector<std::uint8_t> png;
   ASSERT_TRUE(cv::imencode(".png", DiscMask(64, 64), png));
   const fs::path t = dir_ / "truncated.png";
   WriteFileAtomic(t, std::string_view(reinterpret_cast<const char*>(png.data()), 40));
-  EXPECT_THAT(Message([&] { ReadMask(t); }), HasSubstr("truncated.png"));
+  EXPECT_THAT(ErrorOf([&] { ReadMask(t); }), HasSubstr("truncated.png"));
   const fs::path e = dir_ / "empty.png";
   WriteFileAtomic(e, "");
-  EXPECT_THAT(Message([&] { ReadRgb(e); }), HasSubstr("empty.png"));
+  EXPECT_THAT(ErrorOf([&] { ReadRgb(e); }), HasSubstr("empty.png"));
 }
 
 TEST_F(ImageTest, WriteFailureLeavesPreviousFile) {
@@ -159,7 +154,7 @@ TEST_F(ImageTest, WriteFailureLeavesPreviousFile) {
   cv::Mat bad(4, 4, CV_32FC2, cv::Scalar(0.5, 0.5));
   EXPECT_THROW(WriteImage(p, bad), hoi::Error);
   EXPECT_EQ(ReadFileToString(p), before);
-  EXPECT_THAT(Message([&] { WriteImage(dir_ / "x.gifx", DiscMask(4, 4)); }), HasSubstr("x.gifx"));
+  EXPECT_THAT(ErrorOf([&] { WriteImage(dir_ / "x.gifx", DiscMask(4, 4)); }), HasSubstr("x.gifx"));
 }
 
 TEST_F(ImageTest, DepthRoundTripMillimetres) {
@@ -183,13 +178,13 @@ TEST_F(ImageTest, DepthRoundTripMillimetres) {
   EXPECT_NEAR(ReadDepth(p, DepthEncoding{0.0001}).at<float>(0, 0), 2.8539, 1e-5);
   // Out-of-range and NaN depths are rejected and name the pixel.
   d.at<float>(1, 1) = 70.0f;
-  EXPECT_THAT(Message([&] { WriteDepth(dir_ / "bad.png", d); }), HasSubstr("(1, 1)"));
+  EXPECT_THAT(ErrorOf([&] { WriteDepth(dir_ / "bad.png", d); }), HasSubstr("(1, 1)"));
   d.at<float>(1, 1) = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THAT(Message([&] { WriteDepth(dir_ / "bad.png", d); }), HasSubstr("bad.png"));
+  EXPECT_THAT(ErrorOf([&] { WriteDepth(dir_ / "bad.png", d); }), HasSubstr("bad.png"));
   EXPECT_FALSE(fs::exists(dir_ / "bad.png"));
   // An 8-bit image is not a depth map.
   WriteImage(dir_ / "grey.png", DiscMask(4, 4));
-  EXPECT_THAT(Message([&] { ReadDepth(dir_ / "grey.png"); }), HasSubstr("16-bit"));
+  EXPECT_THAT(ErrorOf([&] { ReadDepth(dir_ / "grey.png"); }), HasSubstr("16-bit"));
 }
 
 TEST_F(ImageTest, MaskIoUAndCount) {
@@ -200,7 +195,7 @@ TEST_F(ImageTest, MaskIoUAndCount) {
   EXPECT_DOUBLE_EQ(MaskIoU(a, b), 20.0 / 100.0);
   EXPECT_DOUBLE_EQ(MaskIoU(a, a), 1.0);
   cv::Mat c(10, 11, CV_8UC1, cv::Scalar(0));
-  EXPECT_THAT(Message([&] { MaskIoU(a, c); }), HasSubstr("11x10"));
+  EXPECT_THAT(ErrorOf([&] { MaskIoU(a, c); }), HasSubstr("11x10"));
   // Foreground is value > 127: columns of exactly 127 are background, of 128 foreground.
   cv::Mat edge(10, 10, CV_8UC1, cv::Scalar(0));
   edge(cv::Rect(0, 0, 3, 10)).setTo(127);
@@ -243,8 +238,8 @@ TEST_F(ImageTest, SsimIdentityAndDegradation) {
 }
 
 TEST(ImageSheepTest, SheepPersonMaskIsJpegAndLoads) {
-  const fs::path p = fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep/person_mask.png";
-  if (!fs::exists(p)) GTEST_SKIP() << "shared test data absent: " << p;
+  const fs::path p = hoi::testing::TestData("open3dhoi/sheep/person_mask.png");
+  HOI_SKIP_WITHOUT_TEST_DATA(p);
   // It really is JPEG data (FF D8 signature) despite the name.
   const std::string bytes = ReadFileToString(p);
   ASSERT_GE(bytes.size(), 2u);
@@ -256,7 +251,7 @@ TEST(ImageSheepTest, SheepPersonMaskIsJpegAndLoads) {
   const int fg = CountForeground(m);
   EXPECT_GT(fg, 1000);
   EXPECT_LT(fg, 800 * 426 / 2);
-  cv::Mat rgb = ReadRgb(fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep/image.jpg");
+  cv::Mat rgb = ReadRgb(hoi::testing::TestData("open3dhoi/sheep/image.jpg"));
   CheckSameSize(m, rgb.cols, rgb.rows, "person_mask.png");
 }
 

@@ -7,6 +7,7 @@
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::mesh {
 namespace {
@@ -83,8 +84,8 @@ TEST(DecimateTest, BoxCornersSurviveHeavyDecimation) {
 }
 
 TEST(DecimateTest, SheepObjectTo4000Vertices) {
-  const auto path = std::filesystem::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep" / "obj_annot1.obj";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared test data absent: " << path;
+  const auto path = hoi::testing::TestData("open3dhoi/sheep") / "obj_annot1.obj";
+  HOI_SKIP_WITHOUT_TEST_DATA(path);
   const TriangleMesh m = ReadMesh(path);
   const TriangleMesh d = Decimate(m, 4000);
   EXPECT_NEAR(d.NumVertices(), 4000, 40);

@@ -11,6 +11,8 @@
 #include "hoi/mesh/obj_text.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::mesh {
 namespace {
@@ -31,18 +33,13 @@ class MeshIoTest : public ::testing::Test {
     std::ofstream(p, std::ios::binary) << text;
     return p;
   }
-  std::string ErrorOf(const fs::path& p) {
-    try {
-      ReadMesh(p);
-    } catch (const hoi::Error& e) {
-      return e.what();
-    }
-    return "";
+  static std::string ErrorOf(const fs::path& p) {
+    return hoi::testing::ErrorOf([&] { ReadMesh(p); });
   }
   fs::path dir_;
 };
 
-fs::path Sheep(const std::string& file) { return fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep" / file; }
+fs::path Sheep(const std::string& file) { return hoi::testing::TestData("open3dhoi/sheep") / file; }
 
 TriangleMesh RandomColoredMesh() {
   TriangleMesh m = MakeIcosphere(2, 0.37);
@@ -58,7 +55,7 @@ TriangleMesh RandomColoredMesh() {
 }
 
 TEST_F(MeshIoTest, ReadsSheepObjectWithColoursInFileOrder) {
-  if (!fs::exists(Sheep("obj_annot1.obj"))) GTEST_SKIP() << "shared test data absent: " << Sheep("obj_annot1.obj");
+  HOI_SKIP_WITHOUT_TEST_DATA(Sheep("obj_annot1.obj"));
   const TriangleMesh m = ReadMesh(Sheep("obj_annot1.obj"));
   EXPECT_EQ(m.NumVertices(), 20848);
   EXPECT_EQ(m.NumFaces(), 41556);
@@ -76,7 +73,7 @@ TEST_F(MeshIoTest, ReadsSheepObjectWithColoursInFileOrder) {
 }
 
 TEST_F(MeshIoTest, ReadsHumanMeshWithoutColours) {
-  if (!fs::exists(Sheep("h_mesh.obj"))) GTEST_SKIP() << "shared test data absent: " << Sheep("h_mesh.obj");
+  HOI_SKIP_WITHOUT_TEST_DATA(Sheep("h_mesh.obj"));
   const TriangleMesh m = ReadMesh(Sheep("h_mesh.obj"));
   EXPECT_EQ(m.NumVertices(), 10475);
   EXPECT_EQ(m.NumFaces(), 20908);
@@ -111,7 +108,7 @@ TEST_F(MeshIoTest, PlyRoundTripIsBitExactWithAndWithoutColours) {
 }
 
 TEST_F(MeshIoTest, SheepSurvivesObjAndPlyRoundTrip) {
-  if (!fs::exists(Sheep("obj_pcd_h_align.obj"))) GTEST_SKIP() << "shared test data absent";
+  HOI_SKIP_WITHOUT_TEST_DATA(Sheep("obj_pcd_h_align.obj"));
   const TriangleMesh m = ReadMesh(Sheep("obj_pcd_h_align.obj"));
   for (const char* name : {"s.obj", "s.ply"}) {
     WriteMesh(dir_ / name, m);
@@ -173,7 +170,7 @@ TEST_F(MeshIoTest, ObjErrorsNameFileAndLine) {
 }
 
 TEST_F(MeshIoTest, TruncatedOpen3dObjIsDetectedFromItsHeader) {
-  if (!fs::exists(Sheep("obj_annot1.obj"))) GTEST_SKIP() << "shared test data absent";
+  HOI_SKIP_WITHOUT_TEST_DATA(Sheep("obj_annot1.obj"));
   std::string text = ReadFileToString(Sheep("obj_annot1.obj"));
   // Cut at a line boundary inside the face block: every line is well-formed.
   text.resize(text.rfind('\n', text.size() / 2) + 1);

@@ -8,6 +8,7 @@
 #include "hoi/geometry/kdtree.h"
 #include "hoi/geometry/registration.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::mesh {
 namespace {
@@ -15,10 +16,8 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(RegistrationSheepTest, RecoversReadmeSimilarityWithExactCorrespondences) {
-  const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep";
-  if (!fs::exists(dir / "obj_annot1.obj") || !fs::exists(dir / "obj_pcd_h_align.obj")) {
-    GTEST_SKIP() << "shared test data absent: " << dir;
-  }
+  const fs::path dir = hoi::testing::TestData("open3dhoi/sheep");
+  for (const char* file : {"obj_annot1.obj", "obj_pcd_h_align.obj"}) HOI_SKIP_WITHOUT_TEST_DATA(dir / file);
   const TriangleMesh coarse = ReadMesh(dir / "obj_pcd_h_align.obj");
   const TriangleMesh annot = ReadMesh(dir / "obj_annot1.obj");
   geometry::RegistrationResult r;

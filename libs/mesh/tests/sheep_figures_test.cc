@@ -8,6 +8,7 @@
 #include "hoi/geometry/chamfer.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::mesh {
 namespace {
@@ -17,10 +18,8 @@ namespace fs = std::filesystem;
 class SheepFiguresTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep";
-    if (!fs::exists(dir / "h_mesh.obj") || !fs::exists(dir / "obj_annot1.obj") || !fs::exists(dir / "obj_pcd_h_align.obj")) {
-      GTEST_SKIP() << "shared test data absent: " << dir;
-    }
+    const fs::path dir = hoi::testing::TestData("open3dhoi/sheep");
+    for (const char* file : {"h_mesh.obj", "obj_annot1.obj", "obj_pcd_h_align.obj"}) HOI_SKIP_WITHOUT_TEST_DATA(dir / file);
     human_ = ReadMesh(dir / "h_mesh.obj");
     annot_ = ReadMesh(dir / "obj_annot1.obj");
     coarse_ = ReadMesh(dir / "obj_pcd_h_align.obj");

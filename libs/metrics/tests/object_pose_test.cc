@@ -8,6 +8,7 @@
 #include "hoi/mesh/primitives.h"
 #include "hoi/geometry/chamfer.h"
 #include "hoi/metrics/object_pose.h"
+#include "hoi/testing/errors.h"
 
 namespace hoi::metrics {
 namespace {
@@ -27,15 +28,7 @@ double CubeShiftOneWay(double a, double d) {
   return (leading + trailing + sides) / (6 * a * a);
 }
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using hoi::testing::ErrorOf;
 
 TEST(ObjectSize, CubeAndSphere) {
   EXPECT_NEAR(ObjectSize(mesh::MakeBox({0.5, 1.0, 2.0})), std::cbrt(1.0 * 2.0 * 4.0), 1e-12);

@@ -19,6 +19,7 @@
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
+#include "hoi/testing/test_data.h"
 
 namespace hoi::metrics {
 namespace {
@@ -26,14 +27,12 @@ namespace {
 namespace fs = std::filesystem;
 using geometry::Sim3;
 
-fs::path SheepDir() { return fs::path(HOI_TESTDATA_DIR) / "open3dhoi" / "sheep"; }
+fs::path SheepDir() { return hoi::testing::TestData("open3dhoi/sheep"); }
 
 class Sheep : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(SheepDir() / "obj_annot1.obj")) {
-      GTEST_SKIP() << "shared test data absent: " << SheepDir();
-    }
+    HOI_SKIP_WITHOUT_TEST_DATA(SheepDir() / "obj_annot1.obj");
     if (!loaded_) {
       annotated_ = mesh::ReadMesh(SheepDir() / "obj_annot1.obj");
       coarse_ = mesh::ReadMesh(SheepDir() / "obj_pcd_h_align.obj");

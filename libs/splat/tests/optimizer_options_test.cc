@@ -5,6 +5,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/splat/hoi_optimizer.h"
+#include "hoi/testing/errors.h"
 
 namespace hoi::splat {
 namespace {
@@ -12,12 +13,7 @@ namespace {
 using ::testing::HasSubstr;
 
 std::string ErrorOf(const nlohmann::json& config) {
-  try {
-    OptimizerOptions::FromJson(config);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return hoi::testing::ErrorOf([&] { OptimizerOptions::FromJson(config); });
 }
 
 TEST(OptimizerOptions, DefaultsAreTheDefaultConfiguration) {
