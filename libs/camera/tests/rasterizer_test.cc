@@ -7,6 +7,7 @@
 #include <random>
 
 #include "hoi/core/error.h"
+#include "hoi/testing/toy_scene.h"
 
 namespace hoi::camera {
 namespace {
@@ -223,12 +224,7 @@ TEST(RasterizerTest, CoverageEqualsPixelCentreTestForRandomTriangles) {
 }
 
 TEST(RasterizerTest, PlaneAtKnownDepthAndTiltedPlane) {
-  PinholeCamera cam;
-  cam.width = 64;
-  cam.height = 48;
-  cam.fx = cam.fy = 100;
-  cam.cx = 31.5;
-  cam.cy = 23.5;
+  PinholeCamera cam = hoi::testing::CentredCamera(64, 48, 100);
   // Fronto-parallel square at z = 7.25 m filling the view.
   TriangleMesh plane;
   plane.vertices.resize(4, 3);
@@ -322,12 +318,7 @@ TEST(RasterizerTest, MillimetreGapAt28MetresResolves) {
 }
 
 TEST(RasterizerTest, ThreadCountDoesNotChangeResults) {
-  PinholeCamera cam;
-  cam.width = 200;
-  cam.height = 150;
-  cam.fx = cam.fy = 180;
-  cam.cx = 99.5;
-  cam.cy = 74.5;
+  PinholeCamera cam = hoi::testing::CentredCamera(200, 150, 180);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0), z(3.0, 3.5);
   TriangleMesh m;
@@ -383,12 +374,7 @@ TEST(RasterizerTest, BackfaceCulling) {
 TEST(RasterizerTest, NearPlaneClipping) {
   // A large floor-like triangle reaching behind the camera: visible where its points are in
   // front of the camera; compare with ray casting at each pixel centre.
-  PinholeCamera cam;
-  cam.width = 60;
-  cam.height = 40;
-  cam.fx = cam.fy = 30;
-  cam.cx = 29.5;
-  cam.cy = 19.5;
+  PinholeCamera cam = hoi::testing::CentredCamera(60, 40, 30);
   TriangleMesh m;
   m.vertices.resize(3, 3);
   m.vertices << -4, 1, -3, 4, 1, -3, 0, 1, 12;  // plane y = 1 (below the camera)

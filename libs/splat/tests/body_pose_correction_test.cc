@@ -15,6 +15,7 @@
 #include "hoi/splat/hoi_optimizer.h"
 #include "hoi/splat/losses.h"
 #include "hoi/splat/rasterizer.h"
+#include "hoi/testing/toy_scene.h"
 
 namespace fs = std::filesystem;
 
@@ -147,11 +148,8 @@ TEST(BodyPoseCorrection, RotatesAnisotropicCovariancesWithTheLimb) {
 }
 
 // A camera 3.2 m in front of the mannequin; photo and masks rendered from meshes.
-struct BodyScene {
-  camera::PinholeCamera camera;
-  mesh::TriangleMesh human_true, object;
-  cv::Mat image, human_mask, object_mask;
-};
+// The toy scene's parts (hoi/testing/toy_scene.h) with the mannequin as the human, in its TRUE pose.
+using BodyScene = hoi::testing::ToyHoiScene;
 
 BodyScene MakeBodyScene(const body::SmplxParams& truth) {
   BodyScene s;
@@ -161,19 +159,14 @@ BodyScene MakeBodyScene(const body::SmplxParams& truth) {
   s.camera.fx = s.camera.fy = 360;
   s.camera.cx = 99.5;
   s.camera.cy = 127.5;
-  s.human_true = PosedHumanMesh(Mannequin(), truth, WorldFromBody());
-  s.human_true.colors = mesh::Colors::Constant(s.human_true.NumVertices(), 3, 0.8f);
-  for (int i = 0; i < s.human_true.NumVertices(); ++i) s.human_true.colors(i, 2) = 0.3f;
+  s.human = PosedHumanMesh(Mannequin(), truth, WorldFromBody());
+  s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
+  for (int i = 0; i < s.human.NumVertices(); ++i) s.human.colors(i, 2) = 0.3f;
   mesh::TriangleMesh ball = mesh::MakeIcosphere(3, 0.15);
   ball.colors = mesh::Colors::Constant(ball.NumVertices(), 3, 0.2f);
   for (int i = 0; i < ball.NumVertices(); ++i) ball.colors(i, 1) = 0.9f;
   s.object = ball.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.45, 0.45, 3.0), 1.0});
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human_true, &s.object});
-  s.human_mask = cv::Mat::zeros(s.camera.height, s.camera.width, CV_8UC1);
-  s.object_mask = cv::Mat::zeros(s.camera.height, s.camera.width, CV_8UC1);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human_true, &s.object});
+  s.Render();
   return s;
 }
 
@@ -249,7 +242,7 @@ ArmRun RunArm(const BodyScene& s, const body::SmplxParams& start) {
   r.result_with = OptimizeHoi(in, cfg);
   cfg["learn"]["body_pose"] = false;
   const OptimizerResult without = OptimizeHoi(in, cfg);
-  auto error = [&](const Points& v) { return (v - s.human_true.vertices).rowwise().norm().mean(); };
+  auto error = [&](const Points& v) { return (v - s.human.vertices).rowwise().norm().mean(); };
   std::printf("optimizer wall time: %.3f s with corrections, %.3f s without (%zu iterations)\n", r.result_with.seconds,
               without.seconds, without.losses.size());
   r.without = error(without.human_vertices);
@@ -292,7 +285,7 @@ TEST(BodyPoseCorrection, OptimizerRejectsAHumanThatIsNotTheModel) {
   in.smplx_model = &Mannequin();
   in.smplx_params = body::SmplxParams();  // T-pose, but the mesh is the relaxed pose
   in.world_from_body = WorldFromBody();
-  in.human = s.human_true;
+  in.human = s.human;
   EXPECT_THROW(OptimizeHoi(in, DefaultOptimizerConfig()), Error);
   nlohmann::json cfg = DefaultOptimizerConfig();
   cfg["hoi_loss"]["pose_prior"]["weight"] = -1.0;

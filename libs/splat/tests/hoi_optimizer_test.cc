@@ -10,43 +10,15 @@
 #include "hoi/core/thread_pool.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/mesh/primitives.h"
+#include "hoi/testing/toy_scene.h"
 
 namespace hoi::splat {
 namespace {
 
-// A far, narrow-field scene like the dataset's: a box "human" and a coloured sphere "object"
-// touching it, 28 m away, f = 3150 px at 160 px width.
-struct Scene {
-  camera::PinholeCamera camera;
-  mesh::TriangleMesh human, object_true;
-  cv::Mat image, human_mask, object_mask;
-};
-
-Scene MakeScene() {
-  Scene s;
-  s.camera.width = 160;
-  s.camera.height = 120;
-  s.camera.fx = s.camera.fy = 3150 * 160.0 / 256.0;
-  s.camera.cx = 79.5;
-  s.camera.cy = 59.5;
-  s.human = mesh::MakeBox(Eigen::Vector3d(0.2, 0.6, 0.15));
-  s.human = s.human.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.25, 0, 28.0), 1.0});
-  s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
-  mesh::TriangleMesh ball = mesh::MakeIcosphere(3, 0.25);
-  ball.colors.resize(ball.NumVertices(), 3);
-  for (int i = 0; i < ball.NumVertices(); ++i) {
-    const double y = ball.vertices(i, 1);
-    ball.colors.row(i) << 0.9f, static_cast<float>(0.5 + y), 0.1f;  // vertical gradient
-  }
-  s.object_true = ball.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.2, 0.1, 28.0), 1.0});
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
-  s.human_mask = cv::Mat::zeros(s.camera.height, s.camera.width, CV_8UC1);
-  s.object_mask = cv::Mat::zeros(s.camera.height, s.camera.width, CV_8UC1);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
-  return s;
-}
+// The far, narrow-field toy scene (hoi/testing/toy_scene.h): a box "human" and a coloured ball
+// touching it, 28 m away, f = 3150 px at 256 px width. `object` is the TRUE object pose.
+using Scene = hoi::testing::ToyHoiScene;
+Scene MakeScene() { return hoi::testing::FarToyScene(); }
 
 nlohmann::json SmallConfig() {
   nlohmann::json c = DefaultOptimizerConfig();
@@ -56,16 +28,6 @@ nlohmann::json SmallConfig() {
   c["iterations"]["stage2"] = 0;
   c["threads"] = 2;
   return c;
-}
-
-// Masks and photo of a scene again after its human or object moved.
-void Rerender(Scene& s) {
-  const camera::MultiRasterBuffers buf = camera::RasterizeMany(s.camera, {&s.human, &s.object_true});
-  s.human_mask.setTo(0);
-  s.object_mask.setTo(0);
-  s.human_mask.setTo(255, buf.mesh_id == 0);
-  s.object_mask.setTo(255, buf.mesh_id == 1);
-  s.image = camera::RenderShaded(s.camera, {&s.human, &s.object_true});
 }
 
 // The optimizer input of a scene: its photo, masks, camera and human (the object is set per test).
@@ -83,14 +45,14 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
   // Start 6 cm right and 4 cm down of the truth (≈ 4.4 and 2.9 px).
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
   int calls = 0;
   const OptimizerResult r = OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; });
   EXPECT_EQ(calls, 40);
   ASSERT_EQ(r.losses.size(), 40u);
   const Eigen::Vector3d c0 = in.object.VertexCentroid();
   const Eigen::Vector3d c_final = r.delta * c0;
-  const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
+  const Eigen::Vector3d c_true = s.object.VertexCentroid();
   const double err0 = (c0 - c_true).head<2>().norm(), err1 = (c_final - c_true).head<2>().norm();
   EXPECT_LT(err1, 0.4 * err0) << "image-plane error " << err0 << " -> " << err1;
   EXPECT_LT(r.losses.back().terms.at("total"), r.losses.front().terms.at("total"));
@@ -104,7 +66,7 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
 TEST(HoiOptimizer, CancelStopsBeforeTheNextIteration) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
   CancelToken cancel;
   int calls = 0;
   const OptimizerResult r = OptimizeHoi(
@@ -149,7 +111,7 @@ TEST(HoiOptimizer, CancelStopsBeforeTheNextIteration) {
 TEST(HoiOptimizer, SummaryReportsEachStage) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.03, 0.02, 0), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.03, 0.02, 0), 1.0});
   nlohmann::json config = SmallConfig();
   config["iterations"]["stage1"] = 6;
   config["iterations"]["stage2"] = 4;
@@ -189,8 +151,8 @@ Scene MakeOccludedScene() {
   s.human = e.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.25, 0, 28.0), 1.0});
   s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
   // Ball centre (0.05, 0.1, 28.5): its left part is hidden behind the ellipsoid (x ≤ −0.05).
-  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.15, 0.0, 0.5), 1.0});
-  Rerender(s);
+  s.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.15, 0.0, 0.5), 1.0});
+  s.Render();
   return s;
 }
 
@@ -201,13 +163,13 @@ Scene MakeOccludedScene() {
 TEST(HoiOptimizer, OccludedObjectStaysAtItsTruePose) {
   const Scene s = MakeOccludedScene();
   // A fair part of the ball is hidden: its visible mask is well below its full silhouette.
-  const camera::MultiRasterBuffers alone = camera::RasterizeMany(s.camera, {&s.object_true});
+  const camera::MultiRasterBuffers alone = camera::RasterizeMany(s.camera, {&s.object});
   const int visible = cv::countNonZero(s.object_mask), full = cv::countNonZero(alone.mesh_id == 0);
   ASSERT_GT(visible, 100);
   ASSERT_LT(visible, 0.85 * full);
   OptimizerInput in = InputFor(s);
-  in.object = s.object_true;
-  const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
+  in.object = s.object;
+  const Eigen::Vector3d c_true = s.object.VertexCentroid();
   auto run = [&](bool handle_occlusion, Eigen::Vector3d* shift, double* scale) {
     nlohmann::json cfg = SmallConfig();
     cfg["init"]["object_gaussians"] = 4000;
@@ -233,11 +195,11 @@ TEST(HoiOptimizer, OccludedObjectStaysAtItsTruePose) {
 // start render's spill calibrated into the targets it keeps its size and place.
 TEST(HoiOptimizer, SpillCalibrationKeepsASmallObjectsScale) {
   Scene s = MakeScene();
-  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.1, 0, 0), 1.0});
-  Rerender(s);
+  s.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.1, 0, 0), 1.0});
+  s.Render();
   OptimizerInput in = InputFor(s);
-  in.object = s.object_true;
-  const Eigen::Vector3d c_true = s.object_true.VertexCentroid();
+  in.object = s.object;
+  const Eigen::Vector3d c_true = s.object.VertexCentroid();
   double scale[2], shift[2];
   for (int calibrate = 0; calibrate < 2; ++calibrate) {
     nlohmann::json cfg = SmallConfig();
@@ -258,7 +220,7 @@ TEST(HoiOptimizer, SpillCalibrationKeepsASmallObjectsScale) {
 TEST(HoiOptimizer, OrdinalDepthMovesTheObjectAlongTheRay) {
   const Scene s = MakeOccludedScene();
   OptimizerInput in = InputFor(s);
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.6), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.6), 1.0});
   nlohmann::json cfg = SmallConfig();
   cfg["iterations"]["stage1"] = 0;
   cfg["iterations"]["stage2"] = 60;
@@ -277,7 +239,7 @@ TEST(HoiOptimizer, OrdinalDepthAndCollisionPushTheObjectOutOfTheHuman) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
   // Push the ball 12 cm left into the box: its left part is then inside the human.
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.12, 0, 0), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.12, 0, 0), 1.0});
   nlohmann::json cfg = SmallConfig();
   cfg["iterations"]["stage1"] = 0;
   cfg["iterations"]["stage2"] = 25;
@@ -293,7 +255,7 @@ TEST(HoiOptimizer, ContactMovesTheObjectTowardTheHumanWithoutResizingIt) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
   // The ball 15 cm right of its touching position: only the contact term acts.
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0, 0), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0, 0), 1.0});
   nlohmann::json cfg = SmallConfig();
   cfg["iterations"]["stage1"] = 0;
   cfg["iterations"]["stage2"] = 20;
@@ -326,8 +288,8 @@ PartScene MakePartScene() {
   PartScene p;
   Scene& s = p.scene;
   s = MakeOccludedScene();
-  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0.0, -0.5), 1.0});
-  Rerender(s);
+  s.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.15, 0.0, -0.5), 1.0});
+  s.Render();
   p.part_map.version = "test-partmap";
   p.part_map.part_of_vertex.resize(s.human.NumVertices());
   for (int i = 0; i < s.human.NumVertices(); ++i) {
@@ -361,7 +323,7 @@ nlohmann::json RegionConfig() {
 OptimizerInput BallBehindAnnotatedPalm(const PartScene& p) {
   OptimizerInput in = InputFor(p.scene);
   in.part_map = &p.part_map;
-  in.object = p.scene.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
+  in.object = p.scene.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.3), 1.0});
   in.annotated_contact_parts = {body::PartId("right_palm")};
   return in;
 }
@@ -372,7 +334,7 @@ OptimizerInput BallBehindAnnotatedPalm(const PartScene& p) {
 TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
   const PartScene p = MakePartScene();
   OptimizerInput in = BallBehindAnnotatedPalm(p);
-  const Eigen::Vector3d c_true = p.scene.object_true.VertexCentroid(), c0 = in.object.VertexCentroid();
+  const Eigen::Vector3d c_true = p.scene.object.VertexCentroid(), c0 = in.object.VertexCentroid();
   const OptimizerResult r = OptimizeHoi(in, RegionConfig());
   EXPECT_EQ(r.contact_source, "annotated");
   EXPECT_GT(r.contact_region_vertices, 10);
@@ -394,7 +356,7 @@ TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
 TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
   const PartScene p = MakePartScene();
   OptimizerInput in = BallBehindAnnotatedPalm(p);
-  const Eigen::Vector3d c_true = p.scene.object_true.VertexCentroid(), c0 = in.object.VertexCentroid();
+  const Eigen::Vector3d c_true = p.scene.object.VertexCentroid(), c0 = in.object.VertexCentroid();
   nlohmann::json cfg = DefaultOptimizerConfig();
   cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = true;  // source stays predicted
   const OptimizerResult r = OptimizeHoi(in, cfg);
@@ -442,13 +404,13 @@ TEST(HoiOptimizer, BarrierKeepsAWrongRegionFromPullingTheObjectThroughTheBody) {
   PartScene p = MakePartScene();
   Scene& s = p.scene;
   // Ball centre (−0.15, 0.1, 27.6): its back is 2 cm in front of the ellipsoid's front.
-  s.object_true = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.35, 0.0, -0.4), 1.0});
-  Rerender(s);
+  s.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.35, 0.0, -0.4), 1.0});
+  s.Render();
   for (int i = 0; i < s.human.NumVertices(); ++i)
     p.part_map.part_of_vertex(i) = s.human.vertices(i, 2) - 28.0 > 0.1 ? body::PartId("back") : body::PartId("torso");
   OptimizerInput in = InputFor(s);
   in.part_map = &p.part_map;
-  in.object = s.object_true;
+  in.object = s.object;
   in.annotated_contact_parts = {body::PartId("back")};
   const geometry::MeshQuery human_query(s.human.vertices, s.human.faces);
   // Fraction of the final ball's vertices inside the human.
@@ -482,7 +444,7 @@ TEST(HoiOptimizer, ContactSourceRule) {
   // Annotated parts need a part map; an unknown source is a config error.
   const PartScene p = MakePartScene();
   OptimizerInput in = InputFor(p.scene);
-  in.object = p.scene.object_true;
+  in.object = p.scene.object;
   in.annotated_contact_parts = {body::PartId("right_palm")};
   nlohmann::json automatic = SmallConfig();
   automatic["hoi_loss"]["contact"]["source"] = "auto";
@@ -503,8 +465,8 @@ TEST(HoiOptimizer, ScaleStaysWithinTheConfiguredRatioOfTheInput) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
   // Start at 60 % of the true size about the true centre: the silhouette asks for 1/0.6.
-  const Eigen::Vector3d c = s.object_true.VertexCentroid();
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), 0.4 * c, 0.6});
+  const Eigen::Vector3d c = s.object.VertexCentroid();
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), 0.4 * c, 0.6});
   nlohmann::json cfg = SmallConfig();
   cfg["limits"]["scale_ratio"] = 1.1;
   const OptimizerResult r = OptimizeHoi(in, cfg);
@@ -549,7 +511,7 @@ TEST(HoiOptimizer, ResourceFilesEqualBuiltIns) {
 TEST(HoiOptimizer, TypedOptionsAndACallersPoolGiveTheSameResult) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
-  in.object = s.object_true.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, 0, 0), 1.0});
+  in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, 0, 0), 1.0});
   nlohmann::json config = SmallConfig();
   config["iterations"]["stage1"] = 10;
   const OptimizerResult from_json = OptimizeHoi(in, config);
@@ -569,7 +531,7 @@ TEST(HoiOptimizer, RejectsBadInputs) {
   const Scene s = MakeScene();
   OptimizerInput in = InputFor(s);
   in.object_mask = cv::Mat::zeros(s.object_mask.size(), CV_8UC1);
-  in.object = s.object_true;
+  in.object = s.object;
   EXPECT_THROW(OptimizeHoi(in, SmallConfig()), hoi::Error);
   in.object_mask = s.object_mask;
   nlohmann::json bad = SmallConfig();

@@ -9,20 +9,13 @@
 #include "hoi/geometry/kdtree.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/splat/losses.h"
+#include "hoi/testing/toy_scene.h"
 
 namespace hoi::splat {
 namespace {
 
 // A 64×48 camera at the origin looking down +z, f = 80 px.
-camera::PinholeCamera SmallCamera() {
-  camera::PinholeCamera c;
-  c.width = 64;
-  c.height = 48;
-  c.fx = c.fy = 80;
-  c.cx = 31.5;
-  c.cy = 23.5;
-  return c;
-}
+camera::PinholeCamera SmallCamera() { return hoi::testing::CentredCamera(64, 48, 80); }
 
 TEST(OptimizerParts, InitGaussiansSizesEachGaussianByItsNeighboursAndColoursItFromItsPixel) {
   const camera::PinholeCamera cam = SmallCamera();
@@ -262,26 +255,24 @@ TEST(OptimizerParts, RenderTermsGradientMatchesFiniteDifferencesAndVanishesWhere
     return l.total;
   };
   const float h = 2e-3f;
+  auto central_difference = [&](float& x) {
+    const float x0 = x;
+    x = x0 + h;
+    const double up = total();
+    x = x0 - h;
+    const double down = total();
+    x = x0;
+    return (up - down) / (2 * h);
+  };
   for (int k = 0; k < 3; ++k)
     for (const auto& [v, u] : {std::pair{2, 5}, std::pair{7, 9}, std::pair{4, 1}}) {
-      float& a = renders[k].alpha.at<float>(v, u);
-      const float a0 = a;
-      a = a0 + h;
-      const double up = total();
-      a = a0 - h;
-      const double down = total();
-      a = a0;
-      EXPECT_NEAR(g.alpha[k].at<float>(v, u), (up - down) / (2 * h), 2e-3 * std::abs(g.alpha[k].at<float>(v, u)) + 2e-6)
+      const float ga = g.alpha[k].at<float>(v, u);
+      EXPECT_NEAR(ga, central_difference(renders[k].alpha.at<float>(v, u)), 2e-3 * std::abs(ga) + 2e-6)
           << "alpha of render " << k << " at " << v << "," << u;
       float& c = renders[k].color.at<cv::Vec3f>(v, u)[1];
       if (std::abs(c - t.color[k].at<cv::Vec3f>(v, u)[1]) < 10 * h) continue;
-      const float c0 = c;
-      c = c0 + h;
-      const double cu = total();
-      c = c0 - h;
-      const double cd = total();
-      c = c0;
-      EXPECT_NEAR(g.color[k].at<cv::Vec3f>(v, u)[1], (cu - cd) / (2 * h), 2e-3 * std::abs(g.color[k].at<cv::Vec3f>(v, u)[1]) + 2e-6)
+      const float gc = g.color[k].at<cv::Vec3f>(v, u)[1];
+      EXPECT_NEAR(gc, central_difference(c), 2e-3 * std::abs(gc) + 2e-6)
           << "green of render " << k << " at " << v << "," << u;
     }
 }
