@@ -283,6 +283,76 @@ struct TranslationStep {
   }
 };
 
+// The gradient of one iteration's loss w.r.t. the parameters (ω, τ, log_s, opacity logits,
+// colours; params.size() entries) and, through *g_means_out, w.r.t. the Gaussians' means (for the
+// body-pose step): the three renders' backward passes (the ordinal depth's once more through the
+// object-only render), the HOI terms' point gradients, chained to the object's pose. Rows
+// [0, nh) of means/cov are the human, the rest the object.
+Eigen::VectorXd ParameterGradient(GaussianRasterizer (&rast)[3], const RenderTermGradients& rg_out,
+                                  const HoiTermGradients& hoi, const ObjectPoseParameterisation& pose,
+                                  const Eigen::VectorXd& params, const Points& means, const Covariances& cov, int nh,
+                                  bool along_ray, Points* g_means_out) {
+  const int n = static_cast<int>(means.rows()), no = n - nh;
+  const Eigen::Index np = params.size();
+  Points& g_means = *g_means_out;
+  g_means = Points::Zero(n, 3);
+  Covariances g_cov = Covariances::Zero(n, 6);
+  Eigen::VectorXd g_logits = Eigen::VectorXd::Zero(n);
+  Colors3 g_colors = Colors3::Zero(n, 3);
+  auto accumulate = [&](const RasterGradients& rg) {
+    g_means += rg.means;
+    g_cov += rg.covariances;
+    g_logits += rg.opacity_logits;
+    g_colors += rg.colors;
+  };
+  // dL/dt of the render terms alone (object Gaussians in the all and object renders).
+  Eigen::Vector3d g_t_render = Eigen::Vector3d::Zero();
+  const cv::Mat g_depth[3] = {cv::Mat(), hoi.depth_human, hoi.depth_object};
+  for (int k = 0; k < 3; ++k) {
+    const RasterGradients rg = rast[k].Backward(rg_out.color[k], rg_out.alpha[k], k == 2 ? cv::Mat() : g_depth[k]);
+    accumulate(rg);
+    if (k != 1) g_t_render += rg.means.bottomRows(no).colwise().sum().transpose();
+  }
+  if (!g_depth[2].empty() || !hoi.alpha_object.empty())
+    accumulate(rast[2].Backward(cv::Mat(), hoi.alpha_object, g_depth[2]));  // ordinal depth
+  g_means.bottomRows(no) += hoi.object_points;
+  // Chain the object's point/covariance gradients to (ω, t, log s).
+  const ObjectPoseParameterisation::Pose now = pose.Unpack(params);
+  ObjectPoseParameterisation::Gradient g_pose;
+  pose.AddGaussianGradients(now, means, cov, g_means, g_cov, nh, no, &g_pose);
+  for (const auto& [x, g] : hoi.surface_points) pose.AddPointGradient(now, x, g, true, &g_pose);
+  // Contact pulls on the object's placement (rotation, translation) only: a one-way Chamfer
+  // from a body region that surrounds the object is lowered by inflating the object, so its
+  // gradient never reaches the scale, which the silhouette terms set.
+  if (hoi.contact_points.rows() == no)
+    for (int i = 0; i < no; ++i)
+      pose.AddPointGradient(now, means.row(nh + i).transpose(), hoi.contact_points.row(i).transpose(), false,
+                            &g_pose);
+  // The render terms cannot tell depth from size at these distances (moving along the ray by
+  // dz changes the projected size by dz/z only, which the scale explains at once); unless
+  // render_loss.along_ray, their pull along the viewing ray is dropped: the depth comes from
+  // the input (the coarse stage's depth map) and the 3D terms (ordinal depth, collision, contact).
+  if (!along_ray) g_pose.translation -= pose.Ray() * pose.Ray().dot(g_t_render);
+  Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
+  grad.head<7>() = pose.ParameterGradient(params, g_pose);
+  grad.segment(7, n) = g_logits;
+  for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
+  return grad;
+}
+
+// After a step: the scale within [1/scale_ratio, scale_ratio] of the input (one view cannot tell
+// a smaller object nearer the camera from a larger one farther away); opacity logits within
+// ±15 (away from exact 0/1) and colours in [0, 1], for the n Gaussians.
+void ClampParameters(double scale_ratio, int n, Eigen::VectorXd* params_out) {
+  Eigen::VectorXd& params = *params_out;
+  const double max_log_s = std::log(scale_ratio);
+  params(6) = std::clamp(params(6), -max_log_s, max_log_s);
+  for (int i = 0; i < n; ++i) {
+    params(7 + i) = std::clamp(params(7 + i), -15.0, 15.0);
+    for (int c = 0; c < 3; ++c) params(7 + n + 3 * i + c) = std::clamp(params(7 + n + 3 * i + c), 0.0, 1.0);
+  }
+}
+
 double SecondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -497,8 +567,6 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
     for (int k = 0; k < 3; ++k) out[k] = rast[k].Forward(cam, {&means, &cov, &logits, &colors, include[k]});
     RenderTermGradients rg_out;
     RenderTerms(cfg.render_loss, out, targets, &terms, &rg_out);
-    cv::Mat* g_color = rg_out.color;
-    cv::Mat* g_alpha = rg_out.alpha;
     HoiTermGradients hoi;
     hoi.object_points = Points::Zero(no, 3);
     if (stage == 2) {
@@ -535,7 +603,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
       hin.region_parts = parts;
       hin.predicted_vertices = &contact.vertices;
       hin.human_gradients = body_pose.has_value();
-      HoiTerms(cfg.hoi_loss, hin, &terms, &g_alpha[1], &hoi);
+      HoiTerms(cfg.hoi_loss, hin, &terms, &rg_out.alpha[1], &hoi);
     }
     if (body_pose && body_pose_options.prior_weight > 0) terms.Add("pose_prior", body_pose->PriorLoss());
     rec.terms = std::move(terms.terms);
@@ -543,48 +611,9 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
     result.losses.push_back(rec);
 
     // --- backward ---
-    Points g_means = Points::Zero(n, 3);
-    Covariances g_cov = Covariances::Zero(n, 6);
-    Eigen::VectorXd g_logits = Eigen::VectorXd::Zero(n);
-    Colors3 g_colors = Colors3::Zero(n, 3);
-    auto accumulate = [&](const RasterGradients& rg) {
-      g_means += rg.means;
-      g_cov += rg.covariances;
-      g_logits += rg.opacity_logits;
-      g_colors += rg.colors;
-    };
-    // dL/dt of the render terms alone (object Gaussians in the all and object renders).
-    Eigen::Vector3d g_t_render = Eigen::Vector3d::Zero();
-    const cv::Mat g_depth[3] = {cv::Mat(), hoi.depth_human, hoi.depth_object};
-    for (int k = 0; k < 3; ++k) {
-      const RasterGradients rg = rast[k].Backward(g_color[k], g_alpha[k], k == 2 ? cv::Mat() : g_depth[k]);
-      accumulate(rg);
-      if (k != 1) g_t_render += rg.means.bottomRows(no).colwise().sum().transpose();
-    }
-    if (!g_depth[2].empty() || !hoi.alpha_object.empty())
-      accumulate(rast[2].Backward(cv::Mat(), hoi.alpha_object, g_depth[2]));  // ordinal depth
-    g_means.bottomRows(no) += hoi.object_points;
-    // Chain the object's point/covariance gradients to (ω, t, log s).
-    const ObjectPoseParameterisation::Pose now = pose.Unpack(params);
-    ObjectPoseParameterisation::Gradient g_pose;
-    pose.AddGaussianGradients(now, means, cov, g_means, g_cov, nh, no, &g_pose);
-    for (const auto& [x, g] : hoi.surface_points) pose.AddPointGradient(now, x, g, true, &g_pose);
-    // Contact pulls on the object's placement (rotation, translation) only: a one-way Chamfer
-    // from a body region that surrounds the object is lowered by inflating the object, so its
-    // gradient never reaches the scale, which the silhouette terms set.
-    if (hoi.contact_points.rows() == no)
-      for (int i = 0; i < no; ++i)
-        pose.AddPointGradient(now, means.row(nh + i).transpose(), hoi.contact_points.row(i).transpose(), false,
-                              &g_pose);
-    // The render terms cannot tell depth from size at these distances (moving along the ray by
-    // dz changes the projected size by dz/z only, which the scale explains at once); unless
-    // render_loss.along_ray, their pull along the viewing ray is dropped: the depth comes from
-    // the input (the coarse stage's depth map) and the 3D terms (ordinal depth, collision, contact).
-    if (!cfg.render_loss.along_ray) g_pose.translation -= ray * ray.dot(g_t_render);
-    Eigen::VectorXd grad = Eigen::VectorXd::Zero(np);
-    grad.head<7>() = pose.ParameterGradient(params, g_pose);
-    grad.segment(7, n) = g_logits;
-    for (int i = 0; i < n; ++i) grad.segment(7 + n + 3 * i, 3) = g_colors.row(i).transpose();
+    Points g_means;
+    Eigen::VectorXd grad = ParameterGradient(rast, rg_out, hoi, pose, params, means, cov, nh,
+                                             cfg.render_loss.along_ray, &g_means);
     // Pose warm-up: the first iterations fit only the Gaussians' opacities and colours to the
     // input pose (the initial opacity 0.1 renders a soft, wrong-sized silhouette).
     if (it < cfg.iterations.pose_warmup) grad.head<7>().setZero();
@@ -600,15 +629,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
         g_body += body_pose->DataGradient(hoi.human_points);
       body_pose->Step(g_body);
     }
-    // The scale stays within [1/scale_ratio, scale_ratio] of the input: one view cannot tell a
-    // smaller object nearer the camera from a larger one farther away.
-    const double max_log_s = std::log(cfg.limits.scale_ratio);
-    params(6) = std::clamp(params(6), -max_log_s, max_log_s);
-    // Keep opacities away from exact 0/1 and colours in range.
-    for (int i = 0; i < n; ++i) {
-      params(7 + i) = std::clamp(params(7 + i), -15.0, 15.0);
-      for (int c = 0; c < 3; ++c) params(7 + n + 3 * i + c) = std::clamp(params(7 + n + 3 * i + c), 0.0, 1.0);
-    }
+    ClampParameters(cfg.limits.scale_ratio, n, &params);
     if (progress)
       progress(static_cast<std::size_t>(it + 1), static_cast<std::size_t>(total), stage == 1 ? "stage 1" : "stage 2");
   }
