@@ -1,5 +1,6 @@
 #include "hoi/body/part_map.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "hoi/core/ids.h"
 #include "hoi/testing/test_data.h"
 #include "hoi/testing/temp_dirs.h"
+#include "hoi/testing/errors.h"
 #include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
@@ -167,12 +169,7 @@ TEST(PartMap, JsonRoundTripAndErrors) {
   nlohmann::json j = ReadJsonFile(p);
   j["parts"][3]["vertices"].push_back(j["parts"][4]["vertices"][0]);
   WriteJsonFile(hoi::testing::ProcessTempDir() / "dup.json", j);
-  try {
-    ReadPartMap(hoi::testing::ProcessTempDir() / "dup.json");
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("dup.json: vertex"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadPartMap(hoi::testing::ProcessTempDir() / "dup.json"); }), ::testing::HasSubstr("dup.json: vertex"));
 }
 
 }  // namespace

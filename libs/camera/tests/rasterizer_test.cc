@@ -8,6 +8,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/testing/toy_scene.h"
+#include "hoi/testing/errors.h"
 
 namespace hoi::camera {
 namespace {
@@ -441,12 +442,7 @@ TEST(RasterizerTest, NoMeshesGivesEmptyBuffersOfCameraSize) {
 TEST(RasterizerTest, RejectsBadMeshes) {
   const PinholeCamera cam = UnitCamera(10, 10);
   TriangleMesh m = MeshFromPixels({{1, 1}, {8, 1}, {1, 8}}, {{0, 1, 3}});
-  try {
-    Rasterize(cam, m);
-    ADD_FAILURE() << "no error";
-  } catch (const hoi::Error& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("face 0"));
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { Rasterize(cam, m); }), ::testing::HasSubstr("face 0"));
   m.faces << 0, 1, 2;
   m.vertices(1, 0) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(Rasterize(cam, m), hoi::Error);

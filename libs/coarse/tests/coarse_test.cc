@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
@@ -14,6 +15,7 @@
 #include "hoi/image/image.h"
 #include "hoi/synth/scene.h"
 #include "hoi/testing/temp_dirs.h"
+#include "hoi/testing/errors.h"
 
 namespace fs = std::filesystem;
 using namespace hoi::coarse;
@@ -213,18 +215,8 @@ TEST_F(CoarseOnSynth, BadInputsNameTheProblem) {
   const Loaded l = Load(SampleDir(1));
   CoarseInput in = l.input;
   in.depth = cv::Mat(10, 10, CV_32FC1, cv::Scalar(1.0f));
-  try {
-    CoarseAlign(in);
-    FAIL() << "expected an error";
-  } catch (const hoi::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("depth map"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { CoarseAlign(in); }), ::testing::HasSubstr("depth map"));
   in = l.input;
   in.person_mask.setTo(0);
-  try {
-    CoarseAlign(in);
-    FAIL() << "expected an error";
-  } catch (const hoi::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("person mask"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { CoarseAlign(in); }), ::testing::HasSubstr("person mask"));
 }

@@ -1,4 +1,5 @@
 #include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include "hoi/core/ids.h"
 #include "hoi/core/thread_pool.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/testing/errors.h"
 
 namespace fs = std::filesystem;
 
@@ -24,14 +26,9 @@ namespace hoi {
 namespace {
 
 TEST(Error, CheckThrowsWithMessageAndLocation) {
-  try {
-    HOI_CHECK(1 + 1 == 3, "arithmetic is broken: {}", 42);
-    FAIL() << "no throw";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("arithmetic is broken: 42"), std::string::npos) << what;
-    EXPECT_NE(what.find("core_test.cc"), std::string::npos) << what;
-  }
+  const std::string what = hoi::testing::ErrorOf([] { HOI_CHECK(1 + 1 == 3, "arithmetic is broken: {}", 42); });
+  EXPECT_THAT(what, ::testing::HasSubstr("arithmetic is broken: 42"));
+  EXPECT_THAT(what, ::testing::HasSubstr("core_test.cc"));
 }
 
 TEST(File, AtomicWriteReplacesAndLeavesNoTemporaries) {
@@ -66,34 +63,18 @@ TEST(File, UnsyncedAtomicWriteStillRenamesIntoPlaceAndFolderSyncNamesErrors) {
   WriteFileAtomic(dir / "blocker", "x", no_sync);
   EXPECT_THROW(WriteFileAtomic(dir / "blocker" / "a.json", "y", no_sync), Error);
   EXPECT_EQ(ReadFileToString(dir / "blocker"), "x");
-  try {
-    SyncFolder(dir / "absent");
-    FAIL() << "no throw";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("absent: cannot open folder to sync"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { SyncFolder(dir / "absent"); }), ::testing::HasSubstr("absent: cannot open folder to sync"));
 }
 
 TEST(File, MissingFileErrorNamesThePath) {
-  try {
-    ReadFileToString("/nonexistent/hoi/file.json");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/hoi/file.json: file not found"), std::string::npos);
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadFileToString("/nonexistent/hoi/file.json"); }), ::testing::HasSubstr("/nonexistent/hoi/file.json: file not found"));
 }
 
 TEST(File, MalformedJsonNamesFileAndPosition) {
   const ScopedTempDir dir_tmp("hoi_core_test_json");
   const fs::path& dir = dir_tmp.path();
   WriteFileAtomic(dir / "bad.json", "{\"a\": [1, 2,}");
-  try {
-    ReadJsonFile(dir / "bad.json");
-    FAIL();
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("bad.json: malformed JSON"), std::string::npos) << what;
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadJsonFile(dir / "bad.json"); }), ::testing::HasSubstr("bad.json: malformed JSON"));
   fs::remove_all(dir);
 }
 

@@ -1,4 +1,5 @@
 // hoi::Version and the resource-folder search (hoi/core/version.h).
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/core/version.h"
+#include "hoi/testing/errors.h"
 
 namespace fs = std::filesystem;
 
@@ -90,15 +92,10 @@ TEST(Resources, EnvironmentOverridesAndErrorsNameTheFolder) {
     ASSERT_EQ(ResourceSearchPath().size(), 1u);
     EXPECT_EQ(ResourceSearchPath()[0], dir);
     EXPECT_FALSE(FindResourceDir().has_value());
-    try {
-      ResourcePath("body_parts.json");
-      FAIL() << "no throw";
-    } catch (const Error& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("resource body_parts.json"), std::string::npos) << what;
-      EXPECT_NE(what.find(dir.string()), std::string::npos) << what;
-      EXPECT_NE(what.find("HOI_RESOURCE_DIR"), std::string::npos) << what;
-    }
+    const std::string what = hoi::testing::ErrorOf([] { ResourcePath("body_parts.json"); });
+    EXPECT_THAT(what, ::testing::HasSubstr("resource body_parts.json"));
+    EXPECT_THAT(what, ::testing::HasSubstr(dir.string()));
+    EXPECT_THAT(what, ::testing::HasSubstr("HOI_RESOURCE_DIR"));
     EXPECT_NE(VersionText("t").find("resources: not found (searched " + dir.string() + ")"), std::string::npos);
   }
   WriteFileAtomic(dir / "body_parts.json", "[]");
@@ -106,13 +103,8 @@ TEST(Resources, EnvironmentOverridesAndErrorsNameTheFolder) {
   const ScopedResourceEnv env(dir.c_str());
   EXPECT_EQ(FindResourceDir(), dir);
   EXPECT_EQ(ResourcePath("optimizer/default.json"), dir / "optimizer" / "default.json");
-  try {
-    ResourcePath("optimizer/presets/full.json");
-    FAIL() << "no throw";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find((dir / "optimizer/presets/full.json").string() + " does not exist"), std::string::npos) << what;
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([] { ResourcePath("optimizer/presets/full.json"); }),
+              ::testing::HasSubstr((dir / "optimizer/presets/full.json").string() + " does not exist"));
 }
 
 }  // namespace

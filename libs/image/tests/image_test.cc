@@ -284,12 +284,7 @@ TEST(HeaderImageSize, ReadersRefuseAnImageOverThePixelLimitBeforeDecoding) {
   EXPECT_EQ(ReadMask(p, 1200).cols, 40);
   for (const auto& read : std::vector<std::function<void()>>{[&] { ReadMask(p, 1199); }, [&] { ReadRgb(p, 1199); },
                                                                [&] { ReadMask(p, 40, 30, 1199); }}) {
-    try {
-      read();
-      ADD_FAILURE() << "expected a refusal";
-    } catch (const Error& e) {
-      EXPECT_THAT(e.what(), ::testing::HasSubstr(p.string() + ": image of 40x30 pixels is over the limit of 1199"));
-    }
+    EXPECT_THAT(hoi::testing::ErrorOf(read), ::testing::HasSubstr(p.string() + ": image of 40x30 pixels is over the limit of 1199"));
   }
 }
 

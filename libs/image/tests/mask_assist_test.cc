@@ -8,6 +8,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/image/image.h"
+#include "hoi/testing/errors.h"
 
 namespace hoi::image {
 namespace {
@@ -96,23 +97,15 @@ TEST(MaskAssist, TheSameInputGivesTheSameMask) {
 
 TEST(MaskAssist, RefusesInputsThatDoNotFit) {
   const Scene s = MakeScene();
-  auto message = [](auto&& fn) {
-    try {
-      fn();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_THAT(message([&] { AssistMask(s.photo, cv::Mat::zeros(10, 10, CV_8UC1), cv::Rect(), cv::Mat()); }),
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, cv::Mat::zeros(10, 10, CV_8UC1), cv::Rect(), cv::Mat()); }),
               HasSubstr("rough mask is 10x10, the photo 320x240"));
-  EXPECT_THAT(message([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat::zeros(5, 5, CV_8UC1)); }),
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat::zeros(5, 5, CV_8UC1)); }),
               HasSubstr("stroke layer is 5x5"));
-  EXPECT_THAT(message([&] { AssistMask(s.photo, cv::Mat(), cv::Rect(), cv::Mat()); }), HasSubstr("nothing to start"));
-  EXPECT_THAT(message([&] { AssistMask(cv::Mat(), s.truth, cv::Rect(), cv::Mat()); }), HasSubstr("RGB"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, cv::Mat(), cv::Rect(), cv::Mat()); }), HasSubstr("nothing to start"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(cv::Mat(), s.truth, cv::Rect(), cv::Mat()); }), HasSubstr("RGB"));
   MaskAssistOptions o;
   o.iterations = 0;
-  EXPECT_THAT(message([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat(), o); }), HasSubstr("iterations"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat(), o); }), HasSubstr("iterations"));
 }
 
 TEST(MaskAssist, AllBackgroundStrokesGiveAnEmptyMask) {

@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -142,12 +143,7 @@ TEST_F(MeshIoTest, ObjTextIsTheFileFormatInMemory) {
   EXPECT_EQ((r.vertices - m.vertices).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((r.colors - m.colors).cwiseAbs().maxCoeff(), 0.0f);
   EXPECT_TRUE((r.faces.array() == m.faces.array()).all());
-  try {
-    ParseObjText("v 0 0 0\nv 1 0 x\n", "store mesh v2");
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("store mesh v2:2: malformed vertex line"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ParseObjText("v 0 0 0\nv 1 0 x\n", "store mesh v2"); }), ::testing::HasSubstr("store mesh v2:2: malformed vertex line"));
 }
 
 TEST_F(MeshIoTest, ObjErrorsNameFileAndLine) {

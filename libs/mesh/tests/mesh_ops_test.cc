@@ -6,6 +6,7 @@
 #include "hoi/core/error.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/testing/errors.h"
 
 namespace hoi::mesh {
 namespace {
@@ -47,12 +48,7 @@ TEST(MeshOpsTest, ValidateNamesTheProblem) {
   TriangleMesh m = MakeBox({1, 1, 1});
   m.Validate("box");
   m.faces(5, 2) = -1;
-  try {
-    m.Validate("box.obj");
-    FAIL() << "no error";
-  } catch (const hoi::Error& e) {
-    EXPECT_STREQ(e.what(), "box.obj: face 5 has vertex index -1 out of range [0, 8)");
-  }
+  EXPECT_EQ(hoi::testing::ErrorOf([&] { m.Validate("box.obj"); }), "box.obj: face 5 has vertex index -1 out of range [0, 8)");
   m = MakeBox({1, 1, 1});
   m.colors.resize(3, 3);
   EXPECT_THROW(m.Validate("box"), hoi::Error);

@@ -13,6 +13,7 @@
 #include "hoi/metrics/bop.h"
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
+#include "hoi/testing/errors.h"
 
 namespace hoi::metrics {
 namespace {
@@ -120,12 +121,7 @@ TEST(BopErrors, SymmetryFileEntriesAndErrors) {
   EXPECT_EQ(FindSymmetry(s, "table/t9", "table"), &s.at("table"));
   EXPECT_EQ(FindSymmetry(s, "chair/x", "chair"), nullptr);
   WriteFileAtomic(file, R"({"cup": {"rotations": [[[2, 0, 0], [0, 1, 0], [0, 0, 1]]]}})");
-  try {
-    ReadSymmetries(file);
-    FAIL() << "no throw";
-  } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr(file.string() + ": \"cup\" rotations[0]: not a rotation"));
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadSymmetries(file); }), ::testing::HasSubstr(file.string() + ": \"cup\" rotations[0]: not a rotation"));
   WriteFileAtomic(file, R"({"cup": {"axis": [0, 0, 0]}})");
   EXPECT_THROW(ReadSymmetries(file), Error);
 }
