@@ -301,14 +301,18 @@ int main(int argc, char** argv) {
                               {"correction_rows", "0 root_pose, 1..21 body_pose joints (radians, added)"}});
         }
         hoi::WriteJsonFile(dir / "result.json",
-                           {{"sample", name}, {"run_id", run_id}, {"from_stage", from_stage}, {"stage", stage},
+                           {{"sample", name},
+                            {"run_id", run_id},
+                            {"from_stage", from_stage},
+                            {"stage", stage},
                             {"object_from_canonical", hoi::store::Sim3ToJson(pose)},
                             {"start_object_from_canonical", hoi::store::Sim3ToJson(start->object_from_canonical)},
                             {"contact_source", r.contact_source},
                             {"contact_region_vertices", r.contact_region_vertices},
                             {"depth_init_m", r.depth_init_applied ? nlohmann::json(r.depth_init_m) : nlohmann::json()},
                             {"annotated_contact", AnnotatedContactJson(annotated, !in.annotated_contact_parts.empty())},
-                            {"seconds", r.seconds}, {"cancelled", r.cancelled},
+                            {"seconds", r.seconds},
+                            {"cancelled", r.cancelled},
                             {"summary", r.summary.ToJson()}});
         const hoi::store::Author author = hoi::store::Author::Run(run_id);
         st.WriteTransaction([&] {

@@ -5,13 +5,11 @@
 // run without a model writes no body outputs. MPJPE / MPVPE (libs/metrics) against the truth
 // are printed. On these samples the corrections lower MPJPE but not MPVPE (see the closing
 // report); the image-rendered arm test in libs/splat shows the MPVPE reduction.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
-
 
 #include <cstdlib>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/file.h"

@@ -4,13 +4,11 @@
 // run's; predicted ignores it; without a part map, or on a sample without an annotated row,
 // auto falls back to predicted and an explicit annotated fails that sample with a message
 // naming it. result.json records the source used.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
-
 
 #include <cstdlib>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "hoi/body/part_map.h"
 #include "hoi/core/file.h"

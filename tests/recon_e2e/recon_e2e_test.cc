@@ -3,14 +3,12 @@
 // remeshed, rotated and scaled meshes through import-object --coarse, and are checked: a new
 // version 2, version 1 and its poses untouched (same figures), the new coarse pose as good as
 // the coarse stage usually is, and both samples back in the filter queue as undecided.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
-
 
 #include <cstdlib>
 #include <filesystem>
 #include <map>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>

@@ -1,14 +1,12 @@
 // hoi-synth output imports cleanly into a store, hoi-coarse writes its stage with a run, and
 // the CLI is deterministic.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
-
 
 #include <cstdlib>
 #include <filesystem>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"

@@ -12,9 +12,9 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
-#include "hoi/testing/test_data.h"
-#include "hoi/testing/temp_dirs.h"
 #include "hoi/testing/errors.h"
+#include "hoi/testing/temp_dirs.h"
+#include "hoi/testing/test_data.h"
 #include "mannequin_cache.h"
 
 namespace fs = std::filesystem;
@@ -169,7 +169,8 @@ TEST(PartMap, JsonRoundTripAndErrors) {
   nlohmann::json j = ReadJsonFile(p);
   j["parts"][3]["vertices"].push_back(j["parts"][4]["vertices"][0]);
   WriteJsonFile(hoi::testing::ProcessTempDir() / "dup.json", j);
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadPartMap(hoi::testing::ProcessTempDir() / "dup.json"); }), ::testing::HasSubstr("dup.json: vertex"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadPartMap(hoi::testing::ProcessTempDir() / "dup.json"); }),
+              ::testing::HasSubstr("dup.json: vertex"));
 }
 
 }  // namespace

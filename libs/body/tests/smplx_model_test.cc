@@ -11,9 +11,9 @@
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/npz.h"
+#include "hoi/core/temp_dir.h"
 #include "hoi/testing/errors.h"
 #include "hoi/testing/test_data.h"
-#include "hoi/core/temp_dir.h"
 
 namespace fs = std::filesystem;
 

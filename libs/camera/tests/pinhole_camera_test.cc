@@ -210,10 +210,8 @@ TEST_F(CameraFileTest, CalibrationErrorsNameFileAndKey) {
   const fs::path bad_json = Write("cal_bad.json", R"({"K": [[1000, 0, 320], )");
   EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(bad_json, ext, 640, 480); }), HasSubstr("cal_bad.json"));
   const fs::path good = Write("calibration.json", R"({"K": [[1000, 0, 320], [0, 1000, 240], [0, 0, 1]]})");
-  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(dir_ / "absent.json", ext, 640, 480); }),
-              HasSubstr("absent.json"));
-  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, dir_ / "no_ext.json", 640, 480); }),
-              HasSubstr("no_ext.json"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(dir_ / "absent.json", ext, 640, 480); }), HasSubstr("absent.json"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, dir_ / "no_ext.json", 640, 480); }), HasSubstr("no_ext.json"));
   const fs::path no_t = Write("ext_not.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]]})");
   msg = ErrorOf([&] { CameraFromCalibration(good, no_t, 640, 480); });
   EXPECT_THAT(msg, HasSubstr("ext_not.json"));

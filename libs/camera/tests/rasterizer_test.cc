@@ -7,8 +7,8 @@
 #include <random>
 
 #include "hoi/core/error.h"
-#include "hoi/testing/toy_scene.h"
 #include "hoi/testing/errors.h"
+#include "hoi/testing/toy_scene.h"
 
 namespace hoi::camera {
 namespace {

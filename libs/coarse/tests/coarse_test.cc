@@ -1,11 +1,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
-
-
 #include <algorithm>
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
@@ -14,8 +12,8 @@
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/synth/scene.h"
-#include "hoi/testing/temp_dirs.h"
 #include "hoi/testing/errors.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 using namespace hoi::coarse;

@@ -16,8 +16,8 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
-#include "hoi/core/thread_pool.h"
 #include "hoi/core/temp_dir.h"
+#include "hoi/core/thread_pool.h"
 #include "hoi/testing/errors.h"
 
 namespace fs = std::filesystem;
@@ -63,18 +63,21 @@ TEST(File, UnsyncedAtomicWriteStillRenamesIntoPlaceAndFolderSyncNamesErrors) {
   WriteFileAtomic(dir / "blocker", "x", no_sync);
   EXPECT_THROW(WriteFileAtomic(dir / "blocker" / "a.json", "y", no_sync), Error);
   EXPECT_EQ(ReadFileToString(dir / "blocker"), "x");
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { SyncFolder(dir / "absent"); }), ::testing::HasSubstr("absent: cannot open folder to sync"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { SyncFolder(dir / "absent"); }),
+              ::testing::HasSubstr("absent: cannot open folder to sync"));
 }
 
 TEST(File, MissingFileErrorNamesThePath) {
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadFileToString("/nonexistent/hoi/file.json"); }), ::testing::HasSubstr("/nonexistent/hoi/file.json: file not found"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadFileToString("/nonexistent/hoi/file.json"); }),
+              ::testing::HasSubstr("/nonexistent/hoi/file.json: file not found"));
 }
 
 TEST(File, MalformedJsonNamesFileAndPosition) {
   const ScopedTempDir dir_tmp("hoi_core_test_json");
   const fs::path& dir = dir_tmp.path();
   WriteFileAtomic(dir / "bad.json", "{\"a\": [1, 2,}");
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadJsonFile(dir / "bad.json"); }), ::testing::HasSubstr("bad.json: malformed JSON"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadJsonFile(dir / "bad.json"); }),
+              ::testing::HasSubstr("bad.json: malformed JSON"));
   fs::remove_all(dir);
 }
 

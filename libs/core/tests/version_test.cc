@@ -1,4 +1,6 @@
 // hoi::Version and the resource-folder search (hoi/core/version.h).
+#include "hoi/core/version.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -10,7 +12,6 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
-#include "hoi/core/version.h"
 #include "hoi/testing/errors.h"
 
 namespace fs = std::filesystem;

@@ -2,12 +2,12 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "hoi/core/error.h"
@@ -284,7 +284,8 @@ TEST(HeaderImageSize, ReadersRefuseAnImageOverThePixelLimitBeforeDecoding) {
   EXPECT_EQ(ReadMask(p, 1200).cols, 40);
   for (const auto& read : std::vector<std::function<void()>>{[&] { ReadMask(p, 1199); }, [&] { ReadRgb(p, 1199); },
                                                                [&] { ReadMask(p, 40, 30, 1199); }}) {
-    EXPECT_THAT(hoi::testing::ErrorOf(read), ::testing::HasSubstr(p.string() + ": image of 40x30 pixels is over the limit of 1199"));
+    EXPECT_THAT(hoi::testing::ErrorOf(read),
+                ::testing::HasSubstr(p.string() + ": image of 40x30 pixels is over the limit of 1199"));
   }
 }
 

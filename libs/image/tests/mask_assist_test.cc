@@ -2,8 +2,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "hoi/core/error.h"
@@ -97,15 +97,18 @@ TEST(MaskAssist, TheSameInputGivesTheSameMask) {
 
 TEST(MaskAssist, RefusesInputsThatDoNotFit) {
   const Scene s = MakeScene();
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, cv::Mat::zeros(10, 10, CV_8UC1), cv::Rect(), cv::Mat()); }),
-              HasSubstr("rough mask is 10x10, the photo 320x240"));
+  EXPECT_THAT(
+      hoi::testing::ErrorOf([&] { AssistMask(s.photo, cv::Mat::zeros(10, 10, CV_8UC1), cv::Rect(), cv::Mat()); }),
+      HasSubstr("rough mask is 10x10, the photo 320x240"));
   EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat::zeros(5, 5, CV_8UC1)); }),
               HasSubstr("stroke layer is 5x5"));
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, cv::Mat(), cv::Rect(), cv::Mat()); }), HasSubstr("nothing to start"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, cv::Mat(), cv::Rect(), cv::Mat()); }),
+              HasSubstr("nothing to start"));
   EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(cv::Mat(), s.truth, cv::Rect(), cv::Mat()); }), HasSubstr("RGB"));
   MaskAssistOptions o;
   o.iterations = 0;
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat(), o); }), HasSubstr("iterations"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { AssistMask(s.photo, s.truth, cv::Rect(), cv::Mat(), o); }),
+              HasSubstr("iterations"));
 }
 
 TEST(MaskAssist, AllBackgroundStrokesGiveAnEmptyMask) {

@@ -143,7 +143,8 @@ TEST_F(MeshIoTest, ObjTextIsTheFileFormatInMemory) {
   EXPECT_EQ((r.vertices - m.vertices).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((r.colors - m.colors).cwiseAbs().maxCoeff(), 0.0f);
   EXPECT_TRUE((r.faces.array() == m.faces.array()).all());
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { ParseObjText("v 0 0 0\nv 1 0 x\n", "store mesh v2"); }), ::testing::HasSubstr("store mesh v2:2: malformed vertex line"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ParseObjText("v 0 0 0\nv 1 0 x\n", "store mesh v2"); }),
+              ::testing::HasSubstr("store mesh v2:2: malformed vertex line"));
 }
 
 TEST_F(MeshIoTest, ObjErrorsNameFileAndLine) {

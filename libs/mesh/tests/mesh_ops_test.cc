@@ -48,7 +48,8 @@ TEST(MeshOpsTest, ValidateNamesTheProblem) {
   TriangleMesh m = MakeBox({1, 1, 1});
   m.Validate("box");
   m.faces(5, 2) = -1;
-  EXPECT_EQ(hoi::testing::ErrorOf([&] { m.Validate("box.obj"); }), "box.obj: face 5 has vertex index -1 out of range [0, 8)");
+  EXPECT_EQ(hoi::testing::ErrorOf([&] { m.Validate("box.obj"); }),
+            "box.obj: face 5 has vertex index -1 out of range [0, 8)");
   m = MakeBox({1, 1, 1});
   m.colors.resize(3, 3);
   EXPECT_THROW(m.Validate("box"), hoi::Error);

@@ -19,7 +19,8 @@ class SheepFiguresTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const fs::path dir = hoi::testing::TestData("open3dhoi/sheep");
-    for (const char* file : {"h_mesh.obj", "obj_annot1.obj", "obj_pcd_h_align.obj"}) HOI_SKIP_WITHOUT_TEST_DATA(dir / file);
+    for (const char* file : {"h_mesh.obj", "obj_annot1.obj", "obj_pcd_h_align.obj"})
+      HOI_SKIP_WITHOUT_TEST_DATA(dir / file);
     human_ = ReadMesh(dir / "h_mesh.obj");
     annot_ = ReadMesh(dir / "obj_annot1.obj");
     coarse_ = ReadMesh(dir / "obj_pcd_h_align.obj");

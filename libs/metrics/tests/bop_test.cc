@@ -1,6 +1,8 @@
 // BOP-style errors (docs/metrics.md §2b): ADD, ADD-S, MSSD, MSPD against hand values,
 // symmetries (a symmetric object rotated by its symmetry scores 0 with --symmetry and not
 // without), the symmetry file's errors, and the recall curves over thresholds.
+#include "hoi/metrics/bop.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -10,7 +12,6 @@
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/mesh/primitives.h"
-#include "hoi/metrics/bop.h"
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/testing/errors.h"
@@ -121,7 +122,8 @@ TEST(BopErrors, SymmetryFileEntriesAndErrors) {
   EXPECT_EQ(FindSymmetry(s, "table/t9", "table"), &s.at("table"));
   EXPECT_EQ(FindSymmetry(s, "chair/x", "chair"), nullptr);
   WriteFileAtomic(file, R"({"cup": {"rotations": [[[2, 0, 0], [0, 1, 0], [0, 0, 1]]]}})");
-  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadSymmetries(file); }), ::testing::HasSubstr(file.string() + ": \"cup\" rotations[0]: not a rotation"));
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { ReadSymmetries(file); }),
+              ::testing::HasSubstr(file.string() + ": \"cup\" rotations[0]: not a rotation"));
   WriteFileAtomic(file, R"({"cup": {"axis": [0, 0, 0]}})");
   EXPECT_THROW(ReadSymmetries(file), Error);
 }

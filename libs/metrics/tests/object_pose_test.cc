@@ -1,13 +1,14 @@
 // Analytic tests of Size and the object-pose errors (docs/metrics.md §1–2).
+#include "hoi/metrics/object_pose.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "hoi/core/error.h"
-#include "hoi/mesh/primitives.h"
 #include "hoi/geometry/chamfer.h"
-#include "hoi/metrics/object_pose.h"
+#include "hoi/mesh/primitives.h"
 #include "hoi/testing/errors.h"
 
 namespace hoi::metrics {

@@ -1,11 +1,10 @@
 #include "hoi/splat/hoi_optimizer.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 
 #include "hoi/body/smplx_model.h"
@@ -326,8 +325,7 @@ Eigen::VectorXd ParameterGradient(GaussianRasterizer (&rast)[3], const RenderTer
   // gradient never reaches the scale, which the silhouette terms set.
   if (hoi.contact_points.rows() == no)
     for (int i = 0; i < no; ++i)
-      pose.AddPointGradient(now, means.row(nh + i).transpose(), hoi.contact_points.row(i).transpose(), false,
-                            &g_pose);
+      pose.AddPointGradient(now, means.row(nh + i).transpose(), hoi.contact_points.row(i).transpose(), false, &g_pose);
   // The render terms cannot tell depth from size at these distances (moving along the ray by
   // dz changes the projected size by dz/z only, which the scale explains at once); unless
   // render_loss.along_ray, their pull along the viewing ray is dropped: the depth comes from
@@ -389,9 +387,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const json& config, con
   return OptimizeHoi(input, OptimizerOptions::FromJson(config), ExecutionFromJson(config), progress, cancel);
 }
 
-OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions& cfg,
-                            const ExecutionOptions& execution, const ProgressCallback& progress,
-                            const CancelToken& cancel) {
+OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions& cfg, const ExecutionOptions& execution,
+                            const ProgressCallback& progress, const CancelToken& cancel) {
   const auto t_start = std::chrono::steady_clock::now();
   const std::string contact_source = CheckInput(input, cfg);
   const bool use_region = cfg.hoi_loss.contact.enabled && contact_source != "predicted";
@@ -410,8 +407,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
   // (dilated by dilate_px for the resampled mask borders) does not cover the pixel; there the
   // body may or may not continue behind the occluder, which one view cannot tell. Without it
   // the object render is pulled off the occluded region: shifted and shrunk.
-  RenderTargets targets =
-      MakeRenderTargets(input.image, input.human_mask, input.object_mask, size, cfg.render_loss);
+  RenderTargets targets = MakeRenderTargets(input.image, input.human_mask, input.object_mask, size, cfg.render_loss);
 
   // --- Gaussians ---
   InitialGaussians init = InitGaussians(input.human, input.object, targets.image, cam, cfg.init, cfg.seed);
@@ -509,9 +505,7 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
   const int total = cfg.iterations.stage1 + cfg.iterations.stage2;
   ContactScore contact;
   contact.score = Eigen::VectorXd::Zero(nh);
-  auto update_contact = [&]() {
-    contact = ScoreContact(human_v, logits, means.bottomRows(no), cfg.contact, size_m);
-  };
+  auto update_contact = [&]() { contact = ScoreContact(human_v, logits, means.bottomRows(no), cfg.contact, size_m); };
   // The annotated contact region (sources annotated and both): the vertices of each annotated
   // part; parts without vertices in this mesh are dropped.
   std::vector<std::vector<int>> region_parts;
@@ -612,8 +606,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
 
     // --- backward ---
     Points g_means;
-    Eigen::VectorXd grad = ParameterGradient(rast, rg_out, hoi, pose, params, means, cov, nh,
-                                             cfg.render_loss.along_ray, &g_means);
+    Eigen::VectorXd grad =
+        ParameterGradient(rast, rg_out, hoi, pose, params, means, cov, nh, cfg.render_loss.along_ray, &g_means);
     // Pose warm-up: the first iterations fit only the Gaussians' opacities and colours to the
     // input pose (the initial opacity 0.1 renders a soft, wrong-sized silhouette).
     if (it < cfg.iterations.pose_warmup) grad.head<7>().setZero();
@@ -651,7 +645,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
   result.contact_source = contact_source;
   result.contact_region_vertices = use_region ? region_vertices : static_cast<int>(contact.vertices.size());
   result.contact_vertices = contact.vertices;
-  if (input.part_map) result.contact_parts = ContactParts(*input.part_map, contact.vertices, cfg.contact.min_part_vertices);
+  if (input.part_map)
+    result.contact_parts = ContactParts(*input.part_map, contact.vertices, cfg.contact.min_part_vertices);
   result.render_final = render_all(cam);
   result.render_side_final = render_all(side_cam);
   result.seconds = SecondsSince(t_start);

@@ -1,10 +1,9 @@
 #include "hoi/splat/optimizer_parts.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
@@ -15,16 +14,20 @@ namespace hoi::splat {
 
 cv::Mat WorkingImage(const cv::Mat& rgb8, const cv::Size& size) {
   cv::Mat resized, f;
-  if (rgb8.size() == size) resized = rgb8;
-  else cv::resize(rgb8, resized, size, 0, 0, cv::INTER_AREA);
+  if (rgb8.size() == size)
+    resized = rgb8;
+  else
+    cv::resize(rgb8, resized, size, 0, 0, cv::INTER_AREA);
   resized.convertTo(f, CV_32FC3, 1.0 / 255.0);
   return f;
 }
 
 cv::Mat WorkingMask(const cv::Mat& mask8, const cv::Size& size, bool soft) {
   cv::Mat bin = mask8 > 127, resized, f;
-  if (bin.size() == size) resized = bin;
-  else cv::resize(bin, resized, size, 0, 0, cv::INTER_AREA);
+  if (bin.size() == size)
+    resized = bin;
+  else
+    cv::resize(bin, resized, size, 0, 0, cv::INTER_AREA);
   if (!soft) resized = resized > 127;
   resized.convertTo(f, CV_32FC1, 1.0 / 255.0);
   return f;
@@ -93,8 +96,10 @@ InitialGaussians InitGaussians(const mesh::TriangleMesh& human, const mesh::Tria
     obj_pts = dec.vertices;
     obj_col.resize(obj_pts.rows(), 3);
     for (Eigen::Index i = 0; i < obj_pts.rows(); ++i) {
-      if (dec.HasColors()) obj_col.row(i) = dec.colors.row(i).cast<double>();
-      else obj_col.row(i) = SampleImage(img, cam, obj_pts.row(i).transpose()).cast<double>().transpose();
+      if (dec.HasColors())
+        obj_col.row(i) = dec.colors.row(i).cast<double>();
+      else
+        obj_col.row(i) = SampleImage(img, cam, obj_pts.row(i).transpose()).cast<double>().transpose();
     }
   }
   const int no = static_cast<int>(obj_pts.rows());
@@ -128,8 +133,7 @@ double HoiLengthScale(const mesh::TriangleMesh& object) {
   return volume > 0 ? std::cbrt(volume) : ext.maxCoeff();
 }
 
-ObjectPoseParameterisation::ObjectPoseParameterisation(const Eigen::Vector3d& centre,
-                                                       const camera::PinholeCamera& cam)
+ObjectPoseParameterisation::ObjectPoseParameterisation(const Eigen::Vector3d& centre, const camera::PinholeCamera& cam)
     : centre_(centre) {
   const Eigen::Vector3d ray0 = (centre - CameraCentre(cam)).normalized();
   Eigen::Vector3d ex = cam.cam_from_world_rotation.row(0).transpose();
@@ -148,8 +152,8 @@ ObjectPoseParameterisation::Pose ObjectPoseParameterisation::Unpack(const Eigen:
   return pose;
 }
 
-void ObjectPoseParameterisation::Apply(const Pose& pose, const Points& means0, const Covariances& cov0,
-                                       int first_row, Points* means, Covariances* cov) const {
+void ObjectPoseParameterisation::Apply(const Pose& pose, const Points& means0, const Covariances& cov0, int first_row,
+                                       Points* means, Covariances* cov) const {
   const Eigen::Matrix3d& r = pose.rotation;
   const double s = pose.scale;
   const Eigen::Vector3d& t = pose.translation;
@@ -170,8 +174,8 @@ geometry::Sim3 ObjectPoseParameterisation::Delta(const Pose& pose) const {
   return delta;
 }
 
-void ObjectPoseParameterisation::AddPointGradient(const Pose& pose, const Eigen::Vector3d& x,
-                                                  const Eigen::Vector3d& g, bool to_scale, Gradient* out) const {
+void ObjectPoseParameterisation::AddPointGradient(const Pose& pose, const Eigen::Vector3d& x, const Eigen::Vector3d& g,
+                                                  bool to_scale, Gradient* out) const {
   const Eigen::Vector3d y = x - centre_ - pose.translation;
   out->translation += g;
   if (to_scale) out->log_scale += g.dot(y);
@@ -185,10 +189,9 @@ void ObjectPoseParameterisation::AddCovarianceGradient(const Eigen::Matrix3d& sg
   out->rotation += Eigen::Vector3d(m(1, 2) - m(2, 1), m(2, 0) - m(0, 2), m(0, 1) - m(1, 0));
 }
 
-void ObjectPoseParameterisation::AddGaussianGradients(const Pose& pose, const Points& means,
-                                                      const Covariances& cov, const Points& g_means,
-                                                      const Covariances& g_cov, int first_row, int count,
-                                                      Gradient* out) const {
+void ObjectPoseParameterisation::AddGaussianGradients(const Pose& pose, const Points& means, const Covariances& cov,
+                                                      const Points& g_means, const Covariances& g_cov, int first_row,
+                                                      int count, Gradient* out) const {
   for (int i = first_row; i < first_row + count; ++i) {
     AddPointGradient(pose, means.row(i).transpose(), g_means.row(i).transpose(), true, out);
     AddCovarianceGradient(CovarianceMatrix(cov, i), CovarianceGradientMatrix(g_cov, i), out);
@@ -196,7 +199,7 @@ void ObjectPoseParameterisation::AddGaussianGradients(const Pose& pose, const Po
 }
 
 Eigen::Matrix<double, 7, 1> ObjectPoseParameterisation::ParameterGradient(const Eigen::VectorXd& p,
-                                                                         const Gradient& g) const {
+                                                                          const Gradient& g) const {
   Eigen::Matrix<double, 7, 1> out;
   out.segment<3>(0) = geometry::So3LeftJacobian(p.segment<3>(0)).transpose() * g.rotation;
   out.segment<3>(3) = basis_.transpose() * g.translation;  // translation in (image x, image y, ray)
@@ -236,8 +239,7 @@ RenderTargets MakeRenderTargets(const cv::Mat& image8, const cv::Mat& human_mask
   return t;
 }
 
-void CalibrateSpill(const RenderImages& r0, const cv::Mat& s0, const cv::Mat& visible, cv::Mat* mask,
-                    cv::Mat* color) {
+void CalibrateSpill(const RenderImages& r0, const cv::Mat& s0, const cv::Mat& visible, cv::Mat* mask, cv::Mat* color) {
   cv::Mat da = r0.alpha - s0, outside = 1.0 - s0;
   if (!visible.empty()) {
     da = da.mul(visible);
@@ -319,8 +321,8 @@ ContactScore ScoreContact(const Points& human_v, const Eigen::VectorXd& logits, 
   ContactScore c;
   c.score = options.w_alpha * norm01(alpha) + options.w_d * norm01(dist);
   // Optionally only vertices within max_distance_factor·Size of the object (0: no bound).
-  const double max_d = options.max_distance_factor > 0 ? options.max_distance_factor * size_m
-                                                       : std::numeric_limits<double>::infinity();
+  const double max_d =
+      options.max_distance_factor > 0 ? options.max_distance_factor * size_m : std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < nh; ++i)
     if (c.score(i) < options.tau && dist(i) <= max_d) c.vertices.push_back(static_cast<int>(i));
   return c;
@@ -330,11 +332,10 @@ std::vector<std::vector<int>> FacingRegion(std::vector<std::vector<int>> parts, 
                                            double facing_fraction) {
   for (auto& part : parts) {
     if (part.empty()) continue;
-    const auto k = static_cast<std::ptrdiff_t>(
-        std::max<long>(1, std::lround(facing_fraction * static_cast<double>(part.size()))));
-    std::nth_element(part.begin(), part.begin() + (k - 1), part.end(), [&](int a, int b) {
-      return score(a) < score(b) || (score(a) == score(b) && a < b);
-    });
+    const auto k =
+        static_cast<std::ptrdiff_t>(std::max<long>(1, std::lround(facing_fraction * static_cast<double>(part.size()))));
+    std::nth_element(part.begin(), part.begin() + (k - 1), part.end(),
+                     [&](int a, int b) { return score(a) < score(b) || (score(a) == score(b) && a < b); });
     part.resize(static_cast<std::size_t>(k));
   }
   return parts;
@@ -348,8 +349,7 @@ std::vector<std::vector<int>> PartRegion(const body::PartMap& part_map, const st
   return parts;
 }
 
-std::vector<int> ContactParts(const body::PartMap& part_map, const std::vector<int>& vertices,
-                              int min_part_vertices) {
+std::vector<int> ContactParts(const body::PartMap& part_map, const std::vector<int>& vertices, int min_part_vertices) {
   std::vector<int> count(body::kNumParts, 0), parts;
   for (const int v : vertices) {
     const int p = part_map.part_of_vertex(v);
@@ -360,8 +360,8 @@ std::vector<int> ContactParts(const body::PartMap& part_map, const std::vector<i
   return parts;
 }
 
-void HoiTerms(const OptimizerOptions::HoiLoss& cfg, const HoiTermsInput& in, LossTerms* terms,
-              cv::Mat* alpha_human, HoiTermGradients* g) {
+void HoiTerms(const OptimizerOptions::HoiLoss& cfg, const HoiTermsInput& in, LossTerms* terms, cv::Mat* alpha_human,
+              HoiTermGradients* g) {
   const Points& op = *in.object_points;
   const Points& human_v = *in.human_vertices;
   const int no = static_cast<int>(op.rows());
@@ -379,9 +379,9 @@ void HoiTerms(const OptimizerOptions::HoiLoss& cfg, const HoiTermsInput& in, Los
   if (cfg.depth.enabled && cfg.depth.weight > 0) {
     OrdinalDepthOptions o{cfg.depth.coverage, cfg.depth.clamp_m};
     cv::Mat gdh, gah, gdo, gao;
-    const double l = OrdinalDepthLoss(in.human_render->depth, in.human_render->alpha, in.object_render->depth,
-                                      in.object_render->alpha, *in.human_mask, *in.object_mask, o, &gdh, &gah, &gdo,
-                                      &gao);
+    const double l =
+        OrdinalDepthLoss(in.human_render->depth, in.human_render->alpha, in.object_render->depth,
+                         in.object_render->alpha, *in.human_mask, *in.object_mask, o, &gdh, &gah, &gdo, &gao);
     terms->Add("depth", cfg.depth.weight * l);
     g->depth_human = cfg.depth.weight * gdh;
     *alpha_human += cfg.depth.weight * gah;
@@ -444,9 +444,9 @@ void HoiTerms(const OptimizerOptions::HoiLoss& cfg, const HoiTermsInput& in, Los
     if (w > 0) {
       const geometry::KdTree tree(op);
       Points g_to, g_from;
-      const double l = PartContactLoss(human_v, *in.region_parts, tree, op, contact.annotated.delta_m,
-                                       contact.annotated.closest_fraction, in.human_gradients ? &g_from : nullptr,
-                                       &g_to);
+      const double l =
+          PartContactLoss(human_v, *in.region_parts, tree, op, contact.annotated.delta_m,
+                          contact.annotated.closest_fraction, in.human_gradients ? &g_from : nullptr, &g_to);
       terms->Add("contact", w * l / size_m);
       g->contact_points = (w / size_m) * g_to;
       if (in.human_gradients) g->human_points += (w / size_m) * g_from;
@@ -463,7 +463,8 @@ void HoiTerms(const OptimizerOptions::HoiLoss& cfg, const HoiTermsInput& in, Los
     const std::vector<int>& vertices = *in.predicted_vertices;
     if (!vertices.empty()) {
       Points from(static_cast<Eigen::Index>(vertices.size()), 3);
-      for (std::size_t j = 0; j < vertices.size(); ++j) from.row(static_cast<Eigen::Index>(j)) = human_v.row(vertices[j]);
+      for (std::size_t j = 0; j < vertices.size(); ++j)
+        from.row(static_cast<Eigen::Index>(j)) = human_v.row(vertices[j]);
       const geometry::KdTree tree(op);
       Points g_to, g_from;
       const double l = ChamferToLoss(from, tree, op, in.human_gradients ? &g_from : nullptr, &g_to);

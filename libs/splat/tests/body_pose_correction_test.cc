@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <Eigen/Eigenvalues>
-
 #include <filesystem>
 #include <random>
 

@@ -1,9 +1,9 @@
 #include "hoi/splat/optimizer_parts.h"
 
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/core/error.h"
 #include "hoi/geometry/kdtree.h"
@@ -50,8 +50,8 @@ TEST(OptimizerParts, InitGaussiansSizesEachGaussianByItsNeighboursAndColoursItFr
   const double d_h = (0.1 + 0.2 + std::sqrt(0.05)) / 3.0;
   for (int i = 0; i < 12; ++i) {
     const Eigen::Vector3d x = g.means.row(i).transpose();
-    const Eigen::Vector3d expected =
-        i < 8 ? Eigen::Vector3d(human.vertices.row(i).transpose()) : Eigen::Vector3d(object.vertices.row(i - 8).transpose());
+    const Eigen::Vector3d expected = i < 8 ? Eigen::Vector3d(human.vertices.row(i).transpose())
+                                           : Eigen::Vector3d(object.vertices.row(i - 8).transpose());
     EXPECT_EQ(x, expected);
     const double s2 = i < 8 ? 0.1 * d_h * d_h : 2.0 * a * a;
     EXPECT_NEAR(g.covariances(i, 0), s2, 1e-12) << i;
@@ -83,8 +83,7 @@ struct LinearLoss {
   std::vector<Eigen::Matrix3d> b;  // symmetric
   double operator()(const Points& means, const Covariances& cov) const {
     double l = 0;
-    for (int i = 0; i < means.rows(); ++i)
-      l += a.row(i).dot(means.row(i)) + (b[i] * CovarianceMatrix(cov, i)).trace();
+    for (int i = 0; i < means.rows(); ++i) l += a.row(i).dot(means.row(i)) + (b[i] * CovarianceMatrix(cov, i)).trace();
     return l;
   }
 };
@@ -356,7 +355,7 @@ TEST(OptimizerParts, CollisionTermPushesObjectGaussiansOutOfTheHuman) {
   HoiScene s;
   s.object_points.resize(2, 3);
   s.object_points << 0.15, 0.0, 0.0,  // 0.05 inside the human's +x face
-      0.6, 0.0, 0.0;                   // outside
+      0.6, 0.0, 0.0;                  // outside
   const OptimizerOptions::HoiLoss o = OnlyTerm("collision");
   LossTerms terms;
   cv::Mat alpha_human;

@@ -134,8 +134,8 @@ struct OptimizerSummary {
   };
   enum class Termination { kCompleted, kCancelled };
   Termination termination = Termination::kCompleted;
-  std::string message;  // "all 160 iterations run", "cancelled before iteration 42 of 160"
-  Stage stages[2];      // stage 1 (render terms), stage 2 (render + HOI terms)
+  std::string message;       // "all 160 iterations run", "cancelled before iteration 42 of 160"
+  Stage stages[2];           // stage 1 (render terms), stage 2 (render + HOI terms)
   double setup_seconds = 0;  // checks, targets, Gaussian init, spill calibration, depth init
   double total_seconds = 0;  // the whole call (OptimizerResult::seconds)
   int num_human_gaussians = 0, num_object_gaussians = 0;

@@ -9,10 +9,9 @@
 // camera Rescaled to image_long_side), colour CV_32FC3 in [0, 1], masks and alphas CV_32FC1;
 // the three renders are indexed 0 all, 1 human only, 2 object only.
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -61,10 +60,10 @@ Eigen::Vector3d CameraCentre(const camera::PinholeCamera& camera);
 // colours for the object when it has them (interpolated at samples), else, like every human
 // Gaussian, the working image's pixel nearest the projection (0.5 grey behind the camera).
 struct InitialGaussians {
-  Points means;                   // n×3, metres
-  Covariances covariances;        // n×6
-  Eigen::VectorXd opacity_logits; // n
-  Colors3 colors;                 // n×3
+  Points means;                    // n×3, metres
+  Covariances covariances;         // n×6
+  Eigen::VectorXd opacity_logits;  // n
+  Colors3 colors;                  // n×3
   int num_human = 0;
   int NumObject() const { return static_cast<int>(means.rows()) - num_human; }
 };
@@ -121,8 +120,7 @@ class ObjectPoseParameterisation {
                         Gradient* gradient) const;
   // Chains dL/dΣ (the symmetric G with dL = Σ_ab G_ab dΣ_ab, CovarianceGradientMatrix) of a moved
   // covariance Σ to the pose.
-  static void AddCovarianceGradient(const Eigen::Matrix3d& sigma, const Eigen::Matrix3d& d_sigma,
-                                    Gradient* gradient);
+  static void AddCovarianceGradient(const Eigen::Matrix3d& sigma, const Eigen::Matrix3d& d_sigma, Gradient* gradient);
   // Both for object Gaussians rows [first_row, first_row + count) of means/covariances with
   // their gradients g_means/g_covariances (stored-entry convention), point then covariance per row.
   void AddGaussianGradients(const Pose& pose, const Points& means, const Covariances& covariances,
@@ -147,8 +145,8 @@ cv::Mat VisibilityWeight(const cv::Mat& other_mask, int dilate_px);
 // human mask). mask[k] = w·M_k (M_0 = max(M_human, M_object)); color[k] = image·mask[k]. Spill
 // calibration changes mask and color (CalibrateSpill), never human_mask/object_mask.
 struct RenderTargets {
-  cv::Mat image;                     // CV_32FC3
-  cv::Mat human_mask, object_mask;   // CV_32FC1, soft or hard (render_loss.soft_masks)
+  cv::Mat image;                    // CV_32FC3
+  cv::Mat human_mask, object_mask;  // CV_32FC1, soft or hard (render_loss.soft_masks)
   cv::Mat visible[3], mask[3], color[3];
 };
 // Throws hoi::Error when the object mask is empty at the working size.
@@ -202,13 +200,13 @@ std::vector<int> ContactParts(const body::PartMap& part_map, const std::vector<i
 
 // What the HOI terms see of one stage-2 iteration.
 struct HoiTermsInput {
-  int stage2_iteration = 0;           // 0 at the first stage-2 iteration (the contact ramp)
+  int stage2_iteration = 0;                     // 0 at the first stage-2 iteration (the contact ramp)
   const RenderImages* human_render = nullptr;   // the human-only render (depth, alpha)
   const RenderImages* object_render = nullptr;  // the object-only render
   const cv::Mat* human_mask = nullptr;          // RenderTargets::human_mask / object_mask
   const cv::Mat* object_mask = nullptr;
-  const Points* object_points = nullptr;        // the object Gaussians' means now (no×3)
-  const Points* human_vertices = nullptr;       // the human now (nh×3)
+  const Points* object_points = nullptr;              // the object Gaussians' means now (no×3)
+  const Points* human_vertices = nullptr;             // the human now (nh×3)
   const geometry::MeshQuery* human_query = nullptr;   // over human_vertices
   const mesh::TriangleMesh* object = nullptr;         // the object mesh in its INITIAL pose
   const geometry::MeshQuery* object_query = nullptr;  // over *object
@@ -225,10 +223,10 @@ struct HoiTermsInput {
 // Their gradients (empty when the term is off).
 struct HoiTermGradients {
   cv::Mat depth_human, depth_object, alpha_object;  // ordinal depth; its human-alpha part is added in place
-  Points object_points;   // no×3: collision (object inside human) and the barrier
-  Points contact_points;  // no×3 or empty: the contact's pull, to R and t only
+  Points object_points;                             // no×3: collision (object inside human) and the barrier
+  Points contact_points;                            // no×3 or empty: the contact's pull, to R and t only
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> surface_points;  // (moved object surface point, dL/dpoint)
-  Points human_points;    // nh×3 with human_gradients, else empty
+  Points human_points;                                                      // nh×3 with human_gradients, else empty
 };
 // Adds, in order: depth = weight·OrdinalDepth (gradient to the human-only alpha added to
 // *alpha_human); collision = weight·(inside(object Gaussians in the human) + Σ over human

@@ -27,7 +27,6 @@ inline std::string TestDataAbsent(const std::filesystem::path& path) {
 }  // namespace hoi::testing
 
 // Skips the current test (GTEST_SKIP, with the message above) when `path` does not exist.
-#define HOI_SKIP_WITHOUT_TEST_DATA(path)                                                          \
-  if (const std::string hoi_test_data_absent = ::hoi::testing::TestDataAbsent(path);             \
-      !hoi_test_data_absent.empty())                                                             \
+#define HOI_SKIP_WITHOUT_TEST_DATA(path)                                                                            \
+  if (const std::string hoi_test_data_absent = ::hoi::testing::TestDataAbsent(path); !hoi_test_data_absent.empty()) \
   GTEST_SKIP() << hoi_test_data_absent
