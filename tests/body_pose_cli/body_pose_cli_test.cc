@@ -15,6 +15,7 @@
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/body_pose.h"
+#include "hoi/testing/run_command.h"
 #include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
@@ -23,11 +24,7 @@ namespace {
 
 fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
-int Shell(const std::string& cmd) {
-  fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd) { return hoi::testing::RunLogged(cmd, Root() / "last.log"); }
 
 std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
 

@@ -13,6 +13,7 @@
 #include "hoi/body/part_map.h"
 #include "hoi/core/file.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/run_command.h"
 #include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
@@ -21,11 +22,7 @@ namespace {
 
 fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
-int Shell(const std::string& cmd) {
-  fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd) { return hoi::testing::RunLogged(cmd, Root() / "last.log"); }
 
 std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
 

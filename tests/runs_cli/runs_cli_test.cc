@@ -3,6 +3,7 @@
 // pose); a resume with another --jobs continues the same run (execution settings are not part
 // of a run's identity); a hoi-eval killed with SIGKILL leaves its run 'interrupted' (hoi-store
 // status says so) and the same command run again takes the run over and completes it.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -15,11 +16,10 @@
 #include <stdexcept>
 #include <thread>
 
-#include <fmt/format.h>
-
 #include "hoi/core/file.h"
 #include "hoi/core/temp_dir.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/run_command.h"
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -28,10 +28,7 @@ namespace {
 
 constexpr int kSamples = 4;
 
-int Shell(const std::string& cmd, const fs::path& log) {
-  const int rc = std::system((cmd + " > " + log.string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd, const fs::path& log) { return hoi::testing::RunLogged(cmd, log); }
 
 // The run id a tool printed: hoi-optimize's last line, hoi-eval's "; run ID".
 std::string RunIdIn(const std::string& out) {

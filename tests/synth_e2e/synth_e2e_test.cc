@@ -12,6 +12,7 @@
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/testing/present.h"
+#include "hoi/testing/run_command.h"
 #include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
@@ -29,11 +30,7 @@ fs::path Tmp(const std::string& name) {
   return p;
 }
 
-int Shell(const std::string& cmd) {
-  fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd) { return hoi::testing::RunLogged(cmd, Root() / "last.log"); }
 
 std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
 

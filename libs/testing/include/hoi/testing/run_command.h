@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 
 namespace hoi::testing {
@@ -22,6 +24,15 @@ inline RunResult RunCommand(const std::string& cmd) {
   const int raw = pclose(pipe);
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return r;
+}
+
+// Runs a shell command with its stdout and stderr written to the file `log` (replaced; its folder
+// is made first), for tests that show the log only when a check fails. Returns the exit status;
+// -1 when the command could not start or was killed.
+inline int RunLogged(const std::string& cmd, const std::filesystem::path& log) {
+  std::filesystem::create_directories(log.parent_path());
+  const int raw = std::system((cmd + " > '" + log.string() + "' 2>&1").c_str());
+  return raw != -1 && WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
 }
 
 }  // namespace hoi::testing
