@@ -5,31 +5,26 @@
 // run without a model writes no body outputs. MPJPE / MPVPE (libs/metrics) against the truth
 // are printed. On these samples the corrections lower MPJPE but not MPVPE (see the closing
 // report); the image-rendered arm test in libs/splat shows the MPVPE reduction.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
-
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/body_pose.h"
+#include "hoi/testing/run_command.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_body_pose_cli_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
-int Shell(const std::string& cmd) {
-  fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd) { return hoi::testing::RunLogged(cmd, Root() / "last.log"); }
 
 std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
 

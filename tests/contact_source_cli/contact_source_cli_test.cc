@@ -4,30 +4,25 @@
 // run's; predicted ignores it; without a part map, or on a sample without an annotated row,
 // auto falls back to predicted and an explicit annotated fails that sample with a message
 // naming it. result.json records the source used.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
-
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 
-#include <fmt/format.h>
-
 #include "hoi/body/part_map.h"
 #include "hoi/core/file.h"
 #include "hoi/store/annotation_store.h"
+#include "hoi/testing/run_command.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_contact_source_cli_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
-int Shell(const std::string& cmd) {
-  fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd) { return hoi::testing::RunLogged(cmd, Root() / "last.log"); }
 
 std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
 
@@ -124,6 +119,13 @@ TEST_F(ContactSourceCli, WithoutAnAnnotationAutoIsPredicted) {
   const nlohmann::json r = hoi::ReadJsonFile(Root() / "auto" / name / "result.json");
   EXPECT_EQ(r["contact_source"], "predicted");
   EXPECT_TRUE(r["annotated_contact"].is_null());
+  // The run's summary: both stages as configured, the last stage-2 total the final_loss.
+  EXPECT_EQ(r["summary"]["termination"], "completed");
+  EXPECT_EQ(r["summary"]["stages"][0]["iterations"], 8);
+  EXPECT_EQ(r["summary"]["stages"][1]["iterations"], 4);
+  EXPECT_EQ(r["summary"]["contact_source"], "predicted");
+  EXPECT_EQ(r["summary"]["num_object_gaussians"], 300);
+  EXPECT_GT(r["summary"]["stages"][1]["final_terms"]["total"].get<double>(), 0.0);
   EXPECT_EQ(Shell(fmt::format("{} --out {} --stage opt_annotated --set hoi_loss.contact.source=annotated", common,
                               (Root() / "annotated").string())),
             1);

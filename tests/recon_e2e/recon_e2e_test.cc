@@ -3,15 +3,12 @@
 // remeshed, rotated and scaled meshes through import-object --coarse, and are checked: a new
 // version 2, version 1 and its poses untouched (same figures), the new coarse pose as good as
 // the coarse stage usually is, and both samples back in the filter queue as undecided.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
-
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <map>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -23,6 +20,7 @@
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 using hoi::geometry::Sim3;
@@ -30,7 +28,7 @@ using nlohmann::json;
 
 namespace {
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_recon_e2e_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 int Shell(const std::string& cmd, const std::string& log = "last.log") {
   fs::create_directories(Root());

@@ -1,20 +1,19 @@
 // hoi-synth output imports cleanly into a store, hoi-coarse writes its stage with a run, and
 // the CLI is deterministic.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
-
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 
-#include <fmt/format.h>
-
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/testing/present.h"
+#include "hoi/testing/run_command.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 
@@ -22,7 +21,7 @@ namespace {
 
 using hoi::testing::Present;
 
-fs::path Root() { return fs::temp_directory_path() / ("hoi_synth_e2e_" + std::to_string(::getpid())); }
+fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 fs::path Tmp(const std::string& name) {
   const fs::path p = Root() / name;
@@ -31,11 +30,7 @@ fs::path Tmp(const std::string& name) {
   return p;
 }
 
-int Shell(const std::string& cmd) {
-  fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / "last.log").string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+int Shell(const std::string& cmd) { return hoi::testing::RunLogged(cmd, Root() / "last.log"); }
 
 std::string Log() { return hoi::ReadFileToString(Root() / "last.log"); }
 

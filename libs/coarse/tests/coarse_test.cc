@@ -1,11 +1,9 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include <opencv2/imgproc.hpp>
-
-#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
@@ -14,6 +12,8 @@
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/synth/scene.h"
+#include "hoi/testing/errors.h"
+#include "hoi/testing/temp_dirs.h"
 
 namespace fs = std::filesystem;
 using namespace hoi::coarse;
@@ -83,7 +83,7 @@ CoarseInput ExactDepthInput(const Loaded& l, hoi::camera::MultiRasterBuffers* bu
 class CoarseOnSynth : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("hoi_coarse_test_" + std::to_string(::getpid()));
+    dir_ = hoi::testing::ProcessTempDir() / "dataset";
     fs::remove_all(dir_);
     hoi::synth::SynthOptions o;
     o.count = 6;
@@ -213,18 +213,8 @@ TEST_F(CoarseOnSynth, BadInputsNameTheProblem) {
   const Loaded l = Load(SampleDir(1));
   CoarseInput in = l.input;
   in.depth = cv::Mat(10, 10, CV_32FC1, cv::Scalar(1.0f));
-  try {
-    CoarseAlign(in);
-    FAIL() << "expected an error";
-  } catch (const hoi::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("depth map"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { CoarseAlign(in); }), ::testing::HasSubstr("depth map"));
   in = l.input;
   in.person_mask.setTo(0);
-  try {
-    CoarseAlign(in);
-    FAIL() << "expected an error";
-  } catch (const hoi::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("person mask"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT(hoi::testing::ErrorOf([&] { CoarseAlign(in); }), ::testing::HasSubstr("person mask"));
 }
