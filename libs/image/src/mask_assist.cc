@@ -18,7 +18,8 @@ cv::Rect GrownClipped(const cv::Rect& r, int by, const cv::Size& size) {
 }  // namespace
 
 cv::Mat AssistMask(const cv::Mat& photo_rgb, const cv::Mat& rough_mask, const cv::Rect& box, const cv::Mat& strokes,
-                   const MaskAssistOptions& options) {
+                   const MaskAssistOptions& options, const ProgressCallback& progress,
+                   const CancelToken& cancel) {
   HOI_CHECK(photo_rgb.type() == CV_8UC3 && !photo_rgb.empty(), "mask assist: the photo must be a non-empty RGB image");
   const cv::Size size = photo_rgb.size();
   HOI_CHECK(rough_mask.empty() || (rough_mask.type() == CV_8UC1 && rough_mask.size() == size),
@@ -64,16 +65,26 @@ cv::Mat AssistMask(const cv::Mat& photo_rgb, const cv::Mat& rough_mask, const cv
     cv::Mat bgr;  // GrabCut's colour models do not care about channel order; convert for clarity.
     cv::cvtColor(photo_rgb(window), bgr, cv::COLOR_RGB2BGR);
     cv::Mat bgd_model, fgd_model;
-    // GrabCut seeds its colour models by k-means from OpenCV's random generator: a fixed seed
-    // (the caller's generator state put back after) makes the same input give the same mask.
+    // GrabCut seeds its colour models by k-means from OpenCV's random generator (per thread): a
+    // fixed seed (the caller's generator state put back after) makes the same input give the
+    // same mask. One iteration per call: the first fits the models from the labels, the next
+    // ones go on from the models and labels the previous one left (cv::GC_EVAL).
     cv::RNG& rng = cv::theRNG();
     const cv::RNG saved = rng;
     rng = cv::RNG(0x4d41534b);
-    try {
-      cv::grabCut(bgr, result_labels, cv::Rect(), bgd_model, fgd_model, options.iterations, cv::GC_INIT_WITH_MASK);
-    } catch (const cv::Exception& e) {
-      rng = saved;
-      HOI_THROW("mask assist: GrabCut failed on a {}x{} window: {}", window.width, window.height, e.what());
+    for (int i = 0; i < options.iterations; ++i) {
+      if (cancel.Cancelled()) {
+        rng = saved;
+        return cv::Mat();
+      }
+      try {
+        cv::grabCut(bgr, result_labels, cv::Rect(), bgd_model, fgd_model, 1,
+                    i == 0 ? cv::GC_INIT_WITH_MASK : cv::GC_EVAL);
+      } catch (const cv::Exception& e) {
+        rng = saved;
+        HOI_THROW("mask assist: GrabCut failed on a {}x{} window: {}", window.width, window.height, e.what());
+      }
+      if (progress) progress(static_cast<std::size_t>(i + 1), static_cast<std::size_t>(options.iterations), "GrabCut");
     }
     rng = saved;
   }

@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <random>
+#include <string>
+#include <vector>
 
 #include "hoi/core/error.h"
 #include "hoi/image/image.h"
@@ -92,6 +94,57 @@ TEST(MaskAssist, TheSameInputGivesTheSameMask) {
   cv::theRNG().next();  // whatever the caller's generator did in between
   const cv::Mat b = AssistMask(s.photo, rough, cv::Rect(95, 55, 140, 130), cv::Mat());
   EXPECT_EQ(cv::countNonZero(a != b), 0);
+}
+
+// The assist runs GrabCut one iteration per call so that it can report and stop between them:
+// the mask is the one a single cv::grabCut call of as many iterations gives (same labels, same
+// generator seed as AssistMask's), and progress comes once per iteration.
+TEST(MaskAssist, IterationByIterationIsOneGrabCutRun) {
+  const Scene s = MakeScene();
+  cv::Mat rough = cv::Mat::zeros(s.truth.size(), CV_8UC1);
+  cv::ellipse(rough, cv::Point(150, 125), cv::Size(55, 60), 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  // A box over the whole photo: every pixel is probable, none certain, no context window.
+  const cv::Rect all(0, 0, s.photo.cols, s.photo.rows);
+  cv::Mat labels(s.photo.size(), CV_8UC1, cv::Scalar(cv::GC_PR_BGD));
+  labels.setTo(cv::GC_PR_FGD, rough);
+  cv::Mat bgr, bgd, fgd;
+  cv::cvtColor(s.photo, bgr, cv::COLOR_RGB2BGR);
+  cv::theRNG() = cv::RNG(0x4d41534b);
+  cv::grabCut(bgr, labels, cv::Rect(), bgd, fgd, 3, cv::GC_INIT_WITH_MASK);
+  const cv::Mat expected = (labels == cv::GC_FGD) | (labels == cv::GC_PR_FGD);
+
+  MaskAssistOptions o;
+  o.iterations = 3;
+  std::vector<std::size_t> done;
+  const cv::Mat out = AssistMask(s.photo, rough, all, cv::Mat(), o, [&](std::size_t d, std::size_t total, const std::string&) {
+    EXPECT_EQ(total, 3u);
+    done.push_back(d);
+  });
+  EXPECT_EQ(done, (std::vector<std::size_t>{1, 2, 3}));
+  ASSERT_EQ(out.size(), expected.size());
+  EXPECT_EQ(cv::countNonZero(out != expected), 0);
+  EXPECT_GT(cv::countNonZero(out), 1000);
+}
+
+// A cancel stops before the next iteration and gives an empty Mat; one set before the start
+// runs none.
+TEST(MaskAssist, CancelStopsBeforeTheNextIteration) {
+  const Scene s = MakeScene();
+  CancelToken cancel;
+  std::size_t last = 0;
+  const cv::Mat out = AssistMask(s.photo, s.truth, cv::Rect(95, 55, 140, 130), cv::Mat(), {},
+                                 [&](std::size_t d, std::size_t, const std::string&) {
+                                   last = d;
+                                   if (d == 2) cancel.Cancel();
+                                 },
+                                 cancel);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(last, 2u);
+  last = 0;
+  EXPECT_TRUE(AssistMask(s.photo, s.truth, cv::Rect(95, 55, 140, 130), cv::Mat(), {},
+                         [&](std::size_t d, std::size_t, const std::string&) { last = d; }, cancel)
+                  .empty());
+  EXPECT_EQ(last, 0u);
 }
 
 TEST(MaskAssist, RefusesInputsThatDoNotFit) {

@@ -7,10 +7,15 @@
 // background; inside it, the rough mask is probable foreground and the rest probable
 // background. GrabCut then fits colour models (5-component GMMs) to both and cuts the graph;
 // only the probable pixels can change. Deterministic: the same input gives the same mask.
+// GrabCut runs one iteration per call (the colour models carried from one to the next, which
+// is what cv::grabCut does inside one call of N iterations), so a caller can see progress and
+// cancel between iterations.
 // Images: RGB CV_8UC3; masks CV_8UC1 (foreground > 127);
 // pixels (x right, y down).
 
 #include <opencv2/core.hpp>
+
+#include "hoi/core/progress.h"
 
 namespace hoi::image {
 
@@ -28,8 +33,11 @@ struct MaskAssistOptions {
 // `box` (pixels; may be empty = the bounding box of rough mask and foreground strokes),
 // `strokes` (photo size, StrokeLabel values; may be empty). Throws hoi::Error on sizes or
 // types that do not match, or when there is nothing to start from (no box, no mask pixels and
-// no foreground stroke).
+// no foreground stroke). `progress` is called after each GrabCut iteration (done, total =
+// options.iterations, "GrabCut"), on the calling thread; `cancel` is checked before the colour
+// models are fitted and before each iteration: once it is set the result is an empty Mat.
 cv::Mat AssistMask(const cv::Mat& photo_rgb, const cv::Mat& rough_mask, const cv::Rect& box, const cv::Mat& strokes,
-                   const MaskAssistOptions& options = {});
+                   const MaskAssistOptions& options = {}, const ProgressCallback& progress = {},
+                   const CancelToken& cancel = {});
 
 }  // namespace hoi::image
