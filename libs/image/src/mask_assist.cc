@@ -52,7 +52,12 @@ cv::Mat AssistMask(const cv::Mat& photo_rgb, const cv::Mat& rough_mask, const cv
   const cv::Rect inner = grown - window.tl();
   labels(inner).setTo(cv::GC_PR_BGD);
   cv::Mat inner_labels = labels(inner);
-  inner_labels.setTo(cv::GC_PR_FGD, prior(grown));
+  if (cv::countNonZero(prior) == 0 && (box & cv::Rect(cv::Point(0, 0), size)).area() > 0) {
+    // No mask yet: the box's inside is probable foreground (GrabCut's rectangle mode).
+    inner_labels(object_box - grown.tl()).setTo(cv::GC_PR_FGD);
+  } else {
+    inner_labels.setTo(cv::GC_PR_FGD, prior(grown));
+  }
   labels.setTo(cv::GC_FGD, fg_strokes(window));
   labels.setTo(cv::GC_BGD, bg_strokes(window));
 

@@ -147,6 +147,17 @@ TEST(MaskAssist, CancelStopsBeforeTheNextIteration) {
   EXPECT_EQ(last, 0u);
 }
 
+// Without a rough mask the box alone is something to start from: its inside is probable
+// foreground (GrabCut's rectangle mode), and the cut finds the L in it.
+TEST(MaskAssist, TheBoxAloneStartsLikeGrabCutsRectangle) {
+  const Scene s = MakeScene();
+  const cv::Mat out = AssistMask(s.photo, cv::Mat::zeros(s.truth.size(), CV_8UC1), cv::Rect(95, 55, 140, 130), cv::Mat());
+  const cv::Mat box_only = cv::Mat::zeros(s.truth.size(), CV_8UC1);
+  box_only(cv::Rect(95, 55, 140, 130)).setTo(255);
+  EXPECT_GT(MaskIoU(out, s.truth), MaskIoU(box_only, s.truth) + 0.1);
+  EXPECT_GT(MaskIoU(out, s.truth), 0.9);
+}
+
 TEST(MaskAssist, RefusesInputsThatDoNotFit) {
   const Scene s = MakeScene();
   auto message = [](auto&& fn) {

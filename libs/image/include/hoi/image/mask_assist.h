@@ -5,7 +5,8 @@
 // Seeds, strongest first: a foreground stroke pixel is certain foreground, a background
 // stroke pixel certain background; outside the box (grown by `box_margin_px`) is certain
 // background; inside it, the rough mask is probable foreground and the rest probable
-// background. GrabCut then fits colour models (5-component GMMs) to both and cuts the graph;
+// background (with an empty rough mask, the box itself is probable foreground: GrabCut's
+// rectangle mode). GrabCut then fits colour models (5-component GMMs) to both and cuts the graph;
 // only the probable pixels can change. Deterministic: the same input gives the same mask.
 // GrabCut runs one iteration per call (the colour models carried from one to the next, which
 // is what cv::grabCut does inside one call of N iterations), so a caller can see progress and
