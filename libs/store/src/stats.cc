@@ -79,13 +79,21 @@ nlohmann::json ComputeStats(const AnnotationStore& store, const StatsOptions& op
   const std::vector<AuditEntry> log = store.AuditLog();
   const auto active = ActiveSeconds(log, annotators, options.idle_gap_s);
   const std::set<std::string> known(annotators.begin(), annotators.end());
-  // First result row per (annotator, sample); activity per (annotator, day).
-  std::map<std::string, std::map<std::string, std::string>> done_at;  // annotator → sample → time
+  // The latest result row per (annotator, sample); the samples each annotator has done by the
+  // one done rule (TaskFinishedBy), at that row's time; activity per (annotator, day).
+  std::map<std::string, std::map<std::string, std::string>> last_result;  // annotator → sample → time
   std::map<std::string, int> reviews_given;
   for (const AuditEntry& e : log) {
     if (!known.count(e.actor) || e.sample.empty()) continue;
     if (e.action == "add_review") ++reviews_given[e.actor];
-    if (IsResult(e)) done_at[e.actor].emplace(e.sample, e.time);
+    if (IsResult(e)) last_result[e.actor][e.sample] = e.time;
+  }
+  std::map<std::string, std::map<std::string, std::string>> done_at;  // annotator → sample → time
+  for (const auto& [a, samples] : last_result) {
+    for (const auto& [s, t] : samples) {
+      if (!store.FindSample(s)) continue;  // removed since
+      if (TaskFinishedBy(store, s, kTaskFilter, a) || TaskFinishedBy(store, s, kTaskAlign, a)) done_at[a][s] = t;
+    }
   }
   // Active seconds per day: the day of the sample's rows is approximated by its done day.
   std::map<std::pair<std::string, std::string>, std::pair<int, double>> days;  // (day, annotator)
@@ -120,7 +128,7 @@ nlohmann::json ComputeStats(const AnnotationStore& store, const StatsOptions& op
   for (const std::string& a : annotators) {
     const auto& done = done_at[a];
     const int given = reviews_given.count(a) ? reviews_given.at(a) : 0;
-    if (done.empty() && !given && !received.count(a)) continue;
+    if (!last_result.count(a) && !given && !received.count(a)) continue;
     std::vector<double> per_sample;
     double total = 0;
     if (const auto it = active.find(a); it != active.end()) {

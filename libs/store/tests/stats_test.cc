@@ -83,7 +83,9 @@ TEST_F(StatsStoreTest, CountsSamplesDoneRejectionsAndCategories) {
   EXPECT_EQ(by["alice"]["samples_done"], 2);
   EXPECT_EQ(by["alice"]["reviews_received"], 2);
   EXPECT_DOUBLE_EQ(by["alice"]["rejection_rate"].get<double>(), 0.5);
-  EXPECT_EQ(by["bob"]["samples_done"], 1);
+  // bob decided dog/d0 (human and object passed) but saved neither its mask nor its contacts:
+  // not done by the one done rule (FilterStepsDone), listed with 0.
+  EXPECT_EQ(by["bob"]["samples_done"], 0);
   EXPECT_TRUE(by["bob"]["rejection_rate"].is_null());
   EXPECT_EQ(by["rita"]["reviews_given"], 2);
   EXPECT_EQ(by["rita"]["samples_done"], 0);
@@ -92,10 +94,23 @@ TEST_F(StatsStoreTest, CountsSamplesDoneRejectionsAndCategories) {
                                                   {"approved", 1}}));
   // dog/d0 has both decisions but neither its mask nor its contacts: not filtered yet.
   EXPECT_EQ(st["categories"][1]["filtered"], 0);
-  testing::SaveMaskAndContacts(*store_, "dog/d0", "bob");
-  EXPECT_EQ(ComputeStats(*store_)["categories"][1]["filtered"], 1);
-  EXPECT_EQ(st["progress"].size(), 2u);  // alice and bob
+  EXPECT_EQ(st["progress"].size(), 1u);  // alice only: bob has done nothing yet
   EXPECT_EQ(st["progress"][0]["points"].back()[1], 2);
+  testing::SaveMaskAndContacts(*store_, "dog/d0", "bob");
+  const nlohmann::json after = ComputeStats(*store_);
+  EXPECT_EQ(after["categories"][1]["filtered"], 1);
+  for (const auto& a : after["annotators"]) by[a["name"]] = a;
+  EXPECT_EQ(by["bob"]["samples_done"], 1);
+  EXPECT_EQ(after["progress"].size(), 2u);  // alice and bob
+  // Another annotator's mask and contacts do not finish bob's decisions for him.
+  store_->AddSample("dog", "d1", testing::RecordOnlyAssets());
+  store_->SetDecision("dog/d1", DecisionTarget::kHuman, Decision::kPass, "bob");
+  store_->SetDecision("dog/d1", DecisionTarget::kObject, Decision::kPass, "bob");
+  testing::SaveMaskAndContacts(*store_, "dog/d1", "carol");
+  const nlohmann::json later = ComputeStats(*store_);
+  for (const auto& a : later["annotators"]) by[a["name"]] = a;
+  EXPECT_EQ(by["bob"]["samples_done"], 1);
+  EXPECT_EQ(by["carol"]["samples_done"], 0);
   EXPECT_THAT(StatsMarkdown(st), HasSubstr("| cat | 3 | 0 | 2 | 1 |"));
 }
 
@@ -121,8 +136,10 @@ TEST_F(StatsStoreTest, HtmlPageRendersInHeadlessChromium) {
     EXPECT_GT(plots[id]["w"].get<int>(), 300);
     EXPECT_GT(plots[id]["h"].get<int>(), 50);
   }
-  EXPECT_EQ(plots["progress"]["marks"], 2);  // one line per annotator with samples done
-  EXPECT_EQ(plots["progress"]["drawn"], 2);
+  // One line per annotator with samples done: alice (bob decided dog/d0 but saved neither its
+  // mask nor its contacts).
+  EXPECT_EQ(plots["progress"]["marks"], 1);
+  EXPECT_EQ(plots["progress"]["drawn"], 1);
   EXPECT_EQ(plots["time-per-sample"]["marks"], 3);
   EXPECT_EQ(plots["categories"]["marks"], 3);  // per category its total, and cat's 2 aligned (dog has none)
   EXPECT_EQ(plots["categories"]["drawn"], 3);

@@ -10,9 +10,13 @@
 // sample, or the later one's when the earlier row released a lease. Time before an annotator's
 // first row of a session is not seen by the log and not counted.
 //
-// A sample is "done" by an annotator on the first row in which they wrote a result of it
+// A sample is "done" by an annotator when they finished one of its tasks by the apps' one done
+// rule (TaskFinishedBy: for filter, every step by store::FilterStepsDone — both decisions and,
+// where both passed, a mask version and contacts of theirs; for align, a fine pose or a
+// "cannot annotate" flag of theirs). It counts at the time of their latest result row of it
 // (set_decision, add_pose of stage fine, set_contact_parts, add_mask_version,
-// set_cannot_annotate, assign_template); it counts on that day (UTC).
+// set_cannot_annotate, assign_template), on that day (UTC). An annotator with result rows but
+// nothing done yet is listed with 0.
 
 #include <nlohmann/json.hpp>
 
