@@ -28,6 +28,31 @@ void CheckTask(const AnnotationStore& store, const std::string& task) {
 
 ResultRecord FromDecision(const DecisionRecord& d) { return {d.id, d.annotator, d.created_at}; }
 
+// The audit action of a write of `kind` (the row its author writes with it).
+const char* WriteAction(ResultKind kind) {
+  switch (kind) {
+    case ResultKind::kPose: return "add_pose";
+    case ResultKind::kHumanDecision:
+    case ResultKind::kObjectDecision: return "set_decision";
+    case ResultKind::kContacts: return "set_contact_parts";
+    case ResultKind::kObjectMask: return "add_mask_version";
+  }
+  return "";
+}
+
+// Whether `annotator` wrote a record of `kind` of the sample in this store themselves: an
+// audit row of theirs (actor = their name) with the kind's write action. A record that came in
+// through an import (hoi-store import of a manifest: hoi-synth's synthetic contacts and poses
+// under the author "hoi-synth", or another store's export) was written by the import (audit
+// actor "import", action restore_*) and is no one's work in this store.
+bool WroteHere(const AnnotationStore& store, const std::string& sample, const std::string& annotator,
+               ResultKind kind) {
+  Stmt s = internal::Prepare(store,
+                             "SELECT 1 FROM audit_log WHERE sample_id = ? AND actor = ? AND action = ? LIMIT 1");
+  s.Bind(1, internal::SampleIdOf(store, sample)).Bind(2, annotator).Bind(3, WriteAction(kind));
+  return s.Step();
+}
+
 }  // namespace
 
 std::string ToString(ResultKind kind) {
@@ -68,6 +93,7 @@ std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, cons
   HOI_CHECK(!check.annotator.empty(), "store {}: a checked write needs an annotator", store.path().string());
   const auto latest = LatestResult(store, sample, kind);
   if (!latest || latest->annotator.empty() || latest->annotator == check.annotator) return std::nullopt;
+  if (!WroteHere(store, sample, latest->annotator, kind)) return std::nullopt;  // imported (e.g. hoi-synth's)
   const auto assigned = Assignments(store);
   if (const auto it = assigned.find(sample); it != assigned.end()) {
     const auto& who = it->second;

@@ -4,11 +4,13 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <thread>
 
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
+#include "hoi/store/dataset_io.h"
 #include "hoi/testing/present.h"
 
 namespace hoi::store {
@@ -86,6 +88,36 @@ TEST_F(TeamTest, OpenedOverAnotherAnnotatorsSavedResultIsAConflictNotNewerThanSe
   AssignSamples(st, {{"alice", "bob"}, 1.0, 7}, "lead");
   EXPECT_FALSE(FindConflict(st, "cat/s1", ResultKind::kHumanDecision, {"bob", d, false}));
   EXPECT_TRUE(FindConflict(st, "cat/s1", ResultKind::kHumanDecision, {"carol", d, false}));
+}
+
+// Results that came in through an import are no one's work in this store: hoi-synth's
+// synthetic contacts (author "hoi-synth", written by the import) are replaced without a
+// confirmation; once another annotator saves contacts here, theirs need one again.
+TEST_F(TeamTest, ImportedResultsAreNotAnotherAnnotatorsWork) {
+  AnnotationStore st = Open();
+  const fs::path data = dir_.path() / "synthetic";
+  testing::WriteDataset(data, "chair", 1);
+  {
+    std::ofstream(data / "manifest.json")
+        << nlohmann::json{{"format", "hoikit-manifest/1"},
+                          {"samples",
+                           {{{"name", "chair/s00"},
+                             {"canonical_mesh", "obj_pcd_h_align.obj"},
+                             {"contacts",
+                              {{{"parts", {3, 5}}, {"part_map_version", "v1"}, {"author", {{"annotator", "hoi-synth"}}}}}}}}}}
+               .dump();
+  }
+  ASSERT_EQ(ImportDataset(st, data).imported, 1);
+  const auto imported = st.LatestAnnotatedContactParts("chair/s00");
+  ASSERT_TRUE(imported.has_value());
+  EXPECT_EQ(imported->author.annotator, "hoi-synth");
+  EXPECT_FALSE(FindConflict(st, "chair/s00", ResultKind::kContacts, {"alice", 0, false}).has_value());
+  const std::int64_t mine = CheckedWrite(st, "chair/s00", ResultKind::kContacts, {"alice", 0, false}, [&] {
+    return st.SetContactParts("chair/s00", {3}, "v1", Author::Annotator("alice"));
+  });
+  EXPECT_GT(mine, imported->id);
+  // alice's contacts were saved here: bob's write over them asks.
+  EXPECT_TRUE(FindConflict(st, "chair/s00", ResultKind::kContacts, {"bob", mine, false}).has_value());
 }
 
 TEST_F(TeamTest, RejectionAppliesUntilTheResultChangesAndIsAudited) {

@@ -63,8 +63,10 @@ class OverwriteConflict : public Error {
 };
 
 // The conflict a write of `kind` by check.annotator would have: the latest record of the kind
-// was written by another annotator (a run's record is no conflict), except when both are
-// assigned the sample (independent double annotation, see AssignSamples). nullopt: none.
+// was written by another annotator in this store (a run's record is no conflict, nor is an
+// imported one: hoi-synth's synthetic contacts and poses, authored "hoi-synth", or results
+// imported from another store's export, whose audit rows are the import's), except when both
+// are assigned the sample (independent double annotation, see AssignSamples). nullopt: none.
 std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, const std::string& sample,
                                               ResultKind kind, const OverwriteCheck& check);
 
