@@ -22,7 +22,6 @@
 #include <fstream>
 #include <set>
 
-#include "hoi/body/part_map_cache.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
@@ -32,7 +31,9 @@
 #include "hoi/gui/qt_image.h"
 #include "hoi/gui/scene_prefetcher.h"
 #include "hoi/image/image.h"
+#include "hoi/image/mask_assist.h"
 #include "hoi/store/object_meshes.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/store/sample_masks.h"
 
 namespace hoi::filter {
@@ -1012,18 +1013,25 @@ const body::PartMap* FilterWindow::PartMapFor(int num_vertices, QString* why) {
     try {
       const auto t0 = std::chrono::steady_clock::now();
       const body::SmplxModel model = body::SmplxModel::Load(model_path);
-      const body::CachedMap cached =
-          body::PartMapOfModel(model, store::LocalDir(options_.store.string(), "cache") / "part_maps");
+      const store::ModelPartMap m =
+          store::PartMapOfModel(*store_, model, store::FolderCacheOfPartMaps(options_.store.string()));
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      model_part_map_ = cached.map;
-      model_part_map_note_ =
-          cached.from_cache ? tr("part map of %1 (cached in %2)").arg(Q(model_path), Q(cached.cache_file.string()))
-          : cached.cache_file.empty()
-              ? tr("part map derived from %1 in %2 s (not cached)").arg(Q(model_path)).arg(s, 0, 'f', 1)
-              : tr("part map derived from %1 in %2 s, cached in %3")
-                    .arg(Q(model_path))
-                    .arg(s, 0, 'f', 1)
-                    .arg(Q(cached.cache_file.string()));
+      model_part_map_ = m.map;
+      switch (m.source) {
+        case store::ModelPartMap::Source::kStore:
+          model_part_map_note_ = tr("part map of %1 (kept in the store)").arg(Q(model_path));
+          break;
+        case store::ModelPartMap::Source::kFolderCache:
+          model_part_map_note_ = tr("part map of %1 from this machine's old cache folder").arg(Q(model_path));
+          break;
+        case store::ModelPartMap::Source::kDerived:
+          model_part_map_note_ = tr("part map derived from %1 in %2 s").arg(Q(model_path)).arg(s, 0, 'f', 1);
+          break;
+      }
+      if (m.source != store::ModelPartMap::Source::kStore) {
+        model_part_map_note_ += m.kept ? tr(", kept in the store for everyone")
+                                       : tr(", not kept in the store (%1)").arg(Q(m.problem));
+      }
       Status(model_part_map_note_);
     } catch (const std::exception& e) {
       model_part_map_note_ = tr("no part map from the SMPL-X model: %1").arg(e.what());

@@ -19,8 +19,9 @@ int main(int argc, char** argv) {
   cli.add_option("--part-map", part_map, "34-part map JSON for the contact picker (hoi-body writes one)");
   cli.add_option("--smplx-model", options.smplx_model,
                  "SMPL-X .npz (else $HOI_SMPLX_MODEL): where a human mesh does not fit --part-map (a real SMPL-X "
-                 "body has 10,475 vertices), its part map is derived from this model and cached by the model's "
-                 "hash in the store's cache folder (<store>.cache/part_maps beside a .hoidb file)");
+                 "body has 10,475 vertices), its part map is derived from this model once and kept in the store by "
+                 "the model's hash, for every annotator of the store (an older cache folder <store>.cache/part_maps "
+                 "is read and imported)");
   cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
       ->capture_default_str();
   cli.add_option("--mask-margin", options.mask_margin,

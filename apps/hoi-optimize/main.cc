@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "hoi/body/part_map.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/error.h"
@@ -111,7 +112,8 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", jobs, "samples optimised in parallel (default 1; each uses cores/jobs threads)");
   app.add_option("--shard", shard, "i/N: process only samples whose index modulo N is i (default 0/1)");
   app.add_option("--part-map", part_map_path, "34-part map JSON (hoikit-partmap/1) for the contact parts");
-  app.add_option("--model", model_path, "SMPL-X .npz to derive the part map from (else $HOI_SMPLX_MODEL, if set)");
+  app.add_option("--model", model_path, "SMPL-X .npz whose part map to use (else $HOI_SMPLX_MODEL, if set): derived once and kept in the "
+                 "store by the model's hash");
   app.add_option("--smplx-model", smplx_model_path,
                  "SMPL-X .npz (else $HOI_SMPLX_MODEL, if set): pose the human from it and the sample's smplx "
                  "parameters and learn body-pose corrections (writes body_pose.json, human_optimized.obj); "
@@ -158,19 +160,26 @@ int main(int argc, char** argv) {
     std::optional<hoi::body::SmplxModel> smplx_model;
     if (!smplx_model_path.empty() || std::getenv("HOI_SMPLX_MODEL"))
       smplx_model = hoi::body::SmplxModel::Load(hoi::body::ResolveModelPath(smplx_model_path));
-    // Part map (optional).
+    auto store = hoi::store::AnnotationStore::Open(store_path);
+    // Part map (optional): a model's is the one kept in the store (derived and kept there once).
     std::optional<hoi::body::PartMap> part_map;
+    const auto model_map = [&](const hoi::body::SmplxModel& model) {
+      hoi::store::ModelPartMap m =
+          hoi::store::PartMapOfModel(store, model, hoi::store::FolderCacheOfPartMaps(store_path));
+      spdlog::info("hoi-optimize: part map of {} {}", model.SourcePath().string(),
+                   m.source == hoi::store::ModelPartMap::Source::kStore ? "from the store"
+                   : m.kept ? "derived and kept in the store" : "derived (not kept: " + m.problem + ")");
+      return std::move(m.map);
+    };
     if (!part_map_path.empty()) {
       part_map = hoi::body::ReadPartMap(part_map_path);
     } else if (model_path.empty() && smplx_model) {
-      part_map = hoi::body::BuildPartMap(*smplx_model);
+      part_map = model_map(*smplx_model);
     } else if (!model_path.empty() || std::getenv("HOI_SMPLX_MODEL")) {
-      part_map = hoi::body::BuildPartMap(hoi::body::SmplxModel::Load(hoi::body::ResolveModelPath(model_path)));
+      part_map = model_map(hoi::body::SmplxModel::Load(hoi::body::ResolveModelPath(model_path)));
     } else {
       spdlog::warn("hoi-optimize: no --part-map or --model: contact parts are not predicted");
     }
-
-    auto store = hoi::store::AnnotationStore::Open(store_path);
     if (samples.empty()) {
       hoi::store::SampleFilter f;
       f.stage_present = from_stage;

@@ -14,10 +14,12 @@
 
 #include <fmt/format.h>
 
+#include "hoi/body/part_map_cache.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/file.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/body_pose.h"
+#include "hoi/store/part_maps.h"
 
 namespace fs = std::filesystem;
 
@@ -80,6 +82,15 @@ TEST_F(BodyPoseCli, PerturbedArmWithAndWithoutCorrections) {
   ASSERT_EQ(Shell(fmt::format("{} --out {}", common, plain.string())), 0) << Log();
 
   const hoi::body::SmplxModel model = hoi::body::SmplxModel::Load(model_path);
+  {
+    // The part map of --smplx-model was derived once and is kept in the store by the model's
+    // fingerprint (the later runs read it from there).
+    auto st = hoi::store::AnnotationStore::Open(db, {.readonly = true});
+    const auto kept = hoi::store::StoredPartMap(st, model.Fingerprint());
+    ASSERT_TRUE(kept.has_value());
+    EXPECT_TRUE(hoi::body::IsPartMapOf(*kept, model));
+    EXPECT_EQ(kept->part_of_vertex, hoi::body::BuildPartMap(model).part_of_vertex);
+  }
   // With learn.body_pose=false the written parameters are the (perturbed) input ones.
   auto body_params_check = [&](const std::string& name, const fs::path& out) {
     const nlohmann::json j = hoi::ReadJsonFile(out / name / "body_pose.json");

@@ -7,38 +7,24 @@
 
 namespace hoi::body {
 
-CachedMap PartMapOfModel(const SmplxModel& model, const std::filesystem::path& cache_dir) {
-  CachedMap out;
-  const std::string fingerprint = model.Fingerprint();
-  const std::string version = "hoikit-partmap/1:" + fingerprint;
-  if (!cache_dir.empty()) {
-    out.cache_file = cache_dir / (fingerprint + ".json");
-    std::error_code ec;
-    if (std::filesystem::exists(out.cache_file, ec)) {
-      try {
-        PartMap cached = ReadPartMap(out.cache_file);
-        if (cached.version == version && cached.part_of_vertex.size() == model.NumVertices()) {
-          out.map = std::move(cached);
-          out.from_cache = true;
-          return out;
-        }
-        spdlog::warn("{}: a part map of another model ({}); derived again", out.cache_file.string(), cached.version);
-      } catch (const std::exception& e) {
-        spdlog::warn("{}: unreadable cached part map ({}); derived again", out.cache_file.string(), e.what());
-      }
-    }
+bool IsPartMapOf(const PartMap& map, const SmplxModel& model) {
+  return map.version == "hoikit-partmap/1:" + model.Fingerprint() && map.part_of_vertex.size() == model.NumVertices();
+}
+
+std::optional<PartMap> ReadFolderCachedPartMap(const std::filesystem::path& dir, const SmplxModel& model) {
+  if (dir.empty()) return std::nullopt;
+  const std::filesystem::path file = dir / (model.Fingerprint() + ".json");
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) return std::nullopt;
+  try {
+    PartMap cached = ReadPartMap(file);
+    if (IsPartMapOf(cached, model)) return cached;
+    spdlog::warn("{}: a part map of another model ({}, {} vertices); not used", file.string(), cached.version,
+                 cached.part_of_vertex.size());
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: unreadable cached part map ({}); not used", file.string(), e.what());
   }
-  out.map = BuildPartMap(model);
-  if (!cache_dir.empty()) {
-    try {
-      std::filesystem::create_directories(cache_dir);
-      WritePartMap(out.cache_file, out.map);
-    } catch (const std::exception& e) {
-      spdlog::warn("part map of {} not cached in {}: {}", model.SourcePath().string(), cache_dir.string(), e.what());
-      out.cache_file.clear();
-    }
-  }
-  return out;
+  return std::nullopt;
 }
 
 }  // namespace hoi::body

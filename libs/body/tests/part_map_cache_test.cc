@@ -18,47 +18,41 @@ const SmplxModel& Synthetic() {
   return m;
 }
 
-TEST(PartMapOfModel, DerivedOnceThenReadFromTheCacheByFingerprint) {
-  ScopedTempDir tmp("hoi_part_map_cache");
-  const fs::path dir = tmp.path() / "part_maps";
-  const CachedMap first = PartMapOfModel(Synthetic(), dir);
-  EXPECT_FALSE(first.from_cache);
-  EXPECT_EQ(first.cache_file, dir / (Synthetic().Fingerprint() + ".json"));
-  ASSERT_TRUE(fs::exists(first.cache_file));
-  EXPECT_EQ(first.map.part_of_vertex.size(), Synthetic().NumVertices());
-  EXPECT_EQ(first.map.part_of_vertex, BuildPartMap(Synthetic()).part_of_vertex);
-
-  const CachedMap second = PartMapOfModel(Synthetic(), dir);
-  EXPECT_TRUE(second.from_cache);
-  EXPECT_EQ(second.map.version, first.map.version);
-  EXPECT_EQ(second.map.part_of_vertex, first.map.part_of_vertex);
+TEST(PartMapOfModel, TheDerivedMapIsTheModels) {
+  const PartMap map = BuildPartMap(Synthetic());
+  EXPECT_TRUE(IsPartMapOf(map, Synthetic()));
+  PartMap other = map;
+  other.version = "hoikit-partmap/1:0123456789abcdef";
+  EXPECT_FALSE(IsPartMapOf(other, Synthetic()));
+  PartMap shorter = map;
+  shorter.part_of_vertex.conservativeResize(map.part_of_vertex.size() - 1);
+  EXPECT_FALSE(IsPartMapOf(shorter, Synthetic()));
 }
 
-TEST(PartMapOfModel, AForeignOrBrokenCacheFileIsDerivedAgain) {
+// An older hoikit's folder cache (<dir>/<fingerprint>.json) is read when it holds this model's
+// map; a missing, broken or foreign file is not used.
+TEST(PartMapOfModel, TheFolderCacheOfAnOlderHoikitIsReadWhenItIsTheModels) {
   ScopedTempDir tmp("hoi_part_map_cache");
   const fs::path dir = tmp.path();
+  EXPECT_FALSE(ReadFolderCachedPartMap(dir, Synthetic()).has_value());
+  EXPECT_FALSE(ReadFolderCachedPartMap({}, Synthetic()).has_value());
   const fs::path file = dir / (Synthetic().Fingerprint() + ".json");
+  const PartMap map = BuildPartMap(Synthetic());
+  WritePartMap(file, map);
+  const auto read = ReadFolderCachedPartMap(dir, Synthetic());
+  ASSERT_TRUE(read.has_value());
+  EXPECT_EQ(read->version, map.version);
+  EXPECT_EQ(read->part_of_vertex, map.part_of_vertex);
+
   {
     std::ofstream(file) << "{not json";
   }
-  const CachedMap broken = PartMapOfModel(Synthetic(), dir);
-  EXPECT_FALSE(broken.from_cache);
-  EXPECT_TRUE(PartMapOfModel(Synthetic(), dir).from_cache);  // replaced by a good one
-
+  EXPECT_FALSE(ReadFolderCachedPartMap(dir, Synthetic()).has_value());
   // Another model's map under this name (e.g. a file copied by hand): not used.
-  PartMap other = broken.map;
+  PartMap other = map;
   other.version = "hoikit-partmap/1:0123456789abcdef";
   WritePartMap(file, other);
-  const CachedMap again = PartMapOfModel(Synthetic(), dir);
-  EXPECT_FALSE(again.from_cache);
-  EXPECT_EQ(again.map.version, broken.map.version);
-}
-
-TEST(PartMapOfModel, NoCacheFolderMeansNoFile) {
-  const CachedMap m = PartMapOfModel(Synthetic(), {});
-  EXPECT_FALSE(m.from_cache);
-  EXPECT_TRUE(m.cache_file.empty());
-  EXPECT_EQ(m.map.part_of_vertex.size(), Synthetic().NumVertices());
+  EXPECT_FALSE(ReadFolderCachedPartMap(dir, Synthetic()).has_value());
 }
 
 }  // namespace

@@ -198,6 +198,7 @@ const std::map<std::string, std::vector<std::string>>& MergeKeys() {
       {"object_mesh_versions", {"sample_id", "version"}},
       {"hoi_triplets", {"sample_id", "verb", "object"}},
       {"leases", {"sample_id", "task"}},
+      {"part_maps", {"fingerprint"}},
       {"metrics", {"run_id", "sample_id", "method", "metric"}},
       {"run_claims", {"run_id", "sample_id"}},
   };

@@ -13,7 +13,10 @@
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
+#include "hoi/body/part_map.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/store/embedded_migrations.h"
 #include "hoi/testing/present.h"
 #include "store_backends.h"
@@ -326,6 +329,72 @@ TEST_P(StoreTest, SamplesWithMaskAndAnnotatedContactsMatchThePerSampleCalls) {
               store().LatestAnnotatedContactParts(n).has_value()) << n;
     EXPECT_EQ(store().SamplesWithMask("object").count(n) > 0, store().LatestMask(n, "object").has_value()) << n;
   }
+}
+
+// A model's part map is derived once and kept in the store by the model's fingerprint: another
+// connection (another machine of the team) reads it; an older hoikit's folder cache is imported
+// instead of derived; a kept map that is not the model's is derived again and replaced; a
+// read-only store leaves the map in memory and says why. No audit row (derived data).
+TEST_P(StoreTest, PartMapsOfAModelAreDerivedOnceAndKeptByFingerprint) {
+  const body::SmplxModel model = body::SmplxModel::Load(fs::path(HOI_TESTDATA_DIR) / "smplx" / "model_stored.npz");
+  const body::PartMap built = body::BuildPartMap(model);
+  const std::size_t audit_rows = store().AuditLog().size();
+  EXPECT_FALSE(StoredPartMap(store(), model.Fingerprint()).has_value());
+  const ModelPartMap first = PartMapOfModel(store(), model, dir_.path() / "no_cache_here");
+  EXPECT_EQ(first.source, ModelPartMap::Source::kDerived);
+  EXPECT_TRUE(first.kept) << first.problem;
+  EXPECT_EQ(first.map.part_of_vertex, built.part_of_vertex);
+  EXPECT_EQ(store().AuditLog().size(), audit_rows);
+  {
+    auto other = AnnotationStore::Open(path_);
+    const ModelPartMap again = PartMapOfModel(other, model, {});
+    EXPECT_EQ(again.source, ModelPartMap::Source::kStore);
+    EXPECT_EQ(again.map.version, built.version);
+    EXPECT_EQ(again.map.part_of_vertex, built.part_of_vertex);
+  }
+  EXPECT_THAT(store().ContentDump(), HasSubstr("== part_maps\nfingerprint=" + model.Fingerprint()));
+
+  // A row that is not this model's map (another version under its fingerprint): replaced.
+  body::PartMap wrong = built;
+  wrong.version = "hoikit-partmap/1:0123456789abcdef";
+  PutPartMap(store(), model.Fingerprint(), wrong);
+  EXPECT_EQ(Present(StoredPartMap(store(), model.Fingerprint())).version, wrong.version);
+  EXPECT_EQ(PartMapOfModel(store(), model, {}).source, ModelPartMap::Source::kDerived);
+  EXPECT_EQ(Present(StoredPartMap(store(), model.Fingerprint())).version, built.version);
+
+  // Refused: a part id outside [0, 34), no fingerprint; nothing written.
+  body::PartMap bad = built;
+  bad.part_of_vertex[3] = 34;
+  try {
+    PutPartMap(store(), "other", bad);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("part id 34 at vertex 3"));
+  }
+  EXPECT_THROW(PutPartMap(store(), "", built), Error);
+  EXPECT_FALSE(StoredPartMap(store(), "other").has_value());
+}
+
+TEST_P(StoreTest, AFolderCachedPartMapIsImportedOnceAndAReadOnlyStoreKeepsItInMemory) {
+  const body::SmplxModel model = body::SmplxModel::Load(fs::path(HOI_TESTDATA_DIR) / "smplx" / "model_stored.npz");
+  const fs::path folder = dir_.path() / "old_cache" / "part_maps";
+  fs::create_directories(folder);
+  const body::PartMap built = body::BuildPartMap(model);
+  body::WritePartMap(folder / (model.Fingerprint() + ".json"), built);
+  {
+    auto readonly = AnnotationStore::Open(path_, {.readonly = true});
+    const ModelPartMap m = PartMapOfModel(readonly, model, folder);
+    EXPECT_EQ(m.source, ModelPartMap::Source::kFolderCache);
+    EXPECT_FALSE(m.kept);
+    EXPECT_FALSE(m.problem.empty());
+    EXPECT_EQ(m.map.part_of_vertex, built.part_of_vertex);
+  }
+  EXPECT_FALSE(StoredPartMap(store(), model.Fingerprint()).has_value());
+  const ModelPartMap imported = PartMapOfModel(store(), model, folder);
+  EXPECT_EQ(imported.source, ModelPartMap::Source::kFolderCache);
+  EXPECT_TRUE(imported.kept) << imported.problem;
+  fs::remove_all(folder);
+  EXPECT_EQ(PartMapOfModel(store(), model, folder).source, ModelPartMap::Source::kStore);
 }
 
 TEST_P(StoreTest, QueueScoresAreReplacedInPlaceWithoutAuditRows) {

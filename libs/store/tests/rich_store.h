@@ -2,7 +2,8 @@
 // A store holding every kind of record (for copy and merge tests): two imported samples with
 // their kept files, poses by an annotator and by a run, decisions and an undo, a template and
 // its undo, an edited mask, a "cannot annotate" flag set and cleared, contacts, triplets, a
-// lease, a finished run with metrics, a second object mesh version and queue figures.
+// lease, a finished run with metrics, a second object mesh version, queue figures and a part
+// map derived from a model.
 #include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
@@ -13,8 +14,17 @@
 #include "hoi/mesh/obj_text.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/part_maps.h"
 
 namespace hoi::store::testing {
+
+// The part map FillRichStore keeps for the model fingerprint "feedface": 68 vertices, parts 0…33.
+inline body::PartMap RichPartMap() {
+  body::PartMap map;
+  map.version = "hoikit-partmap/1:feedface";
+  map.part_of_vertex = Eigen::VectorXi::LinSpaced(68, 0, 33);
+  return map;
+}
 
 inline void FillRichStore(AnnotationStore& st, const fs::path& data, const std::string& category = "chair") {
   WriteDataset(data, category, 2);
@@ -48,6 +58,7 @@ inline void FillRichStore(AnnotationStore& st, const fs::path& data, const std::
   st.AddObjectMeshVersion(b, mesh::FormatObjText(MakeObjectMesh(4, 6, 0.1, 3)), kMeshSourceReconstruction,
                           "recon/b.obj", "", Author::Annotator("bob"));
   st.PutQueueScores("align", {{a, {"basis-a", 0.5, {}}}, {b, {"basis-b", -1, {}}}});
+  PutPartMap(st, "feedface", RichPartMap());
 }
 
 }  // namespace hoi::store::testing

@@ -5,6 +5,7 @@
 
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
+#include "hoi/testing/present.h"
 #include "rich_store.h"
 #include "store_backends.h"
 
@@ -49,6 +50,9 @@ TEST_F(StoreCopyTest, SqliteToPostgresToSqliteKeepsEveryRecord) {
   EXPECT_EQ(p.LatestMask("chair/s00", "object")->png, a.LatestMask("chair/s00", "object")->png);
   EXPECT_EQ(p.ObjectMeshText("chair/s01", 2), a.ObjectMeshText("chair/s01", 2));
   EXPECT_TRUE(p.VerifyFiles().empty());
+  EXPECT_EQ(to_pg.rows.at("part_maps"), 1);
+  EXPECT_EQ(hoi::testing::Present(StoredPartMap(p, "feedface")).part_of_vertex, testing::RichPartMap().part_of_vertex);
+  EXPECT_EQ(hoi::testing::Present(StoredPartMap(b, "feedface")).version, "hoikit-partmap/1:feedface");
   // New rows continue after the copied ids on both backends.
   const std::int64_t next_a = a.AddPose("chair/s01", "fine", geometry::Sim3::Identity(), Author::Annotator("c"));
   const std::int64_t next_p = p.AddPose("chair/s01", "fine", geometry::Sim3::Identity(), Author::Annotator("c"));
