@@ -465,7 +465,7 @@ bool AlignWindow::eventFilter(QObject* watched, QEvent* event) {
 }
 
 void AlignWindow::BindShortcuts() {
-  shortcuts_ = new gui::ShortcutManager(this);
+  shortcuts_ = new gui::ShortcutManager(this, gui::App::kAlign);
   auto* s = shortcuts_;
   struct Key {
     const char* id;
@@ -523,6 +523,7 @@ void AlignWindow::BindShortcuts() {
   s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
+  gui::BindQueueDockKey(s, this);
   review_->BindShortcuts(s);
 }
 

@@ -101,6 +101,9 @@ FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
 }
 
 FilterWindow::~FilterWindow() {
+  // The assist's worker uses nothing of the window but posts to it: stop it first.
+  assist_cancel_.Cancel();
+  if (assist_thread_.joinable()) assist_thread_.join();
   // Release the lease while the store is still open (children die after the members).
   gui::CloseQueueQuietly(queue_);
 }
@@ -134,16 +137,23 @@ void FilterWindow::BuildUi() {
     human_decision_->setTextFormat(Qt::RichText);
     auto* pass = Button(tr("Pass (P)"), page);
     auto* del = Button(tr("Delete (Del)"), page);
-    auto* controls = new QHBoxLayout;
-    controls->addWidget(human_toggle_);
-    controls->addWidget(new QLabel(tr("opacity"), page));
-    controls->addWidget(human_opacity_, 1);
-    controls->addWidget(human_decision_);
-    controls->addWidget(pass);
-    controls->addWidget(del);
+    // The decision and its history on a row of their own, wrapped: a long history never widens
+    // the screen (640 logical pixels at QT_SCALE_FACTOR=2).
+    human_decision_->setWordWrap(true);
+    human_decision_->setObjectName(QStringLiteral("human_decision"));
+    auto* overlay = new QHBoxLayout;
+    overlay->addWidget(human_toggle_);
+    overlay->addWidget(new QLabel(tr("opacity"), page));
+    overlay->addWidget(human_opacity_, 1);
+    auto* decide = new QHBoxLayout;
+    decide->addStretch(1);
+    decide->addWidget(pass);
+    decide->addWidget(del);
     auto* layout = new QVBoxLayout(page);
     layout->addWidget(human_view_, 1);
-    layout->addLayout(controls);
+    layout->addWidget(human_decision_);
+    layout->addLayout(overlay);
+    layout->addLayout(decide);
     connect(human_opacity_, &QSlider::valueChanged, this, [this] { UpdateHumanView(); });
     connect(human_toggle_, &QCheckBox::toggled, this, [this] { UpdateHumanView(); });
     connect(pass, &QPushButton::clicked, this, [this] { Decide(DecisionTarget::kHuman, Decision::kPass); });
@@ -161,6 +171,7 @@ void FilterWindow::BuildUi() {
     object_mask_crop_->SetCaption(tr("object mask"));
     object_decision_ = new QLabel(page);
     object_decision_->setTextFormat(Qt::RichText);
+    object_decision_->setWordWrap(true);
     mesh_version_label_ = new QLabel(page);
     mesh_version_label_->setWordWrap(true);
     flip_button_ = Button(tr("Previous / new mesh version (V)"), page);
@@ -215,8 +226,15 @@ void FilterWindow::BuildUi() {
                                  tr("left button marks object (green), right button background (red); the mask is "
                                     "not changed"));
     assist_mark_button_->setCheckable(true);
-    auto* assist_run = Button(tr("Run assist (Ctrl+R)"), page,
-                              tr("GrabCut from the current mask, the object box and the marks; shows a preview"));
+    assist_run_button_ = Button(tr("Run assist (Ctrl+R)"), page,
+                                tr("GrabCut from the current mask, the object box and the marks, in the "
+                                   "background; shows a preview (Esc on the mask cancels)"));
+    assist_progress_ = new QProgressBar(page);
+    assist_progress_->setObjectName(QStringLiteral("assist_progress"));
+    assist_progress_->setRange(0, 1);
+    assist_progress_->setValue(0);
+    assist_progress_->setFormat(tr("GrabCut"));
+    assist_progress_->setMaximumWidth(160);
     assist_accept_button_ = Button(tr("Accept (Ctrl+Return)"), page);
     assist_discard_button_ = Button(tr("Discard (Esc)"), page);
     auto* assist_clear = Button(tr("Clear marks"), page);
@@ -224,13 +242,15 @@ void FilterWindow::BuildUi() {
     assist_discard_button_->setEnabled(false);
     auto* assist = new QHBoxLayout;
     assist->addWidget(assist_mark_button_);
-    assist->addWidget(assist_run);
+    assist->addWidget(assist_run_button_);
+    assist->addWidget(assist_progress_);
     assist->addWidget(assist_accept_button_);
     assist->addWidget(assist_discard_button_);
     assist->addWidget(assist_clear);
     assist->addStretch(1);
     connect(assist_mark_button_, &QPushButton::toggled, this, [this](bool on) { SetMaskAssistMarking(on); });
-    connect(assist_run, &QPushButton::clicked, this, [this] { RunMaskAssist(); });
+    connect(assist_run_button_, &QPushButton::clicked, this,
+            [this] { assist_running_ ? CancelMaskAssist() : (void)RunMaskAssist(); });
     connect(assist_accept_button_, &QPushButton::clicked, this, [this] { AcceptMaskAssist(); });
     connect(assist_discard_button_, &QPushButton::clicked, this, [this] { DiscardMaskAssist(); });
     connect(assist_clear, &QPushButton::clicked, mask_canvas_, &gui::MaskCanvas::ClearSeeds);
@@ -315,9 +335,22 @@ void FilterWindow::BuildUi() {
     auto* layout = new QHBoxLayout(page);
     layout->addWidget(picker_, 3);
     layout->addLayout(right, 2);
+    auto* confirm = confirm_contacts_ =
+        Button(tr("Confirm contacts and go on (Return)"), page,
+               tr("saves the ticked parts (none ticked: no contact) and opens the next step or sample "
+                  "not done"));
+    confirm->setObjectName(QStringLiteral("confirm_contacts"));
+    right->addWidget(confirm);
+    connect(confirm, &QPushButton::clicked, this, [this] { ConfirmContacts(); });
     connect(picker_, &gui::PartPicker::selectionChanged, this,
             [this](const std::vector<int>& parts) { OnContactsChanged(parts); });
-    tabs_->addTab(Scrollable(page), tr("5 Contacts"));
+    // The contact screen takes the keys (Return confirms) as soon as it is shown.
+    page->setFocusPolicy(Qt::StrongFocus);
+    contacts_page_ = Scrollable(page);
+    tabs_->addTab(contacts_page_, tr("5 Contacts"));
+    connect(tabs_, &QTabWidget::currentChanged, this, [this, page](int i) {
+      if (i == kContacts) page->setFocus();
+    });
   }
   auto* settings = menuBar()->addMenu(tr("&Settings"));
   settings->addAction(tr("Keyboard shortcuts…"), this, [this] { shortcuts_->ShowSettingsDialog(); });
@@ -362,10 +395,15 @@ void FilterWindow::BindShortcuts() {
          [this] { assist_mark_button_->toggle(); });
   s->Add("mask_assist_run", tr("Mask assist: run GrabCut, show the preview"), [this] { RunMaskAssist(); });
   s->Add("mask_assist_accept", tr("Mask assist: accept the preview (one undo step)"), [this] { AcceptMaskAssist(); });
-  s->Add("mask_assist_discard", tr("Mask assist: discard the preview (on the mask)"), [this] { DiscardMaskAssist(); },
-         {mask_canvas_});
+  s->Add("mask_assist_discard", tr("Mask assist: cancel the running assist / discard the preview (on the mask)"),
+         [this] { assist_running_ ? CancelMaskAssist() : DiscardMaskAssist(); }, {mask_canvas_});
   s->Add("assign_template", tr("Assign the selected template"), [this] { AssignSelectedTemplate(); });
+  s->Add("contacts_confirm", tr("Contacts: confirm the set (none ticked: no contact), save, go on"),
+         [this] { ConfirmContacts(); }, {contacts_page_});
+  s->Add("contacts_confirm_enter", tr("Contacts: confirm the set, save, go on (keypad)"), [this] { ConfirmContacts(); },
+         {contacts_page_});
   s->Add("settings", tr("Keyboard shortcut settings"), [this] { shortcuts_->ShowSettingsDialog(); });
+  gui::BindQueueDockKey(s, this);
   review_->BindShortcuts(s);
 }
 
@@ -457,6 +495,7 @@ bool FilterWindow::prefetch_pending() const { return prefetcher_->pending(); }
 
 void FilterWindow::LoadSample(const QString& name) {
   full_views_timer_.stop();
+  CancelMaskAssist();  // a result for the sample being left is dropped, never applied to this one
   std::shared_ptr<Prepared> prepared;
   try {
     // Prepared in the background while the previous sample was open, else loaded now.
@@ -887,35 +926,129 @@ void FilterWindow::SetMaskAssistMarking(bool on) {
 bool FilterWindow::RunMaskAssist() {
   if (!scene_) return false;
   ShowScreen(kMask);
+  if (assist_running_) {
+    Status(tr("the mask assist is running (%1 / %2 GrabCut iterations); Esc on the mask cancels it")
+               .arg(assist_timings_.iterations)
+               .arg(assist_timings_.total));
+    return false;
+  }
   cv::Rect box;
   if (const auto& b = scene_->assets.object_box) {
     box = cv::Rect(cv::Point(static_cast<int>(std::floor((*b)[0])), static_cast<int>(std::floor((*b)[1]))),
                    cv::Point(static_cast<int>(std::ceil((*b)[2])) + 1, static_cast<int>(std::ceil((*b)[3])) + 1));
   }
-  const cv::Mat before = mask_canvas_->model().MaskInImage();
+  auto input = std::make_shared<gui::MaskCanvas::AssistInput>();
   std::string error;
-  QApplication::setOverrideCursor(Qt::WaitCursor);
-  const auto t0 = std::chrono::steady_clock::now();
-  const bool ok = mask_canvas_->RunAssist(box, &error);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  QApplication::restoreOverrideCursor();
-  if (!ok) {
+  if (!mask_canvas_->AssistInputFor(box, input.get(), &error)) {
     Status(tr("mask assist failed: %1").arg(Q(error)));
     return false;
   }
-  const cv::Mat& p = mask_canvas_->preview();
-  const int m = mask_canvas_->model().margin();
-  const cv::Mat after = p(cv::Rect(m, m, before.cols, before.rows));
-  Status(tr("mask assist preview (cyan): %1 px in the photo, was %2; IoU with the current mask %3; %4 ms · "
-            "Ctrl+Return accepts, Esc discards")
-             .arg(cv::countNonZero(after))
-             .arg(cv::countNonZero(before))
-             .arg(image::MaskIoU(before, after), 0, 'f', 3)
-             .arg(ms, 0, 'f', 0));
+  // A cancelled run still finishing its iteration: wait for it (at most one iteration).
+  if (assist_thread_.joinable()) assist_thread_.join();
+  mask_canvas_->DiscardAssist();
+  assist_cancel_ = CancelToken();
+  const int generation = ++assist_generation_;
+  assist_thread_generation_ = generation;
+  assist_running_ = true;
+  assist_sample_ = scene_->sample.name;
+  assist_revision_ = input->revision;
+  const image::MaskAssistOptions assist_options;
+  assist_timings_ = AssistTimings{};
+  assist_timings_.total = assist_options.iterations;
+  assist_clock_.start();
+  assist_thread_ = std::thread([this, input, assist_options, cancel = assist_cancel_, generation, hook = assist_hook_] {
+    cv::Mat result;
+    QString failure;
+    try {
+      result = image::AssistMask(
+          input->photo, input->mask, input->box, input->seeds, assist_options,
+          [this, generation, &hook](std::size_t done, std::size_t total, const std::string&) {
+            if (hook) hook(static_cast<int>(done), static_cast<int>(total));
+            QMetaObject::invokeMethod(
+                this, [this, generation, done, total] { OnMaskAssistProgress(generation, int(done), int(total)); },
+                Qt::QueuedConnection);
+          },
+          cancel);
+    } catch (const std::exception& e) {
+      failure = QString::fromUtf8(e.what());
+    }
+    QMetaObject::invokeMethod(
+        this, [this, generation, result, failure] { OnMaskAssistFinished(generation, result, failure); },
+        Qt::QueuedConnection);
+  });
+  UpdateMaskAssistUi();
+  Status(tr("mask assist running on %1 (%2 GrabCut iterations; Esc on the mask cancels)…")
+             .arg(Q(assist_sample_))
+             .arg(assist_timings_.total));
   return true;
 }
 
+void FilterWindow::CancelMaskAssist() {
+  if (!assist_running_) return;
+  assist_cancel_.Cancel();
+  ++assist_generation_;  // whatever the run still posts is dropped
+  assist_running_ = false;
+  UpdateMaskAssistUi();
+  Status(tr("mask assist on %1 cancelled; the mask is unchanged").arg(Q(assist_sample_)));
+}
+
+void FilterWindow::OnMaskAssistProgress(int generation, int done, int total) {
+  if (generation != assist_generation_ || !assist_running_) return;
+  if (assist_timings_.first_progress_ms < 0) assist_timings_.first_progress_ms = assist_clock_.nsecsElapsed() / 1e6;
+  assist_timings_.iterations = std::max(assist_timings_.iterations, done);
+  assist_timings_.total = total;
+  assist_progress_->setRange(0, total);
+  assist_progress_->setValue(assist_timings_.iterations);
+}
+
+void FilterWindow::OnMaskAssistFinished(int generation, const cv::Mat& result, const QString& error) {
+  // The run of assist_thread_ has posted its last event (an older one was joined before a
+  // newer one started).
+  if (generation == assist_thread_generation_ && assist_thread_.joinable()) assist_thread_.join();
+  if (generation != assist_generation_ || !assist_running_) {
+    // Cancelled: by Esc, or by opening another sample; its result belongs to no one on screen.
+    if (!result.empty()) {
+      Status(tr("mask assist result for %1 dropped (cancelled%2)")
+                 .arg(Q(assist_sample_), shown_ != Q(assist_sample_) ? tr(": %1 is open now").arg(shown_) : QString()));
+    }
+    return;
+  }
+  assist_running_ = false;
+  assist_timings_.result_ms = assist_clock_.nsecsElapsed() / 1e6;
+  UpdateMaskAssistUi();
+  if (!error.isEmpty()) {
+    Status(tr("mask assist failed: %1").arg(error));
+    return;
+  }
+  if (!scene_ || scene_->sample.name != assist_sample_) {
+    Status(tr("mask assist result for %1 dropped: %2 is open now").arg(Q(assist_sample_), shown_));
+    return;
+  }
+  const cv::Mat before = mask_canvas_->model().MaskInImage();
+  if (!mask_canvas_->ShowAssistResult(result, assist_revision_)) {
+    Status(tr("mask assist result dropped: the mask or the marks changed while it ran (Ctrl+R runs it again)"));
+    return;
+  }
+  Status(tr("mask assist preview (cyan): %1 px in the photo, was %2; IoU with the current mask %3; %4 ms · "
+            "Ctrl+Return accepts, Esc discards")
+             .arg(cv::countNonZero(result))
+             .arg(cv::countNonZero(before))
+             .arg(image::MaskIoU(before, result), 0, 'f', 3)
+             .arg(assist_timings_.result_ms, 0, 'f', 0));
+}
+
+void FilterWindow::UpdateMaskAssistUi() {
+  assist_run_button_->setText(assist_running_ ? tr("Cancel assist (Esc)") : tr("Run assist (Ctrl+R)"));
+  assist_progress_->setRange(0, std::max(1, assist_timings_.total));
+  assist_progress_->setValue(0);
+  assist_progress_->setFormat(assist_running_ ? tr("GrabCut %v / %m") : tr("GrabCut"));
+}
+
 void FilterWindow::AcceptMaskAssist() {
+  if (assist_running_) {
+    Status(tr("the mask assist is still running: its preview comes first (Esc on the mask cancels it)"));
+    return;
+  }
   if (!mask_canvas_->AcceptAssist()) {
     Status(tr("no mask assist preview to accept (Ctrl+R runs the assist)"));
     return;
@@ -1029,8 +1162,8 @@ const body::PartMap* FilterWindow::PartMapFor(int num_vertices, QString* why) {
           break;
       }
       if (m.source != store::ModelPartMap::Source::kStore) {
-        model_part_map_note_ += m.kept ? tr(", kept in the store for everyone")
-                                       : tr(", not kept in the store (%1)").arg(Q(m.problem));
+        model_part_map_note_ +=
+            m.kept ? tr(", kept in the store for everyone") : tr(", not kept in the store (%1)").arg(Q(m.problem));
       }
       Status(model_part_map_note_);
     } catch (const std::exception& e) {
@@ -1065,6 +1198,7 @@ void FilterWindow::LoadContacts() {
   const gui::SampleScene& sc = *scene_;
   QString why;
   contact_map_ = PartMapFor(static_cast<int>(sc.human.NumVertices()), &why);
+  confirm_contacts_->setEnabled(contact_map_ != nullptr);
   if (!contact_map_) {
     picker_->Clear();
     picker_->setEnabled(false);
@@ -1077,7 +1211,8 @@ void FilterWindow::LoadContacts() {
   picker_->SetSelected(c ? c->part_ids : std::vector<int>{});
   QString text = c ? tr("contacts saved by %1 at %2 (part map %3)")
                          .arg(Q(c->author.ToString()), Q(c->created_at), Q(c->part_map_version))
-                   : tr("no contacts yet: click the parts that touch the object (on the body or in the list)");
+                   : tr("no contacts yet: click the parts that touch the object (on the body or in the list); "
+                        "Return confirms them (none ticked: no contact)");
   if (model_part_map_ && contact_map_ == &*model_part_map_) text += QStringLiteral(" · ") + model_part_map_note_;
   contact_label_->setText(text);
 }
@@ -1107,13 +1242,66 @@ void FilterWindow::OnContactsChanged(const std::vector<int>& parts) {
                .arg(Q(n))
                .arg(parts.size())
                .arg(Q(contact_map_->version), Q(options_.annotator)));
-    // Parts are picked one click at a time, so a contact write never moves on by itself.
+    // Parts are picked one click at a time, so a contact write never moves on by itself:
+    // Return (ConfirmContacts) does.
     queue_->RefreshCurrent();
-    if (!options_.review && queue_->state(queue_->current()).done)
-      Status(last_status_ + tr(" · every step done: N opens the next sample not done"));
+    Status(last_status_ + tr(" · Return confirms the set and goes on"));
   } catch (const std::exception& e) {
     Status(tr("contacts not saved: %1").arg(e.what()));
   }
+}
+
+bool FilterWindow::ConfirmContacts() {
+  if (!scene_) return false;
+  ShowScreen(kContacts);
+  if (options_.review) {
+    Status(tr("review mode: nothing is changed; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
+    return false;
+  }
+  if (!contact_map_) {
+    Status(tr("contacts not saved: %1").arg(contact_label_->text()));
+    return false;
+  }
+  const std::string n = scene_->sample.name;
+  std::vector<int> parts = picker_->Selected();
+  std::sort(parts.begin(), parts.end());
+  try {
+    const auto stored = store_->LatestAnnotatedContactParts(n);
+    std::vector<int> stored_parts = stored ? stored->part_ids : std::vector<int>{};
+    std::sort(stored_parts.begin(), stored_parts.end());
+    const bool mine = stored && stored->author.annotator == options_.annotator && stored->author.run_id.empty() &&
+                      stored_parts == parts && stored->part_map_version == contact_map_->version;
+    if (!mine) {
+      OnContactsChanged(parts);
+      const auto now = store_->LatestAnnotatedContactParts(n);
+      if (!now || now->author.annotator != options_.annotator) return false;  // not saved (said why)
+    }
+  } catch (const std::exception& e) {
+    Status(tr("contacts not saved: %1").arg(e.what()));
+    return false;
+  }
+  const QString saved = parts.empty() ? tr("no contact") : tr("%1 contact parts").arg(parts.size());
+  queue_->RefreshCurrent();
+  if (queue_->state(queue_->current()).done) {
+    Status(tr("%1 confirmed for %2").arg(saved, Q(n)));
+    AdvanceWhenDone(/*was_done=*/false);
+    return true;
+  }
+  // The first step of this sample still to do.
+  const auto h = store_->LatestDecision(n, DecisionTarget::kHuman);
+  const auto o = store_->LatestDecision(n, DecisionTarget::kObject);
+  if (!h) {
+    ShowScreen(kHuman);
+    Status(tr("%1 confirmed for %2; the human is not decided yet (P passes, Del deletes)").arg(saved, Q(n)));
+  } else if (!o) {
+    ShowScreen(kObject);
+    Status(tr("%1 confirmed for %2; the object is not decided yet (P, Del or R)").arg(saved, Q(n)));
+  } else {
+    ShowScreen(kMask);
+    Status(
+        tr("%1 confirmed for %2; the object mask is not saved yet (Ctrl+S saves it, also unchanged)").arg(saved, Q(n)));
+  }
+  return true;
 }
 
 }  // namespace hoi::filter

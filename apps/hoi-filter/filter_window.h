@@ -4,26 +4,31 @@
 // picker. Every decision is written to the store at once; the last one can be undone.
 
 #include <QCheckBox>
+#include <QElapsedTimer>
 #include <QLabel>
 #include <QListWidget>
 #include <QMainWindow>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QSlider>
 #include <QTabWidget>
 #include <QTimer>
 
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 #include <any>
 
 #include "hoi/body/part_map.h"
+#include "hoi/core/progress.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/mask_canvas.h"
@@ -50,7 +55,7 @@ struct FilterOptions {
   std::filesystem::path part_map;   // part-map JSON (hoi/body/part_map.h) for the contact picker
   // SMPL-X .npz (--smplx-model; empty: $HOI_SMPLX_MODEL, if set): when the human mesh does not
   // match `part_map` (a real SMPL-X body has 10,475 vertices), its part map is derived from
-  // this model (body::PartMapOfModel), cached by the model's fingerprint beside the store.
+  // this model, kept in the store by the model's fingerprint (store::PartMapOfModel).
   std::string smplx_model;
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
   // Review mode (a reviewer): walk the finished samples showing the annotator's decisions,
@@ -92,19 +97,45 @@ class FilterWindow : public QMainWindow {
   void UndoLastDecision();
   void SaveMask();            // new object mask version: the whole canvas with its offset
   // Mask assist (gui::MaskCanvas, image::AssistMask): marks object/background strokes in
-  // seed mode, runs GrabCut from the editor's mask, the object box and the marks, shows the
-  // result as a preview; Accept makes it the editor's mask (one stroke undo step, saved by
-  // SaveMask like any stroke), Discard drops it. False (with a status message) on failure.
+  // seed mode; RunMaskAssist starts GrabCut from the editor's mask, the object box and the marks
+  // on a worker thread (false, with a status message, when no sample is open or one is
+  // running) and returns at once: the window stays usable, the mask screen shows the iterations
+  // done. The result is shown as a preview, unless the annotator left the sample or changed
+  // the mask or the marks meanwhile (then it is dropped, and the status says so). Accept makes
+  // the preview the editor's mask (one stroke undo step, saved by SaveMask like any stroke),
+  // Discard drops it. CancelMaskAssist (Esc on the mask while it runs; also opening another
+  // sample and closing the window): GrabCut has no cancel hook of its own, so the assist runs
+  // it one iteration at a time and stops before the next one (at most one iteration, ~0.6 s on
+  // the 800×426 sheep, is still computed); whatever arrives after a cancel is dropped.
   void SetMaskAssistMarking(bool on);
   bool RunMaskAssist();
+  void CancelMaskAssist();
+  bool mask_assist_running() const { return assist_running_; }
   void AcceptMaskAssist();
   void DiscardMaskAssist();
+  // The latest assist (milliseconds from RunMaskAssist, wall clock, on the GUI thread).
+  struct AssistTimings {
+    double first_progress_ms = -1;  // the first iteration shown (-1: none)
+    double result_ms = -1;          // the preview (or the failure) shown (-1: none)
+    int iterations = 0, total = 0;  // iterations reported / planned
+  };
+  const AssistTimings& mask_assist_timings() const { return assist_timings_; }
+  QProgressBar* mask_assist_progress() const { return assist_progress_; }
+  // For tests: called on the worker thread after each GrabCut iteration (done, total), e.g. to
+  // hold the worker until the test has left the sample.
+  void SetMaskAssistIterationHookForTests(std::function<void(int, int)> hook) { assist_hook_ = std::move(hook); }
   // Object screen: flips the six views between the sample's latest object mesh version (a new
   // reconstruction) and the previous one, each with its own latest pose; a no-op (with a status
   // message) for a sample with one version.
   void FlipMeshVersion();
   int shown_mesh_version() const;  // the version the six views show (0: no sample)
   void AssignSelectedTemplate();
+  // Contact screen (Return there): confirms the picked set — none ticked is "no contact" —,
+  // saves it unless the store already holds it as this annotator's, and moves on: to the first
+  // step of this sample not done yet (human, object, mask), or, when every step is done, to
+  // the next sample not done (its human screen). False (with a status message) when nothing
+  // was saved (no part map fits the body, review mode, the other annotator's result kept).
+  bool ConfirmContacts();
 
   // For tests and screenshots.
   store::AnnotationStore& store() { return *store_; }
@@ -166,6 +197,9 @@ class FilterWindow : public QMainWindow {
   const body::PartMap* PartMapFor(int num_vertices, QString* why);
   void LoadContacts();
   void OnStroke();
+  void OnMaskAssistProgress(int generation, int done, int total);
+  void OnMaskAssistFinished(int generation, const cv::Mat& result, const QString& error);
+  void UpdateMaskAssistUi();
   void LoadMaskEditor(const QString& sample, bool restore_draft);
   void Status(const QString& text);
   std::vector<gui::SampleState> StatesOf(const std::vector<store::Sample>& samples) const;
@@ -218,14 +252,30 @@ class FilterWindow : public QMainWindow {
   QSlider* mask_opacity_ = nullptr;
   QPushButton* eraser_button_ = nullptr;
   QPushButton* assist_mark_button_ = nullptr;
+  QPushButton* assist_run_button_ = nullptr;  // "Cancel assist" while one runs
+  QProgressBar* assist_progress_ = nullptr;
   QPushButton* assist_accept_button_ = nullptr;
   QPushButton* assist_discard_button_ = nullptr;
   QLabel* mask_label_ = nullptr;
+  // Mask assist worker: one thread at a time; assist_generation_ is the run whose result is
+  // wanted (bumped by a cancel, so whatever an older run posts is dropped).
+  std::thread assist_thread_;
+  int assist_thread_generation_ = 0;  // the run assist_thread_ executes
+  int assist_generation_ = 0;
+  bool assist_running_ = false;
+  CancelToken assist_cancel_;
+  std::string assist_sample_;
+  std::uint64_t assist_revision_ = 0;  // the canvas revision the run started from
+  QElapsedTimer assist_clock_;
+  AssistTimings assist_timings_;
+  std::function<void(int, int)> assist_hook_;
   // template
   QListWidget* templates_ = nullptr;
   QLabel* template_label_ = nullptr;
   // contacts
   gui::PartPicker* picker_ = nullptr;
+  QWidget* contacts_page_ = nullptr;         // the contact screen (its scroll area): Return confirms there
+  QPushButton* confirm_contacts_ = nullptr;  // disabled where no part map fits the body
   gui::ImageView* contact_photo_ = nullptr;
   QLabel* contact_label_ = nullptr;
 

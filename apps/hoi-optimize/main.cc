@@ -112,7 +112,8 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", jobs, "samples optimised in parallel (default 1; each uses cores/jobs threads)");
   app.add_option("--shard", shard, "i/N: process only samples whose index modulo N is i (default 0/1)");
   app.add_option("--part-map", part_map_path, "34-part map JSON (hoikit-partmap/1) for the contact parts");
-  app.add_option("--model", model_path, "SMPL-X .npz whose part map to use (else $HOI_SMPLX_MODEL, if set): derived once and kept in the "
+  app.add_option("--model", model_path,
+                 "SMPL-X .npz whose part map to use (else $HOI_SMPLX_MODEL, if set): derived once and kept in the "
                  "store by the model's hash");
   app.add_option("--smplx-model", smplx_model_path,
                  "SMPL-X .npz (else $HOI_SMPLX_MODEL, if set): pose the human from it and the sample's smplx "
@@ -168,7 +169,8 @@ int main(int argc, char** argv) {
           hoi::store::PartMapOfModel(store, model, hoi::store::FolderCacheOfPartMaps(store_path));
       spdlog::info("hoi-optimize: part map of {} {}", model.SourcePath().string(),
                    m.source == hoi::store::ModelPartMap::Source::kStore ? "from the store"
-                   : m.kept ? "derived and kept in the store" : "derived (not kept: " + m.problem + ")");
+                   : m.kept                                             ? "derived and kept in the store"
+                                                                        : "derived (not kept: " + m.problem + ")");
       return std::move(m.map);
     };
     if (!part_map_path.empty()) {

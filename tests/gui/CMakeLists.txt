@@ -5,7 +5,7 @@ function(hoi_add_gui_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES} gui_fixture.cc gui_fixture.h)
   set_target_properties(${name} PROPERTIES AUTOMOC ON)
-  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}" "${HOI_SOURCE_DIR}/libs/testing/include")
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} hoi::store hoi::camera hoi::body hoi::image Qt6::Test
                         Qt6::Widgets ${VTK_LIBRARIES})
   target_compile_definitions(${name} PRIVATE HOI_BINARY_DIR="${CMAKE_BINARY_DIR}"
@@ -24,7 +24,6 @@ hoi_add_gui_test(hoi_gui_team_tests SOURCES team_test.cc DEPS hoi_filter_app hoi
 # hoi-align on a PostgreSQL store whose server stalls: the test starts its own throw-away cluster
 # (hoi/testing/postgres.h; skips with the reason where the server binaries are absent).
 hoi_add_gui_test(hoi_gui_align_server_tests SOURCES align_server_test.cc DEPS hoi_align_app PostgreSQL::PostgreSQL)
-target_include_directories(hoi_gui_align_server_tests PRIVATE "${HOI_SOURCE_DIR}/libs/testing/include")
 hoi_add_gui_test(hoi_gui_align_refine_tests SOURCES align_refine_test.cc DEPS hoi_align_app)
 # The window geometry on a 1280×720 screen at QT_SCALE_FACTOR 1 and 2 (one source, two builds).
 hoi_add_gui_test(hoi_gui_align_geometry_tests SOURCES align_geometry_test.cc DEPS hoi_align_app)

@@ -4,7 +4,10 @@
 // in view, and the side panel's fields within reach by scrolling (a 640 px wide window scrolls
 // the panel sideways too). Run under xvfb-run.
 #include <QApplication>
+#include <QDockWidget>
+#include <QListWidget>
 #include <QScrollArea>
+#include <QScrollBar>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
@@ -12,6 +15,7 @@
 #include "align_window.h"
 #include "gui_fixture.h"
 #include "gui_test_util.h"
+#include "hoi/gui/annotation_window.h"
 
 #ifndef HOI_TEST_SCALE_FACTOR
 #error "HOI_TEST_SCALE_FACTOR (1 or 2) must be defined"
@@ -90,6 +94,38 @@ class AlignGeometryTest : public QObject {
     QVERIFY(InView(&w, w.save_button()));  // Save stays where it was
     QTest::mouseClick(w.save_button(), Qt::LeftButton);
     QVERIFY(w.store().LatestPose("box/s000", hoi::store::kStageFine).has_value());
+
+    // The sample list takes at most a third of the width; its rows are cut at the list's edge
+    // (no sideways scrolling), each with its whole text as the tooltip.
+    QDockWidget* dock = hoi::gui::QueueDock(&w);
+    QVERIFY(dock != nullptr && dock->isVisible());
+    QVERIFY2(dock->width() * 3 <= target.width(),
+             qPrintable(QString("the sample list is %1 of %2 pixels wide").arg(dock->width()).arg(target.width())));
+    QListWidget* list = w.queue()->list();
+    QVERIFY(list->count() >= 1);
+    QVERIFY(!list->horizontalScrollBar()->isVisible());
+    QListWidgetItem* row = list->item(0);
+    QCOMPARE(row->toolTip(), row->text());
+    QVERIFY(list->textElideMode() == Qt::ElideRight);
+    // Ctrl+L hides it (the photo gets the width) and brings it back; hidden, it stays hidden in
+    // the next window (QSettings).
+    const int photo_width = w.main_view()->width();
+    QTest::keyClick(&w, Qt::Key_L, Qt::ControlModifier);
+    QTRY_VERIFY(!dock->isVisible());
+    QTRY_VERIFY(w.main_view()->width() > photo_width);
+    QTest::keyClick(&w, Qt::Key_L, Qt::ControlModifier);
+    QTRY_VERIFY(dock->isVisible());
+    QTest::keyClick(&w, Qt::Key_L, Qt::ControlModifier);
+    QTRY_VERIFY(!dock->isVisible());
+    w.close();
+    {
+      AlignWindow again(o);
+      ShowAndWait(again);
+      QVERIFY(!hoi::gui::QueueDock(&again)->isVisible());
+      QTest::keyClick(&again, Qt::Key_L, Qt::ControlModifier);
+      QTRY_VERIFY(hoi::gui::QueueDock(&again)->isVisible());
+    }
+    QVERIFY(QSettings().value("view/sample_list_visible").toBool());
   }
 };
 

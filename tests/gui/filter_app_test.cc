@@ -3,6 +3,7 @@
 #include <QDateTime>
 #include <QFileDialog>
 #include <QInputDialog>
+#include <QPushButton>
 #include <QScreen>
 #include <QSettings>
 #include <QStandardPaths>
@@ -20,6 +21,7 @@
 
 #include "filter_window.h"
 #include "gui_fixture.h"
+#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/body/part_map.h"
 #include "hoi/gui/app_main.h"
@@ -31,7 +33,9 @@
 namespace fs = std::filesystem;
 using hoi::filter::FilterOptions;
 using hoi::filter::FilterWindow;
+using hoi::gui_test::FilterOptionsFor;
 using hoi::gui_test::GreyStdDev;
+using hoi::gui_test::OpenFirstOn;
 using hoi::gui_test::Present;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
@@ -40,14 +44,13 @@ using hoi::store::DecisionTarget;
 
 namespace {
 
-FilterOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
-  FilterOptions o;
-  o.store = fx.store;
-  o.annotator = annotator;
-  o.templates = fx.templates;
-  o.part_map = fx.part_map;
-  o.six_view_size = 160;
-  return o;
+// Opens the first sample (box/s000) and passes its human and object by key (P on each check).
+void OpenFirstAndPassBoth(FilterWindow& w) {
+  OpenFirstOn(w, FilterWindow::kHuman);
+  QCOMPARE(w.current_sample(), QString("box/s000"));
+  QTest::keyClick(&w, Qt::Key_P);
+  w.ShowScreen(FilterWindow::kObject);
+  QTest::keyClick(&w, Qt::Key_P);
 }
 
 // A brush stroke through the mask canvas's mouse events, image coordinates a → b.
@@ -160,11 +163,9 @@ class FilterAppTest : public QObject {
 
   void decisionsAreRecordedWithAnnotatorAndTime() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("decisions"));
-    FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kHuman);
     QCOMPARE(w.current_sample(), QString("box/s000"));
-    w.ShowScreen(FilterWindow::kHuman);
     QTest::keyClick(&w, Qt::Key_P);
     auto h = w.store().LatestDecision("box/s000", DecisionTarget::kHuman);
     QVERIFY(h.has_value());
@@ -200,14 +201,8 @@ class FilterAppTest : public QObject {
   // it opens the next sample not done, on the human screen.
   void theWindowMovesOnWhenEveryStepIsDone() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("auto_advance"));
-    FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    QCOMPARE(w.current_sample(), QString("box/s000"));
-    w.ShowScreen(FilterWindow::kHuman);
-    QTest::keyClick(&w, Qt::Key_P);
-    w.ShowScreen(FilterWindow::kObject);
-    QTest::keyClick(&w, Qt::Key_P);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstAndPassBoth(w);
     QCOMPARE(w.current_sample(), QString("box/s000"));
     QVERIFY(!w.queue()->state("box/s000").done);
     QVERIFY2(w.queue()->state("box/s000").status.contains("to do: mask, contacts"),
@@ -248,14 +243,69 @@ class FilterAppTest : public QObject {
     QCOMPARE(w.current_sample(), QString("box/s000"));
   }
 
+  // The contact step is one key like the others: Return on the contact screen confirms the
+  // ticked set (none ticked: "no contact", saved as an empty set), and goes on — to the next
+  // sample not done when that completed the sample, else to this sample's first step not done.
+  // A confirm of the set already saved by this annotator writes nothing new.
+  void returnConfirmsTheContactSetAndMovesOn() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("contacts_confirm"));
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstAndPassBoth(w);
+    w.ShowScreen(FilterWindow::kMask);
+    QCoreApplication::processEvents();
+    QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
+    QCOMPARE(w.current_sample(), QString("box/s000"));  // contacts still to do
+    // Key 5 opens the contact screen, which takes the keys; nothing ticked: Return is "no contact".
+    QTest::keyClick(&w, Qt::Key_5);
+    QCOMPARE(w.tabs()->currentIndex(), int(FilterWindow::kContacts));
+    QVERIFY(w.picker()->Selected().empty());
+    QWidget* focus = QApplication::focusWidget();
+    QVERIFY(focus != nullptr && w.tabs()->currentWidget()->isAncestorOf(focus));
+    QTest::keyClick(focus, Qt::Key_Return);
+    const auto none = w.store().LatestAnnotatedContactParts("box/s000");
+    QVERIFY(none.has_value());
+    QVERIFY(none->part_ids.empty());
+    QCOMPARE(none->author.annotator, std::string("alice"));
+    QVERIFY(w.queue()->state("box/s000").done);
+    QTRY_COMPARE(w.shown_sample(), QString("box/s001"));
+    QCOMPARE(w.tabs()->currentIndex(), int(FilterWindow::kHuman));
+    QVERIFY2(w.last_status().contains("no contact confirmed for box/s000"), qPrintable(w.last_status()));
+
+    // box/s001: two parts ticked (each click saves), Return confirms without a new record and,
+    // the human and object being undecided, goes to the human screen of the same sample.
+    QTest::keyClick(&w, Qt::Key_5);
+    w.picker()->Toggle(hoi::body::PartId("torso"));
+    w.picker()->Toggle(hoi::body::PartId("head"));
+    const std::size_t records = w.store().ContactHistory("box/s001").size();
+    QCOMPARE(records, std::size_t{2});
+    QTest::keyClick(QApplication::focusWidget(), Qt::Key_Return);
+    QCOMPARE(w.store().ContactHistory("box/s001").size(), records);
+    QCOMPARE(w.current_sample(), QString("box/s001"));
+    QCOMPARE(w.tabs()->currentIndex(), int(FilterWindow::kHuman));
+    QVERIFY2(w.last_status().contains("the human is not decided yet"), qPrintable(w.last_status()));
+    // The button does the same as the key (here: the mask of a decided sample is next).
+    QTest::keyClick(&w, Qt::Key_P);
+    w.ShowScreen(FilterWindow::kObject);
+    QTest::keyClick(&w, Qt::Key_P);
+    w.ShowScreen(FilterWindow::kContacts);
+    QCoreApplication::processEvents();
+    auto* confirm = w.findChild<QPushButton*>("confirm_contacts");
+    QVERIFY(confirm != nullptr);
+    confirm->click();
+    QCOMPARE(w.tabs()->currentIndex(), int(FilterWindow::kMask));
+    QCOMPARE(w.current_sample(), QString("box/s001"));
+    // Return elsewhere (the mask screen) confirms nothing.
+    w.mask_canvas()->setFocus();
+    QTest::keyClick(w.mask_canvas(), Qt::Key_Return);
+    QCOMPARE(w.store().ContactHistory("box/s001").size(), records);
+  }
+
   // Undo writes a revocation; the decision label keeps it in the history, struck through, with
   // who revoked it and when.
   void undoneDecisionsStayInTheShownHistory() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("history"));
-    FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kHuman);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kHuman);
     QTest::keyClick(&w, Qt::Key_Delete);  // ends the sample: the window moves on
     QTRY_COMPARE(w.shown_sample(), QString("box/s001"));
     QVERIFY(w.queue()->Open("box/s000"));
@@ -281,11 +331,8 @@ class FilterAppTest : public QObject {
 
   void brushStrokeChangesTheMaskPixelsItCovers() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("brush"));
-    FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kMask);
-    QCoreApplication::processEvents();
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
     canvas->SetBrushRadius(10);
     const cv::Mat before = canvas->model().MaskInImage();
@@ -348,11 +395,8 @@ class FilterAppTest : public QObject {
 
   void clickOnAKnownFaceTogglesTheRightPart() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("picker"));
-    FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kContacts);
-    QCoreApplication::processEvents();
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kContacts);
     hoi::gui::PartPicker* picker = w.picker();
     QVERIFY(picker->has_body());
     picker->view()->Refresh();
@@ -403,12 +447,9 @@ class FilterAppTest : public QObject {
     const std::string s0 = "box/s000";
     cv::Mat saved_padded, in_photo;
     {
-      FilterWindow w(Options(fx, "alice"));
-      ShowAndWait(w);
-      QVERIFY(w.OpenFirst());
+      FilterWindow w(FilterOptionsFor(fx, "alice"));
+      OpenFirstOn(w, FilterWindow::kMask);
       QCOMPARE(w.current_sample(), QString::fromStdString(s0));
-      w.ShowScreen(FilterWindow::kMask);
-      QCoreApplication::processEvents();
       hoi::gui::MaskCanvas* canvas = w.mask_canvas();
       canvas->SetBrushRadius(8);
       const int m = canvas->model().margin();
@@ -450,7 +491,7 @@ class FilterAppTest : public QObject {
     }
     // Reopening the sample shows the saved canvas, also beyond the border.
     {
-      FilterWindow w(Options(fx, "alice"));
+      FilterWindow w(FilterOptionsFor(fx, "alice"));
       ShowAndWait(w);
       QVERIFY(w.OpenFirst());
       QCOMPARE(w.current_sample(), QString::fromStdString(s0));
@@ -464,7 +505,7 @@ class FilterAppTest : public QObject {
     }
     // A window with a smaller margin grows it to hold the saved canvas.
     {
-      FilterOptions o = Options(fx, "alice");
+      FilterOptions o = FilterOptionsFor(fx, "alice");
       o.mask_margin = 16;
       FilterWindow w(o);
       ShowAndWait(w);
@@ -482,13 +523,10 @@ class FilterAppTest : public QObject {
     // A margin wider than the photo: the saved canvas stops one photo width/height beyond each
     // border (the store's limit); paint further out is not part of the version.
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("wide_canvas"), 1);
-    FilterOptions o = Options(fx, "alice");
+    FilterOptions o = FilterOptionsFor(fx, "alice");
     o.mask_margin = 700;
     FilterWindow w(o);
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kMask);
-    QCoreApplication::processEvents();
+    OpenFirstOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
     QCOMPARE(canvas->model().margin(), 700);
     canvas->SetBrushRadius(12);
@@ -511,7 +549,7 @@ class FilterAppTest : public QObject {
   void undoCoversMaskSavesAndTemplatesInOrder() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("undo"));
     const std::string s0 = "box/s000";
-    FilterWindow w(Options(fx, "alice"));
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
     ShowAndWait(w);
     QVERIFY(w.OpenFirst());
     QCOMPARE(w.current_sample(), QString::fromStdString(s0));
@@ -583,10 +621,8 @@ class FilterAppTest : public QObject {
   void undoLeavesAnotherAnnotatorsLaterDecisions() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("undo_other"));
     const std::string s0 = "box/s000";
-    FilterWindow w(Options(fx, "alice"));
-    ShowAndWait(w);
-    QVERIFY(w.OpenFirst());
-    w.ShowScreen(FilterWindow::kHuman);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kHuman);
     QTest::keyClick(&w, Qt::Key_P);
     w.ShowScreen(FilterWindow::kMask);
     QCoreApplication::processEvents();
@@ -614,10 +650,10 @@ class FilterAppTest : public QObject {
 
   void leaseKeepsASecondAnnotatorOff() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("lease"));
-    auto alice = std::make_unique<FilterWindow>(Options(fx, "alice"));
+    auto alice = std::make_unique<FilterWindow>(FilterOptionsFor(fx, "alice"));
     QVERIFY(alice->OpenFirst());
     QCOMPARE(alice->current_sample(), QString("box/s000"));
-    FilterWindow bob(Options(fx, "bob"));
+    FilterWindow bob(FilterOptionsFor(fx, "bob"));
     QVERIFY(bob.OpenFirst());
     QCOMPARE(bob.current_sample(), QString("box/s001"));  // s000 is alice's
     QVERIFY(!bob.queue()->Open("box/s000"));
@@ -644,10 +680,8 @@ class FilterAppTest : public QObject {
   void templatesAndRemappedShortcuts() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("templates"));
     {
-      FilterWindow w(Options(fx, "alice"));
-      ShowAndWait(w);
-      QVERIFY(w.OpenFirst());
-      w.ShowScreen(FilterWindow::kTemplate);
+      FilterWindow w(FilterOptionsFor(fx, "alice"));
+      OpenFirstOn(w, FilterWindow::kTemplate);
       QCOMPARE(w.templates()->count(), 2);
       QVERIFY(!w.templates()->item(0)->icon().isNull());
       w.templates()->setCurrentRow(1);
@@ -659,7 +693,7 @@ class FilterAppTest : public QObject {
       w.shortcuts()->SetKey("pass", QKeySequence(Qt::Key_F5));
     }
     {
-      FilterWindow w(Options(fx, "alice"));  // a new window reads the remapped key
+      FilterWindow w(FilterOptionsFor(fx, "alice"));  // a new window reads the remapped key
       ShowAndWait(w);
       QVERIFY(w.OpenFirst());
       QCOMPARE(w.shortcuts()->Key("pass"), QKeySequence(Qt::Key_F5));
@@ -679,7 +713,7 @@ class FilterAppTest : public QObject {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("screens"));
     const fs::path out = fs::path(HOI_BINARY_DIR) / "screenshots";
     fs::create_directories(out);
-    FilterWindow w(Options(fx, "alice"));
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
     w.resize(1400, 900);
     ShowAndWait(w);
     QVERIFY(w.OpenFirst());

@@ -5,18 +5,23 @@
 #include <QProcess>
 #include <QPushButton>
 #include <QScrollArea>
+#include <QScrollBar>
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
 
 #include <opencv2/imgproc.hpp>
 
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <thread>
 
 #include "align_window.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
+#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"
@@ -25,31 +30,24 @@
 #include "hoi/gui/keymap.h"
 #include "hoi/image/image.h"
 #include "hoi/image/mask_assist.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/store/sample_masks.h"
 
 namespace fs = std::filesystem;
 using hoi::filter::FilterOptions;
 using hoi::filter::FilterWindow;
+using hoi::gui_test::FilterOptionsFor;
+using hoi::gui_test::OpenFirstOn;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 
 namespace {
 
-FilterOptions Options(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
-  FilterOptions o;
-  o.store = fx.store;
-  o.annotator = annotator;
-  o.part_map = fx.part_map;
-  o.six_view_size = 120;
-  return o;
-}
-
-// Shows the window and opens its first sample on `screen`.
-void OpenOn(FilterWindow& w, FilterWindow::Screen screen) {
-  ShowAndWait(w);
-  QVERIFY(w.OpenFirst());
-  w.ShowScreen(screen);
-  QCoreApplication::processEvents();
+// Starts the mask assist and waits for its worker's result (or failure) to be shown.
+void RunAssistAndWait(FilterWindow& w) {
+  QVERIFY2(w.RunMaskAssist(), qPrintable(w.last_status()));
+  QVERIFY(w.mask_assist_running());
+  QTRY_VERIFY_WITH_TIMEOUT(!w.mask_assist_running(), 60000);
 }
 
 // A drag through a widget's mouse events with `button`, widget points a → b.
@@ -77,9 +75,13 @@ void Wheel(QWidget* w, const QPointF& at, int delta, Qt::KeyboardModifiers mods 
 // status line are inside it, and that every button of every screen scrolls into view inside it.
 void CheckFits(const QSize& size, const char* root) {
   const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot(root), 1);
-  FilterWindow w(Options(fx, "alice"));
-  ShowAndWait(w);
-  QVERIFY(w.OpenFirst());
+  FilterWindow w(FilterOptionsFor(fx, "alice"));
+  OpenFirstOn(w, FilterWindow::kHuman);
+  // A decision history with a long line (an undone decision, struck through, who undid it).
+  w.Pass();
+  w.UndoLastDecision();
+  w.Pass();
+  QVERIFY(w.human_decision_label()->text().contains("revoked by alice"));
   w.resize(size);
   QTRY_COMPARE(w.size(), size);
   const QSize min = w.minimumSizeHint();
@@ -92,6 +94,14 @@ void CheckFits(const QSize& size, const char* root) {
     QCoreApplication::processEvents();
     auto* area = qobject_cast<QScrollArea*>(w.tabs()->currentWidget());
     QVERIFY2(area != nullptr, qPrintable(w.tabs()->tabText(i)));
+    // The human and object checks fit the width: no sideways scrolling (their decision
+    // histories wrap).
+    if (i == FilterWindow::kHuman || i == FilterWindow::kObject) {
+      QVERIFY2(!area->horizontalScrollBar()->isVisible(), qPrintable(QString("%1 scrolls sideways: %2 wide in %3")
+                                                                         .arg(w.tabs()->tabText(i))
+                                                                         .arg(area->widget()->minimumSizeHint().width())
+                                                                         .arg(area->viewport()->width())));
+    }
     const auto buttons = area->widget()->findChildren<QPushButton*>();
     total += buttons.size();
     for (QPushButton* b : buttons) {
@@ -104,7 +114,7 @@ void CheckFits(const QSize& size, const char* root) {
                                                   .arg(size.width()).arg(size.height())));
     }
   }
-  QVERIFY(total >= 15);  // the screens' buttons (the contact screen has none of its own)
+  QVERIFY(total >= 16);  // the screens' buttons (the contact screen: its Confirm)
   const QRect queue(w.queue()->mapTo(&w, QPoint(0, 0)), QSize(std::min(w.queue()->width(), 1), 1));
   QVERIFY(inside.contains(queue));
 }
@@ -124,8 +134,8 @@ class FilterToolsTest : public QObject {
   // accept is one undo step, a discard changes nothing, the saved version holds the result.
   void maskAssistRecoversTheObjectFromARoughMask() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("assist"));
-    FilterWindow w(Options(fx, "alice"));
-    OpenOn(w, FilterWindow::kMask);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
     const cv::Mat truth = canvas->model().MaskInImage();
     const cv::Rect obj = cv::boundingRect(truth);
@@ -150,6 +160,8 @@ class FilterToolsTest : public QObject {
     QVERIFY(cv::countNonZero(canvas->seeds() == hoi::image::kBackgroundStroke) > 0);
 
     QTest::keyClick(&w, Qt::Key_R, Qt::ControlModifier);
+    QVERIFY(w.mask_assist_running());
+    QTRY_VERIFY_WITH_TIMEOUT(!w.mask_assist_running(), 60000);
     QVERIFY2(canvas->has_preview(), qPrintable(w.last_status()));
     QVERIFY(w.last_status().contains("preview"));
     const int m = canvas->model().margin();
@@ -163,7 +175,7 @@ class FilterToolsTest : public QObject {
     QTest::keyClick(canvas, Qt::Key_Escape);
     QVERIFY(!canvas->has_preview());
     QCOMPARE(cv::countNonZero(canvas->model().MaskInImage() != rough), 0);
-    QVERIFY(w.RunMaskAssist());
+    RunAssistAndWait(w);
     QTest::keyClick(&w, Qt::Key_Return, Qt::ControlModifier);
     QVERIFY(!canvas->has_preview());
     QCOMPARE(cv::countNonZero(canvas->model().MaskInImage() != preview), 0);
@@ -183,26 +195,113 @@ class FilterToolsTest : public QObject {
     QCOMPARE(cv::countNonZero(saved != preview), 0);
 
     // A stroke on the mask while a preview is up drops the stale preview.
-    QVERIFY(w.RunMaskAssist());
+    RunAssistAndWait(w);
+    QVERIFY(canvas->has_preview());
     QTest::keyClick(&w, Qt::Key_M);
     QVERIFY(!canvas->seed_mode());
     Stroke(canvas, Qt::LeftButton, {20, 20}, {30, 20});
     QVERIFY(!canvas->has_preview());
   }
 
-  // An empty mask and no box or marks: nothing to start from, said so, no preview.
+  // An empty mask and no box or marks: nothing to start from, said so; the sample's box alone is.
   void maskAssistWithNothingToStartFromSaysWhy() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("assist_empty"), 1);
-    FilterWindow w(Options(fx, "alice"));
-    OpenOn(w, FilterWindow::kMask);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
-    // Erase the whole mask, then drop the box: nothing to start from.
     cv::Mat empty = cv::Mat::zeros(canvas->model().padded().size(), CV_8UC1);
     canvas->RestorePadded(empty);
+    hoi::gui::MaskCanvas::AssistInput input;
     std::string error;
-    QVERIFY(!canvas->RunAssist(cv::Rect(), &error));
-    QVERIFY2(error.find("nothing to start from") != std::string::npos, error.c_str());
+    QVERIFY(canvas->AssistInputFor(cv::Rect(), &input, &error));
+    QCOMPARE(cv::countNonZero(input.mask), 0);
+    try {
+      hoi::image::AssistMask(input.photo, input.mask, cv::Rect(), input.seeds);
+      QFAIL("an empty mask without box or marks was accepted");
+    } catch (const hoi::Error& e) {
+      QVERIFY2(std::string(e.what()).find("nothing to start from") != std::string::npos, e.what());
+    }
+    // The window adds the sample's object box: that alone is something to start from.
+    RunAssistAndWait(w);
+    QVERIFY2(canvas->has_preview(), qPrintable(w.last_status()));
+    QVERIFY(cv::countNonZero(canvas->preview()) > 0);
+  }
+
+  // GrabCut runs on a worker: while it runs (held a little at every iteration) the window
+  // handles timers and keys, the progress bar shows the iterations done, and the preview
+  // comes after; Esc on the mask cancels before the next iteration (no preview); a result that
+  // arrives after the annotator moved to another sample is dropped, not shown on the new one.
+  void maskAssistRunsOnAWorkerAndIsDroppedForALeftSample() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("assist_worker"), 2);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kMask);
+    hoi::gui::MaskCanvas* canvas = w.mask_canvas();
+    std::atomic<int> iterations{0};
+    std::atomic<bool> hold{false};
+    std::atomic<int> hold_at{0};  // the iteration the worker waits at while `hold` (0: never)
+    w.SetMaskAssistIterationHookForTests([&](int done, int) {
+      iterations = done;
+      std::this_thread::sleep_for(std::chrono::milliseconds(60));
+      while (hold && done == hold_at) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    });
+
+    // Responsive: a 10 ms timer keeps ticking and a key switches the screen while it runs.
+    int ticks = 0, progress_seen = 0;
+    QTimer timer;
+    QObject::connect(&timer, &QTimer::timeout, [&] {
+      ++ticks;
+      progress_seen = std::max(progress_seen, w.mask_assist_progress()->value());
+    });
+    timer.start(10);
+    QVERIFY(w.RunMaskAssist());
+    QVERIFY(w.mask_assist_running());
     QVERIFY(!canvas->has_preview());
+    QTest::keyClick(&w, Qt::Key_2);
+    QTRY_COMPARE(w.tabs()->currentIndex(), int(FilterWindow::kObject));
+    QVERIFY(w.mask_assist_running());
+    QTRY_VERIFY_WITH_TIMEOUT(!w.mask_assist_running(), 60000);
+    timer.stop();
+    QVERIFY2(ticks >= 10, qPrintable(QString("%1 timer ticks while the assist ran").arg(ticks)));
+    QVERIFY2(progress_seen >= 1, "the progress bar never moved");
+    const auto& t = w.mask_assist_timings();
+    QCOMPARE(t.iterations, 5);
+    QVERIFY(t.first_progress_ms > 0 && t.first_progress_ms < t.result_ms);
+    QVERIFY2(canvas->has_preview(), qPrintable(w.last_status()));
+    w.DiscardMaskAssist();
+
+    // Esc on the mask while the worker waits at iteration 1: cancelled, it stops there.
+    w.ShowScreen(FilterWindow::kMask);
+    hold_at = 1;
+    hold = true;
+    QVERIFY(w.RunMaskAssist());
+    QTRY_COMPARE(iterations.load(), 1);
+    canvas->setFocus();
+    QTest::keyClick(canvas, Qt::Key_Escape);
+    QVERIFY(!w.mask_assist_running());
+    QVERIFY(w.last_status().contains("cancelled"));
+    hold = false;
+    QTest::qWait(400);  // the worker would be at iteration 2 or further by now
+    QCOMPARE(iterations.load(), 1);
+    QVERIFY(!canvas->has_preview());
+
+    // The worker holds after its last iteration (past every cancel check) while the annotator
+    // moves on; its result then arrives for the sample left and is dropped.
+    const QString first = w.shown_sample();
+    const cv::Mat second_mask =
+        hoi::store::LoadCurrentMask(w.store(), fx.samples[1], w.store().GetAssets(fx.samples[1]), "object");
+    hold_at = 5;
+    hold = true;
+    QVERIFY(w.RunMaskAssist());
+    QTRY_VERIFY_WITH_TIMEOUT(iterations.load() == 5, 60000);
+    QTest::keyClick(&w, Qt::Key_PageDown);
+    QTRY_COMPARE(w.shown_sample(), QString::fromStdString(fx.samples[1]));
+    QVERIFY(w.shown_sample() != first);
+    QVERIFY(!w.mask_assist_running());
+    hold = false;
+    QTRY_VERIFY_WITH_TIMEOUT(w.last_status().contains("dropped"), 10000);
+    QVERIFY2(w.last_status().contains(first), qPrintable(w.last_status()));
+    QVERIFY(!canvas->has_preview());
+    QCOMPARE(cv::countNonZero(canvas->model().MaskInImage() != second_mask), 0);
   }
 
   // The wheel zooms about the cursor (the image point under it stays there), a middle drag
@@ -210,8 +309,8 @@ class FilterToolsTest : public QObject {
   // still sizes the brush, and a new sample fits again.
   void zoomAndPanOnThePhotoAndMaskCanvases() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("zoom"), 2);
-    FilterWindow w(Options(fx, "alice"));
-    OpenOn(w, FilterWindow::kMask);
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
+    OpenFirstOn(w, FilterWindow::kMask);
     hoi::gui::MaskCanvas* canvas = w.mask_canvas();
     const cv::Point2d target(200, 150);
     const QPointF at = canvas->ImageToWidget(target);
@@ -289,7 +388,7 @@ class FilterToolsTest : public QObject {
 
   // The body of a real SMPL-X sample (10,475 vertices) against the mannequin-sized map of
   // --part-map: without a model the picker is empty and says what to run; with --smplx-model
-  // the map is derived (then read from the cache), parts are picked from the list alone, and
+  // the map is derived and kept in the store (then read from there), parts are picked from the list alone, and
   // a move to a sample without a fitting map clears the picker.
   void contactsOnA10475VertexBodyWithADerivedPartMap() {
     const fs::path model_dir = TestRoot("smplx_model");
@@ -307,8 +406,8 @@ class FilterToolsTest : public QObject {
     const int torso = hoi::body::PartId("torso"), left_hand = hoi::body::PartId("left_palm");
     QVERIFY(torso >= 0 && left_hand >= 0);
     {
-      FilterWindow w(Options(fx, "alice"));
-      OpenOn(w, FilterWindow::kContacts);
+      FilterWindow w(FilterOptionsFor(fx, "alice"));
+      OpenFirstOn(w, FilterWindow::kContacts);
       QVERIFY(w.picker()->has_body());
       w.picker()->Toggle(torso);
       QCOMPARE(w.picker()->Selected(), std::vector<int>{torso});
@@ -322,15 +421,15 @@ class FilterToolsTest : public QObject {
       QVERIFY2(why.contains("10475") && why.contains("--smplx-model") && why.contains("hoi-body partmap"),
                qPrintable(why));
     }
-    const fs::path cache = hoi::store::LocalDir(fx.store.string(), "cache") / "part_maps" / (m.Fingerprint() + ".json");
-    QVERIFY(!fs::exists(cache));
-    FilterOptions o = Options(fx, "alice");
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      QVERIFY(!hoi::store::StoredPartMap(st, m.Fingerprint()).has_value());
+    }
+    FilterOptions o = FilterOptionsFor(fx, "alice");
     o.smplx_model = model.string();
-    for (int run = 0; run < 2; ++run) {  // derived, then read from the cache
+    for (int run = 0; run < 2; ++run) {  // derived and kept in the store, then read from there
       FilterWindow w(o);
-      ShowAndWait(w);
-      QVERIFY(w.OpenFirst());
-      w.ShowScreen(FilterWindow::kContacts);
+      OpenFirstOn(w, FilterWindow::kContacts);
       w.queue()->Navigate(+1);
       QTRY_COMPARE(w.shown_sample(), QString::fromStdString(fx.samples[1]));
       QCoreApplication::processEvents();
@@ -338,8 +437,10 @@ class FilterToolsTest : public QObject {
       QVERIFY(picker->isEnabled());
       QVERIFY(picker->has_body());
       const QString note = w.findChild<QLabel*>("contact_label")->text();
-      QVERIFY2(note.contains(run == 0 ? "derived" : "cached"), qPrintable(note));
-      QVERIFY(fs::exists(cache));
+      QVERIFY2(note.contains(run == 0 ? "derived" : "kept in the store"), qPrintable(note));
+      QCOMPARE(hoi::gui_test::Present(hoi::store::StoredPartMap(w.store(), m.Fingerprint())).version,
+               "hoikit-partmap/1:" + m.Fingerprint());
+      QVERIFY(!fs::exists(hoi::store::FolderCacheOfPartMaps(fx.store.string())));  // no folder cache any more
       if (run == 1) {
         // The first run's pick is shown again.
         QCOMPARE(picker->Selected(), std::vector<int>{left_hand});
@@ -384,7 +485,7 @@ class FilterToolsTest : public QObject {
       }
     }
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("keymap"), 1);
-    FilterWindow w(Options(fx, "alice"));
+    FilterWindow w(FilterOptionsFor(fx, "alice"));
     int checked = 0;
     for (const auto& e : w.shortcuts()->entries()) {
       QCOMPARE(e.default_key, hoi::gui::DefaultKey(hoi::gui::App::kFilter, e.id));

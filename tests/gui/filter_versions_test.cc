@@ -11,6 +11,7 @@
 
 #include "filter_window.h"
 #include "gui_fixture.h"
+#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/mesh/triangle_mesh.h"
@@ -18,7 +19,6 @@
 #include "hoi/store/reconstruction_io.h"
 
 namespace fs = std::filesystem;
-using hoi::filter::FilterOptions;
 using hoi::filter::FilterWindow;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
@@ -65,13 +65,7 @@ class FilterVersionsTest : public QObject {
       QCOMPARE(report.imported.size(), std::size_t{1});
       QCOMPARE(hoi::store::LatestMeshVersion(st, sample), 2);
     }
-    FilterWindow w([&] {
-      FilterOptions o;
-      o.store = fx.store;
-      o.annotator = "bob";
-      o.six_view_size = 120;
-      return o;
-    }());
+    FilterWindow w(hoi::gui_test::FilterOptionsFor(fx, "bob"));
     ShowAndWait(w);
     w.ShowScreen(FilterWindow::kObject);
 

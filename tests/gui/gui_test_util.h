@@ -15,9 +15,9 @@
 #include <cmath>
 #include <filesystem>
 #include <optional>
-#include <source_location>
 
 #include "hoi/gui/sample_queue.h"
+#include "hoi/testing/present.h"
 
 namespace hoi::gui_test {
 
@@ -26,16 +26,8 @@ inline std::filesystem::path TestRoot(const char* name) {
   return std::filesystem::path(HOI_BINARY_DIR) / "gui_test_data" / name;
 }
 
-// The value of an optional the test is about to use; an empty one fails the test at the
-// caller's line (QTest::qFail) and yields a default value instead of dereferencing std::nullopt.
-template <typename T>
-T Present(std::optional<T> value, std::source_location where = std::source_location::current()) {
-  if (!value.has_value()) {
-    QTest::qFail("expected a value, got std::nullopt", where.file_name(), static_cast<int>(where.line()));
-    return T{};
-  }
-  return *std::move(value);
-}
+// Present(opt): hoi/testing/present.h (a QtTest failure at the caller's line for std::nullopt).
+using hoi::testing::Present;
 
 // Shows `w` and waits until it is exposed and active (QVERIFY fails the test otherwise).
 inline void ShowAndWait(QWidget& w) {

@@ -13,12 +13,15 @@
 #include <QtTest/QtTest>
 
 #include <filesystem>
+#include <fstream>
 
 #include "align_window.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
+#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/gui/review_panel.h"
+#include "hoi/store/dataset_io.h"
 #include "hoi/store/team.h"
 
 using hoi::gui_test::RowText;
@@ -48,15 +51,6 @@ hoi::align::AlignOptions AlignOpts(const hoi::gui_test::GuiFixture& fx, const st
   o.annotator = annotator;
   o.part_map = fx.part_map;
   o.novel_view_size = 160;
-  return o;
-}
-
-hoi::filter::FilterOptions FilterOpts(const hoi::gui_test::GuiFixture& fx, const std::string& annotator) {
-  hoi::filter::FilterOptions o;
-  o.store = fx.store;
-  o.annotator = annotator;
-  o.part_map = fx.part_map;
-  o.six_view_size = 120;
   return o;
 }
 
@@ -164,8 +158,8 @@ class TeamTest : public QObject {
   // periodic refresh shows what the other window decided.
   void filterSecondAnnotatorMustConfirmReplacingADecision() {
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("team_filter"));
-    hoi::filter::FilterWindow alice(FilterOpts(fx, "alice"));
-    hoi::filter::FilterWindow bob(FilterOpts(fx, "bob"));
+    hoi::filter::FilterWindow alice(hoi::gui_test::FilterOptionsFor(fx, "alice"));
+    hoi::filter::FilterWindow bob(hoi::gui_test::FilterOptionsFor(fx, "bob"));
     bob.queue()->SetRefreshInterval(std::chrono::milliseconds(100));
     QVERIFY(alice.queue()->Open("box/s000"));
     alice.ShowScreen(hoi::filter::FilterWindow::kHuman);
@@ -193,6 +187,53 @@ class TeamTest : public QObject {
     QCOMPARE(history[1].annotator, std::string("bob"));
     QCOMPARE(history[1].decision, Decision::kDelete);
     QCOMPARE(st.AuditLog("box/s000").back().action, std::string("confirm_overwrite"));
+  }
+
+  // Contacts that came in through an import (hoi-synth's, authored "hoi-synth") are no one's
+  // work in this store: a click on a part replaces them without the "another annotator"
+  // question; contacts another annotator saved here do ask.
+  void filterImportedContactsAreNotAnotherAnnotatorsWork() {
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("team_imported_contacts"), 2);
+    {
+      // box/s100: a copy of box/s000 imported (a second import of the dataset: the others are
+      // unchanged) with hoi-synth's contacts in its manifest entry.
+      const fs::path dataset = fx.root / "dataset";
+      fs::copy(dataset / "box" / "s000", dataset / "box" / "s100", fs::copy_options::recursive);
+      std::ofstream(dataset / "manifest.json")
+          << nlohmann::json{{"format", "hoikit-manifest/1"},
+                            {"samples",
+                             {{{"name", "box/s100"},
+                               {"canonical_mesh", "obj_pcd_h_align.obj"},
+                               {"contacts",
+                                {{{"parts", {hoi::body::PartId("torso")}},
+                                  {"part_map_version", "hoikit-partmap/1:gui-test-humanoid"},
+                                  {"author", {{"annotator", "hoi-synth"}}}}}}}}}}
+                 .dump();
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      QCOMPARE(hoi::store::ImportDataset(st, dataset).imported, 1);
+      QCOMPARE(Present(st.LatestAnnotatedContactParts("box/s100")).author.annotator, std::string("hoi-synth"));
+      st.SetContactParts("box/s001", {hoi::body::PartId("head")}, "hoikit-partmap/1:gui-test-humanoid",
+                         hoi::store::Author::Annotator("bob"));
+    }
+    hoi::filter::FilterWindow w(hoi::gui_test::FilterOptionsFor(fx, "alice"));
+    ShowAndWait(w);
+    hoi::gui_test::QuestionAnswerer answer("confirm_overwrite", true);
+    QVERIFY(w.queue()->Open("box/s100"));
+    w.ShowScreen(hoi::filter::FilterWindow::kContacts);
+    QCoreApplication::processEvents();
+    QCOMPARE(w.picker()->Selected(), std::vector<int>{hoi::body::PartId("torso")});
+    w.picker()->Toggle(hoi::body::PartId("head"));
+    QCOMPARE(answer.answered(), 0);
+    auto st = hoi::store::AnnotationStore::Open(fx.store);
+    QCOMPARE(Present(st.LatestAnnotatedContactParts("box/s100")).author.annotator, std::string("alice"));
+    // bob's contacts, saved in this store: replacing them asks.
+    QVERIFY(w.queue()->Open("box/s001"));
+    w.ShowScreen(hoi::filter::FilterWindow::kContacts);
+    QCoreApplication::processEvents();
+    w.picker()->Toggle(hoi::body::PartId("torso"));
+    QTRY_COMPARE(answer.answered(), 1);
+    QVERIFY2(answer.last_text().contains("bob"), qPrintable(answer.last_text()));
+    QCOMPARE(Present(st.LatestAnnotatedContactParts("box/s001")).author.annotator, std::string("alice"));
   }
 
   // Review in hoi-align: the reviewer's queue lists the finished samples only; one key rejects
@@ -269,7 +310,7 @@ class TeamTest : public QObject {
       st.SetDecision("box/s001", DecisionTarget::kObject, Decision::kPass, "alice");
     }
     hoi::gui_test::SaveMaskAndContacts(fx.store, "box/s001", "alice");  // every step done
-    auto opts = FilterOpts(fx, "rita");
+    auto opts = hoi::gui_test::FilterOptionsFor(fx, "rita");
     opts.review = true;
     hoi::filter::FilterWindow rita(opts);
     ShowAndWait(rita);
@@ -289,7 +330,7 @@ class TeamTest : public QObject {
     QCOMPARE(st.AuditLog("box/s001").back().action, std::string("add_review"));
     QCOMPARE(st.DecisionHistory("box/s001", DecisionTarget::kHuman).size(), size_t(1));  // untouched
 
-    hoi::filter::FilterWindow alice(FilterOpts(fx, "alice"));
+    hoi::filter::FilterWindow alice(hoi::gui_test::FilterOptionsFor(fx, "alice"));
     QVERIFY(!alice.queue()->state("box/s001").done);
     QVERIFY(alice.queue()->state("box/s001").review.contains("chair"));
   }
@@ -305,7 +346,7 @@ class TeamTest : public QObject {
       st.SetDecision("box/s000", DecisionTarget::kObject, Decision::kPass, "alice");
     }
     hoi::gui_test::SaveMaskAndContacts(fx.store, "box/s000", "alice");
-    hoi::filter::FilterWindow bob(FilterOpts(fx, "bob"));
+    hoi::filter::FilterWindow bob(hoi::gui_test::FilterOptionsFor(fx, "bob"));
     QVERIFY(!bob.queue()->state("box/s000").done);
     QVERIFY(bob.queue()->state("box/s000").status.contains("double annotation"));
     QVERIFY(bob.queue()->NextUnfinished());
@@ -314,7 +355,7 @@ class TeamTest : public QObject {
     bob.Delete();  // no question: independent double annotation
     QVERIFY2(bob.last_status().startsWith("saved"), qPrintable(bob.last_status()));
     QVERIFY(bob.queue()->state("box/s000").done);
-    hoi::filter::FilterWindow alice(FilterOpts(fx, "alice"));
+    hoi::filter::FilterWindow alice(hoi::gui_test::FilterOptionsFor(fx, "alice"));
     QVERIFY(alice.queue()->state("box/s000").done);
     QVERIFY(!alice.queue()->state("box/s001").done);
   }

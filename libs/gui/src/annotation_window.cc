@@ -3,6 +3,7 @@
 #include <QDockWidget>
 #include <QMenuBar>
 #include <QScrollArea>
+#include <QSettings>
 #include <QMessageBox>
 #include <QStatusBar>
 
@@ -13,6 +14,10 @@
 #include "hoi/gui/store_options.h"
 
 namespace hoi::gui {
+
+namespace {
+constexpr const char* kQueueVisibleKey = "view/sample_list_visible";
+}  // namespace
 
 store::OpenOptions WindowStoreOptions() {
   store::OpenOptions options;
@@ -48,12 +53,28 @@ SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store,
   area->setWidgetResizable(true);
   area->setFrameShape(QFrame::NoFrame);
   dock->setWidget(area);
+  dock->setObjectName(QStringLiteral("queue_dock"));
   dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetClosable);
   window->addDockWidget(Qt::LeftDockWidgetArea, dock);
   window->menuBar()->addMenu(QObject::tr("&View"))->addAction(dock->toggleViewAction());
+  // Shown or hidden as at the last start; a change while the window is up is remembered (not
+  // the hiding that comes with closing or minimising the window).
+  if (!QSettings().value(kQueueVisibleKey, true).toBool()) dock->hide();
+  QObject::connect(dock, &QDockWidget::visibilityChanged, window, [window, dock](bool) {
+    if (window->isVisible() && !window->isMinimized()) QSettings().setValue(kQueueVisibleKey, dock->isVisible());
+  });
   window->statusBar()->addPermanentWidget(queue->current_label());
   window->installEventFilter(queue);
   return queue;
+}
+
+QDockWidget* QueueDock(QMainWindow* window) { return window->findChild<QDockWidget*>(QStringLiteral("queue_dock")); }
+
+void BindQueueDockKey(ShortcutManager* shortcuts, QMainWindow* window) {
+  QDockWidget* dock = QueueDock(window);
+  HOI_CHECK(dock != nullptr, "BindQueueDockKey: the window has no queue dock (MakeDockedQueue first)");
+  shortcuts->Add("toggle_queue", QObject::tr("Show/hide the sample list"),
+                 [dock] { dock->setVisible(!dock->isVisible()); });
 }
 
 void CloseQueueQuietly(SampleQueue* queue) noexcept {

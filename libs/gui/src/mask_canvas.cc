@@ -215,6 +215,7 @@ void MaskCanvas::PadPhoto(const cv::Mat& photo) {
   const int margin = model_.margin();
   // A new photo: the view fits it again, seeds and preview of the last one are gone.
   zoom_pan_.Fit();
+  ++revision_;
   seeds_ = cv::Mat::zeros(photo.rows + 2 * margin, photo.cols + 2 * margin, CV_8UC1);
   preview_.release();
   seeding_ = false;
@@ -229,6 +230,7 @@ void MaskCanvas::PadPhoto(const cv::Mat& photo) {
 
 void MaskCanvas::RestorePadded(const cv::Mat& padded) {
   model_.SetPadded(padded);
+  ++revision_;
   Recomposite(model_.last_dirty());
 }
 
@@ -250,6 +252,7 @@ void MaskCanvas::SetOverlayOpacity(double opacity) {
 
 void MaskCanvas::Undo() {
   if (model_.Undo()) {
+    ++revision_;
     Recomposite(model_.last_dirty());
     emit strokeFinished();
   }
@@ -257,6 +260,7 @@ void MaskCanvas::Undo() {
 
 void MaskCanvas::Redo() {
   if (model_.Redo()) {
+    ++revision_;
     Recomposite(model_.last_dirty());
     emit strokeFinished();
   }
@@ -265,6 +269,7 @@ void MaskCanvas::Redo() {
 void MaskCanvas::ResetMask() {
   if (model_.padded().empty()) return;
   model_.ResetToInitial();
+  ++revision_;
   RecompositeAll();
   emit strokeFinished();
 }
@@ -346,6 +351,7 @@ void MaskCanvas::SetSeedMode(bool on) {
 void MaskCanvas::ClearSeeds() {
   if (seeds_.empty()) return;
   seeds_.setTo(0);
+  ++revision_;
   RecompositeAll();
   emit assistChanged();
 }
@@ -355,13 +361,14 @@ void MaskCanvas::PaintSeed(const cv::Point2d& a_img, const cv::Point2d& b_img) {
   const cv::Point a(static_cast<int>(std::lround(a_img.x + m)), static_cast<int>(std::lround(a_img.y + m)));
   const cv::Point b(static_cast<int>(std::lround(b_img.x + m)), static_cast<int>(std::lround(b_img.y + m)));
   const int r = std::max(1, static_cast<int>(std::lround(radius_)));
+  ++revision_;
   cv::line(seeds_, a, b, cv::Scalar(seed_label_), 2 * r + 1, cv::LINE_8);
   const cv::Rect dirty = cv::Rect(std::min(a.x, b.x) - r - 1, std::min(a.y, b.y) - r - 1,
                                   std::abs(a.x - b.x) + 2 * r + 3, std::abs(a.y - b.y) + 2 * r + 3);
   Recomposite(dirty);
 }
 
-bool MaskCanvas::RunAssist(const cv::Rect& box_in_image, std::string* error) {
+bool MaskCanvas::AssistInputFor(const cv::Rect& box_in_image, AssistInput* input, std::string* error) const {
   if (model_.padded().empty()) {
     if (error) *error = "no photo loaded";
     return false;
@@ -369,16 +376,22 @@ bool MaskCanvas::RunAssist(const cv::Rect& box_in_image, std::string* error) {
   const int m = model_.margin();
   const cv::Size s = model_.image_size();
   const cv::Rect photo_rect(m, m, s.width, s.height);
-  const cv::Mat photo = photo_padded_(photo_rect);
-  try {
-    const cv::Mat result =
-        image::AssistMask(photo, model_.MaskInImage(), box_in_image, seeds_(photo_rect).clone());
-    preview_ = model_.padded().clone();
-    result.copyTo(preview_(photo_rect));
-  } catch (const std::exception& e) {
-    if (error) *error = e.what();
+  input->photo = photo_padded_(photo_rect).clone();
+  input->mask = model_.MaskInImage();
+  input->seeds = seeds_(photo_rect).clone();
+  input->box = box_in_image;
+  input->revision = revision_;
+  return true;
+}
+
+bool MaskCanvas::ShowAssistResult(const cv::Mat& result, std::uint64_t revision) {
+  if (revision != revision_ || model_.padded().empty() || result.size() != model_.image_size() ||
+      result.type() != CV_8UC1) {
     return false;
   }
+  const int m = model_.margin();
+  preview_ = model_.padded().clone();
+  result.copyTo(preview_(cv::Rect(m, m, result.cols, result.rows)));
   RecompositeAll();
   emit assistChanged();
   return true;
@@ -390,6 +403,7 @@ bool MaskCanvas::AcceptAssist() {
   preview_.release();
   model_.SetPadded(accepted);  // one undo step
   seeds_.setTo(0);
+  ++revision_;
   RecompositeAll();
   emit assistChanged();
   emit strokeFinished();
@@ -455,6 +469,7 @@ void MaskCanvas::mousePressEvent(QMouseEvent* e) {
     return;
   }
   DiscardAssist();  // a stroke on the mask makes a preview of the old one stale
+  ++revision_;
   model_.BeginStroke(WidgetToImage(e->position()), radius_, erase);
   Recomposite(model_.last_dirty());
 }

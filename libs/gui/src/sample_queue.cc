@@ -3,10 +3,12 @@
 #include <QColor>
 #include <QElapsedTimer>
 #include <QEvent>
+#include <QGridLayout>
 #include <QHBoxLayout>
 #include <QPushButton>
 #include <QVBoxLayout>
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <utility>
@@ -45,6 +47,11 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   jump_ = new QLineEdit(this);
   jump_->setPlaceholderText(tr("jump to category/sample…"));
   list_ = new QListWidget(this);
+  // A row longer than the list is cut at its end ("…"; the tooltip has the whole row) instead of
+  // widening the dock or scrolling sideways.
+  list_->setTextElideMode(Qt::ElideRight);
+  list_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  list_->setUniformItemSizes(true);
   progress_ = new QLabel(this);
   progress_->setWordWrap(true);
   current_label_ = new QLabel(this);
@@ -58,10 +65,11 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   auto* filters = new QHBoxLayout;
   filters->addWidget(category_, 1);
   filters->addWidget(status_, 1);
-  auto* nav = new QHBoxLayout;
-  nav->addWidget(prev);
-  nav->addWidget(next);
-  nav->addWidget(next_unfinished);
+  // Two rows: the dock stays narrow (a 640-pixel wide window at QT_SCALE_FACTOR=2).
+  auto* nav = new QGridLayout;
+  nav->addWidget(prev, 0, 0);
+  nav->addWidget(next, 0, 1);
+  nav->addWidget(next_unfinished, 1, 0, 1, 2);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(2, 2, 2, 2);
   layout->addWidget(current_label_);
@@ -70,7 +78,7 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   layout->addWidget(list_, 1);
   layout->addLayout(nav);
   layout->addWidget(progress_);
-  setMinimumWidth(240);
+  setMinimumWidth(160);
 
   connect(category_, &QComboBox::currentIndexChanged, this, [this] { if (!rebuilding_) Rebuild(); });
   connect(status_, &QComboBox::currentIndexChanged, this, [this] { if (!rebuilding_) Rebuild(); });
@@ -259,6 +267,7 @@ void SampleQueue::Rebuild() {
   for (int i : shown_) {
     const QString name = QString::fromStdString(all_[i].name);
     auto* item = new QListWidgetItem(RowText(static_cast<std::size_t>(i)), list_);
+    item->setToolTip(item->text());  // the row is cut at the list's width; the tip has all of it
     if (states_[i].rejected) item->setForeground(QColor(200, 0, 0));
     item->setData(Qt::UserRole, name);
     if (name == current_) list_->setCurrentItem(item);
@@ -266,6 +275,11 @@ void SampleQueue::Rebuild() {
   list_->blockSignals(false);
   progress_->setText(progress_text());
   UpdateCurrentLabel();
+}
+
+QSize SampleQueue::sizeHint() const {
+  const QSize natural = QWidget::sizeHint();
+  return {std::min(natural.width(), 200), natural.height()};
 }
 
 QString SampleQueue::RowText(std::size_t i) const {
@@ -296,6 +310,7 @@ void SampleQueue::RefreshState(std::size_t i) {
   if (row >= 0 && row < list_->count()) {
     QListWidgetItem* item = list_->item(row);
     item->setText(RowText(i));
+    item->setToolTip(item->text());
     item->setForeground(states_[i].rejected ? QColor(200, 0, 0) : list_->palette().color(QPalette::Text));
   }
 }

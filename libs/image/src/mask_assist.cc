@@ -18,8 +18,7 @@ cv::Rect GrownClipped(const cv::Rect& r, int by, const cv::Size& size) {
 }  // namespace
 
 cv::Mat AssistMask(const cv::Mat& photo_rgb, const cv::Mat& rough_mask, const cv::Rect& box, const cv::Mat& strokes,
-                   const MaskAssistOptions& options, const ProgressCallback& progress,
-                   const CancelToken& cancel) {
+                   const MaskAssistOptions& options, const ProgressCallback& progress, const CancelToken& cancel) {
   HOI_CHECK(photo_rgb.type() == CV_8UC3 && !photo_rgb.empty(), "mask assist: the photo must be a non-empty RGB image");
   const cv::Size size = photo_rgb.size();
   HOI_CHECK(rough_mask.empty() || (rough_mask.type() == CV_8UC1 && rough_mask.size() == size),

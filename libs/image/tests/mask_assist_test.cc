@@ -116,10 +116,11 @@ TEST(MaskAssist, IterationByIterationIsOneGrabCutRun) {
   MaskAssistOptions o;
   o.iterations = 3;
   std::vector<std::size_t> done;
-  const cv::Mat out = AssistMask(s.photo, rough, all, cv::Mat(), o, [&](std::size_t d, std::size_t total, const std::string&) {
-    EXPECT_EQ(total, 3u);
-    done.push_back(d);
-  });
+  const cv::Mat out =
+      AssistMask(s.photo, rough, all, cv::Mat(), o, [&](std::size_t d, std::size_t total, const std::string&) {
+        EXPECT_EQ(total, 3u);
+        done.push_back(d);
+      });
   EXPECT_EQ(done, (std::vector<std::size_t>{1, 2, 3}));
   ASSERT_EQ(out.size(), expected.size());
   EXPECT_EQ(cv::countNonZero(out != expected), 0);
@@ -132,17 +133,19 @@ TEST(MaskAssist, CancelStopsBeforeTheNextIteration) {
   const Scene s = MakeScene();
   CancelToken cancel;
   std::size_t last = 0;
-  const cv::Mat out = AssistMask(s.photo, s.truth, cv::Rect(95, 55, 140, 130), cv::Mat(), {},
-                                 [&](std::size_t d, std::size_t, const std::string&) {
-                                   last = d;
-                                   if (d == 2) cancel.Cancel();
-                                 },
-                                 cancel);
+  const cv::Mat out = AssistMask(
+      s.photo, s.truth, cv::Rect(95, 55, 140, 130), cv::Mat(), {},
+      [&](std::size_t d, std::size_t, const std::string&) {
+        last = d;
+        if (d == 2) cancel.Cancel();
+      },
+      cancel);
   EXPECT_TRUE(out.empty());
   EXPECT_EQ(last, 2u);
   last = 0;
-  EXPECT_TRUE(AssistMask(s.photo, s.truth, cv::Rect(95, 55, 140, 130), cv::Mat(), {},
-                         [&](std::size_t d, std::size_t, const std::string&) { last = d; }, cancel)
+  EXPECT_TRUE(AssistMask(
+                  s.photo, s.truth, cv::Rect(95, 55, 140, 130), cv::Mat(), {},
+                  [&](std::size_t d, std::size_t, const std::string&) { last = d; }, cancel)
                   .empty());
   EXPECT_EQ(last, 0u);
 }
@@ -151,7 +154,8 @@ TEST(MaskAssist, CancelStopsBeforeTheNextIteration) {
 // foreground (GrabCut's rectangle mode), and the cut finds the L in it.
 TEST(MaskAssist, TheBoxAloneStartsLikeGrabCutsRectangle) {
   const Scene s = MakeScene();
-  const cv::Mat out = AssistMask(s.photo, cv::Mat::zeros(s.truth.size(), CV_8UC1), cv::Rect(95, 55, 140, 130), cv::Mat());
+  const cv::Mat out =
+      AssistMask(s.photo, cv::Mat::zeros(s.truth.size(), CV_8UC1), cv::Rect(95, 55, 140, 130), cv::Mat());
   const cv::Mat box_only = cv::Mat::zeros(s.truth.size(), CV_8UC1);
   box_only(cv::Rect(95, 55, 140, 130)).setTo(255);
   EXPECT_GT(MaskIoU(out, s.truth), MaskIoU(box_only, s.truth) + 0.1);

@@ -32,8 +32,8 @@ std::optional<body::PartMap> StoredPartMap(const AnnotationStore& store, const s
 
 void PutPartMap(AnnotationStore& store, const std::string& fingerprint, const body::PartMap& map) {
   const std::string p = store.path().string();
-  HOI_CHECK(!fingerprint.empty() && !map.version.empty(), "store {}: a part map needs a model fingerprint and a version",
-            p);
+  HOI_CHECK(!fingerprint.empty() && !map.version.empty(),
+            "store {}: a part map needs a model fingerprint and a version", p);
   HOI_CHECK(map.part_of_vertex.size() > 0, "store {}: the part map of model {} is empty", p, fingerprint);
   std::vector<std::uint8_t> parts(static_cast<std::size_t>(map.part_of_vertex.size()));
   for (Eigen::Index v = 0; v < map.part_of_vertex.size(); ++v) {

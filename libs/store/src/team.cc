@@ -31,11 +31,15 @@ ResultRecord FromDecision(const DecisionRecord& d) { return {d.id, d.annotator, 
 // The audit action of a write of `kind` (the row its author writes with it).
 const char* WriteAction(ResultKind kind) {
   switch (kind) {
-    case ResultKind::kPose: return "add_pose";
+    case ResultKind::kPose:
+      return "add_pose";
     case ResultKind::kHumanDecision:
-    case ResultKind::kObjectDecision: return "set_decision";
-    case ResultKind::kContacts: return "set_contact_parts";
-    case ResultKind::kObjectMask: return "add_mask_version";
+    case ResultKind::kObjectDecision:
+      return "set_decision";
+    case ResultKind::kContacts:
+      return "set_contact_parts";
+    case ResultKind::kObjectMask:
+      return "add_mask_version";
   }
   return "";
 }
@@ -45,10 +49,8 @@ const char* WriteAction(ResultKind kind) {
 // through an import (hoi-store import of a manifest: hoi-synth's synthetic contacts and poses
 // under the author "hoi-synth", or another store's export) was written by the import (audit
 // actor "import", action restore_*) and is no one's work in this store.
-bool WroteHere(const AnnotationStore& store, const std::string& sample, const std::string& annotator,
-               ResultKind kind) {
-  Stmt s = internal::Prepare(store,
-                             "SELECT 1 FROM audit_log WHERE sample_id = ? AND actor = ? AND action = ? LIMIT 1");
+bool WroteHere(const AnnotationStore& store, const std::string& sample, const std::string& annotator, ResultKind kind) {
+  Stmt s = internal::Prepare(store, "SELECT 1 FROM audit_log WHERE sample_id = ? AND actor = ? AND action = ? LIMIT 1");
   s.Bind(1, internal::SampleIdOf(store, sample)).Bind(2, annotator).Bind(3, WriteAction(kind));
   return s.Step();
 }

@@ -98,14 +98,15 @@ TEST_F(TeamTest, ImportedResultsAreNotAnotherAnnotatorsWork) {
   const fs::path data = dir_.path() / "synthetic";
   testing::WriteDataset(data, "chair", 1);
   {
-    std::ofstream(data / "manifest.json")
-        << nlohmann::json{{"format", "hoikit-manifest/1"},
-                          {"samples",
-                           {{{"name", "chair/s00"},
-                             {"canonical_mesh", "obj_pcd_h_align.obj"},
-                             {"contacts",
-                              {{{"parts", {3, 5}}, {"part_map_version", "v1"}, {"author", {{"annotator", "hoi-synth"}}}}}}}}}}
-               .dump();
+    std::ofstream(data / "manifest.json") << nlohmann::json{{"format", "hoikit-manifest/1"},
+                                                            {"samples",
+                                                             {{{"name", "chair/s00"},
+                                                               {"canonical_mesh", "obj_pcd_h_align.obj"},
+                                                               {"contacts",
+                                                                {{{"parts", {3, 5}},
+                                                                  {"part_map_version", "v1"},
+                                                                  {"author", {{"annotator", "hoi-synth"}}}}}}}}}}
+                                                 .dump();
   }
   ASSERT_EQ(ImportDataset(st, data).imported, 1);
   const auto imported = st.LatestAnnotatedContactParts("chair/s00");

@@ -2,6 +2,7 @@
 // Set-up shared by the annotation apps' main windows (hoi-filter, hoi-align): the store opened for
 // one annotator, the optional part map, the leased sample queue docked on the left, and its lease
 // released when the window goes.
+#include <QDockWidget>
 #include <QMainWindow>
 #include <QString>
 
@@ -14,6 +15,7 @@
 
 #include "hoi/body/part_map.h"
 #include "hoi/gui/sample_queue.h"
+#include "hoi/gui/shortcuts.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/team.h"
 
@@ -31,10 +33,17 @@ std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& pat
 // A queue of `task` for `annotator` (a child of `window`; `store` must outlive it) whose leases
 // last `lease` and whose rows show `states`, docked movable on the window's left under `title`;
 // the current sample's line (SampleQueue::current_label) sits in the window's status bar, and
-// the queue re-reads the store whenever the window becomes active.
+// the queue re-reads the store whenever the window becomes active. The dock (object name
+// "queue_dock") closes with its button, View → `title` or the key BindQueueDockKey binds;
+// whether it is shown is kept in QSettings ("view/sample_list_visible") for the next start.
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
                              const QString& annotator, std::chrono::milliseconds lease,
                              SampleQueue::StatesFunction states, const QString& title);
+
+// The dock MakeDockedQueue made for `window` (nullptr before).
+QDockWidget* QueueDock(QMainWindow* window);
+// Binds the keymap's "toggle_queue" (show or hide the sample list) in `shortcuts` to the dock.
+void BindQueueDockKey(ShortcutManager* shortcuts, QMainWindow* window);
 
 // Releases the queue's lease (for a window's destructor, while the store is still open); null is
 // fine and a failure is swallowed: the lease then expires on its own.

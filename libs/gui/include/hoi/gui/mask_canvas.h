@@ -11,6 +11,7 @@
 #include <QWidget>
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -79,10 +80,12 @@ class MaskEditModel {
 // (ZoomPan), FitView() shows the whole canvas again.
 //
 // Mask assist (image::AssistMask, GrabCut): in seed mode strokes do not touch the mask; the
-// left button marks object (green), the right button (or the eraser) background (red).
-// RunAssist() computes a preview from the current mask, the box and the seeds (drawn as a
-// cyan overlay, the mask unchanged); AcceptAssist() makes it the mask as one undo step,
-// DiscardAssist() drops it. Seeds and preview are cleared by a new photo.
+// left button marks object (green), the right button (or the eraser) background (red). The
+// GrabCut run is the caller's (hoi-filter runs it on a worker thread): AssistInputFor() copies
+// what it needs (photo, mask, seeds, box), ShowAssistResult() shows its result as a preview
+// (a cyan overlay, the mask unchanged) unless the canvas changed since the copy;
+// AcceptAssist() makes it the mask as one undo step, DiscardAssist() drops it. Seeds and
+// preview are cleared by a new photo.
 class MaskCanvas : public QWidget {
   Q_OBJECT
  public:
@@ -116,10 +119,21 @@ class MaskCanvas : public QWidget {
   // Seed labels on the padded canvas (image::StrokeLabel values), CV_8UC1.
   const cv::Mat& seeds() const { return seeds_; }
   void ClearSeeds();
-  // Runs GrabCut over the photo with `box_in_image` (pixels; empty: around the mask and the
-  // object seeds); on success the preview is shown and true returned, else `error` says why.
-  // Paint beyond the photo's border is kept in the preview as it is.
-  bool RunAssist(const cv::Rect& box_in_image, std::string* error);
+  // What a GrabCut run needs, copied (the canvas can change while it runs).
+  struct AssistInput {
+    cv::Mat photo, mask, seeds;  // image size: RGB CV_8UC3, 0/255, image::StrokeLabel values
+    cv::Rect box;                // image pixels (empty: around the mask and the object seeds)
+    std::uint64_t revision = 0;  // revision() when copied
+  };
+  // False with `error` when no photo is loaded.
+  bool AssistInputFor(const cv::Rect& box_in_image, AssistInput* input, std::string* error) const;
+  // Changes with every change of the photo, the mask (strokes, undo, redo, reset, restore,
+  // accept) or the seeds.
+  std::uint64_t revision() const { return revision_; }
+  // Shows `result_in_image` (image size, 0/255; paint beyond the photo's border is kept as it
+  // is) as the preview. False, nothing shown, when the canvas changed since `revision` (a
+  // result of an older mask, marks or photo) or the size does not match the photo.
+  bool ShowAssistResult(const cv::Mat& result_in_image, std::uint64_t revision);
   bool has_preview() const { return !preview_.empty(); }
   const cv::Mat& preview() const { return preview_; }  // padded canvas size, 0/255
   bool AcceptAssist();   // false without a preview
@@ -167,6 +181,7 @@ class MaskCanvas : public QWidget {
   unsigned char seed_label_ = 0;
   cv::Point2d last_seed_;
   cv::Mat seeds_, preview_;  // padded canvas size
+  std::uint64_t revision_ = 0;
 };
 
 }  // namespace hoi::gui

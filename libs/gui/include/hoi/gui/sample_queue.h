@@ -51,6 +51,9 @@ class SampleQueue : public QWidget {
   // `store` must outlive the queue.
   SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
               QWidget* parent = nullptr);
+  // Narrow by default (200 logical pixels, the dock's first width: a 640-pixel wide window at
+  // QT_SCALE_FACTOR=2 keeps most of its width for the pictures); the user can widen the dock.
+  QSize sizeHint() const override;
   ~SampleQueue() override;
 
   // The states of several samples at once (one call for the whole list on Reload, so an app
