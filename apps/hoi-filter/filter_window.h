@@ -105,7 +105,7 @@ class FilterWindow : public QMainWindow {
   // the preview the editor's mask (one stroke undo step, saved by SaveMask like any stroke),
   // Discard drops it. CancelMaskAssist (Esc on the mask while it runs; also opening another
   // sample and closing the window): GrabCut has no cancel hook of its own, so the assist runs
-  // it one iteration at a time and stops before the next one (at most one iteration, ~0.6 s on
+  // it one iteration at a time and stops before the next one (at most one iteration, ~0.2 s on
   // the 800×426 sheep, is still computed); whatever arrives after a cancel is dropped.
   void SetMaskAssistMarking(bool on);
   bool RunMaskAssist();
