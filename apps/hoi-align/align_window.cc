@@ -163,9 +163,11 @@ double StartIoU(const store::AnnotationStore& store, const std::string& sample) 
 }  // namespace
 
 AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent)
-    : QMainWindow(parent), options_(options), decimation_cache_(gui::DecimationCache::ForStore(options.store)) {
-  store_ = gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-align");
-  part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
+    : QMainWindow(parent),
+      options_(options),
+      decimation_cache_(gui::DecimationCache::ForStore(options.store)),
+      store_(gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-align")),
+      part_maps_(store_.get(), options_.part_map, options_.smplx_model, QStringLiteral("hoi-align")) {
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({45, 45, 50});
   deferred_timer_.setSingleShot(true);
@@ -772,11 +774,12 @@ void AlignWindow::ComputeMetrics(const geometry::Sim3& pose, Readout& out) const
   const geometry::Sim3 cam_from_object = sc.world_from_body * pose;
   out.collision = collision_ ? collision_->Evaluate(cam_from_object, size).value : 0.0;
   out.contact = -1;
-  if (part_map_ && !contact_parts_.empty() && part_map_->part_of_vertex.size() == sc.human.NumVertices()) {
+  const body::PartMap* part_map = part_maps_.For(static_cast<int>(sc.human.NumVertices()));
+  if (part_map && !contact_parts_.empty()) {
     // Human vertices in the canonical object frame; distances there scale by the pose scale.
     const geometry::Points in_canonical = cam_from_object.Inverse().Apply(sc.human.vertices);
     out.contact =
-        metrics::ContactDistance(in_canonical, *part_map_, contact_parts_, *object_query_, pose.scale, size).value;
+        metrics::ContactDistance(in_canonical, *part_map, contact_parts_, *object_query_, pose.scale, size).value;
   }
   out.metrics_pending = false;
   out.metrics_ms = timer.nsecsElapsed() / 1e6;
@@ -1281,8 +1284,8 @@ bool AlignWindow::StartRefine() {
   job->in.camera = sc.camera;
   job->in.human = sc.human;
   job->in.object = sc.ObjectInWorld(pose_);
-  if (part_map_ && part_map_->part_of_vertex.size() == sc.human.NumVertices()) {
-    job->part_map = *part_map_;
+  if (const body::PartMap* part_map = part_maps_.For(static_cast<int>(sc.human.NumVertices()))) {
+    job->part_map = *part_map;
     job->in.part_map = &*job->part_map;
     job->in.annotated_contact_parts = contact_parts_;
   }

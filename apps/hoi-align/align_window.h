@@ -50,6 +50,7 @@
 #include <vector>
 
 #include "hoi/body/part_map.h"
+#include "hoi/gui/annotation_window.h"
 #include "hoi/core/progress.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/gui/image_view.h"
@@ -80,7 +81,11 @@ namespace hoi::align {
 struct AlignOptions {
   std::filesystem::path store;     // .hoidb (must exist)
   std::string annotator;
-  std::filesystem::path part_map;  // for the contact readout (optional)
+  std::filesystem::path part_map;  // for the contact readout and refine (optional)
+  // SMPL-X .npz (--smplx-model; empty: $HOI_SMPLX_MODEL, if set): where the human mesh does not
+  // fit `part_map` (a real SMPL-X body has 10,475 vertices), the model's part map, kept in the
+  // store by the model's fingerprint (gui::BodyPartMaps).
+  std::string smplx_model;
   bool all_samples = false;        // queue every sample, not only those that passed filtering
   // Review mode (a reviewer): walk the finished samples showing the annotator's fine pose and
   // approve or reject it (gui::ReviewPanel); nothing else is saved.
@@ -293,7 +298,9 @@ class AlignWindow : public QMainWindow {
   AlignOptions options_;
   gui::DecimationCache decimation_cache_;
   std::unique_ptr<store::AnnotationStore> store_;
-  std::optional<body::PartMap> part_map_;
+  // --part-map, else the SMPL-X model's (from the store); mutable: the model's map is loaded on first need,
+  // also from the const readout.
+  mutable gui::BodyPartMaps part_maps_;
   std::optional<gui::SampleScene> scene_;
   geometry::Sim3 pose_, start_pose_;
   double start_object_iou_ = 0;  // of start_pose_ (a save below it asks first)

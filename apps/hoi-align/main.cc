@@ -1,4 +1,5 @@
-// hoi-align [STORE] [--annotator NAME] [--part-map FILE] [--all] [--review] [--refine-set KEY=VALUE]
+// hoi-align [STORE] [--annotator NAME] [--part-map FILE] [--smplx-model NPZ] [--all] [--review]
+//           [--refine-set KEY=VALUE]
 // The alignment app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
 // from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
@@ -23,7 +24,11 @@ int main(int argc, char** argv) {
   cli.add_option("--annotator", options.annotator,
                  "your name (recorded with every saved pose); without it a dialog asks, pre-filled with your login "
                  "name");
-  cli.add_option("--part-map", part_map, "34-part map JSON, for the contact readout");
+  cli.add_option("--part-map", part_map, "34-part map JSON, for the contact readout and refine");
+  cli.add_option("--smplx-model", options.smplx_model,
+                 "SMPL-X .npz (else $HOI_SMPLX_MODEL): where a human mesh does not fit --part-map (a real SMPL-X "
+                 "body has 10,475 vertices), its part map comes from this model: derived once and kept in the "
+                 "store by the model's hash, for every annotator of the store");
   cli.add_flag("--all", options.all_samples, "queue every sample, not only those that passed filtering");
   cli.add_option("--lease-minutes", lease_minutes, "work lease length; renewed while a sample is open")
       ->capture_default_str();

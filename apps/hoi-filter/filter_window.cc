@@ -33,7 +33,6 @@
 #include "hoi/image/image.h"
 #include "hoi/image/mask_assist.h"
 #include "hoi/store/object_meshes.h"
-#include "hoi/store/part_maps.h"
 #include "hoi/store/sample_masks.h"
 
 namespace hoi::filter {
@@ -81,9 +80,11 @@ QPushButton* Button(const QString& text, QWidget* parent, const QString& tip = {
 }  // namespace
 
 FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
-    : QMainWindow(parent), options_(options), decimation_cache_(gui::DecimationCache::ForStore(options.store)) {
-  store_ = gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-filter");
-  part_map_ = gui::ReadPartMapIfGiven(options_.part_map);
+    : QMainWindow(parent),
+      options_(options),
+      decimation_cache_(gui::DecimationCache::ForStore(options.store)),
+      store_(gui::OpenStoreForAnnotator(options_.store, options_.annotator, "hoi-filter")),
+      part_maps_(store_.get(), options_.part_map, options_.smplx_model, QStringLiteral("hoi-filter")) {
   renderer_ = std::make_unique<render::OffscreenRenderer>();
   renderer_->SetBackground({40, 40, 40});
   prefetcher_ = new gui::ScenePrefetcher(
@@ -1137,67 +1138,12 @@ void FilterWindow::AssignSelectedTemplate() {
   }
 }
 
-const body::PartMap* FilterWindow::PartMapFor(int num_vertices, QString* why) {
-  if (part_map_ && part_map_->part_of_vertex.size() == num_vertices) return &*part_map_;
-  const char* env = std::getenv("HOI_SMPLX_MODEL");
-  const std::string model_path = !options_.smplx_model.empty() ? options_.smplx_model : (env ? env : "");
-  if (!model_part_map_tried_ && !model_path.empty()) {
-    model_part_map_tried_ = true;
-    try {
-      const auto t0 = std::chrono::steady_clock::now();
-      const body::SmplxModel model = body::SmplxModel::Load(model_path);
-      const store::ModelPartMap m =
-          store::PartMapOfModel(*store_, model, store::FolderCacheOfPartMaps(options_.store.string()));
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      model_part_map_ = m.map;
-      switch (m.source) {
-        case store::ModelPartMap::Source::kStore:
-          model_part_map_note_ = tr("part map of %1 (kept in the store)").arg(Q(model_path));
-          break;
-        case store::ModelPartMap::Source::kFolderCache:
-          model_part_map_note_ = tr("part map of %1 from this machine's old cache folder").arg(Q(model_path));
-          break;
-        case store::ModelPartMap::Source::kDerived:
-          model_part_map_note_ = tr("part map derived from %1 in %2 s").arg(Q(model_path)).arg(s, 0, 'f', 1);
-          break;
-      }
-      if (m.source != store::ModelPartMap::Source::kStore) {
-        model_part_map_note_ +=
-            m.kept ? tr(", kept in the store for everyone") : tr(", not kept in the store (%1)").arg(Q(m.problem));
-      }
-      Status(model_part_map_note_);
-    } catch (const std::exception& e) {
-      model_part_map_note_ = tr("no part map from the SMPL-X model: %1").arg(e.what());
-    }
-  }
-  if (model_part_map_ && model_part_map_->part_of_vertex.size() == num_vertices) return &*model_part_map_;
-  const QString given = part_map_ ? tr("the part map %1 has %2 vertices")
-                                        .arg(Q(options_.part_map.string()))
-                                        .arg(part_map_->part_of_vertex.size())
-                                  : tr("no part map was given");
-  if (model_part_map_) {
-    *why = tr("%1 and the SMPL-X model %2 has %3, the human mesh %4: give the model this body was made with")
-               .arg(given, Q(model_path))
-               .arg(model_part_map_->part_of_vertex.size())
-               .arg(num_vertices);
-  } else if (!model_path.empty()) {
-    *why = tr("%1, the human mesh has %2; %3").arg(given).arg(num_vertices).arg(model_part_map_note_);
-  } else {
-    *why = tr("%1, the human mesh has %2: start hoi-filter with --smplx-model MODEL.npz (or set "
-              "HOI_SMPLX_MODEL) to derive its map, or run `hoi-body partmap --model MODEL.npz --out parts.json` "
-              "and start with --part-map parts.json")
-               .arg(given)
-               .arg(num_vertices);
-  }
-  return nullptr;
-}
-
 // The picker always shows the sample on screen: its body and stored parts, or, where no part
 // map fits its body, nothing (never the previous sample's).
 void FilterWindow::LoadContacts() {
   const gui::SampleScene& sc = *scene_;
   QString why;
-  contact_map_ = PartMapFor(static_cast<int>(sc.human.NumVertices()), &why);
+  contact_map_ = part_maps_.For(static_cast<int>(sc.human.NumVertices()), &why);
   confirm_contacts_->setEnabled(contact_map_ != nullptr);
   if (!contact_map_) {
     picker_->Clear();
@@ -1213,7 +1159,7 @@ void FilterWindow::LoadContacts() {
                          .arg(Q(c->author.ToString()), Q(c->created_at), Q(c->part_map_version))
                    : tr("no contacts yet: click the parts that touch the object (on the body or in the list); "
                         "Return confirms them (none ticked: no contact)");
-  if (model_part_map_ && contact_map_ == &*model_part_map_) text += QStringLiteral(" · ") + model_part_map_note_;
+  if (part_maps_.IsModelMap(contact_map_)) text += QStringLiteral(" · ") + part_maps_.model_note();
   contact_label_->setText(text);
 }
 

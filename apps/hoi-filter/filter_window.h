@@ -29,6 +29,7 @@
 
 #include "hoi/body/part_map.h"
 #include "hoi/core/progress.h"
+#include "hoi/gui/annotation_window.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/mask_canvas.h"
@@ -192,9 +193,6 @@ class FilterWindow : public QMainWindow {
   void UpdateDecisionLabels();
   void LoadTemplates();
   void OnContactsChanged(const std::vector<int>& parts);
-  // The part map for a human mesh of `num_vertices` vertices: --part-map's when it fits, else
-  // the one derived from the SMPL-X model (loaded once); nullptr with `why` (what to run) else.
-  const body::PartMap* PartMapFor(int num_vertices, QString* why);
   void LoadContacts();
   void OnStroke();
   void OnMaskAssistProgress(int generation, int done, int total);
@@ -215,11 +213,8 @@ class FilterWindow : public QMainWindow {
   FilterOptions options_;
   gui::DecimationCache decimation_cache_;
   std::unique_ptr<store::AnnotationStore> store_;
-  std::optional<body::PartMap> part_map_;
-  std::optional<body::PartMap> model_part_map_;  // derived from options_.smplx_model
-  QString model_part_map_note_;                  // where it came from, or why there is none
-  bool model_part_map_tried_ = false;
-  const body::PartMap* contact_map_ = nullptr;   // the map of the shown sample's body (or none)
+  gui::BodyPartMaps part_maps_;                 // --part-map, else the SMPL-X model's (from the store)
+  const body::PartMap* contact_map_ = nullptr;  // the map of the shown sample's body (or none)
   std::optional<gui::SampleScene> scene_;
   std::unique_ptr<render::OffscreenRenderer> renderer_;
   cv::Mat human_shaded_, human_silhouette_;

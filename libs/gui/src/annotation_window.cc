@@ -7,10 +7,14 @@
 #include <QMessageBox>
 #include <QStatusBar>
 
+#include <chrono>
+#include <cstdlib>
 #include <exception>
 #include <utility>
 
+#include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/gui/store_options.h"
 
 namespace hoi::gui {
@@ -37,6 +41,69 @@ std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesys
 std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path) {
   if (path.empty()) return std::nullopt;
   return body::ReadPartMap(path);
+}
+
+BodyPartMaps::BodyPartMaps(store::AnnotationStore* store, const std::filesystem::path& part_map,
+                           std::string smplx_model, QString app)
+    : store_(store), part_map_path_(part_map), given_(ReadPartMapIfGiven(part_map)), app_(std::move(app)) {
+  const char* env = std::getenv("HOI_SMPLX_MODEL");
+  model_path_ = !smplx_model.empty() ? std::move(smplx_model) : (env ? env : "");
+}
+
+const body::PartMap* BodyPartMaps::For(int num_vertices, QString* why) {
+  const auto Q = [](const std::string& s) { return QString::fromStdString(s); };
+  if (given_ && given_->part_of_vertex.size() == num_vertices) return &*given_;
+  if (!model_tried_ && !model_path_.empty()) {
+    model_tried_ = true;
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      const body::SmplxModel model = body::SmplxModel::Load(model_path_);
+      const store::ModelPartMap m =
+          store::PartMapOfModel(*store_, model, store::FolderCacheOfPartMaps(store_->path().string()));
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      model_map_ = m.map;
+      switch (m.source) {
+        case store::ModelPartMap::Source::kStore:
+          model_note_ = QObject::tr("part map of %1 (kept in the store)").arg(Q(model_path_));
+          break;
+        case store::ModelPartMap::Source::kFolderCache:
+          model_note_ = QObject::tr("part map of %1 from this machine's old cache folder").arg(Q(model_path_));
+          break;
+        case store::ModelPartMap::Source::kDerived:
+          model_note_ = QObject::tr("part map derived from %1 in %2 s").arg(Q(model_path_)).arg(s, 0, 'f', 1);
+          break;
+      }
+      if (m.source != store::ModelPartMap::Source::kStore) {
+        model_note_ += m.kept ? QObject::tr(", kept in the store for everyone")
+                              : QObject::tr(", not kept in the store (%1)").arg(Q(m.problem));
+      }
+    } catch (const std::exception& e) {
+      model_note_ = QObject::tr("no part map from the SMPL-X model: %1").arg(e.what());
+    }
+  }
+  if (model_map_ && model_map_->part_of_vertex.size() == num_vertices) return &*model_map_;
+  if (!why) return nullptr;
+  const QString given = given_ ? QObject::tr("the part map %1 has %2 vertices")
+                                     .arg(Q(part_map_path_.string()))
+                                     .arg(given_->part_of_vertex.size())
+                               : QObject::tr("no part map was given");
+  if (model_map_) {
+    *why = QObject::tr("%1 and the SMPL-X model %2 has %3, the human mesh %4: give the model this body was made with")
+               .arg(given, Q(model_path_))
+               .arg(model_map_->part_of_vertex.size())
+               .arg(num_vertices);
+  } else if (!model_path_.empty()) {
+    *why = QObject::tr("%1, the human mesh has %2; %3").arg(given).arg(num_vertices).arg(model_note_);
+  } else {
+    *why = QObject::tr(
+               "%1, the human mesh has %2: start %3 with --smplx-model MODEL.npz (or set "
+               "HOI_SMPLX_MODEL) to derive its map, or run `hoi-body partmap --model MODEL.npz --out "
+               "parts.json` and start with --part-map parts.json")
+               .arg(given)
+               .arg(num_vertices)
+               .arg(app_);
+  }
+  return nullptr;
 }
 
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,

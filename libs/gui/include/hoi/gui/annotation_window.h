@@ -30,6 +30,32 @@ std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesys
 // The part map read from `path` (hoi/body/part_map.h), or nothing when `path` is empty.
 std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path);
 
+// The part map of a human mesh, for hoi-filter's contact picker and hoi-align's contact readout
+// and refine: the map given (--part-map) when it has the mesh's vertex count, else the map of the
+// SMPL-X model given (--smplx-model; empty: $HOI_SMPLX_MODEL), loaded when first needed and taken
+// from the store (store::PartMapOfModel: derived once and kept there by the model's
+// fingerprint), else none, with the reason and what to run.
+class BodyPartMaps {
+ public:
+  // `store` must outlive this; `app` names the app in the advice ("hoi-filter").
+  BodyPartMaps(store::AnnotationStore* store, const std::filesystem::path& part_map, std::string smplx_model,
+               QString app);
+  // The map for a mesh of `num_vertices` vertices; nullptr with `why` (when given) else.
+  const body::PartMap* For(int num_vertices, QString* why = nullptr);
+  // Where the model's map came from (e.g. "part map derived from M in 1.2 s, kept in the store
+  // for everyone"), or why there is none; empty until it was first needed.
+  const QString& model_note() const { return model_note_; }
+  bool IsModelMap(const body::PartMap* map) const { return model_map_ && map == &*model_map_; }
+
+ private:
+  store::AnnotationStore* store_;
+  std::filesystem::path part_map_path_;
+  std::optional<body::PartMap> given_, model_map_;
+  std::string model_path_;
+  QString app_, model_note_;
+  bool model_tried_ = false;
+};
+
 // A queue of `task` for `annotator` (a child of `window`; `store` must outlive it) whose leases
 // last `lease` and whose rows show `states`, docked movable on the window's left under `title`;
 // the current sample's line (SampleQueue::current_label) sits in the window's status bar, and

@@ -2,9 +2,9 @@
 // The 34-part maps derived from SMPL-X models, kept in the store by the model's fingerprint
 // (schemas/0009_part_maps.sql): derived once per model for every machine working on the store
 // (about a second on the real 10,475-vertex model), so that all of them pick contact parts on
-// the same map. hoi-filter (--smplx-model) and hoi-optimize (--model / --smplx-model without
-// --part-map) take their maps from here. Derived data: no audit row; carried by hoi-store copy,
-// merge and the content dump.
+// the same map. hoi-filter and hoi-align (--smplx-model, gui::BodyPartMaps) and hoi-optimize
+// (--model / --smplx-model without --part-map) take their maps from here. Derived data: no
+// audit row; carried by hoi-store copy, merge and the content dump.
 
 #include <filesystem>
 #include <optional>
