@@ -586,21 +586,13 @@ class AlignAppTest : public QObject {
     QVERIFY((saved->object_from_canonical.translation - hoi::geometry::Sim3::Identity().translation).norm() > 0.01);
   }
 
-  // The real sheep sample (shared test data): the readout of the coarse pose matches the
-  // README's independently measured IoUs (latency: bench/gui/align_bench.cc).
   // A real SMPL-X body (10,475 vertices) with annotated contact parts: without a model no part
   // map fits it and the readout has no contact; with --smplx-model the model's map comes from
   // the store (derived once, kept by the model's fingerprint) and the contact distance is read.
   void contactReadoutOnA10475VertexBodyUsesTheModelsPartMap() {
-    const fs::path model_dir = TestRoot("align_smplx_model");
-    fs::remove_all(model_dir);
-    fs::create_directories(model_dir);
-    const fs::path model = hoi::gui_test::WriteSmplxModelWithVertices(model_dir / "smplx_10475.npz", 10475);
-    const hoi::body::SmplxModel m = hoi::body::SmplxModel::Load(model);
-    hoi::mesh::TriangleMesh body = m.PosedMesh(hoi::body::SmplxParams{});
-    body.vertices.col(1) *= -1.0;  // SMPL-X's y up, z forward -> the fixture's y down, facing the camera
-    body.vertices.col(2) *= -1.0;
-    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_smplx_contacts"), 1, &body, 0);
+    const auto smplx = hoi::gui_test::WriteSmplxTestBody(TestRoot("align_smplx_model"));
+    const hoi::body::SmplxModel m = hoi::body::SmplxModel::Load(smplx.npz);
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_smplx_contacts"), 1, &smplx.body, 0);
     {
       auto st = hoi::store::AnnotationStore::Open(fx.store);
       st.SetContactParts(fx.samples[0], {hoi::body::PartId("left_palm")}, "hoikit-partmap/1:" + m.Fingerprint(),
@@ -616,7 +608,7 @@ class AlignAppTest : public QObject {
       w.FlushUpdates();
       QCOMPARE(w.readout().contact, -1.0);  // the humanoid's map does not fit 10,475 vertices
     }
-    o.smplx_model = model.string();
+    o.smplx_model = smplx.npz.string();
     AlignWindow w(o);
     ShowAndWait(w);
     QVERIFY(w.queue()->Open(QString::fromStdString(fx.samples[0])));
@@ -627,6 +619,8 @@ class AlignAppTest : public QObject {
              hoi::body::BuildPartMap(m).part_of_vertex);
   }
 
+  // The real sheep sample (shared test data): the readout of the coarse pose matches the
+  // README's independently measured IoUs (latency: bench/gui/align_bench.cc).
   void sheepReadoutMatchesReference() {
     const fs::path data = fs::path(HOI_TESTDATA_DIR) / "open3dhoi";
     if (!fs::exists(data / "sheep")) QSKIP("shared test data ../shared/testdata/open3dhoi/sheep is absent");

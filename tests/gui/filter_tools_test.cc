@@ -391,15 +391,11 @@ class FilterToolsTest : public QObject {
   // the map is derived and kept in the store (then read from there), parts are picked from the list alone, and
   // a move to a sample without a fitting map clears the picker.
   void contactsOnA10475VertexBodyWithADerivedPartMap() {
-    const fs::path model_dir = TestRoot("smplx_model");
-    fs::remove_all(model_dir);
-    fs::create_directories(model_dir);
-    const fs::path model = hoi::gui_test::WriteSmplxModelWithVertices(model_dir / "smplx_10475.npz", 10475);
+    const auto smplx = hoi::gui_test::WriteSmplxTestBody(TestRoot("smplx_model"));
+    const fs::path model = smplx.npz;
     const hoi::body::SmplxModel m = hoi::body::SmplxModel::Load(model);
     QCOMPARE(m.NumVertices(), 10475);
-    hoi::mesh::TriangleMesh smplx_body = m.PosedMesh(hoi::body::SmplxParams{});
-    smplx_body.vertices.col(1) *= -1.0;  // SMPL-X's y up, z forward -> the fixture's y down, facing the camera
-    smplx_body.vertices.col(2) *= -1.0;
+    const hoi::mesh::TriangleMesh& smplx_body = smplx.body;
     // s000: the humanoid (fits --part-map); s001, s002: the SMPL-X body.
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("smplx_contacts"), 3, &smplx_body, 1);
     ::unsetenv("HOI_SMPLX_MODEL");

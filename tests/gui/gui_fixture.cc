@@ -5,6 +5,7 @@
 
 #include "hoi/body/mannequin.h"
 #include "hoi/body/part_map.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
@@ -178,6 +179,17 @@ GuiFixture MakeGuiFixture(const fs::path& root, int num_samples, const mesh::Tri
   mesh::WriteMesh(fx.templates / "box" / "cube.obj", MakeBox({-0.15, -0.15, -0.15}, {0.15, 0.15, 0.15}, 2));
   mesh::WriteMesh(fx.templates / "box" / "tall.obj", MakeBox({-0.1, -0.3, -0.1}, {0.1, 0.3, 0.1}, 2));
   return fx;
+}
+
+SmplxTestBody WriteSmplxTestBody(const fs::path& dir) {
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  SmplxTestBody out;
+  out.npz = WriteSmplxModelWithVertices(dir / "smplx_10475.npz", 10475);
+  out.body = body::SmplxModel::Load(out.npz).PosedMesh(body::SmplxParams{});
+  out.body.vertices.col(1) *= -1.0;  // SMPL-X's y up, z forward -> the fixture's y down, facing the camera
+  out.body.vertices.col(2) *= -1.0;
+  return out;
 }
 
 fs::path WriteSmplxModelWithVertices(const fs::path& npz_path, int num_vertices) {

@@ -38,6 +38,15 @@ GuiFixture MakeGuiFixture(const std::filesystem::path& root, int num_samples = 3
 // corners. Synthetic, no licensed data. Returns `npz_path`.
 std::filesystem::path WriteSmplxModelWithVertices(const std::filesystem::path& npz_path, int num_vertices);
 
+// A real SMPL-X sample's body for MakeGuiFixture's `human`: the model of 10,475 vertices
+// (WriteSmplxModelWithVertices) written to `dir`/smplx_10475.npz (`dir` emptied first) and its
+// rest-pose mesh in the fixture's frame (y down, facing the camera).
+struct SmplxTestBody {
+  std::filesystem::path npz;
+  mesh::TriangleMesh body;
+};
+SmplxTestBody WriteSmplxTestBody(const std::filesystem::path& dir);
+
 // The filter's last two steps of `sample` (store::FilterStepsDone) as `annotator`: the
 // current object mask saved as a version unchanged, and the contact parts `parts`.
 void SaveMaskAndContacts(const std::filesystem::path& store, const std::string& sample, const std::string& annotator,
