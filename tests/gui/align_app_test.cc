@@ -8,6 +8,8 @@
 #include <QStandardPaths>
 #include <QtTest/QtTest>
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -23,7 +25,9 @@
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/store/dataset_io.h"
+#include "hoi/store/part_maps.h"
 
 namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
@@ -580,6 +584,39 @@ class AlignAppTest : public QObject {
     QVERIFY(saved.has_value());
     QVERIFY(SamePose(saved->object_from_canonical, dragged, 1e-12));
     QVERIFY((saved->object_from_canonical.translation - hoi::geometry::Sim3::Identity().translation).norm() > 0.01);
+  }
+
+  // A real SMPL-X body (10,475 vertices) with annotated contact parts: without a model no part
+  // map fits it and the readout has no contact; with --smplx-model the model's map comes from
+  // the store (derived once, kept by the model's fingerprint) and the contact distance is read.
+  void contactReadoutOnA10475VertexBodyUsesTheModelsPartMap() {
+    const auto smplx = hoi::gui_test::WriteSmplxTestBody(TestRoot("align_smplx_model"));
+    const hoi::body::SmplxModel m = hoi::body::SmplxModel::Load(smplx.npz);
+    const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_smplx_contacts"), 1, &smplx.body, 0);
+    {
+      auto st = hoi::store::AnnotationStore::Open(fx.store);
+      st.SetContactParts(fx.samples[0], {hoi::body::PartId("left_palm")}, "hoikit-partmap/1:" + m.Fingerprint(),
+                         hoi::store::Author::Annotator("filterer"));
+    }
+    ::unsetenv("HOI_SMPLX_MODEL");
+    AlignOptions o = Options(fx, "alice");
+    o.all_samples = true;
+    {
+      AlignWindow w(o);
+      ShowAndWait(w);
+      QVERIFY(w.queue()->Open(QString::fromStdString(fx.samples[0])));
+      w.FlushUpdates();
+      QCOMPARE(w.readout().contact, -1.0);  // the humanoid's map does not fit 10,475 vertices
+    }
+    o.smplx_model = smplx.npz.string();
+    AlignWindow w(o);
+    ShowAndWait(w);
+    QVERIFY(w.queue()->Open(QString::fromStdString(fx.samples[0])));
+    w.FlushUpdates();
+    QVERIFY2(w.readout().contact >= 0 && std::isfinite(w.readout().contact),
+             qPrintable(QString::number(w.readout().contact)));
+    QCOMPARE(Present(hoi::store::StoredPartMap(w.store(), m.Fingerprint())).part_of_vertex,
+             hoi::body::BuildPartMap(m).part_of_vertex);
   }
 
   // The real sheep sample (shared test data): the readout of the coarse pose matches the

@@ -3,16 +3,25 @@
 #include <QDockWidget>
 #include <QMenuBar>
 #include <QScrollArea>
+#include <QSettings>
 #include <QMessageBox>
 #include <QStatusBar>
 
+#include <chrono>
+#include <cstdlib>
 #include <exception>
 #include <utility>
 
+#include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/gui/store_options.h"
 
 namespace hoi::gui {
+
+namespace {
+constexpr const char* kQueueVisibleKey = "view/sample_list_visible";
+}  // namespace
 
 store::OpenOptions WindowStoreOptions() {
   store::OpenOptions options;
@@ -34,6 +43,69 @@ std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& pat
   return body::ReadPartMap(path);
 }
 
+BodyPartMaps::BodyPartMaps(store::AnnotationStore* store, const std::filesystem::path& part_map,
+                           std::string smplx_model, QString app)
+    : store_(store), part_map_path_(part_map), given_(ReadPartMapIfGiven(part_map)), app_(std::move(app)) {
+  const char* env = std::getenv("HOI_SMPLX_MODEL");
+  model_path_ = !smplx_model.empty() ? std::move(smplx_model) : (env ? env : "");
+}
+
+const body::PartMap* BodyPartMaps::For(int num_vertices, QString* why) {
+  const auto Q = [](const std::string& s) { return QString::fromStdString(s); };
+  if (given_ && given_->part_of_vertex.size() == num_vertices) return &*given_;
+  if (!model_tried_ && !model_path_.empty()) {
+    model_tried_ = true;
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      const body::SmplxModel model = body::SmplxModel::Load(model_path_);
+      const store::ModelPartMap m =
+          store::PartMapOfModel(*store_, model, store::FolderCacheOfPartMaps(store_->path().string()));
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      model_map_ = m.map;
+      switch (m.source) {
+        case store::ModelPartMap::Source::kStore:
+          model_note_ = QObject::tr("part map of %1 (kept in the store)").arg(Q(model_path_));
+          break;
+        case store::ModelPartMap::Source::kFolderCache:
+          model_note_ = QObject::tr("part map of %1 from this machine's old cache folder").arg(Q(model_path_));
+          break;
+        case store::ModelPartMap::Source::kDerived:
+          model_note_ = QObject::tr("part map derived from %1 in %2 s").arg(Q(model_path_)).arg(s, 0, 'f', 1);
+          break;
+      }
+      if (m.source != store::ModelPartMap::Source::kStore) {
+        model_note_ += m.kept ? QObject::tr(", kept in the store for everyone")
+                              : QObject::tr(", not kept in the store (%1)").arg(Q(m.problem));
+      }
+    } catch (const std::exception& e) {
+      model_note_ = QObject::tr("no part map from the SMPL-X model: %1").arg(e.what());
+    }
+  }
+  if (model_map_ && model_map_->part_of_vertex.size() == num_vertices) return &*model_map_;
+  if (!why) return nullptr;
+  const QString given = given_ ? QObject::tr("the part map %1 has %2 vertices")
+                                     .arg(Q(part_map_path_.string()))
+                                     .arg(given_->part_of_vertex.size())
+                               : QObject::tr("no part map was given");
+  if (model_map_) {
+    *why = QObject::tr("%1 and the SMPL-X model %2 has %3, the human mesh %4: give the model this body was made with")
+               .arg(given, Q(model_path_))
+               .arg(model_map_->part_of_vertex.size())
+               .arg(num_vertices);
+  } else if (!model_path_.empty()) {
+    *why = QObject::tr("%1, the human mesh has %2; %3").arg(given).arg(num_vertices).arg(model_note_);
+  } else {
+    *why = QObject::tr(
+               "%1, the human mesh has %2: start %3 with --smplx-model MODEL.npz (or set "
+               "HOI_SMPLX_MODEL) to derive its map, or run `hoi-body partmap --model MODEL.npz --out "
+               "parts.json` and start with --part-map parts.json")
+               .arg(given)
+               .arg(num_vertices)
+               .arg(app_);
+  }
+  return nullptr;
+}
+
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
                              const QString& annotator, std::chrono::milliseconds lease,
                              SampleQueue::StatesFunction states, const QString& title) {
@@ -48,12 +120,28 @@ SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store,
   area->setWidgetResizable(true);
   area->setFrameShape(QFrame::NoFrame);
   dock->setWidget(area);
+  dock->setObjectName(QStringLiteral("queue_dock"));
   dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetClosable);
   window->addDockWidget(Qt::LeftDockWidgetArea, dock);
   window->menuBar()->addMenu(QObject::tr("&View"))->addAction(dock->toggleViewAction());
+  // Shown or hidden as at the last start; a change while the window is up is remembered (not
+  // the hiding that comes with closing or minimising the window).
+  if (!QSettings().value(kQueueVisibleKey, true).toBool()) dock->hide();
+  QObject::connect(dock, &QDockWidget::visibilityChanged, window, [window, dock](bool) {
+    if (window->isVisible() && !window->isMinimized()) QSettings().setValue(kQueueVisibleKey, dock->isVisible());
+  });
   window->statusBar()->addPermanentWidget(queue->current_label());
   window->installEventFilter(queue);
   return queue;
+}
+
+QDockWidget* QueueDock(QMainWindow* window) { return window->findChild<QDockWidget*>(QStringLiteral("queue_dock")); }
+
+void BindQueueDockKey(ShortcutManager* shortcuts, QMainWindow* window) {
+  QDockWidget* dock = QueueDock(window);
+  HOI_CHECK(dock != nullptr, "BindQueueDockKey: the window has no queue dock (MakeDockedQueue first)");
+  shortcuts->Add("toggle_queue", QObject::tr("Show/hide the sample list"),
+                 [dock] { dock->setVisible(!dock->isVisible()); });
 }
 
 void CloseQueueQuietly(SampleQueue* queue) noexcept {

@@ -57,6 +57,9 @@ TEST_F(StoreCopyTest, SqliteToPostgresToSqliteKeepsEveryRecord) {
   EXPECT_EQ(kept.smplx, Present(LatestStagePrediction(a, "chair/s01", "phosa")).smplx);
   EXPECT_EQ(kept.smplx->at("shape")[0].get<double>(), -1.0 / 3);
   EXPECT_EQ(kept.contact_vertices, (std::vector<int>{1, 2}));
+  EXPECT_EQ(to_pg.rows.at("part_maps"), 1);
+  EXPECT_EQ(hoi::testing::Present(StoredPartMap(p, "feedface")).part_of_vertex, testing::RichPartMap().part_of_vertex);
+  EXPECT_EQ(hoi::testing::Present(StoredPartMap(b, "feedface")).version, "hoikit-partmap/1:feedface");
   // New rows continue after the copied ids on both backends.
   const std::int64_t next_a = a.AddPose("chair/s01", "fine", geometry::Sim3::Identity(), Author::Annotator("c"));
   const std::int64_t next_p = p.AddPose("chair/s01", "fine", geometry::Sim3::Identity(), Author::Annotator("c"));

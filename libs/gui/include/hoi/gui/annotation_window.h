@@ -2,6 +2,7 @@
 // Set-up shared by the annotation apps' main windows (hoi-filter, hoi-align): the store opened for
 // one annotator, the optional part map, the leased sample queue docked on the left, and its lease
 // released when the window goes.
+#include <QDockWidget>
 #include <QMainWindow>
 #include <QString>
 
@@ -14,6 +15,7 @@
 
 #include "hoi/body/part_map.h"
 #include "hoi/gui/sample_queue.h"
+#include "hoi/gui/shortcuts.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/team.h"
 
@@ -28,13 +30,46 @@ std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesys
 // The part map read from `path` (hoi/body/part_map.h), or nothing when `path` is empty.
 std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path);
 
+// The part map of a human mesh, for hoi-filter's contact picker and hoi-align's contact readout
+// and refine: the map given (--part-map) when it has the mesh's vertex count, else the map of the
+// SMPL-X model given (--smplx-model; empty: $HOI_SMPLX_MODEL), loaded when first needed and taken
+// from the store (store::PartMapOfModel: derived once and kept there by the model's
+// fingerprint), else none, with the reason and what to run.
+class BodyPartMaps {
+ public:
+  // `store` must outlive this; `app` names the app in the advice ("hoi-filter").
+  BodyPartMaps(store::AnnotationStore* store, const std::filesystem::path& part_map, std::string smplx_model,
+               QString app);
+  // The map for a mesh of `num_vertices` vertices; nullptr with `why` (when given) else.
+  const body::PartMap* For(int num_vertices, QString* why = nullptr);
+  // Where the model's map came from (e.g. "part map derived from M in 1.2 s, kept in the store
+  // for everyone"), or why there is none; empty until it was first needed.
+  const QString& model_note() const { return model_note_; }
+  bool IsModelMap(const body::PartMap* map) const { return model_map_ && map == &*model_map_; }
+
+ private:
+  store::AnnotationStore* store_;
+  std::filesystem::path part_map_path_;
+  std::optional<body::PartMap> given_, model_map_;
+  std::string model_path_;
+  QString app_, model_note_;
+  bool model_tried_ = false;
+};
+
 // A queue of `task` for `annotator` (a child of `window`; `store` must outlive it) whose leases
 // last `lease` and whose rows show `states`, docked movable on the window's left under `title`;
 // the current sample's line (SampleQueue::current_label) sits in the window's status bar, and
-// the queue re-reads the store whenever the window becomes active.
+// the queue re-reads the store whenever the window becomes active. The dock (object name
+// "queue_dock") closes with its button, View → `title` or the key BindQueueDockKey binds;
+// whether it is shown is kept in QSettings ("view/sample_list_visible") for the next start.
 SampleQueue* MakeDockedQueue(QMainWindow* window, store::AnnotationStore* store, const QString& task,
                              const QString& annotator, std::chrono::milliseconds lease,
                              SampleQueue::StatesFunction states, const QString& title);
+
+// The dock MakeDockedQueue made for `window` (nullptr before).
+QDockWidget* QueueDock(QMainWindow* window);
+// Binds the keymap's "toggle_queue" (show or hide the sample list) in `shortcuts` to the dock.
+void BindQueueDockKey(ShortcutManager* shortcuts, QMainWindow* window);
 
 // Releases the queue's lease (for a window's destructor, while the store is still open); null is
 // fine and a failure is swallowed: the lease then expires on its own.
