@@ -1420,6 +1420,9 @@ void AlignWindow::UpdateRefineUi() {
     refine_progress_->setRange(0, 1);
     refine_progress_->setValue(0);
   }
+  // Iterations while it runs and for the candidate it made; idle it says so ("0 / 1" read as a
+  // refine under way).
+  refine_progress_->setFormat(running || candidate_ ? tr("%v / %m") : tr("idle (Ctrl+R)"));
 }
 
 QStringList AlignWindow::CannotAnnotateReasons() {
