@@ -16,6 +16,7 @@
 #include "align_window.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
+#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
@@ -38,6 +39,37 @@ namespace {
 struct StalledServer : hoi::testing::StalledProcesses {
   StalledServer() : StalledProcesses(hoi::testing::ServerProcesses()) {}
 };
+
+// The fixture's `n` samples copied onto a new database of the test cluster, the windows' limits
+// shortened through the URL: 1 s per statement (so 3 s for an answer), 2 s to connect.
+// `filtered`: both decisions passed by "filterer" first (what hoi-align's queue lists).
+struct ServerStore {
+  hoi::gui_test::GuiFixture fx;
+  std::string db, url;
+};
+ServerStore MakeServerStore(const std::string& root, bool filtered) {
+  auto& cluster = hoi::testing::PostgresCluster::Get();
+  ServerStore out{hoi::gui_test::MakeGuiFixture(TestRoot(root), 2), cluster.CreateDatabase(), ""};
+  out.url = cluster.SocketUrl(out.db) + "&statement_timeout_ms=1000&connect_timeout=2";
+  auto file = hoi::store::AnnotationStore::Open(out.fx.store);
+  for (const std::string& s : out.fx.samples) {
+    if (!filtered) break;
+    file.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
+    file.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
+  }
+  auto server = hoi::store::AnnotationStore::Open(out.url, {.create = true});
+  hoi::store::CopyStore(file, server);
+  return out;
+}
+
+AlignOptions AlignOn(const ServerStore& s) {
+  AlignOptions o;
+  o.store = s.url;
+  o.annotator = "alice";
+  o.part_map = s.fx.part_map;
+  o.novel_view_size = 160;
+  return o;
+}
 
 bool SamePose(const hoi::geometry::Sim3& a, const hoi::geometry::Sim3& b) {
   return (a.translation - b.translation).norm() < 1e-12 && (a.rotation - b.rotation).norm() < 1e-12 &&
@@ -62,24 +94,9 @@ class ServerTest : public QObject {
   void saveWhileTheServerStallsKeepsThePoseAndSavesOnceItAnswers() {
     auto& cluster = hoi::testing::PostgresCluster::Get();
     if (!cluster.available()) QSKIP(qPrintable("PostgreSQL: " + QString::fromStdString(cluster.skip_reason())));
-    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_server"), 2);
-    const std::string db = cluster.CreateDatabase();
-    // The window's limits, shortened through the URL: 1 s per statement, 3 s for an answer.
-    const std::string url = cluster.SocketUrl(db) + "&statement_timeout_ms=1000&connect_timeout=2";
-    {
-      auto file = hoi::store::AnnotationStore::Open(fx.store);
-      for (const std::string& s : fx.samples) {
-        file.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
-        file.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
-      }
-      auto server = hoi::store::AnnotationStore::Open(url, {.create = true});
-      hoi::store::CopyStore(file, server);
-    }
-    AlignOptions o;
-    o.store = url;
-    o.annotator = "alice";
-    o.part_map = fx.part_map;
-    o.novel_view_size = 160;
+    const ServerStore server = MakeServerStore("align_server", true);
+    const std::string& db = server.db;
+    const AlignOptions o = AlignOn(server);
     AlignWindow w(o);
     ShowAndWait(w);
     QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
@@ -138,23 +155,8 @@ class ServerTest : public QObject {
   void queueTimersBackOffWhileTheServerStalls() {
     auto& cluster = hoi::testing::PostgresCluster::Get();
     if (!cluster.available()) QSKIP(qPrintable("PostgreSQL: " + QString::fromStdString(cluster.skip_reason())));
-    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("align_server_backoff"), 2);
-    const std::string db = cluster.CreateDatabase();
-    const std::string url = cluster.SocketUrl(db) + "&statement_timeout_ms=1000&connect_timeout=2";
-    {
-      auto file = hoi::store::AnnotationStore::Open(fx.store);
-      for (const std::string& s : fx.samples) {
-        file.SetDecision(s, DecisionTarget::kHuman, Decision::kPass, "filterer");
-        file.SetDecision(s, DecisionTarget::kObject, Decision::kPass, "filterer");
-      }
-      auto server = hoi::store::AnnotationStore::Open(url, {.create = true});
-      hoi::store::CopyStore(file, server);
-    }
-    AlignOptions o;
-    o.store = url;
-    o.annotator = "alice";
-    o.part_map = fx.part_map;
-    o.novel_view_size = 160;
+    const ServerStore server = MakeServerStore("align_server_backoff", true);
+    const AlignOptions o = AlignOn(server);
     AlignWindow w(o);
     ShowAndWait(w);
     QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
@@ -193,20 +195,10 @@ class ServerTest : public QObject {
   void filterSavesWhileTheServerStallsKeepTheMaskAndSaveOnceItAnswers() {
     auto& cluster = hoi::testing::PostgresCluster::Get();
     if (!cluster.available()) QSKIP(qPrintable("PostgreSQL: " + QString::fromStdString(cluster.skip_reason())));
-    auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("filter_server"), 2);
-    const std::string db = cluster.CreateDatabase();
-    const std::string url = cluster.SocketUrl(db) + "&statement_timeout_ms=1000&connect_timeout=2";
-    {
-      auto file = hoi::store::AnnotationStore::Open(fx.store);
-      auto server = hoi::store::AnnotationStore::Open(url, {.create = true});
-      hoi::store::CopyStore(file, server);
-    }
-    FilterOptions o;
-    o.store = url;
-    o.annotator = "alice";
-    o.templates = fx.templates;
-    o.part_map = fx.part_map;
-    o.six_view_size = 160;
+    const ServerStore server = MakeServerStore("filter_server", false);
+    const std::string& db = server.db;
+    FilterOptions o = hoi::gui_test::FilterOptionsFor(server.fx, "alice", 160);
+    o.store = server.url;
     FilterWindow w(o);
     ShowAndWait(w);
     QVERIFY(w.OpenFirst());
