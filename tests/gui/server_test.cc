@@ -47,7 +47,7 @@ struct ServerStore {
   hoi::gui_test::GuiFixture fx;
   std::string db, url;
 };
-ServerStore MakeServerStore(const std::string& root, bool filtered) {
+ServerStore MakeServerStore(const char* root, bool filtered) {
   auto& cluster = hoi::testing::PostgresCluster::Get();
   ServerStore out{hoi::gui_test::MakeGuiFixture(TestRoot(root), 2), cluster.CreateDatabase(), ""};
   out.url = cluster.SocketUrl(out.db) + "&statement_timeout_ms=1000&connect_timeout=2";
