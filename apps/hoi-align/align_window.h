@@ -35,24 +35,22 @@
 #include <QPushButton>
 #include <QRadioButton>
 #include <QTimer>
-
-#include <nlohmann/json.hpp>
-
 #include <any>
 #include <array>
 #include <chrono>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "hoi/body/part_map.h"
-#include "hoi/gui/annotation_window.h"
 #include "hoi/core/progress.h"
 #include "hoi/geometry/sim3.h"
+#include "hoi/gui/annotation_window.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/sample_queue.h"

@@ -7,18 +7,18 @@
 // for CI (--fail-if, --baseline, --require-coverage). `hoi-eval validate` checks a predictions
 // file. Metric definitions: docs/metrics.md. Runs with no display.
 
-#include <CLI/CLI.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
-#include <future>
-#include <optional>
 #include <cstdlib>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -34,9 +34,9 @@
 #include "hoi/core/temp_dir.h"
 #include "hoi/core/thread_pool.h"
 #include "hoi/core/version.h"
+#include "hoi/geometry/mesh_query.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
-#include "hoi/geometry/mesh_query.h"
 #include "hoi/metrics/body_pose.h"
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/gates.h"

@@ -11,15 +11,13 @@
 #include <QStatusBar>
 #include <QStringList>
 #include <QVBoxLayout>
-
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <any>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "hoi/body/smplx_model.h"
@@ -27,8 +25,8 @@
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/annotation_window.h"
-#include "hoi/gui/review_panel.h"
 #include "hoi/gui/qt_image.h"
+#include "hoi/gui/review_panel.h"
 #include "hoi/gui/scene_prefetcher.h"
 #include "hoi/image/image.h"
 #include "hoi/image/mask_assist.h"

@@ -13,11 +13,11 @@
 #include <QSlider>
 #include <QTabWidget>
 #include <QTimer>
-
+#include <any>
 #include <chrono>
 #include <cstdint>
-#include <functional>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -25,14 +25,13 @@
 #include <thread>
 #include <utility>
 #include <vector>
-#include <any>
 
 #include "hoi/body/part_map.h"
 #include "hoi/core/progress.h"
 #include "hoi/gui/annotation_window.h"
 #include "hoi/gui/image_view.h"
-#include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/mask_canvas.h"
+#include "hoi/gui/mesh_cache.h"
 #include "hoi/gui/part_picker.h"
 #include "hoi/gui/sample_queue.h"
 #include "hoi/gui/sample_scene.h"

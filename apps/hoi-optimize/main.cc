@@ -2,17 +2,14 @@
 // Writes the `optimized` stage (authored by a run that records the full config), and per
 // sample under --out: renders, a losses CSV, the predicted contact parts and the posed mesh.
 #include <CLI/CLI.hpp>
-
-#include <opencv2/imgcodecs.hpp>
-
 #include <atomic>
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "hoi/body/part_map.h"
-#include "hoi/store/part_maps.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/error.h"
@@ -28,6 +25,7 @@
 #include "hoi/splat/hoi_optimizer.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/object_meshes.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/store/runs.h"
 #include "hoi/store/sample_masks.h"
 

@@ -4,8 +4,8 @@
 // and --require-coverage, the CI gates (--fail-if, --baseline), --compare, contact predictions,
 // `hoi-store import-predictions`, SMPL-X human predictions (MPJPE/MPVPE, PA-, human IoU),
 // per-vertex contact labels, symmetries, and the HTML report rendered by headless Chromium.
-#include <gmock/gmock.h>
 #include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -735,7 +735,9 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   const auto summary = ReadJsonFile(out / "summary.json");
   EXPECT_NEAR(summary["methods"]["v"]["contact_vertex_geodesic_cm"]["mean"].get<double>(),
               (Value(a, "contact_vertex_geodesic_cm") + Value(b, "contact_vertex_geodesic_cm") +
-               Value(c, "contact_vertex_geodesic_cm")) / 3, 1e-9);
+               Value(c, "contact_vertex_geodesic_cm")) /
+                  3,
+              1e-9);
   EXPECT_THAT(ReadFileToString(out / "report.md"), HasSubstr("Geodesic (cm)↓"));
   EXPECT_THAT(ReadFileToString(out / "samples.csv"), HasSubstr("contact_vertex_geodesic_cm"));
   const int t0 = static_cast<int>(std::count(truth[0].begin(), truth[0].end(), true));
@@ -766,8 +768,11 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 0"));
   const fs::path out_stage = s.root / "out_stage";
   ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods v --out {} --no-record --contact-vertex-threshold-cm 3",
-                                          out_stage.string()))).status, 0);
-  EXPECT_DOUBLE_EQ(Value(Record(out_stage, PredStore::Name(1), "v"), "contact_vertex_f1"), Value(b, "contact_vertex_f1"));
+                                          out_stage.string())))
+                .status,
+            0);
+  EXPECT_DOUBLE_EQ(Value(Record(out_stage, PredStore::Name(1), "v"), "contact_vertex_f1"),
+                   Value(b, "contact_vertex_f1"));
 }
 
 // hoi-store import-predictions keeps humans, contact parts and per-vertex labels beside the poses;
@@ -798,7 +803,8 @@ TEST(Predictions, ImportedHumansAndContactsScoreFromTheStoreAsFromTheFile) {
   e1.update(store::Sim3ToJson(s.cam_from_body * s.gt[1]));
   e1["frame"] = "camera";
   e1["contact_vertices"] = labels(0);
-  const nlohmann::json e2 = {{"sample", PredStore::Name(2)}, {"frame", "body"}, {"contact_parts", nlohmann::json::array()}};
+  const nlohmann::json e2 = {
+      {"sample", PredStore::Name(2)}, {"frame", "body"}, {"contact_parts", nlohmann::json::array()}};
   nlohmann::json e3 = PoseEntry(PredStore::Name(3), s.gt[3]);
   e3["frame"] = "body";
   e3["contact_vertices"] = {1, 0, 1};
@@ -806,18 +812,22 @@ TEST(Predictions, ImportedHumansAndContactsScoreFromTheStoreAsFromTheFile) {
   WriteFileAtomic(f, e0.dump() + "\n" + e1.dump() + "\n" + e2.dump() + "\n" + e3.dump() + "\n");
   const std::string common = fmt::format("--smplx-model {} --human-samples 2000 --no-record", mq.path.string());
   const fs::path out_file = s.root / "out_file", out_store = s.root / "out_store";
-  const RunResult rf = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {} {}", f.string(), out_file.string(), common)));
+  const RunResult rf =
+      RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {} {}", f.string(), out_file.string(), common)));
   EXPECT_EQ(rf.status, 2) << rf.output;  // s3's labels: not computed
 
   const std::string before = [&] {
     store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
     return st.ContentDump();
   }();
-  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
+  const RunResult imp =
+      RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
   EXPECT_EQ(imp.status, 3) << imp.output;
   EXPECT_THAT(imp.output, HasSubstr(fmt::format("{}:4: wrong vertex count: contact_vertices has 3 labels, the sample's "
-                                                "human mesh has {} vertices (sample toys/s3)", f.string(), nv)));
-  for (const char* k : {"\"poses\": 2", "\"humans\": 2", "\"contact_parts\": 2", "\"contact_vertices\": 2", "\"entries\": 3"})
+                                                "human mesh has {} vertices (sample toys/s3)",
+                                                f.string(), nv)));
+  for (const char* k :
+       {"\"poses\": 2", "\"humans\": 2", "\"contact_parts\": 2", "\"contact_vertices\": 2", "\"entries\": 3"})
     EXPECT_THAT(imp.output, HasSubstr(k));
   {
     store::AnnotationStore st = store::AnnotationStore::Open(s.db, {.readonly = true});
@@ -866,7 +876,8 @@ TEST(Predictions, ImportRefusesNanAndWrongVertexCountsNamingTheEntryAndKeepsNoth
   line0.replace(line0.find("0.2"), 3, "NaN");  // Python's json.dumps of float('nan')
   const fs::path f = s.root / "bad.jsonl";
   WriteFileAtomic(f, line0 + "\n" + good.dump() + "\n");
-  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
+  const RunResult imp =
+      RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
   EXPECT_EQ(imp.status, 3) << imp.output;
   EXPECT_THAT(imp.output, HasSubstr(f.string() + ":1: smplx: key 'root_pose'"));
   EXPECT_THAT(imp.output, HasSubstr("(sample toys/s0)"));

@@ -7,16 +7,16 @@
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
+#include "align_test_util.h"
 #include "align_window.h"
 #include "gui_fixture.h"
-#include "align_test_util.h"
 #include "gui_test_util.h"
+#include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
 #include "hoi/gui/mesh_cache.h"
@@ -25,7 +25,6 @@
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
 #include "hoi/metrics/projection.h"
-#include "hoi/body/smplx_model.h"
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/part_maps.h"
 

@@ -1,5 +1,8 @@
 // QtTest tests of hoi-filter driving the real window on a store made by gui_fixture.
 // Run under xvfb-run (see CMakeLists.txt).
+#include <pwd.h>
+#include <unistd.h>
+
 #include <QDateTime>
 #include <QFileDialog>
 #include <QInputDialog>
@@ -9,19 +12,14 @@
 #include <QStandardPaths>
 #include <QTimer>
 #include <QtTest/QtTest>
-
-#include <opencv2/imgcodecs.hpp>
-
-#include <pwd.h>
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
 
+#include "filter_test_util.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
-#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/body/part_map.h"
 #include "hoi/gui/app_main.h"

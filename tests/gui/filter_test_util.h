@@ -3,7 +3,6 @@
 // opening its first sample on a screen.
 #include <QCoreApplication>
 #include <QtTest/QtTest>
-
 #include <string>
 
 #include "filter_window.h"

@@ -9,19 +9,17 @@
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
-
-#include <opencv2/imgproc.hpp>
-
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "align_window.h"
+#include "filter_test_util.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
-#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"

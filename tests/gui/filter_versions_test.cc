@@ -3,15 +3,14 @@
 // own pose, and the queue's "new reconstruction" filter lists exactly the re-imported sample.
 // Run under xvfb-run (see CMakeLists.txt).
 #include <QComboBox>
-#include <QStandardPaths>
 #include <QSettings>
+#include <QStandardPaths>
 #include <QtTest/QtTest>
-
 #include <filesystem>
 
+#include "filter_test_util.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
-#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/gui/image_view.h"
 #include "hoi/mesh/triangle_mesh.h"

@@ -10,7 +10,6 @@
 #include <QTimer>
 #include <QWidget>
 #include <QtTest/QtTest>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

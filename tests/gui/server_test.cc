@@ -5,7 +5,6 @@
 #include <QSettings>
 #include <QStandardPaths>
 #include <QtTest/QtTest>
-
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -14,9 +13,9 @@
 #include <vector>
 
 #include "align_window.h"
+#include "filter_test_util.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
-#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
@@ -26,12 +25,12 @@
 namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
 using hoi::align::AlignWindow;
+using hoi::filter::FilterOptions;
+using hoi::filter::FilterWindow;
 using hoi::gui_test::ShowAndWait;
 using hoi::gui_test::TestRoot;
 using hoi::store::Decision;
 using hoi::store::DecisionTarget;
-using hoi::filter::FilterOptions;
-using hoi::filter::FilterWindow;
 
 namespace {
 

@@ -2,27 +2,27 @@
 // on one store (no silent overwrite, fresh queues, single-click rows, the current sample's
 // line), and review (reject → back in the annotator's queue with the reason).
 // Run under xvfb-run (see CMakeLists.txt).
+#include "hoi/store/team.h"
+
 #include <QAbstractButton>
 #include <QApplication>
-#include <QListWidget>
 #include <QElapsedTimer>
+#include <QListWidget>
 #include <QMessageBox>
-#include <QToolBar>
 #include <QSettings>
 #include <QStandardPaths>
+#include <QToolBar>
 #include <QtTest/QtTest>
-
 #include <filesystem>
 #include <fstream>
 
 #include "align_window.h"
+#include "filter_test_util.h"
 #include "filter_window.h"
 #include "gui_fixture.h"
-#include "filter_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/gui/review_panel.h"
 #include "hoi/store/dataset_io.h"
-#include "hoi/store/team.h"
 
 using hoi::gui_test::RowText;
 

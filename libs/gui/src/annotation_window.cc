@@ -2,11 +2,10 @@
 
 #include <QDockWidget>
 #include <QMenuBar>
+#include <QMessageBox>
 #include <QScrollArea>
 #include <QSettings>
-#include <QMessageBox>
 #include <QStatusBar>
-
 #include <chrono>
 #include <cstdlib>
 #include <exception>
@@ -14,8 +13,8 @@
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
-#include "hoi/store/part_maps.h"
 #include "hoi/gui/store_options.h"
+#include "hoi/store/part_maps.h"
 
 namespace hoi::gui {
 

@@ -7,12 +7,11 @@
 #include <QHBoxLayout>
 #include <QPushButton>
 #include <QVBoxLayout>
-
 #include <algorithm>
 #include <cstdlib>
 #include <map>
-#include <utility>
 #include <set>
+#include <utility>
 
 #include "hoi/core/error.h"
 #include "hoi/store/team.h"
@@ -120,8 +119,8 @@ void SampleQueue::Unattended(const std::function<void()>& step, bool gated) {
       return;
     }
     const int doublings = std::min(unattended_failures_++, 4);
-    const auto pause = std::min<std::chrono::milliseconds>(std::chrono::seconds(10) * (1 << doublings),
-                                                           std::chrono::minutes(2));
+    const auto pause =
+        std::min<std::chrono::milliseconds>(std::chrono::seconds(10) * (1 << doublings), std::chrono::minutes(2));
     unattended_resume_ = std::chrono::steady_clock::now() + pause;
     emit message(tr("the queue could not reach the store: %1 (it tries again by itself in %2 s; "
                     "your own moves and saves try at once)")

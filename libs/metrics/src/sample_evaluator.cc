@@ -11,32 +11,22 @@ namespace hoi::metrics {
 
 const std::vector<std::string>& MetricNames() {
   static const std::vector<std::string> names = {
-      "size_m",          "scale",
-      "translation_cm",  "translation_ray_cm",
-      "translation_image_cm", "rotation_frobenius",
-      "rotation_deg",    "chamfer_cm",
-      "co2",             "collision",
-      "contact",         "collision_object_in_human_m",
-      "collision_human_in_object_m", "contact_m",
-      "contact_parts",   "intersecting_pairs",
-      "collision_grid_m",
-      "iou_human",       "iou_object",
-      "iou_human_object",
+      "size_m", "scale", "translation_cm", "translation_ray_cm", "translation_image_cm", "rotation_frobenius",
+      "rotation_deg", "chamfer_cm", "co2", "collision", "contact", "collision_object_in_human_m",
+      "collision_human_in_object_m", "contact_m", "contact_parts", "intersecting_pairs", "collision_grid_m",
+      "iou_human", "iou_object", "iou_human_object",
       // Predictions from files (hoi-eval --predictions): the posed mesh's registration residual
       // and the predicted contact parts against the annotated ones.
-      "registration_rms_mm",
-      "contact_precision", "contact_recall", "contact_f1",
-      "contact_tp",      "contact_fp",      "contact_fn",
+      "registration_rms_mm", "contact_precision", "contact_recall", "contact_f1", "contact_tp", "contact_fp",
+      "contact_fn",
       // Per-vertex contact labels against the reference pose's contact vertices (§8).
-      "contact_vertex_precision", "contact_vertex_recall", "contact_vertex_f1",
-      "contact_vertex_tp", "contact_vertex_fp", "contact_vertex_fn",
-      "contact_vertex_geodesic_cm", "contact_vertex_geodesic_missed_cm", "contact_vertex_geodesic_unreachable",
+      "contact_vertex_precision", "contact_vertex_recall", "contact_vertex_f1", "contact_vertex_tp",
+      "contact_vertex_fp", "contact_vertex_fn", "contact_vertex_geodesic_cm", "contact_vertex_geodesic_missed_cm",
+      "contact_vertex_geodesic_unreachable",
       // A predicted SMPL-X human against the sample's (§7).
-      "human_mpjpe_mm",  "human_pa_mpjpe_mm", "human_mpvpe_mm",
-      "human_pa_mpvpe_mm", "iou_human_pred",
+      "human_mpjpe_mm", "human_pa_mpjpe_mm", "human_mpvpe_mm", "human_pa_mpvpe_mm", "iou_human_pred",
       // BOP-style (docs/metrics.md §2b).
-      "add_cm",          "adds_cm",         "mssd_cm",
-      "mssd_rel",        "mspd_px"};
+      "add_cm", "adds_cm", "mssd_cm", "mssd_rel", "mspd_px"};
   return names;
 }
 

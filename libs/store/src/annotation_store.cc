@@ -1589,8 +1589,9 @@ std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const 
           // Without the recheck such a sample is claimed a second time.
           {
             auto [again_sql, again_binds] = SampleFilterSql(filter);
-            again_sql += " AND s.id = ? AND NOT EXISTS (SELECT 1 FROM leases l WHERE l.sample_id = s.id AND "
-                         "l.task = ? AND l.expires_at_ms > ? AND l.annotator_id <> ?)";
+            again_sql +=
+                " AND s.id = ? AND NOT EXISTS (SELECT 1 FROM leases l WHERE l.sample_id = s.id AND "
+                "l.task = ? AND l.expires_at_ms > ? AND l.annotator_id <> ?)";
             Stmt again = a.Prepare(again_sql);
             int k = 1;
             for (const std::string& b : again_binds) again.Bind(k++, b);

@@ -1,6 +1,7 @@
 #include "hoi/store/dataset_io.h"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,12 +10,11 @@
 #include <regex>
 #include <set>
 
-#include <unistd.h>
-
+#include "db.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/error.h"
-#include "hoi/core/hash.h"
 #include "hoi/core/file.h"
+#include "hoi/core/hash.h"
 #include "hoi/core/ids.h"
 #include "hoi/core/log.h"
 #include "hoi/core/text.h"
@@ -25,7 +25,6 @@
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
 #include "hoi/store/stage_predictions.h"
-#include "db.h"
 #include "store_internal.h"
 
 namespace hoi::store {
@@ -1227,10 +1226,8 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
   j["triplets"] = triplets;
   json stage_predictions = json::array();
   for (const auto& p : StagePredictionHistory(store, name)) {
-    json pj{{"stage", p.stage},
-            {"run_id", p.author.run_id},
-            {"created_at", p.created_at},
-            {"human", p.smplx.has_value()}};
+    json pj{
+        {"stage", p.stage}, {"run_id", p.author.run_id}, {"created_at", p.created_at}, {"human", p.smplx.has_value()}};
     if (p.smplx) pj["human_frame"] = p.human_frame;
     if (p.contact_parts) pj["contact_parts"] = *p.contact_parts;
     if (p.contact_vertices) {

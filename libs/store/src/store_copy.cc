@@ -240,8 +240,8 @@ class IdMap {
 
 // The tables whose record ids a review's result_ref names (team.h ResultRef), by label.
 const std::map<std::string, std::string>& ResultRefTables() {
-  static const std::map<std::string, std::string> tables{{"pose", "object_poses"},   {"flag", "cannot_annotate"},
-                                                         {"human", "decisions"},      {"object", "decisions"},
+  static const std::map<std::string, std::string> tables{{"pose", "object_poses"},      {"flag", "cannot_annotate"},
+                                                         {"human", "decisions"},        {"object", "decisions"},
                                                          {"contacts", "contact_parts"}, {"mask", "mask_versions"}};
   return tables;
 }
@@ -257,7 +257,8 @@ std::string TranslateResultRef(const std::string& ref,
     const std::size_t end = std::min(ref.find(',', start), ref.size());
     const std::string part = ref.substr(start, end - start);
     const std::size_t colon = part.find(':');
-    const auto table = colon == std::string::npos ? ResultRefTables().end() : ResultRefTables().find(part.substr(0, colon));
+    const auto table =
+        colon == std::string::npos ? ResultRefTables().end() : ResultRefTables().find(part.substr(0, colon));
     std::int64_t id = -1;
     if (table != ResultRefTables().end()) {
       try {

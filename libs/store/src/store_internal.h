@@ -6,12 +6,12 @@
 #include <functional>
 #include <map>
 #include <optional>
-#include <string_view>
 #include <string>
+#include <string_view>
 #include <vector>
 
-#include "hoi/store/annotation_store.h"
 #include "db.h"
+#include "hoi/store/annotation_store.h"
 
 namespace hoi::store::internal {
 
@@ -82,7 +82,6 @@ std::filesystem::path BlobCacheDir();
 // process of this host can be checked: kill(pid, 0) answers ESRCH).
 std::string ThisHost();
 bool ProcessGone(const std::string& host, std::int64_t pid);
-
 
 // For tests of ClaimNext's interleavings: when set, called on the claiming thread inside the
 // claim's transaction with the step reached ("candidate": the sample is chosen and its row

@@ -1,23 +1,23 @@
 #include "hoi/store/annotation_store.h"
-#include "hoi/store/object_meshes.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
 
 #include "fake_dataset.h"
-#include "hoi/core/error.h"
-#include "hoi/core/ids.h"
 #include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"
+#include "hoi/core/error.h"
+#include "hoi/core/ids.h"
 #include "hoi/store/dataset_io.h"
-#include "hoi/store/part_maps.h"
 #include "hoi/store/embedded_migrations.h"
+#include "hoi/store/object_meshes.h"
+#include "hoi/store/part_maps.h"
 #include "hoi/testing/present.h"
 #include "store_backends.h"
 

@@ -1,27 +1,27 @@
 // Several processes on one store at once (both backends), and a server connection lost in the
 // middle of a transaction (PostgreSQL).
+#include <arpa/inet.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <csignal>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <map>
 #include <optional>
 #include <utility>
 
+#include "../src/store_internal.h"
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
 #include "store_backends.h"
-#include "../src/store_internal.h"
 
 namespace hoi::store {
 namespace {

@@ -1,19 +1,20 @@
 #include "hoi/store/dataset_io.h"
-#include "hoi/store/stage_predictions.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "fake_dataset.h"
-#include "store_backends.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/sample_masks.h"
+#include "hoi/store/stage_predictions.h"
 #include "hoi/testing/present.h"
+#include "store_backends.h"
 
 namespace hoi::store {
 namespace {

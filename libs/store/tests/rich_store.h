@@ -4,9 +4,8 @@
 // its undo, an edited mask, a "cannot annotate" flag set and cleared, contacts, triplets, a
 // lease, a finished run with metrics, a second object mesh version, queue figures and a part
 // map derived from a model.
-#include <opencv2/imgcodecs.hpp>
-
 #include <chrono>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
@@ -14,8 +13,8 @@
 #include "hoi/mesh/obj_text.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
-#include "hoi/store/stage_predictions.h"
 #include "hoi/store/part_maps.h"
+#include "hoi/store/stage_predictions.h"
 
 namespace hoi::store::testing {
 

@@ -13,8 +13,8 @@
 namespace hoi::store {
 namespace {
 
-using ::testing::HasSubstr;
 using hoi::testing::Present;
+using ::testing::HasSubstr;
 
 class StoreCopyTest : public ::testing::Test {
  protected:

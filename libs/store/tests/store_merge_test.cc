@@ -216,8 +216,8 @@ TEST_P(StoreMergeTest, ReviewsNameTheirRecordsByTheDestinationsIds) {
   const MergeReport m = MergeStore(base, s0);
   EXPECT_TRUE(m.conflicts.empty()) << m.conflicts[0].table << " " << m.conflicts[0].reason;
   EXPECT_EQ(m.added.at("reviews"), 2);
-  for (const auto& [sample, task, shard_ref] : {std::tuple{"chair/s00", kTaskAlign, align_ref},
-                                                std::tuple{"chair/s01", kTaskFilter, filter_ref}}) {
+  for (const auto& [sample, task, shard_ref] :
+       {std::tuple{"chair/s00", kTaskAlign, align_ref}, std::tuple{"chair/s01", kTaskFilter, filter_ref}}) {
     const auto review = LatestReview(base, sample, task);
     ASSERT_TRUE(review.has_value()) << sample;
     EXPECT_EQ(review->result_ref, ResultRef(base, sample, task)) << sample;

@@ -5,7 +5,6 @@
 #include <QDockWidget>
 #include <QMainWindow>
 #include <QString>
-
 #include <chrono>
 #include <filesystem>
 #include <functional>

@@ -9,9 +9,8 @@
 // photo's border survives saving and reopening.
 
 #include <QWidget>
-#include <opencv2/core.hpp>
-
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 

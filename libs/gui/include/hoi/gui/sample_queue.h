@@ -180,7 +180,7 @@ class SampleQueue : public QWidget {
   QLabel* current_label_ = nullptr;
   int reloads_ = 0;
   std::chrono::steady_clock::time_point unattended_resume_{};  // no gated step before
-  int unattended_failures_ = 0;                                  // in a row
+  int unattended_failures_ = 0;                                // in a row
 };
 
 }  // namespace hoi::gui

@@ -3,9 +3,8 @@
 // seeded by chained SplitMix64). Doubles are made from the top 53 bits; no std::*_distribution is used, so the
 // same seed gives the same numbers with every standard library.
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "hoi/core/random.h"
 
