@@ -35,9 +35,23 @@ if [ "$(id -u)" -eq 0 ]; then
   as_user=(setpriv --reuid="$(id -u "$user")" --regid="$(id -g "$user")" --clear-groups --)
 fi
 
+# Stops the cluster STATE_DIR names (if any) and deletes its directory and STATE_DIR.
+stop_cluster() {
+  if [ -f "$state/dir" ]; then
+    dir=$(cat "$state/dir")
+    if [ -n "$bindir" ] && [ -d "$dir/data" ]; then
+      "${as_user[@]}" "$bindir/pg_ctl" -D "$dir/data" -m immediate -w -t 30 stop > /dev/null 2>&1 || true
+    fi
+    case "$dir" in /tmp/hoi-pg-*) rm -rf "$dir" ;; esac
+  fi
+  rm -rf "$state"
+}
+
 case "$action" in
   start)
-    rm -rf "$state"
+    # A cluster still started for this state (a start run twice, e.g. by `ctest --repeat`,
+    # which repeats the fixture's start too) is stopped, not orphaned.
+    stop_cluster
     mkdir -p "$state"
     if [ -z "$bindir" ]; then
       echo "PostgreSQL server binaries (initdb, pg_ctl) not found under /usr/lib/postgresql/*/bin or on PATH;" \
@@ -69,14 +83,7 @@ case "$action" in
     echo "postgres-test-cluster: PostgreSQL $("$bindir/pg_ctl" --version | awk '{print $3}') on 127.0.0.1:$started and $dir"
     ;;
   stop)
-    if [ -f "$state/dir" ]; then
-      dir=$(cat "$state/dir")
-      if [ -n "$bindir" ] && [ -d "$dir/data" ]; then
-        "${as_user[@]}" "$bindir/pg_ctl" -D "$dir/data" -m immediate -w -t 30 stop > /dev/null 2>&1 || true
-      fi
-      case "$dir" in /tmp/hoi-pg-*) rm -rf "$dir" ;; esac
-    fi
-    rm -rf "$state"
+    stop_cluster
     ;;
   *)
     echo "usage: $0 start|stop STATE_DIR" >&2
