@@ -25,8 +25,8 @@ inline std::filesystem::path InputFile(const std::uint8_t* data, std::size_t siz
     return d;
   }();
   const std::filesystem::path p = dir / name;
-  std::ofstream(p, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
-                                                             static_cast<std::streamsize>(size));
+  std::ofstream(p, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return p;
 }
 

@@ -3,9 +3,9 @@
 #include <QCloseEvent>
 #include <QElapsedTimer>
 #include <QFormLayout>
-#include <QGuiApplication>
 #include <QGridLayout>
 #include <QGroupBox>
+#include <QGuiApplication>
 #include <QHBoxLayout>
 #include <QInputDialog>
 #include <QMenuBar>
@@ -17,24 +17,22 @@
 #include <QStatusBar>
 #include <QTime>
 #include <QVBoxLayout>
-
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <any>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/camera/rasterizer.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/log.h"
 #include "hoi/core/thread_pool.h"
-#include "hoi/gui/annotation_window.h"
-#include "hoi/gui/review_panel.h"
-#include "hoi/gui/queue_scorer.h"
-#include "hoi/gui/scene_prefetcher.h"
 #include "hoi/geometry/mesh_query.h"
+#include "hoi/gui/annotation_window.h"
+#include "hoi/gui/queue_scorer.h"
+#include "hoi/gui/review_panel.h"
+#include "hoi/gui/scene_prefetcher.h"
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
@@ -79,8 +77,7 @@ class DragFilter : public QObject {
       last_ = p;
       return true;
     }
-    if (e->type() == QEvent::MouseButtonRelease && down_ &&
-        static_cast<QMouseEvent*>(e)->button() == Qt::LeftButton) {
+    if (e->type() == QEvent::MouseButtonRelease && down_ && static_cast<QMouseEvent*>(e)->button() == Qt::LeftButton) {
       down_ = false;
       end_();
       return true;
@@ -186,7 +183,8 @@ AlignWindow::AlignWindow(const AlignOptions& options, QWidget* parent)
   connect(scorer_, &gui::QueueScorer::progress, this, &AlignWindow::OnScoringProgress);
   BuildUi();
   BindShortcuts();
-  setWindowTitle(QStringLiteral("hoi-align — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
+  setWindowTitle(
+      QStringLiteral("hoi-align — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
   // The figures kept from earlier launches order the queue at once; the scorer checks them
   // against the store and computes the missing and stale ones in the background.
   for (const auto& [name, score] : store_->QueueScores(kTask)) iou_cache_[name] = score.value;
@@ -210,10 +208,10 @@ void AlignWindow::closeEvent(QCloseEvent* event) {
 
 void AlignWindow::BuildUi() {
   // A reviewer's leases are of their own task: reviewing never blocks an annotator.
-  queue_ = gui::MakeDockedQueue(this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator),
-                               options_.lease,
-                               [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
-                               tr("Samples (lowest human+object IoU first)"));
+  queue_ = gui::MakeDockedQueue(
+      this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator), options_.lease,
+      [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
+      tr("Samples (lowest human+object IoU first)"));
   if (!options_.all_samples) {
     store::SampleFilter f;
     f.passed_filtering = true;
@@ -327,14 +325,16 @@ void AlignWindow::BuildUi() {
 
   auto* numbers = new QGroupBox(tr("Pose (body frame)"), central);
   auto* nl = new QFormLayout(numbers);
-  const char* field_names[] = {"t x (m)", "t y (m)", "t z (m)", "axis-angle x (°)", "axis-angle y (°)",
-                               "axis-angle z (°)", "scale"};
+  const char* field_names[] = {"t x (m)",          "t y (m)",          "t z (m)", "axis-angle x (°)",
+                               "axis-angle y (°)", "axis-angle z (°)", "scale"};
   for (int i = 0; i < 7; ++i) {
     fields_[i] = new QDoubleSpinBox(numbers);
     fields_[i]->setRange(i < 3 ? -1000 : (i < 6 ? -360 : 0.001), i < 3 ? 1000 : (i < 6 ? 360 : 1000));
     fields_[i]->setDecimals(i < 3 ? 4 : (i < 6 ? 3 : 5));
     fields_[i]->setKeyboardTracking(false);
-    connect(fields_[i], &QDoubleSpinBox::valueChanged, this, [this] { if (!updating_fields_) ApplyFields(); });
+    connect(fields_[i], &QDoubleSpinBox::valueChanged, this, [this] {
+      if (!updating_fields_) ApplyFields();
+    });
     nl->addRow(tr(field_names[i]), fields_[i]);
   }
   controls->addWidget(numbers);
@@ -358,7 +358,8 @@ void AlignWindow::BuildUi() {
   refine_button_ = new QPushButton(tr("Refine"), central);
   refine_button_->setObjectName("refine");
   refine_button_->setToolTip(tr("Ctrl+R: runs the HOI-Gaussian optimizer (as hoi-optimize) from the current pose"));
-  connect(refine_button_, &QPushButton::clicked, this, [this] { refine_running() ? CancelRefine() : (void)StartRefine(); });
+  connect(refine_button_, &QPushButton::clicked, this,
+          [this] { refine_running() ? CancelRefine() : (void)StartRefine(); });
   refine_progress_ = new QProgressBar(central);
   refine_progress_->setObjectName("refine_progress");
   refine_progress_->setRange(0, 1);
@@ -398,8 +399,9 @@ void AlignWindow::BuildUi() {
   readout_label_->setObjectName("readout");
   readout_label_->setStyleSheet("font-family: monospace; font-size: 9pt;");
   readout_label_->setWordWrap(true);  // a narrow window wraps it rather than cutting it
-  readout_label_->setToolTip(tr("collision and contact are fractions of the object's size; \"…\": still the "
-                                "previous pose's (the update follows)"));
+  readout_label_->setToolTip(
+      tr("collision and contact are fractions of the object's size; \"…\": still the "
+         "previous pose's (the update follows)"));
   readout_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   pose_label_ = new QLabel(central);
   pose_label_->setWordWrap(true);
@@ -443,7 +445,8 @@ void AlignWindow::BuildUi() {
   // 1500×950 where the screen has room, else the screen's available size (1280×720, or
   // 640×360 logical at QT_SCALE_FACTOR=2, fit: the side panel scrolls).
   QSize size(1500, 950);
-  if (const QScreen* screen = QGuiApplication::primaryScreen()) size = size.boundedTo(screen->availableGeometry().size());
+  if (const QScreen* screen = QGuiApplication::primaryScreen())
+    size = size.boundedTo(screen->availableGeometry().size());
   resize(size);
 }
 
@@ -499,30 +502,36 @@ void AlignWindow::BindShortcuts() {
   }
   s->Add("undo", tr("Undo step"), QKeySequence(Qt::CTRL | Qt::Key_Z), [this] { Undo(); });
   s->Add("redo", tr("Redo step"), QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_Z), [this] { Redo(); });
-  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_Backspace), [this] { ResetPose(); });
+  s->Add("reset", tr("Reset to the starting pose"), QKeySequence(Qt::CTRL | Qt::Key_Backspace),
+         [this] { ResetPose(); });
   // Return saves only from the photo and the novel views: in the jump box, a pose field or a
   // combo it does what that widget does.
   const QList<QWidget*> canvas = {main_view_, novel_[0], novel_[1], novel_[2]};
   s->Add("save", tr("Save the fine pose"), QKeySequence(Qt::CTRL | Qt::Key_S), [this] { Save(); });
-  s->Add("save_return", tr("Save the fine pose (on the photo or a view)"), QKeySequence(Qt::Key_Return),
-         [this] { Save(); }, canvas);
-  s->Add("save_enter", tr("Save the fine pose (keypad, on the photo or a view)"), QKeySequence(Qt::Key_Enter),
-         [this] { Save(); }, canvas);
+  s->Add(
+      "save_return", tr("Save the fine pose (on the photo or a view)"), QKeySequence(Qt::Key_Return),
+      [this] { Save(); }, canvas);
+  s->Add(
+      "save_enter", tr("Save the fine pose (keypad, on the photo or a view)"), QKeySequence(Qt::Key_Enter),
+      [this] { Save(); }, canvas);
   s->Add("refine", tr("Refine: run the optimizer from the current pose"), QKeySequence(Qt::CTRL | Qt::Key_R),
          [this] { StartRefine(); });
   s->Add("refine_accept", tr("Accept the refined pose (one undoable step)"), QKeySequence(Qt::CTRL | Qt::Key_Return),
          [this] { AcceptCandidate(); });
-  s->Add("refine_discard", tr("Cancel the refine / discard its result (on the photo or a view)"),
-         QKeySequence(Qt::Key_Escape), [this] { refine_running() ? CancelRefine() : DiscardCandidate(); }, canvas);
+  s->Add(
+      "refine_discard", tr("Cancel the refine / discard its result (on the photo or a view)"),
+      QKeySequence(Qt::Key_Escape), [this] { refine_running() ? CancelRefine() : DiscardCandidate(); }, canvas);
   s->Add("cannot_annotate", tr("Cannot annotate… (a reason)"), QKeySequence(Qt::CTRL | Qt::Key_K),
          [this] { AskCannotAnnotate(); });
   s->Add("toggle_axes", tr("Camera / object axes"), QKeySequence(Qt::Key_X),
          [this] { axes_->setCurrentIndex(1 - axes_->currentIndex()); });
   s->Add("toggle_wire", tr("Show/hide wireframes"), QKeySequence(Qt::Key_G), [this] { show_wire_->toggle(); });
-  s->Add("toggle_silhouette", tr("Show/hide silhouettes"), QKeySequence(Qt::Key_T), [this] { show_silhouette_->toggle(); });
+  s->Add("toggle_silhouette", tr("Show/hide silhouettes"), QKeySequence(Qt::Key_T),
+         [this] { show_silhouette_->toggle(); });
   s->Add("next", tr("Next sample"), QKeySequence(Qt::Key_PageDown), [this] { queue_->Navigate(+1); });
   s->Add("previous", tr("Previous sample"), QKeySequence(Qt::Key_PageUp), [this] { queue_->Navigate(-1); });
-  s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N), [this] { queue_->Navigate(+1, true); });
+  s->Add("next_unannotated", tr("Next unannotated sample"), QKeySequence(Qt::Key_N),
+         [this] { queue_->Navigate(+1, true); });
   s->Add("settings", tr("Keyboard shortcut settings"), QKeySequence(Qt::CTRL | Qt::Key_Comma),
          [this] { shortcuts_->ShowSettingsDialog(); });
   gui::BindQueueDockKey(s, this);
@@ -533,9 +542,12 @@ double AlignWindow::step(Op op, bool coarse) const {
   const int i = static_cast<int>(op);
   const double v = (coarse ? coarse_steps_[i] : fine_steps_[i])->value();
   switch (op) {
-    case Op::kTranslate: return v / 100.0;        // cm → m
-    case Op::kRotate: return v * M_PI / 180.0;    // ° → rad
-    case Op::kScale: return v / 100.0;            // % → fraction
+    case Op::kTranslate:
+      return v / 100.0;  // cm → m
+    case Op::kRotate:
+      return v * M_PI / 180.0;  // ° → rad
+    case Op::kScale:
+      return v / 100.0;  // % → fraction
   }
   return v;
 }
@@ -616,8 +628,9 @@ bool AlignWindow::OpenFirst() {
   if (options_.review) {
     hint = tr("no sample has a fine pose or a \"cannot annotate\" flag to review yet");
   } else if (!options_.all_samples) {
-    hint = tr("no sample has passed filtering (human and object both \"pass\"): decide samples in hoi-filter "
-              "first, or start hoi-align with --all to align every sample");
+    hint =
+        tr("no sample has passed filtering (human and object both \"pass\"): decide samples in hoi-filter "
+           "first, or start hoi-align with --all to align every sample");
   } else {
     hint = tr("the store has no samples (or none assigned to %1): import some with hoi-store import")
                .arg(Q(options_.annotator));
@@ -649,7 +662,8 @@ std::any AlignWindow::Prepare(const gui::SampleScene& sc, const AlignOptions& op
   p->object_view = cache.Decimated(sc.object_canonical, options.novel_view_max_vertices);
   p->canonical_size = metrics::ObjectSize(sc.object_canonical, sc.sample.name + " object mesh");
   p->canonical_centroid = sc.object_canonical.VertexCentroid();
-  const mesh::SurfaceSamples object_samples = mesh::SampleSurface(sc.object_canonical, options.collision_samples, 20250602);
+  const mesh::SurfaceSamples object_samples =
+      mesh::SampleSurface(sc.object_canonical, options.collision_samples, 20250602);
   metrics::CollisionOptions co;
   co.human_samples = options.collision_samples;
   if (sc.human.NumVertices()) {
@@ -691,7 +705,8 @@ void AlignWindow::LoadSample(const QString& name) {
   undo_.clear();
   redo_.clear();
   drag_start_.reset();
-  QString note = sc.pose_stage.empty() ? tr("no pose yet: identity") : tr("starting from stage %1").arg(Q(sc.pose_stage));
+  QString note =
+      sc.pose_stage.empty() ? tr("no pose yet: identity") : tr("starting from stage %1").arg(Q(sc.pose_stage));
   // Crash recovery: the autosaved pose in progress.
   const fs::path draft = DraftPath(name);
   if (fs::exists(draft)) {
@@ -742,7 +757,7 @@ void AlignWindow::LoadSample(const QString& name) {
     start_object_iou_ = start.object_iou;
   }
   Update();
-  FlushUpdates();  // a freshly opened sample shows everything at once
+  FlushUpdates();        // a freshly opened sample shows everything at once
   draft_dirty_ = false;  // nothing changed yet (a restored draft is already on disk)
   autosave_timer_.stop();
   SetAutosaveText(fs::exists(draft) ? tr("autosave: draft restored") : tr("autosave: nothing to save"));
@@ -802,8 +817,8 @@ void AlignWindow::DrawOverlay() {
   // Layers, bottom to top: photo, human tint, object tint (over the human's), human
   // wireframe, object wireframe, the refined candidate's wireframe. Only the object's layers
   // change with the pose.
-  const int key = (show_silhouette_->isChecked() ? 1 : 0) | (show_wire_->isChecked() ? 2 : 0) |
-                  (show_human_->isChecked() ? 4 : 0);
+  const int key =
+      (show_silhouette_->isChecked() ? 1 : 0) | (show_wire_->isChecked() ? 2 : 0) | (show_human_->isChecked() ? 4 : 0);
   if (key != overlay_base_key_ || overlay_base_.empty()) RebuildOverlayBase(key);
   cv::Mat img = overlay_base_.clone();
   if (show_object_->isChecked() && show_silhouette_->isChecked()) {
@@ -1130,12 +1145,11 @@ void AlignWindow::Save() {
       Status(tr("not saved: the lease on %1 is lost").arg(Q(n)));
       return;
     }
-    const auto id = gui::WriteWithConfirmation(this, *store_, n, store::ResultKind::kPose, options_.annotator,
-                                               seen_pose_id_, [&] {
-                                                 return store_->AddPose(n, store::kStageFine, pose_,
-                                                                        store::Author::Annotator(options_.annotator),
-                                                                        scene_->mesh_version);
-                                               });
+    const auto id =
+        gui::WriteWithConfirmation(this, *store_, n, store::ResultKind::kPose, options_.annotator, seen_pose_id_, [&] {
+          return store_->AddPose(n, store::kStageFine, pose_, store::Author::Annotator(options_.annotator),
+                                 scene_->mesh_version);
+        });
     if (!id) {
       Status(tr("not saved: the other annotator's pose of %1 stays").arg(Q(n)));
       queue_->RefreshCurrent();
@@ -1156,8 +1170,9 @@ void AlignWindow::Save() {
     // for the new basis, so the scorer does not compute it again).
     iou_cache_[n] = readout_.human_object_iou;
     try {
-      store_->PutQueueScores(kTask, {{n, store::QueueScore{gui::SceneBasis(*store_, n, StagePreference()),
-                                                           readout_.human_object_iou, {}}}});
+      store_->PutQueueScores(
+          kTask,
+          {{n, store::QueueScore{gui::SceneBasis(*store_, n, StagePreference()), readout_.human_object_iou, {}}}});
     } catch (const std::exception& e) {
       spdlog::warn("hoi-align: the queue figure of {} was not kept: {}", n, e.what());
     }
@@ -1229,7 +1244,8 @@ void AlignWindow::UpdateFlagUi() {
   const auto flag = cannot_annotate();
   clear_flag_->setEnabled(flag.has_value());
   if (flag) {
-    flag_label_->setText(tr("⚠ cannot annotate: %1 (%2, %3)").arg(Q(flag->reason), Q(flag->annotator), Q(flag->created_at)));
+    flag_label_->setText(
+        tr("⚠ cannot annotate: %1 (%2, %3)").arg(Q(flag->reason), Q(flag->annotator), Q(flag->created_at)));
     flag_label_->show();
   } else {
     flag_label_->clear();
@@ -1312,8 +1328,7 @@ bool AlignWindow::StartRefine() {
       error = QString::fromUtf8(e.what());
     }
     QMetaObject::invokeMethod(
-        this, [this, generation, result, error] { OnRefineFinished(generation, result, error); },
-        Qt::QueuedConnection);
+        this, [this, generation, result, error] { OnRefineFinished(generation, result, error); }, Qt::QueuedConnection);
   });
   UpdateRefineUi();
   Status(tr("refining %1 from the current pose (%2 iterations; contact region: %3)…")
@@ -1336,7 +1351,7 @@ void AlignWindow::OnRefineProgress(int generation, int done, int total) {
 void AlignWindow::OnRefineFinished(int generation, const std::shared_ptr<splat::OptimizerResult>& result,
                                    const QString& error) {
   if (generation != refine_generation_ || !refine_running()) return;  // stopped: already joined
-  refine_thread_.join();  // it has posted its last event
+  refine_thread_.join();                                              // it has posted its last event
   refine_timings_.result_ms = refine_clock_.nsecsElapsed() / 1e6;
   refine_timings_.cancelled = result->cancelled;
   refine_timings_.contact_source = result->contact_source;
@@ -1349,7 +1364,8 @@ void AlignWindow::OnRefineFinished(int generation, const std::shared_ptr<splat::
                .arg(refine_timings_.total));
   } else if (scene_) {
     // optimised (world) = delta · initial (world): back in the body frame.
-    const geometry::Sim3 refined = scene_->world_from_body.Inverse() * result->delta * scene_->world_from_body * refine_from_;
+    const geometry::Sim3 refined =
+        scene_->world_from_body.Inverse() * result->delta * scene_->world_from_body * refine_from_;
     if (!refined.IsValid()) {
       Status(tr("refine gave an invalid pose; nothing changed"));
     } else {

@@ -5,11 +5,11 @@
 // wireframes / translucent silhouettes, three novel views (side, top, back) of human + object,
 // translate / rotate / scale steps (fine and coarse), numeric fields, camera or object axes,
 // undo / redo / reset, a live readout (object IoU, human+object IoU, collision, contact) and
-// Save (Ctrl+S, or Return on the photo or a view) of a `fine` stage pose, a "cannot annotate" flag with a reason (stored in the
-// store, undoable). The pose in progress is autosaved to a draft file at most every
-// kAutosaveIntervalMs (500 ms; and when the sample changes or the window closes): a crash loses
-// about the last half second of edits at most (plus an update still running). The wireframe on
-// the photo and the novel views draw decimated copies of big meshes; the readout never does.
+// Save (Ctrl+S, or Return on the photo or a view) of a `fine` stage pose, a "cannot annotate" flag with a reason
+// (stored in the store, undoable). The pose in progress is autosaved to a draft file at most every kAutosaveIntervalMs
+// (500 ms; and when the sample changes or the window closes): a crash loses about the last half second of edits at most
+// (plus an update still running). The wireframe on the photo and the novel views draw decimated copies of big meshes;
+// the readout never does.
 //
 // Update latency: a pose change immediately recomputes the object silhouette, both IoUs and
 // the photo overlay (Update); collision, contact and the three novel views follow in one
@@ -72,25 +72,25 @@ namespace hoi::gui {
 class QueueScorer;
 class ReviewPanel;
 class ScenePrefetcher;
-}
+}  // namespace hoi::gui
 
 namespace hoi::align {
 
 struct AlignOptions {
-  std::filesystem::path store;     // .hoidb (must exist)
+  std::filesystem::path store;  // .hoidb (must exist)
   std::string annotator;
   std::filesystem::path part_map;  // for the contact readout and refine (optional)
   // SMPL-X .npz (--smplx-model; empty: $HOI_SMPLX_MODEL, if set): where the human mesh does not
   // fit `part_map` (a real SMPL-X body has 10,475 vertices), the model's part map, kept in the
   // store by the model's fingerprint (gui::BodyPartMaps).
   std::string smplx_model;
-  bool all_samples = false;        // queue every sample, not only those that passed filtering
+  bool all_samples = false;  // queue every sample, not only those that passed filtering
   // Review mode (a reviewer): walk the finished samples showing the annotator's fine pose and
   // approve or reject it (gui::ReviewPanel); nothing else is saved.
   bool review = false;
   std::chrono::milliseconds lease{std::chrono::minutes(10)};
-  int novel_view_size = 300;       // pixels (square)
-  int collision_samples = 2000;    // surface samples per mesh for the live collision readout
+  int novel_view_size = 300;     // pixels (square)
+  int collision_samples = 2000;  // surface samples per mesh for the live collision readout
   // Drawing aids only (the readout always uses the full meshes): meshes above these vertex
   // counts are decimated (mesh::Decimate, once per sample) for the photo's object wireframe
   // and for the novel views. 0: never decimate.
@@ -116,8 +116,8 @@ struct RefineTimings {
   int iterations = 0, total = 0;  // iterations reported / planned
   int progress_events = 0;        // progress updates the window handled
   bool cancelled = false;
-  std::string contact_source;     // "annotated", "predicted" or "both" (the optimizer's choice)
-  std::string error;              // the optimizer's error, when it failed
+  std::string contact_source;  // "annotated", "predicted" or "both" (the optimizer's choice)
+  std::string error;           // the optimizer's error, when it failed
 };
 
 // Autosave throttle: the draft is written at most this often while the pose changes.
@@ -126,8 +126,8 @@ inline constexpr int kAutosaveIntervalMs = 500;
 // Live readout of one pose.
 struct Readout {
   double object_iou = 0, human_object_iou = 0;  // for the current pose, always
-  double collision = 0;   // metrics::CollisionEvaluator value (/ Size)
-  double contact = -1;    // metrics::ContactDistance value (/ Size); -1: no contact parts
+  double collision = 0;                         // metrics::CollisionEvaluator value (/ Size)
+  double contact = -1;                          // metrics::ContactDistance value (/ Size); -1: no contact parts
   // true: collision and contact still belong to an earlier pose (the deferred update has not
   // run yet; FlushUpdates() runs it).
   bool metrics_pending = false;
@@ -176,7 +176,7 @@ class AlignWindow : public QMainWindow {
   void SetPose(const geometry::Sim3& object_from_canonical);  // an undoable edit
   void Undo();
   void Redo();
-  void ResetPose();   // back to the pose the sample opened with (undoable)
+  void ResetPose();  // back to the pose the sample opened with (undoable)
   // Writes a `fine` pose. A pose whose object IoU is below the one the sample opened with
   // (or was last saved with) asks first (a QMessageBox named "confirm_lower_iou"; No keeps it
   // unsaved).
@@ -301,7 +301,7 @@ class AlignWindow : public QMainWindow {
   mutable gui::BodyPartMaps part_maps_;
   std::optional<gui::SampleScene> scene_;
   geometry::Sim3 pose_, start_pose_;
-  double start_object_iou_ = 0;  // of start_pose_ (a save below it asks first)
+  double start_object_iou_ = 0;    // of start_pose_ (a save below it asks first)
   std::int64_t seen_pose_id_ = 0;  // the latest fine pose when the sample opened (no silent overwrite)
   // One undoable edit: the state to go back to (a pose, or the flag's reason; nullopt:
   // unflagged).
@@ -350,7 +350,6 @@ class AlignWindow : public QMainWindow {
   Readout candidate_readout_;
   RefineTimings refine_timings_;
   int candidate_slot_ = -1;  // the candidate's actor in the novel views
-
 
   gui::SampleQueue* queue_ = nullptr;
   gui::ReviewPanel* review_ = nullptr;

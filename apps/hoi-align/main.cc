@@ -3,7 +3,6 @@
 // The alignment app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
 // from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "align_window.h"
@@ -11,12 +10,13 @@
 #include "hoi/gui/app_main.h"
 
 int main(int argc, char** argv) {
-  CLI::App cli{"hoi-align: align the object mesh to the photo next to the fixed human; saves `fine` stage "
-               "poses with your name, or flags a sample \"cannot annotate\" with a reason (Ctrl+K). Refine (Ctrl+R) runs "
-               "the HOI-Gaussian optimizer from the current pose in the background and shows its result beside the "
-               "current one to accept (Ctrl+Return) or discard (Esc). The pose in progress is "
-               "autosaved at most every 0.5 s and on sample change or close (a crash loses at most the last "
-               "half second)."};
+  CLI::App cli{
+      "hoi-align: align the object mesh to the photo next to the fixed human; saves `fine` stage "
+      "poses with your name, or flags a sample \"cannot annotate\" with a reason (Ctrl+K). Refine (Ctrl+R) runs "
+      "the HOI-Gaussian optimizer from the current pose in the background and shows its result beside the "
+      "current one to accept (Ctrl+Return) or discard (Esc). The pose in progress is "
+      "autosaved at most every 0.5 s and on sample change or close (a crash loses at most the last "
+      "half second)."};
   hoi::align::AlignOptions options;
   std::string store, part_map;
   int lease_minutes = 10;

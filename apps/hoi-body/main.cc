@@ -7,7 +7,6 @@
 // Where a model is needed, --model, --smplx-model or $HOI_SMPLX_MODEL give its path.
 
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <iostream>
 
@@ -58,7 +57,8 @@ int RunForward(const std::string& model_path, const std::string& params_path, in
     for (int i = 0; i < out.joints.rows(); ++i) rows.push_back({out.joints(i, 0), out.joints(i, 1), out.joints(i, 2)});
     jj["joints"] = rows;
     nlohmann::json lm = nlohmann::json::array();
-    for (int i = 0; i < out.landmarks.rows(); ++i) lm.push_back({out.landmarks(i, 0), out.landmarks(i, 1), out.landmarks(i, 2)});
+    for (int i = 0; i < out.landmarks.rows(); ++i)
+      lm.push_back({out.landmarks(i, 0), out.landmarks(i, 1), out.landmarks(i, 2)});
     jj["landmarks"] = lm;
     WriteJsonFile(joints_path, jj);
   }
@@ -80,11 +80,13 @@ int main(int argc, char** argv) {
   double height = 1.72;
   int betas = 10;
 
-  auto* fwd = app.add_subcommand("forward", "Pose the model with a parameter file (dataset key layout) and write the mesh");
+  auto* fwd =
+      app.add_subcommand("forward", "Pose the model with a parameter file (dataset key layout) and write the mesh");
   fwd->add_option("--model", model, "SMPL-X .npz (else --smplx-model or $HOI_SMPLX_MODEL)");
   fwd->add_option("--smplx-model", smplx_model, "SMPL-X .npz");
   fwd->add_option("--params", params, "smplx_parameters.json (values may be list-wrapped; transl allowed)")->required();
-  fwd->add_option("--pca", pca, "hands are given as this many PCA coefficients (0: full axis-angle)")->check(CLI::Range(0, 45));
+  fwd->add_option("--pca", pca, "hands are given as this many PCA coefficients (0: full axis-angle)")
+      ->check(CLI::Range(0, 45));
   fwd->add_flag("--flat-hand-mean", flat, "do not add the hand mean pose");
   fwd->add_flag("--camera-frame", camera_frame, "add the file's cam_trans (camera frame instead of the body frame)");
   fwd->add_option("--out", out, "output mesh (.ply or .obj), metres")->required();

@@ -1,10 +1,8 @@
 // hoi-coarse: depth-based coarse object placement (Open3DHOI Algorithm 1, docs/coarse.md)
 // for samples of an annotation store; writes the `coarse` stage with a run.
 #include <CLI/CLI.hpp>
-
-#include <opencv2/imgcodecs.hpp>
-
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <set>
 
@@ -30,9 +28,9 @@ constexpr const char* kInputStage = hoi::store::kStageInput;
 struct Job {
   std::string name;
   hoi::coarse::CoarseInput input;
-  hoi::geometry::Sim3 start_pose;   // object_from_canonical of the input
+  hoi::geometry::Sim3 start_pose;  // object_from_canonical of the input
   std::string start_stage;
-  int mesh_version = 1;             // the sample's latest object mesh version, which is placed
+  int mesh_version = 1;  // the sample's latest object mesh version, which is placed
   bool write_input_stage = false;
   hoi::mesh::TriangleMesh canonical;
   Eigen::Vector3d cam_trans;
@@ -61,14 +59,16 @@ int main(int argc, char** argv) {
       ->required()
       ->check(hoi::store::StoreLocationError);
   app.add_option("samples", samples, "sample names <category>/<sample_id> (default: all with depth.png)");
-  app.add_flag("--stale", stale,
-               "only samples whose latest object mesh version has no pose of --stage (of the given samples, or of all)");
+  app.add_flag(
+      "--stale", stale,
+      "only samples whose latest object mesh version has no pose of --stage (of the given samples, or of all)");
   app.add_option("--jobs", jobs, "samples processed in parallel (0 = all cores)");
   app.add_option("--stage", stage, "stage to write");
   app.add_option("--from", from, "stage of the start pose (default: input, else the oldest coarse pose)");
   app.add_option("--human-points", human_points, "visible (z-buffer) or front_half (the paper's nearer half)")
       ->check(CLI::IsMember({"visible", "front_half"}));
-  app.add_option("--object-scale", object_scale, "depth: estimate the object size from its depth points (default); keep: keep the input size")
+  app.add_option("--object-scale", object_scale,
+                 "depth: estimate the object size from its depth points (default); keep: keep the input size")
       ->check(CLI::IsMember({"keep", "depth"}));
   app.add_option("--statistic", statistic, "spread statistic for the depth scale: mean_pairwise or rms")
       ->check(CLI::IsMember({"mean_pairwise", "rms"}));
@@ -128,7 +128,8 @@ int main(int argc, char** argv) {
           job.start_stage = hoi::store::kStageCoarse;
           job.write_input_stage = true;
         }
-        HOI_CHECK(start.has_value(), "{}: no start pose (stage {}) of object mesh version {}", name, job.start_stage, v);
+        HOI_CHECK(start.has_value(), "{}: no start pose (stage {}) of object mesh version {}", name, job.start_stage,
+                  v);
         job.start_pose = start->object_from_canonical;
         job.input.camera = hoi::camera::CameraFromJson(a.camera);
         job.cam_trans = hoi::body::CamTranslation(a.smplx_params, name + " smplx parameters");
@@ -194,9 +195,12 @@ int main(int argc, char** argv) {
         store.AddMetric(run_id, job.name, stage, "object_scale", job.result->object_scale);
       });
       if (!mesh_out.empty())
-        hoi::mesh::WriteMesh(std::filesystem::path(mesh_out) / job.name / "obj_coarse.obj", job.canonical.Transformed(pose));
+        hoi::mesh::WriteMesh(std::filesystem::path(mesh_out) / job.name / "obj_coarse.obj",
+                             job.canonical.Transformed(pose));
       std::cout << job.name << "\tdepth_scale " << job.result->depth_scale << "\tpairs " << job.result->human_pairs
-                << "\tshift_cm " << 100.0 * (pose * job.canonical.VertexCentroid() - job.start_pose * job.canonical.VertexCentroid()).norm()
+                << "\tshift_cm "
+                << 100.0 *
+                       (pose * job.canonical.VertexCentroid() - job.start_pose * job.canonical.VertexCentroid()).norm()
                 << "\n";
     }
     store.FinishRun(run_id, failures == 0 ? "ok" : (failures == static_cast<int>(work.size()) ? "failed" : "partial"));

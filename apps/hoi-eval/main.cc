@@ -77,11 +77,11 @@ struct Args {
   std::string log_level = "warn";
   // Predictions from files.
   std::string predictions;
-  std::string method;             // the predictions' method name (default: the file's stem)
-  std::string frame = "body";     // posed-mesh folders
+  std::string method;          // the predictions' method name (default: the file's stem)
+  std::string frame = "body";  // posed-mesh folders
   double max_registration_rms_mm = 1.0;
-  bool methods_given = false;     // --methods on the command line (with --predictions: also those stages)
-  std::string smplx_model;        // human predictions: --smplx-model, else $HOI_SMPLX_MODEL, else the mannequin
+  bool methods_given = false;  // --methods on the command line (with --predictions: also those stages)
+  std::string smplx_model;     // human predictions: --smplx-model, else $HOI_SMPLX_MODEL, else the mannequin
   double contact_vertex_threshold_cm = 2.0;
   // Statistics and gates.
   double require_coverage = 0;
@@ -89,7 +89,7 @@ struct Args {
   std::string baseline;
   double tolerance = 0.05;
   std::vector<std::string> compare;
-  std::string symmetry;            // --symmetry FILE
+  std::string symmetry;  // --symmetry FILE
   int bootstrap = 1000;
   bool bootstrap_groups = false;
   std::uint64_t bootstrap_seed = 20250603;
@@ -161,10 +161,9 @@ struct PoseSources {
       return fmt::format("pose: no prediction for sample {} in {} (counts against coverage)", sample,
                          predictions->path.string());
     }
-    return args.mesh_version == 0
-               ? fmt::format("pose: sample {} has no pose of stage '{}'", sample, method)
-               : fmt::format("pose: sample {} has no pose of stage '{}' for object mesh version {}", sample, method,
-                             args.mesh_version);
+    return args.mesh_version == 0 ? fmt::format("pose: sample {} has no pose of stage '{}'", sample, method)
+                                  : fmt::format("pose: sample {} has no pose of stage '{}' for object mesh version {}",
+                                                sample, method, args.mesh_version);
   }
 };
 
@@ -297,7 +296,8 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     HOI_CHECK(!assets.human_mesh.empty(), "sample {}: no human mesh recorded", name);
     data.human = mesh::ReadMesh(st.Resolve(assets.human_mesh));
     data.part_map = part_map;
-    if (const metrics::Symmetry* sym = metrics::FindSymmetry(symmetries, name, job.sample.category)) data.symmetry = *sym;
+    if (const metrics::Symmetry* sym = metrics::FindSymmetry(symmetries, name, job.sample.category))
+      data.symmetry = *sym;
     // Never a run's prediction; with --contact-annotator the latest row of that annotator.
     std::optional<store::ContactParts> annotated;
     if (args.contact_annotator.empty()) {
@@ -309,8 +309,8 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
     if (auto c = annotated) {
       data.contact_parts = c->part_ids;
       if (part_map && !c->part_map_version.empty() && c->part_map_version != part_map->version) {
-        spdlog::warn("sample {}: contacts were annotated with part map '{}', evaluating with '{}'",
-                     name, c->part_map_version, part_map->version);
+        spdlog::warn("sample {}: contacts were annotated with part map '{}', evaluating with '{}'", name,
+                     c->part_map_version, part_map->version);
       }
     }
     std::string mask_error;
@@ -388,8 +388,8 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
       if (reference && !cross_version) {
         ref = reference->object_from_canonical;
       } else if (!reference) {
-        r.errors.push_back(fmt::format("pose: sample {} has no pose of the reference stage '{}'", name,
-                                       args.reference));
+        r.errors.push_back(
+            fmt::format("pose: sample {} has no pose of the reference stage '{}'", name, args.reference));
       }
       metrics::SampleMetrics m = evaluator(pose->mesh_version).Evaluate(pose->object_from_canonical, ref);
       for (const auto& [k, v] : r.values) m.values[k] = v;  // the prediction's own figures
@@ -403,9 +403,10 @@ void EvaluateSample(const store::AnnotationStore& st, SampleJob& job, const Args
         m.values["scale"] = e.scale;
         m.values["translation_cm"] = e.translation_cm;
         m.values["chamfer_cm"] = e.chamfer_cm;
-        m.errors.push_back(fmt::format("rotation: not defined between object mesh versions {} (pose) and {} "
-                                       "(reference); scale, translation and Chamfer compare the posed meshes",
-                                       pose->mesh_version, reference->mesh_version));
+        m.errors.push_back(
+            fmt::format("rotation: not defined between object mesh versions {} (pose) and {} "
+                        "(reference); scale, translation and Chamfer compare the posed meshes",
+                        pose->mesh_version, reference->mesh_version));
       }
       r.values = std::move(m.values);
       for (auto& e : m.errors) {
@@ -562,15 +563,16 @@ int Run(const Args& args) {
   for (const auto& r : store::InterruptedRuns(st)) {
     interrupted.push_back(store::RunToJson(r));
     if (r.tool != "hoi-eval") {
-      spdlog::warn("run {} of {} was interrupted (process {} on {} is gone): its poses may be incomplete", r.id,
-                   r.tool, r.owner_pid, r.owner_host);
+      spdlog::warn("run {} of {} was interrupted (process {} on {} is gone): its poses may be incomplete", r.id, r.tool,
+                   r.owner_pid, r.owner_host);
     }
   }
   // An interrupted evaluation of the same configuration (whatever its --jobs) is taken over and
   // completed; otherwise a run of its own (a finished evaluation is kept as it was).
   std::string run_id;
   if (!args.no_record) {
-    const store::RunStart run = store::ContinueRun(st, "hoi-eval", config, Version(), store::ContinueRuns::kInterrupted);
+    const store::RunStart run =
+        store::ContinueRun(st, "hoi-eval", config, Version(), store::ContinueRuns::kInterrupted);
     run_id = run.id;
     if (run.taken_over) spdlog::warn("hoi-eval: takes over interrupted run {}", run_id);
   }
@@ -634,9 +636,13 @@ int Run(const Args& args) {
   in.summary.category_intervals = args.bootstrap_groups;
   in.summary.compare = comparisons;
   in.summary.pool = pool ? &*pool : nullptr;
-  in.summary_extra = {{"tool", "hoi-eval"}, {"version", Version()}, {"schema_version", st.schema_version()},
-                      {"run_id", run_id}, {"interrupted_runs", interrupted},
-                      {"store", st.path().string()}, {"config", config},
+  in.summary_extra = {{"tool", "hoi-eval"},
+                      {"version", Version()},
+                      {"schema_version", st.schema_version()},
+                      {"run_id", run_id},
+                      {"interrupted_runs", interrupted},
+                      {"store", st.path().string()},
+                      {"config", config},
                       {"definitions", "docs/metrics.md"}};
   in.note = fmt::format(
       "hoikit {}, store schema version {}. Store `{}`, reference stage `{}`, {} samples, squash {}; "
@@ -669,9 +675,8 @@ int Run(const Args& args) {
     recording.get();
     st.FinishRun(run_id, failed_groups == 0 ? "ok" : "ok_with_errors");
   }
-  std::cout << fmt::format("{} samples, {} methods, {} metric groups not computed; wrote {}{}\n",
-                           samples.size(), methods.size(), failed_groups, args.out,
-                           run_id.empty() ? "" : "; run " + run_id);
+  std::cout << fmt::format("{} samples, {} methods, {} metric groups not computed; wrote {}{}\n", samples.size(),
+                           methods.size(), failed_groups, args.out, run_id.empty() ? "" : "; run " + run_id);
 
   // Gates, in the order of their exit statuses' precedence: regressions, then coverage.
   bool regression = false;
@@ -703,7 +708,6 @@ int Run(const Args& args) {
   if (low_coverage) return kExitCoverage;
   return failed_groups == 0 ? 0 : kExitNotComputed;
 }
-
 
 // Options shared by evaluation and `validate`.
 void AddPredictionOptions(CLI::App& app, Args& args) {
@@ -804,7 +808,8 @@ int main(int argc, char** argv) {
                "also report collision_grid_m (paper-compatible 32³ inside-distance grids)");
   app.add_flag("--no-record", args.no_record, "do not record the run and values in the store");
   app.add_option("--chamfer-samples", args.chamfer_samples, "surface samples on the object")->capture_default_str();
-  app.add_option("--human-samples", args.human_samples, "surface samples on the human (collision)")->capture_default_str();
+  app.add_option("--human-samples", args.human_samples, "surface samples on the human (collision)")
+      ->capture_default_str();
   app.add_option("--seed", args.seed, "sampling seed (object: seed, human: seed + 1)")->capture_default_str();
   app.add_option("--symmetry", args.symmetry,
                  "JSON of object symmetries per category or sample ({\"axis\": [x,y,z]} continuous, with \"order\": n "

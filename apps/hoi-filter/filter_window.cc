@@ -47,7 +47,7 @@ constexpr const char* kReviewTask = "filter-review";  // the reviewers' leases
 // Stages whose pose the object screen shows, by preference (of the shown mesh version); `input`
 // is where import-object placed a new reconstruction before hoi-coarse ran.
 std::vector<std::string> ObjectStages() {
-  return {store::kStageCoarse, store::kStageFine,    store::kStageGroundTruth,
+  return {store::kStageCoarse,    store::kStageFine,    store::kStageGroundTruth,
           store::kStageOptimized, store::kStageBlender, store::kStageInput};
 }
 
@@ -95,7 +95,8 @@ FilterWindow::FilterWindow(const FilterOptions& options, QWidget* parent)
   });
   BuildUi();
   BindShortcuts();
-  setWindowTitle(QStringLiteral("hoi-filter — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
+  setWindowTitle(
+      QStringLiteral("hoi-filter — %1 — %2").arg(Q(options_.store.filename().string()), Q(options_.annotator)));
   queue_->Reload();
 }
 
@@ -109,10 +110,9 @@ FilterWindow::~FilterWindow() {
 
 void FilterWindow::BuildUi() {
   // A reviewer's leases are of their own task: reviewing never blocks an annotator.
-  queue_ = gui::MakeDockedQueue(this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator),
-                               options_.lease,
-                               [this](const std::vector<store::Sample>& s) { return StatesOf(s); },
-                               tr("Samples"));
+  queue_ = gui::MakeDockedQueue(
+      this, store_.get(), options_.review ? kReviewTask : kTask, Q(options_.annotator), options_.lease,
+      [this](const std::vector<store::Sample>& s) { return StatesOf(s); }, tr("Samples"));
   connect(queue_, &gui::SampleQueue::sampleOpened, this, [this](const QString& n) { LoadSample(n); });
   connect(queue_, &gui::SampleQueue::message, this, [this](const QString& m) { Status(m); });
   queue_->SetReviewTask(kTask, options_.review);
@@ -410,7 +410,8 @@ bool FilterWindow::OpenFirst() {
   return gui::OpenFirstSample(
       *queue_, options_.review ? tr("no sample has a finished filter result (every step done) to review yet")
                                : tr("the store has no samples (or none assigned to %1): import some with hoi-store "
-                                    "import").arg(Q(options_.annotator)));
+                                    "import")
+                                     .arg(Q(options_.annotator)));
 }
 
 void FilterWindow::ShowScreen(Screen screen) { tabs_->setCurrentIndex(static_cast<int>(screen)); }
@@ -582,10 +583,10 @@ void FilterWindow::UpdateHumanView() {
 void FilterWindow::UpdateObjectViews(const mesh::TriangleMesh* preview) {
   const gui::SampleScene& sc = *scene_;
   if (!preview) full_views_timer_.stop();
-  const mesh::TriangleMesh object =
-      flipped_ ? flipped_->canonical.Transformed(sc.world_from_body * flipped_->ObjectPose())
-      : preview ? preview->Transformed(sc.world_from_body * sc.ObjectPose())
-                : sc.ObjectInWorld(sc.ObjectPose());
+  const mesh::TriangleMesh object = flipped_
+                                        ? flipped_->canonical.Transformed(sc.world_from_body * flipped_->ObjectPose())
+                                    : preview ? preview->Transformed(sc.world_from_body * sc.ObjectPose())
+                                              : sc.ObjectInWorld(sc.ObjectPose());
   const std::vector<cv::Mat> views = render::RenderSixViews(*renderer_, object, options_.six_view_size);
   six_views_->SetImage(render::TileImages(views, 3));
   UpdateMeshVersionLabel();
@@ -612,8 +613,10 @@ void FilterWindow::UpdateMeshVersionLabel() {
                      .arg(shown)
                      .arg(sc.latest_mesh_version)
                      .arg(origin, stage.empty() ? tr("none (canonical frame)") : Q(stage));
-  if (flipped_) text = tr("PREVIOUS VERSION — ") + text;
-  else if (sc.latest_mesh_version >= 2) text += tr(" · new reconstruction (V: show version %1)").arg(shown - 1);
+  if (flipped_)
+    text = tr("PREVIOUS VERSION — ") + text;
+  else if (sc.latest_mesh_version >= 2)
+    text += tr(" · new reconstruction (V: show version %1)").arg(shown - 1);
   mesh_version_label_->setText(text);
   flip_button_->setEnabled(sc.latest_mesh_version >= 2);
 }
@@ -726,7 +729,8 @@ void FilterWindow::AdvanceWhenDone(bool was_done) {
   Status(tr("%1 · %2 has every step done: on to %3").arg(status, finished, queue_->current()));
 }
 
-std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write) {
+std::optional<std::int64_t> FilterWindow::CheckedWrite(store::ResultKind kind,
+                                                       const std::function<std::int64_t()>& write) {
   const std::string n = scene_->sample.name;
   if (options_.review) {
     Status(tr("review mode: nothing is changed; approve (Y) or reject (Ctrl+1…4, Ctrl+E)"));
@@ -802,7 +806,8 @@ void FilterWindow::UndoLastDecision() {
           break;
         }
         if (!store_->RevokeLastTemplate(u.sample, options_.annotator, u.template_id)) {
-          Status(tr("cannot undo the template %1 of %2: another change came first").arg(Q(u.template_path), Q(u.sample)));
+          Status(
+              tr("cannot undo the template %1 of %2: another change came first").arg(Q(u.template_path), Q(u.sample)));
           break;
         }
         const auto now = store_->LatestTemplate(u.sample);
@@ -1080,7 +1085,8 @@ void FilterWindow::LoadTemplates() {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string ext = e.path().extension().string();
-    if (e.is_regular_file() && (ext == ".ply" || ext == ".obj" || ext == ".PLY" || ext == ".OBJ")) files.push_back(e.path());
+    if (e.is_regular_file() && (ext == ".ply" || ext == ".obj" || ext == ".PLY" || ext == ".OBJ"))
+      files.push_back(e.path());
   }
   std::sort(files.begin(), files.end());
   render::OffscreenRenderer thumbs;

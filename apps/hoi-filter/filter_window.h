@@ -44,7 +44,7 @@
 namespace hoi::gui {
 class ReviewPanel;
 class ScenePrefetcher;
-}
+}  // namespace hoi::gui
 
 namespace hoi::filter {
 
@@ -61,9 +61,9 @@ struct FilterOptions {
   // Review mode (a reviewer): walk the finished samples showing the annotator's decisions,
   // mask and contacts, and approve or reject them (gui::ReviewPanel); nothing else is changed.
   bool review = false;
-  int mask_margin = 64;             // canvas pixels beyond each photo border (at least: grown
-                                    // to hold a saved canvas that reaches further)
-  int six_view_size = 200;          // pixels per object view
+  int mask_margin = 64;     // canvas pixels beyond each photo border (at least: grown
+                            // to hold a saved canvas that reaches further)
+  int six_view_size = 200;  // pixels per object view
   // A freshly opened object above this many vertices is first drawn from a decimated copy
   // (prepared in the background), then from the full mesh once the event loop is free. 0: never.
   int six_view_preview_max_vertices = 5000;
@@ -87,15 +87,15 @@ class FilterWindow : public QMainWindow {
   void ShowScreen(Screen screen);
 
   // Actions (also bound to buttons and shortcuts).
-  void Pass();                // decision for the current screen's target (human or object)
+  void Pass();  // decision for the current screen's target (human or object)
   void Delete();
-  void NeedsReconstruction(); // object only
+  void NeedsReconstruction();  // object only
   // Undoes the last decision of this window, whatever it was (pass/delete/needs
   // reconstruction, a mask version, a template assignment, a contact set), in the order they
   // were made; the status bar says what was undone. The undone sample is opened first when
   // another one is on screen (e.g. after the window moved on).
   void UndoLastDecision();
-  void SaveMask();            // new object mask version: the whole canvas with its offset
+  void SaveMask();  // new object mask version: the whole canvas with its offset
   // Mask assist (gui::MaskCanvas, image::AssistMask): marks object/background strokes in
   // seed mode; RunMaskAssist starts GrabCut from the editor's mask, the object box and the marks
   // on a worker thread (false, with a status message, when no sample is open or one is
@@ -166,7 +166,7 @@ class FilterWindow : public QMainWindow {
     bool had_contacts = false;
     std::int64_t template_id = 0;  // kTemplate: the assignment made
     std::string template_path;
-    int mask_version = 0;          // kMask: the version saved
+    int mask_version = 0;  // kMask: the version saved
   };
   void BuildUi();
   void BindShortcuts();
@@ -180,8 +180,8 @@ class FilterWindow : public QMainWindow {
   // the record's id, or nullopt when the annotator kept the other result.
   std::optional<std::int64_t> CheckedWrite(store::ResultKind kind, const std::function<std::int64_t()>& write);
   static constexpr store::ResultKind kCheckedKinds[] = {store::ResultKind::kHumanDecision,
-                                                         store::ResultKind::kObjectDecision,
-                                                         store::ResultKind::kContacts, store::ResultKind::kObjectMask};
+                                                        store::ResultKind::kObjectDecision,
+                                                        store::ResultKind::kContacts, store::ResultKind::kObjectMask};
   std::map<store::ResultKind, std::int64_t> seen_;  // latest record ids when the sample opened
   void UpdateHumanView();
   // The six views of the object (`preview`: a decimated copy of the canonical mesh to draw

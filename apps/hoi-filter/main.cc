@@ -2,13 +2,15 @@
 // The filtering app (Qt). Needs a display (or xvfb-run). Without STORE or --annotator (a start
 // from the desktop menu) it asks for them in dialogs.
 #include <CLI/CLI.hpp>
+
 #include "filter_window.h"
 #include "hoi/core/version.h"
 #include "hoi/gui/app_main.h"
 
 int main(int argc, char** argv) {
-  CLI::App cli{"hoi-filter: check coarse reconstructions (human, object), edit the object mask, assign "
-               "templates and pick the body parts in contact. Every decision is saved to the store at once."};
+  CLI::App cli{
+      "hoi-filter: check coarse reconstructions (human, object), edit the object mask, assign "
+      "templates and pick the body parts in contact. Every decision is saved to the store at once."};
   hoi::filter::FilterOptions options;
   std::string store, templates, part_map;
   int lease_minutes = 10;
@@ -29,7 +31,8 @@ int main(int argc, char** argv) {
                  "further; the whole canvas is saved with each version)")
       ->capture_default_str();
   cli.add_flag("--review", options.review,
-               "review mode: walk the finished samples showing the annotator's decisions, mask and contacts; approve (Y) or reject "
+               "review mode: walk the finished samples showing the annotator's decisions, mask and contacts; approve "
+               "(Y) or reject "
                "with a preset reason (Ctrl+1..4) or a written one (Ctrl+E); a rejected sample goes back to its "
                "annotator's queue with the reason; nothing else is changed");
   cli.set_version_flag("--version", hoi::VersionText("hoi-filter"));

@@ -68,8 +68,12 @@ json AnnotatedContactJson(const std::optional<hoi::store::ContactParts>& c, bool
   if (!c) return nullptr;
   json names = json::array();
   for (const int p : c->part_ids) names.push_back(hoi::body::PartNames().at(p));
-  return {{"id", c->id},           {"parts", names},           {"part_ids", c->part_ids},
-          {"annotator", c->author.annotator}, {"created_at", c->created_at}, {"part_map_version", c->part_map_version},
+  return {{"id", c->id},
+          {"parts", names},
+          {"part_ids", c->part_ids},
+          {"annotator", c->author.annotator},
+          {"created_at", c->created_at},
+          {"part_map_version", c->part_map_version},
           {"usable", usable}};
 }
 
@@ -94,8 +98,8 @@ int main(int argc, char** argv) {
       "ignores them. result.json records the source used and the run's summary (per stage the iterations run, the "
       "first and last iteration's loss terms and seconds; why it stopped). Runs headless."};
   std::string store_path, out_dir, preset = "full", config_file, from_stage = hoi::store::kStageCoarse,
-                          stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,
-                          smplx_model_path, log_level = "info";
+                                   stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,
+                                   smplx_model_path, log_level = "info";
   std::vector<std::string> samples, settings;
   int jobs = 1;
   bool print_config = false, fresh = false;
@@ -154,7 +158,7 @@ int main(int argc, char** argv) {
     HOI_CHECK(jobs >= 1, "--jobs must be >= 1");
     // Execution settings: how fast the work goes, not what it is (kept out of the run's identity).
     const int threads = config["threads"].get<int>() == 0 ? std::max(1, hoi::ResolveThreadCount(0) / jobs)
-                                                           : config["threads"].get<int>();
+                                                          : config["threads"].get<int>();
 
     // SMPL-X model for the human (optional): --smplx-model, else $HOI_SMPLX_MODEL.
     std::optional<hoi::body::SmplxModel> smplx_model;
@@ -194,8 +198,11 @@ int main(int argc, char** argv) {
     // run, whatever --jobs and threads it ran with (store::RunIdentity drops "execution").
     json identity_config = config;
     identity_config.erase("threads");
-    json run_config = {{"optimizer", identity_config}, {"preset", preset}, {"from_stage", from_stage},
-                       {"stage", stage}, {"part_map", part_map ? part_map->version : ""},
+    json run_config = {{"optimizer", identity_config},
+                       {"preset", preset},
+                       {"from_stage", from_stage},
+                       {"stage", stage},
+                       {"part_map", part_map ? part_map->version : ""},
                        {"execution", {{"jobs", jobs}, {"threads", threads}}}};
     config["threads"] = threads;
     if (smplx_model) run_config["smplx_model"] = smplx_model->Fingerprint();  // absent: the h_mesh.obj path
@@ -264,9 +271,10 @@ int main(int argc, char** argv) {
         const std::optional<hoi::store::ContactParts> annotated = st.LatestAnnotatedContactParts(name);
         if (annotated && !annotated->part_ids.empty()) {
           if (!in.part_map) {
-            spdlog::warn("{}: annotated contact parts cannot be used: no part map matching the human mesh ({} "
-                         "vertices; give --part-map or --model)",
-                         name, in.human.NumVertices());
+            spdlog::warn(
+                "{}: annotated contact parts cannot be used: no part map matching the human mesh ({} "
+                "vertices; give --part-map or --model)",
+                name, in.human.NumVertices());
           } else {
             if (!annotated->part_map_version.empty() && annotated->part_map_version != part_map->version)
               spdlog::warn("{}: contacts were annotated with part map '{}', optimizing with '{}'", name,
@@ -289,10 +297,12 @@ int main(int argc, char** argv) {
         hoi::WriteFileAtomic(dir / "losses.csv", LossesCsv(r.losses));
         json parts = json::array();
         for (const int p : r.contact_parts) parts.push_back(hoi::body::PartNames()[p]);
-        hoi::WriteJsonFile(dir / "contact_parts.json",
-                           {{"sample", name}, {"run_id", run_id}, {"parts", parts}, {"part_ids", r.contact_parts},
-                            {"part_map_version", in.part_map ? part_map->version : ""},
-                            {"contact_vertices", r.contact_vertices.size()}});
+        hoi::WriteJsonFile(dir / "contact_parts.json", {{"sample", name},
+                                                        {"run_id", run_id},
+                                                        {"parts", parts},
+                                                        {"part_ids", r.contact_parts},
+                                                        {"part_map_version", in.part_map ? part_map->version : ""},
+                                                        {"contact_vertices", r.contact_vertices.size()}});
         hoi::mesh::WriteMesh(dir / "object_optimized.obj", canonical.Transformed(pose));
         if (smplx_model) {
           // The corrected body (body frame) and its parameters; the input ones when not learned.
@@ -300,9 +310,12 @@ int main(int argc, char** argv) {
           hoi::mesh::WriteMesh(dir / "human_optimized.obj", smplx_model->PosedMesh(corrected));
           json correction = json::array();
           for (Eigen::Index j = 0; j < r.body_pose_correction.rows(); ++j)
-            correction.push_back({r.body_pose_correction(j, 0), r.body_pose_correction(j, 1), r.body_pose_correction(j, 2)});
+            correction.push_back(
+                {r.body_pose_correction(j, 0), r.body_pose_correction(j, 1), r.body_pose_correction(j, 2)});
           hoi::WriteJsonFile(dir / "body_pose.json",
-                             {{"sample", name}, {"run_id", run_id}, {"model_fingerprint", smplx_model->Fingerprint()},
+                             {{"sample", name},
+                              {"run_id", run_id},
+                              {"model_fingerprint", smplx_model->Fingerprint()},
                               {"learned", r.body_params.has_value()},
                               {"parameters", hoi::body::ParamsToJson(corrected, cam_trans)},
                               {"initial_parameters", hoi::body::ParamsToJson(body_params, cam_trans)},

@@ -2,12 +2,11 @@
 // Exit codes: 0 ok, 1 error, 2 usage error, 3 import / import-object finished but some samples failed,
 // 4 verify found problems.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -24,8 +23,8 @@
 #include "hoi/store/predictions.h"
 #include "hoi/store/reconstruction_io.h"
 #include "hoi/store/runs.h"
-#include "hoi/store/store_copy.h"
 #include "hoi/store/stats.h"
+#include "hoi/store/store_copy.h"
 #include "hoi/store/team.h"
 
 namespace {
@@ -47,8 +46,9 @@ struct FilterFlags {
 
   void Add(CLI::App* cmd) {
     cmd->add_option("--category", category, "Only samples of this category");
-    cmd->add_option("--stage", stage, "Only samples with a pose of this stage (coarse, blender, fine, optimized, "
-                                      "ground_truth, ...)");
+    cmd->add_option("--stage", stage,
+                    "Only samples with a pose of this stage (coarse, blender, fine, optimized, "
+                    "ground_truth, ...)");
     cmd->add_option("--no-stage", no_stage, "Only samples without a pose of this stage");
     cmd->add_option("--decision", decision, "Only samples whose latest decision is this")
         ->check(CLI::IsMember({"pass", "delete", "needs_reconstruction"}));
@@ -103,7 +103,8 @@ void PrintStatusText(const hoi::store::StoreStatus& st, const AnnotationStore& s
 
 // Writes DIR/<name>.json and DIR/<name>.md (each atomically), creating DIR; throws naming DIR
 // when it cannot be made.
-void WriteReport(const fs::path& dir, const std::string& name, const nlohmann::json& json, const std::string& markdown) {
+void WriteReport(const fs::path& dir, const std::string& name, const nlohmann::json& json,
+                 const std::string& markdown) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   HOI_CHECK(fs::is_directory(dir), "--out {}: cannot create the folder ({})", dir.string(),
@@ -146,15 +147,16 @@ int RunCoarse(const std::string& store_path, const std::vector<std::string>& sam
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hoi-store: the hoikit annotation store — an SQLite file (.hoidb) or a PostgreSQL database "
-               "(postgresql://user@host:port/dbname, or postgresql:///dbname?host=/socket/dir; the database must "
-               "exist: createdb): create it, import and export dataset folders (Open3DHOI layout), list and "
-               "inspect samples, copy a store between backends.\n"
-               "Exit codes: 0 ok, 1 error, 2 usage error, 3 import or import-object done but some samples failed "
-               "(import-object --coarse: or hoi-coarse failed for some), 4 verify found problems, 5 merge done but some "
-               "rows conflicted (listed on stderr and in the report).\n"
-               "list, status, show and verify open the store read-only: they never create or migrate it, and refuse "
-               "a file that is not a hoikit store."};
+  CLI::App app{
+      "hoi-store: the hoikit annotation store — an SQLite file (.hoidb) or a PostgreSQL database "
+      "(postgresql://user@host:port/dbname, or postgresql:///dbname?host=/socket/dir; the database must "
+      "exist: createdb): create it, import and export dataset folders (Open3DHOI layout), list and "
+      "inspect samples, copy a store between backends.\n"
+      "Exit codes: 0 ok, 1 error, 2 usage error, 3 import or import-object done but some samples failed "
+      "(import-object --coarse: or hoi-coarse failed for some), 4 verify found problems, 5 merge done but some "
+      "rows conflicted (listed on stderr and in the report).\n"
+      "list, status, show and verify open the store read-only: they never create or migrate it, and refuse "
+      "a file that is not a hoikit store."};
   app.require_subcommand(1);
   app.set_version_flag("--version", hoi::VersionText("hoi-store"));
   std::string log_level = "warn";
@@ -173,17 +175,20 @@ int main(int argc, char** argv) {
 
   auto* init = app.add_subcommand("init", "Create a store (no-op when it exists and is valid; migrates an old one)");
   init->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
-  init->add_option("--dataset-root", dataset_root, "Folder that asset paths are relative to (else set on first import)");
+  init->add_option("--dataset-root", dataset_root,
+                   "Folder that asset paths are relative to (else set on first import)");
 
   auto* import = app.add_subcommand(
       "import",
       "Import sample folders (<category>/<sample>/..., <sample>/..., or DATASET_DIR itself a sample). The store "
       "keeps a copy of every file of a sample (content-addressed, SHA-256; the tools never read DATASET_DIR "
-      "afterwards). Each sample imports whole or not at all; failures are listed as FILE: REASON on stderr (exit code 3); re-import skips "
+      "afterwards). Each sample imports whole or not at all; failures are listed as FILE: REASON on stderr (exit code "
+      "3); re-import skips "
       "samples already present with the same files (recognised by each file's path, size and modification time "
       "recorded at import, without reading them; --rehash reads and compares everything). Prints a JSON report "
       "on stdout.");
-  import->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL; must exist (hoi-store init)")->required();
+  import->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL; must exist (hoi-store init)")
+      ->required();
   import->add_option("DATASET_DIR", dataset_dir, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   import->add_option("--default-category", default_category, "Category of samples outside a category folder")
       ->capture_default_str();
@@ -197,12 +202,14 @@ int main(int argc, char** argv) {
                    "reading them)");
   double max_file_mb = hoi::store::kDefaultMaxFileBytes / 1e6;
   std::int64_t max_image_pixels = hoi::image::kMaxImagePixels;
-  import->add_option("--max-file-mb", max_file_mb,
-                     "Refuse (per sample) any file of a sample larger than this many MB (10^6 bytes)")
+  import
+      ->add_option("--max-file-mb", max_file_mb,
+                   "Refuse (per sample) any file of a sample larger than this many MB (10^6 bytes)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  import->add_option("--max-image-pixels", max_image_pixels,
-                     "Refuse (per sample, before decoding) an image whose header declares more pixels than this")
+  import
+      ->add_option("--max-image-pixels", max_image_pixels,
+                   "Refuse (per sample, before decoding) an image whose header declares more pixels than this")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   import->footer(fmt::format(
@@ -279,17 +286,19 @@ int main(int argc, char** argv) {
   import_predictions->add_option("--stage", pred_stage, "Stage name for the poses, e.g. phosa")->required();
   import_predictions->add_option("--frame", pred_frame, "Frame of a posed-mesh folder: body or camera")
       ->capture_default_str();
-  import_predictions->add_option("--max-registration-rms-mm", pred_max_rms_mm,
-                                 "Refuse a posed mesh whose registration residual exceeds this")
+  import_predictions
+      ->add_option("--max-registration-rms-mm", pred_max_rms_mm,
+                   "Refuse a posed mesh whose registration residual exceeds this")
       ->capture_default_str();
 
   auto* list = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
   list->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
   list->add_flag("--json", json_output, "Print a JSON array of {name, category, sample_id}");
-  list->add_flag("--runs", list_runs,
-                 "List the runs instead (oldest first: id, tool, status, hoikit version, start, end, owner process); "
-                 "status 'interrupted' for a run still marked running whose process on this host is gone; with "
-                 "--json an array of {id, tool, version, status, started_at, finished_at, owner_host, owner_pid, config}");
+  list->add_flag(
+      "--runs", list_runs,
+      "List the runs instead (oldest first: id, tool, status, hoikit version, start, end, owner process); "
+      "status 'interrupted' for a run still marked running whose process on this host is gone; with "
+      "--json an array of {id, tool, version, status, started_at, finished_at, owner_host, owner_pid, config}");
   filter.Add(list);
 
   auto* status = app.add_subcommand(
@@ -319,8 +328,7 @@ int main(int argc, char** argv) {
       "audit log — so both dump the same content. DST is created when absent and must hold no records; SRC is "
       "read from one snapshot (it may be in use). Prints rows per table as JSON.");
   copy->add_option("SRC", store_path, "Source store: a .hoidb file or a postgresql:// URL")->required();
-  copy->add_option("DST", copy_to, "Destination store: a new .hoidb file or an empty PostgreSQL database")
-      ->required();
+  copy->add_option("DST", copy_to, "Destination store: a new .hoidb file or an empty PostgreSQL database")->required();
 
   std::vector<std::string> merge_sources;
   auto* merge = app.add_subcommand(
@@ -426,8 +434,8 @@ int main(int argc, char** argv) {
       options.max_file_bytes = static_cast<std::uint64_t>(max_file_mb * 1e6);
       options.max_image_pixels = max_image_pixels;
       options.rehash = rehash;
-      const auto report = hoi::store::ImportDataset(store, dataset_dir, options,
-                                                    progress ? hoi::StderrProgress("import", true) : hoi::ProgressCallback{});
+      const auto report = hoi::store::ImportDataset(
+          store, dataset_dir, options, progress ? hoi::StderrProgress("import", true) : hoi::ProgressCallback{});
       nlohmann::json failed = nlohmann::json::array();
       for (const auto& f : report.failed) {
         std::cerr << f.file << ": " << f.reason << " (sample " << f.sample << ")\n";
@@ -469,7 +477,9 @@ int main(int argc, char** argv) {
       std::vector<std::string> names;
       for (const auto& r : report.imported) {
         names.push_back(r.sample);
-        imported.push_back({{"sample", r.sample}, {"version", r.version}, {"file", r.file},
+        imported.push_back({{"sample", r.sample},
+                            {"version", r.version},
+                            {"file", r.file},
                             {"placed_on", {{"version", r.previous_version}, {"stage", r.previous_stage}}},
                             {"registration_rms_m", r.registration_rms_m},
                             {"input_pose", hoi::store::Sim3ToJson(r.input_pose)}});
@@ -492,9 +502,10 @@ int main(int argc, char** argv) {
       options.mesh_frame = hoi::store::ParsePredictionFrame(pred_frame, "--frame");
       options.max_registration_rms_m = pred_max_rms_mm / 1000;
       const auto predictions = hoi::store::ReadPredictions(store, dataset_dir, options);
-      const std::string run = store.BeginRun("hoi-store", {{"command", "import-predictions"}, {"path", dataset_dir},
-                                                           {"stage", pred_stage}, {"frame", pred_frame}},
-                                             hoi::Version());
+      const std::string run = store.BeginRun(
+          "hoi-store",
+          {{"command", "import-predictions"}, {"path", dataset_dir}, {"stage", pred_stage}, {"frame", pred_frame}},
+          hoi::Version());
       hoi::store::PredictionImport kept;
       try {
         kept = hoi::store::ImportPredictions(store, predictions, pred_stage, hoi::store::Author::Run(run));
@@ -532,9 +543,11 @@ int main(int argc, char** argv) {
       options.overlap = assign_overlap;
       options.seed = assign_seed;
       const auto r = hoi::store::AssignSamples(store, options, "hoi-store assign");
-      fmt::print("{}\n", nlohmann::json{{"batch", r.batch}, {"samples", r.samples}, {"doubly", r.doubly},
-                                        {"per_annotator", r.per_annotator}}
-                             .dump(2));
+      fmt::print(
+          "{}\n",
+          nlohmann::json{
+              {"batch", r.batch}, {"samples", r.samples}, {"doubly", r.doubly}, {"per_annotator", r.per_annotator}}
+              .dump(2));
       return kExitOk;
     }
     hoi::store::OpenOptions read_only = open;
@@ -564,8 +577,8 @@ int main(int argc, char** argv) {
         std::cerr << p.file << ": " << p.reason << (p.sample.empty() ? "" : " (sample " + p.sample + ")") << "\n";
         out.push_back({{"sample", p.sample}, {"file", p.file}, {"reason", p.reason}});
       }
-      fmt::print("{}\n", nlohmann::json{{"store", store.path().string()}, {"ok", problems.empty()}, {"problems", out}}
-                             .dump(2));
+      fmt::print("{}\n",
+                 nlohmann::json{{"store", store.path().string()}, {"ok", problems.empty()}, {"problems", out}}.dump(2));
       return problems.empty() ? kExitOk : kExitVerifyFailed;
     }
     if (*list) {
@@ -586,7 +599,8 @@ int main(int argc, char** argv) {
       const auto samples = store.ListSamples(filter.Filter());
       if (json_output) {
         nlohmann::json j = nlohmann::json::array();
-        for (const auto& s : samples) j.push_back({{"name", s.name}, {"category", s.category}, {"sample_id", s.sample_id}});
+        for (const auto& s : samples)
+          j.push_back({{"name", s.name}, {"category", s.category}, {"sample_id", s.sample_id}});
         fmt::print("{}\n", j.dump(2));
       } else {
         for (const auto& s : samples) fmt::print("{}\n", s.name);
@@ -603,7 +617,8 @@ int main(int argc, char** argv) {
         j["schema_version"] = store.schema_version();
         j["hoikit_version"] = hoi::Version();
         j["interrupted_runs"] = nlohmann::json::array();
-        for (const auto& r : hoi::store::InterruptedRuns(store)) j["interrupted_runs"].push_back(hoi::store::RunToJson(r));
+        for (const auto& r : hoi::store::InterruptedRuns(store))
+          j["interrupted_runs"].push_back(hoi::store::RunToJson(r));
         for (const char* task : {hoi::store::kTaskFilter, hoi::store::kTaskAlign})
           j["review_states"][task] = hoi::store::ReviewCounts(store, task);
         fmt::print("{}\n", j.dump(2));
@@ -618,9 +633,10 @@ int main(int argc, char** argv) {
       create.create = true;
       auto dst = AnnotationStore::Open(copy_to, create);
       const hoi::store::CopyReport r = hoi::store::CopyStore(src, dst);
-      fmt::print("{}\n", nlohmann::json{{"from", src.path().string()}, {"to", dst.path().string()},
-                                        {"rows", r.total}, {"tables", r.rows}}
-                             .dump(2));
+      fmt::print("{}\n",
+                 nlohmann::json{
+                     {"from", src.path().string()}, {"to", dst.path().string()}, {"rows", r.total}, {"tables", r.rows}}
+                     .dump(2));
       return kExitOk;
     }
     if (*merge) {
@@ -632,13 +648,16 @@ int main(int argc, char** argv) {
         const hoi::store::MergeReport r = hoi::store::MergeStore(dst, src);
         nlohmann::json c = nlohmann::json::array();
         for (const auto& x : r.conflicts) {
-          std::cerr << "hoi-store merge: conflict in " << src.path().string() << ": " << x.table << " " << x.key
-                    << ": " << x.reason << "\n";
+          std::cerr << "hoi-store merge: conflict in " << src.path().string() << ": " << x.table << " " << x.key << ": "
+                    << x.reason << "\n";
           c.push_back({{"table", x.table}, {"key", x.key}, {"reason", x.reason}});
         }
         conflicts += r.conflicts.size();
-        out.push_back({{"source", src.path().string()}, {"added", r.added}, {"unchanged", r.unchanged},
-                       {"revoked", r.revoked}, {"conflicts", c}});
+        out.push_back({{"source", src.path().string()},
+                       {"added", r.added},
+                       {"unchanged", r.unchanged},
+                       {"revoked", r.revoked},
+                       {"conflicts", c}});
       }
       fmt::print("{}\n", nlohmann::json{{"store", dst.path().string()}, {"sources", out}}.dump(2));
       return conflicts == 0 ? kExitOk : kExitMergeConflicts;

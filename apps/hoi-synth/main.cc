@@ -1,7 +1,6 @@
 // hoi-synth: synthetic HOI samples in the Open3DHOI dataset layout, with ground truth; and
 // overlays of meshes on a sample's photo.
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -51,8 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", jobs, "samples generated in parallel (0 = all cores)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
 
-  CLI::App* overlay = app.add_subcommand(
-      "overlay", "draw body-frame meshes (h_mesh.obj frame) over a sample's photo with its camera");
+  CLI::App* overlay =
+      app.add_subcommand("overlay", "draw body-frame meshes (h_mesh.obj frame) over a sample's photo with its camera");
   std::string sample_dir, overlay_out;
   std::vector<std::string> meshes, colors, labels;
   overlay->add_option("sample", sample_dir, "sample folder (image.jpg, calibration.json, smplx_parameters.json)")

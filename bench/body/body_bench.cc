@@ -146,8 +146,8 @@ void BM_ForwardAndPoseGradient(benchmark::State& state) {
     const auto d = grad.Compute(params, out, g, opt);
     benchmark::DoNotOptimize(d.data());
   }
-  state.SetLabel(std::to_string(m.NumVertices()) + " vertices, " +
-                 (opt.pose_blend_shapes ? "with" : "without") + " pose blend shapes");
+  state.SetLabel(std::to_string(m.NumVertices()) + " vertices, " + (opt.pose_blend_shapes ? "with" : "without") +
+                 " pose blend shapes");
 }
 BENCHMARK(BM_ForwardAndPoseGradient)->Args({1, 1})->Args({1, 0})->Args({0, 1})->Unit(benchmark::kMicrosecond);
 

@@ -3,10 +3,10 @@
 // render of human + object. Run: build/.../bench/camera/bench_camera [--benchmark_filter=...]
 
 #include <benchmark/benchmark.h>
-#include <opencv2/imgproc.hpp>
 
 #include <cstdio>
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/camera/rasterizer.h"
@@ -27,7 +27,7 @@ struct Sheep {
 };
 
 const Sheep* LoadSheep() {
-  static const Sheep* sheep = [] () -> const Sheep* {
+  static const Sheep* sheep = []() -> const Sheep* {
     const fs::path dir = fs::path(HOI_TESTDATA_DIR) / "open3dhoi/sheep";
     if (!fs::exists(dir / "obj_annot1.obj")) return nullptr;
     auto* s = new Sheep;
@@ -64,8 +64,13 @@ void RasterizeObject(benchmark::State& state) {
   state.SetLabel(std::to_string(cam.width) + "x" + std::to_string(cam.height));
 }
 // Args: long side (px), threads (0 = all cores).
-BENCHMARK(RasterizeObject)->Args({800, 1})->Args({800, 0})->Args({2048, 1})->Args({2048, 0})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(RasterizeObject)
+    ->Args({800, 1})
+    ->Args({800, 0})
+    ->Args({2048, 1})
+    ->Args({2048, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void RasterizeHumanAndObject(benchmark::State& state) {
   const Sheep* s = LoadSheep();

@@ -33,8 +33,10 @@ Points Queries(const hoi::mesh::TriangleMesh& m) {
   const Eigen::Vector3d lo = m.vertices.colwise().minCoeff(), hi = m.vertices.colwise().maxCoeff();
   const Eigen::Vector3d c = 0.5 * (lo + hi), h = 0.6 * (hi - lo);
   Points q(10000, 3);
-  for (int i = 0; i < 5000; ++i) q.row(i) = s.points.row(i) + Eigen::RowVector3d(u() - 0.5, u() - 0.5, u() - 0.5) * 0.04;
-  for (int i = 5000; i < 10000; ++i) q.row(i) << c.x() + (2 * u() - 1) * h.x(), c.y() + (2 * u() - 1) * h.y(), c.z() + (2 * u() - 1) * h.z();
+  for (int i = 0; i < 5000; ++i)
+    q.row(i) = s.points.row(i) + Eigen::RowVector3d(u() - 0.5, u() - 0.5, u() - 0.5) * 0.04;
+  for (int i = 5000; i < 10000; ++i)
+    q.row(i) << c.x() + (2 * u() - 1) * h.x(), c.y() + (2 * u() - 1) * h.y(), c.z() + (2 * u() - 1) * h.z();
   return q;
 }
 

@@ -22,14 +22,12 @@
 //                      autosave does at most every 500 ms.
 // Benchmarks on the sheep are skipped with a message when the shared test data is absent.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <QApplication>
 #include <QCoreApplication>
 #include <QElapsedTimer>
 #include <QMetaObject>
-
-#include <unistd.h>
-
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -50,9 +48,7 @@ namespace fs = std::filesystem;
 using hoi::align::AlignOptions;
 using hoi::align::AlignWindow;
 
-fs::path BenchRoot() {
-  return fs::temp_directory_path() / ("hoi_align_bench_" + std::to_string(::getpid()));
-}
+fs::path BenchRoot() { return fs::temp_directory_path() / ("hoi_align_bench_" + std::to_string(::getpid())); }
 
 struct Sample {
   std::string skip;  // non-empty: why the sample is unavailable
@@ -171,7 +167,7 @@ void AlignKeyStep(benchmark::State& state) {
   int i = 0;
   for (auto _ : state) {
     w->Step(AlignWindow::Op::kTranslate, 0, (i++ % 2) ? -1 : +1, false);  // ±1 cm in x
-    w->FlushUpdates();  // deferred part and the pending draft write
+    w->FlushUpdates();                                                    // deferred part and the pending draft write
     sums.Add(*w);
     QElapsedTimer paint;
     paint.start();
@@ -233,8 +229,8 @@ void NovelViews(benchmark::State& state) {
   if (!s.skip.empty()) return state.SkipWithError(s.skip.c_str());
   auto w = OpenWindow(s);  // for the sample's novel-view cameras
   if (!w) return state.SkipWithError("could not open the sample");
-  const hoi::gui::SampleScene sc = hoi::gui::LoadSampleScene(
-      w->store(), w->current_sample().toStdString(), {hoi::store::kStageCoarse});
+  const hoi::gui::SampleScene sc =
+      hoi::gui::LoadSampleScene(w->store(), w->current_sample().toStdString(), {hoi::store::kStageCoarse});
   // The same meshes, cameras and renderer calls as the app.
   // range(1) = 1: the meshes decimated as the app does (AlignOptions::novel_view_max_vertices);
   // 0: the full meshes (as before the decimation).
@@ -247,8 +243,8 @@ void NovelViews(benchmark::State& state) {
   const hoi::mesh::TriangleMesh human = decimated(sc.human), object = decimated(sc.object_canonical);
   r.AddMesh(human, {225, 170, 120});
   r.AddMesh(object, {90, 200, 230});
-  state.SetLabel(std::string(Label(static_cast<int>(state.range(0)))) + (max_vertices ? " decimated" : " full") +
-                 " (" + std::to_string(human.NumFaces() + object.NumFaces()) + " faces)");
+  state.SetLabel(std::string(Label(static_cast<int>(state.range(0)))) + (max_vertices ? " decimated" : " full") + " (" +
+                 std::to_string(human.NumFaces() + object.NumFaces()) + " faces)");
   hoi::geometry::Sim3 pose = w->pose();
   int i = 0;
   for (auto _ : state) {
@@ -271,10 +267,33 @@ void AutosaveWrite(benchmark::State& state) {
   }
 }
 
-BENCHMARK(AlignKeyStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
-BENCHMARK(AlignImmediateStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
-BENCHMARK(AlignKeyRepeat10)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
-BENCHMARK(NovelViews)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(AlignKeyStep)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+BENCHMARK(AlignImmediateStep)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+BENCHMARK(AlignKeyRepeat10)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+BENCHMARK(NovelViews)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 BENCHMARK(AutosaveWrite)->Unit(benchmark::kMillisecond)->MinTime(1.0)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace

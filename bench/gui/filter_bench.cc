@@ -19,30 +19,28 @@
 //   render, SetContactParts, repaint) and a mask save (the whole 928×554 canvas as PNG, lease
 //   renewal, AddMaskVersion) and its undo (revoke + reload of the editor).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <QApplication>
-#include <QStandardPaths>
-#include <unistd.h>
 #include <QMouseEvent>
+#include <QStandardPaths>
 #include <QtTest/QtTest>
-
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <filesystem>
 #include <memory>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "filter_window.h"
 #include "hoi/body/part_map.h"
 #include "hoi/core/log.h"
-#include "hoi/store/dataset_io.h"
 #include "hoi/gui/mask_canvas.h"
 #include "hoi/gui/part_picker.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/render/offscreen_renderer.h"
+#include "hoi/store/dataset_io.h"
 
 namespace {
 
@@ -162,8 +160,8 @@ void SixViews(benchmark::State& state) {
     const std::vector<cv::Mat> views = hoi::render::RenderSixViews(renderer, object, size);
     benchmark::DoNotOptimize(hoi::render::TileImages(views, 3).data);
   }
-  state.SetLabel(std::string(HaveSheep() ? "sheep object" : "icosphere") + ", " +
-                 std::to_string(object.NumVertices()) + " vertices");
+  state.SetLabel(std::string(HaveSheep() ? "sheep object" : "icosphere") + ", " + std::to_string(object.NumVertices()) +
+                 " vertices");
 }
 // 200 px is hoi-filter's default (FilterOptions::six_view_size).
 BENCHMARK(SixViews)->Arg(160)->Arg(200)->Arg(320)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -299,8 +297,8 @@ std::unique_ptr<App> MakeApp() {
     return app;
   }
   static int counter = 0;
-  app->dir = fs::temp_directory_path() / ("hoi_filter_bench_" + std::to_string(getpid()) + "_" +
-                                          std::to_string(counter++));
+  app->dir =
+      fs::temp_directory_path() / ("hoi_filter_bench_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
   fs::remove_all(app->dir);
   fs::create_directories(app->dir);
   const fs::path store = app->dir / "bench.hoidb";
@@ -387,7 +385,7 @@ BENCHMARK(AppMaskSaveAndUndo)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Us
 }  // namespace
 
 int main(int argc, char** argv) {
-  QApplication app(argc, argv);  // takes Qt's own options (-platform …)
+  QApplication app(argc, argv);              // takes Qt's own options (-platform …)
   QStandardPaths::setTestModeEnabled(true);  // the app windows' settings stay out of the user's
   hoi::InitLogging("error");
   benchmark::Initialize(&argc, argv);

@@ -3,9 +3,9 @@
 // runs it; by GrabCut iterations. Run: build/.../bench/image/bench_image [--benchmark_filter=...]
 
 #include <benchmark/benchmark.h>
-#include <opencv2/imgproc.hpp>
 
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/image/image.h"
 #include "hoi/image/mask_assist.h"

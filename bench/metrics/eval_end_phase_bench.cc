@@ -11,6 +11,7 @@
 // The "old" steps are the old code paths composed from the same public functions.
 
 #include <fmt/format.h>
+#include <sqlite3.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -28,8 +29,6 @@
 #include "hoi/metrics/report.h"
 #include "hoi/metrics/sample_evaluator.h"
 #include "hoi/store/annotation_store.h"
-
-#include <sqlite3.h>
 
 namespace {
 
@@ -49,11 +48,16 @@ Options Parse(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     const std::string v = argv[i + 1];
-    if (k == "--samples") o.samples = std::stoi(v);
-    else if (k == "--methods") o.methods = std::stoi(v);
-    else if (k == "--categories") o.categories = std::stoi(v);
-    else if (k == "--prior-runs") o.prior_runs = std::stoi(v);
-    else if (k == "--new-only") o.new_only = std::stoi(v) != 0;
+    if (k == "--samples")
+      o.samples = std::stoi(v);
+    else if (k == "--methods")
+      o.methods = std::stoi(v);
+    else if (k == "--categories")
+      o.categories = std::stoi(v);
+    else if (k == "--prior-runs")
+      o.prior_runs = std::stoi(v);
+    else if (k == "--new-only")
+      o.new_only = std::stoi(v) != 0;
     else {
       std::cerr << "unknown option " << k << "\n";
       std::exit(1);
@@ -104,7 +108,8 @@ Timings OldEndPhase(store::AnnotationStore& st, const std::vector<metrics::EvalR
   }
   for (const auto& [name, j] : per_sample) {
     std::string file = name;
-    for (char& c : file) if (c == '/') c = '_';
+    for (char& c : file)
+      if (c == '/') c = '_';
     WriteJsonFile(out / "samples" / (file + ".json"), {{"sample", name}, {"records", j}});  // fsync each
   }
   WriteJsonFile(out / "samples.json", all);
@@ -156,7 +161,7 @@ Timings NewEndPhase(store::AnnotationStore& st, const std::vector<metrics::EvalR
   recording.get();
   st.FinishRun(run);
   const auto t3 = Clock::now();
-  t.files = Seconds(t0, t2);  // files and summaries together (one call), while recording
+  t.files = Seconds(t0, t2);           // files and summaries together (one call), while recording
   t.record = Seconds(t0, t_recorded);  // overlaps the files
   t.total = Seconds(t0, t3);
   return t;
@@ -197,8 +202,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> methods;
   for (int m = 0; m < o.methods; ++m) methods.push_back(fmt::format("method{}", m));
   const std::size_t values = records.size() * metrics::MetricNames().size();
-  std::cout << fmt::format("{} samples × {} methods × {} categories: {} records, {} metric values per run\n",
-                           o.samples, o.methods, o.categories, records.size(), values);
+  std::cout << fmt::format("{} samples × {} methods × {} categories: {} records, {} metric values per run\n", o.samples,
+                           o.methods, o.categories, records.size(), values);
 
   // Two stores of the same content: one for each way, so neither inherits the other's rows.
   auto make_store = [&](const std::string& tag, bool fill_prior_batched) {
@@ -223,8 +228,10 @@ int main(int argc, char** argv) {
   if (o.new_only) {
     auto st = make_store("new", true);
     const Timings b = NewEndPhase(st, records, methods, tmp.path() / "new_out");
-    std::cout << fmt::format("end phase (current way only): files + summaries + reports {:.3f} s, recording {:.3f} s, "
-                             "total {:.3f} s\n", b.files, b.record, b.total);
+    std::cout << fmt::format(
+        "end phase (current way only): files + summaries + reports {:.3f} s, recording {:.3f} s, "
+        "total {:.3f} s\n",
+        b.files, b.record, b.total);
     const auto s0 = Clock::now();
     const metrics::Summaries sum = metrics::SummarizeAll(records, {});
     (void)sum;
@@ -233,10 +240,11 @@ int main(int argc, char** argv) {
   }
   auto old_store = make_store("old", false);
   auto new_store = make_store("new", true);
-  std::cout << fmt::format("stores built in {:.1f} s ({} earlier runs each); old store: {} metric rows, {} audit rows; "
-                           "new store: {} metric rows, {} audit rows\n",
-                           Seconds(ts, Clock::now()), o.prior_runs, Count(old_store, "metrics"),
-                           Count(old_store, "audit_log"), Count(new_store, "metrics"), Count(new_store, "audit_log"));
+  std::cout << fmt::format(
+      "stores built in {:.1f} s ({} earlier runs each); old store: {} metric rows, {} audit rows; "
+      "new store: {} metric rows, {} audit rows\n",
+      Seconds(ts, Clock::now()), o.prior_runs, Count(old_store, "metrics"), Count(old_store, "audit_log"),
+      Count(new_store, "metrics"), Count(new_store, "audit_log"));
 
   const Timings a = OldEndPhase(old_store, records, methods, tmp.path() / "old_out");
   const Timings b = NewEndPhase(new_store, records, methods, tmp.path() / "new_out");

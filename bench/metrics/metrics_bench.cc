@@ -45,8 +45,8 @@ const Fixture& Sheep() {
     f.coarse.translation = coarse.VertexCentroid() - f.data.object_canonical.VertexCentroid();
     f.data.human_mask = image::ReadMask(dir / "person_mask.png");
     f.data.object_mask = image::ReadMask(dir / "object_mask.png");
-    camera::PinholeCamera cam = camera::CameraFromCalibration(
-        dir / "calibration.json", dir / "extrinsic.json", f.data.human_mask.cols, f.data.human_mask.rows);
+    camera::PinholeCamera cam = camera::CameraFromCalibration(dir / "calibration.json", dir / "extrinsic.json",
+                                                              f.data.human_mask.cols, f.data.human_mask.rows);
     cam.cam_from_world_translation +=
         cam.cam_from_world_rotation * body::CamTranslation(ReadJsonFile(dir / "smplx_parameters.json"));
     f.data.camera = cam;
@@ -65,10 +65,10 @@ const Fixture& Sheep() {
   return f;
 }
 
-#define REQUIRE_SHEEP(state)                                         \
-  if (!Sheep().ok) {                                                 \
+#define REQUIRE_SHEEP(state)                                          \
+  if (!Sheep().ok) {                                                  \
     state.SkipWithError("shared test data (open3dhoi/sheep) absent"); \
-    return;                                                          \
+    return;                                                           \
   }
 
 // Per-sample setup: Size, 10,000 + 10,000 surface samples, two BVHs, the human silhouette.
@@ -131,7 +131,8 @@ BENCHMARK(BM_Collision)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->MeasureP
 void BM_IntersectMeshes(benchmark::State& state) {
   REQUIRE_SHEEP(state);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(metrics::IntersectMeshes(Sheep().data.object_canonical, Sheep().data.human).intersecting_pairs);
+    benchmark::DoNotOptimize(
+        metrics::IntersectMeshes(Sheep().data.object_canonical, Sheep().data.human).intersecting_pairs);
   }
 }
 BENCHMARK(BM_IntersectMeshes)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
@@ -143,24 +144,40 @@ void BM_ObjectSilhouette(benchmark::State& state) {
 }
 BENCHMARK(BM_ObjectSilhouette)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
-
 // Pieces of the per-sample setup.
 void BM_SetupPieces(benchmark::State& state) {
   REQUIRE_SHEEP(state);
   const auto& d = Sheep().data;
   for (auto _ : state) {
     switch (state.range(0)) {
-      case 0: benchmark::DoNotOptimize(metrics::ObjectSize(d.object_canonical)); break;
-      case 1: benchmark::DoNotOptimize(mesh::SampleSurface(d.object_canonical, 10000, 1).points.data()); break;
-      case 2: { geometry::MeshQuery q(d.object_canonical.vertices, d.object_canonical.faces); benchmark::DoNotOptimize(&q); } break;
-      case 3: { geometry::MeshQuery q(d.human.vertices, d.human.faces); benchmark::DoNotOptimize(&q); } break;
-      case 4: benchmark::DoNotOptimize(metrics::FindHoles(d.human).size()); break;
-      case 5: benchmark::DoNotOptimize(metrics::Silhouette(*d.camera, d.human, 1).data); break;
-      case 6: { metrics::ObjectPoseEvaluator e(d.object_canonical); benchmark::DoNotOptimize(&e); } break;
+      case 0:
+        benchmark::DoNotOptimize(metrics::ObjectSize(d.object_canonical));
+        break;
+      case 1:
+        benchmark::DoNotOptimize(mesh::SampleSurface(d.object_canonical, 10000, 1).points.data());
+        break;
+      case 2: {
+        geometry::MeshQuery q(d.object_canonical.vertices, d.object_canonical.faces);
+        benchmark::DoNotOptimize(&q);
+      } break;
+      case 3: {
+        geometry::MeshQuery q(d.human.vertices, d.human.faces);
+        benchmark::DoNotOptimize(&q);
+      } break;
+      case 4:
+        benchmark::DoNotOptimize(metrics::FindHoles(d.human).size());
+        break;
+      case 5:
+        benchmark::DoNotOptimize(metrics::Silhouette(*d.camera, d.human, 1).data);
+        break;
+      case 6: {
+        metrics::ObjectPoseEvaluator e(d.object_canonical);
+        benchmark::DoNotOptimize(&e);
+      } break;
     }
   }
-  static const char* kNames[] = {"ObjectSize", "SampleSurface10k", "MeshQueryObject", "MeshQueryHuman",
-                                 "FindHolesHuman", "HumanSilhouette", "ObjectPoseEvaluator"};
+  static const char* kNames[] = {"ObjectSize",     "SampleSurface10k", "MeshQueryObject",    "MeshQueryHuman",
+                                 "FindHolesHuman", "HumanSilhouette",  "ObjectPoseEvaluator"};
   state.SetLabel(kNames[state.range(0)]);
 }
 BENCHMARK(BM_SetupPieces)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();

@@ -6,8 +6,8 @@
 //       with their own "# replica k" comment line, so each mesh hashes differently and no cache
 //       keyed by mesh content hits across replicas; photo, masks and camera files are hard
 //       links) plus M synthetic samples (hoi-synth, seed 7; their category folders moved into
-//       OUT_DIR/dataset), imports them into OUT_DIR/store.hoidb and records human and object "pass" decisions for every sample (so
-//       hoi-align's default queue holds it). Prints the time of each step.
+//       OUT_DIR/dataset), imports them into OUT_DIR/store.hoidb and records human and object "pass" decisions for every
+//       sample (so hoi-align's default queue holds it). Prints the time of each step.
 //   xvfb-run -a -s "-screen 0 1600x1000x24" bench_scale gui STORE [--next K] [--start-only]
 //       Measures on the real windows (one JSON line per figure, milliseconds, wall clock):
 //         align_first_window_ms  constructor → window shown with the first sample loaded
@@ -23,7 +23,6 @@
 #include <QElapsedTimer>
 #include <QTest>
 #include <QThread>
-
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -43,9 +42,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-double Ms(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
+double Ms(Clock::time_point since) { return std::chrono::duration<double, std::milli>(Clock::now() - since).count(); }
 
 void Emit(const std::string& figure, double value, const std::string& extra = {}) {
   std::cout << "{\"figure\": \"" << figure << "\", \"ms\": " << value << extra << "}" << std::endl;
@@ -128,23 +125,47 @@ bool Spin(Pred done, double timeout_ms) {
 
 // The windows' load-state accessors; a build from before issue 20 (synchronous loads, ordering in
 // the constructor) lacks them, and the same source then measures it with their fixed answers.
-template <class W> QString Shown(const W& w) {
-  if constexpr (requires { w.shown_sample(); }) return w.shown_sample(); else return w.current_sample();
+template <class W>
+QString Shown(const W& w) {
+  if constexpr (requires { w.shown_sample(); })
+    return w.shown_sample();
+  else
+    return w.current_sample();
 }
-template <class W> bool PrefetchPending(const W& w) {
-  if constexpr (requires { w.prefetch_pending(); }) return w.prefetch_pending(); else return false;
+template <class W>
+bool PrefetchPending(const W& w) {
+  if constexpr (requires { w.prefetch_pending(); })
+    return w.prefetch_pending();
+  else
+    return false;
 }
-template <class W> bool FullViewsPending(const W& w) {
-  if constexpr (requires { w.full_views_pending(); }) return w.full_views_pending(); else return false;
+template <class W>
+bool FullViewsPending(const W& w) {
+  if constexpr (requires { w.full_views_pending(); })
+    return w.full_views_pending();
+  else
+    return false;
 }
-template <class W> bool LoadPending(const W& w) {
-  if constexpr (requires { w.load_pending(); }) return w.load_pending(); else return false;
+template <class W>
+bool LoadPending(const W& w) {
+  if constexpr (requires { w.load_pending(); })
+    return w.load_pending();
+  else
+    return false;
 }
-template <class W> int LoadsStarted(const W& w) {
-  if constexpr (requires { w.loads_started(); }) return w.loads_started(); else return -1;
+template <class W>
+int LoadsStarted(const W& w) {
+  if constexpr (requires { w.loads_started(); })
+    return w.loads_started();
+  else
+    return -1;
 }
-template <class W> bool ScoringPending(const W& w) {
-  if constexpr (requires { w.scoring_pending(); }) return w.scoring_pending(); else return false;
+template <class W>
+bool ScoringPending(const W& w) {
+  if constexpr (requires { w.scoring_pending(); })
+    return w.scoring_pending();
+  else
+    return false;
 }
 
 // A PageDown as the window gets it (QTest resolves shortcuts as the platform would).
@@ -191,8 +212,9 @@ void MeasureApp(const std::string& app, Options options, int next_count, bool st
     t = Clock::now();
     for (int i = 0; i < 5; ++i) PressPageDown(&w);
     Spin([&] { return Shown(w) == w.current_sample() && !LoadPending(w); }, 600000);
-    Emit(app + "_burst5_ms", Ms(t), ", \"loads\": " + std::to_string(LoadsStarted(w) - loads_before) +
-                                        ", \"moved_to\": \"" + w.current_sample().toStdString() + "\"");
+    Emit(app + "_burst5_ms", Ms(t),
+         ", \"loads\": " + std::to_string(LoadsStarted(w) - loads_before) + ", \"moved_to\": \"" +
+             w.current_sample().toStdString() + "\"");
     t = Clock::now();
     Spin([&] { return !ScoringPending(w); }, 3600000);
     Emit(app + "_scores_ms", Ms(t));
@@ -239,10 +261,14 @@ int main(int argc, char** argv) {
     }
     if (i + 1 >= argc) return Usage();
     const int value = std::stoi(argv[i + 1]);
-    if (flag == "--real") real = value;
-    else if (flag == "--synth") synth = value;
-    else if (flag == "--next") next = value;
-    else return Usage();
+    if (flag == "--real")
+      real = value;
+    else if (flag == "--synth")
+      synth = value;
+    else if (flag == "--next")
+      next = value;
+    else
+      return Usage();
   }
   try {
     if (mode == "make") return Make(path, real, synth);

@@ -104,10 +104,10 @@ void Run(benchmark::State& state, const Sheep& s, nlohmann::json config) {
   const double iou0 = hoi::metrics::ComputeProjectionIoU(s.input.camera, s.input.human, s.input.object,
                                                          s.input.human_mask, s.input.object_mask, 2)
                           .object;
-  const double iou1 = hoi::metrics::ComputeProjectionIoU(s.input.camera, s.input.human,
-                                                         s.input.object.Transformed(r.delta), s.input.human_mask,
-                                                         s.input.object_mask, 2)
-                          .object;
+  const double iou1 =
+      hoi::metrics::ComputeProjectionIoU(s.input.camera, s.input.human, s.input.object.Transformed(r.delta),
+                                         s.input.human_mask, s.input.object_mask, 2)
+          .object;
   state.counters["iou0"] = iou0;
   state.counters["iou"] = iou1;
   state.counters["transl0_cm"] = std::hypot(before.along_ray_cm, before.across_ray_cm);

@@ -44,13 +44,15 @@ Scene MakeScene(int long_side, double count_factor) {
   s.cov.resize(n, 6);
   s.logits.resize(n);
   s.colors.resize(n, 3);
-  struct Capsule { Eigen::Vector3d a, b; double r; };
+  struct Capsule {
+    Eigen::Vector3d a, b;
+    double r;
+  };
   // A crouching person about 1.2 m tall in the image (the sheep sample's human box is 404 px
   // of 426 at f = 9,839 px, 28.5 m): trunk, head, arms, folded legs.
-  const Capsule parts[] = {
-      {{0, -0.25, 0}, {0, 0.2, 0}, 0.16},          {{0, -0.6, 0}, {0, -0.5, 0}, 0.1},
-      {{-0.2, -0.3, 0}, {-0.35, 0.15, -0.2}, 0.05}, {{0.2, -0.3, 0}, {0.35, 0.15, -0.2}, 0.05},
-      {{-0.1, 0.2, 0}, {-0.12, 0.55, -0.35}, 0.08}, {{0.1, 0.2, 0}, {0.12, 0.55, -0.35}, 0.08}};
+  const Capsule parts[] = {{{0, -0.25, 0}, {0, 0.2, 0}, 0.16},           {{0, -0.6, 0}, {0, -0.5, 0}, 0.1},
+                           {{-0.2, -0.3, 0}, {-0.35, 0.15, -0.2}, 0.05}, {{0.2, -0.3, 0}, {0.35, 0.15, -0.2}, 0.05},
+                           {{-0.1, 0.2, 0}, {-0.12, 0.55, -0.35}, 0.08}, {{0.1, 0.2, 0}, {0.12, 0.55, -0.35}, 0.08}};
   const Eigen::Vector3d body_center(-0.012, 0.0, 28.539);
   // Mean spacing of 10,475 points over ≈1.9 m² ≈ 1.35 cm; human σ = √0.1·d̄, object σ = d̄.
   // Object: 4,000 points over ≈2.3 m² ≈ 2.4 cm spacing.
@@ -128,9 +130,13 @@ void BM_DssimLoss(benchmark::State& state) {
 
 // {long side px, Gaussian count %, threads}
 BENCHMARK(BM_ForwardBackward)
-    ->Args({256, 100, 2})->Args({256, 100, 1})
-    ->Args({512, 100, 2})->Args({1024, 100, 2})
-    ->Args({256, 50, 2})->Args({256, 200, 2})->Args({256, 400, 2})
+    ->Args({256, 100, 2})
+    ->Args({256, 100, 1})
+    ->Args({512, 100, 2})
+    ->Args({1024, 100, 2})
+    ->Args({256, 50, 2})
+    ->Args({256, 200, 2})
+    ->Args({256, 400, 2})
     ->Unit(benchmark::kMillisecond);
 // The same with the CPU time of all threads (the work, not the wait, under a loaded machine).
 BENCHMARK(BM_ForwardBackward)

@@ -1,6 +1,5 @@
 // Benchmarks: generating synthetic samples (hoi-synth) and the coarse alignment (hoi-coarse).
 #include <benchmark/benchmark.h>
-
 #include <unistd.h>
 
 #include <filesystem>

@@ -49,7 +49,8 @@ TEST_F(BodyPoseCli, PerturbedArmWithAndWithoutCorrections) {
     nlohmann::json j = hoi::ReadJsonFile(e.path());
     const std::string name = fs::relative(e.path().parent_path(), ds).generic_string();
     truth[name] = j;
-    nlohmann::json& pose = j["body_pose"].is_array() && j["body_pose"][0].is_array() ? j["body_pose"][0] : j["body_pose"];
+    nlohmann::json& pose =
+        j["body_pose"].is_array() && j["body_pose"][0].is_array() ? j["body_pose"][0] : j["body_pose"];
     pose[kLeftShoulderZ] = pose[kLeftShoulderZ].get<double>() + 0.3;
     hoi::WriteJsonFile(e.path(), j);
   }

@@ -15,10 +15,10 @@
 
 #include "hoi/body/part_map.h"
 #include "hoi/core/version.h"
+#include "hoi/mesh/primitives.h"
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
-#include "hoi/mesh/primitives.h"
 #include "hoi/store/annotation_store.h"
 
 namespace {
@@ -45,9 +45,8 @@ int main() {
   body::PartMap part_map;
   part_map.version = "consumer";
   part_map.part_of_vertex = Eigen::VectorXi::Zero(human.NumVertices());
-  const metrics::ContactResult contact =
-      metrics::ContactDistance(pose.Inverse().Apply(human.vertices), part_map, {0},
-                               collision_evaluator.ObjectQuery(), pose.scale, size);
+  const metrics::ContactResult contact = metrics::ContactDistance(pose.Inverse().Apply(human.vertices), part_map, {0},
+                                                                  collision_evaluator.ObjectQuery(), pose.scale, size);
   const double co2 = metrics::Co2(collision.value, contact.value);
 
   const double want_collision = 0.35 / 0.3, want_contact = std::sqrt(3.0) * 0.35 / 0.3;
@@ -56,7 +55,8 @@ int main() {
   ok &= Near("contact", contact.value, want_contact, 1e-9);
   ok &= Near("co2", co2, std::tanh(want_collision / 2) + std::tanh(want_contact / 2), 1e-9);
 
-  const std::filesystem::path store_path = std::filesystem::temp_directory_path() / ("hoi_consumer_" + NewId() + ".hoidb");
+  const std::filesystem::path store_path =
+      std::filesystem::temp_directory_path() / ("hoi_consumer_" + NewId() + ".hoidb");
   {
     store::OpenOptions open;
     open.create = true;

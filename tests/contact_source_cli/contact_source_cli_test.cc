@@ -91,8 +91,8 @@ TEST_F(ContactSourceCli, AnnotatedRowsDriveTheContactTermRunRowsNever) {
   ASSERT_EQ(Shell(fmt::format("{} --out {} --stage opt_nomap", common, (Root() / "nomap").string())), 0) << Log();
   EXPECT_EQ(result("nomap")["contact_source"], "predicted");
   EXPECT_FALSE(result("nomap")["annotated_contact"]["usable"].get<bool>());
-  EXPECT_EQ(Shell(fmt::format("{} --out {} --stage opt_nomap_annotated --set hoi_loss.contact.source=annotated",
-                              common, (Root() / "nomap_annotated").string())),
+  EXPECT_EQ(Shell(fmt::format("{} --out {} --stage opt_nomap_annotated --set hoi_loss.contact.source=annotated", common,
+                              (Root() / "nomap_annotated").string())),
             1);
   EXPECT_NE(Log().find(name), std::string::npos) << Log();
   EXPECT_NE(Log().find("no annotated contact parts"), std::string::npos) << Log();

@@ -1,8 +1,8 @@
 // hoi-eval end to end: a store with good and broken samples (no masks, no reference pose, an
 // open object mesh, an empty object mesh), the outputs, the values recorded in the store,
 // --jobs determinism, no Qt/VTK in the binary, and the sheep sample imported for real.
-#include <gmock/gmock.h>
 #include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,14 +15,14 @@
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
+#include "hoi/core/temp_dir.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/primitives.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/metrics/projection.h"
 #include "hoi/store/annotation_store.h"
-#include "hoi/testing/run_command.h"
 #include "hoi/store/dataset_io.h"
-#include "hoi/core/temp_dir.h"
+#include "hoi/testing/run_command.h"
 
 namespace {
 
@@ -125,7 +125,7 @@ TEST(HoiEval, ToyStoreOutputsErrorsAndRecordedRun) {
   const fs::path out = toy.root / "out";
   const RunResult r = RunCommand(Eval() + " " + toy.db.string() +
                                  " --methods coarse,optimized --reference ground_truth --out " + out.string());
-  EXPECT_EQ(r.status, 2) << r.output;  // some metric groups could not be computed
+  EXPECT_EQ(r.status, 2) << r.output;                 // some metric groups could not be computed
   EXPECT_THAT(r.output, HasSubstr("hoi-eval: 5/5"));  // progress on stderr
 
   // The good sample: optimized = reference → every pose error exactly 0, IoUs 1.
@@ -145,9 +145,9 @@ TEST(HoiEval, ToyStoreOutputsErrorsAndRecordedRun) {
   EXPECT_NEAR(co["values"]["scale"].get<double>(), 0.1, 1e-12);
   EXPECT_NEAR(co["values"]["translation_cm"].get<double>(), std::hypot(12.0, 5.0, 2.0), 1e-9);
   // The camera splits it into depth and image-plane parts that add in quadrature.
-  EXPECT_NEAR(std::hypot(co["values"]["translation_ray_cm"].get<double>(),
-                         co["values"]["translation_image_cm"].get<double>()),
-              std::hypot(12.0, 5.0, 2.0), 1e-9);
+  EXPECT_NEAR(
+      std::hypot(co["values"]["translation_ray_cm"].get<double>(), co["values"]["translation_image_cm"].get<double>()),
+      std::hypot(12.0, 5.0, 2.0), 1e-9);
   EXPECT_EQ(co["values"]["collision"].get<double>(), 0.0);
 
   // Bad inputs: clear errors, the rest of each sample and of the batch goes on.
@@ -225,7 +225,8 @@ TEST(HoiEval, JobsDoNotChangeValuesAndFiltersWork) {
 
 TEST(HoiEval, FatalErrorsNameTheProblem) {
   const ToyStore toy("fatal");
-  RunResult r = RunCommand(Eval() + " " + (toy.root / "missing.hoidb").string() + " --out " + (toy.root / "o").string());
+  RunResult r =
+      RunCommand(Eval() + " " + (toy.root / "missing.hoidb").string() + " --out " + (toy.root / "o").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.output, HasSubstr("missing.hoidb does not exist"));
   r = RunCommand(Eval() + " " + toy.db.string() + " --samples toys/nothere --out " + (toy.root / "o").string());

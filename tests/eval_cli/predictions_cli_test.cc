@@ -42,7 +42,8 @@ using hoi::testing::RunCommand;
 using hoi::testing::RunResult;
 
 const std::string kEval = HOI_EVAL_BINARY;
-const std::string kStoreTool = (fs::path(HOI_EVAL_BINARY).parent_path().parent_path() / "hoi-store" / "hoi-store").string();
+const std::string kStoreTool =
+    (fs::path(HOI_EVAL_BINARY).parent_path().parent_path() / "hoi-store" / "hoi-store").string();
 
 geometry::Sim3 Rotation(double deg, const Eigen::Vector3d& axis) {
   geometry::Sim3 s;
@@ -73,9 +74,9 @@ struct PredStore {
   fs::path root, db;
   body::PartMap map;
   mesh::TriangleMesh object = AsymmetricObject();
-  camera::PinholeCamera cam;       // extrinsic as stored (world = camera frame of the dataset)
+  camera::PinholeCamera cam;  // extrinsic as stored (world = camera frame of the dataset)
   Eigen::Vector3d cam_trans{0.05, -0.1, 0.5};
-  geometry::Sim3 cam_from_body;    // extrinsic ∘ (+cam_trans)
+  geometry::Sim3 cam_from_body;  // extrinsic ∘ (+cam_trans)
   std::vector<geometry::Sim3> gt;
   int n;
   body::SmplxParams human_params;  // with a model: every sample's reference human
@@ -151,8 +152,7 @@ struct PredStore {
   // A predictions .json file of poses (body frame unless `frame` says otherwise).
   fs::path WriteJson(const std::string& file, const std::vector<nlohmann::json>& entries,
                      const std::string& frame = "body") const {
-    nlohmann::json doc = {{"format", "hoikit-predictions"}, {"version", 1}, {"frame", frame},
-                          {"predictions", entries}};
+    nlohmann::json doc = {{"format", "hoikit-predictions"}, {"version", 1}, {"frame", frame}, {"predictions", entries}};
     WriteFileAtomic(root / file, doc.dump(2));
     return root / file;
   }
@@ -190,9 +190,11 @@ TEST(Predictions, ShiftedAndRotatedGroundTruthGiveExactFigures) {
   shifted.translation.x() += 0.10;
   geometry::Sim3 rotated = s.gt[1];
   rotated.rotation = Rotation(30, {0.3, -0.5, 1}).rotation * s.gt[1].rotation;
-  const fs::path file = s.WriteJson("exact.json", {PoseEntry(PredStore::Name(0), shifted), PoseEntry(PredStore::Name(1), rotated)});
+  const fs::path file =
+      s.WriteJson("exact.json", {PoseEntry(PredStore::Name(0), shifted), PoseEntry(PredStore::Name(1), rotated)});
   const fs::path out = s.root / "out";
-  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method exact --out {} --no-record", file.string(), out.string())));
+  const RunResult r = RunCommand(
+      s.Eval(fmt::format("--predictions {} --method exact --out {} --no-record", file.string(), out.string())));
   ASSERT_EQ(r.status, 0) << r.output;
   const auto r0 = Record(out, PredStore::Name(0), "exact");
   EXPECT_NEAR(Value(r0, "translation_cm"), 10.0, 1e-9);
@@ -202,7 +204,7 @@ TEST(Predictions, ShiftedAndRotatedGroundTruthGiveExactFigures) {
   const geometry::Points samples = mesh::SampleSurface(s.object, 10000, 20250601).points;
   const double chamfer = 100 * geometry::ChamferDistance(shifted.Apply(samples), s.gt[0].Apply(samples));
   EXPECT_NEAR(Value(r0, "chamfer_cm"), chamfer, 1e-6);
-  EXPECT_GT(chamfer, 5.0);   // ≈ 10 cm: a 10 cm shift of a 0.3 m object
+  EXPECT_GT(chamfer, 5.0);  // ≈ 10 cm: a 10 cm shift of a 0.3 m object
   EXPECT_LT(chamfer, 15.0);
   const auto r1 = Record(out, PredStore::Name(1), "exact");
   EXPECT_NEAR(Value(r1, "rotation_deg"), 30.0, 1e-7);
@@ -238,10 +240,14 @@ TEST(Predictions, JsonCameraFrameJsonlFourByFourAndPosedMeshGiveTheSameMetrics) 
   const fs::path json = s.WriteJson("body.json", body_entries);
   WriteFileAtomic(s.root / "camera.jsonl", jsonl);
   const fs::path out_json = s.root / "out_json", out_jsonl = s.root / "out_jsonl", out_mesh = s.root / "out_mesh";
-  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", json.string(), out_json.string()))).status, 0);
-  const RunResult rl = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", (s.root / "camera.jsonl").string(), out_jsonl.string())));
+  ASSERT_EQ(
+      RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", json.string(), out_json.string()))).status,
+      0);
+  const RunResult rl = RunCommand(s.Eval(
+      fmt::format("--predictions {} --method m --out {}", (s.root / "camera.jsonl").string(), out_jsonl.string())));
   ASSERT_EQ(rl.status, 0) << rl.output;
-  const RunResult rm = RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", meshes.string(), out_mesh.string())));
+  const RunResult rm =
+      RunCommand(s.Eval(fmt::format("--predictions {} --method m --out {}", meshes.string(), out_mesh.string())));
   ASSERT_EQ(rm.status, 0) << rm.output;
   for (int i = 0; i < s.n; ++i) {
     const auto a = Record(out_json, PredStore::Name(i), "m");
@@ -256,7 +262,8 @@ TEST(Predictions, JsonCameraFrameJsonlFourByFourAndPosedMeshGiveTheSameMetrics) 
     EXPECT_GT(Value(a, "rotation_deg"), 1.0);          // the figures compared are not trivially 0
   }
   // The store keeps them too: import-predictions as a stage, then evaluate the stage.
-  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage phosa", kStoreTool, s.db.string(), json.string()));
+  const RunResult imp =
+      RunCommand(fmt::format("{} import-predictions {} {} --stage phosa", kStoreTool, s.db.string(), json.string()));
   ASSERT_EQ(imp.status, 0) << imp.output;
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 3"));
   const fs::path out_stage = s.root / "out_stage";
@@ -315,8 +322,9 @@ TEST_F(Validator, NanAndInfinity) {
   ExpectProblem(f, "toys/s1", "t[2] is not finite (NaN/Inf)");
   // Python's json.dumps writes bare NaN / Infinity: refused per entry, not the whole file.
   std::string text = ReadFileToString(f);
-  std::string row = fmt::format("{{\"sample\": \"toys/s0\", \"frame\": \"body\", \"R\": [[1,0,0],[0,1,0],[0,0,1]], "
-                                "\"t\": [Infinity, 0, 0], \"s\": 1}}\n");
+  std::string row = fmt::format(
+      "{{\"sample\": \"toys/s0\", \"frame\": \"body\", \"R\": [[1,0,0],[0,1,0],[0,0,1]], "
+      "\"t\": [Infinity, 0, 0], \"s\": 1}}\n");
   WriteFileAtomic(s.root / "inf.jsonl", row);
   ExpectProblem(s.root / "inf.jsonl", "toys/s0", "t[0] is not finite (NaN/Inf)");
 }
@@ -373,7 +381,8 @@ TEST_F(Validator, DuplicateEntries) {
   ExpectProblem(f, "toys/s1", fmt::format("duplicate entry (first at {}:predictions[1])", f.string()));
   // A duplicated sample is used by neither entry: evaluation counts it as not covered.
   const fs::path out = s.root / "dup_out";
-  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method d --out {} --require-coverage 0.9", f.string(), out.string())));
+  const RunResult r = RunCommand(
+      s.Eval(fmt::format("--predictions {} --method d --out {} --require-coverage 0.9", f.string(), out.string())));
   EXPECT_EQ(r.status, 4) << r.output;
   EXPECT_THAT(r.output, HasSubstr("coverage of d is 0.6667 (2 of 3 samples), below the required 0.9"));
 }
@@ -392,12 +401,14 @@ TEST(Predictions, CoverageBelowTheBoundFailsTheRunAndAtTheBoundPasses) {
   std::vector<nlohmann::json> e;
   for (int i = 0; i < 3; ++i) e.push_back(PoseEntry(PredStore::Name(i), s.gt[i]));  // 3 of 4
   const fs::path f = s.WriteJson("three.json", e);
-  const RunResult low = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.98", f.string(), (s.root / "a").string())));
+  const RunResult low = RunCommand(
+      s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.98", f.string(), (s.root / "a").string())));
   EXPECT_EQ(low.status, 4) << low.output;
   EXPECT_THAT(low.output, HasSubstr("coverage of three is 0.7500 (3 of 4 samples), below the required 0.98"));
   EXPECT_THAT(Record(s.root / "a", PredStore::Name(3), "three")["errors"][0].get<std::string>(),
               HasSubstr("no prediction for sample toys/s3"));
-  const RunResult ok = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.75", f.string(), (s.root / "b").string())));
+  const RunResult ok = RunCommand(
+      s.Eval(fmt::format("--predictions {} --out {} --require-coverage 0.75", f.string(), (s.root / "b").string())));
   EXPECT_EQ(ok.status, 2) << ok.output;  // passes the bound; the missing sample is still "not computed"
   EXPECT_THAT(ok.output, Not(HasSubstr("below the required")));
 }
@@ -415,25 +426,30 @@ TEST(Predictions, GatesFailOnAConstructedRegressionAndPassWithout) {
   };
   const fs::path good = s.WriteJson("m.json", entries(0.02));
   const fs::path out1 = s.root / "run1";
-  const RunResult first = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3'", good.string(), out1.string())));
+  const RunResult first = RunCommand(s.Eval(
+      fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3'", good.string(), out1.string())));
   ASSERT_EQ(first.status, 0) << first.output;
   // The same again against its own summary: no regression.
-  const RunResult same = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --baseline {} --tolerance 0.01", good.string(),
-                                                (s.root / "run2").string(), (out1 / "summary.json").string())));
+  const RunResult same =
+      RunCommand(s.Eval(fmt::format("--predictions {} --out {} --baseline {} --tolerance 0.01", good.string(),
+                                    (s.root / "run2").string(), (out1 / "summary.json").string())));
   EXPECT_EQ(same.status, 0) << same.output;
   // 2 cm → 4 cm: both gates fail with the offending figures; exit 3.
   const fs::path worse = s.root / "worse" / "m.json";
   fs::create_directories(worse.parent_path());
   fs::copy_file(s.WriteJson("m_worse.json", entries(0.04)), worse);
-  const RunResult bad = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3' "
-                                               "--fail-if 'm.rotation_deg.mean > 1 or m.translation_cm.median >= 3.5' "
-                                               "--baseline {} --tolerance 0.01",
-                                               worse.string(), (s.root / "run3").string(), (out1 / "summary.json").string())));
+  const RunResult bad =
+      RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean > 3' "
+                                    "--fail-if 'm.rotation_deg.mean > 1 or m.translation_cm.median >= 3.5' "
+                                    "--baseline {} --tolerance 0.01",
+                                    worse.string(), (s.root / "run3").string(), (out1 / "summary.json").string())));
   EXPECT_EQ(bad.status, 3) << bad.output;
-  EXPECT_THAT(bad.output, HasSubstr("gate failed: --fail-if 'translation_cm.mean > 3'\n  m: translation_cm.mean = 4 > 3"));
+  EXPECT_THAT(bad.output,
+              HasSubstr("gate failed: --fail-if 'translation_cm.mean > 3'\n  m: translation_cm.mean = 4 > 3"));
   EXPECT_THAT(bad.output, HasSubstr("m: translation_cm.median = 4 >= 3.5"));
   EXPECT_THAT(bad.output, HasSubstr("m: translation_cm.mean = 4, baseline 2 (+100%, tolerance 1%)"));
-  const RunResult typo = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean >> 3'", good.string(), (s.root / "run4").string())));
+  const RunResult typo = RunCommand(s.Eval(fmt::format("--predictions {} --out {} --fail-if 'translation_cm.mean >> 3'",
+                                                       good.string(), (s.root / "run4").string())));
   EXPECT_EQ(typo.status, 1) << typo.output;
   EXPECT_THAT(typo.output, HasSubstr("--fail-if 'translation_cm.mean >> 3'"));
 }
@@ -449,19 +465,22 @@ TEST(Predictions, ContactPredictionsAndPairedComparison) {
   }
   const fs::path f = s.WriteJson("c.json", e);
   const fs::path out = s.root / "out";
-  const RunResult r = RunCommand(s.Eval(fmt::format("--methods coarse --predictions {} --method c --out {} --compare c,coarse --bootstrap 200", f.string(), out.string())));
+  const RunResult r = RunCommand(
+      s.Eval(fmt::format("--methods coarse --predictions {} --method c --out {} --compare c,coarse --bootstrap 200",
+                         f.string(), out.string())));
   ASSERT_EQ(r.status, 0) << r.output;
-  const auto a = Record(out, PredStore::Name(0), "c"), b = Record(out, PredStore::Name(1), "c"), c = Record(out, PredStore::Name(2), "c");
+  const auto a = Record(out, PredStore::Name(0), "c"), b = Record(out, PredStore::Name(1), "c"),
+             c = Record(out, PredStore::Name(2), "c");
   EXPECT_DOUBLE_EQ(Value(a, "contact_f1"), 1.0);
   EXPECT_DOUBLE_EQ(Value(b, "contact_precision"), 1.0 / 3);  // TP 1, FP 2
-  EXPECT_DOUBLE_EQ(Value(b, "contact_recall"), 0.5);          // FN 1
-  EXPECT_DOUBLE_EQ(Value(b, "contact_f1"), 0.4);              // 2·1 / (2 + 2 + 1)
-  EXPECT_DOUBLE_EQ(Value(c, "contact_precision"), 0.0);       // predicted nothing, truth has parts
+  EXPECT_DOUBLE_EQ(Value(b, "contact_recall"), 0.5);         // FN 1
+  EXPECT_DOUBLE_EQ(Value(b, "contact_f1"), 0.4);             // 2·1 / (2 + 2 + 1)
+  EXPECT_DOUBLE_EQ(Value(c, "contact_precision"), 0.0);      // predicted nothing, truth has parts
   EXPECT_DOUBLE_EQ(Value(c, "contact_recall"), 0.0);
   const auto summary = ReadJsonFile(out / "summary.json");
   const auto& micro = summary["contact_micro"]["c"];
-  EXPECT_DOUBLE_EQ(micro["precision"].get<double>(), 3.0 / 5);  // TP 3, FP 2
-  EXPECT_DOUBLE_EQ(micro["recall"].get<double>(), 3.0 / 6);     // FN 3
+  EXPECT_DOUBLE_EQ(micro["precision"].get<double>(), 3.0 / 5);                                       // TP 3, FP 2
+  EXPECT_DOUBLE_EQ(micro["recall"].get<double>(), 3.0 / 6);                                          // FN 3
   EXPECT_DOUBLE_EQ(summary["methods"]["c"]["contact_f1"]["mean"].get<double>(), (1 + 0.4 + 0) / 3);  // macro
   // c = ground truth beats coarse on every sample's translation: 3 wins, exact p = 2/2³.
   const auto& cmp = summary["comparisons"]["c vs coarse"]["translation_cm"];
@@ -478,8 +497,11 @@ TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
   if (chromium.empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it)";
   const PredStore s("html", 4);
   const fs::path out = s.root / "out";
-  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--methods coarse,ground_truth --out {} --bootstrap 100", out.string()))).status, 0);
-  const hoi::testing::RenderedPage page = hoi::testing::RenderInChromium(chromium, out / "report.html", s.root / "chromium-profile");
+  ASSERT_EQ(
+      RunCommand(s.Eval(fmt::format("--methods coarse,ground_truth --out {} --bootstrap 100", out.string()))).status,
+      0);
+  const hoi::testing::RenderedPage page =
+      hoi::testing::RenderInChromium(chromium, out / "report.html", s.root / "chromium-profile");
   ASSERT_EQ(page.run.status, 0) << page.run.output;
   ASSERT_TRUE(page.facts.is_object()) << page.run.output.substr(0, 2000);
   const nlohmann::json& facts = page.facts;
@@ -496,7 +518,8 @@ TEST(Predictions, HtmlReportRendersInHeadlessChromium) {
   EXPECT_TRUE(leaderboard) << facts.dump();
   std::map<std::string, nlohmann::json> plots;
   for (const auto& p : facts["plots"]) plots[p["id"].get<std::string>()] = p;
-  for (const char* id : {"cdf-translation_cm", "cdf-rotation_deg", "cdf-chamfer_cm", "co2-vs-translation", "category-bars"}) {
+  for (const char* id :
+       {"cdf-translation_cm", "cdf-rotation_deg", "cdf-chamfer_cm", "co2-vs-translation", "category-bars"}) {
     SCOPED_TRACE(id);
     ASSERT_TRUE(plots.count(id)) << facts.dump();
     EXPECT_GT(plots[id]["w"].get<int>(), 100);
@@ -555,11 +578,11 @@ TEST(Predictions, SmplxHumanGivesExactMpjpeMpvpeAndProcrustesErrors) {
   const Eigen::Vector3d c2(0.1, -0.2, 24.0);
   body::SmplxParams bent = g;
   bent.body_pose[3 * 17 + 1] += 0.6;
-  const nlohmann::json doc_body = {{"frame", "body"},
-                                   {"predictions",
-                                    {HumanEntry(PredStore::Name(0), g, s.cam_trans + Eigen::Vector3d(0.05, 0, 0)),
-                                     HumanEntry(PredStore::Name(1), g, std::nullopt),
-                                     HumanEntry(PredStore::Name(3), bent, s.cam_trans)}}};
+  const nlohmann::json doc_body = {
+      {"frame", "body"},
+      {"predictions",
+       {HumanEntry(PredStore::Name(0), g, s.cam_trans + Eigen::Vector3d(0.05, 0, 0)),
+        HumanEntry(PredStore::Name(1), g, std::nullopt), HumanEntry(PredStore::Name(3), bent, s.cam_trans)}}};
   nlohmann::json line2 = HumanEntry(PredStore::Name(2), g, c2);
   line2["frame"] = "camera";
   std::string jsonl;
@@ -571,8 +594,9 @@ TEST(Predictions, SmplxHumanGivesExactMpjpeMpvpeAndProcrustesErrors) {
   jsonl += line2.dump() + "\n";
   WriteFileAtomic(s.root / "human.jsonl", jsonl);
   const fs::path out = s.root / "out";
-  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method h --smplx-model {} --out {} --human-samples 2000",
-                                                    (s.root / "human.jsonl").string(), mq.path.string(), out.string())));
+  const RunResult r =
+      RunCommand(s.Eval(fmt::format("--predictions {} --method h --smplx-model {} --out {} --human-samples 2000",
+                                    (s.root / "human.jsonl").string(), mq.path.string(), out.string())));
   ASSERT_EQ(r.status, 0) << r.output;
   const auto r0 = Record(out, PredStore::Name(0), "h"), r1 = Record(out, PredStore::Name(1), "h"),
              r2 = Record(out, PredStore::Name(2), "h"), r3 = Record(out, PredStore::Name(3), "h");
@@ -592,8 +616,9 @@ TEST(Predictions, SmplxHumanGivesExactMpjpeMpvpeAndProcrustesErrors) {
   geometry::Sim3 plus_c2;
   plus_c2.translation = c2;
   const geometry::Sim3 body_from_cam = s.cam_from_body.Inverse() * plus_c2;
-  EXPECT_NEAR(Value(r2, "human_mpjpe_mm"), MeanRowDistanceMm(body_from_cam.Apply(fg.joints.topRows(22)), fg.joints.topRows(22)), 1e-6);
-  EXPECT_GT(Value(r2, "human_mpjpe_mm"), 100.0);  // the rotated extrinsic moves the body far
+  EXPECT_NEAR(Value(r2, "human_mpjpe_mm"),
+              MeanRowDistanceMm(body_from_cam.Apply(fg.joints.topRows(22)), fg.joints.topRows(22)), 1e-6);
+  EXPECT_GT(Value(r2, "human_mpjpe_mm"), 100.0);           // the rotated extrinsic moves the body far
   EXPECT_NEAR(Value(r2, "human_pa_mpjpe_mm"), 0.0, 1e-6);  // a rigid motion
   EXPECT_NEAR(Value(r2, "human_pa_mpvpe_mm"), 0.0, 1e-6);
   // The bent elbow: the errors of the 22 body joints by hand; Procrustes can only lower them.
@@ -612,20 +637,23 @@ TEST(Predictions, SmplxHumanGivesExactMpjpeMpvpeAndProcrustesErrors) {
   EXPECT_EQ(summary["coverage"]["h"]["covered"], 4);
   EXPECT_NEAR(summary["methods"]["h"]["human_pa_mpjpe_mm"]["median"].get<double>(), 0.0, 1e-6);
   EXPECT_EQ(summary["config"]["smplx_model"], mq.path.string());
-  EXPECT_THAT(ReadFileToString(out / "report.md"), HasSubstr("## Human (predicted SMPL-X against the sample's, means)"));
+  EXPECT_THAT(ReadFileToString(out / "report.md"),
+              HasSubstr("## Human (predicted SMPL-X against the sample's, means)"));
   EXPECT_THAT(ReadFileToString(out / "report.html"), HasSubstr("id=\"human-table\""));
 
   // Without --smplx-model and $HOI_SMPLX_MODEL: the mannequin, the same figures.
   const fs::path out2 = s.root / "out2";
-  const RunResult m = RunCommand("env -u HOI_SMPLX_MODEL " + s.Eval(fmt::format("--predictions {} --method h --out {} --no-record --human-samples 2000",
-                                                    (s.root / "human.jsonl").string(), out2.string())));
+  const RunResult m =
+      RunCommand("env -u HOI_SMPLX_MODEL " +
+                 s.Eval(fmt::format("--predictions {} --method h --out {} --no-record --human-samples 2000",
+                                    (s.root / "human.jsonl").string(), out2.string())));
   ASSERT_EQ(m.status, 0) << m.output;
   EXPECT_EQ(ReadJsonFile(out2 / "summary.json")["config"]["smplx_model"], "mannequin");
   EXPECT_NEAR(Value(Record(out2, PredStore::Name(3), "h"), "human_mpjpe_mm"), mpjpe, 1e-9);
   // A model file that is not there is a fatal error naming it.
-  const RunResult bad = RunCommand(s.Eval(fmt::format("--predictions {} --method h --smplx-model {} --out {} --human-samples 2000",
-                                                      (s.root / "human.jsonl").string(), (s.root / "none.npz").string(),
-                                                      (s.root / "out3").string())));
+  const RunResult bad = RunCommand(s.Eval(
+      fmt::format("--predictions {} --method h --smplx-model {} --out {} --human-samples 2000",
+                  (s.root / "human.jsonl").string(), (s.root / "none.npz").string(), (s.root / "out3").string())));
   EXPECT_EQ(bad.status, 1) << bad.output;
   EXPECT_THAT(bad.output, HasSubstr("none.npz"));
 }
@@ -635,15 +663,18 @@ TEST(Predictions, SmplxHumanValidation) {
   const PredStore s("human_validate", 3, &mq.model);
   std::vector<nlohmann::json> e;
   for (int i = 0; i < s.n; ++i) e.push_back(HumanEntry(PredStore::Name(i), s.human_params, std::nullopt));
-  e[0]["smplx"]["body_pose"] = std::vector<double>(62, 0.0);        // a wrong shape
-  e[1]["smplx"]["root_pose"] = {{0.1, nullptr, 0.0}};                // NaN as a writer without NaN spells it
-  e[2]["smplx"]["lhand_pose"] = {{0.1, 0.2, 0.3, 0.4, 0.5, 0.6}};    // PCA coefficients, not 45 axis-angles
+  e[0]["smplx"]["body_pose"] = std::vector<double>(62, 0.0);       // a wrong shape
+  e[1]["smplx"]["root_pose"] = {{0.1, nullptr, 0.0}};              // NaN as a writer without NaN spells it
+  e[2]["smplx"]["lhand_pose"] = {{0.1, 0.2, 0.3, 0.4, 0.5, 0.6}};  // PCA coefficients, not 45 axis-angles
   const fs::path f = s.WriteJson("human_bad.json", e);
   const RunResult r = RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), f.string()));
   EXPECT_EQ(r.status, 3) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("toys/s0: " + f.string() + ":predictions[0]: smplx: key 'body_pose' has 62 values, expected 63"));
-  EXPECT_THAT(r.output, HasSubstr("toys/s1: " + f.string() + ":predictions[1]: smplx: key 'root_pose'[1] is not a finite number"));
-  EXPECT_THAT(r.output, HasSubstr("toys/s2: " + f.string() + ":predictions[2]: smplx: key 'lhand_pose' has 6 values, expected 45"));
+  EXPECT_THAT(r.output, HasSubstr("toys/s0: " + f.string() +
+                                  ":predictions[0]: smplx: key 'body_pose' has 62 values, expected 63"));
+  EXPECT_THAT(r.output, HasSubstr("toys/s1: " + f.string() +
+                                  ":predictions[1]: smplx: key 'root_pose'[1] is not a finite number"));
+  EXPECT_THAT(r.output, HasSubstr("toys/s2: " + f.string() +
+                                  ":predictions[2]: smplx: key 'lhand_pose' has 6 values, expected 45"));
 }
 
 TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReferenceContact) {
@@ -688,14 +719,17 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   nlohmann::json l1 = nlohmann::json::array();
   for (bool x : p1) l1.push_back(x ? 0.75 : 0.2);
   const int t1 = static_cast<int>(std::count(truth[1].begin(), truth[1].end(), true));
-  const fs::path f = s.WriteJson("vertices.json", {{{"sample", PredStore::Name(0)}, {"contact_vertices", labels(truth[0])}},
-                                                   {{"sample", PredStore::Name(1)}, {"contact_vertices", l1}},
-                                                   {{"sample", PredStore::Name(2)}, {"contact_vertices", labels(std::vector<bool>(truth[2].size()))}}});
+  const fs::path f =
+      s.WriteJson("vertices.json",
+                  {{{"sample", PredStore::Name(0)}, {"contact_vertices", labels(truth[0])}},
+                   {{"sample", PredStore::Name(1)}, {"contact_vertices", l1}},
+                   {{"sample", PredStore::Name(2)}, {"contact_vertices", labels(std::vector<bool>(truth[2].size()))}}});
   const fs::path out = s.root / "out";
-  const RunResult r = RunCommand(s.Eval(fmt::format("--predictions {} --method v --out {} --contact-vertex-threshold-cm 3",
-                                                    f.string(), out.string())));
+  const RunResult r = RunCommand(s.Eval(
+      fmt::format("--predictions {} --method v --out {} --contact-vertex-threshold-cm 3", f.string(), out.string())));
   ASSERT_EQ(r.status, 0) << r.output;
-  const auto a = Record(out, PredStore::Name(0), "v"), b = Record(out, PredStore::Name(1), "v"), c = Record(out, PredStore::Name(2), "v");
+  const auto a = Record(out, PredStore::Name(0), "v"), b = Record(out, PredStore::Name(1), "v"),
+             c = Record(out, PredStore::Name(2), "v");
   EXPECT_DOUBLE_EQ(Value(a, "contact_vertex_f1"), 1.0);
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_tp"), t1 - 4);
   EXPECT_DOUBLE_EQ(Value(b, "contact_vertex_fp"), 6);
@@ -746,23 +780,30 @@ TEST(Predictions, PerVertexContactLabelsGivePrecisionRecallF1AgainstTheReference
   EXPECT_DOUBLE_EQ(micro["precision"].get<double>(), (t0 + t1 - 4.0) / (t0 + t1 + 2.0));
   EXPECT_DOUBLE_EQ(micro["recall"].get<double>(), (t0 + t1 - 4.0) / (t0 + t1 + t2));
   // The threshold matters: at 0 only the vertices inside the object count, fewer than at 3 cm.
-  const RunResult r0 = RunCommand(s.Eval(fmt::format("--predictions {} --method v --out {} --no-record "
-                                                     "--contact-vertex-threshold-cm 0", f.string(), (s.root / "o0").string())));
+  const RunResult r0 =
+      RunCommand(s.Eval(fmt::format("--predictions {} --method v --out {} --no-record "
+                                    "--contact-vertex-threshold-cm 0",
+                                    f.string(), (s.root / "o0").string())));
   ASSERT_EQ(r0.status, 0) << r0.output;
   EXPECT_LT(Value(Record(s.root / "o0", PredStore::Name(0), "v"), "contact_vertex_precision"), 1.0);
   // The validator checks the label count against the human mesh.
-  const fs::path short_file = s.WriteJson("short.json", {{{"sample", PredStore::Name(0)}, {"contact_vertices", {1, 0, 1}}},
-                                                         {{"sample", PredStore::Name(1)}, {"contact_vertices", labels(truth[1])}},
-                                                         {{"sample", PredStore::Name(2)}, {"contact_vertices", {0.5, 2.0}}}});
-  const RunResult v = RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), short_file.string()));
+  const fs::path short_file =
+      s.WriteJson("short.json", {{{"sample", PredStore::Name(0)}, {"contact_vertices", {1, 0, 1}}},
+                                 {{"sample", PredStore::Name(1)}, {"contact_vertices", labels(truth[1])}},
+                                 {{"sample", PredStore::Name(2)}, {"contact_vertices", {0.5, 2.0}}}});
+  const RunResult v =
+      RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), short_file.string()));
   EXPECT_EQ(v.status, 3) << v.output;
-  EXPECT_THAT(v.output, HasSubstr(fmt::format("toys/s0: {}:predictions[0]: wrong vertex count: contact_vertices has 3 labels, "
-                                              "the sample's human mesh has {} vertices",
-                                              short_file.string(), s.human.NumVertices())));
-  EXPECT_THAT(v.output, HasSubstr("toys/s2: " + short_file.string() + ":predictions[2]: contact_vertices[1] = 2 is outside [0, 1]"));
+  EXPECT_THAT(v.output,
+              HasSubstr(fmt::format("toys/s0: {}:predictions[0]: wrong vertex count: contact_vertices has 3 labels, "
+                                    "the sample's human mesh has {} vertices",
+                                    short_file.string(), s.human.NumVertices())));
+  EXPECT_THAT(v.output, HasSubstr("toys/s2: " + short_file.string() +
+                                  ":predictions[2]: contact_vertices[1] = 2 is outside [0, 1]"));
   EXPECT_THAT(v.output, Not(HasSubstr("toys/s1: ")));
   // import-predictions keeps the labels; the stage scores as the file did.
-  const RunResult imp = RunCommand(fmt::format("{} import-predictions {} {} --stage v", kStoreTool, s.db.string(), f.string()));
+  const RunResult imp =
+      RunCommand(fmt::format("{} import-predictions {} {} --stage v", kStoreTool, s.db.string(), f.string()));
   EXPECT_EQ(imp.status, 0) << imp.output;
   EXPECT_THAT(imp.output, HasSubstr("\"contact_vertices\": 3"));
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 0"));
@@ -914,8 +955,13 @@ TEST(Predictions, SymmetricObjectTurnedByItsSymmetryScoresZeroOnlyWithSymmetry) 
   WriteFileAtomic(s.root / "sym.json", R"({"toys": {"axis": [0, 0, 1], "order": 4}})");
   const fs::path with = s.root / "with", without = s.root / "without";
   ASSERT_EQ(RunCommand(s.Eval(fmt::format("--predictions {} --method t --out {} --no-record --symmetry {}", f.string(),
-                                          with.string(), (s.root / "sym.json").string()))).status, 0);
-  ASSERT_EQ(RunCommand(s.Eval(fmt::format("--predictions {} --method t --out {} --no-record", f.string(), without.string()))).status, 0);
+                                          with.string(), (s.root / "sym.json").string())))
+                .status,
+            0);
+  ASSERT_EQ(
+      RunCommand(s.Eval(fmt::format("--predictions {} --method t --out {} --no-record", f.string(), without.string())))
+          .status,
+      0);
   for (int i = 0; i < s.n; ++i) {
     EXPECT_NEAR(Value(Record(with, PredStore::Name(i), "t"), "rotation_deg"), 0.0, 1e-6);
     EXPECT_NEAR(Value(Record(with, PredStore::Name(i), "t"), "mssd_cm"), 0.0, 1e-7);

@@ -89,10 +89,10 @@ Reference ReferenceReadout(AlignWindow& w, const hoi::gui_test::GuiFixture& fx) 
       hoi::mesh::SampleSurface(sc.object_canonical, AlignOptions{}.collision_samples, 20250602), co);
   const hoi::body::PartMap map = hoi::body::ReadPartMap(fx.part_map);
   const hoi::geometry::MeshQuery query(sc.object_canonical.vertices, sc.object_canonical.faces);
-  const double contact = hoi::metrics::ContactDistance(cam_from_object.Inverse().Apply(sc.human.vertices), map,
-                                                       {hoi::body::PartId("left_upper_arm")}, query, w.pose().scale,
-                                                       size)
-                             .value;
+  const double contact =
+      hoi::metrics::ContactDistance(cam_from_object.Inverse().Apply(sc.human.vertices), map,
+                                    {hoi::body::PartId("left_upper_arm")}, query, w.pose().scale, size)
+          .value;
   return {iou.object, iou.human_object, collision.Evaluate(cam_from_object, size).value, contact};
 }
 
@@ -101,7 +101,6 @@ void WaitForQueueOrder(AlignWindow& w) {
   QTRY_VERIFY_WITH_TIMEOUT(!w.scoring_pending(), 60000);
   QCoreApplication::processEvents();
 }
-
 
 }  // namespace
 
@@ -269,7 +268,7 @@ class AlignAppTest : public QObject {
     QTest::keyClick(jump, Qt::Key_Return);
     QCOMPARE(w.current_sample(), QString("box/s001"));
     QCOMPARE(QApplication::focusWidget(), static_cast<QWidget*>(jump));  // opening keeps the focus
-    QTest::keyClick(jump, Qt::Key_Return);  // a second Return in the (now empty) jump box
+    QTest::keyClick(jump, Qt::Key_Return);                               // a second Return in the (now empty) jump box
     w.queue()->category_filter()->setFocus();
     QTest::keyClick(w.queue()->category_filter(), Qt::Key_Return);
     for (const std::string& s : fx.samples) QVERIFY(!w.store().LatestPose(s, hoi::store::kStageFine).has_value());
@@ -335,9 +334,9 @@ class AlignAppTest : public QObject {
     ShowAndWait(w);
     QVERIFY(w.queue()->Open("box/s000"));
     const hoi::geometry::Sim3 start = w.pose();
-    QVERIFY(SamePose(start, hoi::geometry::Sim3::Identity()));  // the coarse pose
-    QTest::keyClick(&w, Qt::Key_D);                              // +x, fine: 1 cm
-    QTest::keyClick(&w, Qt::Key_Q, Qt::ShiftModifier);           // −z, coarse: 10 cm
+    QVERIFY(SamePose(start, hoi::geometry::Sim3::Identity()));                        // the coarse pose
+    QTest::keyClick(&w, Qt::Key_D);                                                   // +x, fine: 1 cm
+    QTest::keyClick(&w, Qt::Key_Q, Qt::ShiftModifier);                                // −z, coarse: 10 cm
     QTest::mouseClick(w.findChild<QPushButton*>("translate_plusy"), Qt::LeftButton);  // +y 1 cm
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);
     const auto saved = w.store().LatestPose("box/s000", hoi::store::kStageFine);
@@ -368,7 +367,8 @@ class AlignAppTest : public QObject {
     const double iou0 = iou;
     for (int i = 0; i < 6; ++i) {
       QTest::keyClick(&w, Qt::Key_D);
-      QVERIFY2(w.readout().object_iou > iou, qPrintable(QString("step %1: %2 <= %3").arg(i).arg(w.readout().object_iou).arg(iou)));
+      QVERIFY2(w.readout().object_iou > iou,
+               qPrintable(QString("step %1: %2 <= %3").arg(i).arg(w.readout().object_iou).arg(iou)));
       iou = w.readout().object_iou;
     }
     for (int i = 0; i < 3; ++i) {
@@ -416,7 +416,8 @@ class AlignAppTest : public QObject {
     const hoi::geometry::Sim3 start = w.pose();
     constexpr int kEvents = 5;
     for (int k = 0; k < kEvents; ++k) {
-      QMetaObject::invokeMethod(&w, [&w] { w.Step(AlignWindow::Op::kTranslate, 2, +1, true); }, Qt::QueuedConnection);
+      QMetaObject::invokeMethod(
+          &w, [&w] { w.Step(AlignWindow::Op::kTranslate, 2, +1, true); }, Qt::QueuedConnection);
     }
     QTRY_VERIFY_WITH_TIMEOUT(!w.updates_pending() && !w.readout().metrics_pending &&
                                  std::abs(w.pose().translation.z() - start.translation.z() - 0.5) < 1e-9,

@@ -81,8 +81,9 @@ class AlignGeometryTest : public QObject {
     QVERIFY(InView(&w, w.findChild<QPushButton*>("refine")));
     QVERIFY(InView(&w, w.main_view()));
     // The readout is whole: its text fits the label.
-    QVERIFY2(w.readout_label()->height() >= w.readout_label()->sizeHint().height(),
-             qPrintable(QString("%1 < %2").arg(w.readout_label()->height()).arg(w.readout_label()->sizeHint().height())));
+    QVERIFY2(
+        w.readout_label()->height() >= w.readout_label()->sizeHint().height(),
+        qPrintable(QString("%1 < %2").arg(w.readout_label()->height()).arg(w.readout_label()->sizeHint().height())));
     // Every pose field is within reach: the side panel scrolls to it.
     auto* panel = w.findChild<QScrollArea*>("side_panel");
     QVERIFY(panel != nullptr);

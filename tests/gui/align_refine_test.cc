@@ -9,9 +9,9 @@
 #include <QStandardPaths>
 #include <QtTest/QtTest>
 
+#include "align_test_util.h"
 #include "align_window.h"
 #include "gui_fixture.h"
-#include "align_test_util.h"
 #include "gui_test_util.h"
 #include "hoi/store/annotation_store.h"
 

@@ -215,7 +215,8 @@ class FilterAppTest : public QObject {
     QCOMPARE(w.current_sample(), QString("box/s000"));
     QCOMPARE(Present(w.store().LatestContactParts("box/s000")).part_ids.size(), size_t{2});
     QVERIFY(!w.queue()->state("box/s000").done);  // no mask version yet
-    QVERIFY2(w.queue()->state("box/s000").status.contains("to do: mask"), qPrintable(w.queue()->state("box/s000").status));
+    QVERIFY2(w.queue()->state("box/s000").status.contains("to do: mask"),
+             qPrintable(w.queue()->state("box/s000").status));
     w.ShowScreen(FilterWindow::kMask);
     QCoreApplication::processEvents();
     QTest::keyClick(&w, Qt::Key_S, Qt::ControlModifier);  // the imported mask, confirmed as version 1
@@ -316,8 +317,8 @@ class FilterAppTest : public QObject {
     QCOMPARE(all[0].decision, Decision::kDelete);
     QCOMPARE(all[0].revoked_by, std::string("alice"));
     const QString label = w.human_decision_label()->text();
-    QVERIFY2(label.contains("<s>delete by alice at " + QString::fromStdString(all[0].created_at) + "</s> revoked by alice at " +
-                            QString::fromStdString(all[0].revoked_at)),
+    QVERIFY2(label.contains("<s>delete by alice at " + QString::fromStdString(all[0].created_at) +
+                            "</s> revoked by alice at " + QString::fromStdString(all[0].revoked_at)),
              qPrintable(label));
     QVERIFY2(label.contains("pass by alice at " + QString::fromStdString(all[1].created_at)), qPrintable(label));
     QVERIFY(label.indexOf("pass by alice") < label.indexOf("<s>delete"));  // newest first
@@ -467,7 +468,7 @@ class FilterAppTest : public QObject {
       const cv::Mat stored = DecodeStored(*v);
       QCOMPARE(stored.cols, 640 + 2 * m);
       QCOMPARE(stored.rows, 480 + 2 * m);
-      const int ox = -v->offset_x, oy = -v->offset_y;  // canvas pixel of image pixel (0, 0)
+      const int ox = -v->offset_x, oy = -v->offset_y;            // canvas pixel of image pixel (0, 0)
       QCOMPARE(int(stored.at<uchar>(200 + oy, 665 + ox)), 255);  // beyond the right border
       QCOMPARE(int(stored.at<uchar>(200 + oy, 645 + ox)), 255);
       QCOMPARE(int(stored.at<uchar>(300 + oy, -30 + ox)), 255);  // beyond the left border
@@ -744,7 +745,8 @@ class FilterAppTest : public QObject {
       QVERIFY2(!pictures.isEmpty(), names[i]);
       for (QWidget* p : pictures) {
         const double sd = GreyStdDev(p->grab().toImage());
-        QVERIFY2(sd > 8, qPrintable(QString("%1: %2 grey std dev %3").arg(names[i], p->metaObject()->className()).arg(sd)));
+        QVERIFY2(sd > 8,
+                 qPrintable(QString("%1: %2 grey std dev %3").arg(names[i], p->metaObject()->className()).arg(sd)));
       }
     }
     w.ShowScreen(FilterWindow::kHuman);

@@ -108,8 +108,12 @@ void CheckFits(const QSize& size, const char* root) {
       const QRect r(b->mapTo(&w, QPoint(0, 0)), b->size());
       QVERIFY2(inside.contains(r), qPrintable(QString("%1: \"%2\" at %3,%4 %5x%6 outside %7x%8")
                                                   .arg(w.tabs()->tabText(i), b->text())
-                                                  .arg(r.x()).arg(r.y()).arg(r.width()).arg(r.height())
-                                                  .arg(size.width()).arg(size.height())));
+                                                  .arg(r.x())
+                                                  .arg(r.y())
+                                                  .arg(r.width())
+                                                  .arg(r.height())
+                                                  .arg(size.width())
+                                                  .arg(size.height())));
     }
   }
   QVERIFY(total >= 16);  // the screens' buttons (the contact screen: its Confirm)
@@ -474,8 +478,8 @@ class FilterToolsTest : public QObject {
     const auto& table = hoi::gui::Keymap();
     for (std::size_t i = 0; i < table.size(); ++i) {
       for (std::size_t j = i + 1; j < table.size(); ++j) {
-        QVERIFY2(table[i].key != table[j].key, qPrintable(table[i].key.toString() + " twice: " + table[i].meaning +
-                                                          " / " + table[j].meaning));
+        QVERIFY2(table[i].key != table[j].key,
+                 qPrintable(table[i].key.toString() + " twice: " + table[i].meaning + " / " + table[j].meaning));
       }
     }
     const auto fx = hoi::gui_test::MakeGuiFixture(TestRoot("keymap"), 1);

@@ -56,8 +56,9 @@ class FilterVersionsTest : public QObject {
       auto st = hoi::store::AnnotationStore::Open(fx.store);
       st.SetDecision(sample, DecisionTarget::kObject, hoi::store::Decision::kNeedsReconstruction, "alice");
       const fs::path dir = fx.root / "recon";
-      const hoi::geometry::Sim3 tool{Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix(),
-                                     Eigen::Vector3d(5, -2, 1), 3.0};
+      const hoi::geometry::Sim3 tool{
+          Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix(),
+          Eigen::Vector3d(5, -2, 1), 3.0};
       hoi::mesh::WriteMesh(dir / sample / "object_mesh.obj",
                            hoi::gui_test::MakeBox({-0.1, -0.3, -0.1}, {0.1, 0.3, 0.1}, 3).Transformed(tool));
       const auto report = hoi::store::ImportObjectMeshes(st, dir);
@@ -95,7 +96,8 @@ class FilterVersionsTest : public QObject {
 
     QTest::keyClick(&w, Qt::Key_V);  // back to the new version: the same views as before
     QCOMPARE(w.shown_mesh_version(), 2);
-    QVERIFY2(MeanAbsDiff(w.six_views()->image(), v2) < 0.01, qPrintable(QString::number(MeanAbsDiff(w.six_views()->image(), v2))));
+    QVERIFY2(MeanAbsDiff(w.six_views()->image(), v2) < 0.01,
+             qPrintable(QString::number(MeanAbsDiff(w.six_views()->image(), v2))));
 
     // Deciding on the new version takes the sample out of the "new reconstruction" filter.
     QComboBox* status = w.queue()->status_filter();

@@ -156,9 +156,8 @@ GuiFixture MakeGuiFixture(const fs::path& root, int num_samples, const mesh::Tri
     WriteJson(dir / "smplx_parameters.json", params);
     WriteJson(dir / "calibration.json", {{"K", {{f, 0, cx}, {0, f, cy}, {0, 0, 1}}}});
     const cv::Rect ob = cv::boundingRect(object), hb = cv::boundingRect(person);
-    WriteJson(dir / "box_annotation.json",
-              {{"obj", {ob.x, ob.y, ob.x + ob.width - 1, ob.y + ob.height - 1}},
-               {"human", {hb.x, hb.y, hb.x + hb.width - 1, hb.y + hb.height - 1}}});
+    WriteJson(dir / "box_annotation.json", {{"obj", {ob.x, ob.y, ob.x + ob.width - 1, ob.y + ob.height - 1}},
+                                            {"human", {hb.x, hb.y, hb.x + hb.width - 1, hb.y + hb.height - 1}}});
     fx.samples.push_back("box/" + id);
   }
 

@@ -14,15 +14,15 @@
 namespace hoi::gui_test {
 
 struct GuiFixture {
-  std::filesystem::path root;       // everything lives here
-  std::filesystem::path store;      // root/store.hoidb
-  std::filesystem::path part_map;   // root/part_map.json
-  std::filesystem::path templates;  // root/templates (<category>/*.obj)
-  std::vector<std::string> samples; // sample names, "box/s000", …
+  std::filesystem::path root;         // everything lives here
+  std::filesystem::path store;        // root/store.hoidb
+  std::filesystem::path part_map;     // root/part_map.json
+  std::filesystem::path templates;    // root/templates (<category>/*.obj)
+  std::vector<std::string> samples;   // sample names, "box/s000", …
   std::vector<geometry::Sim3> truth;  // ground-truth object_from_canonical per sample (body frame)
-  mesh::TriangleMesh human_body;    // the humanoid in the body frame
-  Eigen::VectorXi part_of_vertex;   // its part ids
-  Eigen::Vector3d cam_trans;        // body → camera translation, metres
+  mesh::TriangleMesh human_body;      // the humanoid in the body frame
+  Eigen::VectorXi part_of_vertex;     // its part ids
+  Eigen::Vector3d cam_trans;          // body → camera translation, metres
 };
 
 // Builds the fixture under `root` (emptied first). Throws hoi::Error on failure. With `human`

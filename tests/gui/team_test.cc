@@ -56,7 +56,9 @@ hoi::align::AlignOptions AlignOpts(const hoi::gui_test::GuiFixture& fx, const st
 
 // Answers the next "replace another annotator's result?" question (Yes or No) and records
 // its text in *text.
-void AnswerOverwriteQuestion(bool yes, QString* text) { hoi::gui_test::AnswerNextQuestion("confirm_overwrite", yes, text); }
+void AnswerOverwriteQuestion(bool yes, QString* text) {
+  hoi::gui_test::AnswerNextQuestion("confirm_overwrite", yes, text);
+}
 
 // Clicks once on the row of `name` in a queue's list; false when it is not listed.
 bool ClickRow(hoi::gui::SampleQueue* queue, const QString& name) {
@@ -99,7 +101,8 @@ class TeamTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!alice.scoring_pending() && !bob.scoring_pending(), 60000);
     QVERIFY(alice.queue()->Open("box/s000"));
     bob.queue()->Reload();
-    QVERIFY2(RowText(bob.queue(), "box/s000").contains("[held by alice]"), qPrintable(RowText(bob.queue(), "box/s000")));
+    QVERIFY2(RowText(bob.queue(), "box/s000").contains("[held by alice]"),
+             qPrintable(RowText(bob.queue(), "box/s000")));
     QVERIFY(!bob.queue()->Open("box/s000"));
     QVERIFY(bob.last_status().contains("alice"));
 
@@ -151,7 +154,8 @@ class TeamTest : public QObject {
     QVERIFY2(bob.last_status().startsWith("saved"), qPrintable(bob.last_status()));
 
     ShowAndWait(alice);
-    QTRY_VERIFY2(RowText(alice.queue(), "box/s000").contains("fine by bob"), qPrintable(RowText(alice.queue(), "box/s000")));
+    QTRY_VERIFY2(RowText(alice.queue(), "box/s000").contains("fine by bob"),
+                 qPrintable(RowText(alice.queue(), "box/s000")));
   }
 
   // Two hoi-filter windows: a decision over another annotator's decision asks first; the
@@ -265,7 +269,7 @@ class TeamTest : public QObject {
     QElapsedTimer step;
     step.start();
     QTest::keyClick(&rita, Qt::Key_1, Qt::ControlModifier);  // reject: preset 1
-    QTRY_COMPARE(rita.shown_sample(), QString("box/s001"));   // moved on to the next awaiting review
+    QTRY_COMPARE(rita.shown_sample(), QString("box/s001"));  // moved on to the next awaiting review
     qInfo("review step (reject key → next sample shown): %lld ms", static_cast<long long>(step.elapsed()));
     QTest::keyClick(&rita, Qt::Key_Y);  // approve
     auto st = hoi::store::AnnotationStore::Open(fx.store);

@@ -32,7 +32,8 @@ fs::path Root() { return hoi::testing::ProcessTempDir(); }
 
 int Shell(const std::string& cmd, const std::string& log = "last.log") {
   fs::create_directories(Root());
-  const int rc = std::system((cmd + " > " + (Root() / log).string() + " 2> " + (Root() / "stderr.log").string()).c_str());
+  const int rc =
+      std::system((cmd + " > " + (Root() / log).string() + " 2> " + (Root() / "stderr.log").string()).c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
@@ -168,7 +169,8 @@ TEST(ReconE2E, ExportRebuildImportCoarse) {
     // Back in the filter queue, undecided, for a new reconstruction.
     EXPECT_FALSE(store.LatestDecision(n, hoi::store::DecisionTarget::kObject).has_value());
     const auto audit = store.AuditLog(n);
-    const auto revoke = std::find_if(audit.rbegin(), audit.rend(), [](const auto& e) { return e.action == "revoke_decisions"; });
+    const auto revoke =
+        std::find_if(audit.rbegin(), audit.rend(), [](const auto& e) { return e.action == "revoke_decisions"; });
     ASSERT_NE(revoke, audit.rend());
     EXPECT_EQ(revoke->details["reason"], "new reconstruction");
     EXPECT_EQ(revoke->details["count"], i == 0 ? 1 : 2);

@@ -75,8 +75,7 @@ class RunsCli : public ::testing::Test {
         "env -u HOI_SMPLX_MODEL {} {} --part-map {} --set iterations.stage1=8 --set iterations.stage2=4 "
         "--set init.object_gaussians=300 --set image_long_side=96 --log-level info --out {} {}",
         HOI_OPTIMIZE_EXE, db_.string(), (suite_->path() / "ds" / "models" / "part_map.json").string(),
-        (dir_ / "opt").string(),
-        extra);
+        (dir_ / "opt").string(), extra);
   }
 
   std::vector<hoi::store::Run> RunsOf(const std::string& tool) const {
@@ -96,8 +95,10 @@ TEST_F(RunsCli, SameOptimizeCommandStartedTwiceAtOnceOptimizesEverySampleOnce) {
   const std::string cmd = Optimize("--jobs 1");
   const std::string both = fmt::format("({0} > {1} 2> {2} & {0} > {3} 2> {4} & wait)", cmd, (dir_ / "a.out").string(),
                                        (dir_ / "a.err").string(), (dir_ / "b.out").string(), (dir_ / "b.err").string());
-  ASSERT_EQ(std::system(both.c_str()), 0) << hoi::ReadFileToString(dir_ / "a.err") << hoi::ReadFileToString(dir_ / "b.err");
-  const std::string a = RunIdIn(hoi::ReadFileToString(dir_ / "a.out")), b = RunIdIn(hoi::ReadFileToString(dir_ / "b.out"));
+  ASSERT_EQ(std::system(both.c_str()), 0)
+      << hoi::ReadFileToString(dir_ / "a.err") << hoi::ReadFileToString(dir_ / "b.err");
+  const std::string a = RunIdIn(hoi::ReadFileToString(dir_ / "a.out")),
+                    b = RunIdIn(hoi::ReadFileToString(dir_ / "b.out"));
   EXPECT_EQ(a, b);  // one run, found or created in one transaction
   auto st = hoi::store::AnnotationStore::Open(db_, {.readonly = true});
   for (const auto& name : names_) {
@@ -145,7 +146,8 @@ TEST_F(RunsCli, KilledEvalReadsInterruptedAndTheSameCommandCompletesIt) {
                                        db_.string(), (dir_ / "eval").string());
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string cmd = fmt::format("exec {} {} --jobs 1 > {} 2>&1", HOI_EVAL_EXE, args, (dir_ / "killed.log").string());
+    const std::string cmd =
+        fmt::format("exec {} {} --jobs 1 > {} 2>&1", HOI_EVAL_EXE, args, (dir_ / "killed.log").string());
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }

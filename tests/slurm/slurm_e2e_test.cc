@@ -108,14 +108,14 @@ TEST_F(SlurmTest, TwoTaskArrayOnSqliteShardsMergesToTheSingleProcessResult) {
   const std::string &base = base_, &single = single_, &fast = fast_;
   ASSERT_NO_FATAL_FAILURE(MakeStoreAndSingleProcessReference(d, base, single, fast));
   // The array: two tasks, each on its own shard store, then the merge into the store.
-  const testing::RunResult sb = RunCommand(
-      conf_ + ToolsOnPath() + "sbatch --wait --array=0-1 --output=" + Q((d / "slurm-%A_%a.out").string()) +
-      " --export=ALL,HOI_STORE=" + Q(base) + ",HOI_SHARDS=" + Q((d / "shards").string()) + ",HOI_OUT=" +
-      Q((d / "out_array").string()) + " " + Q(Script("optimize-sqlite-shards.sbatch")) + fast);
+  const testing::RunResult sb =
+      RunCommand(conf_ + ToolsOnPath() + "sbatch --wait --array=0-1 --output=" + Q((d / "slurm-%A_%a.out").string()) +
+                 " --export=ALL,HOI_STORE=" + Q(base) + ",HOI_SHARDS=" + Q((d / "shards").string()) +
+                 ",HOI_OUT=" + Q((d / "out_array").string()) + " " + Q(Script("optimize-sqlite-shards.sbatch")) + fast);
   ASSERT_EQ(sb.status, 0) << sb.output << SlurmLogs(d, "slurm-");
-  const testing::RunResult merge = RunCommand(Q(Bin("hoi-store")) + " merge " + Q(base) + " " +
-                                              Q((d / "shards/shard_0.hoidb").string()) + " " +
-                                              Q((d / "shards/shard_1.hoidb").string()));
+  const testing::RunResult merge =
+      RunCommand(Q(Bin("hoi-store")) + " merge " + Q(base) + " " + Q((d / "shards/shard_0.hoidb").string()) + " " +
+                 Q((d / "shards/shard_1.hoidb").string()));
   ASSERT_EQ(merge.status, 0) << merge.output;
 
   auto merged = AnnotationStore::Open(base);
@@ -125,8 +125,10 @@ TEST_F(SlurmTest, TwoTaskArrayOnSqliteShardsMergesToTheSingleProcessResult) {
   EXPECT_EQ(max_diff, 0.0) << "the array's poses differ from the single process's";
   EXPECT_EQ(merged.Runs().size(), reference.Runs().size() + 1);  // one run per shard, the coarse run
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("slurm array of 2 tasks over 3 samples, merged: poses equal to the single process's "
-              "(max |difference| %.3g), %.1f s in all\n", max_diff, seconds);
+  std::printf(
+      "slurm array of 2 tasks over 3 samples, merged: poses equal to the single process's "
+      "(max |difference| %.3g), %.1f s in all\n",
+      max_diff, seconds);
 }
 
 // scripts/slurm/optimize-postgres.sbatch as a 2-task array writing straight into a PostgreSQL
@@ -147,15 +149,15 @@ TEST_F(SlurmTest, TwoTaskArrayOverPostgresThenEvalEqualsTheSingleProcessResult) 
   const testing::RunResult copy = RunCommand(Q(Bin("hoi-store")) + " copy " + Q(base) + " " + Q(url));
   ASSERT_EQ(copy.status, 0) << copy.output;
 
-  const testing::RunResult array = RunCommand(
-      conf_ + ToolsOnPath() + "sbatch --wait --array=0-1 --output=" + Q((d / "opt-%A_%a.out").string()) +
-      " --export=ALL,HOI_STORE=" + Q(url) + ",HOI_OUT=" + Q((d / "out_array").string()) + " " +
-      Q(Script("optimize-postgres.sbatch")) + fast);
+  const testing::RunResult array =
+      RunCommand(conf_ + ToolsOnPath() + "sbatch --wait --array=0-1 --output=" + Q((d / "opt-%A_%a.out").string()) +
+                 " --export=ALL,HOI_STORE=" + Q(url) + ",HOI_OUT=" + Q((d / "out_array").string()) + " " +
+                 Q(Script("optimize-postgres.sbatch")) + fast);
   ASSERT_EQ(array.status, 0) << array.output << SlurmLogs(d, "opt-");
-  const testing::RunResult eval = RunCommand(
-      conf_ + ToolsOnPath() + "sbatch --wait --output=" + Q((d / "eval-%j.out").string()) +
-      " --export=ALL,HOI_STORE=" + Q(url) + ",HOI_OUT=" + Q((d / "eval_array").string()) + " " +
-      Q(Script("eval.sbatch")));
+  const testing::RunResult eval =
+      RunCommand(conf_ + ToolsOnPath() + "sbatch --wait --output=" + Q((d / "eval-%j.out").string()) +
+                 " --export=ALL,HOI_STORE=" + Q(url) + ",HOI_OUT=" + Q((d / "eval_array").string()) + " " +
+                 Q(Script("eval.sbatch")));
   ASSERT_EQ(eval.status, 0) << eval.output << SlurmLogs(d, "eval-");
 
   auto server = AnnotationStore::Open(url);
@@ -181,9 +183,10 @@ TEST_F(SlurmTest, TwoTaskArrayOverPostgresThenEvalEqualsTheSingleProcessResult) 
   ASSERT_GT(want.size(), 10u);
   EXPECT_EQ(got, want) << "hoi-eval over the array's store differs from the single process's";
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("slurm array of 2 tasks over 3 samples into PostgreSQL, then hoi-eval as a job: poses equal to the "
-              "single process's (max |difference| %.3g), %zu metric values equal, %.1f s in all\n",
-              max_diff, want.size(), seconds);
+  std::printf(
+      "slurm array of 2 tasks over 3 samples into PostgreSQL, then hoi-eval as a job: poses equal to the "
+      "single process's (max |difference| %.3g), %zu metric values equal, %.1f s in all\n",
+      max_diff, want.size(), seconds);
 }
 
 }  // namespace

@@ -2,19 +2,19 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
 #include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
 
 #include "fake_dataset.h"
-#include "store_backends.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/team.h"
+#include "store_backends.h"
 
 namespace hoi::store {
 namespace {
@@ -203,7 +203,6 @@ TEST_F(StoreCliTest, TwoImportProcessesAtOnceImportEverySampleOnce) {
   EXPECT_EQ(store.Status().poses_per_stage.at("ground_truth"), 5);
 }
 
-
 TEST_F(StoreCliTest, ReadOnlyCommandsRefuseAForeignSqliteFileAndLeaveItUnchanged) {
   const fs::path foreign = dir_.path() / "foreign.db";
   sqlite3* db = nullptr;
@@ -271,11 +270,12 @@ TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFin
   EXPECT_EQ(Cli({"verify", store_}).code, 0);
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(store_.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db,
-                         "UPDATE blobs SET data = substr(data, 1, 20) || X'00FF00FF' || substr(data, 25) WHERE sha256 = "
-                         "(SELECT sha256 FROM sample_files WHERE path = 'bike/s01/obj_pcd_h_align.obj')",
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK);
+  ASSERT_EQ(
+      sqlite3_exec(db,
+                   "UPDATE blobs SET data = substr(data, 1, 20) || X'00FF00FF' || substr(data, 25) WHERE sha256 = "
+                   "(SELECT sha256 FROM sample_files WHERE path = 'bike/s01/obj_pcd_h_align.obj')",
+                   nullptr, nullptr, nullptr),
+      SQLITE_OK);
   sqlite3_close(db);
   const Result bad = Cli({"verify", store_});
   EXPECT_EQ(bad.code, 4);
@@ -283,7 +283,6 @@ TEST_F(StoreCliTest, ExportRefusesTheDatasetFolderAndNonEmptyFoldersAndVerifyFin
   EXPECT_THAT(bad.err, HasSubstr("(sample bike/s01)"));
   EXPECT_EQ(nlohmann::json::parse(bad.out)["problems"][0]["file"], "bike/s01/obj_pcd_h_align.obj");
 }
-
 
 TEST_F(StoreCliTest, EvalGivesTheSameOutputAfterTheDatasetIsEditedAndDeleted) {
   setenv("HOI_BLOB_CACHE", (dir_.path() / "blob_cache").c_str(), 1);

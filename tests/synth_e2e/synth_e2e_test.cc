@@ -103,9 +103,9 @@ TEST(SynthE2E, GenerateImportCoarse) {
   // A sample whose depth map is damaged in the store (its blob no longer matches its SHA-256)
   // fails alone, named, with exit code 3; the others go on.
   const auto first = store.ListSamples().front().name;
-  const std::string damage = fmt::format(
-      "UPDATE blobs SET data = X'00' WHERE sha256 = (SELECT sha256 FROM sample_files WHERE path = '{}')",
-      store.GetAssets(first).depth);
+  const std::string damage =
+      fmt::format("UPDATE blobs SET data = X'00' WHERE sha256 = (SELECT sha256 FROM sample_files WHERE path = '{}')",
+                  store.GetAssets(first).depth);
   fs::remove(store.Resolve(store.GetAssets(first).depth));  // its verified copy in the blob cache
   ASSERT_EQ(sqlite3_exec(store.raw_handle(), damage.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
   EXPECT_EQ(Shell(fmt::format("{} {}", HOI_COARSE_EXE, db.string())), 3) << Log();

@@ -14,7 +14,8 @@ namespace hoi::body::internal {
 BlockedMatrix::BlockedMatrix(const double* row_major, int rows, int cols)
     : rows_(rows), cols_(cols), num_blocks_((rows + kBlockRows - 1) / kBlockRows) {
   size_ = static_cast<std::size_t>(num_blocks_) * cols_ * kBlockRows;
-  data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
+  data_.reset(
+      static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
   std::fill(data_.get(), data_.get() + size_, 0.0f);
   for (int r = 0; r < rows; ++r) {
     const std::size_t b = r / kBlockRows, i = r % kBlockRows;
@@ -30,7 +31,8 @@ bool BlockedMatrix::FromColumns(const std::uint8_t* bytes, bool is_float32, int 
   m.cols_ = count;
   m.num_blocks_ = (rows + kBlockRows - 1) / kBlockRows;
   m.size_ = static_cast<std::size_t>(m.num_blocks_) * count * kBlockRows;
-  m.data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(m.size_, 1) * sizeof(float), std::align_val_t(64))));
+  m.data_.reset(
+      static_cast<float*>(::operator new[](std::max<std::size_t>(m.size_, 1) * sizeof(float), std::align_val_t(64))));
   std::fill(m.data_.get(), m.data_.get() + m.size_, 0.0f);
   bool finite = true;
   for (int r = 0; r < rows; ++r) {
@@ -60,7 +62,8 @@ BlockedMatrix& BlockedMatrix::operator=(const BlockedMatrix& other) {
   cols_ = other.cols_;
   num_blocks_ = other.num_blocks_;
   size_ = other.size_;
-  data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
+  data_.reset(
+      static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
   if (size_) std::memcpy(data_.get(), other.data_.get(), size_ * sizeof(float));
   return *this;
 }
@@ -89,7 +92,7 @@ void KernelGeneric(const float* blocks, int cols, int num_blocks, int k_begin, i
 #ifdef HOI_BODY_X86
 // Adds Σ_k column_k · c[k] for `count` consecutive 32-row columns at p into d (32 doubles).
 __attribute__((target("avx2,fma"), always_inline)) inline void RunAvx2(const float* p, const float* c, int count,
-                                                                      __m256d* d) {
+                                                                       __m256d* d) {
   int k = 0;
   while (k < count) {
     const int kend = std::min(k + kChunk, count);
@@ -132,7 +135,7 @@ __attribute__((target("avx2,fma"), always_inline)) inline void RunAvx2(const flo
 }
 
 __attribute__((target("avx2,fma"))) void KernelAvx2(const float* blocks, int cols, int num_blocks, int k_begin,
-                                                     int k_end, const float* c, double* out) {
+                                                    int k_end, const float* c, double* out) {
   for (int b = 0; b < num_blocks; ++b) {
     const float* p = blocks + (static_cast<std::size_t>(b) * cols + k_begin) * kBlockRows;
     double* o = out + static_cast<std::size_t>(b) * kBlockRows;
@@ -144,8 +147,8 @@ __attribute__((target("avx2,fma"))) void KernelAvx2(const float* blocks, int col
 }
 
 __attribute__((target("avx2,fma"))) void GroupKernelAvx2(const float* packed, const std::size_t* block_offset,
-                                                          const int* group_begin, const int* groups, int group_size,
-                                                          int num_blocks, const float* c, double* out) {
+                                                         const int* group_begin, const int* groups, int group_size,
+                                                         int num_blocks, const float* c, double* out) {
   for (int b = 0; b < num_blocks; ++b) {
     const float* p = packed + block_offset[b];
     double* o = out + static_cast<std::size_t>(b) * kBlockRows;
@@ -208,7 +211,8 @@ GroupSparseBlocked::GroupSparseBlocked(const BlockedMatrix& dense, int group_siz
     group_begin_.push_back(static_cast<int>(groups_.size()));
   }
   size_ = packed.size();
-  data_.reset(static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
+  data_.reset(
+      static_cast<float*>(::operator new[](std::max<std::size_t>(size_, 1) * sizeof(float), std::align_val_t(64))));
   if (size_) std::memcpy(data_.get(), packed.data(), size_ * sizeof(float));
 }
 

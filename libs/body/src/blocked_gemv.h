@@ -31,7 +31,9 @@ class BlockedMatrix {
   int NumBlocks() const { return num_blocks_; }
   // Rows padded to a multiple of 32 (size of the `out` buffers).
   int PaddedRows() const { return num_blocks_ * kBlockRows; }
-  float At(int r, int k) const { return data_[(static_cast<std::size_t>(r / kBlockRows) * cols_ + k) * kBlockRows + r % kBlockRows]; }
+  float At(int r, int k) const {
+    return data_[(static_cast<std::size_t>(r / kBlockRows) * cols_ + k) * kBlockRows + r % kBlockRows];
+  }
 
   // out[0..PaddedRows) += M[:, k_begin:k_end] · coeffs[0..k_end-k_begin).
   void MultiplyAdd(int k_begin, int k_end, const float* coeffs, double* out) const;

@@ -115,8 +115,8 @@ struct Primitive {
   bool ellipsoid = false;
   Vector3d a = Vector3d::Zero(), b = Vector3d::Zero();  // capsule ends / ellipsoid centre (a)
   double ra = 0, rb = 0;
-  Vector3d radii = Vector3d::Zero();                     // ellipsoid semi-axes
-  double blend = 0.025;  // smooth-union radius with what came before
+  Vector3d radii = Vector3d::Zero();  // ellipsoid semi-axes
+  double blend = 0.025;               // smooth-union radius with what came before
 };
 
 double Distance(const Primitive& p, const Vector3d& x) {
@@ -166,7 +166,7 @@ std::vector<Primitive> MakePrimitives(const Skeleton& s) {
   // Neck and head.
   capsule(J[12] + Vector3d(0, -0.02, 0), J[15], 0.055, 0.052);
   ellipsoid({0.0, 0.325, 0.01}, {0.078, 0.102, 0.094});
-  ellipsoid({0.0, 0.262, 0.045}, {0.055, 0.04, 0.05}, 0.03);             // jaw / chin
+  ellipsoid({0.0, 0.262, 0.045}, {0.055, 0.04, 0.05}, 0.03);               // jaw / chin
   capsule({0.0, 0.325, 0.095}, {0.0, 0.298, 0.118}, 0.011, 0.013, 0.015);  // nose
   for (double sx : {1.0, -1.0}) {
     ellipsoid({0.079 * sx, 0.322, 0.0}, {0.014, 0.028, 0.02}, 0.012);  // ears
@@ -224,8 +224,10 @@ Surface SurfaceNets(const std::vector<Primitive>& prims, const Vector3d& lo, con
   // One vertex per cell with a sign change, at the mean of its edge crossings.
   Surface s;
   std::vector<int> cell_vertex(static_cast<std::size_t>(nx) * ny * nz, -1);
-  static const int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
-  static const int kEdge[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  static const int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
+                                    {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
+  static const int kEdge[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                                   {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
   for (int k = 0; k + 1 < nz; ++k) {
     for (int j = 0; j + 1 < ny; ++j) {
       for (int i = 0; i + 1 < nx; ++i) {
@@ -336,8 +338,10 @@ double Bump(const Vector3d& x, const Vector3d& c, double sigma) {
 }  // namespace
 
 void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinOptions& options) {
-  HOI_CHECK(options.height_m > 0.5 && options.height_m < 2.5, "mannequin: height {} m outside (0.5, 2.5)", options.height_m);
-  HOI_CHECK(options.num_betas >= 0 && options.num_betas <= 10, "mannequin: num_betas {} outside [0, 10]", options.num_betas);
+  HOI_CHECK(options.height_m > 0.5 && options.height_m < 2.5, "mannequin: height {} m outside (0.5, 2.5)",
+            options.height_m);
+  HOI_CHECK(options.num_betas >= 0 && options.num_betas <= 10, "mannequin: num_betas {} outside [0, 10]",
+            options.num_betas);
   Skeleton sk = MakeSkeleton();
   const std::vector<Primitive> prims = MakePrimitives(sk);
   // Surface nets can pinch two sheets into one cell; try a few nearby spacings (a fixed
@@ -442,7 +446,8 @@ void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinO
   constexpr int kCols = 400;
   std::vector<float> shapedirs(static_cast<std::size_t>(nv) * 3 * kCols, 0.0f);
   auto set_dir = [&](int i, int col, const Vector3d& d) {
-    for (int c = 0; c < 3; ++c) shapedirs[(static_cast<std::size_t>(i) * 3 + c) * kCols + col] = static_cast<float>(d[c]);
+    for (int c = 0; c < 3; ++c)
+      shapedirs[(static_cast<std::size_t>(i) * 3 + c) * kCols + col] = static_cast<float>(d[c]);
   };
   const Vector3d head_c = scaled(Vector3d(0.0, 0.325, 0.01));
   const double hip_y = sk.joints[1].y(), floor_y = sk.floor_y;
@@ -454,16 +459,23 @@ void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinO
     const int dj = dominant[i];
     std::array<Vector3d, 10> d;
     d.fill(Vector3d::Zero());
-    d[0] = 0.03 * (p - origin);                                                    // overall size
-    d[1] = 0.12 * (p - bone_point[i]);                                             // girth
-    if (is_trunk(dj) && p.z() > 0) d[2] = Vector3d(0, 0, 0.025 * Bump(p, sk.joints[3] + Vector3d(0, 0, 0.1), 0.1));  // belly
-    if (std::abs(p.x()) > 0.6 * shoulder_x) d[3] = Vector3d((p.x() > 0 ? 1 : -1) * 0.02 * std::min(1.0, (std::abs(p.x()) - 0.6 * shoulder_x) / (0.4 * shoulder_x)), 0, 0);  // shoulder width
+    d[0] = 0.03 * (p - origin);         // overall size
+    d[1] = 0.12 * (p - bone_point[i]);  // girth
+    if (is_trunk(dj) && p.z() > 0)
+      d[2] = Vector3d(0, 0, 0.025 * Bump(p, sk.joints[3] + Vector3d(0, 0, 0.1), 0.1));  // belly
+    if (std::abs(p.x()) > 0.6 * shoulder_x)
+      d[3] = Vector3d(
+          (p.x() > 0 ? 1 : -1) * 0.02 * std::min(1.0, (std::abs(p.x()) - 0.6 * shoulder_x) / (0.4 * shoulder_x)), 0,
+          0);                                                                                   // shoulder width
     d[4] = Vector3d(0, 0.03 * std::clamp((p.y() - floor_y) / (hip_y - floor_y), 0.0, 1.0), 0);  // leg length
-    if (std::abs(p.x()) > shoulder_x) d[5] = Vector3d((p.x() > 0 ? 1 : -1) * 0.04 * std::min(1.0, (std::abs(p.x()) - shoulder_x) / 0.6), 0, 0);  // arm length
-    if (is_head(dj) && dj != 12) d[6] = 0.06 * (p - head_c);                         // head size
+    if (std::abs(p.x()) > shoulder_x)
+      d[5] = Vector3d((p.x() > 0 ? 1 : -1) * 0.04 * std::min(1.0, (std::abs(p.x()) - shoulder_x) / 0.6), 0,
+                      0);                                                                       // arm length
+    if (is_head(dj) && dj != 12) d[6] = 0.06 * (p - head_c);                                    // head size
     if (dj == 0 || dj == 1 || dj == 2) d[7] = Vector3d(0.015 * std::tanh(p.x() / 0.05), 0, 0);  // hip width
-    if (dj == 6 || dj == 9) d[8] = Vector3d(0, 0, 0.1 * (p.z() - sk.joints[dj].z()));  // chest depth
-    if (p.y() > sk.joints[12].y()) d[9] = Vector3d(0, 0.015 * std::min(1.0, (p.y() - sk.joints[12].y()) / 0.06), 0);  // neck length
+    if (dj == 6 || dj == 9) d[8] = Vector3d(0, 0, 0.1 * (p.z() - sk.joints[dj].z()));           // chest depth
+    if (p.y() > sk.joints[12].y())
+      d[9] = Vector3d(0, 0.015 * std::min(1.0, (p.y() - sk.joints[12].y()) / 0.06), 0);  // neck length
     for (int b = 0; b < options.num_betas; ++b) set_dir(i, b, d[b]);
     // Expressions: localised face deformations (columns 300..309).
     if (is_head(dj) || dj == 12) {
@@ -471,16 +483,17 @@ void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinO
       const Vector3d mouth = scaled(Vector3d(0.0, 0.27, 0.1));
       const Vector3d brow = scaled(Vector3d(0.0, 0.355, 0.095));
       std::array<Vector3d, 10> e;
-      e[0] = Vector3d(0, -0.015, 0.004) * Bump(p, chin, 0.03);                          // mouth open
+      e[0] = Vector3d(0, -0.015, 0.004) * Bump(p, chin, 0.03);                            // mouth open
       e[1] = Vector3d(0.006 * std::tanh(p.x() / 0.02), 0.006, 0) * Bump(p, mouth, 0.03);  // smile
-      e[2] = Vector3d(0, 0.008, 0) * Bump(p, brow, 0.03);                                // brows up
-      e[3] = normal[i] * 0.008 * (Bump(p, mouth + Vector3d(0.04, 0.02, -0.02), 0.025) +
-                                  Bump(p, mouth + Vector3d(-0.04, 0.02, -0.02), 0.025));  // cheeks
-      e[4] = Vector3d(0, 0, 0.008) * Bump(p, mouth, 0.02);                               // lips forward
-      e[5] = Vector3d(0, -0.006, 0) * Bump(p, brow, 0.03);                               // frown
-      e[6] = Vector3d(0.006, 0, 0) * Bump(p, mouth, 0.025);                              // mouth left
-      e[7] = Vector3d(0, 0, 0.006) * Bump(p, chin, 0.03);                                // chin forward
-      e[8] = normal[i] * -0.004 * Bump(p, mouth, 0.02);                                  // lips pressed
+      e[2] = Vector3d(0, 0.008, 0) * Bump(p, brow, 0.03);                                 // brows up
+      e[3] = normal[i] * 0.008 *
+             (Bump(p, mouth + Vector3d(0.04, 0.02, -0.02), 0.025) +
+              Bump(p, mouth + Vector3d(-0.04, 0.02, -0.02), 0.025));                       // cheeks
+      e[4] = Vector3d(0, 0, 0.008) * Bump(p, mouth, 0.02);                                 // lips forward
+      e[5] = Vector3d(0, -0.006, 0) * Bump(p, brow, 0.03);                                 // frown
+      e[6] = Vector3d(0.006, 0, 0) * Bump(p, mouth, 0.025);                                // mouth left
+      e[7] = Vector3d(0, 0, 0.006) * Bump(p, chin, 0.03);                                  // chin forward
+      e[8] = normal[i] * -0.004 * Bump(p, mouth, 0.02);                                    // lips pressed
       e[9] = Vector3d(0, 0.004, 0.002) * Bump(p, scaled(Vector3d(0.0, 0.3, 0.12)), 0.02);  // nose wrinkle
       for (int b = 0; b < 10; ++b) set_dir(i, 300 + b, e[b]);
     }
@@ -555,10 +568,15 @@ void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinO
   const Vector3d face_front = scaled(Vector3d(0.0, 0.31, 0.11));
   for (int l = 0; l < 51; ++l) {
     Vector3d t;
-    if (l < 10) t = Vector3d(-0.045 + 0.01 * l, 0.355, 0.09);                      // brows
-    else if (l < 19) t = Vector3d(0.0, 0.345 - 0.006 * (l - 10), 0.1 + 0.002 * (l - 10));  // nose
-    else if (l < 31) t = Vector3d((l < 25 ? 1 : -1) * (0.022 + 0.004 * ((l - 19) % 6)), 0.335, 0.088);  // eyes
-    else t = Vector3d(0.025 * std::cos(2 * std::numbers::pi * (l - 31) / 20), 0.27 + 0.01 * std::sin(2 * std::numbers::pi * (l - 31) / 20), 0.095);  // mouth
+    if (l < 10)
+      t = Vector3d(-0.045 + 0.01 * l, 0.355, 0.09);  // brows
+    else if (l < 19)
+      t = Vector3d(0.0, 0.345 - 0.006 * (l - 10), 0.1 + 0.002 * (l - 10));  // nose
+    else if (l < 31)
+      t = Vector3d((l < 25 ? 1 : -1) * (0.022 + 0.004 * ((l - 19) % 6)), 0.335, 0.088);  // eyes
+    else
+      t = Vector3d(0.025 * std::cos(2 * std::numbers::pi * (l - 31) / 20),
+                   0.27 + 0.01 * std::sin(2 * std::numbers::pi * (l - 31) / 20), 0.095);  // mouth
     t = scaled(t + Vector3d(0, 0, 0)) + 0.0 * face_front;
     const int f = nearest_face(t);
     lmk_idx.push_back(f);
@@ -584,7 +602,8 @@ void WriteMannequinModel(const std::filesystem::path& npz_path, const MannequinO
   }
 
   // Assemble the arrays in the SMPL-X v1.1 key layout.
-  std::vector<double> vt(static_cast<std::size_t>(nv) * 3), uv(static_cast<std::size_t>(nv) * 2), wflat(static_cast<std::size_t>(nv) * kNumJoints);
+  std::vector<double> vt(static_cast<std::size_t>(nv) * 3), uv(static_cast<std::size_t>(nv) * 2),
+      wflat(static_cast<std::size_t>(nv) * kNumJoints);
   for (int i = 0; i < nv; ++i) {
     for (int c = 0; c < 3; ++c) vt[3 * i + c] = v[i][c];
     uv[2 * i] = F32(0.5 + std::atan2(v[i].x(), v[i].z()) / (2 * std::numbers::pi));

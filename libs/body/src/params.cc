@@ -140,8 +140,9 @@ std::filesystem::path ResolveModelPath(const std::string& flag_value) {
   if (!flag_value.empty()) return flag_value;
   const char* env = std::getenv("HOI_SMPLX_MODEL");
   if (env != nullptr && env[0] != '\0') return env;
-  HOI_THROW("no SMPL-X model file given: pass --smplx-model <file.npz> or set HOI_SMPLX_MODEL "
-            "(`hoi-body mannequin --out m.npz` writes a free stand-in model)");
+  HOI_THROW(
+      "no SMPL-X model file given: pass --smplx-model <file.npz> or set HOI_SMPLX_MODEL "
+      "(`hoi-body mannequin --out m.npz` writes a free stand-in model)");
 }
 
 }  // namespace hoi::body

@@ -17,19 +17,70 @@ namespace hoi::body {
 namespace {
 
 enum Part {
-  kBottom, kBack, kTorso, kNeck, kHead, kJaw, kNose, kMouth,
-  kEyeL, kEyeR, kEarL, kEarR, kShoulderL, kShoulderR, kUpperArmL, kUpperArmR, kElbowL, kElbowR,
-  kLowerArmL, kLowerArmR, kPalmL, kPalmR, kFingersL, kFingersR, kHipL, kHipR, kUpperLegL, kUpperLegR,
-  kKneeL, kKneeR, kLowerLegL, kLowerLegR, kFootL, kFootR
+  kBottom,
+  kBack,
+  kTorso,
+  kNeck,
+  kHead,
+  kJaw,
+  kNose,
+  kMouth,
+  kEyeL,
+  kEyeR,
+  kEarL,
+  kEarR,
+  kShoulderL,
+  kShoulderR,
+  kUpperArmL,
+  kUpperArmR,
+  kElbowL,
+  kElbowR,
+  kLowerArmL,
+  kLowerArmR,
+  kPalmL,
+  kPalmR,
+  kFingersL,
+  kFingersR,
+  kHipL,
+  kHipR,
+  kUpperLegL,
+  kUpperLegR,
+  kKneeL,
+  kKneeR,
+  kLowerLegL,
+  kLowerLegR,
+  kFootL,
+  kFootR
 };
 static_assert(kFootR + 1 == kNumParts);
 
 // Joint indices (SMPL-X).
 enum Joint {
-  kPelvis = 0, kLHip = 1, kRHip = 2, kSpine1 = 3, kLKnee = 4, kRKnee = 5, kSpine2 = 6, kLAnkle = 7, kRAnkle = 8,
-  kSpine3 = 9, kLFoot = 10, kRFoot = 11, kNeckJ = 12, kLCollar = 13, kRCollar = 14, kHeadJ = 15,
-  kLShoulder = 16, kRShoulder = 17, kLElbow = 18, kRElbow = 19, kLWrist = 20, kRWrist = 21, kJawJ = 22,
-  kLEye = 23, kREye = 24
+  kPelvis = 0,
+  kLHip = 1,
+  kRHip = 2,
+  kSpine1 = 3,
+  kLKnee = 4,
+  kRKnee = 5,
+  kSpine2 = 6,
+  kLAnkle = 7,
+  kRAnkle = 8,
+  kSpine3 = 9,
+  kLFoot = 10,
+  kRFoot = 11,
+  kNeckJ = 12,
+  kLCollar = 13,
+  kRCollar = 14,
+  kHeadJ = 15,
+  kLShoulder = 16,
+  kRShoulder = 17,
+  kLElbow = 18,
+  kRElbow = 19,
+  kLWrist = 20,
+  kRWrist = 21,
+  kJawJ = 22,
+  kLEye = 23,
+  kREye = 24
 };
 
 }  // namespace
@@ -68,8 +119,8 @@ std::vector<std::vector<int>> PartNeighbours(const PartMap& map, const Faces& fa
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     for (int c = 0; c < 3; ++c) {
       const int a = faces(f, c), b = faces(f, (c + 1) % 3);
-      HOI_CHECK(a >= 0 && a < nv && b >= 0 && b < nv, "PartNeighbours: face {} uses a vertex outside the part map ({} vertices)",
-                f, nv);
+      HOI_CHECK(a >= 0 && a < nv && b >= 0 && b < nv,
+                "PartNeighbours: face {} uses a vertex outside the part map ({} vertices)", f, nv);
       const int pa = map.part_of_vertex[a], pb = map.part_of_vertex[b];
       if (pa == pb || pa < 0 || pb < 0 || pa >= kNumParts || pb >= kNumParts) continue;
       adjacent[pa].insert(pb);
@@ -169,7 +220,9 @@ PartMap BuildPartMap(const SmplxModel& model) {
   up = (up - up.dot(left) * left).normalized();
   const Vector3d fwd = left.cross(up);
   const Vector3d origin = joint(kPelvis);
-  auto local = [&](const Vector3d& p) { return Vector3d((p - origin).dot(left), (p - origin).dot(up), (p - origin).dot(fwd)); };
+  auto local = [&](const Vector3d& p) {
+    return Vector3d((p - origin).dot(left), (p - origin).dot(up), (p - origin).dot(fwd));
+  };
   std::vector<Vector3d> lv(nv);
   for (int v = 0; v < nv; ++v) lv[v] = local(vt.row(v).transpose());
   std::array<Vector3d, kNumJoints> lj;
@@ -232,15 +285,19 @@ PartMap BuildPartMap(const SmplxModel& model) {
       const int sh = l ? kLShoulder : kRShoulder, el = l ? kLElbow : kRElbow, wr = l ? kLWrist : kRWrist;
       const double upper_len = (lj[el] - lj[sh]).norm(), lower_len = (lj[wr] - lj[el]).norm();
       const double t_up = along(p, sh, el), t_low = along(p, el, wr);
-      const bool elbow = (j == sh && (1.0 - t_up) * upper_len < 0.2 * lower_len) || (j == el && t_low * lower_len < 0.2 * lower_len);
-      if (elbow) part[v] = l ? kElbowL : kElbowR;
-      else part[v] = j == sh ? (l ? kUpperArmL : kUpperArmR) : (l ? kLowerArmL : kLowerArmR);
+      const bool elbow =
+          (j == sh && (1.0 - t_up) * upper_len < 0.2 * lower_len) || (j == el && t_low * lower_len < 0.2 * lower_len);
+      if (elbow)
+        part[v] = l ? kElbowL : kElbowR;
+      else
+        part[v] = j == sh ? (l ? kUpperArmL : kUpperArmR) : (l ? kLowerArmL : kLowerArmR);
     } else if (j == kLKnee || j == kRKnee || j == kLHip || j == kRHip) {
       const bool l = j == kLHip || j == kLKnee;
       const int hp = l ? kLHip : kRHip, kn = l ? kLKnee : kRKnee, an = l ? kLAnkle : kRAnkle;
       const double upper_len = (lj[kn] - lj[hp]).norm(), lower_len = (lj[an] - lj[kn]).norm();
       const double t_up = along(p, hp, kn), t_low = along(p, kn, an);
-      if ((j == hp && (1.0 - t_up) * upper_len < 0.15 * lower_len) || (j == kn && t_low * lower_len < 0.15 * lower_len)) {
+      if ((j == hp && (1.0 - t_up) * upper_len < 0.15 * lower_len) ||
+          (j == kn && t_low * lower_len < 0.15 * lower_len)) {
         part[v] = l ? kKneeL : kKneeR;
       } else if (j == kn) {
         part[v] = l ? kLowerLegL : kLowerLegR;

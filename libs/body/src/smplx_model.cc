@@ -15,13 +15,11 @@ using internal::BlockedMatrix;
 
 const std::vector<std::string>& JointNames() {
   static const std::vector<std::string> names = [] {
-    std::vector<std::string> n = {"pelvis",        "left_hip",       "right_hip",       "spine1",
-                                  "left_knee",     "right_knee",     "spine2",          "left_ankle",
-                                  "right_ankle",   "spine3",         "left_foot",       "right_foot",
-                                  "neck",          "left_collar",    "right_collar",    "head",
-                                  "left_shoulder", "right_shoulder", "left_elbow",      "right_elbow",
-                                  "left_wrist",    "right_wrist",    "jaw",             "left_eye_smplhf",
-                                  "right_eye_smplhf"};
+    std::vector<std::string> n = {
+        "pelvis",       "left_hip",    "right_hip",       "spine1",          "left_knee",  "right_knee",  "spine2",
+        "left_ankle",   "right_ankle", "spine3",          "left_foot",       "right_foot", "neck",        "left_collar",
+        "right_collar", "head",        "left_shoulder",   "right_shoulder",  "left_elbow", "right_elbow", "left_wrist",
+        "right_wrist",  "jaw",         "left_eye_smplhf", "right_eye_smplhf"};
     for (const char* side : {"left", "right"}) {
       for (const char* finger : {"index", "middle", "pinky", "ring", "thumb"}) {
         for (int i = 1; i <= 3; ++i) n.push_back(fmt::format("{}_{}{}", side, finger, i));
@@ -51,20 +49,20 @@ const std::vector<int>& SmplxParents() {
 struct SmplxModel::Data {
   fs::path path;
   int num_vertices = 0;
-  Points v_template;          // float32-rounded, #V×3
+  Points v_template;  // float32-rounded, #V×3
   Faces faces;
   std::vector<int> parents;
-  Eigen::MatrixXd weights;    // #V×55, float32-rounded
+  Eigen::MatrixXd weights;      // #V×55, float32-rounded
   Eigen::MatrixXd j_regressor;  // 55×#V, float32-rounded
   int num_shape = 0, num_expr = 0, expr_start = 0;
-  BlockedMatrix shape_dirs;   // 3V × num_shape
-  BlockedMatrix expr_dirs;    // 3V × num_expr
+  BlockedMatrix shape_dirs;                // 3V × num_shape
+  BlockedMatrix expr_dirs;                 // 3V × num_expr
   internal::GroupSparseBlocked pose_dirs;  // 3V × 486, zero 9-column joint groups skipped
   int padded_rows = 0;
   // Joints without the mesh: J = j_template + j_shape·betas + j_expr·expr.
   Eigen::Matrix<double, kNumJoints * 3, 1> j_template;
-  Eigen::MatrixXd j_shape;    // 165 × num_shape
-  Eigen::MatrixXd j_expr;     // 165 × num_expr
+  Eigen::MatrixXd j_shape;  // 165 × num_shape
+  Eigen::MatrixXd j_expr;   // 165 × num_expr
   // Sparse skinning weights (CSR over vertices).
   std::vector<int> skin_begin;
   std::vector<int> skin_joint;
@@ -164,7 +162,8 @@ SmplxModel SmplxModel::FromNpz(const NpzFile& npz) {
     for (int j = 1; j < kNumJoints; ++j) {
       const std::int64_t p = kt[j];
       if (p < 0 || p >= j) {
-        HOI_THROW("{}: key 'kintree_table' gives joint {} the parent {}; parents must precede their children", file, j, p);
+        HOI_THROW("{}: key 'kintree_table' gives joint {} the parent {}; parents must precede their children", file, j,
+                  p);
       }
       d->parents[j] = static_cast<int>(p);
     }
@@ -296,13 +295,16 @@ SmplxOutput SmplxModel::Forward(const SmplxParams& p, const ForwardOptions& opti
               "SMPL-X parameters: 'rhand_pose' has {} PCA coefficients, 'lhand_pose' {}", p.rhand_pose.size(),
               p.lhand_pose.size());
   } else {
-    HOI_CHECK(p.lhand_pose.size() == 45, "SMPL-X parameters: 'lhand_pose' has {} values, expected 45 (axis-angle)", p.lhand_pose.size());
-    HOI_CHECK(p.rhand_pose.size() == 45, "SMPL-X parameters: 'rhand_pose' has {} values, expected 45 (axis-angle)", p.rhand_pose.size());
+    HOI_CHECK(p.lhand_pose.size() == 45, "SMPL-X parameters: 'lhand_pose' has {} values, expected 45 (axis-angle)",
+              p.lhand_pose.size());
+    HOI_CHECK(p.rhand_pose.size() == 45, "SMPL-X parameters: 'rhand_pose' has {} values, expected 45 (axis-angle)",
+              p.rhand_pose.size());
   }
   HOI_CHECK(p.betas.size() <= d.num_shape, "SMPL-X parameters: 'betas' has {} values, the model {} shape columns",
             p.betas.size(), d.num_shape);
   HOI_CHECK(p.expression.size() <= d.num_expr,
-            "SMPL-X parameters: 'expression' has {} values, the model {} expression columns", p.expression.size(), d.num_expr);
+            "SMPL-X parameters: 'expression' has {} values, the model {} expression columns", p.expression.size(),
+            d.num_expr);
   CheckFinite(p.root_pose, "root_pose");
   CheckFinite(p.body_pose, "body_pose");
   CheckFinite(p.jaw_pose, "jaw_pose");

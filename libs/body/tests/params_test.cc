@@ -25,12 +25,13 @@ nlohmann::json Row(int n, double start) {
 }
 
 TEST(Params, ReadsListWrappedAndFlatVariants) {
-  nlohmann::json wrapped = {{"root_pose", {Row(3, 0.1)}}, {"body_pose", {Row(63, 0.2)}}, {"lhand_pose", {Row(45, 0.3)}},
-                            {"rhand_pose", {Row(45, 0.4)}}, {"jaw_pose", {Row(3, 0.5)}}, {"shape", {Row(10, 0.6)}},
-                            {"expr", {Row(10, 0.7)}}, {"cam_trans", Row(3, 28.0)}, {"focal", {10000.0, 10000.0}}};
-  nlohmann::json flat = {{"root_pose", Row(3, 0.1)}, {"body_pose", Row(63, 0.2)}, {"lhand_pose", Row(45, 0.3)},
-                         {"rhand_pose", Row(45, 0.4)}, {"jaw_pose", Row(3, 0.5)}, {"shape", Row(10, 0.6)},
-                         {"exp", Row(10, 0.7)}, {"transl", Row(3, 1.0)}};
+  nlohmann::json wrapped = {
+      {"root_pose", {Row(3, 0.1)}},   {"body_pose", {Row(63, 0.2)}}, {"lhand_pose", {Row(45, 0.3)}},
+      {"rhand_pose", {Row(45, 0.4)}}, {"jaw_pose", {Row(3, 0.5)}},   {"shape", {Row(10, 0.6)}},
+      {"expr", {Row(10, 0.7)}},       {"cam_trans", Row(3, 28.0)},   {"focal", {10000.0, 10000.0}}};
+  nlohmann::json flat = {{"root_pose", Row(3, 0.1)},   {"body_pose", Row(63, 0.2)}, {"lhand_pose", Row(45, 0.3)},
+                         {"rhand_pose", Row(45, 0.4)}, {"jaw_pose", Row(3, 0.5)},   {"shape", Row(10, 0.6)},
+                         {"exp", Row(10, 0.7)},        {"transl", Row(3, 1.0)}};
   const SmplxParams a = ParamsFromJson(wrapped), b = ParamsFromJson(flat);
   EXPECT_EQ(a.body_pose, b.body_pose);
   EXPECT_DOUBLE_EQ(a.body_pose[62], 0.2 + 0.62);
@@ -82,12 +83,12 @@ TEST(BackFacing, CubeSeenFromAbove) {
   m.vertices.resize(8, 3);
   for (int i = 0; i < 8; ++i) m.vertices.row(i) << (i & 1), ((i >> 1) & 1), ((i >> 2) & 1);
   m.faces.resize(12, 3);
-  m.faces << 0, 2, 1, 1, 2, 3,   // z = 0, normal -z
-      4, 5, 6, 5, 7, 6,          // z = 1, normal +z
-      0, 1, 4, 1, 5, 4,          // y = 0, normal -y
-      2, 6, 3, 3, 6, 7,          // y = 1, normal +y
-      0, 4, 2, 2, 4, 6,          // x = 0, normal -x
-      1, 3, 5, 3, 7, 5;          // x = 1, normal +x
+  m.faces << 0, 2, 1, 1, 2, 3,  // z = 0, normal -z
+      4, 5, 6, 5, 7, 6,         // z = 1, normal +z
+      0, 1, 4, 1, 5, 4,         // y = 0, normal -y
+      2, 6, 3, 3, 6, 7,         // y = 1, normal +y
+      0, 4, 2, 2, 4, 6,         // x = 0, normal -x
+      1, 3, 5, 3, 7, 5;         // x = 1, normal +x
   const std::vector<bool> back = BackFacingVertices(m, Eigen::Vector3d(0.5, 0.5, 100));
   EXPECT_EQ(back, (std::vector<bool>{true, true, true, true, false, false, false, false}));
   const std::vector<bool> from_left = BackFacingVertices(m, Eigen::Vector3d(-100, 0.5, 0.5));

@@ -45,9 +45,7 @@ TEST(PartMapOfModel, TheFolderCacheOfAnOlderHoikitIsReadWhenItIsTheModels) {
   EXPECT_EQ(read->version, map.version);
   EXPECT_EQ(read->part_of_vertex, map.part_of_vertex);
 
-  {
-    std::ofstream(file) << "{not json";
-  }
+  { std::ofstream(file) << "{not json"; }
   EXPECT_FALSE(ReadFolderCachedPartMap(dir, Synthetic()).has_value());
   // Another model's map under this name (e.g. a file copied by hand): not used.
   PartMap other = map;

@@ -73,8 +73,7 @@ Eigen::Vector3d Anchor(int part, const Points& j) {
   return mid(7 + s, 10 + s);  // foot
 }
 
-void CheckMap(const SmplxModel& model, const PartMap& map, const std::set<std::string>& may_be_empty,
-              double near_m) {
+void CheckMap(const SmplxModel& model, const PartMap& map, const std::set<std::string>& may_be_empty, double near_m) {
   ASSERT_EQ(map.part_of_vertex.size(), model.NumVertices());
   EXPECT_GE(map.part_of_vertex.minCoeff(), 0);
   EXPECT_LT(map.part_of_vertex.maxCoeff(), kNumParts);

@@ -72,9 +72,9 @@ const SmplxModel& Mannequin() {
 }
 
 TEST(PoseGradient, RodriguesDerivativesMatchFiniteDifferences) {
-  for (const Eigen::Vector3d& v : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1e-7, -2e-7, 3e-8),
-                                  Eigen::Vector3d(0.003, -0.002, 0.001), Eigen::Vector3d(0.4, -0.7, 0.2),
-                                  Eigen::Vector3d(0, 3.1, 0.02)}) {
+  for (const Eigen::Vector3d& v :
+       {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1e-7, -2e-7, 3e-8), Eigen::Vector3d(0.003, -0.002, 0.001),
+        Eigen::Vector3d(0.4, -0.7, 0.2), Eigen::Vector3d(0, 3.1, 0.02)}) {
     Eigen::Matrix3d r, dr[3];
     RodriguesWithDerivatives(v, &r, dr);
     EXPECT_LT((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-14);

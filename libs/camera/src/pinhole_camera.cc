@@ -97,8 +97,7 @@ Eigen::Vector3d PinholeCamera::ToCamera(const Eigen::Vector3d& x_in_world) const
 geometry::Points PinholeCamera::ToCamera(const geometry::Points& x_in_world) const {
   geometry::Points out(x_in_world.rows(), 3);
   for (Eigen::Index i = 0; i < x_in_world.rows(); ++i) {
-    out.row(i) = (cam_from_world_rotation * x_in_world.row(i).transpose() + cam_from_world_translation)
-                     .transpose();
+    out.row(i) = (cam_from_world_rotation * x_in_world.row(i).transpose() + cam_from_world_translation).transpose();
   }
   return out;
 }
@@ -133,7 +132,10 @@ PinholeCamera PinholeCamera::Rescaled(int long_side) const {
   PinholeCamera out = *this;
   out.width = std::max(1, static_cast<int>(std::lround(width * s)));
   out.height = std::max(1, static_cast<int>(std::lround(height * s)));
-  if (width >= height) out.width = long_side; else out.height = long_side;
+  if (width >= height)
+    out.width = long_side;
+  else
+    out.height = long_side;
   const double sx = static_cast<double>(out.width) / width;
   const double sy = static_cast<double>(out.height) / height;
   out.fx = fx * sx;
@@ -144,24 +146,22 @@ PinholeCamera PinholeCamera::Rescaled(int long_side) const {
 }
 
 void PinholeCamera::Validate(const std::string& what) const {
-  HOI_CHECK(width > 0 && height > 0, "{}: camera image size must be positive (got {}x{})", what, width,
-            height);
+  HOI_CHECK(width > 0 && height > 0, "{}: camera image size must be positive (got {}x{})", what, width, height);
   HOI_CHECK(std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0,
             "{}: camera focal lengths must be positive and finite (fx = {}, fy = {})", what, fx, fy);
-  HOI_CHECK(std::isfinite(cx) && std::isfinite(cy),
-            "{}: camera principal point must be finite (cx = {}, cy = {})", what, cx, cy);
+  HOI_CHECK(std::isfinite(cx) && std::isfinite(cy), "{}: camera principal point must be finite (cx = {}, cy = {})",
+            what, cx, cy);
   HOI_CHECK(cam_from_world_rotation.allFinite() && cam_from_world_translation.allFinite(),
             "{}: camera extrinsic must be finite", what);
-  const double orth = (cam_from_world_rotation * cam_from_world_rotation.transpose() -
-                       Eigen::Matrix3d::Identity())
-                          .norm();
+  const double orth =
+      (cam_from_world_rotation * cam_from_world_rotation.transpose() - Eigen::Matrix3d::Identity()).norm();
   HOI_CHECK(orth < 1e-5 && cam_from_world_rotation.determinant() > 0,
-            "{}: camera rotation is not a proper rotation (‖RRᵀ − I‖ = {:.3g}, det = {:.6f})", what,
-            orth, cam_from_world_rotation.determinant());
+            "{}: camera rotation is not a proper rotation (‖RRᵀ − I‖ = {:.3g}, det = {:.6f})", what, orth,
+            cam_from_world_rotation.determinant());
 }
 
-PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::path& extrinsic_json,
-                                    int width, int height) {
+PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::path& extrinsic_json, int width,
+                                    int height) {
   const std::string cal_what = calibration_json.string();
   const json cal = ReadJsonFile(calibration_json);
   const Eigen::Matrix3d k = Matrix3(cal, cal_what, "K");
@@ -174,8 +174,7 @@ PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::
   cam.fy = k(1, 1);
   cam.cx = k(0, 2);
   cam.cy = k(1, 2);
-  HOI_CHECK(cam.fx > 0 && cam.fy > 0, "{}: key 'K' has non-positive focal lengths ({}, {})", cal_what,
-            cam.fx, cam.fy);
+  HOI_CHECK(cam.fx > 0 && cam.fy > 0, "{}: key 'K' has non-positive focal lengths ({}, {})", cal_what, cam.fx, cam.fy);
   if (!extrinsic_json.empty()) {
     const std::string ext_what = extrinsic_json.string();
     const json ext = ReadJsonFile(extrinsic_json);
@@ -184,15 +183,14 @@ PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::
     const Eigen::Matrix3d& r = cam.cam_from_world_rotation;
     const double orth = (r * r.transpose() - Eigen::Matrix3d::Identity()).norm();
     HOI_CHECK(orth < 1e-5 && r.determinant() > 0,
-              "{}: key 'rotation' is not a proper rotation (‖RRᵀ − I‖ = {:.3g}, det = {:.6f})",
-              ext_what, orth, r.determinant());
+              "{}: key 'rotation' is not a proper rotation (‖RRᵀ − I‖ = {:.3g}, det = {:.6f})", ext_what, orth,
+              r.determinant());
   }
   cam.Validate(cal_what);
   return cam;
 }
 
-PinholeCamera CameraFromSmplxParameters(const json& params, int width, int height,
-                                        const std::string& what) {
+PinholeCamera CameraFromSmplxParameters(const json& params, int width, int height, const std::string& what) {
   HOI_CHECK(params.is_object(), "{}: expected a JSON object", what);
   const Eigen::Vector2d focal = Pair(params, what, "focal");
   const Eigen::Vector2d princpt = Pair(params, what, "princpt");
@@ -203,8 +201,7 @@ PinholeCamera CameraFromSmplxParameters(const json& params, int width, int heigh
   cam.fy = focal.y();
   cam.cx = princpt.x();
   cam.cy = princpt.y();
-  HOI_CHECK(cam.fx > 0 && cam.fy > 0, "{}: key 'focal' must be positive (got {}, {})", what, cam.fx,
-            cam.fy);
+  HOI_CHECK(cam.fx > 0 && cam.fy > 0, "{}: key 'focal' must be positive (got {}, {})", what, cam.fx, cam.fy);
   cam.Validate(what);
   return cam;
 }
@@ -223,8 +220,7 @@ json CameraToJson(const PinholeCamera& camera) {
                  camera.cam_from_world_rotation(i, 2)});
   }
   j["cam_from_world_rotation"] = r;
-  j["cam_from_world_translation"] = {camera.cam_from_world_translation.x(),
-                                     camera.cam_from_world_translation.y(),
+  j["cam_from_world_translation"] = {camera.cam_from_world_translation.x(), camera.cam_from_world_translation.y(),
                                      camera.cam_from_world_translation.z()};
   return j;
 }
@@ -234,8 +230,7 @@ PinholeCamera CameraFromJson(const json& j) {
   HOI_CHECK(j.is_object(), "{}: expected an object", what);
   PinholeCamera cam;
   for (const char* key : {"width", "height"}) {
-    HOI_CHECK(j.contains(key) && j[key].is_number_integer(), "{}: key '{}' must be an integer", what,
-              key);
+    HOI_CHECK(j.contains(key) && j[key].is_number_integer(), "{}: key '{}' must be an integer", what, key);
   }
   cam.width = j["width"].get<int>();
   cam.height = j["height"].get<int>();
@@ -246,8 +241,7 @@ PinholeCamera CameraFromJson(const json& j) {
   cam.fy = Number(j["fy"], what, "fy");
   cam.cx = Number(j["cx"], what, "cx");
   cam.cy = Number(j["cy"], what, "cy");
-  if (j.contains("cam_from_world_rotation"))
-    cam.cam_from_world_rotation = Matrix3(j, what, "cam_from_world_rotation");
+  if (j.contains("cam_from_world_rotation")) cam.cam_from_world_rotation = Matrix3(j, what, "cam_from_world_rotation");
   if (j.contains("cam_from_world_translation"))
     cam.cam_from_world_translation = Vector3(j, what, "cam_from_world_translation");
   cam.Validate(what);

@@ -40,15 +40,13 @@ struct Triangle {
   std::array<Edge, 3> edge;  // edge[i] is opposite vertex i
   std::array<double, 3> inv_z;
   int mesh, face;
-  int clip = -1;             // index into the chunk's clip_bary, or -1 when not clipped
+  int clip = -1;  // index into the chunk's clip_bary, or -1 when not clipped
 };
 
 // Barycentrics (of the original face) at the three vertices of a clipped sub-triangle.
 using ClipBary = Eigen::Matrix3d;  // row i = original barycentrics of sub-vertex i
 
-bool LexLess(const ScreenVertex& a, const ScreenVertex& b) {
-  return a.u < b.u || (a.u == b.u && a.v < b.v);
-}
+bool LexLess(const ScreenVertex& a, const ScreenVertex& b) { return a.u < b.u || (a.u == b.u && a.v < b.v); }
 
 // Edge from a to b in the triangle's winding; `orient` = sign of the triangle's signed area.
 Edge MakeEdge(const ScreenVertex& a, const ScreenVertex& b, double orient) {
@@ -84,8 +82,8 @@ struct BinEntry {
 
 struct Chunk {
   int mesh = 0, first_face = 0;
-  std::vector<Triangle> clipped;       // sub-triangles of faces cut by the near plane
-  std::vector<ClipBary> clip_bary;     // per clipped sub-triangle
+  std::vector<Triangle> clipped;            // sub-triangles of faces cut by the near plane
+  std::vector<ClipBary> clip_bary;          // per clipped sub-triangle
   std::vector<std::vector<BinEntry>> bins;  // per tile, in face order
 };
 
@@ -145,8 +143,8 @@ void Bin(const Setup& st, Chunk* chunk, const BinEntry& e) {
 }
 
 // Sets up face (mesh m, face f): culling, near-plane clipping, projection, binning.
-void SetupFace(const Setup& st, const RasterOptions& options, const MeshCam& mc,
-               const Eigen::Vector3i& idx, int m, int f, Chunk* chunk) {
+void SetupFace(const Setup& st, const RasterOptions& options, const MeshCam& mc, const Eigen::Vector3i& idx, int m,
+               int f, Chunk* chunk) {
   const Eigen::Vector3d p0 = mc.x.row(idx[0]).transpose(), p1 = mc.x.row(idx[1]).transpose(),
                         p2 = mc.x.row(idx[2]).transpose();
   if (options.cull_backfaces) {
@@ -206,9 +204,8 @@ void SetupFace(const Setup& st, const RasterOptions& options, const MeshCam& mc,
 }
 
 // Rasterizes the triangles binned to tile (tx, ty) into the output buffers.
-void RasterTile(const Setup& st, const std::vector<const mesh::TriangleMesh*>& meshes,
-                const std::vector<MeshCam>& cams, const std::vector<Chunk>& chunks, int tx, int ty,
-                MultiRasterBuffers* out) {
+void RasterTile(const Setup& st, const std::vector<const mesh::TriangleMesh*>& meshes, const std::vector<MeshCam>& cams,
+                const std::vector<Chunk>& chunks, int tx, int ty, MultiRasterBuffers* out) {
   const int bx0 = tx * kTileSize, by0 = ty * kTileSize;
   const int bx1 = std::min(bx0 + kTileSize, st.width) - 1, by1 = std::min(by0 + kTileSize, st.height) - 1;
   const int tw = bx1 - bx0 + 1;
@@ -312,15 +309,14 @@ void CheckMesh(const mesh::TriangleMesh& m, int index) {
   for (int f = 0; f < m.NumFaces(); ++f) {
     for (int c = 0; c < 3; ++c) {
       const int v = m.faces(f, c);
-      HOI_CHECK(v >= 0 && v < nv, "Rasterize: mesh {} face {} indexes vertex {} (mesh has {} vertices)",
-                index, f, v, nv);
+      HOI_CHECK(v >= 0 && v < nv, "Rasterize: mesh {} face {} indexes vertex {} (mesh has {} vertices)", index, f, v,
+                nv);
     }
   }
   HOI_CHECK(m.vertices.allFinite(), "Rasterize: mesh {} has non-finite vertex coordinates", index);
 }
 
-MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera,
-                                 const std::vector<const mesh::TriangleMesh*>& meshes,
+MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera, const std::vector<const mesh::TriangleMesh*>& meshes,
                                  const RasterOptions& options, bool with_mesh_id) {
   camera.Validate("Rasterize");
   for (std::size_t m = 0; m < meshes.size(); ++m) {
@@ -405,8 +401,7 @@ MultiRasterBuffers RasterizeImpl(const PinholeCamera& camera,
 
 }  // namespace
 
-MultiRasterBuffers RasterizeMany(const PinholeCamera& camera,
-                                 const std::vector<const mesh::TriangleMesh*>& meshes,
+MultiRasterBuffers RasterizeMany(const PinholeCamera& camera, const std::vector<const mesh::TriangleMesh*>& meshes,
                                  const RasterOptions& options) {
   return RasterizeImpl(camera, meshes, options, /*with_mesh_id=*/true);
 }
@@ -418,10 +413,9 @@ RasterBuffers Rasterize(const PinholeCamera& camera, const mesh::TriangleMesh& m
 }
 
 cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::TriangleMesh*>& meshes,
-                     const cv::Mat& background, const std::vector<cv::Vec3b>& default_rgb,
-                     double opacity) {
-  HOI_CHECK(std::isfinite(opacity) && opacity >= 0 && opacity <= 1,
-            "RenderShaded: opacity must be in [0, 1] (got {})", opacity);
+                     const cv::Mat& background, const std::vector<cv::Vec3b>& default_rgb, double opacity) {
+  HOI_CHECK(std::isfinite(opacity) && opacity >= 0 && opacity <= 1, "RenderShaded: opacity must be in [0, 1] (got {})",
+            opacity);
   cv::Mat image;
   if (background.empty()) {
     image = cv::Mat(camera.height, camera.width, CV_8UC3, cv::Scalar(0, 0, 0));
@@ -429,8 +423,8 @@ cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::
     HOI_CHECK(background.type() == CV_8UC3, "RenderShaded: background must be RGB CV_8UC3 (type {})",
               background.type());
     HOI_CHECK(background.cols == camera.width && background.rows == camera.height,
-              "RenderShaded: background size {}x{} does not match the camera {}x{}", background.cols,
-              background.rows, camera.width, camera.height);
+              "RenderShaded: background size {}x{} does not match the camera {}x{}", background.cols, background.rows,
+              camera.width, camera.height);
     image = background.clone();
   }
   const MultiRasterBuffers rb = RasterizeMany(camera, meshes);
@@ -493,8 +487,8 @@ void DrawWireframe(cv::Mat& image, const PinholeCamera& camera, const mesh::Tria
                    const cv::Vec3b& rgb, int thickness) {
   HOI_CHECK(image.type() == CV_8UC3, "DrawWireframe: image must be RGB CV_8UC3 (type {})", image.type());
   HOI_CHECK(image.cols == camera.width && image.rows == camera.height,
-            "DrawWireframe: image size {}x{} does not match the camera {}x{}", image.cols, image.rows,
-            camera.width, camera.height);
+            "DrawWireframe: image size {}x{} does not match the camera {}x{}", image.cols, image.rows, camera.width,
+            camera.height);
   HOI_CHECK(thickness >= 1, "DrawWireframe: thickness must be >= 1 (got {})", thickness);
   const RasterBuffers rb = Rasterize(camera, mesh_in_world);
   const geometry::Points x = camera.ToCamera(mesh_in_world.vertices);
@@ -521,7 +515,9 @@ void DrawWireframe(cv::Mat& image, const PinholeCamera& camera, const mesh::Tria
     if (area == 0 || !std::isfinite(area)) continue;
     const auto plane_z = [&](double u, double v) {
       const Eigen::Vector2d q(u, v);
-      const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
+      const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+        return a.x() * b.y() - a.y() * b.x();
+      };
       const double l0 = cross(s[2] - s[1], q - s[1]) / area;
       const double l1 = cross(s[0] - s[2], q - s[2]) / area;
       const double l2 = 1.0 - l0 - l1;

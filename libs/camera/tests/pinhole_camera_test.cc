@@ -151,15 +151,15 @@ TEST(PinholeCameraTest, JsonRoundTrip) {
 }
 
 TEST(PinholeCameraTest, FromSmplxParametersAcceptsListWrappedValues) {
-  const nlohmann::json plain = {{"focal", {9838.8671875, 9838.8671875}}, {"princpt", {250.0, 221.5}},
-                                {"cam_trans", {-0.01, 0.37, 28.5}}};
+  const nlohmann::json plain = {
+      {"focal", {9838.8671875, 9838.8671875}}, {"princpt", {250.0, 221.5}}, {"cam_trans", {-0.01, 0.37, 28.5}}};
   const PinholeCamera a = CameraFromSmplxParameters(plain, 800, 426);
   EXPECT_DOUBLE_EQ(a.fx, 9838.8671875);
   EXPECT_DOUBLE_EQ(a.cy, 221.5);
   EXPECT_TRUE(a.cam_from_world_rotation.isIdentity());
   EXPECT_TRUE(a.cam_from_world_translation.isZero());
-  const nlohmann::json wrapped = nlohmann::json::parse(
-      R"({"focal": [[5000.0, 5100.0]], "princpt": [[120.5], [80.0]]})");
+  const nlohmann::json wrapped =
+      nlohmann::json::parse(R"({"focal": [[5000.0, 5100.0]], "princpt": [[120.5], [80.0]]})");
   const PinholeCamera b = CameraFromSmplxParameters(wrapped, 256, 160);
   EXPECT_DOUBLE_EQ(b.fx, 5000.0);
   EXPECT_DOUBLE_EQ(b.fy, 5100.0);
@@ -178,8 +178,8 @@ TEST(PinholeCameraTest, FromSmplxParametersAcceptsListWrappedValues) {
 
 TEST_F(CameraFileTest, FromCalibrationAndExtrinsic) {
   const fs::path cal = Write("calibration.json", R"({"K": [[1000, 0, 320], [0, 1100, 240.5], [0, 0, 1]]})");
-  const fs::path ext = Write("extrinsic.json",
-                             R"({"rotation": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "translation": [1, 2, 3]})");
+  const fs::path ext =
+      Write("extrinsic.json", R"({"rotation": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "translation": [1, 2, 3]})");
   const PinholeCamera cam = CameraFromCalibration(cal, ext, 640, 480);
   EXPECT_EQ(cam.fx, 1000);
   EXPECT_EQ(cam.fy, 1100);
@@ -220,7 +220,8 @@ TEST_F(CameraFileTest, CalibrationErrorsNameFileAndKey) {
   msg = ErrorOf([&] { CameraFromCalibration(good, not_rot, 640, 480); });
   EXPECT_THAT(msg, HasSubstr("ext_rot.json"));
   EXPECT_THAT(msg, HasSubstr("'rotation'"));
-  const fs::path nan_t = Write("ext_nan.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0, "NaN", 0]})");
+  const fs::path nan_t =
+      Write("ext_nan.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0, "NaN", 0]})");
   EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, nan_t, 640, 480); }), HasSubstr("'translation'"));
 }
 

@@ -59,7 +59,8 @@ TEST(RasterizerTest, TopLeftRuleOnAxisAlignedTriangle) {
   // covered, centres on the hypotenuse x + y = 4 (a right edge) are not: exactly 10 pixels.
   const PinholeCamera cam = UnitCamera(8, 8);
   for (const bool flip : {false, true}) {  // both windings
-    const TriangleMesh m = MeshFromPixels({{0, 0}, {4, 0}, {0, 4}}, {flip ? Eigen::Vector3i(0, 2, 1) : Eigen::Vector3i(0, 1, 2)});
+    const TriangleMesh m =
+        MeshFromPixels({{0, 0}, {4, 0}, {0, 4}}, {flip ? Eigen::Vector3i(0, 2, 1) : Eigen::Vector3i(0, 1, 2)});
     const RasterBuffers rb = Rasterize(cam, m);
     int covered = 0;
     for (int y = 0; y < 8; ++y) {
@@ -106,8 +107,10 @@ TEST(RasterizerTest, JitteredGridPartitionsPixelsExactly) {
       const bool border = i == 0 || j == 0 || i == n || j == n;
       if (!border) {
         p += Eigen::Vector2d(jitter(rng), jitter(rng));
-        if ((i + j) % 3 == 0) p = p.array().round();             // on a pixel centre
-        else if ((i + j) % 3 == 1) p = (2 * p).array().round() / 2;  // half-integer
+        if ((i + j) % 3 == 0)
+          p = p.array().round();  // on a pixel centre
+        else if ((i + j) % 3 == 1)
+          p = (2 * p).array().round() / 2;  // half-integer
       }
       px.push_back(p);
     }
@@ -175,8 +178,7 @@ TEST(RasterizerTest, FanAroundPixelCentreCoversCentreOnce) {
 }
 
 // Brute-force coverage of one triangle at pixel centres (strict inside, long double).
-bool StrictlyInside(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c, double x,
-                    double y) {
+bool StrictlyInside(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c, double x, double y) {
   const auto e = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, long double u, long double v) {
     return (static_cast<long double>(q.x()) - p.x()) * (v - p.y()) -
            (static_cast<long double>(q.y()) - p.y()) * (u - p.x());
@@ -258,8 +260,7 @@ TEST(RasterizerTest, PlaneAtKnownDepthAndTiltedPlane) {
       // Barycentrics reproduce the 3D point on the pixel's ray.
       const cv::Vec3f b = rb.barycentric.at<cv::Vec3f>(y, x);
       EXPECT_NEAR(b[0] + b[1] + b[2], 1.0, 1e-5);
-      const Eigen::Vector3d p = b[0] * tilted.vertices.row(0).transpose() +
-                                b[1] * tilted.vertices.row(1).transpose() +
+      const Eigen::Vector3d p = b[0] * tilted.vertices.row(0).transpose() + b[1] * tilted.vertices.row(1).transpose() +
                                 b[2] * tilted.vertices.row(2).transpose();
       EXPECT_NEAR(p.x() / p.z(), rx, 1e-5);
       EXPECT_NEAR(p.y() / p.z(), ry, 1e-5);
@@ -295,9 +296,8 @@ TEST(RasterizerTest, MillimetreGapAt28MetresResolves) {
   const TriangleMesh near_quad = quad(28.000, 0.08);  // covers ~56 px
   const TriangleMesh far_quad = quad(28.001, 0.12);   // larger, 1 mm behind
   for (const bool near_first : {true, false}) {
-    const std::vector<const TriangleMesh*> order =
-        near_first ? std::vector<const TriangleMesh*>{&near_quad, &far_quad}
-                   : std::vector<const TriangleMesh*>{&far_quad, &near_quad};
+    const std::vector<const TriangleMesh*> order = near_first ? std::vector<const TriangleMesh*>{&near_quad, &far_quad}
+                                                              : std::vector<const TriangleMesh*>{&far_quad, &near_quad};
     const int near_index = near_first ? 0 : 1;
     const MultiRasterBuffers rb = RasterizeMany(cam, order);
     int near_px = 0, far_px = 0;
@@ -477,8 +477,9 @@ TEST(RasterizerTest, ClosedCubeCoversEachPixelOnceFromFrontFaces) {
   cam.cx = cam.cy = 31.5;
   TriangleMesh cube = Cube(Eigen::Vector3d(0.1, -0.05, 3), 0.8);
   // Rotate so three faces are visible.
-  const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  const Eigen::Matrix3d r =
+      (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   for (int i = 0; i < 8; ++i) {
     const Eigen::Vector3d c(0.1, -0.05, 3);
     cube.vertices.row(i) = (r * (cube.vertices.row(i).transpose() - c) + c).transpose();

@@ -75,10 +75,8 @@ TEST_F(SheepTest, HumanSilhouetteIoU) {
 }
 
 TEST_F(SheepTest, ObjectSilhouetteIoU) {
-  EXPECT_NEAR(image::MaskIoU(Rasterize(data_->camera, data_->annotated).silhouette, data_->object_mask),
-              0.4546, kTol);
-  EXPECT_NEAR(image::MaskIoU(Rasterize(data_->camera, data_->coarse).silhouette, data_->object_mask),
-              0.5433, kTol);
+  EXPECT_NEAR(image::MaskIoU(Rasterize(data_->camera, data_->annotated).silhouette, data_->object_mask), 0.4546, kTol);
+  EXPECT_NEAR(image::MaskIoU(Rasterize(data_->camera, data_->coarse).silhouette, data_->object_mask), 0.5433, kTol);
 }
 
 TEST_F(SheepTest, PixelCentreConventionIsDistinguishable) {
@@ -123,8 +121,8 @@ TEST_F(SheepTest, RescaledCameraGivesConsistentSilhouette) {
 
 TEST_F(SheepTest, ShadedRenderAndWireframe) {
   const cv::Mat bg = image::ReadRgb(hoi::testing::TestData("open3dhoi/sheep/image.jpg"));
-  const cv::Mat shaded = RenderShaded(data_->camera, {&data_->human, &data_->annotated}, bg,
-                                      {cv::Vec3b(180, 180, 220)}, 1.0);
+  const cv::Mat shaded =
+      RenderShaded(data_->camera, {&data_->human, &data_->annotated}, bg, {cv::Vec3b(180, 180, 220)}, 1.0);
   const MultiRasterBuffers rb = RasterizeMany(data_->camera, {&data_->human, &data_->annotated});
   int changed_outside = 0, changed_inside = 0;
   for (int y = 0; y < 426; ++y) {

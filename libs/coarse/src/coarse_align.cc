@@ -34,8 +34,8 @@ double Median(std::vector<double> v) {
 bool InImage(const cv::Mat& m, int u, int v) { return u >= 0 && v >= 0 && u < m.cols && v < m.rows; }
 
 // Fits metric = s·S + t from the pairs (S_h[i], H[i]).
-void FitScaleTranslation(const Points& depth_points, const Points& mesh_points, const CoarseOptions& options,
-                         double* s, Vector3d* t) {
+void FitScaleTranslation(const Points& depth_points, const Points& mesh_points, const CoarseOptions& options, double* s,
+                         Vector3d* t) {
   const double spread_depth = Spread(depth_points, options.statistic, options.max_pairwise_points);
   const double spread_mesh = Spread(mesh_points, options.statistic, options.max_pairwise_points);
   HOI_CHECK(spread_depth > 0 && std::isfinite(spread_depth),
@@ -115,8 +115,8 @@ CoarseResult CoarseAlign(const CoarseInput& in, const CoarseOptions& options) {
     mesh_pts.push_back(in.human.vertices.row(i).transpose());
   }
   HOI_CHECK(static_cast<int>(depth_pts.size()) >= options.min_points,
-            "coarse: only {} human vertices project onto the person mask with depth (need {})",
-            depth_pts.size(), options.min_points);
+            "coarse: only {} human vertices project onto the person mask with depth (need {})", depth_pts.size(),
+            options.min_points);
 
   CoarseResult r;
   Points S = Rows(depth_pts), Hm = Rows(mesh_pts);
@@ -144,7 +144,8 @@ CoarseResult CoarseAlign(const CoarseInput& in, const CoarseOptions& options) {
   r.depth_translation = t;
   r.human_pairs = static_cast<int>(S.rows());
   double sq = 0;
-  for (Eigen::Index i = 0; i < S.rows(); ++i) sq += (s * S.row(i).transpose() + t - Hm.row(i).transpose()).squaredNorm();
+  for (Eigen::Index i = 0; i < S.rows(); ++i)
+    sq += (s * S.row(i).transpose() + t - Hm.row(i).transpose()).squaredNorm();
   r.human_residual_m = std::sqrt(sq / static_cast<double>(S.rows()));
 
   // 2. Object depth points, mapped to metric.
@@ -201,7 +202,7 @@ CoarseResult CoarseAlign(const CoarseInput& in, const CoarseOptions& options) {
   // 3. Place the object: first its centroid at the cloud centre (the paper's Obj_init), then
   // refine with the visible surface.
   const Vector3d c0 = in.object.VertexCentroid();
-  double k = 1.0;            // scale about the (moving) centroid
+  double k = 1.0;                  // scale about the (moving) centroid
   Vector3d centre = cloud_centre;  // current object centroid
   auto current = [&]() {
     mesh::TriangleMesh m = in.object;

@@ -30,8 +30,8 @@ TEST(Spread, MeanPairwiseAndRmsOfKnownSets) {
   // Pairs: 4 sides of 1, 2 diagonals of √2 → 2·(4 + 2√2) / 16.
   EXPECT_NEAR(Spread(sq, ScaleStatistic::kMeanPairwise, 1000), 2 * (4 + 2 * std::sqrt(2.0)) / 16, 1e-12);
   // Scale equivariance: the statistic the fit relies on.
-  EXPECT_NEAR(Spread(sq * 3.0, ScaleStatistic::kMeanPairwise, 1000), 3 * Spread(sq, ScaleStatistic::kMeanPairwise, 1000),
-              1e-12);
+  EXPECT_NEAR(Spread(sq * 3.0, ScaleStatistic::kMeanPairwise, 1000),
+              3 * Spread(sq, ScaleStatistic::kMeanPairwise, 1000), 1e-12);
 }
 
 TEST(Parse, NamesRoundTripAndRejectUnknown) {
@@ -44,7 +44,7 @@ TEST(Parse, NamesRoundTripAndRejectUnknown) {
 namespace {
 
 struct Loaded {
-  CoarseInput input;       // object in the perturbed (coarse) pose
+  CoarseInput input;              // object in the perturbed (coarse) pose
   hoi::mesh::TriangleMesh truth;  // world frame
   double depth_scale = 1;
 };
@@ -53,8 +53,8 @@ struct Loaded {
 Loaded Load(const fs::path& dir) {
   Loaded l;
   const cv::Mat photo = hoi::image::ReadRgb(dir / "image.jpg");
-  l.input.camera = hoi::camera::CameraFromCalibration(dir / "calibration.json", dir / "extrinsic.json", photo.cols,
-                                                      photo.rows);
+  l.input.camera =
+      hoi::camera::CameraFromCalibration(dir / "calibration.json", dir / "extrinsic.json", photo.cols, photo.rows);
   const Eigen::Vector3d ct = hoi::body::CamTranslation(hoi::ReadJsonFile(dir / "smplx_parameters.json"));
   const hoi::geometry::Sim3 w{Eigen::Matrix3d::Identity(), ct, 1.0};
   l.input.human = hoi::mesh::ReadMesh(dir / "h_mesh.obj").Transformed(w);

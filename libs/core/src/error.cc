@@ -4,8 +4,7 @@
 
 namespace hoi::internal {
 
-void ThrowCheckFailure(const char* file, int line, const char* condition,
-                       const std::string& message) {
+void ThrowCheckFailure(const char* file, int line, const char* condition, const std::string& message) {
   const std::string base = std::filesystem::path(file).filename().string();
   throw Error(fmt::format("{} [check '{}' failed at {}:{}]", message, condition, base, line));
 }

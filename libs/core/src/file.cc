@@ -125,8 +125,8 @@ void CheckFileSize(const fs::path& path, std::uintmax_t max_bytes, const std::st
   const std::uintmax_t size = fs::file_size(path, ec);
   if (ec) HOI_THROW("{}: cannot read its size: {}", path.string(), ec.message());
   if (size > max_bytes) {
-    HOI_THROW("{}: file of {:.1f} MB is over the limit of {:g} MB ({})", path.string(), size / 1e6,
-              max_bytes / 1e6, option);
+    HOI_THROW("{}: file of {:.1f} MB is over the limit of {:g} MB ({})", path.string(), size / 1e6, max_bytes / 1e6,
+              option);
   }
 }
 

@@ -24,27 +24,49 @@ std::uint32_t Crc32(std::string_view data);
 
 int NpyTypeSize(NpyType type) {
   switch (type) {
-    case NpyType::kBool: case NpyType::kInt8: case NpyType::kUInt8: return 1;
-    case NpyType::kInt16: case NpyType::kUInt16: return 2;
-    case NpyType::kInt32: case NpyType::kUInt32: case NpyType::kFloat32: return 4;
-    case NpyType::kInt64: case NpyType::kUInt64: case NpyType::kFloat64: return 8;
+    case NpyType::kBool:
+    case NpyType::kInt8:
+    case NpyType::kUInt8:
+      return 1;
+    case NpyType::kInt16:
+    case NpyType::kUInt16:
+      return 2;
+    case NpyType::kInt32:
+    case NpyType::kUInt32:
+    case NpyType::kFloat32:
+      return 4;
+    case NpyType::kInt64:
+    case NpyType::kUInt64:
+    case NpyType::kFloat64:
+      return 8;
   }
   return 0;
 }
 
 std::string NpyDescr(NpyType type) {
   switch (type) {
-    case NpyType::kBool: return "|b1";
-    case NpyType::kInt8: return "|i1";
-    case NpyType::kUInt8: return "|u1";
-    case NpyType::kInt16: return "<i2";
-    case NpyType::kUInt16: return "<u2";
-    case NpyType::kInt32: return "<i4";
-    case NpyType::kUInt32: return "<u4";
-    case NpyType::kInt64: return "<i8";
-    case NpyType::kUInt64: return "<u8";
-    case NpyType::kFloat32: return "<f4";
-    case NpyType::kFloat64: return "<f8";
+    case NpyType::kBool:
+      return "|b1";
+    case NpyType::kInt8:
+      return "|i1";
+    case NpyType::kUInt8:
+      return "|u1";
+    case NpyType::kInt16:
+      return "<i2";
+    case NpyType::kUInt16:
+      return "<u2";
+    case NpyType::kInt32:
+      return "<i4";
+    case NpyType::kUInt32:
+      return "<u4";
+    case NpyType::kInt64:
+      return "<i8";
+    case NpyType::kUInt64:
+      return "<u8";
+    case NpyType::kFloat32:
+      return "<f4";
+    case NpyType::kFloat64:
+      return "<f8";
   }
   return "";
 }
@@ -83,17 +105,39 @@ std::vector<Out> Convert(const NpyArray& a) {
   for (std::int64_t i = 0; i < n; ++i, p += sz) {
     Out v{};
     switch (a.type) {
-      case NpyType::kBool: v = static_cast<Out>(*p != 0); break;
-      case NpyType::kInt8: v = static_cast<Out>(LoadLe<std::int8_t>(p)); break;
-      case NpyType::kUInt8: v = static_cast<Out>(LoadLe<std::uint8_t>(p)); break;
-      case NpyType::kInt16: v = static_cast<Out>(LoadLe<std::int16_t>(p)); break;
-      case NpyType::kUInt16: v = static_cast<Out>(LoadLe<std::uint16_t>(p)); break;
-      case NpyType::kInt32: v = static_cast<Out>(LoadLe<std::int32_t>(p)); break;
-      case NpyType::kUInt32: v = static_cast<Out>(LoadLe<std::uint32_t>(p)); break;
-      case NpyType::kInt64: v = static_cast<Out>(LoadLe<std::int64_t>(p)); break;
-      case NpyType::kUInt64: v = static_cast<Out>(LoadLe<std::uint64_t>(p)); break;
-      case NpyType::kFloat32: v = static_cast<Out>(LoadLe<float>(p)); break;
-      case NpyType::kFloat64: v = static_cast<Out>(LoadLe<double>(p)); break;
+      case NpyType::kBool:
+        v = static_cast<Out>(*p != 0);
+        break;
+      case NpyType::kInt8:
+        v = static_cast<Out>(LoadLe<std::int8_t>(p));
+        break;
+      case NpyType::kUInt8:
+        v = static_cast<Out>(LoadLe<std::uint8_t>(p));
+        break;
+      case NpyType::kInt16:
+        v = static_cast<Out>(LoadLe<std::int16_t>(p));
+        break;
+      case NpyType::kUInt16:
+        v = static_cast<Out>(LoadLe<std::uint16_t>(p));
+        break;
+      case NpyType::kInt32:
+        v = static_cast<Out>(LoadLe<std::int32_t>(p));
+        break;
+      case NpyType::kUInt32:
+        v = static_cast<Out>(LoadLe<std::uint32_t>(p));
+        break;
+      case NpyType::kInt64:
+        v = static_cast<Out>(LoadLe<std::int64_t>(p));
+        break;
+      case NpyType::kUInt64:
+        v = static_cast<Out>(LoadLe<std::uint64_t>(p));
+        break;
+      case NpyType::kFloat32:
+        v = static_cast<Out>(LoadLe<float>(p));
+        break;
+      case NpyType::kFloat64:
+        v = static_cast<Out>(LoadLe<double>(p));
+        break;
     }
     out[static_cast<std::size_t>(i)] = v;
   }
@@ -105,8 +149,8 @@ NpyArray Make(NpyType type, std::vector<std::int64_t> shape, std::span<const T> 
   NpyArray a;
   a.type = type;
   a.shape = std::move(shape);
-  HOI_CHECK(a.NumElements() == static_cast<std::int64_t>(values.size()),
-            "NpyArray: shape {} needs {} values, got {}", a.ShapeString(), a.NumElements(), values.size());
+  HOI_CHECK(a.NumElements() == static_cast<std::int64_t>(values.size()), "NpyArray: shape {} needs {} values, got {}",
+            a.ShapeString(), a.NumElements(), values.size());
   a.data.resize(values.size() * sizeof(T));
   if (!values.empty()) std::memcpy(a.data.data(), values.data(), a.data.size());
   return a;
@@ -174,7 +218,10 @@ class HeaderParser {
         Fail("unexpected header key '" + key + "'");
       }
       Skip();
-      if (Peek() == ',') { ++pos_; continue; }
+      if (Peek() == ',') {
+        ++pos_;
+        continue;
+      }
       Skip();
       if (Peek() == '}') break;
       Fail("expected ',' or '}'");
@@ -187,8 +234,13 @@ class HeaderParser {
     HOI_THROW("{}: malformed .npy header ({}) in \"{}\"", what_, why, std::string(s_));
   }
   char Peek() const { return pos_ < s_.size() ? s_[pos_] : '\0'; }
-  void Skip() { while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n')) ++pos_; }
-  void Expect(char c) { if (Peek() != c) Fail(std::string("expected '") + c + "'"); ++pos_; }
+  void Skip() {
+    while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n')) ++pos_;
+  }
+  void Expect(char c) {
+    if (Peek() != c) Fail(std::string("expected '") + c + "'");
+    ++pos_;
+  }
   std::string ParseString() {
     const char q = Peek();
     if (q != '\'' && q != '"') Fail("expected a quoted string");
@@ -200,8 +252,14 @@ class HeaderParser {
     return out;
   }
   bool ParseBool() {
-    if (s_.substr(pos_, 4) == "True") { pos_ += 4; return true; }
-    if (s_.substr(pos_, 5) == "False") { pos_ += 5; return false; }
+    if (s_.substr(pos_, 4) == "True") {
+      pos_ += 4;
+      return true;
+    }
+    if (s_.substr(pos_, 5) == "False") {
+      pos_ += 5;
+      return false;
+    }
     Fail("fortran_order is not True/False");
   }
   std::vector<std::int64_t> ParseTuple() {
@@ -209,7 +267,10 @@ class HeaderParser {
     std::vector<std::int64_t> out;
     while (true) {
       Skip();
-      if (Peek() == ')') { ++pos_; break; }
+      if (Peek() == ')') {
+        ++pos_;
+        break;
+      }
       std::size_t start = pos_;
       while (pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9') ++pos_;
       if (start == pos_) Fail("shape entry is not a non-negative integer");
@@ -219,9 +280,15 @@ class HeaderParser {
       if (Peek() == 'L') ++pos_;
       out.push_back(v);
       Skip();
-      if (Peek() == ',') { ++pos_; continue; }
+      if (Peek() == ',') {
+        ++pos_;
+        continue;
+      }
       Skip();
-      if (Peek() == ')') { ++pos_; break; }
+      if (Peek() == ')') {
+        ++pos_;
+        break;
+      }
       Fail("expected ',' or ')' in shape");
     }
     return out;
@@ -242,11 +309,14 @@ bool ParseDescr(const std::string& descr, NpyType& type, bool& swap, bool& is_ob
     order = '=';
     rest = descr;
   }
-  if (rest == "O" || rest == "O8" || rest == "O4") { is_object = true; return true; }
+  if (rest == "O" || rest == "O8" || rest == "O4") {
+    is_object = true;
+    return true;
+  }
   static const std::pair<const char*, NpyType> kTable[] = {
-      {"b1", NpyType::kBool},   {"?", NpyType::kBool},     {"i1", NpyType::kInt8},   {"u1", NpyType::kUInt8},
-      {"i2", NpyType::kInt16},  {"u2", NpyType::kUInt16},  {"i4", NpyType::kInt32},  {"u4", NpyType::kUInt32},
-      {"i8", NpyType::kInt64},  {"u8", NpyType::kUInt64},  {"f4", NpyType::kFloat32}, {"f8", NpyType::kFloat64}};
+      {"b1", NpyType::kBool},  {"?", NpyType::kBool},    {"i1", NpyType::kInt8},    {"u1", NpyType::kUInt8},
+      {"i2", NpyType::kInt16}, {"u2", NpyType::kUInt16}, {"i4", NpyType::kInt32},   {"u4", NpyType::kUInt32},
+      {"i8", NpyType::kInt64}, {"u8", NpyType::kUInt64}, {"f4", NpyType::kFloat32}, {"f8", NpyType::kFloat64}};
   for (const auto& [name, t] : kTable) {
     if (rest == name) {
       type = t;
@@ -335,8 +405,8 @@ NpyParseResult ParseNpy(std::span<const std::uint8_t> bytes, const std::string& 
 std::string SerializeNpy(const NpyArray& array) {
   HOI_CHECK(static_cast<std::int64_t>(array.data.size()) == array.NumElements() * NpyTypeSize(array.type),
             "SerializeNpy: data size {} does not match shape {}", array.data.size(), array.ShapeString());
-  std::string dict = "{'descr': '" + NpyDescr(array.type) + "', 'fortran_order': False, 'shape': " +
-                     array.ShapeString() + ", }";
+  std::string dict =
+      "{'descr': '" + NpyDescr(array.type) + "', 'fortran_order': False, 'shape': " + array.ShapeString() + ", }";
   // Pad with spaces so that magic(6)+version(2)+len(2)+dict+'\n' is a multiple of 64.
   std::size_t total = 10 + dict.size() + 1;
   const std::size_t padded = (total + 63) / 64 * 64;
@@ -408,7 +478,8 @@ NpzFile NpzFile::ReadBytes(std::span<const std::uint8_t> bytes, const fs::path& 
     const std::string msg = zip_error_strerror(&error);
     zip_error_fini(&error);
     zip_source_free(src);
-    if (looks_like_zip && (code == ZIP_ER_NOZIP || code == ZIP_ER_INCONS || code == ZIP_ER_READ || code == ZIP_ER_SEEK)) {
+    if (looks_like_zip &&
+        (code == ZIP_ER_NOZIP || code == ZIP_ER_INCONS || code == ZIP_ER_READ || code == ZIP_ER_SEEK)) {
       HOI_THROW("{}: truncated or corrupt zip archive ({})", file, msg);
     }
     if (code == ZIP_ER_NOZIP) HOI_THROW("{}: not a zip archive ({})", file, msg);
@@ -458,8 +529,7 @@ NpzFile NpzFile::ReadBytes(std::span<const std::uint8_t> bytes, const fs::path& 
       HOI_THROW("{}: truncated or corrupt entry ({} of {} bytes read: {})", what, got, st.size, ferr);
     }
     if ((st.valid & ZIP_STAT_CRC) != 0) {
-      const std::uint32_t crc =
-          Crc32(std::string_view(reinterpret_cast<const char*>(data.data()), data.size()));
+      const std::uint32_t crc = Crc32(std::string_view(reinterpret_cast<const char*>(data.data()), data.size()));
       if (crc != st.crc) {
         HOI_THROW("{}: CRC-32 mismatch (archive says {:08x}, data has {:08x}): corrupt entry", what, st.crc, crc);
       }
@@ -609,7 +679,7 @@ std::string SerializeNpzDeflate(const std::vector<std::pair<std::string, NpyArra
 
 std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& arrays, NpzCompression compression) {
   if (compression == NpzCompression::kDeflate) return SerializeNpzDeflate(arrays);
-  constexpr std::uint32_t kDosTime = 0;                   // 00:00:00
+  constexpr std::uint32_t kDosTime = 0;                        // 00:00:00
   constexpr std::uint32_t kDosDate = (0 << 9) | (1 << 5) | 1;  // 1980-01-01
   std::string out, central;
   for (const auto& [key, array] : arrays) {
@@ -645,10 +715,10 @@ std::string SerializeNpz(const std::vector<std::pair<std::string, NpyArray>>& ar
     Put32(central, static_cast<std::uint32_t>(payload.size()));
     Put32(central, static_cast<std::uint32_t>(payload.size()));
     Put16(central, static_cast<std::uint32_t>(name.size()));
-    Put16(central, 0);  // extra
-    Put16(central, 0);  // comment
-    Put16(central, 0);  // disk
-    Put16(central, 0);  // internal attributes
+    Put16(central, 0);            // extra
+    Put16(central, 0);            // comment
+    Put16(central, 0);            // disk
+    Put16(central, 0);            // internal attributes
     Put32(central, 0600u << 16);  // external attributes: rw-------
     Put32(central, offset);
     central += name;

@@ -15,8 +15,7 @@ ProgressCallback StderrProgress(std::string label, bool always) {
   };
   auto state = std::make_shared<State>();
   const bool tty = isatty(fileno(stderr)) != 0;
-  return [label = std::move(label), state, tty, always](std::size_t done, std::size_t total,
-                                                        const std::string& what) {
+  return [label = std::move(label), state, tty, always](std::size_t done, std::size_t total, const std::string& what) {
     std::lock_guard<std::mutex> lock(state->mutex);
     const auto now = std::chrono::steady_clock::now();
     const bool last = done >= total;

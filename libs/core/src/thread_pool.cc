@@ -85,8 +85,7 @@ void ThreadPool::WorkerLoop() {
   }
 }
 
-void ThreadPool::ParallelFor(std::size_t begin, std::size_t end,
-                             const std::function<void(std::size_t)>& body) {
+void ThreadPool::ParallelFor(std::size_t begin, std::size_t end, const std::function<void(std::size_t)>& body) {
   if (begin >= end) return;
   if (workers_.empty() || InsideTaskOf(*this)) {
     for (std::size_t i = begin; i < end; ++i) body(i);

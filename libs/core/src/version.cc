@@ -61,8 +61,8 @@ std::optional<fs::path> FindResourceDir() {
 
 fs::path ResourcePath(const std::string& relative) {
   const auto dir = FindResourceDir();
-  HOI_CHECK(dir.has_value(), "resource {}: no hoikit resource folder (searched {}; set HOI_RESOURCE_DIR)",
-            relative, SearchedText(ResourceSearchPath()));
+  HOI_CHECK(dir.has_value(), "resource {}: no hoikit resource folder (searched {}; set HOI_RESOURCE_DIR)", relative,
+            SearchedText(ResourceSearchPath()));
   const fs::path p = *dir / relative;
   std::error_code ec;
   HOI_CHECK(fs::is_regular_file(p, ec), "resource {}: {} does not exist", relative, p.string());

@@ -39,7 +39,10 @@ TEST(File, AtomicWriteReplacesAndLeavesNoTemporaries) {
   WriteFileAtomic(file, "second");
   EXPECT_EQ(ReadFileToString(file), "second");
   int entries = 0;
-  for (const auto& e : fs::directory_iterator(file.parent_path())) { (void)e; ++entries; }
+  for (const auto& e : fs::directory_iterator(file.parent_path())) {
+    (void)e;
+    ++entries;
+  }
   EXPECT_EQ(entries, 1);
   fs::remove_all(dir);
 }
@@ -95,7 +98,11 @@ TEST(ThreadPool, ParallelForVisitsEveryIndexOnce) {
 
 TEST(ThreadPool, ExceptionsPropagate) {
   ThreadPool pool(2);
-  EXPECT_THROW(pool.ParallelFor(0, 100, [](std::size_t i) { if (i == 57) HOI_THROW("boom {}", i); }), Error);
+  EXPECT_THROW(pool.ParallelFor(0, 100,
+                                [](std::size_t i) {
+                                  if (i == 57) HOI_THROW("boom {}", i);
+                                }),
+               Error);
   // The pool is still usable afterwards.
   std::atomic<int> n{0};
   pool.ParallelFor(0, 10, [&](std::size_t) { n++; });

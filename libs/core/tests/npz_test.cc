@@ -27,7 +27,8 @@ TEST(Npy, RoundTripKeepsTypeShapeAndValues) {
   const std::vector<double> v = {1.5, -2.25, 3.0, 1e-300, 7.0, 8.0};
   const NpyArray a = NpyArray::FromDoubles({2, 3}, v);
   const std::string bytes = SerializeNpy(a);
-  const NpyParseResult r = ParseNpy(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), "mem");
+  const NpyParseResult r =
+      ParseNpy(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), "mem");
   ASSERT_FALSE(r.is_object);
   EXPECT_EQ(r.array.type, NpyType::kFloat64);
   EXPECT_EQ(r.array.shape, (std::vector<std::int64_t>{2, 3}));
@@ -121,7 +122,8 @@ TEST(Npz, StoredEntriesCarryTheCrc32OfTheirData) {
     ASSERT_LE(at + 30, zip.size());
     ASSERT_EQ(Get32(zip, at), 0x04034b50u) << "local header of " << key;
     const std::uint32_t crc = Get32(zip, at + 14), size = Get32(zip, at + 22);
-    const std::size_t name_len = static_cast<unsigned char>(zip[at + 26]) | static_cast<unsigned char>(zip[at + 27]) << 8;
+    const std::size_t name_len = static_cast<unsigned char>(zip[at + 26]) | static_cast<unsigned char>(zip[at + 27])
+                                                                                << 8;
     const std::size_t data_at = at + 30 + name_len;
     ASSERT_LE(data_at + size, zip.size());
     const std::string payload = zip.substr(data_at, size);
@@ -191,7 +193,6 @@ TEST(Npz, ReadsNumpyStoredAndDeflateArchives) {
   EXPECT_NE(e.find("pickled"), std::string::npos) << e;
 }
 
-
 // --- hostile archives: sizes claimed before allocating, CRC-32 checked ---
 
 // A stored .npz of one float64 array of 1000 values; offsets of its local header.
@@ -226,8 +227,7 @@ TEST(Npz, EntryClaimingFourGigabytesIsRefusedBeforeAllocating) {
 TEST(Npz, EntryOverTheLimitIsRefused) {
   const std::string z = OneEntryNpz();
   EXPECT_THAT(ErrorOf([&] {
-                NpzFile::ReadBytes(std::span(reinterpret_cast<const std::uint8_t*>(z.data()), z.size()), "m.npz",
-                                   4096);
+                NpzFile::ReadBytes(std::span(reinterpret_cast<const std::uint8_t*>(z.data()), z.size()), "m.npz", 4096);
               }),
               ::testing::HasSubstr("over the limit of 4096 bytes"));
 }

@@ -24,12 +24,16 @@ class ScopedResourceEnv {
  public:
   explicit ScopedResourceEnv(const char* value) {
     if (const char* old = std::getenv("HOI_RESOURCE_DIR")) old_ = old, had_ = true;
-    if (value) setenv("HOI_RESOURCE_DIR", value, 1);
-    else unsetenv("HOI_RESOURCE_DIR");
+    if (value)
+      setenv("HOI_RESOURCE_DIR", value, 1);
+    else
+      unsetenv("HOI_RESOURCE_DIR");
   }
   ~ScopedResourceEnv() {
-    if (had_) setenv("HOI_RESOURCE_DIR", old_.c_str(), 1);
-    else unsetenv("HOI_RESOURCE_DIR");
+    if (had_)
+      setenv("HOI_RESOURCE_DIR", old_.c_str(), 1);
+    else
+      unsetenv("HOI_RESOURCE_DIR");
   }
 
  private:

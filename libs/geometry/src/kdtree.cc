@@ -1,8 +1,7 @@
 #include "hoi/geometry/kdtree.h"
 
-#include <nanoflann.hpp>
-
 #include <cmath>
+#include <nanoflann.hpp>
 
 #include "hoi/core/error.h"
 #include "hoi/core/thread_pool.h"
@@ -13,12 +12,16 @@ namespace {
 struct PointsAdaptor {
   const Points* points;
   std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points->rows()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*points)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d)); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const {
+    return (*points)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
+  }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointsAdaptor>,
-                                                 PointsAdaptor, 3, std::uint32_t>;
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointsAdaptor>, PointsAdaptor, 3,
+                                                 std::uint32_t>;
 }  // namespace
 
 struct KdTree::Impl {

@@ -1,8 +1,8 @@
 #include "hoi/geometry/mesh_query.h"
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <vector>
@@ -12,8 +12,8 @@
 
 namespace hoi::geometry {
 
-ClosestPoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+ClosestPoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                    const Eigen::Vector3d& c) {
   // Voronoi-region walk (after Ericson, Real-Time Collision Detection §5.1.5).
   ClosestPoint r;
   auto finish = [&](double u, double v, double w) {
@@ -99,12 +99,12 @@ struct Tri {
 // Σ_j T_kjj, C(r) = Σ T_ijk r_i r_j r_k; all coefficients pre-divided by 4π.
 struct WNode {
   double center[3];
-  float radius2;   // squared radius of the sphere about center holding every vertex
-  float n[3];      // N
-  float trace_m;   // tr M
-  float m[6];      // symmetric part of M as monomials xx yy zz xy xz yz
+  float radius2;  // squared radius of the sphere about center holding every vertex
+  float n[3];     // N
+  float trace_m;  // tr M
+  float m[6];     // symmetric part of M as monomials xx yy zz xy xz yz
   float g[3];
-  float c[10];     // cubic monomials xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz
+  float c[10];                           // cubic monomials xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz
   int first = 0, count = 0, right = -1;  // as Node
 };
 
@@ -126,8 +126,8 @@ inline double TriangleSolidAngle(const Tri& t, const Eigen::Vector3d& q) {
 struct MeshQuery::Impl {
   Points vertices;
   Faces faces;
-  std::vector<Tri> tris;      // triangles in BVH order
-  std::vector<int> order;     // BVH position -> original face index
+  std::vector<Tri> tris;   // triangles in BVH order
+  std::vector<int> order;  // BVH position -> original face index
   std::vector<Node> nodes;
   std::vector<WNode> wnodes;  // same indexing as nodes
 
@@ -194,8 +194,9 @@ struct MeshQuery::Impl {
           mo.m += ((t.a + t.b + t.c) / 3.0 - mo.center) * an.transpose();
           // ∫_t d·dᵀ dA = area/12 · (Σ d_v·d_vᵀ + S·Sᵀ), d_v = corner − center, S = Σ d_v.
           const Eigen::Vector3d d0 = t.a - mo.center, d1 = t.b - mo.center, d2 = t.c - mo.center, sum = d0 + d1 + d2;
-          const Eigen::Matrix3d q = (d0 * d0.transpose() + d1 * d1.transpose() + d2 * d2.transpose() +
-                                     sum * sum.transpose()) / 12.0;  // times area; area·n̂ = an
+          const Eigen::Matrix3d q =
+              (d0 * d0.transpose() + d1 * d1.transpose() + d2 * d2.transpose() + sum * sum.transpose()) /
+              12.0;  // times area; area·n̂ = an
           for (int a = 0; a < 3; ++a)
             for (int j = 0; j < 3; ++j)
               for (int k = 0; k < 3; ++k) mo.t3[a][j][k] += an(a) * q(j, k);
@@ -222,7 +223,8 @@ struct MeshQuery::Impl {
       double r2 = 0;
       for (int i = b; i < e; ++i) {
         const Tri& t = tris[i];
-        r2 = std::max({r2, (t.a - mo.center).squaredNorm(), (t.b - mo.center).squaredNorm(), (t.c - mo.center).squaredNorm()});
+        r2 = std::max(
+            {r2, (t.a - mo.center).squaredNorm(), (t.b - mo.center).squaredNorm(), (t.c - mo.center).squaredNorm()});
       }
       WNode& w = wnodes[static_cast<std::size_t>(id)];
       w.first = n.first;
@@ -356,8 +358,8 @@ MeshQuery::MeshQuery(const Points& vertices, const Faces& faces) : impl_(std::ma
   const int nv = static_cast<int>(vertices.rows());
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      HOI_CHECK(faces(f, k) >= 0 && faces(f, k) < nv, "MeshQuery: face {} has vertex index {} out of range [0, {})",
-                f, faces(f, k), nv);
+      HOI_CHECK(faces(f, k) >= 0 && faces(f, k) < nv, "MeshQuery: face {} has vertex index {} out of range [0, {})", f,
+                faces(f, k), nv);
     }
   }
   Impl& m = *impl_;

@@ -1,12 +1,11 @@
 #include "hoi/geometry/registration.h"
 
-#include <nanoflann.hpp>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <nanoflann.hpp>
 #include <vector>
 
 #include "hoi/core/error.h"
@@ -25,7 +24,9 @@ struct FeatureAdaptor {
     return (*f)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
   }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
 using FeatureTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, FeatureAdaptor>,
                                                         FeatureAdaptor, 6, std::uint32_t>;
@@ -53,7 +54,8 @@ struct Stage {
 class Matcher {
  public:
   Matcher(const Points& dst, const Colors* dst_colors, double lambda)
-      : features_(MakeFeatures(dst, dst_colors, lambda)), adaptor_{&features_},
+      : features_(MakeFeatures(dst, dst_colors, lambda)),
+        adaptor_{&features_},
         tree_(6, adaptor_, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
 
   // Nearest dst feature for each (transformed) src feature; squared feature distances.
@@ -61,20 +63,21 @@ class Matcher {
     idx->resize(q.rows());
     d2->resize(q.rows());
     std::optional<ThreadPool> owned;
-    ParallelFor(PoolForThreads(threads, owned), static_cast<std::size_t>(q.rows()), 1024, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const Eigen::Index r = static_cast<Eigen::Index>(i);
-        double query[6];
-        for (int k = 0; k < 6; ++k) query[k] = q(r, k);
-        std::uint32_t index = 0;
-        double dist = 0;
-        nanoflann::KNNResultSet<double, std::uint32_t> result(1);
-        result.init(&index, &dist);
-        tree_.findNeighbors(result, query, nanoflann::SearchParams());
-        (*idx)(r) = static_cast<int>(index);
-        (*d2)(r) = dist;
-      }
-    });
+    ParallelFor(PoolForThreads(threads, owned), static_cast<std::size_t>(q.rows()), 1024,
+                [&](std::size_t b, std::size_t e) {
+                  for (std::size_t i = b; i < e; ++i) {
+                    const Eigen::Index r = static_cast<Eigen::Index>(i);
+                    double query[6];
+                    for (int k = 0; k < 6; ++k) query[k] = q(r, k);
+                    std::uint32_t index = 0;
+                    double dist = 0;
+                    nanoflann::KNNResultSet<double, std::uint32_t> result(1);
+                    result.init(&index, &dist);
+                    tree_.findNeighbors(result, query, nanoflann::SearchParams());
+                    (*idx)(r) = static_cast<int>(index);
+                    (*d2)(r) = dist;
+                  }
+                });
   }
 
  private:
@@ -193,8 +196,8 @@ RegistrationResult RegisterSimilarityDetailed(const Points& src, const Colors* s
     start.rotation = r;
     start.scale = s0;
     start.translation = cd - s0 * (r * cs);
-    const Stage st = RunIcp(src, src_colors, dst, matcher, lambda, sub_rows, start, 30, options.with_scale,
-                            options.num_threads);
+    const Stage st =
+        RunIcp(src, src_colors, dst, matcher, lambda, sub_rows, start, 30, options.with_scale, options.num_threads);
     // The identity start (first) wins ties: symmetric shapes keep the small-motion answer.
     if (st.feature_rms < best.feature_rms * (1 - 1e-3)) best = st;
     // A start that already matches to 1e-4 of the object's radius cannot be beaten meaningfully.

@@ -35,7 +35,8 @@ InsideDistanceGrid::InsideDistanceGrid(const MeshQuery& mesh, int resolution, do
   values_.assign(static_cast<std::size_t>(nodes.rows()), 0.0);
   if (!inside_index.empty()) {
     const Eigen::VectorXd d = mesh.Distances(inside_nodes.topRows(static_cast<Eigen::Index>(inside_index.size())));
-    for (std::size_t k = 0; k < inside_index.size(); ++k) values_[static_cast<std::size_t>(inside_index[k])] = d(static_cast<Eigen::Index>(k));
+    for (std::size_t k = 0; k < inside_index.size(); ++k)
+      values_[static_cast<std::size_t>(inside_index[k])] = d(static_cast<Eigen::Index>(k));
   }
 }
 

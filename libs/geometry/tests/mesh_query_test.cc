@@ -49,9 +49,10 @@ TEST(MeshQueryTest, ClosestMatchesBruteForce) {
     double best = std::numeric_limits<double>::infinity();
     int best_f = -1;
     for (int f = 0; f < s.faces.rows(); ++f) {
-      const double di = ClosestPointOnTriangle(p, s.vertices.row(s.faces(f, 0)).transpose(),
-                                               s.vertices.row(s.faces(f, 1)).transpose(),
-                                               s.vertices.row(s.faces(f, 2)).transpose()).distance;
+      const double di =
+          ClosestPointOnTriangle(p, s.vertices.row(s.faces(f, 0)).transpose(),
+                                 s.vertices.row(s.faces(f, 1)).transpose(), s.vertices.row(s.faces(f, 2)).transpose())
+              .distance;
       if (di < best) best = di, best_f = f;
     }
     ASSERT_NEAR(d(i), best, 1e-14) << i;

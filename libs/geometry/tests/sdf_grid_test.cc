@@ -23,7 +23,8 @@ TEST(InsideDistanceGridTest, CubeValuesAndInterpolation) {
   // At a node the sample equals the node value; between nodes it interpolates linearly.
   EXPECT_NEAR(g.Sample({c, c, c}), 0.5 + c, 1e-12);
   const double c2 = -0.6 + 16 * 1.2 / 31;
-  EXPECT_NEAR(g.Sample({0.5 * (c + c2), c, c}), 0.5 * (g.Values()[15 + 32 * (15 + 32 * 15)] + g.Values()[16 + 32 * (15 + 32 * 15)]), 1e-12);
+  EXPECT_NEAR(g.Sample({0.5 * (c + c2), c, c}),
+              0.5 * (g.Values()[15 + 32 * (15 + 32 * 15)] + g.Values()[16 + 32 * (15 + 32 * 15)]), 1e-12);
   EXPECT_EQ(g.Sample({0.7, 0, 0}), 0.0);   // outside the grid
   EXPECT_EQ(g.Sample({0.55, 0, 0}), 0.0);  // inside the grid, outside the mesh: every node 0
   // Deep inside a 1 m cube, the interpolated depth is close to the true depth 0.5 − |x|max.

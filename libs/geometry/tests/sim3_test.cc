@@ -51,7 +51,8 @@ TEST(Sim3Test, MatrixRoundTripAndApply) {
   Points p(2, 3);
   p << 1, 0, 0, 0, 1, 2;
   const Points q = a.Apply(p);
-  for (int i = 0; i < 2; ++i) EXPECT_LT((q.row(i).transpose() - a * Eigen::Vector3d(p.row(i).transpose())).norm(), 1e-12);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_LT((q.row(i).transpose() - a * Eigen::Vector3d(p.row(i).transpose())).norm(), 1e-12);
   Eigen::Matrix4d bad = m;
   bad(0, 0) = -bad(0, 0);
   EXPECT_THROW(Sim3::FromMatrix(bad), hoi::Error);

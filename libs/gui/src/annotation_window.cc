@@ -29,8 +29,7 @@ store::OpenOptions WindowStoreOptions() {
 }
 
 std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesystem::path& path,
-                                                              const std::string& annotator,
-                                                              const std::string& app) {
+                                                              const std::string& annotator, const std::string& app) {
   HOI_CHECK(!annotator.empty(), "{}: --annotator is required", app);
   auto store = std::make_unique<store::AnnotationStore>(store::AnnotationStore::Open(path, WindowStoreOptions()));
   store->EnsureAnnotator(annotator);

@@ -1,13 +1,12 @@
 #include "hoi/gui/app_main.h"
 
+#include <pwd.h>
+#include <unistd.h>
+
 #include <QApplication>
 #include <QFileDialog>
 #include <QInputDialog>
 #include <QStatusBar>
-
-#include <pwd.h>
-#include <unistd.h>
-
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -30,8 +29,8 @@ QString LoginName() {
 bool AskForStartOptions(const std::string& app_name, std::filesystem::path& store, std::string& annotator) {
   const QString title = QString::fromStdString(app_name);
   if (store.empty()) {
-    const QString file = QFileDialog::getOpenFileName(nullptr, title + QObject::tr(": open annotation store"), QString(),
-                                                      QObject::tr("hoikit stores (*.hoidb);;All files (*)"));
+    const QString file = QFileDialog::getOpenFileName(nullptr, title + QObject::tr(": open annotation store"),
+                                                      QString(), QObject::tr("hoikit stores (*.hoidb);;All files (*)"));
     if (file.isEmpty()) return false;
     store = file.toStdString();
   }

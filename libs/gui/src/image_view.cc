@@ -37,8 +37,8 @@ QRectF ImageView::TargetRect() const { return image_.isNull() ? QRectF() : zoom_
 QRectF ImageView::FitRect() const {
   if (image_.isNull()) return {};
   const double top = caption_.isEmpty() ? 0 : 18;
-  const double s = std::min(width() / static_cast<double>(image_.width()),
-                            (height() - top) / static_cast<double>(image_.height()));
+  const double s =
+      std::min(width() / static_cast<double>(image_.width()), (height() - top) / static_cast<double>(image_.height()));
   const double w = image_.width() * s, h = image_.height() * s;
   return {(width() - w) / 2, top + (height() - top - h) / 2, w, h};
 }

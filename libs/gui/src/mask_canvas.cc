@@ -4,11 +4,9 @@
 #include <QMouseEvent>
 #include <QPainter>
 #include <QWheelEvent>
-
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/core/error.h"
 #include "hoi/image/mask_assist.h"
@@ -23,16 +21,15 @@ namespace {
 int MarginFor(const store::MaskCanvas& c, cv::Size image, int margin) {
   int m = std::max(margin, 0);
   if (c.mask.empty()) return m;
-  m = std::max({m, -c.offset_x, -c.offset_y, c.offset_x + c.mask.cols - image.width,
-                c.offset_y + c.mask.rows - image.height});
+  m = std::max(
+      {m, -c.offset_x, -c.offset_y, c.offset_x + c.mask.cols - image.width, c.offset_y + c.mask.rows - image.height});
   return m;
 }
 
 }  // namespace
 
 void MaskEditModel::Reset(const cv::Mat& mask, int margin) {
-  HOI_CHECK(mask.type() == CV_8UC1 && !mask.empty(), "MaskEditModel: mask must be CV_8UC1, got type {}",
-            mask.type());
+  HOI_CHECK(mask.type() == CV_8UC1 && !mask.empty(), "MaskEditModel: mask must be CV_8UC1, got type {}", mask.type());
   HOI_CHECK(margin >= 0, "MaskEditModel: negative margin {}", margin);
   store::MaskCanvas c;
   c.mask = mask;
@@ -78,8 +75,8 @@ store::MaskCanvas MaskEditModel::Canvas() const {
 
 void MaskEditModel::SetPadded(const cv::Mat& padded) {
   HOI_CHECK(padded.type() == CV_8UC1 && padded.size() == padded_.size(),
-            "MaskEditModel: padded canvas must be {}x{} CV_8UC1, got {}x{}", padded_.cols, padded_.rows,
-            padded.cols, padded.rows);
+            "MaskEditModel: padded canvas must be {}x{} CV_8UC1, got {}x{}", padded_.cols, padded_.rows, padded.cols,
+            padded.rows);
   const cv::Mat before = padded_.clone();
   padded_ = padded > 127;
   PushEdit(before, cv::Rect(0, 0, padded_.cols, padded_.rows));
@@ -181,9 +178,7 @@ void MaskEditModel::ResetToInitial() {
   last_dirty_ = cv::Rect(0, 0, padded_.cols, padded_.rows);
 }
 
-bool MaskEditModel::modified() const {
-  return !padded_.empty() && cv::countNonZero(padded_ != initial_) > 0;
-}
+bool MaskEditModel::modified() const { return !padded_.empty() && cv::countNonZero(padded_ != initial_) > 0; }
 
 // ---------------------------------------------------------------- MaskCanvas
 
@@ -197,8 +192,8 @@ MaskCanvas::MaskCanvas(QWidget* parent) : QWidget(parent) {
 
 void MaskCanvas::SetPhotoAndMask(const cv::Mat& photo, const cv::Mat& mask, int margin) {
   HOI_CHECK(photo.type() == CV_8UC3, "MaskCanvas: photo must be RGB CV_8UC3");
-  HOI_CHECK(photo.size() == mask.size(), "MaskCanvas: mask {}x{} does not match the photo {}x{}", mask.cols,
-            mask.rows, photo.cols, photo.rows);
+  HOI_CHECK(photo.size() == mask.size(), "MaskCanvas: mask {}x{} does not match the photo {}x{}", mask.cols, mask.rows,
+            photo.cols, photo.rows);
   model_.Reset(mask, margin);
   PadPhoto(photo);
   RecompositeAll();
@@ -319,8 +314,8 @@ QRect MaskCanvas::CanvasToWidget(const cv::Rect& r) const {
 
 QRectF MaskCanvas::FitRect() const {
   if (composite_.isNull()) return {};
-  const double s = std::min(width() / static_cast<double>(composite_.width()),
-                            height() / static_cast<double>(composite_.height()));
+  const double s =
+      std::min(width() / static_cast<double>(composite_.width()), height() / static_cast<double>(composite_.height()));
   const double w = composite_.width() * s, h = composite_.height() * s;
   return {(width() - w) / 2, (height() - h) / 2, w, h};
 }

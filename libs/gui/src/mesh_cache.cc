@@ -3,11 +3,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "hoi/core/hash.h"
-#include "hoi/store/annotation_store.h"
-
 #include <cstdint>
 #include <system_error>
+
+#include "hoi/core/hash.h"
+#include "hoi/store/annotation_store.h"
 
 namespace hoi::gui {
 

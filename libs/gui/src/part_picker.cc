@@ -2,7 +2,6 @@
 
 #include <QHBoxLayout>
 #include <QVBoxLayout>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -21,12 +20,18 @@ namespace {
 cv::Vec3b HsvToRgb(double h, double s, double v) {
   const double c = v * s, x = c * (1 - std::fabs(std::fmod(h / 60.0, 2) - 1)), m = v - c;
   double r = 0, g = 0, b = 0;
-  if (h < 60) r = c, g = x;
-  else if (h < 120) r = x, g = c;
-  else if (h < 180) g = c, b = x;
-  else if (h < 240) g = x, b = c;
-  else if (h < 300) r = x, b = c;
-  else r = c, b = x;
+  if (h < 60)
+    r = c, g = x;
+  else if (h < 120)
+    r = x, g = c;
+  else if (h < 180)
+    g = c, b = x;
+  else if (h < 240)
+    g = x, b = c;
+  else if (h < 300)
+    r = x, b = c;
+  else
+    r = c, b = x;
   return cv::Vec3b(static_cast<uchar>((r + m) * 255), static_cast<uchar>((g + m) * 255),
                    static_cast<uchar>((b + m) * 255));
 }
@@ -129,8 +134,8 @@ PartPicker::PartPicker(QWidget* parent) : QWidget(parent) {
 PartPicker::~PartPicker() = default;
 
 void PartPicker::SetBody(const mesh::TriangleMesh& human, const Eigen::VectorXi& part_of_vertex) {
-  HOI_CHECK(part_of_vertex.size() == human.NumVertices(),
-            "PartPicker: part map has {} vertices, the human mesh {}", part_of_vertex.size(), human.NumVertices());
+  HOI_CHECK(part_of_vertex.size() == human.NumVertices(), "PartPicker: part map has {} vertices, the human mesh {}",
+            part_of_vertex.size(), human.NumVertices());
   human_ = human;
   human_.colors.resize(0, 3);
   part_of_vertex_ = part_of_vertex;
@@ -162,16 +167,15 @@ void PartPicker::Clear() {
   hover_label_->setText(tr("no body"));
   SetSelected({});
   if (renderer_) renderer_->Clear();
-  view_->SetRenderFunction([](const camera::PinholeCamera& cam) {
-    return cv::Mat(cam.height, cam.width, CV_8UC3, cv::Scalar(45, 45, 50));
-  });
+  view_->SetRenderFunction(
+      [](const camera::PinholeCamera& cam) { return cv::Mat(cam.height, cam.width, CV_8UC3, cv::Scalar(45, 45, 50)); });
 }
 
 namespace {
 
 bool SameCamera(const camera::PinholeCamera& a, const camera::PinholeCamera& b) {
-  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
-         a.cy == b.cy && a.cam_from_world_rotation == b.cam_from_world_rotation &&
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
+         a.cam_from_world_rotation == b.cam_from_world_rotation &&
          a.cam_from_world_translation == b.cam_from_world_translation;
 }
 

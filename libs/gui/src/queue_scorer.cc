@@ -1,7 +1,6 @@
 #include "hoi/gui/queue_scorer.h"
 
 #include <QMetaObject>
-
 #include <optional>
 #include <utility>
 
@@ -92,7 +91,8 @@ void QueueScorer::Run(std::vector<std::string> samples) {
     spdlog::warn("queue scoring of '{}' stopped: {}", task_, e.what());
   }
   running_ = false;
-  QMetaObject::invokeMethod(this, [this] { emit finished(); }, Qt::QueuedConnection);
+  QMetaObject::invokeMethod(
+      this, [this] { emit finished(); }, Qt::QueuedConnection);
 }
 
 }  // namespace hoi::gui

@@ -23,7 +23,12 @@ QStringList ReviewPanel::PresetReasons(const QString& task) {
 
 ReviewPanel::ReviewPanel(QMainWindow* window, store::AnnotationStore* store, SampleQueue* queue, const QString& task,
                          const QString& user, bool reviewer)
-    : QWidget(window), window_(window), store_(store), queue_(queue), task_(task.toStdString()), user_(user.toStdString()),
+    : QWidget(window),
+      window_(window),
+      store_(store),
+      queue_(queue),
+      task_(task.toStdString()),
+      user_(user.toStdString()),
       reviewer_(reviewer) {
   setObjectName(QStringLiteral("review_panel"));
   label_ = new QLabel(this);
@@ -108,7 +113,8 @@ void ReviewPanel::Refresh() {
   if (status.review) {
     text += tr(" · last review: %1 by %2%3")
                 .arg(Q(store::ToString(status.review->verdict)), Q(status.review->reviewer).toHtmlEscaped(),
-                     status.review->reason.empty() ? QString() : QStringLiteral(": ") + Q(status.review->reason).toHtmlEscaped());
+                     status.review->reason.empty() ? QString()
+                                                   : QStringLiteral(": ") + Q(status.review->reason).toHtmlEscaped());
   }
   label_->setText(text);
 }
@@ -140,8 +146,8 @@ bool ReviewPanel::Store(bool approve, const QString& reason) {
     return false;
   }
   try {
-    store::AddReview(*store_, sample.toStdString(), task_, approve ? store::Verdict::kApproved : store::Verdict::kRejected,
-                     reason.toStdString(), user_);
+    store::AddReview(*store_, sample.toStdString(), task_,
+                     approve ? store::Verdict::kApproved : store::Verdict::kRejected, reason.toStdString(), user_);
   } catch (const std::exception& e) {
     say(tr("review not saved: %1").arg(e.what()));
     return false;

@@ -23,8 +23,7 @@ enum StatusFilter { kAll = 0, kUnfinished = 1, kFinished = 2, kNewReconstruction
 
 }  // namespace
 
-SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
-                         QWidget* parent)
+SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator, QWidget* parent)
     : QWidget(parent), store_(store), task_(task.toStdString()), annotator_(annotator.toStdString()) {
   HOI_CHECK(store_ != nullptr, "SampleQueue: no store");
   HOI_CHECK(!annotator_.empty(), "SampleQueue: empty annotator name");
@@ -67,8 +66,12 @@ SampleQueue::SampleQueue(store::AnnotationStore* store, const QString& task, con
   layout->addWidget(progress_);
   setMinimumWidth(160);
 
-  connect(category_, &QComboBox::currentIndexChanged, this, [this] { if (!rebuilding_) Rebuild(); });
-  connect(status_, &QComboBox::currentIndexChanged, this, [this] { if (!rebuilding_) Rebuild(); });
+  connect(category_, &QComboBox::currentIndexChanged, this, [this] {
+    if (!rebuilding_) Rebuild();
+  });
+  connect(status_, &QComboBox::currentIndexChanged, this, [this] {
+    if (!rebuilding_) Rebuild();
+  });
   connect(jump_, &QLineEdit::returnPressed, this, [this] {
     if (Open(jump_->text().trimmed())) jump_->clear();
   });
@@ -176,9 +179,10 @@ void SampleQueue::ApplyReviews(const std::vector<store::Sample>& samples, std::v
                          it->second.result_ref == store::ResultRef(*store_, samples[i].name, review_task_);
     if (applies) {
       const store::Review& r = it->second;
-      st.review = r.verdict == store::Verdict::kApproved
-                      ? tr("approved by %1").arg(QString::fromStdString(r.reviewer))
-                      : tr("rejected by %1: %2").arg(QString::fromStdString(r.reviewer), QString::fromStdString(r.reason));
+      st.review =
+          r.verdict == store::Verdict::kApproved
+              ? tr("approved by %1").arg(QString::fromStdString(r.reviewer))
+              : tr("rejected by %1: %2").arg(QString::fromStdString(r.reviewer), QString::fromStdString(r.reason));
       st.rejected = r.verdict == store::Verdict::kRejected;
     } else if (finished) {
       st.review = it != reviews.end() ? tr("resubmitted, awaiting review") : tr("awaiting review");
@@ -187,7 +191,7 @@ void SampleQueue::ApplyReviews(const std::vector<store::Sample>& samples, std::v
       st.hidden = !finished;
       st.done = applies;  // reviewed
     } else if (st.rejected) {
-      st.done = false;    // back in the annotator's queue
+      st.done = false;  // back in the annotator's queue
     }
   }
 }
@@ -220,12 +224,12 @@ void SampleQueue::UpdateCurrentLabel() {
     return;
   }
   const SampleState st = state(current_);
-  QString text = QStringLiteral("<b>%1</b> · %2").arg(current_.toHtmlEscaped(),
-                                                     st.done ? tr("done") : tr("not done"));
+  QString text = QStringLiteral("<b>%1</b> · %2").arg(current_.toHtmlEscaped(), st.done ? tr("done") : tr("not done"));
   if (!st.status.isEmpty()) text += QStringLiteral(" · ") + st.status.toHtmlEscaped();
   if (!st.review.isEmpty()) {
-    text += st.rejected ? QStringLiteral(" · <span style='color:#c00000'><b>%1</b></span>").arg(st.review.toHtmlEscaped())
-                        : QStringLiteral(" · ") + st.review.toHtmlEscaped();
+    text += st.rejected
+                ? QStringLiteral(" · <span style='color:#c00000'><b>%1</b></span>").arg(st.review.toHtmlEscaped())
+                : QStringLiteral(" · ") + st.review.toHtmlEscaped();
   }
   current_label_->setText(text);
 }
@@ -304,11 +308,11 @@ QSize SampleQueue::sizeHint() const {
 
 QString SampleQueue::RowText(std::size_t i) const {
   const QString note = row_note_ ? row_note_(all_[i].name) : QString();
-  QString text = QStringLiteral("%1 %2  %3").arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"),
-                                                QString::fromStdString(all_[i].name),
-                                                note.isEmpty() || states_[i].status.isEmpty()
-                                                    ? note + states_[i].status
-                                                    : note + QStringLiteral(" · ") + states_[i].status);
+  QString text =
+      QStringLiteral("%1 %2  %3")
+          .arg(states_[i].done ? QStringLiteral("✔") : QStringLiteral("·"), QString::fromStdString(all_[i].name),
+               note.isEmpty() || states_[i].status.isEmpty() ? note + states_[i].status
+                                                             : note + QStringLiteral(" · ") + states_[i].status);
   if (!states_[i].review.isEmpty()) text += QStringLiteral(" · ") + states_[i].review;
   if (const auto l = leases_.find(all_[i].name); l != leases_.end())
     text += tr("  [held by %1]").arg(QString::fromStdString(l->second));  // plain text: no emoji font needed
@@ -370,8 +374,8 @@ bool SampleQueue::Open(const QString& name) {
   }
   if (!store_->TryClaim(n, task_, annotator_, lease_)) {
     const auto lease = store_->ActiveLease(n, task_);
-    emit message(tr("%1 is being worked on by %2").arg(name, lease ? QString::fromStdString(lease->annotator)
-                                                                   : tr("someone else")));
+    emit message(tr("%1 is being worked on by %2")
+                     .arg(name, lease ? QString::fromStdString(lease->annotator) : tr("someone else")));
     return false;
   }
   if (!current_.isEmpty()) store_->Release(current_.toStdString(), task_, annotator_);

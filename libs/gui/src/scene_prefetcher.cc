@@ -69,7 +69,8 @@ void ScenePrefetcher::Run() {
     {
       std::unique_lock lock(mutex_);
       changed_.wait(lock, [&] {
-        return stop_ || std::any_of(wanted_.begin(), wanted_.end(), [&](const std::string& s) { return !done_.count(s); });
+        return stop_ ||
+               std::any_of(wanted_.begin(), wanted_.end(), [&](const std::string& s) { return !done_.count(s); });
       });
       if (stop_) return;
       next = *std::find_if(wanted_.begin(), wanted_.end(), [&](const std::string& s) { return !done_.count(s); });

@@ -1,10 +1,9 @@
 #include "hoi/image/image.h"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string_view>
 #include <vector>
 
@@ -18,8 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 
 [[noreturn]] void TooManyPixels(const fs::path& path, std::int64_t w, std::int64_t h, std::int64_t max_pixels) {
-  HOI_THROW("{}: image of {}x{} pixels is over the limit of {} pixels (--max-image-pixels); not decoded",
-            path.string(), w, h, max_pixels);
+  HOI_THROW("{}: image of {}x{} pixels is over the limit of {} pixels (--max-image-pixels); not decoded", path.string(),
+            w, h, max_pixels);
 }
 
 // Decodes the bytes of `path` by content with the given imdecode flags; the header's size is
@@ -34,8 +33,7 @@ cv::Mat DecodeFile(const fs::path& path, int flags, std::int64_t max_pixels) {
   }
   cv::Mat decoded;
   try {
-    decoded = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1,
-                                   const_cast<std::uint8_t*>(bytes.data())),
+    decoded = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data())),
                            flags);
   } catch (const cv::Exception& e) {
     HOI_THROW("{}: cannot decode image: {}", path.string(), e.what());
@@ -90,8 +88,8 @@ std::optional<ImageSize> HeaderImageSize(std::span<const std::uint8_t> b) {
   const auto clamp = [](std::int64_t v) { return static_cast<int>(std::min<std::int64_t>(v, 1 << 30)); };
   // PNG: signature, then the IHDR chunk (length, "IHDR", width, height; big-endian).
   static const std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (b.size() >= 24 && std::equal(kPng, kPng + 8, b.begin()) && std::string_view(
-          reinterpret_cast<const char*>(b.data() + 12), 4) == "IHDR") {
+  if (b.size() >= 24 && std::equal(kPng, kPng + 8, b.begin()) &&
+      std::string_view(reinterpret_cast<const char*>(b.data() + 12), 4) == "IHDR") {
     return ImageSize{clamp(Be32(b.data() + 16)), clamp(Be32(b.data() + 20))};
   }
   // BMP: "BM", width and height (signed; negative height = top-down) at 18 and 22.
@@ -142,8 +140,7 @@ void WriteImage(const fs::path& path, const cv::Mat& image) {
   } else if (image.type() == CV_8UC1) {
     EncodeAndWrite(path, image);
   } else {
-    HOI_THROW("{}: WriteImage expects CV_8UC3 (RGB) or CV_8UC1 (grey), got type {}", path.string(),
-              image.type());
+    HOI_THROW("{}: WriteImage expects CV_8UC3 (RGB) or CV_8UC1 (grey), got type {}", path.string(), image.type());
   }
 }
 
@@ -186,8 +183,7 @@ cv::Mat ReadDepth(const fs::path& path, DepthEncoding enc, std::int64_t max_pixe
   HOI_CHECK(enc.metres_per_unit > 0 && std::isfinite(enc.metres_per_unit),
             "{}: depth scale must be positive and finite (got {})", path.string(), enc.metres_per_unit);
   cv::Mat raw = DecodeFile(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE, max_pixels);
-  HOI_CHECK(raw.type() == CV_16UC1,
-            "{}: depth image must be 16-bit unsigned single channel, got OpenCV type {}",
+  HOI_CHECK(raw.type() == CV_16UC1, "{}: depth image must be 16-bit unsigned single channel, got OpenCV type {}",
             path.string(), raw.type());
   cv::Mat depth;
   raw.convertTo(depth, CV_32FC1, enc.metres_per_unit);
@@ -197,8 +193,7 @@ cv::Mat ReadDepth(const fs::path& path, DepthEncoding enc, std::int64_t max_pixe
 void WriteDepth(const fs::path& path, const cv::Mat& depth_m, DepthEncoding enc) {
   HOI_CHECK(!depth_m.empty(), "{}: cannot write an empty depth map", path.string());
   HOI_CHECK(depth_m.type() == CV_32FC1 || depth_m.type() == CV_64FC1,
-            "{}: depth map must be CV_32FC1 or CV_64FC1 metres, got type {}", path.string(),
-            depth_m.type());
+            "{}: depth map must be CV_32FC1 or CV_64FC1 metres, got type {}", path.string(), depth_m.type());
   HOI_CHECK(enc.metres_per_unit > 0 && std::isfinite(enc.metres_per_unit),
             "{}: depth scale must be positive and finite (got {})", path.string(), enc.metres_per_unit);
   HOI_CHECK(LowerExtension(path) == ".png", "{}: depth maps are written as 16-bit PNG", path.string());
@@ -211,11 +206,10 @@ void WriteDepth(const fs::path& path, const cv::Mat& depth_m, DepthEncoding enc)
     auto* dst = raw.ptr<std::uint16_t>(r);
     for (int c = 0; c < d64.cols; ++c) {
       const double v = src[c];
-      HOI_CHECK(std::isfinite(v) && v >= 0, "{}: depth at pixel ({}, {}) is {} (must be finite, >= 0)",
-                path.string(), c, r, v);
+      HOI_CHECK(std::isfinite(v) && v >= 0, "{}: depth at pixel ({}, {}) is {} (must be finite, >= 0)", path.string(),
+                c, r, v);
       HOI_CHECK(v <= max_m + 0.5 * enc.metres_per_unit,
-                "{}: depth {} m at pixel ({}, {}) exceeds the encodable maximum {} m", path.string(),
-                v, c, r, max_m);
+                "{}: depth {} m at pixel ({}, {}) exceeds the encodable maximum {} m", path.string(), v, c, r, max_m);
       dst[c] = static_cast<std::uint16_t>(std::lround(v / enc.metres_per_unit));
     }
   }
@@ -252,12 +246,10 @@ double MaskIoU(const cv::Mat& a, const cv::Mat& b, double both_empty) {
 double Ssim(const cv::Mat& a, const cv::Mat& b) {
   HOI_CHECK(!a.empty() && !b.empty(), "Ssim: empty image");
   HOI_CHECK(a.size() == b.size() && a.channels() == b.channels(),
-            "Ssim: images differ in size or channels ({}x{}x{} vs {}x{}x{})", a.cols, a.rows,
-            a.channels(), b.cols, b.rows, b.channels());
-  HOI_CHECK(a.depth() == CV_32F || a.depth() == CV_64F, "Ssim: expects float images in [0,1] (type {})",
-            a.type());
-  HOI_CHECK(b.depth() == CV_32F || b.depth() == CV_64F, "Ssim: expects float images in [0,1] (type {})",
-            b.type());
+            "Ssim: images differ in size or channels ({}x{}x{} vs {}x{}x{})", a.cols, a.rows, a.channels(), b.cols,
+            b.rows, b.channels());
+  HOI_CHECK(a.depth() == CV_32F || a.depth() == CV_64F, "Ssim: expects float images in [0,1] (type {})", a.type());
+  HOI_CHECK(b.depth() == CV_32F || b.depth() == CV_64F, "Ssim: expects float images in [0,1] (type {})", b.type());
   constexpr double kC1 = 0.01 * 0.01, kC2 = 0.03 * 0.03;
   const cv::Size window(11, 11);
   constexpr double kSigma = 1.5;

@@ -1,9 +1,8 @@
 #include "hoi/image/mask_assist.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/core/error.h"
 

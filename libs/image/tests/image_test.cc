@@ -283,7 +283,7 @@ TEST(HeaderImageSize, ReadersRefuseAnImageOverThePixelLimitBeforeDecoding) {
   WriteImage(p, cv::Mat(30, 40, CV_8UC1, cv::Scalar(255)));
   EXPECT_EQ(ReadMask(p, 1200).cols, 40);
   for (const auto& read : std::vector<std::function<void()>>{[&] { ReadMask(p, 1199); }, [&] { ReadRgb(p, 1199); },
-                                                               [&] { ReadMask(p, 40, 30, 1199); }}) {
+                                                             [&] { ReadMask(p, 40, 30, 1199); }}) {
     EXPECT_THAT(hoi::testing::ErrorOf(read),
                 ::testing::HasSubstr(p.string() + ": image of 40x30 pixels is over the limit of 1199"));
   }

@@ -56,7 +56,7 @@ TEST(MaskAssist, RecoversAShapeFromARoughEllipse) {
   ASSERT_EQ(out.type(), CV_8UC1);
   EXPECT_GT(MaskIoU(out, s.truth), 0.97) << "rough seed IoU " << before;
   // Values are 0/255 only.
-  EXPECT_EQ(cv::countNonZero(out) , cv::countNonZero(out == 255));
+  EXPECT_EQ(cv::countNonZero(out), cv::countNonZero(out == 255));
 }
 
 TEST(MaskAssist, StrokesOverrideTheColourModel) {

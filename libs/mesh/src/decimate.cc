@@ -96,8 +96,10 @@ class Decimator {
       if (!face_alive_[f]) continue;
       for (int k = 0; k < 3; ++k) {
         const int a = faces_[f](k), b = faces_[f]((k + 1) % 3);
-        if (a < b) Push(a, b);  // each interior edge appears once with a < b in one of its faces
-        else if (IsBoundaryEdge(a, b)) Push(b, a);
+        if (a < b)
+          Push(a, b);  // each interior edge appears once with a < b in one of its faces
+        else if (IsBoundaryEdge(a, b))
+          Push(b, a);
       }
     }
     while (alive_count_ > target && !heap_.empty()) {
@@ -132,9 +134,7 @@ class Decimator {
     const Quadric q = q_[u] + q_[v];
     const Eigen::Matrix3d a = q.topLeftCorner<3, 3>();
     const Eigen::Vector3d b = q.topRightCorner<3, 1>();
-    auto cost = [&](const Eigen::Vector3d& x) {
-      return std::max(0.0, x.dot(a * x) + 2.0 * b.dot(x) + q(3, 3));
-    };
+    auto cost = [&](const Eigen::Vector3d& x) { return std::max(0.0, x.dot(a * x) + 2.0 * b.dot(x) + q(3, 3)); };
     const double scale = a.norm();
     Eigen::FullPivLU<Eigen::Matrix3d> lu(a);
     if (scale > 0 && std::abs(a.determinant()) > 1e-10 * scale * scale * scale) {

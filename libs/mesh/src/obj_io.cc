@@ -3,13 +3,13 @@
 // vertex order is lost; libs/mesh/tests/assimp_obj_test.cc documents what it does.
 // Here vertex i of the file is vertex i of the mesh, and "v x y z r g b" colours are kept.
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cstring>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
@@ -139,8 +139,8 @@ TriangleMesh ParseObj(std::string_view text, const std::string& name) {
       continue;
     }
     // vt, vn, vp, o, g, s, usemtl, mtllib, l, p: not needed for a triangle mesh.
-    if (key == "vt" || key == "vn" || key == "vp" || key == "o" || key == "g" || key == "s" ||
-        key == "usemtl" || key == "mtllib" || key == "l" || key == "p") {
+    if (key == "vt" || key == "vn" || key == "vp" || key == "o" || key == "g" || key == "s" || key == "usemtl" ||
+        key == "mtllib" || key == "l" || key == "p") {
       continue;
     }
     HOI_THROW("{}:{}: unknown OBJ statement '{}'", name, line, key);
@@ -167,9 +167,7 @@ TriangleMesh ParseObj(std::string_view text, const std::string& name) {
   return m;
 }
 
-void WriteObj(const std::filesystem::path& path, const TriangleMesh& mesh) {
-  WriteFileAtomic(path, FormatObj(mesh));
-}
+void WriteObj(const std::filesystem::path& path, const TriangleMesh& mesh) { WriteFileAtomic(path, FormatObj(mesh)); }
 
 std::string FormatObj(const TriangleMesh& mesh) {
   fmt::memory_buffer out;
@@ -183,11 +181,13 @@ std::string FormatObj(const TriangleMesh& mesh) {
       fmt::format_to(std::back_inserter(out), "v {} {} {} {} {} {}\n", mesh.vertices(i, 0), mesh.vertices(i, 1),
                      mesh.vertices(i, 2), mesh.colors(i, 0), mesh.colors(i, 1), mesh.colors(i, 2));
     } else {
-      fmt::format_to(std::back_inserter(out), "v {} {} {}\n", mesh.vertices(i, 0), mesh.vertices(i, 1), mesh.vertices(i, 2));
+      fmt::format_to(std::back_inserter(out), "v {} {} {}\n", mesh.vertices(i, 0), mesh.vertices(i, 1),
+                     mesh.vertices(i, 2));
     }
   }
   for (int f = 0; f < mesh.NumFaces(); ++f) {
-    fmt::format_to(std::back_inserter(out), "f {} {} {}\n", mesh.faces(f, 0) + 1, mesh.faces(f, 1) + 1, mesh.faces(f, 2) + 1);
+    fmt::format_to(std::back_inserter(out), "f {} {} {}\n", mesh.faces(f, 0) + 1, mesh.faces(f, 1) + 1,
+                   mesh.faces(f, 2) + 1);
   }
   return std::string(out.data(), out.size());
 }

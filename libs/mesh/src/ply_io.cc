@@ -23,10 +23,18 @@ enum class Type { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, kFl
 
 int TypeSize(Type t) {
   switch (t) {
-    case Type::kInt8: case Type::kUInt8: return 1;
-    case Type::kInt16: case Type::kUInt16: return 2;
-    case Type::kInt32: case Type::kUInt32: case Type::kFloat32: return 4;
-    case Type::kFloat64: return 8;
+    case Type::kInt8:
+    case Type::kUInt8:
+      return 1;
+    case Type::kInt16:
+    case Type::kUInt16:
+      return 2;
+    case Type::kInt32:
+    case Type::kUInt32:
+    case Type::kFloat32:
+      return 4;
+    case Type::kFloat64:
+      return 8;
   }
   return 0;
 }
@@ -34,15 +42,24 @@ int TypeSize(Type t) {
 bool IsIntegerType(Type t) { return t != Type::kFloat32 && t != Type::kFloat64; }
 
 bool ParseType(const std::string& s, Type* t) {
-  if (s == "char" || s == "int8") *t = Type::kInt8;
-  else if (s == "uchar" || s == "uint8") *t = Type::kUInt8;
-  else if (s == "short" || s == "int16") *t = Type::kInt16;
-  else if (s == "ushort" || s == "uint16") *t = Type::kUInt16;
-  else if (s == "int" || s == "int32") *t = Type::kInt32;
-  else if (s == "uint" || s == "uint32") *t = Type::kUInt32;
-  else if (s == "float" || s == "float32") *t = Type::kFloat32;
-  else if (s == "double" || s == "float64") *t = Type::kFloat64;
-  else return false;
+  if (s == "char" || s == "int8")
+    *t = Type::kInt8;
+  else if (s == "uchar" || s == "uint8")
+    *t = Type::kUInt8;
+  else if (s == "short" || s == "int16")
+    *t = Type::kInt16;
+  else if (s == "ushort" || s == "uint16")
+    *t = Type::kUInt16;
+  else if (s == "int" || s == "int32")
+    *t = Type::kInt32;
+  else if (s == "uint" || s == "uint32")
+    *t = Type::kUInt32;
+  else if (s == "float" || s == "float32")
+    *t = Type::kFloat32;
+  else if (s == "double" || s == "float64")
+    *t = Type::kFloat64;
+  else
+    return false;
   return true;
 }
 
@@ -79,14 +96,46 @@ class Reader {
     const bool swap = (format_ == Format::kBinaryBE) != (std::endian::native == std::endian::big);
     if (swap) std::reverse(buf, buf + size);
     switch (t) {
-      case Type::kInt8: { std::int8_t v; std::memcpy(&v, buf, 1); return v; }
-      case Type::kUInt8: { std::uint8_t v; std::memcpy(&v, buf, 1); return v; }
-      case Type::kInt16: { std::int16_t v; std::memcpy(&v, buf, 2); return v; }
-      case Type::kUInt16: { std::uint16_t v; std::memcpy(&v, buf, 2); return v; }
-      case Type::kInt32: { std::int32_t v; std::memcpy(&v, buf, 4); return v; }
-      case Type::kUInt32: { std::uint32_t v; std::memcpy(&v, buf, 4); return v; }
-      case Type::kFloat32: { float v; std::memcpy(&v, buf, 4); return v; }
-      case Type::kFloat64: { double v; std::memcpy(&v, buf, 8); return v; }
+      case Type::kInt8: {
+        std::int8_t v;
+        std::memcpy(&v, buf, 1);
+        return v;
+      }
+      case Type::kUInt8: {
+        std::uint8_t v;
+        std::memcpy(&v, buf, 1);
+        return v;
+      }
+      case Type::kInt16: {
+        std::int16_t v;
+        std::memcpy(&v, buf, 2);
+        return v;
+      }
+      case Type::kUInt16: {
+        std::uint16_t v;
+        std::memcpy(&v, buf, 2);
+        return v;
+      }
+      case Type::kInt32: {
+        std::int32_t v;
+        std::memcpy(&v, buf, 4);
+        return v;
+      }
+      case Type::kUInt32: {
+        std::uint32_t v;
+        std::memcpy(&v, buf, 4);
+        return v;
+      }
+      case Type::kFloat32: {
+        float v;
+        std::memcpy(&v, buf, 4);
+        return v;
+      }
+      case Type::kFloat64: {
+        double v;
+        std::memcpy(&v, buf, 8);
+        return v;
+      }
     }
     return 0;
   }
@@ -140,10 +189,14 @@ TriangleMesh ReadPly(const std::filesystem::path& path) {
     if (key == "format") {
       std::string f;
       ls >> f;
-      if (f == "ascii") format = Format::kAscii;
-      else if (f == "binary_little_endian") format = Format::kBinaryLE;
-      else if (f == "binary_big_endian") format = Format::kBinaryBE;
-      else HOI_THROW("{}:{}: unknown PLY format '{}'", name, line_no, f);
+      if (f == "ascii")
+        format = Format::kAscii;
+      else if (f == "binary_little_endian")
+        format = Format::kBinaryLE;
+      else if (f == "binary_big_endian")
+        format = Format::kBinaryBE;
+      else
+        HOI_THROW("{}:{}: unknown PLY format '{}'", name, line_no, f);
       have_format = true;
     } else if (key == "element") {
       Element e;
@@ -182,12 +235,18 @@ TriangleMesh ReadPly(const std::filesystem::path& path) {
       for (int k = 0; k < static_cast<int>(e.properties.size()); ++k) {
         const std::string& n = e.properties[k].name;
         if (e.properties[k].is_list) continue;
-        if (n == "x") ix = k;
-        else if (n == "y") iy = k;
-        else if (n == "z") iz = k;
-        else if (n == "red" || n == "r" || n == "diffuse_red") ir = k;
-        else if (n == "green" || n == "g" || n == "diffuse_green") ig = k;
-        else if (n == "blue" || n == "b" || n == "diffuse_blue") ib = k;
+        if (n == "x")
+          ix = k;
+        else if (n == "y")
+          iy = k;
+        else if (n == "z")
+          iz = k;
+        else if (n == "red" || n == "r" || n == "diffuse_red")
+          ir = k;
+        else if (n == "green" || n == "g" || n == "diffuse_green")
+          ig = k;
+        else if (n == "blue" || n == "b" || n == "diffuse_blue")
+          ib = k;
       }
       if (ix < 0 || iy < 0 || iz < 0) HOI_THROW("{}: vertex element lacks x, y or z", name);
       const bool colored = ir >= 0 && ig >= 0 && ib >= 0;
@@ -287,7 +346,8 @@ void WritePly(const std::filesystem::path& path, const TriangleMesh& mesh) {
   out += "property list uchar int vertex_indices\nend_header\n";
   const std::size_t header = out.size();
   const std::size_t vsize = 24 + (colored ? 12 : 0);
-  out.resize(header + vsize * static_cast<std::size_t>(mesh.NumVertices()) + 13 * static_cast<std::size_t>(mesh.NumFaces()));
+  out.resize(header + vsize * static_cast<std::size_t>(mesh.NumVertices()) +
+             13 * static_cast<std::size_t>(mesh.NumFaces()));
   char* p = out.data() + header;
   for (int i = 0; i < mesh.NumVertices(); ++i) {
     const double v[3] = {mesh.vertices(i, 0), mesh.vertices(i, 1), mesh.vertices(i, 2)};

@@ -24,7 +24,8 @@ void TriangleMesh::Validate(const std::string& what) const {
   HOI_CHECK(vertices.rows() > 0, "{}: mesh has no vertices", what);
   const int nv = NumVertices();
   for (Eigen::Index i = 0; i < vertices.rows(); ++i) {
-    if (!vertices.row(i).allFinite()) HOI_THROW("{}: vertex {} is not finite ({}, {}, {})", what, i, vertices(i, 0), vertices(i, 1), vertices(i, 2));
+    if (!vertices.row(i).allFinite())
+      HOI_THROW("{}: vertex {} is not finite ({}, {}, {})", what, i, vertices(i, 0), vertices(i, 1), vertices(i, 2));
   }
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
@@ -44,7 +45,8 @@ void TriangleMesh::Validate(const std::string& what) const {
 namespace {
 std::string LowerExtension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
 }  // namespace

@@ -4,11 +4,11 @@
 // first-use order and drops unreferenced ones. Open3DHOI relies on vertex order (vertex ids,
 // permuted copies), so ReadMesh uses the direct reader; this test fails if assimp changes.
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
 
+#include <assimp/Importer.hpp>
 #include <cstring>
 #include <filesystem>
 #include <fstream>

@@ -150,13 +150,15 @@ TEST_F(MeshIoTest, ObjTextIsTheFileFormatInMemory) {
 TEST_F(MeshIoTest, ObjErrorsNameFileAndLine) {
   EXPECT_EQ(ErrorOf(Write("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999\n")),
             "range.obj:4: face index 99999 out of range (3 vertices defined so far)");
-  EXPECT_NE(ErrorOf(Write("num.obj", "v 0 0 0\nv 1 0 x\n")).find("num.obj:2: malformed vertex line"), std::string::npos);
+  EXPECT_NE(ErrorOf(Write("num.obj", "v 0 0 0\nv 1 0 x\n")).find("num.obj:2: malformed vertex line"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(Write("cut.obj", "v 0 0 0\nv 1 0 0\nv 0 1")).find("cut.obj:3: vertex line has 2 numbers"),
             std::string::npos);
   EXPECT_NE(ErrorOf(Write("face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n")).find("face.obj:4: face has 2 corners"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(Write("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n")).find("zero.obj:4: malformed face corner"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(Write("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n")).find("zero.obj:4: malformed face corner"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(Write("mixed.obj", "v 0 0 0 1 0 0\nv 1 0 0\n")).find("mixed.obj:2: vertex without colour"),
             std::string::npos);
   EXPECT_NE(ErrorOf(Write("nan.obj", "v 0 0 nan\n")).find("not finite"), std::string::npos);
@@ -202,7 +204,8 @@ TEST_F(MeshIoTest, PlyErrors) {
   const std::string header =
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
       "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
-  EXPECT_NE(ErrorOf(Write("idx.ply", header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n")).find("idx.ply: face 0 has vertex index 7 out of range"),
+  EXPECT_NE(ErrorOf(Write("idx.ply", header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"))
+                .find("idx.ply: face 0 has vertex index 7 out of range"),
             std::string::npos);
   EXPECT_NE(ErrorOf(Write("bad.ply", header + "0 0 0\n1 zz 0\n")).find("malformed number 'zz'"), std::string::npos);
   EXPECT_NE(ErrorOf(Write("magic.ply", "solid\n")).find("not a PLY file"), std::string::npos);

@@ -21,8 +21,8 @@ TEST(RegistrationSheepTest, RecoversReadmeSimilarityWithExactCorrespondences) {
   const TriangleMesh coarse = ReadMesh(dir / "obj_pcd_h_align.obj");
   const TriangleMesh annot = ReadMesh(dir / "obj_annot1.obj");
   geometry::RegistrationResult r;
-  const geometry::Sim3 t = geometry::RegisterSimilarity(coarse.vertices, &coarse.colors, annot.vertices,
-                                                        &annot.colors, {}, &r);
+  const geometry::Sim3 t =
+      geometry::RegisterSimilarity(coarse.vertices, &coarse.colors, annot.vertices, &annot.colors, {}, &r);
   // README: annotated = s·R·coarse + t with s = 1.000188, rotation 0.0294°, ‖R − I‖_F = 7.26e-4.
   EXPECT_NEAR(t.scale, 1.000188, 5e-7);
   EXPECT_NEAR(geometry::RotationAngle(t.rotation, Eigen::Matrix3d::Identity()) * 180 / std::numbers::pi, 0.0294, 5e-4);

@@ -4,10 +4,10 @@
 
 namespace hoi::metrics {
 
-double RootAlignedMeanError(const geometry::Points& pred, const Eigen::Vector3d& pred_root,
-                            const geometry::Points& gt, const Eigen::Vector3d& gt_root) {
-  HOI_CHECK(pred.rows() == gt.rows(), "root-aligned error: {} predicted rows but {} reference rows",
-            pred.rows(), gt.rows());
+double RootAlignedMeanError(const geometry::Points& pred, const Eigen::Vector3d& pred_root, const geometry::Points& gt,
+                            const Eigen::Vector3d& gt_root) {
+  HOI_CHECK(pred.rows() == gt.rows(), "root-aligned error: {} predicted rows but {} reference rows", pred.rows(),
+            gt.rows());
   HOI_CHECK(pred.rows() > 0, "root-aligned error: no points");
   double sum = 0;
   for (Eigen::Index i = 0; i < pred.rows(); ++i) {
@@ -16,13 +16,12 @@ double RootAlignedMeanError(const geometry::Points& pred, const Eigen::Vector3d&
   return 1000.0 * sum / static_cast<double>(pred.rows());
 }
 
-BodyPoseErrors ComputeBodyPoseErrors(const geometry::Points& pred_joints,
-                                     const geometry::Points& pred_vertices,
-                                     const geometry::Points& gt_joints,
-                                     const geometry::Points& gt_vertices, int root_joint) {
+BodyPoseErrors ComputeBodyPoseErrors(const geometry::Points& pred_joints, const geometry::Points& pred_vertices,
+                                     const geometry::Points& gt_joints, const geometry::Points& gt_vertices,
+                                     int root_joint) {
   HOI_CHECK(root_joint >= 0 && root_joint < pred_joints.rows() && root_joint < gt_joints.rows(),
-            "body-pose errors: root joint {} out of range ({} / {} joints)", root_joint,
-            pred_joints.rows(), gt_joints.rows());
+            "body-pose errors: root joint {} out of range ({} / {} joints)", root_joint, pred_joints.rows(),
+            gt_joints.rows());
   const Eigen::Vector3d pr = pred_joints.row(root_joint).transpose();
   const Eigen::Vector3d gr = gt_joints.row(root_joint).transpose();
   BodyPoseErrors e;

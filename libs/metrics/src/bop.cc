@@ -74,8 +74,7 @@ std::map<std::string, Symmetry> ReadSymmetries(const std::filesystem::path& path
         HOI_CHECK(m.is_array() && m.size() == 3, "{}: expected 3×3", mw);
         Eigen::Matrix3d r;
         for (int row = 0; row < 3; ++row) r.row(row) = Vec3(m[row], mw).transpose();
-        HOI_CHECK((r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
-                      r.determinant() > 0,
+        HOI_CHECK((r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 && r.determinant() > 0,
                   "{}: not a rotation", mw);
         s.rotations.push_back(r);
       }

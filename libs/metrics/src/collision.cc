@@ -65,8 +65,7 @@ struct SideResult {
 // Inside-depth of `samples` (on faces `sample_faces` of the mesh verts/faces, all in the frame
 // of `other`) with respect to the mesh of `other`. `flagged` marks faces that the other
 // surface crosses; nullptr disables propagation.
-SideResult InsideSide(const geometry::Points& verts, const geometry::Faces& faces,
-                      const std::vector<int>& welded,
+SideResult InsideSide(const geometry::Points& verts, const geometry::Faces& faces, const std::vector<int>& welded,
                       const geometry::Points& samples, const Eigen::VectorXi& sample_faces,
                       const geometry::MeshQuery& other, const Box& other_box,
                       const std::vector<HoleSphere>& other_holes, const std::vector<char>* flagged,
@@ -166,8 +165,7 @@ Box FacesBox(const mesh::TriangleMesh& m) {
 
 }  // namespace
 
-IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::TriangleMesh& b,
-                                  int max_pairs) {
+IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::TriangleMesh& b, int max_pairs) {
   IntersectionCheck out;
   if (a.NumFaces() == 0 || b.NumFaces() == 0) return out;
   // Cull to the faces that meet the overlap of the bounding boxes, twice (the second pass
@@ -208,8 +206,7 @@ std::vector<HoleSphere> FindHoles(const mesh::TriangleMesh& m) {
       int a = rep[m.faces(f, k)], b = rep[m.faces(f, (k + 1) % 3)];
       if (a == b) continue;
       if (a > b) std::swap(a, b);
-      keys.push_back((static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-                     static_cast<std::uint32_t>(b));
+      keys.push_back((static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b));
     }
   }
   std::sort(keys.begin(), keys.end());
@@ -241,19 +238,16 @@ std::vector<HoleSphere> FindHoles(const mesh::TriangleMesh& m) {
   return holes;
 }
 
-CollisionEvaluator::CollisionEvaluator(const mesh::TriangleMesh& human,
-                                       const mesh::TriangleMesh& object_canonical,
-                                       const mesh::SurfaceSamples& object_samples,
-                                       const CollisionOptions& options)
+CollisionEvaluator::CollisionEvaluator(const mesh::TriangleMesh& human, const mesh::TriangleMesh& object_canonical,
+                                       const mesh::SurfaceSamples& object_samples, const CollisionOptions& options)
     : human_(human), object_(object_canonical), object_samples_(object_samples), options_(options) {
   HOI_CHECK(human.NumVertices() > 0 && human.NumFaces() > 0,
-            "human mesh: empty ({} vertices, {} faces); collision needs a surface",
-            human.NumVertices(), human.NumFaces());
+            "human mesh: empty ({} vertices, {} faces); collision needs a surface", human.NumVertices(),
+            human.NumFaces());
   HOI_CHECK(object_canonical.NumVertices() > 0 && object_canonical.NumFaces() > 0,
-            "object mesh: empty ({} vertices, {} faces); collision needs a surface",
-            object_canonical.NumVertices(), object_canonical.NumFaces());
-  HOI_CHECK(object_samples.points.rows() > 0 &&
-                object_samples.faces.size() == object_samples.points.rows(),
+            "object mesh: empty ({} vertices, {} faces); collision needs a surface", object_canonical.NumVertices(),
+            object_canonical.NumFaces());
+  HOI_CHECK(object_samples.points.rows() > 0 && object_samples.faces.size() == object_samples.points.rows(),
             "collision: object samples missing or without faces");
   HOI_CHECK(options.human_samples > 0, "collision: human_samples must be positive");
   human.Validate("human mesh");
@@ -266,18 +260,17 @@ CollisionEvaluator::CollisionEvaluator(const mesh::TriangleMesh& human,
   human_holes_ = FindHoles(human);
   object_holes_ = FindHoles(object_canonical);
   if (options.grid) {
-    human_grid_ = std::make_unique<geometry::InsideDistanceGrid>(*human_query_, options.grid_resolution,
-                                                                  options.grid_padding);
-    object_grid_ = std::make_unique<geometry::InsideDistanceGrid>(*object_query_, options.grid_resolution,
-                                                                   options.grid_padding);
+    human_grid_ =
+        std::make_unique<geometry::InsideDistanceGrid>(*human_query_, options.grid_resolution, options.grid_padding);
+    object_grid_ =
+        std::make_unique<geometry::InsideDistanceGrid>(*object_query_, options.grid_resolution, options.grid_padding);
   }
 }
 
 CollisionEvaluator::~CollisionEvaluator() = default;
 
 CollisionResult CollisionEvaluator::Evaluate(const geometry::Sim3& cam_from_object, double size) const {
-  HOI_CHECK(cam_from_object.IsValid(), "collision: invalid object pose (scale {})",
-            cam_from_object.scale);
+  HOI_CHECK(cam_from_object.IsValid(), "collision: invalid object pose (scale {})", cam_from_object.scale);
   HOI_CHECK(std::isfinite(size) && size > 0, "collision: object Size must be positive, got {}", size);
   CollisionResult r;
   r.object_samples = static_cast<int>(object_samples_.points.rows());
@@ -309,15 +302,11 @@ CollisionResult CollisionEvaluator::Evaluate(const geometry::Sim3& cam_from_obje
   }
   // Holes of the object in the frame of its query (canonical) are object_holes_ as stored.
   const SideResult oh =
-      InsideSide(object_in_cam.vertices, object_.faces, object_welded_, object_samples_in_cam,
-                 object_samples_.faces,
-                 *human_query_, BoxOf(human_.vertices), human_holes_, object_flag_ptr,
-                 options_.hole_margin);
+      InsideSide(object_in_cam.vertices, object_.faces, object_welded_, object_samples_in_cam, object_samples_.faces,
+                 *human_query_, BoxOf(human_.vertices), human_holes_, object_flag_ptr, options_.hole_margin);
   const SideResult ho =
-      InsideSide(human_in_object, human_.faces, human_welded_, human_samples_in_object,
-                 human_samples_.faces,
-                 *object_query_, BoxOf(object_.vertices), object_holes_, human_flag_ptr,
-                 options_.hole_margin);
+      InsideSide(human_in_object, human_.faces, human_welded_, human_samples_in_object, human_samples_.faces,
+                 *object_query_, BoxOf(object_.vertices), object_holes_, human_flag_ptr, options_.hole_margin);
   r.object_samples_inside = oh.inside;
   r.human_samples_inside = ho.inside;
   r.winding_queries = oh.queries + ho.queries;

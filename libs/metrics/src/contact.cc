@@ -15,8 +15,8 @@ namespace {
 std::bitset<body::kNumParts> ToBits(const std::vector<int>& ids, const char* what, std::size_t sample) {
   std::bitset<body::kNumParts> bits;
   for (int id : ids) {
-    HOI_CHECK(id >= 0 && id < body::kNumParts, "{} contact parts of sample {}: part id {} is outside [0, {})",
-              what, sample, id, body::kNumParts);
+    HOI_CHECK(id >= 0 && id < body::kNumParts, "{} contact parts of sample {}: part id {} is outside [0, {})", what,
+              sample, id, body::kNumParts);
     bits.set(static_cast<std::size_t>(id));
   }
   return bits;
@@ -24,10 +24,9 @@ std::bitset<body::kNumParts> ToBits(const std::vector<int>& ids, const char* wha
 
 }  // namespace
 
-ContactResult ContactDistance(const geometry::Points& human_vertices_in_query,
-                              const body::PartMap& part_map, const std::vector<int>& parts,
-                              const geometry::MeshQuery& object_query, double distance_scale,
-                              double size, const ContactOptions& options) {
+ContactResult ContactDistance(const geometry::Points& human_vertices_in_query, const body::PartMap& part_map,
+                              const std::vector<int>& parts, const geometry::MeshQuery& object_query,
+                              double distance_scale, double size, const ContactOptions& options) {
   HOI_CHECK(std::isfinite(size) && size > 0, "contact: object Size must be positive, got {}", size);
   HOI_CHECK(part_map.part_of_vertex.size() == human_vertices_in_query.rows(),
             "contact: part map '{}' has {} vertices but the human mesh has {}", part_map.version,
@@ -43,8 +42,7 @@ ContactResult ContactDistance(const geometry::Points& human_vertices_in_query,
   double total = 0;
   for (int p : unique) {
     HOI_CHECK(p >= 0 && p < body::kNumParts, "contact: part id {} is outside [0, {})", p, body::kNumParts);
-    HOI_CHECK(!members[p].empty(), "contact: part {} has no vertices in part map '{}'", p,
-              part_map.version);
+    HOI_CHECK(!members[p].empty(), "contact: part {} has no vertices in part map '{}'", p, part_map.version);
     PartDistance d;
     d.part = p;
     d.vertices = static_cast<int>(members[p].size());
@@ -96,9 +94,8 @@ double Co2(double collision, double contact, Squash squash) {
 
 ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& predicted,
                                        const std::vector<std::vector<int>>& truth) {
-  HOI_CHECK(predicted.size() == truth.size(),
-            "contact classification: {} predicted samples but {} reference samples", predicted.size(),
-            truth.size());
+  HOI_CHECK(predicted.size() == truth.size(), "contact classification: {} predicted samples but {} reference samples",
+            predicted.size(), truth.size());
   HOI_CHECK(!truth.empty(), "contact classification: no samples");
   ContactClassification c;
   c.samples = static_cast<int>(truth.size());
@@ -118,8 +115,8 @@ ContactClassification ClassifyContacts(const std::vector<std::vector<int>>& pred
   }
   const long denom = 2 * c.true_positives + c.false_positives + c.false_negatives;
   c.micro_f1 = denom == 0 ? 1.0 : 2.0 * static_cast<double>(c.true_positives) / static_cast<double>(denom);
-  c.hamming_loss = static_cast<double>(c.false_positives + c.false_negatives) /
-                   (static_cast<double>(c.samples) * body::kNumParts);
+  c.hamming_loss =
+      static_cast<double>(c.false_positives + c.false_negatives) / (static_cast<double>(c.samples) * body::kNumParts);
   c.jaccard = jaccard_sum / c.samples;
   return c;
 }

@@ -190,7 +190,8 @@ GateOutcome EvaluateFailIf(const std::string& expression, const nlohmann::json& 
 
 GateOutcome CompareToBaseline(const nlohmann::json& summary, const nlohmann::json& baseline, double tolerance) {
   HOI_CHECK(tolerance >= 0, "--tolerance must be >= 0, got {}", tolerance);
-  HOI_CHECK(baseline.is_object() && baseline.contains("methods"), "baseline: not a hoi-eval summary.json (no \"methods\")");
+  HOI_CHECK(baseline.is_object() && baseline.contains("methods"),
+            "baseline: not a hoi-eval summary.json (no \"methods\")");
   GateOutcome out;
   for (const auto& [method, metrics] : baseline["methods"].items()) {
     if (!summary.contains("methods") || !summary["methods"].contains(method)) {
@@ -204,7 +205,8 @@ GateOutcome CompareToBaseline(const nlohmann::json& summary, const nlohmann::jso
       const double base = b["mean"].get<double>();
       if (!now.contains(metric) || !now[metric].contains("mean")) {
         out.failed = true;
-        out.lines.push_back(fmt::format("{}: {}.mean = {:.6g} in the baseline, not computed now", method, metric, base));
+        out.lines.push_back(
+            fmt::format("{}: {}.mean = {:.6g} in the baseline, not computed now", method, metric, base));
         continue;
       }
       const double cur = now[metric]["mean"].get<double>();

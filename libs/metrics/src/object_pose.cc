@@ -15,13 +15,12 @@ namespace {
 
 std::uint64_t EdgeKey(int a, int b) {
   if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
-         static_cast<std::uint32_t>(b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
 }
 
 void CheckSim3(const geometry::Sim3& t, const char* what) {
-  HOI_CHECK(t.IsValid(), "{} pose is not a valid similarity transform (scale {}, det R {})", what,
-            t.scale, t.rotation.determinant());
+  HOI_CHECK(t.IsValid(), "{} pose is not a valid similarity transform (scale {}, det R {})", what, t.scale,
+            t.rotation.determinant());
 }
 
 }  // namespace
@@ -71,16 +70,15 @@ int CountBoundaryEdges(const mesh::TriangleMesh& mesh, int* non_manifold) {
 }
 
 double ObjectSize(const mesh::TriangleMesh& mesh, const std::string& what) {
-  HOI_CHECK(mesh.NumVertices() > 0 && mesh.NumFaces() > 0, "{}: empty mesh ({} vertices, {} faces); Size needs a closed mesh",
-            what, mesh.NumVertices(), mesh.NumFaces());
+  HOI_CHECK(mesh.NumVertices() > 0 && mesh.NumFaces() > 0,
+            "{}: empty mesh ({} vertices, {} faces); Size needs a closed mesh", what, mesh.NumVertices(),
+            mesh.NumFaces());
   mesh.Validate(what);
   const int boundary = CountBoundaryEdges(mesh);
-  HOI_CHECK(boundary == 0,
-            "{}: open mesh ({} boundary edges); Size = cbrt(|volume|) needs a closed mesh", what,
+  HOI_CHECK(boundary == 0, "{}: open mesh ({} boundary edges); Size = cbrt(|volume|) needs a closed mesh", what,
             boundary);
   const double volume = mesh::SignedVolume(mesh);
-  HOI_CHECK(std::isfinite(volume) && std::abs(volume) > 0, "{}: encloses no volume ({} m^3)",
-            what, volume);
+  HOI_CHECK(std::isfinite(volume) && std::abs(volume) > 0, "{}: encloses no volume ({} m^3)", what, volume);
   return std::cbrt(std::abs(volume));
 }
 
@@ -93,14 +91,13 @@ double MeanNearestDistance(const geometry::Points& from, const geometry::KdTree&
   return sum / static_cast<double>(from.rows());
 }
 
-ObjectPoseEvaluator::ObjectPoseEvaluator(const mesh::TriangleMesh& canonical,
-                                         const PoseErrorOptions& options, const std::string& what) {
+ObjectPoseEvaluator::ObjectPoseEvaluator(const mesh::TriangleMesh& canonical, const PoseErrorOptions& options,
+                                         const std::string& what) {
   HOI_CHECK(canonical.NumVertices() > 0 && canonical.NumFaces() > 0,
-            "{}: empty mesh ({} vertices, {} faces); pose errors need a surface", what,
-            canonical.NumVertices(), canonical.NumFaces());
+            "{}: empty mesh ({} vertices, {} faces); pose errors need a surface", what, canonical.NumVertices(),
+            canonical.NumFaces());
   canonical.Validate(what);
-  HOI_CHECK(options.chamfer_samples > 0, "chamfer_samples must be positive, got {}",
-            options.chamfer_samples);
+  HOI_CHECK(options.chamfer_samples > 0, "chamfer_samples must be positive, got {}", options.chamfer_samples);
   HOI_CHECK(mesh::SurfaceArea(canonical) > 0, "{}: zero surface area", what);
   surface_samples_ = mesh::SampleSurface(canonical, options.chamfer_samples, options.seed);
   samples_ = surface_samples_.points;
@@ -119,8 +116,7 @@ PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geome
   // ‖R_p·R_gᵀ − I‖_F = ‖R_p − R_g‖_F (Frobenius is invariant under rotations); the right
   // side is exactly 0 for equal rotations. Angle: ‖·‖_F = 2√2·sin(θ/2), well conditioned at 0.
   e.rotation_frobenius = (pred.rotation - gt.rotation).norm();
-  e.rotation_deg =
-      2.0 * std::asin(std::min(1.0, e.rotation_frobenius / (2.0 * std::sqrt(2.0)))) * 180.0 / M_PI;
+  e.rotation_deg = 2.0 * std::asin(std::min(1.0, e.rotation_frobenius / (2.0 * std::sqrt(2.0)))) * 180.0 / M_PI;
   // Both sets are the canonical samples S moved by a pose, so the nearest neighbour of
   // pred(x) in gt(S) is gt(nearest of gt⁻¹·pred(x) in S), at s_gt times the distance: one
   // KD-tree over S serves every pose. Identical poses give bit-identical sets, Chamfer 0.
@@ -138,7 +134,8 @@ PoseErrors ObjectPoseEvaluator::Evaluate(const geometry::Sim3& pred, const geome
 RayTranslationErrors SplitTranslationAlongRay(const Eigen::Vector3d& pred_centroid, const Eigen::Vector3d& ref_centroid,
                                               const Eigen::Vector3d& camera_centre) {
   const Eigen::Vector3d ray = ref_centroid - camera_centre;
-  HOI_CHECK(ray.norm() > 1e-9 && ray.allFinite(), "SplitTranslationAlongRay: the reference centroid is at the camera centre");
+  HOI_CHECK(ray.norm() > 1e-9 && ray.allFinite(),
+            "SplitTranslationAlongRay: the reference centroid is at the camera centre");
   const Eigen::Vector3d u = ray.normalized(), d = pred_centroid - ref_centroid;
   const double along = d.dot(u);
   return {100.0 * std::abs(along), 100.0 * (d - along * u).norm()};

@@ -21,8 +21,7 @@ void CheckMask(const cv::Mat& m, const cv::Mat& ref, const char* what) {
 
 }  // namespace
 
-cv::Mat Silhouette(const camera::PinholeCamera& camera, const mesh::TriangleMesh& mesh_in_world,
-                   int num_threads) {
+cv::Mat Silhouette(const camera::PinholeCamera& camera, const mesh::TriangleMesh& mesh_in_world, int num_threads) {
   camera::RasterOptions options;
   options.num_threads = num_threads;
   return camera::Rasterize(camera, mesh_in_world, options).silhouette;
@@ -34,8 +33,7 @@ double MaskIoU(const cv::Mat& silhouette, const cv::Mat& mask, const char* what)
   return Iou(silhouette, mask);
 }
 
-ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette,
-                                           const cv::Mat& object_silhouette,
+ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette, const cv::Mat& object_silhouette,
                                            const cv::Mat& human_mask, const cv::Mat& object_mask) {
   CheckMask(human_mask, human_mask, "human mask");
   CheckMask(object_mask, human_mask, "object mask");
@@ -50,19 +48,16 @@ ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette,
   return r;
 }
 
-ProjectionIoU ComputeProjectionIoU(const camera::PinholeCamera& camera,
-                                   const mesh::TriangleMesh& human_in_world,
-                                   const mesh::TriangleMesh& object_in_world,
-                                   const cv::Mat& human_mask, const cv::Mat& object_mask,
-                                   int num_threads) {
+ProjectionIoU ComputeProjectionIoU(const camera::PinholeCamera& camera, const mesh::TriangleMesh& human_in_world,
+                                   const mesh::TriangleMesh& object_in_world, const cv::Mat& human_mask,
+                                   const cv::Mat& object_mask, int num_threads) {
   camera.Validate("camera");
-  HOI_CHECK(!human_mask.empty() && !object_mask.empty(),
-            "projection IoU: the sample has no {} mask", human_mask.empty() ? "human" : "object");
+  HOI_CHECK(!human_mask.empty() && !object_mask.empty(), "projection IoU: the sample has no {} mask",
+            human_mask.empty() ? "human" : "object");
   image::CheckSameSize(human_mask, camera.width, camera.height, "human mask");
   image::CheckSameSize(object_mask, camera.width, camera.height, "object mask");
   return ProjectionIoUFromSilhouettes(Silhouette(camera, human_in_world, num_threads),
-                                      Silhouette(camera, object_in_world, num_threads), human_mask,
-                                      object_mask);
+                                      Silhouette(camera, object_in_world, num_threads), human_mask, object_mask);
 }
 
 }  // namespace hoi::metrics

@@ -7,8 +7,8 @@
 #include <set>
 
 #include "hoi/core/error.h"
-#include "hoi/core/html.h"
 #include "hoi/core/file.h"
+#include "hoi/core/html.h"
 #include "hoi/core/thread_pool.h"
 #include "hoi/metrics/bop.h"
 #include "hoi/metrics/sample_evaluator.h"
@@ -91,14 +91,12 @@ const std::vector<Column>& PoseColumns() {
   return c;
 }
 const std::vector<Column>& InteractionColumns() {
-  static const std::vector<Column> c = {
-      {"Co²↓", "co2", 3}, {"Collision↓", "collision", 3}, {"Contact↓", "contact", 3}};
+  static const std::vector<Column> c = {{"Co²↓", "co2", 3}, {"Collision↓", "collision", 3}, {"Contact↓", "contact", 3}};
   return c;
 }
 const std::vector<Column>& IouColumns() {
-  static const std::vector<Column> c = {{"IoU human↑", "iou_human", 4},
-                                        {"IoU object↑", "iou_object", 4},
-                                        {"IoU human+object↑", "iou_human_object", 4}};
+  static const std::vector<Column> c = {
+      {"IoU human↑", "iou_human", 4}, {"IoU object↑", "iou_object", 4}, {"IoU human+object↑", "iou_human_object", 4}};
   return c;
 }
 
@@ -189,15 +187,20 @@ std::vector<std::string> Leaderboard(const std::map<std::string, MethodSummary>&
 }
 
 const std::vector<Column>& LeaderboardColumns() {
-  static const std::vector<Column> c = {{"Co²↓", "co2", 3},           {"Translation (cm)↓", "translation_cm", 2},
-                                        {"Rotation (°)↓", "rotation_deg", 2}, {"Cf Distance (cm)↓", "chamfer_cm", 2},
-                                        {"IoU object↑", "iou_object", 4}, {"Contact F1↑", "contact_f1", 3}};
+  static const std::vector<Column> c = {{"Co²↓", "co2", 3},
+                                        {"Translation (cm)↓", "translation_cm", 2},
+                                        {"Rotation (°)↓", "rotation_deg", 2},
+                                        {"Cf Distance (cm)↓", "chamfer_cm", 2},
+                                        {"IoU object↑", "iou_object", 4},
+                                        {"Contact F1↑", "contact_f1", 3}};
   return c;
 }
 
 const std::vector<Column>& BopColumns() {
-  static const std::vector<Column> c = {{"ADD (cm)↓", "add_cm", 2}, {"ADD-S (cm)↓", "adds_cm", 2},
-                                        {"MSSD (cm)↓", "mssd_cm", 2}, {"MSPD (px)↓", "mspd_px", 1}};
+  static const std::vector<Column> c = {{"ADD (cm)↓", "add_cm", 2},
+                                        {"ADD-S (cm)↓", "adds_cm", 2},
+                                        {"MSSD (cm)↓", "mssd_cm", 2},
+                                        {"MSPD (px)↓", "mspd_px", 1}};
   return c;
 }
 
@@ -348,13 +351,13 @@ Summaries SummarizeAll(const std::vector<EvalRecord>& records, const SummaryOpti
     }
   }
   out.methods = FinishGroup(methods, options, "", true);
-  for (auto& [c, series] : categories) out.categories[c] = FinishGroup(series, options, "c:" + c, options.category_intervals);
+  for (auto& [c, series] : categories)
+    out.categories[c] = FinishGroup(series, options, "c:" + c, options.category_intervals);
   for (auto& [v, series] : verbs) out.verbs[v] = FinishGroup(series, options, "v:" + v, options.category_intervals);
   return out;
 }
 
-std::map<std::string, MethodSummary> Summarize(const std::vector<EvalRecord>& records,
-                                               const std::string& category) {
+std::map<std::string, MethodSummary> Summarize(const std::vector<EvalRecord>& records, const std::string& category) {
   Series values;
   for (const auto& r : records) {
     if (!category.empty() && r.category != category) continue;
@@ -371,8 +374,8 @@ std::map<std::string, MethodSummary> Summarize(const std::vector<EvalRecord>& re
 nlohmann::json RecordToJson(const EvalRecord& r) {
   nlohmann::json values = nlohmann::json::object();
   for (const auto& [k, v] : r.values) values[k] = v;
-  nlohmann::json j = {{"sample", r.sample}, {"category", r.category}, {"method", r.method},
-                      {"values", values},   {"errors", r.errors}};
+  nlohmann::json j = {
+      {"sample", r.sample}, {"category", r.category}, {"method", r.method}, {"values", values}, {"errors", r.errors}};
   if (!r.verbs.empty()) j["verbs"] = r.verbs;
   return j;
 }
@@ -386,8 +389,10 @@ nlohmann::json SummaryToJson(const Summaries& s, const std::vector<EvalRecord>& 
   j["verbs"] = nlohmann::json::object();
   for (const auto& [v, m] : s.verbs) j["verbs"][v] = SummaryMapToJson(m);
   if (options.bootstrap_resamples > 0) {
-    j["bootstrap"] = {{"resamples", options.bootstrap_resamples}, {"seed", options.bootstrap_seed},
-                      {"level", options.level}, {"method", "percentile"}};
+    j["bootstrap"] = {{"resamples", options.bootstrap_resamples},
+                      {"seed", options.bootstrap_seed},
+                      {"level", options.level},
+                      {"method", "percentile"}};
   }
   if (!s.comparisons.empty()) {
     j["comparisons"] = nlohmann::json::object();
@@ -414,7 +419,9 @@ nlohmann::json SummaryToJson(const Summaries& s, const std::vector<EvalRecord>& 
   for (const auto& [m, b] : s.bop) {
     if (!(s.methods.count(m) && s.methods.at(m).count("mssd_rel"))) continue;  // no BOP errors (no reference)
     j["bop"][m] = {{"records", b.records},
-                   {"mssd_thresholds", MssdThresholds()}, {"mssd_recall", b.MssdRecall()}, {"mssd_auc", b.MssdAuc()}};
+                   {"mssd_thresholds", MssdThresholds()},
+                   {"mssd_recall", b.MssdRecall()},
+                   {"mssd_auc", b.MssdAuc()}};
     if (b.any_mspd) {
       j["bop"][m]["mspd_thresholds_px"] = MspdThresholds();
       j["bop"][m]["mspd_recall"] = b.MspdRecall();
@@ -466,7 +473,8 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
   const auto& summary = all.methods;
   const std::string rank = RankingMetric(summary);
   if (!rank.empty() && methods.size() > 1) {
-    out += fmt::format("## Leaderboard (by mean {}, {})\n\n", rank, LowerIsBetter(rank) ? "lower is better" : "higher is better");
+    out += fmt::format("## Leaderboard (by mean {}, {})\n\n", rank,
+                       LowerIsBetter(rank) ? "lower is better" : "higher is better");
     Table(out, summary, Leaderboard(summary, methods, rank), LeaderboardColumns(), false);
   }
   out += "## Object pose (Table 1 form, means)\n\n";
@@ -488,8 +496,12 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
     Table(out, summary, methods, HumanColumns(), false);
   }
   if (AnyHas(summary, BopColumns())) {
-    out += "## BOP-style errors (means) and recall areas (AR: mean recall over MSSD 0.05–0.5 × diameter, MSPD 5–50 px)\n\n";
-    out += "| Method | ADD (cm)↓ | ADD-S (cm)↓ | MSSD (cm)↓ | MSPD (px)↓ | AR MSSD↑ | AR MSPD↑ |\n|---|---:|---:|---:|---:|---:|---:|\n";
+    out +=
+        "## BOP-style errors (means) and recall areas (AR: mean recall over MSSD 0.05–0.5 × diameter, MSPD 5–50 "
+        "px)\n\n";
+    out +=
+        "| Method | ADD (cm)↓ | ADD-S (cm)↓ | MSSD (cm)↓ | MSPD (px)↓ | AR MSSD↑ | AR MSPD↑ "
+        "|\n|---|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& m : methods) {
       static const MethodSummary kEmpty;
       auto it = summary.find(m);
@@ -511,9 +523,12 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
     for (const auto& [k, v] : s) has_ci |= v.mean_ci.has_value();
   if (has_ci) {
     out += "## 95 % confidence intervals of the means (bootstrap; medians' in summary.json)\n\n";
-    std::vector<Column> cols = {{"Translation (cm)", "translation_cm", 2}, {"Rotation (°)", "rotation_deg", 2},
-                                {"Cf Distance (cm)", "chamfer_cm", 2},    {"Co²", "co2", 3},
-                                {"Collision", "collision", 3},            {"Contact", "contact", 3}};
+    std::vector<Column> cols = {{"Translation (cm)", "translation_cm", 2},
+                                {"Rotation (°)", "rotation_deg", 2},
+                                {"Cf Distance (cm)", "chamfer_cm", 2},
+                                {"Co²", "co2", 3},
+                                {"Collision", "collision", 3},
+                                {"Contact", "contact", 3}};
     out += "| Method |";
     for (const auto& c : cols) out += fmt::format(" {} |", c.title);
     out += "\n|---|";
@@ -534,9 +549,12 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
   }
   for (const auto& [name, metrics] : all.comparisons) {
     out += fmt::format("## Paired comparison: {}\n\n", MdEscape(name));
-    out += "Differences are first − second; a win is the first method better (lower, or higher for IoUs and "
-           "contact scores). p: two-sided Wilcoxon signed-rank.\n\n";
-    out += "| Metric | Pairs | Mean diff | Median diff | Wins | Losses | Ties | p |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    out +=
+        "Differences are first − second; a win is the first method better (lower, or higher for IoUs and "
+        "contact scores). p: two-sided Wilcoxon signed-rank.\n\n";
+    out +=
+        "| Metric | Pairs | Mean diff | Median diff | Wins | Losses | Ties | p "
+        "|\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& [metric, pc] : metrics) {
       out += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} | {} | {} | {:.3g} |\n", MdEscape(metric), pc.pairs,
                          pc.mean_difference, pc.median_difference, pc.wins, pc.losses, pc.ties, pc.p_value);
@@ -561,22 +579,22 @@ std::string MarkdownReport(const Summaries& all, const std::vector<EvalRecord>& 
   if (all.failed_groups > 0) {
     out += fmt::format("## Not computed ({} metric groups)\n\n", all.failed_groups);
     for (const auto& r : records) {
-      for (const auto& e : r.errors) out += fmt::format("- {} / {}: {}\n", MdEscape(r.sample), MdEscape(r.method), MdEscape(e));
+      for (const auto& e : r.errors)
+        out += fmt::format("- {} / {}: {}\n", MdEscape(r.sample), MdEscape(r.method), MdEscape(e));
     }
     out += "\n";
   }
   return out;
 }
 
-std::string MarkdownReport(const std::vector<EvalRecord>& records,
-                           const std::vector<std::string>& methods, const std::string& note) {
+std::string MarkdownReport(const std::vector<EvalRecord>& records, const std::vector<std::string>& methods,
+                           const std::string& note) {
   SummaryOptions o;
   o.bootstrap_resamples = 0;
   return MarkdownReport(SummarizeAll(records, o), records, methods, note);
 }
 
-std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records,
-                                 const std::vector<std::string>& methods,
+std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records, const std::vector<std::string>& methods,
                                  const std::vector<std::string>& metrics) {
   const double panel_w = 260, panel_h = 220, margin_l = 60, margin_t = 36, margin_b = 50;
   const int cols = std::min<int>(3, std::max<int>(1, static_cast<int>(metrics.size())));
@@ -604,10 +622,11 @@ std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records,
       hi = std::max(hi, v->second);
     }
     out += fmt::format("<g class=\"panel\" id=\"{}\">\n", XmlEscape(metric));
-    out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"13\" font-weight=\"bold\">{}</text>\n",
-                       x0, y0 - 14, XmlEscape(metric));
-    out += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"none\" stroke=\"#888\"/>\n",
-                       x0, y0, panel_w, panel_h);
+    out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"13\" font-weight=\"bold\">{}</text>\n", x0, y0 - 14,
+                       XmlEscape(metric));
+    out += fmt::format(
+        "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"none\" stroke=\"#888\"/>\n", x0, y0,
+        panel_w, panel_h);
     if (!std::isfinite(lo)) {
       out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\">no values</text>\n</g>\n", x0 + 10, y0 + 20);
       continue;
@@ -622,9 +641,10 @@ std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records,
     auto ypos = [&](double v) { return y0 + panel_h - (v - lo) / (hi - lo) * panel_h; };
     for (int t = 0; t <= 4; ++t) {
       const double v = lo + (hi - lo) * t / 4.0;
-      out += fmt::format("<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#ddd\"/>"
-                         "<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{:.3g}</text>\n",
-                         x0, x0 + panel_w, ypos(v), ypos(v), x0 - 4, ypos(v) + 4, v);
+      out += fmt::format(
+          "<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#ddd\"/>"
+          "<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{:.3g}</text>\n",
+          x0, x0 + panel_w, ypos(v), ypos(v), x0 - 4, ypos(v) + 4, v);
     }
     const double slot = panel_w / static_cast<double>(std::max<std::size_t>(1, methods.size()));
     for (std::size_t k = 0; k < methods.size(); ++k) {
@@ -642,12 +662,17 @@ std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records,
       const double bw = std::min(40.0, slot * 0.5);
       out += fmt::format("<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1:.1f}\" y2=\"{2:.1f}\" stroke=\"{3}\"/>\n", cx,
                          ypos(s.front()), ypos(s.back()), colour);
-      out += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"{}\" fill-opacity=\"0.35\" stroke=\"{}\"/>\n",
-                         cx - bw / 2, ypos(q3), bw, std::max(0.5, ypos(q1) - ypos(q3)), colour, colour);
-      out += fmt::format("<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" stroke-width=\"2\"/>\n",
-                         cx - bw / 2, cx + bw / 2, ypos(q2), ypos(q2));
-      out += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"white\" stroke=\"black\"><title>mean {:.4g}</title></circle>\n",
-                         cx, ypos(mean), mean);
+      out += fmt::format(
+          "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"{}\" fill-opacity=\"0.35\" "
+          "stroke=\"{}\"/>\n",
+          cx - bw / 2, ypos(q3), bw, std::max(0.5, ypos(q1) - ypos(q3)), colour, colour);
+      out += fmt::format(
+          "<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"black\" stroke-width=\"2\"/>\n",
+          cx - bw / 2, cx + bw / 2, ypos(q2), ypos(q2));
+      out += fmt::format(
+          "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"white\" stroke=\"black\"><title>mean "
+          "{:.4g}</title></circle>\n",
+          cx, ypos(mean), mean);
     }
     out += "</g>\n";
   }
@@ -661,8 +686,8 @@ const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
 
 std::string HtmlTable(const std::string& id, const std::map<std::string, MethodSummary>& summary,
                       const std::vector<std::string>& methods, const std::vector<Column>& cols, bool rank) {
-  std::string out = fmt::format("<table id=\"{}\"><thead><tr>{}<th>Method</th><th>N</th>", XmlEscape(id),
-                                rank ? "<th>#</th>" : "");
+  std::string out =
+      fmt::format("<table id=\"{}\"><thead><tr>{}<th>Method</th><th>N</th>", XmlEscape(id), rank ? "<th>#</th>" : "");
   for (const auto& c : cols) out += fmt::format("<th>{}</th>", XmlEscape(c.title));
   out += "</tr></thead><tbody>\n";
   int place = 0;
@@ -733,9 +758,10 @@ std::string CdfSvg(const std::vector<EvalRecord>& records, const std::vector<std
       const std::size_t idx = steps == d.size() ? i : i * (d.size() - 1) / (steps - 1);
       pts += fmt::format("{:.1f},{:.1f} ", xpos(d[idx]), ypos(static_cast<double>(idx + 1) / d.size()));
     }
-    out += fmt::format("<polyline class=\"mark cdf-line\" data-method=\"{}\" fill=\"none\" stroke=\"{}\" "
-                       "stroke-width=\"1.5\" points=\"{}\"/>",
-                       XmlEscape(methods[k]), kPalette[k % 8], pts);
+    out += fmt::format(
+        "<polyline class=\"mark cdf-line\" data-method=\"{}\" fill=\"none\" stroke=\"{}\" "
+        "stroke-width=\"1.5\" points=\"{}\"/>",
+        XmlEscape(methods[k]), kPalette[k % 8], pts);
     out += fmt::format("<text x=\"{:.0f}\" y=\"{:.0f}\" fill=\"{}\" font-size=\"10\">{} (n={})</text>", ml + w - 110,
                        mt + h - 10 - 12 * static_cast<double>(k), kPalette[k % 8], XmlEscape(methods[k]), d.size());
   }
@@ -763,10 +789,11 @@ std::string CategoryBarsSvg(const Summaries& s, const std::vector<std::string>& 
       auto it = per.find(methods[k]);
       if (it == per.end() || !it->second.count(metric)) continue;
       const double v = it->second.at(metric).mean;
-      out += fmt::format("<rect class=\"mark bar\" data-category=\"{}\" data-method=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" "
-                         "width=\"{:.1f}\" height=\"5\" fill=\"{}\"><title>{} / {}: {:.4g}</title></rect>",
-                         XmlEscape(c), XmlEscape(methods[k]), ml, y + 6.0 * static_cast<double>(k), v / hi * w,
-                         kPalette[k % 8], XmlEscape(c), XmlEscape(methods[k]), v);
+      out += fmt::format(
+          "<rect class=\"mark bar\" data-category=\"{}\" data-method=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" "
+          "width=\"{:.1f}\" height=\"5\" fill=\"{}\"><title>{} / {}: {:.4g}</title></rect>",
+          XmlEscape(c), XmlEscape(methods[k]), ml, y + 6.0 * static_cast<double>(k), v / hi * w, kPalette[k % 8],
+          XmlEscape(c), XmlEscape(methods[k]), v);
     }
     y += row;
   }
@@ -794,15 +821,17 @@ std::string ScatterSvg(const std::vector<EvalRecord>& records, const std::vector
       "<figure><svg class=\"plot scatter\" id=\"co2-vs-translation\" xmlns=\"http://www.w3.org/2000/svg\" "
       "width=\"{:.0f}\" height=\"{:.0f}\"><text x=\"{:.0f}\" y=\"16\" font-weight=\"bold\">Co² against translation "
       "(cm)</text><rect x=\"{:.0f}\" y=\"{:.0f}\" width=\"{:.0f}\" height=\"{:.0f}\" fill=\"none\" stroke=\"#888\"/>"
-      "<text x=\"{:.0f}\" y=\"{:.0f}\" font-size=\"10\">{:.3g}</text><text x=\"4\" y=\"{:.0f}\" font-size=\"10\">{:.3g}</text>",
+      "<text x=\"{:.0f}\" y=\"{:.0f}\" font-size=\"10\">{:.3g}</text><text x=\"4\" y=\"{:.0f}\" "
+      "font-size=\"10\">{:.3g}</text>",
       ml + w + 20, h + mt + 30, ml, ml, mt, w, h, ml + w - 20, mt + h + 14, xh, mt + 8, yh);
   for (std::size_t k = 0; k < methods.size(); ++k) {
     const auto& p = pts[k];
     const std::size_t stride = std::max<std::size_t>(1, (p.size() + 1499) / 1500);
     for (std::size_t i = 0; i < p.size(); i += stride) {
-      out += fmt::format("<circle class=\"mark point\" data-method=\"{}\" cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" "
-                         "fill=\"{}\" fill-opacity=\"0.6\"/>",
-                         XmlEscape(methods[k]), ml + p[i].first / xh * w, mt + h - p[i].second / yh * h, kPalette[k % 8]);
+      out += fmt::format(
+          "<circle class=\"mark point\" data-method=\"{}\" cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" "
+          "fill=\"{}\" fill-opacity=\"0.6\"/>",
+          XmlEscape(methods[k]), ml + p[i].first / xh * w, mt + h - p[i].second / yh * h, kPalette[k % 8]);
     }
   }
   return out + "</svg></figure>\n";
@@ -863,15 +892,17 @@ std::string HtmlReport(const Summaries& all, const std::vector<EvalRecord>& reco
     }
   }
   for (const auto& [name, metrics] : all.comparisons) {
-    out += fmt::format("<h2>Paired comparison: {}</h2>\n<table class=\"comparison\"><thead><tr><th>Metric</th>"
-                       "<th>Pairs</th><th>Mean diff</th><th>Median diff</th><th>Wins</th><th>Losses</th><th>Ties</th>"
-                       "<th>Wilcoxon p</th></tr></thead><tbody>\n",
-                       XmlEscape(name));
+    out += fmt::format(
+        "<h2>Paired comparison: {}</h2>\n<table class=\"comparison\"><thead><tr><th>Metric</th>"
+        "<th>Pairs</th><th>Mean diff</th><th>Median diff</th><th>Wins</th><th>Losses</th><th>Ties</th>"
+        "<th>Wilcoxon p</th></tr></thead><tbody>\n",
+        XmlEscape(name));
     for (const auto& [metric, pc] : metrics) {
-      out += fmt::format("<tr><td>{}</td><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td><td>{}</td><td>{}</td>"
-                         "<td>{:.3g}</td></tr>\n",
-                         XmlEscape(metric), pc.pairs, pc.mean_difference, pc.median_difference, pc.wins, pc.losses,
-                         pc.ties, pc.p_value);
+      out += fmt::format(
+          "<tr><td>{}</td><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td><td>{}</td><td>{}</td>"
+          "<td>{:.3g}</td></tr>\n",
+          XmlEscape(metric), pc.pairs, pc.mean_difference, pc.median_difference, pc.wins, pc.losses, pc.ties,
+          pc.p_value);
     }
     out += "</tbody></table>\n";
   }
@@ -907,9 +938,10 @@ nlohmann::json WriteReportFolder(const std::filesystem::path& out, const std::ve
   const auto write_sample = [&](std::size_t i) {
     const auto& [name, j] = *files[i];
     std::string file;
-    for (char c : name) file += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
-    WriteFileAtomic(samples_dir / (file + ".json"),
-                    nlohmann::json{{"sample", name}, {"records", j}}.dump(2) + "\n", no_sync);
+    for (char c : name)
+      file += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
+    WriteFileAtomic(samples_dir / (file + ".json"), nlohmann::json{{"sample", name}, {"records", j}}.dump(2) + "\n",
+                    no_sync);
   };
   if (in.summary.pool != nullptr) {
     in.summary.pool->ParallelFor(0, files.size(), write_sample);

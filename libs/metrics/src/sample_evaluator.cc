@@ -33,8 +33,7 @@ const std::vector<std::string>& MetricNames() {
 SampleEvaluator::SampleEvaluator(SampleData data, const MetricOptions& options)
     : data_(std::move(data)), options_(options) {
   const std::string& n = data_.name;
-  HOI_CHECK(data_.object_canonical.NumFaces() > 0,
-            "sample {}: empty object mesh ({} vertices, {} faces)", n,
+  HOI_CHECK(data_.object_canonical.NumFaces() > 0, "sample {}: empty object mesh ({} vertices, {} faces)", n,
             data_.object_canonical.NumVertices(), data_.object_canonical.NumFaces());
   HOI_CHECK(data_.human.NumFaces() > 0, "sample {}: empty human mesh ({} vertices, {} faces)", n,
             data_.human.NumVertices(), data_.human.NumFaces());
@@ -43,16 +42,14 @@ SampleEvaluator::SampleEvaluator(SampleData data, const MetricOptions& options)
   } catch (const Error& e) {
     size_error_ = e.what();
   }
-  pose_ = std::make_unique<ObjectPoseEvaluator>(data_.object_canonical, options_.pose,
-                                                "sample " + n + ": object mesh");
+  pose_ = std::make_unique<ObjectPoseEvaluator>(data_.object_canonical, options_.pose, "sample " + n + ": object mesh");
   bop_ = std::make_unique<BopEvaluator>(data_.object_canonical.vertices);
-  collision_ = std::make_unique<CollisionEvaluator>(data_.human, data_.object_canonical,
-                                                    pose_->Samples(), options_.collision);
+  collision_ =
+      std::make_unique<CollisionEvaluator>(data_.human, data_.object_canonical, pose_->Samples(), options_.collision);
   if (!data_.camera) {
     iou_error_ = fmt::format("sample {} has no camera", n);
   } else if (data_.human_mask.empty() || data_.object_mask.empty()) {
-    iou_error_ = fmt::format("sample {} has no {} mask", n,
-                             data_.human_mask.empty() ? "human (person)" : "object");
+    iou_error_ = fmt::format("sample {} has no {} mask", n, data_.human_mask.empty() ? "human (person)" : "object");
   } else {
     try {
       data_.camera->Validate("sample " + n + ": camera");
@@ -80,8 +77,7 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
     }
   };
   if (!pose.IsValid()) {
-    m.errors.push_back(fmt::format("pose: sample {}: not a valid similarity (scale {})", data_.name,
-                                   pose.scale));
+    m.errors.push_back(fmt::format("pose: sample {}: not a valid similarity (scale {})", data_.name, pose.scale));
     return m;
   }
   std::optional<double> size;
@@ -113,8 +109,8 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
       if (data_.camera) {  // the split needs the camera; without one the IoU group names it
         const camera::PinholeCamera& cam = *data_.camera;
         const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
-        const RayTranslationErrors r = SplitTranslationAlongRay(pose * pose_->CanonicalCentroid(),
-                                                                *reference * pose_->CanonicalCentroid(), eye);
+        const RayTranslationErrors r =
+            SplitTranslationAlongRay(pose * pose_->CanonicalCentroid(), *reference * pose_->CanonicalCentroid(), eye);
         m.values["translation_ray_cm"] = r.along_ray_cm;
         m.values["translation_image_cm"] = r.across_ray_cm;
       }
@@ -137,8 +133,7 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
     HOI_CHECK(data_.contact_parts.has_value(), "sample {}: no contact parts annotated", data_.name);
     const geometry::Points human_in_object = pose.Inverse().Apply(data_.human.vertices);
     const ContactResult c = ContactDistance(human_in_object, *data_.part_map, *data_.contact_parts,
-                                            collision_->ObjectQuery(), pose.scale, *size,
-                                            options_.contact);
+                                            collision_->ObjectQuery(), pose.scale, *size, options_.contact);
     contact = c.value;
     m.values["contact"] = c.value;
     m.values["contact_m"] = c.raw_m;
@@ -148,9 +143,9 @@ SampleMetrics SampleEvaluator::Evaluate(const geometry::Sim3& pose,
   guarded("iou", [&] {
     if (!iou_error_.empty()) HOI_THROW("{}", iou_error_);
     const mesh::TriangleMesh object = data_.object_canonical.Transformed(pose);
-    const ProjectionIoU iou = ProjectionIoUFromSilhouettes(
-        human_silhouette_, Silhouette(*data_.camera, object, options_.raster_threads),
-        data_.human_mask, data_.object_mask);
+    const ProjectionIoU iou =
+        ProjectionIoUFromSilhouettes(human_silhouette_, Silhouette(*data_.camera, object, options_.raster_threads),
+                                     data_.human_mask, data_.object_mask);
     m.values["iou_human"] = iou.human;
     m.values["iou_object"] = iou.object;
     m.values["iou_human_object"] = iou.human_object;

@@ -130,18 +130,19 @@ TEST(BopErrors, SymmetryFileEntriesAndErrors) {
 
 TEST(BopErrors, RecallOverThresholdsCountsMissingValuesAsMisses) {
   std::vector<EvalRecord> records;
-  for (double v : {0.01, 0.07, 0.12, 0.3, 0.6}) records.push_back({"a/" + std::to_string(v), "a", "m", {{"mssd_rel", v}}, {}, {}});
+  for (double v : {0.01, 0.07, 0.12, 0.3, 0.6})
+    records.push_back({"a/" + std::to_string(v), "a", "m", {{"mssd_rel", v}}, {}, {}});
   records.push_back({"a/missing", "a", "m", {}, {"pose: no prediction"}, {}});
   SummaryOptions o;
   o.bootstrap_resamples = 0;
   const Summaries s = SummarizeAll(records, o);
   const BopRecall& b = s.bop.at("m");
   EXPECT_EQ(b.records, 6);
-  const auto recall = b.MssdRecall();  // thresholds 0.05 … 0.5
-  EXPECT_DOUBLE_EQ(recall[0], 1.0 / 6);   // < 0.05: 0.01
-  EXPECT_DOUBLE_EQ(recall[1], 2.0 / 6);   // < 0.10: 0.01, 0.07
-  EXPECT_DOUBLE_EQ(recall[2], 3.0 / 6);   // < 0.15
-  EXPECT_DOUBLE_EQ(recall[9], 4.0 / 6);   // < 0.50: not 0.6, not the missing one
+  const auto recall = b.MssdRecall();    // thresholds 0.05 … 0.5
+  EXPECT_DOUBLE_EQ(recall[0], 1.0 / 6);  // < 0.05: 0.01
+  EXPECT_DOUBLE_EQ(recall[1], 2.0 / 6);  // < 0.10: 0.01, 0.07
+  EXPECT_DOUBLE_EQ(recall[2], 3.0 / 6);  // < 0.15
+  EXPECT_DOUBLE_EQ(recall[9], 4.0 / 6);  // < 0.50: not 0.6, not the missing one
   double auc = 0;
   for (double r : recall) auc += r / recall.size();
   EXPECT_DOUBLE_EQ(b.MssdAuc(), auc);

@@ -1,4 +1,6 @@
 // Analytic tests of the collision metric and the FCL pre-check (docs/metrics.md §3).
+#include "hoi/metrics/collision.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -6,7 +8,6 @@
 
 #include "hoi/core/error.h"
 #include "hoi/mesh/primitives.h"
-#include "hoi/metrics/collision.h"
 #include "hoi/metrics/object_pose.h"
 
 namespace hoi::metrics {

@@ -52,8 +52,7 @@ TEST(ContactDistance, PartsAtKnownDistances) {
   EXPECT_NEAR(mean.parts[1].mean_m, 0.07, 1e-12);
   ContactOptions sum;
   sum.sum_over_parts = true;
-  EXPECT_NEAR(ContactDistance(p.human.vertices, *p.map, {20, 10, 10}, query, 1.0, 2.0, sum).value,
-              0.10 / 2.0, 1e-12);
+  EXPECT_NEAR(ContactDistance(p.human.vertices, *p.map, {20, 10, 10}, query, 1.0, 2.0, sum).value, 0.10 / 2.0, 1e-12);
   // Query in a frame scaled by 1/2: distances scale back by 2.
   const Points half = p.human.vertices * 0.5;
   const auto small = mesh::MakeBox({0.25, 0.25, 0.25});
@@ -212,8 +211,8 @@ TEST(ProjectionIoU, ForegroundIsStrictlyAbove127) {
   om(cv::Rect(15, 0, 5, 10)) = 200;
   om(cv::Rect(0, 0, 5, 10)) = 127;
   const ProjectionIoU r = ProjectionIoUFromSilhouettes(hs, os, hm, om);
-  EXPECT_NEAR(r.human, 5.0 / 15.0, 1e-15);        // columns 5–9 of 0–14
-  EXPECT_NEAR(r.object, 1.0, 1e-15);              // the 127 columns of the mask do not count
+  EXPECT_NEAR(r.human, 5.0 / 15.0, 1e-15);          // columns 5–9 of 0–14
+  EXPECT_NEAR(r.object, 1.0, 1e-15);                // the 127 columns of the mask do not count
   EXPECT_NEAR(r.human_object, 10.0 / 20.0, 1e-15);  // {5–9, 15–19} of 0–19
   const cv::Mat all127(10, 20, CV_8UC1, cv::Scalar(127));
   EXPECT_EQ(ProjectionIoUFromSilhouettes(all127, all127, all127, all127).human, 0.0);  // both empty
@@ -257,8 +256,8 @@ TEST(SampleEvaluator, TouchingPoseAgainstItselfIsExactlyZero) {
   const SampleEvaluator eval(TouchingSample());
   Sim3 pose;  // a non-trivial pose of both the object and (below) the human
   const SampleMetrics m = eval.Evaluate(pose, pose);
-  for (const char* k : {"scale", "translation_cm", "rotation_frobenius", "rotation_deg", "chamfer_cm",
-                        "collision", "contact", "co2"}) {
+  for (const char* k :
+       {"scale", "translation_cm", "rotation_frobenius", "rotation_deg", "chamfer_cm", "collision", "contact", "co2"}) {
     ASSERT_TRUE(m.values.count(k)) << k;
     EXPECT_EQ(m.values.at(k), 0.0) << k;
   }

@@ -1,10 +1,11 @@
 // CI gates over summary.json (docs/metrics.md §13): the expression language (and/or,
 // method-qualified keys, absent keys, malformed input) and the baseline comparison.
+#include "hoi/metrics/gates.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "hoi/core/error.h"
-#include "hoi/metrics/gates.h"
 
 namespace hoi::metrics {
 namespace {
@@ -15,8 +16,9 @@ using ::testing::HasSubstr;
 nlohmann::json Summary(double co2_a, double co2_b, double iou_b) {
   return {{"methods",
            {{"coarse", {{"co2", {{"mean", co2_a}, {"median", co2_a}, {"count", 10}}}}},
-            {"gs+depth", {{"co2", {{"mean", co2_b}, {"median", co2_b}, {"count", 10}}},
-                          {"iou_object", {{"mean", iou_b}, {"count", 10}}}}}}},
+            {"gs+depth",
+             {{"co2", {{"mean", co2_b}, {"median", co2_b}, {"count", 10}}},
+              {"iou_object", {{"mean", iou_b}, {"count", 10}}}}}}},
           {"coverage", {{"coarse", {{"fraction", 1.0}}}, {"gs+depth", {{"fraction", 0.97}}}}}};
 }
 

@@ -39,13 +39,11 @@ TEST(ObjectSize, CubeAndSphere) {
 }
 
 TEST(ObjectSize, EmptyAndOpenMeshesAreClearErrors) {
-  EXPECT_THAT(ErrorOf([] { ObjectSize(mesh::TriangleMesh{}, "chair.obj"); }),
-              HasSubstr("chair.obj: empty mesh"));
+  EXPECT_THAT(ErrorOf([] { ObjectSize(mesh::TriangleMesh{}, "chair.obj"); }), HasSubstr("chair.obj: empty mesh"));
   auto open = mesh::MakeBox({1, 1, 1});
   open.faces.conservativeResize(open.NumFaces() - 1, 3);  // drop one triangle
   EXPECT_EQ(CountBoundaryEdges(open), 3);
-  EXPECT_THAT(ErrorOf([&] { ObjectSize(open, "cup.obj"); }),
-              HasSubstr("cup.obj: open mesh (3 boundary edges)"));
+  EXPECT_THAT(ErrorOf([&] { ObjectSize(open, "cup.obj"); }), HasSubstr("cup.obj: open mesh (3 boundary edges)"));
   EXPECT_EQ(CountBoundaryEdges(mesh::MakeIcosphere(2)), 0);
 }
 

@@ -1,11 +1,11 @@
 // Summaries of batch evaluations (docs/metrics.md, "Summaries"): mean, median of an even
 // and an odd count, non-finite values skipped, per-category filtering.
+#include "hoi/metrics/report.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
-
-#include "hoi/metrics/report.h"
 
 namespace hoi::metrics {
 namespace {

@@ -57,8 +57,8 @@ TEST_F(Sheep, SizeScaleTranslationAndIndependentSampleChamfer) {
 
 TEST_F(Sheep, PoseOfCanonicalRotationTranslationChamfer) {
   geometry::RegistrationResult reg;
-  const Sim3 coarse_from_annotated = geometry::RegisterSimilarity(
-      annotated_.vertices, &annotated_.colors, coarse_.vertices, &coarse_.colors, {}, &reg);
+  const Sim3 coarse_from_annotated = geometry::RegisterSimilarity(annotated_.vertices, &annotated_.colors,
+                                                                  coarse_.vertices, &coarse_.colors, {}, &reg);
   EXPECT_TRUE(reg.one_to_one);
   const ObjectPoseEvaluator eval(annotated_);
   const PoseErrors e = eval.Evaluate(coarse_from_annotated, Sim3::Identity());
@@ -110,8 +110,8 @@ TEST_F(Sheep, IntersectionPreCheckAndCollision) {
   EXPECT_LT(a.object_samples_inside, 300);
   EXPECT_GT(a.value, 0);
   geometry::RegistrationResult reg;
-  const Sim3 coarse_pose = geometry::RegisterSimilarity(annotated_.vertices, &annotated_.colors,
-                                                        coarse_.vertices, &coarse_.colors, {}, &reg);
+  const Sim3 coarse_pose = geometry::RegisterSimilarity(annotated_.vertices, &annotated_.colors, coarse_.vertices,
+                                                        &coarse_.colors, {}, &reg);
   const CollisionResult c = fast.Evaluate(coarse_pose, size * coarse_pose.scale);
   EXPECT_EQ(c.intersecting_pairs, 0);
   EXPECT_EQ(c.value, 0.0);

@@ -1,12 +1,12 @@
 // Statistics of reports (docs/metrics.md §11): bootstrap intervals at their nominal rate on
 // a constructed population, determinism of the seed, the Wilcoxon signed-rank p-value against
 // values computed by hand, paired wins/losses/ties and the metric directions.
+#include "hoi/metrics/statistics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
-
-#include "hoi/metrics/statistics.h"
 
 namespace hoi::metrics {
 namespace {

@@ -17,10 +17,9 @@
 #include <vtkSmartPointer.h>
 #include <vtkUnsignedCharArray.h>
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/core/error.h"
 
@@ -65,8 +64,7 @@ struct OffscreenRenderer::Impl {
   std::vector<Slot> slots;
 
   Slot& At(int slot) {
-    HOI_CHECK(slot >= 0 && slot < static_cast<int>(slots.size()), "render: no slot {} ({} slots)",
-              slot, slots.size());
+    HOI_CHECK(slot >= 0 && slot < static_cast<int>(slots.size()), "render: no slot {} ({} slots)", slot, slots.size());
     return slots[slot];
   }
 };
@@ -96,8 +94,7 @@ int OffscreenRenderer::AddMesh(const mesh::TriangleMesh& mesh, const cv::Vec3b& 
     offsets->SetValue(f, 3 * static_cast<vtkIdType>(f));
     for (int k = 0; k < 3; ++k) {
       const int vi = mesh.faces(f, k);
-      HOI_CHECK(vi >= 0 && vi < s.num_vertices, "render: face {} indexes vertex {} of {}", f, vi,
-                s.num_vertices);
+      HOI_CHECK(vi >= 0 && vi < s.num_vertices, "render: face {} indexes vertex {} of {}", f, vi, s.num_vertices);
       conn->SetValue(3 * static_cast<vtkIdType>(f) + k, vi);
     }
   }
@@ -129,8 +126,7 @@ int OffscreenRenderer::AddMesh(const mesh::TriangleMesh& mesh, const cv::Vec3b& 
 
 void OffscreenRenderer::SetVertices(int slot, const geometry::Points& v) {
   Impl::Slot& s = impl_->At(slot);
-  HOI_CHECK(v.rows() == s.num_vertices, "render: slot {} has {} vertices, got {}", slot,
-            s.num_vertices, v.rows());
+  HOI_CHECK(v.rows() == s.num_vertices, "render: slot {} has {} vertices, got {}", slot, s.num_vertices, v.rows());
   vtkPoints* points = s.poly->GetPoints();
   for (Eigen::Index i = 0; i < v.rows(); ++i) points->SetPoint(i, v(i, 0), v(i, 1), v(i, 2));
   points->Modified();
@@ -139,8 +135,8 @@ void OffscreenRenderer::SetVertices(int slot, const geometry::Points& v) {
 
 void OffscreenRenderer::SetColors(int slot, const mesh::Colors& colors) {
   Impl::Slot& s = impl_->At(slot);
-  HOI_CHECK(colors.rows() == s.num_vertices, "render: slot {} has {} vertices, got {} colours",
-            slot, s.num_vertices, colors.rows());
+  HOI_CHECK(colors.rows() == s.num_vertices, "render: slot {} has {} vertices, got {} colours", slot, s.num_vertices,
+            colors.rows());
   s.poly->GetPointData()->SetScalars(MakeColors(colors));
   s.poly->Modified();
   s.mapper->ScalarVisibilityOn();
@@ -165,9 +161,7 @@ void OffscreenRenderer::SetTransform(int slot, const geometry::Sim3& t) {
   s.actor->SetUserMatrix(m);
 }
 
-void OffscreenRenderer::SetVisible(int slot, bool visible) {
-  impl_->At(slot).actor->SetVisibility(visible ? 1 : 0);
-}
+void OffscreenRenderer::SetVisible(int slot, bool visible) { impl_->At(slot).actor->SetVisibility(visible ? 1 : 0); }
 
 void OffscreenRenderer::SetOpacity(int slot, double opacity) {
   impl_->At(slot).actor->GetProperty()->SetOpacity(std::clamp(opacity, 0.0, 1.0));
@@ -194,8 +188,8 @@ void OffscreenRenderer::SetBackground(const cv::Vec3b& rgb) {
 }
 
 cv::Mat OffscreenRenderer::Render(const camera::PinholeCamera& cam) {
-  HOI_CHECK(cam.width > 0 && cam.height > 0 && cam.fy > 0, "render: invalid camera {}x{} fy {}",
-            cam.width, cam.height, cam.fy);
+  HOI_CHECK(cam.width > 0 && cam.height > 0 && cam.fy > 0, "render: invalid camera {}x{} fy {}", cam.width, cam.height,
+            cam.fy);
   int* size = impl_->window->GetSize();
   if (size[0] != cam.width || size[1] != cam.height) impl_->window->SetSize(cam.width, cam.height);
 
@@ -232,13 +226,13 @@ cv::Mat OffscreenRenderer::Render(const camera::PinholeCamera& cam) {
   return out;
 }
 
-std::vector<cv::Mat> RenderSixViews(OffscreenRenderer& renderer, const mesh::TriangleMesh& mesh,
-                                    int size) {
+std::vector<cv::Mat> RenderSixViews(OffscreenRenderer& renderer, const mesh::TriangleMesh& mesh, int size) {
   renderer.Clear();
   renderer.AddMesh(mesh);
   const camera::Bounds b = camera::MeshBounds({&mesh});
   std::vector<cv::Mat> out;
-  for (int v = 0; v < 6; ++v) out.push_back(renderer.Render(camera::SixViewCamera(static_cast<camera::SixView>(v), b, size)));
+  for (int v = 0; v < 6; ++v)
+    out.push_back(renderer.Render(camera::SixViewCamera(static_cast<camera::SixView>(v), b, size)));
   return out;
 }
 

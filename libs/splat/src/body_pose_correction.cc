@@ -67,8 +67,9 @@ body::PoseGradientMatrix BodyPoseCorrection::ImagePlaneGradient(const Points& g_
     // limb about the body-frame axis G_parent·J_l(θ)·dθ.
     const Eigen::Vector3d ray_world = (joints_world.row(j).transpose() - eye).normalized();
     const Eigen::Vector3d ray_body = world_from_body_.rotation.transpose() * ray_world;
-    const Eigen::Matrix3d parent =
-        j == 0 ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(forward_.joint_transforms[parents[j]].topLeftCorner<3, 3>());
+    const Eigen::Matrix3d parent = j == 0
+                                       ? Eigen::Matrix3d::Identity()
+                                       : Eigen::Matrix3d(forward_.joint_transforms[parents[j]].topLeftCorner<3, 3>());
     const Eigen::Vector3d theta = j == 0 ? p.root_pose : Eigen::Vector3d(p.body_pose.segment<3>(3 * (j - 1)));
     const Eigen::Vector3d u = (parent * geometry::So3LeftJacobian(theta)).inverse() * ray_body;
     const Eigen::Vector3d gj = g.row(j).transpose();

@@ -17,19 +17,18 @@ Eigen::Matrix3d RotationOfUnit(double w, double x, double y, double z) {
 
 void GaussianCloud::Validate(const std::string& what) const {
   const auto n = means.rows();
-  HOI_CHECK(scales.rows() == n && rotations.rows() == n && opacity_logits.size() == n &&
-                colors.rows() == n,
-            "{}: {} means but {} scales, {} rotations, {} opacities, {} colours", what, n,
-            scales.rows(), rotations.rows(), opacity_logits.size(), colors.rows());
-  HOI_CHECK(means.allFinite() && scales.allFinite() && rotations.allFinite() &&
-                opacity_logits.allFinite() && colors.allFinite(),
+  HOI_CHECK(scales.rows() == n && rotations.rows() == n && opacity_logits.size() == n && colors.rows() == n,
+            "{}: {} means but {} scales, {} rotations, {} opacities, {} colours", what, n, scales.rows(),
+            rotations.rows(), opacity_logits.size(), colors.rows());
+  HOI_CHECK(means.allFinite() && scales.allFinite() && rotations.allFinite() && opacity_logits.allFinite() &&
+                colors.allFinite(),
             "{}: non-finite Gaussian parameters", what);
   HOI_CHECK(n == 0 || scales.minCoeff() > 0, "{}: scales must be positive", what);
 }
 
 Covariances CovariancesFromScaleRotation(const Points& scales, const Quaternions& rotations) {
-  HOI_CHECK(scales.rows() == rotations.rows(), "CovariancesFromScaleRotation: {} scales, {} rotations",
-            scales.rows(), rotations.rows());
+  HOI_CHECK(scales.rows() == rotations.rows(), "CovariancesFromScaleRotation: {} scales, {} rotations", scales.rows(),
+            rotations.rows());
   const int n = static_cast<int>(scales.rows());
   Covariances c(n, 6);
   for (int i = 0; i < n; ++i) {

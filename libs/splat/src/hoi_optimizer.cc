@@ -32,8 +32,8 @@ json DefaultOptimizerConfig() {
 double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
                           const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
                           double step_m, double tolerance_m) {
-  HOI_CHECK(step_m > 0 && range_m >= 0 && tolerance_m >= 0, "ContactDepthOffset: bad grid (range {}, step {})",
-            range_m, step_m);
+  HOI_CHECK(step_m > 0 && range_m >= 0 && tolerance_m >= 0, "ContactDepthOffset: bad grid (range {}, step {})", range_m,
+            step_m);
   HOI_CHECK(object_points.rows() > 0, "ContactDepthOffset: no object points");
   for (const auto& part : parts)
     for (const int v : part) HOI_CHECK(v >= 0 && v < human.rows(), "ContactDepthOffset: vertex {} out of range", v);
@@ -76,10 +76,9 @@ std::vector<std::string> OptimizerPresetNames() {
 
 json OptimizerPreset(const std::string& name) {
   auto hoi = [](bool depth, bool colli, bool contact) {
-    return json{{"hoi_loss",
-                 {{"depth", {{"enabled", depth}}},
-                  {"collision", {{"enabled", colli}}},
-                  {"contact", {{"enabled", contact}}}}}};
+    return json{
+        {"hoi_loss",
+         {{"depth", {{"enabled", depth}}}, {"collision", {{"enabled", colli}}}, {"contact", {{"enabled", contact}}}}}};
   };
   if (name == "gs-only") return hoi(false, false, false);
   if (name == "gs+depth") return hoi(true, false, false);
@@ -110,8 +109,8 @@ void MergeConfig(json& base, const json& overlay, const std::string& what) {
       MergeConfig(b, *it, what + "." + it.key());
     } else {
       const bool num_ok = b.is_number() && it->is_number();
-      HOI_CHECK(num_ok || b.type() == it->type(), "{}: '{}' must be of type {} (got {})", what, it.key(),
-                b.type_name(), it->type_name());
+      HOI_CHECK(num_ok || b.type() == it->type(), "{}: '{}' must be of type {} (got {})", what, it.key(), b.type_name(),
+                it->type_name());
       b = *it;
     }
   }
@@ -199,8 +198,7 @@ cv::Mat ToRgb8(const cv::Mat& color) {
 }
 
 // The camera orbited by `angle` radians about the vertical (camera y) axis through `centre`.
-camera::PinholeCamera OrbitCamera(const camera::PinholeCamera& cam, const Eigen::Vector3d& centre_world,
-                                  double angle) {
+camera::PinholeCamera OrbitCamera(const camera::PinholeCamera& cam, const Eigen::Vector3d& centre_world, double angle) {
   camera::PinholeCamera out = cam;
   const Eigen::Matrix3d r = cam.cam_from_world_rotation;
   const Eigen::Vector3d c_cam = r * centre_world + cam.cam_from_world_translation;
@@ -434,7 +432,8 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
     const mesh::TriangleMesh posed = PosedHumanMesh(*input.smplx_model, input.smplx_params, input.world_from_body);
     HOI_CHECK(posed.NumVertices() == nh && (posed.vertices - input.human.vertices).cwiseAbs().maxCoeff() < 1e-6,
               "OptimizeHoi: the human mesh ({} vertices) is not the SMPL-X model ({} vertices) posed by the given "
-              "parameters", nh, posed.NumVertices());
+              "parameters",
+              nh, posed.NumVertices());
     if (body_pose_options.enabled)
       body_pose.emplace(*input.smplx_model, input.smplx_params, input.world_from_body, body_pose_options);
   }

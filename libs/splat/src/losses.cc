@@ -1,10 +1,9 @@
 #include "hoi/splat/losses.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "hoi/core/error.h"
@@ -14,8 +13,8 @@ namespace {
 
 void CheckPair(const cv::Mat& a, const cv::Mat& b, const char* what) {
   HOI_CHECK(!a.empty() && a.size() == b.size() && a.type() == b.type(),
-            "{}: prediction {}x{} type {} and target {}x{} type {} differ", what, a.cols, a.rows,
-            a.type(), b.cols, b.rows, b.type());
+            "{}: prediction {}x{} type {} and target {}x{} type {} differ", what, a.cols, a.rows, a.type(), b.cols,
+            b.rows, b.type());
   HOI_CHECK(a.depth() == CV_32F || a.depth() == CV_64F, "{}: images must be CV_32F or CV_64F", what);
 }
 
@@ -88,7 +87,9 @@ HOI_LOSS_INLINE void BlurImpl(const T* in, T* out, T* tmp, T* pad, int h, int l,
 }
 
 template <typename T>
-void BlurBase(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) { BlurImpl(in, out, tmp, pad, h, l, c); }
+void BlurBase(const T* in, T* out, T* tmp, T* pad, int h, int l, int c) {
+  BlurImpl(in, out, tmp, pad, h, l, c);
+}
 #if defined(__x86_64__) && defined(__GNUC__)
 // The same loops for AVX2 where the CPU has it (no FMA: results equal the baseline's).
 template <typename T>
@@ -130,8 +131,8 @@ T* Scratch(int slot, std::size_t n) {
 // Branch-free loops over separate arrays, so they vectorise (one division per entry).
 template <typename T>
 HOI_LOSS_INLINE void SsimTermsImpl(const T* __restrict mx, const T* __restrict my, const T* __restrict exx,
-                                   const T* __restrict eyy, const T* __restrict exy, T* __restrict sv,
-                                   T* __restrict ga, T* __restrict gsx, T* __restrict gsxy, std::size_t n) {
+                                   const T* __restrict eyy, const T* __restrict exy, T* __restrict sv, T* __restrict ga,
+                                   T* __restrict gsx, T* __restrict gsxy, std::size_t n) {
   constexpr T c1 = T(0.01 * 0.01), c2 = T(0.03 * 0.03);
   if (!ga) {
     for (std::size_t i = 0; i < n; ++i) {
@@ -161,14 +162,14 @@ HOI_LOSS_INLINE void SsimTermsImpl(const T* __restrict mx, const T* __restrict m
 }
 
 template <typename T>
-void SsimTermsBase(const T* mx, const T* my, const T* exx, const T* eyy, const T* exy, T* sv, T* ga, T* gsx,
-                   T* gsxy, std::size_t n) {
+void SsimTermsBase(const T* mx, const T* my, const T* exx, const T* eyy, const T* exy, T* sv, T* ga, T* gsx, T* gsxy,
+                   std::size_t n) {
   SsimTermsImpl(mx, my, exx, eyy, exy, sv, ga, gsx, gsxy, n);
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 template <typename T>
-__attribute__((target("avx2"))) void SsimTermsAvx2(const T* mx, const T* my, const T* exx, const T* eyy,
-                                                   const T* exy, T* sv, T* ga, T* gsx, T* gsxy, std::size_t n) {
+__attribute__((target("avx2"))) void SsimTermsAvx2(const T* mx, const T* my, const T* exx, const T* eyy, const T* exy,
+                                                   T* sv, T* ga, T* gsx, T* gsxy, std::size_t n) {
   SsimTermsImpl(mx, my, exx, eyy, exy, sv, ga, gsx, gsxy, n);
 }
 #endif
@@ -309,7 +310,10 @@ void Moments(const cv::Mat& a, double* m0, double* mx, double* my) {
 }
 
 void MomentsAny(const cv::Mat& a, double* m0, double* mx, double* my) {
-  if (a.depth() == CV_32F) Moments<float>(a, m0, mx, my); else Moments<double>(a, m0, mx, my);
+  if (a.depth() == CV_32F)
+    Moments<float>(a, m0, mx, my);
+  else
+    Moments<double>(a, m0, mx, my);
 }
 
 template <typename T>
@@ -339,8 +343,10 @@ double CentroidLoss(const cv::Mat& pred_alpha, const cv::Mat& target_mask, cv::M
   if (grad) {
     grad->create(pred_alpha.size(), pred_alpha.type());
     const double gx = 2 * (cx - tx) / m0, gy = 2 * (cy - ty) / m0;
-    if (pred_alpha.depth() == CV_32F) FillCentroidGrad<float>(*grad, a0, cx, cy, gx, gy);
-    else FillCentroidGrad<double>(*grad, a0, cx, cy, gx, gy);
+    if (pred_alpha.depth() == CV_32F)
+      FillCentroidGrad<float>(*grad, a0, cx, cy, gx, gy);
+    else
+      FillCentroidGrad<double>(*grad, a0, cx, cy, gx, gy);
   }
   return loss;
 }
@@ -357,9 +363,9 @@ double AreaLoss(const cv::Mat& pred_alpha, const cv::Mat& target_mask, cv::Mat* 
 namespace {
 
 template <typename T>
-double OrdinalImpl(const cv::Mat& dh, const cv::Mat& ah, const cv::Mat& dob, const cv::Mat& ao,
-                   const cv::Mat& mh, const cv::Mat& mo, const OrdinalDepthOptions& opt, cv::Mat* gdh,
-                   cv::Mat* gah, cv::Mat* gdo, cv::Mat* gao, int* count) {
+double OrdinalImpl(const cv::Mat& dh, const cv::Mat& ah, const cv::Mat& dob, const cv::Mat& ao, const cv::Mat& mh,
+                   const cv::Mat& mo, const OrdinalDepthOptions& opt, cv::Mat* gdh, cv::Mat* gah, cv::Mat* gdo,
+                   cv::Mat* gao, int* count) {
   const double n = static_cast<double>(dh.total());
   double loss = 0;
   int used = 0;
@@ -394,10 +400,10 @@ double OrdinalImpl(const cv::Mat& dh, const cv::Mat& ah, const cv::Mat& dob, con
 
 }  // namespace
 
-double OrdinalDepthLoss(const cv::Mat& depth_h, const cv::Mat& alpha_h, const cv::Mat& depth_o,
-                        const cv::Mat& alpha_o, const cv::Mat& human_mask, const cv::Mat& object_mask,
-                        const OrdinalDepthOptions& options, cv::Mat* grad_depth_h, cv::Mat* grad_alpha_h,
-                        cv::Mat* grad_depth_o, cv::Mat* grad_alpha_o, int* num_pixels) {
+double OrdinalDepthLoss(const cv::Mat& depth_h, const cv::Mat& alpha_h, const cv::Mat& depth_o, const cv::Mat& alpha_o,
+                        const cv::Mat& human_mask, const cv::Mat& object_mask, const OrdinalDepthOptions& options,
+                        cv::Mat* grad_depth_h, cv::Mat* grad_alpha_h, cv::Mat* grad_depth_o, cv::Mat* grad_alpha_o,
+                        int* num_pixels) {
   CheckPair(depth_h, alpha_h, "OrdinalDepthLoss (human)");
   CheckPair(depth_o, alpha_o, "OrdinalDepthLoss (object)");
   CheckPair(depth_h, depth_o, "OrdinalDepthLoss (human vs object)");
@@ -406,14 +412,14 @@ double OrdinalDepthLoss(const cv::Mat& depth_h, const cv::Mat& alpha_h, const cv
   for (cv::Mat* g : {grad_depth_h, grad_alpha_h, grad_depth_o, grad_alpha_o})
     if (g) *g = cv::Mat::zeros(depth_h.size(), depth_h.type());
   if (depth_h.depth() == CV_32F)
-    return OrdinalImpl<float>(depth_h, alpha_h, depth_o, alpha_o, human_mask, object_mask, options,
-                              grad_depth_h, grad_alpha_h, grad_depth_o, grad_alpha_o, num_pixels);
-  return OrdinalImpl<double>(depth_h, alpha_h, depth_o, alpha_o, human_mask, object_mask, options,
-                             grad_depth_h, grad_alpha_h, grad_depth_o, grad_alpha_o, num_pixels);
+    return OrdinalImpl<float>(depth_h, alpha_h, depth_o, alpha_o, human_mask, object_mask, options, grad_depth_h,
+                              grad_alpha_h, grad_depth_o, grad_alpha_o, num_pixels);
+  return OrdinalImpl<double>(depth_h, alpha_h, depth_o, alpha_o, human_mask, object_mask, options, grad_depth_h,
+                             grad_alpha_h, grad_depth_o, grad_alpha_o, num_pixels);
 }
 
-double InsideDepthLoss(const geometry::MeshQuery& mesh, const geometry::Points& points,
-                       geometry::Points* grad, geometry::Points* closest, std::vector<int>* inside_indices) {
+double InsideDepthLoss(const geometry::MeshQuery& mesh, const geometry::Points& points, geometry::Points* grad,
+                       geometry::Points* closest, std::vector<int>* inside_indices) {
   const int n = static_cast<int>(points.rows());
   if (grad) *grad = geometry::Points::Zero(n, 3);
   if (closest) *closest = geometry::Points::Zero(n, 3);
@@ -456,8 +462,8 @@ double PartContactLoss(const geometry::Points& from, const std::vector<std::vect
       const auto [j, d2] = tree.Nearest(from.row(i).transpose());
       pairs.push_back({i, j, std::sqrt(d2)});
     }
-    const auto k = static_cast<std::size_t>(
-        std::max<long>(1, std::lround(closest_fraction * static_cast<double>(pairs.size()))));
+    const auto k =
+        static_cast<std::size_t>(std::max<long>(1, std::lround(closest_fraction * static_cast<double>(pairs.size()))));
     std::nth_element(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(k - 1), pairs.end(),
                      [](const Pair& a, const Pair& b) {
                        return a.distance < b.distance || (a.distance == b.distance && a.from < b.from);
@@ -483,9 +489,8 @@ double PartContactLoss(const geometry::Points& from, const std::vector<std::vect
   return sum / n;
 }
 
-double ChamferToLoss(const geometry::Points& from, const geometry::KdTree& tree,
-                     const geometry::Points& tree_points, geometry::Points* grad_from,
-                     geometry::Points* grad_to) {
+double ChamferToLoss(const geometry::Points& from, const geometry::KdTree& tree, const geometry::Points& tree_points,
+                     geometry::Points* grad_from, geometry::Points* grad_to) {
   const int n = static_cast<int>(from.rows());
   if (grad_from) *grad_from = geometry::Points::Zero(n, 3);
   if (grad_to) *grad_to = geometry::Points::Zero(tree_points.rows(), 3);
@@ -511,8 +516,7 @@ Adam::Adam(Eigen::VectorXd lr, double beta1, double beta2, double eps)
 
 void Adam::Step(Eigen::VectorXd& params, const Eigen::VectorXd& grad) {
   HOI_CHECK(params.size() == lr_.size() && grad.size() == lr_.size(),
-            "Adam::Step: {} parameters, {} gradients, {} learning rates", params.size(), grad.size(),
-            lr_.size());
+            "Adam::Step: {} parameters, {} gradients, {} learning rates", params.size(), grad.size(), lr_.size());
   ++t_;
   m_ = beta1_ * m_ + (1 - beta1_) * grad;
   v_ = beta2_ * v_ + (1 - beta2_) * grad.cwiseProduct(grad);

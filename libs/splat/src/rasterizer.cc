@@ -115,7 +115,7 @@ struct Proj {
   T pa, pb, pc;  // the exponent in base 2: log2(e)·power = pa·dx² + pb·dx·dy + pc·dy², d = mean − pixel
   T opacity;
   T r, g, b;
-  T z;  // camera-space depth, metres
+  T z;                 // camera-space depth, metres
   int x0, x1, y0, y1;  // pixel box outside which alpha < alpha_min
 };
 
@@ -149,7 +149,7 @@ struct StateImpl {
   bool valid = false;
   // Per source index (buffers reused between calls).
   std::vector<ChainData> chain;
-  std::vector<std::array<int, 4>> rect;  // tile range tx0, tx1, ty0, ty1 (empty: not drawn)
+  std::vector<std::array<int, 4>> rect;          // tile range tx0, tx1, ty0, ty1 (empty: not drawn)
   std::vector<std::uint32_t> gauss_entry_start;  // n + 1 offsets of each Gaussian's entry slots
   // Depth sort.
   std::vector<std::uint64_t> keys, keys_tmp;
@@ -162,13 +162,16 @@ struct StateImpl {
   std::vector<std::uint32_t> entry_slot;  // per tile_list entry: its Gaussian-major slot
   std::vector<std::uint32_t> fill;
   std::vector<std::uint32_t> tile_order;  // tiles by list length, longest first (load balance)
-  std::vector<std::int32_t> n_contrib;  // per pixel: list entries up to the last contributor
+  std::vector<std::int32_t> n_contrib;    // per pixel: list entries up to the last contributor
   PixelData<float> f;
   PixelData<double> d;
 
   template <typename T>
   PixelData<T>& Data() {
-    if constexpr (std::is_same_v<T, float>) return f; else return d;
+    if constexpr (std::is_same_v<T, float>)
+      return f;
+    else
+      return d;
   }
 };
 
@@ -407,8 +410,8 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
     const T r = p.r, g = p.g, b = p.b, z = p.z;
     const M kv = Splat<M>(static_cast<I>(k));
     const V zero = Splat<V>(T(0));
-    V s_op = zero, s_x = zero, s_y = zero, s_xx = zero, s_xy = zero, s_yy = zero, a_r = zero, a_g = zero,
-      a_b = zero, a_z = zero;
+    V s_op = zero, s_x = zero, s_y = zero, s_xx = zero, s_xy = zero, s_yy = zero, a_r = zero, a_g = zero, a_b = zero,
+      a_z = zero;
     for (int py = ya; py <= yb; ++py) {
       const T dy = p.v - static_cast<T>(py);
       const T rb = p.pb * dy, rc = p.pc * dy * dy;
@@ -467,9 +470,13 @@ HOI_INLINE void BackwardTile(const TileJob<T>& job, int tile) {
 // vector registers and mask registers), picked at run time (x86-64). None enables FMA (and the
 // build is ISO C++, so no contraction): all three give bit-identical results.
 template <typename T>
-void ForwardTileBase(const TileJob<T>& job, int tile) { ForwardTile<T>(job, tile); }
+void ForwardTileBase(const TileJob<T>& job, int tile) {
+  ForwardTile<T>(job, tile);
+}
 template <typename T, bool kDepth>
-void BackwardTileBase(const TileJob<T>& job, int tile) { BackwardTile<T, kDepth>(job, tile); }
+void BackwardTileBase(const TileJob<T>& job, int tile) {
+  BackwardTile<T, kDepth>(job, tile);
+}
 #if defined(__x86_64__) && defined(__GNUC__)
 #define HOI_HAVE_X86_KERNELS 1
 template <typename T>
@@ -615,15 +622,18 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
             "GaussianRasterizer::Forward: include mask has {} entries for {} Gaussians",
             in.include ? in.include->size() : 0, n);
   HOI_CHECK(camera.width > 0 && camera.height > 0 && camera.fx > 0 && camera.fy > 0,
-            "GaussianRasterizer::Forward: invalid camera {}x{} f=({}, {})", camera.width, camera.height,
-            camera.fx, camera.fy);
+            "GaussianRasterizer::Forward: invalid camera {}x{} f=({}, {})", camera.width, camera.height, camera.fx,
+            camera.fy);
   State& s = *state_;
   s.valid = true;
   s.width = camera.width;
   s.height = camera.height;
   s.tiles_x = (s.width + kTile - 1) / kTile;
   s.tiles_y = (s.height + kTile - 1) / kTile;
-  s.fx = camera.fx; s.fy = camera.fy; s.cx = camera.cx; s.cy = camera.cy;
+  s.fx = camera.fx;
+  s.fy = camera.fy;
+  s.cx = camera.cx;
+  s.cy = camera.cy;
   s.w_rot = camera.cam_from_world_rotation;
   s.num_gaussians = n;
   const Eigen::Vector3d w_t = camera.cam_from_world_translation;
@@ -632,7 +642,10 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
   // 1. Per Gaussian (in parallel, double, in source order): projection, conic, the
   //    opacity-aware box, what the tile loops read, the tile range and the sort key.
   const bool dbl = rs.double_precision;
-  if (dbl) s.d.proj.resize(n); else s.f.proj.resize(n);
+  if (dbl)
+    s.d.proj.resize(n);
+  else
+    s.f.proj.resize(n);
   s.rect.resize(n);
   s.chain.resize(n);
   s.keys_tmp.resize(n);  // the sort key of drawn Gaussians (camera z's bits), by source index
@@ -680,10 +693,25 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
       s.keys_tmp[c] = std::bit_cast<std::uint64_t>(z);  // a positive double's bits order as it
       auto fill_proj = [&](auto& dst) {
         using T = std::remove_reference_t<decltype(dst.u)>;
-        dst = {T(u), T(v), T(-0.5 * kLog2e * qa), T(-kLog2e * qb), T(-0.5 * kLog2e * qc), T(opacity),
-               T((*in.colors)(c, 0)), T((*in.colors)(c, 1)), T((*in.colors)(c, 2)), T(z), px0, px1, py0, py1};
+        dst = {T(u),
+               T(v),
+               T(-0.5 * kLog2e * qa),
+               T(-kLog2e * qb),
+               T(-0.5 * kLog2e * qc),
+               T(opacity),
+               T((*in.colors)(c, 0)),
+               T((*in.colors)(c, 1)),
+               T((*in.colors)(c, 2)),
+               T(z),
+               px0,
+               px1,
+               py0,
+               py1};
       };
-      if (dbl) fill_proj(s.d.proj[c]); else fill_proj(s.f.proj[c]);
+      if (dbl)
+        fill_proj(s.d.proj[c]);
+      else
+        fill_proj(s.f.proj[c]);
     }
   });
   // 2. Depth order by camera z in double (stable radix sort of the drawn Gaussians in index
@@ -734,29 +762,31 @@ RenderImages GaussianRasterizer::Forward(const camera::PinholeCamera& camera, co
   }
   // 5. Per-pixel compositing.
   RenderImages out;
-  if (dbl) ForwardPixels<double>(s, rs, pool_, out);
-  else ForwardPixels<float>(s, rs, pool_, out);
+  if (dbl)
+    ForwardPixels<double>(s, rs, pool_, out);
+  else
+    ForwardPixels<float>(s, rs, pool_, out);
   return out;
 }
 
-RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::Mat& d_alpha,
-                                             const cv::Mat& d_depth) {
+RasterGradients GaussianRasterizer::Backward(const cv::Mat& d_color, const cv::Mat& d_alpha, const cv::Mat& d_depth) {
   State& s = *state_;
   HOI_CHECK(s.valid, "GaussianRasterizer::Backward called before Forward");
   const bool dbl = settings_.double_precision;
   const int want = dbl ? CV_64F : CV_32F;
   auto check = [&](const cv::Mat& m, int ch, const char* what) {
     if (m.empty()) return;
-    HOI_CHECK(m.rows == s.height && m.cols == s.width && m.channels() == ch && m.depth() == want &&
-                  m.isContinuous(),
-              "GaussianRasterizer::Backward: {} must be {}x{}x{} of the render's float type, got {}x{}x{}",
-              what, s.width, s.height, ch, m.cols, m.rows, m.channels());
+    HOI_CHECK(m.rows == s.height && m.cols == s.width && m.channels() == ch && m.depth() == want && m.isContinuous(),
+              "GaussianRasterizer::Backward: {} must be {}x{}x{} of the render's float type, got {}x{}x{}", what,
+              s.width, s.height, ch, m.cols, m.rows, m.channels());
   };
   check(d_color, 3, "d_color");
   check(d_alpha, 1, "d_alpha");
   check(d_depth, 1, "d_depth");
-  if (dbl) BackwardPixels<double>(s, settings_, pool_, d_color, d_alpha, d_depth);
-  else BackwardPixels<float>(s, settings_, pool_, d_color, d_alpha, d_depth);
+  if (dbl)
+    BackwardPixels<double>(s, settings_, pool_, d_color, d_alpha, d_depth);
+  else
+    BackwardPixels<float>(s, settings_, pool_, d_color, d_alpha, d_depth);
 
   RasterGradients g;
   const int n = s.num_gaussians;

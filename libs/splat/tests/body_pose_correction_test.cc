@@ -37,10 +37,10 @@ const body::SmplxModel& Mannequin() {
 // Arms lowered from the T-pose, elbows slightly bent.
 body::SmplxParams RelaxedPose() {
   body::SmplxParams p;
-  p.body_pose.segment<3>(3 * 15) = Eigen::Vector3d(0, 0, -0.9);   // left shoulder (joint 16)
-  p.body_pose.segment<3>(3 * 16) = Eigen::Vector3d(0, 0, 0.9);    // right shoulder (joint 17)
-  p.body_pose.segment<3>(3 * 17) = Eigen::Vector3d(0, -0.3, 0);   // left elbow
-  p.body_pose.segment<3>(3 * 18) = Eigen::Vector3d(0, 0.3, 0);    // right elbow
+  p.body_pose.segment<3>(3 * 15) = Eigen::Vector3d(0, 0, -0.9);  // left shoulder (joint 16)
+  p.body_pose.segment<3>(3 * 16) = Eigen::Vector3d(0, 0, 0.9);   // right shoulder (joint 17)
+  p.body_pose.segment<3>(3 * 17) = Eigen::Vector3d(0, -0.3, 0);  // left elbow
+  p.body_pose.segment<3>(3 * 18) = Eigen::Vector3d(0, 0.3, 0);   // right elbow
   return p;
 }
 
@@ -203,7 +203,8 @@ TEST(BodyPoseCorrection, SilhouetteLossGradientThroughTheRasterizerMatchesFinite
       p.body_pose[3 * (j - 1) + k] += h;
       m.body_pose[3 * (j - 1) + k] -= h;
       const double fd = (loss(PosedHumanMesh(Mannequin(), p, WorldFromBody()).vertices, nullptr) -
-                         loss(PosedHumanMesh(Mannequin(), m, WorldFromBody()).vertices, nullptr)) / (2 * h);
+                         loss(PosedHumanMesh(Mannequin(), m, WorldFromBody()).vertices, nullptr)) /
+                        (2 * h);
       std::printf("joint %d axis %d: analytic %.6g, central difference %.6g\n", j, k, a(j, k), fd);
       max_err = std::max(max_err, std::abs(fd - a(j, k)));
     }

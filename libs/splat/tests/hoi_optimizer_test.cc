@@ -47,7 +47,8 @@ TEST(HoiOptimizer, RecoversAnImagePlaneShiftOfTheObject) {
   // Start 6 cm right and 4 cm down of the truth (≈ 4.4 and 2.9 px).
   in.object = s.object.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.06, 0.04, 0), 1.0});
   int calls = 0;
-  const OptimizerResult r = OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; });
+  const OptimizerResult r =
+      OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; });
   EXPECT_EQ(calls, 40);
   ASSERT_EQ(r.losses.size(), 40u);
   const Eigen::Vector3d c0 = in.object.VertexCentroid();
@@ -94,8 +95,8 @@ TEST(HoiOptimizer, CancelStopsBeforeTheNextIteration) {
   CancelToken before;
   before.Cancel();
   calls = 0;
-  const OptimizerResult none =
-      OptimizeHoi(in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; }, before);
+  const OptimizerResult none = OptimizeHoi(
+      in, SmallConfig(), [&](std::size_t, std::size_t, const std::string&) { ++calls; }, before);
   EXPECT_TRUE(none.cancelled);
   EXPECT_EQ(calls, 0);
   EXPECT_TRUE(none.losses.empty());
@@ -147,7 +148,8 @@ TEST(HoiOptimizer, SummaryReportsEachStage) {
 Scene MakeOccludedScene() {
   Scene s = MakeScene();
   mesh::TriangleMesh e = mesh::MakeIcosphere(4, 1.0);
-  for (int i = 0; i < e.NumVertices(); ++i) e.vertices.row(i) = e.vertices.row(i).cwiseProduct(Eigen::RowVector3d(0.2, 0.6, 0.15));
+  for (int i = 0; i < e.NumVertices(); ++i)
+    e.vertices.row(i) = e.vertices.row(i).cwiseProduct(Eigen::RowVector3d(0.2, 0.6, 0.15));
   s.human = e.Transformed({Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.25, 0, 28.0), 1.0});
   s.human.colors = mesh::Colors::Constant(s.human.NumVertices(), 3, 0.8f);
   // Ball centre (0.05, 0.1, 28.5): its left part is hidden behind the ellipsoid (x ≤ −0.05).
@@ -272,7 +274,7 @@ TEST(HoiOptimizer, ContactMovesTheObjectTowardTheHumanWithoutResizingIt) {
   EXPECT_LT(r.losses.back().terms.at("contact"), 0.7 * r.losses.front().terms.at("contact"));
   const Eigen::Vector3d c0 = in.object.VertexCentroid();
   EXPECT_LT((r.delta * c0).x(), c0.x() - 0.01);  // moved toward the human (at −x)
-  EXPECT_DOUBLE_EQ(r.delta.scale, 1.0);           // a one-way Chamfer never inflates the object
+  EXPECT_DOUBLE_EQ(r.delta.scale, 1.0);          // a one-way Chamfer never inflates the object
 }
 
 // The dense-ellipsoid "human" of the occluded scene with the ball beside it (touching its +x
@@ -294,7 +296,7 @@ PartScene MakePartScene() {
   p.part_map.part_of_vertex.resize(s.human.NumVertices());
   for (int i = 0; i < s.human.NumVertices(); ++i) {
     const double x = s.human.vertices(i, 0) + 0.25;  // ellipsoid frame, radius 0.2 along x
-    p.part_map.part_of_vertex(i) = x > 0.14 ? body::PartId("right_palm")
+    p.part_map.part_of_vertex(i) = x > 0.14    ? body::PartId("right_palm")
                                    : x < -0.14 ? body::PartId("left_palm")
                                                : body::PartId("torso");
   }

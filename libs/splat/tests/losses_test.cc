@@ -18,8 +18,8 @@ cv::Mat RandomImage(int h, int w, int ch, std::uint64_t seed, double lo = 0, dou
 }
 
 // Central-difference check of dL/dpred at a sample of entries.
-void CheckImageGradient(const std::function<double(const cv::Mat&, cv::Mat*)>& loss, cv::Mat pred,
-                        double h = 1e-6, double tol = 1e-6) {
+void CheckImageGradient(const std::function<double(const cv::Mat&, cv::Mat*)>& loss, cv::Mat pred, double h = 1e-6,
+                        double tol = 1e-6) {
   cv::Mat grad;
   loss(pred, &grad);
   ASSERT_EQ(grad.size(), pred.size());
@@ -79,8 +79,7 @@ TEST(Losses, DssimIsZeroForIdenticalAndGradientMatches) {
   const double l = DssimLoss(p, t, nullptr);
   EXPECT_GT(l, 0.3);  // independent noise images are far from similar
   EXPECT_LT(l, 1.2);
-  CheckImageGradient([&](const cv::Mat& x, cv::Mat* g) { return DssimLoss(x, t, g); }, p.clone(), 1e-6,
-                     1e-5);
+  CheckImageGradient([&](const cv::Mat& x, cv::Mat* g) { return DssimLoss(x, t, g); }, p.clone(), 1e-6, 1e-5);
 }
 
 TEST(Losses, DssimOfA1x1ImageHasTheClosedForm) {
@@ -157,17 +156,16 @@ geometry::MeshQuery UnitCube() {
   geometry::Points v(8, 3);
   v << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1;
   geometry::Faces f(12, 3);
-  f << 0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4,
-      3, 4, 7;
+  f << 0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7;
   return geometry::MeshQuery(v, f);
 }
 
 TEST(Losses, InsideDepthOfPointsInACube) {
   const geometry::MeshQuery cube = UnitCube();
   geometry::Points p(3, 3);
-  p << 0.2, 0.5, 0.5,   // inside, 0.2 from the x = 0 face
-      0.5, 0.5, 0.9,    // inside, 0.1 from z = 1
-      1.5, 0.5, 0.5;    // outside
+  p << 0.2, 0.5, 0.5,  // inside, 0.2 from the x = 0 face
+      0.5, 0.5, 0.9,   // inside, 0.1 from z = 1
+      1.5, 0.5, 0.5;   // outside
   geometry::Points grad;
   std::vector<int> inside;
   const double l = InsideDepthLoss(cube, p, &grad, nullptr, &inside);
@@ -240,7 +238,8 @@ TEST(Losses, PartContactUsesEachPartsClosestPoint) {
   EXPECT_THROW(PartContactLoss(from, {{0}}, tree, target, delta, 0.0, nullptr, nullptr), hoi::Error);
   // closest_fraction 1: part {0, 1} averages both points (0 at 0.566 m from target 0).
   const double d0 = std::sqrt(0.32), h0 = std::sqrt(0.32 + delta * delta);
-  EXPECT_NEAR(PartContactLoss(from, {{0, 1}}, tree, target, delta, 1.0, &gf, nullptr), ((h0 - delta) + (h1 - delta)) / 2, 1e-12);
+  EXPECT_NEAR(PartContactLoss(from, {{0, 1}}, tree, target, delta, 1.0, &gf, nullptr),
+              ((h0 - delta) + (h1 - delta)) / 2, 1e-12);
   EXPECT_NEAR(gf(0, 0), 0.4 / (h0 * 2), 1e-12);
   EXPECT_GT(d0, 0.5);
 }

@@ -37,8 +37,7 @@ GaussianCloud RandomScene(int n, std::uint32_t seed) {
   g.colors.resize(n, 3);
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d x_cam(0.5 * u(rng), 0.35 * u(rng), 2.0 + 0.5 * u(rng));
-    const Eigen::Vector3d x_world =
-        cam.cam_from_world_rotation.transpose() * (x_cam - cam.cam_from_world_translation);
+    const Eigen::Vector3d x_world = cam.cam_from_world_rotation.transpose() * (x_cam - cam.cam_from_world_translation);
     g.means.row(i) = x_world.transpose();
     g.scales.row(i) << 0.03 + 0.08 * u01(rng), 0.03 + 0.08 * u01(rng), 0.03 + 0.08 * u01(rng);
     g.rotations.row(i) << u(rng), u(rng), u(rng), u(rng);
@@ -55,16 +54,24 @@ struct LossWeights {
 LossWeights RandomWeights(const camera::PinholeCamera& cam, std::uint32_t seed, bool c, bool a, bool d) {
   LossWeights w;
   cv::RNG rng(seed);
-  if (c) { w.color.create(cam.height, cam.width, CV_64FC3); rng.fill(w.color, cv::RNG::UNIFORM, -1, 1); }
-  if (a) { w.alpha.create(cam.height, cam.width, CV_64FC1); rng.fill(w.alpha, cv::RNG::UNIFORM, -1, 1); }
-  if (d) { w.depth.create(cam.height, cam.width, CV_64FC1); rng.fill(w.depth, cv::RNG::UNIFORM, -1, 1); }
+  if (c) {
+    w.color.create(cam.height, cam.width, CV_64FC3);
+    rng.fill(w.color, cv::RNG::UNIFORM, -1, 1);
+  }
+  if (a) {
+    w.alpha.create(cam.height, cam.width, CV_64FC1);
+    rng.fill(w.alpha, cv::RNG::UNIFORM, -1, 1);
+  }
+  if (d) {
+    w.depth.create(cam.height, cam.width, CV_64FC1);
+    rng.fill(w.depth, cv::RNG::UNIFORM, -1, 1);
+  }
   return w;
 }
 
 double Dot(const cv::Mat& a, const cv::Mat& b) { return b.empty() ? 0.0 : a.dot(b); }
 
-double Loss(GaussianRasterizer& r, const camera::PinholeCamera& cam, const GaussianCloud& g,
-            const LossWeights& w) {
+double Loss(GaussianRasterizer& r, const camera::PinholeCamera& cam, const GaussianCloud& g, const LossWeights& w) {
   const Covariances cov = CovariancesFromScaleRotation(g.scales, g.rotations);
   RasterInput in{&g.means, &cov, &g.opacity_logits, &g.colors};
   const RenderImages img = r.Forward(cam, in);
@@ -216,8 +223,9 @@ TEST(GaussianRasterizer, IncludeMaskAndCulling) {
   const camera::PinholeCamera cam = SmallCamera();
   GaussianCloud g = RandomScene(10, 5);
   // Put Gaussian 0 behind the camera.
-  g.means.row(0) = (cam.cam_from_world_rotation.transpose() *
-                    (Eigen::Vector3d(0, 0, -1) - cam.cam_from_world_translation)).transpose();
+  g.means.row(0) =
+      (cam.cam_from_world_rotation.transpose() * (Eigen::Vector3d(0, 0, -1) - cam.cam_from_world_translation))
+          .transpose();
   const Covariances cov = CovariancesFromScaleRotation(g.scales, g.rotations);
   std::vector<std::uint8_t> include(10, 1);
   include[3] = 0;
@@ -230,7 +238,6 @@ TEST(GaussianRasterizer, IncludeMaskAndCulling) {
   EXPECT_EQ(grad.means.row(3).norm(), 0.0);
   EXPECT_THROW(r.Backward({}, cv::Mat(3, 3, CV_32FC1), {}), hoi::Error);
 }
-
 
 // A denser scene than the gradient checks: many overlapping Gaussians of very different sizes
 // (narrow and wider than a tile), so every code path of the tile kernels runs.
@@ -250,8 +257,8 @@ struct RenderAndGrad {
   RasterGradients grad;
 };
 
-RenderAndGrad RenderWith(const GaussianCloud& g, const camera::PinholeCamera& cam, int threads,
-                         RasterSettings settings, bool with_depth_grad) {
+RenderAndGrad RenderWith(const GaussianCloud& g, const camera::PinholeCamera& cam, int threads, RasterSettings settings,
+                         bool with_depth_grad) {
   const Covariances cov = CovariancesFromScaleRotation(g.scales, g.rotations);
   ThreadPool pool(threads);
   GaussianRasterizer r(threads > 1 ? &pool : nullptr, settings);
@@ -269,8 +276,7 @@ RenderAndGrad RenderWith(const GaussianCloud& g, const camera::PinholeCamera& ca
 }
 
 bool SameBits(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() &&
-         std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+  return a.size() == b.size() && a.type() == b.type() && std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
 }
 
 void ExpectIdentical(const RenderAndGrad& a, const RenderAndGrad& b, const std::string& what) {
@@ -326,8 +332,7 @@ TEST(GaussianRasterizer, SimdBuildsMatchBaselineExactly) {
     RasterSettings simd, base;
     simd.double_precision = base.double_precision = dbl;
     base.use_simd = false;
-    ExpectIdentical(RenderWith(g, cam, 2, simd, true), RenderWith(g, cam, 2, base, true),
-                    dbl ? "double" : "float");
+    ExpectIdentical(RenderWith(g, cam, 2, simd, true), RenderWith(g, cam, 2, base, true), dbl ? "double" : "float");
   }
 }
 

@@ -168,8 +168,8 @@ nlohmann::json PoseAgreement(const AnnotationStore& store, const PerAnnotator<Ob
           continue;
         }
         const double t = 100 * (p.object_from_canonical.translation - q.object_from_canonical.translation).norm();
-        const double r = geometry::RotationAngle(p.object_from_canonical.rotation, q.object_from_canonical.rotation) *
-                         180 / M_PI;
+        const double r =
+            geometry::RotationAngle(p.object_from_canonical.rotation, q.object_from_canonical.rotation) * 180 / M_PI;
         const double s = std::max(p.object_from_canonical.scale, q.object_from_canonical.scale) /
                          std::min(p.object_from_canonical.scale, q.object_from_canonical.scale);
         row["translation_cm"] = t;
@@ -199,8 +199,8 @@ nlohmann::json PoseAgreement(const AnnotationStore& store, const PerAnnotator<Ob
 }  // namespace
 
 double CohensKappa(const std::vector<std::string>& a, const std::vector<std::string>& b) {
-  HOI_CHECK(!a.empty() && a.size() == b.size(), "Cohen's kappa needs two equally long, non-empty label lists ({} and {})",
-            a.size(), b.size());
+  HOI_CHECK(!a.empty() && a.size() == b.size(),
+            "Cohen's kappa needs two equally long, non-empty label lists ({} and {})", a.size(), b.size());
   std::map<std::string, double> pa, pb;
   int same = 0;
   for (size_t i = 0; i < a.size(); ++i) {
@@ -282,7 +282,8 @@ std::string Cell(const nlohmann::json& v, const char* format = "{:.3f}") {
 }  // namespace
 
 std::string AgreementMarkdown(const nlohmann::json& r) {
-  std::string md = fmt::format("# Inter-annotator agreement\n\nStore: `{}`\n\n## Decisions\n\n", r.at("store").get<std::string>());
+  std::string md =
+      fmt::format("# Inter-annotator agreement\n\nStore: `{}`\n\n## Decisions\n\n", r.at("store").get<std::string>());
   for (const char* target : {"human", "object"}) {
     const auto& d = r.at("decisions").at(target);
     md += fmt::format("**{}** — {} doubly decided samples, Fleiss' κ {}\n\n", target, d.at("items").get<int>(),
@@ -296,11 +297,13 @@ std::string AgreementMarkdown(const nlohmann::json& r) {
     md += "\n";
   }
   const auto& c = r.at("contacts");
-  md += fmt::format("## Contact parts\n\n{} samples with contacts by two or more annotators\n\n", c.at("items").get<int>());
+  md += fmt::format("## Contact parts\n\n{} samples with contacts by two or more annotators\n\n",
+                    c.at("items").get<int>());
   if (!c.at("parts").empty()) {
     md += "| part | positives | Fleiss' κ |\n|---|---:|---:|\n";
     for (const auto& p : c.at("parts"))
-      md += fmt::format("| {} | {} | {} |\n", Cell(p.at("part")), p.at("positives").get<int>(), Cell(p.at("fleiss_kappa")));
+      md += fmt::format("| {} | {} | {} |\n", Cell(p.at("part")), p.at("positives").get<int>(),
+                        Cell(p.at("fleiss_kappa")));
     md += "\n";
   }
   if (!c.at("pairs").empty()) {
@@ -315,11 +318,13 @@ std::string AgreementMarkdown(const nlohmann::json& r) {
   md += fmt::format(
       "## Fine poses\n\n{} samples with fine poses by two or more annotators; median translation difference {} cm, "
       "median rotation difference {}°, median scale ratio {}, mean object IoU difference {}\n\n",
-      p.at("items").get<int>(), Cell(p.at("median_translation_cm"), "{:.2f}"), Cell(p.at("median_rotation_deg"), "{:.2f}"),
-      Cell(p.at("median_scale_ratio"), "{:.4f}"), Cell(p.at("mean_object_iou_difference"), "{:.4f}"));
+      p.at("items").get<int>(), Cell(p.at("median_translation_cm"), "{:.2f}"),
+      Cell(p.at("median_rotation_deg"), "{:.2f}"), Cell(p.at("median_scale_ratio"), "{:.4f}"),
+      Cell(p.at("mean_object_iou_difference"), "{:.4f}"));
   if (!p.at("pairs").empty()) {
-    md += "| sample | annotators | Δt (cm) | ΔR (°) | scale ratio | IoU a | IoU b | ΔIoU |\n"
-          "|---|---|---:|---:|---:|---:|---:|---:|\n";
+    md +=
+        "| sample | annotators | Δt (cm) | ΔR (°) | scale ratio | IoU a | IoU b | ΔIoU |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& row : p.at("pairs")) {
       if (row.contains("skipped")) {
         md += fmt::format("| {} | {} · {} | {} |||||\n", Cell(row.at("sample")), Cell(row.at("a")), Cell(row.at("b")),
@@ -327,9 +332,10 @@ std::string AgreementMarkdown(const nlohmann::json& r) {
         continue;
       }
       md += fmt::format("| {} | {} · {} | {} | {} | {} | {} | {} | {} |\n", Cell(row.at("sample")), Cell(row.at("a")),
-                        Cell(row.at("b")), Cell(row.at("translation_cm"), "{:.2f}"), Cell(row.at("rotation_deg"), "{:.2f}"),
-                        Cell(row.at("scale_ratio"), "{:.4f}"), Cell(row.at("object_iou_a"), "{:.4f}"),
-                        Cell(row.at("object_iou_b"), "{:.4f}"), Cell(row.at("object_iou_difference"), "{:.4f}"));
+                        Cell(row.at("b")), Cell(row.at("translation_cm"), "{:.2f}"),
+                        Cell(row.at("rotation_deg"), "{:.2f}"), Cell(row.at("scale_ratio"), "{:.4f}"),
+                        Cell(row.at("object_iou_a"), "{:.4f}"), Cell(row.at("object_iou_b"), "{:.4f}"),
+                        Cell(row.at("object_iou_difference"), "{:.4f}"));
     }
   }
   return md;

@@ -1,35 +1,34 @@
 #include "hoi/store/annotation_store.h"
-#include "hoi/store/runs.h"
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <signal.h>
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
-#include <cstdlib>
-
-#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <string_view>
 #include <tuple>
 #include <unordered_map>
 
+#include "db.h"
 #include "hoi/core/error.h"
+#include "hoi/core/file.h"
 #include "hoi/core/hash.h"
 #include "hoi/core/ids.h"
-#include "hoi/core/file.h"
 #include "hoi/core/sha256.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/obj_text.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/embedded_migrations.h"
-#include "db.h"
+#include "hoi/store/runs.h"
 #include "store_internal.h"
 
 namespace hoi::store {
@@ -52,8 +51,7 @@ std::string UpsertMetricsSql(std::size_t rows) {
 namespace {
 
 std::int64_t NowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
@@ -61,8 +59,8 @@ std::string IsoFromMs(std::int64_t ms) {
   const std::time_t t = static_cast<std::time_t>(ms / 1000);
   std::tm tm{};
   gmtime_r(&t, &tm);
-  return fmt::format("{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:03}Z", tm.tm_year + 1900, tm.tm_mon + 1,
-                     tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms % 1000));
+  return fmt::format("{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:03}Z", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                     tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms % 1000));
 }
 
 std::string BoxToJson(const std::optional<std::array<double, 4>>& box) {
@@ -110,9 +108,7 @@ std::int64_t Changed(Stmt& s) {
   return s.Changes();
 }
 
-std::vector<int> PartsFromJson(const std::string& text) {
-  return nlohmann::json::parse(text).get<std::vector<int>>();
-}
+std::vector<int> PartsFromJson(const std::string& text) { return nlohmann::json::parse(text).get<std::vector<int>>(); }
 
 }  // namespace
 
@@ -159,9 +155,7 @@ AnnotationStore& AnnotationStore::operator=(AnnotationStore&& other) noexcept {
 
 AnnotationStore::~AnnotationStore() = default;
 
-sqlite3* AnnotationStore::raw_handle() const {
-  return db_ ? static_cast<sqlite3*>(db_->sqlite_handle()) : nullptr;
-}
+sqlite3* AnnotationStore::raw_handle() const { return db_ ? static_cast<sqlite3*>(db_->sqlite_handle()) : nullptr; }
 
 internal::Connection& AnnotationStore::connection() const {
   HOI_CHECK(db_ != nullptr, "store: use of a moved-from AnnotationStore");
@@ -223,9 +217,10 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, con
       std::string names;
       for (std::size_t i = 0; i < tables.size() && i < 5; ++i) names += (i ? ", " : "") + tables[i];
       if (tables.size() > 5) names += ", …";
-      HOI_THROW("store {}: not a hoikit store ({} of schema version {} with other tables: {}); "
-                "left unchanged",
-                p, kind, version, names);
+      HOI_THROW(
+          "store {}: not a hoikit store ({} of schema version {} with other tables: {}); "
+          "left unchanged",
+          p, kind, version, names);
     }
     if (!options.create) {
       HOI_THROW("store {}: not a hoikit store ({}); create a store with `hoi-store init {}`", p, empty_kind, p);
@@ -233,13 +228,15 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, con
   }
   const int known = SchemaVersion();
   if (version > known) {
-    HOI_THROW("store {}: schema version {} is newer than this build of hoikit knows ({}); "
-              "use a newer hoi-store", p, version, known);
+    HOI_THROW(
+        "store {}: schema version {} is newer than this build of hoikit knows ({}); "
+        "use a newer hoi-store",
+        p, version, known);
   }
   if (options.readonly) {
     c.Configure(false);
-    HOI_CHECK(version == known, "store {}: schema version {} needs migrating to {}; open it writable once",
-              p, version, known);
+    HOI_CHECK(version == known, "store {}: schema version {} needs migrating to {}; open it writable once", p, version,
+              known);
     return store;
   }
   c.Configure(true);
@@ -247,8 +244,7 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, con
     store.WriteTransaction([&] {
       // Re-read inside the write lock: another process may have migrated meanwhile.
       const int current = c.SchemaVersion();
-      HOI_CHECK(current <= known, "store {}: schema version {} is newer than this build knows ({})", p,
-                current, known);
+      HOI_CHECK(current <= known, "store {}: schema version {} is newer than this build knows ({})", p, current, known);
       if (current == known) return;
       const std::string now = NowIso8601();
       for (const auto& m : internal::kEmbeddedMigrations) {
@@ -315,8 +311,9 @@ struct StoreAccess {
     }
     // ON CONFLICT: a lease claim (not serialized with other writers on PostgreSQL) may add the
     // same name at once; the loser reads the winner's row.
-    Stmt ins = Prepare("INSERT INTO annotators(name, created_at) VALUES (?, ?) ON CONFLICT (name) DO NOTHING "
-                       "RETURNING id");
+    Stmt ins = Prepare(
+        "INSERT INTO annotators(name, created_at) VALUES (?, ?) ON CONFLICT (name) DO NOTHING "
+        "RETURNING id");
     ins.Bind(1, name).Bind(2, NowIso8601());
     if (!ins.Step()) {
       Stmt s = Prepare("SELECT id FROM annotators WHERE name = ?");
@@ -441,9 +438,11 @@ void AnnotationStore::SetDatasetRoot(const std::filesystem::path& root, const st
     StoreAccess a(*this);
     const std::string old = dataset_root();
     if (old == normalized) return;
-    a.Prepare("INSERT INTO meta(key, value) VALUES ('dataset_root', ?) ON CONFLICT (key) DO UPDATE SET "
-              "value = excluded.value")
-        .Bind(1, normalized).Run();
+    a.Prepare(
+         "INSERT INTO meta(key, value) VALUES ('dataset_root', ?) ON CONFLICT (key) DO UPDATE SET "
+         "value = excluded.value")
+        .Bind(1, normalized)
+        .Run();
     a.Audit(actor, "set_dataset_root", std::nullopt, {{"from", old}, {"to", normalized}});
   });
 }
@@ -492,8 +491,8 @@ std::vector<std::string> AnnotationStore::Annotators() const {
 // ---------------------------------------------------------------------------------------------
 // Samples
 
-Sample AnnotationStore::AddSample(const std::string& category, const std::string& sample_id,
-                                  const SampleAssets& assets, const std::string& actor) {
+Sample AnnotationStore::AddSample(const std::string& category, const std::string& sample_id, const SampleAssets& assets,
+                                  const std::string& actor) {
   const std::string p = path_.string();
   HOI_CHECK(!category.empty() && !sample_id.empty(), "store {}: sample needs a category and an id", p);
   HOI_CHECK(category.find('/') == std::string::npos && sample_id.find('/') == std::string::npos,
@@ -510,8 +509,12 @@ Sample AnnotationStore::AddSample(const std::string& category, const std::string
       s.Bind(1, sample.name);
       HOI_CHECK(!s.Step(), "store {}: sample '{}' already exists", p, sample.name);
     }
-    sample.id = InsertedId(a.Prepare("INSERT INTO samples(name, category, sample_id, created_at) VALUES (?, ?, ?, ?) RETURNING id")
-        .Bind(1, sample.name).Bind(2, category).Bind(3, sample_id).Bind(4, sample.created_at));
+    sample.id = InsertedId(
+        a.Prepare("INSERT INTO samples(name, category, sample_id, created_at) VALUES (?, ?, ?, ?) RETURNING id")
+            .Bind(1, sample.name)
+            .Bind(2, category)
+            .Bind(3, sample_id)
+            .Bind(4, sample.created_at));
     Stmt s = a.Prepare(
         "INSERT INTO sample_assets(sample_id, image, person_mask, object_mask, object_mask_refine, depth, "
         "human_mesh, object_mesh, smplx_parameters_file, image_width, image_height, camera_json, smplx_json, "
@@ -536,10 +539,16 @@ Sample AnnotationStore::AddSample(const std::string& category, const std::string
                                              : std::filesystem::path(root) / assets.object_mesh;
       if (std::filesystem::is_regular_file(file)) hash = internal::HashBytes(ReadFileToString(file));
       // No author row: the add_sample audit entry names who imported it.
-      a.Prepare("INSERT INTO object_mesh_versions(sample_id, version, source, path, content_hash, source_file, "
-                "created_at) VALUES (?, 1, ?, ?, ?, ?, ?)")
-          .Bind(1, sample.id).Bind(2, kMeshSourceImport).Bind(3, assets.object_mesh).Bind(4, hash)
-          .Bind(5, assets.object_mesh).Bind(6, sample.created_at).Run();
+      a.Prepare(
+           "INSERT INTO object_mesh_versions(sample_id, version, source, path, content_hash, source_file, "
+           "created_at) VALUES (?, 1, ?, ?, ?, ?, ?)")
+          .Bind(1, sample.id)
+          .Bind(2, kMeshSourceImport)
+          .Bind(3, assets.object_mesh)
+          .Bind(4, hash)
+          .Bind(5, assets.object_mesh)
+          .Bind(6, sample.created_at)
+          .Run();
     }
   });
   return sample;
@@ -636,8 +645,10 @@ std::pair<std::string, std::vector<std::string>> SampleFilterSql(const SampleFil
   const std::string latest_mesh =
       "coalesce((SELECT max(v.version) FROM object_mesh_versions v WHERE v.sample_id = s.id), 1)";
   if (filter.stage_absent_for_latest_mesh) {
-    sql += " AND NOT EXISTS (SELECT 1 FROM object_poses p WHERE p.sample_id = s.id AND p.stage = ? AND "
-           "p.mesh_version = " + latest_mesh + ")";
+    sql +=
+        " AND NOT EXISTS (SELECT 1 FROM object_poses p WHERE p.sample_id = s.id AND p.stage = ? AND "
+        "p.mesh_version = " +
+        latest_mesh + ")";
     binds.push_back(*filter.stage_absent_for_latest_mesh);
   }
   if (filter.new_reconstruction) {
@@ -674,12 +685,14 @@ std::int64_t AnnotationStore::CountSamples() const {
 // ---------------------------------------------------------------------------------------------
 // Poses
 
-std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::string& stage,
-                                      const geometry::Sim3& pose, const Author& author, int mesh_version) {
+std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::string& stage, const geometry::Sim3& pose,
+                                      const Author& author, int mesh_version) {
   const std::string p = path_.string();
   HOI_CHECK(!stage.empty(), "store {}: pose stage is empty (sample '{}')", p, sample);
-  HOI_CHECK(pose.IsValid(), "store {}: invalid similarity for sample '{}' stage '{}' (non-finite, scale <= 0 "
-            "or rotation not orthonormal)", p, sample, stage);
+  HOI_CHECK(pose.IsValid(),
+            "store {}: invalid similarity for sample '{}' stage '{}' (non-finite, scale <= 0 "
+            "or rotation not orthonormal)",
+            p, sample, stage);
   std::int64_t id = 0;
   WriteTransaction([&] {
     StoreAccess a(*this);
@@ -688,7 +701,8 @@ std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::stri
     auto [annotator, run] = a.AuthorIds(author);
     Stmt s = a.Prepare(
         "INSERT INTO object_poses(sample_id, stage, r00, r01, r02, r10, r11, r12, r20, r21, r22, tx, ty, tz, "
-        "scale, annotator_id, run_id, created_at, mesh_version) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) RETURNING id");
+        "scale, annotator_id, run_id, created_at, mesh_version) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) "
+        "RETURNING id");
     s.Bind(1, sid).Bind(2, stage);
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) s.Bind(3 + 3 * r + c, pose.rotation(r, c));
@@ -709,13 +723,13 @@ std::int64_t AnnotationStore::AddPose(const std::string& sample, const std::stri
 }
 
 std::optional<ObjectPose> AnnotationStore::LatestPose(const std::string& sample, const std::string& stage,
-                                                     int mesh_version) const {
+                                                      int mesh_version) const {
   StoreAccess a(*this);
-  Stmt s = a.Prepare(fmt::format(
-      "SELECT {} FROM object_poses p JOIN samples sm ON sm.id = p.sample_id "
-      "LEFT JOIN annotators a ON a.id = p.annotator_id WHERE sm.name = ? AND p.stage = ? "
-      "AND (? = 0 OR p.mesh_version = ?) ORDER BY p.id DESC LIMIT 1",
-      kPoseColumns));
+  Stmt s =
+      a.Prepare(fmt::format("SELECT {} FROM object_poses p JOIN samples sm ON sm.id = p.sample_id "
+                            "LEFT JOIN annotators a ON a.id = p.annotator_id WHERE sm.name = ? AND p.stage = ? "
+                            "AND (? = 0 OR p.mesh_version = ?) ORDER BY p.id DESC LIMIT 1",
+                            kPoseColumns));
   s.Bind(1, sample).Bind(2, stage).Bind(3, mesh_version).Bind(4, mesh_version);
   if (s.Step()) return PoseFromRow(s);
   a.SampleId(sample);  // throws for an unknown sample
@@ -723,13 +737,13 @@ std::optional<ObjectPose> AnnotationStore::LatestPose(const std::string& sample,
 }
 
 std::vector<ObjectPose> AnnotationStore::PoseHistory(const std::string& sample, const std::string& stage,
-                                                    int mesh_version) const {
+                                                     int mesh_version) const {
   StoreAccess a(*this);
   const std::int64_t sid = a.SampleId(sample);
-  Stmt s = a.Prepare(fmt::format(
-      "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
-      "WHERE p.sample_id = ? AND p.stage = ? AND (? = 0 OR p.mesh_version = ?) ORDER BY p.id",
-      kPoseColumns));
+  Stmt s =
+      a.Prepare(fmt::format("SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
+                            "WHERE p.sample_id = ? AND p.stage = ? AND (? = 0 OR p.mesh_version = ?) ORDER BY p.id",
+                            kPoseColumns));
   s.Bind(1, sid).Bind(2, stage).Bind(3, mesh_version).Bind(4, mesh_version);
   std::vector<ObjectPose> out;
   while (s.Step()) out.push_back(PoseFromRow(s));
@@ -739,10 +753,10 @@ std::vector<ObjectPose> AnnotationStore::PoseHistory(const std::string& sample, 
 std::map<std::string, ObjectPose> AnnotationStore::LatestPoses(const std::string& sample) const {
   StoreAccess a(*this);
   const std::int64_t sid = a.SampleId(sample);
-  Stmt s = a.Prepare(fmt::format(
-      "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
-      "WHERE p.sample_id = ? ORDER BY p.id",
-      kPoseColumns));
+  Stmt s =
+      a.Prepare(fmt::format("SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id "
+                            "WHERE p.sample_id = ? ORDER BY p.id",
+                            kPoseColumns));
   s.Bind(1, sid);
   std::map<std::string, ObjectPose> out;
   while (s.Step()) {
@@ -788,8 +802,8 @@ ObjectMeshVersion MeshVersionFromRow(const Stmt& s) {
 void CheckObjText(const std::string& obj_text, const std::string& what) {
   const mesh::TriangleMesh m = mesh::ParseObjText(obj_text, what);
   m.Validate(what);
-  HOI_CHECK(m.NumVertices() >= 3 && m.NumFaces() >= 1, "{}: mesh has {} vertices and {} faces", what,
-            m.NumVertices(), m.NumFaces());
+  HOI_CHECK(m.NumVertices() >= 3 && m.NumFaces() >= 1, "{}: mesh has {} vertices and {} faces", what, m.NumVertices(),
+            m.NumFaces());
 }
 
 void InsertMeshVersion(StoreAccess& a, std::int64_t sid, int version, const ObjectMeshVersion& v,
@@ -828,7 +842,10 @@ int AnnotationStore::AddObjectMeshVersion(const std::string& sample, const std::
     v.author = author;
     InsertMeshVersion(a, sid, version, v, obj_text, NowIso8601());
     a.Audit(author.ToString(), "add_object_mesh_version", sid,
-            {{"version", version}, {"source", source}, {"source_file", source_file}, {"bytes", obj_text.size()},
+            {{"version", version},
+             {"source", source},
+             {"source_file", source_file},
+             {"bytes", obj_text.size()},
              {"content_hash", content_hash.empty() ? internal::HashBytes(obj_text) : content_hash}});
   });
   return version;
@@ -867,20 +884,22 @@ namespace {
 // Revokes the newest unrevoked row of `table` for the sample (and `where`, bound from
 // `binds` after the sample id); returns its id, or 0 when there is none — or when `expected`
 // is nonzero and the row's `expected_column` differs (the caller's row is no longer the latest).
-std::int64_t RevokeLatestRow(StoreAccess& a, const std::string& table, std::int64_t sid,
-                             const std::string& where, const std::vector<std::string>& binds,
-                             std::int64_t annotator_id, const char* expected_column = "id",
-                             std::int64_t expected = 0) {
-  Stmt s = a.Prepare(fmt::format(
-      "SELECT id, {} FROM {} WHERE sample_id = ? AND revoked_at IS NULL{} ORDER BY id DESC LIMIT 1",
-      expected_column, table, where));
+std::int64_t RevokeLatestRow(StoreAccess& a, const std::string& table, std::int64_t sid, const std::string& where,
+                             const std::vector<std::string>& binds, std::int64_t annotator_id,
+                             const char* expected_column = "id", std::int64_t expected = 0) {
+  Stmt s = a.Prepare(
+      fmt::format("SELECT id, {} FROM {} WHERE sample_id = ? AND revoked_at IS NULL{} ORDER BY id DESC LIMIT 1",
+                  expected_column, table, where));
   s.Bind(1, sid);
   for (std::size_t i = 0; i < binds.size(); ++i) s.Bind(static_cast<int>(i + 2), binds[i]);
   if (!s.Step()) return 0;
   if (expected != 0 && s.Int(1) != expected) return 0;
   const std::int64_t id = s.Int(0);
   a.Prepare(fmt::format("UPDATE {} SET revoked_at = ?, revoked_by = ? WHERE id = ?", table))
-      .Bind(1, NowIso8601()).Bind(2, annotator_id).Bind(3, id).Run();
+      .Bind(1, NowIso8601())
+      .Bind(2, annotator_id)
+      .Bind(3, id)
+      .Run();
   return id;
 }
 }  // namespace
@@ -892,8 +911,13 @@ std::int64_t AnnotationStore::SetDecision(const std::string& sample, DecisionTar
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    id = InsertedId(a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at) VALUES (?,?,?,?,?) RETURNING id")
-        .Bind(1, sid).Bind(2, ToString(target)).Bind(3, ToString(decision)).Bind(4, aid).Bind(5, NowIso8601()));
+    id = InsertedId(a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at) VALUES "
+                              "(?,?,?,?,?) RETURNING id")
+                        .Bind(1, sid)
+                        .Bind(2, ToString(target))
+                        .Bind(3, ToString(decision))
+                        .Bind(4, aid)
+                        .Bind(5, NowIso8601()));
     a.Audit(annotator, "set_decision", sid,
             {{"target", ToString(target)}, {"decision", ToString(decision)}, {"decision_id", id}});
   });
@@ -941,14 +965,15 @@ std::vector<DecisionRecord> AnnotationStore::DecisionHistory(const std::string& 
   return out;
 }
 
-bool AnnotationStore::RevokeLastDecision(const std::string& sample, DecisionTarget target,
-                                         const std::string& annotator, std::int64_t only_id) {
+bool AnnotationStore::RevokeLastDecision(const std::string& sample, DecisionTarget target, const std::string& annotator,
+                                         std::int64_t only_id) {
   bool revoked = false;
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    const std::int64_t did = RevokeLatestRow(a, "decisions", sid, " AND target = ?", {ToString(target)}, aid, "id", only_id);
+    const std::int64_t did =
+        RevokeLatestRow(a, "decisions", sid, " AND target = ?", {ToString(target)}, aid, "id", only_id);
     if (did == 0) return;
     a.Audit(annotator, "revoke_decision", sid, {{"target", ToString(target)}, {"decision_id", did}});
     revoked = true;
@@ -964,9 +989,14 @@ int AnnotationStore::RevokeDecisions(const std::string& sample, DecisionTarget t
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    count = static_cast<int>(Changed(a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ?, revoke_reason = ? WHERE sample_id = ? AND "
-              "target = ? AND revoked_at IS NULL")
-        .Bind(1, NowIso8601()).Bind(2, aid).Bind(3, reason).Bind(4, sid).Bind(5, ToString(target))));
+    count = static_cast<int>(Changed(
+        a.Prepare("UPDATE decisions SET revoked_at = ?, revoked_by = ?, revoke_reason = ? WHERE sample_id = ? AND "
+                  "target = ? AND revoked_at IS NULL")
+            .Bind(1, NowIso8601())
+            .Bind(2, aid)
+            .Bind(3, reason)
+            .Bind(4, sid)
+            .Bind(5, ToString(target))));
     a.Audit(annotator, "revoke_decisions", sid, {{"target", ToString(target)}, {"reason", reason}, {"count", count}});
   });
   return count;
@@ -980,8 +1010,12 @@ std::int64_t AnnotationStore::AssignTemplate(const std::string& sample, const st
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    id = InsertedId(a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) VALUES (?,?,?,?) RETURNING id")
-        .Bind(1, sid).Bind(2, template_path).Bind(3, aid).Bind(4, NowIso8601()));
+    id = InsertedId(a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) "
+                              "VALUES (?,?,?,?) RETURNING id")
+                        .Bind(1, sid)
+                        .Bind(2, template_path)
+                        .Bind(3, aid)
+                        .Bind(4, NowIso8601()));
     a.Audit(annotator, "assign_template", sid, {{"template_path", template_path}});
   });
   return id;
@@ -1031,8 +1065,8 @@ void CheckMaskKind(const std::string& p, const std::string& kind) {
 
 // Checks that a w×h canvas at image pixel (ox, oy) covers the sample's image and extends at
 // most one image width/height beyond each side (nothing to check without an image size).
-void CheckMaskCanvas(const std::string& p, const std::string& sample, const std::string& kind, int w, int h,
-                     int ox, int oy, int image_w, int image_h) {
+void CheckMaskCanvas(const std::string& p, const std::string& sample, const std::string& kind, int w, int h, int ox,
+                     int oy, int image_w, int image_h) {
   if (image_w <= 0 || image_h <= 0) return;
   if (ox == 0 && oy == 0 && (w != image_w || h != image_h)) {
     image::CheckSameSize(cv::Mat(h, w, CV_8UC1), image_w, image_h, fmt::format("{} mask of sample '{}'", kind, sample));
@@ -1067,7 +1101,9 @@ int AddMaskRow(AnnotationStore& store, const std::string& sample, const std::str
     } else {
       s.BindNull(4).Bind(5, *file);
     }
-    s.Bind(6, aid).Bind(7, NowIso8601()).Bind(8, static_cast<std::int64_t>(offset_x))
+    s.Bind(6, aid)
+        .Bind(7, NowIso8601())
+        .Bind(8, static_cast<std::int64_t>(offset_x))
         .Bind(9, static_cast<std::int64_t>(offset_y));
     s.Run();
     nlohmann::json details{{"kind", kind}, {"version", version}};
@@ -1081,8 +1117,8 @@ int AddMaskRow(AnnotationStore& store, const std::string& sample, const std::str
 }  // namespace
 
 int AnnotationStore::AddMaskVersion(const std::string& sample, const std::string& kind,
-                                    const std::vector<std::uint8_t>& png, const std::string& annotator,
-                                    int offset_x, int offset_y) {
+                                    const std::vector<std::uint8_t>& png, const std::string& annotator, int offset_x,
+                                    int offset_y) {
   const std::string p = path_.string();
   CheckMaskKind(p, kind);
   HOI_CHECK(!png.empty(), "store {}: empty mask image for sample '{}'", p, sample);
@@ -1093,9 +1129,8 @@ int AnnotationStore::AddMaskVersion(const std::string& sample, const std::string
   return AddMaskRow(*this, sample, kind, &png, nullptr, annotator, offset_x, offset_y);
 }
 
-int AnnotationStore::AddMaskVersionFile(const std::string& sample, const std::string& kind,
-                                        const std::string& file, const std::string& annotator,
-                                        int offset_x, int offset_y) {
+int AnnotationStore::AddMaskVersionFile(const std::string& sample, const std::string& kind, const std::string& file,
+                                        const std::string& annotator, int offset_x, int offset_y) {
   const std::string p = path_.string();
   CheckMaskKind(p, kind);
   const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
@@ -1151,7 +1186,8 @@ bool AnnotationStore::RevokeLastMaskVersion(const std::string& sample, const std
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    const std::int64_t id = RevokeLatestRow(a, "mask_versions", sid, " AND kind = ?", {kind}, aid, "version", only_version);
+    const std::int64_t id =
+        RevokeLatestRow(a, "mask_versions", sid, " AND kind = ?", {kind}, aid, "version", only_version);
     if (id == 0) return;
     a.Audit(annotator, "revoke_mask_version", sid, {{"kind", kind}, {"mask_id", id}});
     revoked = true;
@@ -1172,8 +1208,13 @@ std::int64_t AnnotationStore::SetCannotAnnotate(const std::string& sample, const
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
     RevokeLatestRow(a, "cannot_annotate", sid, "", {}, aid);
-    id = InsertedId(a.Prepare("INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at) VALUES (?,?,?,?) RETURNING id")
-        .Bind(1, sid).Bind(2, reason).Bind(3, aid).Bind(4, NowIso8601()));
+    id = InsertedId(
+        a.Prepare(
+             "INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at) VALUES (?,?,?,?) RETURNING id")
+            .Bind(1, sid)
+            .Bind(2, reason)
+            .Bind(3, aid)
+            .Bind(4, NowIso8601()));
     a.Audit(annotator, "set_cannot_annotate", sid, {{"reason", reason}, {"flag_id", id}});
   });
   return id;
@@ -1228,11 +1269,11 @@ std::map<std::string, DecisionRecord> AnnotationStore::LatestDecisions(DecisionT
 
 std::map<std::string, ObjectPose> AnnotationStore::LatestPosesOfStage(const std::string& stage) const {
   StoreAccess a(*this);
-  Stmt s = a.Prepare(fmt::format(
-      "SELECT {}, sm.name FROM object_poses p "
-      "JOIN (SELECT max(id) AS id FROM object_poses WHERE stage = ? GROUP BY sample_id) l ON l.id = p.id "
-      "JOIN samples sm ON sm.id = p.sample_id LEFT JOIN annotators a ON a.id = p.annotator_id",
-      kPoseColumns));
+  Stmt s = a.Prepare(
+      fmt::format("SELECT {}, sm.name FROM object_poses p "
+                  "JOIN (SELECT max(id) AS id FROM object_poses WHERE stage = ? GROUP BY sample_id) l ON l.id = p.id "
+                  "JOIN samples sm ON sm.id = p.sample_id LEFT JOIN annotators a ON a.id = p.annotator_id",
+                  kPoseColumns));
   s.Bind(1, stage);
   std::map<std::string, ObjectPose> out;
   while (s.Step()) out.emplace(s.Text(19), PoseFromRow(s));
@@ -1299,9 +1340,13 @@ void AnnotationStore::SetImportStatSignatures(const std::vector<std::pair<std::s
     StoreAccess a(*this);
     const std::string now = NowIso8601();
     for (const auto& [sample, signature] : signatures) {
-      a.Prepare("INSERT INTO import_stat_signatures(sample_id, signature, recorded_at) VALUES (?,?,?) "
-                "ON CONFLICT (sample_id) DO UPDATE SET signature = excluded.signature, recorded_at = excluded.recorded_at")
-          .Bind(1, a.SampleId(sample)).Bind(2, signature).Bind(3, now).Run();
+      a.Prepare(
+           "INSERT INTO import_stat_signatures(sample_id, signature, recorded_at) VALUES (?,?,?) "
+           "ON CONFLICT (sample_id) DO UPDATE SET signature = excluded.signature, recorded_at = excluded.recorded_at")
+          .Bind(1, a.SampleId(sample))
+          .Bind(2, signature)
+          .Bind(3, now)
+          .Run();
     }
   });
 }
@@ -1329,10 +1374,16 @@ void AnnotationStore::PutQueueScores(const std::string& task,
     for (const auto& [sample, score] : scores) {
       HOI_CHECK(std::isfinite(score.value), "store {}: queue score of '{}' ({}) is not finite", path_.string(), sample,
                 task);
-      a.Prepare("INSERT INTO queue_scores(sample_id, task, basis, value, computed_at) VALUES (?,?,?,?,?) "
-                "ON CONFLICT (task, sample_id) DO UPDATE SET basis = excluded.basis, value = excluded.value, "
-                "computed_at = excluded.computed_at")
-          .Bind(1, a.SampleId(sample)).Bind(2, task).Bind(3, score.basis).Bind(4, score.value).Bind(5, now).Run();
+      a.Prepare(
+           "INSERT INTO queue_scores(sample_id, task, basis, value, computed_at) VALUES (?,?,?,?,?) "
+           "ON CONFLICT (task, sample_id) DO UPDATE SET basis = excluded.basis, value = excluded.value, "
+           "computed_at = excluded.computed_at")
+          .Bind(1, a.SampleId(sample))
+          .Bind(2, task)
+          .Bind(3, score.basis)
+          .Bind(4, score.value)
+          .Bind(5, now)
+          .Run();
     }
   });
 }
@@ -1354,10 +1405,16 @@ std::int64_t AnnotationStore::SetContactParts(const std::string& sample, std::ve
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     auto [annotator, run] = a.AuthorIds(author);
-    row = InsertedId(a.Prepare("INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
-              "VALUES (?,?,?,?,?,?) RETURNING id")
-        .Bind(1, sid).Bind(2, nlohmann::json(part_ids).dump()).Bind(3, part_map_version).BindOptional(4, annotator)
-        .BindTextOrNull(5, run).Bind(6, NowIso8601()));
+    row = InsertedId(
+        a.Prepare(
+             "INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
+             "VALUES (?,?,?,?,?,?) RETURNING id")
+            .Bind(1, sid)
+            .Bind(2, nlohmann::json(part_ids).dump())
+            .Bind(3, part_map_version)
+            .BindOptional(4, annotator)
+            .BindTextOrNull(5, run)
+            .Bind(6, NowIso8601()));
     a.Audit(author.ToString(), "set_contact_parts", sid, {{"parts", part_ids}, {"part_map_version", part_map_version}});
   });
   return row;
@@ -1420,7 +1477,12 @@ bool AnnotationStore::AddTriplet(const std::string& sample, const std::string& v
     if (s.Step()) return;
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
     a.Prepare("INSERT INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?)")
-        .Bind(1, sid).Bind(2, verb).Bind(3, object).Bind(4, aid).Bind(5, NowIso8601()).Run();
+        .Bind(1, sid)
+        .Bind(2, verb)
+        .Bind(3, object)
+        .Bind(4, aid)
+        .Bind(5, NowIso8601())
+        .Run();
     a.Audit(annotator, "add_triplet", sid, {{"verb", verb}, {"object", object}});
     added = true;
   });
@@ -1433,8 +1495,11 @@ bool AnnotationStore::RemoveTriplet(const std::string& sample, const std::string
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
-    const std::int64_t changed = Changed(a.Prepare("DELETE FROM hoi_triplets WHERE sample_id = ? AND verb = ? AND object = ?")
-        .Bind(1, sid).Bind(2, verb).Bind(3, object));
+    const std::int64_t changed =
+        Changed(a.Prepare("DELETE FROM hoi_triplets WHERE sample_id = ? AND verb = ? AND object = ?")
+                    .Bind(1, sid)
+                    .Bind(2, verb)
+                    .Bind(3, object));
     if (changed == 0) return;
     a.Audit(annotator, "remove_triplet", sid, {{"verb", verb}, {"object", object}});
     removed = true;
@@ -1477,13 +1542,19 @@ bool ClaimLease(StoreAccess& a, std::int64_t sid, const std::string& task, const
   }
   const std::int64_t expires = now + duration.count();
   const std::int64_t changed = Changed(
-      a.Prepare("INSERT INTO leases(sample_id, task, annotator_id, claimed_at, expires_at, expires_at_ms) "
-                "VALUES (?,?,?,?,?,?) ON CONFLICT (sample_id, task) DO UPDATE SET annotator_id = excluded.annotator_id, "
-                "claimed_at = excluded.claimed_at, expires_at = excluded.expires_at, "
-                "expires_at_ms = excluded.expires_at_ms "
-                "WHERE leases.expires_at_ms <= ? OR leases.annotator_id = excluded.annotator_id")
-          .Bind(1, sid).Bind(2, task).Bind(3, aid).Bind(4, IsoFromMs(now)).Bind(5, IsoFromMs(expires))
-          .Bind(6, expires).Bind(7, now));
+      a.Prepare(
+           "INSERT INTO leases(sample_id, task, annotator_id, claimed_at, expires_at, expires_at_ms) "
+           "VALUES (?,?,?,?,?,?) ON CONFLICT (sample_id, task) DO UPDATE SET annotator_id = excluded.annotator_id, "
+           "claimed_at = excluded.claimed_at, expires_at = excluded.expires_at, "
+           "expires_at_ms = excluded.expires_at_ms "
+           "WHERE leases.expires_at_ms <= ? OR leases.annotator_id = excluded.annotator_id")
+          .Bind(1, sid)
+          .Bind(2, task)
+          .Bind(3, aid)
+          .Bind(4, IsoFromMs(now))
+          .Bind(5, IsoFromMs(expires))
+          .Bind(6, expires)
+          .Bind(7, now));
   if (changed == 0) return false;  // another claimer was first
   nlohmann::json details{{"task", task}, {"expires_at", IsoFromMs(expires)}};
   if (!previous.empty() && previous != annotator) details["took_over_expired_from"] = previous;
@@ -1516,9 +1587,15 @@ bool AnnotationStore::Renew(const std::string& sample, const std::string& task, 
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t now = NowMs();
     const std::int64_t expires = now + duration.count();
-    const std::int64_t changed = Changed(a.Prepare("UPDATE leases SET expires_at = ?, expires_at_ms = ? WHERE sample_id = ? AND task = ? AND "
-              "expires_at_ms > ? AND annotator_id = (SELECT id FROM annotators WHERE name = ?)")
-        .Bind(1, IsoFromMs(expires)).Bind(2, expires).Bind(3, sid).Bind(4, task).Bind(5, now).Bind(6, annotator));
+    const std::int64_t changed =
+        Changed(a.Prepare("UPDATE leases SET expires_at = ?, expires_at_ms = ? WHERE sample_id = ? AND task = ? AND "
+                          "expires_at_ms > ? AND annotator_id = (SELECT id FROM annotators WHERE name = ?)")
+                    .Bind(1, IsoFromMs(expires))
+                    .Bind(2, expires)
+                    .Bind(3, sid)
+                    .Bind(4, task)
+                    .Bind(5, now)
+                    .Bind(6, annotator));
     if (changed == 0) return;
     a.Audit(annotator, "renew_lease", sid, {{"task", task}, {"expires_at", IsoFromMs(expires)}});
     renewed = true;
@@ -1531,9 +1608,12 @@ bool AnnotationStore::Release(const std::string& sample, const std::string& task
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
-    const std::int64_t changed = Changed(a.Prepare("DELETE FROM leases WHERE sample_id = ? AND task = ? AND annotator_id = "
-              "(SELECT id FROM annotators WHERE name = ?)")
-        .Bind(1, sid).Bind(2, task).Bind(3, annotator));
+    const std::int64_t changed =
+        Changed(a.Prepare("DELETE FROM leases WHERE sample_id = ? AND task = ? AND annotator_id = "
+                          "(SELECT id FROM annotators WHERE name = ?)")
+                    .Bind(1, sid)
+                    .Bind(2, task)
+                    .Bind(3, annotator));
     if (changed == 0) return;
     a.Audit(annotator, "release_lease", sid, {{"task", task}});
     released = true;
@@ -1566,8 +1646,9 @@ std::optional<Sample> AnnotationStore::ClaimNext(const std::string& task, const 
         std::vector<std::int64_t> passed;
         while (true) {
           auto [sql, binds] = SampleFilterSql(filter);
-          sql += " AND NOT EXISTS (SELECT 1 FROM leases l WHERE l.sample_id = s.id AND l.task = ? AND "
-                 "l.expires_at_ms > ? AND l.annotator_id <> ?)";
+          sql +=
+              " AND NOT EXISTS (SELECT 1 FROM leases l WHERE l.sample_id = s.id AND l.task = ? AND "
+              "l.expires_at_ms > ? AND l.annotator_id <> ?)";
           for (std::int64_t id : passed) sql += fmt::format(" AND s.id <> {}", id);
           sql += std::string(" ORDER BY s.name LIMIT 1") + db_->ClaimLockClause();
           Sample candidate;
@@ -1622,10 +1703,17 @@ std::string AnnotationStore::BeginRun(const std::string& tool, const nlohmann::j
   const std::string id = NewId();
   WriteTransaction([&] {
     StoreAccess a(*this);
-    a.Prepare("INSERT INTO runs(id, tool, config_json, version, started_at, status, owner_host, owner_pid) "
-              "VALUES (?,?,?,?,?, 'running', ?, ?)")
-        .Bind(1, id).Bind(2, tool).Bind(3, config.dump()).Bind(4, version).Bind(5, NowIso8601())
-        .Bind(6, internal::ThisHost()).Bind(7, static_cast<std::int64_t>(::getpid())).Run();
+    a.Prepare(
+         "INSERT INTO runs(id, tool, config_json, version, started_at, status, owner_host, owner_pid) "
+         "VALUES (?,?,?,?,?, 'running', ?, ?)")
+        .Bind(1, id)
+        .Bind(2, tool)
+        .Bind(3, config.dump())
+        .Bind(4, version)
+        .Bind(5, NowIso8601())
+        .Bind(6, internal::ThisHost())
+        .Bind(7, static_cast<std::int64_t>(::getpid()))
+        .Run();
     a.Audit("run:" + id, "begin_run", std::nullopt, {{"tool", tool}, {"version", version}});
   });
   return id;
@@ -1635,7 +1723,9 @@ void AnnotationStore::FinishRun(const std::string& run_id, const std::string& st
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t changed = Changed(a.Prepare("UPDATE runs SET finished_at = ?, status = ? WHERE id = ?")
-        .Bind(1, NowIso8601()).Bind(2, status).Bind(3, run_id));
+                                             .Bind(1, NowIso8601())
+                                             .Bind(2, status)
+                                             .Bind(3, run_id));
     HOI_CHECK(changed == 1, "store {}: unknown run id '{}'", path_.string(), run_id);
     a.Audit("run:" + run_id, "finish_run", std::nullopt, {{"status", status}});
   });
@@ -1715,13 +1805,19 @@ RunStart ContinueRun(AnnotationStore& store, const std::string& tool, const nloh
     }
     out.id = found->id;
     if (found->status == "running") return;  // its live owner goes on; this process joins it
-    a.Prepare("UPDATE runs SET status = 'running', finished_at = NULL, owner_host = ?, owner_pid = ?, "
-              "config_json = ? WHERE id = ?")
-        .Bind(1, internal::ThisHost()).Bind(2, static_cast<std::int64_t>(::getpid())).Bind(3, config.dump())
-        .Bind(4, out.id).Run();
+    a.Prepare(
+         "UPDATE runs SET status = 'running', finished_at = NULL, owner_host = ?, owner_pid = ?, "
+         "config_json = ? WHERE id = ?")
+        .Bind(1, internal::ThisHost())
+        .Bind(2, static_cast<std::int64_t>(::getpid()))
+        .Bind(3, config.dump())
+        .Bind(4, out.id)
+        .Run();
     out.taken_over = found->status == "interrupted";
     a.Audit("run:" + out.id, out.taken_over ? "take_over_run" : "continue_run", std::nullopt,
-            {{"from_status", found->status}, {"from_host", found->owner_host}, {"from_pid", found->owner_pid},
+            {{"from_status", found->status},
+             {"from_host", found->owner_host},
+             {"from_pid", found->owner_pid},
              {"pid", ::getpid()}});
   });
   return out;
@@ -1753,11 +1849,15 @@ bool FinishRunPart(AnnotationStore& store, const std::string& run_id, const std:
     const std::string host = internal::ThisHost();
     const std::int64_t pid = ::getpid();
     a.Prepare("DELETE FROM run_claims WHERE run_id = ? AND owner_host = ? AND owner_pid = ?")
-        .Bind(1, run_id).Bind(2, host).Bind(3, pid).Run();
+        .Bind(1, run_id)
+        .Bind(2, host)
+        .Bind(3, pid)
+        .Run();
     std::optional<std::pair<std::string, std::int64_t>> other;
     {
-      Stmt s = a.Prepare("SELECT DISTINCT owner_host, owner_pid FROM run_claims WHERE run_id = ? "
-                         "ORDER BY owner_host, owner_pid");
+      Stmt s = a.Prepare(
+          "SELECT DISTINCT owner_host, owner_pid FROM run_claims WHERE run_id = ? "
+          "ORDER BY owner_host, owner_pid");
       s.Bind(1, run_id);
       while (!other && s.Step()) {
         if (!internal::ProcessGone(s.Text(0), s.Int(1))) other.emplace(s.Text(0), s.Int(1));
@@ -1769,7 +1869,10 @@ bool FinishRunPart(AnnotationStore& store, const std::string& run_id, const std:
       return;
     }
     a.Prepare("UPDATE runs SET owner_host = ?, owner_pid = ? WHERE id = ?")
-        .Bind(1, other->first).Bind(2, other->second).Bind(3, run_id).Run();
+        .Bind(1, other->first)
+        .Bind(2, other->second)
+        .Bind(3, run_id)
+        .Run();
     a.Audit("run:" + run_id, "finish_run_part", std::nullopt,
             {{"status", status}, {"pid", pid}, {"owner_host", other->first}, {"owner_pid", other->second}});
   });
@@ -1799,12 +1902,23 @@ bool AnnotationStore::ClaimSampleForRun(const std::string& run_id, const std::st
         return;
       }
       if (!internal::ProcessGone(owner_host, owner_pid)) return;
-      a.Prepare("UPDATE run_claims SET owner_host = ?, owner_pid = ?, claimed_at = ? WHERE run_id = ? AND sample_id = ?")
-          .Bind(1, host).Bind(2, pid).Bind(3, NowIso8601()).Bind(4, run_id).Bind(5, sample_id).Run();
+      a.Prepare(
+           "UPDATE run_claims SET owner_host = ?, owner_pid = ?, claimed_at = ? WHERE run_id = ? AND sample_id = ?")
+          .Bind(1, host)
+          .Bind(2, pid)
+          .Bind(3, NowIso8601())
+          .Bind(4, run_id)
+          .Bind(5, sample_id)
+          .Run();
     } else {
       s.Reset();
       a.Prepare("INSERT INTO run_claims(run_id, sample_id, owner_host, owner_pid, claimed_at) VALUES (?, ?, ?, ?, ?)")
-          .Bind(1, run_id).Bind(2, sample_id).Bind(3, host).Bind(4, pid).Bind(5, NowIso8601()).Run();
+          .Bind(1, run_id)
+          .Bind(2, sample_id)
+          .Bind(3, host)
+          .Bind(4, pid)
+          .Bind(5, NowIso8601())
+          .Run();
     }
     mine = true;
   });
@@ -1834,8 +1948,7 @@ void AnnotationStore::AddMetric(const std::string& run_id, const std::string& sa
   AddMetrics(run_id, {MetricValue{run_id, sample, method, metric, value}});
 }
 
-void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values,
-                                 std::size_t batch) {
+void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values, std::size_t batch) {
   const std::string p = path_.string();
   HOI_CHECK(batch > 0, "store {}: metric batch size must be positive", p);
   for (const auto& v : values) {
@@ -1877,7 +1990,10 @@ void AnnotationStore::AddMetrics(const std::string& run_id, const std::vector<Me
     WriteTransaction([&] {
       if (b == 0) {
         a.Audit("run:" + run_id, "record_metrics", std::nullopt,
-                {{"values", values.size()}, {"samples", ids.size()}, {"methods", methods}, {"metrics", metrics},
+                {{"values", values.size()},
+                 {"samples", ids.size()},
+                 {"methods", methods},
+                 {"metrics", metrics},
                  {"transactions", batches}});
       }
       // Rows go in up to kRowsPerInsert to a statement (one statement's work instead of that
@@ -1968,8 +2084,7 @@ StoreStatus AnnotationStore::Status() const {
     while (s.Step()) st.decisions[std::string(target) + ":" + s.Text(0)] = s.Int(1);
   }
   st.samples_with_contacts = scalar("SELECT count(DISTINCT sample_id) FROM contact_parts");
-  st.samples_cannot_annotate =
-      scalar("SELECT count(DISTINCT sample_id) FROM cannot_annotate WHERE revoked_at IS NULL");
+  st.samples_cannot_annotate = scalar("SELECT count(DISTINCT sample_id) FROM cannot_annotate WHERE revoked_at IS NULL");
   {
     Stmt s = a.Prepare("SELECT count(*) FROM leases WHERE expires_at_ms > ?");
     s.Bind(1, NowMs());
@@ -1978,8 +2093,9 @@ StoreStatus AnnotationStore::Status() const {
   }
   st.runs = scalar("SELECT count(*) FROM runs");
   {
-    Stmt s = a.Prepare("SELECT tool, version, count(*), max(started_at) FROM runs GROUP BY tool, version "
-                       "ORDER BY tool, version");
+    Stmt s = a.Prepare(
+        "SELECT tool, version, count(*), max(started_at) FROM runs GROUP BY tool, version "
+        "ORDER BY tool, version");
     while (s.Step()) st.runs_per_version.push_back({s.Text(0), s.Text(1), s.Text(3), s.Int(2)});
   }
   st.annotators = scalar("SELECT count(*) FROM annotators");
@@ -1995,8 +2111,8 @@ namespace {
 std::vector<std::uint8_t> Deflate(std::string_view bytes) {
   uLongf n = compressBound(static_cast<uLong>(bytes.size()));
   std::vector<std::uint8_t> out(n);
-  const int rc = compress2(out.data(), &n, reinterpret_cast<const Bytef*>(bytes.data()),
-                           static_cast<uLong>(bytes.size()), 6);
+  const int rc =
+      compress2(out.data(), &n, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uLong>(bytes.size()), 6);
   HOI_CHECK(rc == Z_OK, "zlib compress failed ({})", rc);
   out.resize(n);
   return out;
@@ -2056,7 +2172,10 @@ void AnnotationStore::AddSampleFile(const std::string& sample, const std::string
       }
     }
     a.Prepare("INSERT INTO sample_files(sample_id, path, sha256) VALUES (?, ?, ?)")
-        .Bind(1, id).Bind(2, relative).Bind(3, sha).Run();
+        .Bind(1, id)
+        .Bind(2, relative)
+        .Bind(3, sha)
+        .Run();
   });
 }
 
@@ -2103,7 +2222,8 @@ std::vector<AnnotationStore::FileProblem> AnnotationStore::VerifyFiles() const {
         try {
           const std::string bytes = Inflate(s.Blob(5), s.Text(4), s.Int(3), "blob");
           const std::string sha = Sha256Hex(bytes);
-          if (sha != s.Text(2)) p.reason = fmt::format("blob is corrupt (SHA-256 {} expected, {} found)", s.Text(2), sha);
+          if (sha != s.Text(2))
+            p.reason = fmt::format("blob is corrupt (SHA-256 {} expected, {} found)", s.Text(2), sha);
         } catch (const Error& e) {
           p.reason = e.what();
         }
@@ -2114,8 +2234,9 @@ std::vector<AnnotationStore::FileProblem> AnnotationStore::VerifyFiles() const {
   Stmt m = a.Prepare("SELECT name, missing_files FROM samples WHERE missing_files IS NOT NULL ORDER BY name");
   while (m.Step()) {
     for (const auto& f : nlohmann::json::parse(m.Text(1))) {
-      out.push_back({m.Text(0), f.get<std::string>(), "missing from the dataset root when the store was migrated to "
-                                                      "schema 5; not kept in the store"});
+      out.push_back({m.Text(0), f.get<std::string>(),
+                     "missing from the dataset root when the store was migrated to "
+                     "schema 5; not kept in the store"});
     }
   }
   return out;
@@ -2139,15 +2260,22 @@ std::string AnnotationStore::ContentDump() const {
         if (col) out += " | ";
         out += s.ColumnName(col) + "=";
         switch (s.Type(col)) {
-          case internal::ValueType::kNull: out += "NULL"; break;
-          case internal::ValueType::kInteger: out += std::to_string(s.Int(col)); break;
-          case internal::ValueType::kReal: out += fmt::format("{:.17g}", s.Double(col)); break;
+          case internal::ValueType::kNull:
+            out += "NULL";
+            break;
+          case internal::ValueType::kInteger:
+            out += std::to_string(s.Int(col));
+            break;
+          case internal::ValueType::kReal:
+            out += fmt::format("{:.17g}", s.Double(col));
+            break;
           case internal::ValueType::kBlob: {
             const auto b = s.Blob(col);
             out += fmt::format("blob[{}:{:016x}]", b.size(), Fnv1a64(b.data(), b.size()));
             break;
           }
-          default: out += s.Text(col);
+          default:
+            out += s.Text(col);
         }
       }
       out += "\n";
@@ -2212,7 +2340,9 @@ void FillMeshVersionHashes(AnnotationStore& store) {
                                            : std::filesystem::path(root) / rel;
     if (!std::filesystem::is_regular_file(file)) continue;  // stays '' (unknown)
     a.Prepare("UPDATE object_mesh_versions SET content_hash = ? WHERE id = ?")
-        .Bind(1, HashBytes(ReadFileToString(file))).Bind(2, id).Run();
+        .Bind(1, HashBytes(ReadFileToString(file)))
+        .Bind(2, id)
+        .Run();
   }
 }
 
@@ -2227,9 +2357,9 @@ void PullSampleFiles(AnnotationStore& store) {
   for (const auto& [id, name] : samples) {
     const SampleAssets assets = store.GetAssets(name);
     std::set<std::string> files;
-    for (const std::string* rel : {&assets.image, &assets.person_mask, &assets.object_mask, &assets.object_mask_refine,
-                                   &assets.depth, &assets.human_mesh, &assets.object_mesh,
-                                   &assets.smplx_parameters_file}) {
+    for (const std::string* rel :
+         {&assets.image, &assets.person_mask, &assets.object_mask, &assets.object_mask_refine, &assets.depth,
+          &assets.human_mesh, &assets.object_mesh, &assets.smplx_parameters_file}) {
       if (!rel->empty() && !std::filesystem::path(*rel).is_absolute()) files.insert(*rel);
     }
     {
@@ -2280,16 +2410,24 @@ void RestoreObjectMeshVersion(AnnotationStore& store, const std::string& sample,
     std::optional<std::int64_t> annotator;
     std::string run;
     if (!no_author) std::tie(annotator, run) = a.AuthorIds(v.author);
-    a.Prepare("UPDATE object_mesh_versions SET source = ?, content_hash = ?, source_file = ?, annotator_id = ?, "
-              "run_id = ?, created_at = ? WHERE sample_id = ? AND version = 1")
-        .Bind(1, v.source.empty() ? std::string(kMeshSourceImport) : v.source).Bind(2, v.content_hash)
-        .BindTextOrNull(3, v.source_file).BindOptional(4, annotator).BindTextOrNull(5, run)
-        .Bind(6, v.created_at.empty() ? NowIso8601() : v.created_at).Bind(7, sid).Run();
+    a.Prepare(
+         "UPDATE object_mesh_versions SET source = ?, content_hash = ?, source_file = ?, annotator_id = ?, "
+         "run_id = ?, created_at = ? WHERE sample_id = ? AND version = 1")
+        .Bind(1, v.source.empty() ? std::string(kMeshSourceImport) : v.source)
+        .Bind(2, v.content_hash)
+        .BindTextOrNull(3, v.source_file)
+        .BindOptional(4, annotator)
+        .BindTextOrNull(5, run)
+        .Bind(6, v.created_at.empty() ? NowIso8601() : v.created_at)
+        .Bind(7, sid)
+        .Run();
     a.Audit(actor, "restore_object_mesh_version", sid, {{"version", 1}});
     return;
   }
-  HOI_CHECK(v.version == a.LatestMeshVersion(sid) + 1, "store {}: restored object mesh version {} of '{}' does not "
-            "follow version {}", a.path, v.version, sample, a.LatestMeshVersion(sid));
+  HOI_CHECK(v.version == a.LatestMeshVersion(sid) + 1,
+            "store {}: restored object mesh version {} of '{}' does not "
+            "follow version {}",
+            a.path, v.version, sample, a.LatestMeshVersion(sid));
   CheckObjText(obj_text, fmt::format("restored object mesh v{} of sample '{}'", v.version, sample));
   ObjectMeshVersion row = v;
   if (row.author.annotator.empty() && row.author.run_id.empty()) row.author.annotator = actor;
@@ -2323,17 +2461,25 @@ void RestorePose(AnnotationStore& store, const std::string& sample, const Object
   a.Audit(actor, "restore_pose", sid, details);
 }
 
-void RestoreDecision(AnnotationStore& store, const std::string& sample, const DecisionRow& row, const std::string& actor) {
+void RestoreDecision(AnnotationStore& store, const std::string& sample, const DecisionRow& row,
+                     const std::string& actor) {
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(row.annotator, actor);
   std::optional<std::int64_t> revoked_by;
   if (!row.revoked_by.empty()) revoked_by = a.AnnotatorIdInTxn(row.revoked_by, actor);
-  a.Prepare("INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at, revoked_at, revoked_by, "
-            "revoke_reason) VALUES (?,?,?,?,?,?,?,?)")
-      .Bind(1, sid).Bind(2, ToString(row.target)).Bind(3, ToString(row.decision)).Bind(4, aid)
-      .Bind(5, row.created_at.empty() ? NowIso8601() : row.created_at).BindTextOrNull(6, row.revoked_at)
-      .BindOptional(7, revoked_by).BindTextOrNull(8, row.revoke_reason).Run();
+  a.Prepare(
+       "INSERT INTO decisions(sample_id, target, decision, annotator_id, created_at, revoked_at, revoked_by, "
+       "revoke_reason) VALUES (?,?,?,?,?,?,?,?)")
+      .Bind(1, sid)
+      .Bind(2, ToString(row.target))
+      .Bind(3, ToString(row.decision))
+      .Bind(4, aid)
+      .Bind(5, row.created_at.empty() ? NowIso8601() : row.created_at)
+      .BindTextOrNull(6, row.revoked_at)
+      .BindOptional(7, revoked_by)
+      .BindTextOrNull(8, row.revoke_reason)
+      .Run();
   a.Audit(actor, "restore_decision", sid,
           {{"target", ToString(row.target)}, {"decision", ToString(row.decision)}, {"annotator", row.annotator}});
 }
@@ -2346,14 +2492,20 @@ std::optional<std::int64_t> RevokerId(StoreAccess& a, const std::string& revoked
 }
 }  // namespace
 
-void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t, const std::string& actor) {
+void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t,
+                     const std::string& actor) {
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
-  a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at, revoked_at, "
-            "revoked_by) VALUES (?,?,?,?,?,?)")
-      .Bind(1, sid).Bind(2, t.template_path).Bind(3, aid).Bind(4, t.created_at.empty() ? NowIso8601() : t.created_at)
-      .BindTextOrNull(5, t.revoked_at).BindOptional(6, RevokerId(a, t.revoked_at, t.revoked_by, actor))
+  a.Prepare(
+       "INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at, revoked_at, "
+       "revoked_by) VALUES (?,?,?,?,?,?)")
+      .Bind(1, sid)
+      .Bind(2, t.template_path)
+      .Bind(3, aid)
+      .Bind(4, t.created_at.empty() ? NowIso8601() : t.created_at)
+      .BindTextOrNull(5, t.revoked_at)
+      .BindOptional(6, RevokerId(a, t.revoked_at, t.revoked_by, actor))
       .Run();
   a.Audit(actor, "restore_template", sid, {{"template_path", t.template_path}});
 }
@@ -2364,26 +2516,41 @@ void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVe
   HOI_CHECK(!m.png.empty(), "store {}: restored {} mask v{} of '{}' has no bytes", a.path, m.kind, m.version, sample);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(m.annotator, actor);
-  a.Prepare("INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at, offset_x, "
-            "offset_y, revoked_at, revoked_by) VALUES (?,?,?,?,NULL,?,?,?,?,?,?)")
-      .Bind(1, sid).Bind(2, m.kind).Bind(3, m.version).Bind(4, m.png).Bind(5, aid)
-      .Bind(6, m.created_at.empty() ? NowIso8601() : m.created_at).Bind(7, static_cast<std::int64_t>(m.offset_x))
-      .Bind(8, static_cast<std::int64_t>(m.offset_y)).BindTextOrNull(9, m.revoked_at)
-      .BindOptional(10, RevokerId(a, m.revoked_at, m.revoked_by, actor)).Run();
+  a.Prepare(
+       "INSERT INTO mask_versions(sample_id, kind, version, png, path, annotator_id, created_at, offset_x, "
+       "offset_y, revoked_at, revoked_by) VALUES (?,?,?,?,NULL,?,?,?,?,?,?)")
+      .Bind(1, sid)
+      .Bind(2, m.kind)
+      .Bind(3, m.version)
+      .Bind(4, m.png)
+      .Bind(5, aid)
+      .Bind(6, m.created_at.empty() ? NowIso8601() : m.created_at)
+      .Bind(7, static_cast<std::int64_t>(m.offset_x))
+      .Bind(8, static_cast<std::int64_t>(m.offset_y))
+      .BindTextOrNull(9, m.revoked_at)
+      .BindOptional(10, RevokerId(a, m.revoked_at, m.revoked_by, actor))
+      .Run();
   a.Audit(actor, "restore_mask_version", sid, {{"kind", m.kind}, {"version", m.version}});
 }
 
-void RestoreContact(AnnotationStore& store, const std::string& sample, const ContactParts& c, const std::string& actor) {
+void RestoreContact(AnnotationStore& store, const std::string& sample, const ContactParts& c,
+                    const std::string& actor) {
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   for (int id : c.part_ids) {
     HOI_CHECK(id >= 0 && id < 34, "store {}: contact part id {} of sample '{}' is outside [0, 34)", a.path, id, sample);
   }
   auto [annotator, run] = a.AuthorIds(c.author);
-  a.Prepare("INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
-            "VALUES (?,?,?,?,?,?)")
-      .Bind(1, sid).Bind(2, nlohmann::json(c.part_ids).dump()).Bind(3, c.part_map_version).BindOptional(4, annotator)
-      .BindTextOrNull(5, run).Bind(6, c.created_at.empty() ? NowIso8601() : c.created_at).Run();
+  a.Prepare(
+       "INSERT INTO contact_parts(sample_id, parts_json, part_map_version, annotator_id, run_id, created_at) "
+       "VALUES (?,?,?,?,?,?)")
+      .Bind(1, sid)
+      .Bind(2, nlohmann::json(c.part_ids).dump())
+      .Bind(3, c.part_map_version)
+      .BindOptional(4, annotator)
+      .BindTextOrNull(5, run)
+      .Bind(6, c.created_at.empty() ? NowIso8601() : c.created_at)
+      .Run();
   a.Audit(actor, "restore_contact_parts", sid, {{"parts", c.part_ids}});
 }
 
@@ -2391,10 +2558,15 @@ void RestoreTriplet(AnnotationStore& store, const std::string& sample, const Hoi
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
-  a.Prepare("INSERT INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?) "
-            "ON CONFLICT DO NOTHING")
-      .Bind(1, sid).Bind(2, t.verb).Bind(3, t.object).Bind(4, aid)
-      .Bind(5, t.created_at.empty() ? NowIso8601() : t.created_at).Run();
+  a.Prepare(
+       "INSERT INTO hoi_triplets(sample_id, verb, object, annotator_id, created_at) VALUES (?,?,?,?,?) "
+       "ON CONFLICT DO NOTHING")
+      .Bind(1, sid)
+      .Bind(2, t.verb)
+      .Bind(3, t.object)
+      .Bind(4, aid)
+      .Bind(5, t.created_at.empty() ? NowIso8601() : t.created_at)
+      .Run();
   a.Audit(actor, "restore_triplet", sid, {{"verb", t.verb}, {"object", t.object}});
 }
 
@@ -2404,8 +2576,14 @@ bool RestoreRun(AnnotationStore& store, const Run& run, const std::string& actor
   s.Bind(1, run.id);
   if (s.Step()) return false;
   a.Prepare("INSERT INTO runs(id, tool, config_json, version, started_at, finished_at, status) VALUES (?,?,?,?,?,?,?)")
-      .Bind(1, run.id).Bind(2, run.tool).Bind(3, run.config.dump()).Bind(4, run.version).Bind(5, run.started_at)
-      .BindTextOrNull(6, run.finished_at).Bind(7, run.status).Run();
+      .Bind(1, run.id)
+      .Bind(2, run.tool)
+      .Bind(3, run.config.dump())
+      .Bind(4, run.version)
+      .Bind(5, run.started_at)
+      .BindTextOrNull(6, run.finished_at)
+      .Bind(7, run.status)
+      .Run();
   a.Audit(actor, "restore_run", std::nullopt, {{"run_id", run.id}, {"tool", run.tool}});
   return true;
 }
@@ -2415,7 +2593,12 @@ void RestoreMetric(AnnotationStore& store, const MetricValue& m) {
   HOI_CHECK(std::isfinite(m.value), "store {}: restored metric '{}' is not finite", a.path, m.metric);
   const std::int64_t sid = a.SampleId(m.sample);
   a.Prepare(internal::kUpsertMetric)
-      .Bind(1, m.run_id).Bind(2, sid).Bind(3, m.method).Bind(4, m.metric).Bind(5, m.value).Run();
+      .Bind(1, m.run_id)
+      .Bind(2, sid)
+      .Bind(3, m.method)
+      .Bind(4, m.metric)
+      .Bind(5, m.value)
+      .Run();
 }
 
 std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::string& sample) {
@@ -2428,8 +2611,8 @@ std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::s
   s.Bind(1, a.SampleId(sample));
   std::vector<DecisionRow> out;
   while (s.Step()) {
-    out.push_back(DecisionRow{ParseDecisionTarget(s.Text(0)), ParseDecision(s.Text(1)), s.Text(2), s.Text(3),
-                              s.Text(4), s.Text(5), s.Text(6)});
+    out.push_back(DecisionRow{ParseDecisionTarget(s.Text(0)), ParseDecision(s.Text(1)), s.Text(2), s.Text(3), s.Text(4),
+                              s.Text(5), s.Text(6)});
   }
   return out;
 }
@@ -2467,19 +2650,25 @@ void RestoreCannotAnnotate(AnnotationStore& store, const std::string& sample, co
   HOI_CHECK(!f.reason.empty(), "store {}: restored 'cannot annotate' flag of '{}' has no reason", a.path, sample);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(f.annotator.empty() ? actor : f.annotator, actor);
-  a.Prepare("INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at, revoked_at, revoked_by) "
-            "VALUES (?,?,?,?,?,?)")
-      .Bind(1, sid).Bind(2, f.reason).Bind(3, aid).Bind(4, f.created_at.empty() ? NowIso8601() : f.created_at)
-      .BindTextOrNull(5, f.revoked_at).BindOptional(6, RevokerId(a, f.revoked_at, f.revoked_by, actor)).Run();
+  a.Prepare(
+       "INSERT INTO cannot_annotate(sample_id, reason, annotator_id, created_at, revoked_at, revoked_by) "
+       "VALUES (?,?,?,?,?,?)")
+      .Bind(1, sid)
+      .Bind(2, f.reason)
+      .Bind(3, aid)
+      .Bind(4, f.created_at.empty() ? NowIso8601() : f.created_at)
+      .BindTextOrNull(5, f.revoked_at)
+      .BindOptional(6, RevokerId(a, f.revoked_at, f.revoked_by, actor))
+      .Run();
   a.Audit(actor, "restore_cannot_annotate", sid, {{"reason", f.reason}});
 }
 
 std::vector<ObjectPose> AllPoses(const AnnotationStore& store, const std::string& sample) {
   StoreAccess a(store);
-  Stmt s = a.Prepare(fmt::format(
-      "SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id WHERE p.sample_id = ? "
-      "ORDER BY p.id",
-      kPoseColumns));
+  Stmt s = a.Prepare(
+      fmt::format("SELECT {} FROM object_poses p LEFT JOIN annotators a ON a.id = p.annotator_id WHERE p.sample_id = ? "
+                  "ORDER BY p.id",
+                  kPoseColumns));
   s.Bind(1, a.SampleId(sample));
   std::vector<ObjectPose> out;
   while (s.Step()) out.push_back(PoseFromRow(s));

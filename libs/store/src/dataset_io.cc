@@ -40,9 +40,16 @@ constexpr const char* kAnnotatedNames[] = {"object_mesh.obj", "obj_annot1.obj"};
 constexpr const char* kCoarseName = "obj_pcd_h_align.obj";
 constexpr const char* kCanonicalName = "object_canonical.obj";
 // Files whose presence makes a folder a sample folder.
-constexpr const char* kMarkerNames[] = {"image.jpg",       "image.jpeg",      "image.png",          "object_mesh.obj",
-                                        "obj_annot1.obj",  "obj_pcd_h_align.obj", "smplx_parameters.json",
-                                        "h_mesh.obj",      "object_mask.png", "person_mask.png"};
+constexpr const char* kMarkerNames[] = {"image.jpg",
+                                        "image.jpeg",
+                                        "image.png",
+                                        "object_mesh.obj",
+                                        "obj_annot1.obj",
+                                        "obj_pcd_h_align.obj",
+                                        "smplx_parameters.json",
+                                        "h_mesh.obj",
+                                        "object_mask.png",
+                                        "person_mask.png"};
 
 // A problem with one file of one sample.
 struct SampleProblem {
@@ -121,8 +128,8 @@ struct InputGuard {
     if (fs::is_regular_file(real, ec)) {
       const std::uintmax_t size = fs::file_size(real, ec);
       if (!ec && size > max_file_bytes) {
-        Problem(path, fmt::format("file of {:.1f} MB is over the limit of {:g} MB (--max-file-mb); refused",
-                                  size / 1e6, max_file_bytes / 1e6));
+        Problem(path, fmt::format("file of {:.1f} MB is over the limit of {:g} MB (--max-file-mb); refused", size / 1e6,
+                                  max_file_bytes / 1e6));
       }
     }
   }
@@ -133,18 +140,18 @@ struct InputGuard {
                  const std::string& field) const {
     if (rel.empty()) Problem(manifest_file, fmt::format("{} is empty", field));
     if (!IsCleanName(rel)) {
-      Problem(manifest_file, fmt::format("{} '{}' is not valid UTF-8 or holds control characters; refused", field,
-                                         EscapeBytes(rel)));
+      Problem(manifest_file,
+              fmt::format("{} '{}' is not valid UTF-8 or holds control characters; refused", field, EscapeBytes(rel)));
     }
     const fs::path p(rel);
     if (p.is_absolute()) {
-      Problem(manifest_file, fmt::format("{} '{}' is an absolute path; paths must stay inside the sample folder", field,
-                                         rel));
+      Problem(manifest_file,
+              fmt::format("{} '{}' is an absolute path; paths must stay inside the sample folder", field, rel));
     }
     for (const auto& part : p) {
       if (part == "..") {
-        Problem(manifest_file, fmt::format("{} '{}' has a '..' component; paths must stay inside the sample folder",
-                                           field, rel));
+        Problem(manifest_file,
+                fmt::format("{} '{}' has a '..' component; paths must stay inside the sample folder", field, rel));
       }
     }
     const fs::path file = dir / p;
@@ -206,9 +213,9 @@ std::vector<double> FlatNumbers(const json& j, const fs::path& file, const std::
 
 void CheckSmplxParams(const json& j, const fs::path& file) {
   if (!j.is_object()) Problem(file, "expected a JSON object of SMPL-X parameters");
-  const std::map<std::string, std::size_t> sizes = {{"root_pose", 3},  {"body_pose", 63}, {"jaw_pose", 3},
-                                                    {"cam_trans", 3},  {"focal", 2},      {"princpt", 2},
-                                                    {"leye_pose", 3},  {"reye_pose", 3}};
+  const std::map<std::string, std::size_t> sizes = {{"root_pose", 3}, {"body_pose", 63}, {"jaw_pose", 3},
+                                                    {"cam_trans", 3}, {"focal", 2},      {"princpt", 2},
+                                                    {"leye_pose", 3}, {"reye_pose", 3}};
   for (const char* key : {"root_pose", "body_pose"}) {
     if (!j.contains(key)) Problem(file, fmt::format("missing key '{}'", key));
   }
@@ -278,9 +285,9 @@ json AuthorToJson(const Author& a) { return internal::AuthorJson(a); }
 struct PreparedSample {
   SampleFolder folder;
   SampleAssets assets;
-  std::vector<ObjectPose> poses;                 // from the meshes (no manifest)
-  const json* manifest = nullptr;                // the sample's manifest entry
-  std::vector<MaskVersion> masks;                // from the manifest
+  std::vector<ObjectPose> poses;                           // from the meshes (no manifest)
+  const json* manifest = nullptr;                          // the sample's manifest entry
+  std::vector<MaskVersion> masks;                          // from the manifest
   std::vector<std::pair<std::string, std::string>> files;  // kept in the store: (path under root, bytes)
 };
 
@@ -291,8 +298,8 @@ std::string FirstExisting(const fs::path& dir, std::initializer_list<const char*
   return {};
 }
 
-PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const json* manifest,
-                       const std::string& actor, double depth_metres_per_unit, const InputGuard& guard) {
+PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const json* manifest, const std::string& actor,
+                       double depth_metres_per_unit, const InputGuard& guard) {
   PreparedSample out;
   out.folder = folder;
   out.manifest = manifest;
@@ -317,7 +324,8 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   }
   if (image_name.empty()) Problem(dir / "image.jpg", "missing file (required: image.jpg or image.png)");
   guard.Check(dir / image_name);
-  const cv::Mat image = OnFile(dir / image_name, [&] { return image::ReadRgb(dir / image_name, guard.max_image_pixels); });
+  const cv::Mat image =
+      OnFile(dir / image_name, [&] { return image::ReadRgb(dir / image_name, guard.max_image_pixels); });
   a.image = rel(dir / image_name);
   a.image_width = image.cols;
   a.image_height = image.rows;
@@ -470,8 +478,8 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.is_regular_file()) keep.insert(e.path());
   }
-  for (const std::string* r : {&a.image, &a.person_mask, &a.object_mask, &a.object_mask_refine, &a.depth,
-                               &a.human_mesh, &a.object_mesh, &a.smplx_parameters_file}) {
+  for (const std::string* r : {&a.image, &a.person_mask, &a.object_mask, &a.object_mask_refine, &a.depth, &a.human_mesh,
+                               &a.object_mesh, &a.smplx_parameters_file}) {
     if (!r->empty()) keep.insert(root / *r);
   }
   for (const fs::path& f : keep) {
@@ -542,28 +550,32 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
   }
   if (m.contains("decisions")) {
     for (const auto& d : m["decisions"]) {
-      internal::DecisionRow row{ParseDecisionTarget(d.value("target", "")), ParseDecision(d.value("decision", "")),
-                                d.value("annotator", actor), d.value("created_at", ""), d.value("revoked_at", ""),
-                                d.value("revoked_by", ""), d.value("revoke_reason", "")};
+      internal::DecisionRow row{ParseDecisionTarget(d.value("target", "")),
+                                ParseDecision(d.value("decision", "")),
+                                d.value("annotator", actor),
+                                d.value("created_at", ""),
+                                d.value("revoked_at", ""),
+                                d.value("revoked_by", ""),
+                                d.value("revoke_reason", "")};
       internal::RestoreDecision(store, name, row, actor);
     }
   }
   if (m.contains("templates")) {
     for (const auto& t : m["templates"]) {
-      internal::RestoreTemplate(store, name,
-                                TemplateAssignment{0, t.value("template_path", ""), t.value("annotator", actor),
-                                                   t.value("created_at", ""), t.value("revoked_at", ""),
-                                                   t.value("revoked_by", "")},
-                                actor);
+      internal::RestoreTemplate(
+          store, name,
+          TemplateAssignment{0, t.value("template_path", ""), t.value("annotator", actor), t.value("created_at", ""),
+                             t.value("revoked_at", ""), t.value("revoked_by", "")},
+          actor);
     }
   }
   if (m.contains("cannot_annotate")) {
     for (const auto& f : m["cannot_annotate"]) {
-      internal::RestoreCannotAnnotate(store, name,
-                                      CannotAnnotateFlag{0, f.value("reason", ""), f.value("annotator", actor),
-                                                         f.value("created_at", ""), f.value("revoked_at", ""),
-                                                         f.value("revoked_by", "")},
-                                      actor);
+      internal::RestoreCannotAnnotate(
+          store, name,
+          CannotAnnotateFlag{0, f.value("reason", ""), f.value("annotator", actor), f.value("created_at", ""),
+                             f.value("revoked_at", ""), f.value("revoked_by", "")},
+          actor);
     }
   }
   for (const auto& mask : p.masks) internal::RestoreMask(store, name, mask, actor);
@@ -748,29 +760,30 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
     enum class Outcome { kImported, kSkipped, kConflict } outcome = Outcome::kImported;
     std::string existing_hash;
     try {
-    store.WriteTransaction([&] {
-      // Re-check under the write lock: another process may have imported it meanwhile.
-      if (store.FindSample(name)) {
-        existing_hash = store.GetAssets(name).content_hash;
-        outcome = existing_hash == prepared.assets.content_hash ? Outcome::kSkipped : Outcome::kConflict;
-        return;
-      }
-      store.AddSample(folder.category, folder.sample_id, prepared.assets, options.actor);
-      for (const auto& [rel, bytes] : prepared.files) store.AddSampleFile(name, rel, bytes);
-      for (const auto& pose : prepared.poses) store.AddPose(name, pose.stage, pose.object_from_canonical, pose.author);
-      store.SetImportStatSignatures({{name, signature}});
-      if (prepared.manifest) WriteManifestRecords(store, name, prepared, options.actor);
-      if (manifest.contains("runs")) {
-        for (const auto& r : manifest["runs"]) {
-          if (!r.contains("metrics")) continue;
-          for (const auto& mv : r["metrics"]) {
-            if (mv.value("sample", "") != name) continue;
-            internal::RestoreMetric(store, MetricValue{r.value("id", ""), name, mv.value("method", ""),
-                                                       mv.value("metric", ""), mv.value("value", 0.0)});
+      store.WriteTransaction([&] {
+        // Re-check under the write lock: another process may have imported it meanwhile.
+        if (store.FindSample(name)) {
+          existing_hash = store.GetAssets(name).content_hash;
+          outcome = existing_hash == prepared.assets.content_hash ? Outcome::kSkipped : Outcome::kConflict;
+          return;
+        }
+        store.AddSample(folder.category, folder.sample_id, prepared.assets, options.actor);
+        for (const auto& [rel, bytes] : prepared.files) store.AddSampleFile(name, rel, bytes);
+        for (const auto& pose : prepared.poses)
+          store.AddPose(name, pose.stage, pose.object_from_canonical, pose.author);
+        store.SetImportStatSignatures({{name, signature}});
+        if (prepared.manifest) WriteManifestRecords(store, name, prepared, options.actor);
+        if (manifest.contains("runs")) {
+          for (const auto& r : manifest["runs"]) {
+            if (!r.contains("metrics")) continue;
+            for (const auto& mv : r["metrics"]) {
+              if (mv.value("sample", "") != name) continue;
+              internal::RestoreMetric(store, MetricValue{r.value("id", ""), name, mv.value("method", ""),
+                                                         mv.value("metric", ""), mv.value("value", 0.0)});
+            }
           }
         }
-      }
-    });
+      });
     } catch (const internal::DatabaseError&) {
       throw;
     } catch (const std::exception& e) {
@@ -867,9 +880,10 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
   if (!store.dataset_root().empty()) {
     const fs::path root = fs::weakly_canonical(store.dataset_root(), ec);
     if (!ec && (IsUnder(real_out, root) || IsUnder(root, real_out))) {
-      HOI_THROW("export: {} lies inside (or contains) the dataset folder {} that store {} reads its files from; "
-                "exporting there would overwrite them; choose a folder outside it",
-                out_dir.string(), root.string(), store.path().string());
+      HOI_THROW(
+          "export: {} lies inside (or contains) the dataset folder {} that store {} reads its files from; "
+          "exporting there would overwrite them; choose a folder outside it",
+          out_dir.string(), root.string(), store.path().string());
     }
   }
   std::set<std::string> previous;  // files of a previous export that --force replaces
@@ -904,7 +918,8 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
       }
     }
     if (exists) {
-      const fs::path old = out_dir.parent_path() / fmt::format(".{}.export-old.{}", out_dir.filename().string(), ::getpid());
+      const fs::path old =
+          out_dir.parent_path() / fmt::format(".{}.export-old.{}", out_dir.filename().string(), ::getpid());
       fs::rename(out_dir, old);
       try {
         fs::rename(tmp, out_dir);
@@ -940,8 +955,13 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     for (const auto& m : store.Metrics(r.id)) {
       metrics.push_back({{"sample", m.sample}, {"method", m.method}, {"metric", m.metric}, {"value", m.value}});
     }
-    runs.push_back({{"id", r.id}, {"tool", r.tool}, {"config", r.config}, {"version", r.version},
-                    {"started_at", r.started_at}, {"finished_at", r.finished_at}, {"status", r.status},
+    runs.push_back({{"id", r.id},
+                    {"tool", r.tool},
+                    {"config", r.config},
+                    {"version", r.version},
+                    {"started_at", r.started_at},
+                    {"finished_at", r.finished_at},
+                    {"status", r.status},
                     {"metrics", metrics}});
   }
   manifest["runs"] = runs;
@@ -980,8 +1000,8 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
       WriteJsonFile(dir / "calibration.json", json{{"K", k}}, -1);
       json rot = json::array();
       for (int r = 0; r < 3; ++r) {
-        rot.push_back({cam.cam_from_world_rotation(r, 0), cam.cam_from_world_rotation(r, 1),
-                       cam.cam_from_world_rotation(r, 2)});
+        rot.push_back(
+            {cam.cam_from_world_rotation(r, 0), cam.cam_from_world_rotation(r, 1), cam.cam_from_world_rotation(r, 2)});
       }
       const auto& t = cam.cam_from_world_translation;
       WriteJsonFile(dir / "extrinsic.json", json{{"rotation", rot}, {"translation", {t.x(), t.y(), t.z()}}}, -1);
@@ -1008,8 +1028,11 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     }
     if (annotated) mesh::WriteMesh(dir / "object_mesh.obj", canonical.Transformed(annotated->object_from_canonical));
 
-    json entry{{"name", s.name}, {"category", s.category}, {"sample_id", s.sample_id},
-               {"folder", s.category + "/" + s.sample_id}, {"canonical_mesh", kCanonicalName}};
+    json entry{{"name", s.name},
+               {"category", s.category},
+               {"sample_id", s.sample_id},
+               {"folder", s.category + "/" + s.sample_id},
+               {"canonical_mesh", kCanonicalName}};
     json poses = json::object();
     int order = 0;
     for (const auto& p : internal::AllPoses(store, s.name)) poses[p.stage].push_back(PoseToJson(p, order++));
@@ -1017,7 +1040,9 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     entry["mesh_versions"] = internal::ExportMeshVersions(store, s.name, dir);
     json decisions = json::array();
     for (const auto& d : internal::AllDecisions(store, s.name)) {
-      json dj{{"target", ToString(d.target)}, {"decision", ToString(d.decision)}, {"annotator", d.annotator},
+      json dj{{"target", ToString(d.target)},
+              {"decision", ToString(d.decision)},
+              {"annotator", d.annotator},
               {"created_at", d.created_at}};
       if (!d.revoked_at.empty()) {
         dj["revoked_at"] = d.revoked_at;
@@ -1059,7 +1084,10 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
         if (bytes.empty()) bytes = ReadFileToBytes(store.Resolve(m.path));
         const std::string file = fmt::format("masks/{}_mask_v{}.png", kind, m.version);
         WriteBytes(dir / file, bytes);
-        json mj{{"kind", kind}, {"version", m.version}, {"file", file}, {"annotator", m.annotator},
+        json mj{{"kind", kind},
+                {"version", m.version},
+                {"file", file},
+                {"annotator", m.annotator},
                 {"created_at", m.created_at}};
         if (m.offset_x != 0 || m.offset_y != 0) {
           mj["offset_x"] = m.offset_x;
@@ -1082,8 +1110,10 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     if (refine_version > 0) entry["object_mask_refine_from_version"] = refine_version;
     json contacts = json::array();
     for (const auto& c : store.ContactHistory(s.name)) {
-      contacts.push_back({{"parts", c.part_ids}, {"part_map_version", c.part_map_version},
-                          {"author", AuthorToJson(c.author)}, {"created_at", c.created_at}});
+      contacts.push_back({{"parts", c.part_ids},
+                          {"part_map_version", c.part_map_version},
+                          {"author", AuthorToJson(c.author)},
+                          {"created_at", c.created_at}});
     }
     entry["contacts"] = contacts;
     json stage_predictions = json::array();
@@ -1091,7 +1121,8 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     if (!stage_predictions.empty()) entry["stage_predictions"] = stage_predictions;
     json triplets = json::array();
     for (const auto& t : store.Triplets(s.name)) {
-      triplets.push_back({{"verb", t.verb}, {"object", t.object}, {"annotator", t.annotator}, {"created_at", t.created_at}});
+      triplets.push_back(
+          {{"verb", t.verb}, {"object", t.object}, {"annotator", t.annotator}, {"created_at", t.created_at}});
     }
     entry["triplets"] = triplets;
     entries.push_back(entry);
@@ -1181,8 +1212,11 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
   j["poses"] = poses;
   json versions = json::array();
   for (const auto& v : store.ObjectMeshVersions(name)) {
-    versions.push_back({{"version", v.version}, {"source", v.source}, {"author", AuthorToJson(v.author)},
-                        {"created_at", v.created_at}, {"content_hash", v.content_hash},
+    versions.push_back({{"version", v.version},
+                        {"source", v.source},
+                        {"author", AuthorToJson(v.author)},
+                        {"created_at", v.created_at},
+                        {"content_hash", v.content_hash},
                         {"stored", v.path.empty() ? "in the store" : v.path}});
   }
   j["mesh_versions"] = versions;
@@ -1193,31 +1227,40 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
       h.push_back({{"decision", ToString(d.decision)}, {"annotator", d.annotator}, {"created_at", d.created_at}});
     }
     const auto latest = store.LatestDecision(name, target);
-    decisions[ToString(target)] = {{"latest", latest ? json(ToString(latest->decision)) : json(nullptr)}, {"history", h}};
+    decisions[ToString(target)] = {{"latest", latest ? json(ToString(latest->decision)) : json(nullptr)},
+                                   {"history", h}};
   }
   j["decisions"] = decisions;
   const auto tmpl = store.LatestTemplate(name);
-  j["template"] = tmpl ? json{{"template_path", tmpl->template_path}, {"annotator", tmpl->annotator},
+  j["template"] = tmpl ? json{{"template_path", tmpl->template_path},
+                              {"annotator", tmpl->annotator},
                               {"created_at", tmpl->created_at}}
                        : json(nullptr);
   json masks = json::array();
   for (const char* kind : {"object", "person"}) {
     for (const auto& m : store.MaskHistory(name, kind)) {
-      json mj{{"kind", kind}, {"version", m.version}, {"annotator", m.annotator}, {"created_at", m.created_at},
+      json mj{{"kind", kind},
+              {"version", m.version},
+              {"annotator", m.annotator},
+              {"created_at", m.created_at},
               {"offset", {m.offset_x, m.offset_y}}};
-      if (!m.path.empty()) mj["path"] = m.path;
-      else mj["bytes"] = m.png.size();
+      if (!m.path.empty())
+        mj["path"] = m.path;
+      else
+        mj["bytes"] = m.png.size();
       masks.push_back(mj);
     }
   }
   j["masks"] = masks;
   const auto flag = store.CannotAnnotate(name);
-  j["cannot_annotate"] = flag ? json{{"reason", flag->reason}, {"annotator", flag->annotator},
-                                     {"created_at", flag->created_at}}
-                              : json(nullptr);
+  j["cannot_annotate"] =
+      flag ? json{{"reason", flag->reason}, {"annotator", flag->annotator}, {"created_at", flag->created_at}}
+           : json(nullptr);
   const auto contacts = store.LatestContactParts(name);
-  j["contacts"] = contacts ? json{{"parts", contacts->part_ids}, {"part_map_version", contacts->part_map_version},
-                                  {"author", AuthorToJson(contacts->author)}, {"created_at", contacts->created_at}}
+  j["contacts"] = contacts ? json{{"parts", contacts->part_ids},
+                                  {"part_map_version", contacts->part_map_version},
+                                  {"author", AuthorToJson(contacts->author)},
+                                  {"created_at", contacts->created_at}}
                            : json(nullptr);
   json triplets = json::array();
   for (const auto& t : store.Triplets(name)) {
@@ -1241,8 +1284,8 @@ nlohmann::json SampleToJson(const AnnotationStore& store, const std::string& nam
   for (const auto& r : store.Runs()) {
     for (const auto& m : store.Metrics(r.id)) {
       if (m.sample != name) continue;
-      metrics.push_back({{"run_id", m.run_id}, {"tool", r.tool}, {"method", m.method}, {"metric", m.metric},
-                         {"value", m.value}});
+      metrics.push_back(
+          {{"run_id", m.run_id}, {"tool", r.tool}, {"method", m.method}, {"metric", m.metric}, {"value", m.value}});
     }
   }
   j["metrics"] = metrics;

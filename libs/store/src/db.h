@@ -12,10 +12,10 @@
 #include <memory>
 #include <optional>
 #include <set>
-#include <utility>
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "hoi/core/error.h"
@@ -59,8 +59,8 @@ class Cursor {
 struct ConnectOptions {
   bool create = false;
   bool readonly = false;
-  int busy_timeout_ms = 5000;       // how long a write waits for another writer's lock
-  int statement_timeout_ms = 0;     // PostgreSQL: a statement running longer fails; 0: no limit
+  int busy_timeout_ms = 5000;    // how long a write waits for another writer's lock
+  int statement_timeout_ms = 0;  // PostgreSQL: a statement running longer fails; 0: no limit
   // PostgreSQL: the longest wait for the server's answer to one statement (a server silent
   // longer is stalled or unreachable: the operation fails and the connection is closed); -1: the
   // statement timeout + 2 s, or 5 min without a statement timeout; 0: no limit.
@@ -153,9 +153,9 @@ std::string RedactUrl(const std::string& url);
 // parameters busy_timeout_ms, statement_timeout_ms and reply_timeout_ms override the options'
 // (libpq never sees them); its connect_timeout (seconds) and keepalive parameters override the
 // defaults (connect_timeout from the options; keepalives after 30 s idle, every 10 s, 3 lost;
-// tcp_user_timeout 30 s). schemas/README.md, "Timeouts of a PostgreSQL store", has the table. A PostgreSQL connection whose session was lost or closed (a reply
-// timeout) connects anew at its next statement outside a transaction; within one, every
-// statement fails until Rollback().
+// tcp_user_timeout 30 s). schemas/README.md, "Timeouts of a PostgreSQL store", has the table. A PostgreSQL connection
+// whose session was lost or closed (a reply timeout) connects anew at its next statement outside a transaction; within
+// one, every statement fails until Rollback().
 std::unique_ptr<Connection> OpenSqlite(const std::filesystem::path& path, const ConnectOptions& options);
 std::unique_ptr<Connection> OpenPostgres(const std::string& url, const ConnectOptions& options);
 
@@ -172,16 +172,31 @@ class Stmt {
   Stmt(const Stmt&) = delete;
   Stmt& operator=(const Stmt&) = delete;
 
-  Stmt& Bind(int index, std::int64_t value) { cursor_->BindInt(index, value); return *this; }
+  Stmt& Bind(int index, std::int64_t value) {
+    cursor_->BindInt(index, value);
+    return *this;
+  }
   Stmt& Bind(int index, int value) { return Bind(index, static_cast<std::int64_t>(value)); }
-  Stmt& Bind(int index, double value) { cursor_->BindDouble(index, value); return *this; }
-  Stmt& Bind(int index, const std::string& value) { cursor_->BindText(index, value); return *this; }
-  Stmt& Bind(int index, const char* value) { cursor_->BindText(index, value); return *this; }
+  Stmt& Bind(int index, double value) {
+    cursor_->BindDouble(index, value);
+    return *this;
+  }
+  Stmt& Bind(int index, const std::string& value) {
+    cursor_->BindText(index, value);
+    return *this;
+  }
+  Stmt& Bind(int index, const char* value) {
+    cursor_->BindText(index, value);
+    return *this;
+  }
   Stmt& Bind(int index, const std::vector<std::uint8_t>& blob) {
     cursor_->BindBlob(index, blob.data(), blob.size());
     return *this;
   }
-  Stmt& BindNull(int index) { cursor_->BindNull(index); return *this; }
+  Stmt& BindNull(int index) {
+    cursor_->BindNull(index);
+    return *this;
+  }
   Stmt& BindOptional(int index, const std::optional<std::int64_t>& value) {
     return value ? Bind(index, *value) : BindNull(index);
   }
@@ -191,7 +206,10 @@ class Stmt {
   }
 
   bool Step() { return cursor_->Step(); }  // true when a row is available
-  void Run() { while (Step()) {} }         // to completion (statements without results)
+  void Run() {
+    while (Step()) {
+    }
+  }  // to completion (statements without results)
   void Reset() { cursor_->Reset(); }
   std::int64_t Changes() const { return cursor_->Changes(); }
 

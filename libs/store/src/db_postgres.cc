@@ -1,10 +1,8 @@
 // The PostgreSQL backend of the store's connection (db.h), on libpq: everything
 // PostgreSQL-specific the store needs, in one place.
 
-#include <libpq-fe.h>
-
 #include <fmt/format.h>
-
+#include <libpq-fe.h>
 #include <poll.h>
 
 #include <algorithm>
@@ -73,9 +71,9 @@ std::string NumberPlaceholders(const std::string& sql, int* count) {
 // The connection's settings: the store's options, overridden by the URL's own parameters
 // (schemas/README.md, "Timeouts").
 struct PgSettings {
-  int busy_ms = 5000;       // lock_timeout: the longest wait for another writer's lock
-  int statement_ms = 0;     // statement_timeout: the server cancels a longer statement; 0: none
-  int reply_ms = 0;         // the longest wait for the server's answer; 0: none
+  int busy_ms = 5000;          // lock_timeout: the longest wait for another writer's lock
+  int statement_ms = 0;        // statement_timeout: the server cancels a longer statement; 0: none
+  int reply_ms = 0;            // the longest wait for the server's answer; 0: none
   int connect_timeout_s = 10;  // libpq's connect_timeout (the URL's wins)
 };
 
@@ -112,10 +110,20 @@ class PgCursor final : public Cursor {
   ValueType Type(int col) const override {
     if (PQgetisnull(res_, row_, col)) return ValueType::kNull;
     switch (PQftype(res_, col)) {
-      case kBoolOid: case kInt2Oid: case kInt4Oid: case kInt8Oid: case kOidOid: return ValueType::kInteger;
-      case kFloat4Oid: case kFloat8Oid: case kNumericOid: return ValueType::kReal;
-      case kByteaOid: return ValueType::kBlob;
-      default: return ValueType::kText;
+      case kBoolOid:
+      case kInt2Oid:
+      case kInt4Oid:
+      case kInt8Oid:
+      case kOidOid:
+        return ValueType::kInteger;
+      case kFloat4Oid:
+      case kFloat8Oid:
+      case kNumericOid:
+        return ValueType::kReal;
+      case kByteaOid:
+        return ValueType::kBlob;
+      default:
+        return ValueType::kText;
     }
   }
   std::int64_t Int(int col) const override {
@@ -181,8 +189,10 @@ class PgConnection final : public Connection {
   PGconn* Session(const std::string& what) {
     if (conn_ && PQstatus(conn_) == CONNECTION_OK) return conn_;
     if (in_transaction_) {
-      throw DatabaseError(fmt::format("store {}: the connection to the server was lost during this transaction "
-                                      "({}); nothing of the transaction is in the store", name(), Shorten(what)));
+      throw DatabaseError(
+          fmt::format("store {}: the connection to the server was lost during this transaction "
+                      "({}); nothing of the transaction is in the store",
+                      name(), Shorten(what)));
     }
     if (conn_) PQfinish(std::exchange(conn_, nullptr));
     Connect();
@@ -291,10 +301,10 @@ class PgConnection final : public Connection {
     return static_cast<int>(v.Int(0));
   }
   void SetSchemaVersion(int version) override {
-    ExecScript(fmt::format(
-        "CREATE TABLE IF NOT EXISTS hoi_schema_version (version INTEGER NOT NULL); "
-        "DELETE FROM hoi_schema_version; INSERT INTO hoi_schema_version (version) VALUES ({})",
-        version));
+    ExecScript(
+        fmt::format("CREATE TABLE IF NOT EXISTS hoi_schema_version (version INTEGER NOT NULL); "
+                    "DELETE FROM hoi_schema_version; INSERT INTO hoi_schema_version (version) VALUES ({})",
+                    version));
   }
   // schemas/README.md, "One migration history, two dialects": word by word, outside quotes and
   // comments.
@@ -346,8 +356,9 @@ class PgConnection final : public Connection {
   }
   std::vector<std::string> Tables() override {
     std::vector<std::string> out;
-    Stmt s(*this, "SELECT tablename FROM pg_tables WHERE schemaname = current_schema() AND "
-                  "tablename <> 'hoi_schema_version'");
+    Stmt s(*this,
+           "SELECT tablename FROM pg_tables WHERE schemaname = current_schema() AND "
+           "tablename <> 'hoi_schema_version'");
     while (s.Step()) out.push_back(s.Text(0));
     std::sort(out.begin(), out.end());
     return out;
@@ -410,8 +421,15 @@ class PgConnection final : public Connection {
     // Defaults first: what the URL says overrides them. TCP keepalives find a peer that is gone
     // (its machine or the network down) on an idle connection; tcp_user_timeout one that stops
     // acknowledging what was sent. Ignored on a UNIX socket.
-    const char* keys[] = {"connect_timeout", "application_name", "keepalives", "keepalives_idle",
-                          "keepalives_interval", "keepalives_count", "tcp_user_timeout", "dbname", nullptr};
+    const char* keys[] = {"connect_timeout",
+                          "application_name",
+                          "keepalives",
+                          "keepalives_idle",
+                          "keepalives_interval",
+                          "keepalives_count",
+                          "tcp_user_timeout",
+                          "dbname",
+                          nullptr};
     const char* values[] = {timeout.c_str(), "hoikit", "1", "30", "10", "3", "30000", url_.c_str(), nullptr};
     PGconn* conn = PQconnectdbParams(keys, values, 1);
     if (!conn) HOI_THROW("store {}: cannot connect: out of memory", name());
@@ -420,7 +438,8 @@ class PgConnection final : public Connection {
       PQfinish(conn);
       throw DatabaseError(fmt::format("store {}: cannot connect to the server: {}", name(), message));
     }
-    PQsetNoticeProcessor(conn, [](void*, const char*) {}, nullptr);
+    PQsetNoticeProcessor(
+        conn, [](void*, const char*) {}, nullptr);
     // Non-blocking: a command is written as far as the socket takes it, and Run waits for the
     // rest within the reply timeout (a stalled server never blocks a write).
     if (PQsetnonblocking(conn, 1) != 0) {
@@ -431,10 +450,10 @@ class PgConnection final : public Connection {
     conn_ = conn;
     ++generation_;
     in_transaction_ = false;
-    ExecScript(fmt::format(
-        "SET lock_timeout = {}; SET statement_timeout = {}; SET client_min_messages = warning; "
-        "SET default_transaction_read_only = {}",
-        std::max(1, settings_.busy_ms), std::max(0, settings_.statement_ms), readonly_ ? "on" : "off"));
+    ExecScript(
+        fmt::format("SET lock_timeout = {}; SET statement_timeout = {}; SET client_min_messages = warning; "
+                    "SET default_transaction_read_only = {}",
+                    std::max(1, settings_.busy_ms), std::max(0, settings_.statement_ms), readonly_ ? "on" : "off"));
   }
 
   static bool Failed(const PGresult* r) {
@@ -449,8 +468,8 @@ class PgConnection final : public Connection {
     for (;;) {
       int wait_ms = -1;
       if (deadline != std::chrono::steady_clock::time_point::max()) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline -
-                                                                                std::chrono::steady_clock::now());
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
         if (left.count() <= 0) return false;
         wait_ms = static_cast<int>(std::min<std::int64_t>(left.count() + 1, 1 << 30));
       }
@@ -578,7 +597,8 @@ void PgConnection::Fail(const PGresult* res, const std::string& what) const {
   if (state == "55P03") {
     throw DatabaseError(fmt::format(
         "store {}: {} (lock timeout {} ms: another connection holds a write transaction longer than the busy "
-        "timeout) ({})", name(), message, settings_.busy_ms, Shorten(what)));
+        "timeout) ({})",
+        name(), message, settings_.busy_ms, Shorten(what)));
   }
   if (state == "57014") {
     throw DatabaseError(fmt::format("store {}: {} (statement timeout {} ms) ({})", name(), message,

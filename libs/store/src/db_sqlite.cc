@@ -1,9 +1,8 @@
 // The SQLite backend of the store's connection (db.h): everything SQLite-specific the store
 // needs, in one place.
 
-#include <sqlite3.h>
-
 #include <fmt/format.h>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <map>
@@ -24,8 +23,16 @@ namespace {
   }
   const std::string text = fmt::format("store {}: {} ({})", store_path, message, what);
   switch (rc & 0xff) {
-    case SQLITE_BUSY: case SQLITE_LOCKED: case SQLITE_IOERR: case SQLITE_CORRUPT: case SQLITE_FULL:
-    case SQLITE_READONLY: case SQLITE_CANTOPEN: case SQLITE_NOTADB: case SQLITE_NOMEM: case SQLITE_PERM:
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+    case SQLITE_IOERR:
+    case SQLITE_CORRUPT:
+    case SQLITE_FULL:
+    case SQLITE_READONLY:
+    case SQLITE_CANTOPEN:
+    case SQLITE_NOTADB:
+    case SQLITE_NOMEM:
+    case SQLITE_PERM:
       throw DatabaseError(text);
     default:
       throw Error(text);  // e.g. a constraint a record of bad input breaks
@@ -70,11 +77,16 @@ class SqliteCursor final : public Cursor {
   std::string ColumnName(int col) const override { return sqlite3_column_name(stmt_, col); }
   ValueType Type(int col) const override {
     switch (sqlite3_column_type(stmt_, col)) {
-      case SQLITE_NULL: return ValueType::kNull;
-      case SQLITE_INTEGER: return ValueType::kInteger;
-      case SQLITE_FLOAT: return ValueType::kReal;
-      case SQLITE_BLOB: return ValueType::kBlob;
-      default: return ValueType::kText;
+      case SQLITE_NULL:
+        return ValueType::kNull;
+      case SQLITE_INTEGER:
+        return ValueType::kInteger;
+      case SQLITE_FLOAT:
+        return ValueType::kReal;
+      case SQLITE_BLOB:
+        return ValueType::kBlob;
+      default:
+        return ValueType::kText;
     }
   }
   std::int64_t Int(int col) const override { return sqlite3_column_int64(stmt_, col); }
@@ -123,8 +135,7 @@ class SqliteConnection final : public Connection {
     if (!sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
   }
   void RollbackToSavepoint(const std::string& sp) noexcept override {
-    sqlite3_exec(db_, ("ROLLBACK TO SAVEPOINT " + sp + "; RELEASE SAVEPOINT " + sp).c_str(), nullptr, nullptr,
-                 nullptr);
+    sqlite3_exec(db_, ("ROLLBACK TO SAVEPOINT " + sp + "; RELEASE SAVEPOINT " + sp).c_str(), nullptr, nullptr, nullptr);
   }
   int SchemaVersion() override {
     SqliteCursor s(db_, name(), "PRAGMA user_version");

@@ -10,15 +10,16 @@ int SchemaVersion() {
   return version;
 }
 
-std::string ToString(DecisionTarget target) {
-  return target == DecisionTarget::kHuman ? "human" : "object";
-}
+std::string ToString(DecisionTarget target) { return target == DecisionTarget::kHuman ? "human" : "object"; }
 
 std::string ToString(Decision decision) {
   switch (decision) {
-    case Decision::kPass: return "pass";
-    case Decision::kDelete: return "delete";
-    case Decision::kNeedsReconstruction: return "needs_reconstruction";
+    case Decision::kPass:
+      return "pass";
+    case Decision::kDelete:
+      return "delete";
+    case Decision::kNeedsReconstruction:
+      return "needs_reconstruction";
   }
   return "pass";
 }

@@ -29,8 +29,7 @@ mesh::TriangleMesh LoadObjectMesh(const AnnotationStore& store, const std::strin
   for (const ObjectMeshVersion& v : versions) {
     if (v.version != wanted) continue;
     if (!v.path.empty()) return mesh::ReadMesh(store.Resolve(v.path));
-    return mesh::ParseObjText(store.ObjectMeshText(sample, wanted),
-                              fmt::format("{} object mesh v{}", sample, wanted));
+    return mesh::ParseObjText(store.ObjectMeshText(sample, wanted), fmt::format("{} object mesh v{}", sample, wanted));
   }
   HOI_THROW("sample {}: no object mesh version {} (latest: {})", sample, wanted, versions.back().version);
 }
@@ -66,8 +65,11 @@ nlohmann::json ExportMeshVersions(const AnnotationStore& store, const std::strin
     } else {
       WriteFileAtomic(dir / file, store.ObjectMeshText(sample, v.version));
     }
-    nlohmann::json j{{"version", v.version}, {"file", file}, {"source", v.source},
-                     {"content_hash", v.content_hash}, {"author", AuthorJson(v.author)},
+    nlohmann::json j{{"version", v.version},
+                     {"file", file},
+                     {"source", v.source},
+                     {"content_hash", v.content_hash},
+                     {"author", AuthorJson(v.author)},
                      {"created_at", v.created_at}};
     if (!v.source_file.empty()) j["source_file"] = v.source_file;
     out.push_back(j);
@@ -79,8 +81,9 @@ void RestoreMeshVersions(AnnotationStore& store, const std::string& sample, cons
                          const std::filesystem::path& dir, const std::string& actor) {
   std::vector<nlohmann::json> versions;
   for (const auto& v : entry.value("mesh_versions", nlohmann::json::array())) versions.push_back(v);
-  std::sort(versions.begin(), versions.end(),
-            [](const nlohmann::json& x, const nlohmann::json& y) { return x.value("version", 0) < y.value("version", 0); });
+  std::sort(versions.begin(), versions.end(), [](const nlohmann::json& x, const nlohmann::json& y) {
+    return x.value("version", 0) < y.value("version", 0);
+  });
   for (const auto& j : versions) {
     ObjectMeshVersion v;
     v.version = j.value("version", 0);
@@ -93,8 +96,8 @@ void RestoreMeshVersions(AnnotationStore& store, const std::string& sample, cons
     v.created_at = j.value("created_at", "");
     const std::filesystem::path file = dir / j.value("file", "");
     // Version 1 is the re-imported file itself (AddSample); only its record is restored.
-    RestoreObjectMeshVersion(store, sample, v, v.version == 1 ? std::string() : mesh::FormatObjText(mesh::ReadMesh(file)),
-                             actor);
+    RestoreObjectMeshVersion(store, sample, v,
+                             v.version == 1 ? std::string() : mesh::FormatObjText(mesh::ReadMesh(file)), actor);
   }
 }
 

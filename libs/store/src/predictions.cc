@@ -39,8 +39,10 @@ std::string QuoteNonFiniteTokens(const std::string& text) {
     const char c = text[i];
     if (in_string) {
       out += c;
-      if (c == '\\' && i + 1 < text.size()) out += text[++i];
-      else if (c == '"') in_string = false;
+      if (c == '\\' && i + 1 < text.size())
+        out += text[++i];
+      else if (c == '"')
+        in_string = false;
       continue;
     }
     if (c == '"') {
@@ -350,13 +352,14 @@ void ReadMeshFolder(const AnnotationStore& store, const fs::path& root, const Pr
       geometry::RegistrationOptions ro;
       ro.num_threads = options.registration_threads;
       const bool colours = posed.HasColors() && canonical.HasColors();
-      const geometry::RegistrationResult reg = geometry::RegisterSimilarityDetailed(
-          canonical.vertices, colours ? &canonical.colors : nullptr, posed.vertices, colours ? &posed.colors : nullptr,
-          ro);
+      const geometry::RegistrationResult reg =
+          geometry::RegisterSimilarityDetailed(canonical.vertices, colours ? &canonical.colors : nullptr,
+                                               posed.vertices, colours ? &posed.colors : nullptr, ro);
       if (!reg.dst_from_src.IsValid() || !(reg.rms <= options.max_registration_rms_m)) {
-        throw Refusal{fmt::format("not a posed copy of the store's object mesh (version {}): registration residual "
-                                  "{:.3g} mm > {:.3g} mm",
-                                  entry.mesh_version, 1000 * reg.rms, 1000 * options.max_registration_rms_m)};
+        throw Refusal{
+            fmt::format("not a posed copy of the store's object mesh (version {}): registration residual "
+                        "{:.3g} mm > {:.3g} mm",
+                        entry.mesh_version, 1000 * reg.rms, 1000 * options.max_registration_rms_m)};
       }
       entry.registration_rms_m = reg.rms;
       entry.object_from_canonical = ToBodyFrame(store, sample, reg.dst_from_src, entry.frame);

@@ -1,11 +1,11 @@
 #include "hoi/store/reconstruction_io.h"
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <set>
 
@@ -229,18 +229,18 @@ ReconExportReport ExportForReconstruction(const AnnotationStore& store, const fs
       entries.push_back(ExportSample(store, s, tmp));
       report.samples.push_back(s.name);
     }
-    const json manifest{
-        {"format", kReconFormat},
-        {"hoikit_version", Version()},
-        {"exported_at", NowIso8601()},
-        {"store", store.path().string()},
-        {"cutout_legend",
-         {{"alpha_255", "object pixel, colour from the photo"},
-          {"alpha_128_rgb_255_0_255", "object area beyond the photo's border (to inpaint)"},
-          {"alpha_0", "background"}}},
-        {"expected_mesh", "one mesh per sample at <category>/<sample_id>/object_mesh.obj (or .ply), any "
-                          "orientation and scale; import with `hoi-store import-object STORE DIR`"},
-        {"samples", entries}};
+    const json manifest{{"format", kReconFormat},
+                        {"hoikit_version", Version()},
+                        {"exported_at", NowIso8601()},
+                        {"store", store.path().string()},
+                        {"cutout_legend",
+                         {{"alpha_255", "object pixel, colour from the photo"},
+                          {"alpha_128_rgb_255_0_255", "object area beyond the photo's border (to inpaint)"},
+                          {"alpha_0", "background"}}},
+                        {"expected_mesh",
+                         "one mesh per sample at <category>/<sample_id>/object_mesh.obj (or .ply), any "
+                         "orientation and scale; import with `hoi-store import-object STORE DIR`"},
+                        {"samples", entries}};
     WriteJsonFile(tmp / kReconManifestName, manifest);
     if (fs::exists(target)) fs::remove(target);  // empty (checked above)
     fs::rename(tmp, target);
@@ -285,7 +285,8 @@ ObjectImportReport ImportObjectMeshes(AnnotationStore& store, const fs::path& di
       }
       if (!previous) {
         throw Refusal{file.string(), fmt::format("mesh version {} of the sample has no coarse or input pose to "
-                                                 "place the new mesh at", r.previous_version)};
+                                                 "place the new mesh at",
+                                                 r.previous_version)};
       }
       const mesh::TriangleMesh old_mesh = LoadObjectMesh(store, name, r.previous_version);
       const geometry::Points src = mesh::SampleSurface(m, o.registration_samples, 1).points;

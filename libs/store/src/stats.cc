@@ -18,7 +18,8 @@ namespace hoi::store {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+constexpr const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                                    "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
 nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
@@ -56,8 +57,8 @@ std::string Fmt(const nlohmann::json& v, int digits) {
 }  // namespace
 
 std::map<std::string, std::map<std::string, double>> ActiveSeconds(const std::vector<AuditEntry>& log,
-                                                                    const std::vector<std::string>& annotators,
-                                                                    double idle_gap_s) {
+                                                                   const std::vector<std::string>& annotators,
+                                                                   double idle_gap_s) {
   const std::set<std::string> who(annotators.begin(), annotators.end());
   std::map<std::string, const AuditEntry*> previous;
   std::map<std::string, std::map<std::string, double>> out;
@@ -143,15 +144,16 @@ nlohmann::json ComputeStats(const AnnotationStore& store, const StatsOptions& op
       for (double x : per_sample) mean += x / static_cast<double>(per_sample.size());
     }
     const auto [reviews, rejected] = received.count(a) ? received.at(a) : std::pair<int, int>{0, 0};
-    out["annotators"].push_back({{"name", a},
-                                 {"samples_done", done.size()},
-                                 {"active_s", total},
-                                 {"median_active_s_per_sample", Number(Median(per_sample))},
-                                 {"mean_active_s_per_sample", Number(mean)},
-                                 {"reviews_received", reviews},
-                                 {"rejected", rejected},
-                                 {"rejection_rate", reviews ? nlohmann::json(double(rejected) / reviews) : nlohmann::json()},
-                                 {"reviews_given", given}});
+    out["annotators"].push_back(
+        {{"name", a},
+         {"samples_done", done.size()},
+         {"active_s", total},
+         {"median_active_s_per_sample", Number(Median(per_sample))},
+         {"mean_active_s_per_sample", Number(mean)},
+         {"reviews_received", reviews},
+         {"rejected", rejected},
+         {"rejection_rate", reviews ? nlohmann::json(double(rejected) / reviews) : nlohmann::json()},
+         {"reviews_given", given}});
     std::vector<std::string> times;
     for (const auto& [s, t] : done) times.push_back(t);
     std::sort(times.begin(), times.end());
@@ -161,18 +163,21 @@ nlohmann::json ComputeStats(const AnnotationStore& store, const StatsOptions& op
   }
   out["days"] = nlohmann::json::array();
   for (const auto& [key, v] : days)
-    out["days"].push_back({{"day", key.first}, {"annotator", key.second}, {"samples_done", v.first}, {"active_s", v.second}});
+    out["days"].push_back(
+        {{"day", key.first}, {"annotator", key.second}, {"samples_done", v.first}, {"active_s", v.second}});
   out["categories"] = nlohmann::json::array();
   for (const auto& [c, n] : per_category)
-    out["categories"].push_back({{"category", c}, {"samples", n[0]}, {"filtered", n[1]}, {"aligned", n[2]}, {"approved", n[3]}});
+    out["categories"].push_back(
+        {{"category", c}, {"samples", n[0]}, {"filtered", n[1]}, {"aligned", n[2]}, {"approved", n[3]}});
   return out;
 }
 
 std::string StatsMarkdown(const nlohmann::json& st) {
   std::string md = fmt::format("# Annotation statistics\n\nStore: `{}` · idle gaps above {:.0f} s excluded\n\n",
                                st.at("store").get<std::string>(), st.at("idle_gap_s").get<double>());
-  md += "## Annotators\n\n| annotator | samples done | active (min) | median per sample (s) | mean per sample (s) | "
-        "reviews received | rejected | rejection rate | reviews given |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  md +=
+      "## Annotators\n\n| annotator | samples done | active (min) | median per sample (s) | mean per sample (s) | "
+      "reviews received | rejected | rejection rate | reviews given |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& a : st.at("annotators")) {
     md += fmt::format("| {} | {} | {:.1f} | {} | {} | {} | {} | {} | {} |\n", a.at("name").get<std::string>(),
                       a.at("samples_done").get<int>(), a.at("active_s").get<double>() / 60,
@@ -182,8 +187,9 @@ std::string StatsMarkdown(const nlohmann::json& st) {
   }
   md += "\n## Per day (UTC)\n\n| day | annotator | samples done | active (min) |\n|---|---|---:|---:|\n";
   for (const auto& d : st.at("days")) {
-    md += fmt::format("| {} | {} | {} | {:.1f} |\n", d.at("day").get<std::string>(), d.at("annotator").get<std::string>(),
-                      d.at("samples_done").get<int>(), d.at("active_s").get<double>() / 60);
+    md +=
+        fmt::format("| {} | {} | {} | {:.1f} |\n", d.at("day").get<std::string>(), d.at("annotator").get<std::string>(),
+                    d.at("samples_done").get<int>(), d.at("active_s").get<double>() / 60);
   }
   md += "\n## Categories\n\n| category | samples | filtered | aligned | approved |\n|---|---:|---:|---:|---:|\n";
   for (const auto& c : st.at("categories")) {
@@ -227,11 +233,11 @@ std::string ProgressSvg(const nlohmann::json& progress) {
       pts += fmt::format("{:.1f},{:.1f} {:.1f},{:.1f} ", x, y_prev, x, y);  // a step per sample
       y_prev = y;
     }
-    out += fmt::format("<polyline class=\"mark line\" data-annotator=\"{0}\" fill=\"none\" stroke=\"{1}\" "
-                       "stroke-width=\"2\" points=\"{2}\"><title>{0}</title></polyline>"
-                       "<text x=\"{3:.0f}\" y=\"{4:.0f}\" font-size=\"11\" fill=\"{1}\">{0}</text>",
-                       XmlEscape(p.at("annotator").get<std::string>()), kPalette[k % 8], pts, ml + w + 8,
-                       mt + 12 + 14.0 * k);
+    out += fmt::format(
+        "<polyline class=\"mark line\" data-annotator=\"{0}\" fill=\"none\" stroke=\"{1}\" "
+        "stroke-width=\"2\" points=\"{2}\"><title>{0}</title></polyline>"
+        "<text x=\"{3:.0f}\" y=\"{4:.0f}\" font-size=\"11\" fill=\"{1}\">{0}</text>",
+        XmlEscape(p.at("annotator").get<std::string>()), kPalette[k % 8], pts, ml + w + 8, mt + 12 + 14.0 * k);
     ++k;
   }
   return out + "</svg></figure>\n";
@@ -252,12 +258,13 @@ std::string TimePerSampleSvg(const nlohmann::json& annotators) {
   for (const auto& a : annotators) {
     const std::string name = a.at("name").get<std::string>();
     const double v = a["median_active_s_per_sample"].is_number() ? a["median_active_s_per_sample"].get<double>() : 0;
-    out += fmt::format("<text x=\"{:.0f}\" y=\"{:.1f}\" text-anchor=\"end\" font-size=\"11\">{}</text>"
-                       "<rect class=\"mark bar\" data-annotator=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" width=\"{:.1f}\" "
-                       "height=\"14\" fill=\"{}\"><title>{}: {:.1f} s</title></rect>"
-                       "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{:.1f} min</text>",
-                       ml - 6, y + 11, XmlEscape(name), XmlEscape(name), ml, y, std::max(1.0, v / hi * w),
-                       kPalette[k % 8], XmlEscape(name), v, ml + std::max(1.0, v / hi * w) + 6, y + 11, v / 60);
+    out += fmt::format(
+        "<text x=\"{:.0f}\" y=\"{:.1f}\" text-anchor=\"end\" font-size=\"11\">{}</text>"
+        "<rect class=\"mark bar\" data-annotator=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" width=\"{:.1f}\" "
+        "height=\"14\" fill=\"{}\"><title>{}: {:.1f} s</title></rect>"
+        "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{:.1f} min</text>",
+        ml - 6, y + 11, XmlEscape(name), XmlEscape(name), ml, y, std::max(1.0, v / hi * w), kPalette[k % 8],
+        XmlEscape(name), v, ml + std::max(1.0, v / hi * w) + 6, y + 11, v / 60);
     y += row;
     ++k;
   }
@@ -276,14 +283,16 @@ std::string CategoriesSvg(const nlohmann::json& categories) {
   for (const auto& c : categories) {
     const std::string name = c.at("category").get<std::string>();
     const double n = c.at("samples").get<double>(), aligned = c.at("aligned").get<double>();
-    out += fmt::format("<text x=\"{:.0f}\" y=\"{:.1f}\" text-anchor=\"end\" font-size=\"11\">{}</text>"
-                       "<rect class=\"mark bar total\" data-category=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" width=\"{:.1f}\" "
-                       "height=\"14\" fill=\"#c6dbef\"><title>{}: {} samples</title></rect>",
-                       ml - 6, y + 11, XmlEscape(name), XmlEscape(name), ml, y, n / hi * w, XmlEscape(name), n);
+    out += fmt::format(
+        "<text x=\"{:.0f}\" y=\"{:.1f}\" text-anchor=\"end\" font-size=\"11\">{}</text>"
+        "<rect class=\"mark bar total\" data-category=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" width=\"{:.1f}\" "
+        "height=\"14\" fill=\"#c6dbef\"><title>{}: {} samples</title></rect>",
+        ml - 6, y + 11, XmlEscape(name), XmlEscape(name), ml, y, n / hi * w, XmlEscape(name), n);
     if (aligned > 0) {  // no mark for nothing
-      out += fmt::format("<rect class=\"mark bar aligned\" data-category=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" "
-                         "width=\"{:.1f}\" height=\"14\" fill=\"#2171b5\"><title>{}: {} aligned</title></rect>",
-                         XmlEscape(name), ml, y, std::max(1.0, aligned / hi * w), XmlEscape(name), aligned);
+      out += fmt::format(
+          "<rect class=\"mark bar aligned\" data-category=\"{}\" x=\"{:.0f}\" y=\"{:.1f}\" "
+          "width=\"{:.1f}\" height=\"14\" fill=\"#2171b5\"><title>{}: {} aligned</title></rect>",
+          XmlEscape(name), ml, y, std::max(1.0, aligned / hi * w), XmlEscape(name), aligned);
     }
     out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{:.0f} / {:.0f}</text>", ml + n / hi * w + 6,
                        y + 11, aligned, n);
@@ -301,12 +310,14 @@ std::string StatsHtml(const nlohmann::json& st) {
       "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right;}th{background:#eee;}"
       "td:first-child,th:first-child{text-align:left;}figure{margin:0.5em 0;}</style></head><body>\n"
       "<h1>Annotation statistics</h1>\n";
-  out += fmt::format("<p>Store <code>{}</code>; gaps between an annotator's actions above {:.0f} s are idle and not "
-                     "counted.</p>\n",
-                     XmlEscape(st.at("store").get<std::string>()), st.at("idle_gap_s").get<double>());
-  out += "<h2>Annotators</h2>\n<table id=\"annotators-table\"><thead><tr><th>annotator</th><th>samples done</th>"
-         "<th>active (min)</th><th>median per sample (s)</th><th>rejection rate</th><th>reviews given</th></tr>"
-         "</thead><tbody>\n";
+  out += fmt::format(
+      "<p>Store <code>{}</code>; gaps between an annotator's actions above {:.0f} s are idle and not "
+      "counted.</p>\n",
+      XmlEscape(st.at("store").get<std::string>()), st.at("idle_gap_s").get<double>());
+  out +=
+      "<h2>Annotators</h2>\n<table id=\"annotators-table\"><thead><tr><th>annotator</th><th>samples done</th>"
+      "<th>active (min)</th><th>median per sample (s)</th><th>rejection rate</th><th>reviews given</th></tr>"
+      "</thead><tbody>\n";
   for (const auto& a : st.at("annotators")) {
     out += fmt::format("<tr><td>{}</td><td>{}</td><td>{:.1f}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
                        XmlEscape(a.at("name").get<std::string>()), a.at("samples_done").get<int>(),
@@ -315,16 +326,18 @@ std::string StatsHtml(const nlohmann::json& st) {
   }
   out += "</tbody></table>\n<h2>Progress</h2>\n" + ProgressSvg(st.at("progress"));
   out += "<h2>Time per sample</h2>\n" + TimePerSampleSvg(st.at("annotators"));
-  out += "<h2>Per day (UTC)</h2>\n<table id=\"days-table\"><thead><tr><th>day</th><th>annotator</th><th>samples done</th>"
-         "<th>active (min)</th></tr></thead><tbody>\n";
+  out +=
+      "<h2>Per day (UTC)</h2>\n<table id=\"days-table\"><thead><tr><th>day</th><th>annotator</th><th>samples done</th>"
+      "<th>active (min)</th></tr></thead><tbody>\n";
   for (const auto& d : st.at("days")) {
-    out += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.1f}</td></tr>\n", XmlEscape(d.at("day").get<std::string>()),
-                       XmlEscape(d.at("annotator").get<std::string>()), d.at("samples_done").get<int>(),
-                       d.at("active_s").get<double>() / 60);
+    out += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.1f}</td></tr>\n",
+                       XmlEscape(d.at("day").get<std::string>()), XmlEscape(d.at("annotator").get<std::string>()),
+                       d.at("samples_done").get<int>(), d.at("active_s").get<double>() / 60);
   }
   out += "</tbody></table>\n<h2>Categories</h2>\n" + CategoriesSvg(st.at("categories"));
-  out += "<table id=\"categories-table\"><thead><tr><th>category</th><th>samples</th><th>filtered</th><th>aligned</th>"
-         "<th>approved</th></tr></thead><tbody>\n";
+  out +=
+      "<table id=\"categories-table\"><thead><tr><th>category</th><th>samples</th><th>filtered</th><th>aligned</th>"
+      "<th>approved</th></tr></thead><tbody>\n";
   for (const auto& c : st.at("categories")) {
     out += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
                        XmlEscape(c.at("category").get<std::string>()), c.at("samples").get<int>(),

@@ -50,11 +50,21 @@ std::string OrderBy(internal::Connection& c, const std::string& table) {
 // The copy of one row's value from `s` into parameter `k` of `ins`.
 void BindValue(Stmt& ins, int k, const Stmt& s, int col) {
   switch (s.Type(col)) {
-    case ValueType::kNull: ins.BindNull(k); break;
-    case ValueType::kInteger: ins.Bind(k, s.Int(col)); break;
-    case ValueType::kReal: ins.Bind(k, s.Double(col)); break;
-    case ValueType::kBlob: ins.Bind(k, s.Blob(col)); break;
-    case ValueType::kText: ins.Bind(k, s.Text(col)); break;
+    case ValueType::kNull:
+      ins.BindNull(k);
+      break;
+    case ValueType::kInteger:
+      ins.Bind(k, s.Int(col));
+      break;
+    case ValueType::kReal:
+      ins.Bind(k, s.Double(col));
+      break;
+    case ValueType::kBlob:
+      ins.Bind(k, s.Blob(col));
+      break;
+    case ValueType::kText:
+      ins.Bind(k, s.Text(col));
+      break;
   }
 }
 
@@ -68,7 +78,8 @@ class SourceSnapshot {
               what);
     HOI_CHECK(src.schema_version() == SchemaVersion() && dst.schema_version() == SchemaVersion(),
               "{}: both stores must be of schema version {} (source {}, destination {}); open each writable once "
-              "to migrate it", what, SchemaVersion(), src.schema_version(), dst.schema_version());
+              "to migrate it",
+              what, SchemaVersion(), src.schema_version(), dst.schema_version());
     from_.BeginSnapshot();
   }
   ~SourceSnapshot() { from_.Rollback(); }
@@ -140,19 +151,28 @@ struct Value {
   bool operator==(const Value& o) const {
     if (type != o.type) return false;
     switch (type) {
-      case ValueType::kNull: return true;
-      case ValueType::kInteger: return i == o.i;
-      case ValueType::kReal: return d == o.d;
-      default: return bytes == o.bytes;
+      case ValueType::kNull:
+        return true;
+      case ValueType::kInteger:
+        return i == o.i;
+      case ValueType::kReal:
+        return d == o.d;
+      default:
+        return bytes == o.bytes;
     }
   }
   std::string Show() const {
     switch (type) {
-      case ValueType::kNull: return "NULL";
-      case ValueType::kInteger: return std::to_string(i);
-      case ValueType::kReal: return fmt::format("{}", d);
-      case ValueType::kBlob: return fmt::format("<{} bytes>", bytes.size());
-      default: return bytes.size() > 60 ? bytes.substr(0, 60) + "…" : bytes;
+      case ValueType::kNull:
+        return "NULL";
+      case ValueType::kInteger:
+        return std::to_string(i);
+      case ValueType::kReal:
+        return fmt::format("{}", d);
+      case ValueType::kBlob:
+        return fmt::format("<{} bytes>", bytes.size());
+      default:
+        return bytes.size() > 60 ? bytes.substr(0, 60) + "…" : bytes;
     }
   }
 };
@@ -161,26 +181,43 @@ Value Read(const Stmt& s, int col) {
   Value v;
   v.type = s.Type(col);
   switch (v.type) {
-    case ValueType::kInteger: v.i = s.Int(col); break;
-    case ValueType::kReal: v.d = s.Double(col); break;
-    case ValueType::kText: v.bytes = s.Text(col); break;
+    case ValueType::kInteger:
+      v.i = s.Int(col);
+      break;
+    case ValueType::kReal:
+      v.d = s.Double(col);
+      break;
+    case ValueType::kText:
+      v.bytes = s.Text(col);
+      break;
     case ValueType::kBlob: {
       const auto b = s.Blob(col);
       v.bytes.assign(b.begin(), b.end());
       break;
     }
-    default: break;
+    default:
+      break;
   }
   return v;
 }
 
 void Bind(Stmt& s, int k, const Value& v) {
   switch (v.type) {
-    case ValueType::kNull: s.BindNull(k); break;
-    case ValueType::kInteger: s.Bind(k, v.i); break;
-    case ValueType::kReal: s.Bind(k, v.d); break;
-    case ValueType::kText: s.Bind(k, v.bytes); break;
-    case ValueType::kBlob: s.Bind(k, std::vector<std::uint8_t>(v.bytes.begin(), v.bytes.end())); break;
+    case ValueType::kNull:
+      s.BindNull(k);
+      break;
+    case ValueType::kInteger:
+      s.Bind(k, v.i);
+      break;
+    case ValueType::kReal:
+      s.Bind(k, v.d);
+      break;
+    case ValueType::kText:
+      s.Bind(k, v.bytes);
+      break;
+    case ValueType::kBlob:
+      s.Bind(k, std::vector<std::uint8_t>(v.bytes.begin(), v.bytes.end()));
+      break;
   }
 }
 
@@ -333,7 +370,8 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
           Value v = Read(s, c);
           if (auto f = fk.find(cols[c]); f != fk.end() && v.type == ValueType::kInteger) {
             const auto mapped = ids.at(f->second).Get(v.i);
-            if (!mapped) missing = fmt::format("{} {} is not in the destination", f->second, ids.at(f->second).Name(v.i));
+            if (!mapped)
+              missing = fmt::format("{} {} is not in the destination", f->second, ids.at(f->second).Name(v.i));
             v.i = mapped.value_or(0);
           }
           if (t == "reviews" && cols[c] == "result_ref" && v.type == ValueType::kText && missing.empty()) {
@@ -390,8 +428,8 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
             const Value mine = Read(d, c);
             if (mine == row[c]) continue;
             if (!IsRevocation(cols[c])) only_revocation = false;
-            differs += fmt::format("{}{}: {} here, {} in the source", differs.empty() ? "" : "; ", cols[c],
-                                   mine.Show(), row[c].Show());
+            differs += fmt::format("{}{}: {} here, {} in the source", differs.empty() ? "" : "; ", cols[c], mine.Show(),
+                                   row[c].Show());
           }
           if (differs.empty()) {
             if (id_col >= 0) same_record(d.Int(id_col));
@@ -450,10 +488,13 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
       if (added) report.added[t] = added;
     }
     if (!report.added.empty() || report.revoked) {
-      Stmt audit(to, "INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, ?, "
-                     "'merge_store', NULL, ?)");
+      Stmt audit(to,
+                 "INSERT INTO audit_log(time, actor, action, sample_id, details_json) VALUES (?, ?, "
+                 "'merge_store', NULL, ?)");
       audit.Bind(1, NowIso8601()).Bind(2, "hoi-store merge");
-      audit.Bind(3, nlohmann::json{{"source", from.name()}, {"added", report.added}, {"revoked", report.revoked},
+      audit.Bind(3, nlohmann::json{{"source", from.name()},
+                                   {"added", report.added},
+                                   {"revoked", report.revoked},
                                    {"conflicts", report.conflicts.size()}}
                         .dump());
       audit.Run();

@@ -33,8 +33,10 @@ struct DecisionRow {
 
 // All calls must run inside store.WriteTransaction; each writes an audit row "restore_*".
 void RestorePose(AnnotationStore& store, const std::string& sample, const ObjectPose& pose, const std::string& actor);
-void RestoreDecision(AnnotationStore& store, const std::string& sample, const DecisionRow& row, const std::string& actor);
-void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t, const std::string& actor);
+void RestoreDecision(AnnotationStore& store, const std::string& sample, const DecisionRow& row,
+                     const std::string& actor);
+void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t,
+                     const std::string& actor);
 void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVersion& mask, const std::string& actor);
 void RestoreContact(AnnotationStore& store, const std::string& sample, const ContactParts& c, const std::string& actor);
 void RestoreCannotAnnotate(AnnotationStore& store, const std::string& sample, const CannotAnnotateFlag& f,
@@ -44,10 +46,12 @@ void RestoreTriplet(AnnotationStore& store, const std::string& sample, const Hoi
 bool RestoreRun(AnnotationStore& store, const Run& run, const std::string& actor);
 void RestoreMetric(AnnotationStore& store, const MetricValue& m);
 
-std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::string& sample);  // incl. revoked
+std::vector<DecisionRow> AllDecisions(const AnnotationStore& store, const std::string& sample);         // incl. revoked
 std::vector<TemplateAssignment> AllTemplates(const AnnotationStore& store, const std::string& sample);  // incl. revoked
-std::vector<MaskVersion> AllMasks(const AnnotationStore& store, const std::string& sample, const std::string& kind);  // incl. revoked, by version
-std::vector<CannotAnnotateFlag> AllCannotAnnotate(const AnnotationStore& store, const std::string& sample);  // incl. revoked
+std::vector<MaskVersion> AllMasks(const AnnotationStore& store, const std::string& sample,
+                                  const std::string& kind);  // incl. revoked, by version
+std::vector<CannotAnnotateFlag> AllCannotAnnotate(const AnnotationStore& store,
+                                                  const std::string& sample);  // incl. revoked
 // Restores a mesh version with its number, author and time (version >= 2: obj_text required;
 // version 1: only its record — source, hash, provenance, author, time — the file is AddSample's).
 void RestoreObjectMeshVersion(AnnotationStore& store, const std::string& sample, const ObjectMeshVersion& v,

@@ -59,11 +59,16 @@ bool WroteHere(const AnnotationStore& store, const std::string& sample, const st
 
 std::string ToString(ResultKind kind) {
   switch (kind) {
-    case ResultKind::kPose: return "pose";
-    case ResultKind::kHumanDecision: return "human decision";
-    case ResultKind::kObjectDecision: return "object decision";
-    case ResultKind::kContacts: return "contacts";
-    case ResultKind::kObjectMask: return "object mask";
+    case ResultKind::kPose:
+      return "pose";
+    case ResultKind::kHumanDecision:
+      return "human decision";
+    case ResultKind::kObjectDecision:
+      return "object decision";
+    case ResultKind::kContacts:
+      return "contacts";
+    case ResultKind::kObjectMask:
+      return "object mask";
   }
   return "?";
 }
@@ -90,8 +95,8 @@ std::optional<ResultRecord> LatestResult(const AnnotationStore& store, const std
   return std::nullopt;
 }
 
-std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, const std::string& sample,
-                                              ResultKind kind, const OverwriteCheck& check) {
+std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, const std::string& sample, ResultKind kind,
+                                              const OverwriteCheck& check) {
   HOI_CHECK(!check.annotator.empty(), "store {}: a checked write needs an annotator", store.path().string());
   const auto latest = LatestResult(store, sample, kind);
   if (!latest || latest->annotator.empty() || latest->annotator == check.annotator) return std::nullopt;
@@ -103,10 +108,10 @@ std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, cons
     if (has(check.annotator) && has(latest->annotator)) return std::nullopt;  // independent double annotation
   }
   const bool newer = latest->id != check.seen_id;
-  return OverwriteConflict(fmt::format("{}: the {} was {} by {} at {}; replacing it needs a confirmation", sample,
-                                       ToString(kind), newer ? "saved meanwhile" : "saved", latest->annotator,
-                                       latest->created_at),
-                           kind, *latest, newer);
+  return OverwriteConflict(
+      fmt::format("{}: the {} was {} by {} at {}; replacing it needs a confirmation", sample, ToString(kind),
+                  newer ? "saved meanwhile" : "saved", latest->annotator, latest->created_at),
+      kind, *latest, newer);
 }
 
 std::int64_t CheckedWrite(AnnotationStore& store, const std::string& sample, ResultKind kind,
@@ -135,10 +140,14 @@ std::string ToString(Verdict verdict) { return verdict == Verdict::kApproved ? "
 
 std::string ToString(ReviewState state) {
   switch (state) {
-    case ReviewState::kUnfinished: return "unfinished";
-    case ReviewState::kPending: return "pending";
-    case ReviewState::kApproved: return "approved";
-    case ReviewState::kRejected: return "rejected";
+    case ReviewState::kUnfinished:
+      return "unfinished";
+    case ReviewState::kPending:
+      return "pending";
+    case ReviewState::kApproved:
+      return "approved";
+    case ReviewState::kRejected:
+      return "rejected";
   }
   return "?";
 }
@@ -146,8 +155,8 @@ std::string ToString(ReviewState state) {
 namespace {
 
 // The records of a task's result: (label, record), in ResultRef order.
-std::vector<std::pair<std::string, ResultRecord>> ResultRecords(const AnnotationStore& store,
-                                                                const std::string& sample, const std::string& task) {
+std::vector<std::pair<std::string, ResultRecord>> ResultRecords(const AnnotationStore& store, const std::string& sample,
+                                                                const std::string& task) {
   CheckTask(store, task);
   std::vector<std::pair<std::string, ResultRecord>> out;
   if (task == kTaskAlign) {
@@ -276,8 +285,12 @@ std::int64_t AddReview(AnnotationStore& store, const std::string& sample, const 
     last.Step();
     id = last.Int(0);
     internal::WriteAudit(store, reviewer, "add_review", sid,
-                         {{"review_id", id}, {"task", task}, {"verdict", ToString(verdict)}, {"reason", reason},
-                          {"result_ref", ref}, {"annotator", author}});
+                         {{"review_id", id},
+                          {"task", task},
+                          {"verdict", ToString(verdict)},
+                          {"reason", reason},
+                          {"result_ref", ref},
+                          {"annotator", author}});
   });
   return id;
 }
@@ -337,7 +350,8 @@ ReviewStatus ReviewStatusOf(const AnnotationStore& store, const std::string& sam
 
 std::map<std::string, std::int64_t> ReviewCounts(const AnnotationStore& store, const std::string& task) {
   std::map<std::string, std::int64_t> out;
-  for (ReviewState s : {ReviewState::kUnfinished, ReviewState::kPending, ReviewState::kApproved, ReviewState::kRejected})
+  for (ReviewState s :
+       {ReviewState::kUnfinished, ReviewState::kPending, ReviewState::kApproved, ReviewState::kRejected})
     out[ToString(s)] = 0;
   for (const Sample& s : store.ListSamples()) ++out[ToString(ReviewStatusOf(store, s.name, task).state)];
   return out;
@@ -391,7 +405,10 @@ AssignResult AssignSamples(AnnotationStore& store, const AssignOptions& options,
     result.samples = n;
     result.doubly = doubly;
     internal::WriteAudit(store, actor, "assign_samples", std::nullopt,
-                         {{"batch", result.batch}, {"annotators", who}, {"samples", n}, {"doubly", doubly},
+                         {{"batch", result.batch},
+                          {"annotators", who},
+                          {"samples", n},
+                          {"doubly", doubly},
                           {"per_annotator", result.per_annotator}});
   });
   return result;

@@ -42,7 +42,6 @@ TEST(AgreementTest, JaccardAndF1OfPartSets) {
   EXPECT_EQ(Jaccard({1}, {}), 0.0);
 }
 
-
 TEST(AgreementTest, StoreReportComparesEachAnnotatorsOwnLatestRecords) {
   TempDir dir;
   auto st = AnnotationStore::Open(dir.path() / "a.hoidb", {.create = true});

@@ -24,8 +24,8 @@
 namespace hoi::store {
 namespace {
 
-using ::testing::HasSubstr;
 using hoi::testing::Present;
+using ::testing::HasSubstr;
 using testing::TempDir;
 namespace fs = std::filesystem;
 
@@ -141,16 +141,18 @@ TEST(StoreOpenTest, OldVersionIsMigratedKeepingData) {
   ASSERT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);
   ASSERT_EQ(std::string(internal::kEmbeddedMigrations[0].name), "0001_init.sql");
   ASSERT_EQ(sqlite3_exec(db, internal::kEmbeddedMigrations[0].sql, nullptr, nullptr, nullptr), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db,
-                         "PRAGMA user_version = 1;"
-                         "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('c/x', 'c', 'x', 't');"
-                         "INSERT INTO sample_assets(sample_id, image_width, image_height, content_hash) "
-                         "VALUES (1, 10, 20, 'h');"
-                         "INSERT INTO runs(id, tool, config_json, version, started_at, status) "
-                         "VALUES ('r1', 'hoi-eval', '{}', '0.1', 't', 'ok');"
-                         "INSERT INTO metrics(run_id, sample_id, method, metric, value) VALUES ('r1', 1, 'coarse', 'co2', 0.25);",
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK);
+  ASSERT_EQ(
+      sqlite3_exec(
+          db,
+          "PRAGMA user_version = 1;"
+          "INSERT INTO samples(name, category, sample_id, created_at) VALUES ('c/x', 'c', 'x', 't');"
+          "INSERT INTO sample_assets(sample_id, image_width, image_height, content_hash) "
+          "VALUES (1, 10, 20, 'h');"
+          "INSERT INTO runs(id, tool, config_json, version, started_at, status) "
+          "VALUES ('r1', 'hoi-eval', '{}', '0.1', 't', 'ok');"
+          "INSERT INTO metrics(run_id, sample_id, method, metric, value) VALUES ('r1', 1, 'coarse', 'co2', 0.25);",
+          nullptr, nullptr, nullptr),
+      SQLITE_OK);
   sqlite3_close(db);
 
   auto store = AnnotationStore::Open(p);
@@ -325,8 +327,8 @@ TEST_P(StoreTest, SamplesWithMaskAndAnnotatedContactsMatchThePerSampleCalls) {
   store().SetContactParts("cat/s2", {}, "v1", Author::Annotator("bob"));
   EXPECT_EQ(store().SamplesWithAnnotatedContacts(), std::set<std::string>{"cat/s2"});
   for (const char* n : {"cat/s1", "cat/s2", "dog/d1"}) {
-    EXPECT_EQ(store().SamplesWithAnnotatedContacts().count(n) > 0,
-              store().LatestAnnotatedContactParts(n).has_value()) << n;
+    EXPECT_EQ(store().SamplesWithAnnotatedContacts().count(n) > 0, store().LatestAnnotatedContactParts(n).has_value())
+        << n;
     EXPECT_EQ(store().SamplesWithMask("object").count(n) > 0, store().LatestMask(n, "object").has_value()) << n;
   }
 }
@@ -502,7 +504,8 @@ TEST_P(StoreTest, DecisionsUndoAndStatus) {
   EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).decision, Decision::kDelete);
   EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).annotator, "bob");
   EXPECT_TRUE(store().RevokeLastDecision("cat/s1", DecisionTarget::kObject, "bob"));
-  EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).decision, Decision::kNeedsReconstruction);
+  EXPECT_EQ(Present(store().LatestDecision("cat/s1", DecisionTarget::kObject)).decision,
+            Decision::kNeedsReconstruction);
   EXPECT_EQ(store().DecisionHistory("cat/s1", DecisionTarget::kObject).size(), 1u);
   EXPECT_FALSE(store().RevokeLastDecision("dog/d1", DecisionTarget::kHuman, "bob"));
 
@@ -704,14 +707,14 @@ TEST_P(StoreTest, LeasesKeepOthersOffUntilExpiry) {
   using std::chrono::milliseconds;
   EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "alice", milliseconds(60000)));
   EXPECT_FALSE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));
-  EXPECT_TRUE(store().TryClaim("cat/s1", "align", "bob", milliseconds(60000)));  // other task
+  EXPECT_TRUE(store().TryClaim("cat/s1", "align", "bob", milliseconds(60000)));     // other task
   EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "alice", milliseconds(60000)));  // holder re-claims
   EXPECT_EQ(Present(store().ActiveLease("cat/s1", "filter")).annotator, "alice");
   EXPECT_FALSE(store().Renew("cat/s1", "filter", "bob", milliseconds(1000)));
   EXPECT_TRUE(store().Renew("cat/s1", "filter", "alice", milliseconds(30)));
   std::this_thread::sleep_for(milliseconds(60));
   EXPECT_FALSE(store().ActiveLease("cat/s1", "filter").has_value());
-  EXPECT_FALSE(store().Renew("cat/s1", "filter", "alice", milliseconds(1000)));  // expired
+  EXPECT_FALSE(store().Renew("cat/s1", "filter", "alice", milliseconds(1000)));   // expired
   EXPECT_TRUE(store().TryClaim("cat/s1", "filter", "bob", milliseconds(60000)));  // reclaim expired
   EXPECT_EQ(Present(store().ActiveLease("cat/s1", "filter")).annotator, "bob");
   EXPECT_FALSE(store().Release("cat/s1", "filter", "alice"));
@@ -812,7 +815,7 @@ TEST_P(StoreTest, AddMetricsBatchesWithOneAuditRowAndChecksEverythingFirst) {
     EXPECT_THAT(std::string(e.what()), HasSubstr("unknown sample 'cat/nope'"));
   }
   bad.back().sample = "cat/s1";
-  EXPECT_THROW(store().AddMetrics(run, bad), Error);       // values of run2 given for run
+  EXPECT_THROW(store().AddMetrics(run, bad), Error);  // values of run2 given for run
   EXPECT_EQ(store().ContentDump(), before);
 }
 
@@ -829,7 +832,7 @@ TEST_P(StoreTest, LockedDatabaseGivesAClearErrorAndLosesNothing) {
       EXPECT_THAT(e.what(), HasSubstr(GetParam() == Backend::kSqlite ? "database is locked" : "lock timeout"));
       EXPECT_THAT(e.what(), HasSubstr("another connection holds a write transaction longer than the busy timeout"));
       EXPECT_THAT(e.what(), HasSubstr(GetParam() == Backend::kSqlite ? path_.filename().string()
-                                                                      : std::string("postgresql:///")));
+                                                                     : std::string("postgresql:///")));
     }
     EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(40));  // waited for the timeout
   });

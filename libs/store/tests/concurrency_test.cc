@@ -71,8 +71,8 @@ TEST_P(ConcurrencyTest, FourProcessesImportingAndAnnotatingLoseAndDuplicateNothi
   auto st = AnnotationStore::Open(location_.path());
   EXPECT_EQ(st.CountSamples(), 8);
   const StoreStatus status = st.Status();
-  EXPECT_EQ(status.poses_per_stage.at("coarse"), 8);   // imported once each
-  EXPECT_EQ(status.poses_per_stage.at("fine"), 8);     // annotated once each
+  EXPECT_EQ(status.poses_per_stage.at("coarse"), 8);  // imported once each
+  EXPECT_EQ(status.poses_per_stage.at("fine"), 8);    // annotated once each
   EXPECT_EQ(status.samples_per_stage.at("fine"), 8);
   EXPECT_EQ(status.decisions.at("human:pass"), 8);
   int claims = 0;
@@ -270,9 +270,9 @@ TEST_F(TerminatedConnectionTest, StalledServerFailsWithinTheReplyTimeoutAndWrite
     EXPECT_THAT(e.what(), HasSubstr("the server did not answer within 1500 ms"));
     EXPECT_THAT(e.what(), HasSubstr("nothing of it is in the store"));
   }
-  EXPECT_GE(seconds, 1.4);  // it waited the reply timeout …
-  EXPECT_LT(seconds, 5.0);  // … and not much more
-  stalled.reset();  // the server answers again
+  EXPECT_GE(seconds, 1.4);              // it waited the reply timeout …
+  EXPECT_LT(seconds, 5.0);              // … and not much more
+  stalled.reset();                      // the server answers again
   EXPECT_EQ(st.ContentDump(), before);  // connected anew
   EXPECT_TRUE(AnnotationStore::Open(location_.path()).PoseHistory("cat/s1", "fine").empty());
   // The store writes again on its new connection.

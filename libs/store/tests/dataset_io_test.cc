@@ -19,8 +19,8 @@
 namespace hoi::store {
 namespace {
 
-using ::testing::HasSubstr;
 using hoi::testing::Present;
+using ::testing::HasSubstr;
 using testing::TempDir;
 namespace fs = std::filesystem;
 
@@ -68,8 +68,7 @@ class DatasetIoTest : public ::testing::TestWithParam<Backend> {
   std::optional<AnnotationStore> store_;
 };
 
-INSTANTIATE_TEST_SUITE_P(Backends, DatasetIoTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
-                         BackendName);
+INSTANTIATE_TEST_SUITE_P(Backends, DatasetIoTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres), BackendName);
 
 TEST_P(DatasetIoTest, ImportsCanonicalMeshWithCoarseAndRecoveredGroundTruth) {
   std::vector<std::string> seen;
@@ -246,7 +245,8 @@ TEST_P(DatasetIoTest, DatasetOutsideTheStoreRootIsRefused) {
   ASSERT_EQ(ImportDataset(store(), data_).imported, 2);
   const fs::path other = dir_.path() / "other";
   testing::WriteDataset(other, "cup", 1);
-  EXPECT_THAT([&] { ImportDataset(store(), other); }, ::testing::ThrowsMessage<Error>(HasSubstr("outside the dataset root")));
+  EXPECT_THAT([&] { ImportDataset(store(), other); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("outside the dataset root")));
 }
 
 TEST_P(DatasetIoTest, SampleFolderGivenDirectlyGetsDefaultCategory) {
@@ -355,7 +355,8 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   store().AddMaskVersion("chair/s00", "object", png, "alice");
   // A canvas 3 px beyond the photo on the left and top, then an undone version and template.
   std::vector<std::uint8_t> canvas_png;
-  ASSERT_TRUE(cv::imencode(".png", testing::RectMask(testing::kWidth + 3, testing::kHeight + 3, 0, 0, 6, 6), canvas_png));
+  ASSERT_TRUE(
+      cv::imencode(".png", testing::RectMask(testing::kWidth + 3, testing::kHeight + 3, 0, 0, 6, 6), canvas_png));
   store().AddMaskVersion("chair/s00", "object", canvas_png, "alice", -3, -3);
   store().AddMaskVersion("chair/s00", "object", png, "alice");
   store().RevokeLastMaskVersion("chair/s00", "object", "bob");
@@ -368,16 +369,17 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   const fs::path out1 = dir_.path() / "export1";
   const ExportReport e1 = ExportDataset(store(), out1);
   EXPECT_EQ(e1.exported, 2);
-  for (const char* f : {"image.jpg", "person_mask.png", "object_mask.png", "smplx_parameters.json",
-                        "box_annotation.json", "calibration.json", "extrinsic.json", "h_mesh.obj",
-                        "object_canonical.obj", "obj_pcd_h_align.obj", "object_mesh.obj", "object_mask_refine.png",
-                        "masks/object_mask_v1.png"}) {
+  for (const char* f :
+       {"image.jpg", "person_mask.png", "object_mask.png", "smplx_parameters.json", "box_annotation.json",
+        "calibration.json", "extrinsic.json", "h_mesh.obj", "object_canonical.obj", "obj_pcd_h_align.obj",
+        "object_mesh.obj", "object_mask_refine.png", "masks/object_mask_v1.png"}) {
     EXPECT_TRUE(fs::is_regular_file(out1 / "chair" / "s00" / f)) << f;
   }
   // Posed exports match the store's poses applied to the canonical mesh.
   const mesh::TriangleMesh canonical = mesh::ReadMesh(store().Resolve(store().GetAssets("chair/s00").object_mesh));
   EXPECT_LT(MaxVertexDistance(mesh::ReadMesh(out1 / "chair" / "s00" / "object_mesh.obj"),
-                              canonical.Transformed(Present(store().LatestPose("chair/s00", kStageGroundTruth)).object_from_canonical)),
+                              canonical.Transformed(
+                                  Present(store().LatestPose("chair/s00", kStageGroundTruth)).object_from_canonical)),
             1e-12);
   const nlohmann::json m1 = ReadJsonFile(e1.manifest);
   EXPECT_EQ(m1["samples"][0]["latest_decisions"]["object"], "needs_reconstruction");
@@ -432,8 +434,9 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
     for (const auto& [stage, pose] : store().LatestPoses(name)) {
       const auto pose2 = store2.LatestPose(name, stage);
       ASSERT_TRUE(pose2.has_value()) << name << " " << stage;
-      EXPECT_LT(MaxVertexDistance(c1.Transformed(pose.object_from_canonical), c2.Transformed(pose2->object_from_canonical)),
-                1e-6)
+      EXPECT_LT(
+          MaxVertexDistance(c1.Transformed(pose.object_from_canonical), c2.Transformed(pose2->object_from_canonical)),
+          1e-6)
           << name << " " << stage;
     }
     EXPECT_EQ(store().Stages(name), store2.Stages(name));

@@ -6,15 +6,15 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numeric>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <string>
 
@@ -144,9 +144,9 @@ inline void SaveMaskAndContacts(AnnotationStore& st, const std::string& sample, 
                                 const std::vector<int>& parts = {3}) {
   const SampleAssets a = st.GetAssets(sample);
   std::vector<std::uint8_t> png;
-  HOI_CHECK(cv::imencode(".png", RectMask(a.image_width, a.image_height, 1, 1, a.image_width / 2, a.image_height / 2),
-                         png),
-            "cannot encode the test mask of {}", sample);
+  HOI_CHECK(
+      cv::imencode(".png", RectMask(a.image_width, a.image_height, 1, 1, a.image_width / 2, a.image_height / 2), png),
+      "cannot encode the test mask of {}", sample);
   st.AddMaskVersion(sample, "object", png, annotator);
   st.SetContactParts(sample, parts, "test/1", Author::Annotator(annotator));
 }

@@ -4,8 +4,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "fake_dataset.h"
 #include "hoi/core/error.h"
@@ -107,11 +108,12 @@ TEST_F(InputGuardTest, SymlinkLeadingOutsideTheDatasetIsRefused) {
 TEST_F(InputGuardTest, SampleFolderLinkedFromOutsideIsRefused) {
   const fs::path outside = dir_.path() / "outside_sample";
   testing::WriteSample(outside, 9);
-  ExpectRefusedInBatch([&](const fs::path& d) {
-    fs::remove_all(d);
-    fs::create_directory_symlink(outside, d);
-  },
-                       [](const fs::path& d) { return d; }, "symbolic link leads outside the dataset folder");
+  ExpectRefusedInBatch(
+      [&](const fs::path& d) {
+        fs::remove_all(d);
+        fs::create_directory_symlink(outside, d);
+      },
+      [](const fs::path& d) { return d; }, "symbolic link leads outside the dataset folder");
 }
 
 TEST_F(InputGuardTest, SymlinkInsideTheDatasetIsAccepted) {
@@ -124,11 +126,13 @@ TEST_F(InputGuardTest, SymlinkInsideTheDatasetIsAccepted) {
 }
 
 TEST_F(InputGuardTest, NonUtf8AndControlCharacterFolderNamesAreRefusedAndReportedEscaped) {
-  ExpectRefusedInBatch([](const fs::path&) {}, [](const fs::path& d) { return d; }, "is not valid UTF-8",
-                       {}, "aa_\xff\xfe");
+  ExpectRefusedInBatch([](const fs::path&) {}, [](const fs::path& d) { return d; }, "is not valid UTF-8", {},
+                       "aa_\xff\xfe");
   EXPECT_EQ(EscapeBytes("aa_\xff\xfe"), "aa_\\xff\\xfe");
-  EXPECT_EQ(EscapeBytes("a\tb\x7f" "c\xc3\xa9"), "a\\x09b\\x7fc\xc3\xa9");
-  EXPECT_EQ(EscapeBytes("\xc0\xaf"), "\\xc0\\xaf");  // overlong '/'
+  EXPECT_EQ(EscapeBytes("a\tb\x7f"
+                        "c\xc3\xa9"),
+            "a\\x09b\\x7fc\xc3\xa9");
+  EXPECT_EQ(EscapeBytes("\xc0\xaf"), "\\xc0\\xaf");           // overlong '/'
   EXPECT_EQ(EscapeBytes("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // a surrogate
 }
 
@@ -190,7 +194,8 @@ class ManifestPathTest : public InputGuardTest {
     ExportDataset(store(), out_);
     manifest_ = ReadJsonFile(out_ / "manifest.json");
     fs::create_directories(dir_.path() / "outside");
-    cv::imwrite((dir_.path() / "outside" / "x.png").string(), testing::RectMask(testing::kWidth, testing::kHeight, 1, 1, 4, 4));
+    cv::imwrite((dir_.path() / "outside" / "x.png").string(),
+                testing::RectMask(testing::kWidth, testing::kHeight, 1, 1, 4, 4));
   }
   nlohmann::json& Entry(const std::string& name) {
     for (auto& e : manifest_["samples"]) {
@@ -297,8 +302,9 @@ TEST(StoreOpenTest, ForeignOrEmptySqliteFileIsRefusedAndLeftUnchanged) {
   const fs::path foreign = dir.path() / "foreign.db";
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE photos(id INTEGER PRIMARY KEY, name TEXT); INSERT INTO photos(name) "
-                             "VALUES ('a')",
+  ASSERT_EQ(sqlite3_exec(db,
+                         "CREATE TABLE photos(id INTEGER PRIMARY KEY, name TEXT); INSERT INTO photos(name) "
+                         "VALUES ('a')",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(db);
@@ -337,8 +343,9 @@ TEST(StoreOpenTest, ReadOnlyOpenWritesNothing) {
 void FlipBlobBit(AnnotationStore& store, const std::string& path) {
   sqlite3* db = store.raw_handle();
   sqlite3_stmt* s = nullptr;
-  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT blobs.sha256, blobs.data FROM blobs JOIN sample_files USING (sha256) WHERE path = ?",
-                               -1, &s, nullptr),
+  ASSERT_EQ(sqlite3_prepare_v2(
+                db, "SELECT blobs.sha256, blobs.data FROM blobs JOIN sample_files USING (sha256) WHERE path = ?", -1,
+                &s, nullptr),
             SQLITE_OK);
   sqlite3_bind_text(s, 1, path.c_str(), -1, SQLITE_TRANSIENT);
   ASSERT_EQ(sqlite3_step(s), SQLITE_ROW);
@@ -357,8 +364,8 @@ void FlipBlobBit(AnnotationStore& store, const std::string& path) {
 std::string ToolView(const AnnotationStore& store, const std::string& name) {
   const SampleAssets a = store.GetAssets(name);
   std::string out;
-  for (const std::string* rel : {&a.image, &a.person_mask, &a.object_mask, &a.human_mesh, &a.object_mesh,
-                                 &a.smplx_parameters_file}) {
+  for (const std::string* rel :
+       {&a.image, &a.person_mask, &a.object_mask, &a.human_mesh, &a.object_mesh, &a.smplx_parameters_file}) {
     out += *rel + "=" + ReadFileToString(store.Resolve(*rel)) + "\n";
   }
   const cv::Mat photo = image::ReadRgb(store.Resolve(a.image));
@@ -369,8 +376,9 @@ std::string ToolView(const AnnotationStore& store, const std::string& name) {
 
 TEST_F(ExportGuardTest, ImportKeepsEveryFileSoTheDatasetCanBeEditedOrDeleted) {
   const auto files = store().SampleFiles("chair/s00");
-  for (const char* f : {"image.jpg", "person_mask.png", "object_mask.png", "smplx_parameters.json", "box_annotation.json",
-                        "calibration.json", "extrinsic.json", "h_mesh.obj", "obj_pcd_h_align.obj", "obj_annot1.obj"}) {
+  for (const char* f :
+       {"image.jpg", "person_mask.png", "object_mask.png", "smplx_parameters.json", "box_annotation.json",
+        "calibration.json", "extrinsic.json", "h_mesh.obj", "obj_pcd_h_align.obj", "obj_annot1.obj"}) {
     EXPECT_EQ(files.count(std::string("chair/s00/") + f), 1u) << f;
   }
   EXPECT_EQ(files.at("chair/s00/image.jpg"), Sha256Hex(ReadFileToString(data_ / "chair/s00/image.jpg")));

@@ -17,7 +17,6 @@
 namespace hoi::store {
 namespace {
 
-
 // One sample with assets, an annotator's coarse pose, a run with a metric value, all written
 // with the columns of schema version 1 (every later version keeps them).
 constexpr const char* kOldRecords =

@@ -3,11 +3,12 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "../src/store_internal.h"
 #include "fake_dataset.h"
-#include "store_backends.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/geometry/mesh_query.h"
@@ -17,7 +18,7 @@
 #include "hoi/store/embedded_migrations.h"
 #include "hoi/store/object_meshes.h"
 #include "hoi/store/sample_masks.h"
-#include "../src/store_internal.h"
+#include "store_backends.h"
 
 namespace hoi::store {
 namespace {
@@ -94,7 +95,8 @@ TEST_P(ReconTest, ImportRecordsVersionOneWithTheFileHash) {
   EXPECT_EQ(versions[0].source, "import");
   EXPECT_EQ(versions[0].path, "chair/s00/obj_pcd_h_align.obj");
   EXPECT_EQ(versions[0].content_hash, Fnv(ReadFileToString(data_ / "chair/s00/obj_pcd_h_align.obj")));
-  for (const char* stage : {"coarse", "ground_truth"}) EXPECT_EQ(store().LatestPose("chair/s00", stage)->mesh_version, 1);
+  for (const char* stage : {"coarse", "ground_truth"})
+    EXPECT_EQ(store().LatestPose("chair/s00", stage)->mesh_version, 1);
   EXPECT_EQ(LatestMeshVersion(store(), "chair/s00"), 1);
   EXPECT_THROW(store().AddPose("chair/s00", "fine", geometry::Sim3::Identity(), Author::Annotator("a"), 2), Error);
 }
@@ -166,7 +168,8 @@ TEST_P(ReconTest, ExportReconCutOutMatchesTheMaskPixelByPixel) {
   ASSERT_EQ(rgba.type(), CV_8UC4);
   ASSERT_EQ(rgba.size(), canvas.size());
   ASSERT_EQ(crop.size(), photo.size());
-  EXPECT_EQ(cv::countNonZero(crop != LoadCurrentMask(store(), "chair/s01", store().GetAssets("chair/s01"), "object")), 0);
+  EXPECT_EQ(cv::countNonZero(crop != LoadCurrentMask(store(), "chair/s01", store().GetAssets("chair/s01"), "object")),
+            0);
   int object = 0, outside = 0;
   for (int cy = 0; cy < canvas.rows; ++cy) {
     for (int cx = 0; cx < canvas.cols; ++cx) {
@@ -211,7 +214,8 @@ TEST_P(ReconTest, ExportReconRefusesToOverwriteAndNeedsSamples) {
   const fs::path empty = dir_.path() / "empty";
   fs::create_directories(empty);
   EXPECT_EQ(ExportForReconstruction(store(), empty, {"chair/s02"}).samples, std::vector<std::string>{"chair/s02"});
-  for (const auto& e : fs::directory_iterator(dir_.path())) EXPECT_THAT(e.path().string(), ::testing::Not(HasSubstr("partial")));
+  for (const auto& e : fs::directory_iterator(dir_.path()))
+    EXPECT_THAT(e.path().string(), ::testing::Not(HasSubstr("partial")));
   EXPECT_THROW(ExportForReconstruction(store(), dir_.path() / "x", {"chair/nope"}), Error);
 }
 

@@ -30,8 +30,9 @@ inline void FillRichStore(AnnotationStore& st, const fs::path& data, const std::
   WriteDataset(data, category, 2);
   ASSERT_EQ(ImportDataset(st, data).imported, 2);
   const std::string a = category + "/s00", b = category + "/s01";
-  st.AddPose(a, "fine", geometry::Sim3{geometry::RotationFromAxisAngle(Eigen::Vector3d(0.1, -0.2, 0.3)),
-                                       Eigen::Vector3d(0.25, -1.5, 3.125), 1.0 / 3.0},
+  st.AddPose(a, "fine",
+             geometry::Sim3{geometry::RotationFromAxisAngle(Eigen::Vector3d(0.1, -0.2, 0.3)),
+                            Eigen::Vector3d(0.25, -1.5, 3.125), 1.0 / 3.0},
              Author::Annotator("ann"));
   st.SetDecision(a, DecisionTarget::kHuman, Decision::kPass, "ann");
   st.SetDecision(a, DecisionTarget::kObject, Decision::kDelete, "ann");

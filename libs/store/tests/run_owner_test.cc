@@ -11,11 +11,11 @@
 #include <thread>
 
 #include "fake_dataset.h"
-#include "store_backends.h"
 #include "hoi/core/error.h"
 #include "hoi/store/annotation_store.h"
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/runs.h"
+#include "store_backends.h"
 
 namespace hoi::store {
 namespace {
@@ -65,8 +65,7 @@ class RunOwnerTest : public ::testing::TestWithParam<Backend> {
   fs::path path_;
 };
 
-INSTANTIATE_TEST_SUITE_P(Backends, RunOwnerTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres),
-                         BackendName);
+INSTANTIATE_TEST_SUITE_P(Backends, RunOwnerTest, ::testing::Values(Backend::kSqlite, Backend::kPostgres), BackendName);
 
 TEST_P(RunOwnerTest, RunOfADeadProcessReadsInterruptedAndIsTakenOverWhenContinued) {
   const nlohmann::json config{{"preset", "full"}};

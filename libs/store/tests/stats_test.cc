@@ -30,11 +30,11 @@ AuditEntry Row(std::int64_t id, const std::string& time, const std::string& acto
 // activity; after the release 80 s on s2; the 57 min gap before her last row is idle.
 TEST(StatsTest, ActiveSecondsAddsGapsUpToTheIdleLimitToTheOpenSample) {
   const std::vector<AuditEntry> log = {
-      Row(1, "10:00:00", "alice", "claim_lease", "c/s1"),   Row(2, "10:00:20", "bob", "claim_lease", "c/s9"),
-      Row(3, "10:00:40", "alice", "set_decision", "c/s1"),  Row(4, "10:00:45", "import", "add_sample", "c/s3"),
-      Row(5, "10:01:00", "alice", "renew_lease", "c/s1"),   Row(6, "10:01:30", "alice", "set_decision", "c/s1"),
-      Row(7, "10:01:40", "alice", "claim_lease", "c/s2"),   Row(8, "10:01:40", "alice", "release_lease", "c/s1"),
-      Row(9, "10:03:00", "alice", "set_decision", "c/s2"),  Row(10, "11:00:00", "alice", "set_decision", "c/s2"),
+      Row(1, "10:00:00", "alice", "claim_lease", "c/s1"),  Row(2, "10:00:20", "bob", "claim_lease", "c/s9"),
+      Row(3, "10:00:40", "alice", "set_decision", "c/s1"), Row(4, "10:00:45", "import", "add_sample", "c/s3"),
+      Row(5, "10:01:00", "alice", "renew_lease", "c/s1"),  Row(6, "10:01:30", "alice", "set_decision", "c/s1"),
+      Row(7, "10:01:40", "alice", "claim_lease", "c/s2"),  Row(8, "10:01:40", "alice", "release_lease", "c/s1"),
+      Row(9, "10:03:00", "alice", "set_decision", "c/s2"), Row(10, "11:00:00", "alice", "set_decision", "c/s2"),
       Row(11, "10:00:50", "bob", "set_decision", "c/s9")};
   const auto active = ActiveSeconds(log, {"alice", "bob"}, 300);
   EXPECT_DOUBLE_EQ(active.at("alice").at("c/s1"), 100);
@@ -52,7 +52,6 @@ TEST(StatsTest, ActiveSecondsAddsGapsUpToTheIdleLimitToTheOpenSample) {
     EXPECT_THAT(e.what(), HasSubstr("audit row 2"));
   }
 }
-
 
 class StatsStoreTest : public ::testing::Test {
  protected:
@@ -90,8 +89,8 @@ TEST_F(StatsStoreTest, CountsSamplesDoneRejectionsAndCategories) {
   EXPECT_EQ(by["rita"]["reviews_given"], 2);
   EXPECT_EQ(by["rita"]["samples_done"], 0);
   ASSERT_EQ(st["categories"].size(), 2u);
-  EXPECT_EQ(st["categories"][0], (nlohmann::json{{"category", "cat"}, {"samples", 3}, {"filtered", 0}, {"aligned", 2},
-                                                  {"approved", 1}}));
+  EXPECT_EQ(st["categories"][0],
+            (nlohmann::json{{"category", "cat"}, {"samples", 3}, {"filtered", 0}, {"aligned", 2}, {"approved", 1}}));
   // dog/d0 has both decisions but neither its mask nor its contacts: not filtered yet.
   EXPECT_EQ(st["categories"][1]["filtered"], 0);
   EXPECT_EQ(st["progress"].size(), 1u);  // alice only: bob has done nothing yet

@@ -2,7 +2,6 @@
 // The store tests' backends: each parameterised suite runs once on an SQLite file and once on a
 // fresh database of the test binary's PostgreSQL cluster (hoi/testing/postgres.h).
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -91,15 +90,15 @@ inline void InChildren(int n, const std::function<void(int)>& body) {
 }  // namespace hoi::store
 
 // Skips the test, with the reason, where no PostgreSQL cluster could be had.
-#define HOI_SKIP_WITHOUT_POSTGRES()                                                       \
-  do {                                                                                    \
-    if (!::hoi::testing::PostgresCluster::Get().available()) {                            \
+#define HOI_SKIP_WITHOUT_POSTGRES()                                                           \
+  do {                                                                                        \
+    if (!::hoi::testing::PostgresCluster::Get().available()) {                                \
       GTEST_SKIP() << "PostgreSQL: " << ::hoi::testing::PostgresCluster::Get().skip_reason(); \
-    }                                                                                     \
+    }                                                                                         \
   } while (0)
 
 // In SetUp of a suite parameterised by Backend: skips the PostgreSQL run without a cluster.
-#define HOI_SKIP_UNLESS_BACKEND(backend)                                  \
-  do {                                                                    \
+#define HOI_SKIP_UNLESS_BACKEND(backend)                                            \
+  do {                                                                              \
     if ((backend) == ::hoi::store::Backend::kPostgres) HOI_SKIP_WITHOUT_POSTGRES(); \
   } while (0)

@@ -16,11 +16,10 @@
 namespace hoi::store {
 namespace {
 
-using ::testing::HasSubstr;
 using hoi::testing::Present;
+using ::testing::HasSubstr;
 using testing::TempDir;
 namespace fs = std::filesystem;
-
 
 geometry::Sim3 PoseAt(double x) {
   geometry::Sim3 s;
@@ -127,9 +126,10 @@ TEST_F(TeamTest, RejectionAppliesUntilTheResultChangesAndIsAudited) {
   const std::int64_t p = st.AddPose("cat/s2", kStageFine, PoseAt(1), Author::Annotator("alice"));
   EXPECT_EQ(ResultRef(st, "cat/s2", kTaskAlign), "pose:" + std::to_string(p));
   EXPECT_EQ(ReviewStatusOf(st, "cat/s2", kTaskAlign).state, ReviewState::kPending);
-  EXPECT_THROW(AddReview(st, "cat/s2", kTaskAlign, Verdict::kRejected, "", "rita"), Error);  // no reason
+  EXPECT_THROW(AddReview(st, "cat/s2", kTaskAlign, Verdict::kRejected, "", "rita"), Error);   // no reason
   EXPECT_THROW(AddReview(st, "cat/s2", kTaskAlign, Verdict::kApproved, "", "alice"), Error);  // own result
-  const std::int64_t r = AddReview(st, "cat/s2", kTaskAlign, Verdict::kRejected, "object too far from the hand", "rita");
+  const std::int64_t r =
+      AddReview(st, "cat/s2", kTaskAlign, Verdict::kRejected, "object too far from the hand", "rita");
   ReviewStatus status = ReviewStatusOf(st, "cat/s2", kTaskAlign);
   EXPECT_EQ(status.state, ReviewState::kRejected);
   EXPECT_EQ(Present(status.review).reason, "object too far from the hand");

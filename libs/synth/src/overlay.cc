@@ -39,7 +39,8 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const camera::PinholeCamera& cam, cons
   for (const auto& layer : layers) {
     if (layer.label.empty()) continue;
     cv::rectangle(out, cv::Rect(6, y - 10, 12, 12), cv::Scalar(layer.rgb[0], layer.rgb[1], layer.rgb[2]), cv::FILLED);
-    cv::putText(out, layer.label, cv::Point(23, y), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+    cv::putText(out, layer.label, cv::Point(23, y), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3,
+                cv::LINE_AA);
     cv::putText(out, layer.label, cv::Point(23, y), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1,
                 cv::LINE_AA);
     y += 18;

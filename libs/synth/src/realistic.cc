@@ -1,9 +1,8 @@
 #include "hoi/synth/realistic.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <vector>
 
@@ -178,16 +177,16 @@ void RealisticOptions::Set(const std::string& assignment) {
     HOI_THROW("realistic profile: '{}' is not a number (in '{}')", text, assignment);
   }
   HOI_CHECK(std::isfinite(v) && v >= 0, "realistic profile: {} must be a finite value >= 0, got {}", key, text);
-  double* doubles[] = {&depth_scale_error, &depth_shift_m,   &depth_warp,       &object_depth_bias_m,
-                       &thin_reference_m,  &edge_blur_px,    &flying_fraction,  &mask_boundary_px,
-                       &mask_hole_px,      &mask_spur_px,    &mask_bleed_probability, &mask_bleed_px,
-                       &mesh_anisotropy,   &mesh_back_flatten, &mesh_rotation_deg, &body_pose_deg,
-                       &body_shape,        &assumed_focal_px};
-  const char* double_names[] = {"depth_scale_error", "depth_shift_m",   "depth_warp",       "object_depth_bias_m",
-                                "thin_reference_m",  "edge_blur_px",    "flying_fraction",  "mask_boundary_px",
-                                "mask_hole_px",      "mask_spur_px",    "mask_bleed_probability", "mask_bleed_px",
-                                "mesh_anisotropy",   "mesh_back_flatten", "mesh_rotation_deg", "body_pose_deg",
-                                "body_shape",        "assumed_focal_px"};
+  double* doubles[] = {
+      &depth_scale_error,      &depth_shift_m,   &depth_warp,       &object_depth_bias_m, &thin_reference_m,
+      &edge_blur_px,           &flying_fraction, &mask_boundary_px, &mask_hole_px,        &mask_spur_px,
+      &mask_bleed_probability, &mask_bleed_px,   &mesh_anisotropy,  &mesh_back_flatten,   &mesh_rotation_deg,
+      &body_pose_deg,          &body_shape,      &assumed_focal_px};
+  const char* double_names[] = {
+      "depth_scale_error",      "depth_shift_m",   "depth_warp",       "object_depth_bias_m", "thin_reference_m",
+      "edge_blur_px",           "flying_fraction", "mask_boundary_px", "mask_hole_px",        "mask_spur_px",
+      "mask_bleed_probability", "mask_bleed_px",   "mesh_anisotropy",  "mesh_back_flatten",   "mesh_rotation_deg",
+      "body_pose_deg",          "body_shape",      "assumed_focal_px"};
   for (size_t i = 0; i < std::size(doubles); ++i)
     if (key == double_names[i]) {
       *doubles[i] = v;

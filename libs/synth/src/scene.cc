@@ -1,11 +1,10 @@
 #include "hoi/synth/scene.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <set>
 
@@ -44,9 +43,25 @@ Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Vector3d::UnitZ()).toRotatio
 
 // SMPL-X body joints (1..21) as used in body_pose.
 enum Joint {
-  kLHip = 1, kRHip = 2, kSpine1 = 3, kLKnee = 4, kRKnee = 5, kSpine2 = 6, kLAnkle = 7,
-  kRAnkle = 8, kSpine3 = 9, kNeck = 12, kLCollar = 13, kRCollar = 14, kHead = 15,
-  kLShoulder = 16, kRShoulder = 17, kLElbow = 18, kRElbow = 19, kLWrist = 20, kRWrist = 21
+  kLHip = 1,
+  kRHip = 2,
+  kSpine1 = 3,
+  kLKnee = 4,
+  kRKnee = 5,
+  kSpine2 = 6,
+  kLAnkle = 7,
+  kRAnkle = 8,
+  kSpine3 = 9,
+  kNeck = 12,
+  kLCollar = 13,
+  kRCollar = 14,
+  kHead = 15,
+  kLShoulder = 16,
+  kRShoulder = 17,
+  kLElbow = 18,
+  kRElbow = 19,
+  kLWrist = 20,
+  kRWrist = 21
 };
 
 void SetJoint(body::SmplxParams& p, int joint, const Matrix3d& r) {
@@ -57,10 +72,14 @@ enum class Interaction { kHold, kCarry, kSitOn, kTouch };
 
 const char* InteractionName(Interaction i) {
   switch (i) {
-    case Interaction::kHold: return "hold";
-    case Interaction::kCarry: return "carry";
-    case Interaction::kSitOn: return "sit_on";
-    case Interaction::kTouch: return "touch";
+    case Interaction::kHold:
+      return "hold";
+    case Interaction::kCarry:
+      return "carry";
+    case Interaction::kSitOn:
+      return "sit_on";
+    case Interaction::kTouch:
+      return "touch";
   }
   return "?";
 }
@@ -154,7 +173,10 @@ std::optional<Placement> PlaceInContact(const TriangleMesh& human, const geometr
   if (penetration_at(lo) <= kPenetrationLimit) return std::nullopt;  // no contact along dir
   for (int it = 0; it < 16; ++it) {
     const double mid = 0.5 * (lo + hi);
-    if (penetration_at(mid) > kPenetrationLimit) lo = mid; else hi = mid;
+    if (penetration_at(mid) > kPenetrationLimit)
+      lo = mid;
+    else
+      hi = mid;
   }
   Placement out;
   out.body_from_object = pose_at(hi);
@@ -199,9 +221,12 @@ mesh::Colors HumanColors(const body::PartMap& map, Rng& rng) {
   for (size_t i = 0; i < names.size(); ++i) {
     const std::string& n = names[i];
     auto has = [&](const char* s) { return n.find(s) != std::string::npos; };
-    if (has("torso") || has("back") || has("shoulder") || has("upper_arm") || has("elbow")) part_color[i] = shirt;
-    else if (has("bottom") || has("hip") || has("upper_leg") || has("knee") || has("lower_leg")) part_color[i] = trousers;
-    else if (has("foot")) part_color[i] = shoes;
+    if (has("torso") || has("back") || has("shoulder") || has("upper_arm") || has("elbow"))
+      part_color[i] = shirt;
+    else if (has("bottom") || has("hip") || has("upper_leg") || has("knee") || has("lower_leg"))
+      part_color[i] = trousers;
+    else if (has("foot"))
+      part_color[i] = shoes;
   }
   mesh::Colors c(map.part_of_vertex.size(), 3);
   for (int i = 0; i < map.part_of_vertex.size(); ++i) c.row(i) = part_color[map.part_of_vertex[i]].transpose();
@@ -324,9 +349,9 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   Matrix3d object_rot = Rx(M_PI) * Ry(yaw + rng.Uniform(-M_PI, M_PI));
   const std::string hand = left ? "left_" : "right_";
   // The parts that must touch for the interaction to be what it claims.
-  const std::vector<std::string> anchor_parts =
-      kind == Interaction::kSitOn ? std::vector<std::string>{"bottom"}
-                                  : std::vector<std::string>{hand + "palm", hand + "fingers"};
+  const std::vector<std::string> anchor_parts = kind == Interaction::kSitOn
+                                                    ? std::vector<std::string>{"bottom"}
+                                                    : std::vector<std::string>{hand + "palm", hand + "fingers"};
   if (kind == Interaction::kSitOn) {
     dir = down;
     body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, anchor_parts), dir);
@@ -343,8 +368,8 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
     body_anchor = ExtremeVertex(human.vertices, PartVertices(*ctx.part_map, anchor_parts), dir);
   }
   const geometry::MeshQuery object_query(object.vertices, object.faces);
-  const auto placement = PlaceInContact(human, human_query, object, object_query, object_rot, object_anchor,
-                                        body_anchor, dir);
+  const auto placement =
+      PlaceInContact(human, human_query, object, object_query, object_rot, object_anchor, body_anchor, dir);
   if (!placement) return std::nullopt;
   TriangleMesh object_gt = object.Transformed(placement->body_from_object);
 
@@ -544,18 +569,18 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
     Rng noise_rng(SplitMix64(opt.seed * 0xD1B54A32D192ED03ULL + static_cast<std::uint64_t>(index) + 0x5EED));
     s.annotated_contact_part_ids = NoisyContactParts(contact_ids, ctx.part_neighbours, opt.contact_noise, noise_rng);
   }
-  nlohmann::json annotation = {{"contact_parts", contact_parts},
-                 {"contact_part_ids", contact_ids},
-                 {"part_map_version", ctx.part_map_version},
-                 {"hoi", {{"verb", s.verb}, {"object", s.object}}},
-                 {"interaction", s.interaction},
-                 {"depth_encoding", {{"metres_per_unit", 0.001}}},
-                 {"truth",
-                  {{"max_penetration_m", s.max_penetration_m},
-                   {"depth_scale", depth_scale},
-                   {"object_depth_bias_m", object_bias},
-                   {"perturbation",
-                    {{"translation_m", tlen}, {"rotation_deg", s.perturb_rotation_deg}, {"scale", dscale}}}}}};
+  nlohmann::json annotation = {
+      {"contact_parts", contact_parts},
+      {"contact_part_ids", contact_ids},
+      {"part_map_version", ctx.part_map_version},
+      {"hoi", {{"verb", s.verb}, {"object", s.object}}},
+      {"interaction", s.interaction},
+      {"depth_encoding", {{"metres_per_unit", 0.001}}},
+      {"truth",
+       {{"max_penetration_m", s.max_penetration_m},
+        {"depth_scale", depth_scale},
+        {"object_depth_bias_m", object_bias},
+        {"perturbation", {{"translation_m", tlen}, {"rotation_deg", s.perturb_rotation_deg}, {"scale", dscale}}}}}};
   if (realistic) {
     annotation["profile"] = "realistic";
     annotation["truth"]["realistic"] = real_truth;
@@ -654,19 +679,20 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
   };
   for (auto& r : results) {
     out.push_back(*r);
-    nlohmann::json contacts = {
-        {{"parts", r->contact_part_ids}, {"part_map_version", part_map.version}, {"author", {{"annotator", "hoi-synth"}}}}};
+    nlohmann::json contacts = {{{"parts", r->contact_part_ids},
+                                {"part_map_version", part_map.version},
+                                {"author", {{"annotator", "hoi-synth"}}}}};
     if (options.contact_noise > 0)
       contacts.push_back({{"parts", r->annotated_contact_part_ids},
                           {"part_map_version", part_map.version},
                           {"author", {{"annotator", "hoi-synth-noisy"}}}});
-    store_samples.push_back(
-        {{"name", r->category + "/" + r->sample_id},
-         {"canonical_mesh", "obj_pcd_h_align.obj"},
-         {"poses",
-          {{"coarse", {pose_json(Sim3::Identity(), 1)}}, {"ground_truth", {pose_json(r->ground_truth_from_coarse, 2)}}}},
-         {"contacts", contacts},
-         {"triplets", {{{"verb", r->verb}, {"object", r->object}, {"annotator", "hoi-synth"}}}}});
+    store_samples.push_back({{"name", r->category + "/" + r->sample_id},
+                             {"canonical_mesh", "obj_pcd_h_align.obj"},
+                             {"poses",
+                              {{"coarse", {pose_json(Sim3::Identity(), 1)}},
+                               {"ground_truth", {pose_json(r->ground_truth_from_coarse, 2)}}}},
+                             {"contacts", contacts},
+                             {"triplets", {{{"verb", r->verb}, {"object", r->object}, {"annotator", "hoi-synth"}}}}});
     samples.push_back({{"name", r->category + "/" + r->sample_id},
                        {"interaction", r->interaction},
                        {"hoi", {{"verb", r->verb}, {"object", r->object}}},
@@ -680,21 +706,20 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                          {"scale", r->perturb_scale}}}});
   }
   nlohmann::json synth_manifest = {{"format", "hoikit-synth/1"},
-                                    {"generator_version", Version()},
-                                    {"seed", options.seed},
-                                    {"count", options.count},
-                                    {"camera", options.camera == CameraKind::kOsx ? "osx" : "ordinary"},
-                                    {"image_size", {options.width, options.height}},
-                                    {"model", model_ref},
-                                    {"part_map_version", part_map.version},
-                                    {"profile", ProfileName(options.profile)},
-                                    {"samples", samples}};
+                                   {"generator_version", Version()},
+                                   {"seed", options.seed},
+                                   {"count", options.count},
+                                   {"camera", options.camera == CameraKind::kOsx ? "osx" : "ordinary"},
+                                   {"image_size", {options.width, options.height}},
+                                   {"model", model_ref},
+                                   {"part_map_version", part_map.version},
+                                   {"profile", ProfileName(options.profile)},
+                                   {"samples", samples}};
   if (options.profile == Profile::kRealistic) synth_manifest["realistic"] = options.realistic.ToJson();
   if (options.contact_noise > 0) synth_manifest["contact_noise"] = options.contact_noise;
   WriteJsonFile(out_dir / "synth_manifest.json", synth_manifest);
-  WriteJsonFile(out_dir / "manifest.json", {{"format", "hoikit-manifest/1"},
-                                            {"generator", "hoi-synth " + Version()},
-                                            {"samples", store_samples}});
+  WriteJsonFile(out_dir / "manifest.json",
+                {{"format", "hoikit-manifest/1"}, {"generator", "hoi-synth " + Version()}, {"samples", store_samples}});
   return out;
 }
 

@@ -78,12 +78,24 @@ Eigen::Vector3f Hsv(double h, double s, double v) {
   double r = 0, g = 0, b = 0;
   const int k = static_cast<int>(h * 6.0) % 6;
   switch (k) {
-    case 0: r = c, g = x; break;
-    case 1: r = x, g = c; break;
-    case 2: g = c, b = x; break;
-    case 3: g = x, b = c; break;
-    case 4: r = x, b = c; break;
-    default: r = c, b = x; break;
+    case 0:
+      r = c, g = x;
+      break;
+    case 1:
+      r = x, g = c;
+      break;
+    case 2:
+      g = c, b = x;
+      break;
+    case 3:
+      g = x, b = c;
+      break;
+    case 4:
+      r = x, b = c;
+      break;
+    default:
+      r = c, b = x;
+      break;
   }
   return {static_cast<float>(r + mm), static_cast<float>(g + mm), static_cast<float>(b + mm)};
 }
@@ -113,19 +125,25 @@ TriangleMesh Translated(TriangleMesh m, const Eigen::Vector3d& t) {
 
 const char* ShapeName(ShapeKind kind) {
   switch (kind) {
-    case ShapeKind::kBox: return "box";
-    case ShapeKind::kCylinder: return "cylinder";
-    case ShapeKind::kSphere: return "sphere";
-    case ShapeKind::kTorus: return "torus";
-    case ShapeKind::kChair: return "chair";
-    case ShapeKind::kBag: return "bag";
+    case ShapeKind::kBox:
+      return "box";
+    case ShapeKind::kCylinder:
+      return "cylinder";
+    case ShapeKind::kSphere:
+      return "sphere";
+    case ShapeKind::kTorus:
+      return "torus";
+    case ShapeKind::kChair:
+      return "chair";
+    case ShapeKind::kBag:
+      return "bag";
   }
   return "unknown";
 }
 
 const std::vector<ShapeKind>& AllShapeKinds() {
-  static const std::vector<ShapeKind> kinds = {ShapeKind::kBox, ShapeKind::kCylinder, ShapeKind::kSphere,
-                                               ShapeKind::kTorus, ShapeKind::kChair, ShapeKind::kBag};
+  static const std::vector<ShapeKind> kinds = {ShapeKind::kBox,   ShapeKind::kCylinder, ShapeKind::kSphere,
+                                               ShapeKind::kTorus, ShapeKind::kChair,    ShapeKind::kBag};
   return kinds;
 }
 
@@ -267,8 +285,8 @@ TriangleMesh MakeShape(ShapeKind kind, double size, Rng& rng, Eigen::Vector3d* a
         for (int sz = -1; sz <= 1; sz += 2)
           parts.push_back(Translated(MakeBox({leg, seat_h, leg}, 2),
                                      {sx * (seat_w - leg) / 2, seat_h / 2, sz * (seat_d - leg) / 2}));
-      parts.push_back(Translated(MakeBox({seat_w, back_h, leg}, 4),
-                                 {0, seat_h + seat_t + back_h / 2, -(seat_d - leg) / 2}));
+      parts.push_back(
+          Translated(MakeBox({seat_w, back_h, leg}, 4), {0, seat_h + seat_t + back_h / 2, -(seat_d - leg) / 2}));
       m = Concatenate(parts);
       anchor_point = Eigen::Vector3d(0, seat_h + seat_t, 0.08 * s);
       break;

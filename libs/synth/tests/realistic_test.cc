@@ -1,13 +1,14 @@
 // The realistic profile: each perturbation has the size its parameter says, measured on the
 // generated files against the ideal profile's files of the same seed (the scene is the same).
-#include <gtest/gtest.h>
+#include "hoi/synth/realistic.h"
 
-#include <opencv2/imgproc.hpp>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <opencv2/imgproc.hpp>
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
@@ -16,7 +17,6 @@
 #include "hoi/geometry/sim3.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
-#include "hoi/synth/realistic.h"
 #include "hoi/synth/scene.h"
 
 namespace fs = std::filesystem;
@@ -33,9 +33,7 @@ struct Dataset {
   std::unique_ptr<hoi::ScopedTempDir> dir;
   std::vector<SampleSummary> samples;
   fs::path Sample(int i) const { return dir->path() / samples[i].category / samples[i].sample_id; }
-  nlohmann::json Truth(int i) const {
-    return hoi::ReadJsonFile(Sample(i) / "annotation.json")["truth"]["realistic"];
-  }
+  nlohmann::json Truth(int i) const { return hoi::ReadJsonFile(Sample(i) / "annotation.json")["truth"]["realistic"]; }
 };
 
 Dataset Generate(const std::string& name, const RealisticOptions* realistic) {
@@ -105,7 +103,9 @@ double Extent(const hoi::geometry::Points& v, const Vector3d& axis) {
   return p.maxCoeff() - p.minCoeff();
 }
 
-Vector3d JsonVec(const nlohmann::json& j) { return Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
+Vector3d JsonVec(const nlohmann::json& j) {
+  return Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
 
 }  // namespace
 
@@ -116,9 +116,9 @@ TEST(Realistic, SizesZeroWriteTheIdealInputs) {
   const Dataset zero = Generate("zero", &none);
   for (int i = 0; i < kCount; ++i) {
     SCOPED_TRACE(zero.samples[i].sample_id);
-    for (const char* f : {"image.jpg", "person_mask.png", "object_mask.png", "depth.png", "smplx_parameters.json",
-                          "h_mesh.obj", "object_mesh.obj", "obj_pcd_h_align.obj", "calibration.json",
-                          "box_annotation.json"})
+    for (const char* f :
+         {"image.jpg", "person_mask.png", "object_mask.png", "depth.png", "smplx_parameters.json", "h_mesh.obj",
+          "object_mesh.obj", "obj_pcd_h_align.obj", "calibration.json", "box_annotation.json"})
       EXPECT_EQ(hoi::ReadFileToString(zero.Sample(i) / f), hoi::ReadFileToString(Ideal().Sample(i) / f)) << f;
     EXPECT_EQ(hoi::ReadFileToString(zero.Sample(i) / "h_mesh_true.obj"),
               hoi::ReadFileToString(Ideal().Sample(i) / "h_mesh.obj"));
@@ -164,8 +164,8 @@ TEST(Realistic, AffineDepthRotationAnisotropyBodyAndFocalHaveTheirSizes) {
     const auto axes = r.Truth(i)["object_mesh"]["anisotropy_axes"];
     const double expected[] = {1.2, 1 / 1.2, 1.0};
     for (int k = 0; k < 3; ++k)
-      EXPECT_NEAR(Extent(given.vertices, JsonVec(axes[k])) / Extent(truth_mesh.vertices, JsonVec(axes[k])),
-                  expected[k], 1e-4);
+      EXPECT_NEAR(Extent(given.vertices, JsonVec(axes[k])) / Extent(truth_mesh.vertices, JsonVec(axes[k])), expected[k],
+                  1e-4);
     EXPECT_NEAR(hoi::mesh::SignedVolume(given) / hoi::mesh::SignedVolume(truth_mesh), 1.0, 1e-4);
     // Body fit: every body joint is off by 6°, every shape coefficient by 0.5; the root is exact.
     const auto p0 = hoi::body::ParamsFromJson(hoi::ReadJsonFile(Ideal().Sample(i) / "smplx_parameters.json"));
@@ -178,7 +178,8 @@ TEST(Realistic, AffineDepthRotationAnisotropyBodyAndFocalHaveTheirSizes) {
           << "joint " << j + 1;
     EXPECT_LT((p1.root_pose - p0.root_pose).norm(), 1e-9);
     for (int k = 0; k < p0.betas.size(); ++k) EXPECT_NEAR(std::fabs(p1.betas[k] - p0.betas[k]), 0.5, 1e-9);
-    EXPECT_NE(hoi::ReadFileToString(r.Sample(i) / "h_mesh.obj"), hoi::ReadFileToString(Ideal().Sample(i) / "h_mesh.obj"));
+    EXPECT_NE(hoi::ReadFileToString(r.Sample(i) / "h_mesh.obj"),
+              hoi::ReadFileToString(Ideal().Sample(i) / "h_mesh.obj"));
     EXPECT_EQ(hoi::ReadFileToString(r.Sample(i) / "h_mesh_true.obj"),
               hoi::ReadFileToString(Ideal().Sample(i) / "h_mesh.obj"));
     // Focal: 6000 px given; the human moved along z so that its projection stays (< 1 px).
@@ -235,8 +236,10 @@ TEST(Realistic, WarpObjectBiasAndSmoothingHaveTheirSizes) {
     for (int y = 0; y < kH; ++y)
       for (int x = 0; x < kW; ++x) {
         const double diff = db.at<float>(y, x) - d0.at<float>(y, x);
-        if (object.at<uchar>(y, x)) sum += diff, ++n;
-        else other = std::max(other, std::fabs(diff));
+        if (object.at<uchar>(y, x))
+          sum += diff, ++n;
+        else
+          other = std::max(other, std::fabs(diff));
       }
     ASSERT_GT(n, 0);
     EXPECT_NEAR(std::fabs(sum / n), expected, 1e-3);
@@ -279,8 +282,10 @@ TEST(Realistic, EdgeBlurFlyingPixelsAndFlatteningHaveTheirSizes) {
     for (int y = 0; y < kH; ++y)
       for (int x = 0; x < kW; ++x) {
         const bool m = df.at<float>(y, x) != d0.at<float>(y, x);
-        if (band.at<uchar>(y, x)) ++in_band, moved += m;
-        else outside += m;
+        if (band.at<uchar>(y, x))
+          ++in_band, moved += m;
+        else
+          outside += m;
       }
     EXPECT_EQ(outside, 0);
     ASSERT_GT(in_band, 100);
@@ -320,7 +325,8 @@ TEST(Realistic, MaskNoiseHolesSpursAndBleedHaveTheirSizes) {
       int nb = 0;
       for (int y = 0; y < kH; ++y)
         for (int x = 0; x < kW; ++x)
-          if (b1.at<uchar>(y, x)) worst = std::max(worst, static_cast<double>(dist.at<float>(y, x))), mean += dist.at<float>(y, x), ++nb;
+          if (b1.at<uchar>(y, x))
+            worst = std::max(worst, static_cast<double>(dist.at<float>(y, x))), mean += dist.at<float>(y, x), ++nb;
       ASSERT_GT(nb, 0);
       EXPECT_LE(worst, 3.0 + 1.5);
       EXPECT_GT(mean / nb, 0.3);

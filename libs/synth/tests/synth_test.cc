@@ -1,15 +1,14 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 
-#include <unistd.h>
-
 #include "hoi/core/error.h"
-
 #include "hoi/core/file.h"
+#include "hoi/core/temp_dir.h"
 #include "hoi/geometry/mesh_query.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/triangle_mesh.h"
@@ -17,7 +16,6 @@
 #include "hoi/synth/random.h"
 #include "hoi/synth/scene.h"
 #include "hoi/synth/shapes.h"
-#include "hoi/core/temp_dir.h"
 
 namespace fs = std::filesystem;
 using namespace hoi::synth;
@@ -152,8 +150,8 @@ TEST(Synth, ContactNoiseChangesOnlyTheAnnotation) {
   const auto fa = AllFiles(a_tmp.path()), fb = AllFiles(b_tmp.path());
   ASSERT_EQ(fa.size(), fb.size());
   for (const auto& [name, bytes] : fa) {
-    const bool annotation = name == "manifest.json" || name == "synth_manifest.json" ||
-                            name.find("annotation.json") != std::string::npos;
+    const bool annotation =
+        name == "manifest.json" || name == "synth_manifest.json" || name.find("annotation.json") != std::string::npos;
     if (!annotation) {
       EXPECT_TRUE(bytes == fb.at(name)) << name << " changed with the contact noise";
     }

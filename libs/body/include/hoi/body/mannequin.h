@@ -19,7 +19,7 @@ namespace hoi::body {
 
 struct MannequinOptions {
   double height_m = 1.72;
-  int num_betas = 10;         // shape columns with content, 0..10 (written in a 300 + 100 layout)
+  int num_betas = 10;  // shape columns with content, 0..10 (written in a 300 + 100 layout)
 };
 
 // Writes the model file atomically, in the np.savez_compressed layout (deflate entries; the

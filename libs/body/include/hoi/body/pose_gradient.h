@@ -4,7 +4,6 @@
 // body-pose corrections from a loss on the posed vertices (libs/splat BodyPoseCorrection).
 
 #include <Eigen/Core>
-
 #include <vector>
 
 #include "hoi/body/smplx_model.h"

@@ -2,10 +2,9 @@
 // SMPL-X body model: .npz loading, linear blend skinning forward pass, Open3DHOI parameter
 // files. Frames: the model's own (+x = body's left, +y up, +z forward), metres.
 
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -21,7 +20,7 @@ namespace hoi::body {
 using geometry::Faces;
 using geometry::Points;
 
-constexpr int kNumJoints = 55;       // root, 21 body, jaw, 2 eyes, 2 × 15 hand joints
+constexpr int kNumJoints = 55;  // root, 21 body, jaw, 2 eyes, 2 × 15 hand joints
 constexpr int kNumBodyJoints = 21;
 constexpr int kNumHandJoints = 15;
 
@@ -33,8 +32,8 @@ const std::vector<int>& SmplxParents();
 // Inputs of one forward pass. Sizes: body_pose 63, hands 45 (full axis-angle) or the number
 // of PCA components; betas / expression any length up to the model's columns.
 struct SmplxParams {
-  Eigen::Vector3d root_pose = Eigen::Vector3d::Zero();           // axis-angle, radians
-  Eigen::VectorXd body_pose = Eigen::VectorXd::Zero(63);        // joints 1..21
+  Eigen::Vector3d root_pose = Eigen::Vector3d::Zero();    // axis-angle, radians
+  Eigen::VectorXd body_pose = Eigen::VectorXd::Zero(63);  // joints 1..21
   Eigen::Vector3d jaw_pose = Eigen::Vector3d::Zero();
   Eigen::Vector3d leye_pose = Eigen::Vector3d::Zero();
   Eigen::Vector3d reye_pose = Eigen::Vector3d::Zero();
@@ -42,22 +41,22 @@ struct SmplxParams {
   Eigen::VectorXd rhand_pose = Eigen::VectorXd::Zero(45);
   Eigen::VectorXd betas = Eigen::VectorXd::Zero(10);
   Eigen::VectorXd expression = Eigen::VectorXd::Zero(10);
-  Eigen::Vector3d transl = Eigen::Vector3d::Zero();              // metres, added after LBS
+  Eigen::Vector3d transl = Eigen::Vector3d::Zero();  // metres, added after LBS
 };
 
 struct ForwardOptions {
-  bool use_pca = false;          // hands given as PCA coefficients
-  bool flat_hand_mean = false;   // false: add hands_mean (Open3DHOI's setting)
-  bool pose_blend_shapes = true; // apply posedirs
-  bool keep_rest = false;        // also fill SmplxOutput::rest_vertices / rest_joints (for gradients)
+  bool use_pca = false;           // hands given as PCA coefficients
+  bool flat_hand_mean = false;    // false: add hands_mean (Open3DHOI's setting)
+  bool pose_blend_shapes = true;  // apply posedirs
+  bool keep_rest = false;         // also fill SmplxOutput::rest_vertices / rest_joints (for gradients)
 };
 
 struct SmplxOutput {
-  Points vertices;                                      // #V×3, metres
-  Points joints;                                        // 55×3 posed joints, metres
-  Points landmarks;                                     // #L×3 barycentric landmarks (may be 0 rows)
+  Points vertices;                                                  // #V×3, metres
+  Points joints;                                                    // 55×3 posed joints, metres
+  Points landmarks;                                                 // #L×3 barycentric landmarks (may be 0 rows)
   Eigen::Matrix<double, kNumJoints, 3, Eigen::RowMajor> full_pose;  // final axis-angles
-  std::vector<Eigen::Matrix4d> joint_transforms;        // 55 world-from-rest transforms A_j (+transl)
+  std::vector<Eigen::Matrix4d> joint_transforms;                    // 55 world-from-rest transforms A_j (+transl)
   // Only with ForwardOptions::keep_rest (else 0 rows): the blend-shaped rest vertices before
   // skinning (template + shape + expression + pose blend shapes, #V×3) and the shaped rest
   // joints J (55×3), metres; vertices = Σ_j w_ij·A_j·[rest_i; 1].
@@ -77,11 +76,11 @@ class SmplxModel {
   int NumShapeColumns() const;       // betas available (300 in the real file)
   int NumExpressionColumns() const;  // 100 in the real file
   const Faces& FaceIndices() const;
-  const Points& Template() const;                 // v_template, #V×3
-  const std::vector<int>& Parents() const;        // 55 entries, parents[0] = -1
-  const Eigen::MatrixXd& SkinningWeights() const; // #V×55
-  const Eigen::MatrixXd& JointRegressor() const;  // 55×#V
-  int NumLandmarks() const;                       // static landmarks (51 in the real file), may be 0
+  const Points& Template() const;                  // v_template, #V×3
+  const std::vector<int>& Parents() const;         // 55 entries, parents[0] = -1
+  const Eigen::MatrixXd& SkinningWeights() const;  // #V×55
+  const Eigen::MatrixXd& JointRegressor() const;   // 55×#V
+  int NumLandmarks() const;                        // static landmarks (51 in the real file), may be 0
   // Rest joints J_regressor · v_template (zero shape), 55×3, metres.
   Points RestJoints() const;
   // File the model was read from.

@@ -20,7 +20,6 @@
 //    hoi::ThreadPool; each tile owns its pixels, so no locks.
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "hoi/camera/pinhole_camera.h"
@@ -40,9 +39,9 @@ struct RasterBuffers {
 };
 
 struct RasterOptions {
-  bool cull_backfaces = false;  // skip triangles facing away from the camera (faces are CCW
-                                // seen from outside: back = normal·(vertex − camera) >= 0)
-  int num_threads = 0;          // 0: the shared pool of all cores; 1: this thread (hoi::PoolForThreads)
+  bool cull_backfaces = false;      // skip triangles facing away from the camera (faces are CCW
+                                    // seen from outside: back = normal·(vertex − camera) >= 0)
+  int num_threads = 0;              // 0: the shared pool of all cores; 1: this thread (hoi::PoolForThreads)
   bool compute_barycentric = true;  // false: RasterBuffers::barycentric stays empty (faster)
 };
 
@@ -57,8 +56,7 @@ RasterBuffers Rasterize(const PinholeCamera& camera, const mesh::TriangleMesh& m
 struct MultiRasterBuffers : RasterBuffers {
   cv::Mat mesh_id;
 };
-MultiRasterBuffers RasterizeMany(const PinholeCamera& camera,
-                                 const std::vector<const mesh::TriangleMesh*>& meshes,
+MultiRasterBuffers RasterizeMany(const PinholeCamera& camera, const std::vector<const mesh::TriangleMesh*>& meshes,
                                  const RasterOptions& options = {});
 
 // Ambient share of RenderShaded: intensity = kAmbient + (1 − kAmbient)·|n·l|.
@@ -73,8 +71,8 @@ inline constexpr double kShadeAmbient = 0.25;
 // (two-sided); out = opacity·shaded + (1 − opacity)·background on covered pixels,
 // background elsewhere. opacity in [0, 1]. Rasterizes and shades with all cores.
 cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::TriangleMesh*>& meshes,
-                     const cv::Mat& background = cv::Mat(),
-                     const std::vector<cv::Vec3b>& default_rgb = {}, double opacity = 1.0);
+                     const cv::Mat& background = cv::Mat(), const std::vector<cv::Vec3b>& default_rgb = {},
+                     double opacity = 1.0);
 
 // Draws the projected edges of the visible (front) faces onto `image` (RGB CV_8UC3).
 // Visibility through the mesh's own depth buffer: a point of face f's edge is drawn at pixel p
@@ -82,7 +80,7 @@ cv::Mat RenderShaded(const PinholeCamera& camera, const std::vector<const mesh::
 // (relative tolerance 1e-5). Lines are sampled at ≤ 1/2-pixel steps; `thickness` pixels wide
 // (square brush). Faces with a vertex at z <= kNearPlaneZ are skipped. `image` must have the
 // camera's size.
-void DrawWireframe(cv::Mat& image, const PinholeCamera& camera,
-                   const mesh::TriangleMesh& mesh_in_world, const cv::Vec3b& rgb, int thickness = 1);
+void DrawWireframe(cv::Mat& image, const PinholeCamera& camera, const mesh::TriangleMesh& mesh_in_world,
+                   const cv::Vec3b& rgb, int thickness = 1);
 
 }  // namespace hoi::camera

@@ -14,7 +14,6 @@
 // + cam_trans, extrinsic usually identity). Units metres and pixels.
 
 #include <opencv2/core.hpp>
-
 #include <string>
 
 #include "hoi/camera/pinhole_camera.h"
@@ -41,11 +40,11 @@ struct CoarseOptions {
   HumanPoints human_points = HumanPoints::kVisible;
   ObjectScale object_scale = ObjectScale::kDepth;
   ScaleStatistic statistic = ScaleStatistic::kMeanPairwise;
-  int max_pairwise_points = 1500;   // deterministic stride subsample for the O(N²) statistic
+  int max_pairwise_points = 1500;        // deterministic stride subsample for the O(N²) statistic
   double visibility_tolerance_m = 0.02;  // vertex z vs z-buffer
-  double trim_factor = 3.0;         // drop pairs with residual > trim_factor · median, refit
-  int refine_iterations = 6;        // object placement refinement steps
-  int min_points = 30;              // fewer human/object depth points: the sample fails
+  double trim_factor = 3.0;              // drop pairs with residual > trim_factor · median, refit
+  int refine_iterations = 6;             // object placement refinement steps
+  int min_points = 30;                   // fewer human/object depth points: the sample fails
   // Object depth points whose metric camera z is farther from their median than this factor ×
   // the input object's bounding-box diagonal are dropped (mask pixels on the background, flying
   // depth pixels): no visible surface of the object spans more. 0: keep all.
@@ -53,23 +52,23 @@ struct CoarseOptions {
 };
 
 struct CoarseInput {
-  camera::PinholeCamera camera;       // K, size, cam_from_world
-  cv::Mat depth;                      // CV_32FC1 metres (as decoded; any global scale), 0 = none
-  cv::Mat person_mask, object_mask;   // CV_8UC1 0/255, camera size
-  mesh::TriangleMesh human;           // posed human, world frame
-  mesh::TriangleMesh object;          // object in the input pose (rotation, scale), world frame
+  camera::PinholeCamera camera;      // K, size, cam_from_world
+  cv::Mat depth;                     // CV_32FC1 metres (as decoded; any global scale), 0 = none
+  cv::Mat person_mask, object_mask;  // CV_8UC1 0/255, camera size
+  mesh::TriangleMesh human;          // posed human, world frame
+  mesh::TriangleMesh object;         // object in the input pose (rotation, scale), world frame
 };
 
 struct CoarseResult {
-  geometry::Sim3 object_delta;   // world frame: coarse object = object_delta · input object
-  double depth_scale = 1;        // s: metric = s · depth point + depth_translation
+  geometry::Sim3 object_delta;  // world frame: coarse object = object_delta · input object
+  double depth_scale = 1;       // s: metric = s · depth point + depth_translation
   Eigen::Vector3d depth_translation = Eigen::Vector3d::Zero();
-  double object_scale = 1;       // factor applied to the object about its centroid
-  int human_pairs = 0;           // correspondences used (after trimming)
-  int object_points = 0;         // object-mask pixels with depth (inliers)
-  int object_outliers = 0;       // object-mask pixels dropped as depth outliers
-  int refine_steps = 0;          // refinement iterations run
-  double human_residual_m = 0;   // RMS of |s·S_h + t − H| after the fit
+  double object_scale = 1;      // factor applied to the object about its centroid
+  int human_pairs = 0;          // correspondences used (after trimming)
+  int object_points = 0;        // object-mask pixels with depth (inliers)
+  int object_outliers = 0;      // object-mask pixels dropped as depth outliers
+  int refine_steps = 0;         // refinement iterations run
+  double human_residual_m = 0;  // RMS of |s·S_h + t − H| after the fit
 };
 
 // Throws hoi::Error when sizes disagree, or when fewer than min_points human pairs or object

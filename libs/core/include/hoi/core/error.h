@@ -18,18 +18,17 @@ class Error : public std::runtime_error {
 };
 
 namespace internal {
-[[noreturn]] void ThrowCheckFailure(const char* file, int line, const char* condition,
-                                    const std::string& message);
+[[noreturn]] void ThrowCheckFailure(const char* file, int line, const char* condition, const std::string& message);
 }  // namespace internal
 
 }  // namespace hoi
 
 // Throws hoi::Error("<message> [<condition> failed at file:line]") when `cond` is false.
-#define HOI_CHECK(cond, ...)                                                                  \
-  do {                                                                                        \
-    if (!(cond)) {                                                                            \
+#define HOI_CHECK(cond, ...)                                                                     \
+  do {                                                                                           \
+    if (!(cond)) {                                                                               \
       ::hoi::internal::ThrowCheckFailure(__FILE__, __LINE__, #cond, ::fmt::format(__VA_ARGS__)); \
-    }                                                                                         \
+    }                                                                                            \
   } while (false)
 
 // Throws hoi::Error with a formatted message (no condition).

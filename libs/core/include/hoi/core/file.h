@@ -2,10 +2,9 @@
 // File utilities: whole-file reads that name the file in their errors, and atomic writes
 // (temporary file in the same folder, fsync, rename) so a crash never leaves half a file.
 
-#include <nlohmann/json.hpp>
-
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>

@@ -11,15 +11,15 @@ namespace hoi::geometry {
 using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 struct ClosestPoint {
-  Eigen::Vector3d point;     // closest surface point, metres
-  double distance = 0;       // Euclidean distance, metres
-  int face = -1;             // index of the triangle
+  Eigen::Vector3d point;        // closest surface point, metres
+  double distance = 0;          // Euclidean distance, metres
+  int face = -1;                // index of the triangle
   Eigen::Vector3d barycentric;  // of `point` in that triangle
 };
 
 // Closest point of a single triangle to p (Ericson's region method).
-ClosestPoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+ClosestPoint ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                    const Eigen::Vector3d& c);
 
 // Immutable acceleration structure over vertices (#V×3) and faces (#F×3). Thread-safe queries.
 class MeshQuery {

@@ -19,10 +19,10 @@ struct RegistrationOptions {
 };
 
 struct RegistrationResult {
-  Sim3 dst_from_src;        // dst ≈ s·R·src + t (metres)
-  double rms = 0;           // RMS distance between s·R·src_i + t and its match dst_j, metres
-  int iterations = 0;       // ICP iterations used by the final stage
-  bool converged = false;   // correspondences reached a fixed point before max_iterations
+  Sim3 dst_from_src;          // dst ≈ s·R·src + t (metres)
+  double rms = 0;             // RMS distance between s·R·src_i + t and its match dst_j, metres
+  int iterations = 0;         // ICP iterations used by the final stage
+  bool converged = false;     // correspondences reached a fixed point before max_iterations
   Eigen::VectorXi dst_index;  // for each src row, the index of its matched dst row
   // True when dst_index is a permutation (equal sizes, every dst row matched exactly once):
   // with a small rms this means the inputs are one point set and the fit used exact pairs.

@@ -14,8 +14,8 @@ using Colors = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 // A similarity transform target_from_source: x_target = scale · rotation · x_source + translation.
 struct Sim3 {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // proper rotation, det = +1
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();    // metres
-  double scale = 1.0;                                       // > 0
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();   // metres
+  double scale = 1.0;                                      // > 0
 
   static Sim3 Identity() { return {}; }
   // Applies to one point.
@@ -48,7 +48,6 @@ Eigen::Matrix3d ProjectToRotation(const Eigen::Matrix3d& m);
 
 // Least-squares similarity dst ≈ s·R·src + t (Umeyama 1991). Rows correspond. With
 // with_scale = false, s = 1. Optional per-point weights (>= 0). Needs >= 3 non-collinear points.
-Sim3 UmeyamaFit(const Points& src, const Points& dst, bool with_scale = true,
-                const Eigen::VectorXd* weights = nullptr);
+Sim3 UmeyamaFit(const Points& src, const Points& dst, bool with_scale = true, const Eigen::VectorXd* weights = nullptr);
 
 }  // namespace hoi::geometry

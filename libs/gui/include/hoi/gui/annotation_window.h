@@ -23,8 +23,7 @@ namespace hoi::gui {
 // Opens the store at `path` (it must exist) and registers `annotator` in it. Throws hoi::Error
 // "<app>: --annotator is required" when `annotator` is empty, or the store's own error.
 std::unique_ptr<store::AnnotationStore> OpenStoreForAnnotator(const std::filesystem::path& path,
-                                                              const std::string& annotator,
-                                                              const std::string& app);
+                                                              const std::string& annotator, const std::string& app);
 
 // The part map read from `path` (hoi/body/part_map.h), or nothing when `path` is empty.
 std::optional<body::PartMap> ReadPartMapIfGiven(const std::filesystem::path& path);

@@ -3,7 +3,6 @@
 // its command line, create the QApplication, open the window on the first claimable sample and
 // run the event loop.
 #include <QMainWindow>
-
 #include <filesystem>
 #include <functional>
 #include <memory>

@@ -9,7 +9,6 @@
 
 #include <QKeySequence>
 #include <QString>
-
 #include <vector>
 
 namespace hoi::gui {
@@ -18,9 +17,9 @@ enum class App { kFilter, kAlign };
 
 struct KeyBinding {
   QKeySequence key;
-  const char* meaning;   // what the key does, in both apps' words
-  const char* filter_id; // ShortcutManager id in hoi-filter ("" = none)
-  const char* align_id;  // ShortcutManager id in hoi-align ("" = none)
+  const char* meaning;    // what the key does, in both apps' words
+  const char* filter_id;  // ShortcutManager id in hoi-filter ("" = none)
+  const char* align_id;   // ShortcutManager id in hoi-align ("" = none)
 };
 
 // Every row (keys unique; the window-wide help and quit of ShortcutManager included).

@@ -100,7 +100,7 @@ class MaskCanvas : public QWidget {
   const MaskEditModel& model() const { return model_; }
 
   double brush_radius() const { return radius_; }  // image pixels
-  void SetBrushRadius(double radius);               // clamped to [1, 200]
+  void SetBrushRadius(double radius);              // clamped to [1, 200]
   bool eraser() const { return eraser_; }
   void SetEraser(bool on);
   double overlay_opacity() const { return opacity_; }
@@ -135,7 +135,7 @@ class MaskCanvas : public QWidget {
   bool ShowAssistResult(const cv::Mat& result_in_image, std::uint64_t revision);
   bool has_preview() const { return !preview_.empty(); }
   const cv::Mat& preview() const { return preview_; }  // padded canvas size, 0/255
-  bool AcceptAssist();   // false without a preview
+  bool AcceptAssist();                                 // false without a preview
   void DiscardAssist();
   // Canvas mapping (pixel centres at integers), for tests and for the cursor.
   QPointF ImageToWidget(const cv::Point2d& p) const;
@@ -165,7 +165,7 @@ class MaskCanvas : public QWidget {
   double Scale() const;
   QPointF Offset() const;
   void PaintSeed(const cv::Point2d& a, const cv::Point2d& b);  // image pixels, label seed_label_
-  QRect CanvasToWidget(const cv::Rect& canvas_roi) const;  // widget pixels covering it
+  QRect CanvasToWidget(const cv::Rect& canvas_roi) const;      // widget pixels covering it
 
   MaskEditModel model_;
   cv::Mat photo_padded_;  // RGB, grey outside the photo

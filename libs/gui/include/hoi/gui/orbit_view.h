@@ -4,9 +4,8 @@
 // the widget's size, so widget pixel (x, y) is camera pixel (x, y).
 
 #include <QWidget>
-#include <opencv2/core.hpp>
-
 #include <functional>
+#include <opencv2/core.hpp>
 
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/render/offscreen_renderer.h"

@@ -7,9 +7,8 @@
 #include <QLabel>
 #include <QListWidget>
 #include <QWidget>
-#include <opencv2/core.hpp>
-
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
 

@@ -13,7 +13,6 @@
 #include <QHash>
 #include <QObject>
 #include <QString>
-
 #include <atomic>
 #include <chrono>
 #include <filesystem>

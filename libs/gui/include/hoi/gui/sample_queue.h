@@ -3,8 +3,8 @@
 // each opened under a work lease (claimed on open, renewed by a timer while open, released
 // when another sample opens or the queue is destroyed; a sample another annotator holds is
 // skipped). Filters by category and status (all, unfinished, finished, new reconstruction: a new
-// object mesh version awaiting its object decision, store::SampleFilter::new_reconstruction), progress (done / total and per annotator),
-// jump by name, previous / next / next unfinished.
+// object mesh version awaiting its object decision, store::SampleFilter::new_reconstruction), progress (done / total
+// and per annotator), jump by name, previous / next / next unfinished.
 //
 // Team work (hoi/store/team.h): the list is re-read from the store on every move to another
 // sample, when the window becomes active and every refresh interval (default 20 s), so a
@@ -23,7 +23,6 @@
 #include <QListWidget>
 #include <QTimer>
 #include <QWidget>
-
 #include <chrono>
 #include <functional>
 #include <map>
@@ -38,10 +37,10 @@ namespace hoi::gui {
 // What the app says about one sample.
 struct SampleState {
   bool done = false;
-  QString status;     // short text, e.g. "human pass · object —"
-  QString annotator;  // who finished it (for per-annotator progress); empty when not done
-  bool hidden = false;  // not listed at all (e.g. an unfinished sample in review mode)
-  QString review;     // review state text (set by the queue with SetReviewTask), e.g. "rejected by rita: …"
+  QString status;         // short text, e.g. "human pass · object —"
+  QString annotator;      // who finished it (for per-annotator progress); empty when not done
+  bool hidden = false;    // not listed at all (e.g. an unfinished sample in review mode)
+  QString review;         // review state text (set by the queue with SetReviewTask), e.g. "rejected by rita: …"
   bool rejected = false;  // the current result was rejected in review
 };
 
@@ -49,8 +48,7 @@ class SampleQueue : public QWidget {
   Q_OBJECT
  public:
   // `store` must outlive the queue.
-  SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator,
-              QWidget* parent = nullptr);
+  SampleQueue(store::AnnotationStore* store, const QString& task, const QString& annotator, QWidget* parent = nullptr);
   // Narrow by default (200 logical pixels, the dock's first width: a 640-pixel wide window at
   // QT_SCALE_FACTOR=2 keeps most of its width for the pictures); the user can widen the dock.
   QSize sizeHint() const override;
@@ -91,7 +89,7 @@ class SampleQueue : public QWidget {
   bool Open(const QString& name);
   // Releases the current lease and closes the sample.
   void Close();
-  bool Next();            // the next listed sample that can be claimed
+  bool Next();  // the next listed sample that can be claimed
   bool Previous();
   bool NextUnfinished();  // the next listed sample not done
   // Keyboard navigation (the apps' PageDown / PageUp / N): steps accumulate until the event
@@ -156,7 +154,7 @@ class SampleQueue : public QWidget {
   std::chrono::milliseconds lease_{std::chrono::minutes(10)};
   std::vector<store::Sample> all_;
   std::vector<SampleState> states_;
-  std::vector<int> shown_;  // indices into all_
+  std::vector<int> shown_;                    // indices into all_
   std::set<std::string> new_reconstruction_;  // names of listed samples with a new reconstruction
   QString current_;
   QComboBox* category_;
@@ -168,8 +166,8 @@ class SampleQueue : public QWidget {
   QTimer nav_timer_;
   int pending_steps_ = 0;
   bool pending_unfinished_ = false;
-  bool quiet_ = false;       // inside a navigation batch: opens emit nothing
-  QString last_emitted_;     // the sample of the latest sampleOpened
+  bool quiet_ = false;    // inside a navigation batch: opens emit nothing
+  QString last_emitted_;  // the sample of the latest sampleOpened
   bool rebuilding_ = false;
   QTimer refresh_timer_;
   std::map<std::string, std::string> leases_;  // sample → other annotator holding it

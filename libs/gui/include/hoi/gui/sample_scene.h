@@ -4,7 +4,6 @@
 // smplx cam_trans), the object pose of a chosen stage, and the masks.
 
 #include <opencv2/core.hpp>
-
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,22 +18,22 @@ namespace hoi::gui {
 struct SampleScene {
   store::Sample sample;
   store::SampleAssets assets;
-  cv::Mat photo;                      // RGB CV_8UC3
-  camera::PinholeCamera camera;       // world → camera (world = body frame + cam_trans)
-  geometry::Sim3 world_from_body;     // translation = cam_trans (metres)
-  mesh::TriangleMesh human;           // world frame; 0 vertices when the sample has none
-  mesh::TriangleMesh object_canonical;  // canonical object mesh of mesh_version (its poses map it)
-  int mesh_version = 1;               // the object mesh version shown (the latest unless asked)
-  int latest_mesh_version = 1;        // the sample's latest object mesh version
+  cv::Mat photo;                          // RGB CV_8UC3
+  camera::PinholeCamera camera;           // world → camera (world = body frame + cam_trans)
+  geometry::Sim3 world_from_body;         // translation = cam_trans (metres)
+  mesh::TriangleMesh human;               // world frame; 0 vertices when the sample has none
+  mesh::TriangleMesh object_canonical;    // canonical object mesh of mesh_version (its poses map it)
+  int mesh_version = 1;                   // the object mesh version shown (the latest unless asked)
+  int latest_mesh_version = 1;            // the sample's latest object mesh version
   std::optional<store::ObjectPose> pose;  // the loaded stage's latest pose of mesh_version
-  std::string pose_stage;             // which stage `pose` is ("" when none: identity)
-  cv::Mat person_mask;                // 0/255, photo size (store::LoadCurrentMask; zeros when none)
-  cv::Mat object_mask;                // 0/255, photo size: the current mask cropped to the photo
-                                      // (store::LoadCurrentMask; zeros when none)
-  store::MaskCanvas object_canvas;    // the current object mask on its whole canvas, which may
-                                      // extend beyond the photo (store::LoadCurrentMaskCanvas;
-                                      // empty mask when none)
-  int object_mask_version = 0;        // 0: not an edited version
+  std::string pose_stage;                 // which stage `pose` is ("" when none: identity)
+  cv::Mat person_mask;                    // 0/255, photo size (store::LoadCurrentMask; zeros when none)
+  cv::Mat object_mask;                    // 0/255, photo size: the current mask cropped to the photo
+                                          // (store::LoadCurrentMask; zeros when none)
+  store::MaskCanvas object_canvas;        // the current object mask on its whole canvas, which may
+                                          // extend beyond the photo (store::LoadCurrentMaskCanvas;
+                                          // empty mask when none)
+  int object_mask_version = 0;            // 0: not an edited version
 
   // object_from_canonical of the loaded pose (identity when none), body frame.
   geometry::Sim3 ObjectPose() const;

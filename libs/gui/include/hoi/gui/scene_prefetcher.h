@@ -14,7 +14,6 @@
 // sample, or a worker that could not open the store, e.g. a read-only file) is dropped too:
 // the caller's own load then reports exactly what it reports without a prefetcher.
 #include <QObject>
-
 #include <any>
 #include <condition_variable>
 #include <exception>
@@ -34,7 +33,7 @@ namespace hoi::gui {
 struct PreparedScene {
   std::string basis;  // SceneBasis when it was loaded
   SampleScene scene;
-  std::any extras;    // what the app's prepare function returned
+  std::any extras;  // what the app's prepare function returned
 };
 
 class ScenePrefetcher : public QObject {

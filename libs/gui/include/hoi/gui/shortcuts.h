@@ -9,7 +9,6 @@
 #include <QKeySequence>
 #include <QString>
 #include <QWidget>
-
 #include <functional>
 #include <optional>
 #include <vector>
@@ -34,8 +33,8 @@ class ShortcutManager : public QObject {
   // Adds an action; the key is the QSettings override when present, else `default_key`.
   // Window-wide, or, with `only_in`, only while one of those widgets (or a child) has focus
   // (e.g. Return on a canvas, so that Return in a text field or combo stays theirs).
-  QAction* Add(const QString& id, const QString& description, const QKeySequence& default_key,
-               std::function<void()> fn, const QList<QWidget*>& only_in = {});
+  QAction* Add(const QString& id, const QString& description, const QKeySequence& default_key, std::function<void()> fn,
+               const QList<QWidget*>& only_in = {});
   // The same with the keymap's default key for this app's `id` (throws hoi::Error for an id
   // not in the table, or when the manager was made without an app).
   QAction* Add(const QString& id, const QString& description, std::function<void()> fn,

@@ -11,8 +11,8 @@ namespace hoi::gui {
 
 class ZoomPan {
  public:
-  static constexpr double kMinZoom = 1.0;   // never smaller than the fitted image
-  static constexpr double kMaxZoom = 40.0;  // about one image pixel per 40 widget pixels on a fitted photo
+  static constexpr double kMinZoom = 1.0;     // never smaller than the fitted image
+  static constexpr double kMaxZoom = 40.0;    // about one image pixel per 40 widget pixels on a fitted photo
   static constexpr double kWheelStep = 1.25;  // zoom factor per wheel notch (120 units)
 
   // Where the image lies now, given where it lies at zoom 1.

@@ -5,10 +5,9 @@
 //    named .png and its compression noise are handled);
 //  - depth maps are CV_32FC1 in metres, 0 = no depth.
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <span>
 #include <string>
@@ -39,8 +38,7 @@ void WriteImage(const std::filesystem::path& path, const cv::Mat& image);
 // Reads a mask: grey (or colour → grey) of any encoding, thresholded value > 127 → 255.
 cv::Mat ReadMask(const std::filesystem::path& path, std::int64_t max_pixels = kMaxImagePixels);
 // Same, and checks the size equals width×height; the error names the file and both sizes.
-cv::Mat ReadMask(const std::filesystem::path& path, int width, int height,
-                 std::int64_t max_pixels = kMaxImagePixels);
+cv::Mat ReadMask(const std::filesystem::path& path, int width, int height, std::int64_t max_pixels = kMaxImagePixels);
 // Thresholds any CV_8UC1/CV_8UC3 image with the > 127 rule.
 cv::Mat BinarizeMask(const cv::Mat& grey);
 // Throws hoi::Error "<what>: size WxH does not match the image WxH" when sizes differ.
@@ -50,8 +48,7 @@ void CheckSameSize(const cv::Mat& m, int width, int height, const std::string& w
 struct DepthEncoding {
   double metres_per_unit = 0.001;
 };
-cv::Mat ReadDepth(const std::filesystem::path& path, DepthEncoding enc = {},
-                  std::int64_t max_pixels = kMaxImagePixels);
+cv::Mat ReadDepth(const std::filesystem::path& path, DepthEncoding enc = {}, std::int64_t max_pixels = kMaxImagePixels);
 void WriteDepth(const std::filesystem::path& path, const cv::Mat& depth_m, DepthEncoding enc = {});
 
 // Number of foreground pixels (value > 127), and intersection-over-union of two same-size grey

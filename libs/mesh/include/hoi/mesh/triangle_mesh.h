@@ -51,9 +51,9 @@ double SurfaceArea(const TriangleMesh& mesh);
 // Area-uniform surface samples: point = Σ barycentric·corner of face. Same seed, same samples
 // on every platform (raw std::mt19937_64 output turned into doubles by hand).
 struct SurfaceSamples {
-  Points points;                 // N×3
-  Eigen::VectorXi faces;         // N face indices
-  Points barycentric;            // N×3 barycentric coordinates
+  Points points;          // N×3
+  Eigen::VectorXi faces;  // N face indices
+  Points barycentric;     // N×3 barycentric coordinates
 };
 SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, std::uint64_t seed);
 

@@ -42,10 +42,10 @@ std::vector<Eigen::Matrix3d> SymmetryRotations(const Symmetry* symmetry, int con
 double SymmetricRotationDeg(const Eigen::Matrix3d& pred, const Eigen::Matrix3d& ref, const Symmetry* symmetry);
 
 struct BopErrors {
-  double add_cm = 0;    // mean over vertices of ‖P(x) − G(x)‖
-  double adds_cm = 0;   // mean over vertices of min_y ‖P(x) − G(y)‖ (symmetry-agnostic)
-  double mssd_cm = 0;   // min over symmetries of max over vertices of ‖P(x) − G(S(x))‖
-  double diameter_cm = 0;  // largest distance between two vertices of the posed reference (≥ 1e-9)
+  double add_cm = 0;              // mean over vertices of ‖P(x) − G(x)‖
+  double adds_cm = 0;             // mean over vertices of min_y ‖P(x) − G(y)‖ (symmetry-agnostic)
+  double mssd_cm = 0;             // min over symmetries of max over vertices of ‖P(x) − G(S(x))‖
+  double diameter_cm = 0;         // largest distance between two vertices of the posed reference (≥ 1e-9)
   std::optional<double> mspd_px;  // the same in pixels (with a camera)
   double rotation_sym_deg = 0;    // SymmetricRotationDeg
 };

@@ -16,12 +16,11 @@ namespace hoi::metrics {
 
 // Intersecting triangle pairs of two meshes given in the same frame (FCL, AABB trees).
 struct IntersectionCheck {
-  int intersecting_pairs = 0;            // pairs found (capped at max_pairs)
-  bool truncated = false;                // the cap was reached: more pairs may exist
+  int intersecting_pairs = 0;              // pairs found (capped at max_pairs)
+  bool truncated = false;                  // the cap was reached: more pairs may exist
   std::vector<std::pair<int, int>> pairs;  // (face of a, face of b)
 };
-IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::TriangleMesh& b,
-                                  int max_pairs = 1000000);
+IntersectionCheck IntersectMeshes(const mesh::TriangleMesh& a, const mesh::TriangleMesh& b, int max_pairs = 1000000);
 
 // A mesh's holes: connected loops of boundary edges, as bounding spheres (metres).
 struct HoleSphere {
@@ -37,7 +36,7 @@ struct CollisionOptions {
   // the other mesh crosses (exact for closed meshes; faces near holes are tested one by one).
   // false: one winding number per sample inside the other mesh's bounding box (reference).
   bool precheck = true;
-  double hole_margin = 3.0;             // faces within margin × hole radius are tested singly
+  double hole_margin = 3.0;  // faces within margin × hole radius are tested singly
   // Also compute the paper-compatible grid value (32³ inside-only distance grids over the
   // 1.2× bounding boxes, built once per sample; costs two grids of winding numbers).
   bool grid = false;
@@ -46,14 +45,14 @@ struct CollisionOptions {
 };
 
 struct CollisionResult {
-  double value = 0;                 // (object_in_human_m + human_in_object_m) / Size
-  double object_in_human_m = 0;     // mean over object samples of inside-depth in the human, m
-  double human_in_object_m = 0;     // mean over human samples of inside-depth in the object, m
+  double value = 0;              // (object_in_human_m + human_in_object_m) / Size
+  double object_in_human_m = 0;  // mean over object samples of inside-depth in the human, m
+  double human_in_object_m = 0;  // mean over human samples of inside-depth in the object, m
   int object_samples = 0, human_samples = 0;
   int object_samples_inside = 0, human_samples_inside = 0;
-  int intersecting_pairs = -1;      // FCL pre-check (-1: not run)
+  int intersecting_pairs = -1;  // FCL pre-check (-1: not run)
   bool pairs_truncated = false;
-  int winding_queries = 0;          // winding numbers evaluated (cost indicator)
+  int winding_queries = 0;  // winding numbers evaluated (cost indicator)
   // Grid mode (options.grid): Σ over object vertices of φ_human + Σ over human vertices of
   // φ_object, metres (summed, not normalised, as the paper's loss); NaN when not computed.
   double grid_sum_m = std::numeric_limits<double>::quiet_NaN();
@@ -79,8 +78,8 @@ class CollisionEvaluator {
   mesh::SurfaceSamples human_samples_, object_samples_;
   std::unique_ptr<geometry::MeshQuery> human_query_, object_query_;
   std::unique_ptr<geometry::InsideDistanceGrid> human_grid_, object_grid_;  // grid mode
-  std::vector<int> human_welded_, object_welded_;        // WeldedVertexIds
-  std::vector<HoleSphere> human_holes_, object_holes_;  // human: camera frame; object: canonical
+  std::vector<int> human_welded_, object_welded_;                           // WeldedVertexIds
+  std::vector<HoleSphere> human_holes_, object_holes_;                      // human: camera frame; object: canonical
   CollisionOptions options_;
 };
 

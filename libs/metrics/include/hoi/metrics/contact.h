@@ -16,14 +16,14 @@ struct ContactOptions {
 };
 
 struct PartDistance {
-  int part = -1;           // part id in [0, 34)
-  double mean_m = 0;       // mean unsigned distance of the part's vertices to the object, m
+  int part = -1;      // part id in [0, 34)
+  double mean_m = 0;  // mean unsigned distance of the part's vertices to the object, m
   int vertices = 0;
 };
 
 struct ContactResult {
-  double value = 0;        // (mean or sum over parts of mean_m) / Size; 0 with no parts
-  double raw_m = 0;        // the same before dividing by Size, metres
+  double value = 0;  // (mean or sum over parts of mean_m) / Size; 0 with no parts
+  double raw_m = 0;  // the same before dividing by Size, metres
   std::vector<PartDistance> parts;
 };
 
@@ -32,10 +32,9 @@ struct ContactResult {
 // query is in the canonical object frame, else 1). `parts` are part ids (duplicates ignored).
 // Throws when the part map's vertex count differs from the human's, a part id is out of
 // range, an annotated part has no vertices, or size <= 0.
-ContactResult ContactDistance(const geometry::Points& human_vertices_in_query,
-                              const body::PartMap& part_map, const std::vector<int>& parts,
-                              const geometry::MeshQuery& object_query, double distance_scale,
-                              double size, const ContactOptions& options = {});
+ContactResult ContactDistance(const geometry::Points& human_vertices_in_query, const body::PartMap& part_map,
+                              const std::vector<int>& parts, const geometry::MeshQuery& object_query,
+                              double distance_scale, double size, const ContactOptions& options = {});
 
 // Squash of the Co² score. kTwoSigmoidMinusOne: 2σ(x) − 1 (0 → 0); kSigmoid: σ(x) (paper's
 // literal formula, 0 → 0.5); kNone: identity.

@@ -10,10 +10,9 @@
 // Without METHOD the expression is evaluated for every method of the summary and fails when it
 // holds for any of them; a KEY absent from the summary makes the gate fail (it says so).
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace hoi::metrics {
 

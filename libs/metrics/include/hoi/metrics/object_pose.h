@@ -50,8 +50,8 @@ RayTranslationErrors SplitTranslationAlongRay(const Eigen::Vector3d& pred_centro
                                               const Eigen::Vector3d& camera_centre);
 
 struct PoseErrorOptions {
-  int chamfer_samples = 10000;           // area-uniform samples on the canonical mesh
-  std::uint64_t seed = 20250601;         // fixed sampling seed
+  int chamfer_samples = 10000;    // area-uniform samples on the canonical mesh
+  std::uint64_t seed = 20250601;  // fixed sampling seed
 };
 
 // Pose errors of one canonical object: samples are drawn once (fixed seed) on the canonical

@@ -16,13 +16,11 @@ struct ProjectionIoU {
 };
 
 // Silhouette (CV_8UC1 0/255, camera size) of a mesh given in world coordinates.
-cv::Mat Silhouette(const camera::PinholeCamera& camera, const mesh::TriangleMesh& mesh_in_world,
-                   int num_threads = 1);
+cv::Mat Silhouette(const camera::PinholeCamera& camera, const mesh::TriangleMesh& mesh_in_world, int num_threads = 1);
 
 // IoUs from silhouettes and masks (CV_8UC1, foreground > 127, all the same size; the error
 // names the mismatching one). An IoU of two empty masks is 0.
-ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette,
-                                           const cv::Mat& object_silhouette,
+ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette, const cv::Mat& object_silhouette,
                                            const cv::Mat& human_mask, const cv::Mat& object_mask);
 
 // IoU of one silhouette against one mask (CV_8UC1, foreground > 127, the same size; the error
@@ -30,10 +28,8 @@ ProjectionIoU ProjectionIoUFromSilhouettes(const cv::Mat& human_silhouette,
 double MaskIoU(const cv::Mat& silhouette, const cv::Mat& mask, const char* what = "mask");
 
 // Rasterizes both meshes (world coordinates) with `camera` and compares with the masks.
-ProjectionIoU ComputeProjectionIoU(const camera::PinholeCamera& camera,
-                                   const mesh::TriangleMesh& human_in_world,
-                                   const mesh::TriangleMesh& object_in_world,
-                                   const cv::Mat& human_mask, const cv::Mat& object_mask,
-                                   int num_threads = 1);
+ProjectionIoU ComputeProjectionIoU(const camera::PinholeCamera& camera, const mesh::TriangleMesh& human_in_world,
+                                   const mesh::TriangleMesh& object_in_world, const cv::Mat& human_mask,
+                                   const cv::Mat& object_mask, int num_threads = 1);
 
 }  // namespace hoi::metrics

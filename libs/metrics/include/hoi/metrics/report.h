@@ -8,13 +8,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hoi/metrics/statistics.h"
 
@@ -26,18 +25,18 @@ namespace hoi::metrics {
 
 // One evaluated (sample, method).
 struct EvalRecord {
-  std::string sample;    // "<category>/<sample_id>"
+  std::string sample;  // "<category>/<sample_id>"
   std::string category;
-  std::string method;    // stage evaluated, e.g. "coarse"
+  std::string method;                    // stage evaluated, e.g. "coarse"
   std::map<std::string, double> values;  // metric → value (MetricNames())
   std::vector<std::string> errors;       // groups that could not be computed
   std::vector<std::string> verbs;        // interaction verbs of the sample (HOI triplets); may be empty
 };
 
 struct MetricSummary {
-  int count = 0;      // records that have the metric
+  int count = 0;  // records that have the metric
   double mean = 0;
-  double median = 0;  // of an even count: mean of the two middle values
+  double median = 0;                           // of an even count: mean of the two middle values
   std::optional<Interval> mean_ci, median_ci;  // bootstrap intervals (SummaryOptions)
 };
 using MethodSummary = std::map<std::string, MetricSummary>;  // metric → summary
@@ -49,7 +48,7 @@ struct Coverage {
 };
 
 struct SummaryOptions {
-  int bootstrap_resamples = 1000;   // 0: no confidence intervals
+  int bootstrap_resamples = 1000;  // 0: no confidence intervals
   std::uint64_t bootstrap_seed = 20250603;
   double level = 0.95;
   // Also for the per-category and per-verb summaries (as many resamples again as the
@@ -82,13 +81,13 @@ struct BopRecall {
 };
 
 struct Summaries {
-  std::map<std::string, MethodSummary> methods;                       // method → metric → summary
-  std::map<std::string, std::map<std::string, MethodSummary>> categories;  // category → method → …
-  std::map<std::string, std::map<std::string, MethodSummary>> verbs;       // verb → method → …
+  std::map<std::string, MethodSummary> methods;                                // method → metric → summary
+  std::map<std::string, std::map<std::string, MethodSummary>> categories;      // category → method → …
+  std::map<std::string, std::map<std::string, MethodSummary>> verbs;           // verb → method → …
   std::map<std::string, std::map<std::string, PairedComparison>> comparisons;  // "A vs B" → metric → …
-  std::map<std::string, ContactCounts> contact_micro;  // method → summed contact_tp/fp/fn
+  std::map<std::string, ContactCounts> contact_micro;                          // method → summed contact_tp/fp/fn
   std::map<std::string, ContactCounts> contact_vertex_micro;  // method → summed contact_vertex_tp/fp/fn
-  std::map<std::string, BopRecall> bop;                 // method → recall over thresholds
+  std::map<std::string, BopRecall> bop;                       // method → recall over thresholds
   std::set<std::string> samples;
   int failed_groups = 0;
 };
@@ -117,8 +116,8 @@ std::string RecordsToCsv(const std::vector<EvalRecord>& records);
 // printed under the title.
 std::string MarkdownReport(const Summaries& summaries, const std::vector<EvalRecord>& records,
                            const std::vector<std::string>& methods, const std::string& note);
-std::string MarkdownReport(const std::vector<EvalRecord>& records,
-                           const std::vector<std::string>& methods, const std::string& note);
+std::string MarkdownReport(const std::vector<EvalRecord>& records, const std::vector<std::string>& methods,
+                           const std::string& note);
 // A self-contained HTML page (no external resources): a leaderboard over `methods`, the
 // Table 1/2 figures with confidence intervals, per-category and per-verb tables, comparisons,
 // and inline SVG plots — error CDFs per method (translation, rotation, Chamfer, Co²), per-
@@ -126,14 +125,13 @@ std::string MarkdownReport(const std::vector<EvalRecord>& records,
 std::string HtmlReport(const Summaries& summaries, const std::vector<EvalRecord>& records,
                        const std::vector<std::string>& methods, const std::string& note);
 // Box plots (min, quartiles, median, max, mean marker) of `metrics` per method, as SVG 1.1.
-std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records,
-                                 const std::vector<std::string>& methods,
+std::string ErrorDistributionSvg(const std::vector<EvalRecord>& records, const std::vector<std::string>& methods,
                                  const std::vector<std::string>& metrics);
 
 struct ReportInputs {
-  std::vector<std::string> methods;        // report order
-  nlohmann::json summary_extra;            // merged into summary.json (tool, config, …)
-  std::string note;                        // under the reports' titles
+  std::vector<std::string> methods;  // report order
+  nlohmann::json summary_extra;      // merged into summary.json (tool, config, …)
+  std::string note;                  // under the reports' titles
   std::map<std::string, Coverage> coverage;
   SummaryOptions summary;
 };

@@ -6,17 +6,16 @@
 
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "hoi/body/part_map.h"
 #include "hoi/camera/pinhole_camera.h"
-#include "hoi/metrics/bop.h"
 #include "hoi/geometry/sim3.h"
 #include "hoi/mesh/triangle_mesh.h"
+#include "hoi/metrics/bop.h"
 #include "hoi/metrics/collision.h"
 #include "hoi/metrics/contact.h"
 #include "hoi/metrics/object_pose.h"
@@ -24,24 +23,24 @@
 namespace hoi::metrics {
 
 struct MetricOptions {
-  PoseErrorOptions pose;          // Chamfer samples (10,000) and seed
-  CollisionOptions collision;     // human samples (10,000), seed, FCL pre-check
-  ContactOptions contact;         // mean (default) or sum over parts
+  PoseErrorOptions pose;       // Chamfer samples (10,000) and seed
+  CollisionOptions collision;  // human samples (10,000), seed, FCL pre-check
+  ContactOptions contact;      // mean (default) or sum over parts
   Squash squash = Squash::kTwoSigmoidMinusOne;
-  int raster_threads = 1;         // rasterizer threads for the IoUs
+  int raster_threads = 1;  // rasterizer threads for the IoUs
 };
 
 // One sample. All geometry in one frame F (hoikit uses the dataset's body frame); the
 // camera's cam_from_world maps F to the camera frame.
 struct SampleData {
-  std::string name;                       // "<category>/<sample_id>"
+  std::string name;  // "<category>/<sample_id>"
   std::string category;
-  mesh::TriangleMesh human;               // #V×3 in F, metres
-  mesh::TriangleMesh object_canonical;    // the canonical object mesh; poses map it into F
+  mesh::TriangleMesh human;                       // #V×3 in F, metres
+  mesh::TriangleMesh object_canonical;            // the canonical object mesh; poses map it into F
   std::shared_ptr<const body::PartMap> part_map;  // null: no contact metric
   std::optional<std::vector<int>> contact_parts;  // annotated part ids; nullopt: none recorded
   std::optional<camera::PinholeCamera> camera;    // nullopt: no IoUs
-  cv::Mat human_mask, object_mask;        // CV_8UC1 0/255 of the camera size; empty: no IoUs
+  cv::Mat human_mask, object_mask;                // CV_8UC1 0/255 of the camera size; empty: no IoUs
   // The object's symmetries (hoi-eval --symmetry): rotation errors and MSSD/MSPD respect them.
   std::optional<Symmetry> symmetry;
 };
@@ -63,8 +62,7 @@ class SampleEvaluator {
   ~SampleEvaluator();
 
   // Metrics of the object at `f_from_canonical`; pose errors only when `reference` is given.
-  SampleMetrics Evaluate(const geometry::Sim3& f_from_canonical,
-                         const std::optional<geometry::Sim3>& reference) const;
+  SampleMetrics Evaluate(const geometry::Sim3& f_from_canonical, const std::optional<geometry::Sim3>& reference) const;
 
   const SampleData& Data() const { return data_; }
   // Size of the canonical mesh (m), or nullopt with the reason in SizeError().

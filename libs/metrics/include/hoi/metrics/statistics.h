@@ -22,8 +22,7 @@ struct BootstrapResult {
 // seeded with `seed` through splitmix64); the interval holds the central `level` of the resampled statistics
 // (quantiles (1−level)/2 and (1+level)/2, linear interpolation). Same input and seed give the
 // same interval. Needs at least one value; non-finite values are the caller's to drop.
-BootstrapResult Bootstrap(const std::vector<double>& values, int resamples, std::uint64_t seed,
-                          double level = 0.95);
+BootstrapResult Bootstrap(const std::vector<double>& values, int resamples, std::uint64_t seed, double level = 0.95);
 
 // Seed for one (method, metric) series: FNV-1a of the names mixed with `seed`, so an interval
 // does not depend on which other series a run has.
@@ -39,11 +38,11 @@ double WilcoxonSignedRankP(const std::vector<double>& differences);
 bool LowerIsBetter(const std::string& metric);
 
 struct PairedComparison {
-  int pairs = 0;                 // samples with a finite value for both methods
+  int pairs = 0;                       // samples with a finite value for both methods
   int wins = 0, losses = 0, ties = 0;  // A better / worse / equal (|a − b| <= 1e-12·max(1,|a|,|b|))
-  double mean_difference = 0;    // mean of a − b
-  double median_difference = 0;  // median of a − b
-  double p_value = 1;            // WilcoxonSignedRankP of a − b
+  double mean_difference = 0;          // mean of a − b
+  double median_difference = 0;        // median of a − b
+  double p_value = 1;                  // WilcoxonSignedRankP of a − b
 };
 
 // a[i], b[i]: the two methods' values of sample i (same order, same length; NaN where a method

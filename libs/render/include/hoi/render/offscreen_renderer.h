@@ -8,10 +8,9 @@
 // face id from hoi::camera::Rasterize picks what the VTK image shows. The cameras that look at
 // meshes from outside the photo (look-at, six-view, novel-view) are in hoi/camera/view_cameras.h.
 
-#include <opencv2/core.hpp>
-
 #include <array>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -61,8 +60,7 @@ class OffscreenRenderer {
 
 // Renders the six views of a mesh (camera::SixViewCamera; adds it to an emptied renderer).
 // Returns 6 RGB images in camera::SixView order.
-std::vector<cv::Mat> RenderSixViews(OffscreenRenderer& renderer, const mesh::TriangleMesh& mesh,
-                                    int size);
+std::vector<cv::Mat> RenderSixViews(OffscreenRenderer& renderer, const mesh::TriangleMesh& mesh, int size);
 
 // Tiles equally sized RGB images in a grid with `cols` columns (row-major), with `gap` pixels
 // of `background` between them.

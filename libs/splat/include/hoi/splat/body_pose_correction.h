@@ -13,7 +13,6 @@
 // M_i the vertex's blended skinning matrix. Isotropic Σ0_i (the optimizer's human init) are
 // left as they are, which is the same thing. dL/dΣ does not reach δ.
 
-
 #include <vector>
 
 #include "hoi/body/pose_gradient.h"
@@ -26,11 +25,11 @@
 namespace hoi::splat {
 
 struct BodyPoseCorrectionOptions {
-  bool enabled = true;          // learn.body_pose: learn corrections when a model is given
-  bool from_hoi = false;        // learn.body_pose_from_hoi: collision/contact gradients reach δ too
-  double learning_rate = 0.01;  // Adam step size, radians
-  double prior_weight = 0.0;    // w of w·Σ|δ_j|²
-  bool learn_root = false;      // also correct root_pose (global orient)
+  bool enabled = true;           // learn.body_pose: learn corrections when a model is given
+  bool from_hoi = false;         // learn.body_pose_from_hoi: collision/contact gradients reach δ too
+  double learning_rate = 0.01;   // Adam step size, radians
+  double prior_weight = 0.0;     // w of w·Σ|δ_j|²
+  bool learn_root = false;       // also correct root_pose (global orient)
   body::ForwardOptions forward;  // how the model is posed (keep_rest is set internally)
 };
 

@@ -17,11 +17,11 @@ using Colors3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 // A set of N Gaussians in the "scale + rotation" parameterisation (what 3DGS learns).
 struct GaussianCloud {
-  Points means;                   // N×3 centres, metres, world frame
-  Points scales;                  // N×3 standard deviations along the local axes, metres (> 0)
-  Quaternions rotations;          // N×4 local→world rotations (w, x, y, z)
-  Eigen::VectorXd opacity_logits; // N, opacity = sigmoid(logit)
-  Colors3 colors;                 // N×3 RGB
+  Points means;                    // N×3 centres, metres, world frame
+  Points scales;                   // N×3 standard deviations along the local axes, metres (> 0)
+  Quaternions rotations;           // N×4 local→world rotations (w, x, y, z)
+  Eigen::VectorXd opacity_logits;  // N, opacity = sigmoid(logit)
+  Colors3 colors;                  // N×3 RGB
 
   int Size() const { return static_cast<int>(means.rows()); }
   // Throws hoi::Error naming `what` when sizes disagree or values are not finite.
@@ -35,8 +35,8 @@ inline double Logit(double p) { return std::log(p / (1.0 - p)); }
 Covariances CovariancesFromScaleRotation(const Points& scales, const Quaternions& rotations);
 // Chains dL/dΣ (N×6, the gradient w.r.t. the six stored entries, each off-diagonal stored once)
 // back to dL/dscale (N×3) and dL/dquaternion (N×4, w.r.t. the unnormalised input).
-void ScaleRotationBackward(const Points& scales, const Quaternions& rotations,
-                           const Covariances& d_cov, Points* d_scales, Quaternions* d_rotations);
+void ScaleRotationBackward(const Points& scales, const Quaternions& rotations, const Covariances& d_cov,
+                           Points* d_scales, Quaternions* d_rotations);
 
 // Full 3×3 matrix of a stored covariance row, and back.
 inline Eigen::Matrix3d CovarianceMatrix(const Covariances& c, int i) {
@@ -51,8 +51,8 @@ inline void SetCovariance(Covariances& c, int i, const Eigen::Matrix3d& m) {
 // (off-diagonals halved), and back.
 inline Eigen::Matrix3d CovarianceGradientMatrix(const Covariances& g, int i) {
   Eigen::Matrix3d m;
-  m << g(i, 0), 0.5 * g(i, 1), 0.5 * g(i, 2), 0.5 * g(i, 1), g(i, 3), 0.5 * g(i, 4),
-      0.5 * g(i, 2), 0.5 * g(i, 4), g(i, 5);
+  m << g(i, 0), 0.5 * g(i, 1), 0.5 * g(i, 2), 0.5 * g(i, 1), g(i, 3), 0.5 * g(i, 4), 0.5 * g(i, 2), 0.5 * g(i, 4),
+      g(i, 5);
   return m;
 }
 inline void SetCovarianceGradient(Covariances& g, int i, const Eigen::Matrix3d& m) {

@@ -44,10 +44,9 @@
 // - Soft masks (render_loss.soft_masks): a working pixel's target is its foreground fraction.
 // - iterations.pose_warmup: iterations that fit only opacities and colours (default 0).
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
-
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -84,12 +83,12 @@ void ApplyConfigSetting(nlohmann::json& config, const std::string& setting);
 std::string ResolveContactSource(const std::string& configured, bool has_annotated_parts, const std::string& what);
 
 struct OptimizerInput {
-  cv::Mat image;                 // RGB CV_8UC3, full resolution
-  cv::Mat human_mask;            // CV_8UC1 0/255, image size
-  cv::Mat object_mask;           // CV_8UC1 0/255, image size
-  camera::PinholeCamera camera;  // full resolution; cam_from_world maps the working frame
-  mesh::TriangleMesh human;      // posed human (10,475 vertices for SMPL-X), working frame
-  mesh::TriangleMesh object;     // the object in its INITIAL pose, working frame (vertex colours optional)
+  cv::Mat image;                            // RGB CV_8UC3, full resolution
+  cv::Mat human_mask;                       // CV_8UC1 0/255, image size
+  cv::Mat object_mask;                      // CV_8UC1 0/255, image size
+  camera::PinholeCamera camera;             // full resolution; cam_from_world maps the working frame
+  mesh::TriangleMesh human;                 // posed human (10,475 vertices for SMPL-X), working frame
+  mesh::TriangleMesh object;                // the object in its INITIAL pose, working frame (vertex colours optional)
   const body::PartMap* part_map = nullptr;  // optional: contact parts (must match human vertices)
   // 34-part ids an annotator marked as touching the object (needs part_map); empty: none.
   // With hoi_loss.contact.source auto, annotated or both they form the contact region (the default
@@ -157,9 +156,9 @@ struct OptimizerResult {
   // optimised = delta · initial.
   geometry::Sim3 delta;
   std::vector<IterationLosses> losses;
-  Eigen::VectorXd contact_score;       // per human vertex, c = w_α·Norm(α) + w_d·Norm(d_nn)
-  std::vector<int> contact_vertices;   // c < τ
-  std::vector<int> contact_parts;      // 34-part ids with enough contact vertices (needs part_map)
+  Eigen::VectorXd contact_score;      // per human vertex, c = w_α·Norm(α) + w_d·Norm(d_nn)
+  std::vector<int> contact_vertices;  // c < τ
+  std::vector<int> contact_parts;     // 34-part ids with enough contact vertices (needs part_map)
   // The contact region's source used (ResolveContactSource): "annotated", "predicted" or
   // "both", and its size in vertices (annotated: the parts' vertices; both: after the facing
   // restriction, last iteration; predicted: contact_vertices).
@@ -170,9 +169,9 @@ struct OptimizerResult {
   // or without annotated parts.
   double depth_init_m = 0;
   bool depth_init_applied = false;
-  cv::Mat render_initial, render_final;  // RGB CV_8UC3 "all" renders at the working size
+  cv::Mat render_initial, render_final;            // RGB CV_8UC3 "all" renders at the working size
   cv::Mat render_side_initial, render_side_final;  // the same from a side view (90° about the scene's vertical)
-  camera::PinholeCamera working_camera;  // the rescaled camera the renders use
+  camera::PinholeCamera working_camera;            // the rescaled camera the renders use
   // With body-pose corrections: the corrected parameters, the corrections δ (22×3, row 0 root,
   // rows 1..21 body joints, radians) and the final human vertices (working frame).
   std::optional<body::SmplxParams> body_params;

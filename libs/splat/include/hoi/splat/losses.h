@@ -5,7 +5,6 @@
 // when `grad` is non-null, writes dLoss/dpred (same size and type as pred).
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "hoi/geometry/kdtree.h"
@@ -39,26 +38,24 @@ struct OrdinalDepthOptions {
   double coverage = 0.5;  // alpha above which a render covers a pixel
   double clamp = 1.0;     // metres
 };
-double OrdinalDepthLoss(const cv::Mat& depth_h, const cv::Mat& alpha_h, const cv::Mat& depth_o,
-                        const cv::Mat& alpha_o, const cv::Mat& human_mask, const cv::Mat& object_mask,
-                        const OrdinalDepthOptions& options, cv::Mat* grad_depth_h, cv::Mat* grad_alpha_h,
-                        cv::Mat* grad_depth_o, cv::Mat* grad_alpha_o, int* num_pixels = nullptr);
+double OrdinalDepthLoss(const cv::Mat& depth_h, const cv::Mat& alpha_h, const cv::Mat& depth_o, const cv::Mat& alpha_o,
+                        const cv::Mat& human_mask, const cv::Mat& object_mask, const OrdinalDepthOptions& options,
+                        cv::Mat* grad_depth_h, cv::Mat* grad_alpha_h, cv::Mat* grad_depth_o, cv::Mat* grad_alpha_o,
+                        int* num_pixels = nullptr);
 
 // Inside-depth of points in a closed mesh: Σ over points with winding number > 0.5 of the
 // distance to the closest surface point, divided by the number of points (metres). The
 // gradient w.r.t. each inside point is the unit vector from its closest surface point
 // (moving it along −gradient pushes it out); `grad` (N×3) is zero for outside points.
 // `closest` (optional, N×3) gets the closest surface points of inside points.
-double InsideDepthLoss(const geometry::MeshQuery& mesh, const geometry::Points& points,
-                       geometry::Points* grad, geometry::Points* closest = nullptr,
-                       std::vector<int>* inside_indices = nullptr);
+double InsideDepthLoss(const geometry::MeshQuery& mesh, const geometry::Points& points, geometry::Points* grad,
+                       geometry::Points* closest = nullptr, std::vector<int>* inside_indices = nullptr);
 
 // One-way Chamfer from `from` (N×3) to the point set of `tree`: mean squared distance to the
 // nearest point (m²). grad_to gets dL/d(target points) (same rows as the tree's points,
 // accumulated), grad_from dL/d(from). Either may be null.
-double ChamferToLoss(const geometry::Points& from, const geometry::KdTree& tree,
-                     const geometry::Points& tree_points, geometry::Points* grad_from,
-                     geometry::Points* grad_to);
+double ChamferToLoss(const geometry::Points& from, const geometry::KdTree& tree, const geometry::Points& tree_points,
+                     geometry::Points* grad_from, geometry::Points* grad_to);
 
 // Contact of body parts with a surface: for each part (row indices into `from`, N×3), each
 // point's distance d to the nearest point of `tree` (surface samples, `tree_points`); the

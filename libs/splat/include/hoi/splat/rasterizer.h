@@ -9,9 +9,8 @@
 //   (un-normalised expected camera z, metres; D/A is the mean depth of covered pixels).
 // Pixel centres at integer coordinates (OpenCV convention, see PinholeCamera).
 
-#include <opencv2/core.hpp>
-
 #include <memory>
+#include <opencv2/core.hpp>
 
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/splat/gaussians.h"
@@ -37,10 +36,10 @@ struct RasterSettings {
 
 // Inputs of one render: N Gaussians with means in the WORLD frame of `camera`.
 struct RasterInput {
-  const Points* means = nullptr;            // N×3, metres
-  const Covariances* covariances = nullptr; // N×6, metres², world frame
+  const Points* means = nullptr;                    // N×3, metres
+  const Covariances* covariances = nullptr;         // N×6, metres², world frame
   const Eigen::VectorXd* opacity_logits = nullptr;  // N
-  const Colors3* colors = nullptr;          // N×3
+  const Colors3* colors = nullptr;                  // N×3
   // Optional N mask: only Gaussians with include[i] != 0 are rendered (e.g. human only).
   const std::vector<std::uint8_t>* include = nullptr;
 };
@@ -55,8 +54,8 @@ struct RenderImages {
 // Gradients of a scalar loss w.r.t. the inputs of RasterInput (zero rows for excluded or
 // culled Gaussians).
 struct RasterGradients {
-  Points means;            // N×3
-  Covariances covariances; // N×6 (w.r.t. the stored entries)
+  Points means;             // N×3
+  Covariances covariances;  // N×6 (w.r.t. the stored entries)
   Eigen::VectorXd opacity_logits;
   Colors3 colors;
 };

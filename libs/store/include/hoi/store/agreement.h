@@ -17,9 +17,8 @@
 // category). Fleiss' κ for items with unequal numbers of raters uses each item's own n_i in
 // P_i = (Σ_k n_ik² − n_i) / (n_i (n_i − 1)) and p_k = Σ_i n_ik / Σ_i n_i.
 
-#include <nlohmann/json.hpp>
-
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 

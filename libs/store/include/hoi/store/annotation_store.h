@@ -33,17 +33,16 @@
 // tool reads the dataset folder: it may be edited or deleted and every tool gives the same
 // answer.
 
-#include <nlohmann/json.hpp>
-
 #include <array>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
-#include <set>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -79,10 +78,10 @@ DecisionTarget ParseDecisionTarget(const std::string& text);
 Decision ParseDecision(const std::string& text);
 
 struct OpenOptions {
-  bool create = false;        // create the file (and apply all migrations) when absent; for a
-                              // PostgreSQL store: let an empty database become one
-  bool readonly = false;      // open read-only (no migration; refuses an outdated schema)
-  int busy_timeout_ms = 5000; // how long a write waits for another writer
+  bool create = false;         // create the file (and apply all migrations) when absent; for a
+                               // PostgreSQL store: let an empty database become one
+  bool readonly = false;       // open read-only (no migration; refuses an outdated schema)
+  int busy_timeout_ms = 5000;  // how long a write waits for another writer
   // PostgreSQL: a statement that runs longer fails (hoi::Error naming the store and "statement
   // timeout"); 0: no limit. SQLite statements are not limited.
   int statement_timeout_ms = 0;
@@ -112,47 +111,47 @@ struct Author {
 
 // One stored queue ordering figure (AnnotationStore::QueueScores).
 struct QueueScore {
-  std::string basis;       // what the value was computed from; a mismatch means stale
+  std::string basis;  // what the value was computed from; a mismatch means stale
   double value = 0;
-  std::string computed_at; // ISO 8601 UTC (set by PutQueueScores)
+  std::string computed_at;  // ISO 8601 UTC (set by PutQueueScores)
 };
 
 struct Sample {
   std::int64_t id = 0;
-  std::string name;       // "<category>/<sample_id>", unique
+  std::string name;  // "<category>/<sample_id>", unique
   std::string category;
-  std::string sample_id;  // folder name of the sample
-  std::string created_at; // ISO 8601 UTC
+  std::string sample_id;   // folder name of the sample
+  std::string created_at;  // ISO 8601 UTC
 };
 
 // Files of a sample, as paths relative to the store's dataset_root (generic '/' form);
 // empty when absent. Camera and parameters are stored as JSON.
 struct SampleAssets {
-  std::string image;               // image.jpg
+  std::string image;  // image.jpg
   std::string person_mask;
   std::string object_mask;
-  std::string object_mask_refine;  // optional
-  std::string depth;               // optional depth.png
-  std::string human_mesh;          // h_mesh.obj (body frame)
-  std::string object_mesh;         // the canonical object mesh (poses map it to body frame)
-  std::string smplx_parameters_file;  // smplx_parameters.json (kept for export)
-  int image_width = 0, image_height = 0;  // pixels
-  nlohmann::json camera;           // hoi::camera::CameraToJson
-  nlohmann::json smplx_params;     // the parameter file's content as read
+  std::string object_mask_refine;                   // optional
+  std::string depth;                                // optional depth.png
+  std::string human_mesh;                           // h_mesh.obj (body frame)
+  std::string object_mesh;                          // the canonical object mesh (poses map it to body frame)
+  std::string smplx_parameters_file;                // smplx_parameters.json (kept for export)
+  int image_width = 0, image_height = 0;            // pixels
+  nlohmann::json camera;                            // hoi::camera::CameraToJson
+  nlohmann::json smplx_params;                      // the parameter file's content as read
   std::optional<std::array<double, 4>> object_box;  // [x1, y1, x2, y2] pixels
   std::optional<std::array<double, 4>> human_box;   // [x1, y1, x2, y2] pixels
-  std::string content_hash;        // hash of the imported files (re-import detection)
+  std::string content_hash;                         // hash of the imported files (re-import detection)
 };
 
 struct SampleFilter {
   std::optional<std::string> category;
-  std::optional<std::string> stage_present;     // has at least one pose of this stage
-  std::optional<std::string> stage_absent;      // has no pose of this stage
-  std::optional<DecisionTarget> decision_target; // with `decision`: latest decision of target
-  std::optional<Decision> decision;             // without target: either target
-  bool undecided = false;                       // no decision at all for decision_target
-                                                // (or for both targets when unset)
-  std::string name_prefix;                      // name starts with this
+  std::optional<std::string> stage_present;       // has at least one pose of this stage
+  std::optional<std::string> stage_absent;        // has no pose of this stage
+  std::optional<DecisionTarget> decision_target;  // with `decision`: latest decision of target
+  std::optional<Decision> decision;               // without target: either target
+  bool undecided = false;                         // no decision at all for decision_target
+                                                  // (or for both targets when unset)
+  std::string name_prefix;                        // name starts with this
   // true: only samples flagged "cannot annotate" (current flag); false: only unflagged ones.
   std::optional<bool> cannot_annotate;
   // Only samples whose latest object mesh version has no pose of this stage (e.g. "coarse":
@@ -164,7 +163,7 @@ struct SampleFilter {
   // Only samples whose latest human and latest object decisions are both "pass" (passed
   // filtering: the alignment queue).
   bool passed_filtering = false;
-  int limit = -1;                               // -1: all
+  int limit = -1;  // -1: all
 };
 
 struct ObjectPose {
@@ -172,8 +171,8 @@ struct ObjectPose {
   std::string stage;
   geometry::Sim3 object_from_canonical;  // posed = s·R·canonical + t, metres, body frame
   Author author;
-  std::string created_at;                // ISO 8601 UTC
-  int mesh_version = 1;                  // the object mesh version this pose places
+  std::string created_at;  // ISO 8601 UTC
+  int mesh_version = 1;    // the object mesh version this pose places
 };
 
 // One version of a sample's canonical object mesh. Version 1 is the imported mesh (a file,
@@ -212,7 +211,7 @@ struct TemplateAssignment {  // template mesh for re-reconstruction of the objec
   std::string template_path;  // relative to dataset_root (or absolute when outside it)
   std::string annotator;
   std::string created_at;
-  std::string revoked_at;     // set when undone (RevokeLastTemplate); empty otherwise
+  std::string revoked_at;  // set when undone (RevokeLastTemplate); empty otherwise
   std::string revoked_by;
 };
 
@@ -225,8 +224,8 @@ struct TemplateAssignment {  // template mesh for re-reconstruction of the objec
 struct MaskVersion {
   std::int64_t id = 0;
   std::string kind;
-  int version = 0;                 // 1, 2, … per sample and kind (never reused, also after undo)
-  std::vector<std::uint8_t> png;   // encoded image bytes (any format OpenCV reads)
+  int version = 0;                // 1, 2, … per sample and kind (never reused, also after undo)
+  std::vector<std::uint8_t> png;  // encoded image bytes (any format OpenCV reads)
   std::string path;
   std::string annotator;
   std::string created_at;
@@ -248,7 +247,7 @@ struct CannotAnnotateFlag {
 
 struct ContactParts {
   std::int64_t id = 0;
-  std::vector<int> part_ids;       // 34-part ids (see hoi/body/part_map.h), sorted, unique
+  std::vector<int> part_ids;  // 34-part ids (see hoi/body/part_map.h), sorted, unique
   std::string part_map_version;
   Author author;
   std::string created_at;
@@ -262,8 +261,8 @@ struct HoiTriplet {  // (sample's human, verb, object)
 };
 
 struct Lease {
-  std::string sample;      // sample name
-  std::string task;        // e.g. "filter", "align"
+  std::string sample;  // sample name
+  std::string task;    // e.g. "filter", "align"
   std::string annotator;
   std::string expires_at;  // ISO 8601 UTC
 };
@@ -277,15 +276,15 @@ struct Run {
   // "running", "ok", "failed", or what FinishRun got; "interrupted" for a run still marked
   // running whose owner process is gone from this host (schema 5).
   std::string status;
-  std::string owner_host;               // the process that began (or took over) the run
+  std::string owner_host;  // the process that began (or took over) the run
   std::int64_t owner_pid = 0;
 };
 
 struct MetricValue {
   std::string run_id;
-  std::string sample;   // sample name
-  std::string method;   // e.g. "coarse", "optimized", "gs+depth"
-  std::string metric;   // e.g. "co2", "chamfer_cm"
+  std::string sample;  // sample name
+  std::string method;  // e.g. "coarse", "optimized", "gs+depth"
+  std::string metric;  // e.g. "co2", "chamfer_cm"
   double value = 0;
 };
 
@@ -293,8 +292,8 @@ struct AuditEntry {
   std::int64_t id = 0;
   std::string time;
   std::string actor;
-  std::string action;   // e.g. "add_pose", "set_decision", "import_sample"
-  std::string sample;   // empty when not about one sample
+  std::string action;  // e.g. "add_pose", "set_decision", "import_sample"
+  std::string sample;  // empty when not about one sample
   nlohmann::json details;
 };
 
@@ -361,8 +360,8 @@ class AnnotationStore {
 
   // --- samples and assets ---
   // Adds a sample with its assets; throws when the name exists or category/sample_id is empty.
-  Sample AddSample(const std::string& category, const std::string& sample_id,
-                   const SampleAssets& assets, const std::string& actor = "import");
+  Sample AddSample(const std::string& category, const std::string& sample_id, const SampleAssets& assets,
+                   const std::string& actor = "import");
   std::optional<Sample> FindSample(const std::string& name) const;
   Sample GetSample(const std::string& name) const;  // throws when unknown
   SampleAssets GetAssets(const std::string& name) const;
@@ -390,15 +389,14 @@ class AnnotationStore {
   // Appends a pose of object mesh version `mesh_version` (0: the sample's latest version);
   // throws when the Sim3 is not valid (Sim3::IsValid), the stage is empty or the sample has
   // no such mesh version.
-  std::int64_t AddPose(const std::string& sample, const std::string& stage,
-                       const geometry::Sim3& object_from_canonical, const Author& author, int mesh_version = 0);
+  std::int64_t AddPose(const std::string& sample, const std::string& stage, const geometry::Sim3& object_from_canonical,
+                       const Author& author, int mesh_version = 0);
   // mesh_version 0: poses of any version; else only poses placing that version.
-  std::optional<ObjectPose> LatestPose(const std::string& sample, const std::string& stage,
-                                       int mesh_version = 0) const;
+  std::optional<ObjectPose> LatestPose(const std::string& sample, const std::string& stage, int mesh_version = 0) const;
   std::vector<ObjectPose> PoseHistory(const std::string& sample, const std::string& stage,
-                                      int mesh_version = 0) const;  // oldest first
+                                      int mesh_version = 0) const;                 // oldest first
   std::map<std::string, ObjectPose> LatestPoses(const std::string& sample) const;  // per stage
-  std::vector<std::string> Stages(const std::string& sample) const;                 // sorted
+  std::vector<std::string> Stages(const std::string& sample) const;                // sorted
 
   // --- object mesh versions (append-only) ---
   // Adds the next version (2, 3, …; 1 when the sample has none) with the mesh as OBJ text
@@ -442,13 +440,11 @@ class AnnotationStore {
   // decode (checked) to a canvas that, placed at image pixel (offset_x, offset_y), covers the
   // sample's image: offsets ≤ 0, offset + canvas size ≥ image size, and each side extends at
   // most one image width/height beyond the photo. Offsets 0 and the image's size: a plain mask.
-  int AddMaskVersion(const std::string& sample, const std::string& kind,
-                     const std::vector<std::uint8_t>& png, const std::string& annotator,
-                     int offset_x = 0, int offset_y = 0);
+  int AddMaskVersion(const std::string& sample, const std::string& kind, const std::vector<std::uint8_t>& png,
+                     const std::string& annotator, int offset_x = 0, int offset_y = 0);
   // Records a mask file (relative to dataset_root or absolute); same checks.
-  int AddMaskVersionFile(const std::string& sample, const std::string& kind,
-                         const std::string& path, const std::string& annotator,
-                         int offset_x = 0, int offset_y = 0);
+  int AddMaskVersionFile(const std::string& sample, const std::string& kind, const std::string& path,
+                         const std::string& annotator, int offset_x = 0, int offset_y = 0);
   // The latest unrevoked version.
   std::optional<MaskVersion> LatestMask(const std::string& sample, const std::string& kind) const;
   // Unrevoked versions, oldest first.
@@ -472,7 +468,7 @@ class AnnotationStore {
   std::map<std::string, DecisionRecord> LatestDecisions(DecisionTarget target) const;
   std::map<std::string, ObjectPose> LatestPosesOfStage(const std::string& stage) const;  // any mesh version
   std::map<std::string, CannotAnnotateFlag> CurrentCannotAnnotateFlags() const;
-  std::map<std::string, int> LatestMeshVersions() const;  // samples with a recorded mesh version
+  std::map<std::string, int> LatestMeshVersions() const;                 // samples with a recorded mesh version
   std::set<std::string> SamplesWithMask(const std::string& kind) const;  // an unrevoked mask version of `kind`
   std::set<std::string> SamplesWithAnnotatedContacts() const;            // contacts by an annotator (no run)
 
@@ -548,8 +544,7 @@ class AnnotationStore {
   // A process killed between two transactions leaves a prefix of the values and the run
   // "running" (FinishRun never came).
   static constexpr std::size_t kMetricBatch = 50000;
-  void AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values,
-                  std::size_t batch = kMetricBatch);
+  void AddMetrics(const std::string& run_id, const std::vector<MetricValue>& values, std::size_t batch = kMetricBatch);
   std::vector<MetricValue> Metrics(const std::string& run_id) const;
 
   // --- audit and overview ---

@@ -55,9 +55,9 @@ struct ImportOptions {
   double depth_metres_per_unit = 0.001;      // depth.png encoding (checked readable only)
   CancelToken cancel;                        // stops between samples
   // Input limits (hoi-store import --max-file-mb / --max-image-pixels; docs/limits.md).
-  std::uint64_t max_file_bytes = kDefaultMaxFileBytes;    // any one file of a sample
-  std::int64_t max_image_pixels = image::kMaxImagePixels; // width × height an image declares
-  int max_json_depth = kMaxJsonDepth;                     // nesting of arrays/objects
+  std::uint64_t max_file_bytes = kDefaultMaxFileBytes;     // any one file of a sample
+  std::int64_t max_image_pixels = image::kMaxImagePixels;  // width × height an image declares
+  int max_json_depth = kMaxJsonDepth;                      // nesting of arrays/objects
   // Re-import: a sample already in the store whose files have the (relative path, size,
   // modification time) recorded at its import is skipped without reading a byte. true: read
   // and hash every file anyway (hoi-store import --rehash), e.g. after an edit that kept sizes
@@ -73,7 +73,7 @@ struct ImportFailure {
 
 struct ImportReport {
   int imported = 0;
-  int skipped = 0;     // already present with the same content
+  int skipped = 0;          // already present with the same content
   int skipped_by_stat = 0;  // of those: recognised by path, size and time alone (nothing read)
   std::vector<ImportFailure> failed;
   std::vector<std::string> imported_names;

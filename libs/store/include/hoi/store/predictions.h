@@ -43,14 +43,14 @@ struct HumanPrediction {
 };
 
 struct PredictionEntry {
-  std::string sample;  // "<category>/<sample_id>"
-  std::string source;  // "file:line" or the mesh file
+  std::string sample;                              // "<category>/<sample_id>"
+  std::string source;                              // "file:line" or the mesh file
   PredictionFrame frame = PredictionFrame::kBody;  // as given in the file
   // posed = s·R·canonical + t, metres, BODY frame (converted when the file used the camera
   // frame); nullopt for an entry that predicts contacts only.
   std::optional<geometry::Sim3> object_from_canonical;
-  int mesh_version = 0;             // the object mesh version the pose places (0: the latest)
-  std::optional<double> registration_rms_m;  // posed-mesh entries: residual of the registration
+  int mesh_version = 0;                           // the object mesh version the pose places (0: the latest)
+  std::optional<double> registration_rms_m;       // posed-mesh entries: residual of the registration
   std::optional<std::vector<int>> contact_parts;  // predicted 34-part ids (sorted, unique)
   // Per-vertex contact labels, one per vertex of the sample's human mesh (h_mesh.obj): true =
   // contact (the file's 0/1 labels, or probabilities in [0, 1] with >= 0.5 as contact). The

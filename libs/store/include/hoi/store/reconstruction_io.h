@@ -54,29 +54,29 @@ ReconExportReport ExportForReconstruction(const AnnotationStore& store, const st
                                           const std::vector<std::string>& samples = {});
 
 struct ObjectImportOptions {
-  std::string actor = "import-object";   // author of the versions, poses and revocations
-  std::vector<std::string> samples;      // empty: those of DIR/recon_manifest.json, else every
-                                         // DIR/<category>/<sample_id>/ holding a mesh
+  std::string actor = "import-object";        // author of the versions, poses and revocations
+  std::vector<std::string> samples;           // empty: those of DIR/recon_manifest.json, else every
+                                              // DIR/<category>/<sample_id>/ holding a mesh
   std::int64_t max_file_bytes = 256ll << 20;  // a larger mesh file is refused
   int max_vertices = 2'000'000;
   int max_faces = 4'000'000;
-  int registration_samples = 4000;       // surface samples per mesh for the placement
+  int registration_samples = 4000;  // surface samples per mesh for the placement
 };
 
 struct ObjectImportResult {
   std::string sample;
-  int version = 0;                       // the new mesh version
-  std::string file;                      // the mesh file read
-  geometry::Sim3 input_pose;             // stage `input` of the new version (body frame)
-  double registration_rms_m = 0;         // RMS surface distance to the previous placement, metres
+  int version = 0;                // the new mesh version
+  std::string file;               // the mesh file read
+  geometry::Sim3 input_pose;      // stage `input` of the new version (body frame)
+  double registration_rms_m = 0;  // RMS surface distance to the previous placement, metres
   int previous_version = 0;
-  std::string previous_stage;            // the previous version's pose it was placed on
+  std::string previous_stage;  // the previous version's pose it was placed on
 };
 
 struct ObjectImportReport {
   std::vector<ObjectImportResult> imported;
-  std::vector<std::string> skipped;      // the mesh equals the latest version already (same hash)
-  std::vector<ImportFailure> failed;     // file + reason per refused sample
+  std::vector<std::string> skipped;   // the mesh equals the latest version already (same hash)
+  std::vector<ImportFailure> failed;  // file + reason per refused sample
 };
 
 // Throws hoi::Error only when `dir` is missing or a recon manifest there is unreadable.

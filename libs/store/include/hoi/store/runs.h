@@ -3,10 +3,9 @@
 // two runs the same work. A run records its owner (host name and PID, schema 5); one still
 // "running" whose owner is gone from this host reads "interrupted" (Run::status).
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "hoi/store/annotation_store.h"
 

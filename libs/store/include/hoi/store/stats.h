@@ -18,9 +18,8 @@
 // set_cannot_annotate, assign_template), on that day (UTC). An annotator with result rows but
 // nothing done yet is listed with 0.
 
-#include <nlohmann/json.hpp>
-
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -36,8 +35,8 @@ struct StatsOptions {
 // time order (AuditEntry::time ISO 8601 UTC; rows of other actors are ignored). Throws naming
 // the row on an unreadable time.
 std::map<std::string, std::map<std::string, double>> ActiveSeconds(const std::vector<AuditEntry>& log,
-                                                                    const std::vector<std::string>& annotators,
-                                                                    double idle_gap_s);
+                                                                   const std::vector<std::string>& annotators,
+                                                                   double idle_gap_s);
 
 // The statistics as JSON: {"store", "idle_gap_s", "annotators": [{"name", "samples_done",
 // "active_s", "median_active_s_per_sample", "mean_active_s_per_sample", "reviews_received",
@@ -51,7 +50,8 @@ std::string StatsMarkdown(const nlohmann::json& stats);
 // Self-contained page (no external resource): tables and three SVG plots — "progress"
 // (cumulative samples done over time, one line per annotator), "time-per-sample" (median active
 // minutes per sample, one bar per annotator) and "categories" (samples per category with the
-// aligned share: a bar per category, and one over it for its aligned samples when there are any) — with hoi::HtmlRenderCheck.
+// aligned share: a bar per category, and one over it for its aligned samples when there are any) — with
+// hoi::HtmlRenderCheck.
 std::string StatsHtml(const nlohmann::json& stats);
 
 }  // namespace hoi::store

@@ -46,15 +46,14 @@ struct MergeReport {
 // run claims by their keys, and the append-only records (poses, decisions, templates, flags,
 // contacts, the audit log) by all their values. A row `dst` has is left alone; a new one is
 // added (with a new id, references translated); a record the source has revoked since is
-// revoked here too (and one revoked here stays revoked: revocations are never taken back); a row whose key `dst` has with other values is a conflict: reported, `dst`
-// keeps its own. Merging the same source again adds nothing (idempotent). The new records are
-// appended in the source's own order (ids ascending) with their times and authors as they were,
-// so the latest record of a kind (the highest id, as everywhere in the store) is, after merging
-// sources one after the other, the last one received: the same merges in the same order give
-// the same store, and where two sources changed the same result the later source's is the
-// latest (see README, "A team on many machines"). Not merged: meta and
-// the derived queue figures and import signatures (each store keeps its own). Both stores of
-// this build's schema version.
+// revoked here too (and one revoked here stays revoked: revocations are never taken back); a row whose key `dst` has
+// with other values is a conflict: reported, `dst` keeps its own. Merging the same source again adds nothing
+// (idempotent). The new records are appended in the source's own order (ids ascending) with their times and authors as
+// they were, so the latest record of a kind (the highest id, as everywhere in the store) is, after merging sources one
+// after the other, the last one received: the same merges in the same order give the same store, and where two sources
+// changed the same result the later source's is the latest (see README, "A team on many machines"). Not merged: meta
+// and the derived queue figures and import signatures (each store keeps its own). Both stores of this build's schema
+// version.
 MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src);
 
 }  // namespace hoi::store

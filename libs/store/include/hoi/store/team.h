@@ -67,8 +67,8 @@ class OverwriteConflict : public Error {
 // imported one: hoi-synth's synthetic contacts and poses, authored "hoi-synth", or results
 // imported from another store's export, whose audit rows are the import's), except when both
 // are assigned the sample (independent double annotation, see AssignSamples). nullopt: none.
-std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, const std::string& sample,
-                                              ResultKind kind, const OverwriteCheck& check);
+std::optional<OverwriteConflict> FindConflict(const AnnotationStore& store, const std::string& sample, ResultKind kind,
+                                              const OverwriteCheck& check);
 
 // In one write transaction: FindConflict; throws the OverwriteConflict when there is one and
 // check.confirmed is false (nothing written); else runs `write` (store calls, which join the
@@ -131,8 +131,8 @@ bool TaskFinishedBy(const AnnotationStore& store, const std::string& sample, con
 // Records a verdict on the sample's current result of `task` (one transaction, audit row
 // "add_review"). Throws (nothing written) when the task's result is not finished, when a
 // rejection has no reason, or when the reviewer is the result's author.
-std::int64_t AddReview(AnnotationStore& store, const std::string& sample, const std::string& task,
-                       Verdict verdict, const std::string& reason, const std::string& reviewer);
+std::int64_t AddReview(AnnotationStore& store, const std::string& sample, const std::string& task, Verdict verdict,
+                       const std::string& reason, const std::string& reviewer);
 // The latest unrevoked review of the sample for `task`.
 std::optional<Review> LatestReview(const AnnotationStore& store, const std::string& sample, const std::string& task);
 // Undo: revokes the latest unrevoked review when it is `only_id` (0: whichever); audit row
@@ -159,9 +159,9 @@ struct AssignOptions {
   std::uint64_t seed = 1;               // shuffles the samples
 };
 struct AssignResult {
-  std::string batch;                       // e.g. "assign seed=1 overlap=0.1"
-  int samples = 0;                         // samples assigned by this call
-  int doubly = 0;                          // of which given to two annotators
+  std::string batch;  // e.g. "assign seed=1 overlap=0.1"
+  int samples = 0;    // samples assigned by this call
+  int doubly = 0;     // of which given to two annotators
   std::map<std::string, int> per_annotator;
 };
 // Assigns every sample that has no assignment yet (so a later call assigns new samples only):

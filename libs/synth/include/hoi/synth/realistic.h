@@ -5,10 +5,8 @@
 // stays exact. Every perturbation has its size as a parameter here and is drawn from its own
 // seeded stream, so the scene (human, object, placement, photo) is the ideal profile's.
 
-#include <opencv2/core.hpp>
-
 #include <nlohmann/json.hpp>
-
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "hoi/body/smplx_model.h"
@@ -27,20 +25,20 @@ const char* ProfileName(Profile p);
 struct RealisticOptions {
   // Depth (on the ideal depth map, metres): d' = a·d·(1 + w(x, y)) + b, then the object's bias,
   // then the edges.
-  double depth_scale_error = 0.05;     // |a − 1|
-  double depth_shift_m = 0.5;          // |b|, metres
-  double depth_warp = 0.004;           // peak |w| of a cosine warp, period = the image's shorter side
-  double object_depth_bias_m = 0.15;   // |extra bias| on object pixels for an object >= thin_reference_m
-  double thin_reference_m = 0.2;       // thinner objects: bias × reference/thickness, at most ×3
-  double edge_blur_px = 1.5;           // Gaussian σ of the blur in the band around depth edges
-  double flying_fraction = 0.3;        // share of the 3×3 edge band set to a random mix of both sides
+  double depth_scale_error = 0.05;    // |a − 1|
+  double depth_shift_m = 0.5;         // |b|, metres
+  double depth_warp = 0.004;          // peak |w| of a cosine warp, period = the image's shorter side
+  double object_depth_bias_m = 0.15;  // |extra bias| on object pixels for an object >= thin_reference_m
+  double thin_reference_m = 0.2;      // thinner objects: bias × reference/thickness, at most ×3
+  double edge_blur_px = 1.5;          // Gaussian σ of the blur in the band around depth edges
+  double flying_fraction = 0.3;       // share of the 3×3 edge band set to a random mix of both sides
   // Masks (person and object): boundary moved by a smooth field of peak |offset|, holes, spurs,
   // and the object mask bleeding into the person where they touch.
   double mask_boundary_px = 2.5;
-  int mask_holes = 1;                  // per mask
-  double mask_hole_px = 2;             // hole radius
-  int mask_spurs = 1;                  // per mask
-  double mask_spur_px = 6;             // spur length (2 px wide)
+  int mask_holes = 1;       // per mask
+  double mask_hole_px = 2;  // hole radius
+  int mask_spurs = 1;       // per mask
+  double mask_spur_px = 6;  // spur length (2 px wide)
   double mask_bleed_probability = 0.3;
   double mask_bleed_px = 3;
   // Object mesh (obj_pcd_h_align.obj / object_mesh.obj): Taubin smoothing, a volume-preserving

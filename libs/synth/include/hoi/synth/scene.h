@@ -33,8 +33,8 @@ struct SynthOptions {
   int width = 640, height = 480;  // image size, pixels
   // SMPL-X .npz to pose; empty: write the mannequin to <out>/models/mannequin.npz and use it.
   std::filesystem::path model_path;
-  int jobs = 0;                   // samples generated in parallel; <= 0: all cores
-  int max_attempts = 40;          // retries per sample for a valid scene
+  int jobs = 0;           // samples generated in parallel; <= 0: all cores
+  int max_attempts = 40;  // retries per sample for a valid scene
   // Annotator noise on the contact parts (NoisyContactParts), in [0, 1]. 0: the manifest's
   // contacts are the true parts only (annotator "hoi-synth"). > 0: a second, later row by the
   // annotator "hoi-synth-noisy" holds the noisy parts, which the optimizer then uses (the
@@ -49,22 +49,22 @@ struct SynthOptions {
 };
 
 struct SampleSummary {
-  std::string category;   // object shape name ("box", "chair", …)
-  std::string sample_id;  // folder name, "synth_0000", …
+  std::string category;     // object shape name ("box", "chair", …)
+  std::string sample_id;    // folder name, "synth_0000", …
   std::string interaction;  // "hold", "carry", "sit_on", "touch"
   std::string verb, object;
   std::vector<std::string> contact_parts;
-  std::vector<int> contact_part_ids;   // 34-part ids (hoi/body/part_map.h)
+  std::vector<int> contact_part_ids;            // 34-part ids (hoi/body/part_map.h)
   std::vector<int> annotated_contact_part_ids;  // with contact_noise > 0: the noisy annotation
   // Exact ground-truth pose of the canonical (= coarse, obj_pcd_h_align.obj) mesh, body frame.
   geometry::Sim3 ground_truth_from_coarse;
-  double max_penetration_m = 0;        // final placement, metres
-  double perturb_translation_m = 0;    // coarse vs ground truth centroid shift, metres
+  double max_penetration_m = 0;      // final placement, metres
+  double perturb_translation_m = 0;  // coarse vs ground truth centroid shift, metres
   double perturb_rotation_deg = 0;
-  double perturb_scale = 1;            // coarse size / true size
-  double human_distance_m = 0;         // camera z of the human box centre
-  double focal_px = 0;                 // the true focal
-  double given_focal_px = 0;           // the focal written to calibration.json (realistic: assumed)
+  double perturb_scale = 1;     // coarse size / true size
+  double human_distance_m = 0;  // camera z of the human box centre
+  double focal_px = 0;          // the true focal
+  double given_focal_px = 0;    // the focal written to calibration.json (realistic: assumed)
 };
 
 // Writes options.count samples to out_dir/<category>/<sample_id>/ plus out_dir/models/ (the
@@ -74,8 +74,7 @@ struct SampleSummary {
 // contact parts and the HOI triplet). Each sample also gets annotation.json (contacts by
 // name, triplet, generation truth). Throws hoi::Error on I/O errors
 // or when a sample cannot be placed within max_attempts.
-std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
-                                           const SynthOptions& options,
+std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir, const SynthOptions& options,
                                            const ProgressCallback& progress = {});
 
 class Rng;

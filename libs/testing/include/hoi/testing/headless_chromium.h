@@ -3,9 +3,9 @@
 // browser laid out: the JSON of the page's <pre id="render-check"> (hoi/core/html.h,
 // HtmlRenderCheck), filled by the page's script after layout.
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "hoi/testing/run_command.h"
@@ -20,7 +20,7 @@ inline std::string FindChromium() {
 }
 
 struct RenderedPage {
-  RunResult run;       // the browser's exit status and its output (the DOM after the scripts)
+  RunResult run;         // the browser's exit status and its output (the DOM after the scripts)
   nlohmann::json facts;  // the render-check JSON; null when the page has none
 };
 
@@ -29,11 +29,11 @@ inline RenderedPage RenderInChromium(const std::string& chromium, const std::fil
                                      const std::filesystem::path& profile_dir) {
   std::filesystem::create_directories(profile_dir);
   RenderedPage page;
-  page.run = RunCommand(fmt::format(
-      "timeout 60 {} --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir={} "
-      "--dump-dom file://{} 2>/dev/null",
-      chromium, profile_dir.string(), std::filesystem::absolute(html).string()));
+  page.run = RunCommand(
+      fmt::format("timeout 60 {} --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+                  "--disable-background-networking --disable-component-update --disable-sync --user-data-dir={} "
+                  "--dump-dom file://{} 2>/dev/null",
+                  chromium, profile_dir.string(), std::filesystem::absolute(html).string()));
   const std::string& dom = page.run.output;
   const std::size_t at = dom.find("<pre id=\"render-check\" hidden=\"\">");
   if (at == std::string::npos) return page;
