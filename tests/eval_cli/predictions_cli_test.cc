@@ -319,14 +319,15 @@ TEST_F(Validator, NanAndInfinity) {
   auto e = Good();
   e[1]["t"][2] = nullptr;  // how a writer without NaN support spells NaN
   const fs::path f = s.WriteJson("nan.json", e);
-  ExpectProblem(f, "toys/s1", "t[2] is not finite (NaN/Inf)");
+  ExpectProblem(f, "toys/s1", "/t/2: not a finite number (NaN/Infinity are refused), got null");
   // Python's json.dumps writes bare NaN / Infinity: refused per entry, not the whole file.
   std::string text = ReadFileToString(f);
   std::string row = fmt::format(
       "{{\"sample\": \"toys/s0\", \"frame\": \"body\", \"R\": [[1,0,0],[0,1,0],[0,0,1]], "
       "\"t\": [Infinity, 0, 0], \"s\": 1}}\n");
   WriteFileAtomic(s.root / "inf.jsonl", row);
-  ExpectProblem(s.root / "inf.jsonl", "toys/s0", "t[0] is not finite (NaN/Inf)");
+  ExpectProblem(s.root / "inf.jsonl", "toys/s0",
+                "/t/0: not a finite number (NaN/Infinity are refused), got \"Infinity\"");
 }
 
 TEST_F(Validator, NonOrthonormalRotation) {
@@ -669,10 +670,12 @@ TEST(Predictions, SmplxHumanValidation) {
   const fs::path f = s.WriteJson("human_bad.json", e);
   const RunResult r = RunCommand(fmt::format("{} validate {} --predictions {}", kEval, s.db.string(), f.string()));
   EXPECT_EQ(r.status, 3) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("toys/s0: " + f.string() +
-                                  ":predictions[0]: smplx: key 'body_pose' has 62 values, expected 63"));
-  EXPECT_THAT(r.output, HasSubstr("toys/s1: " + f.string() +
-                                  ":predictions[1]: smplx: key 'root_pose'[1] is not a finite number"));
+  EXPECT_THAT(r.output,
+              HasSubstr("toys/s0: " + f.string() + ":predictions[0]: smplx: /body_pose: has 62 values, expected 63"));
+  EXPECT_THAT(
+      r.output,
+      HasSubstr("toys/s1: " + f.string() +
+                ":predictions[1]: smplx: /root_pose/0/1: not a finite number (NaN/Infinity are refused), got null"));
   EXPECT_THAT(r.output, HasSubstr("toys/s2: " + f.string() +
                                   ":predictions[2]: smplx: key 'lhand_pose' has 6 values, expected 45"));
 }
@@ -920,7 +923,8 @@ TEST(Predictions, ImportRefusesNanAndWrongVertexCountsNamingTheEntryAndKeepsNoth
   const RunResult imp =
       RunCommand(fmt::format("{} import-predictions {} {} --stage m", kStoreTool, s.db.string(), f.string()));
   EXPECT_EQ(imp.status, 3) << imp.output;
-  EXPECT_THAT(imp.output, HasSubstr(f.string() + ":1: smplx: key 'root_pose'"));
+  EXPECT_THAT(imp.output,
+              HasSubstr(f.string() + ":1: smplx: /root_pose/1: not a finite number (NaN/Infinity are refused)"));
   EXPECT_THAT(imp.output, HasSubstr("(sample toys/s0)"));
   EXPECT_THAT(imp.output, HasSubstr("\"poses\": 1"));
   EXPECT_THAT(imp.output, HasSubstr("\"contact_vertices\": 1"));

@@ -6,22 +6,11 @@
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
+#include "hoi/core/json.h"
 
 namespace hoi::body {
 
 namespace {
-
-void Flatten(const nlohmann::json& j, std::vector<double>& out, const std::string& what, const std::string& key) {
-  if (j.is_array()) {
-    for (const auto& e : j) Flatten(e, out, what, key);
-  } else if (j.is_number()) {
-    out.push_back(j.get<double>());
-  } else if (j.is_null()) {
-    out.push_back(std::numeric_limits<double>::quiet_NaN());  // JSON has no NaN; null is how writers spell it
-  } else {
-    HOI_THROW("{}: key '{}' holds a {}, expected numbers", what, key, j.type_name());
-  }
-}
 
 const char* FindKey(const nlohmann::json& j, std::initializer_list<const char*> keys) {
   for (const char* k : keys) {
@@ -30,41 +19,21 @@ const char* FindKey(const nlohmann::json& j, std::initializer_list<const char*> 
   return nullptr;
 }
 
-// Values of `key` with any list wrapping removed; every value must be finite.
-std::vector<double> Values(const nlohmann::json& j, const char* key, const std::string& what) {
-  std::vector<double> v;
-  Flatten(j.at(key), v, what, key);
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v[i])) HOI_THROW("{}: key '{}'[{}] is not a finite number", what, key, i);
-  }
-  return v;
-}
-
-Eigen::Vector3d Vec3(const nlohmann::json& j, std::initializer_list<const char*> keys, const std::string& what,
-                     bool required) {
-  const char* key = FindKey(j, keys);
+// The values of the first of `keys` present, list wrapping removed (hoi/core/json.h: each
+// finite; null, which writers use for NaN, refused). expected <= 0: any count; absent keys
+// give `expected` zeros (or an empty vector).
+Eigen::VectorXd VecN(const JsonView& j, std::initializer_list<const char*> keys, int expected, bool required) {
+  const char* key = FindKey(j.json(), keys);
   if (key == nullptr) {
-    if (required) HOI_THROW("{}: missing key '{}'", what, *keys.begin());
-    return Eigen::Vector3d::Zero();
-  }
-  const std::vector<double> v = Values(j, key, what);
-  if (v.size() != 3) HOI_THROW("{}: key '{}' has {} values, expected 3", what, key, v.size());
-  return Eigen::Vector3d(v[0], v[1], v[2]);
-}
-
-// expected <= 0: any count; absent keys give `expected` zeros (or an empty vector).
-Eigen::VectorXd VecN(const nlohmann::json& j, std::initializer_list<const char*> keys, const std::string& what,
-                     int expected, bool required) {
-  const char* key = FindKey(j, keys);
-  if (key == nullptr) {
-    if (required) HOI_THROW("{}: missing key '{}'", what, *keys.begin());
+    if (required) j.Fail(fmt::format("missing key '{}'", *keys.begin()));
     return expected > 0 ? Eigen::VectorXd::Zero(expected) : Eigen::VectorXd();
   }
-  const std::vector<double> v = Values(j, key, what);
-  if (expected > 0 && static_cast<int>(v.size()) != expected) {
-    HOI_THROW("{}: key '{}' has {} values, expected {}", what, key, v.size(), expected);
-  }
+  const std::vector<double> v = ReadFlatNumbers(j.At(key), expected > 0 ? expected : -1);
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+Eigen::Vector3d Vec3(const JsonView& j, std::initializer_list<const char*> keys, bool required) {
+  return VecN(j, keys, 3, required);
 }
 
 nlohmann::json Wrapped(const Eigen::VectorXd& v) {
@@ -75,22 +44,23 @@ nlohmann::json Wrapped(const Eigen::VectorXd& v) {
 
 }  // namespace
 
-SmplxParams ParamsFromJson(const nlohmann::json& j, const std::string& what) {
-  HOI_CHECK(j.is_object(), "{}: expected a JSON object, got a {}", what, j.type_name());
+SmplxParams ParamsFromJson(const nlohmann::json& j_in, const std::string& what) {
+  HOI_CHECK(j_in.is_object(), "{}: expected a JSON object, got a {}", what, j_in.type_name());
+  const JsonView j(j_in, what);
   SmplxParams p;
-  p.root_pose = Vec3(j, {"root_pose", "global_orient"}, what, true);
-  p.body_pose = VecN(j, {"body_pose"}, what, 63, true);
-  p.jaw_pose = Vec3(j, {"jaw_pose"}, what, false);
-  p.leye_pose = Vec3(j, {"leye_pose"}, what, false);
-  p.reye_pose = Vec3(j, {"reye_pose"}, what, false);
+  p.root_pose = Vec3(j, {"root_pose", "global_orient"}, true);
+  p.body_pose = VecN(j, {"body_pose"}, 63, true);
+  p.jaw_pose = Vec3(j, {"jaw_pose"}, false);
+  p.leye_pose = Vec3(j, {"leye_pose"}, false);
+  p.reye_pose = Vec3(j, {"reye_pose"}, false);
   // Hands: 45 axis-angle values, or PCA coefficients (any count; checked by Forward()).
-  p.lhand_pose = VecN(j, {"lhand_pose", "left_hand_pose"}, what, 0, false);
-  p.rhand_pose = VecN(j, {"rhand_pose", "right_hand_pose"}, what, 0, false);
+  p.lhand_pose = VecN(j, {"lhand_pose", "left_hand_pose"}, 0, false);
+  p.rhand_pose = VecN(j, {"rhand_pose", "right_hand_pose"}, 0, false);
   if (p.lhand_pose.size() == 0) p.lhand_pose = Eigen::VectorXd::Zero(45);
   if (p.rhand_pose.size() == 0) p.rhand_pose = Eigen::VectorXd::Zero(45);
-  p.betas = VecN(j, {"shape", "betas"}, what, 0, false);
-  p.expression = VecN(j, {"expr", "exp", "expression"}, what, 0, false);
-  p.transl = Vec3(j, {"transl"}, what, false);
+  p.betas = VecN(j, {"shape", "betas"}, 0, false);
+  p.expression = VecN(j, {"expr", "exp", "expression"}, 0, false);
+  p.transl = Vec3(j, {"transl"}, false);
   return p;
 }
 
@@ -112,7 +82,7 @@ nlohmann::json ParamsToJson(const SmplxParams& p, const Eigen::Vector3d& cam_tra
 
 Eigen::Vector3d CamTranslation(const nlohmann::json& j, const std::string& what) {
   HOI_CHECK(j.is_object(), "{}: expected a JSON object, got a {}", what, j.type_name());
-  return Vec3(j, {"cam_trans"}, what, false);
+  return Vec3(JsonView(j, what), {"cam_trans"}, false);
 }
 
 std::vector<bool> BackFacingVertices(const mesh::TriangleMesh& mesh, const Eigen::Vector3d& eye) {

@@ -55,16 +55,17 @@ TEST(Params, ReadsListWrappedAndFlatVariants) {
 TEST(Params, ErrorsNameTheFileAndKey) {
   nlohmann::json j = {{"root_pose", Row(3, 0)}, {"body_pose", Row(60, 0)}};
   std::string e = ErrorOf([&] { ParamsFromJson(j, "p.json"); });
-  EXPECT_NE(e.find("p.json: key 'body_pose' has 60 values, expected 63"), std::string::npos) << e;
+  EXPECT_NE(e.find("p.json: /body_pose: has 60 values, expected 63"), std::string::npos) << e;
   j = {{"body_pose", Row(63, 0)}};
   e = ErrorOf([&] { ParamsFromJson(j, "p.json"); });
   EXPECT_NE(e.find("p.json: missing key 'root_pose'"), std::string::npos) << e;
   j = {{"root_pose", {0.0, nullptr, 0.0}}, {"body_pose", Row(63, 0)}};
   e = ErrorOf([&] { ParamsFromJson(j, "p.json"); });
-  EXPECT_NE(e.find("p.json: key 'root_pose'[1] is not a finite number"), std::string::npos) << e;
+  EXPECT_NE(e.find("p.json: /root_pose/1: not a finite number (NaN/Infinity are refused), got null"), std::string::npos)
+      << e;
   j = {{"root_pose", Row(3, 0)}, {"body_pose", Row(63, 0)}, {"shape", "tall"}};
   e = ErrorOf([&] { ParamsFromJson(j, "p.json"); });
-  EXPECT_NE(e.find("p.json: key 'shape' holds a string"), std::string::npos) << e;
+  EXPECT_NE(e.find("p.json: /shape: expected a number, got string \"tall\""), std::string::npos) << e;
 }
 
 TEST(ResolveModelPath, FlagThenEnvironmentThenError) {

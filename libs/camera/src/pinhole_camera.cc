@@ -5,6 +5,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/json.h"
 
 namespace hoi::camera {
 
@@ -13,73 +14,19 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Unwraps singleton lists ([[a, b]] → [a, b], [x] → x) as Open3DHOI writes some values.
-const json& Unwrap(const json& j) {
-  const json* p = &j;
-  while (p->is_array() && p->size() == 1 && (*p)[0].is_array()) p = &(*p)[0];
-  return *p;
-}
-
-double Number(const json& j, const std::string& what, const std::string& key) {
-  const json& v = (j.is_array() && j.size() == 1) ? j[0] : j;
-  if (!v.is_number()) HOI_THROW("{}: key '{}' must be a number, got {}", what, key, v.dump());
-  const double d = v.get<double>();
-  if (!std::isfinite(d)) HOI_THROW("{}: key '{}' is not finite ({})", what, key, d);
-  return d;
-}
-
-// A JSON number that may be NaN/Infinity written as a string or null by other tools.
-double FiniteEntry(const json& j, const std::string& what, const std::string& key) {
-  if (j.is_number()) {
-    const double d = j.get<double>();
-    if (!std::isfinite(d)) HOI_THROW("{}: key '{}' has a non-finite entry ({})", what, key, d);
-    return d;
-  }
-  HOI_THROW("{}: key '{}' has a non-numeric entry {} (NaN/Infinity are rejected)", what, key, j.dump());
-}
-
-Eigen::Matrix3d Matrix3(const json& root, const std::string& what, const std::string& key) {
-  if (!root.is_object() || !root.contains(key)) HOI_THROW("{}: missing key '{}'", what, key);
-  const json& m = Unwrap(root[key]);
-  Eigen::Matrix3d out;
-  if (m.is_array() && m.size() == 3 && m[0].is_array()) {
-    for (int r = 0; r < 3; ++r) {
-      if (!m[r].is_array() || m[r].size() != 3)
-        HOI_THROW("{}: key '{}' must be a 3×3 matrix (row {} has the wrong shape)", what, key, r);
-      for (int c = 0; c < 3; ++c) out(r, c) = FiniteEntry(m[r][c], what, key);
-    }
-  } else if (m.is_array() && m.size() == 9) {
-    for (int i = 0; i < 9; ++i) out(i / 3, i % 3) = FiniteEntry(m[i], what, key);
-  } else {
-    HOI_THROW("{}: key '{}' must be a 3×3 matrix, got {}", what, key, m.dump().substr(0, 80));
-  }
-  return out;
-}
-
-Eigen::Vector3d Vector3(const json& root, const std::string& what, const std::string& key) {
-  if (!root.is_object() || !root.contains(key)) HOI_THROW("{}: missing key '{}'", what, key);
-  const json& v = Unwrap(root[key]);
-  if (!v.is_array() || v.size() != 3)
-    HOI_THROW("{}: key '{}' must be a list of 3 numbers, got {}", what, key, v.dump().substr(0, 80));
-  return {FiniteEntry(v[0], what, key), FiniteEntry(v[1], what, key), FiniteEntry(v[2], what, key)};
-}
+// Open3DHOI wraps values in one-element lists; hoi/core/json.h reads them all one way.
+constexpr JsonShape kWrapped = JsonShape::kSingletonLists;
 
 // [a, b], [[a, b]], [[a], [b]] or a single number a (used for both).
-Eigen::Vector2d Pair(const json& root, const std::string& what, const std::string& key) {
-  if (!root.is_object() || !root.contains(key)) HOI_THROW("{}: missing key '{}'", what, key);
-  const auto scalar = [](const json& e) -> const json& {
-    const json* p = &e;
-    while (p->is_array() && p->size() == 1) p = &(*p)[0];
-    return *p;
-  };
-  const json& v = Unwrap(root[key]);
-  if (scalar(v).is_number()) {
-    const double d = FiniteEntry(scalar(v), what, key);
+Eigen::Vector2d Pair(const JsonView& root, const char* key) {
+  const JsonView v = root.At(key);
+  const json* p = &v.json();
+  while (p->is_array() && p->size() == 1) p = &(*p)[0];
+  if (p->is_number()) {
+    const double d = ReadFinite(v, kWrapped);
     return {d, d};
   }
-  if (!v.is_array() || v.size() != 2)
-    HOI_THROW("{}: key '{}' must be a list of 2 numbers, got {}", what, key, v.dump().substr(0, 80));
-  return {FiniteEntry(scalar(v[0]), what, key), FiniteEntry(scalar(v[1]), what, key)};
+  return ReadVector<2>(v, kWrapped);
 }
 
 }  // namespace
@@ -164,7 +111,7 @@ PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::
                                     int height) {
   const std::string cal_what = calibration_json.string();
   const json cal = ReadJsonFile(calibration_json);
-  const Eigen::Matrix3d k = Matrix3(cal, cal_what, "K");
+  const Eigen::Matrix3d k = ReadMatrix<3, 3>(JsonView(cal, cal_what).At("K"), kWrapped);
   HOI_CHECK(k(0, 1) == 0 && k(1, 0) == 0 && k(2, 0) == 0 && k(2, 1) == 0 && k(2, 2) == 1,
             "{}: key 'K' must be [[fx,0,cx],[0,fy,cy],[0,0,1]] (no skew)", cal_what);
   PinholeCamera cam;
@@ -178,8 +125,9 @@ PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::
   if (!extrinsic_json.empty()) {
     const std::string ext_what = extrinsic_json.string();
     const json ext = ReadJsonFile(extrinsic_json);
-    cam.cam_from_world_rotation = Matrix3(ext, ext_what, "rotation");
-    cam.cam_from_world_translation = Vector3(ext, ext_what, "translation");
+    const JsonView ext_view(ext, ext_what);
+    cam.cam_from_world_rotation = ReadMatrix<3, 3>(ext_view.At("rotation"), kWrapped);
+    cam.cam_from_world_translation = ReadVector<3>(ext_view.At("translation"), kWrapped);
     const Eigen::Matrix3d& r = cam.cam_from_world_rotation;
     const double orth = (r * r.transpose() - Eigen::Matrix3d::Identity()).norm();
     HOI_CHECK(orth < 1e-5 && r.determinant() > 0,
@@ -192,8 +140,9 @@ PinholeCamera CameraFromCalibration(const fs::path& calibration_json, const fs::
 
 PinholeCamera CameraFromSmplxParameters(const json& params, int width, int height, const std::string& what) {
   HOI_CHECK(params.is_object(), "{}: expected a JSON object", what);
-  const Eigen::Vector2d focal = Pair(params, what, "focal");
-  const Eigen::Vector2d princpt = Pair(params, what, "princpt");
+  const JsonView view(params, what);
+  const Eigen::Vector2d focal = Pair(view, "focal");
+  const Eigen::Vector2d princpt = Pair(view, "princpt");
   PinholeCamera cam;
   cam.width = width;
   cam.height = height;
@@ -234,16 +183,17 @@ PinholeCamera CameraFromJson(const json& j) {
   }
   cam.width = j["width"].get<int>();
   cam.height = j["height"].get<int>();
-  for (const char* key : {"fx", "fy", "cx", "cy"}) {
-    HOI_CHECK(j.contains(key), "{}: missing key '{}'", what, key);
+  const JsonView view(j, what);
+  cam.fx = ReadFinite(view.At("fx"), kWrapped);
+  cam.fy = ReadFinite(view.At("fy"), kWrapped);
+  cam.cx = ReadFinite(view.At("cx"), kWrapped);
+  cam.cy = ReadFinite(view.At("cy"), kWrapped);
+  if (view.Has("cam_from_world_rotation")) {
+    cam.cam_from_world_rotation = ReadMatrix<3, 3>(view.At("cam_from_world_rotation"), kWrapped);
   }
-  cam.fx = Number(j["fx"], what, "fx");
-  cam.fy = Number(j["fy"], what, "fy");
-  cam.cx = Number(j["cx"], what, "cx");
-  cam.cy = Number(j["cy"], what, "cy");
-  if (j.contains("cam_from_world_rotation")) cam.cam_from_world_rotation = Matrix3(j, what, "cam_from_world_rotation");
-  if (j.contains("cam_from_world_translation"))
-    cam.cam_from_world_translation = Vector3(j, what, "cam_from_world_translation");
+  if (view.Has("cam_from_world_translation")) {
+    cam.cam_from_world_translation = ReadVector<3>(view.At("cam_from_world_translation"), kWrapped);
+  }
   cam.Validate(what);
   return cam;
 }

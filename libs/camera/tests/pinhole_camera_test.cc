@@ -171,7 +171,8 @@ TEST(PinholeCameraTest, FromSmplxParametersAcceptsListWrappedValues) {
   EXPECT_THAT(msg, HasSubstr("s/smplx.json"));
   EXPECT_THAT(msg, HasSubstr("'princpt'"));
   const nlohmann::json nan = nlohmann::json::parse(R"({"focal": [null, 1000], "princpt": [1, 2]})");
-  EXPECT_THAT(ErrorOf([&] { CameraFromSmplxParameters(nan, 10, 10); }), HasSubstr("'focal'"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromSmplxParameters(nan, 10, 10); }),
+              HasSubstr("/focal/0: not a finite number (NaN/Infinity are refused), got null"));
   const nlohmann::json three = nlohmann::json::parse(R"({"focal": [1, 2, 3], "princpt": [1, 2]})");
   EXPECT_THAT(ErrorOf([&] { CameraFromSmplxParameters(three, 10, 10); }), HasSubstr("2 numbers"));
 }
@@ -203,8 +204,7 @@ TEST_F(CameraFileTest, CalibrationErrorsNameFileAndKey) {
   EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(nan, ext, 640, 480); }), HasSubstr("cal_nan.json"));
   const fs::path null_k = Write("cal_null.json", R"({"K": [[null, 0, 320], [0, 1000, 240], [0, 0, 1]]})");
   msg = ErrorOf([&] { CameraFromCalibration(null_k, ext, 640, 480); });
-  EXPECT_THAT(msg, HasSubstr("cal_null.json"));
-  EXPECT_THAT(msg, HasSubstr("'K'"));
+  EXPECT_THAT(msg, HasSubstr("cal_null.json: /K/0/0: not a finite number"));
   const fs::path shape = Write("cal_shape.json", R"({"K": [[1000, 0], [0, 1000]]})");
   EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(shape, ext, 640, 480); }), HasSubstr("3×3"));
   const fs::path bad_json = Write("cal_bad.json", R"({"K": [[1000, 0, 320], )");
@@ -222,7 +222,8 @@ TEST_F(CameraFileTest, CalibrationErrorsNameFileAndKey) {
   EXPECT_THAT(msg, HasSubstr("'rotation'"));
   const fs::path nan_t =
       Write("ext_nan.json", R"({"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0, "NaN", 0]})");
-  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, nan_t, 640, 480); }), HasSubstr("'translation'"));
+  EXPECT_THAT(ErrorOf([&] { CameraFromCalibration(good, nan_t, 640, 480); }),
+              HasSubstr("ext_nan.json: /translation/1: not a finite number (NaN/Infinity are refused), got \"NaN\""));
 }
 
 TEST(PinholeCameraSheepTest, SheepCalibrationMatchesSmplxParameters) {

@@ -7,6 +7,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/json.h"
 
 namespace hoi::metrics {
 
@@ -31,22 +32,13 @@ double AngleDeg(const Eigen::Matrix3d& r) {
   return std::acos(c) * 180 / M_PI;
 }
 
-Eigen::Vector3d Vec3(const nlohmann::json& j, const std::string& what) {
-  HOI_CHECK(j.is_array() && j.size() == 3, "{}: expected 3 numbers", what);
-  Eigen::Vector3d v;
-  for (int k = 0; k < 3; ++k) {
-    HOI_CHECK(j[k].is_number() && std::isfinite(j[k].get<double>()), "{}: entry {} is not a finite number", what, k);
-    v[k] = j[k].get<double>();
-  }
-  return v;
-}
-
 }  // namespace
 
 std::map<std::string, Symmetry> ReadSymmetries(const std::filesystem::path& path) {
   const nlohmann::json doc = ReadJsonFile(path);
   HOI_CHECK(doc.is_object(), "{}: expected an object {{\"<category>\" or \"<category>/<sample>\": symmetry}}",
             path.string());
+  const JsonView root(doc, path.string());
   std::map<std::string, Symmetry> out;
   for (const auto& [key, e] : doc.items()) {
     const std::string what = fmt::format("{}: \"{}\"", path.string(), key);
@@ -54,7 +46,7 @@ std::map<std::string, Symmetry> ReadSymmetries(const std::filesystem::path& path
               "{}: expected {{\"axis\": [x, y, z]}} (with \"order\" for n-fold) or {{\"rotations\": [3×3, …]}}", what);
     Symmetry s;
     if (e.contains("axis")) {
-      const Eigen::Vector3d a = Vec3(e["axis"], what + " axis");
+      const Eigen::Vector3d a = ReadVector<3>(root.At(key).At("axis"));
       HOI_CHECK(a.norm() > 1e-9, "{}: the axis is zero", what);
       const int order = e.value("order", 0);
       HOI_CHECK(order >= 0, "{}: order must be >= 0 (0: continuous)", what);
@@ -69,11 +61,8 @@ std::map<std::string, Symmetry> ReadSymmetries(const std::filesystem::path& path
     if (e.contains("rotations")) {
       HOI_CHECK(e["rotations"].is_array(), "{}: rotations must be an array of 3×3 matrices", what);
       for (std::size_t i = 0; i < e["rotations"].size(); ++i) {
-        const auto& m = e["rotations"][i];
         const std::string mw = fmt::format("{} rotations[{}]", what, i);
-        HOI_CHECK(m.is_array() && m.size() == 3, "{}: expected 3×3", mw);
-        Eigen::Matrix3d r;
-        for (int row = 0; row < 3; ++row) r.row(row) = Vec3(m[row], mw).transpose();
+        const Eigen::Matrix3d r = ReadMatrix<3, 3>(root.At(key).At("rotations").At(i));
         HOI_CHECK((r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 && r.determinant() > 0,
                   "{}: not a rotation", mw);
         s.rotations.push_back(r);

@@ -23,6 +23,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/hash.h"
 #include "hoi/core/ids.h"
+#include "hoi/core/json.h"
 #include "hoi/core/sha256.h"
 #include "hoi/image/image.h"
 #include "hoi/mesh/obj_text.h"
@@ -2295,25 +2296,12 @@ nlohmann::json Sim3ToJson(const geometry::Sim3& sim3) {
 geometry::Sim3 Sim3FromJson(const nlohmann::json& j, const std::string& what) {
   HOI_CHECK(j.is_object() && j.contains("R") && j.contains("t") && j.contains("s"),
             "{}: a pose needs keys R (3×3), t (3) and s", what);
+  const JsonView pose(j, what);
   geometry::Sim3 out;
-  const auto& r = j.at("R");
-  HOI_CHECK(r.is_array() && r.size() == 3, "{}: R must be 3×3", what);
-  for (int i = 0; i < 3; ++i) {
-    HOI_CHECK(r[i].is_array() && r[i].size() == 3, "{}: R must be 3×3", what);
-    for (int k = 0; k < 3; ++k) {
-      HOI_CHECK(r[i][k].is_number(), "{}: R[{}][{}] is not a number", what, i, k);
-      out.rotation(i, k) = r[i][k].get<double>();
-    }
-  }
-  const auto& t = j.at("t");
-  HOI_CHECK(t.is_array() && t.size() == 3, "{}: t must have 3 entries", what);
-  for (int k = 0; k < 3; ++k) {
-    HOI_CHECK(t[k].is_number(), "{}: t[{}] is not a number", what, k);
-    out.translation[k] = t[k].get<double>();
-  }
-  HOI_CHECK(j.at("s").is_number(), "{}: s is not a number", what);
-  out.scale = j.at("s").get<double>();
-  HOI_CHECK(out.IsValid(), "{}: not a valid similarity (non-finite, s <= 0 or R not a rotation)", what);
+  out.rotation = ReadMatrix<3, 3>(pose.At("R"));
+  out.translation = ReadVector<3>(pose.At("t"));
+  out.scale = ReadFinite(pose.At("s"));
+  HOI_CHECK(out.IsValid(), "{}: not a valid similarity (s <= 0 or R not a rotation)", what);
   return out;
 }
 

@@ -16,6 +16,7 @@
 #include "hoi/core/file.h"
 #include "hoi/core/hash.h"
 #include "hoi/core/ids.h"
+#include "hoi/core/json.h"
 #include "hoi/core/log.h"
 #include "hoi/core/text.h"
 #include "hoi/geometry/kdtree.h"
@@ -160,16 +161,6 @@ struct InputGuard {
   }
 };
 
-void CheckFiniteJson(const json& j, const fs::path& file, const std::string& where) {
-  if (j.is_number_float()) {
-    if (!std::isfinite(j.get<double>())) Problem(file, fmt::format("non-finite value (NaN/Inf) at {}", where));
-  } else if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i) CheckFiniteJson(j[i], file, fmt::format("{}[{}]", where, i));
-  } else if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it) CheckFiniteJson(it.value(), file, where + "/" + it.key());
-  }
-}
-
 // Parses a JSON file; NaN/Infinity literals (which Python's json writes) are reported as such.
 json ReadCheckedJson(const fs::path& file, const InputGuard& guard) {
   if (!fs::is_regular_file(file)) Problem(file, "missing file");
@@ -191,48 +182,35 @@ json ReadCheckedJson(const fs::path& file, const InputGuard& guard) {
     }
     Problem(file, "malformed JSON");
   }
-  CheckFiniteJson(j, file, "");
+  if (const auto at = FindNonFinite(j)) Problem(file, fmt::format("non-finite value (NaN/Inf) at {}", *at));
   return j;
 }
 
-// Flattened number list of a value that may be wrapped in lists ([[...]] → [...]).
-std::vector<double> FlatNumbers(const json& j, const fs::path& file, const std::string& key) {
-  std::vector<double> out;
-  std::function<void(const json&)> rec = [&](const json& v) {
-    if (v.is_array()) {
-      for (const auto& x : v) rec(x);
-    } else if (v.is_number()) {
-      out.push_back(v.get<double>());
-    } else {
-      Problem(file, fmt::format("'{}' holds a non-number", key));
-    }
-  };
-  rec(j);
-  return out;
+// The numbers of `doc[key]`, list wrapping removed (hoi/core/json.h); expected >= 0: that many.
+// An error names the key's JSON pointer and becomes a problem of `file`.
+std::vector<double> FlatNumbers(const json& doc, const fs::path& file, const std::string& key, int expected = -1) {
+  return OnFile(file, [&] { return ReadFlatNumbers(JsonView(doc).At(key), expected); });
 }
 
 void CheckSmplxParams(const json& j, const fs::path& file) {
   if (!j.is_object()) Problem(file, "expected a JSON object of SMPL-X parameters");
-  const std::map<std::string, std::size_t> sizes = {{"root_pose", 3}, {"body_pose", 63}, {"jaw_pose", 3},
-                                                    {"cam_trans", 3}, {"focal", 2},      {"princpt", 2},
-                                                    {"leye_pose", 3}, {"reye_pose", 3}};
+  const std::map<std::string, int> sizes = {{"root_pose", 3}, {"body_pose", 63}, {"jaw_pose", 3},  {"cam_trans", 3},
+                                            {"focal", 2},     {"princpt", 2},    {"leye_pose", 3}, {"reye_pose", 3}};
   for (const char* key : {"root_pose", "body_pose"}) {
     if (!j.contains(key)) Problem(file, fmt::format("missing key '{}'", key));
   }
   if (!j.contains("shape") && !j.contains("betas")) Problem(file, "missing key 'shape' (or 'betas')");
   for (const auto& [key, n] : sizes) {
-    if (!j.contains(key)) continue;
-    const auto v = FlatNumbers(j[key], file, key);
-    if (v.size() != n) Problem(file, fmt::format("'{}' has {} values, expected {}", key, v.size(), n));
+    if (j.contains(key)) FlatNumbers(j, file, key, n);
   }
   for (const char* key : {"lhand_pose", "rhand_pose", "shape", "betas", "expr", "exp"}) {
-    if (j.contains(key)) FlatNumbers(j[key], file, key);
+    if (j.contains(key)) FlatNumbers(j, file, key);
   }
 }
 
 std::optional<std::array<double, 4>> ReadBox(const json& j, const char* key, const fs::path& file) {
   if (!j.contains(key)) return std::nullopt;
-  const auto v = FlatNumbers(j[key], file, key);
+  const auto v = FlatNumbers(j, file, key);
   if (v.size() != 4) Problem(file, fmt::format("'{}' must be [x1, y1, x2, y2], got {} values", key, v.size()));
   return std::array<double, 4>{v[0], v[1], v[2], v[3]};
 }

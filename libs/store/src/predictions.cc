@@ -10,6 +10,7 @@
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
+#include "hoi/core/json.h"
 #include "hoi/geometry/registration.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/object_meshes.h"
@@ -65,34 +66,23 @@ std::string QuoteNonFiniteTokens(const std::string& text) {
   return out;
 }
 
-double Number(const nlohmann::json& v, const std::string& what) {
-  if (v.is_number()) {
-    const double x = v.get<double>();
-    if (!std::isfinite(x)) throw Refusal{fmt::format("{} is not finite (NaN/Inf)", what)};
-    return x;
+// The readers of hoi/core/json.h (errors name the value's JSON pointer in the entry), their
+// hoi::Error turned into a Refusal of the entry.
+template <typename F>
+auto Refusing(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const Error& e) {
+    throw Refusal{e.what()};
   }
-  if (v.is_null() || (v.is_string() && (v == "NaN" || v == "Infinity" || v == "-Infinity"))) {
-    throw Refusal{fmt::format("{} is not finite (NaN/Inf)", what)};
-  }
-  throw Refusal{fmt::format("{} is not a number", what)};
 }
 
-Eigen::MatrixXd Matrix(const nlohmann::json& j, int rows, int cols, const std::string& key) {
-  if (!j.is_array() || static_cast<int>(j.size()) != rows) {
-    throw Refusal{fmt::format("{} must be {}×{}", key, rows, cols)};
-  }
-  Eigen::MatrixXd m(rows, cols);
-  for (int r = 0; r < rows; ++r) {
-    if (cols == 1) {
-      m(r, 0) = Number(j[r], fmt::format("{}[{}]", key, r));
-      continue;
-    }
-    if (!j[r].is_array() || static_cast<int>(j[r].size()) != cols) {
-      throw Refusal{fmt::format("{} must be {}×{}", key, rows, cols)};
-    }
-    for (int c = 0; c < cols; ++c) m(r, c) = Number(j[r][c], fmt::format("{}[{}][{}]", key, r, c));
-  }
-  return m;
+double Number(const JsonView& v) {
+  return Refusing([&] { return ReadFinite(v); });
+}
+
+Eigen::MatrixXd Matrix(const JsonView& v, int rows, int cols) {
+  return Refusing([&] { return ReadMatrixN(v, rows, cols); });
 }
 
 // Checks the parts of a similarity one by one, so the message says which is wrong.
@@ -112,9 +102,10 @@ geometry::Sim3 CheckedSim3(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, d
 
 // Pose of one entry: {R, t, s} or {T} (4×4, [s·R t; 0 0 0 1]).
 std::optional<geometry::Sim3> PoseOfEntry(const nlohmann::json& e) {
+  const JsonView entry(e);
   if (e.contains("T")) {
     if (e.contains("R") || e.contains("t") || e.contains("s")) throw Refusal{"give either T or R, t, s, not both"};
-    const Eigen::MatrixXd m = Matrix(e["T"], 4, 4, "T");
+    const Eigen::MatrixXd m = Matrix(entry.At("T"), 4, 4);
     if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
       throw Refusal{"T's last row must be [0, 0, 0, 1]"};
     }
@@ -129,9 +120,9 @@ std::optional<geometry::Sim3> PoseOfEntry(const nlohmann::json& e) {
   const bool any = e.contains("R") || e.contains("t") || e.contains("s");
   if (!any) return std::nullopt;
   if (!e.contains("R") || !e.contains("t") || !e.contains("s")) throw Refusal{"a pose needs R (3×3), t (3) and s"};
-  const Eigen::Matrix3d r = Matrix(e["R"], 3, 3, "R");
-  const Eigen::Vector3d t = Matrix(e["t"], 3, 1, "t");
-  const double s = Number(e["s"], "s");
+  const Eigen::Matrix3d r = Matrix(entry.At("R"), 3, 3);
+  const Eigen::Vector3d t = Matrix(entry.At("t"), 3, 1);
+  const double s = Number(entry.At("s"));
   return CheckedSim3(r, t, s);
 }
 
@@ -153,7 +144,7 @@ std::vector<bool> ContactVerticesOfEntry(const nlohmann::json& j) {
     throw Refusal{"contact_vertices must be a non-empty array, one label per human vertex"};
   std::vector<bool> out(j.size());
   for (std::size_t i = 0; i < j.size(); ++i) {
-    const double v = Number(j[i], fmt::format("contact_vertices[{}]", i));
+    const double v = Number(JsonView(j, "", "/contact_vertices").At(i));
     if (v < 0 || v > 1) throw Refusal{fmt::format("contact_vertices[{}] = {} is outside [0, 1]", i, v)};
     out[i] = v >= 0.5;
   }

@@ -8,6 +8,7 @@
 
 #include "hoi/core/error.h"
 #include "hoi/core/ids.h"
+#include "hoi/core/json.h"
 #include "store_internal.h"
 
 namespace hoi::store {
@@ -17,16 +18,6 @@ namespace {
 using internal::Stmt;
 
 constexpr int kNumParts = 34;  // hoi::body::kNumParts (the 34-part map)
-
-bool AllNumbersFinite(const nlohmann::json& j) {
-  if (j.is_number_float()) return std::isfinite(j.get<double>());
-  if (j.is_array() || j.is_object()) {
-    for (const auto& v : j) {
-      if (!AllNumbersFinite(v)) return false;
-    }
-  }
-  return true;
-}
 
 // Sorted, unique; every value in [0, end). `what` names the list in the message.
 std::vector<int> CheckedIndices(std::vector<int> ids, int end, const std::string& where, const char* what) {
@@ -70,7 +61,9 @@ std::int64_t AddStagePrediction(AnnotationStore& store, const std::string& sampl
   HOI_CHECK(p.smplx.has_value() == !p.human_frame.empty(), "{}: a human needs its frame and a frame its human", where);
   if (p.smplx) {
     HOI_CHECK(p.smplx->is_object(), "{}: smplx must be an object with the keys of smplx_parameters.json", where);
-    HOI_CHECK(AllNumbersFinite(*p.smplx), "{}: smplx holds a value that is not finite (NaN/Inf)", where);
+    const auto non_finite = FindNonFinite(*p.smplx);
+    HOI_CHECK(!non_finite, "{}: smplx holds a value that is not finite (NaN/Inf) at {}", where,
+              non_finite.value_or(""));
     HOI_CHECK(p.human_frame == "body" || p.human_frame == "camera",
               "{}: human frame '{}' is neither \"body\" nor \"camera\"", where, p.human_frame);
   }

@@ -89,7 +89,7 @@ TEST_F(InputGuardTest, JsonAtTheDepthLimitIsNotRefusedForDepth) {
         j["jaw_pose"] = nlohmann::json::parse(deep);
         WriteFileAtomic(d / "smplx_parameters.json", j.dump());
       },
-      [](const fs::path& d) { return d / "smplx_parameters.json"; }, "'jaw_pose' has 1 values, expected 3");
+      [](const fs::path& d) { return d / "smplx_parameters.json"; }, "/jaw_pose: has 1 values, expected 3");
   EXPECT_EQ(JsonNestingDepth(std::string(64, '[') + std::string(64, ']')), 64);
   EXPECT_EQ(JsonNestingDepth(R"({"a": "[[[[", "b": [1, {"c": "\"]]"}]})"), 3);
 }
