@@ -26,6 +26,7 @@
 #include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/dataset_layout.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
@@ -118,7 +119,7 @@ std::shared_ptr<const body::PartMap> LoadPartMap(const Args& args, const store::
     if (const char* env = std::getenv("HOI_PART_MAP"); env && *env) path = env;
   }
   if (path.empty() && !st.dataset_root().empty()) {
-    const fs::path candidate = fs::path(st.dataset_root()) / "models" / "part_map.json";
+    const fs::path candidate = fs::path(st.dataset_root()) / DatasetLayout::kPartMapFile;
     if (fs::exists(candidate)) path = candidate;
   }
   if (path.empty()) return nullptr;

@@ -12,6 +12,7 @@
 
 #include "db.h"
 #include "hoi/camera/pinhole_camera.h"
+#include "hoi/core/dataset_layout.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/hash.h"
@@ -35,23 +36,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr const char* kManifestFormat = "hoikit-manifest/1";
-constexpr const char* kImageNames[] = {"image.jpg", "image.jpeg", "image.png"};
-constexpr const char* kAnnotatedNames[] = {"object_mesh.obj", "obj_annot1.obj"};
-constexpr const char* kCoarseName = "obj_pcd_h_align.obj";
-constexpr const char* kCanonicalName = "object_canonical.obj";
-// Files whose presence makes a folder a sample folder.
-constexpr const char* kMarkerNames[] = {"image.jpg",
-                                        "image.jpeg",
-                                        "image.png",
-                                        "object_mesh.obj",
-                                        "obj_annot1.obj",
-                                        "obj_pcd_h_align.obj",
-                                        "smplx_parameters.json",
-                                        "h_mesh.obj",
-                                        "object_mask.png",
-                                        "person_mask.png"};
-
 // A problem with one file of one sample.
 struct SampleProblem {
   std::string file;
@@ -63,7 +47,7 @@ struct SampleProblem {
 }
 
 bool IsSampleFolder(const fs::path& dir) {
-  for (const char* name : kMarkerNames) {
+  for (const char* name : DatasetLayout::kSampleMarkers) {
     if (fs::is_regular_file(dir / name)) return true;
   }
   return false;
@@ -294,13 +278,13 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
 
   // Image and its size.
   std::string image_name;
-  for (const char* n : kImageNames) {
+  for (const char* n : DatasetLayout::kImageNames) {
     if (fs::is_regular_file(dir / n)) {
       image_name = n;
       break;
     }
   }
-  if (image_name.empty()) Problem(dir / "image.jpg", "missing file (required: image.jpg or image.png)");
+  if (image_name.empty()) Problem(dir / DatasetLayout::kImage, "missing file (required: image.jpg or image.png)");
   guard.Check(dir / image_name);
   const cv::Mat image =
       OnFile(dir / image_name, [&] { return image::ReadRgb(dir / image_name, guard.max_image_pixels); });
@@ -310,21 +294,21 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
 
   // Masks of the image's size.
   const bool refine_is_edit = manifest && manifest->value("object_mask_refine_from_version", 0) > 0;
-  for (const char* n : {"person_mask.png", "object_mask.png", "object_mask_refine.png"}) {
+  for (const char* n : {DatasetLayout::kPersonMask, DatasetLayout::kObjectMask, DatasetLayout::kObjectMaskRefine}) {
     const fs::path p = dir / n;
-    const bool optional = std::string(n) == "object_mask_refine.png";
+    const bool optional = std::string_view(n) == DatasetLayout::kObjectMaskRefine;
     if (!fs::is_regular_file(p)) {
       if (optional) continue;
       Problem(p, "missing file (required)");
     }
     guard.Check(p);
     OnFile(p, [&] { return image::ReadMask(p, a.image_width, a.image_height, guard.max_image_pixels); });
-    if (std::string(n) == "person_mask.png") a.person_mask = rel(p);
-    if (std::string(n) == "object_mask.png") a.object_mask = rel(p);
+    if (std::string_view(n) == DatasetLayout::kPersonMask) a.person_mask = rel(p);
+    if (std::string_view(n) == DatasetLayout::kObjectMask) a.object_mask = rel(p);
     if (optional && !refine_is_edit) a.object_mask_refine = rel(p);
   }
-  if (fs::is_regular_file(dir / "depth.png")) {
-    const fs::path p = dir / "depth.png";
+  if (fs::is_regular_file(dir / DatasetLayout::kDepth)) {
+    const fs::path p = dir / DatasetLayout::kDepth;
     guard.Check(p);
     OnFile(p, [&] {
       const cv::Mat d = image::ReadDepth(p, image::DepthEncoding{depth_metres_per_unit}, guard.max_image_pixels);
@@ -335,19 +319,19 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
   }
 
   // Parameters, boxes, camera.
-  const fs::path params_file = dir / "smplx_parameters.json";
+  const fs::path params_file = dir / DatasetLayout::kSmplxParameters;
   a.smplx_params = ReadCheckedJson(params_file, guard);
   CheckSmplxParams(a.smplx_params, params_file);
   a.smplx_parameters_file = rel(params_file);
-  if (fs::is_regular_file(dir / "box_annotation.json")) {
-    const fs::path p = dir / "box_annotation.json";
+  if (fs::is_regular_file(dir / DatasetLayout::kBoxes)) {
+    const fs::path p = dir / DatasetLayout::kBoxes;
     const json boxes = ReadCheckedJson(p, guard);
     if (!boxes.is_object()) Problem(p, "expected {\"obj\": [x1,y1,x2,y2], \"human\": [x1,y1,x2,y2]}");
     a.object_box = ReadBox(boxes, "obj", p);
     a.human_box = ReadBox(boxes, "human", p);
   }
-  const fs::path calib = dir / "calibration.json";
-  const fs::path extr = dir / "extrinsic.json";
+  const fs::path calib = dir / DatasetLayout::kCalibration;
+  const fs::path extr = dir / DatasetLayout::kExtrinsic;
   if (fs::is_regular_file(calib)) {
     ReadCheckedJson(calib, guard);
     if (fs::is_regular_file(extr)) ReadCheckedJson(extr, guard);
@@ -362,14 +346,16 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
     });
     a.camera = camera::CameraToJson(cam);
   }
-  if (fs::is_regular_file(dir / "h_mesh.obj")) {
-    ReadCheckedMesh(dir / "h_mesh.obj", guard);
-    a.human_mesh = rel(dir / "h_mesh.obj");
+  if (fs::is_regular_file(dir / DatasetLayout::kHumanMesh)) {
+    ReadCheckedMesh(dir / DatasetLayout::kHumanMesh, guard);
+    a.human_mesh = rel(dir / DatasetLayout::kHumanMesh);
   }
 
   // Object: canonical mesh + poses.
-  const std::string coarse_name = fs::is_regular_file(dir / kCoarseName) ? kCoarseName : "";
-  const std::string annotated_name = FirstExisting(dir, {kAnnotatedNames[0], kAnnotatedNames[1]});
+  const std::string coarse_name =
+      fs::is_regular_file(dir / DatasetLayout::kCoarseObjectMesh) ? DatasetLayout::kCoarseObjectMesh : "";
+  const std::string annotated_name =
+      FirstExisting(dir, {DatasetLayout::kObjectMesh, DatasetLayout::kObjectMeshAnnotated});
   if (manifest) {
     const std::string canonical = manifest->value("canonical_mesh", std::string());
     if (canonical.empty()) Problem(manifest_file, "sample entry has no canonical_mesh");
@@ -416,7 +402,8 @@ PreparedSample Prepare(const SampleFolder& folder, const fs::path& root, const j
     a.object_mesh = rel(dir / annotated_name);
     out.poses.push_back(ObjectPose{0, kStageGroundTruth, geometry::Sim3::Identity(), Author::Annotator(actor), {}});
   } else {
-    Problem(dir / "object_mesh.obj", "missing file (required: object_mesh.obj, obj_annot1.obj or obj_pcd_h_align.obj)");
+    Problem(dir / DatasetLayout::kObjectMesh,
+            "missing file (required: object_mesh.obj, obj_annot1.obj or obj_pcd_h_align.obj)");
   }
 
   // Manifest records that need files (mask versions).
@@ -635,17 +622,18 @@ ImportReport ImportDataset(AnnotationStore& store, const fs::path& dataset_dir_i
   guard.max_file_bytes = options.max_file_bytes;
   guard.max_image_pixels = options.max_image_pixels;
   guard.max_json_depth = options.max_json_depth;
-  guard.manifest_file = root / "manifest.json";
+  guard.manifest_file = root / DatasetLayout::kManifest;
 
   // Manifest of an export (optional).
   json manifest;
   std::map<std::string, const json*> manifest_entries;
-  const fs::path manifest_path = root / "manifest.json";
+  const fs::path manifest_path = root / DatasetLayout::kManifest;
   if (fs::is_regular_file(manifest_path)) {
     CheckFileSize(manifest_path, options.max_file_bytes, "--max-file-mb");
     manifest = ReadJsonFile(manifest_path, options.max_json_depth);
-    HOI_CHECK(manifest.is_object() && manifest.value("format", "") == kManifestFormat,
-              "{}: not a hoikit manifest (expected \"format\": \"{}\")", manifest_path.string(), kManifestFormat);
+    HOI_CHECK(manifest.is_object() && manifest.value("format", "") == DatasetLayout::kManifestFormat,
+              "{}: not a hoikit manifest (expected \"format\": \"{}\")", manifest_path.string(),
+              DatasetLayout::kManifestFormat);
     if (manifest.contains("samples")) {
       for (const auto& s : manifest["samples"]) manifest_entries[s.value("name", "")] = &s;
     }
@@ -827,18 +815,18 @@ std::vector<std::string> FilesUnder(const fs::path& dir) {
 // What a previous export wrote into `dir` (its manifest's "files"); throws when `dir` holds no
 // export of ours.
 std::set<std::string> PreviousExportFiles(const fs::path& dir) {
-  const fs::path m = dir / "manifest.json";
+  const fs::path m = dir / DatasetLayout::kManifest;
   HOI_CHECK(fs::is_regular_file(m),
             "export: {} is not empty and holds no manifest.json of a previous export; --force only replaces a "
             "previous export; choose an empty or new folder",
             dir.string());
   const json manifest = ReadJsonFile(m);
-  HOI_CHECK(manifest.is_object() && manifest.value("format", "") == kManifestFormat && manifest.contains("files") &&
-                manifest["files"].is_array(),
+  HOI_CHECK(manifest.is_object() && manifest.value("format", "") == DatasetLayout::kManifestFormat &&
+                manifest.contains("files") && manifest["files"].is_array(),
             "export: {} is not the manifest of a previous export (no \"format\": \"{}\" with \"files\"); --force "
             "only replaces a previous export",
-            m.string(), kManifestFormat);
-  std::set<std::string> files{"manifest.json"};
+            m.string(), DatasetLayout::kManifestFormat);
+  std::set<std::string> files{DatasetLayout::kManifest};
   for (const auto& f : manifest["files"]) files.insert(f.get<std::string>());
   return files;
 }
@@ -909,7 +897,7 @@ ExportReport ExportDataset(const AnnotationStore& store, const fs::path& out_dir
     } else {
       fs::rename(tmp, out_dir);
     }
-    report.manifest = out_dir / "manifest.json";
+    report.manifest = out_dir / DatasetLayout::kManifest;
     return report;
   } catch (...) {
     fs::remove_all(tmp, ec);
@@ -922,7 +910,7 @@ namespace {
 ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, const SampleFilter& filter,
                          const ProgressCallback& progress) {
   const auto samples = store.ListSamples(filter);
-  json manifest{{"format", kManifestFormat},
+  json manifest{{"format", DatasetLayout::kManifestFormat},
                 {"hoikit_version", Version()},
                 {"exported_at", NowIso8601()},
                 {"store", store.path().string()},
@@ -949,40 +937,41 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     const Sample& s = samples[i];
     if (progress) progress(i, samples.size(), s.name);
     const SampleAssets a = store.GetAssets(s.name);
-    const fs::path dir = out_dir / s.category / s.sample_id;
+    const fs::path dir = DatasetLayout::SampleDir(out_dir, s.category, s.sample_id);
     fs::create_directories(dir);
     auto copy = [&](const std::string& rel, const std::string& name) {
       if (!rel.empty()) CopyFileAtomic(store.Resolve(rel), dir / name);
     };
     copy(a.image, fs::path(a.image).filename().string());
-    copy(a.person_mask, "person_mask.png");
-    copy(a.object_mask, "object_mask.png");
-    copy(a.depth, "depth.png");
-    copy(a.human_mesh, "h_mesh.obj");
+    copy(a.person_mask, DatasetLayout::kPersonMask);
+    copy(a.object_mask, DatasetLayout::kObjectMask);
+    copy(a.depth, DatasetLayout::kDepth);
+    copy(a.human_mesh, DatasetLayout::kHumanMesh);
     if (!a.smplx_parameters_file.empty() && fs::is_regular_file(store.Resolve(a.smplx_parameters_file))) {
-      copy(a.smplx_parameters_file, "smplx_parameters.json");
+      copy(a.smplx_parameters_file, DatasetLayout::kSmplxParameters);
     } else {
-      WriteJsonFile(dir / "smplx_parameters.json", a.smplx_params);
+      WriteJsonFile(dir / DatasetLayout::kSmplxParameters, a.smplx_params);
     }
     if (a.object_box || a.human_box) {
       json boxes = json::object();
       if (a.object_box) boxes["obj"] = *a.object_box;
       if (a.human_box) boxes["human"] = *a.human_box;
-      WriteJsonFile(dir / "box_annotation.json", boxes, -1);
+      WriteJsonFile(dir / DatasetLayout::kBoxes, boxes, -1);
     }
     if (!a.camera.is_null()) {
       const camera::PinholeCamera cam = camera::CameraFromJson(a.camera);
       json k = json::array();
       const Eigen::Matrix3d K = cam.K();
       for (int r = 0; r < 3; ++r) k.push_back({K(r, 0), K(r, 1), K(r, 2)});
-      WriteJsonFile(dir / "calibration.json", json{{"K", k}}, -1);
+      WriteJsonFile(dir / DatasetLayout::kCalibration, json{{"K", k}}, -1);
       json rot = json::array();
       for (int r = 0; r < 3; ++r) {
         rot.push_back(
             {cam.cam_from_world_rotation(r, 0), cam.cam_from_world_rotation(r, 1), cam.cam_from_world_rotation(r, 2)});
       }
       const auto& t = cam.cam_from_world_translation;
-      WriteJsonFile(dir / "extrinsic.json", json{{"rotation", rot}, {"translation", {t.x(), t.y(), t.z()}}}, -1);
+      WriteJsonFile(dir / DatasetLayout::kExtrinsic, json{{"rotation", rot}, {"translation", {t.x(), t.y(), t.z()}}},
+                    -1);
     }
 
     // Object meshes: the latest mesh version and its poses (every version is in object_meshes/).
@@ -993,10 +982,10 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
                 canonical_src.string(), s.name);
     }
     const mesh::TriangleMesh canonical = LoadObjectMesh(store, s.name, mesh_version);
-    mesh::WriteMesh(dir / kCanonicalName, canonical);
+    mesh::WriteMesh(dir / DatasetLayout::kCanonicalObjectMesh, canonical);
     const auto latest = internal::LatestPosesOfVersion(store, s.name, mesh_version);
     if (auto it = latest.find(kStageCoarse); it != latest.end()) {
-      mesh::WriteMesh(dir / kCoarseName, canonical.Transformed(it->second.object_from_canonical));
+      mesh::WriteMesh(dir / DatasetLayout::kCoarseObjectMesh, canonical.Transformed(it->second.object_from_canonical));
     }
     const ObjectPose* annotated = nullptr;
     if (auto it = latest.find(kStageGroundTruth); it != latest.end()) {
@@ -1004,13 +993,14 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     } else if (auto f = latest.find(kStageFine); f != latest.end()) {
       annotated = &f->second;
     }
-    if (annotated) mesh::WriteMesh(dir / "object_mesh.obj", canonical.Transformed(annotated->object_from_canonical));
+    if (annotated)
+      mesh::WriteMesh(dir / DatasetLayout::kObjectMesh, canonical.Transformed(annotated->object_from_canonical));
 
     json entry{{"name", s.name},
                {"category", s.category},
                {"sample_id", s.sample_id},
                {"folder", s.category + "/" + s.sample_id},
-               {"canonical_mesh", kCanonicalName}};
+               {"canonical_mesh", DatasetLayout::kCanonicalObjectMesh}};
     json poses = json::object();
     int order = 0;
     for (const auto& p : internal::AllPoses(store, s.name)) poses[p.stage].push_back(PoseToJson(p, order++));
@@ -1060,7 +1050,7 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
       for (const auto& m : internal::AllMasks(store, s.name, kind)) {
         std::vector<std::uint8_t> bytes = m.png;
         if (bytes.empty()) bytes = ReadFileToBytes(store.Resolve(m.path));
-        const std::string file = fmt::format("masks/{}_mask_v{}.png", kind, m.version);
+        const std::string file = DatasetLayout::MaskVersionFile(kind, m.version);
         WriteBytes(dir / file, bytes);
         json mj{{"kind", kind},
                 {"version", m.version},
@@ -1080,9 +1070,9 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     const int refine_version = current_object ? current_object->version : 0;
     if (current_object) {
       const cv::Mat refined = LoadCurrentMask(store, s.name, a, "object");
-      image::WriteImage(dir / "object_mask_refine.png", refined);
+      image::WriteImage(dir / DatasetLayout::kObjectMaskRefine, refined);
     } else {
-      copy(a.object_mask_refine, "object_mask_refine.png");
+      copy(a.object_mask_refine, DatasetLayout::kObjectMaskRefine);
     }
     entry["masks"] = masks;
     if (refine_version > 0) entry["object_mask_refine_from_version"] = refine_version;
@@ -1108,7 +1098,7 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
   }
   manifest["samples"] = entries;
   manifest["files"] = FilesUnder(out_dir);  // what --force may replace next time
-  report.manifest = out_dir / "manifest.json";
+  report.manifest = out_dir / DatasetLayout::kManifest;
   WriteJsonFile(report.manifest, manifest);
   if (progress) progress(samples.size(), samples.size(), "");
   return report;

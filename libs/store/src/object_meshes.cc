@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "hoi/core/dataset_layout.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/mesh/obj_text.h"
@@ -52,7 +53,7 @@ nlohmann::json ExportMeshVersions(const AnnotationStore& store, const std::strin
                                   const std::filesystem::path& dir) {
   nlohmann::json out = nlohmann::json::array();
   for (const ObjectMeshVersion& v : store.ObjectMeshVersions(sample)) {
-    const std::string file = fmt::format("object_meshes/object_mesh_v{}.obj", v.version);
+    const std::string file = DatasetLayout::ObjectMeshVersionFile(v.version);
     if (!v.path.empty()) {
       const std::filesystem::path src = store.Resolve(v.path);
       HOI_CHECK(std::filesystem::is_regular_file(src), "export: object mesh v{} {} of sample '{}' is missing",

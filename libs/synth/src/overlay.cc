@@ -4,6 +4,7 @@
 
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/rasterizer.h"
+#include "hoi/core/dataset_layout.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/image/image.h"
@@ -51,16 +52,20 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const camera::PinholeCamera& cam, cons
 void WriteSampleOverlay(const std::filesystem::path& sample_dir, const std::vector<std::filesystem::path>& mesh_paths,
                         const std::vector<std::string>& colors, const std::vector<std::string>& labels,
                         const std::filesystem::path& out) {
-  std::filesystem::path image_path = sample_dir / "image.jpg";
-  if (!std::filesystem::exists(image_path) && std::filesystem::exists(sample_dir / "image.png"))
-    image_path = sample_dir / "image.png";
+  std::filesystem::path image_path = sample_dir / DatasetLayout::kImage;  // named in the error when none is there
+  for (const char* name : DatasetLayout::kImageNames) {
+    if (std::filesystem::exists(sample_dir / name)) {
+      image_path = sample_dir / name;
+      break;
+    }
+  }
   const cv::Mat photo = image::ReadRgb(image_path);
-  const std::filesystem::path extrinsic = sample_dir / "extrinsic.json";
+  const std::filesystem::path extrinsic = sample_dir / DatasetLayout::kExtrinsic;
   const camera::PinholeCamera cam = camera::CameraFromCalibration(
-      sample_dir / "calibration.json", std::filesystem::exists(extrinsic) ? extrinsic : std::filesystem::path(),
-      photo.cols, photo.rows);
-  const Eigen::Vector3d cam_trans = body::CamTranslation(ReadJsonFile(sample_dir / "smplx_parameters.json"),
-                                                         (sample_dir / "smplx_parameters.json").string());
+      sample_dir / DatasetLayout::kCalibration,
+      std::filesystem::exists(extrinsic) ? extrinsic : std::filesystem::path(), photo.cols, photo.rows);
+  const std::filesystem::path params = sample_dir / DatasetLayout::kSmplxParameters;
+  const Eigen::Vector3d cam_trans = body::CamTranslation(ReadJsonFile(params), params.string());
   std::vector<OverlayLayer> layers;
   for (size_t i = 0; i < mesh_paths.size(); ++i) {
     OverlayLayer l;

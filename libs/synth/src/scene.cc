@@ -13,6 +13,7 @@
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/camera/rasterizer.h"
+#include "hoi/core/dataset_layout.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
 #include "hoi/core/ids.h"
@@ -538,31 +539,31 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
   s.focal_px = cam.fx;
   s.given_focal_px = given_focal;
 
-  const std::filesystem::path dir_out = ctx.out_dir / s.category / s.sample_id;
-  image::WriteImage(dir_out / "image.jpg", photo);
-  image::WriteImage(dir_out / "person_mask.png", person_mask);
-  image::WriteImage(dir_out / "object_mask.png", object_mask);
-  image::WriteDepth(dir_out / "depth.png", depth);
-  WriteJsonFile(dir_out / "box_annotation.json",
+  const std::filesystem::path dir_out = DatasetLayout::SampleDir(ctx.out_dir, s.category, s.sample_id);
+  image::WriteImage(dir_out / DatasetLayout::kImage, photo);
+  image::WriteImage(dir_out / DatasetLayout::kPersonMask, person_mask);
+  image::WriteImage(dir_out / DatasetLayout::kObjectMask, object_mask);
+  image::WriteDepth(dir_out / DatasetLayout::kDepth, depth);
+  WriteJsonFile(dir_out / DatasetLayout::kBoxes,
                 {{"obj", {(*object_box)[0], (*object_box)[1], (*object_box)[2], (*object_box)[3]}},
                  {"human", {(*human_box)[0], (*human_box)[1], (*human_box)[2], (*human_box)[3]}}});
   nlohmann::json pj = body::ParamsToJson(params_given, given_cam_trans);
   pj["cam_trans"] = {given_cam_trans.x(), given_cam_trans.y(), given_cam_trans.z()};
   pj["focal"] = {given_focal, given_focal};
   pj["princpt"] = {cam.cx, cam.cy};
-  WriteJsonFile(dir_out / "smplx_parameters.json", pj);
-  mesh::WriteMesh(dir_out / "h_mesh.obj", human_given);
-  mesh::WriteMesh(dir_out / "object_mesh.obj", object_given);
-  mesh::WriteMesh(dir_out / "obj_pcd_h_align.obj", coarse);
+  WriteJsonFile(dir_out / DatasetLayout::kSmplxParameters, pj);
+  mesh::WriteMesh(dir_out / DatasetLayout::kHumanMesh, human_given);
+  mesh::WriteMesh(dir_out / DatasetLayout::kObjectMesh, object_given);
+  mesh::WriteMesh(dir_out / DatasetLayout::kCoarseObjectMesh, coarse);
   camera::PinholeCamera given_cam = cam;
   given_cam.fx = given_cam.fy = given_focal;
-  WriteJsonFile(dir_out / "calibration.json", {{"K", MatrixJson(given_cam.K())}});
+  WriteJsonFile(dir_out / DatasetLayout::kCalibration, {{"K", MatrixJson(given_cam.K())}});
   if (realistic) {
     // The exact truth beside the perturbed inputs (hoi-store import does not read these).
-    mesh::WriteMesh(dir_out / "h_mesh_true.obj", human);
-    mesh::WriteMesh(dir_out / "object_true.obj", object_gt);
+    mesh::WriteMesh(dir_out / DatasetLayout::kSynthTrueHumanMesh, human);
+    mesh::WriteMesh(dir_out / DatasetLayout::kSynthTrueObjectMesh, object_gt);
   }
-  WriteJsonFile(dir_out / "extrinsic.json",
+  WriteJsonFile(dir_out / DatasetLayout::kExtrinsic,
                 {{"rotation", MatrixJson(Matrix3d::Identity())}, {"translation", {0.0, 0.0, 0.0}}});
   if (opt.contact_noise > 0) {
     // Its own stream (seed, sample index): the scene above is the same for every noise level.
@@ -589,7 +590,7 @@ std::optional<SampleSummary> TrySample(const Context& ctx, int index, Rng& rng) 
     annotation["annotated_contact_part_ids"] = s.annotated_contact_part_ids;
     annotation["contact_noise"] = opt.contact_noise;
   }
-  WriteJsonFile(dir_out / "annotation.json", annotation);
+  WriteJsonFile(dir_out / DatasetLayout::kSynthAnnotation, annotation);
   return s;
 }
 
@@ -633,7 +634,7 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
   std::filesystem::path model_path = options.model_path;
   std::string model_ref;
   if (model_path.empty()) {
-    model_path = out_dir / "models" / "mannequin.npz";
+    model_path = out_dir / DatasetLayout::kModelsFolder / "mannequin.npz";
     body::WriteMannequinModel(model_path);
     model_ref = "models/mannequin.npz";
   } else {
@@ -641,7 +642,7 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
   }
   const body::SmplxModel model = body::SmplxModel::Load(model_path);
   const body::PartMap part_map = body::BuildPartMap(model);
-  body::WritePartMap(out_dir / "models" / "part_map.json", part_map);
+  body::WritePartMap(out_dir / DatasetLayout::kPartMapFile, part_map);
 
   HOI_CHECK(options.contact_noise >= 0 && options.contact_noise <= 1,
             "hoi-synth: --contact-noise must lie in [0, 1], got {}", options.contact_noise);
@@ -687,7 +688,7 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                           {"part_map_version", part_map.version},
                           {"author", {{"annotator", "hoi-synth-noisy"}}}});
     store_samples.push_back({{"name", r->category + "/" + r->sample_id},
-                             {"canonical_mesh", "obj_pcd_h_align.obj"},
+                             {"canonical_mesh", DatasetLayout::kCoarseObjectMesh},
                              {"poses",
                               {{"coarse", {pose_json(Sim3::Identity(), 1)}},
                                {"ground_truth", {pose_json(r->ground_truth_from_coarse, 2)}}}},
@@ -717,9 +718,10 @@ std::vector<SampleSummary> GenerateDataset(const std::filesystem::path& out_dir,
                                    {"samples", samples}};
   if (options.profile == Profile::kRealistic) synth_manifest["realistic"] = options.realistic.ToJson();
   if (options.contact_noise > 0) synth_manifest["contact_noise"] = options.contact_noise;
-  WriteJsonFile(out_dir / "synth_manifest.json", synth_manifest);
-  WriteJsonFile(out_dir / "manifest.json",
-                {{"format", "hoikit-manifest/1"}, {"generator", "hoi-synth " + Version()}, {"samples", store_samples}});
+  WriteJsonFile(out_dir / DatasetLayout::kSynthManifest, synth_manifest);
+  WriteJsonFile(out_dir / DatasetLayout::kManifest, {{"format", DatasetLayout::kManifestFormat},
+                                                     {"generator", "hoi-synth " + Version()},
+                                                     {"samples", store_samples}});
   return out;
 }
 
