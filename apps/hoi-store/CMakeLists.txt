@@ -1,1 +1,1 @@
-hoi_add_app(hoi-store SUMMARY "create, fill, inspect and export a hoikit annotation store" SOURCES main.cc DEPS hoi::store hoi::core CLI11::CLI11)
+hoi_add_app(hoi-store SUMMARY "create, fill, inspect and export a hoikit annotation store" SOURCES main.cc dataset_commands.cc inspect_commands.cc copy_commands.cc team_commands.cc DEPS hoi::store hoi::core CLI11::CLI11)
