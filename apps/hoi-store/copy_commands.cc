@@ -76,7 +76,7 @@ Subcommand AddCopy(CLI::App& app) {
   cmd->add_option("SRC", a->store_path, "Source store: a .hoidb file or a postgresql:// URL")->required();
   cmd->add_option("DST", a->copy_to, "Destination store: a new .hoidb file or an empty PostgreSQL database")
       ->required();
-  return {cmd, [a](const GlobalOptions& g) { return RunCopy(*a, g); }};
+  return Bind(cmd, a, RunCopy);
 }
 
 Subcommand AddMerge(CLI::App& app) {
@@ -98,7 +98,7 @@ Subcommand AddMerge(CLI::App& app) {
   cmd->add_option("DST", a->store_path, "Destination store: a .hoidb file or a postgresql:// URL (must exist)")
       ->required();
   cmd->add_option("SRC", a->merge_sources, "Stores to merge in (.hoidb files or URLs)")->required();
-  return {cmd, [a](const GlobalOptions& g) { return RunMerge(*a, g); }};
+  return Bind(cmd, a, RunMerge);
 }
 
 }  // namespace hoi::store_cli

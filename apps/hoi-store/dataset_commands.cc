@@ -249,10 +249,10 @@ int RunImportPredictions(const ImportPredictionsArgs& a, const GlobalOptions& g)
 Subcommand AddInit(CLI::App& app) {
   auto a = std::make_shared<InitArgs>();
   auto* cmd = app.add_subcommand("init", "Create a store (no-op when it exists and is valid; migrates an old one)");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("--dataset-root", a->dataset_root,
                   "Folder that asset paths are relative to (else set on first import)");
-  return {cmd, [a](const GlobalOptions& g) { return RunInit(*a, g); }};
+  return Bind(cmd, a, RunInit);
 }
 
 Subcommand AddImport(CLI::App& app) {
@@ -293,7 +293,7 @@ Subcommand AddImport(CLI::App& app) {
       "masks[].file) that are absolute, contain '..' or leave DATASET_DIR; files over --max-file-mb; images over "
       "--max-image-pixels; JSON nested deeper than {} levels. Limits: docs/limits.md.",
       hoi::kMaxJsonDepth));
-  return {cmd, [a](const GlobalOptions& g) { return RunImport(*a, g); }};
+  return Bind(cmd, a, RunImport);
 }
 
 Subcommand AddExport(CLI::App& app) {
@@ -303,7 +303,7 @@ Subcommand AddExport(CLI::App& app) {
       "Write the samples back in the dataset layout (meshes posed per stage: object_canonical.obj, "
       "obj_pcd_h_align.obj = latest coarse, object_mesh.obj = latest ground_truth else fine) plus manifest.json "
       "with decisions, contacts, triplets, mask versions and every pose (R, t, s).");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("OUT_DIR", a->out_dir,
                   "Output folder: new or empty (or a previous export with --force); never inside the store's "
                   "dataset folder. Written beside it and renamed into place: complete or not at all")
@@ -311,7 +311,7 @@ Subcommand AddExport(CLI::App& app) {
   cmd->add_flag("--force", a->force,
                 "Replace a previous export in OUT_DIR: only the files its manifest.json lists; other files are kept");
   a->filter.Add(cmd);
-  return {cmd, [a](const GlobalOptions& g) { return RunExport(*a, g); }};
+  return Bind(cmd, a, RunExport);
 }
 
 Subcommand AddExportRecon(CLI::App& app) {
@@ -324,10 +324,10 @@ Subcommand AddExportRecon(CLI::App& app) {
       "triplets, and recon_manifest.json naming where each new mesh is expected "
       "(<category>/<sample_id>/object_mesh.obj). OUT_DIR must not exist or be empty; it appears complete or not "
       "at all.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("OUT_DIR", a->out_dir, "Output folder (must not exist, or be empty)")->required();
   cmd->add_option("--samples", a->recon_samples, "Only these samples <category>/<sample_id>");
-  return {cmd, [a](const GlobalOptions& g) { return RunExportRecon(*a, g); }};
+  return Bind(cmd, a, RunExportRecon);
 }
 
 Subcommand AddImportObject(CLI::App& app) {
@@ -340,7 +340,7 @@ Subcommand AddImportObject(CLI::App& app) {
       "the sample's object decision is revoked with the reason 'new reconstruction'. Bad meshes (empty, "
       "non-finite, over the size limits) are refused per sample (FILE: REASON on stderr, exit code 3); a mesh "
       "equal to the latest version is skipped. Prints a JSON report on stdout.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("DIR", a->dataset_dir, "Folder of new meshes (an export-recon folder)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -348,7 +348,7 @@ Subcommand AddImportObject(CLI::App& app) {
   cmd->add_option("--samples", a->recon_samples, "Only these samples <category>/<sample_id>");
   cmd->add_flag("--coarse", a->run_coarse,
                 "Then run `hoi-coarse STORE --stale` on the imported samples (places the new versions)");
-  return {cmd, [a](const GlobalOptions& g) { return RunImportObject(*a, g); }};
+  return Bind(cmd, a, RunImportObject);
 }
 
 Subcommand AddImportPredictions(CLI::App& app) {
@@ -364,14 +364,14 @@ Subcommand AddImportPredictions(CLI::App& app) {
       "method's output, never an annotation), all or nothing. Refused entries (also per-vertex labels whose count "
       "is not the human mesh's vertex count) are listed as SOURCE: REASON on stderr, nothing of them kept (exit "
       "code 3). Prints a JSON report: poses, humans, contact_parts, contact_vertices kept.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("PATH", a->dataset_dir, "Predictions file or posed-mesh folder")->required();
   cmd->add_option("--stage", a->pred_stage, "Stage name for the poses, e.g. phosa")->required();
   cmd->add_option("--frame", a->pred_frame, "Frame of a posed-mesh folder: body or camera")->capture_default_str();
   cmd->add_option("--max-registration-rms-mm", a->pred_max_rms_mm,
                   "Refuse a posed mesh whose registration residual exceeds this")
       ->capture_default_str();
-  return {cmd, [a](const GlobalOptions& g) { return RunImportPredictions(*a, g); }};
+  return Bind(cmd, a, RunImportPredictions);
 }
 
 }  // namespace hoi::store_cli

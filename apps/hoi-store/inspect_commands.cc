@@ -139,7 +139,7 @@ int RunShow(const ShowArgs& a, const GlobalOptions& g) {
 Subcommand AddList(CLI::App& app) {
   auto a = std::make_shared<ListArgs>();
   auto* cmd = app.add_subcommand("list", "List sample names (one per line, sorted), optionally filtered");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_flag("--json", a->json_output, "Print a JSON array of {name, category, sample_id}");
   cmd->add_flag(
       "--runs", a->list_runs,
@@ -147,7 +147,7 @@ Subcommand AddList(CLI::App& app) {
       "status 'interrupted' for a run still marked running whose process on this host is gone; with "
       "--json an array of {id, tool, version, status, started_at, finished_at, owner_host, owner_pid, config}");
   a->filter.Add(cmd);
-  return {cmd, [a](const GlobalOptions& g) { return RunList(*a, g); }};
+  return Bind(cmd, a, RunList);
 }
 
 Subcommand AddStatus(CLI::App& app) {
@@ -156,9 +156,9 @@ Subcommand AddStatus(CLI::App& app) {
       "status",
       "Counts of samples per category, per pose stage and per latest decision; runs per tool and hoikit version; "
       "samples per review state (unfinished, pending, approved, rejected) of the filter and align tasks");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_flag("--json", a->json_output, "Print JSON instead of text");
-  return {cmd, [a](const GlobalOptions& g) { return RunStatus(*a, g); }};
+  return Bind(cmd, a, RunStatus);
 }
 
 Subcommand AddVerify(CLI::App& app) {
@@ -169,16 +169,16 @@ Subcommand AddVerify(CLI::App& app) {
       "blob (present, decompresses, SHA-256 matches), files a schema-4 migration could not pull in, and that every "
       "asset a sample names is kept. Problems are listed as FILE: REASON (sample S) on stderr and as JSON on "
       "stdout; exit code 4 when there is any.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
-  return {cmd, [a](const GlobalOptions& g) { return RunVerify(*a, g); }};
+  AddStoreArgument(cmd, a->store_path);
+  return Bind(cmd, a, RunVerify);
 }
 
 Subcommand AddShow(CLI::App& app) {
   auto a = std::make_shared<ShowArgs>();
   auto* cmd = app.add_subcommand("show", "Everything about one sample as JSON (poses per stage as R, t, s)");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("SAMPLE", a->sample, "Sample name <category>/<sample_id>")->required();
-  return {cmd, [a](const GlobalOptions& g) { return RunShow(*a, g); }};
+  return Bind(cmd, a, RunShow);
 }
 
 }  // namespace hoi::store_cli

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -47,6 +48,17 @@ struct Subcommand {
   CLI::App* cli = nullptr;
   std::function<int(const GlobalOptions&)> run;
 };
+
+// The Subcommand of `cli` that runs `run` on the options `args` it filled.
+template <typename Args>
+Subcommand Bind(CLI::App* cli, std::shared_ptr<Args> args, int (*run)(const Args&, const GlobalOptions&)) {
+  return {cli, [args, run](const GlobalOptions& global) { return run(*args, global); }};
+}
+
+// The positional STORE argument of the subcommands that take one store.
+inline void AddStoreArgument(CLI::App* cmd, std::string& store_path) {
+  cmd->add_option("STORE", store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+}
 
 // The sample selection of export and list.
 struct FilterFlags {

@@ -96,12 +96,12 @@ Subcommand AddAssign(CLI::App& app) {
       "Assign the samples that have no assignment yet to annotators: shuffled with --seed, round-robin; the first "
       "--overlap fraction also goes to the next annotator (doubly annotated, for `agreement`). An annotator's "
       "hoi-filter and hoi-align queues then list only their samples. Prints the split as JSON.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("--annotators", a->assign_annotators, "Comma-separated annotator names, e.g. a,b,c")->required();
   cmd->add_option("--overlap", a->assign_overlap, "Fraction of the samples given to two annotators, [0, 1]")
       ->capture_default_str();
   cmd->add_option("--seed", a->assign_seed, "Shuffle seed")->capture_default_str();
-  return {cmd, [a](const GlobalOptions& g) { return RunAssign(*a, g); }};
+  return Bind(cmd, a, RunAssign);
 }
 
 Subcommand AddAgreement(CLI::App& app) {
@@ -112,9 +112,9 @@ Subcommand AddAgreement(CLI::App& app) {
       "(Cohen's kappa per pair, Fleiss' kappa), contact parts (Fleiss' kappa per part, Jaccard and F1 per pair), "
       "fine poses (translation cm, rotation degrees, scale ratio, object IoU difference). Prints the JSON; with "
       "--out also writes DIR/agreement.json and DIR/agreement.md. Read-only.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("--out", a->report_dir, "Folder for agreement.json and agreement.md (created when absent)");
-  return {cmd, [a](const GlobalOptions& g) { return RunAgreement(*a, g); }};
+  return Bind(cmd, a, RunAgreement);
 }
 
 Subcommand AddStats(CLI::App& app) {
@@ -126,12 +126,12 @@ Subcommand AddStats(CLI::App& app) {
       "samples per category filtered, aligned and approved. Prints the JSON; with --out also writes DIR/stats.json, "
       "DIR/stats.md and DIR/stats.html (self-contained, SVG plots: progress over time, time per sample, "
       "categories). Read-only.");
-  cmd->add_option("STORE", a->store_path, "Store: a .hoidb file or a postgresql:// URL")->required();
+  AddStoreArgument(cmd, a->store_path);
   cmd->add_option("--out", a->report_dir, "Folder for stats.json, stats.md and stats.html (created when absent)");
   cmd->add_option("--idle-gap-s", a->idle_gap_s, "Longest gap (seconds) between two actions still counted as work")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  return {cmd, [a](const GlobalOptions& g) { return RunStats(*a, g); }};
+  return Bind(cmd, a, RunStats);
 }
 
 }  // namespace hoi::store_cli
