@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs one libFuzzer target for SECONDS: bash scripts/fuzz.sh TARGET SECONDS [libFuzzer args...]
-# Targets: fuzz_obj fuzz_ply fuzz_json fuzz_npz fuzz_mask (fuzz/), or "all" (each for SECONDS).
+# Targets: fuzz_obj fuzz_obj_pack fuzz_ply fuzz_json fuzz_npz fuzz_mask (fuzz/), or "all" (each for SECONDS).
 # Builds preset `asan` (clang-14, ASan + UBSan, libFuzzer coverage) into build/asan, seeds
 # the corpus build/asan/corpus/TARGET from the test data (../shared/testdata) and from inputs
 # generated here, and keeps the corpus between runs. A crash leaves build/asan/crash-* (the
@@ -12,7 +12,7 @@ if [ $# -lt 2 ]; then
   exit 2
 fi
 target="$1"; seconds="$2"; shift 2
-all_targets="fuzz_obj fuzz_ply fuzz_json fuzz_npz fuzz_mask"
+all_targets="fuzz_obj fuzz_obj_pack fuzz_ply fuzz_json fuzz_npz fuzz_mask"
 if [ "$target" = all ]; then
   for t in $all_targets; do bash "$0" "$t" "$seconds" "$@"; done
   exit 0
@@ -32,6 +32,8 @@ if [ -z "$(ls -A "$corpus")" ]; then
   case "$target" in
     fuzz_obj)  seed "$sheep/obj_pcd_h_align.obj"; seed "$sheep/h_mesh.obj" 2048
                printf 'v 0 0 0\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 -1\n' > "$corpus/tri.obj";;
+    fuzz_obj_pack) seed "$sheep/h_mesh.obj" 4096; seed "$sheep/obj_annot1.obj" 2048
+               printf 'v -0 0.000 10\nv 1e-05 2 3\nf 1 2 3\nf 1/1/1 2//1 -1\r\nvt 0.5 0.25\n' > "$corpus/mixed.obj";;
     fuzz_ply)  printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n3 0 1 2\n' > "$corpus/tri.ply"
                printf 'ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty double x\nproperty double y\nproperty double z\nend_header\n' > "$corpus/bin.ply"
                head -c 24 /dev/zero >> "$corpus/bin.ply";;

@@ -37,7 +37,7 @@ run_test() {  # PRESET EXE [gtest args]
 if [ "$which" = asan ] || [ "$which" = all ]; then
   export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-  run_preset asan hoi_core_tests hoi_store_tests hoi_store_cli_tests fuzz_obj fuzz_ply fuzz_json fuzz_npz fuzz_mask
+  run_preset asan hoi_core_tests hoi_store_tests hoi_store_cli_tests fuzz_obj fuzz_obj_pack fuzz_ply fuzz_json fuzz_npz fuzz_mask
   run_test asan hoi_core_tests
   run_test asan hoi_store_tests
   run_test asan hoi_store_cli_tests
