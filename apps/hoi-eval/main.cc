@@ -570,11 +570,14 @@ int Run(const Args& args) {
   // An interrupted evaluation of the same configuration (whatever its --jobs) is taken over and
   // completed; otherwise a run of its own (a finished evaluation is kept as it was).
   std::string run_id;
+  // Its heartbeat while it runs, so another host sees whether this process still lives.
+  std::optional<store::RunHeartbeat> heartbeat;
   if (!args.no_record) {
     const store::RunStart run =
         store::ContinueRun(st, "hoi-eval", config, Version(), store::ContinueRuns::kInterrupted);
     run_id = run.id;
     if (run.taken_over) spdlog::warn("hoi-eval: takes over interrupted run {}", run_id);
+    heartbeat.emplace(st, run_id);
   }
 
   std::vector<SampleJob> jobs(samples.size());
@@ -673,6 +676,7 @@ int Run(const Args& args) {
   }
   if (recording.valid()) {
     recording.get();
+    heartbeat.reset();
     st.FinishRun(run_id, failed_groups == 0 ? "ok" : "ok_with_errors");
   }
   std::cout << fmt::format("{} samples, {} methods, {} metric groups not computed; wrote {}{}\n", samples.size(),

@@ -7,7 +7,9 @@
 #include <iostream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <sstream>
+#include <utility>
 
 #include "hoi/body/part_map.h"
 #include "hoi/body/smplx_model.h"
@@ -213,6 +215,8 @@ int main(int argc, char** argv) {
               : hoi::store::ContinueRun(store, "hoi-optimize", run_config, hoi::Version());
     const std::string& run_id = run.id;
     spdlog::info("hoi-optimize: {}run {}", run.taken_over ? "takes over interrupted " : "", run_id);
+    // Its heartbeat while it runs, so another host sees whether this process still lives.
+    std::optional<hoi::store::RunHeartbeat> heartbeat(std::in_place, store, run_id);
 
     std::vector<std::string> todo;
     for (const auto& name : mine) {
@@ -354,6 +358,7 @@ int main(int argc, char** argv) {
     const int f = failures.load();
     const int worked = static_cast<int>(todo.size()) - elsewhere.load();
     // The run is finished by the last of its processes (the others hand it over).
+    heartbeat.reset();
     if (!hoi::store::FinishRunPart(store, run_id, f == 0 ? "ok" : (f == worked ? "failed" : "partial")))
       spdlog::info("hoi-optimize: run {} goes on in another process", run_id);
     spdlog::info("hoi-optimize: run {}: {} optimised, {} failed, {} skipped", run_id, worked - f, f,

@@ -223,5 +223,18 @@ TEST(Ids, UniqueAndFormatted) {
   EXPECT_EQ(t.back(), 'Z');
 }
 
+TEST(Ids, Iso8601OfAGivenTimeComparesAsTheTimes) {
+  using std::chrono::milliseconds;
+  using std::chrono::system_clock;
+  EXPECT_EQ(Iso8601(system_clock::time_point(milliseconds(1797135400123))), "2026-12-13T04:16:40.123Z");
+  EXPECT_EQ(Iso8601(system_clock::time_point(milliseconds(0))), "1970-01-01T00:00:00.000Z");
+  EXPECT_EQ(Iso8601(system_clock::time_point(milliseconds(-1))), "1969-12-31T23:59:59.999Z");
+  // Fixed width: the text order is the time order (run heartbeats are compared so).
+  EXPECT_LT(Iso8601(system_clock::time_point(milliseconds(1797135400123))),
+            Iso8601(system_clock::time_point(milliseconds(1797135400124))));
+  EXPECT_LT(Iso8601(system_clock::time_point(milliseconds(999))),
+            Iso8601(system_clock::time_point(milliseconds(1000))));
+}
+
 }  // namespace
 }  // namespace hoi

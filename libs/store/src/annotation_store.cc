@@ -25,6 +25,7 @@
 #include "hoi/core/ids.h"
 #include "hoi/core/sha256.h"
 #include "hoi/image/image.h"
+#include "hoi/mesh/obj_pack.h"
 #include "hoi/mesh/obj_text.h"
 #include "hoi/mesh/triangle_mesh.h"
 #include "hoi/store/embedded_migrations.h"
@@ -142,12 +143,16 @@ AnnotationStore::AnnotationStore(std::filesystem::path path, std::unique_ptr<int
 AnnotationStore::AnnotationStore(AnnotationStore&& other) noexcept
     : db_(std::move(other.db_)),
       path_(std::move(other.path_)),
+      location_(std::move(other.location_)),
+      options_(other.options_),
       transaction_depth_(std::exchange(other.transaction_depth_, 0)) {}
 
 AnnotationStore& AnnotationStore::operator=(AnnotationStore&& other) noexcept {
   if (this != &other) {
     db_ = std::move(other.db_);
     path_ = std::move(other.path_);
+    location_ = std::move(other.location_);
+    options_ = other.options_;
     transaction_depth_ = std::exchange(other.transaction_depth_, 0);
   }
   return *this;
@@ -197,6 +202,9 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, con
   }
   const std::string p = db->name();
   AnnotationStore store(shown, std::move(db));
+  store.location_ = location;
+  store.options_ = options;
+  store.options_.create = false;
   internal::Connection& c = *store.db_;
 
   int version = 0;
@@ -268,9 +276,15 @@ AnnotationStore AnnotationStore::Open(const std::filesystem::path& location, con
       audit.Bind(1, now).Bind(2, nlohmann::json{{"from", current}, {"to", known}}.dump()).Run();
       if (current < 4 && known >= 4) internal::FillMeshVersionHashes(store);
       if (current < 5 && known >= 5) internal::PullSampleFiles(store);
+      if (current < 11 && known >= 11) internal::PullTemplatesAndMaskFiles(store);
     });
   }
   return store;
+}
+
+AnnotationStore AnnotationStore::Reopen() const {
+  HOI_CHECK(db_ != nullptr, "store: use of a moved-from AnnotationStore");
+  return Open(location_, options_);
 }
 
 std::vector<std::string> AnnotationStore::CheckDatabase() const { return connection().CheckIntegrity(); }
@@ -301,6 +315,11 @@ struct StoreAccess {
     s.BindOptional(4, sample_id).Bind(5, details.dump());
     s.Run();
   }
+
+  // Blobs (schema 5): whether the store has one; its file's bytes, verified (hoi::Error naming
+  // `what` when it is missing, damaged or its SHA-256 differs).
+  bool HasBlob(const std::string& sha) const;
+  std::string ReadBlob(const std::string& sha, const std::string& what) const;
 
   std::int64_t AnnotatorIdInTxn(const std::string& name, const std::string& actor) const {
     HOI_CHECK(!name.empty(), "store {}: annotator name is empty", path);
@@ -369,6 +388,10 @@ struct StoreAccess {
     return {static_cast<int>(s.Int(0)), static_cast<int>(s.Int(1))};
   }
 };
+
+// Writes the blob of `bytes` into `blobs` (SHA-256 `sha`, not there yet; `name`, e.g. a .obj
+// path, picks the compact form): the smallest of the bytes, deflated, or deflated OBJ columns.
+static void InsertBlob(const StoreAccess& a, const std::string& sha, std::string_view bytes, const std::string& name);
 
 namespace internal {
 Stmt Prepare(const AnnotationStore& store, const std::string& sql) { return StoreAccess(store).Prepare(sql); }
@@ -1005,29 +1028,38 @@ int AnnotationStore::RevokeDecisions(const std::string& sample, DecisionTarget t
 std::int64_t AnnotationStore::AssignTemplate(const std::string& sample, const std::string& template_path,
                                              const std::string& annotator) {
   HOI_CHECK(!template_path.empty(), "store {}: template path is empty (sample '{}')", path_.string(), sample);
+  // The store keeps the template's bytes (schema 11): read once, here.
+  const std::filesystem::path file = Resolve(template_path);
+  std::error_code ec;
+  HOI_CHECK(std::filesystem::is_regular_file(file, ec), "store {}: template {} for sample '{}' is not a file",
+            path_.string(), file.string(), sample);
+  const std::string bytes = ReadFileToString(file);
+  const std::string sha = Sha256Hex(bytes);
   std::int64_t id = 0;
   WriteTransaction([&] {
     StoreAccess a(*this);
     const std::int64_t sid = a.SampleId(sample);
     const std::int64_t aid = a.AnnotatorIdInTxn(annotator, annotator);
-    id = InsertedId(a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at) "
-                              "VALUES (?,?,?,?) RETURNING id")
+    if (!a.HasBlob(sha)) InsertBlob(a, sha, bytes, template_path);
+    id = InsertedId(a.Prepare("INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at, "
+                              "template_sha256) VALUES (?,?,?,?,?) RETURNING id")
                         .Bind(1, sid)
                         .Bind(2, template_path)
                         .Bind(3, aid)
-                        .Bind(4, NowIso8601()));
-    a.Audit(annotator, "assign_template", sid, {{"template_path", template_path}});
+                        .Bind(4, NowIso8601())
+                        .Bind(5, sha));
+    a.Audit(annotator, "assign_template", sid, {{"template_path", template_path}, {"sha256", sha}});
   });
   return id;
 }
 
 namespace {
 constexpr const char* kTemplateSelect =
-    "SELECT t.id, t.template_path, a.name, t.created_at, coalesce(t.revoked_at, ''), coalesce(r.name, '') "
-    "FROM template_assignments t JOIN annotators a ON a.id = t.annotator_id "
+    "SELECT t.id, t.template_path, a.name, t.created_at, coalesce(t.revoked_at, ''), coalesce(r.name, ''), "
+    "coalesce(t.template_sha256, '') FROM template_assignments t JOIN annotators a ON a.id = t.annotator_id "
     "LEFT JOIN annotators r ON r.id = t.revoked_by WHERE t.sample_id = ? ";
 TemplateAssignment TemplateFromRow(const Stmt& s) {
-  return TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4), s.Text(5)};
+  return TemplateAssignment{s.Int(0), s.Text(1), s.Text(2), s.Text(3), s.Text(4), s.Text(5), s.Text(6)};
 }
 
 }  // namespace
@@ -1038,6 +1070,13 @@ std::optional<TemplateAssignment> AnnotationStore::LatestTemplate(const std::str
   s.Bind(1, a.SampleId(sample));
   if (!s.Step()) return std::nullopt;
   return TemplateFromRow(s);
+}
+
+std::string AnnotationStore::ReadTemplate(const std::string& sample, const TemplateAssignment& t) const {
+  const std::string what = fmt::format("store {}: sample '{}' template {}", path_.string(), sample, t.template_path);
+  HOI_CHECK(!t.template_sha256.empty(),
+            "{}: not kept in the store (its file was missing when the store was migrated to schema 11)", what);
+  return StoreAccess(*this).ReadBlob(t.template_sha256, what);
 }
 
 bool AnnotationStore::RevokeLastTemplate(const std::string& sample, const std::string& annotator,
@@ -1122,21 +1161,25 @@ int AnnotationStore::AddMaskVersion(const std::string& sample, const std::string
   const std::string p = path_.string();
   CheckMaskKind(p, kind);
   HOI_CHECK(!png.empty(), "store {}: empty mask image for sample '{}'", p, sample);
+  const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
+  // The canvas is checked from the header before decoding (a hostile header claims any size).
+  if (const auto header = image::HeaderImageSize(png)) {
+    CheckMaskCanvas(p, sample, kind, header->width, header->height, offset_x, offset_y, w, h);
+  }
   cv::Mat decoded = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
   HOI_CHECK(!decoded.empty(), "store {}: {} mask for sample '{}' does not decode as an image", p, kind, sample);
-  const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
   CheckMaskCanvas(p, sample, kind, decoded.cols, decoded.rows, offset_x, offset_y, w, h);
   return AddMaskRow(*this, sample, kind, &png, nullptr, annotator, offset_x, offset_y);
 }
 
 int AnnotationStore::AddMaskVersionFile(const std::string& sample, const std::string& kind, const std::string& file,
                                         const std::string& annotator, int offset_x, int offset_y) {
-  const std::string p = path_.string();
-  CheckMaskKind(p, kind);
-  const auto [w, h] = StoreAccess(*this).ImageSize(StoreAccess(*this).SampleId(sample));
-  const cv::Mat mask = image::ReadMask(Resolve(file));
-  CheckMaskCanvas(Resolve(file).string(), sample, kind, mask.cols, mask.rows, offset_x, offset_y, w, h);
-  return AddMaskRow(*this, sample, kind, nullptr, &file, annotator, offset_x, offset_y);
+  // The store keeps the mask's bytes (schema 11), read once, here; the checks are AddMaskVersion's.
+  const std::filesystem::path path = Resolve(file);
+  std::error_code ec;
+  HOI_CHECK(std::filesystem::is_regular_file(path, ec), "store {}: {} mask {} for sample '{}' is not a file",
+            path_.string(), kind, path.string(), sample);
+  return AddMaskVersion(sample, kind, ReadFileToBytes(path), annotator, offset_x, offset_y);
 }
 
 namespace {
@@ -1714,6 +1757,7 @@ std::string AnnotationStore::BeginRun(const std::string& tool, const nlohmann::j
         .Bind(6, internal::ThisHost())
         .Bind(7, static_cast<std::int64_t>(::getpid()))
         .Run();
+    internal::BeatRun(*this, id);
     a.Audit("run:" + id, "begin_run", std::nullopt, {{"tool", tool}, {"version", version}});
   });
   return id;
@@ -1727,6 +1771,7 @@ void AnnotationStore::FinishRun(const std::string& run_id, const std::string& st
                                              .Bind(2, status)
                                              .Bind(3, run_id));
     HOI_CHECK(changed == 1, "store {}: unknown run id '{}'", path_.string(), run_id);
+    a.Prepare("DELETE FROM run_heartbeats WHERE run_id = ?").Bind(1, run_id).Run();  // beats matter while it runs
     a.Audit("run:" + run_id, "finish_run", std::nullopt, {{"status", status}});
   });
 }
@@ -1750,9 +1795,37 @@ std::string internal::ThisHost() {
   return name;
 }
 
-bool internal::ProcessGone(const std::string& host, std::int64_t pid) {
-  if (host != ThisHost() || pid <= 0) return false;  // another machine's process: cannot tell
-  return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+double internal::RunStaleSeconds() {
+  if (const char* env = std::getenv("HOI_RUN_STALE_SECONDS"); env && *env) {
+    char* end = nullptr;
+    const double v = std::strtod(env, &end);
+    HOI_CHECK(end && *end == '\0' && std::isfinite(v) && v > 0,
+              "HOI_RUN_STALE_SECONDS is '{}'; it must be a number of seconds > 0", env);
+    return v;
+  }
+  return 600;
+}
+
+bool internal::ProcessGone(const std::string& host, std::int64_t pid, const std::string& beat_at) {
+  if (pid <= 0) return false;
+  if (host == ThisHost()) return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  // Another machine's process: gone when its heartbeat is older than the stale limit.
+  if (beat_at.empty()) return false;  // it never wrote one: cannot tell
+  const auto stale =
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::duration<double>(RunStaleSeconds()));
+  return beat_at < Iso8601(std::chrono::system_clock::now() - stale);
+}
+
+void internal::BeatRun(const AnnotationStore& store, const std::string& run_id) {
+  StoreAccess(store)
+      .Prepare(
+          "INSERT INTO run_heartbeats(run_id, owner_host, owner_pid, beat_at) VALUES (?, ?, ?, ?) "
+          "ON CONFLICT (run_id, owner_host, owner_pid) DO UPDATE SET beat_at = excluded.beat_at")
+      .Bind(1, run_id)
+      .Bind(2, ThisHost())
+      .Bind(3, static_cast<std::int64_t>(::getpid()))
+      .Bind(4, NowIso8601())
+      .Run();
 }
 
 namespace {
@@ -1767,7 +1840,7 @@ Run RunFromRow(const Stmt& s) {
   r.status = s.Text(6);
   r.owner_host = s.Text(7);
   r.owner_pid = s.IsNull(8) ? 0 : s.Int(8);
-  if (r.status == "running" && internal::ProcessGone(r.owner_host, r.owner_pid)) r.status = "interrupted";
+  if (r.status == "running" && internal::ProcessGone(r.owner_host, r.owner_pid, s.Text(9))) r.status = "interrupted";
   return r;
 }
 }  // namespace
@@ -1791,7 +1864,9 @@ RunStart ContinueRun(AnnotationStore& store, const std::string& tool, const nloh
     out.taken_over = false;
     {
       Stmt s = a.Prepare(
-          "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
+          "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid, "
+          "(SELECT beat_at FROM run_heartbeats h WHERE h.run_id = runs.id AND h.owner_host = runs.owner_host "
+          "AND h.owner_pid = runs.owner_pid) FROM runs "
           "WHERE tool = ? ORDER BY started_at, id");
       s.Bind(1, tool);
       while (s.Step()) {
@@ -1804,6 +1879,7 @@ RunStart ContinueRun(AnnotationStore& store, const std::string& tool, const nloh
       return;
     }
     out.id = found->id;
+    internal::BeatRun(store, out.id);
     if (found->status == "running") return;  // its live owner goes on; this process joins it
     a.Prepare(
          "UPDATE runs SET status = 'running', finished_at = NULL, owner_host = ?, owner_pid = ?, "
@@ -1848,19 +1924,22 @@ bool FinishRunPart(AnnotationStore& store, const std::string& run_id, const std:
     StoreAccess a(store);
     const std::string host = internal::ThisHost();
     const std::int64_t pid = ::getpid();
-    a.Prepare("DELETE FROM run_claims WHERE run_id = ? AND owner_host = ? AND owner_pid = ?")
-        .Bind(1, run_id)
-        .Bind(2, host)
-        .Bind(3, pid)
-        .Run();
+    for (const char* table : {"run_claims", "run_heartbeats"}) {
+      a.Prepare(fmt::format("DELETE FROM {} WHERE run_id = ? AND owner_host = ? AND owner_pid = ?", table))
+          .Bind(1, run_id)
+          .Bind(2, host)
+          .Bind(3, pid)
+          .Run();
+    }
     std::optional<std::pair<std::string, std::int64_t>> other;
     {
       Stmt s = a.Prepare(
-          "SELECT DISTINCT owner_host, owner_pid FROM run_claims WHERE run_id = ? "
-          "ORDER BY owner_host, owner_pid");
+          "SELECT DISTINCT c.owner_host, c.owner_pid, h.beat_at FROM run_claims c LEFT JOIN run_heartbeats h "
+          "ON h.run_id = c.run_id AND h.owner_host = c.owner_host AND h.owner_pid = c.owner_pid WHERE c.run_id = ? "
+          "ORDER BY c.owner_host, c.owner_pid");
       s.Bind(1, run_id);
       while (!other && s.Step()) {
-        if (!internal::ProcessGone(s.Text(0), s.Int(1))) other.emplace(s.Text(0), s.Int(1));
+        if (!internal::ProcessGone(s.Text(0), s.Int(1), s.Text(2))) other.emplace(s.Text(0), s.Int(1));
       }
     }
     if (!other) {
@@ -1891,17 +1970,22 @@ bool AnnotationStore::ClaimSampleForRun(const std::string& run_id, const std::st
     const std::int64_t sample_id = a.SampleId(sample);
     const std::string host = internal::ThisHost();
     const std::int64_t pid = ::getpid();
-    Stmt s = a.Prepare("SELECT owner_host, owner_pid FROM run_claims WHERE run_id = ? AND sample_id = ?");
+    internal::BeatRun(*this, run_id);  // a claim is a sign of life too
+    Stmt s = a.Prepare(
+        "SELECT c.owner_host, c.owner_pid, h.beat_at FROM run_claims c LEFT JOIN run_heartbeats h "
+        "ON h.run_id = c.run_id AND h.owner_host = c.owner_host AND h.owner_pid = c.owner_pid "
+        "WHERE c.run_id = ? AND c.sample_id = ?");
     s.Bind(1, run_id).Bind(2, sample_id);
     if (s.Step()) {
       const std::string owner_host = s.Text(0);
       const std::int64_t owner_pid = s.Int(1);
+      const std::string beat_at = s.Text(2);
       s.Reset();
       if (owner_host == host && owner_pid == pid) {
         mine = true;
         return;
       }
-      if (!internal::ProcessGone(owner_host, owner_pid)) return;
+      if (!internal::ProcessGone(owner_host, owner_pid, beat_at)) return;
       a.Prepare(
            "UPDATE run_claims SET owner_host = ?, owner_pid = ?, claimed_at = ? WHERE run_id = ? AND sample_id = ?")
           .Bind(1, host)
@@ -1927,7 +2011,9 @@ bool AnnotationStore::ClaimSampleForRun(const std::string& run_id, const std::st
 
 std::optional<Run> AnnotationStore::GetRun(const std::string& run_id) const {
   Stmt s = StoreAccess(*this).Prepare(
-      "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
+      "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid, "
+      "(SELECT beat_at FROM run_heartbeats h WHERE h.run_id = runs.id AND h.owner_host = runs.owner_host "
+      "AND h.owner_pid = runs.owner_pid) FROM runs "
       "WHERE id = ?");
   s.Bind(1, run_id);
   if (!s.Step()) return std::nullopt;
@@ -1936,7 +2022,9 @@ std::optional<Run> AnnotationStore::GetRun(const std::string& run_id) const {
 
 std::vector<Run> AnnotationStore::Runs() const {
   Stmt s = StoreAccess(*this).Prepare(
-      "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid FROM runs "
+      "SELECT id, tool, config_json, version, started_at, finished_at, status, owner_host, owner_pid, "
+      "(SELECT beat_at FROM run_heartbeats h WHERE h.run_id = runs.id AND h.owner_host = runs.owner_host "
+      "AND h.owner_pid = runs.owner_pid) FROM runs "
       "ORDER BY started_at, id");
   std::vector<Run> out;
   while (s.Step()) out.push_back(RunFromRow(s));
@@ -2118,22 +2206,91 @@ std::vector<std::uint8_t> Deflate(std::string_view bytes) {
   return out;
 }
 
-// The bytes of a blob row; throws naming `what` when they do not inflate to `size` bytes.
-std::string Inflate(const std::vector<std::uint8_t>& data, const std::string& codec, std::int64_t size,
-                    const std::string& what) {
-  if (codec == "none") return std::string(data.begin(), data.end());
-  HOI_CHECK(codec == "zlib", "{}: unknown blob codec '{}'", what, codec);
-  HOI_CHECK(size >= 0 && size < (std::int64_t{1} << 34), "{}: blob size {} is not plausible", what, size);
-  std::string out(static_cast<std::size_t>(size), '\0');
-  uLongf n = static_cast<uLongf>(size);
+// zlib's output of `data` into at most `max_size` bytes; throws naming `what` when it does not
+// inflate (or to more). exact: it must give exactly max_size bytes.
+std::string Uncompress(const std::vector<std::uint8_t>& data, std::int64_t max_size, bool exact,
+                       const std::string& what) {
+  HOI_CHECK(max_size >= 0 && max_size < (std::int64_t{1} << 34), "{}: blob size {} is not plausible", what, max_size);
+  std::string out(static_cast<std::size_t>(max_size), '\0');
+  uLongf n = static_cast<uLongf>(max_size);
   const int rc = uncompress(reinterpret_cast<Bytef*>(out.data()), &n, data.data(), static_cast<uLong>(data.size()));
-  if (rc != Z_OK || n != static_cast<uLongf>(size)) {
-    HOI_THROW("{}: blob does not decompress to its {} bytes (zlib {}); the store is damaged", what, size, rc);
+  if (rc != Z_OK || (exact && n != static_cast<uLongf>(max_size))) {
+    HOI_THROW("{}: blob does not decompress to its {} bytes (zlib {}); the store is damaged", what, max_size, rc);
+  }
+  out.resize(n);
+  return out;
+}
+
+// The file's bytes of a blob row (data, codec, transform, size of the file); throws naming
+// `what` when they cannot be had. The caller checks the SHA-256.
+std::string DecodeBlob(const std::vector<std::uint8_t>& data, const std::string& codec, const std::string& transform,
+                       std::int64_t size, const std::string& what) {
+  HOI_CHECK(codec == "zlib" || codec == "none", "{}: unknown blob codec '{}'", what, codec);
+  HOI_CHECK(transform.empty() || transform == "obj-columns", "{}: unknown blob transform '{}'", what, transform);
+  // A transformed form is never longer than the file (EncodeBlob keeps it only then).
+  std::string bytes =
+      codec == "none" ? std::string(data.begin(), data.end()) : Uncompress(data, size, transform.empty(), what);
+  if (!transform.empty()) bytes = mesh::UnpackObjText(bytes, what);
+  HOI_CHECK(static_cast<std::int64_t>(bytes.size()) == size,
+            "{}: blob gives {} bytes, not its {}; the store is damaged", what, bytes.size(), size);
+  return bytes;
+}
+
+struct EncodedBlob {
+  std::string codec = "none", transform;  // transform empty: the bytes themselves
+  std::vector<std::uint8_t> data;
+};
+
+// The smallest of: the bytes, deflated, and (for OBJ text) deflated columns (PackObjText), the
+// last only when it unpacks to the same bytes.
+EncodedBlob EncodeBlob(std::string_view bytes, const std::string& name) {
+  EncodedBlob out;
+  out.data.assign(bytes.begin(), bytes.end());
+  if (std::vector<std::uint8_t> z = Deflate(bytes); z.size() < out.data.size()) {
+    out.codec = "zlib";
+    out.data = std::move(z);
+  }
+  std::string ext = std::filesystem::path(name).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".obj") return out;
+  const std::optional<std::string> packed = mesh::PackObjText(bytes);
+  if (!packed || packed->size() > bytes.size() || mesh::UnpackObjText(*packed, name) != bytes) return out;
+  if (std::vector<std::uint8_t> z = Deflate(*packed); z.size() < out.data.size()) {
+    out = EncodedBlob{"zlib", "obj-columns", std::move(z)};
   }
   return out;
 }
 
 }  // namespace
+
+static void InsertBlob(const StoreAccess& a, const std::string& sha, std::string_view bytes, const std::string& name) {
+  EncodedBlob b = EncodeBlob(bytes, name);
+  a.Prepare("INSERT INTO blobs(sha256, size, codec, data, transform) VALUES (?, ?, ?, ?, ?)")
+      .Bind(1, sha)
+      .Bind(2, static_cast<std::int64_t>(bytes.size()))
+      .Bind(3, b.codec)
+      .Bind(4, b.data)
+      .BindTextOrNull(5, b.transform)
+      .Run();
+}
+
+bool StoreAccess::HasBlob(const std::string& sha) const {
+  Stmt s = Prepare("SELECT 1 FROM blobs WHERE sha256 = ?");
+  s.Bind(1, sha);
+  return s.Step();
+}
+
+std::string StoreAccess::ReadBlob(const std::string& sha, const std::string& what) const {
+  Stmt s = Prepare("SELECT size, codec, data, coalesce(transform, '') FROM blobs WHERE sha256 = ?");
+  s.Bind(1, sha);
+  HOI_CHECK(s.Step(), "{}: its blob {} is missing from the store", what, sha);
+  std::string bytes = DecodeBlob(s.Blob(2), s.Text(1), s.Text(3), s.Int(0), what);
+  const std::string found = Sha256Hex(bytes);
+  HOI_CHECK(found == sha, "{}: blob is corrupt (SHA-256 {} expected, {} found)", what, sha, found);
+  return bytes;
+}
+
+namespace {}  // namespace
 
 std::filesystem::path internal::BlobCacheDir() {
   if (const char* env = std::getenv("HOI_BLOB_CACHE"); env && *env) return env;
@@ -2157,20 +2314,7 @@ void AnnotationStore::AddSampleFile(const std::string& sample, const std::string
         return;
       }
     }
-    {
-      Stmt s = a.Prepare("SELECT 1 FROM blobs WHERE sha256 = ?");
-      s.Bind(1, sha);
-      if (!s.Step()) {
-        const std::vector<std::uint8_t> packed = Deflate(bytes);
-        const bool worth = packed.size() < bytes.size();
-        a.Prepare("INSERT INTO blobs(sha256, size, codec, data) VALUES (?, ?, ?, ?)")
-            .Bind(1, sha)
-            .Bind(2, static_cast<std::int64_t>(bytes.size()))
-            .Bind(3, worth ? "zlib" : "none")
-            .Bind(4, worth ? packed : std::vector<std::uint8_t>(bytes.begin(), bytes.end()))
-            .Run();
-      }
-    }
+    if (!a.HasBlob(sha)) InsertBlob(a, sha, bytes, relative);
     a.Prepare("INSERT INTO sample_files(sample_id, path, sha256) VALUES (?, ?, ?)")
         .Bind(1, id)
         .Bind(2, relative)
@@ -2182,18 +2326,11 @@ void AnnotationStore::AddSampleFile(const std::string& sample, const std::string
 std::optional<std::string> AnnotationStore::ReadSampleFile(const std::string& relative) const {
   StoreAccess a(*this);
   Stmt s = a.Prepare(
-      "SELECT samples.name, blobs.sha256, blobs.size, blobs.codec, blobs.data FROM sample_files "
-      "JOIN blobs ON blobs.sha256 = sample_files.sha256 JOIN samples ON samples.id = sample_files.sample_id "
+      "SELECT samples.name, sample_files.sha256 FROM sample_files JOIN samples ON samples.id = sample_files.sample_id "
       "WHERE sample_files.path = ?");
   s.Bind(1, relative);
   if (!s.Step()) return std::nullopt;
-  const std::string what = fmt::format("store {}: sample '{}' asset {}", path_.string(), s.Text(0), relative);
-  std::string bytes = Inflate(s.Blob(4), s.Text(3), s.Int(2), what);
-  const std::string sha = Sha256Hex(bytes);
-  if (sha != s.Text(1)) {
-    HOI_THROW("{}: blob is corrupt (SHA-256 {} expected, {} found)", what, s.Text(1), sha);
-  }
-  return bytes;
+  return a.ReadBlob(s.Text(1), fmt::format("store {}: sample '{}' asset {}", path_.string(), s.Text(0), relative));
 }
 
 std::map<std::string, std::string> AnnotationStore::SampleFiles(const std::string& sample) const {
@@ -2208,35 +2345,40 @@ std::map<std::string, std::string> AnnotationStore::SampleFiles(const std::strin
 
 std::vector<AnnotationStore::FileProblem> AnnotationStore::VerifyFiles() const {
   StoreAccess a(*this);
-  std::vector<FileProblem> out;
+  // Every kept file and every kept template (schema 11): sample, path, SHA-256.
+  std::vector<std::array<std::string, 3>> kept;
   {
     Stmt s = a.Prepare(
-        "SELECT samples.name, sample_files.path, blobs.sha256, blobs.size, blobs.codec, blobs.data FROM sample_files "
-        "JOIN samples ON samples.id = sample_files.sample_id LEFT JOIN blobs ON blobs.sha256 = sample_files.sha256 "
-        "ORDER BY samples.name, sample_files.path");
-    while (s.Step()) {
-      FileProblem p{s.Text(0), s.Text(1), ""};
-      if (s.IsNull(2)) {
-        p.reason = "its blob is missing from the store";
-      } else {
-        try {
-          const std::string bytes = Inflate(s.Blob(5), s.Text(4), s.Int(3), "blob");
-          const std::string sha = Sha256Hex(bytes);
-          if (sha != s.Text(2))
-            p.reason = fmt::format("blob is corrupt (SHA-256 {} expected, {} found)", s.Text(2), sha);
-        } catch (const Error& e) {
-          p.reason = e.what();
-        }
+        "SELECT samples.name, sample_files.path, sample_files.sha256 FROM sample_files "
+        "JOIN samples ON samples.id = sample_files.sample_id ORDER BY samples.name, sample_files.path");
+    while (s.Step()) kept.push_back({s.Text(0), s.Text(1), s.Text(2)});
+  }
+  {
+    Stmt s = a.Prepare(
+        "SELECT samples.name, t.template_path, t.template_sha256 FROM template_assignments t "
+        "JOIN samples ON samples.id = t.sample_id WHERE t.template_sha256 IS NOT NULL ORDER BY samples.name, t.id");
+    while (s.Step()) kept.push_back({s.Text(0), "template " + s.Text(1), s.Text(2)});
+  }
+  std::vector<FileProblem> out;
+  for (const auto& [sample, path, sha] : kept) {
+    FileProblem p{sample, path, ""};
+    if (!a.HasBlob(sha)) {
+      p.reason = "its blob is missing from the store";
+    } else {
+      try {
+        a.ReadBlob(sha, "blob");
+      } catch (const Error& e) {
+        p.reason = e.what();
       }
-      if (!p.reason.empty()) out.push_back(std::move(p));
     }
+    if (!p.reason.empty()) out.push_back(std::move(p));
   }
   Stmt m = a.Prepare("SELECT name, missing_files FROM samples WHERE missing_files IS NOT NULL ORDER BY name");
   while (m.Step()) {
     for (const auto& f : nlohmann::json::parse(m.Text(1))) {
       out.push_back({m.Text(0), f.get<std::string>(),
-                     "missing from the dataset root when the store was migrated to "
-                     "schema 5; not kept in the store"});
+                     "missing from the dataset root when the store was migrated (to schema 5: a sample file; to "
+                     "schema 11: a template or mask file); not kept in the store"});
     }
   }
   return out;
@@ -2400,6 +2542,68 @@ void PullSampleFiles(AnnotationStore& store) {
   }
 }
 
+void PullTemplatesAndMaskFiles(AnnotationStore& store) {
+  StoreAccess a(store);
+  std::map<std::int64_t, std::vector<std::string>> missing;  // sample id → files not found
+  // The bytes of `path` as the store resolves it (a kept sample file, else under the dataset root
+  // or absolute); nullopt when there is no such file.
+  const auto read = [&](const std::string& path) -> std::optional<std::string> {
+    try {
+      const std::filesystem::path file = store.Resolve(path);
+      std::error_code ec;
+      if (!file.empty() && std::filesystem::is_regular_file(file, ec)) return ReadFileToString(file);
+    } catch (const Error&) {
+    }
+    return std::nullopt;
+  };
+  std::vector<std::tuple<std::int64_t, std::int64_t, std::string>> rows;  // id, sample id, path
+  {
+    Stmt s = a.Prepare(
+        "SELECT id, sample_id, template_path FROM template_assignments WHERE template_sha256 IS NULL ORDER BY id");
+    while (s.Step()) rows.emplace_back(s.Int(0), s.Int(1), s.Text(2));
+  }
+  for (const auto& [id, sample_id, path] : rows) {
+    const std::optional<std::string> bytes = read(path);
+    if (!bytes) {
+      missing[sample_id].push_back(path);
+      continue;
+    }
+    const std::string sha = Sha256Hex(*bytes);
+    if (!a.HasBlob(sha)) InsertBlob(a, sha, *bytes, path);
+    a.Prepare("UPDATE template_assignments SET template_sha256 = ? WHERE id = ?").Bind(1, sha).Bind(2, id).Run();
+  }
+  rows.clear();
+  {
+    Stmt s = a.Prepare(
+        "SELECT id, sample_id, path FROM mask_versions WHERE png IS NULL AND path IS NOT NULL "
+        "AND path NOT IN (SELECT path FROM sample_files) ORDER BY id");
+    while (s.Step()) rows.emplace_back(s.Int(0), s.Int(1), s.Text(2));
+  }
+  for (const auto& [id, sample_id, path] : rows) {
+    const std::optional<std::string> bytes = read(path);
+    if (!bytes) {
+      missing[sample_id].push_back(path);
+      continue;
+    }
+    a.Prepare("UPDATE mask_versions SET png = ?, path = NULL WHERE id = ?")
+        .Bind(1, std::vector<std::uint8_t>(bytes->begin(), bytes->end()))
+        .Bind(2, id)
+        .Run();
+    a.Audit("system", "migrate_mask_file", sample_id, {{"mask_version_id", id}, {"path", path}});
+  }
+  for (const auto& [sample_id, files] : missing) {
+    nlohmann::json list = nlohmann::json::array();
+    {
+      Stmt s = a.Prepare("SELECT missing_files FROM samples WHERE id = ?");
+      s.Bind(1, sample_id);
+      if (s.Step() && !s.IsNull(0)) list = nlohmann::json::parse(s.Text(0));
+    }
+    for (const std::string& f : files) list.push_back(f);
+    a.Prepare("UPDATE samples SET missing_files = ? WHERE id = ?").Bind(1, list.dump()).Bind(2, sample_id).Run();
+    a.Audit("system", "migrate_missing_files", sample_id, {{"files", files}});
+  }
+}
+
 void RestoreObjectMeshVersion(AnnotationStore& store, const std::string& sample, const ObjectMeshVersion& v,
                               const std::string& obj_text, const std::string& actor) {
   StoreAccess a(store);
@@ -2493,21 +2697,32 @@ std::optional<std::int64_t> RevokerId(StoreAccess& a, const std::string& revoked
 }  // namespace
 
 void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t,
-                     const std::string& actor) {
+                     const std::string& actor, std::optional<std::string_view> bytes) {
   StoreAccess a(store);
   const std::int64_t sid = a.SampleId(sample);
   const std::int64_t aid = a.AnnotatorIdInTxn(t.annotator, actor);
+  std::string sha = t.template_sha256;
+  if (bytes) {
+    sha = Sha256Hex(*bytes);
+    HOI_CHECK(t.template_sha256.empty() || t.template_sha256 == sha,
+              "store {}: template {} of '{}' has SHA-256 {}, not the {} its record names", a.path, t.template_path,
+              sample, sha, t.template_sha256);
+    if (!a.HasBlob(sha)) InsertBlob(a, sha, *bytes, t.template_path);
+  } else if (!sha.empty() && !a.HasBlob(sha)) {
+    sha.clear();  // the bytes did not come along: the record stays, not kept
+  }
   a.Prepare(
        "INSERT INTO template_assignments(sample_id, template_path, annotator_id, created_at, revoked_at, "
-       "revoked_by) VALUES (?,?,?,?,?,?)")
+       "revoked_by, template_sha256) VALUES (?,?,?,?,?,?,?)")
       .Bind(1, sid)
       .Bind(2, t.template_path)
       .Bind(3, aid)
       .Bind(4, t.created_at.empty() ? NowIso8601() : t.created_at)
       .BindTextOrNull(5, t.revoked_at)
       .BindOptional(6, RevokerId(a, t.revoked_at, t.revoked_by, actor))
+      .BindTextOrNull(7, sha)
       .Run();
-  a.Audit(actor, "restore_template", sid, {{"template_path", t.template_path}});
+  a.Audit(actor, "restore_template", sid, {{"template_path", t.template_path}, {"sha256", sha}});
 }
 
 void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVersion& m, const std::string& actor) {

@@ -562,11 +562,22 @@ void WriteManifestRecords(AnnotationStore& store, const std::string& name, const
   }
   if (m.contains("templates")) {
     for (const auto& t : m["templates"]) {
+      // The template's bytes, when the export wrote them beside the sample's files (kept files
+      // of the folder, read and checked with them).
+      std::optional<std::string_view> bytes;
+      const std::string file = t.value("file", "");
+      if (!file.empty()) {
+        for (const auto& [path, content] : p.files) {
+          if (fs::path(path).filename() == file && fs::path(path).parent_path().filename() == p.folder.sample_id)
+            bytes = content;
+        }
+        HOI_CHECK(bytes, "{}: template file {} is not in the sample folder", what, file);
+      }
       internal::RestoreTemplate(
           store, name,
           TemplateAssignment{0, t.value("template_path", ""), t.value("annotator", actor), t.value("created_at", ""),
-                             t.value("revoked_at", ""), t.value("revoked_by", "")},
-          actor);
+                             t.value("revoked_at", ""), t.value("revoked_by", ""), t.value("sha256", "")},
+          actor, bytes);
     }
   }
   if (m.contains("cannot_annotate")) {
@@ -1066,6 +1077,14 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
     };
     for (const auto& t : internal::AllTemplates(store, s.name)) {
       json tj{{"template_path", t.template_path}, {"annotator", t.annotator}, {"created_at", t.created_at}};
+      if (!t.template_sha256.empty()) {
+        // The kept bytes beside the sample's files (schema 11), named by their content.
+        const std::string file =
+            "template_" + t.template_sha256.substr(0, 16) + fs::path(t.template_path).extension().string();
+        WriteFileAtomic(dir / file, store.ReadTemplate(s.name, t));
+        tj["file"] = file;
+        tj["sha256"] = t.template_sha256;
+      }
       revocation(tj, t.revoked_at, t.revoked_by);
       templates.push_back(tj);
     }

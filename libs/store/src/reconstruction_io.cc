@@ -88,14 +88,14 @@ json ExportSample(const AnnotationStore& store, const Sample& s, const fs::path&
 
   json tmpl = nullptr;
   if (const auto t = store.LatestTemplate(s.name)) {
-    const fs::path src = store.Resolve(t->template_path);
     tmpl = json{{"template_path", t->template_path}, {"annotator", t->annotator}, {"file", nullptr}};
-    if (fs::is_regular_file(src)) {
-      const std::string name = "template" + src.extension().string();
-      WriteFileAtomic(dir / name, ReadFileToString(src));
+    if (!t->template_sha256.empty()) {  // the store keeps its bytes (schema 11)
+      const std::string name = "template" + fs::path(t->template_path).extension().string();
+      WriteFileAtomic(dir / name, store.ReadTemplate(s.name, *t));
       tmpl["file"] = folder + "/" + name;
     } else {
-      spdlog::warn("export-recon: sample {}: template {} is missing; only its path is listed", s.name, src.string());
+      spdlog::warn("export-recon: sample {}: template {} is not kept in the store; only its path is listed", s.name,
+                   t->template_path);
     }
   }
   json triplets = json::array();

@@ -238,6 +238,7 @@ const std::map<std::string, std::vector<std::string>>& MergeKeys() {
       {"part_maps", {"fingerprint"}},
       {"metrics", {"run_id", "sample_id", "method", "metric"}},
       {"run_claims", {"run_id", "sample_id"}},
+      {"run_heartbeats", {"run_id", "owner_host", "owner_pid"}},
   };
   return keys;
 }
@@ -409,6 +410,12 @@ MergeReport MergeStore(AnnotationStore& dst, const AnnotationStore& src) {
         Stmt d(to, sql + " LIMIT 1");
         for (std::size_t k = 0; k < key.size(); ++k) Bind(d, static_cast<int>(k + 1), row[key[k]]);
         if (d.Step()) {
+          if (t == "blobs" || t == "run_heartbeats") {
+            // A blob is its SHA-256's content however it is packed (schema 11 packs meshes);
+            // a heartbeat only says a process lived: the destination's is kept.
+            ++report.unchanged;
+            continue;
+          }
           if (t == "annotators") {
             // One person by name: first seen in two stores is no conflict; the earlier time is kept.
             const int created = static_cast<int>(std::find(cols.begin(), cols.end(), "created_at") - cols.begin());

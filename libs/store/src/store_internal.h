@@ -35,8 +35,11 @@ struct DecisionRow {
 void RestorePose(AnnotationStore& store, const std::string& sample, const ObjectPose& pose, const std::string& actor);
 void RestoreDecision(AnnotationStore& store, const std::string& sample, const DecisionRow& row,
                      const std::string& actor);
+// A template's bytes, when given (an export's copy of the file), are kept (they must match
+// t.template_sha256 when that is set); without them the record keeps t.template_sha256 only
+// when this store has that blob, else it is not kept.
 void RestoreTemplate(AnnotationStore& store, const std::string& sample, const TemplateAssignment& t,
-                     const std::string& actor);
+                     const std::string& actor, std::optional<std::string_view> bytes = std::nullopt);
 void RestoreMask(AnnotationStore& store, const std::string& sample, const MaskVersion& mask, const std::string& actor);
 void RestoreContact(AnnotationStore& store, const std::string& sample, const ContactParts& c, const std::string& actor);
 void RestoreCannotAnnotate(AnnotationStore& store, const std::string& sample, const CannotAnnotateFlag& f,
@@ -80,12 +83,22 @@ void FillMeshVersionHashes(AnnotationStore& store);
 // mask versions, the rest of its folder) from the dataset root in the store; files missing
 // there are listed in samples.missing_files (the sample stays).
 void PullSampleFiles(AnnotationStore& store);
+// Migration to schema 11: keeps the files of template assignments and of mask versions that
+// still point at a file outside the kept sample files; one that cannot be read flags its sample
+// (samples.missing_files), as PullSampleFiles does.
+void PullTemplatesAndMaskFiles(AnnotationStore& store);
 // Where Resolve() puts verified copies of kept files.
 std::filesystem::path BlobCacheDir();
-// This machine's host name; whether process `pid` of `host` is known to be gone (only a
-// process of this host can be checked: kill(pid, 0) answers ESRCH).
+// This machine's host name; whether process `pid` of `host` is known to be gone: a process of
+// this host by kill(pid, 0) answering ESRCH, one of another host by its heartbeat `beat_at`
+// (run_heartbeats, schema 11) being older than RunStaleSeconds(); one of another host without a
+// beat cannot be checked and is not gone.
 std::string ThisHost();
-bool ProcessGone(const std::string& host, std::int64_t pid);
+bool ProcessGone(const std::string& host, std::int64_t pid, const std::string& beat_at);
+// $HOI_RUN_STALE_SECONDS (a number > 0; anything else throws naming it), else 600.
+double RunStaleSeconds();
+// Writes this process's heartbeat for the run (now), inside the caller's transaction or its own.
+void BeatRun(const AnnotationStore& store, const std::string& run_id);
 
 // For tests of ClaimNext's interleavings: when set, called on the claiming thread inside the
 // claim's transaction with the step reached ("candidate": the sample is chosen and its row

@@ -521,6 +521,8 @@ TEST_P(StoreTest, DecisionsUndoAndStatus) {
   any_pass.decision = Decision::kPass;
   EXPECT_EQ(store().ListSamples(any_pass).size(), 2u);
 
+  store().SetDatasetRoot(dir_.path());
+  testing::WriteTemplateLibrary(dir_.path());
   store().AssignTemplate("cat/s1", "templates/chair.obj", "alice");
   EXPECT_EQ(Present(store().LatestTemplate("cat/s1")).template_path, "templates/chair.obj");
   EXPECT_FALSE(store().LatestTemplate("cat/s2").has_value());
@@ -628,6 +630,8 @@ TEST_P(StoreTest, MaskVersionAndTemplateUndoRevokeTheLatest) {
   EXPECT_EQ(Present(store().LatestMask("cat/s1", "object")).version, 4);
 
   EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice"));
+  store().SetDatasetRoot(dir_.path());
+  testing::WriteTemplateLibrary(dir_.path());
   const std::int64_t ta = store().AssignTemplate("cat/s1", "templates/cat/a.obj", "alice");
   store().AssignTemplate("cat/s1", "templates/cat/b.obj", "alice");
   EXPECT_FALSE(store().RevokeLastTemplate("cat/s1", "alice", ta));  // b is the latest

@@ -349,6 +349,7 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   store().SetDecision("chair/s00", DecisionTarget::kObject, Decision::kDelete, "alice");
   store().RevokeLastDecision("chair/s00", DecisionTarget::kObject, "alice");
   store().SetDecision("chair/s00", DecisionTarget::kObject, Decision::kNeedsReconstruction, "bob");
+  testing::WriteTemplateLibrary(data_);
   store().AssignTemplate("chair/s00", "templates/chair.obj", "bob");
   std::vector<std::uint8_t> png;
   ASSERT_TRUE(cv::imencode(".png", testing::RectMask(testing::kWidth, testing::kHeight, 2, 3, 9, 9), png));
@@ -405,6 +406,11 @@ TEST_P(DatasetIoTest, RoundTripRestoresContentAndGeometry) {
   EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).reason, "object unrecognisable");
   EXPECT_EQ(Present(store2.CannotAnnotate("chair/s01")).annotator, "carol");
   EXPECT_EQ(Present(store2.LatestContactParts("chair/s01")).part_ids, (std::vector<int>{4, 9}));
+  // The template's bytes came along in the export (schema 11), not its path only.
+  const TemplateAssignment t2 = Present(store2.LatestTemplate("chair/s00"));
+  EXPECT_EQ(t2.template_path, "templates/chair.obj");
+  EXPECT_EQ(t2.template_sha256, Present(store().LatestTemplate("chair/s00")).template_sha256);
+  EXPECT_EQ(store2.ReadTemplate("chair/s00", t2), ReadFileToString(data_ / "templates/chair.obj"));
   // The stage prediction, down to the bits of its numbers.
   const nlohmann::json shown = SampleToJson(store2, "chair/s00")["stage_predictions"];
   ASSERT_EQ(shown.size(), 1u);

@@ -177,6 +177,15 @@ inline fs::path WriteSample(const fs::path& dir, int index = 0) {
 }
 
 // <root>/<category>/<name_i> for i < count.
+// A template library under `root`/templates (hoi-filter's re-reconstruction templates):
+// chair.obj, chair2.obj, cat/a.obj, cat/b.obj, four different small meshes.
+inline void WriteTemplateLibrary(const fs::path& root) {
+  int seed = 21;
+  for (const char* name : {"chair.obj", "chair2.obj", "cat/a.obj", "cat/b.obj"}) {
+    mesh::WriteMesh(root / "templates" / name, MakeObjectMesh(6, 8, 0.3, seed++));
+  }
+}
+
 inline void WriteDataset(const fs::path& root, const std::string& category, int count) {
   for (int i = 0; i < count; ++i) WriteSample(root / category / fmt::format("s{:02}", i), i);
 }

@@ -28,6 +28,7 @@ inline body::PartMap RichPartMap() {
 
 inline void FillRichStore(AnnotationStore& st, const fs::path& data, const std::string& category = "chair") {
   WriteDataset(data, category, 2);
+  WriteTemplateLibrary(data);
   ASSERT_EQ(ImportDataset(st, data).imported, 2);
   const std::string a = category + "/s00", b = category + "/s01";
   st.AddPose(a, "fine",

@@ -213,10 +213,14 @@ struct TemplateAssignment {  // template mesh for re-reconstruction of the objec
   std::string created_at;
   std::string revoked_at;  // set when undone (RevokeLastTemplate); empty otherwise
   std::string revoked_by;
+  // The template file's bytes as the store keeps them (schema 11; AnnotationStore::ReadTemplate):
+  // SHA-256, or empty for an assignment whose file was missing when the store was migrated.
+  std::string template_sha256;
 };
 
-// An edited mask. `kind` is "object" or "person". The PNG lives in the store (png) or as a
-// file (path relative to dataset_root); exactly one of the two is set.
+// An edited mask. `kind` is "object" or "person". The PNG lives in the store (png) or, for a
+// version recorded before schema 11 whose file is one of the sample's kept files, as that file
+// (path relative to dataset_root, Resolve()d); exactly one of the two is set.
 // The mask's canvas may be larger than the photo (an object cut by the photo's border can be
 // painted beyond it): its pixel (0, 0) lies at image pixel (offset_x, offset_y), offsets ≤ 0,
 // and the canvas covers the whole photo. A canvas of the image's size has offsets 0.
@@ -333,6 +337,9 @@ class AnnotationStore {
   AnnotationStore(const AnnotationStore&) = delete;
   AnnotationStore& operator=(const AnnotationStore&) = delete;
   ~AnnotationStore();
+  // Another connection to the same store, opened as this one was (never creating it): for a
+  // thread of its own (a connection is never shared across threads), e.g. RunHeartbeat.
+  AnnotationStore Reopen() const;
 
   // The absolute file path, or the URL without its password (what messages name).
   const std::filesystem::path& path() const { return path_; }
@@ -427,10 +434,16 @@ class AnnotationStore {
   // e.g. kReasonNewReconstruction), so the sample is undecided for it again. Returns how many.
   int RevokeDecisions(const std::string& sample, DecisionTarget target, const std::string& reason,
                       const std::string& annotator);
+  // Assigns the template mesh file `template_path` (Resolve()d: relative to dataset_root, or
+  // absolute) and keeps its bytes in the store (schema 11), so a later export or re-reconstruction
+  // does not need the file; throws naming it when it is not a readable file.
   std::int64_t AssignTemplate(const std::string& sample, const std::string& template_path,
                               const std::string& annotator);
   // The latest unrevoked assignment.
   std::optional<TemplateAssignment> LatestTemplate(const std::string& sample) const;
+  // The kept bytes of an assignment's template file, verified (hoi::Error naming the sample and
+  // the template when the blob is damaged, or when the store does not keep it).
+  std::string ReadTemplate(const std::string& sample, const TemplateAssignment& t) const;
   // Marks the latest unrevoked assignment revoked (undo); false when there is none, or when
   // only_id ≠ 0 and the latest is another assignment.
   bool RevokeLastTemplate(const std::string& sample, const std::string& annotator, std::int64_t only_id = 0);
@@ -442,7 +455,8 @@ class AnnotationStore {
   // most one image width/height beyond the photo. Offsets 0 and the image's size: a plain mask.
   int AddMaskVersion(const std::string& sample, const std::string& kind, const std::vector<std::uint8_t>& png,
                      const std::string& annotator, int offset_x = 0, int offset_y = 0);
-  // Records a mask file (relative to dataset_root or absolute); same checks.
+  // Keeps the bytes of a mask file (Resolve()d: relative to dataset_root, or absolute) as
+  // AddMaskVersion does (schema 11: read once, here; the store does not point at the file).
   int AddMaskVersionFile(const std::string& sample, const std::string& kind, const std::string& path,
                          const std::string& annotator, int offset_x = 0, int offset_y = 0);
   // The latest unrevoked version.
@@ -570,6 +584,8 @@ class AnnotationStore {
   void WriteTransaction(const std::function<void()>& body, bool serialized);
   std::unique_ptr<internal::Connection> db_;
   std::filesystem::path path_;
+  std::filesystem::path location_;  // as given to Open (a URL with its password): for Reopen
+  OpenOptions options_;
   int transaction_depth_ = 0;
   friend struct StoreAccess;
 };

@@ -1,10 +1,18 @@
 #pragma once
 // Runs that tell the truth (issue 12 point 6): which run a process continues, and what makes
 // two runs the same work. A run records its owner (host name and PID, schema 5); one still
-// "running" whose owner is gone from this host reads "interrupted" (Run::status).
+// "running" whose owner is gone reads "interrupted" (Run::status). Gone: for a process of this
+// host, its PID answers no more; for one of another host, its heartbeat (RunHeartbeat, schema
+// 11) is older than the stale limit, $HOI_RUN_STALE_SECONDS (default 600 s). The hosts' clocks
+// must agree to well within that limit (NTP).
 
 #include <nlohmann/json.hpp>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "hoi/store/annotation_store.h"
@@ -53,5 +61,33 @@ std::vector<Run> InterruptedRuns(const AnnotationStore& store);
 // (FinishRun). A process of another host counts as live (it cannot be checked). Returns
 // whether the run was finished.
 bool FinishRunPart(AnnotationStore& store, const std::string& run_id, const std::string& status);
+
+// Keeps this process's heartbeat for a run fresh while it lives: a thread with its own
+// connection to the store (AnnotationStore::Reopen) writes the beat every `interval` (default:
+// a fifth of the stale limit, so 120 s), so processes of other hosts see this one alive however
+// long one sample takes. A beat that fails (the server away for a while) is logged as a warning
+// and tried again at the next interval. BeginRun, ContinueRun and ClaimSampleForRun beat too;
+// FinishRun and FinishRunPart remove the beats.
+class RunHeartbeat {
+ public:
+  // Throws (naming the store) when the second connection cannot be opened.
+  RunHeartbeat(const AnnotationStore& store, std::string run_id);
+  RunHeartbeat(const AnnotationStore& store, std::string run_id, std::chrono::milliseconds interval);
+  ~RunHeartbeat();  // stops the thread and waits for it (at most the beat being written)
+  RunHeartbeat(const RunHeartbeat&) = delete;
+  RunHeartbeat& operator=(const RunHeartbeat&) = delete;
+  std::int64_t beats() const { return beats_.load(); }  // written so far by the thread
+
+ private:
+  void Loop();
+  AnnotationStore store_;
+  std::string run_id_;
+  std::chrono::milliseconds interval_;
+  std::atomic<std::int64_t> beats_{0};
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 }  // namespace hoi::store
