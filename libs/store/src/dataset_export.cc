@@ -224,6 +224,10 @@ ExportReport WriteExport(const AnnotationStore& store, const fs::path& out_dir, 
                {"folder", s.category + "/" + s.sample_id},
                {"canonical_mesh", DatasetLayout::kCanonicalObjectMesh}};
     internal::AddManifestRecords(store, s, entry);
+    for (const auto& t : internal::AllTemplates(store, s.name)) {
+      if (!t.template_sha256.empty())
+        WriteFileAtomic(dir / internal::TemplateExportFile(t), store.ReadTemplate(s.name, t));
+    }
     entry["mesh_versions"] = internal::ExportMeshVersions(store, s.name, dir);
     json masks = json::array();
     for (const char* kind : {"object", "person"}) {

@@ -26,6 +26,9 @@ void AddRevocation(nlohmann::json& j, const std::string& revoked_at, const std::
 // decisions, templates, cannot-annotate flags, contacts, stage predictions, triplets), added to
 // its manifest entry.
 void AddManifestRecords(const AnnotationStore& store, const Sample& s, nlohmann::json& entry);
+// Export: the file beside a sample's files that holds a kept template's bytes (schema 11),
+// named by its content: template_<first 16 hex digits of its SHA-256><the template's extension>.
+std::string TemplateExportFile(const TemplateAssignment& t);
 // Import: the records of manifest entry `m` for the just-added sample `name` (its mesh versions
 // read from `sample_dir`, its mask versions already read from their files), in one transaction
 // the caller holds.

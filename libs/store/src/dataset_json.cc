@@ -5,6 +5,7 @@
 
 #include "dataset_internal.h"
 #include "hoi/core/error.h"
+#include "hoi/core/file.h"
 #include "hoi/store/dataset_io.h"
 #include "hoi/store/stage_predictions.h"
 #include "store_internal.h"
@@ -76,6 +77,10 @@ void AddManifestRecords(const AnnotationStore& store, const Sample& s, json& ent
   json templates = json::array();
   for (const auto& t : AllTemplates(store, s.name)) {
     json tj{{"template_path", t.template_path}, {"annotator", t.annotator}, {"created_at", t.created_at}};
+    if (!t.template_sha256.empty()) {  // its bytes: export writes them beside the sample's files
+      tj["file"] = TemplateExportFile(t);
+      tj["sha256"] = t.template_sha256;
+    }
     AddRevocation(tj, t.revoked_at, t.revoked_by);
     templates.push_back(tj);
   }
@@ -104,6 +109,10 @@ void AddManifestRecords(const AnnotationStore& store, const Sample& s, json& ent
         {{"verb", t.verb}, {"object", t.object}, {"annotator", t.annotator}, {"created_at", t.created_at}});
   }
   entry["triplets"] = triplets;
+}
+
+std::string TemplateExportFile(const TemplateAssignment& t) {
+  return "template_" + t.template_sha256.substr(0, 16) + fs::path(t.template_path).extension().string();
 }
 
 void RestoreManifestRecords(AnnotationStore& store, const std::string& name, const json& m, const fs::path& sample_dir,
@@ -143,11 +152,22 @@ void RestoreManifestRecords(AnnotationStore& store, const std::string& name, con
   }
   if (m.contains("templates")) {
     for (const auto& t : m["templates"]) {
+      // The template's bytes, when the export wrote them beside the sample's files: a file of
+      // the sample folder itself (a plain name), whose SHA-256 RestoreTemplate checks.
+      std::optional<std::string> bytes;
+      const std::string file = t.value("file", "");
+      if (!file.empty()) {
+        HOI_CHECK(fs::path(file).filename() == fs::path(file) && file != ".." && file != ".",
+                  "{}: template file '{}' is not a file name of the sample folder", what, file);
+        HOI_CHECK(fs::is_regular_file(sample_dir / file) && !fs::is_symlink(sample_dir / file),
+                  "{}: template file {} is missing", what, (sample_dir / file).string());
+        bytes = ReadFileToString(sample_dir / file);
+      }
       RestoreTemplate(
           store, name,
           TemplateAssignment{0, t.value("template_path", ""), t.value("annotator", actor), t.value("created_at", ""),
-                             t.value("revoked_at", ""), t.value("revoked_by", "")},
-          actor);
+                             t.value("revoked_at", ""), t.value("revoked_by", ""), t.value("sha256", "")},
+          actor, bytes ? std::optional<std::string_view>(*bytes) : std::nullopt);
     }
   }
   if (m.contains("cannot_annotate")) {
