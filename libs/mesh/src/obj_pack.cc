@@ -1,8 +1,12 @@
 // The "obj-columns" form of OBJ text (obj_pack.h).
 #include "hoi/mesh/obj_pack.h"
 
+#include <fmt/format.h>
+
 #include <array>
+#include <charconv>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "hoi/core/error.h"
@@ -13,6 +17,8 @@ namespace {
 constexpr std::uint8_t kVersion = 1;
 constexpr int kMaxNumbers = 31;         // per line (5 bits of the kind byte)
 constexpr int kMaxDigits = 18;          // in all: the integer fits in int64 with room for differences
+constexpr int kMaxDecimalFirst = 9;     // up to this many digits a number is kept as its digits first
+constexpr std::uint8_t kDouble = 0x20;  // format byte of a number kept as its IEEE double
 constexpr int kMaxFractionDigits = 30;  // 5 bits of the format byte, less one
 constexpr std::array<std::string_view, 5> kKeywords = {"", "v", "vn", "vt", "f"};
 
@@ -31,11 +37,14 @@ std::int64_t UnZigZag(std::uint64_t x) { return static_cast<std::int64_t>(x >> 1
 
 struct Number {
   std::int64_t value = 0;   // the digits as one integer, with the sign
-  std::uint8_t format = 0;  // bit 7: "-0"; bits 0–4: fraction digits + 1, 0 without a point
+  std::uint8_t format = 0;  // bit 7: "-0"; bits 0–4: fraction digits + 1, 0 without a point;
+                            // kDouble: the number is `d`, written as fmt's shortest round trip
+  double d = 0;
+  int digits = 0;  // of the decimal form
 };
 
 // One token as -?D+(.D+)? with no superfluous leading zero; false otherwise.
-bool ParseNumber(std::string_view t, Number* n) {
+bool ParseDecimal(std::string_view t, Number* n) {
   std::size_t i = 0;
   const bool negative = !t.empty() && t[0] == '-';
   if (negative) ++i;
@@ -59,7 +68,34 @@ bool ParseNumber(std::string_view t, Number* n) {
   }
   n->value = negative ? -v : v;
   n->format = static_cast<std::uint8_t>((point ? frac_digits + 1 : 0) | (negative && v == 0 ? 0x80 : 0));
+  n->digits = static_cast<int>(int_digits + frac_digits);
   return true;
+}
+
+// A token kept as a double: the text fmt's "{}" gives for it (the shortest that reads back as
+// the same double, hoikit's own OBJ writer) is the token itself.
+bool ParseDouble(std::string_view t, Number* n) {
+  double d = 0;
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), d);
+  if (ec != std::errc() || end != t.data() + t.size()) return false;
+  if (fmt::format("{}", d) != t) return false;
+  n->d = d;
+  n->format = kDouble;
+  return true;
+}
+
+// A token's packed number: its digits when it has at most kMaxDecimalFirst (small differences
+// between neighbours), else its double when that gives it back (17 digits of noise deflate
+// better as IEEE bytes), else its digits (up to kMaxDigits); false when none fits.
+bool ParseNumber(std::string_view t, Number* n) {
+  const bool decimal = ParseDecimal(t, n);
+  if (decimal && n->digits <= kMaxDecimalFirst) return true;
+  Number as_double;
+  if (ParseDouble(t, &as_double)) {
+    *n = as_double;
+    return true;
+  }
+  return decimal;
 }
 
 void AppendNumber(const Number& n, std::string& out) {
@@ -139,6 +175,7 @@ class Reader {
 
 std::optional<std::string> PackObjText(std::string_view text) {
   std::string kinds, lines, formats, values;
+  std::vector<std::uint64_t> doubles;
   std::array<std::array<std::int64_t, kMaxNumbers>, kKeywords.size()> previous{};
   std::vector<Number> numbers;
   std::uint64_t line_count = 0, packed = 0, text_lines = 0;
@@ -157,6 +194,12 @@ std::optional<std::string> PackObjText(std::string_view text) {
       auto& prev = previous[kind / 32];
       for (std::size_t j = 0; j < numbers.size(); ++j) {
         formats.push_back(static_cast<char>(numbers[j].format));
+        if (numbers[j].format == kDouble) {
+          std::uint64_t bits = 0;
+          std::memcpy(&bits, &numbers[j].d, sizeof bits);
+          doubles.push_back(bits);
+          continue;
+        }
         PutVarint(ZigZag(numbers[j].value - prev[j]), values);
         prev[j] = numbers[j].value;
       }
@@ -173,6 +216,12 @@ std::optional<std::string> PackObjText(std::string_view text) {
   out += lines;
   PutVarint(formats.size(), out);
   out += formats;
+  // The doubles byte by byte: every first byte, then every second, … (the sign and exponent
+  // bytes of neighbouring coordinates repeat, so the planes deflate well).
+  PutVarint(doubles.size(), out);
+  for (int k = 0; k < 8; ++k) {
+    for (const std::uint64_t bits : doubles) out.push_back(static_cast<char>(bits >> (8 * k)));
+  }
   out += values;
   return out;
 }
@@ -186,6 +235,10 @@ std::string UnpackObjText(std::string_view packed, std::string_view what) {
   const std::string_view lines = r.Take(r.Varint());
   const std::uint64_t format_count = r.Varint();
   const std::string_view formats = r.Take(format_count);
+  const std::uint64_t double_count = r.Varint();
+  if (double_count > r.left() / 8) r.Fail("has an impossible count of doubles");
+  const std::string_view planes = r.Take(8 * double_count);
+  std::size_t double_at = 0;
   std::array<std::array<std::int64_t, kMaxNumbers>, kKeywords.size()> previous{};
   std::string out;
   std::size_t text_at = 0, format_at = 0;
@@ -212,16 +265,40 @@ std::string UnpackObjText(std::string_view packed, std::string_view what) {
       if (format_at >= formats.size()) r.Fail("has fewer numbers than its lines name");
       Number n;
       n.format = static_cast<std::uint8_t>(formats[format_at++]);
+      out.push_back(' ');
+      if (n.format == kDouble) {
+        if (double_at >= double_count) r.Fail("has fewer doubles than its numbers name");
+        std::uint64_t bits = 0;
+        for (int k = 0; k < 8; ++k) {
+          bits |= static_cast<std::uint64_t>(static_cast<std::uint8_t>(planes[k * double_count + double_at]))
+                  << (8 * k);
+        }
+        ++double_at;
+        double d = 0;
+        std::memcpy(&d, &bits, sizeof d);
+        const std::string text = fmt::format("{}", d);
+        if (Number decimal; ParseDecimal(text, &decimal) && decimal.digits <= kMaxDecimalFirst)
+          r.Fail("keeps as a double a number it keeps as digits");  // one packed form per text
+        out += text;
+        continue;
+      }
       if ((n.format & 0x60) || (n.format & 0x1f) > kMaxFractionDigits + 1) r.Fail("has a bad number format");
       const std::int64_t delta = UnZigZag(r.Varint());
       if (__builtin_add_overflow(prev[j], delta, &n.value) || n.value == INT64_MIN) r.Fail("has a number out of range");
       if ((n.format & 0x80) && n.value != 0) r.Fail("marks a number other than 0 as -0");
       prev[j] = n.value;
-      out.push_back(' ');
+      const std::size_t start = out.size();
       AppendNumber(n, out);
+      if (out.size() - start > kMaxDecimalFirst + 1) {  // long: would it have been kept as a double?
+        const std::string_view text(out.data() + start, out.size() - start);
+        if (Number as_double;
+            ParseDecimal(text, &as_double) && as_double.digits > kMaxDecimalFirst && ParseDouble(text, &as_double))
+          r.Fail("keeps as digits a number it keeps as a double");  // one packed form per text
+      }
     }
   }
-  if (text_at != lines.size() || format_at != formats.size() || r.left() != 0) r.Fail("has bytes left over");
+  if (text_at != lines.size() || format_at != formats.size() || double_at != double_count || r.left() != 0)
+    r.Fail("has bytes left over");
   return out;
 }
 

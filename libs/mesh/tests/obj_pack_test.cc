@@ -2,6 +2,7 @@
 // for real meshes, and a clear error for a damaged packed form.
 #include "hoi/mesh/obj_pack.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -30,8 +31,10 @@ TEST(ObjPack, EveryTextComesBackByteForByte) {
       "v 1 2 3\n",
       "v 1 2 3\n\n\nf 1 2 3\n",
       "# comment\nv 0.0619605 -0.62613 12\nv 0.166423 -0.626132 -0.256994 0.380392 0.278431 0.266667\n",
-      "v -0 -0.0 0.000 -0.000100 0.5 -10.25\n",              // signed zeros, trailing zeros
-      "v 1e-05 2 3\nv 1 2 3\n",                              // an exponent: that line stays text
+      "v -0 -0.0 0.000 -0.000100 0.5 -10.25\n",                                      // signed zeros, trailing zeros
+      "v 1e-05 2 3\nv 1 2 3\n",                                                      // an exponent: kept as a double
+      "v 1e-5 2 3\nv 1E-05 2 3\nv 0.30000000000000004 0.1 0.3000000000000000444\n",  // not fmt's: text
+      "v 0.1234567891 1 1\nv 12345678901 1 1\nv inf nan -inf\nv infinity 1 1\n",
       "v 1  2 3\nv 1 2 3 \nv 01 2 3\nv .5 1 1\nv 5. 1 1\n",  // none of these pack
       "v 1 2 3\r\nv 4 5 6\r\n",                              // CRLF: text
       "f 1/1/1 2/2/2 3/3/3\nf 1 2 3\nf 4 5 6\nf 7 8 9",
@@ -87,6 +90,20 @@ TEST(ObjPack, OurWritersOutputComesBack) {
   m.faces << 0, 1, 2, 0, 2, 3;
   const std::string text = FormatObjText(m);
   EXPECT_EQ(RoundTrip(text), text);
+}
+
+// Numbers of more than 9 digits are kept as doubles when fmt's shortest form gives them back,
+// as digits otherwise: both come back.
+TEST(ObjPack, LongNumbersComeBackWhicheverWayTheyAreKept) {
+  std::string text;
+  auto rng = Xoshiro256StarStar::FromSplitMix64Sequence(7);
+  for (int i = 0; i < 200; ++i) {
+    const double x = static_cast<double>(rng.Next() >> 11) * 0x1.0p-53 - 0.5;
+    text += fmt::format("v {} {} {:.12f}\n", x, x * 1e-7, x);  // shortest, shortest with exponent, 12 digits
+  }
+  const std::optional<std::string> packed = PackObjText(text);
+  ASSERT_TRUE(packed);
+  EXPECT_EQ(UnpackObjText(*packed, "long"), text);
 }
 
 TEST(ObjPack, RealMeshesComeBackAndPackToFewBytes) {

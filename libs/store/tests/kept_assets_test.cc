@@ -94,9 +94,8 @@ INSTANTIATE_TEST_SUITE_P(Backends, KeptAssetsTest, ::testing::Values(Backend::kS
 
 TEST_P(KeptAssetsTest, KeptMeshesArePackedWhereThatIsSmallerAndGiveTheFileBackByteForByte) {
   const fs::path src = dir_.path() / "data" / "chair" / "s00";
-  // hoikit's writer gives shortest round-trip doubles (17 digits): their columns do not deflate
-  // better than the text, so those stay deflated text; a mesh of 6 significant digits (as
-  // Open3D writes them) packs.
+  // hoikit's writer (shortest round-trip doubles, kept as IEEE doubles) and a mesh of 6
+  // significant digits (as Open3D writes them, kept as digits) both pack.
   const mesh::TriangleMesh m = mesh::ReadMesh(src / "h_mesh.obj");
   std::string six = "# six digits\n";
   for (int i = 0; i < m.NumVertices(); ++i) {
@@ -111,6 +110,9 @@ TEST_P(KeptAssetsTest, KeptMeshesArePackedWhereThatIsSmallerAndGiveTheFileBackBy
       "obj-columns");
   for (const char* name : {"h_mesh.obj", "obj_pcd_h_align.obj", "obj_annot1.obj", "six.obj"}) {
     const std::string rel = std::string("chair/s00/") + name;
+    EXPECT_EQ(Scalar("SELECT transform FROM blobs WHERE sha256 = ?", store().SampleFiles("chair/s00").at(rel)),
+              "obj-columns")
+        << name;
     EXPECT_EQ(*store().ReadSampleFile(rel), ReadFileToString(src / name)) << name;
   }
   // Not OBJ: kept as before (deflated bytes).
