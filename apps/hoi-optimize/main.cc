@@ -95,7 +95,10 @@ int main(int argc, char** argv) {
       "contact parts marked by an annotator "
       "(never the parts a run wrote) when it has them and a part map matches the human mesh, else the "
       "predicted Gaussian region; annotated and both require them (the sample fails otherwise), predicted "
-      "ignores them. result.json records the source used and the run's summary (per stage the iterations run, the "
+      "ignores them. With annotated parts (whatever the source) the object first moves along the viewing ray "
+      "until they touch it, when they are more than hoi_loss.contact.depth_init.min_gap_m from it and the "
+      "move closes the gap by at least min_closing of its length (depth_init; docs/optimizer.md). "
+      "result.json records the source used, that move and the run's summary (per stage the iterations run, the "
       "first and last iteration's loss terms and seconds; why it stopped). Runs headless."};
   std::string store_path, out_dir, preset = "full", config_file, from_stage = hoi::store::kStageCoarse,
                                    stage = hoi::store::kStageOptimized, shard = "0/1", part_map_path, model_path,

@@ -5,7 +5,8 @@
 // BM_WholeSampleSheep: no part map, so the contact region is the predicted one (the path of
 // data without annotated contacts). BM_SheepContactSource/<0 predicted, 1 annotated, 2 both,
 // 3 annotated with the unit scenes' strong setting, 4 predicted and 5 annotated with the
-// depth-aware contact initialisation (hoi_loss.contact.depth_init)>:
+// depth-aware contact initialisation (hoi_loss.contact.depth_init, the defaults: gated), 6 and 7
+// the same without its evidence gate>:
 // the same sample with a contact annotation made from the photo — the man's LEFT palm and
 // fingers cup the sheep's chin (the one unambiguous contact: his right hand holds the bucket;
 // his left knee is beside the sheep's chest but whether they touch cannot be seen) — so the
@@ -112,7 +113,9 @@ void Run(benchmark::State& state, const Sheep& s, nlohmann::json config) {
   state.counters["iou"] = iou1;
   state.counters["transl0_cm"] = std::hypot(before.along_ray_cm, before.across_ray_cm);
   state.counters["transl_cm"] = std::hypot(after.along_ray_cm, after.across_ray_cm);
-  state.counters["depth_init_cm"] = 100.0 * r.depth_init_m;
+  state.counters["depth_init_cm"] = 100.0 * r.depth_init_m;  // applied (0 when the gate kept the depth)
+  state.counters["proposed_cm"] = 100.0 * r.depth_init_move.dz_m;
+  state.counters["gap_cm"] = 100.0 * r.depth_init_move.gap_m;
   state.counters["optimizer_s"] = seconds;
   state.counters["ray0_cm"] = before.along_ray_cm;
   state.counters["image0_cm"] = before.across_ray_cm;
@@ -143,7 +146,8 @@ void BM_SheepContactSource(benchmark::State& state) {
   s.input.part_map = &map;
   s.input.annotated_contact_parts = {hoi::body::PartId("left_palm"), hoi::body::PartId("left_fingers")};
   nlohmann::json config = hoi::splat::DefaultOptimizerConfig();
-  const char* sources[] = {"predicted", "annotated", "both", "annotated", "predicted", "annotated"};
+  const char* sources[] = {"predicted", "annotated", "both",      "annotated",
+                           "predicted", "annotated", "predicted", "annotated"};
   config["hoi_loss"]["contact"]["source"] = sources[state.range(0)];
   if (state.range(0) == 3) {  // the strong setting of the unit scenes (docs/optimizer.md 7)
     nlohmann::json& a = config["hoi_loss"]["contact"]["annotated"];
@@ -151,8 +155,13 @@ void BM_SheepContactSource(benchmark::State& state) {
     a["closest_fraction"] = 0.25;
     a["separate_ray_step"] = true;
   }
-  // 4, 5: predicted / annotated with the depth-aware contact initialisation from the annotation.
+  // 4, 5: predicted / annotated with the depth-aware contact initialisation from the annotation
+  // (the defaults: with its evidence gate); 6, 7: the same without the gate (every move applied).
   config["hoi_loss"]["contact"]["depth_init"]["enabled"] = state.range(0) >= 4;
+  if (state.range(0) >= 6) {
+    config["hoi_loss"]["contact"]["depth_init"]["min_gap_m"] = 0.0;
+    config["hoi_loss"]["contact"]["depth_init"]["min_closing"] = 0.0;
+  }
   Run(state, s, config);
   state.counters["transfer_mean_cm"] = 100.0 * transfer_m;
 }
@@ -175,12 +184,14 @@ void BM_ContactDepthOffsetSheep(benchmark::State& state) {
   const hoi::camera::PinholeCamera& cam = s.input.camera;
   const Eigen::Vector3d eye = -cam.cam_from_world_rotation.transpose() * cam.cam_from_world_translation;
   const Eigen::Vector3d ray = (s.input.object.VertexCentroid() - eye).normalized();
-  double dz = 0;
+  hoi::splat::ContactDepthMove move;
   for (auto _ : state) {
-    dz = hoi::splat::ContactDepthOffset(s.input.human.vertices, parts, object, ray, 0.6, 0.005, 0.005);
-    benchmark::DoNotOptimize(dz);
+    move = hoi::splat::ContactDepthOffset(s.input.human.vertices, parts, object, ray, 0.6, 0.005, 0.005);
+    benchmark::DoNotOptimize(move);
   }
-  state.counters["depth_init_cm"] = 100.0 * dz;
+  state.counters["depth_init_cm"] = 100.0 * move.dz_m;
+  state.counters["gap_cm"] = 100.0 * move.gap_m;
+  state.counters["gap_after_cm"] = 100.0 * move.gap_after_m;
   state.counters["part_vertices"] = static_cast<double>(parts[0].size() + parts[1].size());
 }
 
@@ -188,6 +199,6 @@ void BM_ContactDepthOffsetSheep(benchmark::State& state) {
 
 BENCHMARK(BM_ContactDepthOffsetSheep)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WholeSampleSheep)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK(BM_SheepContactSource)->DenseRange(0, 5)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_SheepContactSource)->DenseRange(0, 7)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 BENCHMARK_MAIN();

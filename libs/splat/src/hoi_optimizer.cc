@@ -29,9 +29,9 @@ json DefaultOptimizerConfig() {
   return j;
 }
 
-double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
-                          const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
-                          double step_m, double tolerance_m) {
+ContactDepthMove ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
+                                    const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
+                                    double step_m, double tolerance_m) {
   HOI_CHECK(step_m > 0 && range_m >= 0 && tolerance_m >= 0, "ContactDepthOffset: bad grid (range {}, step {})", range_m,
             step_m);
   HOI_CHECK(object_points.rows() > 0, "ContactDepthOffset: no object points");
@@ -54,20 +54,28 @@ double ContactDepthOffset(const geometry::Points& human, const std::vector<std::
       }
       e += std::sqrt(best), ++n;
     }
-    if (n == 0) return 0.0;
+    if (n == 0) return {};
     offsets.push_back(dz);
     energy.push_back(e / n);
   }
   // The least move within tolerance of the best: contact on the side of the body where the
   // object already is; 0 when the parts already touch as well as they can.
   const double e_min = *std::min_element(energy.begin(), energy.end());
-  double chosen = 0, chosen_abs = std::numeric_limits<double>::infinity();
+  ContactDepthMove move;
+  move.gap_m = energy[steps];  // dz = 0
+  double chosen_abs = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < offsets.size(); ++i)
     if (energy[i] <= e_min + tolerance_m && std::fabs(offsets[i]) < chosen_abs) {
-      chosen = offsets[i];
+      move.dz_m = offsets[i];
+      move.gap_after_m = energy[i];
       chosen_abs = std::fabs(offsets[i]);
     }
-  return chosen;
+  return move;
+}
+
+bool DepthMoveWarranted(const ContactDepthMove& move, double min_gap_m, double min_closing) {
+  return move.dz_m != 0 && move.gap_m > min_gap_m &&
+         move.gap_m - move.gap_after_m >= min_closing * std::fabs(move.dz_m);
 }
 
 std::vector<std::string> OptimizerPresetNames() {
@@ -185,6 +193,10 @@ json OptimizerSummary::ToJson() const {
   j["contact_region_vertices"] = contact_region_vertices;
   j["depth_init_m"] = depth_init_m;
   j["depth_init_applied"] = depth_init_applied;
+  j["depth_init_search"] = depth_init_searched ? json{{"proposed_m", depth_init_move.dz_m},
+                                                      {"gap_m", depth_init_move.gap_m},
+                                                      {"gap_after_m", depth_init_move.gap_after_m}}
+                                               : json();
   j["body_pose_corrected"] = body_pose_corrected;
   return j;
 }
@@ -375,6 +387,8 @@ void FillSummary(const OptimizerOptions& cfg, const OptimizerResult& result, Opt
   summary->contact_region_vertices = result.contact_region_vertices;
   summary->depth_init_m = result.depth_init_m;
   summary->depth_init_applied = result.depth_init_applied;
+  summary->depth_init_searched = result.depth_init_searched;
+  summary->depth_init_move = result.depth_init_move;
   summary->total_seconds = result.seconds;
 }
 
@@ -516,17 +530,22 @@ OptimizerResult OptimizeHoi(const OptimizerInput& input, const OptimizerOptions&
   for (const auto& p : region_parts) region_vertices += static_cast<int>(p.size());
 
   // Depth-aware contact initialisation: with annotated parts (whatever the source of the
-  // contact term), the object first moves along the viewing ray until those parts touch it.
+  // contact term), the object first moves along the viewing ray until those parts touch it,
+  // when the evidence gate finds them apart and the move closing that gap (DepthMoveWarranted).
   if (cfg.hoi_loss.contact.enabled && cfg.hoi_loss.contact.depth_init.enabled &&
       !input.annotated_contact_parts.empty() && input.part_map) {
     const std::vector<std::vector<int>> parts = PartRegion(*input.part_map, input.annotated_contact_parts);
     if (!parts.empty()) {
       const auto& di = cfg.hoi_loss.contact.depth_init;
-      const double dz = ContactDepthOffset(human_v, parts, obj_means0, ray, di.range_m, di.step_m, di.tolerance_m);
       if (cfg.learn.translation) {
-        params(5) += dz;  // τ's ray entry
-        result.depth_init_m = dz;
-        result.depth_init_applied = true;
+        result.depth_init_move =
+            ContactDepthOffset(human_v, parts, obj_means0, ray, di.range_m, di.step_m, di.tolerance_m);
+        result.depth_init_searched = true;
+        if (DepthMoveWarranted(result.depth_init_move, di.min_gap_m, di.min_closing)) {
+          params(5) += result.depth_init_move.dz_m;  // τ's ray entry
+          result.depth_init_m = result.depth_init_move.dz_m;
+          result.depth_init_applied = true;
+        }
       }
     }
   }

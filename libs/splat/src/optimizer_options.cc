@@ -82,6 +82,8 @@ void VisitFields(OptimizerOptions& o, F&& f) {
   f("/hoi_loss/contact/depth_init/range_m", c.depth_init.range_m);
   f("/hoi_loss/contact/depth_init/step_m", c.depth_init.step_m);
   f("/hoi_loss/contact/depth_init/tolerance_m", c.depth_init.tolerance_m);
+  f("/hoi_loss/contact/depth_init/min_gap_m", c.depth_init.min_gap_m);
+  f("/hoi_loss/contact/depth_init/min_closing", c.depth_init.min_closing);
   f("/hoi_loss/pose_prior/weight", h.pose_prior.weight);
   f("/limits/scale_ratio", o.limits.scale_ratio);
   f("/contact/w_alpha", o.contact.w_alpha);
@@ -140,6 +142,9 @@ bool OptimizerOptions::IsValid(std::string* error) const {
     return fail(fmt::format("hoi_loss.contact.source must be auto, annotated, predicted or both (got '{}')", c.source));
   if (!(c.depth_init.range_m >= 0 && c.depth_init.step_m > 0 && c.depth_init.tolerance_m >= 0))
     return fail("hoi_loss.contact.depth_init needs range_m >= 0, step_m > 0, tolerance_m >= 0");
+  if (!(c.depth_init.min_gap_m >= 0 && c.depth_init.min_closing >= 0 && c.depth_init.min_closing <= 1))
+    return fail(fmt::format("hoi_loss.contact.depth_init needs min_gap_m >= 0 and min_closing in [0, 1] (got {}, {})",
+                            c.depth_init.min_gap_m, c.depth_init.min_closing));
   if (!(c.annotated.closest_fraction > 0 && c.annotated.closest_fraction <= 1))
     return fail(fmt::format("hoi_loss.contact.annotated.closest_fraction must lie in (0, 1] (got {})",
                             c.annotated.closest_fraction));

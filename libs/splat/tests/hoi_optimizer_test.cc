@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "hoi/camera/rasterizer.h"
@@ -317,6 +318,9 @@ nlohmann::json RegionConfig() {
   a["closest_fraction"] = 0.25;
   a["separate_ray_step"] = true;
   cfg["hoi_loss"]["contact"]["source"] = "auto";  // not the default (predicted)
+  // The term alone: without the depth initialisation (on by default), which would move the
+  // ball first (ContactDepthInitialisationCorrectsAWrongDepth).
+  cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = false;
   return cfg;
 }
 
@@ -351,20 +355,43 @@ TEST(HoiOptimizer, AnnotatedRegionBringsTheObjectToItsDepth) {
   EXPECT_GT(((q.delta * c0) - c_true).norm(), 0.1) << "the predicted region fixed the depth too";
 }
 
-// Depth-aware contact initialisation with the default (predicted) contact term: the ball 30 cm
-// behind its depth comes back to where the annotated palm first touches it (the palm holds it
-// from the side, so that is a few cm short of the true depth): within 6 cm; without the
-// initialisation it stays > 10 cm off.
+// Depth-aware contact initialisation with the defaults (predicted contact term, the evidence
+// gate): the ball 30 cm behind its depth comes back to where the annotated palm first touches
+// it (the palm holds it from the side, so that is a few cm short of the true depth): within
+// 6 cm; without the initialisation it stays > 10 cm off. From the true depth the gate keeps
+// the pose: the palm already touches (gap below min_gap_m, 3 cm).
 TEST(HoiOptimizer, ContactDepthInitialisationCorrectsAWrongDepth) {
   const PartScene p = MakePartScene();
   OptimizerInput in = BallBehindAnnotatedPalm(p);
   const Eigen::Vector3d c_true = p.scene.object.VertexCentroid(), c0 = in.object.VertexCentroid();
   nlohmann::json cfg = DefaultOptimizerConfig();
-  cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = true;  // source stays predicted
+  ASSERT_TRUE(cfg["hoi_loss"]["contact"]["depth_init"]["enabled"].get<bool>());  // source stays predicted
   const OptimizerResult r = OptimizeHoi(in, cfg);
   EXPECT_EQ(r.contact_source, "predicted");
+  EXPECT_TRUE(r.depth_init_searched);
   EXPECT_TRUE(r.depth_init_applied);
   EXPECT_NEAR(r.depth_init_m, -0.3, 0.06);
+  EXPECT_EQ(r.depth_init_move.dz_m, r.depth_init_m);
+  // A contact on the ball's side: the 25 cm move closes 10 cm of the 11 cm gap (a ratio of
+  // 0.4, above min_closing 0.3; a gap across the ray would close far less).
+  EXPECT_NEAR(r.depth_init_move.gap_m, 0.11, 0.01);
+  EXPECT_LT(r.depth_init_move.gap_after_m, 0.03);
+  const double closing = (r.depth_init_move.gap_m - r.depth_init_move.gap_after_m) / std::fabs(r.depth_init_m);
+  EXPECT_GT(closing, 0.3);
+  EXPECT_LT(closing, 0.5);
+  EXPECT_EQ(r.summary.ToJson()["depth_init_search"]["proposed_m"].get<double>(), r.depth_init_m);
+  {
+    OptimizerInput at_truth = in;
+    at_truth.object = p.scene.object;
+    nlohmann::json short_cfg = cfg;
+    short_cfg["iterations"]["stage1"] = 1;
+    short_cfg["iterations"]["stage2"] = 1;
+    const OptimizerResult t = OptimizeHoi(at_truth, short_cfg);
+    EXPECT_TRUE(t.depth_init_searched);
+    EXPECT_FALSE(t.depth_init_applied);
+    EXPECT_EQ(t.depth_init_m, 0.0);
+    EXPECT_LT(t.depth_init_move.gap_m, 0.03);
+  }
   EXPECT_LT(((r.delta * c0) - c_true).norm(), 0.06) << "ended at " << ((r.delta * c0) - c_true).transpose();
   cfg["hoi_loss"]["contact"]["depth_init"]["enabled"] = false;
   const OptimizerResult q = OptimizeHoi(in, cfg);
@@ -387,14 +414,50 @@ TEST(HoiOptimizer, ContactDepthOffsetIsTheLeastMoveThatTouches) {
   geometry::Points human(2, 3);
   human << 0.0, 0.0, 24.9, 0.0, 0.0, 25.0;
   const Eigen::Vector3d ray(0, 0, 1);
-  EXPECT_NEAR(ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.005, 0.002), -0.1, 1e-9);
-  EXPECT_NEAR(ContactDepthOffset(human, {{1}}, plate, ray, 0.6, 0.005, 0.002), 0.0, 1e-9);
+  const ContactDepthMove front = ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.005, 0.002);
+  EXPECT_NEAR(front.dz_m, -0.1, 1e-9);
+  EXPECT_NEAR(front.gap_m, 0.1, 1e-9);
+  EXPECT_NEAR(front.gap_after_m, 0.0, 1e-9);
+  EXPECT_NEAR(ContactDepthOffset(human, {{1}}, plate, ray, 0.6, 0.005, 0.002).dz_m, 0.0, 1e-9);
   // Both parts: the mean of the two distances is flat between −0.1 and 0: the least move, 0.
-  EXPECT_NEAR(ContactDepthOffset(human, {{0}, {1}}, plate, ray, 0.6, 0.005, 0.002), 0.0, 1e-9);
+  const ContactDepthMove both = ContactDepthOffset(human, {{0}, {1}}, plate, ray, 0.6, 0.005, 0.002);
+  EXPECT_NEAR(both.dz_m, 0.0, 1e-9);
+  EXPECT_NEAR(both.gap_m, 0.05, 1e-9);
   // Out of range: the nearest grid end.
-  EXPECT_NEAR(ContactDepthOffset(human, {{0}}, plate, ray, 0.05, 0.005, 0.002), -0.05, 1e-9);
+  const ContactDepthMove near_end = ContactDepthOffset(human, {{0}}, plate, ray, 0.05, 0.005, 0.002);
+  EXPECT_NEAR(near_end.dz_m, -0.05, 1e-9);
+  EXPECT_NEAR(near_end.gap_after_m, 0.05, 1e-9);
   EXPECT_THROW(ContactDepthOffset(human, {{5}}, plate, ray, 0.6, 0.005, 0.002), Error);
   EXPECT_THROW(ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.0, 0.002), Error);
+}
+
+// The evidence gate on constructed points (the plate above): a part 10 cm in front of it is a
+// wrong depth (gap 10 cm, closed by the whole 10 cm move); a part 1 cm in front is contact
+// already (gap below 2.5 cm: kept); a part 30 cm to the side and 10 cm in front is a gap
+// across the ray: the least move to within tolerance of the best (7 cm) closes only 1.5 cm
+// of the 31.6 cm gap (ratio 0.21), so a gate of 0.5 keeps the depth and none moves it.
+TEST(HoiOptimizer, DepthMoveIsWarrantedOnlyWhereItClosesAGap) {
+  geometry::Points plate(121, 3);
+  for (int i = 0; i < 11; ++i)
+    for (int j = 0; j < 11; ++j) plate.row(i * 11 + j) << -0.05 + 0.01 * i, -0.05 + 0.01 * j, 25.0;
+  geometry::Points human(3, 3);
+  human << 0.0, 0.0, 24.9, 0.0, 0.0, 24.99, 0.35, 0.0, 24.9;
+  const Eigen::Vector3d ray(0, 0, 1);
+  const ContactDepthMove wrong = ContactDepthOffset(human, {{0}}, plate, ray, 0.6, 0.005, 0.002);
+  const ContactDepthMove touching = ContactDepthOffset(human, {{1}}, plate, ray, 0.6, 0.005, 0.002);
+  const ContactDepthMove across = ContactDepthOffset(human, {{2}}, plate, ray, 0.6, 0.005, 0.002);
+  EXPECT_NEAR(touching.dz_m, -0.01, 1e-9);
+  EXPECT_NEAR(touching.gap_m, 0.01, 1e-9);
+  EXPECT_NEAR(across.dz_m, -0.07, 1e-9);
+  EXPECT_NEAR(across.gap_m, std::hypot(0.3, 0.1), 1e-9);
+  EXPECT_NEAR(across.gap_after_m, std::hypot(0.3, 0.03), 1e-9);
+  EXPECT_TRUE(DepthMoveWarranted(wrong, 0.025, 0.5));
+  EXPECT_FALSE(DepthMoveWarranted(touching, 0.025, 0.5));
+  EXPECT_TRUE(DepthMoveWarranted(touching, 0.0, 0.5));  // without the gap threshold it moves
+  EXPECT_FALSE(DepthMoveWarranted(across, 0.025, 0.5));
+  EXPECT_TRUE(DepthMoveWarranted(across, 0.025, 0.2));
+  EXPECT_TRUE(DepthMoveWarranted(across, 0.0, 0.0));               // no gate: the earlier rule
+  EXPECT_FALSE(DepthMoveWarranted(ContactDepthMove{}, 0.0, 0.0));  // no move
 }
 
 // A wrong region: the ball touches the FRONT of the ellipsoid (between it and the camera) but

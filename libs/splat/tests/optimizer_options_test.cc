@@ -39,6 +39,7 @@ TEST(OptimizerOptions, EveryFieldSurvivesTheJsonRoundTrip) {
   o.hoi_loss.contact.source = "both";
   o.hoi_loss.contact.annotated.ramp_iters = 4;
   o.hoi_loss.contact.depth_init.tolerance_m = 0.02;
+  o.hoi_loss.contact.depth_init.min_closing = 0.3;
   o.hoi_loss.pose_prior.weight = 0.5;
   o.contact.min_part_vertices = 9;
   o.limits.scale_ratio = 2.0;
@@ -99,6 +100,13 @@ TEST(OptimizerOptions, IsValidNamesTheFirstBrokenRule) {
   o.hoi_loss.pose_prior.weight = -1;
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_THAT(error, HasSubstr("hoi_loss.pose_prior.weight must be >= 0"));
+  o = {};
+  o.hoi_loss.contact.depth_init.min_closing = 1.5;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_THAT(error, HasSubstr("depth_init needs min_gap_m >= 0 and min_closing in [0, 1] (got 0.03, 1.5)"));
+  o = {};
+  o.hoi_loss.contact.depth_init.min_gap_m = -0.01;
+  EXPECT_FALSE(o.IsValid(&error));
   o = {};
   o.image_long_side = 15;
   EXPECT_FALSE(o.IsValid(&error));

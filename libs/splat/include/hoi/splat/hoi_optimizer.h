@@ -112,11 +112,22 @@ struct IterationLosses {
 // indices into `human`, #V×3) touch it. E(dz) = mean over parts of the distance from the part's
 // closest vertex to the moved points, on the grid [−range_m, range_m] (steps of step_m); dz is
 // the smallest |dz| with E(dz) <= min E + tolerance_m: the least move that makes contact, on the
-// side of the body where the object already is (0 when the parts already touch). 0 when no part
-// has vertices.
-double ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
-                          const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
-                          double step_m, double tolerance_m);
+// side of the body where the object already is (0 when the parts already touch). All 0 when no
+// part has vertices.
+struct ContactDepthMove {
+  double dz_m = 0;         // the least move (+ = away from the camera along `ray`)
+  double gap_m = 0;        // E(0): the parts' mean distance to the object where it is
+  double gap_after_m = 0;  // E(dz_m)
+};
+ContactDepthMove ContactDepthOffset(const geometry::Points& human, const std::vector<std::vector<int>>& parts,
+                                    const geometry::Points& object_points, const Eigen::Vector3d& ray, double range_m,
+                                    double step_m, double tolerance_m);
+// The evidence gate of the initialisation (OptimizerOptions::HoiLoss::Contact::DepthInit): the
+// move is applied only when the annotated parts are apart from the object where it starts
+// (gap_m > min_gap_m) and the move closes that gap by at least min_closing·|dz| (a move along
+// the ray that mostly slides past the parts, e.g. a gap across the ray that a depth change
+// cannot close, is not evidence of a wrong depth). A move of 0 is never applied.
+bool DepthMoveWarranted(const ContactDepthMove& move, double min_gap_m, double min_closing);
 
 // What a run did, after Ceres's Solver::Summary: per stage the iterations planned and run, the
 // weighted loss terms of its first and last iteration and its wall time; why the run stopped;
@@ -142,6 +153,8 @@ struct OptimizerSummary {
   int contact_region_vertices = 0;  // as OptimizerResult::contact_region_vertices
   double depth_init_m = 0;          // as OptimizerResult::depth_init_m
   bool depth_init_applied = false;
+  bool depth_init_searched = false;  // as OptimizerResult::depth_init_move's presence
+  ContactDepthMove depth_init_move;  // as OptimizerResult::depth_init_move
   bool body_pose_corrected = false;  // SMPL-X body-pose corrections were learned
 
   // One line: iterations, termination, total loss first → last per stage, contact source, seconds.
@@ -165,10 +178,14 @@ struct OptimizerResult {
   std::string contact_source;
   int contact_region_vertices = 0;
   // hoi_loss.contact.depth_init: the move along the viewing ray (metres, + = away from the
-  // camera) that put the annotated parts onto the object before the iterations; 0 when off
-  // or without annotated parts.
+  // camera) that put the annotated parts onto the object before the iterations; 0 when off,
+  // without annotated parts, or when the evidence gate (DepthMoveWarranted) kept the depth.
   double depth_init_m = 0;
   bool depth_init_applied = false;
+  // The search behind it (the proposed move and the gaps before and after), when it ran (on,
+  // annotated parts with vertices in the mesh, translation learned).
+  bool depth_init_searched = false;
+  ContactDepthMove depth_init_move;
   cv::Mat render_initial, render_final;            // RGB CV_8UC3 "all" renders at the working size
   cv::Mat render_side_initial, render_side_final;  // the same from a side view (90° about the scene's vertical)
   camera::PinholeCamera working_camera;            // the rescaled camera the renders use

@@ -89,9 +89,13 @@ struct OptimizerOptions {
         double facing_fraction = 0.5;    // (0, 1], source both
         bool separate_ray_step = false;
       } annotated;
-      struct DepthInit {
-        bool enabled = false;
+      struct DepthInit {  // docs/optimizer.md 8, 9
+        bool enabled = true;
         double range_m = 0.6, step_m = 0.005, tolerance_m = 0.005;
+        // The evidence gate (DepthMoveWarranted): applied only when the annotated parts are
+        // more than min_gap_m (>= 0) from the object at the start and the move closes the gap
+        // by at least min_closing (in [0, 1]) times its length. 0 and 0: every move applied.
+        double min_gap_m = 0.03, min_closing = 0.3;
       } depth_init;
     } contact;
     struct PosePrior {
