@@ -10,7 +10,7 @@
 # Usage: bash scripts/preset_tables.sh [--count N] [--seed S] [--camera osx|ordinary]
 #            [--profile ideal|realistic] [--realistic NAME=VALUE]...
 #            [--presets "gs-only full full:predicted ..."] [--contact-noise P] [--jobs J]
-#            [--out DIR] [--set key=value]...
+#            [--out DIR] [--set key=value]... [--eval-only]
 #   --count N     samples (default 20)          --seed S   hoi-synth seed (default 1)
 #   --profile     hoi-synth's input profile (default ideal; docs/synth.md); --realistic
 #                 NAME=VALUE changes one realistic perturbation size (repeatable)
@@ -22,6 +22,8 @@
 #   --jobs J      samples optimised in parallel (default 1; hoi-optimize splits the cores)
 #   --out DIR     default preset_tables_out (kept: re-running resumes finished presets/samples)
 #   --set k=v     passed to every hoi-optimize (e.g. --set iterations.stage1=50)
+#   --eval-only   run no hoi-optimize: evaluate and tabulate the stages DIR's store already
+#                 holds for --presets (e.g. presets optimised by separate calls into one DIR)
 # Binaries: $HOI_BUILD_DIR/apps (default build/release/apps); build them first, e.g.
 #   cmake --build --preset release --target hoi-synth hoi-store hoi-coarse hoi-optimize hoi-eval
 # Writes DIR/tables.md (also printed) and DIR/eval/ (hoi-eval's per-sample CSV/JSON).
@@ -33,7 +35,7 @@ root="$(pwd)"
 count=20 seed=1 camera=osx out=preset_tables_out jobs=1 noise=0 profile=ideal
 realistic=()
 presets="gs-only gs+depth gs+colli gs+depth+colli full silhouette"
-sets=()
+sets=() eval_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --count) count="$2"; shift 2 ;;
@@ -46,7 +48,8 @@ while [ $# -gt 0 ]; do
     --jobs) jobs="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    --eval-only) eval_only=1; shift ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     *) echo "preset_tables: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -58,6 +61,10 @@ done
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 store="$out/store.hoidb"
+if [ "$eval_only" = 1 ] && [ ! -f "$store" ]; then
+  echo "preset_tables: --eval-only: no store at $store (run without --eval-only first)" >&2
+  exit 1
+fi
 log="$out/preset_tables.log"
 t_start=$(date +%s)
 stamp() { echo "[preset_tables $(( $(date +%s) - t_start ))s] $*" >&2; }
@@ -75,13 +82,14 @@ if [ ! -f "$store" ]; then
 fi
 
 methods="coarse"
-: > "$out/seconds.txt"
 for entry in $presets; do
   p="${entry%%:*}" stage="opt_$p" source_set=()
   if [ "$entry" != "$p" ]; then
     stage="opt_${p}_${entry#*:}"
     source_set=(--set "hoi_loss.contact.source=${entry#*:}")
   fi
+  methods="$methods,$stage"
+  [ "$eval_only" = 1 ] && continue
   stamp "hoi-optimize --preset $p ${source_set[*]} (stage $stage)"
   t0=$(date +%s)
   # Same configuration → the same run continues; finished samples are skipped.
@@ -90,7 +98,6 @@ for entry in $presets; do
       "${source_set[@]}" "${sets[@]}" > /dev/null ||
     echo "preset_tables: hoi-optimize --preset $p ${source_set[*]} reported failures (see $log)" >&2
   echo "${stage#opt_} $(( $(date +%s) - t0 ))" >> "$out/seconds.txt"
-  methods="$methods,$stage"
 done
 
 stamp "hoi-eval: $methods"
@@ -138,7 +145,8 @@ awk -F, -v methods="$methods" -v count="$count" -v seed="$seed" -v noise="$noise
   }' "$out/eval/samples.csv" > "$out/tables.md"
 {
   echo
-  echo "Seconds per preset (all samples): $(tr '\n' ';' < "$out/seconds.txt")"
+  # seconds.txt gets a line per hoi-optimize call (a resumed call adds what was left).
+  echo "Seconds per preset (all samples, summed over the calls): $(awk '{ s[$1] += $2 } END { for (k in s) printf "%s %d;", k, s[k] }' "$out/seconds.txt" 2> /dev/null)"
 } >> "$out/tables.md"
 cat "$out/tables.md"
 stamp "done; tables in $out/tables.md"
