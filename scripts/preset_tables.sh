@@ -49,7 +49,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --eval-only) eval_only=1; shift ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "preset_tables: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
