@@ -2544,41 +2544,40 @@ void PullTemplatesAndMaskFiles(AnnotationStore& store) {
     }
     return std::nullopt;
   };
-  std::vector<std::tuple<std::int64_t, std::int64_t, std::string>> rows;  // id, sample id, path
-  {
-    Stmt s = a.Prepare(
-        "SELECT id, sample_id, template_path FROM template_assignments WHERE template_sha256 IS NULL ORDER BY id");
-    while (s.Step()) rows.emplace_back(s.Int(0), s.Int(1), s.Text(2));
-  }
-  for (const auto& [id, sample_id, path] : rows) {
-    const std::optional<std::string> bytes = read(path);
-    if (!bytes) {
-      missing[sample_id].push_back(path);
-      continue;
-    }
-    const std::string sha = Sha256Hex(*bytes);
-    if (!a.HasBlob(sha)) InsertBlob(a, sha, *bytes, path);
-    a.Prepare("UPDATE template_assignments SET template_sha256 = ? WHERE id = ?").Bind(1, sha).Bind(2, id).Run();
-  }
-  rows.clear();
-  {
-    Stmt s = a.Prepare(
-        "SELECT id, sample_id, path FROM mask_versions WHERE png IS NULL AND path IS NOT NULL "
-        "AND path NOT IN (SELECT path FROM sample_files) ORDER BY id");
-    while (s.Step()) rows.emplace_back(s.Int(0), s.Int(1), s.Text(2));
-  }
-  for (const auto& [id, sample_id, path] : rows) {
-    const std::optional<std::string> bytes = read(path);
-    if (!bytes) {
-      missing[sample_id].push_back(path);
-      continue;
-    }
-    a.Prepare("UPDATE mask_versions SET png = ?, path = NULL WHERE id = ?")
-        .Bind(1, std::vector<std::uint8_t>(bytes->begin(), bytes->end()))
-        .Bind(2, id)
-        .Run();
-    a.Audit("system", "migrate_mask_file", sample_id, {{"mask_version_id", id}, {"path", path}});
-  }
+  // Each row (id, sample id, path) of `sql` whose file can be read is handed to `keep` with the
+  // bytes; the others are listed as missing for their sample.
+  const auto pull =
+      [&](const char* sql,
+          const std::function<void(std::int64_t, std::int64_t, const std::string&, const std::string&)>& keep) {
+        std::vector<std::tuple<std::int64_t, std::int64_t, std::string>> rows;
+        {
+          Stmt s = a.Prepare(sql);
+          while (s.Step()) rows.emplace_back(s.Int(0), s.Int(1), s.Text(2));
+        }
+        for (const auto& [id, sample_id, path] : rows) {
+          if (const std::optional<std::string> bytes = read(path)) {
+            keep(id, sample_id, path, *bytes);
+          } else {
+            missing[sample_id].push_back(path);
+          }
+        }
+      };
+  pull("SELECT id, sample_id, template_path FROM template_assignments WHERE template_sha256 IS NULL ORDER BY id",
+       [&](std::int64_t id, std::int64_t, const std::string& path, const std::string& bytes) {
+         const std::string sha = Sha256Hex(bytes);
+         if (!a.HasBlob(sha)) InsertBlob(a, sha, bytes, path);
+         a.Prepare("UPDATE template_assignments SET template_sha256 = ? WHERE id = ?").Bind(1, sha).Bind(2, id).Run();
+       });
+  pull(
+      "SELECT id, sample_id, path FROM mask_versions WHERE png IS NULL AND path IS NOT NULL "
+      "AND path NOT IN (SELECT path FROM sample_files) ORDER BY id",
+      [&](std::int64_t id, std::int64_t sample_id, const std::string& path, const std::string& bytes) {
+        a.Prepare("UPDATE mask_versions SET png = ?, path = NULL WHERE id = ?")
+            .Bind(1, std::vector<std::uint8_t>(bytes.begin(), bytes.end()))
+            .Bind(2, id)
+            .Run();
+        a.Audit("system", "migrate_mask_file", sample_id, {{"mask_version_id", id}, {"path", path}});
+      });
   for (const auto& [sample_id, files] : missing) {
     nlohmann::json list = nlohmann::json::array();
     {

@@ -6,11 +6,11 @@
 // 11) is older than the stale limit, $HOI_RUN_STALE_SECONDS (default 600 s). The hosts' clocks
 // must agree to well within that limit (NTP).
 
-#include <nlohmann/json.hpp>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
