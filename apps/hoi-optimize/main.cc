@@ -132,7 +132,8 @@ int main(int argc, char** argv) {
                "start a new run even when one with the same configuration exists (else that run is continued, "
                "whatever --jobs and threads it ran with: "
                "samples it already did are skipped, an interrupted run is taken over, and processes started with "
-               "the same configuration claim samples one by one, so each sample is optimized once)");
+               "the same configuration claim samples one by one, so each sample is optimized once; a process of "
+               "another host counts as gone when its heartbeat is older than $HOI_RUN_STALE_SECONDS, default 600)");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off");
   app.set_version_flag("--version", hoi::VersionText("hoi-optimize"));
