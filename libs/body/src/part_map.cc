@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 
+#include "hoi/body/smplx_joints.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/core/error.h"
 #include "hoi/core/file.h"
@@ -54,34 +55,7 @@ enum Part {
 };
 static_assert(kFootR + 1 == kNumParts);
 
-// Joint indices (SMPL-X).
-enum Joint {
-  kPelvis = 0,
-  kLHip = 1,
-  kRHip = 2,
-  kSpine1 = 3,
-  kLKnee = 4,
-  kRKnee = 5,
-  kSpine2 = 6,
-  kLAnkle = 7,
-  kRAnkle = 8,
-  kSpine3 = 9,
-  kLFoot = 10,
-  kRFoot = 11,
-  kNeckJ = 12,
-  kLCollar = 13,
-  kRCollar = 14,
-  kHeadJ = 15,
-  kLShoulder = 16,
-  kRShoulder = 17,
-  kLElbow = 18,
-  kRElbow = 19,
-  kLWrist = 20,
-  kRWrist = 21,
-  kJawJ = 22,
-  kLEye = 23,
-  kREye = 24
-};
+namespace sj = smplx_joint;  // joint indices
 
 }  // namespace
 
@@ -214,12 +188,12 @@ PartMap BuildPartMap(const SmplxModel& model) {
   auto joint = [&](int j) -> Vector3d { return J.row(j).transpose(); };
 
   // The model's own body frame: left = right hip → left hip, up = pelvis → neck.
-  Vector3d left = (joint(kLHip) - joint(kRHip)) + (joint(kLShoulder) - joint(kRShoulder));
+  Vector3d left = (joint(sj::kLHip) - joint(sj::kRHip)) + (joint(sj::kLShoulder) - joint(sj::kRShoulder));
   left.normalize();
-  Vector3d up = joint(kNeckJ) - joint(kPelvis);
+  Vector3d up = joint(sj::kNeck) - joint(sj::kPelvis);
   up = (up - up.dot(left) * left).normalized();
   const Vector3d fwd = left.cross(up);
-  const Vector3d origin = joint(kPelvis);
+  const Vector3d origin = joint(sj::kPelvis);
   auto local = [&](const Vector3d& p) {
     return Vector3d((p - origin).dot(left), (p - origin).dot(up), (p - origin).dot(fwd));
   };
@@ -243,12 +217,12 @@ PartMap BuildPartMap(const SmplxModel& model) {
     }
   }
 
-  const double ied = std::max((lj[kLEye] - lj[kREye]).norm(), 1e-3);  // inter-eye distance
-  const double hip_half = std::abs(lj[kLHip].x() - lj[kRHip].x()) * 0.5;
+  const double ied = std::max((lj[sj::kLEye] - lj[sj::kREye]).norm(), 1e-3);  // inter-eye distance
+  const double hip_half = std::abs(lj[sj::kLHip].x() - lj[sj::kRHip].x()) * 0.5;
 
   // Mid-depth of the trunk at each height (for front/back), from trunk vertices in y bands.
-  auto is_trunk = [](int j) { return j == kPelvis || j == kSpine1 || j == kSpine2 || j == kSpine3; };
-  const double trunk_band = 0.03 * (lj[kNeckJ].y() - lj[kPelvis].y()) / 0.52;
+  auto is_trunk = [](int j) { return j == sj::kPelvis || j == sj::kSpine1 || j == sj::kSpine2 || j == sj::kSpine3; };
+  const double trunk_band = 0.03 * (lj[sj::kNeck].y() - lj[sj::kPelvis].y()) / 0.52;
   auto mid_depth = [&](double y) {
     double lo = 1e300, hi = -1e300;
     for (int v = 0; v < nv; ++v) {
@@ -274,15 +248,16 @@ PartMap BuildPartMap(const SmplxModel& model) {
     auto side = [&](int left_part) { return is_left ? left_part : left_part + 1; };
     if (j >= 25) {
       part[v] = j < 40 ? kFingersL : kFingersR;
-    } else if (j == kLWrist || j == kRWrist) {
-      part[v] = j == kLWrist ? kPalmL : kPalmR;
-    } else if (j == kLEye || j == kREye) {
-      part[v] = j == kLEye ? kEyeL : kEyeR;
-    } else if (j == kLCollar || j == kRCollar) {
-      part[v] = j == kLCollar ? kShoulderL : kShoulderR;
-    } else if (j == kLShoulder || j == kRShoulder || j == kLElbow || j == kRElbow) {
-      const bool l = j == kLShoulder || j == kLElbow;
-      const int sh = l ? kLShoulder : kRShoulder, el = l ? kLElbow : kRElbow, wr = l ? kLWrist : kRWrist;
+    } else if (j == sj::kLWrist || j == sj::kRWrist) {
+      part[v] = j == sj::kLWrist ? kPalmL : kPalmR;
+    } else if (j == sj::kLEye || j == sj::kREye) {
+      part[v] = j == sj::kLEye ? kEyeL : kEyeR;
+    } else if (j == sj::kLCollar || j == sj::kRCollar) {
+      part[v] = j == sj::kLCollar ? kShoulderL : kShoulderR;
+    } else if (j == sj::kLShoulder || j == sj::kRShoulder || j == sj::kLElbow || j == sj::kRElbow) {
+      const bool l = j == sj::kLShoulder || j == sj::kLElbow;
+      const int sh = l ? sj::kLShoulder : sj::kRShoulder, el = l ? sj::kLElbow : sj::kRElbow,
+                wr = l ? sj::kLWrist : sj::kRWrist;
       const double upper_len = (lj[el] - lj[sh]).norm(), lower_len = (lj[wr] - lj[el]).norm();
       const double t_up = along(p, sh, el), t_low = along(p, el, wr);
       const bool elbow =
@@ -291,9 +266,9 @@ PartMap BuildPartMap(const SmplxModel& model) {
         part[v] = l ? kElbowL : kElbowR;
       else
         part[v] = j == sh ? (l ? kUpperArmL : kUpperArmR) : (l ? kLowerArmL : kLowerArmR);
-    } else if (j == kLKnee || j == kRKnee || j == kLHip || j == kRHip) {
-      const bool l = j == kLHip || j == kLKnee;
-      const int hp = l ? kLHip : kRHip, kn = l ? kLKnee : kRKnee, an = l ? kLAnkle : kRAnkle;
+    } else if (j == sj::kLKnee || j == sj::kRKnee || j == sj::kLHip || j == sj::kRHip) {
+      const bool l = j == sj::kLHip || j == sj::kLKnee;
+      const int hp = l ? sj::kLHip : sj::kRHip, kn = l ? sj::kLKnee : sj::kRKnee, an = l ? sj::kLAnkle : sj::kRAnkle;
       const double upper_len = (lj[kn] - lj[hp]).norm(), lower_len = (lj[an] - lj[kn]).norm();
       const double t_up = along(p, hp, kn), t_low = along(p, kn, an);
       if ((j == hp && (1.0 - t_up) * upper_len < 0.15 * lower_len) ||
@@ -308,19 +283,19 @@ PartMap BuildPartMap(const SmplxModel& model) {
       } else {
         part[v] = l ? kUpperLegL : kUpperLegR;
       }
-    } else if (j == kLAnkle || j == kRAnkle || j == kLFoot || j == kRFoot) {
-      part[v] = (j == kLAnkle || j == kLFoot) ? kFootL : kFootR;
-    } else if (j == kNeckJ) {
+    } else if (j == sj::kLAnkle || j == sj::kRAnkle || j == sj::kLFoot || j == sj::kRFoot) {
+      part[v] = (j == sj::kLAnkle || j == sj::kLFoot) ? kFootL : kFootR;
+    } else if (j == sj::kNeck) {
       part[v] = kNeck;
-    } else if (j == kHeadJ) {
+    } else if (j == sj::kHead) {
       part[v] = kHead;
-    } else if (j == kJawJ) {
+    } else if (j == sj::kJaw) {
       part[v] = kJaw;
     } else if (is_trunk(j)) {
       const bool front = p.z() >= mid_depth(p.y());
-      if (j == kPelvis && !front && p.y() < lj[kPelvis].y() + 0.3 * hip_half) {
+      if (j == sj::kPelvis && !front && p.y() < lj[sj::kPelvis].y() + 0.3 * hip_half) {
         part[v] = kBottom;
-      } else if (j == kPelvis && std::abs(p.x()) > 1.2 * hip_half && p.y() < lj[kPelvis].y() + 0.6 * hip_half) {
+      } else if (j == sj::kPelvis && std::abs(p.x()) > 1.2 * hip_half && p.y() < lj[sj::kPelvis].y() + 0.6 * hip_half) {
         part[v] = side(kHipL);
       } else {
         part[v] = front ? kTorso : kBack;
@@ -330,7 +305,7 @@ PartMap BuildPartMap(const SmplxModel& model) {
 
   // Face regions on the head and jaw, placed from the eye joints.
   auto in_face = [&](int v) { return part[v] == kHead || part[v] == kJaw; };
-  const Vector3d eye_mid = 0.5 * (lj[kLEye] + lj[kREye]);
+  const Vector3d eye_mid = 0.5 * (lj[sj::kLEye] + lj[sj::kREye]);
   // The front-most head/jaw vertex near the midline between a height window.
   auto front_most = [&](double y_lo, double y_hi, int* out) {
     double best = -1e300;
@@ -349,7 +324,7 @@ PartMap BuildPartMap(const SmplxModel& model) {
     int count = 0;
     for (int v = 0; v < nv; ++v) {
       if (!in_face(v) || (lv[v] - centre).norm() > radius) continue;
-      if (require_front && lv[v].z() < lj[kHeadJ].z()) continue;
+      if (require_front && lv[v].z() < lj[sj::kHead].z()) continue;
       part[v] = target;
       ++count;
     }
@@ -377,7 +352,7 @@ PartMap BuildPartMap(const SmplxModel& model) {
   Vector3d mouth_c = eye_mid + Vector3d(0, -1.15 * ied, 0.5 * ied);
   if (front_most(eye_mid.y() - 1.4 * ied, eye_mid.y() - 0.95 * ied, &chin)) mouth_c = lv[chin];
   for (int s = 0; s < 2; ++s) {
-    const int eye_joint = s == 0 ? kLEye : kREye;
+    const int eye_joint = s == 0 ? sj::kLEye : sj::kREye;
     if (grow(lj[eye_joint], 0.5 * ied, s == 0 ? kEyeL : kEyeR, true) == 0) {
       bool any = false;
       for (int v = 0; v < nv; ++v) any = any || part[v] == (s == 0 ? kEyeL : kEyeR);
@@ -398,7 +373,7 @@ PartMap BuildPartMap(const SmplxModel& model) {
         ear = v;
       }
     }
-    const Vector3d ear_c = ear >= 0 ? lv[ear] : lj[kHeadJ] + Vector3d(s == 0 ? ied : -ied, 0, 0);
+    const Vector3d ear_c = ear >= 0 ? lv[ear] : lj[sj::kHead] + Vector3d(s == 0 ? ied : -ied, 0, 0);
     int n = 0;
     for (int v = 0; v < nv; ++v) {
       if (part[v] == kHead && (lv[v] - ear_c).norm() <= 0.4 * ied) {

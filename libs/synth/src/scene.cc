@@ -10,6 +10,7 @@
 
 #include "hoi/body/mannequin.h"
 #include "hoi/body/part_map.h"
+#include "hoi/body/smplx_joints.h"
 #include "hoi/body/smplx_model.h"
 #include "hoi/camera/pinhole_camera.h"
 #include "hoi/camera/rasterizer.h"
@@ -42,28 +43,7 @@ Matrix3d Rx(double a) { return Eigen::AngleAxisd(a, Vector3d::UnitX()).toRotatio
 Matrix3d Ry(double a) { return Eigen::AngleAxisd(a, Vector3d::UnitY()).toRotationMatrix(); }
 Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Vector3d::UnitZ()).toRotationMatrix(); }
 
-// SMPL-X body joints (1..21) as used in body_pose.
-enum Joint {
-  kLHip = 1,
-  kRHip = 2,
-  kSpine1 = 3,
-  kLKnee = 4,
-  kRKnee = 5,
-  kSpine2 = 6,
-  kLAnkle = 7,
-  kRAnkle = 8,
-  kSpine3 = 9,
-  kNeck = 12,
-  kLCollar = 13,
-  kRCollar = 14,
-  kHead = 15,
-  kLShoulder = 16,
-  kRShoulder = 17,
-  kLElbow = 18,
-  kRElbow = 19,
-  kLWrist = 20,
-  kRWrist = 21
-};
+using namespace body::smplx_joint;  // joint indices
 
 void SetJoint(body::SmplxParams& p, int joint, const Matrix3d& r) {
   p.body_pose.segment<3>(3 * (joint - 1)) = geometry::AxisAngleFromRotation(r);
